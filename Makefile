@@ -1,0 +1,45 @@
+# The README's two commands: `make demo` and `make test`. Both install the Debian
+# packages the project needs first (scripts/install-deps.sh, quick when present).
+JOBS ?= $(shell nproc)
+BUILD := build/release
+CLI := $(BUILD)/apps/cli/apprentice
+
+.PHONY: all deps build test demo bench eval asan format format-check install clean
+
+all: build
+
+deps:
+	@bash scripts/install-deps.sh
+
+build: deps
+	@cmake --preset release >/dev/null
+	@cmake --build --preset release -j $(JOBS)
+
+test: build
+	@ctest --preset release -j $(JOBS)
+
+# Until the programming-by-demonstration job lands, the demo indexes the example
+# recordings shipped under examples/ and validates and summarises them.
+demo: build
+	@bash scripts/demo.sh $(CLI)
+
+bench: build
+	@bash scripts/install-deps.sh --bench
+	@bash bench/csv.sh $(BUILD)
+
+asan: deps
+	@cmake --preset asan >/dev/null
+	@cmake --build --preset asan -j $(JOBS)
+	@ctest --preset asan -j $(JOBS)
+
+format:
+	@git ls-files '*.h' '*.cc' | xargs clang-format -i
+
+format-check:
+	@git ls-files '*.h' '*.cc' | xargs clang-format --dry-run --Werror
+
+install: build
+	@cmake --install $(BUILD) --prefix $(or $(PREFIX),/usr/local)
+
+clean:
+	@rm -rf build

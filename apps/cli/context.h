@@ -1,0 +1,28 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// State shared by the CLI's subcommands: the global options and where output goes.
+
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "apprentice/io/json.h"
+#include "terminal.h"
+
+namespace apprentice::cli {
+
+struct Context {
+  bool quiet = false;
+  int threads = 0;           ///< 0 = all cores.
+  std::string command_line;  ///< For provenance.
+  TerminalReporter* reporter = nullptr;
+};
+
+/// Writes `json` to `path` atomically, or to stdout when `path` is "-".
+void WriteJsonOutput(const std::string& path, const io::Json& json);
+
+void AddDatasetCommands(CLI::App& app, Context& context);
+void AddModelCommands(CLI::App& app, Context& context);
+
+}  // namespace apprentice::cli

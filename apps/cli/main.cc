@@ -1,0 +1,97 @@
+// SPDX-License-Identifier: Apache-2.0
+// The apprentice command-line tool: a thin front-end over the library. It
+// parses options, calls the library, and maps errors to exit codes:
+//   0 success, 1 runtime failure, 2 usage error, 3 invalid input data.
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+#include "apprentice/io/file.h"
+#include "apprentice/version.h"
+#include "context.h"
+
+namespace apprentice::cli {
+
+void WriteJsonOutput(const std::string& path, const io::Json& json) {
+  if (path == "-") {
+    std::string text = io::DumpJson(json);
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    std::fflush(stdout);
+  } else {
+    io::WriteFileAtomically(path, io::DumpJson(json));
+  }
+}
+
+namespace {
+
+constexpr int kExitRuntime = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitInvalidInput = 3;
+
+void PrintError(const std::string& message) { fmt::print(stderr, "error: {}\n", message); }
+
+int Run(int argc, char** argv) {
+  Context context;
+  for (int i = 0; i < argc; ++i) context.command_line += (i ? " " : "") + std::string(argv[i]);
+
+  CLI::App app{"apprentice: learn manipulation tasks from human demonstrations", "apprentice"};
+  app.footer(R"(Exit codes: 0 success, 1 runtime failure, 2 usage error, 3 invalid input data.
+
+Examples:
+  apprentice dataset init recordings/ --pattern '{subject}_{trial}.csv'
+  apprentice dataset check recordings/
+  apprentice model check model.json
+Run 'apprentice COMMAND --help' for a command's options and examples.)");
+  app.set_version_flag("--version", fmt::format("apprentice {} ({})", APPRENTICE_VERSION, APPRENTICE_GIT_COMMIT));
+  app.require_subcommand(1);
+  app.add_flag("-q,--quiet", context.quiet, "No progress display and no informational messages");
+  app.add_option("--threads", context.threads, "Threads to use (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  app.parse_complete_callback([&context] {
+    if (context.threads > 0) omp_set_num_threads(context.threads);
+  });
+
+  TerminalReporter reporter(context.quiet);
+  context.reporter = &reporter;
+  AddDatasetCommands(app, context);
+  AddModelCommands(app, context);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);  // Help goes to stdout with exit code 0.
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    PrintError(e.what());
+    fmt::print(stderr, "Run with --help for more information.\n");
+    return kExitUsage;
+  } catch (const InputError& e) {
+    for (const auto& d : e.diagnostics()) PrintError(d.ToString());
+    return kExitInvalidInput;
+  } catch (const InvalidArgument& e) {
+    PrintError(e.what());
+    return kExitUsage;
+  } catch (const Error& e) {
+    PrintError(e.what());
+    return kExitRuntime;
+  } catch (const std::exception& e) {
+    PrintError(fmt::format("unexpected failure: {}", e.what()));
+    return kExitRuntime;
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace apprentice::cli
+
+int main(int argc, char** argv) { return apprentice::cli::Run(argc, argv); }

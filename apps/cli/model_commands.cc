@@ -1,0 +1,60 @@
+// SPDX-License-Identifier: Apache-2.0
+// `apprentice model check`.
+
+#include <memory>
+#include <variant>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+#include "apprentice/io/file.h"
+#include "apprentice/io/model_file.h"
+#include "apprentice/models/hmm_parameters.h"
+#include "context.h"
+
+namespace apprentice::cli {
+
+void AddModelCommands(CLI::App& app, Context& /*context*/) {
+  CLI::App* model = app.add_subcommand("model", "Inspect and validate model files");
+  model->require_subcommand(1);
+  auto path = std::make_shared<std::string>();
+  auto json_out = std::make_shared<std::string>();
+  CLI::App* check = model->add_subcommand("check", "Validate a model file and print what it holds");
+  check->footer(R"(Checks the format, version, kind and every parameter (shapes, finite values,
+stochastic rows within 1e-9, positive variances). Errors name the file and the JSON
+Pointer of the value, e.g.  model.json:/transmat/3: row sums to 0.97, expected 1.
+
+Examples:
+  apprentice model check model.json
+  apprentice model check model.json --json -)");
+  check->add_option("FILE", *path, "Model file")->required();
+  check->add_option("--json", *json_out, "Write the description as JSON to FILE ('-' = stdout only)");
+  check->callback([path, json_out] {
+    // "hmm" is the one model kind so far; ParseHmmModel rejects other kinds by name.
+    models::HmmModelFile m = models::ReadHmmModel(*path);
+    const auto& h = m.hmm;
+    const bool categorical = std::holds_alternative<models::CategoricalEmissionParameters>(h.emission);
+    const Eigen::Index width = categorical ? std::get<models::CategoricalEmissionParameters>(h.emission).probabilities.cols()
+                                           : std::get<models::GaussianDiagEmissionParameters>(h.emission).means.cols();
+    io::Json j;
+    j["file"] = *path;
+    j["kind"] = m.header.kind;
+    j["version"] = m.header.version;
+    j["states"] = h.num_states();
+    j["emission"] = categorical ? "categorical" : "gaussian-diag";
+    j[categorical ? "symbols" : "dimensions"] = width;
+    j["exit_probabilities"] = h.exit.has_value();
+    j["provenance"] = io::ProvenanceToJson(m.header.provenance);
+    if (*json_out != "-") {
+      fmt::print("{}: valid {} model (version {}), {} states, {} emission over {} {}{}\n", *path, m.header.kind,
+                 m.header.version, h.num_states(), categorical ? "categorical" : "gaussian-diag", width,
+                 categorical ? "symbols" : "dimensions", h.exit ? ", with exit probabilities" : "");
+      fmt::print("written by apprentice {} ({}), command: {}\n", m.header.provenance.apprentice_version,
+                 m.header.provenance.git_commit,
+                 m.header.provenance.command_line.empty() ? "(library call)" : m.header.provenance.command_line);
+    }
+    if (!json_out->empty()) WriteJsonOutput(*json_out, j);
+  });
+}
+
+}  // namespace apprentice::cli

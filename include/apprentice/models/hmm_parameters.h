@@ -1,0 +1,79 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// The parameters of a hidden Markov model as stored in a model file of kind
+/// "hmm": initial and transition probabilities, optional exit (end-state)
+/// probabilities, and the emission parameters of each state.
+///
+/// Conventions: states are indexed 0..N-1; `transitions(i, j)` is the
+/// probability of moving from state i to state j (rows sum to 1, or to
+/// 1 − exit(i) when exit probabilities are present); observations are rows.
+
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "apprentice/core/provenance.h"
+#include "apprentice/io/json.h"
+#include "apprentice/io/model_file.h"
+
+namespace apprentice::models {
+
+/// Categorical emission over M symbols: probabilities(i, m) = P(symbol m | state i).
+struct CategoricalEmissionParameters {
+  Eigen::MatrixXd probabilities;  ///< N × M, rows stochastic.
+};
+
+/// Gaussian emission with diagonal covariance.
+struct GaussianDiagEmissionParameters {
+  Eigen::MatrixXd means;      ///< N × D.
+  Eigen::MatrixXd variances;  ///< N × D, all > 0.
+};
+
+/// Emission parameters of the kinds a model file can hold. A variant because
+/// this is a file-format edge; the engine is generic over emission types.
+using EmissionParameters = std::variant<CategoricalEmissionParameters, GaussianDiagEmissionParameters>;
+
+/// A complete, validated HMM parameter set.
+struct HmmParameters {
+  Eigen::VectorXd initial;                ///< N, stochastic.
+  Eigen::MatrixXd transitions;            ///< N × N, row i = from state i.
+  std::optional<Eigen::VectorXd> exit;    ///< N; row i of [transitions | exit] sums to 1.
+  EmissionParameters emission;
+  std::vector<std::string> state_names;   ///< Empty, or one unique name per state.
+
+  Eigen::Index num_states() const { return initial.size(); }
+};
+
+/// The newest "hmm" model-file version this build writes and reads.
+inline constexpr int kHmmModelVersion = 1;
+
+/// Checks shapes, finiteness, probabilities in [0, 1], stochastic rows
+/// (within 1e-9), positive variances and unique state names.
+/// @throws InvalidArgument naming the offending entry.
+void Validate(const HmmParameters& hmm);
+
+/// The model file's JSON: the envelope plus "states", "initial", "transmat",
+/// "exit" (optional), "emission" and "state_names" (optional).
+io::Json HmmModelToJson(const HmmParameters& hmm, const Provenance& provenance);
+
+/// A parsed "hmm" model file.
+struct HmmModelFile {
+  io::ModelHeader header;
+  HmmParameters hmm;
+};
+
+/// Parses and validates a model file's text.
+/// @throws InputError naming file and JSON Pointer (`m.json:/transmat/3: row
+///   sums to 0.97, expected 1 (within 1e-09)`).
+HmmModelFile ParseHmmModel(std::string_view text, std::string file);
+/// Reads `path`.
+HmmModelFile ReadHmmModel(const std::string& path);
+/// Validates, then writes atomically.
+void WriteHmmModel(const std::string& path, const HmmParameters& hmm, const Provenance& provenance);
+
+}  // namespace apprentice::models

@@ -1,0 +1,11 @@
+apprentice_add_module(io
+  SOURCES
+    file.cc
+    text.cc
+    csv.cc
+    json.cc
+    labels_csv.cc
+    dataset_io.cc
+    model_file.cc
+  DEPENDS apprentice::core nlohmann_json::nlohmann_json
+  PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB OpenMP::OpenMP_CXX)

@@ -1,0 +1,325 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/io/csv.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <unordered_set>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+#include "apprentice/io/file.h"
+#include "apprentice/io/text.h"
+
+// Hand-written because no Debian-packaged CSV library is both strict (exact
+// file:line:column diagnostics for ragged rows, bad numbers, bad encodings)
+// and fast enough (≥ 200 MB/s); number conversion itself is std::from_chars,
+// which libstdc++ 12 implements with the Eisel–Lemire fast path.
+
+namespace apprentice::io {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct Line {
+  const char* begin;
+  const char* end;  // Excludes '\n' and a trailing '\r'.
+  int64_t number;   // 1-based.
+  std::string_view view() const { return {begin, static_cast<size_t>(end - begin)}; }
+};
+
+class Parser {
+ public:
+  Parser(std::string_view content, std::string_view file) : content_(content), file_(file) {}
+
+  [[noreturn]] void Fail(const Line& line, const char* at, std::string message) const {
+    ThrowInputError(Location{.file = std::string(file_),
+                             .line = line.number,
+                             .column = ColumnIn(line.view(), static_cast<size_t>(at - line.begin))},
+                    std::move(message));
+  }
+
+  // Next line starting at pos_, or false at the end of the content.
+  bool NextLine(Line& line) {
+    if (pos_ >= content_.size()) return false;
+    const char* base = content_.data();
+    const void* nl = std::memchr(base + pos_, '\n', content_.size() - pos_);
+    size_t stop = nl ? static_cast<size_t>(static_cast<const char*>(nl) - base) : content_.size();
+    line.begin = base + pos_;
+    line.end = base + stop;
+    if (line.end > line.begin && line.end[-1] == '\r') --line.end;
+    line.number = ++line_number_;
+    pos_ = nl ? stop + 1 : content_.size();
+    return true;
+  }
+
+  void Start(size_t offset) { pos_ = offset; }
+  size_t position() const { return pos_; }
+  int64_t line_number() const { return line_number_; }
+
+ private:
+  std::string_view content_;
+  std::string_view file_;
+  size_t pos_ = 0;
+  int64_t line_number_ = 0;
+};
+
+bool IsBlank(char c) { return c == ' ' || c == '\t'; }
+
+std::vector<std::string> ParseHeader(Parser& parser, const Line& line) {
+  std::vector<std::string> names;
+  std::unordered_set<std::string> seen;
+  const char* p = line.begin;
+  for (;;) {
+    while (p < line.end && IsBlank(*p)) ++p;
+    const char* field_start = p;
+    std::string name;
+    if (p < line.end && *p == '"') {
+      ++p;
+      bool closed = false;
+      while (p < line.end) {
+        if (*p == '"') {
+          if (p + 1 < line.end && p[1] == '"') {
+            name += '"';
+            p += 2;
+            continue;
+          }
+          ++p;
+          closed = true;
+          break;
+        }
+        name += *p++;
+      }
+      if (!closed) parser.Fail(line, field_start, "unterminated quoted header field, expected a closing \"");
+      while (p < line.end && IsBlank(*p)) ++p;
+      if (p < line.end && *p != ',') {
+        parser.Fail(line, p, fmt::format("expected ',' after a quoted header field, found {}", QuoteFound({p, 1})));
+      }
+    } else {
+      const char* e = p;
+      while (e < line.end && *e != ',') ++e;
+      const char* t = e;
+      while (t > p && IsBlank(t[-1])) --t;
+      name.assign(p, t);
+      p = e;
+    }
+    if (name.empty()) {
+      parser.Fail(line, field_start,
+                  fmt::format("empty name for column {}, expected a channel name in the header", names.size() + 1));
+    }
+    if (!seen.insert(name).second) {
+      parser.Fail(line, field_start, fmt::format("duplicate column \"{}\", expected unique channel names", name));
+    }
+    names.push_back(std::move(name));
+    if (p >= line.end) break;
+    ++p;  // Skip ','.
+  }
+  return names;
+}
+
+// Parses the field starting at p (up to ',' or the line end) into *out and
+// returns the position of the delimiter. Empty, "nan" and "NaN" fields are
+// missing values.
+const char* ParseField(Parser& parser, const Line& line, const char* p, double* out, bool is_time) {
+  // Fast path: a plain number directly followed by the delimiter.
+  auto r = std::from_chars(p, line.end, *out, std::chars_format::general);
+  if (r.ec == std::errc() && (r.ptr == line.end || *r.ptr == ',') && std::isfinite(*out)) return r.ptr;
+
+  // Slow path: blanks, a leading '+', missing values, and the diagnostics.
+  const char* field_end = static_cast<const char*>(std::memchr(p, ',', static_cast<size_t>(line.end - p)));
+  if (field_end == nullptr) field_end = line.end;
+  const char* b = p;
+  const char* e = field_end;
+  while (b < e && IsBlank(*b)) ++b;
+  while (e > b && IsBlank(e[-1])) --e;
+  std::string_view text(b, static_cast<size_t>(e - b));
+  const char* what = is_time ? "a time in seconds" : "a number";
+  if (text.empty() || text == "nan" || text == "NaN" || text == "NAN") {
+    if (is_time) parser.Fail(line, p, fmt::format("expected {}, found a missing value", what));
+    *out = kNaN;
+    return field_end;
+  }
+  const char* q = b;
+  if (*q == '+' && q + 1 < e && q[1] != '-' && q[1] != '+') ++q;
+  r = std::from_chars(q, e, *out, std::chars_format::general);
+  if (r.ec == std::errc::result_out_of_range) {
+    parser.Fail(line, p, fmt::format("expected {} within the range of a double, found {}", what, QuoteFound(text)));
+  }
+  if (r.ec != std::errc() || r.ptr != e) {
+    parser.Fail(line, p, fmt::format("expected {}, found {}", what, QuoteFound(text)));
+  }
+  if (std::isinf(*out)) {
+    parser.Fail(line, p, fmt::format("expected a finite number, found {}", QuoteFound(text)));
+  }
+  if (std::isnan(*out)) {  // "nan(0x1)" and similar spellings.
+    if (is_time) parser.Fail(line, p, fmt::format("expected {}, found a missing value", what));
+    *out = kNaN;
+  }
+  return field_end;
+}
+
+bool RestIsBlank(std::string_view content, size_t from) {
+  for (size_t i = from; i < content.size(); ++i) {
+    char c = content[i];
+    if (c != '\n' && c != '\r' && !IsBlank(c)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
+  const size_t start = CheckUtf8Text(content, file);
+  Parser parser(content, file);
+  parser.Start(start);
+  Line line{};
+  if (!parser.NextLine(line) || (line.begin == line.end && RestIsBlank(content, start))) {
+    ThrowInputError(Location{.file = std::string(file), .line = 1, .column = 1},
+                    "empty file, expected a header row of channel names");
+  }
+  NumericTable table;
+  table.header = ParseHeader(parser, line);
+  const bool has_time = table.header.front() == "time";
+  if (has_time) table.header.erase(table.header.begin());
+  const auto num_fields = static_cast<int64_t>(table.header.size()) + (has_time ? 1 : 0);
+  const auto d = static_cast<int64_t>(table.header.size());
+
+  // Upper bound of the row count: the remaining newlines + 1.
+  const size_t body = parser.position();
+  const auto rows_cap =
+      static_cast<int64_t>(std::count(content.begin() + static_cast<std::ptrdiff_t>(body), content.end(), '\n')) + 1;
+  table.values.resize(rows_cap, d);
+  std::vector<double> time;
+  if (has_time) time.reserve(static_cast<size_t>(rows_cap));
+
+  double* out = table.values.data();
+  int64_t rows = 0;
+  while (parser.NextLine(line)) {
+    if (line.begin == line.end) {
+      if (RestIsBlank(content, parser.position())) break;
+      parser.Fail(line, line.begin, fmt::format("expected {} fields (as in the header), found an empty line", num_fields));
+    }
+    const char* p = line.begin;
+    if (has_time) {
+      double t;
+      p = ParseField(parser, line, p, &t, true);
+      if (!time.empty() && !(t > time.back())) {
+        parser.Fail(line, line.begin,
+                    fmt::format("expected a time after {} (strictly increasing), found {}", time.back(), t));
+      }
+      time.push_back(t);
+      if (d > 0) {
+        if (p == line.end) parser.Fail(line, line.end, fmt::format("expected {} fields (as in the header), found 1", num_fields));
+        ++p;
+      }
+    }
+    for (int64_t c = 0; c < d; ++c) {
+      p = ParseField(parser, line, p, out + c, false);
+      if (c + 1 < d) {
+        if (p == line.end) {
+          parser.Fail(line, line.end,
+                      fmt::format("expected {} fields (as in the header), found {}", num_fields, c + 1 + (has_time ? 1 : 0)));
+        }
+        ++p;
+      }
+    }
+    if (p != line.end) {
+      int64_t found = num_fields + static_cast<int64_t>(std::count(p + 1, line.end, ',')) + 1;
+      parser.Fail(line, p + 1, fmt::format("expected {} fields (as in the header), found {}", num_fields, found));
+    }
+    out += d;
+    ++rows;
+  }
+  table.values.conservativeResize(rows, d);
+  if (has_time) table.time = std::move(time);
+  return table;
+}
+
+TimeSeries ParseTimeSeriesCsv(std::string_view content, std::string_view file, const CsvReadOptions& options) {
+  NumericTable table = ParseNumericCsv(content, file);
+  std::vector<Channel> channels;
+  channels.reserve(table.header.size());
+  if (!options.units.empty() && options.units.size() != table.header.size()) {
+    throw InvalidArgument(fmt::format("{}: {} units given for {} channels", file, options.units.size(),
+                                      table.header.size()));
+  }
+  for (size_t i = 0; i < table.header.size(); ++i) {
+    channels.push_back(Channel{std::move(table.header[i]), options.units.empty() ? "" : options.units[i]});
+  }
+  if (table.time) {
+    if (options.rate_hz) {
+      ThrowInputError(Location{.file = std::string(file), .line = 1, .column = 1},
+                      "the file has a time column and a sample rate is also declared, expected one of the two");
+    }
+    return TimeSeries::WithTimestamps(std::move(table.values), std::move(channels), std::move(*table.time));
+  }
+  if (!options.rate_hz) {
+    ThrowInputError(Location{.file = std::string(file), .line = 1, .column = 1},
+                    "expected a first column named \"time\" or a declared sample rate, found neither");
+  }
+  return TimeSeries::WithRate(std::move(table.values), std::move(channels), *options.rate_hz);
+}
+
+TimeSeries ReadTimeSeriesCsv(const std::string& path, const CsvReadOptions& options) {
+  std::string bytes = ReadInputFile(path);
+  return ParseTimeSeriesCsv(bytes, path, options);
+}
+
+std::string FormatTimeSeriesCsv(const TimeSeries& series) {
+  std::string out;
+  fmt::memory_buffer buf;
+  bool first = true;
+  auto sep = [&] {
+    if (!first) buf.push_back(',');
+    first = false;
+  };
+  if (series.has_timestamps()) {
+    sep();
+    fmt::format_to(std::back_inserter(buf), "time");
+  }
+  for (const auto& c : series.channels()) {
+    sep();
+    const bool quote = c.name.find_first_of(",\"") != std::string::npos || c.name.front() == ' ' ||
+                       c.name.back() == ' ';
+    if (quote) {
+      buf.push_back('"');
+      for (char ch : c.name) {
+        if (ch == '"') buf.push_back('"');
+        buf.push_back(ch);
+      }
+      buf.push_back('"');
+    } else {
+      fmt::format_to(std::back_inserter(buf), "{}", c.name);
+    }
+  }
+  buf.push_back('\n');
+  const auto& f = series.frames();
+  for (int64_t t = 0; t < series.num_frames(); ++t) {
+    first = true;
+    if (series.has_timestamps()) {
+      sep();
+      fmt::format_to(std::back_inserter(buf), "{}", series.timestamps()[static_cast<size_t>(t)]);
+    }
+    for (int64_t c = 0; c < series.num_channels(); ++c) {
+      sep();
+      const double v = f(t, c);
+      if (std::isnan(v)) {
+        fmt::format_to(std::back_inserter(buf), "nan");
+      } else {
+        fmt::format_to(std::back_inserter(buf), "{}", v);
+      }
+    }
+    buf.push_back('\n');
+  }
+  out.assign(buf.data(), buf.size());
+  return out;
+}
+
+void WriteTimeSeriesCsv(const std::string& path, const TimeSeries& series) {
+  WriteFileAtomically(path, FormatTimeSeriesCsv(series));
+}
+
+}  // namespace apprentice::io

@@ -1,0 +1,635 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/io/dataset_io.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <regex>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+#include "apprentice/io/csv.h"
+#include "apprentice/io/file.h"
+
+namespace apprentice::io {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string MetadataText(const JsonValue& v) {
+  const Json& j = v.raw();
+  if (j.is_string()) return j.get<std::string>();
+  if (j.is_number() || j.is_boolean()) return j.dump();
+  v.Fail("expected a string, number or boolean metadata value, found " + std::string(j.type_name()));
+}
+
+std::vector<Channel> ParseChannels(const JsonValue& v) {
+  std::vector<Channel> channels;
+  std::set<std::string> seen;
+  const size_t n = v.ArraySize();
+  if (n == 0) v.Fail("expected at least one channel, found an empty array");
+  for (size_t i = 0; i < n; ++i) {
+    JsonValue c = v.At(i);
+    Channel ch;
+    if (c.is_string()) {
+      ch.name = c.Name();
+    } else {
+      c.CheckKeys({"name", "unit"});
+      ch.name = c.At("name").Name();
+      if (auto u = c.Find("unit")) ch.unit = u->String();
+    }
+    if (ch.name == "time") c.Fail("channel name \"time\" is reserved for the time column, expected another name");
+    if (!seen.insert(ch.name).second) c.Fail(fmt::format("channel \"{}\" appears twice, expected unique names", ch.name));
+    channels.push_back(std::move(ch));
+  }
+  return channels;
+}
+
+std::string JoinNames(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ",") + n;
+  return out;
+}
+
+}  // namespace
+
+DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
+  JsonDocument doc = ParseJson(text, std::move(file));
+  JsonValue root = doc.root();
+  if (!root.is_object()) root.Fail("expected a JSON object (the dataset index)");
+  root.CheckKeys({"format", "version", "name", "streams", "levels", "demonstrations"});
+  if (std::string f = root.At("format").String(); f != kDatasetFormat) {
+    root.At("format").Fail(fmt::format("format \"{}\", expected \"{}\"", f, kDatasetFormat));
+  }
+  const int64_t version = root.At("version").Int(1);
+  if (version > kDatasetVersion) {
+    root.At("version").Fail(fmt::format("dataset format version {} is newer than this build of apprentice reads "
+                                        "(up to {}); upgrade apprentice", version, kDatasetVersion));
+  }
+  DatasetIndex index;
+  if (auto n = root.Find("name")) index.name = n->String();
+
+  JsonValue streams = root.At("streams");
+  const size_t num_streams = streams.ArraySize();
+  if (num_streams == 0) streams.Fail("expected at least one stream definition, found an empty array");
+  std::set<std::string> stream_names;
+  for (size_t i = 0; i < num_streams; ++i) {
+    JsonValue s = streams.At(i);
+    s.CheckKeys({"name", "rate_hz", "channels"});
+    StreamDefinition def;
+    def.name = s.At("name").Name();
+    if (!stream_names.insert(def.name).second) {
+      s.At("name").Fail(fmt::format("stream \"{}\" is defined twice, expected unique stream names", def.name));
+    }
+    if (auto r = s.Find("rate_hz")) def.rate_hz = r->Positive();
+    def.channels = ParseChannels(s.At("channels"));
+    index.streams.push_back(std::move(def));
+  }
+
+  if (auto levels = root.Find("levels")) {
+    for (const auto& level : levels->Keys()) {
+      JsonValue names = levels->At(level);
+      LabelVocabulary vocab;
+      const size_t n = names.ArraySize();
+      for (size_t i = 0; i < n; ++i) {
+        std::string name = names.At(i).Name();
+        if (vocab.Find(name)) names.At(i).Fail(fmt::format("label \"{}\" appears twice, expected unique labels", name));
+        vocab.Add(name);
+      }
+      if (level.empty()) levels->Fail("expected non-empty level names, found \"\"");
+      index.levels.emplace(level, std::move(vocab));
+    }
+  }
+
+  JsonValue demos = root.At("demonstrations");
+  const size_t num_demos = demos.ArraySize();
+  std::set<std::string> ids;
+  for (size_t i = 0; i < num_demos; ++i) {
+    JsonValue d = demos.At(i);
+    d.CheckKeys({"id", "subject", "trial", "metadata", "streams", "labels"});
+    DemonstrationEntry e;
+    e.id = d.At("id").Name();
+    if (!ids.insert(e.id).second) d.At("id").Fail(fmt::format("demonstration id \"{}\" appears twice, expected unique ids", e.id));
+    if (auto s = d.Find("subject")) e.subject = s->String();
+    if (auto t = d.Find("trial")) e.trial = static_cast<int32_t>(t->Int(INT32_MIN, INT32_MAX));
+    if (auto m = d.Find("metadata")) {
+      for (const auto& key : m->Keys()) e.metadata[key] = MetadataText(m->At(key));
+    }
+    JsonValue s = d.At("streams");
+    for (const auto& key : s.Keys()) {
+      if (!stream_names.count(key)) {
+        s.At(key).Fail(fmt::format("stream \"{}\" is not defined, expected one of: {}", key,
+                                   JoinNames(std::vector<std::string>(stream_names.begin(), stream_names.end()))));
+      }
+    }
+    for (const auto& def : index.streams) {
+      auto entry = s.Find(def.name);
+      if (!entry) s.Fail(fmt::format("missing stream \"{}\", expected a file for every defined stream", def.name));
+      StreamFile sf;
+      if (entry->is_string()) {
+        sf.file = entry->Name();
+      } else {
+        entry->CheckKeys({"file", "rate_hz"});
+        sf.file = entry->At("file").Name();
+        if (auto r = entry->Find("rate_hz")) sf.rate_hz = r->Positive();
+      }
+      e.streams.emplace_back(def.name, std::move(sf));
+    }
+    if (auto labels = d.Find("labels")) {
+      for (const auto& level : labels->Keys()) {
+        JsonValue l = labels->At(level);
+        if (!index.levels.count(level)) {
+          l.Fail(fmt::format("label level \"{}\" has no vocabulary in \"levels\", expected a declared level", level));
+        }
+        LabelFile lf;
+        if (l.is_string()) {
+          lf.file = l.Name();
+        } else {
+          l.CheckKeys({"file", "units"});
+          lf.file = l.At("file").Name();
+          if (auto u = l.Find("units")) {
+            std::string units = u->String();
+            if (units != "s" && units != "frames") u->Fail(fmt::format("units \"{}\", expected \"s\" or \"frames\"", units));
+            lf.units = ParseLabelUnits(units);
+          }
+        }
+        e.labels.emplace(level, std::move(lf));
+      }
+    }
+    index.demonstrations.push_back(std::move(e));
+  }
+  return index;
+}
+
+DatasetIndex ReadDatasetIndex(const std::string& dir) {
+  const std::string path = (fs::path(dir) / kDatasetIndexFile).string();
+  return ParseDatasetIndex(ReadInputFile(path), path);
+}
+
+Json DatasetIndexToJson(const DatasetIndex& index) {
+  Json j;
+  j["format"] = kDatasetFormat;
+  j["version"] = kDatasetVersion;
+  j["name"] = index.name;
+  Json streams = Json::array();
+  for (const auto& s : index.streams) {
+    Json def;
+    def["name"] = s.name;
+    if (s.rate_hz) def["rate_hz"] = FiniteNumber(*s.rate_hz, "rate_hz");
+    Json channels = Json::array();
+    for (const auto& c : s.channels) {
+      if (c.unit.empty()) {
+        channels.push_back(c.name);
+      } else {
+        channels.push_back(Json{{"name", c.name}, {"unit", c.unit}});
+      }
+    }
+    def["channels"] = std::move(channels);
+    streams.push_back(std::move(def));
+  }
+  j["streams"] = std::move(streams);
+  Json levels = Json::object();
+  for (const auto& [level, vocab] : index.levels) levels[level] = vocab.names();
+  j["levels"] = std::move(levels);
+  Json demos = Json::array();
+  for (const auto& e : index.demonstrations) {
+    Json d;
+    d["id"] = e.id;
+    if (!e.subject.empty()) d["subject"] = e.subject;
+    if (e.trial) d["trial"] = *e.trial;
+    if (!e.metadata.empty()) d["metadata"] = e.metadata;
+    Json s = Json::object();
+    for (const auto& [name, sf] : e.streams) {
+      if (sf.rate_hz) {
+        s[name] = Json{{"file", sf.file}, {"rate_hz", FiniteNumber(*sf.rate_hz, "rate_hz")}};
+      } else {
+        s[name] = sf.file;
+      }
+    }
+    d["streams"] = std::move(s);
+    if (!e.labels.empty()) {
+      Json l = Json::object();
+      for (const auto& [level, lf] : e.labels) l[level] = Json{{"file", lf.file}, {"units", ToString(lf.units)}};
+      d["labels"] = std::move(l);
+    }
+    demos.push_back(std::move(d));
+  }
+  j["demonstrations"] = std::move(demos);
+  return j;
+}
+
+namespace {
+
+std::vector<std::string> ChannelNames(const std::vector<Channel>& channels) {
+  std::vector<std::string> names;
+  for (const auto& c : channels) names.push_back(c.name);
+  return names;
+}
+
+// Appends the diagnostics of `err` (or one naming `path` for other errors),
+// so that parallel loops collect problems instead of throwing across threads.
+void Collect(const Error& err, const std::string& path, std::vector<Diagnostic>& out) {
+  if (const auto* input = dynamic_cast<const InputError*>(&err)) {
+    out.insert(out.end(), input->diagnostics().begin(), input->diagnostics().end());
+  } else {
+    out.push_back(Diagnostic{Location{.file = path}, err.what()});
+  }
+}
+
+// Loads one stream file and checks it against its definition.
+TimeSeries LoadStream(const std::string& path, const StreamDefinition& def, const StreamFile& sf) {
+  std::string bytes = ReadInputFile(path);
+  CsvReadOptions options;
+  options.rate_hz = sf.rate_hz ? sf.rate_hz : def.rate_hz;
+  TimeSeries series = [&] {
+    NumericTable table = ParseNumericCsv(bytes, path);
+    if (table.header != ChannelNames(def.channels)) {
+      ThrowInputError(Location{.file = path, .line = 1, .column = 1},
+                      fmt::format("expected the channels {}{} of stream \"{}\", found {}{}",
+                                  table.time ? "time," : "", JoinNames(ChannelNames(def.channels)), def.name,
+                                  table.time ? "time," : "", JoinNames(table.header)));
+    }
+    std::vector<Channel> channels = def.channels;
+    if (table.time) {
+      if (sf.rate_hz) {
+        ThrowInputError(Location{.file = path, .line = 1, .column = 1},
+                        "the file has a time column and the index declares a rate for it, expected one of the two");
+      }
+      return TimeSeries::WithTimestamps(std::move(table.values), std::move(channels), std::move(*table.time));
+    }
+    if (!options.rate_hz) {
+      ThrowInputError(Location{.file = path, .line = 1, .column = 1},
+                      fmt::format("expected a first column named \"time\" or a rate_hz for stream \"{}\" in the index, "
+                                  "found neither", def.name));
+    }
+    return TimeSeries::WithRate(std::move(table.values), std::move(channels), *options.rate_hz);
+  }();
+  return series;
+}
+
+}  // namespace
+
+Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
+  DatasetIndex index = ReadDatasetIndex(dir);
+  const auto n = static_cast<int64_t>(index.demonstrations.size());
+  std::vector<Demonstration> demos(static_cast<size_t>(n));
+  std::vector<std::vector<Diagnostic>> problems(static_cast<size_t>(n));
+  int64_t done = 0;
+  const fs::path root(dir);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int64_t i = 0; i < n; ++i) {
+    const DemonstrationEntry& e = index.demonstrations[static_cast<size_t>(i)];
+    Demonstration& d = demos[static_cast<size_t>(i)];
+    auto& diag = problems[static_cast<size_t>(i)];
+    d.id = e.id;
+    d.subject = e.subject;
+    d.trial = e.trial;
+    d.metadata = e.metadata;
+    bool streams_ok = true;
+    for (size_t k = 0; k < e.streams.size(); ++k) {
+      const auto& [name, sf] = e.streams[k];
+      const std::string path = (root / sf.file).string();
+      try {
+        d.streams.emplace_back(name, LoadStream(path, index.streams[k], sf));
+      } catch (const Error& err) {
+        Collect(err, path, diag);
+        streams_ok = false;
+      }
+    }
+    if (streams_ok) {
+      for (const auto& [level, lf] : e.labels) {
+        const std::string path = (root / lf.file).string();
+        try {
+          std::string bytes = ReadInputFile(path);
+          std::vector<RawSegment> raw = ParseLabelCsv(bytes, path, lf.units);
+          LabelVocabulary vocab = index.levels.at(level);  // Copy: never grown here.
+          Segments segs = ResolveSegments(raw, path, lf.units, d.primary_stream(), vocab, false);
+          d.labels.emplace(level, segs.ToTrack(d.primary_stream().num_frames()));
+        } catch (const Error& err) {
+          Collect(err, path, diag);
+        }
+      }
+    }
+    if (omp_get_thread_num() == 0) {
+      // Only the calling thread reports (Reporter contract); the count is approximate while running.
+      int64_t seen;
+#pragma omp atomic read
+      seen = done;
+      ProgressTo(options.reporter, "loading", seen + 1, n);
+    }
+#pragma omp atomic
+    ++done;
+  }
+  std::vector<Diagnostic> all;
+  for (auto& p : problems) all.insert(all.end(), p.begin(), p.end());
+  if (!all.empty()) throw InputError(std::move(all));
+  ProgressTo(options.reporter, "loading", n, n);
+  try {
+    return Dataset(index.name, index.streams, index.levels, std::move(demos));
+  } catch (const InvalidArgument& e) {
+    ThrowInputError(Location{.file = (root / kDatasetIndexFile).string()}, e.what());
+  }
+}
+
+namespace {
+
+bool EndsWith(std::string_view s, std::string_view suffix) {
+  return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+
+// The file name without .csv / .csv.gz, or "" if it is not a recording CSV.
+std::string RecordingStem(const std::string& rel) {
+  for (std::string_view ext : {".csv.gz", ".csv"}) {
+    if (EndsWith(rel, ext)) {
+      std::string stem = rel.substr(0, rel.size() - ext.size());
+      if (EndsWith(stem, ".labels")) return "";
+      return stem;
+    }
+  }
+  return "";
+}
+
+struct CompiledPattern {
+  std::regex regex;
+  std::vector<std::string> fields;
+  bool uses_path = false;
+};
+
+CompiledPattern CompilePattern(const std::string& pattern) {
+  CompiledPattern out;
+  out.uses_path = pattern.find('/') != std::string::npos;
+  std::string re;
+  for (size_t i = 0; i < pattern.size();) {
+    char c = pattern[i];
+    if (c == '{') {
+      size_t close = pattern.find('}', i);
+      if (close == std::string::npos) {
+        throw InvalidArgument(fmt::format("pattern \"{}\": unclosed '{{' at character {}", pattern, i + 1));
+      }
+      std::string name = pattern.substr(i + 1, close - i - 1);
+      if (name.empty() || name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") !=
+                              std::string::npos) {
+        throw InvalidArgument(fmt::format("pattern \"{}\": field name \"{}\", expected letters, digits or _", pattern, name));
+      }
+      if (std::find(out.fields.begin(), out.fields.end(), name) != out.fields.end()) {
+        throw InvalidArgument(fmt::format("pattern \"{}\": field {{{}}} appears twice", pattern, name));
+      }
+      out.fields.push_back(name);
+      re += name == "trial" ? "([0-9]+)" : (out.uses_path ? "([^/]+?)" : "(.+?)");
+      i = close + 1;
+    } else if (c == '*') {
+      re += out.uses_path ? "[^/]*" : ".*";
+      ++i;
+    } else {
+      if (std::string_view("\\^$.|?+()[]{}").find(c) != std::string_view::npos) re += '\\';
+      re += c;
+      ++i;
+    }
+  }
+  out.regex = std::regex(re);
+  return out;
+}
+
+}  // namespace
+
+DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
+  const fs::path root(dir);
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) {
+    ThrowInputError(Location{.file = dir}, "expected a folder of CSV recordings, found no such folder");
+  }
+  if (options.stream.empty()) throw InvalidArgument("InitDataset: the stream name is empty");
+  if (options.level.empty()) throw InvalidArgument("InitDataset: the label level name is empty");
+  std::optional<CompiledPattern> pattern;
+  if (!options.pattern.empty()) pattern = CompilePattern(options.pattern);
+
+  std::vector<std::string> files;  // Relative, '/'-separated, sorted.
+  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (!it->is_regular_file(ec)) continue;
+    std::string rel = fs::relative(it->path(), root, ec).generic_string();
+    if (!RecordingStem(rel).empty()) files.push_back(rel);
+  }
+  if (ec) ThrowInputError(Location{.file = dir}, "cannot list the folder: " + ec.message());
+  std::sort(files.begin(), files.end());
+  if (files.empty()) ThrowInputError(Location{.file = dir}, "expected CSV recordings (*.csv, *.csv.gz), found none");
+
+  const auto n = static_cast<int64_t>(files.size());
+  std::vector<std::optional<TimeSeries>> series(files.size());
+  std::vector<std::vector<RawSegment>> raw_labels(files.size());
+  std::vector<std::string> label_files(files.size());
+  std::vector<std::vector<Diagnostic>> problems(files.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int64_t i = 0; i < n; ++i) {
+    const auto k = static_cast<size_t>(i);
+    const std::string path = (root / files[k]).string();
+    try {
+      CsvReadOptions ro;
+      ro.rate_hz = options.rate_hz;
+      std::string bytes = ReadInputFile(path);
+      NumericTable table = ParseNumericCsv(bytes, path);
+      if (table.time) {
+        series[k] = TimeSeries::WithTimestamps(std::move(table.values), [&] {
+          std::vector<Channel> c;
+          for (auto& h : table.header) c.push_back(Channel{h, ""});
+          return c;
+        }(), std::move(*table.time));
+      } else if (options.rate_hz) {
+        std::vector<Channel> c;
+        for (auto& h : table.header) c.push_back(Channel{h, ""});
+        series[k] = TimeSeries::WithRate(std::move(table.values), std::move(c), *options.rate_hz);
+      } else {
+        ThrowInputError(Location{.file = path, .line = 1, .column = 1},
+                        "expected a first column named \"time\" (or pass --rate HZ), found neither");
+      }
+    } catch (const Error& err) {
+      Collect(err, path, problems[k]);
+      continue;
+    }
+    const std::string stem = RecordingStem(files[k]);
+    for (std::string_view ext : {".labels.csv", ".labels.csv.gz"}) {
+      const fs::path lp = root / (stem + std::string(ext));
+      if (fs::exists(lp, ec)) {
+        label_files[k] = stem + std::string(ext);
+        try {
+          raw_labels[k] = ParseLabelCsv(ReadInputFile(lp.string()), lp.string(), options.label_units);
+        } catch (const Error& err) {
+          Collect(err, lp.string(), problems[k]);
+        }
+        break;
+      }
+    }
+  }
+
+  DatasetIndex index;
+  index.name = fs::absolute(root).lexically_normal().filename().string();
+  if (index.name.empty()) index.name = fs::absolute(root).lexically_normal().parent_path().filename().string();
+  StreamDefinition def;
+  def.name = options.stream;
+  def.rate_hz = options.rate_hz;
+  // The vocabulary: every label used, sorted, so it does not depend on file order.
+  std::set<std::string> label_names;
+  for (const auto& raw : raw_labels) {
+    for (const auto& r : raw) label_names.insert(r.label);
+  }
+  LabelVocabulary vocab(std::vector<std::string>(label_names.begin(), label_names.end()));
+
+  std::vector<Diagnostic> all;
+  std::optional<size_t> first_good;
+  for (size_t k = 0; k < files.size(); ++k) {
+    const std::string path = (root / files[k]).string();
+    if (!problems[k].empty()) {
+      all.insert(all.end(), problems[k].begin(), problems[k].end());
+      continue;
+    }
+    const TimeSeries& s = *series[k];
+    if (!first_good) {
+      first_good = k;
+      def.channels = s.channels();
+    } else if (s.channels() != def.channels) {
+      all.push_back(Diagnostic{Location{.file = path, .line = 1, .column = 1},
+                               fmt::format("expected the channels {} (as in {}), found {}", JoinNames(ChannelNames(def.channels)),
+                                           files[*first_good], JoinNames(ChannelNames(s.channels())))});
+      continue;
+    }
+    DemonstrationEntry e;
+    const std::string stem = RecordingStem(files[k]);
+    e.id = stem;
+    if (pattern) {
+      std::string subject_text = pattern->uses_path ? files[k] : fs::path(files[k]).filename().string();
+      std::smatch m;
+      if (!std::regex_match(subject_text, m, pattern->regex)) {
+        all.push_back(Diagnostic{Location{.file = path},
+                                 fmt::format("the name {} does not match the pattern \"{}\"", QuoteFound(subject_text),
+                                             options.pattern)});
+        continue;
+      }
+      bool fields_ok = true;
+      for (size_t f = 0; f < pattern->fields.size(); ++f) {
+        const std::string& field = pattern->fields[f];
+        const std::string value = m[static_cast<int>(f + 1)].str();
+        if (field == "subject") {
+          e.subject = value;
+        } else if (field == "trial") {
+          if (value.size() > 9) {
+            all.push_back(Diagnostic{Location{.file = path},
+                                     fmt::format("trial {}, expected an integer below 10^9", value)});
+            fields_ok = false;
+            break;
+          }
+          e.trial = std::stoi(value);
+        } else {
+          e.metadata[field] = value;
+        }
+      }
+      if (!fields_ok) continue;
+    }
+    e.streams.emplace_back(options.stream, StreamFile{files[k], std::nullopt});
+    if (!label_files[k].empty()) {
+      try {
+        LabelVocabulary v = vocab;
+        ResolveSegments(raw_labels[k], (root / label_files[k]).string(), options.label_units, s, v, false);
+        e.labels.emplace(options.level, LabelFile{label_files[k], options.label_units});
+      } catch (const InputError& err) {
+        all.insert(all.end(), err.diagnostics().begin(), err.diagnostics().end());
+        continue;
+      }
+    }
+    index.demonstrations.push_back(std::move(e));
+  }
+  if (!all.empty()) throw InputError(std::move(all));
+  index.streams.push_back(std::move(def));
+  if (vocab.size() > 0) index.levels.emplace(options.level, std::move(vocab));
+  return index;
+}
+
+void WriteDatasetIndex(const std::string& dir, const DatasetIndex& index) {
+  WriteFileAtomically((fs::path(dir) / kDatasetIndexFile).string(), DumpJson(DatasetIndexToJson(index)));
+}
+
+void SaveDataset(const Dataset& dataset, const std::string& dir) {
+  const fs::path root(dir);
+  std::error_code ec;
+  fs::create_directories(root, ec);
+  if (ec) throw IoError(fmt::format("{}: cannot create the folder: {}", dir, ec.message()));
+  DatasetIndex index;
+  index.name = dataset.name();
+  index.streams = dataset.streams();
+  index.levels = dataset.vocabularies();
+  for (const Demonstration& d : dataset.demonstrations()) {
+    DemonstrationEntry e;
+    e.id = d.id;
+    e.subject = d.subject;
+    e.trial = d.trial;
+    e.metadata = d.metadata;
+    for (const auto& [name, series] : d.streams) {
+      const std::string rel = d.id + "." + name + ".csv";
+      fs::create_directories((root / rel).parent_path(), ec);
+      WriteTimeSeriesCsv((root / rel).string(), series);
+      StreamFile sf{rel, std::nullopt};
+      // A uniform series is written without a time column: its rate goes in the index.
+      if (series.rate_hz()) {
+        const auto& def = *std::find_if(index.streams.begin(), index.streams.end(),
+                                        [&](const StreamDefinition& s) { return s.name == name; });
+        if (!def.rate_hz || *def.rate_hz != *series.rate_hz()) sf.rate_hz = series.rate_hz();
+      }
+      e.streams.emplace_back(name, std::move(sf));
+    }
+    for (const auto& [level, track] : d.labels) {
+      const std::string rel = d.id + "." + level + ".labels.csv";
+      WriteFileAtomically((root / rel).string(),
+                          FormatLabelCsv(Segments::FromTrack(track), dataset.vocabulary(level)));
+      e.labels.emplace(level, LabelFile{rel, LabelUnits::kFrames});
+    }
+    index.demonstrations.push_back(std::move(e));
+  }
+  WriteDatasetIndex(dir, index);
+}
+
+}  // namespace apprentice::io
+
+namespace apprentice::io {
+
+Json DatasetSummaryToJson(const DatasetSummary& s) {
+  Json j;
+  j["format"] = "apprentice-dataset-summary";
+  j["version"] = 1;
+  j["name"] = s.name;
+  j["demonstrations"] = s.demonstrations;
+  j["subjects"] = s.subjects;
+  j["frames"] = s.frames;
+  j["duration_s"] = FiniteNumber(s.duration_s, "duration_s");
+  j["missing_values"] = s.missing_values;
+  Json streams = Json::array();
+  for (const auto& def : s.streams) {
+    Json d;
+    d["name"] = def.name;
+    d["channels"] = ChannelNames(def.channels);
+    d["rate_hz"] = def.rate_hz ? FiniteNumber(*def.rate_hz, "rate_hz") : Json(nullptr);
+    streams.push_back(std::move(d));
+  }
+  j["streams"] = std::move(streams);
+  Json levels = Json::array();
+  for (const auto& l : s.levels) {
+    Json lj;
+    lj["level"] = l.level;
+    lj["labelled_frames"] = l.labelled_frames;
+    lj["unlabelled_frames"] = l.unlabelled_frames;
+    Json labels = Json::array();
+    for (const auto& lab : l.labels) {
+      labels.push_back(Json{{"label", lab.label},
+                            {"segments", lab.segments},
+                            {"frames", lab.frames},
+                            {"seconds", FiniteNumber(lab.seconds, "seconds")}});
+    }
+    lj["labels"] = std::move(labels);
+    levels.push_back(std::move(lj));
+  }
+  j["levels"] = std::move(levels);
+  return j;
+}
+
+}  // namespace apprentice::io

@@ -1,0 +1,163 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/io/file.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::io {
+namespace {
+
+[[noreturn]] void Unreadable(const std::string& path, const std::string& why) {
+  ThrowInputError(Location{.file = path}, fmt::format("cannot read the file: {}", why));
+}
+
+std::string ReadPlain(int fd, const std::string& path, size_t size_hint) {
+  std::string out;
+  out.resize(size_hint);
+  size_t used = 0;
+  for (;;) {
+    if (used == out.size()) out.resize(out.size() < 4096 ? 4096 : out.size() * 2);
+    ssize_t n = ::read(fd, out.data() + used, out.size() - used);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      Unreadable(path, std::strerror(errno));
+    }
+    if (n == 0) break;
+    used += static_cast<size_t>(n);
+  }
+  out.resize(used);
+  return out;
+}
+
+std::string Gunzip(const std::string& compressed, const std::string& path) {
+  // zlib's inflate with automatic gzip header detection (15 + 32); loops over
+  // concatenated gzip members as gzip(1) does.
+  std::string out;
+  out.resize(compressed.size() * 4 + 4096);
+  z_stream zs{};
+  if (inflateInit2(&zs, 15 + 32) != Z_OK) Unreadable(path, "zlib initialisation failed");
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(compressed.data()));
+  size_t in_left = compressed.size();
+  size_t used = 0;
+  for (;;) {
+    if (used == out.size()) out.resize(out.size() * 2);
+    const uInt in_chunk = static_cast<uInt>(std::min<size_t>(in_left, 1u << 30));
+    zs.avail_in = in_chunk;
+    const uInt out_chunk = static_cast<uInt>(std::min<size_t>(out.size() - used, 1u << 30));
+    zs.next_out = reinterpret_cast<Bytef*>(out.data() + used);
+    zs.avail_out = out_chunk;
+    int rc = inflate(&zs, Z_NO_FLUSH);
+    in_left -= in_chunk - zs.avail_in;
+    used += out_chunk - zs.avail_out;
+    if (rc == Z_STREAM_END) {
+      if (in_left == 0) break;
+      // Another gzip member follows.
+      if (inflateReset(&zs) != Z_OK) {
+        inflateEnd(&zs);
+        Unreadable(path, "corrupt gzip stream");
+      }
+      continue;
+    }
+    if (rc == Z_BUF_ERROR && in_left == 0 && zs.avail_out != 0) {
+      inflateEnd(&zs);
+      Unreadable(path, "truncated gzip stream, expected more compressed data");
+    }
+    if (rc != Z_OK && rc != Z_BUF_ERROR) {
+      std::string why = zs.msg != nullptr ? zs.msg : "inflate failed";
+      inflateEnd(&zs);
+      Unreadable(path, "corrupt gzip stream: " + why);
+    }
+  }
+  inflateEnd(&zs);
+  out.resize(used);
+  return out;
+}
+
+}  // namespace
+
+std::string ReadInputFile(const std::string& path) {
+  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) Unreadable(path, std::strerror(errno));
+  struct stat st{};
+  if (::fstat(fd, &st) != 0) {
+    int e = errno;
+    ::close(fd);
+    Unreadable(path, std::strerror(e));
+  }
+  if (S_ISDIR(st.st_mode)) {
+    ::close(fd);
+    Unreadable(path, "it is a directory, expected a file");
+  }
+  std::string bytes;
+  try {
+    bytes = ReadPlain(fd, path, static_cast<size_t>(st.st_size > 0 ? st.st_size : 0));
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  ::close(fd);
+  if (bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == 0x1f &&
+      static_cast<unsigned char>(bytes[1]) == 0x8b) {
+    return Gunzip(bytes, path);
+  }
+  return bytes;
+}
+
+void WriteFileAtomically(const std::string& path, std::string_view content) {
+  namespace fs = std::filesystem;
+  fs::path target(path);
+  fs::path dir = target.parent_path();
+  if (dir.empty()) dir = ".";
+  std::string tmpl = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
+  int fd = ::mkstemp(tmpl.data());
+  if (fd < 0) {
+    throw IoError(fmt::format("{}: cannot create a temporary file in {}: {}", path, dir.string(),
+                              std::strerror(errno)));
+  }
+  auto fail = [&](const char* step) {
+    int e = errno;
+    ::close(fd);
+    ::unlink(tmpl.c_str());
+    throw IoError(fmt::format("{}: {} failed: {}", path, step, std::strerror(e)));
+  };
+  size_t done = 0;
+  while (done < content.size()) {
+    ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail("write");
+    }
+    done += static_cast<size_t>(n);
+  }
+  // mkstemp creates 0600; model and report files are ordinary user files.
+  if (::fchmod(fd, 0644) != 0) fail("chmod");
+  if (::fsync(fd) != 0) fail("fsync");
+  if (::close(fd) != 0) {
+    int e = errno;
+    ::unlink(tmpl.c_str());
+    throw IoError(fmt::format("{}: close failed: {}", path, std::strerror(e)));
+  }
+  if (::rename(tmpl.c_str(), path.c_str()) != 0) {
+    int e = errno;
+    ::unlink(tmpl.c_str());
+    throw IoError(fmt::format("{}: rename failed: {}", path, std::strerror(e)));
+  }
+  int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    ::fsync(dfd);  // Best effort: some filesystems refuse fsync on folders.
+    ::close(dfd);
+  }
+}
+
+}  // namespace apprentice::io

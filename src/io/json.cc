@@ -1,0 +1,328 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/io/json.h"
+
+#include <cmath>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+#include "apprentice/io/file.h"
+#include "apprentice/io/text.h"
+
+namespace apprentice::io {
+
+std::string JoinPointer(const std::string& pointer, std::string_view token) {
+  std::string out = pointer;
+  out += '/';
+  for (char c : token) {
+    if (c == '~') {
+      out += "~0";
+    } else if (c == '/') {
+      out += "~1";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+void JsonValue::Fail(std::string message) const {
+  Location where{.file = *file_};
+  where.json_pointer = pointer_.empty() ? "/" : pointer_;
+  ThrowInputError(std::move(where), std::move(message));
+}
+
+std::string JsonValue::TypeName() const {
+  switch (value_->type()) {
+    case Json::value_t::null: return "null";
+    case Json::value_t::object: return "an object";
+    case Json::value_t::array: return "an array";
+    case Json::value_t::string: return fmt::format("the string {}", QuoteFound(value_->get_ref<const std::string&>()));
+    case Json::value_t::boolean: return value_->get<bool>() ? "true" : "false";
+    case Json::value_t::number_integer:
+    case Json::value_t::number_unsigned:
+    case Json::value_t::number_float: return fmt::format("the number {}", value_->dump());
+    default: return "a value of another type";
+  }
+}
+
+JsonValue JsonValue::At(std::string_view key) const {
+  if (!value_->is_object()) Fail(fmt::format("expected an object with member \"{}\", found {}", key, TypeName()));
+  auto it = value_->find(key);
+  if (it == value_->end()) Fail(fmt::format("missing member \"{}\"", key));
+  return JsonValue(&*it, file_, JoinPointer(pointer_, key));
+}
+
+std::optional<JsonValue> JsonValue::Find(std::string_view key) const {
+  if (!value_->is_object()) Fail(fmt::format("expected an object, found {}", TypeName()));
+  auto it = value_->find(key);
+  if (it == value_->end() || it->is_null()) return std::nullopt;
+  return JsonValue(&*it, file_, JoinPointer(pointer_, key));
+}
+
+JsonValue JsonValue::At(size_t i) const {
+  if (!value_->is_array()) Fail(fmt::format("expected an array, found {}", TypeName()));
+  if (i >= value_->size()) Fail(fmt::format("expected at least {} elements, found {}", i + 1, value_->size()));
+  return JsonValue(&(*value_)[i], file_, fmt::format("{}/{}", pointer_, i));
+}
+
+size_t JsonValue::ArraySize(std::optional<size_t> expected) const {
+  if (!value_->is_array()) Fail(fmt::format("expected an array, found {}", TypeName()));
+  if (expected && value_->size() != *expected) {
+    Fail(fmt::format("expected an array of {} elements, found {}", *expected, value_->size()));
+  }
+  return value_->size();
+}
+
+std::vector<std::string> JsonValue::Keys() const {
+  if (!value_->is_object()) Fail(fmt::format("expected an object, found {}", TypeName()));
+  std::vector<std::string> keys;
+  for (auto it = value_->begin(); it != value_->end(); ++it) keys.push_back(it.key());
+  return keys;
+}
+
+void JsonValue::CheckKeys(std::initializer_list<std::string_view> allowed) const {
+  for (const auto& key : Keys()) {
+    bool ok = false;
+    for (auto a : allowed) ok = ok || a == key;
+    if (!ok) {
+      std::string list;
+      for (auto a : allowed) list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", a);
+      JsonValue(&value_->at(key), file_, JoinPointer(pointer_, key))
+          .Fail(fmt::format("unknown member \"{}\", expected one of {}", key, list));
+    }
+  }
+}
+
+std::string JsonValue::String() const {
+  if (!value_->is_string()) Fail(fmt::format("expected a string, found {}", TypeName()));
+  return value_->get<std::string>();
+}
+
+std::string JsonValue::Name() const {
+  std::string s = String();
+  if (s.empty()) Fail("expected a non-empty string, found \"\"");
+  return s;
+}
+
+bool JsonValue::Bool() const {
+  if (!value_->is_boolean()) Fail(fmt::format("expected true or false, found {}", TypeName()));
+  return value_->get<bool>();
+}
+
+int64_t JsonValue::Int(int64_t min, int64_t max) const {
+  int64_t v = 0;
+  if (value_->is_number_integer() && !value_->is_number_unsigned()) {
+    v = value_->get<int64_t>();
+  } else if (value_->is_number_unsigned()) {
+    auto u = value_->get<uint64_t>();
+    if (u > static_cast<uint64_t>(INT64_MAX)) Fail(fmt::format("expected an integer ≤ {}, found {}", max, u));
+    v = static_cast<int64_t>(u);
+  } else if (value_->is_number_float()) {
+    double d = value_->get<double>();
+    if (!(std::isfinite(d) && d == std::floor(d) && std::abs(d) < 9e15)) {
+      Fail(fmt::format("expected an integer, found {}", TypeName()));
+    }
+    v = static_cast<int64_t>(d);
+  } else {
+    Fail(fmt::format("expected an integer, found {}", TypeName()));
+  }
+  if (v < min || v > max) {
+    if (max == INT64_MAX) Fail(fmt::format("expected an integer ≥ {}, found {}", min, v));
+    Fail(fmt::format("expected an integer in [{}, {}], found {}", min, max, v));
+  }
+  return v;
+}
+
+double JsonValue::Number() const {
+  if (!value_->is_number()) Fail(fmt::format("expected a number, found {}", TypeName()));
+  double d = value_->get<double>();
+  if (!std::isfinite(d)) Fail(fmt::format("expected a finite number, found {}", value_->dump()));
+  return d;
+}
+
+double JsonValue::Positive() const {
+  double d = Number();
+  if (!(d > 0)) Fail(fmt::format("expected a positive number, found {}", value_->dump()));
+  return d;
+}
+
+Eigen::VectorXd JsonValue::Vector(std::optional<Eigen::Index> n) const {
+  size_t size = ArraySize(n ? std::optional<size_t>(static_cast<size_t>(*n)) : std::nullopt);
+  Eigen::VectorXd v(static_cast<Eigen::Index>(size));
+  for (size_t i = 0; i < size; ++i) v(static_cast<Eigen::Index>(i)) = At(i).Number();
+  return v;
+}
+
+Eigen::MatrixXd JsonValue::Matrix(Eigen::Index rows, Eigen::Index cols) const {
+  ArraySize(static_cast<size_t>(rows));
+  Eigen::MatrixXd m(rows, cols);
+  for (Eigen::Index r = 0; r < rows; ++r) m.row(r) = At(static_cast<size_t>(r)).Vector(cols).transpose();
+  return m;
+}
+
+Eigen::MatrixXd JsonValue::PositiveMatrix(Eigen::Index rows, Eigen::Index cols) const {
+  Eigen::MatrixXd m = Matrix(rows, cols);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      if (!(m(r, c) > 0)) {
+        At(static_cast<size_t>(r)).At(static_cast<size_t>(c)).Fail(fmt::format("expected a positive number, found {}", m(r, c)));
+      }
+    }
+  }
+  return m;
+}
+
+Eigen::VectorXd JsonValue::ProbabilityVector(Eigen::Index n, double tolerance) const {
+  Eigen::VectorXd v = Vector(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (v(i) < 0 || v(i) > 1) {
+      At(static_cast<size_t>(i)).Fail(fmt::format("probability {}, expected a value in [0, 1]", v(i)));
+    }
+  }
+  // Summed in index order so the check is reproducible.
+  double sum = 0;
+  for (Eigen::Index i = 0; i < n; ++i) sum += v(i);
+  if (std::abs(sum - 1.0) > tolerance) {
+    Fail(fmt::format("probabilities sum to {:.12g}, expected 1 (within {:g})", sum, tolerance));
+  }
+  return v;
+}
+
+Eigen::MatrixXd JsonValue::StochasticMatrix(Eigen::Index rows, Eigen::Index cols, double tolerance) const {
+  ArraySize(static_cast<size_t>(rows));
+  Eigen::MatrixXd m(rows, cols);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    JsonValue row = At(static_cast<size_t>(r));
+    Eigen::VectorXd v = row.Vector(cols);
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      if (v(c) < 0 || v(c) > 1) row.At(static_cast<size_t>(c)).Fail(fmt::format("probability {}, expected a value in [0, 1]", v(c)));
+    }
+    double sum = 0;
+    for (Eigen::Index c = 0; c < cols; ++c) sum += v(c);
+    if (std::abs(sum - 1.0) > tolerance) {
+      row.Fail(fmt::format("row sums to {:.12g}, expected 1 (within {:g})", sum, tolerance));
+    }
+    m.row(r) = v.transpose();
+  }
+  return m;
+}
+
+std::vector<std::string> JsonValue::Strings() const {
+  size_t n = ArraySize();
+  std::vector<std::string> out;
+  out.reserve(n);
+  for (size_t i = 0; i < n; ++i) out.push_back(At(i).String());
+  return out;
+}
+
+namespace {
+
+// Finds where in `text` a duplicated key sits, for the error message: the
+// parser callback knows the key but not the position.
+struct DuplicateKey {
+  std::string pointer;
+  std::string key;
+};
+
+}  // namespace
+
+JsonDocument ParseJson(std::string_view text, std::string file) {
+  const size_t start = CheckUtf8Text(text, file);
+  text.remove_prefix(start);
+  // Track the path and the keys seen per open object to reject duplicates,
+  // which nlohmann::json would otherwise silently overwrite.
+  struct Frame {
+    bool is_object;
+    std::set<std::string> keys;
+    std::string pointer;
+    size_t next_index = 0;
+    std::string last_key;
+  };
+  std::vector<Frame> stack;
+  std::optional<DuplicateKey> duplicate;
+  auto child_pointer = [&]() -> std::string {
+    if (stack.empty()) return "";
+    Frame& top = stack.back();
+    if (top.is_object) return JoinPointer(top.pointer, top.last_key);
+    return fmt::format("{}/{}", top.pointer, top.next_index);
+  };
+  auto value_done = [&] {
+    if (!stack.empty() && !stack.back().is_object) ++stack.back().next_index;
+  };
+  Json::parser_callback_t cb = [&](int /*depth*/, Json::parse_event_t event, Json& parsed) {
+    if (duplicate) return false;
+    switch (event) {
+      case Json::parse_event_t::object_start:
+      case Json::parse_event_t::array_start: {
+        std::string p = child_pointer();
+        stack.push_back(Frame{event == Json::parse_event_t::object_start, {}, std::move(p)});
+        break;
+      }
+      case Json::parse_event_t::key: {
+        std::string k = parsed.get<std::string>();
+        if (!stack.back().keys.insert(k).second) duplicate = DuplicateKey{stack.back().pointer, k};
+        stack.back().last_key = std::move(k);
+        break;
+      }
+      case Json::parse_event_t::object_end:
+      case Json::parse_event_t::array_end:
+        stack.pop_back();
+        value_done();
+        break;
+      case Json::parse_event_t::value:
+        value_done();
+        break;
+    }
+    return true;
+  };
+  Json root;
+  try {
+    root = Json::parse(text.begin(), text.end(), cb, /*allow_exceptions=*/true, /*ignore_comments=*/false);
+  } catch (const Json::parse_error& e) {
+    // e.byte is the 1-based count of bytes read when the error was found.
+    size_t offset = e.byte == 0 ? 0 : static_cast<size_t>(e.byte - 1);
+    if (offset > text.size()) offset = text.size();
+    TextPosition p = PositionOf(text, offset);
+    std::string what = e.what();
+    // Keep nlohmann's explanation, drop its "[json.exception.parse_error.101] parse error at ...: " prefix.
+    auto colon = what.find("syntax error");
+    std::string message = colon == std::string::npos ? what : what.substr(colon);
+    ThrowInputError(Location{.file = file, .line = p.line, .column = p.column}, "invalid JSON: " + message);
+  }
+  if (duplicate) {
+    Location where{.file = file};
+    where.json_pointer = duplicate->pointer.empty() ? "/" : duplicate->pointer;
+    ThrowInputError(std::move(where),
+                    fmt::format("member \"{}\" appears twice, expected unique member names", duplicate->key));
+  }
+  return JsonDocument(std::move(root), std::move(file));
+}
+
+JsonDocument ReadJsonFile(const std::string& path) { return ParseJson(ReadInputFile(path), path); }
+
+std::string DumpJson(const Json& json) { return json.dump(2) + "\n"; }
+
+Json FiniteNumber(double value, std::string_view what) {
+  if (!std::isfinite(value)) throw InvalidArgument(fmt::format("{} is {}, expected a finite number", what, value));
+  return Json(value);
+}
+
+Json VectorToJson(const Eigen::Ref<const Eigen::VectorXd>& v, std::string_view what) {
+  Json a = Json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(FiniteNumber(v(i), what));
+  return a;
+}
+
+Json MatrixToJson(const Eigen::Ref<const Eigen::MatrixXd>& m, std::string_view what) {
+  Json a = Json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    Json row = Json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(FiniteNumber(m(r, c), what));
+    a.push_back(std::move(row));
+  }
+  return a;
+}
+
+}  // namespace apprentice::io

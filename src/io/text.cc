@@ -1,0 +1,117 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/io/text.h"
+
+#include <cstring>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::io {
+namespace {
+
+// Length of the valid UTF-8 sequence at s[i], or 0 if invalid (RFC 3629:
+// no overlongs, no surrogates, nothing above U+10FFFF).
+size_t Utf8SequenceLength(std::string_view s, size_t i) {
+  const auto b = [&](size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = b(i);
+  const size_t left = s.size() - i;
+  auto cont = [&](size_t k) { return k < s.size() && (b(k) & 0xC0) == 0x80; };
+  if (c < 0x80) return 1;
+  if (c >= 0xC2 && c <= 0xDF) return left >= 2 && cont(i + 1) ? 2 : 0;
+  if (c >= 0xE0 && c <= 0xEF) {
+    if (left < 3 || !cont(i + 1) || !cont(i + 2)) return 0;
+    if (c == 0xE0 && b(i + 1) < 0xA0) return 0;
+    if (c == 0xED && b(i + 1) > 0x9F) return 0;
+    return 3;
+  }
+  if (c >= 0xF0 && c <= 0xF4) {
+    if (left < 4 || !cont(i + 1) || !cont(i + 2) || !cont(i + 3)) return 0;
+    if (c == 0xF0 && b(i + 1) < 0x90) return 0;
+    if (c == 0xF4 && b(i + 1) > 0x8F) return 0;
+    return 4;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int64_t ColumnIn(std::string_view line, size_t offset) {
+  int64_t col = 1;
+  for (size_t i = 0; i < offset && i < line.size(); ++i) {
+    if ((static_cast<unsigned char>(line[i]) & 0xC0) != 0x80) ++col;
+  }
+  return col;
+}
+
+TextPosition PositionOf(std::string_view content, size_t offset) {
+  TextPosition p;
+  size_t line_start = 0;
+  for (size_t i = 0; i < offset && i < content.size(); ++i) {
+    if (content[i] == '\n') {
+      ++p.line;
+      line_start = i + 1;
+    }
+  }
+  p.column = ColumnIn(content.substr(line_start), offset - line_start);
+  return p;
+}
+
+size_t CheckUtf8Text(std::string_view content, std::string_view file) {
+  auto fail = [&](size_t offset, std::string message) {
+    TextPosition p = PositionOf(content, offset);
+    ThrowInputError(Location{.file = std::string(file), .line = p.line, .column = p.column}, std::move(message));
+  };
+  const auto u = [&](size_t k) { return static_cast<unsigned char>(content[k]); };
+  if (content.size() >= 4 && ((u(0) == 0xFF && u(1) == 0xFE && u(2) == 0 && u(3) == 0) ||
+                              (u(0) == 0 && u(1) == 0 && u(2) == 0xFE && u(3) == 0xFF))) {
+    ThrowInputError(Location{.file = std::string(file)},
+                    "the file is UTF-32 text (byte-order mark), expected UTF-8");
+  }
+  if (content.size() >= 2 && ((u(0) == 0xFF && u(1) == 0xFE) || (u(0) == 0xFE && u(1) == 0xFF))) {
+    ThrowInputError(Location{.file = std::string(file)},
+                    "the file is UTF-16 text (byte-order mark), expected UTF-8");
+  }
+  size_t start = 0;
+  if (content.size() >= 3 && u(0) == 0xEF && u(1) == 0xBB && u(2) == 0xBF) start = 3;
+
+  // Fast path: pure ASCII without NUL is the common case; OR the bytes in
+  // blocks so the compiler vectorises the scan.
+  const char* data = content.data();
+  const size_t n = content.size();
+  bool ascii_clean = true;
+  {
+    size_t i = start;
+    for (; i + 64 <= n && ascii_clean; i += 64) {
+      unsigned char acc = 0;
+      unsigned char zero = 0;
+      for (size_t k = 0; k < 64; ++k) {
+        const auto c = static_cast<unsigned char>(data[i + k]);
+        acc |= c;
+        zero |= static_cast<unsigned char>(c == 0);
+      }
+      if ((acc & 0x80) != 0 || zero != 0) ascii_clean = false;
+    }
+    for (; i < n && ascii_clean; ++i) {
+      const auto c = static_cast<unsigned char>(data[i]);
+      if (c >= 0x80 || c == 0) ascii_clean = false;
+    }
+  }
+  if (ascii_clean) return start;
+
+  for (size_t i = start; i < n;) {
+    if (content[i] == '\0') {
+      // NULs between ASCII bytes are the signature of UTF-16 without a BOM.
+      const bool utf16 = (i + 1 < n && content[i + 1] != '\0') || (i > 0 && content[i - 1] != '\0');
+      fail(i, utf16 ? "NUL byte (the file looks like UTF-16 text), expected UTF-8"
+                    : "NUL byte, expected UTF-8 text");
+    }
+    size_t len = Utf8SequenceLength(content, i);
+    if (len == 0) fail(i, fmt::format("invalid UTF-8 byte 0x{:02X}, expected UTF-8 text", u(i)));
+    i += len;
+  }
+  return start;
+}
+
+}  // namespace apprentice::io

@@ -1,0 +1,1 @@
+# Tests of src/core; each file mirrors a source file.

@@ -1,0 +1,1 @@
+# Tests of src/models; each file mirrors a source file.
