@@ -63,6 +63,10 @@ if(APPRENTICE_SANITIZE)
                                                       -fno-omit-frame-pointer)
   target_link_options(apprentice_options INTERFACE -fsanitize=address,undefined)
 endif()
+if(APPRENTICE_BUILD_FUZZERS)
+  # Coverage instrumentation for everything, so libFuzzer sees inside the library.
+  target_compile_options(apprentice_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 install(TARGETS apprentice_options EXPORT apprenticeTargets)
 
 # Generated version and build-provenance header.

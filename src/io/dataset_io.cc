@@ -239,6 +239,21 @@ void Collect(const Error& err, const std::string& path, std::vector<Diagnostic>&
   }
 }
 
+// A file the index names must exist and be a regular file; otherwise the
+// problem is the index's, reported at the JSON Pointer that names the file.
+bool ReferencedFileExists(const std::string& index_path, const std::string& pointer, const std::string& path,
+                          std::vector<Diagnostic>& out) {
+  std::error_code ec;
+  auto status = fs::status(path, ec);
+  if (!ec && fs::is_regular_file(status)) return true;
+  Location where{.file = index_path};
+  where.json_pointer = pointer;
+  out.push_back(Diagnostic{std::move(where),
+                           fs::exists(status) ? fmt::format("{} is not a regular file, expected a CSV file", path)
+                                              : fmt::format("{} does not exist, expected a CSV file", path)});
+  return false;
+}
+
 // Loads one stream file and checks it against its definition.
 TimeSeries LoadStream(const std::string& path, const StreamDefinition& def, const StreamFile& sf) {
   std::string bytes = ReadInputFile(path);
@@ -279,6 +294,7 @@ Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
   std::vector<std::vector<Diagnostic>> problems(static_cast<size_t>(n));
   int64_t done = 0;
   const fs::path root(dir);
+  const std::string index_path = (root / kDatasetIndexFile).string();
 #pragma omp parallel for schedule(dynamic, 1)
   for (int64_t i = 0; i < n; ++i) {
     const DemonstrationEntry& e = index.demonstrations[static_cast<size_t>(i)];
@@ -292,6 +308,10 @@ Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
     for (size_t k = 0; k < e.streams.size(); ++k) {
       const auto& [name, sf] = e.streams[k];
       const std::string path = (root / sf.file).string();
+      if (!ReferencedFileExists(index_path, fmt::format("/demonstrations/{}/streams/{}", i, name), path, diag)) {
+        streams_ok = false;
+        continue;
+      }
       try {
         d.streams.emplace_back(name, LoadStream(path, index.streams[k], sf));
       } catch (const Error& err) {
@@ -302,6 +322,9 @@ Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
     if (streams_ok) {
       for (const auto& [level, lf] : e.labels) {
         const std::string path = (root / lf.file).string();
+        if (!ReferencedFileExists(index_path, fmt::format("/demonstrations/{}/labels/{}", i, level), path, diag)) {
+          continue;
+        }
         try {
           std::string bytes = ReadInputFile(path);
           std::vector<RawSegment> raw = ParseLabelCsv(bytes, path, lf.units);
@@ -501,7 +524,10 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
     if (pattern) {
       std::string subject_text = pattern->uses_path ? files[k] : fs::path(files[k]).filename().string();
       std::smatch m;
-      if (!std::regex_match(subject_text, m, pattern->regex)) {
+      // A pattern written for `x.csv` also matches its compressed `x.csv.gz`.
+      std::string without_gz = EndsWith(subject_text, ".gz") ? subject_text.substr(0, subject_text.size() - 3) : "";
+      if (!std::regex_match(subject_text, m, pattern->regex) &&
+          (without_gz.empty() || !std::regex_match(without_gz, m, pattern->regex))) {
         all.push_back(Diagnostic{Location{.file = path},
                                  fmt::format("the name {} does not match the pattern \"{}\"", QuoteFound(subject_text),
                                              options.pattern)});

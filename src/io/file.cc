@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/io/text.h"
 
 namespace apprentice::io {
 namespace {
@@ -38,6 +39,13 @@ std::string ReadPlain(int fd, const std::string& path, size_t size_hint) {
   }
   out.resize(used);
   return out;
+}
+
+// A corrupt or truncated gzip stream is reported where its text stops, so
+// the user sees how far the data is intact.
+[[noreturn]] void BadGzip(const std::string& path, const std::string& out, size_t used, const std::string& why) {
+  TextPosition p = PositionOf(std::string_view(out.data(), used), used);
+  ThrowInputError(Location{.file = path, .line = p.line, .column = p.column}, why);
 }
 
 std::string Gunzip(const std::string& compressed, const std::string& path) {
@@ -65,18 +73,18 @@ std::string Gunzip(const std::string& compressed, const std::string& path) {
       // Another gzip member follows.
       if (inflateReset(&zs) != Z_OK) {
         inflateEnd(&zs);
-        Unreadable(path, "corrupt gzip stream");
+        BadGzip(path, out, used, "corrupt gzip stream");
       }
       continue;
     }
     if (rc == Z_BUF_ERROR && in_left == 0 && zs.avail_out != 0) {
       inflateEnd(&zs);
-      Unreadable(path, "truncated gzip stream, expected more compressed data");
+      BadGzip(path, out, used, "truncated gzip stream: the data ends here, expected more compressed data");
     }
     if (rc != Z_OK && rc != Z_BUF_ERROR) {
       std::string why = zs.msg != nullptr ? zs.msg : "inflate failed";
       inflateEnd(&zs);
-      Unreadable(path, "corrupt gzip stream: " + why);
+      BadGzip(path, out, used, "corrupt gzip stream: " + why);
     }
   }
   inflateEnd(&zs);

@@ -66,11 +66,11 @@ size_t CheckUtf8Text(std::string_view content, std::string_view file) {
   const auto u = [&](size_t k) { return static_cast<unsigned char>(content[k]); };
   if (content.size() >= 4 && ((u(0) == 0xFF && u(1) == 0xFE && u(2) == 0 && u(3) == 0) ||
                               (u(0) == 0 && u(1) == 0 && u(2) == 0xFE && u(3) == 0xFF))) {
-    ThrowInputError(Location{.file = std::string(file)},
+    ThrowInputError(Location{.file = std::string(file), .line = 1, .column = 1},
                     "the file is UTF-32 text (byte-order mark), expected UTF-8");
   }
   if (content.size() >= 2 && ((u(0) == 0xFF && u(1) == 0xFE) || (u(0) == 0xFE && u(1) == 0xFF))) {
-    ThrowInputError(Location{.file = std::string(file)},
+    ThrowInputError(Location{.file = std::string(file), .line = 1, .column = 1},
                     "the file is UTF-16 text (byte-order mark), expected UTF-8");
   }
   size_t start = 0;

@@ -1,1 +1,10 @@
 # Tests of src/core; each file mirrors a source file.
+apprentice_add_test(core_test
+  SOURCES
+    time_series_test.cc
+    labels_test.cc
+    dataset_test.cc
+    error_test.cc
+  DEPENDS apprentice::core)
+# EXPECT_THAT / testing::HasSubstr come from gMock.
+target_link_libraries(core_test PRIVATE GTest::gmock)

@@ -1,0 +1,9 @@
+# Google Benchmark kernels (built when APPRENTICE_BUILD_BENCH is ON and the
+# parent found `benchmark`). Run them through `make bench`, which calls the
+# bench/*.sh scripts; they are never used as test thresholds.
+
+# CSV reading: apprentice::io against a naive std::getline + std::strtod reader
+# (bench/csv.sh adds numpy.loadtxt and pandas.read_csv).
+add_executable(csv_bench csv_bench.cc)
+target_link_libraries(csv_bench PRIVATE apprentice::io benchmark::benchmark apprentice_options fmt::fmt
+                                        ZLIB::ZLIB)

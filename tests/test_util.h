@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// Shared test helpers: expect an apprentice error with a message, temp folders.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::testing {
+
+/// Runs `statement`, expecting an exception of type E whose what() contains `text`.
+#define APPRENTICE_EXPECT_THROW_WITH(statement, E, text)                           \
+  do {                                                                            \
+    try {                                                                         \
+      statement;                                                                  \
+      ADD_FAILURE() << "expected " #E " containing \"" << (text) << "\"";        \
+    } catch (const E& e) {                                                        \
+      EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr(text));             \
+    }                                                                             \
+  } while (0)
+
+/// A fresh folder under the test temp dir, removed at destruction.
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / ("apprentice_test_" + std::to_string(rd()) + std::to_string(rd()));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
+  void Write(const std::string& name, const std::string& content) const {
+    std::filesystem::create_directories((path_ / name).parent_path());
+    std::ofstream(path_ / name, std::ios::binary) << content;
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+}  // namespace apprentice::testing
