@@ -87,6 +87,7 @@ endif()
 if(APPRENTICE_SANITIZE)
   string(APPEND APPRENTICE_BUILD_FLAGS " -fsanitize=address,undefined")
 endif()
+string(REGEX REPLACE " +" " " APPRENTICE_BUILD_FLAGS "${APPRENTICE_BUILD_FLAGS}")
 string(STRIP "${APPRENTICE_BUILD_FLAGS}" APPRENTICE_BUILD_FLAGS)
 configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/include/apprentice/version.h @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/include/apprentice/version.h

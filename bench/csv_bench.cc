@@ -71,7 +71,8 @@ std::string GenerateRecordingCsv(long rows) {
   for (long i = 0; i < rows; ++i) {
     // Rounded to the microsecond as printed; steps are ≥ 900 µs, so the
     // printed times are strictly increasing.
-    double t = std::round((static_cast<double>(i) / kRateHz + (i > 0 ? jitter(rng) : 0.0)) * 1e6) / 1e6;
+    double t =
+        std::round((static_cast<double>(i) / kRateHz + (i > 0 ? jitter(rng) : 0.0)) * 1e6) / 1e6;
     if (!(t > previous)) t = previous + 1e-6;
     previous = t;
     fmt::format_to(std::back_inserter(buf), "{:.6f}", t);
@@ -137,7 +138,8 @@ void WritePlain(const std::string& path, std::string_view content) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (f == nullptr) throw std::runtime_error(fmt::format("{}: {}", path, std::strerror(errno)));
   const size_t n = std::fwrite(content.data(), 1, content.size(), f);
-  if (std::fclose(f) != 0 || n != content.size()) throw std::runtime_error(fmt::format("{}: write failed", path));
+  if (std::fclose(f) != 0 || n != content.size())
+    throw std::runtime_error(fmt::format("{}: write failed", path));
 }
 
 // gzip with zlib's default level (6), as `gzip` does.
@@ -164,8 +166,9 @@ void CheckReadersAgree(const Fixture& fx, long rows) {
   const std::vector<double> naive = NaiveGetlineStrtod(fx.csv, &cols);
   if (ts.num_frames() != rows || ts.num_channels() != kChannels || !ts.has_timestamps() ||
       cols != kChannels + 1 || naive.size() != static_cast<size_t>(rows) * cols) {
-    throw std::runtime_error(fmt::format("shape mismatch: apprentice {}x{}, naive {} values in {} columns",
-                                         ts.num_frames(), ts.num_channels(), naive.size(), cols));
+    throw std::runtime_error(
+        fmt::format("shape mismatch: apprentice {}x{}, naive {} values in {} columns",
+                    ts.num_frames(), ts.num_channels(), naive.size(), cols));
   }
   for (long r = 0; r < rows; ++r) {
     const double* row = naive.data() + static_cast<size_t>(r) * cols;
@@ -173,7 +176,8 @@ void CheckReadersAgree(const Fixture& fx, long rows) {
       throw std::runtime_error(fmt::format("time of row {} differs", r));
     }
     for (int c = 0; c < kChannels; ++c) {
-      if (row[c + 1] != ts.frames()(r, c)) throw std::runtime_error(fmt::format("row {} column {} differs", r, c));
+      if (row[c + 1] != ts.frames()(r, c))
+        throw std::runtime_error(fmt::format("row {} column {} differs", r, c));
     }
   }
   for (const std::string* path : {&fx.plain_path, &fx.gzip_path}) {
@@ -191,7 +195,8 @@ void BM_ApprenticeParseInMemory(benchmark::State& state) {
     benchmark::DoNotOptimize(ts.frames().data());
     benchmark::ClobberMemory();
   }
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(csv.size()));
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(csv.size()));
 }
 
 void BM_ApprenticeReadPlainFile(benchmark::State& state) {
@@ -200,7 +205,8 @@ void BM_ApprenticeReadPlainFile(benchmark::State& state) {
     benchmark::DoNotOptimize(ts.frames().data());
     benchmark::ClobberMemory();
   }
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(g_fixture->csv.size()));
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(g_fixture->csv.size()));
 }
 
 void BM_ApprenticeReadGzipFile(benchmark::State& state) {
@@ -209,7 +215,8 @@ void BM_ApprenticeReadGzipFile(benchmark::State& state) {
     benchmark::DoNotOptimize(ts.frames().data());
     benchmark::ClobberMemory();
   }
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(g_fixture->csv.size()));
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(g_fixture->csv.size()));
   state.counters["gzip_ratio"] =
       static_cast<double>(g_fixture->csv.size()) / static_cast<double>(g_fixture->gzip_bytes);
 }
@@ -227,7 +234,8 @@ void BM_ApprenticeReadPlainFileCold(benchmark::State& state) {
     benchmark::DoNotOptimize(ts.frames().data());
     benchmark::ClobberMemory();
   }
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(g_fixture->csv.size()));
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(g_fixture->csv.size()));
 }
 
 // The I/O half of the file benchmarks alone (ReadInputFile, no parsing).
@@ -237,7 +245,8 @@ void BM_ReadInputFile(benchmark::State& state, const std::string* path) {
     benchmark::DoNotOptimize(bytes.data());
     benchmark::ClobberMemory();
   }
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(g_fixture->csv.size()));
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(g_fixture->csv.size()));
 }
 
 void BM_NaiveGetlineStrtod(benchmark::State& state) {
@@ -248,7 +257,8 @@ void BM_NaiveGetlineStrtod(benchmark::State& state) {
     benchmark::DoNotOptimize(values.data());
     benchmark::ClobberMemory();
   }
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(csv.size()));
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(csv.size()));
 }
 
 // Wall-clock time throughout: the Python peers in bench/csv.sh are timed with

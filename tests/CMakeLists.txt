@@ -17,3 +17,12 @@ add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(models)
 add_subdirectory(cli)
+
+# Install + find_package from a user's project (skipped under sanitizers: the
+# consumer is built without them).
+if(APPRENTICE_BUILD_CLI AND NOT APPRENTICE_SANITIZE)
+  add_test(NAME install_and_find_package
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/install_test.sh ${PROJECT_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(install_and_find_package PROPERTIES LABELS install TIMEOUT 300)
+endif()

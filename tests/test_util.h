@@ -16,14 +16,14 @@
 namespace apprentice::testing {
 
 /// Runs `statement`, expecting an exception of type E whose what() contains `text`.
-#define APPRENTICE_EXPECT_THROW_WITH(statement, E, text)                           \
-  do {                                                                            \
-    try {                                                                         \
-      statement;                                                                  \
-      ADD_FAILURE() << "expected " #E " containing \"" << (text) << "\"";        \
-    } catch (const E& e) {                                                        \
-      EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr(text));             \
-    }                                                                             \
+#define APPRENTICE_EXPECT_THROW_WITH(statement, E, text)                  \
+  do {                                                                    \
+    try {                                                                 \
+      statement;                                                          \
+      ADD_FAILURE() << "expected " #E " containing \"" << (text) << "\""; \
+    } catch (const E& e) {                                                \
+      EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr(text));     \
+    }                                                                     \
   } while (0)
 
 /// A fresh folder under the test temp dir, removed at destruction.
@@ -31,7 +31,8 @@ class TempDir {
  public:
   TempDir() {
     std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / ("apprentice_test_" + std::to_string(rd()) + std::to_string(rd()));
+    path_ = std::filesystem::temp_directory_path() /
+            ("apprentice_test_" + std::to_string(rd()) + std::to_string(rd()));
     std::filesystem::create_directories(path_);
   }
   ~TempDir() {

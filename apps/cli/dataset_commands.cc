@@ -16,9 +16,11 @@ namespace {
 std::string Seconds(double s) { return fmt::format("{:.2f}", s); }
 
 void PrintSummary(const DatasetSummary& s) {
-  fmt::print("dataset {}: {} demonstrations, {} subjects, {} frames, {} s", s.name.empty() ? "(unnamed)" : s.name,
-             s.demonstrations, s.subjects, s.frames, Seconds(s.duration_s));
-  fmt::print("{}\n", s.missing_values > 0 ? fmt::format(", {} missing values", s.missing_values) : "");
+  fmt::print("dataset {}: {} demonstrations, {} subjects, {} frames, {} s",
+             s.name.empty() ? "(unnamed)" : s.name, s.demonstrations, s.subjects, s.frames,
+             Seconds(s.duration_s));
+  fmt::print("{}\n",
+             s.missing_values > 0 ? fmt::format(", {} missing values", s.missing_values) : "");
   for (const auto& def : s.streams) {
     std::string names;
     for (const auto& c : def.channels) names += (names.empty() ? "" : ", ") + c.name;
@@ -29,7 +31,8 @@ void PrintSummary(const DatasetSummary& s) {
     fmt::print("\nlevel {}:\n", level.level);
     std::vector<std::vector<std::string>> rows;
     for (const auto& l : level.labels) {
-      rows.push_back({l.label, fmt::format("{}", l.segments), fmt::format("{}", l.frames), Seconds(l.seconds)});
+      rows.push_back({l.label, fmt::format("{}", l.segments), fmt::format("{}", l.frames),
+                      Seconds(l.seconds)});
     }
     rows.push_back({"(unlabelled)", "", fmt::format("{}", level.unlabelled_frames), ""});
     fmt::print("{}", FormatTable({"label", "segments", "frames", "seconds"}, rows));
@@ -50,7 +53,8 @@ void AddDatasetCommands(CLI::App& app, Context& context) {
   auto rate = std::make_shared<double>(0.0);
   CLI::App* init_cmd = dataset->add_subcommand(
       "init", "Write DIR/dataset.json for the CSV recordings under DIR (recursively)");
-  init_cmd->footer(R"(One demonstration per CSV (.csv or .csv.gz); labels from <name>.labels.csv where present.
+  init_cmd->footer(
+      R"(One demonstration per CSV (.csv or .csv.gz); labels from <name>.labels.csv where present.
 Every file is validated first: if any is invalid, every bad file is named, nothing is
 written and the exit code is 3.
 
@@ -59,11 +63,15 @@ Examples:
   apprentice dataset init glove/ --rate 30 --stream glove --level operation
   apprentice dataset init demos/ --pattern '{object}/{subject}-*.csv' --label-units frames)");
   init_cmd->add_option("DIR", *init_dir, "Folder of CSV recordings")->required();
-  init_cmd->add_option("--pattern", init->pattern,
-                       "Fields from file names: {subject}, {trial} (integer), {any_other} (metadata), * (anything)");
-  init_cmd->add_option("--rate", *rate, "Sample rate in Hz for CSVs without a time column")->check(CLI::PositiveNumber);
-  init_cmd->add_option("--stream", init->stream, "Stream name of the recordings")->capture_default_str();
-  init_cmd->add_option("--level", init->level, "Label level of the .labels.csv files")->capture_default_str();
+  init_cmd->add_option(
+      "--pattern", init->pattern,
+      "Fields from file names: {subject}, {trial} (integer), {any_other} (metadata), * (anything)");
+  init_cmd->add_option("--rate", *rate, "Sample rate in Hz for CSVs without a time column")
+      ->check(CLI::PositiveNumber);
+  init_cmd->add_option("--stream", init->stream, "Stream name of the recordings")
+      ->capture_default_str();
+  init_cmd->add_option("--level", init->level, "Label level of the .labels.csv files")
+      ->capture_default_str();
   init_cmd->add_option("--label-units", *label_units, "Units of start/end in label files")
       ->check(CLI::IsMember({"s", "frames"}))
       ->capture_default_str();
@@ -82,8 +90,8 @@ Examples:
     if (!context.quiet) {
       size_t labelled = 0;
       for (const auto& d : index.demonstrations) labelled += d.labels.empty() ? 0 : 1;
-      fmt::print("wrote {}: {} demonstrations ({} labelled), {} channels\n", target, index.demonstrations.size(),
-                 labelled, index.streams.front().channels.size());
+      fmt::print("wrote {}: {} demonstrations ({} labelled), {} channels\n", target,
+                 index.demonstrations.size(), labelled, index.streams.front().channels.size());
     }
   });
 
@@ -91,16 +99,18 @@ Examples:
   auto check_dir = std::make_shared<std::string>();
   auto check_json = std::make_shared<std::string>();
   CLI::App* check_cmd = dataset->add_subcommand("check", "Validate a dataset and print a summary");
-  check_cmd->footer(R"(Reads dataset.json and every stream and label file it names; prints the number of
+  check_cmd->footer(
+      R"(Reads dataset.json and every stream and label file it names; prints the number of
 demonstrations, subjects, frames, the duration and per-label counts and durations.
 Invalid files: every problem is printed as file:line:column and the exit code is 3.
 
 Examples:
-  apprentice dataset check examples/kitchen
+  apprentice dataset check examples/workbench
   apprentice dataset check data/ --json summary.json
   apprentice dataset check data/ --json - | jq .levels)");
   check_cmd->add_option("DIR", *check_dir, "Dataset folder (with dataset.json)")->required();
-  check_cmd->add_option("--json", *check_json, "Also write the summary as JSON to FILE ('-' = stdout only)");
+  check_cmd->add_option("--json", *check_json,
+                        "Also write the summary as JSON to FILE ('-' = stdout only)");
   check_cmd->callback([&context, check_dir, check_json] {
     Dataset d = io::LoadDataset(*check_dir, {.reporter = context.reporter});
     DatasetSummary summary = Summarize(d);

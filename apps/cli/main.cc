@@ -9,8 +9,8 @@
 #include <cstdio>
 #include <iostream>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include "apprentice/core/error.h"
 #include "apprentice/io/file.h"
@@ -49,7 +49,8 @@ Examples:
   apprentice dataset check recordings/
   apprentice model check model.json
 Run 'apprentice COMMAND --help' for a command's options and examples.)");
-  app.set_version_flag("--version", fmt::format("apprentice {} ({})", APPRENTICE_VERSION, APPRENTICE_GIT_COMMIT));
+  app.set_version_flag(
+      "--version", fmt::format("apprentice {} ({})", APPRENTICE_VERSION, APPRENTICE_GIT_COMMIT));
   app.require_subcommand(1);
   app.add_flag("-q,--quiet", context.quiet, "No progress display and no informational messages");
   app.add_option("--threads", context.threads, "Threads to use (default: all cores)")

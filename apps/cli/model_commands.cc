@@ -28,14 +28,18 @@ Examples:
   apprentice model check model.json
   apprentice model check model.json --json -)");
   check->add_option("FILE", *path, "Model file")->required();
-  check->add_option("--json", *json_out, "Write the description as JSON to FILE ('-' = stdout only)");
+  check->add_option("--json", *json_out,
+                    "Write the description as JSON to FILE ('-' = stdout only)");
   check->callback([path, json_out] {
     // "hmm" is the one model kind so far; ParseHmmModel rejects other kinds by name.
     models::HmmModelFile m = models::ReadHmmModel(*path);
     const auto& h = m.hmm;
-    const bool categorical = std::holds_alternative<models::CategoricalEmissionParameters>(h.emission);
-    const Eigen::Index width = categorical ? std::get<models::CategoricalEmissionParameters>(h.emission).probabilities.cols()
-                                           : std::get<models::GaussianDiagEmissionParameters>(h.emission).means.cols();
+    const bool categorical =
+        std::holds_alternative<models::CategoricalEmissionParameters>(h.emission);
+    const Eigen::Index width =
+        categorical
+            ? std::get<models::CategoricalEmissionParameters>(h.emission).probabilities.cols()
+            : std::get<models::GaussianDiagEmissionParameters>(h.emission).means.cols();
     io::Json j;
     j["file"] = *path;
     j["kind"] = m.header.kind;
@@ -46,12 +50,14 @@ Examples:
     j["exit_probabilities"] = h.exit.has_value();
     j["provenance"] = io::ProvenanceToJson(m.header.provenance);
     if (*json_out != "-") {
-      fmt::print("{}: valid {} model (version {}), {} states, {} emission over {} {}{}\n", *path, m.header.kind,
-                 m.header.version, h.num_states(), categorical ? "categorical" : "gaussian-diag", width,
+      fmt::print("{}: valid {} model (version {}), {} states, {} emission over {} {}{}\n", *path,
+                 m.header.kind, m.header.version, h.num_states(),
+                 categorical ? "categorical" : "gaussian-diag", width,
                  categorical ? "symbols" : "dimensions", h.exit ? ", with exit probabilities" : "");
-      fmt::print("written by apprentice {} ({}), command: {}\n", m.header.provenance.apprentice_version,
-                 m.header.provenance.git_commit,
-                 m.header.provenance.command_line.empty() ? "(library call)" : m.header.provenance.command_line);
+      fmt::print("written by apprentice {} ({}), command: {}\n",
+                 m.header.provenance.apprentice_version, m.header.provenance.git_commit,
+                 m.header.provenance.command_line.empty() ? "(library call)"
+                                                          : m.header.provenance.command_line);
     }
     if (!json_out->empty()) WriteJsonOutput(*json_out, j);
   });

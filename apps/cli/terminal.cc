@@ -10,7 +10,8 @@
 
 namespace apprentice::cli {
 
-TerminalReporter::TerminalReporter(bool quiet) : quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1) {}
+TerminalReporter::TerminalReporter(bool quiet)
+    : quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1) {}
 
 TerminalReporter::~TerminalReporter() { Clear(); }
 
@@ -41,24 +42,29 @@ void TerminalReporter::Progress(std::string_view task, int64_t done, int64_t tot
     return;
   }
   using std::chrono::milliseconds;
-  if (now - task_start_ < milliseconds(500) || (drawn_ && now - last_draw_ < milliseconds(100))) return;
+  if (now - task_start_ < milliseconds(500) || (drawn_ && now - last_draw_ < milliseconds(100)))
+    return;
   const int width = 30;
   const int filled = total > 0 ? static_cast<int>(width * done / total) : 0;
-  fmt::print(stderr, "\r\033[K{} [{}{}] {}/{}", task_, std::string(static_cast<size_t>(filled), '#'),
+  fmt::print(stderr, "\r\033[K{} [{}{}] {}/{}", task_,
+             std::string(static_cast<size_t>(filled), '#'),
              std::string(static_cast<size_t>(width - filled), '.'), done, total);
   std::fflush(stderr);
   drawn_ = true;
   last_draw_ = now;
 }
 
-std::string FormatTable(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
+std::string FormatTable(const std::vector<std::string>& header,
+                        const std::vector<std::vector<std::string>>& rows) {
   std::vector<size_t> widths(header.size());
   auto chars = [](const std::string& s) {
-    return static_cast<size_t>(std::count_if(s.begin(), s.end(), [](char c) { return (c & 0xC0) != 0x80; }));
+    return static_cast<size_t>(
+        std::count_if(s.begin(), s.end(), [](char c) { return (c & 0xC0) != 0x80; }));
   };
   for (size_t c = 0; c < header.size(); ++c) widths[c] = chars(header[c]);
   for (const auto& r : rows) {
-    for (size_t c = 0; c < r.size() && c < widths.size(); ++c) widths[c] = std::max(widths[c], chars(r[c]));
+    for (size_t c = 0; c < r.size() && c < widths.size(); ++c)
+      widths[c] = std::max(widths[c], chars(r[c]));
   }
   std::string out;
   auto line = [&](const std::vector<std::string>& cells) {

@@ -34,6 +34,7 @@ class TerminalReporter : public Reporter {
 };
 
 /// A text table with left-aligned first column and right-aligned others.
-std::string FormatTable(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows);
+std::string FormatTable(const std::vector<std::string>& header,
+                        const std::vector<std::vector<std::string>>& rows);
 
 }  // namespace apprentice::cli

@@ -29,35 +29,42 @@ Dataset::Dataset(std::string name, std::vector<StreamDefinition> streams,
   }
   for (size_t i = 0; i < demonstrations_.size(); ++i) {
     const Demonstration& d = demonstrations_[i];
-    if (d.id.empty()) throw InvalidArgument(fmt::format("dataset: demonstration {} has an empty id", i));
+    if (d.id.empty())
+      throw InvalidArgument(fmt::format("dataset: demonstration {} has an empty id", i));
     if (!index_.emplace(d.id, i).second) {
-      throw InvalidArgument(fmt::format("dataset: demonstration id \"{}\" appears twice, expected unique ids", d.id));
+      throw InvalidArgument(
+          fmt::format("dataset: demonstration id \"{}\" appears twice, expected unique ids", d.id));
     }
     if (d.streams.size() != streams_.size()) {
-      throw InvalidArgument(fmt::format("dataset: demonstration \"{}\" has {} streams, expected {}", d.id,
-                                        d.streams.size(), streams_.size()));
+      throw InvalidArgument(fmt::format("dataset: demonstration \"{}\" has {} streams, expected {}",
+                                        d.id, d.streams.size(), streams_.size()));
     }
     for (size_t k = 0; k < streams_.size(); ++k) {
       const auto& [sname, series] = d.streams[k];
       if (sname != streams_[k].name) {
-        throw InvalidArgument(fmt::format("dataset: demonstration \"{}\" stream {} is \"{}\", expected \"{}\"", d.id,
-                                          k, sname, streams_[k].name));
+        throw InvalidArgument(
+            fmt::format("dataset: demonstration \"{}\" stream {} is \"{}\", expected \"{}\"", d.id,
+                        k, sname, streams_[k].name));
       }
       if (series.channels() != streams_[k].channels) {
-        throw InvalidArgument(fmt::format("dataset: demonstration \"{}\" stream \"{}\" has channels other than the declared ones",
-                                          d.id, sname));
+        throw InvalidArgument(fmt::format(
+            "dataset: demonstration \"{}\" stream \"{}\" has channels other than the declared ones",
+            d.id, sname));
       }
     }
     for (const auto& [level, track] : d.labels) {
       auto v = vocabularies_.find(level);
       if (v == vocabularies_.end()) {
-        throw InvalidArgument(fmt::format("dataset: demonstration \"{}\" has labels at level \"{}\", which has no vocabulary",
-                                          d.id, level));
+        throw InvalidArgument(fmt::format(
+            "dataset: demonstration \"{}\" has labels at level \"{}\", which has no vocabulary",
+            d.id, level));
       }
       if (d.streams.empty() || track.num_frames() != d.primary_stream().num_frames()) {
-        throw InvalidArgument(fmt::format("dataset: demonstration \"{}\" level \"{}\" labels {} frames, expected {} (primary stream)",
-                                          d.id, level, track.num_frames(),
-                                          d.streams.empty() ? 0 : d.primary_stream().num_frames()));
+        throw InvalidArgument(
+            fmt::format("dataset: demonstration \"{}\" level \"{}\" labels {} frames, expected {} "
+                        "(primary stream)",
+                        d.id, level, track.num_frames(),
+                        d.streams.empty() ? 0 : d.primary_stream().num_frames()));
       }
       track.CheckIds(v->second.size());
     }
@@ -90,7 +97,8 @@ std::vector<std::string> Dataset::subjects() const {
 std::vector<size_t> Dataset::Filter(const DemonstrationFilter& filter) const {
   std::optional<std::pair<std::string, int32_t>> label;
   if (filter.has_label) {
-    label.emplace(filter.has_label->first, vocabulary(filter.has_label->first).Id(filter.has_label->second));
+    label.emplace(filter.has_label->first,
+                  vocabulary(filter.has_label->first).Id(filter.has_label->second));
   }
   std::vector<size_t> out;
   for (size_t i = 0; i < demonstrations_.size(); ++i) {
@@ -107,8 +115,8 @@ std::vector<size_t> Dataset::Filter(const DemonstrationFilter& filter) const {
     if (!ok) continue;
     if (label) {
       const LabelTrack* track = d.FindLabels(label->first);
-      if (track == nullptr ||
-          std::find(track->labels().begin(), track->labels().end(), label->second) == track->labels().end()) {
+      if (track == nullptr || std::find(track->labels().begin(), track->labels().end(),
+                                        label->second) == track->labels().end()) {
         continue;
       }
     }
@@ -122,7 +130,8 @@ Dataset Dataset::Subset(std::span<const size_t> indices) const {
   picked.reserve(indices.size());
   for (size_t i : indices) {
     if (i >= demonstrations_.size()) {
-      throw InvalidArgument(fmt::format("Dataset::Subset: index {} outside [0, {})", i, demonstrations_.size()));
+      throw InvalidArgument(
+          fmt::format("Dataset::Subset: index {} outside [0, {})", i, demonstrations_.size()));
     }
     picked.push_back(demonstrations_[i]);
   }
@@ -149,10 +158,12 @@ void Shuffle(std::vector<size_t>& v, std::mt19937_64& rng) {
   }
 }
 
-std::vector<Fold> GroupFolds(const Dataset& dataset, const std::map<std::string, std::vector<size_t>>& groups,
+std::vector<Fold> GroupFolds(const Dataset& dataset,
+                             const std::map<std::string, std::vector<size_t>>& groups,
                              const std::string& prefix) {
   if (groups.size() < 2) {
-    throw InvalidArgument(fmt::format("protocol needs at least two {}s, found {}", prefix, groups.size()));
+    throw InvalidArgument(
+        fmt::format("protocol needs at least two {}s, found {}", prefix, groups.size()));
   }
   std::vector<Fold> folds;
   for (const auto& [key, members] : groups) {
@@ -169,12 +180,14 @@ std::vector<Fold> GroupFolds(const Dataset& dataset, const std::map<std::string,
 
 }  // namespace
 
-std::vector<Fold> MakeFolds(const Dataset& dataset, std::string_view protocol, const FoldOptions& options) {
+std::vector<Fold> MakeFolds(const Dataset& dataset, std::string_view protocol,
+                            const FoldOptions& options) {
   if (protocol == "louo") {
     std::map<std::string, std::vector<size_t>> groups;
     for (size_t i = 0; i < dataset.size(); ++i) {
       if (dataset[i].subject.empty()) {
-        throw InvalidArgument(fmt::format("louo: demonstration \"{}\" has no subject", dataset[i].id));
+        throw InvalidArgument(
+            fmt::format("louo: demonstration \"{}\" has no subject", dataset[i].id));
       }
       groups[dataset[i].subject].push_back(i);
     }
@@ -185,12 +198,14 @@ std::vector<Fold> MakeFolds(const Dataset& dataset, std::string_view protocol, c
     std::map<int32_t, std::vector<size_t>> by_trial;
     for (size_t i = 0; i < dataset.size(); ++i) {
       if (!dataset[i].trial) {
-        throw InvalidArgument(fmt::format("loso: demonstration \"{}\" has no trial index", dataset[i].id));
+        throw InvalidArgument(
+            fmt::format("loso: demonstration \"{}\" has no trial index", dataset[i].id));
       }
       by_trial[*dataset[i].trial].push_back(i);
     }
     if (by_trial.size() < 2) {
-      throw InvalidArgument(fmt::format("protocol needs at least two trials, found {}", by_trial.size()));
+      throw InvalidArgument(
+          fmt::format("protocol needs at least two trials, found {}", by_trial.size()));
     }
     std::vector<Fold> folds;
     for (const auto& [trial, members] : by_trial) {
@@ -209,11 +224,13 @@ std::vector<Fold> MakeFolds(const Dataset& dataset, std::string_view protocol, c
     int64_t k = 0;
     auto [p, ec] = std::from_chars(k_text.data(), k_text.data() + k_text.size(), k);
     if (ec != std::errc() || p != k_text.data() + k_text.size() || k < 2) {
-      throw InvalidArgument(fmt::format("protocol \"{}\": expected kfold:K with an integer K ≥ 2", protocol));
+      throw InvalidArgument(
+          fmt::format("protocol \"{}\": expected kfold:K with an integer K ≥ 2", protocol));
     }
     if (static_cast<size_t>(k) > dataset.size()) {
-      throw InvalidArgument(fmt::format("protocol \"{}\": {} folds for {} demonstrations, expected K ≤ {}", protocol,
-                                        k, dataset.size(), dataset.size()));
+      throw InvalidArgument(
+          fmt::format("protocol \"{}\": {} folds for {} demonstrations, expected K ≤ {}", protocol,
+                      k, dataset.size(), dataset.size()));
     }
     // Strata in sorted key order; each stratum shuffled, then dealt round-robin
     // continuing across strata, so every fold gets a near-equal share of each.
@@ -243,7 +260,8 @@ std::vector<Fold> MakeFolds(const Dataset& dataset, std::string_view protocol, c
     }
     return folds;
   }
-  throw InvalidArgument(fmt::format("unknown protocol \"{}\", expected kfold:K, louo or loso", protocol));
+  throw InvalidArgument(
+      fmt::format("unknown protocol \"{}\", expected kfold:K, louo or loso", protocol));
 }
 
 DatasetSummary Summarize(const Dataset& dataset) {

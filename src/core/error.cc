@@ -44,11 +44,13 @@ void ThrowInputError(Location where, std::string message) {
 }
 
 std::string QuoteFound(std::string_view found) {
-  constexpr size_t kMax = 40;
+  constexpr size_t kMaxCharacters = 40;
   std::string out = "\"";
-  size_t n = 0;
-  for (unsigned char c : found) {
-    if (n++ == kMax) {
+  size_t characters = 0;
+  for (size_t i = 0; i < found.size(); ++i) {
+    const auto c = static_cast<unsigned char>(found[i]);
+    const bool starts_character = (c & 0xC0) != 0x80;
+    if (starts_character && characters++ == kMaxCharacters) {
       out += "...";
       break;
     }

@@ -12,7 +12,8 @@ namespace apprentice {
 LabelVocabulary::LabelVocabulary(std::vector<std::string> names) {
   for (auto& name : names) {
     if (Find(name)) {
-      throw InvalidArgument(fmt::format("label \"{}\" appears twice in a vocabulary, expected unique labels", name));
+      throw InvalidArgument(
+          fmt::format("label \"{}\" appears twice in a vocabulary, expected unique labels", name));
     }
     Add(name);
   }
@@ -37,8 +38,8 @@ int32_t LabelVocabulary::Id(std::string_view name) const {
   if (auto id = Find(name)) return *id;
   std::string known;
   for (const auto& n : names_) known += (known.empty() ? "" : ", ") + n;
-  throw InvalidArgument(fmt::format("label \"{}\" is not in the vocabulary, expected one of: {}", name,
-                                    known.empty() ? "(empty vocabulary)" : known));
+  throw InvalidArgument(fmt::format("label \"{}\" is not in the vocabulary, expected one of: {}",
+                                    name, known.empty() ? "(empty vocabulary)" : known));
 }
 
 const std::string& LabelVocabulary::Name(int32_t id) const {
@@ -56,7 +57,8 @@ LabelTrack::LabelTrack(int64_t num_frames)
 LabelTrack::LabelTrack(std::vector<int32_t> labels) : labels_(std::move(labels)) {
   for (size_t t = 0; t < labels_.size(); ++t) {
     if (labels_[t] < kUnlabelled) {
-      throw InvalidArgument(fmt::format("LabelTrack: frame {} has label id {}, expected ≥ -1", t, labels_[t]));
+      throw InvalidArgument(
+          fmt::format("LabelTrack: frame {} has label id {}, expected ≥ -1", t, labels_[t]));
     }
   }
 }
@@ -64,8 +66,8 @@ LabelTrack::LabelTrack(std::vector<int32_t> labels) : labels_(std::move(labels))
 void LabelTrack::CheckIds(int32_t vocabulary_size) const {
   for (size_t t = 0; t < labels_.size(); ++t) {
     if (labels_[t] >= vocabulary_size) {
-      throw InvalidArgument(fmt::format("frame {} has label id {}, expected < {} (vocabulary size)", t,
-                                        labels_[t], vocabulary_size));
+      throw InvalidArgument(fmt::format("frame {} has label id {}, expected < {} (vocabulary size)",
+                                        t, labels_[t], vocabulary_size));
     }
   }
 }
@@ -75,23 +77,28 @@ Segments::Segments(std::vector<Segment> segments, Options options)
   for (size_t i = 0; i < segments_.size(); ++i) {
     const Segment& s = segments_[i];
     if (s.start < 0 || s.end <= s.start) {
-      throw InvalidArgument(fmt::format("segment {} is [{}, {}), expected 0 ≤ start < end", i, s.start, s.end));
+      throw InvalidArgument(
+          fmt::format("segment {} is [{}, {}), expected 0 ≤ start < end", i, s.start, s.end));
     }
     if (s.label < 0) {
       throw InvalidArgument(fmt::format("segment {} has label id {}, expected ≥ 0", i, s.label));
     }
     if (s.confidence && !(*s.confidence >= 0.0 && *s.confidence <= 1.0)) {
-      throw InvalidArgument(fmt::format("segment {} has confidence {}, expected a value in [0, 1]", i, *s.confidence));
+      throw InvalidArgument(fmt::format("segment {} has confidence {}, expected a value in [0, 1]",
+                                        i, *s.confidence));
     }
     if (i > 0) {
       const Segment& p = segments_[i - 1];
       if (s.start < p.start) {
-        throw InvalidArgument(fmt::format("segment {} starts at frame {} before segment {} at {}, expected segments ordered by start",
-                                          i, s.start, i - 1, p.start));
+        throw InvalidArgument(
+            fmt::format("segment {} starts at frame {} before segment {} at {}, expected segments "
+                        "ordered by start",
+                        i, s.start, i - 1, p.start));
       }
       if (!options_.allow_overlap && s.start < p.end) {
-        throw InvalidArgument(fmt::format("segment {} [{}, {}) overlaps segment {} [{}, {}), expected non-overlapping segments",
-                                          i, s.start, s.end, i - 1, p.start, p.end));
+        throw InvalidArgument(fmt::format(
+            "segment {} [{}, {}) overlaps segment {} [{}, {}), expected non-overlapping segments",
+            i, s.start, s.end, i - 1, p.start, p.end));
       }
     }
   }
@@ -118,12 +125,16 @@ LabelTrack Segments::ToTrack(int64_t num_frames) const {
   if (options_.allow_overlap) {
     throw InvalidArgument("Segments::ToTrack: overlapping segments have no frame-wise labelling");
   }
+  if (num_frames < 0) {
+    throw InvalidArgument(
+        fmt::format("Segments::ToTrack: {} frames, expected a count ≥ 0", num_frames));
+  }
   std::vector<int32_t> labels(static_cast<size_t>(num_frames), kUnlabelled);
   for (size_t i = 0; i < segments_.size(); ++i) {
     const Segment& s = segments_[i];
     if (s.end > num_frames) {
-      throw InvalidArgument(fmt::format("segment {} ends at frame {}, expected ≤ {} (the track length)", i, s.end,
-                                        num_frames));
+      throw InvalidArgument(fmt::format(
+          "segment {} ends at frame {}, expected ≤ {} (the track length)", i, s.end, num_frames));
     }
     std::fill(labels.begin() + s.start, labels.begin() + s.end, s.label);
   }

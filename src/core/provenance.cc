@@ -22,7 +22,8 @@ std::string CpuModelName() {
   return "unknown";
 }
 
-Provenance CurrentProvenance(std::string command_line, std::optional<uint64_t> seed, int32_t threads) {
+Provenance CurrentProvenance(std::string command_line, std::optional<uint64_t> seed,
+                             int32_t threads) {
   Provenance p;
   p.apprentice_version = APPRENTICE_VERSION;
   p.git_commit = APPRENTICE_GIT_COMMIT;

@@ -13,17 +13,20 @@ namespace apprentice {
 
 void TimeSeries::ValidateChannels(const std::vector<Channel>& channels, Eigen::Index columns) {
   if (static_cast<Eigen::Index>(channels.size()) != columns) {
-    throw InvalidArgument(fmt::format("TimeSeries: {} channel names for {} columns, expected one per column",
-                                      channels.size(), columns));
+    throw InvalidArgument(
+        fmt::format("TimeSeries: {} channel names for {} columns, expected one per column",
+                    channels.size(), columns));
   }
   std::unordered_set<std::string_view> seen;
   for (size_t i = 0; i < channels.size(); ++i) {
     if (channels[i].name.empty()) {
-      throw InvalidArgument(fmt::format("TimeSeries: channel {} has an empty name, expected a non-empty name", i));
+      throw InvalidArgument(
+          fmt::format("TimeSeries: channel {} has an empty name, expected a non-empty name", i));
     }
     if (!seen.insert(channels[i].name).second) {
-      throw InvalidArgument(fmt::format("TimeSeries: channel name \"{}\" appears twice, expected unique names",
-                                        channels[i].name));
+      throw InvalidArgument(
+          fmt::format("TimeSeries: channel name \"{}\" appears twice, expected unique names",
+                      channels[i].name));
     }
   }
 }
@@ -32,10 +35,12 @@ TimeSeries TimeSeries::WithRate(FrameMatrix frames, std::vector<Channel> channel
                                 double start_time) {
   ValidateChannels(channels, frames.cols());
   if (!(std::isfinite(rate_hz) && rate_hz > 0)) {
-    throw InvalidArgument(fmt::format("TimeSeries: sample rate {} Hz, expected a positive finite rate", rate_hz));
+    throw InvalidArgument(
+        fmt::format("TimeSeries: sample rate {} Hz, expected a positive finite rate", rate_hz));
   }
   if (!std::isfinite(start_time)) {
-    throw InvalidArgument("TimeSeries: start time is not finite, expected a finite time in seconds");
+    throw InvalidArgument(
+        "TimeSeries: start time is not finite, expected a finite time in seconds");
   }
   TimeSeries ts;
   ts.frames_ = std::move(frames);
@@ -49,12 +54,14 @@ TimeSeries TimeSeries::WithTimestamps(FrameMatrix frames, std::vector<Channel> c
                                       std::vector<double> timestamps) {
   ValidateChannels(channels, frames.cols());
   if (static_cast<Eigen::Index>(timestamps.size()) != frames.rows()) {
-    throw InvalidArgument(fmt::format("TimeSeries: {} timestamps for {} frames, expected one per frame",
-                                      timestamps.size(), frames.rows()));
+    throw InvalidArgument(
+        fmt::format("TimeSeries: {} timestamps for {} frames, expected one per frame",
+                    timestamps.size(), frames.rows()));
   }
   for (size_t t = 0; t < timestamps.size(); ++t) {
     if (!std::isfinite(timestamps[t])) {
-      throw InvalidArgument(fmt::format("TimeSeries: timestamp of frame {} is not finite, expected seconds", t));
+      throw InvalidArgument(
+          fmt::format("TimeSeries: timestamp of frame {} is not finite, expected seconds", t));
     }
     if (t > 0 && !(timestamps[t] > timestamps[t - 1])) {
       throw InvalidArgument(fmt::format(
@@ -82,7 +89,8 @@ double TimeSeries::end_time() const {
 
 double TimeSeries::Time(int64_t t) const {
   if (t < 0 || t > num_frames()) {
-    throw InvalidArgument(fmt::format("TimeSeries::Time: frame {} outside [0, {}]", t, num_frames()));
+    throw InvalidArgument(
+        fmt::format("TimeSeries::Time: frame {} outside [0, {}]", t, num_frames()));
   }
   if (t == num_frames()) return end_time();
   if (rate_hz_) return start_time_ + static_cast<double>(t) / *rate_hz_;
@@ -91,6 +99,7 @@ double TimeSeries::Time(int64_t t) const {
 
 int64_t TimeSeries::FrameAtOrAfter(double seconds) const {
   const int64_t n = num_frames();
+  if (std::isnan(seconds)) return n;  // No time is ≥ NaN.
   if (rate_hz_) {
     // Smallest t with start + t/rate >= seconds, robust to rounding of t/rate.
     double raw = std::ceil((seconds - start_time_) * *rate_hz_ - 1e-9);
@@ -135,8 +144,9 @@ TimeSeries TimeSeries::Slice(int64_t begin, int64_t end) const {
   CheckRange(begin, end);
   FrameMatrix part = frames_.middleRows(begin, end - begin);
   if (rate_hz_) return WithRate(std::move(part), channels_, *rate_hz_, Time(begin));
-  return WithTimestamps(std::move(part), channels_,
-                        std::vector<double>(timestamps_.begin() + begin, timestamps_.begin() + end));
+  return WithTimestamps(
+      std::move(part), channels_,
+      std::vector<double>(timestamps_.begin() + begin, timestamps_.begin() + end));
 }
 
 }  // namespace apprentice

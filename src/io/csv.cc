@@ -93,10 +93,13 @@ std::vector<std::string> ParseHeader(Parser& parser, const Line& line) {
         }
         name += *p++;
       }
-      if (!closed) parser.Fail(line, field_start, "unterminated quoted header field, expected a closing \"");
+      if (!closed)
+        parser.Fail(line, field_start, "unterminated quoted header field, expected a closing \"");
       while (p < line.end && IsBlank(*p)) ++p;
       if (p < line.end && *p != ',') {
-        parser.Fail(line, p, fmt::format("expected ',' after a quoted header field, found {}", QuoteFound({p, 1})));
+        parser.Fail(
+            line, p,
+            fmt::format("expected ',' after a quoted header field, found {}", QuoteFound({p, 1})));
       }
     } else {
       const char* e = p;
@@ -108,10 +111,19 @@ std::vector<std::string> ParseHeader(Parser& parser, const Line& line) {
     }
     if (name.empty()) {
       parser.Fail(line, field_start,
-                  fmt::format("empty name for column {}, expected a channel name in the header", names.size() + 1));
+                  fmt::format("empty name for column {}, expected a channel name in the header",
+                              names.size() + 1));
     }
     if (!seen.insert(name).second) {
-      parser.Fail(line, field_start, fmt::format("duplicate column \"{}\", expected unique channel names", name));
+      parser.Fail(line, field_start,
+                  fmt::format("duplicate column \"{}\", expected unique channel names", name));
+    }
+    if (name == "time" && !names.empty()) {
+      parser.Fail(
+          line, field_start,
+          fmt::format("a column named \"time\" at position {}, expected the time column first "
+                      "(or a channel of another name)",
+                      names.size() + 1));
     }
     names.push_back(std::move(name));
     if (p >= line.end) break;
@@ -126,10 +138,12 @@ std::vector<std::string> ParseHeader(Parser& parser, const Line& line) {
 const char* ParseField(Parser& parser, const Line& line, const char* p, double* out, bool is_time) {
   // Fast path: a plain number directly followed by the delimiter.
   auto r = std::from_chars(p, line.end, *out, std::chars_format::general);
-  if (r.ec == std::errc() && (r.ptr == line.end || *r.ptr == ',') && std::isfinite(*out)) return r.ptr;
+  if (r.ec == std::errc() && (r.ptr == line.end || *r.ptr == ',') && std::isfinite(*out))
+    return r.ptr;
 
   // Slow path: blanks, a leading '+', missing values, and the diagnostics.
-  const char* field_end = static_cast<const char*>(std::memchr(p, ',', static_cast<size_t>(line.end - p)));
+  const char* field_end =
+      static_cast<const char*>(std::memchr(p, ',', static_cast<size_t>(line.end - p)));
   if (field_end == nullptr) field_end = line.end;
   const char* b = p;
   const char* e = field_end;
@@ -146,7 +160,9 @@ const char* ParseField(Parser& parser, const Line& line, const char* p, double* 
   if (*q == '+' && q + 1 < e && q[1] != '-' && q[1] != '+') ++q;
   r = std::from_chars(q, e, *out, std::chars_format::general);
   if (r.ec == std::errc::result_out_of_range) {
-    parser.Fail(line, p, fmt::format("expected {} within the range of a double, found {}", what, QuoteFound(text)));
+    parser.Fail(
+        line, p,
+        fmt::format("expected {} within the range of a double, found {}", what, QuoteFound(text)));
   }
   if (r.ec != std::errc() || r.ptr != e) {
     parser.Fail(line, p, fmt::format("expected {}, found {}", what, QuoteFound(text)));
@@ -190,7 +206,9 @@ NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
   // Upper bound of the row count: the remaining newlines + 1.
   const size_t body = parser.position();
   const auto rows_cap =
-      static_cast<int64_t>(std::count(content.begin() + static_cast<std::ptrdiff_t>(body), content.end(), '\n')) + 1;
+      static_cast<int64_t>(
+          std::count(content.begin() + static_cast<std::ptrdiff_t>(body), content.end(), '\n')) +
+      1;
   table.values.resize(rows_cap, d);
   std::vector<double> time;
   if (has_time) time.reserve(static_cast<size_t>(rows_cap));
@@ -200,7 +218,9 @@ NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
   while (parser.NextLine(line)) {
     if (line.begin == line.end) {
       if (RestIsBlank(content, parser.position())) break;
-      parser.Fail(line, line.begin, fmt::format("expected {} fields (as in the header), found an empty line", num_fields));
+      parser.Fail(
+          line, line.begin,
+          fmt::format("expected {} fields (as in the header), found an empty line", num_fields));
     }
     const char* p = line.begin;
     if (has_time) {
@@ -208,11 +228,14 @@ NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
       p = ParseField(parser, line, p, &t, true);
       if (!time.empty() && !(t > time.back())) {
         parser.Fail(line, line.begin,
-                    fmt::format("expected a time after {} (strictly increasing), found {}", time.back(), t));
+                    fmt::format("expected a time after {} (strictly increasing), found {}",
+                                time.back(), t));
       }
       time.push_back(t);
       if (d > 0) {
-        if (p == line.end) parser.Fail(line, line.end, fmt::format("expected {} fields (as in the header), found 1", num_fields));
+        if (p == line.end)
+          parser.Fail(line, line.end,
+                      fmt::format("expected {} fields (as in the header), found 1", num_fields));
         ++p;
       }
     }
@@ -221,14 +244,17 @@ NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
       if (c + 1 < d) {
         if (p == line.end) {
           parser.Fail(line, line.end,
-                      fmt::format("expected {} fields (as in the header), found {}", num_fields, c + 1 + (has_time ? 1 : 0)));
+                      fmt::format("expected {} fields (as in the header), found {}", num_fields,
+                                  c + 1 + (has_time ? 1 : 0)));
         }
         ++p;
       }
     }
     if (p != line.end) {
       int64_t found = num_fields + static_cast<int64_t>(std::count(p + 1, line.end, ',')) + 1;
-      parser.Fail(line, p + 1, fmt::format("expected {} fields (as in the header), found {}", num_fields, found));
+      parser.Fail(
+          line, p + 1,
+          fmt::format("expected {} fields (as in the header), found {}", num_fields, found));
     }
     out += d;
     ++rows;
@@ -238,27 +264,32 @@ NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
   return table;
 }
 
-TimeSeries ParseTimeSeriesCsv(std::string_view content, std::string_view file, const CsvReadOptions& options) {
+TimeSeries ParseTimeSeriesCsv(std::string_view content, std::string_view file,
+                              const CsvReadOptions& options) {
   NumericTable table = ParseNumericCsv(content, file);
   std::vector<Channel> channels;
   channels.reserve(table.header.size());
   if (!options.units.empty() && options.units.size() != table.header.size()) {
-    throw InvalidArgument(fmt::format("{}: {} units given for {} channels", file, options.units.size(),
-                                      table.header.size()));
+    throw InvalidArgument(fmt::format("{}: {} units given for {} channels", file,
+                                      options.units.size(), table.header.size()));
   }
   for (size_t i = 0; i < table.header.size(); ++i) {
-    channels.push_back(Channel{std::move(table.header[i]), options.units.empty() ? "" : options.units[i]});
+    channels.push_back(
+        Channel{std::move(table.header[i]), options.units.empty() ? "" : options.units[i]});
   }
   if (table.time) {
     if (options.rate_hz) {
-      ThrowInputError(Location{.file = std::string(file), .line = 1, .column = 1},
-                      "the file has a time column and a sample rate is also declared, expected one of the two");
+      ThrowInputError(
+          Location{.file = std::string(file), .line = 1, .column = 1},
+          "the file has a time column and a sample rate is also declared, expected one of the two");
     }
-    return TimeSeries::WithTimestamps(std::move(table.values), std::move(channels), std::move(*table.time));
+    return TimeSeries::WithTimestamps(std::move(table.values), std::move(channels),
+                                      std::move(*table.time));
   }
   if (!options.rate_hz) {
-    ThrowInputError(Location{.file = std::string(file), .line = 1, .column = 1},
-                    "expected a first column named \"time\" or a declared sample rate, found neither");
+    ThrowInputError(
+        Location{.file = std::string(file), .line = 1, .column = 1},
+        "expected a first column named \"time\" or a declared sample rate, found neither");
   }
   return TimeSeries::WithRate(std::move(table.values), std::move(channels), *options.rate_hz);
 }

@@ -23,7 +23,8 @@ std::string MetadataText(const JsonValue& v) {
   const Json& j = v.raw();
   if (j.is_string()) return j.get<std::string>();
   if (j.is_number() || j.is_boolean()) return j.dump();
-  v.Fail("expected a string, number or boolean metadata value, found " + std::string(j.type_name()));
+  v.Fail("expected a string, number or boolean metadata value, found " +
+         std::string(j.type_name()));
 }
 
 std::vector<Channel> ParseChannels(const JsonValue& v) {
@@ -41,8 +42,10 @@ std::vector<Channel> ParseChannels(const JsonValue& v) {
       ch.name = c.At("name").Name();
       if (auto u = c.Find("unit")) ch.unit = u->String();
     }
-    if (ch.name == "time") c.Fail("channel name \"time\" is reserved for the time column, expected another name");
-    if (!seen.insert(ch.name).second) c.Fail(fmt::format("channel \"{}\" appears twice, expected unique names", ch.name));
+    if (ch.name == "time")
+      c.Fail("channel name \"time\" is reserved for the time column, expected another name");
+    if (!seen.insert(ch.name).second)
+      c.Fail(fmt::format("channel \"{}\" appears twice, expected unique names", ch.name));
     channels.push_back(std::move(ch));
   }
   return channels;
@@ -66,15 +69,18 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
   }
   const int64_t version = root.At("version").Int(1);
   if (version > kDatasetVersion) {
-    root.At("version").Fail(fmt::format("dataset format version {} is newer than this build of apprentice reads "
-                                        "(up to {}); upgrade apprentice", version, kDatasetVersion));
+    root.At("version").Fail(
+        fmt::format("dataset format version {} is newer than this build of apprentice reads "
+                    "(up to {}); upgrade apprentice",
+                    version, kDatasetVersion));
   }
   DatasetIndex index;
   if (auto n = root.Find("name")) index.name = n->String();
 
   JsonValue streams = root.At("streams");
   const size_t num_streams = streams.ArraySize();
-  if (num_streams == 0) streams.Fail("expected at least one stream definition, found an empty array");
+  if (num_streams == 0)
+    streams.Fail("expected at least one stream definition, found an empty array");
   std::set<std::string> stream_names;
   for (size_t i = 0; i < num_streams; ++i) {
     JsonValue s = streams.At(i);
@@ -82,7 +88,8 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
     StreamDefinition def;
     def.name = s.At("name").Name();
     if (!stream_names.insert(def.name).second) {
-      s.At("name").Fail(fmt::format("stream \"{}\" is defined twice, expected unique stream names", def.name));
+      s.At("name").Fail(
+          fmt::format("stream \"{}\" is defined twice, expected unique stream names", def.name));
     }
     if (auto r = s.Find("rate_hz")) def.rate_hz = r->Positive();
     def.channels = ParseChannels(s.At("channels"));
@@ -96,7 +103,8 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
       const size_t n = names.ArraySize();
       for (size_t i = 0; i < n; ++i) {
         std::string name = names.At(i).Name();
-        if (vocab.Find(name)) names.At(i).Fail(fmt::format("label \"{}\" appears twice, expected unique labels", name));
+        if (vocab.Find(name))
+          names.At(i).Fail(fmt::format("label \"{}\" appears twice, expected unique labels", name));
         vocab.Add(name);
       }
       if (level.empty()) levels->Fail("expected non-empty level names, found \"\"");
@@ -112,7 +120,9 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
     d.CheckKeys({"id", "subject", "trial", "metadata", "streams", "labels"});
     DemonstrationEntry e;
     e.id = d.At("id").Name();
-    if (!ids.insert(e.id).second) d.At("id").Fail(fmt::format("demonstration id \"{}\" appears twice, expected unique ids", e.id));
+    if (!ids.insert(e.id).second)
+      d.At("id").Fail(
+          fmt::format("demonstration id \"{}\" appears twice, expected unique ids", e.id));
     if (auto s = d.Find("subject")) e.subject = s->String();
     if (auto t = d.Find("trial")) e.trial = static_cast<int32_t>(t->Int(INT32_MIN, INT32_MAX));
     if (auto m = d.Find("metadata")) {
@@ -121,13 +131,16 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
     JsonValue s = d.At("streams");
     for (const auto& key : s.Keys()) {
       if (!stream_names.count(key)) {
-        s.At(key).Fail(fmt::format("stream \"{}\" is not defined, expected one of: {}", key,
-                                   JoinNames(std::vector<std::string>(stream_names.begin(), stream_names.end()))));
+        s.At(key).Fail(fmt::format(
+            "stream \"{}\" is not defined, expected one of: {}", key,
+            JoinNames(std::vector<std::string>(stream_names.begin(), stream_names.end()))));
       }
     }
     for (const auto& def : index.streams) {
       auto entry = s.Find(def.name);
-      if (!entry) s.Fail(fmt::format("missing stream \"{}\", expected a file for every defined stream", def.name));
+      if (!entry)
+        s.Fail(fmt::format("missing stream \"{}\", expected a file for every defined stream",
+                           def.name));
       StreamFile sf;
       if (entry->is_string()) {
         sf.file = entry->Name();
@@ -142,7 +155,9 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
       for (const auto& level : labels->Keys()) {
         JsonValue l = labels->At(level);
         if (!index.levels.count(level)) {
-          l.Fail(fmt::format("label level \"{}\" has no vocabulary in \"levels\", expected a declared level", level));
+          l.Fail(fmt::format(
+              "label level \"{}\" has no vocabulary in \"levels\", expected a declared level",
+              level));
         }
         LabelFile lf;
         if (l.is_string()) {
@@ -152,7 +167,8 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
           lf.file = l.At("file").Name();
           if (auto u = l.Find("units")) {
             std::string units = u->String();
-            if (units != "s" && units != "frames") u->Fail(fmt::format("units \"{}\", expected \"s\" or \"frames\"", units));
+            if (units != "s" && units != "frames")
+              u->Fail(fmt::format("units \"{}\", expected \"s\" or \"frames\"", units));
             lf.units = ParseLabelUnits(units);
           }
         }
@@ -212,7 +228,8 @@ Json DatasetIndexToJson(const DatasetIndex& index) {
     d["streams"] = std::move(s);
     if (!e.labels.empty()) {
       Json l = Json::object();
-      for (const auto& [level, lf] : e.labels) l[level] = Json{{"file", lf.file}, {"units", ToString(lf.units)}};
+      for (const auto& [level, lf] : e.labels)
+        l[level] = Json{{"file", lf.file}, {"units", ToString(lf.units)}};
       d["labels"] = std::move(l);
     }
     demos.push_back(std::move(d));
@@ -241,16 +258,17 @@ void Collect(const Error& err, const std::string& path, std::vector<Diagnostic>&
 
 // A file the index names must exist and be a regular file; otherwise the
 // problem is the index's, reported at the JSON Pointer that names the file.
-bool ReferencedFileExists(const std::string& index_path, const std::string& pointer, const std::string& path,
-                          std::vector<Diagnostic>& out) {
+bool ReferencedFileExists(const std::string& index_path, const std::string& pointer,
+                          const std::string& path, std::vector<Diagnostic>& out) {
   std::error_code ec;
   auto status = fs::status(path, ec);
   if (!ec && fs::is_regular_file(status)) return true;
   Location where{.file = index_path};
   where.json_pointer = pointer;
   out.push_back(Diagnostic{std::move(where),
-                           fs::exists(status) ? fmt::format("{} is not a regular file, expected a CSV file", path)
-                                              : fmt::format("{} does not exist, expected a CSV file", path)});
+                           fs::exists(status)
+                               ? fmt::format("{} is not a regular file, expected a CSV file", path)
+                               : fmt::format("{} does not exist, expected a CSV file", path)});
   return false;
 }
 
@@ -264,21 +282,26 @@ TimeSeries LoadStream(const std::string& path, const StreamDefinition& def, cons
     if (table.header != ChannelNames(def.channels)) {
       ThrowInputError(Location{.file = path, .line = 1, .column = 1},
                       fmt::format("expected the channels {}{} of stream \"{}\", found {}{}",
-                                  table.time ? "time," : "", JoinNames(ChannelNames(def.channels)), def.name,
-                                  table.time ? "time," : "", JoinNames(table.header)));
+                                  table.time ? "time," : "", JoinNames(ChannelNames(def.channels)),
+                                  def.name, table.time ? "time," : "", JoinNames(table.header)));
     }
     std::vector<Channel> channels = def.channels;
     if (table.time) {
       if (sf.rate_hz) {
         ThrowInputError(Location{.file = path, .line = 1, .column = 1},
-                        "the file has a time column and the index declares a rate for it, expected one of the two");
+                        "the file has a time column and the index declares a rate for it, expected "
+                        "one of the two");
       }
-      return TimeSeries::WithTimestamps(std::move(table.values), std::move(channels), std::move(*table.time));
+      return TimeSeries::WithTimestamps(std::move(table.values), std::move(channels),
+                                        std::move(*table.time));
     }
     if (!options.rate_hz) {
-      ThrowInputError(Location{.file = path, .line = 1, .column = 1},
-                      fmt::format("expected a first column named \"time\" or a rate_hz for stream \"{}\" in the index, "
-                                  "found neither", def.name));
+      ThrowInputError(
+          Location{.file = path, .line = 1, .column = 1},
+          fmt::format(
+              "expected a first column named \"time\" or a rate_hz for stream \"{}\" in the index, "
+              "found neither",
+              def.name));
     }
     return TimeSeries::WithRate(std::move(table.values), std::move(channels), *options.rate_hz);
   }();
@@ -308,7 +331,8 @@ Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
     for (size_t k = 0; k < e.streams.size(); ++k) {
       const auto& [name, sf] = e.streams[k];
       const std::string path = (root / sf.file).string();
-      if (!ReferencedFileExists(index_path, fmt::format("/demonstrations/{}/streams/{}", i, name), path, diag)) {
+      if (!ReferencedFileExists(index_path, fmt::format("/demonstrations/{}/streams/{}", i, name),
+                                path, diag)) {
         streams_ok = false;
         continue;
       }
@@ -322,7 +346,8 @@ Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
     if (streams_ok) {
       for (const auto& [level, lf] : e.labels) {
         const std::string path = (root / lf.file).string();
-        if (!ReferencedFileExists(index_path, fmt::format("/demonstrations/{}/labels/{}", i, level), path, diag)) {
+        if (!ReferencedFileExists(index_path, fmt::format("/demonstrations/{}/labels/{}", i, level),
+                                  path, diag)) {
           continue;
         }
         try {
@@ -337,7 +362,8 @@ Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
       }
     }
     if (omp_get_thread_num() == 0) {
-      // Only the calling thread reports (Reporter contract); the count is approximate while running.
+      // Only the calling thread reports (Reporter contract); the count is approximate while
+      // running.
       int64_t seen;
 #pragma omp atomic read
       seen = done;
@@ -390,15 +416,19 @@ CompiledPattern CompilePattern(const std::string& pattern) {
     if (c == '{') {
       size_t close = pattern.find('}', i);
       if (close == std::string::npos) {
-        throw InvalidArgument(fmt::format("pattern \"{}\": unclosed '{{' at character {}", pattern, i + 1));
+        throw InvalidArgument(
+            fmt::format("pattern \"{}\": unclosed '{{' at character {}", pattern, i + 1));
       }
       std::string name = pattern.substr(i + 1, close - i - 1);
-      if (name.empty() || name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") !=
+      if (name.empty() || name.find_first_not_of(
+                              "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") !=
                               std::string::npos) {
-        throw InvalidArgument(fmt::format("pattern \"{}\": field name \"{}\", expected letters, digits or _", pattern, name));
+        throw InvalidArgument(fmt::format(
+            "pattern \"{}\": field name \"{}\", expected letters, digits or _", pattern, name));
       }
       if (std::find(out.fields.begin(), out.fields.end(), name) != out.fields.end()) {
-        throw InvalidArgument(fmt::format("pattern \"{}\": field {{{}}} appears twice", pattern, name));
+        throw InvalidArgument(
+            fmt::format("pattern \"{}\": field {{{}}} appears twice", pattern, name));
       }
       out.fields.push_back(name);
       re += name == "trial" ? "([0-9]+)" : (out.uses_path ? "([^/]+?)" : "(.+?)");
@@ -422,7 +452,8 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
   const fs::path root(dir);
   std::error_code ec;
   if (!fs::is_directory(root, ec)) {
-    ThrowInputError(Location{.file = dir}, "expected a folder of CSV recordings, found no such folder");
+    ThrowInputError(Location{.file = dir},
+                    "expected a folder of CSV recordings, found no such folder");
   }
   if (options.stream.empty()) throw InvalidArgument("InitDataset: the stream name is empty");
   if (options.level.empty()) throw InvalidArgument("InitDataset: the label level name is empty");
@@ -430,7 +461,8 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
   if (!options.pattern.empty()) pattern = CompilePattern(options.pattern);
 
   std::vector<std::string> files;  // Relative, '/'-separated, sorted.
-  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied, ec);
+  for (auto it = fs::recursive_directory_iterator(
+           root, fs::directory_options::skip_permission_denied, ec);
        !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
     if (!it->is_regular_file(ec)) continue;
     std::string rel = fs::relative(it->path(), root, ec).generic_string();
@@ -438,7 +470,8 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
   }
   if (ec) ThrowInputError(Location{.file = dir}, "cannot list the folder: " + ec.message());
   std::sort(files.begin(), files.end());
-  if (files.empty()) ThrowInputError(Location{.file = dir}, "expected CSV recordings (*.csv, *.csv.gz), found none");
+  if (files.empty())
+    ThrowInputError(Location{.file = dir}, "expected CSV recordings (*.csv, *.csv.gz), found none");
 
   const auto n = static_cast<int64_t>(files.size());
   std::vector<std::optional<TimeSeries>> series(files.size());
@@ -455,18 +488,22 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
       std::string bytes = ReadInputFile(path);
       NumericTable table = ParseNumericCsv(bytes, path);
       if (table.time) {
-        series[k] = TimeSeries::WithTimestamps(std::move(table.values), [&] {
-          std::vector<Channel> c;
-          for (auto& h : table.header) c.push_back(Channel{h, ""});
-          return c;
-        }(), std::move(*table.time));
+        series[k] = TimeSeries::WithTimestamps(
+            std::move(table.values),
+            [&] {
+              std::vector<Channel> c;
+              for (auto& h : table.header) c.push_back(Channel{h, ""});
+              return c;
+            }(),
+            std::move(*table.time));
       } else if (options.rate_hz) {
         std::vector<Channel> c;
         for (auto& h : table.header) c.push_back(Channel{h, ""});
         series[k] = TimeSeries::WithRate(std::move(table.values), std::move(c), *options.rate_hz);
       } else {
-        ThrowInputError(Location{.file = path, .line = 1, .column = 1},
-                        "expected a first column named \"time\" (or pass --rate HZ), found neither");
+        ThrowInputError(
+            Location{.file = path, .line = 1, .column = 1},
+            "expected a first column named \"time\" (or pass --rate HZ), found neither");
       }
     } catch (const Error& err) {
       Collect(err, path, problems[k]);
@@ -478,7 +515,8 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
       if (fs::exists(lp, ec)) {
         label_files[k] = stem + std::string(ext);
         try {
-          raw_labels[k] = ParseLabelCsv(ReadInputFile(lp.string()), lp.string(), options.label_units);
+          raw_labels[k] =
+              ParseLabelCsv(ReadInputFile(lp.string()), lp.string(), options.label_units);
         } catch (const Error& err) {
           Collect(err, lp.string(), problems[k]);
         }
@@ -489,7 +527,8 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
 
   DatasetIndex index;
   index.name = fs::absolute(root).lexically_normal().filename().string();
-  if (index.name.empty()) index.name = fs::absolute(root).lexically_normal().parent_path().filename().string();
+  if (index.name.empty())
+    index.name = fs::absolute(root).lexically_normal().parent_path().filename().string();
   StreamDefinition def;
   def.name = options.stream;
   def.rate_hz = options.rate_hz;
@@ -513,24 +552,28 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
       first_good = k;
       def.channels = s.channels();
     } else if (s.channels() != def.channels) {
-      all.push_back(Diagnostic{Location{.file = path, .line = 1, .column = 1},
-                               fmt::format("expected the channels {} (as in {}), found {}", JoinNames(ChannelNames(def.channels)),
-                                           files[*first_good], JoinNames(ChannelNames(s.channels())))});
+      all.push_back(
+          Diagnostic{Location{.file = path, .line = 1, .column = 1},
+                     fmt::format("expected the channels {} (as in {}), found {}",
+                                 JoinNames(ChannelNames(def.channels)), files[*first_good],
+                                 JoinNames(ChannelNames(s.channels())))});
       continue;
     }
     DemonstrationEntry e;
     const std::string stem = RecordingStem(files[k]);
     e.id = stem;
     if (pattern) {
-      std::string subject_text = pattern->uses_path ? files[k] : fs::path(files[k]).filename().string();
+      std::string subject_text =
+          pattern->uses_path ? files[k] : fs::path(files[k]).filename().string();
       std::smatch m;
       // A pattern written for `x.csv` also matches its compressed `x.csv.gz`.
-      std::string without_gz = EndsWith(subject_text, ".gz") ? subject_text.substr(0, subject_text.size() - 3) : "";
+      std::string without_gz =
+          EndsWith(subject_text, ".gz") ? subject_text.substr(0, subject_text.size() - 3) : "";
       if (!std::regex_match(subject_text, m, pattern->regex) &&
           (without_gz.empty() || !std::regex_match(without_gz, m, pattern->regex))) {
         all.push_back(Diagnostic{Location{.file = path},
-                                 fmt::format("the name {} does not match the pattern \"{}\"", QuoteFound(subject_text),
-                                             options.pattern)});
+                                 fmt::format("the name {} does not match the pattern \"{}\"",
+                                             QuoteFound(subject_text), options.pattern)});
         continue;
       }
       bool fields_ok = true;
@@ -541,8 +584,9 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
           e.subject = value;
         } else if (field == "trial") {
           if (value.size() > 9) {
-            all.push_back(Diagnostic{Location{.file = path},
-                                     fmt::format("trial {}, expected an integer below 10^9", value)});
+            all.push_back(
+                Diagnostic{Location{.file = path},
+                           fmt::format("trial {}, expected an integer below 10^9", value)});
             fields_ok = false;
             break;
           }
@@ -557,7 +601,8 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
     if (!label_files[k].empty()) {
       try {
         LabelVocabulary v = vocab;
-        ResolveSegments(raw_labels[k], (root / label_files[k]).string(), options.label_units, s, v, false);
+        ResolveSegments(raw_labels[k], (root / label_files[k]).string(), options.label_units, s, v,
+                        false);
         e.labels.emplace(options.level, LabelFile{label_files[k], options.label_units});
       } catch (const InputError& err) {
         all.insert(all.end(), err.diagnostics().begin(), err.diagnostics().end());
@@ -568,12 +613,16 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
   }
   if (!all.empty()) throw InputError(std::move(all));
   index.streams.push_back(std::move(def));
-  if (vocab.size() > 0) index.levels.emplace(options.level, std::move(vocab));
+  // The level exists as soon as one label file does, even if every file is empty.
+  const bool any_labels = std::any_of(label_files.begin(), label_files.end(),
+                                      [](const std::string& f) { return !f.empty(); });
+  if (any_labels) index.levels.emplace(options.level, std::move(vocab));
   return index;
 }
 
 void WriteDatasetIndex(const std::string& dir, const DatasetIndex& index) {
-  WriteFileAtomically((fs::path(dir) / kDatasetIndexFile).string(), DumpJson(DatasetIndexToJson(index)));
+  WriteFileAtomically((fs::path(dir) / kDatasetIndexFile).string(),
+                      DumpJson(DatasetIndexToJson(index)));
 }
 
 void SaveDataset(const Dataset& dataset, const std::string& dir) {

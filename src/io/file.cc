@@ -43,7 +43,8 @@ std::string ReadPlain(int fd, const std::string& path, size_t size_hint) {
 
 // A corrupt or truncated gzip stream is reported where its text stops, so
 // the user sees how far the data is intact.
-[[noreturn]] void BadGzip(const std::string& path, const std::string& out, size_t used, const std::string& why) {
+[[noreturn]] void BadGzip(const std::string& path, const std::string& out, size_t used,
+                          const std::string& why) {
   TextPosition p = PositionOf(std::string_view(out.data(), used), used);
   ThrowInputError(Location{.file = path, .line = p.line, .column = p.column}, why);
 }
@@ -79,7 +80,8 @@ std::string Gunzip(const std::string& compressed, const std::string& path) {
     }
     if (rc == Z_BUF_ERROR && in_left == 0 && zs.avail_out != 0) {
       inflateEnd(&zs);
-      BadGzip(path, out, used, "truncated gzip stream: the data ends here, expected more compressed data");
+      BadGzip(path, out, used,
+              "truncated gzip stream: the data ends here, expected more compressed data");
     }
     if (rc != Z_OK && rc != Z_BUF_ERROR) {
       std::string why = zs.msg != nullptr ? zs.msg : "inflate failed";
@@ -97,7 +99,7 @@ std::string Gunzip(const std::string& compressed, const std::string& path) {
 std::string ReadInputFile(const std::string& path) {
   int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) Unreadable(path, std::strerror(errno));
-  struct stat st{};
+  struct stat st {};
   if (::fstat(fd, &st) != 0) {
     int e = errno;
     ::close(fd);

@@ -35,20 +35,28 @@ void JsonValue::Fail(std::string message) const {
 
 std::string JsonValue::TypeName() const {
   switch (value_->type()) {
-    case Json::value_t::null: return "null";
-    case Json::value_t::object: return "an object";
-    case Json::value_t::array: return "an array";
-    case Json::value_t::string: return fmt::format("the string {}", QuoteFound(value_->get_ref<const std::string&>()));
-    case Json::value_t::boolean: return value_->get<bool>() ? "true" : "false";
+    case Json::value_t::null:
+      return "null";
+    case Json::value_t::object:
+      return "an object";
+    case Json::value_t::array:
+      return "an array";
+    case Json::value_t::string:
+      return fmt::format("the string {}", QuoteFound(value_->get_ref<const std::string&>()));
+    case Json::value_t::boolean:
+      return value_->get<bool>() ? "true" : "false";
     case Json::value_t::number_integer:
     case Json::value_t::number_unsigned:
-    case Json::value_t::number_float: return fmt::format("the number {}", value_->dump());
-    default: return "a value of another type";
+    case Json::value_t::number_float:
+      return fmt::format("the number {}", value_->dump());
+    default:
+      return "a value of another type";
   }
 }
 
 JsonValue JsonValue::At(std::string_view key) const {
-  if (!value_->is_object()) Fail(fmt::format("expected an object with member \"{}\", found {}", key, TypeName()));
+  if (!value_->is_object())
+    Fail(fmt::format("expected an object with member \"{}\", found {}", key, TypeName()));
   auto it = value_->find(key);
   if (it == value_->end()) Fail(fmt::format("missing member \"{}\"", key));
   return JsonValue(&*it, file_, JoinPointer(pointer_, key));
@@ -63,7 +71,8 @@ std::optional<JsonValue> JsonValue::Find(std::string_view key) const {
 
 JsonValue JsonValue::At(size_t i) const {
   if (!value_->is_array()) Fail(fmt::format("expected an array, found {}", TypeName()));
-  if (i >= value_->size()) Fail(fmt::format("expected at least {} elements, found {}", i + 1, value_->size()));
+  if (i >= value_->size())
+    Fail(fmt::format("expected at least {} elements, found {}", i + 1, value_->size()));
   return JsonValue(&(*value_)[i], file_, fmt::format("{}/{}", pointer_, i));
 }
 
@@ -117,7 +126,8 @@ int64_t JsonValue::Int(int64_t min, int64_t max) const {
     v = value_->get<int64_t>();
   } else if (value_->is_number_unsigned()) {
     auto u = value_->get<uint64_t>();
-    if (u > static_cast<uint64_t>(INT64_MAX)) Fail(fmt::format("expected an integer ≤ {}, found {}", max, u));
+    if (u > static_cast<uint64_t>(INT64_MAX))
+      Fail(fmt::format("expected an integer ≤ {}, found {}", max, u));
     v = static_cast<int64_t>(u);
   } else if (value_->is_number_float()) {
     double d = value_->get<double>();
@@ -158,7 +168,8 @@ Eigen::VectorXd JsonValue::Vector(std::optional<Eigen::Index> n) const {
 Eigen::MatrixXd JsonValue::Matrix(Eigen::Index rows, Eigen::Index cols) const {
   ArraySize(static_cast<size_t>(rows));
   Eigen::MatrixXd m(rows, cols);
-  for (Eigen::Index r = 0; r < rows; ++r) m.row(r) = At(static_cast<size_t>(r)).Vector(cols).transpose();
+  for (Eigen::Index r = 0; r < rows; ++r)
+    m.row(r) = At(static_cast<size_t>(r)).Vector(cols).transpose();
   return m;
 }
 
@@ -167,7 +178,9 @@ Eigen::MatrixXd JsonValue::PositiveMatrix(Eigen::Index rows, Eigen::Index cols) 
   for (Eigen::Index r = 0; r < rows; ++r) {
     for (Eigen::Index c = 0; c < cols; ++c) {
       if (!(m(r, c) > 0)) {
-        At(static_cast<size_t>(r)).At(static_cast<size_t>(c)).Fail(fmt::format("expected a positive number, found {}", m(r, c)));
+        At(static_cast<size_t>(r))
+            .At(static_cast<size_t>(c))
+            .Fail(fmt::format("expected a positive number, found {}", m(r, c)));
       }
     }
   }
@@ -178,7 +191,8 @@ Eigen::VectorXd JsonValue::ProbabilityVector(Eigen::Index n, double tolerance) c
   Eigen::VectorXd v = Vector(n);
   for (Eigen::Index i = 0; i < n; ++i) {
     if (v(i) < 0 || v(i) > 1) {
-      At(static_cast<size_t>(i)).Fail(fmt::format("probability {}, expected a value in [0, 1]", v(i)));
+      At(static_cast<size_t>(i))
+          .Fail(fmt::format("probability {}, expected a value in [0, 1]", v(i)));
     }
   }
   // Summed in index order so the check is reproducible.
@@ -190,14 +204,17 @@ Eigen::VectorXd JsonValue::ProbabilityVector(Eigen::Index n, double tolerance) c
   return v;
 }
 
-Eigen::MatrixXd JsonValue::StochasticMatrix(Eigen::Index rows, Eigen::Index cols, double tolerance) const {
+Eigen::MatrixXd JsonValue::StochasticMatrix(Eigen::Index rows, Eigen::Index cols,
+                                            double tolerance) const {
   ArraySize(static_cast<size_t>(rows));
   Eigen::MatrixXd m(rows, cols);
   for (Eigen::Index r = 0; r < rows; ++r) {
     JsonValue row = At(static_cast<size_t>(r));
     Eigen::VectorXd v = row.Vector(cols);
     for (Eigen::Index c = 0; c < cols; ++c) {
-      if (v(c) < 0 || v(c) > 1) row.At(static_cast<size_t>(c)).Fail(fmt::format("probability {}, expected a value in [0, 1]", v(c)));
+      if (v(c) < 0 || v(c) > 1)
+        row.At(static_cast<size_t>(c))
+            .Fail(fmt::format("probability {}, expected a value in [0, 1]", v(c)));
     }
     double sum = 0;
     for (Eigen::Index c = 0; c < cols; ++c) sum += v(c);
@@ -279,23 +296,44 @@ JsonDocument ParseJson(std::string_view text, std::string file) {
   };
   Json root;
   try {
-    root = Json::parse(text.begin(), text.end(), cb, /*allow_exceptions=*/true, /*ignore_comments=*/false);
+    root = Json::parse(text.begin(), text.end(), cb, /*allow_exceptions=*/true,
+                       /*ignore_comments=*/false);
   } catch (const Json::parse_error& e) {
     // e.byte is the 1-based count of bytes read when the error was found.
     size_t offset = e.byte == 0 ? 0 : static_cast<size_t>(e.byte - 1);
     if (offset > text.size()) offset = text.size();
     TextPosition p = PositionOf(text, offset);
     std::string what = e.what();
-    // Keep nlohmann's explanation, drop its "[json.exception.parse_error.101] parse error at ...: " prefix.
+    // Keep nlohmann's explanation, drop its "[json.exception.parse_error.101] parse error at ...: "
+    // prefix.
     auto colon = what.find("syntax error");
     std::string message = colon == std::string::npos ? what : what.substr(colon);
-    ThrowInputError(Location{.file = file, .line = p.line, .column = p.column}, "invalid JSON: " + message);
+    ThrowInputError(Location{.file = file, .line = p.line, .column = p.column},
+                    "invalid JSON: " + message);
+  } catch (const Json::out_of_range& e) {
+    // The lexer throws out_of_range (406) for numbers beyond a double, without a
+    // position; the message quotes the literal, so locate its first occurrence.
+    std::string what = e.what();
+    size_t open = what.find('\'');
+    size_t close = open == std::string::npos ? open : what.find('\'', open + 1);
+    std::string literal = close == std::string::npos ? "" : what.substr(open + 1, close - open - 1);
+    size_t at = literal.empty() ? std::string_view::npos : text.find(literal);
+    TextPosition p = at == std::string_view::npos ? TextPosition{} : PositionOf(text, at);
+    ThrowInputError(
+        Location{.file = file, .line = p.line, .column = p.column},
+        fmt::format(
+            "invalid JSON: number overflow parsing '{}', expected a number within the range of a "
+            "double",
+            literal));
+  } catch (const Json::exception& e) {
+    ThrowInputError(Location{.file = file}, std::string("invalid JSON: ") + e.what());
   }
   if (duplicate) {
     Location where{.file = file};
     where.json_pointer = duplicate->pointer.empty() ? "/" : duplicate->pointer;
-    ThrowInputError(std::move(where),
-                    fmt::format("member \"{}\" appears twice, expected unique member names", duplicate->key));
+    ThrowInputError(
+        std::move(where),
+        fmt::format("member \"{}\" appears twice, expected unique member names", duplicate->key));
   }
   return JsonDocument(std::move(root), std::move(file));
 }
@@ -305,7 +343,8 @@ JsonDocument ReadJsonFile(const std::string& path) { return ParseJson(ReadInputF
 std::string DumpJson(const Json& json) { return json.dump(2) + "\n"; }
 
 Json FiniteNumber(double value, std::string_view what) {
-  if (!std::isfinite(value)) throw InvalidArgument(fmt::format("{} is {}, expected a finite number", what, value));
+  if (!std::isfinite(value))
+    throw InvalidArgument(fmt::format("{} is {}, expected a finite number", what, value));
   return Json(value);
 }
 

@@ -12,7 +12,9 @@
 
 namespace apprentice::io {
 
-std::string_view ToString(LabelUnits units) { return units == LabelUnits::kSeconds ? "s" : "frames"; }
+std::string_view ToString(LabelUnits units) {
+  return units == LabelUnits::kSeconds ? "s" : "frames";
+}
 
 LabelUnits ParseLabelUnits(std::string_view text) {
   if (text == "s") return LabelUnits::kSeconds;
@@ -54,13 +56,17 @@ std::vector<Field> SplitLine(std::string_view line, std::string_view file, int64
         value += line[i++];
       }
       if (!closed) {
-        ThrowInputError(Location{.file = std::string(file), .line = line_number, .column = ColumnIn(line, field_start)},
+        ThrowInputError(Location{.file = std::string(file),
+                                 .line = line_number,
+                                 .column = ColumnIn(line, field_start)},
                         "unterminated quoted field, expected a closing \"");
       }
       while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
       if (i < line.size() && line[i] != ',') {
-        ThrowInputError(Location{.file = std::string(file), .line = line_number, .column = ColumnIn(line, i)},
-                        fmt::format("expected ',' after a quoted field, found {}", QuoteFound(line.substr(i, 1))));
+        ThrowInputError(
+            Location{.file = std::string(file), .line = line_number, .column = ColumnIn(line, i)},
+            fmt::format("expected ',' after a quoted field, found {}",
+                        QuoteFound(line.substr(i, 1))));
       }
       storage.push_back(std::move(value));
       fields.push_back(Field{storage.back(), ColumnIn(line, field_start)});
@@ -80,7 +86,8 @@ std::vector<Field> SplitLine(std::string_view line, std::string_view file, int64
 
 }  // namespace
 
-std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view file, LabelUnits units) {
+std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view file,
+                                      LabelUnits units) {
   size_t pos = CheckUtf8Text(content, file);
   std::vector<RawSegment> out;
   int64_t line_number = 0;
@@ -98,7 +105,8 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
       return Location{.file = std::string(file), .line = line_number, .column = column};
     };
     if (line.find_first_not_of(" \t") == std::string_view::npos) {
-      if (!header_seen) ThrowInputError(loc(1), "expected the header start,end,label, found an empty line");
+      if (!header_seen)
+        ThrowInputError(loc(1), "expected the header start,end,label, found an empty line");
       continue;  // Blank lines between segments are harmless here.
     }
     storage.clear();
@@ -107,12 +115,14 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
       static constexpr const char* kHeader[] = {"start", "end", "label"};
       for (size_t k = 0; k < 3; ++k) {
         if (k >= fields.size()) {
-          ThrowInputError(loc(ColumnIn(line, line.size())),
-                          fmt::format("expected the header start,end,label, found {}", QuoteFound(line)));
+          ThrowInputError(
+              loc(ColumnIn(line, line.size())),
+              fmt::format("expected the header start,end,label, found {}", QuoteFound(line)));
         }
         if (fields[k].text != kHeader[k]) {
-          ThrowInputError(loc(fields[k].column), fmt::format("expected the header field \"{}\", found {}", kHeader[k],
-                                                             QuoteFound(fields[k].text)));
+          ThrowInputError(loc(fields[k].column),
+                          fmt::format("expected the header field \"{}\", found {}", kHeader[k],
+                                      QuoteFound(fields[k].text)));
         }
       }
       if (fields.size() > 3) {
@@ -128,7 +138,8 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
                       fmt::format("expected 3 fields (start,end,label), found {}", fields.size()));
     }
     if (fields.size() > 3) {
-      ThrowInputError(loc(fields[3].column), fmt::format("expected 3 fields (start,end,label), found {}", fields.size()));
+      ThrowInputError(loc(fields[3].column),
+                      fmt::format("expected 3 fields (start,end,label), found {}", fields.size()));
     }
     auto number = [&](const Field& f, const char* what) {
       double v = 0;
@@ -138,11 +149,13 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
       const bool ok = !f.text.empty() && r.ec == std::errc() && r.ptr == e && std::isfinite(v);
       if (units == LabelUnits::kFrames) {
         if (!ok || v < 0 || v != std::floor(v) || v > 9e15) {
-          ThrowInputError(loc(f.column), fmt::format("expected the {} frame as an integer ≥ 0, found {}", what,
-                                                     QuoteFound(f.text)));
+          ThrowInputError(loc(f.column),
+                          fmt::format("expected the {} frame as an integer ≥ 0, found {}", what,
+                                      QuoteFound(f.text)));
         }
       } else if (!ok) {
-        ThrowInputError(loc(f.column), fmt::format("expected the {} time in seconds, found {}", what, QuoteFound(f.text)));
+        ThrowInputError(loc(f.column), fmt::format("expected the {} time in seconds, found {}",
+                                                   what, QuoteFound(f.text)));
       }
       return v;
     };
@@ -156,10 +169,11 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
     s.label_column = fields[2].column;
     if (!(s.end > s.start)) {
       ThrowInputError(loc(s.end_column),
-                      fmt::format("expected an end after the start {} (end is exclusive), found {}", fields[0].text,
-                                  QuoteFound(fields[1].text)));
+                      fmt::format("expected an end after the start {} (end is exclusive), found {}",
+                                  fields[0].text, QuoteFound(fields[1].text)));
     }
-    if (s.label.empty()) ThrowInputError(loc(s.label_column), "expected a label, found an empty field");
+    if (s.label.empty())
+      ThrowInputError(loc(s.label_column), "expected a label, found an empty field");
     out.push_back(std::move(s));
   }
   if (!header_seen) {
@@ -169,8 +183,9 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
   return out;
 }
 
-Segments ResolveSegments(const std::vector<RawSegment>& raw, std::string_view file, LabelUnits units,
-                         const TimeSeries& stream, LabelVocabulary& vocabulary, bool grow_vocabulary) {
+Segments ResolveSegments(const std::vector<RawSegment>& raw, std::string_view file,
+                         LabelUnits units, const TimeSeries& stream, LabelVocabulary& vocabulary,
+                         bool grow_vocabulary) {
   std::vector<Segment> segments;
   segments.reserve(raw.size());
   const int64_t n = stream.num_frames();
@@ -178,7 +193,9 @@ Segments ResolveSegments(const std::vector<RawSegment>& raw, std::string_view fi
   // seconds (rounding of times written with few digits).
   const double period = n > 0 ? stream.duration() / static_cast<double>(n) : 0.0;
   for (const RawSegment& r : raw) {
-    auto loc = [&](int64_t column) { return Location{.file = std::string(file), .line = r.line, .column = column}; };
+    auto loc = [&](int64_t column) {
+      return Location{.file = std::string(file), .line = r.line, .column = column};
+    };
     int32_t label;
     if (auto id = vocabulary.Find(r.label)) {
       label = *id;
@@ -187,45 +204,56 @@ Segments ResolveSegments(const std::vector<RawSegment>& raw, std::string_view fi
     } else {
       std::string known;
       for (const auto& name : vocabulary.names()) known += (known.empty() ? "" : ", ") + name;
-      ThrowInputError(loc(r.label_column), fmt::format("label {} is not in the vocabulary, expected one of: {}",
-                                                       QuoteFound(r.label), known.empty() ? "(none)" : known));
+      ThrowInputError(loc(r.label_column),
+                      fmt::format("label {} is not in the vocabulary, expected one of: {}",
+                                  QuoteFound(r.label), known.empty() ? "(none)" : known));
     }
     int64_t start, end;
     if (units == LabelUnits::kFrames) {
       start = static_cast<int64_t>(r.start);
       end = static_cast<int64_t>(r.end);
       if (end > n) {
-        ThrowInputError(loc(r.end_column), fmt::format("segment ends at frame {}, beyond the stream's end, expected ≤ {}",
-                                                       end, n));
+        ThrowInputError(
+            loc(r.end_column),
+            fmt::format("segment ends at frame {}, beyond the stream's end, expected ≤ {}", end,
+                        n));
       }
     } else {
       if (r.end > stream.end_time() + 0.5 * period + 1e-9) {
-        ThrowInputError(loc(r.end_column),
-                        fmt::format("segment ends at {} s, beyond the stream's end, expected ≤ {} s", r.end,
-                                    stream.end_time()));
+        ThrowInputError(
+            loc(r.end_column),
+            fmt::format("segment ends at {} s, beyond the stream's end, expected ≤ {} s", r.end,
+                        stream.end_time()));
       }
       if (r.start < stream.start_time() - 0.5 * period - 1e-9) {
-        ThrowInputError(loc(r.start_column),
-                        fmt::format("segment starts at {} s, before the stream's start, expected ≥ {} s", r.start,
-                                    stream.start_time()));
+        ThrowInputError(
+            loc(r.start_column),
+            fmt::format("segment starts at {} s, before the stream's start, expected ≥ {} s",
+                        r.start, stream.start_time()));
       }
       start = stream.FrameAtOrAfter(r.start);
       end = r.end >= stream.end_time() ? n : stream.FrameAtOrAfter(r.end);
       if (end <= start) {
-        ThrowInputError(loc(r.start_column),
-                        fmt::format("segment [{}, {}) s covers no frame, expected at least one frame time inside it",
-                                    r.start, r.end));
+        ThrowInputError(
+            loc(r.start_column),
+            fmt::format(
+                "segment [{}, {}) s covers no frame, expected at least one frame time inside it",
+                r.start, r.end));
       }
     }
     if (!segments.empty()) {
       const Segment& p = segments.back();
       if (start < p.start) {
-        ThrowInputError(loc(r.start_column), "segment starts before the previous one, expected segments ordered by start");
+        ThrowInputError(
+            loc(r.start_column),
+            "segment starts before the previous one, expected segments ordered by start");
       }
       if (start < p.end) {
-        ThrowInputError(loc(r.start_column),
-                        fmt::format("segment overlaps the previous one (which ends at frame {}), expected "
-                                    "non-overlapping segments", p.end));
+        ThrowInputError(
+            loc(r.start_column),
+            fmt::format("segment overlaps the previous one (which ends at frame {}), expected "
+                        "non-overlapping segments",
+                        p.end));
       }
     }
     segments.push_back(Segment{start, end, label, std::nullopt});

@@ -20,13 +20,15 @@ Json ProvenanceToJson(const Provenance& p) {
 }
 
 Provenance ProvenanceFromJson(const JsonValue& v) {
-  v.CheckKeys({"apprentice_version", "git_commit", "command_line", "seed", "threads", "cpu", "build_flags"});
+  v.CheckKeys({"apprentice_version", "git_commit", "command_line", "seed", "threads", "cpu",
+               "build_flags"});
   Provenance p;
   p.apprentice_version = v.At("apprentice_version").String();
   p.git_commit = v.At("git_commit").String();
   p.command_line = v.At("command_line").String();
   if (auto s = v.Find("seed")) {
-    if (!s->raw().is_number_unsigned() && !(s->raw().is_number_integer() && s->raw().get<int64_t>() >= 0)) {
+    if (!s->raw().is_number_unsigned() &&
+        !(s->raw().is_number_integer() && s->raw().get<int64_t>() >= 0)) {
       s->Fail("expected a non-negative integer seed or null");
     }
     p.seed = s->raw().get<uint64_t>();
@@ -54,7 +56,8 @@ std::string PeekModelKind(const JsonValue& root) {
   return root.At("kind").Name();
 }
 
-ModelHeader ReadModelHeader(const JsonValue& root, std::string_view expected_kind, int newest_version) {
+ModelHeader ReadModelHeader(const JsonValue& root, std::string_view expected_kind,
+                            int newest_version) {
   ModelHeader h;
   h.kind = PeekModelKind(root);
   if (h.kind != expected_kind) {
@@ -62,15 +65,18 @@ ModelHeader ReadModelHeader(const JsonValue& root, std::string_view expected_kin
   }
   const int64_t version = root.At("version").Int(1);
   if (version > newest_version) {
-    root.At("version").Fail(fmt::format("\"{}\" model version {} is newer than this build of apprentice reads (up to "
-                                        "{}); upgrade apprentice",
-                                        h.kind, version, newest_version));
+    root.At("version").Fail(
+        fmt::format("\"{}\" model version {} is newer than this build of apprentice reads (up to "
+                    "{}); upgrade apprentice",
+                    h.kind, version, newest_version));
   }
   h.version = static_cast<int>(version);
   h.provenance = ProvenanceFromJson(root.At("provenance"));
   return h;
 }
 
-void WriteJsonFile(const std::string& path, const Json& json) { WriteFileAtomically(path, DumpJson(json)); }
+void WriteJsonFile(const std::string& path, const Json& json) {
+  WriteFileAtomically(path, DumpJson(json));
+}
 
 }  // namespace apprentice::io

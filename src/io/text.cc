@@ -61,7 +61,8 @@ TextPosition PositionOf(std::string_view content, size_t offset) {
 size_t CheckUtf8Text(std::string_view content, std::string_view file) {
   auto fail = [&](size_t offset, std::string message) {
     TextPosition p = PositionOf(content, offset);
-    ThrowInputError(Location{.file = std::string(file), .line = p.line, .column = p.column}, std::move(message));
+    ThrowInputError(Location{.file = std::string(file), .line = p.line, .column = p.column},
+                    std::move(message));
   };
   const auto u = [&](size_t k) { return static_cast<unsigned char>(content[k]); };
   if (content.size() >= 4 && ((u(0) == 0xFF && u(1) == 0xFE && u(2) == 0 && u(3) == 0) ||

@@ -50,7 +50,8 @@ TimeSeries Glove(int64_t frames) {
 }
 
 // A demonstration with one glove stream of `frames` frames.
-Demonstration Demo(std::string id, std::string subject = "", std::optional<int32_t> trial = std::nullopt,
+Demonstration Demo(std::string id, std::string subject = "",
+                   std::optional<int32_t> trial = std::nullopt,
                    std::map<std::string, std::string> metadata = {}, int64_t frames = 4) {
   Demonstration d;
   d.id = std::move(id);
@@ -117,7 +118,9 @@ TEST(DatasetConstructorTest, RejectsDuplicateAndEmptyIds) {
                 Dataset("d", {GloveDefinition()}, {}, {Demo("a"), Demo("b"), Demo("a")});
               }),
               HasSubstr("demonstration id \"a\" appears twice"));
-  EXPECT_THAT(InvalidArgumentMessage([] { Dataset("d", {GloveDefinition()}, {}, {Demo("a"), Demo("")}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                Dataset("d", {GloveDefinition()}, {}, {Demo("a"), Demo("")});
+              }),
               HasSubstr("demonstration 1 has an empty id"));
 }
 
@@ -126,7 +129,9 @@ TEST(DatasetConstructorTest, RejectsBadStreamDefinitions) {
                 Dataset("d", {GloveDefinition(), GloveDefinition()}, {}, {});
               }),
               HasSubstr("stream \"glove\" is defined twice"));
-  EXPECT_THAT(InvalidArgumentMessage([] { Dataset("d", {{"", GloveChannels(), 10.0}}, {}, {}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                Dataset("d", {{"", GloveChannels(), 10.0}}, {}, {});
+              }),
               HasSubstr("a stream has an empty name"));
 }
 
@@ -151,9 +156,11 @@ TEST(DatasetConstructorTest, RejectsWrongStreamName) {
 TEST(DatasetConstructorTest, RejectsOtherChannels) {
   Demonstration d = Demo("a");
   // Same names, another unit: still not the declared channels.
-  d.streams[0].second = TimeSeries::WithRate(FrameMatrix::Zero(4, 2), {{"bend", "rad"}, {"press", "N"}}, 10.0);
-  EXPECT_THAT(InvalidArgumentMessage([&] { Dataset("d", {GloveDefinition()}, {}, {d}); }),
-              HasSubstr("demonstration \"a\" stream \"glove\" has channels other than the declared ones"));
+  d.streams[0].second =
+      TimeSeries::WithRate(FrameMatrix::Zero(4, 2), {{"bend", "rad"}, {"press", "N"}}, 10.0);
+  EXPECT_THAT(
+      InvalidArgumentMessage([&] { Dataset("d", {GloveDefinition()}, {}, {d}); }),
+      HasSubstr("demonstration \"a\" stream \"glove\" has channels other than the declared ones"));
   d.streams[0].second = TimeSeries::WithRate(FrameMatrix::Zero(4, 1), {{"bend", "deg"}}, 10.0);
   EXPECT_THAT(InvalidArgumentMessage([&] { Dataset("d", {GloveDefinition()}, {}, {d}); }),
               HasSubstr("has channels other than the declared ones"));
@@ -162,21 +169,27 @@ TEST(DatasetConstructorTest, RejectsOtherChannels) {
 TEST(DatasetConstructorTest, RejectsLabelLevelWithoutVocabulary) {
   Demonstration d = Demo("a");
   d.labels["gesture"] = LabelTrack(4);
-  EXPECT_THAT(InvalidArgumentMessage([&] { Dataset("d", {GloveDefinition()}, PrimitiveVocabulary(), {d}); }),
-              HasSubstr("demonstration \"a\" has labels at level \"gesture\", which has no vocabulary"));
+  EXPECT_THAT(
+      InvalidArgumentMessage(
+          [&] { Dataset("d", {GloveDefinition()}, PrimitiveVocabulary(), {d}); }),
+      HasSubstr("demonstration \"a\" has labels at level \"gesture\", which has no vocabulary"));
 }
 
 TEST(DatasetConstructorTest, RejectsTrackLengthOtherThanThePrimaryStream) {
   Demonstration d = Demo("a");  // 4 frames
   d.labels["primitive"] = LabelTrack(std::vector<int32_t>{0, 1, 0});
-  EXPECT_THAT(InvalidArgumentMessage([&] { Dataset("d", {GloveDefinition()}, PrimitiveVocabulary(), {d}); }),
-              HasSubstr("demonstration \"a\" level \"primitive\" labels 3 frames, expected 4 (primary stream)"));
+  EXPECT_THAT(
+      InvalidArgumentMessage(
+          [&] { Dataset("d", {GloveDefinition()}, PrimitiveVocabulary(), {d}); }),
+      HasSubstr(
+          "demonstration \"a\" level \"primitive\" labels 3 frames, expected 4 (primary stream)"));
 }
 
 TEST(DatasetConstructorTest, RejectsLabelIdsOutsideTheVocabulary) {
   Demonstration d = Demo("a");
   d.labels["primitive"] = LabelTrack(std::vector<int32_t>{0, 1, 2, -1});  // vocabulary has 2 labels
-  EXPECT_THAT(InvalidArgumentMessage([&] { Dataset("d", {GloveDefinition()}, PrimitiveVocabulary(), {d}); }),
+  EXPECT_THAT(InvalidArgumentMessage(
+                  [&] { Dataset("d", {GloveDefinition()}, PrimitiveVocabulary(), {d}); }),
               HasSubstr("frame 2 has label id 2, expected < 2 (vocabulary size)"));
 }
 
@@ -245,9 +258,13 @@ TEST(DatasetSubsetTest, KeepsTheGivenDemonstrationsInTheGivenOrder) {
 
 TEST(DatasetSubsetTest, RejectsBadIndices) {
   Dataset d = FiveDemonstrations();
-  EXPECT_THAT(InvalidArgumentMessage([&] { d.Subset(std::vector<size_t>{0, 5}); }),
+  EXPECT_THAT(InvalidArgumentMessage([&] {
+                d.Subset(std::vector<size_t>{0, 5});
+              }),
               HasSubstr("index 5 outside [0, 5)"));
-  EXPECT_THAT(InvalidArgumentMessage([&] { d.Subset(std::vector<size_t>{2, 2}); }),
+  EXPECT_THAT(InvalidArgumentMessage([&] {
+                d.Subset(std::vector<size_t>{2, 2});
+              }),
               HasSubstr("demonstration id \"c\" appears twice"));
 }
 
@@ -295,8 +312,8 @@ TEST(MakeFoldsTest, LouoMakesOneFoldPerSubjectInSubjectOrder) {
 
 TEST(MakeFoldsTest, LosoGroupsTrialsNumerically) {
   // Trials 10, 2, 1, 2, 10: numerically 1 < 2 < 10 (as strings "10" < "2").
-  std::vector<Demonstration> ds = {Demo("a", "A", 10), Demo("b", "A", 2), Demo("c", "B", 1), Demo("d", "B", 2),
-                                   Demo("e", "C", 10)};
+  std::vector<Demonstration> ds = {Demo("a", "A", 10), Demo("b", "A", 2), Demo("c", "B", 1),
+                                   Demo("d", "B", 2), Demo("e", "C", 10)};
   Dataset d("d", {GloveDefinition()}, {}, std::move(ds));
   std::vector<Fold> folds = MakeFolds(d, "loso");
   ASSERT_EQ(folds.size(), 3u);
@@ -313,9 +330,10 @@ TEST(MakeFoldsTest, LosoGroupsTrialsNumerically) {
 // 23 demonstrations: classes a ×10, b ×8, c ×5, interleaved, subjects unused.
 Dataset TwentyThreeWithClasses() {
   std::vector<Demonstration> ds;
-  const std::string classes = "abcabcabcabcabababaaaaa";
+  const std::string classes = "abcabcabcabcabcababaaab";
   for (size_t i = 0; i < classes.size(); ++i) {
-    ds.push_back(Demo("d" + std::to_string(i), "", std::nullopt, {{"class", std::string(1, classes[i])}}));
+    ds.push_back(
+        Demo("d" + std::to_string(i), "", std::nullopt, {{"class", std::string(1, classes[i])}}));
   }
   return Dataset("classes", {GloveDefinition()}, {}, std::move(ds));
 }
@@ -326,7 +344,8 @@ TEST(MakeFoldsTest, KfoldTestSetsPartitionTheDatasetInNearEqualFolds) {
     SCOPED_TRACE(::testing::Message() << "K = " << k);
     std::vector<Fold> folds = MakeFolds(d, "kfold:" + std::to_string(k), {.seed = 7});
     ASSERT_EQ(folds.size(), static_cast<size_t>(k));
-    for (int f = 0; f < k; ++f) EXPECT_EQ(folds[static_cast<size_t>(f)].name, "fold " + std::to_string(f + 1));
+    for (int f = 0; f < k; ++f)
+      EXPECT_EQ(folds[static_cast<size_t>(f)].name, "fold " + std::to_string(f + 1));
     ExpectPartition(folds, d.size());
     size_t smallest = d.size();
     size_t largest = 0;
@@ -341,6 +360,9 @@ TEST(MakeFoldsTest, KfoldTestSetsPartitionTheDatasetInNearEqualFolds) {
 TEST(MakeFoldsTest, KfoldIsStratifiedByClass) {
   Dataset d = TwentyThreeWithClasses();
   const std::map<std::string, double> class_sizes = {{"a", 10}, {"b", 8}, {"c", 5}};
+  std::map<std::string, double> actual_sizes;
+  for (const Demonstration& demo : d.demonstrations()) ++actual_sizes[demo.metadata.at("class")];
+  ASSERT_EQ(actual_sizes, class_sizes);
   for (uint64_t seed : {0u, 1u, 99u}) {
     for (int k : {2, 3, 4}) {
       SCOPED_TRACE(::testing::Message() << "seed " << seed << ", K = " << k);
@@ -402,15 +424,19 @@ TEST(MakeFoldsTest, RejectsUnknownProtocols) {
   Dataset d = FiveDemonstrations();
   EXPECT_THAT(InvalidArgumentMessage([&] { MakeFolds(d, "loo"); }),
               HasSubstr("unknown protocol \"loo\", expected kfold:K, louo or loso"));
-  EXPECT_THAT(InvalidArgumentMessage([&] { MakeFolds(d, "kfold"); }), HasSubstr("unknown protocol \"kfold\""));
-  EXPECT_THAT(InvalidArgumentMessage([&] { MakeFolds(d, ""); }), HasSubstr("unknown protocol \"\""));
+  EXPECT_THAT(InvalidArgumentMessage([&] { MakeFolds(d, "kfold"); }),
+              HasSubstr("unknown protocol \"kfold\""));
+  EXPECT_THAT(InvalidArgumentMessage([&] { MakeFolds(d, ""); }),
+              HasSubstr("unknown protocol \"\""));
 }
 
 TEST(MakeFoldsTest, RejectsBadK) {
   Dataset d = FiveDemonstrations();
-  for (const char* protocol : {"kfold:1", "kfold:0", "kfold:-2", "kfold:x", "kfold:", "kfold:3x", "kfold: 3"}) {
+  for (const char* protocol :
+       {"kfold:1", "kfold:0", "kfold:-2", "kfold:x", "kfold:", "kfold:3x", "kfold: 3"}) {
     EXPECT_THAT(InvalidArgumentMessage([&] { MakeFolds(d, protocol); }),
-                HasSubstr(std::string("protocol \"") + protocol + "\": expected kfold:K with an integer K ≥ 2"));
+                HasSubstr(std::string("protocol \"") + protocol +
+                          "\": expected kfold:K with an integer K ≥ 2"));
   }
   EXPECT_THAT(InvalidArgumentMessage([&] { MakeFolds(d, "kfold:6"); }),
               HasSubstr("protocol \"kfold:6\": 6 folds for 5 demonstrations, expected K ≤ 5"));
@@ -418,7 +444,8 @@ TEST(MakeFoldsTest, RejectsBadK) {
 }
 
 TEST(MakeFoldsTest, RejectsMissingSubjectOrTrial) {
-  std::vector<Demonstration> ds = {Demo("a", "A", 1), Demo("b", "", 2), Demo("c", "B", std::nullopt)};
+  std::vector<Demonstration> ds = {Demo("a", "A", 1), Demo("b", "", 2),
+                                   Demo("c", "B", std::nullopt)};
   Dataset d("d", {GloveDefinition()}, {}, std::move(ds));
   EXPECT_THAT(InvalidArgumentMessage([&] { MakeFolds(d, "louo"); }),
               HasSubstr("louo: demonstration \"b\" has no subject"));
@@ -447,7 +474,8 @@ TEST(MakeFoldsTest, RejectsFewerThanTwoGroups) {
 
 TEST(SummarizeTest, CountsTwoDemonstrationsByHand) {
   const std::vector<Channel> imu_channels = {{"acc", "m/s2"}};
-  const std::vector<StreamDefinition> streams = {GloveDefinition(), {"imu", imu_channels, std::nullopt}};
+  const std::vector<StreamDefinition> streams = {GloveDefinition(),
+                                                 {"imu", imu_channels, std::nullopt}};
   std::map<std::string, LabelVocabulary> vocabularies = {
       {"primitive", LabelVocabulary({"grasp", "pour", "place"})},
       {"operation", LabelVocabulary({"serve"})},
@@ -470,8 +498,9 @@ TEST(SummarizeTest, CountsTwoDemonstrationsByHand) {
   Demonstration b;
   b.id = "b";
   b.subject = "S2";
-  b.streams.emplace_back("glove", TimeSeries::WithTimestamps(FrameMatrix::Ones(4, 2), GloveChannels(),
-                                                              {1.0, 1.5, 2.0, 2.5}));
+  b.streams.emplace_back(
+      "glove",
+      TimeSeries::WithTimestamps(FrameMatrix::Ones(4, 2), GloveChannels(), {1.0, 1.5, 2.0, 2.5}));
   FrameMatrix imu_b(2, 1);
   imu_b << 0.5, kNaN;
   b.streams.emplace_back("imu", TimeSeries::WithRate(imu_b, imu_channels, 100.0));
@@ -483,9 +512,9 @@ TEST(SummarizeTest, CountsTwoDemonstrationsByHand) {
   EXPECT_EQ(s.name, "kitchen");
   EXPECT_EQ(s.demonstrations, 2);
   EXPECT_EQ(s.subjects, 2);
-  EXPECT_EQ(s.frames, 9);                  // 5 + 4 primary frames
+  EXPECT_EQ(s.frames, 9);                 // 5 + 4 primary frames
   EXPECT_NEAR(s.duration_s, 2.5, 1e-12);  // 5/10 + (2.5 + 0.5 − 1)
-  EXPECT_EQ(s.missing_values, 4);          // 1 + 2 (a) + 0 + 1 (b)
+  EXPECT_EQ(s.missing_values, 4);         // 1 + 2 (a) + 0 + 1 (b)
   EXPECT_EQ(s.streams, streams);
 
   ASSERT_EQ(s.levels.size(), 2u);  // map order: operation, primitive

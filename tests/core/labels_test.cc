@@ -76,9 +76,13 @@ TEST(LabelVocabularyTest, CopiesAreIndependent) {
 }
 
 TEST(LabelVocabularyTest, RejectsDuplicateAndEmptyNames) {
-  EXPECT_THAT(InvalidArgumentMessage([] { LabelVocabulary({"grasp", "pour", "grasp"}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                LabelVocabulary({"grasp", "pour", "grasp"});
+              }),
               HasSubstr("label \"grasp\" appears twice in a vocabulary"));
-  EXPECT_THAT(InvalidArgumentMessage([] { LabelVocabulary({"grasp", ""}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                LabelVocabulary({"grasp", ""});
+              }),
               HasSubstr("empty label name"));
   LabelVocabulary v;
   EXPECT_THAT(InvalidArgumentMessage([&] { v.Add(""); }), HasSubstr("empty label name"));
@@ -110,7 +114,8 @@ TEST(LabelTrackTest, FrameCountConstructorIsAllUnlabelled) {
   EXPECT_EQ(t.num_frames(), 4);
   EXPECT_EQ(t.labels(), (std::vector<int32_t>{-1, -1, -1, -1}));
   EXPECT_EQ(LabelTrack(0).num_frames(), 0);
-  EXPECT_THAT(InvalidArgumentMessage([] { LabelTrack(int64_t{-1}); }), HasSubstr("negative frame count"));
+  EXPECT_THAT(InvalidArgumentMessage([] { LabelTrack(int64_t{-1}); }),
+              HasSubstr("negative frame count"));
 }
 
 TEST(LabelTrackTest, KeepsLabelsAndRejectsIdsBelowUnlabelled) {
@@ -120,7 +125,9 @@ TEST(LabelTrackTest, KeepsLabelsAndRejectsIdsBelowUnlabelled) {
   EXPECT_EQ(t[1], kUnlabelled);
   EXPECT_EQ(t[3], 2);
   EXPECT_EQ(t, LabelTrack(std::vector<int32_t>{0, -1, 2, 2}));
-  EXPECT_THAT(InvalidArgumentMessage([] { LabelTrack(std::vector<int32_t>{0, 1, -2}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                LabelTrack(std::vector<int32_t>{0, 1, -2});
+              }),
               HasSubstr("frame 2 has label id -2, expected ≥ -1"));
 }
 
@@ -152,26 +159,38 @@ TEST(SegmentsTest, KeepsValidSegments) {
 }
 
 TEST(SegmentsTest, RejectsNegativeStart) {
-  EXPECT_THAT(InvalidArgumentMessage([] { Segments({{0, 2, 0}, {-1, 3, 0}}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                Segments({{0, 2, 0}, {-1, 3, 0}});
+              }),
               HasSubstr("segment 1 is [-1, 3), expected 0 ≤ start < end"));
 }
 
 TEST(SegmentsTest, RejectsEndNotAfterStart) {
-  EXPECT_THAT(InvalidArgumentMessage([] { Segments({{3, 3, 0}}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                Segments({{3, 3, 0}});
+              }),
               HasSubstr("segment 0 is [3, 3), expected 0 ≤ start < end"));
-  EXPECT_THAT(InvalidArgumentMessage([] { Segments({{4, 2, 0}}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                Segments({{4, 2, 0}});
+              }),
               HasSubstr("segment 0 is [4, 2), expected 0 ≤ start < end"));
 }
 
 TEST(SegmentsTest, RejectsNegativeLabel) {
-  EXPECT_THAT(InvalidArgumentMessage([] { Segments({{0, 2, kUnlabelled}}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                Segments({{0, 2, kUnlabelled}});
+              }),
               HasSubstr("segment 0 has label id -1, expected ≥ 0"));
 }
 
 TEST(SegmentsTest, RejectsConfidenceOutsideZeroToOne) {
-  EXPECT_THAT(InvalidArgumentMessage([] { Segments({{0, 2, 0, 1.5}}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                Segments({{0, 2, 0, 1.5}});
+              }),
               HasSubstr("segment 0 has confidence 1.5, expected a value in [0, 1]"));
-  EXPECT_THAT(InvalidArgumentMessage([] { Segments({{0, 2, 0, -0.25}}); }),
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                Segments({{0, 2, 0, -0.25}});
+              }),
               HasSubstr("segment 0 has confidence -0.25, expected a value in [0, 1]"));
   EXPECT_THAT(InvalidArgumentMessage([] {
                 Segments({{0, 2, 0, std::numeric_limits<double>::quiet_NaN()}});
@@ -251,7 +270,8 @@ LabelTrack RandomTrack(std::mt19937_64& rng) {
   while (static_cast<int64_t>(labels.size()) < length) {
     const auto label = static_cast<int32_t>(rng() % 4) - 1;
     const auto run = static_cast<int64_t>(rng() % 6) + 1;
-    for (int64_t i = 0; i < run && static_cast<int64_t>(labels.size()) < length; ++i) labels.push_back(label);
+    for (int64_t i = 0; i < run && static_cast<int64_t>(labels.size()) < length; ++i)
+      labels.push_back(label);
   }
   return LabelTrack(std::move(labels));
 }
@@ -261,7 +281,8 @@ TEST(SegmentsConversionTest, ToTrackOfFromTrackIsTheIdentityOnRandomTracks) {
   int64_t tracks_with_gaps = 0;
   for (int n = 0; n < 200; ++n) {
     const LabelTrack track = RandomTrack(rng);
-    SCOPED_TRACE(::testing::Message() << "track " << n << " of " << track.num_frames() << " frames");
+    SCOPED_TRACE(::testing::Message()
+                 << "track " << n << " of " << track.num_frames() << " frames");
     const Segments segments = Segments::FromTrack(track);
     EXPECT_EQ(segments.ToTrack(track.num_frames()), track);
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -39,7 +40,8 @@ std::string InvalidArgumentMessage(F&& f) {
 FrameMatrix Ramp(Eigen::Index frames, Eigen::Index channels = 2) {
   FrameMatrix x(frames, channels);
   for (Eigen::Index t = 0; t < frames; ++t) {
-    for (Eigen::Index c = 0; c < channels; ++c) x(t, c) = 10.0 * static_cast<double>(t) + static_cast<double>(c);
+    for (Eigen::Index c = 0; c < channels; ++c)
+      x(t, c) = 10.0 * static_cast<double>(t) + static_cast<double>(c);
   }
   return x;
 }
@@ -81,8 +83,9 @@ TEST(TimeSeriesFactoryTest, RejectsDuplicateChannelName) {
 }
 
 TEST(TimeSeriesFactoryTest, RejectsChannelCountOtherThanColumnCount) {
-  EXPECT_THAT(InvalidArgumentMessage([] { TimeSeries::WithRate(Ramp(4, 2), ThreeChannels(), 30.0); }),
-              HasSubstr("3 channel names for 2 columns"));
+  EXPECT_THAT(
+      InvalidArgumentMessage([] { TimeSeries::WithRate(Ramp(4, 2), ThreeChannels(), 30.0); }),
+      HasSubstr("3 channel names for 2 columns"));
   EXPECT_THAT(InvalidArgumentMessage([] {
                 TimeSeries::WithTimestamps(Ramp(2, 3), TwoChannels(), {0.0, 1.0});
               }),
@@ -112,10 +115,12 @@ TEST(TimeSeriesFactoryTest, RejectsNonPositiveOrNonFiniteRate) {
 }
 
 TEST(TimeSeriesFactoryTest, RejectsNonFiniteStartTime) {
-  EXPECT_THAT(InvalidArgumentMessage([] { TimeSeries::WithRate(Ramp(2), TwoChannels(), 30.0, kNaN); }),
-              HasSubstr("start time is not finite"));
-  EXPECT_THAT(InvalidArgumentMessage([] { TimeSeries::WithRate(Ramp(2), TwoChannels(), 30.0, -kInf); }),
-              HasSubstr("start time is not finite"));
+  EXPECT_THAT(
+      InvalidArgumentMessage([] { TimeSeries::WithRate(Ramp(2), TwoChannels(), 30.0, kNaN); }),
+      HasSubstr("start time is not finite"));
+  EXPECT_THAT(
+      InvalidArgumentMessage([] { TimeSeries::WithRate(Ramp(2), TwoChannels(), 30.0, -kInf); }),
+      HasSubstr("start time is not finite"));
 }
 
 TEST(TimeSeriesFactoryTest, RejectsNonFiniteTimestamps) {
@@ -135,14 +140,16 @@ TEST(TimeSeriesFactoryTest, RejectsNonFiniteTimestamps) {
 
 TEST(TimeSeriesFactoryTest, RejectsNonIncreasingTimestamps) {
   // Equal neighbours are not strictly increasing.
-  EXPECT_THAT(InvalidArgumentMessage([] {
-                TimeSeries::WithTimestamps(Ramp(3), TwoChannels(), {0.0, 0.5, 0.5});
-              }),
-              HasSubstr("timestamp of frame 2 is 0.5 after 0.5, expected strictly increasing times"));
-  EXPECT_THAT(InvalidArgumentMessage([] {
-                TimeSeries::WithTimestamps(Ramp(3), TwoChannels(), {1.0, 0.25, 2.0});
-              }),
-              HasSubstr("timestamp of frame 1 is 0.25 after 1, expected strictly increasing times"));
+  EXPECT_THAT(
+      InvalidArgumentMessage([] {
+        TimeSeries::WithTimestamps(Ramp(3), TwoChannels(), {0.0, 0.5, 0.5});
+      }),
+      HasSubstr("timestamp of frame 2 is 0.5 after 0.5, expected strictly increasing times"));
+  EXPECT_THAT(
+      InvalidArgumentMessage([] {
+        TimeSeries::WithTimestamps(Ramp(3), TwoChannels(), {1.0, 0.25, 2.0});
+      }),
+      HasSubstr("timestamp of frame 1 is 0.25 after 1, expected strictly increasing times"));
 }
 
 TEST(TimeSeriesFactoryTest, AcceptsEmptySeries) {
@@ -256,10 +263,10 @@ TEST(TimeSeriesFrameAtOrAfterTest, RateSeriesAtExactFrameTimes) {
 
 TEST(TimeSeriesFrameAtOrAfterTest, RateSeriesBetweenFrames) {
   TimeSeries ts = TimeSeries::WithRate(Ramp(5), TwoChannels(), 10.0);
-  EXPECT_EQ(ts.FrameAtOrAfter(0.05), 1);   // between 0 and 0.1
-  EXPECT_EQ(ts.FrameAtOrAfter(0.21), 3);   // between 0.2 and 0.3
-  EXPECT_EQ(ts.FrameAtOrAfter(-3.0), 0);   // before the start
-  EXPECT_EQ(ts.FrameAtOrAfter(0.41), 5);   // after the last frame: T
+  EXPECT_EQ(ts.FrameAtOrAfter(0.05), 1);  // between 0 and 0.1
+  EXPECT_EQ(ts.FrameAtOrAfter(0.21), 3);  // between 0.2 and 0.3
+  EXPECT_EQ(ts.FrameAtOrAfter(-3.0), 0);  // before the start
+  EXPECT_EQ(ts.FrameAtOrAfter(0.41), 5);  // after the last frame: T
   EXPECT_EQ(ts.FrameAtOrAfter(100.0), 5);
   // One ulp either side of a frame time.
   const double t2 = ts.Time(2);
@@ -306,6 +313,36 @@ TEST(TimeSeriesFrameAtOrAfterTest, TimestampSeries) {
   EXPECT_EQ(ts.FrameAtOrAfter(0.1 * 3), 3);
 }
 
+TEST(TimeSeriesFrameAtOrAfterTest, InfiniteSeconds) {
+  TimeSeries rate = TimeSeries::WithRate(Ramp(5), TwoChannels(), 10.0);
+  TimeSeries stamps = TimeSeries::WithTimestamps(Ramp(3), TwoChannels(), {0.0, 0.1, 0.3});
+  EXPECT_EQ(rate.FrameAtOrAfter(-kInf), 0);
+  EXPECT_EQ(rate.FrameAtOrAfter(kInf), 5);
+  EXPECT_EQ(stamps.FrameAtOrAfter(-kInf), 0);
+  EXPECT_EQ(stamps.FrameAtOrAfter(kInf), 3);
+}
+
+// No frame time is ≥ NaN, so by the contract ("T when none is") the answer is
+// T, as the brute-force reading of the contract says.
+TEST(TimeSeriesFrameAtOrAfterTest, NaNSecondsInRateSeries) {
+  TimeSeries rate = TimeSeries::WithRate(Ramp(5), TwoChannels(), 10.0);
+  ASSERT_EQ(FirstFrameAtOrAfter(rate, kNaN), 5);
+  // Must not convert ceil(NaN) to int64_t (undefined behaviour) on the way.
+  int64_t frame = -1;
+  try {
+    frame = rate.FrameAtOrAfter(kNaN);
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "FrameAtOrAfter(NaN) threw: " << e.what();
+  }
+  EXPECT_EQ(frame, 5);
+}
+
+TEST(TimeSeriesFrameAtOrAfterTest, NaNSecondsInTimestampSeries) {
+  TimeSeries stamps = TimeSeries::WithTimestamps(Ramp(3), TwoChannels(), {0.0, 0.1, 0.3});
+  ASSERT_EQ(FirstFrameAtOrAfter(stamps, kNaN), 3);
+  EXPECT_EQ(stamps.FrameAtOrAfter(kNaN), 3);
+}
+
 // ---------------------------------------------------------------------------
 // Views and slices.
 
@@ -316,7 +353,7 @@ TEST(TimeSeriesViewTest, FramesIsAViewSharingMemory) {
   EXPECT_EQ(view.cols(), 3);
   // Row-major and contiguous: row 1 starts 3 doubles after row 0.
   EXPECT_EQ(view.data(), ts.frames().data() + 3);
-  EXPECT_EQ(&view(0, 0), &ts.frames()(1, 0));
+  EXPECT_EQ(view.outerStride(), 3);
   EXPECT_EQ(view(0, 0), 10.0);
   EXPECT_EQ(view(1, 2), 22.0);
   // The whole range and an empty range are valid.
@@ -345,8 +382,9 @@ TEST(TimeSeriesViewTest, ChannelSubsetPicksColumnsInTheGivenOrder) {
     EXPECT_EQ(sub(t, 0), 10.0 * static_cast<double>(t) + 2.0) << t;  // channel c
     EXPECT_EQ(sub(t, 1), 10.0 * static_cast<double>(t)) << t;        // channel a
   }
-  // The indexed view reads the series' storage: element addresses match.
-  EXPECT_EQ(&sub(3, 0), &ts.frames()(3, 2));
+  // An indexed view of the series' own storage, not a copied matrix.
+  static_assert(!std::is_same_v<std::decay_t<decltype(sub)>, FrameMatrix>);
+  EXPECT_EQ(sub.nestedExpression().data(), ts.frames().data());
   const std::vector<Eigen::Index> repeated = {1, 1};
   FrameMatrix copy = ts.ChannelSubset(repeated);
   EXPECT_EQ(copy(2, 0), 21.0);

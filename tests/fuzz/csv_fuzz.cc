@@ -13,7 +13,8 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   try {
-    apprentice::TimeSeries ts = apprentice::io::ParseTimeSeriesCsv(text, "fuzz.csv", {.rate_hz = 30.0});
+    apprentice::TimeSeries ts =
+        apprentice::io::ParseTimeSeriesCsv(text, "fuzz.csv", {.rate_hz = 30.0});
     (void)ts;
   } catch (const apprentice::InputError&) {
   }
@@ -23,13 +24,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } catch (const apprentice::InputError&) {
   }
   try {
-    auto raw = apprentice::io::ParseLabelCsv(text, "fuzz.labels.csv", apprentice::io::LabelUnits::kSeconds);
+    auto raw = apprentice::io::ParseLabelCsv(text, "fuzz.labels.csv",
+                                             apprentice::io::LabelUnits::kSeconds);
     apprentice::FrameMatrix frames(20, 1);
     frames.setZero();
     auto stream = apprentice::TimeSeries::WithRate(frames, {{"a", ""}}, 10.0);
     apprentice::LabelVocabulary vocab;
-    auto segments = apprentice::io::ResolveSegments(raw, "fuzz.labels.csv", apprentice::io::LabelUnits::kSeconds,
-                                                    stream, vocab, true);
+    auto segments = apprentice::io::ResolveSegments(
+        raw, "fuzz.labels.csv", apprentice::io::LabelUnits::kSeconds, stream, vocab, true);
     (void)segments.ToTrack(stream.num_frames());
   } catch (const apprentice::InputError&) {
   }

@@ -16,7 +16,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::string again =
         apprentice::io::DumpJson(apprentice::models::HmmModelToJson(m.hmm, m.header.provenance));
     apprentice::models::HmmModelFile round = apprentice::models::ParseHmmModel(again, "model.json");
-    if (round.hmm.transitions != m.hmm.transitions || round.hmm.initial != m.hmm.initial) __builtin_trap();
+    if (round.hmm.transitions != m.hmm.transitions || round.hmm.initial != m.hmm.initial)
+      __builtin_trap();
   } catch (const apprentice::InputError&) {
   }
   return 0;

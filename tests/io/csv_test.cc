@@ -7,6 +7,8 @@
 #include <limits>
 #include <random>
 
+#include <fmt/format.h>
+
 #include "test_util.h"
 
 namespace apprentice::io {
@@ -17,7 +19,8 @@ using ::testing::HasSubstr;
 // The diagnostic of parsing `text` as a recording (rate 10 Hz unless it has a time column).
 std::string ErrorOf(const std::string& text, std::optional<double> rate = 10.0) {
   try {
-    ParseTimeSeriesCsv(text, "f.csv", {.rate_hz = text.rfind("time", 0) == 0 ? std::nullopt : rate});
+    ParseTimeSeriesCsv(text, "f.csv",
+                       {.rate_hz = text.rfind("time", 0) == 0 ? std::nullopt : rate});
   } catch (const InputError& e) {
     return e.diagnostics().front().ToString();
   }
@@ -46,7 +49,8 @@ TEST(CsvTest, AcceptsBomCrlfAndMissingFinalNewline) {
 }
 
 TEST(CsvTest, RateWithoutTimeColumnAndQuotedHeader) {
-  TimeSeries ts = ParseTimeSeriesCsv("\"x, left\",\"say \"\"hi\"\"\"\n1,2\n3,4\n\n\n", "f.csv", {.rate_hz = 50.0});
+  TimeSeries ts = ParseTimeSeriesCsv("\"x, left\",\"say \"\"hi\"\"\"\n1,2\n3,4\n\n\n", "f.csv",
+                                     {.rate_hz = 50.0});
   EXPECT_EQ(ts.channels()[0].name, "x, left");
   EXPECT_EQ(ts.channels()[1].name, "say \"hi\"");
   EXPECT_EQ(ts.rate_hz(), 50.0);
@@ -55,7 +59,8 @@ TEST(CsvTest, RateWithoutTimeColumnAndQuotedHeader) {
 }
 
 TEST(CsvTest, RejectsAmbiguousOrMissingTimeBase) {
-  EXPECT_THAT(ErrorOf("a\n1\n", std::nullopt), HasSubstr("f.csv:1:1: expected a first column named \"time\""));
+  EXPECT_THAT(ErrorOf("a\n1\n", std::nullopt),
+              HasSubstr("f.csv:1:1: expected a first column named \"time\""));
   try {
     ParseTimeSeriesCsv("time,a\n0,1\n", "f.csv", {.rate_hz = 10.0});
     ADD_FAILURE();
@@ -65,31 +70,49 @@ TEST(CsvTest, RejectsAmbiguousOrMissingTimeBase) {
 }
 
 TEST(CsvTest, ErrorsNameLineAndColumn) {
-  // Columns are 1-based characters where the offending field starts; for a short row, the end of the line.
-  EXPECT_EQ(ErrorOf("a,b,c\n1,2,3\n4,5\n"), "f.csv:3:4: expected 3 fields (as in the header), found 2");
+  // Columns are 1-based characters where the offending field starts; for a short row, the end of
+  // the line.
+  EXPECT_EQ(ErrorOf("a,b,c\n1,2,3\n4,5\n"),
+            "f.csv:3:4: expected 3 fields (as in the header), found 2");
   EXPECT_EQ(ErrorOf("a,b\n1,2,3,4\n"), "f.csv:2:5: expected 2 fields (as in the header), found 4");
   EXPECT_EQ(ErrorOf("a,b\n1,x1\n"), "f.csv:2:3: expected a number, found \"x1\"");
   EXPECT_EQ(ErrorOf("a,b\n1,-inf\n"), "f.csv:2:3: expected a finite number, found \"-inf\"");
-  EXPECT_EQ(ErrorOf("a,a\n1,2\n"), "f.csv:1:3: duplicate column \"a\", expected unique channel names");
-  EXPECT_EQ(ErrorOf("a, \n1,2\n"), "f.csv:1:4: empty name for column 2, expected a channel name in the header");
-  EXPECT_EQ(ErrorOf("time,a\n0,1\n0,2\n"), "f.csv:3:1: expected a time after 0 (strictly increasing), found 0");
-  EXPECT_EQ(ErrorOf("time,a\n0,1\nnan,2\n"), "f.csv:3:1: expected a time in seconds, found a missing value");
-  EXPECT_EQ(ErrorOf("a\n1\n\n2\n"), "f.csv:3:1: expected 1 fields (as in the header), found an empty line");
+  EXPECT_EQ(ErrorOf("a,a\n1,2\n"),
+            "f.csv:1:3: duplicate column \"a\", expected unique channel names");
+  EXPECT_EQ(ErrorOf("a, \n1,2\n"),
+            "f.csv:1:4: empty name for column 2, expected a channel name in the header");
+  EXPECT_EQ(ErrorOf("time,a\n0,1\n0,2\n"),
+            "f.csv:3:1: expected a time after 0 (strictly increasing), found 0");
+  EXPECT_EQ(ErrorOf("time,a\n0,1\nnan,2\n"),
+            "f.csv:3:1: expected a time in seconds, found a missing value");
+  EXPECT_EQ(ErrorOf("a\n1\n\n2\n"),
+            "f.csv:3:1: expected 1 fields (as in the header), found an empty line");
+  EXPECT_EQ(
+      ErrorOf("a,time\n1,2\n"),
+      "f.csv:1:3: a column named \"time\" at position 2, expected the time column first (or a "
+      "channel of another name)");
   EXPECT_EQ(ErrorOf(""), "f.csv:1:1: empty file, expected a header row of channel names");
-  EXPECT_EQ(ErrorOf("\"a,b\n1\n"), "f.csv:1:1: unterminated quoted header field, expected a closing \"");
+  EXPECT_EQ(ErrorOf("\"a,b\n1\n"),
+            "f.csv:1:1: unterminated quoted header field, expected a closing \"");
   // Columns count characters, not bytes: "é" is two bytes.
-  EXPECT_EQ(ErrorOf("é,é\n1,2\n"), "f.csv:1:3: duplicate column \"é\", expected unique channel names");
+  EXPECT_EQ(ErrorOf("é,é\n1,2\n"),
+            "f.csv:1:3: duplicate column \"é\", expected unique channel names");
   EXPECT_EQ(ErrorOf("a,b\né,2\n"), "f.csv:2:1: expected a number, found \"é\"");
 }
 
 TEST(CsvTest, RejectsNonUtf8) {
-  EXPECT_EQ(ErrorOf(std::string("a\n1\n\xff\n")), "f.csv:3:1: invalid UTF-8 byte 0xFF, expected UTF-8 text");
-  EXPECT_EQ(ErrorOf(std::string("\xff\xfe" "a\0\n\0", 6)),
+  EXPECT_EQ(ErrorOf(std::string("a\n1\n\xff\n")),
+            "f.csv:3:1: invalid UTF-8 byte 0xFF, expected UTF-8 text");
+  EXPECT_EQ(ErrorOf(std::string("\xff\xfe"
+                                "a\0\n\0",
+                                6)),
             "f.csv:1:1: the file is UTF-16 text (byte-order mark), expected UTF-8");
-  EXPECT_EQ(ErrorOf(std::string("a\0,\0b\0", 7)), "f.csv:1:2: NUL byte (the file looks like UTF-16 text), expected UTF-8");
+  EXPECT_EQ(ErrorOf(std::string("a\0,\0b\0", 7)),
+            "f.csv:1:2: NUL byte (the file looks like UTF-16 text), expected UTF-8");
   // Overlong encoding of '/' and a UTF-16 surrogate are invalid UTF-8.
   EXPECT_THAT(ErrorOf(std::string("a\xc0\xaf\n")), HasSubstr("f.csv:1:2: invalid UTF-8 byte 0xC0"));
-  EXPECT_THAT(ErrorOf(std::string("a\xed\xa0\x80\n")), HasSubstr("f.csv:1:2: invalid UTF-8 byte 0xED"));
+  EXPECT_THAT(ErrorOf(std::string("a\xed\xa0\x80\n")),
+              HasSubstr("f.csv:1:2: invalid UTF-8 byte 0xED"));
 }
 
 TEST(CsvTest, FormatReadsBackBitExactly) {
@@ -153,7 +176,8 @@ TEST(CsvTest, LargeRandomFileMatchesStrtod) {
   TimeSeries ts = ParseTimeSeriesCsv(text, "big.csv", {.rate_hz = 100.0});
   ASSERT_EQ(ts.num_frames(), 5000);
   for (int r = 0; r < 5000; ++r) {
-    for (int c = 0; c < 4; ++c) ASSERT_EQ(ts.frames()(r, c), expected[static_cast<size_t>(r * 4 + c)]);
+    for (int c = 0; c < 4; ++c)
+      ASSERT_EQ(ts.frames()(r, c), expected[static_cast<size_t>(r * 4 + c)]);
   }
 }
 

@@ -21,8 +21,10 @@ TEST(DatasetIoTest, LoadsTheShippedExample) {
   EXPECT_EQ(s1.subject, "s1");
   EXPECT_EQ(s1.trial, 1);
   EXPECT_EQ(s1.primary_stream().num_channels(), 17);
-  EXPECT_EQ(d.vocabulary("operation").names(), (std::vector<std::string>{"grasp", "place", "pour"}));
-  // s1_1.labels.csv: grasp [0, 1.8943) s at 30 Hz covers frames 0..56 (56/30 = 1.8667 < 1.8943 ≤ 57/30).
+  EXPECT_EQ(d.vocabulary("operation").names(),
+            (std::vector<std::string>{"grasp", "place", "pour"}));
+  // s1_1.labels.csv: grasp [0, 1.8943) s at 30 Hz covers frames 0..56 (56/30 = 1.8667 < 1.8943 ≤
+  // 57/30).
   const LabelTrack& ops = *s1.FindLabels("operation");
   EXPECT_EQ(ops[56], d.vocabulary("operation").Id("grasp"));
   EXPECT_EQ(ops[57], d.vocabulary("operation").Id("pour"));
@@ -36,14 +38,17 @@ TEST(DatasetIoTest, LoadingDoesNotDependOnThreads) {
   Dataset one = LoadDataset(kExample);
   omp_set_num_threads(2);
   Dataset two = LoadDataset(kExample);
-  EXPECT_EQ(DumpJson(DatasetSummaryToJson(Summarize(one))), DumpJson(DatasetSummaryToJson(Summarize(two))));
-  for (size_t i = 0; i < one.size(); ++i) EXPECT_EQ(one[i].primary_stream().frames(), two[i].primary_stream().frames());
+  EXPECT_EQ(DumpJson(DatasetSummaryToJson(Summarize(one))),
+            DumpJson(DatasetSummaryToJson(Summarize(two))));
+  for (size_t i = 0; i < one.size(); ++i)
+    EXPECT_EQ(one[i].primary_stream().frames(), two[i].primary_stream().frames());
 }
 
 TEST(DatasetIoTest, IndexRoundTripsThroughJson) {
   DatasetIndex index = ReadDatasetIndex(kExample);
   std::string text = DumpJson(DatasetIndexToJson(index));
-  EXPECT_EQ(text, ReadInputFile(kExample + "/dataset.json"));  // The shipped file is our own output.
+  EXPECT_EQ(text,
+            ReadInputFile(kExample + "/dataset.json"));  // The shipped file is our own output.
   DatasetIndex again = ParseDatasetIndex(text, "x.json");
   EXPECT_EQ(DumpJson(DatasetIndexToJson(again)), text);
 }
@@ -69,11 +74,11 @@ TEST(DatasetIoTest, InitBuildsIndexWithPatternAndRate) {
   dir.Write("bottle/alice-3.csv", "a,b\n1,2\n3,4\n5,6\n");
   dir.Write("bottle/alice-3.labels.csv", "start,end,label\n0,2,pour\n2,3,grasp\n");
   dir.Write("hammer/bob-10.csv", "a,b\n1,2\n");
-  InitDataset(dir.path().string(), {.pattern = "{object}/{subject}-{trial}.csv", .rate_hz = 10.0});
-  DatasetIndex index = InitDataset(dir.path().string(), {.pattern = "{object}/{subject}-{trial}.csv",
-                                                          .rate_hz = 10.0,
-                                                          .level = "operation",
-                                                          .label_units = LabelUnits::kFrames});
+  DatasetIndex index =
+      InitDataset(dir.path().string(), {.pattern = "{object}/{subject}-{trial}.csv",
+                                        .rate_hz = 10.0,
+                                        .level = "operation",
+                                        .label_units = LabelUnits::kFrames});
   ASSERT_EQ(index.demonstrations.size(), 2u);
   const auto& a = index.demonstrations[0];
   EXPECT_EQ(a.id, "bottle/alice-3");
@@ -82,11 +87,24 @@ TEST(DatasetIoTest, InitBuildsIndexWithPatternAndRate) {
   EXPECT_EQ(a.metadata.at("object"), "bottle");
   EXPECT_EQ(a.labels.at("operation").file, "bottle/alice-3.labels.csv");
   EXPECT_EQ(index.demonstrations[1].trial, 10);
-  EXPECT_EQ(index.levels.at("operation").names(), (std::vector<std::string>{"grasp", "pour"}));  // Sorted.
+  EXPECT_EQ(index.levels.at("operation").names(),
+            (std::vector<std::string>{"grasp", "pour"}));  // Sorted.
   EXPECT_EQ(index.streams[0].rate_hz, 10.0);
   WriteDatasetIndex(dir.path().string(), index);
   Dataset d = LoadDataset(dir.path().string());
   EXPECT_EQ(d[0].FindLabels("operation")->labels(), (std::vector<int32_t>{1, 1, 0}));
+}
+
+TEST(DatasetIoTest, InitWithOnlyEmptyLabelFilesStillDeclaresTheLevel) {
+  testing::TempDir dir;
+  dir.Write("a.csv", "time,x\n0,1\n");
+  dir.Write("a.labels.csv", "start,end,label\n");
+  DatasetIndex index = InitDataset(dir.path().string());
+  ASSERT_EQ(index.levels.count("label"), 1u);
+  EXPECT_EQ(index.levels.at("label").size(), 0);
+  WriteDatasetIndex(dir.path().string(), index);
+  Dataset d = LoadDataset(dir.path().string());  // What init writes, check reads.
+  EXPECT_EQ(d[0].FindLabels("label")->labels(), (std::vector<int32_t>{kUnlabelled}));
 }
 
 TEST(DatasetIoTest, InitNamesEveryBadFileAndWritesNothing) {
@@ -103,13 +121,14 @@ TEST(DatasetIoTest, InitNamesEveryBadFileAndWritesNothing) {
     ASSERT_EQ(e.diagnostics().size(), 3u);
     EXPECT_EQ(e.diagnostics()[0].where.file, dir / "b.csv");
     EXPECT_EQ(e.diagnostics()[0].where.line, 3);
-    EXPECT_THAT(e.diagnostics()[1].message, ::testing::HasSubstr("expected the channels x (as in a.csv), found y"));
+    EXPECT_THAT(e.diagnostics()[1].message,
+                ::testing::HasSubstr("expected the channels x (as in a.csv), found y"));
     EXPECT_THAT(e.diagnostics()[2].message, ::testing::HasSubstr("beyond the stream's end"));
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "dataset.json"));
   APPRENTICE_EXPECT_THROW_WITH(InitDataset(dir / "none"), InputError, "found no such folder");
-  APPRENTICE_EXPECT_THROW_WITH(InitDataset(dir.path().string(), {.pattern = "{subject"}), InvalidArgument,
-                               "unclosed '{'");
+  APPRENTICE_EXPECT_THROW_WITH(InitDataset(dir.path().string(), {.pattern = "{subject"}),
+                               InvalidArgument, "unclosed '{'");
 }
 
 TEST(DatasetIoTest, IndexValidation) {
@@ -121,19 +140,33 @@ TEST(DatasetIoTest, IndexValidation) {
     }
     return std::string("no error");
   };
-  const std::string head = R"({"format": "apprentice-dataset", "version": 1, "streams": [{"name": "g", "channels": ["a"]}], )";
+  const std::string head =
+      R"({"format": "apprentice-dataset", "version": 1, "streams": [{"name": "g", "channels": ["a"]}], )";
   EXPECT_EQ(error_of(head + R"("demonstrations": [{"id": "x", "streams": {}}]})"),
-            "dataset.json:/demonstrations/0/streams: missing stream \"g\", expected a file for every defined stream");
-  EXPECT_EQ(error_of(head + R"("demonstrations": [{"id": "x", "streams": {"g": "x.csv"}, "labels": {"op": "l.csv"}}]})"),
-            "dataset.json:/demonstrations/0/labels/op: label level \"op\" has no vocabulary in \"levels\", expected a declared level");
-  EXPECT_EQ(error_of(head + R"("demonstrations": [{"id": "x", "streams": {"g": "x.csv"}, "trial": 1.5}]})"),
-            "dataset.json:/demonstrations/0/trial: expected an integer, found the number 1.5");
+            "dataset.json:/demonstrations/0/streams: missing stream \"g\", expected a file for "
+            "every defined stream");
+  EXPECT_EQ(
+      error_of(
+          head +
+          R"("demonstrations": [{"id": "x", "streams": {"g": "x.csv"}, "labels": {"op": "l.csv"}}]})"),
+      "dataset.json:/demonstrations/0/labels/op: label level \"op\" has no vocabulary in "
+      "\"levels\", expected a declared level");
+  EXPECT_EQ(
+      error_of(head +
+               R"("demonstrations": [{"id": "x", "streams": {"g": "x.csv"}, "trial": 1.5}]})"),
+      "dataset.json:/demonstrations/0/trial: expected an integer, found the number 1.5");
   EXPECT_EQ(error_of(head + R"("demonstrations": [], "extra": 1})"),
-            "dataset.json:/extra: unknown member \"extra\", expected one of \"format\", \"version\", \"name\", \"streams\", \"levels\", \"demonstrations\"");
-  EXPECT_EQ(error_of(R"({"format": "apprentice-dataset", "version": 1, "streams": [{"name": "g", "channels": ["time"]}], "demonstrations": []})"),
-            "dataset.json:/streams/0/channels/0: channel name \"time\" is reserved for the time column, expected another name");
-  EXPECT_EQ(error_of(R"({"format": "apprentice-dataset", "version": 1, "streams": [], "demonstrations": []})"),
-            "dataset.json:/streams: expected at least one stream definition, found an empty array");
+            "dataset.json:/extra: unknown member \"extra\", expected one of \"format\", "
+            "\"version\", \"name\", \"streams\", \"levels\", \"demonstrations\"");
+  EXPECT_EQ(
+      error_of(
+          R"({"format": "apprentice-dataset", "version": 1, "streams": [{"name": "g", "channels": ["time"]}], "demonstrations": []})"),
+      "dataset.json:/streams/0/channels/0: channel name \"time\" is reserved for the time column, "
+      "expected another name");
+  EXPECT_EQ(
+      error_of(
+          R"({"format": "apprentice-dataset", "version": 1, "streams": [], "demonstrations": []})"),
+      "dataset.json:/streams: expected at least one stream definition, found an empty array");
 }
 
 }  // namespace

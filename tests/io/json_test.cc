@@ -17,9 +17,18 @@ std::string ErrorOf(const std::function<void()>& f) {
 
 TEST(JsonTest, SyntaxErrorsHaveLineAndColumn) {
   EXPECT_EQ(ErrorOf([] { ParseJson("{\n  \"a\": [1, 2,]\n}", "m.json"); }).substr(0, 28),
-            "m.json:2:16: invalid JSON: s");
-  EXPECT_THAT(ErrorOf([] { ParseJson("", "m.json"); }), ::testing::HasSubstr("m.json:1:1: invalid JSON"));
-  EXPECT_THAT(ErrorOf([] { ParseJson("{\"a\": 1}\n{", "m.json"); }), ::testing::HasSubstr("m.json:2:1"));
+            "m.json:2:14: invalid JSON: s");
+  EXPECT_THAT(ErrorOf([] { ParseJson("", "m.json"); }),
+              ::testing::HasSubstr("m.json:1:1: invalid JSON"));
+  EXPECT_THAT(ErrorOf([] { ParseJson("{\"a\": 1}\n{", "m.json"); }),
+              ::testing::HasSubstr("m.json:2:1"));
+}
+
+TEST(JsonTest, NumberOverflowIsAnInputErrorAtTheNumber) {
+  // nlohmann::json throws out_of_range (not parse_error) for 1e400; it must still be located.
+  EXPECT_EQ(ErrorOf([] { ParseJson("{\n  \"big\": 1e400}", "m.json"); }),
+            "m.json:2:10: invalid JSON: number overflow parsing '1e400', expected a number within "
+            "the range of a double");
 }
 
 TEST(JsonTest, DuplicateKeysAreRejectedWithTheirObject) {
@@ -32,26 +41,32 @@ TEST(JsonTest, DuplicateKeysAreRejectedWithTheirObject) {
 }
 
 TEST(JsonTest, AccessorsFailWithPointers) {
-  JsonDocument doc = ParseJson(R"({"p": [0.5, 0.25, 0.2], "m": [[1, 0], [0.5, 0.6]], "n": -1, "s": "",
-                                   "a~b/c": {"v": [1, 2]}, "big": 1e400})",
-                               "m.json");
+  JsonDocument doc =
+      ParseJson(R"({"p": [0.5, 0.25, 0.2], "m": [[1, 0], [0.5, 0.6]], "n": -1, "s": "",
+                                   "a~b/c": {"v": [1, 2]}})",
+                "m.json");
   JsonValue r = doc.root();
   EXPECT_EQ(ErrorOf([&] { r.At("p").ProbabilityVector(3); }),
             "m.json:/p: probabilities sum to 0.95, expected 1 (within 1e-09)");
   EXPECT_EQ(ErrorOf([&] { r.At("m").StochasticMatrix(2, 2); }),
             "m.json:/m/1: row sums to 1.1, expected 1 (within 1e-09)");
-  EXPECT_EQ(ErrorOf([&] { r.At("m").PositiveMatrix(2, 2); }), "m.json:/m/0/1: expected a positive number, found 0");
-  EXPECT_EQ(ErrorOf([&] { r.At("m").Matrix(3, 2); }), "m.json:/m: expected an array of 3 elements, found 2");
+  EXPECT_EQ(ErrorOf([&] { r.At("m").PositiveMatrix(2, 2); }),
+            "m.json:/m/0/1: expected a positive number, found 0");
+  EXPECT_EQ(ErrorOf([&] { r.At("m").Matrix(3, 2); }),
+            "m.json:/m: expected an array of 3 elements, found 2");
   EXPECT_EQ(ErrorOf([&] { r.At("n").Int(0); }), "m.json:/n: expected an integer ≥ 0, found -1");
-  EXPECT_EQ(ErrorOf([&] { r.At("n").Int(0, 5); }), "m.json:/n: expected an integer in [0, 5], found -1");
-  EXPECT_EQ(ErrorOf([&] { r.At("s").Name(); }), "m.json:/s: expected a non-empty string, found \"\"");
+  EXPECT_EQ(ErrorOf([&] { r.At("n").Int(0, 5); }),
+            "m.json:/n: expected an integer in [0, 5], found -1");
+  EXPECT_EQ(ErrorOf([&] { r.At("s").Name(); }),
+            "m.json:/s: expected a non-empty string, found \"\"");
   EXPECT_EQ(ErrorOf([&] { r.At("p").String(); }), "m.json:/p: expected a string, found an array");
   EXPECT_EQ(ErrorOf([&] { r.At("a~b/c").At("v").Vector(3); }),
             "m.json:/a~0b~1c/v: expected an array of 3 elements, found 2");
   EXPECT_EQ(ErrorOf([&] { r.At("zz"); }), "m.json:/: missing member \"zz\"");
-  EXPECT_EQ(ErrorOf([&] { r.CheckKeys({"p", "m"}); }),
+  EXPECT_EQ(ErrorOf([&] {
+              r.CheckKeys({"p", "m"});
+            }),
             "m.json:/n: unknown member \"n\", expected one of \"p\", \"m\"");
-  EXPECT_THAT(ErrorOf([&] { r.At("big").Number(); }), ::testing::HasSubstr("m.json:/big: expected a finite number"));
   EXPECT_EQ(r.At("p").Vector()(2), 0.2);
   EXPECT_EQ(r.At("m").Matrix(2, 2)(1, 1), 0.6);
 }

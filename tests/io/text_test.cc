@@ -13,7 +13,7 @@ TEST(TextTest, PositionsCountLinesAndCharacters) {
   EXPECT_EQ(PositionOf(s, 3).line, 2);
   EXPECT_EQ(PositionOf(s, 5).column, 2);  // 'd' after the two-byte 'ç'.
   EXPECT_EQ(PositionOf(s, 7).line, 3);
-  EXPECT_EQ(ColumnIn("ç€x", 5), 3);      // 2 + 3 bytes before 'x'.
+  EXPECT_EQ(ColumnIn("ç€x", 5), 3);  // 2 + 3 bytes before 'x'.
 }
 
 TEST(TextTest, Utf8Checks) {
@@ -23,12 +23,18 @@ TEST(TextTest, Utf8Checks) {
   // A long ASCII prefix exercises the block scan before the bad byte.
   std::string long_text(1000, 'a');
   long_text += "\n\x80";
-  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text(long_text, "f"), InputError, "f:2:1: invalid UTF-8 byte 0x80");
-  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text("\xF4\x90\x80\x80", "f"), InputError, "invalid UTF-8 byte 0xF4");
-  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text("\xE2\x82", "f"), InputError, "invalid UTF-8 byte 0xE2");
-  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text(std::string("\0\0\xFE\xFF", 4), "f"), InputError, "UTF-32");
-  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text(std::string("\xFE\xFF\0a", 4), "f"), InputError, "UTF-16");
-  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text(std::string("ab\0\0", 4), "f"), InputError, "f:1:3: NUL byte");
+  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text(long_text, "f"), InputError,
+                               "f:2:1: invalid UTF-8 byte 0x80");
+  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text("\xF4\x90\x80\x80", "f"), InputError,
+                               "invalid UTF-8 byte 0xF4");
+  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text("\xE2\x82", "f"), InputError,
+                               "invalid UTF-8 byte 0xE2");
+  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text(std::string("\0\0\xFE\xFF", 4), "f"), InputError,
+                               "UTF-32");
+  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text(std::string("\xFE\xFF\0a", 4), "f"), InputError,
+                               "UTF-16");
+  APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text(std::string("ab\0\0", 4), "f"), InputError,
+                               "f:1:3: NUL byte");
 }
 
 }  // namespace

@@ -71,9 +71,9 @@ struct DatasetSummary {
   std::string name;
   int64_t demonstrations = 0;
   int64_t subjects = 0;
-  int64_t frames = 0;         ///< Primary-stream frames, summed.
-  double duration_s = 0.0;    ///< Primary-stream durations, summed.
-  int64_t missing_values = 0; ///< NaN values over all streams.
+  int64_t frames = 0;          ///< Primary-stream frames, summed.
+  double duration_s = 0.0;     ///< Primary-stream durations, summed.
+  int64_t missing_values = 0;  ///< NaN values over all streams.
   std::vector<StreamDefinition> streams;
   std::vector<LevelSummary> levels;
 };

@@ -26,8 +26,8 @@ namespace apprentice {
 /// "gesture") to a per-frame track whose ids index the dataset's vocabulary
 /// of that level.
 struct Demonstration {
-  std::string id;       ///< Unique within a dataset.
-  std::string subject;  ///< Who demonstrated; empty = unknown.
+  std::string id;                ///< Unique within a dataset.
+  std::string subject;           ///< Who demonstrated; empty = unknown.
   std::optional<int32_t> trial;  ///< Trial index (JIGSAWS-style supertrial), if known.
   std::map<std::string, std::string> metadata;  ///< object, operation, process, location …
   std::vector<std::pair<std::string, TimeSeries>> streams;

@@ -30,8 +30,9 @@ class InvalidArgument : public Error {
   explicit InvalidArgument(const std::string& message) : Error(message) {}
 };
 
-/// Reading or writing a file failed for a reason outside the data itself
-/// (permissions, full disk). The CLI maps it to exit code 1.
+/// Writing a file failed (permissions, full disk, missing folder). The CLI
+/// maps it to exit code 1. An input that cannot be read is invalid input
+/// (InputError, exit code 3), since the user named a bad file.
 class IoError : public Error {
  public:
   explicit IoError(const std::string& message) : Error(message) {}
@@ -41,8 +42,8 @@ class IoError : public Error {
 /// JSON Pointer into a JSON document. Unknown parts are 0 / empty.
 struct Location {
   std::string file;
-  int64_t line = 0;    ///< 1-based; 0 = the whole file.
-  int64_t column = 0;  ///< 1-based character column; 0 = unknown.
+  int64_t line = 0;          ///< 1-based; 0 = the whole file.
+  int64_t column = 0;        ///< 1-based character column; 0 = unknown.
   std::string json_pointer;  ///< RFC 6901 pointer, e.g. "/transmat/3"; empty = none.
 
   /// "file:line:col", "file:line", "file:/pointer" or "file".
@@ -89,8 +90,7 @@ namespace internal {
 
 /// Internal invariant: aborts with the condition text when false, in every
 /// build type. Never use it for user input (throw an apprentice::Error there).
-#define APPRENTICE_DEMAND(condition)                                                    \
-  do {                                                                                  \
-    if (!(condition)) ::apprentice::internal::AbortOnFailedDemand(#condition, __FILE__, \
-                                                                  __LINE__);            \
+#define APPRENTICE_DEMAND(condition)                                                               \
+  do {                                                                                             \
+    if (!(condition)) ::apprentice::internal::AbortOnFailedDemand(#condition, __FILE__, __LINE__); \
   } while (0)

@@ -25,7 +25,8 @@ struct Provenance {
 
 /// Provenance of this build on this machine for a computation run with the
 /// given command line, seed and thread count.
-Provenance CurrentProvenance(std::string command_line, std::optional<uint64_t> seed, int32_t threads);
+Provenance CurrentProvenance(std::string command_line, std::optional<uint64_t> seed,
+                             int32_t threads);
 
 /// The CPU's model name from /proc/cpuinfo ("unknown" where unavailable).
 std::string CpuModelName();

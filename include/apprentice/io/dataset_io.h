@@ -26,8 +26,8 @@ inline constexpr std::string_view kDatasetIndexFile = "dataset.json";
 
 /// Where one stream of one demonstration is stored.
 struct StreamFile {
-  std::string file;                ///< Relative to the dataset folder.
-  std::optional<double> rate_hz;   ///< Overrides the stream definition's rate.
+  std::string file;               ///< Relative to the dataset folder.
+  std::optional<double> rate_hz;  ///< Overrides the stream definition's rate.
 };
 
 /// Where one label level of one demonstration is stored.

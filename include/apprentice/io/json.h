@@ -77,7 +77,8 @@ class JsonValue {
   /// Entries in [0, 1] summing to 1 within `tolerance`.
   Eigen::VectorXd ProbabilityVector(Eigen::Index n, double tolerance = 1e-9) const;
   /// Every row a probability vector.
-  Eigen::MatrixXd StochasticMatrix(Eigen::Index rows, Eigen::Index cols, double tolerance = 1e-9) const;
+  Eigen::MatrixXd StochasticMatrix(Eigen::Index rows, Eigen::Index cols,
+                                   double tolerance = 1e-9) const;
   /// Array of strings.
   std::vector<std::string> Strings() const;
 

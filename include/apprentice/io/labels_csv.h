@@ -37,7 +37,8 @@ struct RawSegment {
 /// Parses a label file's text. Checks the header, the field count, numbers
 /// (integers ≥ 0 for frames), start < end and a non-empty label.
 /// @throws InputError at file:line:column.
-std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view file, LabelUnits units);
+std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view file,
+                                      LabelUnits units);
 
 /// Converts raw segments to frame segments of `stream` (seconds: the frames
 /// whose time t satisfies start ≤ t < end). Labels must be in `vocabulary`
@@ -45,8 +46,9 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
 /// @throws InputError at file:line:column for a label outside the
 ///   vocabulary, a segment beyond the stream's end, a segment that covers no
 ///   frame, or segments out of order or overlapping.
-Segments ResolveSegments(const std::vector<RawSegment>& raw, std::string_view file, LabelUnits units,
-                         const TimeSeries& stream, LabelVocabulary& vocabulary, bool grow_vocabulary);
+Segments ResolveSegments(const std::vector<RawSegment>& raw, std::string_view file,
+                         LabelUnits units, const TimeSeries& stream, LabelVocabulary& vocabulary,
+                         bool grow_vocabulary);
 
 /// A label file's text for `segments` in frames (`end` exclusive).
 std::string FormatLabelCsv(const Segments& segments, const LabelVocabulary& vocabulary);

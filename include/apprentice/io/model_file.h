@@ -32,7 +32,8 @@ Json ModelEnvelope(std::string_view kind, int version, const Provenance& provena
 /// `expected_kind`), a version in [1, newest_version] (newer files are
 /// rejected with a message asking to upgrade) and the provenance object.
 /// @throws InputError with the file and JSON Pointer.
-ModelHeader ReadModelHeader(const JsonValue& root, std::string_view expected_kind, int newest_version);
+ModelHeader ReadModelHeader(const JsonValue& root, std::string_view expected_kind,
+                            int newest_version);
 
 /// The kind named by a model file without validating the rest (for front-ends
 /// that dispatch on it). @throws InputError unless it is a model file.

@@ -36,15 +36,16 @@ struct GaussianDiagEmissionParameters {
 
 /// Emission parameters of the kinds a model file can hold. A variant because
 /// this is a file-format edge; the engine is generic over emission types.
-using EmissionParameters = std::variant<CategoricalEmissionParameters, GaussianDiagEmissionParameters>;
+using EmissionParameters =
+    std::variant<CategoricalEmissionParameters, GaussianDiagEmissionParameters>;
 
 /// A complete, validated HMM parameter set.
 struct HmmParameters {
-  Eigen::VectorXd initial;                ///< N, stochastic.
-  Eigen::MatrixXd transitions;            ///< N × N, row i = from state i.
-  std::optional<Eigen::VectorXd> exit;    ///< N; row i of [transitions | exit] sums to 1.
+  Eigen::VectorXd initial;              ///< N, stochastic.
+  Eigen::MatrixXd transitions;          ///< N × N, row i = from state i.
+  std::optional<Eigen::VectorXd> exit;  ///< N; row i of [transitions | exit] sums to 1.
   EmissionParameters emission;
-  std::vector<std::string> state_names;   ///< Empty, or one unique name per state.
+  std::vector<std::string> state_names;  ///< Empty, or one unique name per state.
 
   Eigen::Index num_states() const { return initial.size(); }
 };

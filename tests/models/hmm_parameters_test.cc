@@ -1,0 +1,720 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/models/hmm_parameters.h"
+
+#include <bit>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "apprentice/core/error.h"
+#include "apprentice/io/file.h"
+
+namespace apprentice::models {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// The message of the exception of type E that `f` throws; a test failure (and
+// "") when it throws nothing or something else.
+template <typename E, typename F>
+std::string MessageOf(F&& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "expected another exception type, got: " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "expected an exception, nothing was thrown";
+  return "";
+}
+
+template <typename F>
+std::string InvalidArgumentMessage(F&& f) {
+  return MessageOf<InvalidArgument>(std::forward<F>(f));
+}
+
+Eigen::VectorXd Vec(std::initializer_list<double> values) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(values.size()));
+  Eigen::Index i = 0;
+  for (double x : values) v(i++) = x;
+  return v;
+}
+
+Eigen::MatrixXd Mat(std::initializer_list<std::initializer_list<double>> rows) {
+  const auto r = static_cast<Eigen::Index>(rows.size());
+  const auto c = static_cast<Eigen::Index>(rows.begin()->size());
+  Eigen::MatrixXd m(r, c);
+  Eigen::Index i = 0;
+  for (const auto& row : rows) {
+    Eigen::Index j = 0;
+    for (double x : row) m(i, j++) = x;
+    ++i;
+  }
+  return m;
+}
+
+// Three states, four symbols, no exit. All probabilities are binary fractions,
+// so every row sums to 1 exactly.
+HmmParameters GoodCategorical() {
+  HmmParameters h;
+  h.initial = Vec({0.5, 0.25, 0.25});
+  h.transitions = Mat({{0.5, 0.25, 0.25}, {0.125, 0.75, 0.125}, {0.0, 0.0, 1.0}});
+  h.emission = CategoricalEmissionParameters{
+      Mat({{0.25, 0.25, 0.25, 0.25}, {1.0, 0.0, 0.0, 0.0}, {0.0, 0.5, 0.0, 0.5}})};
+  h.state_names = {"reach", "grasp", "lift"};
+  return h;
+}
+
+// Three states, two dimensions, with exit probabilities: row i of
+// [transitions | exit] sums to 1 (0.875 + 0.125, 0.75 + 0.25, 0.5 + 0.5).
+HmmParameters GoodGaussianWithExit() {
+  HmmParameters h;
+  h.initial = Vec({1.0, 0.0, 0.0});
+  h.transitions = Mat({{0.5, 0.375, 0.0}, {0.0, 0.5, 0.25}, {0.0, 0.0, 0.5}});
+  h.exit = Vec({0.125, 0.25, 0.5});
+  h.emission = GaussianDiagEmissionParameters{Mat({{0.0, -1.5}, {12.25, 3.0}, {-7.125, 0.0625}}),
+                                              Mat({{1.0, 0.5}, {2.25, 0.125}, {4.0, 0.03125}})};
+  return h;
+}
+
+// Values whose shortest decimal forms are long, plus the extremes of double:
+// a writer that prints 15 or 17 significant digits carelessly, drops the sign
+// of −0, or flushes subnormals would change them.
+HmmParameters AwkwardGaussian() {
+  HmmParameters h;
+  const double third = 1.0 / 3.0;
+  h.initial = Vec({third, third, 1.0 - 2.0 * third});
+  h.transitions = Mat({{0.1, 0.2, 1.0 - 0.1 - 0.2}, {third, third, third}, {0.7, 0.2, 0.1}});
+  h.emission = GaussianDiagEmissionParameters{
+      Mat({{std::numbers::pi, -0.0, std::numeric_limits<double>::denorm_min()},
+           {std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(), 1e-300},
+           {123456789.123456789, -2.0 / 3.0, 6.02214076e23}}),
+      Mat({{std::numeric_limits<double>::min(), 1e308, std::numbers::e},
+           {0.1, 1.0 / 7.0, 5e-324},
+           {2.5e-17, 3.0, 1.0 + std::numeric_limits<double>::epsilon()}})};
+  h.state_names = {"a", "b/c", "d~e \"quoted\""};
+  return h;
+}
+
+Provenance TestProvenance() {
+  Provenance p;
+  p.apprentice_version = "0.1.0";
+  p.git_commit = "0123456789ab";
+  p.command_line = "apprentice train hmm --seed 18446744073709551615 \"my data/\"";
+  p.seed = std::numeric_limits<uint64_t>::max();
+  p.threads = 4;
+  p.cpu = "Test CPU @ 3.00GHz";
+  p.build_flags = "GNU 12.2.0 Debug -g";
+  return p;
+}
+
+// Bit patterns, so that −0 ≠ 0 and NaN payloads would count.
+std::vector<uint64_t> Bits(const Eigen::MatrixXd& m) {
+  std::vector<uint64_t> out;
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    for (Eigen::Index c = 0; c < m.cols(); ++c) out.push_back(std::bit_cast<uint64_t>(m(r, c)));
+  }
+  return out;
+}
+
+void ExpectBitIdentical(const HmmParameters& a, const HmmParameters& b) {
+  EXPECT_EQ(Bits(a.initial), Bits(b.initial));
+  EXPECT_EQ(Bits(a.transitions), Bits(b.transitions));
+  ASSERT_EQ(a.exit.has_value(), b.exit.has_value());
+  if (a.exit) {
+    EXPECT_EQ(Bits(*a.exit), Bits(*b.exit));
+  }
+  ASSERT_EQ(a.emission.index(), b.emission.index());
+  if (const auto* ca = std::get_if<CategoricalEmissionParameters>(&a.emission)) {
+    EXPECT_EQ(Bits(ca->probabilities),
+              Bits(std::get<CategoricalEmissionParameters>(b.emission).probabilities));
+  } else {
+    const auto& ga = std::get<GaussianDiagEmissionParameters>(a.emission);
+    const auto& gb = std::get<GaussianDiagEmissionParameters>(b.emission);
+    EXPECT_EQ(Bits(ga.means), Bits(gb.means));
+    EXPECT_EQ(Bits(ga.variances), Bits(gb.variances));
+  }
+  EXPECT_EQ(a.state_names, b.state_names);
+}
+
+// ---------------------------------------------------------------------------
+// Validate.
+
+TEST(HmmValidateTest, AcceptsGoodModels) {
+  // Validate returns normally, and the models keep their shapes.
+  HmmParameters cat = GoodCategorical();
+  Validate(cat);
+  EXPECT_EQ(cat.num_states(), 3);
+
+  HmmParameters gauss = GoodGaussianWithExit();
+  Validate(gauss);
+  EXPECT_EQ(gauss.num_states(), 3);
+
+  // The same Gaussian model without exits: each transition row then has to
+  // sum to 1 alone, so fold the exit mass into the self-transition.
+  HmmParameters no_exit = GoodGaussianWithExit();
+  no_exit.transitions.diagonal() += *no_exit.exit;
+  no_exit.exit.reset();
+  EXPECT_EQ(no_exit.transitions(2, 2), 1.0);  // 0.5 + 0.5
+  Validate(no_exit);
+
+  // A categorical model with exits.
+  HmmParameters cat_exit = GoodCategorical();
+  cat_exit.transitions(0, 0) = 0.25;  // row 0: 0.25 + 0.25 + 0.25 + exit 0.25
+  cat_exit.exit = Vec({0.25, 0.0, 0.0});
+  Validate(cat_exit);
+
+  // Tolerance 1e-9: 1 − 1e-10 passes.
+  HmmParameters nearly = GoodCategorical();
+  nearly.initial(0) -= 1e-10;
+  Validate(nearly);
+
+  Validate(AwkwardGaussian());
+}
+
+TEST(HmmValidateTest, RejectsNoStates) {
+  HmmParameters h;
+  h.emission = CategoricalEmissionParameters{};
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("HMM has no states, expected at least one"));
+}
+
+TEST(HmmValidateTest, RejectsBadInitialProbabilities) {
+  HmmParameters h = GoodCategorical();
+  h.initial = Vec({0.5, 0.25, 0.125});
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("initial row 0 sums to 0.875, expected 1"));
+  h.initial = Vec({1.25, -0.25, 0.0});
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("initial(0, 0) is 1.25, expected a probability in [0, 1]"));
+  h.initial = Vec({0.5, kNaN, 0.5});
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }), HasSubstr("initial(0, 1) is nan"));
+}
+
+TEST(HmmValidateTest, RejectsBadTransitions) {
+  HmmParameters h = GoodCategorical();
+  h.transitions = Mat({{0.5, 0.5, 0.0}, {0.5, 0.5, 0.0}});
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("transitions are 2×3, expected 3×3"));
+  h = GoodCategorical();
+  h.transitions(1, 1) = 0.5;  // row 1: 0.125 + 0.5 + 0.125
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("transitions row 1 sums to 0.75, expected 1"));
+  h = GoodCategorical();
+  h.transitions(2, 0) = -0.5;
+  h.transitions(2, 2) = 1.5;
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("transitions(2, 0) is -0.5, expected a probability in [0, 1]"));
+  h = GoodCategorical();
+  h.transitions(0, 1) = kInf;
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }), HasSubstr("transitions(0, 1) is inf"));
+}
+
+TEST(HmmValidateTest, RejectsBadExitProbabilities) {
+  HmmParameters h = GoodGaussianWithExit();
+  h.exit = Vec({0.125, 0.25});
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("exit has 2 entries, expected 3"));
+  h = GoodGaussianWithExit();
+  (*h.exit)(2) = 1.5;
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("exit(0, 2) is 1.5, expected a probability in [0, 1]"));
+  // Row 1 of [transitions | exit] with exit 0.125 instead of 0.25: 0.875.
+  h = GoodGaussianWithExit();
+  (*h.exit)(1) = 0.125;
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("transitions row 1 sums to 0.875, expected 1"));
+  // Dropping the exits leaves rows that sum to 1 − exit.
+  h = GoodGaussianWithExit();
+  h.exit.reset();
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("transitions row 0 sums to 0.875, expected 1"));
+}
+
+TEST(HmmValidateTest, RejectsBadCategoricalEmission) {
+  HmmParameters h = GoodCategorical();
+  h.emission = CategoricalEmissionParameters{Mat({{0.5, 0.5}, {0.5, 0.5}})};
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("categorical emission is 2×2, expected 3×M with M ≥ 1"));
+  h.emission = CategoricalEmissionParameters{Eigen::MatrixXd(3, 0)};
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("categorical emission is 3×0"));
+  h.emission = CategoricalEmissionParameters{Mat({{0.5, 0.5}, {0.5, 0.5}, {0.25, 0.25}})};
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("emission probabilities row 2 sums to 0.5, expected 1"));
+  h.emission = CategoricalEmissionParameters{Mat({{1.5, -0.5}, {0.5, 0.5}, {0.5, 0.5}})};
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("emission probabilities(0, 0) is 1.5, expected a probability in [0, 1]"));
+}
+
+TEST(HmmValidateTest, RejectsBadGaussianEmission) {
+  HmmParameters h = GoodGaussianWithExit();
+  auto& g = std::get<GaussianDiagEmissionParameters>(h.emission);
+  g.variances = Mat({{1.0}, {1.0}, {1.0}});
+  EXPECT_THAT(
+      InvalidArgumentMessage([&] { Validate(h); }),
+      HasSubstr("gaussian-diag emission has means 3×2 and variances 3×1, expected 3×D each"));
+  h = GoodGaussianWithExit();
+  std::get<GaussianDiagEmissionParameters>(h.emission).means = Mat({{0.0, 0.0}, {0.0, 0.0}});
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("gaussian-diag emission has means 2×2 and variances 3×2"));
+
+  const struct {
+    double value;
+    const char* message;
+  } bad_variances[] = {
+      {0.0, "variance(0, 1) is 0, expected a positive finite variance"},
+      {-1.0, "variance(0, 1) is -1, expected a positive finite variance"},
+      {kInf, "variance(0, 1) is inf, expected a positive finite variance"},
+      {kNaN, "variance(0, 1) is nan, expected a positive finite variance"},
+  };
+  for (const auto& bad : bad_variances) {
+    h = GoodGaussianWithExit();
+    std::get<GaussianDiagEmissionParameters>(h.emission).variances(0, 1) = bad.value;
+    EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }), HasSubstr(bad.message));
+  }
+  for (double bad_mean : {kInf, -kInf, kNaN}) {
+    h = GoodGaussianWithExit();
+    std::get<GaussianDiagEmissionParameters>(h.emission).means(1, 0) = bad_mean;
+    EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+                HasSubstr("mean(1, 0) is not finite"));
+  }
+}
+
+TEST(HmmValidateTest, RejectsBadStateNames) {
+  HmmParameters h = GoodCategorical();
+  h.state_names = {"a", "b"};
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("2 state names for 3 states"));
+  h.state_names = {"a", "b", "a"};
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("state name \"a\" is empty or repeated"));
+  h.state_names = {"a", "", "c"};
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("state name \"\" is empty or repeated"));
+}
+
+TEST(HmmValidateTest, WritingValidatesFirst) {
+  HmmParameters h = GoodCategorical();
+  h.initial(0) = 0.75;  // sums to 1.25
+  EXPECT_THAT(InvalidArgumentMessage([&] { HmmModelToJson(h, TestProvenance()); }),
+              HasSubstr("initial row 0 sums to 1.25, expected 1"));
+  const std::string path = ::testing::TempDir() + "/apprentice_hmm_invalid.json";
+  std::filesystem::remove(path);
+  EXPECT_THAT(InvalidArgumentMessage([&] { WriteHmmModel(path, h, TestProvenance()); }),
+              HasSubstr("initial row 0 sums to 1.25"));
+  EXPECT_FALSE(std::filesystem::exists(path));
+}
+
+// ---------------------------------------------------------------------------
+// Save / load.
+
+HmmModelFile RoundTrip(const HmmParameters& h, const Provenance& p) {
+  return ParseHmmModel(io::DumpJson(HmmModelToJson(h, p)), "m.json");
+}
+
+TEST(HmmModelFileTest, RoundTripIsExact) {
+  for (const HmmParameters& h : {GoodCategorical(), GoodGaussianWithExit(), AwkwardGaussian()}) {
+    HmmModelFile f = RoundTrip(h, TestProvenance());
+    EXPECT_EQ(f.header.kind, "hmm");
+    EXPECT_EQ(f.header.version, kHmmModelVersion);
+    EXPECT_EQ(f.header.provenance, TestProvenance());
+    ExpectBitIdentical(h, f.hmm);
+  }
+  // Spot-check the awkward values, which compare equal only bit for bit.
+  HmmModelFile f = RoundTrip(AwkwardGaussian(), TestProvenance());
+  const auto& g = std::get<GaussianDiagEmissionParameters>(f.hmm.emission);
+  EXPECT_TRUE(std::signbit(g.means(0, 1)));  // −0 stays −0
+  EXPECT_EQ(g.means(0, 2), std::numeric_limits<double>::denorm_min());
+  EXPECT_EQ(g.means(1, 0), std::numeric_limits<double>::max());
+  EXPECT_EQ(g.variances(2, 2), 1.0 + std::numeric_limits<double>::epsilon());
+  EXPECT_EQ(f.hmm.state_names[2], "d~e \"quoted\"");
+}
+
+TEST(HmmModelFileTest, RoundTripKeepsProvenanceWithoutSeed) {
+  Provenance p = TestProvenance();
+  p.seed.reset();
+  p.command_line = "";
+  p.threads = 1;
+  HmmModelFile f = RoundTrip(GoodCategorical(), p);
+  EXPECT_EQ(f.header.provenance, p);
+  EXPECT_EQ(f.header.provenance.seed, std::nullopt);
+  // And with the current build's provenance.
+  Provenance current = CurrentProvenance("apprentice test", 7, 2);
+  EXPECT_EQ(RoundTrip(GoodCategorical(), current).header.provenance, current);
+}
+
+TEST(HmmModelFileTest, WritesTheDocumentedMembersInOrder) {
+  io::Json j = HmmModelToJson(GoodGaussianWithExit(), TestProvenance());
+  std::vector<std::string> keys;
+  for (auto it = j.begin(); it != j.end(); ++it) keys.push_back(it.key());
+  EXPECT_EQ(keys, (std::vector<std::string>{"format", "version", "kind", "provenance", "states",
+                                            "initial", "transmat", "exit", "emission"}));
+  EXPECT_EQ(j["format"], "apprentice-model");
+  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["kind"], "hmm");
+  EXPECT_EQ(j["states"], 3);
+  EXPECT_EQ(j["emission"]["type"], "gaussian-diag");
+  EXPECT_EQ(j["emission"]["dimensions"], 2);
+  EXPECT_EQ(j["exit"][2], 0.5);
+  io::Json c = HmmModelToJson(GoodCategorical(), TestProvenance());
+  EXPECT_EQ(c["emission"]["type"], "categorical");
+  EXPECT_EQ(c["emission"]["symbols"], 4);
+  EXPECT_EQ(c["state_names"][1], "grasp");
+  EXPECT_FALSE(c.contains("exit"));
+}
+
+TEST(HmmModelFileTest, WritingTwiceGivesIdenticalBytes) {
+  for (const HmmParameters& h : {GoodCategorical(), GoodGaussianWithExit(), AwkwardGaussian()}) {
+    const std::string first = io::DumpJson(HmmModelToJson(h, TestProvenance()));
+    const std::string second = io::DumpJson(HmmModelToJson(h, TestProvenance()));
+    EXPECT_EQ(first, second);
+    // Reading and writing again is byte-identical too.
+    HmmModelFile f = ParseHmmModel(first, "m.json");
+    EXPECT_EQ(io::DumpJson(HmmModelToJson(f.hmm, f.header.provenance)), first);
+    EXPECT_EQ(first.back(), '\n');
+  }
+  // Through files.
+  const std::string dir = ::testing::TempDir();
+  const std::string a = dir + "/apprentice_hmm_a.json";
+  const std::string b = dir + "/apprentice_hmm_b.json";
+  WriteHmmModel(a, AwkwardGaussian(), TestProvenance());
+  HmmModelFile read = ReadHmmModel(a);
+  ExpectBitIdentical(AwkwardGaussian(), read.hmm);
+  WriteHmmModel(b, read.hmm, read.header.provenance);
+  EXPECT_EQ(io::ReadInputFile(a), io::ReadInputFile(b));
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+// ---------------------------------------------------------------------------
+// ParseHmmModel errors. Each case edits a valid model's JSON, parses it as
+// "m.json" and checks the located message.
+
+std::string ParseError(const io::Json& j) {
+  return MessageOf<InputError>([&] { ParseHmmModel(io::DumpJson(j), "m.json"); });
+}
+
+std::string ParseTextError(const std::string& text) {
+  return MessageOf<InputError>([&] { ParseHmmModel(text, "m.json"); });
+}
+
+io::Json CategoricalJson() { return HmmModelToJson(GoodCategorical(), TestProvenance()); }
+io::Json GaussianJson() { return HmmModelToJson(GoodGaussianWithExit(), TestProvenance()); }
+
+TEST(ParseHmmModelTest, AcceptsTheUnmodifiedModels) {
+  // The baselines of the error cases below parse, so each error is the edit's.
+  EXPECT_EQ(ParseHmmModel(io::DumpJson(CategoricalJson()), "m.json").hmm.num_states(), 3);
+  EXPECT_EQ(ParseHmmModel(io::DumpJson(GaussianJson()), "m.json").hmm.exit->size(), 3);
+  // null members are absent members.
+  io::Json j = CategoricalJson();
+  j["exit"] = nullptr;
+  j["state_names"] = nullptr;
+  HmmModelFile f = ParseHmmModel(io::DumpJson(j), "m.json");
+  EXPECT_FALSE(f.hmm.exit.has_value());
+  EXPECT_TRUE(f.hmm.state_names.empty());
+}
+
+TEST(ParseHmmModelTest, RejectsTransitionRowNotSummingToOne) {
+  io::Json j = CategoricalJson();
+  j["transmat"][1] = {0.5, 0.25, 0.125};
+  EXPECT_EQ(ParseError(j), "m.json:/transmat/1: row sums to 0.875, expected 1 (within 1e-09)");
+  // With exits, the row and its exit sum to 1.
+  io::Json e = GaussianJson();
+  e["exit"][2] = 0.25;  // row 2: 0.5 + 0.25
+  EXPECT_EQ(ParseError(e),
+            "m.json:/transmat/2: row sums to 0.5 with exit 0.25, expected 1 (within 1e-09)");
+  // Initial and emission probabilities are checked the same way.
+  j = CategoricalJson();
+  j["initial"] = {0.5, 0.25, 0.0};
+  EXPECT_EQ(ParseError(j), "m.json:/initial: probabilities sum to 0.75, expected 1 (within 1e-09)");
+  j = CategoricalJson();
+  j["emission"]["probabilities"][2] = {0.0, 0.5, 0.0, 0.25};
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/probabilities/2: row sums to 0.75, expected 1 (within 1e-09)");
+}
+
+TEST(ParseHmmModelTest, RejectsProbabilitiesOutsideZeroToOne) {
+  io::Json j = CategoricalJson();
+  j["transmat"][2] = {-0.25, 0.25, 1.0};
+  EXPECT_EQ(ParseError(j), "m.json:/transmat/2/0: probability -0.25, expected a value in [0, 1]");
+  j = CategoricalJson();
+  j["initial"] = {1.25, -0.25, 0.0};
+  EXPECT_EQ(ParseError(j), "m.json:/initial/0: probability 1.25, expected a value in [0, 1]");
+  j = CategoricalJson();
+  j["emission"]["probabilities"][0][3] = -0.25;
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/probabilities/0/3: probability -0.25, expected a value in [0, 1]");
+  io::Json e = GaussianJson();
+  e["exit"][1] = -0.25;
+  EXPECT_EQ(ParseError(e), "m.json:/exit/1: probability -0.25, expected a value in [0, 1]");
+  e = GaussianJson();
+  e["transmat"][1][1] = -0.5;
+  EXPECT_EQ(ParseError(e), "m.json:/transmat/1/1: probability -0.5, expected a value in [0, 1]");
+}
+
+TEST(ParseHmmModelTest, RejectsNonPositiveVariance) {
+  io::Json j = GaussianJson();
+  j["emission"]["variances"][0][1] = 0.0;
+  EXPECT_EQ(ParseError(j), "m.json:/emission/variances/0/1: expected a positive number, found 0");
+  j = GaussianJson();
+  j["emission"]["variances"][2][0] = -4.0;
+  EXPECT_EQ(ParseError(j), "m.json:/emission/variances/2/0: expected a positive number, found -4");
+}
+
+TEST(ParseHmmModelTest, RejectsWrongShapes) {
+  io::Json j = CategoricalJson();
+  j["initial"] = {0.5, 0.5};
+  EXPECT_EQ(ParseError(j), "m.json:/initial: expected an array of 3 elements, found 2");
+  j = CategoricalJson();
+  j["transmat"][2] = {0.5, 0.5};
+  EXPECT_EQ(ParseError(j), "m.json:/transmat/2: expected an array of 3 elements, found 2");
+  j = CategoricalJson();
+  j["transmat"].erase(2);
+  EXPECT_EQ(ParseError(j), "m.json:/transmat: expected an array of 3 elements, found 2");
+  j = CategoricalJson();
+  j["emission"]["symbols"] = 3;
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/probabilities/0: expected an array of 3 elements, found 4");
+  io::Json e = GaussianJson();
+  e["emission"]["means"][1] = {1.0};
+  EXPECT_EQ(ParseError(e), "m.json:/emission/means/1: expected an array of 2 elements, found 1");
+  e = GaussianJson();
+  e["exit"] = {0.0, 0.0};
+  EXPECT_EQ(ParseError(e), "m.json:/exit: expected an array of 3 elements, found 2");
+  j = CategoricalJson();
+  j["state_names"] = {"a", "b"};
+  EXPECT_EQ(ParseError(j), "m.json:/state_names: expected an array of 3 elements, found 2");
+  j = CategoricalJson();
+  j["states"] = 0;
+  EXPECT_EQ(ParseError(j), "m.json:/states: expected an integer in [1, 1048576], found 0");
+  j = CategoricalJson();
+  j["states"] = "3";
+  EXPECT_EQ(ParseError(j), "m.json:/states: expected an integer, found the string \"3\"");
+  j = CategoricalJson();
+  j["transmat"] = "identity";
+  EXPECT_EQ(ParseError(j), "m.json:/transmat: expected an array, found the string \"identity\"");
+}
+
+TEST(ParseHmmModelTest, RejectsMissingMembers) {
+  io::Json j = CategoricalJson();
+  j.erase("transmat");
+  EXPECT_EQ(ParseError(j), "m.json:/: missing member \"transmat\"");
+  j = CategoricalJson();
+  j.erase("provenance");
+  EXPECT_EQ(ParseError(j), "m.json:/: missing member \"provenance\"");
+  j = CategoricalJson();
+  j["provenance"].erase("cpu");
+  EXPECT_EQ(ParseError(j), "m.json:/provenance: missing member \"cpu\"");
+  j = CategoricalJson();
+  j["emission"].erase("type");
+  EXPECT_EQ(ParseError(j), "m.json:/emission: missing member \"type\"");
+  io::Json e = GaussianJson();
+  e["emission"].erase("variances");
+  EXPECT_EQ(ParseError(e), "m.json:/emission: missing member \"variances\"");
+}
+
+TEST(ParseHmmModelTest, RejectsUnknownMembers) {
+  io::Json j = CategoricalJson();
+  j["transitions"] = j["transmat"];
+  EXPECT_THAT(ParseError(j),
+              StartsWith("m.json:/transitions: unknown member \"transitions\", expected one of "
+                         "\"format\", \"version\", \"kind\", \"provenance\", \"states\""));
+  j = CategoricalJson();
+  j["emission"]["means"] = io::Json::array();
+  EXPECT_EQ(
+      ParseError(j),
+      "m.json:/emission/means: unknown member \"means\", expected one of \"type\", \"symbols\", "
+      "\"probabilities\"");
+  j = CategoricalJson();
+  j["provenance"]["host"] = "lab-3";
+  EXPECT_THAT(ParseError(j), StartsWith("m.json:/provenance/host: unknown member \"host\""));
+}
+
+TEST(ParseHmmModelTest, RejectsUnknownEmissionType) {
+  io::Json j = CategoricalJson();
+  j["emission"]["type"] = "poisson";
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/type: emission type \"poisson\", expected \"categorical\" or "
+            "\"gaussian-diag\"");
+}
+
+TEST(ParseHmmModelTest, RejectsAnotherKind) {
+  io::Json j = CategoricalJson();
+  j["kind"] = "markov-chain";
+  EXPECT_EQ(ParseError(j), "m.json:/kind: model kind \"markov-chain\", expected \"hmm\"");
+}
+
+TEST(ParseHmmModelTest, RejectsNewerVersionsAskingToUpgrade) {
+  io::Json j = CategoricalJson();
+  j["version"] = kHmmModelVersion + 1;
+  const std::string message = ParseError(j);
+  EXPECT_THAT(message, StartsWith("m.json:/version: "));
+  EXPECT_THAT(message,
+              HasSubstr("model version 2 is newer than this build of apprentice reads (up to 1)"));
+  EXPECT_THAT(message, HasSubstr("upgrade apprentice"));
+  j["version"] = 0;
+  EXPECT_EQ(ParseError(j), "m.json:/version: expected an integer ≥ 1, found 0");
+  j["version"] = "1";
+  EXPECT_EQ(ParseError(j), "m.json:/version: expected an integer, found the string \"1\"");
+}
+
+TEST(ParseHmmModelTest, RejectsAnotherFormat) {
+  io::Json j = CategoricalJson();
+  j["format"] = "apprentice-modle";
+  EXPECT_EQ(ParseError(j),
+            "m.json:/format: format \"apprentice-modle\", expected \"apprentice-model\"");
+  EXPECT_EQ(ParseTextError("[1, 2]"),
+            "m.json:/: expected a JSON object (an apprentice model file)");
+}
+
+TEST(ParseHmmModelTest, SyntaxErrorsNameLineAndColumn) {
+  // Line 3 is `  "version": 1,,`: two spaces, `"version":` in columns 3–12, a
+  // space, `1` at 14, `,` at 15 and the unexpected `,` at column 16.
+  const std::string text =
+      "{\n"
+      "  \"format\": \"apprentice-model\",\n"
+      "  \"version\": 1,,\n"
+      "  \"kind\": \"hmm\"\n"
+      "}\n";
+  const std::string message = ParseTextError(text);
+  EXPECT_THAT(message, StartsWith("m.json:3:16: invalid JSON: syntax error"));
+  // Columns count characters, not bytes: in `  "café": ]` the `]` is the 11th
+  // character (but the 12th byte, "é" being two).
+  EXPECT_THAT(ParseTextError("{\n  \"café\": ]\n}\n"),
+              StartsWith("m.json:2:11: invalid JSON: syntax error"));
+  // An error on the first line: `{"format": }` has the `}` at column 12.
+  EXPECT_THAT(ParseTextError("{\"format\": }"),
+              StartsWith("m.json:1:12: invalid JSON: syntax error"));
+}
+
+TEST(ParseHmmModelTest, RejectsDuplicateKeys) {
+  const std::string good = io::DumpJson(CategoricalJson());
+  // A second "kind" at the top level.
+  std::string text = good;
+  const std::string kind = "\"kind\": \"hmm\",";
+  ASSERT_NE(text.find(kind), std::string::npos);
+  text.replace(text.find(kind), kind.size(), kind + " \"kind\": \"hmm\",");
+  EXPECT_EQ(ParseTextError(text),
+            "m.json:/: member \"kind\" appears twice, expected unique member names");
+  // A second "cpu" inside the provenance.
+  text = good;
+  const std::string cpu = "\"cpu\": \"Test CPU @ 3.00GHz\",";
+  ASSERT_NE(text.find(cpu), std::string::npos);
+  text.replace(text.find(cpu), cpu.size(), cpu + " \"cpu\": \"other\",");
+  EXPECT_EQ(ParseTextError(text),
+            "m.json:/provenance: member \"cpu\" appears twice, expected unique member names");
+  // Inside the emission, after the arrays.
+  text = good;
+  const std::string type = "\"type\": \"categorical\",";
+  ASSERT_NE(text.find(type), std::string::npos);
+  text.replace(text.find(type), type.size(), type + " \"type\": \"categorical\",");
+  EXPECT_EQ(ParseTextError(text),
+            "m.json:/emission: member \"type\" appears twice, expected unique member names");
+}
+
+TEST(ParseHmmModelTest, RejectsBadProvenance) {
+  io::Json j = CategoricalJson();
+  j["provenance"]["seed"] = -1;
+  EXPECT_EQ(ParseError(j), "m.json:/provenance/seed: expected a non-negative integer seed or null");
+  j["provenance"]["seed"] = 1.5;
+  EXPECT_EQ(ParseError(j), "m.json:/provenance/seed: expected a non-negative integer seed or null");
+  j = CategoricalJson();
+  j["provenance"]["threads"] = 0;
+  EXPECT_EQ(ParseError(j),
+            "m.json:/provenance/threads: expected an integer in [1, 1048576], found 0");
+  j = CategoricalJson();
+  j["provenance"] = "unknown";
+  EXPECT_EQ(ParseError(j), "m.json:/provenance: expected an object, found the string \"unknown\"");
+}
+
+TEST(ParseHmmModelTest, RejectsBadStateNames) {
+  io::Json j = CategoricalJson();
+  j["state_names"] = {"a", "b", "a"};
+  EXPECT_EQ(ParseError(j),
+            "m.json:/state_names/2: state name \"a\" appears twice, expected unique names");
+  j["state_names"] = {"a", "", "c"};
+  EXPECT_EQ(ParseError(j), "m.json:/state_names/1: expected a non-empty string, found \"\"");
+}
+
+// ---------------------------------------------------------------------------
+// golden v1 files: every later version of apprentice must still read these
+// unchanged. They are hand-written (tests/data/golden/); never regenerate them
+// with a newer writer. Literals below are the files' decimal texts, which
+// parse to the same doubles as the C++ literals.
+
+std::string GoldenPath(const std::string& name) {
+  return std::string(APPRENTICE_TEST_DATA) + "/golden/" + name;
+}
+
+TEST(HmmGoldenV1Test, Categorical) {
+  HmmModelFile f = ReadHmmModel(GoldenPath("hmm_v1_categorical.json"));
+  EXPECT_EQ(f.header.kind, "hmm");
+  EXPECT_EQ(f.header.version, 1);
+  const Provenance& p = f.header.provenance;
+  EXPECT_EQ(p.apprentice_version, "0.1.0");
+  EXPECT_EQ(p.git_commit, "34658e5a0b1c");
+  EXPECT_EQ(p.command_line, "apprentice train hmm --states 3 --emission categorical recordings/");
+  EXPECT_EQ(p.seed, std::nullopt);
+  EXPECT_EQ(p.threads, 1);
+  EXPECT_EQ(p.cpu, "Intel(R) Xeon(R) CPU E5-2690 v4 @ 2.60GHz");
+  EXPECT_EQ(p.build_flags, "GNU 12.2.0 Release -O3 -DNDEBUG -march=native");
+
+  const HmmParameters& h = f.hmm;
+  ASSERT_EQ(h.num_states(), 3);
+  EXPECT_EQ(h.initial, Vec({0.5, 0.25, 0.25}));
+  EXPECT_EQ(h.transitions, Mat({{0.8, 0.15, 0.05}, {0.1, 0.7, 0.2}, {0.0, 0.25, 0.75}}));
+  EXPECT_FALSE(h.exit.has_value());
+  const auto* c = std::get_if<CategoricalEmissionParameters>(&h.emission);
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->probabilities,
+            Mat({{0.7, 0.1, 0.1, 0.1}, {0.25, 0.25, 0.25, 0.25}, {0.0, 0.0, 0.5, 0.5}}));
+  EXPECT_EQ(h.state_names, (std::vector<std::string>{"reach", "grasp", "lift"}));
+  Validate(h);
+}
+
+TEST(HmmGoldenV1Test, GaussianDiag) {
+  HmmModelFile f = ReadHmmModel(GoldenPath("hmm_v1_gaussian_diag.json"));
+  EXPECT_EQ(f.header.kind, "hmm");
+  EXPECT_EQ(f.header.version, 1);
+  const Provenance& p = f.header.provenance;
+  EXPECT_EQ(p.apprentice_version, "0.1.0");
+  EXPECT_EQ(p.git_commit, "34658e5a0b1c");
+  EXPECT_EQ(p.command_line,
+            "apprentice train hmm --states 3 --emission gaussian-diag --seed 42 recordings/");
+  EXPECT_EQ(p.seed, 42u);
+  EXPECT_EQ(p.threads, 8);
+  EXPECT_EQ(p.cpu, "AMD EPYC 7763 64-Core Processor");
+  EXPECT_EQ(p.build_flags, "Clang 16.0.6 RelWithDebInfo -O2 -g -DNDEBUG -march=native");
+
+  const HmmParameters& h = f.hmm;
+  ASSERT_EQ(h.num_states(), 3);
+  EXPECT_EQ(h.initial, Vec({1.0, 0.0, 0.0}));
+  EXPECT_EQ(h.transitions, Mat({{0.9, 0.1, 0.0}, {0.0, 0.85, 0.1}, {0.0, 0.0, 0.5}}));
+  ASSERT_TRUE(h.exit.has_value());
+  EXPECT_EQ(*h.exit, Vec({0.0, 0.05, 0.5}));
+  const auto* g = std::get_if<GaussianDiagEmissionParameters>(&h.emission);
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->means, Mat({{0.0, -1.5}, {12.25, 3.0}, {-7.125, 0.001}}));
+  EXPECT_EQ(g->variances, Mat({{1.0, 0.5}, {2.25, 0.01}, {4.0, 1e-06}}));
+  EXPECT_TRUE(h.state_names.empty());
+  Validate(h);
+}
+
+}  // namespace
+}  // namespace apprentice::models
