@@ -41,6 +41,9 @@ trap 'rm -rf "$tmp"' EXIT
 # of VM (~14 µs each) that a buffer coming back warm from the heap rather than
 # fresh from mmap changes a result severalfold. Google Benchmark's console
 # output goes to stderr as progress.
+# csv_bench writes its temporary plain and gzip copies under TMPDIR: ours, so
+# the trap removes them even when a run is interrupted.
+export TMPDIR="$tmp"
 mapfile -t benchmarks < <("$bench_bin" --benchmark_list_tests)
 if ((${#benchmarks[@]} == 0)); then
   echo "csv.sh: $bench_bin lists no benchmarks" >&2

@@ -46,8 +46,8 @@ constexpr double kRateHz = 1000.0;
 // A glove + arm recording as a sensor logger writes it: a `time` column in
 // seconds (1 kHz with ±50 µs jitter, microsecond resolution) and 12 channels
 // printed with "{:.6g}": 5 joint angles (deg), 3 forces (N), 3 accelerations
-// (m/s²) and one small-magnitude channel (so a few fields use the exponent
-// form, e.g. 3.1e-05).
+// (m/s²) and one small-magnitude channel (below 1e-4 in about 44 % of the
+// rows, which "{:.6g}" prints in exponent form, e.g. 9.62817e-05).
 std::string GenerateRecordingCsv(long rows) {
   std::mt19937_64 rng(20240611);
   std::normal_distribution<double> noise(0.0, 1.0);

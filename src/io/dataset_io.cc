@@ -647,8 +647,9 @@ void SaveDataset(const Dataset& dataset, const std::string& dir) {
       StreamFile sf{rel, std::nullopt};
       // A uniform series is written without a time column: its rate goes in the index.
       if (series.rate_hz()) {
-        const auto& def = *std::find_if(index.streams.begin(), index.streams.end(),
-                                        [&](const StreamDefinition& s) { return s.name == name; });
+        const auto& def = *std::find_if(
+            index.streams.begin(), index.streams.end(),
+            [&stream_name = name](const StreamDefinition& s) { return s.name == stream_name; });
         if (!def.rate_hz || *def.rate_hz != *series.rate_hz()) sf.rate_hz = series.rate_hz();
       }
       e.streams.emplace_back(name, std::move(sf));

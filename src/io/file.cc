@@ -24,8 +24,10 @@ namespace {
 }
 
 std::string ReadPlain(int fd, const std::string& path, size_t size_hint) {
+  // One byte more than the file, so that the read which sees the end of the
+  // file needs no regrowth (doubling a large buffer costs fresh pages and a copy).
   std::string out;
-  out.resize(size_hint);
+  out.resize(size_hint + 1);
   size_t used = 0;
   for (;;) {
     if (used == out.size()) out.resize(out.size() < 4096 ? 4096 : out.size() * 2);
@@ -52,8 +54,18 @@ std::string ReadPlain(int fd, const std::string& path, size_t size_hint) {
 std::string Gunzip(const std::string& compressed, const std::string& path) {
   // zlib's inflate with automatic gzip header detection (15 + 32); loops over
   // concatenated gzip members as gzip(1) does.
+  // Initial size from the gzip trailer (ISIZE: the last member's length mod
+  // 2^32), bounded so a corrupt trailer cannot request absurd memory; the loop
+  // below still grows the buffer for multi-member or larger streams.
+  size_t guess = compressed.size() * 4 + 4096;
+  if (compressed.size() >= 18) {
+    const auto* b =
+        reinterpret_cast<const unsigned char*>(compressed.data() + compressed.size() - 4);
+    const size_t isize = size_t{b[0]} | size_t{b[1]} << 8 | size_t{b[2]} << 16 | size_t{b[3]} << 24;
+    if (isize > 0 && isize / 1032 < compressed.size()) guess = isize + 1;
+  }
   std::string out;
-  out.resize(compressed.size() * 4 + 4096);
+  out.resize(guess);
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK) Unreadable(path, "zlib initialisation failed");
   zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(compressed.data()));
