@@ -5,7 +5,7 @@ include(GoogleTest)
 function(apprentice_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPENDS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_DEPENDS} apprentice_options GTest::gtest GTest::gtest_main fmt::fmt)
+  target_link_libraries(${name} PRIVATE ${T_DEPENDS} apprentice_options GTest::gmock GTest::gtest GTest::gtest_main fmt::fmt)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     APPRENTICE_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"

@@ -9,7 +9,9 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "apprentice/core/error.h"
 
@@ -25,6 +27,28 @@ namespace apprentice::testing {
       EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr(text));     \
     }                                                                     \
   } while (0)
+
+/// The message of the exception of type E that `f` throws; a test failure
+/// (and "") when it throws nothing or something else.
+template <typename E, typename F>
+std::string MessageOf(F&& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "expected another exception type, got: " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "expected an exception, nothing was thrown";
+  return "";
+}
+
+/// MessageOf<InvalidArgument>.
+template <typename F>
+std::string InvalidArgumentMessage(F&& f) {
+  return MessageOf<InvalidArgument>(std::forward<F>(f));
+}
 
 /// A fresh folder under the test temp dir, removed at destruction.
 class TempDir {

@@ -69,65 +69,29 @@ class Parser {
 
 bool IsBlank(char c) { return c == ' ' || c == '\t'; }
 
-std::vector<std::string> ParseHeader(Parser& parser, const Line& line) {
+std::vector<std::string> ParseHeader(std::string_view file, const Line& line) {
   std::vector<std::string> names;
   std::unordered_set<std::string> seen;
-  const char* p = line.begin;
-  for (;;) {
-    while (p < line.end && IsBlank(*p)) ++p;
-    const char* field_start = p;
-    std::string name;
-    if (p < line.end && *p == '"') {
-      ++p;
-      bool closed = false;
-      while (p < line.end) {
-        if (*p == '"') {
-          if (p + 1 < line.end && p[1] == '"') {
-            name += '"';
-            p += 2;
-            continue;
-          }
-          ++p;
-          closed = true;
-          break;
-        }
-        name += *p++;
-      }
-      if (!closed)
-        parser.Fail(line, field_start, "unterminated quoted header field, expected a closing \"");
-      while (p < line.end && IsBlank(*p)) ++p;
-      if (p < line.end && *p != ',') {
-        parser.Fail(
-            line, p,
-            fmt::format("expected ',' after a quoted header field, found {}", QuoteFound({p, 1})));
-      }
-    } else {
-      const char* e = p;
-      while (e < line.end && *e != ',') ++e;
-      const char* t = e;
-      while (t > p && IsBlank(t[-1])) --t;
-      name.assign(p, t);
-      p = e;
+  for (CsvTextField& field : SplitCsvLine(line.view(), file, line.number, "header field")) {
+    auto fail = [&](std::string message) {
+      ThrowInputError(
+          Location{.file = std::string(file), .line = line.number, .column = field.column},
+          std::move(message));
+    };
+    if (field.text.empty()) {
+      fail(fmt::format("empty name for column {}, expected a channel name in the header",
+                       names.size() + 1));
     }
-    if (name.empty()) {
-      parser.Fail(line, field_start,
-                  fmt::format("empty name for column {}, expected a channel name in the header",
-                              names.size() + 1));
+    if (!seen.insert(field.text).second) {
+      fail(fmt::format("duplicate column \"{}\", expected unique channel names", field.text));
     }
-    if (!seen.insert(name).second) {
-      parser.Fail(line, field_start,
-                  fmt::format("duplicate column \"{}\", expected unique channel names", name));
-    }
-    if (name == "time" && !names.empty()) {
-      parser.Fail(
-          line, field_start,
+    if (field.text == "time" && !names.empty()) {
+      fail(
           fmt::format("a column named \"time\" at position {}, expected the time column first "
                       "(or a channel of another name)",
                       names.size() + 1));
     }
-    names.push_back(std::move(name));
-    if (p >= line.end) break;
-    ++p;  // Skip ','.
+    names.push_back(std::move(field.text));
   }
   return names;
 }
@@ -197,7 +161,7 @@ NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
                     "empty file, expected a header row of channel names");
   }
   NumericTable table;
-  table.header = ParseHeader(parser, line);
+  table.header = ParseHeader(file, line);
   const bool has_time = table.header.front() == "time";
   if (has_time) table.header.erase(table.header.begin());
   const auto num_fields = static_cast<int64_t>(table.header.size()) + (has_time ? 1 : 0);
@@ -313,18 +277,8 @@ std::string FormatTimeSeriesCsv(const TimeSeries& series) {
   }
   for (const auto& c : series.channels()) {
     sep();
-    const bool quote = c.name.find_first_of(",\"") != std::string::npos || c.name.front() == ' ' ||
-                       c.name.back() == ' ';
-    if (quote) {
-      buf.push_back('"');
-      for (char ch : c.name) {
-        if (ch == '"') buf.push_back('"');
-        buf.push_back(ch);
-      }
-      buf.push_back('"');
-    } else {
-      fmt::format_to(std::back_inserter(buf), "{}", c.name);
-    }
+    const std::string field = CsvField(c.name);
+    buf.append(field.data(), field.data() + field.size());
   }
   buf.push_back('\n');
   const auto& f = series.frames();

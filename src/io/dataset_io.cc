@@ -272,40 +272,41 @@ bool ReferencedFileExists(const std::string& index_path, const std::string& poin
   return false;
 }
 
+// A parsed recording as a series: timestamps from its time column when it has
+// one, else `rate_hz`. `rate_hint` completes the message when there is neither.
+TimeSeries ToSeries(NumericTable table, std::vector<Channel> channels,
+                    std::optional<double> rate_hz, const std::string& path,
+                    std::string_view rate_hint) {
+  if (table.time) {
+    return TimeSeries::WithTimestamps(std::move(table.values), std::move(channels),
+                                      std::move(*table.time));
+  }
+  if (!rate_hz) {
+    ThrowInputError(
+        Location{.file = path, .line = 1, .column = 1},
+        fmt::format("expected a first column named \"time\"{}, found neither", rate_hint));
+  }
+  return TimeSeries::WithRate(std::move(table.values), std::move(channels), *rate_hz);
+}
+
 // Loads one stream file and checks it against its definition.
 TimeSeries LoadStream(const std::string& path, const StreamDefinition& def, const StreamFile& sf) {
-  std::string bytes = ReadInputFile(path);
-  CsvReadOptions options;
-  options.rate_hz = sf.rate_hz ? sf.rate_hz : def.rate_hz;
-  TimeSeries series = [&] {
-    NumericTable table = ParseNumericCsv(bytes, path);
-    if (table.header != ChannelNames(def.channels)) {
-      ThrowInputError(Location{.file = path, .line = 1, .column = 1},
-                      fmt::format("expected the channels {}{} of stream \"{}\", found {}{}",
-                                  table.time ? "time," : "", JoinNames(ChannelNames(def.channels)),
-                                  def.name, table.time ? "time," : "", JoinNames(table.header)));
-    }
-    std::vector<Channel> channels = def.channels;
-    if (table.time) {
-      if (sf.rate_hz) {
-        ThrowInputError(Location{.file = path, .line = 1, .column = 1},
-                        "the file has a time column and the index declares a rate for it, expected "
-                        "one of the two");
-      }
-      return TimeSeries::WithTimestamps(std::move(table.values), std::move(channels),
-                                        std::move(*table.time));
-    }
-    if (!options.rate_hz) {
-      ThrowInputError(
-          Location{.file = path, .line = 1, .column = 1},
-          fmt::format(
-              "expected a first column named \"time\" or a rate_hz for stream \"{}\" in the index, "
-              "found neither",
-              def.name));
-    }
-    return TimeSeries::WithRate(std::move(table.values), std::move(channels), *options.rate_hz);
-  }();
-  return series;
+  NumericTable table = ParseNumericCsv(ReadInputFile(path), path);
+  if (table.header != ChannelNames(def.channels)) {
+    ThrowInputError(Location{.file = path, .line = 1, .column = 1},
+                    fmt::format("expected the channels {}{} of stream \"{}\", found {}{}",
+                                table.time ? "time," : "", JoinNames(ChannelNames(def.channels)),
+                                def.name, table.time ? "time," : "", JoinNames(table.header)));
+  }
+  // A stream-level rate is a default for files without a time column; a rate
+  // given for this very file contradicts one.
+  if (table.time && sf.rate_hz) {
+    ThrowInputError(Location{.file = path, .line = 1, .column = 1},
+                    "the file has a time column and the index declares a rate for it, expected "
+                    "one of the two");
+  }
+  return ToSeries(std::move(table), def.channels, sf.rate_hz ? sf.rate_hz : def.rate_hz, path,
+                  fmt::format(" or a rate_hz for stream \"{}\" in the index", def.name));
 }
 
 }  // namespace
@@ -483,28 +484,11 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
     const auto k = static_cast<size_t>(i);
     const std::string path = (root / files[k]).string();
     try {
-      CsvReadOptions ro;
-      ro.rate_hz = options.rate_hz;
-      std::string bytes = ReadInputFile(path);
-      NumericTable table = ParseNumericCsv(bytes, path);
-      if (table.time) {
-        series[k] = TimeSeries::WithTimestamps(
-            std::move(table.values),
-            [&] {
-              std::vector<Channel> c;
-              for (auto& h : table.header) c.push_back(Channel{h, ""});
-              return c;
-            }(),
-            std::move(*table.time));
-      } else if (options.rate_hz) {
-        std::vector<Channel> c;
-        for (auto& h : table.header) c.push_back(Channel{h, ""});
-        series[k] = TimeSeries::WithRate(std::move(table.values), std::move(c), *options.rate_hz);
-      } else {
-        ThrowInputError(
-            Location{.file = path, .line = 1, .column = 1},
-            "expected a first column named \"time\" (or pass --rate HZ), found neither");
-      }
+      NumericTable table = ParseNumericCsv(ReadInputFile(path), path);
+      std::vector<Channel> channels;
+      for (auto& h : table.header) channels.push_back(Channel{h, ""});
+      series[k] = ToSeries(std::move(table), std::move(channels), options.rate_hz, path,
+                           " (or pass --rate HZ)");
     } catch (const Error& err) {
       Collect(err, path, problems[k]);
       continue;
@@ -512,7 +496,8 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
     const std::string stem = RecordingStem(files[k]);
     for (std::string_view ext : {".labels.csv", ".labels.csv.gz"}) {
       const fs::path lp = root / (stem + std::string(ext));
-      if (fs::exists(lp, ec)) {
+      std::error_code exists_ec;  // Per iteration: this loop runs in parallel.
+      if (fs::exists(lp, exists_ec)) {
         label_files[k] = stem + std::string(ext);
         try {
           raw_labels[k] =

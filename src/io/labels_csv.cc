@@ -22,78 +22,12 @@ LabelUnits ParseLabelUnits(std::string_view text) {
   throw InvalidArgument(fmt::format("label units \"{}\", expected \"s\" or \"frames\"", text));
 }
 
-namespace {
-
-struct Field {
-  std::string_view text;
-  int64_t column;
-};
-
-// Splits one line into fields; a field may be double-quoted ("" escapes a
-// quote). Blanks around fields are dropped.
-std::vector<Field> SplitLine(std::string_view line, std::string_view file, int64_t line_number,
-                             std::vector<std::string>& storage) {
-  std::vector<Field> fields;
-  size_t i = 0;
-  for (;;) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    const size_t field_start = i;
-    if (i < line.size() && line[i] == '"') {
-      std::string value;
-      ++i;
-      bool closed = false;
-      while (i < line.size()) {
-        if (line[i] == '"') {
-          if (i + 1 < line.size() && line[i + 1] == '"') {
-            value += '"';
-            i += 2;
-            continue;
-          }
-          ++i;
-          closed = true;
-          break;
-        }
-        value += line[i++];
-      }
-      if (!closed) {
-        ThrowInputError(Location{.file = std::string(file),
-                                 .line = line_number,
-                                 .column = ColumnIn(line, field_start)},
-                        "unterminated quoted field, expected a closing \"");
-      }
-      while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-      if (i < line.size() && line[i] != ',') {
-        ThrowInputError(
-            Location{.file = std::string(file), .line = line_number, .column = ColumnIn(line, i)},
-            fmt::format("expected ',' after a quoted field, found {}",
-                        QuoteFound(line.substr(i, 1))));
-      }
-      storage.push_back(std::move(value));
-      fields.push_back(Field{storage.back(), ColumnIn(line, field_start)});
-    } else {
-      size_t e = line.find(',', i);
-      if (e == std::string_view::npos) e = line.size();
-      size_t t = e;
-      while (t > i && (line[t - 1] == ' ' || line[t - 1] == '\t')) --t;
-      fields.push_back(Field{line.substr(i, t - i), ColumnIn(line, field_start)});
-      i = e;
-    }
-    if (i >= line.size()) break;
-    ++i;
-  }
-  return fields;
-}
-
-}  // namespace
-
 std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view file,
                                       LabelUnits units) {
   size_t pos = CheckUtf8Text(content, file);
   std::vector<RawSegment> out;
   int64_t line_number = 0;
   bool header_seen = false;
-  std::vector<std::string> storage;
-  storage.reserve(16);
   while (pos < content.size()) {
     size_t nl = content.find('\n', pos);
     size_t stop = nl == std::string_view::npos ? content.size() : nl;
@@ -109,8 +43,7 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
         ThrowInputError(loc(1), "expected the header start,end,label, found an empty line");
       continue;  // Blank lines between segments are harmless here.
     }
-    storage.clear();
-    std::vector<Field> fields = SplitLine(line, file, line_number, storage);
+    std::vector<CsvTextField> fields = SplitCsvLine(line, file, line_number);
     if (!header_seen) {
       static constexpr const char* kHeader[] = {"start", "end", "label"};
       for (size_t k = 0; k < 3; ++k) {
@@ -141,7 +74,7 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
       ThrowInputError(loc(fields[3].column),
                       fmt::format("expected 3 fields (start,end,label), found {}", fields.size()));
     }
-    auto number = [&](const Field& f, const char* what) {
+    auto number = [&](const CsvTextField& f, const char* what) {
       double v = 0;
       const char* b = f.text.data();
       const char* e = b + f.text.size();
@@ -162,7 +95,7 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
     RawSegment s;
     s.start = number(fields[0], "start");
     s.end = number(fields[1], "end");
-    s.label = std::string(fields[2].text);
+    s.label = fields[2].text;
     s.line = line_number;
     s.start_column = fields[0].column;
     s.end_column = fields[1].column;
@@ -264,18 +197,7 @@ Segments ResolveSegments(const std::vector<RawSegment>& raw, std::string_view fi
 std::string FormatLabelCsv(const Segments& segments, const LabelVocabulary& vocabulary) {
   std::string out = "start,end,label\n";
   for (const Segment& s : segments) {
-    const std::string& name = vocabulary.Name(s.label);
-    const bool quote = name.find_first_of(",\"\n\r") != std::string::npos || name.front() == ' ' ||
-                       name.back() == ' ' || name.front() == '\t' || name.back() == '\t';
-    std::string field = name;
-    if (quote) {
-      field = "\"";
-      for (char c : name) {
-        if (c == '"') field += '"';
-        field += c;
-      }
-      field += '"';
-    }
+    const std::string field = CsvField(vocabulary.Name(s.label));
     out += fmt::format("{},{},{}\n", s.start, s.end, field);
   }
   return out;

@@ -115,4 +115,73 @@ size_t CheckUtf8Text(std::string_view content, std::string_view file) {
   return start;
 }
 
+namespace {
+bool IsBlank(char c) { return c == ' ' || c == '\t'; }
+}  // namespace
+
+std::vector<CsvTextField> SplitCsvLine(std::string_view line, std::string_view file,
+                                       int64_t line_number, std::string_view what) {
+  auto fail = [&](size_t offset, std::string message) {
+    ThrowInputError(
+        Location{.file = std::string(file), .line = line_number, .column = ColumnIn(line, offset)},
+        std::move(message));
+  };
+  std::vector<CsvTextField> fields;
+  size_t i = 0;
+  for (;;) {
+    while (i < line.size() && IsBlank(line[i])) ++i;
+    const size_t field_start = i;
+    CsvTextField field;
+    field.column = ColumnIn(line, field_start);
+    if (i < line.size() && line[i] == '"') {
+      ++i;
+      bool closed = false;
+      while (i < line.size()) {
+        if (line[i] == '"') {
+          if (i + 1 < line.size() && line[i + 1] == '"') {
+            field.text += '"';
+            i += 2;
+            continue;
+          }
+          ++i;
+          closed = true;
+          break;
+        }
+        field.text += line[i++];
+      }
+      if (!closed)
+        fail(field_start, fmt::format("unterminated quoted {}, expected a closing \"", what));
+      while (i < line.size() && IsBlank(line[i])) ++i;
+      if (i < line.size() && line[i] != ',') {
+        fail(i, fmt::format("expected ',' after a quoted {}, found {}", what,
+                            QuoteFound(line.substr(i, 1))));
+      }
+    } else {
+      size_t e = line.find(',', i);
+      if (e == std::string_view::npos) e = line.size();
+      size_t t = e;
+      while (t > i && IsBlank(line[t - 1])) --t;
+      field.text.assign(line.substr(i, t - i));
+      i = e;
+    }
+    fields.push_back(std::move(field));
+    if (i >= line.size()) break;
+    ++i;  // Skip ','.
+  }
+  return fields;
+}
+
+std::string CsvField(std::string_view text) {
+  const bool quote = text.find_first_of(",\"\r\n") != std::string_view::npos ||
+                     (!text.empty() && (IsBlank(text.front()) || IsBlank(text.back())));
+  if (!quote) return std::string(text);
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  out += '"';
+  return out;
+}
+
 }  // namespace apprentice::io

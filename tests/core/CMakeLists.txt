@@ -6,5 +6,3 @@ apprentice_add_test(core_test
     dataset_test.cc
     error_test.cc
   DEPENDS apprentice::core)
-# EXPECT_THAT / testing::HasSubstr come from gMock.
-target_link_libraries(core_test PRIVATE GTest::gmock)

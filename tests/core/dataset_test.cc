@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/core/dataset.h"
+#include "test_util.h"
 
 #include <algorithm>
 #include <cmath>
@@ -19,26 +20,12 @@
 namespace apprentice {
 namespace {
 
+using apprentice::testing::InvalidArgumentMessage;
+
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// The message of the InvalidArgument that `f` throws; a test failure (and "")
-// when it throws nothing or something else.
-template <typename F>
-std::string InvalidArgumentMessage(F&& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected apprentice::InvalidArgument, got another exception: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "expected apprentice::InvalidArgument, nothing was thrown";
-  return "";
-}
 
 std::vector<Channel> GloveChannels() { return {{"bend", "deg"}, {"press", "N"}}; }
 

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/core/labels.h"
+#include "test_util.h"
 
 #include <cstdint>
 #include <limits>
@@ -15,23 +16,9 @@
 namespace apprentice {
 namespace {
 
-using ::testing::HasSubstr;
+using apprentice::testing::InvalidArgumentMessage;
 
-// The message of the InvalidArgument that `f` throws; a test failure (and "")
-// when it throws nothing or something else.
-template <typename F>
-std::string InvalidArgumentMessage(F&& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected apprentice::InvalidArgument, got another exception: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "expected apprentice::InvalidArgument, nothing was thrown";
-  return "";
-}
+using ::testing::HasSubstr;
 
 // ---------------------------------------------------------------------------
 // LabelVocabulary.

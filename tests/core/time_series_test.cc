@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/core/time_series.h"
+#include "test_util.h"
 
 #include <cmath>
 #include <limits>
@@ -15,26 +16,12 @@
 namespace apprentice {
 namespace {
 
+using apprentice::testing::InvalidArgumentMessage;
+
 using ::testing::HasSubstr;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// The message of the InvalidArgument that `f` throws; a test failure (and "")
-// when it throws nothing or something else.
-template <typename F>
-std::string InvalidArgumentMessage(F&& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected apprentice::InvalidArgument, got another exception: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "expected apprentice::InvalidArgument, nothing was thrown";
-  return "";
-}
 
 // T×2 frames with x(t, c) = 10 t + c, so every value names its position.
 FrameMatrix Ramp(Eigen::Index frames, Eigen::Index channels = 2) {

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/models/hmm_parameters.h"
+#include "test_util.h"
 
 #include <bit>
 #include <cstdint>
@@ -21,32 +22,14 @@
 namespace apprentice::models {
 namespace {
 
+using apprentice::testing::InvalidArgumentMessage;
+using apprentice::testing::MessageOf;
+
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// The message of the exception of type E that `f` throws; a test failure (and
-// "") when it throws nothing or something else.
-template <typename E, typename F>
-std::string MessageOf(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected another exception type, got: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "expected an exception, nothing was thrown";
-  return "";
-}
-
-template <typename F>
-std::string InvalidArgumentMessage(F&& f) {
-  return MessageOf<InvalidArgument>(std::forward<F>(f));
-}
 
 Eigen::VectorXd Vec(std::initializer_list<double> values) {
   Eigen::VectorXd v(static_cast<Eigen::Index>(values.size()));

@@ -6,7 +6,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace apprentice::io {
 
@@ -28,5 +30,24 @@ TextPosition PositionOf(std::string_view content, size_t offset);
 
 /// Character column (1-based) of byte `offset` within `line`.
 int64_t ColumnIn(std::string_view line, size_t offset);
+
+/// One field of a CSV line: its text (unquoted, blanks around it dropped) and
+/// the 1-based character column where it starts.
+struct CsvTextField {
+  std::string text;
+  int64_t column = 1;
+};
+
+/// Splits one line (without its line end) at commas. A field may be
+/// double-quoted, with "" for a quote inside; blanks around fields are dropped.
+/// `what` names the fields in messages ("field", "header field").
+/// @throws InputError at file:line:column for an unterminated quote or text
+///   between a closing quote and the next comma.
+std::vector<CsvTextField> SplitCsvLine(std::string_view line, std::string_view file,
+                                       int64_t line_number, std::string_view what = "field");
+
+/// `text` as one CSV field that SplitCsvLine reads back unchanged: quoted when it
+/// holds a comma, a quote or a line end, or starts or ends with a blank.
+std::string CsvField(std::string_view text);
 
 }  // namespace apprentice::io
