@@ -43,7 +43,6 @@ void PrintSummary(const DatasetSummary& s) {
 
 void AddDatasetCommands(CLI::App& app, Context& context) {
   CLI::App* dataset = app.add_subcommand("dataset", "Index, validate and summarise datasets");
-  dataset->require_subcommand(1);
 
   // dataset init
   auto init = std::make_shared<io::InitOptions>();

@@ -37,6 +37,25 @@ constexpr int kExitInvalidInput = 3;
 
 void PrintError(const std::string& message) { fmt::print(stderr, "error: {}\n", message); }
 
+// The deepest command given must be a runnable one: `apprentice` and
+// `apprentice dataset` alone are usage errors naming what may follow.
+void RequireCommand(const CLI::App& app) {
+  const CLI::App* at = &app;
+  for (;;) {
+    auto given = at->get_subcommands();
+    if (given.empty()) break;
+    at = given.front();
+  }
+  auto choices = at->get_subcommands([](const CLI::App*) { return true; });
+  if (choices.empty()) return;
+  std::string names;
+  for (const CLI::App* c : choices) names += (names.empty() ? "" : ", ") + c->get_name();
+  throw CLI::ParseError(
+      fmt::format("expected a command after '{}': {}",
+                  at->get_parent() == nullptr ? "apprentice" : at->get_name(), names),
+      CLI::ExitCodes::RequiredError);
+}
+
 int Run(int argc, char** argv) {
   Context context;
   for (int i = 0; i < argc; ++i) context.command_line += (i ? " " : "") + std::string(argv[i]);
@@ -51,7 +70,11 @@ Examples:
 Run 'apprentice COMMAND --help' for a command's options and examples.)");
   app.set_version_flag(
       "--version", fmt::format("apprentice {} ({})", APPRENTICE_VERSION, APPRENTICE_GIT_COMMIT));
-  app.require_subcommand(1);
+  // Global options may follow the command (`dataset check d/ -q`): subcommands
+  // created after this inherit fallthrough. Which command is missing is checked
+  // after parsing, so that an unknown option or word is reported as such rather
+  // than as "a subcommand is required".
+  app.fallthrough();
   app.add_flag("-q,--quiet", context.quiet, "No progress display and no informational messages");
   app.add_option("--threads", context.threads, "Threads to use (default: all cores)")
       ->check(CLI::Range(1, 1024));
@@ -66,6 +89,7 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
 
   try {
     app.parse(argc, argv);
+    RequireCommand(app);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);  // Help goes to stdout with exit code 0.
   } catch (const CLI::CallForAllHelp& e) {

@@ -16,7 +16,7 @@ namespace apprentice::cli {
 
 void AddModelCommands(CLI::App& app, Context& /*context*/) {
   CLI::App* model = app.add_subcommand("model", "Inspect and validate model files");
-  model->require_subcommand(1);
+
   auto path = std::make_shared<std::string>();
   auto json_out = std::make_shared<std::string>();
   CLI::App* check = model->add_subcommand("check", "Validate a model file and print what it holds");

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <unordered_set>
@@ -123,6 +124,15 @@ const char* ParseField(Parser& parser, const Line& line, const char* p, double* 
   const char* q = b;
   if (*q == '+' && q + 1 < e && q[1] != '-' && q[1] != '+') ++q;
   r = std::from_chars(q, e, *out, std::chars_format::general);
+  if (r.ec == std::errc::result_out_of_range && r.ptr == e) {
+    // Underflow (1e-400) reads as the nearest double, 0 or a subnormal, as
+    // strtod gives it; only overflow is an error.
+    const double v = std::strtod(std::string(q, e).c_str(), nullptr);
+    if (std::isfinite(v)) {
+      *out = v;
+      return field_end;
+    }
+  }
   if (r.ec == std::errc::result_out_of_range) {
     parser.Fail(
         line, p,
@@ -263,7 +273,12 @@ TimeSeries ReadTimeSeriesCsv(const std::string& path, const CsvReadOptions& opti
   return ParseTimeSeriesCsv(bytes, path, options);
 }
 
+bool CsvHasTimeColumn(const TimeSeries& series) {
+  return series.has_timestamps() || series.start_time() != 0.0;
+}
+
 std::string FormatTimeSeriesCsv(const TimeSeries& series) {
+  const bool time_column = CsvHasTimeColumn(series);
   std::string out;
   fmt::memory_buffer buf;
   bool first = true;
@@ -271,7 +286,7 @@ std::string FormatTimeSeriesCsv(const TimeSeries& series) {
     if (!first) buf.push_back(',');
     first = false;
   };
-  if (series.has_timestamps()) {
+  if (time_column) {
     sep();
     fmt::format_to(std::back_inserter(buf), "time");
   }
@@ -284,9 +299,9 @@ std::string FormatTimeSeriesCsv(const TimeSeries& series) {
   const auto& f = series.frames();
   for (int64_t t = 0; t < series.num_frames(); ++t) {
     first = true;
-    if (series.has_timestamps()) {
+    if (time_column) {
       sep();
-      fmt::format_to(std::back_inserter(buf), "{}", series.timestamps()[static_cast<size_t>(t)]);
+      fmt::format_to(std::back_inserter(buf), "{}", series.Time(t));
     }
     for (int64_t c = 0; c < series.num_channels(); ++c) {
       sep();

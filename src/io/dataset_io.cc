@@ -246,6 +246,28 @@ std::vector<std::string> ChannelNames(const std::vector<Channel>& channels) {
   return names;
 }
 
+// Progress of a parallel loop over `total` items. Tick() is called by every
+// thread once per item; only the thread that made the library call (OpenMP's
+// master, thread 0) talks to the Reporter, as its contract asks.
+class ParallelProgress {
+ public:
+  ParallelProgress(Reporter* reporter, std::string task, int64_t total)
+      : reporter_(reporter), task_(std::move(task)), total_(total) {}
+  void Tick() {
+    int64_t done;
+#pragma omp atomic capture
+    done = ++done_;
+    if (omp_get_thread_num() == 0) ProgressTo(reporter_, task_, done, total_);
+  }
+  void Finish() { ProgressTo(reporter_, task_, total_, total_); }
+
+ private:
+  Reporter* reporter_;
+  std::string task_;
+  int64_t total_;
+  int64_t done_ = 0;
+};
+
 // Appends the diagnostics of `err` (or one naming `path` for other errors),
 // so that parallel loops collect problems instead of throwing across threads.
 void Collect(const Error& err, const std::string& path, std::vector<Diagnostic>& out) {
@@ -316,7 +338,7 @@ Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
   const auto n = static_cast<int64_t>(index.demonstrations.size());
   std::vector<Demonstration> demos(static_cast<size_t>(n));
   std::vector<std::vector<Diagnostic>> problems(static_cast<size_t>(n));
-  int64_t done = 0;
+  ParallelProgress progress(options.reporter, "loading", n);
   const fs::path root(dir);
   const std::string index_path = (root / kDatasetIndexFile).string();
 #pragma omp parallel for schedule(dynamic, 1)
@@ -362,21 +384,12 @@ Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
         }
       }
     }
-    if (omp_get_thread_num() == 0) {
-      // Only the calling thread reports (Reporter contract); the count is approximate while
-      // running.
-      int64_t seen;
-#pragma omp atomic read
-      seen = done;
-      ProgressTo(options.reporter, "loading", seen + 1, n);
-    }
-#pragma omp atomic
-    ++done;
+    progress.Tick();
   }
   std::vector<Diagnostic> all;
   for (auto& p : problems) all.insert(all.end(), p.begin(), p.end());
   if (!all.empty()) throw InputError(std::move(all));
-  ProgressTo(options.reporter, "loading", n, n);
+  progress.Finish();
   try {
     return Dataset(index.name, index.streams, index.levels, std::move(demos));
   } catch (const InvalidArgument& e) {
@@ -479,8 +492,10 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
   std::vector<std::vector<RawSegment>> raw_labels(files.size());
   std::vector<std::string> label_files(files.size());
   std::vector<std::vector<Diagnostic>> problems(files.size());
+  ParallelProgress progress(options.reporter, "validating", n);
 #pragma omp parallel for schedule(dynamic, 1)
   for (int64_t i = 0; i < n; ++i) {
+    progress.Tick();  // Counted as started: the body has several exits.
     const auto k = static_cast<size_t>(i);
     const std::string path = (root / files[k]).string();
     try {
@@ -510,6 +525,7 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
     }
   }
 
+  progress.Finish();
   DatasetIndex index;
   index.name = fs::absolute(root).lexically_normal().filename().string();
   if (index.name.empty())
@@ -631,7 +647,7 @@ void SaveDataset(const Dataset& dataset, const std::string& dir) {
       WriteTimeSeriesCsv((root / rel).string(), series);
       StreamFile sf{rel, std::nullopt};
       // A uniform series is written without a time column: its rate goes in the index.
-      if (series.rate_hz()) {
+      if (!CsvHasTimeColumn(series)) {
         const auto& def = *std::find_if(
             index.streams.begin(), index.streams.end(),
             [&stream_name = name](const StreamDefinition& s) { return s.name == stream_name; });

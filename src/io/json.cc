@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/io/json.h"
 
+#include <cctype>
 #include <cmath>
 #include <set>
 
@@ -302,6 +303,24 @@ JsonDocument ParseJson(std::string_view text, std::string file) {
     // e.byte is the 1-based count of bytes read when the error was found.
     size_t offset = e.byte == 0 ? 0 : static_cast<size_t>(e.byte - 1);
     if (offset > text.size()) offset = text.size();
+    // nlohmann points at the last byte of the offending token; report where the
+    // token starts: back to the opening quote of a string, or over the
+    // characters of a number or literal.
+    if (offset < text.size()) {
+      auto in_word = [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '+' || c == '.';
+      };
+      if (text[offset] == '"' && offset > 0) {
+        size_t k = offset;
+        while (k > 0) {
+          --k;
+          if (text[k] == '"' && (k == 0 || text[k - 1] != '\\')) break;
+        }
+        offset = k;
+      } else if (in_word(text[offset])) {
+        while (offset > 0 && in_word(text[offset - 1])) --offset;
+      }
+    }
     TextPosition p = PositionOf(text, offset);
     std::string what = e.what();
     // Keep nlohmann's explanation, drop its "[json.exception.parse_error.101] parse error at ...: "

@@ -46,6 +46,13 @@ expect_exit 2 "no subcommand" -- "$A"
 expect_exit 2 "unknown option" -- "$A" --bogus
 contains "$WORK/err" "error:" "unknown option"
 expect_exit 2 "unknown subcommand" -- "$A" dataset frobnicate
+contains "$WORK/err" "not expected: frobnicate" "unknown subcommand"
+expect_exit 2 "unknown option named" -- "$A" --bogus
+contains "$WORK/err" "not expected: --bogus" "unknown option named"
+expect_exit 2 "group without command" -- "$A" dataset
+contains "$WORK/err" "expected a command after 'dataset': init, check" "group without command"
+expect_exit 0 "global options after the command" -- "$A" dataset check "$SRC/examples/workbench" -q --threads 1
+contains "$WORK/out" "6 demonstrations" "global options after the command"
 expect_exit 2 "--threads 0" -- "$A" --threads 0 dataset check "$SRC/examples/workbench"
 expect_exit 2 "missing DIR" -- "$A" dataset check
 expect_exit 2 "bad --label-units" -- "$A" dataset init "$WORK" --label-units hours

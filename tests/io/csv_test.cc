@@ -100,6 +100,23 @@ TEST(CsvTest, ErrorsNameLineAndColumn) {
   EXPECT_EQ(ErrorOf("a,b\né,2\n"), "f.csv:2:1: expected a number, found \"é\"");
 }
 
+TEST(CsvTest, UnderflowReadsAsTheNearestDouble) {
+  // strtod's result is the reference: 1e-400 underflows to 0, 3e-320 is subnormal.
+  TimeSeries ts = ParseTimeSeriesCsv("a,b\n1e-400,-3e-320\n", "f.csv", {.rate_hz = 1.0});
+  EXPECT_EQ(ts.frames()(0, 0), 0.0);
+  EXPECT_EQ(ts.frames()(0, 1), std::strtod("-3e-320", nullptr));
+  EXPECT_EQ(ErrorOf("a\n-1e400\n"),
+            "f.csv:2:1: expected a number within the range of a double, found \"-1e400\"");
+}
+
+TEST(CsvTest, RateSeriesWithStartTimeKeepsItsTimes) {
+  TimeSeries ts = TimeSeries::WithRate(FrameMatrix::Constant(3, 1, 2.0), {{"a", ""}}, 4.0, 10.0);
+  EXPECT_TRUE(CsvHasTimeColumn(ts));
+  TimeSeries back = ParseTimeSeriesCsv(FormatTimeSeriesCsv(ts), "f.csv");
+  EXPECT_EQ(back.timestamps(), (std::vector<double>{10.0, 10.25, 10.5}));
+  EXPECT_FALSE(CsvHasTimeColumn(TimeSeries::WithRate(FrameMatrix::Zero(2, 1), {{"a", ""}}, 4.0)));
+}
+
 TEST(CsvTest, RejectsNonUtf8) {
   EXPECT_EQ(ErrorOf(std::string("a\n1\n\xff\n")),
             "f.csv:3:1: invalid UTF-8 byte 0xFF, expected UTF-8 text");

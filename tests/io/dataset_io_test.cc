@@ -95,6 +95,35 @@ TEST(DatasetIoTest, InitBuildsIndexWithPatternAndRate) {
   EXPECT_EQ(d[0].FindLabels("operation")->labels(), (std::vector<int32_t>{1, 1, 0}));
 }
 
+class RecordingReporter : public Reporter {
+ public:
+  void Log(LogLevel, std::string_view) override {}
+  void Progress(std::string_view task, int64_t done, int64_t total) override {
+    last = std::string(task) + " " + std::to_string(done) + "/" + std::to_string(total);
+  }
+  std::string last;
+};
+
+TEST(DatasetIoTest, InitAndLoadReportProgressToTheEnd) {
+  RecordingReporter r;
+  InitDataset(kExample, {.pattern = "{subject}_{trial}.csv", .reporter = &r});
+  EXPECT_EQ(r.last, "validating 6/6");
+  LoadDataset(kExample, {.reporter = &r});
+  EXPECT_EQ(r.last, "loading 6/6");
+}
+
+TEST(DatasetIoTest, SaveKeepsTheStartTimeOfARateSeries) {
+  testing::TempDir dir;
+  Demonstration demo;
+  demo.id = "d";
+  demo.streams.emplace_back(
+      "s", TimeSeries::WithRate(FrameMatrix::Constant(4, 1, 1.0), {{"a", ""}}, 2.0, 3.0));
+  Dataset d("x", {StreamDefinition{"s", {{"a", ""}}, std::nullopt}}, {}, {demo});
+  SaveDataset(d, dir / "out");
+  Dataset back = LoadDataset(dir / "out");
+  EXPECT_EQ(back[0].primary_stream().timestamps(), (std::vector<double>{3.0, 3.5, 4.0, 4.5}));
+}
+
 TEST(DatasetIoTest, InitWithOnlyEmptyLabelFilesStillDeclaresTheLevel) {
   testing::TempDir dir;
   dir.Write("a.csv", "time,x\n0,1\n");

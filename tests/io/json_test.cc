@@ -24,6 +24,14 @@ TEST(JsonTest, SyntaxErrorsHaveLineAndColumn) {
               ::testing::HasSubstr("m.json:2:1"));
 }
 
+TEST(JsonTest, SyntaxErrorsPointAtTheStartOfTheOffendingToken) {
+  // `{"format" "x"}`: the unexpected string "x" starts at column 11.
+  EXPECT_THAT(ErrorOf([] { ParseJson(R"({"format" "x"})", "m.json"); }),
+              ::testing::StartsWith("m.json:1:11:"));
+  EXPECT_THAT(ErrorOf([] { ParseJson("{\"a\": 1 2}", "m.json"); }),
+              ::testing::StartsWith("m.json:1:9:"));
+}
+
 TEST(JsonTest, NumberOverflowIsAnInputErrorAtTheNumber) {
   // nlohmann::json throws out_of_range (not parse_error) for 1e400; it must still be located.
   EXPECT_EQ(ErrorOf([] { ParseJson("{\n  \"big\": 1e400}", "m.json"); }),

@@ -54,7 +54,12 @@ TimeSeries ParseTimeSeriesCsv(std::string_view content, std::string_view file,
 /// Reads `path` (plain or gzip) as a recording.
 TimeSeries ReadTimeSeriesCsv(const std::string& path, const CsvReadOptions& options = {});
 
-/// CSV text for `series`: a `time` column first when it has timestamps;
+/// True when FormatTimeSeriesCsv writes a `time` column for `series`: when it
+/// has timestamps, or a rate and a start time other than 0 (which a rate alone
+/// cannot carry).
+bool CsvHasTimeColumn(const TimeSeries& series);
+
+/// CSV text for `series`: a `time` column first when CsvHasTimeColumn;
 /// values in the shortest form that reads back bit-exactly; NaN as `nan`.
 std::string FormatTimeSeriesCsv(const TimeSeries& series);
 
