@@ -46,8 +46,10 @@ target_compile_options(apprentice_options INTERFACE -Wall -Wextra -Wpedantic -Ws
                                                     # initialisers that name only what differs from the defaults.
                                                     -Wno-missing-field-initializers)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  # GCC 12 false positives in libstdc++'s std::string at -O3 (GCC bug 105329).
-  target_compile_options(apprentice_options INTERFACE -Wno-restrict)
+  # GCC 12 false positives in libstdc++'s std::string at -O3 (GCC bug 105329), and in
+  # the AVX-512 intrinsics Eigen inlines with -march=native (_mm512_undefined_pd,
+  # GCC bug 105593). clang (the asan preset) still checks uninitialised use.
+  target_compile_options(apprentice_options INTERFACE -Wno-restrict -Wno-maybe-uninitialized)
 endif()
 if(APPRENTICE_WERROR)
   target_compile_options(apprentice_options INTERFACE -Werror)
@@ -118,10 +120,11 @@ endfunction()
 add_subdirectory(src/core)
 add_subdirectory(src/io)
 add_subdirectory(src/models)
+add_subdirectory(src/train)
 
 add_library(apprentice INTERFACE)
 add_library(apprentice::apprentice ALIAS apprentice)
-target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprentice_models)
+target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprentice_models apprentice_train)
 install(TARGETS apprentice EXPORT apprenticeTargets)
 
 if(APPRENTICE_BUILD_CLI)

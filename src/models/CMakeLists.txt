@@ -1,5 +1,10 @@
 apprentice_add_module(models
   SOURCES
     hmm_parameters.cc
+    hmm.cc
+    emissions.cc
   DEPENDS apprentice::core apprentice::io
   PRIVATE_DEPENDS fmt::fmt)
+# Our parallelism is across sequences; Eigen must not start threads of its own
+# inside those loops (and its results must not depend on the thread count).
+target_compile_definitions(apprentice_models PRIVATE EIGEN_DONT_PARALLELIZE)

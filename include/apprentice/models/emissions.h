@@ -1,0 +1,119 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// Emission models for the HMM engine (see EmissionModel in hmm.h).
+
+#include <cstdint>
+#include <span>
+
+#include <Eigen/Core>
+
+#include "apprentice/core/time_series.h"
+#include "apprentice/models/hmm.h"
+
+namespace apprentice::models {
+
+/// Categorical emission over M symbols: P(symbol m | state i) = probabilities(i, m).
+/// A sequence is a list of symbol ids; the id −1 marks a missing frame, which
+/// contributes likelihood 1.
+///
+/// @code
+///   CategoricalEmission e(probabilities);          // N × M, rows sum to 1
+///   std::vector<int32_t> x = {0, 2, 1};
+///   LogLikelihoodMatrix l;
+///   e.LogLikelihood(x, l);                          // 3 × N
+/// @endcode
+class CategoricalEmission {
+ public:
+  using Sequence = std::span<const int32_t>;
+  static constexpr int32_t kMissing = -1;
+
+  /// @throws InvalidArgument unless N ≥ 1, M ≥ 1 and rows are probability vectors.
+  explicit CategoricalEmission(Eigen::MatrixXd probabilities);
+
+  Eigen::Index num_states() const { return probabilities_.rows(); }
+  Eigen::Index num_symbols() const { return probabilities_.cols(); }
+  const Eigen::MatrixXd& probabilities() const { return probabilities_; }
+  static Eigen::Index SequenceLength(Sequence x) { return static_cast<Eigen::Index>(x.size()); }
+
+  /// @throws InvalidArgument for a symbol outside [−1, M).
+  void LogLikelihood(Sequence x, LogLikelihoodMatrix& out) const;
+
+  /// Expected symbol counts per state.
+  class Accumulator {
+   public:
+    explicit Accumulator(const CategoricalEmission& e);
+    void Add(Sequence x, const LogLikelihoodMatrix& gamma);
+    void Merge(const Accumulator& other);
+    Eigen::VectorXd state_weights() const { return counts_.rowwise().sum(); }
+    const Eigen::MatrixXd& counts() const { return counts_; }
+
+   private:
+    Eigen::MatrixXd counts_;  // N × M
+  };
+  Accumulator MakeAccumulator() const { return Accumulator(*this); }
+  /// (counts + pseudo_count) / row total; a state without data keeps its row.
+  CategoricalEmission Maximize(const Accumulator& acc,
+                               const EmissionTrainingOptions& options) const;
+
+ private:
+  Eigen::MatrixXd probabilities_;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
+      log_symbol_state_;  // M × N
+};
+
+/// Gaussian emission with a diagonal covariance per state.
+///
+/// Missing data: NaN dimensions of a frame are marginalised out (for a
+/// diagonal Gaussian that is the product over the observed dimensions only);
+/// a frame with every value missing contributes likelihood 1. (Seed 000 §9.1
+/// handles missing data by downsampling; marginalising is the exact form.)
+class GaussianDiagEmission {
+ public:
+  using Sequence = ConstFramesView;
+
+  /// @throws InvalidArgument unless means and variances are N × D (N, D ≥ 1),
+  ///   finite, and variances > 0.
+  GaussianDiagEmission(Eigen::MatrixXd means, Eigen::MatrixXd variances);
+
+  Eigen::Index num_states() const { return means_.rows(); }
+  Eigen::Index num_dimensions() const { return means_.cols(); }
+  const Eigen::MatrixXd& means() const { return means_; }
+  const Eigen::MatrixXd& variances() const { return variances_; }
+  static Eigen::Index SequenceLength(const Sequence& x) { return x.rows(); }
+
+  /// @throws InvalidArgument if x has another number of columns than D.
+  void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const;
+
+  /// Weighted sums Σγ, Σγx, Σγx² per state and dimension (over observed values).
+  class Accumulator {
+   public:
+    explicit Accumulator(const GaussianDiagEmission& e);
+    void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
+    void Merge(const Accumulator& other);
+    Eigen::VectorXd state_weights() const { return weight_.rowwise().maxCoeff(); }
+
+   private:
+    friend class GaussianDiagEmission;
+    Eigen::MatrixXd weight_, sum_, sum_squares_;  // N × D each
+  };
+  Accumulator MakeAccumulator() const { return Accumulator(*this); }
+  /// Weighted means and variances, variances floored at options.variance_floor;
+  /// a (state, dimension) without data keeps its previous mean and variance.
+  GaussianDiagEmission Maximize(const Accumulator& acc,
+                                const EmissionTrainingOptions& options) const;
+
+ private:
+  Eigen::MatrixXd means_, variances_;
+  // Row-major N × D copies for the per-frame loop: means, 1/variances, and
+  // −½ log(2π σ²) per dimension; plus its sum per state.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> mean_rm_, inv_var_rm_,
+      log_norm_rm_;
+  Eigen::VectorXd log_norm_;
+};
+
+static_assert(EmissionModel<CategoricalEmission>);
+static_assert(EmissionModel<GaussianDiagEmission>);
+
+}  // namespace apprentice::models

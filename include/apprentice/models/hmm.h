@@ -1,0 +1,143 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// The HMM engine: a Markov chain over N hidden states (StateChain) plus an
+/// emission model, and the recursions that work on one interface only — the
+/// per-frame log-likelihood matrix L (T × N, L(t, i) = log p(x_t | state i)).
+/// New emissions plug in by filling that matrix (and, for training, by
+/// accumulating sufficient statistics); the recursions never change.
+///
+/// Conventions: frames are rows; `transitions(i, j)` = P(next = j | now = i)
+/// (row = from); probabilities are stored as probabilities, recursions are
+/// scaled (forward–backward, Rabiner 1989 §V.A) or in log space (Viterbi), so
+/// no sequence length underflows.
+
+#include <concepts>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace apprentice::models {
+
+/// T × N per-frame log-likelihoods, row-major (one frame's states contiguous).
+using LogLikelihoodMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// Initial, transition and optional exit probabilities of N states.
+///
+/// With `exit`, a sequence ends after its last frame with probability exit(i)
+/// from state i, and row i of [transitions | exit] sums to 1: this is what
+/// lets models be chained into networks (an operation model ends, the next
+/// begins). Without it, sequences may end in any state (exit = 1).
+///
+/// @throws InvalidArgument from the constructor unless shapes agree, entries
+///   are probabilities and rows sum to 1 within 1e-9.
+class StateChain {
+ public:
+  StateChain(Eigen::VectorXd initial, Eigen::MatrixXd transitions,
+             std::optional<Eigen::VectorXd> exit = std::nullopt);
+
+  Eigen::Index num_states() const { return initial_.size(); }
+  const Eigen::VectorXd& initial() const { return initial_; }
+  const Eigen::MatrixXd& transitions() const { return transitions_; }
+  const std::optional<Eigen::VectorXd>& exit() const { return exit_; }
+
+ private:
+  Eigen::VectorXd initial_;
+  Eigen::MatrixXd transitions_;
+  std::optional<Eigen::VectorXd> exit_;
+};
+
+/// Result of ForwardBackward.
+struct Posteriors {
+  double log_likelihood = 0;
+  /// T × N state posteriors γ(t, i) = P(state i at t | x); rows sum to 1.
+  LogLikelihoodMatrix gamma;
+  /// N × N expected transition counts Σ_t ξ_t(i, j).
+  Eigen::MatrixXd expected_transitions;
+};
+
+/// Result of Viterbi.
+struct ViterbiPath {
+  double log_probability = 0;  ///< log max_path p(x, path), −inf if no path exists.
+  std::vector<int32_t> states;
+};
+
+/// log p(x) by the scaled forward recursion. O(T·N²) time, O(N) memory.
+/// @throws InvalidArgument if L's column count differs from the chain's states.
+double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& loglik);
+
+/// State posteriors and expected transition counts (scaled forward–backward).
+Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik);
+
+/// The most probable state path, in log space.
+ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik);
+
+/// What every emission model provides (mlpack's prose interface, as a concept):
+/// - `Sequence`: the view type of one observation sequence;
+/// - `LogLikelihood(x, L)`: fill L (resized to T × N);
+/// - `Accumulator`: sufficient statistics, `Add(x, gamma)` for one sequence
+///   weighted by its posteriors, `Merge(other)` so that per-thread or
+///   per-process statistics sum (in a fixed order, for reproducibility);
+/// - `Maximize(acc, options)`: the M-step, a new emission.
+struct EmissionTrainingOptions {
+  /// Gaussian variances never fall below this (the benchmark harness uses 1e-3).
+  double variance_floor = 1e-6;
+  /// Added to every categorical count (0 = maximum likelihood).
+  double pseudo_count = 0.0;
+};
+
+template <class E>
+concept EmissionModel = requires(const E& e, typename E::Sequence x, LogLikelihoodMatrix& out,
+                                 typename E::Accumulator& acc, const LogLikelihoodMatrix& gamma) {
+  { e.num_states() } -> std::convertible_to<Eigen::Index>;
+  { E::SequenceLength(x) } -> std::convertible_to<Eigen::Index>;
+  e.LogLikelihood(x, out);
+  { e.MakeAccumulator() } -> std::same_as<typename E::Accumulator>;
+  acc.Add(x, gamma);
+  acc.Merge(acc);
+  { e.Maximize(acc, EmissionTrainingOptions{}) } -> std::same_as<E>;
+};
+
+/// A hidden Markov model: a chain and an emission over the same states.
+/// Immutable once built; training returns a new model.
+template <EmissionModel E>
+class Hmm {
+ public:
+  /// @throws InvalidArgument if the state counts differ.
+  Hmm(StateChain chain, E emission);
+
+  Eigen::Index num_states() const { return chain_.num_states(); }
+  const StateChain& chain() const { return chain_; }
+  const E& emission() const { return emission_; }
+
+  /// L for one sequence.
+  LogLikelihoodMatrix LogLikelihoods(typename E::Sequence x) const {
+    LogLikelihoodMatrix out;
+    emission_.LogLikelihood(x, out);
+    return out;
+  }
+  double LogLikelihood(typename E::Sequence x) const {
+    return ForwardLogLikelihood(chain_, LogLikelihoods(x));
+  }
+  Posteriors Posterior(typename E::Sequence x) const {
+    return ForwardBackward(chain_, LogLikelihoods(x));
+  }
+  ViterbiPath Decode(typename E::Sequence x) const { return Viterbi(chain_, LogLikelihoods(x)); }
+
+ private:
+  StateChain chain_;
+  E emission_;
+};
+
+void CheckSameStates(Eigen::Index chain_states, Eigen::Index emission_states);
+
+template <EmissionModel E>
+Hmm<E>::Hmm(StateChain chain, E emission)
+    : chain_(std::move(chain)), emission_(std::move(emission)) {
+  CheckSameStates(chain_.num_states(), emission_.num_states());
+}
+
+}  // namespace apprentice::models

@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// Baum–Welch (EM) training of an Hmm over many sequences of different lengths.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "apprentice/core/reporter.h"
+#include "apprentice/models/emissions.h"
+#include "apprentice/models/hmm.h"
+
+namespace apprentice::train {
+
+/// Options of BaumWelch.
+struct BaumWelchOptions {
+  int max_iterations = 100;  ///< Parameter updates at most.
+  /// Stop when an update raises the log-likelihood by less than
+  /// tolerance · |log-likelihood| (relative), or lowers it.
+  double tolerance = 1e-6;
+  bool update_initial = true;      ///< false = initial probabilities frozen.
+  bool update_transitions = true;  ///< false = transitions (and exits) frozen.
+  bool update_emission = true;     ///< false = emissions frozen (seed 001 §3.3).
+  models::EmissionTrainingOptions emission;
+  Reporter* reporter = nullptr;  ///< Progress "baum-welch", one unit per iteration.
+};
+
+/// Sufficient statistics of one E-step over some sequences: a mergeable sum,
+/// so the same code reduces across threads (in a fixed order) or processes.
+template <models::EmissionModel E>
+struct Statistics {
+  explicit Statistics(const models::Hmm<E>& hmm)
+      : initial(Eigen::VectorXd::Zero(hmm.num_states())),
+        transitions(Eigen::MatrixXd::Zero(hmm.num_states(), hmm.num_states())),
+        exits(Eigen::VectorXd::Zero(hmm.num_states())),
+        emission(hmm.emission().MakeAccumulator()) {}
+
+  /// Adds one sequence's posteriors (and its log-likelihood).
+  void Add(typename E::Sequence x, const models::Posteriors& p);
+  /// this += other.
+  void Merge(const Statistics& other);
+
+  double log_likelihood = 0.0;
+  int64_t sequences = 0;
+  Eigen::VectorXd initial;      ///< Σ γ_0
+  Eigen::MatrixXd transitions;  ///< Σ ξ
+  Eigen::VectorXd exits;        ///< Σ γ_{T−1}
+  typename E::Accumulator emission;
+};
+
+/// The E-step: statistics of `sequences` under `hmm`. Sequences are split
+/// into a fixed number of contiguous chunks, run in parallel (OpenMP) and
+/// merged in chunk order, so the result is bit-identical for any thread count.
+/// @throws InvalidArgument if a sequence is empty or impossible under the model.
+template <models::EmissionModel E>
+Statistics<E> Expectation(const models::Hmm<E>& hmm,
+                          std::span<const typename E::Sequence> sequences);
+
+/// The M-step: the model that maximises the expected log-likelihood given
+/// `stats`, keeping frozen groups (and rows without data) as they were. Zero
+/// transitions stay zero, so masks and left-to-right structure survive.
+template <models::EmissionModel E>
+models::Hmm<E> Maximization(const models::Hmm<E>& hmm, const Statistics<E>& stats,
+                            const BaumWelchOptions& options);
+
+template <models::EmissionModel E>
+struct BaumWelchResult {
+  models::Hmm<E> model;
+  /// log p(sequences) of the model after k updates, k = 0, 1, …: one entry
+  /// per E-step performed (EM never lowers it; tests check).
+  std::vector<double> log_likelihoods;
+  int updates = 0;         ///< Parameter updates applied.
+  bool converged = false;  ///< Stopped by the tolerance, not the iteration limit.
+  /// States that received no responsibility in the last E-step (their
+  /// emission parameters were kept).
+  std::vector<Eigen::Index> states_without_data;
+};
+
+/// Baum–Welch (Rabiner 1989 §III.C; multiple sequences §V.B, eqs. 109–110).
+template <models::EmissionModel E>
+BaumWelchResult<E> BaumWelch(const models::Hmm<E>& start,
+                             std::span<const typename E::Sequence> sequences,
+                             const BaumWelchOptions& options = {});
+
+}  // namespace apprentice::train

@@ -1,0 +1,191 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/models/emissions.h"
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::models {
+// ---------------------------------------------------------------- categorical
+
+CategoricalEmission::CategoricalEmission(Eigen::MatrixXd probabilities)
+    : probabilities_(std::move(probabilities)) {
+  if (probabilities_.rows() < 1 || probabilities_.cols() < 1) {
+    throw InvalidArgument(fmt::format("categorical emission is {}×{}, expected N×M with N, M ≥ 1",
+                                      probabilities_.rows(), probabilities_.cols()));
+  }
+  for (Eigen::Index i = 0; i < probabilities_.rows(); ++i) {
+    double sum = 0.0;
+    for (Eigen::Index m = 0; m < probabilities_.cols(); ++m) {
+      const double p = probabilities_(i, m);
+      if (!(p >= 0.0 && p <= 1.0)) {
+        throw InvalidArgument(fmt::format(
+            "emission probability ({}, {}) is {}, expected a value in [0, 1]", i, m, p));
+      }
+      sum += p;
+    }
+    if (std::abs(sum - 1.0) > 1e-9) {
+      throw InvalidArgument(fmt::format("emission row {} sums to {:.12g}, expected 1", i, sum));
+    }
+  }
+  log_symbol_state_ = probabilities_.transpose().array().log();
+}
+
+void CategoricalEmission::LogLikelihood(Sequence x, LogLikelihoodMatrix& out) const {
+  const Eigen::Index n = num_states();
+  out.resize(static_cast<Eigen::Index>(x.size()), n);
+  for (size_t t = 0; t < x.size(); ++t) {
+    const int32_t s = x[t];
+    if (s == kMissing) {
+      out.row(static_cast<Eigen::Index>(t)).setZero();
+    } else if (s < 0 || s >= num_symbols()) {
+      throw InvalidArgument(
+          fmt::format("frame {} has symbol {}, expected a symbol in [0, {}) or -1 (missing)", t, s,
+                      num_symbols()));
+    } else {
+      out.row(static_cast<Eigen::Index>(t)) = log_symbol_state_.row(s);
+    }
+  }
+}
+
+CategoricalEmission::Accumulator::Accumulator(const CategoricalEmission& e)
+    : counts_(Eigen::MatrixXd::Zero(e.num_states(), e.num_symbols())) {}
+
+void CategoricalEmission::Accumulator::Add(Sequence x, const LogLikelihoodMatrix& gamma) {
+  for (size_t t = 0; t < x.size(); ++t) {
+    if (x[t] == kMissing) continue;
+    counts_.col(x[t]) += gamma.row(static_cast<Eigen::Index>(t)).transpose();
+  }
+}
+
+void CategoricalEmission::Accumulator::Merge(const Accumulator& other) { counts_ += other.counts_; }
+
+CategoricalEmission CategoricalEmission::Maximize(const Accumulator& acc,
+                                                  const EmissionTrainingOptions& options) const {
+  Eigen::MatrixXd p = probabilities_;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    Eigen::VectorXd row = acc.counts().row(i).transpose().array() + options.pseudo_count;
+    const double total = row.sum();
+    if (total > 0.0) p.row(i) = row.transpose() / total;
+  }
+  return CategoricalEmission(std::move(p));
+}
+
+// ------------------------------------------------------------ gaussian (diag)
+
+GaussianDiagEmission::GaussianDiagEmission(Eigen::MatrixXd means, Eigen::MatrixXd variances)
+    : means_(std::move(means)), variances_(std::move(variances)) {
+  if (means_.rows() < 1 || means_.cols() < 1 || variances_.rows() != means_.rows() ||
+      variances_.cols() != means_.cols()) {
+    throw InvalidArgument(fmt::format(
+        "gaussian-diag emission has means {}×{} and variances {}×{}, expected N×D each (N, D ≥ 1)",
+        means_.rows(), means_.cols(), variances_.rows(), variances_.cols()));
+  }
+  for (Eigen::Index i = 0; i < means_.rows(); ++i) {
+    for (Eigen::Index d = 0; d < means_.cols(); ++d) {
+      if (!std::isfinite(means_(i, d))) {
+        throw InvalidArgument(
+            fmt::format("mean ({}, {}) is {}, expected a finite number", i, d, means_(i, d)));
+      }
+      if (!(variances_(i, d) > 0.0 && std::isfinite(variances_(i, d)))) {
+        throw InvalidArgument(fmt::format(
+            "variance ({}, {}) is {}, expected a positive finite number", i, d, variances_(i, d)));
+      }
+    }
+  }
+  mean_rm_ = means_;
+  inv_var_rm_ = variances_.cwiseInverse();
+  log_norm_rm_ = -0.5 * (2.0 * std::numbers::pi * variances_.array()).log();
+  log_norm_ = log_norm_rm_.rowwise().sum();
+}
+
+void GaussianDiagEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const {
+  const Eigen::Index n = num_states();
+  const Eigen::Index dims = num_dimensions();
+  if (x.cols() != dims) {
+    throw InvalidArgument(fmt::format("frames have {} dimensions, expected {}", x.cols(), dims));
+  }
+  out.resize(x.rows(), n);
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    const double* frame = x.row(t).data();
+    double* o = out.row(t).data();
+    bool complete = true;
+    for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
+    if (complete) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const double* mu = mean_rm_.row(i).data();
+        const double* iv = inv_var_rm_.row(i).data();
+        double q = 0.0;
+        for (Eigen::Index d = 0; d < dims; ++d) {
+          const double z = frame[d] - mu[d];
+          q += z * z * iv[d];
+        }
+        o[i] = log_norm_(i) - 0.5 * q;
+      }
+    } else {
+      // Marginalise the missing dimensions: sum over the observed ones only.
+      for (Eigen::Index i = 0; i < n; ++i) {
+        double v = 0.0;
+        for (Eigen::Index d = 0; d < dims; ++d) {
+          if (std::isnan(frame[d])) continue;
+          const double z = frame[d] - mean_rm_(i, d);
+          v += log_norm_rm_(i, d) - 0.5 * z * z * inv_var_rm_(i, d);
+        }
+        o[i] = v;
+      }
+    }
+  }
+}
+
+GaussianDiagEmission::Accumulator::Accumulator(const GaussianDiagEmission& e)
+    : weight_(Eigen::MatrixXd::Zero(e.num_states(), e.num_dimensions())),
+      sum_(Eigen::MatrixXd::Zero(e.num_states(), e.num_dimensions())),
+      sum_squares_(Eigen::MatrixXd::Zero(e.num_states(), e.num_dimensions())) {}
+
+void GaussianDiagEmission::Accumulator::Add(const Sequence& x, const LogLikelihoodMatrix& gamma) {
+  if (!x.hasNaN()) {
+    // Σ_t γ_t xᵀ_t and Σ_t γ_t (x_t²)ᵀ as matrix products; every dimension has
+    // the state's whole weight.
+    sum_.noalias() += gamma.transpose() * x;
+    sum_squares_.noalias() += gamma.transpose() * x.array().square().matrix();
+    weight_.colwise() += gamma.colwise().sum().transpose();
+    return;
+  }
+  const FrameMatrix observed = x.array().isNaN().select(0.0, x);
+  const FrameMatrix mask = (x.array().isNaN()).select(0.0, FrameMatrix::Ones(x.rows(), x.cols()));
+  sum_.noalias() += gamma.transpose() * observed;
+  sum_squares_.noalias() += gamma.transpose() * observed.array().square().matrix();
+  weight_.noalias() += gamma.transpose() * mask;
+}
+
+void GaussianDiagEmission::Accumulator::Merge(const Accumulator& other) {
+  weight_ += other.weight_;
+  sum_ += other.sum_;
+  sum_squares_ += other.sum_squares_;
+}
+
+GaussianDiagEmission GaussianDiagEmission::Maximize(const Accumulator& acc,
+                                                    const EmissionTrainingOptions& options) const {
+  if (!(options.variance_floor > 0.0)) {
+    throw InvalidArgument(
+        fmt::format("variance floor {}, expected a positive number", options.variance_floor));
+  }
+  Eigen::MatrixXd mu = means_;
+  Eigen::MatrixXd var = variances_;
+  for (Eigen::Index i = 0; i < mu.rows(); ++i) {
+    for (Eigen::Index d = 0; d < mu.cols(); ++d) {
+      const double w = acc.weight_(i, d);
+      if (!(w > 0.0)) continue;  // No data: keep the previous parameters.
+      const double m = acc.sum_(i, d) / w;
+      mu(i, d) = m;
+      var(i, d) = std::max(acc.sum_squares_(i, d) / w - m * m, options.variance_floor);
+    }
+  }
+  return GaussianDiagEmission(std::move(mu), std::move(var));
+}
+
+}  // namespace apprentice::models

@@ -1,0 +1,262 @@
+// SPDX-License-Identifier: Apache-2.0
+// The recursions of the HMM engine, over the per-frame log-likelihood matrix.
+//
+// Scaling (Rabiner 1989 §V.A, eqs. 91–94): α̂_t = α_t / Π_{s≤t} c_s with c_t the
+// frame normaliser, so log p(x) = Σ_t log c_t. Each frame first tries the fast
+// form a_j = pred_j · exp(L_tj − max_j L_tj) (one exp per state, no log); if
+// that sum underflows — a reachable state whose emission is far below an
+// unreachable one, as in left-to-right models — the frame is redone in the log
+// domain, so the result is exact at any length and any dynamic range.
+
+#include "apprentice/models/hmm.h"
+
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::models {
+namespace {
+
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+// Below this the fast per-frame sum may have lost states to underflow.
+constexpr double kFastPathFloor = 1e-280;
+// Scaled emissions of unreachable states may overflow; the numpy reference
+// clips at e^700 as well.
+constexpr double kMaxLogScaled = 700.0;
+
+void CheckProbabilities(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* what) {
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    for (Eigen::Index c = 0; c < m.cols(); ++c) {
+      if (!(m(r, c) >= 0.0 && m(r, c) <= 1.0)) {
+        throw InvalidArgument(
+            fmt::format("{}({}, {}) is {}, expected a probability in [0, 1]", what, r, c, m(r, c)));
+      }
+    }
+  }
+}
+
+void CheckInput(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
+  if (loglik.cols() != chain.num_states()) {
+    throw InvalidArgument(fmt::format("log-likelihood matrix has {} columns, expected {} (states)",
+                                      loglik.cols(), chain.num_states()));
+  }
+  if (loglik.rows() == 0) throw InvalidArgument("empty sequence, expected at least one frame");
+}
+
+// State of the forward pass at one frame.
+struct FrameResult {
+  double log_scale;  // log c_t; −inf when the frame is impossible.
+};
+
+// α̂_t from pred (α̂_{t−1} A, or π) and L_t. `alpha` may alias `pred`.
+// `scaled` (optional) receives exp(L_tj) / c_t.
+FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Index n, double* alpha,
+                         double* scaled) {
+  double m = kNegInf;
+  for (Eigen::Index j = 0; j < n; ++j) m = l[j] > m ? l[j] : m;
+  if (std::isnan(m)) throw InvalidArgument("log-likelihood matrix holds NaN");
+  if (m == kNegInf) return {kNegInf};
+  double s = 0.0;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double b = std::exp(l[j] - m);
+    if (scaled != nullptr) scaled[j] = b;
+    alpha[j] = pred[j] * b;
+    s += alpha[j];
+  }
+  if (s > kFastPathFloor) {
+    const double inv = 1.0 / s;
+    for (Eigen::Index j = 0; j < n; ++j) alpha[j] *= inv;
+    if (scaled != nullptr) {
+      for (Eigen::Index j = 0; j < n; ++j) scaled[j] *= inv;
+    }
+    return {m + std::log(s)};
+  }
+  // Log-domain frame: la_j = log pred_j + L_tj.
+  double big = kNegInf;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double la = pred[j] > 0.0 ? std::log(pred[j]) + l[j] : kNegInf;
+    alpha[j] = la;
+    big = la > big ? la : big;
+  }
+  if (big == kNegInf) return {kNegInf};
+  s = 0.0;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    alpha[j] = std::exp(alpha[j] - big);
+    s += alpha[j];
+  }
+  const double inv = 1.0 / s;
+  for (Eigen::Index j = 0; j < n; ++j) alpha[j] *= inv;
+  const double log_scale = big + std::log(s);
+  if (scaled != nullptr) {
+    for (Eigen::Index j = 0; j < n; ++j)
+      scaled[j] = std::exp(std::min(l[j] - log_scale, kMaxLogScaled));
+  }
+  return {log_scale};
+}
+
+// pred_j = Σ_i α̂_i A_ij.
+void Predict(const Eigen::MatrixXd& transitions, const double* alpha, double* pred) {
+  const Eigen::Index n = transitions.rows();
+  Eigen::Map<Eigen::VectorXd>(pred, n).noalias() =
+      transitions.transpose() * Eigen::Map<const Eigen::VectorXd>(alpha, n);
+}
+
+}  // namespace
+
+StateChain::StateChain(Eigen::VectorXd initial, Eigen::MatrixXd transitions,
+                       std::optional<Eigen::VectorXd> exit)
+    : initial_(std::move(initial)), transitions_(std::move(transitions)), exit_(std::move(exit)) {
+  const Eigen::Index n = initial_.size();
+  if (n < 1) throw InvalidArgument("a state chain needs at least one state");
+  if (transitions_.rows() != n || transitions_.cols() != n) {
+    throw InvalidArgument(fmt::format("transitions are {}×{}, expected {}×{}", transitions_.rows(),
+                                      transitions_.cols(), n, n));
+  }
+  CheckProbabilities(initial_.transpose(), "initial");
+  CheckProbabilities(transitions_, "transitions");
+  if (exit_) {
+    if (exit_->size() != n) {
+      throw InvalidArgument(fmt::format("exit has {} entries, expected {}", exit_->size(), n));
+    }
+    CheckProbabilities(exit_->transpose(), "exit");
+  }
+  if (std::abs(initial_.sum() - 1.0) > 1e-9) {
+    throw InvalidArgument(
+        fmt::format("initial probabilities sum to {:.12g}, expected 1", initial_.sum()));
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double sum = transitions_.row(i).sum() + (exit_ ? (*exit_)(i) : 0.0);
+    if (std::abs(sum - 1.0) > 1e-9) {
+      throw InvalidArgument(fmt::format("transition row {} sums to {:.12g}{}, expected 1", i, sum,
+                                        exit_ ? " with its exit probability" : ""));
+    }
+  }
+}
+
+void CheckSameStates(Eigen::Index chain_states, Eigen::Index emission_states) {
+  if (chain_states != emission_states) {
+    throw InvalidArgument(
+        fmt::format("the chain has {} states and the emission {}, expected the same", chain_states,
+                    emission_states));
+  }
+}
+
+double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
+  CheckInput(chain, loglik);
+  const Eigen::Index n = chain.num_states();
+  Eigen::VectorXd alpha(n), pred = chain.initial();
+  double total = 0.0;
+  for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
+    if (t > 0) Predict(chain.transitions(), alpha.data(), pred.data());
+    const FrameResult f = ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), nullptr);
+    if (f.log_scale == kNegInf) return kNegInf;
+    total += f.log_scale;
+  }
+  if (chain.exit()) {
+    const double s = alpha.dot(*chain.exit());
+    if (!(s > 0.0)) return kNegInf;
+    total += std::log(s);
+  }
+  return total;
+}
+
+Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
+  CheckInput(chain, loglik);
+  const Eigen::Index n = chain.num_states();
+  const Eigen::Index frames = loglik.rows();
+  LogLikelihoodMatrix alpha(frames, n);  // α̂_t
+  LogLikelihoodMatrix w(frames, n);      // e_t = exp(L_t) / c_t, then w_t = e_t ⊙ β̂_t
+  Eigen::VectorXd pred = chain.initial();
+  double total = 0.0;
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    if (t > 0) Predict(chain.transitions(), alpha.row(t - 1).data(), pred.data());
+    const FrameResult f =
+        ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.row(t).data(), w.row(t).data());
+    if (f.log_scale == kNegInf) {
+      throw InvalidArgument(fmt::format(
+          "the sequence has probability 0 under the model (frame {} cannot be reached)", t));
+    }
+    total += f.log_scale;
+  }
+  Eigen::VectorXd beta(n);
+  if (chain.exit()) {
+    const double s = alpha.row(frames - 1).dot(chain.exit()->transpose());
+    if (!(s > 0.0)) {
+      throw InvalidArgument("the sequence has probability 0 under the model (no state can exit)");
+    }
+    total += std::log(s);
+    beta = *chain.exit() / s;
+  } else {
+    beta.setOnes();
+  }
+  Posteriors out;
+  out.log_likelihood = total;
+  out.gamma.resize(frames, n);
+  // Backward (Rabiner eq. 25 scaled): β̂_t = A w_{t+1}.
+  for (Eigen::Index t = frames - 1; t >= 0; --t) {
+    if (t < frames - 1) {
+      beta.noalias() = chain.transitions() * w.row(t + 1).transpose();
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (alpha(t, i) == 0.0) beta(i) = 0.0;  // Unreachable: β̂ may have overflowed; unused.
+      }
+    }
+    w.row(t).array() *= beta.transpose().array();
+    out.gamma.row(t) = alpha.row(t).array() * beta.transpose().array();  // γ_t = α̂_t ⊙ β̂_t
+  }
+  // Σ_t ξ_t(i, j) = A_ij Σ_t α̂_t(i) w_{t+1}(j) (Rabiner eq. 37 scaled): one product.
+  out.expected_transitions = Eigen::MatrixXd::Zero(n, n);
+  if (frames > 1) {
+    out.expected_transitions.noalias() =
+        alpha.topRows(frames - 1).transpose() * w.bottomRows(frames - 1);
+    out.expected_transitions.array() *= chain.transitions().array();
+  }
+  return out;
+}
+
+ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
+  CheckInput(chain, loglik);
+  const Eigen::Index n = chain.num_states();
+  const Eigen::Index frames = loglik.rows();
+  // log Aᵀ row-major: row j holds log A_ij over predecessors i, contiguous.
+  const LogLikelihoodMatrix log_at = chain.transitions().transpose().array().log();
+  Eigen::VectorXd delta = chain.initial().array().log() + loglik.row(0).transpose().array();
+  Eigen::VectorXd next(n);
+  Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> back(frames, n);
+  for (Eigen::Index t = 1; t < frames; ++t) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double* la = log_at.row(j).data();
+      // Ties go to the lowest predecessor, so paths are reproducible.
+      double best = kNegInf;
+      int32_t arg = 0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const double v = delta(i) + la[i];
+        if (v > best) {
+          best = v;
+          arg = static_cast<int32_t>(i);
+        }
+      }
+      next(j) = best + loglik(t, j);
+      back(t, j) = arg;
+    }
+    delta.swap(next);
+  }
+  if (chain.exit()) delta.array() += chain.exit()->array().log();
+  ViterbiPath out;
+  Eigen::Index last = 0;
+  out.log_probability = delta.maxCoeff(&last);
+  out.states.assign(static_cast<size_t>(frames), 0);
+  if (out.log_probability == kNegInf) {
+    out.states.clear();
+    return out;
+  }
+  out.states.back() = static_cast<int32_t>(last);
+  for (Eigen::Index t = frames - 1; t > 0; --t) {
+    out.states[static_cast<size_t>(t - 1)] = back(t, out.states[static_cast<size_t>(t)]);
+  }
+  return out;
+}
+
+}  // namespace apprentice::models

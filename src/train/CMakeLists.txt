@@ -1,0 +1,6 @@
+apprentice_add_module(train
+  SOURCES
+    baum_welch.cc
+  DEPENDS apprentice::models
+  PRIVATE_DEPENDS fmt::fmt OpenMP::OpenMP_CXX)
+target_compile_definitions(apprentice_train PRIVATE EIGEN_DONT_PARALLELIZE)

@@ -1,0 +1,150 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/train/baum_welch.h"
+
+#include <algorithm>
+#include <optional>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::train {
+namespace {
+
+// Fixed chunking: the reduction order depends on the data only, never on the
+// number of threads (seed-independent determinism, DEVELOPERS ground rules).
+constexpr size_t kMaxChunks = 64;
+
+}  // namespace
+
+template <models::EmissionModel E>
+void Statistics<E>::Add(typename E::Sequence x, const models::Posteriors& p) {
+  log_likelihood += p.log_likelihood;
+  sequences += 1;
+  initial += p.gamma.row(0).transpose();
+  transitions += p.expected_transitions;
+  exits += p.gamma.row(p.gamma.rows() - 1).transpose();
+  emission.Add(x, p.gamma);
+}
+
+template <models::EmissionModel E>
+void Statistics<E>::Merge(const Statistics& other) {
+  log_likelihood += other.log_likelihood;
+  sequences += other.sequences;
+  initial += other.initial;
+  transitions += other.transitions;
+  exits += other.exits;
+  emission.Merge(other.emission);
+}
+
+template <models::EmissionModel E>
+Statistics<E> Expectation(const models::Hmm<E>& hmm,
+                          std::span<const typename E::Sequence> sequences) {
+  const size_t n = sequences.size();
+  if (n == 0) throw InvalidArgument("no training sequences, expected at least one");
+  const size_t chunks = std::min(n, kMaxChunks);
+  std::vector<std::optional<Statistics<E>>> parts(chunks);
+  std::vector<std::string> errors(chunks);
+  const auto num_chunks = static_cast<int64_t>(chunks);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int64_t c = 0; c < num_chunks; ++c) {
+    const size_t begin = static_cast<size_t>(c) * n / chunks;
+    const size_t end = static_cast<size_t>(c + 1) * n / chunks;
+    Statistics<E> part(hmm);
+    size_t k = begin;
+    try {
+      for (; k < end; ++k) {
+        if (E::SequenceLength(sequences[k]) == 0) throw InvalidArgument("empty sequence");
+        part.Add(sequences[k], hmm.Posterior(sequences[k]));
+      }
+      parts[static_cast<size_t>(c)] = std::move(part);
+    } catch (const Error& e) {
+      errors[static_cast<size_t>(c)] = fmt::format("sequence {}: {}", k, e.what());
+    }
+  }
+  for (const auto& e : errors) {
+    if (!e.empty()) throw InvalidArgument(e);
+  }
+  Statistics<E> total(hmm);
+  for (const auto& part : parts) total.Merge(*part);
+  return total;
+}
+
+template <models::EmissionModel E>
+models::Hmm<E> Maximization(const models::Hmm<E>& hmm, const Statistics<E>& stats,
+                            const BaumWelchOptions& options) {
+  const models::StateChain& old = hmm.chain();
+  const Eigen::Index n = hmm.num_states();
+  Eigen::VectorXd initial = old.initial();
+  Eigen::MatrixXd transitions = old.transitions();
+  std::optional<Eigen::VectorXd> exit = old.exit();
+  // Rabiner eq. 40a–c (109–110 for several sequences).
+  if (options.update_initial && stats.initial.sum() > 0.0)
+    initial = stats.initial / stats.initial.sum();
+  if (options.update_transitions) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double ends = exit ? stats.exits(i) : 0.0;
+      const double total = stats.transitions.row(i).sum() + ends;
+      if (!(total > 0.0)) continue;  // No data for this row: keep it.
+      transitions.row(i) = stats.transitions.row(i) / total;
+      if (exit) (*exit)(i) = ends / total;
+    }
+  }
+  E emission = options.update_emission ? hmm.emission().Maximize(stats.emission, options.emission)
+                                       : hmm.emission();
+  return models::Hmm<E>(
+      models::StateChain(std::move(initial), std::move(transitions), std::move(exit)),
+      std::move(emission));
+}
+
+template <models::EmissionModel E>
+BaumWelchResult<E> BaumWelch(const models::Hmm<E>& start,
+                             std::span<const typename E::Sequence> sequences,
+                             const BaumWelchOptions& options) {
+  if (options.max_iterations < 0) {
+    throw InvalidArgument(fmt::format("max_iterations {}, expected ≥ 0", options.max_iterations));
+  }
+  if (!(options.tolerance >= 0.0)) {
+    throw InvalidArgument(fmt::format("tolerance {}, expected ≥ 0", options.tolerance));
+  }
+  BaumWelchResult<E> result{start, {}, 0, false, {}};
+  for (int it = 0; it < options.max_iterations; ++it) {
+    Statistics<E> stats = Expectation(result.model, sequences);
+    const double ll = stats.log_likelihood;
+    if (!result.log_likelihoods.empty()) {
+      const double previous = result.log_likelihoods.back();
+      result.log_likelihoods.push_back(ll);
+      if (ll - previous < options.tolerance * std::abs(ll)) {
+        result.converged = true;
+        break;
+      }
+    } else {
+      result.log_likelihoods.push_back(ll);
+    }
+    const Eigen::VectorXd weights = stats.emission.state_weights();
+    result.states_without_data.clear();
+    for (Eigen::Index i = 0; i < weights.size(); ++i) {
+      if (!(weights(i) > 0.0)) result.states_without_data.push_back(i);
+    }
+    result.model = Maximization(result.model, stats, options);
+    result.updates += 1;
+    ProgressTo(options.reporter, "baum-welch", it + 1, options.max_iterations);
+  }
+  return result;
+}
+
+// Explicit instantiations for the emissions the library ships (compiled once,
+// not in every user's translation unit).
+#define APPRENTICE_INSTANTIATE_TRAINING(E)                                                      \
+  template struct Statistics<E>;                                                                \
+  template Statistics<E> Expectation<E>(const models::Hmm<E>&, std::span<const E::Sequence>);   \
+  template models::Hmm<E> Maximization<E>(const models::Hmm<E>&, const Statistics<E>&,          \
+                                          const BaumWelchOptions&);                             \
+  template BaumWelchResult<E> BaumWelch<E>(const models::Hmm<E>&, std::span<const E::Sequence>, \
+                                           const BaumWelchOptions&);
+
+APPRENTICE_INSTANTIATE_TRAINING(models::CategoricalEmission)
+APPRENTICE_INSTANTIATE_TRAINING(models::GaussianDiagEmission)
+
+}  // namespace apprentice::train

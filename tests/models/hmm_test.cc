@@ -1,0 +1,227 @@
+// SPDX-License-Identifier: Apache-2.0
+// The recursions against brute force: on tiny models every state path is
+// enumerated and likelihood, posteriors, expected transitions and the Viterbi
+// path are computed by definition (p(x, s) = π_{s0} Π A_{s_{t-1} s_t} Π b_{s_t}(x_t)
+// [· exit_{s_{T-1}}]), then compared with the recursions to 1e-12 relative.
+#include "apprentice/models/hmm.h"
+
+#include <cmath>
+#include <random>
+
+#include "apprentice/models/emissions.h"
+#include "test_util.h"
+
+namespace apprentice::models {
+namespace {
+
+using apprentice::testing::InvalidArgumentMessage;
+
+struct BruteForce {
+  double log_likelihood;
+  LogLikelihoodMatrix gamma;
+  Eigen::MatrixXd xi;
+  double best_log;
+  std::vector<int32_t> best_path;
+};
+
+BruteForce Enumerate(const StateChain& chain, const LogLikelihoodMatrix& l) {
+  const Eigen::Index n = chain.num_states(), frames = l.rows();
+  BruteForce b{0, LogLikelihoodMatrix::Zero(frames, n), Eigen::MatrixXd::Zero(n, n), -INFINITY, {}};
+  std::vector<int32_t> s(static_cast<size_t>(frames), 0);
+  double total = 0;
+  for (;;) {
+    double p = chain.initial()(s[0]) * std::exp(l(0, s[0]));
+    for (Eigen::Index t = 1; t < frames; ++t) {
+      p *= chain.transitions()(s[t - 1], s[t]) * std::exp(l(t, s[t]));
+    }
+    if (chain.exit()) p *= (*chain.exit())(s.back());
+    total += p;
+    for (Eigen::Index t = 0; t < frames; ++t) b.gamma(t, s[t]) += p;
+    for (Eigen::Index t = 1; t < frames; ++t) b.xi(s[t - 1], s[t]) += p;
+    if (p > 0 && std::log(p) > b.best_log) {
+      b.best_log = std::log(p);
+      b.best_path = s;
+    }
+    Eigen::Index k = 0;  // Next path in lexicographic order.
+    while (k < frames && ++s[k] == n) s[k++] = 0;
+    if (k == frames) break;
+  }
+  b.log_likelihood = std::log(total);
+  b.gamma /= total;
+  b.xi /= total;
+  return b;
+}
+
+Eigen::MatrixXd RandomStochastic(std::mt19937_64& rng, Eigen::Index rows, Eigen::Index cols,
+                                 double zero_fraction) {
+  std::uniform_real_distribution<double> u(0.05, 1.0);
+  std::bernoulli_distribution zero(zero_fraction);
+  Eigen::MatrixXd m(rows, cols);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    for (Eigen::Index c = 0; c < cols; ++c) m(r, c) = (c != r % cols && zero(rng)) ? 0.0 : u(rng);
+    m.row(r) /= m.row(r).sum();
+  }
+  return m;
+}
+
+void ExpectRelative(double a, double b, double tol, const char* what) {
+  EXPECT_LE(std::abs(a - b), tol * std::max(1.0, std::abs(b))) << what << ": " << a << " vs " << b;
+}
+
+class BruteForceTest : public ::testing::TestWithParam<int> {};
+
+TEST_P(BruteForceTest, RecursionsEqualEnumeration) {
+  std::mt19937_64 rng(1000 + static_cast<uint64_t>(GetParam()));
+  std::normal_distribution<double> normal(0.0, 2.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    const Eigen::Index n = 1 + trial % 3;
+    const Eigen::Index frames = 1 + (trial / 3) % 7;
+    const bool with_exit = trial % 2 == 1;
+    Eigen::MatrixXd a = RandomStochastic(rng, n, n + (with_exit ? 1 : 0), 0.3);
+    std::optional<Eigen::VectorXd> exit;
+    if (with_exit) exit = a.col(n);
+    StateChain chain(RandomStochastic(rng, 1, n, 0.2).row(0).transpose(), a.leftCols(n), exit);
+    LogLikelihoodMatrix l(frames, n);
+    for (Eigen::Index t = 0; t < frames; ++t) {
+      for (Eigen::Index i = 0; i < n; ++i) l(t, i) = normal(rng) - 3.0;
+    }
+    const BruteForce b = Enumerate(chain, l);
+    if (!std::isfinite(b.log_likelihood)) continue;  // An impossible sequence: tested elsewhere.
+    ExpectRelative(ForwardLogLikelihood(chain, l), b.log_likelihood, 1e-12, "forward");
+    const Posteriors p = ForwardBackward(chain, l);
+    ExpectRelative(p.log_likelihood, b.log_likelihood, 1e-12, "forward-backward");
+    for (Eigen::Index t = 0; t < frames; ++t) {
+      for (Eigen::Index i = 0; i < n; ++i)
+        ExpectRelative(p.gamma(t, i), b.gamma(t, i), 1e-12, "gamma");
+      EXPECT_NEAR(p.gamma.row(t).sum(), 1.0, 1e-12);
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index j = 0; j < n; ++j)
+        ExpectRelative(p.expected_transitions(i, j), b.xi(i, j), 1e-12, "xi");
+    }
+    const ViterbiPath v = Viterbi(chain, l);
+    ExpectRelative(v.log_probability, b.best_log, 1e-12, "viterbi");
+    EXPECT_EQ(v.states, b.best_path);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, BruteForceTest, ::testing::Range(0, 5));
+
+TEST(HmmTest, MillionFramesWithTinyLikelihoodsDoNotUnderflow) {
+  // Closed form: a left-to-right chain whose state 1 is never reached, so
+  // log p(x) = Σ_t L(t, 0) = −1000 · T exactly; the unreachable state's far
+  // larger likelihood (−5) must not push the reachable one out of the sum.
+  const Eigen::Index frames = 1'000'000;
+  StateChain chain(Eigen::Vector2d(1.0, 0.0), (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished());
+  LogLikelihoodMatrix l(frames, 2);
+  l.col(0).setConstant(-1000.0);
+  l.col(1).setConstant(-5.0);
+  EXPECT_DOUBLE_EQ(ForwardLogLikelihood(chain, l), -1000.0 * frames);
+  const Posteriors p = ForwardBackward(chain, l);
+  EXPECT_DOUBLE_EQ(p.log_likelihood, -1000.0 * frames);
+  EXPECT_EQ(p.gamma(frames / 2, 0), 1.0);
+  EXPECT_EQ(p.gamma(frames - 1, 1), 0.0);
+  EXPECT_DOUBLE_EQ(p.expected_transitions(0, 0), frames - 1.0);
+  const ViterbiPath v = Viterbi(chain, l);
+  EXPECT_DOUBLE_EQ(v.log_probability, -1000.0 * frames);
+  EXPECT_EQ(v.states[frames - 1], 0);
+}
+
+TEST(HmmTest, ErgodicLongSequenceMatchesSumOfFrameNormalisers) {
+  // With identical emissions for all states the chain's mixing drops out:
+  // log p(x) = Σ_t L_t exactly (any stochastic A).
+  const Eigen::Index frames = 200'000;
+  StateChain chain(Eigen::Vector3d(0.2, 0.3, 0.5),
+                   (Eigen::Matrix3d() << 0.8, 0.1, 0.1, 0.2, 0.7, 0.1, 0.3, 0.3, 0.4).finished());
+  LogLikelihoodMatrix l(frames, 3);
+  double expected = 0.0;
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    l.row(t).setConstant(-700.0 - static_cast<double>(t % 7));
+    expected += l(t, 0);
+  }
+  EXPECT_NEAR(ForwardLogLikelihood(chain, l), expected, 1e-9 * std::abs(expected));
+}
+
+TEST(HmmTest, ImpossibleSequences) {
+  StateChain chain(Eigen::Vector2d(1.0, 0.0), (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished(),
+                   Eigen::Vector2d(0.0, 0.0));
+  LogLikelihoodMatrix l = LogLikelihoodMatrix::Zero(3, 2);
+  EXPECT_EQ(ForwardLogLikelihood(StateChain(Eigen::Vector2d(1.0, 0.0), Eigen::Matrix2d::Identity()),
+                                 (LogLikelihoodMatrix(1, 2) << -INFINITY, 0.0).finished()),
+            -INFINITY);
+  // Rows of [A | exit] must sum to 1: an identity A plus zero exits is a valid chain that never
+  // ends.
+  EXPECT_EQ(ForwardLogLikelihood(chain, l), -INFINITY);
+  EXPECT_THAT(InvalidArgumentMessage([&] { ForwardBackward(chain, l); }),
+              ::testing::HasSubstr("probability 0"));
+  EXPECT_EQ(Viterbi(chain, l).log_probability, -INFINITY);
+}
+
+TEST(HmmTest, ChainAndInputValidation) {
+  EXPECT_THAT(InvalidArgumentMessage(
+                  [] { StateChain(Eigen::Vector2d(0.5, 0.4), Eigen::Matrix2d::Identity()); }),
+              ::testing::HasSubstr("initial probabilities sum to 0.9"));
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                StateChain(Eigen::Vector2d(1, 0),
+                           (Eigen::Matrix2d() << 0.5, 0.5, 0.5, 0.4).finished());
+              }),
+              ::testing::HasSubstr("transition row 1 sums to 0.9"));
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                StateChain(Eigen::Vector2d(1, 0),
+                           (Eigen::Matrix2d() << 0.5, 0.4, 0.5, 0.5).finished(),
+                           Eigen::Vector2d(0.1, 0.1));
+              }),
+              ::testing::HasSubstr("transition row 1 sums to 1.1 with its exit probability"));
+  StateChain chain(Eigen::Vector2d(1, 0), Eigen::Matrix2d::Identity());
+  EXPECT_THAT(
+      InvalidArgumentMessage([&] { ForwardLogLikelihood(chain, LogLikelihoodMatrix::Zero(4, 3)); }),
+      ::testing::HasSubstr("3 columns, expected 2"));
+  EXPECT_THAT(InvalidArgumentMessage([&] { Viterbi(chain, LogLikelihoodMatrix::Zero(0, 2)); }),
+              ::testing::HasSubstr("empty sequence"));
+}
+
+TEST(EmissionsTest, GaussianDiagClosedFormAndMissingValues) {
+  // log N(x; μ, σ²) = −½ log(2πσ²) − (x − μ)² / (2σ²), summed over dimensions.
+  GaussianDiagEmission e((Eigen::MatrixXd(2, 2) << 0, 1, 2, 3).finished(),
+                         (Eigen::MatrixXd(2, 2) << 1, 4, 0.5, 2).finished());
+  FrameMatrix x(3, 2);
+  x << 0.5, -1, NAN, 2.5, NAN, NAN;
+  LogLikelihoodMatrix l;
+  e.LogLikelihood(ConstFramesView(x.data(), 3, 2), l);
+  auto g = [](double v, double mu, double var) {
+    return -0.5 * std::log(2 * M_PI * var) - (v - mu) * (v - mu) / (2 * var);
+  };
+  EXPECT_NEAR(l(0, 0), g(0.5, 0, 1) + g(-1, 1, 4), 1e-14);
+  EXPECT_NEAR(l(0, 1), g(0.5, 2, 0.5) + g(-1, 3, 2), 1e-14);
+  EXPECT_NEAR(l(1, 0), g(2.5, 1, 4), 1e-14);  // First dimension missing: marginalised out.
+  EXPECT_NEAR(l(1, 1), g(2.5, 3, 2), 1e-14);
+  EXPECT_EQ(l(2, 0), 0.0);  // Everything missing: likelihood 1.
+  EXPECT_EQ(l(2, 1), 0.0);
+  EXPECT_THAT(InvalidArgumentMessage([] {
+                GaussianDiagEmission((Eigen::MatrixXd(1, 1) << 0).finished(),
+                                     (Eigen::MatrixXd(1, 1) << 0).finished());
+              }),
+              ::testing::HasSubstr("variance (0, 0) is 0, expected a positive finite number"));
+  FrameMatrix wrong(2, 3);
+  EXPECT_THAT(
+      InvalidArgumentMessage([&] { e.LogLikelihood(ConstFramesView(wrong.data(), 2, 3), l); }),
+      ::testing::HasSubstr("3 dimensions, expected 2"));
+}
+
+TEST(EmissionsTest, CategoricalLookupAndMissingSymbol) {
+  CategoricalEmission e((Eigen::MatrixXd(2, 3) << 0.5, 0.25, 0.25, 0.1, 0.0, 0.9).finished());
+  std::vector<int32_t> x = {2, -1, 1};
+  LogLikelihoodMatrix l;
+  e.LogLikelihood(x, l);
+  EXPECT_DOUBLE_EQ(l(0, 0), std::log(0.25));
+  EXPECT_DOUBLE_EQ(l(0, 1), std::log(0.9));
+  EXPECT_EQ(l(1, 0), 0.0);
+  EXPECT_EQ(l(2, 1), -INFINITY);
+  std::vector<int32_t> bad = {3};
+  EXPECT_THAT(
+      InvalidArgumentMessage([&] { e.LogLikelihood(bad, l); }),
+      ::testing::HasSubstr("frame 0 has symbol 3, expected a symbol in [0, 3) or -1 (missing)"));
+}
+
+}  // namespace
+}  // namespace apprentice::models

@@ -1,0 +1,5 @@
+# Tests of src/train; each file mirrors a source file.
+apprentice_add_test(train_test
+  SOURCES
+    baum_welch_test.cc
+  DEPENDS apprentice::train OpenMP::OpenMP_CXX)

@@ -1,0 +1,202 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/train/baum_welch.h"
+
+#include <omp.h>
+
+#include <random>
+
+#include "test_util.h"
+
+namespace apprentice::train {
+namespace {
+
+using models::CategoricalEmission;
+using models::GaussianDiagEmission;
+using models::Hmm;
+using models::StateChain;
+
+// Samples `count` sequences from a Gaussian-diagonal HMM (seeded, own sampler
+// so the test does not depend on the library's sampling).
+std::vector<FrameMatrix> Sample(const Hmm<GaussianDiagEmission>& hmm, int count, int frames,
+                                uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  auto draw = [&](const Eigen::VectorXd& p) {
+    double r = u(rng), c = 0;
+    for (Eigen::Index i = 0; i < p.size(); ++i) {
+      c += p(i);
+      if (r < c) return i;
+    }
+    return p.size() - 1;
+  };
+  std::vector<FrameMatrix> out;
+  const auto& e = hmm.emission();
+  for (int s = 0; s < count; ++s) {
+    FrameMatrix x(frames, e.num_dimensions());
+    Eigen::Index state = draw(hmm.chain().initial());
+    for (int t = 0; t < frames; ++t) {
+      if (t > 0) state = draw(hmm.chain().transitions().row(state).transpose());
+      for (Eigen::Index d = 0; d < x.cols(); ++d) {
+        x(t, d) = e.means()(state, d) + std::sqrt(e.variances()(state, d)) * normal(rng);
+      }
+    }
+    out.push_back(std::move(x));
+  }
+  return out;
+}
+
+std::vector<ConstFramesView> Views(const std::vector<FrameMatrix>& xs) {
+  std::vector<ConstFramesView> v;
+  for (const auto& x : xs) v.emplace_back(x.data(), x.rows(), x.cols());
+  return v;
+}
+
+Hmm<GaussianDiagEmission> Truth() {
+  return Hmm<GaussianDiagEmission>(
+      StateChain(Eigen::Vector3d(0.6, 0.3, 0.1),
+                 (Eigen::Matrix3d() << 0.9, 0.08, 0.02, 0.05, 0.9, 0.05, 0.1, 0.1, 0.8).finished()),
+      GaussianDiagEmission((Eigen::MatrixXd(3, 2) << -3, 0, 0, 3, 3, -1).finished(),
+                           (Eigen::MatrixXd(3, 2) << 1, 0.5, 0.8, 1, 1.5, 0.3).finished()));
+}
+
+Hmm<GaussianDiagEmission> Perturbed() {
+  return Hmm<GaussianDiagEmission>(
+      StateChain(Eigen::Vector3d(1 / 3.0, 1 / 3.0, 1 / 3.0), Eigen::Matrix3d::Constant(1 / 3.0)),
+      GaussianDiagEmission((Eigen::MatrixXd(3, 2) << -2, 1, 1, 2, 2, 0).finished(),
+                           Eigen::MatrixXd::Constant(3, 2, 2.0)));
+}
+
+TEST(BaumWelchTest, RecoversTheGeneratingModel) {
+  // 40 sequences × 300 frames from Truth(); EM from a perturbed start (same
+  // state order, so no permutation). Tolerances: the sampling error of ~12 000
+  // frames is ~0.01–0.03 on means and transition probabilities.
+  const auto data = Sample(Truth(), 40, 300, 7);
+  const auto views = Views(data);
+  BaumWelchResult<GaussianDiagEmission> r =
+      BaumWelch(Perturbed(), std::span<const ConstFramesView>(views),
+                {.max_iterations = 200, .tolerance = 1e-10});
+  EXPECT_TRUE(r.converged);
+  const auto& m = r.model;
+  EXPECT_LT((m.emission().means() - Truth().emission().means()).cwiseAbs().maxCoeff(), 0.05);
+  EXPECT_LT((m.emission().variances() - Truth().emission().variances()).cwiseAbs().maxCoeff(),
+            0.08);
+  EXPECT_LT((m.chain().transitions() - Truth().chain().transitions()).cwiseAbs().maxCoeff(), 0.03);
+  // EM never lowers the likelihood (Dempster et al. 1977), up to rounding.
+  for (size_t k = 1; k < r.log_likelihoods.size(); ++k) {
+    EXPECT_GE(r.log_likelihoods[k],
+              r.log_likelihoods[k - 1] - 1e-9 * std::abs(r.log_likelihoods[k]));
+  }
+}
+
+TEST(BaumWelchTest, ResultsDoNotDependOnTheThreadCount) {
+  const auto data = Sample(Truth(), 100, 50, 11);
+  const auto views = Views(data);
+  std::vector<Hmm<GaussianDiagEmission>> models;
+  for (int threads : {1, 2, 3}) {
+    omp_set_num_threads(threads);
+    models.push_back(
+        BaumWelch(Perturbed(), std::span<const ConstFramesView>(views), {.max_iterations = 5})
+            .model);
+  }
+  omp_set_num_threads(2);
+  for (size_t k = 1; k < models.size(); ++k) {
+    // Bit-identical, not merely close.
+    EXPECT_TRUE(models[k].emission().means() == models[0].emission().means());
+    EXPECT_TRUE(models[k].emission().variances() == models[0].emission().variances());
+    EXPECT_TRUE(models[k].chain().transitions() == models[0].chain().transitions());
+    EXPECT_TRUE(models[k].chain().initial() == models[0].chain().initial());
+  }
+}
+
+TEST(BaumWelchTest, MasksStayZeroAndFrozenGroupsStayFixed) {
+  const auto data = Sample(Truth(), 20, 100, 3);
+  const auto views = Views(data);
+  // Left-to-right start: the zeros below the diagonal and the skip must stay zero.
+  Hmm<GaussianDiagEmission> ltr(
+      StateChain(Eigen::Vector3d(1, 0, 0),
+                 (Eigen::Matrix3d() << 0.5, 0.5, 0, 0, 0.5, 0.5, 0, 0, 1).finished()),
+      Perturbed().emission());
+  auto r = BaumWelch(ltr, std::span<const ConstFramesView>(views), {.max_iterations = 10});
+  const Eigen::Matrix3d a = r.model.chain().transitions();
+  EXPECT_EQ(a(1, 0), 0.0);
+  EXPECT_EQ(a(2, 0), 0.0);
+  EXPECT_EQ(a(2, 1), 0.0);
+  EXPECT_EQ(a(0, 2), 0.0);
+  EXPECT_EQ(r.model.chain().initial()(1), 0.0);
+
+  auto frozen = BaumWelch(Perturbed(), std::span<const ConstFramesView>(views),
+                          {.max_iterations = 5, .update_initial = false, .update_emission = false});
+  EXPECT_TRUE(frozen.model.emission().means() == Perturbed().emission().means());
+  EXPECT_TRUE(frozen.model.emission().variances() == Perturbed().emission().variances());
+  EXPECT_TRUE(frozen.model.chain().initial() == Perturbed().chain().initial());
+  EXPECT_FALSE(frozen.model.chain().transitions() == Perturbed().chain().transitions());
+  for (size_t k = 1; k < frozen.log_likelihoods.size(); ++k) {
+    EXPECT_GE(frozen.log_likelihoods[k],
+              frozen.log_likelihoods[k - 1] - 1e-9 * std::abs(frozen.log_likelihoods[k]));
+  }
+}
+
+TEST(BaumWelchTest, CategoricalEmIsMonotoneAndExitProbabilitiesAreLearned) {
+  // Sequences of a 2-state model that always ends in state 1: "aaab", "aab", "ab".
+  std::vector<std::vector<int32_t>> raw = {{0, 0, 0, 1}, {0, 0, 1}, {0, 1}, {0, 0, 0, 0, 1}};
+  std::vector<std::span<const int32_t>> seqs(raw.begin(), raw.end());
+  Hmm<CategoricalEmission> start(
+      StateChain(Eigen::Vector2d(0.5, 0.5), (Eigen::Matrix2d() << 0.4, 0.4, 0.4, 0.4).finished(),
+                 Eigen::Vector2d(0.2, 0.2)),
+      CategoricalEmission((Eigen::MatrixXd(2, 2) << 0.6, 0.4, 0.4, 0.6).finished()));
+  auto r = BaumWelch(start, std::span<const std::span<const int32_t>>(seqs),
+                     {.max_iterations = 300, .tolerance = 1e-12});
+  for (size_t k = 1; k < r.log_likelihoods.size(); ++k) {
+    EXPECT_GE(r.log_likelihoods[k], r.log_likelihoods[k - 1] - 1e-12);
+  }
+  // The maximum-likelihood model is deterministic: state 0 emits a and stays
+  // with p, state 1 emits b and exits. The data a^k b with k = 3, 2, 1, 4 has
+  // likelihood Π p^(k−1) (1 − p): 6 stays and 4 leaves, so p = 0.6 and
+  // log-likelihood 6 log 0.6 + 4 log 0.4 (closed form).
+  const double ll = ForwardLogLikelihood(r.model.chain(), r.model.LogLikelihoods(seqs[0])) +
+                    ForwardLogLikelihood(r.model.chain(), r.model.LogLikelihoods(seqs[1])) +
+                    ForwardLogLikelihood(r.model.chain(), r.model.LogLikelihoods(seqs[2])) +
+                    ForwardLogLikelihood(r.model.chain(), r.model.LogLikelihoods(seqs[3]));
+  const double closed_form = 6 * std::log(0.6) + 4 * std::log(0.4);
+  EXPECT_NEAR(ll, closed_form, 1e-6);
+  ASSERT_TRUE(r.model.chain().exit().has_value());
+  EXPECT_NEAR((*r.model.chain().exit())(1), 1.0, 1e-6);
+}
+
+TEST(BaumWelchTest, StateWithoutDataKeepsItsParametersWithoutNaN) {
+  // State 2 is unreachable (initial 0, no transitions into it): no responsibility.
+  const auto data = Sample(Truth(), 5, 50, 5);
+  const auto views = Views(data);
+  Hmm<GaussianDiagEmission> start(
+      StateChain(Eigen::Vector3d(0.5, 0.5, 0),
+                 (Eigen::Matrix3d() << 0.5, 0.5, 0, 0.5, 0.5, 0, 0.3, 0.3, 0.4).finished()),
+      Perturbed().emission());
+  auto r = BaumWelch(start, std::span<const ConstFramesView>(views), {.max_iterations = 3});
+  EXPECT_EQ(r.states_without_data, std::vector<Eigen::Index>{2});
+  EXPECT_TRUE(r.model.emission().means().row(2) == start.emission().means().row(2));
+  EXPECT_FALSE(r.model.emission().means().hasNaN());
+}
+
+TEST(BaumWelchTest, InvalidInput) {
+  std::vector<ConstFramesView> none;
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage(
+                  [&] { BaumWelch(Perturbed(), std::span<const ConstFramesView>(none)); }),
+              ::testing::HasSubstr("no training sequences"));
+  FrameMatrix empty(0, 2);
+  std::vector<ConstFramesView> one = {ConstFramesView(empty.data(), 0, 2)};
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage(
+                  [&] { BaumWelch(Perturbed(), std::span<const ConstFramesView>(one)); }),
+              ::testing::HasSubstr("sequence 0: empty sequence"));
+  FrameMatrix x = FrameMatrix::Zero(3, 2);
+  std::vector<ConstFramesView> ok = {ConstFramesView(x.data(), 3, 2)};
+  models::EmissionTrainingOptions bad;
+  bad.variance_floor = 0.0;
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] {
+                BaumWelch(Perturbed(), std::span<const ConstFramesView>(ok), {.emission = bad});
+              }),
+              ::testing::HasSubstr("variance floor 0, expected a positive number"));
+}
+
+}  // namespace
+}  // namespace apprentice::train
