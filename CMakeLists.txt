@@ -119,12 +119,13 @@ endfunction()
 
 add_subdirectory(src/core)
 add_subdirectory(src/io)
+add_subdirectory(src/signal)
 add_subdirectory(src/models)
 add_subdirectory(src/train)
 
 add_library(apprentice INTERFACE)
 add_library(apprentice::apprentice ALIAS apprentice)
-target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprentice_models apprentice_train)
+target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprentice_models apprentice_train apprentice_signal)
 install(TARGETS apprentice EXPORT apprenticeTargets)
 
 if(APPRENTICE_BUILD_CLI)

@@ -7,3 +7,9 @@
 add_executable(csv_bench csv_bench.cc)
 target_link_libraries(csv_bench PRIVATE apprentice::io benchmark::benchmark apprentice_options fmt::fmt
                                         ZLIB::ZLIB)
+
+# HMM tasks of the shared peer harness (bench/hmm.sh runs it beside the peers).
+add_executable(hmm_bench hmm_bench.cc)
+target_link_libraries(hmm_bench PRIVATE apprentice::train apprentice::io apprentice_options fmt::fmt
+                                        OpenMP::OpenMP_CXX)
+target_compile_definitions(hmm_bench PRIVATE EIGEN_DONT_PARALLELIZE)

@@ -16,6 +16,7 @@ endfunction()
 add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(models)
+add_subdirectory(signal)
 add_subdirectory(train)
 add_subdirectory(cli)
 

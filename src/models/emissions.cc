@@ -99,6 +99,8 @@ GaussianDiagEmission::GaussianDiagEmission(Eigen::MatrixXd means, Eigen::MatrixX
   }
   mean_rm_ = means_;
   inv_var_rm_ = variances_.cwiseInverse();
+  mean_dm_ = means_.transpose();
+  inv_var_dm_ = inv_var_rm_.transpose();
   log_norm_rm_ = -0.5 * (2.0 * std::numbers::pi * variances_.array()).log();
   log_norm_ = log_norm_rm_.rowwise().sum();
 }
@@ -116,16 +118,19 @@ void GaussianDiagEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix&
     bool complete = true;
     for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
     if (complete) {
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const double* mu = mean_rm_.row(i).data();
-        const double* iv = inv_var_rm_.row(i).data();
-        double q = 0.0;
-        for (Eigen::Index d = 0; d < dims; ++d) {
-          const double z = frame[d] - mu[d];
-          q += z * z * iv[d];
+      // Dimension-major so the innermost loop runs over states, contiguous
+      // and vectorisable: o_i = Σ_d (x_d − μ_id)² / σ²_id, then the constants.
+      for (Eigen::Index i = 0; i < n; ++i) o[i] = 0.0;
+      for (Eigen::Index d = 0; d < dims; ++d) {
+        const double v = frame[d];
+        const double* mu = mean_dm_.row(d).data();
+        const double* iv = inv_var_dm_.row(d).data();
+        for (Eigen::Index i = 0; i < n; ++i) {
+          const double z = v - mu[i];
+          o[i] += z * z * iv[i];
         }
-        o[i] = log_norm_(i) - 0.5 * q;
       }
+      for (Eigen::Index i = 0; i < n; ++i) o[i] = log_norm_(i) - 0.5 * o[i];
     } else {
       // Marginalise the missing dimensions: sum over the observed ones only.
       for (Eigen::Index i = 0; i < n; ++i) {
@@ -147,19 +152,39 @@ GaussianDiagEmission::Accumulator::Accumulator(const GaussianDiagEmission& e)
       sum_squares_(Eigen::MatrixXd::Zero(e.num_states(), e.num_dimensions())) {}
 
 void GaussianDiagEmission::Accumulator::Add(const Sequence& x, const LogLikelihoodMatrix& gamma) {
-  if (!x.hasNaN()) {
-    // Σ_t γ_t xᵀ_t and Σ_t γ_t (x_t²)ᵀ as matrix products; every dimension has
-    // the state's whole weight.
-    sum_.noalias() += gamma.transpose() * x;
-    sum_squares_.noalias() += gamma.transpose() * x.array().square().matrix();
-    weight_.colwise() += gamma.colwise().sum().transpose();
-    return;
+  // Σ_t γ_ti x_t and Σ_t γ_ti x_t² accumulated frame by frame into row-major
+  // N × D sums: no T × D temporaries (which, allocated per sequence, cost more
+  // in page faults than the arithmetic), and missing values skipped exactly.
+  const Eigen::Index n = gamma.cols();
+  const Eigen::Index dims = x.cols();
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    const double* frame = x.row(t).data();
+    bool complete = true;
+    for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double g = gamma(t, i);
+      if (g == 0.0) continue;
+      double* w = weight_.row(i).data();
+      double* s1 = sum_.row(i).data();
+      double* s2 = sum_squares_.row(i).data();
+      if (complete) {
+        for (Eigen::Index d = 0; d < dims; ++d) {
+          const double gx = g * frame[d];
+          w[d] += g;
+          s1[d] += gx;
+          s2[d] += gx * frame[d];
+        }
+      } else {
+        for (Eigen::Index d = 0; d < dims; ++d) {
+          if (std::isnan(frame[d])) continue;
+          const double gx = g * frame[d];
+          w[d] += g;
+          s1[d] += gx;
+          s2[d] += gx * frame[d];
+        }
+      }
+    }
   }
-  const FrameMatrix observed = x.array().isNaN().select(0.0, x);
-  const FrameMatrix mask = (x.array().isNaN()).select(0.0, FrameMatrix::Ones(x.rows(), x.cols()));
-  sum_.noalias() += gamma.transpose() * observed;
-  sum_squares_.noalias() += gamma.transpose() * observed.array().square().matrix();
-  weight_.noalias() += gamma.transpose() * mask;
 }
 
 void GaussianDiagEmission::Accumulator::Merge(const Accumulator& other) {

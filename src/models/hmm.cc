@@ -51,27 +51,31 @@ struct FrameResult {
   double log_scale;  // log c_t; −inf when the frame is impossible.
 };
 
-// α̂_t from pred (α̂_{t−1} A, or π) and L_t. `alpha` may alias `pred`.
-// `scaled` (optional) receives exp(L_tj) / c_t.
+// α̂_t from pred (α̂_{t−1} A, or π) and L_t. `scaled` (n doubles, required)
+// receives exp(L_tj) / c_t.
 FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Index n, double* alpha,
                          double* scaled) {
-  double m = kNegInf;
-  for (Eigen::Index j = 0; j < n; ++j) m = l[j] > m ? l[j] : m;
-  if (std::isnan(m)) throw InvalidArgument("log-likelihood matrix holds NaN");
+  Eigen::Map<const Eigen::ArrayXd> lv(l, n), pv(pred, n);
+  Eigen::Map<Eigen::ArrayXd> av(alpha, n), bv(scaled, n);
+  const double m = lv.maxCoeff();
+  if (std::isnan(lv.sum())) throw InvalidArgument("log-likelihood matrix holds NaN");
   if (m == kNegInf) return {kNegInf};
-  double s = 0.0;
-  for (Eigen::Index j = 0; j < n; ++j) {
-    const double b = std::exp(l[j] - m);
-    if (scaled != nullptr) scaled[j] = b;
-    alpha[j] = pred[j] * b;
-    s += alpha[j];
+  // Vectorised exp; Eigen's clamps below −709.78 (giving 5.6e-309, not 0), so
+  // those few entries are redone with std::exp, which is exact there (0 for −∞).
+  bv = lv - m;
+  const bool tiny = bv.minCoeff() < -708.0;
+  bv = bv.exp();
+  if (tiny) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (l[j] - m < -708.0) bv(j) = std::exp(l[j] - m);
+    }
   }
+  av = pv * bv;
+  double s = av.sum();
   if (s > kFastPathFloor) {
     const double inv = 1.0 / s;
-    for (Eigen::Index j = 0; j < n; ++j) alpha[j] *= inv;
-    if (scaled != nullptr) {
-      for (Eigen::Index j = 0; j < n; ++j) scaled[j] *= inv;
-    }
+    av *= inv;
+    bv *= inv;
     return {m + std::log(s)};
   }
   // Log-domain frame: la_j = log pred_j + L_tj.
@@ -90,10 +94,7 @@ FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Index n, do
   const double inv = 1.0 / s;
   for (Eigen::Index j = 0; j < n; ++j) alpha[j] *= inv;
   const double log_scale = big + std::log(s);
-  if (scaled != nullptr) {
-    for (Eigen::Index j = 0; j < n; ++j)
-      scaled[j] = std::exp(std::min(l[j] - log_scale, kMaxLogScaled));
-  }
+  for (Eigen::Index j = 0; j < n; ++j) scaled[j] = std::exp(std::min(l[j] - log_scale, kMaxLogScaled));
   return {log_scale};
 }
 
@@ -147,11 +148,11 @@ void CheckSameStates(Eigen::Index chain_states, Eigen::Index emission_states) {
 double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
   CheckInput(chain, loglik);
   const Eigen::Index n = chain.num_states();
-  Eigen::VectorXd alpha(n), pred = chain.initial();
+  Eigen::VectorXd alpha(n), scratch(n), pred = chain.initial();
   double total = 0.0;
   for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
     if (t > 0) Predict(chain.transitions(), alpha.data(), pred.data());
-    const FrameResult f = ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), nullptr);
+    const FrameResult f = ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), scratch.data());
     if (f.log_scale == kNegInf) return kNegInf;
     total += f.log_scale;
   }
@@ -164,12 +165,23 @@ double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& 
 }
 
 Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
+  Posteriors out;
+  ForwardBackwardWorkspace workspace;
+  ForwardBackward(chain, loglik, out, workspace);
+  return out;
+}
+
+void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik, Posteriors& out,
+                     ForwardBackwardWorkspace& workspace) {
   CheckInput(chain, loglik);
   const Eigen::Index n = chain.num_states();
   const Eigen::Index frames = loglik.rows();
-  LogLikelihoodMatrix alpha(frames, n);  // α̂_t
-  LogLikelihoodMatrix w(frames, n);      // e_t = exp(L_t) / c_t, then w_t = e_t ⊙ β̂_t
-  Eigen::VectorXd pred = chain.initial();
+  LogLikelihoodMatrix& alpha = workspace.alpha;  // α̂_t
+  LogLikelihoodMatrix& w = workspace.scaled;     // e_t = exp(L_t) / c_t, then w_t = e_t ⊙ β̂_t
+  alpha.resize(frames, n);
+  w.resize(frames, n);
+  Eigen::VectorXd& pred = workspace.pred;
+  pred = chain.initial();
   double total = 0.0;
   for (Eigen::Index t = 0; t < frames; ++t) {
     if (t > 0) Predict(chain.transitions(), alpha.row(t - 1).data(), pred.data());
@@ -181,7 +193,8 @@ Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
     }
     total += f.log_scale;
   }
-  Eigen::VectorXd beta(n);
+  Eigen::VectorXd& beta = workspace.beta;
+  beta.resize(n);
   if (chain.exit()) {
     const double s = alpha.row(frames - 1).dot(chain.exit()->transpose());
     if (!(s > 0.0)) {
@@ -192,7 +205,6 @@ Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
   } else {
     beta.setOnes();
   }
-  Posteriors out;
   out.log_likelihood = total;
   out.gamma.resize(frames, n);
   // Backward (Rabiner eq. 25 scaled): β̂_t = A w_{t+1}.
@@ -207,41 +219,44 @@ Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
     out.gamma.row(t) = alpha.row(t).array() * beta.transpose().array();  // γ_t = α̂_t ⊙ β̂_t
   }
   // Σ_t ξ_t(i, j) = A_ij Σ_t α̂_t(i) w_{t+1}(j) (Rabiner eq. 37 scaled): one product.
-  out.expected_transitions = Eigen::MatrixXd::Zero(n, n);
+  out.expected_transitions.setZero(n, n);
   if (frames > 1) {
     out.expected_transitions.noalias() =
         alpha.topRows(frames - 1).transpose() * w.bottomRows(frames - 1);
     out.expected_transitions.array() *= chain.transitions().array();
   }
-  return out;
 }
 
 ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
   CheckInput(chain, loglik);
   const Eigen::Index n = chain.num_states();
   const Eigen::Index frames = loglik.rows();
-  // log Aᵀ row-major: row j holds log A_ij over predecessors i, contiguous.
-  const LogLikelihoodMatrix log_at = chain.transitions().transpose().array().log();
+  // log A row-major: row i holds log A_ij over successors j, contiguous, so the
+  // maximisation runs over all successors at once (vectorisable).
+  const LogLikelihoodMatrix log_a = chain.transitions().array().log();
   Eigen::VectorXd delta = chain.initial().array().log() + loglik.row(0).transpose().array();
-  Eigen::VectorXd next(n);
+  Eigen::VectorXd best(n);
   Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> back(frames, n);
   for (Eigen::Index t = 1; t < frames; ++t) {
+    double* b = best.data();
+    int32_t* arg = back.row(t).data();
     for (Eigen::Index j = 0; j < n; ++j) {
-      const double* la = log_at.row(j).data();
-      // Ties go to the lowest predecessor, so paths are reproducible.
-      double best = kNegInf;
-      int32_t arg = 0;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const double v = delta(i) + la[i];
-        if (v > best) {
-          best = v;
-          arg = static_cast<int32_t>(i);
-        }
-      }
-      next(j) = best + loglik(t, j);
-      back(t, j) = arg;
+      b[j] = kNegInf;
+      arg[j] = 0;
     }
-    delta.swap(next);
+    // Strict '>' keeps the lowest predecessor on ties, so paths are reproducible.
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double d = delta(i);
+      const double* row = log_a.row(i).data();
+      const auto from = static_cast<int32_t>(i);
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const double c = d + row[j];
+        const bool better = c > b[j];
+        b[j] = better ? c : b[j];
+        arg[j] = better ? from : arg[j];
+      }
+    }
+    delta = best + loglik.row(t).transpose();
   }
   if (chain.exit()) delta.array() += chain.exit()->array().log();
   ViterbiPath out;

@@ -2,6 +2,7 @@
 #include "apprentice/train/baum_welch.h"
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 #include <string>
 
@@ -47,20 +48,28 @@ Statistics<E> Expectation(const models::Hmm<E>& hmm,
   std::vector<std::optional<Statistics<E>>> parts(chunks);
   std::vector<std::string> errors(chunks);
   const auto num_chunks = static_cast<int64_t>(chunks);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int64_t c = 0; c < num_chunks; ++c) {
-    const size_t begin = static_cast<size_t>(c) * n / chunks;
-    const size_t end = static_cast<size_t>(c + 1) * n / chunks;
-    Statistics<E> part(hmm);
-    size_t k = begin;
-    try {
-      for (; k < end; ++k) {
-        if (E::SequenceLength(sequences[k]) == 0) throw InvalidArgument("empty sequence");
-        part.Add(sequences[k], hmm.Posterior(sequences[k]));
+  // Workspaces per thread (not per chunk): their T × N buffers are reused
+  // across all the sequences a thread handles.
+#pragma omp parallel
+  {
+    typename models::Hmm<E>::Workspace workspace;
+    models::Posteriors posteriors;
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t c = 0; c < num_chunks; ++c) {
+      const size_t begin = static_cast<size_t>(c) * n / chunks;
+      const size_t end = static_cast<size_t>(c + 1) * n / chunks;
+      Statistics<E> part(hmm);
+      size_t k = begin;
+      try {
+        for (; k < end; ++k) {
+          if (E::SequenceLength(sequences[k]) == 0) throw InvalidArgument("empty sequence");
+          hmm.Posterior(sequences[k], posteriors, workspace);
+          part.Add(sequences[k], posteriors);
+        }
+        parts[static_cast<size_t>(c)] = std::move(part);
+      } catch (const Error& e) {
+        errors[static_cast<size_t>(c)] = fmt::format("sequence {}: {}", k, e.what());
       }
-      parts[static_cast<size_t>(c)] = std::move(part);
-    } catch (const Error& e) {
-      errors[static_cast<size_t>(c)] = fmt::format("sequence {}: {}", k, e.what());
     }
   }
   for (const auto& e : errors) {
@@ -105,8 +114,8 @@ BaumWelchResult<E> BaumWelch(const models::Hmm<E>& start,
   if (options.max_iterations < 0) {
     throw InvalidArgument(fmt::format("max_iterations {}, expected ≥ 0", options.max_iterations));
   }
-  if (!(options.tolerance >= 0.0)) {
-    throw InvalidArgument(fmt::format("tolerance {}, expected ≥ 0", options.tolerance));
+  if (std::isnan(options.tolerance)) {
+    throw InvalidArgument("tolerance is NaN, expected a number (negative = never stop early)");
   }
   BaumWelchResult<E> result{start, {}, 0, false, {}};
   for (int it = 0; it < options.max_iterations; ++it) {

@@ -69,7 +69,7 @@ def main():
     modes = ["reflect", "nearest", "mirror", "constant", "wrap"]
 
     # --- median -------------------------------------------------------------------------------
-    for k in [1, 3, 5, 7, 9, 11, 21]:
+    for k in [1, 3, 5, 7, 9, 11, 21, 25, 31, 41]:
         write(f"median_k{k}_reflect.csv", ndimage.median_filter(x, size=(k, 1), mode="reflect"),
               f"scipy.ndimage.median_filter(x, size=({k}, 1), mode='reflect')")
     for mode in modes:

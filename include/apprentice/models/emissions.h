@@ -96,7 +96,8 @@ class GaussianDiagEmission {
 
    private:
     friend class GaussianDiagEmission;
-    Eigen::MatrixXd weight_, sum_, sum_squares_;  // N × D each
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weight_, sum_,
+        sum_squares_;  // N × D each
   };
   Accumulator MakeAccumulator() const { return Accumulator(*this); }
   /// Weighted means and variances, variances floored at options.variance_floor;
@@ -111,6 +112,8 @@ class GaussianDiagEmission {
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> mean_rm_, inv_var_rm_,
       log_norm_rm_;
   Eigen::VectorXd log_norm_;
+  // D × N row-major (dimension-major) copies for the vectorised complete-frame loop.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> mean_dm_, inv_var_dm_;
 };
 
 static_assert(EmissionModel<CategoricalEmission>);

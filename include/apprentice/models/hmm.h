@@ -72,6 +72,17 @@ double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& 
 /// State posteriors and expected transition counts (scaled forward–backward).
 Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik);
 
+/// Buffers ForwardBackward reuses between calls (training calls it once per
+/// sequence per iteration; fresh T × N buffers each time cost page faults).
+struct ForwardBackwardWorkspace {
+  LogLikelihoodMatrix alpha, scaled;
+  Eigen::VectorXd pred, beta;
+};
+
+/// ForwardBackward into `out`, reusing `out`'s and `workspace`'s memory.
+void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik, Posteriors& out,
+                     ForwardBackwardWorkspace& workspace);
+
 /// The most probable state path, in log space.
 ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik);
 
@@ -124,6 +135,16 @@ class Hmm {
   }
   Posteriors Posterior(typename E::Sequence x) const {
     return ForwardBackward(chain_, LogLikelihoods(x));
+  }
+  /// Buffers for the Posterior overload that reuses memory.
+  struct Workspace {
+    LogLikelihoodMatrix loglik;
+    ForwardBackwardWorkspace forward_backward;
+  };
+  /// Posterior into `out`, reusing the buffers of `out` and `workspace`.
+  void Posterior(typename E::Sequence x, Posteriors& out, Workspace& workspace) const {
+    emission_.LogLikelihood(x, workspace.loglik);
+    ForwardBackward(chain_, workspace.loglik, out, workspace.forward_backward);
   }
   ViterbiPath Decode(typename E::Sequence x) const { return Viterbi(chain_, LogLikelihoods(x)); }
 

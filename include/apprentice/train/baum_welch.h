@@ -18,7 +18,8 @@ namespace apprentice::train {
 struct BaumWelchOptions {
   int max_iterations = 100;  ///< Parameter updates at most.
   /// Stop when an update raises the log-likelihood by less than
-  /// tolerance · |log-likelihood| (relative), or lowers it.
+  /// tolerance · |log-likelihood| (relative), or lowers it. A negative value
+  /// never stops early (exactly max_iterations updates, as benchmarks need).
   double tolerance = 1e-6;
   bool update_initial = true;      ///< false = initial probabilities frozen.
   bool update_transitions = true;  ///< false = transitions (and exits) frozen.

@@ -1,0 +1,153 @@
+// SPDX-License-Identifier: Apache-2.0
+// Runs the HMM tasks of the shared peer harness (../shared/bench/) on its
+// workload files with its initial model, timed as the harness times them: the
+// task alone, in process, loading excluded. One JSON line per measurement:
+//   {"peer": "apprentice", "workload", "task", "threads", "seconds", "loglik"}
+// Tasks: forward (Σ log p(x) under the initial model), viterbi (Σ best-path
+// log-probabilities), train (exactly 10 Baum–Welch updates, variances floored
+// at 1e-3 as numpy-ref does; loglik = forward log-likelihood of the trained
+// model, computed outside the timing).
+//
+//   hmm_bench WORKLOAD_DIR NAME THREADS
+
+#include <omp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "apprentice/io/file.h"
+#include "apprentice/io/json.h"
+#include "apprentice/models/emissions.h"
+#include "apprentice/train/baum_welch.h"
+
+namespace {
+
+using apprentice::ConstFramesView;
+using apprentice::FrameMatrix;
+using namespace apprentice::models;
+
+std::vector<int64_t> ReadLengths(const std::string& dir) {
+  std::ifstream in(dir + "/lengths.txt");
+  std::vector<int64_t> out;
+  int64_t v;
+  while (in >> v) out.push_back(v);
+  return out;
+}
+
+Eigen::MatrixXd Matrix(const apprentice::io::JsonValue& v) {
+  const size_t rows = v.ArraySize();
+  const auto cols = static_cast<Eigen::Index>(v.At(0).ArraySize());
+  return v.Matrix(static_cast<Eigen::Index>(rows), cols);
+}
+
+StateChain Chain(const apprentice::io::JsonValue& init) {
+  Eigen::VectorXd start = init.At("startprob").Vector();
+  Eigen::MatrixXd a = Matrix(init.At("transmat"));
+  // The harness writes probabilities with limited digits; renormalise rows.
+  start /= start.sum();
+  for (Eigen::Index i = 0; i < a.rows(); ++i) a.row(i) /= a.row(i).sum();
+  return StateChain(start, a);
+}
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void Emit(const std::string& workload, const char* task, int threads, double seconds, double loglik) {
+  fmt::print("{{\"peer\": \"apprentice\", \"workload\": \"{}\", \"task\": \"{}\", \"threads\": {}, "
+             "\"seconds\": {}, \"loglik\": {}}}\n",
+             workload, task, threads, seconds, loglik);
+  std::fflush(stdout);
+}
+
+// Σ over sequences of f(sequence), computed in parallel into per-sequence slots
+// and summed in order (thread-count independent).
+template <class Hmm, class Seq, class F>
+double SumOver(const Hmm& hmm, const std::vector<Seq>& seqs, F f) {
+  std::vector<double> parts(seqs.size());
+  const auto n = static_cast<int64_t>(seqs.size());
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int64_t k = 0; k < n; ++k) parts[static_cast<size_t>(k)] = f(hmm, seqs[static_cast<size_t>(k)]);
+  double total = 0;
+  for (double p : parts) total += p;
+  return total;
+}
+
+template <class E>
+void RunTasks(const std::string& name, int threads, const Hmm<E>& init, const std::vector<typename E::Sequence>& seqs) {
+  auto forward = [](const Hmm<E>& h, const typename E::Sequence& x) { return h.LogLikelihood(x); };
+  auto viterbi = [](const Hmm<E>& h, const typename E::Sequence& x) { return h.Decode(x).log_probability; };
+  auto t0 = std::chrono::steady_clock::now();
+  double ll = SumOver(init, seqs, forward);
+  Emit(name, "forward", threads, Seconds(t0), ll);
+  t0 = std::chrono::steady_clock::now();
+  ll = SumOver(init, seqs, viterbi);
+  Emit(name, "viterbi", threads, Seconds(t0), ll);
+  apprentice::train::BaumWelchOptions options;
+  options.max_iterations = 10;
+  options.tolerance = -1.0;  // Exactly 10 updates.
+  options.emission.variance_floor = 1e-3;
+  t0 = std::chrono::steady_clock::now();
+  auto result = apprentice::train::BaumWelch(init, std::span<const typename E::Sequence>(seqs), options);
+  const double seconds = Seconds(t0);
+  Emit(name, "train", threads, seconds, SumOver(result.model, seqs, forward));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 4) {
+    std::fprintf(stderr, "usage: hmm_bench WORKLOAD_DIR NAME THREADS\n");
+    return 2;
+  }
+  const std::string dir = argv[1], name = argv[2];
+  const int threads = std::stoi(argv[3]);
+  omp_set_num_threads(threads);
+  try {
+    auto doc = apprentice::io::ReadJsonFile(dir + "/meta.json");
+    auto meta = doc.root();
+    auto init = meta.At("init");
+    const std::string kind = meta.At("kind").String();
+    const std::vector<int64_t> lengths = ReadLengths(dir);
+    if (kind == "discrete") {
+      const std::string bytes = apprentice::io::ReadInputFile(dir + "/X.i32");
+      std::vector<int32_t> symbols(bytes.size() / 4);
+      std::memcpy(symbols.data(), bytes.data(), symbols.size() * 4);
+      std::vector<std::span<const int32_t>> seqs;
+      size_t offset = 0;
+      for (int64_t len : lengths) {
+        seqs.emplace_back(symbols.data() + offset, static_cast<size_t>(len));
+        offset += static_cast<size_t>(len);
+      }
+      Eigen::MatrixXd b = Matrix(init.At("emissionprob"));
+      for (Eigen::Index i = 0; i < b.rows(); ++i) b.row(i) /= b.row(i).sum();
+      RunTasks(name, threads, Hmm<CategoricalEmission>(Chain(init), CategoricalEmission(b)), seqs);
+    } else if (kind == "gauss_diag") {
+      const Eigen::Index d = meta.At("D").Int(1);
+      const std::string bytes = apprentice::io::ReadInputFile(dir + "/X.f64");
+      FrameMatrix x(static_cast<Eigen::Index>(bytes.size() / 8) / d, d);
+      std::memcpy(x.data(), bytes.data(), bytes.size());
+      std::vector<ConstFramesView> seqs;
+      Eigen::Index offset = 0;
+      for (int64_t len : lengths) {
+        seqs.emplace_back(x.data() + offset * d, len, d);
+        offset += len;
+      }
+      Hmm<GaussianDiagEmission> hmm(Chain(init), GaussianDiagEmission(Matrix(init.At("means")), Matrix(init.At("vars"))));
+      RunTasks(name, threads, hmm, seqs);
+    } else {
+      fmt::print("{{\"peer\": \"apprentice\", \"workload\": \"{}\", \"task\": null, \"threads\": {}, \"seconds\": null, "
+                 "\"loglik\": null, \"note\": \"emission kind {} not implemented yet\"}}\n",
+                 name, threads, kind);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hmm_bench: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,13 @@
+# Tests of src/signal; each file mirrors a source file, plus the seed 001 chain.
+apprentice_add_test(signal_test
+  SOURCES
+    edge_mode_test.cc
+    median_test.cc
+    gaussian_test.cc
+    moving_average_test.cc
+    savgol_test.cc
+    derivative_test.cc
+    scaling_test.cc
+    chain_test.cc
+    allocation_test.cc
+  DEPENDS apprentice::signal)
