@@ -78,3 +78,19 @@ HmmModelFile ReadHmmModel(const std::string& path);
 void WriteHmmModel(const std::string& path, const HmmParameters& hmm, const Provenance& provenance);
 
 }  // namespace apprentice::models
+
+#include "apprentice/models/emissions.h"
+#include "apprentice/models/hmm.h"
+
+namespace apprentice::models {
+
+/// The parameters of an engine model, for writing a model file.
+HmmParameters ToParameters(const Hmm<GaussianDiagEmission>& hmm, std::vector<std::string> state_names = {});
+HmmParameters ToParameters(const Hmm<CategoricalEmission>& hmm, std::vector<std::string> state_names = {});
+
+/// The engine model of read parameters.
+/// @throws InvalidArgument if the parameters hold another emission type.
+Hmm<GaussianDiagEmission> GaussianDiagHmm(const HmmParameters& parameters);
+Hmm<CategoricalEmission> CategoricalHmm(const HmmParameters& parameters);
+
+}  // namespace apprentice::models

@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// Starting models for Baum–Welch: chain topologies and emission initialisers.
+
+#include <cstdint>
+#include <span>
+
+#include "apprentice/models/emissions.h"
+#include "apprentice/models/hmm.h"
+
+namespace apprentice::train {
+
+/// Ergodic chain: uniform initial probabilities, self-transition `stay`, the
+/// rest spread evenly over the other states (the harness's rule E: stay 0.5).
+/// @throws InvalidArgument unless n ≥ 1 and 0 ≤ stay ≤ 1 (stay = 1 when n = 1).
+models::StateChain ErgodicChain(Eigen::Index n, double stay = 0.5);
+
+/// Left-to-right chain with jumps of at most `max_jump` states: start in state
+/// 0; from state i stay with `stay`, move to each of i+1 … i+max_jump with an
+/// equal share of the rest; the last state is absorbing. Zeros elsewhere stay
+/// zero under training.
+/// @throws InvalidArgument unless n ≥ 1, max_jump ≥ 1 and 0 < stay < 1.
+models::StateChain LeftToRightChain(Eigen::Index n, int max_jump = 1, double stay = 0.9);
+
+struct EmissionInitOptions {
+  uint64_t seed = 0;             ///< k-means++ seeding.
+  double variance_floor = 1e-3;  ///< Initial variances never below this.
+  int kmeans_iterations = 25;    ///< Lloyd iterations after seeding.
+};
+
+/// Diagonal Gaussians from k-means over all frames (k-means++ seeding with an
+/// explicit seed, then Lloyd iterations; each cluster's mean and variance).
+/// Frames with any NaN are left out. For ergodic models.
+/// @throws InvalidArgument with fewer complete frames than states.
+models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> sequences, Eigen::Index n,
+                                            const EmissionInitOptions& options = {});
+
+/// Diagonal Gaussians from cutting every sequence into n equal parts, part i
+/// feeding state i (the harness's rule S). For left-to-right models.
+/// @throws InvalidArgument when a state would receive no complete frame.
+models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFramesView> sequences,
+                                                         Eigen::Index n,
+                                                         const EmissionInitOptions& options = {});
+
+}  // namespace apprentice::train
