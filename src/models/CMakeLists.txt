@@ -3,6 +3,7 @@ apprentice_add_module(models
     hmm_parameters.cc
     hmm.cc
     emissions.cc
+    online.cc
   DEPENDS apprentice::core apprentice::io
   PRIVATE_DEPENDS fmt::fmt)
 # Our parallelism is across sequences; Eigen must not start threads of its own

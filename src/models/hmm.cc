@@ -16,16 +16,15 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "forward_step.h"
 
 namespace apprentice::models {
 namespace {
 
-constexpr double kNegInf = -std::numeric_limits<double>::infinity();
-// Below this the fast per-frame sum may have lost states to underflow.
-constexpr double kFastPathFloor = 1e-280;
-// Scaled emissions of unreachable states may overflow; the numpy reference
-// clips at e^700 as well.
-constexpr double kMaxLogScaled = 700.0;
+using internal::ForwardFrame;
+using internal::FrameResult;
+using internal::kNegInf;
+using internal::Predict;
 
 void CheckProbabilities(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* what) {
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
@@ -44,65 +43,6 @@ void CheckInput(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
                                       loglik.cols(), chain.num_states()));
   }
   if (loglik.rows() == 0) throw InvalidArgument("empty sequence, expected at least one frame");
-}
-
-// State of the forward pass at one frame.
-struct FrameResult {
-  double log_scale;  // log c_t; −inf when the frame is impossible.
-};
-
-// α̂_t from pred (α̂_{t−1} A, or π) and L_t. `scaled` (n doubles, required)
-// receives exp(L_tj) / c_t.
-FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Index n, double* alpha,
-                         double* scaled) {
-  Eigen::Map<const Eigen::ArrayXd> lv(l, n), pv(pred, n);
-  Eigen::Map<Eigen::ArrayXd> av(alpha, n), bv(scaled, n);
-  const double m = lv.maxCoeff();
-  if (std::isnan(lv.sum())) throw InvalidArgument("log-likelihood matrix holds NaN");
-  if (m == kNegInf) return {kNegInf};
-  // Vectorised exp; Eigen's clamps below −709.78 (giving 5.6e-309, not 0), so
-  // those few entries are redone with std::exp, which is exact there (0 for −∞).
-  bv = lv - m;
-  const bool tiny = bv.minCoeff() < -708.0;
-  bv = bv.exp();
-  if (tiny) {
-    for (Eigen::Index j = 0; j < n; ++j) {
-      if (l[j] - m < -708.0) bv(j) = std::exp(l[j] - m);
-    }
-  }
-  av = pv * bv;
-  double s = av.sum();
-  if (s > kFastPathFloor) {
-    const double inv = 1.0 / s;
-    av *= inv;
-    bv *= inv;
-    return {m + std::log(s)};
-  }
-  // Log-domain frame: la_j = log pred_j + L_tj.
-  double big = kNegInf;
-  for (Eigen::Index j = 0; j < n; ++j) {
-    const double la = pred[j] > 0.0 ? std::log(pred[j]) + l[j] : kNegInf;
-    alpha[j] = la;
-    big = la > big ? la : big;
-  }
-  if (big == kNegInf) return {kNegInf};
-  s = 0.0;
-  for (Eigen::Index j = 0; j < n; ++j) {
-    alpha[j] = std::exp(alpha[j] - big);
-    s += alpha[j];
-  }
-  const double inv = 1.0 / s;
-  for (Eigen::Index j = 0; j < n; ++j) alpha[j] *= inv;
-  const double log_scale = big + std::log(s);
-  for (Eigen::Index j = 0; j < n; ++j) scaled[j] = std::exp(std::min(l[j] - log_scale, kMaxLogScaled));
-  return {log_scale};
-}
-
-// pred_j = Σ_i α̂_i A_ij.
-void Predict(const Eigen::MatrixXd& transitions, const double* alpha, double* pred) {
-  const Eigen::Index n = transitions.rows();
-  Eigen::Map<Eigen::VectorXd>(pred, n).noalias() =
-      transitions.transpose() * Eigen::Map<const Eigen::VectorXd>(alpha, n);
 }
 
 }  // namespace
@@ -152,7 +92,8 @@ double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& 
   double total = 0.0;
   for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
     if (t > 0) Predict(chain.transitions(), alpha.data(), pred.data());
-    const FrameResult f = ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), scratch.data());
+    const FrameResult f =
+        ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), scratch.data());
     if (f.log_scale == kNegInf) return kNegInf;
     total += f.log_scale;
   }

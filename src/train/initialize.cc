@@ -29,7 +29,8 @@ Eigen::Index Dimensions(std::span<const ConstFramesView> sequences) {
   const Eigen::Index dims = sequences.front().cols();
   for (size_t k = 0; k < sequences.size(); ++k) {
     if (sequences[k].cols() != dims) {
-      throw InvalidArgument(fmt::format("sequence {} has {} dimensions, expected {}", k, sequences[k].cols(), dims));
+      throw InvalidArgument(
+          fmt::format("sequence {} has {} dimensions, expected {}", k, sequences[k].cols(), dims));
     }
   }
   return dims;
@@ -47,17 +48,21 @@ models::GaussianDiagEmission FromSums(const Eigen::MatrixXd& count, const Eigen:
 
 models::StateChain ErgodicChain(Eigen::Index n, double stay) {
   if (n < 1) throw InvalidArgument(fmt::format("{} states, expected at least 1", n));
-  if (!(stay >= 0.0 && stay <= 1.0)) throw InvalidArgument(fmt::format("stay probability {}, expected [0, 1]", stay));
+  if (!(stay >= 0.0 && stay <= 1.0))
+    throw InvalidArgument(fmt::format("stay probability {}, expected [0, 1]", stay));
   if (n == 1) return models::StateChain(Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Ones(1, 1));
   Eigen::MatrixXd a = Eigen::MatrixXd::Constant(n, n, (1.0 - stay) / static_cast<double>(n - 1));
   a.diagonal().setConstant(stay);
-  return models::StateChain(Eigen::VectorXd::Constant(n, 1.0 / static_cast<double>(n)), std::move(a));
+  return models::StateChain(Eigen::VectorXd::Constant(n, 1.0 / static_cast<double>(n)),
+                            std::move(a));
 }
 
 models::StateChain LeftToRightChain(Eigen::Index n, int max_jump, double stay) {
   if (n < 1) throw InvalidArgument(fmt::format("{} states, expected at least 1", n));
-  if (max_jump < 1) throw InvalidArgument(fmt::format("maximum jump {}, expected at least 1", max_jump));
-  if (!(stay > 0.0 && stay < 1.0)) throw InvalidArgument(fmt::format("stay probability {}, expected (0, 1)", stay));
+  if (max_jump < 1)
+    throw InvalidArgument(fmt::format("maximum jump {}, expected at least 1", max_jump));
+  if (!(stay > 0.0 && stay < 1.0))
+    throw InvalidArgument(fmt::format("stay probability {}, expected (0, 1)", stay));
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Index reach = std::min<Eigen::Index>(max_jump, n - 1 - i);
@@ -66,14 +71,16 @@ models::StateChain LeftToRightChain(Eigen::Index n, int max_jump, double stay) {
       continue;
     }
     a(i, i) = stay;
-    for (Eigen::Index k = 1; k <= reach; ++k) a(i, i + k) = (1.0 - stay) / static_cast<double>(reach);
+    for (Eigen::Index k = 1; k <= reach; ++k)
+      a(i, i + k) = (1.0 - stay) / static_cast<double>(reach);
   }
   Eigen::VectorXd initial = Eigen::VectorXd::Zero(n);
   initial(0) = 1.0;
   return models::StateChain(std::move(initial), std::move(a));
 }
 
-models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFramesView> sequences, Eigen::Index n,
+models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFramesView> sequences,
+                                                         Eigen::Index n,
                                                          const EmissionInitOptions& options) {
   const Eigen::Index dims = Dimensions(sequences);
   if (n < 1) throw InvalidArgument(fmt::format("{} states, expected at least 1", n));
@@ -93,16 +100,17 @@ models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFr
   }
   for (Eigen::Index i = 0; i < n; ++i) {
     if (count.row(i).minCoeff() == 0.0) {
-      throw InvalidArgument(fmt::format("state {} receives no observed value from uniform segmentation, expected "
-                                        "sequences of at least {} frames",
-                                        i, n));
+      throw InvalidArgument(
+          fmt::format("state {} receives no observed value from uniform segmentation, expected "
+                      "sequences of at least {} frames",
+                      i, n));
     }
   }
   return FromSums(count, sum, sum_squares, options.variance_floor);
 }
 
-models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> sequences, Eigen::Index n,
-                                            const EmissionInitOptions& options) {
+models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> sequences,
+                                            Eigen::Index n, const EmissionInitOptions& options) {
   const Eigen::Index dims = Dimensions(sequences);
   if (n < 1) throw InvalidArgument(fmt::format("{} clusters, expected at least 1", n));
   std::vector<const double*> frames;
@@ -112,7 +120,9 @@ models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> seq
     }
   }
   const auto m = static_cast<Eigen::Index>(frames.size());
-  if (m < n) throw InvalidArgument(fmt::format("{} complete frames for {} states, expected at least as many", m, n));
+  if (m < n)
+    throw InvalidArgument(
+        fmt::format("{} complete frames for {} states, expected at least as many", m, n));
   auto dist2 = [&](const double* a, const double* b) {
     double s = 0.0;
     for (Eigen::Index d = 0; d < dims; ++d) s += (a[d] - b[d]) * (a[d] - b[d]);

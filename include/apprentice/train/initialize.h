@@ -34,7 +34,8 @@ struct EmissionInitOptions {
 /// explicit seed, then Lloyd iterations; each cluster's mean and variance).
 /// Frames with any NaN are left out. For ergodic models.
 /// @throws InvalidArgument with fewer complete frames than states.
-models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> sequences, Eigen::Index n,
+models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> sequences,
+                                            Eigen::Index n,
                                             const EmissionInitOptions& options = {});
 
 /// Diagonal Gaussians from cutting every sequence into n equal parts, part i

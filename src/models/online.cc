@@ -1,0 +1,152 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/models/online.h"
+
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+#include "forward_step.h"
+
+namespace apprentice::models {
+
+ForwardFilter::ForwardFilter(const StateChain& chain) : chain_(&chain) { Reset(); }
+
+void ForwardFilter::Reset() {
+  const Eigen::Index n = chain_->num_states();
+  filtered_ = chain_->initial();
+  pred_.resize(n);
+  scratch_.resize(n);
+  next_.resize(n);
+  log_likelihood_ = 0.0;
+  frames_ = 0;
+}
+
+double ForwardFilter::Push(const Eigen::Ref<const Eigen::VectorXd>& frame_loglik) {
+  const Eigen::Index n = chain_->num_states();
+  if (frame_loglik.size() != n) {
+    throw InvalidArgument(
+        fmt::format("frame has {} log-likelihoods, expected {} (states)", frame_loglik.size(), n));
+  }
+  // The same step as the batch forward pass (forward_step.h): π for the first
+  // frame, α̂_{t−1} A afterwards.
+  if (frames_ == 0) {
+    pred_ = chain_->initial();
+  } else {
+    internal::Predict(chain_->transitions(), filtered_.data(), pred_.data());
+  }
+  const Eigen::VectorXd l = frame_loglik;  // Contiguous copy (a Ref may be strided).
+  const internal::FrameResult f =
+      internal::ForwardFrame(pred_.data(), l.data(), n, next_.data(), scratch_.data());
+  if (f.log_scale == internal::kNegInf) {
+    throw InvalidArgument(fmt::format("frame {} has probability 0 under the model", frames_));
+  }
+  filtered_.swap(next_);
+  log_likelihood_ += f.log_scale;
+  frames_ += 1;
+  return f.log_scale;
+}
+
+FixedLagSmoother::FixedLagSmoother(const StateChain& chain, int64_t lag)
+    : chain_(&chain), lag_(lag), filter_(chain) {
+  if (lag < 0) throw InvalidArgument(fmt::format("lag {}, expected ≥ 0", lag));
+}
+
+std::optional<Eigen::VectorXd> FixedLagSmoother::Push(
+    const Eigen::Ref<const Eigen::VectorXd>& frame_loglik) {
+  const double log_scale = filter_.Push(frame_loglik);  // log c_t
+  alpha_.push_back(filter_.state_probabilities());
+  // e_t = exp(L_t) / c_t, clipped as in the batch backward pass.
+  Eigen::VectorXd e = frame_loglik;
+  for (Eigen::Index j = 0; j < e.size(); ++j)
+    e(j) = std::exp(std::min(e(j) - log_scale, internal::kMaxLogScaled));
+  scaled_.push_back(std::move(e));
+  if (static_cast<int64_t>(alpha_.size()) <= lag_) return std::nullopt;
+  Eigen::VectorXd out = Smoothed(0);
+  alpha_.pop_front();
+  scaled_.pop_front();
+  return out;
+}
+
+std::vector<Eigen::VectorXd> FixedLagSmoother::Flush() {
+  std::vector<Eigen::VectorXd> out;
+  for (size_t k = 0; k < alpha_.size(); ++k) out.push_back(Smoothed(k));
+  alpha_.clear();
+  scaled_.clear();
+  return out;
+}
+
+Eigen::VectorXd FixedLagSmoother::Smoothed(size_t index) const {
+  // β̂ over the window, from the newest frame (β̂ = 1) back to `index`, as the
+  // batch backward pass computes it (Rabiner eq. 25, scaled).
+  const Eigen::Index n = chain_->num_states();
+  Eigen::VectorXd beta = Eigen::VectorXd::Ones(n), w(n);
+  for (size_t k = alpha_.size() - 1; k > index; --k) {
+    w = scaled_[k].array() * beta.array();
+    beta.noalias() = chain_->transitions() * w;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (alpha_[k - 1](i) == 0.0) beta(i) = 0.0;
+    }
+  }
+  return alpha_[index].array() * beta.array();
+}
+
+std::vector<int32_t> PosteriorDecode(const Posteriors& posteriors) {
+  std::vector<int32_t> out(static_cast<size_t>(posteriors.gamma.rows()));
+  for (Eigen::Index t = 0; t < posteriors.gamma.rows(); ++t) {
+    Eigen::Index best = 0;
+    posteriors.gamma.row(t).maxCoeff(&best);
+    out[static_cast<size_t>(t)] = static_cast<int32_t>(best);
+  }
+  return out;
+}
+
+namespace {
+
+double Uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+// Index drawn from probabilities p (inverse CDF); `p.size()` means "the rest" (exit).
+Eigen::Index Draw(std::mt19937_64& rng, const Eigen::Ref<const Eigen::VectorXd>& p) {
+  const double r = Uniform01(rng);
+  double c = 0.0;
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    c += p(i);
+    if (r < c) return i;
+  }
+  return p.size();
+}
+
+}  // namespace
+
+SampledSequence Sample(const Hmm<GaussianDiagEmission>& hmm, int64_t frames, uint64_t seed) {
+  if (frames < 1) throw InvalidArgument(fmt::format("{} frames, expected at least 1", frames));
+  std::mt19937_64 rng(seed);
+  const auto& e = hmm.emission();
+  const auto& chain = hmm.chain();
+  SampledSequence out;
+  out.frames.resize(frames, e.num_dimensions());
+  Eigen::Index state = Draw(rng, chain.initial());
+  if (state == chain.num_states()) state = chain.num_states() - 1;  // Rounding of Σπ < 1.
+  int64_t t = 0;
+  for (; t < frames; ++t) {
+    out.states.push_back(static_cast<int32_t>(state));
+    for (Eigen::Index d = 0; d < e.num_dimensions(); d += 1) {
+      // Box–Muller: one standard normal from two uniforms.
+      const double u1 = 1.0 - Uniform01(rng), u2 = Uniform01(rng);
+      const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+      out.frames(t, d) = e.means()(state, d) + std::sqrt(e.variances()(state, d)) * z;
+    }
+    if (t + 1 == frames) break;
+    const Eigen::Index next = Draw(rng, chain.transitions().row(state).transpose());
+    if (next == chain.num_states()) {
+      if (chain.exit()) break;  // The chain exits: the sequence ends here.
+      continue;                 // Rounding of a row sum < 1: stay.
+    }
+    state = next;
+  }
+  out.frames.conservativeResize(static_cast<Eigen::Index>(out.states.size()), e.num_dimensions());
+  return out;
+}
+
+}  // namespace apprentice::models
