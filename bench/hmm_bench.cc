@@ -58,10 +58,12 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-void Emit(const std::string& workload, const char* task, int threads, double seconds, double loglik) {
-  fmt::print("{{\"peer\": \"apprentice\", \"workload\": \"{}\", \"task\": \"{}\", \"threads\": {}, "
-             "\"seconds\": {}, \"loglik\": {}}}\n",
-             workload, task, threads, seconds, loglik);
+void Emit(const std::string& workload, const char* task, int threads, double seconds,
+          double loglik) {
+  fmt::print(
+      "{{\"peer\": \"apprentice\", \"workload\": \"{}\", \"task\": \"{}\", \"threads\": {}, "
+      "\"seconds\": {}, \"loglik\": {}}}\n",
+      workload, task, threads, seconds, loglik);
   std::fflush(stdout);
 }
 
@@ -72,16 +74,20 @@ double SumOver(const Hmm& hmm, const std::vector<Seq>& seqs, F f) {
   std::vector<double> parts(seqs.size());
   const auto n = static_cast<int64_t>(seqs.size());
 #pragma omp parallel for schedule(dynamic, 4)
-  for (int64_t k = 0; k < n; ++k) parts[static_cast<size_t>(k)] = f(hmm, seqs[static_cast<size_t>(k)]);
+  for (int64_t k = 0; k < n; ++k)
+    parts[static_cast<size_t>(k)] = f(hmm, seqs[static_cast<size_t>(k)]);
   double total = 0;
   for (double p : parts) total += p;
   return total;
 }
 
 template <class E>
-void RunTasks(const std::string& name, int threads, const Hmm<E>& init, const std::vector<typename E::Sequence>& seqs) {
+void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
+              const std::vector<typename E::Sequence>& seqs) {
   auto forward = [](const Hmm<E>& h, const typename E::Sequence& x) { return h.LogLikelihood(x); };
-  auto viterbi = [](const Hmm<E>& h, const typename E::Sequence& x) { return h.Decode(x).log_probability; };
+  auto viterbi = [](const Hmm<E>& h, const typename E::Sequence& x) {
+    return h.Decode(x).log_probability;
+  };
   auto t0 = std::chrono::steady_clock::now();
   double ll = SumOver(init, seqs, forward);
   Emit(name, "forward", threads, Seconds(t0), ll);
@@ -93,7 +99,8 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init, const st
   options.tolerance = -1.0;  // Exactly 10 updates.
   options.emission.variance_floor = 1e-3;
   t0 = std::chrono::steady_clock::now();
-  auto result = apprentice::train::BaumWelch(init, std::span<const typename E::Sequence>(seqs), options);
+  auto result =
+      apprentice::train::BaumWelch(init, std::span<const typename E::Sequence>(seqs), options);
   const double seconds = Seconds(t0);
   Emit(name, "train", threads, seconds, SumOver(result.model, seqs, forward));
 }
@@ -138,12 +145,36 @@ int main(int argc, char** argv) {
         seqs.emplace_back(x.data() + offset * d, len, d);
         offset += len;
       }
-      Hmm<GaussianDiagEmission> hmm(Chain(init), GaussianDiagEmission(Matrix(init.At("means")), Matrix(init.At("vars"))));
+      Hmm<GaussianDiagEmission> hmm(
+          Chain(init), GaussianDiagEmission(Matrix(init.At("means")), Matrix(init.At("vars"))));
+      RunTasks(name, threads, hmm, seqs);
+    } else if (kind == "gmm_diag") {
+      const Eigen::Index d = meta.At("D").Int(1);
+      const std::string bytes = apprentice::io::ReadInputFile(dir + "/X.f64");
+      FrameMatrix x(static_cast<Eigen::Index>(bytes.size() / 8) / d, d);
+      std::memcpy(x.data(), bytes.data(), bytes.size());
+      std::vector<ConstFramesView> seqs;
+      Eigen::Index offset = 0;
+      for (int64_t len : lengths) {
+        seqs.emplace_back(x.data() + offset * d, len, d);
+        offset += len;
+      }
+      Eigen::MatrixXd w = Matrix(init.At("weights"));
+      for (Eigen::Index i = 0; i < w.rows(); ++i) w.row(i) /= w.row(i).sum();
+      std::vector<GaussianMixtureDiagEmission::ComponentMatrix> means, vars;
+      for (size_t i = 0; i < init.At("means").ArraySize(); ++i) {
+        means.push_back(Matrix(init.At("means").At(i)));
+        vars.push_back(Matrix(init.At("vars").At(i)));
+      }
+      Hmm<GaussianMixtureDiagEmission> hmm(Chain(init),
+                                           GaussianMixtureDiagEmission(w, means, vars));
       RunTasks(name, threads, hmm, seqs);
     } else {
-      fmt::print("{{\"peer\": \"apprentice\", \"workload\": \"{}\", \"task\": null, \"threads\": {}, \"seconds\": null, "
-                 "\"loglik\": null, \"note\": \"emission kind {} not implemented yet\"}}\n",
-                 name, threads, kind);
+      fmt::print(
+          "{{\"peer\": \"apprentice\", \"workload\": \"{}\", \"task\": null, \"threads\": {}, "
+          "\"seconds\": null, "
+          "\"loglik\": null, \"note\": \"emission kind {} not implemented yet\"}}\n",
+          name, threads, kind);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmm_bench: %s\n", e.what());

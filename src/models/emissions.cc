@@ -214,3 +214,196 @@ GaussianDiagEmission GaussianDiagEmission::Maximize(const Accumulator& acc,
 }
 
 }  // namespace apprentice::models
+
+namespace apprentice::models {
+
+// ------------------------------------------------- gaussian mixture (diag)
+
+GaussianMixtureDiagEmission::GaussianMixtureDiagEmission(Eigen::MatrixXd weights,
+                                                         std::vector<ComponentMatrix> means,
+                                                         std::vector<ComponentMatrix> variances)
+    : weights_(std::move(weights)), means_(std::move(means)), variances_(std::move(variances)) {
+  const Eigen::Index n = weights_.rows(), k = weights_.cols();
+  if (n < 1 || k < 1 || static_cast<Eigen::Index>(means_.size()) != n ||
+      static_cast<Eigen::Index>(variances_.size()) != n) {
+    throw InvalidArgument(fmt::format(
+        "gaussian mixture has weights {}×{}, {} mean and {} variance matrices, expected "
+        "N×K weights and N matrices of each",
+        n, k, means_.size(), variances_.size()));
+  }
+  const Eigen::Index dims = means_.front().cols();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (means_[i].rows() != k || variances_[i].rows() != k || means_[i].cols() != dims ||
+        variances_[i].cols() != dims || dims < 1) {
+      throw InvalidArgument(fmt::format(
+          "state {} has means {}×{} and variances {}×{}, expected {}×{}", i, means_[i].rows(),
+          means_[i].cols(), variances_[i].rows(), variances_[i].cols(), k, dims));
+    }
+    double sum = 0.0;
+    for (Eigen::Index c = 0; c < k; ++c) {
+      if (!(weights_(i, c) >= 0.0 && weights_(i, c) <= 1.0)) {
+        throw InvalidArgument(
+            fmt::format("weight ({}, {}) is {}, expected [0, 1]", i, c, weights_(i, c)));
+      }
+      sum += weights_(i, c);
+      for (Eigen::Index d = 0; d < dims; ++d) {
+        if (!std::isfinite(means_[i](c, d)))
+          throw InvalidArgument(fmt::format("mean ({}, {}, {}) is not finite", i, c, d));
+        if (!(variances_[i](c, d) > 0.0 && std::isfinite(variances_[i](c, d)))) {
+          throw InvalidArgument(
+              fmt::format("variance ({}, {}, {}) is {}, expected a positive finite number", i, c, d,
+                          variances_[i](c, d)));
+        }
+      }
+    }
+    if (std::abs(sum - 1.0) > 1e-9)
+      throw InvalidArgument(fmt::format("weights of state {} sum to {:.12g}, expected 1", i, sum));
+  }
+  mean_dm_.resize(dims, n * k);
+  inv_var_dm_.resize(dims, n * k);
+  log_norm_dm_.resize(dims, n * k);
+  log_const_.resize(n * k);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index c = 0; c < k; ++c) {
+      const Eigen::Index col = i * k + c;
+      double norm = 0.0;
+      for (Eigen::Index d = 0; d < dims; ++d) {
+        mean_dm_(d, col) = means_[i](c, d);
+        inv_var_dm_(d, col) = 1.0 / variances_[i](c, d);
+        log_norm_dm_(d, col) = -0.5 * std::log(2.0 * std::numbers::pi * variances_[i](c, d));
+        norm += log_norm_dm_(d, col);
+      }
+      log_const_(col) = std::log(weights_(i, c)) + norm;
+    }
+  }
+}
+
+void GaussianMixtureDiagEmission::ComponentLogLikelihoods(const Sequence& x,
+                                                          LogLikelihoodMatrix& out) const {
+  const Eigen::Index dims = num_dimensions(), cols = num_states() * num_components();
+  if (x.cols() != dims)
+    throw InvalidArgument(fmt::format("frames have {} dimensions, expected {}", x.cols(), dims));
+  out.resize(x.rows(), cols);
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    const double* frame = x.row(t).data();
+    double* o = out.row(t).data();
+    bool complete = true;
+    for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
+    for (Eigen::Index c = 0; c < cols; ++c) o[c] = 0.0;
+    for (Eigen::Index d = 0; d < dims; ++d) {
+      const double v = frame[d];
+      if (std::isnan(v)) continue;
+      const double* mu = mean_dm_.row(d).data();
+      const double* iv = inv_var_dm_.row(d).data();
+      for (Eigen::Index c = 0; c < cols; ++c) {
+        const double z = v - mu[c];
+        o[c] += z * z * iv[c];
+      }
+    }
+    if (complete) {
+      for (Eigen::Index c = 0; c < cols; ++c) o[c] = log_const_(c) - 0.5 * o[c];
+    } else {
+      // Normalisers of the observed dimensions only (marginalisation).
+      for (Eigen::Index c = 0; c < cols; ++c) {
+        double norm = std::log(weights_(c / num_components(), c % num_components()));
+        for (Eigen::Index d = 0; d < dims; ++d) {
+          if (!std::isnan(frame[d])) norm += log_norm_dm_(d, c);
+        }
+        o[c] = norm - 0.5 * o[c];
+      }
+    }
+  }
+}
+
+void GaussianMixtureDiagEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const {
+  LogLikelihoodMatrix components;
+  ComponentLogLikelihoods(x, components);
+  const Eigen::Index n = num_states(), k = num_components();
+  out.resize(x.rows(), n);
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      // log Σ_k exp(l_k), shifted by the maximum.
+      const auto l = components.row(t).segment(i * k, k);
+      const double m = l.maxCoeff();
+      out(t, i) = m == -std::numeric_limits<double>::infinity()
+                      ? m
+                      : m + std::log((l.array() - m).exp().sum());
+    }
+  }
+}
+
+GaussianMixtureDiagEmission::Accumulator::Accumulator(const GaussianMixtureDiagEmission& e)
+    : emission_(&e),
+      component_weight_(Eigen::MatrixXd::Zero(e.num_states(), e.num_components())),
+      weight_(ComponentMatrix::Zero(e.num_states() * e.num_components(), e.num_dimensions())),
+      sum_(weight_),
+      sum_squares_(weight_) {}
+
+void GaussianMixtureDiagEmission::Accumulator::Add(const Sequence& x,
+                                                   const LogLikelihoodMatrix& gamma) {
+  const Eigen::Index n = emission_->num_states(), k = emission_->num_components(), dims = x.cols();
+  emission_->ComponentLogLikelihoods(x, scratch_);
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    const double* frame = x.row(t).data();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double g = gamma(t, i);
+      if (g == 0.0) continue;
+      // Component responsibilities within state i: softmax of the component terms.
+      auto l = scratch_.row(t).segment(i * k, k);
+      const double m = l.maxCoeff();
+      if (m == -std::numeric_limits<double>::infinity()) continue;
+      const Eigen::ArrayXd r = (l.array() - m).exp();
+      const double total = r.sum();
+      for (Eigen::Index c = 0; c < k; ++c) {
+        const double w = g * r(c) / total;
+        if (w == 0.0) continue;
+        component_weight_(i, c) += w;
+        double* wd = weight_.row(i * k + c).data();
+        double* s1 = sum_.row(i * k + c).data();
+        double* s2 = sum_squares_.row(i * k + c).data();
+        for (Eigen::Index d = 0; d < dims; ++d) {
+          if (std::isnan(frame[d])) continue;
+          const double wx = w * frame[d];
+          wd[d] += w;
+          s1[d] += wx;
+          s2[d] += wx * frame[d];
+        }
+      }
+    }
+  }
+}
+
+void GaussianMixtureDiagEmission::Accumulator::Merge(const Accumulator& other) {
+  component_weight_ += other.component_weight_;
+  weight_ += other.weight_;
+  sum_ += other.sum_;
+  sum_squares_ += other.sum_squares_;
+}
+
+GaussianMixtureDiagEmission GaussianMixtureDiagEmission::Maximize(
+    const Accumulator& acc, const EmissionTrainingOptions& options) const {
+  if (!(options.variance_floor > 0.0)) {
+    throw InvalidArgument(
+        fmt::format("variance floor {}, expected a positive number", options.variance_floor));
+  }
+  const Eigen::Index n = num_states(), k = num_components(), dims = num_dimensions();
+  Eigen::MatrixXd w = weights_;
+  std::vector<ComponentMatrix> mu = means_, var = variances_;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double total = acc.component_weight_.row(i).sum();
+    if (total > 0.0) w.row(i) = acc.component_weight_.row(i) / total;
+    for (Eigen::Index c = 0; c < k; ++c) {
+      for (Eigen::Index d = 0; d < dims; ++d) {
+        const double wd = acc.weight_(i * k + c, d);
+        if (!(wd > 0.0)) continue;
+        const double m = acc.sum_(i * k + c, d) / wd;
+        mu[i](c, d) = m;
+        var[i](c, d) =
+            std::max(acc.sum_squares_(i * k + c, d) / wd - m * m, options.variance_floor);
+      }
+    }
+  }
+  return GaussianMixtureDiagEmission(std::move(w), std::move(mu), std::move(var));
+}
+
+}  // namespace apprentice::models

@@ -155,5 +155,6 @@ BaumWelchResult<E> BaumWelch(const models::Hmm<E>& start,
 
 APPRENTICE_INSTANTIATE_TRAINING(models::CategoricalEmission)
 APPRENTICE_INSTANTIATE_TRAINING(models::GaussianDiagEmission)
+APPRENTICE_INSTANTIATE_TRAINING(models::GaussianMixtureDiagEmission)
 
 }  // namespace apprentice::train

@@ -225,3 +225,43 @@ TEST(EmissionsTest, CategoricalLookupAndMissingSymbol) {
 
 }  // namespace
 }  // namespace apprentice::models
+
+namespace apprentice::models {
+namespace {
+
+TEST(EmissionsTest, GaussianMixtureClosedForm) {
+  // p(x | i) = Σ_k w_ik N(x; μ_ik, σ²_ik), evaluated by hand for one state.
+  using CM = GaussianMixtureDiagEmission::ComponentMatrix;
+  GaussianMixtureDiagEmission e((Eigen::MatrixXd(1, 2) << 0.3, 0.7).finished(),
+                                {(CM(2, 2) << 0, 0, 2, 1).finished()},
+                                {(CM(2, 2) << 1, 2, 0.5, 1).finished()});
+  FrameMatrix x(2, 2);
+  x << 1.0, 0.5, NAN, 0.5;
+  LogLikelihoodMatrix l;
+  e.LogLikelihood(ConstFramesView(x.data(), 2, 2), l);
+  auto g = [](double v, double mu, double var) {
+    return std::exp(-(v - mu) * (v - mu) / (2 * var)) / std::sqrt(2 * M_PI * var);
+  };
+  EXPECT_NEAR(l(0, 0),
+              std::log(0.3 * g(1, 0, 1) * g(0.5, 0, 2) + 0.7 * g(1, 2, 0.5) * g(0.5, 1, 1)), 1e-13);
+  EXPECT_NEAR(l(1, 0), std::log(0.3 * g(0.5, 0, 2) + 0.7 * g(0.5, 1, 1)),
+              1e-13);  // First dimension marginalised.
+  // One component: the same as the plain diagonal Gaussian.
+  GaussianMixtureDiagEmission one(Eigen::MatrixXd::Ones(1, 1), {(CM(1, 2) << 0, 1).finished()},
+                                  {(CM(1, 2) << 1, 4).finished()});
+  GaussianDiagEmission plain((Eigen::MatrixXd(1, 2) << 0, 1).finished(),
+                             (Eigen::MatrixXd(1, 2) << 1, 4).finished());
+  LogLikelihoodMatrix a, b;
+  one.LogLikelihood(ConstFramesView(x.data(), 2, 2), a);
+  plain.LogLikelihood(ConstFramesView(x.data(), 2, 2), b);
+  EXPECT_NEAR(a(0, 0), b(0, 0), 1e-13);
+  EXPECT_NEAR(a(1, 0), b(1, 0), 1e-13);
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([] {
+                GaussianMixtureDiagEmission((Eigen::MatrixXd(1, 2) << 0.5, 0.6).finished(),
+                                            {CM::Zero(2, 1)}, {CM::Ones(2, 1)});
+              }),
+              ::testing::HasSubstr("weights of state 0 sum to 1.1, expected 1"));
+}
+
+}  // namespace
+}  // namespace apprentice::models

@@ -200,3 +200,35 @@ TEST(BaumWelchTest, InvalidInput) {
 
 }  // namespace
 }  // namespace apprentice::train
+
+namespace apprentice::train {
+namespace {
+
+TEST(BaumWelchTest, GaussianMixtureEmIsMonotoneAndThreadInvariant) {
+  using models::GaussianMixtureDiagEmission;
+  using CM = GaussianMixtureDiagEmission::ComponentMatrix;
+  const auto data = Sample(Truth(), 20, 100, 21);
+  const auto views = Views(data);
+  Hmm<GaussianMixtureDiagEmission> start(
+      StateChain(Eigen::Vector2d(0.5, 0.5), (Eigen::Matrix2d() << 0.9, 0.1, 0.1, 0.9).finished()),
+      GaussianMixtureDiagEmission(
+          Eigen::MatrixXd::Constant(2, 2, 0.5),
+          {(CM(2, 2) << -3, 0, 0, 2).finished(), (CM(2, 2) << 2, 1, 3, -2).finished()},
+          {CM::Constant(2, 2, 2.0), CM::Constant(2, 2, 2.0)}));
+  omp_set_num_threads(1);
+  auto one = BaumWelch(start, std::span<const ConstFramesView>(views),
+                       {.max_iterations = 15, .tolerance = -1});
+  omp_set_num_threads(2);
+  auto two = BaumWelch(start, std::span<const ConstFramesView>(views),
+                       {.max_iterations = 15, .tolerance = -1});
+  for (size_t k = 1; k < one.log_likelihoods.size(); ++k) {
+    EXPECT_GE(one.log_likelihoods[k],
+              one.log_likelihoods[k - 1] - 1e-9 * std::abs(one.log_likelihoods[k]));
+  }
+  EXPECT_EQ(one.log_likelihoods, two.log_likelihoods);
+  EXPECT_TRUE(one.model.emission().weights() == two.model.emission().weights());
+  EXPECT_GT(one.log_likelihoods.back(), one.log_likelihoods.front());
+}
+
+}  // namespace
+}  // namespace apprentice::train

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -116,7 +117,65 @@ class GaussianDiagEmission {
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> mean_dm_, inv_var_dm_;
 };
 
+/// A mixture of K diagonal Gaussians per state:
+/// p(x | i) = Σ_k weights(i, k) N(x; means[i](k, ·), diag variances[i](k, ·)).
+/// Missing values are marginalised per component as in GaussianDiagEmission.
+class GaussianMixtureDiagEmission {
+ public:
+  using Sequence = ConstFramesView;
+  using ComponentMatrix =
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;  // K × D
+
+  /// weights: N × K, rows stochastic; means and variances: N matrices K × D.
+  /// @throws InvalidArgument on shapes, non-finite values, variances ≤ 0.
+  GaussianMixtureDiagEmission(Eigen::MatrixXd weights, std::vector<ComponentMatrix> means,
+                              std::vector<ComponentMatrix> variances);
+
+  Eigen::Index num_states() const { return weights_.rows(); }
+  Eigen::Index num_components() const { return weights_.cols(); }
+  Eigen::Index num_dimensions() const { return means_.front().cols(); }
+  const Eigen::MatrixXd& weights() const { return weights_; }
+  const std::vector<ComponentMatrix>& means() const { return means_; }
+  const std::vector<ComponentMatrix>& variances() const { return variances_; }
+  static Eigen::Index SequenceLength(const Sequence& x) { return x.rows(); }
+
+  void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const;
+  /// log(weight_ik) + log N(x_t; component k of state i) for all (i, k): T × (N·K).
+  void ComponentLogLikelihoods(const Sequence& x, LogLikelihoodMatrix& out) const;
+
+  /// Responsibility-weighted sums per (state, component, dimension).
+  class Accumulator {
+   public:
+    explicit Accumulator(const GaussianMixtureDiagEmission& e);
+    void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
+    void Merge(const Accumulator& other);
+    Eigen::VectorXd state_weights() const { return component_weight_.rowwise().sum(); }
+
+   private:
+    friend class GaussianMixtureDiagEmission;
+    const GaussianMixtureDiagEmission* emission_;
+    Eigen::MatrixXd component_weight_;  // N × K: Σ_t γ_ti r_tik
+    // (N·K) × D each, row i·K + k; weights per dimension over observed values.
+    ComponentMatrix weight_, sum_, sum_squares_;
+    LogLikelihoodMatrix scratch_;
+  };
+  Accumulator MakeAccumulator() const { return Accumulator(*this); }
+  /// Weights, means and variances (floored) from the statistics; a component
+  /// without data keeps its parameters.
+  GaussianMixtureDiagEmission Maximize(const Accumulator& acc,
+                                       const EmissionTrainingOptions& options) const;
+
+ private:
+  Eigen::MatrixXd weights_;
+  std::vector<ComponentMatrix> means_, variances_;
+  // All N·K components stacked dimension-major (D × N·K) for the complete-frame loop.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> mean_dm_, inv_var_dm_,
+      log_norm_dm_;
+  Eigen::VectorXd log_const_;  // log weight + Σ_d −½ log(2π σ²) per component.
+};
+
 static_assert(EmissionModel<CategoricalEmission>);
 static_assert(EmissionModel<GaussianDiagEmission>);
+static_assert(EmissionModel<GaussianMixtureDiagEmission>);
 
 }  // namespace apprentice::models
