@@ -67,6 +67,7 @@ Examples:
   apprentice dataset init recordings/ --pattern '{subject}_{trial}.csv'
   apprentice dataset check recordings/
   apprentice model check model.json
+  apprentice hmm fit recordings/ --states 5 --topology left-right -o model.json
 Run 'apprentice COMMAND --help' for a command's options and examples.)");
   app.set_version_flag(
       "--version", fmt::format("apprentice {} ({})", APPRENTICE_VERSION, APPRENTICE_GIT_COMMIT));
@@ -86,6 +87,7 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   context.reporter = &reporter;
   AddDatasetCommands(app, context);
   AddModelCommands(app, context);
+  AddHmmCommands(app, context);
 
   try {
     app.parse(argc, argv);

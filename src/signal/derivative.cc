@@ -122,8 +122,7 @@ FrameMatrix GradientImpl(const Eigen::Ref<const FrameMatrix>& x, std::span<const
     if (spacing) {
       CentralUniform(row(t - 1), row(t + 1), *spacing, d, out.row(t).data());
     } else {
-      CentralNonUniform(row(t - 1), row(t), row(t + 1), step(t - 1), step(t), d,
-                        out.row(t).data());
+      CentralNonUniform(row(t - 1), row(t), row(t + 1), step(t - 1), step(t), d, out.row(t).data());
     }
   }
   OneSided(row(n - 2), row(n - 1), step(n - 2), d, out.row(n - 1).data());
@@ -162,8 +161,8 @@ FrameMatrix Gradient(const Eigen::Ref<const FrameMatrix>& frames, std::span<cons
   for (size_t i = 0; i < times.size(); ++i) {
     if (!std::isfinite(times[i]) || (i > 0 && !(times[i] > times[i - 1]))) {
       throw InvalidArgument(fmt::format(
-          "derivative: time {} of frame {}, expected finite times that strictly increase",
-          times[i], i));
+          "derivative: time {} of frame {}, expected finite times that strictly increase", times[i],
+          i));
     }
   }
   return GradientImpl(frames, times, std::nullopt);

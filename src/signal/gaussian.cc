@@ -33,9 +33,9 @@ void Validate(const GaussianOptions& options) {
   }
   // A radius that does not fit an int (σ·truncate ≥ 2^31) is a mistake, not a filter.
   if (!options.radius && !(options.truncate * options.sigma + 0.5 < 2147483647.0)) {
-    throw InvalidArgument(fmt::format(
-        "Gaussian sigma × truncate: expected less than 2^31 frames, found {}",
-        options.truncate * options.sigma));
+    throw InvalidArgument(
+        fmt::format("Gaussian sigma × truncate: expected less than 2^31 frames, found {}",
+                    options.truncate * options.sigma));
   }
   internal::CheckModeAndCval("Gaussian", options.mode, options.cval, false);
 }

@@ -2,6 +2,7 @@
 #include "apprentice/signal/median.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -22,40 +23,90 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Windows up to this length use a selection network; longer ones std::nth_element.
 constexpr int kMaxNetworkWindow = 33;
 
+struct Network {
+  std::array<std::pair<int, int>, 600> pairs{};  // Batcher's network for 64 inputs has 543
+  int size = 0;
+};
+
 // The comparators of Batcher's odd-even merge sort for the next power of two
 // ≥ k (K. E. Batcher, "Sorting networks and their applications", 1968),
 // without those that touch the positions ≥ k (think of them as +inf: they
 // never move) and without those that cannot influence position k / 2 (found
-// backwards from it). What is left selects the median; for k = 7 it is 14
-// comparators. A network has no data-dependent branches, so it runs on all
-// channels of a frame at once (vectorised min / max).
-std::vector<std::pair<int, int>> MedianNetwork(int k) {
+// backwards from it). What is left selects the median: 3, 8, 14, 24
+// comparators for k = 3, 5, 7, 9. A network has no data-dependent branches,
+// so it runs on all channels of a frame at once (vectorised min / max).
+constexpr Network MakeMedianNetwork(int k) {
   int n = 1;
   while (n < k) n *= 2;
-  std::vector<std::pair<int, int>> all;
+  Network all;
   for (int p = 1; p < n; p *= 2) {
     for (int q = p; q >= 1; q /= 2) {
       for (int j = q % p; j + q < n; j += 2 * q) {
         for (int i = 0; i < q && i + j + q < n; ++i) {
           if ((i + j) / (2 * p) == (i + j + q) / (2 * p) && i + j + q < k) {
-            all.emplace_back(i + j, i + j + q);
+            all.pairs[static_cast<size_t>(all.size++)] = {i + j, i + j + q};
           }
         }
       }
     }
   }
-  std::vector<bool> live(static_cast<size_t>(k), false);
+  std::array<bool, 64> live{};
   live[static_cast<size_t>(k / 2)] = true;
-  std::vector<std::pair<int, int>> kept;
-  for (auto it = all.rbegin(); it != all.rend(); ++it) {
-    auto [a, b] = *it;
+  Network kept;
+  for (int i = all.size - 1; i >= 0; --i) {
+    auto [a, b] = all.pairs[static_cast<size_t>(i)];
     if (live[static_cast<size_t>(a)] || live[static_cast<size_t>(b)]) {
       live[static_cast<size_t>(a)] = live[static_cast<size_t>(b)] = true;
-      kept.push_back(*it);
+      kept.pairs[static_cast<size_t>(kept.size++)] = {a, b};
     }
   }
-  std::reverse(kept.begin(), kept.end());
+  for (int i = 0, j = kept.size - 1; i < j; ++i, --j) {
+    std::swap(kept.pairs[static_cast<size_t>(i)], kept.pairs[static_cast<size_t>(j)]);
+  }
   return kept;
+}
+
+static_assert(MakeMedianNetwork(7).size == 14);
+
+template <int A, int C, int K, int B>
+inline void CompareSwap(double (&v)[K][B]) {
+  for (int l = 0; l < B; ++l) {
+    const double x = v[A][l], y = v[C][l];
+    v[A][l] = std::min(x, y);
+    v[C][l] = std::max(x, y);
+  }
+}
+
+// The median of channels c … c + B − 1 over K frames, with the network
+// unrolled so the K × B values stay in registers. Returns whether a value was
+// NaN (the network's answer is then meaningless for that channel).
+template <int K, int B>
+inline bool NetworkBlock(const double* const* rows, Eigen::Index c, double* out) {
+  static constexpr Network kNetwork = MakeMedianNetwork(K);
+  double v[K][B];
+  bool nan = false;
+  for (int i = 0; i < K; ++i) {
+    for (int l = 0; l < B; ++l) {
+      v[i][l] = rows[i][c + l];
+      nan |= v[i][l] != v[i][l];
+    }
+  }
+  [&]<size_t... I>(std::index_sequence<I...>) {
+    (CompareSwap<kNetwork.pairs[I].first, kNetwork.pairs[I].second>(v), ...);
+  }(std::make_index_sequence<static_cast<size_t>(kNetwork.size)>{});
+  for (int l = 0; l < B; ++l) out[c + l] = v[K / 2][l];
+  return nan;
+}
+
+// All channels, in blocks of 8, 4 and 1.
+template <int K>
+bool FixedNetworkMedian(const double* const* rows, Eigen::Index channels, double* out) {
+  bool nan = false;
+  Eigen::Index c = 0;
+  for (; c + 8 <= channels; c += 8) nan |= NetworkBlock<K, 8>(rows, c, out);
+  for (; c + 4 <= channels; c += 4) nan |= NetworkBlock<K, 4>(rows, c, out);
+  for (; c < channels; ++c) nan |= NetworkBlock<K, 1>(rows, c, out);
+  return nan;
 }
 
 // The median of values[0 … m) (reordered), the mean of the two middle values
@@ -81,8 +132,8 @@ class MedianCore {
         pad_(static_cast<size_t>(channels), o.cval),
         rows_(static_cast<size_t>(o.window)),
         values_(static_cast<size_t>(o.window)) {
-    if (window_ > 1 && window_ <= kMaxNetworkWindow) {
-      network_ = MedianNetwork(window_);
+    if (window_ > 9 && window_ <= kMaxNetworkWindow) {
+      network_ = MakeMedianNetwork(window_);
       scratch_.resize(static_cast<size_t>(window_ * channels));
     }
   }
@@ -101,16 +152,44 @@ class MedianCore {
 
  private:
   void Median(double* out) {
-    const Eigen::Index k = window_, d = channels_, center = radius();
-    if (k == 1) {
-      for (Eigen::Index c = 0; c < d; ++c) out[c] = rows_[0][c];
-      return;
+    const Eigen::Index k = window_, d = channels_;
+    const double* const* rows = rows_.data();
+    bool any_nan = false;
+    switch (k) {
+      case 1:
+        for (Eigen::Index c = 0; c < d; ++c) out[c] = rows[0][c];
+        return;
+      case 3:
+        any_nan = FixedNetworkMedian<3>(rows, d, out);
+        break;
+      case 5:
+        any_nan = FixedNetworkMedian<5>(rows, d, out);
+        break;
+      case 7:
+        any_nan = FixedNetworkMedian<7>(rows, d, out);
+        break;
+      case 9:
+        any_nan = FixedNetworkMedian<9>(rows, d, out);
+        break;
+      default:
+        if (network_.size == 0) {
+          for (Eigen::Index c = 0; c < d; ++c) out[c] = ChannelMedian(c);
+          return;
+        }
+        any_nan = RuntimeNetworkMedian(out);
     }
-    if (network_.empty()) {
-      for (Eigen::Index c = 0; c < d; ++c) out[c] = ChannelMedian(c);
-      return;
+    if (!any_nan) return;
+    for (Eigen::Index c = 0; c < d; ++c) {
+      bool has_nan = false;
+      for (Eigen::Index i = 0; i < k; ++i) has_nan |= std::isnan(rows[i][c]);
+      if (has_nan) out[c] = ChannelMedian(c);
     }
-    // Frame-major scratch: value i of channel c at [i·d + c].
+  }
+
+  // Windows of 11 … 33 frames: the same kind of network, read from a table,
+  // over a frame-major scratch copy (value i of channel c at [i·d + c]).
+  bool RuntimeNetworkMedian(double* out) {
+    const Eigen::Index k = window_, d = channels_;
     double* v = scratch_.data();
     bool any_nan = false;
     for (Eigen::Index i = 0; i < k; ++i) {
@@ -118,26 +197,22 @@ class MedianCore {
       double* dst = v + i * d;
       for (Eigen::Index c = 0; c < d; ++c) {
         dst[c] = row[c];
-        any_nan |= std::isnan(row[c]);
+        any_nan |= row[c] != row[c];
       }
     }
-    for (auto [a, b] : network_) {
+    for (int n = 0; n < network_.size; ++n) {
+      auto [a, b] = network_.pairs[static_cast<size_t>(n)];
       double* pa = v + a * d;
       double* pb = v + b * d;
       for (Eigen::Index c = 0; c < d; ++c) {
         const double x = pa[c], y = pb[c];
-        pa[c] = y < x ? y : x;
-        pb[c] = y < x ? x : y;
+        pa[c] = std::min(x, y);
+        pb[c] = std::max(x, y);
       }
     }
-    const double* median = v + center * d;
+    const double* median = v + radius() * d;
     for (Eigen::Index c = 0; c < d; ++c) out[c] = median[c];
-    if (!any_nan) return;
-    for (Eigen::Index c = 0; c < d; ++c) {
-      bool has_nan = false;
-      for (Eigen::Index i = 0; i < k; ++i) has_nan |= std::isnan(rows_[static_cast<size_t>(i)][c]);
-      if (has_nan) out[c] = ChannelMedian(c);
-    }
+    return any_nan;
   }
 
   // The median of channel c's window by selection, with the NaN policy.
@@ -163,7 +238,7 @@ class MedianCore {
   std::vector<double> pad_;
   std::vector<const double*> rows_;
   std::vector<double> values_;
-  std::vector<std::pair<int, int>> network_;
+  Network network_;  // windows of 11 … 33
   std::vector<double> scratch_;
 };
 
@@ -183,7 +258,28 @@ FrameMatrix MedianFilter(const Eigen::Ref<const FrameMatrix>& frames,
   Validate(options);
   MedianCore core(frames.cols(), options);
   FrameMatrix out = internal::RunBatch(core, frames);
-  for (int pass = 1; pass < options.repeat; ++pass) out = internal::RunBatch(core, out);
+  if (options.repeat == 1 || out.rows() == 0) return out;
+  // The later passes run in place, through the streaming form: it keeps the
+  // input frames a window still needs in its ring, so output t can overwrite
+  // frame t as soon as it is computed. One T×D buffer instead of one per pass
+  // (and the same arithmetic as the first pass).
+  Stream<MedianCore> stream(std::move(core));
+  FrameBuffer done(out.cols(), options.window / 2 + 1);
+  for (int pass = 1; pass < options.repeat; ++pass) {
+    Eigen::Index written = 0;
+    auto drain = [&] {
+      for (Eigen::Index r = 0; r < done.rows(); ++r, ++written) {
+        std::copy(done.Row(r), done.Row(r) + out.cols(), out.row(written).data());
+      }
+      done.Clear();
+    };
+    for (Eigen::Index t = 0; t < out.rows(); ++t) {
+      stream.Push(out.row(t).data(), done);
+      drain();
+    }
+    stream.Flush(done);
+    drain();
+  }
   return out;
 }
 

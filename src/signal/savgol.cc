@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include <Eigen/QR>
 #include <fmt/format.h>
+#include <Eigen/QR>
 
 #include "linear.h"
 
@@ -88,7 +88,8 @@ Eigen::VectorXd SavgolCoefficients(const SavgolOptions& options) {
   return EvaluationWeights(options).row(options.window / 2).transpose();
 }
 
-FrameMatrix SavgolFilter(const Eigen::Ref<const FrameMatrix>& frames, const SavgolOptions& options) {
+FrameMatrix SavgolFilter(const Eigen::Ref<const FrameMatrix>& frames,
+                         const SavgolOptions& options) {
   Validate(options);
   auto core = MakeCore(frames.cols(), options);
   return internal::RunBatch(core, frames);

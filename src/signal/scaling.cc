@@ -16,8 +16,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 void CheckChannelCount(std::string_view what, Eigen::Index found, Eigen::Index expected) {
   if (found != expected) {
-    throw InvalidArgument(
-        fmt::format("{}: expected {} channels, found {}", what, expected, found));
+    throw InvalidArgument(fmt::format("{}: expected {} channels, found {}", what, expected, found));
   }
 }
 
@@ -29,9 +28,10 @@ std::string_view ToString(ScalingType type) {
 
 void Validate(const Scaling& s) {
   if (s.offset.size() != s.scale.size()) {
-    throw InvalidArgument(fmt::format("scaling: {} offsets and {} scales, expected one of each "
-                                      "per channel",
-                                      s.offset.size(), s.scale.size()));
+    throw InvalidArgument(
+        fmt::format("scaling: {} offsets and {} scales, expected one of each "
+                    "per channel",
+                    s.offset.size(), s.scale.size()));
   }
   for (Eigen::Index c = 0; c < s.offset.size(); ++c) {
     if (!std::isfinite(s.offset(c))) {

@@ -45,8 +45,8 @@ void CheckChannels(std::string_view what, Eigen::Index channels) {
 
 void CheckFrame(std::string_view what, std::span<const double> frame, Eigen::Index channels) {
   if (static_cast<Eigen::Index>(frame.size()) != channels) {
-    throw InvalidArgument(fmt::format("streaming {}: expected a frame of {} values, found {}",
-                                      what, channels, frame.size()));
+    throw InvalidArgument(fmt::format("streaming {}: expected a frame of {} values, found {}", what,
+                                      channels, frame.size()));
   }
 }
 
@@ -64,7 +64,8 @@ TimeSeries WithFrames(const TimeSeries& like, FrameMatrix frames, std::vector<Ch
 
 // The loops run over taps outside and channels inside: each frame's channels
 // are contiguous, so the inner loop vectorises, and every channel still sums
-// its taps in index order.
+// its taps in index order. (Blocks of channels with the sums kept in local
+// arrays measured slower: GCC then vectorises across the taps with gathers.)
 void WeightedSum(const double* const* rows, const double* weights, Eigen::Index n,
                  Eigen::Index channels, NanPolicy nan, Eigen::Index center, double* out) {
   {

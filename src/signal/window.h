@@ -79,6 +79,11 @@ class MatrixSource {
   MatrixSource(const Eigen::Ref<const FrameMatrix>& frames, const double* pad)
       : data_(frames.data()), stride_(frames.outerStride()), pad_(pad) {}
   const double* Row(Eigen::Index k) const { return data_ + k * stride_; }
+  /// rows[0 … n) = frames begin … begin + n − 1.
+  void Rows(Eigen::Index begin, Eigen::Index n, const double** rows) const {
+    const double* p = Row(begin);
+    for (Eigen::Index i = 0; i < n; ++i, p += stride_) rows[i] = p;
+  }
   const double* pad() const { return pad_; }
 
  private:
@@ -89,7 +94,9 @@ class MatrixSource {
 
 /// Rows of a stream: the last `capacity` frames in a ring, plus the first
 /// `head` frames of the sequence (the left extension reads them after they
-/// have left the ring).
+/// have left the ring). The ring is stored twice over, frame k at slots
+/// k mod capacity and capacity + k mod capacity, so any run of recent frames
+/// is contiguous and a window costs one modulo, not one per frame.
 class RingSource {
  public:
   // Keeps its own copy of the padding frame, so moving the owner is safe.
@@ -97,18 +104,20 @@ class RingSource {
       : channels_(channels),
         capacity_(capacity),
         head_rows_(head),
-        ring_(static_cast<size_t>(capacity * channels)),
+        ring_(static_cast<size_t>(2 * capacity * channels)),
         head_(static_cast<size_t>(head * channels)),
         pad_(pad, pad + channels) {}
 
   void Push(const double* frame) {
-    double* dst = ring_.data() + (count_ % capacity_) * channels_;
-    for (Eigen::Index c = 0; c < channels_; ++c) dst[c] = frame[c];
+    double* dst = ring_.data() + slot_ * channels_;
+    double* twin = dst + capacity_ * channels_;
+    for (Eigen::Index c = 0; c < channels_; ++c) dst[c] = twin[c] = frame[c];
     if (count_ < head_rows_) {
       double* h = head_.data() + count_ * channels_;
       for (Eigen::Index c = 0; c < channels_; ++c) h[c] = frame[c];
     }
     ++count_;
+    if (++slot_ == capacity_) slot_ = 0;
   }
   const double* Row(Eigen::Index k) const {
     APPRENTICE_DEMAND(k >= 0 && k < count_);
@@ -116,14 +125,21 @@ class RingSource {
     APPRENTICE_DEMAND(k < head_rows_);
     return head_.data() + k * channels_;
   }
+  /// rows[0 … n) = frames begin … begin + n − 1, all among the last `capacity`.
+  void Rows(Eigen::Index begin, Eigen::Index n, const double** rows) const {
+    APPRENTICE_DEMAND(begin >= count_ - capacity_ && begin + n <= count_ && n <= capacity_);
+    const double* p = ring_.data() + (begin % capacity_) * channels_;
+    for (Eigen::Index i = 0; i < n; ++i, p += channels_) rows[i] = p;
+  }
   const double* pad() const { return pad_.data(); }
   Eigen::Index count() const { return count_; }
-  void Reset() { count_ = 0; }
+  void Reset() { count_ = slot_ = 0; }
 
  private:
   Eigen::Index channels_, capacity_, head_rows_;
   std::vector<double> ring_, head_, pad_;
   Eigen::Index count_ = 0;
+  Eigen::Index slot_ = 0;  // count_ mod capacity_
 };
 
 /// rows[0 … 2r] = the frames read at virtual indices t − r … t + r of a series
@@ -131,6 +147,10 @@ class RingSource {
 template <class Source>
 inline void GatherWindow(const Source& source, Eigen::Index t, Eigen::Index radius,
                          Eigen::Index length, EdgeMode mode, const double** rows) {
+  if (t - radius >= 0 && t + radius < length) {
+    source.Rows(t - radius, 2 * radius + 1, rows);
+    return;
+  }
   for (Eigen::Index j = -radius; j <= radius; ++j) {
     const Eigen::Index k = MapIndex(t + j, length, mode);
     rows[j + radius] = k < 0 ? source.pad() : source.Row(k);
@@ -141,7 +161,7 @@ inline void GatherWindow(const Source& source, Eigen::Index t, Eigen::Index radi
 template <class Source>
 inline void GatherRows(const Source& source, Eigen::Index begin, Eigen::Index n,
                        const double** rows) {
-  for (Eigen::Index i = 0; i < n; ++i) rows[i] = source.Row(begin + i);
+  source.Rows(begin, n, rows);
 }
 
 /// A preallocated block of output frames handed out one row at a time.

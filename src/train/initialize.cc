@@ -112,7 +112,7 @@ models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFr
 models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> sequences,
                                             Eigen::Index n, const EmissionInitOptions& options) {
   const Eigen::Index dims = Dimensions(sequences);
-  if (n < 1) throw InvalidArgument(fmt::format("{} clusters, expected at least 1", n));
+  if (n < 1) throw InvalidArgument(fmt::format("{} states, expected at least 1", n));
   std::vector<const double*> frames;
   for (const auto& x : sequences) {
     for (Eigen::Index t = 0; t < x.rows(); ++t) {

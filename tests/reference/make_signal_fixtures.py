@@ -37,6 +37,31 @@ def write(name, matrix, call, header=None):
     manifest.append((name, call))
 
 
+def exact_savgol_coeffs(window, polyorder, deriv, delta):
+    """The minimum-norm solution of sum_j c_j j^k = deriv! / delta^deriv [k == deriv],
+    k = 0..polyorder, j = -window//2..window//2 (the Savitzky-Golay coefficients in
+    correlation order), in exact rational arithmetic."""
+    from fractions import Fraction
+    r = window // 2
+    xs = range(-r, r + 1)
+    n = polyorder + 1
+    a = [[Fraction(x) ** k for x in xs] for k in range(n)]
+    rhs = [Fraction(0)] * n
+    rhs[deriv] = Fraction(math.factorial(deriv)) / Fraction(delta) ** deriv
+    # c = A^T (A A^T)^-1 rhs, by Gauss-Jordan elimination on A A^T.
+    aug = [[sum(a[i][j] * a[k][j] for j in range(window)) for k in range(n)] + [rhs[i]]
+           for i in range(n)]
+    for i in range(n):
+        piv = aug[i][i]
+        aug[i] = [v / piv for v in aug[i]]
+        for k in range(n):
+            if k != i:
+                f = aug[k][i]
+                aug[k] = [vk - f * vi for vk, vi in zip(aug[k], aug[i])]
+    y = [aug[i][n] for i in range(n)]
+    return [float(sum(a[k][j] * y[k] for k in range(n))) for j in range(window)]
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
     for old in os.listdir(OUT):
@@ -151,6 +176,11 @@ def main():
               signal.savgol_coeffs(w, p, deriv=d, delta=delta, use="dot"),
               f"scipy.signal.savgol_coeffs({w}, {p}, deriv={d}, delta={delta}, use='dot')",
               header=["coefficient"])
+        # scipy solves the unscaled Vandermonde system in floating point and
+        # loses digits for long windows (1.4e-12 for 21/6); these are exact.
+        write(f"savgol_coeffs_exact_w{w}_p{p}_d{d}.csv", exact_savgol_coeffs(w, p, d, delta),
+              f"exact rational least-squares coefficients for ({w}, {p}, deriv={d}, "
+              f"delta={delta}), rounded once to double", header=["coefficient"])
 
     # --- derivatives --------------------------------------------------------------------------
     write("gradient_times.csv", np.gradient(x, times, axis=0),

@@ -3,6 +3,8 @@
 #include "signal_test_util.h"
 #include "test_util.h"
 
+#include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -14,17 +16,17 @@ namespace {
 
 using apprentice::testing::InvalidArgumentMessage;
 using testing::ExpectIdentical;
+using ::testing::HasSubstr;
 using testing::kNaN;
 using testing::Matches;
 using testing::RandomFrames;
 using testing::ReadFixture;
 using testing::StreamAll;
-using ::testing::HasSubstr;
 
 const std::vector<EdgeMode> kStreamableModes = {EdgeMode::kReflect, EdgeMode::kNearest,
                                                 EdgeMode::kMirror, EdgeMode::kConstant};
-const std::vector<EdgeMode> kAllModes = {EdgeMode::kReflect, EdgeMode::kNearest,
-                                         EdgeMode::kMirror, EdgeMode::kConstant, EdgeMode::kWrap};
+const std::vector<EdgeMode> kAllModes = {EdgeMode::kReflect, EdgeMode::kNearest, EdgeMode::kMirror,
+                                         EdgeMode::kConstant, EdgeMode::kWrap};
 
 TEST(SignalMedian, MatchesScipyForEveryWindow) {
   const FrameMatrix x = ReadFixture("input.csv");
@@ -75,8 +77,7 @@ TEST(SignalMedian, NanIgnoredInTheWindowAndKeptWhereMissing) {
 TEST(SignalMedian, EvenCountOfValuesGivesTheMeanOfTheMiddleTwo) {
   FrameMatrix x(3, 1);
   x << 1.0, kNaN, 4.0;
-  // Frame 0 (reflect): window [1, 1, NaN] → 1; frame 2: [NaN, 4, 4] → 4;
-  // with a constant NaN pad, frame 0 reads [NaN, 1, NaN] → 1.
+  // Frame 0 (reflect): window [1, 1, NaN] → 1; frame 2: [NaN, 4, 4] → 4.
   FrameMatrix y = MedianFilter(x, {.window = 3});
   EXPECT_EQ(y(0, 0), 1.0);
   EXPECT_TRUE(std::isnan(y(1, 0)));
@@ -172,7 +173,8 @@ TEST(SignalMedian, InvalidOptionsSayWhatWasExpected) {
             "median repeat: expected an integer ≥ 1, found 0");
   EXPECT_THAT(InvalidArgumentMessage([&] { MedianFilter(x, {.mode = EdgeMode::kInterp}); }),
               HasSubstr("median edge mode: \"interp\" is only for Savitzky-Golay"));
-  EXPECT_EQ(InvalidArgumentMessage([&] { MedianFilter(x, {.cval = 1.0 / 0.0}); }),
+  EXPECT_EQ(InvalidArgumentMessage(
+                [&] { MedianFilter(x, {.cval = std::numeric_limits<double>::infinity()}); }),
             "median cval: expected a finite number or NaN, found inf");
   EXPECT_EQ(InvalidArgumentMessage([&] { StreamingMedian(2, {.mode = EdgeMode::kWrap}); }),
             "streaming median: edge mode \"wrap\" reads the end of a sequence before its start, "

@@ -54,9 +54,9 @@ inline FrameMatrix ReadFixture(const std::string& name) {
 inline ::testing::AssertionResult Matches(const FrameMatrix& actual, const FrameMatrix& expected,
                                           double tolerance = 1e-10) {
   if (actual.rows() != expected.rows() || actual.cols() != expected.cols()) {
-    return ::testing::AssertionFailure() << "shape " << actual.rows() << "x" << actual.cols()
-                                         << ", expected " << expected.rows() << "x"
-                                         << expected.cols();
+    return ::testing::AssertionFailure()
+           << "shape " << actual.rows() << "x" << actual.cols() << ", expected " << expected.rows()
+           << "x" << expected.cols();
   }
   for (Eigen::Index t = 0; t < actual.rows(); ++t) {
     for (Eigen::Index c = 0; c < actual.cols(); ++c) {
@@ -129,7 +129,8 @@ FrameMatrix StreamAll(Streaming& filter, const FrameMatrix& x, bool check_latenc
   for (Eigen::Index t = 0; t < x.rows(); ++t) {
     take(filter.Push(std::span<const double>(x.row(t).data(), static_cast<size_t>(x.cols()))));
     if (check_latency) {
-      EXPECT_EQ(produced, std::max<Eigen::Index>(0, t + 1 - filter.latency())) << "after frame " << t;
+      EXPECT_EQ(produced, std::max<Eigen::Index>(0, t + 1 - filter.latency()))
+          << "after frame " << t;
     }
   }
   take(filter.Flush());

@@ -2,4 +2,6 @@
 apprentice_add_test(train_test
   SOURCES
     baum_welch_test.cc
+    selection_test.cc
+    initialize_test.cc
   DEPENDS apprentice::train OpenMP::OpenMP_CXX)

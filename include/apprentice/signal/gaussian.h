@@ -20,9 +20,9 @@ namespace apprentice::signal {
 
 /// Options of GaussianFilter and StreamingGaussian.
 struct GaussianOptions {
-  double sigma = 1.0;         ///< Standard deviation in frames, > 0.
-  double truncate = 4.0;      ///< Radius in standard deviations (scipy's default), > 0.
-  std::optional<int> radius;  ///< Overrides int(truncate·σ + 0.5) when set, ≥ 0.
+  double sigma = 1.0;                  ///< Standard deviation in frames, > 0.
+  double truncate = 4.0;               ///< Radius in standard deviations (scipy's default), > 0.
+  std::optional<int> radius;           ///< Overrides int(truncate·σ + 0.5) when set, ≥ 0.
   EdgeMode mode = EdgeMode::kReflect;  ///< scipy.ndimage's default; kInterp is not allowed.
   double cval = 0.0;                   ///< Value past the ends for kConstant (NaN allowed).
   NanPolicy nan = NanPolicy::kIgnore;
