@@ -236,8 +236,7 @@ TEST(InitializeTest, KMeansErrors) {
   const std::vector<ConstFramesView> x = {View(two)};
   EXPECT_EQ(InvalidArgumentMessage([&] { KMeansGaussian(x, 3); }),
             "2 complete frames for 3 states, expected at least as many");
-  EXPECT_EQ(InvalidArgumentMessage([&] { KMeansGaussian(x, 0); }),
-            "0 states, expected at least 1");
+  EXPECT_EQ(InvalidArgumentMessage([&] { KMeansGaussian(x, 0); }), "0 states, expected at least 1");
   EXPECT_EQ(InvalidArgumentMessage([] { KMeansGaussian({}, 1); }),
             "no sequences, expected at least one");
 }
