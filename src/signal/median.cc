@@ -93,7 +93,8 @@ inline bool NetworkBlock(const double* const* rows, Eigen::Index c, double* out)
   }
   [&]<size_t... I>(std::index_sequence<I...>) {
     (CompareSwap<kNetwork.pairs[I].first, kNetwork.pairs[I].second>(v), ...);
-  }(std::make_index_sequence<static_cast<size_t>(kNetwork.size)>{});
+  }
+  (std::make_index_sequence<static_cast<size_t>(kNetwork.size)>{});
   for (int l = 0; l < B; ++l) out[c + l] = v[K / 2][l];
   return nan;
 }

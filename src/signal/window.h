@@ -18,9 +18,11 @@
 //   template <class Source>
 //   void Compute(const Source&, Eigen::Index t, Eigen::Index length, double* out);
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>

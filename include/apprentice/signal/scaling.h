@@ -100,7 +100,9 @@ FrameMatrix ApplyScaling(const Scaling& scaling, const Eigen::Ref<const FrameMat
 /// The same on a series: same channels and time axis.
 TimeSeries ApplyScaling(const Scaling& scaling, const TimeSeries& series);
 /// One frame (the streaming form, no latency): out[c] = (in[c] − offset[c]) / scale[c].
-/// `in` and `out` may be the same. @throws InvalidArgument for wrong sizes.
+/// `in` and `out` may be the same. For speed the parameters are not validated
+/// again here: call Validate once (fitted and parsed parameters already are).
+/// @throws InvalidArgument for wrong sizes.
 void ApplyScaling(const Scaling& scaling, std::span<const double> in, std::span<double> out);
 /// The inverse, x = x'·scale + offset (e.g. to report generated trajectories in
 /// the original units). @throws like ApplyScaling.
