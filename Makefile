@@ -26,6 +26,7 @@ demo: build
 bench: build
 	@bash scripts/install-deps.sh --bench
 	@bash bench/csv.sh $(BUILD)
+	@bash bench/hmm.sh /tmp/hmm_bench_workloads $(BUILD)
 
 asan: deps
 	@cmake --preset asan >/dev/null
