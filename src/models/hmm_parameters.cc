@@ -196,32 +196,39 @@ void WriteHmmModel(const std::string& path, const HmmParameters& hmm,
 
 namespace apprentice::models {
 
-HmmParameters ToParameters(const Hmm<GaussianDiagEmission>& hmm, std::vector<std::string> state_names) {
-  HmmParameters p{hmm.chain().initial(), hmm.chain().transitions(), hmm.chain().exit(),
-                  GaussianDiagEmissionParameters{hmm.emission().means(), hmm.emission().variances()},
-                  std::move(state_names)};
+HmmParameters ToParameters(const Hmm<GaussianDiagEmission>& hmm,
+                           std::vector<std::string> state_names) {
+  HmmParameters p{
+      hmm.chain().initial(), hmm.chain().transitions(), hmm.chain().exit(),
+      GaussianDiagEmissionParameters{hmm.emission().means(), hmm.emission().variances()},
+      std::move(state_names)};
   Validate(p);
   return p;
 }
 
-HmmParameters ToParameters(const Hmm<CategoricalEmission>& hmm, std::vector<std::string> state_names) {
+HmmParameters ToParameters(const Hmm<CategoricalEmission>& hmm,
+                           std::vector<std::string> state_names) {
   HmmParameters p{hmm.chain().initial(), hmm.chain().transitions(), hmm.chain().exit(),
-                  CategoricalEmissionParameters{hmm.emission().probabilities()}, std::move(state_names)};
+                  CategoricalEmissionParameters{hmm.emission().probabilities()},
+                  std::move(state_names)};
   Validate(p);
   return p;
 }
 
 Hmm<GaussianDiagEmission> GaussianDiagHmm(const HmmParameters& p) {
   const auto* g = std::get_if<GaussianDiagEmissionParameters>(&p.emission);
-  if (g == nullptr) throw InvalidArgument("the model has a categorical emission, expected gaussian-diag");
+  if (g == nullptr)
+    throw InvalidArgument("the model has a categorical emission, expected gaussian-diag");
   return Hmm<GaussianDiagEmission>(StateChain(p.initial, p.transitions, p.exit),
                                    GaussianDiagEmission(g->means, g->variances));
 }
 
 Hmm<CategoricalEmission> CategoricalHmm(const HmmParameters& p) {
   const auto* c = std::get_if<CategoricalEmissionParameters>(&p.emission);
-  if (c == nullptr) throw InvalidArgument("the model has a gaussian-diag emission, expected categorical");
-  return Hmm<CategoricalEmission>(StateChain(p.initial, p.transitions, p.exit), CategoricalEmission(c->probabilities));
+  if (c == nullptr)
+    throw InvalidArgument("the model has a gaussian-diag emission, expected categorical");
+  return Hmm<CategoricalEmission>(StateChain(p.initial, p.transitions, p.exit),
+                                  CategoricalEmission(c->probabilities));
 }
 
 }  // namespace apprentice::models

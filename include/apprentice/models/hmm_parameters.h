@@ -85,8 +85,10 @@ void WriteHmmModel(const std::string& path, const HmmParameters& hmm, const Prov
 namespace apprentice::models {
 
 /// The parameters of an engine model, for writing a model file.
-HmmParameters ToParameters(const Hmm<GaussianDiagEmission>& hmm, std::vector<std::string> state_names = {});
-HmmParameters ToParameters(const Hmm<CategoricalEmission>& hmm, std::vector<std::string> state_names = {});
+HmmParameters ToParameters(const Hmm<GaussianDiagEmission>& hmm,
+                           std::vector<std::string> state_names = {});
+HmmParameters ToParameters(const Hmm<CategoricalEmission>& hmm,
+                           std::vector<std::string> state_names = {});
 
 /// The engine model of read parameters.
 /// @throws InvalidArgument if the parameters hold another emission type.
