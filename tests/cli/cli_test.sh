@@ -6,29 +6,8 @@
 set -uo pipefail
 A="$1"
 SRC="$2"
-BAD="$SRC/tests/data/bad"
-WORK=$(mktemp -d)
-trap 'rm -rf "$WORK"' EXIT
-passed=0
-failed=0
-
-ok() { passed=$((passed + 1)); }
-fail() { echo "FAIL: $*"; failed=$((failed + 1)); }
-
-# expect_exit CODE DESCRIPTION -- COMMAND...
-expect_exit() {
-  local code="$1" what="$2"
-  shift 3
-  "$@" >"$WORK/out" 2>"$WORK/err"
-  local rc=$?
-  if [[ $rc -eq $code ]]; then ok; else
-    fail "$what: exit $rc, expected $code"
-    sed 's/^/  | /' "$WORK/err" | head -5
-  fi
-}
-contains() {  # contains FILE TEXT DESCRIPTION
-  if grep -qF -- "$2" "$1"; then ok; else fail "$3: $(basename "$1") lacks '$2'"; sed 's/^/  | /' "$1" | head -5; fi
-}
+# shellcheck source=test_lib.sh
+source "$(dirname "$0")/test_lib.sh"
 
 # --- help, version, usage errors -------------------------------------------
 expect_exit 0 "--help" -- "$A" --help
@@ -137,5 +116,4 @@ done
 expect_exit 3 "model check missing file" -- "$A" model check "$WORK/none.json"
 contains "$WORK/err" "none.json: cannot read the file" "model check missing file"
 
-echo "$passed passed, $failed failed"
-[[ $failed -eq 0 ]]
+finish

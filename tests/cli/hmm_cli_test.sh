@@ -6,29 +6,8 @@
 set -uo pipefail
 A="$1"
 SRC="$2"
-BAD="$SRC/tests/data/bad"
-WORK=$(mktemp -d)
-trap 'rm -rf "$WORK"' EXIT
-passed=0
-failed=0
-
-ok() { passed=$((passed + 1)); }
-fail() { echo "FAIL: $*"; failed=$((failed + 1)); }
-
-# expect_exit CODE DESCRIPTION -- COMMAND...
-expect_exit() {
-  local code="$1" what="$2"
-  shift 3
-  "$@" >"$WORK/out" 2>"$WORK/err"
-  local rc=$?
-  if [[ $rc -eq $code ]]; then ok; else
-    fail "$what: exit $rc, expected $code"
-    sed 's/^/  | /' "$WORK/err" | head -5
-  fi
-}
-contains() {  # contains FILE TEXT DESCRIPTION
-  if grep -qF -- "$2" "$1"; then ok; else fail "$3: $(basename "$1") lacks '$2'"; sed 's/^/  | /' "$1" | head -5; fi
-}
+# shellcheck source=test_lib.sh
+source "$(dirname "$0")/test_lib.sh"
 
 D="$WORK/workbench"
 cp -r "$SRC/examples/workbench" "$D"
@@ -170,5 +149,4 @@ expect_exit 2 "decode --out inside the dataset folder" -- "$A" hmm decode "$D" -
 expect_exit 2 "decode --out = dataset folder via .." -- "$A" hmm decode "$D" --model "$M" --out "$D/../workbench"
 [[ -z "$(find "$D" -name '*.states.*')" ]] && ok || fail "a refused decode wrote into the dataset folder"
 
-echo "$passed passed, $failed failed"
-[[ $failed -eq 0 ]]
+finish
