@@ -27,6 +27,7 @@ bench: build
 	@bash scripts/install-deps.sh --bench
 	@bash bench/csv.sh $(BUILD)
 	@bash bench/hmm.sh /tmp/hmm_bench_workloads $(BUILD)
+	@bash bench/signal.sh $(BUILD)
 
 asan: deps
 	@cmake --preset asan >/dev/null

@@ -21,7 +21,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 if [[ "${1:-}" == "--bench" ]]; then
-  packages+=(python3-numpy python3-pandas time)
+  packages+=(python3-numpy python3-pandas python3-scipy time)
 fi
 
 missing=()
