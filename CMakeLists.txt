@@ -122,10 +122,13 @@ add_subdirectory(src/io)
 add_subdirectory(src/signal)
 add_subdirectory(src/models)
 add_subdirectory(src/train)
+add_subdirectory(src/primitives)
+add_subdirectory(src/features)
 
 add_library(apprentice INTERFACE)
 add_library(apprentice::apprentice ALIAS apprentice)
-target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprentice_models apprentice_train apprentice_signal)
+target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprentice_models apprentice_train apprentice_signal
+                                              apprentice_primitives apprentice_features)
 install(TARGETS apprentice EXPORT apprenticeTargets)
 
 if(APPRENTICE_BUILD_CLI)

@@ -18,6 +18,8 @@ add_subdirectory(io)
 add_subdirectory(models)
 add_subdirectory(signal)
 add_subdirectory(train)
+add_subdirectory(primitives)
+add_subdirectory(features)
 add_subdirectory(cli)
 
 # Install + find_package from a user's project (skipped under sanitizers: the

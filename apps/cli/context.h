@@ -25,5 +25,7 @@ void WriteJsonOutput(const std::string& path, const io::Json& json);
 void AddDatasetCommands(CLI::App& app, Context& context);
 void AddModelCommands(CLI::App& app, Context& context);
 void AddHmmCommands(CLI::App& app, Context& context);
+void AddFeaturesCommands(CLI::App& app, Context& context);
+void AddPrimitivesCommands(CLI::App& app, Context& context);
 
 }  // namespace apprentice::cli

@@ -88,6 +88,8 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   AddDatasetCommands(app, context);
   AddModelCommands(app, context);
   AddHmmCommands(app, context);
+  AddFeaturesCommands(app, context);
+  AddPrimitivesCommands(app, context);
 
   try {
     app.parse(argc, argv);

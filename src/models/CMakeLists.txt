@@ -4,6 +4,9 @@ apprentice_add_module(models
     hmm.cc
     emissions.cc
     online.cc
+    emissions_full.cc
+    emissions_discrete.cc
+    network.cc
   DEPENDS apprentice::core apprentice::io
   PRIVATE_DEPENDS fmt::fmt)
 # Our parallelism is across sequences; Eigen must not start threads of its own

@@ -8,6 +8,9 @@ apprentice_add_module(signal
     savgol.cc
     derivative.cc
     scaling.cc
+    resample.cc
+    rotation.cc
+    pca.cc
   DEPENDS apprentice::core apprentice::io
   PRIVATE_DEPENDS fmt::fmt)
 # No fused multiply-add contraction: the batch and the streaming form of a

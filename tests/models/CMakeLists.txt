@@ -5,3 +5,7 @@ apprentice_add_test(models_test
     hmm_test.cc
     online_test.cc
   DEPENDS apprentice::models)
+apprentice_add_test(models_emissions_extra_test
+  SOURCES emissions_full_test.cc emissions_discrete_test.cc
+  DEPENDS apprentice::models apprentice::train)
+apprentice_add_test(models_network_test SOURCES network_test.cc DEPENDS apprentice::models apprentice::train)

@@ -11,3 +11,7 @@ apprentice_add_test(signal_test
     chain_test.cc
     allocation_test.cc
   DEPENDS apprentice::signal)
+# Each of these has its own binary so they build and fail independently.
+apprentice_add_test(signal_resample_test SOURCES resample_test.cc DEPENDS apprentice::signal)
+apprentice_add_test(signal_rotation_test SOURCES rotation_test.cc DEPENDS apprentice::signal)
+apprentice_add_test(signal_pca_test SOURCES pca_test.cc DEPENDS apprentice::signal)

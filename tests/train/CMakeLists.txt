@@ -4,4 +4,5 @@ apprentice_add_test(train_test
     baum_welch_test.cc
     selection_test.cc
     initialize_test.cc
+    restarts_test.cc
   DEPENDS apprentice::train OpenMP::OpenMP_CXX)
