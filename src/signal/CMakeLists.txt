@@ -11,6 +11,7 @@ apprentice_add_module(signal
     resample.cc
     rotation.cc
     pca.cc
+    kmeans.cc
   DEPENDS apprentice::core apprentice::io
   PRIVATE_DEPENDS fmt::fmt)
 # No fused multiply-add contraction: the batch and the streaming form of a

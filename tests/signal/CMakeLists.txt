@@ -14,4 +14,4 @@ apprentice_add_test(signal_test
 # Each of these has its own binary so they build and fail independently.
 apprentice_add_test(signal_resample_test SOURCES resample_test.cc DEPENDS apprentice::signal)
 apprentice_add_test(signal_rotation_test SOURCES rotation_test.cc DEPENDS apprentice::signal)
-apprentice_add_test(signal_pca_test SOURCES pca_test.cc DEPENDS apprentice::signal)
+apprentice_add_test(signal_pca_test SOURCES pca_test.cc kmeans_test.cc DEPENDS apprentice::signal)
