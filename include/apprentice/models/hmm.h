@@ -96,6 +96,10 @@ ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik);
 struct EmissionTrainingOptions {
   /// Gaussian variances never fall below this (the benchmark harness uses 1e-3).
   double variance_floor = 1e-6;
+  /// Added to the diagonal of every full covariance in the M-step (ridge
+  /// regularisation, after which the diagonal is also floored at variance_floor),
+  /// so a degenerate state (collinear data, too few frames) stays positive definite.
+  double covariance_regularization = 0.0;
   /// Added to every categorical count (0 = maximum likelihood).
   double pseudo_count = 0.0;
 };
