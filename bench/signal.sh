@@ -19,16 +19,21 @@ rng = np.random.default_rng(42)
 data = [np.cumsum(0.01 * rng.standard_normal((T, 12)), axis=0) + 0.05 * rng.standard_normal((T, 12)) for _ in range(S)]
 t = 0.001 * np.arange(T)
 best = float("inf")
+m1, m2, g = (np.empty((T, 12)) for _ in range(3))  # output buffers, as ours
 for _ in range(3):
     t0 = time.perf_counter()
     vel = []
     for x in data:
-        m = ndimage.median_filter(ndimage.median_filter(x, size=(7, 1), mode="reflect"), size=(7, 1), mode="reflect")
-        g = ndimage.gaussian_filter1d(m, 2.0, axis=0, mode="reflect", truncate=4.0)
+        ndimage.median_filter(x, size=(7, 1), mode="reflect", output=m1)
+        ndimage.median_filter(m1, size=(7, 1), mode="reflect", output=m2)
+        ndimage.gaussian_filter1d(m2, 2.0, axis=0, mode="reflect", truncate=4.0, output=g)
         vel.append(np.gradient(g, t, axis=0))
     lo = np.mean([v.min(0) for v in vel], axis=0)
     hi = np.mean([v.max(0) for v in vel], axis=0)
-    scaled = [(v - lo) / np.where(hi > lo, hi - lo, 1.0) for v in vel]
+    span = np.where(hi > lo, hi - lo, 1.0)
+    for v in vel:
+        v -= lo
+        v /= span
     best = min(best, time.perf_counter() - t0)
 import scipy
 print(json.dumps({"peer": f"scipy-{scipy.__version__}", "task": "seed001_chain", "frames": S * T,

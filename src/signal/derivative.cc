@@ -107,11 +107,12 @@ class GradientStage {
   Eigen::Index count_ = 0;
 };
 
-FrameMatrix GradientImpl(const Eigen::Ref<const FrameMatrix>& x, std::span<const double> times,
-                         std::optional<double> spacing) {
+void GradientImpl(const Eigen::Ref<const FrameMatrix>& x, std::span<const double> times,
+                  std::optional<double> spacing, FrameMatrix& out) {
   const Eigen::Index n = x.rows(), d = x.cols();
-  FrameMatrix out(n, d);
-  if (n == 0) return out;
+  internal::CheckNotAliased("derivative", x, out);
+  out.resize(n, d);
+  if (n == 0) return;
   CheckEnoughFrames(n);
   auto row = [&](Eigen::Index t) { return x.row(t).data(); };
   auto step = [&](Eigen::Index t) {
@@ -126,7 +127,6 @@ FrameMatrix GradientImpl(const Eigen::Ref<const FrameMatrix>& x, std::span<const
     }
   }
   OneSided(row(n - 2), row(n - 1), step(n - 2), d, out.row(n - 1).data());
-  return out;
 }
 
 std::vector<Channel> Renamed(const std::vector<Channel>& channels, int order) {
@@ -153,7 +153,8 @@ TimeSeries Derivative(const TimeSeries& series, int order) {
 
 }  // namespace
 
-FrameMatrix Gradient(const Eigen::Ref<const FrameMatrix>& frames, std::span<const double> times) {
+void Gradient(const Eigen::Ref<const FrameMatrix>& frames, std::span<const double> times,
+              FrameMatrix& out) {
   if (static_cast<Eigen::Index>(times.size()) != frames.rows()) {
     throw InvalidArgument(fmt::format("derivative: {} times for {} frames, expected one per frame",
                                       times.size(), frames.rows()));
@@ -165,12 +166,24 @@ FrameMatrix Gradient(const Eigen::Ref<const FrameMatrix>& frames, std::span<cons
           i));
     }
   }
-  return GradientImpl(frames, times, std::nullopt);
+  GradientImpl(frames, times, std::nullopt, out);
+}
+
+void Gradient(const Eigen::Ref<const FrameMatrix>& frames, double spacing, FrameMatrix& out) {
+  CheckSpacing(spacing);
+  GradientImpl(frames, {}, spacing, out);
+}
+
+FrameMatrix Gradient(const Eigen::Ref<const FrameMatrix>& frames, std::span<const double> times) {
+  FrameMatrix out;
+  Gradient(frames, times, out);
+  return out;
 }
 
 FrameMatrix Gradient(const Eigen::Ref<const FrameMatrix>& frames, double spacing) {
-  CheckSpacing(spacing);
-  return GradientImpl(frames, {}, spacing);
+  FrameMatrix out;
+  Gradient(frames, spacing, out);
+  return out;
 }
 
 TimeSeries Velocity(const TimeSeries& series) { return Derivative(series, 1); }

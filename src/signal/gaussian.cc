@@ -70,6 +70,14 @@ FrameMatrix GaussianFilter(const Eigen::Ref<const FrameMatrix>& frames,
   return internal::RunBatch(core, frames);
 }
 
+void GaussianFilter(const Eigen::Ref<const FrameMatrix>& frames, const GaussianOptions& options,
+                    FrameMatrix& out) {
+  Validate(options);
+  internal::CheckNotAliased("gaussian filter", frames, out);
+  auto core = MakeCore(frames.cols(), options);
+  internal::RunBatchInto(core, frames, out);
+}
+
 TimeSeries GaussianFilter(const TimeSeries& series, const GaussianOptions& options) {
   return internal::WithFrames(series, GaussianFilter(series.frames(), options));
 }

@@ -254,12 +254,13 @@ void Validate(const MedianOptions& options) {
   internal::CheckModeAndCval("median", options.mode, options.cval, false);
 }
 
-FrameMatrix MedianFilter(const Eigen::Ref<const FrameMatrix>& frames,
-                         const MedianOptions& options) {
+void MedianFilter(const Eigen::Ref<const FrameMatrix>& frames, const MedianOptions& options,
+                  FrameMatrix& out) {
   Validate(options);
+  internal::CheckNotAliased("median filter", frames, out);
   MedianCore core(frames.cols(), options);
-  FrameMatrix out = internal::RunBatch(core, frames);
-  if (options.repeat == 1 || out.rows() == 0) return out;
+  internal::RunBatchInto(core, frames, out);
+  if (options.repeat == 1 || out.rows() == 0) return;
   // The later passes run in place, through the streaming form: it keeps the
   // input frames a window still needs in its ring, so output t can overwrite
   // frame t as soon as it is computed. One T×D buffer instead of one per pass
@@ -281,6 +282,12 @@ FrameMatrix MedianFilter(const Eigen::Ref<const FrameMatrix>& frames,
     stream.Flush(done);
     drain();
   }
+}
+
+FrameMatrix MedianFilter(const Eigen::Ref<const FrameMatrix>& frames,
+                         const MedianOptions& options) {
+  FrameMatrix out;
+  MedianFilter(frames, options, out);
   return out;
 }
 

@@ -27,6 +27,14 @@ FrameMatrix MovingAverageFilter(const Eigen::Ref<const FrameMatrix>& frames,
   return internal::RunBatch(core, frames);
 }
 
+void MovingAverageFilter(const Eigen::Ref<const FrameMatrix>& frames,
+                         const MovingAverageOptions& options, FrameMatrix& out) {
+  Validate(options);
+  internal::CheckNotAliased("moving average", frames, out);
+  auto core = MakeCore(frames.cols(), options);
+  internal::RunBatchInto(core, frames, out);
+}
+
 TimeSeries MovingAverageFilter(const TimeSeries& series, const MovingAverageOptions& options) {
   return internal::WithFrames(series, MovingAverageFilter(series.frames(), options));
 }

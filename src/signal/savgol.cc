@@ -95,6 +95,14 @@ FrameMatrix SavgolFilter(const Eigen::Ref<const FrameMatrix>& frames,
   return internal::RunBatch(core, frames);
 }
 
+void SavgolFilter(const Eigen::Ref<const FrameMatrix>& frames, const SavgolOptions& options,
+                  FrameMatrix& out) {
+  Validate(options);
+  internal::CheckNotAliased("savgol filter", frames, out);
+  auto core = MakeCore(frames.cols(), options);
+  internal::RunBatchInto(core, frames, out);
+}
+
 TimeSeries SavgolFilter(const TimeSeries& series, const SavgolOptions& options) {
   return internal::WithFrames(series, SavgolFilter(series.frames(), options));
 }

@@ -36,6 +36,19 @@ void CheckOddWindow(std::string_view what, int window) {
   }
 }
 
+void CheckNotAliased(std::string_view what, const Eigen::Ref<const FrameMatrix>& frames,
+                     const FrameMatrix& out) {
+  if (frames.size() == 0 || out.size() == 0) return;
+  const double* in_begin = frames.data();
+  const double* in_end = in_begin + frames.outerStride() * (frames.rows() - 1) + frames.cols();
+  const double* out_begin = out.data();
+  const double* out_end = out_begin + out.size();
+  if (out_begin < in_end && in_begin < out_end) {
+    throw InvalidArgument(fmt::format(
+        "{}: expected an output buffer separate from the input, found one that overlaps it", what));
+  }
+}
+
 void CheckChannels(std::string_view what, Eigen::Index channels) {
   if (channels < 0) {
     throw InvalidArgument(

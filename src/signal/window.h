@@ -188,15 +188,29 @@ class FrameBuffer {
   Eigen::Index rows_ = 0;
 };
 
-/// Runs a core over a whole input.
+/// Throws InvalidArgument if `out`'s memory overlaps `frames` (the batch
+/// filters read the input while they write the output).
+void CheckNotAliased(std::string_view what, const Eigen::Ref<const FrameMatrix>& frames,
+                     const FrameMatrix& out);
+
+/// Runs a core over a whole input into `out` (resized; its memory is reused
+/// when the shape is unchanged, so a caller filtering many sequences of one
+/// length allocates once).
 template <class Core>
-FrameMatrix RunBatch(Core& core, const Eigen::Ref<const FrameMatrix>& frames) {
+void RunBatchInto(Core& core, const Eigen::Ref<const FrameMatrix>& frames, FrameMatrix& out) {
   const Eigen::Index length = frames.rows();
-  FrameMatrix out(length, frames.cols());
-  if (length == 0) return out;
+  out.resize(length, frames.cols());
+  if (length == 0) return;
   core.CheckLength(length);
   MatrixSource source(frames, core.pad());
   for (Eigen::Index t = 0; t < length; ++t) core.Compute(source, t, length, out.row(t).data());
+}
+
+/// Runs a core over a whole input.
+template <class Core>
+FrameMatrix RunBatch(Core& core, const Eigen::Ref<const FrameMatrix>& frames) {
+  FrameMatrix out;
+  RunBatchInto(core, frames, out);
   return out;
 }
 

@@ -34,6 +34,11 @@ namespace apprentice::signal {
 FrameMatrix Gradient(const Eigen::Ref<const FrameMatrix>& frames, std::span<const double> times);
 /// d/dt with a uniform spacing in seconds (> 0, finite).
 FrameMatrix Gradient(const Eigen::Ref<const FrameMatrix>& frames, double spacing);
+/// Both into `out` (resized, its memory reused when the shape is unchanged).
+/// @throws InvalidArgument also if `out` overlaps `frames`.
+void Gradient(const Eigen::Ref<const FrameMatrix>& frames, std::span<const double> times,
+              FrameMatrix& out);
+void Gradient(const Eigen::Ref<const FrameMatrix>& frames, double spacing, FrameMatrix& out);
 
 /// The first time derivative of every channel, on the same time axis; channel
 /// "x" in unit "m" becomes "x_velocity" in "m/s" (an empty unit stays empty).

@@ -41,6 +41,11 @@ std::vector<double> GaussianWeights(const GaussianOptions& options);
 /// @throws InvalidArgument for invalid options.
 FrameMatrix GaussianFilter(const Eigen::Ref<const FrameMatrix>& frames,
                            const GaussianOptions& options = {});
+/// The same into `out` (resized, its memory reused when the shape is
+/// unchanged): filtering many sequences allocates once.
+/// @throws InvalidArgument also if `out` overlaps `frames`.
+void GaussianFilter(const Eigen::Ref<const FrameMatrix>& frames, const GaussianOptions& options,
+                    FrameMatrix& out);
 /// The same on a series: same channels and time axis.
 TimeSeries GaussianFilter(const TimeSeries& series, const GaussianOptions& options = {});
 

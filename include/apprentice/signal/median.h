@@ -38,6 +38,11 @@ void Validate(const MedianOptions& options);
 /// @throws InvalidArgument for invalid options.
 FrameMatrix MedianFilter(const Eigen::Ref<const FrameMatrix>& frames,
                          const MedianOptions& options = {});
+/// The same into `out` (resized, its memory reused when the shape is
+/// unchanged): filtering many sequences allocates once.
+/// @throws InvalidArgument also if `out` overlaps `frames`.
+void MedianFilter(const Eigen::Ref<const FrameMatrix>& frames, const MedianOptions& options,
+                  FrameMatrix& out);
 /// The same on a series: same channels and time axis.
 TimeSeries MedianFilter(const TimeSeries& series, const MedianOptions& options = {});
 

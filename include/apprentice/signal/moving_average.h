@@ -30,6 +30,11 @@ void Validate(const MovingAverageOptions& options);
 /// The averaged frames (same shape). @throws InvalidArgument for invalid options.
 FrameMatrix MovingAverageFilter(const Eigen::Ref<const FrameMatrix>& frames,
                                 const MovingAverageOptions& options = {});
+/// The same into `out` (resized, its memory reused when the shape is
+/// unchanged): filtering many sequences allocates once.
+/// @throws InvalidArgument also if `out` overlaps `frames`.
+void MovingAverageFilter(const Eigen::Ref<const FrameMatrix>& frames,
+                         const MovingAverageOptions& options, FrameMatrix& out);
 /// The same on a series: same channels and time axis.
 TimeSeries MovingAverageFilter(const TimeSeries& series, const MovingAverageOptions& options = {});
 

@@ -50,6 +50,11 @@ Eigen::VectorXd SavgolCoefficients(const SavgolOptions& options);
 ///   series is shorter than the window (as scipy does; an empty series is fine).
 FrameMatrix SavgolFilter(const Eigen::Ref<const FrameMatrix>& frames,
                          const SavgolOptions& options = {});
+/// The same into `out` (resized, its memory reused when the shape is
+/// unchanged): filtering many sequences allocates once.
+/// @throws InvalidArgument also if `out` overlaps `frames`.
+void SavgolFilter(const Eigen::Ref<const FrameMatrix>& frames, const SavgolOptions& options,
+                  FrameMatrix& out);
 /// The same on a series: same channels and time axis.
 TimeSeries SavgolFilter(const TimeSeries& series, const SavgolOptions& options = {});
 
