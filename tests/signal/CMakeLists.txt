@@ -10,6 +10,7 @@ apprentice_add_test(signal_test
     scaling_test.cc
     chain_test.cc
     allocation_test.cc
+    output_buffer_test.cc
   DEPENDS apprentice::signal)
 # Each of these has its own binary so they build and fail independently.
 apprentice_add_test(signal_resample_test SOURCES resample_test.cc DEPENDS apprentice::signal)
