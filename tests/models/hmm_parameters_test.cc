@@ -94,6 +94,61 @@ HmmParameters AwkwardGaussian() {
   return h;
 }
 
+// Two states without exit, for the emission kinds added after the first
+// release. All values are binary fractions or short decimals.
+HmmParameters TwoStates() {
+  HmmParameters h;
+  h.initial = Vec({0.75, 0.25});
+  h.transitions = Mat({{0.5, 0.5}, {0.25, 0.75}});
+  return h;
+}
+
+HmmParameters GoodGaussianFull() {
+  HmmParameters h = TwoStates();
+  h.emission = GaussianFullEmissionParameters{
+      Mat({{0.0, 1.0}, {2.5, -1.0}}),
+      {Mat({{1.0, 0.5}, {0.5, 2.0}}), Mat({{0.25, -0.125}, {-0.125, 0.5}})}};
+  h.state_names = {"a", "b"};
+  return h;
+}
+
+HmmParameters GoodGmmDiag() {
+  HmmParameters h = TwoStates();
+  h.emission = GaussianMixtureDiagEmissionParameters{
+      Mat({{0.25, 0.75}, {0.5, 0.5}}),
+      {Mat({{0.0, 0.0}, {1.0, 1.0}}), Mat({{2.0, 2.0}, {3.0, -3.0}})},
+      {Mat({{1.0, 2.0}, {0.5, 0.25}}), Mat({{1.0, 1.0}, {2.0, 1e-6}})}};
+  return h;
+}
+
+HmmParameters GoodGmmFull() {
+  HmmParameters h = TwoStates();
+  const Eigen::MatrixXd id = Eigen::MatrixXd::Identity(2, 2);
+  h.emission = GaussianMixtureFullEmissionParameters{
+      Mat({{0.25, 0.75}, {1.0, 0.0}}),
+      {Mat({{0.0, 0.0}, {1.0, 1.0}}), Mat({{2.0, 2.0}, {3.0, -3.0}})},
+      {{Mat({{1.0, 0.5}, {0.5, 1.0}}), id}, {id, Mat({{2.0, -1.0}, {-1.0, 2.0}})}}};
+  return h;
+}
+
+HmmParameters GoodProductCategorical() {
+  HmmParameters h = TwoStates();
+  h.emission = ProductCategoricalEmissionParameters{
+      {Mat({{0.5, 0.5}, {0.25, 0.75}}), Mat({{1.0, 0.0, 0.0}, {0.25, 0.25, 0.5}})}};
+  return h;
+}
+
+HmmParameters GoodClassifierPosterior() {
+  HmmParameters h = TwoStates();
+  h.emission = ClassifierPosteriorEmissionParameters{Mat({{0.75, 0.25}, {0.125, 0.875}}), true};
+  return h;
+}
+
+std::vector<HmmParameters> NewKinds() {
+  return {GoodGaussianFull(), GoodGmmDiag(), GoodGmmFull(), GoodProductCategorical(),
+          GoodClassifierPosterior()};
+}
+
 Provenance TestProvenance() {
   Provenance p;
   p.apprentice_version = "0.1.0";
@@ -115,6 +170,47 @@ std::vector<uint64_t> Bits(const Eigen::MatrixXd& m) {
   return out;
 }
 
+void Append(std::vector<uint64_t>& out, const Eigen::MatrixXd& m) {
+  // The shape first, so that differently shaped matrices never compare equal.
+  out.push_back(static_cast<uint64_t>(m.rows()));
+  out.push_back(static_cast<uint64_t>(m.cols()));
+  const std::vector<uint64_t> bits = Bits(m);
+  out.insert(out.end(), bits.begin(), bits.end());
+}
+void Append(std::vector<uint64_t>& out, const std::vector<Eigen::MatrixXd>& list) {
+  out.push_back(list.size());
+  for (const auto& m : list) Append(out, m);
+}
+
+// Every number of an emission (and its flags), in a fixed order.
+std::vector<uint64_t> EmissionBits(const EmissionParameters& emission) {
+  std::vector<uint64_t> out;
+  if (const auto* c = std::get_if<CategoricalEmissionParameters>(&emission)) {
+    Append(out, c->probabilities);
+  } else if (const auto* g = std::get_if<GaussianDiagEmissionParameters>(&emission)) {
+    Append(out, g->means);
+    Append(out, g->variances);
+  } else if (const auto* f = std::get_if<GaussianFullEmissionParameters>(&emission)) {
+    Append(out, f->means);
+    Append(out, f->covariances);
+  } else if (const auto* md = std::get_if<GaussianMixtureDiagEmissionParameters>(&emission)) {
+    Append(out, md->weights);
+    Append(out, md->means);
+    Append(out, md->variances);
+  } else if (const auto* mf = std::get_if<GaussianMixtureFullEmissionParameters>(&emission)) {
+    Append(out, mf->weights);
+    Append(out, mf->means);
+    for (const auto& list : mf->covariances) Append(out, list);
+  } else if (const auto* pc = std::get_if<ProductCategoricalEmissionParameters>(&emission)) {
+    Append(out, pc->probabilities);
+  } else {
+    const auto& cp = std::get<ClassifierPosteriorEmissionParameters>(emission);
+    Append(out, cp.confusion);
+    out.push_back(cp.trainable ? 1 : 0);
+  }
+  return out;
+}
+
 void ExpectBitIdentical(const HmmParameters& a, const HmmParameters& b) {
   EXPECT_EQ(Bits(a.initial), Bits(b.initial));
   EXPECT_EQ(Bits(a.transitions), Bits(b.transitions));
@@ -123,15 +219,7 @@ void ExpectBitIdentical(const HmmParameters& a, const HmmParameters& b) {
     EXPECT_EQ(Bits(*a.exit), Bits(*b.exit));
   }
   ASSERT_EQ(a.emission.index(), b.emission.index());
-  if (const auto* ca = std::get_if<CategoricalEmissionParameters>(&a.emission)) {
-    EXPECT_EQ(Bits(ca->probabilities),
-              Bits(std::get<CategoricalEmissionParameters>(b.emission).probabilities));
-  } else {
-    const auto& ga = std::get<GaussianDiagEmissionParameters>(a.emission);
-    const auto& gb = std::get<GaussianDiagEmissionParameters>(b.emission);
-    EXPECT_EQ(Bits(ga.means), Bits(gb.means));
-    EXPECT_EQ(Bits(ga.variances), Bits(gb.variances));
-  }
+  EXPECT_EQ(EmissionBits(a.emission), EmissionBits(b.emission));
   EXPECT_EQ(a.state_names, b.state_names);
 }
 
@@ -533,8 +621,9 @@ TEST(ParseHmmModelTest, RejectsUnknownEmissionType) {
   io::Json j = CategoricalJson();
   j["emission"]["type"] = "poisson";
   EXPECT_EQ(ParseError(j),
-            "m.json:/emission/type: emission type \"poisson\", expected \"categorical\" or "
-            "\"gaussian-diag\"");
+            "m.json:/emission/type: emission type \"poisson\", expected \"categorical\", "
+            "\"gaussian-diag\", \"gaussian-full\", \"gmm-diag\", \"gmm-full\", "
+            "\"product-categorical\" or \"classifier-posterior\"");
 }
 
 TEST(ParseHmmModelTest, RejectsAnotherKind) {
@@ -697,6 +786,325 @@ TEST(HmmGoldenV1Test, GaussianDiag) {
   EXPECT_EQ(g->variances, Mat({{1.0, 0.5}, {2.25, 0.01}, {4.0, 1e-06}}));
   EXPECT_TRUE(h.state_names.empty());
   Validate(h);
+}
+
+// ---------------------------------------------------------------------------
+// The emission kinds added in version 1 after the first release (backward
+// compatible: the existing kinds and files read exactly as before).
+
+TEST(HmmNewKindsTest, ValidateAcceptsAndNamesTheKinds) {
+  const std::vector<std::string> names = {"gaussian-full", "gmm-diag", "gmm-full",
+                                          "product-categorical", "classifier-posterior"};
+  const std::vector<HmmParameters> kinds = NewKinds();
+  for (size_t k = 0; k < kinds.size(); ++k) {
+    Validate(kinds[k]);
+    EXPECT_EQ(EmissionTypeName(kinds[k].emission), names[k]);
+  }
+  EXPECT_EQ(EmissionTypeName(GoodCategorical().emission), "categorical");
+  EXPECT_EQ(EmissionTypeName(GoodGaussianWithExit().emission), "gaussian-diag");
+}
+
+TEST(HmmNewKindsTest, ValidateRejectsBadEmissions) {
+  HmmParameters h = GoodGaussianFull();
+  std::get<GaussianFullEmissionParameters>(h.emission).covariances[1] =
+      Mat({{1.0, 2.0}, {2.0, 1.0}});
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("covariance of state 1 is not positive definite"));
+  h = GoodGaussianFull();
+  std::get<GaussianFullEmissionParameters>(h.emission).means = Mat({{0.0, 0.0}});
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("gaussian-full emission has 1 states, expected 2"));
+  h = GoodGaussianFull();
+  std::get<GaussianFullEmissionParameters>(h.emission).covariances[0](0, 1) = 0.25;
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("covariance of state 0 is not symmetric"));
+
+  h = GoodGmmDiag();
+  std::get<GaussianMixtureDiagEmissionParameters>(h.emission).variances[1](0, 1) = 0.0;
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("variance (1, 0, 1) is 0, expected a positive finite number"));
+  h = GoodGmmDiag();
+  std::get<GaussianMixtureDiagEmissionParameters>(h.emission).weights(1, 0) = 0.25;
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("weights of state 1 sum to 0.75, expected 1"));
+
+  h = GoodGmmFull();
+  std::get<GaussianMixtureFullEmissionParameters>(h.emission).covariances[0][1] =
+      Mat({{1.0, 0.0}, {0.0, -1.0}});
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("covariance of state 0 component 1 is not positive definite"));
+
+  h = GoodProductCategorical();
+  std::get<ProductCategoricalEmissionParameters>(h.emission).probabilities[1](1, 2) = 0.25;
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("channel 1 probability row 1 sums to 0.75, expected 1"));
+  h = GoodProductCategorical();
+  std::get<ProductCategoricalEmissionParameters>(h.emission).probabilities[0] = Mat({{1.0}});
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("product-categorical channel 0 emission has 1 states, expected 2"));
+
+  h = GoodClassifierPosterior();
+  std::get<ClassifierPosteriorEmissionParameters>(h.emission).confusion(0, 0) = 1.25;
+  EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
+              HasSubstr("confusion (0, 0) is 1.25, expected a value in [0, 1]"));
+}
+
+TEST(HmmNewKindsTest, RoundTripIsExactAndBytesAreStable) {
+  for (const HmmParameters& h : NewKinds()) {
+    HmmModelFile f = RoundTrip(h, TestProvenance());
+    ExpectBitIdentical(h, f.hmm);
+    const std::string first = io::DumpJson(HmmModelToJson(h, TestProvenance()));
+    EXPECT_EQ(io::DumpJson(HmmModelToJson(f.hmm, f.header.provenance)), first);
+  }
+}
+
+TEST(HmmNewKindsTest, WritesTheDocumentedEmissionMembers) {
+  auto keys = [](const HmmParameters& h) {
+    io::Json e = HmmModelToJson(h, TestProvenance())["emission"];
+    std::vector<std::string> out;
+    for (auto it = e.begin(); it != e.end(); ++it) out.push_back(it.key());
+    return out;
+  };
+  using V = std::vector<std::string>;
+  EXPECT_EQ(keys(GoodGaussianFull()), (V{"type", "dimensions", "means", "covariances"}));
+  EXPECT_EQ(keys(GoodGmmDiag()),
+            (V{"type", "components", "dimensions", "weights", "means", "variances"}));
+  EXPECT_EQ(keys(GoodGmmFull()),
+            (V{"type", "components", "dimensions", "weights", "means", "covariances"}));
+  EXPECT_EQ(keys(GoodProductCategorical()), (V{"type", "channels", "symbols", "probabilities"}));
+  EXPECT_EQ(keys(GoodClassifierPosterior()), (V{"type", "classes", "trainable", "confusion"}));
+  io::Json j = HmmModelToJson(GoodProductCategorical(), TestProvenance());
+  EXPECT_EQ(j["emission"]["symbols"], io::Json::parse("[2, 3]"));
+  EXPECT_EQ(j["emission"]["probabilities"][1][1][2], 0.5);
+  io::Json g = HmmModelToJson(GoodGmmFull(), TestProvenance());
+  EXPECT_EQ(g["emission"]["covariances"][1][1][0][1], -1.0);
+  EXPECT_EQ(g["emission"]["means"][1][1][1], -3.0);
+}
+
+TEST(HmmNewKindsTest, EngineModelsRoundTripThroughParameters) {
+  {
+    const HmmParameters p = GoodGaussianFull();
+    const Hmm<GaussianFullEmission> hmm = GaussianFullHmm(p);
+    EXPECT_EQ(hmm.emission().covariances()[1](0, 1), -0.125);
+    ExpectBitIdentical(ToParameters(hmm, p.state_names), p);
+  }
+  {
+    const HmmParameters p = GoodGmmDiag();
+    const Hmm<GaussianMixtureDiagEmission> hmm = GaussianMixtureDiagHmm(p);
+    EXPECT_EQ(hmm.emission().num_components(), 2);
+    ExpectBitIdentical(ToParameters(hmm), p);
+  }
+  {
+    const HmmParameters p = GoodGmmFull();
+    const Hmm<GaussianMixtureFullEmission> hmm = GaussianMixtureFullHmm(p);
+    EXPECT_EQ(hmm.emission().weights()(1, 1), 0.0);
+    ExpectBitIdentical(ToParameters(hmm), p);
+  }
+  {
+    const HmmParameters p = GoodProductCategorical();
+    const Hmm<ProductCategoricalEmission> hmm = ProductCategoricalHmm(p);
+    EXPECT_EQ(hmm.emission().num_symbols(1), 3);
+    ExpectBitIdentical(ToParameters(hmm), p);
+  }
+  {
+    const HmmParameters p = GoodClassifierPosterior();
+    const Hmm<ClassifierPosteriorEmission> hmm = ClassifierPosteriorHmm(p);
+    EXPECT_TRUE(hmm.emission().trainable());
+    ExpectBitIdentical(ToParameters(hmm), p);
+  }
+  EXPECT_THAT(InvalidArgumentMessage([] { GaussianFullHmm(GoodCategorical()); }),
+              HasSubstr("the model has a categorical emission, expected gaussian-full"));
+  EXPECT_THAT(InvalidArgumentMessage([] { GaussianDiagHmm(GoodGmmDiag()); }),
+              HasSubstr("the model has a gmm-diag emission, expected gaussian-diag"));
+  EXPECT_THAT(InvalidArgumentMessage([] { CategoricalHmm(GoodGaussianWithExit()); }),
+              HasSubstr("the model has a gaussian-diag emission, expected categorical"));
+  EXPECT_THAT(InvalidArgumentMessage([] { ClassifierPosteriorHmm(GoodProductCategorical()); }),
+              HasSubstr("the model has a product-categorical emission, expected "
+                        "classifier-posterior"));
+}
+
+io::Json Json(const HmmParameters& h) { return HmmModelToJson(h, TestProvenance()); }
+
+TEST(ParseHmmModelTest, RejectsMalformedGaussianFull) {
+  io::Json j = Json(GoodGaussianFull());
+  j["emission"]["covariances"][1] = io::Json::parse("[[1.0, 2.0], [2.0, 1.0]]");
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/covariances/1: covariance is not positive definite (its Cholesky "
+            "factorisation fails), expected a symmetric positive-definite matrix");
+  j = Json(GoodGaussianFull());
+  j["emission"]["covariances"][0][1][0] = 0.25;
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/covariances/0/1/0: covariance entry 0.25 differs from its transpose "
+            "entry (0, 1) = 0.5, expected a symmetric matrix");
+  j = Json(GoodGaussianFull());
+  j["emission"]["covariances"][0][1] = {0.5};
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/covariances/0/1: expected an array of 2 elements, found 1");
+  j = Json(GoodGaussianFull());
+  j["emission"]["covariances"].erase(1);
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/covariances: expected an array of 2 elements, found 1");
+  j = Json(GoodGaussianFull());
+  j["emission"]["variances"] = j["emission"]["means"];
+  EXPECT_THAT(ParseError(j),
+              StartsWith("m.json:/emission/variances: unknown member \"variances\""));
+  j = Json(GoodGaussianFull());
+  j["emission"].erase("covariances");
+  EXPECT_EQ(ParseError(j), "m.json:/emission: missing member \"covariances\"");
+  j = Json(GoodGaussianFull());
+  j["emission"]["means"][0][0] = "0";
+  EXPECT_EQ(ParseError(j), "m.json:/emission/means/0/0: expected a number, found the string \"0\"");
+}
+
+TEST(ParseHmmModelTest, RejectsMalformedGaussianMixtures) {
+  io::Json j = Json(GoodGmmDiag());
+  j["emission"]["weights"][1] = {0.5, 0.25};
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/weights/1: row sums to 0.75, expected 1 (within 1e-09)");
+  j = Json(GoodGmmDiag());
+  j["emission"]["variances"][0][1][0] = 0.0;
+  EXPECT_EQ(ParseError(j), "m.json:/emission/variances/0/1/0: expected a positive number, found 0");
+  j = Json(GoodGmmDiag());
+  j["emission"]["means"][1] = io::Json::parse("[[2.0, 2.0]]");
+  EXPECT_EQ(ParseError(j), "m.json:/emission/means/1: expected an array of 2 elements, found 1");
+  j = Json(GoodGmmDiag());
+  j["emission"]["components"] = 0;
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/components: expected an integer in [1, 65536], found 0");
+  j = Json(GoodGmmDiag());
+  j["emission"]["covariances"] = io::Json::array();
+  EXPECT_THAT(ParseError(j),
+              StartsWith("m.json:/emission/covariances: unknown member \"covariances\""));
+
+  j = Json(GoodGmmFull());
+  j["emission"]["covariances"][1] = io::Json::array({j["emission"]["covariances"][1][0]});
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/covariances/1: expected an array of 2 elements, found 1");
+  j = Json(GoodGmmFull());
+  j["emission"]["covariances"][1][0] = io::Json::parse("[[1.0, 0.0], [0.0, 0.0]]");
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/covariances/1/0: covariance is not positive definite (its Cholesky "
+            "factorisation fails), expected a symmetric positive-definite matrix");
+  j = Json(GoodGmmFull());
+  j["emission"]["weights"][0][0] = -0.25;
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/weights/0/0: probability -0.25, expected a value in [0, 1]");
+  j = Json(GoodGmmFull());
+  j["emission"]["dimensions"] = 3;
+  EXPECT_EQ(ParseError(j), "m.json:/emission/means/0/0: expected an array of 3 elements, found 2");
+}
+
+TEST(ParseHmmModelTest, RejectsMalformedDiscreteKinds) {
+  io::Json j = Json(GoodProductCategorical());
+  j["emission"]["symbols"] = {2};
+  EXPECT_EQ(ParseError(j), "m.json:/emission/symbols: expected an array of 2 elements, found 1");
+  j = Json(GoodProductCategorical());
+  j["emission"]["probabilities"][1][0] = {0.5, 0.0, 0.0};
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/probabilities/1/0: row sums to 0.5, expected 1 (within 1e-09)");
+  j = Json(GoodProductCategorical());
+  j["emission"]["symbols"][1] = 2;
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/probabilities/1/0: expected an array of 2 elements, found 3");
+  j = Json(GoodProductCategorical());
+  j["emission"]["channels"] = 0;
+  EXPECT_EQ(ParseError(j), "m.json:/emission/channels: expected an integer in [1, 65536], found 0");
+  j = Json(GoodProductCategorical());
+  j["emission"]["symbols"][0] = 0;
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/symbols/0: expected an integer in [1, 16777216], found 0");
+
+  j = Json(GoodClassifierPosterior());
+  j["emission"]["trainable"] = "yes";
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/trainable: expected true or false, found the string \"yes\"");
+  j = Json(GoodClassifierPosterior());
+  j["emission"].erase("trainable");
+  EXPECT_EQ(ParseError(j), "m.json:/emission: missing member \"trainable\"");
+  j = Json(GoodClassifierPosterior());
+  j["emission"]["confusion"][1] = {0.125, 0.75};
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/confusion/1: row sums to 0.875, expected 1 (within 1e-09)");
+  j = Json(GoodClassifierPosterior());
+  j["emission"]["classes"] = 3;
+  EXPECT_EQ(ParseError(j),
+            "m.json:/emission/confusion/0: expected an array of 3 elements, found 2");
+}
+
+TEST(HmmGoldenV1Test, GaussianFull) {
+  HmmModelFile f = ReadHmmModel(GoldenPath("hmm_v1_gaussian_full.json"));
+  EXPECT_EQ(f.header.version, 1);
+  EXPECT_EQ(f.header.provenance.seed, 7u);
+  EXPECT_EQ(f.header.provenance.threads, 4);
+  const HmmParameters& h = f.hmm;
+  ASSERT_EQ(h.num_states(), 2);
+  EXPECT_EQ(h.initial, Vec({0.75, 0.25}));
+  EXPECT_EQ(h.transitions, Mat({{0.9, 0.1}, {0.2, 0.8}}));
+  const auto* g = std::get_if<GaussianFullEmissionParameters>(&h.emission);
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->means, Mat({{0.5, -1.25, 3.0}, {-2.0, 0.0, 1e-05}}));
+  ASSERT_EQ(g->covariances.size(), 2u);
+  EXPECT_EQ(g->covariances[0], Mat({{2.0, 0.5, -0.25}, {0.5, 1.0, 0.125}, {-0.25, 0.125, 0.75}}));
+  EXPECT_EQ(g->covariances[1], Mat({{0.01, 0.0, 0.0}, {0.0, 4.0, -1.5}, {0.0, -1.5, 1.0}}));
+  EXPECT_EQ(h.state_names, (std::vector<std::string>{"open", "closed"}));
+  EXPECT_EQ(GaussianFullHmm(h).emission().num_dimensions(), 3);
+}
+
+TEST(HmmGoldenV1Test, GmmDiag) {
+  HmmModelFile f = ReadHmmModel(GoldenPath("hmm_v1_gmm_diag.json"));
+  EXPECT_EQ(f.header.provenance.seed, std::nullopt);
+  const HmmParameters& h = f.hmm;
+  ASSERT_TRUE(h.exit.has_value());
+  EXPECT_EQ(*h.exit, Vec({0.0, 0.5}));
+  const auto* g = std::get_if<GaussianMixtureDiagEmissionParameters>(&h.emission);
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->weights, Mat({{0.3, 0.7}, {1.0, 0.0}}));
+  ASSERT_EQ(g->means.size(), 2u);
+  EXPECT_EQ(g->means[0], Mat({{0.0, 1.0}, {-3.5, 2.25}}));
+  EXPECT_EQ(g->means[1], Mat({{10.0, -10.0}, {0.125, 0.0}}));
+  EXPECT_EQ(g->variances[0], Mat({{1.0, 0.5}, {2.0, 0.25}}));
+  EXPECT_EQ(g->variances[1], Mat({{1e-06, 3.0}, {1.0, 1.0}}));
+  EXPECT_EQ(GaussianMixtureDiagHmm(h).emission().num_components(), 2);
+}
+
+TEST(HmmGoldenV1Test, GmmFull) {
+  HmmModelFile f = ReadHmmModel(GoldenPath("hmm_v1_gmm_full.json"));
+  EXPECT_EQ(f.header.provenance.seed, 3u);
+  const HmmParameters& h = f.hmm;
+  const auto* g = std::get_if<GaussianMixtureFullEmissionParameters>(&h.emission);
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->weights, Mat({{0.25, 0.75}, {0.6, 0.4}}));
+  EXPECT_EQ(g->means[1], Mat({{-2.0, 4.0}, {3.0, 3.0}}));
+  ASSERT_EQ(g->covariances.size(), 2u);
+  ASSERT_EQ(g->covariances[1].size(), 2u);
+  EXPECT_EQ(g->covariances[0][0], Mat({{1.0, 0.8}, {0.8, 1.0}}));
+  EXPECT_EQ(g->covariances[1][1], Mat({{0.04, 0.01}, {0.01, 0.09}}));
+  EXPECT_EQ(GaussianMixtureFullHmm(h).emission().num_dimensions(), 2);
+}
+
+TEST(HmmGoldenV1Test, ProductCategorical) {
+  HmmModelFile f = ReadHmmModel(GoldenPath("hmm_v1_product_categorical.json"));
+  const HmmParameters& h = f.hmm;
+  const auto* p = std::get_if<ProductCategoricalEmissionParameters>(&h.emission);
+  ASSERT_NE(p, nullptr);
+  ASSERT_EQ(p->probabilities.size(), 2u);
+  EXPECT_EQ(p->probabilities[0], Mat({{0.7, 0.2, 0.1}, {0.1, 0.8, 0.1}, {0.0, 0.5, 0.5}}));
+  EXPECT_EQ(p->probabilities[1], Mat({{0.9, 0.1}, {0.5, 0.5}, {0.05, 0.95}}));
+  EXPECT_EQ(h.state_names, (std::vector<std::string>{"reach", "grasp", "lift"}));
+  EXPECT_EQ(ProductCategoricalHmm(h).emission().num_channels(), 2);
+}
+
+TEST(HmmGoldenV1Test, ClassifierPosterior) {
+  HmmModelFile f = ReadHmmModel(GoldenPath("hmm_v1_classifier_posterior.json"));
+  const HmmParameters& h = f.hmm;
+  const auto* c = std::get_if<ClassifierPosteriorEmissionParameters>(&h.emission);
+  ASSERT_NE(c, nullptr);
+  EXPECT_FALSE(c->trainable);
+  EXPECT_EQ(c->confusion, Mat({{0.8329, 0.0444, 0.034, 0.0887},
+                               {0.0156, 0.9, 0.0496, 0.0348},
+                               {0.0, 0.0, 0.9506, 0.0494}}));
+  EXPECT_EQ(h.transitions(0, 2), 0.0);
+  EXPECT_FALSE(ClassifierPosteriorHmm(h).emission().trainable());
 }
 
 }  // namespace

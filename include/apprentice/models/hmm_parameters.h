@@ -34,10 +34,52 @@ struct GaussianDiagEmissionParameters {
   Eigen::MatrixXd variances;  ///< N × D, all > 0.
 };
 
+/// Gaussian emission with a full covariance per state ("gaussian-full").
+struct GaussianFullEmissionParameters {
+  Eigen::MatrixXd means;                     ///< N × D.
+  std::vector<Eigen::MatrixXd> covariances;  ///< N matrices D × D, symmetric positive definite.
+};
+
+/// A mixture of K diagonal Gaussians per state ("gmm-diag").
+struct GaussianMixtureDiagEmissionParameters {
+  Eigen::MatrixXd weights;                 ///< N × K, rows stochastic.
+  std::vector<Eigen::MatrixXd> means;      ///< N matrices K × D.
+  std::vector<Eigen::MatrixXd> variances;  ///< N matrices K × D, all > 0.
+};
+
+/// A mixture of K full-covariance Gaussians per state ("gmm-full").
+struct GaussianMixtureFullEmissionParameters {
+  Eigen::MatrixXd weights;             ///< N × K, rows stochastic.
+  std::vector<Eigen::MatrixXd> means;  ///< N matrices K × D.
+  /// N lists of K matrices D × D, symmetric positive definite.
+  std::vector<std::vector<Eigen::MatrixXd>> covariances;
+};
+
+/// C independent categorical channels ("product-categorical").
+struct ProductCategoricalEmissionParameters {
+  /// Channel c: N × M_c, probabilities[c](i, m) = P(symbol m in channel c | state i).
+  std::vector<Eigen::MatrixXd> probabilities;
+};
+
+/// The classifier-output emission of seed 001 §3.2 ("classifier-posterior").
+struct ClassifierPosteriorEmissionParameters {
+  Eigen::MatrixXd confusion;  ///< N × C, confusion(i, c) = P(class c observed | state i).
+  bool trainable = false;     ///< false = fixed under Baum–Welch.
+};
+
 /// Emission parameters of the kinds a model file can hold. A variant because
 /// this is a file-format edge; the engine is generic over emission types.
+/// New kinds are appended (the indices of the existing ones never change).
 using EmissionParameters =
-    std::variant<CategoricalEmissionParameters, GaussianDiagEmissionParameters>;
+    std::variant<CategoricalEmissionParameters, GaussianDiagEmissionParameters,
+                 GaussianFullEmissionParameters, GaussianMixtureDiagEmissionParameters,
+                 GaussianMixtureFullEmissionParameters, ProductCategoricalEmissionParameters,
+                 ClassifierPosteriorEmissionParameters>;
+
+/// The file's name of the emission kind: "categorical", "gaussian-diag",
+/// "gaussian-full", "gmm-diag", "gmm-full", "product-categorical" or
+/// "classifier-posterior".
+std::string EmissionTypeName(const EmissionParameters& emission);
 
 /// A complete, validated HMM parameter set.
 struct HmmParameters {
@@ -54,7 +96,8 @@ struct HmmParameters {
 inline constexpr int kHmmModelVersion = 1;
 
 /// Checks shapes, finiteness, probabilities in [0, 1], stochastic rows
-/// (within 1e-9), positive variances and unique state names.
+/// (within 1e-9), positive variances, symmetric positive-definite
+/// covariances and unique state names.
 /// @throws InvalidArgument naming the offending entry.
 void Validate(const HmmParameters& hmm);
 
@@ -80,6 +123,8 @@ void WriteHmmModel(const std::string& path, const HmmParameters& hmm, const Prov
 }  // namespace apprentice::models
 
 #include "apprentice/models/emissions.h"
+#include "apprentice/models/emissions_discrete.h"
+#include "apprentice/models/emissions_full.h"
 #include "apprentice/models/hmm.h"
 
 namespace apprentice::models {
@@ -89,10 +134,26 @@ HmmParameters ToParameters(const Hmm<GaussianDiagEmission>& hmm,
                            std::vector<std::string> state_names = {});
 HmmParameters ToParameters(const Hmm<CategoricalEmission>& hmm,
                            std::vector<std::string> state_names = {});
+HmmParameters ToParameters(const Hmm<GaussianFullEmission>& hmm,
+                           std::vector<std::string> state_names = {});
+HmmParameters ToParameters(const Hmm<GaussianMixtureDiagEmission>& hmm,
+                           std::vector<std::string> state_names = {});
+HmmParameters ToParameters(const Hmm<GaussianMixtureFullEmission>& hmm,
+                           std::vector<std::string> state_names = {});
+HmmParameters ToParameters(const Hmm<ProductCategoricalEmission>& hmm,
+                           std::vector<std::string> state_names = {});
+HmmParameters ToParameters(const Hmm<ClassifierPosteriorEmission>& hmm,
+                           std::vector<std::string> state_names = {});
 
 /// The engine model of read parameters.
-/// @throws InvalidArgument if the parameters hold another emission type.
+/// @throws InvalidArgument if the parameters hold another emission type
+///   ("the model has a gmm-diag emission, expected gaussian-full").
 Hmm<GaussianDiagEmission> GaussianDiagHmm(const HmmParameters& parameters);
 Hmm<CategoricalEmission> CategoricalHmm(const HmmParameters& parameters);
+Hmm<GaussianFullEmission> GaussianFullHmm(const HmmParameters& parameters);
+Hmm<GaussianMixtureDiagEmission> GaussianMixtureDiagHmm(const HmmParameters& parameters);
+Hmm<GaussianMixtureFullEmission> GaussianMixtureFullHmm(const HmmParameters& parameters);
+Hmm<ProductCategoricalEmission> ProductCategoricalHmm(const HmmParameters& parameters);
+Hmm<ClassifierPosteriorEmission> ClassifierPosteriorHmm(const HmmParameters& parameters);
 
 }  // namespace apprentice::models
