@@ -2,6 +2,9 @@
 // `apprentice model check`.
 
 #include <memory>
+#include <string>
+#include <type_traits>
+#include <utility>
 #include <variant>
 
 #include <fmt/format.h>
@@ -34,26 +37,39 @@ Examples:
     // "hmm" is the one model kind so far; ParseHmmModel rejects other kinds by name.
     models::HmmModelFile m = models::ReadHmmModel(*path);
     const auto& h = m.hmm;
-    const bool categorical =
-        std::holds_alternative<models::CategoricalEmissionParameters>(h.emission);
-    const Eigen::Index width =
-        categorical
-            ? std::get<models::CategoricalEmissionParameters>(h.emission).probabilities.cols()
-            : std::get<models::GaussianDiagEmissionParameters>(h.emission).means.cols();
+    const std::string emission = models::EmissionTypeName(h.emission);
+    // What one frame holds: symbols of a categorical alphabet, dimensions of a
+    // Gaussian, channels of a product, classes of a classifier.
+    const auto [width, unit] = std::visit(
+        [](const auto& e) -> std::pair<Eigen::Index, std::string> {
+          using T = std::decay_t<decltype(e)>;
+          if constexpr (std::is_same_v<T, models::CategoricalEmissionParameters>) {
+            return {e.probabilities.cols(), "symbols"};
+          } else if constexpr (std::is_same_v<T, models::ProductCategoricalEmissionParameters>) {
+            return {static_cast<Eigen::Index>(e.probabilities.size()), "channels"};
+          } else if constexpr (std::is_same_v<T, models::ClassifierPosteriorEmissionParameters>) {
+            return {e.confusion.cols(), "classes"};
+          } else if constexpr (std::is_same_v<T, models::GaussianDiagEmissionParameters> ||
+                               std::is_same_v<T, models::GaussianFullEmissionParameters>) {
+            return {e.means.cols(), "dimensions"};
+          } else {
+            return {e.means.front().cols(), "dimensions"};
+          }
+        },
+        h.emission);
     io::Json j;
     j["file"] = *path;
     j["kind"] = m.header.kind;
     j["version"] = m.header.version;
     j["states"] = h.num_states();
-    j["emission"] = categorical ? "categorical" : "gaussian-diag";
-    j[categorical ? "symbols" : "dimensions"] = width;
+    j["emission"] = emission;
+    j[unit] = width;
     j["exit_probabilities"] = h.exit.has_value();
     j["provenance"] = io::ProvenanceToJson(m.header.provenance);
     if (*json_out != "-") {
       fmt::print("{}: valid {} model (version {}), {} states, {} emission over {} {}{}\n", *path,
                  m.header.kind, m.header.version, h.num_states(),
-                 categorical ? "categorical" : "gaussian-diag", width,
-                 categorical ? "symbols" : "dimensions", h.exit ? ", with exit probabilities" : "");
+                 emission, width, unit, h.exit ? ", with exit probabilities" : "");
       fmt::print("written by apprentice {} ({}), command: {}\n",
                  m.header.provenance.apprentice_version, m.header.provenance.git_commit,
                  m.header.provenance.command_line.empty() ? "(library call)"

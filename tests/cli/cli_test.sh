@@ -113,6 +113,13 @@ for golden in "$SRC"/tests/data/golden/hmm_v1_*.json; do
   expect_exit 0 "model check $(basename "$golden")" -- "$A" model check "$golden"
   contains "$WORK/out" "valid hmm model (version 1)" "model check $(basename "$golden")"
 done
+# Each emission kind is named, with what a frame holds.
+for pair in gaussian_full:"gaussian-full emission over" gmm_full:"gmm-full emission over" \
+            product_categorical:"channels" classifier_posterior:"classes"; do
+  name=${pair%%:*} text=${pair#*:}
+  expect_exit 0 "model check names $name" -- "$A" model check "$SRC/tests/data/golden/hmm_v1_$name.json"
+  contains "$WORK/out" "$text" "model check names $name"
+done
 expect_exit 3 "model check missing file" -- "$A" model check "$WORK/none.json"
 contains "$WORK/err" "none.json: cannot read the file" "model check missing file"
 
