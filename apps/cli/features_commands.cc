@@ -1,8 +1,275 @@
 // SPDX-License-Identifier: Apache-2.0
+// `apprentice features fit|apply`: fit a preprocessing pipeline on a dataset
+// and write the derived streams into a new dataset.
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/dataset.h"
+#include "apprentice/core/error.h"
+#include "apprentice/core/labels.h"
+#include "apprentice/core/provenance.h"
+#include "apprentice/features/pipeline.h"
+#include "apprentice/io/dataset_io.h"
+#include "apprentice/io/file.h"
 #include "context.h"
 
 namespace apprentice::cli {
+namespace {
 
-void AddFeaturesCommands(CLI::App& /*app*/, Context& /*context*/) {}
+namespace fs = std::filesystem;
+
+// The stream to use: `requested`, or the primary (first) stream.
+const StreamDefinition& FindStream(const Dataset& d, const std::string& requested) {
+  if (requested.empty()) return d.streams().front();
+  std::string names;
+  for (const auto& s : d.streams()) {
+    if (s.name == requested) return s;
+    names += (names.empty() ? "" : ", ") + s.name;
+  }
+  throw InvalidArgument(
+      fmt::format("--stream {}: no such stream, expected one of: {}", requested, names));
+}
+
+// The demonstrations chosen by --demos and --subjects (all when neither is given).
+std::vector<size_t> Chosen(const Dataset& d, const std::vector<std::string>& demos,
+                           const std::vector<std::string>& subjects) {
+  for (const auto& id : demos) {
+    if (!d.Find(id)) {
+      throw InvalidArgument(fmt::format(
+          "--demos: expected demonstration ids of the dataset, found {}", QuoteFound(id)));
+    }
+  }
+  const std::vector<std::string> known = d.subjects();
+  for (const auto& s : subjects) {
+    if (std::find(known.begin(), known.end(), s) == known.end()) {
+      std::string list;
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw InvalidArgument(
+          fmt::format("--subjects: expected subjects of the dataset ({}), found {}",
+                      list.empty() ? "none" : list, QuoteFound(s)));
+    }
+  }
+  std::vector<size_t> out;
+  for (size_t i = 0; i < d.size(); ++i) {
+    const bool demo_ok =
+        demos.empty() || std::find(demos.begin(), demos.end(), d[i].id) != demos.end();
+    const bool subject_ok = subjects.empty() || std::find(subjects.begin(), subjects.end(),
+                                                          d[i].subject) != subjects.end();
+    if (demo_ok && subject_ok) out.push_back(i);
+  }
+  if (out.empty()) {
+    throw InvalidArgument("--demos / --subjects: expected at least one demonstration, found none");
+  }
+  return out;
+}
+
+// True when `inner` is `outer` or lies below it (after resolving both).
+bool IsInside(const fs::path& inner, const fs::path& outer) {
+  std::error_code ec;
+  const auto a = fs::weakly_canonical(inner, ec);
+  const auto b = fs::weakly_canonical(outer, ec);
+  auto [end_b, end_a] = std::mismatch(b.begin(), b.end(), a.begin(), a.end());
+  if (end_b == b.end()) return true;
+  return std::next(end_b) == b.end() && end_b->empty();
+}
+
+// Turns a library InvalidArgument about the data into invalid input of `file`.
+template <class F>
+auto AsInput(const std::string& file, const std::string& what, F&& f) {
+  try {
+    return f();
+  } catch (const InvalidArgument& e) {
+    ThrowInputError(Location{.file = file}, fmt::format("{}: {}", what, e.what()));
+  }
+}
+
+// A label track on the frame axis of `from` carried to the axis of `to` (the
+// same recording on a new time axis): each new frame takes the label of the
+// last old frame at or before its time (zero-order hold, so labels are never
+// blended), the first frame's before the start.
+LabelTrack Retimed(const LabelTrack& track, const TimeSeries& from, const TimeSeries& to) {
+  std::vector<int32_t> labels(static_cast<size_t>(to.num_frames()));
+  const int64_t n = from.num_frames();
+  for (int64_t t = 0; t < to.num_frames(); ++t) {
+    const double time = to.Time(t);
+    int64_t i = from.FrameAtOrAfter(time);
+    // Rounding of the new grid (t0 + k / rate) must not skip a frame at that time.
+    if (i == n || from.Time(i) > time + 1e-9 * std::max(1.0, std::abs(time))) --i;
+    labels[static_cast<size_t>(t)] = track[std::clamp<int64_t>(i, 0, n - 1)];
+  }
+  return LabelTrack(std::move(labels));
+}
+
+void AddFit(CLI::App& features, Context& context) {
+  struct Options {
+    std::string dataset, pipeline, output, stream;
+    std::vector<std::string> demos, subjects;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* fit = features.add_subcommand(
+      "fit", "Fit a preprocessing pipeline (scaling, PCA, ...) on a dataset's demonstrations");
+  fit->footer(
+      R"(PIPELINE is a JSON list of steps, for example seed 001's preprocessing:
+  [{"median": {"window": 7, "repeat": 2}}, {"gaussian": {"sigma": 2}},
+   {"velocity": {"append": true}}, {"scale": {"type": "min-max"}}]
+Steps: median, gaussian, moving_average, savgol, velocity, acceleration, scale, select,
+pca, quaternion, resample, downsample, normalize_length (see docs). Steps that learn
+(scale, pca) are fitted on the chosen demonstrations' stream,
+one demonstration at a time. The fitted pipeline is written as a model file of kind
+"pipeline", for 'features apply' and for recognition.
+
+Examples:
+  apprentice features fit examples/workbench --pipeline seed001.json -o fitted.json
+  apprentice features fit data/ --pipeline p.json --stream glove --subjects s1,s2 -o f.json)");
+  fit->add_option("DATASET", o->dataset, "Dataset folder (with dataset.json)")->required();
+  fit->add_option("--pipeline", o->pipeline, "Pipeline specification (JSON list of steps)")
+      ->required();
+  fit->add_option("-o,--output", o->output, "Fitted pipeline file to write")->required();
+  fit->add_option("--stream", o->stream, "Stream to fit on (default: the primary stream)");
+  fit->add_option("--demos", o->demos, "Fit on these demonstration ids only (comma-separated)")
+      ->delimiter(',');
+  fit->add_option("--subjects", o->subjects, "Fit on these subjects only (comma-separated)")
+      ->delimiter(',');
+  fit->callback([&context, o] {
+    features::Pipeline pipeline = features::ReadPipelineSpec(o->pipeline);
+    const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
+    const StreamDefinition& def = FindStream(d, o->stream);
+    const std::vector<size_t> chosen = Chosen(d, o->demos, o->subjects);
+    AsInput(o->dataset, "fitting the pipeline", [&] {
+      pipeline.Fit(
+          def.channels, chosen.size(),
+          [&](size_t i) {
+            const Demonstration& demo = d[chosen[i]];
+            try {
+              return demo.stream(def.name);
+            } catch (const InvalidArgument& e) {
+              throw InvalidArgument(fmt::format("demonstration {}: {}", demo.id, e.what()));
+            }
+          },
+          {.reporter = context.reporter});
+      return 0;
+    });
+    features::WritePipelineFile(o->output, pipeline,
+                                CurrentProvenance(context.command_line, std::nullopt, 1));
+    if (!context.quiet) {
+      int learning = 0;
+      for (size_t i = 0; i < pipeline.size(); ++i) learning += pipeline.step(i).learns() ? 1 : 0;
+      fmt::print(
+          "wrote {}: {} steps ({} fitted), {} -> {} channels, fitted on {} demonstrations "
+          "of stream {}\n",
+          o->output, pipeline.size(), learning, pipeline.input_channels().size(),
+          pipeline.output_channels().size(), chosen.size(), def.name);
+    }
+  });
+}
+
+void AddApply(CLI::App& features, Context& context) {
+  struct Options {
+    std::string dataset, pipeline, out, stream;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* apply = features.add_subcommand(
+      "apply", "Run a fitted pipeline on every demonstration, writing a new dataset");
+  apply->footer(
+      R"(Writes a NEW dataset folder OUT: the chosen stream (default the primary) of every
+demonstration is replaced by the pipeline's output; the other streams, the metadata and
+the labels are carried over (label files in frames; when the pipeline changes the time
+axis of the primary stream, each new frame takes the label at its time). The fitted pipeline is copied to
+OUT/pipeline.json. OUT must be empty or absent, and neither the dataset folder nor inside it;
+the input is never modified. The same input and pipeline give the same bytes.
+
+Examples:
+  apprentice features apply examples/workbench --pipeline fitted.json --out features/
+  apprentice features apply data/ --pipeline fitted.json --stream glove --out data-features)");
+  apply->add_option("DATASET", o->dataset, "Dataset folder (with dataset.json)")->required();
+  apply->add_option("--pipeline", o->pipeline, "Fitted pipeline file (from 'features fit')")
+      ->required();
+  apply->add_option("--out", o->out, "New dataset folder to write")->required();
+  apply->add_option("--stream", o->stream, "Stream to process (default: the primary stream)");
+  apply->callback([&context, o] {
+    if (IsInside(o->out, o->dataset)) {
+      throw InvalidArgument(fmt::format(
+          "--out {}: the dataset folder or inside it, expected a new folder outside {} (apply "
+          "never writes into its input)",
+          o->out, o->dataset));
+    }
+    std::error_code ec;
+    if (fs::exists(o->out, ec)) {
+      if (!fs::is_directory(o->out, ec) || !fs::is_empty(o->out, ec)) {
+        throw InvalidArgument(
+            fmt::format("--out {}: exists and is not an empty folder, expected a new or empty "
+                        "folder (apply never overwrites)",
+                        o->out));
+      }
+    }
+    const features::PipelineFile file = features::ReadPipelineFile(o->pipeline);
+    const features::Pipeline& pipeline = file.pipeline;
+    const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
+    const StreamDefinition& def = FindStream(d, o->stream);
+    if (def.channels != pipeline.input_channels()) {
+      std::string expected, found;
+      for (const auto& c : pipeline.input_channels())
+        expected += (expected.empty() ? "" : ", ") + c.name;
+      for (const auto& c : def.channels) found += (found.empty() ? "" : ", ") + c.name;
+      ThrowInputError(Location{.file = o->pipeline, .json_pointer = "/input"},
+                      fmt::format("the pipeline takes the channels [{}], but stream {} has [{}]",
+                                  expected, def.name, found));
+    }
+    std::vector<Demonstration> demos;
+    demos.reserve(d.size());
+    for (size_t i = 0; i < d.size(); ++i) {
+      Demonstration demo = d[i];
+      for (size_t k = 0; k < demo.streams.size(); ++k) {
+        // Not a structured binding: clang 14 cannot capture one in a lambda.
+        if (demo.streams[k].first != def.name) continue;
+        TimeSeries& series = demo.streams[k].second;
+        TimeSeries derived = AsInput(o->dataset, fmt::format("demonstration {}", demo.id),
+                                     [&] { return pipeline.Apply(series); });
+        // Labels are on the primary stream's frames: follow a new time axis.
+        if (k == 0 && !pipeline.keeps_time_axis()) {
+          for (auto& [level, track] : demo.labels) track = Retimed(track, series, derived);
+        }
+        series = std::move(derived);
+      }
+      ProgressTo(context.reporter, "applying", static_cast<int64_t>(i + 1),
+                 static_cast<int64_t>(d.size()));
+      demos.push_back(std::move(demo));
+    }
+    std::vector<StreamDefinition> streams = d.streams();
+    for (auto& s : streams) {
+      if (s.name != def.name) continue;
+      s.channels = pipeline.output_channels();
+      s.rate_hz = pipeline.OutputRate(s.rate_hz);
+    }
+    const Dataset out(d.name(), std::move(streams), d.vocabularies(), std::move(demos));
+    io::SaveDataset(out, o->out);
+    io::WriteFileAtomically((fs::path(o->out) / "pipeline.json").string(),
+                            io::ReadInputFile(o->pipeline));
+    if (!context.quiet) {
+      fmt::print("wrote {}: {} demonstrations, stream {} now {} channels ({} before)\n", o->out,
+                 out.size(), def.name, pipeline.output_channels().size(),
+                 pipeline.input_channels().size());
+    }
+  });
+}
+
+}  // namespace
+
+void AddFeaturesCommands(CLI::App& app, Context& context) {
+  CLI::App* features = app.add_subcommand(
+      "features", "Fit preprocessing pipelines and derive feature streams from datasets");
+  AddFit(*features, context);
+  AddApply(*features, context);
+}
 
 }  // namespace apprentice::cli
