@@ -1,14 +1,24 @@
 // SPDX-License-Identifier: Apache-2.0
-// `apprentice hmm fit|score|decode`.
+// `apprentice hmm fit|select|score|decode|sample`.
+//
+// Every emission kind is one entry of kEmissionKinds (its name, whether it
+// takes ":K" components, the model-file parameter type and the engine
+// conversion); the commands are templates over the emission type and never
+// name a kind otherwise.
 
 #include <omp.h>
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
 #include <fmt/format.h>
@@ -17,41 +27,87 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/labels.h"
 #include "apprentice/core/provenance.h"
+#include "apprentice/io/csv.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
 #include "apprentice/io/labels_csv.h"
 #include "apprentice/models/hmm_parameters.h"
+#include "apprentice/models/online.h"
 #include "apprentice/train/baum_welch.h"
 #include "apprentice/train/initialize.h"
+#include "apprentice/train/restarts.h"
+#include "apprentice/train/selection.h"
 #include "context.h"
 
 namespace apprentice::cli {
 namespace {
 
-using GaussianHmm = models::Hmm<models::GaussianDiagEmission>;
+namespace fs = std::filesystem;
+
+// --- options shared by several commands ----------------------------------------
 
 // --topology: "ergodic", "left-right" or "left-right:MAXJUMP".
-struct Topology {
+struct TopologyOption {
   bool ergodic = true;
   int max_jump = 1;
 };
 
-Topology ParseTopology(const std::string& text) {
+// A positive integer, or nullopt.
+std::optional<int64_t> ParsePositive(std::string_view text) {
+  int64_t value = 0;
+  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || value < 1) return std::nullopt;
+  return value;
+}
+
+TopologyOption ParseTopology(const std::string& text) {
   if (text == "ergodic") return {};
   const std::string prefix = "left-right";
   if (text == prefix) return {.ergodic = false, .max_jump = 1};
   if (text.starts_with(prefix + ":")) {
-    const std::string jump = text.substr(prefix.size() + 1);
-    int value = 0;
-    auto [end, ec] = std::from_chars(jump.data(), jump.data() + jump.size(), value);
-    if (ec == std::errc() && end == jump.data() + jump.size() && value >= 1) {
-      return {.ergodic = false, .max_jump = value};
-    }
+    const auto jump = ParsePositive(std::string_view(text).substr(prefix.size() + 1));
+    if (jump && *jump <= 1000000) return {.ergodic = false, .max_jump = static_cast<int>(*jump)};
   }
   throw InvalidArgument(fmt::format(
       "--topology {}: expected ergodic, left-right or left-right:MAXJUMP (MAXJUMP an integer >= 1)",
       text));
 }
+
+// --states for select: "MIN..MAX" or "N".
+std::pair<int64_t, int64_t> ParseStateRange(const std::string& text) {
+  const size_t dots = text.find("..");
+  std::optional<int64_t> lo, hi;
+  if (dots == std::string::npos) {
+    lo = hi = ParsePositive(text);
+  } else {
+    lo = ParsePositive(std::string_view(text).substr(0, dots));
+    hi = ParsePositive(std::string_view(text).substr(dots + 2));
+  }
+  if (!lo || !hi || *lo > *hi || *hi > 100000) {
+    throw InvalidArgument(fmt::format(
+        "--states {}: expected MIN..MAX with integers 1 <= MIN <= MAX <= 100000 (or one count N)",
+        text));
+  }
+  return {*lo, *hi};
+}
+
+// --- input data -------------------------------------------------------------------
+
+// The sequences a command works on, from a dataset folder (one stream of each
+// demonstration), a folder of CSV files without dataset.json, or one CSV
+// file (one sequence per file; a `time` first column is not a value).
+struct Input {
+  std::string path;
+  bool folder = false;
+  std::optional<Dataset> dataset;
+  std::vector<FrameMatrix> owned;  // Plain CSVs.
+  std::vector<std::string> ids;
+  std::vector<ConstFramesView> views;
+  std::vector<std::string> files;  // Per sequence: the CSV, for error messages.
+  Eigen::Index columns = 0;
+  std::string described;  // "the channels of stream glove" / "the columns of x.csv".
+  int64_t frames = 0;
+};
 
 // The stream to use: `requested`, or the primary (first) stream.
 const StreamDefinition& FindStream(const Dataset& d, const std::string& requested) {
@@ -65,47 +121,150 @@ const StreamDefinition& FindStream(const Dataset& d, const std::string& requeste
       fmt::format("--stream {}: no such stream, expected one of: {}", requested, names));
 }
 
-// One view per demonstration of the stream `name` (views into `d`, no copies).
-std::vector<ConstFramesView> Sequences(const Dataset& d, const std::string& name) {
-  std::vector<ConstFramesView> out;
-  out.reserve(d.size());
-  for (const auto& demo : d.demonstrations()) {
-    const FrameMatrix& f = demo.stream(name).frames();
-    out.emplace_back(f.data(), f.rows(), f.cols());
+bool IsCsvName(const std::string& name) {
+  const bool csv = name.ends_with(".csv") || name.ends_with(".csv.gz");
+  return csv && !name.ends_with(".labels.csv") && !name.ends_with(".labels.csv.gz");
+}
+
+std::string CsvStem(const std::string& name) {
+  return name.substr(0, name.size() - (name.ends_with(".gz") ? 7 : 4));
+}
+
+Input LoadInput(const std::string& path, const std::string& stream, Context& context) {
+  Input in;
+  in.path = path;
+  std::error_code ec;
+  in.folder = fs::is_directory(path, ec);
+  if (in.folder && fs::exists(fs::path(path) / io::kDatasetIndexFile, ec)) {
+    in.dataset = io::LoadDataset(path, {.reporter = context.reporter});
+    const StreamDefinition& def = FindStream(*in.dataset, stream);
+    const io::DatasetIndex index = io::ReadDatasetIndex(path);
+    for (size_t k = 0; k < in.dataset->size(); ++k) {
+      const Demonstration& demo = (*in.dataset)[k];
+      const FrameMatrix& f = demo.stream(def.name).frames();
+      in.ids.push_back(demo.id);
+      in.views.emplace_back(f.data(), f.rows(), f.cols());
+      std::string file = path;
+      for (const auto& [name, sf] : index.demonstrations[k].streams) {
+        if (name == def.name) file = (fs::path(path) / sf.file).string();
+      }
+      in.files.push_back(std::move(file));
+    }
+    in.columns = static_cast<Eigen::Index>(def.channels.size());
+    in.described = fmt::format("the channels of stream {}", def.name);
+  } else {
+    if (!stream.empty()) {
+      throw InvalidArgument(fmt::format(
+          "--stream {}: {} is not a dataset folder, expected --stream only with a dataset.json",
+          stream, path));
+    }
+    std::vector<std::string> files;
+    if (in.folder) {
+      for (const auto& entry : fs::directory_iterator(path, ec)) {
+        const std::string name = entry.path().filename().string();
+        if (entry.is_regular_file() && IsCsvName(name)) files.push_back(entry.path().string());
+      }
+      std::sort(files.begin(), files.end());
+      if (files.empty()) {
+        ThrowInputError(Location{.file = path},
+                        "no CSV files (*.csv, *.csv.gz) and no dataset.json, expected one of them");
+      }
+    } else {
+      files.push_back(path);
+    }
+    for (const auto& file : files) {
+      io::NumericTable table = io::ParseNumericCsv(io::ReadInputFile(file), file);
+      const auto cols = static_cast<Eigen::Index>(table.header.size());
+      if (in.owned.empty()) {
+        in.columns = cols;
+      } else if (cols != in.columns) {
+        ThrowInputError(Location{.file = file, .line = 1, .column = 1},
+                        fmt::format("{} value columns, expected {} (as in {})", cols, in.columns,
+                                    files.front()));
+      }
+      in.owned.push_back(std::move(table.values));
+      in.ids.push_back(CsvStem(fs::path(file).filename().string()));
+      in.files.push_back(file);
+    }
+    for (const auto& f : in.owned) in.views.emplace_back(f.data(), f.rows(), f.cols());
+    in.described = in.folder ? fmt::format("the columns of the CSV files in {}", path)
+                             : fmt::format("the columns of {}", path);
+  }
+  for (const auto& v : in.views) in.frames += v.rows();
+  return in;
+}
+
+// One symbol from a CSV value: a whole number ≥ 0, or missing (NaN → −1).
+int32_t Symbol(double v, const Input& in, size_t k, Eigen::Index t, Eigen::Index c) {
+  if (std::isnan(v)) return -1;
+  if (!(v >= 0.0 && v < 2147483647.0 && v == std::floor(v))) {
+    // Frame t is CSV line t + 2 (after the header).
+    ThrowInputError(
+        Location{.file = in.files[k], .line = static_cast<int64_t>(t) + 2},
+        fmt::format("value {} in value column {}, expected a symbol: a whole number >= 0 (empty "
+                    "or nan = missing)",
+                    v, c + 1));
+  }
+  return static_cast<int32_t>(v);
+}
+
+// The sequences of `in` as emission E reads them, and their storage.
+template <class E>
+struct Sequences {
+  std::vector<std::vector<int32_t>> symbols;
+  std::vector<models::SymbolMatrix> symbol_matrices;
+  std::vector<typename E::Sequence> views;
+  std::span<const typename E::Sequence> span() const { return views; }
+};
+
+template <class E>
+Sequences<E> ToSequences(const Input& in) {
+  using Seq = typename E::Sequence;
+  Sequences<E> out;
+  if constexpr (std::is_same_v<Seq, ConstFramesView>) {
+    // Maps are copy-constructible but not assignable (assignment copies data).
+    out.views.reserve(in.views.size());
+    for (const auto& v : in.views) out.views.push_back(v);
+  } else if constexpr (std::is_same_v<Seq, std::span<const int32_t>>) {
+    if (in.columns != 1) {
+      ThrowInputError(
+          Location{.file = in.files.front(), .line = 1},
+          fmt::format("{} value columns, expected 1 (one symbol per frame)", in.columns));
+    }
+    for (size_t k = 0; k < in.views.size(); ++k) {
+      std::vector<int32_t> s(static_cast<size_t>(in.views[k].rows()));
+      for (Eigen::Index t = 0; t < in.views[k].rows(); ++t)
+        s[static_cast<size_t>(t)] = Symbol(in.views[k](t, 0), in, k, t, 0);
+      out.symbols.push_back(std::move(s));
+    }
+    for (const auto& s : out.symbols) out.views.emplace_back(s);
+  } else {
+    static_assert(std::is_same_v<Seq, models::ConstSymbolsView>);
+    for (size_t k = 0; k < in.views.size(); ++k) {
+      models::SymbolMatrix m(in.views[k].rows(), in.views[k].cols());
+      for (Eigen::Index t = 0; t < m.rows(); ++t) {
+        for (Eigen::Index c = 0; c < m.cols(); ++c)
+          m(t, c) = Symbol(in.views[k](t, c), in, k, t, c);
+      }
+      out.symbol_matrices.push_back(std::move(m));
+    }
+    for (const auto& m : out.symbol_matrices) out.views.emplace_back(m.data(), m.rows(), m.cols());
   }
   return out;
 }
 
-int64_t TotalFrames(const std::vector<ConstFramesView>& sequences) {
-  int64_t total = 0;
-  for (const auto& x : sequences) total += x.rows();
-  return total;
-}
-
-// A Gaussian HMM from a model file whose dimensions match the stream; every
-// mismatch is invalid input in the model file.
-struct LoadedModel {
-  models::HmmModelFile file;
-  GaussianHmm hmm;
-};
-
-LoadedModel LoadModel(const std::string& path, const StreamDefinition& def) {
-  models::HmmModelFile file = models::ReadHmmModel(path);
-  const Location where{.file = path};
-  std::optional<GaussianHmm> hmm;
-  try {
-    hmm.emplace(models::GaussianDiagHmm(file.hmm));
-  } catch (const InvalidArgument& e) {
-    ThrowInputError(where, e.what());
-  }
-  const Eigen::Index dims = hmm->emission().num_dimensions();
-  const auto channels = static_cast<Eigen::Index>(def.channels.size());
-  if (dims != channels) {
-    ThrowInputError(
-        where, fmt::format("model has {} dimensions, expected {} (the channels of stream {})", dims,
-                           channels, def.name));
-  }
-  return {std::move(file), std::move(*hmm)};
+// "17 dimensions", "4 symbols", "17 dimensions, 3 components".
+template <class E>
+std::string Describe(const E& e) {
+  std::string s;
+  if constexpr (requires { e.num_dimensions(); })
+    s = fmt::format("{} dimensions", e.num_dimensions());
+  if constexpr (requires { e.num_symbols(); }) s = fmt::format("{} symbols", e.num_symbols());
+  if constexpr (requires { e.num_channels(); }) s = fmt::format("{} channels", e.num_channels());
+  if constexpr (requires { e.num_classes(); }) s = fmt::format("{} classes", e.num_classes());
+  if constexpr (requires { e.num_components(); })
+    s += fmt::format(", {} components", e.num_components());
+  return s;
 }
 
 // Runs `f`, turning the library's InvalidArgument (a sequence the model
@@ -120,235 +279,635 @@ auto AsModelInput(const std::string& model_path, F&& f) {
 }
 
 // True when `inner` is `outer` or lies below it (after resolving both).
-bool IsInside(const std::filesystem::path& inner, const std::filesystem::path& outer) {
+bool IsInside(const fs::path& inner, const fs::path& outer) {
   std::error_code ec;
-  const auto a = std::filesystem::weakly_canonical(inner, ec);
-  const auto b = std::filesystem::weakly_canonical(outer, ec);
+  const auto a = fs::weakly_canonical(inner, ec);
+  const auto b = fs::weakly_canonical(outer, ec);
   auto [end_b, end_a] = std::mismatch(b.begin(), b.end(), a.begin(), a.end());
   if (end_b == b.end()) return true;
   // A trailing "" element (path ends in '/') of the outer path does not count.
   return std::next(end_b) == b.end() && end_b->empty();
 }
 
-void AddFit(CLI::App& hmm, Context& context) {
-  struct Options {
-    std::string dataset, stream, topology = "ergodic", output, json;
-    int states = 0;
-    int iterations = 100;
-    double tolerance = 1e-6;
-    double variance_floor = 1e-3;
-    uint64_t seed = 0;
-  };
-  auto o = std::make_shared<Options>();
-  CLI::App* fit =
-      hmm.add_subcommand("fit", "Train a Gaussian HMM on a dataset's demonstrations (Baum-Welch)");
-  fit->footer(
-      R"(One sequence per demonstration: its primary (first) stream, or --stream NAME. Emissions
-are Gaussians with diagonal covariance. Start models: ergodic = uniform start, stay 0.5,
-emissions from k-means (k-means++ seeded with --seed); left-right[:MAXJUMP] = start in
-state 0, stay 0.9, jumps of up to MAXJUMP (default 1) states forward, emissions from
-cutting every sequence into N equal parts. Training stops after --iterations updates or
-when an update gains less than --tolerance relative log-likelihood. The model file is
-identical for any --threads.
+// --- per-command settings -------------------------------------------------------------
 
-Examples:
-  apprentice hmm fit examples/workbench --states 3 --topology left-right -o model.json
-  apprentice hmm fit examples/workbench --states 5 --seed 7 -o model.json --json trace.json
-  apprentice hmm fit data/ --states 8 --topology left-right:2 --stream glove -o m.json -q)");
-  fit->add_option("DATASET", o->dataset, "Dataset folder (with dataset.json)")->required();
-  fit->add_option("--states", o->states, "Number of hidden states")
-      ->required()
-      ->check(CLI::Range(1, 100000));
-  fit->add_option("--topology", o->topology, "ergodic, left-right or left-right:MAXJUMP")
+struct TrainSettings {
+  std::string data, stream, topology = "ergodic", emission = "gaussian-diag", output, json;
+  int iterations = 100;
+  double tolerance = 1e-6;
+  double variance_floor = 1e-3;
+  uint64_t seed = 0;
+  int restarts = 1;
+};
+
+struct FitSettings : TrainSettings {
+  int states = 0;
+};
+
+struct SelectSettings : TrainSettings {
+  std::string states, criterion = "bic";
+};
+
+struct ApplySettings {
+  std::string data, model, stream, json, out;
+};
+
+train::RestartOptions RestartOptionsFor(const TrainSettings& s, Eigen::Index components,
+                                        Context& context) {
+  const TopologyOption topology = ParseTopology(s.topology);
+  train::RestartOptions o;
+  o.restarts = s.restarts;
+  o.start.topology = topology.ergodic ? train::Topology::kErgodic : train::Topology::kLeftToRight;
+  o.start.max_jump = topology.max_jump;
+  o.start.init = {.seed = s.seed, .variance_floor = s.variance_floor};
+  o.start.components = components;
+  o.training.max_iterations = s.iterations;
+  o.training.tolerance = s.tolerance;
+  o.training.emission.variance_floor = s.variance_floor;
+  o.training.reporter = context.reporter;
+  return o;
+}
+
+// The seed goes into the provenance only where randomness was involved:
+// k-means++ (ergodic continuous starts, mixture components) or restarts ≥ 1.
+template <class E>
+std::optional<uint64_t> SeedUsed(const train::RestartOptions& o) {
+  const bool continuous = std::is_same_v<typename E::Sequence, ConstFramesView>;
+  const bool mixture = requires(const E& e) { e.num_components(); };
+  const bool random =
+      o.restarts > 1 || mixture || (continuous && o.start.topology == train::Topology::kErgodic);
+  return random ? std::optional<uint64_t>(o.start.init.seed) : std::nullopt;
+}
+
+io::Json RestartsToJson(const std::vector<train::RestartTrace>& restarts) {
+  io::Json all = io::Json::array();
+  for (const auto& r : restarts) {
+    all.push_back({{"restart", r.restart},
+                   {"seed", r.seed},
+                   {"log_likelihoods", r.log_likelihoods},
+                   {"updates", r.updates},
+                   {"converged", r.converged},
+                   {"final_log_likelihood", r.final_log_likelihood}});
+  }
+  return all;
+}
+
+// Checks that a model of emission `e` reads the input's columns.
+template <class E>
+void CheckModelFits(const E& e, const Input& in, const std::string& model_path) {
+  Eigen::Index expected = 0;
+  std::string what;
+  if constexpr (requires { e.num_dimensions(); }) {
+    expected = e.num_dimensions(), what = "dimensions";
+  } else if constexpr (requires { e.num_channels(); }) {
+    expected = e.num_channels(), what = "channels";
+  } else {
+    expected = 1, what = "symbol columns";
+  }
+  if (expected != in.columns) {
+    ThrowInputError(
+        Location{.file = model_path},
+        fmt::format("model has {} {}, expected {} ({})", expected, what, in.columns, in.described));
+  }
+}
+
+// --- the commands, generic over the emission ------------------------------------------------
+
+template <class E>
+void RunFit(const FitSettings& s, Eigen::Index components, Context& context) {
+  const train::RestartOptions options = RestartOptionsFor(s, components, context);
+  const Input in = LoadInput(s.data, s.stream, context);
+  const Sequences<E> seqs = ToSequences<E>(in);
+  const train::RestartResult<E> r = train::FitWithRestarts<E>(seqs.span(), s.states, options);
+  models::WriteHmmModel(
+      s.output, models::ToParameters(r.best.model),
+      CurrentProvenance(context.command_line, SeedUsed<E>(options), omp_get_max_threads()));
+  if (!context.quiet && s.json != "-") {
+    fmt::print(
+        "wrote {}: {} states, {}, {} updates, {}; log-likelihood {:.6g} ({:.6g} per frame)\n",
+        s.output, s.states, Describe(r.best.model.emission()), r.best.updates,
+        r.best.converged ? "converged" : "not converged", r.log_likelihood,
+        in.frames > 0 ? r.log_likelihood / static_cast<double>(in.frames) : 0.0);
+    if (s.restarts > 1) {
+      std::string list;
+      for (const auto& t : r.restarts)
+        list += fmt::format("{}{:.6g}", list.empty() ? "" : ", ", t.final_log_likelihood);
+      fmt::print("best of {} restarts: restart {} (final log-likelihoods: {})\n", s.restarts,
+                 r.best_restart, list);
+    }
+    if (!r.best.states_without_data.empty()) {
+      std::string list;
+      for (auto st : r.best.states_without_data)
+        list += fmt::format("{}{}", list.empty() ? "" : ", ", st);
+      fmt::print("states without data in the last iteration (emissions kept): {}\n", list);
+    }
+  }
+  if (!s.json.empty()) {
+    io::Json j;
+    j["format"] = "apprentice-hmm-fit";
+    j["version"] = 1;
+    j["log_likelihoods"] = r.best.log_likelihoods;
+    j["updates"] = r.best.updates;
+    j["converged"] = r.best.converged;
+    std::vector<int64_t> empty(r.best.states_without_data.begin(),
+                               r.best.states_without_data.end());
+    j["states_without_data"] = empty;
+    j["emission"] = models::EmissionTypeName(models::ToParameters(r.best.model).emission);
+    j["final_log_likelihood"] = r.log_likelihood;
+    j["best_restart"] = r.best_restart;
+    j["restarts"] = RestartsToJson(r.restarts);
+    WriteJsonOutput(s.json, j);
+  }
+}
+
+template <class E>
+void RunSelect(const SelectSettings& s, Eigen::Index components, Context& context) {
+  const auto [lo, hi] = ParseStateRange(s.states);
+  train::SelectionOptions options;
+  options.fit = RestartOptionsFor(s, components, context);
+  if (s.criterion == "bic") {
+    options.criterion = train::Criterion::kBic;
+  } else if (s.criterion == "aic") {
+    options.criterion = train::Criterion::kAic;
+  } else {
+    throw InvalidArgument(fmt::format("--criterion {}: expected bic or aic", s.criterion));
+  }
+  const Input in = LoadInput(s.data, s.stream, context);
+  const Sequences<E> seqs = ToSequences<E>(in);
+  const train::SelectionResult<E> r = train::SelectStates<E>(seqs.span(), lo, hi, options);
+  if (!s.output.empty()) {
+    models::WriteHmmModel(
+        s.output, models::ToParameters(r.models[r.best]),
+        CurrentProvenance(context.command_line, SeedUsed<E>(options.fit), omp_get_max_threads()));
+  }
+  if (s.json != "-") {
+    std::vector<std::vector<std::string>> rows;
+    for (size_t k = 0; k < r.rows.size(); ++k) {
+      const auto& row = r.rows[k];
+      rows.push_back({fmt::format("{}", row.states), fmt::format("{:.4f}", row.log_likelihood),
+                      fmt::format("{}", row.parameters), fmt::format("{:.4f}", row.bic),
+                      fmt::format("{:.4f}", row.aic), fmt::format("{}", row.updates),
+                      row.converged ? "yes" : "no", k == r.best ? "*" : ""});
+    }
+    fmt::print("{}", FormatTable({"states", "log-likelihood", "parameters", "BIC", "AIC", "updates",
+                                  "converged", "best"},
+                                 rows));
+    if (!context.quiet) {
+      fmt::print("best: {} states (lowest {} over {} frames){}\n", r.rows[r.best].states,
+                 s.criterion == "bic" ? "BIC" : "AIC", in.frames,
+                 s.output.empty() ? "" : fmt::format("; wrote {}", s.output));
+    }
+  }
+  if (!s.json.empty()) {
+    io::Json j;
+    j["format"] = "apprentice-hmm-select";
+    j["version"] = 1;
+    j["emission"] = models::EmissionTypeName(models::ToParameters(r.models[r.best]).emission);
+    j["criterion"] = s.criterion;
+    j["frames"] = in.frames;
+    j["best_states"] = r.rows[r.best].states;
+    io::Json rows = io::Json::array();
+    for (const auto& row : r.rows) {
+      rows.push_back({{"states", row.states},
+                      {"log_likelihood", row.log_likelihood},
+                      {"parameters", row.parameters},
+                      {"bic", row.bic},
+                      {"aic", row.aic},
+                      {"updates", row.updates},
+                      {"converged", row.converged},
+                      {"best_restart", row.best_restart},
+                      {"restart_log_likelihoods", row.restart_log_likelihoods}});
+    }
+    j["rows"] = std::move(rows);
+    WriteJsonOutput(s.json, j);
+  }
+}
+
+template <class E>
+void RunScore(const ApplySettings& s, const models::HmmModelFile& file,
+              models::Hmm<E> (*from)(const models::HmmParameters&), Context& context) {
+  const Input in = LoadInput(s.data, s.stream, context);
+  const models::Hmm<E> hmm = AsModelInput(s.model, [&] { return from(file.hmm); });
+  CheckModelFits(hmm.emission(), in, s.model);
+  const Sequences<E> seqs = ToSequences<E>(in);
+  std::vector<double> ll(seqs.views.size());
+  for (size_t k = 0; k < ll.size(); ++k) {
+    ll[k] = AsModelInput(s.model, [&] { return hmm.LogLikelihood(seqs.views[k]); });
+  }
+  double total = 0.0;
+  for (double v : ll) total += v;
+  const auto per_frame = [](double v, int64_t frames) {
+    return fmt::format("{:.4f}", frames > 0 ? v / static_cast<double>(frames) : 0.0);
+  };
+  if (s.json != "-") {
+    std::vector<std::vector<std::string>> rows;
+    for (size_t k = 0; k < ll.size(); ++k) {
+      const int64_t frames = in.views[k].rows();
+      rows.push_back({in.ids[k], fmt::format("{}", frames), fmt::format("{:.4f}", ll[k]),
+                      per_frame(ll[k], frames)});
+    }
+    rows.push_back({"total", fmt::format("{}", in.frames), fmt::format("{:.4f}", total),
+                    per_frame(total, in.frames)});
+    fmt::print("{}", FormatTable({"demonstration", "frames", "log-likelihood", "per frame"}, rows));
+  }
+  if (!s.json.empty()) {
+    io::Json j;
+    j["format"] = "apprentice-hmm-score";
+    j["version"] = 1;
+    io::Json demos = io::Json::array();
+    for (size_t k = 0; k < ll.size(); ++k) {
+      demos.push_back(
+          {{"id", in.ids[k]}, {"frames", in.views[k].rows()}, {"log_likelihood", ll[k]}});
+    }
+    j["demonstrations"] = std::move(demos);
+    j["total_log_likelihood"] = total;
+    WriteJsonOutput(s.json, j);
+  }
+}
+
+template <class E>
+void RunDecode(const ApplySettings& s, const models::HmmModelFile& file,
+               models::Hmm<E> (*from)(const models::HmmParameters&), Context& context) {
+  const Input in = LoadInput(s.data, s.stream, context);
+  const models::Hmm<E> hmm = AsModelInput(s.model, [&] { return from(file.hmm); });
+  CheckModelFits(hmm.emission(), in, s.model);
+  const Sequences<E> seqs = ToSequences<E>(in);
+  std::vector<std::string> names = file.hmm.state_names;
+  if (names.empty()) {
+    for (Eigen::Index i = 0; i < hmm.num_states(); ++i) names.push_back(fmt::format("s{}", i));
+  }
+  const LabelVocabulary vocabulary(names);
+  const fs::path out(s.out);
+  for (size_t k = 0; k < seqs.views.size(); ++k) {
+    models::ViterbiPath path = AsModelInput(s.model, [&] { return hmm.Decode(seqs.views[k]); });
+    if (static_cast<Eigen::Index>(path.states.size()) != in.views[k].rows()) {
+      ThrowInputError(
+          Location{.file = s.model},
+          fmt::format("demonstration {} has no possible state path under the model", in.ids[k]));
+    }
+    const Segments segments = Segments::FromTrack(LabelTrack(std::move(path.states)));
+    const fs::path target = out / (in.ids[k] + ".states.labels.csv");
+    std::error_code ec;
+    fs::create_directories(target.parent_path(), ec);
+    if (ec) {
+      throw IoError(
+          fmt::format("cannot create folder {}: {}", target.parent_path().string(), ec.message()));
+    }
+    io::WriteFileAtomically(target.string(), io::FormatLabelCsv(segments, vocabulary));
+  }
+  if (!context.quiet) fmt::print("wrote {} state label files to {}\n", seqs.views.size(), s.out);
+}
+
+// --- the emission kinds ---------------------------------------------------------------------
+
+using FitFunction = void (*)(const FitSettings&, Eigen::Index, Context&);
+using SelectFunction = void (*)(const SelectSettings&, Eigen::Index, Context&);
+using ApplyFunction = void (*)(const ApplySettings&, const models::HmmModelFile&, Context&);
+
+struct EmissionKind {
+  std::string_view name;  // As in model files (models::EmissionTypeName).
+  bool takes_components;  // Written NAME:K.
+  FitFunction fit;        // nullptr: scored and decoded, not trained, by this build.
+  SelectFunction select;
+  bool (*holds)(const models::HmmParameters&);
+  ApplyFunction score, decode;
+};
+
+template <class P>
+bool Holds(const models::HmmParameters& p) {
+  return std::holds_alternative<P>(p.emission);
+}
+
+template <class E, models::Hmm<E> (*From)(const models::HmmParameters&)>
+void ScoreKind(const ApplySettings& s, const models::HmmModelFile& f, Context& c) {
+  RunScore<E>(s, f, From, c);
+}
+template <class E, models::Hmm<E> (*From)(const models::HmmParameters&)>
+void DecodeKind(const ApplySettings& s, const models::HmmModelFile& f, Context& c) {
+  RunDecode<E>(s, f, From, c);
+}
+
+// One table entry: E the engine emission, P its model-file parameters, From
+// the conversion; Trainable = Baum–Welch and StartModel exist for E.
+template <class E, class P, models::Hmm<E> (*From)(const models::HmmParameters&), bool Trainable>
+constexpr EmissionKind Kind(std::string_view name, bool takes_components) {
+  EmissionKind k{name,
+                 takes_components,
+                 nullptr,
+                 nullptr,
+                 &Holds<P>,
+                 &ScoreKind<E, From>,
+                 &DecodeKind<E, From>};
+  if constexpr (Trainable) {
+    k.fit = &RunFit<E>;
+    k.select = &RunSelect<E>;
+  }
+  return k;
+}
+
+const EmissionKind kEmissionKinds[] = {
+    Kind<models::GaussianDiagEmission, models::GaussianDiagEmissionParameters,
+         &models::GaussianDiagHmm, true>("gaussian-diag", false),
+    Kind<models::GaussianMixtureDiagEmission, models::GaussianMixtureDiagEmissionParameters,
+         &models::GaussianMixtureDiagHmm, true>("gmm-diag", true),
+    Kind<models::CategoricalEmission, models::CategoricalEmissionParameters,
+         &models::CategoricalHmm, true>("categorical", false),
+    Kind<models::GaussianFullEmission, models::GaussianFullEmissionParameters,
+         &models::GaussianFullHmm, false>("gaussian-full", false),
+    Kind<models::GaussianMixtureFullEmission, models::GaussianMixtureFullEmissionParameters,
+         &models::GaussianMixtureFullHmm, false>("gmm-full", true),
+    Kind<models::ProductCategoricalEmission, models::ProductCategoricalEmissionParameters,
+         &models::ProductCategoricalHmm, false>("product-categorical", false),
+    Kind<models::ClassifierPosteriorEmission, models::ClassifierPosteriorEmissionParameters,
+         &models::ClassifierPosteriorHmm, false>("classifier-posterior", false),
+};
+
+std::string TrainableNames() {
+  std::string names;
+  for (const auto& k : kEmissionKinds) {
+    if (k.fit == nullptr) continue;
+    names +=
+        fmt::format("{}{}{}", names.empty() ? "" : ", ", k.name, k.takes_components ? ":K" : "");
+  }
+  return names;
+}
+
+// --emission NAME or NAME:K → the kind and K (0 when the kind takes none).
+std::pair<const EmissionKind*, Eigen::Index> ParseEmission(const std::string& text) {
+  const size_t colon = text.find(':');
+  const std::string name = text.substr(0, colon);
+  for (const auto& k : kEmissionKinds) {
+    if (k.name != name) continue;
+    if (k.fit == nullptr) {
+      throw InvalidArgument(fmt::format(
+          "--emission {}: {} models can be scored and decoded but not trained by this build, "
+          "expected one of: {}",
+          text, name, TrainableNames()));
+    }
+    if (!k.takes_components) {
+      if (colon == std::string::npos) return {&k, 0};
+      throw InvalidArgument(
+          fmt::format("--emission {}: {} takes no component count, expected {}", text, name, name));
+    }
+    const auto components = colon == std::string::npos
+                                ? std::nullopt
+                                : ParsePositive(std::string_view(text).substr(colon + 1));
+    if (!components || *components > 10000) {
+      throw InvalidArgument(fmt::format(
+          "--emission {}: expected {}:K with K the Gaussians per state (an integer >= 1)", text,
+          name));
+    }
+    return {&k, *components};
+  }
+  throw InvalidArgument(
+      fmt::format("--emission {}: unknown emission, expected one of: {}", text, TrainableNames()));
+}
+
+const EmissionKind& KindOfModel(const models::HmmModelFile& file, const std::string& path) {
+  for (const auto& k : kEmissionKinds) {
+    if (k.holds(file.hmm)) return k;
+  }
+  ThrowInputError(Location{.file = path},
+                  fmt::format("emission {}, which these commands cannot use",
+                              models::EmissionTypeName(file.hmm.emission)));
+}
+
+// --- option registration ------------------------------------------------------------------
+
+constexpr std::string_view kInputHelp =
+    "Dataset folder (with dataset.json), folder of CSV files, or one CSV file";
+
+constexpr std::string_view kInputFooter =
+    R"(Input: a dataset folder (one sequence per demonstration: its primary stream, or --stream
+NAME), a folder of CSV files without dataset.json (one sequence per *.csv / *.csv.gz file in
+sorted name order, not *.labels.csv; every file with the same columns) or one CSV file. A
+first column named time is not a value. Categorical data: one column of whole numbers
+(symbols 0, 1, ...; empty or nan = missing).)";
+
+void AddTrainingOptions(CLI::App* app, TrainSettings& o) {
+  app->add_option("DATA", o.data, std::string(kInputHelp))->required();
+  app->add_option("--topology", o.topology, "ergodic, left-right or left-right:MAXJUMP")
       ->capture_default_str();
-  fit->add_option("--stream", o->stream, "Stream to train on (default: the primary stream)");
-  fit->add_option("--iterations", o->iterations, "Parameter updates at most")
+  app->add_option("--emission", o.emission,
+                  "gaussian-diag, gmm-diag:K (K diagonal Gaussians per state) or categorical")
+      ->capture_default_str();
+  app->add_option("--restarts", o.restarts,
+                  "Starts to train from (per state count); the best final log-likelihood wins")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app->add_option("--stream", o.stream, "Stream to train on (dataset folders; default: primary)");
+  app->add_option("--iterations", o.iterations, "Parameter updates at most")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  fit->add_option("--tolerance", o->tolerance,
+  app->add_option("--tolerance", o.tolerance,
                   "Relative log-likelihood gain to stop at (< 0: never stop early)")
       ->capture_default_str();
-  fit->add_option("--variance-floor", o->variance_floor,
+  app->add_option("--variance-floor", o.variance_floor,
                   "Smallest variance of any state and dimension")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  fit->add_option("--seed", o->seed, "Seed of the k-means initialisation (ergodic)")
+  app->add_option("--seed", o.seed, "Seed of k-means++ and of restarts >= 1")
       ->capture_default_str();
+}
+
+void AddFit(CLI::App& hmm, Context& context) {
+  auto o = std::make_shared<FitSettings>();
+  CLI::App* fit = hmm.add_subcommand("fit", "Train an HMM on sequences (Baum-Welch, restarts)");
+  fit->footer(std::string(kInputFooter) + R"(
+
+Start models: ergodic = uniform start, stay 0.5, emissions from k-means (k-means++
+seeded with --seed); left-right[:MAXJUMP] = start in state 0, stay 0.9, jumps of up to
+MAXJUMP (default 1) states forward, emissions from cutting every sequence into N equal
+parts. Mixtures (gmm-diag:K) split every state's frames by k-means++ into K Gaussians.
+Categorical emissions start from the segment's symbol counts plus one. With --restarts R,
+restart 0 is that start and restarts 1..R-1 use seeds derived from --seed (jittered
+segmentations for left-right); the model with the best final log-likelihood is written
+(ties: the lowest restart). Training stops after --iterations updates or when an update
+gains less than --tolerance relative log-likelihood. The model file is identical for any
+--threads.
+
+Examples:
+  apprentice hmm fit examples/workbench --states 3 --topology left-right -o model.json
+  apprentice hmm fit examples/workbench --states 5 --seed 7 --restarts 4 -o m.json --json trace.json
+  apprentice hmm fit data/ --states 8 --topology left-right:2 --stream glove -o m.json -q
+  apprentice hmm fit walk.csv --states 4 --emission gmm-diag:2 -o walk.json
+  apprentice hmm fit symbols/ --states 3 --emission categorical -o sym.json)");
+  AddTrainingOptions(fit, *o);
+  fit->add_option("--states", o->states, "Number of hidden states")
+      ->required()
+      ->check(CLI::Range(1, 100000));
   fit->add_option("-o,--output", o->output, "Model file to write")->required();
   fit->add_option("--json", o->json,
                   "Also write the training trace as JSON to FILE ('-' = stdout only)");
   fit->callback([&context, o] {
-    const Topology topology = ParseTopology(o->topology);
-    Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
-    const std::string stream = FindStream(d, o->stream).name;
-    const std::vector<ConstFramesView> sequences = Sequences(d, stream);
-    const Eigen::Index n = o->states;
-    const train::EmissionInitOptions init{.seed = o->seed, .variance_floor = o->variance_floor};
-    GaussianHmm start =
-        topology.ergodic
-            ? GaussianHmm(train::ErgodicChain(n), train::KMeansGaussian(sequences, n, init))
-            : GaussianHmm(train::LeftToRightChain(n, topology.max_jump),
-                          train::UniformSegmentationGaussian(sequences, n, init));
-    train::BaumWelchOptions options;
-    options.max_iterations = o->iterations;
-    options.tolerance = o->tolerance;
-    options.emission.variance_floor = o->variance_floor;
-    options.reporter = context.reporter;
-    auto result = train::BaumWelch<models::GaussianDiagEmission>(start, sequences, options);
-    // The seed is recorded only where randomness was involved (k-means++).
-    const std::optional<uint64_t> seed =
-        topology.ergodic ? std::optional<uint64_t>(o->seed) : std::nullopt;
-    models::WriteHmmModel(o->output, models::ToParameters(result.model),
-                          CurrentProvenance(context.command_line, seed, omp_get_max_threads()));
+    const auto [kind, components] = ParseEmission(o->emission);
+    kind->fit(*o, components, context);
+  });
+}
 
-    const double final_ll = result.log_likelihoods.empty() ? 0.0 : result.log_likelihoods.back();
-    const int64_t frames = TotalFrames(sequences);
-    if (!context.quiet && o->json != "-") {
-      fmt::print(
-          "wrote {}: {} states, {} dimensions, {} updates, {}; log-likelihood {:.6g} ({:.6g} per "
-          "frame)\n",
-          o->output, n, result.model.emission().num_dimensions(), result.updates,
-          result.converged ? "converged" : "not converged", final_ll,
-          frames > 0 ? final_ll / static_cast<double>(frames) : 0.0);
-      if (!result.states_without_data.empty()) {
-        std::string list;
-        for (auto s : result.states_without_data)
-          list += fmt::format("{}{}", list.empty() ? "" : ", ", s);
-        fmt::print("states without data in the last iteration (emissions kept): {}\n", list);
-      }
-    }
-    if (!o->json.empty()) {
-      io::Json j;
-      j["format"] = "apprentice-hmm-fit";
-      j["version"] = 1;
-      j["log_likelihoods"] = result.log_likelihoods;
-      j["updates"] = result.updates;
-      j["converged"] = result.converged;
-      std::vector<int64_t> empty(result.states_without_data.begin(),
-                                 result.states_without_data.end());
-      j["states_without_data"] = empty;
-      WriteJsonOutput(o->json, j);
-    }
+void AddSelect(CLI::App& hmm, Context& context) {
+  auto o = std::make_shared<SelectSettings>();
+  CLI::App* select = hmm.add_subcommand(
+      "select", "Choose the number of states by BIC or AIC (fits every count in a range)");
+  select->footer(std::string(kInputFooter) + R"(
+
+Fits one model per state count in --states MIN..MAX (seed 002 §3.2: 1..20), each as
+'hmm fit' does (same start models, --restarts per count), the counts in parallel; every
+model is identical for any --threads. Prints per count the final log-likelihood L, the free
+parameters k, BIC = -2 log L + k log(frames), AIC = -2 log L + 2k, the updates and whether
+training converged, and marks the lowest --criterion (ties: fewer states). -o writes that
+model.
+
+Examples:
+  apprentice hmm select examples/workbench --states 1..8 --topology left-right -o best.json
+  apprentice hmm select data/ --states 1..20 --restarts 3 --criterion aic --json sel.json
+  apprentice hmm select symbols/ --states 2..6 --emission categorical --json - | jq .best_states)");
+  AddTrainingOptions(select, *o);
+  select->add_option("--states", o->states, "State counts to try: MIN..MAX, or N")->required();
+  select->add_option("--criterion", o->criterion, "bic or aic: which score picks the best")
+      ->capture_default_str();
+  select->add_option("-o,--output", o->output, "Write the best model to FILE");
+  select->add_option("--json", o->json, "Also write the table as JSON to FILE ('-' = stdout only)");
+  select->callback([&context, o] {
+    const auto [kind, components] = ParseEmission(o->emission);
+    kind->select(*o, components, context);
   });
 }
 
 void AddScore(CLI::App& hmm, Context& context) {
-  struct Options {
-    std::string dataset, model, stream, json;
-  };
-  auto o = std::make_shared<Options>();
-  CLI::App* score =
-      hmm.add_subcommand("score", "Log-likelihood of each demonstration under an HMM");
-  score->footer(
-      R"(Prints, per demonstration, the forward log-likelihood log p(x | model) of its stream and
-the value per frame, then the total over all demonstrations. The model's dimensions must
-equal the stream's channels (exit code 3 otherwise).
+  auto o = std::make_shared<ApplySettings>();
+  CLI::App* score = hmm.add_subcommand("score", "Log-likelihood of each sequence under an HMM");
+  score->footer(std::string(kInputFooter) + R"(
+
+Prints, per sequence, the forward log-likelihood log p(x | model) and the value per
+frame, then the total. The model's dimensions (or symbol columns) must equal the input's
+columns (exit code 3 otherwise). Any emission kind a model file holds can be scored.
 
 Examples:
   apprentice hmm score examples/workbench --model model.json
   apprentice hmm score data/ --model model.json --stream glove --json scores.json
-  apprentice hmm score data/ --model model.json --json - | jq .total_log_likelihood)");
-  score->add_option("DATASET", o->dataset, "Dataset folder (with dataset.json)")->required();
+  apprentice hmm score recording.csv --model model.json --json - | jq .total_log_likelihood)");
+  score->add_option("DATA", o->data, std::string(kInputHelp))->required();
   score->add_option("--model", o->model, "HMM model file (from 'hmm fit')")->required();
-  score->add_option("--stream", o->stream, "Stream to score (default: the primary stream)");
+  score->add_option("--stream", o->stream, "Stream to score (dataset folders; default: primary)");
   score->add_option("--json", o->json, "Also write the scores as JSON to FILE ('-' = stdout only)");
   score->callback([&context, o] {
-    Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
-    const std::string stream = FindStream(d, o->stream).name;
-    const LoadedModel m = LoadModel(o->model, FindStream(d, stream));
-    const std::vector<ConstFramesView> sequences = Sequences(d, stream);
-    std::vector<double> ll(sequences.size());
-    for (size_t k = 0; k < sequences.size(); ++k) {
-      ll[k] = AsModelInput(o->model, [&] { return m.hmm.LogLikelihood(sequences[k]); });
-    }
-    double total = 0.0;
-    for (double v : ll) total += v;
-    const auto per_frame = [](double v, int64_t frames) {
-      return fmt::format("{:.4f}", frames > 0 ? v / static_cast<double>(frames) : 0.0);
-    };
-    if (o->json != "-") {
-      std::vector<std::vector<std::string>> rows;
-      for (size_t k = 0; k < sequences.size(); ++k) {
-        rows.push_back({d[k].id, fmt::format("{}", sequences[k].rows()),
-                        fmt::format("{:.4f}", ll[k]), per_frame(ll[k], sequences[k].rows())});
-      }
-      const int64_t frames = TotalFrames(sequences);
-      rows.push_back({"total", fmt::format("{}", frames), fmt::format("{:.4f}", total),
-                      per_frame(total, frames)});
-      fmt::print("{}",
-                 FormatTable({"demonstration", "frames", "log-likelihood", "per frame"}, rows));
-    }
-    if (!o->json.empty()) {
-      io::Json j;
-      j["format"] = "apprentice-hmm-score";
-      j["version"] = 1;
-      io::Json demos = io::Json::array();
-      for (size_t k = 0; k < sequences.size(); ++k) {
-        demos.push_back(
-            {{"id", d[k].id}, {"frames", sequences[k].rows()}, {"log_likelihood", ll[k]}});
-      }
-      j["demonstrations"] = std::move(demos);
-      j["total_log_likelihood"] = total;
-      WriteJsonOutput(o->json, j);
-    }
+    const models::HmmModelFile file = models::ReadHmmModel(o->model);
+    KindOfModel(file, o->model).score(*o, file, context);
   });
 }
 
 void AddDecode(CLI::App& hmm, Context& context) {
-  struct Options {
-    std::string dataset, model, out, stream;
-  };
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<ApplySettings>();
   CLI::App* decode =
-      hmm.add_subcommand("decode", "Most probable state path of each demonstration (Viterbi)");
-  decode->footer(
-      R"(Writes one segment label file per demonstration, OUT/<id>.states.labels.csv, in frames
-(header start,end,label; end exclusive). Labels are the model's state names, or s0, s1, ...
-OUT must not be the dataset folder or lie inside it.
+      hmm.add_subcommand("decode", "Most probable state path of each sequence (Viterbi)");
+  decode->footer(std::string(kInputFooter) + R"(
+
+Writes one segment label file per sequence, OUT/<id>.states.labels.csv, in frames (header
+start,end,label; end exclusive); <id> is the demonstration id or the CSV file's name
+without .csv. Labels are the model's state names, or s0, s1, ... OUT must not be the input
+folder or lie inside it.
 
 Examples:
   apprentice hmm decode examples/workbench --model model.json --out decoded/
-  apprentice hmm decode data/ --model model.json --stream glove --out runs/states)");
-  decode->add_option("DATASET", o->dataset, "Dataset folder (with dataset.json)")->required();
+  apprentice hmm decode data/ --model model.json --stream glove --out runs/states
+  apprentice hmm decode recording.csv --model model.json --out decoded/)");
+  decode->add_option("DATA", o->data, std::string(kInputHelp))->required();
   decode->add_option("--model", o->model, "HMM model file (from 'hmm fit')")->required();
   decode->add_option("--out", o->out, "Folder for the label files (created if needed)")->required();
-  decode->add_option("--stream", o->stream, "Stream to decode (default: the primary stream)");
+  decode->add_option("--stream", o->stream, "Stream to decode (dataset folders; default: primary)");
   decode->callback([&context, o] {
-    if (IsInside(o->out, o->dataset)) {
-      throw InvalidArgument(
-          fmt::format("--out {}: inside the dataset folder {}, expected a folder outside it "
-                      "(decoding never writes into "
-                      "its input)",
-                      o->out, o->dataset));
+    std::error_code ec;
+    if (fs::is_directory(o->data, ec) && IsInside(o->out, o->data)) {
+      throw InvalidArgument(fmt::format(
+          "--out {}: inside the input folder {}, expected a folder outside it (decoding never "
+          "writes into its input)",
+          o->out, o->data));
     }
-    Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
-    const std::string stream = FindStream(d, o->stream).name;
-    const LoadedModel m = LoadModel(o->model, FindStream(d, stream));
-    std::vector<std::string> names = m.file.hmm.state_names;
+    const models::HmmModelFile file = models::ReadHmmModel(o->model);
+    KindOfModel(file, o->model).decode(*o, file, context);
+  });
+}
+
+void AddSample(CLI::App& hmm, Context& context) {
+  struct Options {
+    std::string model, out, stream = "signal", level = "state";
+    int64_t sequences = 10, length = 0;
+    uint64_t seed = 0;
+    double rate = 100.0;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* sample = hmm.add_subcommand(
+      "sample", "Draw a dataset of sequences (and their true states) from an HMM");
+  sample->footer(
+      R"(Writes a dataset folder OUT (which must be new or empty): one CSV per sequence,
+<id>.<stream>.csv with channels x0, x1, ... at --rate Hz, the true state path as a label
+file <id>.<level>.labels.csv (labels: the model's state names, or s0, s1, ...), and
+dataset.json. 'hmm fit', 'hmm score' and 'dataset check' read it back. Sequence k
+(id seqK, zero-padded) is drawn with seed RestartSeed(--seed, k) (SplitMix64 mixing; k = 0
+uses --seed itself), so the files are byte-identical for a seed. With exit probabilities in
+the model a sequence ends when the chain exits: --length is then a maximum. Gaussian-diagonal
+models only.
+
+Examples:
+  apprentice hmm sample model.json --sequences 20 --length 200 --seed 1 --out sampled/
+  apprentice hmm sample model.json --length 500 --rate 30 --out sim/ && apprentice dataset check sim/)");
+  sample->add_option("MODEL", o->model, "HMM model file with a gaussian-diag emission")->required();
+  sample->add_option("--sequences", o->sequences, "Sequences to draw")
+      ->check(CLI::Range(int64_t{1}, int64_t{1000000}))
+      ->capture_default_str();
+  sample->add_option("--length", o->length, "Frames per sequence (a maximum with exits)")
+      ->required()
+      ->check(CLI::Range(int64_t{1}, int64_t{100000000}));
+  sample->add_option("--seed", o->seed, "Seed of the draws")->capture_default_str();
+  sample->add_option("--out", o->out, "Dataset folder to write (new or empty)")->required();
+  sample->add_option("--rate", o->rate, "Sample rate of the written stream, Hz")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sample->add_option("--stream", o->stream, "Name of the written stream")->capture_default_str();
+  sample->add_option("--level", o->level, "Label level of the true states")->capture_default_str();
+  sample->callback([&context, o] {
+    std::error_code ec;
+    if (fs::exists(o->out, ec) && !(fs::is_directory(o->out, ec) && fs::is_empty(o->out, ec))) {
+      throw InvalidArgument(fmt::format(
+          "--out {}: exists and is not an empty folder, expected a new or empty folder", o->out));
+    }
+    const models::HmmModelFile file = models::ReadHmmModel(o->model);
+    if (!std::holds_alternative<models::GaussianDiagEmissionParameters>(file.hmm.emission)) {
+      ThrowInputError(Location{.file = o->model},
+                      fmt::format("emission {}, expected gaussian-diag (hmm sample draws "
+                                  "Gaussian-diagonal models)",
+                                  models::EmissionTypeName(file.hmm.emission)));
+    }
+    const auto model = AsModelInput(o->model, [&] { return models::GaussianDiagHmm(file.hmm); });
+    std::vector<std::string> names = file.hmm.state_names;
     if (names.empty()) {
-      for (Eigen::Index i = 0; i < m.hmm.num_states(); ++i) names.push_back(fmt::format("s{}", i));
+      for (Eigen::Index i = 0; i < model.num_states(); ++i) names.push_back(fmt::format("s{}", i));
     }
-    const LabelVocabulary vocabulary(names);
-    const std::vector<ConstFramesView> sequences = Sequences(d, stream);
-    const std::filesystem::path out(o->out);
-    for (size_t k = 0; k < sequences.size(); ++k) {
-      models::ViterbiPath path = AsModelInput(o->model, [&] { return m.hmm.Decode(sequences[k]); });
-      if (static_cast<Eigen::Index>(path.states.size()) != sequences[k].rows()) {
-        ThrowInputError(
-            Location{.file = o->model},
-            fmt::format("demonstration {} has no possible state path under the model", d[k].id));
-      }
-      const Segments segments = Segments::FromTrack(LabelTrack(std::move(path.states)));
-      const std::filesystem::path file = out / (d[k].id + ".states.labels.csv");
-      std::error_code ec;
-      std::filesystem::create_directories(file.parent_path(), ec);
-      if (ec)
-        throw IoError(
-            fmt::format("cannot create folder {}: {}", file.parent_path().string(), ec.message()));
-      io::WriteFileAtomically(file.string(), io::FormatLabelCsv(segments, vocabulary));
+    std::vector<Channel> channels;
+    for (Eigen::Index d = 0; d < model.emission().num_dimensions(); ++d)
+      channels.push_back({.name = fmt::format("x{}", d), .unit = ""});
+    const int width = static_cast<int>(fmt::format("{}", o->sequences - 1).size());
+    std::vector<Demonstration> demos;
+    int64_t frames = 0;
+    for (int64_t k = 0; k < o->sequences; ++k) {
+      models::SampledSequence s =
+          models::Sample(model, o->length, train::RestartSeed(o->seed, static_cast<int>(k)));
+      frames += static_cast<int64_t>(s.states.size());
+      Demonstration d;
+      d.id = fmt::format("seq{:0{}}", k, width);
+      d.streams.emplace_back(o->stream,
+                             TimeSeries::WithRate(std::move(s.frames), channels, o->rate));
+      d.labels.emplace(o->level, LabelTrack(std::move(s.states)));
+      demos.push_back(std::move(d));
     }
+    const Dataset dataset(
+        "sampled", {StreamDefinition{.name = o->stream, .channels = channels, .rate_hz = o->rate}},
+        {{o->level, LabelVocabulary(names)}}, std::move(demos));
+    io::SaveDataset(dataset, o->out);
     if (!context.quiet) {
-      fmt::print("wrote {} state label files to {}\n", sequences.size(), o->out);
+      fmt::print("wrote {} sequences ({} frames) with their true states to {}\n", o->sequences,
+                 frames, o->out);
     }
   });
 }
@@ -356,11 +915,13 @@ Examples:
 }  // namespace
 
 void AddHmmCommands(CLI::App& app, Context& context) {
-  CLI::App* hmm =
-      app.add_subcommand("hmm", "Train hidden Markov models, score and decode demonstrations");
+  CLI::App* hmm = app.add_subcommand(
+      "hmm", "Train hidden Markov models, select state counts, score, decode and sample");
   AddFit(*hmm, context);
+  AddSelect(*hmm, context);
   AddScore(*hmm, context);
   AddDecode(*hmm, context);
+  AddSample(*hmm, context);
 }
 
 }  // namespace apprentice::cli

@@ -1,1 +1,338 @@
 // SPDX-License-Identifier: Apache-2.0
+#include "apprentice/train/restarts.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <type_traits>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::train {
+namespace {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Uniform double in [0, 1) from the engine's raw bits, identical across
+// standard libraries (std::uniform_real_distribution is implementation-defined).
+double Uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+// Per sequence, the state of every frame (−1 = none).
+using Assignment = std::vector<std::vector<int32_t>>;
+
+void CheckCommon(size_t sequences, Eigen::Index n) {
+  if (n < 1) throw InvalidArgument(fmt::format("{} states, expected at least 1", n));
+  if (sequences == 0) throw InvalidArgument("no sequences, expected at least one");
+}
+
+// The (jittered) segmentation of T frames into n parts. Restart 0: frame t
+// goes to part ⌊t·n/T⌋ (the harness's rule S, as UniformSegmentationGaussian).
+// Restarts ≥ 1: inner boundary i starts at ⌈i·T/n⌉ and moves by a uniform
+// draw in ±jitter·T/n frames, then boundaries are made increasing (every part
+// keeps at least one frame when T ≥ n). Draws are taken for every boundary,
+// whatever the clamping, so the stream of draws depends on T and n only.
+std::vector<int32_t> Segmentation(Eigen::Index frames, Eigen::Index n, bool jittered, double jitter,
+                                  std::mt19937_64& rng) {
+  std::vector<Eigen::Index> bound(static_cast<size_t>(n + 1), 0);
+  bound[static_cast<size_t>(n)] = frames;
+  const double part = static_cast<double>(frames) / static_cast<double>(n);
+  for (Eigen::Index i = 1; i < n; ++i) {
+    Eigen::Index b = (i * frames + n - 1) / n;  // ⌈i·T/n⌉
+    if (jittered) {
+      const double shift = (2.0 * Uniform01(rng) - 1.0) * jitter * part;
+      b += static_cast<Eigen::Index>(std::lround(shift));
+    }
+    const Eigen::Index gap = frames >= n ? 1 : 0;
+    b = std::max(b, bound[static_cast<size_t>(i - 1)] + gap);
+    b = std::min(b, frames >= n ? frames - (n - i) : frames);
+    bound[static_cast<size_t>(i)] = std::max<Eigen::Index>(b, 0);
+  }
+  std::vector<int32_t> states(static_cast<size_t>(frames), 0);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index t = bound[static_cast<size_t>(i)]; t < bound[static_cast<size_t>(i + 1)];
+         ++t) {
+      states[static_cast<size_t>(t)] = static_cast<int32_t>(i);
+    }
+  }
+  return states;
+}
+
+template <class Sequence>
+Assignment SegmentAll(std::span<const Sequence> sequences, Eigen::Index n, int restart,
+                      const StartOptions& options, std::mt19937_64& rng) {
+  Assignment out;
+  out.reserve(sequences.size());
+  for (const auto& x : sequences) {
+    Eigen::Index frames = 0;
+    if constexpr (std::is_same_v<Sequence, ConstFramesView>) {
+      frames = x.rows();
+    } else {
+      frames = static_cast<Eigen::Index>(x.size());
+    }
+    out.push_back(Segmentation(frames, n, restart > 0, options.jitter, rng));
+  }
+  return out;
+}
+
+bool Complete(const ConstFramesView& x, Eigen::Index t) {
+  for (Eigen::Index d = 0; d < x.cols(); ++d) {
+    if (std::isnan(x(t, d))) return false;
+  }
+  return true;
+}
+
+// Each complete frame to the nearest k-means centre (squared Euclidean
+// distance, ties to the lowest state, as KMeansGaussian's Lloyd step).
+Assignment NearestCentre(std::span<const ConstFramesView> sequences, const Eigen::MatrixXd& means) {
+  Assignment out;
+  for (const auto& x : sequences) {
+    std::vector<int32_t> states(static_cast<size_t>(x.rows()), -1);
+    for (Eigen::Index t = 0; t < x.rows(); ++t) {
+      if (!Complete(x, t)) continue;
+      double best = std::numeric_limits<double>::infinity();
+      for (Eigen::Index i = 0; i < means.rows(); ++i) {
+        const double d = (x.row(t) - means.row(i)).squaredNorm();
+        if (d < best) {
+          best = d;
+          states[static_cast<size_t>(t)] = static_cast<int32_t>(i);
+        }
+      }
+    }
+    out.push_back(std::move(states));
+  }
+  return out;
+}
+
+void CheckDimensions(std::span<const ConstFramesView> sequences) {
+  for (size_t k = 0; k < sequences.size(); ++k) {
+    if (sequences[k].cols() != sequences.front().cols()) {
+      throw InvalidArgument(fmt::format("sequence {} has {} dimensions, expected {}", k,
+                                        sequences[k].cols(), sequences.front().cols()));
+    }
+  }
+}
+
+// Mean and (floored) variance per state and dimension from a hard assignment,
+// over observed values.
+models::GaussianDiagEmission GaussianFromAssignment(std::span<const ConstFramesView> sequences,
+                                                    const Assignment& states, Eigen::Index n,
+                                                    double floor) {
+  const Eigen::Index dims = sequences.front().cols();
+  Eigen::MatrixXd count = Eigen::MatrixXd::Zero(n, dims), sum = count, sum_squares = count;
+  for (size_t k = 0; k < sequences.size(); ++k) {
+    const auto& x = sequences[k];
+    for (Eigen::Index t = 0; t < x.rows(); ++t) {
+      const int32_t s = states[k][static_cast<size_t>(t)];
+      if (s < 0) continue;
+      for (Eigen::Index d = 0; d < dims; ++d) {
+        const double v = x(t, d);
+        if (std::isnan(v)) continue;
+        count(s, d) += 1.0;
+        sum(s, d) += v;
+        sum_squares(s, d) += v * v;
+      }
+    }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (count.row(i).minCoeff() == 0.0) {
+      throw InvalidArgument(fmt::format(
+          "state {} receives no observed value from the segmentation, expected sequences of at "
+          "least {} frames",
+          i, n));
+    }
+  }
+  Eigen::MatrixXd mean = sum.array() / count.array();
+  Eigen::MatrixXd var = (sum_squares.array() / count.array() - mean.array().square()).max(floor);
+  return models::GaussianDiagEmission(std::move(mean), std::move(var));
+}
+
+// Per state, k-means++ (KMeansGaussian) over its complete frames into K
+// components with equal weights.
+models::GaussianMixtureDiagEmission MixtureFromAssignment(
+    std::span<const ConstFramesView> sequences, const Assignment& states, Eigen::Index n,
+    const StartOptions& options, uint64_t seed) {
+  const Eigen::Index dims = sequences.front().cols();
+  const Eigen::Index k = options.components;
+  if (k < 1) throw InvalidArgument(fmt::format("{} components, expected at least 1", k));
+  std::vector<std::vector<Eigen::Index>> rows_of(static_cast<size_t>(n));
+  std::vector<FrameMatrix> frames(static_cast<size_t>(n));
+  std::vector<Eigen::Index> used(static_cast<size_t>(n), 0);
+  for (size_t q = 0; q < sequences.size(); ++q) {
+    for (Eigen::Index t = 0; t < sequences[q].rows(); ++t) {
+      const int32_t s = states[q][static_cast<size_t>(t)];
+      if (s >= 0 && Complete(sequences[q], t)) used[static_cast<size_t>(s)] += 1;
+    }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (used[static_cast<size_t>(i)] < k) {
+      throw InvalidArgument(
+          fmt::format("state {} receives {} complete frames for {} mixture components, expected "
+                      "at least as many",
+                      i, used[static_cast<size_t>(i)], k));
+    }
+    frames[static_cast<size_t>(i)].resize(used[static_cast<size_t>(i)], dims);
+    used[static_cast<size_t>(i)] = 0;
+  }
+  for (size_t q = 0; q < sequences.size(); ++q) {
+    for (Eigen::Index t = 0; t < sequences[q].rows(); ++t) {
+      const int32_t s = states[q][static_cast<size_t>(t)];
+      if (s < 0 || !Complete(sequences[q], t)) continue;
+      frames[static_cast<size_t>(s)].row(used[static_cast<size_t>(s)]++) = sequences[q].row(t);
+    }
+  }
+  std::vector<models::GaussianMixtureDiagEmission::ComponentMatrix> means, variances;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const FrameMatrix& f = frames[static_cast<size_t>(i)];
+    const ConstFramesView view(f.data(), f.rows(), f.cols());
+    EmissionInitOptions init = options.init;
+    init.seed = seed + static_cast<uint64_t>(i);
+    const models::GaussianDiagEmission c =
+        KMeansGaussian(std::span<const ConstFramesView>(&view, 1), k, init);
+    means.emplace_back(c.means());
+    variances.emplace_back(c.variances());
+  }
+  return models::GaussianMixtureDiagEmission(
+      Eigen::MatrixXd::Constant(n, k, 1.0 / static_cast<double>(k)), std::move(means),
+      std::move(variances));
+}
+
+models::StateChain Chain(Eigen::Index n, const StartOptions& options) {
+  return options.topology == Topology::kErgodic ? ErgodicChain(n)
+                                                : LeftToRightChain(n, options.max_jump);
+}
+
+models::GaussianDiagEmission StartEmission(std::type_identity<models::GaussianDiagEmission>,
+                                           std::span<const ConstFramesView> sequences,
+                                           Eigen::Index n, const StartOptions& options,
+                                           int restart) {
+  EmissionInitOptions init = options.init;
+  init.seed = RestartSeed(options.init.seed, restart);
+  if (options.topology == Topology::kErgodic) return KMeansGaussian(sequences, n, init);
+  if (restart == 0) return UniformSegmentationGaussian(sequences, n, init);
+  CheckDimensions(sequences);
+  std::mt19937_64 rng(init.seed);
+  return GaussianFromAssignment(sequences, SegmentAll(sequences, n, restart, options, rng), n,
+                                options.init.variance_floor);
+}
+
+models::GaussianMixtureDiagEmission StartEmission(
+    std::type_identity<models::GaussianMixtureDiagEmission>,
+    std::span<const ConstFramesView> sequences, Eigen::Index n, const StartOptions& options,
+    int restart) {
+  CheckDimensions(sequences);
+  const uint64_t seed = RestartSeed(options.init.seed, restart);
+  Assignment states;
+  if (options.topology == Topology::kErgodic) {
+    EmissionInitOptions init = options.init;
+    init.seed = seed;
+    states = NearestCentre(sequences, KMeansGaussian(sequences, n, init).means());
+  } else {
+    std::mt19937_64 rng(seed);
+    states = SegmentAll(sequences, n, restart, options, rng);
+  }
+  return MixtureFromAssignment(sequences, states, n, options, seed);
+}
+
+models::CategoricalEmission StartEmission(std::type_identity<models::CategoricalEmission>,
+                                          std::span<const std::span<const int32_t>> sequences,
+                                          Eigen::Index n, const StartOptions& options,
+                                          int restart) {
+  Eigen::Index symbols = options.symbols;
+  if (symbols == 0) {
+    int32_t largest = -1;
+    for (const auto& x : sequences) {
+      for (int32_t s : x) largest = std::max(largest, s);
+    }
+    if (largest < 0) throw InvalidArgument("no observed symbol, expected at least one");
+    symbols = largest + 1;
+  }
+  if (symbols < 1) throw InvalidArgument(fmt::format("{} symbols, expected at least 1", symbols));
+  std::mt19937_64 rng(RestartSeed(options.init.seed, restart));
+  const Assignment states = SegmentAll(sequences, n, restart, options, rng);
+  // Add-one counts: no symbol starts impossible in any state.
+  Eigen::MatrixXd counts = Eigen::MatrixXd::Ones(n, symbols);
+  for (size_t k = 0; k < sequences.size(); ++k) {
+    for (size_t t = 0; t < sequences[k].size(); ++t) {
+      const int32_t v = sequences[k][t];
+      if (v == models::CategoricalEmission::kMissing) continue;
+      if (v < 0 || v >= symbols) {
+        throw InvalidArgument(
+            fmt::format("sequence {} frame {} has symbol {}, expected [-1, {})", k, t, v, symbols));
+      }
+      counts(states[k][t], v) += 1.0;
+    }
+  }
+  if (options.topology == Topology::kErgodic && restart > 0) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index m = 0; m < symbols; ++m) counts(i, m) *= 0.5 + Uniform01(rng);
+    }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) counts.row(i) /= counts.row(i).sum();
+  return models::CategoricalEmission(std::move(counts));
+}
+
+}  // namespace
+
+uint64_t RestartSeed(uint64_t seed, int restart) {
+  if (restart == 0) return seed;
+  uint64_t z = seed + static_cast<uint64_t>(restart) * 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+template <models::EmissionModel E>
+models::Hmm<E> StartModel(std::span<const typename E::Sequence> sequences, Eigen::Index n,
+                          const StartOptions& options, int restart) {
+  CheckCommon(sequences.size(), n);
+  if (restart < 0) throw InvalidArgument(fmt::format("restart {}, expected ≥ 0", restart));
+  return models::Hmm<E>(Chain(n, options),
+                        StartEmission(std::type_identity<E>{}, sequences, n, options, restart));
+}
+
+template <models::EmissionModel E>
+RestartResult<E> FitWithRestarts(std::span<const typename E::Sequence> sequences, Eigen::Index n,
+                                 const RestartOptions& options) {
+  if (options.restarts < 1) {
+    throw InvalidArgument(fmt::format("{} restarts, expected at least 1", options.restarts));
+  }
+  std::optional<RestartResult<E>> result;
+  std::vector<RestartTrace> traces;
+  for (int r = 0; r < options.restarts; ++r) {
+    BaumWelchResult<E> fit =
+        BaumWelch(StartModel<E>(sequences, n, options.start, r), sequences, options.training);
+    // A converged run's last E-step scored the returned model; otherwise the
+    // model was updated after its last E-step and is scored once more.
+    const double ll = fit.converged && !fit.log_likelihoods.empty()
+                          ? fit.log_likelihoods.back()
+                          : Expectation(fit.model, sequences).log_likelihood;
+    traces.push_back({.restart = r,
+                      .seed = RestartSeed(options.start.init.seed, r),
+                      .log_likelihoods = fit.log_likelihoods,
+                      .updates = fit.updates,
+                      .converged = fit.converged,
+                      .final_log_likelihood = ll});
+    // Strictly better only: ties keep the lowest restart.
+    if (!result || ll > result->log_likelihood) {
+      result.emplace(RestartResult<E>{std::move(fit), r, ll, {}});
+    }
+  }
+  result->restarts = std::move(traces);
+  return std::move(*result);
+}
+
+#define APPRENTICE_INSTANTIATE_RESTARTS(E)                                                 \
+  template models::Hmm<E> StartModel<E>(std::span<const E::Sequence>, Eigen::Index,        \
+                                        const StartOptions&, int);                         \
+  template RestartResult<E> FitWithRestarts<E>(std::span<const E::Sequence>, Eigen::Index, \
+                                               const RestartOptions&);
+
+APPRENTICE_INSTANTIATE_RESTARTS(models::CategoricalEmission)
+APPRENTICE_INSTANTIATE_RESTARTS(models::GaussianDiagEmission)
+APPRENTICE_INSTANTIATE_RESTARTS(models::GaussianMixtureDiagEmission)
+
+}  // namespace apprentice::train

@@ -2,6 +2,8 @@
 #include "apprentice/train/selection.h"
 
 #include <cmath>
+#include <exception>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -52,9 +54,8 @@ models::Hmm<E> SupervisedEstimate(const models::Hmm<E>& shape,
   return Maximization(shape, stats, m);
 }
 
-int64_t FreeParameters(const models::Hmm<models::GaussianDiagEmission>& hmm) {
-  const auto& c = hmm.chain();
-  const Eigen::Index n = hmm.num_states(), d = hmm.emission().num_dimensions();
+int64_t ChainFreeParameters(const models::StateChain& c) {
+  const Eigen::Index n = c.num_states();
   // Each row of the chain's distributions has (non-zero entries − 1) free values.
   auto free_in = [](const Eigen::Ref<const Eigen::VectorXd>& row) {
     const int64_t nonzero = (row.array() > 0.0).count();
@@ -69,7 +70,46 @@ int64_t FreeParameters(const models::Hmm<models::GaussianDiagEmission>& hmm) {
     }
     k += free_in(row);
   }
-  return k + 2 * n * d;
+  return k;
+}
+
+int64_t EmissionFreeParameters(const models::CategoricalEmission& e) {
+  return e.num_states() * (e.num_symbols() - 1);
+}
+
+int64_t EmissionFreeParameters(const models::GaussianDiagEmission& e) {
+  return 2 * e.num_states() * e.num_dimensions();
+}
+
+namespace {
+// Mean and symmetric covariance of one D-dimensional Gaussian.
+int64_t FullGaussian(int64_t d) { return d + d * (d + 1) / 2; }
+}  // namespace
+
+int64_t EmissionFreeParameters(const models::GaussianFullEmission& e) {
+  return e.num_states() * FullGaussian(e.num_dimensions());
+}
+
+int64_t EmissionFreeParameters(const models::GaussianMixtureFullEmission& e) {
+  const int64_t k = e.num_components();
+  return e.num_states() * (k - 1 + k * FullGaussian(e.num_dimensions()));
+}
+
+int64_t EmissionFreeParameters(const models::ProductCategoricalEmission& e) {
+  int64_t per_state = 0;
+  for (Eigen::Index c = 0; c < e.num_channels(); ++c) per_state += e.num_symbols(c) - 1;
+  return e.num_states() * per_state;
+}
+
+int64_t EmissionFreeParameters(const models::ClassifierPosteriorEmission& e) {
+  return e.trainable() ? e.num_states() * (e.num_classes() - 1) : 0;
+}
+
+int64_t EmissionFreeParameters(const models::ScaledPosteriorEmission&) { return 0; }
+
+int64_t EmissionFreeParameters(const models::GaussianMixtureDiagEmission& e) {
+  const int64_t k = e.num_components();
+  return e.num_states() * (k - 1 + 2 * k * e.num_dimensions());
 }
 
 double Bic(double log_likelihood, int64_t parameters, int64_t frames) {
@@ -81,39 +121,83 @@ double Aic(double log_likelihood, int64_t parameters) {
   return -2.0 * log_likelihood + 2.0 * static_cast<double>(parameters);
 }
 
-std::vector<SelectionRow> SelectStates(std::span<const ConstFramesView> sequences,
-                                       Eigen::Index min_states, Eigen::Index max_states,
-                                       const SelectionOptions& options) {
+size_t BestRow(std::span<const SelectionRow> rows, Criterion criterion) {
+  if (rows.empty()) throw InvalidArgument("no selection rows, expected at least one");
+  auto score = [criterion](const SelectionRow& r) {
+    return criterion == Criterion::kBic ? r.bic : r.aic;
+  };
+  size_t best = 0;
+  for (size_t k = 1; k < rows.size(); ++k) {
+    if (score(rows[k]) < score(rows[best])) best = k;  // Strictly: ties keep fewer states.
+  }
+  return best;
+}
+
+template <models::EmissionModel E>
+SelectionResult<E> SelectStates(std::span<const typename E::Sequence> sequences,
+                                Eigen::Index min_states, Eigen::Index max_states,
+                                const SelectionOptions& options) {
   if (min_states < 1 || max_states < min_states) {
     throw InvalidArgument(
         fmt::format("state range [{}, {}], expected 1 ≤ min ≤ max", min_states, max_states));
   }
   int64_t frames = 0;
-  for (const auto& x : sequences) frames += x.rows();
-  std::vector<SelectionRow> rows;
-  for (Eigen::Index n = min_states; n <= max_states; ++n) {
-    const bool ergodic = options.topology == Topology::kErgodic;
-    models::Hmm<models::GaussianDiagEmission> start(
-        ergodic ? ErgodicChain(n) : LeftToRightChain(n, options.max_jump),
-        ergodic ? KMeansGaussian(sequences, n, options.init)
-                : UniformSegmentationGaussian(sequences, n, options.init));
-    BaumWelchResult<models::GaussianDiagEmission> fit =
-        BaumWelch(start, sequences, options.training);
-    // Score the returned model itself (the trace's last entry belongs to the
-    // model before the last update unless training converged).
-    const double ll = Expectation(fit.model, sequences).log_likelihood;
-    SelectionRow row;
-    row.states = n;
-    row.log_likelihood = ll;
-    row.parameters = FreeParameters(fit.model);
-    row.bic = Bic(ll, row.parameters, frames);
-    row.aic = Aic(ll, row.parameters);
-    row.updates = fit.updates;
-    row.converged = fit.converged;
-    rows.push_back(row);
+  for (const auto& x : sequences) frames += E::SequenceLength(x);
+  const int64_t counts = max_states - min_states + 1;
+  std::vector<std::optional<RestartResult<E>>> fits(static_cast<size_t>(counts));
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(counts));
+  // The fits report nothing themselves: their progress would interleave.
+  RestartOptions fit_options = options.fit;
+  Reporter* reporter = fit_options.training.reporter;
+  fit_options.training.reporter = nullptr;
+  int64_t done = 0;
+  // One state count per iteration, largest first (the slowest), so the
+  // dynamic schedule balances; each fit is independent of the schedule.
+#pragma omp parallel for schedule(dynamic, 1) if (counts > 1)
+  for (int64_t j = 0; j < counts; ++j) {
+    const int64_t c = counts - 1 - j;
+    try {
+      fits[static_cast<size_t>(c)] = FitWithRestarts<E>(sequences, min_states + c, fit_options);
+    } catch (...) {
+      errors[static_cast<size_t>(c)] = std::current_exception();
+    }
+#pragma omp critical(apprentice_select_progress)
+    {
+      done += 1;
+      ProgressTo(reporter, "select", done, counts);
+    }
   }
-  return rows;
+  for (const auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  SelectionResult<E> result;
+  for (int64_t c = 0; c < counts; ++c) {
+    RestartResult<E>& fit = *fits[static_cast<size_t>(c)];
+    SelectionRow row;
+    row.states = min_states + c;
+    row.log_likelihood = fit.log_likelihood;
+    row.parameters = FreeParameters(fit.best.model);
+    row.bic = Bic(row.log_likelihood, row.parameters, frames);
+    row.aic = Aic(row.log_likelihood, row.parameters);
+    row.updates = fit.best.updates;
+    row.converged = fit.best.converged;
+    row.best_restart = fit.best_restart;
+    for (const auto& r : fit.restarts)
+      row.restart_log_likelihoods.push_back(r.final_log_likelihood);
+    result.rows.push_back(std::move(row));
+    result.models.push_back(std::move(fit.best.model));
+  }
+  result.best = BestRow(result.rows, options.criterion);
+  return result;
 }
+
+#define APPRENTICE_INSTANTIATE_SELECTION(E)                                               \
+  template SelectionResult<E> SelectStates<E>(std::span<const E::Sequence>, Eigen::Index, \
+                                              Eigen::Index, const SelectionOptions&);
+
+APPRENTICE_INSTANTIATE_SELECTION(models::CategoricalEmission)
+APPRENTICE_INSTANTIATE_SELECTION(models::GaussianDiagEmission)
+APPRENTICE_INSTANTIATE_SELECTION(models::GaussianMixtureDiagEmission)
 
 template models::Hmm<models::GaussianDiagEmission> SupervisedEstimate<models::GaussianDiagEmission>(
     const models::Hmm<models::GaussianDiagEmission>&, std::span<const ConstFramesView>,

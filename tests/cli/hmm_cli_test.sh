@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# End-to-end tests of `apprentice hmm fit|score|decode` on a copy of the
-# shipped example dataset: exit codes, model files, determinism across thread
-# counts, score totals, decoded label files and error messages.
+# End-to-end tests of `apprentice hmm fit|select|score|decode|sample` on a copy
+# of the shipped example dataset and on data sampled from the fixture models in
+# tests/data/hmm/: exit codes, model files, determinism across thread counts and
+# seeds, score totals, model recovery, BIC selection, decoded label files, plain
+# CSV inputs, emission kinds and error messages.
 #   hmm_cli_test.sh APPRENTICE_BINARY SOURCE_DIR
 set -uo pipefail
 A="$1"
@@ -21,7 +23,15 @@ contains "$WORK/out" "Examples:" "hmm score --help"
 expect_exit 0 "hmm decode --help" -- "$A" hmm decode --help
 contains "$WORK/out" "states.labels.csv" "hmm decode --help"
 expect_exit 2 "hmm without command" -- "$A" hmm
-contains "$WORK/err" "expected a command after 'hmm': fit, score, decode" "hmm without command"
+contains "$WORK/err" "expected a command after 'hmm': fit, select, score, decode, sample" "hmm without command"
+expect_exit 0 "hmm select --help" -- "$A" hmm select --help
+contains "$WORK/out" "--criterion" "hmm select --help"
+contains "$WORK/out" "apprentice hmm select examples/workbench --states 1..8" "hmm select --help"
+expect_exit 0 "hmm sample --help" -- "$A" hmm sample --help
+contains "$WORK/out" "--length is then a maximum" "hmm sample --help"
+expect_exit 0 "hmm fit --help lists emissions" -- "$A" hmm fit --help
+contains "$WORK/out" "gmm-diag:K" "hmm fit --help"
+contains "$WORK/out" "--restarts" "hmm fit --help"
 
 # --- fit ---------------------------------------------------------------------
 expect_exit 0 "fit left-right" -- "$A" hmm fit "$D" --states 3 --topology left-right -o "$M" --json "$WORK/fit.json"
@@ -143,10 +153,185 @@ expect_exit 3 "score with a missing model file" -- "$A" hmm score "$D" --model "
 expect_exit 3 "score with a malformed model" -- "$A" hmm score "$D" --model "$BAD/model_row_sum.json"
 
 expect_exit 2 "decode --out = dataset folder" -- "$A" hmm decode "$D" --model "$M" --out "$D"
-contains "$WORK/err" "inside the dataset folder" "decode --out = dataset folder"
+contains "$WORK/err" "inside the input folder" "decode --out = dataset folder"
 expect_exit 2 "decode --out = dataset folder with slash" -- "$A" hmm decode "$D" --model "$M" --out "$D/"
 expect_exit 2 "decode --out inside the dataset folder" -- "$A" hmm decode "$D" --model "$M" --out "$D/states"
 expect_exit 2 "decode --out = dataset folder via .." -- "$A" hmm decode "$D" --model "$M" --out "$D/../workbench"
 [[ -z "$(find "$D" -name '*.states.*')" ]] && ok || fail "a refused decode wrote into the dataset folder"
 
+
+# --- sample ------------------------------------------------------------------
+T3="$SRC/tests/data/hmm/three_state.json"
+S="$WORK/sampled"
+expect_exit 0 "sample" -- "$A" hmm sample "$T3" --sequences 12 --length 150 --seed 5 --out "$S"
+contains "$WORK/out" "wrote 12 sequences (1800 frames) with their true states to $S" "sample summary"
+[[ -f "$S/dataset.json" && -f "$S/seq00.signal.csv" && -f "$S/seq11.state.labels.csv" ]] && ok ||
+  fail "sample did not write dataset.json, seq00.signal.csv and seq11.state.labels.csv"
+[[ "$(head -1 "$S/seq00.signal.csv")" == "x0,x1" ]] && ok || fail "sampled CSV header '$(head -1 "$S/seq00.signal.csv")'"
+expect_exit 0 "dataset check of a sample" -- "$A" dataset check "$S"
+contains "$WORK/out" "12" "dataset check of a sample"
+expect_exit 0 "sample again, same seed" -- "$A" hmm sample "$T3" --sequences 12 --length 150 --seed 5 --out "$WORK/sampled2"
+diff -r "$S" "$WORK/sampled2" >/dev/null && ok || fail "same seed, different sampled bytes"
+expect_exit 0 "sample --threads 2" -- "$A" --threads 2 hmm sample "$T3" --sequences 12 --length 150 --seed 5 --out "$WORK/sampled3"
+diff -r "$S" "$WORK/sampled3" >/dev/null && ok || fail "sample differs with --threads 2"
+expect_exit 0 "sample, other seed" -- "$A" hmm sample "$T3" --sequences 12 --length 150 --seed 6 --out "$WORK/sampled4"
+diff -rq "$S" "$WORK/sampled4" >/dev/null && fail "seeds 5 and 6 sampled the same bytes" || ok
+# Exit probabilities: sequences end when the chain exits, --length is a maximum;
+# the labels use the model's state names.
+expect_exit 0 "sample with exits" -- "$A" hmm sample "$SRC/tests/data/hmm/exits.json" --sequences 30 --length 40 --seed 2 --out "$WORK/exits"
+/usr/bin/python3 - "$WORK/exits" <<'PY' && ok || fail "sample with exits: lengths or labels wrong"
+import csv, glob, os, sys
+lengths = [sum(1 for _ in open(f)) - 1 for f in sorted(glob.glob(os.path.join(sys.argv[1], "*.signal.csv")))]
+assert len(lengths) == 30 and max(lengths) <= 40 and min(lengths) < 40, lengths
+rows = list(csv.reader(open(os.path.join(sys.argv[1], "seq00.state.labels.csv"))))
+assert rows[0] == ["start", "end", "label"] and rows[1][2] == "reach", rows
+PY
+expect_exit 2 "sample into a non-empty folder" -- "$A" hmm sample "$T3" --length 10 --out "$S"
+contains "$WORK/err" "exists and is not an empty folder" "sample into a non-empty folder"
+expect_exit 3 "sample a categorical model" -- "$A" hmm sample "$SRC/tests/data/golden/hmm_v1_categorical.json" --length 10 --out "$WORK/cat"
+contains "$WORK/err" "expected gaussian-diag" "sample a categorical model"
+
+# --- fit recovers the generating model -----------------------------------------
+expect_exit 0 "score the sample under the true model" -- "$A" hmm score "$S" --model "$T3" --json "$WORK/truth.json"
+expect_exit 0 "fit the sample" -- "$A" hmm fit "$S" --states 3 --restarts 3 --seed 1 -o "$WORK/f3.json" --json "$WORK/f3trace.json"
+contains "$WORK/out" "best of 3 restarts" "fit --restarts summary"
+/usr/bin/python3 - "$WORK/truth.json" "$WORK/f3trace.json" <<'PY' && ok || fail "fit does not recover the generating log-likelihood"
+import json, sys
+truth = json.load(open(sys.argv[1]))["total_log_likelihood"]
+fit = json.load(open(sys.argv[2]))
+best = fit["final_log_likelihood"]
+frames = 1800
+# Maximum likelihood fits the sample at least as well as the truth, and by
+# little per frame (3 states, 2 dimensions, 1800 frames).
+assert truth - 1e-6 * abs(truth) <= best <= truth + 0.02 * frames, (truth, best)
+assert len(fit["restarts"]) == 3 and fit["restarts"][fit["best_restart"]]["final_log_likelihood"] == best
+assert all(r["final_log_likelihood"] <= best for r in fit["restarts"])
+assert fit["emission"] == "gaussian-diag"
+PY
+expect_exit 0 "score the fitted model" -- "$A" hmm score "$S" --model "$WORK/f3.json" --json "$WORK/f3score.json"
+/usr/bin/python3 - "$WORK/f3score.json" "$WORK/f3trace.json" <<'PY' && ok || fail "score total != fit's final log-likelihood"
+import json, sys
+total = json.load(open(sys.argv[1]))["total_log_likelihood"]
+best = json.load(open(sys.argv[2]))["final_log_likelihood"]
+assert abs(total - best) <= 1e-9 * abs(total), (total, best)
+PY
+
+# --- select ------------------------------------------------------------------
+expect_exit 0 "select 1..6" -- "$A" hmm select "$S" --states 1..6 --restarts 2 --seed 1 --json "$WORK/sel.json" -o "$WORK/best.json"
+contains "$WORK/out" "best: 3 states (lowest BIC over 1800 frames); wrote $WORK/best.json" "select summary"
+head -1 "$WORK/out" | grep -q "states  *log-likelihood  *parameters  *BIC  *AIC  *updates  *converged  *best" && ok ||
+  fail "select table header: $(head -1 "$WORK/out")"
+/usr/bin/python3 - "$WORK/sel.json" <<'PY' && ok || fail "select JSON: best is not the minimum BIC at 3 states"
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+rows = j["rows"]
+assert j["format"] == "apprentice-hmm-select" and j["criterion"] == "bic"
+assert [r["states"] for r in rows] == [1, 2, 3, 4, 5, 6]
+assert j["best_states"] == 3 == min(rows, key=lambda r: r["bic"])["states"]
+for r in rows:
+    n, d = r["states"], 2
+    assert r["parameters"] == (n - 1) + n * (n - 1) + 2 * n * d, r
+    assert abs(r["bic"] - (-2 * r["log_likelihood"] + r["parameters"] * math.log(1800))) < 1e-6
+    assert abs(r["aic"] - (-2 * r["log_likelihood"] + 2 * r["parameters"])) < 1e-6
+    assert len(r["restart_log_likelihoods"]) == 2
+PY
+expect_exit 0 "model check of the selected model" -- "$A" model check "$WORK/best.json"
+contains "$WORK/out" "3 states, gaussian-diag emission over 2 dimensions" "selected model"
+expect_exit 0 "select --criterion aic --json -" -- "$A" hmm select "$S" --states 2..4 --criterion aic --json -
+/usr/bin/python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["criterion"]=="aic" and j["best_states"]==min(j["rows"],key=lambda r:r["aic"])["states"]' \
+  "$WORK/out" && ok || fail "select --json - is not only JSON with the AIC best"
+expect_exit 0 "select one count" -- "$A" hmm select "$S" --states 2 --topology left-right
+contains "$WORK/out" "best: 2 states" "select one count"
+
+# The selected and the restarted models are identical for any thread count.
+for t in 1 2; do
+  # Same output names, so that the recorded command lines differ only in --threads.
+  expect_exit 0 "select --threads $t" -- "$A" --threads "$t" hmm select "$S" --states 1..5 --restarts 2 \
+    --topology left-right --seed 4 -o "$WORK/sel.json" --json "$WORK/selt.json" -q
+  mv "$WORK/sel.json" "$WORK/sel$t.json" && mv "$WORK/selt.json" "$WORK/selt$t.json"
+  expect_exit 0 "fit --restarts --threads $t" -- "$A" --threads "$t" hmm fit "$S" --states 4 --restarts 3 \
+    --seed 4 -o "$WORK/rst.json"
+  mv "$WORK/rst.json" "$WORK/rst$t.json"
+done
+cmp -s <(strip "$WORK/sel1.json") <(strip "$WORK/sel2.json") && ok || fail "select: models differ between --threads 1 and 2"
+cmp -s "$WORK/selt1.json" "$WORK/selt2.json" && ok || fail "select: tables differ between --threads 1 and 2"
+cmp -s <(strip "$WORK/rst1.json") <(strip "$WORK/rst2.json") && ok || fail "fit --restarts: models differ between --threads 1 and 2"
+
+# --- plain CSV inputs and emission kinds ----------------------------------------
+C="$WORK/csvs"
+mkdir -p "$C"
+for k in 00 01 02 03 04 05; do cp "$S/seq$k.signal.csv" "$C/run$k.csv"; done
+cp "$S/seq00.state.labels.csv" "$C/run00.labels.csv"  # Not a sequence.
+expect_exit 0 "fit a folder of CSVs" -- "$A" hmm fit "$C" --states 3 -o "$WORK/csvfit.json"
+contains "$WORK/out" "3 states, 2 dimensions" "fit a folder of CSVs"
+expect_exit 0 "score one CSV" -- "$A" hmm score "$C/run03.csv" --model "$WORK/csvfit.json"
+contains "$WORK/out" "run03" "score one CSV"
+expect_exit 0 "score a folder of CSVs" -- "$A" hmm score "$C" --model "$WORK/csvfit.json" --json "$WORK/csvscore.json"
+/usr/bin/python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); assert [d["id"] for d in j["demonstrations"]]==["run%02d"%k for k in range(6)], j' \
+  "$WORK/csvscore.json" && ok || fail "folder of CSVs: ids not run00..run05 in order"
+expect_exit 0 "decode one CSV" -- "$A" hmm decode "$C/run01.csv" --model "$WORK/csvfit.json" --out "$WORK/csvdec"
+[[ -f "$WORK/csvdec/run01.states.labels.csv" ]] && ok || fail "decode of one CSV wrote no run01.states.labels.csv"
+expect_exit 2 "decode into the CSV folder" -- "$A" hmm decode "$C" --model "$WORK/csvfit.json" --out "$C/x"
+expect_exit 2 "--stream with plain CSVs" -- "$A" hmm fit "$C" --states 2 --stream glove -o "$WORK/x.json"
+contains "$WORK/err" "is not a dataset folder" "--stream with plain CSVs"
+
+expect_exit 0 "fit gmm-diag:2" -- "$A" hmm fit "$S" --states 3 --emission gmm-diag:2 --topology left-right -o "$WORK/gmm.json"
+contains "$WORK/out" "3 states, 2 dimensions, 2 components" "fit gmm-diag:2"
+contains "$WORK/gmm.json" '"type": "gmm-diag"' "gmm-diag model file"
+expect_exit 0 "score with a gmm-diag model" -- "$A" hmm score "$S" --model "$WORK/gmm.json"
+expect_exit 0 "decode with a gmm-diag model" -- "$A" hmm decode "$S" --model "$WORK/gmm.json" --out "$WORK/gmmdec"
+
+# Categorical: the true state of the sample as one integer column per file.
+Q="$WORK/symbols"
+mkdir -p "$Q"
+/usr/bin/python3 - "$S" "$Q" <<'PY'
+import csv, glob, os, sys
+for f in sorted(glob.glob(os.path.join(sys.argv[1], "*.state.labels.csv"))):
+    seq = os.path.basename(f).split(".")[0]
+    with open(os.path.join(sys.argv[2], seq + ".csv"), "w") as out:
+        out.write("symbol\n")
+        for row in list(csv.reader(open(f)))[1:]:
+            for t in range(int(row[0]), int(row[1])):
+                out.write(row[2][1:] + "\n")
+PY
+expect_exit 0 "fit categorical" -- "$A" hmm fit "$Q" --states 3 --emission categorical --restarts 2 -o "$WORK/cat.json"
+contains "$WORK/out" "3 states, 3 symbols" "fit categorical"
+expect_exit 0 "model check categorical" -- "$A" model check "$WORK/cat.json"
+contains "$WORK/out" "categorical emission over 3 symbols" "model check categorical"
+expect_exit 0 "score categorical" -- "$A" hmm score "$Q" --model "$WORK/cat.json"
+expect_exit 0 "select categorical" -- "$A" hmm select "$Q" --states 1..4 --emission categorical --json "$WORK/catsel.json"
+/usr/bin/python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); r=j["rows"]; assert j["emission"]=="categorical" and r[2]["parameters"]==2+6+3*2, r[2]' \
+  "$WORK/catsel.json" && ok || fail "select categorical: parameter count of 3 states over 3 symbols is not 14"
+printf 'symbol\n0\n1.5\n' >"$WORK/frac.csv"
+expect_exit 3 "categorical with a fraction" -- "$A" hmm fit "$WORK/frac.csv" --states 1 --emission categorical -o "$WORK/x.json"
+contains "$WORK/err" "frac.csv:3: value 1.5 in value column 1, expected a symbol" "categorical with a fraction"
+expect_exit 3 "categorical with two columns" -- "$A" hmm fit "$C" --states 2 --emission categorical -o "$WORK/x.json"
+contains "$WORK/err" "2 value columns, expected 1" "categorical with two columns"
+
+# --- errors of the new options ---------------------------------------------------
+expect_exit 2 "select --states 5..2" -- "$A" hmm select "$S" --states 5..2
+contains "$WORK/err" "--states 5..2: expected MIN..MAX with integers 1 <= MIN <= MAX" "select --states 5..2"
+expect_exit 2 "select --states 0..3" -- "$A" hmm select "$S" --states 0..3
+expect_exit 2 "select --states abc" -- "$A" hmm select "$S" --states abc
+expect_exit 2 "select --criterion mdl" -- "$A" hmm select "$S" --states 1..2 --criterion mdl
+contains "$WORK/err" "expected bic or aic" "select --criterion mdl"
+expect_exit 2 "unknown emission" -- "$A" hmm fit "$S" --states 2 --emission poisson -o "$WORK/x.json"
+contains "$WORK/err" "--emission poisson: unknown emission, expected one of: gaussian-diag, gmm-diag:K, categorical" "unknown emission"
+expect_exit 2 "gmm-diag without K" -- "$A" hmm fit "$S" --states 2 --emission gmm-diag -o "$WORK/x.json"
+contains "$WORK/err" "expected gmm-diag:K" "gmm-diag without K"
+expect_exit 2 "gmm-diag:0" -- "$A" hmm fit "$S" --states 2 --emission gmm-diag:0 -o "$WORK/x.json"
+expect_exit 2 "categorical:3" -- "$A" hmm select "$S" --states 2 --emission categorical:3
+contains "$WORK/err" "takes no component count" "categorical:3"
+expect_exit 2 "--restarts 0" -- "$A" hmm fit "$S" --states 2 --restarts 0 -o "$WORK/x.json"
+printf 'a,b\n1,2\n3\n' >"$WORK/ragged.csv"
+expect_exit 3 "CSV with a short row" -- "$A" hmm fit "$WORK/ragged.csv" --states 1 -o "$WORK/x.json"
+contains "$WORK/err" "ragged.csv:3:2:" "CSV with a short row"
+mkdir -p "$WORK/mixed" && printf 'a,b\n1,2\n' >"$WORK/mixed/a.csv" && printf 'a,b,c\n1,2,3\n' >"$WORK/mixed/b.csv"
+expect_exit 3 "CSVs with different columns" -- "$A" hmm score "$WORK/mixed" --model "$WORK/csvfit.json"
+contains "$WORK/err" "b.csv:1:1: 3 value columns, expected 2" "CSVs with different columns"
+mkdir -p "$WORK/empty"
+expect_exit 3 "folder without CSVs" -- "$A" hmm fit "$WORK/empty" --states 2 -o "$WORK/x.json"
+contains "$WORK/err" "no CSV files" "folder without CSVs"
+expect_exit 3 "score a 2-D model on 17 channels" -- "$A" hmm score "$D" --model "$WORK/csvfit.json"
+[[ -e "$WORK/x.json" ]] && fail "a failed fit wrote a model" || ok
 finish
