@@ -406,4 +406,69 @@ GaussianMixtureDiagEmission GaussianMixtureDiagEmission::Maximize(
   return GaussianMixtureDiagEmission(std::move(w), std::move(mu), std::move(var));
 }
 
+// ---------------------------------------------------------------- concatenation
+
+namespace {
+
+// Total states of `parts`, checking that they agree on `what` (the columns
+// every part must share).
+template <class E, class Width>
+Eigen::Index StackedStates(std::span<const E> parts, const char* what, Width width) {
+  if (parts.empty()) throw InvalidArgument("no emissions to concatenate, expected at least one");
+  Eigen::Index total = 0;
+  for (size_t k = 0; k < parts.size(); ++k) {
+    if (width(parts[k]) != width(parts[0])) {
+      throw InvalidArgument(fmt::format("emission {} has {} {}, expected {} (as emission 0)", k,
+                                        width(parts[k]), what, width(parts[0])));
+    }
+    total += parts[k].num_states();
+  }
+  return total;
+}
+
+}  // namespace
+
+CategoricalEmission Concatenate(std::span<const CategoricalEmission> parts) {
+  const Eigen::Index n =
+      StackedStates(parts, "symbols", [](const CategoricalEmission& e) { return e.num_symbols(); });
+  Eigen::MatrixXd p(n, parts[0].num_symbols());
+  Eigen::Index row = 0;
+  for (const auto& e : parts) {
+    p.middleRows(row, e.num_states()) = e.probabilities();
+    row += e.num_states();
+  }
+  return CategoricalEmission(std::move(p));
+}
+
+GaussianDiagEmission Concatenate(std::span<const GaussianDiagEmission> parts) {
+  const Eigen::Index n = StackedStates(
+      parts, "dimensions", [](const GaussianDiagEmission& e) { return e.num_dimensions(); });
+  const Eigen::Index d = parts[0].num_dimensions();
+  Eigen::MatrixXd means(n, d), variances(n, d);
+  Eigen::Index row = 0;
+  for (const auto& e : parts) {
+    means.middleRows(row, e.num_states()) = e.means();
+    variances.middleRows(row, e.num_states()) = e.variances();
+    row += e.num_states();
+  }
+  return GaussianDiagEmission(std::move(means), std::move(variances));
+}
+
+GaussianMixtureDiagEmission Concatenate(std::span<const GaussianMixtureDiagEmission> parts) {
+  StackedStates(parts, "dimensions",
+                [](const GaussianMixtureDiagEmission& e) { return e.num_dimensions(); });
+  const Eigen::Index n = StackedStates(
+      parts, "components", [](const GaussianMixtureDiagEmission& e) { return e.num_components(); });
+  Eigen::MatrixXd weights(n, parts[0].num_components());
+  std::vector<GaussianMixtureDiagEmission::ComponentMatrix> means, variances;
+  Eigen::Index row = 0;
+  for (const auto& e : parts) {
+    weights.middleRows(row, e.num_states()) = e.weights();
+    means.insert(means.end(), e.means().begin(), e.means().end());
+    variances.insert(variances.end(), e.variances().begin(), e.variances().end());
+    row += e.num_states();
+  }
+  return GaussianMixtureDiagEmission(std::move(weights), std::move(means), std::move(variances));
+}
+
 }  // namespace apprentice::models

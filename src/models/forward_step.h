@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "apprentice/core/error.h"
+#include "apprentice/models/hmm.h"
 
 namespace apprentice::models::internal {
 
@@ -80,6 +81,47 @@ inline void Predict(const Eigen::MatrixXd& transitions, const double* alpha, dou
   const Eigen::Index n = transitions.rows();
   Eigen::Map<Eigen::VectorXd>(pred, n).noalias() =
       transitions.transpose() * Eigen::Map<const Eigen::VectorXd>(alpha, n);
+}
+
+// The same over the predecessors of each state only: O(nnz), sources ascending.
+inline void PredictSparse(const SparseTransitions& s, Eigen::Index n, const double* alpha,
+                          double* pred) {
+  const int32_t* off = s.col_offsets.data();
+  const int32_t* src = s.col_sources.data();
+  const double* val = s.col_values.data();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    double sum = 0.0;
+    for (int32_t k = off[j]; k < off[j + 1]; ++k) sum += alpha[src[k]] * val[k];
+    pred[j] = sum;
+  }
+}
+
+// Whichever kernel the chain uses (one branch per frame).
+inline void Predict(const StateChain& chain, const double* alpha, double* pred) {
+  if (chain.uses_sparse_kernels()) {
+    PredictSparse(chain.sparse_transitions(), chain.num_states(), alpha, pred);
+  } else {
+    Predict(chain.transitions(), alpha, pred);
+  }
+}
+
+// β_i = Σ_j A_ij w_j (Rabiner eq. 25, scaled), dense or over the successors of i.
+inline void Backward(const StateChain& chain, const double* w, double* beta) {
+  const Eigen::Index n = chain.num_states();
+  if (!chain.uses_sparse_kernels()) {
+    Eigen::Map<Eigen::VectorXd>(beta, n).noalias() =
+        chain.transitions() * Eigen::Map<const Eigen::VectorXd>(w, n);
+    return;
+  }
+  const SparseTransitions& s = chain.sparse_transitions();
+  const int32_t* off = s.row_offsets.data();
+  const int32_t* dst = s.row_targets.data();
+  const double* val = s.row_values.data();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double sum = 0.0;
+    for (int32_t k = off[i]; k < off[i + 1]; ++k) sum += val[k] * w[dst[k]];
+    beta[i] = sum;
+  }
 }
 
 }  // namespace apprentice::models::internal

@@ -48,8 +48,11 @@ void CheckInput(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
 }  // namespace
 
 StateChain::StateChain(Eigen::VectorXd initial, Eigen::MatrixXd transitions,
-                       std::optional<Eigen::VectorXd> exit)
-    : initial_(std::move(initial)), transitions_(std::move(transitions)), exit_(std::move(exit)) {
+                       std::optional<Eigen::VectorXd> exit, TransitionKernel kernel)
+    : initial_(std::move(initial)),
+      transitions_(std::move(transitions)),
+      exit_(std::move(exit)),
+      kernel_(kernel) {
   const Eigen::Index n = initial_.size();
   if (n < 1) throw InvalidArgument("a state chain needs at least one state");
   if (transitions_.rows() != n || transitions_.cols() != n) {
@@ -75,6 +78,60 @@ StateChain::StateChain(Eigen::VectorXd initial, Eigen::MatrixXd transitions,
                                         exit_ ? " with its exit probability" : ""));
     }
   }
+  IndexNonzeros();
+}
+
+void StateChain::IndexNonzeros() {
+  // Both CSR layouts in one pass each; entries ascend in the other index, so
+  // sums and Viterbi ties run in the same order as the dense loops.
+  const Eigen::Index n = num_states();
+  SparseTransitions& s = sparse_;
+  s.row_offsets.assign(static_cast<size_t>(n + 1), 0);
+  s.col_offsets.assign(static_cast<size_t>(n + 1), 0);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (transitions_(i, j) != 0.0) {
+        s.row_targets.push_back(static_cast<int32_t>(j));
+        s.row_values.push_back(transitions_(i, j));
+      }
+    }
+    s.row_offsets[static_cast<size_t>(i + 1)] = static_cast<int32_t>(s.row_targets.size());
+  }
+  for (Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (transitions_(i, j) != 0.0) {
+        s.col_sources.push_back(static_cast<int32_t>(i));
+        s.col_values.push_back(transitions_(i, j));
+        s.col_log_values.push_back(std::log(transitions_(i, j)));
+      }
+    }
+    s.col_offsets[static_cast<size_t>(j + 1)] = static_cast<int32_t>(s.col_sources.size());
+  }
+  sparse_kernels_ = kernel_ == TransitionKernel::kSparse ||
+                    (kernel_ == TransitionKernel::kAuto && PrefersSparse(n, s.nonzeros()));
+}
+
+Eigen::MatrixXd ExpectedTransitionMatrix(const StateChain& chain, const Posteriors& posteriors) {
+  const Eigen::Index n = chain.num_states();
+  if (posteriors.expected_transitions.rows() == n && posteriors.expected_transitions.cols() == n) {
+    return posteriors.expected_transitions;
+  }
+  const SparseTransitions& s = chain.sparse_transitions();
+  if (posteriors.expected_transition_values.size() != s.nonzeros()) {
+    throw InvalidArgument(fmt::format(
+        "posteriors hold {} expected transition values and a {}×{} matrix, expected {} values "
+        "(the chain's non-zero transitions) or a {}×{} matrix",
+        posteriors.expected_transition_values.size(), posteriors.expected_transitions.rows(),
+        posteriors.expected_transitions.cols(), s.nonzeros(), n, n));
+  }
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (int32_t k = s.row_offsets[static_cast<size_t>(i)];
+         k < s.row_offsets[static_cast<size_t>(i + 1)]; ++k) {
+      out(i, s.row_targets[static_cast<size_t>(k)]) = posteriors.expected_transition_values(k);
+    }
+  }
+  return out;
 }
 
 void CheckSameStates(Eigen::Index chain_states, Eigen::Index emission_states) {
@@ -91,7 +148,7 @@ double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& 
   Eigen::VectorXd alpha(n), scratch(n), pred = chain.initial();
   double total = 0.0;
   for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
-    if (t > 0) Predict(chain.transitions(), alpha.data(), pred.data());
+    if (t > 0) Predict(chain, alpha.data(), pred.data());
     const FrameResult f =
         ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), scratch.data());
     if (f.log_scale == kNegInf) return kNegInf;
@@ -125,7 +182,7 @@ void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
   pred = chain.initial();
   double total = 0.0;
   for (Eigen::Index t = 0; t < frames; ++t) {
-    if (t > 0) Predict(chain.transitions(), alpha.row(t - 1).data(), pred.data());
+    if (t > 0) Predict(chain, alpha.row(t - 1).data(), pred.data());
     const FrameResult f =
         ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.row(t).data(), w.row(t).data());
     if (f.log_scale == kNegInf) {
@@ -151,7 +208,7 @@ void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
   // Backward (Rabiner eq. 25 scaled): β̂_t = A w_{t+1}.
   for (Eigen::Index t = frames - 1; t >= 0; --t) {
     if (t < frames - 1) {
-      beta.noalias() = chain.transitions() * w.row(t + 1).transpose();
+      internal::Backward(chain, w.row(t + 1).data(), beta.data());
       for (Eigen::Index i = 0; i < n; ++i) {
         if (alpha(t, i) == 0.0) beta(i) = 0.0;  // Unreachable: β̂ may have overflowed; unused.
       }
@@ -159,7 +216,28 @@ void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
     w.row(t).array() *= beta.transpose().array();
     out.gamma.row(t) = alpha.row(t).array() * beta.transpose().array();  // γ_t = α̂_t ⊙ β̂_t
   }
-  // Σ_t ξ_t(i, j) = A_ij Σ_t α̂_t(i) w_{t+1}(j) (Rabiner eq. 37 scaled): one product.
+  // Σ_t ξ_t(i, j) = A_ij Σ_t α̂_t(i) w_{t+1}(j) (Rabiner eq. 37 scaled): one
+  // product with the dense kernels, a pass over the non-zeros with the sparse ones.
+  if (chain.uses_sparse_kernels()) {
+    const SparseTransitions& s = chain.sparse_transitions();
+    out.expected_transitions.resize(0, 0);
+    Eigen::VectorXd& xi = out.expected_transition_values;
+    xi.setZero(s.nonzeros());
+    const int32_t* off = s.row_offsets.data();
+    const int32_t* dst = s.row_targets.data();
+    for (Eigen::Index t = 0; t + 1 < frames; ++t) {
+      const double* a = alpha.row(t).data();
+      const double* next = w.row(t + 1).data();
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const double ai = a[i];
+        if (ai == 0.0) continue;
+        for (int32_t k = off[i]; k < off[i + 1]; ++k) xi(k) += ai * next[dst[k]];
+      }
+    }
+    xi.array() *= Eigen::Map<const Eigen::ArrayXd>(s.row_values.data(), s.nonzeros());
+    return;
+  }
+  out.expected_transition_values.resize(0);
   out.expected_transitions.setZero(n, n);
   if (frames > 1) {
     out.expected_transitions.noalias() =
@@ -168,24 +246,26 @@ void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
   }
 }
 
-ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
-  CheckInput(chain, loglik);
+namespace {
+
+using BackPointers = Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// The dense loop: log A row-major, row i holding log A_ij over successors j
+// contiguously, so the maximisation runs over all successors at once
+// (vectorisable). Strict '>' keeps the lowest predecessor on ties, so paths
+// are reproducible.
+void ViterbiDense(const StateChain& chain, const LogLikelihoodMatrix& loglik,
+                  Eigen::VectorXd& delta, BackPointers& back) {
   const Eigen::Index n = chain.num_states();
-  const Eigen::Index frames = loglik.rows();
-  // log A row-major: row i holds log A_ij over successors j, contiguous, so the
-  // maximisation runs over all successors at once (vectorisable).
   const LogLikelihoodMatrix log_a = chain.transitions().array().log();
-  Eigen::VectorXd delta = chain.initial().array().log() + loglik.row(0).transpose().array();
   Eigen::VectorXd best(n);
-  Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> back(frames, n);
-  for (Eigen::Index t = 1; t < frames; ++t) {
+  for (Eigen::Index t = 1; t < loglik.rows(); ++t) {
     double* b = best.data();
     int32_t* arg = back.row(t).data();
     for (Eigen::Index j = 0; j < n; ++j) {
       b[j] = kNegInf;
       arg[j] = 0;
     }
-    // Strict '>' keeps the lowest predecessor on ties, so paths are reproducible.
     for (Eigen::Index i = 0; i < n; ++i) {
       const double d = delta(i);
       const double* row = log_a.row(i).data();
@@ -198,6 +278,52 @@ ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik) 
       }
     }
     delta = best + loglik.row(t).transpose();
+  }
+}
+
+// δ_t(j) = max_i δ_{t−1}(i) + log A_ij + L_tj (Rabiner eq. 33, in logs) over
+// the predecessors of j only; sources ascend and '>' is strict, so ties go to
+// the lowest predecessor exactly as in the dense loop.
+void ViterbiSparse(const StateChain& chain, const LogLikelihoodMatrix& loglik,
+                   Eigen::VectorXd& delta, BackPointers& back) {
+  const Eigen::Index n = chain.num_states();
+  const SparseTransitions& s = chain.sparse_transitions();
+  const int32_t* off = s.col_offsets.data();
+  const int32_t* src = s.col_sources.data();
+  const double* log_a = s.col_log_values.data();
+  Eigen::VectorXd next(n);
+  for (Eigen::Index t = 1; t < loglik.rows(); ++t) {
+    int32_t* arg = back.row(t).data();
+    const double* l = loglik.row(t).data();
+    for (Eigen::Index j = 0; j < n; ++j) {
+      double b = kNegInf;
+      int32_t from = 0;
+      for (int32_t k = off[j]; k < off[j + 1]; ++k) {
+        const double c = delta(src[k]) + log_a[k];
+        if (c > b) {
+          b = c;
+          from = src[k];
+        }
+      }
+      arg[j] = from;
+      next(j) = b + l[j];
+    }
+    delta.swap(next);
+  }
+}
+
+}  // namespace
+
+ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
+  CheckInput(chain, loglik);
+  const Eigen::Index n = chain.num_states();
+  const Eigen::Index frames = loglik.rows();
+  Eigen::VectorXd delta = chain.initial().array().log() + loglik.row(0).transpose().array();
+  BackPointers back(frames, n);
+  if (chain.uses_sparse_kernels()) {
+    ViterbiSparse(chain, loglik, delta, back);
+  } else {
+    ViterbiDense(chain, loglik, delta, back);
   }
   if (chain.exit()) delta.array() += chain.exit()->array().log();
   ViterbiPath out;

@@ -34,7 +34,7 @@ double ForwardFilter::Push(const Eigen::Ref<const Eigen::VectorXd>& frame_loglik
   if (frames_ == 0) {
     pred_ = chain_->initial();
   } else {
-    internal::Predict(chain_->transitions(), filtered_.data(), pred_.data());
+    internal::Predict(*chain_, filtered_.data(), pred_.data());
   }
   const Eigen::VectorXd l = frame_loglik;  // Contiguous copy (a Ref may be strided).
   const internal::FrameResult f =
@@ -84,7 +84,7 @@ Eigen::VectorXd FixedLagSmoother::Smoothed(size_t index) const {
   Eigen::VectorXd beta = Eigen::VectorXd::Ones(n), w(n);
   for (size_t k = alpha_.size() - 1; k > index; --k) {
     w = scaled_[k].array() * beta.array();
-    beta.noalias() = chain_->transitions() * w;
+    internal::Backward(*chain_, w.data(), beta.data());
     for (Eigen::Index i = 0; i < n; ++i) {
       if (alpha_[k - 1](i) == 0.0) beta(i) = 0.0;
     }

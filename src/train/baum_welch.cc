@@ -24,7 +24,16 @@ void Statistics<E>::Add(typename E::Sequence x, const models::Posteriors& p) {
   log_likelihood += p.log_likelihood;
   sequences += 1;
   initial += p.gamma.row(0).transpose();
-  transitions += p.expected_transitions;
+  if (p.expected_transitions.size() > 0) {
+    if (transitions.size() == 0)
+      transitions.setZero(p.expected_transitions.rows(), p.expected_transitions.cols());
+    transitions += p.expected_transitions;
+  }
+  if (p.expected_transition_values.size() > 0) {
+    if (transition_values.size() == 0)
+      transition_values.setZero(p.expected_transition_values.size());
+    transition_values += p.expected_transition_values;
+  }
   exits += p.gamma.row(p.gamma.rows() - 1).transpose();
   emission.Add(x, p.gamma);
 }
@@ -34,7 +43,20 @@ void Statistics<E>::Merge(const Statistics& other) {
   log_likelihood += other.log_likelihood;
   sequences += other.sequences;
   initial += other.initial;
-  transitions += other.transitions;
+  if (other.transitions.size() > 0) {
+    if (transitions.size() == 0) {
+      transitions = other.transitions;
+    } else {
+      transitions += other.transitions;
+    }
+  }
+  if (other.transition_values.size() > 0) {
+    if (transition_values.size() == 0) {
+      transition_values = other.transition_values;
+    } else {
+      transition_values += other.transition_values;
+    }
+  }
   exits += other.exits;
   emission.Merge(other.emission);
 }
@@ -92,18 +114,49 @@ models::Hmm<E> Maximization(const models::Hmm<E>& hmm, const Statistics<E>& stat
   if (options.update_initial && stats.initial.sum() > 0.0)
     initial = stats.initial / stats.initial.sum();
   if (options.update_transitions) {
+    // Σξ may come as a matrix (dense chains), on the non-zeros (sparse
+    // chains, O(nnz)), or both; each row is normalised over both. With a
+    // matrix only this is exactly the dense arithmetic.
+    const models::SparseTransitions& sparse = old.sparse_transitions();
+    const bool dense_counts = stats.transitions.size() > 0;
+    const bool sparse_counts = stats.transition_values.size() > 0;
+    if (dense_counts && (stats.transitions.rows() != n || stats.transitions.cols() != n)) {
+      throw InvalidArgument(fmt::format("transition statistics are {}×{}, expected {}×{}",
+                                        stats.transitions.rows(), stats.transitions.cols(), n, n));
+    }
+    if (sparse_counts && stats.transition_values.size() != sparse.nonzeros()) {
+      throw InvalidArgument(
+          fmt::format("{} transition statistics, expected {} (the chain's non-zero transitions)",
+                      stats.transition_values.size(), sparse.nonzeros()));
+    }
     for (Eigen::Index i = 0; i < n; ++i) {
+      const auto begin = sparse.row_offsets[static_cast<size_t>(i)];
+      const auto end = sparse.row_offsets[static_cast<size_t>(i + 1)];
       const double ends = exit ? stats.exits(i) : 0.0;
-      const double total = stats.transitions.row(i).sum() + ends;
+      double counted = dense_counts ? stats.transitions.row(i).sum() : 0.0;
+      if (sparse_counts) {
+        for (int32_t k = begin; k < end; ++k) counted += stats.transition_values(k);
+      }
+      const double total = counted + ends;
       if (!(total > 0.0)) continue;  // No data for this row: keep it.
-      transitions.row(i) = stats.transitions.row(i) / total;
+      if (dense_counts) {
+        transitions.row(i) = stats.transitions.row(i) / total;
+      } else {
+        transitions.row(i).setZero();
+      }
+      if (sparse_counts) {
+        for (int32_t k = begin; k < end; ++k) {
+          transitions(i, sparse.row_targets[static_cast<size_t>(k)]) +=
+              stats.transition_values(k) / total;
+        }
+      }
       if (exit) (*exit)(i) = ends / total;
     }
   }
   E emission = options.update_emission ? hmm.emission().Maximize(stats.emission, options.emission)
                                        : hmm.emission();
   return models::Hmm<E>(
-      models::StateChain(std::move(initial), std::move(transitions), std::move(exit)),
+      models::StateChain(std::move(initial), std::move(transitions), std::move(exit), old.kernel()),
       std::move(emission));
 }
 

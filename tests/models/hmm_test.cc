@@ -80,32 +80,134 @@ TEST_P(BruteForceTest, RecursionsEqualEnumeration) {
     Eigen::MatrixXd a = RandomStochastic(rng, n, n + (with_exit ? 1 : 0), 0.3);
     std::optional<Eigen::VectorXd> exit;
     if (with_exit) exit = a.col(n);
-    StateChain chain(RandomStochastic(rng, 1, n, 0.2).row(0).transpose(), a.leftCols(n), exit);
+    const Eigen::VectorXd initial = RandomStochastic(rng, 1, n, 0.2).row(0).transpose();
     LogLikelihoodMatrix l(frames, n);
     for (Eigen::Index t = 0; t < frames; ++t) {
       for (Eigen::Index i = 0; i < n; ++i) l(t, i) = normal(rng) - 3.0;
     }
-    const BruteForce b = Enumerate(chain, l);
-    if (!std::isfinite(b.log_likelihood)) continue;  // An impossible sequence: tested elsewhere.
-    ExpectRelative(ForwardLogLikelihood(chain, l), b.log_likelihood, 1e-12, "forward");
-    const Posteriors p = ForwardBackward(chain, l);
-    ExpectRelative(p.log_likelihood, b.log_likelihood, 1e-12, "forward-backward");
-    for (Eigen::Index t = 0; t < frames; ++t) {
-      for (Eigen::Index i = 0; i < n; ++i)
-        ExpectRelative(p.gamma(t, i), b.gamma(t, i), 1e-12, "gamma");
-      EXPECT_NEAR(p.gamma.row(t).sum(), 1.0, 1e-12);
+    // Both kernels, forced, against the same enumeration.
+    for (const TransitionKernel kernel : {TransitionKernel::kDense, TransitionKernel::kSparse}) {
+      StateChain chain(initial, a.leftCols(n), exit, kernel);
+      EXPECT_EQ(chain.uses_sparse_kernels(), kernel == TransitionKernel::kSparse);
+      const BruteForce b = Enumerate(chain, l);
+      if (!std::isfinite(b.log_likelihood)) continue;  // An impossible sequence: tested elsewhere.
+      ExpectRelative(ForwardLogLikelihood(chain, l), b.log_likelihood, 1e-12, "forward");
+      const Posteriors p = ForwardBackward(chain, l);
+      ExpectRelative(p.log_likelihood, b.log_likelihood, 1e-12, "forward-backward");
+      for (Eigen::Index t = 0; t < frames; ++t) {
+        for (Eigen::Index i = 0; i < n; ++i)
+          ExpectRelative(p.gamma(t, i), b.gamma(t, i), 1e-12, "gamma");
+        EXPECT_NEAR(p.gamma.row(t).sum(), 1.0, 1e-12);
+      }
+      const Eigen::MatrixXd xi = ExpectedTransitionMatrix(chain, p);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        for (Eigen::Index j = 0; j < n; ++j) ExpectRelative(xi(i, j), b.xi(i, j), 1e-12, "xi");
+      }
+      const ViterbiPath v = Viterbi(chain, l);
+      ExpectRelative(v.log_probability, b.best_log, 1e-12, "viterbi");
+      EXPECT_EQ(v.states, b.best_path);
     }
-    for (Eigen::Index i = 0; i < n; ++i) {
-      for (Eigen::Index j = 0; j < n; ++j)
-        ExpectRelative(p.expected_transitions(i, j), b.xi(i, j), 1e-12, "xi");
-    }
-    const ViterbiPath v = Viterbi(chain, l);
-    ExpectRelative(v.log_probability, b.best_log, 1e-12, "viterbi");
-    EXPECT_EQ(v.states, b.best_path);
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, BruteForceTest, ::testing::Range(0, 5));
+
+// A random chain with about `density` of its transitions non-zero (the
+// diagonal always, so every row has a successor), zero initial entries and,
+// optionally, exits.
+StateChain RandomSparseChain(std::mt19937_64& rng, Eigen::Index n, double density, bool with_exit,
+                             TransitionKernel kernel) {
+  std::uniform_real_distribution<double> u(0.05, 1.0);
+  std::bernoulli_distribution keep(density);
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n + 1);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) a(i, j) = (i == j || keep(rng)) ? u(rng) : 0.0;
+    if (with_exit) a(i, n) = keep(rng) ? u(rng) : 0.0;
+    a.row(i) /= a.row(i).sum();
+  }
+  Eigen::VectorXd pi(n);
+  for (Eigen::Index i = 0; i < n; ++i) pi(i) = (i == 0 || keep(rng)) ? u(rng) : 0.0;
+  std::optional<Eigen::VectorXd> exit;
+  if (with_exit) exit = a.col(n);
+  return StateChain(pi / pi.sum(), a.leftCols(n), exit, kernel);
+}
+
+TEST(SparseKernelTest, SparseEqualsDenseOnRandomSparseChains) {
+  // The two kernels compute the same sums in different orders: equal to
+  // rounding (1e-12 relative) — likelihood, γ, Σξ — and the same Viterbi path
+  // (identical tie rule), with and without exits, through log-domain frames.
+  std::mt19937_64 rng(77);
+  std::normal_distribution<double> normal(-30.0, 15.0);
+  int possible = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    const Eigen::Index n = 5 + 7 * (trial % 6);
+    const Eigen::Index frames = 1 + (trial * 13) % 60;
+    const bool with_exit = trial % 2 == 0;
+    const double density = trial % 3 == 0 ? 0.05 : 0.2;
+    std::mt19937_64 copy = rng;
+    const StateChain dense =
+        RandomSparseChain(rng, n, density, with_exit, TransitionKernel::kDense);
+    const StateChain sparse =
+        RandomSparseChain(copy, n, density, with_exit, TransitionKernel::kSparse);
+    ASSERT_TRUE(dense.transitions() == sparse.transitions());
+    ASSERT_FALSE(dense.uses_sparse_kernels());
+    ASSERT_TRUE(sparse.uses_sparse_kernels());
+    LogLikelihoodMatrix l(frames, n);
+    for (Eigen::Index t = 0; t < frames; ++t) {
+      for (Eigen::Index i = 0; i < n; ++i) l(t, i) = normal(rng);
+    }
+    const double fd = ForwardLogLikelihood(dense, l), fs = ForwardLogLikelihood(sparse, l);
+    if (!std::isfinite(fd)) {
+      EXPECT_EQ(fs, fd);
+      EXPECT_EQ(Viterbi(sparse, l).states, Viterbi(dense, l).states);
+      continue;
+    }
+    ExpectRelative(fs, fd, 1e-12, "forward");
+    possible += 1;
+    const Posteriors pd = ForwardBackward(dense, l), ps = ForwardBackward(sparse, l);
+    EXPECT_EQ(ps.expected_transitions.size(), 0);  // O(nnz) only.
+    EXPECT_EQ(ps.expected_transition_values.size(), sparse.num_nonzero_transitions());
+    ExpectRelative(ps.log_likelihood, pd.log_likelihood, 1e-12, "forward-backward");
+    EXPECT_LE((ps.gamma - pd.gamma).cwiseAbs().maxCoeff(), 1e-12);
+    const Eigen::MatrixXd xd = ExpectedTransitionMatrix(dense, pd);
+    const Eigen::MatrixXd xs = ExpectedTransitionMatrix(sparse, ps);
+    EXPECT_LE((xs - xd).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, xd.cwiseAbs().maxCoeff()));
+    const ViterbiPath vd = Viterbi(dense, l), vs = Viterbi(sparse, l);
+    ExpectRelative(vs.log_probability, vd.log_probability, 1e-12, "viterbi");
+    EXPECT_EQ(vs.states, vd.states);
+  }
+  EXPECT_GE(possible, 16);  // Most random sequences are possible: the comparison ran.
+}
+
+TEST(SparseKernelTest, AutomaticRuleDependsOnTheStructureOnly) {
+  // PrefersSparse: N ≥ 32 and nnz ≤ N²/16.
+  EXPECT_FALSE(StateChain::PrefersSparse(31, 31));
+  EXPECT_TRUE(StateChain::PrefersSparse(32, 64));
+  EXPECT_FALSE(StateChain::PrefersSparse(32, 65));
+  // A 40-state left-to-right chain (stay or advance): 79 non-zeros, sparse.
+  const Eigen::Index n = 40;
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index i = 0; i + 1 < n; ++i) a(i, i) = a(i, i + 1) = 0.5;
+  a(n - 1, n - 1) = 1.0;
+  Eigen::VectorXd pi = Eigen::VectorXd::Zero(n);
+  pi(0) = 1.0;
+  const StateChain lr(pi, a);
+  EXPECT_EQ(lr.num_nonzero_transitions(), 79);
+  EXPECT_TRUE(lr.uses_sparse_kernels());
+  EXPECT_EQ(lr.sparse_transitions().row_offsets.back(), 79);
+  EXPECT_EQ(lr.sparse_transitions().col_offsets.back(), 79);
+  // The same size, ergodic: dense.
+  const StateChain ergodic(Eigen::VectorXd::Constant(n, 1.0 / n),
+                           Eigen::MatrixXd::Constant(n, n, 1.0 / n));
+  EXPECT_FALSE(ergodic.uses_sparse_kernels());
+  EXPECT_TRUE(StateChain(pi, a, std::nullopt, TransitionKernel::kDense).uses_sparse_kernels() ==
+              false);
+  // Mismatched posteriors are rejected, not misread.
+  Posteriors wrong;
+  wrong.expected_transition_values = Eigen::VectorXd::Zero(3);
+  EXPECT_THAT(InvalidArgumentMessage([&] { ExpectedTransitionMatrix(lr, wrong); }),
+              ::testing::HasSubstr("3 expected transition values"));
+}
 
 TEST(HmmTest, MillionFramesWithTinyLikelihoodsDoNotUnderflow) {
   // Closed form: a left-to-right chain whose state 1 is never reached, so

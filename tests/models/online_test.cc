@@ -80,6 +80,41 @@ TEST(FixedLagSmootherTest, EqualsForwardBackwardOnThePrefixAndAtTheEnd) {
               ::testing::HasSubstr("lag -1, expected ≥ 0"));
 }
 
+TEST(ForwardFilterTest, SparseKernelsStreamAsTheirBatchPass) {
+  // A banded 36-state chain forced onto each kernel: the filter runs the same
+  // step as the batch pass of its own kernel (bit-identical), the smoother
+  // equals that kernel's forward–backward, and the two kernels agree to 1e-12.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.05, 1.0);
+  const Eigen::Index n = 36;
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index d = 0; d < 3; ++d) a(i, (i + d) % n) = u(rng);
+    a.row(i) /= a.row(i).sum();
+  }
+  const Eigen::VectorXd pi = Eigen::VectorXd::Constant(n, 1.0 / n);
+  const StateChain sparse(pi, a, std::nullopt, TransitionKernel::kSparse);
+  const StateChain dense(pi, a, std::nullopt, TransitionKernel::kDense);
+  ASSERT_TRUE(sparse.uses_sparse_kernels());
+  const LogLikelihoodMatrix l = RandomLoglik(rng, 80, n);
+  ForwardFilter fs(sparse), fd(dense);
+  FixedLagSmoother smoother(sparse, 5);
+  for (Eigen::Index t = 0; t < l.rows(); ++t) {
+    fs.Push(l.row(t).transpose());
+    fd.Push(l.row(t).transpose());
+    smoother.Push(l.row(t).transpose());
+    EXPECT_LE((fs.state_probabilities() - fd.state_probabilities()).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  EXPECT_EQ(fs.log_likelihood(), ForwardLogLikelihood(sparse, l));
+  EXPECT_NEAR(fs.log_likelihood(), fd.log_likelihood(), 1e-12 * std::abs(fd.log_likelihood()));
+  const std::vector<Eigen::VectorXd> tail = smoother.Flush();
+  const Posteriors full = ForwardBackward(dense, l);
+  for (size_t k = 0; k < tail.size(); ++k) {
+    const auto t = l.rows() - static_cast<Eigen::Index>(tail.size() - k);
+    EXPECT_LE((tail[k].transpose() - full.gamma.row(t)).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
 TEST(PosteriorDecodeTest, ArgmaxWithTiesToTheLowestState) {
   Posteriors p;
   p.gamma.resize(3, 3);

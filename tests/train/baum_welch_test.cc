@@ -109,6 +109,105 @@ TEST(BaumWelchTest, ResultsDoNotDependOnTheThreadCount) {
   }
 }
 
+// A banded 3-state-wide left-to-right start over n states (stay, +1, +2) with
+// exits from the last two states, on either kernel.
+Hmm<GaussianDiagEmission> Banded(Eigen::Index n, models::TransitionKernel kernel) {
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd exit = Eigen::VectorXd::Zero(n), pi = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    a(i, i) = 0.6;
+    if (i + 2 < n) {
+      a(i, i + 1) = 0.3;
+      a(i, i + 2) = 0.1;
+    } else if (i + 1 < n) {
+      a(i, i + 1) = 0.3;
+      exit(i) = 0.1;
+    } else {
+      exit(i) = 0.4;
+    }
+  }
+  pi(0) = 1.0;
+  Eigen::MatrixXd means(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i) means.row(i) << static_cast<double>(i), -0.5 * i;
+  return Hmm<GaussianDiagEmission>(StateChain(pi, a, exit, kernel),
+                                   GaussianDiagEmission(means, Eigen::MatrixXd::Ones(n, 2)));
+}
+
+TEST(BaumWelchTest, SparseChainsTrainAsDenseOnesWithStatisticsOnTheNonZeros) {
+  // 40 banded states on the (forced) sparse kernels: they store Σξ on the 117 non-zeros only;
+  // the trained model equals the dense kernels' to rounding, keeps its zeros
+  // and kernel, and is bit-identical for 1, 2 and 3 threads.
+  const Hmm<GaussianDiagEmission> sparse = Banded(40, models::TransitionKernel::kSparse);
+  ASSERT_TRUE(sparse.chain().uses_sparse_kernels());
+  ASSERT_EQ(sparse.chain().num_nonzero_transitions(), 117);
+  std::vector<FrameMatrix> data;
+  std::mt19937_64 rng(21);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int k = 0; k < 8; ++k) {
+    FrameMatrix x(60, 2);
+    for (Eigen::Index t = 0; t < 60; ++t) {
+      const double s = 40.0 * static_cast<double>(t) / 60.0;  // A left-to-right sweep.
+      x.row(t) << s + 0.3 * normal(rng), -0.5 * s + 0.3 * normal(rng);
+    }
+    data.push_back(std::move(x));
+  }
+  const auto views = Views(data);
+  const std::span<const ConstFramesView> seqs(views);
+  const Statistics<GaussianDiagEmission> stats = Expectation(sparse, seqs);
+  EXPECT_EQ(stats.transitions.size(), 0);
+  EXPECT_EQ(stats.transition_values.size(), 117);
+  const auto rs = BaumWelch(sparse, seqs, {.max_iterations = 8, .tolerance = -1});
+  const auto rd = BaumWelch(Banded(40, models::TransitionKernel::kDense), seqs,
+                            {.max_iterations = 8, .tolerance = -1});
+  EXPECT_TRUE(rs.model.chain().uses_sparse_kernels());
+  EXPECT_FALSE(rd.model.chain().uses_sparse_kernels());
+  EXPECT_LE((rs.model.chain().transitions() - rd.model.chain().transitions()).cwiseAbs().maxCoeff(),
+            1e-10);
+  EXPECT_LE((*rs.model.chain().exit() - *rd.model.chain().exit()).cwiseAbs().maxCoeff(), 1e-10);
+  EXPECT_LE((rs.model.emission().means() - rd.model.emission().means()).cwiseAbs().maxCoeff(),
+            1e-10);
+  for (size_t k = 0; k < rs.log_likelihoods.size(); ++k) {
+    EXPECT_NEAR(rs.log_likelihoods[k], rd.log_likelihoods[k],
+                1e-10 * std::abs(rd.log_likelihoods[k]));
+    if (k > 0) {
+      EXPECT_GE(rs.log_likelihoods[k],
+                rs.log_likelihoods[k - 1] - 1e-9 * std::abs(rs.log_likelihoods[k]));
+    }
+  }
+  const Eigen::MatrixXd& a0 = sparse.chain().transitions();
+  for (Eigen::Index i = 0; i < 40; ++i) {
+    for (Eigen::Index j = 0; j < 40; ++j) {
+      if (a0(i, j) == 0.0) {
+        EXPECT_EQ(rs.model.chain().transitions()(i, j), 0.0);
+      }
+    }
+  }
+  std::vector<Hmm<GaussianDiagEmission>> models;
+  for (int threads : {1, 2, 3}) {
+    omp_set_num_threads(threads);
+    models.push_back(BaumWelch(sparse, seqs, {.max_iterations = 3}).model);
+  }
+  omp_set_num_threads(2);
+  for (size_t k = 1; k < models.size(); ++k) {
+    EXPECT_TRUE(models[k].chain().transitions() == models[0].chain().transitions());
+    EXPECT_TRUE(*models[k].chain().exit() == *models[0].chain().exit());
+    EXPECT_TRUE(models[k].emission().means() == models[0].emission().means());
+  }
+  // Dense Σξ given to sparse statistics (SupervisedEstimate's one-hot counts)
+  // is kept as a matrix and summed with the non-zero values in the M-step.
+  Statistics<GaussianDiagEmission> mixed = stats;
+  models::Posteriors onehot;
+  onehot.gamma = models::LogLikelihoodMatrix::Zero(2, 40);
+  onehot.gamma(0, 0) = onehot.gamma(1, 1) = 1.0;
+  onehot.expected_transitions = Eigen::MatrixXd::Zero(40, 40);
+  onehot.expected_transitions(0, 1) = 1.0;
+  mixed.Add(ConstFramesView(data[0].data(), 2, 2), onehot);
+  EXPECT_EQ(mixed.transitions.rows(), 40);
+  const Hmm<GaussianDiagEmission> m = Maximization(sparse, mixed, {});
+  const double row0 = stats.transition_values.segment(0, 3).sum() + 1.0;
+  EXPECT_NEAR(m.chain().transitions()(0, 1), (stats.transition_values(1) + 1.0) / row0, 1e-14);
+}
+
 TEST(BaumWelchTest, MasksStayZeroAndFrozenGroupsStayFixed) {
   const auto data = Sample(Truth(), 20, 100, 3);
   const auto views = Views(data);

@@ -174,6 +174,14 @@ class GaussianMixtureDiagEmission {
   Eigen::VectorXd log_const_;  // log weight + Σ_d −½ log(2π σ²) per component.
 };
 
+/// The states of several emissions stacked in order (state i of parts[k]
+/// becomes state Σ_{k'<k} N_{k'} + i): what a network of submodels emits
+/// (network.h). @throws InvalidArgument if `parts` is empty or the parts
+/// disagree on the symbols (M), dimensions (D) or components (K).
+CategoricalEmission Concatenate(std::span<const CategoricalEmission> parts);
+GaussianDiagEmission Concatenate(std::span<const GaussianDiagEmission> parts);
+GaussianMixtureDiagEmission Concatenate(std::span<const GaussianMixtureDiagEmission> parts);
+
 static_assert(EmissionModel<CategoricalEmission>);
 static_assert(EmissionModel<GaussianDiagEmission>);
 static_assert(EmissionModel<GaussianMixtureDiagEmission>);

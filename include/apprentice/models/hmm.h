@@ -25,6 +25,29 @@ namespace apprentice::models {
 /// T × N per-frame log-likelihoods, row-major (one frame's states contiguous).
 using LogLikelihoodMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+/// Which transition kernels the recursions run on a chain.
+enum class TransitionKernel {
+  /// Sparse when the chain is sparse enough (StateChain::PrefersSparse), else dense.
+  kAuto,
+  kDense,   ///< Dense N × N products (vectorised; best for small or ergodic chains).
+  kSparse,  ///< Only the stored non-zero transitions (networks, left-to-right models).
+};
+
+/// The non-zero transitions of a chain in two compressed layouts (CSR),
+/// computed once when the chain is built. Row order (by source state, then
+/// target) is the canonical order of the non-zeros: Posteriors and the
+/// Baum–Welch statistics of sparse chains store Σξ in it.
+struct SparseTransitions {
+  /// Non-zero k of row i is (i, row_targets[k]) for k in [row_offsets[i], row_offsets[i + 1]).
+  std::vector<int32_t> row_offsets, row_targets;
+  std::vector<double> row_values;
+  /// By target (predecessors of each state, ascending), for the forward pass and Viterbi.
+  std::vector<int32_t> col_offsets, col_sources;
+  std::vector<double> col_values, col_log_values;
+
+  Eigen::Index nonzeros() const { return static_cast<Eigen::Index>(row_targets.size()); }
+};
+
 /// Initial, transition and optional exit probabilities of N states.
 ///
 /// With `exit`, a sequence ends after its last frame with probability exit(i)
@@ -32,22 +55,53 @@ using LogLikelihoodMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic
 /// lets models be chained into networks (an operation model ends, the next
 /// begins). Without it, sequences may end in any state (exit = 1).
 ///
+/// The non-zero transitions are indexed at construction (sparse_transitions());
+/// the recursions then cost O(T · nnz) instead of O(T · N²) when
+/// uses_sparse_kernels() — decided from the structure alone (PrefersSparse)
+/// unless `kernel` forces one side. Both kernels give the same results up to
+/// rounding (tests compare them to 1e-12).
+///
 /// @throws InvalidArgument from the constructor unless shapes agree, entries
 ///   are probabilities and rows sum to 1 within 1e-9.
 class StateChain {
  public:
   StateChain(Eigen::VectorXd initial, Eigen::MatrixXd transitions,
-             std::optional<Eigen::VectorXd> exit = std::nullopt);
+             std::optional<Eigen::VectorXd> exit = std::nullopt,
+             TransitionKernel kernel = TransitionKernel::kAuto);
+
+  /// The automatic rule: at least kSparseMinStates states and at most one
+  /// sixteenth of the N² transitions non-zero. Measured (release, AVX-512):
+  /// sparse forward–backward breaks even with the dense GEMV/GEMM near
+  /// nnz ≈ N²/8 (sparse Viterbi near N²/2), and below 32 states the dense
+  /// products cost next to nothing; 1/16 keeps a margin, so the rule never
+  /// picks the slower kernel by much. Networks of left-to-right models are far
+  /// below it (20 models × 10 states: nnz = 760 of 40 000).
+  static constexpr Eigen::Index kSparseMinStates = 32;
+  static bool PrefersSparse(Eigen::Index num_states, Eigen::Index nonzeros) {
+    return num_states >= kSparseMinStates && 16 * nonzeros <= num_states * num_states;
+  }
 
   Eigen::Index num_states() const { return initial_.size(); }
   const Eigen::VectorXd& initial() const { return initial_; }
   const Eigen::MatrixXd& transitions() const { return transitions_; }
   const std::optional<Eigen::VectorXd>& exit() const { return exit_; }
+  const SparseTransitions& sparse_transitions() const { return sparse_; }
+  /// Number of non-zero entries of transitions().
+  Eigen::Index num_nonzero_transitions() const { return sparse_.nonzeros(); }
+  /// The kernel requested at construction (kept by training).
+  TransitionKernel kernel() const { return kernel_; }
+  /// True when the recursions run the sparse kernels on this chain.
+  bool uses_sparse_kernels() const { return sparse_kernels_; }
 
  private:
+  void IndexNonzeros();
+
   Eigen::VectorXd initial_;
   Eigen::MatrixXd transitions_;
   std::optional<Eigen::VectorXd> exit_;
+  TransitionKernel kernel_;
+  SparseTransitions sparse_;
+  bool sparse_kernels_ = false;
 };
 
 /// Result of ForwardBackward.
@@ -55,9 +109,16 @@ struct Posteriors {
   double log_likelihood = 0;
   /// T × N state posteriors γ(t, i) = P(state i at t | x); rows sum to 1.
   LogLikelihoodMatrix gamma;
-  /// N × N expected transition counts Σ_t ξ_t(i, j).
+  /// N × N expected transition counts Σ_t ξ_t(i, j), from the dense kernels
+  /// only (0 × 0 when the chain uses the sparse kernels).
   Eigen::MatrixXd expected_transitions;
+  /// From the sparse kernels only (empty otherwise): Σ_t ξ_t on the chain's
+  /// non-zero transitions, in SparseTransitions row order — O(nnz) memory.
+  Eigen::VectorXd expected_transition_values;
 };
+
+/// Σ_t ξ_t(i, j) as an N × N matrix from either kernel's posteriors.
+Eigen::MatrixXd ExpectedTransitionMatrix(const StateChain& chain, const Posteriors& posteriors);
 
 /// Result of Viterbi.
 struct ViterbiPath {
@@ -65,7 +126,8 @@ struct ViterbiPath {
   std::vector<int32_t> states;
 };
 
-/// log p(x) by the scaled forward recursion. O(T·N²) time, O(N) memory.
+/// log p(x) by the scaled forward recursion. O(T·N²) time (O(T·nnz) with the
+/// sparse kernels), O(N) memory.
 /// @throws InvalidArgument if L's column count differs from the chain's states.
 double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& loglik);
 

@@ -17,7 +17,8 @@
 namespace apprentice::models {
 
 /// Online forward filtering: P(state at t | x_0..t) after each frame, with
-/// O(N²) work and no allocation per frame. Equal to the batch forward pass
+/// O(N²) work (O(nnz) on chains that use the sparse kernels) and no
+/// allocation per frame. Equal to the batch forward pass
 /// (same arithmetic, same order): after the last frame, log_likelihood()
 /// equals ForwardLogLikelihood of the whole sequence (without exit terms).
 class ForwardFilter {
@@ -44,7 +45,8 @@ class ForwardFilter {
 };
 
 /// Fixed-lag smoothing: once frame t has arrived, P(state at t − lag | x_0..t).
-/// O(lag · N²) per frame: a backward pass over the last `lag` frames.
+/// O(lag · N²) per frame (O(lag · nnz) with the sparse kernels): a backward
+/// pass over the last `lag` frames.
 class FixedLagSmoother {
  public:
   FixedLagSmoother(const StateChain& chain, int64_t lag);

@@ -30,11 +30,22 @@ struct BaumWelchOptions {
 
 /// Sufficient statistics of one E-step over some sequences: a mergeable sum,
 /// so the same code reduces across threads (in a fixed order) or processes.
+///
+/// Σξ is kept on the chain's non-zero transitions only (`transition_values`,
+/// O(nnz)) when the chain uses the sparse kernels — networks of many
+/// submodels — and as an N × N matrix (`transitions`) otherwise. Posteriors
+/// given in the other layout are accepted (the missing one is then allocated
+/// on first use) and the M-step sums both.
 template <models::EmissionModel E>
 struct Statistics {
   explicit Statistics(const models::Hmm<E>& hmm)
       : initial(Eigen::VectorXd::Zero(hmm.num_states())),
-        transitions(Eigen::MatrixXd::Zero(hmm.num_states(), hmm.num_states())),
+        transitions(hmm.chain().uses_sparse_kernels()
+                        ? Eigen::MatrixXd()
+                        : Eigen::MatrixXd::Zero(hmm.num_states(), hmm.num_states())),
+        transition_values(hmm.chain().uses_sparse_kernels()
+                              ? Eigen::VectorXd::Zero(hmm.chain().num_nonzero_transitions())
+                              : Eigen::VectorXd()),
         exits(Eigen::VectorXd::Zero(hmm.num_states())),
         emission(hmm.emission().MakeAccumulator()) {}
 
@@ -46,8 +57,11 @@ struct Statistics {
   double log_likelihood = 0.0;
   int64_t sequences = 0;
   Eigen::VectorXd initial;      ///< Σ γ_0
-  Eigen::MatrixXd transitions;  ///< Σ ξ
-  Eigen::VectorXd exits;        ///< Σ γ_{T−1}
+  Eigen::MatrixXd transitions;  ///< Σ ξ, N × N (dense chains; 0 × 0 if unused)
+  /// Σ ξ on the chain's non-zeros in SparseTransitions row order (sparse
+  /// chains; empty if unused).
+  Eigen::VectorXd transition_values;
+  Eigen::VectorXd exits;  ///< Σ γ_{T−1}
   typename E::Accumulator emission;
 };
 
@@ -61,7 +75,11 @@ Statistics<E> Expectation(const models::Hmm<E>& hmm,
 
 /// The M-step: the model that maximises the expected log-likelihood given
 /// `stats`, keeping frozen groups (and rows without data) as they were. Zero
-/// transitions stay zero, so masks and left-to-right structure survive.
+/// transitions stay zero, so masks, left-to-right structure and the grammar
+/// of a network survive (embedded training of a composed network, network.h).
+/// The chain keeps its requested TransitionKernel.
+/// @throws InvalidArgument if `stats.transition_values` does not match the
+///   chain's non-zeros.
 template <models::EmissionModel E>
 models::Hmm<E> Maximization(const models::Hmm<E>& hmm, const Statistics<E>& stats,
                             const BaumWelchOptions& options);
