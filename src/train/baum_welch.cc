@@ -9,6 +9,8 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/models/emissions_discrete.h"
+#include "apprentice/models/emissions_full.h"
 
 namespace apprentice::train {
 namespace {
@@ -209,5 +211,10 @@ BaumWelchResult<E> BaumWelch(const models::Hmm<E>& start,
 APPRENTICE_INSTANTIATE_TRAINING(models::CategoricalEmission)
 APPRENTICE_INSTANTIATE_TRAINING(models::GaussianDiagEmission)
 APPRENTICE_INSTANTIATE_TRAINING(models::GaussianMixtureDiagEmission)
+APPRENTICE_INSTANTIATE_TRAINING(models::GaussianFullEmission)
+APPRENTICE_INSTANTIATE_TRAINING(models::GaussianMixtureFullEmission)
+APPRENTICE_INSTANTIATE_TRAINING(models::ProductCategoricalEmission)
+APPRENTICE_INSTANTIATE_TRAINING(models::ClassifierPosteriorEmission)
+APPRENTICE_INSTANTIATE_TRAINING(models::ScaledPosteriorEmission)
 
 }  // namespace apprentice::train

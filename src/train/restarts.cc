@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/models/emissions_full.h"
 
 namespace apprentice::train {
 namespace {
@@ -237,6 +238,39 @@ models::GaussianMixtureDiagEmission StartEmission(
   return MixtureFromAssignment(sequences, states, n, options, seed);
 }
 
+// Full covariances start from the diagonal start of the same restart (the same
+// means, the variances on the diagonal): EM then learns the correlations, and
+// the start stays positive definite whatever the data's rank.
+models::GaussianFullEmission StartEmission(std::type_identity<models::GaussianFullEmission>,
+                                           std::span<const ConstFramesView> sequences,
+                                           Eigen::Index n, const StartOptions& options,
+                                           int restart) {
+  const models::GaussianDiagEmission diag = StartEmission(
+      std::type_identity<models::GaussianDiagEmission>{}, sequences, n, options, restart);
+  std::vector<Eigen::MatrixXd> covariances;
+  for (Eigen::Index i = 0; i < n; ++i) covariances.push_back(diag.variances().row(i).asDiagonal());
+  return models::GaussianFullEmission(diag.means(), std::move(covariances));
+}
+
+models::GaussianMixtureFullEmission StartEmission(
+    std::type_identity<models::GaussianMixtureFullEmission>,
+    std::span<const ConstFramesView> sequences, Eigen::Index n, const StartOptions& options,
+    int restart) {
+  const models::GaussianMixtureDiagEmission diag = StartEmission(
+      std::type_identity<models::GaussianMixtureDiagEmission>{}, sequences, n, options, restart);
+  std::vector<models::GaussianMixtureFullEmission::ComponentMatrix> means;
+  std::vector<std::vector<Eigen::MatrixXd>> covariances(static_cast<size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    means.emplace_back(diag.means()[static_cast<size_t>(i)]);
+    const auto& var = diag.variances()[static_cast<size_t>(i)];
+    for (Eigen::Index k = 0; k < var.rows(); ++k) {
+      covariances[static_cast<size_t>(i)].push_back(var.row(k).asDiagonal());
+    }
+  }
+  return models::GaussianMixtureFullEmission(diag.weights(), std::move(means),
+                                             std::move(covariances));
+}
+
 models::CategoricalEmission StartEmission(std::type_identity<models::CategoricalEmission>,
                                           std::span<const std::span<const int32_t>> sequences,
                                           Eigen::Index n, const StartOptions& options,
@@ -334,5 +368,7 @@ RestartResult<E> FitWithRestarts(std::span<const typename E::Sequence> sequences
 APPRENTICE_INSTANTIATE_RESTARTS(models::CategoricalEmission)
 APPRENTICE_INSTANTIATE_RESTARTS(models::GaussianDiagEmission)
 APPRENTICE_INSTANTIATE_RESTARTS(models::GaussianMixtureDiagEmission)
+APPRENTICE_INSTANTIATE_RESTARTS(models::GaussianFullEmission)
+APPRENTICE_INSTANTIATE_RESTARTS(models::GaussianMixtureFullEmission)
 
 }  // namespace apprentice::train

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/models/emissions_full.h"
 
 namespace apprentice::train {
 
@@ -198,6 +199,8 @@ SelectionResult<E> SelectStates(std::span<const typename E::Sequence> sequences,
 APPRENTICE_INSTANTIATE_SELECTION(models::CategoricalEmission)
 APPRENTICE_INSTANTIATE_SELECTION(models::GaussianDiagEmission)
 APPRENTICE_INSTANTIATE_SELECTION(models::GaussianMixtureDiagEmission)
+APPRENTICE_INSTANTIATE_SELECTION(models::GaussianFullEmission)
+APPRENTICE_INSTANTIATE_SELECTION(models::GaussianMixtureFullEmission)
 
 template models::Hmm<models::GaussianDiagEmission> SupervisedEstimate<models::GaussianDiagEmission>(
     const models::Hmm<models::GaussianDiagEmission>&, std::span<const ConstFramesView>,

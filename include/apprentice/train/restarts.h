@@ -55,6 +55,9 @@ uint64_t RestartSeed(uint64_t seed, int restart);
 /// - GaussianMixtureDiagEmission: frames assigned to states as above (ergodic:
 ///   to the nearest k-means centre), then per state k-means++ into
 ///   `components` Gaussians (seeded by RestartSeed(seed, r) + state), equal weights;
+/// - GaussianFullEmission / GaussianMixtureFullEmission: the diagonal start
+///   of the same restart with its variances as diagonal covariances (EM learns
+///   the correlations; the start is positive definite whatever the data's rank);
 /// - CategoricalEmission: symbol counts of the (jittered) segmentation plus one
 ///   per symbol, normalised (a zero probability would stay zero under EM);
 ///   ergodic restarts r ≥ 1 also multiply every probability by a seeded
