@@ -1,0 +1,125 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// The primitive configuration file (every discretiser's thresholds, the
+/// channel map and the stream options) as JSON, and calibration of the
+/// thresholds from recordings (seed 003 §3.3: "Threshold values were
+/// empirically defined"; the Interface & Calibration module calibrates the
+/// sensors before recording).
+///
+/// File format (all members optional except format and version; a missing
+/// member keeps its default; unknown members are errors):
+/// @code
+///   {
+///     "format": "apprentice-primitive-config", "version": 1,
+///     "thresholds": {
+///       "bending":     {"open_max": [30,30,30,30,30], "closed_min": [60,60,60,60,60]},
+///       "pressure":    {"contact_min": [0.5,…], "strong_min": [5,…]},
+///       "gesture":     {"threshold": 10},
+///       "rotation":    {"threshold": 0.0873, "fast_threshold": 0.2618},
+///       "orientation": {"threshold": 0.866},
+///       "motion":      {"threshold": 0.01, "level2_factor": 1.5, "level3_factor": 1.75,
+///                       "fast_factor": 5}
+///     },
+///     "channels": {"bend": [5 names], "pressure": [5 names], "position": [3 names],
+///                  "quaternion": [4 names, w x y z]},
+///     "streams": {"step_s": 0.15, "long_motion_steps": 4,
+///                 "demo_long_variables": ["hand_xyz", …]}
+///   }
+/// @endcode
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "apprentice/core/demonstration.h"
+#include "apprentice/core/reporter.h"
+#include "apprentice/io/json.h"
+#include "apprentice/primitives/discretisers.h"
+#include "apprentice/primitives/streams.h"
+
+namespace apprentice::primitives {
+
+inline constexpr std::string_view kConfigFormat = "apprentice-primitive-config";
+inline constexpr int kConfigVersion = 1;
+
+/// Everything `primitives extract` needs besides the data.
+struct PrimitiveConfig {
+  Thresholds thresholds;
+  StreamOptions streams;  ///< stream_files is not part of the file.
+};
+
+/// The configuration as JSON (every member written, in the order above).
+/// @throws InvalidArgument for invalid thresholds or options.
+io::Json ConfigToJson(const PrimitiveConfig& config);
+/// Parses and validates a configuration document.
+/// @throws InputError at file:line:column for syntax errors and at the JSON
+///   pointer of a bad, unknown or inconsistent value.
+PrimitiveConfig ParseConfig(std::string_view text, std::string file);
+/// Reads a configuration file (plain or gzip). @throws InputError.
+PrimitiveConfig ReadConfig(const std::string& path);
+/// Writes `config` to `path` atomically. @throws IoError, InvalidArgument.
+void WriteConfig(const std::string& path, const PrimitiveConfig& config);
+
+/// Options of Calibrate.
+///
+/// Protocol of a calibration recording: the first `rest_s` seconds the hand
+/// is still, open and touches nothing; then the user closes and opens the
+/// hand fully a few times (any motion allowed). Every recording given is used
+/// whole for the bending range and its first rest_s seconds as rest.
+struct CalibrationOptions {
+  double rest_s = 2.0;  ///< Length of the rest phase at the start, seconds, > 0.
+  /// Bending range per finger: [percentile low, percentile high] of the
+  /// flexion over all recordings, in percent (robust to glitches).
+  double range_low_percentile = 5.0;
+  double range_high_percentile = 95.0;
+  /// Open up to this fraction of the range, closed beyond closed_fraction.
+  double open_fraction = 1.0 / 3.0;
+  double closed_fraction = 2.0 / 3.0;
+  /// Noise level = this percentile of the rest phase's values, in percent.
+  double noise_percentile = 99.0;
+  /// Thresholds are noise level × margin (and never below the floors).
+  double margin = 2.0;
+  double min_contact_n = 0.1;        ///< Floor of pressure.contact_min, N.
+  double min_motion_m = 0.002;       ///< Floor of motion.threshold, m per step.
+  double min_rotation_rad = 0.0175;  ///< Floor of rotation.threshold (1°).
+  double min_gesture_deg = 2.0;      ///< Floor of gesture.threshold.
+  Reporter* reporter = nullptr;      ///< Progress "calibrating", one unit per recording.
+};
+
+/// @throws InvalidArgument for out-of-range options.
+void Validate(const CalibrationOptions& options);
+
+/// Calibrates `config.thresholds` from recordings (sampled with
+/// config.streams), deterministically (percentiles by linear interpolation
+/// between order statistics, numpy's default). Per finger i:
+/// - bending: lo, hi = range percentiles of the flexion; open_max = lo +
+///   open_fraction·(hi − lo), closed_min = lo + closed_fraction·(hi − lo);
+/// - pressure: contact_min = max(min_contact_n, margin · noise percentile of
+///   the rest pressure); strong_min keeps its value unless that is not above
+///   contact_min, then 2·contact_min (a rest recording says nothing about
+///   strong grips).
+/// From the rest phase's steps (the hand held still):
+/// - motion: φ_m = max(min_motion_m, margin · max_n q_n / c_n) over the n-step
+///   differences n = 1, 2, 3 (c = 1, level2_factor, level3_factor), q_n the
+///   noise percentile of |P_t − P_{t−n}| over all axes, world and hand frame
+///   — still-hand noise then stays below every level of Table 1's rule;
+/// - rotation: φ_r = max(min_rotation_rad, margin · noise percentile of the
+///   per-step |roll|, |pitch|, |yaw|); fast_threshold keeps its ratio to φ_r;
+/// - gesture: th = max(min_gesture_deg, margin · noise percentile of the
+///   |mean 3-step flexion change|).
+/// Orientation and the motion factors are geometric and stay as given.
+/// @throws InvalidArgument for no recordings, a recording whose rest phase
+///   has fewer than 4 steps, or a finger with no bending range (hi ≤ lo);
+///   and as SampleHand.
+PrimitiveConfig Calibrate(std::span<const Demonstration* const> recordings,
+                          const PrimitiveConfig& config, const CalibrationOptions& options = {});
+
+/// The p-th percentile (0 ≤ p ≤ 100) of `values` with linear interpolation
+/// between closest ranks (numpy.percentile's default "linear" method).
+/// @throws InvalidArgument for no values or p outside [0, 100].
+double Percentile(std::span<const double> values, double p);
+
+}  // namespace apprentice::primitives

@@ -1,0 +1,193 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// The primitive-variable streams of seed 003 §3.2.1 and §4 from a
+/// demonstration's glove and tracker channels: hand_xyz, hand_z,
+/// hand_rotation, hand_orientation, finger_bending, finger_pressure,
+/// hand_gesture, hand_contact, hand_rpy, demo_short (one symbol per frame,
+/// kept as the sequence of changes) and demo_long (the chronological merge of
+/// the changes of several variables).
+///
+/// Pipeline: the demonstration is sampled onto *steps* of `step_s` seconds
+/// (seed 003 §3.3: the sensors are read every 0.15 s), the discretisers of
+/// discretisers.h turn every step into symbols, each variable maps a step's
+/// symbols to one id of its vocabulary, and every frame of the primary stream
+/// takes the symbol of the latest step at or before it.
+///
+/// Every vocabulary is fixed in advance (it does not depend on the data), so
+/// a symbol's id is stable across demonstrations and datasets, ready for the
+/// per-variable Markov models of seed 003 §3.2.1.
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "apprentice/core/demonstration.h"
+#include "apprentice/core/labels.h"
+#include "apprentice/primitives/discretisers.h"
+
+namespace apprentice::primitives {
+
+/// Which channels carry which sensor reading. The default names are our
+/// convention:
+/// - `bend_thumb` … `bend_little`: finger flexion, degrees (0 = straight);
+/// - `press_thumb` … `press_little`: fingertip pressure, newtons;
+/// - `pos_x`, `pos_y`, `pos_z`: hand (tracker) position in the world frame,
+///   metres, Z up;
+/// - `quat_w`, `quat_x`, `quat_y`, `quat_z`: hand orientation hand → world as
+///   a quaternion (normalised on reading).
+/// A name is looked up in every stream of the demonstration and must occur in
+/// exactly one; `STREAM:CHANNEL` names the stream explicitly.
+struct ChannelMap {
+  std::array<std::string, kNumFingers> bend = {"bend_thumb", "bend_index", "bend_middle",
+                                               "bend_ring", "bend_little"};
+  std::array<std::string, kNumFingers> pressure = {"press_thumb", "press_index", "press_middle",
+                                                   "press_ring", "press_little"};
+  std::array<std::string, 3> position = {"pos_x", "pos_y", "pos_z"};
+  std::array<std::string, 4> quaternion = {"quat_w", "quat_x", "quat_y", "quat_z"};
+
+  friend bool operator==(const ChannelMap&, const ChannelMap&) = default;
+};
+
+/// The per-frame variables, in output order: hand_xyz, hand_z, hand_rotation,
+/// hand_orientation, finger_bending, finger_pressure, hand_gesture,
+/// hand_contact, hand_rpy, demo_short.
+const std::vector<std::string>& VariableNames();
+/// The merged stream's name, "demo_long".
+inline constexpr std::string_view kDemoLong = "demo_long";
+/// The variables demo_long merges by default: the six of seed 003 §4
+/// (hand_xyz, hand_z, hand_rotation, hand_orientation, finger_bending,
+/// finger_pressure) and hand_gesture, whose "hand closing" §3.2.1 lists among
+/// demo_long's primitives.
+const std::vector<std::string>& DefaultDemoLongVariables();
+
+/// How a demonstration becomes streams.
+struct StreamOptions {
+  ChannelMap channels;
+  /// Step period in seconds (seed 003 §3.3: 0.15 s); the thresholds are per
+  /// step. 0 = one step per primary-stream frame.
+  double step_s = 0.15;
+  /// hand_z: a run of one z motion lasting at least this many steps is
+  /// "long" (default 4 steps = 0.6 s), a shorter one "short". ≥ 1.
+  int64_t long_motion_steps = 4;
+  /// The variables merged into demo_long, in tie-breaking order; each a
+  /// name of VariableNames(), no repeats.
+  std::vector<std::string> demo_long_variables = DefaultDemoLongVariables();
+  /// Optional: the file each stream was read from (stream name → path). Bad
+  /// values are then reported at FILE:LINE:COLUMN (line = frame + 2, below
+  /// the CSV header); otherwise at "demonstration ID, stream NAME".
+  std::map<std::string, std::string> stream_files;
+};
+
+/// @throws InvalidArgument for a negative or non-finite step, a long_motion_steps
+///   below 1, or an unknown or repeated demo_long variable.
+void Validate(const StreamOptions& options);
+
+/// The fixed vocabulary of a variable (a name of VariableNames() or
+/// "demo_long" with the default variables). Symbol names:
+/// - hand_xyz: the moving axes in x, y, z order, each `+x`, `+x_fast`, `-x`,
+///   `-x_fast`, joined by one space ("+x -z_fast"), or "none" (125 symbols);
+/// - hand_rpy: the same over the hand axes roll, pitch, yaw (translation in
+///   the hand frame, Table 1 HM);
+/// - hand_rotation: the same over roll, pitch, yaw rotations (Table 1 HR);
+/// - hand_z: "none", or the z motion of a run of steps with its speed and
+///   length: `+z_short`, `+z_long`, `+z_fast_short`, `+z_fast_long`, and the
+///   same with `-z` (9 symbols; seed 003 §4 "positive or negative, fast or
+///   slow, long or short");
+/// - hand_orientation: "random", "+roll", "-roll", "+pitch", "-pitch",
+///   "+yaw", "-yaw" (the hand axis along world +Z / −Z);
+/// - finger_bending: how many fingers are open, half closed and closed,
+///   `open3_half1_closed1` (21 symbols; seed 003 §3.2.1 "5 fingers open 0
+///   closed, 3 fingers open 2 closed…");
+/// - finger_pressure: `none4_contact1_strong0` likewise (21 symbols);
+/// - hand_gesture: "none", "opening", "closing";
+/// - hand_contact: "none", "contact";
+/// - demo_short: "none", "+z", "-z" (the direction of z motion only);
+/// - demo_long: `VARIABLE:SYMBOL` for every symbol of every merged variable,
+///   in variable order.
+/// @throws InvalidArgument for an unknown variable.
+LabelVocabulary VariableVocabulary(std::string_view variable);
+/// demo_long's vocabulary for the given merged variables.
+LabelVocabulary DemoLongVocabulary(std::span<const std::string> variables);
+
+/// One kept symbol: where it starts.
+struct SymbolEvent {
+  int64_t frame = 0;   ///< Primary-stream frame.
+  double time = 0;     ///< That frame's time, seconds.
+  int32_t symbol = 0;  ///< Id in the stream's vocabulary.
+
+  friend bool operator==(const SymbolEvent&, const SymbolEvent&) = default;
+};
+
+/// One primitive variable of one demonstration.
+struct PrimitiveStream {
+  std::string name;
+  LabelVocabulary vocabulary;
+  /// One symbol per primary-stream frame; empty for demo_long, whose
+  /// simultaneous changes do not fit one symbol per frame.
+  LabelTrack track;
+  /// The changes only: the first symbol and every symbol that differs from
+  /// the one before (for demo_long: every change of every merged variable,
+  /// ordered by frame, ties in variable order).
+  std::vector<SymbolEvent> events;
+
+  /// The symbol ids of the events (what a Markov model is trained on).
+  std::vector<int32_t> Symbols() const;
+};
+
+/// A demonstration sampled onto steps.
+struct SampledHand {
+  std::vector<int64_t> frames;  ///< The primary frame of each step (non-decreasing).
+  std::vector<double> times;    ///< Each step's time, seconds.
+  HandSamples samples;
+};
+
+/// Samples the mapped channels at steps τ_k = t₀ + k·step_s (t₀ the primary
+/// stream's start, τ_k < its end time): each stream contributes its last
+/// frame at or before τ_k (its first frame before it starts). A missing value
+/// (NaN) takes the channel's last value before it (its first value, for
+/// leading gaps). Quaternions are normalised.
+/// @throws InvalidArgument for a channel that is absent or ambiguous, or for
+///   invalid options. @throws InputError for a channel without any value or a
+///   quaternion of norm below 1e-6 (located as StreamOptions::stream_files says).
+SampledHand SampleHand(const Demonstration& demonstration, const StreamOptions& options);
+
+/// Every stream of one demonstration: VariableNames() in order, then demo_long.
+struct PrimitiveStreams {
+  std::vector<PrimitiveStream> streams;
+  int64_t steps = 0;  ///< Steps the demonstration was sampled onto.
+
+  /// @throws InvalidArgument naming the streams if `name` is absent.
+  const PrimitiveStream& stream(std::string_view name) const;
+};
+
+/// The per-step symbol id of `variable` (not demo_long) for every step.
+/// hand_z needs the whole run to know its length: its symbol at step t is
+/// final once the run ends or reaches long_motion_steps (the only variable
+/// whose streaming latency is not 0: up to long_motion_steps − 1 steps).
+std::vector<int32_t> StepSymbols(std::string_view variable, const std::vector<HandSymbols>& steps,
+                                 const StreamOptions& options);
+
+/// Samples, discretises and builds every stream.
+/// @throws as SampleHand, and InvalidArgument for invalid thresholds.
+PrimitiveStreams ExtractPrimitives(const Demonstration& demonstration, const Thresholds& thresholds,
+                                   const StreamOptions& options = {});
+
+/// A per-frame stream from a track (e.g. a level read back from a dataset):
+/// its events are the starts of its runs, timed by `primary`.
+/// @throws InvalidArgument if the track has unlabelled frames, ids outside
+///   the vocabulary, or a length other than primary's frames.
+PrimitiveStream StreamFromTrack(std::string name, LabelTrack track, LabelVocabulary vocabulary,
+                                const TimeSeries& primary);
+
+/// demo_long: the events of `streams` (per-frame streams, merged in the given
+/// order), each symbol renamed `NAME:SYMBOL` in DemoLongVocabulary(names).
+/// @throws InvalidArgument for a stream that is not a known variable.
+PrimitiveStream MergeStreams(std::span<const PrimitiveStream* const> streams);
+
+}  // namespace apprentice::primitives
