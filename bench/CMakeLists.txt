@@ -16,4 +16,4 @@ target_compile_definitions(hmm_bench PRIVATE EIGEN_DONT_PARALLELIZE)
 
 # The seed 001 preprocessing chain (bench/signal.sh runs it beside scipy).
 add_executable(signal_bench signal_bench.cc)
-target_link_libraries(signal_bench PRIVATE apprentice::signal apprentice::io apprentice_options fmt::fmt)
+target_link_libraries(signal_bench PRIVATE apprentice::signal apprentice::primitives apprentice::io apprentice_options fmt::fmt)

@@ -8,8 +8,9 @@ set -euo pipefail
 build="${1:-build/release}"
 sequences=1000
 frames=1000
-ours=$("$build/bench/signal_bench" "$sequences" "$frames")
-echo "$ours"
+all=$("$build/bench/signal_bench" "$sequences" "$frames")
+echo "$all"
+ours=$(echo "$all" | grep '"seed001_chain"')
 peer=$(/usr/bin/python3 - "$sequences" "$frames" <<'PY'
 import json, sys, time
 import numpy as np
@@ -41,11 +42,18 @@ print(json.dumps({"peer": f"scipy-{scipy.__version__}", "task": "seed001_chain",
 PY
 )
 echo "$peer"
-/usr/bin/python3 - "$ours" "$peer" <<'PY'
+/usr/bin/python3 - "$ours" "$peer" "$all" <<'PY'
 import json, sys
 o, p = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+rest = [json.loads(l) for l in sys.argv[3].splitlines() if '"table1_' in l]
 print()
 print(f"{'chain':14} {'ours frames/s':>14} {p['peer'] + ' frames/s':>22} {'ratio':>7} {'x real time @1 kHz':>19}")
 print(f"{'seed 001 §4.3':14} {o['frames_per_second']:14.0f} {p['frames_per_second']:22.0f} "
       f"{o['frames_per_second'] / p['frames_per_second']:6.1f}x {o['frames_per_second'] / 1000:18.0f}x")
+print()
+# Seed 003 §3.3 samples the glove every 0.15 s (6.7 Hz); no peer implements Table 1.
+print(f"{'Table 1 discretisers':30} {'steps/s':>12} {'x real time @1 kHz':>19} {'x real time @6.7 Hz':>20}")
+for r in rest:
+    print(f"{r['task'].replace('table1_discretisers_', ''):30} {r['frames_per_second']:12.0f} "
+          f"{r['frames_per_second'] / 1000:18.0f}x {r['frames_per_second'] * 0.15:19.0f}x")
 PY

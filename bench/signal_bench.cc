@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <random>
@@ -20,6 +21,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/io/csv.h"
+#include "apprentice/primitives/discretisers.h"
 #include "apprentice/signal/derivative.h"
 #include "apprentice/signal/gaussian.h"
 #include "apprentice/signal/median.h"
@@ -98,5 +100,72 @@ int main(int argc, char** argv) {
       "{{\"peer\": \"apprentice\", \"task\": \"seed001_chain\", \"frames\": {}, \"seconds\": {}, "
       "\"frames_per_second\": {}, \"checksum\": {}}}\n",
       total, seconds, total / seconds, checksum);
+
+  // The seed 003 Table 1 discretisers (every primitive variable at once) on
+  // glove + tracker steps: smooth finger flexion, pressure, a wandering hand
+  // pose. Batch over whole recordings and the streaming form, best of three.
+  {
+    const int steps = frames;
+    std::vector<primitives::HandSamples> hands(static_cast<size_t>(sequences));
+    for (auto& h : hands) {
+      h.flexion.resize(steps, 5);
+      h.pressure.resize(steps, 5);
+      h.position.resize(steps, 3);
+      Eigen::Vector3d p = Eigen::Vector3d::Zero();
+      Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+      for (int t = 0; t < steps; ++t) {
+        for (int f = 0; f < 5; ++f) {
+          h.flexion(t, f) = 45.0 + 40.0 * std::sin(0.01 * t + f) + noise(rng);
+          h.pressure(t, f) = std::max(0.0, 2.0 * std::sin(0.013 * t + f) + 0.05 * noise(rng));
+        }
+        p += 0.004 * Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+        // Element by element: GCC 12's -Warray-bounds misfires on a fixed-size
+        // 3-vector assigned into a dynamic row under -march=native (AVX-512).
+        for (int a = 0; a < 3; ++a) h.position(t, a) = p(a);
+        q = (q * Eigen::Quaterniond(Eigen::AngleAxisd(
+                     0.02 * noise(rng),
+                     Eigen::Vector3d(noise(rng), noise(rng), noise(rng)).normalized())))
+                .normalized();
+        h.orientation.push_back(q);
+      }
+    }
+    const primitives::Thresholds thresholds;
+    auto time_best = [&](auto&& run) {
+      double best = std::numeric_limits<double>::infinity();
+      for (int r = 0; r < 3; ++r) {
+        const auto t0 = std::chrono::steady_clock::now();
+        run();
+        best = std::min(
+            best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      }
+      return best;
+    };
+    int64_t count = 0;
+    const double batch = time_best([&] {
+      count = 0;
+      for (const auto& h : hands) {
+        for (const auto& symbols : primitives::Discretise(h, thresholds)) {
+          count += static_cast<int>(symbols.orientation) + (symbols.contact ? 1 : 0);
+        }
+      }
+    });
+    const double streaming = time_best([&] {
+      primitives::StreamingDiscretiser d(thresholds);
+      count = 0;
+      for (const auto& h : hands) {
+        d.Reset();
+        for (int64_t t = 0; t < h.size(); ++t) {
+          count += static_cast<int>(d.Push(h.at(t)).orientation);
+        }
+      }
+    });
+    for (auto [task, secs] : {std::pair{"table1_discretisers_batch", batch},
+                              std::pair{"table1_discretisers_streaming", streaming}}) {
+      fmt::print(
+          "{{\"peer\": \"apprentice\", \"task\": \"{}\", \"frames\": {}, \"seconds\": {}, "
+          "\"frames_per_second\": {}, \"checksum\": {}}}\n",
+          task, total, secs, total / secs, count);
+    }
+  }
   return 0;
 }

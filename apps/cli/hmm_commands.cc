@@ -689,7 +689,8 @@ void AddTrainingOptions(CLI::App* app, TrainSettings& o) {
   app->add_option("--topology", o.topology, "ergodic, left-right or left-right:MAXJUMP")
       ->capture_default_str();
   app->add_option("--emission", o.emission,
-                  "gaussian-diag, gmm-diag:K (K diagonal Gaussians per state) or categorical")
+                  "gaussian-diag, gaussian-full, gmm-diag:K / gmm-full:K (K diagonal or "
+                  "full-covariance Gaussians per state) or categorical")
       ->capture_default_str();
   app->add_option("--restarts", o.restarts,
                   "Starts to train from (per state count); the best final log-likelihood wins")
@@ -718,7 +719,8 @@ void AddFit(CLI::App& hmm, Context& context) {
 Start models: ergodic = uniform start, stay 0.5, emissions from k-means (k-means++
 seeded with --seed); left-right[:MAXJUMP] = start in state 0, stay 0.9, jumps of up to
 MAXJUMP (default 1) states forward, emissions from cutting every sequence into N equal
-parts. Mixtures (gmm-diag:K) split every state's frames by k-means++ into K Gaussians.
+parts. Mixtures (gmm-diag:K) split every state's frames by k-means++ into K Gaussians;
+full covariances (gaussian-full, gmm-full:K) start from the diagonal start's variances.
 Categorical emissions start from the segment's symbol counts plus one. With --restarts R,
 restart 0 is that start and restarts 1..R-1 use seeds derived from --seed (jittered
 segmentations for left-right); the model with the best final log-likelihood is written

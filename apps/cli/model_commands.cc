@@ -68,8 +68,8 @@ Examples:
     j["provenance"] = io::ProvenanceToJson(m.header.provenance);
     if (*json_out != "-") {
       fmt::print("{}: valid {} model (version {}), {} states, {} emission over {} {}{}\n", *path,
-                 m.header.kind, m.header.version, h.num_states(),
-                 emission, width, unit, h.exit ? ", with exit probabilities" : "");
+                 m.header.kind, m.header.version, h.num_states(), emission, width, unit,
+                 h.exit ? ", with exit probabilities" : "");
       fmt::print("written by apprentice {} ({}), command: {}\n",
                  m.header.provenance.apprentice_version, m.header.provenance.git_commit,
                  m.header.provenance.command_line.empty() ? "(library call)"

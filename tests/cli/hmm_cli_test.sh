@@ -278,6 +278,14 @@ contains "$WORK/err" "is not a dataset folder" "--stream with plain CSVs"
 expect_exit 0 "fit gmm-diag:2" -- "$A" hmm fit "$S" --states 3 --emission gmm-diag:2 --topology left-right -o "$WORK/gmm.json"
 contains "$WORK/out" "3 states, 2 dimensions, 2 components" "fit gmm-diag:2"
 contains "$WORK/gmm.json" '"type": "gmm-diag"' "gmm-diag model file"
+# Full covariances train too; a full model fits this data at least as well as the diagonal one.
+expect_exit 0 "fit gaussian-full" -- "$A" hmm fit "$S" --states 3 --emission gaussian-full --topology left-right -o "$WORK/full.json"
+contains "$WORK/full.json" '"type": "gaussian-full"' "gaussian-full model file"
+expect_exit 0 "fit gmm-full:2" -- "$A" hmm fit "$S" --states 3 --emission gmm-full:2 --topology left-right -o "$WORK/gmmfull.json"
+contains "$WORK/gmmfull.json" '"type": "gmm-full"' "gmm-full model file"
+expect_exit 0 "decode with a gmm-full model" -- "$A" hmm decode "$S" --model "$WORK/gmmfull.json" --out "$WORK/gmmfulldec"
+expect_exit 0 "model check of a gmm-full fit" -- "$A" model check "$WORK/gmmfull.json"
+contains "$WORK/out" "gmm-full emission over 2 dimensions" "model check of a gmm-full fit"
 expect_exit 0 "score with a gmm-diag model" -- "$A" hmm score "$S" --model "$WORK/gmm.json"
 expect_exit 0 "decode with a gmm-diag model" -- "$A" hmm decode "$S" --model "$WORK/gmm.json" --out "$WORK/gmmdec"
 
@@ -316,7 +324,7 @@ expect_exit 2 "select --states abc" -- "$A" hmm select "$S" --states abc
 expect_exit 2 "select --criterion mdl" -- "$A" hmm select "$S" --states 1..2 --criterion mdl
 contains "$WORK/err" "expected bic or aic" "select --criterion mdl"
 expect_exit 2 "unknown emission" -- "$A" hmm fit "$S" --states 2 --emission poisson -o "$WORK/x.json"
-contains "$WORK/err" "--emission poisson: unknown emission, expected one of: gaussian-diag, gmm-diag:K, categorical" "unknown emission"
+contains "$WORK/err" "--emission poisson: unknown emission, expected one of: gaussian-diag, gmm-diag:K, categorical, gaussian-full, gmm-full:K" "unknown emission"
 expect_exit 2 "gmm-diag without K" -- "$A" hmm fit "$S" --states 2 --emission gmm-diag -o "$WORK/x.json"
 contains "$WORK/err" "expected gmm-diag:K" "gmm-diag without K"
 expect_exit 2 "gmm-diag:0" -- "$A" hmm fit "$S" --states 2 --emission gmm-diag:0 -o "$WORK/x.json"
