@@ -76,9 +76,71 @@ inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Inde
   return {log_scale};
 }
 
+// Small chains: a dynamic-size Eigen matrix–vector product costs more in
+// dispatch and blocking than the N² multiply-adds of an 8-state chain (perf on
+// the harness's W3, N = 8: 29 % of the time inside Eigen's general GEMV). For
+// N ≤ kMaxFixedStates the product is instantiated at a fixed size, which Eigen
+// unrolls and vectorises; the result is still one fixed order of operations
+// per N, so it does not depend on the data or the thread count.
+inline constexpr Eigen::Index kMaxFixedStates = 16;
+
+template <int N>
+void PredictFixed(const double* transitions, const double* alpha, double* pred) {
+  Eigen::Map<Eigen::Matrix<double, N, 1>>(pred).noalias() =
+      Eigen::Map<const Eigen::Matrix<double, N, N>>(transitions)
+          .transpose()
+          .lazyProduct(Eigen::Map<const Eigen::Matrix<double, N, 1>>(alpha));
+}
+
+template <int N>
+void BackwardFixed(const double* transitions, const double* w, double* beta) {
+  Eigen::Map<Eigen::Matrix<double, N, 1>>(beta).noalias() =
+      Eigen::Map<const Eigen::Matrix<double, N, N>>(transitions)
+          .lazyProduct(Eigen::Map<const Eigen::Matrix<double, N, 1>>(w));
+}
+
+// Calls kernel<N>(args...) for 2 ≤ n ≤ kMaxFixedStates; false otherwise.
+template <template <int> class Kernel, class... Args>
+bool DispatchFixed(Eigen::Index n, Args... args) {
+  switch (n) {
+#define APPRENTICE_FIXED_CASE(N) \
+  case N:                        \
+    Kernel<N>::Run(args...);     \
+    return true;
+    APPRENTICE_FIXED_CASE(2)
+    APPRENTICE_FIXED_CASE(3)
+    APPRENTICE_FIXED_CASE(4)
+    APPRENTICE_FIXED_CASE(5)
+    APPRENTICE_FIXED_CASE(6)
+    APPRENTICE_FIXED_CASE(7)
+    APPRENTICE_FIXED_CASE(8)
+    APPRENTICE_FIXED_CASE(9)
+    APPRENTICE_FIXED_CASE(10)
+    APPRENTICE_FIXED_CASE(11)
+    APPRENTICE_FIXED_CASE(12)
+    APPRENTICE_FIXED_CASE(13)
+    APPRENTICE_FIXED_CASE(14)
+    APPRENTICE_FIXED_CASE(15)
+    APPRENTICE_FIXED_CASE(16)
+#undef APPRENTICE_FIXED_CASE
+    default:
+      return false;
+  }
+}
+
+template <int N>
+struct PredictKernel {
+  static void Run(const double* a, const double* x, double* y) { PredictFixed<N>(a, x, y); }
+};
+template <int N>
+struct BackwardKernel {
+  static void Run(const double* a, const double* x, double* y) { BackwardFixed<N>(a, x, y); }
+};
+
 // pred_j = Σ_i α̂_i A_ij.
 inline void Predict(const Eigen::MatrixXd& transitions, const double* alpha, double* pred) {
   const Eigen::Index n = transitions.rows();
+  if (DispatchFixed<PredictKernel>(n, transitions.data(), alpha, pred)) return;
   Eigen::Map<Eigen::VectorXd>(pred, n).noalias() =
       transitions.transpose() * Eigen::Map<const Eigen::VectorXd>(alpha, n);
 }
@@ -109,6 +171,7 @@ inline void Predict(const StateChain& chain, const double* alpha, double* pred) 
 inline void Backward(const StateChain& chain, const double* w, double* beta) {
   const Eigen::Index n = chain.num_states();
   if (!chain.uses_sparse_kernels()) {
+    if (DispatchFixed<BackwardKernel>(n, chain.transitions().data(), w, beta)) return;
     Eigen::Map<Eigen::VectorXd>(beta, n).noalias() =
         chain.transitions() * Eigen::Map<const Eigen::VectorXd>(w, n);
     return;
