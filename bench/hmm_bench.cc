@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -105,6 +106,19 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
   Emit(name, "train", threads, seconds, SumOver(result.model, seqs, forward));
 }
 
+// X.f64 read straight into the frames (no second copy of the file), so the
+// peak memory measured is the fit's: the data once plus the engine's buffers.
+FrameMatrix ReadFrames(const std::string& path, Eigen::Index d) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  const auto size = static_cast<Eigen::Index>(in.tellg());
+  FrameMatrix x(size / 8 / d, d);
+  in.seekg(0);
+  in.read(reinterpret_cast<char*>(x.data()), static_cast<std::streamsize>(x.size() * 8));
+  if (!in) throw std::runtime_error("short read of " + path);
+  return x;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -136,9 +150,7 @@ int main(int argc, char** argv) {
       RunTasks(name, threads, Hmm<CategoricalEmission>(Chain(init), CategoricalEmission(b)), seqs);
     } else if (kind == "gauss_diag") {
       const Eigen::Index d = meta.At("D").Int(1);
-      const std::string bytes = apprentice::io::ReadInputFile(dir + "/X.f64");
-      FrameMatrix x(static_cast<Eigen::Index>(bytes.size() / 8) / d, d);
-      std::memcpy(x.data(), bytes.data(), bytes.size());
+      const FrameMatrix x = ReadFrames(dir + "/X.f64", d);
       std::vector<ConstFramesView> seqs;
       Eigen::Index offset = 0;
       for (int64_t len : lengths) {
@@ -150,9 +162,7 @@ int main(int argc, char** argv) {
       RunTasks(name, threads, hmm, seqs);
     } else if (kind == "gmm_diag") {
       const Eigen::Index d = meta.At("D").Int(1);
-      const std::string bytes = apprentice::io::ReadInputFile(dir + "/X.f64");
-      FrameMatrix x(static_cast<Eigen::Index>(bytes.size() / 8) / d, d);
-      std::memcpy(x.data(), bytes.data(), bytes.size());
+      const FrameMatrix x = ReadFrames(dir + "/X.f64", d);
       std::vector<ConstFramesView> seqs;
       Eigen::Index offset = 0;
       for (int64_t len : lengths) {
