@@ -6,14 +6,19 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/time_series.h"
 
 namespace apprentice::testing {
 
@@ -73,5 +78,32 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+/// A reference fixture tests/data/reference/<area>/<name> written by a script
+/// of tests/reference/: a header row, then one row of numbers per frame
+/// ("nan" = NaN). A missing file or a ragged table is a test failure.
+inline FrameMatrix ReadReferenceFixture(const std::string& area, const std::string& name) {
+  const std::string path = std::string(APPRENTICE_TEST_DATA) + "/reference/" + area + "/" + name;
+  std::ifstream in(path);
+  if (!in) {
+    ADD_FAILURE() << "cannot open fixture " << path;
+    return FrameMatrix();
+  }
+  std::string line;
+  std::getline(in, line);  // header
+  const auto columns = static_cast<Eigen::Index>(std::count(line.begin(), line.end(), ',') + 1);
+  std::vector<double> values;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::stringstream fields(line);
+    std::string field;
+    while (std::getline(fields, field, ',')) values.push_back(std::strtod(field.c_str(), nullptr));
+  }
+  const auto rows = static_cast<Eigen::Index>(values.size()) / columns;
+  EXPECT_EQ(rows * columns, static_cast<Eigen::Index>(values.size())) << path;
+  FrameMatrix m(rows, columns);
+  for (Eigen::Index i = 0; i < rows * columns; ++i) m.data()[i] = values[static_cast<size_t>(i)];
+  return m;
+}
 
 }  // namespace apprentice::testing

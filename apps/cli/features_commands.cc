@@ -22,23 +22,12 @@
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
 #include "context.h"
+#include "paths.h"
 
 namespace apprentice::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The stream to use: `requested`, or the primary (first) stream.
-const StreamDefinition& FindStream(const Dataset& d, const std::string& requested) {
-  if (requested.empty()) return d.streams().front();
-  std::string names;
-  for (const auto& s : d.streams()) {
-    if (s.name == requested) return s;
-    names += (names.empty() ? "" : ", ") + s.name;
-  }
-  throw InvalidArgument(
-      fmt::format("--stream {}: no such stream, expected one of: {}", requested, names));
-}
 
 // The demonstrations chosen by --demos and --subjects (all when neither is given).
 std::vector<size_t> Chosen(const Dataset& d, const std::vector<std::string>& demos,
@@ -71,16 +60,6 @@ std::vector<size_t> Chosen(const Dataset& d, const std::vector<std::string>& dem
     throw InvalidArgument("--demos / --subjects: expected at least one demonstration, found none");
   }
   return out;
-}
-
-// True when `inner` is `outer` or lies below it (after resolving both).
-bool IsInside(const fs::path& inner, const fs::path& outer) {
-  std::error_code ec;
-  const auto a = fs::weakly_canonical(inner, ec);
-  const auto b = fs::weakly_canonical(outer, ec);
-  auto [end_b, end_a] = std::mismatch(b.begin(), b.end(), a.begin(), a.end());
-  if (end_b == b.end()) return true;
-  return std::next(end_b) == b.end() && end_b->empty();
 }
 
 // Turns a library InvalidArgument about the data into invalid input of `file`.

@@ -38,6 +38,7 @@
 #include "apprentice/train/restarts.h"
 #include "apprentice/train/selection.h"
 #include "context.h"
+#include "paths.h"
 
 namespace apprentice::cli {
 namespace {
@@ -108,18 +109,6 @@ struct Input {
   std::string described;  // "the channels of stream glove" / "the columns of x.csv".
   int64_t frames = 0;
 };
-
-// The stream to use: `requested`, or the primary (first) stream.
-const StreamDefinition& FindStream(const Dataset& d, const std::string& requested) {
-  if (requested.empty()) return d.streams().front();
-  std::string names;
-  for (const auto& s : d.streams()) {
-    if (s.name == requested) return s;
-    names += (names.empty() ? "" : ", ") + s.name;
-  }
-  throw InvalidArgument(
-      fmt::format("--stream {}: no such stream, expected one of: {}", requested, names));
-}
 
 bool IsCsvName(const std::string& name) {
   const bool csv = name.ends_with(".csv") || name.ends_with(".csv.gz");
@@ -276,17 +265,6 @@ auto AsModelInput(const std::string& model_path, F&& f) {
   } catch (const InvalidArgument& e) {
     ThrowInputError(Location{.file = model_path}, e.what());
   }
-}
-
-// True when `inner` is `outer` or lies below it (after resolving both).
-bool IsInside(const fs::path& inner, const fs::path& outer) {
-  std::error_code ec;
-  const auto a = fs::weakly_canonical(inner, ec);
-  const auto b = fs::weakly_canonical(outer, ec);
-  auto [end_b, end_a] = std::mismatch(b.begin(), b.end(), a.begin(), a.end());
-  if (end_b == b.end()) return true;
-  // A trailing "" element (path ends in '/') of the outer path does not count.
-  return std::next(end_b) == b.end() && end_b->empty();
 }
 
 // --- per-command settings -------------------------------------------------------------

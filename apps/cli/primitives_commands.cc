@@ -19,6 +19,7 @@
 #include "apprentice/primitives/calibration.h"
 #include "apprentice/primitives/streams.h"
 #include "context.h"
+#include "paths.h"
 
 namespace apprentice::cli {
 namespace {
@@ -40,16 +41,6 @@ std::map<std::string, std::map<std::string, std::string>> StreamFiles(const std:
     }
   }
   return out;
-}
-
-// True when `a` and `b` name the same folder, or `inner` lies inside `outer`.
-bool SameOrInside(const fs::path& inner, const fs::path& outer) {
-  std::error_code ec;
-  const auto a = fs::weakly_canonical(inner, ec);
-  const auto b = fs::weakly_canonical(outer, ec);
-  auto [end_b, end_a] = std::mismatch(b.begin(), b.end(), a.begin(), a.end());
-  if (end_b == b.end()) return true;
-  return std::next(end_b) == b.end() && end_b->empty();
 }
 
 // demo_long as `time,frame,label` rows (its simultaneous changes do not fit a
@@ -88,7 +79,7 @@ Examples:
                   "Primitive configuration JSON (thresholds, channel map, step)");
   cmd->add_option("--out", o->out, "New dataset folder to write")->required();
   cmd->callback([&context, o] {
-    if (SameOrInside(o->out, o->dataset)) {
+    if (IsInside(o->out, o->dataset)) {
       throw InvalidArgument(fmt::format(
           "--out {}: is the dataset folder {} or inside it, expected a new folder elsewhere "
           "(extract never writes into its input)",

@@ -7,6 +7,7 @@
 // monotone with each and recovers sampled models.
 
 #include "apprentice/models/emissions_discrete.h"
+#include "apprentice/train/baum_welch.h"
 
 #include <cmath>
 #include <limits>
@@ -71,35 +72,20 @@ struct EmRun {
   std::vector<double> log_likelihoods;
 };
 
+// `iterations` Baum–Welch updates (never stopping early) and the log-likelihood
+// before each update and after the last.
 template <class E>
 EmRun<E> RunEm(const Hmm<E>& start, const std::vector<typename E::Sequence>& sequences,
                int iterations, const EmissionTrainingOptions& options = {}) {
-  EmRun<E> run{start, {}};
-  for (int it = 0; it <= iterations; ++it) {
-    const Hmm<E>& m = run.model;
-    const Eigen::Index n = m.num_states();
-    typename E::Accumulator acc = m.emission().MakeAccumulator();
-    Eigen::VectorXd initial = Eigen::VectorXd::Zero(n);
-    Eigen::MatrixXd transitions = Eigen::MatrixXd::Zero(n, n);
-    double ll = 0.0;
-    for (const auto& x : sequences) {
-      const Posteriors p = m.Posterior(x);
-      ll += p.log_likelihood;
-      initial += p.gamma.row(0).transpose();
-      transitions += p.expected_transitions;
-      acc.Add(x, p.gamma);
-    }
-    run.log_likelihoods.push_back(ll);
-    if (it == iterations) break;
-    Eigen::MatrixXd a = m.chain().transitions();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double total = transitions.row(i).sum();
-      if (total > 0.0) a.row(i) = transitions.row(i) / total;
-    }
-    E e = m.emission().Maximize(acc, options);
-    run.model = Hmm<E>(StateChain(initial / initial.sum(), a), std::move(e));
+  train::BaumWelchResult<E> fit =
+      train::BaumWelch(start, std::span<const typename E::Sequence>(sequences),
+                       {.max_iterations = iterations, .tolerance = -1.0, .emission = options});
+  std::vector<double> lls = std::move(fit.log_likelihoods);
+  if (static_cast<int>(lls.size()) == iterations) {
+    lls.push_back(train::Expectation(fit.model, std::span<const typename E::Sequence>(sequences))
+                      .log_likelihood);
   }
-  return run;
+  return {std::move(fit.model), std::move(lls)};
 }
 
 void ExpectMonotone(const std::vector<double>& ll) {

@@ -8,6 +8,7 @@
 // degenerate data.
 
 #include "apprentice/models/emissions_full.h"
+#include "apprentice/train/baum_welch.h"
 
 #include <algorithm>
 #include <cmath>
@@ -40,25 +41,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // A fixture of tests/data/reference/emissions/: a header row, then rows of
 // numbers ("nan" = NaN).
 FrameMatrix ReadFixture(const std::string& name) {
-  const std::string path = std::string(APPRENTICE_TEST_DATA) + "/reference/emissions/" + name;
-  std::ifstream in(path);
-  if (!in) {
-    ADD_FAILURE() << "cannot open fixture " << path;
-    return FrameMatrix();
-  }
-  std::string line;
-  std::getline(in, line);
-  const auto columns = static_cast<Eigen::Index>(std::count(line.begin(), line.end(), ',') + 1);
-  std::vector<double> values;
-  while (std::getline(in, line)) {
-    std::stringstream fields(line);
-    std::string field;
-    while (std::getline(fields, field, ',')) values.push_back(std::strtod(field.c_str(), nullptr));
-  }
-  const auto rows = static_cast<Eigen::Index>(values.size()) / columns;
-  FrameMatrix m(rows, columns);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = values[static_cast<size_t>(i)];
-  return m;
+  return apprentice::testing::ReadReferenceFixture("emissions", name);
 }
 
 // Square blocks of a stacked (n·d) × d fixture.
@@ -112,35 +95,20 @@ struct EmRun {
   std::vector<double> log_likelihoods;
 };
 
+// `iterations` Baum–Welch updates (never stopping early) and the log-likelihood
+// before each update and after the last.
 template <class E>
 EmRun<E> RunEm(const Hmm<E>& start, const std::vector<typename E::Sequence>& sequences,
                int iterations, const EmissionTrainingOptions& options = {}) {
-  EmRun<E> run{start, {}};
-  for (int it = 0; it <= iterations; ++it) {
-    const Hmm<E>& m = run.model;
-    const Eigen::Index n = m.num_states();
-    typename E::Accumulator acc = m.emission().MakeAccumulator();
-    Eigen::VectorXd initial = Eigen::VectorXd::Zero(n);
-    Eigen::MatrixXd transitions = Eigen::MatrixXd::Zero(n, n);
-    double ll = 0.0;
-    for (const auto& x : sequences) {
-      const Posteriors p = m.Posterior(x);
-      ll += p.log_likelihood;
-      initial += p.gamma.row(0).transpose();
-      transitions += p.expected_transitions;
-      acc.Add(x, p.gamma);
-    }
-    run.log_likelihoods.push_back(ll);
-    if (it == iterations) break;
-    Eigen::MatrixXd a = m.chain().transitions();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double total = transitions.row(i).sum();
-      if (total > 0.0) a.row(i) = transitions.row(i) / total;
-    }
-    E e = m.emission().Maximize(acc, options);
-    run.model = Hmm<E>(StateChain(initial / initial.sum(), a), std::move(e));
+  train::BaumWelchResult<E> fit =
+      train::BaumWelch(start, std::span<const typename E::Sequence>(sequences),
+                       {.max_iterations = iterations, .tolerance = -1.0, .emission = options});
+  std::vector<double> lls = std::move(fit.log_likelihoods);
+  if (static_cast<int>(lls.size()) == iterations) {
+    lls.push_back(train::Expectation(fit.model, std::span<const typename E::Sequence>(sequences))
+                      .log_likelihood);
   }
-  return run;
+  return {std::move(fit.model), std::move(lls)};
 }
 
 void ExpectMonotone(const std::vector<double>& ll) {

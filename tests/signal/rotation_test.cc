@@ -35,25 +35,7 @@ constexpr double kPi = std::numbers::pi;
 
 /// A CSV of tests/data/reference/rotation/ (header row, then numbers).
 FrameMatrix Fixture(const std::string& name) {
-  const std::string path = std::string(APPRENTICE_TEST_DATA) + "/reference/rotation/" + name;
-  std::ifstream in(path);
-  if (!in) {
-    ADD_FAILURE() << "cannot open fixture " << path;
-    return FrameMatrix();
-  }
-  std::string line;
-  std::getline(in, line);
-  const auto columns = static_cast<Eigen::Index>(std::count(line.begin(), line.end(), ',') + 1);
-  std::vector<double> values;
-  while (std::getline(in, line)) {
-    std::stringstream fields(line);
-    std::string field;
-    while (std::getline(fields, field, ',')) values.push_back(std::strtod(field.c_str(), nullptr));
-  }
-  const auto rows = static_cast<Eigen::Index>(values.size()) / columns;
-  FrameMatrix m(rows, columns);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = values[static_cast<size_t>(i)];
-  return m;
+  return apprentice::testing::ReadReferenceFixture("rotation", name);
 }
 
 Eigen::Vector4d Wxyz(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }

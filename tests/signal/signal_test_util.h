@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "apprentice/core/time_series.h"
+#include "test_util.h"
 
 namespace apprentice::signal::testing {
 
@@ -26,27 +27,7 @@ inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// A fixture of tests/data/reference/signal/: a header row, then one frame per
 /// row ("nan" = NaN).
 inline FrameMatrix ReadFixture(const std::string& name) {
-  const std::string path = std::string(APPRENTICE_TEST_DATA) + "/reference/signal/" + name;
-  std::ifstream in(path);
-  if (!in) {
-    ADD_FAILURE() << "cannot open fixture " << path;
-    return FrameMatrix();
-  }
-  std::string line;
-  std::getline(in, line);  // header
-  const auto columns = static_cast<Eigen::Index>(std::count(line.begin(), line.end(), ',') + 1);
-  std::vector<double> values;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    std::stringstream fields(line);
-    std::string field;
-    while (std::getline(fields, field, ',')) values.push_back(std::strtod(field.c_str(), nullptr));
-  }
-  const auto rows = static_cast<Eigen::Index>(values.size()) / columns;
-  EXPECT_EQ(rows * columns, static_cast<Eigen::Index>(values.size())) << path;
-  FrameMatrix m(rows, columns);
-  for (Eigen::Index i = 0; i < rows * columns; ++i) m.data()[i] = values[static_cast<size_t>(i)];
-  return m;
+  return apprentice::testing::ReadReferenceFixture("signal", name);
 }
 
 /// Every entry within 1e-10 of the reference, absolute for |expected| ≤ 1 and

@@ -1,0 +1,37 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "paths.h"
+
+#include <algorithm>
+#include <iterator>
+#include <system_error>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::cli {
+
+namespace fs = std::filesystem;
+
+const StreamDefinition& FindStream(const Dataset& dataset, const std::string& requested) {
+  if (requested.empty()) return dataset.streams().front();
+  std::string names;
+  for (const auto& s : dataset.streams()) {
+    if (s.name == requested) return s;
+    names += (names.empty() ? "" : ", ") + s.name;
+  }
+  throw InvalidArgument(
+      fmt::format("--stream {}: no such stream, expected one of: {}", requested, names));
+}
+
+bool IsInside(const fs::path& inner, const fs::path& outer) {
+  std::error_code ec;
+  const auto a = fs::weakly_canonical(inner, ec);
+  const auto b = fs::weakly_canonical(outer, ec);
+  auto [end_b, end_a] = std::mismatch(b.begin(), b.end(), a.begin(), a.end());
+  if (end_b == b.end()) return true;
+  // A trailing "" element (path ends in '/') of the outer path does not count.
+  return std::next(end_b) == b.end() && end_b->empty();
+}
+
+}  // namespace apprentice::cli
