@@ -28,13 +28,17 @@
 #include "apprentice/core/error.h"
 #include "apprentice/models/emissions.h"
 #include "apprentice/models/hmm.h"
+#include "em_test_util.h"
 #include "test_util.h"
 
 namespace apprentice::models {
 namespace {
 
 using apprentice::testing::InvalidArgumentMessage;
+using testing::EmRun;
+using testing::ExpectMonotone;
 using ::testing::HasSubstr;
+using testing::RunEm;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -84,37 +88,6 @@ Eigen::MatrixXd Mat2(double a, double b, double c, double d) {
   Eigen::MatrixXd m(2, 2);
   m << a, b, c, d;
   return m;
-}
-
-// EM over several sequences, as train::BaumWelch does it (Rabiner 1989
-// §III.C, eqs. 40a–c and 109–110 for several sequences; the emission's own
-// Accumulator and Maximize for the emission): one log-likelihood per E-step.
-template <class E>
-struct EmRun {
-  Hmm<E> model;
-  std::vector<double> log_likelihoods;
-};
-
-// `iterations` Baum–Welch updates (never stopping early) and the log-likelihood
-// before each update and after the last.
-template <class E>
-EmRun<E> RunEm(const Hmm<E>& start, const std::vector<typename E::Sequence>& sequences,
-               int iterations, const EmissionTrainingOptions& options = {}) {
-  train::BaumWelchResult<E> fit =
-      train::BaumWelch(start, std::span<const typename E::Sequence>(sequences),
-                       {.max_iterations = iterations, .tolerance = -1.0, .emission = options});
-  std::vector<double> lls = std::move(fit.log_likelihoods);
-  if (static_cast<int>(lls.size()) == iterations) {
-    lls.push_back(train::Expectation(fit.model, std::span<const typename E::Sequence>(sequences))
-                      .log_likelihood);
-  }
-  return {std::move(fit.model), std::move(lls)};
-}
-
-void ExpectMonotone(const std::vector<double>& ll) {
-  for (size_t k = 1; k < ll.size(); ++k) {
-    EXPECT_GE(ll[k], ll[k - 1] - 1e-9 * std::abs(ll[k - 1])) << "iteration " << k;
-  }
 }
 
 // Sampled state path of a chain (no exits), seeded.
