@@ -8,13 +8,18 @@
 // at 1e-3 as numpy-ref does; loglik = forward log-likelihood of the trained
 // model, computed outside the timing).
 //
-//   hmm_bench WORKLOAD_DIR NAME THREADS
+//   hmm_bench WORKLOAD_DIR NAME THREADS [TASK]
+// TASK (forward, viterbi or train) runs that task alone, for profiling.
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -82,6 +87,10 @@ double SumOver(const Hmm& hmm, const std::vector<Seq>& seqs, F f) {
   return total;
 }
 
+std::string g_only_task;  // Empty = every task.
+
+bool Wanted(const char* task) { return g_only_task.empty() || g_only_task == task; }
+
 template <class E>
 void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
               const std::vector<typename E::Sequence>& seqs) {
@@ -89,21 +98,39 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
   auto viterbi = [](const Hmm<E>& h, const typename E::Sequence& x) {
     return h.Decode(x).log_probability;
   };
-  auto t0 = std::chrono::steady_clock::now();
-  double ll = SumOver(init, seqs, forward);
-  Emit(name, "forward", threads, Seconds(t0), ll);
-  t0 = std::chrono::steady_clock::now();
-  ll = SumOver(init, seqs, viterbi);
-  Emit(name, "viterbi", threads, Seconds(t0), ll);
+  // APPRENTICE_BENCH_REPEAT=K runs each task K times and reports the fastest
+  // (for comparing builds on a shared machine; the harness runs once).
+  const char* repeat_env = std::getenv("APPRENTICE_BENCH_REPEAT");
+  const int repeat = repeat_env ? std::max(1, std::atoi(repeat_env)) : 1;
+  auto timed = [&](auto task) {
+    double best = std::numeric_limits<double>::infinity(), value = 0;
+    for (int r = 0; r < repeat; ++r) {
+      const auto t0 = std::chrono::steady_clock::now();
+      value = task();
+      best = std::min(best, Seconds(t0));
+    }
+    return std::pair{best, value};
+  };
+  if (Wanted("forward")) {
+    const auto [s, ll] = timed([&] { return SumOver(init, seqs, forward); });
+    Emit(name, "forward", threads, s, ll);
+  }
+  if (Wanted("viterbi")) {
+    const auto [s, ll] = timed([&] { return SumOver(init, seqs, viterbi); });
+    Emit(name, "viterbi", threads, s, ll);
+  }
+  if (!Wanted("train")) return;
   apprentice::train::BaumWelchOptions options;
   options.max_iterations = 10;
   options.tolerance = -1.0;  // Exactly 10 updates.
   options.emission.variance_floor = 1e-3;
-  t0 = std::chrono::steady_clock::now();
-  auto result =
-      apprentice::train::BaumWelch(init, std::span<const typename E::Sequence>(seqs), options);
-  const double seconds = Seconds(t0);
-  Emit(name, "train", threads, seconds, SumOver(result.model, seqs, forward));
+  std::optional<apprentice::train::BaumWelchResult<E>> result;
+  const auto [seconds, unused] = timed([&] {
+    result =
+        apprentice::train::BaumWelch(init, std::span<const typename E::Sequence>(seqs), options);
+    return 0.0;
+  });
+  Emit(name, "train", threads, seconds, SumOver(result->model, seqs, forward));
 }
 
 // X.f64 read straight into the frames (no second copy of the file), so the
@@ -122,12 +149,13 @@ FrameMatrix ReadFrames(const std::string& path, Eigen::Index d) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 4) {
-    std::fprintf(stderr, "usage: hmm_bench WORKLOAD_DIR NAME THREADS\n");
+  if (argc != 4 && argc != 5) {
+    std::fprintf(stderr, "usage: hmm_bench WORKLOAD_DIR NAME THREADS [TASK]\n");
     return 2;
   }
   const std::string dir = argv[1], name = argv[2];
   const int threads = std::stoi(argv[3]);
+  if (argc == 5) g_only_task = argv[4];
   omp_set_num_threads(threads);
   try {
     auto doc = apprentice::io::ReadJsonFile(dir + "/meta.json");

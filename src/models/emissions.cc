@@ -1,13 +1,16 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/models/emissions.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "lanes.h"
 
 namespace apprentice::models {
 // ---------------------------------------------------------------- categorical
@@ -52,6 +55,23 @@ void CategoricalEmission::LogLikelihood(Sequence x, LogLikelihoodMatrix& out) co
   }
 }
 
+void CategoricalEmission::Likelihood(Sequence x, LogLikelihoodMatrix& out) const {
+  const Eigen::Index n = num_states();
+  out.resize(static_cast<Eigen::Index>(x.size()), n);
+  for (size_t t = 0; t < x.size(); ++t) {
+    const int32_t s = x[t];
+    if (s == kMissing) {
+      out.row(static_cast<Eigen::Index>(t)).setOnes();
+    } else if (s < 0 || s >= num_symbols()) {
+      throw InvalidArgument(
+          fmt::format("frame {} has symbol {}, expected a symbol in [0, {}) or -1 (missing)", t, s,
+                      num_symbols()));
+    } else {
+      std::copy_n(probabilities_.col(s).data(), n, out.row(static_cast<Eigen::Index>(t)).data());
+    }
+  }
+}
+
 CategoricalEmission::Accumulator::Accumulator(const CategoricalEmission& e)
     : counts_(Eigen::MatrixXd::Zero(e.num_states(), e.num_symbols())) {}
 
@@ -77,6 +97,44 @@ CategoricalEmission CategoricalEmission::Maximize(const Accumulator& acc,
 
 // ------------------------------------------------------------ gaussian (diag)
 
+namespace {
+
+// acc_c = Σ_d (x_d − μ_dc)² / σ²_dc for the `width` columns (a multiple of
+// kLanes) of dimension-major μ and 1/σ², Lanes at a time.
+void SquaredDistances(const double* frame, Eigen::Index dims, const double* mean,
+                      const double* inv_var, Eigen::Index width, double* acc) {
+  using internal::Broadcast;
+  using internal::kLanes;
+  using internal::Lanes;
+  using internal::LoadLanes;
+  using internal::StoreLanes;
+  for (Eigen::Index c = 0; c < width; c += kLanes) {
+    Lanes sum = Broadcast(0.0);
+    for (Eigen::Index d = 0; d < dims; ++d) {
+      const Lanes z = Broadcast(frame[d]) - LoadLanes(mean + d * width + c);
+      sum += z * z * LoadLanes(inv_var + d * width + c);
+    }
+    StoreLanes(acc + c, sum);
+  }
+}
+
+// Room for the per-frame sums of `width` columns: on the stack for the usual
+// sizes, else in `heap` (one allocation per call, not per frame).
+class FrameSums {
+ public:
+  explicit FrameSums(Eigen::Index width) {
+    if (width > kStack) heap_.resize(static_cast<size_t>(width));
+  }
+  double* data() { return heap_.empty() ? stack_ : heap_.data(); }
+
+ private:
+  static constexpr Eigen::Index kStack = 512;
+  double stack_[kStack];
+  std::vector<double> heap_;
+};
+
+}  // namespace
+
 GaussianDiagEmission::GaussianDiagEmission(Eigen::MatrixXd means, Eigen::MatrixXd variances)
     : means_(std::move(means)), variances_(std::move(variances)) {
   if (means_.rows() < 1 || means_.cols() < 1 || variances_.rows() != means_.rows() ||
@@ -99,8 +157,13 @@ GaussianDiagEmission::GaussianDiagEmission(Eigen::MatrixXd means, Eigen::MatrixX
   }
   mean_rm_ = means_;
   inv_var_rm_ = variances_.cwiseInverse();
-  mean_dm_ = means_.transpose();
-  inv_var_dm_ = inv_var_rm_.transpose();
+  // Dimension-major, states padded to whole Lanes (padding: mean 0, 1/σ² 0,
+  // so it contributes 0 and is never read back).
+  const Eigen::Index padded = internal::PaddedToLanes(means_.rows());
+  mean_dm_.setZero(means_.cols(), padded);
+  inv_var_dm_.setZero(means_.cols(), padded);
+  mean_dm_.leftCols(means_.rows()) = means_.transpose();
+  inv_var_dm_.leftCols(means_.rows()) = inv_var_rm_.transpose();
   log_norm_rm_ = -0.5 * (2.0 * std::numbers::pi * variances_.array()).log();
   log_norm_ = log_norm_rm_.rowwise().sum();
 }
@@ -112,25 +175,18 @@ void GaussianDiagEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix&
     throw InvalidArgument(fmt::format("frames have {} dimensions, expected {}", x.cols(), dims));
   }
   out.resize(x.rows(), n);
+  FrameSums sums(mean_dm_.cols());
+  double* acc = sums.data();
   for (Eigen::Index t = 0; t < x.rows(); ++t) {
     const double* frame = x.row(t).data();
     double* o = out.row(t).data();
     bool complete = true;
     for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
     if (complete) {
-      // Dimension-major so the innermost loop runs over states, contiguous
-      // and vectorisable: o_i = Σ_d (x_d − μ_id)² / σ²_id, then the constants.
-      for (Eigen::Index i = 0; i < n; ++i) o[i] = 0.0;
-      for (Eigen::Index d = 0; d < dims; ++d) {
-        const double v = frame[d];
-        const double* mu = mean_dm_.row(d).data();
-        const double* iv = inv_var_dm_.row(d).data();
-        for (Eigen::Index i = 0; i < n; ++i) {
-          const double z = v - mu[i];
-          o[i] += z * z * iv[i];
-        }
-      }
-      for (Eigen::Index i = 0; i < n; ++i) o[i] = log_norm_(i) - 0.5 * o[i];
+      // Dimension-major so the innermost loop runs over states, whole Lanes
+      // at a time: o_i = Σ_d (x_d − μ_id)² / σ²_id, then the constants.
+      SquaredDistances(frame, dims, mean_dm_.data(), inv_var_dm_.data(), mean_dm_.cols(), acc);
+      for (Eigen::Index i = 0; i < n; ++i) o[i] = log_norm_(i) - 0.5 * acc[i];
     } else {
       // Marginalise the missing dimensions: sum over the observed ones only.
       for (Eigen::Index i = 0; i < n; ++i) {

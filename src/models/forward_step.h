@@ -13,6 +13,7 @@
 
 #include "apprentice/core/error.h"
 #include "apprentice/models/hmm.h"
+#include "lanes.h"
 
 namespace apprentice::models::internal {
 
@@ -92,13 +93,6 @@ void PredictFixed(const double* transitions, const double* alpha, double* pred) 
           .lazyProduct(Eigen::Map<const Eigen::Matrix<double, N, 1>>(alpha));
 }
 
-template <int N>
-void BackwardFixed(const double* transitions, const double* w, double* beta) {
-  Eigen::Map<Eigen::Matrix<double, N, 1>>(beta).noalias() =
-      Eigen::Map<const Eigen::Matrix<double, N, N>>(transitions)
-          .lazyProduct(Eigen::Map<const Eigen::Matrix<double, N, 1>>(w));
-}
-
 // Calls kernel<N>(args...) for 2 ≤ n ≤ kMaxFixedStates; false otherwise.
 template <template <int> class Kernel, class... Args>
 bool DispatchFixed(Eigen::Index n, Args... args) {
@@ -132,10 +126,6 @@ template <int N>
 struct PredictKernel {
   static void Run(const double* a, const double* x, double* y) { PredictFixed<N>(a, x, y); }
 };
-template <int N>
-struct BackwardKernel {
-  static void Run(const double* a, const double* x, double* y) { BackwardFixed<N>(a, x, y); }
-};
 
 // pred_j = Σ_i α̂_i A_ij.
 inline void Predict(const Eigen::MatrixXd& transitions, const double* alpha, double* pred) {
@@ -167,11 +157,175 @@ inline void Predict(const StateChain& chain, const double* alpha, double* pred) 
   }
 }
 
+// ------------------------------------------------ fixed-size forward step
+//
+// For dense chains of N ≤ kMaxFixedStates states the whole forward step —
+// prediction from the chain's lane-padded transitions, the frame's maximum,
+// exp, product, sum and scaling — runs on whole Lanes at a compile-time N
+// (perf on the harness's W1/W3/W5, N = 15/8/10: the dynamic-size Eigen passes
+// of ForwardFrame, each with its own loop and remainder, cost more than the
+// arithmetic). Anything out of the ordinary — NaN, an impossible frame, a
+// dynamic range past exp's (−708), a sum below kFastPathFloor — is handed to
+// ForwardFrame, which handles it in the log domain. Batch (hmm.cc) and
+// streaming (online.cc) both step through ForwardStepFixed, so streaming
+// still equals batch exactly.
+template <int N>
+struct FixedForward {
+  static constexpr int kBlocks = (N + kLanes - 1) / kLanes;
+  static constexpr int kPadded = kBlocks * kLanes;
+
+  // pred = π (prev == nullptr) or α̂_{t−1} A (padded row-major A, N × kPadded).
+  static FrameResult Step(const double* padded_a, const double* initial, const double* prev,
+                          const double* l, double* alpha, double* scaled) {
+    alignas(64) double pred[kPadded], lb[kPadded];
+    Predict(padded_a, initial, prev, pred);
+    // Padding lanes repeat L_t0, so max and min run over real states only;
+    // their predictions are 0, so they add nothing to the sum.
+    double lsum = 0.0;
+    for (int j = 0; j < kPadded; ++j) {
+      lb[j] = j < N ? l[j] : l[0];
+      lsum += j < N ? l[j] : 0.0;
+    }
+    Lanes hi = LoadLanes(lb), lo = hi;
+    for (int b = 1; b < kBlocks; ++b) {
+      const Lanes v = LoadLanes(lb + b * kLanes);
+      hi = v > hi ? v : hi;
+      lo = v < lo ? v : lo;
+    }
+    double m = hi[0], low = lo[0];
+    for (int k = 1; k < kLanes; ++k) {
+      m = hi[k] > m ? hi[k] : m;
+      low = lo[k] < low ? lo[k] : low;
+    }
+    if (std::isnan(lsum) || m == kNegInf || low - m < -708.0) {
+      return ForwardFrame(pred, l, N, alpha, scaled);
+    }
+    Lanes e[kBlocks];
+    for (int b = 0; b < kBlocks; ++b) e[b] = ExpLanes(LoadLanes(lb + b * kLanes) - m);
+    const double log_s = Finish(pred, e, alpha, scaled);
+    if (log_s == kNegInf) return ForwardFrame(pred, l, N, alpha, scaled);
+    return {m + log_s};
+  }
+
+  // The same step from likelihoods p(x_t | j) themselves (emissions whose
+  // values are probabilities, e.g. categorical): no exp and no maximum. An
+  // underflowing frame is redone by ForwardFrame on log p.
+  static FrameResult StepLinear(const double* padded_a, const double* initial, const double* prev,
+                                const double* p, double* alpha, double* scaled) {
+    alignas(64) double pred[kPadded], pb[kPadded];
+    Predict(padded_a, initial, prev, pred);
+    for (int j = 0; j < kPadded; ++j) pb[j] = j < N ? p[j] : 0.0;
+    Lanes e[kBlocks];
+    for (int b = 0; b < kBlocks; ++b) e[b] = LoadLanes(pb + b * kLanes);
+    const double log_s = Finish(pred, e, alpha, scaled);
+    if (log_s != kNegInf) return {log_s};
+    double l[N];
+    for (int j = 0; j < N; ++j) l[j] = std::log(p[j]);
+    return ForwardFrame(pred, l, N, alpha, scaled);
+  }
+
+ private:
+  static void Predict(const double* padded_a, const double* initial, const double* prev,
+                      double* pred) {
+    if (prev == nullptr) {
+      for (int j = 0; j < kPadded; ++j) pred[j] = j < N ? initial[j] : 0.0;
+      return;
+    }
+    Lanes acc[kBlocks];
+    for (int b = 0; b < kBlocks; ++b) acc[b] = Broadcast(0.0);
+    for (int i = 0; i < N; ++i) {
+      const Lanes ai = Broadcast(prev[i]);
+      for (int b = 0; b < kBlocks; ++b)
+        acc[b] += ai * LoadLanes(padded_a + i * kPadded + b * kLanes);
+    }
+    for (int b = 0; b < kBlocks; ++b) StoreLanes(pred + b * kLanes, acc[b]);
+  }
+
+  // α̂ = pred ⊙ e / s and e / s for s = Σ pred ⊙ e; returns log s, or −inf
+  // (nothing written) when s is below kFastPathFloor.
+  static double Finish(const double* pred, const Lanes* e, double* alpha, double* scaled) {
+    Lanes a[kBlocks];
+    Lanes total = Broadcast(0.0);
+    for (int b = 0; b < kBlocks; ++b) {
+      a[b] = LoadLanes(pred + b * kLanes) * e[b];
+      total += a[b];
+    }
+    double s = 0.0;
+    for (int k = 0; k < kLanes; ++k) s += total[k];
+    if (!(s > kFastPathFloor)) return kNegInf;
+    const Lanes inv = Broadcast(1.0 / s);
+    alignas(64) double out[kPadded];
+    for (int b = 0; b < kBlocks; ++b) StoreLanes(out + b * kLanes, a[b] * inv);
+    for (int j = 0; j < N; ++j) alpha[j] = out[j];
+    for (int b = 0; b < kBlocks; ++b) StoreLanes(out + b * kLanes, e[b] * inv);
+    for (int j = 0; j < N; ++j) scaled[j] = out[j];
+    return std::log(s);
+  }
+
+ public:
+  // β_i = Σ_j A_ij w_j from the padded transpose (row j = column j of A).
+  static void Backward(const double* padded_at, const double* w, double* beta) {
+    Lanes acc[kBlocks];
+    for (int b = 0; b < kBlocks; ++b) acc[b] = Broadcast(0.0);
+    for (int j = 0; j < N; ++j) {
+      const Lanes wj = Broadcast(w[j]);
+      for (int b = 0; b < kBlocks; ++b)
+        acc[b] += wj * LoadLanes(padded_at + j * kPadded + b * kLanes);
+    }
+    alignas(64) double out[kPadded];
+    for (int b = 0; b < kBlocks; ++b) StoreLanes(out + b * kLanes, acc[b]);
+    for (int i = 0; i < N; ++i) beta[i] = out[i];
+  }
+};
+
+// Whether a chain runs the fixed-size kernels (dense, 2 ≤ N ≤ kMaxFixedStates).
+inline bool UsesFixedKernels(const StateChain& chain) {
+  return !chain.uses_sparse_kernels() && chain.num_states() >= 2 &&
+         chain.num_states() <= kMaxFixedStates;
+}
+
+template <int N>
+struct FixedStepKernel {
+  static void Run(const StateChain* chain, const double* prev, const double* l, double* alpha,
+                  double* scaled, FrameResult* result) {
+    *result = FixedForward<N>::Step(chain->lane_transitions().data(), chain->initial().data(), prev,
+                                    l, alpha, scaled);
+  }
+};
+
+// One forward step on any chain: π (prev == nullptr) or α̂_{t−1} A, then the
+// frame. The streaming filter's entry point; the batch loops in hmm.cc
+// dispatch once per sequence instead, into the same FixedForward<N>::Step.
+inline FrameResult ForwardStep(const StateChain& chain, const double* prev, const double* l,
+                               double* alpha, double* scaled, double* pred) {
+  if (UsesFixedKernels(chain)) {
+    FrameResult r;
+    DispatchFixed<FixedStepKernel>(chain.num_states(), &chain, prev, l, alpha, scaled, &r);
+    return r;
+  }
+  const Eigen::Index n = chain.num_states();
+  if (prev == nullptr) {
+    for (Eigen::Index j = 0; j < n; ++j) pred[j] = chain.initial()(j);
+  } else {
+    Predict(chain, prev, pred);
+  }
+  return ForwardFrame(pred, l, n, alpha, scaled);
+}
+
+template <int N>
+struct FixedBackwardKernel {
+  static void Run(const double* at, const double* w, double* beta) {
+    FixedForward<N>::Backward(at, w, beta);
+  }
+};
+
 // β_i = Σ_j A_ij w_j (Rabiner eq. 25, scaled), dense or over the successors of i.
 inline void Backward(const StateChain& chain, const double* w, double* beta) {
   const Eigen::Index n = chain.num_states();
   if (!chain.uses_sparse_kernels()) {
-    if (DispatchFixed<BackwardKernel>(n, chain.transitions().data(), w, beta)) return;
+    if (n >= 2 &&
+        DispatchFixed<FixedBackwardKernel>(n, chain.lane_transitions_transposed(), w, beta))
+      return;
     Eigen::Map<Eigen::VectorXd>(beta, n).noalias() =
         chain.transitions() * Eigen::Map<const Eigen::VectorXd>(w, n);
     return;

@@ -17,13 +17,18 @@
 
 #include "apprentice/core/error.h"
 #include "forward_step.h"
+#include "lanes.h"
 
 namespace apprentice::models {
 namespace {
 
+using internal::Broadcast;
 using internal::ForwardFrame;
 using internal::FrameResult;
+using internal::kLanes;
 using internal::kNegInf;
+using internal::Lanes;
+using internal::LoadLanes;
 using internal::Predict;
 
 void CheckProbabilities(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* what) {
@@ -109,6 +114,18 @@ void StateChain::IndexNonzeros() {
   }
   sparse_kernels_ = kernel_ == TransitionKernel::kSparse ||
                     (kernel_ == TransitionKernel::kAuto && PrefersSparse(n, s.nonzeros()));
+  if (n <= internal::kMaxFixedStates) {
+    const Eigen::Index padded = internal::PaddedToLanes(n);
+    lane_transitions_.assign(static_cast<size_t>(2 * n * padded), 0.0);
+    double* rows = lane_transitions_.data();
+    double* cols = rows + n * padded;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index j = 0; j < n; ++j) {
+        rows[i * padded + j] = transitions_(i, j);
+        cols[j * padded + i] = transitions_(i, j);
+      }
+    }
+  }
 }
 
 Eigen::MatrixXd ExpectedTransitionMatrix(const StateChain& chain, const Posteriors& posteriors) {
@@ -142,17 +159,79 @@ void CheckSameStates(Eigen::Index chain_states, Eigen::Index emission_states) {
   }
 }
 
-double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
+namespace {
+
+// The forward pass of a whole sequence at a fixed N, from log-likelihoods or
+// (`linear`) likelihoods: α̂ alternates between two rows of `alpha` (2 × N)
+// when `keep` is false, else row t of α̂ (T × N) and of e = exp(L) / c go to
+// `alpha` and `scaled`. Returns Σ log c_t, −inf with
+// *failed set to the frame where the sequence became impossible.
+template <int N>
+struct FixedForwardPass {
+  static void Run(const StateChain* chain, const LogLikelihoodMatrix* loglik, bool linear,
+                  bool keep, double* alpha, double* scaled, Eigen::Index* failed, double* total) {
+    const double* a = chain->lane_transitions().data();
+    const double* initial = chain->initial().data();
+    alignas(64) double scratch[internal::PaddedToLanes(N)];
+    double sum = 0.0;
+    const Eigen::Index frames = loglik->rows();
+    for (Eigen::Index t = 0; t < frames; ++t) {
+      double* cur = keep ? alpha + t * N : alpha + (t & 1) * N;
+      const double* prev =
+          t == 0 ? nullptr : (keep ? alpha + (t - 1) * N : alpha + ((t - 1) & 1) * N);
+      double* e = keep ? scaled + t * N : scratch;
+      const double* l = loglik->row(t).data();
+      const FrameResult f = linear
+                                ? internal::FixedForward<N>::StepLinear(a, initial, prev, l, cur, e)
+                                : internal::FixedForward<N>::Step(a, initial, prev, l, cur, e);
+      if (f.log_scale == kNegInf) {
+        *failed = t;
+        *total = kNegInf;
+        return;
+      }
+      sum += f.log_scale;
+    }
+    *failed = -1;
+    *total = sum;
+  }
+};
+
+// Likelihoods checked and turned into logs, for the chains without the
+// fixed-size kernels (which take them as they are).
+void LogOfLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p,
+                      LogLikelihoodMatrix& out) {
+  CheckInput(chain, p);
+  for (Eigen::Index t = 0; t < p.rows(); ++t) {
+    for (Eigen::Index j = 0; j < p.cols(); ++j) {
+      if (!(p(t, j) >= 0.0 && p(t, j) <= 1.0)) {
+        throw InvalidArgument(
+            fmt::format("likelihood ({}, {}) is {}, expected a value in [0, 1]", t, j, p(t, j)));
+      }
+    }
+  }
+  out = p.array().log();
+}
+
+double Forward(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear) {
   CheckInput(chain, loglik);
   const Eigen::Index n = chain.num_states();
   Eigen::VectorXd alpha(n), scratch(n), pred = chain.initial();
   double total = 0.0;
-  for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
-    if (t > 0) Predict(chain, alpha.data(), pred.data());
-    const FrameResult f =
-        ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), scratch.data());
-    if (f.log_scale == kNegInf) return kNegInf;
-    total += f.log_scale;
+  if (internal::UsesFixedKernels(chain)) {
+    Eigen::VectorXd two(2 * n);
+    Eigen::Index failed = -1;
+    internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, false, two.data(),
+                                              static_cast<double*>(nullptr), &failed, &total);
+    if (failed >= 0) return kNegInf;
+    alpha = two.segment(((loglik.rows() - 1) & 1) * n, n);
+  } else {
+    for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
+      if (t > 0) Predict(chain, alpha.data(), pred.data());
+      const FrameResult f =
+          ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), scratch.data());
+      if (f.log_scale == kNegInf) return kNegInf;
+      total += f.log_scale;
+    }
   }
   if (chain.exit()) {
     const double s = alpha.dot(*chain.exit());
@@ -160,6 +239,25 @@ double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& 
     total += std::log(s);
   }
   return total;
+}
+
+void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
+                         Posteriors& out, ForwardBackwardWorkspace& workspace);
+
+}  // namespace
+
+double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
+  return Forward(chain, loglik, false);
+}
+
+double ForwardLogLikelihood(const StateChain& chain, FrameLikelihoods likelihoods) {
+  if (internal::UsesFixedKernels(chain)) {
+    CheckInput(chain, likelihoods.values);
+    return Forward(chain, likelihoods.values, true);
+  }
+  LogLikelihoodMatrix logs;
+  LogOfLikelihoods(chain, likelihoods.values, logs);
+  return Forward(chain, logs, false);
 }
 
 Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
@@ -171,6 +269,69 @@ Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
 
 void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik, Posteriors& out,
                      ForwardBackwardWorkspace& workspace) {
+  ForwardBackwardImpl(chain, loglik, false, out, workspace);
+}
+
+void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Posteriors& out,
+                     ForwardBackwardWorkspace& workspace) {
+  if (internal::UsesFixedKernels(chain)) {
+    ForwardBackwardImpl(chain, likelihoods.values, true, out, workspace);
+    return;
+  }
+  LogOfLikelihoods(chain, likelihoods.values, workspace.logs);
+  ForwardBackwardImpl(chain, workspace.logs, false, out, workspace);
+}
+
+namespace {
+
+// The backward pass of ForwardBackwardImpl at a fixed N, in one sweep:
+// β̂_t = A w_{t+1} (zero where α̂_t is), w_t = e_t ⊙ β̂_t, γ_t = α̂_t ⊙ β̂_t, and
+// Σ_t α̂_t(i) w_{t+1}(j) accumulated as N rows of Lanes (instead of one GEMM
+// over T, whose packing costs more than the products at N ≤ 16), then ⊙ A.
+template <int N>
+struct FixedBackwardPass {
+  static constexpr int kBlocks = (N + internal::kLanes - 1) / internal::kLanes;
+  static constexpr int kPadded = kBlocks * internal::kLanes;
+  static void Run(const StateChain* chain, const double* alpha, double* w, Eigen::Index frames,
+                  double* beta, double* gamma, double* xi_out) {
+    const double* at = chain->lane_transitions_transposed();
+    Lanes xi[N][kBlocks];
+    for (int i = 0; i < N; ++i) {
+      for (int b = 0; b < kBlocks; ++b) xi[i][b] = Broadcast(0.0);
+    }
+    alignas(64) double next[kPadded] = {};
+    for (Eigen::Index t = frames - 1; t >= 0; --t) {
+      const double* a = alpha + t * N;
+      if (t < frames - 1) {
+        internal::FixedForward<N>::Backward(at, w + (t + 1) * N, beta);
+        for (int i = 0; i < N; ++i) {
+          if (a[i] == 0.0) beta[i] = 0.0;  // Unreachable: β̂ may have overflowed; unused.
+        }
+        // next = w_{t+1}, final since the previous step.
+        for (int i = 0; i < N; ++i) {
+          const Lanes ai = Broadcast(a[i]);
+          for (int b = 0; b < kBlocks; ++b) xi[i][b] += ai * LoadLanes(next + b * kLanes);
+        }
+      }
+      double* wt = w + t * N;
+      double* g = gamma + t * N;
+      for (int i = 0; i < N; ++i) {
+        wt[i] *= beta[i];
+        g[i] = a[i] * beta[i];  // γ_t = α̂_t ⊙ β̂_t
+        next[i] = wt[i];
+      }
+    }
+    const Eigen::MatrixXd& transitions = chain->transitions();
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < N; ++j) {
+        xi_out[i + j * N] = xi[i][j / kLanes][j % kLanes] * transitions(i, j);
+      }
+    }
+  }
+};
+
+void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
+                         Posteriors& out, ForwardBackwardWorkspace& workspace) {
   CheckInput(chain, loglik);
   const Eigen::Index n = chain.num_states();
   const Eigen::Index frames = loglik.rows();
@@ -181,15 +342,26 @@ void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
   Eigen::VectorXd& pred = workspace.pred;
   pred = chain.initial();
   double total = 0.0;
-  for (Eigen::Index t = 0; t < frames; ++t) {
-    if (t > 0) Predict(chain, alpha.row(t - 1).data(), pred.data());
-    const FrameResult f =
-        ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.row(t).data(), w.row(t).data());
-    if (f.log_scale == kNegInf) {
+  const bool fixed = internal::UsesFixedKernels(chain);
+  if (fixed) {
+    Eigen::Index failed = -1;
+    internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, true, alpha.data(),
+                                              w.data(), &failed, &total);
+    if (failed >= 0) {
       throw InvalidArgument(fmt::format(
-          "the sequence has probability 0 under the model (frame {} cannot be reached)", t));
+          "the sequence has probability 0 under the model (frame {} cannot be reached)", failed));
     }
-    total += f.log_scale;
+  } else {
+    for (Eigen::Index t = 0; t < frames; ++t) {
+      if (t > 0) Predict(chain, alpha.row(t - 1).data(), pred.data());
+      const FrameResult f =
+          ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.row(t).data(), w.row(t).data());
+      if (f.log_scale == kNegInf) {
+        throw InvalidArgument(fmt::format(
+            "the sequence has probability 0 under the model (frame {} cannot be reached)", t));
+      }
+      total += f.log_scale;
+    }
   }
   Eigen::VectorXd& beta = workspace.beta;
   beta.resize(n);
@@ -205,6 +377,14 @@ void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
   }
   out.log_likelihood = total;
   out.gamma.resize(frames, n);
+  if (fixed) {
+    out.expected_transition_values.resize(0);
+    out.expected_transitions.resize(n, n);
+    internal::DispatchFixed<FixedBackwardPass>(n, &chain, alpha.data(), w.data(), frames,
+                                               beta.data(), out.gamma.data(),
+                                               out.expected_transitions.data());
+    return;
+  }
   // Backward (Rabiner eq. 25 scaled): β̂_t = A w_{t+1}.
   for (Eigen::Index t = frames - 1; t >= 0; --t) {
     if (t < frames - 1) {
@@ -246,6 +426,8 @@ void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
   }
 }
 
+}  // namespace
+
 namespace {
 
 using BackPointers = Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -254,9 +436,58 @@ using BackPointers = Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eige
 // contiguously, so the maximisation runs over all successors at once
 // (vectorisable). Strict '>' keeps the lowest predecessor on ties, so paths
 // are reproducible.
+// The loop of ViterbiDense at a fixed N ≤ kMaxFixedStates: successors padded
+// to whole Lanes (transitions into padding are −inf), δ and the argmax held
+// in registers. Same operations in the same order as ViterbiDense (strict '>'
+// over ascending predecessors), so the same path and score.
+template <int N>
+struct ViterbiKernel {
+  static constexpr int kBlocks = (N + kLanes - 1) / kLanes;
+  static void Run(const Eigen::MatrixXd* transitions, const LogLikelihoodMatrix* loglik,
+                  double* delta_io, BackPointers* back) {
+    Lanes log_a[N][kBlocks];
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < kBlocks * kLanes; ++j) {
+        log_a[i][j / kLanes][j % kLanes] = j < N ? std::log((*transitions)(i, j)) : kNegInf;
+      }
+    }
+    alignas(64) double delta[kBlocks * kLanes];
+    for (int j = 0; j < kBlocks * kLanes; ++j) delta[j] = j < N ? delta_io[j] : kNegInf;
+    const Eigen::Index frames = loglik->rows();
+    for (Eigen::Index t = 1; t < frames; ++t) {
+      Lanes best[kBlocks], arg[kBlocks];
+      for (int b = 0; b < kBlocks; ++b) {
+        best[b] = delta[0] + log_a[0][b];
+        arg[b] = Broadcast(0.0);
+      }
+      for (int i = 1; i < N; ++i) {
+        const double d = delta[i];
+        const double from = i;
+        for (int b = 0; b < kBlocks; ++b) {
+          const Lanes c = d + log_a[i][b];
+          const auto better = c > best[b];
+          best[b] = better ? c : best[b];
+          arg[b] = better ? Broadcast(from) : arg[b];
+        }
+      }
+      const double* l = loglik->row(t).data();
+      int32_t* out = back->row(t).data();
+      for (int j = 0; j < N; ++j) {
+        delta[j] = best[j / kLanes][j % kLanes] + l[j];
+        out[j] = static_cast<int32_t>(arg[j / kLanes][j % kLanes]);
+      }
+    }
+    for (int j = 0; j < N; ++j) delta_io[j] = delta[j];
+  }
+};
+
 void ViterbiDense(const StateChain& chain, const LogLikelihoodMatrix& loglik,
                   Eigen::VectorXd& delta, BackPointers& back) {
   const Eigen::Index n = chain.num_states();
+  if (internal::DispatchFixed<ViterbiKernel>(n, &chain.transitions(), &loglik, delta.data(),
+                                             &back)) {
+    return;
+  }
   const LogLikelihoodMatrix log_a = chain.transitions().array().log();
   Eigen::VectorXd best(n);
   for (Eigen::Index t = 1; t < loglik.rows(); ++t) {

@@ -31,14 +31,10 @@ double ForwardFilter::Push(const Eigen::Ref<const Eigen::VectorXd>& frame_loglik
   }
   // The same step as the batch forward pass (forward_step.h): π for the first
   // frame, α̂_{t−1} A afterwards.
-  if (frames_ == 0) {
-    pred_ = chain_->initial();
-  } else {
-    internal::Predict(*chain_, filtered_.data(), pred_.data());
-  }
   const Eigen::VectorXd l = frame_loglik;  // Contiguous copy (a Ref may be strided).
   const internal::FrameResult f =
-      internal::ForwardFrame(pred_.data(), l.data(), n, next_.data(), scratch_.data());
+      internal::ForwardStep(*chain_, frames_ == 0 ? nullptr : filtered_.data(), l.data(),
+                            next_.data(), scratch_.data(), pred_.data());
   if (f.log_scale == internal::kNegInf) {
     throw InvalidArgument(fmt::format("frame {} has probability 0 under the model", frames_));
   }

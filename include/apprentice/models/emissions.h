@@ -40,6 +40,10 @@ class CategoricalEmission {
 
   /// @throws InvalidArgument for a symbol outside [−1, M).
   void LogLikelihood(Sequence x, LogLikelihoodMatrix& out) const;
+  /// The same as probabilities (B(i, x_t); 1 for a missing frame): the
+  /// forward pass then needs no exp (LinearLikelihoodEmission).
+  /// @throws InvalidArgument for a symbol outside [−1, M).
+  void Likelihood(Sequence x, LogLikelihoodMatrix& out) const;
 
   /// Expected symbol counts per state.
   class Accumulator {

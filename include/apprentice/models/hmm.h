@@ -92,6 +92,13 @@ class StateChain {
   TransitionKernel kernel() const { return kernel_; }
   /// True when the recursions run the sparse kernels on this chain.
   bool uses_sparse_kernels() const { return sparse_kernels_; }
+  /// For the fixed-size kernels of chains of up to 16 states (empty for
+  /// larger chains): transitions row-major with each row padded with zeros to
+  /// a multiple of 8 entries, then the same layout of the transpose.
+  const std::vector<double>& lane_transitions() const { return lane_transitions_; }
+  const double* lane_transitions_transposed() const {
+    return lane_transitions_.data() + lane_transitions_.size() / 2;
+  }
 
  private:
   void IndexNonzeros();
@@ -102,6 +109,7 @@ class StateChain {
   TransitionKernel kernel_;
   SparseTransitions sparse_;
   bool sparse_kernels_ = false;
+  std::vector<double> lane_transitions_;
 };
 
 /// Result of ForwardBackward.
@@ -137,7 +145,7 @@ Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
 /// Buffers ForwardBackward reuses between calls (training calls it once per
 /// sequence per iteration; fresh T × N buffers each time cost page faults).
 struct ForwardBackwardWorkspace {
-  LogLikelihoodMatrix alpha, scaled;
+  LogLikelihoodMatrix alpha, scaled, logs;
   Eigen::VectorXd pred, beta;
 };
 
@@ -147,6 +155,18 @@ void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
 
 /// The most probable state path, in log space.
 ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik);
+
+/// Per-frame likelihoods p(x_t | i) themselves, not their logs (T × N, each
+/// in [0, 1]): what emissions whose values are probabilities (categorical)
+/// can give, so that the forward pass multiplies instead of exponentiating.
+/// The recursions are the same and agree with the log-likelihood forms to
+/// rounding; a frame whose sum underflows is redone in the log domain.
+struct FrameLikelihoods {
+  const LogLikelihoodMatrix& values;
+};
+double ForwardLogLikelihood(const StateChain& chain, FrameLikelihoods likelihoods);
+void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Posteriors& out,
+                     ForwardBackwardWorkspace& workspace);
 
 /// What every emission model provides (mlpack's prose interface, as a concept):
 /// - `Sequence`: the view type of one observation sequence;
@@ -164,6 +184,14 @@ struct EmissionTrainingOptions {
   double covariance_regularization = 0.0;
   /// Added to every categorical count (0 = maximum likelihood).
   double pseudo_count = 0.0;
+};
+
+/// Emissions that can also give FrameLikelihoods (`Likelihood(x, P)`); Hmm
+/// then runs the forward pass on them (the fixed-size kernels need no exp).
+template <class E>
+concept LinearLikelihoodEmission = requires(const E& e, typename E::Sequence x,
+                                            LogLikelihoodMatrix& out) {
+  e.Likelihood(x, out);
 };
 
 template <class E>
@@ -197,10 +225,19 @@ class Hmm {
     return out;
   }
   double LogLikelihood(typename E::Sequence x) const {
-    return ForwardLogLikelihood(chain_, LogLikelihoods(x));
+    if constexpr (LinearLikelihoodEmission<E>) {
+      LogLikelihoodMatrix p;
+      emission_.Likelihood(x, p);
+      return ForwardLogLikelihood(chain_, FrameLikelihoods{p});
+    } else {
+      return ForwardLogLikelihood(chain_, LogLikelihoods(x));
+    }
   }
   Posteriors Posterior(typename E::Sequence x) const {
-    return ForwardBackward(chain_, LogLikelihoods(x));
+    Posteriors out;
+    Workspace workspace;
+    Posterior(x, out, workspace);
+    return out;
   }
   /// Buffers for the Posterior overload that reuses memory.
   struct Workspace {
@@ -209,8 +246,13 @@ class Hmm {
   };
   /// Posterior into `out`, reusing the buffers of `out` and `workspace`.
   void Posterior(typename E::Sequence x, Posteriors& out, Workspace& workspace) const {
-    emission_.LogLikelihood(x, workspace.loglik);
-    ForwardBackward(chain_, workspace.loglik, out, workspace.forward_backward);
+    if constexpr (LinearLikelihoodEmission<E>) {
+      emission_.Likelihood(x, workspace.loglik);
+      ForwardBackward(chain_, FrameLikelihoods{workspace.loglik}, out, workspace.forward_backward);
+    } else {
+      emission_.LogLikelihood(x, workspace.loglik);
+      ForwardBackward(chain_, workspace.loglik, out, workspace.forward_backward);
+    }
   }
   ViterbiPath Decode(typename E::Sequence x) const { return Viterbi(chain_, LogLikelihoods(x)); }
 

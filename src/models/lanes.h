@@ -1,0 +1,58 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// Eight doubles as one value, for the small fixed-width kernels of the
+// recursions (hmm.cc) and of the emissions (emissions.cc). This is GCC's and
+// Clang's vector extension, not intrinsics: one AVX-512 register here, two
+// AVX2 or four SSE2 registers on other x86 machines, chosen by the compiler
+// from -march. Written by hand because GCC 12 leaves these loops scalar when
+// their trip count is small (8–16 states): the compare-and-select of Viterbi
+// and the per-frame state loops of the Gaussian emissions (perf on the
+// harness's W1, N = 15, and W5, N · K = 30). Internal to src/models.
+
+#include <cmath>
+#include <cstring>
+
+#include <Eigen/Core>
+
+namespace apprentice::models::internal {
+
+using Lanes = double __attribute__((vector_size(64)));
+inline constexpr int kLanes = 8;
+
+// n rounded up to whole Lanes.
+constexpr long PaddedToLanes(long n) { return (n + kLanes - 1) / kLanes * kLanes; }
+
+// Unaligned load and store (memcpy compiles to one vector move).
+inline Lanes LoadLanes(const double* p) {
+  Lanes v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void StoreLanes(double* p, Lanes v) { std::memcpy(p, &v, sizeof v); }
+inline Lanes Broadcast(double x) { return Lanes{} + x; }
+
+// e^x lane by lane with Eigen's vectorised exp (the same polynomial Eigen's
+// array exp uses; it clamps below −709.78, callers keep inputs above −708).
+// GCC 12 warns, falsely, that the AVX-512 intrinsics under Eigen's pexp read
+// an uninitialised value (their `_mm512_undefined_pd()` pass-through).
+#if defined(EIGEN_VECTORIZE_AVX512)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+// Not inlined: GCC evaluates the warning where the intrinsics land, so the
+// pragma only holds inside this function (a call per 8 exps costs ~1 %).
+[[gnu::noinline]] inline Lanes ExpLanes(Lanes x) {
+  return Eigen::internal::pexp<Eigen::internal::Packet8d>(x);
+}
+#pragma GCC diagnostic pop
+#else
+inline Lanes ExpLanes(Lanes x) {
+  alignas(64) double v[kLanes];
+  StoreLanes(v, x);
+  Eigen::Map<Eigen::ArrayXd> m(v, kLanes);
+  m = m.exp();
+  return LoadLanes(v);
+}
+#endif
+
+}  // namespace apprentice::models::internal
