@@ -120,6 +120,7 @@ void SquaredDistances(const double* frame, Eigen::Index dims, const double* mean
 
 // Room for the per-frame sums of `width` columns: on the stack for the usual
 // sizes, else in `heap` (one allocation per call, not per frame).
+template <Eigen::Index kStack = 512>
 class FrameSums {
  public:
   explicit FrameSums(Eigen::Index width) {
@@ -128,7 +129,6 @@ class FrameSums {
   double* data() { return heap_.empty() ? stack_ : heap_.data(); }
 
  private:
-  static constexpr Eigen::Index kStack = 512;
   double stack_[kStack];
   std::vector<double> heap_;
 };
@@ -175,7 +175,7 @@ void GaussianDiagEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix&
     throw InvalidArgument(fmt::format("frames have {} dimensions, expected {}", x.cols(), dims));
   }
   out.resize(x.rows(), n);
-  FrameSums sums(mean_dm_.cols());
+  FrameSums<> sums(mean_dm_.cols());
   double* acc = sums.data();
   for (Eigen::Index t = 0; t < x.rows(); ++t) {
     const double* frame = x.row(t).data();
@@ -315,9 +315,11 @@ GaussianMixtureDiagEmission::GaussianMixtureDiagEmission(Eigen::MatrixXd weights
     if (std::abs(sum - 1.0) > 1e-9)
       throw InvalidArgument(fmt::format("weights of state {} sum to {:.12g}, expected 1", i, sum));
   }
-  mean_dm_.resize(dims, n * k);
-  inv_var_dm_.resize(dims, n * k);
-  log_norm_dm_.resize(dims, n * k);
+  // Columns padded to whole Lanes (padding: mean 0, 1/σ² 0, never read back).
+  const Eigen::Index padded = internal::PaddedToLanes(n * k);
+  mean_dm_.setZero(dims, padded);
+  inv_var_dm_.setZero(dims, padded);
+  log_norm_dm_.setZero(dims, padded);
   log_const_.resize(n * k);
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index c = 0; c < k; ++c) {
@@ -334,56 +336,103 @@ GaussianMixtureDiagEmission::GaussianMixtureDiagEmission(Eigen::MatrixXd weights
   }
 }
 
+void GaussianMixtureDiagEmission::FrameComponents(const double* frame, double* out) const {
+  const Eigen::Index dims = num_dimensions(), cols = num_states() * num_components();
+  bool complete = true;
+  for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
+  if (complete) {
+    SquaredDistances(frame, dims, mean_dm_.data(), inv_var_dm_.data(), mean_dm_.cols(), out);
+    for (Eigen::Index c = 0; c < cols; ++c) out[c] = log_const_(c) - 0.5 * out[c];
+    return;
+  }
+  // Marginalise the missing dimensions: distances and normalisers of the
+  // observed ones only.
+  for (Eigen::Index c = 0; c < cols; ++c) {
+    double sum = 0.0;
+    double norm = std::log(weights_(c / num_components(), c % num_components()));
+    for (Eigen::Index d = 0; d < dims; ++d) {
+      if (std::isnan(frame[d])) continue;
+      const double z = frame[d] - mean_dm_(d, c);
+      sum += z * z * inv_var_dm_(d, c);
+      norm += log_norm_dm_(d, c);
+    }
+    out[c] = norm - 0.5 * sum;
+  }
+}
+
+namespace {
+
+// Within each group of k consecutive entries of `l` (one state's
+// components): max_g, and e_c = exp(l_c − max_g) into `e` (Lanes at a time,
+// the few entries below exp's range redone exactly). Groups whose maximum is
+// −inf get e = 0.
+void GroupSoftmaxTerms(const double* l, Eigen::Index groups, Eigen::Index k, double* max_out,
+                       double* e) {
+  const Eigen::Index cols = groups * k;
+  bool tiny = false;
+  for (Eigen::Index g = 0; g < groups; ++g) {
+    double m = l[g * k];
+    for (Eigen::Index c = 1; c < k; ++c) m = std::max(m, l[g * k + c]);
+    max_out[g] = m;
+    for (Eigen::Index c = 0; c < k; ++c) {
+      const double v = m == -std::numeric_limits<double>::infinity() ? -1e300 : l[g * k + c] - m;
+      e[g * k + c] = v;
+      tiny = tiny || v < -708.0;
+    }
+  }
+  const Eigen::Index padded = internal::PaddedToLanes(cols);
+  for (Eigen::Index c = cols; c < padded; ++c) e[c] = 0.0;
+  for (Eigen::Index c = 0; c < padded; c += internal::kLanes) {
+    internal::StoreLanes(e + c, internal::ExpLanes(internal::LoadLanes(e + c)));
+  }
+  if (tiny) {
+    for (Eigen::Index g = 0; g < groups; ++g) {
+      for (Eigen::Index c = 0; c < k; ++c) {
+        const double m = max_out[g];
+        const double v = m == -std::numeric_limits<double>::infinity() ? -1e300 : l[g * k + c] - m;
+        if (v < -708.0) e[g * k + c] = std::exp(v);
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void GaussianMixtureDiagEmission::ComponentLogLikelihoods(const Sequence& x,
                                                           LogLikelihoodMatrix& out) const {
   const Eigen::Index dims = num_dimensions(), cols = num_states() * num_components();
   if (x.cols() != dims)
     throw InvalidArgument(fmt::format("frames have {} dimensions, expected {}", x.cols(), dims));
   out.resize(x.rows(), cols);
+  FrameSums<> sums(mean_dm_.cols());
   for (Eigen::Index t = 0; t < x.rows(); ++t) {
-    const double* frame = x.row(t).data();
-    double* o = out.row(t).data();
-    bool complete = true;
-    for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
-    for (Eigen::Index c = 0; c < cols; ++c) o[c] = 0.0;
-    for (Eigen::Index d = 0; d < dims; ++d) {
-      const double v = frame[d];
-      if (std::isnan(v)) continue;
-      const double* mu = mean_dm_.row(d).data();
-      const double* iv = inv_var_dm_.row(d).data();
-      for (Eigen::Index c = 0; c < cols; ++c) {
-        const double z = v - mu[c];
-        o[c] += z * z * iv[c];
-      }
-    }
-    if (complete) {
-      for (Eigen::Index c = 0; c < cols; ++c) o[c] = log_const_(c) - 0.5 * o[c];
-    } else {
-      // Normalisers of the observed dimensions only (marginalisation).
-      for (Eigen::Index c = 0; c < cols; ++c) {
-        double norm = std::log(weights_(c / num_components(), c % num_components()));
-        for (Eigen::Index d = 0; d < dims; ++d) {
-          if (!std::isnan(frame[d])) norm += log_norm_dm_(d, c);
-        }
-        o[c] = norm - 0.5 * o[c];
-      }
-    }
+    FrameComponents(x.row(t).data(), sums.data());
+    std::copy_n(sums.data(), cols, out.row(t).data());
   }
 }
 
 void GaussianMixtureDiagEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const {
-  LogLikelihoodMatrix components;
-  ComponentLogLikelihoods(x, components);
-  const Eigen::Index n = num_states(), k = num_components();
+  const Eigen::Index dims = num_dimensions(), n = num_states(), k = num_components();
+  if (x.cols() != dims)
+    throw InvalidArgument(fmt::format("frames have {} dimensions, expected {}", x.cols(), dims));
   out.resize(x.rows(), n);
+  // Per frame, in buffers of one frame: the components, then log Σ_k exp
+  // shifted by each state's maximum (exp in Lanes, one log per state).
+  FrameSums<> components(mean_dm_.cols()), terms(mean_dm_.cols()), maxima(n);
   for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    FrameComponents(x.row(t).data(), components.data());
+    GroupSoftmaxTerms(components.data(), n, k, maxima.data(), terms.data());
+    double* o = out.row(t).data();
+    const double* e = terms.data();
     for (Eigen::Index i = 0; i < n; ++i) {
-      // log Σ_k exp(l_k), shifted by the maximum.
-      const auto l = components.row(t).segment(i * k, k);
-      const double m = l.maxCoeff();
-      out(t, i) = m == -std::numeric_limits<double>::infinity()
-                      ? m
-                      : m + std::log((l.array() - m).exp().sum());
+      const double m = maxima.data()[i];
+      if (m == -std::numeric_limits<double>::infinity()) {
+        o[i] = m;
+        continue;
+      }
+      double sum = 0.0;
+      for (Eigen::Index c = 0; c < k; ++c) sum += e[i * k + c];
+      o[i] = m + std::log(sum);
     }
   }
 }
@@ -398,29 +447,70 @@ GaussianMixtureDiagEmission::Accumulator::Accumulator(const GaussianMixtureDiagE
 void GaussianMixtureDiagEmission::Accumulator::Add(const Sequence& x,
                                                    const LogLikelihoodMatrix& gamma) {
   const Eigen::Index n = emission_->num_states(), k = emission_->num_components(), dims = x.cols();
-  emission_->ComponentLogLikelihoods(x, scratch_);
-  for (Eigen::Index t = 0; t < x.rows(); ++t) {
-    const double* frame = x.row(t).data();
+  const Eigen::Index cols = n * k;
+  if (dims != emission_->num_dimensions()) {
+    throw InvalidArgument(
+        fmt::format("frames have {} dimensions, expected {}", dims, emission_->num_dimensions()));
+  }
+  // Responsibilities W(t, i·K + c) = γ_ti · r_tic (r: the softmax of state i's
+  // component terms), a block of frames at a time into a buffer on the stack
+  // (a T × N·K buffer per sequence would be allocated and page-faulted for
+  // every sequence of every iteration); then, for blocks without missing
+  // values, the weighted sums are two products over the block's frames,
+  // Σ_t W_tc x_td and Σ_t W_tc x²_td (Eigen's GEMM).
+  const Eigen::Index padded = emission_->mean_dm_.cols();
+  constexpr Eigen::Index kBlockValues = 4096;
+  const Eigen::Index block =
+      std::max<Eigen::Index>(1, std::min(kBlockValues / padded, kBlockValues / dims));
+  FrameSums<> components(padded), terms(padded), maxima(n);
+  FrameSums<kBlockValues> weights_buffer(block * cols), squares_buffer(block * dims);
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  for (Eigen::Index begin = 0; begin < x.rows(); begin += block) {
+    const Eigen::Index rows = std::min(block, x.rows() - begin);
+    Eigen::Map<RowMajor> w_block(weights_buffer.data(), rows, cols);
+    bool complete = true;
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      const Eigen::Index t = begin + r;
+      const double* frame = x.row(t).data();
+      for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
+      emission_->FrameComponents(frame, components.data());
+      GroupSoftmaxTerms(components.data(), n, k, maxima.data(), terms.data());
+      double* w = w_block.row(r).data();
+      const double* e = terms.data();
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const double g = gamma(t, i);
+        double total = 0.0;
+        for (Eigen::Index c = 0; c < k; ++c) total += e[i * k + c];
+        const double scale = g == 0.0 || !(total > 0.0) ? 0.0 : g / total;
+        for (Eigen::Index c = 0; c < k; ++c) w[i * k + c] = scale * e[i * k + c];
+      }
+    }
+    const Eigen::RowVectorXd column_weight = w_block.colwise().sum();
     for (Eigen::Index i = 0; i < n; ++i) {
-      const double g = gamma(t, i);
-      if (g == 0.0) continue;
-      // Component responsibilities within state i: softmax of the component terms.
-      auto l = scratch_.row(t).segment(i * k, k);
-      const double m = l.maxCoeff();
-      if (m == -std::numeric_limits<double>::infinity()) continue;
-      const Eigen::ArrayXd r = (l.array() - m).exp();
-      const double total = r.sum();
-      for (Eigen::Index c = 0; c < k; ++c) {
-        const double w = g * r(c) / total;
-        if (w == 0.0) continue;
-        component_weight_(i, c) += w;
-        double* wd = weight_.row(i * k + c).data();
-        double* s1 = sum_.row(i * k + c).data();
-        double* s2 = sum_squares_.row(i * k + c).data();
+      for (Eigen::Index c = 0; c < k; ++c) component_weight_(i, c) += column_weight(i * k + c);
+    }
+    const auto x_block = x.middleRows(begin, rows);
+    if (complete) {
+      Eigen::Map<RowMajor> squares(squares_buffer.data(), rows, dims);
+      squares = x_block.array().square();
+      sum_.noalias() += w_block.transpose() * x_block;
+      sum_squares_.noalias() += w_block.transpose() * squares;
+      weight_.colwise() += column_weight.transpose();
+      continue;
+    }
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      const double* frame = x_block.row(r).data();
+      const double* w = w_block.row(r).data();
+      for (Eigen::Index c = 0; c < cols; ++c) {
+        const double wc = w[c];
+        if (wc == 0.0) continue;
+        double* wd = weight_.row(c).data();
+        double* s1 = sum_.row(c).data();
+        double* s2 = sum_squares_.row(c).data();
         for (Eigen::Index d = 0; d < dims; ++d) {
           if (std::isnan(frame[d])) continue;
-          const double wx = w * frame[d];
-          wd[d] += w;
+          const double wx = wc * frame[d];
+          wd[d] += wc;
           s1[d] += wx;
           s2[d] += wx * frame[d];
         }

@@ -29,6 +29,37 @@ struct FrameResult {
   double log_scale;  // log c_t; −inf when the frame is impossible.
 };
 
+// The fixed-size kernels' form of c_t: c_t = e^offset · factor, factor in
+// (kFastPathFloor, 1] (up to rounding), so that the log is taken once per
+// many frames (LogScaleSum) instead of once per frame (perf on W3: 15 % of
+// the forward pass in log).
+struct FrameScale {
+  double offset;  // −inf when the frame is impossible.
+  double factor;
+};
+
+// Σ_t log c_t with the factors multiplied together and folded into the sum
+// only when their product leaves [1e-20, 1e20]: since every factor exceeds
+// kFastPathFloor (1e-280), the product never leaves the normal range. The
+// batch passes and the streaming filter both sum through this, in frame
+// order, so their log-likelihoods are identical.
+class LogScaleSum {
+ public:
+  void Add(FrameScale c) {
+    sum_ += c.offset;
+    product_ *= c.factor;
+    if (product_ < 1e-20 || product_ > 1e20) {
+      sum_ += std::log(product_);
+      product_ = 1.0;
+    }
+  }
+  double Total() const { return sum_ + std::log(product_); }
+
+ private:
+  double sum_ = 0.0;
+  double product_ = 1.0;
+};
+
 // α̂_t from pred (α̂_{t−1} A, or π) and L_t. `scaled` (n doubles, required)
 // receives exp(L_tj) / c_t.
 inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Index n, double* alpha,
@@ -75,6 +106,16 @@ inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Inde
   for (Eigen::Index j = 0; j < n; ++j)
     scaled[j] = std::exp(std::min(l[j] - log_scale, kMaxLogScaled));
   return {log_scale};
+}
+
+// ForwardFrame kept out of line and out of interprocedural constant
+// propagation, for the fixed-size kernels' rare fallback frames: inlined at a
+// constant n, GCC 12 reports (falsely, -Warray-bounds) the dynamic-size
+// Eigen loops' packet paths that n rules out.
+[[gnu::noipa]] inline FrameResult ForwardFrameOutOfLine(const double* pred, const double* l,
+                                                        Eigen::Index n, double* alpha,
+                                                        double* scaled) {
+  return ForwardFrame(pred, l, n, alpha, scaled);
 }
 
 // Small chains: a dynamic-size Eigen matrix–vector product costs more in
@@ -174,107 +215,123 @@ struct FixedForward {
   static constexpr int kBlocks = (N + kLanes - 1) / kLanes;
   static constexpr int kPadded = kBlocks * kLanes;
 
-  // pred = π (prev == nullptr) or α̂_{t−1} A (padded row-major A, N × kPadded).
-  static FrameResult Step(const double* padded_a, const double* initial, const double* prev,
-                          const double* l, double* alpha, double* scaled) {
-    alignas(64) double pred[kPadded], lb[kPadded];
-    Predict(padded_a, initial, prev, pred);
-    // Padding lanes repeat L_t0, so max and min run over real states only;
-    // their predictions are 0, so they add nothing to the sum.
-    double lsum = 0.0;
-    for (int j = 0; j < kPadded; ++j) {
-      lb[j] = j < N ? l[j] : l[0];
-      lsum += j < N ? l[j] : 0.0;
-    }
-    Lanes hi = LoadLanes(lb), lo = hi;
-    for (int b = 1; b < kBlocks; ++b) {
-      const Lanes v = LoadLanes(lb + b * kLanes);
-      hi = v > hi ? v : hi;
-      lo = v < lo ? v : lo;
-    }
-    double m = hi[0], low = lo[0];
-    for (int k = 1; k < kLanes; ++k) {
-      m = hi[k] > m ? hi[k] : m;
-      low = lo[k] < low ? lo[k] : low;
-    }
-    if (std::isnan(lsum) || m == kNegInf || low - m < -708.0) {
-      return ForwardFrame(pred, l, N, alpha, scaled);
-    }
-    Lanes e[kBlocks];
-    for (int b = 0; b < kBlocks; ++b) e[b] = ExpLanes(LoadLanes(lb + b * kLanes) - m);
-    const double log_s = Finish(pred, e, alpha, scaled);
-    if (log_s == kNegInf) return ForwardFrame(pred, l, N, alpha, scaled);
-    return {m + log_s};
-  }
-
-  // The same step from likelihoods p(x_t | j) themselves (emissions whose
-  // values are probabilities, e.g. categorical): no exp and no maximum. An
-  // underflowing frame is redone by ForwardFrame on log p.
-  static FrameResult StepLinear(const double* padded_a, const double* initial, const double* prev,
-                                const double* p, double* alpha, double* scaled) {
-    alignas(64) double pred[kPadded], pb[kPadded];
-    Predict(padded_a, initial, prev, pred);
-    for (int j = 0; j < kPadded; ++j) pb[j] = j < N ? p[j] : 0.0;
-    Lanes e[kBlocks];
-    for (int b = 0; b < kBlocks; ++b) e[b] = LoadLanes(pb + b * kLanes);
-    const double log_s = Finish(pred, e, alpha, scaled);
-    if (log_s != kNegInf) return {log_s};
-    double l[N];
-    for (int j = 0; j < N; ++j) l[j] = std::log(p[j]);
-    return ForwardFrame(pred, l, N, alpha, scaled);
-  }
-
- private:
-  static void Predict(const double* padded_a, const double* initial, const double* prev,
-                      double* pred) {
-    if (prev == nullptr) {
+  // One frame. The state carried from frame to frame is a_t = pred_t ⊙ e_t
+  // unnormalised (kPadded values) and inv_t = 1 / Σ a_t, with α̂_t = a_t · inv_t:
+  // the next prediction is (A^T a_t) · inv_t, so the division runs beside the
+  // matrix–vector product instead of before it (on W3, N = 8, the
+  // frame-to-frame dependency chain is what bounds the pass).
+  //   pred_t = π (prev_a == nullptr) or (A^T a_{t−1}) · inv_{t−1};
+  //   e_t = exp(L_t − max L_t), or p(x_t | ·) itself when `linear`;
+  // writes a_t and inv_t, and α̂_t (alpha) and e_t / c_t (scaled) unless null.
+  // Unusual frames (NaN, impossible, exp's range, an underflowing sum) are
+  // handed to ForwardFrame in the log domain, which leaves a_t = α̂_t, inv_t = 1.
+  static FrameScale Step(bool linear, const double* padded_a, const double* initial,
+                         const double* prev_a, double prev_inv, const double* l, double* a_out,
+                         double* inv_out, double* alpha, double* scaled) {
+    alignas(64) double pred[kPadded];
+    if (prev_a == nullptr) {
       for (int j = 0; j < kPadded; ++j) pred[j] = j < N ? initial[j] : 0.0;
-      return;
-    }
-    Lanes acc[kBlocks];
-    for (int b = 0; b < kBlocks; ++b) acc[b] = Broadcast(0.0);
-    for (int i = 0; i < N; ++i) {
-      const Lanes ai = Broadcast(prev[i]);
+    } else {
+      MatrixVector(padded_a, prev_a, pred);
+      const Lanes inv = Broadcast(prev_inv);
       for (int b = 0; b < kBlocks; ++b)
-        acc[b] += ai * LoadLanes(padded_a + i * kPadded + b * kLanes);
+        StoreLanes(pred + b * kLanes, LoadLanes(pred + b * kLanes) * inv);
     }
-    for (int b = 0; b < kBlocks; ++b) StoreLanes(pred + b * kLanes, acc[b]);
-  }
-
-  // α̂ = pred ⊙ e / s and e / s for s = Σ pred ⊙ e; returns log s, or −inf
-  // (nothing written) when s is below kFastPathFloor.
-  static double Finish(const double* pred, const Lanes* e, double* alpha, double* scaled) {
+    alignas(64) double lb[kPadded];
+    Lanes e[kBlocks];
+    double offset = 0.0;
+    if (linear) {
+      for (int j = 0; j < kPadded; ++j) lb[j] = j < N ? l[j] : 0.0;
+      for (int b = 0; b < kBlocks; ++b) e[b] = LoadLanes(lb + b * kLanes);
+    } else {
+      // Padding lanes repeat L_t0, so max and min run over real states only;
+      // their predictions are 0, so they add nothing to the sum.
+      double lsum = 0.0;
+      for (int j = 0; j < kPadded; ++j) {
+        lb[j] = j < N ? l[j] : l[0];
+        lsum += j < N ? l[j] : 0.0;
+      }
+      Lanes hi = LoadLanes(lb), lo = hi;
+      for (int b = 1; b < kBlocks; ++b) {
+        const Lanes v = LoadLanes(lb + b * kLanes);
+        hi = v > hi ? v : hi;
+        lo = v < lo ? v : lo;
+      }
+      double m = hi[0], low = lo[0];
+      for (int k = 1; k < kLanes; ++k) {
+        m = hi[k] > m ? hi[k] : m;
+        low = lo[k] < low ? lo[k] : low;
+      }
+      if (std::isnan(lsum) || m == kNegInf || low - m < -708.0) {
+        return Fallback(linear, pred, l, a_out, inv_out, alpha, scaled);
+      }
+      for (int b = 0; b < kBlocks; ++b) e[b] = ExpLanes(LoadLanes(lb + b * kLanes) - m);
+      offset = m;
+    }
     Lanes a[kBlocks];
     Lanes total = Broadcast(0.0);
     for (int b = 0; b < kBlocks; ++b) {
       a[b] = LoadLanes(pred + b * kLanes) * e[b];
       total += a[b];
     }
-    double s = 0.0;
-    for (int k = 0; k < kLanes; ++k) s += total[k];
-    if (!(s > kFastPathFloor)) return kNegInf;
-    const Lanes inv = Broadcast(1.0 / s);
+    const double s = HorizontalSum(total);
+    if (!(s > kFastPathFloor)) return Fallback(linear, pred, l, a_out, inv_out, alpha, scaled);
+    const double inv_s = 1.0 / s;
+    for (int b = 0; b < kBlocks; ++b) StoreLanes(a_out + b * kLanes, a[b]);
+    *inv_out = inv_s;
+    const Lanes inv = Broadcast(inv_s);
     alignas(64) double out[kPadded];
-    for (int b = 0; b < kBlocks; ++b) StoreLanes(out + b * kLanes, a[b] * inv);
-    for (int j = 0; j < N; ++j) alpha[j] = out[j];
-    for (int b = 0; b < kBlocks; ++b) StoreLanes(out + b * kLanes, e[b] * inv);
-    for (int j = 0; j < N; ++j) scaled[j] = out[j];
-    return std::log(s);
+    if (alpha != nullptr) {
+      for (int b = 0; b < kBlocks; ++b) StoreLanes(out + b * kLanes, a[b] * inv);
+      for (int j = 0; j < N; ++j) alpha[j] = out[j];
+    }
+    if (scaled != nullptr) {
+      for (int b = 0; b < kBlocks; ++b) StoreLanes(out + b * kLanes, e[b] * inv);
+      for (int j = 0; j < N; ++j) scaled[j] = out[j];
+    }
+    return {offset, s};
   }
 
- public:
   // β_i = Σ_j A_ij w_j from the padded transpose (row j = column j of A).
   static void Backward(const double* padded_at, const double* w, double* beta) {
-    Lanes acc[kBlocks];
-    for (int b = 0; b < kBlocks; ++b) acc[b] = Broadcast(0.0);
-    for (int j = 0; j < N; ++j) {
-      const Lanes wj = Broadcast(w[j]);
-      for (int b = 0; b < kBlocks; ++b)
-        acc[b] += wj * LoadLanes(padded_at + j * kPadded + b * kLanes);
-    }
     alignas(64) double out[kPadded];
-    for (int b = 0; b < kBlocks; ++b) StoreLanes(out + b * kLanes, acc[b]);
+    MatrixVector(padded_at, w, out);
     for (int i = 0; i < N; ++i) beta[i] = out[i];
+  }
+
+ private:
+  static FrameScale Fallback(bool linear, const double* pred, const double* l, double* a_out,
+                             double* inv_out, double* alpha, double* scaled) {
+    double logs[N], alpha_buffer[N], scaled_buffer[N];
+    const double* input = l;
+    if (linear) {
+      for (int j = 0; j < N; ++j) logs[j] = std::log(l[j]);
+      input = logs;
+    }
+    const FrameResult f = ForwardFrameOutOfLine(pred, input, N, alpha_buffer, scaled_buffer);
+    for (int j = 0; j < kPadded; ++j) a_out[j] = j < N ? alpha_buffer[j] : 0.0;
+    *inv_out = 1.0;
+    if (alpha != nullptr) std::copy_n(alpha_buffer, N, alpha);
+    if (scaled != nullptr) std::copy_n(scaled_buffer, N, scaled);
+    return {f.log_scale, 1.0};
+  }
+
+  // y = Σ_i x_i · row_i of a padded N × kPadded matrix, over four interleaved
+  // partial sums (i mod 4) added as a fixed tree: the frame-to-frame chain of
+  // the recursion is then N/4 dependent FMAs, not N.
+  static void MatrixVector(const double* rows, const double* x, double* y) {
+    constexpr int kSums = 4;
+    Lanes acc[kSums][kBlocks];
+    for (int k = 0; k < kSums; ++k) {
+      for (int b = 0; b < kBlocks; ++b) acc[k][b] = Broadcast(0.0);
+    }
+    for (int i = 0; i < N; ++i) {
+      const Lanes xi = Broadcast(x[i]);
+      for (int b = 0; b < kBlocks; ++b)
+        acc[i % kSums][b] += xi * LoadLanes(rows + i * kPadded + b * kLanes);
+    }
+    for (int b = 0; b < kBlocks; ++b)
+      StoreLanes(y + b * kLanes, (acc[0][b] + acc[2][b]) + (acc[1][b] + acc[3][b]));
   }
 };
 
@@ -286,21 +343,25 @@ inline bool UsesFixedKernels(const StateChain& chain) {
 
 template <int N>
 struct FixedStepKernel {
-  static void Run(const StateChain* chain, const double* prev, const double* l, double* alpha,
-                  double* scaled, FrameResult* result) {
-    *result = FixedForward<N>::Step(chain->lane_transitions().data(), chain->initial().data(), prev,
-                                    l, alpha, scaled);
+  static void Run(const StateChain* chain, bool first, const double* l, double* a_state,
+                  double* inv_state, double* alpha, double* scaled, FrameScale* result) {
+    *result = FixedForward<N>::Step(false, chain->lane_transitions().data(),
+                                    chain->initial().data(), first ? nullptr : a_state, *inv_state,
+                                    l, a_state, inv_state, alpha, scaled);
   }
 };
 
-// One forward step on any chain: π (prev == nullptr) or α̂_{t−1} A, then the
-// frame. The streaming filter's entry point; the batch loops in hmm.cc
-// dispatch once per sequence instead, into the same FixedForward<N>::Step.
-inline FrameResult ForwardStep(const StateChain& chain, const double* prev, const double* l,
-                               double* alpha, double* scaled, double* pred) {
+// The streaming filter's step on any chain. Fixed-size chains carry the
+// batch pass's own state (a_t, inv_t in `a_state`, room for 16, and
+// `inv_state`) through the same FixedForward<N>::Step, so streaming equals
+// batch exactly; other chains step from α̂_{t−1} (`prev`, null at t = 0).
+inline FrameScale ForwardStep(const StateChain& chain, const double* prev, const double* l,
+                              double* alpha, double* scaled, double* pred, double* a_state,
+                              double* inv_state) {
   if (UsesFixedKernels(chain)) {
-    FrameResult r;
-    DispatchFixed<FixedStepKernel>(chain.num_states(), &chain, prev, l, alpha, scaled, &r);
+    FrameScale r;
+    DispatchFixed<FixedStepKernel>(chain.num_states(), &chain, prev == nullptr, l, a_state,
+                                   inv_state, alpha, scaled, &r);
     return r;
   }
   const Eigen::Index n = chain.num_states();
@@ -309,7 +370,7 @@ inline FrameResult ForwardStep(const StateChain& chain, const double* prev, cons
   } else {
     Predict(chain, prev, pred);
   }
-  return ForwardFrame(pred, l, n, alpha, scaled);
+  return {ForwardFrame(pred, l, n, alpha, scaled).log_scale, 1.0};
 }
 
 template <int N>

@@ -162,37 +162,40 @@ void CheckSameStates(Eigen::Index chain_states, Eigen::Index emission_states) {
 namespace {
 
 // The forward pass of a whole sequence at a fixed N, from log-likelihoods or
-// (`linear`) likelihoods: α̂ alternates between two rows of `alpha` (2 × N)
-// when `keep` is false, else row t of α̂ (T × N) and of e = exp(L) / c go to
-// `alpha` and `scaled`. Returns Σ log c_t, −inf with
-// *failed set to the frame where the sequence became impossible.
+// (`linear`) likelihoods: with `keep`, row t of α̂ (T × N) and of e = exp(L) / c
+// go to `alpha` and `scaled`; without, only α̂ of the last frame (N) to `alpha`. Returns Σ log c_t,
+// −inf with *failed set to the frame where the sequence became impossible.
 template <int N>
 struct FixedForwardPass {
   static void Run(const StateChain* chain, const LogLikelihoodMatrix* loglik, bool linear,
                   bool keep, double* alpha, double* scaled, Eigen::Index* failed, double* total) {
     const double* a = chain->lane_transitions().data();
     const double* initial = chain->initial().data();
-    alignas(64) double scratch[internal::PaddedToLanes(N)];
-    double sum = 0.0;
+    constexpr int kPadded = internal::FixedForward<N>::kPadded;
+    alignas(64) double state[2][kPadded];  // a_t, alternating
+    double inv[2] = {1.0, 1.0};
+    internal::LogScaleSum sum;
     const Eigen::Index frames = loglik->rows();
     for (Eigen::Index t = 0; t < frames; ++t) {
-      double* cur = keep ? alpha + t * N : alpha + (t & 1) * N;
-      const double* prev =
-          t == 0 ? nullptr : (keep ? alpha + (t - 1) * N : alpha + ((t - 1) & 1) * N);
-      double* e = keep ? scaled + t * N : scratch;
-      const double* l = loglik->row(t).data();
-      const FrameResult f = linear
-                                ? internal::FixedForward<N>::StepLinear(a, initial, prev, l, cur, e)
-                                : internal::FixedForward<N>::Step(a, initial, prev, l, cur, e);
-      if (f.log_scale == kNegInf) {
+      const int cur = static_cast<int>(t & 1);
+      const internal::FrameScale c = internal::FixedForward<N>::Step(
+          linear, a, initial, t == 0 ? nullptr : state[1 - cur], inv[1 - cur],
+          loglik->row(t).data(), state[cur], &inv[cur], keep ? alpha + t * N : nullptr,
+          keep ? scaled + t * N : nullptr);
+      if (c.offset == kNegInf) {
         *failed = t;
         *total = kNegInf;
         return;
       }
-      sum += f.log_scale;
+      sum.Add(c);
+    }
+    if (!keep) {
+      // α̂ of the last frame, for the exit probabilities.
+      const int last = static_cast<int>((frames - 1) & 1);
+      for (int j = 0; j < N; ++j) alpha[j] = state[last][j] * inv[last];
     }
     *failed = -1;
-    *total = sum;
+    *total = sum.Total();
   }
 };
 
@@ -218,20 +221,20 @@ double Forward(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool 
   Eigen::VectorXd alpha(n), scratch(n), pred = chain.initial();
   double total = 0.0;
   if (internal::UsesFixedKernels(chain)) {
-    Eigen::VectorXd two(2 * n);
     Eigen::Index failed = -1;
-    internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, false, two.data(),
+    internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, false, alpha.data(),
                                               static_cast<double*>(nullptr), &failed, &total);
     if (failed >= 0) return kNegInf;
-    alpha = two.segment(((loglik.rows() - 1) & 1) * n, n);
   } else {
+    internal::LogScaleSum sum;
     for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
       if (t > 0) Predict(chain, alpha.data(), pred.data());
       const FrameResult f =
           ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), scratch.data());
       if (f.log_scale == kNegInf) return kNegInf;
-      total += f.log_scale;
+      sum.Add({f.log_scale, 1.0});
     }
+    total = sum.Total();
   }
   if (chain.exit()) {
     const double s = alpha.dot(*chain.exit());
@@ -352,6 +355,7 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
           "the sequence has probability 0 under the model (frame {} cannot be reached)", failed));
     }
   } else {
+    internal::LogScaleSum sum;
     for (Eigen::Index t = 0; t < frames; ++t) {
       if (t > 0) Predict(chain, alpha.row(t - 1).data(), pred.data());
       const FrameResult f =
@@ -360,8 +364,9 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
         throw InvalidArgument(fmt::format(
             "the sequence has probability 0 under the model (frame {} cannot be reached)", t));
       }
-      total += f.log_scale;
+      sum.Add({f.log_scale, 1.0});
     }
+    total = sum.Total();
   }
   Eigen::VectorXd& beta = workspace.beta;
   beta.resize(n);

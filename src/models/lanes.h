@@ -18,7 +18,7 @@
 namespace apprentice::models::internal {
 
 using Lanes = double __attribute__((vector_size(64)));
-inline constexpr int kLanes = 8;
+inline constexpr int kLanes = 8;  // Broadcast and HorizontalSum spell out 8.
 
 // n rounded up to whole Lanes.
 constexpr long PaddedToLanes(long n) { return (n + kLanes - 1) / kLanes * kLanes; }
@@ -30,7 +30,13 @@ inline Lanes LoadLanes(const double* p) {
   return v;
 }
 inline void StoreLanes(double* p, Lanes v) { std::memcpy(p, &v, sizeof v); }
-inline Lanes Broadcast(double x) { return Lanes{} + x; }
+// (Not `Lanes{} + x`: 0 + x is not x for x = −0, so GCC would add first.)
+inline Lanes Broadcast(double x) { return Lanes{x, x, x, x, x, x, x, x}; }
+
+// Σ of the lanes as a fixed tree (depth 3 instead of a chain of 7 adds).
+inline double HorizontalSum(Lanes v) {
+  return ((v[0] + v[4]) + (v[2] + v[6])) + ((v[1] + v[5]) + (v[3] + v[7]));
+}
 
 // e^x lane by lane with Eigen's vectorised exp (the same polynomial Eigen's
 // array exp uses; it clamps below −709.78, callers keep inputs above −708).

@@ -19,7 +19,10 @@ void ForwardFilter::Reset() {
   pred_.resize(n);
   scratch_.resize(n);
   next_.resize(n);
-  log_likelihood_ = 0.0;
+  log_scale_sum_ = 0.0;
+  log_scale_product_ = 1.0;
+  lane_state_.setZero(16);
+  lane_inverse_ = 1.0;
   frames_ = 0;
 }
 
@@ -32,16 +35,23 @@ double ForwardFilter::Push(const Eigen::Ref<const Eigen::VectorXd>& frame_loglik
   // The same step as the batch forward pass (forward_step.h): π for the first
   // frame, α̂_{t−1} A afterwards.
   const Eigen::VectorXd l = frame_loglik;  // Contiguous copy (a Ref may be strided).
-  const internal::FrameResult f =
-      internal::ForwardStep(*chain_, frames_ == 0 ? nullptr : filtered_.data(), l.data(),
-                            next_.data(), scratch_.data(), pred_.data());
-  if (f.log_scale == internal::kNegInf) {
+  const internal::FrameScale c = internal::ForwardStep(
+      *chain_, frames_ == 0 ? nullptr : filtered_.data(), l.data(), next_.data(), scratch_.data(),
+      pred_.data(), lane_state_.data(), &lane_inverse_);
+  if (c.offset == internal::kNegInf) {
     throw InvalidArgument(fmt::format("frame {} has probability 0 under the model", frames_));
   }
   filtered_.swap(next_);
-  log_likelihood_ += f.log_scale;
+  // Summed exactly as the batch pass sums (internal::LogScaleSum), so the
+  // totals are identical.
+  log_scale_sum_ += c.offset;
+  log_scale_product_ *= c.factor;
+  if (log_scale_product_ < 1e-20 || log_scale_product_ > 1e20) {
+    log_scale_sum_ += std::log(log_scale_product_);
+    log_scale_product_ = 1.0;
+  }
   frames_ += 1;
-  return f.log_scale;
+  return c.offset + std::log(c.factor);
 }
 
 FixedLagSmoother::FixedLagSmoother(const StateChain& chain, int64_t lag)

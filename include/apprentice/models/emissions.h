@@ -146,6 +146,9 @@ class GaussianMixtureDiagEmission {
   void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const;
   /// log(weight_ik) + log N(x_t; component k of state i) for all (i, k): T × (N·K).
   void ComponentLogLikelihoods(const Sequence& x, LogLikelihoodMatrix& out) const;
+  /// The same for one frame of D values into `out` (room for N·K rounded up
+  /// to a multiple of 8).
+  void FrameComponents(const double* frame, double* out) const;
 
   /// Responsibility-weighted sums per (state, component, dimension).
   class Accumulator {
@@ -161,7 +164,6 @@ class GaussianMixtureDiagEmission {
     Eigen::MatrixXd component_weight_;  // N × K: Σ_t γ_ti r_tik
     // (N·K) × D each, row i·K + k; weights per dimension over observed values.
     ComponentMatrix weight_, sum_, sum_squares_;
-    LogLikelihoodMatrix scratch_;
   };
   Accumulator MakeAccumulator() const { return Accumulator(*this); }
   /// Weights, means and variances (floored) from the statistics; a component

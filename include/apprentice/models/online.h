@@ -5,6 +5,7 @@
 /// Streaming inference: the model stays immutable and shared, each stream owns
 /// its state object. Frames arrive as rows of log-likelihoods (one per state).
 
+#include <cmath>
 #include <cstdint>
 #include <deque>
 #include <optional>
@@ -33,14 +34,19 @@ class ForwardFilter {
   /// P(state | frames so far); the initial distribution before the first frame.
   const Eigen::VectorXd& state_probabilities() const { return filtered_; }
   /// log p(x_0..t) so far.
-  double log_likelihood() const { return log_likelihood_; }
+  double log_likelihood() const { return log_scale_sum_ + std::log(log_scale_product_); }
   int64_t frames() const { return frames_; }
   void Reset();
 
  private:
   const StateChain* chain_;
   Eigen::VectorXd filtered_, pred_, scratch_, next_;
-  double log_likelihood_ = 0.0;
+  // Σ log c_t as the batch pass keeps it (forward_step.h, LogScaleSum).
+  double log_scale_sum_ = 0.0;
+  double log_scale_product_ = 1.0;
+  // The fixed-size kernels' frame state (unnormalised α and 1 / its sum).
+  Eigen::VectorXd lane_state_;
+  double lane_inverse_ = 1.0;
   int64_t frames_ = 0;
 };
 
