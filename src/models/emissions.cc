@@ -76,9 +76,15 @@ CategoricalEmission::Accumulator::Accumulator(const CategoricalEmission& e)
     : counts_(Eigen::MatrixXd::Zero(e.num_states(), e.num_symbols())) {}
 
 void CategoricalEmission::Accumulator::Add(Sequence x, const LogLikelihoodMatrix& gamma) {
+  // Column x_t of the N × M counts (contiguous) += γ_t, with raw pointers:
+  // per frame the work is N additions, less than a dynamic Eigen block's setup.
+  const Eigen::Index n = counts_.rows();
+  double* counts = counts_.data();
   for (size_t t = 0; t < x.size(); ++t) {
     if (x[t] == kMissing) continue;
-    counts_.col(x[t]) += gamma.row(static_cast<Eigen::Index>(t)).transpose();
+    double* c = counts + static_cast<Eigen::Index>(x[t]) * n;
+    const double* g = gamma.row(static_cast<Eigen::Index>(t)).data();
+    for (Eigen::Index j = 0; j < n; ++j) c[j] += g[j];
   }
 }
 

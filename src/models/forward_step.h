@@ -225,14 +225,21 @@ struct FixedForward {
   // writes a_t and inv_t, and α̂_t (alpha) and e_t / c_t (scaled) unless null.
   // Unusual frames (NaN, impossible, exp's range, an underflowing sum) are
   // handed to ForwardFrame in the log domain, which leaves a_t = α̂_t, inv_t = 1.
-  static FrameScale Step(bool linear, const double* padded_a, const double* initial,
-                         const double* prev_a, double prev_inv, const double* l, double* a_out,
-                         double* inv_out, double* alpha, double* scaled) {
+  template <bool kLinear>
+  [[gnu::always_inline]] static FrameScale Step(const double* padded_a, const double* initial,
+                                                const double* prev_a, double prev_inv,
+                                                const double* l, double* a_out, double* inv_out,
+                                                double* alpha, double* scaled) {
+    constexpr bool linear = kLinear;
     alignas(64) double pred[kPadded];
     if (prev_a == nullptr) {
       for (int j = 0; j < kPadded; ++j) pred[j] = j < N ? initial[j] : 0.0;
     } else {
-      MatrixVector(padded_a, prev_a, pred);
+      // a_{t−1} loaded whole (it was stored whole: the load is forwarded
+      // from the store) and broadcast from registers, not 8-byte reloads.
+      Lanes x[kBlocks];
+      for (int b = 0; b < kBlocks; ++b) x[b] = LoadLanes(prev_a + b * kLanes);
+      MatrixVector(padded_a, x, pred);
       const Lanes inv = Broadcast(prev_inv);
       for (int b = 0; b < kBlocks; ++b)
         StoreLanes(pred + b * kLanes, LoadLanes(pred + b * kLanes) * inv);
@@ -298,6 +305,10 @@ struct FixedForward {
     MatrixVector(padded_at, w, out);
     for (int i = 0; i < N; ++i) beta[i] = out[i];
   }
+  // The same into a padded `beta` (kPadded values).
+  static void BackwardPadded(const double* padded_at, const double* w, double* beta) {
+    MatrixVector(padded_at, w, beta);
+  }
 
  private:
   static FrameScale Fallback(bool linear, const double* pred, const double* l, double* a_out,
@@ -320,13 +331,22 @@ struct FixedForward {
   // partial sums (i mod 4) added as a fixed tree: the frame-to-frame chain of
   // the recursion is then N/4 dependent FMAs, not N.
   static void MatrixVector(const double* rows, const double* x, double* y) {
+    Lanes v[kBlocks];
+    for (int b = 0; b < kBlocks; ++b) {
+      alignas(64) double padded[kLanes];
+      for (int k = 0; k < kLanes; ++k) padded[k] = b * kLanes + k < N ? x[b * kLanes + k] : 0.0;
+      v[b] = LoadLanes(padded);
+    }
+    MatrixVector(rows, v, y);
+  }
+  static void MatrixVector(const double* rows, const Lanes* x, double* y) {
     constexpr int kSums = 4;
     Lanes acc[kSums][kBlocks];
     for (int k = 0; k < kSums; ++k) {
       for (int b = 0; b < kBlocks; ++b) acc[k][b] = Broadcast(0.0);
     }
     for (int i = 0; i < N; ++i) {
-      const Lanes xi = Broadcast(x[i]);
+      const Lanes xi = Broadcast(x[i / kLanes][i % kLanes]);
       for (int b = 0; b < kBlocks; ++b)
         acc[i % kSums][b] += xi * LoadLanes(rows + i * kPadded + b * kLanes);
     }
@@ -345,9 +365,9 @@ template <int N>
 struct FixedStepKernel {
   static void Run(const StateChain* chain, bool first, const double* l, double* a_state,
                   double* inv_state, double* alpha, double* scaled, FrameScale* result) {
-    *result = FixedForward<N>::Step(false, chain->lane_transitions().data(),
-                                    chain->initial().data(), first ? nullptr : a_state, *inv_state,
-                                    l, a_state, inv_state, alpha, scaled);
+    *result = FixedForward<N>::template Step<false>(
+        chain->lane_transitions().data(), chain->initial().data(), first ? nullptr : a_state,
+        *inv_state, l, a_state, inv_state, alpha, scaled);
   }
 };
 

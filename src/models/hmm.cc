@@ -30,6 +30,7 @@ using internal::kNegInf;
 using internal::Lanes;
 using internal::LoadLanes;
 using internal::Predict;
+using internal::StoreLanes;
 
 void CheckProbabilities(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* what) {
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
@@ -176,26 +177,30 @@ struct FixedForwardPass {
     double inv[2] = {1.0, 1.0};
     internal::LogScaleSum sum;
     const Eigen::Index frames = loglik->rows();
-    for (Eigen::Index t = 0; t < frames; ++t) {
-      const int cur = static_cast<int>(t & 1);
-      const internal::FrameScale c = internal::FixedForward<N>::Step(
-          linear, a, initial, t == 0 ? nullptr : state[1 - cur], inv[1 - cur],
-          loglik->row(t).data(), state[cur], &inv[cur], keep ? alpha + t * N : nullptr,
-          keep ? scaled + t * N : nullptr);
-      if (c.offset == kNegInf) {
-        *failed = t;
-        *total = kNegInf;
-        return;
+    // One loop per form of the input, so that each inlines its own step.
+    auto pass = [&]<bool kLinear>() -> bool {
+      for (Eigen::Index t = 0; t < frames; ++t) {
+        const int cur = static_cast<int>(t & 1);
+        const internal::FrameScale c = internal::FixedForward<N>::template Step<kLinear>(
+            a, initial, t == 0 ? nullptr : state[1 - cur], inv[1 - cur], loglik->row(t).data(),
+            state[cur], &inv[cur], keep ? alpha + t * N : nullptr, keep ? scaled + t * N : nullptr);
+        if (c.offset == kNegInf) {
+          *failed = t;
+          *total = kNegInf;
+          return false;
+        }
+        sum.Add(c);
       }
-      sum.Add(c);
-    }
+      return true;
+    };
+    if (!(linear ? pass.template operator()<true>() : pass.template operator()<false>())) return;
+    *failed = -1;
+    *total = sum.Total();
     if (!keep) {
       // α̂ of the last frame, for the exit probabilities.
       const int last = static_cast<int>((frames - 1) & 1);
       for (int j = 0; j < N; ++j) alpha[j] = state[last][j] * inv[last];
     }
-    *failed = -1;
-    *total = sum.Total();
   }
 };
 
@@ -302,26 +307,39 @@ struct FixedBackwardPass {
     for (int i = 0; i < N; ++i) {
       for (int b = 0; b < kBlocks; ++b) xi[i][b] = Broadcast(0.0);
     }
-    alignas(64) double next[kPadded] = {};
+    // Everything in padded Lanes (padding zeros): w_{t+1} in `next`, β̂_t,
+    // then w_t = e_t ⊙ β̂_t and γ_t, copied back to the N-wide rows.
+    alignas(64) double next[kPadded] = {}, row[kPadded], buffer[kPadded];
+    for (int i = 0; i < kPadded; ++i) buffer[i] = i < N ? beta[i] : 0.0;  // β̂_T
     for (Eigen::Index t = frames - 1; t >= 0; --t) {
       const double* a = alpha + t * N;
+      for (int i = 0; i < kPadded; ++i) row[i] = i < N ? a[i] : 0.0;
       if (t < frames - 1) {
-        internal::FixedForward<N>::Backward(at, w + (t + 1) * N, beta);
-        for (int i = 0; i < N; ++i) {
-          if (a[i] == 0.0) beta[i] = 0.0;  // Unreachable: β̂ may have overflowed; unused.
-        }
-        // next = w_{t+1}, final since the previous step.
+        // Σ_t α̂_t(i) w_{t+1}(j), before `next` moves on to w_t.
         for (int i = 0; i < N; ++i) {
           const Lanes ai = Broadcast(a[i]);
           for (int b = 0; b < kBlocks; ++b) xi[i][b] += ai * LoadLanes(next + b * kLanes);
         }
+        internal::FixedForward<N>::BackwardPadded(at, next, buffer);
+        for (int b = 0; b < kBlocks; ++b) {
+          // Unreachable states (α̂ = 0): β̂ may have overflowed; unused, so 0.
+          const Lanes beta_b = LoadLanes(buffer + b * kLanes);
+          StoreLanes(buffer + b * kLanes,
+                     LoadLanes(row + b * kLanes) == 0.0 ? Broadcast(0.0) : beta_b);
+        }
       }
       double* wt = w + t * N;
       double* g = gamma + t * N;
+      alignas(64) double e[kPadded], out[kPadded];
+      for (int i = 0; i < kPadded; ++i) e[i] = i < N ? wt[i] : 0.0;
+      for (int b = 0; b < kBlocks; ++b) {
+        const Lanes beta_b = LoadLanes(buffer + b * kLanes);
+        StoreLanes(next + b * kLanes, LoadLanes(e + b * kLanes) * beta_b);
+        StoreLanes(out + b * kLanes, LoadLanes(row + b * kLanes) * beta_b);  // γ_t = α̂_t ⊙ β̂_t
+      }
       for (int i = 0; i < N; ++i) {
-        wt[i] *= beta[i];
-        g[i] = a[i] * beta[i];  // γ_t = α̂_t ⊙ β̂_t
-        next[i] = wt[i];
+        wt[i] = next[i];
+        g[i] = out[i];
       }
     }
     const Eigen::MatrixXd& transitions = chain->transitions();
