@@ -204,11 +204,11 @@ struct FixedForwardPass {
   }
 };
 
-// Likelihoods checked and turned into logs, for the chains without the
-// fixed-size kernels (which take them as they are).
-void LogOfLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p,
-                      LogLikelihoodMatrix& out) {
+// FrameLikelihoods must hold probabilities (one vectorised pass; the loop
+// only runs to name the first bad entry).
+void CheckLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p) {
   CheckInput(chain, p);
+  if ((p.array() >= 0.0 && p.array() <= 1.0).all()) return;
   for (Eigen::Index t = 0; t < p.rows(); ++t) {
     for (Eigen::Index j = 0; j < p.cols(); ++j) {
       if (!(p(t, j) >= 0.0 && p(t, j) <= 1.0)) {
@@ -217,6 +217,13 @@ void LogOfLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p,
       }
     }
   }
+}
+
+// Likelihoods checked and turned into logs, for the chains without the
+// fixed-size kernels (which take them as they are).
+void LogOfLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p,
+                      LogLikelihoodMatrix& out) {
+  CheckLikelihoods(chain, p);
   out = p.array().log();
 }
 
@@ -260,7 +267,7 @@ double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& 
 
 double ForwardLogLikelihood(const StateChain& chain, FrameLikelihoods likelihoods) {
   if (internal::UsesFixedKernels(chain)) {
-    CheckInput(chain, likelihoods.values);
+    if (!likelihoods.trusted) CheckLikelihoods(chain, likelihoods.values);
     return Forward(chain, likelihoods.values, true);
   }
   LogLikelihoodMatrix logs;
@@ -283,6 +290,7 @@ void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
 void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Posteriors& out,
                      ForwardBackwardWorkspace& workspace) {
   if (internal::UsesFixedKernels(chain)) {
+    if (!likelihoods.trusted) CheckLikelihoods(chain, likelihoods.values);
     ForwardBackwardImpl(chain, likelihoods.values, true, out, workspace);
     return;
   }

@@ -1,6 +1,7 @@
 # Tests of src/models; each file mirrors a source file.
 apprentice_add_test(models_test
   SOURCES
+    fixed_kernels_test.cc
     hmm_parameters_test.cc
     hmm_test.cc
     online_test.cc

@@ -163,6 +163,11 @@ ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik);
 /// rounding; a frame whose sum underflows is redone in the log domain.
 struct FrameLikelihoods {
   const LogLikelihoodMatrix& values;
+  /// Skip the check that every value is in [0, 1] (one pass over T × N):
+  /// for emissions whose values are probabilities by construction (Hmm sets
+  /// it for LinearLikelihoodEmission). Otherwise values outside [0, 1]
+  /// throw InvalidArgument.
+  bool trusted = false;
 };
 double ForwardLogLikelihood(const StateChain& chain, FrameLikelihoods likelihoods);
 void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Posteriors& out,
@@ -228,7 +233,7 @@ class Hmm {
     if constexpr (LinearLikelihoodEmission<E>) {
       LogLikelihoodMatrix p;
       emission_.Likelihood(x, p);
-      return ForwardLogLikelihood(chain_, FrameLikelihoods{p});
+      return ForwardLogLikelihood(chain_, FrameLikelihoods{p, true});
     } else {
       return ForwardLogLikelihood(chain_, LogLikelihoods(x));
     }
@@ -248,7 +253,8 @@ class Hmm {
   void Posterior(typename E::Sequence x, Posteriors& out, Workspace& workspace) const {
     if constexpr (LinearLikelihoodEmission<E>) {
       emission_.Likelihood(x, workspace.loglik);
-      ForwardBackward(chain_, FrameLikelihoods{workspace.loglik}, out, workspace.forward_backward);
+      ForwardBackward(chain_, FrameLikelihoods{workspace.loglik, true}, out,
+                      workspace.forward_backward);
     } else {
       emission_.LogLikelihood(x, workspace.loglik);
       ForwardBackward(chain_, workspace.loglik, out, workspace.forward_backward);

@@ -1,0 +1,253 @@
+// SPDX-License-Identifier: Apache-2.0
+// The fixed-size kernels (chains of 2–16 states, src/models/forward_step.h,
+// lanes.h) against the general ones: every N from 2 to 17 (17 runs the
+// general dense code), forced-sparse kernels as the reference (their loops
+// share nothing with the Lanes code), random dense and sparse chains with and
+// without exits, emissions with a dynamic range wide enough to send frames to
+// the log-domain fallback. Also the probability-space input (FrameLikelihoods)
+// against the log-likelihood input, the streaming filter against the batch
+// pass bit for bit, and the Gaussian emissions at every width of the lanes.
+#include <cmath>
+#include <random>
+
+#include "apprentice/models/emissions.h"
+#include "apprentice/models/hmm.h"
+#include "apprentice/models/online.h"
+#include "test_util.h"
+
+namespace apprentice::models {
+namespace {
+
+using apprentice::testing::InvalidArgumentMessage;
+
+StateChain RandomChain(std::mt19937_64& rng, Eigen::Index n, double density, bool with_exit,
+                       TransitionKernel kernel) {
+  std::uniform_real_distribution<double> u(0.05, 1.0);
+  std::bernoulli_distribution keep(density);
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n + 1);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) a(i, j) = (i == j || keep(rng)) ? u(rng) : 0.0;
+    if (with_exit) a(i, n) = u(rng);
+    a.row(i) /= a.row(i).sum();
+  }
+  Eigen::VectorXd pi(n);
+  for (Eigen::Index i = 0; i < n; ++i) pi(i) = (i == 0 || keep(rng)) ? u(rng) : 0.0;
+  std::optional<Eigen::VectorXd> exit;
+  if (with_exit) exit = a.col(n);
+  return StateChain(pi / pi.sum(), a.leftCols(n), exit, kernel);
+}
+
+// Log-likelihoods with, every `wide` frames, one state 800 nats above the
+// rest (past exp's range: the fallback frames).
+LogLikelihoodMatrix RandomLoglik(std::mt19937_64& rng, Eigen::Index frames, Eigen::Index n,
+                                 int wide) {
+  std::normal_distribution<double> normal(-25.0, 8.0);
+  LogLikelihoodMatrix l(frames, n);
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    for (Eigen::Index i = 0; i < n; ++i) l(t, i) = normal(rng);
+    if (wide > 0 && t % wide == 3) l(t, t % n) += 800.0;
+  }
+  return l;
+}
+
+double Relative(double a, double b) { return std::abs(a - b) / std::max(1.0, std::abs(b)); }
+
+TEST(FixedKernelTest, EveryStateCountEqualsTheGeneralKernels) {
+  std::mt19937_64 rng(2026);
+  int compared = 0, fallback_runs = 0;
+  for (Eigen::Index n = 2; n <= 17; ++n) {
+    for (int variant = 0; variant < 4; ++variant) {
+      const bool with_exit = variant % 2 == 1;
+      const double density = variant < 2 ? 1.0 : 0.3;
+      const int wide = variant == 3 ? 7 : 0;
+      std::mt19937_64 copy = rng;
+      const StateChain fixed = RandomChain(rng, n, density, with_exit, TransitionKernel::kDense);
+      const StateChain general =
+          RandomChain(copy, n, density, with_exit, TransitionKernel::kSparse);
+      ASSERT_TRUE(fixed.transitions() == general.transitions());
+      ASSERT_EQ(fixed.lane_transitions().empty(), n > 16);
+      const Eigen::Index frames = 1 + (n * 17 + variant * 29) % 90;
+      const LogLikelihoodMatrix l = RandomLoglik(rng, frames, n, wide);
+      const double ff = ForwardLogLikelihood(fixed, l), fg = ForwardLogLikelihood(general, l);
+      const ViterbiPath vf = Viterbi(fixed, l), vg = Viterbi(general, l);
+      EXPECT_EQ(vf.states, vg.states) << "n " << n << " variant " << variant;
+      if (!std::isfinite(fg)) {
+        EXPECT_EQ(ff, fg);
+        continue;
+      }
+      EXPECT_LE(Relative(ff, fg), 1e-12) << "n " << n << " variant " << variant;
+      EXPECT_LE(Relative(vf.log_probability, vg.log_probability), 1e-12);
+      const Posteriors pf = ForwardBackward(fixed, l), pg = ForwardBackward(general, l);
+      EXPECT_LE(Relative(pf.log_likelihood, pg.log_likelihood), 1e-12);
+      EXPECT_LE(Relative(pf.log_likelihood, ff), 1e-12);
+      EXPECT_LE((pf.gamma - pg.gamma).cwiseAbs().maxCoeff(), 1e-12) << "n " << n;
+      const Eigen::MatrixXd xf = ExpectedTransitionMatrix(fixed, pf);
+      const Eigen::MatrixXd xg = ExpectedTransitionMatrix(general, pg);
+      EXPECT_LE((xf - xg).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, xg.cwiseAbs().maxCoeff()));
+      EXPECT_LE(std::abs(pf.gamma.sum() - static_cast<double>(frames)), 1e-9);
+      compared += 1;
+      fallback_runs += wide > 0 && frames > 3 ? 1 : 0;
+    }
+  }
+  EXPECT_GE(compared, 48);
+  EXPECT_GE(fallback_runs, 8);
+}
+
+TEST(FixedKernelTest, LikelihoodsInProbabilitySpaceEqualTheirLogs) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (Eigen::Index n : {3, 8, 15, 16, 20}) {
+    const StateChain chain = RandomChain(rng, n, 1.0, n % 2 == 0, TransitionKernel::kAuto);
+    LogLikelihoodMatrix p(120, n);
+    for (Eigen::Index t = 0; t < p.rows(); ++t) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        // Some frames far below the fast path's floor (1e-280 summed), some zeros.
+        p(t, i) = t % 11 == 5 ? 1e-300 * u(rng) : (i == t % n && t % 5 == 0 ? 0.0 : u(rng));
+      }
+    }
+    const LogLikelihoodMatrix l = p.array().log();
+    const double linear = ForwardLogLikelihood(chain, FrameLikelihoods{p});
+    EXPECT_LE(Relative(linear, ForwardLogLikelihood(chain, l)), 1e-12) << "n " << n;
+    Posteriors a, b;
+    ForwardBackwardWorkspace w1, w2;
+    ForwardBackward(chain, FrameLikelihoods{p}, a, w1);
+    ForwardBackward(chain, l, b, w2);
+    EXPECT_LE(Relative(a.log_likelihood, b.log_likelihood), 1e-12);
+    EXPECT_LE((a.gamma - b.gamma).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  const StateChain chain = RandomChain(rng, 4, 1.0, false, TransitionKernel::kAuto);
+  LogLikelihoodMatrix bad = LogLikelihoodMatrix::Constant(3, 4, 0.5);
+  bad(1, 2) = 1.5;
+  EXPECT_THAT(InvalidArgumentMessage([&] { ForwardLogLikelihood(chain, FrameLikelihoods{bad}); }),
+              ::testing::HasSubstr("likelihood (1, 2) is 1.5, expected a value in [0, 1]"));
+}
+
+TEST(FixedKernelTest, CategoricalHmmRunsOnProbabilitiesAndAgreesWithItsLogs) {
+  // Hmm<CategoricalEmission> takes the probability-space path; the
+  // log-likelihood matrix through the chain must give the same numbers.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.01, 1.0);
+  const Eigen::Index n = 8, m = 32;
+  Eigen::MatrixXd b(n, m);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index k = 0; k < m; ++k) b(i, k) = u(rng);
+    b.row(i) /= b.row(i).sum();
+  }
+  const Hmm<CategoricalEmission> hmm(RandomChain(rng, n, 1.0, false, TransitionKernel::kAuto),
+                                     CategoricalEmission(b));
+  std::uniform_int_distribution<int32_t> symbol(-1, static_cast<int32_t>(m) - 1);
+  std::vector<int32_t> x(5000);
+  for (auto& s : x) s = symbol(rng);
+  const LogLikelihoodMatrix l = hmm.LogLikelihoods(x);
+  EXPECT_LE(Relative(hmm.LogLikelihood(x), ForwardLogLikelihood(hmm.chain(), l)), 1e-12);
+  const Posteriors p = hmm.Posterior(x);
+  const Posteriors q = ForwardBackward(hmm.chain(), l);
+  EXPECT_LE((p.gamma - q.gamma).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LE((p.expected_transitions - q.expected_transitions).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(FixedKernelTest, StreamingEqualsBatchBitForBitAtEveryStateCount) {
+  std::mt19937_64 rng(8);
+  for (Eigen::Index n = 2; n <= 17; ++n) {
+    const StateChain chain = RandomChain(rng, n, 1.0, false, TransitionKernel::kAuto);
+    const LogLikelihoodMatrix l = RandomLoglik(rng, 400, n, n % 3 == 0 ? 9 : 0);
+    ForwardFilter filter(chain);
+    for (Eigen::Index t = 0; t < l.rows(); ++t) filter.Push(l.row(t).transpose());
+    EXPECT_EQ(filter.log_likelihood(), ForwardLogLikelihood(chain, l)) << "n " << n;
+    EXPECT_NEAR(filter.state_probabilities().sum(), 1.0, 1e-12);
+  }
+}
+
+TEST(FixedKernelTest, GaussianEmissionsAtEveryLaneWidthMatchTheirDefinitions) {
+  std::mt19937_64 rng(21);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> var(0.2, 3.0);
+  for (Eigen::Index n : {1, 7, 8, 9, 15, 16, 17, 33}) {
+    const Eigen::Index d = 1 + n % 5;
+    Eigen::MatrixXd mu(n, d), v(n, d);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index k = 0; k < d; ++k) {
+        mu(i, k) = 3.0 * normal(rng);
+        v(i, k) = var(rng);
+      }
+    }
+    const GaussianDiagEmission e(mu, v);
+    FrameMatrix x(9, d);
+    for (Eigen::Index t = 0; t < x.rows(); ++t) {
+      for (Eigen::Index k = 0; k < d; ++k) x(t, k) = 3.0 * normal(rng);
+    }
+    LogLikelihoodMatrix l;
+    e.LogLikelihood(ConstFramesView(x.data(), x.rows(), d), l);
+    for (Eigen::Index t = 0; t < x.rows(); ++t) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        double want = 0.0;  // Σ_k log N(x_k; μ_ik, σ²_ik)
+        for (Eigen::Index k = 0; k < d; ++k) {
+          const double z = x(t, k) - mu(i, k);
+          want += -0.5 * std::log(2.0 * M_PI * v(i, k)) - 0.5 * z * z / v(i, k);
+        }
+        EXPECT_NEAR(l(t, i), want, 1e-12 * std::max(1.0, std::abs(want))) << "n " << n;
+      }
+    }
+  }
+}
+
+TEST(FixedKernelTest, MixtureLogSumExpAndAZeroWeightComponentThatStaysZero) {
+  // GaussianMixtureDiagEmission at N·K = 3 … 34 against the definition
+  // log Σ_k w_ik N(x; μ_ik, σ²_ik); a component of weight 0 contributes
+  // nothing, gets no responsibility and keeps weight 0 after the M-step.
+  std::mt19937_64 rng(31);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (Eigen::Index n : {1, 3, 5, 11}) {
+    const Eigen::Index k = 3, d = 4;
+    Eigen::MatrixXd w(n, k);
+    std::vector<GaussianMixtureDiagEmission::ComponentMatrix> mu, v;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      w.row(i) << 0.5, 0.5, 0.0;  // The third component of every state is off.
+      GaussianMixtureDiagEmission::ComponentMatrix m(k, d), s(k, d);
+      for (Eigen::Index c = 0; c < k; ++c) {
+        for (Eigen::Index j = 0; j < d; ++j) {
+          m(c, j) = 2.0 * normal(rng);
+          s(c, j) = 0.5 + std::abs(normal(rng));
+        }
+      }
+      mu.push_back(m);
+      v.push_back(s);
+    }
+    const GaussianMixtureDiagEmission e(w, mu, v);
+    FrameMatrix x(50, d);
+    for (Eigen::Index t = 0; t < x.rows(); ++t) {
+      for (Eigen::Index j = 0; j < d; ++j) x(t, j) = 2.0 * normal(rng);
+    }
+    x(7, 1) = std::nan("");  // One frame with a missing value: the marginal.
+    const ConstFramesView view(x.data(), x.rows(), d);
+    LogLikelihoodMatrix l;
+    e.LogLikelihood(view, l);
+    for (Eigen::Index t = 0; t < x.rows(); ++t) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        double p = 0.0;
+        for (Eigen::Index c = 0; c < k; ++c) {
+          double log_n = 0.0;
+          for (Eigen::Index j = 0; j < d; ++j) {
+            if (std::isnan(x(t, j))) continue;
+            const double z = x(t, j) - mu[i](c, j);
+            log_n += -0.5 * std::log(2.0 * M_PI * v[i](c, j)) - 0.5 * z * z / v[i](c, j);
+          }
+          p += w(i, c) * std::exp(log_n);
+        }
+        EXPECT_NEAR(l(t, i), std::log(p), 1e-11 * std::max(1.0, std::abs(std::log(p))));
+      }
+    }
+    auto acc = e.MakeAccumulator();
+    LogLikelihoodMatrix gamma = LogLikelihoodMatrix::Constant(x.rows(), n, 1.0 / n);
+    acc.Add(view, gamma);
+    const GaussianMixtureDiagEmission next = e.Maximize(acc, EmissionTrainingOptions{});
+    for (Eigen::Index i = 0; i < n; ++i) {
+      EXPECT_EQ(next.weights()(i, 2), 0.0);
+      EXPECT_NEAR(next.weights().row(i).sum(), 1.0, 1e-12);
+    }
+    EXPECT_NEAR(acc.state_weights().sum(), static_cast<double>(x.rows()), 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace apprentice::models
