@@ -38,38 +38,36 @@ CategoricalEmission::CategoricalEmission(Eigen::MatrixXd probabilities)
   log_symbol_state_ = probabilities_.transpose().array().log();
 }
 
-void CategoricalEmission::LogLikelihood(Sequence x, LogLikelihoodMatrix& out) const {
-  const Eigen::Index n = num_states();
+namespace {
+
+// Row t of `out` = row x_t of a symbol-major table (M rows of n values), or
+// `missing` everywhere for a missing frame.
+void GatherBySymbol(std::span<const int32_t> x, const double* table, Eigen::Index n,
+                    Eigen::Index symbols, double missing, LogLikelihoodMatrix& out) {
   out.resize(static_cast<Eigen::Index>(x.size()), n);
   for (size_t t = 0; t < x.size(); ++t) {
     const int32_t s = x[t];
-    if (s == kMissing) {
-      out.row(static_cast<Eigen::Index>(t)).setZero();
-    } else if (s < 0 || s >= num_symbols()) {
-      throw InvalidArgument(
-          fmt::format("frame {} has symbol {}, expected a symbol in [0, {}) or -1 (missing)", t, s,
-                      num_symbols()));
+    double* row = out.row(static_cast<Eigen::Index>(t)).data();
+    if (s == CategoricalEmission::kMissing) {
+      std::fill_n(row, n, missing);
+    } else if (s < 0 || s >= symbols) {
+      throw InvalidArgument(fmt::format(
+          "frame {} has symbol {}, expected a symbol in [0, {}) or -1 (missing)", t, s, symbols));
     } else {
-      out.row(static_cast<Eigen::Index>(t)) = log_symbol_state_.row(s);
+      std::copy_n(table + static_cast<Eigen::Index>(s) * n, n, row);
     }
   }
 }
 
+}  // namespace
+
+void CategoricalEmission::LogLikelihood(Sequence x, LogLikelihoodMatrix& out) const {
+  GatherBySymbol(x, log_symbol_state_.data(), num_states(), num_symbols(), 0.0, out);
+}
+
 void CategoricalEmission::Likelihood(Sequence x, LogLikelihoodMatrix& out) const {
-  const Eigen::Index n = num_states();
-  out.resize(static_cast<Eigen::Index>(x.size()), n);
-  for (size_t t = 0; t < x.size(); ++t) {
-    const int32_t s = x[t];
-    if (s == kMissing) {
-      out.row(static_cast<Eigen::Index>(t)).setOnes();
-    } else if (s < 0 || s >= num_symbols()) {
-      throw InvalidArgument(
-          fmt::format("frame {} has symbol {}, expected a symbol in [0, {}) or -1 (missing)", t, s,
-                      num_symbols()));
-    } else {
-      std::copy_n(probabilities_.col(s).data(), n, out.row(static_cast<Eigen::Index>(t)).data());
-    }
-  }
+  // probabilities_ is N × M column-major: column s is symbol s's N values.
+  GatherBySymbol(x, probabilities_.data(), num_states(), num_symbols(), 1.0, out);
 }
 
 CategoricalEmission::Accumulator::Accumulator(const CategoricalEmission& e)

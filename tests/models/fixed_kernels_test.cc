@@ -13,29 +13,13 @@
 #include "apprentice/models/emissions.h"
 #include "apprentice/models/hmm.h"
 #include "apprentice/models/online.h"
+#include "random_chain.h"
 #include "test_util.h"
 
 namespace apprentice::models {
 namespace {
 
 using apprentice::testing::InvalidArgumentMessage;
-
-StateChain RandomChain(std::mt19937_64& rng, Eigen::Index n, double density, bool with_exit,
-                       TransitionKernel kernel) {
-  std::uniform_real_distribution<double> u(0.05, 1.0);
-  std::bernoulli_distribution keep(density);
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n + 1);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index j = 0; j < n; ++j) a(i, j) = (i == j || keep(rng)) ? u(rng) : 0.0;
-    if (with_exit) a(i, n) = u(rng);
-    a.row(i) /= a.row(i).sum();
-  }
-  Eigen::VectorXd pi(n);
-  for (Eigen::Index i = 0; i < n; ++i) pi(i) = (i == 0 || keep(rng)) ? u(rng) : 0.0;
-  std::optional<Eigen::VectorXd> exit;
-  if (with_exit) exit = a.col(n);
-  return StateChain(pi / pi.sum(), a.leftCols(n), exit, kernel);
-}
 
 // Log-likelihoods with, every `wide` frames, one state 800 nats above the
 // rest (past exp's range: the fallback frames).
@@ -61,9 +45,10 @@ TEST(FixedKernelTest, EveryStateCountEqualsTheGeneralKernels) {
       const double density = variant < 2 ? 1.0 : 0.3;
       const int wide = variant == 3 ? 7 : 0;
       std::mt19937_64 copy = rng;
-      const StateChain fixed = RandomChain(rng, n, density, with_exit, TransitionKernel::kDense);
+      const StateChain fixed =
+          RandomSparseChain(rng, n, density, with_exit, TransitionKernel::kDense);
       const StateChain general =
-          RandomChain(copy, n, density, with_exit, TransitionKernel::kSparse);
+          RandomSparseChain(copy, n, density, with_exit, TransitionKernel::kSparse);
       ASSERT_TRUE(fixed.transitions() == general.transitions());
       ASSERT_EQ(fixed.lane_transitions().empty(), n > 16);
       const Eigen::Index frames = 1 + (n * 17 + variant * 29) % 90;
@@ -97,7 +82,7 @@ TEST(FixedKernelTest, LikelihoodsInProbabilitySpaceEqualTheirLogs) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (Eigen::Index n : {3, 8, 15, 16, 20}) {
-    const StateChain chain = RandomChain(rng, n, 1.0, n % 2 == 0, TransitionKernel::kAuto);
+    const StateChain chain = RandomSparseChain(rng, n, 1.0, n % 2 == 0, TransitionKernel::kAuto);
     LogLikelihoodMatrix p(120, n);
     for (Eigen::Index t = 0; t < p.rows(); ++t) {
       for (Eigen::Index i = 0; i < n; ++i) {
@@ -115,7 +100,7 @@ TEST(FixedKernelTest, LikelihoodsInProbabilitySpaceEqualTheirLogs) {
     EXPECT_LE(Relative(a.log_likelihood, b.log_likelihood), 1e-12);
     EXPECT_LE((a.gamma - b.gamma).cwiseAbs().maxCoeff(), 1e-12);
   }
-  const StateChain chain = RandomChain(rng, 4, 1.0, false, TransitionKernel::kAuto);
+  const StateChain chain = RandomSparseChain(rng, 4, 1.0, false, TransitionKernel::kAuto);
   LogLikelihoodMatrix bad = LogLikelihoodMatrix::Constant(3, 4, 0.5);
   bad(1, 2) = 1.5;
   EXPECT_THAT(InvalidArgumentMessage([&] { ForwardLogLikelihood(chain, FrameLikelihoods{bad}); }),
@@ -133,7 +118,7 @@ TEST(FixedKernelTest, CategoricalHmmRunsOnProbabilitiesAndAgreesWithItsLogs) {
     for (Eigen::Index k = 0; k < m; ++k) b(i, k) = u(rng);
     b.row(i) /= b.row(i).sum();
   }
-  const Hmm<CategoricalEmission> hmm(RandomChain(rng, n, 1.0, false, TransitionKernel::kAuto),
+  const Hmm<CategoricalEmission> hmm(RandomSparseChain(rng, n, 1.0, false, TransitionKernel::kAuto),
                                      CategoricalEmission(b));
   std::uniform_int_distribution<int32_t> symbol(-1, static_cast<int32_t>(m) - 1);
   std::vector<int32_t> x(5000);
@@ -149,7 +134,7 @@ TEST(FixedKernelTest, CategoricalHmmRunsOnProbabilitiesAndAgreesWithItsLogs) {
 TEST(FixedKernelTest, StreamingEqualsBatchBitForBitAtEveryStateCount) {
   std::mt19937_64 rng(8);
   for (Eigen::Index n = 2; n <= 17; ++n) {
-    const StateChain chain = RandomChain(rng, n, 1.0, false, TransitionKernel::kAuto);
+    const StateChain chain = RandomSparseChain(rng, n, 1.0, false, TransitionKernel::kAuto);
     const LogLikelihoodMatrix l = RandomLoglik(rng, 400, n, n % 3 == 0 ? 9 : 0);
     ForwardFilter filter(chain);
     for (Eigen::Index t = 0; t < l.rows(); ++t) filter.Push(l.row(t).transpose());

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "apprentice/models/emissions.h"
+#include "random_chain.h"
 #include "test_util.h"
 
 namespace apprentice::models {
@@ -111,26 +112,6 @@ TEST_P(BruteForceTest, RecursionsEqualEnumeration) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, BruteForceTest, ::testing::Range(0, 5));
-
-// A random chain with about `density` of its transitions non-zero (the
-// diagonal always, so every row has a successor), zero initial entries and,
-// optionally, exits.
-StateChain RandomSparseChain(std::mt19937_64& rng, Eigen::Index n, double density, bool with_exit,
-                             TransitionKernel kernel) {
-  std::uniform_real_distribution<double> u(0.05, 1.0);
-  std::bernoulli_distribution keep(density);
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n + 1);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index j = 0; j < n; ++j) a(i, j) = (i == j || keep(rng)) ? u(rng) : 0.0;
-    if (with_exit) a(i, n) = keep(rng) ? u(rng) : 0.0;
-    a.row(i) /= a.row(i).sum();
-  }
-  Eigen::VectorXd pi(n);
-  for (Eigen::Index i = 0; i < n; ++i) pi(i) = (i == 0 || keep(rng)) ? u(rng) : 0.0;
-  std::optional<Eigen::VectorXd> exit;
-  if (with_exit) exit = a.col(n);
-  return StateChain(pi / pi.sum(), a.leftCols(n), exit, kernel);
-}
 
 TEST(SparseKernelTest, SparseEqualsDenseOnRandomSparseChains) {
   // The two kernels compute the same sums in different orders: equal to
