@@ -290,6 +290,13 @@ struct ApplySettings {
   std::string data, model, stream, json, out;
 };
 
+struct SampleSettings {
+  std::string model, out, stream = "signal", level = "state";
+  int64_t sequences = 10, length = 0;
+  uint64_t seed = 0;
+  double rate = 100.0;
+};
+
 train::RestartOptions RestartOptionsFor(const TrainSettings& s, Eigen::Index components,
                                         Context& context) {
   const TopologyOption topology = ParseTopology(s.topology);
@@ -536,11 +543,60 @@ void RunDecode(const ApplySettings& s, const models::HmmModelFile& file,
   if (!context.quiet) fmt::print("wrote {} state label files to {}\n", seqs.views.size(), s.out);
 }
 
+// Whether models::Sample draws from Hmm<E> (hmm sample accepts exactly these kinds).
+template <class E>
+constexpr bool kSampleable = requires(const models::Hmm<E>& h) {
+  models::Sample(h, 1, 0);
+};
+
+template <class E>
+void RunSample(const SampleSettings& s, const models::HmmModelFile& file,
+               models::Hmm<E> (*from)(const models::HmmParameters&), Context& context) {
+  const models::Hmm<E> model = AsModelInput(s.model, [&] { return from(file.hmm); });
+  std::vector<std::string> names = file.hmm.state_names;
+  if (names.empty()) {
+    for (Eigen::Index i = 0; i < model.num_states(); ++i) names.push_back(fmt::format("s{}", i));
+  }
+  // The written columns: one per dimension, or the symbol of each channel (one
+  // for categorical), as `hmm fit|score` read them back.
+  Eigen::Index columns = 1;
+  if constexpr (requires { model.emission().num_dimensions(); }) {
+    columns = model.emission().num_dimensions();
+  } else if constexpr (requires { model.emission().num_channels(); }) {
+    columns = model.emission().num_channels();
+  }
+  std::vector<Channel> channels;
+  for (Eigen::Index d = 0; d < columns; ++d)
+    channels.push_back({.name = fmt::format("x{}", d), .unit = ""});
+  const int width = static_cast<int>(fmt::format("{}", s.sequences - 1).size());
+  std::vector<Demonstration> demos;
+  int64_t frames = 0;
+  for (int64_t k = 0; k < s.sequences; ++k) {
+    models::SampledSequence q =
+        models::Sample(model, s.length, train::RestartSeed(s.seed, static_cast<int>(k)));
+    frames += static_cast<int64_t>(q.states.size());
+    Demonstration d;
+    d.id = fmt::format("seq{:0{}}", k, width);
+    d.streams.emplace_back(s.stream, TimeSeries::WithRate(std::move(q.frames), channels, s.rate));
+    d.labels.emplace(s.level, LabelTrack(std::move(q.states)));
+    demos.push_back(std::move(d));
+  }
+  const Dataset dataset(
+      "sampled", {StreamDefinition{.name = s.stream, .channels = channels, .rate_hz = s.rate}},
+      {{s.level, LabelVocabulary(names)}}, std::move(demos));
+  io::SaveDataset(dataset, s.out);
+  if (!context.quiet) {
+    fmt::print("wrote {} sequences ({} frames) with their true states to {}\n", s.sequences, frames,
+               s.out);
+  }
+}
+
 // --- the emission kinds ---------------------------------------------------------------------
 
 using FitFunction = void (*)(const FitSettings&, Eigen::Index, Context&);
 using SelectFunction = void (*)(const SelectSettings&, Eigen::Index, Context&);
 using ApplyFunction = void (*)(const ApplySettings&, const models::HmmModelFile&, Context&);
+using SampleFunction = void (*)(const SampleSettings&, const models::HmmModelFile&, Context&);
 
 struct EmissionKind {
   std::string_view name;  // As in model files (models::EmissionTypeName).
@@ -549,6 +605,7 @@ struct EmissionKind {
   SelectFunction select;
   bool (*holds)(const models::HmmParameters&);
   ApplyFunction score, decode;
+  SampleFunction sample;  // nullptr: models::Sample cannot draw from this kind.
 };
 
 template <class P>
@@ -564,9 +621,14 @@ template <class E, models::Hmm<E> (*From)(const models::HmmParameters&)>
 void DecodeKind(const ApplySettings& s, const models::HmmModelFile& f, Context& c) {
   RunDecode<E>(s, f, From, c);
 }
+template <class E, models::Hmm<E> (*From)(const models::HmmParameters&)>
+void SampleKind(const SampleSettings& s, const models::HmmModelFile& f, Context& c) {
+  RunSample<E>(s, f, From, c);
+}
 
 // One table entry: E the engine emission, P its model-file parameters, From
-// the conversion; Trainable = Baum–Welch and StartModel exist for E.
+// the conversion; Trainable = Baum–Welch and StartModel exist for E. The
+// kind can be sampled when models::Sample has an overload for Hmm<E>.
 template <class E, class P, models::Hmm<E> (*From)(const models::HmmParameters&), bool Trainable>
 constexpr EmissionKind Kind(std::string_view name, bool takes_components) {
   EmissionKind k{name,
@@ -575,11 +637,13 @@ constexpr EmissionKind Kind(std::string_view name, bool takes_components) {
                  nullptr,
                  &Holds<P>,
                  &ScoreKind<E, From>,
-                 &DecodeKind<E, From>};
+                 &DecodeKind<E, From>,
+                 nullptr};
   if constexpr (Trainable) {
     k.fit = &RunFit<E>;
     k.select = &RunSelect<E>;
   }
+  if constexpr (kSampleable<E>) k.sample = &SampleKind<E, From>;
   return k;
 }
 
@@ -606,6 +670,15 @@ std::string TrainableNames() {
     if (k.fit == nullptr) continue;
     names +=
         fmt::format("{}{}{}", names.empty() ? "" : ", ", k.name, k.takes_components ? ":K" : "");
+  }
+  return names;
+}
+
+// The kinds `hmm sample` draws from, as model files name them.
+std::string SampleableNames() {
+  std::string names;
+  for (const auto& k : kEmissionKinds) {
+    if (k.sample != nullptr) names += fmt::format("{}{}", names.empty() ? "" : ", ", k.name);
   }
   return names;
 }
@@ -810,13 +883,7 @@ Examples:
 }
 
 void AddSample(CLI::App& hmm, Context& context) {
-  struct Options {
-    std::string model, out, stream = "signal", level = "state";
-    int64_t sequences = 10, length = 0;
-    uint64_t seed = 0;
-    double rate = 100.0;
-  };
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<SampleSettings>();
   CLI::App* sample = hmm.add_subcommand(
       "sample", "Draw a dataset of sequences (and their true states) from an HMM");
   sample->footer(
@@ -826,13 +893,22 @@ file <id>.<level>.labels.csv (labels: the model's state names, or s0, s1, ...), 
 dataset.json. 'hmm fit', 'hmm score' and 'dataset check' read it back. Sequence k
 (id seqK, zero-padded) is drawn with seed RestartSeed(--seed, k) (SplitMix64 mixing; k = 0
 uses --seed itself), so the files are byte-identical for a seed. With exit probabilities in
-the model a sequence ends when the chain exits: --length is then a maximum. Gaussian-diagonal
-models only.
+the model a sequence ends when the chain exits: --length is then a maximum.
+
+Emissions: gaussian-diag, gaussian-full, gmm-diag and gmm-full write one channel per
+dimension; categorical writes one channel x0 holding the drawn symbol (0, 1, ...),
+product-categorical one symbol channel per emission channel, as 'hmm fit --emission
+categorical' and 'hmm score' read them. classifier-posterior models cannot be sampled
+(exit code 3).
 
 Examples:
   apprentice hmm sample model.json --sequences 20 --length 200 --seed 1 --out sampled/
-  apprentice hmm sample model.json --length 500 --rate 30 --out sim/ && apprentice dataset check sim/)");
-  sample->add_option("MODEL", o->model, "HMM model file with a gaussian-diag emission")->required();
+  apprentice hmm sample model.json --length 500 --rate 30 --out sim/ && apprentice dataset check sim/
+  apprentice hmm sample categorical.json --sequences 5 --length 300 --seed 2 --out symbols/)");
+  sample
+      ->add_option("MODEL", o->model,
+                   "HMM model file with one of these emissions: " + SampleableNames())
+      ->required();
   sample->add_option("--sequences", o->sequences, "Sequences to draw")
       ->check(CLI::Range(int64_t{1}, int64_t{1000000}))
       ->capture_default_str();
@@ -853,42 +929,14 @@ Examples:
           "--out {}: exists and is not an empty folder, expected a new or empty folder", o->out));
     }
     const models::HmmModelFile file = models::ReadHmmModel(o->model);
-    if (!std::holds_alternative<models::GaussianDiagEmissionParameters>(file.hmm.emission)) {
+    const EmissionKind& kind = KindOfModel(file, o->model);
+    if (kind.sample == nullptr) {
       ThrowInputError(Location{.file = o->model},
-                      fmt::format("emission {}, expected gaussian-diag (hmm sample draws "
-                                  "Gaussian-diagonal models)",
-                                  models::EmissionTypeName(file.hmm.emission)));
+                      fmt::format("emission {}, expected one of: {} (the emissions hmm sample "
+                                  "draws from)",
+                                  kind.name, SampleableNames()));
     }
-    const auto model = AsModelInput(o->model, [&] { return models::GaussianDiagHmm(file.hmm); });
-    std::vector<std::string> names = file.hmm.state_names;
-    if (names.empty()) {
-      for (Eigen::Index i = 0; i < model.num_states(); ++i) names.push_back(fmt::format("s{}", i));
-    }
-    std::vector<Channel> channels;
-    for (Eigen::Index d = 0; d < model.emission().num_dimensions(); ++d)
-      channels.push_back({.name = fmt::format("x{}", d), .unit = ""});
-    const int width = static_cast<int>(fmt::format("{}", o->sequences - 1).size());
-    std::vector<Demonstration> demos;
-    int64_t frames = 0;
-    for (int64_t k = 0; k < o->sequences; ++k) {
-      models::SampledSequence s =
-          models::Sample(model, o->length, train::RestartSeed(o->seed, static_cast<int>(k)));
-      frames += static_cast<int64_t>(s.states.size());
-      Demonstration d;
-      d.id = fmt::format("seq{:0{}}", k, width);
-      d.streams.emplace_back(o->stream,
-                             TimeSeries::WithRate(std::move(s.frames), channels, o->rate));
-      d.labels.emplace(o->level, LabelTrack(std::move(s.states)));
-      demos.push_back(std::move(d));
-    }
-    const Dataset dataset(
-        "sampled", {StreamDefinition{.name = o->stream, .channels = channels, .rate_hz = o->rate}},
-        {{o->level, LabelVocabulary(names)}}, std::move(demos));
-    io::SaveDataset(dataset, o->out);
-    if (!context.quiet) {
-      fmt::print("wrote {} sequences ({} frames) with their true states to {}\n", o->sequences,
-                 frames, o->out);
-    }
+    kind.sample(*o, file, context);
   });
 }
 

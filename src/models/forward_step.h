@@ -108,13 +108,19 @@ inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Inde
   return {log_scale};
 }
 
+#if defined(__clang__)
+#define APPRENTICE_NO_IPA [[gnu::noinline]]
+#else
+#define APPRENTICE_NO_IPA [[gnu::noipa]]  // noinline alone still lets GCC clone for constants.
+#endif
+
 // ForwardFrame kept out of line and out of interprocedural constant
 // propagation, for the fixed-size kernels' rare fallback frames: inlined at a
 // constant n, GCC 12 reports (falsely, -Warray-bounds) the dynamic-size
 // Eigen loops' packet paths that n rules out.
-[[gnu::noipa]] inline FrameResult ForwardFrameOutOfLine(const double* pred, const double* l,
-                                                        Eigen::Index n, double* alpha,
-                                                        double* scaled) {
+APPRENTICE_NO_IPA inline FrameResult ForwardFrameOutOfLine(const double* pred, const double* l,
+                                                           Eigen::Index n, double* alpha,
+                                                           double* scaled) {
   return ForwardFrame(pred, l, n, alpha, scaled);
 }
 

@@ -123,26 +123,51 @@ Eigen::Index Draw(std::mt19937_64& rng, const Eigen::Ref<const Eigen::VectorXd>&
   return p.size();
 }
 
-}  // namespace
+// An index drawn from a probability vector that has no "rest" (initial state,
+// mixture component, symbol): a draw beyond the rounded total Σp < 1 goes to
+// the last entry of positive probability, so an impossible index never comes out.
+Eigen::Index DrawIndex(std::mt19937_64& rng, const Eigen::Ref<const Eigen::VectorXd>& p) {
+  Eigen::Index i = Draw(rng, p);
+  if (i == p.size()) {
+    do {
+      i -= 1;
+    } while (i > 0 && p(i) <= 0.0);
+  }
+  return i;
+}
 
-SampledSequence Sample(const Hmm<GaussianDiagEmission>& hmm, int64_t frames, uint64_t seed) {
+// Box–Muller: one standard normal from two uniforms (the sine half is not
+// used, so every normal costs exactly two draws).
+double StandardNormal(std::mt19937_64& rng) {
+  const double u1 = 1.0 - Uniform01(rng), u2 = Uniform01(rng);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
+
+// x = μ + L z with z standard normal (D draws): a draw from N(μ, L Lᵀ).
+void DrawGaussian(std::mt19937_64& rng, const Eigen::Ref<const Eigen::RowVectorXd>& mean,
+                  const Eigen::MatrixXd& cholesky, Eigen::Ref<Eigen::RowVectorXd> out) {
+  Eigen::VectorXd z(mean.size());
+  for (Eigen::Index d = 0; d < z.size(); ++d) z(d) = StandardNormal(rng);
+  out = mean + (cholesky.triangularView<Eigen::Lower>() * z).transpose();
+}
+
+// The state path shared by every emission: the initial state, then per frame
+// the frame's draws (`emit(rng, state, frame)`, frame a row of `columns`
+// values) followed by the transition draw. This order of the draws is what
+// makes a seed's output reproducible, so it must not change. With exit
+// probabilities the sequence ends when the chain exits; without, a draw
+// beyond a row's rounded sum keeps the state.
+template <class Emit>
+SampledSequence SamplePath(const StateChain& chain, int64_t frames, Eigen::Index columns,
+                           uint64_t seed, Emit&& emit) {
   if (frames < 1) throw InvalidArgument(fmt::format("{} frames, expected at least 1", frames));
   std::mt19937_64 rng(seed);
-  const auto& e = hmm.emission();
-  const auto& chain = hmm.chain();
   SampledSequence out;
-  out.frames.resize(frames, e.num_dimensions());
-  Eigen::Index state = Draw(rng, chain.initial());
-  if (state == chain.num_states()) state = chain.num_states() - 1;  // Rounding of Σπ < 1.
-  int64_t t = 0;
-  for (; t < frames; ++t) {
+  out.frames.resize(frames, columns);
+  Eigen::Index state = DrawIndex(rng, chain.initial());
+  for (int64_t t = 0; t < frames; ++t) {
     out.states.push_back(static_cast<int32_t>(state));
-    for (Eigen::Index d = 0; d < e.num_dimensions(); d += 1) {
-      // Box–Muller: one standard normal from two uniforms.
-      const double u1 = 1.0 - Uniform01(rng), u2 = Uniform01(rng);
-      const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-      out.frames(t, d) = e.means()(state, d) + std::sqrt(e.variances()(state, d)) * z;
-    }
+    emit(rng, state, out.frames.row(t));
     if (t + 1 == frames) break;
     const Eigen::Index next = Draw(rng, chain.transitions().row(state).transpose());
     if (next == chain.num_states()) {
@@ -151,8 +176,76 @@ SampledSequence Sample(const Hmm<GaussianDiagEmission>& hmm, int64_t frames, uin
     }
     state = next;
   }
-  out.frames.conservativeResize(static_cast<Eigen::Index>(out.states.size()), e.num_dimensions());
+  out.frames.conservativeResize(static_cast<Eigen::Index>(out.states.size()), columns);
   return out;
+}
+
+using FrameRow = FrameMatrix::RowXpr;
+
+}  // namespace
+
+SampledSequence Sample(const Hmm<GaussianDiagEmission>& hmm, int64_t frames, uint64_t seed) {
+  const auto& e = hmm.emission();
+  return SamplePath(hmm.chain(), frames, e.num_dimensions(), seed,
+                    [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
+                      for (Eigen::Index d = 0; d < x.size(); ++d) {
+                        const double z = StandardNormal(rng);
+                        x(d) = e.means()(state, d) + std::sqrt(e.variances()(state, d)) * z;
+                      }
+                    });
+}
+
+SampledSequence Sample(const Hmm<GaussianMixtureDiagEmission>& hmm, int64_t frames, uint64_t seed) {
+  const auto& e = hmm.emission();
+  return SamplePath(hmm.chain(), frames, e.num_dimensions(), seed,
+                    [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
+                      const Eigen::Index k = DrawIndex(rng, e.weights().row(state).transpose());
+                      const auto& means = e.means()[static_cast<size_t>(state)];
+                      const auto& variances = e.variances()[static_cast<size_t>(state)];
+                      for (Eigen::Index d = 0; d < x.size(); ++d) {
+                        const double z = StandardNormal(rng);
+                        x(d) = means(k, d) + std::sqrt(variances(k, d)) * z;
+                      }
+                    });
+}
+
+SampledSequence Sample(const Hmm<GaussianFullEmission>& hmm, int64_t frames, uint64_t seed) {
+  const auto& e = hmm.emission();
+  return SamplePath(hmm.chain(), frames, e.num_dimensions(), seed,
+                    [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
+                      DrawGaussian(rng, e.means().row(state), e.cholesky(state), x);
+                    });
+}
+
+SampledSequence Sample(const Hmm<GaussianMixtureFullEmission>& hmm, int64_t frames, uint64_t seed) {
+  const auto& e = hmm.emission();
+  return SamplePath(hmm.chain(), frames, e.num_dimensions(), seed,
+                    [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
+                      const Eigen::Index k = DrawIndex(rng, e.weights().row(state).transpose());
+                      // Component k of state i is component i·K + k of components().
+                      const Eigen::Index c = state * e.num_components() + k;
+                      DrawGaussian(rng, e.components().means().row(c), e.components().cholesky(c),
+                                   x);
+                    });
+}
+
+SampledSequence Sample(const Hmm<CategoricalEmission>& hmm, int64_t frames, uint64_t seed) {
+  const auto& e = hmm.emission();
+  return SamplePath(
+      hmm.chain(), frames, 1, seed, [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
+        x(0) = static_cast<double>(DrawIndex(rng, e.probabilities().row(state).transpose()));
+      });
+}
+
+SampledSequence Sample(const Hmm<ProductCategoricalEmission>& hmm, int64_t frames, uint64_t seed) {
+  const auto& e = hmm.emission();
+  return SamplePath(hmm.chain(), frames, e.num_channels(), seed,
+                    [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
+                      for (Eigen::Index c = 0; c < x.size(); ++c) {
+                        x(c) = static_cast<double>(DrawIndex(
+                            rng, e.probabilities()[static_cast<size_t>(c)].row(state).transpose()));
+                      }
+                    });
 }
 
 }  // namespace apprentice::models

@@ -29,6 +29,7 @@ contains "$WORK/out" "--criterion" "hmm select --help"
 contains "$WORK/out" "apprentice hmm select examples/workbench --states 1..8" "hmm select --help"
 expect_exit 0 "hmm sample --help" -- "$A" hmm sample --help
 contains "$WORK/out" "--length is then a maximum" "hmm sample --help"
+contains "$WORK/out" "gaussian-diag, gmm-diag, categorical, gaussian-full, gmm-full, product-categorical" "hmm sample --help"
 expect_exit 0 "hmm fit --help lists emissions" -- "$A" hmm fit --help
 contains "$WORK/out" "gmm-diag:K" "hmm fit --help"
 contains "$WORK/out" "--restarts" "hmm fit --help"
@@ -188,8 +189,17 @@ assert rows[0] == ["start", "end", "label"] and rows[1][2] == "reach", rows
 PY
 expect_exit 2 "sample into a non-empty folder" -- "$A" hmm sample "$T3" --length 10 --out "$S"
 contains "$WORK/err" "exists and is not an empty folder" "sample into a non-empty folder"
-expect_exit 3 "sample a categorical model" -- "$A" hmm sample "$SRC/tests/data/golden/hmm_v1_categorical.json" --length 10 --out "$WORK/cat"
-contains "$WORK/err" "expected gaussian-diag" "sample a categorical model"
+# Every kind with a generative form samples; classifier-posterior has none in hmm sample.
+for kind in gaussian_full gmm_full product_categorical; do
+  expect_exit 0 "sample a $kind model" -- "$A" hmm sample "$SRC/tests/data/golden/hmm_v1_$kind.json" --sequences 2 --length 20 --out "$WORK/golden_$kind"
+  expect_exit 0 "dataset check of a $kind sample" -- "$A" dataset check "$WORK/golden_$kind"
+done
+[[ "$(head -1 "$WORK/golden_product_categorical/seq0.signal.csv")" == "x0,x1" ]] && ok ||
+  fail "product-categorical sample header '$(head -1 "$WORK/golden_product_categorical/seq0.signal.csv")'"
+expect_exit 0 "score a product-categorical sample" -- "$A" hmm score "$WORK/golden_product_categorical" --model "$SRC/tests/data/golden/hmm_v1_product_categorical.json"
+expect_exit 3 "sample a classifier-posterior model" -- "$A" hmm sample "$SRC/tests/data/golden/hmm_v1_classifier_posterior.json" --length 10 --out "$WORK/cp"
+contains "$WORK/err" "hmm_v1_classifier_posterior.json: emission classifier-posterior, expected one of: gaussian-diag, gmm-diag, categorical, gaussian-full, gmm-full, product-categorical" "sample a classifier-posterior model"
+[[ -e "$WORK/cp" ]] && fail "a refused sample wrote $WORK/cp" || ok
 
 # --- fit recovers the generating model -----------------------------------------
 expect_exit 0 "score the sample under the true model" -- "$A" hmm score "$S" --model "$T3" --json "$WORK/truth.json"
@@ -288,6 +298,11 @@ expect_exit 0 "model check of a gmm-full fit" -- "$A" model check "$WORK/gmmfull
 contains "$WORK/out" "gmm-full emission over 2 dimensions" "model check of a gmm-full fit"
 expect_exit 0 "score with a gmm-diag model" -- "$A" hmm score "$S" --model "$WORK/gmm.json"
 expect_exit 0 "decode with a gmm-diag model" -- "$A" hmm decode "$S" --model "$WORK/gmm.json" --out "$WORK/gmmdec"
+expect_exit 0 "sample a gmm-diag model" -- "$A" hmm sample "$WORK/gmm.json" --sequences 4 --length 200 --seed 3 --out "$WORK/gmmsample"
+contains "$WORK/out" "wrote 4 sequences (800 frames)" "sample a gmm-diag model"
+[[ "$(head -1 "$WORK/gmmsample/seq0.signal.csv")" == "x0,x1" ]] && ok || fail "gmm-diag sample header '$(head -1 "$WORK/gmmsample/seq0.signal.csv")'"
+expect_exit 0 "dataset check of a gmm-diag sample" -- "$A" dataset check "$WORK/gmmsample"
+expect_exit 0 "score a gmm-diag sample" -- "$A" hmm score "$WORK/gmmsample" --model "$WORK/gmm.json"
 
 # Categorical: the true state of the sample as one integer column per file.
 Q="$WORK/symbols"
@@ -307,6 +322,20 @@ contains "$WORK/out" "3 states, 3 symbols" "fit categorical"
 expect_exit 0 "model check categorical" -- "$A" model check "$WORK/cat.json"
 contains "$WORK/out" "categorical emission over 3 symbols" "model check categorical"
 expect_exit 0 "score categorical" -- "$A" hmm score "$Q" --model "$WORK/cat.json"
+expect_exit 0 "sample a categorical model" -- "$A" hmm sample "$WORK/cat.json" --sequences 5 --length 100 --seed 4 --out "$WORK/catsample"
+expect_exit 0 "dataset check of a categorical sample" -- "$A" dataset check "$WORK/catsample"
+/usr/bin/python3 - "$WORK/catsample" <<'PY' && ok || fail "categorical sample: not one column x0 of symbols 0..2"
+import glob, os, sys
+files = sorted(glob.glob(os.path.join(sys.argv[1], "*.signal.csv")))
+assert len(files) == 5, files
+for f in files:
+    lines = open(f).read().split()
+    assert lines[0] == "x0" and len(lines) == 101, (f, lines[:3], len(lines))
+    assert set(lines[1:]) <= {"0", "1", "2"}, (f, set(lines[1:]))
+PY
+expect_exit 0 "sample a categorical model again" -- "$A" hmm sample "$WORK/cat.json" --sequences 5 --length 100 --seed 4 --out "$WORK/catsample2"
+diff -r "$WORK/catsample" "$WORK/catsample2" >/dev/null && ok || fail "categorical sample: same seed, different bytes"
+expect_exit 0 "fit a categorical sample" -- "$A" hmm fit "$WORK/catsample" --states 3 --emission categorical -o "$WORK/catrefit.json"
 expect_exit 0 "select categorical" -- "$A" hmm select "$Q" --states 1..4 --emission categorical --json "$WORK/catsel.json"
 /usr/bin/python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); r=j["rows"]; assert j["emission"]=="categorical" and r[2]["parameters"]==2+6+3*2, r[2]' \
   "$WORK/catsel.json" && ok || fail "select categorical: parameter count of 3 states over 3 symbols is not 14"

@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "apprentice/models/emissions.h"
+#include "apprentice/models/emissions_discrete.h"
+#include "apprentice/models/emissions_full.h"
 #include "apprentice/models/hmm.h"
 
 namespace apprentice::models {
@@ -78,7 +80,9 @@ class FixedLagSmoother {
 /// ties to the lowest state).
 std::vector<int32_t> PosteriorDecode(const Posteriors& posteriors);
 
-/// A sequence drawn from a Gaussian-diagonal HMM: its states and frames.
+/// A sequence drawn from an HMM: its states and frames. For symbol emissions
+/// the frames hold the drawn symbol ids as numbers (categorical: one column;
+/// product-categorical: one column per channel).
 struct SampledSequence {
   std::vector<int32_t> states;
   FrameMatrix frames;
@@ -86,6 +90,19 @@ struct SampledSequence {
 /// `frames` frames from `hmm`, deterministic for a seed (own inverse-CDF and
 /// Box–Muller draws from std::mt19937_64, identical with every standard library).
 /// With exit probabilities the sequence may end earlier (when the chain exits).
+/// Every emission shares the state path's draws: the initial state, then per
+/// frame the frame's values followed by the transition. Per frame:
+/// - gaussian-diag: one standard normal per dimension, x_d = μ_d + σ_d z_d;
+/// - gmm-diag: the component by its weight, then as gaussian-diag;
+/// - gaussian-full: x = μ + L z with L the emission's Cholesky factor (Σ = L Lᵀ);
+/// - gmm-full: the component by its weight, then as gaussian-full;
+/// - categorical and product-categorical: one symbol (per channel) by inverse CDF.
+/// @throws InvalidArgument if frames < 1.
 SampledSequence Sample(const Hmm<GaussianDiagEmission>& hmm, int64_t frames, uint64_t seed);
+SampledSequence Sample(const Hmm<GaussianMixtureDiagEmission>& hmm, int64_t frames, uint64_t seed);
+SampledSequence Sample(const Hmm<GaussianFullEmission>& hmm, int64_t frames, uint64_t seed);
+SampledSequence Sample(const Hmm<GaussianMixtureFullEmission>& hmm, int64_t frames, uint64_t seed);
+SampledSequence Sample(const Hmm<CategoricalEmission>& hmm, int64_t frames, uint64_t seed);
+SampledSequence Sample(const Hmm<ProductCategoricalEmission>& hmm, int64_t frames, uint64_t seed);
 
 }  // namespace apprentice::models
