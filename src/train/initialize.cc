@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -77,6 +78,60 @@ models::StateChain LeftToRightChain(Eigen::Index n, int max_jump, double stay) {
   Eigen::VectorXd initial = Eigen::VectorXd::Zero(n);
   initial(0) = 1.0;
   return models::StateChain(std::move(initial), std::move(a));
+}
+
+models::StateChain ConstrainChain(const models::StateChain& chain, const Eigen::MatrixXd& mask,
+                                  std::span<const Eigen::Index> initial_states) {
+  const Eigen::Index n = chain.num_states();
+  Eigen::MatrixXd allowed = Eigen::MatrixXd::Ones(n, n);
+  if (mask.size() > 0) {
+    if (mask.rows() != n || mask.cols() != n) {
+      throw InvalidArgument(fmt::format("transition mask is {}×{}, expected {}×{} (the states)",
+                                        mask.rows(), mask.cols(), n, n));
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index j = 0; j < n; ++j) {
+        if (mask(i, j) != 0.0 && mask(i, j) != 1.0) {
+          throw InvalidArgument(
+              fmt::format("transition mask ({}, {}) is {}, expected 0 or 1", i, j, mask(i, j)));
+        }
+      }
+    }
+    allowed = mask;
+  }
+  Eigen::MatrixXd a = chain.transitions().cwiseProduct(allowed);
+  std::optional<Eigen::VectorXd> exit = chain.exit();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double ends = exit ? (*exit)(i) : 0.0;
+    double total = a.row(i).sum() + ends;
+    if (!(total > 0.0)) {
+      // Nothing of the old row survives: spread evenly over the allowed successors.
+      const double count = allowed.row(i).sum();
+      if (count == 0.0) {
+        throw InvalidArgument(
+            fmt::format("the transition mask leaves state {} no successor{}, expected at least one",
+                        i, exit ? " and its exit probability is 0" : ""));
+      }
+      a.row(i) = allowed.row(i) / count;
+      continue;
+    }
+    a.row(i) /= total;
+    if (exit) (*exit)(i) = ends / total;
+  }
+  Eigen::VectorXd initial = chain.initial();
+  if (!initial_states.empty()) {
+    Eigen::VectorXd keep = Eigen::VectorXd::Zero(n);
+    for (Eigen::Index s : initial_states) {
+      if (s < 0 || s >= n) {
+        throw InvalidArgument(fmt::format("initial state {}, expected a state in [0, {})", s, n));
+      }
+      keep(s) = 1.0;
+    }
+    initial = initial.cwiseProduct(keep);
+    initial = initial.sum() > 0.0 ? Eigen::VectorXd(initial / initial.sum())
+                                  : Eigen::VectorXd(keep / keep.sum());
+  }
+  return models::StateChain(std::move(initial), std::move(a), std::move(exit), chain.kernel());
 }
 
 models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFramesView> sequences,

@@ -2,6 +2,7 @@
 apprentice_add_test(train_test
   SOURCES
     baum_welch_test.cc
+    constrain_test.cc
     selection_test.cc
     initialize_test.cc
     restarts_test.cc

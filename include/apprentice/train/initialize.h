@@ -24,6 +24,18 @@ models::StateChain ErgodicChain(Eigen::Index n, double stay = 0.5);
 /// @throws InvalidArgument unless n ≥ 1, max_jump ≥ 1 and 0 < stay < 1.
 models::StateChain LeftToRightChain(Eigen::Index n, int max_jump = 1, double stay = 0.9);
 
+/// `chain` restricted to a user's structure (issue 3: "any user mask;
+/// initial-state constraints"): every transition where `mask(i, j)` is 0
+/// becomes 0, and with `initial_states` not empty only those states may
+/// start. Rows (with their exit probability) and π are renormalised over what
+/// is left; a row or π left with nothing but allowed entries is spread evenly
+/// over them. Baum–Welch keeps zeros zero, so the structure holds through
+/// training. An empty `mask` (0 × 0) allows every transition.
+/// @throws InvalidArgument unless the mask is N × N of 0s and 1s, every state
+///   keeps a successor or an exit, and every initial state is in [0, N).
+models::StateChain ConstrainChain(const models::StateChain& chain, const Eigen::MatrixXd& mask,
+                                  std::span<const Eigen::Index> initial_states = {});
+
 struct EmissionInitOptions {
   uint64_t seed = 0;             ///< k-means++ seeding.
   double variance_floor = 1e-3;  ///< Initial variances never below this.
