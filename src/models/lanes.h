@@ -18,7 +18,8 @@
 namespace apprentice::models::internal {
 
 using Lanes = double __attribute__((vector_size(64)));
-inline constexpr int kLanes = 8;  // Broadcast and HorizontalSum spell out 8.
+inline constexpr int kLanes = 8;
+static_assert(sizeof(Lanes) == kLanes * sizeof(double), "Broadcast and HorizontalSum spell out 8");
 
 // n rounded up to whole Lanes.
 constexpr long PaddedToLanes(long n) { return (n + kLanes - 1) / kLanes * kLanes; }
