@@ -627,7 +627,7 @@ void SampleKind(const SampleSettings& s, const models::HmmModelFile& f, Context&
 }
 
 // One table entry: E the engine emission, P its model-file parameters, From
-// the conversion; Trainable = Baum–Welch and StartModel exist for E. The
+// the conversion; Trainable = FitWithRestarts and SelectStates exist for E. The
 // kind can be sampled when models::Sample has an overload for Hmm<E>.
 template <class E, class P, models::Hmm<E> (*From)(const models::HmmParameters&), bool Trainable>
 constexpr EmissionKind Kind(std::string_view name, bool takes_components) {
@@ -659,9 +659,9 @@ const EmissionKind kEmissionKinds[] = {
     Kind<models::GaussianMixtureFullEmission, models::GaussianMixtureFullEmissionParameters,
          &models::GaussianMixtureFullHmm, true>("gmm-full", true),
     Kind<models::ProductCategoricalEmission, models::ProductCategoricalEmissionParameters,
-         &models::ProductCategoricalHmm, false>("product-categorical", false),
+         &models::ProductCategoricalHmm, true>("product-categorical", false),
     Kind<models::ClassifierPosteriorEmission, models::ClassifierPosteriorEmissionParameters,
-         &models::ClassifierPosteriorHmm, false>("classifier-posterior", false),
+         &models::ClassifierPosteriorHmm, true>("classifier-posterior", false),
 };
 
 std::string TrainableNames() {
@@ -732,8 +732,9 @@ constexpr std::string_view kInputFooter =
     R"(Input: a dataset folder (one sequence per demonstration: its primary stream, or --stream
 NAME), a folder of CSV files without dataset.json (one sequence per *.csv / *.csv.gz file in
 sorted name order, not *.labels.csv; every file with the same columns) or one CSV file. A
-first column named time is not a value. Categorical data: one column of whole numbers
-(symbols 0, 1, ...; empty or nan = missing).)";
+first column named time is not a value. Categorical and classifier-posterior data: one
+column of whole numbers (symbols or classes 0, 1, ...; empty or nan = missing);
+product-categorical data: one such column per channel.)";
 
 void AddTrainingOptions(CLI::App* app, TrainSettings& o) {
   app->add_option("DATA", o.data, std::string(kInputHelp))->required();
@@ -741,7 +742,9 @@ void AddTrainingOptions(CLI::App* app, TrainSettings& o) {
       ->capture_default_str();
   app->add_option("--emission", o.emission,
                   "gaussian-diag, gaussian-full, gmm-diag:K / gmm-full:K (K diagonal or "
-                  "full-covariance Gaussians per state) or categorical")
+                  "full-covariance Gaussians per state), categorical, product-categorical (one "
+                  "symbol channel per column) or classifier-posterior (one column of classifier "
+                  "output classes; the confusion is trained)")
       ->capture_default_str();
   app->add_option("--restarts", o.restarts,
                   "Starts to train from (per state count); the best final log-likelihood wins")
@@ -772,19 +775,24 @@ seeded with --seed); left-right[:MAXJUMP] = start in state 0, stay 0.9, jumps of
 MAXJUMP (default 1) states forward, emissions from cutting every sequence into N equal
 parts. Mixtures (gmm-diag:K) split every state's frames by k-means++ into K Gaussians;
 full covariances (gaussian-full, gmm-full:K) start from the diagonal start's variances.
-Categorical emissions start from the segment's symbol counts plus one. With --restarts R,
-restart 0 is that start and restarts 1..R-1 use seeds derived from --seed (jittered
-segmentations for left-right); the model with the best final log-likelihood is written
-(ties: the lowest restart). Training stops after --iterations updates or when an update
-gains less than --tolerance relative log-likelihood. The model file is identical for any
---threads.
+Categorical emissions start from the segment's symbol counts plus one; product-categorical
+ones the same per channel (symbols per channel: its largest + 1); classifier-posterior
+ones from the class counts, as a trainable confusion matrix (states x classes; a fixed one
+would never learn). With --restarts R, restart 0 is that start and restarts 1..R-1 use
+seeds derived from --seed (jittered segmentations for left-right; for ergodic symbol
+emissions also seeded factors on the counts); the model with the best final
+log-likelihood is written (ties: the lowest restart). Training stops after --iterations
+updates or when an update gains less than --tolerance relative log-likelihood. The model
+file is identical for any --threads.
 
 Examples:
   apprentice hmm fit examples/workbench --states 3 --topology left-right -o model.json
   apprentice hmm fit examples/workbench --states 5 --seed 7 --restarts 4 -o m.json --json trace.json
   apprentice hmm fit data/ --states 8 --topology left-right:2 --stream glove -o m.json -q
   apprentice hmm fit walk.csv --states 4 --emission gmm-diag:2 -o walk.json
-  apprentice hmm fit symbols/ --states 3 --emission categorical -o sym.json)");
+  apprentice hmm fit symbols/ --states 3 --emission categorical -o sym.json
+  apprentice hmm fit fingers/ --states 3 --emission product-categorical -o fingers.json
+  apprentice hmm fit svm-output/ --states 3 --topology left-right --emission classifier-posterior -o c.json)");
   AddTrainingOptions(fit, *o);
   fit->add_option("--states", o->states, "Number of hidden states")
       ->required()
@@ -814,7 +822,8 @@ model.
 Examples:
   apprentice hmm select examples/workbench --states 1..8 --topology left-right -o best.json
   apprentice hmm select data/ --states 1..20 --restarts 3 --criterion aic --json sel.json
-  apprentice hmm select symbols/ --states 2..6 --emission categorical --json - | jq .best_states)");
+  apprentice hmm select symbols/ --states 2..6 --emission categorical --json - | jq .best_states
+  apprentice hmm select fingers/ --states 1..6 --emission product-categorical --restarts 3)");
   AddTrainingOptions(select, *o);
   select->add_option("--states", o->states, "State counts to try: MIN..MAX, or N")->required();
   select->add_option("--criterion", o->criterion, "bic or aic: which score picks the best")
@@ -897,8 +906,8 @@ the model a sequence ends when the chain exits: --length is then a maximum.
 
 Emissions: gaussian-diag, gaussian-full, gmm-diag and gmm-full write one channel per
 dimension; categorical writes one channel x0 holding the drawn symbol (0, 1, ...),
-product-categorical one symbol channel per emission channel, as 'hmm fit --emission
-categorical' and 'hmm score' read them. classifier-posterior models cannot be sampled
+product-categorical one symbol channel per emission channel, as 'hmm fit' (--emission
+categorical or product-categorical) and 'hmm score' read them. classifier-posterior models cannot be sampled
 (exit code 3).
 
 Examples:

@@ -4,13 +4,16 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
+#include <string>
 #include <type_traits>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/emissions_full.h"
 
 namespace apprentice::train {
@@ -69,7 +72,8 @@ Assignment SegmentAll(std::span<const Sequence> sequences, Eigen::Index n, int r
   out.reserve(sequences.size());
   for (const auto& x : sequences) {
     Eigen::Index frames = 0;
-    if constexpr (std::is_same_v<Sequence, ConstFramesView>) {
+    // Frames and symbol matrices have a frame per row; symbol spans one per entry.
+    if constexpr (requires { x.rows(); }) {
       frames = x.rows();
     } else {
       frames = static_cast<Eigen::Index>(x.size());
@@ -271,31 +275,42 @@ models::GaussianMixtureFullEmission StartEmission(
                                              std::move(covariances));
 }
 
-models::CategoricalEmission StartEmission(std::type_identity<models::CategoricalEmission>,
-                                          std::span<const std::span<const int32_t>> sequences,
-                                          Eigen::Index n, const StartOptions& options,
-                                          int restart) {
-  Eigen::Index symbols = options.symbols;
+// The categorical start of one symbol channel: add-one counts of its symbols under the hard
+// assignment `states` (a zero probability would stay zero under EM), for ergodic restarts ≥ 1 every
+// count times a uniform factor in [0.5, 1.5) drawn from `rng` (the segmentation alone barely
+// separates ergodic states), then normalised. `symbol(k, t)` reads frame t of sequence k;
+// `declared` > 0 fixes the symbol count, 0 takes the largest symbol + 1; `channel` (product
+// emissions only) names the channel in errors. Categorical, product and
+// classifier starts all count here, so a channel's start is the categorical
+// one by construction.
+template <class SymbolAt>
+Eigen::MatrixXd CategoricalStart(const Assignment& states, Eigen::Index n, Eigen::Index declared,
+                                 SymbolAt symbol, std::optional<Eigen::Index> channel,
+                                 const StartOptions& options, int restart, std::mt19937_64 rng) {
+  const std::string in_channel = channel ? fmt::format(" in channel {}", *channel) : "";
+  const std::string of_channel = channel ? fmt::format(" channel {}", *channel) : "";
+  Eigen::Index symbols = declared;
   if (symbols == 0) {
     int32_t largest = -1;
-    for (const auto& x : sequences) {
-      for (int32_t s : x) largest = std::max(largest, s);
+    for (size_t k = 0; k < states.size(); ++k) {
+      for (size_t t = 0; t < states[k].size(); ++t) largest = std::max(largest, symbol(k, t));
     }
-    if (largest < 0) throw InvalidArgument("no observed symbol, expected at least one");
+    if (largest < 0) {
+      throw InvalidArgument(fmt::format("no observed symbol{}, expected at least one", in_channel));
+    }
     symbols = largest + 1;
   }
-  if (symbols < 1) throw InvalidArgument(fmt::format("{} symbols, expected at least 1", symbols));
-  std::mt19937_64 rng(RestartSeed(options.init.seed, restart));
-  const Assignment states = SegmentAll(sequences, n, restart, options, rng);
-  // Add-one counts: no symbol starts impossible in any state.
+  if (symbols < 1) {
+    throw InvalidArgument(fmt::format("{} symbols{}, expected at least 1", symbols, in_channel));
+  }
   Eigen::MatrixXd counts = Eigen::MatrixXd::Ones(n, symbols);
-  for (size_t k = 0; k < sequences.size(); ++k) {
-    for (size_t t = 0; t < sequences[k].size(); ++t) {
-      const int32_t v = sequences[k][t];
+  for (size_t k = 0; k < states.size(); ++k) {
+    for (size_t t = 0; t < states[k].size(); ++t) {
+      const int32_t v = symbol(k, t);
       if (v == models::CategoricalEmission::kMissing) continue;
       if (v < 0 || v >= symbols) {
-        throw InvalidArgument(
-            fmt::format("sequence {} frame {} has symbol {}, expected [-1, {})", k, t, v, symbols));
+        throw InvalidArgument(fmt::format("sequence {} frame {}{} has symbol {}, expected [-1, {})",
+                                          k, t, of_channel, v, symbols));
       }
       counts(states[k][t], v) += 1.0;
     }
@@ -306,7 +321,73 @@ models::CategoricalEmission StartEmission(std::type_identity<models::Categorical
     }
   }
   for (Eigen::Index i = 0; i < n; ++i) counts.row(i) /= counts.row(i).sum();
-  return models::CategoricalEmission(std::move(counts));
+  return counts;
+}
+
+models::CategoricalEmission StartEmission(std::type_identity<models::CategoricalEmission>,
+                                          std::span<const std::span<const int32_t>> sequences,
+                                          Eigen::Index n, const StartOptions& options,
+                                          int restart) {
+  std::mt19937_64 rng(RestartSeed(options.init.seed, restart));
+  const Assignment states = SegmentAll(sequences, n, restart, options, rng);
+  return models::CategoricalEmission(CategoricalStart(
+      states, n, options.symbols, [&](size_t k, size_t t) { return sequences[k][t]; }, std::nullopt,
+      options, restart, rng));
+}
+
+// Every channel gets exactly the categorical start of that channel alone: one
+// segmentation for all (the channels are streams of one recording, seed 001
+// Table 1, and share its hidden state),
+// and each channel's factors from a copy of the generator as it stands after
+// the segmentation. The channels' parameters are independent, so equal factor
+// streams couple nothing, and a one-channel product starts bit for bit like
+// the categorical emission (a test checks both).
+models::ProductCategoricalEmission StartEmission(
+    std::type_identity<models::ProductCategoricalEmission>,
+    std::span<const models::ConstSymbolsView> sequences, Eigen::Index n,
+    const StartOptions& options, int restart) {
+  const Eigen::Index channels = sequences.front().cols();
+  if (channels < 1) {
+    throw InvalidArgument(fmt::format("{} channels, expected at least 1", channels));
+  }
+  for (size_t k = 0; k < sequences.size(); ++k) {
+    if (sequences[k].cols() != channels) {
+      throw InvalidArgument(fmt::format("sequence {} has {} channels, expected {} (as sequence 0)",
+                                        k, sequences[k].cols(), channels));
+    }
+  }
+  const auto declared = static_cast<Eigen::Index>(options.channel_symbols.size());
+  if (declared != 0 && declared != channels) {
+    throw InvalidArgument(fmt::format(
+        "{} channel symbol counts, expected {} (one per channel) or none", declared, channels));
+  }
+  std::mt19937_64 rng(RestartSeed(options.init.seed, restart));
+  const Assignment states = SegmentAll(sequences, n, restart, options, rng);
+  std::vector<Eigen::MatrixXd> probabilities;
+  for (Eigen::Index c = 0; c < channels; ++c) {
+    const Eigen::Index symbols =
+        declared == 0 ? options.symbols : options.channel_symbols[static_cast<size_t>(c)];
+    probabilities.push_back(CategoricalStart(
+        states, n, symbols,
+        [&](size_t k, size_t t) { return sequences[k](static_cast<Eigen::Index>(t), c); }, c,
+        options, restart, rng));
+  }
+  return models::ProductCategoricalEmission(std::move(probabilities));
+}
+
+// The classifier's confusion starts as the categorical start over its output
+// labels, and is trainable: with trainable = false Maximize returns the
+// emission unchanged (seed 001 §3.3, for a confusion measured on labelled
+// data), so Baum–Welch would keep the segmentation's counts as B forever and
+// only the chain would learn. A measured confusion is fixed by building the
+// model from it instead of starting from the data.
+models::ClassifierPosteriorEmission StartEmission(
+    std::type_identity<models::ClassifierPosteriorEmission>,
+    std::span<const std::span<const int32_t>> sequences, Eigen::Index n,
+    const StartOptions& options, int restart) {
+  models::CategoricalEmission start = StartEmission(
+      std::type_identity<models::CategoricalEmission>{}, sequences, n, options, restart);
+  return models::ClassifierPosteriorEmission(start.probabilities(), /*trainable=*/true);
 }
 
 }  // namespace
@@ -370,5 +451,7 @@ APPRENTICE_INSTANTIATE_RESTARTS(models::GaussianDiagEmission)
 APPRENTICE_INSTANTIATE_RESTARTS(models::GaussianMixtureDiagEmission)
 APPRENTICE_INSTANTIATE_RESTARTS(models::GaussianFullEmission)
 APPRENTICE_INSTANTIATE_RESTARTS(models::GaussianMixtureFullEmission)
+APPRENTICE_INSTANTIATE_RESTARTS(models::ProductCategoricalEmission)
+APPRENTICE_INSTANTIATE_RESTARTS(models::ClassifierPosteriorEmission)
 
 }  // namespace apprentice::train

@@ -201,6 +201,8 @@ APPRENTICE_INSTANTIATE_SELECTION(models::GaussianDiagEmission)
 APPRENTICE_INSTANTIATE_SELECTION(models::GaussianMixtureDiagEmission)
 APPRENTICE_INSTANTIATE_SELECTION(models::GaussianFullEmission)
 APPRENTICE_INSTANTIATE_SELECTION(models::GaussianMixtureFullEmission)
+APPRENTICE_INSTANTIATE_SELECTION(models::ProductCategoricalEmission)
+APPRENTICE_INSTANTIATE_SELECTION(models::ClassifierPosteriorEmission)
 
 template models::Hmm<models::GaussianDiagEmission> SupervisedEstimate<models::GaussianDiagEmission>(
     const models::Hmm<models::GaussianDiagEmission>&, std::span<const ConstFramesView>,

@@ -4,6 +4,8 @@
 # tests/data/hmm/: exit codes, model files, determinism across thread counts and
 # seeds, score totals, model recovery, BIC selection, decoded label files, plain
 # CSV inputs, emission kinds and error messages.
+# Every emission kind trains: product-categorical and classifier-posterior on
+# data sampled from the golden model files in tests/data/golden/.
 #   hmm_cli_test.sh APPRENTICE_BINARY SOURCE_DIR
 set -uo pipefail
 A="$1"
@@ -32,6 +34,8 @@ contains "$WORK/out" "--length is then a maximum" "hmm sample --help"
 contains "$WORK/out" "gaussian-diag, gmm-diag, categorical, gaussian-full, gmm-full, product-categorical" "hmm sample --help"
 expect_exit 0 "hmm fit --help lists emissions" -- "$A" hmm fit --help
 contains "$WORK/out" "gmm-diag:K" "hmm fit --help"
+contains "$WORK/out" "product-categorical (one symbol channel per column)" "hmm fit --help"
+contains "$WORK/out" "classifier-posterior (one column of classifier output classes" "hmm fit --help"
 contains "$WORK/out" "--restarts" "hmm fit --help"
 
 # --- fit ---------------------------------------------------------------------
@@ -345,6 +349,100 @@ contains "$WORK/err" "frac.csv:3: value 1.5 in value column 1, expected a symbol
 expect_exit 3 "categorical with two columns" -- "$A" hmm fit "$C" --states 2 --emission categorical -o "$WORK/x.json"
 contains "$WORK/err" "2 value columns, expected 1" "categorical with two columns"
 
+# Product-categorical: symbols of two channels sampled from the golden model
+# (reach, grasp, lift; left-to-right), read back as hmm score reads them.
+GP="$SRC/tests/data/golden/hmm_v1_product_categorical.json"
+P="$WORK/product"
+expect_exit 0 "sample product-categorical data" -- "$A" hmm sample "$GP" --sequences 40 --length 30 --seed 7 --out "$P"
+expect_exit 0 "score the product sample under the true model" -- "$A" hmm score "$P" --model "$GP" --json "$WORK/pctruth.json"
+expect_exit 0 "fit product-categorical" -- "$A" hmm fit "$P" --states 3 --topology left-right \
+  --emission product-categorical --restarts 2 --seed 1 -o "$WORK/pc.json" --json "$WORK/pctrace.json"
+contains "$WORK/out" "3 states, 2 channels" "fit product-categorical"
+contains "$WORK/out" "best of 2 restarts" "fit product-categorical"
+expect_exit 0 "model check product-categorical" -- "$A" model check "$WORK/pc.json"
+contains "$WORK/out" "3 states, product-categorical emission" "model check product-categorical"
+expect_exit 0 "score the product-categorical fit" -- "$A" hmm score "$P" --model "$WORK/pc.json" --json "$WORK/pcscore.json"
+/usr/bin/python3 - "$WORK/pc.json" "$WORK/pctrace.json" "$WORK/pcscore.json" "$WORK/pctruth.json" "$GP" <<'PY' && ok || fail "product-categorical fit: model, trace or recovery wrong"
+import json, sys
+m, trace, score, truth, gold = (json.load(open(f)) for f in sys.argv[1:])
+e = m["emission"]
+assert e["type"] == "product-categorical" and e["channels"] == 2 and e["symbols"] == [3, 2], e
+for channel in e["probabilities"]:
+    for row in channel:
+        assert abs(sum(row) - 1) < 1e-9, row
+assert trace["emission"] == "product-categorical" and len(trace["restarts"]) == 2
+best = trace["final_log_likelihood"]
+total = score["total_log_likelihood"]
+assert abs(total - best) <= 1e-9 * abs(total), (total, best)
+# Maximum likelihood fits the sample at least as well as the generating model,
+# and (left-to-right fixes the state order) each probability within 0.15 of it
+# (1200 frames; the fit is within 0.1).
+assert best >= truth["total_log_likelihood"] - 1e-6 * abs(best), (best, truth["total_log_likelihood"])
+for fitted, true in zip(e["probabilities"], gold["emission"]["probabilities"]):
+    for a, b in zip(fitted, true):
+        assert max(abs(x - y) for x, y in zip(a, b)) < 0.15, (a, b)
+PY
+expect_exit 0 "decode with a product-categorical fit" -- "$A" hmm decode "$P" --model "$WORK/pc.json" --out "$WORK/pcdec"
+n=$(ls "$WORK/pcdec"/*.states.labels.csv 2>/dev/null | wc -l)
+[[ $n -eq 40 ]] && ok || fail "product-categorical decode wrote $n label files, expected 40"
+expect_exit 0 "select product-categorical" -- "$A" hmm select "$P" --states 1..4 --topology left-right \
+  --emission product-categorical --restarts 2 --json "$WORK/pcsel.json"
+head -1 "$WORK/out" | grep -q "states  *log-likelihood  *parameters  *BIC  *AIC  *updates  *converged  *best" && ok ||
+  fail "select product-categorical table header: $(head -1 "$WORK/out")"
+contains "$WORK/out" "best: 3 states (lowest BIC over 1200 frames)" "select product-categorical"
+/usr/bin/python3 - "$WORK/pcsel.json" <<'PY' && ok || fail "select product-categorical: parameter counts or best wrong"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["emission"] == "product-categorical" and j["best_states"] == 3
+for r in j["rows"]:
+    n = r["states"]
+    # Left-to-right chain n - 1, channels with 3 and 2 symbols n * (2 + 1).
+    assert r["parameters"] == (n - 1) + 3 * n, r
+PY
+expect_exit 2 "product-categorical:2" -- "$A" hmm fit "$P" --states 2 --emission product-categorical:2 -o "$WORK/x.json"
+contains "$WORK/err" "takes no component count" "product-categorical:2"
+
+# Classifier-posterior: the golden model's classifier outputs, drawn from the
+# categorical model with the golden confusion as B (the same generative model;
+# hmm sample has no classifier-posterior draw).
+GC="$SRC/tests/data/golden/hmm_v1_classifier_posterior.json"
+/usr/bin/python3 - "$GC" "$WORK/confusion_as_categorical.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+e = j["emission"]
+j["emission"] = {"type": "categorical", "symbols": e["classes"], "probabilities": e["confusion"]}
+json.dump(j, open(sys.argv[2], "w"), indent=2)
+PY
+K="$WORK/classes"
+expect_exit 0 "sample classifier outputs" -- "$A" hmm sample "$WORK/confusion_as_categorical.json" --sequences 40 --length 20 --seed 8 --out "$K"
+expect_exit 0 "fit classifier-posterior" -- "$A" hmm fit "$K" --states 3 --topology left-right \
+  --emission classifier-posterior --restarts 3 -o "$WORK/cp.json" --json "$WORK/cptrace.json"
+contains "$WORK/out" "3 states, 4 classes" "fit classifier-posterior"
+expect_exit 0 "model check classifier-posterior" -- "$A" model check "$WORK/cp.json"
+contains "$WORK/out" "3 states, classifier-posterior emission over 4 classes" "model check classifier-posterior"
+expect_exit 0 "score the classifier-posterior fit" -- "$A" hmm score "$K" --model "$WORK/cp.json" --json "$WORK/cpscore.json"
+/usr/bin/python3 - "$WORK/cp.json" "$WORK/cptrace.json" "$WORK/cpscore.json" "$GC" <<'PY' && ok || fail "classifier-posterior fit: not a trainable, near-diagonal confusion"
+import json, sys
+m, trace, score, gold = (json.load(open(f)) for f in sys.argv[1:])
+e = m["emission"]
+assert e["type"] == "classifier-posterior" and e["classes"] == 4 and e["trainable"] is True, e
+total = score["total_log_likelihood"]
+assert abs(total - trace["final_log_likelihood"]) <= 1e-9 * abs(total)
+# Near-diagonal: state i's most frequent output is class i, within 0.1 of the
+# golden confusion (800 frames; the fit is within 0.04).
+for i, (row, true) in enumerate(zip(e["confusion"], gold["emission"]["confusion"])):
+    assert max(range(4), key=lambda c: row[c]) == i and row[i] > 0.75, (i, row)
+    assert max(abs(a - b) for a, b in zip(row, true)) < 0.1, (row, true)
+PY
+expect_exit 0 "decode with a classifier-posterior fit" -- "$A" hmm decode "$K" --model "$WORK/cp.json" --out "$WORK/cpdec"
+contains "$WORK/out" "wrote 40 state label files" "decode with a classifier-posterior fit"
+expect_exit 0 "select classifier-posterior" -- "$A" hmm select "$K" --states 2..3 --topology left-right \
+  --emission classifier-posterior --json "$WORK/cpsel.json"
+/usr/bin/python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["emission"]=="classifier-posterior" and [r["parameters"] for r in j["rows"]]==[1+2*3, 2+3*3], j["rows"]' \
+  "$WORK/cpsel.json" && ok || fail "select classifier-posterior: a trainable confusion is not N(C - 1) parameters"
+expect_exit 3 "classifier-posterior with two columns" -- "$A" hmm fit "$P" --states 2 --emission classifier-posterior -o "$WORK/x.json"
+contains "$WORK/err" "2 value columns, expected 1" "classifier-posterior with two columns"
+
 # --- errors of the new options ---------------------------------------------------
 expect_exit 2 "select --states 5..2" -- "$A" hmm select "$S" --states 5..2
 contains "$WORK/err" "--states 5..2: expected MIN..MAX with integers 1 <= MIN <= MAX" "select --states 5..2"
@@ -353,7 +451,7 @@ expect_exit 2 "select --states abc" -- "$A" hmm select "$S" --states abc
 expect_exit 2 "select --criterion mdl" -- "$A" hmm select "$S" --states 1..2 --criterion mdl
 contains "$WORK/err" "expected bic or aic" "select --criterion mdl"
 expect_exit 2 "unknown emission" -- "$A" hmm fit "$S" --states 2 --emission poisson -o "$WORK/x.json"
-contains "$WORK/err" "--emission poisson: unknown emission, expected one of: gaussian-diag, gmm-diag:K, categorical, gaussian-full, gmm-full:K" "unknown emission"
+contains "$WORK/err" "--emission poisson: unknown emission, expected one of: gaussian-diag, gmm-diag:K, categorical, gaussian-full, gmm-full:K, product-categorical, classifier-posterior" "unknown emission"
 expect_exit 2 "gmm-diag without K" -- "$A" hmm fit "$S" --states 2 --emission gmm-diag -o "$WORK/x.json"
 contains "$WORK/err" "expected gmm-diag:K" "gmm-diag without K"
 expect_exit 2 "gmm-diag:0" -- "$A" hmm fit "$S" --states 2 --emission gmm-diag:0 -o "$WORK/x.json"

@@ -3,6 +3,8 @@
 
 #include <omp.h>
 
+#include <algorithm>
+#include <numeric>
 #include <vector>
 
 #include "apprentice/models/online.h"
@@ -12,10 +14,14 @@ namespace apprentice::train {
 namespace {
 
 using models::CategoricalEmission;
+using models::ClassifierPosteriorEmission;
+using models::ConstSymbolsView;
 using models::GaussianDiagEmission;
 using models::GaussianMixtureDiagEmission;
 using models::Hmm;
+using models::ProductCategoricalEmission;
 using models::StateChain;
+using models::SymbolMatrix;
 
 // Three well-separated 2-D states, sampled (seeded) into `count` sequences.
 struct Sampled {
@@ -283,6 +289,253 @@ TEST(FitWithRestartsTest, CategoricalRecoversTheGeneratingLikelihood) {
   o.training.max_iterations = 40;
   const auto fit = FitWithRestarts<CategoricalEmission>(x, 2, o);
   EXPECT_GE(fit.log_likelihood, Expectation(truth, x).log_likelihood);
+}
+
+// --- product-categorical and classifier-posterior starts and fits ---------------
+
+// Three sticky ergodic states observed through two channels (3 and 2 symbols),
+// every probability ≥ 0.05 so that each is estimable from a few thousand frames.
+Hmm<ProductCategoricalEmission> ProductTruth() {
+  return Hmm<ProductCategoricalEmission>(
+      StateChain(
+          Eigen::Vector3d(0.4, 0.3, 0.3),
+          (Eigen::Matrix3d() << 0.9, 0.05, 0.05, 0.05, 0.9, 0.05, 0.05, 0.05, 0.9).finished()),
+      ProductCategoricalEmission(
+          {(Eigen::MatrixXd(3, 3) << 0.8, 0.1, 0.1, 0.1, 0.8, 0.1, 0.1, 0.1, 0.8).finished(),
+           (Eigen::MatrixXd(3, 2) << 0.9, 0.1, 0.5, 0.5, 0.1, 0.9).finished()}));
+}
+
+struct SampledSymbols {
+  std::vector<SymbolMatrix> data;
+  std::vector<ConstSymbolsView> views;
+};
+
+// Sequence k drawn with seed `seed` + k; the sampled frames hold the symbols as numbers.
+SampledSymbols SampleProduct(const Hmm<ProductCategoricalEmission>& truth, int count,
+                             int64_t frames, uint64_t seed) {
+  SampledSymbols s;
+  for (int k = 0; k < count; ++k) {
+    s.data.push_back(
+        models::Sample(truth, frames, seed + static_cast<uint64_t>(k)).frames.cast<int32_t>());
+  }
+  for (const auto& x : s.data) s.views.emplace_back(x.data(), x.rows(), x.cols());
+  return s;
+}
+
+// Column c of every sequence as its own categorical sequences.
+struct Column {
+  std::vector<std::vector<int32_t>> data;
+  std::vector<std::span<const int32_t>> views;
+};
+
+Column ColumnOf(const SampledSymbols& s, Eigen::Index c) {
+  Column out;
+  for (const auto& x : s.data) {
+    std::vector<int32_t> v(static_cast<size_t>(x.rows()));
+    for (Eigen::Index t = 0; t < x.rows(); ++t) v[static_cast<size_t>(t)] = x(t, c);
+    out.data.push_back(std::move(v));
+  }
+  for (const auto& v : out.data) out.views.emplace_back(v);
+  return out;
+}
+
+// A valid start: stochastic rows, and no zero probability (EM keeps zeros).
+void ExpectValidRows(const Eigen::MatrixXd& p, const std::string& what) {
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    EXPECT_NEAR(p.row(i).sum(), 1.0, 1e-12) << what << " row " << i;
+  }
+  EXPECT_GT(p.minCoeff(), 0.0) << what;
+}
+
+// The state permutation (fitted state of true state i = perm[i]) with the
+// smallest largest emission difference, and that difference.
+template <class Probabilities>
+std::pair<std::vector<int>, double> BestPermutation(const Probabilities& truth,
+                                                    const Probabilities& fitted, Eigen::Index n) {
+  std::vector<int> perm(static_cast<size_t>(n)), best;
+  std::iota(perm.begin(), perm.end(), 0);
+  double best_error = std::numeric_limits<double>::infinity();
+  do {
+    double error = 0.0;
+    for (size_t c = 0; c < truth.size(); ++c) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        error = std::max(
+            error,
+            (truth[c].row(i) - fitted[c].row(perm[static_cast<size_t>(i)])).cwiseAbs().maxCoeff());
+      }
+    }
+    if (error < best_error) best_error = error, best = perm;
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  return {best, best_error};
+}
+
+TEST(StartModelTest, ProductIsTheCategoricalStartPerChannel) {
+  const SampledSymbols s = SampleProduct(ProductTruth(), 4, 40, 70);
+  const std::span<const ConstSymbolsView> x(s.views);
+  const Column c0 = ColumnOf(s, 0), c1 = ColumnOf(s, 1);
+  for (Topology topology : {Topology::kErgodic, Topology::kLeftToRight}) {
+    StartOptions o{.topology = topology};
+    o.init.seed = 11;
+    std::vector<Eigen::MatrixXd> previous;
+    for (int r = 0; r < 3; ++r) {
+      const auto m = StartModel<ProductCategoricalEmission>(x, 3, o, r);
+      const auto& p = m.emission().probabilities();
+      ASSERT_EQ(p.size(), 2u);
+      // Symbols per channel from the data: 3 and 2.
+      EXPECT_EQ(p[0].cols(), 3);
+      EXPECT_EQ(p[1].cols(), 2);
+      ExpectValidRows(p[0], "channel 0");
+      ExpectValidRows(p[1], "channel 1");
+      // Channel c is bit for bit the categorical start of column c alone.
+      const auto a = StartModel<CategoricalEmission>(
+          std::span<const std::span<const int32_t>>(c0.views), 3, o, r);
+      const auto b = StartModel<CategoricalEmission>(
+          std::span<const std::span<const int32_t>>(c1.views), 3, o, r);
+      EXPECT_EQ(p[0], a.emission().probabilities()) << r;
+      EXPECT_EQ(p[1], b.emission().probabilities()) << r;
+      EXPECT_EQ(m.chain().initial(), a.chain().initial());
+      EXPECT_EQ(m.chain().transitions(), a.chain().transitions());
+      // Deterministic per restart, and restarts ≥ 1 move the start.
+      EXPECT_EQ(StartModel<ProductCategoricalEmission>(x, 3, o, r).emission().probabilities(), p);
+      if (r > 0) {
+        EXPECT_NE(p[0], previous[0]) << r;
+      }
+      previous = p;
+    }
+  }
+  // Declared symbol counts: per channel, or `symbols` for all; unseen symbols keep the one count.
+  StartOptions o{.topology = Topology::kLeftToRight};
+  o.channel_symbols = {4, 0};
+  auto m = StartModel<ProductCategoricalEmission>(x, 2, o, 0);
+  EXPECT_EQ(m.emission().num_symbols(0), 4);
+  EXPECT_EQ(m.emission().num_symbols(1), 2);
+  EXPECT_GT(m.emission().probabilities()[0](0, 3), 0.0);
+  o.channel_symbols.clear();
+  o.symbols = 5;
+  m = StartModel<ProductCategoricalEmission>(x, 2, o, 0);
+  EXPECT_EQ(m.emission().num_symbols(0), 5);
+  EXPECT_EQ(m.emission().num_symbols(1), 5);
+  o.symbols = 0;
+  o.channel_symbols = {3};
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage(
+                  [&] { StartModel<ProductCategoricalEmission>(x, 2, o, 0); }),
+              ::testing::HasSubstr("1 channel symbol counts, expected 2 (one per channel)"));
+  // Errors name the channel.
+  o.channel_symbols = {3, 1};
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage(
+                  [&] { StartModel<ProductCategoricalEmission>(x, 2, o, 0); }),
+              ::testing::HasSubstr("channel 1 has symbol 1, expected [-1, 1)"));
+  SymbolMatrix missing = SymbolMatrix::Constant(3, 2, -1);
+  missing(1, 0) = 2;
+  SymbolMatrix three = SymbolMatrix::Zero(3, 3);
+  const std::vector<ConstSymbolsView> mixed = {ConstSymbolsView(missing.data(), 3, 2),
+                                               ConstSymbolsView(three.data(), 3, 3)};
+  o.channel_symbols.clear();
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] {
+                StartModel<ProductCategoricalEmission>(std::span<const ConstSymbolsView>(mixed), 2,
+                                                       o, 0);
+              }),
+              ::testing::HasSubstr("sequence 1 has 3 channels, expected 2"));
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] {
+                StartModel<ProductCategoricalEmission>(
+                    std::span<const ConstSymbolsView>(mixed.data(), 1), 2, o, 0);
+              }),
+              ::testing::HasSubstr("no observed symbol in channel 1, expected at least one"));
+}
+
+TEST(StartModelTest, ClassifierPosteriorIsATrainableCategoricalStart) {
+  std::vector<int32_t> seq = {0, 0, 1, 1, 2, 2, 3, -1};
+  const std::span<const int32_t> view(seq);
+  const std::span<const std::span<const int32_t>> x(&view, 1);
+  for (Topology topology : {Topology::kErgodic, Topology::kLeftToRight}) {
+    const StartOptions o{.topology = topology};
+    for (int r = 0; r < 3; ++r) {
+      const auto m = StartModel<ClassifierPosteriorEmission>(x, 2, o, r);
+      // N states × C classes, trainable (a fixed start would never learn).
+      EXPECT_EQ(m.emission().num_states(), 2);
+      EXPECT_EQ(m.emission().num_classes(), 4);
+      EXPECT_TRUE(m.emission().trainable());
+      ExpectValidRows(m.emission().confusion(), "confusion");
+      EXPECT_EQ(m.emission().confusion(),
+                StartModel<CategoricalEmission>(x, 2, o, r).emission().probabilities());
+    }
+  }
+}
+
+TEST(FitWithRestartsTest, ProductCategoricalRecoversTheGeneratingModel) {
+  const Hmm<ProductCategoricalEmission> truth = ProductTruth();
+  const SampledSymbols s = SampleProduct(truth, 20, 200, 900);
+  const std::span<const ConstSymbolsView> x(s.views);
+  RestartOptions o;
+  o.restarts = 4;
+  o.start.init.seed = 5;
+  o.training.max_iterations = 300;
+  const auto fit = FitWithRestarts<ProductCategoricalEmission>(x, 3, o);
+  ASSERT_EQ(fit.restarts.size(), 4u);
+  // Maximum likelihood explains the sample at least as well as the truth.
+  EXPECT_GE(fit.log_likelihood, Expectation(truth, x).log_likelihood);
+  // Up to a permutation of the states, every emission probability within 0.05
+  // and every transition within 0.03 of the truth (4000 frames: an emission
+  // probability's standard error is below 0.015 per state; seeds 900..919 give
+  // 0.026 and 0.012).
+  const auto& e = fit.best.model.emission();
+  const auto [perm, error] =
+      BestPermutation(truth.emission().probabilities(), e.probabilities(), 3);
+  EXPECT_LT(error, 0.05);
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    for (Eigen::Index j = 0; j < 3; ++j) {
+      EXPECT_NEAR(fit.best.model.chain().transitions()(perm[static_cast<size_t>(i)],
+                                                       perm[static_cast<size_t>(j)]),
+                  truth.chain().transitions()(i, j), 0.03)
+          << i << " → " << j;
+    }
+  }
+  // The whole run is reproducible.
+  const auto again = FitWithRestarts<ProductCategoricalEmission>(x, 3, o);
+  EXPECT_EQ(again.log_likelihood, fit.log_likelihood);
+  EXPECT_EQ(again.best.model.emission().probabilities(), e.probabilities());
+}
+
+TEST(FitWithRestartsTest, ClassifierPosteriorLearnsTheConfusion) {
+  // Seed 001 §3.2: a left-to-right action (approach, rotate, remove) seen
+  // through a frame classifier that is right about 80 % of the time. The
+  // labels are drawn from the categorical HMM with B = the confusion (the
+  // same generative model; classifier-posterior has no sampler).
+  Eigen::MatrixXd confusion(3, 4);
+  confusion << 0.8, 0.1, 0.05, 0.05, 0.05, 0.85, 0.05, 0.05, 0.05, 0.05, 0.8, 0.1;
+  const StateChain chain(Eigen::Vector3d(1, 0, 0),
+                         (Eigen::Matrix3d() << 0.95, 0.05, 0, 0, 0.95, 0.05, 0, 0, 1).finished());
+  const Hmm<CategoricalEmission> truth(chain, CategoricalEmission(confusion));
+  std::vector<std::vector<int32_t>> data;
+  for (uint64_t k = 0; k < 30; ++k) {
+    const FrameMatrix f = models::Sample(truth, 90, 40 + k).frames;
+    std::vector<int32_t> v(static_cast<size_t>(f.rows()));
+    for (Eigen::Index t = 0; t < f.rows(); ++t)
+      v[static_cast<size_t>(t)] = static_cast<int>(f(t, 0));
+    data.push_back(std::move(v));
+  }
+  std::vector<std::span<const int32_t>> views(data.begin(), data.end());
+  const std::span<const std::span<const int32_t>> x(views);
+  RestartOptions o;
+  o.restarts = 3;
+  o.start.topology = Topology::kLeftToRight;
+  o.training.max_iterations = 200;
+  const auto fit = FitWithRestarts<ClassifierPosteriorEmission>(x, 3, o);
+  const auto& e = fit.best.model.emission();
+  ASSERT_TRUE(e.trainable());
+  // Left-to-right fixes the state order: the learned confusion is the true one
+  // within 0.05 (2700 frames, about 600 in each of the first two states; seeds
+  // 40..69 give 0.022), so clearly diagonal.
+  EXPECT_LT((e.confusion() - confusion).cwiseAbs().maxCoeff(), 0.05) << e.confusion();
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    Eigen::Index argmax = 0;
+    e.confusion().row(i).maxCoeff(&argmax);
+    EXPECT_EQ(argmax, i);
+    EXPECT_GT(e.confusion()(i, i), 0.7);
+  }
+  // It moved away from its start (the segmentation's counts).
+  const auto start = StartModel<ClassifierPosteriorEmission>(x, 3, o.start, fit.best_restart);
+  EXPECT_GT((e.confusion() - start.emission().confusion()).cwiseAbs().maxCoeff(), 0.05);
 }
 
 }  // namespace

@@ -210,5 +210,66 @@ TEST(SelectionTest, ParallelCountsAreBitIdenticalToSerialFits) {
               ::testing::HasSubstr("state 30 receives no observed value"));
 }
 
+TEST(SelectionTest, BicPicksTheStateCountOfProductAndClassifierData) {
+  // Product-categorical: three sticky states seen through two channels (3 and
+  // 2 symbols). BIC picks the generating 3, and n_p counts the channels.
+  const Hmm<models::ProductCategoricalEmission> product(
+      StateChain(
+          Eigen::Vector3d(0.4, 0.3, 0.3),
+          (Eigen::Matrix3d() << 0.9, 0.05, 0.05, 0.05, 0.9, 0.05, 0.05, 0.05, 0.9).finished()),
+      models::ProductCategoricalEmission(
+          {(Eigen::MatrixXd(3, 3) << 0.8, 0.1, 0.1, 0.1, 0.8, 0.1, 0.1, 0.1, 0.8).finished(),
+           (Eigen::MatrixXd(3, 2) << 0.9, 0.1, 0.5, 0.5, 0.1, 0.9).finished()}));
+  std::vector<models::SymbolMatrix> data;
+  for (uint64_t k = 0; k < 15; ++k) {
+    data.push_back(models::Sample(product, 200, 300 + k).frames.cast<int32_t>());
+  }
+  std::vector<models::ConstSymbolsView> views;
+  for (const auto& x : data) views.emplace_back(x.data(), x.rows(), x.cols());
+  SelectionOptions options;
+  options.fit.restarts = 3;
+  options.fit.start.init.seed = 2;
+  options.fit.training.max_iterations = 200;
+  const auto p = SelectStates<models::ProductCategoricalEmission>(
+      std::span<const models::ConstSymbolsView>(views), 1, 5, options);
+  ASSERT_EQ(p.rows.size(), 5u);
+  EXPECT_EQ(p.rows[p.best].states, 3);
+  for (size_t k = 0; k < p.rows.size(); ++k) {
+    const int64_t n = static_cast<int64_t>(k + 1);
+    // Ergodic chain (N − 1) + N(N − 1), emission N((3 − 1) + (2 − 1)).
+    EXPECT_EQ(p.rows[k].parameters, (n - 1) + n * (n - 1) + 3 * n) << n;
+    EXPECT_DOUBLE_EQ(p.rows[k].bic, Bic(p.rows[k].log_likelihood, p.rows[k].parameters, 3000));
+  }
+
+  // Classifier-posterior: the fitted confusion is trainable, so it counts
+  // N(C − 1) parameters; a left-to-right 3-state action through a classifier
+  // right 80 % of the time is selected as 3 states.
+  Eigen::MatrixXd confusion(3, 4);
+  confusion << 0.8, 0.1, 0.05, 0.05, 0.05, 0.85, 0.05, 0.05, 0.05, 0.05, 0.8, 0.1;
+  const Hmm<models::CategoricalEmission> labels(
+      StateChain(Eigen::Vector3d(1, 0, 0),
+                 (Eigen::Matrix3d() << 0.95, 0.05, 0, 0, 0.95, 0.05, 0, 0, 1).finished()),
+      models::CategoricalEmission(confusion));
+  std::vector<std::vector<int32_t>> classes;
+  for (uint64_t k = 0; k < 30; ++k) {
+    const FrameMatrix f = models::Sample(labels, 90, 600 + k).frames;
+    classes.emplace_back(f.rows());
+    for (Eigen::Index t = 0; t < f.rows(); ++t) {
+      classes.back()[static_cast<size_t>(t)] = static_cast<int32_t>(f(t, 0));
+    }
+  }
+  std::vector<std::span<const int32_t>> class_views(classes.begin(), classes.end());
+  options.fit.start.topology = Topology::kLeftToRight;
+  const auto c = SelectStates<models::ClassifierPosteriorEmission>(
+      std::span<const std::span<const int32_t>>(class_views), 1, 5, options);
+  EXPECT_EQ(c.rows[c.best].states, 3);
+  for (size_t k = 0; k < c.rows.size(); ++k) {
+    const int64_t n = static_cast<int64_t>(k + 1);
+    EXPECT_TRUE(c.models[k].emission().trainable());
+    // Left-to-right (jumps ≤ 1) chain N − 1, confusion N(4 − 1).
+    EXPECT_EQ(c.rows[k].parameters, (n - 1) + 3 * n) << n;
+  }
+}
+
 }  // namespace
 }  // namespace apprentice::train

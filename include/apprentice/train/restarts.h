@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "apprentice/models/emissions.h"
+#include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/hmm.h"
 #include "apprentice/train/baum_welch.h"
 #include "apprentice/train/initialize.h"
@@ -34,8 +35,13 @@ struct StartOptions {
   EmissionInitOptions init;  ///< Seed, variance floor, k-means iterations.
   /// Gaussians per state of mixture emissions (GaussianMixtureDiagEmission).
   Eigen::Index components = 2;
-  /// Symbols of categorical emissions; 0 = one more than the largest symbol in the data.
+  /// Symbols of categorical emissions (classes of classifier-posterior ones);
+  /// 0 = one more than the largest symbol in the data.
   Eigen::Index symbols = 0;
+  /// Symbols per channel of product-categorical emissions; empty = `symbols`
+  /// for every channel. An entry 0 = one more than the channel's largest
+  /// symbol in the data.
+  std::vector<Eigen::Index> channel_symbols;
   /// Restarts r ≥ 1 of segmentation starts move every inner boundary of a
   /// sequence's uniform segmentation by a uniform draw in ±jitter · T/N frames.
   double jitter = 0.25;
@@ -61,9 +67,20 @@ uint64_t RestartSeed(uint64_t seed, int restart);
 /// - CategoricalEmission: symbol counts of the (jittered) segmentation plus one
 ///   per symbol, normalised (a zero probability would stay zero under EM);
 ///   ergodic restarts r ≥ 1 also multiply every probability by a seeded
-///   uniform factor in [0.5, 1.5) before normalising, to break the symmetry.
+///   uniform factor in [0.5, 1.5) before normalising, to break the symmetry;
+/// - ProductCategoricalEmission: per channel exactly the categorical start of
+///   that channel alone (the same segmentation for every channel, and for
+///   ergodic restarts ≥ 1 the same stream of factors restarted per channel),
+///   so channel c's start equals StartModel<CategoricalEmission> on column c;
+/// - ClassifierPosteriorEmission: the categorical start over the class labels
+///   as a *trainable* confusion (N states × C classes). A fixed one would keep
+///   the start's segmentation counts forever (Maximize returns a fixed
+///   emission unchanged, seed 001 §3.3), so only the chain would learn.
 /// @throws InvalidArgument for n < 1, no sequences, or when a state would
-///   receive no (or, for mixtures, fewer than `components`) complete frames.
+///   receive no (or, for mixtures, fewer than `components`) complete frames;
+///   for symbol emissions, for a symbol outside [−1, M) or a channel without
+///   any observed symbol (when its count comes from the data), and for
+///   product sequences whose channel counts differ.
 template <models::EmissionModel E>
 models::Hmm<E> StartModel(std::span<const typename E::Sequence> sequences, Eigen::Index n,
                           const StartOptions& options, int restart);
