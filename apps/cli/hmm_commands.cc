@@ -74,6 +74,64 @@ TopologyOption ParseTopology(const std::string& text) {
       text));
 }
 
+// --mask "1,1,0;0,1,1;1,0,1": rows separated by ';', entries by ','; each 0 or 1.
+Eigen::MatrixXd ParseMask(const std::string& text) {
+  if (text.empty()) return {};
+  std::vector<std::vector<double>> rows;
+  size_t begin = 0;
+  while (begin <= text.size()) {
+    const size_t end = std::min(text.find(';', begin), text.size());
+    std::vector<double> row;
+    size_t at = begin;
+    while (at <= end) {
+      const size_t stop = std::min(text.find(',', at), end);
+      const std::string_view entry = std::string_view(text).substr(at, stop - at);
+      if (entry != "0" && entry != "1") {
+        throw InvalidArgument(fmt::format(
+            "--mask row {} entry {} is '{}', expected 0 or 1 (rows separated by ';', entries by "
+            "',')",
+            rows.size(), row.size(), entry));
+      }
+      row.push_back(entry == "1" ? 1.0 : 0.0);
+      at = stop + 1;
+    }
+    rows.push_back(std::move(row));
+    begin = end + 1;
+  }
+  Eigen::MatrixXd mask(static_cast<Eigen::Index>(rows.size()),
+                       static_cast<Eigen::Index>(rows.size()));
+  for (size_t r = 0; r < rows.size(); ++r) {
+    if (rows[r].size() != rows.size()) {
+      throw InvalidArgument(fmt::format("--mask row {} has {} entries, expected {} (a square mask)",
+                                        r, rows[r].size(), rows.size()));
+    }
+    for (size_t c = 0; c < rows.size(); ++c) {
+      mask(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c];
+    }
+  }
+  return mask;
+}
+
+// --initial-states "0,2": states allowed to start.
+std::vector<Eigen::Index> ParseInitialStates(const std::string& text) {
+  std::vector<Eigen::Index> out;
+  if (text.empty()) return out;
+  size_t at = 0;
+  while (at <= text.size()) {
+    const size_t stop = std::min(text.find(',', at), text.size());
+    const std::string_view entry = std::string_view(text).substr(at, stop - at);
+    int64_t value = -1;
+    auto [end, ec] = std::from_chars(entry.data(), entry.data() + entry.size(), value);
+    if (ec != std::errc() || end != entry.data() + entry.size() || value < 0) {
+      throw InvalidArgument(fmt::format(
+          "--initial-states entry '{}', expected a state number >= 0 (comma-separated)", entry));
+    }
+    out.push_back(static_cast<Eigen::Index>(value));
+    at = stop + 1;
+  }
+  return out;
+}
+
 // --states for select: "MIN..MAX" or "N".
 std::pair<int64_t, int64_t> ParseStateRange(const std::string& text) {
   const size_t dots = text.find("..");
@@ -271,6 +329,7 @@ auto AsModelInput(const std::string& model_path, F&& f) {
 
 struct TrainSettings {
   std::string data, stream, topology = "ergodic", emission = "gaussian-diag", output, json;
+  std::string mask, initial_states;
   int iterations = 100;
   double tolerance = 1e-6;
   double variance_floor = 1e-3;
@@ -304,6 +363,8 @@ train::RestartOptions RestartOptionsFor(const TrainSettings& s, Eigen::Index com
   o.restarts = s.restarts;
   o.start.topology = topology.ergodic ? train::Topology::kErgodic : train::Topology::kLeftToRight;
   o.start.max_jump = topology.max_jump;
+  o.start.transition_mask = ParseMask(s.mask);
+  o.start.initial_states = ParseInitialStates(s.initial_states);
   o.start.init = {.seed = s.seed, .variance_floor = s.variance_floor};
   o.start.components = components;
   o.training.max_iterations = s.iterations;
@@ -740,6 +801,12 @@ void AddTrainingOptions(CLI::App* app, TrainSettings& o) {
   app->add_option("DATA", o.data, std::string(kInputHelp))->required();
   app->add_option("--topology", o.topology, "ergodic, left-right or left-right:MAXJUMP")
       ->capture_default_str();
+  app->add_option("--mask", o.mask,
+                  "Allowed transitions on top of the topology, N x N of 0/1: rows separated by "
+                  "';', entries by ',' (e.g. '1,1,0;0,1,1;1,0,1'); zeros stay zero in training");
+  app->add_option("--initial-states", o.initial_states,
+                  "States allowed to start, comma-separated (e.g. '0,2'); default: the "
+                  "topology's");
   app->add_option("--emission", o.emission,
                   "gaussian-diag, gaussian-full, gmm-diag:K / gmm-full:K (K diagonal or "
                   "full-covariance Gaussians per state), categorical, product-categorical (one "

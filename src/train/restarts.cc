@@ -206,8 +206,11 @@ models::GaussianMixtureDiagEmission MixtureFromAssignment(
 }
 
 models::StateChain Chain(Eigen::Index n, const StartOptions& options) {
-  return options.topology == Topology::kErgodic ? ErgodicChain(n)
-                                                : LeftToRightChain(n, options.max_jump);
+  models::StateChain chain = options.topology == Topology::kErgodic
+                                 ? ErgodicChain(n)
+                                 : LeftToRightChain(n, options.max_jump);
+  if (options.transition_mask.size() == 0 && options.initial_states.empty()) return chain;
+  return ConstrainChain(chain, options.transition_mask, options.initial_states);
 }
 
 models::GaussianDiagEmission StartEmission(std::type_identity<models::GaussianDiagEmission>,

@@ -120,6 +120,29 @@ awk -F, -v T="$frames" 'NR == 1 { next } { if ($1 != prev || $3 !~ /^s[0-2]$/) b
   fail "s1_1 segments do not tile 0..$frames with labels s0..s2"
 [[ -z "$(find "$D" -name '*.states.*')" ]] && ok || fail "decode wrote into the dataset folder"
 
+# --- a user's transition mask and initial states ---------------------------------
+expect_exit 0 "fit --mask --initial-states" -- "$A" hmm fit "$D" --states 3 --mask '1,1,0;0,1,1;1,0,1' \
+  --initial-states 0,1 -o "$WORK/mask.json"
+/usr/bin/python3 - "$WORK/mask.json" <<'EOF' && ok || fail "masked transitions or the excluded initial state are not 0 after training"
+import json, sys
+j = json.load(open(sys.argv[1]))
+a, pi = j["transmat"], j["initial"]
+assert a[0][2] == 0 and a[1][0] == 0 and a[2][1] == 0, a
+assert a[0][1] > 0 and a[1][2] > 0 and a[2][0] > 0, a
+assert pi[2] == 0, pi
+EOF
+expect_exit 2 "--mask of the wrong size" -- "$A" hmm fit "$D" --states 3 --mask '1,1;0,1' -o "$WORK/x.json"
+contains "$WORK/err" "transition mask is 2×2, expected 3×3 (the states)" "--mask of the wrong size"
+expect_exit 2 "--mask with a 2" -- "$A" hmm fit "$D" --states 3 --mask '1,1,2;0,1,1;1,0,1' -o "$WORK/x.json"
+contains "$WORK/err" "--mask row 0 entry 2 is '2', expected 0 or 1" "--mask with a 2"
+expect_exit 2 "--mask not square" -- "$A" hmm fit "$D" --states 3 --mask '1,1,1;0,1;1,0,1' -o "$WORK/x.json"
+contains "$WORK/err" "--mask row 1 has 2 entries, expected 3 (a square mask)" "--mask not square"
+expect_exit 2 "--initial-states out of range" -- "$A" hmm fit "$D" --states 3 --initial-states 5 -o "$WORK/x.json"
+contains "$WORK/err" "initial state 5, expected a state in [0, 3)" "--initial-states out of range"
+expect_exit 2 "--initial-states not a number" -- "$A" hmm fit "$D" --states 3 --initial-states 0,x -o "$WORK/x.json"
+contains "$WORK/err" "--initial-states entry 'x', expected a state number >= 0" "--initial-states x"
+[[ ! -e "$WORK/x.json" ]] && ok || fail "a rejected fit wrote a model"
+
 # --- errors ------------------------------------------------------------------
 expect_exit 2 "--states 0" -- "$A" hmm fit "$D" --states 0 -o "$WORK/x.json"
 expect_exit 2 "--topology zigzag" -- "$A" hmm fit "$D" --states 2 --topology zigzag -o "$WORK/x.json"

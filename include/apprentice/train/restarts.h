@@ -45,6 +45,11 @@ struct StartOptions {
   /// Restarts r ≥ 1 of segmentation starts move every inner boundary of a
   /// sequence's uniform segmentation by a uniform draw in ±jitter · T/N frames.
   double jitter = 0.25;
+  /// A user's structure on top of the topology (ConstrainChain): N × N of 0/1,
+  /// 0 forbidding the transition (empty = none), and the states allowed to
+  /// start (empty = the topology's). Kept through training (zeros stay zero).
+  Eigen::MatrixXd transition_mask;
+  std::vector<Eigen::Index> initial_states;
 };
 
 /// The seed of restart r: `seed` itself for r = 0 (so one restart is the
@@ -54,7 +59,8 @@ struct StartOptions {
 uint64_t RestartSeed(uint64_t seed, int restart);
 
 /// Start model number `restart` with n states for `sequences`:
-/// - chain: ErgodicChain(n) or LeftToRightChain(n, max_jump);
+/// - chain: ErgodicChain(n) or LeftToRightChain(n, max_jump), then
+///   ConstrainChain with `transition_mask` and `initial_states` if given;
 /// - GaussianDiagEmission: ergodic = KMeansGaussian with RestartSeed(seed, r);
 ///   left-to-right = UniformSegmentationGaussian for r = 0, a jittered
 ///   segmentation (seeded by RestartSeed) for r ≥ 1;
