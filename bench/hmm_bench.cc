@@ -111,8 +111,25 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
     }
     return std::pair{best, value};
   };
+  // Forward: sequences two at a time through the recursion
+  // (Hmm::SequenceLogLikelihoods), pairs in parallel, summed in order.
+  auto forward_all = [&] {
+    const auto pairs = static_cast<int64_t>((seqs.size() + 1) / 2);
+    std::vector<double> parts(seqs.size());
+#pragma omp parallel for schedule(dynamic, 2)
+    for (int64_t p = 0; p < pairs; ++p) {
+      const size_t begin = static_cast<size_t>(2 * p);
+      const size_t count = std::min<size_t>(2, seqs.size() - begin);
+      const std::vector<double> ll = init.SequenceLogLikelihoods(
+          std::span<const typename E::Sequence>(seqs.data() + begin, count));
+      for (size_t k = 0; k < count; ++k) parts[begin + k] = ll[k];
+    }
+    double total = 0;
+    for (double v : parts) total += v;
+    return total;
+  };
   if (Wanted("forward")) {
-    const auto [s, ll] = timed([&] { return SumOver(init, seqs, forward); });
+    const auto [s, ll] = timed(forward_all);
     Emit(name, "forward", threads, s, ll);
   }
   if (Wanted("viterbi")) {

@@ -10,6 +10,8 @@
 
 #include "apprentice/models/hmm.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -204,6 +206,56 @@ struct FixedForwardPass {
   }
 };
 
+// Two sequences' forward passes (without the T × N outputs) in one loop:
+// each sequence takes exactly FixedForwardPass's steps, so its result is the
+// same bit for bit, but the two frame-to-frame dependency chains are
+// independent and the CPU overlaps them (at N ≤ 16 one chain leaves most of
+// the core idle: W3, N = 8, 3.8 → 2.3 ms for its 500 sequences).
+template <int N>
+struct FixedForwardPair {
+  static void Run(const StateChain* chain, const LogLikelihoodMatrix* first,
+                  const LogLikelihoodMatrix* second, bool linear, double* alpha_first,
+                  double* alpha_second, double* totals) {
+    const double* a = chain->lane_transitions().data();
+    const double* initial = chain->initial().data();
+    constexpr int kPadded = internal::FixedForward<N>::kPadded;
+    const LogLikelihoodMatrix* in[2] = {first, second};
+    double* alpha_out[2] = {alpha_first, alpha_second};
+    alignas(64) double state[2][2][kPadded];  // [sequence][alternating frame]
+    double inv[2][2] = {{1.0, 1.0}, {1.0, 1.0}};
+    internal::LogScaleSum sum[2];
+    bool alive[2] = {true, true};
+    const Eigen::Index frames[2] = {first->rows(), second->rows()};
+    const Eigen::Index longest = std::max(frames[0], frames[1]);
+    auto pass = [&]<bool kLinear>() {
+      for (Eigen::Index t = 0; t < longest; ++t) {
+        const int cur = static_cast<int>(t & 1);
+        for (int q = 0; q < 2; ++q) {
+          if (t >= frames[q] || !alive[q]) continue;
+          const internal::FrameScale c = internal::FixedForward<N>::template Step<kLinear>(
+              a, initial, t == 0 ? nullptr : state[q][1 - cur], inv[q][1 - cur],
+              in[q]->row(t).data(), state[q][cur], &inv[q][cur], nullptr, nullptr);
+          if (c.offset == kNegInf) {
+            alive[q] = false;
+            continue;
+          }
+          sum[q].Add(c);
+        }
+      }
+    };
+    if (linear) {
+      pass.template operator()<true>();
+    } else {
+      pass.template operator()<false>();
+    }
+    for (int q = 0; q < 2; ++q) {
+      totals[q] = alive[q] ? sum[q].Total() : kNegInf;
+      const int last = static_cast<int>((frames[q] - 1) & 1);
+      for (int j = 0; j < N; ++j) alpha_out[q][j] = state[q][last][j] * inv[q][last];
+    }
+  }
+};
+
 // FrameLikelihoods must hold probabilities (one vectorised pass; the loop
 // only runs to name the first bad entry).
 void CheckLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p) {
@@ -273,6 +325,38 @@ double ForwardLogLikelihood(const StateChain& chain, FrameLikelihoods likelihood
   LogLikelihoodMatrix logs;
   LogOfLikelihoods(chain, likelihoods.values, logs);
   return Forward(chain, logs, false);
+}
+
+std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
+                                               const LogLikelihoodMatrix& first,
+                                               const LogLikelihoodMatrix& second,
+                                               FrameValues values) {
+  const bool linear = values != FrameValues::kLogLikelihoods;
+  if (values == FrameValues::kLikelihoods) {
+    CheckLikelihoods(chain, first);
+    CheckLikelihoods(chain, second);
+  }
+  if (!internal::UsesFixedKernels(chain)) {
+    if (!linear) return {ForwardLogLikelihood(chain, first), ForwardLogLikelihood(chain, second)};
+    return {ForwardLogLikelihood(chain, FrameLikelihoods{first, true}),
+            ForwardLogLikelihood(chain, FrameLikelihoods{second, true})};
+  }
+  CheckInput(chain, first);
+  CheckInput(chain, second);
+  const Eigen::Index n = chain.num_states();
+  Eigen::VectorXd alpha[2] = {Eigen::VectorXd(n), Eigen::VectorXd(n)};
+  double totals[2];
+  internal::DispatchFixed<FixedForwardPair>(n, &chain, &first, &second, linear, alpha[0].data(),
+                                            alpha[1].data(), totals);
+  std::array<double, 2> out{};
+  for (int q = 0; q < 2; ++q) {
+    out[static_cast<size_t>(q)] = totals[q];
+    if (totals[q] == kNegInf || !chain.exit()) continue;
+    // As Forward(): the exit probabilities of the last frame.
+    const double s = alpha[q].dot(*chain.exit());
+    out[static_cast<size_t>(q)] = s > 0.0 ? totals[q] + std::log(s) : kNegInf;
+  }
+  return out;
 }
 
 Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
@@ -474,6 +558,9 @@ using BackPointers = Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eige
 template <int N>
 struct ViterbiKernel {
   static constexpr int kBlocks = (N + kLanes - 1) / kLanes;
+  // Four runs fit the registers at one block of lanes (N ≤ 8); at two blocks the
+  // split spills (measured: W1, N = 15, 7.4 → 20 ms), so one run.
+  static constexpr int kParts = kBlocks > 1 ? 1 : (N >= 8 ? 4 : (N >= 4 ? 2 : 1));
   static void Run(const Eigen::MatrixXd* transitions, const LogLikelihoodMatrix* loglik,
                   double* delta_io, BackPointers* back) {
     Lanes log_a[N][kBlocks];
@@ -486,26 +573,50 @@ struct ViterbiKernel {
     for (int j = 0; j < kBlocks * kLanes; ++j) delta[j] = j < N ? delta_io[j] : kNegInf;
     const Eigen::Index frames = loglik->rows();
     for (Eigen::Index t = 1; t < frames; ++t) {
-      Lanes best[kBlocks], arg[kBlocks];
-      for (int b = 0; b < kBlocks; ++b) {
-        best[b] = delta[0] + log_a[0][b];
-        arg[b] = Broadcast(0.0);
-      }
-      for (int i = 1; i < N; ++i) {
-        const double d = delta[i];
-        const double from = i;
+      // The predecessors in kParts consecutive runs, each maximised on its own
+      // (strict '>', so the lowest index of a run wins its ties), then merged
+      // as a tree where a later run wins only when strictly greater: the same
+      // maximum and the same lowest-index argmax as one sequential loop, with
+      // a dependency chain of N / kParts + log2(kParts) compare-selects
+      // instead of N (the chain bounds small-N Viterbi).
+      Lanes best[kParts][kBlocks], arg[kParts][kBlocks];
+      for (int p = 0; p < kParts; ++p) {
+        const int first = p * N / kParts, last = (p + 1) * N / kParts;
         for (int b = 0; b < kBlocks; ++b) {
-          const Lanes c = d + log_a[i][b];
-          const auto better = c > best[b];
-          best[b] = better ? c : best[b];
-          arg[b] = better ? Broadcast(from) : arg[b];
+          best[p][b] = delta[first] + log_a[first][b];
+          arg[p][b] = Broadcast(first);
         }
+        for (int i = first + 1; i < last; ++i) {
+          const double d = delta[i];
+          const double from = i;
+          for (int b = 0; b < kBlocks; ++b) {
+            const Lanes c = d + log_a[i][b];
+            const auto better = c > best[p][b];
+            best[p][b] = better ? c : best[p][b];
+            arg[p][b] = better ? Broadcast(from) : arg[p][b];
+          }
+        }
+      }
+      // Spelled out per kParts so that everything stays in registers.
+      auto merge = [&](int into, int from) {
+        for (int b = 0; b < kBlocks; ++b) {
+          const auto later = best[from][b] > best[into][b];
+          best[into][b] = later ? best[from][b] : best[into][b];
+          arg[into][b] = later ? arg[from][b] : arg[into][b];
+        }
+      };
+      if constexpr (kParts == 4) {
+        merge(0, 1);
+        merge(2, 3);
+        merge(0, 2);
+      } else if constexpr (kParts == 2) {
+        merge(0, 1);
       }
       const double* l = loglik->row(t).data();
       int32_t* out = back->row(t).data();
       for (int j = 0; j < N; ++j) {
-        delta[j] = best[j / kLanes][j % kLanes] + l[j];
-        out[j] = static_cast<int32_t>(arg[j / kLanes][j % kLanes]);
+        delta[j] = best[0][j / kLanes][j % kLanes] + l[j];
+        out[j] = static_cast<int32_t>(arg[0][j / kLanes][j % kLanes]);
       }
     }
     for (int j = 0; j < N; ++j) delta_io[j] = delta[j];

@@ -234,5 +234,52 @@ TEST(FixedKernelTest, MixtureLogSumExpAndAZeroWeightComponentThatStaysZero) {
   }
 }
 
+TEST(FixedKernelTest, PairsOfSequencesEqualOneAtATimeBitForBit) {
+  // SequenceLogLikelihoods / ForwardLogLikelihoodPair run two recursions in
+  // one loop; each must give exactly what it gives alone — different lengths,
+  // an impossible sequence, exits, fixed and general chains, log and
+  // probability inputs.
+  std::mt19937_64 rng(99);
+  std::uniform_real_distribution<double> u(0.01, 1.0);
+  for (Eigen::Index n : {2, 8, 15, 17}) {
+    for (bool with_exit : {false, true}) {
+      const StateChain chain = RandomSparseChain(rng, n, 0.6, with_exit, TransitionKernel::kAuto);
+      Eigen::MatrixXd b(n, 6);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        for (Eigen::Index k = 0; k < 6; ++k) b(i, k) = u(rng);
+        b.row(i) /= b.row(i).sum();
+      }
+      const Hmm<CategoricalEmission> hmm(chain, CategoricalEmission(b));
+      std::vector<std::vector<int32_t>> data;
+      std::uniform_int_distribution<int32_t> symbol(0, 5);
+      for (int k = 0; k < 7; ++k) {
+        data.emplace_back(static_cast<size_t>(1 + (k * 37 + n) % 90));
+        for (auto& x : data.back()) x = symbol(rng);
+      }
+      std::vector<std::span<const int32_t>> seqs(data.begin(), data.end());
+      const std::vector<double> all = hmm.SequenceLogLikelihoods(seqs);
+      ASSERT_EQ(all.size(), seqs.size());
+      for (size_t k = 0; k < seqs.size(); ++k) {
+        EXPECT_EQ(all[k], hmm.LogLikelihood(seqs[k])) << "n " << n << " sequence " << k;
+      }
+      const LogLikelihoodMatrix l1 = RandomLoglik(rng, 33, n, 5), l2 = RandomLoglik(rng, 71, n, 0);
+      const std::array<double, 2> pair = ForwardLogLikelihoodPair(chain, l1, l2);
+      EXPECT_EQ(pair[0], ForwardLogLikelihood(chain, l1));
+      EXPECT_EQ(pair[1], ForwardLogLikelihood(chain, l2));
+      LogLikelihoodMatrix impossible = LogLikelihoodMatrix::Constant(9, n, -INFINITY);
+      const std::array<double, 2> dead = ForwardLogLikelihoodPair(chain, impossible, l2);
+      EXPECT_EQ(dead[0], -INFINITY);
+      EXPECT_EQ(dead[1], ForwardLogLikelihood(chain, l2));
+    }
+  }
+  const StateChain chain = RandomSparseChain(rng, 4, 1.0, false, TransitionKernel::kAuto);
+  const LogLikelihoodMatrix ok = LogLikelihoodMatrix::Constant(3, 4, 0.5);
+  LogLikelihoodMatrix bad = ok;
+  bad(2, 1) = -0.5;
+  EXPECT_THAT(InvalidArgumentMessage(
+                  [&] { ForwardLogLikelihoodPair(chain, ok, bad, FrameValues::kLikelihoods); }),
+              ::testing::HasSubstr("likelihood (2, 1) is -0.5, expected a value in [0, 1]"));
+}
+
 }  // namespace
 }  // namespace apprentice::models

@@ -13,9 +13,11 @@
 /// scaled (forward–backward, Rabiner 1989 §V.A) or in log space (Viterbi), so
 /// no sequence length underflows.
 
+#include <array>
 #include <concepts>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include <Eigen/Core>
@@ -170,6 +172,25 @@ struct FrameLikelihoods {
   bool trusted = false;
 };
 double ForwardLogLikelihood(const StateChain& chain, FrameLikelihoods likelihoods);
+
+/// What the matrices given to ForwardLogLikelihoodPair hold.
+enum class FrameValues {
+  kLogLikelihoods,      ///< log p(x_t | i)
+  kLikelihoods,         ///< p(x_t | i), checked to be in [0, 1]
+  kTrustedLikelihoods,  ///< p(x_t | i) from an emission that guarantees [0, 1]
+};
+
+/// log p(x) of two sequences at once, each equal bit for bit to
+/// ForwardLogLikelihood on it alone. On chains with the fixed-size kernels
+/// (dense, N ≤ 16) the two recursions run in one loop, so their independent
+/// frame-to-frame dependency chains overlap in the CPU; small chains are
+/// bound by that chain, so scoring many sequences this way (Hmm::
+/// SequenceLogLikelihoods) is up to ~1.6× faster. Other chains run one after
+/// the other.
+std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
+                                               const LogLikelihoodMatrix& first,
+                                               const LogLikelihoodMatrix& second,
+                                               FrameValues values = FrameValues::kLogLikelihoods);
 void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Posteriors& out,
                      ForwardBackwardWorkspace& workspace);
 
@@ -237,6 +258,30 @@ class Hmm {
     } else {
       return ForwardLogLikelihood(chain_, LogLikelihoods(x));
     }
+  }
+  /// log p(x) of every sequence of `xs`, the same values as LogLikelihood on
+  /// each, computed two at a time (ForwardLogLikelihoodPair).
+  std::vector<double> SequenceLogLikelihoods(std::span<const typename E::Sequence> xs) const {
+    std::vector<double> out(xs.size());
+    LogLikelihoodMatrix first, second;
+    size_t k = 0;
+    for (; k + 1 < xs.size(); k += 2) {
+      constexpr bool kLinear = LinearLikelihoodEmission<E>;
+      if constexpr (kLinear) {
+        emission_.Likelihood(xs[k], first);
+        emission_.Likelihood(xs[k + 1], second);
+      } else {
+        emission_.LogLikelihood(xs[k], first);
+        emission_.LogLikelihood(xs[k + 1], second);
+      }
+      const std::array<double, 2> pair = ForwardLogLikelihoodPair(
+          chain_, first, second,
+          kLinear ? FrameValues::kTrustedLikelihoods : FrameValues::kLogLikelihoods);
+      out[k] = pair[0];
+      out[k + 1] = pair[1];
+    }
+    if (k < xs.size()) out[k] = LogLikelihood(xs[k]);
+    return out;
   }
   Posteriors Posterior(typename E::Sequence x) const {
     Posteriors out;
