@@ -62,12 +62,33 @@ std::vector<int> ParseOffsets(const std::string& text) {
   return out;
 }
 
+std::vector<std::string> SplitPatterns(const std::string& text) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (!text.empty() && start <= text.size()) {
+    const size_t comma = text.find(',', start);
+    const std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (item.empty()) {
+      throw InvalidArgument(fmt::format(
+          "--trial-normalization-channels {}: expected comma-separated channel patterns, found "
+          "an empty pattern",
+          QuoteFound(text)));
+    }
+    out.push_back(item);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
 }  // namespace
 
 void AddEvalCommands(CLI::App& app, Context& context) {
   struct Options {
     std::string dataset, method = "svm-hmm", protocol = "louo", level = "gesture", json, report;
     std::string cache, features = "seed001", scaling = "min-max", context;
+    std::string trial_normalization = "none", trial_normalization_channels;
     std::string emission, duration;
     std::optional<double> emission_weight, transition_pseudo_count;
     double sigma = 2.0;
@@ -121,6 +142,14 @@ Examples:
       ->capture_default_str();
   cmd->add_option("--context", o->context,
                   "Temporal context: frame offsets K,… (frames t±K appended)");
+  cmd->add_option("--trial-normalization", o->trial_normalization,
+                  "Per-trial normalisation after the scaling: none, center (subtract the trial's "
+                  "own mean) or z-score (and divide by its own std)")
+      ->check(CLI::IsMember({"none", "center", "z-score"}))
+      ->capture_default_str();
+  cmd->add_option("--trial-normalization-channels", o->trial_normalization_channels,
+                  "Channel patterns P,… the trial normalisation applies to (default: all), "
+                  "e.g. '*_pos_?'");
   cmd->add_option("--emission", o->emission, "svm-hmm: confusion or scaled");
   cmd->add_option("--duration", o->duration, "svm-hmm: geometric, left-right[:N] or fitted");
   cmd->add_option("--emission-weight", o->emission_weight, "svm-hmm: exponent on the emissions");
@@ -163,6 +192,8 @@ Examples:
     s.features.scaling = o->scaling;
     s.features.gaussian_sigma = o->sigma;
     s.features.context_offsets = ParseOffsets(o->context);
+    s.features.trial_normalisation = o->trial_normalization;
+    s.features.trial_normalisation_channels = SplitPatterns(o->trial_normalization_channels);
     s.subsample = o->subsample;
     s.seed = o->seed;
     s.threads = threads;

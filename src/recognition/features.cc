@@ -2,12 +2,15 @@
 #include "apprentice/recognition/features.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <utility>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/features/steps.h"
 
 namespace apprentice::recognition {
 
@@ -85,6 +88,12 @@ io::Json FeaturePipelineSpec(const FeatureOptions& options) {
     throw InvalidArgument(fmt::format("scaling: expected min-max, z-score or none, found {}",
                                       QuoteFound(options.scaling)));
   }
+  const auto modes = TrialNormalisationNames();
+  if (std::find(modes.begin(), modes.end(), options.trial_normalisation) == modes.end()) {
+    throw InvalidArgument(
+        fmt::format("trial normalisation: expected none, center or z-score, found {}",
+                    QuoteFound(options.trial_normalisation)));
+  }
   for (int k : options.context_offsets) {
     if (k < 1) {
       throw InvalidArgument(fmt::format("context offset: expected an integer >= 1, found {}", k));
@@ -100,18 +109,70 @@ io::Json FeatureOptionsToJson(const FeatureOptions& options) {
           {"median_repeat", options.median_repeat},
           {"gaussian_sigma", options.gaussian_sigma},
           {"context_offsets", options.context_offsets},
+          {"trial_normalisation", options.trial_normalisation},
+          {"trial_normalisation_channels", options.trial_normalisation_channels},
           {"stream", options.stream}};
+}
+
+std::vector<std::string> TrialNormalisationNames() { return {"none", "center", "z-score"}; }
+
+FrameMatrix NormaliseTrial(const FrameMatrix& frames, const std::string& mode,
+                           const std::vector<Eigen::Index>& columns) {
+  if (mode != "none" && mode != "center" && mode != "z-score") {
+    throw InvalidArgument(fmt::format(
+        "trial normalisation: expected none, center or z-score, found {}", QuoteFound(mode)));
+  }
+  FrameMatrix out = frames;
+  if (mode == "none" || frames.rows() == 0) return out;
+  const auto t_count = static_cast<double>(frames.rows());
+  for (Eigen::Index c : columns) {
+    if (c < 0 || c >= frames.cols()) {
+      throw InvalidArgument(fmt::format(
+          "trial normalisation: expected a column in [0, {}), found {}", frames.cols(), c));
+    }
+    const double mean = frames.col(c).sum() / t_count;
+    out.col(c).array() -= mean;
+    if (mode == "z-score") {
+      const double sd = std::sqrt(out.col(c).squaredNorm() / t_count);
+      // A constant channel carries no scale: centred only, never divided by ~0.
+      if (sd > 1e-12) out.col(c) /= sd;
+    }
+  }
+  return out;
 }
 
 FrameFeatures::FrameFeatures(features::Pipeline pipeline, FeatureOptions options)
     : pipeline_(std::move(pipeline)), options_(std::move(options)) {
   APPRENTICE_DEMAND(pipeline_.fitted());
+  if (options_.trial_normalisation == "none") return;
+  const auto& channels = pipeline_.output_channels();
+  for (size_t c = 0; c < channels.size(); ++c) {
+    const bool match =
+        options_.trial_normalisation_channels.empty() ||
+        std::any_of(options_.trial_normalisation_channels.begin(),
+                    options_.trial_normalisation_channels.end(),
+                    [&](const std::string& p) { return features::MatchGlob(p, channels[c].name); });
+    if (match) normalised_columns_.push_back(static_cast<Eigen::Index>(c));
+  }
+  if (normalised_columns_.empty()) {
+    throw InvalidArgument(fmt::format(
+        "trial normalisation channels: expected patterns matching a feature channel, found {}",
+        QuoteFound(fmt::format("{}", fmt::join(options_.trial_normalisation_channels, ",")))));
+  }
 }
 
 FrameMatrix FrameFeatures::Apply(const TimeSeries& series) const {
   const TimeSeries out = pipeline_.Apply(series);
-  if (options_.context_offsets.empty()) return out.frames();
-  return StackContext(out.frames(), options_.context_offsets);
+  // Per-trial statistics after the global scaling (centring commutes with the
+  // min-max scaling, see docs/recognition.md §2), before the context stacking so
+  // the appended frames are normalised with the trial's own statistics too.
+  if (options_.trial_normalisation == "none") {
+    if (options_.context_offsets.empty()) return out.frames();
+    return StackContext(out.frames(), options_.context_offsets);
+  }
+  FrameMatrix x = NormaliseTrial(out.frames(), options_.trial_normalisation, normalised_columns_);
+  if (options_.context_offsets.empty()) return x;
+  return StackContext(x, options_.context_offsets);
 }
 
 FrameMatrix FrameFeatures::Apply(const Demonstration& demonstration) const {

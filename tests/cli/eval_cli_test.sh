@@ -69,6 +69,10 @@ expect_exit 2 "bad duration" -- "$A" eval "$D" --method svm-hmm --duration left-
 contains "$WORK/err" "left-right:N" "bad duration"
 expect_exit 2 "variant without svm-hmm" -- "$A" eval "$D" --method svm --emission scaled
 contains "$WORK/err" "expected --method svm-hmm" "variant without svm-hmm"
+expect_exit 2 "bad trial normalization" -- "$A" eval "$D" --method svm --trial-normalization median
+contains "$WORK/err" "--trial-normalization" "bad trial normalization"
+expect_exit 2 "trial normalization channels matching nothing" -- "$A" --threads 1 eval "$D" --method svm "${FAST[@]}" --trial-normalization center --trial-normalization-channels '*_gripper_angle'
+contains "$WORK/err" 'expected patterns matching a feature channel, found "*_gripper_angle"' "trial normalization channels matching nothing"
 expect_exit 2 "unknown protocol" -- "$A" eval "$D" --method svm --protocol halves
 expect_exit 3 "missing dataset" -- "$A" eval "$WORK/nowhere" --method svm
 
@@ -90,6 +94,14 @@ edit() { sed -n '/"overall"/,$p' "$1" | grep -m1 '"edit_score"' | sed 's/[^0-9.]
 if awk -v a="$(edit "$WORK/hmm.json")" -v b="$(edit "$WORK/svm.json")" 'BEGIN { exit !(a > b) }'; then ok; else
   fail "svm-hmm edit $(edit "$WORK/hmm.json") not above svm's $(edit "$WORK/svm.json")"
 fi
+
+# Per-trial centring changes the features, so the SVMs are refitted (new cache keys).
+expect_exit 0 "svm louo, trials centred" -- "$A" --threads 1 eval "$D" --method svm "${FAST[@]}" --trial-normalization center --trial-normalization-channels '*_pos_x' --cache "$C" --json "$WORK/centred.json"
+contains "$WORK/centred.json" '"cache": "miss"' "trial centring misses the cache"
+contains "$WORK/centred.json" '"trial_normalisation": "center"' "trial centring in the JSON"
+contains "$WORK/centred.json" '"*_pos_x"' "trial centring channels in the JSON"
+n=$(find "$C" -name '*.outputs' | wc -l)
+if [[ $n -eq 6 ]]; then ok; else fail "cache after centring: $n output files, expected 6"; fi
 
 # --- determinism across --threads (without the cache) -----------------------------
 strip() { grep -v -e '"seconds"' -e '_s"' -e '"threads"' -e '"command_line"' -e '"cache"' -e '": [0-9.e-]*,\?$' "$1"; }

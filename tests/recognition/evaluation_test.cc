@@ -85,12 +85,43 @@ TEST(FeatureSets, StackContextClampsEdges) {
   EXPECT_EQ(s, expected);
 }
 
+TEST(FeatureSets, NormaliseTrialCentresAndScalesOnlyTheChosenColumns) {
+  FrameMatrix x(4, 3);
+  x << 1, 10, 5,  //
+      2, 20, 5,   //
+      3, 30, 5,   //
+      6, 40, 5;
+  const FrameMatrix c = NormaliseTrial(x, "center", {0, 2});
+  // Hand-computed: column 0 has mean 3, column 2 is constant 5; column 1 is not chosen.
+  FrameMatrix expected(4, 3);
+  expected << -2, 10, 0,  //
+      -1, 20, 0,          //
+      0, 30, 0,           //
+      3, 40, 0;
+  EXPECT_EQ(c, expected);
+  const FrameMatrix z = NormaliseTrial(x, "z-score", {0, 1, 2});
+  for (Eigen::Index j = 0; j < 3; ++j) EXPECT_NEAR(z.col(j).mean(), 0.0, 1e-12) << j;
+  // Column 0: deviations −2, −1, 0, 3, population variance 14/4.
+  EXPECT_NEAR(z(3, 0), 3 / std::sqrt(14.0 / 4), 1e-12);
+  EXPECT_NEAR(std::sqrt(z.col(1).squaredNorm() / 4), 1.0, 1e-12);
+  EXPECT_EQ(z.col(2), Eigen::VectorXd::Zero(4));  // Constant: centred, not divided by 0.
+  EXPECT_EQ(NormaliseTrial(x, "none", {0}), x);
+  APPRENTICE_EXPECT_THROW_WITH(NormaliseTrial(x, "median", {0}), InvalidArgument,
+                               "expected none, center or z-score, found \"median\"");
+  APPRENTICE_EXPECT_THROW_WITH(NormaliseTrial(x, "center", {3}), InvalidArgument,
+                               "expected a column in [0, 3), found 3");
+  APPRENTICE_EXPECT_THROW_WITH(FeaturePipelineSpec({.trial_normalisation = "centre"}),
+                               InvalidArgument, "found \"centre\"");
+}
+
 // --- the synthetic dataset ---------------------------------------------------------
 
 constexpr int kSubjects = 3;
 constexpr int kTrials = 2;
 
-Demonstration MakeTrial(int subject, int trial, uint64_t seed, double noise) {
+// `shift` moves every frame of the trial by (shift, −shift): a subject who
+// works elsewhere in the workspace.
+Demonstration MakeTrial(int subject, int trial, uint64_t seed, double noise, double shift = 0) {
   demonstrator::Rng rng(seed);
   // Gesture means (0, 0), (3, 0), (0, 3): 3 apart, each pair separable at noise σ ≈ 1.
   const double means[3][2] = {{0, 0}, {3, 0}, {0, 3}};
@@ -104,8 +135,8 @@ Demonstration MakeTrial(int subject, int trial, uint64_t seed, double noise) {
   FrameMatrix x(t_count, 2);
   for (Eigen::Index t = 0; t < t_count; ++t) {
     const int g = std::max(labels[static_cast<size_t>(t)], 0);
-    x(t, 0) = rng.Normal(means[g][0], noise);
-    x(t, 1) = rng.Normal(means[g][1], noise);
+    x(t, 0) = rng.Normal(means[g][0], noise) + shift;
+    x(t, 1) = rng.Normal(means[g][1], noise) - shift;
   }
   Demonstration d;
   d.id = fmt::format("S{}_{}", subject + 1, trial + 1);
@@ -119,10 +150,13 @@ Demonstration MakeTrial(int subject, int trial, uint64_t seed, double noise) {
   return d;
 }
 
-Dataset MakeDataset(double noise = 1.0, bool with_unlabelled_trial = false) {
+Dataset MakeDataset(double noise = 1.0, bool with_unlabelled_trial = false,
+                    double subject_shift = 0) {
   std::vector<Demonstration> demos;
   for (int s = 0; s < kSubjects; ++s) {
-    for (int t = 0; t < kTrials; ++t) demos.push_back(MakeTrial(s, t, 100 + 10 * s + t, noise));
+    for (int t = 0; t < kTrials; ++t) {
+      demos.push_back(MakeTrial(s, t, 100 + 10 * s + t, noise, subject_shift * s));
+    }
   }
   if (with_unlabelled_trial) {
     Demonstration d = MakeTrial(0, 2, 7, noise);
@@ -168,6 +202,41 @@ TEST(FitFrameFeatures, ScalingLearnsFromTrainingTrialsOnly) {
   EXPECT_NE(b.Apply(d[0])(3, 0), xa(3, 0));
   EXPECT_EQ(a.dimension(), 2);
   EXPECT_EQ(FitFrameFeatures(d, {0}, {.set = "all", .context_offsets = {2}}).dimension(), 6);
+}
+
+TEST(FitFrameFeatures, TrialNormalisationGivesZeroMeanColumnsInEveryTrial) {
+  const Dataset d = MakeDataset(1.0, false, 5.0);
+  const FeatureOptions f{.set = "all",
+                         .scaling = "min-max",
+                         .median_window = 0,
+                         .gaussian_sigma = 0,
+                         .context_offsets = {2},
+                         .trial_normalisation = "center",
+                         .trial_normalisation_channels = {"*_pos_x"}};
+  const FrameFeatures a = FitFrameFeatures(d, {0, 1, 2, 3}, f);
+  const FrameFeatures plain = FitFrameFeatures(
+      d, {0, 1, 2, 3},
+      {.set = "all", .scaling = "min-max", .median_window = 0, .gaussian_sigma = 0});
+  for (size_t i : {size_t{0}, size_t{5}}) {  // A training and a held-out trial.
+    const FrameMatrix x = a.Apply(d[i]);
+    const FrameMatrix p = plain.Apply(d[i]);
+    ASSERT_EQ(x.cols(), 6);
+    EXPECT_NEAR(x.col(0).mean(), 0.0, 1e-12) << i;  // pos_x centred on the trial's own mean.
+    // The stacked copies come from the normalised frames: mean ≈ 0 up to the clamped edges.
+    EXPECT_NEAR(x.col(2).mean(), 0.0, 0.05) << i;
+    EXPECT_EQ(x.col(1), p.col(1)) << i;  // pos_y is not chosen: the global scaling only.
+    EXPECT_NEAR(x(7, 0), p(7, 0) - p.col(0).mean(), 1e-12) << i;
+  }
+  // In the JSON of result files and so in the fold's recorded options.
+  const io::Json j = FeatureOptionsToJson(f);
+  EXPECT_EQ(j.at("trial_normalisation"), "center");
+  EXPECT_EQ(j.at("trial_normalisation_channels")[0], "*_pos_x");
+  EXPECT_EQ(a.ToJson().at("options").at("trial_normalisation"), "center");
+  FeatureOptions bad = f;
+  bad.trial_normalisation_channels = {"*_gripper_angle"};
+  APPRENTICE_EXPECT_THROW_WITH(FitFrameFeatures(d, {0, 1}, bad), InvalidArgument,
+                               "expected patterns matching a feature channel, found "
+                               "\"*_gripper_angle\"");
 }
 
 // --- the runner --------------------------------------------------------------------
@@ -217,6 +286,29 @@ TEST(EvaluateSegmentation, SvmHmmBeatsSvmOnEditScoreAndSharesTheCache) {
   EXPECT_GT(hmm.overall.edit_score, svm.overall.edit_score + 0.2);
   EXPECT_GE(hmm.overall.frame_accuracy, svm.overall.frame_accuracy);
   EXPECT_GT(hmm.overall.f1_50, svm.overall.f1_50);
+}
+
+TEST(EvaluateSegmentation, TrialCentringMissesTheCacheAndUndoesSubjectShifts) {
+  // Every subject works 4 units further along (1, −1) than the previous one:
+  // under LOUO the held-out subject's frames lie outside the training range,
+  // until each trial is centred on its own mean.
+  const Dataset d = MakeDataset(1.0, false, 4.0);
+  OutputCache cache;
+  SegmentationEvalOptions o = TinyOptions("svm");
+  o.cache = &cache;
+  const eval::SegmentationResult plain = EvaluateSegmentation(d, o);
+  o.features.trial_normalisation = "center";
+  const eval::SegmentationResult centred = EvaluateSegmentation(d, o);
+  ASSERT_EQ(plain.folds.size(), centred.folds.size());
+  for (size_t f = 0; f < centred.folds.size(); ++f) {
+    // Other features, another cache key: the SVMs are refitted, not reused.
+    EXPECT_EQ(centred.folds[f].details.at("cache"), "miss");
+    EXPECT_NE(centred.folds[f].details.at("cache_key"), plain.folds[f].details.at("cache_key"));
+  }
+  EXPECT_EQ(centred.configuration.at("features").at("trial_normalisation"), "center");
+  EXPECT_EQ(plain.configuration.at("features").at("trial_normalisation"), "none");
+  EXPECT_GT(centred.overall.frame_accuracy, plain.overall.frame_accuracy + 0.2);
+  EXPECT_GT(centred.overall.frame_accuracy, 0.8);
 }
 
 TEST(EvaluateSegmentation, SameResultForOneAndTwoThreadsAndFromDiskCache) {

@@ -6,8 +6,9 @@
 /// channel names `<arm>_<quantity>`, io/importers.h): the seed 001 §4.3
 /// preprocessing written as a features::Pipeline specification (select, median
 /// 7 twice, Gaussian filter, scaling fitted on training trials only), feature
-/// *sets* chosen by channel-name patterns, and optional temporal context
-/// (frames at offsets ±k appended to each frame).
+/// *sets* chosen by channel-name patterns, optional per-trial normalisation
+/// (each trial centred / z-scored with its own statistics; not in seed 001)
+/// and optional temporal context (frames at offsets ±k appended to each frame).
 ///
 /// @code
 ///   recognition::FeatureOptions f{.set = "seed001", .scaling = "min-max"};
@@ -46,6 +47,18 @@ struct FeatureOptions {
   /// Temporal context: for every k, the (scaled) frames t − k and t + k are
   /// appended to frame t (edges clamped), in that order. Empty = none.
   std::vector<int> context_offsets;
+  /// Per-trial normalisation after the pipeline (after the global scaling,
+  /// before the context stacking): "none", "center" (subtract the trial's own
+  /// mean per channel) or "z-score" (also divide by the trial's own standard
+  /// deviation). It uses only the trial's own kinematics, labelled or not — an
+  /// offline recogniser has the whole unlabelled trial — and no label. Not in
+  /// seed 001 (§4.3 scales with training statistics only): an ablation for
+  /// leave-one-user-out, where the held-out user works elsewhere in the
+  /// workspace and at another speed.
+  std::string trial_normalisation = "none";
+  /// Channel-name patterns (features::MatchGlob on the pipeline's output
+  /// names) that trial_normalisation applies to; empty = every channel.
+  std::vector<std::string> trial_normalisation_channels;
   std::string stream;  ///< Stream to read; empty = the primary stream.
 };
 
@@ -61,9 +74,12 @@ std::vector<std::string> FeatureSetPatterns(const std::string& set);
 io::Json FeaturePipelineSpec(const FeatureOptions& options);
 
 /// A fitted feature transform: the pipeline fitted on training trials plus
-/// the temporal-context stacking. Move-only; Apply is const and thread-safe.
+/// the per-trial normalisation and the temporal-context stacking. Move-only; Apply is const and
+/// thread-safe.
 class FrameFeatures {
  public:
+  /// @throws InvalidArgument when trial_normalisation_channels match no
+  ///   output channel of the pipeline.
   FrameFeatures(features::Pipeline pipeline, FeatureOptions options);
   FrameFeatures(FrameFeatures&&) noexcept = default;
   FrameFeatures& operator=(FrameFeatures&&) noexcept = default;
@@ -81,6 +97,7 @@ class FrameFeatures {
  private:
   features::Pipeline pipeline_;
   FeatureOptions options_;
+  std::vector<Eigen::Index> normalised_columns_;  ///< Columns trial_normalisation changes.
 };
 
 /// Fits the feature pipeline on the demonstrations `train` of `dataset`
@@ -92,6 +109,17 @@ FrameFeatures FitFrameFeatures(const Dataset& dataset, const std::vector<size_t>
 
 /// Appends frames at offsets ±k (edge-clamped) to every frame of `frames`.
 FrameMatrix StackContext(const FrameMatrix& frames, const std::vector<int>& offsets);
+
+/// The trial normalisations FeatureOptions::trial_normalisation accepts.
+std::vector<std::string> TrialNormalisationNames();
+
+/// Per-trial normalisation of `frames` (one trial, T × D) in the columns
+/// `columns`: "center" subtracts each column's mean over the trial's T frames,
+/// "z-score" also divides by its population standard deviation (a constant
+/// column is only centred); "none" returns `frames`.
+/// @throws InvalidArgument for another mode or a column out of range.
+FrameMatrix NormaliseTrial(const FrameMatrix& frames, const std::string& mode,
+                           const std::vector<Eigen::Index>& columns);
 
 /// FeatureOptions as JSON (for result files and cache keys).
 io::Json FeatureOptionsToJson(const FeatureOptions& options);
