@@ -124,21 +124,10 @@ APPRENTICE_NO_IPA inline FrameResult ForwardFrameOutOfLine(const double* pred, c
   return ForwardFrame(pred, l, n, alpha, scaled);
 }
 
-// Small chains: a dynamic-size Eigen matrix–vector product costs more in
-// dispatch and blocking than the N² multiply-adds of an 8-state chain (perf on
-// the harness's W3, N = 8: 29 % of the time inside Eigen's general GEMV). For
-// N ≤ kMaxFixedStates the product is instantiated at a fixed size, which Eigen
-// unrolls and vectorises; the result is still one fixed order of operations
-// per N, so it does not depend on the data or the thread count.
+// Small chains: dense chains of up to this many states run the fixed-size
+// kernels below (FixedForward, the Viterbi kernel in hmm.cc), instantiated per
+// N; one fixed order of operations per N, independent of data and threads.
 inline constexpr Eigen::Index kMaxFixedStates = 16;
-
-template <int N>
-void PredictFixed(const double* transitions, const double* alpha, double* pred) {
-  Eigen::Map<Eigen::Matrix<double, N, 1>>(pred).noalias() =
-      Eigen::Map<const Eigen::Matrix<double, N, N>>(transitions)
-          .transpose()
-          .lazyProduct(Eigen::Map<const Eigen::Matrix<double, N, 1>>(alpha));
-}
 
 // Calls kernel<N>(args...) for 2 ≤ n ≤ kMaxFixedStates; false otherwise.
 template <template <int> class Kernel, class... Args>
@@ -169,15 +158,10 @@ bool DispatchFixed(Eigen::Index n, Args... args) {
   }
 }
 
-template <int N>
-struct PredictKernel {
-  static void Run(const double* a, const double* x, double* y) { PredictFixed<N>(a, x, y); }
-};
-
 // pred_j = Σ_i α̂_i A_ij.
 inline void Predict(const Eigen::MatrixXd& transitions, const double* alpha, double* pred) {
+  // Chains of 2–16 dense states never get here: they run FixedForward.
   const Eigen::Index n = transitions.rows();
-  if (DispatchFixed<PredictKernel>(n, transitions.data(), alpha, pred)) return;
   Eigen::Map<Eigen::VectorXd>(pred, n).noalias() =
       transitions.transpose() * Eigen::Map<const Eigen::VectorXd>(alpha, n);
 }
