@@ -89,7 +89,7 @@ void AddEvalCommands(CLI::App& app, Context& context) {
     std::string dataset, method = "svm-hmm", protocol = "louo", level = "gesture", json, report;
     std::string cache, features = "seed001", scaling = "min-max", context;
     std::string trial_normalization = "none", trial_normalization_channels;
-    std::string emission, duration;
+    std::string emission, duration, decode;
     std::optional<double> emission_weight, transition_pseudo_count;
     double sigma = 2.0;
     int subsample = 6;
@@ -103,8 +103,11 @@ void AddEvalCommands(CLI::App& app, Context& context) {
   cmd->footer(R"(Methods (per-frame recognition, scored as the action-segmentation literature):
   svm               per-frame RBF SVM (seed 001 §3.1), (C, gamma) by grouped inner CV
   svm-hmm           SVM + one HMM over the actions (seed 001 §3.2); bare = the best
-                    configuration (scaled likelihoods, fitted durations, emission weight
-                    0.3); --emission, --duration, --emission-weight choose a variant
+                    configuration: scaled likelihoods, fitted durations, and the emission
+                    weight, decode rule and transition pseudo-count chosen per fold by
+                    inner cross-validation on the training subjects; any of --emission,
+                    --duration, --decode, --emission-weight, --transition-pseudo-count
+                    fixes a variant (unset ones: scaled, fitted, viterbi, 0.3, 1)
   hmm-network       per-action left-to-right Gaussian HMMs (BIC sizes) in a grammar network
   gmm-hmm-network   the same with Gaussian-mixture states
 Methods (one class per series, --label-key): svm-summary, hmm-class.
@@ -153,6 +156,8 @@ Examples:
   cmd->add_option("--emission", o->emission, "svm-hmm: confusion or scaled");
   cmd->add_option("--duration", o->duration, "svm-hmm: geometric, left-right[:N] or fitted");
   cmd->add_option("--emission-weight", o->emission_weight, "svm-hmm: exponent on the emissions");
+  cmd->add_option("--decode", o->decode,
+                  "svm-hmm: viterbi (best path) or posterior (per-frame posterior marginals)");
   cmd->add_option("--transition-pseudo-count", o->transition_pseudo_count,
                   "svm-hmm: pseudo-count added to every action transition");
   cmd->add_option("--seed", o->seed, "Seed of kfold shuffles, Platt folds, HMM starts")
@@ -200,18 +205,20 @@ Examples:
     s.cache_dir = o->cache;
     s.command_line = context.command_line;
     s.reporter = context.reporter;
-    const bool variant = !o->emission.empty() || !o->duration.empty() || o->emission_weight ||
-                         o->transition_pseudo_count;
+    const bool variant = !o->emission.empty() || !o->duration.empty() || !o->decode.empty() ||
+                         o->emission_weight || o->transition_pseudo_count;
     if (variant) {
       if (o->method != "svm-hmm") {
         throw InvalidArgument(fmt::format(
-            "--emission, --duration, --emission-weight and --transition-pseudo-count: expected "
+            "--emission, --duration, --decode, --emission-weight and --transition-pseudo-count: "
+            "expected "
             "--method svm-hmm, found {}",
             QuoteFound(o->method)));
       }
-      recognition::ClassifierHmmOptions h = recognition::BestClassifierHmmOptions();
+      recognition::ClassifierHmmOptions h = recognition::DefaultClassifierHmmOptions();
       if (!o->emission.empty()) h.emission = recognition::ParseEmissionKind(o->emission);
       if (!o->duration.empty()) h.duration = recognition::ParseDuration(o->duration);
+      if (!o->decode.empty()) h.decode = recognition::ParseDecodeRule(o->decode);
       if (o->emission_weight) {
         if (!(*o->emission_weight > 0)) {
           throw InvalidArgument(

@@ -31,7 +31,9 @@ std::string Seconds(const io::JsonValue& root) {
 }
 
 // The method with what distinguishes its variants: the HMM's emission,
-// duration model and weight for svm-hmm, a feature set other than the default.
+// duration model, weight, decode rule and pseudo-count for svm-hmm (or
+// "selected" when a bare svm-hmm chose them per fold), and the feature options
+// that differ from the defaults (set, scaling, per-trial normalisation, context).
 std::string MethodLabel(const io::JsonValue& root) {
   std::string label = root.At("method").String();
   const auto configuration = root.Find("configuration");
@@ -40,12 +42,32 @@ std::string MethodLabel(const io::JsonValue& root) {
   if (const auto hmm = configuration->Find("hmm"); hmm && hmm->is_object() && label == "svm-hmm") {
     if (const auto e = hmm->Find("emission")) parts.push_back(e->String());
     if (const auto d = hmm->Find("duration")) parts.push_back(d->String());
+    if (hmm->Find("selected_per_fold")) parts.push_back("selected");
     if (const auto w = hmm->Find("emission_weight"))
       parts.push_back(fmt::format("w {}", w->Number()));
+    if (const auto r = hmm->Find("decode"); r && r->String() != "viterbi") {
+      parts.push_back(r->String());
+    }
+    if (const auto pc = hmm->Find("transition_pseudo_count"); pc && pc->Number() != 1.0) {
+      parts.push_back(fmt::format("pc {}", pc->Number()));
+    }
   }
   if (const auto features = configuration->Find("features"); features && features->is_object()) {
     if (const auto set = features->Find("set"); set && set->String() != "seed001") {
       parts.push_back(set->String());
+    }
+    if (const auto sc = features->Find("scaling"); sc && sc->String() != "min-max") {
+      parts.push_back("scaling " + sc->String());
+    }
+    if (const auto tn = features->Find("trial_normalisation"); tn && tn->String() != "none") {
+      parts.push_back("trial " + tn->String());
+    }
+    if (const auto ctx = features->Find("context_offsets"); ctx && ctx->is_array()) {
+      std::string offsets;
+      for (size_t i = 0; i < ctx->ArraySize(); ++i) {
+        offsets += (i ? "," : "") + fmt::format("{}", ctx->At(i).Int());
+      }
+      if (!offsets.empty()) parts.push_back("context " + offsets);
     }
   }
   if (parts.empty()) return label;

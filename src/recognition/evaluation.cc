@@ -203,27 +203,44 @@ FrameClassifierOutput Classify(const classify::Svm& svm, const FrameMatrix& x) {
           .probabilities = svm.PredictProbabilities(View(x))};
 }
 
+// The inner cross-validation groups of a fold's training trials (evaluation.h
+// step 3): the training subjects sorted, numbered in that order, and subject
+// rank mod K, K = min(grid folds, subjects). Shared by the SVM's inner fits
+// and the decoder selection, so both hold out the same trials.
+struct InnerGroups {
+  std::vector<std::string> subjects;
+  int folds = 0;
+  int32_t Subject(const Demonstration& d) const {
+    return static_cast<int32_t>(std::lower_bound(subjects.begin(), subjects.end(), GroupName(d)) -
+                                subjects.begin());
+  }
+  int32_t Fold(const Demonstration& d) const { return Subject(d) % folds; }
+};
+
+InnerGroups MakeInnerGroups(const FoldContext& c) {
+  std::set<std::string> names;
+  for (size_t i : c.fold.train) names.insert(GroupName(c.data[i]));
+  InnerGroups g;
+  g.subjects.assign(names.begin(), names.end());
+  g.folds = std::min<int>(c.options.grid.folds, static_cast<int>(g.subjects.size()));
+  if (g.folds < 2) {
+    throw InvalidArgument(fmt::format(
+        "fold {}: expected at least 2 training subjects for the grouped inner cross-validation, "
+        "found {}",
+        c.fold.name, g.subjects.size()));
+  }
+  return g;
+}
+
 // The SVM part of a fold: the grid, the final SVM, the inner SVMs and the
 // outputs on every trial of the fold (seed 001 §3.1; see evaluation.h step 2–3).
 std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
     const FoldContext& c, const std::map<size_t, FrameMatrix>& x, io::Json& details) {
   const auto& o = c.options;
-  // Groups: the training subjects, sorted (std::set), numbered in that order.
-  std::set<std::string> names;
-  for (size_t i : c.fold.train) names.insert(GroupName(c.data[i]));
-  const std::vector<std::string> subjects(names.begin(), names.end());
-  auto group_of = [&](size_t i) {
-    return static_cast<int32_t>(
-        std::lower_bound(subjects.begin(), subjects.end(), GroupName(c.data[i])) -
-        subjects.begin());
-  };
-  const int inner = std::min<int>(o.grid.folds, static_cast<int>(subjects.size()));
-  if (inner < 2) {
-    throw InvalidArgument(fmt::format(
-        "fold {}: expected at least 2 training subjects for the grouped inner cross-validation, "
-        "found {}",
-        c.fold.name, subjects.size()));
-  }
+  const InnerGroups groups = MakeInnerGroups(c);
+  const std::vector<std::string>& subjects = groups.subjects;
+  auto group_of = [&](size_t i) { return groups.Subject(c.data[i]); };
+  const int inner = groups.folds;
 
   // The SVM's training set: every subsample-th frame that is labelled, in
   // trial order (seed 001 §5: the SVM is trained on a subsample; the issue's
@@ -391,14 +408,30 @@ FoldOutcome RunFold(const FoldContext& c) {
         predicted[i] = LabelTrack(outputs->by_trial.at(c.data[i].id).decisions);
       }
     } else {
-      const ClassifierHmmOptions hmm_options = o.hmm ? *o.hmm : BestClassifierHmmOptions();
       std::vector<LabelTrack> truth;
       std::vector<FrameClassifierOutput> train_outputs;
+      std::vector<int32_t> train_groups;
+      const InnerGroups groups = MakeInnerGroups(c);
       for (size_t i : c.fold.train) {
         truth.push_back(Truth(c.data[i], c.level));
         train_outputs.push_back(outputs->by_trial.at(c.data[i].id));
+        train_groups.push_back(groups.Fold(c.data[i]));
       }
       start = Clock::now();
+      ClassifierHmmOptions hmm_options;
+      if (o.hmm) {
+        hmm_options = *o.hmm;
+      } else {
+        // The bare method: the decoder's weight, decode rule and pseudo-count
+        // chosen on the training trials' out-of-group outputs only.
+        DecoderSelection selection =
+            SelectClassifierHmm(truth, train_outputs, train_groups, c.num_actions,
+                                c.data.vocabulary(c.level), o.selection);
+        hmm_options = selection.chosen;
+        details["hmm_selection"] = std::move(selection.table);
+        result.fold.seconds["hmm_selection"] = SecondsSince(start);
+        start = Clock::now();
+      }
       const ClassifierHmm hmm =
           ClassifierHmm::Fit(truth, train_outputs, c.num_actions, hmm_options);
       result.fold.seconds["hmm"] = SecondsSince(start);
@@ -459,13 +492,104 @@ void OutputCache::Store(const std::string& key,
   entries_[key] = std::move(outputs);
 }
 
-ClassifierHmmOptions BestClassifierHmmOptions() {
-  // JIGSAWS LOUO ablations (docs/drafts/runner.md): scaled likelihoods beat the confusion matrix
-  // for every duration model; fitted durations with emission weight 0.3 maximise accuracy + edit
-  // summed over Knot_Tying and Needle_Passing (KT 83.5 / 84.6, NP 53.5 / 56.1).
+ClassifierHmmOptions DefaultClassifierHmmOptions() {
+  // JIGSAWS LOUO ablations (docs/results.md §1): scaled likelihoods beat the confusion matrix
+  // for every duration model; fitted durations with emission weight 0.3 maximised accuracy +
+  // edit summed over Knot_Tying and Needle_Passing among the fixed Viterbi decoders.
   return {.emission = ClassifierEmissionKind::kScaledLikelihood,
+          .decode = DecodeRule::kViterbi,
           .duration = {.model = DurationModel::kFitted},
           .emission_weight = 0.3};
+}
+
+namespace {
+
+const char* DecodeName(DecodeRule r) { return r == DecodeRule::kViterbi ? "viterbi" : "posterior"; }
+
+}  // namespace
+
+DecoderSelection SelectClassifierHmm(std::span<const LabelTrack> truth,
+                                     std::span<const FrameClassifierOutput> outputs,
+                                     std::span<const int32_t> groups, int32_t num_actions,
+                                     const LabelVocabulary& vocabulary,
+                                     const DecoderSelectionOptions& options) {
+  if (truth.size() != outputs.size() || truth.size() != groups.size()) {
+    throw InvalidArgument(fmt::format(
+        "decoder selection: expected as many outputs and groups as trials ({}), found {} and {}",
+        truth.size(), outputs.size(), groups.size()));
+  }
+  const std::set<int32_t> distinct(groups.begin(), groups.end());
+  if (distinct.size() < 2) {
+    throw InvalidArgument(
+        fmt::format("decoder selection: expected trials of at least 2 inner groups, found {}",
+                    distinct.size()));
+  }
+  if (options.emission_weights.empty() || options.decodes.empty() ||
+      options.transition_pseudo_counts.empty()) {
+    throw InvalidArgument(
+        "decoder selection: expected at least one emission weight, decode rule and transition "
+        "pseudo-count");
+  }
+  // Per held-out group, its training complement (fixed once for all candidates).
+  struct Split {
+    std::vector<LabelTrack> truth;
+    std::vector<FrameClassifierOutput> outputs;
+    std::vector<size_t> held_out;
+  };
+  std::vector<Split> splits;
+  for (int32_t g : distinct) {
+    Split s;
+    for (size_t i = 0; i < truth.size(); ++i) {
+      if (groups[i] == g) {
+        s.held_out.push_back(i);
+      } else {
+        s.truth.push_back(truth[i]);
+        s.outputs.push_back(outputs[i]);
+      }
+    }
+    splits.push_back(std::move(s));
+  }
+  DecoderSelection result;
+  io::Json candidates = io::Json::array();
+  double best = -1.0;
+  for (double weight : options.emission_weights) {
+    for (DecodeRule decode : options.decodes) {
+      for (double pseudo_count : options.transition_pseudo_counts) {
+        ClassifierHmmOptions h = options.base;
+        h.emission_weight = weight;
+        h.decode = decode;
+        h.transition_pseudo_count = pseudo_count;
+        std::vector<eval::TrialPrediction> predictions;
+        for (const Split& s : splits) {
+          const ClassifierHmm hmm = ClassifierHmm::Fit(s.truth, s.outputs, num_actions, h);
+          for (size_t i : s.held_out) {
+            predictions.push_back(
+                {.id = std::to_string(i), .truth = truth[i], .predicted = hmm.Decode(outputs[i])});
+          }
+        }
+        const eval::SegmentationScores scores = eval::ScoreSegmentation(predictions, vocabulary);
+        const double score = scores.frame_accuracy + scores.edit_score;
+        candidates.push_back({{"emission_weight", weight},
+                              {"decode", DecodeName(decode)},
+                              {"transition_pseudo_count", pseudo_count},
+                              {"frame_accuracy", scores.frame_accuracy},
+                              {"edit_score", scores.edit_score},
+                              {"score", score}});
+        if (score > best) {  // strict: ties keep the earlier candidate
+          best = score;
+          result.chosen = h;
+        }
+      }
+    }
+  }
+  result.table = {{"criterion", "frame_accuracy + edit_score over the inner groups"},
+                  {"groups", distinct.size()},
+                  {"candidates", std::move(candidates)},
+                  {"chosen",
+                   {{"emission_weight", result.chosen.emission_weight},
+                    {"decode", DecodeName(result.chosen.decode)},
+                    {"transition_pseudo_count", result.chosen.transition_pseudo_count}}}};
+  return result;
 }
 
 ClassifierEmissionKind ParseEmissionKind(const std::string& text) {
@@ -473,6 +597,13 @@ ClassifierEmissionKind ParseEmissionKind(const std::string& text) {
   if (text == "scaled") return ClassifierEmissionKind::kScaledLikelihood;
   throw InvalidArgument(
       fmt::format("emission: expected confusion or scaled, found {}", QuoteFound(text)));
+}
+
+DecodeRule ParseDecodeRule(const std::string& text) {
+  if (text == "viterbi") return DecodeRule::kViterbi;
+  if (text == "posterior") return DecodeRule::kPosterior;
+  throw InvalidArgument(
+      fmt::format("decode: expected viterbi or posterior, found {}", QuoteFound(text)));
 }
 
 DurationOptions ParseDuration(const std::string& text) {
@@ -518,17 +649,27 @@ io::Json SegmentationOptionsToJson(const SegmentationEvalOptions& o) {
         {"c", o.grid.c_values}, {"gamma_factors", o.grid.gamma_factors}, {"folds", o.grid.folds}};
   }
   if (o.method == "svm-hmm") {
-    const ClassifierHmmOptions h = o.hmm ? *o.hmm : BestClassifierHmmOptions();
+    const ClassifierHmmOptions h = o.hmm ? *o.hmm : o.selection.base;
     const char* durations[] = {"geometric", "left-right", "fitted"};
     j["hmm"] = {
         {"emission", h.emission == ClassifierEmissionKind::kConfusion ? "confusion" : "scaled"},
         {"duration", durations[static_cast<int>(h.duration.model)]},
         {"states_per_action", h.duration.states_per_action},
         {"max_states", h.duration.max_states},
-        {"transition_pseudo_count", h.transition_pseudo_count},
         {"emission_pseudo_count", h.emission_pseudo_count},
-        {"emission_weight", h.emission_weight},
         {"best_configuration", !o.hmm.has_value()}};
+    if (o.hmm) {
+      j["hmm"]["transition_pseudo_count"] = h.transition_pseudo_count;
+      j["hmm"]["emission_weight"] = h.emission_weight;
+      j["hmm"]["decode"] = DecodeName(h.decode);
+    } else {
+      io::Json decodes = io::Json::array();
+      for (DecodeRule r : o.selection.decodes) decodes.push_back(DecodeName(r));
+      j["hmm"]["selected_per_fold"] = {
+          {"emission_weights", o.selection.emission_weights},
+          {"decodes", std::move(decodes)},
+          {"transition_pseudo_counts", o.selection.transition_pseudo_counts}};
+    }
   }
   if (o.method == "hmm-network" || o.method == "gmm-hmm-network") {
     const auto& n = o.network;

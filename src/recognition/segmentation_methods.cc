@@ -398,13 +398,38 @@ LabelTrack ClassifierHmm::Decode(const FrameClassifierOutput& output) const {
   for (Eigen::Index j = 0; j < n; ++j) {
     flat.col(j) = per_action.col(s.state_action[static_cast<size_t>(j)]);
   }
+  std::vector<int32_t> labels(static_cast<size_t>(frames));
+  if (s.options.decode == DecodeRule::kPosterior) {
+    // Posterior marginal decoding: argmax over actions of Σ_{states of the
+    // action} γ(t, s) minimises the expected number of wrong frames (the
+    // quantity frame accuracy counts), where Viterbi maximises the whole
+    // path's probability. Ties go to the lowest action id.
+    const models::Posteriors post = models::ForwardBackward(s.topology->chain(), flat);
+    if (!std::isfinite(post.log_likelihood)) {
+      throw InvalidArgument(
+          "the classifier output has probability 0 under the decoder (no path); use an emission "
+          "pseudo-count or probability floor > 0");
+    }
+    Eigen::VectorXd marginal(k);
+    for (Eigen::Index t = 0; t < frames; ++t) {
+      marginal.setZero();
+      for (Eigen::Index j = 0; j < n; ++j) {
+        marginal(s.state_action[static_cast<size_t>(j)]) += post.gamma(t, j);
+      }
+      Eigen::Index best = 0;
+      for (Eigen::Index a = 1; a < k; ++a) {
+        if (marginal(a) > marginal(best)) best = a;
+      }
+      labels[static_cast<size_t>(t)] = static_cast<int32_t>(best);
+    }
+    return LabelTrack(std::move(labels));
+  }
   const models::ViterbiPath path = models::Viterbi(s.topology->chain(), flat);
   if (path.states.empty()) {
     throw InvalidArgument(
         "the classifier output has probability 0 under the decoder (no path); use an emission "
         "pseudo-count or probability floor > 0");
   }
-  std::vector<int32_t> labels(static_cast<size_t>(frames));
   for (size_t t = 0; t < labels.size(); ++t) {
     labels[t] = s.state_action[static_cast<size_t>(path.states[t])];
   }
@@ -418,6 +443,7 @@ io::Json ClassifierHmm::Describe() const {
   j["emission"] =
       s.options.emission == ClassifierEmissionKind::kConfusion ? "confusion" : "scaled_likelihood";
   j["duration_model"] = DurationName(s.options.duration.model);
+  j["decode"] = s.options.decode == DecodeRule::kViterbi ? "viterbi" : "posterior";
   j["emission_weight"] = io::FiniteNumber(s.options.emission_weight, "emission weight");
   j["transition_pseudo_count"] =
       io::FiniteNumber(s.options.transition_pseudo_count, "transition pseudo-count");

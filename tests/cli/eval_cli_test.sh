@@ -67,6 +67,8 @@ expect_exit 2 "bad context" -- "$A" eval "$D" --method svm --context 3,x
 contains "$WORK/err" "--context 3,x" "bad context"
 expect_exit 2 "bad duration" -- "$A" eval "$D" --method svm-hmm --duration left-right:0
 contains "$WORK/err" "left-right:N" "bad duration"
+expect_exit 2 "bad decode" -- "$A" eval "$D" --method svm-hmm --decode mpm
+contains "$WORK/err" 'decode: expected viterbi or posterior, found "mpm"' "bad decode"
 expect_exit 2 "variant without svm-hmm" -- "$A" eval "$D" --method svm --emission scaled
 contains "$WORK/err" "expected --method svm-hmm" "variant without svm-hmm"
 expect_exit 2 "bad trial normalization" -- "$A" eval "$D" --method svm --trial-normalization median
@@ -90,6 +92,10 @@ expect_exit 0 "svm-hmm louo" -- "$A" --threads 2 eval "$D" --method svm-hmm "${F
 contains "$WORK/hmm.json" '"cache": "disk"' "svm-hmm reuses the cache"
 contains "$WORK/hmm.json" '"best_configuration": true' "bare svm-hmm"
 contains "$WORK/hmm.html" "<svg" "HTML report"
+contains "$WORK/hmm.json" '"hmm_selection"' "bare svm-hmm records its per-fold selection"
+expect_exit 0 "svm-hmm posterior variant" -- "$A" --threads 1 eval "$D" --method svm-hmm "${FAST[@]}" --cache "$C" --decode posterior --emission-weight 0.05 --transition-pseudo-count 0 --json "$WORK/post.json"
+contains "$WORK/post.json" '"decode": "posterior"' "posterior variant JSON"
+if grep -q '"hmm_selection"' "$WORK/post.json"; then fail "a fixed variant ran the selection"; else ok; fi
 edit() { sed -n '/"overall"/,$p' "$1" | grep -m1 '"edit_score"' | sed 's/[^0-9.]//g'; }
 if awk -v a="$(edit "$WORK/hmm.json")" -v b="$(edit "$WORK/svm.json")" 'BEGIN { exit !(a > b) }'; then ok; else
   fail "svm-hmm edit $(edit "$WORK/hmm.json") not above svm's $(edit "$WORK/svm.json")"
@@ -118,10 +124,12 @@ contains "$WORK/out" "trial 1" "loso folds"
 contains "$WORK/net.json" '"protocol": "loso"' "network JSON"
 
 # --- results table: the result files side by side ---------------------------------
-expect_exit 0 "results table" -- "$A" results table "$WORK/svm.json" "$WORK/hmm.json" "$WORK/net.json"
+expect_exit 0 "results table" -- "$A" results table "$WORK/svm.json" "$WORK/hmm.json" "$WORK/post.json" "$WORK/centred.json" "$WORK/net.json"
 contains "$WORK/out" "| dataset | method | protocol | accuracy | edit |" "results table header"
-contains "$WORK/out" "svm-hmm (scaled, fitted, w 0.3, all)" "results table variant"
-contains "$WORK/out" "| hmm-network (all) | loso |" "results table network row"
+contains "$WORK/out" "svm-hmm (scaled, fitted, selected, all, scaling z-score)" "results table bare svm-hmm"
+contains "$WORK/out" "svm-hmm (scaled, fitted, w 0.05, posterior, pc 0, all, scaling z-score)" "results table posterior variant"
+contains "$WORK/out" "svm (all, scaling z-score, trial center)" "results table trial normalisation"
+contains "$WORK/out" "| hmm-network (all, scaling z-score) | loso |" "results table network row"
 echo '{"format": "apprentice-model"}' >"$WORK/notresult.json"
 expect_exit 3 "results table of a model file" -- "$A" results table "$WORK/notresult.json"
 contains "$WORK/err" "apprentice-evaluation" "results table format error"

@@ -347,6 +347,165 @@ TEST(EvaluateSegmentation, LosoAndHmmNetwork) {
   EXPECT_GT(r.overall.frame_accuracy, 0.8);
 }
 
+// ---------------------------------------------------------------------------
+// Decoder selection (SelectClassifierHmm): every candidate scored by its
+// held-out groups, recomputed here from ClassifierHmm and ScoreSegmentation.
+
+struct SelectionData {
+  std::vector<LabelTrack> truth;
+  std::vector<FrameClassifierOutput> outputs;
+  std::vector<int32_t> groups;
+};
+
+// 6 trials in 3 groups; 3 actions in runs of 15–40 frames; a classifier right
+// with probability 0.6–0.9 per frame that otherwise bursts onto a wrong class
+// for 1–4 frames (over-segmentation the decoder has to smooth away).
+SelectionData MakeSelectionData() {
+  SelectionData d;
+  demonstrator::Rng rng(11);
+  for (int trial = 0; trial < 6; ++trial) {
+    std::vector<int32_t> labels;
+    for (int run = 0; run < 6; ++run) {
+      const int32_t action = (trial + run) % 3;
+      const int length = rng.UniformInt(15, 40);
+      for (int t = 0; t < length; ++t) labels.push_back(action);
+    }
+    const auto frames = static_cast<Eigen::Index>(labels.size());
+    FrameMatrix p(frames, 3);
+    std::vector<int32_t> decisions(labels.size());
+    for (Eigen::Index t = 0; t < frames; ++t) {
+      int32_t said = labels[static_cast<size_t>(t)];
+      if (t > 0 && decisions[static_cast<size_t>(t - 1)] != labels[static_cast<size_t>(t - 1)] &&
+          rng.Bernoulli(0.6)) {
+        said = decisions[static_cast<size_t>(t - 1)];  // the burst goes on
+      } else if (rng.Bernoulli(0.15)) {
+        said = (said + rng.UniformInt(1, 2)) % 3;
+      }
+      const double q = rng.Uniform(0.6, 0.9);
+      p.row(t).setConstant((1.0 - q) / 2.0);
+      p(t, said) = q;
+      decisions[static_cast<size_t>(t)] = said;
+    }
+    d.truth.emplace_back(std::move(labels));
+    d.outputs.push_back({std::move(decisions), std::move(p)});
+    d.groups.push_back(trial % 3);
+  }
+  return d;
+}
+
+TEST(SelectClassifierHmm, ScoresEveryCandidateOnHeldOutGroupsAndKeepsTheBest) {
+  const SelectionData d = MakeSelectionData();
+  const LabelVocabulary vocabulary({"G1", "G2", "G3"});
+  DecoderSelectionOptions options;
+  options.emission_weights = {0.05, 0.3, 1.0};
+  const DecoderSelection s =
+      SelectClassifierHmm(d.truth, d.outputs, d.groups, 3, vocabulary, options);
+  const io::Json& table = s.table.at("candidates");
+  ASSERT_EQ(table.size(), 3u * 2u * 2u);
+  EXPECT_EQ(s.table.at("groups"), 3);
+  double best = -1.0;
+  size_t best_index = 0, index = 0;
+  for (double weight : options.emission_weights) {
+    for (DecodeRule decode : options.decodes) {
+      for (double pc : options.transition_pseudo_counts) {
+        SCOPED_TRACE(::testing::Message()
+                     << weight << " " << static_cast<int>(decode) << " " << pc);
+        ClassifierHmmOptions h = options.base;
+        h.emission_weight = weight;
+        h.decode = decode;
+        h.transition_pseudo_count = pc;
+        // Reference: the held-out group g decoded by a decoder fitted on the others.
+        std::vector<eval::TrialPrediction> predictions;
+        for (int32_t g = 0; g < 3; ++g) {
+          std::vector<LabelTrack> truth;
+          std::vector<FrameClassifierOutput> outputs;
+          for (size_t i = 0; i < d.truth.size(); ++i) {
+            if (d.groups[i] != g) {
+              truth.push_back(d.truth[i]);
+              outputs.push_back(d.outputs[i]);
+            }
+          }
+          const ClassifierHmm hmm = ClassifierHmm::Fit(truth, outputs, 3, h);
+          for (size_t i = 0; i < d.truth.size(); ++i) {
+            if (d.groups[i] == g) {
+              predictions.push_back({std::to_string(i), d.truth[i], hmm.Decode(d.outputs[i])});
+            }
+          }
+        }
+        const eval::SegmentationScores ref = eval::ScoreSegmentation(predictions, vocabulary);
+        const io::Json& row = table.at(index);
+        EXPECT_EQ(row.at("emission_weight").get<double>(), weight);
+        EXPECT_EQ(row.at("decode"), decode == DecodeRule::kViterbi ? "viterbi" : "posterior");
+        EXPECT_EQ(row.at("transition_pseudo_count").get<double>(), pc);
+        EXPECT_DOUBLE_EQ(row.at("frame_accuracy").get<double>(), ref.frame_accuracy);
+        EXPECT_DOUBLE_EQ(row.at("edit_score").get<double>(), ref.edit_score);
+        const double score = ref.frame_accuracy + ref.edit_score;
+        if (score > best) {
+          best = score;
+          best_index = index;
+        }
+        ++index;
+      }
+    }
+  }
+  const io::Json& winner = table.at(best_index);
+  EXPECT_EQ(s.chosen.emission_weight, winner.at("emission_weight").get<double>());
+  EXPECT_EQ(s.chosen.transition_pseudo_count, winner.at("transition_pseudo_count").get<double>());
+  EXPECT_EQ(s.chosen.decode == DecodeRule::kViterbi ? "viterbi" : "posterior",
+            winner.at("decode").get<std::string>());
+  EXPECT_EQ(s.table.at("chosen").at("emission_weight"), winner.at("emission_weight"));
+  // The base options pass through; the bursts make a smoothing decoder win over
+  // the classifier's own labels, which the selection must see: its winner beats
+  // the weakest candidate clearly.
+  EXPECT_EQ(s.chosen.emission, options.base.emission);
+  double worst = 3.0;
+  for (const auto& row : table) worst = std::min(worst, row.at("score").get<double>());
+  EXPECT_GT(best, worst + 0.05);
+}
+
+TEST(SelectClassifierHmm, RejectsMismatchedSizesOneGroupAndNoCandidates) {
+  SelectionData d = MakeSelectionData();
+  const LabelVocabulary vocabulary({"G1", "G2", "G3"});
+  std::vector<int32_t> short_groups(d.groups.begin(), d.groups.end() - 1);
+  APPRENTICE_EXPECT_THROW_WITH(SelectClassifierHmm(d.truth, d.outputs, short_groups, 3, vocabulary),
+                               InvalidArgument,
+                               "expected as many outputs and groups as trials (6), found 6 and 5");
+  std::vector<int32_t> one_group(d.groups.size(), 4);
+  APPRENTICE_EXPECT_THROW_WITH(SelectClassifierHmm(d.truth, d.outputs, one_group, 3, vocabulary),
+                               InvalidArgument, "at least 2 inner groups, found 1");
+  DecoderSelectionOptions none;
+  none.decodes.clear();
+  APPRENTICE_EXPECT_THROW_WITH(
+      SelectClassifierHmm(d.truth, d.outputs, d.groups, 3, vocabulary, none), InvalidArgument,
+      "at least one emission weight, decode rule and transition pseudo-count");
+}
+
+TEST(EvaluateSegmentation, BareSvmHmmSelectsItsDecoderPerFoldAndRecordsIt) {
+  const Dataset d = MakeDataset();
+  SegmentationEvalOptions o = TinyOptions("svm-hmm");
+  const eval::SegmentationResult bare = EvaluateSegmentation(d, o);
+  EXPECT_TRUE(bare.configuration.at("hmm").at("best_configuration").get<bool>());
+  EXPECT_EQ(bare.configuration.at("hmm").at("selected_per_fold").at("emission_weights").size(),
+            o.selection.emission_weights.size());
+  for (const auto& f : bare.folds) {
+    SCOPED_TRACE(f.name);
+    const io::Json& sel = f.details.at("hmm_selection");
+    EXPECT_EQ(sel.at("candidates").size(), 7u * 2u * 2u);
+    EXPECT_EQ(sel.at("groups"), 2);  // LOUO over 3 subjects: 2 training subjects
+    // The decoder fitted for the test trials is the chosen one.
+    EXPECT_EQ(f.details.at("hmm").at("emission_weight"), sel.at("chosen").at("emission_weight"));
+    EXPECT_EQ(f.details.at("hmm").at("decode"), sel.at("chosen").at("decode"));
+    EXPECT_EQ(f.details.at("hmm").at("transition_pseudo_count"),
+              sel.at("chosen").at("transition_pseudo_count"));
+  }
+  // A fixed decoder skips the selection.
+  o.hmm = DefaultClassifierHmmOptions();
+  const eval::SegmentationResult fixed = EvaluateSegmentation(d, o);
+  EXPECT_FALSE(fixed.configuration.at("hmm").at("best_configuration").get<bool>());
+  EXPECT_EQ(fixed.configuration.at("hmm").at("decode"), "viterbi");
+  for (const auto& f : fixed.folds) EXPECT_FALSE(f.details.contains("hmm_selection"));
+}
+
 TEST(EvaluateSegmentation, RejectsBadOptions) {
   const Dataset d = MakeDataset();
   APPRENTICE_EXPECT_THROW_WITH(
@@ -366,6 +525,10 @@ TEST(EvaluateSegmentation, RejectsBadOptions) {
   EXPECT_EQ(ParseDuration("geometric").model, DurationModel::kGeometric);
   APPRENTICE_EXPECT_THROW_WITH(ParseEmissionKind("posterior"), InvalidArgument,
                                "confusion or scaled");
+  EXPECT_EQ(ParseDecodeRule("posterior"), DecodeRule::kPosterior);
+  EXPECT_EQ(ParseDecodeRule("viterbi"), DecodeRule::kViterbi);
+  APPRENTICE_EXPECT_THROW_WITH(ParseDecodeRule("mpm"), InvalidArgument,
+                               "decode: expected viterbi or posterior, found \"mpm\"");
 }
 
 }  // namespace

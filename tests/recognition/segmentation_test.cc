@@ -318,9 +318,42 @@ struct FlatModel {
     for (size_t s : best) labels.push_back(action[s]);
     return labels;
   }
+  // Per frame the action of largest marginal Σ_paths p(path, x) [action at t],
+  // summed over all N^T state paths (relative to the best path, so no underflow).
+  std::vector<int32_t> BruteForceMarginals(const std::vector<int32_t>& decisions,
+                                           const FrameMatrix& probs, size_t frames) const {
+    const size_t n = action.size();
+    const size_t k = self_loop.size();
+    // Two sweeps over the paths: the best log probability, then the sums.
+    std::vector<std::vector<double>> marginal(frames, std::vector<double>(k, 0.0));
+    double best_lp = -std::numeric_limits<double>::infinity();
+    for (int sweep = 0; sweep < 2; ++sweep) {
+      std::vector<size_t> path(frames, 0);
+      while (true) {
+        const double lp = LogPath(path, decisions, probs);
+        if (sweep == 0) {
+          best_lp = std::max(best_lp, lp);
+        } else if (lp > -std::numeric_limits<double>::infinity()) {
+          for (size_t t = 0; t < frames; ++t) {
+            marginal[t][static_cast<size_t>(action[path[t]])] += std::exp(lp - best_lp);
+          }
+        }
+        size_t i = 0;
+        while (i < frames && ++path[i] == n) path[i++] = 0;
+        if (i == frames) break;
+      }
+    }
+    std::vector<int32_t> labels;
+    for (size_t t = 0; t < frames; ++t) {
+      labels.push_back(static_cast<int32_t>(
+          std::max_element(marginal[t].begin(), marginal[t].end()) - marginal[t].begin()));
+    }
+    return labels;
+  }
 };
 
 TEST(ClassifierHmmTest, DecodeEqualsBruteForceOverAllPaths) {
+  // Viterbi: the best of all paths; posterior: the argmax of the summed marginals.
   // Training: runs of 2–4 frames of two actions, a noisy classifier.
   const std::vector<int32_t> l0 = {0, 0, 0, 1, 1, 0, 0, 1, 1, 1, 1, 0, 0};
   const std::vector<int32_t> l1 = {1, 1, 0, 0, 0, 0, 1, 1, 0, 0};
@@ -360,6 +393,12 @@ TEST(ClassifierHmmTest, DecodeEqualsBruteForceOverAllPaths) {
       const std::vector<int32_t> used = scaled ? std::vector<int32_t>() : dec;
       const LabelTrack decoded = hmm.Decode({used, probs});
       EXPECT_EQ(decoded.labels(), flat.BruteForce(used, probs, dec.size()));
+      // The same model decoded by posterior marginals (DecodeRule::kPosterior).
+      ClassifierHmmOptions posterior = variants[v];
+      posterior.decode = DecodeRule::kPosterior;
+      const ClassifierHmm marginal_hmm = ClassifierHmm::Fit(truth, outputs, 2, posterior);
+      EXPECT_EQ(marginal_hmm.Decode({used, probs}).labels(),
+                flat.BruteForceMarginals(used, probs, dec.size()));
     };
     // The fixed 7-frame trial, then every binary decision sequence of 5
     // frames (each with probabilities drawn around it) and a 1-frame trial.

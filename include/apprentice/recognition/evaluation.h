@@ -41,6 +41,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,44 @@ class OutputCache {
   std::map<std::string, std::shared_ptr<const FoldClassifierOutputs>> entries_;
 };
 
+/// The fixed decoder that the command line's svm-hmm variant flags start
+/// from: scaled likelihoods, fitted durations, emission weight 0.3, Viterbi,
+/// transition pseudo-count 1 (the best fixed configuration before per-fold
+/// selection, docs/results.md §1).
+ClassifierHmmOptions DefaultClassifierHmmOptions();
+
+/// The candidate decoders a bare `--method svm-hmm` chooses among in every
+/// fold (SelectClassifierHmm): `base` with each emission weight × decode rule
+/// × transition pseudo-count, in that nesting order (ties keep the earlier).
+struct DecoderSelectionOptions {
+  ClassifierHmmOptions base = DefaultClassifierHmmOptions();
+  std::vector<double> emission_weights = {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0};
+  std::vector<DecodeRule> decodes = {DecodeRule::kViterbi, DecodeRule::kPosterior};
+  std::vector<double> transition_pseudo_counts = {0.0, 1.0};
+};
+
+/// What SelectClassifierHmm chose, and the inner score of every candidate.
+struct DecoderSelection {
+  ClassifierHmmOptions chosen;
+  /// {"criterion", "candidates": [{emission_weight, decode,
+  /// transition_pseudo_count, frame_accuracy, edit_score, score}], "chosen"}.
+  io::Json table;
+};
+
+/// Chooses a ClassifierHmm configuration on training trials alone, by
+/// cross-validation over `groups` (one inner group id per trial — the same
+/// subject groups whose out-of-group SVM outputs `outputs` are): for every
+/// candidate and group g, the decoder is fitted on the other groups' trials
+/// and decodes g's; the pooled predictions are scored, and the candidate of
+/// largest frame accuracy + edit score (both fractions) wins.
+/// @throws InvalidArgument if sizes differ, fewer than two distinct groups,
+///   or no candidate (an empty list); as ClassifierHmm::Fit otherwise.
+DecoderSelection SelectClassifierHmm(std::span<const LabelTrack> truth,
+                                     std::span<const FrameClassifierOutput> outputs,
+                                     std::span<const int32_t> groups, int32_t num_actions,
+                                     const LabelVocabulary& vocabulary,
+                                     const DecoderSelectionOptions& options = {});
+
 /// Options of EvaluateSegmentation.
 struct SegmentationEvalOptions {
   std::string method = "svm-hmm";
@@ -87,8 +126,10 @@ struct SegmentationEvalOptions {
   FeatureOptions features;
   int subsample = 6;  ///< Every n-th labelled training frame trains the SVM (issue 6 baseline: 6).
   classify::GridOptions grid;  ///< C × γ grid; folds = min(grid.folds, training subjects).
-  /// svm-hmm's decoder; unset = the best configuration (BestClassifierHmmOptions()).
+  /// svm-hmm's decoder, fixed; unset = the best configuration: chosen per fold
+  /// among `selection`'s candidates by SelectClassifierHmm on the training trials.
   std::optional<ClassifierHmmOptions> hmm;
+  DecoderSelectionOptions selection;
   GaussianNetworkOptions network;  ///< hmm-network / gmm-hmm-network.
   uint64_t seed = 0;               ///< kfold shuffles, SVM Platt folds, HMM initialisation.
   int threads = 0;                 ///< Folds in parallel; 0 = OpenMP's default.
@@ -97,9 +138,6 @@ struct SegmentationEvalOptions {
   std::string command_line;        ///< For provenance.
   Reporter* reporter = nullptr;    ///< "fold" progress (one unit per finished fold).
 };
-
-/// The configuration a bare `--method svm-hmm` uses (see docs/drafts/runner.md).
-ClassifierHmmOptions BestClassifierHmmOptions();
 
 /// Runs `options.method` on every fold of `options.protocol`.
 /// Demonstrations without any labelled frame at `options.level` take part in
@@ -117,5 +155,7 @@ io::Json SegmentationOptionsToJson(const SegmentationEvalOptions& options);
 /// @throws InvalidArgument with the accepted values.
 ClassifierEmissionKind ParseEmissionKind(const std::string& text);
 DurationOptions ParseDuration(const std::string& text);
+/// Parses "viterbi" / "posterior". @throws InvalidArgument with the accepted values.
+DecodeRule ParseDecodeRule(const std::string& text);
 
 }  // namespace apprentice::recognition

@@ -74,8 +74,18 @@ struct DurationOptions {
   double min_self_loop = 0.1;
 };
 
+/// How a ClassifierHmm turns the HMM into one label per frame.
+enum class DecodeRule {
+  kViterbi,  ///< The most probable state path (seed 001 §3.2): whole segments.
+  /// Per frame the action of largest posterior marginal P(action at t | trial)
+  /// (forward–backward, summed over the action's duration states): the
+  /// minimum-expected-frame-error labelling (docs/recognition.md §3).
+  kPosterior,
+};
+
 struct ClassifierHmmOptions {
   ClassifierEmissionKind emission = ClassifierEmissionKind::kConfusion;
+  DecodeRule decode = DecodeRule::kViterbi;
   DurationOptions duration;
   double transition_pseudo_count = 1.0;  ///< Added to every allowed action → action count.
   double emission_pseudo_count = 1.0;    ///< Added to every confusion cell.
@@ -96,7 +106,7 @@ class ClassifierHmm {
   static ClassifierHmm Fit(std::span<const LabelTrack> truth,
                            std::span<const FrameClassifierOutput> outputs, int32_t num_actions,
                            const ClassifierHmmOptions& options = {});
-  /// Viterbi labels of one trial (every frame labelled).
+  /// Labels of one trial by `options.decode` (every frame labelled).
   LabelTrack Decode(const FrameClassifierOutput& output) const;
   /// What was fitted (grammar, durations, confusion) for the result file.
   io::Json Describe() const;
