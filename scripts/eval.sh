@@ -55,17 +55,15 @@ if [[ -d "$data/jigsaws/kinematics" ]]; then
       evaluate "jigsaws-$task" svm-hmm-scaled-fitted svm-hmm "$protocol" "${common[@]}" \
         --emission scaled --duration fitted --emission-weight 1
       evaluate "jigsaws-$task" svm-hmm svm-hmm "$protocol" "${common[@]}"
-      if [[ $task == needle_passing && $protocol == louo ]]; then
-        # The best Needle_Passing LOUO configuration (docs/results.md §1, "Per-trial
-        # normalisation"): each trial z-scored with its own mean and std instead of the
-        # training folds' min-max, frames t ± 10, 20 appended. Not the default: per-trial
-        # normalisation costs Knot_Tying accuracy (< 83 %), and context triples the SVM time.
-        best_np=(--scaling none --trial-normalization z-score --context 10,20)
-        evaluate "jigsaws-$task" svm-zscore-trial-context svm "$protocol" "${common[@]}" \
-          "${best_np[@]}"
-        evaluate "jigsaws-$task" svm-hmm-zscore-trial-context svm-hmm "$protocol" \
-          "${common[@]}" "${best_np[@]}"
-      fi
+      evaluate "jigsaws-$task" svm-hmm-fixed-w0.3 svm-hmm "$protocol" "${common[@]}" \
+        --emission-weight 0.3
+      # The best configuration (docs/results.md §1): each trial z-scored with its own mean
+      # and std instead of the training folds' min-max, frames t ± 10, 20 appended, and the
+      # bare decoder. Not the default feature set: the context triples the SVM time.
+      best=(--scaling none --trial-normalization z-score --context 10,20)
+      evaluate "jigsaws-$task" svm-zscore-trial-context svm "$protocol" "${common[@]}" "${best[@]}"
+      evaluate "jigsaws-$task" svm-hmm-zscore-trial-context svm-hmm "$protocol" "${common[@]}" \
+        "${best[@]}"
       evaluate "jigsaws-$task" hmm-network hmm-network "$protocol" --level gesture
       evaluate "jigsaws-$task" gmm-hmm-network gmm-hmm-network "$protocol" --level gesture
     done

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/eval/fold_selection.h"
 #include "apprentice/io/json.h"
 #include "context.h"
 
@@ -60,7 +61,11 @@ std::string MethodLabel(const io::JsonValue& root) {
       parts.push_back("scaling " + sc->String());
     }
     if (const auto tn = features->Find("trial_normalisation"); tn && tn->String() != "none") {
-      parts.push_back("trial " + tn->String());
+      std::string part = "trial " + tn->String();
+      if (const auto ch = features->Find("trial_normalisation_channels"); ch && ch->is_array()) {
+        for (size_t i = 0; i < ch->ArraySize(); ++i) part += (i ? "," : " ") + ch->At(i).String();
+      }
+      parts.push_back(part);
     }
     if (const auto ctx = features->Find("context_offsets"); ctx && ctx->is_array()) {
       std::string offsets;
@@ -129,6 +134,75 @@ Examples:
       fmt::print("|---|---|---|---|---|---|\n");
       for (const auto& row : classification) fmt::print("{}\n", row);
     }
+  });
+
+  auto select_files = std::make_shared<std::vector<std::string>>();
+  auto select_json = std::make_shared<std::string>();
+  CLI::App* select = results->add_subcommand(
+      "select",
+      "Per fold, take the evaluation whose decoder scored best on the training subjects; pool");
+  select->footer(R"(Every FILE must be a bare svm-hmm evaluation of the same dataset, protocol and
+folds (typically one per feature configuration). For each fold the evaluation
+with the largest inner score (folds[].details.hmm_selection: accuracy + edit on
+the training subjects' held-out inner groups) is chosen, without looking at the
+test fold; the chosen folds' held-out scores are pooled (accuracy over frames,
+edit over trials, F1 from summed tp/fp/fn), in percent.
+
+Examples:
+  apprentice results select np-default.json np-ztrial-context.json --json np-nested.json)");
+  select->add_option("FILE", *select_files, "Result files (apprentice eval --json)")->required();
+  select->add_option("--json", *select_json, "Write the choice and pooled scores here");
+  select->callback([select_files, select_json] {
+    std::vector<io::JsonDocument> docs;
+    for (const std::string& path : *select_files) docs.push_back(io::ReadJsonFile(path));
+    std::vector<io::JsonValue> roots;
+    for (const auto& d : docs) roots.push_back(d.root());
+    const eval::FoldSelection s = eval::SelectPerFold(roots);
+    const eval::PooledScores& o = s.overall;
+    auto pct = [](double v) { return fmt::format("{:.1f}", 100.0 * v); };
+    if (!select_json->empty()) {
+      io::Json j;
+      j["format"] = "apprentice-fold-selection";
+      j["version"] = 1;
+      io::Json evaluations = io::Json::array();
+      for (size_t e = 0; e < roots.size(); ++e) {
+        evaluations.push_back({{"file", (*select_files)[e]}, {"method", MethodLabel(roots[e])}});
+      }
+      j["evaluations"] = std::move(evaluations);
+      io::Json folds = io::Json::array();
+      for (const auto& f : s.folds) {
+        folds.push_back({{"name", f.fold}, {"chosen", f.chosen}, {"inner_scores", f.inner_scores}});
+      }
+      j["folds"] = std::move(folds);
+      j["overall"] = {{"trials", o.trials},
+                      {"labelled_frames", o.labelled_frames},
+                      {"correct_frames", o.correct_frames},
+                      {"frame_accuracy", o.frame_accuracy},
+                      {"edit_score", o.edit_score},
+                      {"f1_10", o.f1_10},
+                      {"f1_25", o.f1_25},
+                      {"f1_50", o.f1_50}};
+      WriteJsonOutput(*select_json, j);
+      if (*select_json == "-") return;
+    }
+    fmt::print("{} ({}), per fold the evaluation of best inner score:\n",
+               roots[0].At("dataset").String(), roots[0].At("protocol").String());
+    for (size_t e = 0; e < roots.size(); ++e) {
+      fmt::print("  [{}] {}: {}\n", e + 1, (*select_files)[e], MethodLabel(roots[e]));
+    }
+    fmt::print("\n| fold | chosen | inner scores |\n|---|---|---|\n");
+    for (const auto& f : s.folds) {
+      std::string inner;
+      for (size_t e = 0; e < f.inner_scores.size(); ++e) {
+        inner += fmt::format("{}{:.3f}", e ? " " : "", f.inner_scores[e]);
+      }
+      fmt::print("| {} | [{}] | {} |\n", f.fold, f.chosen + 1, inner);
+    }
+    fmt::print(
+        "\n| pooled | accuracy | edit | F1@10 | F1@25 | F1@50 |\n|---|---|---|---|---|---|\n"
+        "| {} trials | {} | {} | {} | {} | {} |\n",
+        o.trials, pct(o.frame_accuracy), pct(o.edit_score), pct(o.f1_10), pct(o.f1_25),
+        pct(o.f1_50));
   });
 }
 

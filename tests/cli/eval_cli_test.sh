@@ -109,6 +109,21 @@ contains "$WORK/centred.json" '"*_pos_x"' "trial centring channels in the JSON"
 n=$(find "$C" -name '*.outputs' | wc -l)
 if [[ $n -eq 6 ]]; then ok; else fail "cache after centring: $n output files, expected 6"; fi
 
+# --- results select: per fold the configuration of best inner score --------------
+expect_exit 0 "svm-hmm louo, trials centred" -- "$A" --threads 1 eval "$D" --method svm-hmm "${FAST[@]}" --trial-normalization center --trial-normalization-channels '*_pos_x' --cache "$C" --json "$WORK/hmm-centred.json"
+contains "$WORK/hmm-centred.json" '"cache": "disk"' "centred svm-hmm reuses the centred svm's fits"
+expect_exit 0 "results select" -- "$A" results select "$WORK/hmm.json" "$WORK/hmm-centred.json" --json "$WORK/select.json"
+contains "$WORK/out" "| fold | chosen | inner scores |" "results select table"
+contains "$WORK/out" "trial center *_pos_x" "results select names the configurations"
+contains "$WORK/out" "| 6 trials |" "results select pools the 6 labelled trials"
+contains "$WORK/select.json" '"format": "apprentice-fold-selection"' "results select JSON"
+contains "$WORK/select.json" '"inner_scores"' "results select JSON folds"
+expect_exit 3 "results select of a fixed decoder" -- "$A" results select "$WORK/hmm.json" "$WORK/svm.json"
+contains "$WORK/err" 'svm.json:/folds/0/details: expected an "hmm_selection" table' "results select without inner scores"
+printf '{"format": "apprentice-evaluation",\n  "kind": ' >"$WORK/truncated.json"
+expect_exit 3 "results select of a truncated file" -- "$A" results select "$WORK/truncated.json"
+contains "$WORK/err" "truncated.json:2:" "results select names line of a syntax error"
+
 # --- determinism across --threads (without the cache) -----------------------------
 strip() { grep -v -e '"seconds"' -e '_s"' -e '"threads"' -e '"command_line"' -e '"cache"' -e '": [0-9.e-]*,\?$' "$1"; }
 expect_exit 0 "threads 1" -- "$A" --threads 1 eval "$D" --method svm-hmm --emission confusion --duration left-right:3 "${FAST[@]}" --json "$WORK/t1.json"
@@ -128,7 +143,7 @@ expect_exit 0 "results table" -- "$A" results table "$WORK/svm.json" "$WORK/hmm.
 contains "$WORK/out" "| dataset | method | protocol | accuracy | edit |" "results table header"
 contains "$WORK/out" "svm-hmm (scaled, fitted, selected, all, scaling z-score)" "results table bare svm-hmm"
 contains "$WORK/out" "svm-hmm (scaled, fitted, w 0.05, posterior, pc 0, all, scaling z-score)" "results table posterior variant"
-contains "$WORK/out" "svm (all, scaling z-score, trial center)" "results table trial normalisation"
+contains "$WORK/out" "svm (all, scaling z-score, trial center *_pos_x)" "results table trial normalisation"
 contains "$WORK/out" "| hmm-network (all, scaling z-score) | loso |" "results table network row"
 echo '{"format": "apprentice-model"}' >"$WORK/notresult.json"
 expect_exit 3 "results table of a model file" -- "$A" results table "$WORK/notresult.json"
