@@ -498,6 +498,16 @@ TEST(EvaluateSegmentation, BareSvmHmmSelectsItsDecoderPerFoldAndRecordsIt) {
     EXPECT_EQ(f.details.at("hmm").at("transition_pseudo_count"),
               sel.at("chosen").at("transition_pseudo_count"));
   }
+  // The selection runs inside each fold: the same choices and labels at 2 threads.
+  o.threads = 2;
+  const eval::SegmentationResult two = EvaluateSegmentation(d, o);
+  for (size_t f = 0; f < bare.folds.size(); ++f) {
+    EXPECT_EQ(bare.folds[f].details.at("hmm_selection"), two.folds[f].details.at("hmm_selection"));
+  }
+  for (size_t i = 0; i < bare.trials.size(); ++i) {
+    EXPECT_EQ(bare.trials[i].predicted, two.trials[i].predicted) << bare.trials[i].id;
+  }
+  o.threads = 1;
   // A fixed decoder skips the selection.
   o.hmm = DefaultClassifierHmmOptions();
   const eval::SegmentationResult fixed = EvaluateSegmentation(d, o);
