@@ -178,6 +178,30 @@ std::string DetailsText(const Json& details) {
   return details.dump();
 }
 
+// The choices a reader looks for first, from a fold's details: the SVM's
+// (C, γ) and the decoder a bare svm-hmm selected on the training subjects.
+std::string ChoicesText(const Json& details) {
+  if (!details.is_object()) return "";
+  std::vector<std::string> parts;
+  auto number = [](const Json& v) {
+    return v.is_number() ? fmt::format("{:.4g}", v.get<double>()) : v.dump();
+  };
+  if (details.contains("c") && details.contains("gamma")) {
+    parts.push_back(fmt::format("C {}, γ {}", number(details["c"]), number(details["gamma"])));
+  }
+  if (details.contains("hmm_selection") && details["hmm_selection"].contains("chosen")) {
+    const Json& c = details["hmm_selection"]["chosen"];
+    if (c.contains("decode") && c.contains("emission_weight") &&
+        c.contains("transition_pseudo_count")) {
+      parts.push_back(fmt::format("decoder {}, weight {}, pseudo-count {}",
+                                  c["decode"].is_string() ? c["decode"].get<std::string>() : "?",
+                                  number(c["emission_weight"]),
+                                  number(c["transition_pseudo_count"])));
+    }
+  }
+  return Join(parts, "; ");
+}
+
 double TotalSeconds(const std::map<std::string, double>& seconds) {
   if (auto it = seconds.find("total"); it != seconds.end()) return it->second;
   double sum = 0.0;
@@ -530,9 +554,9 @@ std::string ReportHtml(const SegmentationResult& r, const std::string& timeline_
   report.AddSection("Per fold");
   {
     Table t({"fold", "trials", "labelled frames", "accuracy", "edit", "F1@10", "F1@25", "F1@50",
-             "segments true / predicted", "seconds", "details", "held out"},
-            "Scores of each fold over its held-out trials (percent); details are the choices "
-            "made on the training folds.");
+             "segments true / predicted", "seconds", "chosen", "details", "held out"},
+            "Scores of each fold over its held-out trials (percent); chosen and details are the "
+            "choices made on the training folds.");
     for (const SegmentationFold& f : r.folds) {
       const SegmentationScores& s = f.scores;
       t.AddRow({Cell::Text(f.name), Cell::Integer(s.trials), Cell::Integer(s.labelled_frames),
@@ -540,7 +564,8 @@ std::string ReportHtml(const SegmentationResult& r, const std::string& timeline_
                 Cell::Percent(s.f1_10), Cell::Percent(s.f1_25), Cell::Percent(s.f1_50),
                 Cell::Text(fmt::format("{} / {}", s.true_segments, s.predicted_segments)),
                 Cell::Number(TotalSeconds(f.seconds), {.decimals = 2}),
-                Cell::Text(DetailsText(f.details)), Cell::Text(Join(f.test_ids, ", "))});
+                Cell::Text(ChoicesText(f.details)), Cell::Text(DetailsText(f.details)),
+                Cell::Text(Join(f.test_ids, ", "))});
     }
     report.AddTable(t);
   }

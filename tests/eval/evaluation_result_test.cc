@@ -209,8 +209,15 @@ TEST(EvaluationResult, SameResultSameBytes) {
 }
 
 TEST(EvaluationResult, SegmentationReportHasItsSections) {
-  const SegmentationResult r = MakeSegmentationResult();
+  SegmentationResult r = MakeSegmentationResult();
+  r.folds[1].details["hmm_selection"] = {
+      {"chosen",
+       {{"emission_weight", 0.05}, {"decode", "posterior"}, {"transition_pseudo_count", 0}}}};
   const std::string html = ReportHtml(r, "B002");
+  // The per-fold "chosen" column: the SVM's (C, γ) and a selected decoder.
+  EXPECT_NE(html.find("C 10, γ 0.0625"), std::string::npos);
+  EXPECT_NE(html.find("C 10, γ 0.0625; decoder posterior, weight 0.05, pseudo-count 0"),
+            std::string::npos);
   EXPECT_EQ(BalanceError(html), "");
   EXPECT_NE(html.find("<title>svm-hmm on jigsaws-knot_tying, louo</title>"), std::string::npos);
   for (const char* heading :
