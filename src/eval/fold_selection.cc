@@ -9,6 +9,9 @@ namespace apprentice::eval {
 
 namespace {
 
+// Bound on every count read, so the sums over folds cannot overflow.
+constexpr int64_t kMaxCount = int64_t{1} << 50;
+
 std::string Quoted(const std::string& s) { return fmt::format("\"{}\"", s); }
 
 // Fails at `value` unless it is the string `expected`.
@@ -83,15 +86,17 @@ FoldSelection SelectPerFold(std::span<const io::JsonValue> evaluations) {
     }
     const io::JsonValue& chosen = evaluations[c.chosen];
     const io::JsonValue scores = chosen.At("folds").At(i).At("scores");
-    p.labelled_frames += scores.At("labelled_frames").Int(0);
-    p.correct_frames += scores.At("correct_frames").Int(0);
+    const int64_t labelled = scores.At("labelled_frames").Int(0, kMaxCount);
+    const int64_t correct = scores.At("correct_frames").Int(0, labelled);
+    p.labelled_frames += labelled;
+    p.correct_frames += correct;
     const io::JsonValue overlaps = scores.At("overlaps");
     overlaps.ArraySize(kOverlapThresholds.size());
     for (size_t k = 0; k < kOverlapThresholds.size(); ++k) {
       p.overlaps[k] +=
-          OverlapCounts{.true_positives = overlaps.At(k).At("true_positives").Int(0),
-                        .false_positives = overlaps.At(k).At("false_positives").Int(0),
-                        .false_negatives = overlaps.At(k).At("false_negatives").Int(0)};
+          OverlapCounts{.true_positives = overlaps.At(k).At("true_positives").Int(0, kMaxCount),
+                        .false_positives = overlaps.At(k).At("false_positives").Int(0, kMaxCount),
+                        .false_negatives = overlaps.At(k).At("false_negatives").Int(0, kMaxCount)};
     }
     // The edit score is a mean over trials (as ScoreSegmentation): the chosen
     // evaluation's per-trial records of this fold.
@@ -100,7 +105,11 @@ FoldSelection SelectPerFold(std::span<const io::JsonValue> evaluations) {
       const io::JsonValue trial = trials.At(t);
       const auto fold = trial.Find("fold");
       if (!fold || fold->String() != c.fold || trial.At("labelled_frames").Int(0) == 0) continue;
-      edit_sum += trial.At("edit_score").Number();
+      const double edit = trial.At("edit_score").Number();
+      if (!(edit >= 0.0 && edit <= 1.0)) {
+        trial.At("edit_score").Fail(fmt::format("expected a fraction in [0, 1], found {}", edit));
+      }
+      edit_sum += edit;
       ++p.trials;
     }
     out.folds.push_back(std::move(c));
