@@ -144,6 +144,20 @@ TEST(SelectPerFold, RefusesEvaluationsThatDoNotMatchOrHaveNoInnerScore) {
     APPRENTICE_EXPECT_THROW_WITH(SelectPerFold(p.roots), InputError,
                                  "expected a \"segmentation\" evaluation");
   }
+  {
+    Json b = a;
+    b["folds"][0]["scores"]["correct_frames"] = 1000;  // more than labelled
+    const Parsed p = Parse({b});
+    APPRENTICE_EXPECT_THROW_WITH(SelectPerFold(p.roots), InputError,
+                                 "e0.json:/folds/0/scores/correct_frames");
+  }
+  {
+    Json b = a;
+    b["trials"][0]["edit_score"] = 1.5;
+    const Parsed p = Parse({b});
+    APPRENTICE_EXPECT_THROW_WITH(SelectPerFold(p.roots), InputError,
+                                 "e0.json:/trials/0/edit_score: expected a fraction in [0, 1]");
+  }
   APPRENTICE_EXPECT_THROW_WITH(SelectPerFold({}), InvalidArgument, "at least one evaluation");
 }
 
