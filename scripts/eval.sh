@@ -64,6 +64,13 @@ if [[ -d "$data/jigsaws/kinematics" ]]; then
       evaluate "jigsaws-$task" svm-zscore-trial-context svm "$protocol" "${common[@]}" "${best[@]}"
       evaluate "jigsaws-$task" svm-hmm-zscore-trial-context svm-hmm "$protocol" "${common[@]}" \
         "${best[@]}"
+      if [[ $protocol == louo ]]; then
+        # The same, the SVM trained on every 12th frame: the same scores in under 5 minutes.
+        evaluate "jigsaws-$task" svm-zscore-trial-context-sub12 svm "$protocol" "${common[@]}" \
+          "${best[@]}" --subsample 12
+        evaluate "jigsaws-$task" svm-hmm-zscore-trial-context-sub12 svm-hmm "$protocol" \
+          "${common[@]}" "${best[@]}" --subsample 12
+      fi
       evaluate "jigsaws-$task" hmm-network hmm-network "$protocol" --level gesture
       evaluate "jigsaws-$task" gmm-hmm-network gmm-hmm-network "$protocol" --level gesture
     done

@@ -34,7 +34,8 @@ std::string Seconds(const io::JsonValue& root) {
 // The method with what distinguishes its variants: the HMM's emission,
 // duration model, weight, decode rule and pseudo-count for svm-hmm (or
 // "selected" when a bare svm-hmm chose them per fold), and the feature options
-// that differ from the defaults (set, scaling, per-trial normalisation, context).
+// that differ from the defaults (set, scaling, per-trial normalisation, context,
+// the SVM's frame subsampling).
 std::string MethodLabel(const io::JsonValue& root) {
   std::string label = root.At("method").String();
   const auto configuration = root.Find("configuration");
@@ -74,6 +75,9 @@ std::string MethodLabel(const io::JsonValue& root) {
       }
       if (!offsets.empty()) parts.push_back("context " + offsets);
     }
+  }
+  if (const auto sub = configuration->Find("subsample"); sub && sub->Int() != 6) {
+    parts.push_back(fmt::format("subsample {}", sub->Int()));
   }
   if (parts.empty()) return label;
   std::string joined;
