@@ -235,9 +235,9 @@ InnerGroups MakeInnerGroups(const FoldContext& c) {
 // The SVM part of a fold: the grid, the final SVM, the inner SVMs and the
 // outputs on every trial of the fold (seed 001 §3.1; see evaluation.h step 2–3).
 std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
-    const FoldContext& c, const std::map<size_t, FrameMatrix>& x, io::Json& details) {
+    const FoldContext& c, const InnerGroups& groups, const std::map<size_t, FrameMatrix>& x,
+    io::Json& details) {
   const auto& o = c.options;
-  const InnerGroups groups = MakeInnerGroups(c);
   const std::vector<std::string>& subjects = groups.subjects;
   auto group_of = [&](size_t i) { return groups.Subject(c.data[i]); };
   const int inner = groups.folds;
@@ -400,7 +400,8 @@ FoldOutcome RunFold(const FoldContext& c) {
 
   std::map<size_t, LabelTrack> predicted;
   if (NeedsClassifier(o.method)) {
-    const auto outputs = ClassifierOutputs(c, x, details);
+    const InnerGroups groups = MakeInnerGroups(c);
+    const auto outputs = ClassifierOutputs(c, groups, x, details);
     for (const auto& [k, v] : outputs->seconds) result.fold.seconds[k] = v;
     for (const auto& [k, v] : outputs->details.items()) details[k] = v;
     if (o.method == "svm") {
@@ -411,7 +412,6 @@ FoldOutcome RunFold(const FoldContext& c) {
       std::vector<LabelTrack> truth;
       std::vector<FrameClassifierOutput> train_outputs;
       std::vector<int32_t> train_groups;
-      const InnerGroups groups = MakeInnerGroups(c);
       for (size_t i : c.fold.train) {
         truth.push_back(Truth(c.data[i], c.level));
         train_outputs.push_back(outputs->by_trial.at(c.data[i].id));
@@ -502,12 +502,6 @@ ClassifierHmmOptions DefaultClassifierHmmOptions() {
           .emission_weight = 0.3};
 }
 
-namespace {
-
-const char* DecodeName(DecodeRule r) { return r == DecodeRule::kViterbi ? "viterbi" : "posterior"; }
-
-}  // namespace
-
 DecoderSelection SelectClassifierHmm(std::span<const LabelTrack> truth,
                                      std::span<const FrameClassifierOutput> outputs,
                                      std::span<const int32_t> groups, int32_t num_actions,
@@ -570,7 +564,7 @@ DecoderSelection SelectClassifierHmm(std::span<const LabelTrack> truth,
         const eval::SegmentationScores scores = eval::ScoreSegmentation(predictions, vocabulary);
         const double score = scores.frame_accuracy + scores.edit_score;
         candidates.push_back({{"emission_weight", weight},
-                              {"decode", DecodeName(decode)},
+                              {"decode", DecodeRuleName(decode)},
                               {"transition_pseudo_count", pseudo_count},
                               {"frame_accuracy", scores.frame_accuracy},
                               {"edit_score", scores.edit_score},
@@ -587,7 +581,7 @@ DecoderSelection SelectClassifierHmm(std::span<const LabelTrack> truth,
                   {"candidates", std::move(candidates)},
                   {"chosen",
                    {{"emission_weight", result.chosen.emission_weight},
-                    {"decode", DecodeName(result.chosen.decode)},
+                    {"decode", DecodeRuleName(result.chosen.decode)},
                     {"transition_pseudo_count", result.chosen.transition_pseudo_count}}}};
   return result;
 }
@@ -661,10 +655,10 @@ io::Json SegmentationOptionsToJson(const SegmentationEvalOptions& o) {
     if (o.hmm) {
       j["hmm"]["transition_pseudo_count"] = h.transition_pseudo_count;
       j["hmm"]["emission_weight"] = h.emission_weight;
-      j["hmm"]["decode"] = DecodeName(h.decode);
+      j["hmm"]["decode"] = DecodeRuleName(h.decode);
     } else {
       io::Json decodes = io::Json::array();
-      for (DecodeRule r : o.selection.decodes) decodes.push_back(DecodeName(r));
+      for (DecodeRule r : o.selection.decodes) decodes.push_back(DecodeRuleName(r));
       j["hmm"]["selected_per_fold"] = {
           {"emission_weights", o.selection.emission_weights},
           {"decodes", std::move(decodes)},

@@ -236,6 +236,10 @@ struct ClassifierHmm::State {
   std::optional<models::ScaledPosteriorEmission> scaled_emission;
 };
 
+const char* DecodeRuleName(DecodeRule rule) {
+  return rule == DecodeRule::kViterbi ? "viterbi" : "posterior";
+}
+
 ClassifierHmm::ClassifierHmm(std::shared_ptr<const State> state) : state_(std::move(state)) {}
 
 namespace {
@@ -404,12 +408,8 @@ LabelTrack ClassifierHmm::Decode(const FrameClassifierOutput& output) const {
     // action} γ(t, s) minimises the expected number of wrong frames (the
     // quantity frame accuracy counts), where Viterbi maximises the whole
     // path's probability. Ties go to the lowest action id.
+    // ForwardBackward throws InvalidArgument itself when no path exists.
     const models::Posteriors post = models::ForwardBackward(s.topology->chain(), flat);
-    if (!std::isfinite(post.log_likelihood)) {
-      throw InvalidArgument(
-          "the classifier output has probability 0 under the decoder (no path); use an emission "
-          "pseudo-count or probability floor > 0");
-    }
     Eigen::VectorXd marginal(k);
     for (Eigen::Index t = 0; t < frames; ++t) {
       marginal.setZero();
@@ -443,7 +443,7 @@ io::Json ClassifierHmm::Describe() const {
   j["emission"] =
       s.options.emission == ClassifierEmissionKind::kConfusion ? "confusion" : "scaled_likelihood";
   j["duration_model"] = DurationName(s.options.duration.model);
-  j["decode"] = s.options.decode == DecodeRule::kViterbi ? "viterbi" : "posterior";
+  j["decode"] = DecodeRuleName(s.options.decode);
   j["emission_weight"] = io::FiniteNumber(s.options.emission_weight, "emission weight");
   j["transition_pseudo_count"] =
       io::FiniteNumber(s.options.transition_pseudo_count, "transition pseudo-count");

@@ -83,6 +83,9 @@ enum class DecodeRule {
   kPosterior,
 };
 
+/// "viterbi" / "posterior", as result files and the command line name them.
+const char* DecodeRuleName(DecodeRule rule);
+
 struct ClassifierHmmOptions {
   ClassifierEmissionKind emission = ClassifierEmissionKind::kConfusion;
   DecodeRule decode = DecodeRule::kViterbi;
