@@ -67,7 +67,8 @@ expect_exit 2 "bad context" -- "$A" eval "$D" --method svm --context 3,x
 contains "$WORK/err" "--context 3,x" "bad context"
 expect_exit 2 "bad duration" -- "$A" eval "$D" --method svm-hmm --duration left-right:0
 contains "$WORK/err" "left-right:N" "bad duration"
-expect_exit 2 "bad decode" -- "$A" eval "$D" --method svm-hmm --decode mpm
+expect_exit 2 "bad decode" -- "$A" eval "$D" --method svm-hmm --decode mpm --json "$WORK/bad-decode.json"
+if [[ -e "$WORK/bad-decode.json" ]]; then fail "a refused --decode wrote its --json file"; else ok; fi
 contains "$WORK/err" 'decode: expected viterbi or posterior, found "mpm"' "bad decode"
 expect_exit 2 "variant without svm-hmm" -- "$A" eval "$D" --method svm --emission scaled
 contains "$WORK/err" "expected --method svm-hmm" "variant without svm-hmm"
@@ -118,8 +119,9 @@ contains "$WORK/out" "trial center *_pos_x" "results select names the configurat
 contains "$WORK/out" "| 6 trials |" "results select pools the 6 labelled trials"
 contains "$WORK/select.json" '"format": "apprentice-fold-selection"' "results select JSON"
 contains "$WORK/select.json" '"inner_scores"' "results select JSON folds"
-expect_exit 3 "results select of a fixed decoder" -- "$A" results select "$WORK/hmm.json" "$WORK/svm.json"
+expect_exit 3 "results select of a fixed decoder" -- "$A" results select "$WORK/hmm.json" "$WORK/svm.json" --json "$WORK/select-bad.json"
 contains "$WORK/err" 'svm.json:/folds/0/details: expected an "hmm_selection" table' "results select without inner scores"
+if [[ -e "$WORK/select-bad.json" ]]; then fail "a refused results select wrote its --json file"; else ok; fi
 printf '{"format": "apprentice-evaluation",\n  "kind": ' >"$WORK/truncated.json"
 expect_exit 3 "results select of a truncated file" -- "$A" results select "$WORK/truncated.json"
 contains "$WORK/err" "truncated.json:2:" "results select names line of a syntax error"
