@@ -19,6 +19,7 @@
 
 #include "apprentice/core/error.h"
 #include "apprentice/core/time_series.h"
+#include "test_paths.h"
 
 namespace apprentice::testing {
 
@@ -83,7 +84,7 @@ class TempDir {
 /// of tests/reference/: a header row, then one row of numbers per frame
 /// ("nan" = NaN). A missing file or a ragged table is a test failure.
 inline FrameMatrix ReadReferenceFixture(const std::string& area, const std::string& name) {
-  const std::string path = std::string(APPRENTICE_TEST_DATA) + "/reference/" + area + "/" + name;
+  const std::string path = apprentice::testing::TestDataDir() + "/reference/" + area + "/" + name;
   std::ifstream in(path);
   if (!in) {
     ADD_FAILURE() << "cannot open fixture " << path;

@@ -22,6 +22,7 @@
 #include <omp.h>
 
 #include "apprentice/io/json.h"
+#include "test_paths.h"
 
 namespace apprentice::classify {
 namespace {
@@ -33,7 +34,7 @@ ConstFramesView View(const FrameMatrix& m) { return ConstFramesView(m.data(), m.
 
 // A fixture of tests/data/classify/ (written by tests/classify/make_svm_fixtures.py).
 FrameMatrix ReadFixture(const std::string& name) {
-  const std::string path = std::string(APPRENTICE_TEST_DATA) + "/classify/" + name;
+  const std::string path = apprentice::testing::TestDataDir() + "/classify/" + name;
   std::ifstream in(path);
   if (!in) {
     ADD_FAILURE() << "cannot open fixture " << path;

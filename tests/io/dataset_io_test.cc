@@ -5,12 +5,13 @@
 
 #include "apprentice/io/csv.h"
 #include "apprentice/io/file.h"
+#include "test_paths.h"
 #include "test_util.h"
 
 namespace apprentice::io {
 namespace {
 
-const std::string kExample = std::string(APPRENTICE_SOURCE_DIR) + "/examples/workbench";
+const std::string kExample = apprentice::testing::SourceDir() + "/examples/workbench";
 
 TEST(DatasetIoTest, LoadsTheShippedExample) {
   Dataset d = LoadDataset(kExample);

@@ -12,6 +12,7 @@
 
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
+#include "test_paths.h"
 #include "test_util.h"
 
 namespace apprentice::io {
@@ -21,8 +22,8 @@ namespace fs = std::filesystem;
 using testing::MessageOf;
 using testing::TempDir;
 
-const std::string kImport = std::string(APPRENTICE_TEST_DATA) + "/import";
-const std::string kShared = std::string(APPRENTICE_SOURCE_DIR) + "/../shared/data";
+const std::string kImport = apprentice::testing::TestDataDir() + "/import";
+const std::string kShared = apprentice::testing::SourceDir() + "/../shared/data";
 
 std::string InputErrorOf(const std::function<void()>& f) { return MessageOf<InputError>(f); }
 

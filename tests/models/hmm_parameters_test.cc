@@ -18,6 +18,7 @@
 
 #include "apprentice/core/error.h"
 #include "apprentice/io/file.h"
+#include "test_paths.h"
 
 namespace apprentice::models {
 namespace {
@@ -731,7 +732,7 @@ TEST(ParseHmmModelTest, RejectsBadStateNames) {
 // parse to the same doubles as the C++ literals.
 
 std::string GoldenPath(const std::string& name) {
-  return std::string(APPRENTICE_TEST_DATA) + "/golden/" + name;
+  return apprentice::testing::TestDataDir() + "/golden/" + name;
 }
 
 TEST(HmmGoldenV1Test, Categorical) {

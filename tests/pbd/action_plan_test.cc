@@ -17,6 +17,7 @@
 
 #include "../test_util.h"
 #include "apprentice/io/file.h"
+#include "test_paths.h"
 
 namespace apprentice::pbd {
 namespace {
@@ -273,7 +274,7 @@ void CheckAgainst(const nlohmann::json& schema, const nlohmann::json& v, const s
 }
 
 nlohmann::json Schema() {
-  std::ifstream in(std::string(APPRENTICE_SOURCE_DIR) + "/docs/schemas/action-plan.schema.json");
+  std::ifstream in(apprentice::testing::SourceDir() + "/docs/schemas/action-plan.schema.json");
   EXPECT_TRUE(in.good());
   std::stringstream text;
   text << in.rdbuf();

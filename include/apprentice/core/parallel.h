@@ -7,13 +7,19 @@
 /// output slot (callers reduce the slots in index order afterwards), so the
 /// schedule never changes a result; an exception thrown by a job is kept and
 /// the one of the lowest index is rethrown after the loop (exceptions must not
-/// leave an OpenMP region). Header-only: it compiles to a plain loop in a
-/// translation unit built without OpenMP.
+/// leave an OpenMP region). Progress, when asked for, is reported only on the
+/// calling thread (the rule of core/reporter.h). Header-only: it compiles to a
+/// plain loop in a translation unit built without OpenMP.
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <exception>
+#include <string_view>
+#include <utility>
 #include <vector>
+
+#include "apprentice/core/reporter.h"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -22,12 +28,20 @@
 namespace apprentice {
 
 /// Runs `body(i)` for i in [0, n) with a dynamic schedule (jobs differ in
-/// cost) on `threads` threads (≤ 0 = OpenMP's default). With n ≤ 1 no team is
-/// formed, so parallel regions inside `body` get the threads.
-template <class Body>
-void ParallelFor(int64_t n, int threads, Body&& body) {
+/// cost; jobs are handed out in index order) on `threads` threads (<= 0 =
+/// OpenMP's default). With n <= 1 no team is formed, so parallel regions
+/// inside `body` get the threads. `progress(done)` is called on the calling
+/// thread only (the team's thread 0), after jobs it ran, with the number of
+/// jobs finished so far (never twice the same), and with n after the loop if
+/// that was not the last call; it must not
+/// throw. An exception thrown by `body` is rethrown after the loop, the one
+/// of the lowest index first.
+template <class Body, class Progress>
+void ParallelFor(int64_t n, int threads, Body&& body, Progress&& progress) {
   if (n <= 0) return;
   std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
+  std::atomic<int64_t> done{0};
+  int64_t reported = 0;  // touched by the calling thread only
 #ifdef _OPENMP
   const int team = threads > 0 ? threads : omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(team) if (n > 1)
@@ -40,10 +54,31 @@ void ParallelFor(int64_t n, int threads, Body&& body) {
     } catch (...) {
       errors[static_cast<size_t>(i)] = std::current_exception();
     }
+    const int64_t finished = done.fetch_add(1, std::memory_order_relaxed) + 1;
+#ifdef _OPENMP
+    if (omp_get_thread_num() != 0) continue;
+#endif
+    if (finished > reported) {
+      reported = finished;
+      progress(finished);
+    }
   }
+  if (reported < n) progress(n);
   for (auto& e : errors) {
     if (e) std::rethrow_exception(e);
   }
+}
+
+/// The loop without progress.
+template <class Body>
+void ParallelFor(int64_t n, int threads, Body&& body) {
+  ParallelFor(n, threads, std::forward<Body>(body), [](int64_t) {});
+}
+
+/// A progress hook for ParallelFor that forwards to `reporter` (nullptr =
+/// silent) as `task`, `done` of `total`; the task string must outlive the loop.
+inline auto ProgressOf(Reporter* reporter, std::string_view task, int64_t total) {
+  return [reporter, task, total](int64_t done) { ProgressTo(reporter, task, done, total); };
 }
 
 }  // namespace apprentice
