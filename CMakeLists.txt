@@ -27,10 +27,16 @@ endif()
 # sources and include folders under the clone into relative ones, and hash_dir off
 # leaves the build folder's path out of the hash (it only names debug info's
 # compilation folder). A user's own CCACHE_* settings still apply otherwise.
+# Sloppiness: pch_defines and time_macros let ccache cache sources that use the
+# tests' precompiled header; include_file_mtime/ctime let it cache a source whose
+# header (such as that precompiled header) was written moments before.
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR}
-                                  CCACHE_NOHASHDIR=true ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER
+      ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=true
+      # The tests' precompiled header (tests/CMakeLists.txt) is cached only with these.
+      CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+      ${CCACHE_PROGRAM})
 endif()
 
 include(GNUInstallDirs)

@@ -10,12 +10,38 @@ target_compile_definitions(apprentice_test_paths PRIVATE
   APPRENTICE_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
   APPRENTICE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# One precompiled header for every test executable: GoogleTest, Eigen and
+# nlohmann-json are parsed once instead of in each of the ~70 test sources
+# (issue 14: CI time). The owner target carries the usage requirements every
+# test shares (core's EIGEN_MAX_ALIGN_BYTES, fmt's FMT_SHARED, GoogleTest's
+# defines, OpenMP's -fopenmp, which every test gets so that _OPENMP is the same
+# everywhere), so the header is valid for each of them; the modules add no
+# other public definitions.
+# GCC 12 sees std::string copies of an impossible size in some tests once
+# <string> is precompiled (-Wstringop-overflow and -Warray-bounds false positives of the family of
+# GCC bug 105329, which the top CMakeLists.txt names for -Wrestrict).
+# Linked after apprentice_options, so that these come after its -Wall.
+add_library(apprentice_test_warnings INTERFACE)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(apprentice_test_warnings INTERFACE -Wno-stringop-overflow -Wno-array-bounds)
+endif()
+# An executable, like the tests, so that it is compiled with the same -fPIE.
+add_executable(apprentice_test_pch test_pch.cc)
+target_link_libraries(apprentice_test_pch PRIVATE apprentice_core apprentice_options apprentice_test_warnings GTest::gmock
+                                                  GTest::gtest GTest::gtest_main fmt::fmt
+                                                  nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+target_precompile_headers(apprentice_test_pch PRIVATE
+  <gmock/gmock.h> <gtest/gtest.h> <Eigen/Core> <Eigen/Dense> <nlohmann/json.hpp> <fmt/format.h>
+  <algorithm> <cmath> <cstdint> <filesystem> <fstream> <functional> <limits> <map> <random> <set>
+  <sstream> <string> <string_view> <vector>)
+
 # apprentice_add_test(NAME SOURCES ... DEPENDS ...)
 function(apprentice_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPENDS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_DEPENDS} apprentice_test_paths apprentice_options GTest::gmock GTest::gtest GTest::gtest_main fmt::fmt)
+  target_link_libraries(${name} PRIVATE ${T_DEPENDS} apprentice_test_paths apprentice_options apprentice_test_warnings GTest::gmock GTest::gtest GTest::gtest_main fmt::fmt OpenMP::OpenMP_CXX)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_precompile_headers(${name} REUSE_FROM apprentice_test_pch)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS quick)
 endfunction()
 

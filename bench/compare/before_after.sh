@@ -116,9 +116,9 @@ PY
     *.html)
       # Times: "12.3 s" in text, and table cells of two decimals (per-fold and per-stage seconds).
       sed -E -e 's/[0-9]+\.[0-9]+ s\b/T s/g' -e 's#<td class="num">[0-9]+\.[0-9]{2}</td>#<td class="num">T</td>#g' \
-        -e '/git_commit|command_line|build_flags|apprentice_version|"cpu"|cpu:|commit /d' "$f"
+        -e '/git_commit|command_line|build_flags|apprentice_version|"cpu"|cpu:|commit |<dt>apprentice<\/dt>|git commit: |<li>command: /d' "$f"
       ;;
-    */log.txt) sed -E 's/[0-9]+(\.[0-9]+)? ?(s|ms)\b/T/g' "$f" ;;
+    */log.txt) sed -E -e 's/[0-9]+(\.[0-9]+)? ?(s|ms)\b/T/g' -e "s#/[^ ]*/shared/data/#DATA/#g" "$f" ;;
     *) cat "$f" ;;
   esac
 }
@@ -137,7 +137,7 @@ compare() {
     if ! cmp -s "$a/$rel" "$b/$rel"; then
       if ! diff -q <(normalised "$a/$rel" "$a") <(normalised "$b/$rel" "$b") >/dev/null; then
         echo "differs: $rel"
-        diff <(normalised "$a/$rel" "$a") <(normalised "$b/$rel" "$b") | head -10 | cut -c1-300
+        diff <(normalised "$a/$rel" "$a") <(normalised "$b/$rel" "$b") | head -10 | cut -c1-300 || true
         bad=1
       fi
     fi
