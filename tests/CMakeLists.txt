@@ -30,6 +30,7 @@ add_subdirectory(classify)
 add_subdirectory(recognition)
 add_subdirectory(eval)
 add_subdirectory(pbd)
+add_subdirectory(report)
 add_subdirectory(demonstrator)
 add_subdirectory(cli)
 

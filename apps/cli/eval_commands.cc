@@ -17,6 +17,7 @@
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/recognition/evaluation.h"
 #include "apprentice/recognition/isolated.h"
+#include "apprentice/report/evaluation_report.h"
 #include "context.h"
 
 namespace apprentice::cli {
@@ -176,7 +177,7 @@ Examples:
       c.reporter = context.reporter;
       const eval::ClassificationResult r = recognition::EvaluateClassification(d, c);
       if (!o->json.empty()) WriteJsonOutput(o->json, eval::ToJson(r));
-      if (!o->report.empty()) eval::WriteReport(o->report, r);
+      if (!o->report.empty()) report::WriteReport(o->report, r);
       if (o->json == "-" || context.quiet) return;
       std::vector<std::vector<std::string>> rows;
       for (const auto& f : r.folds) {
@@ -237,7 +238,7 @@ Examples:
     }
     const eval::SegmentationResult r = recognition::EvaluateSegmentation(d, s);
     if (!o->json.empty()) WriteJsonOutput(o->json, eval::ToJson(r));
-    if (!o->report.empty()) eval::WriteReport(o->report, r, o->timeline);
+    if (!o->report.empty()) report::WriteReport(o->report, r, o->timeline);
     if (o->json == "-" || context.quiet) return;
     std::vector<std::vector<std::string>> rows;
     for (const auto& f : r.folds) rows.push_back(ScoreRow(f.name, f.scores));

@@ -22,9 +22,9 @@
 #include "apprentice/pbd/action_plan.h"
 #include "apprentice/pbd/information_system.h"
 #include "apprentice/pbd/live.h"
-#include "apprentice/pbd/report_page.h"
 #include "apprentice/pbd/system.h"
 #include "apprentice/primitives/calibration.h"
+#include "apprentice/report/pbd_report.h"
 #include "context.h"
 
 namespace apprentice::cli {
@@ -503,7 +503,7 @@ Example:
         CurrentProvenance(context.command_line, std::nullopt, Threads(context));
     if (!o->json.empty()) WriteJsonOutput(o->json, pbd::EvaluationToJson(evaluations, provenance));
     if (!o->report.empty()) {
-      pbd::WriteEvaluationReport(o->report, system, evaluations, provenance);
+      report::WriteEvaluationReport(o->report, system, evaluations, provenance);
     }
     if (o->json == "-" || context.quiet) return;
     const std::vector<std::string> header = {

@@ -14,8 +14,7 @@ apprentice_add_module(pbd
     information_system.cc
     default_catalogue.cc
     system.cc
-    report_page.cc
-  DEPENDS apprentice::core apprentice::io apprentice::signal apprentice::primitives apprentice::eval
+  DEPENDS apprentice::core apprentice::io apprentice::signal apprentice::primitives
   PRIVATE_DEPENDS fmt::fmt OpenMP::OpenMP_CXX)
 # Threads only from our own loops (fixed-order results).
 target_compile_definitions(apprentice_pbd PRIVATE EIGEN_DONT_PARALLELIZE)

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of the evaluation result file and report: the JSON holds the scores
-// (exactly, as read back), every score is a fraction, same result → same
-// bytes, atomic writes leave no temporary file, the HTML report has its
-// sections, is balanced and self-contained, and bad results are refused.
+// Tests of the evaluation result file: the JSON holds the scores (exactly, as
+// read back), every score is a fraction, same result → same bytes, atomic
+// writes leave no temporary file, and bad results are refused (the HTML
+// report is tested in tests/report/evaluation_report_test.cc).
 
 #include "apprentice/eval/evaluation_result.h"
 
@@ -18,71 +18,14 @@
 
 #include "../test_util.h"
 #include "apprentice/io/file.h"
-#include "html_check.h"
+#include "result_samples.h"
 
 namespace apprentice::eval {
 namespace {
 
-using html_check::BalanceError;
 using io::Json;
-
-LabelTrack Track(std::vector<int32_t> labels) { return LabelTrack(std::move(labels)); }
-
-// Two folds of two trials over gestures G1–G3.
-SegmentationResult MakeSegmentationResult() {
-  SegmentationResult r;
-  r.dataset = "jigsaws-knot_tying";
-  r.method = "svm-hmm";
-  r.configuration = {{"subsample", 6}, {"c", Json::array({1, 10, 100})}};
-  r.protocol = "louo";
-  r.level = "gesture";
-  r.vocabulary = LabelVocabulary({"G1", "G11", "G12"});
-  r.trials = {
-      {"B001", Track({-1, 0, 0, 0, 1, 1, 1, 2, 2, -1}), Track({0, 0, 0, 1, 1, 1, 1, 2, 2, 2})},
-      {"B002", Track({0, 0, 1, 1, 1, 2}), Track({0, 1, 1, 0, 1, 2})},
-      {"C001", Track({0, 0, 0, 2, 2, 2}), Track({0, 0, 0, 2, 2, -1})},
-      {"C002", Track({-1, -1, -1}), Track({0, 0, 0})},
-  };
-  for (int f = 0; f < 2; ++f) {
-    SegmentationFold fold;
-    fold.name = f == 0 ? "subject B" : "subject C";
-    fold.test_ids = {r.trials[2 * f].id, r.trials[2 * f + 1].id};
-    fold.scores = ScoreSegmentation(std::span(r.trials).subspan(2 * f, 2), r.vocabulary);
-    fold.details = {{"c", 10}, {"gamma", 0.0625}};
-    fold.seconds = {{"grid_search", 1.5}, {"svm", 0.25 + f}};
-    r.folds.push_back(std::move(fold));
-  }
-  r.overall = ScoreSegmentation(r.trials, r.vocabulary);
-  r.seconds = {{"total", 3.5}};
-  r.provenance = {.apprentice_version = "0.1.0",
-                  .git_commit = "abc123",
-                  .command_line = "apprentice eval data --method svm-hmm --protocol louo",
-                  .seed = 7,
-                  .threads = 2,
-                  .cpu = "test cpu",
-                  .build_flags = "-O3"};
-  return r;
-}
-
-ClassificationResult MakeClassificationResult() {
-  ClassificationResult r;
-  r.dataset = "basic_motions";
-  r.method = "svm";
-  r.protocol = "split";
-  r.label_key = "class";
-  r.vocabulary = LabelVocabulary({"walking", "running", "standing"});
-  ClassificationFold fold;
-  fold.name = "test split";
-  fold.test_ids = {"s1", "s2", "s3", "s4", "s5"};
-  fold.truth = {0, 0, 1, 2, 2};
-  fold.predicted = {0, 1, 1, 2, kUnlabelled};
-  fold.scores = ScoreClassification(fold.truth, fold.predicted, r.vocabulary);
-  r.overall = fold.scores;
-  r.folds.push_back(fold);
-  r.seconds = {{"total", 0.5}};
-  r.provenance.apprentice_version = "0.1.0";
-  return r;
-}
+using samples::MakeClassificationResult;
+using samples::MakeSegmentationResult;
 
 // Every member named like a score (or precision/recall/F1) is in [0, 1].
 void ExpectFractions(const Json& j, const std::string& where, int* seen) {
@@ -192,79 +135,27 @@ TEST(EvaluationResult, SameResultSameBytes) {
   WriteResultJson(dir / "a.json", r);
   WriteResultJson(dir / "b.json", MakeSegmentationResult());
   EXPECT_EQ(io::ReadInputFile(dir / "a.json"), io::ReadInputFile(dir / "b.json"));
-  WriteReport(dir / "a.html", r);
-  WriteReport(dir / "b.html", MakeSegmentationResult());
-  EXPECT_EQ(io::ReadInputFile(dir / "a.html"), io::ReadInputFile(dir / "b.html"));
   WriteResultJson(dir / "c.json", MakeClassificationResult());
   WriteResultJson(dir / "d.json", MakeClassificationResult());
   EXPECT_EQ(io::ReadInputFile(dir / "c.json"), io::ReadInputFile(dir / "d.json"));
-  WriteReport(dir / "c.html", MakeClassificationResult());
   // Atomic writes: nothing but the results is left in the folder.
-  EXPECT_EQ(FilesIn(dir.path()), (std::vector<std::string>{"a.html", "a.json", "b.html", "b.json",
-                                                           "c.html", "c.json", "d.json"}));
+  EXPECT_EQ(FilesIn(dir.path()),
+            (std::vector<std::string>{"a.json", "b.json", "c.json", "d.json"}));
   // Overwriting keeps one file.
   WriteResultJson(dir / "a.json", r);
-  EXPECT_EQ(FilesIn(dir.path()).size(), 7u);
+  EXPECT_EQ(FilesIn(dir.path()).size(), 4u);
   EXPECT_THROW(WriteResultJson((dir / "missing") + "/x.json", r), IoError);
 }
 
-TEST(EvaluationResult, SegmentationReportHasItsSections) {
-  SegmentationResult r = MakeSegmentationResult();
-  r.folds[1].details["hmm_selection"] = {
-      {"chosen",
-       {{"emission_weight", 0.05}, {"decode", "posterior"}, {"transition_pseudo_count", 0}}}};
-  const std::string html = ReportHtml(r, "B002");
-  // The per-fold "chosen" column: the SVM's (C, γ) and a selected decoder.
-  EXPECT_NE(html.find("C 10, γ 0.0625"), std::string::npos);
-  EXPECT_NE(html.find("C 10, γ 0.0625; decoder posterior, weight 0.05, pseudo-count 0"),
-            std::string::npos);
-  EXPECT_EQ(BalanceError(html), "");
-  EXPECT_NE(html.find("<title>svm-hmm on jigsaws-knot_tying, louo</title>"), std::string::npos);
-  for (const char* heading :
-       {">Overall</h2>", ">Per fold</h2>", ">Per class</h2>", ">Confusion matrix</h2>",
-        ">Timeline of one trial</h2>", ">Timings</h2>", ">Configuration and provenance</h2>"}) {
-    EXPECT_NE(html.find(heading), std::string::npos) << heading;
-  }
-  EXPECT_NE(html.find("class=\"cell\""), std::string::npos);  // the heat map
-  EXPECT_NE(html.find("Trial B002"), std::string::npos);      // the chosen timeline
-  EXPECT_NE(html.find("subject C"), std::string::npos);
-  EXPECT_NE(html.find("F1@25"), std::string::npos);
-  EXPECT_NE(html.find("80.0%"), std::string::npos);   // overall accuracy
-  EXPECT_NE(html.find("(none)"), std::string::npos);  // C001 predicts no label once
-  EXPECT_NE(html.find("grid_search"), std::string::npos);
-  EXPECT_NE(html.find(r.provenance.command_line), std::string::npos);
-  EXPECT_EQ(html.find("http://"), std::string::npos);
-  EXPECT_EQ(html.find("<script"), std::string::npos);
-  // By default the first trial with labelled frames.
-  EXPECT_NE(ReportHtml(r).find("Trial B001"), std::string::npos);
-  APPRENTICE_EXPECT_THROW_WITH(ReportHtml(r, "Z009"), InvalidArgument,
-                               "expected the id of a held-out trial, found \"Z009\"");
-}
-
-TEST(EvaluationResult, ClassificationReportHasItsSections) {
-  const std::string html = ReportHtml(MakeClassificationResult());
-  EXPECT_EQ(BalanceError(html), "");
-  for (const char* heading : {">Overall</h2>", ">Per fold</h2>", ">Per class</h2>",
-                              ">Confusion matrix</h2>", ">Timings</h2>"}) {
-    EXPECT_NE(html.find(heading), std::string::npos) << heading;
-  }
-  EXPECT_NE(html.find("balanced accuracy"), std::string::npos);
-  EXPECT_NE(html.find("60.0%"), std::string::npos);
-  EXPECT_NE(html.find("66.7%"), std::string::npos);
-  EXPECT_EQ(html.find("Timeline"), std::string::npos);
-}
-
-TEST(EvaluationResult, EmptyEvaluationStillRenders) {
+TEST(EvaluationResult, EmptyEvaluationHasNoFoldMeans) {
   SegmentationResult r;
   r.dataset = "d";
   r.method = "svm";
   r.protocol = "louo";
   r.vocabulary = LabelVocabulary({"a"});
   r.overall = ScoreSegmentation({}, r.vocabulary);
-  const std::string html = ReportHtml(r);
-  EXPECT_EQ(BalanceError(html), "");
-  EXPECT_NE(html.find("No held-out trial to show."), std::string::npos);
   EXPECT_FALSE(ToJson(r)["fold_summary"].contains("frame_accuracy"));
+  EXPECT_EQ(FoldSummary(r.folds)["folds"], 0);
 }
 
 TEST(EvaluationResult, RefusesBadResults) {
@@ -285,12 +176,12 @@ TEST(EvaluationResult, RefusesBadResults) {
                                "fold \"subject C\": expected a 3 × 4 confusion matrix");
   r = MakeSegmentationResult();
   r.vocabulary = LabelVocabulary({"G1", "G11"});
-  APPRENTICE_EXPECT_THROW_WITH(ReportHtml(r), InvalidArgument, "overall scores: expected a 2 × 3");
+  APPRENTICE_EXPECT_THROW_WITH(ToJson(r), InvalidArgument, "overall scores: expected a 2 × 3");
   c = MakeClassificationResult();
   c.folds[0].truth[0] = 7;
   EXPECT_THROW(ToJson(c), InvalidArgument);
   testing::TempDir dir;
-  EXPECT_THROW(WriteReport(dir / "r.html", c), InvalidArgument);
+  EXPECT_THROW(WriteResultJson(dir / "r.json", c), InvalidArgument);
   EXPECT_TRUE(FilesIn(dir.path()).empty());
 }
 

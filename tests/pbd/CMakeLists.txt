@@ -10,4 +10,4 @@ apprentice_add_test(pbd_io_test
   DEPENDS apprentice::pbd)
 apprentice_add_test(pbd_system_test
   SOURCES system_test.cc
-  DEPENDS apprentice::pbd apprentice::demonstrator)
+  DEPENDS apprentice::pbd apprentice::demonstrator apprentice::report)

@@ -14,8 +14,8 @@
 
 #include "apprentice/core/error.h"
 #include "apprentice/demonstrator/information_system.h"
-#include "apprentice/pbd/report_page.h"
 #include "apprentice/pbd/system.h"
+#include "apprentice/report/pbd_report.h"
 #include "test_util.h"
 
 namespace apprentice::pbd {
@@ -153,7 +153,7 @@ TEST_F(PbdSystemTest, TrainsEvaluatesAndReports) {
 
   // The report: self-contained, every section there.
   const std::string report = *dir_ / "report.html";
-  WriteEvaluationReport(report, system, {seed, held_out}, provenance);
+  report::WriteEvaluationReport(report, system, {seed, held_out}, provenance);
   const std::string html = Slurp(report);
   EXPECT_NE(html.find("Single-operation recognition"), std::string::npos);
   EXPECT_NE(html.find("Segmentation of one process"), std::string::npos);

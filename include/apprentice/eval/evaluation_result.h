@@ -5,9 +5,8 @@
 /// The result of an evaluation run (`apprentice eval`): method, protocol,
 /// per-fold and overall scores, timings and provenance; written as a JSON
 /// result file (schema in docs/schemas/evaluation-result.schema.json and
-/// docs/metrics.md) and as a self-contained HTML report (per-fold and overall
-/// tables, confusion-matrix heat map, predicted-versus-true timeline of one
-/// trial). Both writers are atomic (temporary file + rename).
+/// docs/metrics.md), atomically (temporary file + rename). The HTML report of a
+/// result is report/evaluation_report.h's.
 
 #include <cstdint>
 #include <map>
@@ -73,6 +72,23 @@ struct ClassificationResult {
   Provenance provenance;
 };
 
+/// A headline score of segmentation scores: its key in the result file, its
+/// title in a table, and the member holding it.
+struct SegmentationMetric {
+  const char* key;
+  const char* title;
+  double SegmentationScores::*member;
+};
+
+/// The headline segmentation scores, in the order of the result file.
+inline constexpr SegmentationMetric kSegmentationMetrics[] = {
+    {"frame_accuracy", "frame accuracy", &SegmentationScores::frame_accuracy},
+    {"edit_score", "edit score", &SegmentationScores::edit_score},
+    {"f1_10", "F1@10", &SegmentationScores::f1_10},
+    {"f1_25", "F1@25", &SegmentationScores::f1_25},
+    {"f1_50", "F1@50", &SegmentationScores::f1_50},
+};
+
 /// JSON of a result: {"format": "apprentice-evaluation", "version": 1,
 /// "kind": "segmentation"|"classification", "dataset", "method", "protocol",
 /// "configuration", "folds": [...], "overall": {"frame_accuracy", "edit_score",
@@ -97,20 +113,13 @@ inline constexpr int kEvaluationVersion = 1;
 void WriteResultJson(const std::string& path, const SegmentationResult& result);
 void WriteResultJson(const std::string& path, const ClassificationResult& result);
 
-/// Writes the HTML report atomically. The timeline shows `timeline_trial`
-/// (an id of result.trials; empty = the first held-out trial with labelled
-/// frames). Sections: overall metrics (pooled, and mean ± std over folds),
-/// per fold, per class, confusion matrix (row-normalised heat map, counts in
-/// the row labels and in a table), timeline of one trial, timings,
-/// configuration, provenance. No date or clock: same result → same bytes.
-/// @throws InvalidArgument if `timeline_trial` is not a trial id, or as ToJson.
-void WriteReport(const std::string& path, const SegmentationResult& result,
-                 const std::string& timeline_trial = "");
-void WriteReport(const std::string& path, const ClassificationResult& result);
-
-/// The HTML that WriteReport writes.
-std::string ReportHtml(const SegmentationResult& result, const std::string& timeline_trial = "");
-std::string ReportHtml(const ClassificationResult& result);
+/// The "fold_summary" of a result file: {"folds": number of folds that scored
+/// something (labelled frames, or series), and per headline metric {"mean",
+/// "std"} over those folds (sample standard deviation; the metric is absent
+/// when no fold scored).
+/// @throws InvalidArgument for a non-finite score.
+io::Json FoldSummary(const std::vector<SegmentationFold>& folds);
+io::Json FoldSummary(const std::vector<ClassificationFold>& folds);
 
 /// The JSON of one set of scores, as in the result file's "overall" and
 /// "folds[i].scores" (the confusion's columns are the vocabulary's labels,

@@ -35,7 +35,7 @@
 ///   Eigen::MatrixXd confusion(2, 2);
 ///   confusion << 0.9, 0.1, 0.25, 0.75;
 ///   std::vector<std::string> ops = {"G", "P"};
-///   std::string svg = eval::HeatMap(confusion, ops, ops, {.x_title = "recognised as"});
+///   std::string svg = report::HeatMap(confusion, ops, ops, {.x_title = "recognised as"});
 /// @endcode
 
 #include <cstddef>
@@ -47,7 +47,7 @@
 
 #include <Eigen/Core>
 
-namespace apprentice::eval {
+namespace apprentice::report {
 
 /// `text` made safe as XML/HTML character data or attribute value: `&`, `<`,
 /// `>`, `"` and `'` become entities; control characters other than tab, line
@@ -277,4 +277,4 @@ struct SegmentTimelineOptions {
 std::string SegmentTimeline(std::span<const TimelineRow> rows,
                             const SegmentTimelineOptions& options = {});
 
-}  // namespace apprentice::eval
+}  // namespace apprentice::report

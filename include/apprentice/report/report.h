@@ -11,12 +11,12 @@
 /// emphasis, a published-figures column) and numbered figures.
 ///
 /// @code
-///   eval::Report report("Seed 003 evaluation");
+///   report::Report report("Seed 003 evaluation");
 ///   report.AddMetadata("command", "apprentice pbd evaluate bench/");
 ///   report.AddSection("Operation recognition");
-///   report.AddParagraph(eval::RichText("Leave-one-out over ").Code("40").Plain(" demos."));
-///   report.AddFigure(eval::HeatMap(confusion, ops, ops), "Confusion matrix, bottle.");
-///   report.AddTable(eval::ComparisonTable(rows, {.caption = "Metrics of seed 003 §4."}));
+///   report.AddParagraph(report::RichText("Leave-one-out over ").Code("40").Plain(" demos."));
+///   report.AddFigure(report::HeatMap(confusion, ops, ops), "Confusion matrix, bottle.");
+///   report.AddTable(report::ComparisonTable(rows, {.caption = "Metrics of seed 003 §4."}));
 ///   report.Write("report.html");
 /// @endcode
 
@@ -29,7 +29,7 @@
 #include <utility>
 #include <vector>
 
-namespace apprentice::eval {
+namespace apprentice::report {
 
 /// How a number is written in a table.
 enum class NumberStyle {
@@ -227,4 +227,4 @@ class Report {
   size_t num_tables_ = 0;
 };
 
-}  // namespace apprentice::eval
+}  // namespace apprentice::report

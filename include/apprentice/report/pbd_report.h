@@ -2,7 +2,7 @@
 #pragma once
 
 /// @file
-/// The HTML report of `apprentice pbd evaluate` (eval/report.h): the §4
+/// The HTML report of `apprentice pbd evaluate` (report/report.h): the §4
 /// metrics beside the seed's published figures, per object, the confusion
 /// matrices as heat maps, the Algorithm 1 probability timelines of one
 /// segmented process (as the seed's Fig. 16), and the optimised weights and
@@ -13,20 +13,20 @@
 #include <vector>
 
 #include "apprentice/core/provenance.h"
-#include "apprentice/eval/report.h"
 #include "apprentice/pbd/information_system.h"
 #include "apprentice/pbd/system.h"
+#include "apprentice/report/report.h"
 
-namespace apprentice::pbd {
+namespace apprentice::report {
 
-/// The report as an eval::Report (for callers that add sections).
-eval::Report EvaluationReport(const InformationSystem& system,
-                              const std::vector<Evaluation>& evaluations,
-                              const Provenance& provenance);
+/// The report as a Report (for callers that add sections).
+Report EvaluationReport(const pbd::InformationSystem& system,
+                        const std::vector<pbd::Evaluation>& evaluations,
+                        const Provenance& provenance);
 
 /// EvaluationReport written atomically to `path`.
-void WriteEvaluationReport(const std::string& path, const InformationSystem& system,
-                           const std::vector<Evaluation>& evaluations,
+void WriteEvaluationReport(const std::string& path, const pbd::InformationSystem& system,
+                           const std::vector<pbd::Evaluation>& evaluations,
                            const Provenance& provenance);
 
-}  // namespace apprentice::pbd
+}  // namespace apprentice::report

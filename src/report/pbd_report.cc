@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "apprentice/pbd/report_page.h"
+#include "apprentice/report/pbd_report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,14 +10,15 @@
 
 #include <fmt/format.h>
 
-#include "apprentice/eval/svg.h"
+#include "apprentice/report/svg.h"
 
-namespace apprentice::pbd {
+namespace apprentice::report {
 
 namespace {
 
 namespace fs = std::filesystem;
-using eval::Cell;
+// The page shows pbd's evaluation types throughout.
+using namespace apprentice::pbd;  // NOLINT(google-build-using-namespace)
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -96,7 +97,7 @@ std::string Join(const std::vector<std::string>& parts, std::string_view sep) {
   return out;
 }
 
-void AddSummary(eval::Report& report, const std::vector<Evaluation>& evaluations) {
+void AddSummary(Report& report, const std::vector<Evaluation>& evaluations) {
   report.AddSection("Summary");
   report.AddParagraph(
       "Seed 003 states its process figures as averages over the objects without the "
@@ -108,9 +109,9 @@ void AddSummary(eval::Report& report, const std::vector<Evaluation>& evaluations
     report.AddSubsection(ProtocolTitle(ev.protocol));
     report.AddParagraph(ProtocolText(ev.protocol));
     const ProcessMetrics m = PooledMetrics(ev, "screwdriver");
-    std::vector<eval::ComparisonRow> rows;
+    std::vector<ComparisonRow> rows;
     for (const auto& d : Metrics()) {
-      eval::ComparisonRow r;
+      ComparisonRow r;
       r.metric = d.label;
       r.value = MetricValue(m, ev.operation_accuracy, d.key);
       if (auto it = published.find(d.key); it != published.end()) {
@@ -121,23 +122,23 @@ void AddSummary(eval::Report& report, const std::vector<Evaluation>& evaluations
       if (std::string_view(d.key) == "performance") continue;  // not a percentage
       rows.push_back(r);
     }
-    eval::ComparisonOptions options;
+    ComparisonOptions options;
     options.caption = fmt::format(
         "{}: apprentice on the built-in demonstrator against the figures seed 003 publishes "
         "for its own recordings (percent; process metrics without the screwdriver, {} "
         "processes, {} groups of five). P = {:.3f}.",
         ProtocolTitle(ev.protocol), m.processes, m.groups, m.performance);
     options.tolerance = 0.02;
-    report.AddTable(eval::ComparisonTable(rows, options));
+    report.AddTable(ComparisonTable(rows, options));
   }
   // One bar chart with every protocol beside the published figures.
   std::vector<std::string> categories;
-  std::vector<eval::BarSeries> series;
+  std::vector<BarSeries> series;
   for (const auto& d : Metrics()) {
     if (published.count(d.key) != 0) categories.push_back(d.label);
   }
   for (const auto& ev : evaluations) {
-    eval::BarSeries s{.name = "apprentice, " + ProtocolTitle(ev.protocol)};
+    BarSeries s{.name = "apprentice, " + ProtocolTitle(ev.protocol)};
     const ProcessMetrics m = PooledMetrics(ev, "screwdriver");
     for (const auto& d : Metrics()) {
       if (published.count(d.key) != 0)
@@ -145,32 +146,32 @@ void AddSummary(eval::Report& report, const std::vector<Evaluation>& evaluations
     }
     series.push_back(std::move(s));
   }
-  eval::BarSeries pub{.name = "seed 003 published"};
+  BarSeries pub{.name = "seed 003 published"};
   for (const auto& d : Metrics()) {
     if (auto it = published.find(d.key); it != published.end()) pub.values.push_back(it->second);
   }
   series.push_back(std::move(pub));
-  report.AddFigure(eval::BarChart(categories, series, {.y_title = "percent", .percent = true}),
+  report.AddFigure(BarChart(categories, series, {.y_title = "percent", .percent = true}),
                    "The metrics of seed 003 §4 (process metrics without the screwdriver) beside "
                    "the seed's published figures.");
 }
 
-void AddPerObject(eval::Report& report, const std::vector<Evaluation>& evaluations) {
+void AddPerObject(Report& report, const std::vector<Evaluation>& evaluations) {
   report.AddSection("Per object");
   for (const auto& ev : evaluations) {
     std::vector<std::string> header = {"object"};
     for (const auto& d : Metrics()) header.push_back(d.label);
     header.push_back("processes");
-    eval::Table table(header, fmt::format("{}: every metric of every object (percent; P as a "
-                                          "number; n/a where no group of five exists).",
-                                          ProtocolTitle(ev.protocol)));
+    Table table(header, fmt::format("{}: every metric of every object (percent; P as a "
+                                    "number; n/a where no group of five exists).",
+                                    ProtocolTitle(ev.protocol)));
     auto row = [&](const std::string& name, const ProcessMetrics& m, double accuracy,
-                   eval::Emphasis emphasis) {
+                   Emphasis emphasis) {
       std::vector<Cell> cells = {Cell::Text(name, emphasis)};
       for (const auto& d : Metrics()) {
         const double v = MetricValue(m, accuracy, d.key);
         if (std::string_view(d.key) == "performance") {
-          cells.push_back(Cell::Number(v, {.style = eval::NumberStyle::kFixed, .decimals = 3}));
+          cells.push_back(Cell::Number(v, {.style = NumberStyle::kFixed, .decimals = 3}));
         } else {
           cells.push_back(Cell::Percent(v));
         }
@@ -179,16 +180,16 @@ void AddPerObject(eval::Report& report, const std::vector<Evaluation>& evaluatio
       table.AddRow(std::move(cells));
     };
     for (const auto& o : ev.objects) {
-      row(o.object, o.metrics, o.operations.Accuracy(), eval::Emphasis::kNone);
+      row(o.object, o.metrics, o.operations.Accuracy(), Emphasis::kNone);
     }
-    row("all objects", ev.overall, ev.operation_accuracy, eval::Emphasis::kStrong);
+    row("all objects", ev.overall, ev.operation_accuracy, Emphasis::kStrong);
     row("without screwdriver", PooledMetrics(ev, "screwdriver"), Accuracy(ev, "screwdriver"),
-        eval::Emphasis::kStrong);
+        Emphasis::kStrong);
     report.AddTable(table);
   }
 }
 
-void AddConfusions(eval::Report& report, const std::vector<Evaluation>& evaluations) {
+void AddConfusions(Report& report, const std::vector<Evaluation>& evaluations) {
   report.AddSection("Single-operation recognition");
   report.AddParagraph(
       "Rows: the operation performed; columns: the operation recognised (§3.2.3), as "
@@ -201,12 +202,12 @@ void AddConfusions(eval::Report& report, const std::vector<Evaluation>& evaluati
     for (const auto& o : ev.objects) {
       const auto& ops = o.operations.operations;
       report.AddFigure(
-          eval::HeatMap(o.operations.counts, ops, ops,
-                        {.title = o.object,
-                         .x_title = "recognised as",
-                         .y_title = "performed",
-                         .format = eval::CellFormat::kPercent,
-                         .normalise_rows = true}),
+          HeatMap(o.operations.counts, ops, ops,
+                  {.title = o.object,
+                   .x_title = "recognised as",
+                   .y_title = "performed",
+                   .format = CellFormat::kPercent,
+                   .normalise_rows = true}),
           fmt::format("{}, {}: single-operation confusion matrix; accuracy {:.1f} % over {} "
                       "demonstrations.",
                       o.object, ProtocolTitle(ev.protocol), 100 * o.operations.Accuracy(),
@@ -216,7 +217,7 @@ void AddConfusions(eval::Report& report, const std::vector<Evaluation>& evaluati
 }
 
 // Seed 003 Fig. 16: the probability timelines of one segmented process.
-void AddTimelines(eval::Report& report, const InformationSystem& system, const Evaluation& ev) {
+void AddTimelines(Report& report, const InformationSystem& system, const Evaluation& ev) {
   // The hammer's G-H-P as in the seed's figure when present, else the first object's example.
   const ObjectEvaluation* chosen = nullptr;
   for (const auto& o : ev.objects) {
@@ -247,7 +248,7 @@ void AddTimelines(eval::Report& report, const InformationSystem& system, const E
   const ObjectModel& model = trained.model;
   const PrimitiveRecording rec = system.ReadRecording(process->recording, model.variables());
   const Timelines timelines = ComputeTimelines(model, rec);
-  report.AddParagraph(eval::RichText("Process ")
+  report.AddParagraph(RichText("Process ")
                           .Code(chosen->example_id)
                           .Plain(fmt::format(" of object {} (truth {}; {} protocol). Algorithm 1 "
                                              "fits one polynomial of order {} to every curve; "
@@ -260,19 +261,19 @@ void AddTimelines(eval::Report& report, const InformationSystem& system, const E
   const fs::path truth_file = fs::path(process->recording.folder) / "truth.json";
   std::error_code ec;
   if (fs::exists(truth_file, ec)) truth = ReadTruthFile(truth_file.string());
-  std::vector<eval::Span> spans;
+  std::vector<Span> spans;
   for (const auto& t : truth)
     spans.push_back({.start = t.start_s, .end = t.end_s, .label = t.operation});
-  std::vector<eval::Marker> markers;
+  std::vector<Marker> markers;
   for (const auto& s : r.segmentation.operations) {
     markers.push_back({.x = s.start_s, .label = ops[static_cast<size_t>(s.operation)]});
   }
   auto chart = [&](const Eigen::MatrixXd& raw, const Eigen::MatrixXd& fit, const std::string& what,
                    bool threshold) {
-    std::vector<eval::Series> series;
+    std::vector<Series> series;
     for (size_t k = 0; k < ops.size(); ++k) {
-      eval::Series s{.name = ops[k], .colour = k};
-      eval::Series d{.name = ops[k] + " (raw)", .dashed = true, .colour = k};
+      Series s{.name = ops[k], .colour = k};
+      Series d{.name = ops[k] + " (raw)", .dashed = true, .colour = k};
       for (size_t t = 0; t < timelines.times.size(); ++t) {
         const auto K = static_cast<Eigen::Index>(k);
         const auto T = static_cast<Eigen::Index>(t);
@@ -284,17 +285,17 @@ void AddTimelines(eval::Report& report, const InformationSystem& system, const E
       series.push_back(std::move(s));
       series.push_back(std::move(d));
     }
-    eval::LineChartOptions options{.title = what,
-                                   .x_title = "time (s)",
-                                   .y_title = "probability share",
-                                   .y_percent = true,
-                                   .markers = markers,
-                                   .spans = spans};
+    LineChartOptions options{.title = what,
+                             .x_title = "time (s)",
+                             .y_title = "probability share",
+                             .y_percent = true,
+                             .markers = markers,
+                             .spans = spans};
     if (threshold) {
       options.threshold = 0.3;
       options.threshold_label = "30 %";
     }
-    return eval::LineChart(series, options);
+    return LineChart(series, options);
   };
   report.AddFigure(chart(timelines.initial, r.segmentation.initial_fit,
                          "starting probability per operation", false),
@@ -305,18 +306,18 @@ void AddTimelines(eval::Report& report, const InformationSystem& system, const E
                          "transition probability per operation", true),
                    "Transition probabilities (line 15, dashed) and their fit (solid) with the 30 % "
                    "acceptance level of line 34.");
-  std::vector<eval::TimelineRow> rows(2);
+  std::vector<TimelineRow> rows(2);
   rows[0].name = "truth";
   for (const auto& t : truth) rows[0].segments.push_back({t.start_s, t.end_s, t.operation});
   rows[1].name = "segmented";
   for (const auto& s : r.segmentation.operations) {
     rows[1].segments.push_back({s.start_s, s.end_s, ops[static_cast<size_t>(s.operation)]});
   }
-  report.AddFigure(eval::SegmentTimeline(rows, {.labels = ops}),
+  report.AddFigure(SegmentTimeline(rows, {.labels = ops}),
                    "The true operations and the segmentation on one time axis.");
 }
 
-void AddSettings(eval::Report& report, const std::vector<Evaluation>& evaluations) {
+void AddSettings(Report& report, const std::vector<Evaluation>& evaluations) {
   if (evaluations.empty()) return;
   report.AddSection("Variable weights and orders");
   report.AddParagraph(
@@ -335,8 +336,8 @@ void AddSettings(eval::Report& report, const std::vector<Evaluation>& evaluation
   std::vector<std::string> header = {"object"};
   header.insert(header.end(), variables.begin(), variables.end());
   header.push_back("P");
-  eval::Table table(header, fmt::format("Optimised weight (order) of every variable, {}.",
-                                        ProtocolTitle(ev.protocol)));
+  Table table(header, fmt::format("Optimised weight (order) of every variable, {}.",
+                                  ProtocolTitle(ev.protocol)));
   for (const auto& o : ev.objects) {
     double total = 0;
     for (const auto& s : o.optimisation.settings) total += s.weight;
@@ -355,10 +356,10 @@ void AddSettings(eval::Report& report, const std::vector<Evaluation>& evaluation
     table.AddRow(std::move(cells));
   }
   report.AddTable(table);
-  std::vector<eval::Series> series;
+  std::vector<Series> series;
   for (size_t k = 0; k < ev.objects.size(); ++k) {
     const auto& o = ev.objects[k];
-    eval::Series s{.name = o.object, .colour = k};
+    Series s{.name = o.object, .colour = k};
     double best = -std::numeric_limits<double>::infinity();
     for (const auto& t : o.optimisation.trace) {
       if (t.accepted) best = t.performance;
@@ -367,20 +368,19 @@ void AddSettings(eval::Report& report, const std::vector<Evaluation>& evaluation
     }
     series.push_back(std::move(s));
   }
-  report.AddFigure(eval::LineChart(series, {.title = "weight and order search",
-                                            .x_title = "evaluation",
-                                            .y_title = "performance P (best so far)",
-                                            .step = true}),
+  report.AddFigure(LineChart(series, {.title = "weight and order search",
+                                      .x_title = "evaluation",
+                                      .y_title = "performance P (best so far)",
+                                      .step = true}),
                    "The best performance P found after each evaluation of the coordinate "
                    "search, per object.");
 }
 
 }  // namespace
 
-eval::Report EvaluationReport(const InformationSystem& system,
-                              const std::vector<Evaluation>& evaluations,
-                              const Provenance& provenance) {
-  eval::Report report("apprentice — programming by demonstration (seed 003): evaluation");
+Report EvaluationReport(const InformationSystem& system, const std::vector<Evaluation>& evaluations,
+                        const Provenance& provenance) {
+  Report report("apprentice — programming by demonstration (seed 003): evaluation");
   report.set_subtitle(
       "Operations, processes and locations recognised from data-glove and wrist-tracker "
       "recordings, with the metrics of seed 003 §4.");
@@ -432,4 +432,4 @@ void WriteEvaluationReport(const std::string& path, const InformationSystem& sys
   EvaluationReport(system, evaluations, provenance).Write(path);
 }
 
-}  // namespace apprentice::pbd
+}  // namespace apprentice::report

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "apprentice/eval/svg.h"
+#include "apprentice/report/svg.h"
 
 #include <algorithm>
 #include <array>
@@ -15,7 +15,7 @@
 
 #include "apprentice/core/error.h"
 
-namespace apprentice::eval {
+namespace apprentice::report {
 
 namespace {
 
@@ -1172,4 +1172,4 @@ std::string SegmentTimeline(std::span<const TimelineRow> rows, const SegmentTime
   return Wrap(below + kPad, o.title.empty() ? "segment timeline" : o.title, body);
 }
 
-}  // namespace apprentice::eval
+}  // namespace apprentice::report

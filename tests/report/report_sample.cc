@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// eval_report_sample OUT.html: writes a sample report that uses every element
+// report_sample OUT.html: writes a sample report that uses every element
 // of report.h and svg.h, for the screenshot test (report_screenshot_test.sh)
 // and for people to look at. The numbers are illustrative: the heat maps
 // reuse the seed 003 Fig. 13(b) percentages, the rest is made up. Prints
@@ -16,12 +16,12 @@
 #include <fmt/format.h>
 #include <Eigen/Core>
 
-#include "apprentice/eval/report.h"
-#include "apprentice/eval/svg.h"
+#include "apprentice/report/report.h"
+#include "apprentice/report/svg.h"
 
 namespace {
 
-using namespace apprentice::eval;
+using namespace apprentice::report;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -33,8 +33,8 @@ double Bump(double t, double c, double w, double h) {
 
 Report MakeReport(size_t& table_rows) {
   Report report("apprentice evaluation — sample report");
-  report.set_subtitle("Every element of the eval module, on illustrative numbers");
-  report.AddMetadata("command", "eval_report_sample sample.html");
+  report.set_subtitle("Every element of the report module, on illustrative numbers");
+  report.AddMetadata("command", "report_sample sample.html");
   report.AddMetadata("version", "0.1.0 (sample)");
   report.AddMetadata("date", "2024-01-01");
   report.AddMetadata("dataset", "synthetic <bench> & \"demo\" set");
@@ -199,7 +199,7 @@ Report MakeReport(size_t& table_rows) {
 
 int main(int argc, char** argv) {
   if (argc != 2) {
-    std::fprintf(stderr, "usage: eval_report_sample OUT.html\n");
+    std::fprintf(stderr, "usage: report_sample OUT.html\n");
     return 2;
   }
   try {
@@ -208,7 +208,7 @@ int main(int argc, char** argv) {
     report.Write(argv[1]);
     fmt::print("figures={} table_rows={}\n", report.num_figures(), table_rows);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "eval_report_sample: %s\n", e.what());
+    std::fprintf(stderr, "report_sample: %s\n", e.what());
     return 1;
   }
   return 0;

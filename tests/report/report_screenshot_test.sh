@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
-# Renders the sample report (tests/eval/report_sample.cc) in headless Chromium
+# Renders the sample report (tests/report/report_sample.cc) in headless Chromium
 # and checks what a browser makes of it:
 # - the screenshot is a PNG of the requested width and height and not blank;
 # - the DOM Chromium parsed holds as many charts (<svg class="chart">) and
 #   table rows (<tr>) as the sample says it wrote, so no markup was lost or
 #   mis-nested on the way.
-# The screenshot is kept next to the sample program as eval_report_sample.png
+# The screenshot is kept next to the sample program as report_sample.png
 # for people to look at.
 #
 # Usage: report_screenshot_test.sh SAMPLE_PROGRAM [SOURCE_DIR]
@@ -91,5 +91,5 @@ grep -q '<nav class="toc"' "$dom" || fail "table of contents missing"
 if grep -qE 'https?://' "$dom"; then fail "the DOM references a URL"; fi
 
 # Keep the screenshot for humans, next to the sample program.
-cp "$png" "$(dirname "$sample")/eval_report_sample.png"
+cp "$png" "$(dirname "$sample")/report_sample.png"
 echo "PASS: ${png_width}x${png_height} PNG of $png_bytes bytes, $svgs charts, $rows table rows"

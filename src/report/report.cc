@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "apprentice/eval/report.h"
+#include "apprentice/report/report.h"
 
 #include <algorithm>
 #include <array>
@@ -10,10 +10,10 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
-#include "apprentice/eval/svg.h"
 #include "apprentice/io/file.h"
+#include "apprentice/report/svg.h"
 
-namespace apprentice::eval {
+namespace apprentice::report {
 
 namespace {
 
@@ -533,4 +533,4 @@ std::string Report::ToHtml() const {
 
 void Report::Write(const std::string& path) const { io::WriteFileAtomically(path, ToHtml()); }
 
-}  // namespace apprentice::eval
+}  // namespace apprentice::report

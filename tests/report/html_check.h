@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// Well-formedness check of the HTML pages the eval tests render (reports and
+// Well-formedness check of the HTML pages the report tests render (reports and
 // evaluation results), shared by report_test.cc and evaluation_result_test.cc.
 
 #include <set>
 #include <string>
 #include <vector>
 
-namespace apprentice::eval::html_check {
+namespace apprentice::report::html_check {
 
 // "" when the HTML's elements are balanced (void elements aside, <style>
 // content skipped), else the first problem.
@@ -40,4 +40,4 @@ inline std::string BalanceError(const std::string& html) {
   return open.empty() ? "" : "unclosed <" + open.back() + ">";
 }
 
-}  // namespace apprentice::eval::html_check
+}  // namespace apprentice::report::html_check

@@ -4,7 +4,7 @@
 // map's cells and colours, missing values, empty data, invalid input, and
 // well-formed, deterministic output for every chart.
 
-#include "apprentice/eval/svg.h"
+#include "apprentice/report/svg.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -21,7 +21,7 @@
 
 #include "../test_util.h"
 
-namespace apprentice::eval {
+namespace apprentice::report {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -759,4 +759,4 @@ TEST(Charts, DeterministicAndWellFormedWithHostileText) {
 }
 
 }  // namespace
-}  // namespace apprentice::eval
+}  // namespace apprentice::report

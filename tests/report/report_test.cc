@@ -3,7 +3,7 @@
 // comparison, rich text, anchors and the table of contents, escaping,
 // self-containment (no URL, no script), deterministic bytes, atomic writing.
 
-#include "apprentice/eval/report.h"
+#include "apprentice/report/report.h"
 
 #include <cmath>
 #include <filesystem>
@@ -16,11 +16,11 @@
 #include <gtest/gtest.h>
 
 #include "../test_util.h"
-#include "apprentice/eval/svg.h"
 #include "apprentice/io/file.h"
+#include "apprentice/report/svg.h"
 #include "html_check.h"
 
-namespace apprentice::eval {
+namespace apprentice::report {
 namespace {
 
 using html_check::BalanceError;
@@ -376,4 +376,4 @@ TEST(Report, WritesAtomically) {
 }
 
 }  // namespace
-}  // namespace apprentice::eval
+}  // namespace apprentice::report

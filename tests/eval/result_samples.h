@@ -1,0 +1,72 @@
+// SPDX-License-Identifier: Apache-2.0
+// Sample evaluation results shared by the tests of the result file
+// (tests/eval) and of its HTML report (tests/report).
+#pragma once
+
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "apprentice/eval/evaluation_result.h"
+
+namespace apprentice::eval::samples {
+
+inline LabelTrack Track(std::vector<int32_t> labels) { return LabelTrack(std::move(labels)); }
+
+// Two folds of two trials over gestures G1–G3.
+inline SegmentationResult MakeSegmentationResult() {
+  SegmentationResult r;
+  r.dataset = "jigsaws-knot_tying";
+  r.method = "svm-hmm";
+  r.configuration = {{"subsample", 6}, {"c", io::Json::array({1, 10, 100})}};
+  r.protocol = "louo";
+  r.level = "gesture";
+  r.vocabulary = LabelVocabulary({"G1", "G11", "G12"});
+  r.trials = {
+      {"B001", Track({-1, 0, 0, 0, 1, 1, 1, 2, 2, -1}), Track({0, 0, 0, 1, 1, 1, 1, 2, 2, 2})},
+      {"B002", Track({0, 0, 1, 1, 1, 2}), Track({0, 1, 1, 0, 1, 2})},
+      {"C001", Track({0, 0, 0, 2, 2, 2}), Track({0, 0, 0, 2, 2, -1})},
+      {"C002", Track({-1, -1, -1}), Track({0, 0, 0})},
+  };
+  for (int f = 0; f < 2; ++f) {
+    SegmentationFold fold;
+    fold.name = f == 0 ? "subject B" : "subject C";
+    fold.test_ids = {r.trials[2 * f].id, r.trials[2 * f + 1].id};
+    fold.scores = ScoreSegmentation(std::span(r.trials).subspan(2 * f, 2), r.vocabulary);
+    fold.details = {{"c", 10}, {"gamma", 0.0625}};
+    fold.seconds = {{"grid_search", 1.5}, {"svm", 0.25 + f}};
+    r.folds.push_back(std::move(fold));
+  }
+  r.overall = ScoreSegmentation(r.trials, r.vocabulary);
+  r.seconds = {{"total", 3.5}};
+  r.provenance = {.apprentice_version = "0.1.0",
+                  .git_commit = "abc123",
+                  .command_line = "apprentice eval data --method svm-hmm --protocol louo",
+                  .seed = 7,
+                  .threads = 2,
+                  .cpu = "test cpu",
+                  .build_flags = "-O3"};
+  return r;
+}
+
+inline ClassificationResult MakeClassificationResult() {
+  ClassificationResult r;
+  r.dataset = "basic_motions";
+  r.method = "svm";
+  r.protocol = "split";
+  r.label_key = "class";
+  r.vocabulary = LabelVocabulary({"walking", "running", "standing"});
+  ClassificationFold fold;
+  fold.name = "test split";
+  fold.test_ids = {"s1", "s2", "s3", "s4", "s5"};
+  fold.truth = {0, 0, 1, 2, 2};
+  fold.predicted = {0, 1, 1, 2, kUnlabelled};
+  fold.scores = ScoreClassification(fold.truth, fold.predicted, r.vocabulary);
+  r.overall = fold.scores;
+  r.folds.push_back(fold);
+  r.seconds = {{"total", 0.5}};
+  r.provenance.apprentice_version = "0.1.0";
+  return r;
+}
+
+}  // namespace apprentice::eval::samples

@@ -1,0 +1,10 @@
+# Tests of src/report.
+apprentice_add_test(report_test SOURCES report_test.cc svg_test.cc evaluation_report_test.cc
+                    DEPENDS apprentice::report)
+# A sample report rendered by headless Chromium (tests/report/report_screenshot_test.sh).
+add_executable(report_sample report_sample.cc)
+target_link_libraries(report_sample PRIVATE apprentice::report apprentice_options fmt::fmt)
+add_test(NAME report_screenshot
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_screenshot_test.sh
+                 $<TARGET_FILE:report_sample> ${PROJECT_SOURCE_DIR})
+set_tests_properties(report_screenshot PROPERTIES LABELS quick TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -1,0 +1,118 @@
+// SPDX-License-Identifier: Apache-2.0
+// Tests of the HTML report of an evaluation result: it has its sections, is
+// balanced and self-contained, same result → same bytes, atomic writes leave
+// no temporary file, and a result the result file refuses is refused too.
+
+#include "apprentice/report/evaluation_report.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "../eval/result_samples.h"
+#include "../test_util.h"
+#include "apprentice/io/file.h"
+#include "html_check.h"
+
+namespace apprentice::report {
+namespace {
+
+using eval::ClassificationResult;
+using eval::ScoreSegmentation;
+using eval::SegmentationResult;
+using eval::samples::MakeClassificationResult;
+using eval::samples::MakeSegmentationResult;
+using html_check::BalanceError;
+
+TEST(EvaluationReport, SameResultSameBytes) {
+  testing::TempDir dir;
+  WriteReport(dir / "a.html", MakeSegmentationResult());
+  WriteReport(dir / "b.html", MakeSegmentationResult());
+  EXPECT_EQ(io::ReadInputFile(dir / "a.html"), io::ReadInputFile(dir / "b.html"));
+  WriteReport(dir / "c.html", MakeClassificationResult());
+  WriteReport(dir / "d.html", MakeClassificationResult());
+  EXPECT_EQ(io::ReadInputFile(dir / "c.html"), io::ReadInputFile(dir / "d.html"));
+  EXPECT_EQ(io::ReadInputFile(dir / "a.html"), ReportHtml(MakeSegmentationResult()));
+  // Atomic writes: nothing but the reports is left in the folder.
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+    names.push_back(e.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"a.html", "b.html", "c.html", "d.html"}));
+}
+
+TEST(EvaluationReport, SegmentationReportHasItsSections) {
+  SegmentationResult r = MakeSegmentationResult();
+  r.folds[1].details["hmm_selection"] = {
+      {"chosen",
+       {{"emission_weight", 0.05}, {"decode", "posterior"}, {"transition_pseudo_count", 0}}}};
+  const std::string html = ReportHtml(r, "B002");
+  // The per-fold "chosen" column: the SVM's (C, γ) and a selected decoder.
+  EXPECT_NE(html.find("C 10, γ 0.0625"), std::string::npos);
+  EXPECT_NE(html.find("C 10, γ 0.0625; decoder posterior, weight 0.05, pseudo-count 0"),
+            std::string::npos);
+  EXPECT_EQ(BalanceError(html), "");
+  EXPECT_NE(html.find("<title>svm-hmm on jigsaws-knot_tying, louo</title>"), std::string::npos);
+  for (const char* heading :
+       {">Overall</h2>", ">Per fold</h2>", ">Per class</h2>", ">Confusion matrix</h2>",
+        ">Timeline of one trial</h2>", ">Timings</h2>", ">Configuration and provenance</h2>"}) {
+    EXPECT_NE(html.find(heading), std::string::npos) << heading;
+  }
+  EXPECT_NE(html.find("class=\"cell\""), std::string::npos);  // the heat map
+  EXPECT_NE(html.find("Trial B002"), std::string::npos);      // the chosen timeline
+  EXPECT_NE(html.find("subject C"), std::string::npos);
+  EXPECT_NE(html.find("F1@25"), std::string::npos);
+  EXPECT_NE(html.find("80.0%"), std::string::npos);   // overall accuracy
+  EXPECT_NE(html.find("(none)"), std::string::npos);  // C001 predicts no label once
+  EXPECT_NE(html.find("grid_search"), std::string::npos);
+  EXPECT_NE(html.find(r.provenance.command_line), std::string::npos);
+  EXPECT_EQ(html.find("http://"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  // By default the first trial with labelled frames.
+  EXPECT_NE(ReportHtml(r).find("Trial B001"), std::string::npos);
+  APPRENTICE_EXPECT_THROW_WITH(ReportHtml(r, "Z009"), InvalidArgument,
+                               "expected the id of a held-out trial, found \"Z009\"");
+}
+
+TEST(EvaluationReport, ClassificationReportHasItsSections) {
+  const std::string html = ReportHtml(MakeClassificationResult());
+  EXPECT_EQ(BalanceError(html), "");
+  for (const char* heading : {">Overall</h2>", ">Per fold</h2>", ">Per class</h2>",
+                              ">Confusion matrix</h2>", ">Timings</h2>"}) {
+    EXPECT_NE(html.find(heading), std::string::npos) << heading;
+  }
+  EXPECT_NE(html.find("balanced accuracy"), std::string::npos);
+  EXPECT_NE(html.find("60.0%"), std::string::npos);
+  EXPECT_NE(html.find("66.7%"), std::string::npos);
+  EXPECT_EQ(html.find("Timeline"), std::string::npos);
+}
+
+TEST(EvaluationReport, EmptyEvaluationStillRenders) {
+  SegmentationResult r;
+  r.dataset = "d";
+  r.method = "svm";
+  r.protocol = "louo";
+  r.vocabulary = LabelVocabulary({"a"});
+  r.overall = ScoreSegmentation({}, r.vocabulary);
+  const std::string html = ReportHtml(r);
+  EXPECT_EQ(BalanceError(html), "");
+  EXPECT_NE(html.find("No held-out trial to show."), std::string::npos);
+}
+
+TEST(EvaluationReport, RefusesWhatTheResultFileRefuses) {
+  SegmentationResult r = MakeSegmentationResult();
+  r.vocabulary = LabelVocabulary({"G1", "G11"});
+  APPRENTICE_EXPECT_THROW_WITH(ReportHtml(r), InvalidArgument, "overall scores: expected a 2 × 3");
+  ClassificationResult c = MakeClassificationResult();
+  c.folds[0].truth[0] = 7;
+  testing::TempDir dir;
+  EXPECT_THROW(WriteReport(dir / "r.html", c), InvalidArgument);
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+}  // namespace
+}  // namespace apprentice::report
