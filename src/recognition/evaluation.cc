@@ -18,6 +18,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/eval/protocol.h"
 #include "apprentice/eval/segmentation_metrics.h"
 #include "apprentice/io/file.h"
 
@@ -175,11 +176,6 @@ std::shared_ptr<FoldClassifierOutputs> DeserializeOutputs(const std::string& pat
 }
 
 // --- one fold ---------------------------------------------------------------------
-
-struct FoldOutcome {
-  eval::SegmentationFold fold;
-  std::vector<std::pair<size_t, eval::TrialPrediction>> predictions;  // (dataset index, …).
-};
 
 struct FoldContext {
   const Dataset& data;
@@ -379,9 +375,9 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   return out;
 }
 
-FoldOutcome RunFold(const FoldContext& c) {
+eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
   const auto& o = c.options;
-  FoldOutcome result;
+  eval::SegmentationFoldOutcome result;
   result.fold.name = c.fold.name;
   io::Json& details = result.fold.details;
   io::Json train_ids = io::Json::array();
@@ -712,34 +708,19 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
     throw InvalidArgument("cache: the shared OutputCache's directory differs from cache_dir");
   }
 
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
-  std::vector<FoldOutcome> outcomes(folds.size());
-  std::vector<std::exception_ptr> errors(folds.size());
-  int64_t done = 0;
-  const auto n = static_cast<int64_t>(folds.size());
   const auto num_actions = static_cast<int32_t>(vocabulary.size());
-  // One fold per iteration, each sequential inside; results are written into
-  // their slot and combined in fold order below, so the thread count cannot
-  // change them.
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-  for (int64_t f = 0; f < n; ++f) {
-    try {
-      const FoldContext c{.data = data,
-                          .fold = folds[static_cast<size_t>(f)],
-                          .options = options,
-                          .level = options.level,
-                          .num_actions = num_actions,
-                          .cache = cache};
-      outcomes[static_cast<size_t>(f)] = RunFold(c);
-    } catch (...) {
-      errors[static_cast<size_t>(f)] = std::current_exception();
-    }
-#pragma omp critical(apprentice_eval_progress)
-    ProgressTo(options.reporter, "fold", ++done, n);
-  }
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
+  // One fold per job, each sequential inside; the outcomes are combined in
+  // fold order, so the thread count cannot change them.
+  std::vector<eval::SegmentationFoldOutcome> outcomes = eval::RunFolds(
+      folds, {.threads = options.threads, .reporter = options.reporter, .task = "fold"},
+      [&](const Fold& fold) {
+        return RunFold({.data = data,
+                        .fold = fold,
+                        .options = options,
+                        .level = options.level,
+                        .num_actions = num_actions,
+                        .cache = cache});
+      });
 
   eval::SegmentationResult result;
   result.dataset = dataset.name();
@@ -748,16 +729,9 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
   result.protocol = options.protocol;
   result.level = options.level;
   result.vocabulary = vocabulary;
-  std::vector<std::pair<size_t, eval::TrialPrediction>> all;
-  for (auto& o : outcomes) {
-    for (const auto& [k, v] : o.fold.seconds) result.seconds[k] += v;
-    for (auto& p : o.predictions) all.push_back(std::move(p));
-    result.folds.push_back(std::move(o.fold));
-  }
-  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (auto& p : all) result.trials.push_back(std::move(p.second));
-  result.overall = eval::ScoreSegmentation(result.trials, vocabulary);
+  eval::CombineFolds(std::move(outcomes), result);
   result.seconds["total"] = SecondsSince(total_start);
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   result.provenance = CurrentProvenance(options.command_line, options.seed, threads);
   return result;
 }

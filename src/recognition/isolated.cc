@@ -20,6 +20,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/parallel.h"
 #include "apprentice/core/provenance.h"
+#include "apprentice/eval/protocol.h"
 #include "apprentice/eval/segmentation_metrics.h"
 #include "apprentice/models/emissions.h"
 #include "apprentice/models/hmm.h"
@@ -66,38 +67,10 @@ const TimeSeries& SeriesOf(const Demonstration& demo, const std::string& stream)
   return stream.empty() ? demo.primary_stream() : demo.stream(stream);
 }
 
-// Folds of the protocol. "split" is the archive's own split (one fold);
-// kfold:K is core MakeFolds stratified by the class key.
+// Folds of the protocol. "split" is the archive's own split (eval::SplitFold,
+// one fold); kfold:K is core MakeFolds stratified by the class key.
 std::vector<Fold> ProtocolFolds(const Dataset& dataset, const ClassificationEvalOptions& options) {
-  if (options.protocol == "split") {
-    Fold fold;
-    fold.name = "split";
-    for (size_t i = 0; i < dataset.size(); ++i) {
-      const std::string* split = dataset[i].FindMetadata("split");
-      if (split == nullptr) {
-        throw InvalidArgument(fmt::format(
-            "protocol split: demonstration \"{}\": expected metadata \"split\" (train or test), "
-            "found none",
-            dataset[i].id));
-      }
-      if (*split == "train") {
-        fold.train.push_back(i);
-      } else if (*split == "test") {
-        fold.test.push_back(i);
-      } else {
-        throw InvalidArgument(
-            fmt::format("protocol split: demonstration \"{}\": expected split train or test, "
-                        "found {}",
-                        dataset[i].id, QuoteFound(*split)));
-      }
-    }
-    if (fold.train.empty() || fold.test.empty()) {
-      throw InvalidArgument(
-          fmt::format("protocol split: expected training and test series, found {} and {}",
-                      fold.train.size(), fold.test.size()));
-    }
-    return {std::move(fold)};
-  }
+  if (options.protocol == "split") return {eval::SplitFold(dataset)};
   if (!options.protocol.starts_with("kfold:")) {
     throw InvalidArgument(
         fmt::format("isolated classification protocol: expected split or kfold:K, found {}",
@@ -542,24 +515,17 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
     seconds["features"] = Seconds(start);
   }
 
-  std::vector<FoldOutput> outputs(folds.size());
-  int64_t done = 0;
   const auto folds_start = Clock::now();
-  ParallelFor(static_cast<int64_t>(folds.size()), options.threads, [&](int64_t f) {
-    const Fold& fold = folds[static_cast<size_t>(f)];
-    outputs[static_cast<size_t>(f)] =
-        method == Method::kSvmSummary
-            ? RunSvmFold(features, classes, result.vocabulary.size(), fold, options)
-            : RunHmmFold(dataset, classes, result.vocabulary, fold, options);
-#pragma omp critical(apprentice_isolated_progress)
-    {
-      done += 1;
-      ProgressTo(options.reporter, "classify", done, static_cast<int64_t>(folds.size()));
-    }
-  });
+  std::vector<FoldOutput> outputs = eval::RunFolds(
+      folds, {.threads = options.threads, .reporter = options.reporter, .task = "classify"},
+      [&](const Fold& fold) {
+        return method == Method::kSvmSummary
+                   ? RunSvmFold(features, classes, result.vocabulary.size(), fold, options)
+                   : RunHmmFold(dataset, classes, result.vocabulary, fold, options);
+      });
   seconds["folds"] = Seconds(folds_start);
 
-  std::vector<int32_t> all_truth, all_predicted;
+  std::vector<eval::ClassificationFold> combined;
   for (size_t f = 0; f < folds.size(); ++f) {
     eval::ClassificationFold out;
     out.name = folds[f].name;
@@ -568,14 +534,11 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
       out.truth.push_back(classes[i]);
     }
     out.predicted = std::move(outputs[f].predicted);
-    out.scores = eval::ScoreClassification(out.truth, out.predicted, result.vocabulary);
     out.details = std::move(outputs[f].details);
     out.seconds = std::move(outputs[f].seconds);
-    all_truth.insert(all_truth.end(), out.truth.begin(), out.truth.end());
-    all_predicted.insert(all_predicted.end(), out.predicted.begin(), out.predicted.end());
-    result.folds.push_back(std::move(out));
+    combined.push_back(std::move(out));
   }
-  result.overall = eval::ScoreClassification(all_truth, all_predicted, result.vocabulary);
+  eval::CombineFolds(std::move(combined), result);
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   seconds["total"] = Seconds(total_start);
   result.seconds = std::move(seconds);

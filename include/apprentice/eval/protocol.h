@@ -1,0 +1,90 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// The protocol runner of every evaluation: a method's per-fold work run on
+/// every fold of a protocol (core/dataset.h MakeFolds: louo, loso, kfold:K;
+/// SplitFold: an archive's own train/test split), the folds in parallel and
+/// the per-fold outcomes combined in fold order into one result. The method
+/// (training, decoding) is the caller's and is passed in; this module holds
+/// only the protocol. Each fold writes its own slot, so the thread count never
+/// changes a result (core/parallel.h).
+///
+/// @code
+///   const std::vector<Fold> folds = MakeFolds(data, "louo");
+///   std::vector<eval::SegmentationFoldOutcome> outcomes =
+///       eval::RunFolds(folds, {.threads = 0, .reporter = reporter},
+///                      [&](const Fold& fold) { return MyMethodOnFold(data, fold); });
+///   eval::CombineFolds(std::move(outcomes), result);  // folds, trials, overall, seconds
+/// @endcode
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "apprentice/core/dataset.h"
+#include "apprentice/core/parallel.h"
+#include "apprentice/core/reporter.h"
+#include "apprentice/eval/evaluation_result.h"
+
+namespace apprentice::eval {
+
+/// How RunFolds runs.
+struct FoldRunOptions {
+  int threads = 0;               ///< Folds in parallel; <= 0 = OpenMP's default.
+  Reporter* reporter = nullptr;  ///< Progress of `task`, one unit per finished fold.
+  /// The progress task's name; the string must outlive the call.
+  std::string_view task = "fold";
+};
+
+/// Runs `run_fold(folds[f])` for every fold, one fold per parallel job (each
+/// fold sequential inside), and returns the outcomes in fold order. Progress
+/// goes to `options.reporter` from the calling thread only. An exception of
+/// `run_fold` is rethrown after the loop, the one of the lowest fold first.
+template <class RunFold>
+auto RunFolds(std::span<const Fold> folds, const FoldRunOptions& options, RunFold&& run_fold)
+    -> std::vector<std::invoke_result_t<RunFold&, const Fold&>> {
+  using Outcome = std::invoke_result_t<RunFold&, const Fold&>;
+  const auto n = static_cast<int64_t>(folds.size());
+  std::vector<Outcome> outcomes(folds.size());
+  ParallelFor(
+      n, options.threads,
+      [&](int64_t f) {
+        outcomes[static_cast<size_t>(f)] = run_fold(folds[static_cast<size_t>(f)]);
+      },
+      ProgressOf(options.reporter, options.task, n));
+  return outcomes;
+}
+
+/// What one fold of a segmentation evaluation produced: its fold entry
+/// (scores of its held-out trials) and its predictions, each with the index
+/// of its demonstration in the evaluated dataset.
+struct SegmentationFoldOutcome {
+  SegmentationFold fold;
+  std::vector<std::pair<size_t, TrialPrediction>> predictions;
+};
+
+/// Appends the outcomes, in fold order, to `result`: result.folds, the
+/// predictions to result.trials in dataset order (by index), every fold's
+/// seconds summed per stage into result.seconds, and result.overall scored
+/// on all trials with result.vocabulary.
+void CombineFolds(std::vector<SegmentationFoldOutcome> outcomes, SegmentationResult& result);
+
+/// Scores every fold's truth and predictions (ScoreClassification with
+/// result.vocabulary), appends the folds in fold order to result.folds, and
+/// scores result.overall on the predictions pooled in that order.
+/// @throws InvalidArgument as ScoreClassification.
+void CombineFolds(std::vector<ClassificationFold> folds, ClassificationResult& result);
+
+/// The "split" protocol: one fold named "split" whose training and test sets
+/// are the demonstrations with metadata "split" = "train" and "test" (an
+/// archive's own split, e.g. UEA), in dataset order.
+/// @throws InvalidArgument for a demonstration without "split" or with
+///   another value, or an empty training or test set.
+Fold SplitFold(const Dataset& dataset);
+
+}  // namespace apprentice::eval
