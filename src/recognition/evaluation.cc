@@ -6,11 +6,13 @@
 #include <algorithm>
 #include <charconv>
 #include <chrono>
-#include <cstring>
+#include <cstdint>
 #include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <utility>
@@ -70,109 +72,134 @@ std::vector<int32_t> ToVector(const Eigen::VectorXi& v) {
 }
 
 // --- disk cache of fold outputs ---------------------------------------------------
-// A small binary file: it holds every decision and probability of every trial
-// exactly (raw IEEE doubles), which JSON could too but 20 times larger and slower.
-constexpr std::string_view kCacheMagic = "apprentice-fold-outputs 1\n";
-
-template <class T>
-void Put(std::string& out, const T& value) {
-  out.append(reinterpret_cast<const char*>(&value), sizeof value);
-}
-void PutString(std::string& out, std::string_view s) {
-  Put<uint64_t>(out, s.size());
-  out.append(s);
-}
-
-class Reader {
- public:
-  explicit Reader(std::string data) : data_(std::move(data)) {}
-  bool Take(void* out, size_t bytes) {
-    if (pos_ + bytes > data_.size()) return false;
-    std::memcpy(out, data_.data() + pos_, bytes);
-    pos_ += bytes;
-    return true;
-  }
-  template <class T>
-  bool Get(T& value) {
-    return Take(&value, sizeof value);
-  }
-  bool GetString(std::string& s) {
-    uint64_t n = 0;
-    if (!Get(n) || n > data_.size() - pos_) return false;
-    s.assign(data_.data() + pos_, n);
-    pos_ += n;
-    return true;
-  }
-  bool done() const { return pos_ == data_.size(); }
-
- private:
-  std::string data_;
-  size_t pos_ = 0;
-};
+// One CBOR document (nlohmann-json's to_cbor) per fold:
+//   {"format": "apprentice-fold-outputs", "version": 2, "details": {...},
+//    "seconds": {stage: s}, "trials": [{"id", "decisions": [int],
+//    "rows", "cols", "probabilities": [rows × cols doubles, row-major]}]}
+// The header members come first (ordered_json keeps insertion order). CBOR
+// keeps every double exactly: nlohmann writes a float32 only when it is the
+// same number, float64 otherwise. Version 1 was a hand-written binary layout;
+// a file of another format or version, or a corrupt one, is ignored and the
+// fold recomputed (docs/recognition.md, Cache).
+constexpr std::string_view kCacheFormat = "apprentice-fold-outputs";
+constexpr int kCacheVersion = 2;
+// Nesting of a valid file: root → trials → trial → array, or details' own
+// (grid cells in an array); far below what would exhaust the stack.
+constexpr int kCacheMaxDepth = 64;
 
 std::string SerializeOutputs(const FoldClassifierOutputs& o) {
-  std::string out(kCacheMagic);
-  PutString(out, io::DumpJson(o.details));
-  Put<uint64_t>(out, o.seconds.size());
-  for (const auto& [k, v] : o.seconds) {
-    PutString(out, k);
-    Put(out, v);
-  }
-  Put<uint64_t>(out, o.by_trial.size());
+  io::Json j;
+  j["format"] = kCacheFormat;
+  j["version"] = kCacheVersion;
+  j["details"] = o.details;
+  j["seconds"] = o.seconds;
+  io::Json trials = io::Json::array();
   for (const auto& [id, output] : o.by_trial) {
-    PutString(out, id);
-    Put<uint64_t>(out, output.decisions.size());
-    out.append(reinterpret_cast<const char*>(output.decisions.data()),
-               output.decisions.size() * sizeof(int32_t));
-    Put<int64_t>(out, output.probabilities.rows());
-    Put<int64_t>(out, output.probabilities.cols());
-    out.append(reinterpret_cast<const char*>(output.probabilities.data()),
-               static_cast<size_t>(output.probabilities.size()) * sizeof(double));
+    const FrameMatrix& p = output.probabilities;
+    trials.push_back({{"id", id},
+                      {"decisions", output.decisions},
+                      {"rows", p.rows()},
+                      {"cols", p.cols()},
+                      {"probabilities", std::vector<double>(p.data(), p.data() + p.size())}});
   }
-  return out;
+  j["trials"] = std::move(trials);
+  const std::vector<uint8_t> bytes = io::Json::to_cbor(j);
+  return std::string(bytes.begin(), bytes.end());
 }
 
-// Nullptr for a missing, truncated or foreign file (then the fold is recomputed).
+// nlohmann-json's DOM builder with a nesting limit: its CBOR reader recurses
+// once per level, so a corrupt file must not nest deeper than a valid one.
+class BoundedDomParser : public nlohmann::detail::json_sax_dom_parser<io::Json> {
+ public:
+  explicit BoundedDomParser(io::Json& result)
+      : nlohmann::detail::json_sax_dom_parser<io::Json>(result, false) {}
+  bool start_object(size_t n) {
+    return ++depth_ <= kCacheMaxDepth &&
+           nlohmann::detail::json_sax_dom_parser<io::Json>::start_object(n);
+  }
+  bool start_array(size_t n) {
+    return ++depth_ <= kCacheMaxDepth &&
+           nlohmann::detail::json_sax_dom_parser<io::Json>::start_array(n);
+  }
+  bool end_object() {
+    --depth_;
+    return nlohmann::detail::json_sax_dom_parser<io::Json>::end_object();
+  }
+  bool end_array() {
+    --depth_;
+    return nlohmann::detail::json_sax_dom_parser<io::Json>::end_array();
+  }
+
+ private:
+  int depth_ = 0;
+};
+
+// The outputs of one cached trial, or nothing if the entry is malformed.
+std::optional<std::pair<std::string, FrameClassifierOutput>> TrialOutputs(const io::Json& t) {
+  if (!t.is_object() || !t.contains("id") || !t["id"].is_string() || !t.contains("decisions") ||
+      !t["decisions"].is_array() || !t.contains("rows") || !t["rows"].is_number_unsigned() ||
+      !t.contains("cols") || !t["cols"].is_number_unsigned() || !t.contains("probabilities") ||
+      !t["probabilities"].is_array()) {
+    return std::nullopt;
+  }
+  const io::Json& decisions = t["decisions"];
+  const io::Json& probabilities = t["probabilities"];
+  const uint64_t rows = t["rows"].get<uint64_t>(), cols = t["cols"].get<uint64_t>();
+  if ((cols != 0 && rows > probabilities.size() / cols) || rows * cols != probabilities.size()) {
+    return std::nullopt;
+  }
+  FrameClassifierOutput out;
+  out.decisions.reserve(decisions.size());
+  for (const io::Json& d : decisions) {
+    if (!d.is_number_integer()) return std::nullopt;
+    const int64_t v = d.get<int64_t>();
+    if (v < std::numeric_limits<int32_t>::min() || v > std::numeric_limits<int32_t>::max()) {
+      return std::nullopt;
+    }
+    out.decisions.push_back(static_cast<int32_t>(v));
+  }
+  out.probabilities.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+  for (size_t k = 0; k < probabilities.size(); ++k) {
+    if (!probabilities[k].is_number()) return std::nullopt;
+    out.probabilities.data()[k] = probabilities[k].get<double>();
+  }
+  return std::make_pair(t["id"].get<std::string>(), std::move(out));
+}
+
+// Nullptr for a missing, corrupt or foreign file, or one of another format
+// version (then the fold is recomputed). Never throws for the file's content.
 std::shared_ptr<FoldClassifierOutputs> DeserializeOutputs(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return nullptr;
-  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (!data.starts_with(kCacheMagic)) return nullptr;
-  Reader r(data.substr(kCacheMagic.size()));
-  auto o = std::make_shared<FoldClassifierOutputs>();
-  std::string details;
-  uint64_t n = 0;
-  if (!r.GetString(details) || !r.Get(n)) return nullptr;
+  const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   try {
-    o->details = io::ParseJson(details, path).root().raw();
-  } catch (const Error&) {
-    return nullptr;
-  }
-  for (uint64_t i = 0; i < n; ++i) {
-    std::string k;
-    double v = 0;
-    if (!r.GetString(k) || !r.Get(v)) return nullptr;
-    o->seconds[k] = v;
-  }
-  if (!r.Get(n)) return nullptr;
-  for (uint64_t i = 0; i < n; ++i) {
-    std::string id;
-    uint64_t t = 0;
-    int64_t rows = 0, cols = 0;
-    if (!r.GetString(id) || !r.Get(t) || t > (1ULL << 40)) return nullptr;
-    FrameClassifierOutput out;
-    out.decisions.resize(t);
-    if (!r.Take(out.decisions.data(), t * sizeof(int32_t))) return nullptr;
-    if (!r.Get(rows) || !r.Get(cols) || rows < 0 || cols < 0 || rows > (1LL << 40) ||
-        cols > (1LL << 20))
+    io::Json j;
+    BoundedDomParser sax(j);
+    if (!io::Json::sax_parse(data, &sax, io::Json::input_format_t::cbor) || sax.is_errored() ||
+        !j.is_object()) {
       return nullptr;
-    out.probabilities.resize(rows, cols);
-    if (!r.Take(out.probabilities.data(), static_cast<size_t>(rows * cols) * sizeof(double)))
+    }
+    if (!j.contains("format") || j["format"] != kCacheFormat || !j.contains("version") ||
+        j["version"] != kCacheVersion || !j.contains("details") || !j["details"].is_object() ||
+        !j.contains("seconds") || !j["seconds"].is_object() || !j.contains("trials") ||
+        !j["trials"].is_array()) {
       return nullptr;
-    o->by_trial.emplace(std::move(id), std::move(out));
+    }
+    auto o = std::make_shared<FoldClassifierOutputs>();
+    o->details = j["details"];
+    for (const auto& [stage, value] : j["seconds"].items()) {
+      if (!value.is_number()) return nullptr;
+      o->seconds[stage] = value.get<double>();
+    }
+    for (const io::Json& t : j["trials"]) {
+      auto trial = TrialOutputs(t);
+      if (!trial) return nullptr;
+      o->by_trial.insert_or_assign(std::move(trial->first), std::move(trial->second));
+    }
+    return o;
+  } catch (const std::exception&) {
+    return nullptr;  // e.g. out of memory on a corrupt size: recompute
   }
-  if (!r.done()) return nullptr;
-  return o;
 }
 
 // --- one fold ---------------------------------------------------------------------

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <set>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/demonstrator/random.h"
 #include "apprentice/features/steps.h"
+#include "apprentice/io/file.h"
 #include "apprentice/recognition/features.h"
 
 namespace apprentice::recognition {
@@ -333,6 +335,97 @@ TEST(EvaluateSegmentation, SameResultForOneAndTwoThreadsAndFromDiskCache) {
   for (size_t f = 0; f < one.folds.size(); ++f) {
     EXPECT_EQ(one.folds[f].details.at("c"), disk.folds[f].details.at("c"));
   }
+}
+
+// The result file's JSON without what may differ between a computed and a
+// cached run: timings, where the outputs came from, and provenance.
+io::Json WithoutRunDetails(const eval::SegmentationResult& r) {
+  io::Json j = eval::ToJson(r);
+  j.erase("seconds");
+  j.erase("provenance");
+  for (io::Json& f : j["folds"]) {
+    f.erase("seconds");
+    f["details"].erase("cache");
+  }
+  return j;
+}
+
+std::vector<std::filesystem::path> CacheFiles(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() == ".outputs") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+TEST(EvaluateSegmentation, DiskCacheIsVersionedCborAndGivesTheSameBytes) {
+  const Dataset d = MakeDataset();
+  testing::TempDir dir;
+  SegmentationEvalOptions o = TinyOptions("svm-hmm");
+  const eval::SegmentationResult uncached = EvaluateSegmentation(d, o);
+  o.cache_dir = dir / "cache";
+  const eval::SegmentationResult first = EvaluateSegmentation(d, o);
+  const eval::SegmentationResult cached = EvaluateSegmentation(d, o);
+  for (const auto& f : first.folds) EXPECT_EQ(f.details.at("cache"), "miss");
+  for (const auto& f : cached.folds) EXPECT_EQ(f.details.at("cache"), "disk");
+  // Every decision and probability came back exactly: the decoder's output,
+  // the scores and the chosen decoder are the same bytes.
+  const std::string expected = io::DumpJson(WithoutRunDetails(uncached));
+  EXPECT_EQ(io::DumpJson(WithoutRunDetails(first)), expected);
+  EXPECT_EQ(io::DumpJson(WithoutRunDetails(cached)), expected);
+
+  // A CBOR document whose header names the format and its version.
+  const std::vector<std::filesystem::path> files = CacheFiles(dir / "cache");
+  ASSERT_EQ(files.size(), first.folds.size());
+  const std::string bytes = io::ReadInputFile(files[0]);
+  const io::Json j = io::Json::from_cbor(bytes);
+  EXPECT_EQ(j.begin().key(), "format");
+  EXPECT_EQ(j.at("format"), "apprentice-fold-outputs");
+  EXPECT_EQ(j.at("version"), 2);
+  ASSERT_FALSE(j.at("trials").empty());
+  const io::Json& t = j.at("trials")[0];
+  EXPECT_EQ(t.at("probabilities").size(), t.at("rows").get<size_t>() * t.at("cols").get<size_t>());
+}
+
+TEST(EvaluateSegmentation, CorruptOrForeignCacheFilesAreRecomputed) {
+  const Dataset d = MakeDataset();
+  testing::TempDir dir;
+  SegmentationEvalOptions o = TinyOptions("svm");
+  o.cache_dir = dir / "cache";
+  const eval::SegmentationResult first = EvaluateSegmentation(d, o);
+  const std::vector<std::filesystem::path> files = CacheFiles(dir / "cache");
+  ASSERT_EQ(files.size(), 3u);  // one per fold
+  const std::string good = io::ReadInputFile(files[0]);
+  // Truncated, garbage, another version, and nested deeper than any valid
+  // file (the reader must stop before the stack does).
+  io::Json other = io::Json::from_cbor(io::ReadInputFile(files[2]));
+  other["version"] = 1;
+  const std::vector<uint8_t> other_bytes = io::Json::to_cbor(other);
+  io::WriteFileAtomically(files[0], good.substr(0, good.size() / 2));
+  io::WriteFileAtomically(files[1], std::string("apprentice-fold-outputs 1\n\x01\x02\x03", 29));
+  io::WriteFileAtomically(files[2], std::string(other_bytes.begin(), other_bytes.end()));
+  const eval::SegmentationResult again = EvaluateSegmentation(d, o);
+  for (size_t f = 0; f < 3; ++f) EXPECT_EQ(again.folds[f].details.at("cache"), "miss") << f;
+  EXPECT_EQ(io::DumpJson(WithoutRunDetails(again)), io::DumpJson(WithoutRunDetails(first)));
+  // Rewritten (the same outputs, new timings): the next run reads them.
+  io::Json rewritten = io::Json::from_cbor(io::ReadInputFile(files[0]));
+  io::Json before = io::Json::from_cbor(good);
+  rewritten.erase("seconds");
+  before.erase("seconds");
+  EXPECT_EQ(rewritten, before);
+  const eval::SegmentationResult third = EvaluateSegmentation(d, o);
+  for (const auto& f : third.folds) EXPECT_EQ(f.details.at("cache"), "disk");
+
+  io::WriteFileAtomically(files[0], std::string(1 << 20, '\x81'));    // [[[[…
+  std::string huge_array("\x9b\xff\xff\xff\xff\xff\xff\xff\xff", 9);  // 2^64 - 1 elements
+  io::WriteFileAtomically(files[1], huge_array);
+  const eval::SegmentationResult fourth = EvaluateSegmentation(d, o);
+  // The files are named by key, not by fold: two of the folds miss.
+  EXPECT_EQ(std::count_if(fourth.folds.begin(), fourth.folds.end(),
+                          [](const auto& f) { return f.details.at("cache") == "miss"; }),
+            2);
+  EXPECT_EQ(io::DumpJson(WithoutRunDetails(fourth)), io::DumpJson(WithoutRunDetails(first)));
 }
 
 TEST(EvaluateSegmentation, LosoAndHmmNetwork) {

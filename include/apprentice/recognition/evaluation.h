@@ -29,12 +29,13 @@
 ///    ClassifierHmm is fitted on those outputs and the true labels;
 /// 4. every held-out trial is decoded whole with the final SVM (+ HMM).
 ///
-/// Folds run in parallel (OpenMP over folds, each fold sequential inside);
+/// Folds run in parallel (eval/protocol.h RunFolds, each fold sequential inside);
 /// every random choice is seeded, so results are bit-identical for any thread
 /// count. The classifier outputs of a fold are cached in memory (OutputCache)
 /// and optionally on disk, keyed by a hash of the exact SVM training set
 /// (features, labels, groups), the SVM and grid options and the trials
-/// predicted, so `svm` and `svm-hmm` runs share them.
+/// predicted, so `svm` and `svm-hmm` runs share them (the disk format, a
+/// versioned CBOR document, is in docs/recognition.md).
 
 #include <cstdint>
 #include <map>
@@ -66,7 +67,9 @@ struct FoldClassifierOutputs {
 };
 
 /// In-memory cache of fold outputs shared between EvaluateSegmentation calls
-/// (thread-safe). Optionally backed by a directory (`<dir>/<key>.outputs`).
+/// (thread-safe). Optionally backed by a directory (`<dir>/<key>.outputs`, CBOR
+/// with a format and version header; a corrupt or other-version file is
+/// ignored and recomputed).
 class OutputCache {
  public:
   explicit OutputCache(std::string directory = "") : directory_(std::move(directory)) {}
