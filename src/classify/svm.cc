@@ -17,7 +17,6 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <omp.h>
 
 #include "apprentice/core/error.h"
 #include "apprentice/core/parallel.h"
@@ -267,11 +266,10 @@ RowMajorMatrix AllDecisions(const Svm::State& s, ConstFramesView frames) {
   const Eigen::Index blocks = (frames.rows() + kBlock - 1) / kBlock;
   // Each block is independent and written to its own rows: the result does
   // not depend on the thread count.
-#pragma omp parallel for schedule(static) if (blocks > 1)
-  for (Eigen::Index b = 0; b < blocks; ++b) {
+  ParallelFor(blocks, 0, [&](int64_t b) {
     const Eigen::Index r0 = b * kBlock, len = std::min(kBlock, frames.rows() - r0);
     BlockDecisions(s, frames.middleRows(r0, len), out.middleRows(r0, len));
-  }
+  });
   return out;
 }
 
@@ -550,29 +548,36 @@ FrameMatrix Svm::PredictProbabilities(ConstFramesView frames) const {
   // libsvm's svm_predict_probability: pairwise sigmoids clipped to
   // [1e−7, 1 − 1e−7], then coupled (two classes: the sigmoid itself).
   const double min_prob = 1e-7;
-#pragma omp parallel for schedule(static) if (frames.rows() > kBlock)
-  for (Eigen::Index t = 0; t < frames.rows(); ++t) {
-    if (k == 1) {
-      out(t, s.trained_classes[0]) = 1.0;
-      continue;
-    }
-    Eigen::MatrixXd r(k, k);
-    int64_t p = 0;
-    for (int i = 0; i < k; ++i) {
-      for (int j = i + 1; j < k; ++j, ++p) {
-        r(i, j) = std::min(std::max(SigmoidPredict(dec(t, p), s.prob_a[p], s.prob_b[p]), min_prob),
-                           1 - min_prob);
-        r(j, i) = 1 - r(i, j);
+  // One job per block of kBlock frames (each frame is independent and writes
+  // its own row), so the result does not depend on the thread count.
+  const Eigen::Index blocks = (frames.rows() + kBlock - 1) / kBlock;
+  ParallelFor(blocks, 0, [&](int64_t b) {
+    const Eigen::Index r0 = b * kBlock, r1 = std::min(r0 + kBlock, frames.rows());
+    for (Eigen::Index t = r0; t < r1; ++t) {
+      if (k == 1) {
+        out(t, s.trained_classes[0]) = 1.0;
+        continue;
       }
+      Eigen::MatrixXd r(k, k);
+      int64_t p = 0;
+      for (int i = 0; i < k; ++i) {
+        for (int j = i + 1; j < k; ++j, ++p) {
+          r(i, j) =
+              std::min(std::max(SigmoidPredict(dec(t, p), s.prob_a[p], s.prob_b[p]), min_prob),
+                       1 - min_prob);
+          r(j, i) = 1 - r(i, j);
+        }
+      }
+      std::vector<double> probs(static_cast<size_t>(k));
+      if (k == 2) {
+        probs = {r(0, 1), r(1, 0)};
+      } else {
+        MulticlassProbability(k, r, probs.data());
+      }
+      for (int i = 0; i < k; ++i) out(t, s.trained_classes[i]) = probs[i];
     }
-    std::vector<double> probs(static_cast<size_t>(k));
-    if (k == 2) {
-      probs = {r(0, 1), r(1, 0)};
-    } else {
-      MulticlassProbability(k, r, probs.data());
-    }
-    for (int i = 0; i < k; ++i) out(t, s.trained_classes[i]) = probs[i];
-  }
+  });
+
   return out;
 }
 

@@ -3,12 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <utility>
 
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/parallel.h"
 #include "apprentice/demonstrator/random.h"
 #include "apprentice/demonstrator/scripts.h"
 #include "apprentice/demonstrator/sensors.h"
@@ -297,19 +297,9 @@ std::vector<GeneratedRecording> RunAll(const DemonstratorConfig& config,
                                        const pbd::Catalogue& catalogue,
                                        const std::vector<Job>& jobs, uint64_t seed) {
   std::vector<GeneratedRecording> out(jobs.size());
-  std::vector<std::exception_ptr> errors(jobs.size());
-  const auto n = static_cast<int64_t>(jobs.size());
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int64_t j = 0; j < n; ++j) {
-    try {
-      out[static_cast<size_t>(j)] = Run(config, catalogue, jobs[static_cast<size_t>(j)], seed);
-    } catch (...) {
-      errors[static_cast<size_t>(j)] = std::current_exception();
-    }
-  }
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
+  ParallelFor(static_cast<int64_t>(jobs.size()), 0, [&](int64_t j) {
+    out[static_cast<size_t>(j)] = Run(config, catalogue, jobs[static_cast<size_t>(j)], seed);
+  });
   return out;
 }
 

@@ -1,17 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/pbd/object_model.h"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <set>
 #include <utility>
 
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/parallel.h"
 #include "apprentice/primitives/streams.h"
 
 namespace apprentice::pbd {
@@ -481,52 +479,41 @@ ConfusionMatrix LeaveOneOutConfusion(
   // result is the same for any number of threads and any schedule.
   std::vector<std::vector<int64_t>> rows(static_cast<size_t>(ops),
                                          std::vector<int64_t>(static_cast<size_t>(ops), 0));
-  std::vector<std::exception_ptr> errors(static_cast<size_t>(ops));
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
-
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-  for (int32_t i = 0; i < ops; ++i) {
-    try {
-      // §3.2.2: "the models of that operation are recalculated excluding the
-      // evaluated demo". Counts are exact, so removing the demo's counts
-      // from a copy of operation i's chosen-order models equals re-training
-      // without it; the other operations' models are used as they are.
-      std::vector<MarkovModel> own;
-      own.reserve(nv);
-      for (size_t j = 0; j < nv; ++j) own.push_back(model.markov(i, j, settings[j].order));
-      std::vector<double> scores(static_cast<size_t>(ops));
-      for (const PrimitiveRecording& demo : demonstrations[static_cast<size_t>(i)]) {
-        const auto seqs = Sequences(model.variables(), sizes, demo);
-        for (size_t j = 0; j < nv; ++j) {
-          try {
-            own[j].Remove(seqs[j]->symbols);
-          } catch (const InvalidArgument& e) {
-            throw InvalidArgument(
-                fmt::format("operation {}, variable {}: expected recording {} among the training "
-                            "demonstrations: {}",
-                            model.operations()[static_cast<size_t>(i)], model.variables()[j],
-                            demo.id, e.what()));
-          }
+  ParallelFor(ops, options.threads, [&](int64_t job) {
+    const auto i = static_cast<int32_t>(job);
+    // §3.2.2: "the models of that operation are recalculated excluding the
+    // evaluated demo". Counts are exact, so removing the demo's counts
+    // from a copy of operation i's chosen-order models equals re-training
+    // without it; the other operations' models are used as they are.
+    std::vector<MarkovModel> own;
+    own.reserve(nv);
+    for (size_t j = 0; j < nv; ++j) own.push_back(model.markov(i, j, settings[j].order));
+    std::vector<double> scores(static_cast<size_t>(ops));
+    for (const PrimitiveRecording& demo : demonstrations[static_cast<size_t>(i)]) {
+      const auto seqs = Sequences(model.variables(), sizes, demo);
+      for (size_t j = 0; j < nv; ++j) {
+        try {
+          own[j].Remove(seqs[j]->symbols);
+        } catch (const InvalidArgument& e) {
+          throw InvalidArgument(fmt::format(
+              "operation {}, variable {}: expected recording {} among the training "
+              "demonstrations: {}",
+              model.operations()[static_cast<size_t>(i)], model.variables()[j], demo.id, e.what()));
         }
-        ScoreInto(
-            seqs, weights, demo.id,
-            [&](size_t op, size_t j) -> const MarkovModel& {
-              return op == static_cast<size_t>(i)
-                         ? own[j]
-                         : model.markov(static_cast<int32_t>(op), j, settings[j].order);
-            },
-            scores);
-        const OperationScores ranked = Ranked(scores);
-        ++rows[static_cast<size_t>(i)][static_cast<size_t>(ranked.best)];
-        for (size_t j = 0; j < nv; ++j) own[j].Add(seqs[j]->symbols);
       }
-    } catch (...) {
-      errors[static_cast<size_t>(i)] = std::current_exception();
+      ScoreInto(
+          seqs, weights, demo.id,
+          [&](size_t op, size_t j) -> const MarkovModel& {
+            return op == static_cast<size_t>(i)
+                       ? own[j]
+                       : model.markov(static_cast<int32_t>(op), j, settings[j].order);
+          },
+          scores);
+      const OperationScores ranked = Ranked(scores);
+      ++rows[static_cast<size_t>(i)][static_cast<size_t>(ranked.best)];
+      for (size_t j = 0; j < nv; ++j) own[j].Add(seqs[j]->symbols);
     }
-  }
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
+  });
   ConfusionMatrix out;
   out.operations = model.operations();
   out.counts = Eigen::MatrixXd::Zero(ops, ops);

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <numbers>
 #include <optional>
@@ -13,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/parallel.h"
 #include "apprentice/train/baum_welch.h"
 #include "apprentice/train/restarts.h"
 
@@ -307,27 +307,21 @@ StructureSearchResult SearchActionStructure(const Eigen::MatrixXd& confusion,
   // same for any thread count.
   const auto count = static_cast<int64_t>(paths.size());
   std::vector<std::optional<StructureCandidate>> results(paths.size());
-  std::vector<std::exception_ptr> errors(paths.size());
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int64_t p = 0; p < count; ++p) {
-    const auto i = static_cast<size_t>(p);
-    try {
-      const double n = static_cast<double>(paths[i].size());
-      const double stay = options.start_stay > 0.0 ? options.start_stay
-                                                   : std::clamp(1.0 - n / mean_length, 0.5, 0.999);
-      results[i] = TrainCandidate(paths[i], confusion, demonstrations, stay, options);
-    } catch (...) {
-      errors[i] = std::current_exception();
-    }
-  }
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
+  ParallelFor(
+      count, 0,
+      [&](int64_t p) {
+        const auto i = static_cast<size_t>(p);
+        const double n = static_cast<double>(paths[i].size());
+        const double stay = options.start_stay > 0.0
+                                ? options.start_stay
+                                : std::clamp(1.0 - n / mean_length, 0.5, 0.999);
+        results[i] = TrainCandidate(paths[i], confusion, demonstrations, stay, options);
+      },
+      ProgressOf(options.reporter, "structure search", count));
   StructureSearchResult out;
   out.ranked.reserve(results.size());
   for (auto& r : results) out.ranked.push_back(std::move(*r));
   std::sort(out.ranked.begin(), out.ranked.end(), RankedBefore);
-  ProgressTo(options.reporter, "structure search", count, count);
   return out;
 }
 

@@ -3,13 +3,13 @@
 // classifier outputs, so that it needs neither the demonstrator nor a
 // particular classifier.
 #include <algorithm>
-#include <exception>
 #include <set>
 #include <utility>
 
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/parallel.h"
 #include "apprentice/recognition/new_action.h"
 
 namespace apprentice::recognition {
@@ -124,50 +124,45 @@ NewActionExperimentResult RunNewActionExperiment(
 
   const auto folds = static_cast<int64_t>(subjects.size());
   std::vector<FoldResult> fold_results(subjects.size());
-  std::vector<std::exception_ptr> errors(subjects.size());
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int64_t f = 0; f < folds; ++f) {
-    const auto fi = static_cast<size_t>(f);
-    try {
-      const int32_t held_out = subjects[fi];
-      auto [truth, outputs] = split([&](const ActionDemonstration& d) {
-        return d.subject != held_out && d.action != options.new_action;
-      });
-      auto [new_truth, new_outputs] = split([&](const ActionDemonstration& d) {
-        return d.subject != held_out && d.action == options.new_action;
-      });
-      if (new_outputs.empty()) {
-        throw InvalidArgument(fmt::format(
-            "without subject {} the new action has no demonstration to learn from", held_out));
-      }
-      std::vector<const ActionDemonstration*> test;
-      for (const auto& d : demonstrations) {
-        if (d.subject == held_out) test.push_back(&d);
-      }
-      // Confusion and network from the training subjects only: the test
-      // subject's frames are never seen.
-      const Eigen::MatrixXd confusion =
-          EstimateConfusion(truth, outputs, k, options.confusion_pseudo_count);
-      const ActionNetwork before = FitActionNetwork(primitive_names, confusion, known_names,
-                                                    known_paths, truth, options.network);
-      FoldResult& r = fold_results[fi];
-      r.before = Eigen::MatrixXi::Zero(actions, actions);
-      r.after = Eigen::MatrixXi::Zero(actions, actions);
-      Recognise(before, known, test, r.before);
-      StructureSearchOptions search = options.search;
-      search.reporter = nullptr;
-      const StructureSearchResult s = SearchActionStructure(confusion, new_outputs, search);
-      const ActionNetwork after = EmbedNewAction(
-          before, action_names[static_cast<size_t>(options.new_action)], s.ranked.front());
-      Recognise(after, global_after, test, r.after);
-      r.best_path = s.ranked.front().path;
-    } catch (...) {
-      errors[fi] = std::current_exception();
-    }
-  }
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
+  // One held-out subject per job, into its own slot; summed in fold order below.
+  ParallelFor(
+      folds, 0,
+      [&](int64_t f) {
+        const auto fi = static_cast<size_t>(f);
+        const int32_t held_out = subjects[fi];
+        auto [truth, outputs] = split([&](const ActionDemonstration& d) {
+          return d.subject != held_out && d.action != options.new_action;
+        });
+        auto [new_truth, new_outputs] = split([&](const ActionDemonstration& d) {
+          return d.subject != held_out && d.action == options.new_action;
+        });
+        if (new_outputs.empty()) {
+          throw InvalidArgument(fmt::format(
+              "without subject {} the new action has no demonstration to learn from", held_out));
+        }
+        std::vector<const ActionDemonstration*> test;
+        for (const auto& d : demonstrations) {
+          if (d.subject == held_out) test.push_back(&d);
+        }
+        // Confusion and network from the training subjects only: the test
+        // subject's frames are never seen.
+        const Eigen::MatrixXd confusion =
+            EstimateConfusion(truth, outputs, k, options.confusion_pseudo_count);
+        const ActionNetwork before = FitActionNetwork(primitive_names, confusion, known_names,
+                                                      known_paths, truth, options.network);
+        FoldResult& r = fold_results[fi];
+        r.before = Eigen::MatrixXi::Zero(actions, actions);
+        r.after = Eigen::MatrixXi::Zero(actions, actions);
+        Recognise(before, known, test, r.before);
+        StructureSearchOptions search = options.search;
+        search.reporter = nullptr;
+        const StructureSearchResult s = SearchActionStructure(confusion, new_outputs, search);
+        const ActionNetwork after = EmbedNewAction(
+            before, action_names[static_cast<size_t>(options.new_action)], s.ranked.front());
+        Recognise(after, global_after, test, r.after);
+        r.best_path = s.ranked.front().path;
+      },
+      ProgressOf(options.reporter, "new-action folds", folds));
   result.before = Eigen::MatrixXi::Zero(actions, actions);
   result.after = Eigen::MatrixXi::Zero(actions, actions);
   for (size_t f = 0; f < fold_results.size(); ++f) {
@@ -175,7 +170,6 @@ NewActionExperimentResult RunNewActionExperiment(
     result.after += fold_results[f].after;
     result.fold_subjects.push_back(subjects[f]);
     result.fold_best_paths.push_back(fold_results[f].best_path);
-    ProgressTo(options.reporter, "new-action folds", static_cast<int64_t>(f + 1), folds);
   }
   return result;
 }

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/parallel.h"
 #include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/emissions_full.h"
 
@@ -70,35 +71,28 @@ Statistics<E> Expectation(const models::Hmm<E>& hmm,
   if (n == 0) throw InvalidArgument("no training sequences, expected at least one");
   const size_t chunks = std::min(n, kMaxChunks);
   std::vector<std::optional<Statistics<E>>> parts(chunks);
-  std::vector<std::string> errors(chunks);
-  const auto num_chunks = static_cast<int64_t>(chunks);
-  // Workspaces per thread (not per chunk): their T × N buffers are reused
-  // across all the sequences a thread handles.
-#pragma omp parallel
-  {
+  // One job per chunk of consecutive sequences, each with its own workspace
+  // (its T × N buffers are reused across the chunk's sequences); the parts
+  // are merged in chunk order below. An error names its sequence; the one of
+  // the lowest chunk is rethrown.
+  ParallelFor(static_cast<int64_t>(chunks), 0, [&](int64_t c) {
+    const size_t begin = static_cast<size_t>(c) * n / chunks;
+    const size_t end = static_cast<size_t>(c + 1) * n / chunks;
     typename models::Hmm<E>::Workspace workspace;
     models::Posteriors posteriors;
-#pragma omp for schedule(dynamic, 1)
-    for (int64_t c = 0; c < num_chunks; ++c) {
-      const size_t begin = static_cast<size_t>(c) * n / chunks;
-      const size_t end = static_cast<size_t>(c + 1) * n / chunks;
-      Statistics<E> part(hmm);
-      size_t k = begin;
-      try {
-        for (; k < end; ++k) {
-          if (E::SequenceLength(sequences[k]) == 0) throw InvalidArgument("empty sequence");
-          hmm.Posterior(sequences[k], posteriors, workspace);
-          part.Add(sequences[k], posteriors);
-        }
-        parts[static_cast<size_t>(c)] = std::move(part);
-      } catch (const Error& e) {
-        errors[static_cast<size_t>(c)] = fmt::format("sequence {}: {}", k, e.what());
+    Statistics<E> part(hmm);
+    size_t k = begin;
+    try {
+      for (; k < end; ++k) {
+        if (E::SequenceLength(sequences[k]) == 0) throw InvalidArgument("empty sequence");
+        hmm.Posterior(sequences[k], posteriors, workspace);
+        part.Add(sequences[k], posteriors);
       }
+    } catch (const Error& e) {
+      throw InvalidArgument(fmt::format("sequence {}: {}", k, e.what()));
     }
-  }
-  for (const auto& e : errors) {
-    if (!e.empty()) throw InvalidArgument(e);
-  }
+    parts[static_cast<size_t>(c)] = std::move(part);
+  });
   Statistics<E> total(hmm);
   for (const auto& part : parts) total.Merge(*part);
   return total;

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/parallel.h"
 #include "apprentice/models/emissions_full.h"
 
 namespace apprentice::train {
@@ -146,28 +147,26 @@ SelectionResult<E> SelectStates(std::span<const typename E::Sequence> sequences,
   for (const auto& x : sequences) frames += E::SequenceLength(x);
   const int64_t counts = max_states - min_states + 1;
   std::vector<std::optional<RestartResult<E>>> fits(static_cast<size_t>(counts));
-  std::vector<std::exception_ptr> errors(static_cast<size_t>(counts));
   // The fits report nothing themselves: their progress would interleave.
   RestartOptions fit_options = options.fit;
   Reporter* reporter = fit_options.training.reporter;
   fit_options.training.reporter = nullptr;
-  int64_t done = 0;
-  // One state count per iteration, largest first (the slowest), so the
-  // dynamic schedule balances; each fit is independent of the schedule.
-#pragma omp parallel for schedule(dynamic, 1) if (counts > 1)
-  for (int64_t j = 0; j < counts; ++j) {
-    const int64_t c = counts - 1 - j;
-    try {
-      fits[static_cast<size_t>(c)] = FitWithRestarts<E>(sequences, min_states + c, fit_options);
-    } catch (...) {
-      errors[static_cast<size_t>(c)] = std::current_exception();
-    }
-#pragma omp critical(apprentice_select_progress)
-    {
-      done += 1;
-      ProgressTo(reporter, "select", done, counts);
-    }
-  }
+  // One state count per job, largest first (the slowest), so the dynamic
+  // schedule balances; each fit is independent of the schedule. ParallelFor
+  // would rethrow the error of the first job, the largest count: the errors
+  // are kept by count instead, so the smallest failing count is reported.
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(counts));
+  ParallelFor(
+      counts, 0,
+      [&](int64_t j) {
+        const int64_t c = counts - 1 - j;
+        try {
+          fits[static_cast<size_t>(c)] = FitWithRestarts<E>(sequences, min_states + c, fit_options);
+        } catch (...) {
+          errors[static_cast<size_t>(c)] = std::current_exception();
+        }
+      },
+      ProgressOf(reporter, "select", counts));
   for (const auto& e : errors) {
     if (e) std::rethrow_exception(e);
   }
