@@ -25,6 +25,7 @@ namespace {
 
 using io::Json;
 using samples::MakeClassificationResult;
+using samples::MakeEmptySegmentationResult;
 using samples::MakeSegmentationResult;
 
 // Every member named like a score (or precision/recall/F1) is in [0, 1].
@@ -148,12 +149,7 @@ TEST(EvaluationResult, SameResultSameBytes) {
 }
 
 TEST(EvaluationResult, EmptyEvaluationHasNoFoldMeans) {
-  SegmentationResult r;
-  r.dataset = "d";
-  r.method = "svm";
-  r.protocol = "louo";
-  r.vocabulary = LabelVocabulary({"a"});
-  r.overall = ScoreSegmentation({}, r.vocabulary);
+  const SegmentationResult r = MakeEmptySegmentationResult();
   EXPECT_FALSE(ToJson(r)["fold_summary"].contains("frame_accuracy"));
   EXPECT_EQ(FoldSummary(r.folds)["folds"], 0);
 }

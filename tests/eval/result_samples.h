@@ -69,4 +69,15 @@ inline ClassificationResult MakeClassificationResult() {
   return r;
 }
 
+// An evaluation without folds or trials.
+inline SegmentationResult MakeEmptySegmentationResult() {
+  SegmentationResult r;
+  r.dataset = "d";
+  r.method = "svm";
+  r.protocol = "louo";
+  r.vocabulary = LabelVocabulary({"a"});
+  r.overall = ScoreSegmentation({}, r.vocabulary);
+  return r;
+}
+
 }  // namespace apprentice::eval::samples

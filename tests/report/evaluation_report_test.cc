@@ -21,9 +21,9 @@ namespace apprentice::report {
 namespace {
 
 using eval::ClassificationResult;
-using eval::ScoreSegmentation;
 using eval::SegmentationResult;
 using eval::samples::MakeClassificationResult;
+using eval::samples::MakeEmptySegmentationResult;
 using eval::samples::MakeSegmentationResult;
 using html_check::BalanceError;
 
@@ -92,12 +92,7 @@ TEST(EvaluationReport, ClassificationReportHasItsSections) {
 }
 
 TEST(EvaluationReport, EmptyEvaluationStillRenders) {
-  SegmentationResult r;
-  r.dataset = "d";
-  r.method = "svm";
-  r.protocol = "louo";
-  r.vocabulary = LabelVocabulary({"a"});
-  r.overall = ScoreSegmentation({}, r.vocabulary);
+  const SegmentationResult r = MakeEmptySegmentationResult();
   const std::string html = ReportHtml(r);
   EXPECT_EQ(BalanceError(html), "");
   EXPECT_NE(html.find("No held-out trial to show."), std::string::npos);
