@@ -145,7 +145,9 @@ std::optional<std::pair<std::string, FrameClassifierOutput>> TrialOutputs(const 
   const io::Json& decisions = t["decisions"];
   const io::Json& probabilities = t["probabilities"];
   const uint64_t rows = t["rows"].get<uint64_t>(), cols = t["cols"].get<uint64_t>();
-  if ((cols != 0 && rows > probabilities.size() / cols) || rows * cols != probabilities.size()) {
+  // Bounds first, so the product cannot overflow and the sizes fit an Eigen index.
+  if (rows > (uint64_t{1} << 40) || cols > (uint64_t{1} << 20) ||
+      rows * cols != probabilities.size()) {
     return std::nullopt;
   }
   FrameClassifierOutput out;
@@ -224,6 +226,29 @@ ConstFramesView View(const FrameMatrix& x) { return ConstFramesView(x.data(), x.
 FrameClassifierOutput Classify(const classify::Svm& svm, const FrameMatrix& x) {
   return {.decisions = ToVector(svm.Predict(View(x))),
           .probabilities = svm.PredictProbabilities(View(x))};
+}
+
+// Whether cached outputs hold every trial of the fold with one decision per
+// frame and T × C probabilities (or none): a file that passed the format check
+// but not this one is treated as corrupt, so the decoder never reads past a
+// matrix.
+bool CoversFold(const FoldClassifierOutputs& o, const FoldContext& c,
+                const std::map<size_t, FrameMatrix>& x) {
+  for (const auto& [i, m] : x) {
+    auto it = o.by_trial.find(c.data[i].id);
+    if (it == o.by_trial.end()) return false;
+    const FrameClassifierOutput& out = it->second;
+    const auto frames = static_cast<size_t>(m.rows());
+    if (out.decisions.size() != frames) return false;
+    if (out.probabilities.size() != 0 && (static_cast<size_t>(out.probabilities.rows()) != frames ||
+                                          out.probabilities.cols() != c.num_actions)) {
+      return false;
+    }
+    for (int32_t d : out.decisions) {
+      if (d < 0 || d >= c.num_actions) return false;
+    }
+  }
+  return true;
 }
 
 // The inner cross-validation groups of a fold's training trials (evaluation.h
@@ -323,7 +348,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   const std::string path =
       c.cache.directory().empty() ? "" : c.cache.directory() + "/" + key + ".outputs";
   if (!path.empty()) {
-    if (auto hit = DeserializeOutputs(path)) {
+    if (auto hit = DeserializeOutputs(path); hit && CoversFold(*hit, c, x)) {
       details["cache"] = "disk";
       c.cache.Store(key, hit);
       return hit;

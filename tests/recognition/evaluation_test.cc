@@ -417,6 +417,26 @@ TEST(EvaluateSegmentation, CorruptOrForeignCacheFilesAreRecomputed) {
   const eval::SegmentationResult third = EvaluateSegmentation(d, o);
   for (const auto& f : third.folds) EXPECT_EQ(f.details.at("cache"), "disk");
 
+  // Well-formed, but a trial one frame short, and another with a decision
+  // outside the labels: both would make the decoder read past its matrices.
+  io::Json short_trial = io::Json::from_cbor(io::ReadInputFile(files[2]));
+  short_trial["trials"][0]["decisions"].erase(short_trial["trials"][0]["decisions"].size() - 1);
+  const std::vector<uint8_t> short_bytes = io::Json::to_cbor(short_trial);
+  io::WriteFileAtomically(files[2], std::string(short_bytes.begin(), short_bytes.end()));
+  const eval::SegmentationResult shortened = EvaluateSegmentation(d, o);
+  EXPECT_EQ(std::count_if(shortened.folds.begin(), shortened.folds.end(),
+                          [](const auto& f) { return f.details.at("cache") == "miss"; }),
+            1);
+  io::Json bad_label = io::Json::from_cbor(io::ReadInputFile(files[2]));
+  bad_label["trials"][0]["decisions"][0] = 99;
+  const std::vector<uint8_t> bad_bytes = io::Json::to_cbor(bad_label);
+  io::WriteFileAtomically(files[2], std::string(bad_bytes.begin(), bad_bytes.end()));
+  const eval::SegmentationResult relabelled = EvaluateSegmentation(d, o);
+  EXPECT_EQ(std::count_if(relabelled.folds.begin(), relabelled.folds.end(),
+                          [](const auto& f) { return f.details.at("cache") == "miss"; }),
+            1);
+  EXPECT_EQ(io::DumpJson(WithoutRunDetails(relabelled)), io::DumpJson(WithoutRunDetails(first)));
+
   io::WriteFileAtomically(files[0], std::string(1 << 20, '\x81'));    // [[[[…
   std::string huge_array("\x9b\xff\xff\xff\xff\xff\xff\xff\xff", 9);  // 2^64 - 1 elements
   io::WriteFileAtomically(files[1], huge_array);
