@@ -21,6 +21,7 @@
 #include "apprentice/features/pipeline.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
+#include "apprentice/io/folder_transaction.h"
 #include "context.h"
 #include "paths.h"
 
@@ -231,9 +232,10 @@ Examples:
       s.rate_hz = pipeline.OutputRate(s.rate_hz);
     }
     const Dataset out(d.name(), std::move(streams), d.vocabularies(), std::move(demos));
-    io::SaveDataset(out, o->out);
-    io::WriteFileAtomically((fs::path(o->out) / "pipeline.json").string(),
-                            io::ReadInputFile(o->pipeline));
+    io::FolderTransaction folder = io::FolderTransaction::Begin(o->out);
+    io::SaveDataset(out, folder.path());
+    io::WriteFileAtomically(folder.PathOf("pipeline.json"), io::ReadInputFile(o->pipeline));
+    folder.Commit();
     if (!context.quiet) {
       fmt::print("wrote {}: {} demonstrations, stream {} now {} channels ({} before)\n", o->out,
                  out.size(), def.name, pipeline.output_channels().size(),

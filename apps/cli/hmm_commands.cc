@@ -30,6 +30,7 @@
 #include "apprentice/io/csv.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
+#include "apprentice/io/folder_transaction.h"
 #include "apprentice/io/labels_csv.h"
 #include "apprentice/models/hmm_parameters.h"
 #include "apprentice/models/online.h"
@@ -583,7 +584,10 @@ void RunDecode(const ApplySettings& s, const models::HmmModelFile& file,
     for (Eigen::Index i = 0; i < hmm.num_states(); ++i) names.push_back(fmt::format("s{}", i));
   }
   const LabelVocabulary vocabulary(names);
-  const fs::path out(s.out);
+  // --out may already hold files: the new ones are moved in at the end.
+  io::FolderTransaction folder = io::FolderTransaction::Begin(
+      s.out, {.existing = io::ExistingFolder::kMerge, .content = "label files"});
+  const fs::path out(folder.path());
   for (size_t k = 0; k < seqs.views.size(); ++k) {
     models::ViterbiPath path = AsModelInput(s.model, [&] { return hmm.Decode(seqs.views[k]); });
     if (static_cast<Eigen::Index>(path.states.size()) != in.views[k].rows()) {
@@ -601,6 +605,7 @@ void RunDecode(const ApplySettings& s, const models::HmmModelFile& file,
     }
     io::WriteFileAtomically(target.string(), io::FormatLabelCsv(segments, vocabulary));
   }
+  folder.Commit();
   if (!context.quiet) fmt::print("wrote {} state label files to {}\n", seqs.views.size(), s.out);
 }
 
@@ -645,7 +650,9 @@ void RunSample(const SampleSettings& s, const models::HmmModelFile& file,
   const Dataset dataset(
       "sampled", {StreamDefinition{.name = s.stream, .channels = channels, .rate_hz = s.rate}},
       {{s.level, LabelVocabulary(names)}}, std::move(demos));
-  io::SaveDataset(dataset, s.out);
+  io::FolderTransaction folder = io::FolderTransaction::Begin(s.out);
+  io::SaveDataset(dataset, folder.path());
+  folder.Commit();
   if (!context.quiet) {
     fmt::print("wrote {} sequences ({} frames) with their true states to {}\n", s.sequences, frames,
                s.out);

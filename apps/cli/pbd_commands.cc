@@ -18,7 +18,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/provenance.h"
 #include "apprentice/demonstrator/config.h"
-#include "apprentice/demonstrator/information_system.h"
+#include "apprentice/demonstrator/generate_system.h"
 #include "apprentice/pbd/action_plan.h"
 #include "apprentice/pbd/information_system.h"
 #include "apprentice/pbd/live.h"

@@ -15,6 +15,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
+#include "apprentice/io/folder_transaction.h"
 #include "apprentice/io/text.h"
 #include "apprentice/primitives/calibration.h"
 #include "apprentice/primitives/streams.h"
@@ -122,15 +123,15 @@ Examples:
     }
     const Dataset out(in.name(), in.streams(), std::move(vocabularies), std::move(demos));
 
-    fs::create_directories(o->out, ec);
-    if (ec) throw IoError(fmt::format("{}: cannot create the folder: {}", o->out, ec.message()));
+    io::FolderTransaction folder = io::FolderTransaction::Begin(o->out);
     for (size_t k = 0; k < out.size(); ++k) {
-      io::WriteFileAtomically((fs::path(o->out) / (out[k].id + ".demo_long.events.csv")).string(),
+      io::WriteFileAtomically(folder.PathOf(out[k].id + ".demo_long.events.csv"),
                               FormatEvents(extracted[k].stream(primitives::kDemoLong)));
     }
     config.streams.stream_files.clear();
-    primitives::WriteConfig((fs::path(o->out) / "primitives.json").string(), config);
-    io::SaveDataset(out, o->out);  // dataset.json last
+    primitives::WriteConfig(folder.PathOf("primitives.json"), config);
+    io::SaveDataset(out, folder.path());  // dataset.json last
+    folder.Commit();
 
     if (!context.quiet) {
       const std::vector<std::string> shown = {

@@ -6,6 +6,7 @@ apprentice_add_module(core
     demonstration.cc
     dataset.cc
     provenance.cc
+    edit_distance.cc
   DEPENDS Eigen3::Eigen
   PRIVATE_DEPENDS fmt::fmt)
 # The library is built with -march=native by default while a user's program may not be:

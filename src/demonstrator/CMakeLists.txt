@@ -6,6 +6,6 @@ apprentice_add_module(demonstrator
     sensors.cc
     scripts.cc
     generator.cc
-    information_system.cc
+    generate_system.cc
   DEPENDS apprentice::core apprentice::io apprentice::signal apprentice::pbd
   PRIVATE_DEPENDS fmt::fmt OpenMP::OpenMP_CXX)

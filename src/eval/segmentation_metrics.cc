@@ -140,22 +140,6 @@ std::vector<int32_t> SegmentLabels(std::span<const int32_t> labels) {
   return LabelsOf(Runs(labels));
 }
 
-int64_t Levenshtein(std::span<const int32_t> a, std::span<const int32_t> b) {
-  // Two rows of the dynamic-programming table (MS-TCN eval.py `levenstein`).
-  std::vector<int64_t> previous(b.size() + 1), current(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) previous[j] = static_cast<int64_t>(j);
-  for (size_t i = 1; i <= a.size(); ++i) {
-    current[0] = static_cast<int64_t>(i);
-    for (size_t j = 1; j <= b.size(); ++j) {
-      current[j] = a[i - 1] == b[j - 1]
-                       ? previous[j - 1]
-                       : 1 + std::min({previous[j], current[j - 1], previous[j - 1]});
-    }
-    std::swap(previous, current);
-  }
-  return previous[b.size()];
-}
-
 double EditScore(const LabelTrack& truth, const LabelTrack& predicted) {
   const LabelledFrames f = KeepLabelled(truth, predicted);
   return NormalisedEdit(SegmentLabels(f.truth), SegmentLabels(f.predicted));

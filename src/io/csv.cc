@@ -34,7 +34,8 @@ struct Line {
 
 class Parser {
  public:
-  Parser(std::string_view content, std::string_view file) : content_(content), file_(file) {}
+  Parser(std::string_view content, std::string_view file, size_t start)
+      : lines_(content, start), file_(file) {}
 
   [[noreturn]] void Fail(const Line& line, const char* at, std::string message) const {
     ThrowInputError(Location{.file = std::string(file_),
@@ -43,32 +44,23 @@ class Parser {
                     std::move(message));
   }
 
-  // Next line starting at pos_, or false at the end of the content.
+  // The next line, or false at the end of the content.
   bool NextLine(Line& line) {
-    if (pos_ >= content_.size()) return false;
-    const char* base = content_.data();
-    const void* nl = std::memchr(base + pos_, '\n', content_.size() - pos_);
-    size_t stop = nl ? static_cast<size_t>(static_cast<const char*>(nl) - base) : content_.size();
-    line.begin = base + pos_;
-    line.end = base + stop;
-    if (line.end > line.begin && line.end[-1] == '\r') --line.end;
-    line.number = ++line_number_;
-    pos_ = nl ? stop + 1 : content_.size();
+    if (!lines_.Next()) return false;
+    const std::string_view text = lines_.line();
+    line.begin = text.data();
+    line.end = text.data() + text.size();
+    line.number = lines_.number();
     return true;
   }
 
-  void Start(size_t offset) { pos_ = offset; }
-  size_t position() const { return pos_; }
-  int64_t line_number() const { return line_number_; }
+  size_t position() const { return lines_.position(); }
+  bool RestIsBlank() const { return lines_.RestIsBlank(); }
 
  private:
-  std::string_view content_;
+  TextLines lines_;
   std::string_view file_;
-  size_t pos_ = 0;
-  int64_t line_number_ = 0;
 };
-
-bool IsBlank(char c) { return c == ' ' || c == '\t'; }
 
 std::vector<std::string> ParseHeader(std::string_view file, const Line& line) {
   std::vector<std::string> names;
@@ -102,9 +94,13 @@ std::vector<std::string> ParseHeader(std::string_view file, const Line& line) {
 // missing values.
 const char* ParseField(Parser& parser, const Line& line, const char* p, double* out, bool is_time) {
   // Fast path: a plain number directly followed by the delimiter.
-  auto r = std::from_chars(p, line.end, *out, std::chars_format::general);
-  if (r.ec == std::errc() && (r.ptr == line.end || *r.ptr == ',') && std::isfinite(*out))
-    return r.ptr;
+  const ParsedDouble fast = ParseDouble({p, static_cast<size_t>(line.end - p)});
+  const char* fast_end = p + fast.size;
+  if (fast.ec == std::errc() && !fast.underflow && (fast_end == line.end || *fast_end == ',') &&
+      std::isfinite(fast.value)) {
+    *out = fast.value;
+    return fast_end;
+  }
 
   // Slow path: blanks, a leading '+', missing values, and the diagnostics.
   const char* field_end =
@@ -112,9 +108,9 @@ const char* ParseField(Parser& parser, const Line& line, const char* p, double* 
   if (field_end == nullptr) field_end = line.end;
   const char* b = p;
   const char* e = field_end;
-  while (b < e && IsBlank(*b)) ++b;
-  while (e > b && IsBlank(e[-1])) --e;
-  std::string_view text(b, static_cast<size_t>(e - b));
+  const std::string_view text = TrimBlanks({b, static_cast<size_t>(e - b)});
+  b = text.data();
+  e = b + text.size();
   const char* what = is_time ? "a time in seconds" : "a number";
   if (text.empty() || text == "nan" || text == "NaN" || text == "NAN") {
     if (is_time) parser.Fail(line, p, fmt::format("expected {}, found a missing value", what));
@@ -123,22 +119,15 @@ const char* ParseField(Parser& parser, const Line& line, const char* p, double* 
   }
   const char* q = b;
   if (*q == '+' && q + 1 < e && q[1] != '-' && q[1] != '+') ++q;
-  r = std::from_chars(q, e, *out, std::chars_format::general);
-  if (r.ec == std::errc::result_out_of_range && r.ptr == e) {
-    // Underflow (1e-400) reads as the nearest double, 0 or a subnormal, as
-    // strtod gives it; only overflow is an error.
-    const double v = std::strtod(std::string(q, e).c_str(), nullptr);
-    if (std::isfinite(v)) {
-      *out = v;
-      return field_end;
-    }
-  }
+  const ParsedDouble r = ParseDouble({q, static_cast<size_t>(e - q)});
+  *out = r.value;
+  if (r.underflow) return field_end;  // 0 or a subnormal; only overflow is an error.
   if (r.ec == std::errc::result_out_of_range) {
     parser.Fail(
         line, p,
         fmt::format("expected {} within the range of a double, found {}", what, QuoteFound(text)));
   }
-  if (r.ec != std::errc() || r.ptr != e) {
+  if (r.ec != std::errc() || !r.whole) {
     parser.Fail(line, p, fmt::format("expected {}, found {}", what, QuoteFound(text)));
   }
   if (std::isinf(*out)) {
@@ -151,22 +140,13 @@ const char* ParseField(Parser& parser, const Line& line, const char* p, double* 
   return field_end;
 }
 
-bool RestIsBlank(std::string_view content, size_t from) {
-  for (size_t i = from; i < content.size(); ++i) {
-    char c = content[i];
-    if (c != '\n' && c != '\r' && !IsBlank(c)) return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
   const size_t start = CheckUtf8Text(content, file);
-  Parser parser(content, file);
-  parser.Start(start);
+  Parser parser(content, file, start);
   Line line{};
-  if (!parser.NextLine(line) || (line.begin == line.end && RestIsBlank(content, start))) {
+  if (!parser.NextLine(line) || (line.begin == line.end && parser.RestIsBlank())) {
     ThrowInputError(Location{.file = std::string(file), .line = 1, .column = 1},
                     "empty file, expected a header row of channel names");
   }
@@ -191,7 +171,7 @@ NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
   int64_t rows = 0;
   while (parser.NextLine(line)) {
     if (line.begin == line.end) {
-      if (RestIsBlank(content, parser.position())) break;
+      if (parser.RestIsBlank()) break;
       parser.Fail(
           line, line.begin,
           fmt::format("expected {} fields (as in the header), found an empty line", num_fields));
@@ -321,5 +301,85 @@ std::string FormatTimeSeriesCsv(const TimeSeries& series) {
 void WriteTimeSeriesCsv(const std::string& path, const TimeSeries& series) {
   WriteFileAtomically(path, FormatTimeSeriesCsv(series));
 }
+
+// ---------------------------------------------------------------------------
+// CsvRowReader
+
+CsvRowReader::CsvRowReader(std::string_view text, std::string file, std::string_view header)
+    : file_(std::move(file)), header_(header), lines_(text, CheckUtf8Text(text, file_)) {
+  std::vector<std::string> names;
+  for (size_t b = 0; b <= header.size();) {
+    const size_t e = std::min(header.find(',', b), header.size());
+    names.emplace_back(header.substr(b, e - b));
+    b = e + 1;
+  }
+  count_ = names.size();
+  if (lines_.RestIsBlank() || !lines_.Next()) {
+    Fail(1, fmt::format("empty file, expected the header row \"{}\"", header));
+  }
+  if (IsBlankLine(lines_.line())) {
+    Fail(1, fmt::format("expected the header row \"{}\", found an empty line", header));
+  }
+  const auto fields = SplitCsvLine(lines_.line(), file_, lines_.number(), "header field");
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (i >= fields.size()) {
+      Fail(EndColumn(), fmt::format("expected {} header fields ({}), found {}", names.size(),
+                                    header, fields.size()));
+    }
+    if (fields[i].text != names[i]) {
+      Fail(fields[i].column, fmt::format("expected the header field \"{}\", found {}", names[i],
+                                         QuoteFound(fields[i].text)));
+    }
+  }
+  if (fields.size() > names.size()) {
+    Fail(fields[names.size()].column, fmt::format("expected {} header fields ({}), found {}",
+                                                  names.size(), header, fields.size()));
+  }
+}
+
+bool CsvRowReader::Next() {
+  if (!lines_.Next()) return false;
+  if (IsBlankLine(lines_.line())) {
+    if (lines_.RestIsBlank()) return false;
+    Fail(1, fmt::format("expected a row {} (blank lines may only end the file), found an "
+                        "empty line",
+                        header_));
+  }
+  fields_ = SplitCsvLine(lines_.line(), file_, lines_.number());
+  if (fields_.size() < count_) {
+    Fail(EndColumn(),
+         fmt::format("expected {} fields ({}), found {}", count_, header_, fields_.size()));
+  }
+  if (fields_.size() > count_) {
+    Fail(fields_[count_].column,
+         fmt::format("expected {} fields ({}), found {}", count_, header_, fields_.size()));
+  }
+  return true;
+}
+
+double CsvRowReader::Number(const CsvTextField& field, std::string_view what) const {
+  const std::string& text = field.text;
+  if (text.empty()) Fail(field.column, fmt::format("expected {}, found an empty field", what));
+  const ParsedDouble r = ParseDouble(text);
+  if (r.ec == std::errc::result_out_of_range && r.whole) {
+    Fail(field.column,
+         fmt::format("expected {} within the range of a double, found {}", what, QuoteFound(text)));
+  }
+  if (r.ec != std::errc() || !r.whole) {
+    Fail(field.column, fmt::format("expected {}, found {}", what, QuoteFound(text)));
+  }
+  if (!std::isfinite(r.value)) {
+    Fail(field.column, fmt::format("expected {} (finite), found {}", what, QuoteFound(text)));
+  }
+  return r.value;
+}
+
+void CsvRowReader::Fail(int64_t column, std::string message) const {
+  ThrowInputError(
+      Location{.file = file_, .line = lines_.number() == 0 ? 1 : lines_.number(), .column = column},
+      std::move(message));
+}
+
+int64_t CsvRowReader::EndColumn() const { return ColumnIn(lines_.line(), lines_.line().size()); }
 
 }  // namespace apprentice::io

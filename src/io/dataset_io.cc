@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/io/dataset_io.h"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <filesystem>
 #include <regex>
@@ -11,8 +9,10 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/parallel.h"
 #include "apprentice/io/csv.h"
 #include "apprentice/io/file.h"
+#include "apprentice/io/folder_transaction.h"
 
 namespace apprentice::io {
 namespace fs = std::filesystem;
@@ -67,13 +67,7 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
   if (std::string f = root.At("format").String(); f != kDatasetFormat) {
     root.At("format").Fail(fmt::format("format \"{}\", expected \"{}\"", f, kDatasetFormat));
   }
-  const int64_t version = root.At("version").Int(1);
-  if (version > kDatasetVersion) {
-    root.At("version").Fail(
-        fmt::format("dataset format version {} is newer than this build of apprentice reads "
-                    "(up to {}); upgrade apprentice",
-                    version, kDatasetVersion));
-  }
+  CheckVersion(root, "dataset format", kDatasetVersion);
   DatasetIndex index;
   if (auto n = root.Find("name")) index.name = n->String();
 
@@ -246,28 +240,6 @@ std::vector<std::string> ChannelNames(const std::vector<Channel>& channels) {
   return names;
 }
 
-// Progress of a parallel loop over `total` items. Tick() is called by every
-// thread once per item; only the thread that made the library call (OpenMP's
-// master, thread 0) talks to the Reporter, as its contract asks.
-class ParallelProgress {
- public:
-  ParallelProgress(Reporter* reporter, std::string task, int64_t total)
-      : reporter_(reporter), task_(std::move(task)), total_(total) {}
-  void Tick() {
-    int64_t done;
-#pragma omp atomic capture
-    done = ++done_;
-    if (omp_get_thread_num() == 0) ProgressTo(reporter_, task_, done, total_);
-  }
-  void Finish() { ProgressTo(reporter_, task_, total_, total_); }
-
- private:
-  Reporter* reporter_;
-  std::string task_;
-  int64_t total_;
-  int64_t done_ = 0;
-};
-
 // Appends the diagnostics of `err` (or one naming `path` for other errors),
 // so that parallel loops collect problems instead of throwing across threads.
 void Collect(const Error& err, const std::string& path, std::vector<Diagnostic>& out) {
@@ -338,58 +310,59 @@ Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
   const auto n = static_cast<int64_t>(index.demonstrations.size());
   std::vector<Demonstration> demos(static_cast<size_t>(n));
   std::vector<std::vector<Diagnostic>> problems(static_cast<size_t>(n));
-  ParallelProgress progress(options.reporter, "loading", n);
   const fs::path root(dir);
   const std::string index_path = (root / kDatasetIndexFile).string();
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int64_t i = 0; i < n; ++i) {
-    const DemonstrationEntry& e = index.demonstrations[static_cast<size_t>(i)];
-    Demonstration& d = demos[static_cast<size_t>(i)];
-    auto& diag = problems[static_cast<size_t>(i)];
-    d.id = e.id;
-    d.subject = e.subject;
-    d.trial = e.trial;
-    d.metadata = e.metadata;
-    bool streams_ok = true;
-    for (size_t k = 0; k < e.streams.size(); ++k) {
-      const auto& [name, sf] = e.streams[k];
-      const std::string path = (root / sf.file).string();
-      if (!ReferencedFileExists(index_path, fmt::format("/demonstrations/{}/streams/{}", i, name),
-                                path, diag)) {
-        streams_ok = false;
-        continue;
-      }
-      try {
-        d.streams.emplace_back(name, LoadStream(path, index.streams[k], sf));
-      } catch (const Error& err) {
-        Collect(err, path, diag);
-        streams_ok = false;
-      }
-    }
-    if (streams_ok) {
-      for (const auto& [level, lf] : e.labels) {
-        const std::string path = (root / lf.file).string();
-        if (!ReferencedFileExists(index_path, fmt::format("/demonstrations/{}/labels/{}", i, level),
-                                  path, diag)) {
-          continue;
+  ParallelFor(
+      n, 0,
+      [&](int64_t i) {
+        const DemonstrationEntry& e = index.demonstrations[static_cast<size_t>(i)];
+        Demonstration& d = demos[static_cast<size_t>(i)];
+        auto& diag = problems[static_cast<size_t>(i)];
+        d.id = e.id;
+        d.subject = e.subject;
+        d.trial = e.trial;
+        d.metadata = e.metadata;
+        bool streams_ok = true;
+        for (size_t k = 0; k < e.streams.size(); ++k) {
+          const auto& [name, sf] = e.streams[k];
+          const std::string path = (root / sf.file).string();
+          if (!ReferencedFileExists(
+                  index_path, fmt::format("/demonstrations/{}/streams/{}", i, name), path, diag)) {
+            streams_ok = false;
+            continue;
+          }
+          try {
+            d.streams.emplace_back(name, LoadStream(path, index.streams[k], sf));
+          } catch (const Error& err) {
+            Collect(err, path, diag);
+            streams_ok = false;
+          }
         }
-        try {
-          std::string bytes = ReadInputFile(path);
-          std::vector<RawSegment> raw = ParseLabelCsv(bytes, path, lf.units);
-          LabelVocabulary vocab = index.levels.at(level);  // Copy: never grown here.
-          Segments segs = ResolveSegments(raw, path, lf.units, d.primary_stream(), vocab, false);
-          d.labels.emplace(level, segs.ToTrack(d.primary_stream().num_frames()));
-        } catch (const Error& err) {
-          Collect(err, path, diag);
+        if (streams_ok) {
+          for (const auto& [level, lf] : e.labels) {
+            const std::string path = (root / lf.file).string();
+            if (!ReferencedFileExists(index_path,
+                                      fmt::format("/demonstrations/{}/labels/{}", i, level), path,
+                                      diag)) {
+              continue;
+            }
+            try {
+              std::string bytes = ReadInputFile(path);
+              std::vector<RawSegment> raw = ParseLabelCsv(bytes, path, lf.units);
+              LabelVocabulary vocab = index.levels.at(level);  // Copy: never grown here.
+              Segments segs =
+                  ResolveSegments(raw, path, lf.units, d.primary_stream(), vocab, false);
+              d.labels.emplace(level, segs.ToTrack(d.primary_stream().num_frames()));
+            } catch (const Error& err) {
+              Collect(err, path, diag);
+            }
+          }
         }
-      }
-    }
-    progress.Tick();
-  }
+      },
+      ProgressOf(options.reporter, "loading", n));
   std::vector<Diagnostic> all;
   for (auto& p : problems) all.insert(all.end(), p.begin(), p.end());
   if (!all.empty()) throw InputError(std::move(all));
-  progress.Finish();
   try {
     return Dataset(index.name, index.streams, index.levels, std::move(demos));
   } catch (const InvalidArgument& e) {
@@ -492,40 +465,39 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
   std::vector<std::vector<RawSegment>> raw_labels(files.size());
   std::vector<std::string> label_files(files.size());
   std::vector<std::vector<Diagnostic>> problems(files.size());
-  ParallelProgress progress(options.reporter, "validating", n);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int64_t i = 0; i < n; ++i) {
-    progress.Tick();  // Counted as started: the body has several exits.
-    const auto k = static_cast<size_t>(i);
-    const std::string path = (root / files[k]).string();
-    try {
-      NumericTable table = ParseNumericCsv(ReadInputFile(path), path);
-      std::vector<Channel> channels;
-      for (auto& h : table.header) channels.push_back(Channel{h, ""});
-      series[k] = ToSeries(std::move(table), std::move(channels), options.rate_hz, path,
-                           " (or pass --rate HZ)");
-    } catch (const Error& err) {
-      Collect(err, path, problems[k]);
-      continue;
-    }
-    const std::string stem = RecordingStem(files[k]);
-    for (std::string_view ext : {".labels.csv", ".labels.csv.gz"}) {
-      const fs::path lp = root / (stem + std::string(ext));
-      std::error_code exists_ec;  // Per iteration: this loop runs in parallel.
-      if (fs::exists(lp, exists_ec)) {
-        label_files[k] = stem + std::string(ext);
+  ParallelFor(
+      n, 0,
+      [&](int64_t i) {
+        const auto k = static_cast<size_t>(i);
+        const std::string path = (root / files[k]).string();
         try {
-          raw_labels[k] =
-              ParseLabelCsv(ReadInputFile(lp.string()), lp.string(), options.label_units);
+          NumericTable table = ParseNumericCsv(ReadInputFile(path), path);
+          std::vector<Channel> channels;
+          for (auto& h : table.header) channels.push_back(Channel{h, ""});
+          series[k] = ToSeries(std::move(table), std::move(channels), options.rate_hz, path,
+                               " (or pass --rate HZ)");
         } catch (const Error& err) {
-          Collect(err, lp.string(), problems[k]);
+          Collect(err, path, problems[k]);
+          return;
         }
-        break;
-      }
-    }
-  }
+        const std::string stem = RecordingStem(files[k]);
+        for (std::string_view ext : {".labels.csv", ".labels.csv.gz"}) {
+          const fs::path lp = root / (stem + std::string(ext));
+          std::error_code exists_ec;  // Per iteration: this loop runs in parallel.
+          if (fs::exists(lp, exists_ec)) {
+            label_files[k] = stem + std::string(ext);
+            try {
+              raw_labels[k] =
+                  ParseLabelCsv(ReadInputFile(lp.string()), lp.string(), options.label_units);
+            } catch (const Error& err) {
+              Collect(err, lp.string(), problems[k]);
+            }
+            break;
+          }
+        }
+      },
+      ProgressOf(options.reporter, "validating", n));
 
-  progress.Finish();
   DatasetIndex index;
   index.name = fs::absolute(root).lexically_normal().filename().string();
   if (index.name.empty())
@@ -664,6 +636,16 @@ void SaveDataset(const Dataset& dataset, const std::string& dir) {
     index.demonstrations.push_back(std::move(e));
   }
   WriteDatasetIndex(dir, index);
+}
+
+void SaveDatasetFolder(const Dataset& dataset, const std::string& dir,
+                       const SaveFolderOptions& options) {
+  FolderTransaction folder = FolderTransaction::Begin(
+      dir, {.existing = options.overwrite ? ExistingFolder::kReplace : ExistingFolder::kRefuse,
+            .writer = "import",
+            .content = "dataset"});
+  SaveDataset(dataset, folder.path());
+  folder.Commit();
 }
 
 }  // namespace apprentice::io

@@ -182,4 +182,20 @@ void WriteFileAtomically(const std::string& path, std::string_view content) {
   }
 }
 
+void WritePlainFile(const std::string& path, std::string_view content) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (f == nullptr) {
+    throw IoError(fmt::format("{}: cannot create the file: {}", path, std::strerror(errno)));
+  }
+  const bool written =
+      std::fwrite(content.data(), 1, content.size(), f) == content.size() && std::fflush(f) == 0;
+  const int write_errno = errno;
+  const bool closed = std::fclose(f) == 0;
+  if (!written || !closed) {
+    const int err = written ? errno : write_errno;
+    std::remove(path.c_str());
+    throw IoError(fmt::format("{}: cannot write the file: {}", path, std::strerror(err)));
+  }
+}
+
 }  // namespace apprentice::io

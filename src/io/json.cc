@@ -383,4 +383,24 @@ Json MatrixToJson(const Eigen::Ref<const Eigen::MatrixXd>& m, std::string_view w
   return a;
 }
 
+int64_t CheckVersion(const JsonValue& root, std::string_view what, int64_t newest) {
+  const JsonValue version = root.At("version");
+  const int64_t v = version.Int(1);
+  if (v > newest) {
+    version.Fail(fmt::format(
+        "{} version {} is newer than this build of apprentice reads (up to {}); upgrade apprentice",
+        what, v, newest));
+  }
+  return v;
+}
+
+int64_t CheckFormatHeader(const JsonValue& root, std::string_view format, int64_t newest,
+                          std::string_view what) {
+  const JsonValue f = root.At("format");
+  if (!f.is_string() || f.String() != format) {
+    f.Fail(fmt::format("expected \"{}\", found {}", format, f.raw().dump()));
+  }
+  return CheckVersion(root, fmt::format("{} format", what), newest);
+}
+
 }  // namespace apprentice::io

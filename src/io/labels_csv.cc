@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/io/labels_csv.h"
 
-#include <charconv>
 #include <cmath>
 #include <cstring>
 
@@ -24,21 +23,16 @@ LabelUnits ParseLabelUnits(std::string_view text) {
 
 std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view file,
                                       LabelUnits units) {
-  size_t pos = CheckUtf8Text(content, file);
+  TextLines lines(content, CheckUtf8Text(content, file));
   std::vector<RawSegment> out;
-  int64_t line_number = 0;
   bool header_seen = false;
-  while (pos < content.size()) {
-    size_t nl = content.find('\n', pos);
-    size_t stop = nl == std::string_view::npos ? content.size() : nl;
-    std::string_view line = content.substr(pos, stop - pos);
-    pos = nl == std::string_view::npos ? content.size() : nl + 1;
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  while (lines.Next()) {
+    const std::string_view line = lines.line();
+    const int64_t line_number = lines.number();
     auto loc = [&](int64_t column) {
       return Location{.file = std::string(file), .line = line_number, .column = column};
     };
-    if (line.find_first_not_of(" \t") == std::string_view::npos) {
+    if (IsBlankLine(line)) {
       if (!header_seen)
         ThrowInputError(loc(1), "expected the header start,end,label, found an empty line");
       continue;  // Blank lines between segments are harmless here.
@@ -75,11 +69,10 @@ std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view
                       fmt::format("expected 3 fields (start,end,label), found {}", fields.size()));
     }
     auto number = [&](const CsvTextField& f, const char* what) {
-      double v = 0;
-      const char* b = f.text.data();
-      const char* e = b + f.text.size();
-      auto r = std::from_chars(b, e, v, std::chars_format::general);
-      const bool ok = !f.text.empty() && r.ec == std::errc() && r.ptr == e && std::isfinite(v);
+      const ParsedDouble r = ParseDouble(f.text);
+      const double v = r.value;
+      const bool ok =
+          !f.text.empty() && r.ec == std::errc() && !r.underflow && r.whole && std::isfinite(v);
       if (units == LabelUnits::kFrames) {
         if (!ok || v < 0 || v != std::floor(v) || v > 9e15) {
           ThrowInputError(loc(f.column),

@@ -63,13 +63,7 @@ ModelHeader ReadModelHeader(const JsonValue& root, std::string_view expected_kin
   if (h.kind != expected_kind) {
     root.At("kind").Fail(fmt::format("model kind \"{}\", expected \"{}\"", h.kind, expected_kind));
   }
-  const int64_t version = root.At("version").Int(1);
-  if (version > newest_version) {
-    root.At("version").Fail(
-        fmt::format("\"{}\" model version {} is newer than this build of apprentice reads (up to "
-                    "{}); upgrade apprentice",
-                    h.kind, version, newest_version));
-  }
+  const int64_t version = CheckVersion(root, fmt::format("\"{}\" model", h.kind), newest_version);
   h.version = static_cast<int>(version);
   h.provenance = ProvenanceFromJson(root.At("provenance"));
   return h;

@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/io/text.h"
 
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -36,6 +40,56 @@ size_t Utf8SequenceLength(std::string_view s, size_t i) {
 }
 
 }  // namespace
+
+bool IsBlank(char c) { return c == ' ' || c == '\t'; }
+
+bool IsBlankLine(std::string_view line) { return std::all_of(line.begin(), line.end(), IsBlank); }
+
+std::string_view TrimBlanks(std::string_view text) {
+  while (!text.empty() && IsBlank(text.front())) text.remove_prefix(1);
+  while (!text.empty() && IsBlank(text.back())) text.remove_suffix(1);
+  return text;
+}
+
+bool TextLines::Next() {
+  if (pos_ >= text_.size()) return false;
+  const size_t nl = text_.find('\n', pos_);
+  const size_t end = nl == std::string_view::npos ? text_.size() : nl;
+  line_ = text_.substr(pos_, end - pos_);
+  if (!line_.empty() && line_.back() == '\r') line_.remove_suffix(1);
+  pos_ = nl == std::string_view::npos ? text_.size() : nl + 1;
+  ++number_;
+  return true;
+}
+
+bool TextLines::RestIsBlank() const {
+  for (size_t i = pos_; i < text_.size(); ++i) {
+    const char c = text_[i];
+    if (c != '\n' && c != '\r' && !IsBlank(c)) return false;
+  }
+  return true;
+}
+
+ParsedDouble ParseDouble(std::string_view text) {
+  ParsedDouble p;
+  const char* b = text.data();
+  const char* e = b + text.size();
+  const auto r = std::from_chars(b, e, p.value, std::chars_format::general);
+  p.ec = r.ec;
+  p.size = static_cast<size_t>(r.ptr - b);
+  p.whole = r.ptr == e;
+  if (r.ec == std::errc::result_out_of_range && p.whole) {
+    // from_chars reports underflow (1e-400) and overflow alike; strtod tells
+    // them apart and gives the nearest double for an underflow.
+    const double v = std::strtod(std::string(text).c_str(), nullptr);
+    if (std::isfinite(v)) {
+      p.value = v;
+      p.ec = std::errc();
+      p.underflow = true;
+    }
+  }
+  return p;
+}
 
 int64_t ColumnIn(std::string_view line, size_t offset) {
   int64_t col = 1;
@@ -114,10 +168,6 @@ size_t CheckUtf8Text(std::string_view content, std::string_view file) {
   }
   return start;
 }
-
-namespace {
-bool IsBlank(char c) { return c == ' ' || c == '\t'; }
-}  // namespace
 
 std::vector<CsvTextField> SplitCsvLine(std::string_view line, std::string_view file,
                                        int64_t line_number, std::string_view what) {

@@ -11,7 +11,9 @@ apprentice_add_module(pbd
     process.cc
     live.cc
     action_plan.cc
+    recording_files.cc
     information_system.cc
+    information_system_writer.cc
     default_catalogue.cc
     system.cc
     report_page.cc

@@ -167,17 +167,7 @@ ActionPlan ActionPlanFromJson(std::string_view text, const std::string& file) {
   const io::JsonValue root = doc.root();
   if (!root.is_object()) root.Fail("expected a JSON object (an action plan)");
   root.CheckKeys({"format", "version", "object", "process", "confidence", "operations"});
-  const io::JsonValue format = root.At("format");
-  if (!format.is_string() || format.String() != kActionPlanFormat) {
-    format.Fail(fmt::format("expected \"{}\", found {}", kActionPlanFormat, format.raw().dump()));
-  }
-  const io::JsonValue version = root.At("version");
-  if (version.Int(1) > kActionPlanVersion) {
-    version.Fail(fmt::format(
-        "action plan format version {} is newer than this build of apprentice reads (up to {}); "
-        "upgrade apprentice",
-        version.Int(1), kActionPlanVersion));
-  }
+  io::CheckFormatHeader(root, kActionPlanFormat, kActionPlanVersion, "action plan");
   ActionPlan plan;
   plan.object = root.At("object").Name();
   plan.process = ReadOptionalName(root.At("process"));

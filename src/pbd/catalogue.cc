@@ -181,23 +181,6 @@ void ValidateWorkbench(const Workbench& workbench) {
   }
 }
 
-// The format / version check shared by object.json and workbench.json
-// (docs/formats.md §7: readers accept every version up to the newest).
-void CheckHeader(const io::JsonValue& root, std::string_view format, int version,
-                 std::string_view what) {
-  const io::JsonValue f = root.At("format");
-  if (!f.is_string() || f.String() != format) {
-    f.Fail(fmt::format("expected \"{}\", found {}", format, f.raw().dump()));
-  }
-  const int64_t v = root.At("version").Int(1);
-  if (v > version) {
-    root.At("version").Fail(
-        fmt::format("{} format version {} is newer than this build of apprentice reads (up to "
-                    "{}); upgrade apprentice",
-                    what, v, version));
-  }
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -324,7 +307,7 @@ ObjectSpec ObjectFromJson(std::string_view text, const std::string& file) {
   const io::JsonValue root = doc.root();
   if (!root.is_object()) root.Fail("expected a JSON object (an object specification)");
   root.CheckKeys({"format", "version", "name", "length_m", "operations", "processes"});
-  CheckHeader(root, kObjectFormat, kObjectVersion, "object");
+  io::CheckFormatHeader(root, kObjectFormat, kObjectVersion, "object");
   ObjectSpec object;
   object.name = root.At("name").String();
   if (auto p = ObjectNameProblem(object.name); !p.empty()) root.At("name").Fail(p);
@@ -383,7 +366,7 @@ Workbench WorkbenchFromJson(std::string_view text, const std::string& file) {
   const io::JsonValue root = doc.root();
   if (!root.is_object()) root.Fail("expected a JSON object (a workbench)");
   root.CheckKeys({"format", "version", "length_m", "depth_m", "areas"});
-  CheckHeader(root, kWorkbenchFormat, kWorkbenchVersion, "workbench");
+  io::CheckFormatHeader(root, kWorkbenchFormat, kWorkbenchVersion, "workbench");
   Workbench workbench;
   workbench.length_m = root.At("length_m").Positive();
   workbench.depth_m = root.At("depth_m").Positive();

@@ -1,7 +1,9 @@
 apprentice_add_module(recognition
   SOURCES
     features.cc
-    segmentation_methods.cc
+    action_grammar.cc
+    classifier_hmm.cc
+    gaussian_hmm_network.cc
     evaluation.cc
     isolated.cc
     new_action.cc

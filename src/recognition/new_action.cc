@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include "apprentice/core/edit_distance.h"
 #include "apprentice/core/error.h"
 #include "apprentice/train/baum_welch.h"
 #include "apprentice/train/restarts.h"
@@ -134,21 +135,6 @@ bool RankedBefore(const StructureCandidate& a, const StructureCandidate& b) {
   if (a.log_likelihood != b.log_likelihood) return a.log_likelihood > b.log_likelihood;
   if (a.path.size() != b.path.size()) return a.path.size() < b.path.size();
   return a.path < b.path;
-}
-
-int32_t EditDistance(std::span<const int32_t> a, std::span<const int32_t> b) {
-  std::vector<int32_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = static_cast<int32_t>(j);
-  for (size_t i = 1; i <= a.size(); ++i) {
-    int32_t diagonal = row[0];
-    row[0] = static_cast<int32_t>(i);
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const int32_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
 }
 
 // A one-state submodel: primitive k with self-loop `stay` and emission row k.
@@ -479,7 +465,7 @@ ActionRecognition RecognizeAction(const ActionNetwork& network, std::span<const 
   }
   r.distance = std::numeric_limits<int32_t>::max();
   for (size_t a = 0; a < network.action_paths.size(); ++a) {
-    const int32_t d = EditDistance(r.primitives, network.action_paths[a]);
+    const auto d = static_cast<int32_t>(Levenshtein(r.primitives, network.action_paths[a]));
     if (d < r.distance) {
       r.distance = d;
       r.action = static_cast<int32_t>(a);

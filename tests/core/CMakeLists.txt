@@ -5,4 +5,5 @@ apprentice_add_test(core_test
     labels_test.cc
     dataset_test.cc
     error_test.cc
+    edit_distance_test.cc
   DEPENDS apprentice::core)

@@ -5,6 +5,7 @@
 
 #include "apprentice/io/csv.h"
 #include "apprentice/io/file.h"
+#include "apprentice/io/importers.h"
 #include "test_paths.h"
 #include "test_util.h"
 
@@ -197,6 +198,49 @@ TEST(DatasetIoTest, IndexValidation) {
       error_of(
           R"({"format": "apprentice-dataset", "version": 1, "streams": [], "demonstrations": []})"),
       "dataset.json:/streams: expected at least one stream definition, found an empty array");
+}
+
+// --- Writing ----------------------------------------------------------------
+
+TEST(DatasetIoTest, SavedFoldersLoadBackAndAreNotOverwritten) {
+  testing::TempDir tmp;
+  Dataset d = ImportJigsaws(apprentice::testing::TestDataDir() + "/import/jigsaws_a",
+                            {.include_unlabelled = true});
+  const std::string out = tmp / "out";
+  SaveDatasetFolder(d, out);
+  EXPECT_FALSE(std::filesystem::exists(out + ".partial"));
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::path(out) / ".apprentice-partial"));
+  Dataset back = LoadDataset(out);
+  ASSERT_EQ(back.size(), d.size());
+  for (size_t i = 0; i < d.size(); ++i) {
+    EXPECT_EQ(back[i].id, d[i].id);
+    EXPECT_EQ(back[i].subject, d[i].subject);
+    EXPECT_EQ(back[i].trial, d[i].trial);
+    EXPECT_EQ(back[i].metadata, d[i].metadata);
+    EXPECT_EQ(back[i].primary_stream().frames(), d[i].primary_stream().frames());
+    EXPECT_EQ(back[i].labels, d[i].labels);
+  }
+  EXPECT_EQ(back.vocabulary("gesture"), d.vocabulary("gesture"));
+  EXPECT_EQ(back.streams(), d.streams());
+  // A non-empty folder is refused unless overwriting is asked for.
+  Dataset libras =
+      ImportLibras(apprentice::testing::TestDataDir() + "/import/libras/movement_libras_tiny.data");
+  EXPECT_THAT(testing::InvalidArgumentMessage([&] { SaveDatasetFolder(libras, out); }),
+              ::testing::HasSubstr("exists and is not an empty folder"));
+  SaveDatasetFolder(libras, out, {.overwrite = true});
+  EXPECT_EQ(LoadDataset(out).name(), "libras");
+  EXPECT_FALSE(std::filesystem::exists(out + ".replaced"));
+  // A foreign DIR.partial is not removed; a leftover of an interrupted run is.
+  std::filesystem::create_directories(tmp / "new.partial");
+  EXPECT_THAT(testing::InvalidArgumentMessage([&] { SaveDatasetFolder(libras, tmp / "new"); }),
+              ::testing::HasSubstr("is not the leftover of an interrupted import"));
+  tmp.Write("new.partial/.apprentice-partial", "");
+  SaveDatasetFolder(libras, tmp / "new");
+  EXPECT_EQ(LoadDataset(tmp / "new").size(), 3u);
+  // An empty existing folder is fine.
+  std::filesystem::create_directories(tmp / "empty");
+  SaveDatasetFolder(libras, tmp / "empty");
+  EXPECT_EQ(LoadDataset(tmp / "empty").size(), 3u);
 }
 
 }  // namespace

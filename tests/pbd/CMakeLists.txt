@@ -6,7 +6,8 @@ apprentice_add_test(pbd_segment_test
   SOURCES polynomial_test.cc segmentation_test.cc process_test.cc live_test.cc action_plan_test.cc
   DEPENDS apprentice::pbd)
 apprentice_add_test(pbd_io_test
-  SOURCES catalogue_test.cc recording_test.cc information_system_test.cc
+  SOURCES catalogue_test.cc recording_test.cc recording_files_test.cc information_system_test.cc
+    information_system_writer_test.cc
   DEPENDS apprentice::pbd)
 apprentice_add_test(pbd_system_test
   SOURCES system_test.cc

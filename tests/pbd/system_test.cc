@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "apprentice/core/error.h"
-#include "apprentice/demonstrator/information_system.h"
+#include "apprentice/demonstrator/generate_system.h"
 #include "apprentice/pbd/report_page.h"
 #include "apprentice/pbd/system.h"
 #include "test_util.h"

@@ -29,6 +29,7 @@
 
 #include <Eigen/Core>
 
+#include "apprentice/core/edit_distance.h"
 #include "apprentice/core/labels.h"
 
 namespace apprentice::eval {
@@ -54,8 +55,8 @@ LabelledFrames KeepLabelled(const LabelTrack& truth, const LabelTrack& predicted
 /// kUnlabelled as its only background class).
 std::vector<int32_t> SegmentLabels(std::span<const int32_t> labels);
 
-/// Levenshtein distance between two label sequences (unit costs).
-int64_t Levenshtein(std::span<const int32_t> a, std::span<const int32_t> b);
+// Levenshtein distance between two label sequences: apprentice::Levenshtein
+// (core/edit_distance.h).
 
 /// Segmental edit score of one trial, in [0, 1]: 1 − Levenshtein(segment
 /// label sequences) / max(lengths) (MS-TCN's `edit_score`, normalised to 1),

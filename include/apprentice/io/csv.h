@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "apprentice/core/time_series.h"
+#include "apprentice/io/text.h"
 
 namespace apprentice::io {
 
@@ -65,5 +66,45 @@ std::string FormatTimeSeriesCsv(const TimeSeries& series);
 
 /// Writes FormatTimeSeriesCsv(series) atomically.
 void WriteTimeSeriesCsv(const std::string& path, const TimeSeries& series);
+
+/// A reader of a small CSV file with a fixed header row, such as the primitive
+/// files and hand.csv of an information system (docs/formats.md §11): the
+/// checks every apprentice CSV makes (§2: UTF-8 with an optional BOM, LF or
+/// CRLF, fields split by SplitCsvLine), exactly the header's fields in every
+/// row, blank lines only at the end.
+class CsvRowReader {
+ public:
+  /// Checks the encoding and reads the header row, which must be exactly
+  /// `header` (names separated by commas, e.g. "time,x,y,z").
+  /// @throws InputError at file:line:column for an empty file, a blank or
+  ///   different header row, or a bad encoding.
+  CsvRowReader(std::string_view text, std::string file, std::string_view header);
+
+  /// Reads the next row into fields(); false at the end of the data (only
+  /// blank lines may follow it).
+  /// @throws InputError for a blank line before the end or a row with
+  ///   another number of fields than the header.
+  bool Next();
+  const std::vector<CsvTextField>& fields() const { return fields_; }
+
+  /// `field` as a finite double (read as §2 reads numbers: std::from_chars,
+  /// an underflow as the nearest double, no missing values); `what` names it
+  /// in messages ("a time in seconds").
+  /// @throws InputError at the field for an empty, non-numeric, out-of-range
+  ///   or infinite field.
+  double Number(const CsvTextField& field, std::string_view what) const;
+
+  /// Throws an InputError at the current line (line 1 before any) and `column`.
+  [[noreturn]] void Fail(int64_t column, std::string message) const;
+
+ private:
+  int64_t EndColumn() const;
+
+  std::string file_;
+  std::string_view header_;
+  size_t count_ = 0;
+  TextLines lines_;
+  std::vector<CsvTextField> fields_;
+};
 
 }  // namespace apprentice::io

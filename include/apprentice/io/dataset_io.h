@@ -103,6 +103,22 @@ void WriteDatasetIndex(const std::string& dir, const DatasetIndex& index);
 /// (`<id>.<level>.labels.csv`), and `dataset.json` last, each atomically.
 void SaveDataset(const Dataset& dataset, const std::string& dir);
 
+/// Options of SaveDatasetFolder.
+struct SaveFolderOptions {
+  bool overwrite = false;  ///< Replace an existing non-empty folder.
+};
+
+/// Writes `dataset` (SaveDataset) through a FolderTransaction
+/// (io/folder_transaction.h): into `dir.partial/`, renamed to `dir` when
+/// complete, so that `dir` is either the whole dataset or absent (an old `dir`
+/// is replaced only with `overwrite`). A leftover `dir.partial` of an
+/// interrupted run is removed first.
+/// @throws InvalidArgument when `dir` exists, is not an empty folder and
+///   `overwrite` is false, or when `dir.partial` exists and is not such a
+///   leftover. @throws IoError when writing fails (nothing is left behind).
+void SaveDatasetFolder(const Dataset& dataset, const std::string& dir,
+                       const SaveFolderOptions& options = {});
+
 }  // namespace apprentice::io
 
 namespace apprentice::io {

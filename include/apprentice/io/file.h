@@ -21,4 +21,12 @@ std::string ReadInputFile(const std::string& path);
 /// @throws IoError when any step fails (the temporary file is removed).
 void WriteFileAtomically(const std::string& path, std::string_view content);
 
+/// Writes `content` to `path` plainly (no temporary file, no fsync): for the
+/// files of a FolderTransaction, which becomes visible only by its final
+/// rename after one syncfs, so per-file atomic writes would buy nothing and
+/// cost two fsyncs per file.
+/// @throws IoError when the file cannot be created or written (a partly
+///   written file is removed).
+void WritePlainFile(const std::string& path, std::string_view content);
+
 }  // namespace apprentice::io

@@ -4,7 +4,7 @@
 /// @file
 /// Importers of public datasets into the apprentice data model: JIGSAWS
 /// (kinematics + gesture transcriptions + meta file), UEA/UCR `.ts` files and
-/// UCI Libras Movement. Each builds a `Dataset` in memory; `SaveDatasetFolder`
+/// UCI Libras Movement. Each builds a `Dataset` in memory; `SaveDatasetFolder` (io/dataset_io.h)
 /// writes it as a dataset folder (docs/formats.md §1) atomically.
 ///
 /// Every reader is strict: a malformed input throws InputError at
@@ -190,23 +190,5 @@ Dataset ParseLibras(std::string_view text, const std::string& file);
 
 /// Reads `path` (plain or gzip) with ParseLibras.
 Dataset ImportLibras(const std::string& path);
-
-// ---------------------------------------------------------------------------
-// Writing
-
-/// Options of SaveDatasetFolder.
-struct SaveFolderOptions {
-  bool overwrite = false;  ///< Replace an existing non-empty folder.
-};
-
-/// Writes `dataset` (io::SaveDataset) into `dir.partial/` and renames it to
-/// `dir` when complete, so that `dir` is either the whole dataset or absent
-/// (an old `dir` is replaced only with `overwrite`). A leftover `dir.partial`
-/// of an interrupted run is removed first.
-/// @throws InvalidArgument when `dir` exists, is not an empty folder and
-///   `overwrite` is false, or when `dir.partial` exists and is not such a
-///   leftover. @throws IoError when writing fails (nothing is left behind).
-void SaveDatasetFolder(const Dataset& dataset, const std::string& dir,
-                       const SaveFolderOptions& options = {});
 
 }  // namespace apprentice::io

@@ -126,4 +126,18 @@ Json FiniteNumber(double value, std::string_view what);
 Json VectorToJson(const Eigen::Ref<const Eigen::VectorXd>& v, std::string_view what);
 Json MatrixToJson(const Eigen::Ref<const Eigen::MatrixXd>& m, std::string_view what);
 
+/// The one version check of the versioned JSON files (docs/formats.md §7: a
+/// reader accepts every version up to the newest it knows): `root`'s
+/// "version" (an integer ≥ 1) must be at most `newest`; returns it. `what`
+/// names the format in the message ("dataset format", "\"hmm\" model").
+/// @throws InputError at /version: "WHAT version V is newer than this build of
+///   apprentice reads (up to NEWEST); upgrade apprentice".
+int64_t CheckVersion(const JsonValue& root, std::string_view what, int64_t newest);
+
+/// The format / version header check: `root`'s "format" must be the string
+/// `format` (InputError at /format: expected "FORMAT", found RAW), then
+/// CheckVersion(root, WHAT + " format", newest).
+int64_t CheckFormatHeader(const JsonValue& root, std::string_view format, int64_t newest,
+                          std::string_view what);
+
 }  // namespace apprentice::io

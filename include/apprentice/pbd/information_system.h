@@ -48,6 +48,7 @@
 #include "apprentice/core/demonstration.h"
 #include "apprentice/core/labels.h"
 #include "apprentice/io/dataset_io.h"
+#include "apprentice/io/folder_transaction.h"
 #include "apprentice/io/json.h"
 #include "apprentice/pbd/catalogue.h"
 #include "apprentice/pbd/recording.h"
@@ -241,7 +242,7 @@ struct WriterRecording {
 };
 
 /// Writes a new information system (used by `pbd generate`). Everything goes
-/// to `ROOT.partial/`; Commit() writes dataset.json and
+/// to `ROOT.partial/` (one io::FolderTransaction); Commit() writes dataset.json and
 /// information-system.json and renames the folder to ROOT, so no
 /// half-written tree is ever visible under ROOT. A writer destroyed without
 /// Commit() removes `ROOT.partial/`.
@@ -303,7 +304,8 @@ class InformationSystemWriter {
  private:
   InformationSystemWriter() = default;
   std::string root_;
-  std::string partial_;
+  /// ROOT.partial/ until Commit (io/folder_transaction.h); empty afterwards.
+  std::optional<io::FolderTransaction> folder_;
   Catalogue catalogue_;
   primitives::PrimitiveConfig config_;
   io::Json generator_;
@@ -312,7 +314,6 @@ class InformationSystemWriter {
   std::vector<io::DemonstrationEntry> entries_;
   std::set<std::string> folders_;  ///< Recording folders written, relative to ROOT.
   std::set<std::string> ids_;      ///< Demonstration ids written.
-  bool active_ = false;
 };
 
 }  // namespace apprentice::pbd

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "apprentice/demonstrator/information_system.h"
+#include "apprentice/demonstrator/generate_system.h"
 
 #include <string_view>
 #include <vector>

@@ -1,4 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
+// Tests of io/import_jigsaws.cc: names, kinematics, transcriptions, meta files,
+// whole trees in both layouts, and the real files where present.
 #include "apprentice/io/importers.h"
 
 #include <omp.h>
@@ -333,133 +335,6 @@ TEST(ImportersTest, AFolderInNeitherLayoutIsAnInputError) {
               ::testing::HasSubstr("expected a JIGSAWS folder with kinematics/knot_tying/"));
 }
 
-// --- .ts --------------------------------------------------------------------
-
-const std::string kTsHeader =
-    "@problemName P\n@timeStamps false\n@missing false\n@univariate false\n@dimensions 2\n"
-    "@equalLength true\n@seriesLength 2\n@classLabel true a b\n@data\n";
-
-TEST(ImportersTest, ParsesTs) {
-  TsFile ts = ParseTs("# comment\n" + kTsHeader + "1,2:3,4:a\n\n 5 , 6:7,8: b\n", "p.ts");
-  EXPECT_EQ(ts.problem_name, "P");
-  EXPECT_EQ(ts.dimensions, 2);
-  ASSERT_EQ(ts.cases.size(), 2u);
-  EXPECT_EQ(ts.cases[0].values.rows(), 2);
-  EXPECT_EQ(ts.cases[0].values(1, 0), 2.0);  // dim_0 at frame 1
-  EXPECT_EQ(ts.cases[0].values(0, 1), 3.0);  // dim_1 at frame 0
-  EXPECT_EQ(ts.cases[1].label, "b");
-  EXPECT_EQ(ts.cases[1].values(0, 0), 5.0);
-}
-
-TEST(ImportersTest, ParsesUnivariateTsWithMissingValues) {
-  TsFile ts = ParseTs(ReadInputFile(kImport + "/ts/uneven.ts"), "uneven.ts");
-  EXPECT_EQ(ts.dimensions, 1);
-  ASSERT_EQ(ts.cases.size(), 2u);
-  EXPECT_EQ(ts.cases[0].values.rows(), 3);
-  EXPECT_TRUE(std::isnan(ts.cases[0].values(1, 0)));
-  EXPECT_EQ(ts.cases[1].values.rows(), 2);
-  EXPECT_EQ(ts.cases[1].label, "2");
-}
-
-TEST(ImportersTest, TsErrorsAreLocated) {
-  auto parse = [](const std::string& text) { return InputErrorOf([&] { ParseTs(text, "p.ts"); }); };
-  EXPECT_THAT(parse("@problemName P\n@univariate true\n@timeStamps false\n"),
-              ::testing::HasSubstr("p.ts:3:1: expected @timeStamps before @univariate"));
-  EXPECT_THAT(parse("@problemName P\n@timeStamps true\n"),
-              ::testing::HasSubstr("p.ts:2:13: expected @timeStamps false: time-stamped .ts files "
-                                   "are not supported"));
-  EXPECT_THAT(parse("@problemName P\n@problemName Q\n"),
-              ::testing::HasSubstr("p.ts:2:1: expected each tag once, found a second @problemName "
-                                   "(first on line 1)"));
-  EXPECT_THAT(parse("@problemName P\n@colour red\n"),
-              ::testing::HasSubstr("p.ts:2:1: expected one of the tags @problemName"));
-  EXPECT_THAT(parse("@problemName P\n@timeStamps false\n@univariate true\n@data\n1,2:1\n"),
-              ::testing::HasSubstr("p.ts:4:1: expected @classLabel before @data"));
-  EXPECT_THAT(parse("@problemName P\n@timeStamps maybe\n"),
-              ::testing::HasSubstr("p.ts:2:13: expected true or false after @timeStamps"));
-  EXPECT_THAT(parse("@problemName a/b\n"),
-              ::testing::HasSubstr("p.ts:1:15: expected a problem name of letters"));
-  EXPECT_THAT(parse("1,2:a\n"), ::testing::HasSubstr("p.ts:1:1: expected a header tag"));
-  EXPECT_THAT(parse(kTsHeader + "1,2:3,4:c\n"),
-              ::testing::HasSubstr("p.ts:10:9: expected a class label declared by @classLabel (a, "
-                                   "b), found \"c\""));
-  EXPECT_THAT(parse(kTsHeader + "1,2:a\n"),
-              ::testing::HasSubstr("p.ts:10:6: expected 2 channels and the class label separated "
-                                   "by ':', found 1 channel"));
-  EXPECT_THAT(parse(kTsHeader + "1,2:3,4:5,6:a\n"),
-              ::testing::HasSubstr("p.ts:10:9: expected 2 channels and the class label separated "
-                                   "by ':', found 3 channels"));
-  EXPECT_THAT(parse(kTsHeader + "1,x:3,4:a\n"),
-              ::testing::HasSubstr("p.ts:10:3: expected a finite number in dim_0, found \"x\""));
-  EXPECT_THAT(parse(kTsHeader + "1,,:3,4:a\n"),
-              ::testing::HasSubstr("p.ts:10:3: expected a finite number in dim_0, found an empty "
-                                   "value"));
-  EXPECT_THAT(parse(kTsHeader + "1,?:3,4:a\n"),
-              ::testing::HasSubstr("p.ts:10:3: expected a number, found \"?\" (the header declares "
-                                   "@missing false)"));
-  EXPECT_THAT(parse(kTsHeader + "1,2:3:a\n"),
-              ::testing::HasSubstr("p.ts:10:5: expected 2 values in dim_1 (as many as in dim_0), "
-                                   "found 1"));
-  EXPECT_THAT(parse(kTsHeader + "1,2,3:3,4,5:a\n"),
-              ::testing::HasSubstr("p.ts:10:1: expected 2 values per channel (@seriesLength), "
-                                   "found 3"));
-  EXPECT_THAT(parse(kTsHeader), ::testing::HasSubstr("expected at least one case after @data"));
-  EXPECT_THAT(parse("@problemName P\n@timeStamps false\n@univariate true\n@dimensions 2\n"),
-              ::testing::HasSubstr("expected @data after the header"));
-  EXPECT_THAT(parse("@problemName P\n@timeStamps false\n@univariate true\n@dimensions 2\n"
-                    "@classLabel true a\n@data\n1:a\n"),
-              ::testing::HasSubstr("p.ts:4:1: expected @dimensions 1 with @univariate true"));
-  EXPECT_THAT(parse("@problemName P\n@timeStamps false\n@univariate true\n@classLabel false\n"),
-              ::testing::HasSubstr("p.ts:4:13: expected @classLabel true"));
-  EXPECT_THAT(parse("@problemName P\n@timeStamps false\n@univariate true\n@classLabel true a a\n"),
-              ::testing::HasSubstr("p.ts:4:20: expected distinct class labels"));
-}
-
-TEST(ImportersTest, TsSplitNamesComeFromTheFileName) {
-  EXPECT_EQ(TsSplitName("/x/GunPoint_TRAIN.ts"), "train");
-  EXPECT_EQ(TsSplitName("GunPoint_TEST.ts.gz"), "test");
-  EXPECT_EQ(TsSplitName("dir/extra.ts"), "extra");
-}
-
-TEST(ImportersTest, ImportsSeveralTsFilesIntoOneDataset) {
-  const std::vector<std::string> files = {kImport + "/ts/Tiny_TRAIN.ts",
-                                          kImport + "/ts/Tiny_TEST.ts"};
-  Dataset d = ImportTs(files, {.rate_hz = 10.0});
-  EXPECT_EQ(d.name(), "Tiny");
-  ASSERT_EQ(d.size(), 5u);
-  EXPECT_EQ(d[0].id, "Tiny_train_0001");
-  EXPECT_EQ(d[3].id, "Tiny_test_0001");
-  EXPECT_EQ(d[3].metadata.at("split"), "test");
-  EXPECT_EQ(d[1].metadata.at("class"), "down");
-  EXPECT_TRUE(d[0].subject.empty());
-  EXPECT_TRUE(d.vocabularies().empty());
-  const TimeSeries& s = d[2].stream("series");
-  EXPECT_EQ(s.channels(), (std::vector<Channel>{{"dim_0", ""}, {"dim_1", ""}}));
-  EXPECT_EQ(s.rate_hz(), 10.0);
-  EXPECT_EQ(s.frames()(2, 1), 200.0);  // "2E2", last value of dim_1
-  EXPECT_EQ(s.frames()(0, 1), -1e-3);
-  // MakeFolds stratifies kfold by metadata "class": each fold gets one "down".
-  auto folds = MakeFolds(d, "kfold:2");
-  ASSERT_EQ(folds.size(), 2u);
-}
-
-TEST(ImportersTest, TsFilesMustAgree) {
-  TempDir tmp;
-  tmp.Write("Other_TEST.ts",
-            "@problemName Other\n@timeStamps false\n@univariate true\n@classLabel true up down\n"
-            "@data\n1,2,3:up\n");
-  const std::vector<std::string> files = {kImport + "/ts/Tiny_TRAIN.ts", tmp / "Other_TEST.ts"};
-  const std::string m = InputErrorOf([&] { ImportTs(files); });
-  EXPECT_THAT(m, ::testing::HasSubstr("Other_TEST.ts: expected @problemName Tiny"));
-  EXPECT_THAT(m, ::testing::HasSubstr("(and 1 more)"));  // the dimensions
-  const std::vector<std::string> twice = {kImport + "/ts/Tiny_TRAIN.ts",
-                                          kImport + "/ts/Tiny_TRAIN.ts"};
-  EXPECT_THAT(InputErrorOf([&] { ImportTs(twice); }),
-              ::testing::HasSubstr("expected one file per split, found split \"train\" also in"));
-  EXPECT_THAT(testing::InvalidArgumentMessage([&] { ImportTs(files, {.rate_hz = 0}); }),
-              ::testing::HasSubstr("expected a positive rate"));
-}
-
 // --- Properties: random files read back exactly -----------------------------
 
 // SplitMix64 (Steele, Lea & Flood 2014): a seeded generator whose output is the
@@ -470,48 +345,6 @@ uint64_t SplitMix64(uint64_t& state) {
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return z ^ (z >> 31);
 }
-
-TEST(ImportersTest, RandomTsFilesReadBackExactly) {
-  uint64_t state = 7;
-  for (int round = 0; round < 40; ++round) {
-    const int64_t d = 1 + static_cast<int64_t>(SplitMix64(state) % 4);
-    const int cases = 1 + static_cast<int>(SplitMix64(state) % 4);
-    std::string text = fmt::format(
-        "@problemName R\n@timeStamps false\n@missing true\n@univariate {}\n@equalLength false\n"
-        "@classLabel true a b\n@data\n",
-        d == 1 ? "true" : "false");
-    std::vector<FrameMatrix> expected;
-    for (int c = 0; c < cases; ++c) {
-      const int64_t t = 1 + static_cast<int64_t>(SplitMix64(state) % 6);
-      FrameMatrix m(t, d);
-      std::string line;
-      for (int64_t k = 0; k < d; ++k) {
-        for (int64_t f = 0; f < t; ++f) {
-          const uint64_t r = SplitMix64(state);
-          // Doubles from raw bits (finite ones), written in the shortest exact form.
-          double v = std::bit_cast<double>(r);
-          if (!std::isfinite(v)) v = -0.0;
-          const bool missing = r % 11 == 0;
-          m(f, k) = missing ? std::nan("") : v;
-          line += (f == 0 ? "" : ",") + (missing ? std::string("?") : fmt::format("{}", v));
-        }
-        line += ":";
-      }
-      text += line + (c % 2 == 0 ? "a" : "b") + "\n";
-      expected.push_back(std::move(m));
-    }
-    TsFile ts = ParseTs(text, "r.ts");
-    ASSERT_EQ(ts.cases.size(), expected.size());
-    for (size_t c = 0; c < expected.size(); ++c) {
-      ASSERT_EQ(ts.cases[c].values.rows(), expected[c].rows());
-      for (Eigen::Index i = 0; i < expected[c].size(); ++i) {
-        const double a = ts.cases[c].values.data()[i], b = expected[c].data()[i];
-        EXPECT_TRUE((std::isnan(a) && std::isnan(b)) || a == b) << a << " vs " << b;
-      }
-    }
-  }
-}
-
 TEST(ImportersTest, RandomTranscriptionsCoverExactlyTheirFrames) {
   uint64_t state = 11;
   for (int round = 0; round < 50; ++round) {
@@ -535,85 +368,6 @@ TEST(ImportersTest, RandomTranscriptionsCoverExactlyTheirFrames) {
     }
     EXPECT_EQ(back, truth) << text;
   }
-}
-
-// --- Libras -----------------------------------------------------------------
-
-TEST(ImportersTest, ImportsLibras) {
-  Dataset d = ImportLibras(kImport + "/libras/movement_libras_tiny.data");
-  EXPECT_EQ(d.name(), "libras");
-  ASSERT_EQ(d.size(), 3u);
-  EXPECT_EQ(d[0].id, "libras_001");
-  EXPECT_EQ(d[2].metadata.at("class"), "15");
-  EXPECT_EQ(d[2].metadata.at("class_name"), "tremble");
-  EXPECT_EQ(d[1].metadata.at("class_name"), "circle");
-  const TimeSeries& t = d[1].stream("trajectory");
-  ASSERT_EQ(t.num_frames(), 45);
-  // make_fixtures.py row 1: x_k = 1 + k/45, y_k = 1 - k/45 (5 decimals).
-  EXPECT_DOUBLE_EQ(t.frames()(44, 0), 1.97778);
-  EXPECT_DOUBLE_EQ(t.frames()(44, 1), 0.02222);
-  EXPECT_EQ(LibrasClassNames().size(), 15u);
-}
-
-TEST(ImportersTest, LibrasErrorsAreLocated) {
-  std::string row;
-  for (int k = 0; k < 90; ++k) row += "0.5,";
-  auto parse = [](const std::string& text) {
-    return InputErrorOf([&] { ParseLibras(text, "l.data"); });
-  };
-  EXPECT_THAT(parse(row + "16\r\n"),
-              ::testing::HasSubstr("l.data:1:361: expected the class as an integer 1–15, found "
-                                   "\"16\""));
-  EXPECT_THAT(parse(row + "1\n" + row + "0\n"), ::testing::HasSubstr("l.data:2:361:"));
-  EXPECT_THAT(parse(row.substr(4) + "1\n"),
-              ::testing::HasSubstr("l.data:1:358: expected 91 fields (x1,y1,…,x45,y45,class), "
-                                   "found 90"));
-  EXPECT_THAT(parse("x," + row.substr(4) + "1\n"),
-              ::testing::HasSubstr("l.data:1:1: expected x1 as a finite number, found \"x\""));
-  EXPECT_THAT(parse("0.5,inf," + row.substr(8) + "1\n"),
-              ::testing::HasSubstr("l.data:1:5: expected y1 as a finite number"));
-  EXPECT_THAT(parse("\n"), ::testing::HasSubstr("expected rows of 91 fields, found none"));
-}
-
-// --- Writing ----------------------------------------------------------------
-
-TEST(ImportersTest, SavedFoldersLoadBackAndAreNotOverwritten) {
-  TempDir tmp;
-  Dataset d = ImportJigsaws(kImport + "/jigsaws_a", {.include_unlabelled = true});
-  const std::string out = tmp / "out";
-  SaveDatasetFolder(d, out);
-  EXPECT_FALSE(fs::exists(out + ".partial"));
-  EXPECT_FALSE(fs::exists(fs::path(out) / ".apprentice-partial"));
-  Dataset back = LoadDataset(out);
-  ASSERT_EQ(back.size(), d.size());
-  for (size_t i = 0; i < d.size(); ++i) {
-    EXPECT_EQ(back[i].id, d[i].id);
-    EXPECT_EQ(back[i].subject, d[i].subject);
-    EXPECT_EQ(back[i].trial, d[i].trial);
-    EXPECT_EQ(back[i].metadata, d[i].metadata);
-    EXPECT_EQ(back[i].primary_stream().frames(), d[i].primary_stream().frames());
-    EXPECT_EQ(back[i].labels, d[i].labels);
-  }
-  EXPECT_EQ(back.vocabulary("gesture"), d.vocabulary("gesture"));
-  EXPECT_EQ(back.streams(), d.streams());
-  // A non-empty folder is refused unless overwriting is asked for.
-  Dataset libras = ImportLibras(kImport + "/libras/movement_libras_tiny.data");
-  EXPECT_THAT(testing::InvalidArgumentMessage([&] { SaveDatasetFolder(libras, out); }),
-              ::testing::HasSubstr("exists and is not an empty folder"));
-  SaveDatasetFolder(libras, out, {.overwrite = true});
-  EXPECT_EQ(LoadDataset(out).name(), "libras");
-  EXPECT_FALSE(fs::exists(out + ".replaced"));
-  // A foreign DIR.partial is not removed; a leftover of an interrupted run is.
-  fs::create_directories(tmp / "new.partial");
-  EXPECT_THAT(testing::InvalidArgumentMessage([&] { SaveDatasetFolder(libras, tmp / "new"); }),
-              ::testing::HasSubstr("is not the leftover of an interrupted import"));
-  tmp.Write("new.partial/.apprentice-partial", "");
-  SaveDatasetFolder(libras, tmp / "new");
-  EXPECT_EQ(LoadDataset(tmp / "new").size(), 3u);
-  // An empty existing folder is fine.
-  fs::create_directories(tmp / "empty");
-  SaveDatasetFolder(libras, tmp / "empty");
-  EXPECT_EQ(LoadDataset(tmp / "empty").size(), 3u);
 }
 
 // --- The real files (skipped where ../shared/data is absent) ----------------
@@ -647,33 +401,6 @@ TEST(ImportersTest, RealJigsawsCountsMatchSourceMd) {
       EXPECT_FALSE(d.vocabulary("gesture").Find("G7").has_value());
     }
   }
-}
-
-TEST(ImportersTest, RealTsAndLibrasCountsMatchSourceMd) {
-  const std::string gun = kShared + "/ucr_gunpoint";
-  const std::string basic = kShared + "/uea_basicmotions";
-  const std::string libras = kShared + "/uci_libras/movement_libras_clean.data";
-  if (!fs::exists(gun) || !fs::exists(basic) || !fs::exists(libras)) {
-    GTEST_SKIP() << kShared << " is absent";
-  }
-  // SOURCE.md: GunPoint TRAIN 50, TEST 150, 150 samples; BasicMotions 40 + 40, 6 × 100;
-  // Libras 360 rows, 24 per class.
-  const std::vector<std::string> g = {gun + "/GunPoint_TRAIN.ts", gun + "/GunPoint_TEST.ts"};
-  Dataset gp = ImportTs(g);
-  EXPECT_EQ(gp.size(), 200u);
-  EXPECT_EQ(gp[0].primary_stream().num_frames(), 150);
-  const std::vector<std::string> b = {basic + "/BasicMotions_TRAIN.ts",
-                                      basic + "/BasicMotions_TEST.ts"};
-  Dataset bm = ImportTs(b);
-  EXPECT_EQ(bm.size(), 80u);
-  EXPECT_EQ(bm[0].primary_stream().num_channels(), 6);
-  EXPECT_EQ(bm[0].primary_stream().num_frames(), 100);
-  Dataset l = ImportLibras(libras);
-  ASSERT_EQ(l.size(), 360u);
-  std::map<std::string, int> per_class;
-  for (const Demonstration& d : l.demonstrations()) ++per_class[d.metadata.at("class")];
-  EXPECT_EQ(per_class.size(), 15u);
-  for (const auto& [c, n] : per_class) EXPECT_EQ(n, 24) << c;
 }
 
 }  // namespace

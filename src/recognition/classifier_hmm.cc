@@ -1,0 +1,361 @@
+// SPDX-License-Identifier: Apache-2.0
+// The classifier HMM of seed 001 §3.2 over whole trials, with duration
+// models. Design notes and measured figures: docs/drafts/decoders.md.
+#include "apprentice/recognition/segmentation_methods.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <exception>
+#include <limits>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+#include "apprentice/models/emissions.h"
+#include "apprentice/models/emissions_discrete.h"
+#include "apprentice/models/hmm.h"
+#include "apprentice/models/network.h"
+#include "apprentice/train/baum_welch.h"
+#include "apprentice/train/restarts.h"
+#include "apprentice/train/selection.h"
+
+#include "action_grammar.h"
+
+namespace apprentice::recognition {
+
+using namespace internal;
+
+namespace {
+
+// One action's chain: n states in a row, each with self-loop p, entered at
+// state 0 and left from state n − 1. Its duration is the sum of n geometric
+// durations on {1, 2, …}: a negative binomial shifted by n, with
+// mean n / (1 − p) and variance n p / (1 − p)².
+struct ActionDuration {
+  int states = 1;
+  double self_loop = 0.0;
+};
+
+// Moment matching of mean m and variance v (Rabiner 1989 §IV.D uses
+// state durations; the sum of n geometric durations is the classical way to
+// get a peaked duration out of a plain HMM, e.g. Ostendorf et al. 1996):
+//   v / m = p / (1 − p)  ⇒  p = v / (m + v),  n = m (1 − p) = m² / (m + v).
+// n is rounded and clamped, then p = 1 − n / m re-matches the mean exactly.
+ActionDuration MatchDuration(const DurationMoments& m, const DurationOptions& options) {
+  ActionDuration d;
+  const double mean = std::max(m.mean, 1.0);
+  if (options.model == DurationModel::kGeometric) {
+    d.states = 1;  // seed 001 as published: one state, mean 1 / (1 − p).
+  } else {
+    const double wanted = options.model == DurationModel::kLeftToRight
+                              ? static_cast<double>(options.states_per_action)
+                              : std::round(mean * mean / (mean + m.variance));
+    // At most ⌊m (1 − min_self_loop)⌋ states, so p ≥ min_self_loop (header).
+    const double cap = std::floor(mean * (1.0 - options.min_self_loop));
+    double n = std::min(wanted, cap);
+    if (options.model == DurationModel::kFitted) {
+      n = std::min(n, static_cast<double>(options.max_states));
+    }
+    d.states = static_cast<int>(std::max(n, 1.0));
+  }
+  d.self_loop = std::max(0.0, 1.0 - static_cast<double>(d.states) / mean);
+  return d;
+}
+
+models::StateChain DurationChain(const ActionDuration& d) {
+  const Eigen::Index n = d.states;
+  Eigen::VectorXd initial = Eigen::VectorXd::Zero(n);
+  initial(0) = 1.0;
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd exit = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index s = 0; s < n; ++s) {
+    a(s, s) = d.self_loop;
+    if (s + 1 < n) {
+      a(s, s + 1) = 1.0 - d.self_loop;
+    } else {
+      exit(s) = 1.0 - d.self_loop;
+    }
+  }
+  return models::StateChain(std::move(initial), std::move(a), std::move(exit));
+}
+
+std::vector<std::string> ActionNames(int32_t num_actions) {
+  std::vector<std::string> names;
+  for (int32_t k = 0; k < num_actions; ++k) names.push_back(fmt::format("action{}", k));
+  return names;
+}
+
+const char* DurationName(DurationModel m) {
+  switch (m) {
+    case DurationModel::kGeometric:
+      return "geometric";
+    case DurationModel::kLeftToRight:
+      return "left_to_right";
+    case DurationModel::kFitted:
+      return "fitted";
+  }
+  return "unknown";
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// ClassifierHmm
+
+struct ClassifierHmm::State {
+  int32_t num_actions = 0;
+  ClassifierHmmOptions options;
+  models::NetworkGrammar grammar;
+  std::vector<DurationMoments> moments;
+  std::vector<ActionDuration> durations;
+  std::vector<int32_t> state_action;  // flat state → action
+  std::optional<models::NetworkTopology> topology;
+  Eigen::MatrixXd confusion;  // K × K (kConfusion)
+  Eigen::VectorXd priors;     // K (kScaledLikelihood)
+  std::optional<models::ClassifierPosteriorEmission> confusion_emission;
+  std::optional<models::ScaledPosteriorEmission> scaled_emission;
+};
+
+const char* DecodeRuleName(DecodeRule rule) {
+  return rule == DecodeRule::kViterbi ? "viterbi" : "posterior";
+}
+
+ClassifierHmm::ClassifierHmm(std::shared_ptr<const State> state) : state_(std::move(state)) {}
+
+namespace {
+
+void CheckOutput(const FrameClassifierOutput& out, int64_t frames, int32_t num_actions,
+                 ClassifierEmissionKind kind, const std::string& where) {
+  const bool scaled = kind == ClassifierEmissionKind::kScaledLikelihood;
+  if (!(scaled && out.decisions.empty()) && static_cast<int64_t>(out.decisions.size()) != frames) {
+    throw InvalidArgument(
+        fmt::format("{}: expected {} classifier decisions (one per frame), found {}", where, frames,
+                    out.decisions.size()));
+  }
+  for (size_t t = 0; t < out.decisions.size(); ++t) {
+    if (out.decisions[t] < -1 || out.decisions[t] >= num_actions) {
+      throw InvalidArgument(
+          fmt::format("{} frame {}: expected a decision in [0, {}) or −1, found {}", where, t,
+                      num_actions, out.decisions[t]));
+    }
+  }
+  if (scaled) {
+    if (out.probabilities.rows() != frames || out.probabilities.cols() != num_actions) {
+      throw InvalidArgument(fmt::format(
+          "{}: the scaled-likelihood emission needs {}×{} class probabilities, found {}×{}", where,
+          frames, num_actions, out.probabilities.rows(), out.probabilities.cols()));
+    }
+  }
+}
+
+}  // namespace
+
+ClassifierHmm ClassifierHmm::Fit(std::span<const LabelTrack> truth,
+                                 std::span<const FrameClassifierOutput> outputs,
+                                 int32_t num_actions, const ClassifierHmmOptions& options) {
+  CheckNumActions(num_actions);
+  if (truth.size() != outputs.size()) {
+    throw InvalidArgument(
+        fmt::format("expected as many classifier outputs as trials ({}), found {}", truth.size(),
+                    outputs.size()));
+  }
+  CheckPseudoCount(options.transition_pseudo_count, "transition pseudo-count");
+  CheckPseudoCount(options.emission_pseudo_count, "emission pseudo-count");
+  if (!(options.emission_weight > 0.0) || !std::isfinite(options.emission_weight)) {
+    throw InvalidArgument(fmt::format("emission weight is {}, expected a finite number > 0",
+                                      options.emission_weight));
+  }
+  if (!(options.probability_floor >= 0.0 && options.probability_floor < 1.0)) {
+    throw InvalidArgument(fmt::format("probability floor is {}, expected a number in [0, 1)",
+                                      options.probability_floor));
+  }
+  const DurationOptions& dur = options.duration;
+  if (dur.states_per_action < 1 || dur.max_states < 1) {
+    throw InvalidArgument(
+        fmt::format("duration states per action {} and max states {}, expected both ≥ 1",
+                    dur.states_per_action, dur.max_states));
+  }
+  if (!(dur.min_self_loop >= 0.0 && dur.min_self_loop < 1.0)) {
+    throw InvalidArgument(
+        fmt::format("minimum self-loop is {}, expected a number in [0, 1)", dur.min_self_loop));
+  }
+  for (size_t i = 0; i < truth.size(); ++i) {
+    CheckTrack(truth[i], i, num_actions);
+    CheckOutput(outputs[i], truth[i].num_frames(), num_actions, options.emission,
+                fmt::format("trial {}", i));
+  }
+  const RunCounts counts = CountRuns(truth, num_actions);
+  if (counts.frames.sum() == 0.0) {
+    throw InvalidArgument("no labelled frame in the training trials, expected at least one");
+  }
+
+  auto state = std::make_shared<State>();
+  state->num_actions = num_actions;
+  state->options = options;
+  state->grammar = GrammarFromCounts(counts, options.transition_pseudo_count);
+
+  // Durations: an action without a run in the training trials gets the
+  // moments of all runs pooled (there is nothing better to go on).
+  std::vector<int64_t> pooled;
+  for (const auto& d : counts.durations) pooled.insert(pooled.end(), d.begin(), d.end());
+  const DurationMoments pooled_moments = Moments(pooled);
+  std::vector<models::StateChain> chains;
+  for (int32_t k = 0; k < num_actions; ++k) {
+    DurationMoments m = Moments(counts.durations[static_cast<size_t>(k)]);
+    if (m.runs == 0) m = DurationMoments{pooled_moments.mean, pooled_moments.variance, 0};
+    state->moments.push_back(m);
+    state->durations.push_back(MatchDuration(m, dur));
+    chains.push_back(DurationChain(state->durations.back()));
+    for (int s = 0; s < state->durations.back().states; ++s) state->state_action.push_back(k);
+  }
+  state->topology.emplace(ActionNames(num_actions), std::move(chains), state->grammar);
+
+  const double pc = options.emission_pseudo_count;
+  if (options.emission == ClassifierEmissionKind::kConfusion) {
+    // seed 001 §3.2: B = the classifier's confusion matrix, here counted on
+    // out-of-fold decisions (labelled frames with a decision only).
+    Eigen::MatrixXd c = Eigen::MatrixXd::Zero(num_actions, num_actions);
+    for (size_t i = 0; i < truth.size(); ++i) {
+      for (int64_t t = 0; t < truth[i].num_frames(); ++t) {
+        const int32_t d = outputs[i].decisions[static_cast<size_t>(t)];
+        if (truth[i][t] != kUnlabelled && d >= 0) c(truth[i][t], d) += 1.0;
+      }
+    }
+    c.array() += pc;
+    for (Eigen::Index k = 0; k < num_actions; ++k) {
+      const double total = c.row(k).sum();
+      if (total > 0.0) {
+        c.row(k) /= total;
+      } else {
+        // No decision on a labelled frame of this action and no pseudo-count:
+        // uniform (uninformative) rather than an invalid zero row.
+        c.row(k).setConstant(1.0 / num_actions);
+      }
+    }
+    state->confusion = c;
+    state->confusion_emission.emplace(c);
+  } else {
+    // Bourlard & Morgan 1994: priors = class frequencies of the labelled
+    // training frames (the classifier's training data up to subsampling).
+    Eigen::VectorXd priors = (counts.frames.array() + pc).matrix();
+    for (Eigen::Index k = 0; k < num_actions; ++k) {
+      if (!(priors(k) > 0.0)) {
+        throw InvalidArgument(fmt::format(
+            "action {} has no labelled training frame, expected some for its prior (or an "
+            "emission pseudo-count > 0)",
+            k));
+      }
+    }
+    priors /= priors.sum();
+    std::vector<int32_t> classes(static_cast<size_t>(num_actions));
+    for (int32_t k = 0; k < num_actions; ++k) classes[static_cast<size_t>(k)] = k;
+    state->priors = priors;
+    state->scaled_emission.emplace(std::move(classes), priors);
+  }
+  return ClassifierHmm(std::move(state));
+}
+
+LabelTrack ClassifierHmm::Decode(const FrameClassifierOutput& output) const {
+  const State& s = *state_;
+  const int32_t k = s.num_actions;
+  const bool scaled = s.options.emission == ClassifierEmissionKind::kScaledLikelihood;
+  const int64_t frames =
+      scaled ? output.probabilities.rows() : static_cast<int64_t>(output.decisions.size());
+  CheckOutput(output, frames, k, s.options.emission, "decoded trial");
+  if (frames == 0) return LabelTrack();
+  // T × K log-likelihoods per action, then one column per flat state.
+  models::LogLikelihoodMatrix per_action;
+  if (scaled) {
+    FrameMatrix q = output.probabilities;
+    const double floor = s.options.probability_floor;
+    // std::max keeps NaN (a missing frame) as NaN: (NaN < floor) is false.
+    for (Eigen::Index t = 0; t < q.rows(); ++t) {
+      for (Eigen::Index c = 0; c < q.cols(); ++c) q(t, c) = q(t, c) < floor ? floor : q(t, c);
+    }
+    s.scaled_emission->LogLikelihood(ConstFramesView(q.data(), q.rows(), q.cols()), per_action);
+  } else {
+    s.confusion_emission->LogLikelihood(output.decisions, per_action);
+  }
+  if (s.options.emission_weight != 1.0) per_action *= s.options.emission_weight;
+  const auto n = static_cast<Eigen::Index>(s.state_action.size());
+  models::LogLikelihoodMatrix flat(frames, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    flat.col(j) = per_action.col(s.state_action[static_cast<size_t>(j)]);
+  }
+  std::vector<int32_t> labels(static_cast<size_t>(frames));
+  if (s.options.decode == DecodeRule::kPosterior) {
+    // Posterior marginal decoding: argmax over actions of Σ_{states of the
+    // action} γ(t, s) minimises the expected number of wrong frames (the
+    // quantity frame accuracy counts), where Viterbi maximises the whole
+    // path's probability. Ties go to the lowest action id.
+    // ForwardBackward throws InvalidArgument itself when no path exists.
+    const models::Posteriors post = models::ForwardBackward(s.topology->chain(), flat);
+    Eigen::VectorXd marginal(k);
+    for (Eigen::Index t = 0; t < frames; ++t) {
+      marginal.setZero();
+      for (Eigen::Index j = 0; j < n; ++j) {
+        marginal(s.state_action[static_cast<size_t>(j)]) += post.gamma(t, j);
+      }
+      Eigen::Index best = 0;
+      for (Eigen::Index a = 1; a < k; ++a) {
+        if (marginal(a) > marginal(best)) best = a;
+      }
+      labels[static_cast<size_t>(t)] = static_cast<int32_t>(best);
+    }
+    return LabelTrack(std::move(labels));
+  }
+  const models::ViterbiPath path = models::Viterbi(s.topology->chain(), flat);
+  if (path.states.empty()) {
+    throw InvalidArgument(
+        "the classifier output has probability 0 under the decoder (no path); use an emission "
+        "pseudo-count or probability floor > 0");
+  }
+  for (size_t t = 0; t < labels.size(); ++t) {
+    labels[t] = s.state_action[static_cast<size_t>(path.states[t])];
+  }
+  return LabelTrack(std::move(labels));
+}
+
+io::Json ClassifierHmm::Describe() const {
+  const State& s = *state_;
+  io::Json j;
+  j["kind"] = "classifier_hmm";
+  j["emission"] =
+      s.options.emission == ClassifierEmissionKind::kConfusion ? "confusion" : "scaled_likelihood";
+  j["duration_model"] = DurationName(s.options.duration.model);
+  j["decode"] = DecodeRuleName(s.options.decode);
+  j["emission_weight"] = io::FiniteNumber(s.options.emission_weight, "emission weight");
+  j["transition_pseudo_count"] =
+      io::FiniteNumber(s.options.transition_pseudo_count, "transition pseudo-count");
+  j["emission_pseudo_count"] =
+      io::FiniteNumber(s.options.emission_pseudo_count, "emission pseudo-count");
+  j["states"] = s.state_action.size();
+  j["grammar"] = GrammarJson(s.grammar);
+  io::Json actions = io::Json::array();
+  for (int32_t k = 0; k < s.num_actions; ++k) {
+    const auto& m = s.moments[static_cast<size_t>(k)];
+    const auto& d = s.durations[static_cast<size_t>(k)];
+    io::Json a;
+    a["id"] = k;
+    a["runs"] = m.runs;
+    a["mean_duration"] = io::FiniteNumber(m.mean, "mean duration");
+    a["duration_variance"] = io::FiniteNumber(m.variance, "duration variance");
+    a["states"] = d.states;
+    a["self_loop"] = io::FiniteNumber(d.self_loop, "self-loop");
+    actions.push_back(std::move(a));
+  }
+  j["actions"] = std::move(actions);
+  if (s.confusion_emission) {
+    j["confusion"] = io::MatrixToJson(s.confusion, "confusion");
+  } else {
+    j["priors"] = io::VectorToJson(s.priors, "priors");
+  }
+  return j;
+}
+
+}  // namespace apprentice::recognition
