@@ -198,5 +198,35 @@ TEST(CsvTest, LargeRandomFileMatchesStrtod) {
   }
 }
 
+TEST(CsvRowReaderTest, ReadsFixedHeaderRowsAndLocatesProblems) {
+  CsvRowReader rows("\xEF\xBB\xBFt,x\r\n0.5, 2\r\n1e-400,3\n\n \n", "f.csv", "t,x");
+  ASSERT_TRUE(rows.Next());
+  EXPECT_EQ(rows.Number(rows.fields()[0], "a time"), 0.5);
+  EXPECT_EQ(rows.Number(rows.fields()[1], "a number"), 2.0);
+  ASSERT_TRUE(rows.Next());
+  EXPECT_EQ(rows.Number(rows.fields()[0], "a time"), 0.0);  // underflow: the nearest double
+  EXPECT_FALSE(rows.Next());
+  auto error = [](const std::string& text) {
+    return testing::MessageOf<InputError>([&] {
+      CsvRowReader r(text, "f.csv", "t,x");
+      while (r.Next()) {
+        for (const auto& f : r.fields()) (void)r.Number(f, "a number");
+      }
+    });
+  };
+  EXPECT_EQ(error(""), "f.csv:1:1: empty file, expected the header row \"t,x\"");
+  EXPECT_EQ(error("t,y\n"), "f.csv:1:3: expected the header field \"x\", found \"y\"");
+  EXPECT_EQ(error("t\n"), "f.csv:1:2: expected 2 header fields (t,x), found 1");
+  EXPECT_EQ(error("t,x\n1,2,3\n"), "f.csv:2:5: expected 2 fields (t,x), found 3");
+  EXPECT_EQ(error("t,x\n\n1,2\n"),
+            "f.csv:2:1: expected a row t,x (blank lines may only end the file), found an empty "
+            "line");
+  EXPECT_EQ(error("t,x\n1,abc\n"), "f.csv:2:3: expected a number, found \"abc\"");
+  EXPECT_EQ(error("t,x\n1,1e400\n"),
+            "f.csv:2:3: expected a number within the range of a double, found \"1e400\"");
+  EXPECT_EQ(error("t,x\n1,inf\n"), "f.csv:2:3: expected a number (finite), found \"inf\"");
+  EXPECT_EQ(error("t,x\n1,\n"), "f.csv:2:3: expected a number, found an empty field");
+}
+
 }  // namespace
 }  // namespace apprentice::io

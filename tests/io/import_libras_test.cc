@@ -7,25 +7,17 @@
 #include <bit>
 #include <cmath>
 #include <filesystem>
-#include <functional>
 
 #include <fmt/format.h>
 
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
-#include "test_paths.h"
-#include "test_util.h"
+#include "import_test_util.h"
 
 namespace apprentice::io {
 namespace {
 
-namespace fs = std::filesystem;
-using testing::MessageOf;
-using testing::TempDir;
-
-const std::string kImport = apprentice::testing::TestDataDir() + "/import";
-
-std::string InputErrorOf(const std::function<void()>& f) { return MessageOf<InputError>(f); }
+using namespace import_test;
 
 // --- Libras -----------------------------------------------------------------
 

@@ -8,26 +8,17 @@
 #include <bit>
 #include <cmath>
 #include <filesystem>
-#include <functional>
 
 #include <fmt/format.h>
 
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
-#include "test_paths.h"
-#include "test_util.h"
+#include "import_test_util.h"
 
 namespace apprentice::io {
 namespace {
 
-namespace fs = std::filesystem;
-using testing::MessageOf;
-using testing::TempDir;
-
-const std::string kImport = apprentice::testing::TestDataDir() + "/import";
-const std::string kShared = apprentice::testing::SourceDir() + "/../shared/data";
-
-std::string InputErrorOf(const std::function<void()>& f) { return MessageOf<InputError>(f); }
+using namespace import_test;
 
 // --- .ts --------------------------------------------------------------------
 
@@ -157,15 +148,6 @@ TEST(ImportersTest, TsFilesMustAgree) {
 }
 
 // --- Properties: random files read back exactly -----------------------------
-
-// SplitMix64 (Steele, Lea & Flood 2014): a seeded generator whose output is the
-// same with every standard library.
-uint64_t SplitMix64(uint64_t& state) {
-  uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
 
 TEST(ImportersTest, RandomTsFilesReadBackExactly) {
   uint64_t state = 7;

@@ -90,5 +90,27 @@ TEST(JsonTest, WritingIsDeterministicAndRejectsNonFinite) {
   APPRENTICE_EXPECT_THROW_WITH(FiniteNumber(std::nan(""), "rate"), InvalidArgument, "rate is nan");
 }
 
+TEST(JsonTest, FormatHeaderCheck) {
+  auto check = [](const std::string& text) {
+    const JsonDocument doc = ParseJson(text, "f.json");
+    return CheckFormatHeader(doc.root(), "apprentice-x", 2, "x");
+  };
+  EXPECT_EQ(check(R"({"format": "apprentice-x", "version": 2})"), 2);
+  EXPECT_EQ(check(R"({"format": "apprentice-x", "version": 1})"), 1);
+  EXPECT_EQ(
+      testing::MessageOf<InputError>([&] { check(R"({"format": "apprentice-y", "version": 1})"); }),
+      "f.json:/format: expected \"apprentice-x\", found \"apprentice-y\"");
+  EXPECT_EQ(
+      testing::MessageOf<InputError>([&] { check(R"({"format": "apprentice-x", "version": 3})"); }),
+      "f.json:/version: x format version 3 is newer than this build of apprentice reads (up "
+      "to 2); upgrade apprentice");
+  EXPECT_EQ(testing::MessageOf<InputError>([&] {
+              const JsonDocument doc = ParseJson(R"({"version": 7})", "m.json");
+              CheckVersion(doc.root(), "\"hmm\" model", 1);
+            }),
+            "m.json:/version: \"hmm\" model version 7 is newer than this build of apprentice "
+            "reads (up to 1); upgrade apprentice");
+}
+
 }  // namespace
 }  // namespace apprentice::io

@@ -1,6 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/io/text.h"
 
+#include <cmath>
+#include <string>
+#include <system_error>
+#include <vector>
+
 #include "test_util.h"
 
 namespace apprentice::io {
@@ -35,6 +40,71 @@ TEST(TextTest, Utf8Checks) {
                                "UTF-16");
   APPRENTICE_EXPECT_THROW_WITH(CheckUtf8Text(std::string("ab\0\0", 4), "f"), InputError,
                                "f:1:3: NUL byte");
+}
+
+TEST(TextTest, BlanksAreSpacesAndTabsOnly) {
+  EXPECT_TRUE(IsBlank(' '));
+  EXPECT_TRUE(IsBlank('\t'));
+  EXPECT_FALSE(IsBlank('\r'));
+  EXPECT_FALSE(IsBlank('\n'));
+  EXPECT_TRUE(IsBlankLine(""));
+  EXPECT_TRUE(IsBlankLine(" \t "));
+  EXPECT_FALSE(IsBlankLine(" x "));
+  EXPECT_EQ(TrimBlanks(" \t a b\t "), "a b");
+  EXPECT_EQ(TrimBlanks("  "), "");
+}
+
+TEST(TextTest, TextLinesSplitLfAndCrlfLikeAHandSplit) {
+  const std::string text = "\xEF\xBB\xBFh\r\n\nsecond line\r\nlast";
+  TextLines lines(text, 3);
+  std::vector<std::string> seen;
+  std::vector<int64_t> numbers;
+  while (lines.Next()) {
+    seen.emplace_back(lines.line());
+    numbers.push_back(lines.number());
+  }
+  EXPECT_EQ(seen, (std::vector<std::string>{"h", "", "second line", "last"}));
+  EXPECT_EQ(numbers, (std::vector<int64_t>{1, 2, 3, 4}));
+  EXPECT_FALSE(lines.Next());
+  EXPECT_EQ(lines.position(), text.size());
+  // A final line end starts no line; RestIsBlank sees blanks and line ends only.
+  TextLines tail("a\n \t\r\n\n");
+  ASSERT_TRUE(tail.Next());
+  EXPECT_TRUE(tail.RestIsBlank());
+  ASSERT_TRUE(tail.Next());
+  EXPECT_EQ(tail.line(), " \t");
+  ASSERT_TRUE(tail.Next());
+  EXPECT_FALSE(tail.Next());
+  TextLines more("a\n b\n");
+  ASSERT_TRUE(more.Next());
+  EXPECT_FALSE(more.RestIsBlank());
+}
+
+TEST(TextTest, ParseDoubleReadsAsFromCharsAndUnderflowsToTheNearest) {
+  ParsedDouble p = ParseDouble("1.5e3");
+  EXPECT_EQ(p.ec, std::errc());
+  EXPECT_TRUE(p.whole);
+  EXPECT_EQ(p.size, 5u);
+  EXPECT_EQ(p.value, 1500.0);
+  p = ParseDouble("2.5,7");
+  EXPECT_EQ(p.ec, std::errc());
+  EXPECT_FALSE(p.whole);
+  EXPECT_EQ(p.size, 3u);
+  EXPECT_EQ(p.value, 2.5);
+  p = ParseDouble("1e-400");
+  EXPECT_EQ(p.ec, std::errc());
+  EXPECT_TRUE(p.underflow);
+  EXPECT_EQ(p.value, 0.0);
+  p = ParseDouble("4e-320");  // a subnormal: from_chars reads it directly
+  EXPECT_EQ(p.ec, std::errc());
+  EXPECT_GT(p.value, 0.0);
+  p = ParseDouble("1e400");
+  EXPECT_EQ(p.ec, std::errc::result_out_of_range);
+  EXPECT_TRUE(p.whole);
+  EXPECT_EQ(ParseDouble("+1").ec, std::errc::invalid_argument);
+  EXPECT_EQ(ParseDouble(" 1").ec, std::errc::invalid_argument);
+  EXPECT_EQ(ParseDouble("").ec, std::errc::invalid_argument);
+  EXPECT_TRUE(std::isinf(ParseDouble("inf").value));
 }
 
 }  // namespace

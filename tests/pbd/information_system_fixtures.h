@@ -29,6 +29,8 @@
 namespace apprentice::pbd::fixtures {
 
 namespace fs = std::filesystem;
+using apprentice::testing::InvalidArgumentMessage;
+using apprentice::testing::MessageOf;
 using apprentice::testing::TempDir;
 
 // ---------------------------------------------------------------------------

@@ -8,10 +8,6 @@
 namespace apprentice::pbd {
 namespace {
 
-namespace fs = std::filesystem;
-using apprentice::testing::InvalidArgumentMessage;
-using apprentice::testing::MessageOf;
-using apprentice::testing::TempDir;
 using namespace fixtures;
 
 // ---------------------------------------------------------------------------
