@@ -93,14 +93,11 @@ std::vector<std::string> ParseHeader(std::string_view file, const Line& line) {
 // returns the position of the delimiter. Empty, "nan" and "NaN" fields are
 // missing values.
 const char* ParseField(Parser& parser, const Line& line, const char* p, double* out, bool is_time) {
-  // Fast path: a plain number directly followed by the delimiter.
-  const ParsedDouble fast = ParseDouble({p, static_cast<size_t>(line.end - p)});
-  const char* fast_end = p + fast.size;
-  if (fast.ec == std::errc() && !fast.underflow && (fast_end == line.end || *fast_end == ',') &&
-      std::isfinite(fast.value)) {
-    *out = fast.value;
-    return fast_end;
-  }
+  // Fast path: a plain number directly followed by the delimiter (from_chars
+  // inline here: this is the inner loop of every recording).
+  const auto fast = std::from_chars(p, line.end, *out, std::chars_format::general);
+  if (fast.ec == std::errc() && (fast.ptr == line.end || *fast.ptr == ',') && std::isfinite(*out))
+    return fast.ptr;
 
   // Slow path: blanks, a leading '+', missing values, and the diagnostics.
   const char* field_end =
