@@ -6,4 +6,5 @@ apprentice_add_test(core_test
     dataset_test.cc
     error_test.cc
     parallel_test.cc
+    edit_distance_test.cc
   DEPENDS apprentice::core OpenMP::OpenMP_CXX)
