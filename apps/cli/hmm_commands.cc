@@ -1,10 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // `apprentice hmm fit|select|score|decode|sample`.
 //
-// Every emission kind is one entry of kEmissionKinds (its name, whether it
-// takes ":K" components, the model-file parameter type and the engine
-// conversion); the commands are templates over the emission type and never
-// name a kind otherwise.
+// The commands are templates over the emission type, reached through
+// models::AnyHmm (a read model, std::visit) or models::WithEmissionType (a kind
+// named by --emission); they never name a kind otherwise.
 
 #include <omp.h>
 
@@ -27,11 +26,12 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/labels.h"
 #include "apprentice/core/provenance.h"
-#include "apprentice/io/csv.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
+#include "apprentice/io/hmm_file.h"
 #include "apprentice/io/labels_csv.h"
-#include "apprentice/models/hmm_parameters.h"
+#include "apprentice/io/sequence_input.h"
+#include "apprentice/models/any_hmm.h"
 #include "apprentice/models/online.h"
 #include "apprentice/train/baum_welch.h"
 #include "apprentice/train/initialize.h"
@@ -152,107 +152,10 @@ std::pair<int64_t, int64_t> ParseStateRange(const std::string& text) {
 
 // --- input data -------------------------------------------------------------------
 
-// The sequences a command works on, from a dataset folder (one stream of each
-// demonstration), a folder of CSV files without dataset.json, or one CSV
-// file (one sequence per file; a `time` first column is not a value).
-struct Input {
-  std::string path;
-  bool folder = false;
-  std::optional<Dataset> dataset;
-  std::vector<FrameMatrix> owned;  // Plain CSVs.
-  std::vector<std::string> ids;
-  std::vector<ConstFramesView> views;
-  std::vector<std::string> files;  // Per sequence: the CSV, for error messages.
-  Eigen::Index columns = 0;
-  std::string described;  // "the channels of stream glove" / "the columns of x.csv".
-  int64_t frames = 0;
-};
-
-bool IsCsvName(const std::string& name) {
-  const bool csv = name.ends_with(".csv") || name.ends_with(".csv.gz");
-  return csv && !name.ends_with(".labels.csv") && !name.ends_with(".labels.csv.gz");
-}
-
-std::string CsvStem(const std::string& name) {
-  return name.substr(0, name.size() - (name.ends_with(".gz") ? 7 : 4));
-}
+using Input = io::SequenceInput;
 
 Input LoadInput(const std::string& path, const std::string& stream, Context& context) {
-  Input in;
-  in.path = path;
-  std::error_code ec;
-  in.folder = fs::is_directory(path, ec);
-  if (in.folder && fs::exists(fs::path(path) / io::kDatasetIndexFile, ec)) {
-    in.dataset = io::LoadDataset(path, {.reporter = context.reporter});
-    const StreamDefinition& def = FindStream(*in.dataset, stream);
-    const io::DatasetIndex index = io::ReadDatasetIndex(path);
-    for (size_t k = 0; k < in.dataset->size(); ++k) {
-      const Demonstration& demo = (*in.dataset)[k];
-      const FrameMatrix& f = demo.stream(def.name).frames();
-      in.ids.push_back(demo.id);
-      in.views.emplace_back(f.data(), f.rows(), f.cols());
-      std::string file = path;
-      for (const auto& [name, sf] : index.demonstrations[k].streams) {
-        if (name == def.name) file = (fs::path(path) / sf.file).string();
-      }
-      in.files.push_back(std::move(file));
-    }
-    in.columns = static_cast<Eigen::Index>(def.channels.size());
-    in.described = fmt::format("the channels of stream {}", def.name);
-  } else {
-    if (!stream.empty()) {
-      throw InvalidArgument(fmt::format(
-          "--stream {}: {} is not a dataset folder, expected --stream only with a dataset.json",
-          stream, path));
-    }
-    std::vector<std::string> files;
-    if (in.folder) {
-      for (const auto& entry : fs::directory_iterator(path, ec)) {
-        const std::string name = entry.path().filename().string();
-        if (entry.is_regular_file() && IsCsvName(name)) files.push_back(entry.path().string());
-      }
-      std::sort(files.begin(), files.end());
-      if (files.empty()) {
-        ThrowInputError(Location{.file = path},
-                        "no CSV files (*.csv, *.csv.gz) and no dataset.json, expected one of them");
-      }
-    } else {
-      files.push_back(path);
-    }
-    for (const auto& file : files) {
-      io::NumericTable table = io::ParseNumericCsv(io::ReadInputFile(file), file);
-      const auto cols = static_cast<Eigen::Index>(table.header.size());
-      if (in.owned.empty()) {
-        in.columns = cols;
-      } else if (cols != in.columns) {
-        ThrowInputError(Location{.file = file, .line = 1, .column = 1},
-                        fmt::format("{} value columns, expected {} (as in {})", cols, in.columns,
-                                    files.front()));
-      }
-      in.owned.push_back(std::move(table.values));
-      in.ids.push_back(CsvStem(fs::path(file).filename().string()));
-      in.files.push_back(file);
-    }
-    for (const auto& f : in.owned) in.views.emplace_back(f.data(), f.rows(), f.cols());
-    in.described = in.folder ? fmt::format("the columns of the CSV files in {}", path)
-                             : fmt::format("the columns of {}", path);
-  }
-  for (const auto& v : in.views) in.frames += v.rows();
-  return in;
-}
-
-// One symbol from a CSV value: a whole number ≥ 0, or missing (NaN → −1).
-int32_t Symbol(double v, const Input& in, size_t k, Eigen::Index t, Eigen::Index c) {
-  if (std::isnan(v)) return -1;
-  if (!(v >= 0.0 && v < 2147483647.0 && v == std::floor(v))) {
-    // Frame t is CSV line t + 2 (after the header).
-    ThrowInputError(
-        Location{.file = in.files[k], .line = static_cast<int64_t>(t) + 2},
-        fmt::format("value {} in value column {}, expected a symbol: a whole number >= 0 (empty "
-                    "or nan = missing)",
-                    v, c + 1));
-  }
-  return static_cast<int32_t>(v);
+  return io::LoadSequenceInput(path, stream, context.reporter);
 }
 
 // The sequences of `in` as emission E reads them, and their storage.
@@ -273,28 +176,11 @@ Sequences<E> ToSequences(const Input& in) {
     out.views.reserve(in.views.size());
     for (const auto& v : in.views) out.views.push_back(v);
   } else if constexpr (std::is_same_v<Seq, std::span<const int32_t>>) {
-    if (in.columns != 1) {
-      ThrowInputError(
-          Location{.file = in.files.front(), .line = 1},
-          fmt::format("{} value columns, expected 1 (one symbol per frame)", in.columns));
-    }
-    for (size_t k = 0; k < in.views.size(); ++k) {
-      std::vector<int32_t> s(static_cast<size_t>(in.views[k].rows()));
-      for (Eigen::Index t = 0; t < in.views[k].rows(); ++t)
-        s[static_cast<size_t>(t)] = Symbol(in.views[k](t, 0), in, k, t, 0);
-      out.symbols.push_back(std::move(s));
-    }
+    out.symbols = io::SymbolSequences(in);
     for (const auto& s : out.symbols) out.views.emplace_back(s);
   } else {
     static_assert(std::is_same_v<Seq, models::ConstSymbolsView>);
-    for (size_t k = 0; k < in.views.size(); ++k) {
-      models::SymbolMatrix m(in.views[k].rows(), in.views[k].cols());
-      for (Eigen::Index t = 0; t < m.rows(); ++t) {
-        for (Eigen::Index c = 0; c < m.cols(); ++c)
-          m(t, c) = Symbol(in.views[k](t, c), in, k, t, c);
-      }
-      out.symbol_matrices.push_back(std::move(m));
-    }
+    out.symbol_matrices = io::SymbolMatrices(in);
     for (const auto& m : out.symbol_matrices) out.views.emplace_back(m.data(), m.rows(), m.cols());
   }
   return out;
@@ -425,8 +311,8 @@ void RunFit(const FitSettings& s, Eigen::Index components, Context& context) {
   const Input in = LoadInput(s.data, s.stream, context);
   const Sequences<E> seqs = ToSequences<E>(in);
   const train::RestartResult<E> r = train::FitWithRestarts<E>(seqs.span(), s.states, options);
-  models::WriteHmmModel(
-      s.output, models::ToParameters(r.best.model),
+  io::WriteHmmModel(
+      s.output, r.best.model, {},
       CurrentProvenance(context.command_line, SeedUsed<E>(options), omp_get_max_threads()));
   if (!context.quiet && s.json != "-") {
     fmt::print(
@@ -458,7 +344,7 @@ void RunFit(const FitSettings& s, Eigen::Index components, Context& context) {
     std::vector<int64_t> empty(r.best.states_without_data.begin(),
                                r.best.states_without_data.end());
     j["states_without_data"] = empty;
-    j["emission"] = models::EmissionTypeName(models::ToParameters(r.best.model).emission);
+    j["emission"] = models::EmissionKindName(models::EmissionKindIndexOf<E>());
     j["final_log_likelihood"] = r.log_likelihood;
     j["best_restart"] = r.best_restart;
     j["restarts"] = RestartsToJson(r.restarts);
@@ -482,8 +368,8 @@ void RunSelect(const SelectSettings& s, Eigen::Index components, Context& contex
   const Sequences<E> seqs = ToSequences<E>(in);
   const train::SelectionResult<E> r = train::SelectStates<E>(seqs.span(), lo, hi, options);
   if (!s.output.empty()) {
-    models::WriteHmmModel(
-        s.output, models::ToParameters(r.models[r.best]),
+    io::WriteHmmModel(
+        s.output, r.models[r.best], {},
         CurrentProvenance(context.command_line, SeedUsed<E>(options.fit), omp_get_max_threads()));
   }
   if (s.json != "-") {
@@ -508,7 +394,7 @@ void RunSelect(const SelectSettings& s, Eigen::Index components, Context& contex
     io::Json j;
     j["format"] = "apprentice-hmm-select";
     j["version"] = 1;
-    j["emission"] = models::EmissionTypeName(models::ToParameters(r.models[r.best]).emission);
+    j["emission"] = models::EmissionKindName(models::EmissionKindIndexOf<E>());
     j["criterion"] = s.criterion;
     j["frames"] = in.frames;
     j["best_states"] = r.rows[r.best].states;
@@ -530,10 +416,7 @@ void RunSelect(const SelectSettings& s, Eigen::Index components, Context& contex
 }
 
 template <class E>
-void RunScore(const ApplySettings& s, const models::HmmModelFile& file,
-              models::Hmm<E> (*from)(const models::HmmParameters&), Context& context) {
-  const Input in = LoadInput(s.data, s.stream, context);
-  const models::Hmm<E> hmm = AsModelInput(s.model, [&] { return from(file.hmm); });
+void RunScore(const ApplySettings& s, const Input& in, const models::Hmm<E>& hmm) {
   CheckModelFits(hmm.emission(), in, s.model);
   const Sequences<E> seqs = ToSequences<E>(in);
   std::vector<double> ll(seqs.views.size());
@@ -572,13 +455,10 @@ void RunScore(const ApplySettings& s, const models::HmmModelFile& file,
 }
 
 template <class E>
-void RunDecode(const ApplySettings& s, const models::HmmModelFile& file,
-               models::Hmm<E> (*from)(const models::HmmParameters&), Context& context) {
-  const Input in = LoadInput(s.data, s.stream, context);
-  const models::Hmm<E> hmm = AsModelInput(s.model, [&] { return from(file.hmm); });
+void RunDecode(const ApplySettings& s, const Input& in, const models::Hmm<E>& hmm,
+               std::vector<std::string> names, Context& context) {
   CheckModelFits(hmm.emission(), in, s.model);
   const Sequences<E> seqs = ToSequences<E>(in);
-  std::vector<std::string> names = file.hmm.state_names;
   if (names.empty()) {
     for (Eigen::Index i = 0; i < hmm.num_states(); ++i) names.push_back(fmt::format("s{}", i));
   }
@@ -611,10 +491,8 @@ constexpr bool kSampleable = requires(const models::Hmm<E>& h) {
 };
 
 template <class E>
-void RunSample(const SampleSettings& s, const models::HmmModelFile& file,
-               models::Hmm<E> (*from)(const models::HmmParameters&), Context& context) {
-  const models::Hmm<E> model = AsModelInput(s.model, [&] { return from(file.hmm); });
-  std::vector<std::string> names = file.hmm.state_names;
+void RunSample(const SampleSettings& s, const models::Hmm<E>& model, std::vector<std::string> names,
+               Context& context) {
   if (names.empty()) {
     for (Eigen::Index i = 0; i < model.num_states(); ++i) names.push_back(fmt::format("s{}", i));
   }
@@ -654,83 +532,33 @@ void RunSample(const SampleSettings& s, const models::HmmModelFile& file,
 
 // --- the emission kinds ---------------------------------------------------------------------
 
-using FitFunction = void (*)(const FitSettings&, Eigen::Index, Context&);
-using SelectFunction = void (*)(const SelectSettings&, Eigen::Index, Context&);
-using ApplyFunction = void (*)(const ApplySettings&, const models::HmmModelFile&, Context&);
-using SampleFunction = void (*)(const SampleSettings&, const models::HmmModelFile&, Context&);
+// The kinds --emission names, in the order messages list them; a mixture
+// (an emission with components) is written NAME:K.
+constexpr std::string_view kEmissionKinds[] = {
+    "gaussian-diag",       "gmm-diag", "categorical",
+    "gaussian-full",       "gmm-full", "product-categorical",
+    "classifier-posterior"};
 
-struct EmissionKind {
-  std::string_view name;  // As in model files (models::EmissionTypeName).
-  bool takes_components;  // Written NAME:K.
-  FitFunction fit;        // nullptr: scored and decoded, not trained, by this build.
-  SelectFunction select;
-  bool (*holds)(const models::HmmParameters&);
-  ApplyFunction score, decode;
-  SampleFunction sample;  // nullptr: models::Sample cannot draw from this kind.
+template <class E>
+constexpr bool kTakesComponents = requires(const E& e) {
+  e.num_components();
 };
 
-template <class P>
-bool Holds(const models::HmmParameters& p) {
-  return std::holds_alternative<P>(p.emission);
+// Calls f(std::type_identity<E>{}) for the kind named `name` (one of kEmissionKinds).
+template <class F>
+decltype(auto) WithKind(std::string_view name, F&& f) {
+  return models::WithEmissionType(*models::EmissionKindIndex(name), std::forward<F>(f));
 }
 
-template <class E, models::Hmm<E> (*From)(const models::HmmParameters&)>
-void ScoreKind(const ApplySettings& s, const models::HmmModelFile& f, Context& c) {
-  RunScore<E>(s, f, From, c);
+bool TakesComponents(std::string_view name) {
+  return WithKind(name, []<class E>(std::type_identity<E>) { return kTakesComponents<E>; });
 }
-template <class E, models::Hmm<E> (*From)(const models::HmmParameters&)>
-void DecodeKind(const ApplySettings& s, const models::HmmModelFile& f, Context& c) {
-  RunDecode<E>(s, f, From, c);
-}
-template <class E, models::Hmm<E> (*From)(const models::HmmParameters&)>
-void SampleKind(const SampleSettings& s, const models::HmmModelFile& f, Context& c) {
-  RunSample<E>(s, f, From, c);
-}
-
-// One table entry: E the engine emission, P its model-file parameters, From
-// the conversion; Trainable = FitWithRestarts and SelectStates exist for E. The
-// kind can be sampled when models::Sample has an overload for Hmm<E>.
-template <class E, class P, models::Hmm<E> (*From)(const models::HmmParameters&), bool Trainable>
-constexpr EmissionKind Kind(std::string_view name, bool takes_components) {
-  EmissionKind k{name,
-                 takes_components,
-                 nullptr,
-                 nullptr,
-                 &Holds<P>,
-                 &ScoreKind<E, From>,
-                 &DecodeKind<E, From>,
-                 nullptr};
-  if constexpr (Trainable) {
-    k.fit = &RunFit<E>;
-    k.select = &RunSelect<E>;
-  }
-  if constexpr (kSampleable<E>) k.sample = &SampleKind<E, From>;
-  return k;
-}
-
-const EmissionKind kEmissionKinds[] = {
-    Kind<models::GaussianDiagEmission, models::GaussianDiagEmissionParameters,
-         &models::GaussianDiagHmm, true>("gaussian-diag", false),
-    Kind<models::GaussianMixtureDiagEmission, models::GaussianMixtureDiagEmissionParameters,
-         &models::GaussianMixtureDiagHmm, true>("gmm-diag", true),
-    Kind<models::CategoricalEmission, models::CategoricalEmissionParameters,
-         &models::CategoricalHmm, true>("categorical", false),
-    Kind<models::GaussianFullEmission, models::GaussianFullEmissionParameters,
-         &models::GaussianFullHmm, true>("gaussian-full", false),
-    Kind<models::GaussianMixtureFullEmission, models::GaussianMixtureFullEmissionParameters,
-         &models::GaussianMixtureFullHmm, true>("gmm-full", true),
-    Kind<models::ProductCategoricalEmission, models::ProductCategoricalEmissionParameters,
-         &models::ProductCategoricalHmm, true>("product-categorical", false),
-    Kind<models::ClassifierPosteriorEmission, models::ClassifierPosteriorEmissionParameters,
-         &models::ClassifierPosteriorHmm, true>("classifier-posterior", false),
-};
 
 std::string TrainableNames() {
   std::string names;
-  for (const auto& k : kEmissionKinds) {
-    if (k.fit == nullptr) continue;
+  for (const auto name : kEmissionKinds) {
     names +=
-        fmt::format("{}{}{}", names.empty() ? "" : ", ", k.name, k.takes_components ? ":K" : "");
+        fmt::format("{}{}{}", names.empty() ? "" : ", ", name, TakesComponents(name) ? ":K" : "");
   }
   return names;
 }
@@ -738,26 +566,22 @@ std::string TrainableNames() {
 // The kinds `hmm sample` draws from, as model files name them.
 std::string SampleableNames() {
   std::string names;
-  for (const auto& k : kEmissionKinds) {
-    if (k.sample != nullptr) names += fmt::format("{}{}", names.empty() ? "" : ", ", k.name);
+  for (const auto name : kEmissionKinds) {
+    const bool sampleable =
+        WithKind(name, []<class E>(std::type_identity<E>) { return kSampleable<E>; });
+    if (sampleable) names += fmt::format("{}{}", names.empty() ? "" : ", ", name);
   }
   return names;
 }
 
 // --emission NAME or NAME:K → the kind and K (0 when the kind takes none).
-std::pair<const EmissionKind*, Eigen::Index> ParseEmission(const std::string& text) {
+std::pair<std::string_view, Eigen::Index> ParseEmission(const std::string& text) {
   const size_t colon = text.find(':');
   const std::string name = text.substr(0, colon);
-  for (const auto& k : kEmissionKinds) {
-    if (k.name != name) continue;
-    if (k.fit == nullptr) {
-      throw InvalidArgument(fmt::format(
-          "--emission {}: {} models can be scored and decoded but not trained by this build, "
-          "expected one of: {}",
-          text, name, TrainableNames()));
-    }
-    if (!k.takes_components) {
-      if (colon == std::string::npos) return {&k, 0};
+  for (const auto kind : kEmissionKinds) {
+    if (kind != name) continue;
+    if (!TakesComponents(kind)) {
+      if (colon == std::string::npos) return {kind, 0};
       throw InvalidArgument(
           fmt::format("--emission {}: {} takes no component count, expected {}", text, name, name));
     }
@@ -769,19 +593,25 @@ std::pair<const EmissionKind*, Eigen::Index> ParseEmission(const std::string& te
           "--emission {}: expected {}:K with K the Gaussians per state (an integer >= 1)", text,
           name));
     }
-    return {&k, *components};
+    return {kind, *components};
   }
   throw InvalidArgument(
       fmt::format("--emission {}: unknown emission, expected one of: {}", text, TrainableNames()));
 }
 
-const EmissionKind& KindOfModel(const models::HmmModelFile& file, const std::string& path) {
-  for (const auto& k : kEmissionKinds) {
-    if (k.holds(file.hmm)) return k;
-  }
-  ThrowInputError(Location{.file = path},
-                  fmt::format("emission {}, which these commands cannot use",
-                              models::EmissionTypeName(file.hmm.emission)));
+// A read model file's engine model, after the input it is applied to (so an
+// input error is reported first, as the commands always have).
+struct AppliedModel {
+  io::HmmModelFile file;
+  Input in;
+  models::AnyHmm hmm;
+};
+
+AppliedModel LoadApplied(const ApplySettings& s, Context& context) {
+  io::HmmModelFile file = io::ReadHmmModel(s.model);
+  Input in = LoadInput(s.data, s.stream, context);
+  models::AnyHmm hmm = io::EngineHmm(file, s.model);
+  return {std::move(file), std::move(in), std::move(hmm)};
 }
 
 // --- option registration ------------------------------------------------------------------
@@ -869,7 +699,9 @@ Examples:
                   "Also write the training trace as JSON to FILE ('-' = stdout only)");
   fit->callback([&context, o] {
     const auto [kind, components] = ParseEmission(o->emission);
-    kind->fit(*o, components, context);
+    WithKind(kind, [&, components = components]<class E>(std::type_identity<E>) {
+      RunFit<E>(*o, components, context);
+    });
   });
 }
 
@@ -899,7 +731,9 @@ Examples:
   select->add_option("--json", o->json, "Also write the table as JSON to FILE ('-' = stdout only)");
   select->callback([&context, o] {
     const auto [kind, components] = ParseEmission(o->emission);
-    kind->select(*o, components, context);
+    WithKind(kind, [&, components = components]<class E>(std::type_identity<E>) {
+      RunSelect<E>(*o, components, context);
+    });
   });
 }
 
@@ -921,8 +755,8 @@ Examples:
   score->add_option("--stream", o->stream, "Stream to score (dataset folders; default: primary)");
   score->add_option("--json", o->json, "Also write the scores as JSON to FILE ('-' = stdout only)");
   score->callback([&context, o] {
-    const models::HmmModelFile file = models::ReadHmmModel(o->model);
-    KindOfModel(file, o->model).score(*o, file, context);
+    const AppliedModel m = LoadApplied(*o, context);
+    std::visit([&](const auto& model) { RunScore(*o, m.in, model); }, m.hmm);
   });
 }
 
@@ -953,8 +787,10 @@ Examples:
           "writes into its input)",
           o->out, o->data));
     }
-    const models::HmmModelFile file = models::ReadHmmModel(o->model);
-    KindOfModel(file, o->model).decode(*o, file, context);
+    const AppliedModel m = LoadApplied(*o, context);
+    std::visit(
+        [&](const auto& model) { RunDecode(*o, m.in, model, m.file.hmm.state_names, context); },
+        m.hmm);
   });
 }
 
@@ -1004,15 +840,20 @@ Examples:
       throw InvalidArgument(fmt::format(
           "--out {}: exists and is not an empty folder, expected a new or empty folder", o->out));
     }
-    const models::HmmModelFile file = models::ReadHmmModel(o->model);
-    const EmissionKind& kind = KindOfModel(file, o->model);
-    if (kind.sample == nullptr) {
-      ThrowInputError(Location{.file = o->model},
-                      fmt::format("emission {}, expected one of: {} (the emissions hmm sample "
-                                  "draws from)",
-                                  kind.name, SampleableNames()));
-    }
-    kind.sample(*o, file, context);
+    const io::HmmModelFile file = io::ReadHmmModel(o->model);
+    std::visit(
+        [&]<class E>(const models::Hmm<E>& model) {
+          if constexpr (kSampleable<E>) {
+            RunSample(*o, model, file.hmm.state_names, context);
+          } else {
+            ThrowInputError(
+                Location{.file = o->model},
+                fmt::format("emission {}, expected one of: {} (the emissions hmm "
+                            "sample draws from)",
+                            models::EmissionTypeName(file.hmm.emission), SampleableNames()));
+          }
+        },
+        io::EngineHmm(file, o->model));
   });
 }
 

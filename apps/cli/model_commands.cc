@@ -3,17 +3,16 @@
 
 #include <memory>
 #include <string>
-#include <type_traits>
 #include <utility>
 #include <variant>
 
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
-#include "apprentice/io/file.h"
+#include "apprentice/io/hmm_file.h"
 #include "apprentice/io/json.h"
 #include "apprentice/io/model_file.h"
-#include "apprentice/models/hmm_parameters.h"
+#include "apprentice/models/any_hmm.h"
 #include "apprentice/pbd/system.h"
 #include "context.h"
 
@@ -52,28 +51,25 @@ Examples:
         return;
       }
     }
-    models::HmmModelFile m = models::ReadHmmModel(*path);
+    const io::HmmModelFile m = io::ReadHmmModel(*path);
     const auto& h = m.hmm;
     const std::string emission = models::EmissionTypeName(h.emission);
     // What one frame holds: symbols of a categorical alphabet, dimensions of a
     // Gaussian, channels of a product, classes of a classifier.
     const auto [width, unit] = std::visit(
-        [](const auto& e) -> std::pair<Eigen::Index, std::string> {
-          using T = std::decay_t<decltype(e)>;
-          if constexpr (std::is_same_v<T, models::CategoricalEmissionParameters>) {
-            return {e.probabilities.cols(), "symbols"};
-          } else if constexpr (std::is_same_v<T, models::ProductCategoricalEmissionParameters>) {
-            return {static_cast<Eigen::Index>(e.probabilities.size()), "channels"};
-          } else if constexpr (std::is_same_v<T, models::ClassifierPosteriorEmissionParameters>) {
-            return {e.confusion.cols(), "classes"};
-          } else if constexpr (std::is_same_v<T, models::GaussianDiagEmissionParameters> ||
-                               std::is_same_v<T, models::GaussianFullEmissionParameters>) {
-            return {e.means.cols(), "dimensions"};
+        [](const auto& hmm) -> std::pair<Eigen::Index, std::string> {
+          const auto& e = hmm.emission();
+          if constexpr (requires { e.num_channels(); }) {
+            return {e.num_channels(), "channels"};
+          } else if constexpr (requires { e.num_symbols(); }) {
+            return {e.num_symbols(), "symbols"};
+          } else if constexpr (requires { e.num_classes(); }) {
+            return {e.num_classes(), "classes"};
           } else {
-            return {e.means.front().cols(), "dimensions"};
+            return {e.num_dimensions(), "dimensions"};
           }
         },
-        h.emission);
+        io::EngineHmm(m, *path));
     io::Json j;
     j["file"] = *path;
     j["kind"] = m.header.kind;

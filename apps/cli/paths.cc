@@ -13,17 +13,6 @@ namespace apprentice::cli {
 
 namespace fs = std::filesystem;
 
-const StreamDefinition& FindStream(const Dataset& dataset, const std::string& requested) {
-  if (requested.empty()) return dataset.streams().front();
-  std::string names;
-  for (const auto& s : dataset.streams()) {
-    if (s.name == requested) return s;
-    names += (names.empty() ? "" : ", ") + s.name;
-  }
-  throw InvalidArgument(
-      fmt::format("--stream {}: no such stream, expected one of: {}", requested, names));
-}
-
 bool IsInside(const fs::path& inner, const fs::path& outer) {
   std::error_code ec;
   const auto a = fs::weakly_canonical(inner, ec);

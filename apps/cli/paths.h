@@ -8,12 +8,11 @@
 #include <string>
 
 #include "apprentice/core/dataset.h"
+#include "apprentice/io/sequence_input.h"
 
 namespace apprentice::cli {
 
-/// The stream to use: `requested`, or the primary (first) stream.
-/// @throws InvalidArgument naming the streams there are.
-const StreamDefinition& FindStream(const Dataset& dataset, const std::string& requested);
+using io::FindStream;
 
 /// True when `inner` is `outer` or lies below it (after resolving both).
 bool IsInside(const std::filesystem::path& inner, const std::filesystem::path& outer);

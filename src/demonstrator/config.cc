@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/io/archive.h"
 #include "apprentice/io/file.h"
 
 namespace apprentice::demonstrator {
@@ -111,23 +112,12 @@ const ObjectProfile& DemonstratorConfig::object(std::string_view name) const {
 namespace {
 
 // ---------------------------------------------------------------------------
-// Field lists: one function per struct names every member with its limits.
-// The JSON writer, the strict JSON reader and the validator all walk these
-// lists, so a member cannot be written without being read and checked.
+// Field lists: one Describe per struct names every member with its limits.
+// The JSON writer, the strict JSON reader and the validator (io/archive.h) all
+// walk these lists, so a member cannot be written without being read and
+// checked.
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-struct Limits {
-  double lo = -kInf;
-  double hi = kInf;
-  bool lo_open = true;
-  bool hi_open = true;
-  std::string_view text = "a finite number";
-
-  bool Ok(double v) const {
-    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  }
-};
+using io::Limits;
 
 constexpr Limits kAny{};
 constexpr Limits kPositive{.lo = 0, .text = "a number > 0"};
@@ -152,319 +142,69 @@ constexpr Limits kRate{
 constexpr Limits kBurst{.lo = 1, .lo_open = false, .text = "a mean burst length >= 1 frame"};
 constexpr Limits kFactorAtLeastOne{.lo = 1, .lo_open = false, .text = "a factor >= 1"};
 
-template <class V>
-void Fields(V& v, TimingConfig& c);
-template <class V>
-void Fields(V& v, ReachConfig& c);
-template <class V>
-void Fields(V& v, HandConfig& c);
-template <class V>
-void Fields(V& v, ObjectProfile& c);
-template <class V>
-void Fields(V& v, GraspConfig& c);
-template <class V>
-void Fields(V& v, PlaceConfig& c);
-template <class V>
-void Fields(V& v, RegraspConfig& c);
-template <class V>
-void Fields(V& v, PourConfig& c);
-template <class V>
-void Fields(V& v, ScrewStrongConfig& c);
-template <class V>
-void Fields(V& v, ScrewLightConfig& c);
-template <class V>
-void Fields(V& v, HammerConfig& c);
-template <class V>
-void Fields(V& v, TapeConfig& c);
-template <class V>
-void Fields(V& v, CutConfig& c);
-template <class V>
-void Fields(V& v, OperationsConfig& c);
-template <class V>
-void Fields(V& v, SubjectProfile& c);
-template <class V>
-void Fields(V& v, VariationConfig& c);
-template <class V>
-void Fields(V& v, DisturbanceConfig& c);
-template <class V>
-void Fields(V& v, FlexSensorConfig& c);
-template <class V>
-void Fields(V& v, PressureSensorConfig& c);
-template <class V>
-void Fields(V& v, ImuConfig& c);
-template <class V>
-void Fields(V& v, TrackerConfig& c);
-template <class V>
-void Fields(V& v, DropoutConfig& c);
-template <class V>
-void Fields(V& v, SensorConfig& c);
-template <class V>
-void Fields(V& v, DemonstratorConfig& c);
+}  // namespace
 
-// ---------------------------------------------------------------------------
-// Writer
-
-class Writer {
- public:
-  explicit Writer(io::Json* out) : out_(out) {}
-
-  void Number(std::string_view name, double& x, const Limits&) { Set(name, io::Json(x)); }
-  void Count(std::string_view name, int& x, int, int) { Set(name, io::Json(x)); }
-  void Range(std::string_view name, Interval& x, const Limits&) {
-    Set(name, io::Json::array({x.min, x.max}));
-  }
-  void Counts(std::string_view name, CountInterval& x, int, int) {
-    Set(name, io::Json::array({x.min, x.max}));
-  }
-  void Finger(std::string_view name, Fingers& x, const Limits&) { Set(name, Array(x)); }
-  void Vector(std::string_view name, Vec3& x, const Limits&) { Set(name, Array(x)); }
-  void Text(std::string_view name, std::string& x, std::initializer_list<std::string_view>) {
-    Set(name, io::Json(x));
-  }
-  template <class T>
-  void Object(std::string_view name, T& x) {
-    io::Json sub = io::Json::object();
-    Writer w(&sub);
-    Fields(w, x);
-    Set(name, std::move(sub));
-  }
-  template <class T>
-  void List(std::string_view name, std::vector<T>& xs) {
-    io::Json a = io::Json::array();
-    for (T& x : xs) {
-      io::Json e = io::Json::object();
-      Writer w(&e);
-      Fields(w, x);
-      a.push_back(std::move(e));
-    }
-    Set(name, std::move(a));
-  }
-
- private:
-  template <size_t N>
-  static io::Json Array(const std::array<double, N>& x) {
-    io::Json a = io::Json::array();
-    for (double d : x) a.push_back(d);
-    return a;
-  }
-  void Set(std::string_view name, io::Json value) { (*out_)[std::string(name)] = std::move(value); }
-  io::Json* out_;
-};
-
-// ---------------------------------------------------------------------------
-// Reader: strict, located errors
-
-class Reader {
- public:
-  // `complete`: every member must be present (array elements).
-  Reader(io::JsonValue value, bool complete) : value_(std::move(value)), complete_(complete) {
-    if (!value_.is_object()) value_.Fail("expected an object");
-  }
-
-  void Number(std::string_view name, double& x, const Limits& limits) {
-    if (auto v = Get(name)) x = Checked(*v, limits);
-  }
-  void Count(std::string_view name, int& x, int lo, int hi) {
-    if (auto v = Get(name)) x = static_cast<int>(v->Int(lo, hi));
-  }
-  void Range(std::string_view name, Interval& x, const Limits& limits) {
-    auto v = Get(name);
-    if (!v) return;
-    if (!v->is_array() || v->raw().size() != 2) {
-      v->Fail(fmt::format("expected [min, max] (two numbers), found {}", Shown(*v)));
-    }
-    const double lo = Checked(v->At(size_t{0}), limits);
-    const double hi = Checked(v->At(size_t{1}), limits);
-    if (lo > hi) v->Fail(fmt::format("expected [min, max] with min <= max, found {}", Shown(*v)));
-    x = {lo, hi};
-  }
-  void Counts(std::string_view name, CountInterval& x, int lo, int hi) {
-    auto v = Get(name);
-    if (!v) return;
-    if (!v->is_array() || v->raw().size() != 2) {
-      v->Fail(fmt::format("expected [min, max] (two integers), found {}", Shown(*v)));
-    }
-    const auto a = static_cast<int>(v->At(size_t{0}).Int(lo, hi));
-    const auto b = static_cast<int>(v->At(size_t{1}).Int(lo, hi));
-    if (a > b) v->Fail(fmt::format("expected [min, max] with min <= max, found {}", Shown(*v)));
-    x = {a, b};
-  }
-  void Finger(std::string_view name, Fingers& x, const Limits& limits) {
-    ReadArray(name, x, limits);
-  }
-  void Vector(std::string_view name, Vec3& x, const Limits& limits) { ReadArray(name, x, limits); }
-  void Text(std::string_view name, std::string& x,
-            std::initializer_list<std::string_view> allowed) {
-    auto v = Get(name);
-    if (!v) return;
-    std::string s = v->Name();
-    if (allowed.size() > 0) {
-      bool ok = false;
-      std::string list;
-      for (auto a : allowed) {
-        ok = ok || a == s;
-        list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", a);
-      }
-      if (!ok) v->Fail(fmt::format("expected one of {}, found {}", list, QuoteFound(s)));
-    }
-    x = std::move(s);
-  }
-  template <class T>
-  void Object(std::string_view name, T& x) {
-    if (auto v = Get(name)) {
-      Reader r(*v, complete_);
-      Fields(r, x);
-      r.Finish();
-    }
-  }
-  template <class T>
-  void List(std::string_view name, std::vector<T>& xs) {
-    auto v = Get(name);
-    if (!v) return;
-    const size_t n = v->ArraySize();
-    if (n == 0) v->Fail("expected at least one element, found an empty array");
-    std::vector<T> out(n);
-    for (size_t i = 0; i < n; ++i) {
-      Reader r(v->At(i), /*complete=*/true);
-      Fields(r, out[i]);
-      r.Finish();
-    }
-    xs = std::move(out);
-  }
-
-  // A member read elsewhere (the envelope's format and version).
-  void Known(std::string_view name) {
-    seen_.insert(std::string(name));
-    order_.emplace_back(name);
-  }
-
-  // Unknown members are errors (catches typos).
-  void Finish() const {
-    for (const std::string& key : value_.Keys()) {
-      if (seen_.count(key) != 0) continue;
-      std::string list;
-      for (const auto& s : order_) list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", s);
-      value_.At(key).Fail(fmt::format("unknown member \"{}\", expected one of {}", key, list));
-    }
-  }
-
- private:
-  std::optional<io::JsonValue> Get(std::string_view name) {
-    seen_.insert(std::string(name));
-    order_.emplace_back(name);
-    auto v = value_.Find(name);
-    if (!v && complete_) {
-      value_.Fail(fmt::format("missing member \"{}\", expected every member of the element", name));
-    }
-    return v;
-  }
-  static std::string Shown(const io::JsonValue& v) { return QuoteFound(v.raw().dump()); }
-  static double Checked(const io::JsonValue& v, const Limits& limits) {
-    const double d = v.Number();
-    if (!limits.Ok(d)) v.Fail(fmt::format("expected {}, found {}", limits.text, v.raw().dump()));
-    return d;
-  }
-  template <size_t N>
-  void ReadArray(std::string_view name, std::array<double, N>& x, const Limits& limits) {
-    auto v = Get(name);
-    if (!v) return;
-    const size_t n = v->ArraySize();
-    if (n != N) v->Fail(fmt::format("expected an array of {} numbers, found {} elements", N, n));
-    std::array<double, N> out{};
-    for (size_t i = 0; i < N; ++i) out[i] = Checked(v->At(i), limits);
-    x = out;
-  }
-
-  io::JsonValue value_;
-  bool complete_;
-  std::set<std::string> seen_;
-  std::vector<std::string> order_;
-};
-
-// ---------------------------------------------------------------------------
-// Checker: the same limits for a config built in code (dotted paths)
-
-class Checker {
- public:
-  explicit Checker(std::string path) : path_(std::move(path)) {}
-
-  void Number(std::string_view name, double& x, const Limits& limits) {
-    if (!limits.Ok(x)) Throw(name, limits.text, fmt::format("{}", x));
-  }
-  void Count(std::string_view name, int& x, int lo, int hi) {
-    if (x < lo || x > hi)
-      Throw(name, fmt::format("an integer in [{}, {}]", lo, hi), fmt::format("{}", x));
-  }
-  void Range(std::string_view name, Interval& x, const Limits& limits) {
-    if (!limits.Ok(x.min) || !limits.Ok(x.max) || x.min > x.max) {
-      Throw(name, fmt::format("[min, max] of {} with min <= max", limits.text),
-            fmt::format("[{}, {}]", x.min, x.max));
-    }
-  }
-  void Counts(std::string_view name, CountInterval& x, int lo, int hi) {
-    if (x.min < lo || x.max > hi || x.min > x.max) {
-      Throw(name, fmt::format("[min, max] of integers in [{}, {}] with min <= max", lo, hi),
-            fmt::format("[{}, {}]", x.min, x.max));
-    }
-  }
-  void Finger(std::string_view name, Fingers& x, const Limits& limits) {
-    CheckArray(name, x, limits);
-  }
-  void Vector(std::string_view name, Vec3& x, const Limits& limits) { CheckArray(name, x, limits); }
-  void Text(std::string_view name, std::string& x,
-            std::initializer_list<std::string_view> allowed) {
-    if (x.empty()) Throw(name, "a non-empty string", "\"\"");
-    if (allowed.size() == 0) return;
-    std::string list;
-    for (auto a : allowed) {
-      if (a == x) return;
-      list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", a);
-    }
-    Throw(name, "one of " + list, QuoteFound(x));
-  }
-  template <class T>
-  void Object(std::string_view name, T& x) {
-    Checker c(Join(name));
-    Fields(c, x);
-  }
-  template <class T>
-  void List(std::string_view name, std::vector<T>& xs) {
-    if (xs.empty()) Throw(name, "at least one element", "none");
-    for (size_t i = 0; i < xs.size(); ++i) {
-      Checker c(Join(fmt::format("{}.{}", name, i)));
-      Fields(c, xs[i]);
-    }
-  }
-
- private:
-  std::string Join(std::string_view name) const {
-    return path_.empty() ? std::string(name) : fmt::format("{}.{}", path_, name);
-  }
-  [[noreturn]] void Throw(std::string_view name, std::string_view expected,
-                          const std::string& found) const {
-    throw InvalidArgument(fmt::format("{}: expected {}, found {}", Join(name), expected, found));
-  }
-  template <size_t N>
-  void CheckArray(std::string_view name, std::array<double, N>& x, const Limits& limits) {
-    for (size_t i = 0; i < N; ++i) {
-      if (!limits.Ok(x[i]))
-        Throw(fmt::format("{}.{}", name, i), limits.text, fmt::format("{}", x[i]));
-    }
-  }
-  std::string path_;
-};
+// Found by argument-dependent lookup from the archive, so in the types' namespace.
+template <class V>
+void Describe(V& v, TimingConfig& c);
+template <class V>
+void Describe(V& v, ReachConfig& c);
+template <class V>
+void Describe(V& v, HandConfig& c);
+template <class V>
+void Describe(V& v, ObjectProfile& c);
+template <class V>
+void Describe(V& v, GraspConfig& c);
+template <class V>
+void Describe(V& v, PlaceConfig& c);
+template <class V>
+void Describe(V& v, RegraspConfig& c);
+template <class V>
+void Describe(V& v, PourConfig& c);
+template <class V>
+void Describe(V& v, ScrewStrongConfig& c);
+template <class V>
+void Describe(V& v, ScrewLightConfig& c);
+template <class V>
+void Describe(V& v, HammerConfig& c);
+template <class V>
+void Describe(V& v, TapeConfig& c);
+template <class V>
+void Describe(V& v, CutConfig& c);
+template <class V>
+void Describe(V& v, OperationsConfig& c);
+template <class V>
+void Describe(V& v, SubjectProfile& c);
+template <class V>
+void Describe(V& v, VariationConfig& c);
+template <class V>
+void Describe(V& v, DisturbanceConfig& c);
+template <class V>
+void Describe(V& v, FlexSensorConfig& c);
+template <class V>
+void Describe(V& v, PressureSensorConfig& c);
+template <class V>
+void Describe(V& v, ImuConfig& c);
+template <class V>
+void Describe(V& v, TrackerConfig& c);
+template <class V>
+void Describe(V& v, DropoutConfig& c);
+template <class V>
+void Describe(V& v, SensorConfig& c);
+template <class V>
+void Describe(V& v, DemonstratorConfig& c);
 
 // ---------------------------------------------------------------------------
 // The field lists
 
 template <class V>
-void Fields(V& v, TimingConfig& c) {
+void Describe(V& v, TimingConfig& c) {
   v.Range("rest_s", c.rest_s, kNonNegative);
   v.Range("pause_s", c.pause_s, kNonNegative);
 }
 
 template <class V>
-void Fields(V& v, ReachConfig& c) {
+void Describe(V& v, ReachConfig& c) {
   v.Number("base_s", c.base_s, kPositive);
   v.Number("per_m_s", c.per_m_s, kNonNegative);
   v.Number("max_speed_m_s", c.max_speed_m_s, kPositive);
@@ -474,26 +214,26 @@ void Fields(V& v, ReachConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, HandConfig& c) {
-  v.Vector("rest_position_m", c.rest_position_m, kAny);
-  v.Vector("rest_rpy_deg", c.rest_rpy_deg, kAngle);
-  v.Vector("side_rpy_deg", c.side_rpy_deg, kAngle);
-  v.Vector("top_rpy_deg", c.top_rpy_deg, kAngle);
-  v.Finger("rest_flexion_deg", c.rest_flexion_deg, kFlexion);
-  v.Finger("open_flexion_deg", c.open_flexion_deg, kFlexion);
-  v.Finger("max_flexion_deg", c.max_flexion_deg, kFlexion);
-  v.Finger("finger_length_fraction", c.finger_length_fraction, kPositive);
-  v.Finger("wrap_gain", c.wrap_gain, kPositive);
+void Describe(V& v, HandConfig& c) {
+  v.Array("rest_position_m", c.rest_position_m, kAny);
+  v.Array("rest_rpy_deg", c.rest_rpy_deg, kAngle);
+  v.Array("side_rpy_deg", c.side_rpy_deg, kAngle);
+  v.Array("top_rpy_deg", c.top_rpy_deg, kAngle);
+  v.Array("rest_flexion_deg", c.rest_flexion_deg, kFlexion);
+  v.Array("open_flexion_deg", c.open_flexion_deg, kFlexion);
+  v.Array("max_flexion_deg", c.max_flexion_deg, kFlexion);
+  v.Array("finger_length_fraction", c.finger_length_fraction, kPositive);
+  v.Array("wrap_gain", c.wrap_gain, kPositive);
   v.Number("finger_half_thickness_m", c.finger_half_thickness_m, kPositive);
   v.Number("squeeze_deg", c.squeeze_deg, kPositive);
   v.Number("relax_fraction", c.relax_fraction, kProbability);
-  v.Finger("force_share", c.force_share, kProbability);
+  v.Array("force_share", c.force_share, kProbability);
   v.Number("min_grip_force_n", c.min_grip_force_n, kNonNegative);
   v.Number("grip_safety", c.grip_safety, kFactorAtLeastOne);
 }
 
 template <class V>
-void Fields(V& v, ObjectProfile& c) {
+void Describe(V& v, ObjectProfile& c) {
   v.Text("name", c.name, {});
   v.Number("grip_diameter_m", c.grip_diameter_m, kPositive);
   v.Number("top_grip_diameter_m", c.top_grip_diameter_m, kNonNegative);
@@ -503,7 +243,7 @@ void Fields(V& v, ObjectProfile& c) {
 }
 
 template <class V>
-void Fields(V& v, GraspConfig& c) {
+void Describe(V& v, GraspConfig& c) {
   v.Number("close_s", c.close_s, kPositive);
   v.Number("hold_s", c.hold_s, kNonNegative);
   v.Number("lift_s", c.lift_s, kPositive);
@@ -512,7 +252,7 @@ void Fields(V& v, GraspConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, PlaceConfig& c) {
+void Describe(V& v, PlaceConfig& c) {
   v.Number("lower_s", c.lower_s, kPositive);
   v.Number("release_grip", c.release_grip, kProbability);
   v.Number("open_s", c.open_s, kPositive);
@@ -521,7 +261,7 @@ void Fields(V& v, PlaceConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, RegraspConfig& c) {
+void Describe(V& v, RegraspConfig& c) {
   v.Number("lower_m", c.lower_m, kNonNegative);
   v.Number("lower_s", c.lower_s, kPositive);
   v.Number("open_deg", c.open_deg, kNonNegative);
@@ -530,7 +270,7 @@ void Fields(V& v, RegraspConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, PourConfig& c) {
+void Describe(V& v, PourConfig& c) {
   v.Range("roll_deg", c.roll_deg, kAngle);
   v.Number("roll_s", c.roll_s, kPositive);
   v.Range("hold_s", c.hold_s, kNonNegative);
@@ -540,7 +280,7 @@ void Fields(V& v, PourConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, ScrewStrongConfig& c) {
+void Describe(V& v, ScrewStrongConfig& c) {
   v.Counts("turns", c.turns, 1, 100);
   v.Range("amplitude_deg", c.amplitude_deg, kAngle);
   v.Number("period_s", c.period_s, kPositive);
@@ -551,21 +291,21 @@ void Fields(V& v, ScrewStrongConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, ScrewLightConfig& c) {
+void Describe(V& v, ScrewLightConfig& c) {
   v.Counts("cycles", c.cycles, 1, 100);
   v.Range("amplitude_deg", c.amplitude_deg, kFlexion);
   v.Number("period_s", c.period_s, kPositive);
-  v.Finger("finger_weights", c.finger_weights, kWeight);
+  v.Array("finger_weights", c.finger_weights, kWeight);
   v.Number("pressure_factor", c.pressure_factor, kPositive);
   v.Number("height_m", c.height_m, kNonNegative);
 }
 
 template <class V>
-void Fields(V& v, HammerConfig& c) {
+void Describe(V& v, HammerConfig& c) {
   v.Counts("strikes", c.strikes, 1, 100);
   v.Range("raise_m", c.raise_m, kNonNegative);
   v.Number("cock_deg", c.cock_deg, kAngle);
-  v.Vector("axis", c.axis, kAny);
+  v.Array("axis", c.axis, kAny);
   v.Number("grip_factor", c.grip_factor, kPositive);
   v.Number("backswing_s", c.backswing_s, kPositive);
   v.Number("downswing_s", c.downswing_s, kPositive);
@@ -578,23 +318,23 @@ void Fields(V& v, HammerConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, TapeConfig& c) {
+void Describe(V& v, TapeConfig& c) {
   v.Range("stroke_m", c.stroke_m, kNonNegative);
   v.Number("speed_m_s", c.speed_m_s, kPositive);
-  v.Vector("direction", c.direction, kAny);
+  v.Array("direction", c.direction, kAny);
   v.Number("hover_m", c.hover_m, kNonNegative);
   v.Number("press_s", c.press_s, kPositive);
   v.Number("press_down_m", c.press_down_m, kNonNegative);
   v.Number("press_factor", c.press_factor, kPositive);
   v.Number("twist_deg", c.twist_deg, kAngle);
-  v.Vector("twist_axis", c.twist_axis, kAny);
+  v.Array("twist_axis", c.twist_axis, kAny);
   v.Number("twist_s", c.twist_s, kPositive);
   v.Number("lift_m", c.lift_m, kNonNegative);
   v.Number("height_m", c.height_m, kNonNegative);
 }
 
 template <class V>
-void Fields(V& v, CutConfig& c) {
+void Describe(V& v, CutConfig& c) {
   v.Counts("squeezes", c.squeezes, 1, 100);
   v.Range("flexion_deg", c.flexion_deg, kFlexion);
   v.Number("squeeze_s", c.squeeze_s, kPositive);
@@ -605,7 +345,7 @@ void Fields(V& v, CutConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, OperationsConfig& c) {
+void Describe(V& v, OperationsConfig& c) {
   v.Object("grasp", c.grasp);
   v.Object("place", c.place);
   v.Object("regrasp", c.regrasp);
@@ -618,7 +358,7 @@ void Fields(V& v, OperationsConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, SubjectProfile& c) {
+void Describe(V& v, SubjectProfile& c) {
   v.Text("name", c.name, {});
   v.Text("sex", c.sex, {"male", "female"});
   v.Number("hand_length_m", c.hand_length_m, kPositive);
@@ -633,22 +373,22 @@ void Fields(V& v, SubjectProfile& c) {
 }
 
 template <class V>
-void Fields(V& v, VariationConfig& c) {
+void Describe(V& v, VariationConfig& c) {
   v.Number("duration", c.duration, kFraction);
   v.Number("amplitude", c.amplitude, kFraction);
   v.Number("location", c.location, kProbability);
   v.Number("orientation_deg", c.orientation_deg, kNonNegative);
-  v.Vector("rest_position_m", c.rest_position_m, kNonNegative);
+  v.Array("rest_position_m", c.rest_position_m, kNonNegative);
 }
 
 template <class V>
-void Fields(V& v, DisturbanceConfig& c) {
+void Describe(V& v, DisturbanceConfig& c) {
   v.Number("regrasp_probability", c.regrasp_probability, kProbability);
   v.Number("superfluous_probability", c.superfluous_probability, kProbability);
 }
 
 template <class V>
-void Fields(V& v, FlexSensorConfig& c) {
+void Describe(V& v, FlexSensorConfig& c) {
   v.Number("noise_deg", c.noise_deg, kNonNegative);
   v.Number("gain_sd", c.gain_sd, kNonNegative);
   v.Number("offset_sd_deg", c.offset_sd_deg, kNonNegative);
@@ -657,7 +397,7 @@ void Fields(V& v, FlexSensorConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, PressureSensorConfig& c) {
+void Describe(V& v, PressureSensorConfig& c) {
   v.Number("floor_n", c.floor_n, kNonNegative);
   v.Number("saturation_n", c.saturation_n, kPositive);
   v.Number("noise_n", c.noise_n, kNonNegative);
@@ -667,7 +407,7 @@ void Fields(V& v, PressureSensorConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, ImuConfig& c) {
+void Describe(V& v, ImuConfig& c) {
   v.Number("noise_deg", c.noise_deg, kNonNegative);
   v.Number("noise_time_s", c.noise_time_s, kPositive);
   v.Number("alignment_sd_deg", c.alignment_sd_deg, kNonNegative);
@@ -675,7 +415,7 @@ void Fields(V& v, ImuConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, TrackerConfig& c) {
+void Describe(V& v, TrackerConfig& c) {
   v.Number("jitter_mm", c.jitter_mm, kNonNegative);
   v.Number("bias_sd_mm", c.bias_sd_mm, kNonNegative);
   v.Number("wander_mm", c.wander_mm, kNonNegative);
@@ -683,13 +423,13 @@ void Fields(V& v, TrackerConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, DropoutConfig& c) {
+void Describe(V& v, DropoutConfig& c) {
   v.Number("rate", c.rate, kFraction);
   v.Number("burst_frames", c.burst_frames, kBurst);
 }
 
 template <class V>
-void Fields(V& v, SensorConfig& c) {
+void Describe(V& v, SensorConfig& c) {
   v.Object("flex", c.flex);
   v.Object("pressure", c.pressure);
   v.Object("imu", c.imu);
@@ -699,7 +439,7 @@ void Fields(V& v, SensorConfig& c) {
 }
 
 template <class V>
-void Fields(V& v, DemonstratorConfig& c) {
+void Describe(V& v, DemonstratorConfig& c) {
   v.Number("rate_hz", c.rate_hz, kRate);
   v.Object("timing", c.timing);
   v.Object("reach", c.reach);
@@ -711,6 +451,8 @@ void Fields(V& v, DemonstratorConfig& c) {
   v.Object("disturbances", c.disturbances);
   v.Object("sensors", c.sensors);
 }
+
+namespace {
 
 // ---------------------------------------------------------------------------
 // Requirements across members
@@ -777,8 +519,8 @@ std::optional<Problem> CrossCheck(const DemonstratorConfig& c) {
 
 void Validate(const DemonstratorConfig& config) {
   DemonstratorConfig copy = config;  // the field lists take mutable references
-  Checker checker("");
-  Fields(checker, copy);
+  io::FieldChecker checker("");
+  Describe(checker, copy);
   if (auto p = CrossCheck(config)) {
     std::string path;
     for (const auto& token : p->path) path += (path.empty() ? "" : ".") + token;
@@ -792,8 +534,8 @@ io::Json ConfigToJson(const DemonstratorConfig& config) {
   io::Json j = io::Json::object();
   j["format"] = kConfigFormat;
   j["version"] = kConfigVersion;
-  Writer w(&j);
-  Fields(w, copy);
+  io::JsonWriter w(&j);
+  Describe(w, copy);
   return j;
 }
 
@@ -811,10 +553,10 @@ DemonstratorConfig ParseConfig(std::string_view text, const std::string& file) {
         fmt::format("this build reads version {}, found {}", kConfigVersion, version.raw().dump()));
   }
   DemonstratorConfig c;
-  Reader reader(root, /*complete=*/false);
+  io::JsonReader reader(root, io::Presence::kOptional);
   reader.Known("format");  // both checked above
   reader.Known("version");
-  Fields(reader, c);
+  Describe(reader, c);
   reader.Finish();
   if (auto p = CrossCheck(c)) {
     std::string pointer;

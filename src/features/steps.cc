@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "apprentice/io/signal_file.h"
 #include "apprentice/signal/derivative.h"
 #include "apprentice/signal/edge_mode.h"
 #include "apprentice/signal/gaussian.h"
@@ -648,7 +649,7 @@ class ScaleStep : public MapStep {
   io::Json ToJson() const override {
     io::Json p = {{"type", type_ == signal::ScalingType::kMinMax ? "min-max" : "z-score"}};
     PatternsToJson(p);
-    if (scaling_) p["fitted"] = signal::ScalingToJson(*scaling_);
+    if (scaling_) p["fitted"] = io::ScalingToJson(*scaling_);
     return {{"scale", std::move(p)}};
   }
   bool learns() const override { return true; }
@@ -670,7 +671,7 @@ class ScaleStep : public MapStep {
     const io::JsonValue p = step_json.At("scale");
     const auto v = p.Find("fitted");
     if (!v) p.Fail("missing member \"fitted\" (the step has not been fitted)");
-    signal::Scaling s = signal::ScalingFromJson(*v);
+    signal::Scaling s = io::ScalingFromJson(*v);
     const io::JsonValue where = *v;
     if (s.type != type_) {
       where.At("type").Fail(fmt::format("expected {}, the step's scaling type, found {}",
@@ -867,7 +868,7 @@ class PcaStep : public Step {
     p["whiten"] = o_.whiten;
     p["prefix"] = prefix_;
     PatternsToJson(p);
-    if (pca_) p["fitted"] = signal::PcaToJson(*pca_);
+    if (pca_) p["fitted"] = io::PcaToJson(*pca_);
     return {{"pca", std::move(p)}};
   }
   bool learns() const override { return true; }
@@ -890,7 +891,7 @@ class PcaStep : public Step {
     const io::JsonValue p = step_json.At("pca");
     const auto v = p.Find("fitted");
     if (!v) p.Fail("missing member \"fitted\" (the step has not been fitted)");
-    signal::Pca pca = signal::PcaFromJson(*v);
+    signal::Pca pca = io::PcaFromJson(*v);
     if (pca.num_channels() != static_cast<Eigen::Index>(selected().size())) {
       v->At("mean").Fail(fmt::format("expected {} channels (the selected channels), found {}",
                                      selected().size(), pca.num_channels()));

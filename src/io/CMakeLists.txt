@@ -8,5 +8,9 @@ apprentice_add_module(io
     dataset_io.cc
     model_file.cc
     importers.cc
-  DEPENDS apprentice::core nlohmann_json::nlohmann_json
+    archive.cc
+    hmm_file.cc
+    signal_file.cc
+    sequence_input.cc
+  DEPENDS apprentice::core apprentice::signal apprentice::models nlohmann_json::nlohmann_json
   PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB OpenMP::OpenMP_CXX)

@@ -1,13 +1,14 @@
 apprentice_add_module(models
   SOURCES
     hmm_parameters.cc
+    any_hmm.cc
     hmm.cc
     emissions.cc
     online.cc
     emissions_full.cc
     emissions_discrete.cc
     network.cc
-  DEPENDS apprentice::core apprentice::io
+  DEPENDS apprentice::core
   PRIVATE_DEPENDS fmt::fmt)
 # Our parallelism is across sequences; Eigen must not start threads of its own
 # inside those loops (and its results must not depend on the thread count).

@@ -12,7 +12,7 @@ apprentice_add_module(signal
     rotation.cc
     pca.cc
     kmeans.cc
-  DEPENDS apprentice::core apprentice::io
+  DEPENDS apprentice::core
   PRIVATE_DEPENDS fmt::fmt)
 # No fused multiply-add contraction: the batch and the streaming form of a
 # filter run the same arithmetic in differently vectorised loops, and their

@@ -22,14 +22,7 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kOrthonormalTolerance = 1e-8;
 constexpr double kRatioSumTolerance = 1e-9;
 
-// One problem of a Pca: the member it is in, the element (row) when one is to
-// blame, and the expected-versus-found message. Validate turns it into an
-// InvalidArgument, PcaFromJson into an InputError at the JSON pointer.
-struct Problem {
-  std::string member;
-  std::optional<Eigen::Index> index;
-  std::string message;
-};
+using Problem = PcaProblem;
 
 std::optional<Problem> Check(const Pca& p) {
   const Eigen::Index d = p.mean.size(), k = p.components.rows();
@@ -161,6 +154,8 @@ void Validate(const PcaOptions& options) {
                     options.components));
   }
 }
+
+std::optional<PcaProblem> FindProblem(const Pca& pca) { return Check(pca); }
 
 void Validate(const Pca& pca) {
   if (auto problem = Check(pca)) {
@@ -370,42 +365,6 @@ FrameMatrix Reproject(const Pca& pca, const Eigen::Ref<const FrameMatrix>& score
     ReprojectFrame(pca, scores.row(t).data(), out.row(t).data());
   }
   return out;
-}
-
-io::Json PcaToJson(const Pca& pca) {
-  Validate(pca);
-  io::Json j = io::Json::object();
-  j["mean"] = io::VectorToJson(pca.mean, "PCA mean");
-  j["components"] = io::MatrixToJson(pca.components, "PCA components");
-  j["explained_variance"] = io::VectorToJson(pca.explained_variance, "PCA explained variance");
-  j["explained_variance_ratio"] =
-      io::VectorToJson(pca.explained_variance_ratio, "PCA explained variance ratio");
-  j["whiten"] = pca.whiten;
-  return j;
-}
-
-Pca PcaFromJson(const io::JsonValue& json) {
-  json.CheckKeys(
-      {"mean", "components", "explained_variance", "explained_variance_ratio", "whiten"});
-  Pca pca;
-  pca.mean = json.At("mean").Vector();
-  const Eigen::Index d = pca.mean.size();
-  if (d < 1) json.At("mean").Fail("expected at least 1 channel, found an empty array");
-  const io::JsonValue components = json.At("components");
-  const auto k = static_cast<Eigen::Index>(components.ArraySize());
-  if (k < 1 || k > d) {
-    components.Fail(fmt::format("expected 1 to {} components (rows), found {}", d, k));
-  }
-  pca.components = components.Matrix(k, d);
-  pca.explained_variance = json.At("explained_variance").Vector(k);
-  pca.explained_variance_ratio = json.At("explained_variance_ratio").Vector(k);
-  pca.whiten = json.At("whiten").Bool();
-  if (auto problem = Check(pca)) {
-    const io::JsonValue member = json.At(problem->member);
-    if (problem->index) member.At(static_cast<size_t>(*problem->index)).Fail(problem->message);
-    member.Fail(problem->message);
-  }
-  return pca;
 }
 
 }  // namespace apprentice::signal

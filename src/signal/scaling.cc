@@ -198,33 +198,4 @@ FrameMatrix InvertScaling(const Scaling& scaling, const Eigen::Ref<const FrameMa
   return out;
 }
 
-io::Json ScalingToJson(const Scaling& scaling) {
-  Validate(scaling);
-  io::Json j = io::Json::object();
-  j["type"] = std::string(ToString(scaling.type));
-  j["offset"] = io::VectorToJson(scaling.offset, "scaling offset");
-  j["scale"] = io::VectorToJson(scaling.scale, "scaling scale");
-  return j;
-}
-
-Scaling ScalingFromJson(const io::JsonValue& json) {
-  json.CheckKeys({"type", "offset", "scale"});
-  Scaling s;
-  const io::JsonValue type = json.At("type");
-  const std::string name = type.String();
-  if (name == "min_max") {
-    s.type = ScalingType::kMinMax;
-  } else if (name == "z_score") {
-    s.type = ScalingType::kZScore;
-  } else {
-    type.Fail(fmt::format("expected \"min_max\" or \"z_score\", found {}", QuoteFound(name)));
-  }
-  s.offset = json.At("offset").Vector();
-  const io::JsonValue scale = json.At("scale");
-  const size_t n = scale.ArraySize(static_cast<size_t>(s.offset.size()));
-  s.scale.resize(s.offset.size());
-  for (size_t i = 0; i < n; ++i) s.scale(static_cast<Eigen::Index>(i)) = scale.At(i).Positive();
-  return s;
-}
-
 }  // namespace apprentice::signal

@@ -7,15 +7,15 @@
 #include <string_view>
 
 #include "apprentice/core/error.h"
-#include "apprentice/models/hmm_parameters.h"
+#include "apprentice/io/hmm_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   try {
-    apprentice::models::HmmModelFile m = apprentice::models::ParseHmmModel(text, "model.json");
+    apprentice::io::HmmModelFile m = apprentice::io::ParseHmmModel(text, "model.json");
     std::string again =
-        apprentice::io::DumpJson(apprentice::models::HmmModelToJson(m.hmm, m.header.provenance));
-    apprentice::models::HmmModelFile round = apprentice::models::ParseHmmModel(again, "model.json");
+        apprentice::io::DumpJson(apprentice::io::HmmModelToJson(m.hmm, m.header.provenance));
+    apprentice::io::HmmModelFile round = apprentice::io::ParseHmmModel(again, "model.json");
     if (round.hmm.transitions != m.hmm.transitions || round.hmm.initial != m.hmm.initial)
       __builtin_trap();
   } catch (const apprentice::InputError&) {

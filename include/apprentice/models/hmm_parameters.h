@@ -2,24 +2,22 @@
 #pragma once
 
 /// @file
-/// The parameters of a hidden Markov model as stored in a model file of kind
-/// "hmm": initial and transition probabilities, optional exit (end-state)
-/// probabilities, and the emission parameters of each state.
+/// The parameters of a hidden Markov model as a model file of kind "hmm"
+/// holds them (the file itself is io/hmm_file.h): initial and transition
+/// probabilities, optional exit (end-state) probabilities, and the emission
+/// parameters of each state.
 ///
 /// Conventions: states are indexed 0..N-1; `transitions(i, j)` is the
 /// probability of moving from state i to state j (rows sum to 1, or to
 /// 1 − exit(i) when exit probabilities are present); observations are rows.
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <variant>
 #include <vector>
 
 #include <Eigen/Core>
-
-#include "apprentice/core/provenance.h"
-#include "apprentice/io/json.h"
-#include "apprentice/io/model_file.h"
 
 namespace apprentice::models {
 
@@ -80,6 +78,8 @@ using EmissionParameters =
 /// "gaussian-full", "gmm-diag", "gmm-full", "product-categorical" or
 /// "classifier-posterior".
 std::string EmissionTypeName(const EmissionParameters& emission);
+/// The name of alternative `index` of EmissionParameters. @pre index < its size.
+std::string EmissionKindName(size_t index);
 
 /// A complete, validated HMM parameter set.
 struct HmmParameters {
@@ -92,68 +92,14 @@ struct HmmParameters {
   Eigen::Index num_states() const { return initial.size(); }
 };
 
-/// The newest "hmm" model-file version this build writes and reads.
-inline constexpr int kHmmModelVersion = 1;
+/// How far a stochastic row (initial, transitions, emission probabilities,
+/// mixture weights, confusion) may sum from 1, here and in the model file.
+inline constexpr double kStochasticTolerance = 1e-9;
 
 /// Checks shapes, finiteness, probabilities in [0, 1], stochastic rows
-/// (within 1e-9), positive variances, symmetric positive-definite
+/// (within kStochasticTolerance), positive variances, symmetric positive-definite
 /// covariances and unique state names.
 /// @throws InvalidArgument naming the offending entry.
 void Validate(const HmmParameters& hmm);
-
-/// The model file's JSON: the envelope plus "states", "initial", "transmat",
-/// "exit" (optional), "emission" and "state_names" (optional).
-io::Json HmmModelToJson(const HmmParameters& hmm, const Provenance& provenance);
-
-/// A parsed "hmm" model file.
-struct HmmModelFile {
-  io::ModelHeader header;
-  HmmParameters hmm;
-};
-
-/// Parses and validates a model file's text.
-/// @throws InputError naming file and JSON Pointer (`m.json:/transmat/3: row
-///   sums to 0.97, expected 1 (within 1e-09)`).
-HmmModelFile ParseHmmModel(std::string_view text, std::string file);
-/// Reads `path`.
-HmmModelFile ReadHmmModel(const std::string& path);
-/// Validates, then writes atomically.
-void WriteHmmModel(const std::string& path, const HmmParameters& hmm, const Provenance& provenance);
-
-}  // namespace apprentice::models
-
-#include "apprentice/models/emissions.h"
-#include "apprentice/models/emissions_discrete.h"
-#include "apprentice/models/emissions_full.h"
-#include "apprentice/models/hmm.h"
-
-namespace apprentice::models {
-
-/// The parameters of an engine model, for writing a model file.
-HmmParameters ToParameters(const Hmm<GaussianDiagEmission>& hmm,
-                           std::vector<std::string> state_names = {});
-HmmParameters ToParameters(const Hmm<CategoricalEmission>& hmm,
-                           std::vector<std::string> state_names = {});
-HmmParameters ToParameters(const Hmm<GaussianFullEmission>& hmm,
-                           std::vector<std::string> state_names = {});
-HmmParameters ToParameters(const Hmm<GaussianMixtureDiagEmission>& hmm,
-                           std::vector<std::string> state_names = {});
-HmmParameters ToParameters(const Hmm<GaussianMixtureFullEmission>& hmm,
-                           std::vector<std::string> state_names = {});
-HmmParameters ToParameters(const Hmm<ProductCategoricalEmission>& hmm,
-                           std::vector<std::string> state_names = {});
-HmmParameters ToParameters(const Hmm<ClassifierPosteriorEmission>& hmm,
-                           std::vector<std::string> state_names = {});
-
-/// The engine model of read parameters.
-/// @throws InvalidArgument if the parameters hold another emission type
-///   ("the model has a gmm-diag emission, expected gaussian-full").
-Hmm<GaussianDiagEmission> GaussianDiagHmm(const HmmParameters& parameters);
-Hmm<CategoricalEmission> CategoricalHmm(const HmmParameters& parameters);
-Hmm<GaussianFullEmission> GaussianFullHmm(const HmmParameters& parameters);
-Hmm<GaussianMixtureDiagEmission> GaussianMixtureDiagHmm(const HmmParameters& parameters);
-Hmm<GaussianMixtureFullEmission> GaussianMixtureFullHmm(const HmmParameters& parameters);
-Hmm<ProductCategoricalEmission> ProductCategoricalHmm(const HmmParameters& parameters);
-Hmm<ClassifierPosteriorEmission> ClassifierPosteriorHmm(const HmmParameters& parameters);
 
 }  // namespace apprentice::models

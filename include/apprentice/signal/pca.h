@@ -29,20 +29,21 @@
 /// number) with explained variance 0 and ratio 0. Whitening leaves a component
 /// of zero variance unscaled (divides by 1), so no infinity appears.
 ///
-/// The JSON form, for model files:
+/// The JSON form, for model files (io/signal_file.h):
 /// @code{.json}
 ///   {"mean": [0.5, 1.0, -2.0], "components": [[0.8, 0.6, 0.0]],
 ///    "explained_variance": [3.2], "explained_variance_ratio": [0.91], "whiten": false}
 /// @endcode
 
 #include <cstdint>
+#include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 
 #include <Eigen/Core>
 
 #include "apprentice/core/time_series.h"
-#include "apprentice/io/json.h"
 
 namespace apprentice::signal {
 
@@ -148,13 +149,17 @@ void Project(const Pca& pca, std::span<const double> frame, std::span<double> sc
 /// @throws InvalidArgument for wrong span sizes.
 void Reproject(const Pca& pca, std::span<const double> scores, std::span<double> frame);
 
-/// {"mean", "components", "explained_variance", "explained_variance_ratio", "whiten"}.
-/// @throws InvalidArgument for an invalid PCA.
-io::Json PcaToJson(const Pca& pca);
-/// Parses and validates the JSON form; unknown members are refused.
-/// @throws InputError at the offending pointer, e.g.
-///   `m.json:/components/1: expected rows orthonormal within 1e-08, found a dot product 0.3 with
-///   row 0`.
-Pca PcaFromJson(const io::JsonValue& json);
+/// What is wrong with a PCA, if anything: the member to blame ("mean",
+/// "components", "explained_variance" or "explained_variance_ratio"), the
+/// element (row) of it when one is, and the expected-versus-found message.
+/// Validate words it as an InvalidArgument; the JSON reader places it at the
+/// member's JSON Pointer.
+struct PcaProblem {
+  std::string member;
+  std::optional<Eigen::Index> index;
+  std::string message;
+};
+/// The first problem Validate would report, or nullopt.
+std::optional<PcaProblem> FindProblem(const Pca& pca);
 
 }  // namespace apprentice::signal

@@ -20,18 +20,20 @@
 /// deviation gives scale 1 (x' = x − offset, no NaN or infinity). Applying
 /// keeps NaN as NaN.
 ///
-/// The JSON form, for model files:
+/// The JSON form, for model files (io/signal_file.h reads and writes it from
+/// the member list of Describe):
 /// @code{.json}
 ///   {"type": "min_max", "offset": [0.1, -2.0], "scale": [1.5, 4.0]}
 /// @endcode
 
+#include <initializer_list>
 #include <span>
 #include <string_view>
+#include <utility>
 
 #include <Eigen/Core>
 
 #include "apprentice/core/time_series.h"
-#include "apprentice/io/json.h"
 
 namespace apprentice::signal {
 
@@ -108,12 +110,16 @@ void ApplyScaling(const Scaling& scaling, std::span<const double> in, std::span<
 /// the original units). @throws like ApplyScaling.
 FrameMatrix InvertScaling(const Scaling& scaling, const Eigen::Ref<const FrameMatrix>& frames);
 
-/// {"type": ..., "offset": [...], "scale": [...]}.
-/// @throws InvalidArgument for invalid parameters.
-io::Json ScalingToJson(const Scaling& scaling);
-/// Parses and validates the JSON form; unknown members are refused.
-/// @throws InputError at the offending pointer, e.g.
-///   `f.json:/scale/0: expected a positive number, found 0`.
-Scaling ScalingFromJson(const io::JsonValue& json);
+/// The members of the JSON form, once, for any archive `a` of io/archive.h:
+/// "type" (by name), "offset" (finite) and "scale" (one positive number per
+/// offset).
+template <class A>
+void Describe(A& a, Scaling& s) {
+  a.Choice("type", s.type,
+           {std::pair{ToString(ScalingType::kMinMax), ScalingType::kMinMax},
+            std::pair{ToString(ScalingType::kZScore), ScalingType::kZScore}});
+  a.Vector("offset", s.offset, {.what = "scaling offset"});
+  a.Vector("scale", s.scale, {.what = "scaling scale", .size = s.offset.size(), .positive = true});
+}
 
 }  // namespace apprentice::signal

@@ -1,0 +1,355 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// One archive for the JSON forms of described types: a type declares its
+/// members once, in a free function found by argument-dependent lookup,
+/// @code
+///   template <class A>
+///   void Describe(A& a, Scaling& s) {
+///     a.Choice("type", s.type, {{"min_max", ScalingType::kMinMax}, {"z_score", ...}});
+///     a.Vector("offset", s.offset, {.what = "scaling offset"});
+///   }
+/// @endcode
+/// and JsonWriter writes, JsonReader reads (strictly: every error located at
+/// the file and JSON Pointer of the value, expected versus found) and
+/// FieldChecker checks an in-memory value against the same limits, all by
+/// walking that one list. The describing header needs nothing of io: the
+/// archive is a template parameter.
+///
+/// Members: Number (a double within Limits), Count (an int in [lo, hi]),
+/// Range / Counts (a {min, max} struct as [min, max]), Array (a std::array of
+/// doubles), Text (a non-empty string, optionally one of a list), Choice (an
+/// enum by name), Flag (a bool), Vector / Matrix (Eigen, sized by members read
+/// before), Object / List (described sub-objects), and Check (a validation
+/// hook reporting a problem at a member, or an element of one).
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <initializer_list>
+#include <limits>
+#include <optional>
+#include <set>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "apprentice/io/json.h"
+
+namespace apprentice::io {
+
+/// The admissible values of a Number member and how a message names them.
+struct Limits {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = true;
+  bool hi_open = true;
+  std::string_view text = "a finite number";
+
+  bool Ok(double v) const {
+    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+};
+
+/// An Eigen vector member: `what` names it in write errors (non-finite
+/// values); `size` (when given) is the length the reader expects; `positive`
+/// requires every entry > 0.
+struct VectorSpec {
+  std::string_view what;
+  std::optional<Eigen::Index> size = std::nullopt;
+  bool positive = false;
+};
+
+/// An Eigen matrix member of rows × cols.
+struct MatrixSpec {
+  std::string_view what;
+  Eigen::Index rows = 0;
+  Eigen::Index cols = 0;
+};
+
+/// What a validation hook reports: the member to blame, the element of it
+/// when one is, and the expected-versus-found message.
+struct FieldProblem {
+  std::string member;
+  std::optional<Eigen::Index> index;
+  std::string message;
+};
+
+/// Writes the members in their described order.
+class JsonWriter {
+ public:
+  explicit JsonWriter(Json* out) : out_(out) {}
+
+  void Number(std::string_view name, double& x, const Limits&) { Set(name, Json(x)); }
+  void Count(std::string_view name, int& x, int, int) { Set(name, Json(x)); }
+  template <class Interval>
+  void Range(std::string_view name, Interval& x, const Limits&) {
+    Set(name, Json::array({x.min, x.max}));
+  }
+  template <class CountInterval>
+  void Counts(std::string_view name, CountInterval& x, int, int) {
+    Set(name, Json::array({x.min, x.max}));
+  }
+  template <size_t N>
+  void Array(std::string_view name, std::array<double, N>& x, const Limits&) {
+    Set(name, Json(x));
+  }
+  void Text(std::string_view name, std::string& x, std::initializer_list<std::string_view>) {
+    Set(name, Json(x));
+  }
+  template <class E>
+  void Choice(std::string_view name, E& x,
+              std::initializer_list<std::pair<std::string_view, E>> options) {
+    for (const auto& [text, value] : options) {
+      if (value == x) Set(name, Json(std::string(text)));
+    }
+  }
+  void Flag(std::string_view name, bool& x) { Set(name, Json(x)); }
+  void Vector(std::string_view name, Eigen::VectorXd& x, const VectorSpec& spec) {
+    Set(name, VectorToJson(x, spec.what));
+  }
+  void Matrix(std::string_view name, Eigen::MatrixXd& x, const MatrixSpec& spec) {
+    Set(name, MatrixToJson(x, spec.what));
+  }
+  template <class T>
+  void Object(std::string_view name, T& x) {
+    Json sub = Json::object();
+    JsonWriter w(&sub);
+    Describe(w, x);
+    Set(name, std::move(sub));
+  }
+  template <class T>
+  void List(std::string_view name, std::vector<T>& xs) {
+    Json a = Json::array();
+    for (T& x : xs) {
+      Json e = Json::object();
+      JsonWriter w(&e);
+      Describe(w, x);
+      a.push_back(std::move(e));
+    }
+    Set(name, std::move(a));
+  }
+  /// Writing does not validate: writers validate the whole value first.
+  template <class Hook>
+  void Check(Hook&&) {}
+
+ private:
+  void Set(std::string_view name, Json value) { (*out_)[std::string(name)] = std::move(value); }
+  Json* out_;
+};
+
+/// Whether the reader needs a member to be present.
+enum class Presence {
+  kOptional,  ///< Absent members keep their value (a configuration's defaults).
+  kComplete,  ///< Every member present ("missing member ..., expected every member of the
+              ///< element").
+  kRequired,  ///< Every member present (JsonValue::At's "missing member" error).
+};
+
+/// Reads the members, strictly: values outside their limits, wrong shapes and
+/// (at Finish) unknown members fail at their JSON Pointer.
+class JsonReader {
+ public:
+  /// @throws InputError unless `value` is an object.
+  JsonReader(JsonValue value, Presence presence);
+
+  void Number(std::string_view name, double& x, const Limits& limits);
+  void Count(std::string_view name, int& x, int lo, int hi);
+  template <class Interval>
+  void Range(std::string_view name, Interval& x, const Limits& limits) {
+    ReadRange(name, x.min, x.max, limits);
+  }
+  template <class CountInterval>
+  void Counts(std::string_view name, CountInterval& x, int lo, int hi) {
+    ReadCounts(name, x.min, x.max, lo, hi);
+  }
+  template <size_t N>
+  void Array(std::string_view name, std::array<double, N>& x, const Limits& limits) {
+    std::array<double, N> out{};
+    if (ReadArray(name, out.data(), N, limits)) x = out;
+  }
+  void Text(std::string_view name, std::string& x, std::initializer_list<std::string_view> allowed);
+  template <class E>
+  void Choice(std::string_view name, E& x,
+              std::initializer_list<std::pair<std::string_view, E>> options) {
+    std::vector<std::string_view> names;
+    for (const auto& option : options) names.push_back(option.first);
+    if (auto k = ReadChoice(name, names)) x = options.begin()[*k].second;
+  }
+  void Flag(std::string_view name, bool& x);
+  void Vector(std::string_view name, Eigen::VectorXd& x, const VectorSpec& spec);
+  void Matrix(std::string_view name, Eigen::MatrixXd& x, const MatrixSpec& spec);
+  template <class T>
+  void Object(std::string_view name, T& x) {
+    if (auto v = Get(name)) {
+      JsonReader r(*v, presence_);
+      Describe(r, x);
+      r.Finish();
+    }
+  }
+  template <class T>
+  void List(std::string_view name, std::vector<T>& xs) {
+    auto v = Get(name);
+    if (!v) return;
+    const size_t n = ListSize(*v);
+    std::vector<T> out(n);
+    for (size_t i = 0; i < n; ++i) {
+      JsonReader r(v->At(i), Presence::kComplete);
+      Describe(r, out[i]);
+      r.Finish();
+    }
+    xs = std::move(out);
+  }
+  /// Runs the hook on what has been read so far; a problem fails at its member
+  /// (and element).
+  template <class Hook>
+  void Check(Hook&& hook) {
+    if (std::optional<FieldProblem> problem = hook()) Fail(*problem);
+  }
+
+  /// A member read by the caller itself (e.g. an envelope's format and version).
+  void Known(std::string_view name);
+  /// @throws InputError at the first member that was not described (catches typos).
+  void Finish() const;
+
+ private:
+  std::optional<JsonValue> Get(std::string_view name);
+  void ReadRange(std::string_view name, double& min, double& max, const Limits& limits);
+  void ReadCounts(std::string_view name, int& min, int& max, int lo, int hi);
+  bool ReadArray(std::string_view name, double* out, size_t n, const Limits& limits);
+  std::optional<size_t> ReadChoice(std::string_view name,
+                                   const std::vector<std::string_view>& names);
+  static size_t ListSize(const JsonValue& v);
+  [[noreturn]] void Fail(const FieldProblem& problem) const;
+
+  JsonValue value_;
+  Presence presence_;
+  std::set<std::string> seen_;
+  std::vector<std::string> order_;
+};
+
+/// Collects the member names of a described type, in order.
+class MemberNames {
+ public:
+  void Number(std::string_view name, double&, const Limits&) { Add(name); }
+  void Count(std::string_view name, int&, int, int) { Add(name); }
+  template <class Interval>
+  void Range(std::string_view name, Interval&, const Limits&) {
+    Add(name);
+  }
+  template <class CountInterval>
+  void Counts(std::string_view name, CountInterval&, int, int) {
+    Add(name);
+  }
+  template <size_t N>
+  void Array(std::string_view name, std::array<double, N>&, const Limits&) {
+    Add(name);
+  }
+  void Text(std::string_view name, std::string&, std::initializer_list<std::string_view>) {
+    Add(name);
+  }
+  template <class E>
+  void Choice(std::string_view name, E&, std::initializer_list<std::pair<std::string_view, E>>) {
+    Add(name);
+  }
+  void Flag(std::string_view name, bool&) { Add(name); }
+  void Vector(std::string_view name, Eigen::VectorXd&, const VectorSpec&) { Add(name); }
+  void Matrix(std::string_view name, Eigen::MatrixXd&, const MatrixSpec&) { Add(name); }
+  template <class T>
+  void Object(std::string_view name, T&) {
+    Add(name);
+  }
+  template <class T>
+  void List(std::string_view name, std::vector<T>&) {
+    Add(name);
+  }
+  template <class Hook>
+  void Check(Hook&&) {}
+
+  const std::vector<std::string>& names() const { return names_; }
+
+ private:
+  void Add(std::string_view name) { names_.emplace_back(name); }
+  std::vector<std::string> names_;
+};
+
+/// Checks an in-memory value against the described limits; errors name the
+/// member by its dotted path ("hand.max_flexion_deg.2: expected ...").
+class FieldChecker {
+ public:
+  explicit FieldChecker(std::string path) : path_(std::move(path)) {}
+
+  void Number(std::string_view name, double& x, const Limits& limits);
+  void Count(std::string_view name, int& x, int lo, int hi);
+  template <class Interval>
+  void Range(std::string_view name, Interval& x, const Limits& limits) {
+    CheckRange(name, x.min, x.max, limits);
+  }
+  template <class CountInterval>
+  void Counts(std::string_view name, CountInterval& x, int lo, int hi) {
+    CheckCounts(name, x.min, x.max, lo, hi);
+  }
+  template <size_t N>
+  void Array(std::string_view name, std::array<double, N>& x, const Limits& limits) {
+    CheckArray(name, x.data(), N, limits);
+  }
+  void Text(std::string_view name, std::string& x, std::initializer_list<std::string_view> allowed);
+  template <class T>
+  void Object(std::string_view name, T& x) {
+    FieldChecker c(Join(name));
+    Describe(c, x);
+  }
+  template <class T>
+  void List(std::string_view name, std::vector<T>& xs) {
+    CheckListSize(name, xs.size());
+    for (size_t i = 0; i < xs.size(); ++i) {
+      FieldChecker c(Join(name, i));
+      Describe(c, xs[i]);
+    }
+  }
+
+ private:
+  std::string Join(std::string_view name) const;
+  std::string Join(std::string_view name, size_t index) const;
+  void CheckRange(std::string_view name, double min, double max, const Limits& limits) const;
+  void CheckCounts(std::string_view name, int min, int max, int lo, int hi) const;
+  void CheckArray(std::string_view name, const double* x, size_t n, const Limits& limits) const;
+  void CheckListSize(std::string_view name, size_t size) const;
+  [[noreturn]] void Throw(std::string_view name, std::string_view expected,
+                          const std::string& found) const;
+  std::string path_;
+};
+
+/// @throws InputError at the first member of `json` not in `allowed`, in the
+///   words of JsonValue::CheckKeys.
+void CheckMembers(const JsonValue& json, const std::vector<std::string>& allowed);
+
+/// The JSON object of a described value (not validated here).
+template <class T>
+Json WriteDescribed(const T& value) {
+  T copy = value;  // Describe takes mutable references (one list for reading and writing).
+  Json j = Json::object();
+  JsonWriter w(&j);
+  Describe(w, copy);
+  return j;
+}
+
+/// Reads a described value whose every member is required; unknown members
+/// are refused before any is read (as JsonValue::CheckKeys).
+/// @throws InputError at the offending pointer.
+template <class T>
+T ReadDescribed(const JsonValue& json) {
+  T value{};
+  MemberNames names;
+  Describe(names, value);
+  CheckMembers(json, names.names());
+  JsonReader r(json, Presence::kRequired);
+  Describe(r, value);
+  return value;
+}
+
+}  // namespace apprentice::io
