@@ -3,6 +3,7 @@ apprentice_add_test(models_test
   SOURCES
     fixed_kernels_test.cc
     hmm_parameters_test.cc
+    any_hmm_test.cc
     hmm_test.cc
     online_test.cc
   DEPENDS apprentice::models)

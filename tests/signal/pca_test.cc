@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "apprentice/core/error.h"
-#include "apprentice/io/json.h"
 #include "signal_test_util.h"
 #include "test_util.h"
 
@@ -307,59 +306,6 @@ TEST(Pca, ValidateNamesTheProblem) {
                                "PCA explained_variance: expected 3 values");
   p = Pca{};
   APPRENTICE_EXPECT_THROW_WITH(Validate(p), InvalidArgument, "expected at least 1 channel");
-}
-
-TEST(Pca, JsonRoundTripIsExact) {
-  const Pca p = FitPca(Fixture("five_input.csv"), {.variance_fraction = 0.95, .whiten = true});
-  const io::Json j = PcaToJson(p);
-  EXPECT_EQ(j.begin().key(), "mean");
-  const io::JsonDocument doc = io::ParseJson(io::DumpJson(j), "pca.json");
-  const Pca q = PcaFromJson(doc.root());
-  EXPECT_EQ(q.mean, p.mean);
-  EXPECT_EQ(q.components, p.components);
-  EXPECT_EQ(q.explained_variance, p.explained_variance);
-  EXPECT_EQ(q.explained_variance_ratio, p.explained_variance_ratio);
-  EXPECT_TRUE(q.whiten);
-}
-
-std::string JsonError(const std::string& text) {
-  return apprentice::testing::MessageOf<InputError>(
-      [&] { PcaFromJson(io::ParseJson(text, "m.json").root()); });
-}
-
-TEST(Pca, JsonErrorsNameThePointer) {
-  const std::string ev =
-      R"("explained_variance": [2.0, 1.0], "explained_variance_ratio": [0.6, 0.3])";
-  EXPECT_NO_THROW(PcaFromJson(io::ParseJson(R"({"mean": [0, 0], "components": [[1, 0], [0, 1]], )" +
-                                                ev + R"(, "whiten": false})",
-                                            "m.json")
-                                  .root()));
-  EXPECT_THAT(JsonError(R"({"mean": [0, 0], "components": [[1, 0], [0.6, 0.8]], )" + ev +
-                        R"(, "whiten": false})"),
-              ::testing::HasSubstr("m.json:/components/1: expected rows orthonormal within 1e-08, "
-                                   "found a dot product 0.6 with row 0"));
-  EXPECT_THAT(JsonError(R"({"mean": [0, 0], "components": [[1, 0], [0, 1], [1, 1]], )" + ev +
-                        R"(, "whiten": false})"),
-              ::testing::HasSubstr("m.json:/components: expected 1 to 2 components (rows), "
-                                   "found 3"));
-  EXPECT_THAT(JsonError(R"({"mean": [0, 0], "components": [[1, 0], [0, 1]], )"
-                        R"("explained_variance": [1.0, 2.0], "explained_variance_ratio": [0.3, )"
-                        R"(0.6], "whiten": false})"),
-              ::testing::HasSubstr("m.json:/explained_variance/1: expected at most the previous "
-                                   "component's 1, found 2"));
-  EXPECT_THAT(JsonError(R"({"mean": [0, 0], "components": [[1, 0], [0, 1]], )"
-                        R"("explained_variance": [2.0, 1.0], "explained_variance_ratio": [0.8, )"
-                        R"(0.7], "whiten": false})"),
-              ::testing::HasSubstr("m.json:/explained_variance_ratio: expected ratios summing to "
-                                   "at most 1, found a sum 1.5"));
-  EXPECT_THAT(JsonError(R"({"mean": [], "components": [], )" + ev + R"(, "whiten": false})"),
-              ::testing::HasSubstr("m.json:/mean: expected at least 1 channel"));
-  EXPECT_THAT(JsonError(R"({"mean": [0, 0], "components": [[1, 0]], "explained_variance": [1], )"
-                        R"("explained_variance_ratio": [1], "whiten": false, "extra": 1})"),
-              ::testing::HasSubstr("m.json"));
-  EXPECT_THAT(JsonError(R"({"mean": [0, 0], "components": [[1, 0]], "explained_variance": [1], )"
-                        R"("explained_variance_ratio": [1]})"),
-              ::testing::HasSubstr("whiten"));
 }
 
 }  // namespace

@@ -11,13 +11,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "apprentice/io/json.h"
-
 namespace apprentice::signal {
 namespace {
 
 using apprentice::testing::InvalidArgumentMessage;
-using apprentice::testing::MessageOf;
 using testing::kNaN;
 using testing::Matches;
 using testing::RandomFrames;
@@ -154,54 +151,8 @@ TEST(SignalScaling, InvalidUse) {
             "scaling offset 2: expected a finite number, found nan");
   bad = s;
   bad.scale.resize(2);
-  EXPECT_EQ(InvalidArgumentMessage([&] { ScalingToJson(bad); }),
+  EXPECT_EQ(InvalidArgumentMessage([&] { Validate(bad); }),
             "scaling: 3 offsets and 2 scales, expected one of each per channel");
-}
-
-TEST(SignalScaling, JsonRoundTripIsExact) {
-  for (ScalingType type : {ScalingType::kMinMax, ScalingType::kZScore}) {
-    const Scaling s = Fit(type);
-    const std::string text = io::DumpJson(ScalingToJson(s));
-    const io::JsonDocument doc = io::ParseJson(text, "f.json");
-    const Scaling back = ScalingFromJson(doc.root());
-    EXPECT_EQ(back.type, type);
-    EXPECT_EQ(back.offset, s.offset);  // bit-exact: JSON numbers are written round-trip
-    EXPECT_EQ(back.scale, s.scale);
-  }
-  EXPECT_EQ(ScalingToJson(Scaling{.type = ScalingType::kZScore,
-                                  .offset = Eigen::VectorXd::Constant(1, 0.5),
-                                  .scale = Eigen::VectorXd::Constant(1, 2.0)})
-                .dump(),
-            R"({"type":"z_score","offset":[0.5],"scale":[2.0]})");
-}
-
-std::string ParseError(const std::string& text) {
-  return MessageOf<InputError>([&] {
-    const io::JsonDocument doc = io::ParseJson(text, "f.json");
-    ScalingFromJson(doc.root());
-  });
-}
-
-TEST(SignalScaling, MalformedJsonNamesThePointer) {
-  EXPECT_EQ(ParseError(R"({"type": "min_max", "offset": [1, 2], "scale": [0, 1]})"),
-            "f.json:/scale/0: expected a positive number, found 0");
-  EXPECT_EQ(ParseError(R"({"type": "min_max", "offset": [1, 2], "scale": [1, -2.5]})"),
-            "f.json:/scale/1: expected a positive number, found -2.5");
-  EXPECT_EQ(ParseError(R"({"type": "min_max", "offset": [1, 2], "scale": [1, "2"]})"),
-            "f.json:/scale/1: expected a number, found the string \"2\"");
-  EXPECT_EQ(ParseError(R"({"type": "min_max", "offset": [1, 2], "scale": [1]})"),
-            "f.json:/scale: expected an array of 2 elements, found 1");
-  EXPECT_EQ(ParseError(R"({"type": "min_max", "offset": [1, null], "scale": [1, 1]})"),
-            "f.json:/offset/1: expected a number, found null");
-  EXPECT_EQ(ParseError(R"({"type": "minmax", "offset": [1], "scale": [1]})"),
-            "f.json:/type: expected \"min_max\" or \"z_score\", found \"minmax\"");
-  EXPECT_EQ(ParseError(R"({"type": 3, "offset": [1], "scale": [1]})"),
-            "f.json:/type: expected a string, found the number 3");
-  EXPECT_EQ(ParseError(R"({"type": "z_score", "scale": [1]})"),
-            "f.json:/: missing member \"offset\"");
-  EXPECT_EQ(ParseError(R"({"type": "z_score", "offset": [1], "scale": [1], "min": [0]})"),
-            "f.json:/min: unknown member \"min\", expected one of \"type\", \"offset\", \"scale\"");
-  EXPECT_EQ(ParseError(R"([1, 2])"), "f.json:/: expected an object, found an array");
 }
 
 }  // namespace

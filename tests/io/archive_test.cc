@@ -1,0 +1,321 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/io/archive.h"
+#include "test_util.h"
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "apprentice/core/error.h"
+
+// Described test types, in their own namespace as a library's would be: the
+// archive finds Describe by argument-dependent lookup.
+namespace archive_test {
+
+struct Span {
+  double min = 0, max = 0;
+};
+struct Steps {
+  int min = 0, max = 0;
+};
+enum class Mode { kFast, kSlow, kExact };
+
+struct Leaf {
+  std::string name = "leaf";
+  double weight = 0.5;
+};
+
+struct Record {
+  double rate = 100;
+  int count = 3;
+  Span span{0.5, 1.5};
+  Steps steps{1, 2};
+  std::array<double, 3> axis{0, 0, 1};
+  std::string colour = "red";
+  Leaf leaf;
+  std::vector<Leaf> leaves{Leaf{"a", 0.25}, Leaf{"b", 0.75}};
+};
+
+constexpr apprentice::io::Limits kPositive{.lo = 0, .text = "a number > 0"};
+constexpr apprentice::io::Limits kUnit{
+    .lo = 0, .hi = 1, .lo_open = false, .hi_open = false, .text = "a number in [0, 1]"};
+
+template <class A>
+void Describe(A& a, Leaf& x) {
+  a.Text("name", x.name, {});
+  a.Number("weight", x.weight, kUnit);
+}
+
+template <class A>
+void Describe(A& a, Record& x) {
+  a.Number("rate", x.rate, kPositive);
+  a.Count("count", x.count, 1, 10);
+  a.Range("span", x.span, kPositive);
+  a.Counts("steps", x.steps, 0, 5);
+  a.Array("axis", x.axis, apprentice::io::Limits{});
+  a.Text("colour", x.colour, {"red", "green"});
+  a.Object("leaf", x.leaf);
+  a.List("leaves", x.leaves);
+}
+
+// A model-like type: Eigen members sized by the members read before them, a
+// choice, a flag and a validation hook.
+struct Model {
+  Mode mode = Mode::kFast;
+  Eigen::VectorXd offset;
+  Eigen::VectorXd scale;
+  Eigen::MatrixXd weights;
+  bool frozen = false;
+};
+
+template <class A>
+void Describe(A& a, Model& m) {
+  a.Choice("mode", m.mode, {{"fast", Mode::kFast}, {"slow", Mode::kSlow}, {"exact", Mode::kExact}});
+  a.Vector("offset", m.offset, {.what = "offset"});
+  a.Vector("scale", m.scale, {.what = "scale", .size = m.offset.size(), .positive = true});
+  a.Matrix("weights", m.weights, {.what = "weights", .rows = 2, .cols = m.offset.size()});
+  a.Flag("frozen", m.frozen);
+  a.Check([&]() -> std::optional<apprentice::io::FieldProblem> {
+    for (Eigen::Index i = 0; i < m.weights.rows(); ++i) {
+      if (m.weights.row(i).sum() > 1) {
+        return apprentice::io::FieldProblem{"weights", i, "expected a row sum of at most 1"};
+      }
+    }
+    return std::nullopt;
+  });
+}
+
+}  // namespace archive_test
+
+namespace apprentice::io {
+namespace {
+
+using apprentice::testing::InvalidArgumentMessage;
+using apprentice::testing::MessageOf;
+using archive_test::Leaf;
+using archive_test::Mode;
+using archive_test::Model;
+using archive_test::Record;
+
+Record ReadRecord(const std::string& text, Presence presence = Presence::kOptional) {
+  const JsonDocument doc = ParseJson(text, "r.json");
+  Record r;
+  JsonReader reader(doc.root(), presence);
+  Describe(reader, r);
+  reader.Finish();
+  return r;
+}
+
+std::string RecordError(const std::string& text, Presence presence = Presence::kOptional) {
+  return MessageOf<InputError>([&] { ReadRecord(text, presence); });
+}
+
+Model GoodModel() {
+  Model m;
+  m.mode = Mode::kExact;
+  m.offset.resize(2);
+  m.offset << 0.5, -1.0 / 3.0;
+  m.scale.resize(2);
+  m.scale << 2.0, 1e-300;
+  m.weights.resize(2, 2);
+  m.weights << 0.25, 0.5, -0.0, 1.0;
+  m.frozen = true;
+  return m;
+}
+
+std::string ModelError(const std::string& text) {
+  return MessageOf<InputError>([&] { ReadDescribed<Model>(ParseJson(text, "m.json").root()); });
+}
+
+TEST(ArchiveTest, WritesTheMembersInTheirDescribedOrder) {
+  const Json j = WriteDescribed(Record{});
+  EXPECT_EQ(j.dump(),
+            R"({"rate":100.0,"count":3,"span":[0.5,1.5],"steps":[1,2],"axis":[0.0,0.0,1.0],)"
+            R"("colour":"red","leaf":{"name":"leaf","weight":0.5},"leaves":[{"name":"a",)"
+            R"("weight":0.25},{"name":"b","weight":0.75}]})");
+  EXPECT_EQ(WriteDescribed(GoodModel()).dump(),
+            R"({"mode":"exact","offset":[0.5,-0.3333333333333333],"scale":[2.0,1e-300],)"
+            R"("weights":[[0.25,0.5],[-0.0,1.0]],"frozen":true})");
+}
+
+TEST(ArchiveTest, RoundTripIsExact) {
+  Record r;
+  r.rate = 1.0 / 7.0;
+  r.count = 10;
+  r.span = {0.1, 0.1};
+  r.steps = {0, 5};
+  r.axis = {-0.0, 1e-310, 3.5};
+  r.colour = "green";
+  r.leaf = {"x y", 1.0};
+  r.leaves = {{"only", 0.0}};
+  const Record back = ReadRecord(DumpJson(WriteDescribed(r)));
+  EXPECT_EQ(WriteDescribed(back), WriteDescribed(r));
+  EXPECT_EQ(back.rate, r.rate);
+  EXPECT_EQ(back.leaves.size(), 1u);
+
+  const Model m = GoodModel();
+  const std::string text = DumpJson(WriteDescribed(m));
+  const Model q = ReadDescribed<Model>(ParseJson(text, "m.json").root());
+  EXPECT_EQ(q.mode, Mode::kExact);
+  EXPECT_EQ(q.offset, m.offset);
+  EXPECT_EQ(q.scale, m.scale);
+  EXPECT_EQ(q.weights, m.weights);
+  EXPECT_TRUE(q.frozen);
+  EXPECT_EQ(DumpJson(WriteDescribed(q)), text);
+}
+
+TEST(ArchiveTest, OptionalMembersKeepTheirValues) {
+  const Record r = ReadRecord(R"({"count": 7, "leaf": {"weight": 1}})");
+  EXPECT_EQ(r.count, 7);
+  EXPECT_EQ(r.rate, 100);
+  EXPECT_EQ(r.leaf.name, "leaf");
+  EXPECT_EQ(r.leaf.weight, 1.0);
+  EXPECT_EQ(r.leaves.size(), 2u);
+}
+
+TEST(ArchiveTest, ReaderErrorsNameThePointer) {
+  EXPECT_EQ(RecordError(R"({"rate": 0})"), "r.json:/rate: expected a number > 0, found 0");
+  EXPECT_EQ(RecordError(R"({"rate": "1"})"),
+            "r.json:/rate: expected a number, found the string \"1\"");
+  EXPECT_THAT(RecordError(R"({"count": 11})"), ::testing::StartsWith("r.json:/count: "));
+  EXPECT_EQ(RecordError(R"({"span": [1]})"),
+            "r.json:/span: expected [min, max] (two numbers), found \"[1]\"");
+  EXPECT_EQ(RecordError(R"({"span": [2, 1]})"),
+            "r.json:/span: expected [min, max] with min <= max, found \"[2,1]\"");
+  EXPECT_EQ(RecordError(R"({"span": [1, -1]})"), "r.json:/span/1: expected a number > 0, found -1");
+  EXPECT_EQ(RecordError(R"({"steps": 3})"),
+            "r.json:/steps: expected [min, max] (two integers), found \"3\"");
+  EXPECT_EQ(RecordError(R"({"steps": [3, 2]})"),
+            "r.json:/steps: expected [min, max] with min <= max, found \"[3,2]\"");
+  EXPECT_THAT(RecordError(R"({"steps": [0, 6]})"), ::testing::StartsWith("r.json:/steps/1: "));
+  EXPECT_EQ(RecordError(R"({"axis": [0, 1]})"),
+            "r.json:/axis: expected an array of 3 numbers, found 2 elements");
+  EXPECT_EQ(RecordError(R"({"axis": [0, 1, null]})"),
+            "r.json:/axis/2: expected a number, found null");
+  EXPECT_EQ(RecordError(R"({"colour": "blue"})"),
+            "r.json:/colour: expected one of \"red\", \"green\", found \"blue\"");
+  EXPECT_EQ(RecordError(R"({"colour": ""})"),
+            "r.json:/colour: expected a non-empty string, found \"\"");
+  EXPECT_EQ(RecordError(R"({"leaf": []})"), "r.json:/leaf: expected an object");
+  EXPECT_EQ(RecordError(R"({"leaf": {"weight": 2}})"),
+            "r.json:/leaf/weight: expected a number in [0, 1], found 2");
+  EXPECT_EQ(RecordError(R"({"leaves": []})"),
+            "r.json:/leaves: expected at least one element, found an empty array");
+  EXPECT_EQ(RecordError(R"({"leaves": [{"name": "a", "weight": 0}, {"name": "b"}]})"),
+            "r.json:/leaves/1: missing member \"weight\", expected every member of the element");
+  EXPECT_EQ(RecordError(R"({"leaf": {"wieght": 1}})"),
+            "r.json:/leaf/wieght: unknown member \"wieght\", expected one of \"name\", \"weight\"");
+  EXPECT_EQ(RecordError(R"({"extra": 1})"),
+            "r.json:/extra: unknown member \"extra\", expected one of \"rate\", \"count\", "
+            "\"span\", \"steps\", \"axis\", \"colour\", \"leaf\", \"leaves\"");
+  EXPECT_EQ(RecordError(R"([])"), "r.json:/: expected an object");
+  EXPECT_EQ(RecordError(R"({})", Presence::kComplete),
+            "r.json:/: missing member \"rate\", expected every member of the element");
+  EXPECT_EQ(RecordError(R"({})", Presence::kRequired), "r.json:/: missing member \"rate\"");
+}
+
+TEST(ArchiveTest, KnownMembersAreNotUnknown) {
+  const JsonDocument doc = ParseJson(R"({"format": "x", "rate": 5})", "r.json");
+  Record r;
+  JsonReader reader(doc.root(), Presence::kOptional);
+  reader.Known("format");
+  Describe(reader, r);
+  reader.Finish();
+  EXPECT_EQ(r.rate, 5);
+}
+
+TEST(ArchiveTest, ReadDescribedErrorsNameThePointer) {
+  const std::string good =
+      R"({"mode": "fast", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1], [0.5, 0.5]], "frozen": false})";
+  EXPECT_NO_THROW(ReadDescribed<Model>(ParseJson(good, "m.json").root()));
+  // Unknown members first, before any value is read (as JsonValue::CheckKeys).
+  EXPECT_EQ(ModelError(R"({"mode": 1, "x": 2})"),
+            "m.json:/x: unknown member \"x\", expected one of \"mode\", \"offset\", \"scale\", "
+            "\"weights\", \"frozen\"");
+  EXPECT_EQ(ModelError(R"([1])"), "m.json:/: expected an object, found an array");
+  EXPECT_EQ(ModelError(R"({"mode": "quick"})"),
+            "m.json:/mode: expected \"fast\", \"slow\" or \"exact\", found \"quick\"");
+  EXPECT_EQ(ModelError(R"({"mode": "slow"})"), "m.json:/: missing member \"offset\"");
+  EXPECT_EQ(ModelError(R"({"mode": "slow", "offset": [1, "a"]})"),
+            "m.json:/offset/1: expected a number, found the string \"a\"");
+  EXPECT_EQ(ModelError(R"({"mode": "slow", "offset": [1, 2], "scale": [1]})"),
+            "m.json:/scale: expected an array of 2 elements, found 1");
+  EXPECT_EQ(ModelError(R"({"mode": "slow", "offset": [1, 2], "scale": [1, 0]})"),
+            "m.json:/scale/1: expected a positive number, found 0");
+  EXPECT_EQ(
+      ModelError(R"({"mode": "slow", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1]]})"),
+      "m.json:/weights: expected an array of 2 elements, found 1");
+  EXPECT_EQ(ModelError(
+                R"({"mode": "slow", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1], [1]]})"),
+            "m.json:/weights/1: expected an array of 2 elements, found 1");
+  EXPECT_EQ(
+      ModelError(
+          R"({"mode": "slow", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1], [0, 0]], "frozen": 0})"),
+      "m.json:/frozen: expected true or false, found the number 0");
+  // The validation hook, at its member and element.
+  EXPECT_EQ(
+      ModelError(
+          R"({"mode": "slow", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1], [1, 1]], "frozen": true})"),
+      "m.json:/weights/1: expected a row sum of at most 1");
+}
+
+TEST(ArchiveTest, CheckMembersAcceptsDescribedMembersOnly) {
+  const JsonDocument doc = ParseJson(R"({"a": 1, "b": 2})", "c.json");
+  EXPECT_NO_THROW(CheckMembers(doc.root(), {"a", "b", "c"}));
+  EXPECT_EQ(MessageOf<InputError>([&] { CheckMembers(doc.root(), {"a"}); }),
+            "c.json:/b: unknown member \"b\", expected one of \"a\"");
+}
+
+TEST(ArchiveTest, FieldCheckerNamesTheDottedPath) {
+  const auto check = [](Record r) {
+    FieldChecker checker("");
+    Describe(checker, r);
+  };
+  EXPECT_NO_THROW(check(Record{}));
+  Record r;
+  r.rate = -1;
+  EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }), "rate: expected a number > 0, found -1");
+  r = Record{};
+  r.count = 0;
+  EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }),
+            "count: expected an integer in [1, 10], found 0");
+  r = Record{};
+  r.span = {2, 1};
+  EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }),
+            "span: expected [min, max] of a number > 0 with min <= max, found [2, 1]");
+  r = Record{};
+  r.steps = {0, 6};
+  EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }),
+            "steps: expected [min, max] of integers in [0, 5] with min <= max, found [0, 6]");
+  r = Record{};
+  r.axis[1] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }),
+            "axis.1: expected a finite number, found inf");
+  r = Record{};
+  r.colour = "blue";
+  EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }),
+            "colour: expected one of \"red\", \"green\", found \"blue\"");
+  r = Record{};
+  r.colour = "";
+  EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }),
+            "colour: expected a non-empty string, found \"\"");
+  r = Record{};
+  r.leaf.weight = 2;
+  EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }),
+            "leaf.weight: expected a number in [0, 1], found 2");
+  r = Record{};
+  r.leaves[1].name = "";
+  EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }),
+            "leaves.1.name: expected a non-empty string, found \"\"");
+  r = Record{};
+  r.leaves.clear();
+  EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }),
+            "leaves: expected at least one element, found none");
+}
+
+}  // namespace
+}  // namespace apprentice::io
