@@ -152,7 +152,19 @@ void JsonReader::Vector(std::string_view name, Eigen::VectorXd& x, const VectorS
 }
 
 void JsonReader::Matrix(std::string_view name, Eigen::MatrixXd& x, const MatrixSpec& spec) {
-  if (auto v = Get(name)) x = v->Matrix(spec.rows, spec.cols);
+  auto v = Get(name);
+  if (!v) return;
+  Eigen::Index rows = 0;
+  if (spec.rows) {
+    rows = *spec.rows;
+  } else {
+    rows = static_cast<Eigen::Index>(v->ArraySize());
+    if (rows < spec.min_rows || rows > spec.max_rows) {
+      v->Fail(fmt::format("expected {} to {} {} (rows), found {}", spec.min_rows, spec.max_rows,
+                          spec.row_text, rows));
+    }
+  }
+  x = v->Matrix(rows, spec.cols);
 }
 
 size_t JsonReader::ListSize(const JsonValue& v) {
@@ -161,10 +173,11 @@ size_t JsonReader::ListSize(const JsonValue& v) {
   return n;
 }
 
-void JsonReader::Fail(const FieldProblem& problem) const {
-  const JsonValue member = value_.At(problem.member);
-  if (problem.index) member.At(static_cast<size_t>(*problem.index)).Fail(problem.message);
-  member.Fail(problem.message);
+void JsonReader::Fail(const std::string& member, std::optional<Eigen::Index> index,
+                      const std::string& message) const {
+  const JsonValue v = value_.At(member);
+  if (index) v.At(static_cast<size_t>(*index)).Fail(message);
+  v.Fail(message);
 }
 
 void JsonReader::Known(std::string_view name) {

@@ -69,6 +69,7 @@ struct Model {
   Eigen::VectorXd offset;
   Eigen::VectorXd scale;
   Eigen::MatrixXd weights;
+  Eigen::MatrixXd extra = Eigen::MatrixXd::Zero(1, 1);
   bool frozen = false;
 };
 
@@ -78,6 +79,8 @@ void Describe(A& a, Model& m) {
   a.Vector("offset", m.offset, {.what = "offset"});
   a.Vector("scale", m.scale, {.what = "scale", .size = m.offset.size(), .positive = true});
   a.Matrix("weights", m.weights, {.what = "weights", .rows = 2, .cols = m.offset.size()});
+  a.Matrix("extra", m.extra,
+           {.what = "extra", .cols = 1, .min_rows = 1, .max_rows = 2, .row_text = "extras"});
   a.Flag("frozen", m.frozen);
   a.Check([&]() -> std::optional<apprentice::io::FieldProblem> {
     for (Eigen::Index i = 0; i < m.weights.rows(); ++i) {
@@ -139,7 +142,7 @@ TEST(ArchiveTest, WritesTheMembersInTheirDescribedOrder) {
             R"("weight":0.25},{"name":"b","weight":0.75}]})");
   EXPECT_EQ(WriteDescribed(GoodModel()).dump(),
             R"({"mode":"exact","offset":[0.5,-0.3333333333333333],"scale":[2.0,1e-300],)"
-            R"("weights":[[0.25,0.5],[-0.0,1.0]],"frozen":true})");
+            R"("weights":[[0.25,0.5],[-0.0,1.0]],"extra":[[0.0]],"frozen":true})");
 }
 
 TEST(ArchiveTest, RoundTripIsExact) {
@@ -230,12 +233,12 @@ TEST(ArchiveTest, KnownMembersAreNotUnknown) {
 
 TEST(ArchiveTest, ReadDescribedErrorsNameThePointer) {
   const std::string good =
-      R"({"mode": "fast", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1], [0.5, 0.5]], "frozen": false})";
+      R"({"mode": "fast", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1], [0.5, 0.5]], "extra": [[1]], "frozen": false})";
   EXPECT_NO_THROW(ReadDescribed<Model>(ParseJson(good, "m.json").root()));
   // Unknown members first, before any value is read (as JsonValue::CheckKeys).
   EXPECT_EQ(ModelError(R"({"mode": 1, "x": 2})"),
             "m.json:/x: unknown member \"x\", expected one of \"mode\", \"offset\", \"scale\", "
-            "\"weights\", \"frozen\"");
+            "\"weights\", \"extra\", \"frozen\"");
   EXPECT_EQ(ModelError(R"([1])"), "m.json:/: expected an object, found an array");
   EXPECT_EQ(ModelError(R"({"mode": "quick"})"),
             "m.json:/mode: expected \"fast\", \"slow\" or \"exact\", found \"quick\"");
@@ -254,12 +257,24 @@ TEST(ArchiveTest, ReadDescribedErrorsNameThePointer) {
             "m.json:/weights/1: expected an array of 2 elements, found 1");
   EXPECT_EQ(
       ModelError(
-          R"({"mode": "slow", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1], [0, 0]], "frozen": 0})"),
+          R"({"mode": "slow", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1], [0, 0]], "extra": [[1]], "frozen": 0})"),
       "m.json:/frozen: expected true or false, found the number 0");
+  EXPECT_EQ(
+      ModelError(
+          R"({"mode": "slow", "offset": [1], "scale": [1], "weights": [[0], [1]], "extra": []})"),
+      "m.json:/extra: expected 1 to 2 extras (rows), found 0");
+  EXPECT_EQ(
+      ModelError(
+          R"({"mode": "slow", "offset": [1], "scale": [1], "weights": [[0], [1]], "extra": [[1], [2], [3]]})"),
+      "m.json:/extra: expected 1 to 2 extras (rows), found 3");
+  EXPECT_EQ(
+      ModelError(
+          R"({"mode": "slow", "offset": [1], "scale": [1], "weights": [[0], [1]], "extra": [[1, 2]]})"),
+      "m.json:/extra/0: expected an array of 1 elements, found 2");
   // The validation hook, at its member and element.
   EXPECT_EQ(
       ModelError(
-          R"({"mode": "slow", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1], [1, 1]], "frozen": true})"),
+          R"({"mode": "slow", "offset": [1, 2], "scale": [1, 1], "weights": [[0, 1], [1, 1]], "extra": [[1]], "frozen": true})"),
       "m.json:/weights/1: expected a row sum of at most 1");
 }
 

@@ -141,10 +141,28 @@ TEST(PcaJsonTest, JsonErrorsNameThePointer) {
               ::testing::HasSubstr("m.json:/mean: expected at least 1 channel"));
   EXPECT_THAT(JsonError(R"({"mean": [0, 0], "components": [[1, 0]], "explained_variance": [1], )"
                         R"("explained_variance_ratio": [1], "whiten": false, "extra": 1})"),
-              ::testing::HasSubstr("m.json"));
+              ::testing::Eq("m.json:/extra: unknown member \"extra\", expected one of \"mean\", "
+                            "\"components\", \"explained_variance\", "
+                            "\"explained_variance_ratio\", \"whiten\""));
   EXPECT_THAT(JsonError(R"({"mean": [0, 0], "components": [[1, 0]], "explained_variance": [1], )"
                         R"("explained_variance_ratio": [1]})"),
-              ::testing::HasSubstr("whiten"));
+              ::testing::Eq("m.json:/: missing member \"whiten\""));
+  EXPECT_EQ(JsonError(R"({"mean": [], "components": [], )" + ev + R"(, "whiten": false})"),
+            "m.json:/mean: expected at least 1 channel, found an empty array");
+  EXPECT_EQ(JsonError(R"({"mean": [0, 0], "components": {}, )" + ev + R"(, "whiten": false})"),
+            "m.json:/components: expected an array, found an object");
+  EXPECT_EQ(
+      JsonError(R"({"mean": [0, 0], "components": [[1, 0], [0]], )" + ev + R"(, "whiten": false})"),
+      "m.json:/components/1: expected an array of 2 elements, found 1");
+  EXPECT_EQ(
+      JsonError(R"({"mean": [0, 0], "components": [[1, 0]], )" + ev + R"(, "whiten": false})"),
+      "m.json:/explained_variance: expected an array of 1 elements, found 2");
+  EXPECT_EQ(
+      JsonError(R"({"mean": [0, 0], "components": [[1, 0], [0, 1]], )" + ev + R"(, "whiten": 1})"),
+      "m.json:/whiten: expected true or false, found the number 1");
+  EXPECT_EQ(JsonError(R"({"mean": [0, 0], "components": [[2, 0], [0, 1]], )" + ev +
+                      R"(, "whiten": false})"),
+            "m.json:/components/0: expected a unit row (within 1e-08), found a norm² 4");
 }
 
 }  // namespace

@@ -64,15 +64,23 @@ struct VectorSpec {
   bool positive = false;
 };
 
-/// An Eigen matrix member of rows × cols.
+/// An Eigen matrix member of rows × cols. With `rows` absent the reader takes
+/// as many rows as the array has, refusing fewer than `min_rows` or more than
+/// `max_rows` ("expected 1 to 3 components (rows), found 4", `row_text` naming
+/// what a row is).
 struct MatrixSpec {
   std::string_view what;
-  Eigen::Index rows = 0;
+  std::optional<Eigen::Index> rows;
   Eigen::Index cols = 0;
+  Eigen::Index min_rows = 0;
+  Eigen::Index max_rows = 0;
+  std::string_view row_text = "rows";
 };
 
 /// What a validation hook reports: the member to blame, the element of it
-/// when one is, and the expected-versus-found message.
+/// when one is, and the expected-versus-found message. A hook may return any
+/// std::optional of a struct with these three members (a describing header
+/// declares its own, without io).
 struct FieldProblem {
   std::string member;
   std::optional<Eigen::Index> index;
@@ -208,7 +216,7 @@ class JsonReader {
   /// (and element).
   template <class Hook>
   void Check(Hook&& hook) {
-    if (std::optional<FieldProblem> problem = hook()) Fail(*problem);
+    if (auto problem = hook()) Fail(problem->member, problem->index, problem->message);
   }
 
   /// A member read by the caller itself (e.g. an envelope's format and version).
@@ -224,7 +232,8 @@ class JsonReader {
   std::optional<size_t> ReadChoice(std::string_view name,
                                    const std::vector<std::string_view>& names);
   static size_t ListSize(const JsonValue& v);
-  [[noreturn]] void Fail(const FieldProblem& problem) const;
+  [[noreturn]] void Fail(const std::string& member, std::optional<Eigen::Index> index,
+                         const std::string& message) const;
 
   JsonValue value_;
   Presence presence_;

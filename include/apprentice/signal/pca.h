@@ -162,4 +162,29 @@ struct PcaProblem {
 /// The first problem Validate would report, or nullopt.
 std::optional<PcaProblem> FindProblem(const Pca& pca);
 
+/// The members of the JSON form, once, for any archive `a` of io/archive.h:
+/// "mean" (at least one channel), "components" (1 to D rows of D), the K
+/// "explained_variance" and "explained_variance_ratio", and "whiten"; then
+/// the checks of Validate, each at its member (and row).
+template <class A>
+void Describe(A& a, Pca& p) {
+  a.Vector("mean", p.mean, {.what = "PCA mean"});
+  a.Check([&]() -> std::optional<PcaProblem> {
+    if (p.mean.size() >= 1) return std::nullopt;
+    return PcaProblem{"mean", {}, "expected at least 1 channel, found an empty array"};
+  });
+  a.Matrix("components", p.components,
+           {.what = "PCA components",
+            .cols = p.mean.size(),
+            .min_rows = 1,
+            .max_rows = p.mean.size(),
+            .row_text = "components"});
+  a.Vector("explained_variance", p.explained_variance,
+           {.what = "PCA explained variance", .size = p.components.rows()});
+  a.Vector("explained_variance_ratio", p.explained_variance_ratio,
+           {.what = "PCA explained variance ratio", .size = p.components.rows()});
+  a.Flag("whiten", p.whiten);
+  a.Check([&] { return FindProblem(p); });
+}
+
 }  // namespace apprentice::signal
