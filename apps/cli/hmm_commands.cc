@@ -29,6 +29,7 @@
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
 #include "apprentice/io/hmm_file.h"
+#include "apprentice/io/hmm_results.h"
 #include "apprentice/io/labels_csv.h"
 #include "apprentice/io/sequence_input.h"
 #include "apprentice/models/any_hmm.h"
@@ -271,19 +272,6 @@ std::optional<uint64_t> SeedUsed(const train::RestartOptions& o) {
   return random ? std::optional<uint64_t>(o.start.init.seed) : std::nullopt;
 }
 
-io::Json RestartsToJson(const std::vector<train::RestartTrace>& restarts) {
-  io::Json all = io::Json::array();
-  for (const auto& r : restarts) {
-    all.push_back({{"restart", r.restart},
-                   {"seed", r.seed},
-                   {"log_likelihoods", r.log_likelihoods},
-                   {"updates", r.updates},
-                   {"converged", r.converged},
-                   {"final_log_likelihood", r.final_log_likelihood}});
-  }
-  return all;
-}
-
 // Checks that a model of emission `e` reads the input's columns.
 template <class E>
 void CheckModelFits(const E& e, const Input& in, const std::string& model_path) {
@@ -334,22 +322,7 @@ void RunFit(const FitSettings& s, Eigen::Index components, Context& context) {
       fmt::print("states without data in the last iteration (emissions kept): {}\n", list);
     }
   }
-  if (!s.json.empty()) {
-    io::Json j;
-    j["format"] = "apprentice-hmm-fit";
-    j["version"] = 1;
-    j["log_likelihoods"] = r.best.log_likelihoods;
-    j["updates"] = r.best.updates;
-    j["converged"] = r.best.converged;
-    std::vector<int64_t> empty(r.best.states_without_data.begin(),
-                               r.best.states_without_data.end());
-    j["states_without_data"] = empty;
-    j["emission"] = models::EmissionKindName(models::EmissionKindIndexOf<E>());
-    j["final_log_likelihood"] = r.log_likelihood;
-    j["best_restart"] = r.best_restart;
-    j["restarts"] = RestartsToJson(r.restarts);
-    WriteJsonOutput(s.json, j);
-  }
+  if (!s.json.empty()) WriteJsonOutput(s.json, io::HmmFitToJson(io::HmmFitRecordOf(r)));
 }
 
 template <class E>
@@ -391,27 +364,9 @@ void RunSelect(const SelectSettings& s, Eigen::Index components, Context& contex
     }
   }
   if (!s.json.empty()) {
-    io::Json j;
-    j["format"] = "apprentice-hmm-select";
-    j["version"] = 1;
-    j["emission"] = models::EmissionKindName(models::EmissionKindIndexOf<E>());
-    j["criterion"] = s.criterion;
-    j["frames"] = in.frames;
-    j["best_states"] = r.rows[r.best].states;
-    io::Json rows = io::Json::array();
-    for (const auto& row : r.rows) {
-      rows.push_back({{"states", row.states},
-                      {"log_likelihood", row.log_likelihood},
-                      {"parameters", row.parameters},
-                      {"bic", row.bic},
-                      {"aic", row.aic},
-                      {"updates", row.updates},
-                      {"converged", row.converged},
-                      {"best_restart", row.best_restart},
-                      {"restart_log_likelihoods", row.restart_log_likelihoods}});
-    }
-    j["rows"] = std::move(rows);
-    WriteJsonOutput(s.json, j);
+    WriteJsonOutput(
+        s.json, io::HmmSelectionToJson(models::EmissionKindName(models::EmissionKindIndexOf<E>()),
+                                       s.criterion, in.frames, r.rows, r.best));
   }
 }
 
@@ -440,17 +395,9 @@ void RunScore(const ApplySettings& s, const Input& in, const models::Hmm<E>& hmm
     fmt::print("{}", FormatTable({"demonstration", "frames", "log-likelihood", "per frame"}, rows));
   }
   if (!s.json.empty()) {
-    io::Json j;
-    j["format"] = "apprentice-hmm-score";
-    j["version"] = 1;
-    io::Json demos = io::Json::array();
-    for (size_t k = 0; k < ll.size(); ++k) {
-      demos.push_back(
-          {{"id", in.ids[k]}, {"frames", in.views[k].rows()}, {"log_likelihood", ll[k]}});
-    }
-    j["demonstrations"] = std::move(demos);
-    j["total_log_likelihood"] = total;
-    WriteJsonOutput(s.json, j);
+    std::vector<Eigen::Index> frames;
+    for (const auto& v : in.views) frames.push_back(v.rows());
+    WriteJsonOutput(s.json, io::HmmScoresToJson(in.ids, frames, ll, total));
   }
 }
 

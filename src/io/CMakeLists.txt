@@ -12,5 +12,6 @@ apprentice_add_module(io
     hmm_file.cc
     signal_file.cc
     sequence_input.cc
-  DEPENDS apprentice::core apprentice::signal apprentice::models nlohmann_json::nlohmann_json
+    hmm_results.cc
+  DEPENDS apprentice::core apprentice::signal apprentice::models apprentice::train nlohmann_json::nlohmann_json
   PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB OpenMP::OpenMP_CXX)
