@@ -3,8 +3,6 @@
 
 #include <memory>
 #include <string>
-#include <utility>
-#include <variant>
 
 #include <fmt/format.h>
 
@@ -54,41 +52,19 @@ Examples:
     const io::HmmModelFile m = io::ReadHmmModel(*path);
     const auto& h = m.hmm;
     const std::string emission = models::EmissionTypeName(h.emission);
-    // What one frame holds: symbols of a categorical alphabet, dimensions of a
-    // Gaussian, channels of a product, classes of a classifier.
-    const auto [width, unit] = std::visit(
-        [](const auto& hmm) -> std::pair<Eigen::Index, std::string> {
-          const auto& e = hmm.emission();
-          if constexpr (requires { e.num_channels(); }) {
-            return {e.num_channels(), "channels"};
-          } else if constexpr (requires { e.num_symbols(); }) {
-            return {e.num_symbols(), "symbols"};
-          } else if constexpr (requires { e.num_classes(); }) {
-            return {e.num_classes(), "classes"};
-          } else {
-            return {e.num_dimensions(), "dimensions"};
-          }
-        },
-        io::EngineHmm(m, *path));
-    io::Json j;
-    j["file"] = *path;
-    j["kind"] = m.header.kind;
-    j["version"] = m.header.version;
-    j["states"] = h.num_states();
-    j["emission"] = emission;
-    j[unit] = width;
-    j["exit_probabilities"] = h.exit.has_value();
-    j["provenance"] = io::ProvenanceToJson(m.header.provenance);
+    const models::FrameWidth frame = models::FrameWidthOf(io::EngineHmm(m, *path));
     if (*json_out != "-") {
       fmt::print("{}: valid {} model (version {}), {} states, {} emission over {} {}{}\n", *path,
-                 m.header.kind, m.header.version, h.num_states(), emission, width, unit,
+                 m.header.kind, m.header.version, h.num_states(), emission, frame.count, frame.unit,
                  h.exit ? ", with exit probabilities" : "");
       fmt::print("written by apprentice {} ({}), command: {}\n",
                  m.header.provenance.apprentice_version, m.header.provenance.git_commit,
                  m.header.provenance.command_line.empty() ? "(library call)"
                                                           : m.header.provenance.command_line);
     }
-    if (!json_out->empty()) WriteJsonOutput(*json_out, j);
+    if (!json_out->empty()) {
+      WriteJsonOutput(*json_out, io::HmmModelDescription(*path, m, frame));
+    }
   });
 }
 

@@ -5,10 +5,6 @@
 #include <iterator>
 #include <system_error>
 
-#include <fmt/format.h>
-
-#include "apprentice/core/error.h"
-
 namespace apprentice::cli {
 
 namespace fs = std::filesystem;

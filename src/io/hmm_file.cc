@@ -291,4 +291,18 @@ void WriteHmmModel(const std::string& path, const models::AnyHmm& hmm,
   WriteHmmModel(path, models::ToParameters(hmm, std::move(state_names)), provenance);
 }
 
+Json HmmModelDescription(const std::string& path, const HmmModelFile& file,
+                         const models::FrameWidth& width) {
+  Json j;
+  j["file"] = path;
+  j["kind"] = file.header.kind;
+  j["version"] = file.header.version;
+  j["states"] = file.hmm.num_states();
+  j["emission"] = models::EmissionTypeName(file.hmm.emission);
+  j[width.unit] = width.count;
+  j["exit_probabilities"] = file.hmm.exit.has_value();
+  j["provenance"] = ProvenanceToJson(file.header.provenance);
+  return j;
+}
+
 }  // namespace apprentice::io

@@ -80,6 +80,23 @@ HmmParameters ToParameters(const AnyHmm& hmm, std::vector<std::string> state_nam
   return p;
 }
 
+FrameWidth FrameWidthOf(const AnyHmm& hmm) {
+  return std::visit(
+      [](const auto& h) -> FrameWidth {
+        const auto& e = h.emission();
+        if constexpr (requires { e.num_channels(); }) {
+          return {e.num_channels(), "channels"};
+        } else if constexpr (requires { e.num_symbols(); }) {
+          return {e.num_symbols(), "symbols"};
+        } else if constexpr (requires { e.num_classes(); }) {
+          return {e.num_classes(), "classes"};
+        } else {
+          return {e.num_dimensions(), "dimensions"};
+        }
+      },
+      hmm);
+}
+
 std::string EmissionTypeName(const AnyHmm& hmm) { return EmissionKindName(hmm.index()); }
 
 std::optional<size_t> EmissionKindIndex(std::string_view name) {

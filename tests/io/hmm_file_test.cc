@@ -655,5 +655,22 @@ TEST(HmmGoldenV1Test, ClassifierPosterior) {
   EXPECT_FALSE(std::get<Hmm<ClassifierPosteriorEmission>>(MakeHmm(h)).emission().trainable());
 }
 
+TEST(HmmModelFileTest, DescriptionNamesTheFrameWidth) {
+  const HmmModelFile f = RoundTrip(GoodGaussianWithExit(), TestProvenance());
+  const Json j = HmmModelDescription("m.json", f, models::FrameWidthOf(EngineHmm(f, "m.json")));
+  EXPECT_EQ(j["file"], "m.json");
+  EXPECT_EQ(j["kind"], "hmm");
+  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["states"], 3);
+  EXPECT_EQ(j["emission"], "gaussian-diag");
+  EXPECT_EQ(j["dimensions"], 2);
+  EXPECT_EQ(j["exit_probabilities"], true);
+  EXPECT_EQ(j["provenance"], ProvenanceToJson(TestProvenance()));
+  std::vector<std::string> keys;
+  for (auto it = j.begin(); it != j.end(); ++it) keys.push_back(it.key());
+  EXPECT_EQ(keys, (std::vector<std::string>{"file", "kind", "version", "states", "emission",
+                                            "dimensions", "exit_probabilities", "provenance"}));
+}
+
 }  // namespace
 }  // namespace apprentice::io

@@ -75,6 +75,20 @@ TEST(AnyHmmTest, MakeHmmRefusesWhatTheEmissionRefuses) {
   EXPECT_THROW(MakeHmm(p), InvalidArgument);
 }
 
+TEST(AnyHmmTest, FrameWidthNamesWhatAFrameHolds) {
+  const auto width = [](const HmmParameters& p) {
+    const FrameWidth w = FrameWidthOf(MakeHmm(p));
+    return std::to_string(w.count) + " " + w.unit;
+  };
+  EXPECT_EQ(width(GoodCategorical()), "4 symbols");
+  EXPECT_EQ(width(GoodGaussianWithExit()), "2 dimensions");
+  EXPECT_EQ(width(GoodGaussianFull()), "2 dimensions");
+  EXPECT_EQ(width(GoodGmmDiag()), "2 dimensions");
+  EXPECT_EQ(width(GoodGmmFull()), "2 dimensions");
+  EXPECT_EQ(width(GoodProductCategorical()), "2 channels");
+  EXPECT_EQ(width(GoodClassifierPosterior()), "2 classes");
+}
+
 TEST(AnyHmmTest, KindNamesAndIndices) {
   const std::vector<std::string> names = {
       "categorical", "gaussian-diag",       "gaussian-full",       "gmm-diag",

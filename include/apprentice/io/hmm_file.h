@@ -49,4 +49,10 @@ void WriteHmmModel(const std::string& path, const models::AnyHmm& hmm,
 /// @throws InputError naming `path` when the emission refuses the parameters.
 models::AnyHmm EngineHmm(const HmmModelFile& file, const std::string& path);
 
+/// What `apprentice model check --json` says of a valid file at `path`: file,
+/// kind, version, states, emission, the frame width under its unit
+/// ("dimensions": 3), exit_probabilities and provenance.
+Json HmmModelDescription(const std::string& path, const HmmModelFile& file,
+                         const models::FrameWidth& width);
+
 }  // namespace apprentice::io

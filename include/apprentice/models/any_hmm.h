@@ -45,6 +45,14 @@ HmmParameters ToParameters(const AnyHmm& hmm, std::vector<std::string> state_nam
 /// The file's name of the model's emission kind (as EmissionTypeName).
 std::string EmissionTypeName(const AnyHmm& hmm);
 
+/// What one frame of a model's input holds: symbols of a categorical alphabet,
+/// channels of a product, classes of a classifier, or dimensions of a Gaussian.
+struct FrameWidth {
+  Eigen::Index count = 0;
+  std::string unit;  ///< "symbols", "channels", "classes" or "dimensions".
+};
+FrameWidth FrameWidthOf(const AnyHmm& hmm);
+
 /// The index in AnyHmm of the kind a model file names `name` ("gmm-diag"), or
 /// nullopt for a name that is none of them.
 std::optional<size_t> EmissionKindIndex(std::string_view name);
