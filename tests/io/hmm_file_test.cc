@@ -657,7 +657,7 @@ TEST(HmmGoldenV1Test, ClassifierPosterior) {
 
 TEST(HmmModelFileTest, DescriptionNamesTheFrameWidth) {
   const HmmModelFile f = RoundTrip(GoodGaussianWithExit(), TestProvenance());
-  const Json j = HmmModelDescription("m.json", f, models::FrameWidthOf(EngineHmm(f, "m.json")));
+  const auto j = HmmModelDescription("m.json", f, models::FrameWidthOf(EngineHmm(f, "m.json")));
   EXPECT_EQ(j["file"], "m.json");
   EXPECT_EQ(j["kind"], "hmm");
   EXPECT_EQ(j["version"], 1);
