@@ -3,17 +3,14 @@
 
 #include <memory>
 #include <string>
-#include <type_traits>
-#include <utility>
-#include <variant>
 
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
-#include "apprentice/io/file.h"
+#include "apprentice/io/hmm_file.h"
 #include "apprentice/io/json.h"
 #include "apprentice/io/model_file.h"
-#include "apprentice/models/hmm_parameters.h"
+#include "apprentice/models/any_hmm.h"
 #include "apprentice/pbd/system.h"
 #include "context.h"
 
@@ -52,47 +49,22 @@ Examples:
         return;
       }
     }
-    models::HmmModelFile m = models::ReadHmmModel(*path);
+    const io::HmmModelFile m = io::ReadHmmModel(*path);
     const auto& h = m.hmm;
     const std::string emission = models::EmissionTypeName(h.emission);
-    // What one frame holds: symbols of a categorical alphabet, dimensions of a
-    // Gaussian, channels of a product, classes of a classifier.
-    const auto [width, unit] = std::visit(
-        [](const auto& e) -> std::pair<Eigen::Index, std::string> {
-          using T = std::decay_t<decltype(e)>;
-          if constexpr (std::is_same_v<T, models::CategoricalEmissionParameters>) {
-            return {e.probabilities.cols(), "symbols"};
-          } else if constexpr (std::is_same_v<T, models::ProductCategoricalEmissionParameters>) {
-            return {static_cast<Eigen::Index>(e.probabilities.size()), "channels"};
-          } else if constexpr (std::is_same_v<T, models::ClassifierPosteriorEmissionParameters>) {
-            return {e.confusion.cols(), "classes"};
-          } else if constexpr (std::is_same_v<T, models::GaussianDiagEmissionParameters> ||
-                               std::is_same_v<T, models::GaussianFullEmissionParameters>) {
-            return {e.means.cols(), "dimensions"};
-          } else {
-            return {e.means.front().cols(), "dimensions"};
-          }
-        },
-        h.emission);
-    io::Json j;
-    j["file"] = *path;
-    j["kind"] = m.header.kind;
-    j["version"] = m.header.version;
-    j["states"] = h.num_states();
-    j["emission"] = emission;
-    j[unit] = width;
-    j["exit_probabilities"] = h.exit.has_value();
-    j["provenance"] = io::ProvenanceToJson(m.header.provenance);
+    const models::FrameWidth frame = models::FrameWidthOf(io::EngineHmm(m, *path));
     if (*json_out != "-") {
       fmt::print("{}: valid {} model (version {}), {} states, {} emission over {} {}{}\n", *path,
-                 m.header.kind, m.header.version, h.num_states(), emission, width, unit,
+                 m.header.kind, m.header.version, h.num_states(), emission, frame.count, frame.unit,
                  h.exit ? ", with exit probabilities" : "");
       fmt::print("written by apprentice {} ({}), command: {}\n",
                  m.header.provenance.apprentice_version, m.header.provenance.git_commit,
                  m.header.provenance.command_line.empty() ? "(library call)"
                                                           : m.header.provenance.command_line);
     }
-    if (!json_out->empty()) WriteJsonOutput(*json_out, j);
+    if (!json_out->empty()) {
+      WriteJsonOutput(*json_out, io::HmmModelDescription(*path, m, frame));
+    }
   });
 }
 

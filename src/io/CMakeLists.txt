@@ -12,5 +12,10 @@ apprentice_add_module(io
     import_jigsaws.cc
     import_ts.cc
     import_libras.cc
-  DEPENDS apprentice::core nlohmann_json::nlohmann_json
+    archive.cc
+    hmm_file.cc
+    signal_file.cc
+    sequence_input.cc
+    hmm_results.cc
+  DEPENDS apprentice::core apprentice::signal apprentice::models apprentice::train nlohmann_json::nlohmann_json
   PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB OpenMP::OpenMP_CXX)
