@@ -1,15 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
-// The frame classifier of seed 001 §3.1 (classify::Svm) on synthetic frames:
+// The frame classifier of seed 001 section 3.1 (classify::Svm) on synthetic frames:
 // 6 classes of Gaussian blobs with overlap in 20 dimensions (the JIGSAWS
 // feature count), 10,000 training frames, 60,000 frames to predict.
 // One JSON line per measurement:
-//   {"task", "threads", "seconds", …}
-// Tasks: train (one libsvm fit, C = 10, γ = scale), predict (ours: batched
+//   {"task", "threads", "seconds", ...}
+// Tasks: train (one libsvm fit, C = 10, gamma = scale), predict (ours: batched
 // Eigen kernel blocks), svm_predict (libsvm row by row on the same model),
-// grid (3 × 3 grid × 3 grouped folds, 6 groups), platt (TrainSvm with
+// grid (3 x 3 grid x 3 grouped folds, 6 groups), platt (TrainSvm with
 // probabilities on 3 grouped folds).
 //
-//   classify_bench [--quick | --cells] [THREADS…]   (default: 1 2; --quick: train and
+//   classify_bench [--quick | --cells] [THREADS...]   (default: 1 2; --quick: train and
 //   predict only; --cells: one fit per grid cell on 6,667 frames)
 
 #include <omp.h>
@@ -73,7 +73,7 @@ SvmTrainingSet Blobs(int n, uint64_t seed) {
 void SilentPrint(const char*) {}
 
 // libsvm's svm_model rebuilt from our saved model (same support vectors,
-// coefficients and ρ), to time svm_predict on exactly the same decision function.
+// coefficients and rho), to time svm_predict on exactly the same decision function.
 struct LibsvmModel {
   std::vector<std::vector<svm_node>> rows;
   std::vector<svm_node*> sv;

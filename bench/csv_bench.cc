@@ -44,9 +44,9 @@ constexpr long kDefaultRows = 200'000;
 constexpr double kRateHz = 1000.0;
 
 // A glove + arm recording as a sensor logger writes it: a `time` column in
-// seconds (1 kHz with ±50 µs jitter, microsecond resolution) and 12 channels
+// seconds (1 kHz with +/-50 us jitter, microsecond resolution) and 12 channels
 // printed with "{:.6g}": 5 joint angles (deg), 3 forces (N), 3 accelerations
-// (m/s²) and one small-magnitude channel (below 1e-4 in about 44 % of the
+// (m/s^2) and one small-magnitude channel (below 1e-4 in about 44 % of the
 // rows, which "{:.6g}" prints in exponent form, e.g. 9.62817e-05).
 std::string GenerateRecordingCsv(long rows) {
   std::mt19937_64 rng(20240611);
@@ -69,7 +69,7 @@ std::string GenerateRecordingCsv(long rows) {
 
   double previous = -1.0;
   for (long i = 0; i < rows; ++i) {
-    // Rounded to the microsecond as printed; steps are ≥ 900 µs, so the
+    // Rounded to the microsecond as printed; steps are >= 900 us, so the
     // printed times are strictly increasing.
     double t =
         std::round((static_cast<double>(i) / kRateHz + (i > 0 ? jitter(rng) : 0.0)) * 1e6) / 1e6;
@@ -84,7 +84,7 @@ std::string GenerateRecordingCsv(long rows) {
       } else if (c < 8) {
         v = std::max(0.0, 8.0 + 6.0 * s + 0.2 * noise(rng));  // Grip force, N.
       } else if (c < 11) {
-        v = (c == 10 ? 9.81 : 0.0) + 2.0 * s + 0.3 * noise(rng);  // Acceleration, m/s².
+        v = (c == 10 ? 9.81 : 0.0) + 2.0 * s + 0.3 * noise(rng);  // Acceleration, m/s^2.
       } else {
         v = 1e-4 * (1.2 + s) * (1.0 + 0.05 * noise(rng));  // Small magnitude.
       }

@@ -3,8 +3,8 @@
 // workload files with its initial model, timed as the harness times them: the
 // task alone, in process, loading excluded. One JSON line per measurement:
 //   {"peer": "apprentice", "workload", "task", "threads", "seconds", "loglik"}
-// Tasks: forward (Σ log p(x) under the initial model), viterbi (Σ best-path
-// log-probabilities), train (exactly 10 Baum–Welch updates, variances floored
+// Tasks: forward (Sigma log p(x) under the initial model), viterbi (Sigma best-path
+// log-probabilities), train (exactly 10 Baum-Welch updates, variances floored
 // at 1e-3 as numpy-ref does; loglik = forward log-likelihood of the trained
 // model, computed outside the timing).
 //
@@ -73,7 +73,7 @@ void Emit(const std::string& workload, const char* task, int threads, double sec
   std::fflush(stdout);
 }
 
-// Σ over sequences of f(sequence), computed in parallel into per-sequence slots
+// Sigma over sequences of f(sequence), computed in parallel into per-sequence slots
 // and summed in order (thread-count independent).
 template <class Hmm, class Seq, class F>
 double SumOver(const Hmm& hmm, const std::vector<Seq>& seqs, F f) {

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// Seed 001 §5.3's experiment on the built-in demonstrator's screwdriver
-// processes (docs/recognition.md §6): operations = primitives, processes =
+// Seed 001 section 5.3's experiment on the built-in demonstrator's screwdriver
+// processes (docs/recognition.md section 6): operations = primitives, processes =
 // actions; the held-out process G-SL-SS-P uses only operations that occur in
 // other processes. It lives in bench/ because it needs the demonstrator and
 // pbd modules, which the recognition module does not depend on. The frame
@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
   for (const auto& o : catalogue.objects) {
     if (o.name == "screwdriver") object = &o;
   }
-  // 8 processes × 4 subjects × 2 configurations × 5 repetitions: every
+  // 8 processes x 4 subjects x 2 configurations x 5 repetitions: every
   // subject performs every process 10 times.
   const auto recordings = demonstrator::GenerateProcesses(config, catalogue, *object,
                                                           {.processes_per_object = 320, .seed = 1});
@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
       if (!(sd(c) > 1e-12)) sd(c) = 1.0;
     for (auto& f : features) f = ((f.rowwise() - mean).array().rowwise() / sd.array()).matrix();
     // Leave-one-subject-out SVM, trained on the known actions only (every
-    // 6th frame), C = 10, γ = 1 / D on z-scored features.
+    // 6th frame), C = 10, gamma = 1 / D on z-scored features.
     for (int32_t s = 1; s <= 4; ++s) {
       classify::SvmTrainingSet set;
       std::vector<Eigen::RowVectorXd> rows;
@@ -234,7 +234,7 @@ int main(int argc, char** argv) {
   }
   PrintConfusion("Before the new action exists", result.before, actions);
   fmt::print(
-      "\nStructure search on all {} demonstrations of {} (log10 p, Baum–Welch updates)\n\n"
+      "\nStructure search on all {} demonstrations of {} (log10 p, Baum-Welch updates)\n\n"
       "| rank | path | log10 p | updates |\n|---|---|---|---|\n",
       result.before.row(new_action).sum(), actions[static_cast<size_t>(new_action)]);
   int rank = 1;

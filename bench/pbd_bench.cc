@@ -4,14 +4,14 @@
 //   - training + calibration time per object at the seed's sizes (40
 //     demonstrations per operation, 40 processes, 4 subjects): Markov models,
 //     the settings search, the leave-one-out confusion matrix;
-//   - recognition latency of a 60 s demonstration: Algorithm 1 + locations +
-//     Algorithm 2 on its primitive files (target < 5 ms), and single-operation
+//   - recognition latency of a 60 s demonstration: seed 003 Algorithm 1 + locations +
+//     seed 003 Algorithm 2 on its primitive files (target < 5 ms), and single-operation
 //     recognition of it;
 //   - one live frame: pbd::LiveSegmenter over the 60 s demonstration's raw
-//     frames at 30 Hz, mean per frame (target < 50 µs).
+//     frames at 30 Hz, mean per frame (target < 50 us).
 // One JSON line per measurement; best of `repeats` runs. Timing thresholds
 // live here, never in tests.
-//   pbd_bench [OBJECT…]   (default: every object of the catalogue)
+//   pbd_bench [OBJECT...]   (default: every object of the catalogue)
 
 #include <omp.h>
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// The seed 001 §4.3 preprocessing chain (median 7 applied twice, Gaussian
-// σ = 2, velocity from timestamps, min–max scaling fitted on the data) on
+// The seed 001 section 4.3 preprocessing chain (median 7 applied twice, Gaussian
+// sigma = 2, velocity from timestamps, min-max scaling fitted on the data) on
 // 12-channel recordings, timed in process; bench/signal.sh runs the same chain
 // in scipy on the same data and prints the ratio.
 //

@@ -263,7 +263,7 @@ train::RestartOptions RestartOptionsFor(const TrainSettings& s, Eigen::Index com
 }
 
 // The seed goes into the provenance only where randomness was involved:
-// k-means++ (ergodic continuous starts, mixture components) or restarts ≥ 1.
+// k-means++ (ergodic continuous starts, mixture components) or restarts >= 1.
 template <class E>
 std::optional<uint64_t> SeedUsed(const train::RestartOptions& o) {
   const bool continuous = std::is_same_v<typename E::Sequence, ConstFramesView>;
@@ -528,7 +528,7 @@ std::string SampleableNames() {
   return names;
 }
 
-// --emission NAME or NAME:K → the kind and K (0 when the kind takes none).
+// --emission NAME or NAME:K -> the kind and K (0 when the kind takes none).
 std::pair<std::string_view, Eigen::Index> ParseEmission(const std::string& text) {
   const size_t colon = text.find(':');
   const std::string name = text.substr(0, colon);

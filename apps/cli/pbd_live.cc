@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // `apprentice pbd live`: glove + tracker frames as CSV lines from stdin or a
-// TCP socket on localhost (seed 003 §3.3 reads the devices over a socket
+// TCP socket on localhost (seed 003 section 3.3 reads the devices over a socket
 // every 0.15 s); prints every operation as it is recognised and the running
 // action plan. The segmentation is the library's pbd::LiveSegmenter; this
 // file only reads lines and prints.
@@ -112,7 +112,7 @@ class LineSource {
   std::string buffer_;
 };
 
-// One CSV line → a frame; an empty field is a missing value (NaN).
+// One CSV line -> a frame; an empty field is a missing value (NaN).
 primitives::RawFrame ParseFrame(std::string_view line, const std::string& source, int64_t number) {
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
   std::vector<double> values;
@@ -247,7 +247,7 @@ Examples:
     if (number == 0)
       throw InvalidArgument(fmt::format("{}: no frames, expected CSV lines", source.name()));
     announce(live.Finish(), last_time);
-    // The running plan as a process (Algorithm 2) and an action plan.
+    // The running plan as a process (seed 003 Algorithm 2) and an action plan.
     std::vector<int32_t> seg;
     std::vector<std::string> locations;
     for (const auto& op : live.committed()) {

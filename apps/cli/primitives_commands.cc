@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // `apprentice primitives extract|calibrate`: the Table 1 discretisers of seed
-// 003 §3.3 over a dataset, and their calibration.
+// 003 section 3.3 over a dataset, and their calibration.
 
 #include <algorithm>
 #include <filesystem>
@@ -32,7 +32,7 @@ PrimitiveConfig LoadConfig(const std::string& path) {
   return path.empty() ? PrimitiveConfig{} : primitives::ReadConfig(path);
 }
 
-// Stream name → file of every demonstration, for located data errors.
+// Stream name -> file of every demonstration, for located data errors.
 std::map<std::string, std::map<std::string, std::string>> StreamFiles(const std::string& dir) {
   std::map<std::string, std::map<std::string, std::string>> out;
   const io::DatasetIndex index = io::ReadDatasetIndex(dir);

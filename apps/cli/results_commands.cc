@@ -17,7 +17,7 @@
 namespace apprentice::cli {
 namespace {
 
-// A score as a percentage with one decimal, or "–" when the file lacks it.
+// A score as a percentage with one decimal, or "-" when the file lacks it.
 std::string Percent(const io::JsonValue& overall, std::string_view key) {
   const auto v = overall.Find(key);
   if (!v) return "–";

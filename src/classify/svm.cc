@@ -42,15 +42,15 @@ struct Svm::State {
   /// Sorted class ids present in training: libsvm's class order (we hand the
   /// frames to libsvm stably sorted by class, so first occurrence = sorted).
   std::vector<int32_t> trained_classes;
-  FrameMatrix support_vectors;           ///< l × D, grouped by class as libsvm's model->SV.
+  FrameMatrix support_vectors;           ///< l x D, grouped by class as libsvm's model->SV.
   std::vector<int64_t> class_sv_counts;  ///< libsvm's nSV, per trained class.
-  Eigen::MatrixXd coefficients;          ///< (K−1) × l, libsvm's sv_coef.
-  Eigen::VectorXd rho;                   ///< K(K−1)/2, libsvm's rho.
+  Eigen::MatrixXd coefficients;          ///< (K-1) x l, libsvm's sv_coef.
+  Eigen::VectorXd rho;                   ///< K(K-1)/2, libsvm's rho.
   Eigen::VectorXd prob_a, prob_b;        ///< Platt sigmoids per pair; empty without probabilities.
   bool probabilities = false;
-  // Derived (not saved): ‖s‖² per support vector and the l × K(K−1)/2 matrix
+  // Derived (not saved): ||s||^2 per support vector and the l x K(K-1)/2 matrix
   // W with W(s, p) = coefficient of s in pair p's decision function (0 when s
-  // belongs to neither class of p), so a block of decision values is K·W − ρ.
+  // belongs to neither class of p), so a block of decision values is K*W - rho.
   Eigen::VectorXd sv_squared_norms;
   Eigen::MatrixXd pair_weights;
 };
@@ -69,7 +69,7 @@ void SilenceLibsvm() {
 
 int64_t NumPairs(int64_t k) { return k * (k - 1) / 2; }
 
-// libsvm's pair order: (0,1), (0,2), …, (0,K−1), (1,2), …
+// libsvm's pair order: (0,1), (0,2), ..., (0,K-1), (1,2), ...
 int64_t PairIndex(int64_t i, int64_t j, int64_t k) { return i * k - i * (i + 1) / 2 + (j - i - 1); }
 
 void CheckFinite(ConstFramesView frames, std::string_view what) {
@@ -125,7 +125,7 @@ void ValidateParameters(const SvmParameters& p) {
 }
 
 // Every frame of the set as a libsvm sparse row (all D features, 1-based
-// indices, terminated by index −1). Built once; fits only read it.
+// indices, terminated by index -1). Built once; fits only read it.
 class LibsvmRows {
  public:
   explicit LibsvmRows(const FrameMatrix& x) : d_(x.cols()) {
@@ -152,7 +152,7 @@ std::shared_ptr<Svm::State> FinishState(std::shared_ptr<Svm::State> s) {
   for (int64_t i = 0; i < k; ++i) start[i + 1] = start[i] + s->class_sv_counts[i];
   APPRENTICE_DEMAND(start[k] == l);
   // seed 001 eq. 4 per pair, in libsvm's layout (svm_predict_values): SVs of
-  // class i weigh sv_coef[j−1], SVs of class j weigh sv_coef[i].
+  // class i weigh sv_coef[j-1], SVs of class j weigh sv_coef[i].
   for (int64_t i = 0; i < k; ++i) {
     for (int64_t j = i + 1; j < k; ++j) {
       const auto p = PairIndex(i, j, k);
@@ -169,7 +169,7 @@ std::shared_ptr<Svm::State> FinishState(std::shared_ptr<Svm::State> s) {
 
 // Fits libsvm on the rows `rows` (indices into `set`), without probabilities.
 // A single present class gives a constant classifier without calling libsvm
-// (libsvm would too, but needs ≥ 2 classes for a decision function).
+// (libsvm would too, but needs >= 2 classes for a decision function).
 std::shared_ptr<Svm::State> FitRows(const SvmTrainingSet& set, LibsvmRows& nodes,
                                     std::vector<Eigen::Index> rows, const SvmParameters& params,
                                     const SvmOptions& options) {
@@ -242,14 +242,14 @@ std::shared_ptr<Svm::State> FitRows(const SvmTrainingSet& set, LibsvmRows& nodes
   return FinishState(std::move(s));
 }
 
-// Decision values of a block of frames: K·W − ρ with the RBF kernel expanded
-// as ‖x‖² + ‖s‖² − 2 x·s (one matrix product per block instead of libsvm's
+// Decision values of a block of frames: K*W - rho with the RBF kernel expanded
+// as ||x||^2 + ||s||^2 - 2 x*s (one matrix product per block instead of libsvm's
 // row-by-row sparse loop).
 void BlockDecisions(const Svm::State& s, const Eigen::Ref<const RowMajorMatrix>& x,
                     Eigen::Ref<RowMajorMatrix> out) {
   const Eigen::VectorXd xn = x.rowwise().squaredNorm();
-  Eigen::MatrixXd k = x * s.support_vectors.transpose();  // B × l
-  // ‖x − s‖² clamped at 0 (cancellation), then Eigen's vectorised exp: the
+  Eigen::MatrixXd k = x * s.support_vectors.transpose();  // B x l
+  // ||x - s||^2 clamped at 0 (cancellation), then Eigen's vectorised exp: the
   // exponentials, not the products, dominate a scalar loop.
   k = ((-2.0 * k).colwise() + xn).rowwise() + s.sv_squared_norms.transpose();
   k = (k.array().max(0.0) * -s.parameters.gamma).exp().matrix();
@@ -281,7 +281,7 @@ void CheckFrames(const Svm::State& s, ConstFramesView frames) {
   CheckFinite(frames, "SVM input");
 }
 
-// One-vs-one majority vote (seed 001 §3.1) with libsvm's rule: dec > 0 votes
+// One-vs-one majority vote (seed 001 section 3.1) with libsvm's rule: dec > 0 votes
 // for the pair's first class, and the first class with the most votes wins
 // (ties to the lower class id).
 int32_t Vote(const Svm::State& s, const double* dec, std::vector<int>& votes) {
@@ -299,7 +299,7 @@ int32_t Vote(const Svm::State& s, const double* dec, std::vector<int>& votes) {
 }
 
 // Platt's sigmoid fit as Lin, Lin & Weng (2007), "A note on Platt's
-// probabilistic outputs for support vector machines", Algorithm 1 — the
+// probabilistic outputs for support vector machines", Algorithm 1 -- the
 // Newton method with backtracking that libsvm's sigmoid_train implements;
 // transcribed with its constants so fits on the same values agree.
 // P(first class | f) = 1 / (1 + exp(A f + B)).
@@ -369,7 +369,7 @@ std::pair<double, double> SigmoidTrain(const std::vector<double>& dec,
 
 double SigmoidPredict(double dec, double a, double b) {
   const double f = dec * a + b;
-  // 1 − p is used later: avoid catastrophic cancellation (libsvm's sigmoid_predict).
+  // 1 - p is used later: avoid catastrophic cancellation (libsvm's sigmoid_predict).
   return f >= 0 ? std::exp(-f) / (1.0 + std::exp(-f)) : 1.0 / (1 + std::exp(f));
 }
 
@@ -417,7 +417,7 @@ void MulticlassProbability(int k, const Eigen::MatrixXd& r, double* p) {
 
 // Fold of every frame. With groups: whole groups, largest first (ties to the
 // smaller group id), each to the fold with the fewest frames so far (ties to
-// the lower fold) — deterministic and balanced by frame count. Without groups:
+// the lower fold) -- deterministic and balanced by frame count. Without groups:
 // a seeded shuffle of the frames dealt round-robin.
 std::vector<int32_t> FoldsOf(const SvmTrainingSet& set, int folds, uint64_t seed,
                              std::string_view what) {
@@ -546,7 +546,7 @@ FrameMatrix Svm::PredictProbabilities(ConstFramesView frames) const {
   const int k = static_cast<int>(s.trained_classes.size());
   FrameMatrix out = FrameMatrix::Zero(frames.rows(), s.num_classes);
   // libsvm's svm_predict_probability: pairwise sigmoids clipped to
-  // [1e−7, 1 − 1e−7], then coupled (two classes: the sigmoid itself).
+  // [1e-7, 1 - 1e-7], then coupled (two classes: the sigmoid itself).
   const double min_prob = 1e-7;
   // One job per block of kBlock frames (each frame is independent and writes
   // its own row), so the result does not depend on the thread count.
@@ -648,9 +648,9 @@ Svm TrainSvm(const SvmTrainingSet& set, const SvmParameters& parameters, const S
     return Svm(std::move(state));
   }
 
-  // Out-of-fold decision values for the Platt fit (seed 001 §3.2 uses the SVM's
+  // Out-of-fold decision values for the Platt fit (seed 001 section 3.2 uses the SVM's
   // outputs as probabilities; fitting the sigmoids on the SVM's own training
-  // frames would make them over-confident — Platt 1999 §2.2).
+  // frames would make them over-confident -- Platt 1999 section 2.2).
   RowMajorMatrix oof;
   if (grid != nullptr) {
     if (!(grid->best == parameters)) {
@@ -696,7 +696,7 @@ Svm TrainSvm(const SvmTrainingSet& set, const SvmParameters& parameters, const S
         }
       }
       // No out-of-fold value (a class missing from every other fold): the fit
-      // on no data is A = 0, B = 0, i.e. ½ — the coupling then relies on the
+      // on no data is A = 0, B = 0, i.e. 1/2 -- the coupling then relies on the
       // other pairs.
       const auto [a, b] = SigmoidTrain(dec, positive);
       s.prob_a[PairIndex(i, j, k)] = a;

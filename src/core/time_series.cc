@@ -99,7 +99,7 @@ double TimeSeries::Time(int64_t t) const {
 
 int64_t TimeSeries::FrameAtOrAfter(double seconds) const {
   const int64_t n = num_frames();
-  if (std::isnan(seconds)) return n;  // No time is ≥ NaN.
+  if (std::isnan(seconds)) return n;  // No time is >= NaN.
   if (rate_hz_) {
     // Smallest t with start + t/rate >= seconds, robust to rounding of t/rate.
     double raw = std::ceil((seconds - start_time_) * *rate_hz_ - 1e-9);

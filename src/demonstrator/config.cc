@@ -19,8 +19,8 @@ std::vector<ObjectProfile> DefaultObjectProfiles() {
   // Handle / body diameters and masses of common workshop items: a 1.5 L and
   // a 0.5 L PET bottle (full), a 6 mm flat screwdriver, a 450 g and a 250 g
   // claw hammer (head + handle), a hand-held tape dispenser with its roll,
-  // 160 mm diagonal cutting pliers. Friction: PET on dry skin ≈ 0.45,
-  // rubberised handles ≈ 0.6.
+  // 160 mm diagonal cutting pliers. Friction: PET on dry skin ~ 0.45,
+  // rubberised handles ~ 0.6.
   return {
       {.name = "bottle_big",
        .grip_diameter_m = 0.090,
@@ -45,9 +45,9 @@ std::vector<ObjectProfile> DefaultObjectProfiles() {
 }
 
 std::vector<SubjectProfile> DefaultSubjects() {
-  // Seed 003 §4: four users, three men and a woman, with different hand and
-  // arm sizes. Hand lengths around the adult means (≈ 19 cm men, ≈ 17.5 cm
-  // women); speed factors within 0.8–1.25.
+  // Seed 003 section 4: four users, three men and a woman, with different hand and
+  // arm sizes. Hand lengths around the adult means (~ 19 cm men, ~ 17.5 cm
+  // women); speed factors within 0.8-1.25.
   return {
       {.name = "s1",
        .sex = "male",
@@ -543,15 +543,7 @@ DemonstratorConfig ParseConfig(std::string_view text, const std::string& file) {
   const io::JsonDocument doc = io::ParseJson(text, file);
   const io::JsonValue root = doc.root();
   if (!root.is_object()) root.Fail("expected an object (a demonstrator configuration)");
-  const io::JsonValue format = root.At("format");
-  if (!format.is_string() || format.String() != kConfigFormat) {
-    format.Fail(fmt::format("expected \"{}\", found {}", kConfigFormat, format.raw().dump()));
-  }
-  const io::JsonValue version = root.At("version");
-  if (version.Int(1) != kConfigVersion) {
-    version.Fail(
-        fmt::format("this build reads version {}, found {}", kConfigVersion, version.raw().dump()));
-  }
+  io::CheckExactFormatHeader(root, kConfigFormat, kConfigVersion);
   DemonstratorConfig c;
   io::JsonReader reader(root, io::Presence::kOptional);
   reader.Known("format");  // both checked above

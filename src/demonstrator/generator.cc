@@ -233,7 +233,7 @@ GeneratedRecording Run(const DemonstratorConfig& config, const pbd::Catalogue& c
     truth.push_back(PerformOperation(context, plan, state, code, area));
     locations.push_back(area);
     if (!job.is_process || !IsGrasp(code)) continue;
-    // Seed 003 §3.2.4: inefficient executions. A regrasp repeats the grasp;
+    // Seed 003 section 3.2.4: inefficient executions. A regrasp repeats the grasp;
     // a superfluous set-down puts the object on another area and takes it
     // again before the process goes on.
     if (rng.Bernoulli(config.disturbances.regrasp_probability)) {

@@ -30,7 +30,7 @@ double MinimumJerkAcceleration(double tau) {
 
 double ReachDuration(double distance, const ReachConfig& reach) {
   const double d = std::max(distance, 0.0);
-  // 1.875 = peak of ds/dτ: the minimum-jerk peak speed is 1.875·D/T.
+  // 1.875 = peak of ds/dtau: the minimum-jerk peak speed is 1.875*D/T.
   return std::max(reach.base_s + reach.per_m_s * d, 1.875 * d / reach.max_speed_m_s);
 }
 
@@ -98,7 +98,7 @@ void PoseTrack::MoveTo(const Pose& target, double duration,
   APPRENTICE_DEMAND(duration >= 0);
   std::optional<Eigen::Vector3d> control;
   if (via) {
-    // Quadratic Bézier B(s) = (1−s)²p₀ + 2s(1−s)c + s²p₁ with B(½) = via.
+    // Quadratic Bezier B(s) = (1-s)^2p_0 + 2s(1-s)c + s^2p_1 with B(1/2) = via.
     control = 2.0 * *via - 0.5 * (last_pose().position + target.position);
   }
   Pose p = target;

@@ -55,7 +55,7 @@ class Draw {
   int In(const CountInterval& i) const { return c_.rng.UniformInt(i.min, i.max); }
   double Pause() const { return In(c_.config.timing.pause_s) / c_.subject.speed; }
   // The canonical orientation turned by a heading error about world z and a
-  // tilt about world x (seed 003 §3.3: the calibration vectors hold for the
+  // tilt about world x (seed 003 section 3.3: the calibration vectors hold for the
   // canonical approach; people approach a little differently every time).
   Eigen::Quaterniond Orientation(const Vec3& rpy_deg) const {
     const double o = c_.config.variation.orientation_deg * kDeg;
@@ -65,7 +65,7 @@ class Draw {
             AxisAngle(Eigen::Vector3d::UnitX(), tilt) * FromRpyDeg(rpy_deg))
         .normalized();
   }
-  // Where in `area` the object lands (or the glass, screw, nail, … stands).
+  // Where in `area` the object lands (or the glass, screw, nail, ... stands).
   Eigen::Vector3d PointIn(const pbd::LocationArea& area, double height_m) const {
     const Eigen::Vector2d d = PointInDisc(c_.config.variation.location * area.radius_m, c_.rng);
     return {area.centre.x() + d.x(), area.centre.y() + d.y(), height_m};
@@ -106,7 +106,7 @@ double Reach(const ScriptContext& c, HandPlan& plan, const Pose& target) {
                                    1.875 * distance / c.config.reach.max_speed_m_s);
   std::optional<Eigen::Vector3d> via;
   if (distance > 0.1) {
-    Eigen::Vector3d right(d.y(), -d.x(), 0.0);  // d × z: to the right of the motion
+    Eigen::Vector3d right(d.y(), -d.x(), 0.0);  // d x z: to the right of the motion
     right = right.norm() > 1e-6 ? right.normalized() : Eigen::Vector3d::Zero();
     // One draw per statement: the order of evaluation inside an expression
     // is the compiler's choice, and the random stream must not depend on it.
@@ -119,7 +119,7 @@ double Reach(const ScriptContext& c, HandPlan& plan, const Pose& target) {
 }
 
 // Small thumb / index / middle corrections while a tool is taken or set down
-// (seed 003 §4: the screwdriver's G and P resemble SL).
+// (seed 003 section 4: the screwdriver's G and P resemble SL).
 void Adjustments(const ScriptContext& c, HandPlan& plan, double t0, double duration) {
   const double amplitude = c.profile.adjust_deg;
   if (amplitude <= 0 || duration <= 0) return;
@@ -402,7 +402,7 @@ void Tape(const ScriptContext& c, HandPlan& plan, const pbd::LocationArea& area)
   plan.Sync();
 }
 
-// C: engage the wire with the jaws, squeeze the handles 1–3 times (flexion
+// C: engage the wire with the jaws, squeeze the handles 1-3 times (flexion
 // and grip-force peaks), back off.
 void Cut(const ScriptContext& c, HandPlan& plan, const pbd::LocationArea& area) {
   const Draw draw(c);

@@ -22,7 +22,7 @@ constexpr int kFingers = 5;
 constexpr Eigen::Index kPressColumn = 5;
 constexpr Eigen::Index kQuatColumn = 10;
 
-// A first-order Gauss–Markov (Ornstein–Uhlenbeck) process sampled at dt:
+// A first-order Gauss-Markov (Ornstein-Uhlenbeck) process sampled at dt:
 // stationary standard deviation `sd`, correlation time `tau`. It starts in
 // its stationary distribution, so statistics do not depend on the position
 // in the recording.
@@ -62,7 +62,7 @@ const std::vector<Channel>& TrackerChannels() {
 std::vector<bool> DropMask(int64_t frames, const DropoutConfig& dropout, Rng& rng) {
   std::vector<bool> mask(static_cast<size_t>(std::max<int64_t>(frames, 0)), false);
   if (dropout.rate <= 0) return mask;
-  // Gilbert–Elliott: the stationary dropped fraction is p_in / (p_in + p_out).
+  // Gilbert-Elliott: the stationary dropped fraction is p_in / (p_in + p_out).
   const double p_out = 1.0 / dropout.burst_frames;
   const double p_in = std::min(1.0, dropout.rate * p_out / (1.0 - dropout.rate));
   bool dropping = false;
@@ -93,8 +93,8 @@ SensorFrames MeasureHand(std::span<const HandState> truth, double rate_hz, const
   std::vector<GaussMarkov> drift;
   for (int i = 0; i < kFingers; ++i)
     drift.emplace_back(s.flex.drift_sd_deg, s.flex.drift_time_s, dt, rng);
-  // A rotation vector with independent components of sd σ/√3 has an RMS
-  // angle of σ.
+  // A rotation vector with independent components of sd sigma/sqrt3 has an RMS
+  // angle of sigma.
   const double align_sd = s.imu.alignment_sd_deg * kDeg / std::sqrt(3.0);
   // One draw per statement (argument evaluation order is unspecified).
   Eigen::Vector3d misalignment;

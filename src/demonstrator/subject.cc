@@ -37,7 +37,7 @@ Fingers ContactFlexion(const HandConfig& hand, double hand_length_m, double diam
 
 Fingers GripForces(const HandConfig& hand, const SubjectProfile& subject,
                    const ObjectProfile& object) {
-  // Two opposed contact sides hold the weight through friction: 2μN ≥ mg.
+  // Two opposed contact sides hold the weight through friction: 2muN >= mg.
   const double slip_n = object.mass_kg * kGravity / (2.0 * object.friction);
   const double total =
       std::max(hand.min_grip_force_n, hand.grip_safety * slip_n) * subject.strength;
@@ -57,7 +57,7 @@ double TrialAmplitude(double base, const VariationConfig& variation, Rng& rng) {
 }
 
 Eigen::Vector2d PointInDisc(double radius, Rng& rng) {
-  // r = R·√u makes the density uniform over the area.
+  // r = R*sqrtu makes the density uniform over the area.
   const double r = radius * std::sqrt(rng.Uniform());
   const double a = kTwoPi * rng.Uniform();
   return {r * std::cos(a), r * std::sin(a)};

@@ -74,7 +74,7 @@ bool SegmentationFoldScored(const SegmentationFold& f) { return f.scores.labelle
 bool ClassificationFoldScored(const ClassificationFold& f) { return f.scores.series > 0; }
 
 // Scores made by ScoreSegmentation / ScoreClassification with this
-// vocabulary: a K × (K + 1) confusion matrix (the report indexes it).
+// vocabulary: a K x (K + 1) confusion matrix (the report indexes it).
 void CheckConfusion(const CountMatrix& confusion, const LabelVocabulary& vocabulary,
                     std::string_view where) {
   const Eigen::Index k = vocabulary.size();

@@ -90,7 +90,7 @@ double NormalisedEdit(const std::vector<int32_t>& truth, const std::vector<int32
 }
 
 void CheckThreshold(double threshold) {
-  // MS-TCN uses 0.1, 0.25, 0.5; a threshold ≤ 0 would let a segment of another
+  // MS-TCN uses 0.1, 0.25, 0.5; a threshold <= 0 would let a segment of another
   // label (IoU written 0) count as a hit.
   if (!(threshold > 0.0 && threshold <= 1.0)) {
     throw InvalidArgument(
@@ -102,7 +102,7 @@ double Ratio(int64_t numerator, int64_t denominator) {
   return denominator > 0 ? static_cast<double>(numerator) / static_cast<double>(denominator) : 0.0;
 }
 
-// Per-class precision, recall and F1 from a truth × predicted count matrix
+// Per-class precision, recall and F1 from a truth x predicted count matrix
 // (last column = kUnlabelled predictions, never a class's prediction).
 std::vector<ClassScores> PerClass(const Eigen::Matrix<int64_t, Eigen::Dynamic, Eigen::Dynamic>& c,
                                   const LabelVocabulary& vocabulary) {

@@ -333,7 +333,7 @@ struct StreamingPipeline::Impl {
     passthrough.Clear();
     last_time.reset();
   }
-  // Feeds the frames of buffers[k − 1] to stage k.
+  // Feeds the frames of buffers[k - 1] to stage k.
   void Forward(size_t k) {
     const FrameBuffer& in = buffers[k - 1];
     for (Eigen::Index i = 0; i < in.size(); ++i)

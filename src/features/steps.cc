@@ -283,8 +283,8 @@ class DerivativeFilter : public FrameFilter {
   signal::StreamingDerivative s_;
 };
 
-// Where output column j comes from: input column `source[j]` when ≥ 0, else
-// filter column −1 − source[j].
+// Where output column j comes from: input column `source[j]` when >= 0, else
+// filter column -1 - source[j].
 using Layout = std::vector<Eigen::Index>;
 
 // Runs a FrameFilter on the selected channels and assembles each output frame
@@ -413,7 +413,7 @@ class FilterStep : public Step {
   }
 };
 
-// seed 001 §4.3: "median filter … length of the filter was 7 and it was applied twice".
+// seed 001 section 4.3: "median filter ... length of the filter was 7 and it was applied twice".
 class MedianStep : public FilterStep {
  public:
   MedianStep(Location origin, std::optional<std::vector<std::string>> patterns,
@@ -446,7 +446,7 @@ class MedianStep : public FilterStep {
   signal::MedianOptions o_;
 };
 
-// seed 001 §4.3: a Gaussian filter on the finger positions and on the velocity.
+// seed 001 section 4.3: a Gaussian filter on the finger positions and on the velocity.
 class GaussianStep : public FilterStep {
  public:
   GaussianStep(Location origin, std::optional<std::vector<std::string>> patterns,
@@ -518,8 +518,8 @@ class SavgolStep : public FilterStep {
     PatternsToJson(p);
     return {{"savgol", std::move(p)}};
   }
-  // With "interp" the first window/2 + 1 outputs all wait for frame window − 1,
-  // which is window − 1 frames of latency for output 0.
+  // With "interp" the first window/2 + 1 outputs all wait for frame window - 1,
+  // which is window - 1 frames of latency for output 0.
   Eigen::Index latency() const override {
     return o_.mode == signal::EdgeMode::kInterp ? o_.window - 1 : o_.window / 2;
   }
@@ -547,8 +547,8 @@ class SavgolStep : public FilterStep {
   signal::SavgolOptions o_;
 };
 
-// seed 001 §4.3: "The velocity was estimated by time differences between two
-// consecutive time instants" — here numpy.gradient over the time axis in
+// seed 001 section 4.3: "The velocity was estimated by time differences between two
+// consecutive time instants" -- here numpy.gradient over the time axis in
 // seconds (signal/derivative.h), so an irregular rate does not bias it.
 class DerivativeStep : public FilterStep {
  public:
@@ -638,7 +638,7 @@ void MapStream::Push(double time, std::span<const double> frame, FrameBuffer& ou
   step_.Map(frame.data(), out.AppendUninitialised(time));
 }
 
-// seed 001 §4.3: "every dimension was linearly scaled … the average of the
+// seed 001 section 4.3: "every dimension was linearly scaled ... the average of the
 // minima and maxima" (signal/scaling.h), or z-scores.
 class ScaleStep : public MapStep {
  public:
@@ -790,7 +790,7 @@ class QuaternionFilter : public FrameFilter {
 };
 
 // Tracker quaternions need a unit norm and a consistent sign before they are
-// smoothed or modelled (seed 000 §6, Table 2 orientations; rotation.h).
+// smoothed or modelled (seed 000 section 6, Table 2 orientations; rotation.h).
 class QuaternionStep : public FilterStep {
  public:
   QuaternionStep(Location origin, std::optional<std::vector<std::string>> patterns, bool normalize,
@@ -834,7 +834,7 @@ class QuaternionStep : public FilterStep {
 };
 
 // ---------------------------------------------------------------------------
-// PCA (seed 002 §3.1): the selected channels are replaced by their principal
+// PCA (seed 002 section 3.1): the selected channels are replaced by their principal
 // component scores, inserted where the first selected channel was; fitted per
 // modality by selecting that modality's channels.
 
@@ -1073,7 +1073,7 @@ class DownsampleStep : public RetimeStep {
   signal::DownsampleOptions o_;
 };
 
-// seed 002 §3: "normalization in time (same number of data for each time
+// seed 002 section 3: "normalization in time (same number of data for each time
 // series)". The output positions depend on the sequence length, so there is
 // no streaming form.
 class NormalizeLengthStep : public RetimeStep {

@@ -17,8 +17,8 @@
 
 // Hand-written because no Debian-packaged CSV library is both strict (exact
 // file:line:column diagnostics for ragged rows, bad numbers, bad encodings)
-// and fast enough (≥ 200 MB/s); number conversion itself is std::from_chars,
-// which libstdc++ 12 implements with the Eisel–Lemire fast path.
+// and fast enough (>= 200 MB/s); number conversion itself is std::from_chars,
+// which libstdc++ 12 implements with the Eisel-Lemire fast path.
 
 namespace apprentice::io {
 namespace {

@@ -18,7 +18,7 @@ namespace {
 
 constexpr double kTolerance = models::kStochasticTolerance;
 
-// A covariance as the parser reads it: D × D finite numbers, symmetric within
+// A covariance as the parser reads it: D x D finite numbers, symmetric within
 // models::GaussianFullEmission::kSymmetryTolerance and positive definite, each
 // failure located at its JSON pointer.
 Eigen::MatrixXd ReadCovariance(const JsonValue& v, Eigen::Index d) {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The JIGSAWS importer (docs/formats.md §12.1): kinematics, gesture
+// The JIGSAWS importer (docs/formats.md section 12.1): kinematics, gesture
 // transcriptions and the meta file of one task, in either layout.
 #include "apprentice/io/importers.h"
 
@@ -49,7 +49,7 @@ constexpr std::array<const char*, 4> kJigsawsBlocks = {"master_left", "master_ri
 
 constexpr std::array<const char*, 3> kJigsawsTasks = {"Knot_Tying", "Needle_Passing", "Suturing"};
 
-// "<Task>_<S><NNN><extension>" → subject and trial.
+// "<Task>_<S><NNN><extension>" -> subject and trial.
 struct TrialName {
   std::string id;
   std::string subject;
@@ -316,7 +316,7 @@ std::vector<JigsawsSegment> ParseJigsawsTranscription(std::string_view text,
 }
 
 const std::vector<std::string>& JigsawsGrsKeys() {
-  // JIGSAWS readme, meta file columns 4–9 (the modified OSATS items).
+  // JIGSAWS readme, meta file columns 4-9 (the modified OSATS items).
   static const std::vector<std::string> keys = {
       "grs_respect_for_tissue", "grs_suture_needle_handling", "grs_time_and_motion",
       "grs_flow_of_operation",  "grs_overall_performance",    "grs_quality_of_final_product"};
@@ -487,7 +487,7 @@ Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& optio
   problems.ThrowIfAny();
 
   // The vocabulary: the gestures of this task's transcriptions, by number
-  // (G1, G11, G12, … — numeric, not lexical, order).
+  // (G1, G11, G12, ... -- numeric, not lexical, order).
   std::set<int32_t> gestures;
   for (const TrialData& d : data) {
     for (const JigsawsSegment& s : d.segments) gestures.insert(s.gesture);

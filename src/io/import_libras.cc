@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The UCI Libras Movement importer (docs/formats.md §12.3).
+// The UCI Libras Movement importer (docs/formats.md section 12.3).
 #include "apprentice/io/importers.h"
 
 #include <algorithm>
@@ -24,7 +24,7 @@ using namespace import;
 // Libras
 
 const std::vector<std::string>& LibrasClassNames() {
-  // movement_libras.names, §7 "Attribute Information", attribute 91.
+  // movement_libras.names, section 7 "Attribute Information", attribute 91.
   static const std::vector<std::string> names = {"curved swing",
                                                  "horizontal swing",
                                                  "vertical swing",
@@ -44,7 +44,7 @@ const std::vector<std::string>& LibrasClassNames() {
 }
 
 Dataset ParseLibras(std::string_view text, const std::string& file) {
-  constexpr int64_t kPoints = 45;  // movement_libras.names §4: 45 frames per video.
+  constexpr int64_t kPoints = 45;  // movement_libras.names section 4: 45 frames per video.
   constexpr size_t kFields = 2 * kPoints + 1;
   const size_t start = CheckUtf8Text(text, file);
   std::vector<Channel> channels = {{"x", ""}, {"y", ""}};

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The UEA/UCR `.ts` importer (docs/formats.md §12.2).
+// The UEA/UCR `.ts` importer (docs/formats.md section 12.2).
 #include "apprentice/io/importers.h"
 
 #include <algorithm>

@@ -403,4 +403,15 @@ int64_t CheckFormatHeader(const JsonValue& root, std::string_view format, int64_
   return CheckVersion(root, fmt::format("{} format", what), newest);
 }
 
+void CheckExactFormatHeader(const JsonValue& root, std::string_view format, int64_t version) {
+  const JsonValue f = root.At("format");
+  if (!f.is_string() || f.String() != format) {
+    f.Fail(fmt::format("expected \"{}\", found {}", format, f.raw().dump()));
+  }
+  const JsonValue v = root.At("version");
+  if (v.Int(1) != version) {
+    v.Fail(fmt::format("this build reads version {}, found {}", version, v.raw().dump()));
+  }
+}
+
 }  // namespace apprentice::io

@@ -27,7 +27,7 @@ std::string CsvStem(const std::string& name) {
   return name.substr(0, name.size() - (name.ends_with(".gz") ? 7 : 4));
 }
 
-// One symbol from a CSV value: a whole number ≥ 0, or missing (NaN → −1).
+// One symbol from a CSV value: a whole number >= 0, or missing (NaN -> -1).
 int32_t Symbol(double v, const SequenceInput& in, size_t k, Eigen::Index t, Eigen::Index c) {
   if (std::isnan(v)) return -1;
   if (!(v >= 0.0 && v < 2147483647.0 && v == std::floor(v))) {

@@ -66,7 +66,7 @@ void CategoricalEmission::LogLikelihood(Sequence x, LogLikelihoodMatrix& out) co
 }
 
 void CategoricalEmission::Likelihood(Sequence x, LogLikelihoodMatrix& out) const {
-  // probabilities_ is N × M column-major: column s is symbol s's N values.
+  // probabilities_ is N x M column-major: column s is symbol s's N values.
   GatherBySymbol(x, probabilities_.data(), num_states(), num_symbols(), 1.0, out);
 }
 
@@ -74,7 +74,7 @@ CategoricalEmission::Accumulator::Accumulator(const CategoricalEmission& e)
     : counts_(Eigen::MatrixXd::Zero(e.num_states(), e.num_symbols())) {}
 
 void CategoricalEmission::Accumulator::Add(Sequence x, const LogLikelihoodMatrix& gamma) {
-  // Column x_t of the N × M counts (contiguous) += γ_t, with raw pointers:
+  // Column x_t of the N x M counts (contiguous) += gamma_t, with raw pointers:
   // per frame the work is N additions, less than a dynamic Eigen block's setup.
   const Eigen::Index n = counts_.rows();
   double* counts = counts_.data();
@@ -103,8 +103,8 @@ CategoricalEmission CategoricalEmission::Maximize(const Accumulator& acc,
 
 namespace {
 
-// acc_c = Σ_d (x_d − μ_dc)² / σ²_dc for the `width` columns (a multiple of
-// kLanes) of dimension-major μ and 1/σ², Lanes at a time.
+// acc_c = Sigma_d (x_d - mu_dc)^2 / sigma^2_dc for the `width` columns (a multiple of
+// kLanes) of dimension-major mu and 1/sigma^2, Lanes at a time.
 void SquaredDistances(const double* frame, Eigen::Index dims, const double* mean,
                       const double* inv_var, Eigen::Index width, double* acc) {
   using internal::Broadcast;
@@ -161,7 +161,7 @@ GaussianDiagEmission::GaussianDiagEmission(Eigen::MatrixXd means, Eigen::MatrixX
   }
   mean_rm_ = means_;
   inv_var_rm_ = variances_.cwiseInverse();
-  // Dimension-major, states padded to whole Lanes (padding: mean 0, 1/σ² 0,
+  // Dimension-major, states padded to whole Lanes (padding: mean 0, 1/sigma^2 0,
   // so it contributes 0 and is never read back).
   const Eigen::Index padded = internal::PaddedToLanes(means_.rows());
   mean_dm_.setZero(means_.cols(), padded);
@@ -188,7 +188,7 @@ void GaussianDiagEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix&
     for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
     if (complete) {
       // Dimension-major so the innermost loop runs over states, whole Lanes
-      // at a time: o_i = Σ_d (x_d − μ_id)² / σ²_id, then the constants.
+      // at a time: o_i = Sigma_d (x_d - mu_id)^2 / sigma^2_id, then the constants.
       SquaredDistances(frame, dims, mean_dm_.data(), inv_var_dm_.data(), mean_dm_.cols(), acc);
       for (Eigen::Index i = 0; i < n; ++i) o[i] = log_norm_(i) - 0.5 * acc[i];
     } else {
@@ -212,8 +212,8 @@ GaussianDiagEmission::Accumulator::Accumulator(const GaussianDiagEmission& e)
       sum_squares_(Eigen::MatrixXd::Zero(e.num_states(), e.num_dimensions())) {}
 
 void GaussianDiagEmission::Accumulator::Add(const Sequence& x, const LogLikelihoodMatrix& gamma) {
-  // Σ_t γ_ti x_t and Σ_t γ_ti x_t² accumulated frame by frame into row-major
-  // N × D sums: no T × D temporaries (which, allocated per sequence, cost more
+  // Sigma_t gamma_ti x_t and Sigma_t gamma_ti x_t^2 accumulated frame by frame into row-major
+  // N x D sums: no T x D temporaries (which, allocated per sequence, cost more
   // in page faults than the arithmetic), and missing values skipped exactly.
   const Eigen::Index n = gamma.cols();
   const Eigen::Index dims = x.cols();
@@ -319,7 +319,7 @@ GaussianMixtureDiagEmission::GaussianMixtureDiagEmission(Eigen::MatrixXd weights
     if (std::abs(sum - 1.0) > 1e-9)
       throw InvalidArgument(fmt::format("weights of state {} sum to {:.12g}, expected 1", i, sum));
   }
-  // Columns padded to whole Lanes (padding: mean 0, 1/σ² 0, never read back).
+  // Columns padded to whole Lanes (padding: mean 0, 1/sigma^2 0, never read back).
   const Eigen::Index padded = internal::PaddedToLanes(n * k);
   mean_dm_.setZero(dims, padded);
   inv_var_dm_.setZero(dims, padded);
@@ -367,9 +367,9 @@ void GaussianMixtureDiagEmission::FrameComponents(const double* frame, double* o
 namespace {
 
 // Within each group of k consecutive entries of `l` (one state's
-// components): max_g, and e_c = exp(l_c − max_g) into `e` (Lanes at a time,
+// components): max_g, and e_c = exp(l_c - max_g) into `e` (Lanes at a time,
 // the few entries below exp's range redone exactly). Groups whose maximum is
-// −inf get e = 0.
+// -inf get e = 0.
 void GroupSoftmaxTerms(const double* l, Eigen::Index groups, Eigen::Index k, double* max_out,
                        double* e) {
   const Eigen::Index cols = groups * k;
@@ -420,7 +420,7 @@ void GaussianMixtureDiagEmission::LogLikelihood(const Sequence& x, LogLikelihood
   if (x.cols() != dims)
     throw InvalidArgument(fmt::format("frames have {} dimensions, expected {}", x.cols(), dims));
   out.resize(x.rows(), n);
-  // Per frame, in buffers of one frame: the components, then log Σ_k exp
+  // Per frame, in buffers of one frame: the components, then log Sigma_k exp
   // shifted by each state's maximum (exp in Lanes, one log per state).
   FrameSums<> components(mean_dm_.cols()), terms(mean_dm_.cols()), maxima(n);
   for (Eigen::Index t = 0; t < x.rows(); ++t) {
@@ -456,12 +456,12 @@ void GaussianMixtureDiagEmission::Accumulator::Add(const Sequence& x,
     throw InvalidArgument(
         fmt::format("frames have {} dimensions, expected {}", dims, emission_->num_dimensions()));
   }
-  // Responsibilities W(t, i·K + c) = γ_ti · r_tic (r: the softmax of state i's
+  // Responsibilities W(t, i*K + c) = gamma_ti * r_tic (r: the softmax of state i's
   // component terms), a block of frames at a time into a buffer on the stack
-  // (a T × N·K buffer per sequence would be allocated and page-faulted for
+  // (a T x N*K buffer per sequence would be allocated and page-faulted for
   // every sequence of every iteration); then, for blocks without missing
   // values, the weighted sums are two products over the block's frames,
-  // Σ_t W_tc x_td and Σ_t W_tc x²_td (Eigen's GEMM).
+  // Sigma_t W_tc x_td and Sigma_t W_tc x^2_td (Eigen's GEMM).
   const Eigen::Index padded = emission_->mean_dm_.cols();
   constexpr Eigen::Index kBlockValues = 4096;
   const Eigen::Index block =

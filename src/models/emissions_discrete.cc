@@ -205,7 +205,7 @@ void ClassifierPosteriorEmission::Accumulator::Merge(const Accumulator& other) {
 
 ClassifierPosteriorEmission ClassifierPosteriorEmission::Maximize(
     const Accumulator& acc, const EmissionTrainingOptions& options) const {
-  if (!trainable_) return *this;  // seed 001 §3.3: B known in advance, only A is learned.
+  if (!trainable_) return *this;  // seed 001 section 3.3: B known in advance, only A is learned.
   return ClassifierPosteriorEmission(
       NormalisedCounts(acc.counts(), confusion_, options.pseudo_count), true);
 }

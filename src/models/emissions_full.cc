@@ -19,9 +19,9 @@ namespace {
 
 const double kLog2Pi = std::log(2.0 * std::numbers::pi);
 
-// Complete frames are processed in blocks of this many: each block's F × D
-// matrix stays in cache across the N states (one long T × D block per state
-// measured 4× slower at T = 10⁵, D = 12).
+// Complete frames are processed in blocks of this many: each block's F x D
+// matrix stays in cache across the N states (one long T x D block per state
+// measured 4x slower at T = 10^5, D = 12).
 constexpr size_t kBlockFrames = 512;
 
 // Calls f(block) for consecutive blocks of at most kBlockFrames indices.
@@ -78,7 +78,7 @@ FramePartition Partition(const ConstFramesView& x) {
   return p;
 }
 
-// Σ restricted to rows `r` and columns `c`.
+// Sigma restricted to rows `r` and columns `c`.
 Eigen::MatrixXd Block(const Eigen::MatrixXd& m, const std::vector<Eigen::Index>& r,
                       const std::vector<Eigen::Index>& c) {
   Eigen::MatrixXd out(static_cast<Eigen::Index>(r.size()), static_cast<Eigen::Index>(c.size()));
@@ -90,7 +90,7 @@ Eigen::MatrixXd Block(const Eigen::MatrixXd& m, const std::vector<Eigen::Index>&
   return out;
 }
 
-// The chosen frames' chosen dimensions, one frame per row (F × dims,
+// The chosen frames' chosen dimensions, one frame per row (F x dims,
 // column-major: each dimension's F values contiguous for the solves below).
 Eigen::MatrixXd Gather(const ConstFramesView& x, std::span<const Eigen::Index> frames,
                        const std::vector<Eigen::Index>* dims) {
@@ -153,11 +153,11 @@ Eigen::MatrixXd Factorise(const Eigen::MatrixXd& c, Eigen::Index dims, const std
   return llt.matrixL();
 }
 
-// log_norm − ½ ‖L⁻¹ z_f‖² for every row z_f of z (F × D), written to
+// log_norm - 1/2 ||L^-^1 z_f||^2 for every row z_f of z (F x D), written to
 // out(frames[f], col). One triangular solve with all F right-hand sides as a
-// matrix, Z L⁻ᵀ (Z Lᵀ = z solved on the right): with the frames as rows this
-// runs as a blocked TRSM over contiguous columns, about 10× faster than the
-// same solve with the frames as columns (D × F) for small D.
+// matrix, Z L^-^T (Z L^T = z solved on the right): with the frames as rows this
+// runs as a blocked TRSM over contiguous columns, about 10x faster than the
+// same solve with the frames as columns (D x F) for small D.
 void AddQuadraticForms(const Eigen::MatrixXd& lower, Eigen::MatrixXd& z, double log_norm,
                        std::span<const Eigen::Index> frames, Eigen::Index col,
                        LogLikelihoodMatrix& out) {
@@ -216,7 +216,7 @@ void GaussianFullEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix&
       AddQuadraticForms(cholesky_[static_cast<size_t>(i)], z, log_norm_(i), block, i, out);
     }
   });
-  // Partially observed frames: the marginal N(x_o; μ_o, Σ_oo), factorised
+  // Partially observed frames: the marginal N(x_o; mu_o, Sigma_oo), factorised
   // once per pattern and state.
   for (const Pattern& pattern : p.partial) {
     const Eigen::MatrixXd frames = Gather(x, pattern.frames, &pattern.observed);
@@ -259,8 +259,8 @@ void GaussianFullEmission::Accumulator::Add(const Sequence& x, const LogLikeliho
   }
   APPRENTICE_DEMAND(gamma.rows() == x.rows() && gamma.cols() == n);
   const FramePartition p = Partition(x);
-  // Adds the centred frames z (F × D, one per row) weighted by γ of `frames`
-  // for state i. Σγz and Σγzzᵀ as matrix products: one GEMM per state, not
+  // Adds the centred frames z (F x D, one per row) weighted by gamma of `frames`
+  // for state i. Sigmagammaz and Sigmagammazz^T as matrix products: one GEMM per state, not
   // F rank-1 updates.
   Eigen::MatrixXd weighted;
   auto add = [&](Eigen::Index i, const Eigen::MatrixXd& z, std::span<const Eigen::Index> frames,
@@ -275,7 +275,7 @@ void GaussianFullEmission::Accumulator::Add(const Sequence& x, const LogLikeliho
     weighted = g.asDiagonal() * z;
     scatter_[static_cast<size_t>(i)].noalias() += weighted.transpose() * z;
     if (conditional != nullptr) {
-      // + Σγ · Cov[x_m | x_o] in the missing block.
+      // + Sigmagamma * Cov[x_m | x_o] in the missing block.
       Eigen::MatrixXd& s = scatter_[static_cast<size_t>(i)];
       for (size_t a = 0; a < pattern->missing.size(); ++a) {
         for (size_t b = 0; b < pattern->missing.size(); ++b) {
@@ -300,14 +300,14 @@ void GaussianFullEmission::Accumulator::Add(const Sequence& x, const LogLikeliho
       Eigen::LLT<Eigen::MatrixXd> llt(Block(sigma, pattern.observed, pattern.observed));
       APPRENTICE_DEMAND(llt.info() == Eigen::Success);  // LogLikelihood factorised it first.
       const Eigen::MatrixXd sigma_om = Block(sigma, pattern.observed, pattern.missing);
-      // Kᵀ = Σ_oo⁻¹ Σ_om by two triangular solves (the regression of x_m on x_o).
+      // K^T = Sigma_oo^-^1 Sigma_om by two triangular solves (the regression of x_m on x_o).
       const Eigen::MatrixXd gain_t = llt.solve(sigma_om);
       const Eigen::MatrixXd conditional =
           Block(sigma, pattern.missing, pattern.missing) - sigma_om.transpose() * gain_t;
-      Eigen::MatrixXd z_o = observed;  // F × |o|
+      Eigen::MatrixXd z_o = observed;  // F x |o|
       for (size_t d = 0; d < pattern.observed.size(); ++d)
         z_o.col(static_cast<Eigen::Index>(d)).array() -= e.means_(i, pattern.observed[d]);
-      const Eigen::MatrixXd z_m = z_o * gain_t;  // rows: (E[x_m | x_o] − μ_m)ᵀ
+      const Eigen::MatrixXd z_m = z_o * gain_t;  // rows: (E[x_m | x_o] - mu_m)^T
       Eigen::MatrixXd z(frames, dims);
       for (size_t d = 0; d < pattern.observed.size(); ++d)
         z.col(pattern.observed[d]) = z_o.col(static_cast<Eigen::Index>(d));
@@ -335,17 +335,17 @@ GaussianFullEmission GaussianFullEmission::Maximize(const Accumulator& acc,
   for (Eigen::Index i = 0; i < num_states(); ++i) {
     const double w = acc.weight_(i);
     if (!(w > 0.0)) continue;  // No data: keep the previous parameters.
-    // Statistics are centred on the old mean μ₀: with δ = Σγ(x − μ₀)/Σγ,
-    // μ = μ₀ + δ and Σ = Σγ(x − μ₀)(x − μ₀)ᵀ/Σγ − δδᵀ.
+    // Statistics are centred on the old mean mu_0: with delta = Sigmagamma(x - mu_0)/Sigmagamma,
+    // mu = mu_0 + delta and Sigma = Sigmagamma(x - mu_0)(x - mu_0)^T/Sigmagamma - deltadelta^T.
     const Eigen::VectorXd delta = acc.sum_.row(i).transpose() / w;
     Eigen::MatrixXd s = acc.scatter_[static_cast<size_t>(i)] / w - delta * delta.transpose();
     s = 0.5 * (s + s.transpose()).eval();
     s.diagonal().array() += options.covariance_regularization;
     // Eigenvalues below the floor (collinear data, a constant dimension, fewer
     // frames than dimensions) are raised to it. This is the maximiser of the
-    // expected log-likelihood over covariances whose eigenvalues are all ≥ the
+    // expected log-likelihood over covariances whose eigenvalues are all >= the
     // floor (so EM stays monotone), and it floors the diagonal too: every
-    // diagonal entry is ≥ the smallest eigenvalue.
+    // diagonal entry is >= the smallest eigenvalue.
     // A weight so small that the sums overflow counts as no data.
     if (!delta.allFinite() || !s.allFinite()) continue;
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(s);
@@ -473,7 +473,7 @@ void GaussianMixtureFullEmission::ComponentLogLikelihoods(const Sequence& x,
 
 namespace {
 
-// log Σ_k exp(l_k) over each state's K columns, shifted by the maximum.
+// log Sigma_k exp(l_k) over each state's K columns, shifted by the maximum.
 void LogSumExpPerState(const LogLikelihoodMatrix& components, Eigen::Index k,
                        LogLikelihoodMatrix& out) {
   const Eigen::Index n = components.cols() / k;

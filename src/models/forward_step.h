@@ -26,19 +26,19 @@ inline constexpr double kMaxLogScaled = 700.0;
 
 // State of the forward pass at one frame.
 struct FrameResult {
-  double log_scale;  // log c_t; −inf when the frame is impossible.
+  double log_scale;  // log c_t; -inf when the frame is impossible.
 };
 
-// The fixed-size kernels' form of c_t: c_t = e^offset · factor, factor in
+// The fixed-size kernels' form of c_t: c_t = e^offset * factor, factor in
 // (kFastPathFloor, 1] (up to rounding), so that the log is taken once per
 // many frames (LogScaleSum) instead of once per frame (perf on W3: 15 % of
 // the forward pass in log).
 struct FrameScale {
-  double offset;  // −inf when the frame is impossible.
+  double offset;  // -inf when the frame is impossible.
   double factor;
 };
 
-// Σ_t log c_t with the factors multiplied together and folded into the sum
+// Sigma_t log c_t with the factors multiplied together and folded into the sum
 // only when their product leaves [1e-20, 1e20]: since every factor exceeds
 // kFastPathFloor (1e-280), the product never leaves the normal range. The
 // batch passes and the streaming filter both sum through this, in frame
@@ -60,7 +60,7 @@ class LogScaleSum {
   double product_ = 1.0;
 };
 
-// α̂_t from pred (α̂_{t−1} A, or π) and L_t. `scaled` (n doubles, required)
+// alpha^_t from pred (alpha^_{t-1} A, or pi) and L_t. `scaled` (n doubles, required)
 // receives exp(L_tj) / c_t.
 inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Index n, double* alpha,
                                 double* scaled) {
@@ -69,8 +69,8 @@ inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Inde
   const double m = lv.maxCoeff();
   if (std::isnan(lv.sum())) throw InvalidArgument("log-likelihood matrix holds NaN");
   if (m == kNegInf) return {kNegInf};
-  // Vectorised exp; Eigen's clamps below −709.78 (giving 5.6e-309, not 0), so
-  // those few entries are redone with std::exp, which is exact there (0 for −∞).
+  // Vectorised exp; Eigen's clamps below -709.78 (giving 5.6e-309, not 0), so
+  // those few entries are redone with std::exp, which is exact there (0 for -inf).
   bv = lv - m;
   const bool tiny = bv.minCoeff() < -708.0;
   bv = bv.exp();
@@ -129,7 +129,7 @@ APPRENTICE_NO_IPA inline FrameResult ForwardFrameOutOfLine(const double* pred, c
 // N; one fixed order of operations per N, independent of data and threads.
 inline constexpr Eigen::Index kMaxFixedStates = 16;
 
-// Calls kernel<N>(args...) for 2 ≤ n ≤ kMaxFixedStates; false otherwise.
+// Calls kernel<N>(args...) for 2 <= n <= kMaxFixedStates; false otherwise.
 template <template <int> class Kernel, class... Args>
 bool DispatchFixed(Eigen::Index n, Args... args) {
   switch (n) {
@@ -158,9 +158,9 @@ bool DispatchFixed(Eigen::Index n, Args... args) {
   }
 }
 
-// pred_j = Σ_i α̂_i A_ij.
+// pred_j = Sigma_i alpha^_i A_ij.
 inline void Predict(const Eigen::MatrixXd& transitions, const double* alpha, double* pred) {
-  // Chains of 2–16 dense states never get here: they run FixedForward.
+  // Chains of 2-16 dense states never get here: they run FixedForward.
   const Eigen::Index n = transitions.rows();
   Eigen::Map<Eigen::VectorXd>(pred, n).noalias() =
       transitions.transpose() * Eigen::Map<const Eigen::VectorXd>(alpha, n);
@@ -190,13 +190,13 @@ inline void Predict(const StateChain& chain, const double* alpha, double* pred) 
 
 // ------------------------------------------------ fixed-size forward step
 //
-// For dense chains of N ≤ kMaxFixedStates states the whole forward step —
+// For dense chains of N <= kMaxFixedStates states the whole forward step --
 // prediction from the chain's lane-padded transitions, the frame's maximum,
-// exp, product, sum and scaling — runs on whole Lanes at a compile-time N
+// exp, product, sum and scaling -- runs on whole Lanes at a compile-time N
 // (perf on the harness's W1/W3/W5, N = 15/8/10: the dynamic-size Eigen passes
 // of ForwardFrame, each with its own loop and remainder, cost more than the
-// arithmetic). Anything out of the ordinary — NaN, an impossible frame, a
-// dynamic range past exp's (−708), a sum below kFastPathFloor — is handed to
+// arithmetic). Anything out of the ordinary -- NaN, an impossible frame, a
+// dynamic range past exp's (-708), a sum below kFastPathFloor -- is handed to
 // ForwardFrame, which handles it in the log domain. Batch (hmm.cc) and
 // streaming (online.cc) both step through ForwardStepFixed, so streaming
 // still equals batch exactly.
@@ -205,16 +205,16 @@ struct FixedForward {
   static constexpr int kBlocks = (N + kLanes - 1) / kLanes;
   static constexpr int kPadded = kBlocks * kLanes;
 
-  // One frame. The state carried from frame to frame is a_t = pred_t ⊙ e_t
-  // unnormalised (kPadded values) and inv_t = 1 / Σ a_t, with α̂_t = a_t · inv_t:
-  // the next prediction is (A^T a_t) · inv_t, so the division runs beside the
-  // matrix–vector product instead of before it (on W3, N = 8, the
+  // One frame. The state carried from frame to frame is a_t = pred_t .* e_t
+  // unnormalised (kPadded values) and inv_t = 1 / Sigma a_t, with alpha^_t = a_t * inv_t:
+  // the next prediction is (A^T a_t) * inv_t, so the division runs beside the
+  // matrix-vector product instead of before it (on W3, N = 8, the
   // frame-to-frame dependency chain is what bounds the pass).
-  //   pred_t = π (prev_a == nullptr) or (A^T a_{t−1}) · inv_{t−1};
-  //   e_t = exp(L_t − max L_t), or p(x_t | ·) itself when `linear`;
-  // writes a_t and inv_t, and α̂_t (alpha) and e_t / c_t (scaled) unless null.
+  //   pred_t = pi (prev_a == nullptr) or (A^T a_{t-1}) * inv_{t-1};
+  //   e_t = exp(L_t - max L_t), or p(x_t | *) itself when `linear`;
+  // writes a_t and inv_t, and alpha^_t (alpha) and e_t / c_t (scaled) unless null.
   // Unusual frames (NaN, impossible, exp's range, an underflowing sum) are
-  // handed to ForwardFrame in the log domain, which leaves a_t = α̂_t, inv_t = 1.
+  // handed to ForwardFrame in the log domain, which leaves a_t = alpha^_t, inv_t = 1.
   template <bool kLinear>
   [[gnu::always_inline]] static FrameScale Step(const double* padded_a, const double* initial,
                                                 const double* prev_a, double prev_inv,
@@ -225,7 +225,7 @@ struct FixedForward {
     if (prev_a == nullptr) {
       for (int j = 0; j < kPadded; ++j) pred[j] = j < N ? initial[j] : 0.0;
     } else {
-      // a_{t−1} loaded whole (it was stored whole: the load is forwarded
+      // a_{t-1} loaded whole (it was stored whole: the load is forwarded
       // from the store) and broadcast from registers, not 8-byte reloads.
       Lanes x[kBlocks];
       for (int b = 0; b < kBlocks; ++b) x[b] = LoadLanes(prev_a + b * kLanes);
@@ -289,7 +289,7 @@ struct FixedForward {
     return {offset, s};
   }
 
-  // β_i = Σ_j A_ij w_j from the padded transpose (row j = column j of A).
+  // beta_i = Sigma_j A_ij w_j from the padded transpose (row j = column j of A).
   static void Backward(const double* padded_at, const double* w, double* beta) {
     alignas(64) double out[kPadded];
     MatrixVector(padded_at, w, out);
@@ -317,7 +317,7 @@ struct FixedForward {
     return {f.log_scale, 1.0};
   }
 
-  // y = Σ_i x_i · row_i of a padded N × kPadded matrix, over four interleaved
+  // y = Sigma_i x_i * row_i of a padded N x kPadded matrix, over four interleaved
   // partial sums (i mod 4) added as a fixed tree: the frame-to-frame chain of
   // the recursion is then N/4 dependent FMAs, not N.
   static void MatrixVector(const double* rows, const double* x, double* y) {
@@ -345,7 +345,7 @@ struct FixedForward {
   }
 };
 
-// Whether a chain runs the fixed-size kernels (dense, 2 ≤ N ≤ kMaxFixedStates).
+// Whether a chain runs the fixed-size kernels (dense, 2 <= N <= kMaxFixedStates).
 inline bool UsesFixedKernels(const StateChain& chain) {
   return !chain.uses_sparse_kernels() && chain.num_states() >= 2 &&
          chain.num_states() <= kMaxFixedStates;
@@ -364,7 +364,7 @@ struct FixedStepKernel {
 // The streaming filter's step on any chain. Fixed-size chains carry the
 // batch pass's own state (a_t, inv_t in `a_state`, room for 16, and
 // `inv_state`) through the same FixedForward<N>::Step, so streaming equals
-// batch exactly; other chains step from α̂_{t−1} (`prev`, null at t = 0).
+// batch exactly; other chains step from alpha^_{t-1} (`prev`, null at t = 0).
 inline FrameScale ForwardStep(const StateChain& chain, const double* prev, const double* l,
                               double* alpha, double* scaled, double* pred, double* a_state,
                               double* inv_state) {
@@ -390,7 +390,7 @@ struct FixedBackwardKernel {
   }
 };
 
-// β_i = Σ_j A_ij w_j (Rabiner eq. 25, scaled), dense or over the successors of i.
+// beta_i = Sigma_j A_ij w_j (Rabiner eq. 25, scaled), dense or over the successors of i.
 inline void Backward(const StateChain& chain, const double* w, double* beta) {
   const Eigen::Index n = chain.num_states();
   if (!chain.uses_sparse_kernels()) {

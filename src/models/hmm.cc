@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 // The recursions of the HMM engine, over the per-frame log-likelihood matrix.
 //
-// Scaling (Rabiner 1989 §V.A, eqs. 91–94): α̂_t = α_t / Π_{s≤t} c_s with c_t the
-// frame normaliser, so log p(x) = Σ_t log c_t. Each frame first tries the fast
-// form a_j = pred_j · exp(L_tj − max_j L_tj) (one exp per state, no log); if
-// that sum underflows — a reachable state whose emission is far below an
-// unreachable one, as in left-to-right models — the frame is redone in the log
+// Scaling (Rabiner 1989 section V.A, eqs. 91-94): alpha^_t = alpha_t / Pi_{s<=t} c_s with c_t the
+// frame normaliser, so log p(x) = Sigma_t log c_t. Each frame first tries the fast
+// form a_j = pred_j * exp(L_tj - max_j L_tj) (one exp per state, no log); if
+// that sum underflows -- a reachable state whose emission is far below an
+// unreachable one, as in left-to-right models -- the frame is redone in the log
 // domain, so the result is exact at any length and any dynamic range.
 
 #include "apprentice/models/hmm.h"
@@ -165,9 +165,9 @@ void CheckSameStates(Eigen::Index chain_states, Eigen::Index emission_states) {
 namespace {
 
 // The forward pass of a whole sequence at a fixed N, from log-likelihoods or
-// (`linear`) likelihoods: with `keep`, row t of α̂ (T × N) and of e = exp(L) / c
-// go to `alpha` and `scaled`; without, only α̂ of the last frame (N) to `alpha`. Returns Σ log c_t,
-// −inf with *failed set to the frame where the sequence became impossible.
+// (`linear`) likelihoods: with `keep`, row t of alpha^ (T x N) and of e = exp(L) / c
+// go to `alpha` and `scaled`; without, only alpha^ of the last frame (N) to `alpha`. Returns Sigma
+// log c_t, -inf with *failed set to the frame where the sequence became impossible.
 template <int N>
 struct FixedForwardPass {
   static void Run(const StateChain* chain, const LogLikelihoodMatrix* loglik, bool linear,
@@ -199,18 +199,18 @@ struct FixedForwardPass {
     *failed = -1;
     *total = sum.Total();
     if (!keep) {
-      // α̂ of the last frame, for the exit probabilities.
+      // alpha^ of the last frame, for the exit probabilities.
       const int last = static_cast<int>((frames - 1) & 1);
       for (int j = 0; j < N; ++j) alpha[j] = state[last][j] * inv[last];
     }
   }
 };
 
-// Two sequences' forward passes (without the T × N outputs) in one loop:
+// Two sequences' forward passes (without the T x N outputs) in one loop:
 // each sequence takes exactly FixedForwardPass's steps, so its result is the
 // same bit for bit, but the two frame-to-frame dependency chains are
-// independent and the CPU overlaps them (at N ≤ 16 one chain leaves most of
-// the core idle: W3, N = 8, 3.8 → 2.3 ms for its 500 sequences).
+// independent and the CPU overlaps them (at N <= 16 one chain leaves most of
+// the core idle: W3, N = 8, 3.8 -> 2.3 ms for its 500 sequences).
 template <int N>
 struct FixedForwardPair {
   static void Run(const StateChain* chain, const LogLikelihoodMatrix* first,
@@ -385,9 +385,9 @@ void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Post
 namespace {
 
 // The backward pass of ForwardBackwardImpl at a fixed N, in one sweep:
-// β̂_t = A w_{t+1} (zero where α̂_t is), w_t = e_t ⊙ β̂_t, γ_t = α̂_t ⊙ β̂_t, and
-// Σ_t α̂_t(i) w_{t+1}(j) accumulated as N rows of Lanes (instead of one GEMM
-// over T, whose packing costs more than the products at N ≤ 16), then ⊙ A.
+// beta^_t = A w_{t+1} (zero where alpha^_t is), w_t = e_t .* beta^_t, gamma_t = alpha^_t .*
+// beta^_t, and Sigma_t alpha^_t(i) w_{t+1}(j) accumulated as N rows of Lanes (instead of one GEMM
+// over T, whose packing costs more than the products at N <= 16), then .* A.
 template <int N>
 struct FixedBackwardPass {
   static constexpr int kBlocks = (N + internal::kLanes - 1) / internal::kLanes;
@@ -399,22 +399,22 @@ struct FixedBackwardPass {
     for (int i = 0; i < N; ++i) {
       for (int b = 0; b < kBlocks; ++b) xi[i][b] = Broadcast(0.0);
     }
-    // Everything in padded Lanes (padding zeros): w_{t+1} in `next`, β̂_t,
-    // then w_t = e_t ⊙ β̂_t and γ_t, copied back to the N-wide rows.
+    // Everything in padded Lanes (padding zeros): w_{t+1} in `next`, beta^_t,
+    // then w_t = e_t .* beta^_t and gamma_t, copied back to the N-wide rows.
     alignas(64) double next[kPadded] = {}, row[kPadded], buffer[kPadded];
-    for (int i = 0; i < kPadded; ++i) buffer[i] = i < N ? beta[i] : 0.0;  // β̂_T
+    for (int i = 0; i < kPadded; ++i) buffer[i] = i < N ? beta[i] : 0.0;  // beta^_T
     for (Eigen::Index t = frames - 1; t >= 0; --t) {
       const double* a = alpha + t * N;
       for (int i = 0; i < kPadded; ++i) row[i] = i < N ? a[i] : 0.0;
       if (t < frames - 1) {
-        // Σ_t α̂_t(i) w_{t+1}(j), before `next` moves on to w_t.
+        // Sigma_t alpha^_t(i) w_{t+1}(j), before `next` moves on to w_t.
         for (int i = 0; i < N; ++i) {
           const Lanes ai = Broadcast(a[i]);
           for (int b = 0; b < kBlocks; ++b) xi[i][b] += ai * LoadLanes(next + b * kLanes);
         }
         internal::FixedForward<N>::BackwardPadded(at, next, buffer);
         for (int b = 0; b < kBlocks; ++b) {
-          // Unreachable states (α̂ = 0): β̂ may have overflowed; unused, so 0.
+          // Unreachable states (alpha^ = 0): beta^ may have overflowed; unused, so 0.
           const Lanes beta_b = LoadLanes(buffer + b * kLanes);
           StoreLanes(buffer + b * kLanes,
                      LoadLanes(row + b * kLanes) == 0.0 ? Broadcast(0.0) : beta_b);
@@ -427,7 +427,8 @@ struct FixedBackwardPass {
       for (int b = 0; b < kBlocks; ++b) {
         const Lanes beta_b = LoadLanes(buffer + b * kLanes);
         StoreLanes(next + b * kLanes, LoadLanes(e + b * kLanes) * beta_b);
-        StoreLanes(out + b * kLanes, LoadLanes(row + b * kLanes) * beta_b);  // γ_t = α̂_t ⊙ β̂_t
+        StoreLanes(out + b * kLanes,
+                   LoadLanes(row + b * kLanes) * beta_b);  // gamma_t = alpha^_t .* beta^_t
       }
       for (int i = 0; i < N; ++i) {
         wt[i] = next[i];
@@ -448,8 +449,8 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
   CheckInput(chain, loglik);
   const Eigen::Index n = chain.num_states();
   const Eigen::Index frames = loglik.rows();
-  LogLikelihoodMatrix& alpha = workspace.alpha;  // α̂_t
-  LogLikelihoodMatrix& w = workspace.scaled;     // e_t = exp(L_t) / c_t, then w_t = e_t ⊙ β̂_t
+  LogLikelihoodMatrix& alpha = workspace.alpha;  // alpha^_t
+  LogLikelihoodMatrix& w = workspace.scaled;     // e_t = exp(L_t) / c_t, then w_t = e_t .* beta^_t
   alpha.resize(frames, n);
   w.resize(frames, n);
   Eigen::VectorXd& pred = workspace.pred;
@@ -500,18 +501,19 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
                                                out.expected_transitions.data());
     return;
   }
-  // Backward (Rabiner eq. 25 scaled): β̂_t = A w_{t+1}.
+  // Backward (Rabiner eq. 25 scaled): beta^_t = A w_{t+1}.
   for (Eigen::Index t = frames - 1; t >= 0; --t) {
     if (t < frames - 1) {
       internal::Backward(chain, w.row(t + 1).data(), beta.data());
       for (Eigen::Index i = 0; i < n; ++i) {
-        if (alpha(t, i) == 0.0) beta(i) = 0.0;  // Unreachable: β̂ may have overflowed; unused.
+        if (alpha(t, i) == 0.0) beta(i) = 0.0;  // Unreachable: beta^ may have overflowed; unused.
       }
     }
     w.row(t).array() *= beta.transpose().array();
-    out.gamma.row(t) = alpha.row(t).array() * beta.transpose().array();  // γ_t = α̂_t ⊙ β̂_t
+    out.gamma.row(t) =
+        alpha.row(t).array() * beta.transpose().array();  // gamma_t = alpha^_t .* beta^_t
   }
-  // Σ_t ξ_t(i, j) = A_ij Σ_t α̂_t(i) w_{t+1}(j) (Rabiner eq. 37 scaled): one
+  // Sigma_t xi_t(i, j) = A_ij Sigma_t alpha^_t(i) w_{t+1}(j) (Rabiner eq. 37 scaled): one
   // product with the dense kernels, a pass over the non-zeros with the sparse ones.
   if (chain.uses_sparse_kernels()) {
     const SparseTransitions& s = chain.sparse_transitions();
@@ -551,15 +553,15 @@ using BackPointers = Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eige
 // contiguously, so the maximisation runs over all successors at once
 // (vectorisable). Strict '>' keeps the lowest predecessor on ties, so paths
 // are reproducible.
-// The loop of ViterbiDense at a fixed N ≤ kMaxFixedStates: successors padded
-// to whole Lanes (transitions into padding are −inf), δ and the argmax held
+// The loop of ViterbiDense at a fixed N <= kMaxFixedStates: successors padded
+// to whole Lanes (transitions into padding are -inf), delta and the argmax held
 // in registers. Same operations in the same order as ViterbiDense (strict '>'
 // over ascending predecessors), so the same path and score.
 template <int N>
 struct ViterbiKernel {
   static constexpr int kBlocks = (N + kLanes - 1) / kLanes;
-  // Four runs fit the registers at one block of lanes (N ≤ 8); at two blocks the
-  // split spills (measured: W1, N = 15, 7.4 → 20 ms), so one run.
+  // Four runs fit the registers at one block of lanes (N <= 8); at two blocks the
+  // split spills (measured: W1, N = 15, 7.4 -> 20 ms), so one run.
   static constexpr int kParts = kBlocks > 1 ? 1 : (N >= 8 ? 4 : (N >= 4 ? 2 : 1));
   static void Run(const Eigen::MatrixXd* transitions, const LogLikelihoodMatrix* loglik,
                   double* delta_io, BackPointers* back) {
@@ -654,7 +656,7 @@ void ViterbiDense(const StateChain& chain, const LogLikelihoodMatrix& loglik,
   }
 }
 
-// δ_t(j) = max_i δ_{t−1}(i) + log A_ij + L_tj (Rabiner eq. 33, in logs) over
+// delta_t(j) = max_i delta_{t-1}(i) + log A_ij + L_tj (Rabiner eq. 33, in logs) over
 // the predecessors of j only; sources ascend and '>' is strict, so ties go to
 // the lowest predecessor exactly as in the dense loop.
 void ViterbiSparse(const StateChain& chain, const LogLikelihoodMatrix& loglik,

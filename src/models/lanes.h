@@ -6,9 +6,9 @@
 // Clang's vector extension, not intrinsics: one AVX-512 register here, two
 // AVX2 or four SSE2 registers on other x86 machines, chosen by the compiler
 // from -march. Written by hand because GCC 12 leaves these loops scalar when
-// their trip count is small (8–16 states): the compare-and-select of Viterbi
+// their trip count is small (8-16 states): the compare-and-select of Viterbi
 // and the per-frame state loops of the Gaussian emissions (perf on the
-// harness's W1, N = 15, and W5, N · K = 30). Internal to src/models.
+// harness's W1, N = 15, and W5, N * K = 30). Internal to src/models.
 
 #include <cmath>
 #include <cstring>
@@ -31,16 +31,16 @@ inline Lanes LoadLanes(const double* p) {
   return v;
 }
 inline void StoreLanes(double* p, Lanes v) { std::memcpy(p, &v, sizeof v); }
-// (Not `Lanes{} + x`: 0 + x is not x for x = −0, so GCC would add first.)
+// (Not `Lanes{} + x`: 0 + x is not x for x = -0, so GCC would add first.)
 inline Lanes Broadcast(double x) { return Lanes{x, x, x, x, x, x, x, x}; }
 
-// Σ of the lanes as a fixed tree (depth 3 instead of a chain of 7 adds).
+// Sigma of the lanes as a fixed tree (depth 3 instead of a chain of 7 adds).
 inline double HorizontalSum(Lanes v) {
   return ((v[0] + v[4]) + (v[2] + v[6])) + ((v[1] + v[5]) + (v[3] + v[7]));
 }
 
 // e^x lane by lane with Eigen's vectorised exp (the same polynomial Eigen's
-// array exp uses; it clamps below −709.78, callers keep inputs above −708).
+// array exp uses; it clamps below -709.78, callers keep inputs above -708).
 // GCC 12 warns, falsely, that the AVX-512 intrinsics under Eigen's pexp read
 // an uninitialised value (their `_mm512_undefined_pd()` pass-through).
 #if defined(EIGEN_VECTORIZE_AVX512)

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// Composition of submodels into one network HMM (seed 001 §3.2–3.3, seed 000
-// §4.2–4.4), decoding into segments, grammar estimation and embedding.
+// Composition of submodels into one network HMM (seed 001 section 3.2-3.3, seed 000
+// section 4.2-4.4), decoding into segments, grammar estimation and embedding.
 #include "apprentice/models/network.h"
 
 #include <cmath>
@@ -152,7 +152,7 @@ Segments NetworkTopology::SegmentsOfPath(std::span<const int32_t> path) const {
     bool start = out.empty() || out.back().label != o.submodel;
     if (!start) {
       // Same submodel: a repeat when re-entering beats the internal step (seed
-      // 000 §4.4: F = 1 then a fresh π¹; the flat chain sums both, max decides).
+      // 000 section 4.4: F = 1 then a fresh pi^1; the flat chain sums both, max decides).
       const StateOrigin p = origins_[static_cast<size_t>(path[t - 1])];
       const StateChain& c = chains_[static_cast<size_t>(o.submodel)];
       const double internal = c.transitions()(p.local_state, o.local_state);

@@ -32,8 +32,8 @@ double ForwardFilter::Push(const Eigen::Ref<const Eigen::VectorXd>& frame_loglik
     throw InvalidArgument(
         fmt::format("frame has {} log-likelihoods, expected {} (states)", frame_loglik.size(), n));
   }
-  // The same step as the batch forward pass (forward_step.h): π for the first
-  // frame, α̂_{t−1} A afterwards.
+  // The same step as the batch forward pass (forward_step.h): pi for the first
+  // frame, alpha^_{t-1} A afterwards.
   const Eigen::VectorXd l = frame_loglik;  // Contiguous copy (a Ref may be strided).
   const internal::FrameScale c = internal::ForwardStep(
       *chain_, frames_ == 0 ? nullptr : filtered_.data(), l.data(), next_.data(), scratch_.data(),
@@ -84,7 +84,7 @@ std::vector<Eigen::VectorXd> FixedLagSmoother::Flush() {
 }
 
 Eigen::VectorXd FixedLagSmoother::Smoothed(size_t index) const {
-  // β̂ over the window, from the newest frame (β̂ = 1) back to `index`, as the
+  // beta^ over the window, from the newest frame (beta^ = 1) back to `index`, as the
   // batch backward pass computes it (Rabiner eq. 25, scaled).
   const Eigen::Index n = chain_->num_states();
   Eigen::VectorXd beta = Eigen::VectorXd::Ones(n), w(n);
@@ -124,7 +124,7 @@ Eigen::Index Draw(std::mt19937_64& rng, const Eigen::Ref<const Eigen::VectorXd>&
 }
 
 // An index drawn from a probability vector that has no "rest" (initial state,
-// mixture component, symbol): a draw beyond the rounded total Σp < 1 goes to
+// mixture component, symbol): a draw beyond the rounded total Sigmap < 1 goes to
 // the last entry of positive probability, so an impossible index never comes out.
 Eigen::Index DrawIndex(std::mt19937_64& rng, const Eigen::Ref<const Eigen::VectorXd>& p) {
   Eigen::Index i = Draw(rng, p);
@@ -136,14 +136,14 @@ Eigen::Index DrawIndex(std::mt19937_64& rng, const Eigen::Ref<const Eigen::Vecto
   return i;
 }
 
-// Box–Muller: one standard normal from two uniforms (the sine half is not
+// Box-Muller: one standard normal from two uniforms (the sine half is not
 // used, so every normal costs exactly two draws).
 double StandardNormal(std::mt19937_64& rng) {
   const double u1 = 1.0 - Uniform01(rng), u2 = Uniform01(rng);
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
 }
 
-// x = μ + L z with z standard normal (D draws): a draw from N(μ, L Lᵀ).
+// x = mu + L z with z standard normal (D draws): a draw from N(mu, L L^T).
 void DrawGaussian(std::mt19937_64& rng, const Eigen::Ref<const Eigen::RowVectorXd>& mean,
                   const Eigen::MatrixXd& cholesky, Eigen::Ref<Eigen::RowVectorXd> out) {
   Eigen::VectorXd z(mean.size());
@@ -222,7 +222,7 @@ SampledSequence Sample(const Hmm<GaussianMixtureFullEmission>& hmm, int64_t fram
   return SamplePath(hmm.chain(), frames, e.num_dimensions(), seed,
                     [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
                       const Eigen::Index k = DrawIndex(rng, e.weights().row(state).transpose());
-                      // Component k of state i is component i·K + k of components().
+                      // Component k of state i is component i*K + k of components().
                       const Eigen::Index c = state * e.num_components() + k;
                       DrawGaussian(rng, e.components().means().row(c), e.components().cholesky(c),
                                    x);

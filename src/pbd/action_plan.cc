@@ -83,7 +83,7 @@ ActionPlan MakeActionPlan(const ObjectSpec& object, const Segmentation& segmenta
   plan.confidence = classification.confidence;
   const auto m = static_cast<int32_t>(segmentation.operations.size());
   if (classification.best < 0) {
-    // Rejected (Algorithm 2 line 25): the segmentation as it is.
+    // Rejected (seed 003 Algorithm 2 line 25): the segmentation as it is.
     for (const SegmentedOperation& s : segmentation.operations) {
       const OperationSpec& op = OperationAt(object, s.operation, "segmented operation");
       plan.operations.push_back(FromSegmented(object, op, s, recording));

@@ -22,7 +22,7 @@ constexpr int kObjectVersion = 1;
 constexpr int kWorkbenchVersion = 1;
 
 // Folders of an object's directory that an operation code must not shadow
-// (seed 003 §3.2.1: the object folder holds one folder per operation, the
+// (seed 003 section 3.2.1: the object folder holds one folder per operation, the
 // processes folder and the configuration folder).
 constexpr std::array<std::string_view, 2> kReservedCodes = {"configuration", "processes"};
 
@@ -393,7 +393,7 @@ Workbench WorkbenchFromJson(std::string_view text, const std::string& file) {
 }
 
 // ---------------------------------------------------------------------------
-// Process folder names (seed 003 §3.2.1: "each process is stored in a folder
+// Process folder names (seed 003 section 3.2.1: "each process is stored in a folder
 // whose name indicates the sequence of operations and their locations").
 
 std::string ProcessFolderName(std::span<const ProcessStep> steps, std::string_view suffix) {

@@ -11,9 +11,9 @@ namespace apprentice::pbd {
 
 namespace {
 
-// The canonical approach (seed 003 §3.3 offline calibration): the user stands
+// The canonical approach (seed 003 section 3.3 offline calibration): the user stands
 // at y < 0 facing +y. In a side grasp the hand's roll axis points +y, its
-// pitch axis (thumb) +z and its yaw axis +x, so the palm faces −x; in a top
+// pitch axis (thumb) +z and its yaw axis +x, so the palm faces -x; in a top
 // grasp the roll axis points +y and the palm faces down.
 //
 // Hand geometry shared by every object: the palm centre lies 7 cm ahead of
@@ -33,12 +33,12 @@ Eigen::Vector3d SideAxis(double radius) {
 
 OperationSpec Op(std::string code, std::string name, const Eigen::Vector3d& wrist_to_point,
                  double length) {
-  // §3.3: the calibration vector is normalised by the object's length.
+  // section 3.3: the calibration vector is normalised by the object's length.
   return {std::move(code), std::move(name), wrist_to_point / length};
 }
 
 void AddSingles(ObjectSpec& object) {
-  // Seed 003 §4.2: every individual operation is also tested as a process.
+  // Seed 003 section 4.2: every individual operation is also tested as a process.
   for (const auto& op : object.operations) object.processes.push_back({op.code});
 }
 
@@ -121,7 +121,7 @@ ObjectSpec CuttingPliers() {
 
 Catalogue Build() {
   Catalogue c;
-  // Fig. 11a: a 1.2 m × 0.6 m bench, four areas in a row across the middle
+  // Fig. 11a: a 1.2 m x 0.6 m bench, four areas in a row across the middle
   // of its depth, 0.28 m apart, 0.11 m radius (6 cm between neighbours).
   c.workbench.length_m = 1.2;
   c.workbench.depth_m = 0.6;

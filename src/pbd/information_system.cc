@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Reading an information system (docs/formats.md §11): OpenInformationSystem
+// Reading an information system (docs/formats.md section 11): OpenInformationSystem
 // checks the whole tree and reports every problem before it throws.
 #include "apprentice/pbd/information_system.h"
 
@@ -216,7 +216,7 @@ InformationSystem OpenInformationSystem(const std::string& root) {
     }
   }
 
-  std::map<std::string, std::string> id_folders;  // id → first folder, for uniqueness
+  std::map<std::string, std::string> id_folders;  // id -> first folder, for uniqueness
   auto note_id = [&](const RecordingEntry& e) {
     auto [it, inserted] = id_folders.emplace(e.id, e.folder);
     if (!inserted) {

@@ -52,7 +52,7 @@ bool IsRegularFile(const std::string& path);
 /// @throws IoError when the folder cannot be created.
 void MakeFolder(const std::string& path);
 
-/// @throws InvalidArgument for a bad truth segment (docs/formats.md §11).
+/// @throws InvalidArgument for a bad truth segment (docs/formats.md section 11).
 void CheckTruth(std::span<const TruthSegment> truth);
 
 /// The stream file names of a demonstration, checked against the files of a
@@ -65,7 +65,7 @@ struct FileContent {
 };
 
 /// Every file of a recording folder but operation.labels.csv (seed 003
-/// §3.2.1: one file per primitive variable with the time of every primitive,
+/// section 3.2.1: one file per primitive variable with the time of every primitive,
 /// and the hand coordinates at every step).
 std::vector<FileContent> RecordingFolderFiles(const Demonstration& raw,
                                               std::span<const TruthSegment> truth,

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Writing an information system (docs/formats.md §11.13) through one
+// Writing an information system (docs/formats.md section 11.13) through one
 // io::FolderTransaction: nothing is visible under ROOT before Commit.
 #include <algorithm>
 #include <exception>
@@ -31,7 +31,7 @@ namespace {
 constexpr size_t kBatchSize = 32;
 
 // The truth on the primary stream's frames for dataset.json: a segment covers
-// the frames whose time is in [start, end) (docs/formats.md §3); overlaps are
+// the frames whose time is in [start, end) (docs/formats.md section 3); overlaps are
 // cut at the previous end and segments covering no frame are dropped. Frames,
 // not seconds, so that no tolerance rule of the label reader can reject what
 // the generator's times give. "" when no segment covers a frame.
@@ -271,7 +271,7 @@ void InformationSystemWriter::Add(const std::string& object_name,
         for (const auto& [name, series] : d.streams) {
           io::StreamFile sf{.file = plan[k].folder + "/" + name + ".csv"};
           // A series FormatTimeSeriesCsv writes without a time column needs
-          // its rate in the index (docs/formats.md §1.2).
+          // its rate in the index (docs/formats.md section 1.2).
           if (!io::CsvHasTimeColumn(series)) sf.rate_hz = series.rate_hz();
           entry.streams.emplace_back(name, std::move(sf));
         }

@@ -32,7 +32,7 @@ void Validate(const LiveOptions& o) {
         fmt::format("edge_s: expected a finite number of seconds >= 0, found {}", o.edge_s));
   }
   // Every operation start must pass through a window's commit zone
-  // [from + edge_s, now − lag_s) as the window slides.
+  // [from + edge_s, now - lag_s) as the window slides.
   if (!(o.lag_s + o.edge_s < o.window_s)) {
     throw InvalidArgument(
         fmt::format("window_s: expected more than lag_s + edge_s = {} s, found {} s",
@@ -136,7 +136,7 @@ const std::vector<SegmentedOperation>& LiveSegmenter::Finish(std::optional<doubl
   Absorb(streams_.Finish(end_s));
   if (!started_) return newly_committed_;
   SegmentWindow(kInfinity, true);
-  // The last operation ends with the recording (Algorithm 1's rule).
+  // The last operation ends with the recording (seed 003 Algorithm 1's rule).
   if (!committed_.empty()) committed_.back().end_s = recording_.end_s;
   if (!newly_committed_.empty()) newly_committed_.back().end_s = recording_.end_s;
   return newly_committed_;

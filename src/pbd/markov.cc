@@ -15,7 +15,7 @@ namespace apprentice::pbd {
 namespace {
 
 // Counts read from a file are bounded so that context totals cannot
-// overflow int64 (2^63 / 10^12 ≈ 9·10^6 entries of the maximum count).
+// overflow int64 (2^63 / 10^12 ~ 9*10^6 entries of the maximum count).
 constexpr int64_t kMaxCount = 1'000'000'000'000;
 
 [[noreturn]] void ThrowSymbolOutOfRange(const char* what, size_t pos, int32_t symbol, int32_t v) {
@@ -85,7 +85,7 @@ uint64_t MarkovModel::ContextKey(std::span<const int32_t> symbols, size_t pos) c
 
 uint64_t MarkovModel::StartContextKey(std::span<const int32_t> symbols, size_t pos,
                                       size_t m) const {
-  // k − m BEGIN markers, then symbols[pos … pos+m−1]: the context symbol
+  // k - m BEGIN markers, then symbols[pos ... pos+m-1]: the context symbol
   // pos+m would have if the sequence started at pos.
   const uint64_t base = static_cast<uint64_t>(vocabulary_size_) + 1;
   uint64_t key = 0;
@@ -96,7 +96,7 @@ uint64_t MarkovModel::StartContextKey(std::span<const int32_t> symbols, size_t p
 }
 
 double MarkovModel::Probability(uint64_t context, int32_t symbol) const {
-  // Lidstone: (c(ctx, s) + α) / (c(ctx) + α·V); an unseen context gives 1/V.
+  // Lidstone: (c(ctx, s) + alpha) / (c(ctx) + alpha*V); an unseen context gives 1/V.
   const double alpha = options_.smoothing;
   const double v = static_cast<double>(vocabulary_size_);
   const auto total = totals_.find(context);
@@ -184,7 +184,7 @@ double MarkovModel::StartProbability(std::span<const int32_t> symbols, size_t po
 
 double MarkovModel::LogLikelihood(std::span<const int32_t> sequence) const {
   CheckSymbols(sequence, "Markov model LogLikelihood");
-  // Every factor is ≥ α / (c(ctx) + α·V) > 0, so the sum of logs is finite
+  // Every factor is >= alpha / (c(ctx) + alpha*V) > 0, so the sum of logs is finite
   // for any length (a product would underflow past a few hundred symbols).
   double sum = 0;
   for (size_t t = 0; t < sequence.size(); ++t) {
@@ -196,7 +196,7 @@ double MarkovModel::LogLikelihood(std::span<const int32_t> sequence) const {
 nlohmann::ordered_json MarkovModel::ToJson() const {
   const uint64_t base = static_cast<uint64_t>(vocabulary_size_) + 1;
   const size_t k = static_cast<size_t>(order_);
-  // Rows [ctx…, symbol, count] with BEGIN as −1, sorted lexicographically:
+  // Rows [ctx..., symbol, count] with BEGIN as -1, sorted lexicographically:
   // the hash maps' iteration order must not reach the file.
   std::vector<std::vector<int64_t>> rows;
   rows.reserve(counts_.size());
@@ -271,7 +271,7 @@ MarkovModel MarkovModel::FromJson(const io::JsonValue& json) {
       row.Fail(fmt::format("expected a context total of at most {}, found {}", kMaxCount, total));
     }
   }
-  // Every sequence with a symbol leaves exactly one transition out of B…B.
+  // Every sequence with a symbol leaves exactly one transition out of B...B.
   uint64_t all_begin = 0;
   for (size_t i = 0; i < k; ++i) all_begin = all_begin * base + static_cast<uint64_t>(v);
   if (const auto it = m.totals_.find(all_begin);

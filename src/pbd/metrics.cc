@@ -27,7 +27,7 @@ std::vector<std::string> Locations(const std::vector<ProcessStep>& steps) {
   return out;
 }
 
-// |a ∩ b| as multisets.
+// |a  and  b| as multisets.
 size_t Intersection(std::vector<std::string> a, std::vector<std::string> b) {
   std::sort(a.begin(), a.end());
   std::sort(b.begin(), b.end());
@@ -65,7 +65,7 @@ ProcessMetrics ComputeMetrics(std::span<const ProcessOutcome> single,
     const size_t common = Intersection(truth, found);
     op_perfect += found == truth;
     op_100 += common == truth.size();
-    // "at least a 50% of its operations": 2·|∩| ≥ |truth| in integers.
+    // "at least a 50% of its operations": 2*| and | >= |truth| in integers.
     op_50 += 2 * common >= truth.size();
     wrong += static_cast<int64_t>(found.size() - common);
     segmented += static_cast<int64_t>(found.size());

@@ -66,7 +66,7 @@ std::vector<int32_t> VocabularySizes(const ObjectModel& m) {
   return sizes;
 }
 
-// Seed 003 §3.2.3: scores[i] = Σ_j W̃_j · P̄(obs_j | λ_ij) with P̄ the
+// Seed 003 section 3.2.3: scores[i] = Sigma_j W~_j * P_bar(obs_j | lambda_ij) with P_bar the
 // per-symbol geometric mean exp(log P / n). `model_of(i, j)` is the model of
 // operation i, variable j at the chosen order. No allocation.
 template <class ModelOf>
@@ -481,7 +481,7 @@ ConfusionMatrix LeaveOneOutConfusion(
                                          std::vector<int64_t>(static_cast<size_t>(ops), 0));
   ParallelFor(ops, options.threads, [&](int64_t job) {
     const auto i = static_cast<int32_t>(job);
-    // §3.2.2: "the models of that operation are recalculated excluding the
+    // section 3.2.2: "the models of that operation are recalculated excluding the
     // evaluated demo". Counts are exact, so removing the demo's counts
     // from a copy of operation i's chosen-order models equals re-training
     // without it; the other operations' models are used as they are.

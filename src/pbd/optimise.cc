@@ -86,7 +86,7 @@ class Search {
     return accepted;
   }
 
-  // §3.2.1: "the order of each variable's model is tuned experimentally".
+  // section 3.2.1: "the order of each variable's model is tuned experimentally".
   bool TuneOrder(OptimiseResult& r, size_t j) {
     const int current = r.settings[j].order;
     bool changed = false;
@@ -99,7 +99,7 @@ class Search {
     return changed;
   }
 
-  // §3.2.2: move one direction while P improves, else the opposite one.
+  // section 3.2.2: move one direction while P improves, else the opposite one.
   bool TuneWeight(OptimiseResult& r, size_t j) {
     double others = 0;
     for (size_t k = 0; k < r.settings.size(); ++k) {

@@ -14,9 +14,9 @@ namespace apprentice::pbd {
 
 namespace {
 
-// Below this share of Σ‖y‖² a residual is rounding noise: an exact fit of 400
-// points leaves RSS ≈ 1e-30·Σ‖y‖², a real misfit of 1e-10 (relative RMS) is
-// already 1e-20·Σ‖y‖² (ChooseOrder).
+// Below this share of Sigma||y||^2 a residual is rounding noise: an exact fit of 400
+// points leaves RSS ~ 1e-30*Sigma||y||^2, a real misfit of 1e-10 (relative RMS) is
+// already 1e-20*Sigma||y||^2 (ChooseOrder).
 constexpr double kExactFitShare = 1e-20;
 
 }  // namespace
@@ -74,8 +74,8 @@ PolynomialFit::PolynomialFit(std::span<const double> times, int max_order) {
   t_max_ = times.back();
   const Eigen::Index cols = max_order + 1;
   // The design matrix A is built in place of its factors: only the mapped
-  // times are kept besides them (a second n × (p + 1) copy would double the
-  // memory each fit touches, ≈ 125 kB at n = 382, p = 40, past glibc's mmap
+  // times are kept besides them (a second n x (p + 1) copy would double the
+  // memory each fit touches, ~ 125 kB at n = 382, p = 40, past glibc's mmap
   // threshold, where every fit would pay for fresh pages).
   x_.resize(n);
   qr_.resize(n, cols);
@@ -99,7 +99,7 @@ PolynomialFit::PolynomialFit(std::span<const double> times, int max_order) {
 
 double PolynomialFit::MapTime(double t) const {
   if (t_max_ == t_min_) return 0;
-  // Written so that both ends map exactly: (t_max − t_min − 0)/(t_max − t_min) = 1.
+  // Written so that both ends map exactly: (t_max - t_min - 0)/(t_max - t_min) = 1.
   return ((t - t_min_) - (t_max_ - t)) / (t_max_ - t_min_);
 }
 
@@ -120,7 +120,7 @@ void PolynomialFit::Project(const Eigen::Ref<const Eigen::MatrixXd>& curves,
   const Eigen::Index cols = max_order_ + 1;
   z = curves.transpose();
   Eigen::VectorXd workspace(z.cols());
-  // Qᵀ = H_{p}…H_0 applied in factorisation order.
+  // Q^T = H_{p}...H_0 applied in factorisation order.
   for (Eigen::Index k = 0; k < cols; ++k) {
     const Eigen::Index remaining = n - k;
     z.bottomRows(remaining).applyHouseholderOnTheLeft(qr_.col(k).tail(remaining - 1), tau_(k),
@@ -133,8 +133,8 @@ Eigen::VectorXd PolynomialFit::GcvFromProjection(const Eigen::MatrixXd& z) const
   const int top = max_gcv_order();
   Eigen::VectorXd gcv(top + 1);
   if (top < 0) return gcv;
-  // RSS(p) = Σ_{i > p} z_i² (summed over curves): Q is orthogonal and the
-  // order-p fit reproduces z_0 … z_p, so no cancellation-prone ‖y‖² − ‖ŷ‖².
+  // RSS(p) = Sigma_{i > p} z_i^2 (summed over curves): Q is orthogonal and the
+  // order-p fit reproduces z_0 ... z_p, so no cancellation-prone ||y||^2 - ||y_hat||^2.
   double rss = 0;
   for (Eigen::Index i = n - 1; i > top; --i) rss += z.row(i).squaredNorm();
   for (int p = top; p >= 0; --p) {
@@ -154,7 +154,7 @@ Eigen::VectorXd PolynomialFit::Gcv(const Eigen::Ref<const Eigen::MatrixXd>& curv
 
 namespace {
 
-// Algorithm 1 line 27's "optimal order": the GCV minimum, ties to the lower
+// seed 003 Algorithm 1 line 27's "optimal order": the GCV minimum, ties to the lower
 // order, with RSS floored at the exact-fit level (see kExactFitShare).
 int ArgminGcv(const Eigen::VectorXd& gcv, Eigen::Index n, double total_square) {
   if (gcv.size() == 0) return 0;
@@ -197,7 +197,7 @@ PolynomialFitResult PolynomialFit::Fit(const Eigen::Ref<const Eigen::MatrixXd>& 
   result.order = order;
   const Eigen::Index num_curves = curves.rows();
   const Eigen::Index terms = order + 1;
-  // R_p·c = z_p by back substitution (R's leading block serves every order).
+  // R_p*c = z_p by back substitution (R's leading block serves every order).
   result.coefficients.resize(num_curves, terms);
   for (Eigen::Index c = 0; c < num_curves; ++c) {
     for (Eigen::Index k = terms - 1; k >= 0; --k) {
@@ -206,7 +206,7 @@ PolynomialFitResult PolynomialFit::Fit(const Eigen::Ref<const Eigen::MatrixXd>& 
       result.coefficients(c, k) = s / qr_(k, k);
     }
   }
-  // ŷ(c, i) = Σ_k c_k·P_k(x_i), the basis recomputed per point: fixed
+  // y_hat(c, i) = Sigma_k c_k*P_k(x_i), the basis recomputed per point: fixed
   // summation order, no matrix product (see the QR comment on threads).
   const Eigen::Index n = num_points();
   result.fitted.resize(num_curves, n);

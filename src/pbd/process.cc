@@ -37,9 +37,9 @@ int32_t CodeIndex(const ObjectSpec& object, size_t process, const std::string& c
                   object.name, process, QuoteFound(code)));
 }
 
-// The enumeration of Algorithm 2 line 5 for one process, depth first in
-// lexicographic order of the virtual positions v (−P … −1 = padding before
-// the segmentation, 0 … m − 1 = segmented operations, m … m + P − 1 =
+// The enumeration of seed 003 Algorithm 2 line 5 for one process, depth first in
+// lexicographic order of the virtual positions v (-P ... -1 = padding before
+// the segmentation, 0 ... m - 1 = segmented operations, m ... m + P - 1 =
 // padding after it), with line 20's strict ">" so the first best choice in
 // that order is kept.
 class Search {
@@ -68,9 +68,9 @@ class Search {
       sum += ratio_(process_[i], segmented_[static_cast<size_t>(v)]);
       ++real;
     }
-    // Lines 8–11: padding adds a 0 (nothing to the sum).
+    // Lines 8-11: padding adds a 0 (nothing to the sum).
     if (i + 1 == process_.size()) {
-      // Lines 16–19: one 0 per segmented operation left out.
+      // Lines 16-19: one 0 per segmented operation left out.
       const double similarity =
           sum / static_cast<double>(static_cast<int>(process_.size()) + m_ - real);
       if (best_positions_.empty() || similarity > best_) {
@@ -197,7 +197,7 @@ ProcessClassification ClassifyProcessDemonstrations(std::span<const ProcessClass
       steps = std::max(steps, c.matches[p].locations.size());
     }
     match.similarity = sum / static_cast<double>(each.size());
-    // §3.2.4 "also applied for the locations": per step the location most
+    // section 3.2.4 "also applied for the locations": per step the location most
     // demonstrations' best matches give; padding and unlocated steps ("") do
     // not vote; ties go to the location voted first in demonstration order.
     for (size_t i = 0; i < steps; ++i) {

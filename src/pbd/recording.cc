@@ -20,7 +20,7 @@ const SymbolSequence& PrimitiveRecording::variable(const std::string& name) cons
 }
 
 const std::vector<std::string>& DefaultModelVariables() {
-  // Seed 003 §4, "these were generated using the following primitive
+  // Seed 003 section 4, "these were generated using the following primitive
   // variables", in the order the seed lists them.
   static const std::vector<std::string> kNames = {
       "hand_xyz",       "hand_z",          "hand_rotation", "hand_orientation",

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The files of one recording folder of an information system
-// (docs/formats.md §11): primitive files, hand.csv, truth.json and
+// (docs/formats.md section 11): primitive files, hand.csv, truth.json and
 // recording.json, their readers and writers, and the helpers the reader and
 // the writer of the whole tree share (information_system_files.h).
 #include <algorithm>
@@ -186,7 +186,7 @@ constexpr std::string_view kHandHeader = "time,x,y,z";
 
 std::string ClosestNames(std::string_view found, const LabelVocabulary& vocabulary) {
   constexpr size_t kShown = 3;
-  // Names are short (≤ 40 characters); a longer found text cannot be close,
+  // Names are short (<= 40 characters); a longer found text cannot be close,
   // and cutting it bounds the work on hostile input.
   found = found.substr(0, 64);
   std::vector<std::pair<size_t, int32_t>> d;

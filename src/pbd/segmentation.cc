@@ -15,9 +15,9 @@ namespace apprentice::pbd {
 
 namespace {
 
-// §3.2.3 does not say when a hand "stays" in an area; 5 cm/s is slower than
+// section 3.2.3 does not say when a hand "stays" in an area; 5 cm/s is slower than
 // any transport motion of the demonstrator and faster than tracker jitter
-// (docs/drafts/pbd_segment.md, "Locations").
+// (docs/pbd.md section 4.3, "Locations").
 constexpr double kDwellSpeed = 0.05;
 
 std::string JoinNames(const std::vector<std::string>& names) {
@@ -54,7 +54,7 @@ void CheckSequence(const std::string& name, const SymbolSequence& seq, int32_t v
   }
 }
 
-// Algorithm 1 lines 11–15 for one variable, with our normalisation over the
+// seed 003 Algorithm 1 lines 11-15 for one variable, with our normalisation over the
 // operations (each column sums to 1) and the averaging of symbols that share
 // a time.
 void ComputeShares(const ObjectModel& model, size_t var, int order, const SymbolSequence& seq,
@@ -93,7 +93,7 @@ void ComputeShares(const ObjectModel& model, size_t var, int order, const Symbol
       start_sum += start[static_cast<size_t>(op)];
       transition_sum += transition[static_cast<size_t>(op)];
     }
-    // Smoothing α > 0 makes every probability positive, so the sums are too.
+    // Smoothing alpha > 0 makes every probability positive, so the sums are too.
     APPRENTICE_DEMAND(start_sum > 0 && transition_sum > 0);
     for (int32_t op = 0; op < ops; ++op) {
       out.initial(op, column) += start[static_cast<size_t>(op)] / start_sum;
@@ -106,11 +106,11 @@ void ComputeShares(const ObjectModel& model, size_t var, int order, const Symbol
   }
 }
 
-// Lines 19–24: adds weight × (the shares interpolated at every t) to the
+// Lines 19-24: adds weight x (the shares interpolated at every t) to the
 // timelines. Linear between a variable's times, constant outside them.
 void AddInterpolated(const VariableShares& v, double weight, Timelines& out) {
   const size_t m = v.times.size();
-  size_t k = 0;  // v.times[k] ≤ t < v.times[k + 1] once t passes v.times[0]
+  size_t k = 0;  // v.times[k] <= t < v.times[k + 1] once t passes v.times[0]
   for (size_t i = 0; i < out.times.size(); ++i) {
     const double t = out.times[i];
     const auto col = static_cast<Eigen::Index>(i);
@@ -168,8 +168,8 @@ void CheckTimelines(const Timelines& t) {
 }
 
 int MaxSegmentOrder(Eigen::Index n, const SegmentOptions& o) {
-  // ≤ (n − 1)/2 keeps at least half the points as residual degrees of
-  // freedom: GCV's denominator (n − p − 1)² stays ≥ (n/2)², and the fit
+  // <= (n - 1)/2 keeps at least half the points as residual degrees of
+  // freedom: GCV's denominator (n - p - 1)^2 stays >= (n/2)^2, and the fit
   // cannot chase every point of a short live window.
   const auto cap = static_cast<int>((n - 1) / 2);
   return std::min(o.order > 0 ? o.order : o.max_order, cap);
@@ -268,7 +268,7 @@ Segmentation Segment(const Timelines& timelines, const PolynomialFit& fit, doubl
                     timelines.times.back(), end_s));
   }
   const Eigen::Index ops = timelines.initial.rows();
-  // Lines 27–30: one order for all 2 × ops curves, so initial and transition
+  // Lines 27-30: one order for all 2 x ops curves, so initial and transition
   // curves are smoothed alike and stay comparable across operations.
   Eigen::MatrixXd curves(2 * ops, n);
   curves.topRows(ops) = timelines.initial;
@@ -281,7 +281,7 @@ Segmentation Segment(const Timelines& timelines, const PolynomialFit& fit, doubl
   out.order = r.order;
   out.initial_fit = r.fitted.topRows(ops);
   out.transition_fit = r.fitted.bottomRows(ops);
-  // Lines 31–37, all buffers allocated once.
+  // Lines 31-37, all buffers allocated once.
   std::vector<Eigen::Index> maxima;
   maxima.reserve(static_cast<size_t>(n));
   Eigen::VectorXd means(ops);
@@ -408,7 +408,7 @@ void AssignLocations(Segmentation& segmentation, const PrimitiveRecording& recor
       s.location = DwellArea(recording, first, last, op, object.length_m, workbench);
       continue;
     }
-    // Lines 35–36: the coordinates at t[i].
+    // Lines 35-36: the coordinates at t[i].
     const Eigen::Vector3d point =
         Actuation(recording.hand_positions[StepAt(recording, s.start_s)], op, object.length_m);
     s.location = workbench.Locate(point).value_or("");

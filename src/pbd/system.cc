@@ -49,7 +49,7 @@ void CheckObjectsExist(const InformationSystem& system, const SystemOptions& opt
 // metadata: "process" (the intended process; the folder name lists what was
 // performed, regrasps included), "locations" (the intended steps' areas,
 // "L1-L3-L2") and "configuration" (demonstrations of one configuration repeat
-// the same process at the same locations, §3.2.4's several demonstrations).
+// the same process at the same locations, section 3.2.4's several demonstrations).
 // Without them: the folder's steps.
 void ReadIntended(LoadedProcess& p) {
   p.intended = p.entry->name;
@@ -181,10 +181,10 @@ ObjectSystem TrainObject(const ObjectSpec& object,
                          const std::vector<std::vector<PrimitiveRecording>>& demonstrations,
                          const std::vector<LoadedProcess>& processes, const Workbench& workbench,
                          const SystemOptions& options) {
-  // Fig. 5: the models of every operation, orders 1–3 of every variable.
+  // Fig. 5: the models of every operation, orders 1-3 of every variable.
   ObjectModel model = ObjectModel::Train(object.name, Codes(object), demonstrations, options.train);
   // Fig. 6, second file: the variables' weights (and orders) maximising P
-  // over the recorded processes (§3.2.2, §4.2).
+  // over the recorded processes (section 3.2.2, section 4.2).
   OptimiseResult optimisation;
   if (options.optimise_settings && !processes.empty()) {
     OptimiseOptions o = options.optimise;
@@ -237,7 +237,7 @@ void SaveObjectSystem(const InformationSystem& system, const ObjectEntry& object
                       const ObjectSystem& trained, const Provenance& provenance) {
   (void)system;  // the object entry holds every path
   const io::Json all = trained.model.ToJson();
-  // Seed 003 §3.2.1: each operation's folder holds its models.
+  // Seed 003 section 3.2.1: each operation's folder holds its models.
   for (const auto& op : object.operations) {
     io::Json file = Envelope(kOperationModelKind, provenance);
     file["object"] = object.spec.name;
@@ -403,7 +403,7 @@ std::map<std::string, ObjectSystem> TrainInformationSystem(const InformationSyst
 
 namespace {
 
-// §3.2.4's multi-demonstration classification: the demonstrations of one
+// section 3.2.4's multi-demonstration classification: the demonstrations of one
 // configuration (one subject repeating one process at the same locations;
 // without configuration metadata: the same folder steps), in folder order,
 // in groups of five; an incomplete last group is left out.
@@ -524,7 +524,7 @@ Evaluation EvaluateSeedProtocol(const InformationSystem& system, const SystemOpt
     const auto processes = LoadProcesses(system, o, {}, options);
     ObjectEvaluation out;
     out.object = o.spec.name;
-    out.operations = trained.confusion;  // §4.1: leave-one-out over all demonstrations
+    out.operations = trained.confusion;  // section 4.1: leave-one-out over all demonstrations
     out.optimisation = trained.optimisation;
     std::vector<ProcessResult> results;
     EvaluateProcesses(out, trained, o.spec, system.workbench, processes, options, results);
@@ -604,8 +604,8 @@ Evaluation EvaluateHeldOutSubjects(const InformationSystem& system, const System
 }
 
 const std::map<std::string, double>& PublishedFigures() {
-  // Seed 003 §4.1 (Fig. 14) and §4.2 (Fig. 17, text): the averages the paper
-  // states; §4.2's figures exclude the screwdriver.
+  // Seed 003 section 4.1 (Fig. 14) and section 4.2 (Fig. 17, text): the averages the paper
+  // states; section 4.2's figures exclude the screwdriver.
   static const std::map<std::string, double> kFigures = {
       {"operation_accuracy", 0.764},
       {"op_perfect", 0.40},
@@ -653,7 +653,7 @@ nlohmann::ordered_json EvaluationToJson(const std::vector<Evaluation>& evaluatio
     p["protocol"] = ev.protocol;
     p["operation_accuracy"] = io::FiniteNumber(ev.operation_accuracy, "operation accuracy");
     p["overall"] = ToJson(ev.overall);
-    // §4.2 reports its averages without the screwdriver.
+    // section 4.2 reports its averages without the screwdriver.
     p["overall_without_screwdriver"] = ToJson(PooledMetrics(ev, "screwdriver"));
     p["objects"] = io::Json::array();
     for (const auto& o : ev.objects) {

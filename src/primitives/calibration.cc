@@ -49,7 +49,7 @@ void ReadNumber(const io::JsonValue& object, std::string_view key, double& into)
   if (auto v = object.Find(key)) into = v->Number();
 }
 
-// Turns a Validate message "a.b.finger: …" into a failure at the JSON
+// Turns a Validate message "a.b.finger: ..." into a failure at the JSON
 // pointer of that member under `base`.
 [[noreturn]] void FailAtMember(const io::JsonValue& root, std::string_view base,
                                const std::string& message) {
@@ -110,15 +110,7 @@ PrimitiveConfig ParseConfig(std::string_view text, std::string file) {
   const io::JsonValue root = doc.root();
   if (!root.is_object()) root.Fail("expected an object (a primitive configuration)");
   root.CheckKeys({"format", "version", "thresholds", "channels", "streams"});
-  const io::JsonValue format = root.At("format");
-  if (!format.is_string() || format.String() != kConfigFormat) {
-    format.Fail(fmt::format("expected \"{}\", found {}", kConfigFormat, format.raw().dump()));
-  }
-  const io::JsonValue version = root.At("version");
-  if (version.Int(1) != kConfigVersion) {
-    version.Fail(
-        fmt::format("this build reads version {}, found {}", kConfigVersion, version.raw().dump()));
-  }
+  io::CheckExactFormatHeader(root, kConfigFormat, kConfigVersion);
   PrimitiveConfig c;
   if (auto th = root.Find("thresholds")) {
     th->CheckKeys({"bending", "pressure", "gesture", "rotation", "orientation", "motion"});
@@ -199,7 +191,7 @@ double Percentile(std::span<const double> values, double p) {
   }
   std::vector<double> v(values.begin(), values.end());
   std::sort(v.begin(), v.end());
-  // numpy "linear": position p/100·(n − 1) between order statistics.
+  // numpy "linear": position p/100*(n - 1) between order statistics.
   const double pos = p / 100.0 * static_cast<double>(v.size() - 1);
   const auto lo = static_cast<size_t>(std::floor(pos));
   const size_t hi = std::min(lo + 1, v.size() - 1);

@@ -144,7 +144,7 @@ void Validate(const Thresholds& t) {
 }
 
 // ---------------------------------------------------------------------------
-// Scalar rules. Seed 003 §3.3, Table 1 (directions mirrored / thresholds read
+// Scalar rules. Seed 003 section 3.3, Table 1 (directions mirrored / thresholds read
 // as documented in the header).
 
 FingerBend ClassifyBending(double flexion, double open_max, double closed_min) {
@@ -177,8 +177,8 @@ AxisMotion Signed(double d, bool fast) {
 
 AxisMotion ClassifyMotion(std::optional<double> d1, std::optional<double> d2,
                           std::optional<double> d3, const MotionThresholds& m) {
-  // Seed 003 §3.3: φ_m on t−1→t; if nothing, 1.5 φ_m on t−2→t; then 1.75 φ_m
-  // on t−3→t. Small isolated movements stay below every level, small
+  // Seed 003 section 3.3: phi_m on t-1->t; if nothing, 1.5 phi_m on t-2->t; then 1.75 phi_m
+  // on t-3->t. Small isolated movements stay below every level, small
   // continued ones accumulate over 2 or 3 steps.
   if (d1 && std::abs(*d1) >= m.fast_factor * m.threshold) return Signed(*d1, true);
   if (d1 && std::abs(*d1) >= m.threshold) return Signed(*d1, false);
@@ -226,12 +226,12 @@ void RequireColumns(const Eigen::Ref<const FrameMatrix>& m, Eigen::Index cols,
   }
 }
 
-// Table 1, HR: the relative rotation of step t in the hand frame of t−1.
+// Table 1, HR: the relative rotation of step t in the hand frame of t-1.
 Eigen::Vector3d StepRotation(const Eigen::Quaterniond& previous, const Eigen::Quaterniond& now) {
   return RollPitchYaw((previous.conjugate() * now).toRotationMatrix());
 }
 
-// Table 1, HG: Σ_i (fb_i,t − fb_i,t−3) / 5, summed thumb first in both forms.
+// Table 1, HG: Sigma_i (fb_i,t - fb_i,t-3) / 5, summed thumb first in both forms.
 double MeanFlexionChange(const FingerValues& now, const FingerValues& before) {
   double sum = 0;
   for (size_t i = 0; i < kNumFingers; ++i) sum += now[i] - before[i];
@@ -244,7 +244,7 @@ FingerValues RowValues(const Eigen::Ref<const FrameMatrix>& m, Eigen::Index row)
   return v;
 }
 
-// Table 1, HM: translation of (H_{t−n})⁻¹·H_t = R_{t−n}ᵀ (p_t − p_{t−n}).
+// Table 1, HM: translation of (H_{t-n})^-^1*H_t = R_{t-n}^T (p_t - p_{t-n}).
 Eigen::Vector3d HandDisplacement(const Eigen::Quaterniond& before_orientation,
                                  const Eigen::Vector3d& now, const Eigen::Vector3d& before) {
   return before_orientation.conjugate() * (now - before);

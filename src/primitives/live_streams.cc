@@ -113,7 +113,7 @@ StreamingPrimitives::StreamingPrimitives(const Thresholds& thresholds, const Str
   hand_z_ = static_cast<size_t>(std::find(variables.begin(), variables.end(), "hand_z") -
                                 variables.begin());
   APPRENTICE_DEMAND(hand_z_ < variables.size());
-  // hand_z's ids by name in its fixed vocabulary (seed 003 §4: sign, speed,
+  // hand_z's ids by name in its fixed vocabulary (seed 003 section 4: sign, speed,
   // length), so that they cannot drift from StepSymbols'.
   const LabelVocabulary& z = vocabularies_[hand_z_];
   for (int m = 1; m < kNumAxisMotions; ++m) {
@@ -268,7 +268,7 @@ void StreamingPrimitives::PushOne(const RawFrame& frame) {
   }
 
   // Steps whose time precedes this frame take the previous frame (SampleHand:
-  // the last frame at or before τ_k, with a tolerance of 1e-9 frame periods;
+  // the last frame at or before tau_k, with a tolerance of 1e-9 frame periods;
   // the period is estimated from the frames so far).
   if (options_.step_s > 0 && frames_ > 0) {
     const double tolerance = 1e-9 * (frame.time - first_time_) / static_cast<double>(frames_);
@@ -339,7 +339,7 @@ const LiveUpdate& StreamingPrimitives::Finish(std::optional<double> end_s) {
                     last_time_, end));
   }
   if (options_.step_s > 0) {
-    // SampleHand: every step τ_k < end (and step 0) takes the last frame.
+    // SampleHand: every step tau_k < end (and step 0) takes the last frame.
     while (next_step_ == 0 || StepTime(next_step_) < end) {
       SampleStep(next_step_, frames_ - 1, last_time_);
       ++next_step_;
@@ -400,7 +400,7 @@ void StreamingPrimitives::ProcessStep(int64_t index, double time, int64_t frame,
 }
 
 void StreamingPrimitives::FeedZ(int64_t frame, double frame_time, AxisMotion motion) {
-  // Seed 003 §4: a run of one z motion is long from long_motion_steps steps
+  // Seed 003 section 4: a run of one z motion is long from long_motion_steps steps
   // on. Its symbol is known when the run ends or reaches that length; until
   // then its steps wait.
   if (!z_in_run_ || motion != z_motion_) {

@@ -27,7 +27,7 @@ std::string JoinNames(const std::vector<std::string>& names) {
   return out;
 }
 
-// 3-axis compound symbols: id = m₀·25 + m₁·5 + m₂ (m = AxisMotion value).
+// 3-axis compound symbols: id = m_0*25 + m_1*5 + m_2 (m = AxisMotion value).
 int32_t CompoundId(const AxisMotions& m) {
   return static_cast<int32_t>(static_cast<int>(m[0]) * kBase * kBase +
                               static_cast<int>(m[1]) * kBase + static_cast<int>(m[2]));
@@ -47,7 +47,7 @@ std::vector<std::string> CompoundNames(const std::array<std::string_view, 3>& ax
   return names;
 }
 
-// Finger-count symbols: (a, b, 5 − a − b) for a = 5 … 0, b = 5 − a … 0.
+// Finger-count symbols: (a, b, 5 - a - b) for a = 5 ... 0, b = 5 - a ... 0.
 std::vector<std::string> CountNames(std::string_view s0, std::string_view s1, std::string_view s2) {
   std::vector<std::string> names;
   for (int a = kNumFingers; a >= 0; --a) {
@@ -257,7 +257,7 @@ std::vector<double> Filled(const Demonstration& d, const StreamOptions& o, const
   return v;
 }
 
-// The last frame of `series` whose time is ≤ τ (frame 0 when τ precedes it).
+// The last frame of `series` whose time is <= tau (frame 0 when tau precedes it).
 int64_t FrameAtOrBefore(const TimeSeries& series, double tau) {
   // Times written with few digits must not drop a frame: compare with a
   // tolerance of 1e-9 of the frame period.
@@ -285,7 +285,7 @@ SampledHand SampleHand(const Demonstration& d, const StreamOptions& o) {
   SampledHand out;
   const int64_t n = primary.num_frames();
   if (n == 0) throw InvalidArgument(fmt::format("demonstration {}: no frames", d.id));
-  // Seed 003 §3.3: one reading every 0.15 s.
+  // Seed 003 section 3.3: one reading every 0.15 s.
   if (o.step_s == 0) {
     for (int64_t t = 0; t < n; ++t) {
       out.frames.push_back(t);
@@ -375,14 +375,14 @@ std::vector<int32_t> StepSymbols(std::string_view variable, const std::vector<Ha
   } else if (variable == "hand_contact") {
     each([](const HandSymbols& s) { return s.contact ? 1 : 0; });
   } else if (variable == "demo_short") {
-    // Seed 003 §4: a simplified sequence of the hand's Z motion (direction only).
+    // Seed 003 section 4: a simplified sequence of the hand's Z motion (direction only).
     each([](const HandSymbols& s) {
       const int sign = Sign(s.world_motion[2]);
       return sign > 0 ? 1 : sign < 0 ? 2 : 0;
     });
   } else if (variable == "hand_z") {
-    // Seed 003 §4: Z motion "positive or negative, fast or slow, long or
-    // short": runs of one per-step z motion, long when ≥ long_motion_steps.
+    // Seed 003 section 4: Z motion "positive or negative, fast or slow, long or
+    // short": runs of one per-step z motion, long when >= long_motion_steps.
     size_t start = 0;
     while (start < steps.size()) {
       const AxisMotion m = steps[start].world_motion[2];
@@ -444,7 +444,7 @@ PrimitiveStream MergeStreams(std::span<const PrimitiveStream* const> streams) {
     offset += expected.size();
   }
   PrimitiveStream out{.name = std::string(kDemoLong), .vocabulary = DemoLongVocabulary(names)};
-  // Seed 003 §3.2.1: the sequence of all primitive variables in one file, to
+  // Seed 003 section 3.2.1: the sequence of all primitive variables in one file, to
   // keep the chronological dependency between variables. Stable merge by
   // frame; ties keep the variables' order.
   std::vector<std::pair<SymbolEvent, size_t>> all;

@@ -3,7 +3,7 @@
 
 // The action-level grammar both whole-trial decoders learn from the labelled
 // runs of the training trials (private to src/recognition): the counts of
-// seed 001 §3.2 and the run-length moments of the duration models.
+// seed 001 section 3.2 and the run-length moments of the duration models.
 // classifier_hmm.cc and gaussian_hmm_network.cc use it.
 
 #include <cstdint>
@@ -22,7 +22,7 @@ namespace apprentice::recognition::internal {
 // grammar counts and each action's run lengths.
 struct RunCounts {
   Eigen::VectorXd first;                        // K: first labelled run of a trial
-  Eigen::MatrixXd pairs;                        // K × K: run i directly followed by run j (no gap)
+  Eigen::MatrixXd pairs;                        // K x K: run i directly followed by run j (no gap)
   std::vector<std::vector<int64_t>> durations;  // per action: run lengths in frames
   Eigen::VectorXd frames;                       // K: labelled frames per action
 };
@@ -30,7 +30,7 @@ struct RunCounts {
 // Throws InvalidArgument for a label outside [0, num_actions).
 void CheckTrack(const LabelTrack& track, size_t trial, int32_t num_actions);
 
-// Seed 001 §3.2: transitions "calculated directly from the training data" as
+// Seed 001 section 3.2: transitions "calculated directly from the training data" as
 // counts. A run is a maximal stretch of one label; an unlabelled frame ends
 // it, and runs on both sides of a gap are not counted as a transition (nobody
 // says what happened in between). The first labelled run of a trial counts
@@ -39,11 +39,11 @@ void CheckTrack(const LabelTrack& track, size_t trial, int32_t num_actions);
 RunCounts CountRuns(std::span<const LabelTrack> truth, int32_t num_actions);
 
 // The action-level grammar with pseudo-counts (a Dirichlet prior) on every
-// allowed entry: initial and every j ≠ i. The diagonal stays 0: a repetition
+// allowed entry: initial and every j != i. The diagonal stays 0: a repetition
 // of an action is indistinguishable from a longer run here, and the duration
 // model accounts for run lengths. There are no end probabilities: a trial may
 // stop in any state (recordings are cut off mid-action, and a trial shorter
-// than one action's chain must still decode), as in seed 001 §3.2, which has
+// than one action's chain must still decode), as in seed 001 section 3.2, which has
 // none. A row never left (pseudo-count 0, or one action) repeats the action.
 models::NetworkGrammar GrammarFromCounts(const RunCounts& c, double pseudo_count);
 

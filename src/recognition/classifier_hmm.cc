@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// The classifier HMM of seed 001 §3.2 over whole trials, with duration
-// models. Design notes and measured figures: docs/drafts/decoders.md.
+// The classifier HMM of seed 001 section 3.2 over whole trials, with duration
+// models. Design notes and measured figures: docs/recognition.md section 4.
 #include "apprentice/recognition/segmentation_methods.h"
 
 #include <algorithm>
@@ -33,29 +33,29 @@ using namespace internal;
 namespace {
 
 // One action's chain: n states in a row, each with self-loop p, entered at
-// state 0 and left from state n − 1. Its duration is the sum of n geometric
-// durations on {1, 2, …}: a negative binomial shifted by n, with
-// mean n / (1 − p) and variance n p / (1 − p)².
+// state 0 and left from state n - 1. Its duration is the sum of n geometric
+// durations on {1, 2, ...}: a negative binomial shifted by n, with
+// mean n / (1 - p) and variance n p / (1 - p)^2.
 struct ActionDuration {
   int states = 1;
   double self_loop = 0.0;
 };
 
-// Moment matching of mean m and variance v (Rabiner 1989 §IV.D uses
+// Moment matching of mean m and variance v (Rabiner 1989 section IV.D uses
 // state durations; the sum of n geometric durations is the classical way to
 // get a peaked duration out of a plain HMM, e.g. Ostendorf et al. 1996):
-//   v / m = p / (1 − p)  ⇒  p = v / (m + v),  n = m (1 − p) = m² / (m + v).
-// n is rounded and clamped, then p = 1 − n / m re-matches the mean exactly.
+//   v / m = p / (1 - p)  =>  p = v / (m + v),  n = m (1 - p) = m^2 / (m + v).
+// n is rounded and clamped, then p = 1 - n / m re-matches the mean exactly.
 ActionDuration MatchDuration(const DurationMoments& m, const DurationOptions& options) {
   ActionDuration d;
   const double mean = std::max(m.mean, 1.0);
   if (options.model == DurationModel::kGeometric) {
-    d.states = 1;  // seed 001 as published: one state, mean 1 / (1 − p).
+    d.states = 1;  // seed 001 as published: one state, mean 1 / (1 - p).
   } else {
     const double wanted = options.model == DurationModel::kLeftToRight
                               ? static_cast<double>(options.states_per_action)
                               : std::round(mean * mean / (mean + m.variance));
-    // At most ⌊m (1 − min_self_loop)⌋ states, so p ≥ min_self_loop (header).
+    // At most floor(m (1 - min_self_loop)) states, so p >= min_self_loop (header).
     const double cap = std::floor(mean * (1.0 - options.min_self_loop));
     double n = std::min(wanted, cap);
     if (options.model == DurationModel::kFitted) {
@@ -113,9 +113,9 @@ struct ClassifierHmm::State {
   models::NetworkGrammar grammar;
   std::vector<DurationMoments> moments;
   std::vector<ActionDuration> durations;
-  std::vector<int32_t> state_action;  // flat state → action
+  std::vector<int32_t> state_action;  // flat state -> action
   std::optional<models::NetworkTopology> topology;
-  Eigen::MatrixXd confusion;  // K × K (kConfusion)
+  Eigen::MatrixXd confusion;  // K x K (kConfusion)
   Eigen::VectorXd priors;     // K (kScaledLikelihood)
   std::optional<models::ClassifierPosteriorEmission> confusion_emission;
   std::optional<models::ScaledPosteriorEmission> scaled_emission;
@@ -217,7 +217,7 @@ ClassifierHmm ClassifierHmm::Fit(std::span<const LabelTrack> truth,
 
   const double pc = options.emission_pseudo_count;
   if (options.emission == ClassifierEmissionKind::kConfusion) {
-    // seed 001 §3.2: B = the classifier's confusion matrix, here counted on
+    // seed 001 section 3.2: B = the classifier's confusion matrix, here counted on
     // out-of-fold decisions (labelled frames with a decision only).
     Eigen::MatrixXd c = Eigen::MatrixXd::Zero(num_actions, num_actions);
     for (size_t i = 0; i < truth.size(); ++i) {
@@ -268,7 +268,7 @@ LabelTrack ClassifierHmm::Decode(const FrameClassifierOutput& output) const {
       scaled ? output.probabilities.rows() : static_cast<int64_t>(output.decisions.size());
   CheckOutput(output, frames, k, s.options.emission, "decoded trial");
   if (frames == 0) return LabelTrack();
-  // T × K log-likelihoods per action, then one column per flat state.
+  // T x K log-likelihoods per action, then one column per flat state.
   models::LogLikelihoodMatrix per_action;
   if (scaled) {
     FrameMatrix q = output.probabilities;
@@ -289,8 +289,8 @@ LabelTrack ClassifierHmm::Decode(const FrameClassifierOutput& output) const {
   }
   std::vector<int32_t> labels(static_cast<size_t>(frames));
   if (s.options.decode == DecodeRule::kPosterior) {
-    // Posterior marginal decoding: argmax over actions of Σ_{states of the
-    // action} γ(t, s) minimises the expected number of wrong frames (the
+    // Posterior marginal decoding: argmax over actions of Sigma_{states of the
+    // action} gamma(t, s) minimises the expected number of wrong frames (the
     // quantity frame accuracy counts), where Viterbi maximises the whole
     // path's probability. Ties go to the lowest action id.
     // ForwardBackward throws InvalidArgument itself when no path exists.

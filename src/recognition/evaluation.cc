@@ -75,7 +75,7 @@ std::vector<int32_t> ToVector(const Eigen::VectorXi& v) {
 // One CBOR document (nlohmann-json's to_cbor) per fold:
 //   {"format": "apprentice-fold-outputs", "version": 2, "details": {...},
 //    "seconds": {stage: s}, "trials": [{"id", "decisions": [int],
-//    "rows", "cols", "probabilities": [rows × cols doubles, row-major]}]}
+//    "rows", "cols", "probabilities": [rows x cols doubles, row-major]}]}
 // The header members come first (ordered_json keeps insertion order). CBOR
 // keeps every double exactly: nlohmann writes a float32 only when it is the
 // same number, float64 otherwise. Version 1 was a hand-written binary layout;
@@ -83,7 +83,7 @@ std::vector<int32_t> ToVector(const Eigen::VectorXi& v) {
 // fold recomputed (docs/recognition.md, Cache).
 constexpr std::string_view kCacheFormat = "apprentice-fold-outputs";
 constexpr int kCacheVersion = 2;
-// Nesting of a valid file: root → trials → trial → array, or details' own
+// Nesting of a valid file: root -> trials -> trial -> array, or details' own
 // (grid cells in an array); far below what would exhaust the stack.
 constexpr int kCacheMaxDepth = 64;
 
@@ -229,7 +229,7 @@ FrameClassifierOutput Classify(const classify::Svm& svm, const FrameMatrix& x) {
 }
 
 // Whether cached outputs hold every trial of the fold with one decision per
-// frame and T × C probabilities (or none): a file that passed the format check
+// frame and T x C probabilities (or none): a file that passed the format check
 // but not this one is treated as corrupt, so the decoder never reads past a
 // matrix.
 bool CoversFold(const FoldClassifierOutputs& o, const FoldContext& c,
@@ -281,7 +281,7 @@ InnerGroups MakeInnerGroups(const FoldContext& c) {
 }
 
 // The SVM part of a fold: the grid, the final SVM, the inner SVMs and the
-// outputs on every trial of the fold (seed 001 §3.1; see evaluation.h step 2–3).
+// outputs on every trial of the fold (seed 001 section 3.1; see evaluation.h step 2-3).
 std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
     const FoldContext& c, const InnerGroups& groups, const std::map<size_t, FrameMatrix>& x,
     io::Json& details) {
@@ -291,7 +291,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   const int inner = groups.folds;
 
   // The SVM's training set: every subsample-th frame that is labelled, in
-  // trial order (seed 001 §5: the SVM is trained on a subsample; the issue's
+  // trial order (seed 001 section 5: the SVM is trained on a subsample; the issue's
   // baseline takes every 6th frame).
   classify::SvmTrainingSet set;
   set.num_classes = c.num_actions;
@@ -386,7 +386,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   out->seconds["predict"] = SecondsSince(start);
 
   // Inner SVMs: the outputs on the training trials come from an SVM that did
-  // not train on their subject, so the HMM's confusion matrix (seed 001 §3.2)
+  // not train on their subject, so the HMM's confusion matrix (seed 001 section 3.2)
   // is not estimated on the SVM's own training frames.
   start = Clock::now();
   io::Json inner_sv = io::Json::array();
@@ -437,7 +437,7 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
   details["train_ids"] = std::move(train_ids);
   for (size_t i : c.fold.test) result.fold.test_ids.push_back(c.data[i].id);
 
-  // Features fitted on the training trials only (seed 001 §4.3 scaling).
+  // Features fitted on the training trials only (seed 001 section 4.3 scaling).
   auto start = Clock::now();
   const FrameFeatures features = FitFrameFeatures(c.data, c.fold.train, o.features);
   std::map<size_t, FrameMatrix> x;
@@ -541,8 +541,8 @@ void OutputCache::Store(const std::string& key,
 }
 
 ClassifierHmmOptions DefaultClassifierHmmOptions() {
-  // JIGSAWS LOUO ablations (docs/results.md §1): scaled likelihoods beat the confusion matrix
-  // for every duration model; fitted durations with emission weight 0.3 maximised accuracy +
+  // JIGSAWS LOUO ablations (docs/results.md section 1): scaled likelihoods beat the confusion
+  // matrix for every duration model; fitted durations with emission weight 0.3 maximised accuracy +
   // edit summed over Knot_Tying and Needle_Passing among the fixed Viterbi decoders.
   return {.emission = ClassifierEmissionKind::kScaledLikelihood,
           .decode = DecodeRule::kViterbi,

@@ -65,7 +65,7 @@ io::Json FeaturePipelineSpec(const FeatureOptions& options) {
           "median filter: expected an odd window and repeat >= 1, found window {} repeat {}",
           options.median_window, options.median_repeat));
     }
-    // seed 001 §4.3: "The length of the filter was 7 and it was applied twice."
+    // seed 001 section 4.3: "The length of the filter was 7 and it was applied twice."
     steps.push_back(
         {{"median", {{"window", options.median_window}, {"repeat", options.median_repeat}}}});
   }
@@ -73,13 +73,13 @@ io::Json FeaturePipelineSpec(const FeatureOptions& options) {
     throw InvalidArgument(
         fmt::format("gaussian sigma: expected >= 0, found {}", options.gaussian_sigma));
   }
-  // seed 001 §4.3: a Gaussian filter against the remaining noise (here on
+  // seed 001 section 4.3: a Gaussian filter against the remaining noise (here on
   // every channel: the measured velocities are as noisy as the positions).
   if (options.gaussian_sigma > 0) {
     steps.push_back({{"gaussian", {{"sigma", options.gaussian_sigma}}}});
   }
   if (options.set.ends_with(kDposSuffix)) {
-    // seed 001 §4.3: velocity "by time differences between two consecutive time instants".
+    // seed 001 section 4.3: velocity "by time differences between two consecutive time instants".
     steps.push_back({{"velocity", {{"append", true}, {"channels", {"*_pos_?"}}}}});
   }
   if (options.scaling == "min-max" || options.scaling == "z-score") {
@@ -164,7 +164,7 @@ FrameFeatures::FrameFeatures(features::Pipeline pipeline, FeatureOptions options
 FrameMatrix FrameFeatures::Apply(const TimeSeries& series) const {
   const TimeSeries out = pipeline_.Apply(series);
   // Per-trial statistics after the global scaling (centring commutes with the
-  // min-max scaling, see docs/recognition.md §2), before the context stacking so
+  // min-max scaling, see docs/recognition.md section 2), before the context stacking so
   // the appended frames are normalised with the trial's own statistics too.
   if (options_.trial_normalisation == "none") {
     if (options_.context_offsets.empty()) return out.frames();

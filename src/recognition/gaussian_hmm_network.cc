@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The per-action Gaussian HMM network baseline over whole trials. Design
-// notes and measured figures: docs/drafts/decoders.md.
+// notes and measured figures: docs/recognition.md section 4.
 #include "apprentice/recognition/segmentation_methods.h"
 
 #include <algorithm>
@@ -36,7 +36,7 @@ namespace {
 // Self-loop of the start chains of the Gaussian submodels (LeftToRightChain's default).
 constexpr double kStartStay = 0.9;
 // Start exit probability of a Gaussian submodel's inner states: small, so
-// Baum–Welch can keep it small, but non-zero, so a labelled segment shorter
+// Baum-Welch can keep it small, but non-zero, so a labelled segment shorter
 // than the chain stays possible (JIGSAWS has segments of a few frames).
 constexpr double kStartInnerExit = 0.01;
 
@@ -66,10 +66,10 @@ struct ActionFit {
 };
 
 // The start chain of LeftToRightChain with exits added so the model composes
-// (network.h): the last state leaves with 1 − stay instead of absorbing, and
+// (network.h): the last state leaves with 1 - stay instead of absorbing, and
 // every inner state may leave with kStartInnerExit (taken from its forward
 // share), so a segment shorter than the chain is possible. Zeros stay zeros
-// under Baum–Welch, so the structure is kept.
+// under Baum-Welch, so the structure is kept.
 models::StateChain WithExits(const models::StateChain& chain) {
   const Eigen::Index n = chain.num_states();
   Eigen::MatrixXd a = chain.transitions();
@@ -89,9 +89,9 @@ models::StateChain WithExits(const models::StateChain& chain) {
   return models::StateChain(chain.initial(), std::move(a), std::move(exit));
 }
 
-// BIC over n ∈ [min_states, min(max_states, longest segment)] (seed 002
-// §3.2 eq. 1, frames = the action's frames), each n from the uniform
-// segmentation start (restart 0 of train::StartModel) and Baum–Welch. A state
+// BIC over n  in  [min_states, min(max_states, longest segment)] (seed 002
+// section 3.2 eq. 1, frames = the action's frames), each n from the uniform
+// segmentation start (restart 0 of train::StartModel) and Baum-Welch. A state
 // count whose start cannot be built (a state without frames, or fewer frames
 // than mixture components) ends the range.
 template <class E>
@@ -155,9 +155,9 @@ struct GaussianHmmNetwork::State {
   std::vector<size_t> best;
   std::vector<int64_t> segments, frames;
   std::vector<std::string> stopped;
-  /// Submodel → action id: the actions with labelled frames in the training
+  /// Submodel -> action id: the actions with labelled frames in the training
   /// trials. An action without any (a gesture only the held-out subject
-  /// performed) has no submodel and is never decoded — there is nothing to
+  /// performed) has no submodel and is never decoded -- there is nothing to
   /// fit it to, and leaving it out is what a per-action classifier does too.
   std::vector<int32_t> network_actions;
   std::optional<models::Network<models::GaussianDiagEmission>> diagonal;

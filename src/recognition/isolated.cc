@@ -37,7 +37,7 @@ double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
 
-// Quantile with numpy's default ("linear") rule: position h = (n − 1)·p in
+// Quantile with numpy's default ("linear") rule: position h = (n - 1)*p in
 // the sorted values, linear between its two neighbours.
 double Quantile(const std::vector<double>& sorted, double p) {
   const double h = static_cast<double>(sorted.size() - 1) * p;
@@ -105,8 +105,8 @@ FrameMatrix Rows(const std::vector<Eigen::VectorXd>& features, const std::vector
   return m;
 }
 
-// Weights the shape block (the resampled series and differences, 2·D·P
-// z-scored features) by √(9 / 2P) against the D·9 statistics, so that both
+// Weights the shape block (the resampled series and differences, 2*D*P
+// z-scored features) by sqrt(9 / 2P) against the D*9 statistics, so that both
 // blocks contribute equally to the RBF kernel's expected squared distance:
 // unweighted, P = 10 gives the shape 20 of 29 votes per channel and the
 // statistics that separate activities without a fixed timing (BasicMotions)
@@ -200,7 +200,7 @@ FoldOutput RunSvmFold(const std::vector<std::vector<Eigen::VectorXd>>& features,
 using GaussianHmm = models::Hmm<models::GaussianDiagEmission>;
 
 // The z-scored channels of a series, with their first differences appended
-// when asked (seed 001 §4.3 appends velocities to positions).
+// when asked (seed 001 section 4.3 appends velocities to positions).
 FrameMatrix HmmFrames(const FrameMatrix& frames, const signal::Scaling& scaling,
                       bool append_difference) {
   FrameMatrix z = signal::ApplyScaling(scaling, frames);
@@ -261,7 +261,7 @@ FoldOutput RunHmmFold(const Dataset& dataset, const std::vector<int32_t>& classe
   out.seconds["train"] = Seconds(start);
 
   start = Clock::now();
-  // Maximum likelihood over the class models; ties (and −∞ everywhere) go to
+  // Maximum likelihood over the class models; ties (and -inf everywhere) go to
   // the lower class id.
   for (size_t i : fold.test) {
     const FrameMatrix x = frames_of(i);
@@ -344,7 +344,7 @@ Eigen::VectorXd SummaryFeatures(const Eigen::Ref<const FrameMatrix>& series,
   }
   Eigen::VectorXd out(d * (kSummaryStatistics + 2 * p));
   const double n = static_cast<double>(t);
-  // Least-squares slope against u = 0 … T−1: Σ(u − ū)(x − x̄) / Σ(u − ū)².
+  // Least-squares slope against u = 0 ... T-1: Sigma(u - u_bar)(x - x_bar) / Sigma(u - u_bar)^2.
   const double u_mean = (n - 1.0) / 2.0;
   double u_ss = 0.0;
   for (Eigen::Index u = 0; u < t; ++u) {

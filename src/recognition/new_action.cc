@@ -94,7 +94,7 @@ double TotalLogLikelihood(const PathModel& hmm, std::span<const std::vector<int3
   return total;
 }
 
-// Trains one path's transitions (seed 001 §3.3: "by initializing the estimation
+// Trains one path's transitions (seed 001 section 3.3: "by initializing the estimation
 // with non-zero probabilities only along the desired path, the estimation
 // process will find the locally optimal probabilities within the path"; the
 // emissions are the classifier's confusion, known in advance, so only the
@@ -106,7 +106,7 @@ StructureCandidate TrainCandidate(std::vector<int32_t> path, const Eigen::Matrix
   PathModel start = PathHmm(path, Eigen::VectorXd::Constant(n, stay), confusion);
   constexpr double kMinusInf = -std::numeric_limits<double>::infinity();
   // A demonstration shorter than the path, or one whose outputs the confusion
-  // rules out, is impossible: Baum–Welch would throw, so rank the path last.
+  // rules out, is impossible: Baum-Welch would throw, so rank the path last.
   for (const auto& x : demos) {
     if (static_cast<Eigen::Index>(x.size()) < n ||
         !std::isfinite(start.LogLikelihood(std::span<const int32_t>(x)))) {
@@ -337,7 +337,7 @@ ActionNetwork FitActionNetwork(std::vector<std::string> primitive_names,
         fmt::format("stay_pseudo_count: expected a finite number >= 0, found {}", a));
   }
   if (truth.empty()) throw InvalidArgument("expected at least one labelled demonstration, found 0");
-  // seed 001 §3.2: transitions "calculated directly from the training data"
+  // seed 001 section 3.2: transitions "calculated directly from the training data"
   // as labelled counts: frames that stay give the self-loops, the primitive
   // sequences the grammar.
   Eigen::VectorXd frames = Eigen::VectorXd::Zero(k), stays = Eigen::VectorXd::Zero(k);
@@ -420,12 +420,12 @@ ActionNetwork EmbedNewAction(const ActionNetwork& network, const std::string& na
       (*g_act.end)(p) = 0.0;
     }
   }
-  // seed 001 §3.3, Fig. 4: weights = the number of actions using a primitive
+  // seed 001 section 3.3, Fig. 4: weights = the number of actions using a primitive
   // in each model. The seed averages whole rows of the per-frame transition
   // matrix, self-loop included; EmbedGrammar averages the grammar (the rows
   // after leaving), so its weights carry each model's leave probability
-  // 1 − stay, and the self-loops are averaged with the plain weights: then
-  // stay' + (1 − stay') · grammar' is exactly the weighted row average.
+  // 1 - stay, and the self-loops are averaged with the plain weights: then
+  // stay' + (1 - stay') * grammar' is exactly the weighted row average.
   const models::GrammarUsage usage_net =
       models::CountUsage(std::span<const std::vector<int32_t>>(network.action_paths), k);
   models::GrammarUsage usage_act{1.0, Eigen::VectorXd::Zero(k)};

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The seed 001 §5.3 experiment (Figs. 13, 14) over plain per-frame labels and
+// The seed 001 section 5.3 experiment (Figs. 13, 14) over plain per-frame labels and
 // classifier outputs, so that it needs neither the demonstrator nor a
 // particular classifier.
 #include <algorithm>
@@ -84,7 +84,7 @@ NewActionExperimentResult RunNewActionExperiment(
   if (subjects.size() < 2) {
     throw InvalidArgument(fmt::format("expected at least 2 subjects, found {}", subjects.size()));
   }
-  // The network knows every action but the new one (seed 001 §5.3: "the
+  // The network knows every action but the new one (seed 001 section 5.3: "the
   // system (without move side)"), in the input's order.
   std::vector<int32_t> known;
   std::vector<std::string> known_names;
@@ -117,7 +117,7 @@ NewActionExperimentResult RunNewActionExperiment(
     auto [new_truth, new_outputs] =
         split([&](const ActionDemonstration& d) { return d.action == options.new_action; });
     if (new_outputs.empty()) throw InvalidArgument("the new action has no demonstration");
-    // seed 001 §5.3: the search "using all of the move side sequences".
+    // seed 001 section 5.3: the search "using all of the move side sequences".
     result.search_all =
         SearchActionStructure(result.primitive_confusion, new_outputs, options.search);
   }

@@ -51,7 +51,7 @@ std::string DetailsText(const Json& details) {
 }
 
 // The choices a reader looks for first, from a fold's details: the SVM's
-// (C, γ) and the decoder a bare svm-hmm selected on the training subjects.
+// (C, gamma) and the decoder a bare svm-hmm selected on the training subjects.
 std::string ChoicesText(const Json& details) {
   if (!details.is_object()) return "";
   std::vector<std::string> parts;

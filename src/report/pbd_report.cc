@@ -44,7 +44,7 @@ struct MetricDef {
   const char* published_text;  // "" = not published
 };
 
-// Seed 003 §4: the metrics in the seed's order, with how the paper states
+// Seed 003 section 4: the metrics in the seed's order, with how the paper states
 // its figure.
 const std::vector<MetricDef>& Metrics() {
   static const std::vector<MetricDef> kDefs = {

@@ -19,7 +19,7 @@ namespace {
 
 // Print-friendly and self-contained: system fonts only (Liberation Sans is
 // the metric-compatible fallback the SVG text widths are measured for), no
-// url(), no @import. Colours of emphasis are doubled by ▲/▼ marks, so they do
+// url(), no @import. Colours of emphasis are doubled by ^/v marks, so they do
 // not rely on colour vision or colour printing.
 constexpr std::string_view kCss = R"css(
 *{box-sizing:border-box}
@@ -149,7 +149,7 @@ void CheckSelfContained(std::string_view svg) {
       reject("a URL", tag);
     }
     // Attribute names (values skipped, quoted or not): an event handler
-    // (on…) runs script, an href fetches.
+    // (on...) runs script, an href fetches.
     const auto is_name = [](char c) {
       return std::isalnum(static_cast<unsigned char>(c)) || c == ':' || c == '-' || c == '_';
     };

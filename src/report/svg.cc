@@ -45,16 +45,16 @@ constexpr std::array<uint32_t, 10> kViridis = {0x440154, 0x482878, 0x3e4a89, 0x3
                                                0x1f9e89, 0x35b779, 0x6dcd59, 0xb4de2c, 0xfde725};
 
 // Advance widths of Helvetica (= Arial = Liberation Sans, metric-compatible)
-// for ASCII 32–126, in 1/1000 em, from the Adobe Core 14 AFM files. Used to
+// for ASCII 32-126, in 1/1000 em, from the Adobe Core 14 AFM files. Used to
 // lay out legends and decide whether a label fits; other code points count
 // as 0.6 em.
 constexpr std::array<uint16_t, 95> kHelveticaWidths = {
-    278,  278, 355, 556, 556, 889, 667, 191, 333, 333, 389, 584, 278, 333, 278, 278,  // ' '–'/'
-    556,  556, 556, 556, 556, 556, 556, 556, 556, 556, 278, 278, 584, 584, 584, 556,  // '0'–'?'
-    1015, 667, 667, 722, 722, 667, 611, 778, 722, 278, 500, 667, 556, 833, 722, 778,  // '@'–'O'
-    667,  778, 722, 667, 611, 722, 667, 944, 667, 667, 611, 278, 278, 278, 469, 556,  // 'P'–'_'
-    333,  556, 556, 500, 556, 556, 278, 556, 556, 222, 222, 500, 222, 833, 556, 556,  // '`'–'o'
-    556,  556, 333, 500, 278, 556, 500, 722, 500, 500, 500, 334, 260, 334, 584};      // 'p'–'~'
+    278,  278, 355, 556, 556, 889, 667, 191, 333, 333, 389, 584, 278, 333, 278, 278,  // ' '-'/'
+    556,  556, 556, 556, 556, 556, 556, 556, 556, 556, 278, 278, 584, 584, 584, 556,  // '0'-'?'
+    1015, 667, 667, 722, 722, 667, 611, 778, 722, 278, 500, 667, 556, 833, 722, 778,  // '@'-'O'
+    667,  778, 722, 667, 611, 722, 667, 944, 667, 667, 611, 278, 278, 278, 469, 556,  // 'P'-'_'
+    333,  556, 556, 500, 556, 556, 278, 556, 556, 222, 222, 500, 222, 833, 556, 556,  // '`'-'o'
+    556,  556, 333, 500, 278, 556, 500, 722, 500, 500, 500, 334, 260, 334, 584};      // 'p'-'~'
 
 double TextWidth(std::string_view text, double size, bool bold = false) {
   double em = 0;
@@ -258,7 +258,7 @@ void CheckDecimals(int d) {
 }
 
 // A linear axis from lo (at px0) to hi (at px1). Ticks are computed in label
-// units (value × scale), so a percent axis steps by 10 %, 20 %, … .
+// units (value x scale), so a percent axis steps by 10 %, 20 %, ... .
 struct Axis {
   double lo = 0, hi = 1;
   double px0 = 0, px1 = 1;
@@ -456,7 +456,7 @@ std::string EscapeXml(std::string_view text) {
       const auto b = static_cast<unsigned char>(text[i + k]);
       valid = k == 1 ? (b >= lo && b <= hi) : (b >= 0x80 && b <= 0xBF);
     }
-    // C1 controls (U+0080–U+009F, encoded C2 80–C2 9F) are not allowed in HTML either.
+    // C1 controls (U+0080-U+009F, encoded C2 80-C2 9F) are not allowed in HTML either.
     if (valid && c == 0xC2 && static_cast<unsigned char>(text[i + 1]) < 0xA0) valid = false;
     if (valid) {
       out.append(text.substr(i, len));
@@ -528,7 +528,7 @@ Ticks NiceTicks(double lo, double hi, int max_ticks) {
   if (lo > hi) {
     throw InvalidArgument(fmt::format("NiceTicks: expected lo <= hi, found [{}, {}]", lo, hi));
   }
-  // Loose ticks of a range around 0 are at least −step, 0, step: 3.
+  // Loose ticks of a range around 0 are at least -step, 0, step: 3.
   if (max_ticks < 3) {
     throw InvalidArgument(fmt::format("NiceTicks: expected max_ticks >= 3, found {}", max_ticks));
   }
@@ -546,8 +546,8 @@ Ticks NiceTicks(double lo, double hi, int max_ticks) {
     for (int k = 0; k < std::abs(n); ++k) p *= 10;
     return p;
   };
-  // Steps m·10^e are tried from below the smallest candidate upwards; the
-  // tick k·m·10^e is computed as an integer times 10^e or divided by 10^−e,
+  // Steps m*10^e are tried from below the smallest candidate upwards; the
+  // tick k*m*10^e is computed as an integer times 10^e or divided by 10^-e,
   // which gives the double nearest the decimal it stands for (0.6, not
   // 0.6000000000000001). Once the step exceeds |lo| and |hi| there are at
   // most 3 ticks, so the loop ends.
@@ -555,7 +555,7 @@ Ticks NiceTicks(double lo, double hi, int max_ticks) {
     for (const int m : {1, 2, 5}) {
       const double unit = pow10(e);
       const double step = e >= 0 ? m * unit : m / unit;
-      if (!(step > 0)) continue;  // 10^−e overflowed: a denormal span
+      if (!(step > 0)) continue;  // 10^-e overflowed: a denormal span
       APPRENTICE_DEMAND(Finite(step));
       // Tolerance for bounds that are already multiples of the step, as
       // 0.6 / 0.2 = 2.9999999999999996.
@@ -563,7 +563,7 @@ Ticks NiceTicks(double lo, double hi, int max_ticks) {
       const double k_lo = std::floor(lo / step + kEps);
       const double k_hi = std::ceil(hi / step - kEps);
       if (k_hi - k_lo + 1 > max_ticks) continue;
-      // k·m must be an exact integer for the ticks to be exact decimals.
+      // k*m must be an exact integer for the ticks to be exact decimals.
       if (std::max(std::abs(k_lo), std::abs(k_hi)) * m > 1e15) {
         throw InvalidArgument(fmt::format(
             "NiceTicks: range [{}, {}] is too narrow for its magnitude to label", lo, hi));
@@ -671,7 +671,7 @@ std::string HeatMap(const Eigen::MatrixXd& values, std::span<const std::string> 
   const double cw = std::min(avail / static_cast<double>(cols), 120.0);
   const double ch = std::clamp(cw * 0.62, 26.0, 56.0);
 
-  // One font size for every cell, the largest (≤ 13) at which the widest
+  // One font size for every cell, the largest (<= 13) at which the widest
   // value fits; below 7 the values are left to the tooltips.
   double widest = 0;
   for (Eigen::Index k = 0; k < v.size(); ++k) {

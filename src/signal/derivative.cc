@@ -18,7 +18,7 @@ using internal::FrameBuffer;
 // The difference formulas of numpy.gradient (numpy/lib/function_base.py), written
 // once and used by the batch and the streaming form alike.
 
-// (x1 − x0) / h: the first and the last frame (edge_order=1).
+// (x1 - x0) / h: the first and the last frame (edge_order=1).
 void OneSided(const double* x0, const double* x1, double h, Eigen::Index d, double* out) {
   for (Eigen::Index c = 0; c < d; ++c) out[c] = (x1[c] - x0[c]) / h;
 }
@@ -29,7 +29,7 @@ void CentralUniform(const double* x0, const double* x2, double h, Eigen::Index d
   for (Eigen::Index c = 0; c < d; ++c) out[c] = (x2[c] - x0[c]) / two_h;
 }
 
-// Unequal steps h1, h2: a·f[:-2] + b·f[1:-1] + c·f[2:] with numpy's a, b, c.
+// Unequal steps h1, h2: a*f[:-2] + b*f[1:-1] + c*f[2:] with numpy's a, b, c.
 void CentralNonUniform(const double* x0, const double* x1, const double* x2, double h1, double h2,
                        Eigen::Index d, double* out) {
   const double a = -(h2) / (h1 * (h1 + h2));

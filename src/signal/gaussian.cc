@@ -31,7 +31,7 @@ void Validate(const GaussianOptions& options) {
     throw InvalidArgument(
         fmt::format("Gaussian radius: expected an integer ≥ 0, found {}", *options.radius));
   }
-  // A radius that does not fit an int (σ·truncate ≥ 2^31) is a mistake, not a filter.
+  // A radius that does not fit an int (sigma*truncate >= 2^31) is a mistake, not a filter.
   if (!options.radius && !(options.truncate * options.sigma + 0.5 < 2147483647.0)) {
     throw InvalidArgument(
         fmt::format("Gaussian sigma × truncate: expected less than 2^31 frames, found {}",
@@ -49,7 +49,7 @@ int GaussianRadius(const GaussianOptions& options) {
 
 std::vector<double> GaussianWeights(const GaussianOptions& options) {
   const int radius = GaussianRadius(options);
-  // scipy.ndimage._filters._gaussian_kernel1d: exp(-0.5 / sigma² · x²), normalised.
+  // scipy.ndimage._filters._gaussian_kernel1d: exp(-0.5 / sigma^2 * x^2), normalised.
   std::vector<double> w(static_cast<size_t>(2 * static_cast<int64_t>(radius) + 1));
   const double sigma2 = options.sigma * options.sigma;
   double sum = 0.0;

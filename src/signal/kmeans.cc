@@ -50,7 +50,7 @@ void CheckCount(Eigen::Index clusters, Eigen::Index points) {
   }
 }
 
-// sklearn's _tolerance: tol × the mean over channels of the population variance.
+// sklearn's _tolerance: tol x the mean over channels of the population variance.
 double AbsoluteTolerance(const Eigen::Ref<const FrameMatrix>& x, double tolerance) {
   if (tolerance == 0) return 0.0;
   const Eigen::Index n = x.rows(), d = x.cols();
@@ -78,7 +78,7 @@ Eigen::Index DrawCandidate(const std::vector<double>& nearest, double total, std
     r -= nearest[static_cast<size_t>(f)];
     if (r < 0.0) return f;
   }
-  return m - 1;  // Round-off left r ≥ 0 after the last point.
+  return m - 1;  // Round-off left r >= 0 after the last point.
 }
 
 // Assigns every point to its nearest centre; returns whether any label changed.
@@ -97,7 +97,7 @@ bool Assign(const Eigen::Ref<const FrameMatrix>& x, const FrameMatrix& centers,
 // Lloyd's iterations from `centers` (replaced by the result), as sklearn's
 // _kmeans_single_lloyd: each iteration assigns with the current centres and
 // moves each centre to the mean of its points; it stops on a stable
-// assignment ("strict convergence") or when Σ‖shift‖² ≤ the tolerance.
+// assignment ("strict convergence") or when Sigma||shift||^2 <= the tolerance.
 KMeansResult Lloyd(const Eigen::Ref<const FrameMatrix>& x, FrameMatrix centers,
                    const KMeansOptions& options) {
   const Eigen::Index n = x.rows(), d = x.cols(), k = centers.rows();
@@ -119,9 +119,9 @@ KMeansResult Lloyd(const Eigen::Ref<const FrameMatrix>& x, FrameMatrix centers,
       ++counts[static_cast<size_t>(c)];
     }
     // Empty clusters: each takes one of the points farthest from their
-    // centres (decreasing distance, ties → lowest index), which leaves its old
+    // centres (decreasing distance, ties -> lowest index), which leaves its old
     // cluster; a point whose cluster would become empty is skipped (there is
-    // always another, since N ≥ K).
+    // always another, since N >= K).
     if (std::find(counts.begin(), counts.end(), 0) != counts.end()) {
       for (Eigen::Index f = 0; f < n; ++f) {
         distance[static_cast<size_t>(f)] =
@@ -223,7 +223,7 @@ FrameMatrix KMeansPlusPlus(const Eigen::Ref<const FrameMatrix>& points, Eigen::I
   const Eigen::Index m = points.rows(), d = points.cols();
   CheckCount(clusters, m);
   // Arthur & Vassilvitskii (2007): the first centre uniformly, each next one
-  // with probability proportional to D(x)², the squared distance of x to its
+  // with probability proportional to D(x)^2, the squared distance of x to its
   // nearest centre so far.
   FrameMatrix centers(clusters, d);
   const Eigen::Index first =
@@ -241,7 +241,7 @@ FrameMatrix KMeansPlusPlus(const Eigen::Ref<const FrameMatrix>& points, Eigen::I
     Eigen::Index pick = DrawCandidate(nearest, total, rng);
     if (local_trials > 1) {
       // Greedy variant (sklearn's _kmeans_plusplus): of L draws, the candidate
-      // that leaves the smallest potential Σ min(D(x)², ‖x − candidate‖²).
+      // that leaves the smallest potential Sigma min(D(x)^2, ||x - candidate||^2).
       double best = kInf;
       for (int l = 0; l < local_trials; ++l) {
         const Eigen::Index candidate = l == 0 ? pick : DrawCandidate(nearest, total, rng);

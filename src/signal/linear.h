@@ -17,8 +17,8 @@ namespace apprentice::signal::internal {
 class LinearCore {
  public:
   enum class Kind {
-    kWeighted,  // Σ w[i]·x[t − r + i]
-    kMean,      // Σ x[t − r + i] / (2r + 1)
+    kWeighted,  // Sigma w[i]*x[t - r + i]
+    kMean,      // Sigma x[t - r + i] / (2r + 1)
   };
 
   LinearCore(Eigen::Index channels, Kind kind, std::vector<double> weights, EdgeMode mode,
@@ -32,7 +32,7 @@ class LinearCore {
         pad_(static_cast<size_t>(channels), cval),
         rows_(weights_.size()) {}
 
-  /// Savitzky-Golay's kInterp: `edge` is window × window, row-major; row p
+  /// Savitzky-Golay's kInterp: `edge` is window x window, row-major; row p
   /// gives the weights over the first (last) window's frames that evaluate
   /// the fitted polynomial at window position p.
   void SetInterp(std::vector<double> edge) { edge_ = std::move(edge); }

@@ -29,8 +29,8 @@ struct Network {
 };
 
 // The comparators of Batcher's odd-even merge sort for the next power of two
-// ≥ k (K. E. Batcher, "Sorting networks and their applications", 1968),
-// without those that touch the positions ≥ k (think of them as +inf: they
+// >= k (K. E. Batcher, "Sorting networks and their applications", 1968),
+// without those that touch the positions >= k (think of them as +inf: they
 // never move) and without those that cannot influence position k / 2 (found
 // backwards from it). What is left selects the median: 3, 8, 14, 24
 // comparators for k = 3, 5, 7, 9. A network has no data-dependent branches,
@@ -77,8 +77,8 @@ inline void CompareSwap(double (&v)[K][B]) {
   }
 }
 
-// The median of channels c … c + B − 1 over K frames, with the network
-// unrolled so the K × B values stay in registers. Returns whether a value was
+// The median of channels c ... c + B - 1 over K frames, with the network
+// unrolled so the K x B values stay in registers. Returns whether a value was
 // NaN (the network's answer is then meaningless for that channel).
 template <int K, int B>
 inline bool NetworkBlock(const double* const* rows, Eigen::Index c, double* out) {
@@ -110,7 +110,7 @@ bool FixedNetworkMedian(const double* const* rows, Eigen::Index channels, double
   return nan;
 }
 
-// The median of values[0 … m) (reordered), the mean of the two middle values
+// The median of values[0 ... m) (reordered), the mean of the two middle values
 // for even m (numpy.nanmedian), NaN for m = 0.
 double SelectMedian(double* values, Eigen::Index m) {
   if (m == 0) return kNaN;
@@ -187,8 +187,8 @@ class MedianCore {
     }
   }
 
-  // Windows of 11 … 33 frames: the same kind of network, read from a table,
-  // over a frame-major scratch copy (value i of channel c at [i·d + c]).
+  // Windows of 11 ... 33 frames: the same kind of network, read from a table,
+  // over a frame-major scratch copy (value i of channel c at [i*d + c]).
   bool RuntimeNetworkMedian(double* out) {
     const Eigen::Index k = window_, d = channels_;
     double* v = scratch_.data();
@@ -239,7 +239,7 @@ class MedianCore {
   std::vector<double> pad_;
   std::vector<const double*> rows_;
   std::vector<double> values_;
-  Network network_;  // windows of 11 … 33
+  Network network_;  // windows of 11 ... 33
   std::vector<double> scratch_;
 };
 
@@ -263,7 +263,7 @@ void MedianFilter(const Eigen::Ref<const FrameMatrix>& frames, const MedianOptio
   if (options.repeat == 1 || out.rows() == 0) return;
   // The later passes run in place, through the streaming form: it keeps the
   // input frames a window still needs in its ring, so output t can overwrite
-  // frame t as soon as it is computed. One T×D buffer instead of one per pass
+  // frame t as soon as it is computed. One TxD buffer instead of one per pass
   // (and the same arithmetic as the first pass).
   Stream<MedianCore> stream(std::move(core));
   FrameBuffer done(out.cols(), options.window / 2 + 1);
@@ -304,7 +304,7 @@ struct StreamingMedian::Impl {
     const Eigen::Index radius = options.window / 2;
     for (int i = 0; i < options.repeat; ++i) {
       stages.emplace_back(MedianCore(channels, options));
-      // Stage i holds at most (i + 1)·radius pending frames at a flush.
+      // Stage i holds at most (i + 1)*radius pending frames at a flush.
       buffers.emplace_back(channels, (i + 1) * radius + 1);
     }
     latency = options.repeat * radius;

@@ -193,12 +193,13 @@ void PcaFitter::Add(const Eigen::Ref<const FrameMatrix>& sequence, std::string_v
   ++sequences_;
   if (n == 0) return;
   // This sequence's mean and scatter in two passes (the centred pass keeps the
-  // scatter accurate when the mean is large compared with the spread) …
+  // scatter accurate when the mean is large compared with the spread) ...
   const Eigen::VectorXd mb = sequence.colwise().sum().transpose() / static_cast<double>(n);
   const Eigen::MatrixXd centred = sequence.rowwise() - mb.transpose();
   const Eigen::MatrixXd mb_scatter = centred.transpose() * centred;
-  // … merged with Chan, Golub & LeVeque's pairwise update:
-  // M = M_a + M_b + δδᵀ·n_a·n_b / n, mean = mean_a + δ·n_b / n, δ = mean_b − mean_a.
+  // ... merged with Chan, Golub & LeVeque's pairwise update:
+  // M = M_a + M_b + deltadelta^T*n_a*n_b / n, mean = mean_a + delta*n_b / n, delta = mean_b -
+  // mean_a.
   const double na = static_cast<double>(count_), nb = static_cast<double>(n);
   const double total = na + nb;
   const Eigen::VectorXd delta = mb - mean_;
@@ -240,15 +241,15 @@ Pca PcaFitter::Finish(const PcaOptions& options) const {
         fmt::format("PCA fit: {} components requested, expected at most min(frames, channels) = {}",
                     options.components, max_components));
   }
-  // Seed 002 §3.1: the eigenvectors and eigenvalues of the covariance of the
+  // Seed 002 section 3.1: the eigenvectors and eigenvalues of the covariance of the
   // mean-free data. Eigen returns them by increasing eigenvalue.
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(covariance);
   APPRENTICE_DEMAND(solver.info() == Eigen::Success);
   Eigen::VectorXd values = solver.eigenvalues().reverse();
   Eigen::MatrixXd vectors = solver.eigenvectors().rowwise().reverse().transpose();  // rows
-  // Round-off leaves eigenvalues of order ε·λ_max (negative ones too) where the
+  // Round-off leaves eigenvalues of order epsilon*lambda_max (negative ones too) where the
   // true value is 0 (rank-deficient or constant data), and variances of order
-  // (ε·|mean|)² from the centring itself: those are set to exactly 0.
+  // (epsilon*|mean|)^2 from the centring itself: those are set to exactly 0.
   const double lambda_max = std::max(values(0), 0.0);
   const double mean_scale = mean_.cwiseAbs().maxCoeff();
   const double zero = static_cast<double>(d) * kEps * lambda_max +
@@ -278,7 +279,7 @@ Pca PcaFitter::Finish(const PcaOptions& options) const {
       k = max_components;
     } else {
       // sklearn: numpy.searchsorted(cumsum(ratio), fraction, side="right") + 1,
-      // i.e. one more than the number of cumulative ratios ≤ the fraction.
+      // i.e. one more than the number of cumulative ratios <= the fraction.
       double cumulative = 0.0;
       k = 1;
       for (Eigen::Index i = 0; i < d; ++i) {

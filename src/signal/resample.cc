@@ -19,7 +19,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kMaxOutputFrames = 2147483647.0;
 
 // numpy.interp's arithmetic (numpy/core/src/multiarray/compiled_base.c,
-// arr_interp) for ta < u < tb: slope·(u − ta) + ya, retried from the other
+// arr_interp) for ta < u < tb: slope*(u - ta) + ya, retried from the other
 // end when that is NaN (an infinite neighbour), and ya when both ends are
 // equal. A NaN neighbour gives NaN.
 double Lerp(double ta, double ya, double tb, double yb, double u) {
@@ -32,7 +32,7 @@ double Lerp(double ta, double ya, double tb, double yb, double u) {
   return r;
 }
 
-// The same with the position given as a fraction f ∈ (0, 1) of a unit step.
+// The same with the position given as a fraction f  in  (0, 1) of a unit step.
 double LerpFraction(double ya, double yb, double f) {
   const double slope = yb - ya;
   double r = slope * f + ya;
@@ -44,7 +44,7 @@ double LerpFraction(double ya, double yb, double f) {
 }
 
 // One output frame at u from the input frames a (at ta) and b (at tb),
-// ta < u ≤ tb (u = tb copies b: numpy.interp returns fp[j] at x = xp[j]).
+// ta < u <= tb (u = tb copies b: numpy.interp returns fp[j] at x = xp[j]).
 void Interpolate(Interpolation method, double ta, const double* a, double tb, const double* b,
                  double u, Eigen::Index channels, double* out) {
   if (u == tb) {
@@ -230,7 +230,7 @@ TimeSeries ResampleToRate(const TimeSeries& series, const ResampleOptions& optio
         expected, last - t0, options.rate_hz));
   }
   const Eigen::Index channels = series.num_channels();
-  // The number of grid times u_k = t0 + k / rate ≤ last, with the grid's own
+  // The number of grid times u_k = t0 + k / rate <= last, with the grid's own
   // arithmetic (the estimate is corrected for rounding), so the output is
   // written in place.
   auto grid = [&](int64_t k) { return t0 + static_cast<double>(k) / options.rate_hz; };
@@ -296,7 +296,7 @@ FrameMatrix NormalizeLength(const Eigen::Ref<const FrameMatrix>& frames, Eigen::
     throw InvalidArgument(
         fmt::format("NormalizeLength: expected at least 2 output frames, found {}", num_frames));
   }
-  // seed 002 §3: s_j = j·(T − 1)/(N − 1) as an integer part and an exact
+  // seed 002 section 3: s_j = j*(T - 1)/(N - 1) as an integer part and an exact
   // remainder, so s_j on an input frame copies it.
   const int64_t span = n - 1, div = num_frames - 1;
   FrameMatrix out(num_frames, frames.cols());
@@ -327,12 +327,12 @@ TimeSeries NormalizeLength(const TimeSeries& series, Eigen::Index num_frames) {
         fmt::format("NormalizeLength: expected at least 2 output frames, found {}", num_frames));
   }
   const double t0 = series.Time(0), last = series.Time(n - 1), duration = last - t0;
-  // numpy.linspace(t0, last, N): t0 + j·step, the last point exactly `last`.
+  // numpy.linspace(t0, last, N): t0 + j*step, the last point exactly `last`.
   const double step = duration / static_cast<double>(num_frames - 1);
   const FrameMatrix& x = series.frames();
   const Eigen::Index channels = x.cols();
   FrameMatrix out(num_frames, channels);
-  int64_t i = 0;  // The interval [t_i, t_{i+1}) holding u, or i = T − 1 at the end.
+  int64_t i = 0;  // The interval [t_i, t_{i+1}) holding u, or i = T - 1 at the end.
   for (Eigen::Index j = 0; j < num_frames; ++j) {
     const double u = j == num_frames - 1 ? last : t0 + static_cast<double>(j) * step;
     while (i < n - 1 && series.Time(i + 1) <= u) ++i;
@@ -440,7 +440,7 @@ class DownsampleCore {
     previous_time = time;
     const Eigen::Index i = pushed++;
     if (!by_rate()) {
-      // Blocks [k·f, (k + 1)·f) by index.
+      // Blocks [k*f, (k + 1)*f) by index.
       const Eigen::Index f = options.factor;
       if (!mean()) {
         if (i % f == 0) {

@@ -15,7 +15,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The smaller half-angle pair of Bernardes & Viollet below which the rotation
-// is treated as gimbal-locked (pitch within √2·1e-12 rad of ±π/2).
+// is treated as gimbal-locked (pitch within sqrt2*1e-12 rad of +/-pi/2).
 constexpr double kGimbalLock = 1e-12;
 
 Eigen::Quaterniond NaNQuaternion() { return Eigen::Quaterniond(kNaN, kNaN, kNaN, kNaN); }
@@ -29,9 +29,9 @@ void CheckColumns(const char* what, Eigen::Index columns, Eigen::Index first, Ei
   }
 }
 
-// log of a unit quaternion as a rotation vector (angle·axis, angle ≤ π).
+// log of a unit quaternion as a rotation vector (angle*axis, angle <= pi).
 Eigen::Vector3d RotationVector(const Eigen::Quaterniond& q) {
-  const Eigen::AngleAxisd aa(q);  // Eigen: angle = 2·atan2(|v|, |w|), axis flipped for w < 0.
+  const Eigen::AngleAxisd aa(q);  // Eigen: angle = 2*atan2(|v|, |w|), axis flipped for w < 0.
   return aa.angle() * aa.axis();
 }
 
@@ -49,7 +49,7 @@ void WriteQuaternion(Row&& row, Eigen::Index c, const Eigen::Quaterniond& q) {
   row(c + 3) = q.z();
 }
 
-// Writes v into columns first … first + 2 of `row` element by element: an
+// Writes v into columns first ... first + 2 of `row` element by element: an
 // Eigen assignment of a fixed-size 3-vector into a dynamic row trips GCC 12's
 // -Warray-bounds with AVX-512 (a false positive on a packet load it never runs).
 void SetRow3(FrameMatrix& m, Eigen::Index row, Eigen::Index first, const Eigen::Vector3d& v) {
@@ -203,7 +203,7 @@ Eigen::Matrix3d MatrixFromRollPitchYaw(double roll, double pitch, double yaw) {
 
 Eigen::Quaterniond QuaternionFromRollPitchYaw(double roll, double pitch, double yaw) {
   if (!(std::isfinite(roll) && std::isfinite(pitch) && std::isfinite(yaw))) return NaNQuaternion();
-  // R = Rz(yaw)·Ry(pitch)·Rx(roll): roll is applied first (extrinsic x-y-z).
+  // R = Rz(yaw)*Ry(pitch)*Rx(roll): roll is applied first (extrinsic x-y-z).
   const Eigen::Quaterniond q = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
                                Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
                                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
@@ -215,15 +215,15 @@ Eigen::Vector3d RollPitchYawFromQuaternion(const Eigen::Quaterniond& q) {
   const Eigen::Quaterniond u = q.normalized();
   // Bernardes & Viollet 2022, Algorithm 1 for the extrinsic Tait-Bryan
   // sequence x-y-z (i, j, k) = (x, y, z), an even permutation (sign +1):
-  // a = w − q_j, b = q_i + q_k, c = q_j + w, d = q_k − q_i.
+  // a = w - q_j, b = q_i + q_k, c = q_j + w, d = q_k - q_i.
   const double a = u.w() - u.y(), b = u.x() + u.z(), c = u.y() + u.w(), d = u.z() - u.x();
   const double hab = std::hypot(a, b), hcd = std::hypot(c, d);
   constexpr double kPi = std::numbers::pi;
-  // Step 2: the middle angle, shifted by −π/2 for a Tait-Bryan sequence.
+  // Step 2: the middle angle, shifted by -pi/2 for a Tait-Bryan sequence.
   const double pitch = 2 * std::atan2(hcd, hab) - kPi / 2;
-  // Step 3: θ+ = atan2(b, a) and θ− = atan2(d, c) give roll = θ+ − θ−,
-  // yaw = θ+ + θ−. At pitch = +π/2 (hab = 0) θ+ is undefined and only
-  // roll − yaw = −2θ− is; at −π/2 (hcd = 0) only roll + yaw = 2θ+ is. Yaw is
+  // Step 3: theta+ = atan2(b, a) and theta- = atan2(d, c) give roll = theta+ - theta-,
+  // yaw = theta+ + theta-. At pitch = +pi/2 (hab = 0) theta+ is undefined and only
+  // roll - yaw = -2theta- is; at -pi/2 (hcd = 0) only roll + yaw = 2theta+ is. Yaw is
   // then 0, as scipy ("setting third angle to zero").
   double roll, yaw;
   if (hab <= kGimbalLock) {
@@ -237,7 +237,7 @@ Eigen::Vector3d RollPitchYawFromQuaternion(const Eigen::Quaterniond& q) {
     roll = plus - minus;
     yaw = plus + minus;
   }
-  // Wrap into [−π, π] (θ± ∈ [−π, π], so one turn suffices).
+  // Wrap into [-pi, pi] (theta+/-  in  [-pi, pi], so one turn suffices).
   auto wrap = [&](double v) { return v > kPi ? v - 2 * kPi : (v < -kPi ? v + 2 * kPi : v); };
   return Eigen::Vector3d(wrap(roll), pitch, wrap(yaw));
 }
@@ -307,7 +307,8 @@ FrameMatrix AngularVelocity(const Eigen::Ref<const FrameMatrix>& frames,
       continue;
     }
     const Eigen::Quaterniond ua = qa.normalized(), ub = qb.normalized();
-    // Body: q_b = q_a·exp(ω Δt / 2) ⇒ ω = 2·log(q_a⁻¹ q_b)/Δt. World: q_b = exp(ω Δt / 2)·q_a.
+    // Body: q_b = q_a*exp(omega Deltat / 2) => omega = 2*log(q_a^-^1 q_b)/Deltat. World: q_b =
+    // exp(omega Deltat / 2)*q_a.
     const Eigen::Quaterniond delta =
         options.frame == AngularVelocityFrame::kBody ? ua.conjugate() * ub : ub * ua.conjugate();
     const double dt = times[static_cast<size_t>(hi)] - times[static_cast<size_t>(lo)];
@@ -397,7 +398,7 @@ FrameMatrix RelativePose(const Eigen::Ref<const FrameMatrix>& hand,
     const Eigen::Vector3d po = object.row(t).segment<3>(options.object.position).transpose();
     const Eigen::Quaterniond qh = ReadQuaternion(hand.row(t), options.hand.quaternion);
     const Eigen::Quaterniond qo = ReadQuaternion(object.row(t), options.object.quaternion);
-    // T_rel = T_o⁻¹·T_h: p_rel = R_oᵀ (p_h − p_o), q_rel = q_o⁻¹ q_h.
+    // T_rel = T_o^-^1*T_h: p_rel = R_o^T (p_h - p_o), q_rel = q_o^-^1 q_h.
     if (IsValidQuaternion(qo)) {
       const Eigen::Quaterniond uo = qo.normalized();
       SetRow3(out, t, 0, uo.conjugate() * (ph - po));

@@ -11,13 +11,13 @@
 namespace apprentice::signal {
 namespace {
 
-// E (window × window): row p holds the weights over the window's frames that
+// E (window x window): row p holds the weights over the window's frames that
 // give the deriv-th derivative, at window position p, of the least-squares
 // polynomial of degree polyorder (Savitzky & Golay 1964). Row window/2 is the
 // filter itself; the other rows are scipy's mode='interp' edges
 // (scipy.signal._savitzky_golay._fit_edge). Positions are scaled to
-// u = (i − r) / r ∈ [−1, 1], which keeps the Vandermonde matrix well
-// conditioned (a plain 0 … window − 1 basis loses digits for long windows).
+// u = (i - r) / r  in  [-1, 1], which keeps the Vandermonde matrix well
+// conditioned (a plain 0 ... window - 1 basis loses digits for long windows).
 Eigen::MatrixXd EvaluationWeights(const SavgolOptions& o) {
   const Eigen::Index w = o.window, r = w / 2, p = o.polyorder, d = o.deriv;
   const double s = r > 0 ? static_cast<double>(r) : 1.0;
@@ -27,7 +27,7 @@ Eigen::MatrixXd EvaluationWeights(const SavgolOptions& o) {
     double power = 1.0;
     for (Eigen::Index k = 0; k <= p; ++k, power *= u) v(i, k) = power;
   }
-  // Least-squares fit: polynomial coefficients = pinv(V)·x.
+  // Least-squares fit: polynomial coefficients = pinv(V)*x.
   const Eigen::MatrixXd fit = v.colPivHouseholderQr().solve(Eigen::MatrixXd::Identity(w, w));
   // d-th derivative of u^k at u_t, in units of the frame spacing delta.
   const double unit = std::pow(s * o.delta, static_cast<double>(d));
@@ -35,7 +35,7 @@ Eigen::MatrixXd EvaluationWeights(const SavgolOptions& o) {
   for (Eigen::Index t = 0; t < w; ++t) {
     const double u = static_cast<double>(t - r) / s;
     for (Eigen::Index k = d; k <= p; ++k) {
-      double factor = 1.0;  // k! / (k − d)!
+      double factor = 1.0;  // k! / (k - d)!
       for (Eigen::Index j = k - d + 1; j <= k; ++j) factor *= static_cast<double>(j);
       g(t, k) = factor * std::pow(u, static_cast<double>(k - d)) / unit;
     }

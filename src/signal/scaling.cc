@@ -60,7 +60,7 @@ void ScalingFitter::Add(const Eigen::Ref<const FrameMatrix>& sequence) {
   CheckChannelCount("scaling fit", sequence.cols(), num_channels_);
   const Eigen::Index n = sequence.rows(), d = num_channels_;
   if (type_ == ScalingType::kMinMax) {
-    // Seed 001 §4.3: this sequence's minimum and maximum per channel.
+    // Seed 001 section 4.3: this sequence's minimum and maximum per channel.
     Eigen::VectorXd lo = Eigen::VectorXd::Constant(d, kInf);
     Eigen::VectorXd hi = Eigen::VectorXd::Constant(d, -kInf);
     for (Eigen::Index t = 0; t < n; ++t) {
@@ -134,7 +134,7 @@ Scaling ScalingFitter::Finish() const {
       s.offset(c) = mean_(c);
       spread = std::sqrt(m2_(c) / static_cast<double>(count_(c)));
     }
-    // A constant channel would divide by zero: keep it at x − offset instead.
+    // A constant channel would divide by zero: keep it at x - offset instead.
     s.scale(c) = spread > 0 ? spread : 1.0;
   }
   Validate(s);

@@ -33,7 +33,7 @@
 
 namespace apprentice::signal::internal {
 
-/// The real frame read at virtual index v of a series of n ≥ 1 frames, or −1
+/// The real frame read at virtual index v of a series of n >= 1 frames, or -1
 /// for the constant padding (scipy.ndimage's extensions, periodic beyond one
 /// reflection).
 inline Eigen::Index MapIndex(Eigen::Index v, Eigen::Index n, EdgeMode mode) {
@@ -81,7 +81,7 @@ class MatrixSource {
   MatrixSource(const Eigen::Ref<const FrameMatrix>& frames, const double* pad)
       : data_(frames.data()), stride_(frames.outerStride()), pad_(pad) {}
   const double* Row(Eigen::Index k) const { return data_ + k * stride_; }
-  /// rows[0 … n) = frames begin … begin + n − 1.
+  /// rows[0 ... n) = frames begin ... begin + n - 1.
   void Rows(Eigen::Index begin, Eigen::Index n, const double** rows) const {
     const double* p = Row(begin);
     for (Eigen::Index i = 0; i < n; ++i, p += stride_) rows[i] = p;
@@ -127,7 +127,7 @@ class RingSource {
     APPRENTICE_DEMAND(k < head_rows_);
     return head_.data() + k * channels_;
   }
-  /// rows[0 … n) = frames begin … begin + n − 1, all among the last `capacity`.
+  /// rows[0 ... n) = frames begin ... begin + n - 1, all among the last `capacity`.
   void Rows(Eigen::Index begin, Eigen::Index n, const double** rows) const {
     APPRENTICE_DEMAND(begin >= count_ - capacity_ && begin + n <= count_ && n <= capacity_);
     const double* p = ring_.data() + (begin % capacity_) * channels_;
@@ -144,7 +144,7 @@ class RingSource {
   Eigen::Index slot_ = 0;  // count_ mod capacity_
 };
 
-/// rows[0 … 2r] = the frames read at virtual indices t − r … t + r of a series
+/// rows[0 ... 2r] = the frames read at virtual indices t - r ... t + r of a series
 /// of `length` frames, extended with `mode`.
 template <class Source>
 inline void GatherWindow(const Source& source, Eigen::Index t, Eigen::Index radius,
@@ -159,7 +159,7 @@ inline void GatherWindow(const Source& source, Eigen::Index t, Eigen::Index radi
   }
 }
 
-/// rows[0 … n) = the real frames begin … begin + n − 1.
+/// rows[0 ... n) = the real frames begin ... begin + n - 1.
 template <class Source>
 inline void GatherRows(const Source& source, Eigen::Index begin, Eigen::Index n,
                        const double** rows) {
@@ -228,7 +228,7 @@ class Stream {
     const Eigen::Index n = source_.count();
     if (n < core_.first_output()) return;
     // Before the end is known only frames whose whole window has arrived are
-    // computed; the left extension only reads frames 0 … radius, which are
+    // computed; the left extension only reads frames 0 ... radius, which are
     // real by then, so `n` can stand in for the final length.
     while (next_ + core_.radius() < n) core_.Compute(source_, next_++, n, out.Append());
   }
@@ -266,12 +266,12 @@ TimeSeries WithFrames(const TimeSeries& like, FrameMatrix frames, std::vector<Ch
 
 // ---- kernels shared by the linear filters (window.cc) ----
 
-/// out[c] = Σ_i w[i]·rows[i][c], summed in order i = 0 … n − 1. With kIgnore a
+/// out[c] = Sigma_i w[i]*rows[i][c], summed in order i = 0 ... n - 1. With kIgnore a
 /// channel whose sum is NaN is redone over its non-NaN values,
-/// Σ w·x / Σ w (NaN where rows[center][c] is NaN).
+/// Sigma w*x / Sigma w (NaN where rows[center][c] is NaN).
 void WeightedSum(const double* const* rows, const double* weights, Eigen::Index n,
                  Eigen::Index channels, NanPolicy nan, Eigen::Index center, double* out);
-/// out[c] = (Σ_i rows[i][c]) / n; with kIgnore the mean of the non-NaN values
+/// out[c] = (Sigma_i rows[i][c]) / n; with kIgnore the mean of the non-NaN values
 /// (NaN where rows[center][c] is NaN).
 void Mean(const double* const* rows, Eigen::Index n, Eigen::Index channels, NanPolicy nan,
           Eigen::Index center, double* out);

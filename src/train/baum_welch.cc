@@ -72,7 +72,7 @@ Statistics<E> Expectation(const models::Hmm<E>& hmm,
   const size_t chunks = std::min(n, kMaxChunks);
   std::vector<std::optional<Statistics<E>>> parts(chunks);
   // One job per chunk of consecutive sequences, each with its own workspace
-  // (its T × N buffers are reused across the chunk's sequences); the parts
+  // (its T x N buffers are reused across the chunk's sequences); the parts
   // are merged in chunk order below. An error names its sequence; the one of
   // the lowest chunk is rethrown.
   ParallelFor(static_cast<int64_t>(chunks), 0, [&](int64_t c) {
@@ -106,11 +106,11 @@ models::Hmm<E> Maximization(const models::Hmm<E>& hmm, const Statistics<E>& stat
   Eigen::VectorXd initial = old.initial();
   Eigen::MatrixXd transitions = old.transitions();
   std::optional<Eigen::VectorXd> exit = old.exit();
-  // Rabiner eq. 40a–c (109–110 for several sequences).
+  // Rabiner eq. 40a-c (109-110 for several sequences).
   if (options.update_initial && stats.initial.sum() > 0.0)
     initial = stats.initial / stats.initial.sum();
   if (options.update_transitions) {
-    // Σξ may come as a matrix (dense chains), on the non-zeros (sparse
+    // Sigmaxi may come as a matrix (dense chains), on the non-zeros (sparse
     // chains, O(nnz)), or both; each row is normalised over both. With a
     // matrix only this is exactly the dense arithmetic.
     const models::SparseTransitions& sparse = old.sparse_transitions();

@@ -143,7 +143,7 @@ models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFr
   for (const auto& x : sequences) {
     const Eigen::Index frames = x.rows();
     for (Eigen::Index t = 0; t < frames; ++t) {
-      const Eigen::Index state = t * n / std::max<Eigen::Index>(frames, 1);  // Part t·n/T.
+      const Eigen::Index state = t * n / std::max<Eigen::Index>(frames, 1);  // Part t*n/T.
       for (Eigen::Index d = 0; d < dims; ++d) {
         const double v = x(t, d);
         if (std::isnan(v)) continue;

@@ -25,7 +25,7 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 // standard libraries (std::uniform_real_distribution is implementation-defined).
 double Uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
-// Per sequence, the state of every frame (−1 = none).
+// Per sequence, the state of every frame (-1 = none).
 using Assignment = std::vector<std::vector<int32_t>>;
 
 void CheckCommon(size_t sequences, Eigen::Index n) {
@@ -34,10 +34,10 @@ void CheckCommon(size_t sequences, Eigen::Index n) {
 }
 
 // The (jittered) segmentation of T frames into n parts. Restart 0: frame t
-// goes to part ⌊t·n/T⌋ (the harness's rule S, as UniformSegmentationGaussian).
-// Restarts ≥ 1: inner boundary i starts at ⌈i·T/n⌉ and moves by a uniform
-// draw in ±jitter·T/n frames, then boundaries are made increasing (every part
-// keeps at least one frame when T ≥ n). Draws are taken for every boundary,
+// goes to part floor(t*n/T) (the harness's rule S, as UniformSegmentationGaussian).
+// Restarts >= 1: inner boundary i starts at ceil(i*T/n) and moves by a uniform
+// draw in +/-jitter*T/n frames, then boundaries are made increasing (every part
+// keeps at least one frame when T >= n). Draws are taken for every boundary,
 // whatever the clamping, so the stream of draws depends on T and n only.
 std::vector<int32_t> Segmentation(Eigen::Index frames, Eigen::Index n, bool jittered, double jitter,
                                   std::mt19937_64& rng) {
@@ -45,7 +45,7 @@ std::vector<int32_t> Segmentation(Eigen::Index frames, Eigen::Index n, bool jitt
   bound[static_cast<size_t>(n)] = frames;
   const double part = static_cast<double>(frames) / static_cast<double>(n);
   for (Eigen::Index i = 1; i < n; ++i) {
-    Eigen::Index b = (i * frames + n - 1) / n;  // ⌈i·T/n⌉
+    Eigen::Index b = (i * frames + n - 1) / n;  // ceil(i*T/n)
     if (jittered) {
       const double shift = (2.0 * Uniform01(rng) - 1.0) * jitter * part;
       b += static_cast<Eigen::Index>(std::lround(shift));
@@ -279,8 +279,8 @@ models::GaussianMixtureFullEmission StartEmission(
 }
 
 // The categorical start of one symbol channel: add-one counts of its symbols under the hard
-// assignment `states` (a zero probability would stay zero under EM), for ergodic restarts ≥ 1 every
-// count times a uniform factor in [0.5, 1.5) drawn from `rng` (the segmentation alone barely
+// assignment `states` (a zero probability would stay zero under EM), for ergodic restarts >= 1
+// every count times a uniform factor in [0.5, 1.5) drawn from `rng` (the segmentation alone barely
 // separates ergodic states), then normalised. `symbol(k, t)` reads frame t of sequence k;
 // `declared` > 0 fixes the symbol count, 0 takes the largest symbol + 1; `channel` (product
 // emissions only) names the channel in errors. Categorical, product and
@@ -380,8 +380,8 @@ models::ProductCategoricalEmission StartEmission(
 
 // The classifier's confusion starts as the categorical start over its output
 // labels, and is trainable: with trainable = false Maximize returns the
-// emission unchanged (seed 001 §3.3, for a confusion measured on labelled
-// data), so Baum–Welch would keep the segmentation's counts as B forever and
+// emission unchanged (seed 001 section 3.3, for a confusion measured on labelled
+// data), so Baum-Welch would keep the segmentation's counts as B forever and
 // only the chain would learn. A measured confusion is fixed by building the
 // model from it instead of starting from the data.
 models::ClassifierPosteriorEmission StartEmission(

@@ -58,7 +58,7 @@ models::Hmm<E> SupervisedEstimate(const models::Hmm<E>& shape,
 
 int64_t ChainFreeParameters(const models::StateChain& c) {
   const Eigen::Index n = c.num_states();
-  // Each row of the chain's distributions has (non-zero entries − 1) free values.
+  // Each row of the chain's distributions has (non-zero entries - 1) free values.
   auto free_in = [](const Eigen::Ref<const Eigen::VectorXd>& row) {
     const int64_t nonzero = (row.array() > 0.0).count();
     return nonzero > 0 ? nonzero - 1 : 0;

@@ -56,7 +56,7 @@ FrameMatrix ReadFixture(const std::string& name) {
 }
 
 // Gaussian blobs with overlap: `per_class` frames of each class around
-// centres 2 apart, in `groups` interleaved groups. Box–Muller on mt19937_64
+// centres 2 apart, in `groups` interleaved groups. Box-Muller on mt19937_64
 // (whose sequence the standard fixes), not std::normal_distribution.
 SvmTrainingSet Blobs(int classes, int per_class, int dims, int groups, uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -187,7 +187,7 @@ void ExpectMatchesSklearn(const std::string& name, int32_t num_classes,
     EXPECT_EQ(predicted[t], static_cast<int>(test(t, d))) << name << " frame " << t;
     for (Eigen::Index q = 0; q < pairs; ++q) {
       // Same solver on the same sub-problems; only the kernel's summation
-      // order differs (our ‖x‖² + ‖s‖² − 2x·s against sklearn's dense loop).
+      // order differs (our ||x||^2 + ||s||^2 - 2x*s against sklearn's dense loop).
       EXPECT_NEAR(dec(t, q), test(t, d + 1 + q),
                   1e-9 * std::max(1.0, std::fabs(test(t, d + 1 + q))))
           << name << " frame " << t << " pair " << q;
@@ -227,7 +227,7 @@ TEST(ClassifySvm, PlattFitMatchesTranscriptionOfLibsvm) {
   EXPECT_LT(std::fabs(g1), 1e-5);
   EXPECT_LT(std::fabs(g2), 1e-5);
   EXPECT_LT(s.a, 0.0) << "positive decision values mean the first class";
-  // No values: the fit's starting point log(1/1) = 0, probability ½.
+  // No values: the fit's starting point log(1/1) = 0, probability 1/2.
   const PlattSigmoid empty = FitPlattSigmoid({}, {});
   EXPECT_EQ(empty.a, 0.0);
   EXPECT_EQ(empty.b, 0.0);
@@ -240,7 +240,7 @@ TEST(ClassifySvm, CouplingMatchesTranscriptionOfLibsvm) {
   for (Eigen::Index i = 0; i < 4; ++i) EXPECT_NEAR(p[i], expected(0, i), 1e-12) << i;
   EXPECT_NEAR(p.sum(), 1.0, 1e-12);
   // Consistent pairwise probabilities r(i, j) = p_i / (p_i + p_j) give back p
-  // (Wu, Lin & Weng 2004 §4: the exact solution when one exists).
+  // (Wu, Lin & Weng 2004 section 4: the exact solution when one exists).
   const Eigen::Vector3d truth(0.5, 0.3, 0.2);
   Eigen::MatrixXd consistent = Eigen::MatrixXd::Zero(3, 3);
   for (int i = 0; i < 3; ++i) {
@@ -248,7 +248,7 @@ TEST(ClassifySvm, CouplingMatchesTranscriptionOfLibsvm) {
       if (i != j) consistent(i, j) = truth[i] / (truth[i] + truth[j]);
     }
   }
-  // libsvm stops when max_t |(Qp)_t − pᵀQp| < 0.005 / k, so only to ~1e-3.
+  // libsvm stops when max_t |(Qp)_t - p^TQp| < 0.005 / k, so only to ~1e-3.
   const Eigen::VectorXd back = CouplePairwiseProbabilities(consistent);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(back[i], truth[i], 2e-3);
   EXPECT_THAT(InvalidArgumentMessage([] { CouplePairwiseProbabilities(Eigen::MatrixXd(2, 3)); }),
@@ -345,7 +345,7 @@ TEST(ClassifySvm, SubsampleIndicesKeepsEveryRateThFrame) {
 }
 
 TEST(ClassifySvm, ScaleGammaIsOneOverDimensionTimesVariance) {
-  // Values {0, 1, 2, 3}: mean 1.5, population variance 1.25; D = 2 → 1 / 2.5.
+  // Values {0, 1, 2, 3}: mean 1.5, population variance 1.25; D = 2 -> 1 / 2.5.
   FrameMatrix x(2, 2);
   x << 0, 1, 2, 3;
   EXPECT_DOUBLE_EQ(ScaleGamma(View(x)), 0.4);
@@ -354,7 +354,7 @@ TEST(ClassifySvm, ScaleGammaIsOneOverDimensionTimesVariance) {
 
 TEST(ClassifySvm, InnerFoldsKeepGroupsWholeAndBalanceFrames) {
   // Group sizes 7:5, 3:3, 9:3, 1:2 (id:frames). Largest first, ties to the
-  // smaller id: 7 → fold 0 (5), 3 → fold 1 (3), 9 → fold 1 (6), 1 → fold 0 (7).
+  // smaller id: 7 -> fold 0 (5), 3 -> fold 1 (3), 9 -> fold 1 (6), 1 -> fold 0 (7).
   SvmTrainingSet set;
   set.num_classes = 1;
   set.groups = {7, 7, 7, 7, 7, 3, 3, 3, 9, 9, 9, 1, 1};
@@ -399,7 +399,7 @@ TEST(ClassifySvm, GridSearchIsIdenticalForAnyThreadCount) {
   EXPECT_EQ(one.out_of_fold_predictions, two.out_of_fold_predictions);
   EXPECT_TRUE(Identical(one.out_of_fold_decisions, two.out_of_fold_decisions));
   EXPECT_EQ(one.fold_of_frame, two.fold_of_frame);
-  // γ = factor / (D · var(X)).
+  // gamma = factor / (D * var(X)).
   EXPECT_DOUBLE_EQ(one.cells[1].parameters.gamma, 2.0 * ScaleGamma(View(set.features)));
   EXPECT_EQ(one.cells[2].parameters.c, 10.0);
   // The best cell is the first with the highest accuracy.

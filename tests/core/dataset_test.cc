@@ -314,7 +314,7 @@ TEST(MakeFoldsTest, LosoGroupsTrialsNumerically) {
   ExpectPartition(folds, d.size());
 }
 
-// 23 demonstrations: classes a ×10, b ×8, c ×5, interleaved, subjects unused.
+// 23 demonstrations: classes a x10, b x8, c x5, interleaved, subjects unused.
 Dataset TwentyThreeWithClasses() {
   std::vector<Demonstration> ds;
   const std::string classes = "abcabcabcabcabcababaaab";
@@ -500,7 +500,7 @@ TEST(SummarizeTest, CountsTwoDemonstrationsByHand) {
   EXPECT_EQ(s.demonstrations, 2);
   EXPECT_EQ(s.subjects, 2);
   EXPECT_EQ(s.frames, 9);                 // 5 + 4 primary frames
-  EXPECT_NEAR(s.duration_s, 2.5, 1e-12);  // 5/10 + (2.5 + 0.5 − 1)
+  EXPECT_NEAR(s.duration_s, 2.5, 1e-12);  // 5/10 + (2.5 + 0.5 - 1)
   EXPECT_EQ(s.missing_values, 4);         // 1 + 2 (a) + 0 + 1 (b)
   EXPECT_EQ(s.streams, streams);
 
@@ -513,7 +513,7 @@ TEST(SummarizeTest, CountsTwoDemonstrationsByHand) {
   EXPECT_EQ(op.labels[0].label, "serve");
   EXPECT_EQ(op.labels[0].segments, 1);
   EXPECT_EQ(op.labels[0].frames, 3);
-  EXPECT_NEAR(op.labels[0].seconds, 0.3, 1e-12);  // Time(4) − Time(1) = 0.4 − 0.1
+  EXPECT_NEAR(op.labels[0].seconds, 0.3, 1e-12);  // Time(4) - Time(1) = 0.4 - 0.1
 
   const LevelSummary& prim = s.levels[1];
   EXPECT_EQ(prim.level, "primitive");
@@ -523,12 +523,12 @@ TEST(SummarizeTest, CountsTwoDemonstrationsByHand) {
   EXPECT_EQ(prim.labels[0].label, "grasp");
   EXPECT_EQ(prim.labels[0].segments, 2);  // a [0, 2), b [3, 4)
   EXPECT_EQ(prim.labels[0].frames, 3);
-  // a: 0.2 − 0; b: end_time 3 − 2.5.
+  // a: 0.2 - 0; b: end_time 3 - 2.5.
   EXPECT_NEAR(prim.labels[0].seconds, 0.7, 1e-12);
   EXPECT_EQ(prim.labels[1].label, "pour");
   EXPECT_EQ(prim.labels[1].segments, 2);  // a [3, 5), b [0, 3)
   EXPECT_EQ(prim.labels[1].frames, 5);
-  // a: end_time 0.5 − 0.3; b: 2.5 − 1.
+  // a: end_time 0.5 - 0.3; b: 2.5 - 1.
   EXPECT_NEAR(prim.labels[1].seconds, 1.7, 1e-12);
   EXPECT_EQ(prim.labels[2].label, "place");
   EXPECT_EQ(prim.labels[2].segments, 0);

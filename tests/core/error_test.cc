@@ -105,8 +105,8 @@ TEST(QuoteFoundTest, ShortensPastFortyCharacters) {
 }
 
 TEST(QuoteFoundTest, ShortensByCharacterNotByte) {
-  // 39 ASCII characters and "é" (2 bytes in UTF-8) are 40 characters: nothing
-  // to shorten. Cutting at byte 40 would split "é" and leave an invalid UTF-8
+  // 39 ASCII characters and "e" (2 bytes in UTF-8) are 40 characters: nothing
+  // to shorten. Cutting at byte 40 would split "e" and leave an invalid UTF-8
   // byte 0xC3 in the message.
   const std::string thirty_nine(39, 'x');
   EXPECT_EQ(QuoteFound(thirty_nine + "é"), "\"" + thirty_nine + "é\"");

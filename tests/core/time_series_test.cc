@@ -23,7 +23,7 @@ using ::testing::HasSubstr;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// T×2 frames with x(t, c) = 10 t + c, so every value names its position.
+// Tx2 frames with x(t, c) = 10 t + c, so every value names its position.
 FrameMatrix Ramp(Eigen::Index frames, Eigen::Index channels = 2) {
   FrameMatrix x(frames, channels);
   for (Eigen::Index t = 0; t < frames; ++t) {
@@ -190,7 +190,7 @@ TEST(TimeSeriesTest, RateSeriesTimesAreStartPlusFrameOverRate) {
 }
 
 TEST(TimeSeriesTest, TimestampSeriesEndsOneMeanSpacingAfterTheLastFrame) {
-  // {0, 0.1, 0.3}: mean spacing (0.3 − 0) / 2 = 0.15, so end = 0.3 + 0.15 = 0.45.
+  // {0, 0.1, 0.3}: mean spacing (0.3 - 0) / 2 = 0.15, so end = 0.3 + 0.15 = 0.45.
   TimeSeries ts = TimeSeries::WithTimestamps(Ramp(3), TwoChannels(), {0.0, 0.1, 0.3});
   EXPECT_TRUE(ts.has_timestamps());
   EXPECT_EQ(ts.rate_hz(), std::nullopt);
@@ -203,7 +203,7 @@ TEST(TimeSeriesTest, TimestampSeriesEndsOneMeanSpacingAfterTheLastFrame) {
   EXPECT_EQ(ts.Time(3), ts.end_time());
   EXPECT_DOUBLE_EQ(ts.duration(), 0.45);
 
-  // {2, 2.5, 4}: start 2, spacing (4 − 2) / 2 = 1, end 5, duration 3 (all exact in binary).
+  // {2, 2.5, 4}: start 2, spacing (4 - 2) / 2 = 1, end 5, duration 3 (all exact in binary).
   TimeSeries late = TimeSeries::WithTimestamps(Ramp(3), TwoChannels(), {2.0, 2.5, 4.0});
   EXPECT_EQ(late.start_time(), 2.0);
   EXPECT_EQ(late.end_time(), 5.0);
@@ -227,7 +227,7 @@ TEST(TimeSeriesTest, TimeRejectsFramesOutsideZeroToT) {
 // ---------------------------------------------------------------------------
 // FrameAtOrAfter.
 
-// The contract, by brute force: the first t in [0, T) with Time(t) ≥ s, else T.
+// The contract, by brute force: the first t in [0, T) with Time(t) >= s, else T.
 int64_t FirstFrameAtOrAfter(const TimeSeries& ts, double seconds) {
   for (int64_t t = 0; t < ts.num_frames(); ++t) {
     if (ts.Time(t) >= seconds) return t;
@@ -261,7 +261,7 @@ TEST(TimeSeriesFrameAtOrAfterTest, RateSeriesBetweenFrames) {
   EXPECT_EQ(ts.FrameAtOrAfter(std::nextafter(t2, -kInf)), 2);
 
   TimeSeries shifted = TimeSeries::WithRate(Ramp(5), TwoChannels(), 10.0, 2.0);
-  EXPECT_EQ(shifted.FrameAtOrAfter(2.15), 2);  // Time(1) = 2.1 < 2.15 ≤ Time(2) = 2.2
+  EXPECT_EQ(shifted.FrameAtOrAfter(2.15), 2);  // Time(1) = 2.1 < 2.15 <= Time(2) = 2.2
   EXPECT_EQ(shifted.FrameAtOrAfter(1.0), 0);
 }
 
@@ -270,7 +270,7 @@ TEST(TimeSeriesFrameAtOrAfterTest, RateSeriesRoundingCases) {
   // 0.1 * 3 is 0.30000000000000004, one ulp above Time(3) = 3 / 10.0 =
   // 0.29999999999999998890: frame 3 is *before* it, so the first frame at or
   // after it is 4 (a naive ceil(s * rate) would say 4 too, but
-  // ceil(s * rate − 1e-9) says 3 and must be corrected).
+  // ceil(s * rate - 1e-9) says 3 and must be corrected).
   ASSERT_GT(0.1 * 3, ts.Time(3));
   EXPECT_EQ(ts.FrameAtOrAfter(0.1 * 3), 4);
   // Repeated sums of 0.1 drift above and below the exact frame times k / 10;
@@ -309,7 +309,7 @@ TEST(TimeSeriesFrameAtOrAfterTest, InfiniteSeconds) {
   EXPECT_EQ(stamps.FrameAtOrAfter(kInf), 3);
 }
 
-// No frame time is ≥ NaN, so by the contract ("T when none is") the answer is
+// No frame time is >= NaN, so by the contract ("T when none is") the answer is
 // T, as the brute-force reading of the contract says.
 TEST(TimeSeriesFrameAtOrAfterTest, NaNSecondsInRateSeries) {
   TimeSeries rate = TimeSeries::WithRate(Ramp(5), TwoChannels(), 10.0);
@@ -411,7 +411,7 @@ TEST(TimeSeriesSliceTest, TimestampSliceKeepsTheTimes) {
   EXPECT_TRUE(s.has_timestamps());
   EXPECT_EQ(s.timestamps(), (std::vector<double>{0.1, 0.3}));
   EXPECT_EQ(s.start_time(), 0.1);
-  EXPECT_DOUBLE_EQ(s.end_time(), 0.5);  // 0.3 + (0.3 − 0.1) / 1
+  EXPECT_DOUBLE_EQ(s.end_time(), 0.5);  // 0.3 + (0.3 - 0.1) / 1
   EXPECT_EQ(s.frames(), ts.frames().middleRows(1, 2));
 
   TimeSeries empty = ts.Slice(2, 2);

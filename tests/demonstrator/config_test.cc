@@ -40,7 +40,7 @@ TEST(ConfigTest, DefaultIsVersionOneAndValid) {
   EXPECT_NO_THROW(Validate(c));
   EXPECT_EQ(c.rate_hz, 30.0);
   EXPECT_EQ(c.subjects.size(), 4u);
-  // Seed 003 §4: three men and a woman.
+  // Seed 003 section 4: three men and a woman.
   int women = 0;
   for (const auto& s : c.subjects) women += s.sex == "female";
   EXPECT_EQ(women, 1);
@@ -275,9 +275,9 @@ TEST(DefaultCatalogueTest, WorkbenchHasFourSeparatedAreas) {
 }
 
 TEST(DefaultCatalogueTest, CalibrationFollowsTheCanonicalGrasp) {
-  // Bottle side grasp, by hand (default_catalogue.cc): wrist → base centre =
-  // (−(0.02 + 0.045), 0.07, −0.45·0.32) = (−0.065, 0.07, −0.144) m for the
-  // big bottle; the top grasp: (0, 0.07, −(0.32 + 0.02)).
+  // Bottle side grasp, by hand (default_catalogue.cc): wrist -> base centre =
+  // (-(0.02 + 0.045), 0.07, -0.45*0.32) = (-0.065, 0.07, -0.144) m for the
+  // big bottle; the top grasp: (0, 0.07, -(0.32 + 0.02)).
   const pbd::ObjectSpec& big = pbd::DefaultCatalogue().objects[0];
   EXPECT_TRUE((big.operations[0].calibration * big.length_m)
                   .isApprox(Eigen::Vector3d(-0.065, 0.07, -0.144), 1e-12));
@@ -287,7 +287,7 @@ TEST(DefaultCatalogueTest, CalibrationFollowsTheCanonicalGrasp) {
   for (const auto& o : pbd::DefaultCatalogue().objects) {
     EXPECT_EQ(o.operations[0].calibration, o.operations[1].calibration) << o.name;
   }
-  // Screwdriver tip, by hand: (−(0.02 + 0.016), 0.07 + 0.22 − 0.05, 0).
+  // Screwdriver tip, by hand: (-(0.02 + 0.016), 0.07 + 0.22 - 0.05, 0).
   const pbd::ObjectSpec& sd = pbd::DefaultCatalogue().objects[2];
   EXPECT_TRUE((sd.operations[2].calibration * sd.length_m)
                   .isApprox(Eigen::Vector3d(-0.036, 0.24, 0.0), 1e-12));

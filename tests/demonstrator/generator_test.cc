@@ -69,7 +69,7 @@ std::vector<std::string> Symbols(const primitives::PrimitiveStreams& s, const st
 }
 
 primitives::PrimitiveStreams Primitives(const GeneratedRecording& r) {
-  // Default thresholds, 0.15 s steps (seed 003 §3.3).
+  // Default thresholds, 0.15 s steps (seed 003 section 3.3).
   return primitives::ExtractPrimitives(r.demonstration, primitives::Thresholds{});
 }
 
@@ -233,7 +233,7 @@ TEST(GeneratorTest, StreamsHoldFiniteSamplesExceptDroppedRows) {
     EXPECT_EQ(tracker.channels(), TrackerChannels());
     EXPECT_EQ(glove.rate_hz(), 30.0);
     EXPECT_EQ(glove.num_frames(), tracker.num_frames());
-    // Rests of 0.5–1.5 s at both ends plus at least one operation.
+    // Rests of 0.5-1.5 s at both ends plus at least one operation.
     EXPECT_GT(glove.duration(), 2.0) << d.id;
     for (const TimeSeries* s : {&glove, &tracker}) {
       const FrameMatrix& f = s->frames();
@@ -293,7 +293,7 @@ TEST(GeneratorTest, DroppedFrameRateMatchesTheConfig) {
     }
   }
   // A two-state chain's dropped fraction over n frames has variance
-  // p(1−p)/n · (1+ρ)/(1−ρ), ρ = 1 − p_in − p_out its lag-1 correlation.
+  // p(1-p)/n * (1+rho)/(1-rho), rho = 1 - p_in - p_out its lag-1 correlation.
   auto tolerance = [&](const DropoutConfig& d) {
     const double p_out = 1.0 / d.burst_frames;
     const double p_in = d.rate * p_out / (1.0 - d.rate);
@@ -437,7 +437,7 @@ double PressureSum(const FrameMatrix& g, Eigen::Index t) {
 }
 
 TEST(GeneratorTest, WristPlusCalibrationFindsTheLocation) {
-  // Seed 003 §3.3: while acting, wrist + calibration·length is the actuation
+  // Seed 003 section 3.3: while acting, wrist + calibration*length is the actuation
   // point, inside the operation's area.
   for (const char* name : {"bottle_big", "hammer_big", "taping_gun"}) {
     const pbd::ObjectSpec& object = Object(name);
@@ -475,8 +475,8 @@ TEST(GeneratorTest, WristPlusCalibrationFindsTheLocation) {
   }
 }
 
-// The wrist's peak speed: central differences over ±2 frames (a 0.13 s
-// window, which averages the tracker's jitter down to ≈ 0.003 m/s).
+// The wrist's peak speed: central differences over +/-2 frames (a 0.13 s
+// window, which averages the tracker's jitter down to ~ 0.003 m/s).
 double PeakSpeed(const GeneratedRecording& r) {
   const FrameMatrix& x = r.demonstration.stream("tracker").frames();
   const double dt = 1.0 / 30.0;
@@ -490,7 +490,7 @@ double PeakSpeed(const GeneratedRecording& r) {
 
 TEST(GeneratorTest, ReachSpeedsAreThoseOfPeople) {
   // Reaches peak between 0.3 and 1 m/s (minimum jerk, capped at 0.95 m/s
-  // after every scaling); a G reach from the rest pose covers ≥ 0.2 m.
+  // after every scaling); a G reach from the rest pose covers >= 0.2 m.
   for (const char* name : {"bottle_big", "screwdriver", "cutting_pliers"}) {
     const auto recs = GenerateOperationDemonstrations(DefaultConfig(), Catalogue(), Object(name),
                                                       {.demos_per_operation = 8, .seed = 14});
@@ -513,7 +513,7 @@ TEST(GeneratorTest, IsolatedDemonstrationsStartInTheUsualState) {
     while (std::isnan(g(first, 0))) ++first;
     const bool holding = PressureSum(g, first) > 0;
     EXPECT_EQ(holding, !IsGrasp(op)) << r.demonstration.id;
-    // A still hand during the initial rest (≥ 0.5 s): under 1 cm of travel
+    // A still hand during the initial rest (>= 0.5 s): under 1 cm of travel
     // in its first 0.4 s.
     const FrameMatrix& x = r.demonstration.stream("tracker").frames();
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
@@ -527,7 +527,7 @@ TEST(GeneratorTest, IsolatedDemonstrationsStartInTheUsualState) {
 }
 
 // ---------------------------------------------------------------------------
-// What the discretisers see (seed 003 §4's similarities must exist)
+// What the discretisers see (seed 003 section 4's similarities must exist)
 
 class SignatureTest : public ::testing::Test {
  protected:
@@ -587,7 +587,7 @@ std::vector<std::string> ZMoves(const primitives::PrimitiveStreams& s) {
 }
 
 TEST_F(SignatureTest, GraspTopAndPlaceTopMoveAlikeButTheHandDoesTheOpposite) {
-  // Seed 003 §4.1: PT is confused with GT, "the same motion pattern, the only
+  // Seed 003 section 4.1: PT is confused with GT, "the same motion pattern, the only
   // difference between them the hand opening or closing".
   const auto recs = Demos("bottle_big");
   for (const char* code : {"GT", "PT"}) {
@@ -640,7 +640,7 @@ TEST_F(SignatureTest, ScrewLightMovesFingersScrewStrongTurnsTheWrist) {
     const auto rotation = Symbols(s, "hand_rotation");
     EXPECT_GE(CountWith(rotation, "+roll"), 2) << r.demonstration.id;
     EXPECT_GE(CountWith(rotation, "-roll"), 2) << r.demonstration.id;
-    // Rolled ±40–70°, the thumb leaves the vertical: the orientation changes.
+    // Rolled +/-40-70 deg, the thumb leaves the vertical: the orientation changes.
     EXPECT_GE(Symbols(s, "hand_orientation").size(), 3u) << r.demonstration.id;
   }
 }
@@ -648,14 +648,14 @@ TEST_F(SignatureTest, ScrewLightMovesFingersScrewStrongTurnsTheWrist) {
 TEST_F(SignatureTest, HammerStrikesDownFastAndSqueezes) {
   for (const auto& r : OfOperation(Demos("hammer_big"), "H")) {
     const auto s = Primitives(r);
-    // 3–6 strikes: repeated descents, at least one seen as fast (a 0.13 s
-    // downswing of 8–14 cm moves > 5 cm within one 0.15 s step when a step
+    // 3-6 strikes: repeated descents, at least one seen as fast (a 0.13 s
+    // downswing of 8-14 cm moves > 5 cm within one 0.15 s step when a step
     // straddles it).
     EXPECT_GE(CountWith(Symbols(s, "hand_xyz"), "-z_fast"), 1) << r.demonstration.id;
     const auto z = ZMoves(s);
     EXPECT_GE(std::count(z.begin(), z.end(), "-z"), 3) << r.demonstration.id;
     // Impact spikes: the thumb's force right after an impact is at least
-    // (1.4 + 3·e^(−33 ms / 50 ms)) / 1.4 ≈ 2.1 times its aiming grip (one
+    // (1.4 + 3*e^(-33 ms / 50 ms)) / 1.4 ~ 2.1 times its aiming grip (one
     // 30 Hz frame after the impact at worst); compare the peak with the
     // median force while holding.
     const FrameMatrix& g = r.demonstration.stream("glove").frames();
@@ -709,14 +709,14 @@ TEST(SensorTest, FlexNoiseMatchesTheConfig) {
   Rng rng(1);
   const SensorFrames f = MeasureHand(Still(n, h), 30.0, s, rng);
   // Mean within 5 standard errors; the sample sd within 5 of its standard
-  // errors, σ/√(2n).
+  // errors, sigma/sqrt(2n).
   for (Eigen::Index i = 0; i < 5; ++i) {
     const Moments m = ColumnMoments(f.glove, i);
     EXPECT_NEAR(m.mean, h.flexion[static_cast<size_t>(i)], 5 * 0.8 / std::sqrt(n));
     EXPECT_NEAR(m.sd, 0.8, 5 * 0.8 / std::sqrt(2.0 * n));
   }
   // Gains and offsets vary between recordings with the configured sd: one
-  // two-frame recording (0° then 100°) per draw, 2000 draws.
+  // two-frame recording (0 deg then 100 deg) per draw, 2000 draws.
   SensorConfig g = Quiet();
   g.flex.gain_sd = 0.03;
   g.flex.offset_sd_deg = 1.5;
@@ -785,16 +785,16 @@ TEST(SensorTest, ImuNoiseHasTheConfiguredAngle) {
     const double a = q.angularDistance(h.orientation);
     sum2 += a * a;
   }
-  // RMS angle σ = 1°. The noise is correlated (τ = 0.1 s, a = e^(−1/3) per
-  // frame), which cuts the effective sample to n(1 − a²)/(1 + a²) ≈ 0.32 n;
-  // the RMS then has a relative sd of about 1/√(2 · 0.32 n) ≈ 0.7 %.
+  // RMS angle sigma = 1 deg. The noise is correlated (tau = 0.1 s, a = e^(-1/3) per
+  // frame), which cuts the effective sample to n(1 - a^2)/(1 + a^2) ~ 0.32 n;
+  // the RMS then has a relative sd of about 1/sqrt(2 * 0.32 n) ~ 0.7 %.
   EXPECT_NEAR(std::sqrt(sum2 / static_cast<double>(n)) / kDeg, 1.0, 0.05);
 }
 
 TEST(SensorTest, ImuHeadingDriftsAtTheConfiguredRate) {
   SensorConfig s = Quiet();
   s.imu.yaw_drift_sd_deg_per_min = 1.0;
-  // One minute at 1 Hz; the heading error after 60 s is the drift rate × 1 min.
+  // One minute at 1 Hz; the heading error after 60 s is the drift rate x 1 min.
   std::vector<HandState> minute(61);
   std::vector<double> drift;
   for (int k = 0; k < 1500; ++k) {
@@ -835,7 +835,7 @@ TEST(SensorTest, TrackerJitterAndBiasMatchTheConfig) {
 }
 
 TEST(SensorTest, QuaternionSignsStayContinuous) {
-  // Two full turns about z: the true quaternion passes through −q.
+  // Two full turns about z: the true quaternion passes through -q.
   std::vector<HandState> turn(400);
   for (size_t f = 0; f < turn.size(); ++f) {
     const double angle = 4.0 * std::numbers::pi * static_cast<double>(f) / 399.0;
@@ -870,7 +870,7 @@ TEST(SensorTest, DropMaskHasTheRateAndTheBurstLength) {
     bursts += mask[f] && (f == 0 || !mask[f - 1]);
   }
   // See DroppedFrameRateMatchesTheConfig for the variance; burst lengths
-  // are geometric with mean 4 and variance (1 − p)/p² = 12.
+  // are geometric with mean 4 and variance (1 - p)/p^2 = 12.
   const double p_out = 0.25, p_in = 0.02 * p_out / 0.98, rho = 1 - p_in - p_out;
   EXPECT_NEAR(static_cast<double>(dropped) / n, 0.02,
               5 * std::sqrt(0.02 * 0.98 / n * (1 + rho) / (1 - rho)));

@@ -16,8 +16,8 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 TEST(MinimumJerkTest, MatchesTheClosedForm) {
-  // Hand-computed from s(τ) = 10τ³ − 15τ⁴ + 6τ⁵:
-  // s(¼) = 10/64 − 15/256 + 6/1024 = 0.103515625, s(½) = ½, s(¾) = 1 − s(¼).
+  // Hand-computed from s(tau) = 10tau^3 - 15tau^4 + 6tau^5:
+  // s(1/4) = 10/64 - 15/256 + 6/1024 = 0.103515625, s(1/2) = 1/2, s(3/4) = 1 - s(1/4).
   EXPECT_DOUBLE_EQ(MinimumJerk(0.0), 0.0);
   EXPECT_DOUBLE_EQ(MinimumJerk(0.25), 0.103515625);
   EXPECT_DOUBLE_EQ(MinimumJerk(0.5), 0.5);
@@ -26,7 +26,7 @@ TEST(MinimumJerkTest, MatchesTheClosedForm) {
   // Clamped outside [0, 1].
   EXPECT_EQ(MinimumJerk(-0.3), 0.0);
   EXPECT_EQ(MinimumJerk(1.7), 1.0);
-  // ds/dτ(½) = 30/4 − 60/8 + 30/16 = 1.875, the peak; d²s/dτ²(½) = 30 − 45 + 15 = 0.
+  // ds/dtau(1/2) = 30/4 - 60/8 + 30/16 = 1.875, the peak; d^2s/dtau^2(1/2) = 30 - 45 + 15 = 0.
   EXPECT_DOUBLE_EQ(MinimumJerkVelocity(0.5), 1.875);
   EXPECT_NEAR(MinimumJerkAcceleration(0.5), 0.0, 1e-12);
   // Rest at both ends: velocity and acceleration are zero.
@@ -77,7 +77,7 @@ TEST(PoseTrackTest, StraightMoveRestsAtBothEnds) {
   track.MoveTo(Pose{b, Eigen::Quaterniond::Identity()}, duration);
   EXPECT_TRUE(track.At(duration / 2).position.isApprox(0.5 * (a + b), 1e-12));
   // Velocity by central differences: zero at the ends, the closed-form peak
-  // 1.875·D/T in the middle.
+  // 1.875*D/T in the middle.
   const double h = 1e-6;
   auto speed = [&](double t) {
     return (track.At(t + h).position - track.At(t - h).position).norm() / (2 * h);
@@ -115,7 +115,7 @@ TEST(PoseTrackTest, OrientationSlerpsOnTheMinimumJerkPhase) {
   for (double tau : {0.1, 0.3, 0.5, 0.8}) {
     const Eigen::Quaterniond expected = q0.slerp(MinimumJerk(tau), q1);
     EXPECT_NEAR(track.At(tau).orientation.angularDistance(expected), 0.0, 1e-9) << tau;
-    // The rotation so far is the phase times the whole angle (110°).
+    // The rotation so far is the phase times the whole angle (110 deg).
     EXPECT_NEAR(track.At(tau).orientation.angularDistance(q0), MinimumJerk(tau) * 110 * kDeg, 1e-9);
   }
 }
@@ -141,8 +141,8 @@ TEST(PoseTrackTest, QuaternionsAreUnitAndContinuous) {
 }
 
 TEST(ReachTest, PeakSpeedsAreThoseOfHumanReaches) {
-  // Reaches of 10–80 cm peak between 0.3 and 1 m/s (the brief's range; the
-  // closed-form peak 1.875·D/T, measured here on a track).
+  // Reaches of 10-80 cm peak between 0.3 and 1 m/s (the brief's range; the
+  // closed-form peak 1.875*D/T, measured here on a track).
   const ReachConfig reach;
   for (double d = 0.1; d <= 0.8 + 1e-9; d += 0.05) {
     const double duration = ReachDuration(d, reach);
@@ -163,7 +163,7 @@ TEST(ReachTest, PeakSpeedsAreThoseOfHumanReaches) {
 
 TEST(OrientationTest, CanonicalPosesPointTheHandAxesAsDocumented) {
   // Side grasp (90, 0, 90): roll axis +y (forward), pitch axis +z (thumb
-  // up), yaw axis +x. Top grasp (0, 0, 90): roll +y, pitch −x, yaw +z (palm
+  // up), yaw axis +x. Top grasp (0, 0, 90): roll +y, pitch -x, yaw +z (palm
   // down, the back of the hand up).
   const Eigen::Matrix3d side = FromRpyDeg({90, 0, 90}).toRotationMatrix();
   EXPECT_TRUE(side.col(0).isApprox(Eigen::Vector3d::UnitY(), 1e-12));
@@ -181,7 +181,7 @@ TEST(OscillationTest, RampedSineVanishesAtBothEnds) {
   EXPECT_EQ(RampedSine(duration, duration, period, ramp), 0.0);
   EXPECT_EQ(RampedSine(-1.0, duration, period, ramp), 0.0);
   EXPECT_NEAR(RampedSine(1e-4, duration, period, ramp), 0.0, 1e-6);
-  // Past the ramp it is the plain sine: sin(2π·1.125/0.9) = sin(2.5π) = 1.
+  // Past the ramp it is the plain sine: sin(2pi*1.125/0.9) = sin(2.5pi) = 1.
   EXPECT_NEAR(RampedSine(1.125, duration, period, ramp), 1.0, 1e-12);
   EXPECT_NEAR(RampedSine(1.35, duration, period, ramp, std::numbers::pi), 0.0, 1e-12);
 }
@@ -191,7 +191,7 @@ TEST(OscillationTest, StrikeRisesFallsFastAndRebounds) {
       .backswing_s = 0.4, .downswing_s = 0.1, .rebound_s = 0.1, .pause_s = 0.1};
   EXPECT_EQ(StrikeAt(0.0, timing, 0.1).height, 0.0);
   EXPECT_NEAR(StrikeAt(0.4 - 1e-9, timing, 0.1).height, 1.0, 1e-6);
-  EXPECT_NEAR(StrikeAt(0.45, timing, 0.1).height, 0.75, 1e-12);  // 1 − ½²
+  EXPECT_NEAR(StrikeAt(0.45, timing, 0.1).height, 0.75, 1e-12);  // 1 - 1/2^2
   EXPECT_NEAR(StrikeAt(0.5 - 1e-12, timing, 0.1).height, 0.0, 1e-9);
   EXPECT_NEAR(StrikeAt(0.55, timing, 0.1).height, 0.1, 1e-12);  // rebound peak
   EXPECT_EQ(StrikeAt(0.65, timing, 0.1).height, 0.0);
@@ -212,10 +212,10 @@ TEST(OscillationTest, StrikeRisesFallsFastAndRebounds) {
 
 TEST(SubjectTest, ContactFlexionFollowsTheWrapGeometry) {
   const HandConfig hand;
-  // Middle finger of a 19.4 cm hand on a 9 cm bottle, by hand: ℓ = 0.43 ×
-  // 0.194 = 0.08342 m; wrap = ℓ / (0.045 + 0.009) = 1.54481 rad = 88.511°;
-  // raw = 0.5 × 88.511 = 44.256°; 105·tanh(44.256/105) = 105 × 0.39818 =
-  // 41.809°.
+  // Middle finger of a 19.4 cm hand on a 9 cm bottle, by hand: l = 0.43 x
+  // 0.194 = 0.08342 m; wrap = l / (0.045 + 0.009) = 1.54481 rad = 88.511 deg;
+  // raw = 0.5 x 88.511 = 44.256 deg; 105*tanh(44.256/105) = 105 x 0.39818 =
+  // 41.809 deg.
   const Fingers big = ContactFlexion(hand, 0.194, 0.090);
   EXPECT_NEAR(big[2], 41.809, 0.001);
   // Thinner handles need more flexion; smaller hands touch earlier.
@@ -232,7 +232,7 @@ TEST(SubjectTest, ContactFlexionFollowsTheWrapGeometry) {
 TEST(SubjectTest, GripForcesHoldTheWeightWithAMargin) {
   const HandConfig hand;
   const SubjectProfile subject{.name = "x", .sex = "male", .strength = 1.0};
-  // 1.6 kg at μ = 0.45: slip force 1.6·9.81/(2·0.45) = 17.44 N, times the
+  // 1.6 kg at mu = 0.45: slip force 1.6*9.81/(2*0.45) = 17.44 N, times the
   // safety 1.8 = 31.392 N; the thumb carries 32 % = 10.045 N.
   const ObjectProfile bottle{
       .name = "b", .grip_diameter_m = 0.09, .mass_kg = 1.6, .friction = 0.45};
@@ -263,8 +263,8 @@ TEST(SubjectTest, TrialVariationStaysInItsBounds) {
 }
 
 TEST(SubjectTest, PointsInDiscAreUniform) {
-  // Uniform in a disc of radius R: every point inside, E[r²] = R²/2 (the
-  // sample mean of n = 20000 draws has sd R²/√12/√n ≈ 0.002 R²).
+  // Uniform in a disc of radius R: every point inside, E[r^2] = R^2/2 (the
+  // sample mean of n = 20000 draws has sd R^2/sqrt12/sqrtn ~ 0.002 R^2).
   Rng rng(11);
   const double radius = 0.05;
   double sum_r2 = 0;
@@ -279,7 +279,7 @@ TEST(SubjectTest, PointsInDiscAreUniform) {
 
 TEST(SubjectTest, InvoluntaryMotionHasTheProfilesAmplitude) {
   // Two sinusoids of amplitude a per component kind have RMS a each; tremor
-  // and sway together √(tremor² + sway²) per axis. Over 200 s the RMS of
+  // and sway together sqrt(tremor^2 + sway^2) per axis. Over 200 s the RMS of
   // incommensurate sinusoids is within a few per cent of that.
   const SubjectProfile s{
       .name = "s", .sex = "male", .tremor_mm = 0.5, .tremor_hz = 9.5, .sway_mm = 1.0};

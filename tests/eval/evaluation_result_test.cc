@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Tests of the evaluation result file: the JSON holds the scores (exactly, as
-// read back), every score is a fraction, same result → same bytes, atomic
+// read back), every score is a fraction, same result -> same bytes, atomic
 // writes leave no temporary file, and bad results are refused (the HTML
 // report is tested in tests/report/evaluation_report_test.cc).
 
@@ -114,7 +114,7 @@ TEST(EvaluationResult, ClassificationJsonHoldsTheScores) {
   const Json j = Json::parse(io::DumpJson(ToJson(r)));
   EXPECT_EQ(j["kind"], "classification");
   EXPECT_EQ(j["label_key"], "class");
-  // 3 of 5 right; recalls walking 1/2, running 1, standing 1/2 → balanced 2/3.
+  // 3 of 5 right; recalls walking 1/2, running 1, standing 1/2 -> balanced 2/3.
   EXPECT_EQ(j["overall"]["accuracy"].get<double>(), 0.6);
   EXPECT_EQ(j["overall"]["balanced_accuracy"].get<double>(), r.overall.balanced_accuracy);
   EXPECT_DOUBLE_EQ(r.overall.balanced_accuracy, 2.0 / 3.0);

@@ -13,7 +13,7 @@ namespace apprentice::eval::samples {
 
 inline LabelTrack Track(std::vector<int32_t> labels) { return LabelTrack(std::move(labels)); }
 
-// Two folds of two trials over gestures G1–G3.
+// Two folds of two trials over gestures G1-G3.
 inline SegmentationResult MakeSegmentationResult() {
   SegmentationResult r;
   r.dataset = "jigsaws-knot_tying";

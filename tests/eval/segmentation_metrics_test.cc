@@ -217,7 +217,7 @@ class SplitMix64 {
   uint64_t state_;
 };
 
-// Frame labels in runs of 1–4 frames; ids −1..k−1 when `unlabelled`.
+// Frame labels in runs of 1-4 frames; ids -1..k-1 when `unlabelled`.
 std::vector<int32_t> RandomTrack(SplitMix64& rng, int64_t frames, int32_t k, bool unlabelled) {
   std::vector<int32_t> v;
   while (static_cast<int64_t>(v.size()) < frames) {
@@ -237,7 +237,7 @@ TEST(SegmentationMetrics, LevenshteinEqualsNaiveRecursion) {
     EXPECT_EQ(Levenshtein(a, b), NaiveLevenshtein(a, a.size(), b, b.size()));
     EXPECT_EQ(Levenshtein(a, b), Levenshtein(b, a));
   }
-  // Hand-computed: kitten → sitting is 3 (k→s, e→i, +g).
+  // Hand-computed: kitten -> sitting is 3 (k->s, e->i, +g).
   EXPECT_EQ(Levenshtein(std::vector<int32_t>{'k', 'i', 't', 't', 'e', 'n'},
                         std::vector<int32_t>{'s', 'i', 't', 't', 'i', 'n', 'g'}),
             3);
@@ -355,7 +355,7 @@ TEST(SegmentationMetrics, EmptyAndUnlabelledTrials) {
   EXPECT_EQ(s.frames, 7);
   EXPECT_EQ(s.labelled_frames, 4);
   EXPECT_EQ(s.frame_accuracy, 0.5);
-  // Segments a b vs a b a b: distance 2 of 4 → 0.5.
+  // Segments a b vs a b a b: distance 2 of 4 -> 0.5.
   EXPECT_EQ(s.edit_score, 0.5);
   // Nothing to score at all: every score 0.
   const SegmentationScores none = ScoreSegmentation(std::span(trials.data(), 2), Abc());
@@ -384,7 +384,7 @@ TEST(SegmentationMetrics, NoPredictedSegment) {
 
 TEST(SegmentationMetrics, PerClassByHand) {
   // truth    a a a b b c
-  // predict  a b a b c c   → a: tp 2, predicted 2, support 3; b: tp 1,
+  // predict  a b a b c c   -> a: tp 2, predicted 2, support 3; b: tp 1,
   // predicted 2, support 2; c: tp 1, predicted 2, support 1.
   const std::vector<TrialPrediction> trials = {
       {"x", Track({0, 0, 0, 1, 1, 2}), Track({0, 1, 0, 1, 2, 2})}};
@@ -395,7 +395,7 @@ TEST(SegmentationMetrics, PerClassByHand) {
   EXPECT_EQ(s.per_class[0].predicted, 2);
   EXPECT_EQ(s.per_class[0].precision, 1.0);
   EXPECT_DOUBLE_EQ(s.per_class[0].recall, 2.0 / 3.0);
-  EXPECT_DOUBLE_EQ(s.per_class[0].f1, 0.8);  // 2 · 1 · ⅔ / (1 + ⅔)
+  EXPECT_DOUBLE_EQ(s.per_class[0].f1, 0.8);  // 2 * 1 * 2/3 / (1 + 2/3)
   EXPECT_EQ(s.per_class[1].precision, 0.5);
   EXPECT_EQ(s.per_class[1].recall, 0.5);
   EXPECT_EQ(s.per_class[2].precision, 0.5);
@@ -434,7 +434,7 @@ TEST(SegmentationMetrics, MeanOverFolds) {
 TEST(ClassificationMetrics, HandCounts) {
   // truth     a a a a b b c
   // predicted a a b - b b a    (- = rejected)
-  // correct 4 of 7; recall a 2/4, b 2/2, c 0/1 → balanced (0.5 + 1 + 0) / 3.
+  // correct 4 of 7; recall a 2/4, b 2/2, c 0/1 -> balanced (0.5 + 1 + 0) / 3.
   const std::vector<int32_t> truth = {0, 0, 0, 0, 1, 1, 2};
   const std::vector<int32_t> predicted = {0, 0, 1, kUnlabelled, 1, 1, 0};
   const ClassificationScores s = ScoreClassification(truth, predicted, Abc());

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Whole pipelines: the seed 001 §4.3 chain against numpy/scipy, fitting over
+// Whole pipelines: the seed 001 section 4.3 chain against numpy/scipy, fitting over
 // many sequences, the fitted-pipeline JSON and file, and the streaming
 // pipeline against the batch one (bit for bit) on seeded random data.
 
@@ -68,7 +68,7 @@ TimeSeries Random(Eigen::Index n, Eigen::Index channels, unsigned seed, bool wit
   return TimeSeries::WithTimestamps(std::move(x), names, t);
 }
 
-// seed 001 §4.3 on the fixture of tests/reference/make_signal_fixtures.py:
+// seed 001 section 4.3 on the fixture of tests/reference/make_signal_fixtures.py:
 // min-max(hstack(g, numpy.gradient(g, t, axis=0))), g = gaussian_filter1d(
 // median_filter(median_filter(x, (7, 1)), (7, 1)), 2.0), fitted on both sequences.
 TEST(FeaturesPipeline, Seed001ChainMatchesScipy) {

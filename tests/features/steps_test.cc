@@ -391,7 +391,7 @@ TEST(FeaturesSteps, PcaReplacesTheSelectedChannels) {
 }
 
 TEST(FeaturesSteps, QuaternionNormalisesAndKeepsTheSign) {
-  // Rotation about z by 0.1·t, with the sign flipped on frames 3 and 4 and the norm 2.
+  // Rotation about z by 0.1*t, with the sign flipped on frames 3 and 4 and the norm 2.
   FrameMatrix x(8, 5);
   for (Eigen::Index t = 0; t < 8; ++t) {
     const double sign = (t == 3 || t == 4) ? -2.0 : 2.0;

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Fuzzes the CSV recording reader and the label-file reader: any input must
-// either parse or throw apprentice::InputError — never crash, hang or leak.
+// either parse or throw apprentice::InputError -- never crash, hang or leak.
 
 #include <cstddef>
 #include <cstdint>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Fuzzes the importers' text parsers (.ts, Libras, JIGSAWS kinematics in both
 // formats, transcriptions, meta files): any input must either parse or throw
-// apprentice::InputError — never crash, hang or leak.
+// apprentice::InputError -- never crash, hang or leak.
 
 #include <cstddef>
 #include <cstdint>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Fuzzes the readers of the pbd information system (seed 003 §3.2.1): the
+// Fuzzes the readers of the pbd information system (seed 003 section 3.2.1): the
 // primitive files (`<variable>.csv`), hand.csv, truth.json, recording.json,
 // process folder names, object.json and workbench.json. Each input either
 // parses or is refused with an apprentice::Error; what parses must write

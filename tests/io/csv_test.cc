@@ -94,7 +94,7 @@ TEST(CsvTest, ErrorsNameLineAndColumn) {
   EXPECT_EQ(ErrorOf(""), "f.csv:1:1: empty file, expected a header row of channel names");
   EXPECT_EQ(ErrorOf("\"a,b\n1\n"),
             "f.csv:1:1: unterminated quoted header field, expected a closing \"");
-  // Columns count characters, not bytes: "é" is two bytes.
+  // Columns count characters, not bytes: "e" is two bytes.
   EXPECT_EQ(ErrorOf("é,é\n1,2\n"),
             "f.csv:1:3: duplicate column \"é\", expected unique channel names");
   EXPECT_EQ(ErrorOf("a,b\né,2\n"), "f.csv:2:1: expected a number, found \"é\"");

@@ -25,7 +25,7 @@ TEST(DatasetIoTest, LoadsTheShippedExample) {
   EXPECT_EQ(s1.primary_stream().num_channels(), 17);
   EXPECT_EQ(d.vocabulary("operation").names(),
             (std::vector<std::string>{"grasp", "place", "pour"}));
-  // s1_1.labels.csv: grasp [0, 1.8943) s at 30 Hz covers frames 0..56 (56/30 = 1.8667 < 1.8943 ≤
+  // s1_1.labels.csv: grasp [0, 1.8943) s at 30 Hz covers frames 0..56 (56/30 = 1.8667 < 1.8943 <=
   // 57/30).
   const LabelTrack& ops = *s1.FindLabels("operation");
   EXPECT_EQ(ops[56], d.vocabulary("operation").Id("grasp"));

@@ -27,7 +27,7 @@ TEST(FileTest, ReadsPlainGzipAndConcatenatedMembers) {
   testing::TempDir dir;
   dir.Write("plain.txt", "hello\n");
   EXPECT_EQ(ReadInputFile(dir / "plain.txt"), "hello\n");
-  std::string big(3'000'000, 'x');  // Larger than the first output guess (4× input).
+  std::string big(3'000'000, 'x');  // Larger than the first output guess (4x input).
   dir.Write("big.gz", Gzip(big));
   EXPECT_EQ(ReadInputFile(dir / "big.gz"), big);
   dir.Write("two.gz", Gzip("first,") + Gzip("second"));  // gzip(1) reads both members.

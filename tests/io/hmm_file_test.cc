@@ -57,7 +57,7 @@ TEST(HmmModelFileTest, RoundTripIsExact) {
   // Spot-check the awkward values, which compare equal only bit for bit.
   HmmModelFile f = RoundTrip(AwkwardGaussian(), TestProvenance());
   const auto& g = std::get<GaussianDiagEmissionParameters>(f.hmm.emission);
-  EXPECT_TRUE(std::signbit(g.means(0, 1)));  // −0 stays −0
+  EXPECT_TRUE(std::signbit(g.means(0, 1)));  // -0 stays -0
   EXPECT_EQ(g.means(0, 2), std::numeric_limits<double>::denorm_min());
   EXPECT_EQ(g.means(1, 0), std::numeric_limits<double>::max());
   EXPECT_EQ(g.variances(2, 2), 1.0 + std::numeric_limits<double>::epsilon());
@@ -303,7 +303,7 @@ TEST(ParseHmmModelTest, RejectsAnotherFormat) {
 }
 
 TEST(ParseHmmModelTest, SyntaxErrorsNameLineAndColumn) {
-  // Line 3 is `  "version": 1,,`: two spaces, `"version":` in columns 3–12, a
+  // Line 3 is `  "version": 1,,`: two spaces, `"version":` in columns 3-12, a
   // space, `1` at 14, `,` at 15 and the unexpected `,` at column 16.
   const std::string text =
       "{\n"
@@ -313,8 +313,8 @@ TEST(ParseHmmModelTest, SyntaxErrorsNameLineAndColumn) {
       "}\n";
   const std::string message = ParseTextError(text);
   EXPECT_THAT(message, StartsWith("m.json:3:16: invalid JSON: syntax error"));
-  // Columns count characters, not bytes: in `  "café": ]` the `]` is the 11th
-  // character (but the 12th byte, "é" being two).
+  // Columns count characters, not bytes: in `  "cafe": ]` the `]` is the 11th
+  // character (but the 12th byte, "e" being two).
   EXPECT_THAT(ParseTextError("{\n  \"café\": ]\n}\n"),
               StartsWith("m.json:2:11: invalid JSON: syntax error"));
   // An error on the first line: `{"format": }` has the `}` at column 12.

@@ -215,7 +215,7 @@ void ExpectFixtureDataset(const Dataset& d) {
   EXPECT_EQ(k.rate_hz(), 30.0);
   // make_fixtures.py: value = trial index + frame / 100 + column / 10000.
   EXPECT_DOUBLE_EQ(k.frames()(7, 75), 1 + 0.07 + 0.0075);
-  // "2 4 G11", "5 7 G2": 1-based inclusive → frames 1..3 and 4..6; 0 and 7 unlabelled.
+  // "2 4 G11", "5 7 G2": 1-based inclusive -> frames 1..3 and 4..6; 0 and 7 unlabelled.
   const LabelTrack& g = *b.FindLabels("gesture");
   const std::vector<int32_t> expected = {kUnlabelled, 2, 2, 2, 1, 1, 1, kUnlabelled};
   EXPECT_EQ(g.labels(), expected);

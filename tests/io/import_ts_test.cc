@@ -197,7 +197,7 @@ TEST(ImportersTest, RealTsAndLibrasCountsMatchSourceMd) {
   if (!fs::exists(gun) || !fs::exists(basic) || !fs::exists(libras)) {
     GTEST_SKIP() << kShared << " is absent";
   }
-  // SOURCE.md: GunPoint TRAIN 50, TEST 150, 150 samples; BasicMotions 40 + 40, 6 × 100;
+  // SOURCE.md: GunPoint TRAIN 50, TEST 150, 150 samples; BasicMotions 40 + 40, 6 x 100;
   // Libras 360 rows, 24 per class.
   const std::vector<std::string> g = {gun + "/GunPoint_TRAIN.ts", gun + "/GunPoint_TEST.ts"};
   Dataset gp = ImportTs(g);

@@ -27,7 +27,7 @@ TEST(LabelsCsvTest, SecondsMapToFramesWithExclusiveEnd) {
   auto raw = ParseLabelCsv("start,end,label\n0,0.35,grasp\n0.35,1.0,pour\n", "l.csv",
                            LabelUnits::kSeconds);
   Segments s = ResolveSegments(raw, "l.csv", LabelUnits::kSeconds, TenFramesAt10Hz(), v, false);
-  // Frame t belongs to [start, end) when start ≤ t/10 < end: frames 0..3 (0.3 < 0.35) then 4..9.
+  // Frame t belongs to [start, end) when start <= t/10 < end: frames 0..3 (0.3 < 0.35) then 4..9.
   ASSERT_EQ(s.size(), 2u);
   EXPECT_EQ(s[0], (Segment{0, 4, 0, std::nullopt}));
   EXPECT_EQ(s[1], (Segment{4, 10, 1, std::nullopt}));

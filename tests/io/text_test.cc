@@ -16,7 +16,7 @@ TEST(TextTest, PositionsCountLinesAndCharacters) {
   EXPECT_EQ(PositionOf(s, 0).line, 1);
   EXPECT_EQ(PositionOf(s, 1).column, 2);
   EXPECT_EQ(PositionOf(s, 3).line, 2);
-  EXPECT_EQ(PositionOf(s, 5).column, 2);  // 'd' after the two-byte 'ç'.
+  EXPECT_EQ(PositionOf(s, 5).column, 2);  // 'd' after the two-byte 'c'.
   EXPECT_EQ(PositionOf(s, 7).line, 3);
   EXPECT_EQ(ColumnIn("ç€x", 5), 3);  // 2 + 3 bytes before 'x'.
 }

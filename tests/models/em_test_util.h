@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
 
-// EM helpers of the emission tests: a fixed number of Baum–Welch updates with
+// EM helpers of the emission tests: a fixed number of Baum-Welch updates with
 // the whole likelihood trace, and the check that EM never lowers it.
 
 #include <gtest/gtest.h>
@@ -22,7 +22,7 @@ struct EmRun {
   std::vector<double> log_likelihoods;
 };
 
-/// `iterations` Baum–Welch updates (never stopping early) and the
+/// `iterations` Baum-Welch updates (never stopping early) and the
 /// log-likelihood before each update and after the last.
 template <class E>
 EmRun<E> RunEm(const Hmm<E>& start, const std::vector<typename E::Sequence>& sequences,

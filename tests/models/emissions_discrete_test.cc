@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Discrete emissions: the product of categorical channels (against one
 // categorical emission over the product alphabet), the classifier-output
-// emission of seed 001 §3.2 (fixed and trainable confusion matrix), and the
+// emission of seed 001 section 3.2 (fixed and trainable confusion matrix), and the
 // hybrid scaled-posterior emission (posterior / prior, and the invariance of
 // state posteriors and Viterbi path under a per-frame constant). EM is
 // monotone with each and recovers sampled models.
@@ -58,7 +58,7 @@ Eigen::MatrixXd Mat(std::initializer_list<std::initializer_list<double>> rows) {
   for (Eigen::Index r = 0; r < actual.rows(); ++r) {
     for (Eigen::Index c = 0; c < actual.cols(); ++c) {
       const double a = actual(r, c), e = expected(r, c);
-      if (a == e) continue;  // also −∞ = −∞
+      if (a == e) continue;  // also -inf = -inf
       if (!(std::abs(a - e) <= tolerance * std::max(1.0, std::abs(e)))) {
         return ::testing::AssertionFailure()
                << "(" << r << ", " << c << "): " << a << ", expected " << e;
@@ -97,7 +97,7 @@ ProductCategoricalEmission TwoChannels() {
 
 TEST(ProductCategoricalEmissionTest, EqualsOneCategoricalOverTheProductAlphabet) {
   // Independent channels: P(s0, s1 | i) = P0(s0 | i) P1(s1 | i), a categorical
-  // emission over the 3 · 2 pairs (symbol s0 · 2 + s1).
+  // emission over the 3 * 2 pairs (symbol s0 * 2 + s1).
   const ProductCategoricalEmission e = TwoChannels();
   EXPECT_EQ(e.num_states(), 2);
   EXPECT_EQ(e.num_channels(), 2);
@@ -158,7 +158,7 @@ TEST(ProductCategoricalEmissionTest, MaximizeNormalisesCountsPerChannelWithPseud
   ProductCategoricalEmission::Accumulator acc = e.MakeAccumulator();
   acc.Add(View(x), gamma);
   // State 0, channel 0: counts (1, 0, 0.75); channel 1: (0, 1.25).
-  // State 1, channel 0: (0, 0, 0.5); channel 1: no data → row kept.
+  // State 1, channel 0: (0, 0, 0.5); channel 1: no data -> row kept.
   const ProductCategoricalEmission m = e.Maximize(acc, {.pseudo_count = 0.25});
   EXPECT_TRUE(Near(
       m.probabilities()[0],
@@ -239,8 +239,8 @@ TEST(ClassifierPosteriorEmissionTest, LogLikelihoodIsTheConfusionEntry) {
 }
 
 TEST(ClassifierPosteriorEmissionTest, FixedConfusionStaysAndTransitionsAreLearned) {
-  // Seed 001 §3.3: with the observation probabilities known, Baum–Welch
-  // learns only the transitions. Left-to-right approach → grasp → remove.
+  // Seed 001 section 3.3: with the observation probabilities known, Baum-Welch
+  // learns only the transitions. Left-to-right approach -> grasp -> remove.
   const Hmm<ClassifierPosteriorEmission> truth(
       StateChain(Eigen::Vector3d(1.0, 0.0, 0.0),
                  Mat({{0.9, 0.1, 0.0}, {0.0, 0.8, 0.2}, {0.0, 0.0, 1.0}})),
@@ -302,7 +302,7 @@ TEST(ScaledPosteriorEmissionTest, PosteriorOverPriorWithPerFrameConstantInvarian
 
   // p(x_t | i) = q_t(c) p(x_t) / P(c): adding any per-frame log p(x_t) leaves
   // the state posteriors and the Viterbi path unchanged and shifts log p(x)
-  // by Σ_t log p(x_t).
+  // by Sigma_t log p(x_t).
   const StateChain chain(Eigen::Vector4d(0.4, 0.3, 0.2, 0.1), Mat({{0.7, 0.1, 0.1, 0.1},
                                                                    {0.1, 0.6, 0.2, 0.1},
                                                                    {0.2, 0.2, 0.5, 0.1},

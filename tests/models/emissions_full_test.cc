@@ -48,7 +48,7 @@ FrameMatrix ReadFixture(const std::string& name) {
   return apprentice::testing::ReadReferenceFixture("emissions", name);
 }
 
-// Square blocks of a stacked (n·d) × d fixture.
+// Square blocks of a stacked (n*d) x d fixture.
 std::vector<Eigen::MatrixXd> Blocks(const FrameMatrix& stacked) {
   const Eigen::Index d = stacked.cols();
   std::vector<Eigen::MatrixXd> out;
@@ -63,7 +63,7 @@ ConstFramesView Rows(const FrameMatrix& m, Eigen::Index start, Eigen::Index coun
   return ConstFramesView(m.row(start).data(), count, m.cols());
 }
 
-// Within `tolerance`, absolute for |expected| ≤ 1 and relative above.
+// Within `tolerance`, absolute for |expected| <= 1 and relative above.
 ::testing::AssertionResult Near(const Eigen::Ref<const Eigen::MatrixXd>& actual,
                                 const Eigen::Ref<const Eigen::MatrixXd>& expected,
                                 double tolerance) {
@@ -108,7 +108,7 @@ std::vector<int> SamplePath(const StateChain& chain, Eigen::Index frames, std::m
   return path;
 }
 
-// μ + L z for z ~ N(0, I).
+// mu + L z for z ~ N(0, I).
 void SampleGaussian(const Eigen::VectorXd& mean, const Eigen::MatrixXd& cov, std::mt19937_64& rng,
                     double* frame) {
   std::normal_distribution<double> normal;
@@ -118,7 +118,7 @@ void SampleGaussian(const Eigen::VectorXd& mean, const Eigen::MatrixXd& cov, std
   for (Eigen::Index d = 0; d < x.size(); ++d) frame[d] = x(d);
 }
 
-// Uniform values in [−scale, scale), seeded.
+// Uniform values in [-scale, scale), seeded.
 FrameMatrix Uniform(Eigen::Index rows, Eigen::Index cols, double scale, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-scale, scale);
@@ -160,7 +160,7 @@ TEST(GaussianFullEmissionTest, MatchesScipyIncludingMarginalsOfMissingDimensions
   EXPECT_EQ(e.num_dimensions(), 4);
   LogLikelihoodMatrix l;
   e.LogLikelihood(View(frames), l);
-  // scipy.stats.multivariate_normal.logpdf of x_o under (μ_o, Σ_oo).
+  // scipy.stats.multivariate_normal.logpdf of x_o under (mu_o, Sigma_oo).
   EXPECT_TRUE(Near(l, ReadFixture("full_loglik.csv"), 1e-10));
   // Frames 17 and 30 have every value missing: likelihood exactly 1.
   EXPECT_EQ(l.row(17), Eigen::RowVector3d::Zero());
@@ -196,13 +196,13 @@ TEST(GaussianMixtureFullEmissionTest, MatchesBruteForceLogSumExp) {
   e.LogLikelihood(View(frames), l);
   // numpy max-shifted log-sum-exp over each state's components.
   EXPECT_TRUE(Near(l, ReadFixture("gmm_loglik.csv"), 1e-10));
-  // All-missing frames: Σ_k w_ik · 1 = 1.
+  // All-missing frames: Sigma_k w_ik * 1 = 1.
   EXPECT_NEAR(l(17, 0), 0.0, 1e-15);
   EXPECT_NEAR(l(30, 2), 0.0, 1e-15);
 }
 
 TEST(GaussianFullEmissionTest, DiagonalCovarianceEqualsTheDiagonalEmission) {
-  // A diagonal Σ factorises the density over dimensions: the full emission
+  // A diagonal Sigma factorises the density over dimensions: the full emission
   // must agree with GaussianDiagEmission, missing values included.
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(0.2, 3.0);
@@ -222,7 +222,7 @@ TEST(GaussianFullEmissionTest, DiagonalCovarianceEqualsTheDiagonalEmission) {
 TEST(GaussianFullEmissionTest, RejectsInvalidParametersAndFrames) {
   const Eigen::MatrixXd means = Eigen::MatrixXd::Zero(2, 2);
   const Eigen::MatrixXd good = Mat2(1.0, 0.5, 0.5, 1.0);
-  // Symmetric but indefinite (eigenvalues 3 and −1): named by its state.
+  // Symmetric but indefinite (eigenvalues 3 and -1): named by its state.
   EXPECT_THAT(InvalidArgumentMessage([&] {
                 GaussianFullEmission(means, {good, Mat2(1.0, 2.0, 2.0, 1.0)});
               }),
@@ -270,11 +270,11 @@ TEST(GaussianFullEmissionTest, RejectsInvalidParametersAndFrames) {
 // ---------------------------------------------------------------------------
 // The M-step.
 
-// One state, μ = 0, Σ = [[1, ½], [½, 1]]; frames (1, 2), (3, NaN), (NaN, NaN).
-// Exact EM fills x₂ of the second frame with E[x₂ | x₁ = 3] = ½·3 = 1.5 and
-// adds Var[x₂ | x₁] = 1 − ¼ = 0.75 to its square; the all-missing frame is
-// skipped. By hand: Σγ = 2, Σx = (4, 3.5), Σxxᵀ = [[10, 6.5], [6.5, 7]], so
-// μ' = (2, 1.75) and Σ' = Σxxᵀ/2 − μ'μ'ᵀ = [[1, −0.25], [−0.25, 0.4375]].
+// One state, mu = 0, Sigma = [[1, 1/2], [1/2, 1]]; frames (1, 2), (3, NaN), (NaN, NaN).
+// Exact EM fills x_2 of the second frame with E[x_2 | x_1 = 3] = 1/2*3 = 1.5 and
+// adds Var[x_2 | x_1] = 1 - 1/4 = 0.75 to its square; the all-missing frame is
+// skipped. By hand: Sigmagamma = 2, Sigmax = (4, 3.5), Sigmaxx^T = [[10, 6.5], [6.5, 7]], so
+// mu' = (2, 1.75) and Sigma' = Sigmaxx^T/2 - mu'mu'^T = [[1, -0.25], [-0.25, 0.4375]].
 TEST(GaussianFullEmissionTest, MissingValuesGetExactEmConditionalExpectations) {
   const GaussianFullEmission e(Eigen::MatrixXd::Zero(1, 2), {Mat2(1.0, 0.5, 0.5, 1.0)});
   FrameMatrix x(3, 2);
@@ -298,8 +298,8 @@ TEST(GaussianFullEmissionTest, MissingValuesGetExactEmConditionalExpectations) {
 }
 
 TEST(GaussianFullEmissionTest, StatisticsFarFromTheOriginKeepTheirPrecision) {
-  // Data at 1e8 with unit spread: E[xxᵀ] − μμᵀ in raw sums would lose all
-  // digits (1e16 − 1e16); the accumulator centres on the current mean.
+  // Data at 1e8 with unit spread: E[xx^T] - mumu^T in raw sums would lose all
+  // digits (1e16 - 1e16); the accumulator centres on the current mean.
   const double offset = 1e8;
   const GaussianFullEmission e(Eigen::RowVector2d(offset, -offset),
                                {Eigen::MatrixXd::Identity(2, 2)});
@@ -318,7 +318,7 @@ TEST(GaussianFullEmissionTest, StatisticsFarFromTheOriginKeepTheirPrecision) {
 TEST(GaussianFullEmissionTest, DegenerateDataGivesPositiveDefiniteCovariances) {
   const GaussianFullEmission e(Eigen::MatrixXd::Zero(1, 2), {Eigen::MatrixXd::Identity(2, 2)});
   const LogLikelihoodMatrix gamma = LogLikelihoodMatrix::Ones(3, 1);
-  // Collinear frames (x₂ = 2 x₁): the sample covariance [[2/3, 4/3], [4/3, 8/3]]
+  // Collinear frames (x_2 = 2 x_1): the sample covariance [[2/3, 4/3], [4/3, 8/3]]
   // is singular; its zero eigenvalue is raised to the floor, the other (10/3) kept.
   FrameMatrix collinear(3, 2);
   collinear << 1, 2, 2, 4, 3, 6;
@@ -341,7 +341,7 @@ TEST(GaussianFullEmissionTest, DegenerateDataGivesPositiveDefiniteCovariances) {
   ExpectFiniteAndPositiveDefinite(k);
   EXPECT_NEAR(k.covariances()[0](1, 1), 1e-4, 1e-15);
   EXPECT_NEAR(k.covariances()[0](0, 0), 2.0 / 3.0, 1e-12);
-  // One frame (fewer frames than dimensions): the covariance is floor · I.
+  // One frame (fewer frames than dimensions): the covariance is floor * I.
   GaussianFullEmission::Accumulator one = e.MakeAccumulator();
   one.Add(Rows(constant, 0, 1), gamma.topRows(1));
   EXPECT_TRUE(Near(e.Maximize(one, {.variance_floor = 1e-2}).covariances()[0],

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The fixed-size kernels (chains of 2–16 states, src/models/forward_step.h,
+// The fixed-size kernels (chains of 2-16 states, src/models/forward_step.h,
 // lanes.h) against the general ones: every N from 2 to 17 (17 runs the
 // general dense code), forced-sparse kernels as the reference (their loops
 // share nothing with the Lanes code), random dense and sparse chains with and
@@ -165,7 +165,7 @@ TEST(FixedKernelTest, GaussianEmissionsAtEveryLaneWidthMatchTheirDefinitions) {
     e.LogLikelihood(ConstFramesView(x.data(), x.rows(), d), l);
     for (Eigen::Index t = 0; t < x.rows(); ++t) {
       for (Eigen::Index i = 0; i < n; ++i) {
-        double want = 0.0;  // Σ_k log N(x_k; μ_ik, σ²_ik)
+        double want = 0.0;  // Sigma_k log N(x_k; mu_ik, sigma^2_ik)
         for (Eigen::Index k = 0; k < d; ++k) {
           const double z = x(t, k) - mu(i, k);
           want += -0.5 * std::log(2.0 * M_PI * v(i, k)) - 0.5 * z * z / v(i, k);
@@ -177,8 +177,8 @@ TEST(FixedKernelTest, GaussianEmissionsAtEveryLaneWidthMatchTheirDefinitions) {
 }
 
 TEST(FixedKernelTest, MixtureLogSumExpAndAZeroWeightComponentThatStaysZero) {
-  // GaussianMixtureDiagEmission at N·K = 3 … 34 against the definition
-  // log Σ_k w_ik N(x; μ_ik, σ²_ik); a component of weight 0 contributes
+  // GaussianMixtureDiagEmission at N*K = 3 ... 34 against the definition
+  // log Sigma_k w_ik N(x; mu_ik, sigma^2_ik); a component of weight 0 contributes
   // nothing, gets no responsibility and keeps weight 0 after the M-step.
   std::mt19937_64 rng(31);
   std::normal_distribution<double> normal(0.0, 1.0);
@@ -236,7 +236,7 @@ TEST(FixedKernelTest, MixtureLogSumExpAndAZeroWeightComponentThatStaysZero) {
 
 TEST(FixedKernelTest, PairsOfSequencesEqualOneAtATimeBitForBit) {
   // SequenceLogLikelihoods / ForwardLogLikelihoodPair run two recursions in
-  // one loop; each must give exactly what it gives alone — different lengths,
+  // one loop; each must give exactly what it gives alone -- different lengths,
   // an impossible sequence, exits, fixed and general chains, log and
   // probability inputs.
   std::mt19937_64 rng(99);

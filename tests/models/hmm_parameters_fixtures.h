@@ -68,7 +68,7 @@ inline HmmParameters GoodGaussianWithExit() {
 
 // Values whose shortest decimal forms are long, plus the extremes of double:
 // a writer that prints 15 or 17 significant digits carelessly, drops the sign
-// of −0, or flushes subnormals would change them.
+// of -0, or flushes subnormals would change them.
 inline HmmParameters AwkwardGaussian() {
   HmmParameters h;
   const double third = 1.0 / 3.0;
@@ -152,7 +152,7 @@ inline Provenance TestProvenance() {
   return p;
 }
 
-// Bit patterns, so that −0 ≠ 0 and NaN payloads would count.
+// Bit patterns, so that -0 != 0 and NaN payloads would count.
 inline std::vector<uint64_t> Bits(const Eigen::MatrixXd& m) {
   std::vector<uint64_t> out;
   for (Eigen::Index r = 0; r < m.rows(); ++r) {

@@ -47,7 +47,7 @@ TEST(HmmValidateTest, AcceptsGoodModels) {
   cat_exit.exit = Vec({0.25, 0.0, 0.0});
   Validate(cat_exit);
 
-  // Tolerance 1e-9: 1 − 1e-10 passes.
+  // Tolerance 1e-9: 1 - 1e-10 passes.
   HmmParameters nearly = GoodCategorical();
   nearly.initial(0) -= 1e-10;
   Validate(nearly);
@@ -107,7 +107,7 @@ TEST(HmmValidateTest, RejectsBadExitProbabilities) {
   (*h.exit)(1) = 0.125;
   EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
               HasSubstr("transitions row 1 sums to 0.875, expected 1"));
-  // Dropping the exits leaves rows that sum to 1 − exit.
+  // Dropping the exits leaves rows that sum to 1 - exit.
   h = GoodGaussianWithExit();
   h.exit.reset();
   EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),

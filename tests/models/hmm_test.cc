@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // The recursions against brute force: on tiny models every state path is
 // enumerated and likelihood, posteriors, expected transitions and the Viterbi
-// path are computed by definition (p(x, s) = π_{s0} Π A_{s_{t-1} s_t} Π b_{s_t}(x_t)
-// [· exit_{s_{T-1}}]), then compared with the recursions to 1e-12 relative.
+// path are computed by definition (p(x, s) = pi_{s0} Pi A_{s_{t-1} s_t} Pi b_{s_t}(x_t)
+// [* exit_{s_{T-1}}]), then compared with the recursions to 1e-12 relative.
 #include "apprentice/models/hmm.h"
 
 #include <cmath>
@@ -115,7 +115,7 @@ INSTANTIATE_TEST_SUITE_P(Seeds, BruteForceTest, ::testing::Range(0, 5));
 
 TEST(SparseKernelTest, SparseEqualsDenseOnRandomSparseChains) {
   // The two kernels compute the same sums in different orders: equal to
-  // rounding (1e-12 relative) — likelihood, γ, Σξ — and the same Viterbi path
+  // rounding (1e-12 relative) -- likelihood, gamma, Sigmaxi -- and the same Viterbi path
   // (identical tie rule), with and without exits, through log-domain frames.
   std::mt19937_64 rng(77);
   std::normal_distribution<double> normal(-30.0, 15.0);
@@ -161,7 +161,7 @@ TEST(SparseKernelTest, SparseEqualsDenseOnRandomSparseChains) {
 }
 
 TEST(SparseKernelTest, AutomaticRuleDependsOnTheStructureOnly) {
-  // PrefersSparse: N ≥ 32 and nnz ≤ N²/16.
+  // PrefersSparse: N >= 32 and nnz <= N^2/16.
   EXPECT_FALSE(StateChain::PrefersSparse(31, 31));
   EXPECT_TRUE(StateChain::PrefersSparse(32, 64));
   EXPECT_FALSE(StateChain::PrefersSparse(32, 65));
@@ -192,8 +192,8 @@ TEST(SparseKernelTest, AutomaticRuleDependsOnTheStructureOnly) {
 
 TEST(HmmTest, MillionFramesWithTinyLikelihoodsDoNotUnderflow) {
   // Closed form: a left-to-right chain whose state 1 is never reached, so
-  // log p(x) = Σ_t L(t, 0) = −1000 · T exactly; the unreachable state's far
-  // larger likelihood (−5) must not push the reachable one out of the sum.
+  // log p(x) = Sigma_t L(t, 0) = -1000 * T exactly; the unreachable state's far
+  // larger likelihood (-5) must not push the reachable one out of the sum.
   const Eigen::Index frames = 1'000'000;
   StateChain chain(Eigen::Vector2d(1.0, 0.0), (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished());
   LogLikelihoodMatrix l(frames, 2);
@@ -212,7 +212,7 @@ TEST(HmmTest, MillionFramesWithTinyLikelihoodsDoNotUnderflow) {
 
 TEST(HmmTest, ErgodicLongSequenceMatchesSumOfFrameNormalisers) {
   // With identical emissions for all states the chain's mixing drops out:
-  // log p(x) = Σ_t L_t exactly (any stochastic A).
+  // log p(x) = Sigma_t L_t exactly (any stochastic A).
   const Eigen::Index frames = 200'000;
   StateChain chain(Eigen::Vector3d(0.2, 0.3, 0.5),
                    (Eigen::Matrix3d() << 0.8, 0.1, 0.1, 0.2, 0.7, 0.1, 0.3, 0.3, 0.4).finished());
@@ -264,7 +264,7 @@ TEST(HmmTest, ChainAndInputValidation) {
 }
 
 TEST(EmissionsTest, GaussianDiagClosedFormAndMissingValues) {
-  // log N(x; μ, σ²) = −½ log(2πσ²) − (x − μ)² / (2σ²), summed over dimensions.
+  // log N(x; mu, sigma^2) = -1/2 log(2pisigma^2) - (x - mu)^2 / (2sigma^2), summed over dimensions.
   GaussianDiagEmission e((Eigen::MatrixXd(2, 2) << 0, 1, 2, 3).finished(),
                          (Eigen::MatrixXd(2, 2) << 1, 4, 0.5, 2).finished());
   FrameMatrix x(3, 2);
@@ -313,7 +313,7 @@ namespace apprentice::models {
 namespace {
 
 TEST(EmissionsTest, GaussianMixtureClosedForm) {
-  // p(x | i) = Σ_k w_ik N(x; μ_ik, σ²_ik), evaluated by hand for one state.
+  // p(x | i) = Sigma_k w_ik N(x; mu_ik, sigma^2_ik), evaluated by hand for one state.
   using CM = GaussianMixtureDiagEmission::ComponentMatrix;
   GaussianMixtureDiagEmission e((Eigen::MatrixXd(1, 2) << 0.3, 0.7).finished(),
                                 {(CM(2, 2) << 0, 0, 2, 1).finished()},

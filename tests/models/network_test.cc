@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // Networks of HMMs: the composition against closed forms and against an
-// enumeration of the two-level hierarchical HMM's variables (seed 000 §4),
+// enumeration of the two-level hierarchical HMM's variables (seed 000 section 4),
 // decoding into segments, the sparse path on a 20-model network, grammar
-// estimation and embedding (seed 001 §3.3), emission stacking, and embedded
-// Baum–Welch training of a composed network.
+// estimation and embedding (seed 001 section 3.3), emission stacking, and embedded
+// Baum-Welch training of a composed network.
 #include "apprentice/models/network.h"
 
 #include <cmath>
@@ -19,7 +19,7 @@ namespace {
 using apprentice::testing::InvalidArgumentMessage;
 
 // A left-to-right chain of n states: stay with `stay`, else advance; the last
-// state exits with 1 − stay (the only exit).
+// state exits with 1 - stay (the only exit).
 StateChain LeftToRight(Eigen::Index n, double stay) {
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
   Eigen::VectorXd exit = Eigen::VectorXd::Zero(n);
@@ -47,9 +47,9 @@ ConstFramesView View(const FrameMatrix& x) { return ConstFramesView(x.data(), x.
 
 TEST(NetworkTest, TwoOneStateModelsReduceToTheKnownTwoStateHmm) {
   // Closed form (header formulas with N_i = 1): submodel i stays with a_i and
-  // exits with 1 − a_i; grammar g, end e:
-  //   A = [[a0 + (1−a0)g00, (1−a0)g01], [(1−a1)g10, a1 + (1−a1)g11]],
-  //   exit = [(1−a0)e0, (1−a1)e1], initial = grammar initial.
+  // exits with 1 - a_i; grammar g, end e:
+  //   A = [[a0 + (1-a0)g00, (1-a0)g01], [(1-a1)g10, a1 + (1-a1)g11]],
+  //   exit = [(1-a0)e0, (1-a1)e1], initial = grammar initial.
   const double a0 = 0.7, a1 = 0.6;
   auto one = [](double stay, double mean) {
     return Hmm<GaussianDiagEmission>(
@@ -83,12 +83,12 @@ TEST(NetworkTest, TwoOneStateModelsReduceToTheKnownTwoStateHmm) {
   EXPECT_FALSE(c.uses_sparse_kernels());  // 2 states: dense by the automatic rule.
 }
 
-// The two-level HHMM of seed 000 §4.2–4.4, evaluated by enumerating its
+// The two-level HHMM of seed 000 section 4.2-4.4, evaluated by enumerating its
 // variables (top state k_t, bottom state i_t, termination flag F_t):
-//   P(k_0 = k, i_0 = i) = π²(k) π¹_k(i)                               (eq. 1)
-//   F_t = 1 with A¹_k(i, end); then k_{t+1} ~ A²(k, ·), i_{t+1} ~ π¹   (eqs. 2–4)
-//   F_t = 0: k_{t+1} = k, i_{t+1} ~ A¹_k(i, ·)
-//   the sequence ends with F_{T−1} = 1 and the top level's end(k).
+//   P(k_0 = k, i_0 = i) = pi^2(k) pi^1_k(i)                               (eq. 1)
+//   F_t = 1 with A^1_k(i, end); then k_{t+1} ~ A^2(k, *), i_{t+1} ~ pi^1   (eqs. 2-4)
+//   F_t = 0: k_{t+1} = k, i_{t+1} ~ A^1_k(i, *)
+//   the sequence ends with F_{T-1} = 1 and the top level's end(k).
 struct Hhmm {
   Eigen::VectorXd pi2, end2;
   Eigen::MatrixXd a2;
@@ -98,7 +98,7 @@ struct Hhmm {
 
 struct Enumerated {
   double likelihood = 0.0;
-  Eigen::MatrixXd top_posterior;  // T × K
+  Eigen::MatrixXd top_posterior;  // T x K
 };
 
 Enumerated EnumerateHhmm(const Hhmm& h, const std::vector<int32_t>& x) {
@@ -111,7 +111,7 @@ Enumerated EnumerateHhmm(const Hhmm& h, const std::vector<int32_t>& x) {
   }
   const auto s = static_cast<int32_t>(states.size());
   Enumerated out{0.0, Eigen::MatrixXd::Zero(frames, k_top)};
-  // Odometer over (state_t, F_t) for t < T−1 (F_{T−1} = 1 is forced by the end).
+  // Odometer over (state_t, F_t) for t < T-1 (F_{T-1} = 1 is forced by the end).
   std::vector<int32_t> digit(static_cast<size_t>(2 * frames - 1), 0);
   for (;;) {
     double p = 1.0;
@@ -151,7 +151,7 @@ Enumerated EnumerateHhmm(const Hhmm& h, const std::vector<int32_t>& x) {
 
 TEST(NetworkTest, HierarchicalHmmFlattensExactly) {
   // Top level over two sub-HMMs (2 and 3 states, categorical over 3 symbols),
-  // with a self-loop at the top (the same activity twice) — the flat network
+  // with a self-loop at the top (the same activity twice) -- the flat network
   // sums over the termination flags the enumeration spells out.
   Hhmm h;
   h.pi2 = Eigen::Vector2d(0.7, 0.3);
@@ -208,7 +208,7 @@ TEST(NetworkTest, DecodesSegmentsWithKnownBoundaries) {
   for (Eigen::Index t = 0; t < post.rows(); ++t) EXPECT_NEAR(post.row(t).sum(), 1.0, 1e-12);
   EXPECT_GT(post(15, 1), 0.999);
   // The same action twice: a self-loop in the grammar; the second "grasp"
-  // re-enters at state 0 (internal 1 → 0 is impossible), so it is a new segment.
+  // re-enters at state 0 (internal 1 -> 0 is impossible), so it is a new segment.
   NetworkGrammar repeat = g;
   repeat.transitions.row(1) << 0, 0.5, 0.5;
   Network<GaussianDiagEmission> twice(parts, repeat);
@@ -228,9 +228,9 @@ TEST(NetworkTest, DecodesSegmentsWithKnownBoundaries) {
 }
 
 TEST(NetworkTest, TwentyLeftToRightModelsDecodeTheSampledActionOrder) {
-  // 20 actions × 10 states (stay 0.8), grammar: any other action next, no end
-  // (the stream is cut off). Σ N_i = 200 states but only 19 · 20 internal +
-  // 19 · 20 cross transitions (last state → first state of another action):
+  // 20 actions x 10 states (stay 0.8), grammar: any other action next, no end
+  // (the stream is cut off). Sigma N_i = 200 states but only 19 * 20 internal +
+  // 19 * 20 cross transitions (last state -> first state of another action):
   // the sparse kernels run (nnz = 760 of 40 000).
   std::mt19937_64 rng(2024);
   std::normal_distribution<double> normal(0.0, 1.0);
@@ -269,7 +269,7 @@ TEST(NetworkTest, TwentyLeftToRightModelsDecodeTheSampledActionOrder) {
 }
 
 TEST(NetworkTest, EstimatesGrammarsFromLabelSequences) {
-  // Counts: firsts {0, 0, 1}; pairs 0→1 ×2, 1→2 ×2, 1→1 ×1; lasts {2, 2, 1}.
+  // Counts: firsts {0, 0, 1}; pairs 0->1 x2, 1->2 x2, 1->1 x1; lasts {2, 2, 1}.
   const std::vector<std::vector<int32_t>> seqs = {{0, 1, 2}, {0, 1, 1, 2}, {1}};
   const NetworkGrammar g = EstimateGrammar(seqs, 4);
   EXPECT_TRUE(g.initial.isApprox(Eigen::Vector4d(2.0 / 3, 1.0 / 3, 0, 0)));
@@ -290,10 +290,10 @@ TEST(NetworkTest, EstimatesGrammarsFromLabelSequences) {
 }
 
 TEST(NetworkTest, EmbedsANewActionByWeightedAveraging) {
-  // Seed 001 §3.3, Figs. 3–4: submodels approach 0, grasp 1, rotate 2,
+  // Seed 001 section 3.3, Figs. 3-4: submodels approach 0, grasp 1, rotate 2,
   // move-side 3, retreat 4. The network knows A-G-R-T and A-G-M-T (grasp used
   // by 2 actions); the new action A-G-T uses grasp once, so grasp's row is
-  // (2 · [½ rotate, ½ move] + 1 · [1 retreat]) / 3.
+  // (2 * [1/2 rotate, 1/2 move] + 1 * [1 retreat]) / 3.
   const std::vector<std::vector<int32_t>> known = {{0, 1, 2, 4}, {0, 1, 3, 4}};
   const std::vector<std::vector<int32_t>> added = {{0, 1, 4}};
   const NetworkGrammar old_g = EstimateGrammar(known, 5), new_g = EstimateGrammar(added, 5);
@@ -328,7 +328,7 @@ TEST(NetworkTest, EmbedsANewActionByWeightedAveraging) {
       EmbedAction(net, old_u, {{"push-side", one(20.0)}}, fresh_g, CountUsage(fresh, 6));
   EXPECT_EQ(bigger.num_submodels(), 6);
   EXPECT_EQ(bigger.names().back(), "push-side");
-  // approach (2 actions → 1, 1 action → 5): [2/3 grasp, 1/3 push-side].
+  // approach (2 actions -> 1, 1 action -> 5): [2/3 grasp, 1/3 push-side].
   EXPECT_NEAR(bigger.topology().grammar().transitions(0, 1), 2.0 / 3, 1e-15);
   EXPECT_NEAR(bigger.topology().grammar().transitions(0, 5), 1.0 / 3, 1e-15);
   EXPECT_NEAR((*bigger.topology().grammar().end)(5), 0.0, 1e-15);
@@ -432,7 +432,7 @@ TEST(NetworkTest, RejectsMalformedNetworks) {
               ::testing::HasSubstr("the chain has 4 states and the emission 2"));
 }
 
-// Embedded training: Baum–Welch on the composed HMM of a network.
+// Embedded training: Baum-Welch on the composed HMM of a network.
 std::vector<FrameMatrix> SampleMany(const Hmm<GaussianDiagEmission>& hmm, int count,
                                     uint64_t seed) {
   std::vector<FrameMatrix> out;
@@ -442,7 +442,7 @@ std::vector<FrameMatrix> SampleMany(const Hmm<GaussianDiagEmission>& hmm, int co
 }
 
 TEST(NetworkTest, EmbeddedBaumWelchKeepsTheStructureAndNeverLowersTheLikelihood) {
-  // 6 left-to-right submodels × 6 states (36 states, forced sparse), trained from a
+  // 6 left-to-right submodels x 6 states (36 states, forced sparse), trained from a
   // perturbed start on sequences of the true network.
   std::mt19937_64 rng(5);
   std::normal_distribution<double> normal(0.0, 1.0);
@@ -454,7 +454,7 @@ TEST(NetworkTest, EmbeddedBaumWelchKeepsTheStructureAndNeverLowersTheLikelihood)
     start.push_back({"a" + std::to_string(k), GaussianLeftToRight(means.array() + 0.5, 1.0, 0.6)});
   }
   // Rows: 0.15 to each other action, end 0.25; action 0 may repeat (self-loop
-  // instead of 0 → 1); action 1 is always followed by 2 (or ends).
+  // instead of 0 -> 1); action 1 is always followed by 2 (or ends).
   NetworkGrammar g{Eigen::VectorXd::Constant(6, 1.0 / 6), Eigen::MatrixXd::Constant(6, 6, 0.15),
                    Eigen::VectorXd::Constant(6, 0.25)};
   g.transitions.diagonal().setZero();
@@ -469,7 +469,7 @@ TEST(NetworkTest, EmbeddedBaumWelchKeepsTheStructureAndNeverLowersTheLikelihood)
   std::vector<ConstFramesView> views;
   for (const auto& x : data) views.push_back(View(x));
   const std::span<const ConstFramesView> seqs(views);
-  // Σξ is stored on the non-zeros only.
+  // Sigmaxi is stored on the non-zeros only.
   const auto stats = train::Expectation(start_net.hmm(), seqs);
   EXPECT_EQ(stats.transitions.size(), 0);
   EXPECT_EQ(stats.transition_values.size(), start_net.hmm().chain().num_nonzero_transitions());

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Streaming equals batch: the online filter against the batch forward pass,
-// fixed-lag smoothing against forward–backward on the same prefix.
+// fixed-lag smoothing against forward-backward on the same prefix.
 #include "apprentice/models/online.h"
 
 #include <cmath>
@@ -42,7 +42,7 @@ TEST(ForwardFilterTest, EqualsTheBatchForwardPass) {
   for (Eigen::Index t = 0; t < l.rows(); ++t) {
     filter.Push(l.row(t).transpose());
     if (t % 50 == 0) {
-      // P(state at t | x_0..t) is the last γ row of forward–backward on the prefix.
+      // P(state at t | x_0..t) is the last gamma row of forward-backward on the prefix.
       const Posteriors p = ForwardBackward(chain, l.topRows(t + 1));
       for (Eigen::Index i = 0; i < 4; ++i)
         EXPECT_NEAR(filter.state_probabilities()(i), p.gamma(t, i), 1e-12);
@@ -67,7 +67,7 @@ TEST(FixedLagSmootherTest, EqualsForwardBackwardOnThePrefixAndAtTheEnd) {
     auto out = smoother.Push(l.row(t).transpose());
     EXPECT_EQ(out.has_value(), t >= lag);
     if (!out) continue;
-    // P(state at t − lag | x_0..t) = γ(t − lag) of forward–backward on x_0..t.
+    // P(state at t - lag | x_0..t) = gamma(t - lag) of forward-backward on x_0..t.
     const Posteriors p = ForwardBackward(chain, l.topRows(t + 1));
     for (Eigen::Index i = 0; i < 3; ++i) EXPECT_NEAR((*out)(i), p.gamma(t - lag, i), 1e-12);
     outputs.push_back(*out);
@@ -86,7 +86,7 @@ TEST(FixedLagSmootherTest, EqualsForwardBackwardOnThePrefixAndAtTheEnd) {
 TEST(ForwardFilterTest, SparseKernelsStreamAsTheirBatchPass) {
   // A banded 36-state chain forced onto each kernel: the filter runs the same
   // step as the batch pass of its own kernel (bit-identical), the smoother
-  // equals that kernel's forward–backward, and the two kernels agree to 1e-12.
+  // equals that kernel's forward-backward, and the two kernels agree to 1e-12.
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(0.05, 1.0);
   const Eigen::Index n = 36;
@@ -137,7 +137,7 @@ TEST(SampleTest, DeterministicAndFaithfulToTheModel) {
   EXPECT_TRUE(a.frames == b.frames);
   EXPECT_NE(a.states, c.states);
   EXPECT_EQ(a.states[0], 0);
-  // Per-state sample moments: standard errors ~0.01–0.03 for ~7 000–13 000 frames each.
+  // Per-state sample moments: standard errors ~0.01-0.03 for ~7 000-13 000 frames each.
   double sum[2] = {0, 0}, sq[2] = {0, 0}, count[2] = {0, 0};
   for (size_t t = 0; t < a.states.size(); ++t) {
     const int s = a.states[t];
@@ -194,7 +194,7 @@ StateChain ThreeStateChain(bool exits) {
 }
 
 // 3-state emissions whose frames tell their state: Gaussians with state i's
-// mean at 20 i in dimension 0 (σ ≤ 1.5, so a frame is always closest to its
+// mean at 20 i in dimension 0 (sigma <= 1.5, so a frame is always closest to its
 // own state's mean), symbols that are the state with probability 0.9.
 template <class E>
 E StateRevealingEmission();
@@ -279,7 +279,7 @@ TYPED_TEST(SampleEveryEmissionTest, StatesFollowTheChainAndFramesTheirState) {
   ASSERT_EQ(static_cast<int64_t>(s.states.size()), n);
   ASSERT_EQ(s.frames.rows(), n);
   ASSERT_EQ(s.frames.cols(), (std::is_same_v<E, CategoricalEmission> ? 1 : 2));
-  // Transition counts: n_ij / n_i within 5 binomial σ of A_ij.
+  // Transition counts: n_ij / n_i within 5 binomial sigma of A_ij.
   Eigen::Matrix3d counts = Eigen::Matrix3d::Zero();
   for (int64_t t = 0; t + 1 < n; ++t) counts(s.states[t], s.states[t + 1]) += 1;
   for (int i = 0; i < 3; ++i) {
@@ -382,7 +382,7 @@ void ExpectShare(double count, double n, double p, const char* what) {
 
 TEST(SampleTest, GaussianMixtureDiagComponentsByWeight) {
   using M = GaussianMixtureDiagEmission::ComponentMatrix;
-  // Components 20 apart in dimension 0 (σ ≤ 1.5): the side of 0 tells the component.
+  // Components 20 apart in dimension 0 (sigma <= 1.5): the side of 0 tells the component.
   const Hmm<GaussianMixtureDiagEmission> hmm(
       OneState(), GaussianMixtureDiagEmission((Eigen::MatrixXd(1, 2) << 0.3, 0.7).finished(),
                                               {(M(2, 2) << -10, 1, 10, -4).finished()},

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of the action plan (action_plan.h): plans from the §3.2.4 worked
+// Tests of the action plan (action_plan.h): plans from the section 3.2.4 worked
 // example (correction, padding, rejection, several demonstrations), the JSON
 // round trip and its bytes, the output against the JSON Schema's required
 // members and types, and the strict reader's located errors.
@@ -57,7 +57,7 @@ Segmentation ExampleSegmentation() {
   return s;
 }
 
-// Hand at (0.1·t, 0.2, 0.3) at t = 0 … 12 s.
+// Hand at (0.1*t, 0.2, 0.3) at t = 0 ... 12 s.
 PrimitiveRecording ExampleRecording() {
   PrimitiveRecording r;
   r.id = "p1";
@@ -100,7 +100,7 @@ TEST(MakeActionPlan, CorrectsTheSegmentationToTheProcess) {
   EXPECT_EQ(g.start_s, 1);
   EXPECT_EQ(g.end_s, 4);
   EXPECT_EQ(g.score, 0.5);
-  // Hand at 1 s (0.1, 0.2, 0.3) + G's (0.4, 0, 0)·0.25 m.
+  // Hand at 1 s (0.1, 0.2, 0.3) + G's (0.4, 0, 0)*0.25 m.
   ExpectPoint(g.actuation_point, Eigen::Vector3d(0.2, 0.2, 0.3));
   // Step 1: PW at position 2, no location; step 2: P at position 3.
   EXPECT_EQ(plan.operations[1].operation, "PW");
@@ -122,7 +122,7 @@ TEST(MakeActionPlan, PaddingRejectionAndAverages) {
   ASSERT_EQ(padded.operations.size(), 3u);
   EXPECT_EQ(padded.operations[0], (ActionStep{.operation = "G", .name = "grasp"}));
   EXPECT_EQ(padded.operations[1].start_s, 6);
-  // Rejected: the segmentation as Algorithm 1 found it.
+  // Rejected: the segmentation as seed 003 Algorithm 1 found it.
   const Segmentation full = ExampleSegmentation();
   const ActionPlan rejected =
       MakeActionPlan(Bottle(), full, Classify(full, {.threshold = 0.9}), ExampleRecording());
@@ -132,7 +132,7 @@ TEST(MakeActionPlan, PaddingRejectionAndAverages) {
   EXPECT_EQ(rejected.operations[0].operation, "GT");
   EXPECT_EQ(rejected.operations[0].detected, "GT");
   EXPECT_EQ(rejected.operations[3].start_s, 9);
-  // Hand at 9 s (0.9, 0.2, 0.3) + P's (0, 0, −0.8)·0.25.
+  // Hand at 9 s (0.9, 0.2, 0.3) + P's (0, 0, -0.8)*0.25.
   ExpectPoint(rejected.operations[3].actuation_point, Eigen::Vector3d(0.9, 0.2, 0.1));
   // Several demonstrations: steps and voted locations, no times.
   const std::vector<ProcessClassification> each = {Classify(full), Classify(full)};
@@ -200,7 +200,7 @@ TEST(ActionPlanJson, RoundTripsWithStableBytes) {
 
 // A minimal JSON Schema check: type (one or a list), const, required,
 // additionalProperties: false, properties, items, min/maxItems, minLength,
-// minimum, maximum — the keywords the action-plan schema uses.
+// minimum, maximum -- the keywords the action-plan schema uses.
 bool HasType(const nlohmann::json& v, const std::string& type) {
   if (type == "object") return v.is_object();
   if (type == "array") return v.is_array();

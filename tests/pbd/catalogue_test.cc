@@ -33,7 +33,7 @@ Workbench Bench() {
   w.length_m = 1.2;
   w.depth_m = 0.6;
   w.areas = {{"L1", Eigen::Vector2d(0.2, 0.3), 0.1},
-             {"L2", Eigen::Vector2d(0.35, 0.3), 0.1},  // overlaps L1 on 0.25 ≤ x ≤ 0.3
+             {"L2", Eigen::Vector2d(0.35, 0.3), 0.1},  // overlaps L1 on 0.25 <= x <= 0.3
              {"L3", Eigen::Vector2d(1.0, 0.3), 0.12}};
   return w;
 }
@@ -88,7 +88,7 @@ TEST(Workbench, LocateInsideOutsideAndOnTheRim) {
   const Workbench w = Bench();
   // z is ignored: only (x, y) of the point counts.
   EXPECT_EQ(w.Locate({0.2, 0.3, 5.0}), "L1");
-  EXPECT_EQ(w.Locate({1.05, 0.35, 0}), "L3");        // distance √0.005 ≈ 0.0707 < 0.12
+  EXPECT_EQ(w.Locate({1.05, 0.35, 0}), "L3");        // distance sqrt0.005 ~ 0.0707 < 0.12
   EXPECT_EQ(w.Locate({0.6, 0.3, 0}), std::nullopt);  // 0.25 from L2, 0.4 from L3
   EXPECT_EQ(w.Locate({0.2, 0.55, 0}), std::nullopt);
   // 0.125 from L3's centre, beyond its radius 0.12.
@@ -102,9 +102,9 @@ TEST(Workbench, LocateInsideOutsideAndOnTheRim) {
 
 TEST(Workbench, LocateNearestOfTwoOverlappingAreas) {
   const Workbench w = Bench();
-  // x = 0.26: 0.06 from L1, 0.09 from L2 (both inside) → L1.
+  // x = 0.26: 0.06 from L1, 0.09 from L2 (both inside) -> L1.
   EXPECT_EQ(w.Locate({0.26, 0.3, 0}), "L1");
-  // x = 0.29: 0.09 from L1, 0.06 from L2 → L2.
+  // x = 0.29: 0.09 from L1, 0.06 from L2 -> L2.
   EXPECT_EQ(w.Locate({0.29, 0.3, 0}), "L2");
   // Equidistant (two identical discs): the first area wins.
   Workbench twin;
@@ -385,7 +385,7 @@ TEST(ProcessFolderName, MalformedNamesNameTheCharacter) {
             "process folder name \"G~s1~2\": expected a suffix character "
             "(letters, digits, '_', '-') at character 5, found \"~\"" +
                 tail);
-  // Characters, not bytes: "é" is two bytes but one character.
+  // Characters, not bytes: "e" is two bytes but one character.
   EXPECT_EQ(message("Gé@L1"),
             "process folder name \"Gé@L1\": expected '-', '@', '~' or the end "
             "of the name at character 2, found \"é\"" +

@@ -165,7 +165,7 @@ inline void WriteText(const std::string& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
 }
 
-// Every regular file below `root` (relative path → bytes).
+// Every regular file below `root` (relative path -> bytes).
 inline std::map<std::string, std::string> TreeContents(const std::string& root) {
   std::map<std::string, std::string> out;
   for (const auto& e : fs::recursive_directory_iterator(root)) {

@@ -60,7 +60,7 @@ TEST(InformationSystem, WriterAndOpenRoundTrip) {
   // (0 s to the glove's end_time 3 s = 2.98 + 0.02).
   EXPECT_EQ(ReadTruthFile(g.demonstrations[1].folder + "/truth.json"),
             (std::vector<TruthSegment>{{"G", "", 0.0, 2.98 + 2.98 / 149}}));
-  // calibration.json of §3.3.
+  // calibration.json of section 3.3.
   EXPECT_EQ(ReadText(root + "/bottle/P/calibration.json"),
             "{\n  \"format\": \"apprentice-pbd-calibration\",\n  \"version\": 1,\n  \"operation\": "
             "\"P\",\n  \"calibration\": [\n    0.0,\n    0.0,\n    -0.4\n  ],\n  "
@@ -89,7 +89,7 @@ TEST(InformationSystem, DatasetIndexIsLoadable) {
   // Default truth: every frame is G.
   EXPECT_EQ(g.FindLabels("operation")->labels(), std::vector<int32_t>(150, 0));
 
-  // Given truth [0.2, 2.5): frames 10 … 124 at 50 Hz.
+  // Given truth [0.2, 2.5): frames 10 ... 124 at 50 Hz.
   const Demonstration& g0 = d[*d.Find("bottle-G-s1-000")];
   const auto& labels0 = g0.FindLabels("operation")->labels();
   EXPECT_EQ(std::count(labels0.begin(), labels0.end(), 0), 115);
@@ -98,7 +98,7 @@ TEST(InformationSystem, DatasetIndexIsLoadable) {
   EXPECT_EQ(labels0[124], 0);
   EXPECT_EQ(labels0[125], kUnlabelled);
 
-  // The process: G on [0, 1.3) = frames 0 … 64, P on [1.3, 3) = 65 … 149.
+  // The process: G on [0, 1.3) = frames 0 ... 64, P on [1.3, 3) = 65 ... 149.
   const Demonstration& proc = d[*d.Find("bottle-proc-s1-000")];
   EXPECT_EQ(*proc.FindMetadata("process"), "G-P");
   EXPECT_EQ(*proc.FindMetadata("locations"), "L1-L2");

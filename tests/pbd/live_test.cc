@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of live segmentation (seed 003 §3.3 online, Algorithm 1 on a
+// Tests of live segmentation (seed 003 section 3.3 online, seed 003 Algorithm 1 on a
 // sliding window): the recording built live equals the batch one; committed
 // operations are final, in order, old enough and never repeated; on complete
 // processes live and batch segmentations agree within the decision lag.
@@ -27,7 +27,7 @@ using primitives::RawFrame;
 
 constexpr double kRate = 30;  // frames per second
 
-double Smooth(double u) {  // 0 → 1 over u ∈ [0, 1], cosine-shaped
+double Smooth(double u) {  // 0 -> 1 over u  in  [0, 1], cosine-shaped
   u = std::clamp(u, 0.0, 1.0);
   return 0.5 - 0.5 * std::cos(std::numbers::pi * u);
 }
@@ -36,7 +36,7 @@ double Smooth(double u) {  // 0 → 1 over u ∈ [0, 1], cosine-shaped
 struct Hand {
   Eigen::Vector3d position{0.3, 0.3, 0.25};
   double roll_deg = 0;
-  double grip = 0;  // 0 open … 1 closed on the object
+  double grip = 0;  // 0 open ... 1 closed on the object
 };
 
 // One segment of motion: over `duration` seconds the hand goes smoothly from
@@ -81,7 +81,7 @@ void Perform(const std::vector<Move>& moves, Hand& hand, std::mt19937_64& rng,
 
 // The operations of the test object, performed from `hand` towards area
 // centre `at` (x, y), with durations and heights varied by `rng`: G = lower,
-// close the grip, lift; W (pour) = carry to `at`, roll 100°, hold, roll back;
+// close the grip, lift; W (pour) = carry to `at`, roll 100 deg, hold, roll back;
 // P = carry to `at`, lower, open, lift.
 std::vector<Move> Script(const std::string& op, const Hand& hand, const Eigen::Vector2d& at,
                          std::mt19937_64& rng) {
@@ -282,7 +282,7 @@ std::vector<std::string> Codes(const std::vector<SegmentedOperation>& ops) {
   return out;
 }
 
-// Algorithm 1's operations as LiveSegmenter's commit rule keeps them: in
+// seed 003 Algorithm 1's operations as LiveSegmenter's commit rule keeps them: in
 // start order, each later than the one before, and none the same operation
 // as a kept one within lag_s / 2.
 std::vector<SegmentedOperation> CommitRule(const std::vector<SegmentedOperation>& ops,
@@ -300,7 +300,7 @@ std::vector<SegmentedOperation> CommitRule(const std::vector<SegmentedOperation>
 
 TEST(LiveSegmenter, EqualsBatchWhenWindowAndLagCoverTheRecording) {
   // Nothing is old enough before Finish, whose window is then the whole
-  // recording: Algorithm 1 on the batch recording, operation for operation.
+  // recording: seed 003 Algorithm 1 on the batch recording, operation for operation.
   const LiveOptions options{.window_s = 1000, .lag_s = 100};
   for (uint64_t seed : {1, 2, 3}) {
     const Generated g = Generate({"G", "W", "P"}, {"L1", "L2", "L3"}, seed);
@@ -322,7 +322,7 @@ TEST(LiveSegmenter, EqualsBatchWhenWindowAndLagCoverTheRecording) {
 }
 
 TEST(LiveSegmenter, VariablesWithoutWeightAreIgnored) {
-  // Only hand_z has a weight (the optimised settings of §3.2.2 may zero
+  // Only hand_z has a weight (the optimised settings of section 3.2.2 may zero
   // some): the windows are segmented on hand_z alone, mid-stream and at the
   // end, as the batch segmentation is.
   std::vector<VariableSetting> settings = Model().settings();
@@ -381,7 +381,7 @@ TEST(LiveSegmenter, AgreesWithBatchWithinTheLag) {
   }
   // Measured (this generator, 10 demonstrations per operation): 3 of the
   // 12 processes identical within the lag, precision 0.82, recall 0.90. The
-  // batch segmentations themselves repeat operations (Algorithm 1 accepts
+  // batch segmentations themselves repeat operations (seed 003 Algorithm 1 accepts
   // every maximum of an operation's initial curve inside it), which leaves
   // room for disagreement; on the demonstrator's processes the same
   // comparison gives 85 % identical (docs/algorithms.md, "Live

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of the order 1–3 Markov models of seed 003 §3.2.1: counts and
+// Tests of the order 1-3 Markov models of seed 003 section 3.2.1: counts and
 // Lidstone probabilities computed by hand on tiny sequences, BEGIN padding
 // and starting probabilities, Add/Remove as exact inverses, normalisation of
 // every context (property), long sequences without underflow, and the strict,
@@ -22,12 +22,12 @@ namespace {
 using Seqs = std::vector<std::vector<int32_t>>;
 using Sym = std::vector<int32_t>;
 
-// The running example: V = 3, α = 0.1 (the default).
+// The running example: V = 3, alpha = 0.1 (the default).
 const Seqs kExample = {{0, 1, 1, 2}, {0, 2}};
 
 TEST(MarkovModelTest, FirstOrderCountsAndProbabilitiesByHand) {
   const MarkovModel m = MarkovModel::Fit(1, 3, kExample);
-  // BEGIN-padded transitions: B→0, 0→1, 1→1, 1→2 and B→0, 0→2, so
+  // BEGIN-padded transitions: B->0, 0->1, 1->1, 1->2 and B->0, 0->2, so
   // c(B,0) = 2; c(0,1) = c(0,2) = 1; c(1,1) = c(1,2) = 1; totals B: 2, 0: 2,
   // 1: 2, 2: none. Lidstone: (c + 0.1) / (total + 0.3).
   EXPECT_EQ(m.num_sequences(), 2);
@@ -36,7 +36,7 @@ TEST(MarkovModelTest, FirstOrderCountsAndProbabilitiesByHand) {
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{0, 1}, 1), 1.1 / 2.3);  // P(1 | 0)
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{0, 0}, 1), 0.1 / 2.3);  // P(0 | 0), unseen
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{1, 2}, 1), 1.1 / 2.3);  // P(2 | 1)
-  // Context 2 was never seen: (0 + α) / (0 + α·V) = 1/3 for every symbol.
+  // Context 2 was never seen: (0 + alpha) / (0 + alpha*V) = 1/3 for every symbol.
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{2, 0}, 1), 1.0 / 3);
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{2, 2}, 1), 1.0 / 3);
   // Order 1: the starting probability is the BEGIN transition alone.
@@ -45,17 +45,17 @@ TEST(MarkovModelTest, FirstOrderCountsAndProbabilitiesByHand) {
 
 TEST(MarkovModelTest, SecondOrderByHand) {
   const MarkovModel m = MarkovModel::Fit(2, 3, kExample);
-  // Contexts (two previous, oldest first): [0,1,1,2] gives BB→0, B0→1, 01→1,
-  // 11→2; [0,2] gives BB→0, B0→2. Totals: BB 2, B0 2, 01 1, 11 1.
+  // Contexts (two previous, oldest first): [0,1,1,2] gives BB->0, B0->1, 01->1,
+  // 11->2; [0,2] gives BB->0, B0->2. Totals: BB 2, B0 2, 01 1, 11 1.
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{0, 1, 1, 2}, 0), 2.1 / 2.3);  // P(0 | BB)
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{0, 1, 1, 2}, 1), 1.1 / 2.3);  // P(1 | B0)
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{0, 1, 1, 2}, 2), 1.1 / 1.3);  // P(1 | 01)
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{0, 1, 1, 2}, 3), 1.1 / 1.3);  // P(2 | 11)
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{0, 1, 0}, 2), 0.1 / 1.3);     // P(0 | 01)
-  // Starting at pos 1 of [1,1,2]: P(1 | BB) · P(2 | B1) = (0.1/2.3) · (1/3),
+  // Starting at pos 1 of [1,1,2]: P(1 | BB) * P(2 | B1) = (0.1/2.3) * (1/3),
   // context B1 unseen.
   EXPECT_DOUBLE_EQ(m.StartProbability(Sym{1, 1, 2}, 1), 0.1 / 2.3 / 3);
-  // Starting at 0 of [0,1]: P(0 | BB) · P(1 | B0) = (2.1/2.3) · (1.1/2.3).
+  // Starting at 0 of [0,1]: P(0 | BB) * P(1 | B0) = (2.1/2.3) * (1.1/2.3).
   EXPECT_DOUBLE_EQ(m.StartProbability(Sym{0, 1}, 0), 2.1 / 2.3 * (1.1 / 2.3));
   // At the last symbol only the first factor exists: P(1 | BB).
   EXPECT_DOUBLE_EQ(m.StartProbability(Sym{0, 1}, 1), 0.1 / 2.3);
@@ -67,7 +67,7 @@ TEST(MarkovModelTest, SecondOrderByHand) {
 
 TEST(MarkovModelTest, ThirdOrderByHand) {
   const MarkovModel m = MarkovModel::Fit(3, 3, Seqs{{2, 0, 1, 2, 0}});
-  // Contexts: BBB→2, BB2→0, B20→1, 201→2, 012→0, each count 1, total 1:
+  // Contexts: BBB->2, BB2->0, B20->1, 201->2, 012->0, each count 1, total 1:
   // seen (1 + 0.1) / (1 + 0.3), unseen 0.1 / 1.3.
   const Sym s = {2, 0, 1, 2, 0};
   for (size_t t = 0; t < s.size(); ++t) {
@@ -82,7 +82,7 @@ TEST(MarkovModelTest, ThirdOrderByHand) {
 
 TEST(MarkovModelTest, SmoothingControlsUnseenTransitions) {
   const MarkovModel m = MarkovModel::Fit(1, 4, Seqs{{0, 0, 0}}, {.smoothing = 0.5});
-  // c(B,0) = 1, c(0,0) = 2: P(1 | 0) = 0.5 / (2 + 0.5·4) = 0.125, P(0 | 0) =
+  // c(B,0) = 1, c(0,0) = 2: P(1 | 0) = 0.5 / (2 + 0.5*4) = 0.125, P(0 | 0) =
   // 2.5 / 4.
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{0, 1}, 1), 0.125);
   EXPECT_DOUBLE_EQ(m.TransitionProbability(Sym{0, 0}, 1), 2.5 / 4);
@@ -98,7 +98,7 @@ TEST(MarkovModelTest, LogLikelihoodIsTheSumOfLogTransitions) {
     EXPECT_DOUBLE_EQ(m.LogLikelihood(s), expected) << order;
     EXPECT_EQ(m.LogLikelihood(Sym{}), 0.0);
   }
-  // Order 1 by hand: log(2.1/2.3) + 3·log(1.1/2.3) for [0,1,1,2].
+  // Order 1 by hand: log(2.1/2.3) + 3*log(1.1/2.3) for [0,1,1,2].
   const MarkovModel m1 = MarkovModel::Fit(1, 3, kExample);
   EXPECT_NEAR(m1.LogLikelihood(Sym{0, 1, 1, 2}), std::log(2.1 / 2.3) + 3 * std::log(1.1 / 2.3),
               1e-12);
@@ -164,12 +164,12 @@ TEST(MarkovModelTest, RemoveUndoesAdd) {
 TEST(MarkovModelTest, RemovingASequenceThatWasNotAddedThrowsAndChangesNothing) {
   MarkovModel m = MarkovModel::Fit(1, 3, Seqs{{0, 1}});
   const MarkovModel before = m;
-  // B→0 and 0→1 are counted once, then 1→0 is absent: the two transitions
+  // B->0 and 0->1 are counted once, then 1->0 is absent: the two transitions
   // already removed must be restored.
   APPRENTICE_EXPECT_THROW_WITH(m.Remove(Sym{0, 1, 0, 1}), InvalidArgument,
                                "found transition 2 (symbol 0) not in the counts");
   EXPECT_EQ(m, before);
-  // 0→1 twice, counted once.
+  // 0->1 twice, counted once.
   MarkovModel n = MarkovModel::Fit(1, 3, Seqs{{0, 1, 0}});
   const MarkovModel n_before = n;
   EXPECT_THROW(n.Remove(Sym{0, 1, 0, 1}), InvalidArgument);
@@ -202,7 +202,7 @@ TEST(MarkovModelTest, LongSequencesDoNotUnderflow) {
   Sym s(100'000);
   for (auto& x : s) x = symbol(rng);
   for (int order = 1; order <= 3; ++order) {
-    // Untrained (uniform): log P = n·log(1/311) up to the rounding of 10⁵
+    // Untrained (uniform): log P = n*log(1/311) up to the rounding of 10^5
     // additions (relative 1e-10).
     const MarkovModel empty(order, 311);
     EXPECT_NEAR(empty.LogLikelihood(s), 100'000 * std::log(1.0 / 311), 1e-10 * 573'979.3);

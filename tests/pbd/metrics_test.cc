@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of seed 003 §4.2's process metrics and the performance P, on
+// Tests of seed 003 section 4.2's process metrics and the performance P, on
 // hand-made outcomes whose every metric is counted by hand in the comments.
 
 #include "apprentice/pbd/metrics.h"
@@ -21,7 +21,7 @@ std::vector<ProcessStep> Steps(const std::vector<std::string>& codes,
   return out;
 }
 
-// Five single demonstrations (o1 … o5); per outcome: op_perfect, op_100,
+// Five single demonstrations (o1 ... o5); per outcome: op_perfect, op_100,
 // op_50, wrong/segmented, loc_perfect, loc_100, classified, perfect.
 std::vector<ProcessOutcome> Singles() {
   return {
@@ -31,8 +31,8 @@ std::vector<ProcessOutcome> Singles() {
        Steps({"G", "PW", "P"}, {"L1", "L2", "L1"}),
        "G-PW-P",
        {"L1", "L2", "L1"}},
-      // o2: seed 003 §3.2.4's example GT-P-PW-P for G-PW-P: ∩ = {PW, P} = 2,
-      // 2·2 ≥ 3; locations {L1,L2,L3} ⊆ {L1,L2,L2,L3}. 0 0 1 2/4 0 1 1 1.
+      // o2: seed 003 section 3.2.4's example GT-P-PW-P for G-PW-P:  and  = {PW, P} = 2,
+      // 2*2 >= 3; locations {L1,L2,L3}  subset of  {L1,L2,L2,L3}. 0 0 1 2/4 0 1 1 1.
       {"G-PW-P",
        Steps({"G", "PW", "P"}, {"L1", "L2", "L3"}),
        Steps({"GT", "P", "PW", "P"}, {"L1", "L2", "L2", "L3"}),
@@ -40,11 +40,11 @@ std::vector<ProcessOutcome> Singles() {
        {"L1", "L2", "L3"}},
       // o3: both found in the wrong order; rejected. 0 1 1 0/2 0 1 0 0.
       {"G-P", Steps({"G", "P"}, {"L4", "L1"}), Steps({"P", "G"}, {"L1", "L4"}), "", {}},
-      // o4: nothing segmented, 2·0 < 2; classified right with a wrong
+      // o4: nothing segmented, 2*0 < 2; classified right with a wrong
       // location. 0 0 0 0/0 0 0 1 0.
       {"G-P", Steps({"G", "P"}, {"L2", "L2"}), {}, "G-P", {"L2", "L3"}},
-      // o5: a regrasp G-G-P segmented G-P-P: ∩ = {G, P} = 2 (one G missing),
-      // 2·2 ≥ 3; {L1,L1,L2} ⊄ {L1,L2,L2}; wrong class. 0 0 1 1/3 0 0 0 0.
+      // o5: a regrasp G-G-P segmented G-P-P:  and  = {G, P} = 2 (one G missing),
+      // 2*2 >= 3; {L1,L1,L2}  not subset of  {L1,L2,L2}; wrong class. 0 0 1 1/3 0 0 0 0.
       {"G-G-P",
        Steps({"G", "G", "P"}, {"L1", "L1", "L2"}),
        Steps({"G", "P", "P"}, {"L1", "L2", "L2"}),
@@ -79,7 +79,7 @@ TEST(MetricsTest, EveryMetricByHand) {
   EXPECT_DOUBLE_EQ(m.proc_perfect, 2.0 / 5);          // o1, o2
   EXPECT_DOUBLE_EQ(m.proc_classification5, 2.0 / 3);  // g1, g2
   EXPECT_DOUBLE_EQ(m.proc_perfect5, 1.0 / 3);         // g1
-  // (3·0.2 + 2·0.4 + 0.8 − 2·0.25) / 6 = 1.7 / 6.
+  // (3*0.2 + 2*0.4 + 0.8 - 2*0.25) / 6 = 1.7 / 6.
   EXPECT_NEAR(m.performance, 1.7 / 6, 1e-15);
 }
 
@@ -87,7 +87,7 @@ TEST(MetricsTest, PerformanceFormula) {
   EXPECT_DOUBLE_EQ(Performance(1, 1, 1, 0), 1.0);
   EXPECT_DOUBLE_EQ(Performance(0, 0, 0, 1), -1.0 / 3);
   EXPECT_DOUBLE_EQ(Performance(0, 0, 0, 0), 0.0);
-  // Each term alone: weights 3, 2, 1, −2 over 6.
+  // Each term alone: weights 3, 2, 1, -2 over 6.
   EXPECT_DOUBLE_EQ(Performance(1, 0, 0, 0), 0.5);
   EXPECT_DOUBLE_EQ(Performance(0, 1, 0, 0), 1.0 / 3);
   EXPECT_DOUBLE_EQ(Performance(0, 0, 1, 0), 1.0 / 6);
@@ -95,8 +95,8 @@ TEST(MetricsTest, PerformanceFormula) {
 }
 
 TEST(MetricsTest, OrderingImpliesTheInclusions) {
-  // Property: op_perfect ⊆ op_100 ⊆ op_50 per outcome, so the fractions are
-  // ordered, and likewise loc_perfect ≤ loc_100, proc_perfect ≤
+  // Property: op_perfect  subset of  op_100  subset of  op_50 per outcome, so the fractions are
+  // ordered, and likewise loc_perfect <= loc_100, proc_perfect <=
   // proc_classification, for any subset of the outcomes.
   const auto all = Singles();
   for (unsigned mask = 1; mask < (1u << all.size()); ++mask) {
@@ -122,7 +122,7 @@ TEST(MetricsTest, EmptyInputsGiveZeros) {
   // Nothing segmented at all: wrong_op is 0, not 0/0.
   const std::vector<ProcessOutcome> none = {{"G", Steps({"G"}, {"L1"}), {}, "", {}}};
   EXPECT_EQ(ComputeMetrics(none).wrong_op, 0.0);
-  // One operation: op_50 needs it found (2·0 < 1).
+  // One operation: op_50 needs it found (2*0 < 1).
   EXPECT_EQ(ComputeMetrics(none).op_50, 0.0);
 }
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of the per-object operation models (seed 003 §3.2.1–§3.2.3): the
+// Tests of the per-object operation models (seed 003 section 3.2.1-section 3.2.3): the
 // recordings they are trained on (recording.h), training, settings, single
 // operation recognition computed by hand, leave-one-out confusion against
 // brute-force re-training, thread-count independence, and the JSON forms.
@@ -46,7 +46,7 @@ TEST(RecordingTest, VariableLookupNamesThePresentVariables) {
 }
 
 TEST(RecordingTest, DefaultModelVariablesAreTheSeedsEight) {
-  // Seed 003 §4's list, each with a fixed vocabulary.
+  // Seed 003 section 4's list, each with a fixed vocabulary.
   const std::vector<std::string> expected = {
       "hand_xyz",       "hand_z",          "hand_rotation", "hand_orientation",
       "finger_bending", "finger_pressure", "demo_long",     "demo_short"};
@@ -125,15 +125,15 @@ TEST(RecordingTest, ToRecordingOfExtractedPrimitives) {
 // The hand-computed two-operation example
 //
 // Operations G and P, variables demo_short (V = 3) and hand_contact (V = 2),
-// order 1, α = 0.1. G's two demonstrations: demo_short [1,2], hand_contact
+// order 1, alpha = 0.1. G's two demonstrations: demo_short [1,2], hand_contact
 // [0,1]; P's two: demo_short [2,1], hand_contact [1,0]. Test recording:
 // demo_short [1,2], hand_contact [1,0].
-//   demo_short under G: P(1|B) = 2.1/2.3, P(2|1) = 2.1/2.3 → P̄ = 2.1/2.3.
-//   demo_short under P: P(1|B) = 0.1/2.3, context 1 unseen → 1/3:
-//     P̄ = sqrt(0.1/2.3 · 1/3).
-//   hand_contact under G: P(1|B) = 0.1/2.2, context 1 unseen → 1/2:
-//     P̄ = sqrt(0.1/2.2 · 1/2).
-//   hand_contact under P: P(1|B) = P(0|1) = 2.1/2.2 → P̄ = 2.1/2.2.
+//   demo_short under G: P(1|B) = 2.1/2.3, P(2|1) = 2.1/2.3 -> P_bar = 2.1/2.3.
+//   demo_short under P: P(1|B) = 0.1/2.3, context 1 unseen -> 1/3:
+//     P_bar = sqrt(0.1/2.3 * 1/3).
+//   hand_contact under G: P(1|B) = 0.1/2.2, context 1 unseen -> 1/2:
+//     P_bar = sqrt(0.1/2.2 * 1/2).
+//   hand_contact under P: P(1|B) = P(0|1) = 2.1/2.2 -> P_bar = 2.1/2.2.
 
 const double kShortG = 2.1 / 2.3;
 const double kShortP = std::sqrt(0.1 / 2.3 / 3);
@@ -168,8 +168,8 @@ TEST(RecogniseOperationTest, HandComputedScores) {
   EXPECT_EQ(s.best, 1);
   EXPECT_EQ(s.runner_up, 0);
   EXPECT_NEAR(s.margin, s.scores[1] - s.scores[0], 1e-15);
-  // Weights 3:1 favour demo_short: G = 0.75·0.913 + 0.25·0.151 = 0.722 beats
-  // P = 0.75·0.120 + 0.25·0.955 = 0.329.
+  // Weights 3:1 favour demo_short: G = 0.75*0.913 + 0.25*0.151 = 0.722 beats
+  // P = 0.75*0.120 + 0.25*0.955 = 0.329.
   s = RecogniseOperation(Weighted(m, 3, 1), test);
   EXPECT_NEAR(s.scores[0], 0.75 * kShortG + 0.25 * kContactG, 1e-12);
   EXPECT_NEAR(s.scores[1], 0.75 * kShortP + 0.25 * kContactP, 1e-12);
@@ -240,7 +240,7 @@ TEST(ObjectModelTest, TrainCountsEveryOrderOfEveryVariable) {
     const std::vector<std::vector<int32_t>> p = {{1, 0}, {1, 0}};
     EXPECT_EQ(m.markov(1, 1, order), MarkovModel::Fit(order, 2, p)) << order;
   }
-  // The default: seed 003 §4's variables at order 2.
+  // The default: seed 003 section 4's variables at order 2.
   const ObjectModel d = ObjectModel::Train("o", {"A"},
                                            {{Rec("a", {{"hand_xyz", {0}},
                                                        {"hand_z", {0}},
@@ -351,7 +351,7 @@ TEST(LeaveOneOutTest, WithoutDemonstrationEqualsRetraining) {
     }
   }
   // A recording of another operation is not among G's demonstrations (its
-  // first symbol differs, so B→s is not counted).
+  // first symbol differs, so B->s is not counted).
   APPRENTICE_EXPECT_THROW_WITH(full.WithoutDemonstration(0, s.demos[1][0]), InvalidArgument,
                                "operation G, variable demo_short: expected recording PW-0 among "
                                "the training demonstrations");

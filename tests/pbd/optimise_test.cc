@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of seed 003 §3.2.2's iterative order and weight search: a synthetic
+// Tests of seed 003 section 3.2.2's iterative order and weight search: a synthetic
 // performance function with a known optimum (and the trace length counted by
 // hand), ties, the weight floor, move limits, monotone accepted performance,
 // determinism, a search over real recognition, and the JSON form.
@@ -39,7 +39,7 @@ ObjectModel ThreeVariables() {
       {.variables = {"demo_short", "hand_gesture", "hand_contact"}});
 }
 
-// P = −Σ (w_j − target_j)² − Σ [order_j ≠ target order_j]: separable, with its
+// P = -Sigma (w_j - target_j)^2 - Sigma [order_j != target order_j]: separable, with its
 // maximum 0 at the targets.
 std::function<double(const ObjectModel&)> Bowl(std::vector<double> weights,
                                                std::vector<int> orders) {
@@ -85,7 +85,7 @@ TEST(OptimiseSettingsTest, FindsTheKnownOptimum) {
   ExpectMonotone(r);
   // Evaluations counted by hand. Sweep 1: demo_short orders 1, 3 (3
   // accepted), weights 1.25 1.5 1.75 (accepted) 2.0 (not) = 6; hand_gesture
-  // orders 1 (accepted), 3, weight +: 1.25 (not), −: 0.75 0.5 (accepted)
+  // orders 1 (accepted), 3, weight +: 1.25 (not), -: 0.75 0.5 (accepted)
   // 0.25 (not) = 6; hand_contact orders 1, 3, weights 1.25, 0.75 = 4.
   // Sweep 2 changes nothing: 4 per variable = 12. Plus the start: 1 + 16 + 12.
   EXPECT_EQ(r.trace.size(), 29u);
@@ -117,13 +117,13 @@ TEST(OptimiseSettingsTest, TiesKeepTheCurrentSettingsAndOneIdleSweepStops) {
 
 TEST(OptimiseSettingsTest, WeightsStopAtZeroAndNeverAllZero) {
   const ObjectModel m = ThreeVariables();
-  // hand_gesture wants 0: 1 → 0.6 → 0.2 → max(0, −0.2) = 0, then stays.
+  // hand_gesture wants 0: 1 -> 0.6 -> 0.2 -> max(0, -0.2) = 0, then stays.
   const OptimiseResult r =
       OptimiseSettings(m, Bowl({1, 0, 1}, {2, 2, 2}), {.step = 0.4, .tune_orders = false});
   EXPECT_EQ(r.settings[1].weight, 0.0);
   EXPECT_EQ(r.settings[0].weight, 1.0);
   for (const auto& e : r.trace) EXPECT_GE(e.weight, 0);
-  // One variable wanting weight −5: it may approach 0 but never reach it,
+  // One variable wanting weight -5: it may approach 0 but never reach it,
   // since every weight 0 is not a model.
   const ObjectModel one = ObjectModel::Train("o", {"A"}, {{Rec("a", {{"demo_short", {0}}})}},
                                              {.variables = {"demo_short"}});
@@ -230,7 +230,7 @@ TEST(OptimiseSettingsTest, ReportsAcceptedMovesAndProgress) {
   EXPECT_EQ(static_cast<int>(c.logs.size()), accepted);
   EXPECT_EQ(c.logs[0],
             "weight search: demo_short order 3 weight 1: performance -2.8125 -> -1.8125");
-  ASSERT_EQ(c.progress.size(), 6u);  // 3 variables × 2 sweeps
+  ASSERT_EQ(c.progress.size(), 6u);  // 3 variables x 2 sweeps
   EXPECT_EQ(c.progress.back(), (std::pair<int64_t, int64_t>{6, 6}));
 }
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Tests of the Legendre least-squares fits of seed 003 Algorithm 1 lines
-// 27–30: basis values, exact recovery, hand-computed fits and GCV values, a
+// 27-30: basis values, exact recovery, hand-computed fits and GCV values, a
 // long-double normal-equation reference, the GCV order choice, and errors.
 
 #include "apprentice/pbd/polynomial.h"
@@ -23,7 +23,7 @@ std::vector<double> Range(int n, double start = 0, double step = 1) {
 }
 
 TEST(Legendre, ValuesMatchClosedForms) {
-  // P2 = (3x² − 1)/2, P3 = (5x³ − 3x)/2, P4 = (35x⁴ − 30x² + 3)/8 at x = 0.5.
+  // P2 = (3x^2 - 1)/2, P3 = (5x^3 - 3x)/2, P4 = (35x^4 - 30x^2 + 3)/8 at x = 0.5.
   std::vector<double> p(5);
   LegendreValues(0.5, p);
   EXPECT_DOUBLE_EQ(p[0], 1);
@@ -31,7 +31,7 @@ TEST(Legendre, ValuesMatchClosedForms) {
   EXPECT_DOUBLE_EQ(p[2], -0.125);
   EXPECT_DOUBLE_EQ(p[3], -0.4375);
   EXPECT_DOUBLE_EQ(p[4], (35 * 0.0625 - 30 * 0.25 + 3) / 8);
-  // P_k(1) = 1 and P_k(−1) = (−1)^k for every k.
+  // P_k(1) = 1 and P_k(-1) = (-1)^k for every k.
   std::vector<double> q(31);
   LegendreValues(1, q);
   for (double v : q) EXPECT_DOUBLE_EQ(v, 1);
@@ -40,7 +40,7 @@ TEST(Legendre, ValuesMatchClosedForms) {
 }
 
 TEST(Legendre, EvaluateIsLegval) {
-  // numpy.polynomial.legendre.legval(0.5, [1, 2, 3]) = 1 + 2·0.5 + 3·(−0.125) = 1.625.
+  // numpy.polynomial.legendre.legval(0.5, [1, 2, 3]) = 1 + 2*0.5 + 3*(-0.125) = 1.625.
   Eigen::RowVectorXd c(3);
   c << 1, 2, 3;
   EXPECT_DOUBLE_EQ(EvaluateLegendre(c, 0.5), 1.625);
@@ -67,14 +67,14 @@ TEST(PolynomialFit, MapsTheEndsExactly) {
   EXPECT_DOUBLE_EQ(fit.MapTime(4.0), 0);
   EXPECT_EQ(fit.num_points(), 4);
   EXPECT_EQ(fit.max_gcv_order(), 2);
-  EXPECT_EQ(PolynomialFit(t, 3).max_gcv_order(), 2);  // n − 2
+  EXPECT_EQ(PolynomialFit(t, 3).max_gcv_order(), 2);  // n - 2
 }
 
 TEST(PolynomialFit, LineMatchesHandComputation) {
-  // t = 0 … 3 maps to x = −1, −1/3, 1/3, 1; y = 0, 1, 1, 3. By hand: x̄ = 0,
-  // Σx² = 20/9, Σxy = 3, so slope c1 = 27/20 = 1.35 and c0 = ȳ = 1.25.
-  // Residuals 0.1, 0.2, −0.7, 0.4: RSS = 0.70, GCV(1) = 4·0.7/(4 − 2)² = 0.7;
-  // RSS(0) = Σ(y − 1.25)² = 4.75, GCV(0) = 4·4.75/9.
+  // t = 0 ... 3 maps to x = -1, -1/3, 1/3, 1; y = 0, 1, 1, 3. By hand: x_bar = 0,
+  // Sigmax^2 = 20/9, Sigmaxy = 3, so slope c1 = 27/20 = 1.35 and c0 = y_bar = 1.25.
+  // Residuals 0.1, 0.2, -0.7, 0.4: RSS = 0.70, GCV(1) = 4*0.7/(4 - 2)^2 = 0.7;
+  // RSS(0) = Sigma(y - 1.25)^2 = 4.75, GCV(0) = 4*4.75/9.
   const PolynomialFit fit(Range(4), 1);
   Eigen::MatrixXd y(1, 4);
   y << 0, 1, 1, 3;
@@ -96,10 +96,10 @@ TEST(PolynomialFit, LineMatchesHandComputation) {
 }
 
 TEST(PolynomialFit, RecoversACubicExactly) {
-  // y = 1 + 2x − x² + 0.5x³ on x ∈ [−1, 1]; with x² = (2P2 + P0)/3 and
-  // x³ = (2P3 + 3P1)/5 its Legendre coefficients are 2/3, 2.3, −2/3, 0.2.
+  // y = 1 + 2x - x^2 + 0.5x^3 on x  in  [-1, 1]; with x^2 = (2P2 + P0)/3 and
+  // x^3 = (2P3 + 3P1)/5 its Legendre coefficients are 2/3, 2.3, -2/3, 0.2.
   const int n = 25;
-  const std::vector<double> t = Range(n, 10, 0.5);  // [10, 22] → [−1, 1]
+  const std::vector<double> t = Range(n, 10, 0.5);  // [10, 22] -> [-1, 1]
   const PolynomialFit fit(t, 6);
   Eigen::MatrixXd y(1, n);
   for (int i = 0; i < n; ++i) {
@@ -110,7 +110,7 @@ TEST(PolynomialFit, RecoversACubicExactly) {
   const double expected[] = {2.0 / 3, 2.3, -2.0 / 3, 0.2, 0, 0, 0};
   for (int k = 0; k < 7; ++k) EXPECT_NEAR(r.coefficients(0, k), expected[k], 1e-13) << k;
   EXPECT_LT((r.fitted - y).cwiseAbs().maxCoeff(), 1e-13);
-  // GCV picks exactly 3: orders 0–2 leave a residual, 4–6 only noise.
+  // GCV picks exactly 3: orders 0-2 leave a residual, 4-6 only noise.
   EXPECT_EQ(fit.ChooseOrder(y), 3);
 }
 
@@ -128,15 +128,15 @@ TEST(PolynomialFit, GcvChoosesTwoForANoiselessQuadratic) {
   // Every curve alone: the lowest order that fits it exactly.
   EXPECT_EQ(fit.ChooseOrder(y.row(0)), 2);
   EXPECT_EQ(fit.ChooseOrder(y.row(1)), 1);
-  // Constant and zero curves: order 0 (all GCV equal → the lowest order).
+  // Constant and zero curves: order 0 (all GCV equal -> the lowest order).
   EXPECT_EQ(fit.ChooseOrder(Eigen::MatrixXd::Constant(2, n, 0.4)), 0);
   EXPECT_EQ(fit.ChooseOrder(Eigen::MatrixXd::Zero(2, n)), 0);
 }
 
 TEST(PolynomialFit, GcvStopsAtTheNoiseOfANoisyQuadratic) {
-  // A quadratic plus N(0, 0.01²) noise on 200 points: orders 0 and 1 leave
-  // the quadratic's residual (RSS ≈ 200·var(x²)·0.3² ≫ 200·1e-4), so GCV
-  // can only choose an order ≥ 2; high orders pay through the denominator.
+  // A quadratic plus N(0, 0.01^2) noise on 200 points: orders 0 and 1 leave
+  // the quadratic's residual (RSS ~ 200*var(x^2)*0.3^2 >> 200*1e-4), so GCV
+  // can only choose an order >= 2; high orders pay through the denominator.
   const int n = 200;
   const PolynomialFit fit(Range(n), 30);
   std::mt19937_64 rng(11);
@@ -154,7 +154,7 @@ TEST(PolynomialFit, GcvStopsAtTheNoiseOfANoisyQuadratic) {
   EXPECT_GT(gcv(1), 10 * gcv(2));
 }
 
-// Reference: the normal equations AᵀA·c = Aᵀy in long double with Gaussian
+// Reference: the normal equations A^TA*c = A^Ty in long double with Gaussian
 // elimination, A built in long double from the same Legendre recurrence.
 std::vector<long double> NormalEquationFit(const std::vector<double>& t,
                                            const std::vector<double>& y, int order) {
@@ -228,7 +228,7 @@ TEST(PolynomialFit, MatchesLongDoubleNormalEquations) {
 }
 
 TEST(PolynomialFit, ResidualIsOrthogonalToTheBasis) {
-  // Property of every least-squares fit: Aᵀ(y − ŷ) = 0 for the used columns.
+  // Property of every least-squares fit: A^T(y - y_hat) = 0 for the used columns.
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(-1, 1);
   const int n = 80;
@@ -249,7 +249,7 @@ TEST(PolynomialFit, ResidualIsOrthogonalToTheBasis) {
 }
 
 TEST(PolynomialFit, DependsOnTimeOnlyThroughTheMapping) {
-  // Property: an affine change of the time axis (seconds → ms, offset) maps
+  // Property: an affine change of the time axis (seconds -> ms, offset) maps
   // onto the same x, so the fits are equal.
   std::mt19937_64 rng(13);
   std::uniform_real_distribution<double> u(0, 1);

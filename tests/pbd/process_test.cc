@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of seed 003 Algorithm 2 (process.h): the worked example of §3.2.4,
+// Tests of seed 003 Algorithm 2 (process.h): the worked example of section 3.2.4,
 // padding, the 30 % rejection, the max_skip rule against a brute-force
 // enumerator, the averaging over several demonstrations, and the errors.
 
@@ -16,7 +16,7 @@
 namespace apprentice::pbd {
 namespace {
 
-// The bottle of Table 2: GT, G, PT, P, PW (indices 0 … 4) and its processes.
+// The bottle of Table 2: GT, G, PT, P, PW (indices 0 ... 4) and its processes.
 ObjectSpec Bottle() {
   ObjectSpec o;
   o.name = "bottle_big";
@@ -57,7 +57,7 @@ TEST(ClassifyProcess, WorkedExampleOfSection324) {
 }
 
 TEST(ClassifyProcess, PadsAMissedFirstOrLastOperation) {
-  // G was not detected: X-PW-P, (0 + 1 + 1) / (3 + 2 − 2) = 2/3.
+  // G was not detected: X-PW-P, (0 + 1 + 1) / (3 + 2 - 2) = 2/3.
   const std::vector<int32_t> missed_first = {kPW, kP};
   const std::vector<std::string> locs = {"L3", "L2"};
   const ProcessClassification a = ClassifyProcess(missed_first, locs, Bottle(), ExampleConfusion());
@@ -76,7 +76,7 @@ TEST(ClassifyProcess, PadsAMissedFirstOrLastOperation) {
   EXPECT_EQ(none.matches[0].similarity, 0);
   EXPECT_TRUE(none.matches[0].positions.empty());
   // G-P from PW-P: G against PW (0) and P against P, (0 + 1) / 2, beats the
-  // padded X-P, (0 + 1) / (2 + 2 − 1).
+  // padded X-P, (0 + 1) / (2 + 2 - 1).
   EXPECT_DOUBLE_EQ(a.matches[1].similarity, 0.5);
   EXPECT_EQ(a.matches[1].positions, (std::vector<int32_t>{0, 1}));
 }
@@ -108,20 +108,20 @@ TEST(ClassifyProcess, MaxSkipLimitsTheGaps) {
   ObjectSpec o = Bottle();
   o.processes = {{"G", "P"}};
   // max_skip 2: G with P impossible; the best is G with a PT next to it
-  // (1 + 0) / (2 + 6 − 2) = 1/6, first in order (PT-P at 4, 5 ties); G with
+  // (1 + 0) / (2 + 6 - 2) = 1/6, first in order (PT-P at 4, 5 ties); G with
   // padding after it would be 1 / 7.
   const ProcessClassification tight = ClassifyProcess(segm, {}, o, ExampleConfusion());
   EXPECT_DOUBLE_EQ(tight.matches[0].similarity, 1.0 / 6);
   EXPECT_EQ(tight.matches[0].positions, (std::vector<int32_t>{0, 1}));
-  // max_skip 4 allows it: (1 + 1) / (2 + 6 − 2) = 1/3.
+  // max_skip 4 allows it: (1 + 1) / (2 + 6 - 2) = 1/3.
   const ProcessClassification loose =
       ClassifyProcess(segm, {}, o, ExampleConfusion(), {.max_skip = 4});
   EXPECT_DOUBLE_EQ(loose.matches[0].similarity, 1.0 / 3);
   EXPECT_EQ(loose.matches[0].positions, (std::vector<int32_t>{0, 5}));
 }
 
-// Brute force: every n-tuple of virtual positions in [−P, m + P), in
-// lexicographic order, kept when strictly increasing with gaps ≤ max_skip + 1;
+// Brute force: every n-tuple of virtual positions in [-P, m + P), in
+// lexicographic order, kept when strictly increasing with gaps <= max_skip + 1;
 // the first best is kept.
 std::pair<double, std::vector<int32_t>> BruteForce(const std::vector<int32_t>& segm,
                                                    const std::vector<int32_t>& proc,
@@ -204,7 +204,7 @@ TEST(ClassifyProcess, MatchesABruteForceEnumerator) {
 }
 
 TEST(ClassifyProcess, HandlesTwelveSegmentedOperationsExactly) {
-  // §3.2.4's regrasp case at scale: 12 segmented operations (every operation
+  // section 3.2.4's regrasp case at scale: 12 segmented operations (every operation
   // repeated), a 4-step process; the enumeration matches brute force.
   ObjectSpec o = Bottle();
   o.processes = {{"G", "PW", "P", "G"}};
@@ -216,7 +216,7 @@ TEST(ClassifyProcess, HandlesTwelveSegmentedOperationsExactly) {
   const auto [sim, positions] = BruteForce(segm, proc, conf, {});
   EXPECT_DOUBLE_EQ(c.matches[0].similarity, sim);
   EXPECT_EQ(c.matches[0].positions, positions);
-  // By hand: G(0), PW(3), P(6), G(8) scores 4 / (4 + 12 − 4) = 1/3, the
+  // By hand: G(0), PW(3), P(6), G(8) scores 4 / (4 + 12 - 4) = 1/3, the
   // largest possible with 12 segmented operations.
   EXPECT_DOUBLE_EQ(sim, 1.0 / 3);
   EXPECT_EQ(positions, (std::vector<int32_t>{0, 3, 6, 8}));

@@ -73,7 +73,7 @@ TEST(PrimitiveRecording, UnknownVariableNamesThePresentOnes) {
 }
 
 TEST(DefaultModelVariables, AreTheSeedsEightInItsOrder) {
-  // Seed 003 §4: hand_xyz, hand_z, hand_rotation, hand_orientation,
+  // Seed 003 section 4: hand_xyz, hand_z, hand_rotation, hand_orientation,
   // finger_bending, finger_pressure, demo_long, demo_short.
   EXPECT_EQ(
       DefaultModelVariables(),

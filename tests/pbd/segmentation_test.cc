@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Tests of seed 003 Algorithm 1 (segmentation.h): the maxima rule, Segment on
 // hand-made timelines with hand-computed windows and scores, a brute-force
-// re-implementation of lines 31–38 on random timelines, the Compare step's
+// re-implementation of lines 31-38 on random timelines, the Compare step's
 // normalisation and interpolation computed by hand from Markov counts, the
 // location rules, and the errors.
 
@@ -75,8 +75,8 @@ TEST(FindCurveMaxima, MatchesTheCollapsedRunReference) {
   }
 }
 
-// Two operations on t = 0 … 20 (x = (t − 10)/10): exact quadratics and lines,
-// so every fit of order ≥ 2 reproduces them and GCV chooses 2.
+// Two operations on t = 0 ... 20 (x = (t - 10)/10): exact quadratics and lines,
+// so every fit of order >= 2 reproduces them and GCV chooses 2.
 Timelines TwoBumps(bool swapped = false) {
   Timelines t;
   for (int i = 0; i <= 20; ++i) t.times.push_back(i);
@@ -98,13 +98,13 @@ TEST(Segment, AcceptsByTheWindowRuleWithHandComputedScores) {
   EXPECT_EQ(s.order, 2);
   EXPECT_LT((s.initial_fit - TwoBumps().initial).cwiseAbs().maxCoeff(), 1e-12);
   ASSERT_EQ(s.operations.size(), 2u);
-  // op 0: maximum at t = 5; window t = 6 … 9, x = −0.4 … −0.1, mean x = −0.25:
-  // own mean 0.5 + 0.3·0.25 = 0.575 > op 1's 0.425 and > 0.3.
+  // op 0: maximum at t = 5; window t = 6 ... 9, x = -0.4 ... -0.1, mean x = -0.25:
+  // own mean 0.5 + 0.3*0.25 = 0.575 > op 1's 0.425 and > 0.3.
   EXPECT_EQ(s.operations[0].operation, 0);
   EXPECT_EQ(s.operations[0].start_s, 5);
   EXPECT_EQ(s.operations[0].end_s, 15);
   EXPECT_NEAR(s.operations[0].score, 0.575, 1e-12);
-  // op 1: maximum at t = 15; window t = 16 … 19, mean x = 0.75: 0.725.
+  // op 1: maximum at t = 15; window t = 16 ... 19, mean x = 0.75: 0.725.
   EXPECT_EQ(s.operations[1].operation, 1);
   EXPECT_EQ(s.operations[1].start_s, 15);
   EXPECT_EQ(s.operations[1].end_s, 21.5);
@@ -113,14 +113,14 @@ TEST(Segment, AcceptsByTheWindowRuleWithHandComputedScores) {
 }
 
 TEST(Segment, WindowLengthAndThresholdDecide) {
-  // Window 10 at t = 5: t = 6 … 15, mean x = 0.05: own 0.485 < op 1's 0.515,
-  // rejected. At t = 15 the window is clipped to t = 16 … 20 (mean x = 0.8):
+  // Window 10 at t = 5: t = 6 ... 15, mean x = 0.05: own 0.485 < op 1's 0.515,
+  // rejected. At t = 15 the window is clipped to t = 16 ... 20 (mean x = 0.8):
   // 0.74.
   const Segmentation wide = Segment(TwoBumps(), 20, {.window = 10});
   ASSERT_EQ(wide.operations.size(), 1u);
   EXPECT_EQ(wide.operations[0].operation, 1);
   EXPECT_NEAR(wide.operations[0].score, 0.74, 1e-12);
-  // Window 1 at t = 5: t = 6 only, x = −0.4: 0.62.
+  // Window 1 at t = 5: t = 6 only, x = -0.4: 0.62.
   const Segmentation one = Segment(TwoBumps(), 20, {.window = 1});
   ASSERT_EQ(one.operations.size(), 2u);
   EXPECT_NEAR(one.operations[0].score, 0.62, 1e-12);
@@ -144,7 +144,7 @@ TEST(Segment, SortsByTimeAndChainsTheEnds) {
 
 TEST(Segment, DropsAMaximumAtTheLastPoint) {
   // op 0's initial curve rises to the end: its only maximum has no window.
-  // op 1's falls from the start: its maximum at t = 0 has the window 1 … 4.
+  // op 1's falls from the start: its maximum at t = 0 has the window 1 ... 4.
   Timelines t;
   for (int i = 0; i < 10; ++i) t.times.push_back(0.5 * i);
   t.initial.resize(2, 10);
@@ -183,7 +183,7 @@ TEST(Segment, ConstantTimelinesHaveNoOperation) {
 TEST(Segment, FixedOrderIsUsedAndCapped) {
   EXPECT_EQ(Segment(TwoBumps(), 20, {.order = 1}).order, 1);
   EXPECT_EQ(Segment(TwoBumps(), 20, {.order = 7}).order, 7);
-  // (21 − 1)/2 = 10 caps both the fixed order and the GCV scan.
+  // (21 - 1)/2 = 10 caps both the fixed order and the GCV scan.
   EXPECT_EQ(Segment(TwoBumps(), 20, {.order = 15}).order, 10);
   EXPECT_EQ(MakeSegmentFit(TwoBumps().times).max_order(), 10);
   EXPECT_EQ(MakeSegmentFit(TwoBumps().times, {.max_order = 3}).max_order(), 3);
@@ -220,7 +220,7 @@ TEST(Segment, MatchesABruteForceReadingOfLines27To38) {
     const SegmentOptions options{.window = 1 + trial % 5, .threshold = 0.2 + 0.01 * trial};
     const double end = t.times.back() + 1;
     const Segmentation s = Segment(t, end, options);
-    // Line 27: GCV over the stacked curves, order ≤ (n − 1)/2.
+    // Line 27: GCV over the stacked curves, order <= (n - 1)/2.
     Eigen::MatrixXd curves(2 * ops, n);
     curves << t.initial, t.transition;
     const PolynomialFit fit(t.times, std::min<int>(40, static_cast<int>((n - 1) / 2)));
@@ -228,7 +228,7 @@ TEST(Segment, MatchesABruteForceReadingOfLines27To38) {
     ASSERT_EQ(s.order, r.order);
     EXPECT_EQ(s.initial_fit, r.fitted.topRows(ops));
     EXPECT_EQ(s.transition_fit, r.fitted.bottomRows(ops));
-    // Lines 31–37 written out directly, then line 38.
+    // Lines 31-37 written out directly, then line 38.
     std::vector<SegmentedOperation> expected;
     for (Index op = 0; op < ops; ++op) {
       for (Index i : ReferenceMaxima(s.initial_fit.row(op))) {
@@ -331,7 +331,7 @@ PrimitiveRecording Rec(std::map<std::string, SymbolSequence> variables) {
 }
 
 // G trained on hand_gesture [1, 2], P on [2, 1]; demo_short [0] for both;
-// order 1, α = 0.1, V = 3 for both variables.
+// order 1, alpha = 0.1, V = 3 for both variables.
 ObjectModel TwoOperationModel() {
   const std::vector<std::vector<PrimitiveRecording>> demos = {
       {Rec({{"hand_gesture", Seq({1, 2}, {0, 1})}, {"demo_short", Seq({0}, {0})}})},
@@ -340,7 +340,7 @@ ObjectModel TwoOperationModel() {
                             {.variables = {"hand_gesture", "demo_short"}, .initial_order = 1});
 }
 
-// Hand-computed shares of hand_gesture [1, 2] (order 1, Lidstone α = 0.1):
+// Hand-computed shares of hand_gesture [1, 2] (order 1, Lidstone alpha = 0.1):
 // at 0, P(1 | B) = 1.1/1.3 under G and 0.1/1.3 under P: shares 11/12, 1/12
 // (start and transition alike at order 1). At 1, start P(2 | B): 1/12, 11/12;
 // transition P(2 | 1) = 1.1/1.3 under G and (0 + 0.1)/(0 + 0.3) under P:
@@ -449,7 +449,7 @@ Workbench TwoAreas() {
   return w;
 }
 
-// Hand steps at t = 0 … 9 s: still in L1 until 1 s, across at 0.3 m/s, still
+// Hand steps at t = 0 ... 9 s: still in L1 until 1 s, across at 0.3 m/s, still
 // in L2 from 3 s.
 PrimitiveRecording HandRecording() {
   PrimitiveRecording r;
@@ -475,8 +475,8 @@ TEST(AssignLocations, StartRuleAndDwellRuleDiffer) {
   const ObjectModel model = TwoOperationModel();
   const ObjectSpec object = TwoOperationObject();
   // G over [1, 8): at its start the hand is in L1 (kStart); it then stays
-  // slow in L2 for 4 steps (4 … 7) against 1 slow step in L1 (kDwell).
-  // P over [8, 10): its calibration (1, 0, 0)·0.2 m puts the actuation point
+  // slow in L2 for 4 steps (4 ... 7) against 1 slow step in L1 (kDwell).
+  // P over [8, 10): its calibration (1, 0, 0)*0.2 m puts the actuation point
   // at x = 1.0, outside both areas.
   Segmentation start = Manual({{0, 1, 8}, {1, 8, 10}});
   AssignLocations(start, HandRecording(), model, object, TwoAreas(),
@@ -492,8 +492,8 @@ TEST(AssignLocations, StartRuleAndDwellRuleDiffer) {
 TEST(AssignLocations, DwellFallsBackToEveryStepThenToTheStart) {
   const ObjectModel model = TwoOperationModel();
   const ObjectSpec object = TwoOperationObject();
-  // The hand moves at 0.1 m/s all the time (never slow): x = 0.1·t. Steps in
-  // L1 (|x − 0.2| ≤ 0.12): t = 1, 2, 3; in L2: t = 7, 8, 9.
+  // The hand moves at 0.1 m/s all the time (never slow): x = 0.1*t. Steps in
+  // L1 (|x - 0.2| <= 0.12): t = 1, 2, 3; in L2: t = 7, 8, 9.
   PrimitiveRecording r;
   for (int i = 0; i < 10; ++i) {
     r.hand_times.push_back(i);
@@ -517,7 +517,7 @@ TEST(AssignLocations, DwellFallsBackToEveryStepThenToTheStart) {
 TEST(AssignLocations, ActuationPointAndErrors) {
   const ObjectSpec object = TwoOperationObject();
   const PrimitiveRecording r = HandRecording();
-  // Step at or before 2.5 s is step 2 (x = 0.5); G adds (0, 0, −0.5)·0.2.
+  // Step at or before 2.5 s is step 2 (x = 0.5); G adds (0, 0, -0.5)*0.2.
   const auto p = ActuationPointAt(r, 2.5, object.operations[0], object.length_m);
   ASSERT_TRUE(p.has_value());
   EXPECT_NEAR((*p - Eigen::Vector3d(0.5, 0.3, 0.0)).norm(), 0, 1e-15);
@@ -553,8 +553,8 @@ Sym Walk(std::mt19937_64& rng, int lo, int hi, int length) {
 }
 
 // An operation demonstration over finger_bending (V = 21): an approach of
-// 5–6 symbols from its own set, then 6 symbols from another set of its own
-// (G: approach 1–3, body 4–9; P: approach 10–12, body 13–18).
+// 5-6 symbols from its own set, then 6 symbols from another set of its own
+// (G: approach 1-3, body 4-9; P: approach 10-12, body 13-18).
 Sym Demo(std::mt19937_64& rng, int op) {
   Sym s = Walk(rng, op == 0 ? 1 : 10, op == 0 ? 3 : 12, 5 + static_cast<int>(rng() % 2));
   const Sym body = Walk(rng, op == 0 ? 4 : 13, op == 0 ? 9 : 18, 6);

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// End to end: the built-in demonstrator's information system → training and
-// calibration → both evaluation protocols → report, on a small fixed-seed
+// End to end: the built-in demonstrator's information system -> training and
+// calibration -> both evaluation protocols -> report, on a small fixed-seed
 // set (two objects, four subjects). The metric ranges asserted here were
 // measured on this set (figures in the comments) and are wide enough for a
 // change of compiler or CPU, narrow enough to catch a broken stage: each
@@ -81,7 +81,7 @@ std::string PbdSystemTest::root_;
 demonstrator::GeneratedSummary PbdSystemTest::summary_;
 
 TEST_F(PbdSystemTest, GeneratesTheRequestedRecordings) {
-  // bottle_big: 5 operations, hammer_big: 3 → 8 × 12 demonstrations.
+  // bottle_big: 5 operations, hammer_big: 3 -> 8 x 12 demonstrations.
   EXPECT_EQ(summary_.objects, 2);
   EXPECT_EQ(summary_.operation_demonstrations, 8 * 12);
   EXPECT_EQ(summary_.processes, 2 * 20);

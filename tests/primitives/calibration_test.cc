@@ -179,8 +179,8 @@ std::vector<Channel> Named(const std::vector<std::string>& names) {
 
 // A 10 Hz calibration recording (step_s 0.1 = one step per frame): 20 rest
 // frames (2 s) then 20 frames of range. `fill(t, row)` sets a frame of the
-// single stream with every default channel (bend 0–4, press 5–9, pos 10–12,
-// quat 13–16).
+// single stream with every default channel (bend 0-4, press 5-9, pos 10-12,
+// quat 13-16).
 template <class Fill>
 Demonstration Recording(std::string id, Fill&& fill) {
   const ChannelMap m;
@@ -200,9 +200,9 @@ Demonstration Recording(std::string id, Fill&& fill) {
 }
 
 TEST(Calibrate, KnownThresholdsFromSyntheticRecordings) {
-  // Rest (frames 0–19): fingers at 10°; pressure noise alternating 0 / 0.2 N
-  // (thumb) and 0 / 3 N (little); x jitters ±1 mm; orientation fixed.
-  // Range (frames 20–39): finger i ramps from 10° to 10 + 20·(i + 1)°.
+  // Rest (frames 0-19): fingers at 10 deg; pressure noise alternating 0 / 0.2 N
+  // (thumb) and 0 / 3 N (little); x jitters +/-1 mm; orientation fixed.
+  // Range (frames 20-39): finger i ramps from 10 deg to 10 + 20*(i + 1) deg.
   const Demonstration d = Recording("cal", [](int t, auto row) {
     for (int i = 0; i < 5; ++i) {
       row(i) = t < 20 ? 10 : 10 + 20.0 * (i + 1) * (t - 20) / 19.0;
@@ -220,20 +220,20 @@ TEST(Calibrate, KnownThresholdsFromSyntheticRecordings) {
   const PrimitiveConfig c = Calibrate(recs, config, o);
   const Thresholds& t = c.thresholds;
   for (size_t i = 0; i < 5; ++i) {
-    // lo = 10, hi = 10 + 20(i + 1): open_max = lo + range/3, closed_min = lo + 2·range/3.
+    // lo = 10, hi = 10 + 20(i + 1): open_max = lo + range/3, closed_min = lo + 2*range/3.
     const double range = 20.0 * static_cast<double>(i + 1);
     EXPECT_NEAR(t.bending.open_max[i], 10 + range / 3, 1e-12) << i;
     EXPECT_NEAR(t.bending.closed_min[i], 10 + 2 * range / 3, 1e-12) << i;
   }
-  // Rest pressure P99: 0.2 N (thumb) → contact 0.4 N; no noise → floor 0.1 N;
-  // 3 N (little) → contact 6 N, above the default strong 5 N → strong 12 N.
+  // Rest pressure P99: 0.2 N (thumb) -> contact 0.4 N; no noise -> floor 0.1 N;
+  // 3 N (little) -> contact 6 N, above the default strong 5 N -> strong 12 N.
   EXPECT_NEAR(t.pressure.contact_min[0], 0.4, 1e-12);
   EXPECT_EQ(t.pressure.strong_min[0], 5);
   EXPECT_EQ(t.pressure.contact_min[1], 0.1);
   EXPECT_NEAR(t.pressure.contact_min[4], 6, 1e-12);
   EXPECT_NEAR(t.pressure.strong_min[4], 12, 1e-12);
-  // x jitter ±1 mm: |d1| = 2 mm, |d2| = 0, |d3| = 2 mm; P99 over axes and
-  // frames (world and hand) is 2 mm for n = 1 and 3: φ_m = 2 · max(2/1,
+  // x jitter +/-1 mm: |d1| = 2 mm, |d2| = 0, |d3| = 2 mm; P99 over axes and
+  // frames (world and hand) is 2 mm for n = 1 and 3: phi_m = 2 * max(2/1,
   // 2/1.75) mm = 4 mm.
   EXPECT_NEAR(t.motion.threshold, 0.004, 1e-12);
   // No rotation or flexion noise at rest: the floors; fast keeps its ratio 3.
@@ -250,7 +250,7 @@ TEST(Calibrate, KnownThresholdsFromSyntheticRecordings) {
 }
 
 TEST(Calibrate, RecordingsArePooled) {
-  // Two recordings: the little finger bends to 50° in one and 90° in the other.
+  // Two recordings: the little finger bends to 50 deg in one and 90 deg in the other.
   auto make = [](std::string id, double top) {
     return Recording(std::move(id), [top](int t, auto row) {
       for (int i = 0; i < 5; ++i) row(i) = t < 20 ? 0 : top * (t - 20) / 19.0;

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of the Table 1 discretisers (seed 003 §3.3) on hand-made traces: one
+// Tests of the Table 1 discretisers (seed 003 section 3.3) on hand-made traces: one
 // trace per branch, expected symbols worked out by hand from the rule in
 // the header, and streaming = batch on seeded random data.
 
@@ -21,7 +21,7 @@ namespace {
 using Q = Eigen::Quaterniond;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-// S×5 flexion, every finger following `per_step` (degrees).
+// Sx5 flexion, every finger following `per_step` (degrees).
 FrameMatrix AllFingers(const std::vector<double>& per_step) {
   FrameMatrix m(static_cast<Eigen::Index>(per_step.size()), kNumFingers);
   for (Eigen::Index t = 0; t < m.rows(); ++t)
@@ -29,14 +29,14 @@ FrameMatrix AllFingers(const std::vector<double>& per_step) {
   return m;
 }
 
-// S×3 positions moving along `axis` through the given coordinates (metres).
+// Sx3 positions moving along `axis` through the given coordinates (metres).
 FrameMatrix AlongAxis(int axis, const std::vector<double>& coordinate) {
   FrameMatrix m = FrameMatrix::Zero(static_cast<Eigen::Index>(coordinate.size()), 3);
   for (Eigen::Index t = 0; t < m.rows(); ++t) m(t, axis) = coordinate[static_cast<size_t>(t)];
   return m;
 }
 
-// Positions 0, v, 2v, … along `axis` for `steps` steps.
+// Positions 0, v, 2v, ... along `axis` for `steps` steps.
 FrameMatrix Steady(int axis, double v, int steps) {
   std::vector<double> c;
   for (int t = 0; t < steps; ++t) c.push_back(v * t);
@@ -81,8 +81,8 @@ TEST(Bending, EveryStateOfEveryFingerAtItsBoundaries) {
   BendingThresholds t;
   t.open_max = {20, 25, 30, 35, 40};
   t.closed_min = {50, 55, 60, 65, 70};
-  // Per finger: exactly open_max (open, ≤), just above (half), exactly
-  // closed_min (half, ≤), just above (closed).
+  // Per finger: exactly open_max (open, <=), just above (half), exactly
+  // closed_min (half, <=), just above (closed).
   FrameMatrix f(4, kNumFingers);
   for (Eigen::Index i = 0; i < kNumFingers; ++i) {
     const auto I = static_cast<size_t>(i);
@@ -99,7 +99,7 @@ TEST(Bending, EveryStateOfEveryFingerAtItsBoundaries) {
     EXPECT_EQ(s[2][i], FingerBend::kHalfClosed) << i;
     EXPECT_EQ(s[3][i], FingerBend::kClosed) << i;
   }
-  // A straight finger (0°) and a fist (90°) with the defaults.
+  // A straight finger (0 deg) and a fist (90 deg) with the defaults.
   EXPECT_EQ(ClassifyBending(0, 30, 60), FingerBend::kOpen);
   EXPECT_EQ(ClassifyBending(45, 30, 60), FingerBend::kHalfClosed);
   EXPECT_EQ(ClassifyBending(90, 30, 60), FingerBend::kClosed);
@@ -135,7 +135,7 @@ TEST(Pressure, EveryStateAndHandContact) {
   EXPECT_EQ(s[3][2], FingerContact::kContact);
   EXPECT_EQ(s[4][4], FingerContact::kStrong);
   EXPECT_EQ(s[4][3], FingerContact::kNone);
-  // Hand contact: any finger in contact or strong contact (§3.3).
+  // Hand contact: any finger in contact or strong contact (section 3.3).
   EXPECT_EQ(DiscretiseHandContact(s), (std::vector<bool>{false, false, true, true, true}));
 }
 
@@ -154,23 +154,24 @@ TEST(Pressure, PerFingerThresholds) {
 // --- Hand gesture ------------------------------------------------------------
 
 TEST(Gesture, ClosingOpeningAndNoChangeOverThreeSteps) {
-  // Flexion rises 5°/step: from step 3 on, the 3-step mean change is 15° > 10°.
+  // Flexion rises 5 deg/step: from step 3 on, the 3-step mean change is 15 deg > 10 deg.
   const auto closing = DiscretiseGesture(AllFingers({10, 15, 20, 25, 30, 35}), {});
   EXPECT_EQ(closing,
             (std::vector<Gesture>{Gesture::kNone, Gesture::kNone, Gesture::kNone, Gesture::kClosing,
                                   Gesture::kClosing, Gesture::kClosing}));
   const auto opening = DiscretiseGesture(AllFingers({80, 70, 60, 50, 50, 50, 50}), {});
-  // Changes at steps 3–6: −30, −20, −10 (exactly −th: no change), 0.
+  // Changes at steps 3-6: -30, -20, -10 (exactly -th: no change), 0.
   EXPECT_EQ(opening,
             (std::vector<Gesture>{Gesture::kNone, Gesture::kNone, Gesture::kNone, Gesture::kOpening,
                                   Gesture::kOpening, Gesture::kNone, Gesture::kNone}));
-  // Exactly the threshold (mean change 10°) is no change: Table 1 is strict.
+  // Exactly the threshold (mean change 10 deg) is no change: Table 1 is strict.
   const auto edge = DiscretiseGesture(AllFingers({0, 0, 0, 10}), {});
   EXPECT_EQ(edge[3], Gesture::kNone);
 }
 
 TEST(Gesture, UsesTheMeanOverTheFingers) {
-  // Only the thumb closes by 45° in 3 steps: mean 9° < 10°, no change; by 55°: 11° > 10°.
+  // Only the thumb closes by 45 deg in 3 steps: mean 9 deg < 10 deg, no change; by 55 deg: 11 deg >
+  // 10 deg.
   FrameMatrix f = FrameMatrix::Zero(4, kNumFingers);
   f(3, 0) = 45;
   EXPECT_EQ(DiscretiseGesture(f, {})[3], Gesture::kNone);
@@ -181,27 +182,27 @@ TEST(Gesture, UsesTheMeanOverTheFingers) {
 // --- Hand XYZ motion -----------------------------------------------------------
 
 TEST(WorldMotion, FastAndNormalMotionFromTheOneStepDifference) {
-  // φ_m = 1 cm: 6 cm/step ≥ 5 φ_m is fast, 1.2 cm/step is motion.
+  // phi_m = 1 cm: 6 cm/step >= 5 phi_m is fast, 1.2 cm/step is motion.
   EXPECT_EQ(Component(DiscretiseWorldMotion(Steady(0, 0.06, 3), {}), 0),
             (std::vector<AxisMotion>{N, PF, PF}));
   EXPECT_EQ(Component(DiscretiseWorldMotion(Steady(1, -0.012, 3), {}), 1),
             (std::vector<AxisMotion>{N, M, M}));
   EXPECT_EQ(Component(DiscretiseWorldMotion(Steady(2, -0.07, 2), {}), 2),
             (std::vector<AxisMotion>{N, MF}));
-  // Exactly φ_m is motion (≥).
+  // Exactly phi_m is motion (>=).
   EXPECT_EQ(ClassifyMotion(0.01, std::nullopt, std::nullopt, {}), P);
   EXPECT_EQ(ClassifyMotion(0.05, std::nullopt, std::nullopt, {}), PF);
 }
 
 TEST(WorldMotion, SlowSteadyMotionIsFoundByTheTwoStepRule) {
-  // 0.8 cm/step < φ_m: step 1 has only d1 = 0.8 cm (none); from step 2 on
-  // d2 = 1.6 cm ≥ 1.5 φ_m.
+  // 0.8 cm/step < phi_m: step 1 has only d1 = 0.8 cm (none); from step 2 on
+  // d2 = 1.6 cm >= 1.5 phi_m.
   EXPECT_EQ(Component(DiscretiseWorldMotion(Steady(2, 0.008, 5), {}), 2),
             (std::vector<AxisMotion>{N, N, P, P, P}));
 }
 
 TEST(WorldMotion, SlowerSteadyMotionIsFoundByTheThreeStepRule) {
-  // 0.6 cm/step: d2 = 1.2 cm < 1.5 cm, d3 = 1.8 cm ≥ 1.75 cm from step 3.
+  // 0.6 cm/step: d2 = 1.2 cm < 1.5 cm, d3 = 1.8 cm >= 1.75 cm from step 3.
   EXPECT_EQ(Component(DiscretiseWorldMotion(Steady(0, -0.006, 6), {}), 0),
             (std::vector<AxisMotion>{N, N, N, M, M, M}));
   // 0.55 cm/step: d3 = 1.65 cm < 1.75 cm, never detected.
@@ -210,8 +211,8 @@ TEST(WorldMotion, SlowerSteadyMotionIsFoundByTheThreeStepRule) {
 }
 
 TEST(WorldMotion, IsolatedJitterIsIgnored) {
-  // A 9 mm spike that returns: d1 = ±9 mm < φ_m, d2 and d3 ≤ 9 mm, below
-  // 1.5 φ_m and 1.75 φ_m.
+  // A 9 mm spike that returns: d1 = +/-9 mm < phi_m, d2 and d3 <= 9 mm, below
+  // 1.5 phi_m and 1.75 phi_m.
   EXPECT_EQ(Component(DiscretiseWorldMotion(AlongAxis(2, {0, 0, 0, 0.009, 0, 0, 0}), {}), 2),
             (std::vector<AxisMotion>(7, N)));
   // A 9 mm jump that stays (a tracker glitch).
@@ -234,19 +235,19 @@ TEST(WorldMotion, AxesAreIndependent) {
 // --- Hand RPY motion (translation in the hand frame) ---------------------------
 
 TEST(HandMotion, DisplacementIsExpressedInTheHandFrameOfStepTMinusN) {
-  // Hand yawed by +90°: hand x = world +y, hand y = world −x, hand z = world z.
+  // Hand yawed by +90 deg: hand x = world +y, hand y = world -x, hand z = world z.
   const Q yaw90(Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ()));
   const std::vector<Q> q(3, yaw90);
   // World +y at 2 cm/step = along the hand's roll (x) axis.
   auto m = DiscretiseHandMotion(Steady(1, 0.02, 3), q, {});
   EXPECT_EQ(m[2], (AxisMotions{P, N, N}));
-  // World +x = hand −y (pitch axis, negative).
+  // World +x = hand -y (pitch axis, negative).
   m = DiscretiseHandMotion(Steady(0, 0.02, 3), q, {});
   EXPECT_EQ(m[2], (AxisMotions{N, M, N}));
-  // World −z fast = hand −z (yaw axis).
+  // World -z fast = hand -z (yaw axis).
   m = DiscretiseHandMotion(Steady(2, -0.08, 3), q, {});
   EXPECT_EQ(m[2], (AxisMotions{N, N, MF}));
-  // The frame is that of step t − n: the hand turns at step 1, so the 1-step
+  // The frame is that of step t - n: the hand turns at step 1, so the 1-step
   // difference at step 1 uses step 0's (identity) orientation.
   const std::vector<Q> turning = {Q::Identity(), yaw90};
   m = DiscretiseHandMotion(Steady(0, 0.02, 2), turning, {});
@@ -266,7 +267,7 @@ std::vector<Q> Rotating(const Q& start, int axis, double angle, int steps) {
 }
 
 TEST(Rotation, EverySignAndSpeedOfEveryAxis) {
-  // Defaults: 5°/step is a rotation, 15°/step a fast one.
+  // Defaults: 5 deg/step is a rotation, 15 deg/step a fast one.
   for (int axis = 0; axis < 3; ++axis) {
     for (auto [angle, expected] : std::vector<std::pair<double, AxisMotion>>{
              {6 * kDeg, P}, {-6 * kDeg, M}, {20 * kDeg, PF}, {-20 * kDeg, MF}, {3 * kDeg, N}}) {
@@ -281,7 +282,7 @@ TEST(Rotation, EverySignAndSpeedOfEveryAxis) {
 }
 
 TEST(Rotation, IsMeasuredInTheHandFrame) {
-  // Hand pitched by 90° (hand x = world −z): a roll about the hand's own x
+  // Hand pitched by 90 deg (hand x = world -z): a roll about the hand's own x
   // axis is still a roll, whatever the world sees.
   const Q pitched(Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitY()));
   const auto r = DiscretiseRotation(Rotating(pitched, 0, -8 * kDeg, 2), {});
@@ -303,17 +304,17 @@ TEST(Rotation, RollPitchYawInvertsZYXComposition) {
 // --- Hand orientation ------------------------------------------------------------
 
 TEST(Orientation, EachHandAxisUpAndDown) {
-  // Rotations taking hand axis j to world ±Z (hand x = roll, y = pitch, z = yaw).
+  // Rotations taking hand axis j to world +/-Z (hand x = roll, y = pitch, z = yaw).
   const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY();
   const double h = std::numbers::pi / 2;
   const std::vector<std::pair<Q, Orientation>> cases = {
-      {Q(Eigen::AngleAxisd(-h, Y)), Orientation::kPlusRoll},    // Ry(−90°) x = +z
-      {Q(Eigen::AngleAxisd(h, Y)), Orientation::kMinusRoll},    // Ry(+90°) x = −z
-      {Q(Eigen::AngleAxisd(h, X)), Orientation::kPlusPitch},    // Rx(+90°) y = +z
-      {Q(Eigen::AngleAxisd(-h, X)), Orientation::kMinusPitch},  // Rx(−90°) y = −z
+      {Q(Eigen::AngleAxisd(-h, Y)), Orientation::kPlusRoll},    // Ry(-90 deg) x = +z
+      {Q(Eigen::AngleAxisd(h, Y)), Orientation::kMinusRoll},    // Ry(+90 deg) x = -z
+      {Q(Eigen::AngleAxisd(h, X)), Orientation::kPlusPitch},    // Rx(+90 deg) y = +z
+      {Q(Eigen::AngleAxisd(-h, X)), Orientation::kMinusPitch},  // Rx(-90 deg) y = -z
       {Q::Identity(), Orientation::kPlusYaw},
       {Q(Eigen::AngleAxisd(std::numbers::pi, X)), Orientation::kMinusYaw},
-      // Tilted 45° about x: the best axis has |R[Z, j]| = cos 45° < cos 30°.
+      // Tilted 45 deg about x: the best axis has |R[Z, j]| = cos 45 deg < cos 30 deg.
       {Q(Eigen::AngleAxisd(h / 2, X)), Orientation::kRandom}};
   std::vector<Q> q;
   std::vector<Orientation> want;
@@ -325,7 +326,7 @@ TEST(Orientation, EachHandAxisUpAndDown) {
 }
 
 TEST(Orientation, ThresholdIsTheCosineToVertical) {
-  // Tilted 29° from vertical: cos 29° ≥ cos 30° → +yaw; 31° → random.
+  // Tilted 29 deg from vertical: cos 29 deg >= cos 30 deg -> +yaw; 31 deg -> random.
   const Eigen::Vector3d X = Eigen::Vector3d::UnitX();
   EXPECT_EQ(ClassifyOrientation(Eigen::AngleAxisd(29 * kDeg, X).toRotationMatrix(), {}),
             Orientation::kPlusYaw);

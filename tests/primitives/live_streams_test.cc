@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of the streaming primitives (seed 003 §3.3, read online): the
+// Tests of the streaming primitives (seed 003 section 3.3, read online): the
 // events pushed frame by frame equal ExtractPrimitives' (frame, time and
 // symbol, every stream) on realistic and random demonstrations, for any
 // chunking of the frames into pushes; the steps equal SampleHand's; hand_z's
@@ -72,9 +72,9 @@ double Smooth(double t, double t0, double t1) {  // 0 before t0, 1 after t1, cos
   return 0.5 - 0.5 * std::cos(std::numbers::pi * (t - t0) / (t1 - t0));
 }
 
-// A realistic 12 s grasp–pour–place at `rate` Hz: reach down, close the grip
+// A realistic 12 s grasp-pour-place at `rate` Hz: reach down, close the grip
 // (pressure rising to contact and, on thumb and index, strong), lift, roll
-// the hand 100° and back, carry and lower, open, retreat; 1 mm / 0.5° noise
+// the hand 100 deg and back, carry and lower, open, retreat; 1 mm / 0.5 deg noise
 // and 2 % dropped frames per device (NaN rows), from `seed`.
 std::vector<RawFrame> RealisticFrames(double rate, uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -174,7 +174,7 @@ struct LiveRun {
   bool until_monotone = true;
 };
 
-// Pushes `frames` in chunks of random sizes (1 … max_chunk, from `seed`),
+// Pushes `frames` in chunks of random sizes (1 ... max_chunk, from `seed`),
 // then Finish(end).
 LiveRun RunLive(StreamingPrimitives& live, const std::vector<RawFrame>& frames, uint64_t seed,
                 int max_chunk, std::optional<double> end) {
@@ -301,7 +301,7 @@ TEST(StreamingPrimitives, RandomDemonstrationsEqualBatch) {
 
 TEST(StreamingPrimitives, SlowFramesPutSeveralStepsOnOneFrame) {
   // 5 Hz frames (every 0.2 s) and steps every 0.15 s: steps 0 (0 s) and 1
-  // (0.15 s) both take frame 0, steps 4 (0.6 s) and 5 (0.75 s) frame 3, …;
+  // (0.15 s) both take frame 0, steps 4 (0.6 s) and 5 (0.75 s) frame 3, ...;
   // ExtractPrimitives keeps each frame's last step.
   std::mt19937_64 rng(5);
   const Thresholds th;
@@ -320,7 +320,7 @@ TEST(StreamingPrimitives, SlowFramesPutSeveralStepsOnOneFrame) {
   }
 }
 
-// Frames at 1 Hz·step with z positions `z` (one step per frame, step_s = 0).
+// Frames at 1 Hz*step with z positions `z` (one step per frame, step_s = 0).
 std::vector<RawFrame> ZFrames(const std::vector<double>& z) {
   std::vector<RawFrame> out;
   for (size_t t = 0; t < z.size(); ++t) {
@@ -330,9 +330,9 @@ std::vector<RawFrame> ZFrames(const std::vector<double>& z) {
 }
 
 TEST(StreamingPrimitives, HandZIsEmittedOnceItsLengthIsKnown) {
-  // One step per frame. z rises 2 cm per step over frames 1 … 4; Table 1 with
-  // φ_m = 1 cm: +z at frames 2 … 4 (1-step difference 2 cm), frame 5 (2-step
-  // difference 2 cm ≥ 1.5 φ_m), frame 6 (3-step difference 2 cm ≥ 1.75 φ_m),
+  // One step per frame. z rises 2 cm per step over frames 1 ... 4; Table 1 with
+  // phi_m = 1 cm: +z at frames 2 ... 4 (1-step difference 2 cm), frame 5 (2-step
+  // difference 2 cm >= 1.5 phi_m), frame 6 (3-step difference 2 cm >= 1.75 phi_m),
   // none from frame 7: a run of 5 steps.
   const std::vector<double> z = {0.2, 0.2, 0.22, 0.24, 0.26, 0.26, 0.26, 0.26, 0.26, 0.26};
   const LabelVocabulary vz = VariableVocabulary("hand_z");
@@ -380,9 +380,9 @@ TEST(StreamingPrimitives, LatencyIsOneFrameExceptHandZAndDemoLong) {
   const LiveRun run = RunLive(live, timed, 1, 1, d.primary_stream().end_time());
   const int32_t hz = live.StreamIndex("hand_z"), dl = live.StreamIndex("demo_long");
   // Frames per step at 30 Hz: 4.5; a step is sampled when the next frame
-  // arrives, so an event of frame f is out after at most frame f + 1 … except
+  // arrives, so an event of frame f is out after at most frame f + 1 ... except
   // hand_z (and demo_long, which waits for it), out within
-  // long_motion_steps − 1 more steps: 3 × 4.5 frames, rounded up, + 1.
+  // long_motion_steps - 1 more steps: 3 x 4.5 frames, rounded up, + 1.
   const int64_t n = static_cast<int64_t>(timed.size());
   for (size_t i = 0; i < run.all.size(); ++i) {
     const LiveEvent& e = run.all[i];
@@ -399,7 +399,7 @@ TEST(StreamingPrimitives, LatencyIsOneFrameExceptHandZAndDemoLong) {
 TEST(StreamingPrimitives, CompleteUntilTrailsTheLastFrameByAtMostTheHandZLatency) {
   // At 30 Hz with long_motion_steps 4: a step is sampled one frame after its
   // time, hand_z waits up to 3 more steps, its pending run starts on the
-  // frame of a step: complete_until ≥ last time − (4 × 0.15 s + 2 frames).
+  // frame of a step: complete_until >= last time - (4 x 0.15 s + 2 frames).
   const std::vector<RawFrame> frames = RealisticFrames(30, 5);
   StreamingPrimitives live({});
   double worst = 0;
@@ -429,7 +429,7 @@ TEST(StreamingPrimitives, LeadingGapsWaitForTheFirstValue) {
     EXPECT_TRUE(u.steps.empty());
   }
   const LiveUpdate& u = live.Push(frames[10]);
-  EXPECT_EQ(u.steps.size(), 10u);  // steps 0 … 9 (τ ≤ 1.35 s < frame 10's 1.5 s)
+  EXPECT_EQ(u.steps.size(), 10u);  // steps 0 ... 9 (tau <= 1.35 s < frame 10's 1.5 s)
   EXPECT_EQ(u.steps[0].sample.flexion[0], 80.0);
   live.Reset();
   ExpectSameAsBatch(d, RunLive(live, frames, 1, 1, std::nullopt), {}, {});

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Tests of the primitive-variable streams (seed 003 §3.2.1, §4): fixed
+// Tests of the primitive-variable streams (seed 003 section 3.2.1, section 4): fixed
 // vocabularies with stable ids, sampling onto 0.15 s steps, per-frame tracks
 // with only the changes kept, hand_z's long/short runs, demo_short, the
 // demo_long merge, and located errors for bad data.
@@ -59,7 +59,7 @@ TEST(Vocabulary, IsFixedWithStableIds) {
   const LabelVocabulary xyz = VariableVocabulary("hand_xyz");
   EXPECT_EQ(xyz.size(), 125);
   EXPECT_EQ(xyz.Name(0), "none");
-  // id = x·25 + y·5 + z with none, +, +fast, −, −fast = 0 … 4.
+  // id = x*25 + y*5 + z with none, +, +fast, -, -fast = 0 ... 4.
   EXPECT_EQ(xyz.Id("+x"), 25);
   EXPECT_EQ(xyz.Id("-z_fast"), 4);
   EXPECT_EQ(xyz.Id("+x -y +z_fast"), 25 + 15 + 2);
@@ -93,7 +93,7 @@ TEST(Vocabulary, IsFixedWithStableIds) {
 }
 
 TEST(Sampling, StepsAtPointOneFiveSecondsTakeTheFrameAtOrBefore) {
-  // 30 Hz: step k at 0.15·k s takes frame floor(4.5·k): 0, 4, 9, 13, 18.
+  // 30 Hz: step k at 0.15*k s takes frame floor(4.5*k): 0, 4, 9, 13, 18.
   const Demonstration d = MakeDemo(20, 30.0, [](int t, auto g, auto) { g(0) = t; });
   const SampledHand s = SampleHand(d, {});
   EXPECT_EQ(s.frames, (std::vector<int64_t>{0, 4, 9, 13, 18}));
@@ -112,7 +112,7 @@ TEST(Sampling, OtherStreamsAreHeldAtTheirLastFrame) {
   p << 0, 0, 0, 0, 0, 1, 0, 0, 2, 0, 0, 3;
   d.streams[1].second = TimeSeries::WithRate(p, Named({"pos_x", "pos_y", "pos_z"}), 5.0);
   const SampledHand s = SampleHand(d, {});
-  // Steps 0, 0.15, 0.3, 0.45, 0.6, 0.75, 0.9 → tracker frames 0, 0, 1, 2, 3, 3, 3.
+  // Steps 0, 0.15, 0.3, 0.45, 0.6, 0.75, 0.9 -> tracker frames 0, 0, 1, 2, 3, 3, 3.
   std::vector<double> z;
   for (Eigen::Index k = 0; k < s.samples.position.rows(); ++k)
     z.push_back(s.samples.position(k, 2));
@@ -174,9 +174,9 @@ Demonstration Rising(int frames, int from, int up, double per_step = 0.02) {
 }
 
 TEST(Streams, HandZRunsAreLongOrShort) {
-  // Default long_motion_steps = 4. Rising 2 cm/step (≥ φ_m) at frames 3–6:
-  // frames 3–6 by the 1-step rule, then 7 (d2 = 2 cm ≥ 1.5 φ_m) and 8
-  // (d3 = 2 cm ≥ 1.75 φ_m) by the multi-step rule, which still spans the
+  // Default long_motion_steps = 4. Rising 2 cm/step (>= phi_m) at frames 3-6:
+  // frames 3-6 by the 1-step rule, then 7 (d2 = 2 cm >= 1.5 phi_m) and 8
+  // (d3 = 2 cm >= 1.75 phi_m) by the multi-step rule, which still spans the
   // last movement: one run of 6 steps, long.
   auto s = ExtractPrimitives(Rising(12, 2, 4), {}, {.step_s = 0});
   EXPECT_EQ(Events(s.stream("hand_z")),
@@ -185,7 +185,7 @@ TEST(Streams, HandZRunsAreLongOrShort) {
   s = ExtractPrimitives(Rising(12, 2, 1), {}, {.step_s = 0});
   EXPECT_EQ(Events(s.stream("hand_z")),
             (std::vector<std::string>{"0:none", "3:+z_short", "6:none"}));
-  // Falling fast (6 cm/step) at frames 3–4: fast by d1 at 3–4, then slow by
+  // Falling fast (6 cm/step) at frames 3-4: fast by d1 at 3-4, then slow by
   // d2 (frame 5) and d3 (frame 6): two short runs.
   s = ExtractPrimitives(Rising(12, 2, 2, -0.06), {}, {.step_s = 0});
   EXPECT_EQ(Events(s.stream("hand_z")),
@@ -206,10 +206,10 @@ TEST(Streams, TracksCoverEveryFrameAndKeepOnlyChanges) {
   const PrimitiveStreams s = ExtractPrimitives(d, {}, {});
   const PrimitiveStream& xyz = s.stream("hand_xyz");
   ASSERT_EQ(xyz.track.num_frames(), 60);
-  // Steps: k·0.15 s → frames 0, 4, 9, 13, 18, 22, 27, 31, 36, 40, …; z at
-  // those frames: 0 up to frame 13, then 2, 3.78, 6, 6, 6, 6 cm. Steps 4–6
-  // move by d1 ≥ 1 cm; step 7 (frame 31) by d2 = 2.2 cm ≥ 1.5 cm, step 8
-  // (frame 36) by d3 = 2.2 cm ≥ 1.75 cm; step 9 (frame 40) is still.
+  // Steps: k*0.15 s -> frames 0, 4, 9, 13, 18, 22, 27, 31, 36, 40, ...; z at
+  // those frames: 0 up to frame 13, then 2, 3.78, 6, 6, 6, 6 cm. Steps 4-6
+  // move by d1 >= 1 cm; step 7 (frame 31) by d2 = 2.2 cm >= 1.5 cm, step 8
+  // (frame 36) by d3 = 2.2 cm >= 1.75 cm; step 9 (frame 40) is still.
   EXPECT_EQ(Events(xyz), (std::vector<std::string>{"0:none", "18:+z", "40:none"}));
   for (int64_t t = 0; t < 60; ++t) {
     EXPECT_EQ(xyz.track[t], (t >= 18 && t < 40) ? xyz.vocabulary.Id("+z") : 0) << t;
@@ -231,18 +231,18 @@ TEST(Streams, TracksCoverEveryFrameAndKeepOnlyChanges) {
 }
 
 TEST(Streams, FingersGestureAndContact) {
-  // 10 Hz, step_s = 0: all fingers close 10°/step from frame 2 to frame 8
-  // (10° → 70°); index touches from frame 5 (1 N), strongly from frame 7 (6 N).
+  // 10 Hz, step_s = 0: all fingers close 10 deg/step from frame 2 to frame 8
+  // (10 deg -> 70 deg); index touches from frame 5 (1 N), strongly from frame 7 (6 N).
   const Demonstration d = MakeDemo(10, 10.0, [](int t, auto g, auto) {
     for (int i = 0; i < 5; ++i) g(i) = 10 + 10.0 * std::clamp(t - 2, 0, 6);
     g(6) = t >= 7 ? 6 : t >= 5 ? 1 : 0;
   });
   const PrimitiveStreams s = ExtractPrimitives(d, {}, {.step_s = 0});
-  // Flexion per frame: 10 10 10 20 30 40 50 60 70 70: open ≤ 30 < half ≤ 60 < closed.
+  // Flexion per frame: 10 10 10 20 30 40 50 60 70 70: open <= 30 < half <= 60 < closed.
   EXPECT_EQ(Events(s.stream("finger_bending")),
             (std::vector<std::string>{"0:open5_half0_closed0", "5:open0_half5_closed0",
                                       "8:open0_half0_closed5"}));
-  // 3-step change: frame 3: 10, frame 4: 20, … > 10 from frame 4; frame 9: 70 − 50 = 20.
+  // 3-step change: frame 3: 10, frame 4: 20, ... > 10 from frame 4; frame 9: 70 - 50 = 20.
   EXPECT_EQ(Events(s.stream("hand_gesture")), (std::vector<std::string>{"0:none", "4:closing"}));
   EXPECT_EQ(Events(s.stream("finger_pressure")),
             (std::vector<std::string>{"0:none5_contact0_strong0", "5:none4_contact1_strong0",

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Tests of the feature sets (src/recognition/features.cc) and of the
 // segmentation evaluation runner (src/recognition/evaluation.cc) on a tiny
-// synthetic dataset generated here: 3 subjects × 2 trials, 3 gestures in a
+// synthetic dataset generated here: 3 subjects x 2 trials, 3 gestures in a
 // fixed cycle, 2 channels whose means separate the gestures under noise.
 #include "apprentice/recognition/evaluation.h"
 
@@ -48,7 +48,7 @@ size_t CountMatches(const std::string& set) {
 TEST(FeatureSets, ChannelCountsOnJigsawsNames) {
   // seed001: positions 3+3, linear velocities 3+3, rotational 3+3, gripper 1+1 (issue 6).
   EXPECT_EQ(CountMatches("seed001"), 20u);
-  EXPECT_EQ(CountMatches("slave"), 38u);  // + 2 × 9 rotation-matrix entries.
+  EXPECT_EQ(CountMatches("slave"), 38u);  // + 2 x 9 rotation-matrix entries.
   EXPECT_EQ(CountMatches("slave+master"), 40u);
   EXPECT_EQ(CountMatches("all"), 76u);
   const auto idx =
@@ -78,7 +78,7 @@ TEST(FeatureSets, StackContextClampsEdges) {
   x << 10, 11, 12, 13;
   const FrameMatrix s = StackContext(x, {1, 2});
   ASSERT_EQ(s.cols(), 5);
-  // Hand-computed: row t = [x(t), x(t−1), x(t+1), x(t−2), x(t+2)], indices clamped to [0, 3].
+  // Hand-computed: row t = [x(t), x(t-1), x(t+1), x(t-2), x(t+2)], indices clamped to [0, 3].
   FrameMatrix expected(4, 5);
   expected << 10, 10, 11, 10, 12,  //
       11, 10, 12, 10, 13,          //
@@ -103,7 +103,7 @@ TEST(FeatureSets, NormaliseTrialCentresAndScalesOnlyTheChosenColumns) {
   EXPECT_EQ(c, expected);
   const FrameMatrix z = NormaliseTrial(x, "z-score", {0, 1, 2});
   for (Eigen::Index j = 0; j < 3; ++j) EXPECT_NEAR(z.col(j).mean(), 0.0, 1e-12) << j;
-  // Column 0: deviations −2, −1, 0, 3, population variance 14/4.
+  // Column 0: deviations -2, -1, 0, 3, population variance 14/4.
   EXPECT_NEAR(z(3, 0), 3 / std::sqrt(14.0 / 4), 1e-12);
   EXPECT_NEAR(std::sqrt(z.col(1).squaredNorm() / 4), 1.0, 1e-12);
   EXPECT_EQ(z.col(2), Eigen::VectorXd::Zero(4));  // Constant: centred, not divided by 0.
@@ -121,11 +121,11 @@ TEST(FeatureSets, NormaliseTrialCentresAndScalesOnlyTheChosenColumns) {
 constexpr int kSubjects = 3;
 constexpr int kTrials = 2;
 
-// `shift` moves every frame of the trial by (shift, −shift): a subject who
+// `shift` moves every frame of the trial by (shift, -shift): a subject who
 // works elsewhere in the workspace.
 Demonstration MakeTrial(int subject, int trial, uint64_t seed, double noise, double shift = 0) {
   demonstrator::Rng rng(seed);
-  // Gesture means (0, 0), (3, 0), (0, 3): 3 apart, each pair separable at noise σ ≈ 1.
+  // Gesture means (0, 0), (3, 0), (0, 3): 3 apart, each pair separable at noise sigma ~ 1.
   const double means[3][2] = {{0, 0}, {3, 0}, {0, 3}};
   std::vector<int32_t> labels(5, kUnlabelled);  // An unlabelled start, as JIGSAWS trials have.
   for (int run = 0; run < 6; ++run) {
@@ -174,7 +174,7 @@ Dataset MakeDataset(double noise = 1.0, bool with_unlabelled_trial = false,
 }
 
 // Small and fast: no smoothing (so the per-frame SVM errs and over-segments),
-// a 2 × 1 grid, every 2nd frame.
+// a 2 x 1 grid, every 2nd frame.
 SegmentationEvalOptions TinyOptions(const std::string& method) {
   SegmentationEvalOptions o;
   o.method = method;
@@ -193,8 +193,8 @@ TEST(FitFrameFeatures, ScalingLearnsFromTrainingTrialsOnly) {
   const FrameFeatures a = FitFrameFeatures(d, {0, 1}, f);
   const FrameFeatures b = FitFrameFeatures(d, {0, 1, 4}, f);
   const FrameMatrix xa = a.Apply(d[0]);
-  // seed 001 §4.3: offset = mean of the training sequences' minima, range =
-  // mean of maxima − that; computed here by hand from trials 0 and 1.
+  // seed 001 section 4.3: offset = mean of the training sequences' minima, range =
+  // mean of maxima - that; computed here by hand from trials 0 and 1.
   const auto& s0 = d[0].primary_stream().frames();
   const auto& s1 = d[1].primary_stream().frames();
   const double lo = (s0.col(0).minCoeff() + s1.col(0).minCoeff()) / 2;
@@ -224,7 +224,7 @@ TEST(FitFrameFeatures, TrialNormalisationGivesZeroMeanColumnsInEveryTrial) {
     const FrameMatrix p = plain.Apply(d[i]);
     ASSERT_EQ(x.cols(), 6);
     EXPECT_NEAR(x.col(0).mean(), 0.0, 1e-12) << i;  // pos_x centred on the trial's own mean.
-    // The stacked copies come from the normalised frames: mean ≈ 0 up to the clamped edges.
+    // The stacked copies come from the normalised frames: mean ~ 0 up to the clamped edges.
     EXPECT_NEAR(x.col(2).mean(), 0.0, 0.05) << i;
     EXPECT_EQ(x.col(1), p.col(1)) << i;  // pos_y is not chosen: the global scaling only.
     EXPECT_NEAR(x(7, 0), p(7, 0) - p.col(0).mean(), 1e-12) << i;
@@ -283,15 +283,15 @@ TEST(EvaluateSegmentation, SvmHmmBeatsSvmOnEditScoreAndSharesTheCache) {
   const eval::SegmentationResult hmm = EvaluateSegmentation(d, o);
   for (const auto& f : svm.folds) EXPECT_EQ(f.details.at("cache"), "miss");
   for (const auto& f : hmm.folds) EXPECT_EQ(f.details.at("cache"), "memory");
-  // Noise σ = 1 around means 3 apart (≈ 7 % pairwise error per frame): the per-frame SVM errs on
-  // isolated frames (over-segmentation); the HMM's durations and grammar remove them.
+  // Noise sigma = 1 around means 3 apart (~ 7 % pairwise error per frame): the per-frame SVM errs
+  // on isolated frames (over-segmentation); the HMM's durations and grammar remove them.
   EXPECT_GT(hmm.overall.edit_score, svm.overall.edit_score + 0.2);
   EXPECT_GE(hmm.overall.frame_accuracy, svm.overall.frame_accuracy);
   EXPECT_GT(hmm.overall.f1_50, svm.overall.f1_50);
 }
 
 TEST(EvaluateSegmentation, TrialCentringMissesTheCacheAndUndoesSubjectShifts) {
-  // Every subject works 4 units further along (1, −1) than the previous one:
+  // Every subject works 4 units further along (1, -1) than the previous one:
   // under LOUO the held-out subject's frames lie outside the training range,
   // until each trial is centred on its own mean.
   const Dataset d = MakeDataset(1.0, false, 4.0);
@@ -437,7 +437,7 @@ TEST(EvaluateSegmentation, CorruptOrForeignCacheFilesAreRecomputed) {
             1);
   EXPECT_EQ(io::DumpJson(WithoutRunDetails(relabelled)), io::DumpJson(WithoutRunDetails(first)));
 
-  io::WriteFileAtomically(files[0], std::string(1 << 20, '\x81'));    // [[[[…
+  io::WriteFileAtomically(files[0], std::string(1 << 20, '\x81'));    // [[[[...
   std::string huge_array("\x9b\xff\xff\xff\xff\xff\xff\xff\xff", 9);  // 2^64 - 1 elements
   io::WriteFileAtomically(files[1], huge_array);
   const eval::SegmentationResult fourth = EvaluateSegmentation(d, o);
@@ -470,9 +470,9 @@ struct SelectionData {
   std::vector<int32_t> groups;
 };
 
-// 6 trials in 3 groups; 3 actions in runs of 15–40 frames; a classifier right
-// with probability 0.6–0.9 per frame that otherwise bursts onto a wrong class
-// for 1–4 frames (over-segmentation the decoder has to smooth away).
+// 6 trials in 3 groups; 3 actions in runs of 15-40 frames; a classifier right
+// with probability 0.6-0.9 per frame that otherwise bursts onto a wrong class
+// for 1-4 frames (over-segmentation the decoder has to smooth away).
 SelectionData MakeSelectionData() {
   SelectionData d;
   demonstrator::Rng rng(11);

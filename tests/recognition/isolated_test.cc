@@ -33,7 +33,7 @@ using ::testing::HasSubstr;
 class Noise {
  public:
   explicit Noise(uint64_t seed) : state_(seed) {}
-  double Uniform() {  // [−1, 1)
+  double Uniform() {  // [-1, 1)
     uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
@@ -46,7 +46,7 @@ class Noise {
 };
 
 // Class 0 "sine", 1 "square", 2 "ramp", each with a random phase or offset
-// in a small range and uniform noise of ±0.15: 40 frames × 2 channels (the
+// in a small range and uniform noise of +/-0.15: 40 frames x 2 channels (the
 // second channel is the first's shape at half amplitude, reversed in time).
 FrameMatrix Shape(int shape, Noise& noise) {
   constexpr Eigen::Index kFrames = 40;
@@ -104,7 +104,7 @@ double Accuracy(const eval::ClassificationResult& r) {
 
 ClassificationEvalOptions Svm(std::string protocol = "split") {
   // Every cell of the default grid separates the training series' inner
-  // folds, and ties go to the smallest C and γ: so small a training set
+  // folds, and ties go to the smallest C and gamma: so small a training set
   // makes that cell too smooth. A grid without the smoothest cells.
   return {.method = "svm-summary",
           .protocol = std::move(protocol),
@@ -116,10 +116,10 @@ ClassificationEvalOptions Hmm(std::string protocol = "split") {
 }
 
 TEST(SummaryFeaturesTest, MatchHandComputedValues) {
-  // x = [1, 3, 2, 6]: mean 3; population std √(14/4) (deviations −2, 0, −1,
+  // x = [1, 3, 2, 6]: mean 3; population std sqrt(14/4) (deviations -2, 0, -1,
   // 3); sorted [1, 2, 3, 6], numpy-linear quantiles at h = 0.75, 1.5, 2.25:
-  // 1.75, 2.5, 3.75; mean |Δx| = (2 + 1 + 4)/3; slope Σ(u − 1.5)(x − 3) /
-  // Σ(u − 1.5)² = 7/5 (numpy.polyfit([0,1,2,3], x, 1)[0] = 1.4).
+  // 1.75, 2.5, 3.75; mean |Deltax| = (2 + 1 + 4)/3; slope Sigma(u - 1.5)(x - 3) /
+  // Sigma(u - 1.5)^2 = 7/5 (numpy.polyfit([0,1,2,3], x, 1)[0] = 1.4).
   // y = 0 everywhere: every statistic 0.
   FrameMatrix m(4, 2);
   m << 1, 0, 3, 0, 2, 0, 6, 0;
@@ -133,7 +133,7 @@ TEST(SummaryFeaturesTest, MatchHandComputedValues) {
 }
 
 TEST(SummaryFeaturesTest, ResampledSeriesAndDifferenceFollowTheStatistics) {
-  // P = 3 points at frame positions 0, 1.5, 3: 1, (3 + 2)/2, 6; Δx = [2, −1, 4]
+  // P = 3 points at frame positions 0, 1.5, 3: 1, (3 + 2)/2, 6; Deltax = [2, -1, 4]
   // has 3 frames, so its 3 points are its values.
   FrameMatrix m(4, 2);
   m << 1, 0, 3, 0, 2, 0, 6, 0;
@@ -266,8 +266,8 @@ TEST(EvaluateClassificationTest, SplitTestsExactlyTheTestSeries) {
 }
 
 TEST(EvaluateClassificationTest, TrainingLabelsComeFromTheTrainingSeriesOnly) {
-  // The test series carry the wrong class names, rotated (sine → square →
-  // ramp → sine). A method that learns from the training series only predicts
+  // The test series carry the wrong class names, rotated (sine -> square ->
+  // ramp -> sine). A method that learns from the training series only predicts
   // their true shapes, so it gets every rotated label wrong: accuracy 0.
   Dataset base = Synthetic(12, 6, 16);
   std::vector<Demonstration> demos = base.demonstrations();
@@ -287,7 +287,7 @@ TEST(EvaluateClassificationTest, KFoldHoldsEverySeriesOutOnceStratified) {
   ASSERT_EQ(r.folds.size(), 3u);
   std::multiset<std::string> held_out;
   for (const auto& f : r.folds) {
-    // Stratified: 27 series, 9 per class, 3 folds → 3 of each class per fold.
+    // Stratified: 27 series, 9 per class, 3 folds -> 3 of each class per fold.
     std::vector<int> per_class(3, 0);
     for (int32_t t : f.truth) per_class[static_cast<size_t>(t)] += 1;
     EXPECT_THAT(per_class, ElementsAre(3, 3, 3)) << f.name;

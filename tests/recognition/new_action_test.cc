@@ -38,7 +38,7 @@ Eigen::MatrixXd EvenConfusion(Eigen::Index k, double hit) {
 }
 
 // Per-frame truth of one demonstration of `path`: a geometric number of
-// frames (≥ 1) per primitive with self-loop stay[k].
+// frames (>= 1) per primitive with self-loop stay[k].
 std::vector<int32_t> SampleTruth(std::mt19937_64& rng, const std::vector<int32_t>& path,
                                  const std::vector<double>& stay) {
   std::vector<int32_t> truth;
@@ -57,7 +57,7 @@ std::vector<int32_t> Observe(std::mt19937_64& rng, const std::vector<int32_t>& t
   return out;
 }
 
-// 20 demonstrations of the path 0 → 2 → 3 → 4 over 5 primitives, observed
+// 20 demonstrations of the path 0 -> 2 -> 3 -> 4 over 5 primitives, observed
 // through a 70 %-correct classifier.
 struct Synthetic {
   Eigen::MatrixXd confusion = EvenConfusion(5, 0.7);
@@ -75,21 +75,21 @@ TEST(SearchActionStructure, RecoversTheGeneratingPathAndRanksItFirst) {
   const Synthetic s;
   const StructureSearchResult r =
       SearchActionStructure(s.confusion, s.outputs, {.first = 0, .last = 4});
-  // Free middle primitives {1, 2, 3}: 3 paths of 3 states + 3 · 2 of 4 states.
+  // Free middle primitives {1, 2, 3}: 3 paths of 3 states + 3 * 2 of 4 states.
   ASSERT_EQ(r.ranked.size(), 9u);
   EXPECT_EQ(r.ranked.front().path, s.path);
   for (size_t i = 1; i < r.ranked.size(); ++i) {
     EXPECT_GE(r.ranked[i - 1].log_likelihood, r.ranked[i].log_likelihood);
   }
-  // The trained self-loops estimate the generating ones (≈ 200 frames per
-  // state: standard error ≈ 0.02).
+  // The trained self-loops estimate the generating ones (~ 200 frames per
+  // state: standard error ~ 0.02).
   const Eigen::MatrixXd& a = r.ranked.front().model.chain().transitions();
   for (Eigen::Index k = 0; k < 4; ++k) EXPECT_NEAR(a(k, k), s.stay[static_cast<size_t>(k)], 0.06);
 }
 
 TEST(SearchActionStructure, FreeSearchAlsoFindsThePath) {
   // No fixed ends: every path of 3 or 4 distinct primitives out of 4,
-  // 4 · 3 · 2 + 4 · 3 · 2 · 1 = 48 paths; 12 demonstrations of 2 → 0 → 3 → 1.
+  // 4 * 3 * 2 + 4 * 3 * 2 * 1 = 48 paths; 12 demonstrations of 2 -> 0 -> 3 -> 1.
   const Eigen::MatrixXd c = EvenConfusion(4, 0.7);
   const std::vector<int32_t> path = {2, 0, 3, 1};
   std::mt19937_64 rng(5);
@@ -103,9 +103,9 @@ TEST(SearchActionStructure, FreeSearchAlsoFindsThePath) {
 }
 
 TEST(SearchActionStructure, EnumeratesTheSeedsSixteenModels) {
-  // seed 001 §5.3 / Fig. 14: 7 primitives, approach (0) first, remove (5)
-  // last, middles from grasp, rotate, push-forward, push-side (1–4):
-  // 4 three-state and 4 · 3 four-state models.
+  // seed 001 section 5.3 / Fig. 14: 7 primitives, approach (0) first, remove (5)
+  // last, middles from grasp, rotate, push-forward, push-side (1-4):
+  // 4 three-state and 4 * 3 four-state models.
   const Eigen::MatrixXd c = EvenConfusion(7, 0.6);
   const std::vector<std::vector<int32_t>> demos = {{0, 0, 1, 2, 5, 5}, {0, 3, 3, 4, 5}};
   const StructureSearchResult r = SearchActionStructure(
@@ -138,7 +138,7 @@ TEST(SearchActionStructure, TrainsTransitionsOnlyEmissionsStayBitIdentical) {
     for (const auto& x : s.outputs) total += cand.model.LogLikelihood(x);
     EXPECT_DOUBLE_EQ(cand.log_likelihood, total);
     EXPECT_DOUBLE_EQ(cand.log10_likelihood, total / std::numbers::ln10);
-    // Baum–Welch never lowers the likelihood of its start.
+    // Baum-Welch never lowers the likelihood of its start.
     const auto n = static_cast<Eigen::Index>(cand.path.size());
     double mean = 0.0;
     for (const auto& x : s.outputs) mean += static_cast<double>(x.size());
@@ -209,15 +209,15 @@ TEST(SearchActionStructure, MalformedInputThrows) {
 
 TEST(PathHmm, ForwardLikelihoodEqualsEnumeratedPaths) {
   // Brute force: sum over every left-to-right state path of 3 states over 5
-  // frames (must start in state 0 and end in state 2) of Π transitions ·
-  // Π emissions · exit.
+  // frames (must start in state 0 and end in state 2) of Pi transitions *
+  // Pi emissions * exit.
   const Eigen::MatrixXd c = EvenConfusion(4, 0.6);
   const std::vector<int32_t> path = {3, 0, 2};
   const Eigen::Vector3d stay(0.7, 0.5, 0.6);
   const auto hmm = PathHmm(path, stay, c);
   const std::vector<int32_t> x = {3, 1, 0, 2, 2};
   double brute = 0.0;
-  // Durations d0, d1, d2 ≥ 1 with d0 + d1 + d2 = 5.
+  // Durations d0, d1, d2 >= 1 with d0 + d1 + d2 = 5.
   for (int d0 = 1; d0 <= 3; ++d0) {
     for (int d1 = 1; d0 + d1 <= 4; ++d1) {
       const int d2 = 5 - d0 - d1;
@@ -259,7 +259,7 @@ TEST(EstimateConfusion, CountsPlusPseudoCountsPerRow) {
   EXPECT_THROW(EstimateConfusion(outside, only0, 2), InvalidArgument);
 }
 
-// A network of primitives A, B, C, D (0–3) with actions x = A-B-D and
+// A network of primitives A, B, C, D (0-3) with actions x = A-B-D and
 // y = A-C-D learnt from one labelled demonstration each.
 ActionNetwork TinyNetwork(const Eigen::MatrixXd& confusion) {
   const std::vector<std::vector<int32_t>> truth = {{0, 0, 0, 1, 1, 1, 3}, {0, 0, 2, 2, 3, 3}};
@@ -271,8 +271,8 @@ TEST(FitActionNetwork, SelfLoopsAndGrammarFromLabelledCounts) {
   const ActionNetwork net = TinyNetwork(EvenConfusion(4, 0.7));
   const auto& flat = net.network.hmm().chain();
   // Self-loops (stays + 1) / (frames + 2): A (3 + 1) / (5 + 2), B (2 + 1) /
-  // (3 + 2), C (1 + 1) / (2 + 2), D (1 + 1) / (3 + 2). Grammar: A → B, A → C
-  // once each; B → D, C → D; D ends both.
+  // (3 + 2), C (1 + 1) / (2 + 2), D (1 + 1) / (3 + 2). Grammar: A -> B, A -> C
+  // once each; B -> D, C -> D; D ends both.
   EXPECT_NEAR(flat.transitions()(0, 0), 4.0 / 7.0, 1e-12);
   EXPECT_NEAR(flat.transitions()(0, 1), 3.0 / 7.0 * 0.5, 1e-12);
   EXPECT_NEAR(flat.transitions()(0, 2), 3.0 / 7.0 * 0.5, 1e-12);
@@ -313,7 +313,7 @@ TEST(EmbedNewAction, FlatRowsAreHandComputedWeightedAverages) {
   StructureCandidate cand{path, 0.0,  0.0,
                           0,    true, PathHmm(path, Eigen::Vector4d(0.8, 0.7, 0.6, 0.5), c)};
   const ActionNetwork out = EmbedNewAction(net, "z", cand);
-  // seed 001 §3.3 / Fig. 4 by hand. Usage: A and D by 2 actions of the
+  // seed 001 section 3.3 / Fig. 4 by hand. Usage: A and D by 2 actions of the
   // network, B and C by 1; every primitive by the 1 new action. Rows of the
   // flat chain [A B C D | end] (network; action):
   //   A: [4/7, 3/14, 3/14, 0 | 0]; [0.8, 0.2, 0, 0 | 0]   weights 2 : 1
@@ -376,7 +376,7 @@ TEST(CorruptLabels, DeterministicAndDistributedAsTheConfusion) {
   EXPECT_EQ(a, CorruptLabels(truth, c, 1.0, 5));
   EXPECT_NE(a, CorruptLabels(truth, c, 1.0, 6));
   // mean_run 1: every frame drawn afresh; 10 000 draws per row, standard
-  // error ≈ 0.005 per cell.
+  // error ~ 0.005 per cell.
   const std::vector<std::vector<int32_t>> ts = {truth}, os = {a};
   const Eigen::MatrixXd m = EstimateConfusion(ts, os, 3, 0.0);
   EXPECT_LT((m - c).cwiseAbs().maxCoeff(), 0.025);

@@ -24,8 +24,8 @@ namespace {
 
 using demonstrator::Rng;
 
-// A negative-binomial duration: the sum of n geometric durations on {1, 2, …}
-// with continuation probability p (mean n / (1 − p), variance n p / (1 − p)²).
+// A negative-binomial duration: the sum of n geometric durations on {1, 2, ...}
+// with continuation probability p (mean n / (1 - p), variance n p / (1 - p)^2).
 int64_t SampleDuration(Rng& rng, int n, double p) {
   int64_t d = 0;
   for (int i = 0; i < n; ++i) {
@@ -95,7 +95,7 @@ std::vector<int32_t> RunLabels(const std::vector<int32_t>& labels) {
   return out;
 }
 
-// Segmental edit score (Lea et al. 2016, MS-TCN's evaluation): 1 − Levenshtein
+// Segmental edit score (Lea et al. 2016, MS-TCN's evaluation): 1 - Levenshtein
 // distance of the run-label sequences / the longer one's length.
 double EditScore(const std::vector<int32_t>& predicted, const std::vector<int32_t>& truth) {
   const std::vector<int32_t> p = RunLabels(predicted), q = RunLabels(truth);
@@ -135,13 +135,13 @@ TEST(ClassifierHmmTest, GrammarConfusionAndDurationsEqualHandCounts) {
   const ClassifierHmm hmm = ClassifierHmm::Fit(ex.truth, ex.outputs, 3,
                                                {.duration = {.model = DurationModel::kGeometric}});
   const io::Json d = hmm.Describe();
-  // Runs: trial 0 = 0(2) → 1(3), gap, 2(2); trial 1 = 1(2) → 0(3). Counted by
-  // hand: first runs {0, 1}, adjacent pairs 0→1 and 1→0 (the gap breaks
-  // 1 → 2). With pseudo-count 1 on initial and every j ≠ i (no end, no repeat):
+  // Runs: trial 0 = 0(2) -> 1(3), gap, 2(2); trial 1 = 1(2) -> 0(3). Counted by
+  // hand: first runs {0, 1}, adjacent pairs 0->1 and 1->0 (the gap breaks
+  // 1 -> 2). With pseudo-count 1 on initial and every j != i (no end, no repeat):
   //   initial = (1+1, 1+1, 0+1) / 5
-  //   row 0: to 1: 1+1, to 2: 0+1 → / 3
-  //   row 1: to 0: 1+1, to 2: 0+1 → / 3
-  //   row 2: to 0: 0+1, to 1: 0+1 → / 2
+  //   row 0: to 1: 1+1, to 2: 0+1 -> / 3
+  //   row 1: to 0: 1+1, to 2: 0+1 -> / 3
+  //   row 2: to 0: 0+1, to 1: 0+1 -> / 2
   const std::vector<double> initial = {0.4, 0.4, 0.2};
   const std::vector<std::vector<double>> transitions = {
       {0.0, 2.0 / 3, 1.0 / 3}, {2.0 / 3, 0.0, 1.0 / 3}, {0.5, 0.5, 0.0}};
@@ -153,9 +153,9 @@ TEST(ClassifierHmmTest, GrammarConfusionAndDurationsEqualHandCounts) {
     }
   }
   // Confusion counts on labelled frames (the unlabelled frame 5 is left out):
-  //   truth 0: decisions 0, 1 (trial 0) and 0, 2, 0 (trial 1) → (3, 1, 1)
-  //   truth 1: decisions 1, 1, 0 and 1, 1                     → (1, 4, 0)
-  //   truth 2: decisions 2, 2                                  → (0, 0, 2)
+  //   truth 0: decisions 0, 1 (trial 0) and 0, 2, 0 (trial 1) -> (3, 1, 1)
+  //   truth 1: decisions 1, 1, 0 and 1, 1                     -> (1, 4, 0)
+  //   truth 2: decisions 2, 2                                  -> (0, 0, 2)
   // plus 1 per cell, rows normalised.
   const std::vector<std::vector<double>> confusion = {
       {4.0 / 8, 2.0 / 8, 2.0 / 8}, {2.0 / 8, 5.0 / 8, 1.0 / 8}, {1.0 / 5, 1.0 / 5, 3.0 / 5}};
@@ -165,7 +165,7 @@ TEST(ClassifierHmmTest, GrammarConfusionAndDurationsEqualHandCounts) {
     }
   }
   // Run lengths: action 0 {2, 3}, action 1 {3, 2}, action 2 {2}: geometric
-  // self-loops 1 − 1/2.5 = 0.6 and 1 − 1/2 = 0.5.
+  // self-loops 1 - 1/2.5 = 0.6 and 1 - 1/2 = 0.5.
   EXPECT_NEAR(d["actions"][0]["mean_duration"].get<double>(), 2.5, 1e-12);
   EXPECT_NEAR(d["actions"][0]["duration_variance"].get<double>(), 0.25, 1e-12);
   EXPECT_NEAR(d["actions"][0]["self_loop"].get<double>(), 0.6, 1e-12);
@@ -192,7 +192,7 @@ TEST(ClassifierHmmTest, FittedDurationsRecoverNegativeBinomial) {
   // Action 0: n = 4, p = 0.8 (mean 20, variance 80); action 1: n = 2, p = 0.9
   // (mean 20, variance 180). 600 runs of each, seeded. Tolerance: n exactly,
   // p within 0.02 (the moment estimates' standard errors at 600 runs give
-  // n̂ ∈ [3.8, 4.3] and [1.9, 2.2] before rounding, p̂ ± 0.005).
+  // n^  in  [3.8, 4.3] and [1.9, 2.2] before rounding, p^ +/- 0.005).
   Rng rng(20261215);
   const std::vector<ActionSpec> specs = {{4, 0.8}, {2, 0.9}};
   std::vector<LabelTrack> truth;
@@ -214,8 +214,8 @@ TEST(ClassifierHmmTest, FittedDurationsRecoverNegativeBinomial) {
 
 TEST(ClassifierHmmTest, DurationChainLengthsFollowTheOptions) {
   // Runs of 10 frames only (variance 0): kFitted would take n = m = 10 and
-  // p = 0, but min_self_loop 0.1 caps n at ⌊10 · 0.9⌋ = 9 (p = 0.1);
-  // kLeftToRight takes states_per_action = 4 (p = 1 − 4/10), and a cap of
+  // p = 0, but min_self_loop 0.1 caps n at floor(10 * 0.9) = 9 (p = 0.1);
+  // kLeftToRight takes states_per_action = 4 (p = 1 - 4/10), and a cap of
   // max_states = 3 wins for kFitted.
   const std::vector<int32_t> labels = [] {
     std::vector<int32_t> l;
@@ -318,7 +318,7 @@ struct FlatModel {
     for (size_t s : best) labels.push_back(action[s]);
     return labels;
   }
-  // Per frame the action of largest marginal Σ_paths p(path, x) [action at t],
+  // Per frame the action of largest marginal Sigma_paths p(path, x) [action at t],
   // summed over all N^T state paths (relative to the best path, so no underflow).
   std::vector<int32_t> BruteForceMarginals(const std::vector<int32_t>& decisions,
                                            const FrameMatrix& probs, size_t frames) const {
@@ -354,7 +354,7 @@ struct FlatModel {
 
 TEST(ClassifierHmmTest, DecodeEqualsBruteForceOverAllPaths) {
   // Viterbi: the best of all paths; posterior: the argmax of the summed marginals.
-  // Training: runs of 2–4 frames of two actions, a noisy classifier.
+  // Training: runs of 2-4 frames of two actions, a noisy classifier.
   const std::vector<int32_t> l0 = {0, 0, 0, 1, 1, 0, 0, 1, 1, 1, 1, 0, 0};
   const std::vector<int32_t> l1 = {1, 1, 0, 0, 0, 0, 1, 1, 0, 0};
   const std::vector<int32_t> d0 = {0, 1, 0, 1, 1, 0, 0, 0, 1, 1, 1, 0, 1};
@@ -495,7 +495,7 @@ TEST(ClassifierHmmTest, DurationModelsCutOverSegmentation) {
 // (5) GaussianHmmNetwork on well-separated synthetic Gaussian actions.
 
 // Action a has a + 1 hidden states (1, 2, 3); state s of action a emits
-// N((3a, 3s), 0.3²) in 2-D for 6–10 frames. Trials: 6 segments, the next
+// N((3a, 3s), 0.3^2) in 2-D for 6-10 frames. Trials: 6 segments, the next
 // action drawn uniformly from the other two.
 struct GaussianTrials {
   std::vector<FrameMatrix> features;
@@ -615,7 +615,7 @@ TEST(ClassifierHmmTest, MalformedInputsThrow) {
   const ClassifierHmm hmm = ClassifierHmm::Fit(ex.truth, ex.outputs, 3);
   APPRENTICE_EXPECT_THROW_WITH(hmm.Decode({{0, 5}, FrameMatrix()}), InvalidArgument,
                                "decoded trial frame 1: expected a decision in [0, 3) or −1");
-  // A missing decision (−1) contributes likelihood 1; an empty trial decodes to nothing.
+  // A missing decision (-1) contributes likelihood 1; an empty trial decodes to nothing.
   EXPECT_EQ(hmm.Decode({{-1, -1, -1}, FrameMatrix()}).num_frames(), 3);
   EXPECT_EQ(hmm.Decode({{}, FrameMatrix()}).num_frames(), 0);
   // Without pseudo-counts, a decision never seen for any action is impossible.
@@ -637,7 +637,7 @@ TEST(ClassifierHmmTest, MalformedInputsThrow) {
                                InvalidArgument, "needs 4×3 class probabilities, found 4×2");
   APPRENTICE_EXPECT_THROW_WITH(scaled.Decode({{}, FrameMatrix::Constant(4, 3, 1.5)}),
                                InvalidArgument, "");
-  // Zero probabilities are floored (no −∞), NaN rows are missing frames.
+  // Zero probabilities are floored (no -inf), NaN rows are missing frames.
   FrameMatrix q = FrameMatrix::Zero(3, 3);
   q(0, 0) = 1.0;
   q.row(1).setConstant(std::numeric_limits<double>::quiet_NaN());

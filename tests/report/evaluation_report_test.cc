@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Tests of the HTML report of an evaluation result: it has its sections, is
-// balanced and self-contained, same result → same bytes, atomic writes leave
+// balanced and self-contained, same result -> same bytes, atomic writes leave
 // no temporary file, and a result the result file refuses is refused too.
 
 #include "apprentice/report/evaluation_report.h"
@@ -51,7 +51,7 @@ TEST(EvaluationReport, SegmentationReportHasItsSections) {
       {"chosen",
        {{"emission_weight", 0.05}, {"decode", "posterior"}, {"transition_pseudo_count", 0}}}};
   const std::string html = ReportHtml(r, "B002");
-  // The per-fold "chosen" column: the SVM's (C, γ) and a selected decoder.
+  // The per-fold "chosen" column: the SVM's (C, gamma) and a selected decoder.
   EXPECT_NE(html.find("C 10, γ 0.0625"), std::string::npos);
   EXPECT_NE(html.find("C 10, γ 0.0625; decoder posterior, weight 0.05, pseudo-count 0"),
             std::string::npos);

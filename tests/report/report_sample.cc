@@ -25,7 +25,7 @@ using namespace apprentice::report;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// A smooth bump of height h centred at c with width w: a made-up Algorithm 1
+// A smooth bump of height h centred at c with width w: a made-up seed 003 Algorithm 1
 // initial-state probability around the start of an operation.
 double Bump(double t, double c, double w, double h) {
   return h * std::exp(-0.5 * (t - c) * (t - c) / (w * w));

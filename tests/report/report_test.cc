@@ -129,7 +129,7 @@ TEST(ComparisonTable, EmphasisAndDifferences) {
   EXPECT_EQ(t.num_columns(), 4u);
   const std::string html = t.ToHtml();
   EXPECT_EQ(BalanceError(html), "");
-  // 0.792 − 0.764 = +2.8 pp: better; 0.681 − 0.70 = −1.9 pp: worse.
+  // 0.792 - 0.764 = +2.8 pp: better; 0.681 - 0.70 = -1.9 pp: worse.
   EXPECT_NE(
       html.find("<td>operation accuracy</td><td class=\"num better\">79.2%</td>"
                 "<td class=\"num published\">76.4%</td><td class=\"num better\">+2.8 pp</td>"),
@@ -137,7 +137,7 @@ TEST(ComparisonTable, EmphasisAndDifferences) {
   EXPECT_NE(html.find("<td class=\"num worse\">68.1%</td><td class=\"num published\">70.0%</td>"
                       "<td class=\"num worse\">-1.9 pp</td>"),
             std::string::npos);
-  // Lower is better for wrong_op: −2.0 pp is better.
+  // Lower is better for wrong_op: -2.0 pp is better.
   EXPECT_NE(html.find("<td class=\"num better\">10.0%</td><td class=\"num published\">12.0%</td>"
                       "<td class=\"num better\">-2.0 pp</td>"),
             std::string::npos);

@@ -132,7 +132,7 @@ TEST(EscapeXml, ReplacesControlsAndInvalidUtf8) {
   EXPECT_EQ(EscapeXml("\xFF"), r);
   EXPECT_EQ(EscapeXml("\xC0\xAF"), r + r);                  // overlong '/'
   EXPECT_EQ(EscapeXml("\xED\xA0\x80"), r + r + r);          // surrogate U+D800
-  EXPECT_EQ(EscapeXml("\xE2\x82"), r + r);                  // truncated '€'
+  EXPECT_EQ(EscapeXml("\xE2\x82"), r + r);                  // truncated 'EUR'
   EXPECT_EQ(EscapeXml("\xC2\x85"), r + r);                  // C1 control NEL
   EXPECT_EQ(EscapeXml("\xF4\x90\x80\x80"), r + r + r + r);  // above U+10FFFF
 }
@@ -153,7 +153,7 @@ TEST(Colours, CategoricalIsOkabeItoThenTints) {
   EXPECT_EQ(CategoricalColour(0), "#0072b2");
   EXPECT_EQ(CategoricalColour(1), "#e69f00");
   EXPECT_EQ(CategoricalColour(7), "#000000");
-  // Half way to white, rounded half up: 0x00 → 0x80, 0x72 → 0xb9, 0xb2 → 0xd9.
+  // Half way to white, rounded half up: 0x00 -> 0x80, 0x72 -> 0xb9, 0xb2 -> 0xd9.
   EXPECT_EQ(CategoricalColour(8), "#80b9d9");
   EXPECT_EQ(CategoricalColour(15), "#808080");
   EXPECT_EQ(CategoricalColour(kNumCategoricalColours), CategoricalColour(0));
@@ -165,8 +165,8 @@ TEST(Colours, CategoricalIsOkabeItoThenTints) {
 TEST(Colours, SequentialInterpolatesTheStops) {
   EXPECT_EQ(SequentialColour(0), "#f7fbff");
   EXPECT_EQ(SequentialColour(1), "#08306b");
-  EXPECT_EQ(SequentialColour(0.5), "#6baed6");  // stop 4 of 0–8
-  // 1/16 is half way between stops 0 and 1: (247+222)/2 = 234.5 → 235 = eb,
+  EXPECT_EQ(SequentialColour(0.5), "#6baed6");  // stop 4 of 0-8
+  // 1/16 is half way between stops 0 and 1: (247+222)/2 = 234.5 -> 235 = eb,
   // (251+235)/2 = 243 = f3, (255+247)/2 = 251 = fb.
   EXPECT_EQ(SequentialColour(1.0 / 16), "#ebf3fb");
   EXPECT_EQ(SequentialColour(-3), "#f7fbff");
@@ -206,7 +206,7 @@ TEST(Colours, ContrastingTextColour) {
 
 TEST(Colours, ChosenTextColourAlwaysReachesWcagAA) {
   // Property: on any background, the better of black and white reaches the
-  // 4.5 : 1 of WCAG AA (the worst case is ≈ 4.58). A 16-level grid per channel.
+  // 4.5 : 1 of WCAG AA (the worst case is ~ 4.58). A 16-level grid per channel.
   for (uint32_t r = 0; r < 256; r += 17) {
     for (uint32_t g = 0; g < 256; g += 17) {
       for (uint32_t b = 0; b < 256; b += 17) {
@@ -228,20 +228,20 @@ TEST(NiceTicks, HandComputedRanges) {
   EXPECT_EQ(t.values, (std::vector<double>{0, 0.2, 0.4, 0.6, 0.8, 1}));
   EXPECT_EQ(t.step, 0.2);
   EXPECT_EQ(t.decimals, 1);
-  // [0.013, 0.97]: 0.1 gives 0…1.0 = 11 ticks; 0.2 gives floor(0.065) = 0 to
+  // [0.013, 0.97]: 0.1 gives 0...1.0 = 11 ticks; 0.2 gives floor(0.065) = 0 to
   // ceil(4.85) = 5, 6 ticks.
   EXPECT_EQ(NiceTicks(0.013, 0.97).values, (std::vector<double>{0, 0.2, 0.4, 0.6, 0.8, 1}));
-  // [−3, 1200]: 100 gives −100…1200 = 14 ticks; 200 gives −200…1200 = 8.
+  // [-3, 1200]: 100 gives -100...1200 = 14 ticks; 200 gives -200...1200 = 8.
   t = NiceTicks(-3, 1200);
   EXPECT_EQ(t.values, (std::vector<double>{-200, 0, 200, 400, 600, 800, 1000, 1200}));
   EXPECT_EQ(t.decimals, 0);
-  // With at most 5 ticks: 200 gives 8, 500 gives −500…1500 = 5.
+  // With at most 5 ticks: 200 gives 8, 500 gives -500...1500 = 5.
   EXPECT_EQ(NiceTicks(-3, 1200, 5).values, (std::vector<double>{-500, 0, 500, 1000, 1500}));
   // [0, 100] (a percent axis): 10 gives 11, 20 gives 6.
   EXPECT_EQ(NiceTicks(0, 100).values, (std::vector<double>{0, 20, 40, 60, 80, 100}));
-  // [0, 14.85] with 11 (a time axis): 1 gives 16, 2 gives 0…16 = 9.
+  // [0, 14.85] with 11 (a time axis): 1 gives 16, 2 gives 0...16 = 9.
   EXPECT_EQ(NiceTicks(0, 14.85, 11).step, 2);
-  // Small numbers: [0.0021, 0.0049]: 0.0005 gives 0.0020…0.0050 = 7.
+  // Small numbers: [0.0021, 0.0049]: 0.0005 gives 0.0020...0.0050 = 7.
   t = NiceTicks(0.0021, 0.0049);
   EXPECT_EQ(t.step, 0.0005);
   EXPECT_EQ(t.decimals, 4);
@@ -251,12 +251,12 @@ TEST(NiceTicks, HandComputedRanges) {
 }
 
 TEST(NiceTicks, DegenerateRangesAreWidened) {
-  // 5 ± 0.5 = [4.5, 5.5]: 0.1 gives 11 ticks, 0.2 gives 4.4…5.6 = 7.
+  // 5 +/- 0.5 = [4.5, 5.5]: 0.1 gives 11 ticks, 0.2 gives 4.4...5.6 = 7.
   const Ticks t = NiceTicks(5, 5);
   EXPECT_EQ(t.values.front(), 4.4);
   EXPECT_EQ(t.values.back(), 5.6);
   EXPECT_EQ(t.values.size(), 7u);
-  // 0 ± 1: 0.2 gives 11, 0.5 gives 5.
+  // 0 +/- 1: 0.2 gives 11, 0.5 gives 5.
   EXPECT_EQ(NiceTicks(0, 0).values, (std::vector<double>{-1, -0.5, 0, 0.5, 1}));
 }
 
@@ -348,8 +348,8 @@ TEST(HeatMap, ThreeByThreeCellsColoursAndText) {
   EXPECT_EQ(Count(svg, "<rect class=\"cell\""), 9u);
   const auto cells = CellsOf(svg);
   ASSERT_EQ(cells.size(), 9u);
-  // Blues has 9 stops over [0, 1]: 0 → stop 0, 0.25 → stop 2, 0.5 → stop 4,
-  // 0.75 → stop 6, 1 → stop 8 (exact stops, no interpolation).
+  // Blues has 9 stops over [0, 1]: 0 -> stop 0, 0.25 -> stop 2, 0.5 -> stop 4,
+  // 0.75 -> stop 6, 1 -> stop 8 (exact stops, no interpolation).
   const std::string s0 = "#f7fbff", s2 = "#c6dbef", s4 = "#6baed6", s6 = "#2171b5", s8 = "#08306b";
   const std::vector<std::string> fills = {s8, s0, s0, s4, s4, s0, s0, s2, s6};
   // Text colours by WCAG contrast (see ContrastingTextColour above).
@@ -494,8 +494,8 @@ TEST(LineChart, TicksAxesAndLegend) {
                                  {.name = "init P", .x = {0, 15}, .y = {0.2, 0.3}, .dashed = true}};
   const std::string svg = LineChart(s, {.x_title = "time (s)", .y_title = "probability"});
   ExpectValidChart(svg);
-  // y: NiceTicks(0.013, 0.97) = 0, 0.2, …, 1 (loose); x: [0, 15] exactly,
-  // ticks by 2 inside (NiceTicks(0, 15, 11) = 0…16), so 16 is not drawn.
+  // y: NiceTicks(0.013, 0.97) = 0, 0.2, ..., 1 (loose); x: [0, 15] exactly,
+  // ticks by 2 inside (NiceTicks(0, 15, 11) = 0...16), so 16 is not drawn.
   for (const char* label : {"0.0", "0.2", "0.4", "0.6", "0.8", "1.0", "0", "2", "14"}) {
     EXPECT_TRUE(HasText(svg, label)) << label;
   }
@@ -578,7 +578,7 @@ TEST(LineChart, StepModeAndClipping) {
   const std::string clipped = LineChart(s, {.y_min = 0.2, .y_max = 0.8});
   ExpectValidChart(clipped);
   EXPECT_NE(clipped.find("overflow=\"hidden\""), std::string::npos);
-  // The y ticks are NiceTicks(0.2, 0.8) = 0.2 … 0.8 (the x ticks are integers).
+  // The y ticks are NiceTicks(0.2, 0.8) = 0.2 ... 0.8 (the x ticks are integers).
   EXPECT_TRUE(HasText(clipped, "0.2"));
   EXPECT_TRUE(HasText(clipped, "0.8"));
   EXPECT_FALSE(HasText(clipped, "1.0"));
@@ -635,7 +635,7 @@ TEST(BarChart, NegativeValuesAndNumbers) {
   const std::vector<BarSeries> s = {{.name = "P", .values = {-0.2, 0.4}}};
   const std::string svg = BarChart(c, s);
   ExpectValidChart(svg);
-  // NiceTicks(−20, 40) steps by 10: −20 % … 40 %.
+  // NiceTicks(-20, 40) steps by 10: -20 % ... 40 %.
   EXPECT_TRUE(HasText(svg, "-20%"));
   EXPECT_TRUE(HasText(svg, "-20.0%"));
   const std::string plain = BarChart(c, s, {.percent = false, .decimals = 2});
@@ -678,12 +678,12 @@ TEST(SegmentTimeline, ColoursAreStablePerLabel) {
                                          {"predicted", {{0, 2, "H"}, {2, 5, "G"}}}};
   const std::string svg = SegmentTimeline(rows);
   ExpectValidChart(svg);
-  // First appearance: G → colour 0, H → colour 1, in both rows.
+  // First appearance: G -> colour 0, H -> colour 1, in both rows.
   EXPECT_EQ(SegmentFills(svg),
             (std::vector<std::string>{"#0072b2", "#e69f00", "#e69f00", "#0072b2"}));
   EXPECT_TRUE(HasText(svg, "truth"));
   EXPECT_TRUE(HasText(svg, "time (s)"));
-  // Listed labels come first: H → 0, then G (unlisted) → 1.
+  // Listed labels come first: H -> 0, then G (unlisted) -> 1.
   const std::string listed = SegmentTimeline(rows, {.labels = {"X", "H"}});
   EXPECT_EQ(SegmentFills(listed),
             (std::vector<std::string>{"#009e73", "#e69f00", "#e69f00", "#009e73"}));

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// The preprocessing chain of seed 001 §4.3 on a small example: median of
+// The preprocessing chain of seed 001 section 4.3 on a small example: median of
 // length 7 applied twice, a Gaussian filter, the velocity by time differences,
-// and min–max scaling with the minima and maxima averaged over the training
+// and min-max scaling with the minima and maxima averaged over the training
 // sequences. Batch against numpy/scipy, and streaming against batch.
 
 #include <string>

@@ -61,14 +61,14 @@ TEST(SignalDerivative, NanPropagatesLikeNumpy) {
 }
 
 TEST(SignalDerivative, ExactOnQuadraticsWithUnequalSteps) {
-  // The central formula for unequal steps is second-order accurate: exact on t².
+  // The central formula for unequal steps is second-order accurate: exact on t^2.
   const std::vector<double> t = {0.0, 0.1, 0.25, 0.3, 0.7, 0.75};
   FrameMatrix x(6, 1);
   for (int i = 0; i < 6; ++i) x(i, 0) = t[static_cast<size_t>(i)] * t[static_cast<size_t>(i)];
   const FrameMatrix v = Gradient(x, t);
   for (int i = 1; i < 5; ++i) EXPECT_NEAR(v(i, 0), 2 * t[static_cast<size_t>(i)], 1e-14);
-  EXPECT_NEAR(v(0, 0), 0.1, 1e-14);         // (0.01 − 0) / 0.1, one-sided
-  EXPECT_NEAR(v(5, 0), 0.7 + 0.75, 1e-14);  // (0.5625 − 0.49) / 0.05
+  EXPECT_NEAR(v(0, 0), 0.1, 1e-14);         // (0.01 - 0) / 0.1, one-sided
+  EXPECT_NEAR(v(5, 0), 0.7 + 0.75, 1e-14);  // (0.5625 - 0.49) / 0.05
 }
 
 TEST(SignalDerivative, NamesUnitsAndTimeAxis) {

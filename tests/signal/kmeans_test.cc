@@ -192,7 +192,7 @@ TEST(KMeans, RecoversWellSeparatedBlobs) {
   for (uint64_t seed = 0; seed < 8; ++seed) {
     const KMeansResult r = KMeans(x, {.clusters = 3, .seed = seed, .restarts = 3});
     EXPECT_TRUE(r.converged);
-    // Each true centre has one fitted centre within 0.4 (50 points of σ 0.8).
+    // Each true centre has one fitted centre within 0.4 (50 points of sigma 0.8).
     std::vector<int> used(3, 0);
     for (Eigen::Index k = 0; k < 3; ++k) {
       Eigen::Index nearest = 0;
@@ -230,7 +230,7 @@ TEST(KMeans, AsManyClustersAsPoints) {
 TEST(KMeans, EmptyClusterMovesToTheFarthestPoint) {
   // Worked by hand (sklearn's relocation rule): from centres 1 and 100, every
   // point joins centre 0; centre 1 is empty and takes the farthest point 10,
-  // which leaves cluster 0 → centres mean(0, 1, 2) = 1 and 10, inertia 2.
+  // which leaves cluster 0 -> centres mean(0, 1, 2) = 1 and 10, inertia 2.
   const FrameMatrix x = (FrameMatrix(4, 1) << 0.0, 1.0, 2.0, 10.0).finished();
   const FrameMatrix init = (FrameMatrix(2, 1) << 1.0, 100.0).finished();
   const KMeansResult r = LloydKMeans(x, init, {});

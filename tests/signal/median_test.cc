@@ -77,14 +77,14 @@ TEST(SignalMedian, NanIgnoredInTheWindowAndKeptWhereMissing) {
 TEST(SignalMedian, EvenCountOfValuesGivesTheMeanOfTheMiddleTwo) {
   FrameMatrix x(3, 1);
   x << 1.0, kNaN, 4.0;
-  // Frame 0 (reflect): window [1, 1, NaN] → 1; frame 2: [NaN, 4, 4] → 4.
+  // Frame 0 (reflect): window [1, 1, NaN] -> 1; frame 2: [NaN, 4, 4] -> 4.
   FrameMatrix y = MedianFilter(x, {.window = 3});
   EXPECT_EQ(y(0, 0), 1.0);
   EXPECT_TRUE(std::isnan(y(1, 0)));
   EXPECT_EQ(y(2, 0), 4.0);
   FrameMatrix z(4, 1);
   z << 1.0, 2.0, kNaN, 8.0;
-  // Frame 1 with window 3: [1, 2, NaN] → mean of 1 and 2.
+  // Frame 1 with window 3: [1, 2, NaN] -> mean of 1 and 2.
   EXPECT_EQ(MedianFilter(z, {.window = 3})(1, 0), 1.5);
 }
 

@@ -141,7 +141,7 @@ TEST(Pca, SequencesAndMergeEqualOneMatrix) {
 }
 
 TEST(Pca, CovarianceIsStableUnderLargeOffsets) {
-  // E[x²] − mean² would lose every digit at an offset of 1e8 (x² ~ 1e16);
+  // E[x^2] - mean^2 would lose every digit at an offset of 1e8 (x^2 ~ 1e16);
   // the centred two-pass plus Chan's update keeps the covariance. Reference:
   // the same data without the offset.
   const FrameMatrix x = RandomFrames(300, 3, 11);

@@ -112,7 +112,7 @@ TEST(ResampleToRate, GridEndsAtTheLastTimeNotAfterTheInput) {
 }
 
 TEST(ResampleToRate, IntegerDivisorOfARateCopiesFramesExactly) {
-  // 30 Hz → 10 Hz: u_k = k/10 = (3k)/30 exactly, so each output is input frame 3k.
+  // 30 Hz -> 10 Hz: u_k = k/10 = (3k)/30 exactly, so each output is input frame 3k.
   const FrameMatrix x = RandomFrames(31, 2, 5);
   const auto in = TimeSeries::WithRate(x, Names(2), 30.0, 0.0);
   const TimeSeries out = ResampleToRate(in, {.rate_hz = 10.0});
@@ -121,7 +121,7 @@ TEST(ResampleToRate, IntegerDivisorOfARateCopiesFramesExactly) {
 }
 
 TEST(ResampleToRate, LinearReproducesALinearSignal) {
-  // x(t) = 2t − 1 and 0.5t sampled at irregular times: linear interpolation is exact.
+  // x(t) = 2t - 1 and 0.5t sampled at irregular times: linear interpolation is exact.
   const auto t = RandomTimes(50, 3, 0.1);
   FrameMatrix x(50, 2);
   for (Eigen::Index i = 0; i < 50; ++i) {
@@ -281,7 +281,7 @@ TEST(NormalizeLength, MatchesNumpyInterpOnLinspaceByTime) {
 TEST(NormalizeLength, SameLengthIsTheIdentityAndRateSeriesMatchTheIndexForm) {
   const FrameMatrix x = RandomFrames(17, 3, 9, 0.1);
   ExpectIdentical(NormalizeLength(x, 17), x, "T frames to T");
-  // Doubling minus one (2T − 1) keeps every input frame at even positions.
+  // Doubling minus one (2T - 1) keeps every input frame at even positions.
   const FrameMatrix twice = NormalizeLength(x, 33);
   for (Eigen::Index i = 0; i < 17; ++i) {
     EXPECT_TRUE(Matches(twice.row(2 * i), x.row(i), 0.0)) << i;
@@ -310,7 +310,7 @@ TEST(NormalizeLength, RejectsShortInput) {
 // Downsample
 
 TEST(Downsample, ByRateMatchesTheBruteForceReference) {
-  // seed 000 §9.1's rates on a 30 Hz series and on irregular timestamps.
+  // seed 000 section 9.1's rates on a 30 Hz series and on irregular timestamps.
   const auto rate30 = TimeSeries::WithRate(Fixture("rate30_input.csv"), Names(2), 30.0, 0.1);
   const TimeSeries irregular = Timestamped(Fixture("irregular_input.csv"));
   for (const char* rate : {"0.5", "1", "3", "5", "7"}) {
@@ -455,7 +455,7 @@ TEST(StreamingDownsampler, EqualsBatchWithTheDocumentedLatency) {
             const Eigen::Index before = produced;
             take(stream.Push(series->Time(i), Row(x, i)));
             if (options.method == DownsampleMethod::kPick && options.factor != 0) {
-              // No delay: frame k·f is emitted by its own Push.
+              // No delay: frame k*f is emitted by its own Push.
               EXPECT_EQ(produced - before, i % options.factor == 0 ? 1 : 0);
             }
           }

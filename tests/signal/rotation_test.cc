@@ -3,8 +3,8 @@
 // (tests/reference/make_resample_rotation_fixtures.py, fixtures in
 // tests/data/reference/rotation/), closed-form cases and seeded random
 // property tests. Quaternions are compared up to sign where the fixture is a
-// rotation and not a particular quaternion (q and −q are the same rotation);
-// canonical forms (w ≥ 0) are compared exactly.
+// rotation and not a particular quaternion (q and -q are the same rotation);
+// canonical forms (w >= 0) are compared exactly.
 
 #include "apprentice/signal/rotation.h"
 
@@ -52,7 +52,7 @@ Eigen::Matrix3d MatrixRow(const FrameMatrix& m, Eigen::Index row) {
   return r;
 }
 
-/// |a − b| ≤ tol entrywise, or |a + b| ≤ tol (same rotation).
+/// |a - b| <= tol entrywise, or |a + b| <= tol (same rotation).
 ::testing::AssertionResult SameRotation(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b,
                                         double tol = 1e-10) {
   const double plus = (Wxyz(a) - Wxyz(b)).cwiseAbs().maxCoeff();
@@ -61,7 +61,7 @@ Eigen::Matrix3d MatrixRow(const FrameMatrix& m, Eigen::Index row) {
   return ::testing::AssertionFailure() << Wxyz(a).transpose() << " vs " << Wxyz(b).transpose();
 }
 
-/// Entrywise |a − b| ≤ tol. Templated so fixed-size products are not copied
+/// Entrywise |a - b| <= tol. Templated so fixed-size products are not copied
 /// into dynamic matrices (which trips GCC 12's -Warray-bounds under AVX-512).
 template <class A, class B>
 ::testing::AssertionResult Near(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b,
@@ -117,7 +117,7 @@ TEST(Rotation, RollPitchYawMatchesScipyFromEulerXyz) {
     EXPECT_TRUE(Near(MatrixFromRollPitchYaw(r, p, y), MatrixRow(mat, i))) << i;
     EXPECT_TRUE(Near(Wxyz(QuaternionFromRollPitchYaw(r, p, y)), Wxyz(Q(quat, i)))) << i;
   }
-  // The convention written out: R = Rz(yaw)·Ry(pitch)·Rx(roll).
+  // The convention written out: R = Rz(yaw)*Ry(pitch)*Rx(roll).
   const double r = 0.3, p = -0.4, y = 1.1;
   Eigen::Matrix3d rx, ry, rz;
   rx << 1, 0, 0, 0, std::cos(r), -std::sin(r), 0, std::sin(r), std::cos(r);
@@ -130,7 +130,7 @@ TEST(Rotation, RollPitchYawMatchesScipyFromEulerXyz) {
 TEST(Rotation, RollPitchYawFromQuaternionMatchesScipyAsEuler) {
   // scipy 1.10's as_euler("xyz") is accurate to ~1e-10 only away from gimbal
   // lock (its pitch is off by 4e-11 at 1e-6 rad from it), so angles are
-  // compared where |pitch| ≤ π/2 − 1e-3; nearer, the angles are checked by
+  // compared where |pitch| <= pi/2 - 1e-3; nearer, the angles are checked by
   // reproducing scipy's matrix.
   const FrameMatrix q = Fixture("random_quat.csv"), e = Fixture("random_euler.csv");
   for (Eigen::Index i = 0; i < q.rows(); ++i) {
@@ -157,8 +157,8 @@ TEST(Rotation, GimbalLockSetsYawToZeroDeterministically) {
       const Eigen::Vector3d rpy = RollPitchYawFromQuaternion(q);
       EXPECT_EQ(rpy(2), 0.0);
       EXPECT_NEAR(rpy(1), pitch, 1e-12);
-      // Only roll − yaw (pitch +π/2) or roll + yaw (−π/2) is defined; as scipy
-      // (from_euler('xyz', [0.3, ±π/2, 0.5]).as_euler → [−0.2, π/2, 0] / [0.8, −π/2, 0]).
+      // Only roll - yaw (pitch +pi/2) or roll + yaw (-pi/2) is defined; as scipy
+      // (from_euler('xyz', [0.3, +/-pi/2, 0.5]).as_euler -> [-0.2, pi/2, 0] / [0.8, -pi/2, 0]).
       const double expected = pitch > 0 ? roll - 0.5 : roll + 0.5;
       EXPECT_NEAR(std::remainder(rpy(0) - expected, 2 * kPi), 0.0, 1e-12);
       EXPECT_TRUE(SameRotation(QuaternionFromRollPitchYaw(rpy(0), rpy(1), rpy(2)), q, 1e-12));
@@ -201,20 +201,20 @@ TEST(Rotation, RoundTripsOnRandomRotations) {
   std::uniform_real_distribution<double> angle(-kPi, kPi), half(-kPi / 2 + 1e-3, kPi / 2 - 1e-3);
   for (int n = 0; n < 500; ++n) {
     const Eigen::Quaterniond q = RandomQuaternion(rng);
-    // matrix → quaternion → matrix, and quaternion → matrix → quaternion (up to sign).
+    // matrix -> quaternion -> matrix, and quaternion -> matrix -> quaternion (up to sign).
     const Eigen::Matrix3d m = MatrixFromQuaternion(q);
     EXPECT_TRUE(Near(MatrixFromQuaternion(QuaternionFromMatrix(m)), m, 1e-14));
     EXPECT_TRUE(SameRotation(QuaternionFromMatrix(m), q, 1e-14));
     EXPECT_TRUE(Near(Wxyz(CanonicalQuaternion(q)), Wxyz(QuaternionFromMatrix(m)), 1e-14));
-    // quaternion → RPY → quaternion (any rotation, the lock included).
+    // quaternion -> RPY -> quaternion (any rotation, the lock included).
     const Eigen::Vector3d rpy = RollPitchYawFromQuaternion(q);
     EXPECT_TRUE(SameRotation(QuaternionFromRollPitchYaw(rpy(0), rpy(1), rpy(2)), q, 1e-14));
     EXPECT_LE(std::abs(rpy(1)), kPi / 2);
-    // RPY → quaternion → RPY away from gimbal lock.
+    // RPY -> quaternion -> RPY away from gimbal lock.
     const double r = angle(rng), p = half(rng), y = angle(rng);
     EXPECT_TRUE(Near(RollPitchYawFromQuaternion(QuaternionFromRollPitchYaw(r, p, y)),
                      Eigen::Vector3d(r, p, y), 1e-11));
-    // relative(a, a) = identity; a·relative(a, b) = b.
+    // relative(a, a) = identity; a*relative(a, b) = b.
     const Eigen::Quaterniond b = RandomQuaternion(rng);
     EXPECT_TRUE(SameRotation(RelativeRotation(q, q), Eigen::Quaterniond::Identity(), 1e-15));
     EXPECT_TRUE(SameRotation(q * RelativeRotation(q, b), b, 1e-14));
@@ -274,9 +274,9 @@ TEST(QuaternionChannels, ContinuityFlipsNegativeDotsAndSkipsInvalid) {
   FrameMatrix f(6, 4);
   f << 1, 0, 0, 0,      // kept
       -1, 0, 0, 0,      // flipped
-      0, 0, 0, 0,       // invalid → NaN, not the reference
+      0, 0, 0, 0,       // invalid -> NaN, not the reference
       -0.9, 0.1, 0, 0,  // compared with frame 1's output (1, 0, 0, 0): flipped
-      0.2, -1, 0, 0,    // dot with (0.9, −0.1, 0, 0) = 0.28 > 0: kept
+      0.2, -1, 0, 0,    // dot with (0.9, -0.1, 0, 0) = 0.28 > 0: kept
       -0.2, 1, 0, 0;    // flipped
   MakeQuaternionsContinuous(f, 0);
   FrameMatrix expected(6, 4);
@@ -363,7 +363,7 @@ TEST(AngularVelocity, MatchesScipyRotvecDifferencesInBothFrames) {
 }
 
 TEST(AngularVelocity, ConstantRotationIsExactAndWorldIsRTimesBody) {
-  // q_t = q_0·exp(ω t / 2) with a constant body rate ω: every difference is exact.
+  // q_t = q_0*exp(omega t / 2) with a constant body rate omega: every difference is exact.
   const Eigen::Vector3d omega(0.4, -1.1, 2.0);
   const Eigen::Quaterniond q0 = QuaternionFromRollPitchYaw(0.3, 0.2, -1.0);
   const Eigen::Index n = 20;
@@ -414,7 +414,7 @@ TEST(Pose, RelativePoseMatchesScipy) {
   EXPECT_TRUE(Matches(rel.leftCols(3), expected.leftCols(3)));
   for (Eigen::Index i = 0; i < rel.rows(); ++i) {
     EXPECT_TRUE(SameRotation(Q(rel, i, 3), Q(expected, i, 3))) << i;
-    // T_rel = T_o⁻¹·T_h with Eigen's isometries.
+    // T_rel = T_o^-^1*T_h with Eigen's isometries.
     const Eigen::Isometry3d th = MakePose(hand.row(i).head<3>().transpose(), Q(hand, i, 3));
     const Eigen::Isometry3d to = MakePose(object.row(i).head<3>().transpose(), Q(object, i, 3));
     EXPECT_TRUE(Near((to.inverse() * th).matrix(),
@@ -448,7 +448,8 @@ TEST(Pose, RelativePoseChannelLayoutAndMissingData) {
   const RelativePoseOptions options{.hand = {.position = 4, .quaternion = 0},
                                     .object = {.position = 1, .quaternion = 4}};
   const FrameMatrix rel = RelativePose(hand, object, options);
-  // Object rotation: 120° about (1,1,1)/√3, mapping x→y→z→x; its inverse maps (1,2,3) to (2,3,1).
+  // Object rotation: 120 deg about (1,1,1)/sqrt3, mapping x->y->z->x; its inverse maps (1,2,3) to
+  // (2,3,1).
   EXPECT_TRUE(Near(rel.row(0).head<3>().transpose(), Eigen::Vector3d(2, 3, 1), 1e-15));
   EXPECT_TRUE(SameRotation(Q(rel, 0, 3), Eigen::Quaterniond(0.5, -0.5, -0.5, -0.5), 1e-15));
   EXPECT_TRUE(rel.row(1).array().isNaN().all());  // invalid hand and object quaternions
@@ -468,7 +469,7 @@ TEST(Pose, TransformsComposeInvertAndApply) {
   const FrameMatrix hand = Fixture("pose_hand.csv"), pts = Fixture("points_input.csv");
   const Eigen::Isometry3d a = MakePose(hand.row(0).head<3>().transpose(), Q(hand, 0, 3));
   EXPECT_TRUE(Matches(TransformPoints(a, pts), Fixture("points_transformed.csv")));
-  // 4×4 round trip, inverse, composition.
+  // 4x4 round trip, inverse, composition.
   const Eigen::Isometry3d m = TransformFromMatrix(a.matrix());
   EXPECT_EQ(m.matrix(), a.matrix());
   EXPECT_TRUE(Near((a * a.inverse()).matrix(), Eigen::Matrix4d::Identity(), 1e-14));

@@ -80,7 +80,7 @@ TEST(SignalSavgol, CoefficientsMatchScipy) {
     const std::string exact = "savgol_coeffs_exact" + std::string(c.fixture).substr(13);
     EXPECT_TRUE(Matches(got, ReadFixture(exact), 1e-14)) << exact;
   }
-  // The classic 5-point quadratic smoother: (−3, 12, 17, 12, −3) / 35.
+  // The classic 5-point quadratic smoother: (-3, 12, 17, 12, -3) / 35.
   const Eigen::VectorXd c = SavgolCoefficients({.window = 5, .polyorder = 2});
   const double expected[] = {-3, 12, 17, 12, -3};
   for (int i = 0; i < 5; ++i) EXPECT_NEAR(c(i), expected[i] / 35.0, 1e-15);
@@ -159,7 +159,7 @@ TEST(SignalSavgol, InterpStreamsTheFirstWindowAtOnce) {
   const FrameMatrix x = RandomFrames(20, 2, 9);
   StreamingSavgol stream(2, {.window = 7, .polyorder = 2});
   for (Eigen::Index t = 0; t < 6; ++t) EXPECT_EQ(stream.Push({x.row(t).data(), 2}).rows(), 0);
-  EXPECT_EQ(stream.Push({x.row(6).data(), 2}).rows(), 4);  // outputs 0 … 3
+  EXPECT_EQ(stream.Push({x.row(6).data(), 2}).rows(), 4);  // outputs 0 ... 3
   EXPECT_EQ(stream.Push({x.row(7).data(), 2}).rows(), 1);
   // After a short sequence fails, the stream is reset and usable again.
   stream.Reset();

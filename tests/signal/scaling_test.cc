@@ -42,10 +42,10 @@ FrameMatrix Params(const Scaling& s) {
 TEST(SignalScaling, MinMaxAveragesThePerSequenceMinimaAndMaxima) {
   const Scaling s = Fit(ScalingType::kMinMax);
   EXPECT_EQ(s.type, ScalingType::kMinMax);
-  // Seed 001 §4.3: offset = mean over sequences of numpy.nanmin, scale = mean of
-  // numpy.nanmax − offset (fixture script, "minmax_params.csv").
+  // Seed 001 section 4.3: offset = mean over sequences of numpy.nanmin, scale = mean of
+  // numpy.nanmax - offset (fixture script, "minmax_params.csv").
   EXPECT_TRUE(Matches(Params(s), ReadFixture("minmax_params.csv")));
-  // (input − offset) / scale
+  // (input - offset) / scale
   EXPECT_TRUE(
       Matches(ApplyScaling(s, ReadFixture("input.csv")), ReadFixture("minmax_applied.csv")));
 }
@@ -68,7 +68,7 @@ TEST(SignalScaling, SequenceWithAnAllNanChannelDoesNotCountForIt) {
   fitter.Add(FrameMatrix(0, 2));  // an empty sequence counts for nothing
   const Scaling s = fitter.Finish();
   EXPECT_EQ(s.offset(0), 2.0);  // (0 + 4) / 2
-  EXPECT_EQ(s.scale(0), 3.0);   // (2 + 8) / 2 − 2
+  EXPECT_EQ(s.scale(0), 3.0);   // (2 + 8) / 2 - 2
   EXPECT_EQ(s.offset(1), 1.0);  // only b
   EXPECT_EQ(s.scale(1), 2.0);
 }

@@ -30,7 +30,7 @@ inline FrameMatrix ReadFixture(const std::string& name) {
   return apprentice::testing::ReadReferenceFixture("signal", name);
 }
 
-/// Every entry within 1e-10 of the reference, absolute for |expected| ≤ 1 and
+/// Every entry within 1e-10 of the reference, absolute for |expected| <= 1 and
 /// relative above; NaN must match NaN.
 inline ::testing::AssertionResult Matches(const FrameMatrix& actual, const FrameMatrix& expected,
                                           double tolerance = 1e-10) {
@@ -78,7 +78,7 @@ inline void ExpectIdentical(const FrameMatrix& actual, const FrameMatrix& expect
   }
 }
 
-/// T×D uniform values in [−1, 1) with a fraction of NaN, from a fixed seed.
+/// TxD uniform values in [-1, 1) with a fraction of NaN, from a fixed seed.
 inline FrameMatrix RandomFrames(Eigen::Index frames, Eigen::Index channels, unsigned seed,
                                 double nan_fraction = 0.0) {
   std::mt19937_64 rng(seed);
@@ -93,7 +93,7 @@ inline FrameMatrix RandomFrames(Eigen::Index frames, Eigen::Index channels, unsi
 
 /// Pushes every frame of `x` into `filter`, then flushes, and returns all
 /// outputs in order. Checks the documented latency: after frame n,
-/// max(0, n + 1 − latency) outputs (unless `check_latency` is false).
+/// max(0, n + 1 - latency) outputs (unless `check_latency` is false).
 template <class Streaming>
 FrameMatrix StreamAll(Streaming& filter, const FrameMatrix& x, bool check_latency = true) {
   FrameMatrix out(x.rows(), x.cols());

@@ -68,9 +68,9 @@ Hmm<GaussianDiagEmission> Perturbed() {
 }
 
 TEST(BaumWelchTest, RecoversTheGeneratingModel) {
-  // 40 sequences × 300 frames from Truth(); EM from a perturbed start (same
+  // 40 sequences x 300 frames from Truth(); EM from a perturbed start (same
   // state order, so no permutation). Tolerances: the sampling error of ~12 000
-  // frames is ~0.01–0.03 on means and transition probabilities.
+  // frames is ~0.01-0.03 on means and transition probabilities.
   const auto data = Sample(Truth(), 40, 300, 7);
   const auto views = Views(data);
   BaumWelchResult<GaussianDiagEmission> r =
@@ -134,7 +134,7 @@ Hmm<GaussianDiagEmission> Banded(Eigen::Index n, models::TransitionKernel kernel
 }
 
 TEST(BaumWelchTest, SparseChainsTrainAsDenseOnesWithStatisticsOnTheNonZeros) {
-  // 40 banded states on the (forced) sparse kernels: they store Σξ on the 117 non-zeros only;
+  // 40 banded states on the (forced) sparse kernels: they store Sigmaxi on the 117 non-zeros only;
   // the trained model equals the dense kernels' to rounding, keeps its zeros
   // and kernel, and is bit-identical for 1, 2 and 3 threads.
   const Hmm<GaussianDiagEmission> sparse = Banded(40, models::TransitionKernel::kSparse);
@@ -193,7 +193,7 @@ TEST(BaumWelchTest, SparseChainsTrainAsDenseOnesWithStatisticsOnTheNonZeros) {
     EXPECT_TRUE(*models[k].chain().exit() == *models[0].chain().exit());
     EXPECT_TRUE(models[k].emission().means() == models[0].emission().means());
   }
-  // Dense Σξ given to sparse statistics (SupervisedEstimate's one-hot counts)
+  // Dense Sigmaxi given to sparse statistics (SupervisedEstimate's one-hot counts)
   // is kept as a matrix and summed with the non-zero values in the M-step.
   Statistics<GaussianDiagEmission> mixed = stats;
   models::Posteriors onehot;
@@ -251,7 +251,7 @@ TEST(BaumWelchTest, CategoricalEmIsMonotoneAndExitProbabilitiesAreLearned) {
   }
   // The maximum-likelihood model is deterministic: state 0 emits a and stays
   // with p, state 1 emits b and exits. The data a^k b with k = 3, 2, 1, 4 has
-  // likelihood Π p^(k−1) (1 − p): 6 stays and 4 leaves, so p = 0.6 and
+  // likelihood Pi p^(k-1) (1 - p): 6 stays and 4 leaves, so p = 0.6 and
   // log-likelihood 6 log 0.6 + 4 log 0.4 (closed form).
   const double ll = ForwardLogLikelihood(r.model.chain(), r.model.LogLikelihoods(seqs[0])) +
                     ForwardLogLikelihood(r.model.chain(), r.model.LogLikelihoods(seqs[1])) +

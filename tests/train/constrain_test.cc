@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // ConstrainChain (train/initialize.h): a user's transition mask and allowed
-// initial states, applied to a start chain and kept through Baum–Welch.
+// initial states, applied to a start chain and kept through Baum-Welch.
 #include <random>
 
 #include "apprentice/models/emissions.h"
@@ -37,8 +37,8 @@ TEST(ConstrainChainTest, MaskAndInitialStatesRenormalise) {
 }
 
 TEST(ConstrainChainTest, RowsAndStartsWithNothingLeftAreSpreadOverTheAllowed) {
-  // Left-to-right starts in state 0 only and has no 2 → 0; the mask allows
-  // 2 → 0 only and starts in 1 only: both are spread evenly over the allowed.
+  // Left-to-right starts in state 0 only and has no 2 -> 0; the mask allows
+  // 2 -> 0 only and starts in 1 only: both are spread evenly over the allowed.
   const models::StateChain lr = LeftToRightChain(3, 1);
   Eigen::MatrixXd mask = Eigen::MatrixXd::Ones(3, 3);
   mask.row(2) << 1, 0, 0;

@@ -101,9 +101,9 @@ TEST(InitializeTest, LeftToRightChainErrors) {
 // --- UniformSegmentationGaussian --------------------------------------------
 
 TEST(InitializeTest, UniformSegmentationClosedForm) {
-  // Two sequences, 2 states, 1 dimension. Part of frame t is t·n/T:
-  // a (T = 4): frames 0,1 → state 0; 2,3 → state 1.
-  // b (T = 3): t·2/3 = 0, 0.67, 1.33, so frames 0,1 → state 0; frame 2 → state 1.
+  // Two sequences, 2 states, 1 dimension. Part of frame t is t*n/T:
+  // a (T = 4): frames 0,1 -> state 0; 2,3 -> state 1.
+  // b (T = 3): t*2/3 = 0, 0.67, 1.33, so frames 0,1 -> state 0; frame 2 -> state 1.
   FrameMatrix a(4, 2), b(3, 2);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   a << 1, 5,    //
@@ -120,7 +120,7 @@ TEST(InitializeTest, UniformSegmentationClosedForm) {
   // State 0, dim 0: {1, 3, 2} (b's NaN skipped): mean 2, variance 2/3.
   EXPECT_DOUBLE_EQ(e.means()(0, 0), 2.0);
   EXPECT_NEAR(e.variances()(0, 0), 2.0 / 3.0, 1e-12);
-  // State 0, dim 1: {5, 5, 5, 5}: variance 0 → floor 0.5.
+  // State 0, dim 1: {5, 5, 5, 5}: variance 0 -> floor 0.5.
   EXPECT_DOUBLE_EQ(e.means()(0, 1), 5.0);
   EXPECT_DOUBLE_EQ(e.variances()(0, 1), 0.5);
   // State 1, dim 0: {10, 14, 12}: mean 12, variance 8/3.
@@ -184,13 +184,13 @@ TEST(InitializeTest, KMeansRecoversTwoClusters) {
         KMeansGaussian(x, 2, {.seed = seed, .variance_floor = 1e-3});
     ASSERT_EQ(e.num_states(), 2);
     const Eigen::Index lo = e.means()(0, 0) < e.means()(1, 0) ? 0 : 1, hi = 1 - lo;
-    // Cluster near 0: x {0, 1, -1, 0, 1} → mean 0.2; y {0, -1, 1, 0, 1} → mean 0.2.
+    // Cluster near 0: x {0, 1, -1, 0, 1} -> mean 0.2; y {0, -1, 1, 0, 1} -> mean 0.2.
     EXPECT_NEAR(e.means()(lo, 0), 0.2, 1e-12) << seed;
     EXPECT_NEAR(e.means()(lo, 1), 0.2, 1e-12) << seed;
-    // E[x²] − mean² = 3/5 − 0.04 = 0.56 in both dimensions.
+    // E[x^2] - mean^2 = 3/5 - 0.04 = 0.56 in both dimensions.
     EXPECT_NEAR(e.variances()(lo, 0), 0.56, 1e-12) << seed;
     EXPECT_NEAR(e.variances()(lo, 1), 0.56, 1e-12) << seed;
-    // Cluster near (100, 50): x {100, 101, 99, 100, 99} → 99.8; y {50, 49, 51, 50, 50} → 50.
+    // Cluster near (100, 50): x {100, 101, 99, 100, 99} -> 99.8; y {50, 49, 51, 50, 50} -> 50.
     EXPECT_NEAR(e.means()(hi, 0), 99.8, 1e-9) << seed;
     EXPECT_NEAR(e.means()(hi, 1), 50.0, 1e-9) << seed;
     EXPECT_NEAR(e.variances()(hi, 0), 0.56, 1e-6) << seed;

@@ -54,7 +54,7 @@ TEST(RestartSeedTest, RestartZeroIsTheSeedAndOthersAreSplitMix64) {
   EXPECT_EQ(RestartSeed(0, 0), 0u);
   EXPECT_EQ(RestartSeed(12345, 0), 12345u);
   // SplitMix64 seeded with 0 (Vigna, splitmix64.c) outputs 0xE220A8397B1DCDAF first
-  // and 0x6E789E6AA1B965F4 second: the states γ and 2γ, as restarts 1 and 2 of seed 0.
+  // and 0x6E789E6AA1B965F4 second: the states gamma and 2gamma, as restarts 1 and 2 of seed 0.
   EXPECT_EQ(RestartSeed(0, 1), 0xE220A8397B1DCDAFULL);
   EXPECT_EQ(RestartSeed(0, 2), 0x6E789E6AA1B965F4ULL);
   // Neighbouring seeds give unrelated values.
@@ -89,8 +89,8 @@ TEST(StartModelTest, JitteredSegmentation) {
   const Sampled s = ThreeStateData(3, 50);
   const std::span<const ConstFramesView> x(s.views);
   StartOptions lr{.topology = Topology::kLeftToRight};
-  // With no jitter, restart 1's segmentation (boundaries ⌈iT/n⌉) is the
-  // uniform one (frame t to ⌊tn/T⌋): the same moments to the last bit.
+  // With no jitter, restart 1's segmentation (boundaries ceil(iT/n)) is the
+  // uniform one (frame t to floor(tn/T)): the same moments to the last bit.
   lr.jitter = 0.0;
   const auto u = StartModel<GaussianDiagEmission>(x, 4, lr, 0);
   const auto j0 = StartModel<GaussianDiagEmission>(x, 4, lr, 1);
@@ -133,7 +133,7 @@ TEST(StartModelTest, CategoricalCountsPlusOne) {
   lr.symbols = 4;
   EXPECT_DOUBLE_EQ(StartModel<CategoricalEmission>(x, 2, lr, 0).emission().probabilities()(0, 3),
                    1.0 / 7.0);
-  // Ergodic restarts ≥ 1 perturb the rows (still stochastic), restart 0 does not.
+  // Ergodic restarts >= 1 perturb the rows (still stochastic), restart 0 does not.
   StartOptions ergodic;
   const auto e0 = StartModel<CategoricalEmission>(x, 2, ergodic, 0);
   const auto e1 = StartModel<CategoricalEmission>(x, 2, ergodic, 1);
@@ -201,7 +201,7 @@ TEST(FitWithRestartsTest, KeepsTheBestAndMatchesASingleFit) {
   for (int r = 0; r < result.best_restart; ++r) {
     EXPECT_LT(result.restarts[static_cast<size_t>(r)].final_log_likelihood, result.log_likelihood);
   }
-  // It is exactly what Baum–Welch makes from that restart's start, and its
+  // It is exactly what Baum-Welch makes from that restart's start, and its
   // final log-likelihood is that model's E-step value.
   const auto direct = BaumWelch(
       StartModel<GaussianDiagEmission>(x, 3, o.start, result.best_restart), x, o.training);
@@ -294,7 +294,7 @@ TEST(FitWithRestartsTest, CategoricalRecoversTheGeneratingLikelihood) {
 // --- product-categorical and classifier-posterior starts and fits ---------------
 
 // Three sticky ergodic states observed through two channels (3 and 2 symbols),
-// every probability ≥ 0.05 so that each is estimable from a few thousand frames.
+// every probability >= 0.05 so that each is estimable from a few thousand frames.
 Hmm<ProductCategoricalEmission> ProductTruth() {
   return Hmm<ProductCategoricalEmission>(
       StateChain(
@@ -395,7 +395,7 @@ TEST(StartModelTest, ProductIsTheCategoricalStartPerChannel) {
       EXPECT_EQ(p[1], b.emission().probabilities()) << r;
       EXPECT_EQ(m.chain().initial(), a.chain().initial());
       EXPECT_EQ(m.chain().transitions(), a.chain().transitions());
-      // Deterministic per restart, and restarts ≥ 1 move the start.
+      // Deterministic per restart, and restarts >= 1 move the start.
       EXPECT_EQ(StartModel<ProductCategoricalEmission>(x, 3, o, r).emission().probabilities(), p);
       if (r > 0) {
         EXPECT_NE(p[0], previous[0]) << r;
@@ -451,7 +451,7 @@ TEST(StartModelTest, ClassifierPosteriorIsATrainableCategoricalStart) {
     const StartOptions o{.topology = topology};
     for (int r = 0; r < 3; ++r) {
       const auto m = StartModel<ClassifierPosteriorEmission>(x, 2, o, r);
-      // N states × C classes, trainable (a fixed start would never learn).
+      // N states x C classes, trainable (a fixed start would never learn).
       EXPECT_EQ(m.emission().num_states(), 2);
       EXPECT_EQ(m.emission().num_classes(), 4);
       EXPECT_TRUE(m.emission().trainable());
@@ -497,7 +497,7 @@ TEST(FitWithRestartsTest, ProductCategoricalRecoversTheGeneratingModel) {
 }
 
 TEST(FitWithRestartsTest, ClassifierPosteriorLearnsTheConfusion) {
-  // Seed 001 §3.2: a left-to-right action (approach, rotate, remove) seen
+  // Seed 001 section 3.2: a left-to-right action (approach, rotate, remove) seen
   // through a frame classifier that is right about 80 % of the time. The
   // labels are drawn from the categorical HMM with B = the confusion (the
   // same generative model; classifier-posterior has no sampler).

@@ -30,7 +30,7 @@ TEST(SupervisedTest, CountsAndClosedFormMoments) {
   Hmm<GaussianDiagEmission> m =
       SupervisedEstimate(shape, std::span<const ConstFramesView>(seqs),
                          std::span<const std::span<const int32_t>>(paths));
-  // Initial: both start in 0. Transitions: 0→0 once, 0→1 twice, 1→1 twice.
+  // Initial: both start in 0. Transitions: 0->0 once, 0->1 twice, 1->1 twice.
   EXPECT_EQ(m.chain().initial(), Eigen::Vector2d(1.0, 0.0));
   EXPECT_DOUBLE_EQ(m.chain().transitions()(0, 0), 1.0 / 3.0);
   EXPECT_DOUBLE_EQ(m.chain().transitions()(0, 1), 2.0 / 3.0);
@@ -58,24 +58,26 @@ TEST(SupervisedTest, CountsAndClosedFormMoments) {
 
 TEST(SelectionTest, ParameterCountsAndCriteria) {
   GaussianDiagEmission e(Eigen::MatrixXd::Zero(3, 2), Eigen::MatrixXd::Ones(3, 2));
-  // Ergodic: 2 initial + 3·2 transitions + 3·2·2 Gaussian = 20.
+  // Ergodic: 2 initial + 3*2 transitions + 3*2*2 Gaussian = 20.
   EXPECT_EQ(FreeParameters(Hmm<GaussianDiagEmission>(ErgodicChain(3), e)), 20);
-  // Left-to-right, jump 1: initial fixed (0), rows [s, 1−s, 0], [0, s, 1−s], [0, 0, 1] → 1 + 1 + 0;
+  // Left-to-right, jump 1: initial fixed (0), rows [s, 1-s, 0], [0, s, 1-s], [0, 0, 1] -> 1 + 1 +
+  // 0;
   // + 12.
   EXPECT_EQ(FreeParameters(Hmm<GaussianDiagEmission>(LeftToRightChain(3, 1), e)), 14);
-  // Jump 2 over 4 states: rows have 3, 3, 2, 1 non-zeros → 2 + 2 + 1 + 0 = 5 = Σ min(2, 3 − i).
+  // Jump 2 over 4 states: rows have 3, 3, 2, 1 non-zeros -> 2 + 2 + 1 + 0 = 5 = Sigma min(2, 3 -
+  // i).
   EXPECT_EQ(ChainFreeParameters(LeftToRightChain(4, 2)), 5);
-  // Exit probabilities are one more entry per row: [0.5, 0.3 | 0.2], [0, 0.6 | 0.4] → 2 + 1,
-  // initial [1, 0] → 0.
+  // Exit probabilities are one more entry per row: [0.5, 0.3 | 0.2], [0, 0.6 | 0.4] -> 2 + 1,
+  // initial [1, 0] -> 0.
   EXPECT_EQ(ChainFreeParameters(StateChain(Eigen::Vector2d(1, 0),
                                            (Eigen::Matrix2d() << 0.5, 0.3, 0, 0.6).finished(),
                                            Eigen::VectorXd(Eigen::Vector2d(0.2, 0.4)))),
             3);
-  // Categorical, 3 states × 4 symbols: 3·3 = 9 (+ 8 for the ergodic chain).
+  // Categorical, 3 states x 4 symbols: 3*3 = 9 (+ 8 for the ergodic chain).
   models::CategoricalEmission c(Eigen::MatrixXd::Constant(3, 4, 0.25));
   EXPECT_EQ(EmissionFreeParameters(c), 9);
   EXPECT_EQ(FreeParameters(Hmm<models::CategoricalEmission>(ErgodicChain(3), c)), 17);
-  // Mixture of K = 2 diagonal Gaussians in D = 3, N = 2: 2·(1 + 2·2·3) = 26.
+  // Mixture of K = 2 diagonal Gaussians in D = 3, N = 2: 2*(1 + 2*2*3) = 26.
   using Mixture = models::GaussianMixtureDiagEmission;
   std::vector<Mixture::ComponentMatrix> means(2, Mixture::ComponentMatrix::Zero(2, 3));
   std::vector<Mixture::ComponentMatrix> vars(2, Mixture::ComponentMatrix::Ones(2, 3));
@@ -85,22 +87,22 @@ TEST(SelectionTest, ParameterCountsAndCriteria) {
 }
 
 TEST(SelectionTest, ParameterCountsOfTheOtherEmissions) {
-  // Full Gaussian, N = 2, D = 3: 2·(3 means + 6 covariance entries) = 18.
+  // Full Gaussian, N = 2, D = 3: 2*(3 means + 6 covariance entries) = 18.
   const std::vector<Eigen::MatrixXd> eye(2, Eigen::MatrixXd::Identity(3, 3));
   EXPECT_EQ(EmissionFreeParameters(models::GaussianFullEmission(Eigen::MatrixXd::Zero(2, 3), eye)),
             18);
-  // Mixture of K = 2 full Gaussians, N = 2, D = 3: 2·(1 + 2·9) = 38.
+  // Mixture of K = 2 full Gaussians, N = 2, D = 3: 2*(1 + 2*9) = 38.
   using FullMixture = models::GaussianMixtureFullEmission;
   const std::vector<FullMixture::ComponentMatrix> means(2,
                                                         FullMixture::ComponentMatrix::Zero(2, 3));
   const std::vector<std::vector<Eigen::MatrixXd>> covs(2, eye);
   EXPECT_EQ(EmissionFreeParameters(FullMixture(Eigen::MatrixXd::Constant(2, 2, 0.5), means, covs)),
             38);
-  // Product of channels with 3 and 5 symbols, N = 2: 2·(2 + 4) = 12.
+  // Product of channels with 3 and 5 symbols, N = 2: 2*(2 + 4) = 12.
   EXPECT_EQ(EmissionFreeParameters(models::ProductCategoricalEmission(
                 {Eigen::MatrixXd::Constant(2, 3, 1.0 / 3), Eigen::MatrixXd::Constant(2, 5, 0.2)})),
             12);
-  // A fixed classifier confusion adds nothing; a trainable one N(C − 1) = 2·3.
+  // A fixed classifier confusion adds nothing; a trainable one N(C - 1) = 2*3.
   const Eigen::MatrixXd confusion = Eigen::MatrixXd::Constant(2, 4, 0.25);
   EXPECT_EQ(EmissionFreeParameters(models::ClassifierPosteriorEmission(confusion)), 0);
   EXPECT_EQ(EmissionFreeParameters(models::ClassifierPosteriorEmission(confusion, true)), 6);
@@ -141,7 +143,7 @@ Sampled ThreeStates(int sequences, int64_t frames) {
 }
 
 TEST(SelectionTest, BicPicksTheGeneratingStateCount) {
-  // Seed 002 §3.2: the minimum BIC over the state counts is the generating 3.
+  // Seed 002 section 3.2: the minimum BIC over the state counts is the generating 3.
   const Sampled s = ThreeStates(10, 200);
   SelectionOptions options;
   options.fit.training.max_iterations = 50;
@@ -236,13 +238,13 @@ TEST(SelectionTest, BicPicksTheStateCountOfProductAndClassifierData) {
   EXPECT_EQ(p.rows[p.best].states, 3);
   for (size_t k = 0; k < p.rows.size(); ++k) {
     const int64_t n = static_cast<int64_t>(k + 1);
-    // Ergodic chain (N − 1) + N(N − 1), emission N((3 − 1) + (2 − 1)).
+    // Ergodic chain (N - 1) + N(N - 1), emission N((3 - 1) + (2 - 1)).
     EXPECT_EQ(p.rows[k].parameters, (n - 1) + n * (n - 1) + 3 * n) << n;
     EXPECT_DOUBLE_EQ(p.rows[k].bic, Bic(p.rows[k].log_likelihood, p.rows[k].parameters, 3000));
   }
 
   // Classifier-posterior: the fitted confusion is trainable, so it counts
-  // N(C − 1) parameters; a left-to-right 3-state action through a classifier
+  // N(C - 1) parameters; a left-to-right 3-state action through a classifier
   // right 80 % of the time is selected as 3 states.
   Eigen::MatrixXd confusion(3, 4);
   confusion << 0.8, 0.1, 0.05, 0.05, 0.05, 0.85, 0.05, 0.05, 0.05, 0.05, 0.8, 0.1;
@@ -266,7 +268,7 @@ TEST(SelectionTest, BicPicksTheStateCountOfProductAndClassifierData) {
   for (size_t k = 0; k < c.rows.size(); ++k) {
     const int64_t n = static_cast<int64_t>(k + 1);
     EXPECT_TRUE(c.models[k].emission().trainable());
-    // Left-to-right (jumps ≤ 1) chain N − 1, confusion N(4 − 1).
+    // Left-to-right (jumps <= 1) chain N - 1, confusion N(4 - 1).
     EXPECT_EQ(c.rows[k].parameters, (n - 1) + 3 * n) << n;
   }
 }

@@ -2,10 +2,10 @@
 #pragma once
 
 /// @file
-/// Frame classifiers for seed 001 §3.1: an RBF support vector machine (libsvm,
-/// one-vs-one, eq. 3–4) with class probabilities fitted by us (Platt sigmoids
+/// Frame classifiers for seed 001 section 3.1: an RBF support vector machine (libsvm,
+/// one-vs-one, eq. 3-4) with class probabilities fitted by us (Platt sigmoids
 /// on seeded, subject-grouped out-of-fold decision values, coupled as libsvm's
-/// multiclass method), a fixed (C, γ) grid chosen by grouped inner
+/// multiclass method), a fixed (C, gamma) grid chosen by grouped inner
 /// cross-validation, and frame subsampling.
 ///
 /// Why libsvm is wrapped and not used as is: its probability fit draws from
@@ -19,7 +19,7 @@
 ///   classify::GridSearchResult g = classify::GridSearch(set, {});     // 3-fold by subject
 ///   classify::Svm svm = classify::TrainSvm(set, g.best, {.probability = true, .platt = &g});
 ///   Eigen::VectorXi decisions = svm.Predict(frames);                  // one class per frame
-///   FrameMatrix p = svm.PredictProbabilities(frames);                 // T × C, rows sum to 1
+///   FrameMatrix p = svm.PredictProbabilities(frames);                 // T x C, rows sum to 1
 /// @endcode
 
 #include <cstdint>
@@ -39,18 +39,18 @@ namespace apprentice::classify {
 
 /// Labelled frames to train on. `labels[i]` in [0, num_classes) (classes may
 /// be absent: see Svm::trained_classes); `groups[i]` is the group (subject) of
-/// frame i for grouped cross-validation — any integers; frames of one group
+/// frame i for grouped cross-validation -- any integers; frames of one group
 /// are never split between inner folds. `groups` may be empty: then frames
 /// are dealt to inner folds by a seeded shuffle (SvmOptions::seed).
 struct SvmTrainingSet {
-  FrameMatrix features;  ///< n × D.
+  FrameMatrix features;  ///< n x D.
   std::vector<int32_t> labels;
   std::vector<int32_t> groups;
   int32_t num_classes = 0;
 };
 
-/// RBF-SVM hyper-parameters: C and the kernel's γ of exp(−γ‖x − y‖²)
-/// (seed 001 eq. 3 with γ = 1/(2σ²)).
+/// RBF-SVM hyper-parameters: C and the kernel's gamma of exp(-gamma||x - y||^2)
+/// (seed 001 eq. 3 with gamma = 1/(2sigma^2)).
 struct SvmParameters {
   double c = 1.0;
   double gamma = 1.0;
@@ -70,7 +70,7 @@ struct SvmOptions {
   Reporter* reporter = nullptr;
 };
 
-/// A trained multiclass RBF SVM (one-vs-one, majority vote as seed 001 §3.1,
+/// A trained multiclass RBF SVM (one-vs-one, majority vote as seed 001 section 3.1,
 /// ties to the lower class id as libsvm). Immutable; evaluation is thread-safe.
 class Svm {
  public:
@@ -83,14 +83,14 @@ class Svm {
   /// Classes present in the training set (a class absent from it is never predicted).
   const std::vector<int32_t>& trained_classes() const;
 
-  /// One class id per row of `frames` (n × D). Rows with NaN: @throws InvalidArgument.
+  /// One class id per row of `frames` (n x D). Rows with NaN: @throws InvalidArgument.
   Eigen::VectorXi Predict(ConstFramesView frames) const;
-  /// n × K·(K−1)/2 pairwise decision values in libsvm's pair order, K =
-  /// trained_classes().size(): (c0,c1), (c0,c2), …, (c1,c2), … over the
+  /// n x K*(K-1)/2 pairwise decision values in libsvm's pair order, K =
+  /// trained_classes().size(): (c0,c1), (c0,c2), ..., (c1,c2), ... over the
   /// trained classes in increasing id; positive = the pair's first class.
-  /// A single trained class (constant classifier) gives n × 0.
+  /// A single trained class (constant classifier) gives n x 0.
   FrameMatrix DecisionValues(ConstFramesView frames) const;
-  /// n × num_classes class probabilities (rows sum to 1; classes absent from
+  /// n x num_classes class probabilities (rows sum to 1; classes absent from
   /// training get 0). @throws InvalidArgument unless has_probabilities().
   FrameMatrix PredictProbabilities(ConstFramesView frames) const;
 
@@ -103,8 +103,8 @@ class Svm {
   std::shared_ptr<const State> state_;
 };
 
-/// The grid of seed 001's recipe as the issue fixes it: C ∈ {1, 10, 100},
-/// γ ∈ {¼, 1, 4} × 1/(D · var(X)) (scikit-learn's "scale"), var over all training values.
+/// The grid of seed 001's recipe as the issue fixes it: C  in  {1, 10, 100},
+/// gamma  in  {1/4, 1, 4} x 1/(D * var(X)) (scikit-learn's "scale"), var over all training values.
 struct GridOptions {
   std::vector<double> c_values = {1.0, 10.0, 100.0};
   std::vector<double> gamma_factors = {0.25, 1.0, 4.0};
@@ -121,22 +121,22 @@ struct GridCell {
 
 /// Result of GridSearch: every cell, the best one, and the best cell's
 /// out-of-fold predictions (for the HMM's confusion-matrix emission, seed 001
-/// §3.2, estimated on frames the SVM did not train on) and decision values
+/// section 3.2, estimated on frames the SVM did not train on) and decision values
 /// (for the Platt fit).
 struct GridSearchResult {
   std::vector<GridCell> cells;
   SvmParameters best;
   std::vector<int32_t> out_of_fold_predictions;  ///< Per training frame.
   /// Per training frame, pairwise over all num_classes classes (libsvm's pair
-  /// order over 0…num_classes−1); NaN for a pair with a class absent from the
+  /// order over 0...num_classes-1); NaN for a pair with a class absent from the
   /// training frames of that frame's fold.
   FrameMatrix out_of_fold_decisions;
   std::vector<int32_t> fold_of_frame;  ///< Inner fold of every frame (AssignInnerFolds).
 };
 
-/// Chooses (C, γ) by grouped K-fold cross-validation (fits run in parallel
+/// Chooses (C, gamma) by grouped K-fold cross-validation (fits run in parallel
 /// with OpenMP; results identical for any thread count). Ties go to the
-/// earlier cell (smaller C, then smaller γ).
+/// earlier cell (smaller C, then smaller gamma).
 /// @throws InvalidArgument on empty input, mismatched sizes, labels outside
 ///   [0, num_classes), NaN features, fewer groups than folds.
 GridSearchResult GridSearch(const SvmTrainingSet& set, const GridOptions& options = {});
@@ -148,7 +148,7 @@ GridSearchResult GridSearch(const SvmTrainingSet& set, const GridOptions& option
 Svm TrainSvm(const SvmTrainingSet& set, const SvmParameters& parameters,
              const SvmOptions& options = {}, const GridSearchResult* grid = nullptr);
 
-/// Every `rate`-th frame (rate ≥ 1), starting at `offset`: the row indices kept.
+/// Every `rate`-th frame (rate >= 1), starting at `offset`: the row indices kept.
 std::vector<Eigen::Index> SubsampleIndices(Eigen::Index frames, int rate, int offset = 0);
 
 /// Save/load (JSON members of a model file; exact round trip of every double).
@@ -157,7 +157,7 @@ Svm SvmFromJson(const io::JsonValue& json);
 
 // Building blocks, public for tests and for callers with their own decision values.
 
-/// A Platt sigmoid: P(pair's first class | f) = 1 / (1 + exp(a·f + b)).
+/// A Platt sigmoid: P(pair's first class | f) = 1 / (1 + exp(a*f + b)).
 struct PlattSigmoid {
   double a = 0.0;
   double b = 0.0;
@@ -166,7 +166,7 @@ struct PlattSigmoid {
 /// Platt's sigmoid fitted by Lin, Lin & Weng (2007, "A note on Platt's
 /// probabilistic outputs for support vector machines", Algorithm 1), as
 /// libsvm's sigmoid_train: `labels[i] > 0` marks the pair's first class.
-/// No values give a = b = 0 (probability ½).
+/// No values give a = b = 0 (probability 1/2).
 /// @throws InvalidArgument on mismatched sizes or non-finite values.
 PlattSigmoid FitPlattSigmoid(std::span<const double> decision_values,
                              std::span<const double> labels);
@@ -176,7 +176,7 @@ double PlattProbability(double decision_value, const PlattSigmoid& sigmoid);
 
 /// Multiclass probabilities from pairwise ones, r(i, j) = P(i | i or j),
 /// r(i, j) + r(j, i) = 1: Wu, Lin & Weng (2004) method 2, as libsvm's
-/// multiclass_probability. @throws InvalidArgument unless r is square, k ≥ 2.
+/// multiclass_probability. @throws InvalidArgument unless r is square, k >= 2.
 Eigen::VectorXd CouplePairwiseProbabilities(const Eigen::MatrixXd& r);
 
 /// The inner fold of every frame, as GridSearch and the Platt fit assign it:
@@ -185,7 +185,7 @@ Eigen::VectorXd CouplePairwiseProbabilities(const Eigen::MatrixXd& r);
 /// dealt round-robin. @throws InvalidArgument with fewer groups than folds.
 std::vector<int32_t> AssignInnerFolds(const SvmTrainingSet& set, int folds, uint64_t seed = 0);
 
-/// scikit-learn's gamma = "scale": 1 / (D · var(X)), var over all values (1 when var = 0).
+/// scikit-learn's gamma = "scale": 1 / (D * var(X)), var over all values (1 when var = 0).
 double ScaleGamma(ConstFramesView features);
 
 }  // namespace apprentice::classify

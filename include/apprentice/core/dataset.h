@@ -123,13 +123,13 @@ class Dataset {
 };
 
 /// Splits `dataset` for evaluation by a protocol named as the field names it:
-/// - `kfold:K` — K folds, shuffled with `options.seed`, stratified by
+/// - `kfold:K` -- K folds, shuffled with `options.seed`, stratified by
 ///   metadata `options.stratify_by` where present;
-/// - `louo` — leave one user (subject) out: one fold per subject;
-/// - `loso` — leave one supertrial out: one fold per trial index, all trials
+/// - `louo` -- leave one user (subject) out: one fold per subject;
+/// - `loso` -- leave one supertrial out: one fold per trial index, all trials
 ///   with that index held out together (JIGSAWS).
 /// Every demonstration is in exactly one test set. The result depends only on
-/// the dataset, the protocol and the seed (own Fisher–Yates over
+/// the dataset, the protocol and the seed (own Fisher-Yates over
 /// std::mt19937_64, not std::shuffle, whose algorithm differs between
 /// standard libraries).
 /// @throws InvalidArgument for an unknown protocol, K < 2, K > size(), louo

@@ -29,7 +29,7 @@ struct Demonstration {
   std::string id;                ///< Unique within a dataset.
   std::string subject;           ///< Who demonstrated; empty = unknown.
   std::optional<int32_t> trial;  ///< Trial index (JIGSAWS-style supertrial), if known.
-  std::map<std::string, std::string> metadata;  ///< object, operation, process, location …
+  std::map<std::string, std::string> metadata;  ///< object, operation, process, location ...
   std::vector<std::pair<std::string, TimeSeries>> streams;
   std::map<std::string, LabelTrack> labels;
 

@@ -62,7 +62,7 @@ class LabelTrack {
   int64_t num_frames() const { return static_cast<int64_t>(labels_.size()); }
   int32_t operator[](int64_t t) const { return labels_[static_cast<size_t>(t)]; }
   const std::vector<int32_t>& labels() const { return labels_; }
-  /// @throws InvalidArgument if any id is ≥ vocabulary_size.
+  /// @throws InvalidArgument if any id is >= vocabulary_size.
   void CheckIds(int32_t vocabulary_size) const;
 
   friend bool operator==(const LabelTrack&, const LabelTrack&) = default;
@@ -71,7 +71,7 @@ class LabelTrack {
   std::vector<int32_t> labels_;
 };
 
-/// A labelled interval of frames [start, end) — `end` is exclusive.
+/// A labelled interval of frames [start, end) -- `end` is exclusive.
 struct Segment {
   int64_t start = 0;
   int64_t end = 0;
@@ -89,7 +89,7 @@ struct SegmentsOptions {
 
 /// An ordered list of segments over one frame axis.
 ///
-/// Invariants (checked on construction): 0 ≤ start < end, label ≥ 0,
+/// Invariants (checked on construction): 0 <= start < end, label >= 0,
 /// confidence in [0, 1], ordered by start, and non-overlapping unless
 /// `Options::allow_overlap` is set (e.g. for candidate detections).
 class Segments {

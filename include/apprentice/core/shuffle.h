@@ -15,7 +15,7 @@
 
 namespace apprentice {
 
-/// Uniform integer in [0, n) by rejection sampling. @pre n ≥ 1.
+/// Uniform integer in [0, n) by rejection sampling. @pre n >= 1.
 inline uint64_t UniformBelow(std::mt19937_64& rng, uint64_t n) {
   const uint64_t limit = UINT64_MAX - UINT64_MAX % n;
   uint64_t x;
@@ -25,7 +25,7 @@ inline uint64_t UniformBelow(std::mt19937_64& rng, uint64_t n) {
   return x % n;
 }
 
-/// Fisher–Yates shuffle with UniformBelow.
+/// Fisher-Yates shuffle with UniformBelow.
 template <class T>
 void Shuffle(std::vector<T>& v, std::mt19937_64& rng) {
   for (size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[UniformBelow(rng, i)]);

@@ -2,7 +2,7 @@
 #pragma once
 
 /// @file
-/// A multichannel recording: T frames × D channels of `double`.
+/// A multichannel recording: T frames x D channels of `double`.
 
 #include <cstdint>
 #include <optional>
@@ -28,7 +28,7 @@ struct Channel {
   friend bool operator==(const Channel&, const Channel&) = default;
 };
 
-/// A T×D multichannel time series with channel names and either a uniform
+/// A TxD multichannel time series with channel names and either a uniform
 /// sample rate or explicit strictly increasing timestamps (seconds).
 ///
 /// Terminology: a *frame* is one sample of all channels at one time; a
@@ -65,16 +65,16 @@ class TimeSeries {
   /// Explicit timestamps (empty for a uniformly sampled series).
   const std::vector<double>& timestamps() const { return timestamps_; }
 
-  /// Time of frame `t` in seconds, for 0 ≤ t ≤ T. t = T is end_time().
+  /// Time of frame `t` in seconds, for 0 <= t <= T. t = T is end_time().
   double Time(int64_t t) const;
   /// Time of the first frame.
   double start_time() const;
   /// The time just after the last frame: last time + one frame period (for
   /// timestamps, the mean spacing; a single-frame series ends where it starts).
   double end_time() const;
-  /// end_time() − start_time().
+  /// end_time() - start_time().
   double duration() const { return end_time() - start_time(); }
-  /// The first frame whose time is ≥ `seconds` (T when none is).
+  /// The first frame whose time is >= `seconds` (T when none is).
   int64_t FrameAtOrAfter(double seconds) const;
 
   /// Index of the channel called `name`, or nullopt.
@@ -82,7 +82,7 @@ class TimeSeries {
   /// Index of the channel called `name`. @throws InvalidArgument if absent.
   int64_t ChannelIndex(std::string_view name) const;
 
-  /// Frames [begin, end) as a view (no copy). @pre 0 ≤ begin ≤ end ≤ T.
+  /// Frames [begin, end) as a view (no copy). @pre 0 <= begin <= end <= T.
   auto Frames(int64_t begin, int64_t end) const {
     CheckRange(begin, end);
     return frames_.middleRows(begin, end - begin);

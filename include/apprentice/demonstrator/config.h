@@ -13,10 +13,10 @@
 /// millimetres, `_deg` degrees, `_n` newtons, `_kg` kilograms, `_hz` hertz.
 /// Frames: the workbench frame of pbd::Workbench (x along the bench, y away
 /// from the user, z up, z = 0 on the bench); the hand frame of the glove
-/// (x = roll axis, forearm → middle finger; y = pitch axis, thumb side; z =
+/// (x = roll axis, forearm -> middle finger; y = pitch axis, thumb side; z =
 /// yaw axis, out of the back of the hand). Orientations in the configuration
 /// are roll-pitch-yaw of the hand frame in the workbench frame, R =
-/// Rz(yaw)·Ry(pitch)·Rx(roll), in degrees.
+/// Rz(yaw)*Ry(pitch)*Rx(roll), in degrees.
 ///
 /// JSON form: `{"format": "apprentice-demonstrator", "version": 1, ...}` with
 /// one member per struct below, names as the member names. Members of objects
@@ -47,7 +47,7 @@ struct Interval {
   friend bool operator==(const Interval&, const Interval&) = default;
 };
 
-/// A count drawn uniformly from {min, …, max}. JSON: [min, max].
+/// A count drawn uniformly from {min, ..., max}. JSON: [min, max].
 struct CountInterval {
   int min = 0;
   int max = 0;
@@ -61,9 +61,9 @@ struct TimingConfig {
   friend bool operator==(const TimingConfig&, const TimingConfig&) = default;
 };
 
-/// Point-to-point reaches: minimum-jerk, duration T = base_s + per_m_s·D for a
+/// Point-to-point reaches: minimum-jerk, duration T = base_s + per_m_s*D for a
 /// distance D, scaled by the subject and the trial, and lengthened when the
-/// peak speed 1.875·D/T would pass max_speed.
+/// peak speed 1.875*D/T would pass max_speed.
 struct ReachConfig {
   double base_s = 0.35;
   double per_m_s = 1.3;
@@ -86,7 +86,7 @@ struct HandConfig {
   Fingers rest_flexion_deg = {15, 18, 20, 22, 24};
   Fingers open_flexion_deg = {6, 5, 5, 6, 8};          ///< Pre-shaped open hand before a grasp.
   Fingers max_flexion_deg = {75, 100, 105, 105, 100};  ///< Fist (soft limit of the contact model).
-  /// Finger length / hand length (thumb's free part, index … little).
+  /// Finger length / hand length (thumb's free part, index ... little).
   Fingers finger_length_fraction = {0.33, 0.38, 0.43, 0.40, 0.32};
   /// Glove flexion per radian of wrap angle around a handle.
   Fingers wrap_gain = {0.45, 0.5, 0.5, 0.5, 0.5};
@@ -134,7 +134,7 @@ struct PlaceConfig {
   friend bool operator==(const PlaceConfig&, const PlaceConfig&) = default;
 };
 
-/// A regrasp (§3.2.4): the extra G right after a G.
+/// A regrasp (section 3.2.4): the extra G right after a G.
 struct RegraspConfig {
   double lower_m = 0.0;  ///< Height above the grasp pose where the object is regrasped.
   double lower_s = 0.45;
@@ -158,7 +158,7 @@ struct PourConfig {
 /// SS: wrist rotation about the roll axis (the screwdriver's axis).
 struct ScrewStrongConfig {
   CountInterval turns = {3, 5};
-  Interval amplitude_deg = {40, 70};  ///< ± about the mean roll.
+  Interval amplitude_deg = {40, 70};  ///< +/- about the mean roll.
   double period_s = 0.9;
   double pressure_factor = 2.5;  ///< Grip force while turning / holding force.
   double regrip_deg = 6;         ///< Fingers loosen on each return stroke.
@@ -172,7 +172,7 @@ struct ScrewLightConfig {
   CountInterval cycles = {4, 7};
   Interval amplitude_deg = {15, 20};
   double period_s = 0.6;
-  /// Per-finger share and phase of the oscillation (−1 = opposite phase).
+  /// Per-finger share and phase of the oscillation (-1 = opposite phase).
   Fingers finger_weights = {-1, 1, 1, 0, 0};
   double pressure_factor = 0.9;
   double height_m = 0.06;
@@ -242,7 +242,7 @@ struct OperationsConfig {
   friend bool operator==(const OperationsConfig&, const OperationsConfig&) = default;
 };
 
-/// One demonstrator (seed 003 §4: three men and a woman, different hand sizes).
+/// One demonstrator (seed 003 section 4: three men and a woman, different hand sizes).
 struct SubjectProfile {
   std::string name;             ///< Demonstration subject: "s1".
   std::string sex;              ///< "male" or "female" (documentation only).
@@ -253,22 +253,22 @@ struct SubjectProfile {
   double roll_factor = 1.0;   ///< Scales wrist-roll amplitudes (PW, SS, T).
   double curvature_m = 0.03;  ///< Sideways bulge of reaches (+ = to the right).
   double tremor_mm = 0.03;    ///< Physiological tremor, RMS per axis.
-  double tremor_hz = 9.5;     ///< Its centre frequency (two components ±1 Hz).
-  double sway_mm = 0.8;       ///< Slow postural sway, RMS per axis (0.3–1.5 Hz).
+  double tremor_hz = 9.5;     ///< Its centre frequency (two components +/-1 Hz).
+  double sway_mm = 0.8;       ///< Slow postural sway, RMS per axis (0.3-1.5 Hz).
   friend bool operator==(const SubjectProfile&, const SubjectProfile&) = default;
 };
 
 /// Per-trial variation.
 struct VariationConfig {
-  double duration = 0.12;      ///< Each phase's duration × U(1 − d, 1 + d).
-  double amplitude = 0.10;     ///< Heights, curvature and roll amplitudes × U(1 − a, 1 + a).
+  double duration = 0.12;      ///< Each phase's duration x U(1 - d, 1 + d).
+  double amplitude = 0.10;     ///< Heights, curvature and roll amplitudes x U(1 - a, 1 + a).
   double location = 0.5;       ///< Objects land uniformly within this fraction of an area's radius.
-  double orientation_deg = 4;  ///< Heading ± this, tilt ± half of it, per operation.
-  Vec3 rest_position_m = {0.08, 0.03, 0.01};  ///< Rest pose jitter (± per axis).
+  double orientation_deg = 4;  ///< Heading +/- this, tilt +/- half of it, per operation.
+  Vec3 rest_position_m = {0.08, 0.03, 0.01};  ///< Rest pose jitter (+/- per axis).
   friend bool operator==(const VariationConfig&, const VariationConfig&) = default;
 };
 
-/// Process disturbances (seed 003 §3.2.4).
+/// Process disturbances (seed 003 section 3.2.4).
 struct DisturbanceConfig {
   double regrasp_probability = 0.10;  ///< After each G / GT: an extra one.
   /// After a G / GT followed by more operations: an intermediate set-down and
@@ -277,17 +277,17 @@ struct DisturbanceConfig {
   friend bool operator==(const DisturbanceConfig&, const DisturbanceConfig&) = default;
 };
 
-/// Glove flex sensors: reading = gain·flexion + offset + drift + noise.
+/// Glove flex sensors: reading = gain*flexion + offset + drift + noise.
 struct FlexSensorConfig {
   double noise_deg = 0.8;
   double gain_sd = 0.03;  ///< Per-finger, per-recording gain error.
   double offset_sd_deg = 1.5;
-  double drift_sd_deg = 1.0;  ///< Ornstein–Uhlenbeck baseline drift.
+  double drift_sd_deg = 1.0;  ///< Ornstein-Uhlenbeck baseline drift.
   double drift_time_s = 20;
   friend bool operator==(const FlexSensorConfig&, const FlexSensorConfig&) = default;
 };
 
-/// Fingertip pressure (CaptoGlove: 100 g – 10 kg, seed 003 §3.3).
+/// Fingertip pressure (CaptoGlove: 100 g - 10 kg, seed 003 section 3.3).
 struct PressureSensorConfig {
   double floor_n = 0.98;       ///< Readings below read 0 (100 g).
   double saturation_n = 98.1;  ///< 10 kg.
@@ -311,12 +311,12 @@ struct ImuConfig {
 struct TrackerConfig {
   double jitter_mm = 0.3;   ///< White noise per axis.
   double bias_sd_mm = 1.2;  ///< Per-recording offset per axis.
-  double wander_mm = 0.5;   ///< Ornstein–Uhlenbeck error per axis.
+  double wander_mm = 0.5;   ///< Ornstein-Uhlenbeck error per axis.
   double wander_time_s = 2.0;
   friend bool operator==(const TrackerConfig&, const TrackerConfig&) = default;
 };
 
-/// Dropped frames: a two-state (Gilbert–Elliott) chain with this long-run
+/// Dropped frames: a two-state (Gilbert-Elliott) chain with this long-run
 /// fraction of dropped frames and this mean burst length.
 struct DropoutConfig {
   double rate = 0.01;

@@ -20,9 +20,9 @@ namespace apprentice::demonstrator {
 
 /// One generated recording.
 /// `demonstration` has two streams with timestamps at `config.rate_hz`:
-///   "glove":   bend_thumb … bend_little (degrees, 0 = straight),
-///              press_thumb … press_little (newtons),
-///              quat_w, quat_x, quat_y, quat_z (hand → world, the glove's IMU);
+///   "glove":   bend_thumb ... bend_little (degrees, 0 = straight),
+///              press_thumb ... press_little (newtons),
+///              quat_w, quat_x, quat_y, quat_z (hand -> world, the glove's IMU);
 ///   "tracker": pos_x, pos_y, pos_z (wrist, metres, workbench frame, z up).
 /// A dropped frame is a row of NaN in that device's stream.
 /// metadata: "object", "subject", and "operation" (single operation) or
@@ -40,15 +40,15 @@ struct GeneratedRecording {
 };
 
 struct GenerateOptions {
-  int subjects = 4;               ///< ≤ the config's subject profiles.
+  int subjects = 4;               ///< <= the config's subject profiles.
   int demos_per_operation = 40;   ///< Spread evenly over the subjects.
   int processes_per_object = 40;  ///< Spread over the object's processes and the subjects.
-  /// Seed 003 §3.2.4 classifies a process from several demonstrations of it
+  /// Seed 003 section 3.2.4 classifies a process from several demonstrations of it
   /// (proc_classification5 uses five): processes come in *configurations*,
   /// one subject performing one process at the same locations this many
   /// times in a row (each repetition with its own motion, noise and
   /// disturbances). Configuration c performs process c mod P (P = the
-  /// object's processes) by subject (c + ⌊c / P⌋) mod subjects. ≥ 1.
+  /// object's processes) by subject (c + floor(c / P)) mod subjects. >= 1.
   int process_repetitions = 5;
   uint64_t seed = 1;
   std::vector<std::string> objects;  ///< Empty = every object of the catalogue.
@@ -67,7 +67,7 @@ std::vector<GeneratedRecording> GenerateOperationDemonstrations(const Demonstrat
 /// The processes of `object` (Table 2's and each single operation), cycled
 /// in order over `processes_per_object`, subjects cycled, locations drawn
 /// from the workbench areas. Ids: `<object>-proc-s<subject>-<index 3 digits>`.
-/// A process may contain a regrasp or a superfluous operation (§3.2.4) with
+/// A process may contain a regrasp or a superfluous operation (section 3.2.4) with
 /// the config's probabilities; `truth` then lists what was really performed
 /// while the metadata "process" keeps the intended process ("performed" and
 /// "performed_locations" list what `truth` lists). @throws InvalidArgument as

@@ -9,8 +9,8 @@
 /// of a screwdriver, hammer strikes, finger rolls).
 ///
 /// Frames and conventions: positions in the workbench frame (metres, z up);
-/// orientations are unit quaternions hand → world, Eigen's (w, x, y, z); the
-/// hand frame is x = roll axis (forearm → middle finger), y = pitch axis
+/// orientations are unit quaternions hand -> world, Eigen's (w, x, y, z); the
+/// hand frame is x = roll axis (forearm -> middle finger), y = pitch axis
 /// (thumb side), z = yaw axis (out of the back of the hand).
 ///
 /// A track is built by appending moves and holds in time order, then
@@ -35,21 +35,21 @@
 
 namespace apprentice::demonstrator {
 
-/// Minimum-jerk phase s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ of normalised time τ ∈ [0, 1]
+/// Minimum-jerk phase s(tau) = 10tau^3 - 15tau^4 + 6tau^5 of normalised time tau  in  [0, 1]
 /// (0 before, 1 after): the position profile that minimises the integrated
 /// squared jerk between two rests (Flash & Hogan 1985).
 double MinimumJerk(double tau);
-/// ds/dτ = 30τ² − 60τ³ + 30τ⁴ (0 outside [0, 1]); the peak, at τ = ½, is 1.875.
+/// ds/dtau = 30tau^2 - 60tau^3 + 30tau^4 (0 outside [0, 1]); the peak, at tau = 1/2, is 1.875.
 double MinimumJerkVelocity(double tau);
-/// d²s/dτ² = 60τ − 180τ² + 120τ³ (0 outside [0, 1]).
+/// d^2s/dtau^2 = 60tau - 180tau^2 + 120tau^3 (0 outside [0, 1]).
 double MinimumJerkAcceleration(double tau);
 
-/// The duration of a reach over `distance` metres: base_s + per_m_s·distance
+/// The duration of a reach over `distance` metres: base_s + per_m_s*distance
 /// (a Fitts-like law), lengthened so the minimum-jerk peak speed
-/// 1.875·distance / T stays ≤ max_speed_m_s. Before subject and trial scaling.
+/// 1.875*distance / T stays <= max_speed_m_s. Before subject and trial scaling.
 double ReachDuration(double distance, const ReachConfig& reach);
 
-/// A rotation from roll-pitch-yaw in degrees: R = Rz(yaw)·Ry(pitch)·Rx(roll).
+/// A rotation from roll-pitch-yaw in degrees: R = Rz(yaw)*Ry(pitch)*Rx(roll).
 Eigen::Quaterniond FromRpyDeg(const Vec3& rpy_deg);
 /// The rotation of `angle_rad` about the unit `axis`.
 Eigen::Quaterniond AxisAngle(const Eigen::Vector3d& axis, double angle_rad);
@@ -67,13 +67,13 @@ class ScalarTrack {
   explicit ScalarTrack(double value = 0.0, double start_time = 0.0);
 
   /// Minimum-jerk transition from the last value to `target` over `duration`
-  /// seconds (0 = a step). @pre duration ≥ 0.
+  /// seconds (0 = a step). @pre duration >= 0.
   void MoveTo(double target, double duration);
   /// Keeps the last value for `duration` seconds.
   void Hold(double duration);
   /// Holds until `time` (nothing when the track already ends later).
   void HoldUntil(double time);
-  /// Adds f(t − t0) for t0 ≤ t ≤ t1 (f should be 0 at both ends for a
+  /// Adds f(t - t0) for t0 <= t <= t1 (f should be 0 at both ends for a
   /// continuous track, unless a jump is meant, as at an impact).
   void AddTerm(double t0, double t1, std::function<double(double)> f);
 
@@ -97,9 +97,9 @@ class ScalarTrack {
 };
 
 /// The wrist pose over time: minimum-jerk moves (straight, or a quadratic
-/// Bézier curve through a via point reached at phase ½), orientation by slerp
+/// Bezier curve through a via point reached at phase 1/2), orientation by slerp
 /// on the same phase, plus additive position offsets (workbench frame) and
-/// rotation offsets about fixed hand-frame axes (q = q_base · Π exp(θ_k a_k)).
+/// rotation offsets about fixed hand-frame axes (q = q_base * Pi exp(theta_k a_k)).
 class PoseTrack {
  public:
   explicit PoseTrack(Pose start = {}, double start_time = 0.0);
@@ -110,9 +110,9 @@ class PoseTrack {
               const std::optional<Eigen::Vector3d>& via = std::nullopt);
   void Hold(double duration);
   void HoldUntil(double time);
-  /// Adds f(t − t0) to the position for t0 ≤ t ≤ t1.
+  /// Adds f(t - t0) to the position for t0 <= t <= t1.
   void AddPositionTerm(double t0, double t1, std::function<Eigen::Vector3d(double)> f);
-  /// Rotates by f(t − t0) radians about the unit hand-frame `axis`.
+  /// Rotates by f(t - t0) radians about the unit hand-frame `axis`.
   void AddRotationTerm(double t0, double t1, const Eigen::Vector3d& axis,
                        std::function<double(double)> f);
 
@@ -127,7 +127,7 @@ class PoseTrack {
   struct Key {
     double t;
     Pose pose;
-    std::optional<Eigen::Vector3d> control;  // Bézier control point of the move ending here
+    std::optional<Eigen::Vector3d> control;  // Bezier control point of the move ending here
   };
   struct PositionTerm {
     double t0, t1;
@@ -143,7 +143,7 @@ class PoseTrack {
   std::vector<RotationTerm> rotation_terms_;
 };
 
-/// sin(2π t / period + phase) under an envelope that rises over `ramp_s` with
+/// sin(2pi t / period + phase) under an envelope that rises over `ramp_s` with
 /// the minimum-jerk profile, stays 1, and falls over the last `ramp_s`: 0 (and
 /// flat) at t = 0 and t = duration, 0 outside [0, duration].
 double RampedSine(double t, double duration, double period, double ramp_s, double phase = 0.0);
@@ -166,7 +166,7 @@ struct StrikeShape {
   double angle = 0;   ///< Cock angle fraction (follows the height until impact).
 };
 
-/// Backswing: minimum-jerk rise 0 → 1; downswing: 1 − u² (accelerating, the
+/// Backswing: minimum-jerk rise 0 -> 1; downswing: 1 - u^2 (accelerating, the
 /// fastest at impact, speed 2/downswing_s of the raise per second); rebound:
 /// a bump of `rebound_fraction` of the raise; pause at 0.
 StrikeShape StrikeAt(double t, const StrikeTiming& timing, double rebound_fraction);

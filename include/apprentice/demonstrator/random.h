@@ -49,16 +49,16 @@ class Rng {
   double Uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
   /// Uniform on [lo, hi).
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
-  /// Uniform integer in [lo, hi] (both included). @pre lo ≤ hi.
+  /// Uniform integer in [lo, hi] (both included). @pre lo <= hi.
   int UniformInt(int lo, int hi) {
     const auto span = static_cast<uint64_t>(static_cast<int64_t>(hi) - lo + 1);
-    // Multiply-shift on the top 32 bits: bias below 2⁻³² for small spans.
+    // Multiply-shift on the top 32 bits: bias below 2^-^3^2 for small spans.
     const uint64_t r = (engine_() >> 32) * span >> 32;
     return lo + static_cast<int>(r);
   }
   /// True with probability p.
   bool Bernoulli(double p) { return Uniform() < p; }
-  /// Standard normal (Box–Muller; the second value is kept for the next call).
+  /// Standard normal (Box-Muller; the second value is kept for the next call).
   double Normal() {
     if (has_spare_) {
       has_spare_ = false;

@@ -6,14 +6,14 @@
 /// approach from the current wrist pose to the operation's location plus its
 /// action, written into a HandPlan (the hand's noise-free signals over time).
 ///
-/// Placement follows seed 003 §3.3's offline calibration: while an operation
-/// acts, the wrist is at `A − calibration·length`, where A is the operation's
+/// Placement follows seed 003 section 3.3's offline calibration: while an operation
+/// acts, the wrist is at `A - calibration*length`, where A is the operation's
 /// actuation point (the object's reference point on the bench for G, P, GT,
 /// PT and PW; the tip for SS, SL and C; the hammer face for H; the tape
 /// roller for T) and `calibration` the operation's vector in the catalogue.
 ///
 /// Fingers: the *base* flexion of each finger is the grip's closure; the
-/// pressure of finger i is F_i·g(t)·S((base_i − contact_i) / squeeze) with
+/// pressure of finger i is F_i*g(t)*S((base_i - contact_i) / squeeze) with
 /// F_i the subject's grip force on the object, g the grip-force factor track,
 /// contact_i the flexion at which the finger first touches the object and S
 /// the minimum-jerk ramp clamped to [0, 1]: pressure rises only once the
@@ -110,8 +110,8 @@ pbd::TruthSegment PerformOperation(const ScriptContext& context, HandPlan& plan,
 /// @pre state.grip is not Grip::kNone.
 pbd::TruthSegment PerformRegrasp(const ScriptContext& context, HandPlan& plan, WorldState& state);
 
-/// The operation's calibration vector times the object's length (the wrist →
-/// actuation point vector of §3.3); zero when the object lacks `code`.
+/// The operation's calibration vector times the object's length (the wrist ->
+/// actuation point vector of section 3.3); zero when the object lacks `code`.
 Eigen::Vector3d ActuationOffset(const pbd::ObjectSpec& object, std::string_view code);
 
 }  // namespace apprentice::demonstrator

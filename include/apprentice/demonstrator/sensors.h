@@ -30,33 +30,33 @@ namespace apprentice::demonstrator {
 /// The true (noise-free) hand at one instant.
 struct HandState {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();               ///< Wrist, workbench frame, m.
-  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< Hand → world.
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< Hand -> world.
   Fingers flexion{};                                                ///< Degrees, 0 = straight.
   Fingers pressure{};                                               ///< Fingertip normal force, N.
 };
 
-/// The "glove" stream's channels: bend_thumb … bend_little (deg),
-/// press_thumb … press_little (N), quat_w, quat_x, quat_y, quat_z.
+/// The "glove" stream's channels: bend_thumb ... bend_little (deg),
+/// press_thumb ... press_little (N), quat_w, quat_x, quat_y, quat_z.
 const std::vector<Channel>& GloveChannels();
 /// The "tracker" stream's channels: pos_x, pos_y, pos_z (m).
 const std::vector<Channel>& TrackerChannels();
 
-/// Which of `frames` frames a device drops: a two-state Markov chain (good →
-/// dropping with probability p, dropping → good with probability 1/burst),
+/// Which of `frames` frames a device drops: a two-state Markov chain (good ->
+/// dropping with probability p, dropping -> good with probability 1/burst),
 /// p chosen so that the long-run dropped fraction is `rate`; it starts good.
 std::vector<bool> DropMask(int64_t frames, const DropoutConfig& dropout, Rng& rng);
 
 /// The readings of both devices, one row per frame.
 struct SensorFrames {
-  FrameMatrix glove;    ///< frames × 14, GloveChannels() order.
-  FrameMatrix tracker;  ///< frames × 3.
+  FrameMatrix glove;    ///< frames x 14, GloveChannels() order.
+  FrameMatrix tracker;  ///< frames x 3.
   int64_t glove_dropped = 0;
   int64_t tracker_dropped = 0;
 };
 
 /// Sensor readings of `truth` (one state per frame at `rate_hz`). The
-/// quaternion signs are continuous from frame to frame (w ≥ 0 at the first).
-/// @throws InvalidArgument for a rate ≤ 0.
+/// quaternion signs are continuous from frame to frame (w >= 0 at the first).
+/// @throws InvalidArgument for a rate <= 0.
 SensorFrames MeasureHand(std::span<const HandState> truth, double rate_hz,
                          const SensorConfig& sensors, Rng& rng);
 

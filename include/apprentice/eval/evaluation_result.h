@@ -34,7 +34,7 @@ struct SegmentationFold {
 /// A whole segmentation evaluation.
 struct SegmentationResult {
   std::string dataset;                          ///< Dataset name.
-  std::string method;                           ///< "svm-hmm", "svm", "hmm-network", …
+  std::string method;                           ///< "svm-hmm", "svm", "hmm-network", ...
   io::Json configuration = io::Json::object();  ///< Every option that decided the result.
   std::string protocol;                         ///< "louo", "loso", "kfold:5".
   std::string level;                            ///< Label level, e.g. "gesture".
@@ -92,15 +92,15 @@ inline constexpr SegmentationMetric kSegmentationMetrics[] = {
 /// JSON of a result: {"format": "apprentice-evaluation", "version": 1,
 /// "kind": "segmentation"|"classification", "dataset", "method", "protocol",
 /// "configuration", "folds": [...], "overall": {"frame_accuracy", "edit_score",
-/// "f1_10", "f1_25", "f1_50", …}, "seconds", "provenance"}. All scores are
-/// fractions in [0, 1]. Deterministic: same result → same bytes. Also
+/// "f1_10", "f1_25", "f1_50", ...}, "seconds", "provenance"}. All scores are
+/// fractions in [0, 1]. Deterministic: same result -> same bytes. Also
 /// "labels", "fold_summary" (mean and sample std over the folds with scored
 /// frames or series) and, for segmentation, "trials" (per-trial scores, no
 /// frame labels). Numbers are written as io::DumpJson writes them (shortest
 /// text that reads back to the same double).
 /// @throws InvalidArgument for a non-finite score or time, a fold whose
 ///   test_ids and predictions differ in count, scores whose confusion matrix
-///   is not K × (K + 1) for the vocabulary (never scored), or label ids outside the
+///   is not K x (K + 1) for the vocabulary (never scored), or label ids outside the
 ///   vocabulary.
 io::Json ToJson(const SegmentationResult& result);
 io::Json ToJson(const ClassificationResult& result);

@@ -8,10 +8,10 @@
 /// `svm-hmm` result) is taken, and the chosen folds' held-out scores are
 /// pooled as EvaluateSegmentation pools them. So a choice among feature
 /// configurations can be reported without looking at the test folds
-/// (`apprentice results select`, docs/results.md §1).
+/// (`apprentice results select`, docs/results.md section 1).
 ///
 /// @code
-///   const io::JsonDocument a = io::ReadJsonFile("np-default.json"), b = …;
+///   const io::JsonDocument a = io::ReadJsonFile("np-default.json"), b = ...;
 ///   const std::vector<io::JsonValue> inputs = {a.root(), b.root()};
 ///   const eval::FoldSelection s = eval::SelectPerFold(inputs);
 ///   // s.folds[i].chosen: index into inputs; s.overall: pooled scores.
@@ -42,7 +42,7 @@ struct PooledScores {
   int64_t trials = 0;  ///< Held-out trials with labelled frames.
   int64_t labelled_frames = 0;
   int64_t correct_frames = 0;
-  double frame_accuracy = 0.0;            ///< Σ correct / Σ labelled over the chosen folds.
+  double frame_accuracy = 0.0;            ///< Sigma correct / Sigma labelled over the chosen folds.
   double edit_score = 0.0;                ///< Mean over the chosen folds' labelled trials.
   std::array<OverlapCounts, 3> overlaps;  ///< Summed at kOverlapThresholds.
   double f1_10 = 0.0, f1_25 = 0.0, f1_50 = 0.0;

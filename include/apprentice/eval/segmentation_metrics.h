@@ -7,7 +7,7 @@
 /// Lea et al. 2016 for the edit score and Lea et al. 2017 for F1@k);
 /// definitions, sources and our choices in docs/metrics.md.
 ///
-/// Conventions: a trial is scored on its labelled frames only — frames whose
+/// Conventions: a trial is scored on its labelled frames only -- frames whose
 /// true label is kUnlabelled are removed from both the truth and the
 /// prediction before anything is counted (decoding ran on the whole trial).
 /// Predictions may be kUnlabelled (no decision): such a frame counts as wrong
@@ -58,16 +58,16 @@ std::vector<int32_t> SegmentLabels(std::span<const int32_t> labels);
 // Levenshtein distance between two label sequences: apprentice::Levenshtein
 // (core/edit_distance.h).
 
-/// Segmental edit score of one trial, in [0, 1]: 1 − Levenshtein(segment
+/// Segmental edit score of one trial, in [0, 1]: 1 - Levenshtein(segment
 /// label sequences) / max(lengths) (MS-TCN's `edit_score`, normalised to 1),
-/// over the labelled frames. Both without segments → 1.
+/// over the labelled frames. Both without segments -> 1.
 /// @throws InvalidArgument if the lengths differ.
 double EditScore(const LabelTrack& truth, const LabelTrack& predicted);
 
 /// True/false positives and false negatives at an IoU threshold, over the
 /// labelled frames (MS-TCN's `f_score`: each predicted segment, in order,
-/// takes the true segment with the highest IoU among those of its label —
-/// the first on ties, used or not; a true positive when that IoU ≥ threshold
+/// takes the true segment with the highest IoU among those of its label --
+/// the first on ties, used or not; a true positive when that IoU >= threshold
 /// and the true segment is not yet used, else a false positive; unused true
 /// segments are false negatives).
 struct OverlapCounts {
@@ -83,9 +83,9 @@ struct OverlapCounts {
   }
   friend bool operator==(const OverlapCounts&, const OverlapCounts&) = default;
 };
-/// @throws InvalidArgument if the lengths differ or threshold ∉ (0, 1].
+/// @throws InvalidArgument if the lengths differ or threshold  not in  (0, 1].
 OverlapCounts CountOverlaps(const LabelTrack& truth, const LabelTrack& predicted, double threshold);
-/// F1 = 2·tp / (2·tp + fp + fn) (= 2PR / (P + R)); 0 when the denominator is
+/// F1 = 2*tp / (2*tp + fp + fn) (= 2PR / (P + R)); 0 when the denominator is
 /// 0 (no true and no predicted segment), as MS-TCN's `np.nan_to_num` gives.
 double F1(const OverlapCounts& counts);
 
@@ -133,8 +133,8 @@ struct SegmentationScores {
 SegmentationScores ScoreSegmentation(std::span<const TrialPrediction> trials,
                                      const LabelVocabulary& vocabulary);
 
-/// Mean of a fold-level score and its sample standard deviation (n − 1; 0
-/// for one fold), as JIGSAWS papers report "mean ± std over the LOUO folds".
+/// Mean of a fold-level score and its sample standard deviation (n - 1; 0
+/// for one fold), as JIGSAWS papers report "mean +/- std over the LOUO folds".
 struct MeanAndSpread {
   double mean = 0.0;
   double std = 0.0;
@@ -153,7 +153,7 @@ struct ClassificationScores {
   /// (scikit-learn's balanced_accuracy_score).
   double balanced_accuracy = 0.0;
   std::vector<ClassScores> per_class;
-  /// truth × predicted, vocabulary order, plus a last column for kUnlabelled.
+  /// truth x predicted, vocabulary order, plus a last column for kUnlabelled.
   Eigen::Matrix<int64_t, Eigen::Dynamic, Eigen::Dynamic> confusion;
 };
 /// @throws InvalidArgument if the sizes differ, a true id is outside the

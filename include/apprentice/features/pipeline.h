@@ -4,7 +4,7 @@
 /// @file
 /// Feature pipelines: a list of preprocessing steps (features/steps.h) written
 /// as JSON, fitted once on training data and then run unchanged, in batch or
-/// one frame at a time, at recognition time. Seed 001 §4.3 is the model case:
+/// one frame at a time, at recognition time. Seed 001 section 4.3 is the model case:
 /// @code{.json}
 ///   [{"median": {"window": 7, "repeat": 2}},
 ///    {"gaussian": {"sigma": 2}},
@@ -17,10 +17,10 @@
 /// (io/model_file.h) or embedded in another model file (PipelineToJson /
 /// PipelineFromJson):
 /// @code{.json}
-///   {"format": "apprentice-model", "version": 1, "kind": "pipeline", "provenance": {…},
-///    "input": [{"name": "x", "unit": "m"}, …],
-///    "steps": [{"median": {"window": 7, "repeat": 2, "mode": "reflect", …}}, …],
-///    "output": [{"name": "x", "unit": "m"}, …, {"name": "x_velocity", "unit": "m/s"}, …]}
+///   {"format": "apprentice-model", "version": 1, "kind": "pipeline", "provenance": {...},
+///    "input": [{"name": "x", "unit": "m"}, ...],
+///    "steps": [{"median": {"window": 7, "repeat": 2, "mode": "reflect", ...}}, ...],
+///    "output": [{"name": "x", "unit": "m"}, ..., {"name": "x_velocity", "unit": "m/s"}, ...]}
 /// @endcode
 
 #include <cstdint>
@@ -119,14 +119,14 @@ class Pipeline {
   bool bound_ = false;
 };
 
-/// The fitted pipeline as a JSON object {"input": […], "steps": […], "output": […]}
+/// The fitted pipeline as a JSON object {"input": [...], "steps": [...], "output": [...]}
 /// for embedding in other model files.
 /// @throws InvalidArgument when not fitted.
 io::Json PipelineToJson(const Pipeline& pipeline);
 /// Reads that object: parses the steps, binds them to "input", reads every
 /// learning step's fitted parameters and checks "output".
 /// @throws InputError at the offending pointer (a learning step without
-///   "fitted" reads "…: missing member "fitted" (the step has not been fitted)").
+///   "fitted" reads "...: missing member "fitted" (the step has not been fitted)").
 Pipeline PipelineFromJson(const io::JsonValue& json);
 
 /// A pipeline model file and its header.

@@ -10,7 +10,7 @@
 /// @code{.json}
 ///   {"median": {"window": 7, "repeat": 2, "channels": ["bend_*"]}}
 /// @endcode
-/// The steps and their parameters are listed in docs/drafts/pipeline.md.
+/// The steps and their parameters are listed in docs/algorithms.md, "Feature pipelines".
 ///
 /// Terminology: the step's *input channels* are the channels of the frames it
 /// receives; its *selected channels* are those its "channels" patterns match
@@ -92,12 +92,12 @@ class Step {
  public:
   virtual ~Step() = default;
 
-  /// The step's JSON name ("median", "scale", …).
+  /// The step's JSON name ("median", "scale", ...).
   virtual std::string_view name() const = 0;
   /// Where the step was defined (file and JSON pointer), for error messages.
   const Location& origin() const { return origin_; }
 
-  /// The step as JSON, {"name": {parameters…}}, every parameter explicit; a
+  /// The step as JSON, {"name": {parameters...}}, every parameter explicit; a
   /// fitted learning step includes its "fitted" parameters.
   virtual io::Json ToJson() const = 0;
 

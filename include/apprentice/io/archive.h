@@ -64,7 +64,7 @@ struct VectorSpec {
   bool positive = false;
 };
 
-/// An Eigen matrix member of rows × cols. With `rows` absent the reader takes
+/// An Eigen matrix member of rows x cols. With `rows` absent the reader takes
 /// as many rows as the array has, refusing fewer than `min_rows` or more than
 /// `max_rows` ("expected 1 to 3 components (rows), found 4", `row_text` naming
 /// what a row is).

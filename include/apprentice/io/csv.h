@@ -40,7 +40,7 @@ struct CsvReadOptions {
 };
 
 /// Parses CSV text. `file` names the source in error messages.
-/// @throws InputError with file:line:column and "expected …, found …" for:
+/// @throws InputError with file:line:column and "expected ..., found ..." for:
 ///   non-UTF-8 text, a missing/empty/duplicate header name, a ragged row
 ///   (column = end of line for short rows, start of the first extra field
 ///   for long rows), a non-numeric or infinite field, a missing or
@@ -68,8 +68,8 @@ std::string FormatTimeSeriesCsv(const TimeSeries& series);
 void WriteTimeSeriesCsv(const std::string& path, const TimeSeries& series);
 
 /// A reader of a small CSV file with a fixed header row, such as the primitive
-/// files and hand.csv of an information system (docs/formats.md §11): the
-/// checks every apprentice CSV makes (§2: UTF-8 with an optional BOM, LF or
+/// files and hand.csv of an information system (docs/formats.md section 11): the
+/// checks every apprentice CSV makes (section 2: UTF-8 with an optional BOM, LF or
 /// CRLF, fields split by SplitCsvLine), exactly the header's fields in every
 /// row, blank lines only at the end.
 class CsvRowReader {
@@ -87,7 +87,7 @@ class CsvRowReader {
   bool Next();
   const std::vector<CsvTextField>& fields() const { return fields_; }
 
-  /// `field` as a finite double (read as §2 reads numbers: std::from_chars,
+  /// `field` as a finite double (read as section 2 reads numbers: std::from_chars,
   /// an underflow as the nearest double, no missing values); `what` names it
   /// in messages ("a time in seconds").
   /// @throws InputError at the field for an empty, non-numeric, out-of-range

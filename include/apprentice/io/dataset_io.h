@@ -43,7 +43,7 @@ struct DemonstrationEntry {
   std::optional<int32_t> trial;
   std::map<std::string, std::string> metadata;
   std::vector<std::pair<std::string, StreamFile>> streams;  ///< In definition order.
-  std::map<std::string, LabelFile> labels;                  ///< level → file.
+  std::map<std::string, LabelFile> labels;                  ///< level -> file.
 };
 
 /// The parsed `dataset.json`.
@@ -123,7 +123,7 @@ void SaveDatasetFolder(const Dataset& dataset, const std::string& dir,
 
 namespace apprentice::io {
 
-/// The summary as JSON: `{"format": "apprentice-dataset-summary", "version": 1, …}`.
+/// The summary as JSON: `{"format": "apprentice-dataset-summary", "version": 1, ...}`.
 Json DatasetSummaryToJson(const DatasetSummary& summary);
 
 }  // namespace apprentice::io

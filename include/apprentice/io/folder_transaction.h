@@ -6,7 +6,7 @@
 /// into a sibling `DIR.partial/` (marked by an empty `.apprentice-partial`
 /// file), which is flushed and renamed to `DIR` only when complete. A killed
 /// run leaves no `DIR`, only a marked `DIR.partial/` that the next run removes
-/// (docs/formats.md §8.1).
+/// (docs/formats.md section 8.1).
 
 #include <string>
 #include <string_view>

@@ -5,7 +5,7 @@
 /// Importers of public datasets into the apprentice data model: JIGSAWS
 /// (kinematics + gesture transcriptions + meta file), UEA/UCR `.ts` files and
 /// UCI Libras Movement. Each builds a `Dataset` in memory; `SaveDatasetFolder` (io/dataset_io.h)
-/// writes it as a dataset folder (docs/formats.md §1) atomically.
+/// writes it as a dataset folder (docs/formats.md section 1) atomically.
 ///
 /// Every reader is strict: a malformed input throws InputError at
 /// file:line:column with what was expected and what was found. The `Parse*`
@@ -30,11 +30,11 @@ namespace apprentice::io {
 
 /// The JIGSAWS frame rate: the release has no time column, its readme states 30 Hz.
 inline constexpr double kJigsawsRateHz = 30.0;
-/// Kinematic variables per frame (4 manipulators × 19).
+/// Kinematic variables per frame (4 manipulators x 19).
 inline constexpr int kJigsawsChannels = 76;
 
 /// The 76 JIGSAWS channels, lowercase `<block>_<field>` (`master_left_pos_x`,
-/// …, `slave_right_gripper_angle`), with units m, 1 (rotation matrix), m/s,
+/// ..., `slave_right_gripper_angle`), with units m, 1 (rotation matrix), m/s,
 /// rad/s and rad, in the release's column order.
 std::vector<Channel> JigsawsChannels();
 
@@ -49,7 +49,7 @@ enum class JigsawsKinematicsFormat {
   kWhitespace,  ///< No header, 76 blank-separated numbers per row (the original release).
 };
 
-/// Parses one kinematics file: row i (1-based) is frame i − 1, 76 finite
+/// Parses one kinematics file: row i (1-based) is frame i - 1, 76 finite
 /// numbers per row, at 30 Hz. @throws InputError at file:line:column for a
 /// wrong header name, a ragged row, a bad or non-finite number, an empty
 /// line before the last row, or no rows.
@@ -65,7 +65,7 @@ struct JigsawsSegment {
 
 /// Parses a transcription (`start end Gk` per line, blank-separated; blank
 /// lines ignored) against a trial of `num_frames` frames.
-/// @throws InputError at file:line:column unless 1 ≤ start ≤ end ≤
+/// @throws InputError at file:line:column unless 1 <= start <= end <=
 ///   num_frames, segments are in order without overlap, and the label is
 ///   `G` followed by a positive integer without leading zeros.
 std::vector<JigsawsSegment> ParseJigsawsTranscription(std::string_view text,
@@ -105,7 +105,7 @@ struct JigsawsImportOptions {
 /// - the shared copy: `kinematics/<task>/<Task>_<S><NNN>.csv[.gz]`,
 ///   `transcriptions/<task>/<Task>_<S><NNN>.txt`, `meta/meta_file_<Task>.txt`;
 /// - the original release: `<Task>/kinematics/AllGestures/<Task>_<S><NNN>.txt`,
-///   `<Task>/transcriptions/…`, `<Task>/meta_file_<Task>.txt` (`root` may
+///   `<Task>/transcriptions/...`, `<Task>/meta_file_<Task>.txt` (`root` may
 ///   also be the `<Task>` folder itself).
 ///
 /// The dataset is `jigsaws-<task>`: one demonstration per trial (id
@@ -123,7 +123,7 @@ Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& optio
 // ---------------------------------------------------------------------------
 // UEA/UCR .ts
 
-/// One case (series) of a `.ts` file: T frames × D channels (NaN = `?`).
+/// One case (series) of a `.ts` file: T frames x D channels (NaN = `?`).
 struct TsCase {
   FrameMatrix values;
   std::string label;  ///< One of TsFile::class_labels.
@@ -137,7 +137,7 @@ struct TsFile {
   int64_t dimensions = 0;
   bool equal_length = false;
   std::optional<int64_t> series_length;
-  std::vector<std::string> class_labels;  ///< As declared by `@classLabel true …`.
+  std::vector<std::string> class_labels;  ///< As declared by `@classLabel true ...`.
   std::vector<TsCase> cases;
 };
 
@@ -160,14 +160,14 @@ struct TsImportOptions {
   Reporter* reporter = nullptr;
 };
 
-/// The split of a `.ts` file from its name: `train` for `…_TRAIN.ts`, `test`
-/// for `…_TEST.ts` (any case, `.gz` allowed), else the file stem.
+/// The split of a `.ts` file from its name: `train` for `..._TRAIN.ts`, `test`
+/// for `..._TEST.ts` (any case, `.gz` allowed), else the file stem.
 std::string TsSplitName(const std::string& path);
 
 /// Imports `.ts` files of one problem into one dataset named after it: per
 /// case a demonstration `<problem>_<split>_<NNNN>` (1-based within its file)
 /// with metadata `split` and `class`, stream `series` with channels
-/// `dim_0…dim_{D−1}` at `rate_hz`.
+/// `dim_0...dim_{D-1}` at `rate_hz`.
 /// @throws InputError for a bad file, or files that disagree on the problem
 ///   name, the dimensions or the class labels, or share a split.
 /// @throws InvalidArgument for no files or a rate that is not positive.
@@ -176,16 +176,16 @@ Dataset ImportTs(std::span<const std::string> files, const TsImportOptions& opti
 // ---------------------------------------------------------------------------
 // UCI Libras Movement
 
-/// The 15 Libras class names, index = class − 1 (movement_libras.names §7).
+/// The 15 Libras class names, index = class - 1 (movement_libras.names section 7).
 const std::vector<std::string>& LibrasClassNames();
 
 /// Parses `movement_libras*.data` text (LF or CRLF; blank lines ignored): per
-/// row 90 coordinates x1,y1,…,x45,y45 and the class 1–15. The dataset is
+/// row 90 coordinates x1,y1,...,x45,y45 and the class 1-15. The dataset is
 /// `libras`: per row a demonstration `libras_<NNN>` (row number) with
-/// metadata `class` ("1"…"15") and `class_name`, stream `trajectory`
+/// metadata `class` ("1"..."15") and `class_name`, stream `trajectory`
 /// (channels x, y; 45 frames at 1 Hz).
 /// @throws InputError at file:line:column for another field count, a bad or
-///   non-finite coordinate, or a class outside 1–15.
+///   non-finite coordinate, or a class outside 1-15.
 Dataset ParseLibras(std::string_view text, const std::string& file);
 
 /// Reads `path` (plain or gzip) with ParseLibras.

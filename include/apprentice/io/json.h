@@ -126,9 +126,9 @@ Json FiniteNumber(double value, std::string_view what);
 Json VectorToJson(const Eigen::Ref<const Eigen::VectorXd>& v, std::string_view what);
 Json MatrixToJson(const Eigen::Ref<const Eigen::MatrixXd>& m, std::string_view what);
 
-/// The one version check of the versioned JSON files (docs/formats.md §7: a
+/// The one version check of the versioned JSON files (docs/formats.md section 7: a
 /// reader accepts every version up to the newest it knows): `root`'s
-/// "version" (an integer ≥ 1) must be at most `newest`; returns it. `what`
+/// "version" (an integer >= 1) must be at most `newest`; returns it. `what`
 /// names the format in the message ("dataset format", "\"hmm\" model").
 /// @throws InputError at /version: "WHAT version V is newer than this build of
 ///   apprentice reads (up to NEWEST); upgrade apprentice".
@@ -139,5 +139,11 @@ int64_t CheckVersion(const JsonValue& root, std::string_view what, int64_t newes
 /// CheckVersion(root, WHAT + " format", newest).
 int64_t CheckFormatHeader(const JsonValue& root, std::string_view format, int64_t newest,
                           std::string_view what);
+
+/// The header check of a configuration file that has exactly one version:
+/// `root`'s "format" must be the string `format` (InputError at /format:
+/// expected "FORMAT", found RAW) and its "version" the integer `version`
+/// (InputError at /version: this build reads version V, found RAW).
+void CheckExactFormatHeader(const JsonValue& root, std::string_view format, int64_t version);
 
 }  // namespace apprentice::io

@@ -35,13 +35,13 @@ struct RawSegment {
 };
 
 /// Parses a label file's text. Checks the header, the field count, numbers
-/// (integers ≥ 0 for frames), start < end and a non-empty label.
+/// (integers >= 0 for frames), start < end and a non-empty label.
 /// @throws InputError at file:line:column.
 std::vector<RawSegment> ParseLabelCsv(std::string_view content, std::string_view file,
                                       LabelUnits units);
 
 /// Converts raw segments to frame segments of `stream` (seconds: the frames
-/// whose time t satisfies start ≤ t < end). Labels must be in `vocabulary`
+/// whose time t satisfies start <= t < end). Labels must be in `vocabulary`
 /// unless `grow_vocabulary` is set, in which case new labels are added.
 /// @throws InputError at file:line:column for a label outside the
 ///   vocabulary, a segment beyond the stream's end, a segment that covers no

@@ -3,7 +3,7 @@
 
 /// @file
 /// The envelope shared by every model file:
-/// `{"format": "apprentice-model", "version": N, "kind": K, "provenance": {…}, …}`.
+/// `{"format": "apprentice-model", "version": N, "kind": K, "provenance": {...}, ...}`.
 /// Each model kind adds its own members after these and validates them with
 /// JsonValue, so content errors name the file and the JSON Pointer.
 

@@ -66,7 +66,7 @@ struct ParsedDouble {
 /// Reads a number at the start of `text` as std::from_chars does
 /// (chars_format::general: no leading '+', no blanks; "inf" and "nan" read
 /// as such), with an underflow read as the nearest double (docs/formats.md
-/// §2). The one number parser of the readers.
+/// section 2). The one number parser of the readers.
 ParsedDouble ParseDouble(std::string_view text);
 
 /// 1-based line and character column of a byte offset.

@@ -16,21 +16,21 @@
 namespace apprentice::models {
 
 /// Categorical emission over M symbols: P(symbol m | state i) = probabilities(i, m).
-/// A sequence is a list of symbol ids; the id −1 marks a missing frame, which
+/// A sequence is a list of symbol ids; the id -1 marks a missing frame, which
 /// contributes likelihood 1.
 ///
 /// @code
-///   CategoricalEmission e(probabilities);          // N × M, rows sum to 1
+///   CategoricalEmission e(probabilities);          // N x M, rows sum to 1
 ///   std::vector<int32_t> x = {0, 2, 1};
 ///   LogLikelihoodMatrix l;
-///   e.LogLikelihood(x, l);                          // 3 × N
+///   e.LogLikelihood(x, l);                          // 3 x N
 /// @endcode
 class CategoricalEmission {
  public:
   using Sequence = std::span<const int32_t>;
   static constexpr int32_t kMissing = -1;
 
-  /// @throws InvalidArgument unless N ≥ 1, M ≥ 1 and rows are probability vectors.
+  /// @throws InvalidArgument unless N >= 1, M >= 1 and rows are probability vectors.
   explicit CategoricalEmission(Eigen::MatrixXd probabilities);
 
   Eigen::Index num_states() const { return probabilities_.rows(); }
@@ -38,11 +38,11 @@ class CategoricalEmission {
   const Eigen::MatrixXd& probabilities() const { return probabilities_; }
   static Eigen::Index SequenceLength(Sequence x) { return static_cast<Eigen::Index>(x.size()); }
 
-  /// @throws InvalidArgument for a symbol outside [−1, M).
+  /// @throws InvalidArgument for a symbol outside [-1, M).
   void LogLikelihood(Sequence x, LogLikelihoodMatrix& out) const;
   /// The same as probabilities (B(i, x_t); 1 for a missing frame): the
   /// forward pass then needs no exp (LinearLikelihoodEmission).
-  /// @throws InvalidArgument for a symbol outside [−1, M).
+  /// @throws InvalidArgument for a symbol outside [-1, M).
   void Likelihood(Sequence x, LogLikelihoodMatrix& out) const;
 
   /// Expected symbol counts per state.
@@ -55,7 +55,7 @@ class CategoricalEmission {
     const Eigen::MatrixXd& counts() const { return counts_; }
 
    private:
-    Eigen::MatrixXd counts_;  // N × M
+    Eigen::MatrixXd counts_;  // N x M
   };
   Accumulator MakeAccumulator() const { return Accumulator(*this); }
   /// (counts + pseudo_count) / row total; a state without data keeps its row.
@@ -65,20 +65,20 @@ class CategoricalEmission {
  private:
   Eigen::MatrixXd probabilities_;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
-      log_symbol_state_;  // M × N
+      log_symbol_state_;  // M x N
 };
 
 /// Gaussian emission with a diagonal covariance per state.
 ///
 /// Missing data: NaN dimensions of a frame are marginalised out (for a
 /// diagonal Gaussian that is the product over the observed dimensions only);
-/// a frame with every value missing contributes likelihood 1. (Seed 000 §9.1
+/// a frame with every value missing contributes likelihood 1. (Seed 000 section 9.1
 /// handles missing data by downsampling; marginalising is the exact form.)
 class GaussianDiagEmission {
  public:
   using Sequence = ConstFramesView;
 
-  /// @throws InvalidArgument unless means and variances are N × D (N, D ≥ 1),
+  /// @throws InvalidArgument unless means and variances are N x D (N, D >= 1),
   ///   finite, and variances > 0.
   GaussianDiagEmission(Eigen::MatrixXd means, Eigen::MatrixXd variances);
 
@@ -91,7 +91,8 @@ class GaussianDiagEmission {
   /// @throws InvalidArgument if x has another number of columns than D.
   void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const;
 
-  /// Weighted sums Σγ, Σγx, Σγx² per state and dimension (over observed values).
+  /// Weighted sums Sigmagamma, Sigmagammax, Sigmagammax^2 per state and dimension (over observed
+  /// values).
   class Accumulator {
    public:
     explicit Accumulator(const GaussianDiagEmission& e);
@@ -102,7 +103,7 @@ class GaussianDiagEmission {
    private:
     friend class GaussianDiagEmission;
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weight_, sum_,
-        sum_squares_;  // N × D each
+        sum_squares_;  // N x D each
   };
   Accumulator MakeAccumulator() const { return Accumulator(*this); }
   /// Weighted means and variances, variances floored at options.variance_floor;
@@ -112,26 +113,26 @@ class GaussianDiagEmission {
 
  private:
   Eigen::MatrixXd means_, variances_;
-  // Row-major N × D copies for the per-frame loop: means, 1/variances, and
-  // −½ log(2π σ²) per dimension; plus its sum per state.
+  // Row-major N x D copies for the per-frame loop: means, 1/variances, and
+  // -1/2 log(2pi sigma^2) per dimension; plus its sum per state.
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> mean_rm_, inv_var_rm_,
       log_norm_rm_;
   Eigen::VectorXd log_norm_;
-  // D × N row-major (dimension-major) copies for the vectorised complete-frame loop.
+  // D x N row-major (dimension-major) copies for the vectorised complete-frame loop.
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> mean_dm_, inv_var_dm_;
 };
 
 /// A mixture of K diagonal Gaussians per state:
-/// p(x | i) = Σ_k weights(i, k) N(x; means[i](k, ·), diag variances[i](k, ·)).
+/// p(x | i) = Sigma_k weights(i, k) N(x; means[i](k, *), diag variances[i](k, *)).
 /// Missing values are marginalised per component as in GaussianDiagEmission.
 class GaussianMixtureDiagEmission {
  public:
   using Sequence = ConstFramesView;
   using ComponentMatrix =
-      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;  // K × D
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;  // K x D
 
-  /// weights: N × K, rows stochastic; means and variances: N matrices K × D.
-  /// @throws InvalidArgument on shapes, non-finite values, variances ≤ 0.
+  /// weights: N x K, rows stochastic; means and variances: N matrices K x D.
+  /// @throws InvalidArgument on shapes, non-finite values, variances <= 0.
   GaussianMixtureDiagEmission(Eigen::MatrixXd weights, std::vector<ComponentMatrix> means,
                               std::vector<ComponentMatrix> variances);
 
@@ -144,9 +145,9 @@ class GaussianMixtureDiagEmission {
   static Eigen::Index SequenceLength(const Sequence& x) { return x.rows(); }
 
   void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const;
-  /// log(weight_ik) + log N(x_t; component k of state i) for all (i, k): T × (N·K).
+  /// log(weight_ik) + log N(x_t; component k of state i) for all (i, k): T x (N*K).
   void ComponentLogLikelihoods(const Sequence& x, LogLikelihoodMatrix& out) const;
-  /// The same for one frame of D values into `out` (room for N·K rounded up
+  /// The same for one frame of D values into `out` (room for N*K rounded up
   /// to a multiple of 8).
   void FrameComponents(const double* frame, double* out) const;
 
@@ -161,8 +162,8 @@ class GaussianMixtureDiagEmission {
    private:
     friend class GaussianMixtureDiagEmission;
     const GaussianMixtureDiagEmission* emission_;
-    Eigen::MatrixXd component_weight_;  // N × K: Σ_t γ_ti r_tik
-    // (N·K) × D each, row i·K + k; weights per dimension over observed values.
+    Eigen::MatrixXd component_weight_;  // N x K: Sigma_t gamma_ti r_tik
+    // (N*K) x D each, row i*K + k; weights per dimension over observed values.
     ComponentMatrix weight_, sum_, sum_squares_;
   };
   Accumulator MakeAccumulator() const { return Accumulator(*this); }
@@ -174,14 +175,14 @@ class GaussianMixtureDiagEmission {
  private:
   Eigen::MatrixXd weights_;
   std::vector<ComponentMatrix> means_, variances_;
-  // All N·K components stacked dimension-major (D × N·K) for the complete-frame loop.
+  // All N*K components stacked dimension-major (D x N*K) for the complete-frame loop.
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> mean_dm_, inv_var_dm_,
       log_norm_dm_;
-  Eigen::VectorXd log_const_;  // log weight + Σ_d −½ log(2π σ²) per component.
+  Eigen::VectorXd log_const_;  // log weight + Sigma_d -1/2 log(2pi sigma^2) per component.
 };
 
 /// The states of several emissions stacked in order (state i of parts[k]
-/// becomes state Σ_{k'<k} N_{k'} + i): what a network of submodels emits
+/// becomes state Sigma_{k'<k} N_{k'} + i): what a network of submodels emits
 /// (network.h). @throws InvalidArgument if `parts` is empty or the parts
 /// disagree on the symbols (M), dimensions (D) or components (K).
 CategoricalEmission Concatenate(std::span<const CategoricalEmission> parts);

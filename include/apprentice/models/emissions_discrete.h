@@ -4,7 +4,7 @@
 /// @file
 /// Discrete emissions for the HMM engine (see EmissionModel in hmm.h):
 /// several independent categorical channels, and the emissions that observe
-/// a frame classifier's output (seed 001 §3.2: the SVM's output is the HMM's
+/// a frame classifier's output (seed 001 section 3.2: the SVM's output is the HMM's
 /// observation, and its confusion matrix is the observation matrix B).
 
 #include <cstdint>
@@ -18,25 +18,25 @@
 
 namespace apprentice::models {
 
-/// T × C symbol ids, row-major (frame t is row t), −1 = missing.
+/// T x C symbol ids, row-major (frame t is row t), -1 = missing.
 using SymbolMatrix = Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using ConstSymbolsView = Eigen::Map<const SymbolMatrix>;
 
 /// C independent categorical channels; channel c has M_c symbols and
 /// P(symbol m in channel c | state i) = probabilities[c](i, m). A frame's
 /// likelihood is the product over its channels (log-likelihood
-/// Σ_c log P_c(x_tc | i)); the id −1 marks a value missing in that channel,
+/// Sigma_c log P_c(x_tc | i)); the id -1 marks a value missing in that channel,
 /// which contributes 1 (a frame missing in every channel has likelihood 1).
 /// Seed 001 Table 1 makes several discrete primitive streams from one
 /// recording (e.g. one per finger); this emission observes them jointly
-/// without forming the product alphabet Π_c M_c.
+/// without forming the product alphabet Pi_c M_c.
 class ProductCategoricalEmission {
  public:
   using Sequence = ConstSymbolsView;
   static constexpr int32_t kMissing = -1;
 
-  /// @throws InvalidArgument unless C ≥ 1 and every channel is N × M_c
-  ///   (the same N ≥ 1, M_c ≥ 1) with rows that are probability vectors
+  /// @throws InvalidArgument unless C >= 1 and every channel is N x M_c
+  ///   (the same N >= 1, M_c >= 1) with rows that are probability vectors
   ///   (within 1e-9).
   explicit ProductCategoricalEmission(std::vector<Eigen::MatrixXd> probabilities);
 
@@ -49,7 +49,7 @@ class ProductCategoricalEmission {
   static Eigen::Index SequenceLength(const Sequence& x) { return x.rows(); }
 
   /// @throws InvalidArgument if x has another number of columns than C or a
-  ///   symbol lies outside [−1, M_c).
+  ///   symbol lies outside [-1, M_c).
   void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const;
 
   /// Expected symbol counts per channel and state.
@@ -58,13 +58,13 @@ class ProductCategoricalEmission {
     explicit Accumulator(const ProductCategoricalEmission& e);
     void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
     void Merge(const Accumulator& other);
-    /// Σ_t γ_ti over frames with at least one observed channel.
+    /// Sigma_t gamma_ti over frames with at least one observed channel.
     Eigen::VectorXd state_weights() const { return weight_; }
     const std::vector<Eigen::MatrixXd>& counts() const { return counts_; }
 
    private:
     Eigen::VectorXd weight_;
-    std::vector<Eigen::MatrixXd> counts_;  // per channel N × M_c
+    std::vector<Eigen::MatrixXd> counts_;  // per channel N x M_c
   };
   Accumulator MakeAccumulator() const { return Accumulator(*this); }
   /// Per channel (counts + pseudo_count) / row total; a (state, channel)
@@ -74,25 +74,25 @@ class ProductCategoricalEmission {
 
  private:
   std::vector<Eigen::MatrixXd> probabilities_;
-  // Per channel M_c × N row-major log-probabilities: one frame's states contiguous.
+  // Per channel M_c x N row-major log-probabilities: one frame's states contiguous.
   std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> log_tables_;
 };
 
-/// The observation matrix of seed 001 §3.2: the HMM observes, per frame, the
+/// The observation matrix of seed 001 section 3.2: the HMM observes, per frame, the
 /// class that a frame classifier (the paper's SVM) outputs, and
 /// confusion(i, c) = P(classifier says c | state i). Estimated from labelled
 /// data this is the classifier's confusion matrix (rows normalised); with
-/// `trainable` false it stays fixed under Baum–Welch (seed 001 §3.3: "if the
+/// `trainable` false it stays fixed under Baum-Welch (seed 001 section 3.3: "if the
 /// observation probabilities of the primitives are also known in advance,
 /// only the transition matrix of the HMM needs to be updated"), and with
-/// `trainable` true Baum–Welch re-estimates it like a categorical emission.
-/// A sequence is one class id per frame; −1 = missing (likelihood 1).
+/// `trainable` true Baum-Welch re-estimates it like a categorical emission.
+/// A sequence is one class id per frame; -1 = missing (likelihood 1).
 class ClassifierPosteriorEmission {
  public:
   using Sequence = std::span<const int32_t>;
   static constexpr int32_t kMissing = -1;
 
-  /// @throws InvalidArgument unless confusion is N × C (N, C ≥ 1) with rows
+  /// @throws InvalidArgument unless confusion is N x C (N, C >= 1) with rows
   ///   that are probability vectors (within 1e-9).
   explicit ClassifierPosteriorEmission(Eigen::MatrixXd confusion, bool trainable = false);
 
@@ -102,7 +102,7 @@ class ClassifierPosteriorEmission {
   bool trainable() const { return trainable_; }
   static Eigen::Index SequenceLength(Sequence x) { return static_cast<Eigen::Index>(x.size()); }
 
-  /// @throws InvalidArgument for a class outside [−1, C).
+  /// @throws InvalidArgument for a class outside [-1, C).
   void LogLikelihood(Sequence x, LogLikelihoodMatrix& out) const;
 
   /// Expected (state, observed class) counts.
@@ -115,7 +115,7 @@ class ClassifierPosteriorEmission {
     const Eigen::MatrixXd& counts() const { return counts_; }
 
    private:
-    Eigen::MatrixXd counts_;  // N × C
+    Eigen::MatrixXd counts_;  // N x C
   };
   Accumulator MakeAccumulator() const { return Accumulator(*this); }
   /// A fixed emission returns itself; a trainable one (counts +
@@ -126,34 +126,34 @@ class ClassifierPosteriorEmission {
  private:
   Eigen::MatrixXd confusion_;
   bool trainable_;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> log_class_state_;  // C × N
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> log_class_state_;  // C x N
 };
 
 /// Soft classifier output as the observation: the hybrid HMM/ANN scaled
 /// likelihood (Bourlard & Morgan, "Connectionist Speech Recognition", 1994;
-/// seed 001 §3.2 with the SVM's
+/// seed 001 section 3.2 with the SVM's
 /// class posteriors instead of its hard decision). Each state i stands for
 /// one class, state_classes(i) (several states may share a class: the
-/// primitives of a left-to-right path). A sequence is T × C posteriors
+/// primitives of a left-to-right path). A sequence is T x C posteriors
 /// q_t(c) = P(class c | x_t) from the classifier, and
 ///
-///   log p(x_t | i) := log q_t(class(i)) − log prior(class(i)),
+///   log p(x_t | i) := log q_t(class(i)) - log prior(class(i)),
 ///
 /// because p(x_t | c) = q_t(c) p(x_t) / P(c): the result is the likelihood up
 /// to the factor p(x_t), which is the same for every state of frame t. A
 /// per-frame constant cancels in the state posteriors and does not change
-/// the Viterbi path; only log p(x) is shifted (by Σ_t log p(x_t)), so
+/// the Viterbi path; only log p(x) is shifted (by Sigma_t log p(x_t)), so
 /// likelihoods of different sequences are comparable only for the same
 /// frames. `priors` are the class frequencies of the classifier's training
 /// data. A frame containing NaN is missing (likelihood 1); q_t(c) = 0 gives
-/// −∞ for the states of class c. The classifier is fixed: Maximize returns
+/// -inf for the states of class c. The classifier is fixed: Maximize returns
 /// the emission unchanged.
 class ScaledPosteriorEmission {
  public:
   using Sequence = ConstFramesView;
 
-  /// @throws InvalidArgument unless state_classes has N ≥ 1 entries in [0, C)
-  ///   and priors has C ≥ 1 entries in (0, 1] summing to 1 (within 1e-9).
+  /// @throws InvalidArgument unless state_classes has N >= 1 entries in [0, C)
+  ///   and priors has C >= 1 entries in (0, 1] summing to 1 (within 1e-9).
   ScaledPosteriorEmission(std::vector<int32_t> state_classes, Eigen::VectorXd priors);
 
   Eigen::Index num_states() const { return static_cast<Eigen::Index>(state_classes_.size()); }
@@ -166,7 +166,7 @@ class ScaledPosteriorEmission {
   ///   posterior lies outside [0, 1] (NaN excepted).
   void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const;
 
-  /// Only Σ_t γ_ti (there is nothing to re-estimate).
+  /// Only Sigma_t gamma_ti (there is nothing to re-estimate).
   class Accumulator {
    public:
     explicit Accumulator(const ScaledPosteriorEmission& e);

@@ -5,14 +5,14 @@
 /// Full-covariance Gaussian emissions for the HMM engine (see EmissionModel in
 /// hmm.h): one Gaussian per state, and a mixture of K Gaussians per state.
 ///
-/// Both factorise every covariance once (Cholesky, Σ = L Lᵀ) and evaluate
-/// log N(x; μ, Σ) = −½ D log 2π − Σ_d log L_dd − ½ ‖L⁻¹(x − μ)‖² by triangular
+/// Both factorise every covariance once (Cholesky, Sigma = L L^T) and evaluate
+/// log N(x; mu, Sigma) = -1/2 D log 2pi - Sigma_d log L_dd - 1/2 ||L^-^1(x - mu)||^2 by triangular
 /// solves, never by an explicit inverse. The complete frames of a sequence
 /// are solved together, one blocked triangular solve with T right-hand sides
 /// per state.
 ///
 /// Missing data: NaN dimensions of a frame are marginalised out. The marginal
-/// of a Gaussian over the observed dimensions o is N(x_o; μ_o, Σ_oo), so each
+/// of a Gaussian over the observed dimensions o is N(x_o; mu_o, Sigma_oo), so each
 /// distinct missingness pattern of a sequence is factorised once per state;
 /// a frame with every value missing contributes likelihood 1 (log 0).
 /// Training uses exact EM for missing data (conditional expectations, see
@@ -32,20 +32,20 @@ namespace apprentice::models {
 /// p(x | i) = N(x; means.row(i), covariances[i]).
 ///
 /// @code
-///   GaussianFullEmission e(means, {sigma0, sigma1});  // N × D means, N matrices D × D
+///   GaussianFullEmission e(means, {sigma0, sigma1});  // N x D means, N matrices D x D
 ///   LogLikelihoodMatrix l;
-///   e.LogLikelihood(frames, l);                        // T × N
+///   e.LogLikelihood(frames, l);                        // T x N
 /// @endcode
 class GaussianFullEmission {
  public:
   using Sequence = ConstFramesView;
 
-  /// Relative tolerance of the symmetry check: |Σ_ab − Σ_ba| ≤ 1e-9 √(Σ_aa Σ_bb).
-  /// Only the lower triangle is read after the check.
+  /// Relative tolerance of the symmetry check: |Sigma_ab - Sigma_ba| <= 1e-9 sqrt(Sigma_aa
+  /// Sigma_bb). Only the lower triangle is read after the check.
   static constexpr double kSymmetryTolerance = 1e-9;
 
-  /// @throws InvalidArgument unless means are N × D (N, D ≥ 1) and finite and
-  ///   there are N finite, symmetric D × D covariances; a covariance that is
+  /// @throws InvalidArgument unless means are N x D (N, D >= 1) and finite and
+  ///   there are N finite, symmetric D x D covariances; a covariance that is
   ///   not positive definite (its Cholesky factorisation fails) is named by
   ///   its state.
   GaussianFullEmission(Eigen::MatrixXd means, std::vector<Eigen::MatrixXd> covariances);
@@ -54,7 +54,7 @@ class GaussianFullEmission {
   Eigen::Index num_dimensions() const { return means_.cols(); }
   const Eigen::MatrixXd& means() const { return means_; }
   const std::vector<Eigen::MatrixXd>& covariances() const { return covariances_; }
-  /// The lower Cholesky factor L of state i's covariance (Σ = L Lᵀ).
+  /// The lower Cholesky factor L of state i's covariance (Sigma = L L^T).
   const Eigen::MatrixXd& cholesky(Eigen::Index i) const {
     return cholesky_[static_cast<size_t>(i)];
   }
@@ -63,16 +63,15 @@ class GaussianFullEmission {
   /// @throws InvalidArgument if x has another number of columns than D.
   void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const;
 
-  /// Posterior-weighted sufficient statistics Σγ, Σγ(x − μ), Σγ(x − μ)(x − μ)ᵀ
-  /// per state, centred on the means of the emission that made the
-  /// accumulator (which keeps E[x x ᵀ] − μμᵀ from cancelling catastrophically
-  /// for data far from the origin).
+  /// Posterior-weighted sufficient statistics Sigmagamma, Sigmagamma(x - mu), Sigmagamma(x - mu)(x
+  /// - mu)^T per state, centred on the means of the emission that made the accumulator (which keeps
+  /// E[x x ^T] - mumu^T from cancelling catastrophically for data far from the origin).
   ///
-  /// Frames with missing values: exact EM (Dempster, Laird & Rubin 1977 §4.1.3;
+  /// Frames with missing values: exact EM (Dempster, Laird & Rubin 1977 section 4.1.3;
   /// Ghahramani & Jordan 1994). Given state i and the observed part x_o, the
-  /// missing part is Gaussian with mean x̂_m = μ_m + Σ_mo Σ_oo⁻¹ (x_o − μ_o) and
-  /// covariance C = Σ_mm − Σ_mo Σ_oo⁻¹ Σ_om; the frame adds x̂ (x_o with x̂_m
-  /// filled in) to Σγx and x̂ x̂ᵀ + C (C in the missing block) to Σγxxᵀ.
+  /// missing part is Gaussian with mean x^_m = mu_m + Sigma_mo Sigma_oo^-^1 (x_o - mu_o) and
+  /// covariance C = Sigma_mm - Sigma_mo Sigma_oo^-^1 Sigma_om; the frame adds x^ (x_o with x^_m
+  /// filled in) to Sigmagammax and x^ x^^T + C (C in the missing block) to Sigmagammaxx^T.
   /// Hence the accumulator keeps a pointer to its emission, which must outlive it.
   /// Frames with every value missing carry no information and are skipped
   /// (their likelihood is 1 under any parameters).
@@ -81,15 +80,15 @@ class GaussianFullEmission {
     explicit Accumulator(const GaussianFullEmission& e);
     void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
     void Merge(const Accumulator& other);
-    /// Σ_t γ_ti over frames with at least one observed value.
+    /// Sigma_t gamma_ti over frames with at least one observed value.
     Eigen::VectorXd state_weights() const { return weight_; }
 
    private:
     friend class GaussianFullEmission;
     const GaussianFullEmission* emission_;
     Eigen::VectorXd weight_;                // N
-    Eigen::MatrixXd sum_;                   // N × D: Σγ(x − μ_i)
-    std::vector<Eigen::MatrixXd> scatter_;  // N × (D × D): Σγ(x − μ_i)(x − μ_i)ᵀ
+    Eigen::MatrixXd sum_;                   // N x D: Sigmagamma(x - mu_i)
+    std::vector<Eigen::MatrixXd> scatter_;  // N x (D x D): Sigmagamma(x - mu_i)(x - mu_i)^T
   };
   Accumulator MakeAccumulator() const { return Accumulator(*this); }
 
@@ -97,12 +96,12 @@ class GaussianFullEmission {
   /// options.covariance_regularization is added to the diagonal and every
   /// eigenvalue below options.variance_floor is raised to it, which floors the
   /// diagonal at variance_floor too. Raising the eigenvalues gives the
-  /// constrained maximum-likelihood covariance (variance ≥ the floor in every
+  /// constrained maximum-likelihood covariance (variance >= the floor in every
   /// direction), so collinear or constant data still give a positive-definite
   /// covariance and EM stays monotone. A state without data keeps its
   /// parameters.
   /// @throws InvalidArgument unless variance_floor > 0 and
-  ///   covariance_regularization ≥ 0 (finite).
+  ///   covariance_regularization >= 0 (finite).
   GaussianFullEmission Maximize(const Accumulator& acc,
                                 const EmissionTrainingOptions& options) const;
 
@@ -110,21 +109,21 @@ class GaussianFullEmission {
   Eigen::MatrixXd means_;
   std::vector<Eigen::MatrixXd> covariances_;
   std::vector<Eigen::MatrixXd> cholesky_;  // lower factors
-  Eigen::VectorXd log_norm_;               // −½ D log 2π − Σ_d log L_dd per state
+  Eigen::VectorXd log_norm_;               // -1/2 D log 2pi - Sigma_d log L_dd per state
 };
 
 /// A mixture of K full-covariance Gaussians per state:
-/// p(x | i) = Σ_k weights(i, k) N(x; means[i].row(k), covariances[i][k]).
+/// p(x | i) = Sigma_k weights(i, k) N(x; means[i].row(k), covariances[i][k]).
 /// Same conventions as GaussianMixtureDiagEmission; missing values are
 /// marginalised per component as in GaussianFullEmission.
 class GaussianMixtureFullEmission {
  public:
   using Sequence = ConstFramesView;
   using ComponentMatrix =
-      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;  // K × D
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;  // K x D
 
-  /// weights: N × K, rows stochastic; means: N matrices K × D; covariances:
-  /// N lists of K matrices D × D.
+  /// weights: N x K, rows stochastic; means: N matrices K x D; covariances:
+  /// N lists of K matrices D x D.
   /// @throws InvalidArgument on shapes, non-finite values, weights outside
   ///   [0, 1] or not summing to 1, and covariances that are not symmetric
   ///   positive definite (naming state and component).
@@ -137,16 +136,16 @@ class GaussianMixtureFullEmission {
   const Eigen::MatrixXd& weights() const { return weights_; }
   const std::vector<ComponentMatrix>& means() const { return means_; }
   const std::vector<std::vector<Eigen::MatrixXd>>& covariances() const { return covariances_; }
-  /// All N·K components as one emission, component k of state i at i·K + k.
+  /// All N*K components as one emission, component k of state i at i*K + k.
   const GaussianFullEmission& components() const { return components_; }
   static Eigen::Index SequenceLength(const Sequence& x) { return x.rows(); }
 
   void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const;
-  /// log(weight_ik) + log N(x_t; component k of state i) for all (i, k): T × (N·K).
+  /// log(weight_ik) + log N(x_t; component k of state i) for all (i, k): T x (N*K).
   void ComponentLogLikelihoods(const Sequence& x, LogLikelihoodMatrix& out) const;
 
   /// Component responsibilities r_tik (softmax of the component terms within
-  /// state i) times γ_ti, fed into the statistics of the N·K components.
+  /// state i) times gamma_ti, fed into the statistics of the N*K components.
   class Accumulator {
    public:
     explicit Accumulator(const GaussianMixtureFullEmission& e);
@@ -157,7 +156,7 @@ class GaussianMixtureFullEmission {
    private:
     friend class GaussianMixtureFullEmission;
     const GaussianMixtureFullEmission* emission_;
-    Eigen::MatrixXd component_weight_;  // N × K: Σ_t γ_ti r_tik (frames with data)
+    Eigen::MatrixXd component_weight_;  // N x K: Sigma_t gamma_ti r_tik (frames with data)
     GaussianFullEmission::Accumulator components_;
     LogLikelihoodMatrix scratch_, responsibilities_;
   };
@@ -173,7 +172,7 @@ class GaussianMixtureFullEmission {
   std::vector<ComponentMatrix> means_;
   std::vector<std::vector<Eigen::MatrixXd>> covariances_;
   GaussianFullEmission components_;
-  Eigen::VectorXd log_weights_;  // N·K
+  Eigen::VectorXd log_weights_;  // N*K
 };
 
 static_assert(EmissionModel<GaussianFullEmission>);

@@ -3,14 +3,14 @@
 
 /// @file
 /// The HMM engine: a Markov chain over N hidden states (StateChain) plus an
-/// emission model, and the recursions that work on one interface only — the
-/// per-frame log-likelihood matrix L (T × N, L(t, i) = log p(x_t | state i)).
+/// emission model, and the recursions that work on one interface only -- the
+/// per-frame log-likelihood matrix L (T x N, L(t, i) = log p(x_t | state i)).
 /// New emissions plug in by filling that matrix (and, for training, by
 /// accumulating sufficient statistics); the recursions never change.
 ///
 /// Conventions: frames are rows; `transitions(i, j)` = P(next = j | now = i)
 /// (row = from); probabilities are stored as probabilities, recursions are
-/// scaled (forward–backward, Rabiner 1989 §V.A) or in log space (Viterbi), so
+/// scaled (forward-backward, Rabiner 1989 section V.A) or in log space (Viterbi), so
 /// no sequence length underflows.
 
 #include <array>
@@ -24,21 +24,21 @@
 
 namespace apprentice::models {
 
-/// T × N per-frame log-likelihoods, row-major (one frame's states contiguous).
+/// T x N per-frame log-likelihoods, row-major (one frame's states contiguous).
 using LogLikelihoodMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 /// Which transition kernels the recursions run on a chain.
 enum class TransitionKernel {
   /// Sparse when the chain is sparse enough (StateChain::PrefersSparse), else dense.
   kAuto,
-  kDense,   ///< Dense N × N products (vectorised; best for small or ergodic chains).
+  kDense,   ///< Dense N x N products (vectorised; best for small or ergodic chains).
   kSparse,  ///< Only the stored non-zero transitions (networks, left-to-right models).
 };
 
 /// The non-zero transitions of a chain in two compressed layouts (CSR),
 /// computed once when the chain is built. Row order (by source state, then
 /// target) is the canonical order of the non-zeros: Posteriors and the
-/// Baum–Welch statistics of sparse chains store Σξ in it.
+/// Baum-Welch statistics of sparse chains store Sigmaxi in it.
 struct SparseTransitions {
   /// Non-zero k of row i is (i, row_targets[k]) for k in [row_offsets[i], row_offsets[i + 1]).
   std::vector<int32_t> row_offsets, row_targets;
@@ -58,8 +58,8 @@ struct SparseTransitions {
 /// begins). Without it, sequences may end in any state (exit = 1).
 ///
 /// The non-zero transitions are indexed at construction (sparse_transitions());
-/// the recursions then cost O(T · nnz) instead of O(T · N²) when
-/// uses_sparse_kernels() — decided from the structure alone (PrefersSparse)
+/// the recursions then cost O(T * nnz) instead of O(T * N^2) when
+/// uses_sparse_kernels() -- decided from the structure alone (PrefersSparse)
 /// unless `kernel` forces one side. Both kernels give the same results up to
 /// rounding (tests compare them to 1e-12).
 ///
@@ -72,12 +72,12 @@ class StateChain {
              TransitionKernel kernel = TransitionKernel::kAuto);
 
   /// The automatic rule: at least kSparseMinStates states and at most one
-  /// sixteenth of the N² transitions non-zero. Measured (release, AVX-512):
-  /// sparse forward–backward breaks even with the dense GEMV/GEMM near
-  /// nnz ≈ N²/8 (sparse Viterbi near N²/2), and below 32 states the dense
+  /// sixteenth of the N^2 transitions non-zero. Measured (release, AVX-512):
+  /// sparse forward-backward breaks even with the dense GEMV/GEMM near
+  /// nnz ~ N^2/8 (sparse Viterbi near N^2/2), and below 32 states the dense
   /// products cost next to nothing; 1/16 keeps a margin, so the rule never
   /// picks the slower kernel by much. Networks of left-to-right models are far
-  /// below it (20 models × 10 states: nnz = 760 of 40 000).
+  /// below it (20 models x 10 states: nnz = 760 of 40 000).
   static constexpr Eigen::Index kSparseMinStates = 32;
   static bool PrefersSparse(Eigen::Index num_states, Eigen::Index nonzeros) {
     return num_states >= kSparseMinStates && 16 * nonzeros <= num_states * num_states;
@@ -117,35 +117,35 @@ class StateChain {
 /// Result of ForwardBackward.
 struct Posteriors {
   double log_likelihood = 0;
-  /// T × N state posteriors γ(t, i) = P(state i at t | x); rows sum to 1.
+  /// T x N state posteriors gamma(t, i) = P(state i at t | x); rows sum to 1.
   LogLikelihoodMatrix gamma;
-  /// N × N expected transition counts Σ_t ξ_t(i, j), from the dense kernels
-  /// only (0 × 0 when the chain uses the sparse kernels).
+  /// N x N expected transition counts Sigma_t xi_t(i, j), from the dense kernels
+  /// only (0 x 0 when the chain uses the sparse kernels).
   Eigen::MatrixXd expected_transitions;
-  /// From the sparse kernels only (empty otherwise): Σ_t ξ_t on the chain's
-  /// non-zero transitions, in SparseTransitions row order — O(nnz) memory.
+  /// From the sparse kernels only (empty otherwise): Sigma_t xi_t on the chain's
+  /// non-zero transitions, in SparseTransitions row order -- O(nnz) memory.
   Eigen::VectorXd expected_transition_values;
 };
 
-/// Σ_t ξ_t(i, j) as an N × N matrix from either kernel's posteriors.
+/// Sigma_t xi_t(i, j) as an N x N matrix from either kernel's posteriors.
 Eigen::MatrixXd ExpectedTransitionMatrix(const StateChain& chain, const Posteriors& posteriors);
 
 /// Result of Viterbi.
 struct ViterbiPath {
-  double log_probability = 0;  ///< log max_path p(x, path), −inf if no path exists.
+  double log_probability = 0;  ///< log max_path p(x, path), -inf if no path exists.
   std::vector<int32_t> states;
 };
 
-/// log p(x) by the scaled forward recursion. O(T·N²) time (O(T·nnz) with the
+/// log p(x) by the scaled forward recursion. O(T*N^2) time (O(T*nnz) with the
 /// sparse kernels), O(N) memory.
 /// @throws InvalidArgument if L's column count differs from the chain's states.
 double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& loglik);
 
-/// State posteriors and expected transition counts (scaled forward–backward).
+/// State posteriors and expected transition counts (scaled forward-backward).
 Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik);
 
 /// Buffers ForwardBackward reuses between calls (training calls it once per
-/// sequence per iteration; fresh T × N buffers each time cost page faults).
+/// sequence per iteration; fresh T x N buffers each time cost page faults).
 struct ForwardBackwardWorkspace {
   LogLikelihoodMatrix alpha, scaled, logs;
   Eigen::VectorXd pred, beta;
@@ -158,14 +158,14 @@ void ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
 /// The most probable state path, in log space.
 ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik);
 
-/// Per-frame likelihoods p(x_t | i) themselves, not their logs (T × N, each
+/// Per-frame likelihoods p(x_t | i) themselves, not their logs (T x N, each
 /// in [0, 1]): what emissions whose values are probabilities (categorical)
 /// can give, so that the forward pass multiplies instead of exponentiating.
 /// The recursions are the same and agree with the log-likelihood forms to
 /// rounding; a frame whose sum underflows is redone in the log domain.
 struct FrameLikelihoods {
   const LogLikelihoodMatrix& values;
-  /// Skip the check that every value is in [0, 1] (one pass over T × N):
+  /// Skip the check that every value is in [0, 1] (one pass over T x N):
   /// for emissions whose values are probabilities by construction (Hmm sets
   /// it for LinearLikelihoodEmission). Otherwise values outside [0, 1]
   /// throw InvalidArgument.
@@ -182,10 +182,10 @@ enum class FrameValues {
 
 /// log p(x) of two sequences at once, each equal bit for bit to
 /// ForwardLogLikelihood on it alone. On chains with the fixed-size kernels
-/// (dense, N ≤ 16) the two recursions run in one loop, so their independent
+/// (dense, N <= 16) the two recursions run in one loop, so their independent
 /// frame-to-frame dependency chains overlap in the CPU; small chains are
 /// bound by that chain, so scoring many sequences this way (Hmm::
-/// SequenceLogLikelihoods) is up to ~1.6× faster. Other chains run one after
+/// SequenceLogLikelihoods) is up to ~1.6x faster. Other chains run one after
 /// the other.
 std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
                                                const LogLikelihoodMatrix& first,
@@ -196,7 +196,7 @@ void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Post
 
 /// What every emission model provides (mlpack's prose interface, as a concept):
 /// - `Sequence`: the view type of one observation sequence;
-/// - `LogLikelihood(x, L)`: fill L (resized to T × N);
+/// - `LogLikelihood(x, L)`: fill L (resized to T x N);
 /// - `Accumulator`: sufficient statistics, `Add(x, gamma)` for one sequence
 ///   weighted by its posteriors, `Merge(other)` so that per-thread or
 ///   per-process statistics sum (in a fixed order, for reproducibility);

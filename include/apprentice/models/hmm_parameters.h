@@ -9,7 +9,7 @@
 ///
 /// Conventions: states are indexed 0..N-1; `transitions(i, j)` is the
 /// probability of moving from state i to state j (rows sum to 1, or to
-/// 1 − exit(i) when exit probabilities are present); observations are rows.
+/// 1 - exit(i) when exit probabilities are present); observations are rows.
 
 #include <cstddef>
 #include <optional>
@@ -23,46 +23,46 @@ namespace apprentice::models {
 
 /// Categorical emission over M symbols: probabilities(i, m) = P(symbol m | state i).
 struct CategoricalEmissionParameters {
-  Eigen::MatrixXd probabilities;  ///< N × M, rows stochastic.
+  Eigen::MatrixXd probabilities;  ///< N x M, rows stochastic.
 };
 
 /// Gaussian emission with diagonal covariance.
 struct GaussianDiagEmissionParameters {
-  Eigen::MatrixXd means;      ///< N × D.
-  Eigen::MatrixXd variances;  ///< N × D, all > 0.
+  Eigen::MatrixXd means;      ///< N x D.
+  Eigen::MatrixXd variances;  ///< N x D, all > 0.
 };
 
 /// Gaussian emission with a full covariance per state ("gaussian-full").
 struct GaussianFullEmissionParameters {
-  Eigen::MatrixXd means;                     ///< N × D.
-  std::vector<Eigen::MatrixXd> covariances;  ///< N matrices D × D, symmetric positive definite.
+  Eigen::MatrixXd means;                     ///< N x D.
+  std::vector<Eigen::MatrixXd> covariances;  ///< N matrices D x D, symmetric positive definite.
 };
 
 /// A mixture of K diagonal Gaussians per state ("gmm-diag").
 struct GaussianMixtureDiagEmissionParameters {
-  Eigen::MatrixXd weights;                 ///< N × K, rows stochastic.
-  std::vector<Eigen::MatrixXd> means;      ///< N matrices K × D.
-  std::vector<Eigen::MatrixXd> variances;  ///< N matrices K × D, all > 0.
+  Eigen::MatrixXd weights;                 ///< N x K, rows stochastic.
+  std::vector<Eigen::MatrixXd> means;      ///< N matrices K x D.
+  std::vector<Eigen::MatrixXd> variances;  ///< N matrices K x D, all > 0.
 };
 
 /// A mixture of K full-covariance Gaussians per state ("gmm-full").
 struct GaussianMixtureFullEmissionParameters {
-  Eigen::MatrixXd weights;             ///< N × K, rows stochastic.
-  std::vector<Eigen::MatrixXd> means;  ///< N matrices K × D.
-  /// N lists of K matrices D × D, symmetric positive definite.
+  Eigen::MatrixXd weights;             ///< N x K, rows stochastic.
+  std::vector<Eigen::MatrixXd> means;  ///< N matrices K x D.
+  /// N lists of K matrices D x D, symmetric positive definite.
   std::vector<std::vector<Eigen::MatrixXd>> covariances;
 };
 
 /// C independent categorical channels ("product-categorical").
 struct ProductCategoricalEmissionParameters {
-  /// Channel c: N × M_c, probabilities[c](i, m) = P(symbol m in channel c | state i).
+  /// Channel c: N x M_c, probabilities[c](i, m) = P(symbol m in channel c | state i).
   std::vector<Eigen::MatrixXd> probabilities;
 };
 
-/// The classifier-output emission of seed 001 §3.2 ("classifier-posterior").
+/// The classifier-output emission of seed 001 section 3.2 ("classifier-posterior").
 struct ClassifierPosteriorEmissionParameters {
-  Eigen::MatrixXd confusion;  ///< N × C, confusion(i, c) = P(class c observed | state i).
-  bool trainable = false;     ///< false = fixed under Baum–Welch.
+  Eigen::MatrixXd confusion;  ///< N x C, confusion(i, c) = P(class c observed | state i).
+  bool trainable = false;     ///< false = fixed under Baum-Welch.
 };
 
 /// Emission parameters of the kinds a model file can hold. A variant because
@@ -84,7 +84,7 @@ std::string EmissionKindName(size_t index);
 /// A complete, validated HMM parameter set.
 struct HmmParameters {
   Eigen::VectorXd initial;              ///< N, stochastic.
-  Eigen::MatrixXd transitions;          ///< N × N, row i = from state i.
+  Eigen::MatrixXd transitions;          ///< N x N, row i = from state i.
   std::optional<Eigen::VectorXd> exit;  ///< N; row i of [transitions | exit] sums to 1.
   EmissionParameters emission;
   std::vector<std::string> state_names;  ///< Empty, or one unique name per state.

@@ -2,23 +2,23 @@
 #pragma once
 
 /// @file
-/// Networks of HMMs: one large HMM whose paths are actions (seed 001 §3.2–3.3),
-/// composed from submodels — each an Hmm<E> with exit probabilities and a
-/// name, the label of its path — joined by a transition grammar over the
+/// Networks of HMMs: one large HMM whose paths are actions (seed 001 section 3.2-3.3),
+/// composed from submodels -- each an Hmm<E> with exit probabilities and a
+/// name, the label of its path -- joined by a transition grammar over the
 /// submodels. The same composition flattens the two-level hierarchical HMM
-/// of seed 000 §4 (top-level π², A² and end probabilities over sub-HMMs with
-/// π¹_k, A¹_k and A¹_k(i, end)): the flat chain has exactly the HHMM's
+/// of seed 000 section 4 (top-level pi^2, A^2 and end probabilities over sub-HMMs with
+/// pi^1_k, A^1_k and A^1_k(i, end)): the flat chain has exactly the HHMM's
 /// distribution over observations (tested by enumerating the HHMM's
 /// variables, termination flags included).
 ///
-/// Composition (Σ over submodels; o_k = first flat state of submodel k):
-///   initial(o_k + s)          = grammar.initial(k) · π_k(s)
-///   A(o_i + s, o_j + e)       = [i = j] A_i(s, e) + exit_i(s) · grammar(i, j) · π_j(e)
-///   exit(o_i + s)             = exit_i(s) · grammar.end(i)      (only with grammar.end)
+/// Composition (Sigma over submodels; o_k = first flat state of submodel k):
+///   initial(o_k + s)          = grammar.initial(k) * pi_k(s)
+///   A(o_i + s, o_j + e)       = [i = j] A_i(s, e) + exit_i(s) * grammar(i, j) * pi_j(e)
+///   exit(o_i + s)             = exit_i(s) * grammar.end(i)      (only with grammar.end)
 /// Entering submodel j uses its initial distribution; leaving i from state s
 /// uses s's exit probability times the grammar row. The flat chain keeps only
 /// the structural non-zeros, so decoding a network of many left-to-right
-/// models runs the sparse kernels of hmm.h in O(T · nnz).
+/// models runs the sparse kernels of hmm.h in O(T * nnz).
 ///
 /// @code
 ///   std::vector<Submodel<GaussianDiagEmission>> parts = {{"reach", reach}, {"grasp", grasp}};
@@ -48,7 +48,7 @@ namespace apprentice::models {
 /// Transition grammar over K submodels.
 struct NetworkGrammar {
   Eigen::VectorXd initial;      ///< K: P(first submodel = k); sums to 1.
-  Eigen::MatrixXd transitions;  ///< K × K: P(next = j | submodel i ended); diagonal = repeat.
+  Eigen::MatrixXd transitions;  ///< K x K: P(next = j | submodel i ended); diagonal = repeat.
   /// K: P(the sequence ends | submodel i ended); row i of [transitions | end]
   /// sums to 1. Without it rows of transitions sum to 1 and a sequence may
   /// stop in any state (as a stream that is cut off).
@@ -93,11 +93,11 @@ class NetworkTopology {
 
   /// Labelled segments of a flat state path: a new segment starts where the
   /// submodel changes, and where a path stays in submodel i but the step
-  /// s → e is more probable as "exit and re-enter" (exit_i(s) · grammar(i, i) ·
-  /// π_i(e)) than as the internal transition A_i(s, e) — the same action
+  /// s -> e is more probable as "exit and re-enter" (exit_i(s) * grammar(i, i) *
+  /// pi_i(e)) than as the internal transition A_i(s, e) -- the same action
   /// repeated. @throws InvalidArgument for a state outside the network.
   Segments SegmentsOfPath(std::span<const int32_t> path) const;
-  /// T × K posteriors per submodel: Σ of γ over each submodel's states.
+  /// T x K posteriors per submodel: Sigma of gamma over each submodel's states.
   /// @throws InvalidArgument if gamma has another number of columns than states.
   LogLikelihoodMatrix SubmodelPosteriors(const LogLikelihoodMatrix& gamma) const;
 
@@ -143,7 +143,7 @@ class Network {
     return topology_.origins()[static_cast<size_t>(state)];
   }
 
-  /// Viterbi over the network (seed 001 §3.2: "the most probable path through
+  /// Viterbi over the network (seed 001 section 3.2: "the most probable path through
   /// the HMM is sought"), as labelled segments; label k = submodel k.
   /// @throws InvalidArgument if the sequence is impossible under the network.
   Segments DecodeSegments(typename E::Sequence x) const {
@@ -153,11 +153,11 @@ class Network {
     }
     return topology_.SegmentsOfPath(path.states);
   }
-  /// T × K: P(submodel k at t | x), Σ of γ over its states.
+  /// T x K: P(submodel k at t | x), Sigma of gamma over its states.
   LogLikelihoodMatrix SubmodelPosteriors(typename E::Sequence x) const {
     return topology_.SubmodelPosteriors(hmm_.Posterior(x).gamma);
   }
-  /// The same network with a retrained flat HMM (embedded Baum–Welch on
+  /// The same network with a retrained flat HMM (embedded Baum-Welch on
   /// hmm()); names, map and segment rules stay.
   /// @throws InvalidArgument if `trained` has another number of states.
   Network WithHmm(Hmm<E> trained) const {
@@ -198,9 +198,9 @@ Network<E>::Network(std::vector<Submodel<E>> submodels, NetworkGrammar grammar,
       hmm_(topology_.chain(), StackEmissions(submodels_)) {}
 
 /// Maximum-likelihood grammar from sequences of submodel labels (seed 001
-/// §3.2: transition probabilities "calculated directly from the training
+/// section 3.2: transition probabilities "calculated directly from the training
 /// data" as counts), e.g. the actions of a task as paths through primitives:
-/// initial ∝ first labels, transitions ∝ successive pairs, end ∝ last labels
+/// initial ~ first labels, transitions ~ successive pairs, end ~ last labels
 /// (with `with_end`). Consecutive equal labels count as a repeat (diagonal).
 /// A submodel that never ends a segment keeps a zero row (with_end: end = 1).
 /// @throws InvalidArgument on an empty list, an empty sequence or a label
@@ -208,7 +208,7 @@ Network<E>::Network(std::vector<Submodel<E>> submodels, NetworkGrammar grammar,
 NetworkGrammar EstimateGrammar(std::span<const std::vector<int32_t>> sequences,
                                Eigen::Index num_submodels, bool with_end = true);
 
-/// The weights of seed 001 §3.3's averaging: how many actions (paths) use
+/// The weights of seed 001 section 3.3's averaging: how many actions (paths) use
 /// each submodel, and how many actions there are (the weight of the initial
 /// distribution, which every action uses).
 struct GrammarUsage {
@@ -220,7 +220,7 @@ struct GrammarUsage {
 /// @throws InvalidArgument for a label outside [0, num_submodels).
 GrammarUsage CountUsage(std::span<const std::vector<int32_t>> actions, Eigen::Index num_submodels);
 
-/// Embeds a new action into a network's grammar (seed 001 §3.3, Fig. 4): each
+/// Embeds a new action into a network's grammar (seed 001 section 3.3, Fig. 4): each
 /// row of [transitions | end] becomes the average of the network's row and the
 /// action's row weighted by the number of actions using that submodel in each
 /// model; the initial distribution is weighted by the number of actions.

@@ -2,10 +2,10 @@
 #pragma once
 
 /// @file
-/// The action plan of a recognised process (seed 003 §3.2.4: "an action plan
+/// The action plan of a recognised process (seed 003 section 3.2.4: "an action plan
 /// to perform the demonstrated manipulation is produced, specifying the
 /// sequence of operations that have to be executed and in which
-/// locations"; §5: "an action plan that later could be interpreted by a
+/// locations"; section 5: "an action plan that later could be interpreted by a
 /// robot"). Written as JSON (docs/schemas/action-plan.schema.json):
 ///
 /// @code{.json}
@@ -13,16 +13,16 @@
 ///  "process": "G-PW-P", "confidence": 0.575,
 ///  "operations": [{"operation": "G", "name": "grasp", "location": "L1",
 ///                  "start_s": 1.2, "end_s": 4.05, "score": 0.61,
-///                  "detected": "GT", "actuation_point": [0.31, 0.22, 0.04]}, …]}
+///                  "detected": "GT", "actuation_point": [0.31, 0.22, 0.04]}, ...]}
 /// @endcode
 ///
 /// When a process is recognised the steps are the process's operations
-/// (Algorithm 2 corrects a misrecognised GT to the process's G, and fills
+/// (seed 003 Algorithm 2 corrects a misrecognised GT to the process's G, and fills
 /// a missed operation), each with the times, score and location of the
 /// segmented operation it was matched with; a step matched with padding has
 /// null times, score, detected code, location and actuation point. When the
 /// classification is rejected (`process` null) the steps are the segmented
-/// operations as Algorithm 1 found them.
+/// operations as seed 003 Algorithm 1 found them.
 
 #include <optional>
 #include <string>
@@ -52,15 +52,15 @@ struct ActionStep {
   /// (with end_s) when no segmented operation was matched to the step.
   std::optional<double> start_s;
   std::optional<double> end_s;
-  /// Algorithm 1's score of the matched segmented operation: its mean fitted
+  /// seed 003 Algorithm 1's score of the matched segmented operation: its mean fitted
   /// transition share over the window (in [0, 1] up to the polynomial's
   /// overshoot, which is not clipped).
   std::optional<double> score;
-  /// The code Algorithm 1 recognised for the step (may differ from
-  /// `operation` after Algorithm 2's correction).
+  /// The code seed 003 Algorithm 1 recognised for the step (may differ from
+  /// `operation` after seed 003 Algorithm 2's correction).
   std::optional<std::string> detected;
-  /// §3.3: where the object's actuation frame was at the step's start, world
-  /// frame, metres (wrist + calibration × object length of `operation`).
+  /// section 3.3: where the object's actuation frame was at the step's start, world
+  /// frame, metres (wrist + calibration x object length of `operation`).
   std::optional<Eigen::Vector3d> actuation_point;
 
   friend bool operator==(const ActionStep&, const ActionStep&) = default;
@@ -70,7 +70,7 @@ struct ActionPlan {
   std::string object;
   /// The recognised process's name ("G-PW-P"); nullopt when rejected.
   std::optional<std::string> process;
-  /// Algorithm 2's similarity of the best process, [0, 1] (also when rejected).
+  /// seed 003 Algorithm 2's similarity of the best process, [0, 1] (also when rejected).
   double confidence = 0;
   std::vector<ActionStep> operations;
 

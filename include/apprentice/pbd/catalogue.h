@@ -2,9 +2,9 @@
 #pragma once
 
 /// @file
-/// The task domain of seed 003 §4: objects, their operations and processes
+/// The task domain of seed 003 section 4: objects, their operations and processes
 /// (Table 2), the workbench with four location areas (Fig. 11a), and the
-/// offline calibration vectors of §3.3. Shared by the built-in demonstrator
+/// offline calibration vectors of section 3.3. Shared by the built-in demonstrator
 /// (which performs these operations) and by the recogniser (which names
 /// them); both read one Catalogue so that codes and locations agree.
 
@@ -24,17 +24,17 @@ namespace apprentice::pbd {
 struct OperationSpec {
   std::string code;  ///< Short code used in process names: "G", "PW", "SS".
   std::string name;  ///< Readable name: "grasp", "pour water".
-  /// Seed 003 §3.3 offline calibration: the tracker-to-actuation-point vector
+  /// Seed 003 section 3.3 offline calibration: the tracker-to-actuation-point vector
   /// in the world frame, normalised by the object's length. The actuation
   /// point of the operation is `wrist + calibration * length_m`.
   Eigen::Vector3d calibration = Eigen::Vector3d::Zero();
 };
 
 /// One object with its operations and processes (Table 2 plus every single
-/// operation as a process, as §4 tests them).
+/// operation as a process, as section 4 tests them).
 struct ObjectSpec {
   std::string name;       ///< Folder name: "bottle_big", "screwdriver".
-  double length_m = 0.2;  ///< Object length for the calibration vector (§3.3).
+  double length_m = 0.2;  ///< Object length for the calibration vector (section 3.3).
   std::vector<OperationSpec> operations;
   /// Each process is a sequence of operation codes ("G", "PW", "P").
   std::vector<std::vector<std::string>> processes;
@@ -49,12 +49,12 @@ struct ObjectSpec {
 
 /// A location area on the workbench: a disc in the bench plane.
 struct LocationArea {
-  std::string name;                                  ///< "L1" … "L4".
+  std::string name;                                  ///< "L1" ... "L4".
   Eigen::Vector2d centre = Eigen::Vector2d::Zero();  ///< (x, y), metres, bench frame.
   double radius_m = 0.12;
 };
 
-/// The workbench: its frame is the working platform's origin of §3.3 online
+/// The workbench: its frame is the working platform's origin of section 3.3 online
 /// calibration (x along the bench, y away from the user, z up, z = 0 on the
 /// bench surface).
 struct Workbench {
@@ -85,7 +85,7 @@ struct Catalogue {
 const Catalogue& DefaultCatalogue();
 
 /// @throws InvalidArgument naming the first violated requirement (empty or
-///   repeated codes, a process naming an unknown code, a non-finite number…).
+///   repeated codes, a process naming an unknown code, a non-finite number...).
 void Validate(const Catalogue& catalogue);
 
 /// JSON forms: `object.json` of the information system (one ObjectSpec) and
@@ -103,8 +103,8 @@ struct ProcessStep {
   friend bool operator==(const ProcessStep&, const ProcessStep&) = default;
 };
 
-/// Seed 003 §3.2.1: a process folder's name is its ground truth. Ours is
-/// `OP@LOC-OP@LOC…~SUFFIX`, e.g. `G@L1-PW@L3-P@L2~s2-007` (SUFFIX makes the
+/// Seed 003 section 3.2.1: a process folder's name is its ground truth. Ours is
+/// `OP@LOC-OP@LOC...~SUFFIX`, e.g. `G@L1-PW@L3-P@L2~s2-007` (SUFFIX makes the
 /// name unique: subject and index; letters, digits, '-' and '_').
 std::string ProcessFolderName(std::span<const ProcessStep> steps, std::string_view suffix);
 /// The steps encoded in a folder name (the suffix is ignored).

@@ -2,7 +2,7 @@
 #pragma once
 
 /// @file
-/// The information system of seed 003 §3.2.1 (Fig. 2, Fig. 12) as a folder
+/// The information system of seed 003 section 3.2.1 (Fig. 2, Fig. 12) as a folder
 /// tree: per object its specification, per operation the demonstrations
 /// (one file per primitive variable), the models and a calibration file; the
 /// processes in folders whose names are their ground truth; a configuration
@@ -13,8 +13,8 @@
 /// Layout (version 1; docs/formats.md, "The pbd information system"):
 /// @code
 ///   ROOT/
-///     information-system.json  {"format": "apprentice-pbd", "version": 1, "objects": […],
-///                               "generator": {…} (optional)}
+///     information-system.json  {"format": "apprentice-pbd", "version": 1, "objects": [...],
+///                               "generator": {...} (optional)}
 ///     workbench.json           Workbench (ToJson)
 ///     primitives.json          primitives::PrimitiveConfig (primitives::WriteConfig)
 ///     dataset.json             a dataset index of every raw recording (io::LoadDataset reads it)
@@ -22,7 +22,7 @@
 ///       object.json            ObjectSpec (ToJson)
 ///       configuration/         written by training (confusion.json, settings.json)
 ///       <OP>/                  one per operation code of object.json
-///         calibration.json     the operation's §3.3 offline calibration vector
+///         calibration.json     the operation's section 3.3 offline calibration vector
 ///         models/              written by training
 ///         demonstrations/<id>/ a recording folder (below)
 ///       processes/<ProcessFolderName>/  a recording folder
@@ -92,7 +92,7 @@ SymbolSequence ParsePrimitiveFile(std::string_view text, const std::string& file
 /// Reads `path` (plain or gzip) with ParsePrimitiveFile. @throws InputError.
 SymbolSequence ReadPrimitiveFile(const std::string& path, const LabelVocabulary& vocabulary);
 
-/// The hand (wrist tracker) coordinates at every step (seed 003 §3.2.1: "a
+/// The hand (wrist tracker) coordinates at every step (seed 003 section 3.2.1: "a
 /// file with the cartesian coordinates of the hand at each timestep").
 struct HandTrack {
   std::vector<double> times;  ///< Seconds, strictly increasing.
@@ -111,7 +111,7 @@ HandTrack ParseHandFile(std::string_view text, const std::string& file);
 HandTrack ReadHandFile(const std::string& path);
 
 /// truth.json: `{"format": "apprentice-pbd-truth", "version": 1, "segments":
-/// [{"operation", "location", "start_s", "end_s"}…]}`.
+/// [{"operation", "location", "start_s", "end_s"}...]}`.
 /// @throws InvalidArgument for an empty code, a non-finite time, an end
 ///   before its start or starts that decrease.
 std::string FormatTruthFile(std::span<const TruthSegment> truth);
@@ -125,13 +125,13 @@ struct RecordingInfo {
   std::string subject;  ///< "" = unknown.
   double start_s = 0;   ///< PrimitiveRecording::start_s.
   double end_s = 0;     ///< PrimitiveRecording::end_s.
-  std::map<std::string, std::string> metadata;  ///< object, operation or process, locations …
+  std::map<std::string, std::string> metadata;  ///< object, operation or process, locations ...
 
   friend bool operator==(const RecordingInfo&, const RecordingInfo&) = default;
 };
 
 /// `{"format": "apprentice-pbd-recording", "version": 1, "id", "subject",
-/// "start_s", "end_s", "metadata": {…}}`. @throws InvalidArgument for an
+/// "start_s", "end_s", "metadata": {...}}`. @throws InvalidArgument for an
 /// empty id, non-finite times or end_s < start_s.
 std::string FormatRecordingInfo(const RecordingInfo& info);
 /// @throws InputError at file:line:column (syntax) or file:/pointer.
@@ -141,7 +141,7 @@ RecordingInfo ReadRecordingInfo(const std::string& path);
 /// Writes the recording folder `dir` (created if missing) of one raw
 /// demonstration: `<stream>.csv` for every stream, then, after
 /// primitives::ExtractPrimitives + SampleHand + ToRecording with `config`,
-/// every primitive file, hand.csv, recording.json and truth.json — each file
+/// every primitive file, hand.csv, recording.json and truth.json -- each file
 /// atomically (io::WriteFileAtomically).
 /// @throws InvalidArgument for an empty id, a stream name that is not a
 ///   plain file name (letters, digits, '_', '-', '.', not starting with '.'
@@ -165,7 +165,7 @@ PrimitiveRecording ReadRecordingFolder(const std::string& dir,
 
 /// One recording folder of the tree.
 struct RecordingEntry {
-  std::string folder;   ///< Path of the recording folder (ROOT/…).
+  std::string folder;   ///< Path of the recording folder (ROOT/...).
   std::string id;       ///< From recording.json.
   std::string subject;  ///< From recording.json.
 };
@@ -184,7 +184,7 @@ struct ProcessEntry {
   std::string folder_name;         ///< "G@L1-PW@L3-P@L2~s2-007".
   std::string name;                ///< ObjectSpec::ProcessName of the steps: "G-PW-P".
   std::vector<ProcessStep> steps;  ///< ParseProcessFolderName(folder_name).
-  int32_t process = -1;            ///< Index in ObjectSpec::processes, −1 when not listed.
+  int32_t process = -1;            ///< Index in ObjectSpec::processes, -1 when not listed.
 };
 
 /// One object folder.
@@ -226,7 +226,7 @@ struct InformationSystem {
 /// calibration.json disagreeing with object.json, a process folder name that
 /// does not parse or names unknown operations or areas, a recording folder
 /// missing a primitive file, hand.csv or recording.json. Hidden entries
-/// (".…") and unknown plain files are ignored.
+/// ("....") and unknown plain files are ignored.
 /// @throws InputError with one diagnostic per problem, each naming the path.
 InformationSystem OpenInformationSystem(const std::string& root);
 

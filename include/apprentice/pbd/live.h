@@ -2,23 +2,23 @@
 #pragma once
 
 /// @file
-/// Live process segmentation (seed 003 §3.3: the sensors are read every
+/// Live process segmentation (seed 003 section 3.3: the sensors are read every
 /// 0.15 s and the manipulation is understood while it happens).
 ///
-/// Algorithm 1 (segmentation.h) fits one polynomial over a whole recording's
+/// seed 003 Algorithm 1 (segmentation.h) fits one polynomial over a whole recording's
 /// timeline, which a stream does not have yet. LiveSegmenter therefore runs
 /// it on a sliding window: raw frames go through primitives::StreamingPrimitives
 /// (the batch primitives, frame by frame); at every new 0.15 s step the last
 /// `window_s` seconds of the recording built so far are segmented
 /// (ComputeTimelines + Segment + AssignLocations), and a segmented operation
-/// is *committed* — final, reported once — when its start is older than
-/// `now − lag_s` (the decision lag: enough of the timeline after it for the
+/// is *committed* -- final, reported once -- when its start is older than
+/// `now - lag_s` (the decision lag: enough of the timeline after it for the
 /// fit to have settled) and it is not a duplicate of a committed operation.
 ///
 /// Terminology: *now* is primitives::StreamingPrimitives::complete_until(),
 /// the time up to which every primitive stream is final (hand_z lags the
-/// frames by up to long_motion_steps − 1 steps); the *window* is
-/// [now − window_s, now).
+/// frames by up to long_motion_steps - 1 steps); the *window* is
+/// [now - window_s, now).
 
 #include <cstdint>
 #include <optional>
@@ -37,11 +37,11 @@ namespace apprentice::pbd {
 /// processes (docs/algorithms.md, "Live recognition"): 85 % of them are
 /// segmented live as in batch, operation for operation within the lag.
 struct LiveOptions {
-  /// Length of the recording Algorithm 1 sees at once, seconds: two to three
+  /// Length of the recording seed 003 Algorithm 1 sees at once, seconds: two to three
   /// operations (longer windows agreed no better with batch).
   double window_s = 12.0;
   /// Decision lag, seconds: an operation is committed once its start is
-  /// older than now − lag_s (2 s agreed with batch in 77 % of the
+  /// older than now - lag_s (2 s agreed with batch in 77 % of the
   /// processes, 3 s in 85 %, 4 s in 88 %).
   double lag_s = 3.0;
   /// Operations starting in the first `edge_s` seconds of a window that does
@@ -55,15 +55,15 @@ struct LiveOptions {
   int confirmations = 3;
   /// Segment once every this many new steps (1 = at every 0.15 s step).
   int every_steps = 1;
-  /// Algorithm 1's settings for every window.
+  /// seed 003 Algorithm 1's settings for every window.
   SegmentOptions segment;
   /// Sampling and hand_z settings (as the model's recordings were made).
   primitives::StreamOptions streams;
 };
 
 /// @throws InvalidArgument naming the first violated requirement: finite
-///   positive window_s, 0 ≤ lag_s, 0 ≤ edge_s, lag_s + edge_s < window_s,
-///   every_steps ≥ 1, confirmations ≥ 1, and valid stream options.
+///   positive window_s, 0 <= lag_s, 0 <= edge_s, lag_s + edge_s < window_s,
+///   every_steps >= 1, confirmations >= 1, and valid stream options.
 void Validate(const LiveOptions& options);
 
 /// Segments a process while it is performed.
@@ -127,7 +127,7 @@ class LiveSegmenter {
   Workbench workbench_;
   LiveOptions options_;
   primitives::StreamingPrimitives streams_;
-  // Model variable j ↔ stream index of streams_.
+  // Model variable j <-> stream index of streams_.
   std::vector<int32_t> stream_of_;
   std::vector<double> weights_;  // the model's normalised weights
 

@@ -3,18 +3,18 @@
 
 /// @file
 /// Markov models of order 1, 2 and 3 over the symbols of one primitive
-/// variable (seed 003 §3.2.1: "the first, second, and third order Markov
+/// variable (seed 003 section 3.2.1: "the first, second, and third order Markov
 /// Models of all the primitive variables").
 ///
 /// Conventions (our choices where the seed is silent; docs/algorithms.md):
 /// - An order-k model is a table of counts c(context, symbol) over contexts
 ///   of k previous symbols. Every training sequence is preceded by k copies
 ///   of a BEGIN marker, so the initial probabilities are the transitions out
-///   of the BEGIN contexts: P(s₀ | B…B), P(s₁ | B…B s₀) …, and one table holds
-///   both the "starting" and the "transition" probabilities of Algorithm 1.
-/// - Lidstone smoothing for unseen transitions: P(s | ctx) = (c(ctx, s) + α) /
-///   (c(ctx) + α·V), V the vocabulary size, α = MarkovOptions::smoothing.
-/// - Counts are exact integers, so leave-one-out (the §3.2.2 confusion matrix)
+///   of the BEGIN contexts: P(s_0 | B...B), P(s_1 | B...B s_0) ..., and one table holds
+///   both the "starting" and the "transition" probabilities of seed 003 Algorithm 1.
+/// - Lidstone smoothing for unseen transitions: P(s | ctx) = (c(ctx, s) + alpha) /
+///   (c(ctx) + alpha*V), V the vocabulary size, alpha = MarkovOptions::smoothing.
+/// - Counts are exact integers, so leave-one-out (the section 3.2.2 confusion matrix)
 ///   removes one sequence's counts instead of re-training.
 
 #include <cstdint>
@@ -30,7 +30,7 @@
 namespace apprentice::pbd {
 
 struct MarkovOptions {
-  /// α of the Lidstone estimate; > 0 so that no sequence has probability 0.
+  /// alpha of the Lidstone estimate; > 0 so that no sequence has probability 0.
   double smoothing = 0.1;
 
   friend bool operator==(const MarkovOptions&, const MarkovOptions&) = default;
@@ -50,9 +50,9 @@ class MarkovModel {
   /// Largest vocabulary: the packed keys (V+1)^(k+1) must fit 64 bits for k = 3.
   static constexpr int32_t kMaxVocabularySize = 65535;
 
-  /// An empty model (no counts) of order k ∈ {1, 2, 3} over V ≥ 1 symbols.
+  /// An empty model (no counts) of order k  in  {1, 2, 3} over V >= 1 symbols.
   /// @throws InvalidArgument for another order, V outside [1,
-  ///   kMaxVocabularySize] or α ≤ 0 / non-finite.
+  ///   kMaxVocabularySize] or alpha <= 0 / non-finite.
   MarkovModel(int order, int32_t vocabulary_size, MarkovOptions options = {});
 
   /// Counts of `sequences` (each symbol in [0, V)). @throws InvalidArgument
@@ -81,15 +81,15 @@ class MarkovModel {
   ///   context outside [0, V).
   double TransitionProbability(std::span<const int32_t> symbols, size_t pos) const;
   /// The probability that an operation *starts* at `pos`: the product over
-  /// m = 0 … k−1 (while pos + m < size) of P(symbols[pos+m] | B^{k−m},
-  /// symbols[pos … pos+m−1]) — the BEGIN transitions applied from `pos`.
+  /// m = 0 ... k-1 (while pos + m < size) of P(symbols[pos+m] | B^{k-m},
+  /// symbols[pos ... pos+m-1]) -- the BEGIN transitions applied from `pos`.
   double StartProbability(std::span<const int32_t> symbols, size_t pos) const;
-  /// log P(sequence) = Σ_t log TransitionProbability(sequence, t) (BEGIN
+  /// log P(sequence) = Sigma_t log TransitionProbability(sequence, t) (BEGIN
   /// padded, no end marker). 0 for an empty sequence.
   double LogLikelihood(std::span<const int32_t> sequence) const;
 
-  /// {"order", "vocabulary_size", "smoothing", "sequences", "counts": [[ctx…, symbol, count]…]}
-  /// (BEGIN written as −1), sorted, so equal models give equal bytes.
+  /// {"order", "vocabulary_size", "smoothing", "sequences", "counts": [[ctx..., symbol, count]...]}
+  /// (BEGIN written as -1), sorted, so equal models give equal bytes.
   nlohmann::ordered_json ToJson() const;
   /// @throws InputError at `file` + JSON pointer for a malformed model.
   static MarkovModel FromJson(const nlohmann::json& json, const std::string& file,
@@ -104,7 +104,7 @@ class MarkovModel {
   uint64_t ContextKey(std::span<const int32_t> symbols, size_t pos) const;
   uint64_t StartContextKey(std::span<const int32_t> symbols, size_t pos, size_t m) const;
   double Probability(uint64_t context, int32_t symbol) const;
-  // Adds `sign` (±1) to the counts of transitions [begin, end) of `sequence`;
+  // Adds `sign` (+/-1) to the counts of transitions [begin, end) of `sequence`;
   // returns the first transition whose count would become negative (then
   // transitions [begin, returned) have been applied), or `end`.
   size_t Count(std::span<const int32_t> sequence, size_t begin, size_t end, int64_t sign);
@@ -114,7 +114,7 @@ class MarkovModel {
   int32_t vocabulary_size_ = 1;
   MarkovOptions options_;
   int64_t num_sequences_ = 0;
-  // (context key · (V+1) + symbol) → count, and context key → total.
+  // (context key * (V+1) + symbol) -> count, and context key -> total.
   std::unordered_map<uint64_t, int64_t> counts_;
   std::unordered_map<uint64_t, int64_t> totals_;
 };

@@ -2,26 +2,26 @@
 #pragma once
 
 /// @file
-/// The process metrics of seed 003 §4.2 (Fig. 17) and the performance P that
+/// The process metrics of seed 003 section 4.2 (Fig. 17) and the performance P that
 /// the weight search maximises. Every metric is a fraction in [0, 1] of
-/// processes (wrong_op: of segmented operations); P lies in [−1/3, 1].
+/// processes (wrong_op: of segmented operations); P lies in [-1/3, 1].
 ///
-/// Definitions (§4.2, with our reading where the seed is informal; the
+/// Definitions (section 4.2, with our reading where the seed is informal; the
 /// operation and location comparisons are over multisets, so a process with
 /// two grasps needs two detected grasps):
 /// - op_perfect: the segmented operation codes equal the truth's, in order;
 /// - op_100: every truth operation is among the segmented ones (multiset
 ///   inclusion; order and extra detections ignored);
-/// - op_50: |truth ∩ segmented| ≥ ½·|truth| (multiset intersection);
-/// - wrong_op: Σ (|segmented| − |truth ∩ segmented|) / Σ |segmented| over
+/// - op_50: |truth  and  segmented| >= 1/2*|truth| (multiset intersection);
+/// - wrong_op: Sigma (|segmented| - |truth  and  segmented|) / Sigma |segmented| over
 ///   every process (0 when nothing was segmented);
 /// - loc_perfect: the segmented location sequence equals the truth's;
 /// - loc_100: the truth locations are a sub-multiset of the segmented ones;
-/// - proc_classification: Algorithm 2's process equals the intended one;
+/// - proc_classification: seed 003 Algorithm 2's process equals the intended one;
 /// - proc_perfect: it does, and its locations equal the truth's in order;
 /// - proc_classification5 / proc_perfect5: the same over the outcomes of
 ///   classifying groups of five demonstrations of one process;
-/// - performance P = (3·op_perfect + 2·op_100 + op_50 − 2·wrong_op) / 6.
+/// - performance P = (3*op_perfect + 2*op_100 + op_50 - 2*wrong_op) / 6.
 
 #include <cstdint>
 #include <map>
@@ -40,18 +40,18 @@ namespace apprentice::pbd {
 struct ProcessOutcome {
   std::string process;                 ///< Intended process name, e.g. "G-PW-P" (for grouping).
   std::vector<ProcessStep> truth;      ///< Performed operations + locations, in order.
-  std::vector<ProcessStep> segmented;  ///< Algorithm 1 output, in time order.
-  std::string classified;              ///< Algorithm 2's process name, "" = rejected.
+  std::vector<ProcessStep> segmented;  ///< seed 003 Algorithm 1 output, in time order.
+  std::string classified;              ///< seed 003 Algorithm 2's process name, "" = rejected.
   std::vector<std::string> classified_locations;  ///< Locations of the best match.
   /// The locations of the intended process's steps, for proc_perfect(5);
   /// empty = the truth's locations. They differ when the demonstration
-  /// holds a regrasp or a superfluous operation (§3.2.4): the truth then has
-  /// steps that no process of the object has, while Algorithm 2 answers with
+  /// holds a regrasp or a superfluous operation (section 3.2.4): the truth then has
+  /// steps that no process of the object has, while seed 003 Algorithm 2 answers with
   /// the process's own steps.
   std::vector<std::string> intended_locations;
 };
 
-/// §4.2's metrics, fractions in [0, 1] (performance in [−1/3, 1]).
+/// section 4.2's metrics, fractions in [0, 1] (performance in [-1/3, 1]).
 struct ProcessMetrics {
   double op_perfect = 0;
   double op_100 = 0;
@@ -70,7 +70,7 @@ struct ProcessMetrics {
   friend bool operator==(const ProcessMetrics&, const ProcessMetrics&) = default;
 };
 
-/// P = (3·op_perfect + 2·op_100 + op_50 − 2·wrong_op) / 6 (§4.2).
+/// P = (3*op_perfect + 2*op_100 + op_50 - 2*wrong_op) / 6 (section 4.2).
 double Performance(double op_perfect, double op_100, double op_50, double wrong_op);
 
 /// Every metric: the op_, loc_ and proc_ metrics from `single`, the "5"
@@ -85,7 +85,7 @@ ProcessMetrics ComputeMetrics(std::span<const ProcessOutcome> single,
 std::map<std::string, ProcessMetrics> ComputeMetricsByProcess(
     std::span<const ProcessOutcome> single, std::span<const ProcessOutcome> groups_of_five = {});
 
-/// {"processes", "groups", "op_perfect", …, "performance"}.
+/// {"processes", "groups", "op_perfect", ..., "performance"}.
 nlohmann::ordered_json ToJson(const ProcessMetrics& metrics);
 
 }  // namespace apprentice::pbd

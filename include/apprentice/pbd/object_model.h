@@ -2,14 +2,14 @@
 #pragma once
 
 /// @file
-/// The Optimized Multiorder Multivariate Markov Model of seed 003 §3.2.1 for
-/// every operation of one object, and single-operation recognition (§3.2.3):
-///   op = argmax_i Σ_j W_j · P(obs_j | λ_{i,j}).
+/// The Optimized Multiorder Multivariate Markov Model of seed 003 section 3.2.1 for
+/// every operation of one object, and single-operation recognition (section 3.2.3):
+///   op = argmax_i Sigma_j W_j * P(obs_j | lambda_{i,j}).
 /// One ObjectModel holds, per operation and per variable, the Markov models
 /// of orders 1, 2 and 3; a VariableSetting per variable picks the order used
 /// and its weight (per object, as in Fig. 15).
 ///
-/// P(obs_j | λ_{i,j}) is the per-symbol geometric mean probability
+/// P(obs_j | lambda_{i,j}) is the per-symbol geometric mean probability
 /// exp(log P / n), in (0, 1]: raw sequence probabilities would make the
 /// weighted sum depend on how many symbols each variable produced (our
 /// reading; docs/algorithms.md).
@@ -35,7 +35,7 @@ namespace apprentice::pbd {
 struct VariableSetting {
   std::string variable;
   int order = 2;        ///< 1, 2 or 3.
-  double weight = 1.0;  ///< ≥ 0; weights are normalised to sum 1 where applied.
+  double weight = 1.0;  ///< >= 0; weights are normalised to sum 1 where applied.
 
   friend bool operator==(const VariableSetting&, const VariableSetting&) = default;
 };
@@ -45,12 +45,12 @@ struct TrainOptions {
   /// The variables to model (each a name of primitives::VariableNames() or
   /// "demo_long"); default DefaultModelVariables().
   std::vector<std::string> variables = DefaultModelVariables();
-  int initial_order = 2;  ///< Starting order of every variable (§4: 2nd order mostly best).
+  int initial_order = 2;  ///< Starting order of every variable (section 4: 2nd order mostly best).
 };
 
-/// Every operation model of one object: seed 003 §3.2.1's "Multiorder
-/// Multivariate Markov Model" λ_i of every operation i, made of one model
-/// λ_{i,j} per variable j and order 1–3, and the settings (order, weight W_j)
+/// Every operation model of one object: seed 003 section 3.2.1's "Multiorder
+/// Multivariate Markov Model" lambda_i of every operation i, made of one model
+/// lambda_{i,j} per variable j and order 1-3, and the settings (order, weight W_j)
 /// that choose one order per variable.
 ///
 /// The models are immutable and shared between copies, so WithSettings (the
@@ -62,13 +62,13 @@ struct TrainOptions {
 /// @endcode
 class ObjectModel {
  public:
-  /// Fits orders 1–3 of every variable of every operation from its
+  /// Fits orders 1-3 of every variable of every operation from its
   /// demonstrations (`demonstrations[i]` are operation i's). Settings start
   /// at equal weights and TrainOptions::initial_order.
   /// @throws InvalidArgument for no operations, empty or repeated operation
   ///   names, a demonstration count other than the operations', an operation
   ///   without demonstrations, unknown or repeated variables, an
-  ///   initial_order outside 1–3, a recording lacking a variable, or a symbol
+  ///   initial_order outside 1-3, a recording lacking a variable, or a symbol
   ///   outside its variable's vocabulary.
   static ObjectModel Train(std::string object, std::vector<std::string> operations,
                            const std::vector<std::vector<PrimitiveRecording>>& demonstrations,
@@ -81,11 +81,11 @@ class ObjectModel {
   const std::vector<VariableSetting>& settings() const { return settings_; }
   /// The same models with other settings (one per variable, same order of
   /// variables). @throws InvalidArgument for a mismatch, an order outside
-  /// 1–3, a negative or non-finite weight, or all weights 0.
+  /// 1-3, a negative or non-finite weight, or all weights 0.
   ObjectModel WithSettings(std::vector<VariableSetting> settings) const;
 
   /// Operation `op`'s model of variable index `var` at `order`.
-  /// @pre op < num_operations(), var < variables().size(), order ∈ 1–3 (aborts otherwise).
+  /// @pre op < num_operations(), var < variables().size(), order  in  1-3 (aborts otherwise).
   const MarkovModel& markov(int32_t op, size_t var, int order) const {
     APPRENTICE_DEMAND(op >= 0 && op < num_operations() && var < variables_.size() && order >= 1 &&
                       order <= 3);
@@ -114,7 +114,7 @@ class ObjectModel {
   std::vector<std::string> operations_;
   std::vector<std::string> variables_;
   std::vector<VariableSetting> settings_;
-  // (*models_)[op][var][order − 1]; shared by copies and never modified once
+  // (*models_)[op][var][order - 1]; shared by copies and never modified once
   // built (WithoutDemonstration builds a new table).
   using Models = std::vector<std::vector<std::vector<MarkovModel>>>;
   std::shared_ptr<const Models> models_;
@@ -122,16 +122,16 @@ class ObjectModel {
 
 /// Scores of one demonstration against every operation.
 struct OperationScores {
-  std::vector<double> scores;  ///< Σ_j W̃_j · P̄(obs_j | λ_{i,j}), per operation.
+  std::vector<double> scores;  ///< Sigma_j W~_j * P_bar(obs_j | lambda_{i,j}), per operation.
   int32_t best = 0;            ///< argmax (lowest index on ties).
-  int32_t runner_up = -1;      ///< Second best; −1 with a single operation.
-  double margin = 0;           ///< scores[best] − scores[runner_up] (0 if none).
+  int32_t runner_up = -1;      ///< Second best; -1 with a single operation.
+  double margin = 0;           ///< scores[best] - scores[runner_up] (0 if none).
 };
 
-/// Single operation recognition (§3.2.3): op = argmax_i Σ_j W̃_j · P̄(obs_j |
-/// λ_{i,j}), with P̄ = exp(log P / n_j) the per-symbol geometric mean of the
+/// Single operation recognition (section 3.2.3): op = argmax_i Sigma_j W~_j * P_bar(obs_j |
+/// lambda_{i,j}), with P_bar = exp(log P / n_j) the per-symbol geometric mean of the
 /// transition probabilities (so that variables with many symbols do not
-/// vanish next to variables with few) and W̃ the normalised weights of the
+/// vanish next to variables with few) and W~ the normalised weights of the
 /// settings, at the settings' orders. Variables with no symbols are skipped
 /// and the remaining weights renormalised; when those weights are all 0 every
 /// score is 0 (best = 0).
@@ -142,7 +142,7 @@ OperationScores RecogniseOperation(const ObjectModel& model, const PrimitiveReco
 /// Rows: true operation, columns: recognised operation; counts.
 struct ConfusionMatrix {
   std::vector<std::string> operations;
-  Eigen::MatrixXd counts;  ///< num_operations × num_operations.
+  Eigen::MatrixXd counts;  ///< num_operations x num_operations.
 
   /// Row-normalised (each row sums to 1; an empty row stays 0).
   Eigen::MatrixXd RowNormalised() const;
@@ -161,7 +161,7 @@ struct ConfusionOptions {
   int threads = 0;
 };
 
-/// §3.2.2: every demonstration is recognised by the models trained without
+/// section 3.2.2: every demonstration is recognised by the models trained without
 /// it. `demonstrations[i]` as for Train (the same recordings the model was
 /// trained on). Deterministic; parallel over operations, each writing only
 /// its own row.

@@ -3,20 +3,20 @@
 
 /// @file
 /// The iterative optimisation of the variables' orders and weights, seed 003
-/// §3.2.2 ("the weight of the model of one variable is modified in one
-/// direction … If the performance improves, the weight is modified in the
+/// section 3.2.2 ("the weight of the model of one variable is modified in one
+/// direction ... If the performance improves, the weight is modified in the
 /// same direction in the next iteration. If not, the opposite direction is
-/// evaluated") and §3.2.1 ("the order of each variable's model is tuned
+/// evaluated") and section 3.2.1 ("the order of each variable's model is tuned
 /// experimentally to maximize the system performance").
 ///
 /// A coordinate search over the settings, generic over the performance
 /// function (pbd's callers segment every recorded process of the object and
-/// return ComputeMetrics(...).performance, §4.2). One sweep visits every
+/// return ComputeMetrics(...).performance, section 4.2). One sweep visits every
 /// variable in the model's order:
-/// 1. if `tune_orders`, each of its other orders 1–3 is tried (the weight
+/// 1. if `tune_orders`, each of its other orders 1-3 is tried (the weight
 ///    unchanged), keeping the best;
 /// 2. its weight is moved by +step while P improves, at most `max_moves`
-///    times; if the first +step does not improve, −step likewise (a weight
+///    times; if the first +step does not improve, -step likewise (a weight
 ///    that would fall below 0 becomes 0; a move that would make every weight
 ///    0 is not tried).
 /// A candidate is accepted only when it improves P strictly (ties keep the
@@ -39,9 +39,9 @@ namespace apprentice::pbd {
 
 struct OptimiseOptions {
   double step = 0.25;       ///< Weight change per move (> 0, finite).
-  int max_moves = 8;        ///< Moves per direction per variable and sweep (≥ 1).
-  int sweeps = 2;           ///< Passes over the variables (≥ 1).
-  bool tune_orders = true;  ///< Try orders 1–3 of each variable before its weight.
+  int max_moves = 8;        ///< Moves per direction per variable and sweep (>= 1).
+  int sweeps = 2;           ///< Passes over the variables (>= 1).
+  bool tune_orders = true;  ///< Try orders 1-3 of each variable before its weight.
   /// Receives one Log line per accepted move and Progress per variable
   /// (nullptr = silent).
   Reporter* reporter = nullptr;
@@ -49,7 +49,7 @@ struct OptimiseOptions {
 
 /// One evaluation of the performance function.
 struct OptimiseTraceEntry {
-  int iteration = 0;     ///< 0 = the start settings, then 1, 2, … in evaluation order.
+  int iteration = 0;     ///< 0 = the start settings, then 1, 2, ... in evaluation order.
   std::string variable;  ///< The variable changed ("" for iteration 0).
   int order = 0;         ///< Its order in the candidate (0 for iteration 0).
   double weight = 0;     ///< Its weight in the candidate (0 for iteration 0).
@@ -75,8 +75,8 @@ OptimiseResult OptimiseSettings(const ObjectModel& start,
                                 const std::function<double(const ObjectModel&)>& performance,
                                 const OptimiseOptions& options = {});
 
-/// {"performance", "settings": [{"variable", "order", "weight"}…], "trace":
-/// [{"iteration", "variable", "order", "weight", "performance", "accepted"}…]}.
+/// {"performance", "settings": [{"variable", "order", "weight"}...], "trace":
+/// [{"iteration", "variable", "order", "weight", "performance", "accepted"}...]}.
 nlohmann::ordered_json ToJson(const OptimiseResult& result);
 /// @throws InputError at `file` + JSON pointer.
 OptimiseResult OptimiseResultFromJson(const nlohmann::json& json, const std::string& file);

@@ -2,7 +2,7 @@
 #pragma once
 
 /// @file
-/// A demonstration as the recogniser sees it (seed 003 §3.2.1): for every
+/// A demonstration as the recogniser sees it (seed 003 section 3.2.1): for every
 /// primitive variable the sequence of primitives with the time each was
 /// observed, plus the hand coordinates at every step (the process folder's
 /// coordinates file, used for the operations' locations).
@@ -43,7 +43,7 @@ struct TruthSegment {
 struct PrimitiveRecording {
   std::string id;
   std::string subject;
-  /// Variable name → its sequence. Every variable a model uses must be here.
+  /// Variable name -> its sequence. Every variable a model uses must be here.
   std::map<std::string, SymbolSequence> variables;
   /// Hand (wrist tracker) position at every 0.15 s step, world frame, metres.
   std::vector<double> hand_times;
@@ -55,12 +55,12 @@ struct PrimitiveRecording {
   const SymbolSequence& variable(const std::string& name) const;
 };
 
-/// The variables seed 003 §4 builds models from: hand_xyz, hand_z,
+/// The variables seed 003 section 4 builds models from: hand_xyz, hand_z,
 /// hand_rotation, hand_orientation, finger_bending, finger_pressure,
 /// demo_long, demo_short.
 const std::vector<std::string>& DefaultModelVariables();
 
-/// The recording of extracted streams (events → sequences, one variable per
+/// The recording of extracted streams (events -> sequences, one variable per
 /// stream, named as the stream) and of the sampled hand (positions at every
 /// step). start_s / end_s are the first / last observation, step or event.
 /// @throws InvalidArgument for a hand whose positions are not one 3-vector

@@ -2,19 +2,19 @@
 #pragma once
 
 /// @file
-/// Automatic process segmentation, seed 003 §3.2.3 Algorithm 1, and the
-/// location of each segmented operation (§3.3 calibration vectors).
+/// Automatic process segmentation, seed 003 section 3.2.3 seed 003 Algorithm 1, and the
+/// location of each segmented operation (section 3.3 calibration vectors).
 ///
-/// Compare (lines 8–25): for every variable and every symbol of the
+/// Compare (lines 8-25): for every variable and every symbol of the
 /// recording, the starting and the transition probability under every
 /// operation's model of the order the settings choose; per variable and
 /// time the probabilities are normalised over the operations (shares in
-/// [0, 1] summing to 1 — our reading, so that the 30 % threshold of line 34
+/// [0, 1] summing to 1 -- our reading, so that the 30 % threshold of line 34
 /// means the same for every object; docs/algorithms.md), interpolated onto
 /// the merged time axis t (the sorted union of every variable's times,
 /// linearly, held constant outside a variable's first and last symbol) and
 /// summed with the normalised weights.
-/// Segment (lines 26–39): one polynomial order for the whole recording
+/// Segment (lines 26-39): one polynomial order for the whole recording
 /// (line 27), chosen by generalised cross-validation summed over all curves
 /// (Legendre basis on the recording's time span, one QR shared by all
 /// curves); the maxima of each operation's fitted initial curve; at every
@@ -22,21 +22,21 @@
 /// next `window` points of t; the operation is kept when its own mean is
 /// the largest and exceeds `threshold`.
 ///
-/// Details the seed leaves open (docs/drafts/pbd_segment.md):
+/// Details the seed leaves open (docs/pbd.md sections 4.2 and 7):
 /// - symbols of one variable sharing a time (demo_long's simultaneous
 ///   changes) are averaged into one point before interpolation;
 /// - variables without symbols, or with weight 0, contribute nothing and the
-///   other weights are renormalised, so Σ_op initial(op, t) = 1 at every t;
+///   other weights are renormalised, so Sigma_op initial(op, t) = 1 at every t;
 ///   the axis t is the union over every modelled variable with symbols
 ///   (weight 0 included), so it does not change during the weight search;
 /// - a maximum is a run of equal values higher than its neighbours (counted
 ///   once, at its first point); the first and last points count when higher
 ///   than their one neighbour; a constant curve has none;
-/// - the window of a maximum at index i is points i + 1 … i + window
+/// - the window of a maximum at index i is points i + 1 ... i + window
 ///   (clipped at the end of t); a maximum at the last point has an empty
 ///   window and is dropped;
-/// - accepted: own mean ≥ every other operation's mean (ties accepted, line
-///   34's ≥) and own mean > threshold (line 34's >).
+/// - accepted: own mean >= every other operation's mean (ties accepted, line
+///   34's >=) and own mean > threshold (line 34's >).
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -52,14 +52,14 @@
 
 namespace apprentice::pbd {
 
-/// The probability timelines of Algorithm 1 (Compare's result).
+/// The probability timelines of seed 003 Algorithm 1 (Compare's result).
 struct Timelines {
   std::vector<double> times;   ///< t, the merged time axis (strictly increasing).
-  Eigen::MatrixXd initial;     ///< num_operations × t.size(): init_prob[op](t).
-  Eigen::MatrixXd transition;  ///< num_operations × t.size(): trans_prob[op](t).
+  Eigen::MatrixXd initial;     ///< num_operations x t.size(): init_prob[op](t).
+  Eigen::MatrixXd transition;  ///< num_operations x t.size(): trans_prob[op](t).
 };
 
-/// Algorithm 1 lines 8–25. Allocation per variable, none per symbol.
+/// seed 003 Algorithm 1 lines 8-25. Allocation per variable, none per symbol.
 /// @throws InvalidArgument if the recording lacks a modelled variable, has
 ///   no symbol in any modelled variable with a non-zero weight, or holds a
 ///   symbol outside a model's vocabulary or a time that is non-finite or
@@ -69,7 +69,7 @@ Timelines ComputeTimelines(const ObjectModel& model, const PrimitiveRecording& r
 struct SegmentOptions {
   int window = 4;          ///< Line 34: "the next four timesteps".
   double threshold = 0.3;  ///< Line 34: 30 %.
-  int max_order = 40;      ///< Largest polynomial order tried (also ≤ (t.size() − 1) / 2).
+  int max_order = 40;      ///< Largest polynomial order tried (also <= (t.size() - 1) / 2).
   /// Fixed polynomial order instead of the GCV choice (0 = choose).
   int order = 0;
   /// Where the location of an operation is read (see AssignLocations).
@@ -92,7 +92,7 @@ struct Segmentation {
   std::vector<SegmentedOperation> operations;  ///< Sorted by start time.
 };
 
-/// Algorithm 1 lines 26–39 (without locations). Deterministic. `end_s` is
+/// seed 003 Algorithm 1 lines 26-39 (without locations). Deterministic. `end_s` is
 /// the last operation's end (the recording's end).
 /// @throws InvalidArgument for inconsistent timelines (sizes, non-finite
 ///   values, times not strictly increasing), bad options (window < 1,
@@ -106,7 +106,7 @@ void FindCurveMaxima(const Eigen::Ref<const Eigen::RowVectorXd>& curve,
                      std::vector<Eigen::Index>& maxima);
 
 /// The polynomial fit Segment uses for the axis `times`: maximum order
-/// min(options.max_order, (n − 1)/2), or min(options.order, (n − 1)/2) for
+/// min(options.max_order, (n - 1)/2), or min(options.order, (n - 1)/2) for
 /// a fixed order.
 PolynomialFit MakeSegmentFit(std::span<const double> times, const SegmentOptions& options = {});
 
@@ -120,17 +120,17 @@ Segmentation Segment(const Timelines& timelines, const PolynomialFit& fit, doubl
                      const SegmentOptions& options = {});
 
 /// The actuation point of `operation` with the hand at its position at
-/// `time_s` (§3.3: wrist + calibration × object length): the hand position
+/// `time_s` (section 3.3: wrist + calibration x object length): the hand position
 /// of the latest step at or before `time_s` (the first step when earlier).
 /// nullopt when the recording has no hand steps.
 /// @throws InvalidArgument when hand_times and hand_positions differ in size.
 std::optional<Eigen::Vector3d> ActuationPointAt(const PrimitiveRecording& recording, double time_s,
                                                 const OperationSpec& operation, double length_m);
 
-/// Lines 35–36 with §3.3's calibration: the actuation point is the hand
-/// position plus the operation's calibration vector × the object's length;
+/// Lines 35-36 with section 3.3's calibration: the actuation point is the hand
+/// position plus the operation's calibration vector x the object's length;
 /// its location is the workbench area containing it. kStart reads it at the
-/// operation's start (the seed's rule, which §4.2 notes is wrong when the
+/// operation's start (the seed's rule, which section 4.2 notes is wrong when the
 /// hand moves during the operation); kDwell (default) takes, over the
 /// operation's segment, the area where the actuation point spends the most
 /// steps while the hand is slower than 5 cm/s (speed = distance to the

@@ -2,11 +2,11 @@
 #pragma once
 
 /// @file
-/// The seed 003 system functionalities of §3.2.2 over an information system
+/// The seed 003 system functionalities of section 3.2.2 over an information system
 /// folder: training (Fig. 5: the Markov models of every operation),
 /// calibration (Fig. 6: the leave-one-out confusion matrix and the optimised
 /// variable weights and orders), recognition (Fig. 7) and the evaluation of
-/// §4 with its metrics, under the seed's protocol and with held-out subjects.
+/// section 4 with its metrics, under the seed's protocol and with held-out subjects.
 /// The CLI's `pbd` commands are thin front-ends over these functions.
 
 #include <cstdint>
@@ -32,7 +32,7 @@ namespace apprentice::pbd {
 struct SystemOptions {
   TrainOptions train;
   OptimiseOptions optimise;
-  /// Run the §3.2.2 weight/order optimisation (false: equal weights, order
+  /// Run the section 3.2.2 weight/order optimisation (false: equal weights, order
   /// TrainOptions::initial_order).
   bool optimise_settings = true;
   SegmentOptions segment;
@@ -46,7 +46,7 @@ struct SystemOptions {
 };
 
 /// A trained and calibrated object: its models with the optimised settings,
-/// the confusion matrix of Algorithm 2 and the optimisation trace.
+/// the confusion matrix of seed 003 Algorithm 2 and the optimisation trace.
 struct ObjectSystem {
   ObjectModel model;
   ConfusionMatrix confusion;
@@ -55,9 +55,9 @@ struct ObjectSystem {
 
 /// Which recordings one training or evaluation uses.
 struct SubjectFilter {
-  /// Only recordings of these subjects (empty = all) …
+  /// Only recordings of these subjects (empty = all) ...
   std::vector<std::string> include;
-  /// … except these.
+  /// ... except these.
   std::vector<std::string> exclude;
 
   bool Accepts(const std::string& subject) const;
@@ -103,7 +103,7 @@ ProcessResult RunProcess(const ObjectSystem& system, const ObjectSpec& object,
                          const Workbench& workbench, const LoadedProcess& process,
                          const SystemOptions& options);
 
-/// The performance P of §4.2 of `model` over `processes` (segmentation only),
+/// The performance P of section 4.2 of `model` over `processes` (segmentation only),
 /// as the weight search evaluates it.
 double SegmentationPerformance(const ObjectModel& model, const ObjectSpec& object,
                                const Workbench& workbench,
@@ -140,10 +140,10 @@ struct ObjectEvaluation {
   ProcessMetrics metrics;
   std::vector<ProcessOutcome> outcomes;  ///< One per evaluated process.
   OptimiseResult optimisation;           ///< The settings search of (the first fold of) training.
-  /// One process's Algorithm 1 data for the report's timeline figure.
+  /// One process's seed 003 Algorithm 1 data for the report's timeline figure.
   std::optional<ProcessResult> example;
   std::string example_id;
-  std::vector<std::string> example_truth;  ///< "G@L1" … of the example.
+  std::vector<std::string> example_truth;  ///< "G@L1" ... of the example.
   double seconds = 0;                      ///< Wall time spent on this object.
 };
 
@@ -154,7 +154,7 @@ struct Evaluation {
   double operation_accuracy = 0;  ///< Mean of the objects' single-operation accuracies.
 };
 
-/// §4 under the seed's protocol: the trained models in the information
+/// section 4 under the seed's protocol: the trained models in the information
 /// system; single operations by leave-one-out; processes segmented and
 /// classified with the settings optimised on the same processes (as the
 /// seed reports them).
@@ -164,18 +164,18 @@ Evaluation EvaluateSeedProtocol(const InformationSystem& system, const SystemOpt
 Evaluation EvaluateHeldOutSubjects(const InformationSystem& system, const SystemOptions& options);
 
 /// The metrics pooled over the objects of `evaluation` except `excluded`
-/// (seed 003 §4.2 states its averages without the screwdriver): op_, loc_
+/// (seed 003 section 4.2 states its averages without the screwdriver): op_, loc_
 /// and proc_ metrics over the pooled processes, the "5" metrics weighted by
 /// each object's groups.
 ProcessMetrics PooledMetrics(const Evaluation& evaluation, std::string_view excluded = "");
 
-/// Metrics JSON of evaluations ({"format": "apprentice-pbd-evaluation", …}).
+/// Metrics JSON of evaluations ({"format": "apprentice-pbd-evaluation", ...}).
 nlohmann::ordered_json EvaluationToJson(const std::vector<Evaluation>& evaluations,
                                         const Provenance& provenance);
 
-/// The seed's published figures (§4): single-operation recognition ≈ 76.4 %,
-/// perfect segmentation ≈ 40 %, op_100 ≈ 70 %, op_50 > 95 %, process
-/// classification > 70 %, ≈ 90 % with five demonstrations, … (metric name →
+/// The seed's published figures (section 4): single-operation recognition ~ 76.4 %,
+/// perfect segmentation ~ 40 %, op_100 ~ 70 %, op_50 > 95 %, process
+/// classification > 70 %, ~ 90 % with five demonstrations, ... (metric name ->
 /// fraction; the "excluding the screwdriver" averages, as the seed states them).
 const std::map<std::string, double>& PublishedFigures();
 

@@ -4,7 +4,7 @@
 /// @file
 /// The primitive configuration file (every discretiser's thresholds, the
 /// channel map and the stream options) as JSON, and calibration of the
-/// thresholds from recordings (seed 003 §3.3: "Threshold values were
+/// thresholds from recordings (seed 003 section 3.3: "Threshold values were
 /// empirically defined"; the Interface & Calibration module calibrates the
 /// sensors before recording).
 ///
@@ -15,7 +15,7 @@
 ///     "format": "apprentice-primitive-config", "version": 1,
 ///     "thresholds": {
 ///       "bending":     {"open_max": [30,30,30,30,30], "closed_min": [60,60,60,60,60]},
-///       "pressure":    {"contact_min": [0.5,…], "strong_min": [5,…]},
+///       "pressure":    {"contact_min": [0.5,...], "strong_min": [5,...]},
 ///       "gesture":     {"threshold": 10},
 ///       "rotation":    {"threshold": 0.0873, "fast_threshold": 0.2618},
 ///       "orientation": {"threshold": 0.866},
@@ -25,7 +25,7 @@
 ///     "channels": {"bend": [5 names], "pressure": [5 names], "position": [3 names],
 ///                  "quaternion": [4 names, w x y z]},
 ///     "streams": {"step_s": 0.15, "long_motion_steps": 4,
-///                 "demo_long_variables": ["hand_xyz", …]}
+///                 "demo_long_variables": ["hand_xyz", ...]}
 ///   }
 /// @endcode
 
@@ -80,11 +80,11 @@ struct CalibrationOptions {
   double closed_fraction = 2.0 / 3.0;
   /// Noise level = this percentile of the rest phase's values, in percent.
   double noise_percentile = 99.0;
-  /// Thresholds are noise level × margin (and never below the floors).
+  /// Thresholds are noise level x margin (and never below the floors).
   double margin = 2.0;
   double min_contact_n = 0.1;        ///< Floor of pressure.contact_min, N.
   double min_motion_m = 0.002;       ///< Floor of motion.threshold, m per step.
-  double min_rotation_rad = 0.0175;  ///< Floor of rotation.threshold (1°).
+  double min_rotation_rad = 0.0175;  ///< Floor of rotation.threshold (1 deg).
   double min_gesture_deg = 2.0;      ///< Floor of gesture.threshold.
   Reporter* reporter = nullptr;      ///< Progress "calibrating", one unit per recording.
 };
@@ -96,28 +96,28 @@ void Validate(const CalibrationOptions& options);
 /// config.streams), deterministically (percentiles by linear interpolation
 /// between order statistics, numpy's default). Per finger i:
 /// - bending: lo, hi = range percentiles of the flexion; open_max = lo +
-///   open_fraction·(hi − lo), closed_min = lo + closed_fraction·(hi − lo);
-/// - pressure: contact_min = max(min_contact_n, margin · noise percentile of
+///   open_fraction*(hi - lo), closed_min = lo + closed_fraction*(hi - lo);
+/// - pressure: contact_min = max(min_contact_n, margin * noise percentile of
 ///   the rest pressure); strong_min keeps its value unless that is not above
-///   contact_min, then 2·contact_min (a rest recording says nothing about
+///   contact_min, then 2*contact_min (a rest recording says nothing about
 ///   strong grips).
 /// From the rest phase's steps (the hand held still):
-/// - motion: φ_m = max(min_motion_m, margin · max_n q_n / c_n) over the n-step
+/// - motion: phi_m = max(min_motion_m, margin * max_n q_n / c_n) over the n-step
 ///   differences n = 1, 2, 3 (c = 1, level2_factor, level3_factor), q_n the
-///   noise percentile of |P_t − P_{t−n}| over all axes, world and hand frame
-///   — still-hand noise then stays below every level of Table 1's rule;
-/// - rotation: φ_r = max(min_rotation_rad, margin · noise percentile of the
-///   per-step |roll|, |pitch|, |yaw|); fast_threshold keeps its ratio to φ_r;
-/// - gesture: th = max(min_gesture_deg, margin · noise percentile of the
+///   noise percentile of |P_t - P_{t-n}| over all axes, world and hand frame
+///   -- still-hand noise then stays below every level of Table 1's rule;
+/// - rotation: phi_r = max(min_rotation_rad, margin * noise percentile of the
+///   per-step |roll|, |pitch|, |yaw|); fast_threshold keeps its ratio to phi_r;
+/// - gesture: th = max(min_gesture_deg, margin * noise percentile of the
 ///   |mean 3-step flexion change|).
 /// Orientation and the motion factors are geometric and stay as given.
 /// @throws InvalidArgument for no recordings, a recording whose rest phase
-///   has fewer than 4 steps, or a finger with no bending range (hi ≤ lo);
+///   has fewer than 4 steps, or a finger with no bending range (hi <= lo);
 ///   and as SampleHand.
 PrimitiveConfig Calibrate(std::span<const Demonstration* const> recordings,
                           const PrimitiveConfig& config, const CalibrationOptions& options = {});
 
-/// The p-th percentile (0 ≤ p ≤ 100) of `values` with linear interpolation
+/// The p-th percentile (0 <= p <= 100) of `values` with linear interpolation
 /// between closest ranks (numpy.percentile's default "linear" method).
 /// @throws InvalidArgument for no values or p outside [0, 100].
 double Percentile(std::span<const double> values, double p);

@@ -3,14 +3,14 @@
 
 /// @file
 /// The primitive-variable streams of streams.h computed online, one raw
-/// sensor frame at a time (seed 003 §3.3: the glove and tracker are read over
+/// sensor frame at a time (seed 003 section 3.3: the glove and tracker are read over
 /// a socket and discretised as they arrive).
 ///
 /// StreamingPrimitives is the streaming form of ExtractPrimitives: pushed the
 /// frames of a demonstration's primary stream one by one, it emits exactly
 /// the events (frame, time and symbol) ExtractPrimitives computes for every
 /// variable of VariableNames() and for demo_long. The pipeline is the batch
-/// one: sampling onto the steps τ_k = t₀ + k·step_s (SampleHand), the
+/// one: sampling onto the steps tau_k = t_0 + k*step_s (SampleHand), the
 /// StreamingDiscretiser, the per-step symbols (StepSymbols), the per-frame
 /// change events, and the demo_long merge.
 ///
@@ -19,12 +19,12 @@
 /// frame ExtractPrimitives reports; a *step* is one 0.15 s sample.
 ///
 /// Latency (how long after a step's frame arrives its events are emitted):
-/// - a step τ_k is sampled when the first frame later than τ_k arrives (its
-///   sample is the last frame at or before τ_k, which is known only then):
+/// - a step tau_k is sampled when the first frame later than tau_k arrives (its
+///   sample is the last frame at or before tau_k, which is known only then):
 ///   at most one frame period;
 /// - hand_z knows a run's length only when the run ends or reaches
 ///   long_motion_steps, so its symbol (and demo_long, whose merge order
-///   depends on it) waits up to long_motion_steps − 1 steps (0.45 s by
+///   depends on it) waits up to long_motion_steps - 1 steps (0.45 s by
 ///   default);
 /// - leading missing values take the channel's first value (as SampleHand
 ///   does), so nothing is emitted until every channel has had a value.
@@ -48,7 +48,7 @@ namespace apprentice::primitives {
 /// One raw reading of the glove and the tracker together. Live mode reads both
 /// devices in one frame; a device that did not deliver a value leaves NaN,
 /// which takes the channel's last value (as SampleHand fills missing values).
-/// Units as in ChannelMap: degrees, newtons, metres, quaternion hand → world
+/// Units as in ChannelMap: degrees, newtons, metres, quaternion hand -> world
 /// (normalised on reading).
 struct RawFrame {
   double time = 0;                   ///< Seconds, strictly increasing from frame to frame.
@@ -75,7 +75,7 @@ struct LiveEvent {
 /// One sampled step.
 struct LiveStep {
   int64_t index = 0;  ///< k.
-  double time = 0;    ///< τ_k, seconds (as SampledHand::times).
+  double time = 0;    ///< tau_k, seconds (as SampledHand::times).
   int64_t frame = 0;  ///< The frame sampled (as SampledHand::frames).
   HandSample sample;  ///< Missing values filled, quaternion normalised; sample.position is the
                       ///< hand position of the step.
@@ -133,7 +133,7 @@ class StreamingPrimitives {
   ///   them) and their output is in update().
   const LiveUpdate& Push(std::span<const RawFrame> frames);
 
-  /// Ends the stream: samples the remaining steps τ_k < end_s (the last frame
+  /// Ends the stream: samples the remaining steps tau_k < end_s (the last frame
   /// for all of them), resolves hand_z's last run and flushes every stream.
   /// `end_s` is the time just after the last frame (TimeSeries::end_time());
   /// by default the last time plus the mean frame spacing (what end_time()
@@ -161,8 +161,8 @@ class StreamingPrimitives {
   int64_t steps() const { return processed_steps_; }  ///< Steps discretised so far.
   bool finished() const { return finished_; }
   /// Every event of a frame earlier than this time has been emitted, in
-  /// every stream: the streams are final before it (−∞ before the first
-  /// emission, +∞ after Finish). Steps are final once emitted.
+  /// every stream: the streams are final before it (-inf before the first
+  /// emission, +inf after Finish). Steps are final once emitted.
   double complete_until() const { return complete_until_; }
 
  private:
@@ -215,7 +215,7 @@ class StreamingPrimitives {
   std::vector<LabelVocabulary> vocabularies_;
   std::vector<size_t> merged_;            // variable indices merged into demo_long, in order
   std::vector<int32_t> merged_offset_;    // their offsets in demo_long's vocabulary
-  std::vector<int32_t> merged_position_;  // per variable, its index in merged_ or −1
+  std::vector<int32_t> merged_position_;  // per variable, its index in merged_ or -1
   size_t hand_z_ = 0;                     // index of hand_z in VariableNames()
   std::array<int32_t, kNumAxisMotions> z_short_{}, z_long_{};
 

@@ -2,7 +2,7 @@
 #pragma once
 
 /// @file
-/// The primitive-variable streams of seed 003 §3.2.1 and §4 from a
+/// The primitive-variable streams of seed 003 section 3.2.1 and section 4 from a
 /// demonstration's glove and tracker channels: hand_xyz, hand_z,
 /// hand_rotation, hand_orientation, finger_bending, finger_pressure,
 /// hand_gesture, hand_contact, hand_rpy, demo_short (one symbol per frame,
@@ -10,14 +10,14 @@
 /// the changes of several variables).
 ///
 /// Pipeline: the demonstration is sampled onto *steps* of `step_s` seconds
-/// (seed 003 §3.3: the sensors are read every 0.15 s), the discretisers of
+/// (seed 003 section 3.3: the sensors are read every 0.15 s), the discretisers of
 /// discretisers.h turn every step into symbols, each variable maps a step's
 /// symbols to one id of its vocabulary, and every frame of the primary stream
 /// takes the symbol of the latest step at or before it.
 ///
 /// Every vocabulary is fixed in advance (it does not depend on the data), so
 /// a symbol's id is stable across demonstrations and datasets, ready for the
-/// per-variable Markov models of seed 003 §3.2.1.
+/// per-variable Markov models of seed 003 section 3.2.1.
 
 #include <array>
 #include <cstdint>
@@ -35,11 +35,11 @@ namespace apprentice::primitives {
 
 /// Which channels carry which sensor reading. The default names are our
 /// convention:
-/// - `bend_thumb` … `bend_little`: finger flexion, degrees (0 = straight);
-/// - `press_thumb` … `press_little`: fingertip pressure, newtons;
+/// - `bend_thumb` ... `bend_little`: finger flexion, degrees (0 = straight);
+/// - `press_thumb` ... `press_little`: fingertip pressure, newtons;
 /// - `pos_x`, `pos_y`, `pos_z`: hand (tracker) position in the world frame,
 ///   metres, Z up;
-/// - `quat_w`, `quat_x`, `quat_y`, `quat_z`: hand orientation hand → world as
+/// - `quat_w`, `quat_x`, `quat_y`, `quat_z`: hand orientation hand -> world as
 ///   a quaternion (normalised on reading).
 /// A name is looked up in every stream of the demonstration and must occur in
 /// exactly one; `STREAM:CHANNEL` names the stream explicitly.
@@ -60,25 +60,25 @@ struct ChannelMap {
 const std::vector<std::string>& VariableNames();
 /// The merged stream's name, "demo_long".
 inline constexpr std::string_view kDemoLong = "demo_long";
-/// The variables demo_long merges by default: the six of seed 003 §4
+/// The variables demo_long merges by default: the six of seed 003 section 4
 /// (hand_xyz, hand_z, hand_rotation, hand_orientation, finger_bending,
-/// finger_pressure) and hand_gesture, whose "hand closing" §3.2.1 lists among
+/// finger_pressure) and hand_gesture, whose "hand closing" section 3.2.1 lists among
 /// demo_long's primitives.
 const std::vector<std::string>& DefaultDemoLongVariables();
 
 /// How a demonstration becomes streams.
 struct StreamOptions {
   ChannelMap channels;
-  /// Step period in seconds (seed 003 §3.3: 0.15 s); the thresholds are per
+  /// Step period in seconds (seed 003 section 3.3: 0.15 s); the thresholds are per
   /// step. 0 = one step per primary-stream frame.
   double step_s = 0.15;
   /// hand_z: a run of one z motion lasting at least this many steps is
-  /// "long" (default 4 steps = 0.6 s), a shorter one "short". ≥ 1.
+  /// "long" (default 4 steps = 0.6 s), a shorter one "short". >= 1.
   int64_t long_motion_steps = 4;
   /// The variables merged into demo_long, in tie-breaking order; each a
   /// name of VariableNames(), no repeats.
   std::vector<std::string> demo_long_variables = DefaultDemoLongVariables();
-  /// Optional: the file each stream was read from (stream name → path). Bad
+  /// Optional: the file each stream was read from (stream name -> path). Bad
   /// values are then reported at FILE:LINE:COLUMN (line = frame + 2, below
   /// the CSV header); otherwise at "demonstration ID, stream NAME".
   std::map<std::string, std::string> stream_files;
@@ -97,13 +97,13 @@ void Validate(const StreamOptions& options);
 /// - hand_rotation: the same over roll, pitch, yaw rotations (Table 1 HR);
 /// - hand_z: "none", or the z motion of a run of steps with its speed and
 ///   length: `+z_short`, `+z_long`, `+z_fast_short`, `+z_fast_long`, and the
-///   same with `-z` (9 symbols; seed 003 §4 "positive or negative, fast or
+///   same with `-z` (9 symbols; seed 003 section 4 "positive or negative, fast or
 ///   slow, long or short");
 /// - hand_orientation: "random", "+roll", "-roll", "+pitch", "-pitch",
-///   "+yaw", "-yaw" (the hand axis along world +Z / −Z);
+///   "+yaw", "-yaw" (the hand axis along world +Z / -Z);
 /// - finger_bending: how many fingers are open, half closed and closed,
-///   `open3_half1_closed1` (21 symbols; seed 003 §3.2.1 "5 fingers open 0
-///   closed, 3 fingers open 2 closed…");
+///   `open3_half1_closed1` (21 symbols; seed 003 section 3.2.1 "5 fingers open 0
+///   closed, 3 fingers open 2 closed...");
 /// - finger_pressure: `none4_contact1_strong0` likewise (21 symbols);
 /// - hand_gesture: "none", "opening", "closing";
 /// - hand_contact: "none", "contact";
@@ -147,9 +147,9 @@ struct SampledHand {
   HandSamples samples;
 };
 
-/// Samples the mapped channels at steps τ_k = t₀ + k·step_s (t₀ the primary
-/// stream's start, τ_k < its end time): each stream contributes its last
-/// frame at or before τ_k (its first frame before it starts). A missing value
+/// Samples the mapped channels at steps tau_k = t_0 + k*step_s (t_0 the primary
+/// stream's start, tau_k < its end time): each stream contributes its last
+/// frame at or before tau_k (its first frame before it starts). A missing value
 /// (NaN) takes the channel's last value before it (its first value, for
 /// leading gaps). Quaternions are normalised.
 /// @throws InvalidArgument for a channel that is absent or ambiguous, or for
@@ -169,7 +169,7 @@ struct PrimitiveStreams {
 /// The per-step symbol id of `variable` (not demo_long) for every step.
 /// hand_z needs the whole run to know its length: its symbol at step t is
 /// final once the run ends or reaches long_motion_steps (the only variable
-/// whose streaming latency is not 0: up to long_motion_steps − 1 steps).
+/// whose streaming latency is not 0: up to long_motion_steps - 1 steps).
 std::vector<int32_t> StepSymbols(std::string_view variable, const std::vector<HandSymbols>& steps,
                                  const StreamOptions& options);
 

@@ -2,14 +2,14 @@
 #pragma once
 
 /// @file
-/// A vector quantizer: continuous frames → symbols 0 … K − 1, the index of
+/// A vector quantizer: continuous frames -> symbols 0 ... K - 1, the index of
 /// the nearest of K centres (codebook vectors), so that a discrete HMM
 /// (models::CategoricalEmission) can model continuous features. The centres
 /// are usually fitted by k-means (signal/kmeans.h) on training sequences.
 ///
-/// - Nearest = smallest squared Euclidean distance; ties → the lowest index.
-/// - A frame with a missing value (NaN) — or an infinite one, which has no
-///   nearest centre — gets the missing symbol −1, which CategoricalEmission
+/// - Nearest = smallest squared Euclidean distance; ties -> the lowest index.
+/// - A frame with a missing value (NaN) -- or an infinite one, which has no
+///   nearest centre -- gets the missing symbol -1, which CategoricalEmission
 ///   treats as unobserved (likelihood 1).
 /// - Fitting uses only the complete (all finite) frames of the sequences.
 ///
@@ -39,14 +39,14 @@ class VectorQuantizer {
   /// (= models::CategoricalEmission::kMissing).
   static constexpr int32_t kMissing = -1;
 
-  /// @throws InvalidArgument unless K ≥ 1, D ≥ 1, K < 2³¹ and every entry is finite.
+  /// @throws InvalidArgument unless K >= 1, D >= 1, K < 2^3^1 and every entry is finite.
   explicit VectorQuantizer(FrameMatrix centers);
 
   /// K, the number of symbols.
   Eigen::Index num_symbols() const { return centers_.rows(); }
   /// D, the channels of a frame.
   Eigen::Index num_channels() const { return centers_.cols(); }
-  /// K × D, row s = the centre of symbol s.
+  /// K x D, row s = the centre of symbol s.
   const FrameMatrix& centers() const { return centers_; }
 
   /// The symbol of one frame (the streaming form: no allocation, no latency).

@@ -9,22 +9,22 @@
 /// literature does (eval/segmentation_metrics.h).
 ///
 /// Methods:
-/// - `svm`: the per-frame RBF SVM of seed 001 §3.1 alone;
+/// - `svm`: the per-frame RBF SVM of seed 001 section 3.1 alone;
 /// - `svm-hmm`: the SVM followed by one HMM whose states are the actions
-///   (seed 001 §3.2), ClassifierHmm with the emission and duration options;
+///   (seed 001 section 3.2), ClassifierHmm with the emission and duration options;
 /// - `hmm-network` / `gmm-hmm-network`: the generative baselines, per-action
 ///   left-to-right Gaussian (mixture) HMMs in a grammar network.
 ///
-/// Per fold (seed 001 §4–5):
+/// Per fold (seed 001 section 4-5):
 /// 1. the feature pipeline (features.h) is fitted on the training trials;
 /// 2. the SVM's training set is every `subsample`-th labelled frame of the
-///    training trials, grouped by subject; (C, γ) come from the grid by
+///    training trials, grouped by subject; (C, gamma) come from the grid by
 ///    grouped inner cross-validation; the final SVM is fitted on the whole set
 ///    with Platt probabilities from the grid's out-of-fold decision values;
 /// 3. for the HMM, the classifier's outputs on the *training* trials must come
 ///    from SVMs that did not train on them: the training subjects are split
 ///    into the same number of inner groups as the grid (subjects sorted, group
-///    = rank mod K), one SVM per group is trained with the chosen (C, γ) on the
+///    = rank mod K), one SVM per group is trained with the chosen (C, gamma) on the
 ///    other groups' frames, and it labels every frame of its group's trials;
 ///    ClassifierHmm is fitted on those outputs and the true labels;
 /// 4. every held-out trial is decoded whole with the final SVM (+ HMM).
@@ -62,7 +62,7 @@ std::vector<std::string> SegmentationMethodNames();
 /// SVM's, for training trials the inner SVM's that did not see them.
 struct FoldClassifierOutputs {
   std::map<std::string, FrameClassifierOutput> by_trial;  ///< Keyed by demonstration id.
-  io::Json details = io::Json::object();  ///< Grid, chosen (C, γ), support vectors.
+  io::Json details = io::Json::object();  ///< Grid, chosen (C, gamma), support vectors.
   std::map<std::string, double> seconds;  ///< Time of the fits that made them.
 };
 
@@ -86,12 +86,12 @@ class OutputCache {
 /// The fixed decoder that the command line's svm-hmm variant flags start
 /// from: scaled likelihoods, fitted durations, emission weight 0.3, Viterbi,
 /// transition pseudo-count 1 (the best fixed configuration before per-fold
-/// selection, docs/results.md §1).
+/// selection, docs/results.md section 1).
 ClassifierHmmOptions DefaultClassifierHmmOptions();
 
 /// The candidate decoders a bare `--method svm-hmm` chooses among in every
-/// fold (SelectClassifierHmm): `base` with each emission weight × decode rule
-/// × transition pseudo-count, in that nesting order (ties keep the earlier).
+/// fold (SelectClassifierHmm): `base` with each emission weight x decode rule
+/// x transition pseudo-count, in that nesting order (ties keep the earlier).
 struct DecoderSelectionOptions {
   ClassifierHmmOptions base = DefaultClassifierHmmOptions();
   std::vector<double> emission_weights = {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0};
@@ -108,7 +108,7 @@ struct DecoderSelection {
 };
 
 /// Chooses a ClassifierHmm configuration on training trials alone, by
-/// cross-validation over `groups` (one inner group id per trial — the same
+/// cross-validation over `groups` (one inner group id per trial -- the same
 /// subject groups whose out-of-group SVM outputs `outputs` are): for every
 /// candidate and group g, the decoder is fitted on the other groups' trials
 /// and decodes g's; the pooled predictions are scored, and the candidate of
@@ -128,7 +128,7 @@ struct SegmentationEvalOptions {
   std::string level = "gesture";
   FeatureOptions features;
   int subsample = 6;  ///< Every n-th labelled training frame trains the SVM (issue 6 baseline: 6).
-  classify::GridOptions grid;  ///< C × γ grid; folds = min(grid.folds, training subjects).
+  classify::GridOptions grid;  ///< C x gamma grid; folds = min(grid.folds, training subjects).
   /// svm-hmm's decoder, fixed; unset = the best configuration: chosen per fold
   /// among `selection`'s candidates by SelectClassifierHmm on the training trials.
   std::optional<ClassifierHmmOptions> hmm;

@@ -4,14 +4,14 @@
 /// @file
 /// Isolated classification: one class per whole series (the UEA/UCR archive's
 /// task, and the per-segment "which action is this?" question of seed 001
-/// §3.1 asked of a whole demonstration). Two methods, evaluated on the same
+/// section 3.1 asked of a whole demonstration). Two methods, evaluated on the same
 /// folds so that users can choose between them:
 ///
 /// - `svm-summary`: a fixed-length vector of summary features per series
 ///   (SummaryFeatures), z-scored on the training series, then an RBF SVM
-///   (classify::GridSearch over the (C, γ) grid with inner folds stratified by
+///   (classify::GridSearch over the (C, gamma) grid with inner folds stratified by
 ///   class, classify::TrainSvm on all training series);
-/// - `hmm-class`: one diagonal-Gaussian HMM per class (seed 001 §3.2's
+/// - `hmm-class`: one diagonal-Gaussian HMM per class (seed 001 section 3.2's
 ///   per-action models; state count by BIC with train::SelectStates, or
 ///   fixed), on z-scored channels, a series classified by the class whose
 ///   model gives it the highest log-likelihood.
@@ -61,11 +61,11 @@ struct SummaryFeatureOptions {
 /// frame).
 inline constexpr int kSummaryStatistics = 9;
 
-/// The feature vector of one series (T frames × D channels): the
-/// kSummaryStatistics statistics of channel 0, then of channel 1, …; then,
+/// The feature vector of one series (T frames x D channels): the
+/// kSummaryStatistics statistics of channel 0, then of channel 1, ...; then,
 /// when options.resample_points = P > 0, channel 0 resampled to P points,
-/// channel 1, …; then the first difference of channel 0 resampled to P
-/// points, …. Length D·(9 + 2P).
+/// channel 1, ...; then the first difference of channel 0 resampled to P
+/// points, .... Length D*(9 + 2P).
 /// @throws InvalidArgument for fewer than 2 frames (3 with resampling, for
 ///   the difference), no channel, a non-finite value, P = 1 or P < 0.
 Eigen::VectorXd SummaryFeatures(const Eigen::Ref<const FrameMatrix>& series,
@@ -95,14 +95,14 @@ struct ClassHmmOptions {
   train::Topology topology = train::Topology::kLeftToRight;
   Eigen::Index min_states = 1;   ///< State counts tried per class, by BIC.
   Eigen::Index max_states = 15;  ///< min_states = max_states fixes the count.
-  int restarts = 1;              ///< Baum–Welch starts per state count (train::FitWithRestarts).
-  int max_iterations = 100;      ///< Baum–Welch updates at most.
-  double tolerance = 1e-6;       ///< Baum–Welch relative tolerance.
+  int restarts = 1;              ///< Baum-Welch starts per state count (train::FitWithRestarts).
+  int max_iterations = 100;      ///< Baum-Welch updates at most.
+  double tolerance = 1e-6;       ///< Baum-Welch relative tolerance.
   /// Variance floor in z-scored units (a state on a flat stretch would
   /// otherwise collapse to a near-zero variance and dominate the likelihood).
   double variance_floor = 1e-3;
   /// Also model the first difference of every (z-scored) channel as extra
-  /// channels (the first frame's difference is the second's), as seed 001 §4.3
+  /// channels (the first frame's difference is the second's), as seed 001 section 4.3
   /// appends velocities.
   bool append_difference = true;
 };
@@ -119,10 +119,10 @@ struct ClassificationEvalOptions {
   /// search and the best (ties to the earlier) is used for the fold.
   std::vector<Eigen::Index> resample_points = {10};
   /// svm-summary: weight the z-scored shape block (resampled series and
-  /// differences) by √(9 / 2P), so that it and the statistics contribute
-  /// equally to the kernel's squared distance (docs/drafts/isolated.md).
+  /// differences) by sqrt(9 / 2P), so that it and the statistics contribute
+  /// equally to the kernel's squared distance (docs/recognition.md section 5).
   bool balance_blocks = true;
-  /// svm-summary: the (C, γ) grid; γ factors multiply 1/(D·var(X)), X the
+  /// svm-summary: the (C, gamma) grid; gamma factors multiply 1/(D*var(X)), X the
   /// z-scored training features. Inner folds are stratified by class (each
   /// class's training series dealt round-robin into `grid.folds` groups).
   classify::GridOptions grid = {.c_values = {1.0, 10.0, 100.0, 1000.0},

@@ -3,14 +3,14 @@
 
 /// @file
 /// Decoders that turn a trial into per-frame action (gesture) labels, trained
-/// on labelled trials (seed 001 §3.2–3.3, §5):
+/// on labelled trials (seed 001 section 3.2-3.3, section 5):
 /// - ClassifierHmm: one HMM whose states are the actions, over a frame
-///   classifier's outputs — emissions the classifier's confusion matrix
+///   classifier's outputs -- emissions the classifier's confusion matrix
 ///   (estimated on frames the classifier did not train on) or its
 ///   probabilities as scaled likelihoods (posterior / prior); transitions
 ///   from labelled counts with pseudo-counts; optional duration models (each
 ///   action a left-to-right chain of states) against over-segmentation;
-///   Viterbi → labels.
+///   Viterbi -> labels.
 /// - GaussianHmmNetwork: the generative baseline: per-action left-to-right
 ///   Gaussian (diagonal or mixture) HMMs, sizes chosen by BIC, composed by a
 ///   gesture-transition grammar into one network (models/network.h) and
@@ -21,9 +21,9 @@
 /// label runs (no transition is counted across a gap) and are ignored for
 /// emission statistics; decoding still labels every frame. The action grammar
 /// (both decoders) has initial probabilities from each trial's first labelled
-/// run, transitions j ≠ i from adjacent runs plus pseudo-counts, no repeat
+/// run, transitions j != i from adjacent runs plus pseudo-counts, no repeat
 /// (durations model run lengths) and no end probabilities: a trial may stop in
-/// any state (docs/drafts/decoders.md).
+/// any state (docs/recognition.md section 4).
 
 #include <cstdint>
 #include <memory>
@@ -42,15 +42,15 @@ namespace apprentice::recognition {
 
 /// A frame classifier's outputs on one trial.
 struct FrameClassifierOutput {
-  std::vector<int32_t> decisions;  ///< T: class per frame in [0, C), or −1 = no decision.
-  /// T × C class probabilities; empty (0 × 0) if the classifier gives none.
+  std::vector<int32_t> decisions;  ///< T: class per frame in [0, C), or -1 = no decision.
+  /// T x C class probabilities; empty (0 x 0) if the classifier gives none.
   FrameMatrix probabilities;
 };
 
 /// How a ClassifierHmm reads the classifier.
 enum class ClassifierEmissionKind {
-  kConfusion,         ///< B(i, c) = P(classifier says c | action i), seed 001 §3.2.
-  kScaledLikelihood,  ///< p(x | i) ∝ P(i | x) / P(i) (hybrid HMM/ANN).
+  kConfusion,         ///< B(i, c) = P(classifier says c | action i), seed 001 section 3.2.
+  kScaledLikelihood,  ///< p(x | i) ~ P(i | x) / P(i) (hybrid HMM/ANN).
 };
 
 /// Duration model of each action inside a decoder.
@@ -68,7 +68,7 @@ struct DurationOptions {
   int states_per_action = 4;  ///< For kLeftToRight.
   int max_states = 30;        ///< Cap for kFitted.
   /// kLeftToRight and kFitted never use fewer than this self-loop per state
-  /// (the chain length is capped at ⌊m (1 − min_self_loop)⌋ for mean m), so a
+  /// (the chain length is capped at floor(m (1 - min_self_loop)) for mean m), so a
   /// duration never becomes deterministic when few training runs happen to
   /// have equal lengths (variance 0 would give n = m states and p = 0).
   double min_self_loop = 0.1;
@@ -76,10 +76,10 @@ struct DurationOptions {
 
 /// How a ClassifierHmm turns the HMM into one label per frame.
 enum class DecodeRule {
-  kViterbi,  ///< The most probable state path (seed 001 §3.2): whole segments.
+  kViterbi,  ///< The most probable state path (seed 001 section 3.2): whole segments.
   /// Per frame the action of largest posterior marginal P(action at t | trial)
-  /// (forward–backward, summed over the action's duration states): the
-  /// minimum-expected-frame-error labelling (docs/recognition.md §3).
+  /// (forward-backward, summed over the action's duration states): the
+  /// minimum-expected-frame-error labelling (docs/recognition.md section 3).
   kPosterior,
 };
 
@@ -90,13 +90,13 @@ struct ClassifierHmmOptions {
   ClassifierEmissionKind emission = ClassifierEmissionKind::kConfusion;
   DecodeRule decode = DecodeRule::kViterbi;
   DurationOptions duration;
-  double transition_pseudo_count = 1.0;  ///< Added to every allowed action → action count.
+  double transition_pseudo_count = 1.0;  ///< Added to every allowed action -> action count.
   double emission_pseudo_count = 1.0;    ///< Added to every confusion cell.
   /// Emission weight (exponent on the emission log-likelihood, 1 = plain HMM). Documented lever
   /// against over-segmentation.
   double emission_weight = 1.0;
   /// kScaledLikelihood: probabilities below this are raised to it before
-  /// log q − log prior, so one overconfident 0 cannot make a trial impossible.
+  /// log q - log prior, so one overconfident 0 cannot make a trial impossible.
   double probability_floor = 1e-6;
 };
 
@@ -139,7 +139,7 @@ struct GaussianNetworkOptions {
 
 class GaussianHmmNetwork {
  public:
-  /// `features[i]` (T_i × D) and `truth[i]` describe training trial i.
+  /// `features[i]` (T_i x D) and `truth[i]` describe training trial i.
   /// @throws InvalidArgument on mismatched sizes or an action without frames.
   static GaussianHmmNetwork Fit(std::span<const FrameMatrix> features,
                                 std::span<const LabelTrack> truth, int32_t num_actions,

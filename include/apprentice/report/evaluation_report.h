@@ -15,10 +15,10 @@ namespace apprentice::report {
 
 /// Writes the HTML report atomically. The timeline shows `timeline_trial`
 /// (an id of result.trials; empty = the first held-out trial with labelled
-/// frames). Sections: overall metrics (pooled, and mean ± std over folds),
+/// frames). Sections: overall metrics (pooled, and mean +/- std over folds),
 /// per fold, per class, confusion matrix (row-normalised heat map, counts in
 /// the row labels and in a table), timeline of one trial, timings,
-/// configuration, provenance. No date or clock: same result → same bytes.
+/// configuration, provenance. No date or clock: same result -> same bytes.
 /// @throws InvalidArgument if `timeline_trial` is not a trial id, or as ToJson.
 void WriteReport(const std::string& path, const eval::SegmentationResult& result,
                  const std::string& timeline_trial = "");

@@ -2,9 +2,9 @@
 #pragma once
 
 /// @file
-/// The HTML report of `apprentice pbd evaluate` (report/report.h): the §4
+/// The HTML report of `apprentice pbd evaluate` (report/report.h): the section 4
 /// metrics beside the seed's published figures, per object, the confusion
-/// matrices as heat maps, the Algorithm 1 probability timelines of one
+/// matrices as heat maps, the seed 003 Algorithm 1 probability timelines of one
 /// segmented process (as the seed's Fig. 16), and the optimised weights and
 /// orders with their search trace (Fig. 15). Deterministic: the same
 /// evaluations and provenance give the same bytes.

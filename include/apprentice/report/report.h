@@ -3,7 +3,7 @@
 
 /// @file
 /// A self-contained HTML evaluation report: one UTF-8 HTML5 file with its CSS
-/// inline and its charts as inline SVG (svg.h), which opens without network —
+/// inline and its charts as inline SVG (svg.h), which opens without network --
 /// no scripts, no fonts, no images, no `http://` reference. It holds a title,
 /// metadata lines (command, version, date: all passed in by the caller, so
 /// the same content gives the same bytes), a table of contents, sections with
@@ -16,7 +16,7 @@
 ///   report.AddSection("Operation recognition");
 ///   report.AddParagraph(report::RichText("Leave-one-out over ").Code("40").Plain(" demos."));
 ///   report.AddFigure(report::HeatMap(confusion, ops, ops), "Confusion matrix, bottle.");
-///   report.AddTable(report::ComparisonTable(rows, {.caption = "Metrics of seed 003 §4."}));
+///   report.AddTable(report::ComparisonTable(rows, {.caption = "Metrics of seed 003 section 4."}));
 ///   report.Write("report.html");
 /// @endcode
 
@@ -34,28 +34,28 @@ namespace apprentice::report {
 /// How a number is written in a table.
 enum class NumberStyle {
   kFixed,       ///< "0.764" (decimals).
-  kPercent,     ///< A fraction as a percentage: 0.764 → "76.4%".
+  kPercent,     ///< A fraction as a percentage: 0.764 -> "76.4%".
   kInteger,     ///< Rounded to the nearest integer: "40".
   kScientific,  ///< "7.640e-01".
 };
 
 struct NumberFormat {
   NumberStyle style = NumberStyle::kFixed;
-  int decimals = 3;  ///< 0–12; ignored by kInteger.
+  int decimals = 3;  ///< 0-12; ignored by kInteger.
   std::string unit;  ///< Appended after a space when non-empty ("12.5 s").
 };
 
-/// `value` written as `format` says. NaN is "n/a", ±∞ is "∞" / "−∞", and a
+/// `value` written as `format` says. NaN is "n/a", +/-inf is "inf" / "-inf", and a
 /// value that rounds to zero is never written "-0".
-/// @throws InvalidArgument for decimals outside 0–12.
+/// @throws InvalidArgument for decimals outside 0-12.
 std::string FormatNumber(double value, const NumberFormat& format);
 
 /// How a table cell stands out.
 enum class Emphasis {
   kNone,
   kStrong,  ///< Bold, e.g. the best value of a column.
-  kBetter,  ///< Green with "▲": better than the reference it is compared with.
-  kWorse,   ///< Red with "▼": worse than the reference.
+  kBetter,  ///< Green with "^": better than the reference it is compared with.
+  kWorse,   ///< Red with "v": worse than the reference.
 };
 
 /// One table cell: text (left-aligned) or a formatted number (right-aligned,
@@ -109,7 +109,7 @@ struct ComparisonRow {
   std::string metric;
   double value = std::numeric_limits<double>::quiet_NaN();  ///< Ours; NaN = not measured.
   std::optional<double> published;  ///< The reference figure, if there is one.
-  /// How the reference states it when it is not exact ("> 95%", "≈ 40%");
+  /// How the reference states it when it is not exact ("> 95%", "~ 40%");
   /// shown instead of the formatted number, which is still compared.
   std::string published_text;
   bool higher_is_better = true;
@@ -120,7 +120,7 @@ struct ComparisonOptions {
   std::string value_header = "apprentice";
   std::string published_header = "seed 003 published";
   NumberFormat format = {.style = NumberStyle::kPercent, .decimals = 1};
-  /// |ours − published| ≤ tolerance is "on a par": no better/worse emphasis.
+  /// |ours - published| <= tolerance is "on a par": no better/worse emphasis.
   double tolerance = 0;
   /// A difference column (percentage points, "+3.2 pp", for percentages).
   bool difference = true;
@@ -168,11 +168,11 @@ class Report {
 
   void set_subtitle(std::string subtitle) { subtitle_ = std::move(subtitle); }
   /// A "name: value" line under the title, e.g. ("command", "apprentice pbd
-  /// evaluate …"), ("version", "0.1.0 (abc123)"), ("date", "2024-05-01").
+  /// evaluate ..."), ("version", "0.1.0 (abc123)"), ("date", "2024-05-01").
   void AddMetadata(std::string name, std::string value);
 
   /// A level-2 heading; returns its anchor ("sec-" + a slug of the heading,
-  /// "-2", "-3" … when repeated).
+  /// "-2", "-3" ... when repeated).
   /// @throws InvalidArgument for an empty heading.
   std::string AddSection(std::string_view heading);
   /// A level-3 heading under the latest section; returns its anchor.
@@ -190,9 +190,9 @@ class Report {
   std::string AddTable(const Table& table);
   /// Adds a numbered figure: a chart of svg.h and its caption ("Figure N."
   /// before it); returns its anchor "figure-N".
-  /// @throws InvalidArgument unless `svg` is one `<svg …>…</svg>` element
+  /// @throws InvalidArgument unless `svg` is one `<svg ...>...</svg>` element
   ///   whose markup (not its text) has no script, style, foreignObject, image,
-  ///   use, a, iframe or feImage element, no on… event attribute, no href and
+  ///   use, a, iframe or feImage element, no on... event attribute, no href and
   ///   no URL ("://", "url("), so that the page stays self-contained and
   ///   script-free.
   std::string AddFigure(std::string svg, std::string_view caption);

@@ -3,13 +3,13 @@
 
 /// @file
 /// Charts as inline SVG for the self-contained evaluation reports of report.h:
-/// heat maps (confusion matrices), line and step charts (Algorithm 1
-/// probability timelines of seed 003 §3.2.3, optimisation traces of §3.2.2),
-/// grouped bar charts (our metrics beside the published ones of §4) and
+/// heat maps (confusion matrices), line and step charts (seed 003 Algorithm 1
+/// probability timelines of seed 003 section 3.2.3, optimisation traces of section 3.2.2),
+/// grouped bar charts (our metrics beside the published ones of section 4) and
 /// segment timelines (true versus predicted operations or gestures).
 ///
 /// Every builder returns one `<svg class="chart">` element with a viewBox
-/// 1000 units wide and `width="100%"`: at 1000 px on screen the text is 12–14
+/// 1000 units wide and `width="100%"`: at 1000 px on screen the text is 12-14
 /// px. The output is meant to be inlined in HTML, so it carries no `xmlns`
 /// (the HTML parser supplies the SVG namespace, and the page then holds no
 /// `http://` reference at all); StandaloneSvg() adds it for a separate .svg
@@ -21,13 +21,13 @@
 /// locale, so equal inputs give equal bytes.
 ///
 /// Data conventions, the same for every chart:
-/// - a *value* that is NaN or ±∞ is *missing*: a gap in a line, "n/a" in a bar
+/// - a *value* that is NaN or +/-inf is *missing*: a gap in a line, "n/a" in a bar
 ///   chart or a heat-map cell; "nan" or "inf" never reaches the SVG;
 /// - a *coordinate* given by the caller (a marker, a span, a segment
 ///   boundary, an axis limit) must be finite, or InvalidArgument is thrown;
 /// - sizes that disagree (x and y of a series, labels and matrix, values and
 ///   categories) throw InvalidArgument;
-/// - empty data (no series, no category, a 0 × 0 matrix, no segment) gives the
+/// - empty data (no series, no category, a 0 x 0 matrix, no segment) gives the
 ///   NoData() placeholder, so that a report of a partial evaluation still
 ///   renders and says so where the chart would be.
 ///
@@ -65,11 +65,11 @@ std::string StandaloneSvg(std::string_view svg);
 /// Number of distinct categorical colours before CategoricalColour() cycles.
 inline constexpr size_t kNumCategoricalColours = 16;
 
-/// Categorical colour `index` as "#rrggbb". Indices 0–7 are the Okabe–Ito
+/// Categorical colour `index` as "#rrggbb". Indices 0-7 are the Okabe-Ito
 /// palette, which stays distinguishable under the common colour-vision
 /// deficiencies: blue #0072b2, orange #e69f00, bluish green #009e73,
 /// vermillion #d55e00, reddish purple #cc79a7, sky blue #56b4e9, yellow
-/// #f0e442, black #000000. Indices 8–15 are the same colours mixed half with
+/// #f0e442, black #000000. Indices 8-15 are the same colours mixed half with
 /// white (less distinct; charts that need them also print labels), then the
 /// sequence repeats.
 std::string CategoricalColour(size_t index);
@@ -80,12 +80,12 @@ enum class SequentialPalette {
   /// 0, so a confusion matrix's many zero cells stay quiet, and it prints
   /// well in greyscale. The default of heat maps.
   kBlues,
-  /// viridis (viridisLite::viridis(10): #440154 … #fde725): perceptually
+  /// viridis (viridisLite::viridis(10): #440154 ... #fde725): perceptually
   /// uniform and colour-blind safe, for dense data without a natural zero.
   kViridis,
 };
 
-/// The colour at `t` ∈ [0, 1] (clamped) of `palette`, "#rrggbb".
+/// The colour at `t`  in  [0, 1] (clamped) of `palette`, "#rrggbb".
 /// @throws InvalidArgument if `t` is NaN.
 std::string SequentialColour(double t, SequentialPalette palette = SequentialPalette::kBlues);
 
@@ -109,12 +109,12 @@ struct Ticks {
 };
 
 /// Ticks for [lo, hi] by the 1-2-5 rule: the smallest step of the form
-/// {1, 2, 5} × 10^k whose loose ticks number at most `max_ticks`. For example
-/// [0, 1] → 0, 0.2, …, 1; [0.013, 0.97] → the same; [−3, 1200] → −200, 0, …,
-/// 1200 (8 ticks). A degenerate range lo = hi is widened to lo ± 10 % of |lo|
-/// (± 1 for lo = 0) first.
+/// {1, 2, 5} x 10^k whose loose ticks number at most `max_ticks`. For example
+/// [0, 1] -> 0, 0.2, ..., 1; [0.013, 0.97] -> the same; [-3, 1200] -> -200, 0, ...,
+/// 1200 (8 ticks). A degenerate range lo = hi is widened to lo +/- 10 % of |lo|
+/// (+/- 1 for lo = 0) first.
 /// @throws InvalidArgument for non-finite bounds, lo > hi, max_ticks < 3 (a
-///   range around 0 needs −step, 0 and step), or a range too narrow for its
+///   range around 0 needs -step, 0 and step), or a range too narrow for its
 ///   magnitude to label exactly (more than 10^15 steps from zero).
 Ticks NiceTicks(double lo, double hi, int max_ticks = 8);
 
@@ -136,8 +136,8 @@ struct HeatMapOptions {
   std::string x_title;  ///< Under the column labels, e.g. "recognised as".
   std::string y_title;  ///< Beside the row labels, e.g. "performed".
   CellFormat format = CellFormat::kPercent;
-  int decimals = 1;  ///< For kPercent and kNumber; 0–6.
-  /// Divide every row by the sum of its non-missing values first (counts →
+  int decimals = 1;  ///< For kPercent and kNumber; 0-6.
+  /// Divide every row by the sum of its non-missing values first (counts ->
   /// row fractions); a row summing to 0 becomes missing.
   bool normalise_rows = false;
   /// Colour scale limits; by default [0, 1] for kPercent, else [0, the largest
@@ -153,8 +153,8 @@ struct HeatMapOptions {
 /// legend on the right. Text in a cell is black or white for contrast;
 /// missing cells are grey with "n/a". Every cell is a `<rect class="cell">`.
 /// @throws InvalidArgument if the label counts differ from the matrix's rows
-///   or columns, decimals is outside 0–6, or min/max are non-finite or
-///   min ≥ max.
+///   or columns, decimals is outside 0-6, or min/max are non-finite or
+///   min >= max.
 std::string HeatMap(const Eigen::MatrixXd& values, std::span<const std::string> row_labels,
                     std::span<const std::string> column_labels, const HeatMapOptions& options = {});
 
@@ -171,7 +171,7 @@ struct Series {
 };
 
 /// A vertical line across the plot with its label above it (e.g. where
-/// Algorithm 1 starts an operation).
+/// seed 003 Algorithm 1 starts an operation).
 struct Marker {
   double x = 0;
   std::string label;
@@ -194,7 +194,7 @@ struct LineChartOptions {
   /// to the enclosing nice ticks for y. Data outside the limits is clipped.
   std::optional<double> x_min, x_max, y_min, y_max;
   bool y_percent = false;  ///< Label the y axis as percentages of fractions.
-  /// A horizontal dashed line (e.g. Algorithm 1's 30 % acceptance level).
+  /// A horizontal dashed line (e.g. seed 003 Algorithm 1's 30 % acceptance level).
   std::optional<double> threshold;
   std::string threshold_label;
   /// Marker and span colours follow the series of the same name (the
@@ -205,7 +205,7 @@ struct LineChartOptions {
   /// optimisation traces whose value changes only at iterations.
   bool step = false;
   bool show_points = false;  ///< A dot at every point.
-  double plot_height = 320;  ///< Height of the plotting area, 100–2000.
+  double plot_height = 320;  ///< Height of the plotting area, 100-2000.
 };
 
 /// Lines over a shared x axis with nice ticks, axis titles, a legend under
@@ -213,7 +213,7 @@ struct LineChartOptions {
 /// No series with a finite point gives NoData().
 /// @throws InvalidArgument if a series' x and y differ in size, a marker or
 ///   span bound or axis limit is non-finite, a span ends before it starts, a
-///   limit pair is not increasing, or plot_height is outside 100–2000.
+///   limit pair is not increasing, or plot_height is outside 100-2000.
 std::string LineChart(std::span<const Series> series, const LineChartOptions& options = {});
 
 /// One group member of a bar chart: a value per category (missing allowed).
@@ -228,11 +228,11 @@ struct BarChartOptions {
   std::string x_title;
   std::string y_title;
   bool percent = true;  ///< Values are fractions, written as percentages.
-  int decimals = 1;     ///< Of the value written above each bar; 0–6.
+  int decimals = 1;     ///< Of the value written above each bar; 0-6.
   /// Axis limits; by default from 0 (or the lowest negative value) to the
   /// highest value, widened to nice ticks.
   std::optional<double> y_min, y_max;
-  double plot_height = 280;  ///< 100–2000.
+  double plot_height = 280;  ///< 100-2000.
 };
 
 /// Grouped bars: one group per category, one bar per series, the value above
@@ -271,7 +271,7 @@ struct SegmentTimelineOptions {
 /// Rows of coloured segments on a common time axis, the label written inside
 /// a segment when it fits, with a legend of the labels. Rows without segments
 /// are drawn empty; no segment in any row (and no x limits) gives NoData().
-/// @throws InvalidArgument for a non-finite segment bound, end ≤ start, an
+/// @throws InvalidArgument for a non-finite segment bound, end <= start, an
 ///   empty segment label, a repeated or empty name in options.labels, or
 ///   invalid limits.
 std::string SegmentTimeline(std::span<const TimelineRow> rows,

@@ -6,18 +6,18 @@
 /// (seconds, not frames), as numpy.gradient(x, t, axis=0) with edge_order=1:
 ///
 /// - interior frames: the second-order accurate central difference for unequal
-///   steps h₁ = t[i] − t[i−1], h₂ = t[i+1] − t[i]:
-///   v[i] = −h₂/(h₁(h₁+h₂))·x[i−1] + (h₂−h₁)/(h₁h₂)·x[i] + h₁/(h₂(h₁+h₂))·x[i+1]
-///   (for a uniform rate: (x[i+1] − x[i−1]) / (2h));
-/// - the first and last frame: one-sided differences (x[1] − x[0]) / h₁ and
-///   (x[T−1] − x[T−2]) / h_{T−1}.
+///   steps h_1 = t[i] - t[i-1], h_2 = t[i+1] - t[i]:
+///   v[i] = -h_2/(h_1(h_1+h_2))*x[i-1] + (h_2-h_1)/(h_1h_2)*x[i] + h_1/(h_2(h_1+h_2))*x[i+1]
+///   (for a uniform rate: (x[i+1] - x[i-1]) / (2h));
+/// - the first and last frame: one-sided differences (x[1] - x[0]) / h_1 and
+///   (x[T-1] - x[T-2]) / h_{T-1}.
 ///
 /// A series with a rate uses h = 1 / rate_hz (numpy.gradient(x, 1/rate));
 /// one with timestamps always uses the unequal-step formula (numpy switches to
 /// the uniform one when all steps are exactly equal; the results agree to
 /// rounding). Acceleration is the velocity of the velocity,
 /// numpy.gradient(numpy.gradient(x, t), t). NaN propagates to every output
-/// whose formula reads it. Seed 001 §4.3 estimates the hand velocity by time
+/// whose formula reads it. Seed 001 section 4.3 estimates the hand velocity by time
 /// differences.
 
 #include <memory>

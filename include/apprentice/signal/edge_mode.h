@@ -12,15 +12,15 @@
 ///
 /// | mode | extension | scipy name |
 /// |---|---|---|
-/// | kReflect | `d c b a │ a b c d │ d c b a` (half-sample symmetric) | `reflect` (scipy.ndimage
-/// default) | | kNearest | `a a a a │ a b c d │ d d d d` | `nearest` | | kMirror | `d c b │ a b c d
-/// │ c b a` (whole-sample symmetric) | `mirror` | | kConstant | `k k k k │ a b c d │ k k k k` with
-/// k = cval | `constant` | | kWrap | `a b c d │ a b c d │ a b c d` | `wrap` | | kInterp | no
+/// | kReflect | `d c b a | a b c d | d c b a` (half-sample symmetric) | `reflect` (scipy.ndimage
+/// default) | | kNearest | `a a a a | a b c d | d d d d` | `nearest` | | kMirror | `d c b | a b c d
+/// | c b a` (whole-sample symmetric) | `mirror` | | kConstant | `k k k k | a b c d | k k k k` with
+/// k = cval | `constant` | | kWrap | `a b c d | a b c d | a b c d` | `wrap` | | kInterp | no
 /// extension: the first and last window/2 outputs evaluate the polynomial fitted to the first /
-/// last window | `interp` (scipy.signal.savgol_filter default; Savitzky–Golay only) |
+/// last window | `interp` (scipy.signal.savgol_filter default; Savitzky-Golay only) |
 ///
 /// Windows longer than the series continue the extension periodically, as
-/// scipy.ndimage does (reflect has period 2T, mirror 2T − 2, wrap T).
+/// scipy.ndimage does (reflect has period 2T, mirror 2T - 2, wrap T).
 /// kWrap needs the end of a series before its start, so the streaming filters
 /// refuse it (InvalidArgument); every other mode streams.
 

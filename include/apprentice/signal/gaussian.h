@@ -4,9 +4,9 @@
 /// @file
 /// Gaussian smoothing over the frame axis, each channel independently, as
 /// scipy.ndimage.gaussian_filter1d(x, sigma, axis=0, truncate=..., radius=...,
-/// mode=..., cval=...): correlation with the sampled Gaussian exp(−j²/(2σ²)),
-/// j = −radius … radius, normalised to sum 1, radius = int(truncate·σ + 0.5).
-/// Seed 001 §4.3 smooths the finger positions and the velocity this way.
+/// mode=..., cval=...): correlation with the sampled Gaussian exp(-j^2/(2sigma^2)),
+/// j = -radius ... radius, normalised to sum 1, radius = int(truncate*sigma + 0.5).
+/// Seed 001 section 4.3 smooths the finger positions and the velocity this way.
 
 #include <memory>
 #include <optional>
@@ -22,19 +22,19 @@ namespace apprentice::signal {
 struct GaussianOptions {
   double sigma = 1.0;                  ///< Standard deviation in frames, > 0.
   double truncate = 4.0;               ///< Radius in standard deviations (scipy's default), > 0.
-  std::optional<int> radius;           ///< Overrides int(truncate·σ + 0.5) when set, ≥ 0.
+  std::optional<int> radius;           ///< Overrides int(truncate*sigma + 0.5) when set, >= 0.
   EdgeMode mode = EdgeMode::kReflect;  ///< scipy.ndimage's default; kInterp is not allowed.
   double cval = 0.0;                   ///< Value past the ends for kConstant (NaN allowed).
   NanPolicy nan = NanPolicy::kIgnore;
 };
 
-/// @throws InvalidArgument for σ or truncate not positive and finite, a
+/// @throws InvalidArgument for sigma or truncate not positive and finite, a
 ///   negative radius, kInterp, or an infinite cval.
 void Validate(const GaussianOptions& options);
 
-/// The radius in frames: options.radius, else int(truncate·σ + 0.5).
+/// The radius in frames: options.radius, else int(truncate*sigma + 0.5).
 int GaussianRadius(const GaussianOptions& options);
-/// The 2·radius + 1 correlation weights (symmetric, sum 1).
+/// The 2*radius + 1 correlation weights (symmetric, sum 1).
 std::vector<double> GaussianWeights(const GaussianOptions& options);
 
 /// The smoothed frames (same shape).

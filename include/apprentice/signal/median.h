@@ -3,7 +3,7 @@
 
 /// @file
 /// Running median over the frame axis, each channel independently: removes
-/// isolated spikes (tracker glitches) and keeps steps. Seed 001 §4.3 applies a
+/// isolated spikes (tracker glitches) and keeps steps. Seed 001 section 4.3 applies a
 /// median of length 7 twice to the raw positions before anything else.
 ///
 /// Equals scipy.ndimage.median_filter(x, size=(window, 1), mode=..., cval=...)
@@ -19,8 +19,8 @@ namespace apprentice::signal {
 
 /// Options of MedianFilter and StreamingMedian.
 struct MedianOptions {
-  int window = 7;  ///< Odd, ≥ 1: output t is the median of frames t − window/2 … t + window/2.
-  int repeat = 1;  ///< ≥ 1: the filter is applied this many times (seed 001: 2).
+  int window = 7;  ///< Odd, >= 1: output t is the median of frames t - window/2 ... t + window/2.
+  int repeat = 1;  ///< >= 1: the filter is applied this many times (seed 001: 2).
   EdgeMode mode = EdgeMode::kReflect;  ///< scipy.ndimage's default; kInterp is not allowed.
   double cval = 0.0;                   ///< Value past the ends for kConstant (NaN allowed).
   NanPolicy nan = NanPolicy::kIgnore;  ///< With kIgnore an even count of non-NaN values
@@ -47,7 +47,7 @@ void MedianFilter(const Eigen::Ref<const FrameMatrix>& frames, const MedianOptio
 TimeSeries MedianFilter(const TimeSeries& series, const MedianOptions& options = {});
 
 /// The median one frame at a time. Output frame t is returned by the Push of
-/// frame t + latency(), latency() = repeat × (window / 2); Flush() returns the
+/// frame t + latency(), latency() = repeat x (window / 2); Flush() returns the
 /// last frames, extended with the edge mode, and resets the filter for a new
 /// sequence. The outputs of a whole sequence are bit-identical to MedianFilter.
 /// No allocation after construction.

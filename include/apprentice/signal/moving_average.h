@@ -17,7 +17,7 @@ namespace apprentice::signal {
 
 /// Options of MovingAverageFilter and StreamingMovingAverage.
 struct MovingAverageOptions {
-  int window = 3;                      ///< Odd, ≥ 1.
+  int window = 3;                      ///< Odd, >= 1.
   EdgeMode mode = EdgeMode::kReflect;  ///< scipy.ndimage's default; kInterp is not allowed.
   double cval = 0.0;                   ///< Value past the ends for kConstant (NaN allowed).
   NanPolicy nan = NanPolicy::kIgnore;  ///< kIgnore: mean of the window's non-NaN values.

@@ -3,27 +3,27 @@
 
 /// @file
 /// Principal component analysis of frames, fitted on training sequences and
-/// applied unchanged to new data, as seed 002 §3.1 does per modality: the
+/// applied unchanged to new data, as seed 002 section 3.1 does per modality: the
 /// mean is subtracted, the eigenvectors of the covariance are found, and the
 /// first K components covering at least 80 % of the variance are kept; a
 /// generated trajectory is mapped back with the same eigenvectors (seed 002
-/// §3.4, "reprojecting onto the original space of the data").
+/// section 3.4, "reprojecting onto the original space of the data").
 ///
 /// The result matches sklearn.decomposition.PCA (svd_solver="full"):
-/// - covariance with ddof = 1 (divided by N − 1), eigenvalues =
+/// - covariance with ddof = 1 (divided by N - 1), eigenvalues =
 ///   `explained_variance_`, ratio = eigenvalue / sum of all D eigenvalues;
 /// - with `components == 0`, K is sklearn's choice for a float n_components:
 ///   the smallest K whose cumulative ratio exceeds `variance_fraction`
 ///   (numpy.searchsorted(cumsum, fraction, side="right") + 1), capped at
 ///   min(N, D); a fraction of 1 keeps min(N, D) components;
 /// - signs: each component's entry of largest magnitude (the first such on
-///   ties) is positive. That is sklearn ≥ 1.5's svd_flip(u_based_decision=False);
+///   ties) is positive. That is sklearn >= 1.5's svd_flip(u_based_decision=False);
 ///   older sklearn decides from U, which needs the training frames themselves
 ///   and so cannot be reproduced from the streamed moments;
-/// - scores = (x − mean)·componentsᵀ, divided by sqrt(explained_variance)
+/// - scores = (x - mean)*components^T, divided by sqrt(explained_variance)
 ///   when whitening; the reprojection is the transpose map plus the mean.
 ///
-/// Numerically zero eigenvalues (below D·ε·λ_max, or below the round-off of
+/// Numerically zero eigenvalues (below D*epsilon*lambda_max, or below the round-off of
 /// the mean's magnitude) are set to exactly 0, negative round-off included.
 /// Constant data (total variance 0) keeps one component (or the requested
 /// number) with explained variance 0 and ratio 0. Whitening leaves a component
@@ -49,10 +49,10 @@ namespace apprentice::signal {
 
 /// How many components to keep, and whether to whiten.
 struct PcaOptions {
-  /// Seed 002 §3.1: keep the first K components covering more than this
+  /// Seed 002 section 3.1: keep the first K components covering more than this
   /// fraction of the variance. In (0, 1]; ignored when `components` > 0.
   double variance_fraction = 0.8;
-  /// > 0: keep exactly this many components (≤ min(N, D)); 0: use the fraction.
+  /// > 0: keep exactly this many components (<= min(N, D)); 0: use the fraction.
   Eigen::Index components = 0;
   /// Divide each score by the standard deviation of its component.
   bool whiten = false;
@@ -64,8 +64,8 @@ void Validate(const PcaOptions& options);
 /// A fitted PCA: K components of D channels.
 struct Pca {
   Eigen::VectorXd mean;                      ///< D channel means, subtracted first.
-  Eigen::MatrixXd components;                ///< K × D, rows orthonormal, by decreasing variance.
-  Eigen::VectorXd explained_variance;        ///< K eigenvalues (ddof = 1), ≥ 0, non-increasing.
+  Eigen::MatrixXd components;                ///< K x D, rows orthonormal, by decreasing variance.
+  Eigen::VectorXd explained_variance;        ///< K eigenvalues (ddof = 1), >= 0, non-increasing.
   Eigen::VectorXd explained_variance_ratio;  ///< K eigenvalue / total variance, in [0, 1].
   bool whiten = false;                       ///< Scores divided by sqrt(explained_variance).
 
@@ -78,7 +78,7 @@ struct Pca {
 ///   or increasing variances, or ratios outside [0, 1] summing above 1.
 void Validate(const Pca& pca);
 
-/// Accumulates the count, mean and scatter matrix Σ(x − mean)(x − mean)ᵀ of
+/// Accumulates the count, mean and scatter matrix Sigma(x - mean)(x - mean)^T of
 /// training sequences one at a time: each sequence is reduced in two passes,
 /// then merged with Chan, Golub & LeVeque's pairwise update, so the result is
 /// numerically stable and deterministic for a fixed order of Add and Merge.
@@ -129,13 +129,13 @@ Pca FitPca(std::span<const TimeSeries> sequences, const PcaOptions& options = {}
 /// Fits on the rows of one frame matrix.
 Pca FitPca(const Eigen::Ref<const FrameMatrix>& frames, const PcaOptions& options = {});
 
-/// T × K scores of T × D frames. A NaN value gives NaN scores in its frame.
+/// T x K scores of T x D frames. A NaN value gives NaN scores in its frame.
 /// @throws InvalidArgument for an invalid PCA or a channel-count mismatch.
 FrameMatrix Project(const Pca& pca, const Eigen::Ref<const FrameMatrix>& frames);
-/// The same on a series: channels named `prefix` + "0", "1", … (no unit), same
+/// The same on a series: channels named `prefix` + "0", "1", ... (no unit), same
 /// time axis.
 TimeSeries Project(const Pca& pca, const TimeSeries& series, std::string_view prefix = "pc");
-/// T × D frames from T × K scores: scores·components (whitened scores are
+/// T x D frames from T x K scores: scores*components (whitened scores are
 /// multiplied back by sqrt(explained_variance)) + mean.
 /// @throws InvalidArgument for an invalid PCA or a component-count mismatch.
 FrameMatrix Reproject(const Pca& pca, const Eigen::Ref<const FrameMatrix>& scores);

@@ -4,8 +4,8 @@
 /// @file
 /// Changing the time axis of a series: resampling onto a uniform grid
 /// (ResampleToRate, StreamingResampler), time normalisation to a fixed number
-/// of frames (NormalizeLength, seed 002 §3), and downsampling by picking or
-/// averaging frames (Downsample, StreamingDownsampler, seed 000 §9.1).
+/// of frames (NormalizeLength, seed 002 section 3), and downsampling by picking or
+/// averaging frames (Downsample, StreamingDownsampler, seed 000 section 9.1).
 ///
 /// Times are the series' own: TimeSeries::Time(t) for a rate series
 /// (start + t / rate) or its timestamps, so irregular timestamps are handled.
@@ -58,9 +58,9 @@ struct ResampleOptions {
 /// @throws InvalidArgument when rate_hz is not positive and finite.
 void Validate(const ResampleOptions& options);
 
-/// The series on the uniform grid u_k = t_0 + k / rate_hz, k = 0, 1, …, up to
+/// The series on the uniform grid u_k = t_0 + k / rate_hz, k = 0, 1, ..., up to
 /// and including the last u_k that does not exceed the time of the last input
-/// frame t_{T−1} (no extrapolation past the last frame, so the output never
+/// frame t_{T-1} (no extrapolation past the last frame, so the output never
 /// invents data). The result is a rate series at rate_hz starting at t_0 with
 /// the same channels. u_k is computed as t_0 + k / rate_hz (not by
 /// accumulation), so a grid time that equals an input time in exact
@@ -69,7 +69,7 @@ void Validate(const ResampleOptions& options);
 TimeSeries ResampleToRate(const TimeSeries& series, const ResampleOptions& options);
 
 /// ResampleToRate one input frame at a time. Output frame k is emitted by the
-/// Push of the first input frame whose time is ≥ u_k (the frame that closes
+/// Push of the first input frame whose time is >= u_k (the frame that closes
 /// the interval around u_k), so the latency is at most one input frame, and
 /// Finish() emits nothing more: the sequence of all emitted frames equals
 /// ResampleToRate over the pushed frames exactly (bit for bit; the same
@@ -111,22 +111,22 @@ class StreamingResampler {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Time normalisation (seed 002 §3: the trajectories are used "after
+/// Time normalisation (seed 002 section 3: the trajectories are used "after
 /// interpolation, normalization in time (same number of data for each time
 /// series)"): `frames` output frames at the equally spaced positions
-/// s_j = j·(T − 1)/(frames − 1), j = 0 … frames − 1, of the frame index,
+/// s_j = j*(T - 1)/(frames - 1), j = 0 ... frames - 1, of the frame index,
 /// covering the first and last input frames inclusive, linearly interpolated
 /// (NaN as kLinear). s_j is computed in exact integer arithmetic, so
 /// positions that fall on input frames copy them exactly. As
-/// numpy.interp(numpy.linspace(0, T − 1, frames), numpy.arange(T), x).
+/// numpy.interp(numpy.linspace(0, T - 1, frames), numpy.arange(T), x).
 /// Batch only: the positions depend on T, which a stream does not know.
 /// @throws InvalidArgument when T < 2 or frames < 2.
 FrameMatrix NormalizeLength(const Eigen::Ref<const FrameMatrix>& frames, Eigen::Index num_frames);
 
 /// The same on a series, by time: the output times are
-/// t_0 + j·(t_{T−1} − t_0)/(frames − 1) (the last exactly t_{T−1}), and the
+/// t_0 + j*(t_{T-1} - t_0)/(frames - 1) (the last exactly t_{T-1}), and the
 /// values are interpolated in time, so irregular timestamps are honoured. The
-/// result is a rate series at (frames − 1)/(t_{T−1} − t_0) Hz starting at t_0
+/// result is a rate series at (frames - 1)/(t_{T-1} - t_0) Hz starting at t_0
 /// with the same channels. For a rate series this equals the FrameMatrix form
 /// up to rounding.
 /// @throws InvalidArgument when T < 2 or frames < 2.
@@ -134,7 +134,7 @@ TimeSeries NormalizeLength(const TimeSeries& series, Eigen::Index num_frames);
 
 /// How Downsample forms an output frame.
 enum class DownsampleMethod {
-  /// Keep one input frame: seed 000 §9.1 lowers the sampling rate to emulate
+  /// Keep one input frame: seed 000 section 9.1 lowers the sampling rate to emulate
   /// missing data, so real frames are kept and nothing is blended.
   kPick,
   /// The per-channel NaN-aware mean of the frames of each block.
@@ -149,8 +149,8 @@ DownsampleMethod ParseDownsampleMethod(std::string_view name);
 /// Options of Downsample and StreamingDownsampler: exactly one of `factor`
 /// and `rate_hz` is set (non-zero).
 struct DownsampleOptions {
-  /// Keep every factor-th frame (≥ 1): blocks are frames [k·f, (k + 1)·f),
-  /// by index. kPick keeps frame k·f; kMean averages the block, including the
+  /// Keep every factor-th frame (>= 1): blocks are frames [k*f, (k + 1)*f),
+  /// by index. kPick keeps frame k*f; kMean averages the block, including the
   /// last, shorter block (no frame is dropped). The output frame has the time
   /// of the block's first frame.
   int factor = 0;
@@ -160,8 +160,8 @@ struct DownsampleOptions {
   /// first frame of the block, i.e. the frame at or after u_k (the same frame
   /// for several k across a gap in timestamps); kMean averages the block (NaN
   /// for an empty block, which only a gap can make). "At or after" tolerates
-  /// rounding: t_i ≥ u_k − 1e-9 / rate_hz. The output is a rate series at
-  /// rate_hz starting at t_0, so seed 000 §9.1's 1/2, 1, 3, 5 and 7 Hz work on
+  /// rounding: t_i >= u_k - 1e-9 / rate_hz. The output is a rate series at
+  /// rate_hz starting at t_0, so seed 000 section 9.1's 1/2, 1, 3, 5 and 7 Hz work on
   /// any input rate; when rate_hz divides the input rate this is `factor`.
   double rate_hz = 0;
   DownsampleMethod method = DownsampleMethod::kPick;

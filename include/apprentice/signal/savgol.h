@@ -2,7 +2,7 @@
 #pragma once
 
 /// @file
-/// Savitzky–Golay filter (A. Savitzky and M. J. E. Golay, "Smoothing and
+/// Savitzky-Golay filter (A. Savitzky and M. J. E. Golay, "Smoothing and
 /// differentiation of data by simplified least squares procedures", Analytical
 /// Chemistry 36(8), 1964): each output is the value (or derivative) at the
 /// window centre of the least-squares polynomial of degree `polyorder` fitted
@@ -28,9 +28,9 @@ namespace apprentice::signal {
 
 /// Options of SavgolFilter and StreamingSavgol.
 struct SavgolOptions {
-  int window = 5;                     ///< Odd, ≥ 1.
-  int polyorder = 2;                  ///< 0 ≤ polyorder < window.
-  int deriv = 0;                      ///< Derivative order, 0 ≤ deriv ≤ polyorder.
+  int window = 5;                     ///< Odd, >= 1.
+  int polyorder = 2;                  ///< 0 <= polyorder < window.
+  int deriv = 0;                      ///< Derivative order, 0 <= deriv <= polyorder.
   double delta = 1.0;                 ///< Frame spacing for derivatives (seconds per frame), > 0.
   EdgeMode mode = EdgeMode::kInterp;  ///< scipy.signal.savgol_filter's default.
   double cval = 0.0;                  ///< Value past the ends for kConstant (NaN allowed).
@@ -41,7 +41,7 @@ struct SavgolOptions {
 ///   finite, or an infinite cval.
 void Validate(const SavgolOptions& options);
 
-/// The `window` correlation coefficients: output t = Σ_j c[j]·x[t − window/2 + j]
+/// The `window` correlation coefficients: output t = Sigma_j c[j]*x[t - window/2 + j]
 /// (scipy.signal.savgol_coeffs(..., use='dot')). The mode and cval are unused.
 Eigen::VectorXd SavgolCoefficients(const SavgolOptions& options);
 
@@ -59,8 +59,8 @@ void SavgolFilter(const Eigen::Ref<const FrameMatrix>& frames, const SavgolOptio
 TimeSeries SavgolFilter(const TimeSeries& series, const SavgolOptions& options = {});
 
 /// The filter one frame at a time. Output frame t is returned by the Push of
-/// frame t + window/2, except with kInterp, where outputs 0 … window/2 all come
-/// with frame window − 1 (the first window is fitted as a whole). Flush()
+/// frame t + window/2, except with kInterp, where outputs 0 ... window/2 all come
+/// with frame window - 1 (the first window is fitted as a whole). Flush()
 /// returns the rest and resets; with kInterp it throws InvalidArgument (and
 /// resets) for a sequence shorter than the window. Bit-identical to
 /// SavgolFilter; no allocation after construction.

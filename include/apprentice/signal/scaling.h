@@ -2,22 +2,22 @@
 #pragma once
 
 /// @file
-/// Per-channel affine scaling x' = (x − offset) / scale, fitted on training
+/// Per-channel affine scaling x' = (x - offset) / scale, fitted on training
 /// sequences and applied unchanged to new data (recognition, streaming), so
 /// the parameters are stored with a model.
 ///
-/// - **Min–max** (seed 001 §4.3): the minimum and maximum of each channel are
+/// - **Min-max** (seed 001 section 4.3): the minimum and maximum of each channel are
 ///   found for each training sequence, then averaged over the sequences:
-///   offset = mean of the per-sequence minima, scale = mean of the maxima −
-///   offset, so x' = (x − x_min) / (x_max − x_min). New data can fall outside
+///   offset = mean of the per-sequence minima, scale = mean of the maxima -
+///   offset, so x' = (x - x_min) / (x_max - x_min). New data can fall outside
 ///   [0, 1]; nothing is clipped.
 /// - **Z-score**: offset = mean, scale = population standard deviation
 ///   (ddof = 0, numpy.nanstd), pooled over all frames of all training
 ///   sequences (sklearn.preprocessing.StandardScaler).
 ///
 /// Fitting ignores NaN; a sequence in which a channel is entirely NaN does not
-/// count for that channel's min–max averages. A zero range or standard
-/// deviation gives scale 1 (x' = x − offset, no NaN or infinity). Applying
+/// count for that channel's min-max averages. A zero range or standard
+/// deviation gives scale 1 (x' = x - offset, no NaN or infinity). Applying
 /// keeps NaN as NaN.
 ///
 /// The JSON form, for model files (io/signal_file.h reads and writes it from
@@ -83,7 +83,7 @@ class ScalingFitter {
  private:
   ScalingType type_;
   Eigen::Index num_channels_;
-  // Min–max: sums of per-sequence minima and maxima, and how many sequences
+  // Min-max: sums of per-sequence minima and maxima, and how many sequences
   // had a value. Z-score: count, mean and sum of squared deviations (Chan et
   // al.'s pairwise update, one sequence at a time).
   Eigen::VectorXd sum_min_, sum_max_, mean_, m2_;
@@ -96,17 +96,17 @@ class ScalingFitter {
 ///   channel without any value.
 Scaling FitScaling(ScalingType type, std::span<const TimeSeries> sequences);
 
-/// (x − offset) / scale for every frame.
+/// (x - offset) / scale for every frame.
 /// @throws InvalidArgument for invalid parameters or a channel-count mismatch.
 FrameMatrix ApplyScaling(const Scaling& scaling, const Eigen::Ref<const FrameMatrix>& frames);
 /// The same on a series: same channels and time axis.
 TimeSeries ApplyScaling(const Scaling& scaling, const TimeSeries& series);
-/// One frame (the streaming form, no latency): out[c] = (in[c] − offset[c]) / scale[c].
+/// One frame (the streaming form, no latency): out[c] = (in[c] - offset[c]) / scale[c].
 /// `in` and `out` may be the same. For speed the parameters are not validated
 /// again here: call Validate once (fitted and parsed parameters already are).
 /// @throws InvalidArgument for wrong sizes.
 void ApplyScaling(const Scaling& scaling, std::span<const double> in, std::span<double> out);
-/// The inverse, x = x'·scale + offset (e.g. to report generated trajectories in
+/// The inverse, x = x'*scale + offset (e.g. to report generated trajectories in
 /// the original units). @throws like ApplyScaling.
 FrameMatrix InvertScaling(const Scaling& scaling, const Eigen::Ref<const FrameMatrix>& frames);
 

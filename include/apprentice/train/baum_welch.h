@@ -2,7 +2,7 @@
 #pragma once
 
 /// @file
-/// Baum–Welch (EM) training of an Hmm over many sequences of different lengths.
+/// Baum-Welch (EM) training of an Hmm over many sequences of different lengths.
 
 #include <cstdint>
 #include <span>
@@ -18,12 +18,12 @@ namespace apprentice::train {
 struct BaumWelchOptions {
   int max_iterations = 100;  ///< Parameter updates at most.
   /// Stop when an update raises the log-likelihood by less than
-  /// tolerance · |log-likelihood| (relative), or lowers it. A negative value
+  /// tolerance * |log-likelihood| (relative), or lowers it. A negative value
   /// never stops early (exactly max_iterations updates, as benchmarks need).
   double tolerance = 1e-6;
   bool update_initial = true;      ///< false = initial probabilities frozen.
   bool update_transitions = true;  ///< false = transitions (and exits) frozen.
-  bool update_emission = true;     ///< false = emissions frozen (seed 001 §3.3).
+  bool update_emission = true;     ///< false = emissions frozen (seed 001 section 3.3).
   models::EmissionTrainingOptions emission;
   Reporter* reporter = nullptr;  ///< Progress "baum-welch", one unit per iteration.
 };
@@ -31,9 +31,9 @@ struct BaumWelchOptions {
 /// Sufficient statistics of one E-step over some sequences: a mergeable sum,
 /// so the same code reduces across threads (in a fixed order) or processes.
 ///
-/// Σξ is kept on the chain's non-zero transitions only (`transition_values`,
-/// O(nnz)) when the chain uses the sparse kernels — networks of many
-/// submodels — and as an N × N matrix (`transitions`) otherwise. Posteriors
+/// Sigmaxi is kept on the chain's non-zero transitions only (`transition_values`,
+/// O(nnz)) when the chain uses the sparse kernels -- networks of many
+/// submodels -- and as an N x N matrix (`transitions`) otherwise. Posteriors
 /// given in the other layout are accepted (the missing one is then allocated
 /// on first use) and the M-step sums both.
 template <models::EmissionModel E>
@@ -56,12 +56,12 @@ struct Statistics {
 
   double log_likelihood = 0.0;
   int64_t sequences = 0;
-  Eigen::VectorXd initial;      ///< Σ γ_0
-  Eigen::MatrixXd transitions;  ///< Σ ξ, N × N (dense chains; 0 × 0 if unused)
-  /// Σ ξ on the chain's non-zeros in SparseTransitions row order (sparse
+  Eigen::VectorXd initial;      ///< Sigma gamma_0
+  Eigen::MatrixXd transitions;  ///< Sigma xi, N x N (dense chains; 0 x 0 if unused)
+  /// Sigma xi on the chain's non-zeros in SparseTransitions row order (sparse
   /// chains; empty if unused).
   Eigen::VectorXd transition_values;
-  Eigen::VectorXd exits;  ///< Σ γ_{T−1}
+  Eigen::VectorXd exits;  ///< Sigma gamma_{T-1}
   typename E::Accumulator emission;
 };
 
@@ -87,7 +87,7 @@ models::Hmm<E> Maximization(const models::Hmm<E>& hmm, const Statistics<E>& stat
 template <models::EmissionModel E>
 struct BaumWelchResult {
   models::Hmm<E> model;
-  /// log p(sequences) of the model after k updates, k = 0, 1, …: one entry
+  /// log p(sequences) of the model after k updates, k = 0, 1, ...: one entry
   /// per E-step performed (EM never lowers it; tests check).
   std::vector<double> log_likelihoods;
   int updates = 0;         ///< Parameter updates applied.
@@ -97,7 +97,7 @@ struct BaumWelchResult {
   std::vector<Eigen::Index> states_without_data;
 };
 
-/// Baum–Welch (Rabiner 1989 §III.C; multiple sequences §V.B, eqs. 109–110).
+/// Baum-Welch (Rabiner 1989 section III.C; multiple sequences section V.B, eqs. 109-110).
 template <models::EmissionModel E>
 BaumWelchResult<E> BaumWelch(const models::Hmm<E>& start,
                              std::span<const typename E::Sequence> sequences,

@@ -2,7 +2,7 @@
 #pragma once
 
 /// @file
-/// Starting models for Baum–Welch: chain topologies and emission initialisers.
+/// Starting models for Baum-Welch: chain topologies and emission initialisers.
 
 #include <cstdint>
 #include <span>
@@ -14,24 +14,24 @@ namespace apprentice::train {
 
 /// Ergodic chain: uniform initial probabilities, self-transition `stay`, the
 /// rest spread evenly over the other states (the harness's rule E: stay 0.5).
-/// @throws InvalidArgument unless n ≥ 1 and 0 ≤ stay ≤ 1 (stay = 1 when n = 1).
+/// @throws InvalidArgument unless n >= 1 and 0 <= stay <= 1 (stay = 1 when n = 1).
 models::StateChain ErgodicChain(Eigen::Index n, double stay = 0.5);
 
 /// Left-to-right chain with jumps of at most `max_jump` states: start in state
-/// 0; from state i stay with `stay`, move to each of i+1 … i+max_jump with an
+/// 0; from state i stay with `stay`, move to each of i+1 ... i+max_jump with an
 /// equal share of the rest; the last state is absorbing. Zeros elsewhere stay
 /// zero under training.
-/// @throws InvalidArgument unless n ≥ 1, max_jump ≥ 1 and 0 < stay < 1.
+/// @throws InvalidArgument unless n >= 1, max_jump >= 1 and 0 < stay < 1.
 models::StateChain LeftToRightChain(Eigen::Index n, int max_jump = 1, double stay = 0.9);
 
 /// `chain` restricted to a user's structure (issue 3: "any user mask;
 /// initial-state constraints"): every transition where `mask(i, j)` is 0
 /// becomes 0, and with `initial_states` not empty only those states may
-/// start. Rows (with their exit probability) and π are renormalised over what
-/// is left; a row or π left with nothing but allowed entries is spread evenly
-/// over them. Baum–Welch keeps zeros zero, so the structure holds through
-/// training. An empty `mask` (0 × 0) allows every transition.
-/// @throws InvalidArgument unless the mask is N × N of 0s and 1s, every state
+/// start. Rows (with their exit probability) and pi are renormalised over what
+/// is left; a row or pi left with nothing but allowed entries is spread evenly
+/// over them. Baum-Welch keeps zeros zero, so the structure holds through
+/// training. An empty `mask` (0 x 0) allows every transition.
+/// @throws InvalidArgument unless the mask is N x N of 0s and 1s, every state
 ///   keeps a successor or an exit, and every initial state is in [0, N).
 models::StateChain ConstrainChain(const models::StateChain& chain, const Eigen::MatrixXd& mask,
                                   std::span<const Eigen::Index> initial_states = {});

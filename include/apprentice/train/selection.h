@@ -3,7 +3,7 @@
 
 /// @file
 /// Supervised estimation from labelled state sequences, and model selection
-/// by BIC/AIC over a range of state counts (seed 002 §3.2: 1..20 states).
+/// by BIC/AIC over a range of state counts (seed 002 section 3.2: 1..20 states).
 
 #include <cstdint>
 #include <span>
@@ -41,21 +41,21 @@ models::Hmm<E> SupervisedEstimate(const models::Hmm<E>& shape,
 
 /// Free parameters of the chain, as BIC counts them: for the initial
 /// distribution and each transition row (with its exit probability), the
-/// number of non-zero entries minus one — structural zeros stay zero under
+/// number of non-zero entries minus one -- structural zeros stay zero under
 /// training (Maximization), so they are not parameters. An ergodic chain has
-/// N − 1 + N(N − 1); a left-to-right chain with jumps of at most J has
-/// Σ_i min(J, N − 1 − i) (the start is fixed, the last state absorbing).
+/// N - 1 + N(N - 1); a left-to-right chain with jumps of at most J has
+/// Sigma_i min(J, N - 1 - i) (the start is fixed, the last state absorbing).
 int64_t ChainFreeParameters(const models::StateChain& chain);
 
 /// Free parameters of an emission (docs: table per emission kind), with
 /// N states, D dimensions, K components, M symbols:
-/// - categorical N(M − 1);
+/// - categorical N(M - 1);
 /// - diagonal Gaussian 2ND (means and variances);
 /// - full Gaussian N(D + D(D + 1)/2) (means and a symmetric covariance);
-/// - mixture of K diagonal Gaussians N(K − 1 + 2KD);
-/// - mixture of K full Gaussians N(K − 1 + K(D + D(D + 1)/2));
-/// - product of C categorical channels N Σ_c (M_c − 1);
-/// - classifier confusion N(C − 1) when trainable, else 0 (fixed, not fitted);
+/// - mixture of K diagonal Gaussians N(K - 1 + 2KD);
+/// - mixture of K full Gaussians N(K - 1 + K(D + D(D + 1)/2));
+/// - product of C categorical channels N Sigma_c (M_c - 1);
+/// - classifier confusion N(C - 1) when trainable, else 0 (fixed, not fitted);
 /// - scaled classifier posteriors 0 (the classifier is fixed).
 int64_t EmissionFreeParameters(const models::CategoricalEmission& e);
 int64_t EmissionFreeParameters(const models::GaussianDiagEmission& e);
@@ -66,14 +66,14 @@ int64_t EmissionFreeParameters(const models::ProductCategoricalEmission& e);
 int64_t EmissionFreeParameters(const models::ClassifierPosteriorEmission& e);
 int64_t EmissionFreeParameters(const models::ScaledPosteriorEmission& e);
 
-/// n_p of seed 002 §3.2 eq. (1): chain plus emission parameters.
+/// n_p of seed 002 section 3.2 eq. (1): chain plus emission parameters.
 template <models::EmissionModel E>
 int64_t FreeParameters(const models::Hmm<E>& hmm) {
   return ChainFreeParameters(hmm.chain()) + EmissionFreeParameters(hmm.emission());
 }
 
-/// BIC = −2 log L + k log(frames) (seed 002 §3.2 eq. (1), T = frames);
-/// AIC = −2 log L + 2k (Akaike 1974). Lower is better.
+/// BIC = -2 log L + k log(frames) (seed 002 section 3.2 eq. (1), T = frames);
+/// AIC = -2 log L + 2k (Akaike 1974). Lower is better.
 double Bic(double log_likelihood, int64_t parameters, int64_t frames);
 double Aic(double log_likelihood, int64_t parameters);
 
@@ -81,7 +81,7 @@ enum class Criterion { kBic, kAic };
 
 struct SelectionOptions {
   /// Topology, start options (seed, variance floor, mixture components),
-  /// restarts per state count and the Baum–Welch options of every fit.
+  /// restarts per state count and the Baum-Welch options of every fit.
   RestartOptions fit;
   Criterion criterion = Criterion::kBic;  ///< Which score picks `best`.
 };
@@ -104,7 +104,7 @@ struct SelectionResult {
   size_t best = 0;                     ///< Row with the lowest criterion; ties to fewer states.
 };
 
-/// Fits one model per state count in [min_states, max_states] (seed 002 §3.2:
+/// Fits one model per state count in [min_states, max_states] (seed 002 section 3.2:
 /// "from one state to 20 states, and the model with the minimum score is
 /// retained"), each by FitWithRestarts, and scores each by BIC and AIC.
 /// The state counts run in parallel (OpenMP, dynamic schedule); every fit's
