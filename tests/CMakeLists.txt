@@ -59,6 +59,7 @@ add_subdirectory(pbd)
 add_subdirectory(report)
 add_subdirectory(demonstrator)
 add_subdirectory(cli)
+add_subdirectory(hostile)
 
 # Install + find_package from a user's project (skipped under sanitizers: the
 # consumer is built without them).
