@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/io/archive.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
+#include <Eigen/Cholesky>
 
 #include "apprentice/core/error.h"
 
@@ -21,6 +24,70 @@ std::string QuotedList(const Names& names) {
 }
 
 std::string Shown(const JsonValue& v) { return QuoteFound(v.raw().dump()); }
+
+// "a", "b" or "c".
+template <class Names>
+std::string OrList(const Names& names) {
+  std::string list;
+  const size_t n = std::size(names);
+  size_t k = 0;
+  for (const auto& name : names) {
+    list += fmt::format("{}\"{}\"", k == 0 ? "" : k + 1 == n ? " or " : ", ", name);
+    ++k;
+  }
+  return list;
+}
+
+void CheckProbabilityEntries(const JsonValue& v, const Eigen::Ref<const Eigen::VectorXd>& x) {
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    if (x(i) < 0 || x(i) > 1) {
+      v.At(static_cast<size_t>(i))
+          .Fail(fmt::format("probability {}, expected a value in [0, 1]", x(i)));
+    }
+  }
+}
+
+// A covariance as the parser reads it: D x D finite numbers, symmetric within
+// `tolerance` relative to the geometric mean of the two diagonal entries, and
+// positive definite (its Cholesky factorisation succeeds with a positive
+// diagonal), each failure located at its JSON pointer.
+Eigen::MatrixXd ReadCovariance(const JsonValue& v, Eigen::Index d, double tolerance) {
+  Eigen::MatrixXd c = v.Matrix(d, d);
+  for (Eigen::Index a = 0; a < d; ++a) {
+    for (Eigen::Index b = 0; b < a; ++b) {
+      const double scale = std::sqrt(std::abs(c(a, a) * c(b, b)));
+      if (!(std::abs(c(a, b) - c(b, a)) <= tolerance * scale)) {
+        v.At(static_cast<size_t>(a))
+            .At(static_cast<size_t>(b))
+            .Fail(fmt::format("covariance entry {} differs from its transpose entry ({}, {}) = {}, "
+                              "expected a symmetric matrix",
+                              c(a, b), b, a, c(b, a)));
+      }
+    }
+  }
+  Eigen::LLT<Eigen::MatrixXd> llt(c);
+  if (llt.info() != Eigen::Success || !(llt.matrixLLT().diagonal().minCoeff() > 0.0)) {
+    v.Fail(
+        "covariance is not positive definite (its Cholesky factorisation fails), expected a "
+        "symmetric positive-definite matrix");
+  }
+  return c;
+}
+
+// One matrix of `rows` x `cols` with the entries' constraints of `spec`.
+Eigen::MatrixXd ReadMatrixAs(const JsonValue& v, Eigen::Index rows, Eigen::Index cols,
+                             const MatrixSpec& spec) {
+  if (spec.symmetry_tolerance > 0) return ReadCovariance(v, cols, spec.symmetry_tolerance);
+  if (spec.sum_tolerance > 0) return v.StochasticMatrix(rows, cols, spec.sum_tolerance);
+  if (spec.positive) return v.PositiveMatrix(rows, cols);
+  Eigen::MatrixXd m = v.Matrix(rows, cols);
+  if (spec.probability) {
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      CheckProbabilityEntries(v.At(static_cast<size_t>(r)), m.row(r).transpose());
+    }
+  }
+  return m;
+}
 
 double Checked(const JsonValue& v, const Limits& limits) {
   const double d = v.Number();
@@ -125,30 +192,89 @@ std::optional<size_t> JsonReader::ReadChoice(std::string_view name,
   for (size_t k = 0; k < names.size(); ++k) {
     if (names[k] == s) return k;
   }
-  // "a", "b" or "c".
-  std::string list;
-  for (size_t k = 0; k < names.size(); ++k) {
-    list += fmt::format("{}\"{}\"", k == 0 ? "" : k + 1 == names.size() ? " or " : ", ", names[k]);
-  }
-  v->Fail(fmt::format("expected {}, found {}", list, QuoteFound(s)));
+  v->Fail(fmt::format("expected {}, found {}", OrList(names), QuoteFound(s)));
 }
+
+size_t JsonReader::ReadTag(std::string_view tag, const VariantSpec& spec) {
+  auto v = Get(tag);
+  if (!v) value_.Fail(fmt::format("missing member \"{}\", expected {}", tag, OrList(spec.names)));
+  const std::string s = v->String();
+  for (size_t k = 0; k < spec.names.size(); ++k) {
+    if (spec.names[k] == s) return k;
+  }
+  v->Fail(fmt::format("{} \"{}\", expected {}", spec.what, s, OrList(spec.names)));
+}
+
+void JsonReader::CheckOnly(std::string_view tag, const std::vector<std::string>& names) const {
+  std::vector<std::string> allowed{std::string(tag)};
+  allowed.insert(allowed.end(), names.begin(), names.end());
+  CheckMembers(value_, allowed);
+}
+
+void JsonReader::Integers(std::string_view name, std::vector<int>& x, size_t size, int lo, int hi) {
+  auto v = Get(name);
+  if (!v) return;
+  v->ArraySize(size);
+  std::vector<int> out(size);
+  for (size_t i = 0; i < size; ++i) out[i] = static_cast<int>(v->At(i).Int(lo, hi));
+  x = std::move(out);
+}
+
+void JsonReader::Names(std::string_view name, std::vector<std::string>& x, size_t size) {
+  Known(name);
+  auto v = value_.Find(name);
+  if (!v) return;
+  v->ArraySize(size);
+  std::vector<std::string> out;
+  std::set<std::string> seen;
+  for (size_t i = 0; i < size; ++i) {
+    std::string s = v->At(i).Name();
+    if (!seen.insert(s).second) {
+      v->At(i).Fail(fmt::format("state name \"{}\" appears twice, expected unique names", s));
+    }
+    out.push_back(std::move(s));
+  }
+  x = std::move(out);
+}
+
+bool JsonReader::Present(std::string_view name, bool) { return value_.Find(name).has_value(); }
 
 void JsonReader::Flag(std::string_view name, bool& x) {
   if (auto v = Get(name)) x = v->Bool();
 }
 
-void JsonReader::Vector(std::string_view name, Eigen::VectorXd& x, const VectorSpec& spec) {
-  auto v = Get(name);
-  if (!v) return;
+namespace {
+
+Eigen::VectorXd ReadVectorAs(const JsonValue& v, const VectorSpec& spec) {
+  if (spec.sum_tolerance > 0 && spec.size)
+    return v.ProbabilityVector(*spec.size, spec.sum_tolerance);
   if (!spec.positive) {
-    x = v->Vector(spec.size);
-    return;
+    Eigen::VectorXd x = v.Vector(spec.size);
+    if (spec.probability) CheckProbabilityEntries(v, x);
+    return x;
   }
-  const size_t n = v->ArraySize(spec.size ? std::optional<size_t>(static_cast<size_t>(*spec.size))
-                                          : std::nullopt);
+  const size_t n = v.ArraySize(spec.size ? std::optional<size_t>(static_cast<size_t>(*spec.size))
+                                         : std::nullopt);
   Eigen::VectorXd out(static_cast<Eigen::Index>(n));
-  for (size_t i = 0; i < n; ++i) out(static_cast<Eigen::Index>(i)) = v->At(i).Positive();
-  x = std::move(out);
+  for (size_t i = 0; i < n; ++i) out(static_cast<Eigen::Index>(i)) = v.At(i).Positive();
+  return out;
+}
+
+}  // namespace
+
+void JsonReader::Vector(std::string_view name, Eigen::VectorXd& x, const VectorSpec& spec) {
+  if (auto v = Get(name)) x = ReadVectorAs(*v, spec);
+}
+
+void JsonReader::OptionalVector(std::string_view name, std::optional<Eigen::VectorXd>& x,
+                                const VectorSpec& spec) {
+  Known(name);
+  auto v = value_.Find(name);
+  if (v) {
+    x = ReadVectorAs(*v, spec);
+  } else {
+    x.reset();
+  }
 }
 
 void JsonReader::Matrix(std::string_view name, Eigen::MatrixXd& x, const MatrixSpec& spec) {
@@ -164,7 +290,37 @@ void JsonReader::Matrix(std::string_view name, Eigen::MatrixXd& x, const MatrixS
                           spec.row_text, rows));
     }
   }
-  x = v->Matrix(rows, spec.cols);
+  x = ReadMatrixAs(*v, rows, spec.cols, spec);
+}
+
+void JsonReader::Matrices(std::string_view name, std::vector<Eigen::MatrixXd>& xs, size_t count,
+                          const MatrixSpec& spec, std::span<const int> cols) {
+  auto v = Get(name);
+  if (!v) return;
+  v->ArraySize(count);
+  std::vector<Eigen::MatrixXd> out;
+  out.reserve(count);
+  for (size_t i = 0; i < count; ++i) {
+    out.push_back(
+        ReadMatrixAs(v->At(i), spec.rows.value_or(0), cols.empty() ? spec.cols : cols[i], spec));
+  }
+  xs = std::move(out);
+}
+
+void JsonReader::MatrixLists(std::string_view name, std::vector<std::vector<Eigen::MatrixXd>>& xs,
+                             size_t outer, size_t inner, const MatrixSpec& spec) {
+  auto v = Get(name);
+  if (!v) return;
+  v->ArraySize(outer);
+  std::vector<std::vector<Eigen::MatrixXd>> out(outer);
+  for (size_t i = 0; i < outer; ++i) {
+    JsonValue list = v->At(i);
+    list.ArraySize(inner);
+    for (size_t j = 0; j < inner; ++j) {
+      out[i].push_back(ReadMatrixAs(list.At(j), spec.rows.value_or(0), spec.cols, spec));
+    }
+  }
+  xs = std::move(out);
 }
 
 size_t JsonReader::ListSize(const JsonValue& v) {

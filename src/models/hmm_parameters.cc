@@ -12,6 +12,7 @@
 #include "apprentice/models/emissions.h"
 #include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/emissions_full.h"
+#include "apprentice/models/hmm_description.h"
 
 namespace apprentice::models {
 namespace {
@@ -47,12 +48,22 @@ void CheckEmissionStates(const char* type, Eigen::Index found, Eigen::Index n) {
 
 }  // namespace
 
-std::string EmissionKindName(size_t index) {
-  static constexpr const char* kNames[] = {
-      "categorical", "gaussian-diag",       "gaussian-full",       "gmm-diag",
-      "gmm-full",    "product-categorical", "classifier-posterior"};
-  static_assert(std::size(kNames) == std::variant_size_v<EmissionParameters>);
-  return kNames[index];
+std::string EmissionKindName(size_t index) { return std::string(kEmissionKindNames[index]); }
+
+std::optional<MemberProblem> ExitRowProblem(const HmmParameters& h) {
+  if (!h.exit) return std::nullopt;
+  const Eigen::Index n = h.num_states();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    // The exit, then the row in index order, so that the check is reproducible.
+    double sum = (*h.exit)(i);
+    for (Eigen::Index j = 0; j < n; ++j) sum += h.transitions(i, j);
+    if (std::abs(sum - 1.0) > kStochasticTolerance) {
+      return MemberProblem{"transmat", i,
+                        fmt::format("row sums to {:.12g} with exit {}, expected 1 (within {:g})",
+                                    sum - (*h.exit)(i), (*h.exit)(i), kStochasticTolerance)};
+    }
+  }
+  return std::nullopt;
 }
 
 std::string EmissionTypeName(const EmissionParameters& emission) {

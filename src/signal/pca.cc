@@ -22,7 +22,7 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kOrthonormalTolerance = 1e-8;
 constexpr double kRatioSumTolerance = 1e-9;
 
-using Problem = PcaProblem;
+using Problem = MemberProblem;
 
 std::optional<Problem> Check(const Pca& p) {
   const Eigen::Index d = p.mean.size(), k = p.components.rows();
@@ -155,7 +155,7 @@ void Validate(const PcaOptions& options) {
   }
 }
 
-std::optional<PcaProblem> FindProblem(const Pca& pca) { return Check(pca); }
+std::optional<MemberProblem> FindProblem(const Pca& pca) { return Check(pca); }
 
 void Validate(const Pca& pca) {
   if (auto problem = Check(pca)) {

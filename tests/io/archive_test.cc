@@ -5,6 +5,8 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <variant>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -90,6 +92,66 @@ void Describe(A& a, Model& m) {
     }
     return std::nullopt;
   });
+}
+
+// A tagged union of two shapes, lists of matrices, optional members and names:
+// the member kinds of the "hmm" model file, on a type of the test's own.
+struct Circle {
+  Eigen::MatrixXd radii;  // 1 x k, positive
+};
+struct Polygons {
+  std::vector<Eigen::MatrixXd> corners;               // per polygon: its own count x 2
+  std::vector<std::vector<Eigen::MatrixXd>> spreads;  // n lists of 2 covariances 2 x 2
+};
+using Shape = std::variant<Circle, Polygons>;
+constexpr std::array<std::string_view, 2> kShapeNames = {"circle", "polygons"};
+
+struct Drawing {
+  Eigen::VectorXd mix;                  // a probability vector
+  std::optional<Eigen::VectorXd> fade;  // optional, entries in [0, 1]
+  Shape shape;
+  std::vector<std::string> labels;  // optional, unique
+};
+
+template <class A>
+void Describe(A& a, Circle& c, int) {
+  int k = static_cast<int>(c.radii.cols());
+  a.Count("k", k, 1, 10);
+  a.Matrix("radii", c.radii, {.what = "radii", .rows = 1, .cols = k, .positive = true});
+}
+
+template <class A>
+void Describe(A& a, Polygons& p, int n) {
+  std::vector<int> sides;
+  for (const auto& c : p.corners) sides.push_back(static_cast<int>(c.rows()));
+  a.Integers("sides", sides, static_cast<size_t>(n), 3, 8);
+  // Transposed here: sides x 2 per polygon, as columns-per-element of a 2-row list.
+  std::vector<Eigen::MatrixXd> t;
+  for (const auto& c : p.corners) t.push_back(c.transpose());
+  a.Matrices("corners", t, static_cast<size_t>(n), {.what = "corners", .rows = 2}, sides);
+  p.corners.clear();
+  for (const auto& c : t) p.corners.push_back(c.transpose());
+  a.MatrixLists("spreads", p.spreads, static_cast<size_t>(n), 2,
+                {.what = "spreads", .rows = 2, .cols = 2, .symmetry_tolerance = 1e-9});
+}
+
+template <class A>
+void Describe(A& a, Shape& s, int n) {
+  a.Variant("type", s, {.names = kShapeNames, .what = "shape type"},
+            [n](auto& archive, auto& alternative) { Describe(archive, alternative, n); });
+}
+
+template <class A>
+void Describe(A& a, Drawing& d) {
+  int n = static_cast<int>(d.mix.size());
+  a.Count("n", n, 1, 4);
+  // A faded drawing's mix need not sum to 1 (Present tells before "fade" is read).
+  const bool faded = a.Present("fade", d.fade.has_value());
+  a.Vector("mix", d.mix,
+           {.what = "mix", .size = n, .probability = faded, .sum_tolerance = faded ? 0.0 : 1e-9});
+  a.OptionalVector("fade", d.fade, {.what = "fade", .size = n, .probability = true});
+  a.Object("shape", d.shape, n);
+  a.Names("labels", d.labels, static_cast<size_t>(n));
 }
 
 }  // namespace archive_test
@@ -330,6 +392,99 @@ TEST(ArchiveTest, FieldCheckerNamesTheDottedPath) {
   r.leaves.clear();
   EXPECT_EQ(InvalidArgumentMessage([&] { check(r); }),
             "leaves: expected at least one element, found none");
+}
+
+}  // namespace
+}  // namespace apprentice::io
+
+namespace apprentice::io {
+namespace {
+
+using archive_test::Drawing;
+
+Drawing ReadDrawing(const std::string& text) {
+  const JsonDocument doc = ParseJson(text, "d.json");
+  Drawing d;
+  JsonReader reader(doc.root(), Presence::kRequired);
+  Describe(reader, d);
+  reader.Finish();
+  return d;
+}
+
+std::string DrawingError(const std::string& text) {
+  return MessageOf<InputError>([&] { ReadDrawing(text); });
+}
+
+const char* kPolygons =
+    R"({"n": 2, "mix": [0.25, 0.75], "fade": [0, 1], "shape": {"type": "polygons",
+        "sides": [3, 4], "corners": [[[0, 1, 2], [0, 0, 1]], [[0, 1, 1, 0], [0, 0, 1, 1]]],
+        "spreads": [[[[1, 0], [0, 1]], [[2, 1], [1, 2]]], [[[1, 0], [0, 1]], [[1, 0], [0, 3]]]]},
+        "labels": ["a", "b"]})";
+
+TEST(ArchiveVariantTest, RoundTripOfEveryMemberKind) {
+  const Drawing d = ReadDrawing(kPolygons);
+  ASSERT_TRUE(d.fade.has_value());
+  const auto& p = std::get<archive_test::Polygons>(d.shape);
+  EXPECT_EQ(p.corners[1].rows(), 4);
+  EXPECT_EQ(p.corners[1](2, 1), 1.0);
+  EXPECT_EQ(p.spreads[1][1](1, 1), 3.0);
+  Drawing copy = d;
+  Json j = Json::object();
+  JsonWriter w(&j);
+  Describe(w, copy);
+  // Equal as JSON values (the file's integers are written back as doubles).
+  EXPECT_EQ(j, ParseJson(kPolygons, "d.json").root().raw());
+  // Optional members absent (and names empty) are not written.
+  Drawing plain = ReadDrawing(
+      R"({"n": 1, "mix": [1], "shape": {"type": "circle", "k": 2, "radii": [[1, 2]]}})");
+  EXPECT_FALSE(plain.fade.has_value());
+  EXPECT_TRUE(plain.labels.empty());
+  Json k = Json::object();
+  JsonWriter wk(&k);
+  Describe(wk, plain);
+  EXPECT_EQ(k.dump(), R"({"n":1,"mix":[1.0],"shape":{"type":"circle","k":2,"radii":[[1.0,2.0]]}})");
+}
+
+TEST(ArchiveVariantTest, ErrorsNameThePointer) {
+  const std::string circle =
+      R"({"n": 1, "mix": [1], "shape": {"type": "circle", "k": 1, "radii": [[1]]}})";
+  EXPECT_NO_THROW(ReadDrawing(circle));
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string s = circle;
+    s.replace(s.find(from), from.size(), to);
+    return s;
+  };
+  auto with = [&](const std::string& from, const std::string& to) {
+    return DrawingError(replaced(from, to));
+  };
+
+  EXPECT_EQ(with(R"("circle")", R"("square")"),
+            "d.json:/shape/type: shape type \"square\", expected \"circle\" or \"polygons\"");
+  // Members of another alternative are refused before any is read.
+  EXPECT_EQ(with(R"("k": 1)", R"("k": 0, "sides": [3])"),
+            "d.json:/shape/sides: unknown member \"sides\", expected one of \"type\", \"k\", "
+            "\"radii\"");
+  EXPECT_EQ(with(R"([[1]])", R"([[0]])"),
+            "d.json:/shape/radii/0/0: expected a positive number, found 0");
+  EXPECT_EQ(with(R"("mix": [1])", R"("mix": [0.5])"),
+            "d.json:/mix: probabilities sum to 0.5, expected 1 (within 1e-09)");
+  EXPECT_EQ(with(R"("mix": [1])", R"("mix": [1], "fade": [2])"),
+            "d.json:/fade/0: probability 2, expected a value in [0, 1]");
+  EXPECT_NO_THROW(ReadDrawing(replaced(R"("mix": [1])", R"("mix": [0.5], "fade": [1])")));
+  EXPECT_EQ(with(R"("mix": [1])", R"("mix": [1.5], "fade": [1])"),
+            "d.json:/mix/0: probability 1.5, expected a value in [0, 1]");
+  EXPECT_EQ(with(R"("mix": [1])", R"("mix": [1], "labels": [""])"),
+            "d.json:/labels/0: expected a non-empty string, found \"\"");
+  std::string twice = kPolygons;
+  twice.replace(twice.find(R"(["a", "b"])"), 10, R"(["a", "a"])");
+  EXPECT_EQ(DrawingError(twice),
+            "d.json:/labels/1: state name \"a\" appears twice, expected unique names");
+  std::string asym = kPolygons;
+  asym.replace(asym.find("[[2, 1], [1, 2]]"), 16, "[[2, 1], [0, 2]]");
+  EXPECT_THAT(DrawingError(asym), ::testing::StartsWith("d.json:/shape/spreads/0/1/1/0: "));
+  std::string few = kPolygons;
+  few.replace(few.find("[0, 1, 1, 0]"), 12, "[0, 1, 1]");
+  EXPECT_THAT(DrawingError(few), ::testing::StartsWith("d.json:/shape/corners/1/0: "));
 }
 
 }  // namespace

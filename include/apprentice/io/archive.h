@@ -18,11 +18,17 @@
 /// archive is a template parameter.
 ///
 /// Members: Number (a double within Limits), Count (an int in [lo, hi]),
-/// Range / Counts (a {min, max} struct as [min, max]), Array (a std::array of
-/// doubles), Text (a non-empty string, optionally one of a list), Choice (an
-/// enum by name), Flag (a bool), Vector / Matrix (Eigen, sized by members read
-/// before), Object / List (described sub-objects), and Check (a validation
-/// hook reporting a problem at a member, or an element of one).
+/// Integers (an array of ints in [lo, hi]), Range / Counts (a {min, max}
+/// struct as [min, max]), Array (a std::array of doubles), Text (a non-empty
+/// string, optionally one of a list), Names (an optional array of unique
+/// names), Choice (an enum by name), Flag (a bool), Vector / OptionalVector /
+/// Matrix / Matrices / MatrixLists (Eigen, sized by members read before, with
+/// their entries' constraints: positive, probabilities, stochastic rows,
+/// symmetric positive definite), Object / List (described sub-objects; an
+/// Object may pass context, such as a size, to its Describe), Variant (a
+/// std::variant chosen by a tag member of the same object), Present (whether
+/// an optional member is there, to describe the others accordingly) and Check
+/// (a validation hook reporting a problem at a member, or an element of one).
 
 #include <array>
 #include <cmath>
@@ -31,13 +37,16 @@
 #include <limits>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "apprentice/core/member_problem.h"
 #include "apprentice/io/json.h"
 
 namespace apprentice::io {
@@ -57,17 +66,25 @@ struct Limits {
 
 /// An Eigen vector member: `what` names it in write errors (non-finite
 /// values); `size` (when given) is the length the reader expects; `positive`
-/// requires every entry > 0.
+/// requires every entry > 0, `probability` every entry in [0, 1], and
+/// `sum_tolerance` > 0 a probability vector (entries in [0, 1] summing to 1
+/// within it).
 struct VectorSpec {
   std::string_view what;
   std::optional<Eigen::Index> size = std::nullopt;
   bool positive = false;
+  bool probability = false;
+  double sum_tolerance = 0;
 };
 
 /// An Eigen matrix member of rows x cols. With `rows` absent the reader takes
 /// as many rows as the array has, refusing fewer than `min_rows` or more than
 /// `max_rows` ("expected 1 to 3 components (rows), found 4", `row_text` naming
-/// what a row is).
+/// what a row is). The entries' constraints, checked by the reader at the
+/// entry (or row) that breaks them: `positive` (> 0), `probability` (in
+/// [0, 1]), `sum_tolerance` > 0 (every row a probability vector) and
+/// `symmetry_tolerance` > 0 (a covariance: symmetric within that tolerance
+/// relative to its diagonal, and positive definite).
 struct MatrixSpec {
   std::string_view what;
   std::optional<Eigen::Index> rows;
@@ -75,17 +92,23 @@ struct MatrixSpec {
   Eigen::Index min_rows = 0;
   Eigen::Index max_rows = 0;
   std::string_view row_text = "rows";
+  bool positive = false;
+  bool probability = false;
+  double sum_tolerance = 0;
+  double symmetry_tolerance = 0;
 };
 
-/// What a validation hook reports: the member to blame, the element of it
-/// when one is, and the expected-versus-found message. A hook may return any
-/// std::optional of a struct with these three members (a describing header
-/// declares its own, without io).
-struct FieldProblem {
-  std::string member;
-  std::optional<Eigen::Index> index;
-  std::string message;
+/// A std::variant member chosen by a tag: `names[k]` is the tag of
+/// alternative k, and `what` names the tag in the reader's error
+/// ("emission type \"x\", expected \"a\", \"b\" or \"c\"").
+struct VariantSpec {
+  std::span<const std::string_view> names;
+  std::string_view what;
 };
+
+/// What a validation hook reports (core/member_problem.h): the member to
+/// blame, the element of it when one is, and the expected-versus-found message.
+using FieldProblem = MemberProblem;
 
 /// Writes the members in their described order.
 class JsonWriter {
@@ -94,6 +117,9 @@ class JsonWriter {
 
   void Number(std::string_view name, double& x, const Limits&) { Set(name, Json(x)); }
   void Count(std::string_view name, int& x, int, int) { Set(name, Json(x)); }
+  void Integers(std::string_view name, std::vector<int>& x, size_t, int, int) {
+    Set(name, Json(x));
+  }
   template <class Interval>
   void Range(std::string_view name, Interval& x, const Limits&) {
     Set(name, Json::array({x.min, x.max}));
@@ -116,19 +142,51 @@ class JsonWriter {
       if (value == x) Set(name, Json(std::string(text)));
     }
   }
+  void Names(std::string_view name, std::vector<std::string>& x, size_t) {
+    if (!x.empty()) Set(name, Json(x));
+  }
   void Flag(std::string_view name, bool& x) { Set(name, Json(x)); }
   void Vector(std::string_view name, Eigen::VectorXd& x, const VectorSpec& spec) {
     Set(name, VectorToJson(x, spec.what));
   }
+  void OptionalVector(std::string_view name, std::optional<Eigen::VectorXd>& x,
+                      const VectorSpec& spec) {
+    if (x) Set(name, VectorToJson(*x, spec.what));
+  }
   void Matrix(std::string_view name, Eigen::MatrixXd& x, const MatrixSpec& spec) {
     Set(name, MatrixToJson(x, spec.what));
   }
-  template <class T>
-  void Object(std::string_view name, T& x) {
+  void Matrices(std::string_view name, std::vector<Eigen::MatrixXd>& xs, size_t,
+                const MatrixSpec& spec, std::span<const int> = {}) {
+    Json a = Json::array();
+    for (const auto& m : xs) a.push_back(MatrixToJson(m, spec.what));
+    Set(name, std::move(a));
+  }
+  void MatrixLists(std::string_view name, std::vector<std::vector<Eigen::MatrixXd>>& xs, size_t,
+                   size_t, const MatrixSpec& spec) {
+    Json a = Json::array();
+    for (const auto& list : xs) {
+      Json inner = Json::array();
+      for (const auto& m : list) inner.push_back(MatrixToJson(m, spec.what));
+      a.push_back(std::move(inner));
+    }
+    Set(name, std::move(a));
+  }
+  /// The writer's answer is whether the value has the member.
+  bool Present(std::string_view, bool written) { return written; }
+  template <class T, class... Context>
+  void Object(std::string_view name, T& x, const Context&... context) {
     Json sub = Json::object();
     JsonWriter w(&sub);
-    Describe(w, x);
+    Describe(w, x, context...);
     Set(name, std::move(sub));
+  }
+  /// The tag, then the members of the held alternative.
+  template <class... Ts, class DescribeAlternative>
+  void Variant(std::string_view tag, std::variant<Ts...>& x, const VariantSpec& spec,
+               DescribeAlternative&& describe) {
+    Set(tag, Json(std::string(spec.names[x.index()])));
+    std::visit([&](auto& alternative) { describe(*this, alternative); }, x);
   }
   template <class T>
   void List(std::string_view name, std::vector<T>& xs) {
@@ -167,6 +225,7 @@ class JsonReader {
 
   void Number(std::string_view name, double& x, const Limits& limits);
   void Count(std::string_view name, int& x, int lo, int hi);
+  void Integers(std::string_view name, std::vector<int>& x, size_t size, int lo, int hi);
   template <class Interval>
   void Range(std::string_view name, Interval& x, const Limits& limits) {
     ReadRange(name, x.min, x.max, limits);
@@ -188,17 +247,36 @@ class JsonReader {
     for (const auto& option : options) names.push_back(option.first);
     if (auto k = ReadChoice(name, names)) x = options.begin()[*k].second;
   }
+  /// Absent (or null): none. Else `size` non-empty names, each unique.
+  void Names(std::string_view name, std::vector<std::string>& x, size_t size);
   void Flag(std::string_view name, bool& x);
   void Vector(std::string_view name, Eigen::VectorXd& x, const VectorSpec& spec);
+  /// Absent (or null): nullopt, whatever the presence.
+  void OptionalVector(std::string_view name, std::optional<Eigen::VectorXd>& x,
+                      const VectorSpec& spec);
   void Matrix(std::string_view name, Eigen::MatrixXd& x, const MatrixSpec& spec);
-  template <class T>
-  void Object(std::string_view name, T& x) {
+  /// An array of `count` matrices as `spec` (element i of `cols`, when given,
+  /// is the column count of matrix i).
+  void Matrices(std::string_view name, std::vector<Eigen::MatrixXd>& xs, size_t count,
+                const MatrixSpec& spec, std::span<const int> cols = {});
+  /// An array of `outer` arrays of `inner` matrices as `spec`.
+  void MatrixLists(std::string_view name, std::vector<std::vector<Eigen::MatrixXd>>& xs,
+                   size_t outer, size_t inner, const MatrixSpec& spec);
+  /// Whether the document has the member (not null); the member is read later.
+  bool Present(std::string_view name, bool);
+  template <class T, class... Context>
+  void Object(std::string_view name, T& x, const Context&... context) {
     if (auto v = Get(name)) {
       JsonReader r(*v, presence_);
-      Describe(r, x);
+      Describe(r, x, context...);
       r.Finish();
     }
   }
+  /// Reads the tag, refuses members that the chosen alternative does not
+  /// describe (before reading any, as JsonValue::CheckKeys), then reads it.
+  template <class... Ts, class DescribeAlternative>
+  void Variant(std::string_view tag, std::variant<Ts...>& x, const VariantSpec& spec,
+               DescribeAlternative&& describe);
   template <class T>
   void List(std::string_view name, std::vector<T>& xs) {
     auto v = Get(name);
@@ -231,6 +309,8 @@ class JsonReader {
   bool ReadArray(std::string_view name, double* out, size_t n, const Limits& limits);
   std::optional<size_t> ReadChoice(std::string_view name,
                                    const std::vector<std::string_view>& names);
+  size_t ReadTag(std::string_view tag, const VariantSpec& spec);
+  void CheckOnly(std::string_view tag, const std::vector<std::string>& names) const;
   static size_t ListSize(const JsonValue& v);
   [[noreturn]] void Fail(const std::string& member, std::optional<Eigen::Index> index,
                          const std::string& message) const;
@@ -246,6 +326,7 @@ class MemberNames {
  public:
   void Number(std::string_view name, double&, const Limits&) { Add(name); }
   void Count(std::string_view name, int&, int, int) { Add(name); }
+  void Integers(std::string_view name, std::vector<int>&, size_t, int, int) { Add(name); }
   template <class Interval>
   void Range(std::string_view name, Interval&, const Limits&) {
     Add(name);
@@ -265,12 +346,32 @@ class MemberNames {
   void Choice(std::string_view name, E&, std::initializer_list<std::pair<std::string_view, E>>) {
     Add(name);
   }
+  void Names(std::string_view name, std::vector<std::string>&, size_t) { Add(name); }
   void Flag(std::string_view name, bool&) { Add(name); }
   void Vector(std::string_view name, Eigen::VectorXd&, const VectorSpec&) { Add(name); }
-  void Matrix(std::string_view name, Eigen::MatrixXd&, const MatrixSpec&) { Add(name); }
-  template <class T>
-  void Object(std::string_view name, T&) {
+  void OptionalVector(std::string_view name, std::optional<Eigen::VectorXd>&, const VectorSpec&) {
     Add(name);
+  }
+  void Matrix(std::string_view name, Eigen::MatrixXd&, const MatrixSpec&) { Add(name); }
+  void Matrices(std::string_view name, std::vector<Eigen::MatrixXd>&, size_t, const MatrixSpec&,
+                std::span<const int> = {}) {
+    Add(name);
+  }
+  void MatrixLists(std::string_view name, std::vector<std::vector<Eigen::MatrixXd>>&, size_t,
+                   size_t, const MatrixSpec&) {
+    Add(name);
+  }
+  bool Present(std::string_view, bool written) { return written; }
+  template <class T, class... Context>
+  void Object(std::string_view name, T&, const Context&...) {
+    Add(name);
+  }
+  /// The tag, then the members of the held alternative.
+  template <class... Ts, class DescribeAlternative>
+  void Variant(std::string_view tag, std::variant<Ts...>& x, const VariantSpec&,
+               DescribeAlternative&& describe) {
+    Add(tag);
+    std::visit([&](auto& alternative) { describe(*this, alternative); }, x);
   }
   template <class T>
   void List(std::string_view name, std::vector<T>&) {
@@ -285,6 +386,21 @@ class MemberNames {
   void Add(std::string_view name) { names_.emplace_back(name); }
   std::vector<std::string> names_;
 };
+
+template <class... Ts, class DescribeAlternative>
+void JsonReader::Variant(std::string_view tag, std::variant<Ts...>& x, const VariantSpec& spec,
+                         DescribeAlternative&& describe) {
+  const size_t k = ReadTag(tag, spec);
+  // The k-th alternative, default-constructed (k is known only at run time).
+  [&]<size_t... I>(std::index_sequence<I...>) {
+    ((k == I ? (void)x.template emplace<I>() : (void)0), ...);
+  }
+  (std::index_sequence_for<Ts...>{});
+  MemberNames names;
+  std::visit([&](auto& alternative) { describe(names, alternative); }, x);
+  CheckOnly(tag, names.names());
+  std::visit([&](auto& alternative) { describe(*this, alternative); }, x);
+}
 
 /// Checks an in-memory value against the described limits; errors name the
 /// member by its dotted path ("hand.max_flexion_deg.2: expected ...").

@@ -43,6 +43,7 @@
 
 #include <Eigen/Core>
 
+#include "apprentice/core/member_problem.h"
 #include "apprentice/core/time_series.h"
 
 namespace apprentice::signal {
@@ -149,18 +150,10 @@ void Project(const Pca& pca, std::span<const double> frame, std::span<double> sc
 /// @throws InvalidArgument for wrong span sizes.
 void Reproject(const Pca& pca, std::span<const double> scores, std::span<double> frame);
 
-/// What is wrong with a PCA, if anything: the member to blame ("mean",
-/// "components", "explained_variance" or "explained_variance_ratio"), the
-/// element (row) of it when one is, and the expected-versus-found message.
-/// Validate words it as an InvalidArgument; the JSON reader places it at the
-/// member's JSON Pointer.
-struct PcaProblem {
-  std::string member;
-  std::optional<Eigen::Index> index;
-  std::string message;
-};
-/// The first problem Validate would report, or nullopt.
-std::optional<PcaProblem> FindProblem(const Pca& pca);
+/// The first problem Validate would report, or nullopt: the member to blame
+/// ("mean", "components", "explained_variance" or "explained_variance_ratio"),
+/// the element (row) of it when one is, and the expected-versus-found message.
+std::optional<MemberProblem> FindProblem(const Pca& pca);
 
 /// The members of the JSON form, once, for any archive `a` of io/archive.h:
 /// "mean" (at least one channel), "components" (1 to D rows of D), the K
@@ -169,9 +162,9 @@ std::optional<PcaProblem> FindProblem(const Pca& pca);
 template <class A>
 void Describe(A& a, Pca& p) {
   a.Vector("mean", p.mean, {.what = "PCA mean"});
-  a.Check([&]() -> std::optional<PcaProblem> {
+  a.Check([&]() -> std::optional<MemberProblem> {
     if (p.mean.size() >= 1) return std::nullopt;
-    return PcaProblem{"mean", {}, "expected at least 1 channel, found an empty array"};
+    return MemberProblem{"mean", {}, "expected at least 1 channel, found an empty array"};
   });
   a.Matrix("components", p.components,
            {.what = "PCA components",
