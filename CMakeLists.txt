@@ -36,6 +36,8 @@ if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
       ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=true
       # The tests' precompiled header (tests/CMakeLists.txt) is cached only with these.
       CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+      # ... and hashed by the path-free checksum beside it (cmake/pch_checksum.cmake).
+      CCACHE_PCH_EXTERNAL_CHECKSUM=true
       ${CCACHE_PROGRAM})
 endif()
 

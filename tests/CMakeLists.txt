@@ -35,6 +35,33 @@ target_precompile_headers(apprentice_test_pch PRIVATE
   <algorithm> <cmath> <cstdint> <filesystem> <fstream> <functional> <limits> <map> <random> <set>
   <sstream> <string> <string_view> <vector>)
 
+# With ccache, the checksum it hashes instead of the .gch (whose content names
+# the build folder), so that test sources hit the cache from another clone path
+# (cmake/pch_checksum.cmake; CCACHE_PCH_EXTERNAL_CHECKSUM in the top
+# CMakeLists.txt). The tests compile after it is written.
+if(CCACHE_PROGRAM)
+  set(pch_dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/apprentice_test_pch.dir)
+  set(pch_target apprentice_test_pch)
+  string(TOUPPER "${CMAKE_BUILD_TYPE}" pch_config)
+  set(pch_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${pch_config}}")
+  file(GENERATE OUTPUT ${pch_dir}/pch_flags.rsp CONTENT
+"-D$<JOIN:$<TARGET_PROPERTY:${pch_target},COMPILE_DEFINITIONS>,\n-D>
+-I$<JOIN:$<TARGET_PROPERTY:${pch_target},INCLUDE_DIRECTORIES>,\n-I>
+$<JOIN:$<TARGET_PROPERTY:${pch_target},COMPILE_OPTIONS>,\n>
+${pch_flags}
+${CMAKE_CXX20_STANDARD_COMPILE_OPTION}
+")
+  add_custom_command(
+    OUTPUT ${pch_dir}/cmake_pch.hxx.gch.sum
+    COMMAND ${CMAKE_COMMAND} -DCOMPILER=${CMAKE_CXX_COMPILER} -DRSP=${pch_dir}/pch_flags.rsp
+            -DHEADER=${pch_dir}/cmake_pch.hxx -DOUT=${pch_dir}/cmake_pch.hxx.gch.sum
+            -P ${PROJECT_SOURCE_DIR}/cmake/pch_checksum.cmake
+    DEPENDS ${pch_dir}/cmake_pch.hxx.gch ${pch_dir}/pch_flags.rsp ${PROJECT_SOURCE_DIR}/cmake/pch_checksum.cmake
+    COMMENT "Checksum of the tests' precompiled header for ccache"
+    VERBATIM)
+  add_custom_target(apprentice_test_pch_sum DEPENDS ${pch_dir}/cmake_pch.hxx.gch.sum)
+endif()
+
 # apprentice_add_test(NAME SOURCES ... DEPENDS ...)
 function(apprentice_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPENDS" ${ARGN})
@@ -42,6 +69,9 @@ function(apprentice_add_test name)
   target_link_libraries(${name} PRIVATE ${T_DEPENDS} apprentice_test_paths apprentice_options apprentice_test_warnings GTest::gmock GTest::gtest GTest::gtest_main fmt::fmt OpenMP::OpenMP_CXX)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_precompile_headers(${name} REUSE_FROM apprentice_test_pch)
+  if(TARGET apprentice_test_pch_sum)
+    add_dependencies(${name} apprentice_test_pch_sum)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS quick)
 endfunction()
 
