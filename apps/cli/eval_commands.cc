@@ -5,12 +5,14 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "apprentice/core/error.h"
 #include "apprentice/eval/evaluation_result.h"
@@ -83,11 +85,18 @@ std::vector<std::string> SplitPatterns(const std::string& text) {
   return out;
 }
 
+// Every method eval runs: the library's two lists, per-frame ones first.
+std::vector<std::string> Methods() {
+  std::vector<std::string> all = recognition::SegmentationMethodNames();
+  for (std::string& m : recognition::ClassificationMethodNames()) all.push_back(std::move(m));
+  return all;
+}
+
 }  // namespace
 
 void AddEvalCommands(CLI::App& app, Context& context) {
   struct Options {
-    std::string dataset, method = "svm-hmm", protocol = "louo", level = "gesture", json, report;
+    std::string dataset, method = "svm-hmm", protocol, level = "gesture", json, report;
     std::string cache, features = "seed001", scaling = "min-max", context;
     std::string trial_normalization = "none", trial_normalization_channels;
     std::string emission, duration, decode;
@@ -112,18 +121,24 @@ void AddEvalCommands(CLI::App& app, Context& context) {
   hmm-network       per-action left-to-right Gaussian HMMs (BIC sizes) in a grammar network
   gmm-hmm-network   the same with Gaussian-mixture states
 Methods (one class per series, --label-key): svm-summary, hmm-class.
-Protocols: louo (leave one user out), loso (leave one supertrial out), kfold:K, split.
+Protocols: louo (leave one user out: needs a subject per demonstration), loso (leave one
+supertrial out: needs trial indices), kfold:K (K <= the demonstrations), split (metadata
+split = train / test). A protocol the dataset cannot split is refused (exit 3) with the
+protocols that can.
 Prints overall and per-fold metrics (percent); --json writes them as fractions.
 
 Examples:
   apprentice eval jigsaws-kt --method svm-hmm --protocol louo --json kt.json --report kt.html
   apprentice eval jigsaws-kt --method svm --cache /tmp/svm-cache --features slave+master)");
   cmd->add_option("DATASET", o->dataset, "Dataset folder")->required();
-  cmd->add_option("--method", o->method,
-                  "svm, svm-hmm, hmm-network, gmm-hmm-network, "
-                  "svm-summary, hmm-class")
+  cmd->add_option("--method", o->method, fmt::format("{}", fmt::join(Methods(), ", ")))
       ->capture_default_str();
-  cmd->add_option("--protocol", o->protocol, "louo, loso, kfold:K or split")->capture_default_str();
+  cmd->add_option("--protocol", o->protocol,
+                  fmt::format("{} (default {}); isolated methods: {} (default {})",
+                              fmt::join(recognition::SegmentationProtocolNames(), ", "),
+                              recognition::SegmentationProtocolNames().front(),
+                              fmt::join(recognition::ClassificationProtocolNames(), ", "),
+                              recognition::ClassificationProtocolNames().front()));
   cmd->add_option("--level", o->level, "Label level to recognise")->capture_default_str();
   cmd->add_option("--label-key", o->label_key, "svm-summary / hmm-class: metadata key of the class")
       ->capture_default_str();
@@ -166,10 +181,16 @@ Examples:
   cmd->callback([&context, o] {
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const int threads = context.threads > 0 ? context.threads : omp_get_max_threads();
-    if (o->method == "svm-summary" || o->method == "hmm-class") {
+    const std::vector<std::string> methods = Methods();
+    if (std::find(methods.begin(), methods.end(), o->method) == methods.end()) {
+      throw InvalidArgument(fmt::format("--method {}: expected one of {}", QuoteFound(o->method),
+                                        fmt::join(methods, ", ")));
+    }
+    const std::vector<std::string> isolated = recognition::ClassificationMethodNames();
+    if (std::find(isolated.begin(), isolated.end(), o->method) != isolated.end()) {
       recognition::ClassificationEvalOptions c;
       c.method = o->method;
-      c.protocol = o->protocol == "louo" ? "split" : o->protocol;
+      if (!o->protocol.empty()) c.protocol = o->protocol;
       c.label_key = o->label_key;
       c.seed = o->seed;
       c.threads = threads;
@@ -192,7 +213,7 @@ Examples:
     }
     recognition::SegmentationEvalOptions s;
     s.method = o->method;
-    s.protocol = o->protocol;
+    if (!o->protocol.empty()) s.protocol = o->protocol;
     s.level = o->level;
     s.features.set = o->features;
     s.features.scaling = o->scaling;

@@ -2,8 +2,11 @@
 #include "apprentice/eval/protocol.h"
 
 #include <algorithm>
+#include <charconv>
+#include <string>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "apprentice/core/error.h"
 
@@ -60,6 +63,77 @@ Fold SplitFold(const Dataset& dataset) {
                     fold.train.size(), fold.test.size()));
   }
   return fold;
+}
+
+namespace {
+
+constexpr std::string_view kKfold = "kfold:";
+
+// The folds of a protocol whose name has been checked.
+std::vector<Fold> Folds(const Dataset& dataset, std::string_view protocol,
+                        const FoldOptions& options) {
+  if (protocol == "split") return {SplitFold(dataset)};
+  return MakeFolds(dataset, protocol, options);
+}
+
+// What keeps `dataset` from being split by `protocol` (the message of the
+// check that refused it), or an empty string. The requirements live in the
+// fold builders (MakeFolds, SplitFold); trying them keeps them in one place.
+std::string Shortfall(const Dataset& dataset, std::string_view protocol,
+                      const FoldOptions& options) {
+  try {
+    Folds(dataset, protocol, options);
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return {};
+}
+
+}  // namespace
+
+std::vector<std::string> ApplicableProtocols(const Dataset& dataset,
+                                             std::span<const std::string> supported) {
+  std::vector<std::string> out;
+  for (const std::string& p : supported) {
+    if (p.starts_with(kKfold)) {
+      if (Shortfall(dataset, "kfold:2", {}).empty()) {
+        out.push_back(fmt::format("kfold:K (K <= {})", dataset.size()));
+      }
+    } else if (Shortfall(dataset, p, {}).empty()) {
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
+std::vector<Fold> ProtocolFolds(const Dataset& dataset, std::string_view protocol,
+                                std::span<const std::string> supported,
+                                const FoldOptions& options) {
+  const bool kfold = protocol.starts_with(kKfold);
+  const bool known = std::any_of(supported.begin(), supported.end(), [&](const std::string& p) {
+    return kfold ? p.starts_with(kKfold) : p == protocol;
+  });
+  if (!known) {
+    throw InvalidArgument(fmt::format("protocol {}: expected one of {}", QuoteFound(protocol),
+                                      fmt::join(supported, ", ")));
+  }
+  if (kfold) {
+    const std::string_view k_text = protocol.substr(kKfold.size());
+    int64_t k = 0;
+    const auto [end, ec] = std::from_chars(k_text.data(), k_text.data() + k_text.size(), k);
+    if (ec != std::errc() || end != k_text.data() + k_text.size() || k < 2) {
+      throw InvalidArgument(fmt::format("protocol {}: expected kfold:K with an integer K >= 2",
+                                        QuoteFound(protocol)));
+    }
+  }
+  const std::string lacks = Shortfall(dataset, protocol, options);
+  if (lacks.empty()) return Folds(dataset, protocol, options);
+  const std::vector<std::string> usable = ApplicableProtocols(dataset, supported);
+  ThrowInputError(
+      {.file = fmt::format("dataset {}", QuoteFound(dataset.name()))},
+      fmt::format("protocol {} cannot split this dataset ({}); {}", protocol, lacks,
+                  usable.empty() ? fmt::format("none of {} can either", fmt::join(supported, ", "))
+                                 : fmt::format("protocols that can: {}", fmt::join(usable, ", "))));
 }
 
 }  // namespace apprentice::eval

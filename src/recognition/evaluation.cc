@@ -18,6 +18,7 @@
 #include <utility>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "apprentice/core/error.h"
 #include "apprentice/eval/protocol.h"
@@ -528,6 +529,8 @@ std::vector<std::string> SegmentationMethodNames() {
   return {"svm", "svm-hmm", "hmm-network", "gmm-hmm-network"};
 }
 
+std::vector<std::string> SegmentationProtocolNames() { return {"louo", "loso", "kfold:K"}; }
+
 std::shared_ptr<const FoldClassifierOutputs> OutputCache::Find(const std::string& key) {
   std::lock_guard lock(mutex_);
   auto it = entries_.find(key);
@@ -730,9 +733,8 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
   const auto total_start = Clock::now();
   const auto methods = SegmentationMethodNames();
   if (std::find(methods.begin(), methods.end(), options.method) == methods.end()) {
-    throw InvalidArgument(
-        fmt::format("method: expected svm, svm-hmm, hmm-network or gmm-hmm-network, found {}",
-                    QuoteFound(options.method)));
+    throw InvalidArgument(fmt::format("method: expected one of {}, found {}",
+                                      fmt::join(methods, ", "), QuoteFound(options.method)));
   }
   if (options.subsample < 1) {
     throw InvalidArgument(
@@ -751,7 +753,8 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
         QuoteFound(dataset.name()), QuoteFound(options.level), scorable.size()));
   }
   const Dataset data = dataset.Subset(scorable);
-  const std::vector<Fold> folds = MakeFolds(data, options.protocol, {.seed = options.seed});
+  const std::vector<Fold> folds = eval::ProtocolFolds(
+      data, options.protocol, SegmentationProtocolNames(), {.seed = options.seed});
 
   OutputCache local(options.cache_dir);
   OutputCache& cache = options.cache != nullptr ? *options.cache : local;

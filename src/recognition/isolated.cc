@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "apprentice/core/error.h"
 #include "apprentice/core/parallel.h"
@@ -53,9 +54,9 @@ enum class Method { kSvmSummary, kHmmClass };
 Method ParseMethod(const std::string& name) {
   if (name == "svm-summary") return Method::kSvmSummary;
   if (name == "hmm-class") return Method::kHmmClass;
-  throw InvalidArgument(
-      fmt::format("isolated classification method: expected svm-summary or hmm-class, found {}",
-                  QuoteFound(name)));
+  const std::vector<std::string> names = ClassificationMethodNames();
+  throw InvalidArgument(fmt::format("isolated classification method: expected one of {}, found {}",
+                                    fmt::join(names, ", "), QuoteFound(name)));
 }
 
 std::string_view ToString(train::Topology t) {
@@ -66,17 +67,11 @@ const TimeSeries& SeriesOf(const Demonstration& demo, const std::string& stream)
   return stream.empty() ? demo.primary_stream() : demo.stream(stream);
 }
 
-// Folds of the protocol. "split" is the archive's own split (eval::SplitFold,
-// one fold); kfold:K is core MakeFolds stratified by the class key.
+// Folds of the protocol: "split" is the archive's own split (one fold);
+// kfold:K is stratified by the class key.
 std::vector<Fold> ProtocolFolds(const Dataset& dataset, const ClassificationEvalOptions& options) {
-  if (options.protocol == "split") return {eval::SplitFold(dataset)};
-  if (!options.protocol.starts_with("kfold:")) {
-    throw InvalidArgument(
-        fmt::format("isolated classification protocol: expected split or kfold:K, found {}",
-                    QuoteFound(options.protocol)));
-  }
-  return MakeFolds(dataset, options.protocol,
-                   {.seed = options.seed, .stratify_by = options.label_key});
+  return eval::ProtocolFolds(dataset, options.protocol, ClassificationProtocolNames(),
+                             {.seed = options.seed, .stratify_by = options.label_key});
 }
 
 // What one fold produced.
@@ -452,6 +447,12 @@ LabelVocabulary ClassVocabulary(const Dataset& dataset, const std::string& key) 
   std::sort(names.begin(), names.end(),
             [](const std::string& a, const std::string& b) { return NaturalLess(a, b); });
   return LabelVocabulary(std::move(names));
+}
+
+std::vector<std::string> ClassificationMethodNames() { return {"svm-summary", "hmm-class"}; }
+
+std::vector<std::string> ClassificationProtocolNames() {
+  return {"split", "kfold:K", "louo", "loso"};
 }
 
 eval::ClassificationResult EvaluateClassification(const Dataset& dataset,

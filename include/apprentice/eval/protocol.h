@@ -21,6 +21,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <string_view>
 #include <type_traits>
 #include <utility>
@@ -86,5 +87,26 @@ void CombineFolds(std::vector<ClassificationFold> folds, ClassificationResult& r
 /// @throws InvalidArgument for a demonstration without "split" or with
 ///   another value, or an empty training or test set.
 Fold SplitFold(const Dataset& dataset);
+
+/// The folds of `protocol` on `dataset`: MakeFolds for louo, loso and
+/// kfold:K, SplitFold for split. `supported` is what the calling method
+/// evaluates with, in its order of preference ("kfold:K" stands for every
+/// K >= 2). Whether the dataset can be split is decided here, once for every
+/// method, by the same checks that build the folds.
+/// @throws InvalidArgument for a protocol not in `supported` or a malformed
+///   kfold:K (a usage error, naming the supported protocols).
+/// @throws InputError when the dataset lacks what the protocol needs
+///   (subjects for louo, two subjects, trial indices for loso, K <= the
+///   demonstrations for kfold:K, a train/test split for split), at
+///   `dataset "NAME"`, naming what is missing and the supported protocols
+///   that can split this dataset.
+std::vector<Fold> ProtocolFolds(const Dataset& dataset, std::string_view protocol,
+                                std::span<const std::string> supported,
+                                const FoldOptions& options = {});
+
+/// The protocols of `supported` that can split `dataset`, kfold:K written as
+/// "kfold:K (K <= N)" with N its demonstrations.
+std::vector<std::string> ApplicableProtocols(const Dataset& dataset,
+                                             std::span<const std::string> supported);
 
 }  // namespace apprentice::eval

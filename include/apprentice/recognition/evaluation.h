@@ -58,6 +58,10 @@ namespace apprentice::recognition {
 /// The method names EvaluateSegmentation accepts.
 std::vector<std::string> SegmentationMethodNames();
 
+/// The protocols EvaluateSegmentation accepts, the default first ("kfold:K"
+/// stands for every K >= 2; eval::ProtocolFolds).
+std::vector<std::string> SegmentationProtocolNames();
+
 /// The per-trial classifier outputs of one fold: for test trials the final
 /// SVM's, for training trials the inner SVM's that did not see them.
 struct FoldClassifierOutputs {
@@ -148,6 +152,8 @@ struct SegmentationEvalOptions {
 /// @throws InvalidArgument for an unknown method or protocol, a level the
 ///   dataset lacks, fewer than two scorable demonstrations, or features the
 ///   stream cannot provide.
+/// @throws InputError for a protocol the dataset cannot be split by
+///   (eval::ProtocolFolds: louo without subjects, loso without trials, ...).
 eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
                                               const SegmentationEvalOptions& options);
 

@@ -17,7 +17,8 @@
 ///   model gives it the highest log-likelihood.
 ///
 /// Protocols: `split` (metadata `split` = "train" / "test", the archive's own
-/// split) or `kfold:K` (core MakeFolds, stratified by the class key, seeded).
+/// split), `kfold:K` (core MakeFolds, stratified by the class key, seeded),
+/// `louo` or `loso` (core MakeFolds, by subject or trial index).
 /// The folds run in parallel; every fold's result depends only on its
 /// training and test series and the seed, so the result is bit-identical for
 /// any thread count.
@@ -107,10 +108,17 @@ struct ClassHmmOptions {
   bool append_difference = true;
 };
 
+/// The method names EvaluateClassification accepts.
+std::vector<std::string> ClassificationMethodNames();
+
+/// The protocols EvaluateClassification accepts, the default first
+/// ("kfold:K" stands for every K >= 2; eval::ProtocolFolds).
+std::vector<std::string> ClassificationProtocolNames();
+
 /// Options of EvaluateClassification.
 struct ClassificationEvalOptions {
   std::string method = "svm-summary";  ///< "svm-summary" or "hmm-class".
-  std::string protocol = "split";      ///< "split" or "kfold:K".
+  std::string protocol = "split";      ///< "split", "kfold:K", "louo" or "loso".
   std::string label_key = "class";     ///< Metadata key holding each series' class.
   std::string stream;                  ///< Stream to classify; empty = the primary stream.
   uint64_t seed = 0;                   ///< kfold shuffle, SVM Platt folds, HMM starts.
@@ -140,9 +148,11 @@ struct ClassificationEvalOptions {
 /// "cv_accuracy", "support_vectors", "features"; hmm: per class "states" and "log_likelihood"),
 /// their seconds where the time went.
 /// @throws InvalidArgument for an unknown method or protocol, a series without
-///   the class key, a `split` value other than "train" / "test" (or one of
-///   the two sets empty), a class without training series in some fold, a
-///   missing stream, and whatever feature extraction and training throw.
+///   the class key, a class without training series in some fold, a missing
+///   stream, and whatever feature extraction and training throw.
+/// @throws InputError for a protocol the dataset cannot be split by (a
+///   `split` value other than "train" / "test", one of the two sets empty,
+///   K above the series; eval::ProtocolFolds).
 eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
                                                   const ClassificationEvalOptions& options = {});
 
