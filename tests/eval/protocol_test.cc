@@ -2,7 +2,8 @@
 // Tests of the protocol runner: outcomes in fold order whatever the thread
 // count, the lowest fold's exception rethrown, progress on the calling thread
 // only, the combination of fold outcomes (trials back in dataset order,
-// seconds summed, pooled scores) and the archive's split protocol.
+// seconds summed, pooled scores), the archive's split protocol and the gate
+// that refuses a protocol the dataset cannot be split by.
 
 #include "apprentice/eval/protocol.h"
 
@@ -148,6 +149,45 @@ TEST(SplitFold, TrainAndTestInDatasetOrder) {
       "expected split train or test, found \"dev\"");
   APPRENTICE_EXPECT_THROW_WITH(SplitFold(Dataset("d", {}, {}, {Split("a", "train")})),
                                InvalidArgument, "expected training and test series, found 1 and 0");
+}
+
+// ProtocolFolds: an unknown or malformed protocol is a usage error
+// (InvalidArgument); a known one whose requirement the dataset lacks is an
+// input error naming what is missing and the protocols that can split it.
+TEST(ProtocolFolds, RefusesWhatTheDatasetCannotSplitNamingWhatCan) {
+  const std::vector<std::string> supported = {"louo", "loso", "kfold:K", "split"};
+  const Dataset no_subjects("d", {}, {},
+                            {Split("a", "train"), Split("b", "test"), Split("c", "test")});
+  EXPECT_EQ(ProtocolFolds(no_subjects, "split", supported).size(), 1u);
+  EXPECT_EQ(ProtocolFolds(no_subjects, "kfold:3", supported).size(), 3u);
+  EXPECT_EQ(ApplicableProtocols(no_subjects, supported),
+            (std::vector<std::string>{"kfold:K (K <= 3)", "split"}));
+  APPRENTICE_EXPECT_THROW_WITH(
+      ProtocolFolds(no_subjects, "louo", supported), InputError,
+      "dataset \"d\": protocol louo cannot split this dataset (louo: demonstration \"a\" has no "
+      "subject); protocols that can: kfold:K (K <= 3), split");
+  APPRENTICE_EXPECT_THROW_WITH(ProtocolFolds(no_subjects, "loso", supported), InputError,
+                               "has no trial index");
+  APPRENTICE_EXPECT_THROW_WITH(ProtocolFolds(no_subjects, "kfold:4", supported), InputError,
+                               "4 folds for 3 demonstrations");
+  APPRENTICE_EXPECT_THROW_WITH(ProtocolFolds(no_subjects, "kfold:x", supported), InvalidArgument,
+                               "expected kfold:K with an integer K >= 2");
+  APPRENTICE_EXPECT_THROW_WITH(ProtocolFolds(no_subjects, "halves", supported), InvalidArgument,
+                               "protocol \"halves\": expected one of louo, loso, kfold:K, split");
+  const std::vector<std::string> frames = {"louo", "loso"};
+  APPRENTICE_EXPECT_THROW_WITH(ProtocolFolds(no_subjects, "split", frames), InvalidArgument,
+                               "expected one of louo, loso");
+  APPRENTICE_EXPECT_THROW_WITH(ProtocolFolds(no_subjects, "louo", frames), InputError,
+                               "; none of louo, loso can either");
+  // One subject: louo needs two.
+  std::vector<Demonstration> one;
+  for (const char* id : {"a", "b"}) {
+    Demonstration d = Split(id, "train");
+    d.subject = "s1";
+    one.push_back(std::move(d));
+  }
+  APPRENTICE_EXPECT_THROW_WITH(ProtocolFolds(Dataset("d", {}, {}, one), "louo", supported),
+                               InputError, "at least two subjects, found 1");
 }
 
 }  // namespace
