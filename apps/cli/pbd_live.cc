@@ -231,7 +231,8 @@ Examples:
         std::fflush(stdout);
       }
     };
-    int64_t number = 0;
+    int64_t number = 0;  // Line number, for positions.
+    int64_t frames = 0;  // Lines that were frames: neither the header nor empty.
     double last_time = 0;
     while (auto line = source.Next()) {
       ++number;
@@ -243,8 +244,9 @@ Examples:
         ThrowInputError(Location{.file = source.name(), .line = number, .column = 1}, e.what());
       }
       last_time = frame.time;
+      ++frames;
     }
-    if (number == 0)
+    if (frames == 0)
       throw InvalidArgument(fmt::format("{}: no frames, expected CSV lines", source.name()));
     announce(live.Finish(), last_time);
     // The running plan as a process (seed 003 Algorithm 2) and an action plan.
@@ -263,7 +265,7 @@ Examples:
     if (!o->json && !context.quiet) {
       fmt::print("process: {} (confidence {:.1f} %), {} frames, {} windows segmented\n",
                  plan.process ? *plan.process : std::string("none (rejected)"),
-                 100 * plan.confidence, number, live.segmentations());
+                 100 * plan.confidence, frames, live.segmentations());
     }
   });
 }

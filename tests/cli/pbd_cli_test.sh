@@ -130,6 +130,11 @@ frames() {  # frames RECORDING_FOLDER
 frames "$proc" > "$WORK/frames.csv" && ok || fail "frames: cannot build live lines from $proc"
 expect_exit 0 "live from stdin" -- bash -c "\"$A\" pbd live \"$R\" --object bottle_big --plan \"$WORK/live-plan.json\" < \"$WORK/frames.csv\""
 contains "$WORK/out" "process:" "live prints the process"
+# The header line is not a frame (issue 15: "403 frames" for 402), nor is an input of a header only.
+contains "$WORK/out" ", $(($(wc -l < "$WORK/frames.csv") - 1)) frames," "live counts the frames, not the header"
+head -1 "$WORK/frames.csv" > "$WORK/header-only.csv"
+expect_exit 2 "live with a header only" -- bash -c "\"$A\" pbd live \"$R\" --object bottle_big < \"$WORK/header-only.csv\""
+contains "$WORK/err" "no frames" "header only: no frames"
 contains "$WORK/live-plan.json" '"apprentice-action-plan"' "live writes an action plan"
 expect_exit 0 "live JSON lines" -- bash -c "\"$A\" pbd live \"$R\" --object bottle_big --json < \"$WORK/frames.csv\""
 contains "$WORK/out" '"operation"' "live JSON lines"
