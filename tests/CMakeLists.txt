@@ -60,6 +60,7 @@ add_subdirectory(report)
 add_subdirectory(demonstrator)
 add_subdirectory(cli)
 add_subdirectory(hostile)
+add_subdirectory(docs)
 
 # Install + find_package from a user's project (skipped under sanitizers: the
 # consumer is built without them).

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "apprentice/core/error.h"
 #include "apprentice/io/dataset_io.h"
@@ -106,16 +107,23 @@ Examples:
   jig->add_flag("--force", j->force, "Replace an existing non-empty DIR");
   jig->callback([&context, j] {
     CheckOutputFolder(j->out, j->force);
-    std::vector<std::string> skipped;
+    std::vector<std::string> skipped, without_kinematics;
     io::JigsawsImportOptions options = j->options;
     options.require_meta = !j->no_meta;
     options.reporter = context.reporter;
     options.skipped = &skipped;
+    options.skipped_without_kinematics = &without_kinematics;
     Dataset d = io::ImportJigsaws(j->src, options);
+    std::vector<std::string> notes;
+    if (!skipped.empty()) {
+      notes.push_back(fmt::format("{} trials without a transcription skipped", skipped.size()));
+    }
+    if (!without_kinematics.empty()) {
+      notes.push_back(
+          fmt::format("{} transcriptions without kinematics skipped", without_kinematics.size()));
+    }
     WriteImported(context, d, j->out, j->force,
-                  skipped.empty() ? std::string()
-                                  : fmt::format(" ({} trials without a transcription skipped)",
-                                                skipped.size()));
+                  notes.empty() ? std::string() : fmt::format(" ({})", fmt::join(notes, ", ")));
   });
 
   // dataset import ts
@@ -175,6 +183,14 @@ Example:
 
 void AddDatasetCommands(CLI::App& app, Context& context) {
   CLI::App* dataset = app.add_subcommand("dataset", "Index, validate and summarise datasets");
+  dataset->footer(
+      R"(A dataset folder holds dataset.json (the index) beside its recordings and label files.
+
+Examples:
+  apprentice dataset init recordings/ --pattern '{subject}_{trial}.csv'
+  apprentice dataset check examples/workbench
+  apprentice dataset import jigsaws ../shared/data/jigsaws --task knot_tying --out kt
+Run 'apprentice dataset COMMAND --help' for a command's options and examples.)");
 
   // dataset init
   auto init = std::make_shared<io::InitOptions>();

@@ -249,6 +249,10 @@ Examples:
 void AddFeaturesCommands(CLI::App& app, Context& context) {
   CLI::App* features = app.add_subcommand(
       "features", "Fit preprocessing pipelines and derive feature streams from datasets");
+  features->footer(R"(Examples:
+  apprentice features fit examples/workbench --pipeline pipeline.json -o fitted.json
+  apprentice features apply examples/workbench --pipeline fitted.json --out features/
+Run 'apprentice features COMMAND --help' for a command's options and examples.)");
   AddFit(*features, context);
   AddApply(*features, context);
 }

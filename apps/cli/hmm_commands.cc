@@ -816,6 +816,13 @@ Examples:
 void AddHmmCommands(CLI::App& app, Context& context) {
   CLI::App* hmm = app.add_subcommand(
       "hmm", "Train hidden Markov models, select state counts, score, decode and sample");
+  hmm->footer(R"(Examples:
+  apprentice hmm fit examples/workbench --states 3 --topology left-right -o model.json
+  apprentice hmm select examples/workbench --states 1..8 --topology left-right -o best.json
+  apprentice hmm score examples/workbench --model model.json
+  apprentice hmm decode examples/workbench --model model.json --out decoded/
+  apprentice hmm sample model.json --sequences 20 --length 200 --out sampled/
+Run 'apprentice hmm COMMAND --help' for a command's options and examples.)");
   AddFit(*hmm, context);
   AddSelect(*hmm, context);
   AddScore(*hmm, context);

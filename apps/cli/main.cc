@@ -69,6 +69,8 @@ Examples:
   apprentice model check model.json
   apprentice hmm fit recordings/ --states 5 --topology left-right -o model.json
   apprentice pbd generate --out pbd-data && apprentice pbd train pbd-data
+  apprentice eval kt --method svm-hmm --protocol louo --json kt.json --report kt.html
+  apprentice results table kt.json
 Run 'apprentice COMMAND --help' for a command's options and examples.)");
   app.set_version_flag(
       "--version", fmt::format("apprentice {} ({})", APPRENTICE_VERSION, APPRENTICE_GIT_COMMIT));

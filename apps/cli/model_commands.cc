@@ -18,6 +18,9 @@ namespace apprentice::cli {
 
 void AddModelCommands(CLI::App& app, Context& /*context*/) {
   CLI::App* model = app.add_subcommand("model", "Inspect and validate model files");
+  model->footer(R"(Examples:
+  apprentice model check model.json
+Run 'apprentice model COMMAND --help' for a command's options and examples.)");
 
   auto path = std::make_shared<std::string>();
   auto json_out = std::make_shared<std::string>();

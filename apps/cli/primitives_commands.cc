@@ -245,6 +245,10 @@ Examples:
 void AddPrimitivesCommands(CLI::App& app, Context& context) {
   CLI::App* p = app.add_subcommand(
       "primitives", "Discretise glove and tracker data into primitive streams (seed 003)");
+  p->footer(R"(Examples:
+  apprentice primitives calibrate recordings/ --demos cal -o cal.json
+  apprentice primitives extract recordings/ --thresholds cal.json --out recordings-primitives/
+Run 'apprentice primitives COMMAND --help' for a command's options and examples.)");
   AddExtract(*p, context);
   AddCalibrate(*p, context);
 }

@@ -89,6 +89,12 @@ std::string MethodLabel(const io::JsonValue& root) {
 
 void AddResultsCommands(CLI::App& app, Context& /*context*/) {
   CLI::App* results = app.add_subcommand("results", "Compare evaluation result files");
+  results->footer(R"(FILEs are result files of 'apprentice eval --json'.
+
+Examples:
+  apprentice results table build/eval/results/*.json
+  apprentice results select np-default.json np-ztrial-context.json --json np-nested.json
+Run 'apprentice results COMMAND --help' for a command's options and examples.)");
   auto files = std::make_shared<std::vector<std::string>>();
   CLI::App* table = results->add_subcommand(
       "table", "Print result files (apprentice eval --json) as one Markdown table");

@@ -403,7 +403,10 @@ Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& optio
     by_id.emplace(trial->id, trials.size());
     trials.push_back({std::move(*trial), p, std::nullopt});
   }
-  // Transcriptions: optional per trial, but each must belong to a trial.
+  // Transcriptions: optional per trial. One without a kinematics file is
+  // skipped like a kinematics file without a transcription (a partial copy of
+  // the release is still usable), named in a warning.
+  std::vector<std::string> without_kinematics;
   if (IsDirectory(layout.transcriptions)) {
     for (const fs::path& p : SortedFiles(layout.transcriptions)) {
       const std::string name = p.filename().string();
@@ -417,9 +420,7 @@ Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& optio
       }
       auto it = by_id.find(trial->id);
       if (it == by_id.end()) {
-        problems.Add(Location{.file = p.string()},
-                     fmt::format("expected kinematics for trial {} in {}, found none", trial->id,
-                                 layout.kinematics.string()));
+        without_kinematics.push_back(trial->id);
         continue;
       }
       trials[it->second].transcription = p;
@@ -449,11 +450,20 @@ Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& optio
     }
   }
   if (!skipped.empty()) {
-    LogTo(options.reporter, LogLevel::kInfo,
+    LogTo(options.reporter, LogLevel::kWarning,
           fmt::format("skipped {} trials without a transcription: {}", skipped.size(),
                       Join(skipped, ", ")));
   }
+  if (!without_kinematics.empty()) {
+    LogTo(options.reporter, LogLevel::kWarning,
+          fmt::format("skipped {} transcriptions without kinematics (in {}): {}",
+                      without_kinematics.size(), layout.kinematics.string(),
+                      Join(without_kinematics, ", ")));
+  }
   if (options.skipped != nullptr) *options.skipped = skipped;
+  if (options.skipped_without_kinematics != nullptr) {
+    *options.skipped_without_kinematics = without_kinematics;
+  }
 
   // Trials load in parallel; each keeps its own problems, merged in trial order.
   const auto n = static_cast<int64_t>(selected.size());

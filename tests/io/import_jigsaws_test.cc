@@ -280,11 +280,15 @@ TEST(ImportersTest, TreeErrorsNameTheFile) {
   EXPECT_THAT(InputErrorOf([&] { ImportJigsaws(root.string()); }),
               ::testing::HasSubstr(t + ":2:3: expected an end frame ≤ 6"));
   tmp.Write("j/transcriptions/knot_tying/Knot_Tying_C001.txt", "1 3 G1\n");
-  // A transcription without kinematics.
+  // A transcription without kinematics is skipped and reported, as a
+  // kinematics file without a transcription is (issue 15).
   tmp.Write("j/transcriptions/knot_tying/Knot_Tying_D001.txt", "1 3 G1\n");
-  EXPECT_THAT(InputErrorOf([&] { ImportJigsaws(root.string()); }),
-              ::testing::HasSubstr("Knot_Tying_D001.txt: expected kinematics for trial "
-                                   "Knot_Tying_D001"));
+  std::vector<std::string> skipped, without_kinematics;
+  const Dataset partial = ImportJigsaws(
+      root.string(), {.skipped = &skipped, .skipped_without_kinematics = &without_kinematics});
+  EXPECT_EQ(partial.size(), 2u);
+  EXPECT_EQ(skipped, (std::vector<std::string>{"Knot_Tying_B002"}));
+  EXPECT_EQ(without_kinematics, (std::vector<std::string>{"Knot_Tying_D001"}));
   fs::remove(root / "transcriptions/knot_tying/Knot_Tying_D001.txt");
   // A stray file name.
   tmp.Write("j/kinematics/knot_tying/notes.csv", "x\n");

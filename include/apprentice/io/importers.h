@@ -98,6 +98,9 @@ struct JigsawsImportOptions {
   Reporter* reporter = nullptr;
   /// When set, receives the ids of trials skipped for lack of a transcription.
   std::vector<std::string>* skipped = nullptr;
+  /// When set, receives the ids of transcriptions skipped for lack of a
+  /// kinematics file (both kinds of skip are logged as warnings naming them).
+  std::vector<std::string>* skipped_without_kinematics = nullptr;
 };
 
 /// Imports one task of a JIGSAWS tree at `root`, in either layout (found

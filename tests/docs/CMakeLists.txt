@@ -1,0 +1,13 @@
+# Documentation that the tests hold to the binary (issue 15): the CLI reference
+# is the binary's own --help (scripts/gen-cli-reference.sh), and the README's
+# console blocks run as written (console_blocks.py).
+if(APPRENTICE_BUILD_CLI)
+  add_test(NAME docs_cli_reference
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/gen-cli-reference.sh --check
+                   $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR}/docs/cli-reference.md)
+  set_tests_properties(docs_cli_reference PROPERTIES LABELS quick TIMEOUT 60)
+  add_test(NAME docs_readme_tour
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_tour_test.sh $<TARGET_FILE:apprentice_cli>
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs_readme_tour PROPERTIES LABELS quick TIMEOUT 600)
+endif()
