@@ -25,6 +25,7 @@ namespace apprentice::recognition {
 namespace {
 
 using apprentice::testing::InvalidArgumentMessage;
+using apprentice::testing::MessageOf;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
@@ -337,22 +338,28 @@ TEST(EvaluateClassificationTest, RejectsMalformedInput) {
                 EvaluateClassification(with([](auto& v) { v[3].metadata.erase("class"); }), Svm());
               }),
               HasSubstr("expected a class in metadata \"class\""));
-  EXPECT_THAT(InvalidArgumentMessage([&] {
+  // A protocol the dataset cannot split is bad input naming the ones that can
+  // (eval::ProtocolFolds); an unknown protocol or method is a usage error.
+  EXPECT_THAT(MessageOf<InputError>([&] {
                 EvaluateClassification(with([](auto& v) { v[0].metadata.erase("split"); }), Svm());
               }),
               HasSubstr("expected metadata \"split\""));
-  EXPECT_THAT(InvalidArgumentMessage([&] {
+  EXPECT_THAT(MessageOf<InputError>([&] {
                 EvaluateClassification(with([](auto& v) { v[0].metadata["split"] = "validation"; }),
                                        Svm());
               }),
               HasSubstr("expected split train or test, found \"validation\""));
-  EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateClassification(good, Svm("louo")); }),
-              HasSubstr("expected split or kfold:K, found \"louo\""));
+  EXPECT_THAT(
+      MessageOf<InputError>([&] { EvaluateClassification(good, Svm("louo")); }),
+      HasSubstr("protocol louo cannot split this dataset (louo: demonstration \"sine_0\" has "
+                "no subject); protocols that can: split, kfold:K (K <= 12)"));
+  EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateClassification(good, Svm("halves")); }),
+              HasSubstr("expected one of split, kfold:K, louo, loso"));
   EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateClassification(good, Svm("kfold:x")); }),
               HasSubstr("kfold:K"));
   EXPECT_THAT(InvalidArgumentMessage(
                   [&] { EvaluateClassification(good, {.method = "knn", .protocol = "split"}); }),
-              HasSubstr("expected svm-summary or hmm-class, found \"knn\""));
+              HasSubstr("expected one of svm-summary, hmm-class, found \"knn\""));
   // Every "ramp" series in the test set: the class is absent from training.
   const Dataset absent = with([](auto& v) {
     for (auto& demo : v) {
