@@ -91,7 +91,9 @@ transcriptions/<task>/*.txt, meta/meta_file_<Task>.txt) or as the original relea
 <Task>/meta_file_<Task>.txt); the layout is detected. One demonstration per trial with a
 transcription (id <Task>_<S><NNN>, subject S, trial NNN), stream kinematics (76 channels,
 30 Hz), label level gesture (1-based inclusive frame ranges; uncovered frames stay
-unlabelled), metadata task, skill_level, grs and grs_* from the meta file.
+unlabelled), metadata task, skill_level, grs and grs_* from the meta file. A trial
+without a transcription (unless --include-unlabelled) or without a kinematics file is
+skipped: a warning names it and the summary counts it.
 
 Examples:
   apprentice dataset import jigsaws ../shared/data/jigsaws --task knot_tying --out kt
