@@ -28,7 +28,7 @@ target_link_libraries(pbd_bench PRIVATE apprentice::pbd apprentice::demonstrator
 # svm_predict, the (C, γ) grid (bench/classify.sh).
 add_executable(classify_bench classify_bench.cc)
 target_include_directories(classify_bench PRIVATE ${LIBSVM_INCLUDE_DIR})
-target_link_libraries(classify_bench PRIVATE apprentice::classify apprentice::io apprentice_options
+target_link_libraries(classify_bench PRIVATE apprentice::classify apprentice_options
                                              fmt::fmt OpenMP::OpenMP_CXX ${LIBSVM_LIBRARY})
 
 # Seed 001 §5.3 on the built-in demonstrator: a held-out process (new action)

@@ -84,20 +84,23 @@ struct LibsvmModel {
   svm_model model{};
 
   explicit LibsvmModel(const Svm& svm) {
-    const apprentice::io::Json j = SvmToJson(svm);
-    for (const auto& r : j["support_vectors"]) {
+    const apprentice::classify::SvmModel& m = svm.model();
+    for (Eigen::Index r = 0; r < m.support_vectors.rows(); ++r) {
       std::vector<svm_node> row;
-      int index = 1;
-      for (const auto& v : r) row.push_back({index++, v.get<double>()});
+      for (Eigen::Index c = 0; c < m.support_vectors.cols(); ++c) {
+        row.push_back({static_cast<int>(c) + 1, m.support_vectors(r, c)});
+      }
       row.push_back({-1, 0.0});
       rows.push_back(std::move(row));
     }
     for (auto& r : rows) sv.push_back(r.data());
-    for (const auto& r : j["coefficients"]) coef.push_back(r.get<std::vector<double>>());
+    for (Eigen::Index r = 0; r < m.coefficients.rows(); ++r) {
+      coef.emplace_back(m.coefficients.row(r).begin(), m.coefficients.row(r).end());
+    }
     for (auto& r : coef) coef_rows.push_back(r.data());
-    rho = j["rho"].get<std::vector<double>>();
-    label = j["trained_classes"].get<std::vector<int>>();
-    nsv = j["class_sv_counts"].get<std::vector<int>>();
+    rho.assign(m.rho.begin(), m.rho.end());
+    label.assign(m.trained_classes.begin(), m.trained_classes.end());
+    for (int64_t n : m.class_sv_counts) nsv.push_back(static_cast<int>(n));
     model.param.svm_type = C_SVC;
     model.param.kernel_type = RBF;
     model.param.gamma = svm.parameters().gamma;

@@ -4,7 +4,7 @@ find_library(LIBSVM_LIBRARY svm REQUIRED)
 apprentice_add_module(classify
   SOURCES
     svm.cc
-  DEPENDS apprentice::core apprentice::io
+  DEPENDS apprentice::core
   PRIVATE_DEPENDS fmt::fmt OpenMP::OpenMP_CXX ${LIBSVM_LIBRARY})
 target_include_directories(apprentice_classify PRIVATE ${LIBSVM_INCLUDE_DIR})
 # Eigen's own OpenMP GEMM stays off: our blocks are already parallel, and a

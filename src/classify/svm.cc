@@ -35,19 +35,7 @@
 
 namespace apprentice::classify {
 
-struct Svm::State {
-  int32_t num_classes = 0;
-  Eigen::Index dimension = 0;
-  SvmParameters parameters;
-  /// Sorted class ids present in training: libsvm's class order (we hand the
-  /// frames to libsvm stably sorted by class, so first occurrence = sorted).
-  std::vector<int32_t> trained_classes;
-  FrameMatrix support_vectors;           ///< l x D, grouped by class as libsvm's model->SV.
-  std::vector<int64_t> class_sv_counts;  ///< libsvm's nSV, per trained class.
-  Eigen::MatrixXd coefficients;          ///< (K-1) x l, libsvm's sv_coef.
-  Eigen::VectorXd rho;                   ///< K(K-1)/2, libsvm's rho.
-  Eigen::VectorXd prob_a, prob_b;        ///< Platt sigmoids per pair; empty without probabilities.
-  bool probabilities = false;
+struct Svm::State : SvmModel {
   // Derived (not saved): ||s||^2 per support vector and the l x K(K-1)/2 matrix
   // W with W(s, p) = coefficient of s in pair p's decision function (0 when s
   // belongs to neither class of p), so a block of decision values is K*W - rho.
@@ -766,70 +754,38 @@ std::vector<Eigen::Index> SubsampleIndices(Eigen::Index frames, int rate, int of
   return out;
 }
 
-io::Json SvmToJson(const Svm& svm) {
-  if (svm.dimension() == 0)
-    throw InvalidArgument("SvmToJson: expected a trained model, found an empty one");
-  const Svm::State& s = svm.state();
-  io::Json j = io::Json::object();
-  j["num_classes"] = s.num_classes;
-  j["dimension"] = s.dimension;
-  j["c"] = io::FiniteNumber(s.parameters.c, "SVM C");
-  j["gamma"] = io::FiniteNumber(s.parameters.gamma, "SVM gamma");
-  j["trained_classes"] = s.trained_classes;
-  j["class_sv_counts"] = s.class_sv_counts;
-  // Rows of numbers: nlohmann writes the shortest repr that round-trips, so
-  // every double comes back bit for bit.
-  j["support_vectors"] = io::MatrixToJson(s.support_vectors, "SVM support vectors");
-  j["coefficients"] = io::MatrixToJson(s.coefficients, "SVM coefficients");
-  j["rho"] = io::VectorToJson(s.rho, "SVM rho");
-  if (s.probabilities) {
-    j["prob_a"] = io::VectorToJson(s.prob_a, "SVM Platt A");
-    j["prob_b"] = io::VectorToJson(s.prob_b, "SVM Platt B");
-  }
-  return j;
+const SvmModel& Svm::model() const {
+  if (!state_) throw InvalidArgument("Svm::model: expected a trained model, found an empty one");
+  return *state_;
 }
 
-Svm SvmFromJson(const io::JsonValue& json) {
-  json.CheckKeys({"num_classes", "dimension", "c", "gamma", "trained_classes", "class_sv_counts",
-                  "support_vectors", "coefficients", "rho", "prob_a", "prob_b", "format", "version",
-                  "kind", "provenance"});
-  auto s = std::make_shared<Svm::State>();
-  s->num_classes = static_cast<int32_t>(json.At("num_classes").Int(1, INT32_MAX));
-  s->dimension = json.At("dimension").Int(1, INT32_MAX);
-  s->parameters = {.c = json.At("c").Positive(), .gamma = json.At("gamma").Positive()};
-  const io::JsonValue classes = json.At("trained_classes");
-  const size_t k = classes.ArraySize();
-  if (k == 0) classes.Fail("expected at least one trained class, found none");
-  for (size_t i = 0; i < k; ++i) {
-    const auto c = static_cast<int32_t>(classes.At(i).Int(0, s->num_classes - 1));
-    if (i > 0 && c <= s->trained_classes.back()) {
-      classes.At(i).Fail(fmt::format("expected increasing class ids, found {} after {}", c,
-                                     s->trained_classes.back()));
+Svm Svm::FromModel(SvmModel model) {
+  const SvmModel& m = model;
+  const auto k = static_cast<Eigen::Index>(m.trained_classes.size());
+  auto fail = [](const std::string& message) { throw InvalidArgument("SVM model: " + message); };
+  if (m.num_classes < 1 || m.dimension < 1 || k < 1) {
+    fail(fmt::format("expected at least one class, dimension and trained class, found {}, {}, {}",
+                     m.num_classes, m.dimension, k));
+  }
+  for (Eigen::Index i = 0; i < k; ++i) {
+    const int32_t c = m.trained_classes[static_cast<size_t>(i)];
+    if (c < 0 || c >= m.num_classes ||
+        (i > 0 && c <= m.trained_classes[static_cast<size_t>(i - 1)])) {
+      fail(fmt::format("trained class {} is not an increasing id in [0, {})", c, m.num_classes));
     }
-    s->trained_classes.push_back(c);
   }
-  const io::JsonValue counts = json.At("class_sv_counts");
-  counts.ArraySize(k);
   int64_t l = 0;
-  for (size_t i = 0; i < k; ++i) {
-    s->class_sv_counts.push_back(counts.At(i).Int(k == 1 ? 0 : 1, INT32_MAX));
-    l += s->class_sv_counts.back();
+  for (int64_t n : m.class_sv_counts) l += n;
+  if (static_cast<Eigen::Index>(m.class_sv_counts.size()) != k || l != m.support_vectors.rows() ||
+      m.support_vectors.cols() != m.dimension || m.coefficients.rows() != (k == 1 ? 0 : k - 1) ||
+      m.coefficients.cols() != (k == 1 ? 0 : l) || m.rho.size() != NumPairs(k)) {
+    fail("support-vector counts, support vectors, coefficients and rho disagree in size");
   }
-  const io::JsonValue svs = json.At("support_vectors");
-  svs.ArraySize(static_cast<size_t>(l));
-  s->support_vectors = svs.Matrix(l, s->dimension);
-  const auto kk = static_cast<Eigen::Index>(k);
-  s->coefficients = json.At("coefficients").Matrix(k == 1 ? 0 : kk - 1, k == 1 ? 0 : l);
-  s->rho = json.At("rho").Vector(NumPairs(kk));
-  const auto a = json.Find("prob_a"), b = json.Find("prob_b");
-  if (a.has_value() != b.has_value()) {
-    json.Fail("expected both prob_a and prob_b or neither, found only one");
+  if (m.probabilities && (m.prob_a.size() != NumPairs(k) || m.prob_b.size() != NumPairs(k))) {
+    fail("expected one Platt sigmoid per class pair");
   }
-  if (a) {
-    s->prob_a = a->Vector(NumPairs(kk));
-    s->prob_b = b->Vector(NumPairs(kk));
-    s->probabilities = true;
-  }
+  auto s = std::make_shared<Svm::State>();
+  static_cast<SvmModel&>(*s) = std::move(model);
   return Svm(FinishState(std::move(s)));
 }
 

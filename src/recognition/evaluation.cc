@@ -24,6 +24,7 @@
 #include "apprentice/eval/protocol.h"
 #include "apprentice/eval/segmentation_metrics.h"
 #include "apprentice/io/file.h"
+#include "apprentice/io/svm_file.h"
 
 namespace apprentice::recognition {
 
@@ -379,7 +380,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   out->details["support_vectors"] = svm.num_support_vectors();
   if (!path.empty()) {
     io::WriteFileAtomically(c.cache.directory() + "/" + key + ".svm.json",
-                            io::DumpJson(classify::SvmToJson(svm)));
+                            io::DumpJson(io::SvmToJson(svm)));
   }
 
   start = Clock::now();

@@ -1,4 +1,4 @@
 # Tests of src/classify. libsvm itself is linked as the reference of prediction.
-apprentice_add_test(classify_test SOURCES svm_test.cc DEPENDS apprentice::classify)
+apprentice_add_test(classify_test SOURCES svm_test.cc DEPENDS apprentice::classify apprentice::io)
 target_include_directories(classify_test PRIVATE ${LIBSVM_INCLUDE_DIR})
 target_link_libraries(classify_test PRIVATE ${LIBSVM_LIBRARY} OpenMP::OpenMP_CXX)

@@ -22,6 +22,7 @@
 #include <omp.h>
 
 #include "apprentice/io/json.h"
+#include "apprentice/io/svm_file.h"
 #include "test_paths.h"
 
 namespace apprentice::classify {
@@ -444,9 +445,9 @@ TEST(ClassifySvm, GridSearchIsIdenticalForAnyThreadCount) {
 TEST(ClassifySvm, JsonRoundTripGivesBitIdenticalOutputs) {
   const SvmTrainingSet set = Blobs(3, 30, 4, 3, 19);
   const Svm svm = TrainSvm(set, {.c = 10.0, .gamma = 0.3}, {.probability = true});
-  const std::string text = io::DumpJson(SvmToJson(svm));
+  const std::string text = io::DumpJson(io::SvmToJson(svm));
   const io::JsonDocument doc = io::ParseJson(text, "svm.json");
-  const Svm back = SvmFromJson(doc.root());
+  const Svm back = io::SvmFromJson(doc.root());
   EXPECT_EQ(back.trained_classes(), svm.trained_classes());
   EXPECT_EQ(back.parameters(), svm.parameters());
   const FrameMatrix frames = Blobs(3, 40, 4, 1, 20).features;
@@ -454,16 +455,16 @@ TEST(ClassifySvm, JsonRoundTripGivesBitIdenticalOutputs) {
   EXPECT_TRUE(Identical(back.DecisionValues(View(frames)), svm.DecisionValues(View(frames))));
   EXPECT_TRUE(
       Identical(back.PredictProbabilities(View(frames)), svm.PredictProbabilities(View(frames))));
-  EXPECT_EQ(io::DumpJson(SvmToJson(back)), text);
+  EXPECT_EQ(io::DumpJson(io::SvmToJson(back)), text);
 }
 
 TEST(ClassifySvm, JsonReaderRejectsMalformedModels) {
   const Svm svm = TrainSvm(Blobs(2, 10, 2, 2, 21), {});
-  const io::Json good = SvmToJson(svm);
+  const io::Json good = io::SvmToJson(svm);
   auto message = [](const io::Json& j) {
     return apprentice::testing::MessageOf<InputError>([&] {
       const io::JsonDocument doc(j, "svm.json");
-      SvmFromJson(doc.root());
+      io::SvmFromJson(doc.root());
     });
   };
   io::Json j = good;
@@ -481,6 +482,23 @@ TEST(ClassifySvm, JsonReaderRejectsMalformedModels) {
   j = good;
   j["rho"].push_back(0.5);
   EXPECT_THAT(message(j), HasSubstr("/rho"));
+}
+
+TEST(ClassifySvm, FromModelRefusesInconsistentMembers) {
+  const Svm svm = TrainSvm(Blobs(3, 12, 2, 3, 22), {}, {.probability = true});
+  const Svm same = Svm::FromModel(svm.model());
+  const FrameMatrix frames = Blobs(3, 5, 2, 1, 23).features;
+  EXPECT_TRUE(Identical(same.DecisionValues(View(frames)), svm.DecisionValues(View(frames))));
+  SvmModel m = svm.model();
+  m.class_sv_counts.back() += 1;
+  EXPECT_THAT(InvalidArgumentMessage([&] { Svm::FromModel(m); }), HasSubstr("disagree in size"));
+  m = svm.model();
+  m.trained_classes = {2, 1, 0};
+  EXPECT_THAT(InvalidArgumentMessage([&] { Svm::FromModel(m); }), HasSubstr("increasing id"));
+  m = svm.model();
+  m.prob_b.resize(1);
+  EXPECT_THAT(InvalidArgumentMessage([&] { Svm::FromModel(m); }), HasSubstr("Platt"));
+  EXPECT_THAT(InvalidArgumentMessage([] { Svm{}.model(); }), HasSubstr("empty"));
 }
 
 }  // namespace

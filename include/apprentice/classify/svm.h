@@ -11,7 +11,7 @@
 /// Why libsvm is wrapped and not used as is: its probability fit draws from
 /// the global rand() and its model is a C struct with raw pointers. Here a
 /// trained Svm is an immutable value with its own copy of the support
-/// vectors, thread-safe to evaluate, saved and loaded as JSON, and
+/// vectors, thread-safe to evaluate, saved and loaded as JSON (io/svm_file.h), and
 /// independent of the thread count and of any global state.
 ///
 /// @code
@@ -33,7 +33,6 @@
 
 #include "apprentice/core/reporter.h"
 #include "apprentice/core/time_series.h"
-#include "apprentice/io/json.h"
 
 namespace apprentice::classify {
 
@@ -70,6 +69,24 @@ struct SvmOptions {
   Reporter* reporter = nullptr;
 };
 
+/// What a model file holds of a trained Svm (io/svm_file.h writes and reads
+/// it): libsvm's model in our own arrays. K = trained_classes.size(), l =
+/// support_vectors.rows().
+struct SvmModel {
+  int32_t num_classes = 0;
+  Eigen::Index dimension = 0;
+  SvmParameters parameters;
+  /// Sorted class ids present in training: libsvm's class order (we hand the
+  /// frames to libsvm stably sorted by class, so first occurrence = sorted).
+  std::vector<int32_t> trained_classes;
+  FrameMatrix support_vectors;           ///< l x D, grouped by class as libsvm's model->SV.
+  std::vector<int64_t> class_sv_counts;  ///< libsvm's nSV, per trained class.
+  Eigen::MatrixXd coefficients;          ///< (K-1) x l, libsvm's sv_coef.
+  Eigen::VectorXd rho;                   ///< K(K-1)/2, libsvm's rho.
+  Eigen::VectorXd prob_a, prob_b;        ///< Platt sigmoids per pair; empty without probabilities.
+  bool probabilities = false;
+};
+
 /// A trained multiclass RBF SVM (one-vs-one, majority vote as seed 001 section 3.1,
 /// ties to the lower class id as libsvm). Immutable; evaluation is thread-safe.
 class Svm {
@@ -93,6 +110,13 @@ class Svm {
   /// n x num_classes class probabilities (rows sum to 1; classes absent from
   /// training get 0). @throws InvalidArgument unless has_probabilities().
   FrameMatrix PredictProbabilities(ConstFramesView frames) const;
+
+  /// The saved members. @throws InvalidArgument on an untrained (empty) Svm.
+  const SvmModel& model() const;
+  /// The Svm of saved members.
+  /// @throws InvalidArgument when they are inconsistent (sizes, class ids,
+  ///   counts), naming the member.
+  static Svm FromModel(SvmModel model);
 
   // Implementation detail, public for the free functions below.
   struct State;
@@ -150,10 +174,6 @@ Svm TrainSvm(const SvmTrainingSet& set, const SvmParameters& parameters,
 
 /// Every `rate`-th frame (rate >= 1), starting at `offset`: the row indices kept.
 std::vector<Eigen::Index> SubsampleIndices(Eigen::Index frames, int rate, int offset = 0);
-
-/// Save/load (JSON members of a model file; exact round trip of every double).
-io::Json SvmToJson(const Svm& svm);
-Svm SvmFromJson(const io::JsonValue& json);
 
 // Building blocks, public for tests and for callers with their own decision values.
 
