@@ -12,7 +12,6 @@ namespace apprentice::eval {
 void CombineFolds(std::vector<SegmentationFoldOutcome> outcomes, SegmentationResult& result) {
   std::vector<std::pair<size_t, TrialPrediction>> all;
   for (SegmentationFoldOutcome& o : outcomes) {
-    for (const auto& [k, v] : o.fold.seconds) result.seconds[k] += v;
     for (auto& p : o.predictions) all.push_back(std::move(p));
     result.folds.push_back(std::move(o.fold));
   }

@@ -762,7 +762,11 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
 
   const auto num_actions = static_cast<int32_t>(vocabulary.size());
   // One fold per job, each sequential inside; the outcomes are combined in
-  // fold order, so the thread count cannot change them.
+  // fold order, so the thread count cannot change them. The stages inside a
+  // fold overlap with other folds' stages, so the wall clock is taken here on
+  // the calling thread around the whole parallel run ("folds"); the folds'
+  // own stage times stay in folds[].seconds.
+  const auto folds_start = Clock::now();
   std::vector<eval::SegmentationFoldOutcome> outcomes = eval::RunFolds(
       folds, {.threads = options.threads, .reporter = options.reporter, .task = "fold"},
       [&](const Fold& fold) {
@@ -773,6 +777,7 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
                         .num_actions = num_actions,
                         .cache = cache});
       });
+  const double folds_seconds = SecondsSince(folds_start);
 
   eval::SegmentationResult result;
   result.dataset = dataset.name();
@@ -782,6 +787,7 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
   result.level = options.level;
   result.vocabulary = vocabulary;
   eval::CombineFolds(std::move(outcomes), result);
+  result.seconds["folds"] = folds_seconds;
   result.seconds["total"] = SecondsSince(total_start);
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   result.provenance = CurrentProvenance(options.command_line, options.seed, threads);

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <limits>
-#include <set>
 #include <span>
 
 #include <fmt/format.h>
@@ -44,14 +43,11 @@ std::string Join(const std::vector<std::string>& parts, std::string_view separat
   return out;
 }
 
-// A fold's details in one line, as the table shows them ("" for {}).
-std::string DetailsText(const Json& details) {
-  if (details.is_null() || (details.is_object() && details.empty())) return "";
-  return details.dump();
-}
-
-// The choices a reader looks for first, from a fold's details: the SVM's
-// (C, gamma) and the decoder a bare svm-hmm selected on the training subjects.
+// The choices a reader looks for first, from a fold's details, as one short
+// cell: the SVM's (C, gamma), the decoder a bare svm-hmm selected on the
+// training subjects, and the HMM sizes a network chose by BIC. The rest of
+// the details (tens of KB of JSON for JIGSAWS) goes to a collapsed
+// <details> under the table (AddFoldDetails).
 std::string ChoicesText(const Json& details) {
   if (!details.is_object()) return "";
   std::vector<std::string> parts;
@@ -71,7 +67,39 @@ std::string ChoicesText(const Json& details) {
                                   number(c["transition_pseudo_count"])));
     }
   }
+  if (details.contains("network") && details["network"].is_object()) {
+    const Json& n = details["network"];
+    std::vector<std::string> states;
+    if (n.contains("actions") && n["actions"].is_array()) {
+      for (const Json& a : n["actions"]) {
+        if (a.is_object() && a.contains("states")) states.push_back(number(a["states"]));
+      }
+    }
+    if (!states.empty()) parts.push_back("states " + Join(states, " "));
+    if (n.contains("emission") && n["emission"] == "mixture_diagonal" &&
+        n.contains("mixture_components")) {
+      parts.push_back("mixtures " + number(n["mixture_components"]));
+    }
+  }
   return Join(parts, "; ");
+}
+
+// One collapsed <details> per fold with its whole details object, so that the
+// per-fold table stays one line per fold.
+template <typename Fold>
+void AddFoldDetails(Report& report, const std::vector<Fold>& folds) {
+  bool any = false;
+  for (const Fold& f : folds) any = any || !(f.details.is_object() && f.details.empty());
+  if (!any) return;
+  report.AddParagraph(
+      "Everything each fold recorded about the choices made on its training folds (the "
+      "result file's \"details\"); closed until opened:");
+  for (const Fold& f : folds) {
+    if (f.details.is_object() && f.details.empty()) continue;
+    const std::string json = io::DumpJson(f.details);
+    report.AddDetails(fmt::format("{}: details ({:.1f} KB of JSON)", f.name, json.size() / 1024.0),
+                      json);
+  }
 }
 
 double TotalSeconds(const std::map<std::string, double>& seconds) {
@@ -108,7 +136,8 @@ void AddProvenanceSection(Report& report, const Provenance& p, const Json& confi
   report.AddList(items);
 }
 
-// Totals, then one row per fold with a column per stage named anywhere.
+// Wall clock on the calling thread, CPU time by stage summed over the folds,
+// then one row per fold with a column per stage named anywhere.
 template <typename Fold>
 void AddTimings(Report& report, const std::map<std::string, double>& totals,
                 const std::vector<Fold>& folds) {
@@ -116,26 +145,42 @@ void AddTimings(Report& report, const std::map<std::string, double>& totals,
   if (totals.empty()) {
     report.AddParagraph("No timings were recorded.");
   } else {
-    Table t({"stage", "seconds"}, "Wall-clock time of the whole evaluation by stage.");
+    Table t({"stage", "seconds"},
+            "Wall-clock time of the evaluation, measured on the calling thread (folds = all "
+            "folds, run in parallel; total = the whole evaluation).");
     for (const auto& [name, value] : totals) {
       t.AddRow({Cell::Text(name), Cell::Number(value, {.decimals = 2})});
     }
     report.AddTable(t);
   }
-  std::set<std::string> stages;
+  std::map<std::string, double> summed;
   for (const Fold& f : folds) {
-    for (const auto& [name, value] : f.seconds) stages.insert(name);
+    for (const auto& [name, value] : f.seconds) summed[name] += value;
   }
-  if (stages.empty()) return;
+  if (summed.empty()) return;
+  {
+    // Each fold runs its stages one after another on one thread, and folds
+    // run in parallel: the sum is thread time, and exceeds the wall clock
+    // when more than one thread worked.
+    Table t({"stage", "seconds"},
+            "CPU time by stage: each fold's time in the stage summed over the folds (folds run "
+            "in parallel, one thread each, so the sum can exceed the wall-clock total).");
+    double all = 0.0;
+    for (const auto& [name, value] : summed) {
+      t.AddRow({Cell::Text(name), Cell::Number(value, {.decimals = 2})});
+      all += value;
+    }
+    t.AddRow({Cell::Text("all stages", Emphasis::kStrong),
+              Cell::Number(all, {.decimals = 2}, Emphasis::kStrong)});
+    report.AddTable(t);
+  }
   std::vector<std::string> header = {"fold"};
-  header.insert(header.end(), stages.begin(), stages.end());
-  Table t(header,
-          "Seconds per fold and stage (folds may run in parallel, so they need not add "
-          "up to the total).");
+  for (const auto& [name, value] : summed) header.push_back(name);
+  Table t(header, "Seconds per fold and stage (each fold on one thread).");
   for (const Fold& f : folds) {
     std::vector<Cell> row = {Cell::Text(f.name)};
-    for (const std::string& s : stages) {
-      auto it = f.seconds.find(s);
+    for (const auto& [name, value] : summed) {
+      auto it = f.seconds.find(name);
       row.push_back(it == f.seconds.end() ? Cell::Number(std::numeric_limits<double>::quiet_NaN())
                                           : Cell::Number(it->second, {.decimals = 2}));
     }
@@ -298,9 +343,9 @@ std::string ReportHtml(const SegmentationResult& r, const std::string& timeline_
   report.AddSection("Per fold");
   {
     Table t({"fold", "trials", "labelled frames", "accuracy", "edit", "F1@10", "F1@25", "F1@50",
-             "segments true / predicted", "seconds", "chosen", "details", "held out"},
-            "Scores of each fold over its held-out trials (percent); chosen and details are the "
-            "choices made on the training folds.");
+             "segments true / predicted", "seconds", "chosen", "held out"},
+            "Scores of each fold over its held-out trials (percent); chosen = the choices made "
+            "on the training folds (all of them in the details below).");
     for (const SegmentationFold& f : r.folds) {
       const SegmentationScores& s = f.scores;
       t.AddRow({Cell::Text(f.name), Cell::Integer(s.trials), Cell::Integer(s.labelled_frames),
@@ -308,10 +353,10 @@ std::string ReportHtml(const SegmentationResult& r, const std::string& timeline_
                 Cell::Percent(s.f1_10), Cell::Percent(s.f1_25), Cell::Percent(s.f1_50),
                 Cell::Text(fmt::format("{} / {}", s.true_segments, s.predicted_segments)),
                 Cell::Number(TotalSeconds(f.seconds), {.decimals = 2}),
-                Cell::Text(ChoicesText(f.details)), Cell::Text(DetailsText(f.details)),
-                Cell::Text(Join(f.test_ids, ", "))});
+                Cell::Text(ChoicesText(f.details)), Cell::Text(Join(f.test_ids, ", "))});
     }
     report.AddTable(t);
+    AddFoldDetails(report, r.folds);
   }
   AddPerClass(report, r.overall.per_class, "frames");
   AddConfusion(report, r.overall.confusion, r.vocabulary, "frames");
@@ -351,15 +396,17 @@ std::string ReportHtml(const ClassificationResult& r) {
   }
   report.AddSection("Per fold");
   {
-    Table t({"fold", "series", "correct", "accuracy", "balanced accuracy", "details", "seconds"},
-            "Scores of each fold over its held-out series (percent).");
+    Table t({"fold", "series", "correct", "accuracy", "balanced accuracy", "chosen", "seconds"},
+            "Scores of each fold over its held-out series (percent); chosen = the choices made "
+            "on the training folds (all of them in the details below).");
     for (const ClassificationFold& f : r.folds) {
       t.AddRow({Cell::Text(f.name), Cell::Integer(f.scores.series), Cell::Integer(f.scores.correct),
                 Cell::Percent(f.scores.accuracy), Cell::Percent(f.scores.balanced_accuracy),
-                Cell::Text(DetailsText(f.details)),
+                Cell::Text(ChoicesText(f.details)),
                 Cell::Number(TotalSeconds(f.seconds), {.decimals = 2})});
     }
     report.AddTable(t);
+    AddFoldDetails(report, r.folds);
   }
   AddPerClass(report, r.overall.per_class, "series");
   AddConfusion(report, r.overall.confusion, r.vocabulary, "series");

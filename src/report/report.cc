@@ -48,6 +48,9 @@ code{background:#f2f2f2;padding:0 .25em;border-radius:3px}
 pre{background:#f6f6f6;border:1px solid #e2e2e2;padding:8px 12px;white-space:pre-wrap;
  overflow-wrap:anywhere}
 pre code{background:none;padding:0}
+details{margin:.3em 0}
+details>summary{cursor:pointer;color:#0b5cad}
+details>pre{margin:.3em 0 .8em}
 figure{margin:1.2em 0}
 figure svg{display:block;width:100%;height:auto}
 figcaption{font-size:.92em;color:#444;margin:.4em 0 0}
@@ -443,6 +446,12 @@ void Report::AddParagraph(const RichText& text) {
 
 void Report::AddCode(std::string_view text) {
   blocks_.push_back("<pre><code>" + EscapeXml(text) + "</code></pre>");
+}
+
+void Report::AddDetails(std::string_view summary, std::string_view text) {
+  if (summary.empty()) throw InvalidArgument("Report::AddDetails: expected a summary, found \"\"");
+  blocks_.push_back("<details><summary>" + EscapeXml(summary) + "</summary><pre><code>" +
+                    EscapeXml(text) + "</code></pre></details>");
 }
 
 void Report::AddList(std::span<const std::string> items) {

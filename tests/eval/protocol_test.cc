@@ -79,7 +79,7 @@ TEST(RunFolds, RethrowsTheLowestFoldsErrorAfterRunningAll) {
   EXPECT_TRUE(RunFolds(std::vector<Fold>{}, {}, [](const Fold&) { return 1; }).empty());
 }
 
-TEST(CombineFolds, SegmentationTrialsInDatasetOrderAndSecondsSummed) {
+TEST(CombineFolds, SegmentationTrialsInDatasetOrderAndWallSecondsLeftAlone) {
   SegmentationResult result;
   result.vocabulary = LabelVocabulary({"a", "b"});
   std::vector<SegmentationFoldOutcome> outcomes(2);
@@ -98,7 +98,10 @@ TEST(CombineFolds, SegmentationTrialsInDatasetOrderAndSecondsSummed) {
   EXPECT_EQ(result.trials[0].id, "t0");
   EXPECT_EQ(result.trials[1].id, "t1");
   EXPECT_EQ(result.trials[2].id, "t2");
-  EXPECT_EQ(result.seconds, (std::map<std::string, double>{{"hmm", 0.5}, {"svm", 3.0}}));
+  // The folds' stage times overlap when folds run in parallel: they stay per
+  // fold, and result.seconds (wall clock of the caller) is not their sum.
+  EXPECT_TRUE(result.seconds.empty());
+  EXPECT_EQ(result.folds[0].seconds, (std::map<std::string, double>{{"hmm", 0.5}, {"svm", 1.0}}));
   // Pooled over the 7 frames: 5 correct.
   EXPECT_EQ(result.overall.labelled_frames, 7);
   EXPECT_EQ(result.overall.correct_frames, 5);

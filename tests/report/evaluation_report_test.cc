@@ -78,6 +78,51 @@ TEST(EvaluationReport, SegmentationReportHasItsSections) {
                                "expected the id of a held-out trial, found \"Z009\"");
 }
 
+TEST(EvaluationReport, FoldDetailsAreCollapsedAndTheChoiceIsOneCell) {
+  SegmentationResult r = MakeSegmentationResult();
+  // A network's choices: BIC sizes per label and the mixture size, among
+  // kilobytes of BIC tables that must not land in the table.
+  r.folds[0].details = {{"network",
+                         {{"emission", "mixture_diagonal"},
+                          {"mixture_components", 3},
+                          {"actions",
+                           {{{"id", 0}, {"states", 5}, {"bic", io::Json::array({1.5, 2.5})}},
+                            {{"id", 1}, {"states", 2}},
+                            {{"id", 2}, {"states", 4}}}}}}};
+  const std::string html = ReportHtml(r);
+  EXPECT_EQ(BalanceError(html), "");
+  EXPECT_NE(html.find("<td>states 5 2 4; mixtures 3</td>"), std::string::npos);
+  // The whole details object: in a closed <details> after the table, one per fold.
+  const size_t table_end = html.find("</table>", html.find(">Per fold</h2>"));
+  const size_t first = html.find("<details><summary>subject B: details (");
+  ASSERT_NE(first, std::string::npos);
+  EXPECT_GT(first, table_end);
+  EXPECT_NE(html.find("<details><summary>subject C: details ("), std::string::npos);
+  EXPECT_EQ(html.find("<details open"), std::string::npos);
+  EXPECT_NE(html.find("&quot;mixture_components&quot;: 3"), std::string::npos);
+  // No table cell holds JSON.
+  EXPECT_EQ(html.find("<td>{"), std::string::npos);
+}
+
+TEST(EvaluationReport, WallClockAndCpuTimeAreSeparateTables) {
+  SegmentationResult r = MakeSegmentationResult();
+  r.seconds = {{"folds", 2.0}, {"total", 2.5}};
+  const std::string html = ReportHtml(r);
+  const size_t wall = html.find("Wall-clock time of the evaluation, measured on the calling");
+  const size_t cpu = html.find("CPU time by stage");
+  ASSERT_NE(wall, std::string::npos);
+  ASSERT_NE(cpu, std::string::npos);
+  // Wall clock: folds and total only, as measured.
+  const std::string wall_table = html.substr(wall, cpu - wall);
+  EXPECT_NE(wall_table.find("<td>total</td><td class=\"num\">2.50</td>"), std::string::npos);
+  EXPECT_EQ(wall_table.find("grid_search"), std::string::npos);
+  // CPU time: the folds' stages summed (1.5 + 1.5, 0.25 + 1.25), and their total.
+  const std::string cpu_table = html.substr(cpu, html.find("</table>", cpu) - cpu);
+  EXPECT_NE(cpu_table.find("<td>grid_search</td><td class=\"num\">3.00</td>"), std::string::npos);
+  EXPECT_NE(cpu_table.find("<td>svm</td><td class=\"num\">1.50</td>"), std::string::npos);
+  EXPECT_NE(cpu_table.find("4.50</td>"), std::string::npos);
+}
+
 TEST(EvaluationReport, ClassificationReportHasItsSections) {
   const std::string html = ReportHtml(MakeClassificationResult());
   EXPECT_EQ(BalanceError(html), "");

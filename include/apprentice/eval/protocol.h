@@ -69,9 +69,11 @@ struct SegmentationFoldOutcome {
 };
 
 /// Appends the outcomes, in fold order, to `result`: result.folds, the
-/// predictions to result.trials in dataset order (by index), every fold's
-/// seconds summed per stage into result.seconds, and result.overall scored
-/// on all trials with result.vocabulary.
+/// predictions to result.trials in dataset order (by index), and
+/// result.overall scored on all trials with result.vocabulary. It leaves
+/// result.seconds alone: that holds wall-clock times measured on the calling
+/// thread (the folds' own stage times overlap in parallel, so their sum is
+/// thread time, not wall time; the report sums them as "CPU time").
 void CombineFolds(std::vector<SegmentationFoldOutcome> outcomes, SegmentationResult& result);
 
 /// Scores every fold's truth and predictions (ScoreClassification with

@@ -183,6 +183,11 @@ class Report {
   void AddParagraph(const RichText& text);
   /// A preformatted block (a command line, a configuration excerpt).
   void AddCode(std::string_view text);
+  /// A collapsed disclosure (`<details>` without `open`): `summary` is the one
+  /// line shown, `text` a preformatted block shown only when the reader opens
+  /// it (the raw JSON of a fold's choices, which would swamp a table cell).
+  /// @throws InvalidArgument for an empty summary.
+  void AddDetails(std::string_view summary, std::string_view text);
   void AddList(std::span<const std::string> items);
 
   /// Adds a numbered table ("Table N." before its caption); returns its
