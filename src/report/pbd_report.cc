@@ -156,35 +156,47 @@ void AddSummary(Report& report, const std::vector<Evaluation>& evaluations) {
                    "the seed's published figures.");
 }
 
+// One column per object (and the pooled ones), one row per metric: thirteen
+// metrics side by side would be twice the page width, nine objects fit.
 void AddPerObject(Report& report, const std::vector<Evaluation>& evaluations) {
   report.AddSection("Per object");
   for (const auto& ev : evaluations) {
-    std::vector<std::string> header = {"object"};
-    for (const auto& d : Metrics()) header.push_back(d.label);
-    header.push_back("processes");
+    struct Column {
+      std::string name;
+      ProcessMetrics metrics;
+      double accuracy;
+    };
+    std::vector<Column> columns;
+    for (const auto& o : ev.objects) {
+      columns.push_back({o.object, o.metrics, o.operations.Accuracy()});
+    }
+    columns.push_back({"all objects", ev.overall, ev.operation_accuracy});
+    columns.push_back(
+        {"without screwdriver", PooledMetrics(ev, "screwdriver"), Accuracy(ev, "screwdriver")});
+    std::vector<std::string> header = {"metric"};
+    for (const Column& c : columns) header.push_back(c.name);
     Table table(header, fmt::format("{}: every metric of every object (percent; P as a "
                                     "number; n/a where no group of five exists).",
                                     ProtocolTitle(ev.protocol)));
-    auto row = [&](const std::string& name, const ProcessMetrics& m, double accuracy,
-                   Emphasis emphasis) {
-      std::vector<Cell> cells = {Cell::Text(name, emphasis)};
-      for (const auto& d : Metrics()) {
-        const double v = MetricValue(m, accuracy, d.key);
-        if (std::string_view(d.key) == "performance") {
-          cells.push_back(Cell::Number(v, {.style = NumberStyle::kFixed, .decimals = 3}));
-        } else {
-          cells.push_back(Cell::Percent(v));
-        }
+    const size_t pooled = ev.objects.size();  // the first pooled column
+    for (const auto& d : Metrics()) {
+      std::vector<Cell> cells = {Cell::Text(d.label)};
+      for (size_t k = 0; k < columns.size(); ++k) {
+        const double v = MetricValue(columns[k].metrics, columns[k].accuracy, d.key);
+        const Emphasis emphasis = k >= pooled ? Emphasis::kStrong : Emphasis::kNone;
+        cells.push_back(
+            std::string_view(d.key) == "performance"
+                ? Cell::Number(v, {.style = NumberStyle::kFixed, .decimals = 3}, emphasis)
+                : Cell::Percent(v, 1, emphasis));
       }
-      cells.push_back(Cell::Integer(m.processes));
       table.AddRow(std::move(cells));
-    };
-    for (const auto& o : ev.objects) {
-      row(o.object, o.metrics, o.operations.Accuracy(), Emphasis::kNone);
     }
-    row("all objects", ev.overall, ev.operation_accuracy, Emphasis::kStrong);
-    row("without screwdriver", PooledMetrics(ev, "screwdriver"), Accuracy(ev, "screwdriver"),
-        Emphasis::kStrong);
+    std::vector<Cell> processes = {Cell::Text("processes")};
+    for (size_t k = 0; k < columns.size(); ++k) {
+      processes.push_back(Cell::Integer(columns[k].metrics.processes,
+                                        k >= pooled ? Emphasis::kStrong : Emphasis::kNone));
+    }
+    table.AddRow(std::move(processes));
     report.AddTable(table);
   }
 }
@@ -348,8 +360,10 @@ void AddSettings(Report& report, const std::vector<Evaluation>& evaluations) {
       if (it == o.optimisation.settings.end()) {
         cells.push_back(Cell::Text("-"));
       } else {
-        cells.push_back(Cell::Text(
-            fmt::format("{:.2f} ({})", total > 0 ? it->weight / total : 0.0, it->order)));
+        // Numeric: right-aligned and unbroken, so "0.12 (2)" never wraps.
+        cells.push_back(
+            {.text = fmt::format("{:.2f} ({})", total > 0 ? it->weight / total : 0.0, it->order),
+             .numeric = true});
       }
     }
     cells.push_back(Cell::Number(o.optimisation.performance, {.decimals = 3}));

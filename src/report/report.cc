@@ -58,9 +58,10 @@ figcaption{font-size:.92em;color:#444;margin:.4em 0 0}
 .table-wrap{overflow-x:auto;margin:1em 0}
 table{border-collapse:collapse;font-size:.95em}
 caption{caption-side:top;text-align:left;font-size:.92em;color:#444;padding-bottom:.4em}
-th,td{padding:4px 10px;border-bottom:1px solid #e2e2e2;text-align:left;vertical-align:top}
+th,td{padding:4px 8px;border-bottom:1px solid #e2e2e2;text-align:left;vertical-align:top}
 thead th{border-bottom:2px solid #888;background:#f6f6f6}
-.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+.num{text-align:right;font-variant-numeric:tabular-nums}
+td.num{white-space:nowrap}
 td.strong{font-weight:700}
 td.better{color:#1a6b36;background:#e8f5ec;font-weight:600}
 td.better::after{content:" \25B2";font-size:.75em}
@@ -95,6 +96,19 @@ std::string Lower(std::string_view s) {
   std::string out(s);
   for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return out;
+}
+
+// Table text as HTML that may wrap after each '_' (<wbr>, which a copy
+// leaves out), so that snake_case names (proc_classification5, hammer_medium)
+// do not force a column as wide as the whole name.
+std::string BreakableText(std::string_view text) {
+  std::string out;
+  size_t start = 0;
+  for (size_t i = text.find('_'); i != std::string_view::npos; i = text.find('_', start)) {
+    out += EscapeXml(text.substr(start, i + 1 - start)) + "<wbr>";
+    start = i + 1;
+  }
+  return out + EscapeXml(text.substr(start));
 }
 
 std::string_view EmphasisClass(Emphasis e) {
@@ -279,7 +293,7 @@ std::string Table::ToHtml(std::string_view id, std::string_view caption_prefix) 
   for (size_t j = 0; j < header_.size(); ++j) {
     fmt::format_to(std::back_inserter(out), "<th scope=\"col\"{}>{}</th>",
                    ClassAttribute({numeric[j] ? "num" : "", published_[j] ? "published" : ""}),
-                   EscapeXml(header_[j]));
+                   BreakableText(header_[j]));
   }
   out += "</tr></thead>\n<tbody>\n";
   for (const auto& row : rows_) {
@@ -289,7 +303,7 @@ std::string Table::ToHtml(std::string_view id, std::string_view caption_prefix) 
       fmt::format_to(std::back_inserter(out), "<td{}>{}</td>",
                      ClassAttribute({c.numeric ? "num" : "", EmphasisClass(c.emphasis),
                                      c.missing ? "missing" : "", published_[j] ? "published" : ""}),
-                     EscapeXml(c.text));
+                     BreakableText(c.text));
     }
     out += "</tr>\n";
   }

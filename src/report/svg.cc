@@ -33,10 +33,23 @@ constexpr std::string_view kGrid = "#e2e2e2";
 constexpr std::string_view kMissingFill = "#e6e6e6";
 constexpr std::string_view kNeutral = "#777777";
 
-// Okabe & Ito (2008), "Color Universal Design", ordered so that the first
-// colours are the most distinct on white (yellow, the faintest, comes late).
-constexpr std::array<uint32_t, 8> kOkabeIto = {0x0072b2, 0xe69f00, 0x009e73, 0xd55e00,
-                                               0xcc79a7, 0x56b4e9, 0xf0e442, 0x000000};
+// The categorical palette, 16 colours (JIGSAWS has 15 gestures):
+// - 0-7: Okabe & Ito (2008), "Color Universal Design" (jfly.uni-koeln.de/color),
+//   ordered so that the first colours are the most distinct on white (yellow,
+//   the faintest, comes late);
+// - 8-15: from Paul Tol (2021), "Colour schemes", technical note SRON/EPS/TN/
+//   09-002 issue 3.2: dark green, dark blue, dark cyan of his "dark" scheme,
+//   pink and pale cyan of "light", green, purple and red of "bright". Each
+//   was picked in turn as the colour of Tol's schemes whose smallest CIEDE2000
+//   distance to those before it, in normal vision and under a simulated
+//   deuteranopia (Machado et al. 2009), is largest. Any two of the 16 then
+//   differ by CIEDE2000 >= 11 both ways (the tints of Okabe-Ito used before
+//   came to 5.5: sky blue beside the tint of blue, G6 beside G10 in a JIGSAWS
+//   timeline); tests/report/svg_test.cc checks >= 10.
+constexpr std::array<uint32_t, 16> kCategorical = {
+    0x0072b2, 0xe69f00, 0x009e73, 0xd55e00, 0xcc79a7, 0x56b4e9, 0xf0e442, 0x000000,
+    0x225522, 0x222255, 0x225555, 0xffaabb, 0x228833, 0x99ddff, 0xaa3377, 0xee6677};
+static_assert(kCategorical.size() == kNumCategoricalColours);
 // ColorBrewer 2.0 "Blues", 9 classes.
 constexpr std::array<uint32_t, 9> kBlues = {0xf7fbff, 0xdeebf7, 0xc6dbef, 0x9ecae1, 0x6baed6,
                                             0x4292c6, 0x2171b5, 0x08519c, 0x08306b};
@@ -481,16 +494,7 @@ std::string StandaloneSvg(std::string_view svg) {
 }
 
 std::string CategoricalColour(size_t index) {
-  const size_t i = index % kNumCategoricalColours;
-  const uint32_t base = kOkabeIto[i % kOkabeIto.size()];
-  if (i < kOkabeIto.size()) return Hex(base);
-  // The tint: each channel half way to white, rounded half up.
-  uint32_t tint = 0;
-  for (int shift = 16; shift >= 0; shift -= 8) {
-    const uint32_t ch = (base >> shift) & 0xFF;
-    tint |= ((ch + 255 + 1) / 2) << shift;
-  }
-  return Hex(tint);
+  return Hex(kCategorical[index % kNumCategoricalColours]);
 }
 
 std::string SequentialColour(double t, SequentialPalette palette) {

@@ -68,7 +68,7 @@ TEST(EvaluationReport, SegmentationReportHasItsSections) {
   EXPECT_NE(html.find("F1@25"), std::string::npos);
   EXPECT_NE(html.find("80.0%"), std::string::npos);   // overall accuracy
   EXPECT_NE(html.find("(none)"), std::string::npos);  // C001 predicts no label once
-  EXPECT_NE(html.find("grid_search"), std::string::npos);
+  EXPECT_NE(html.find("grid_<wbr>search"), std::string::npos);
   EXPECT_NE(html.find(r.provenance.command_line), std::string::npos);
   EXPECT_EQ(html.find("http://"), std::string::npos);
   EXPECT_EQ(html.find("<script"), std::string::npos);
@@ -115,10 +115,11 @@ TEST(EvaluationReport, WallClockAndCpuTimeAreSeparateTables) {
   // Wall clock: folds and total only, as measured.
   const std::string wall_table = html.substr(wall, cpu - wall);
   EXPECT_NE(wall_table.find("<td>total</td><td class=\"num\">2.50</td>"), std::string::npos);
-  EXPECT_EQ(wall_table.find("grid_search"), std::string::npos);
+  EXPECT_EQ(wall_table.find("grid_<wbr>search"), std::string::npos);
   // CPU time: the folds' stages summed (1.5 + 1.5, 0.25 + 1.25), and their total.
   const std::string cpu_table = html.substr(cpu, html.find("</table>", cpu) - cpu);
-  EXPECT_NE(cpu_table.find("<td>grid_search</td><td class=\"num\">3.00</td>"), std::string::npos);
+  EXPECT_NE(cpu_table.find("<td>grid_<wbr>search</td><td class=\"num\">3.00</td>"),
+            std::string::npos);
   EXPECT_NE(cpu_table.find("<td>svm</td><td class=\"num\">1.50</td>"), std::string::npos);
   EXPECT_NE(cpu_table.find("4.50</td>"), std::string::npos);
 }

@@ -12,7 +12,7 @@ namespace apprentice::report::html_check {
 // "" when the HTML's elements are balanced (void elements aside, <style>
 // content skipped), else the first problem.
 inline std::string BalanceError(const std::string& html) {
-  static const std::set<std::string> kVoid = {"meta", "br", "hr", "img", "link", "input"};
+  static const std::set<std::string> kVoid = {"meta", "br", "hr", "img", "link", "input", "wbr"};
   std::vector<std::string> open;
   size_t i = 0;
   while ((i = html.find('<', i)) != std::string::npos) {

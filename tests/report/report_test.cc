@@ -103,6 +103,17 @@ TEST(Table, RowsHeaderAndClasses) {
   EXPECT_EQ(html.find("<hammer>"), std::string::npos);
 }
 
+TEST(Table, SnakeCaseMayWrapAfterUnderscores) {
+  // A <wbr> after each '_' (not copied with the text), escaping and UTF-8 intact.
+  Table t({"proc_classification5", "größe_<x>"});
+  t.AddRow({Cell::Text("hammer_medium"), Cell::Text("_é_")});
+  const std::string html = t.ToHtml();
+  EXPECT_NE(html.find(">proc_<wbr>classification5</th>"), std::string::npos);
+  EXPECT_NE(html.find(">größe_<wbr>&lt;x&gt;</th>"), std::string::npos);
+  EXPECT_NE(html.find("<td>hammer_<wbr>medium</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td>_<wbr>é_<wbr></td>"), std::string::npos);
+}
+
 TEST(Table, InvalidInput) {
   APPRENTICE_EXPECT_THROW_WITH(Table({}), InvalidArgument, "expected at least one column");
   Table t({"a", "b"});
@@ -220,6 +231,7 @@ Report FullReport() {
   const std::vector<std::string> items = {"one <1>", "two"};
   r.AddList(items);
   r.AddList({});
+  r.AddDetails("fold <A>: details", "{\"c\": 10}");
   return r;
 }
 
@@ -241,6 +253,13 @@ TEST(Report, DocumentStructure) {
             std::string::npos);
   EXPECT_NE(html.find("<ul>\n<li>one &lt;1&gt;</li>\n<li>two</li>\n</ul>"), std::string::npos);
   EXPECT_EQ(Count(html, "<ul>"), 1u);  // the empty list adds nothing
+  // A closed disclosure: summary shown, the block behind it.
+  EXPECT_NE(
+      html.find("<details><summary>fold &lt;A&gt;: details</summary><pre><code>{&quot;c&quot;: "
+                "10}</code></pre></details>"),
+      std::string::npos);
+  APPRENTICE_EXPECT_THROW_WITH(Report("t").AddDetails("", "x"), InvalidArgument,
+                               "expected a summary");
   // Numbered figures and tables with their anchors.
   EXPECT_EQ(r.num_figures(), 2u);
   EXPECT_EQ(r.num_tables(), 1u);

@@ -6,6 +6,7 @@
 
 #include "apprentice/report/svg.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -149,17 +150,122 @@ TEST(StandaloneSvg, AddsTheNamespace) {
 
 // ----------------------------------------------------------------- colours
 
-TEST(Colours, CategoricalIsOkabeItoThenTints) {
+// CIE L*a*b* (D65) of an sRGB colour "#rrggbb", optionally seen with
+// deuteranopia: Machado, Oliveira & Fernandes (2009), "A physiologically-based
+// model for simulation of color vision deficiency", severity 1.0, applied to
+// linear RGB.
+struct Lab {
+  double l, a, b;
+};
+
+Lab LabOf(const std::string& hex, bool deuteranopia = false) {
+  const auto rgb = static_cast<uint32_t>(std::stoul(hex.substr(1), nullptr, 16));
+  double c[3];
+  for (int k = 0; k < 3; ++k) {
+    const double v = ((rgb >> (16 - 8 * k)) & 0xFF) / 255.0;
+    c[k] = v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
+  }
+  if (deuteranopia) {
+    constexpr double kM[3][3] = {{0.367322, 0.860646, -0.227968},
+                                 {0.280085, 0.672501, 0.047413},
+                                 {-0.011820, 0.042940, 0.968881}};
+    double d[3];
+    for (int i = 0; i < 3; ++i) {
+      d[i] = std::clamp(kM[i][0] * c[0] + kM[i][1] * c[1] + kM[i][2] * c[2], 0.0, 1.0);
+    }
+    std::copy(d, d + 3, c);
+  }
+  const double x = (0.4124564 * c[0] + 0.3575761 * c[1] + 0.1804375 * c[2]) / 0.95047;
+  const double y = 0.2126729 * c[0] + 0.7151522 * c[1] + 0.0721750 * c[2];
+  const double z = (0.0193339 * c[0] + 0.1191920 * c[1] + 0.9503041 * c[2]) / 1.08883;
+  const auto f = [](double t) {
+    return t > 216.0 / 24389 ? std::cbrt(t) : (24389.0 / 27 * t + 16) / 116;
+  };
+  return {116 * f(y) - 16, 500 * (f(x) - f(y)), 200 * (f(y) - f(z))};
+}
+
+// CIEDE2000 colour difference, as Sharma, Wu & Dalal (2005), "The CIEDE2000
+// color-difference formula: implementation notes", equations 1-22.
+double Ciede2000(const Lab& p, const Lab& q) {
+  const double kPi = std::acos(-1.0);
+  const auto rad = [&](double deg) { return deg * kPi / 180; };
+  const auto pow7 = [](double v) { return std::pow(v, 7); };
+  const double c_bar = (std::hypot(p.a, p.b) + std::hypot(q.a, q.b)) / 2;
+  const double g = 0.5 * (1 - std::sqrt(pow7(c_bar) / (pow7(c_bar) + pow7(25))));
+  const double a1 = (1 + g) * p.a, a2 = (1 + g) * q.a;
+  const double c1 = std::hypot(a1, p.b), c2 = std::hypot(a2, q.b);
+  const auto hue = [&](double b, double a) {
+    if (a == 0 && b == 0) return 0.0;
+    const double h = std::atan2(b, a) * 180 / kPi;
+    return h < 0 ? h + 360 : h;
+  };
+  const double h1 = hue(p.b, a1), h2 = hue(q.b, a2);
+  double dh = 0;
+  if (c1 * c2 != 0) {
+    dh = h2 - h1;
+    if (dh > 180) dh -= 360;
+    if (dh < -180) dh += 360;
+  }
+  const double dl = q.l - p.l, dc = c2 - c1;
+  const double dhh = 2 * std::sqrt(c1 * c2) * std::sin(rad(dh / 2));
+  const double l_bar = (p.l + q.l) / 2, cp_bar = (c1 + c2) / 2;
+  double h_bar = h1 + h2;
+  if (c1 * c2 != 0) {
+    h_bar = std::abs(h1 - h2) <= 180 ? (h1 + h2) / 2
+            : h1 + h2 < 360          ? (h1 + h2 + 360) / 2
+                                     : (h1 + h2 - 360) / 2;
+  }
+  const double t = 1 - 0.17 * std::cos(rad(h_bar - 30)) + 0.24 * std::cos(rad(2 * h_bar)) +
+                   0.32 * std::cos(rad(3 * h_bar + 6)) - 0.20 * std::cos(rad(4 * h_bar - 63));
+  const double d_theta = 30 * std::exp(-std::pow((h_bar - 275) / 25, 2));
+  const double rc = 2 * std::sqrt(pow7(cp_bar) / (pow7(cp_bar) + pow7(25)));
+  const double sl = 1 + 0.015 * std::pow(l_bar - 50, 2) / std::sqrt(20 + std::pow(l_bar - 50, 2));
+  const double sc = 1 + 0.045 * cp_bar, sh = 1 + 0.015 * cp_bar * t;
+  const double rt = -std::sin(rad(2 * d_theta)) * rc;
+  return std::sqrt(std::pow(dl / sl, 2) + std::pow(dc / sc, 2) + std::pow(dhh / sh, 2) +
+                   rt * (dc / sc) * (dhh / sh));
+}
+
+TEST(Colours, Ciede2000MatchesSharmasTestData) {
+  // Pairs 1, 3, 7, 17 and 25 of Sharma et al. (2005), Table 1.
+  EXPECT_NEAR(Ciede2000({50, 2.6772, -79.7751}, {50, 0, -82.7485}), 2.0425, 1e-4);
+  EXPECT_NEAR(Ciede2000({50, 2.49, -0.001}, {50, -2.49, 0.0009}), 7.1792, 1e-4);
+  EXPECT_NEAR(Ciede2000({50, 0, 0}, {50, -1, 2}), 2.3669, 1e-4);
+  EXPECT_NEAR(Ciede2000({50, 2.5, 0}, {73, 25, -18}), 27.1492, 1e-4);
+  EXPECT_NEAR(Ciede2000({60.2574, -34.0099, 36.2677}, {60.4626, -34.1751, 39.4387}), 1.2644, 1e-4);
+  const Lab white = LabOf("#ffffff");
+  EXPECT_NEAR(white.l, 100, 1e-4);
+  EXPECT_NEAR(white.a, 0, 1e-3);
+  // Deuteranopia folds red and green together: #ff0000 and #00ff00 come much closer.
+  EXPECT_LT(Ciede2000(LabOf("#d55e00", true), LabOf("#009e73", true)),
+            Ciede2000(LabOf("#d55e00"), LabOf("#009e73")));
+}
+
+TEST(Colours, CategoricalIsOkabeItoThenTol) {
   EXPECT_EQ(CategoricalColour(0), "#0072b2");
   EXPECT_EQ(CategoricalColour(1), "#e69f00");
   EXPECT_EQ(CategoricalColour(7), "#000000");
-  // Half way to white, rounded half up: 0x00 -> 0x80, 0x72 -> 0xb9, 0xb2 -> 0xd9.
-  EXPECT_EQ(CategoricalColour(8), "#80b9d9");
-  EXPECT_EQ(CategoricalColour(15), "#808080");
+  EXPECT_EQ(CategoricalColour(8), "#225522");
+  EXPECT_EQ(CategoricalColour(15), "#ee6677");
   EXPECT_EQ(CategoricalColour(kNumCategoricalColours), CategoricalColour(0));
-  std::set<std::string> distinct;
-  for (size_t i = 0; i < kNumCategoricalColours; ++i) distinct.insert(CategoricalColour(i));
-  EXPECT_EQ(distinct.size(), kNumCategoricalColours);
+}
+
+// Any two of the 16 colours stay apart, for readers with normal colour vision
+// and with deuteranopia (the commonest deficiency), so that 15 JIGSAWS
+// gestures get 15 colours a reader can tell apart. CIEDE2000 >= 10 is far
+// beyond a just-noticeable difference (about 1) for solid areas.
+TEST(Colours, AnyTwoCategoricalColoursAreDistinct) {
+  constexpr double kMinDistance = 10;
+  for (const bool deuteranopia : {false, true}) {
+    for (size_t i = 0; i < kNumCategoricalColours; ++i) {
+      for (size_t j = i + 1; j < kNumCategoricalColours; ++j) {
+        const double d = Ciede2000(LabOf(CategoricalColour(i), deuteranopia),
+                                   LabOf(CategoricalColour(j), deuteranopia));
+        EXPECT_GE(d, kMinDistance) << CategoricalColour(i) << " vs " << CategoricalColour(j)
+                                   << (deuteranopia ? " (deuteranopia)" : "");
+      }
+    }
+  }
 }
 
 TEST(Colours, SequentialInterpolatesTheStops) {
