@@ -102,13 +102,6 @@ void AddFoldDetails(Report& report, const std::vector<Fold>& folds) {
   }
 }
 
-double TotalSeconds(const std::map<std::string, double>& seconds) {
-  if (auto it = seconds.find("total"); it != seconds.end()) return it->second;
-  double sum = 0.0;
-  for (const auto& [name, value] : seconds) sum += value;
-  return sum;
-}
-
 void AddProvenance(Report& report, const Provenance& p) {
   if (!p.command_line.empty()) report.AddMetadata("command", p.command_line);
   report.AddMetadata("apprentice",
@@ -176,14 +169,18 @@ void AddTimings(Report& report, const std::map<std::string, double>& totals,
   }
   std::vector<std::string> header = {"fold"};
   for (const auto& [name, value] : summed) header.push_back(name);
+  header.emplace_back("all stages");
   Table t(header, "Seconds per fold and stage (each fold on one thread).");
   for (const Fold& f : folds) {
     std::vector<Cell> row = {Cell::Text(f.name)};
+    double all = 0.0;
     for (const auto& [name, value] : summed) {
       auto it = f.seconds.find(name);
       row.push_back(it == f.seconds.end() ? Cell::Number(std::numeric_limits<double>::quiet_NaN())
                                           : Cell::Number(it->second, {.decimals = 2}));
+      if (it != f.seconds.end()) all += it->second;
     }
+    row.push_back(Cell::Number(all, {.decimals = 2}, Emphasis::kStrong));
     t.AddRow(std::move(row));
   }
   report.AddTable(t);
@@ -343,7 +340,7 @@ std::string ReportHtml(const SegmentationResult& r, const std::string& timeline_
   report.AddSection("Per fold");
   {
     Table t({"fold", "trials", "labelled frames", "accuracy", "edit", "F1@10", "F1@25", "F1@50",
-             "segments true / predicted", "seconds", "chosen", "held out"},
+             "segments true / predicted", "chosen", "held out"},
             "Scores of each fold over its held-out trials (percent); chosen = the choices made "
             "on the training folds (all of them in the details below).");
     for (const SegmentationFold& f : r.folds) {
@@ -352,7 +349,6 @@ std::string ReportHtml(const SegmentationResult& r, const std::string& timeline_
                 Cell::Percent(s.frame_accuracy), Cell::Percent(s.edit_score),
                 Cell::Percent(s.f1_10), Cell::Percent(s.f1_25), Cell::Percent(s.f1_50),
                 Cell::Text(fmt::format("{} / {}", s.true_segments, s.predicted_segments)),
-                Cell::Number(TotalSeconds(f.seconds), {.decimals = 2}),
                 Cell::Text(ChoicesText(f.details)), Cell::Text(Join(f.test_ids, ", "))});
     }
     report.AddTable(t);
@@ -396,14 +392,13 @@ std::string ReportHtml(const ClassificationResult& r) {
   }
   report.AddSection("Per fold");
   {
-    Table t({"fold", "series", "correct", "accuracy", "balanced accuracy", "chosen", "seconds"},
+    Table t({"fold", "series", "correct", "accuracy", "balanced accuracy", "chosen"},
             "Scores of each fold over its held-out series (percent); chosen = the choices made "
             "on the training folds (all of them in the details below).");
     for (const ClassificationFold& f : r.folds) {
       t.AddRow({Cell::Text(f.name), Cell::Integer(f.scores.series), Cell::Integer(f.scores.correct),
                 Cell::Percent(f.scores.accuracy), Cell::Percent(f.scores.balanced_accuracy),
-                Cell::Text(ChoicesText(f.details)),
-                Cell::Number(TotalSeconds(f.seconds), {.decimals = 2})});
+                Cell::Text(ChoicesText(f.details))});
     }
     report.AddTable(t);
     AddFoldDetails(report, r.folds);

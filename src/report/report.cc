@@ -100,8 +100,11 @@ std::string Lower(std::string_view s) {
 
 // Table text as HTML that may wrap after each '_' (<wbr>, which a copy
 // leaves out), so that snake_case names (proc_classification5, hammer_medium)
-// do not force a column as wide as the whole name.
-std::string BreakableText(std::string_view text) {
+// do not force a column as wide as the whole name. Only a header or a cell of
+// one word: text with spaces wraps at them, and a list of ids
+// ("Knot_Tying_B001, Knot_Tying_B002") broken inside its ids reads badly.
+std::string BreakableText(std::string_view text, bool header) {
+  if (!header && text.find(' ') != std::string_view::npos) return EscapeXml(text);
   std::string out;
   size_t start = 0;
   for (size_t i = text.find('_'); i != std::string_view::npos; i = text.find('_', start)) {
@@ -293,7 +296,7 @@ std::string Table::ToHtml(std::string_view id, std::string_view caption_prefix) 
   for (size_t j = 0; j < header_.size(); ++j) {
     fmt::format_to(std::back_inserter(out), "<th scope=\"col\"{}>{}</th>",
                    ClassAttribute({numeric[j] ? "num" : "", published_[j] ? "published" : ""}),
-                   BreakableText(header_[j]));
+                   BreakableText(header_[j], true));
   }
   out += "</tr></thead>\n<tbody>\n";
   for (const auto& row : rows_) {
@@ -303,7 +306,7 @@ std::string Table::ToHtml(std::string_view id, std::string_view caption_prefix) 
       fmt::format_to(std::back_inserter(out), "<td{}>{}</td>",
                      ClassAttribute({c.numeric ? "num" : "", EmphasisClass(c.emphasis),
                                      c.missing ? "missing" : "", published_[j] ? "published" : ""}),
-                     BreakableText(c.text));
+                     BreakableText(c.text, false));
     }
     out += "</tr>\n";
   }

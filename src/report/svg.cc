@@ -42,13 +42,14 @@ constexpr std::string_view kNeutral = "#777777";
 //   pink and pale cyan of "light", green, purple and red of "bright". Each
 //   was picked in turn as the colour of Tol's schemes whose smallest CIEDE2000
 //   distance to those before it, in normal vision and under a simulated
-//   deuteranopia (Machado et al. 2009), is largest. Any two of the 16 then
+//   deuteranopia (Machado et al. 2009), is largest; then ordered so that the
+//   dark ones alternate with lighter ones after black. Any two of the 16 then
 //   differ by CIEDE2000 >= 11 both ways (the tints of Okabe-Ito used before
 //   came to 5.5: sky blue beside the tint of blue, G6 beside G10 in a JIGSAWS
 //   timeline); tests/report/svg_test.cc checks >= 10.
 constexpr std::array<uint32_t, 16> kCategorical = {
     0x0072b2, 0xe69f00, 0x009e73, 0xd55e00, 0xcc79a7, 0x56b4e9, 0xf0e442, 0x000000,
-    0x225522, 0x222255, 0x225555, 0xffaabb, 0x228833, 0x99ddff, 0xaa3377, 0xee6677};
+    0xaa3377, 0x225522, 0x99ddff, 0x222255, 0xee6677, 0x228833, 0xffaabb, 0x225555};
 static_assert(kCategorical.size() == kNumCategoricalColours);
 // ColorBrewer 2.0 "Blues", 9 classes.
 constexpr std::array<uint32_t, 9> kBlues = {0xf7fbff, 0xdeebf7, 0xc6dbef, 0x9ecae1, 0x6baed6,

@@ -107,11 +107,15 @@ TEST(Table, SnakeCaseMayWrapAfterUnderscores) {
   // A <wbr> after each '_' (not copied with the text), escaping and UTF-8 intact.
   Table t({"proc_classification5", "größe_<x>"});
   t.AddRow({Cell::Text("hammer_medium"), Cell::Text("_é_")});
+  t.AddRow({Cell::Text("Knot_Tying_B001, Knot_Tying_B002"), Cell::Text("a_b c")});
   const std::string html = t.ToHtml();
   EXPECT_NE(html.find(">proc_<wbr>classification5</th>"), std::string::npos);
   EXPECT_NE(html.find(">größe_<wbr>&lt;x&gt;</th>"), std::string::npos);
   EXPECT_NE(html.find("<td>hammer_<wbr>medium</td>"), std::string::npos);
   EXPECT_NE(html.find("<td>_<wbr>é_<wbr></td>"), std::string::npos);
+  // Cells with spaces wrap at them only: ids stay whole.
+  EXPECT_NE(html.find("<td>Knot_Tying_B001, Knot_Tying_B002</td><td>a_b c</td>"),
+            std::string::npos);
 }
 
 TEST(Table, InvalidInput) {

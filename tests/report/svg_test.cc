@@ -245,8 +245,8 @@ TEST(Colours, CategoricalIsOkabeItoThenTol) {
   EXPECT_EQ(CategoricalColour(0), "#0072b2");
   EXPECT_EQ(CategoricalColour(1), "#e69f00");
   EXPECT_EQ(CategoricalColour(7), "#000000");
-  EXPECT_EQ(CategoricalColour(8), "#225522");
-  EXPECT_EQ(CategoricalColour(15), "#ee6677");
+  EXPECT_EQ(CategoricalColour(8), "#aa3377");
+  EXPECT_EQ(CategoricalColour(15), "#225555");
   EXPECT_EQ(CategoricalColour(kNumCategoricalColours), CategoricalColour(0));
 }
 

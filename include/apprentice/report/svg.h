@@ -70,8 +70,8 @@ inline constexpr size_t kNumCategoricalColours = 16;
 /// deficiencies: blue #0072b2, orange #e69f00, bluish green #009e73,
 /// vermillion #d55e00, reddish purple #cc79a7, sky blue #56b4e9, yellow
 /// #f0e442, black #000000. Indices 8-15 are colours of Paul Tol's schemes:
-/// dark green #225522, dark blue #222255, dark cyan #225555, pink #ffaabb,
-/// green #228833, pale cyan #99ddff, purple #aa3377, red #ee6677. Any two of
+/// purple #aa3377, dark green #225522, pale cyan #99ddff, dark blue #222255,
+/// red #ee6677, green #228833, pink #ffaabb, dark cyan #225555. Any two of
 /// the 16 differ by a CIEDE2000 distance of at least 11, in normal vision and
 /// under a simulated deuteranopia. Then the sequence repeats.
 std::string CategoricalColour(size_t index);
