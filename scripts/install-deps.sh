@@ -11,8 +11,12 @@
 # (clang's sanitizer and libFuzzer runtime), libomp-14-dev (OpenMP for clang),
 # ccache, clang-format, and fonts-liberation (the fonts headless chromium renders
 # the HTML reports with in their screenshot test).
-# Node.js and npm come with the machine; never `apt-get install npm` (it
-# conflicts with the machine's nodejs).
+# The browser test (tests/browser) drives Debian's chromium with the npm package
+# playwright-core: nodejs and npm are installed from Debian only when the
+# commands are absent (a machine whose Node.js comes from elsewhere bundles its
+# own npm, which Debian's npm package would conflict with), then `npm ci`
+# installs the committed lock file into tests/browser/node_modules, with
+# playwright's browser download disabled (it uses /usr/bin/chromium).
 set -euo pipefail
 
 packages=(
@@ -22,6 +26,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   chromium fonts-liberation
 )
+command -v node >/dev/null 2>&1 || packages+=(nodejs)
+command -v npm >/dev/null 2>&1 || packages+=(npm)
 if [[ "${1:-}" == "--bench" ]]; then
   packages+=(python3-numpy python3-pandas python3-scipy time)
 fi
@@ -33,16 +39,20 @@ for p in "${packages[@]}"; do
   fi
 done
 
-if ((${#missing[@]} == 0)); then
-  exit 0
+if ((${#missing[@]} > 0)); then
+  echo "install-deps: installing ${missing[*]}" >&2
+  SUDO=""
+  if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-echo "install-deps: installing ${missing[*]}" >&2
-SUDO=""
-if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-if command -v node >/dev/null 2>&1; then :; else
-  echo "install-deps: note: node not found (only needed by later report tooling)" >&2
+# The browser test's npm packages, from the lock file; again only when the
+# lock changed since the last install (npm writes node_modules/.package-lock.json).
+browser="$(cd "$(dirname "$0")/.." && pwd)/tests/browser"
+if [[ ! -f $browser/node_modules/.package-lock.json ||
+      $browser/package-lock.json -nt $browser/node_modules/.package-lock.json ]]; then
+  echo "install-deps: npm ci in tests/browser" >&2
+  (cd "$browser" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
 fi

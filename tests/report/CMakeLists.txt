@@ -11,8 +11,9 @@ set_tests_properties(report_screenshot PROPERTIES LABELS quick TIMEOUT 300 SKIP_
 # The reports the CLI writes, rendered by chromium at 1400 px through
 # playwright-core (tests/browser/): no table or element wider than the page,
 # fold details collapsed; screenshots kept in the build folder. Skips (77)
-# without node, tests/browser/node_modules or chromium.
-if(APPRENTICE_BUILD_CLI)
+# without node, tests/browser/node_modules or chromium. Not in sanitizer
+# builds: the layout does not depend on them, and the JIGSAWS run would be slow.
+if(APPRENTICE_BUILD_CLI AND NOT APPRENTICE_SANITIZE)
   add_test(NAME report_browser
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/report_browser_test.sh
                    $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR}
