@@ -17,6 +17,9 @@ namespace apprentice::report {
 
 namespace {
 
+// A table is at least 40em wide (or the column): its caption, which cannot
+// be wider than the table, would otherwise wrap every few words above a
+// two-column table.
 // Print-friendly and self-contained: system fonts only (Liberation Sans is
 // the metric-compatible fallback the SVG text widths are measured for), no
 // url(), no @import. Colours of emphasis are doubled by ^/v marks, so they do
@@ -56,7 +59,7 @@ figure svg{display:block;width:100%;height:auto}
 figcaption{font-size:.92em;color:#444;margin:.4em 0 0}
 .label{font-weight:600}
 .table-wrap{overflow-x:auto;margin:1em 0}
-table{border-collapse:collapse;font-size:.95em}
+table{border-collapse:collapse;font-size:.95em;min-width:min(100%,40em)}
 caption{caption-side:top;text-align:left;font-size:.92em;color:#444;padding-bottom:.4em}
 th,td{padding:4px 8px;border-bottom:1px solid #e2e2e2;text-align:left;vertical-align:top}
 thead th{border-bottom:2px solid #888;background:#f6f6f6}
