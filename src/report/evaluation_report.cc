@@ -43,6 +43,24 @@ std::string Join(const std::vector<std::string>& parts, std::string_view separat
   return out;
 }
 
+// The held-out ids of a fold, their common prefix (up to a '_') written once:
+// "Knot_Tying_: B001, B002, B003" keeps the per-fold table narrow.
+std::string HeldOutText(const std::vector<std::string>& ids) {
+  if (ids.size() < 2) return Join(ids, ", ");
+  std::string_view prefix = ids.front();
+  for (const std::string& id : ids) {
+    size_t n = 0;
+    while (n < prefix.size() && n < id.size() && prefix[n] == id[n]) ++n;
+    prefix = prefix.substr(0, n);
+  }
+  const size_t cut = prefix.rfind('_');
+  if (cut == std::string_view::npos) return Join(ids, ", ");
+  prefix = prefix.substr(0, cut + 1);
+  std::vector<std::string> rest;
+  for (const std::string& id : ids) rest.push_back(id.substr(prefix.size()));
+  return fmt::format("{}: {}", prefix, Join(rest, ", "));
+}
+
 // The choices a reader looks for first, from a fold's details, as one short
 // cell: the SVM's (C, gamma), the decoder a bare svm-hmm selected on the
 // training subjects, and the HMM sizes a network chose by BIC. The rest of
@@ -55,13 +73,16 @@ std::string ChoicesText(const Json& details) {
     return v.is_number() ? fmt::format("{:.4g}", v.get<double>()) : v.dump();
   };
   if (details.contains("c") && details.contains("gamma")) {
-    parts.push_back(fmt::format("C {}, γ {}", number(details["c"]), number(details["gamma"])));
+    // U+00A0 between a name and its value, U+2011 in "pseudo-count": the cell
+    // wraps between choices only.
+    parts.push_back(
+        fmt::format("C\u00a0{}, γ\u00a0{}", number(details["c"]), number(details["gamma"])));
   }
   if (details.contains("hmm_selection") && details["hmm_selection"].contains("chosen")) {
     const Json& c = details["hmm_selection"]["chosen"];
     if (c.contains("decode") && c.contains("emission_weight") &&
         c.contains("transition_pseudo_count")) {
-      parts.push_back(fmt::format("decoder {}, weight {}, pseudo-count {}",
+      parts.push_back(fmt::format("decoder\u00a0{}, weight\u00a0{}, pseudo\u2011count\u00a0{}",
                                   c["decode"].is_string() ? c["decode"].get<std::string>() : "?",
                                   number(c["emission_weight"]),
                                   number(c["transition_pseudo_count"])));
@@ -75,10 +96,10 @@ std::string ChoicesText(const Json& details) {
         if (a.is_object() && a.contains("states")) states.push_back(number(a["states"]));
       }
     }
-    if (!states.empty()) parts.push_back("states " + Join(states, " "));
+    if (!states.empty()) parts.push_back("states " + Join(states, " "));  // may wrap
     if (n.contains("emission") && n["emission"] == "mixture_diagonal" &&
         n.contains("mixture_components")) {
-      parts.push_back("mixtures " + number(n["mixture_components"]));
+      parts.push_back("mixtures\u00a0" + number(n["mixture_components"]));
     }
   }
   return Join(parts, "; ");
@@ -349,7 +370,7 @@ std::string ReportHtml(const SegmentationResult& r, const std::string& timeline_
                 Cell::Percent(s.frame_accuracy), Cell::Percent(s.edit_score),
                 Cell::Percent(s.f1_10), Cell::Percent(s.f1_25), Cell::Percent(s.f1_50),
                 Cell::Text(fmt::format("{} / {}", s.true_segments, s.predicted_segments)),
-                Cell::Text(ChoicesText(f.details)), Cell::Text(Join(f.test_ids, ", "))});
+                Cell::Text(ChoicesText(f.details)), Cell::Text(HeldOutText(f.test_ids))});
     }
     report.AddTable(t);
     AddFoldDetails(report, r.folds);

@@ -52,8 +52,9 @@ TEST(EvaluationReport, SegmentationReportHasItsSections) {
        {{"emission_weight", 0.05}, {"decode", "posterior"}, {"transition_pseudo_count", 0}}}};
   const std::string html = ReportHtml(r, "B002");
   // The per-fold "chosen" column: the SVM's (C, gamma) and a selected decoder.
-  EXPECT_NE(html.find("C 10, γ 0.0625"), std::string::npos);
-  EXPECT_NE(html.find("C 10, γ 0.0625; decoder posterior, weight 0.05, pseudo-count 0"),
+  EXPECT_NE(html.find("C\u00a010, γ\u00a00.0625"), std::string::npos);
+  EXPECT_NE(html.find("C\u00a010, γ\u00a00.0625; decoder\u00a0posterior, weight\u00a00.05, "
+                      "pseudo\u2011count\u00a00"),
             std::string::npos);
   EXPECT_EQ(BalanceError(html), "");
   EXPECT_NE(html.find("<title>svm-hmm on jigsaws-knot_tying, louo</title>"), std::string::npos);
@@ -89,9 +90,13 @@ TEST(EvaluationReport, FoldDetailsAreCollapsedAndTheChoiceIsOneCell) {
                            {{{"id", 0}, {"states", 5}, {"bic", io::Json::array({1.5, 2.5})}},
                             {{"id", 1}, {"states", 2}},
                             {{"id", 2}, {"states", 4}}}}}}};
+  r.folds[1].test_ids = {"Knot_Tying_C001", "Knot_Tying_C002"};
   const std::string html = ReportHtml(r);
   EXPECT_EQ(BalanceError(html), "");
-  EXPECT_NE(html.find("<td>states 5 2 4; mixtures 3</td>"), std::string::npos);
+  // Held-out ids with their common prefix written once.
+  EXPECT_NE(html.find("<td>Knot_Tying_: C001, C002</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td>B001, B002</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td>states 5 2 4; mixtures\u00a03</td>"), std::string::npos);
   // The whole details object: in a closed <details> after the table, one per fold.
   const size_t table_end = html.find("</table>", html.find(">Per fold</h2>"));
   const size_t first = html.find("<details><summary>subject B: details (");
