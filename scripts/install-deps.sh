@@ -50,9 +50,13 @@ fi
 
 # The browser test's npm packages, from the lock file; again only when the
 # lock changed since the last install (npm writes node_modules/.package-lock.json).
+# Without the registry (offline) the build and the other tests still go on:
+# the browser test then skips and says why.
 browser="$(cd "$(dirname "$0")/.." && pwd)/tests/browser"
 if [[ ! -f $browser/node_modules/.package-lock.json ||
       $browser/package-lock.json -nt $browser/node_modules/.package-lock.json ]]; then
   echo "install-deps: npm ci in tests/browser" >&2
-  (cd "$browser" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
+  if ! (cd "$browser" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error); then
+    echo "install-deps: warning: npm ci in tests/browser failed; the browser test will be skipped" >&2
+  fi
 fi
