@@ -17,6 +17,9 @@ namespace apprentice::report {
 
 namespace {
 
+// A table is at least 40em wide (or the column): its caption, which cannot
+// be wider than the table, would otherwise wrap every few words above a
+// two-column table.
 // Print-friendly and self-contained: system fonts only (Liberation Sans is
 // the metric-compatible fallback the SVG text widths are measured for), no
 // url(), no @import. Colours of emphasis are doubled by ^/v marks, so they do
@@ -48,16 +51,20 @@ code{background:#f2f2f2;padding:0 .25em;border-radius:3px}
 pre{background:#f6f6f6;border:1px solid #e2e2e2;padding:8px 12px;white-space:pre-wrap;
  overflow-wrap:anywhere}
 pre code{background:none;padding:0}
+details{margin:.3em 0}
+details>summary{cursor:pointer;color:#0b5cad}
+details>pre{margin:.3em 0 .8em}
 figure{margin:1.2em 0}
 figure svg{display:block;width:100%;height:auto}
 figcaption{font-size:.92em;color:#444;margin:.4em 0 0}
 .label{font-weight:600}
 .table-wrap{overflow-x:auto;margin:1em 0}
-table{border-collapse:collapse;font-size:.95em}
+table{border-collapse:collapse;font-size:.95em;min-width:min(100%,40em)}
 caption{caption-side:top;text-align:left;font-size:.92em;color:#444;padding-bottom:.4em}
-th,td{padding:4px 10px;border-bottom:1px solid #e2e2e2;text-align:left;vertical-align:top}
+th,td{padding:4px 8px;border-bottom:1px solid #e2e2e2;text-align:left;vertical-align:top}
 thead th{border-bottom:2px solid #888;background:#f6f6f6}
-.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+.num{text-align:right;font-variant-numeric:tabular-nums}
+td.num{white-space:nowrap}
 td.strong{font-weight:700}
 td.better{color:#1a6b36;background:#e8f5ec;font-weight:600}
 td.better::after{content:" \25B2";font-size:.75em}
@@ -92,6 +99,22 @@ std::string Lower(std::string_view s) {
   std::string out(s);
   for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return out;
+}
+
+// Table text as HTML that may wrap after each '_' (<wbr>, which a copy
+// leaves out), so that snake_case names (proc_classification5, hammer_medium)
+// do not force a column as wide as the whole name. Only a header or a cell of
+// one word: text with spaces wraps at them, and a list of ids
+// ("Knot_Tying_B001, Knot_Tying_B002") broken inside its ids reads badly.
+std::string BreakableText(std::string_view text, bool header) {
+  if (!header && text.find(' ') != std::string_view::npos) return EscapeXml(text);
+  std::string out;
+  size_t start = 0;
+  for (size_t i = text.find('_'); i != std::string_view::npos; i = text.find('_', start)) {
+    out += EscapeXml(text.substr(start, i + 1 - start)) + "<wbr>";
+    start = i + 1;
+  }
+  return out + EscapeXml(text.substr(start));
 }
 
 std::string_view EmphasisClass(Emphasis e) {
@@ -276,7 +299,7 @@ std::string Table::ToHtml(std::string_view id, std::string_view caption_prefix) 
   for (size_t j = 0; j < header_.size(); ++j) {
     fmt::format_to(std::back_inserter(out), "<th scope=\"col\"{}>{}</th>",
                    ClassAttribute({numeric[j] ? "num" : "", published_[j] ? "published" : ""}),
-                   EscapeXml(header_[j]));
+                   BreakableText(header_[j], true));
   }
   out += "</tr></thead>\n<tbody>\n";
   for (const auto& row : rows_) {
@@ -286,7 +309,7 @@ std::string Table::ToHtml(std::string_view id, std::string_view caption_prefix) 
       fmt::format_to(std::back_inserter(out), "<td{}>{}</td>",
                      ClassAttribute({c.numeric ? "num" : "", EmphasisClass(c.emphasis),
                                      c.missing ? "missing" : "", published_[j] ? "published" : ""}),
-                     EscapeXml(c.text));
+                     BreakableText(c.text, false));
     }
     out += "</tr>\n";
   }
@@ -443,6 +466,12 @@ void Report::AddParagraph(const RichText& text) {
 
 void Report::AddCode(std::string_view text) {
   blocks_.push_back("<pre><code>" + EscapeXml(text) + "</code></pre>");
+}
+
+void Report::AddDetails(std::string_view summary, std::string_view text) {
+  if (summary.empty()) throw InvalidArgument("Report::AddDetails: expected a summary, found \"\"");
+  blocks_.push_back("<details><summary>" + EscapeXml(summary) + "</summary><pre><code>" +
+                    EscapeXml(text) + "</code></pre></details>");
 }
 
 void Report::AddList(std::span<const std::string> items) {
