@@ -10,6 +10,7 @@
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/importers.h"
 #include "context.h"
+#include "paths.h"
 
 namespace apprentice::cli {
 namespace {
@@ -105,6 +106,7 @@ Examples:
   jig->add_flag("--no-meta", j->no_meta, "Do not require the meta file (no skill/GRS metadata)");
   jig->add_flag("--force", j->force, "Replace an existing non-empty DIR");
   jig->callback([&context, j] {
+    RefuseInputsAsOutputs({{"--out", j->out, true}}, TreeFiles(j->src));
     CheckOutputFolder(j->out, j->force);
     std::vector<std::string> skipped;
     io::JigsawsImportOptions options = j->options;
@@ -143,6 +145,7 @@ Examples:
       ->capture_default_str();
   ts->add_flag("--force", t->force, "Replace an existing non-empty DIR");
   ts->callback([&context, t] {
+    RefuseInputsAsOutputs({{"--out", t->out, true}}, t->files);
     CheckOutputFolder(t->out, t->force);
     Dataset d = io::ImportTs(t->files, {.rate_hz = t->rate, .reporter = context.reporter});
     WriteImported(context, d, t->out, t->force, "");
@@ -166,6 +169,7 @@ Example:
   libras->add_option("--out", l->out, "Dataset folder to write (new or empty)")->required();
   libras->add_flag("--force", l->force, "Replace an existing non-empty DIR");
   libras->callback([&context, l] {
+    RefuseInputsAsOutputs({{"--out", l->out, true}}, {l->file});
     CheckOutputFolder(l->out, l->force);
     WriteImported(context, io::ImportLibras(l->file), l->out, l->force, "");
   });
@@ -217,6 +221,15 @@ Examples:
     if (*rate > 0) init->rate_hz = *rate;
     init->reporter = context.reporter;
     io::DatasetIndex index = io::InitDataset(*init_dir, *init);
+    // A dataset.json that is a link to one of the recordings must not replace it.
+    std::vector<std::string> inputs;
+    for (const auto& d : index.demonstrations) {
+      for (const auto& [name, sf] : d.streams)
+        inputs.push_back((std::filesystem::path(*init_dir) / sf.file).string());
+      for (const auto& [level, lf] : d.labels)
+        inputs.push_back((std::filesystem::path(*init_dir) / lf.file).string());
+    }
+    RefuseInputsAsOutputs({{"the index", target}}, inputs);
     io::WriteDatasetIndex(*init_dir, index);
     if (!context.quiet) {
       size_t labelled = 0;
@@ -243,6 +256,7 @@ Examples:
   check_cmd->add_option("--json", *check_json,
                         "Also write the summary as JSON to FILE ('-' = stdout only)");
   check_cmd->callback([&context, check_dir, check_json] {
+    RefuseInputsAsOutputs({{"--json", *check_json}}, InputFiles(*check_dir));
     Dataset d = io::LoadDataset(*check_dir, {.reporter = context.reporter});
     DatasetSummary summary = Summarize(d);
     if (*check_json != "-") PrintSummary(summary);

@@ -19,6 +19,7 @@
 #include "apprentice/recognition/isolated.h"
 #include "apprentice/report/evaluation_report.h"
 #include "context.h"
+#include "paths.h"
 
 namespace apprentice::cli {
 namespace {
@@ -164,6 +165,8 @@ Examples:
   cmd->add_option("--seed", o->seed, "Seed of kfold shuffles, Platt folds, HMM starts")
       ->capture_default_str();
   cmd->callback([&context, o] {
+    RefuseInputsAsOutputs({{"--json", o->json}, {"--report", o->report}, {"--cache", o->cache}},
+                          InputFiles(o->dataset));
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const int threads = context.threads > 0 ? context.threads : omp_get_max_threads();
     if (o->method == "svm-summary" || o->method == "hmm-class") {

@@ -121,6 +121,9 @@ Examples:
   fit->add_option("--subjects", o->subjects, "Fit on these subjects only (comma-separated)")
       ->delimiter(',');
   fit->callback([&context, o] {
+    std::vector<std::string> inputs = InputFiles(o->dataset);
+    inputs.push_back(o->pipeline);
+    RefuseInputsAsOutputs({{"-o", o->output}}, inputs);
     features::Pipeline pipeline = features::ReadPipelineSpec(o->pipeline);
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const StreamDefinition& def = FindStream(d, o->stream);
@@ -177,6 +180,9 @@ Examples:
   apply->add_option("--out", o->out, "New dataset folder to write")->required();
   apply->add_option("--stream", o->stream, "Stream to process (default: the primary stream)");
   apply->callback([&context, o] {
+    std::vector<std::string> inputs = InputFiles(o->dataset);
+    inputs.push_back(o->pipeline);
+    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     if (IsInside(o->out, o->dataset)) {
       throw InvalidArgument(fmt::format(
           "--out {}: the dataset folder or inside it, expected a new folder outside {} (apply "

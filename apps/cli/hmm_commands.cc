@@ -652,6 +652,7 @@ Examples:
   fit->add_option("--json", o->json,
                   "Also write the training trace as JSON to FILE ('-' = stdout only)");
   fit->callback([&context, o] {
+    RefuseInputsAsOutputs({{"-o", o->output}, {"--json", o->json}}, InputFiles(o->data));
     const auto [kind, components] = ParseEmission(o->emission);
     WithKind(kind, [&, components = components]<class E>(std::type_identity<E>) {
       RunFit<E>(*o, components, context);
@@ -684,6 +685,7 @@ Examples:
   select->add_option("-o,--output", o->output, "Write the best model to FILE");
   select->add_option("--json", o->json, "Also write the table as JSON to FILE ('-' = stdout only)");
   select->callback([&context, o] {
+    RefuseInputsAsOutputs({{"-o", o->output}, {"--json", o->json}}, InputFiles(o->data));
     const auto [kind, components] = ParseEmission(o->emission);
     WithKind(kind, [&, components = components]<class E>(std::type_identity<E>) {
       RunSelect<E>(*o, components, context);
@@ -709,6 +711,9 @@ Examples:
   score->add_option("--stream", o->stream, "Stream to score (dataset folders; default: primary)");
   score->add_option("--json", o->json, "Also write the scores as JSON to FILE ('-' = stdout only)");
   score->callback([&context, o] {
+    std::vector<std::string> inputs = InputFiles(o->data);
+    inputs.push_back(o->model);
+    RefuseInputsAsOutputs({{"--json", o->json}}, inputs);
     const AppliedModel m = LoadApplied(*o, context);
     std::visit([&](const auto& model) { RunScore(*o, m.in, model); }, m.hmm);
   });
@@ -734,6 +739,9 @@ Examples:
   decode->add_option("--out", o->out, "Folder for the label files (created if needed)")->required();
   decode->add_option("--stream", o->stream, "Stream to decode (dataset folders; default: primary)");
   decode->callback([&context, o] {
+    std::vector<std::string> inputs = InputFiles(o->data);
+    inputs.push_back(o->model);
+    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     std::error_code ec;
     if (fs::is_directory(o->data, ec) && IsInside(o->out, o->data)) {
       throw InvalidArgument(fmt::format(
@@ -789,6 +797,7 @@ Examples:
   sample->add_option("--stream", o->stream, "Name of the written stream")->capture_default_str();
   sample->add_option("--level", o->level, "Label level of the true states")->capture_default_str();
   sample->callback([&context, o] {
+    RefuseInputsAsOutputs({{"--out", o->out}}, {o->model});
     std::error_code ec;
     if (fs::exists(o->out, ec) && !(fs::is_directory(o->out, ec) && fs::is_empty(o->out, ec))) {
       throw InvalidArgument(fmt::format(

@@ -13,6 +13,7 @@
 #include "apprentice/models/any_hmm.h"
 #include "apprentice/pbd/system.h"
 #include "context.h"
+#include "paths.h"
 
 namespace apprentice::cli {
 
@@ -33,6 +34,7 @@ Examples:
   check->add_option("--json", *json_out,
                     "Write the description as JSON to FILE ('-' = stdout only)");
   check->callback([path, json_out] {
+    RefuseInputsAsOutputs({{"--json", *json_out}}, {*path});
     // The pbd system files (seed 003 models, confusion, settings) have their
     // own reader; every other kind goes to the "hmm" reader, which rejects
     // unknown kinds by name.

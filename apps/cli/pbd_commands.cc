@@ -26,11 +26,23 @@
 #include "apprentice/primitives/calibration.h"
 #include "apprentice/report/pbd_report.h"
 #include "context.h"
+#include "paths.h"
 
 namespace apprentice::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The trees a command reads (the information system and recording folders),
+// for RefuseInputsAsOutputs.
+std::vector<std::string> TreesOf(const std::string& root, const std::vector<std::string>& folders) {
+  std::vector<std::string> files = TreeFiles(root);
+  for (const auto& f : folders) {
+    std::vector<std::string> more = TreeFiles(f);
+    files.insert(files.end(), more.begin(), more.end());
+  }
+  return files;
+}
 
 std::string Percent(double fraction) { return fmt::format("{:.1f}", 100 * fraction); }
 
@@ -129,6 +141,7 @@ Examples:
   cmd->add_option("--thresholds", o->thresholds,
                   "Primitive configuration JSON (thresholds, channel map, step)");
   cmd->callback([&context, o] {
+    RefuseInputsAsOutputs({{"--out", o->out}}, {o->config, o->thresholds});
     const demonstrator::DemonstratorConfig config =
         o->config.empty() ? demonstrator::DefaultConfig() : demonstrator::ReadConfig(o->config);
     const primitives::PrimitiveConfig primitives = o->thresholds.empty()
@@ -247,6 +260,7 @@ Example:
   cmd->add_option("FOLDER", o->folders, "Recording folders")->required();
   cmd->add_option("--json", o->json, "Also write the results as JSON ('-' = stdout)");
   cmd->callback([&context, o] {
+    RefuseInputsAsOutputs({{"--json", o->json}}, TreesOf(o->root, o->folders));
     const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
     const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, system.object(o->object));
     const auto recordings = ReadFolders(system, o->folders, trained.model);
@@ -300,6 +314,7 @@ Example:
                   "Also write the segmentation and its timelines as JSON ('-' = stdout)");
   o->recognise.Add(cmd);
   cmd->callback([&context, o] {
+    RefuseInputsAsOutputs({{"--json", o->json}}, TreesOf(o->root, {o->folder}));
     const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
     const pbd::ObjectEntry& entry = system.object(o->object);
     const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, entry);
@@ -381,6 +396,7 @@ Examples:
   cmd->add_option("--plan", o->plan, "Write the action plan JSON here ('-' = stdout)");
   o->recognise.Add(cmd);
   cmd->callback([&context, o] {
+    RefuseInputsAsOutputs({{"--plan", o->plan}}, TreesOf(o->root, o->folders));
     const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
     const pbd::ObjectEntry& entry = system.object(o->object);
     const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, entry);
@@ -489,6 +505,7 @@ Example:
       ->capture_default_str();
   o->recognise.Add(cmd);
   cmd->callback([&context, o] {
+    RefuseInputsAsOutputs({{"--report", o->report}, {"--json", o->json}}, TreeFiles(o->root));
     const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
     pbd::SystemOptions options = BaseOptions(context);
     options.objects = o->objects;

@@ -32,6 +32,7 @@
 #include "apprentice/pbd/process.h"
 #include "apprentice/pbd/system.h"
 #include "context.h"
+#include "paths.h"
 
 namespace apprentice::cli {
 namespace {
@@ -197,6 +198,7 @@ Examples:
   cmd->add_option("--plan", o->plan, "Write the final action plan JSON here");
   cmd->add_flag("--json", o->json, "Print each committed operation as one JSON line");
   cmd->callback([&context, o] {
+    RefuseInputsAsOutputs({{"--plan", o->plan}}, TreeFiles(o->root));
     const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
     const pbd::ObjectEntry& entry = system.object(o->object);
     const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, entry);

@@ -80,6 +80,9 @@ Examples:
                   "Primitive configuration JSON (thresholds, channel map, step)");
   cmd->add_option("--out", o->out, "New dataset folder to write")->required();
   cmd->callback([&context, o] {
+    std::vector<std::string> inputs = InputFiles(o->dataset);
+    if (!o->thresholds.empty()) inputs.push_back(o->thresholds);
+    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     if (IsInside(o->out, o->dataset)) {
       throw InvalidArgument(fmt::format(
           "--out {}: is the dataset folder {} or inside it, expected a new folder elsewhere "
@@ -190,6 +193,9 @@ Examples:
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Configuration file to write")->required();
   cmd->callback([&context, o] {
+    std::vector<std::string> inputs = InputFiles(o->dataset);
+    if (!o->thresholds.empty()) inputs.push_back(o->thresholds);
+    RefuseInputsAsOutputs({{"-o", o->output}}, inputs);
     PrimitiveConfig config = LoadConfig(o->thresholds);
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const auto files = StreamFiles(o->dataset);

@@ -13,6 +13,7 @@
 #include "apprentice/eval/fold_selection.h"
 #include "apprentice/io/json.h"
 #include "context.h"
+#include "paths.h"
 
 namespace apprentice::cli {
 namespace {
@@ -157,6 +158,7 @@ Examples:
   select->add_option("FILE", *select_files, "Result files (apprentice eval --json)")->required();
   select->add_option("--json", *select_json, "Write the choice and pooled scores here");
   select->callback([select_files, select_json] {
+    RefuseInputsAsOutputs({{"--json", *select_json}}, *select_files);
     std::vector<io::JsonDocument> docs;
     for (const std::string& path : *select_files) docs.push_back(io::ReadJsonFile(path));
     std::vector<io::JsonValue> roots;

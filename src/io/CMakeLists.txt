@@ -17,5 +17,6 @@ apprentice_add_module(io
     signal_file.cc
     sequence_input.cc
     hmm_results.cc
+    paths.cc
   DEPENDS apprentice::core apprentice::signal apprentice::models apprentice::train nlohmann_json::nlohmann_json
   PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB OpenMP::OpenMP_CXX)

@@ -13,6 +13,7 @@
 #include "apprentice/io/csv.h"
 #include "apprentice/io/file.h"
 #include "apprentice/io/folder_transaction.h"
+#include "apprentice/io/paths.h"
 
 namespace apprentice::io {
 namespace fs = std::filesystem;
@@ -80,7 +81,8 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
     JsonValue s = streams.At(i);
     s.CheckKeys({"name", "rate_hz", "channels"});
     StreamDefinition def;
-    def.name = s.At("name").Name();
+    // A stream name is part of file names (SaveDataset: <id>.<stream>.csv).
+    def.name = IdAt(s.At("name"));
     if (!stream_names.insert(def.name).second) {
       s.At("name").Fail(
           fmt::format("stream \"{}\" is defined twice, expected unique stream names", def.name));
@@ -101,7 +103,9 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
           names.At(i).Fail(fmt::format("label \"{}\" appears twice, expected unique labels", name));
         vocab.Add(name);
       }
-      if (level.empty()) levels->Fail("expected non-empty level names, found \"\"");
+      // A level name is part of file names (SaveDataset: <id>.<level>.labels.csv).
+      if (std::string p = IdProblem(level); !p.empty())
+        names.Fail(fmt::format("level name: {}", p));
       index.levels.emplace(level, std::move(vocab));
     }
   }
@@ -113,7 +117,7 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
     JsonValue d = demos.At(i);
     d.CheckKeys({"id", "subject", "trial", "metadata", "streams", "labels"});
     DemonstrationEntry e;
-    e.id = d.At("id").Name();
+    e.id = IdAt(d.At("id"));
     if (!ids.insert(e.id).second)
       d.At("id").Fail(
           fmt::format("demonstration id \"{}\" appears twice, expected unique ids", e.id));
@@ -137,10 +141,10 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
                            def.name));
       StreamFile sf;
       if (entry->is_string()) {
-        sf.file = entry->Name();
+        sf.file = RelativePathAt(*entry);
       } else {
         entry->CheckKeys({"file", "rate_hz"});
-        sf.file = entry->At("file").Name();
+        sf.file = RelativePathAt(entry->At("file"));
         if (auto r = entry->Find("rate_hz")) sf.rate_hz = r->Positive();
       }
       e.streams.emplace_back(def.name, std::move(sf));
@@ -155,10 +159,10 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
         }
         LabelFile lf;
         if (l.is_string()) {
-          lf.file = l.Name();
+          lf.file = RelativePathAt(l);
         } else {
           l.CheckKeys({"file", "units"});
-          lf.file = l.At("file").Name();
+          lf.file = RelativePathAt(l.At("file"));
           if (auto u = l.Find("units")) {
             std::string units = u->String();
             if (units != "s" && units != "frames")
@@ -433,6 +437,45 @@ CompiledPattern CompilePattern(const std::string& pattern) {
   return out;
 }
 
+// Why a folder entry that dataset init would read (a .csv or .csv.gz name:
+// a recording or a label file) cannot be used, or nothing. Skipping it
+// silently would drop a recording or leave one unlabelled. The entry is
+// never opened: a FIFO would block the reader.
+std::optional<std::string> UnusableEntry(const fs::directory_entry& entry, const std::string& rel) {
+  if (!EndsWith(rel, ".csv") && !EndsWith(rel, ".csv.gz")) return std::nullopt;
+  std::error_code ec;
+  const fs::file_status link = entry.symlink_status(ec);
+  if (ec) return "cannot inspect the file: " + ec.message();
+  if (fs::is_directory(link)) return std::nullopt;  // A folder named x.csv holds files.
+  const fs::file_status target = entry.status(ec);
+  if (fs::is_symlink(link) && ec) {
+    std::error_code read_ec;
+    const std::string to = EscapedName(fs::read_symlink(entry.path(), read_ec).string());
+    if (ec == std::errc::too_many_symbolic_link_levels)
+      return fmt::format("a symbolic link to \"{}\" that loops, expected a CSV file", to);
+    return fmt::format("a dangling symbolic link to \"{}\" ({}), expected a CSV file", to,
+                       ec.message());
+  }
+  if (ec) return "cannot inspect the file: " + ec.message();
+  if (fs::is_directory(target)) return std::nullopt;
+  if (!fs::is_regular_file(target)) {
+    const char* kind = fs::is_fifo(target)     ? "a FIFO (named pipe)"
+                       : fs::is_socket(target) ? "a socket"
+                       : fs::is_block_file(target) || fs::is_character_file(target)
+                           ? "a device"
+                           : "not a regular file";
+    return fmt::format("{}, expected a CSV file", kind);
+  }
+  if (!IsUtf8(rel)) {
+    return "the file name is not UTF-8 (shown escaped), expected a UTF-8 name: the index "
+           "(JSON) names the file; rename it";
+  }
+  const std::string stem = RecordingStem(rel);
+  if (std::string p = IdProblem(stem); !stem.empty() && !p.empty())
+    return fmt::format("the id made of the file name: {}; rename the file", p);
+  return std::nullopt;
+}
+
 }  // namespace
 
 DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
@@ -442,20 +485,33 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
     ThrowInputError(Location{.file = dir},
                     "expected a folder of CSV recordings, found no such folder");
   }
-  if (options.stream.empty()) throw InvalidArgument("InitDataset: the stream name is empty");
-  if (options.level.empty()) throw InvalidArgument("InitDataset: the label level name is empty");
+  // The index must load again: its stream and level names follow the id rule.
+  if (std::string p = IdProblem(options.stream); !p.empty())
+    throw InvalidArgument("--stream: " + p);
+  if (std::string p = IdProblem(options.level); !p.empty()) throw InvalidArgument("--level: " + p);
   std::optional<CompiledPattern> pattern;
   if (!options.pattern.empty()) pattern = CompilePattern(options.pattern);
 
-  std::vector<std::string> files;  // Relative, '/'-separated, sorted.
+  std::vector<std::string> files;   // Relative, '/'-separated, sorted.
+  std::vector<Diagnostic> listing;  // Entries named like a recording or label file but unusable.
   for (auto it = fs::recursive_directory_iterator(
            root, fs::directory_options::skip_permission_denied, ec);
        !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
-    if (!it->is_regular_file(ec)) continue;
-    std::string rel = fs::relative(it->path(), root, ec).generic_string();
-    if (!RecordingStem(rel).empty()) files.push_back(rel);
+    // Lexically: fs::relative would resolve a looping or dangling link.
+    const std::string rel = it->path().lexically_relative(root).generic_string();
+    if (auto problem = UnusableEntry(*it, rel)) {
+      listing.push_back(Diagnostic{Location{.file = EscapedName(it->path().string())}, *problem});
+    } else if (std::error_code type_ec;
+               it->is_regular_file(type_ec) && !RecordingStem(rel).empty()) {
+      files.push_back(rel);
+    }
   }
   if (ec) ThrowInputError(Location{.file = dir}, "cannot list the folder: " + ec.message());
+  if (!listing.empty()) {
+    std::sort(listing.begin(), listing.end(),
+              [](const Diagnostic& a, const Diagnostic& b) { return a.where.file < b.where.file; });
+    throw InputError(std::move(listing));
+  }
   std::sort(files.begin(), files.end());
   if (files.empty())
     ThrowInputError(Location{.file = dir}, "expected CSV recordings (*.csv, *.csv.gz), found none");
@@ -607,7 +663,16 @@ void SaveDataset(const Dataset& dataset, const std::string& dir) {
   index.name = dataset.name();
   index.streams = dataset.streams();
   index.levels = dataset.vocabularies();
+  // Ids and stream and level names become file names: whatever built the
+  // dataset (an importer, a pipeline), nothing may land outside `dir`.
+  auto check_name = [](std::string_view what, const std::string& name) {
+    if (std::string p = IdProblem(name); !p.empty())
+      throw InvalidArgument(fmt::format("SaveDataset: {}: {}", what, p));
+  };
+  for (const auto& def : index.streams) check_name("stream name", def.name);
+  for (const auto& [level, vocab] : index.levels) check_name("level name", level);
   for (const Demonstration& d : dataset.demonstrations()) {
+    check_name("demonstration id", d.id);
     DemonstrationEntry e;
     e.id = d.id;
     e.subject = d.subject;

@@ -2,12 +2,16 @@
 #include "apprentice/io/file.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 
@@ -136,21 +140,94 @@ std::string ReadInputFile(const std::string& path) {
   return bytes;
 }
 
+namespace {
+
+constexpr std::string_view kTemporaryInfix = ".tmp.";
+constexpr size_t kTemporarySuffixLength = 6;  // mkstemp's XXXXXX.
+
+// The test hook of WriteFileAtomically (file.h): never taken unless the
+// variable is set, so the default path only reads the environment.
+void PauseBeforeRenameIfAsked() {
+  const char* pause = std::getenv("APPRENTICE_TEST_PAUSE_BEFORE_RENAME");
+  if (pause == nullptr || std::string_view(pause) != "1") return;
+  for (;;) ::pause();
+}
+
+// True for `.<name>.tmp.XXXXXX`, the temporaries WriteFileAtomically makes for `name`.
+bool IsTemporaryOf(std::string_view entry, std::string_view name) {
+  const size_t prefix = 1 + name.size() + kTemporaryInfix.size();
+  if (entry.size() != prefix + kTemporarySuffixLength || entry.front() != '.') return false;
+  if (entry.substr(1, name.size()) != name) return false;
+  if (entry.substr(1 + name.size(), kTemporaryInfix.size()) != kTemporaryInfix) return false;
+  const std::string_view suffix = entry.substr(prefix);
+  return std::all_of(suffix.begin(), suffix.end(),
+                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0; });
+}
+
+// Removes the temporaries of `name` in `dir` that a killed writer left. A
+// live writer holds an exclusive flock on its temporary from creation until
+// after its rename, so a temporary that can be locked belongs to no one; it
+// is removed only if the name still refers to the file that was locked.
+// Never blocks: the lock is tried, a non-regular entry (a FIFO) is not opened
+// for reading data, and O_NOFOLLOW leaves symbolic links alone. Best effort:
+// a temporary that cannot be removed stays, as before.
+void RemoveStaleTemporaries(const std::string& dir, std::string_view name) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string entry = it->path().filename().string();
+    if (!IsTemporaryOf(entry, name)) continue;
+    const std::string path = it->path().string();
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) continue;
+    struct stat locked {};
+    struct stat now {};
+    if (::fstat(fd, &locked) == 0 && S_ISREG(locked.st_mode) &&
+        ::flock(fd, LOCK_EX | LOCK_NB) == 0 && ::lstat(path.c_str(), &now) == 0 &&
+        now.st_dev == locked.st_dev && now.st_ino == locked.st_ino) {
+      ::unlink(path.c_str());
+    }
+    ::close(fd);
+  }
+}
+
+// A new temporary for `path`, locked (RemoveStaleTemporaries). If another
+// writer's clean-up removed it between mkstemp and flock, a fresh one is made.
+int CreateLockedTemporary(const std::string& path, const std::string& dir, std::string& tmpl) {
+  const std::string name = std::filesystem::path(path).filename().string();
+  for (int attempt = 0;; ++attempt) {
+    tmpl = (std::filesystem::path(dir) / ("." + name + std::string(kTemporaryInfix) + "XXXXXX"))
+               .string();
+    const int fd = ::mkstemp(tmpl.data());
+    if (fd < 0) {
+      throw IoError(fmt::format("{}: cannot create a temporary file in {}: {}", path, dir,
+                                std::strerror(errno)));
+    }
+    struct stat st {};
+    if (::flock(fd, LOCK_EX) == 0 && ::fstat(fd, &st) == 0 && st.st_nlink > 0) return fd;
+    const int e = errno;
+    ::close(fd);
+    if (attempt == 8) {
+      throw IoError(fmt::format("{}: cannot lock a temporary file in {}: {}", path, dir,
+                                e != 0 ? std::strerror(e) : "removed by another writer"));
+    }
+  }
+}
+
+}  // namespace
+
 void WriteFileAtomically(const std::string& path, std::string_view content) {
   namespace fs = std::filesystem;
   fs::path target(path);
-  fs::path dir = target.parent_path();
+  std::string dir = target.parent_path().string();
   if (dir.empty()) dir = ".";
-  std::string tmpl = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
-  int fd = ::mkstemp(tmpl.data());
-  if (fd < 0) {
-    throw IoError(fmt::format("{}: cannot create a temporary file in {}: {}", path, dir.string(),
-                              std::strerror(errno)));
-  }
+  RemoveStaleTemporaries(dir, target.filename().string());
+  std::string tmpl;
+  const int fd = CreateLockedTemporary(path, dir, tmpl);
   auto fail = [&](const char* step) {
     int e = errno;
-    ::close(fd);
     ::unlink(tmpl.c_str());
+    ::close(fd);
     throw IoError(fmt::format("{}: {} failed: {}", path, step, std::strerror(e)));
   };
   size_t done = 0;
@@ -165,16 +242,12 @@ void WriteFileAtomically(const std::string& path, std::string_view content) {
   // mkstemp creates 0600; model and report files are ordinary user files.
   if (::fchmod(fd, 0644) != 0) fail("chmod");
   if (::fsync(fd) != 0) fail("fsync");
-  if (::close(fd) != 0) {
-    int e = errno;
-    ::unlink(tmpl.c_str());
-    throw IoError(fmt::format("{}: close failed: {}", path, std::strerror(e)));
-  }
-  if (::rename(tmpl.c_str(), path.c_str()) != 0) {
-    int e = errno;
-    ::unlink(tmpl.c_str());
-    throw IoError(fmt::format("{}: rename failed: {}", path, std::strerror(e)));
-  }
+  PauseBeforeRenameIfAsked();
+  // The temporary stays open (and locked) until after the rename, so that no
+  // other writer's clean-up takes it for a stale one.
+  if (::rename(tmpl.c_str(), path.c_str()) != 0) fail("rename");
+  // The data is on disk (fsync above): a close error can lose nothing now.
+  ::close(fd);
   int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd >= 0) {
     ::fsync(dfd);  // Best effort: some filesystems refuse fsync on folders.

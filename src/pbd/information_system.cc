@@ -12,6 +12,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/io/file.h"
 #include "apprentice/io/json.h"
+#include "apprentice/io/paths.h"
 #include "information_system_files.h"
 
 namespace apprentice::pbd {
@@ -65,7 +66,13 @@ std::optional<RecordingEntry> ScanRecording(const std::string& dir, Problems& pr
   if (!IsRegularFile(info_path)) {
     problems.Add(info_path, "does not exist, expected the recording's id, subject and time span");
     ok = false;
-  } else if (!problems.Try([&] { info = ReadRecordingInfo(info_path); })) {
+  } else if (!problems.Try([&] {
+               info = ReadRecordingInfo(info_path);
+               // The id names the recording in outputs (and in file names of
+               // the tools that export it): the shared id rule, io/paths.h.
+               if (std::string p = io::IdProblem(info.id); !p.empty())
+                 ThrowInputError(Location{.file = info_path, .json_pointer = "/id"}, p);
+             })) {
     ok = false;
   }
   if (!ok) return std::nullopt;
