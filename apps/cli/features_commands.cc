@@ -180,15 +180,15 @@ Examples:
   apply->add_option("--out", o->out, "New dataset folder to write")->required();
   apply->add_option("--stream", o->stream, "Stream to process (default: the primary stream)");
   apply->callback([&context, o] {
-    std::vector<std::string> inputs = InputFiles(o->dataset);
-    inputs.push_back(o->pipeline);
-    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     if (IsInside(o->out, o->dataset)) {
       throw InvalidArgument(fmt::format(
           "--out {}: the dataset folder or inside it, expected a new folder outside {} (apply "
           "never writes into its input)",
           o->out, o->dataset));
     }
+    std::vector<std::string> inputs = InputFiles(o->dataset);
+    inputs.push_back(o->pipeline);
+    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     std::error_code ec;
     if (fs::exists(o->out, ec)) {
       if (!fs::is_directory(o->out, ec) || !fs::is_empty(o->out, ec)) {

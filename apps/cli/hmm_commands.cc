@@ -739,9 +739,6 @@ Examples:
   decode->add_option("--out", o->out, "Folder for the label files (created if needed)")->required();
   decode->add_option("--stream", o->stream, "Stream to decode (dataset folders; default: primary)");
   decode->callback([&context, o] {
-    std::vector<std::string> inputs = InputFiles(o->data);
-    inputs.push_back(o->model);
-    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     std::error_code ec;
     if (fs::is_directory(o->data, ec) && IsInside(o->out, o->data)) {
       throw InvalidArgument(fmt::format(
@@ -749,6 +746,9 @@ Examples:
           "writes into its input)",
           o->out, o->data));
     }
+    std::vector<std::string> inputs = InputFiles(o->data);
+    inputs.push_back(o->model);
+    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     const AppliedModel m = LoadApplied(*o, context);
     std::visit(
         [&](const auto& model) { RunDecode(*o, m.in, model, m.file.hmm.state_names, context); },

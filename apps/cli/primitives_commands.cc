@@ -80,15 +80,15 @@ Examples:
                   "Primitive configuration JSON (thresholds, channel map, step)");
   cmd->add_option("--out", o->out, "New dataset folder to write")->required();
   cmd->callback([&context, o] {
-    std::vector<std::string> inputs = InputFiles(o->dataset);
-    if (!o->thresholds.empty()) inputs.push_back(o->thresholds);
-    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     if (IsInside(o->out, o->dataset)) {
       throw InvalidArgument(fmt::format(
           "--out {}: is the dataset folder {} or inside it, expected a new folder elsewhere "
           "(extract never writes into its input)",
           o->out, o->dataset));
     }
+    std::vector<std::string> inputs = InputFiles(o->dataset);
+    if (!o->thresholds.empty()) inputs.push_back(o->thresholds);
+    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     std::error_code ec;
     if (fs::exists(o->out, ec) && !(fs::is_directory(o->out, ec) && fs::is_empty(o->out, ec))) {
       throw InvalidArgument(fmt::format(

@@ -655,6 +655,15 @@ void WriteDatasetIndex(const std::string& dir, const DatasetIndex& index) {
 }
 
 void SaveDataset(const Dataset& dataset, const std::string& dir) {
+  // Ids and stream and level names become file names: whatever built the
+  // dataset (an importer, a pipeline), nothing may land outside `dir`.
+  auto check_name = [](std::string_view what, const std::string& name) {
+    if (std::string p = IdProblem(name); !p.empty())
+      throw InvalidArgument(fmt::format("SaveDataset: {}: {}", what, p));
+  };
+  for (const auto& def : dataset.streams()) check_name("stream name", def.name);
+  for (const auto& [level, vocab] : dataset.vocabularies()) check_name("level name", level);
+  for (const Demonstration& d : dataset.demonstrations()) check_name("demonstration id", d.id);
   const fs::path root(dir);
   std::error_code ec;
   fs::create_directories(root, ec);
@@ -663,16 +672,7 @@ void SaveDataset(const Dataset& dataset, const std::string& dir) {
   index.name = dataset.name();
   index.streams = dataset.streams();
   index.levels = dataset.vocabularies();
-  // Ids and stream and level names become file names: whatever built the
-  // dataset (an importer, a pipeline), nothing may land outside `dir`.
-  auto check_name = [](std::string_view what, const std::string& name) {
-    if (std::string p = IdProblem(name); !p.empty())
-      throw InvalidArgument(fmt::format("SaveDataset: {}: {}", what, p));
-  };
-  for (const auto& def : index.streams) check_name("stream name", def.name);
-  for (const auto& [level, vocab] : index.levels) check_name("level name", level);
   for (const Demonstration& d : dataset.demonstrations()) {
-    check_name("demonstration id", d.id);
     DemonstrationEntry e;
     e.id = d.id;
     e.subject = d.subject;

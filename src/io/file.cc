@@ -204,7 +204,13 @@ int CreateLockedTemporary(const std::string& path, const std::string& dir, std::
                                 std::strerror(errno)));
     }
     struct stat st {};
-    if (::flock(fd, LOCK_EX) == 0 && ::fstat(fd, &st) == 0 && st.st_nlink > 0) return fd;
+    if (::flock(fd, LOCK_EX) != 0) {
+      // A file system without locks: the clean-up cannot lock either, so it
+      // removes nothing there and this temporary is safe unlocked.
+      if (errno == ENOLCK || errno == EOPNOTSUPP || errno == EINVAL) return fd;
+    } else if (::fstat(fd, &st) == 0 && st.st_nlink > 0) {
+      return fd;
+    }
     const int e = errno;
     ::close(fd);
     if (attempt == 8) {
