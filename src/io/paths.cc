@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/io/paths.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
-
-#include <algorithm>
+#include "utf8.h"
 
 namespace apprentice::io {
 namespace {
@@ -16,35 +17,6 @@ bool IsIdCharacter(char c) {
 }
 
 bool IsIdStart(char c) { return IsIdCharacter(c) && c != '-' && c != '.'; }
-
-// The length of the UTF-8 character at `text[i]`, or 0 when the bytes there
-// are not one (RFC 3629: no overlong forms, no surrogates, at most U+10FFFF).
-size_t Utf8Length(std::string_view text, size_t i) {
-  const auto b = [&](size_t k) { return static_cast<unsigned char>(text[i + k]); };
-  const unsigned char c = b(0);
-  if (c < 0x80) return 1;
-  size_t n = 0;
-  unsigned char lo = 0x80, hi = 0xBF;  // Range of the second byte.
-  if (c >= 0xC2 && c <= 0xDF) {
-    n = 2;
-  } else if (c >= 0xE0 && c <= 0xEF) {
-    n = 3;
-    if (c == 0xE0) lo = 0xA0;
-    if (c == 0xED) hi = 0x9F;
-  } else if (c >= 0xF0 && c <= 0xF4) {
-    n = 4;
-    if (c == 0xF0) lo = 0x90;
-    if (c == 0xF4) hi = 0x8F;
-  } else {
-    return 0;
-  }
-  if (i + n > text.size()) return 0;
-  if (b(1) < lo || b(1) > hi) return 0;
-  for (size_t k = 2; k < n; ++k) {
-    if (b(k) < 0x80 || b(k) > 0xBF) return 0;
-  }
-  return n;
-}
 
 // A found value for a message: QuoteFound, or for bytes that are not UTF-8
 // their escaped form (QuoteFound would double its backslashes).
@@ -108,7 +80,7 @@ std::string RelativePathAt(const JsonValue& v) {
 
 bool IsUtf8(std::string_view text) {
   for (size_t i = 0; i < text.size();) {
-    const size_t n = Utf8Length(text, i);
+    const size_t n = Utf8SequenceLength(text, i);
     if (n == 0) return false;
     i += n;
   }
@@ -120,7 +92,7 @@ std::string EscapedName(std::string_view name) {
   out.reserve(name.size());
   for (size_t i = 0; i < name.size();) {
     const auto c = static_cast<unsigned char>(name[i]);
-    const size_t n = Utf8Length(name, i);
+    const size_t n = Utf8SequenceLength(name, i);
     if (c == '\\') {
       out += "\\\\";
     } else if (n == 0 || c < 0x20 || c == 0x7F) {

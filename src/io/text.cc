@@ -11,12 +11,12 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "utf8.h"
 
 namespace apprentice::io {
-namespace {
 
 // Length of the valid UTF-8 sequence at s[i], or 0 if invalid (RFC 3629:
-// no overlongs, no surrogates, nothing above U+10FFFF).
+// no overlongs, no surrogates, nothing above U+10FFFF). Declared in utf8.h.
 size_t Utf8SequenceLength(std::string_view s, size_t i) {
   const auto b = [&](size_t k) { return static_cast<unsigned char>(s[k]); };
   const unsigned char c = b(i);
@@ -38,8 +38,6 @@ size_t Utf8SequenceLength(std::string_view s, size_t i) {
   }
   return 0;
 }
-
-}  // namespace
 
 bool IsBlank(char c) { return c == ' ' || c == '\t'; }
 

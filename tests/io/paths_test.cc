@@ -128,10 +128,10 @@ TEST(PathsTest, InitNamesLinksFifosAndNamesItCannotUse) {
 // Temporaries as a killed writer leaves them (docs/formats.md section 8).
 TEST(PathsTest, AtomicWriteRemovesStaleTemporariesButNotLiveOnes) {
   testing::TempDir dir;
-  dir.Write(".m.json.tmp.Stale1", "half a model");
-  dir.Write(".m.json.tmp.toolong", "another pattern");
-  dir.Write(".other.json.tmp.Stale2", "another target");
-  dir.Write(".m.json.tmp.Live01", "a live writer's");
+  // A stale one, another pattern, another target's, and a live writer's.
+  for (const char* name : {".m.json.tmp.Stale1", ".m.json.tmp.toolong", ".other.json.tmp.Stale2",
+                           ".m.json.tmp.Live01"})
+    dir.Write(name, "half written");
   // A live writer holds an flock on its temporary (another open file
   // description conflicts even within one process).
   const int live = ::open((dir / ".m.json.tmp.Live01").c_str(), O_RDONLY | O_CLOEXEC);
