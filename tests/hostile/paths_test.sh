@@ -87,6 +87,11 @@ rejected 3 "label path ../secret.csv" "/demonstrations/0/labels/operation/file: 
 [[ ! -e "$WORK/never.json" ]] && ok || fail "label path ../secret.csv: hmm fit wrote its model"
 edited stream_nul 'd["demonstrations"][0]["streams"]["glove"] = "s1_1.csv\u0000.txt"'
 rejected 3 "stream path with a NUL byte" "found a NUL byte" -- "$A" -q dataset check "$WORK/stream_nul"
+# A FIFO the index names is refused without being opened (it would block).
+edited fifo_stream 'd["demonstrations"][0]["streams"]["glove"] = "pipe.csv"'
+mkfifo "$WORK/fifo_stream/pipe.csv"
+rejected 3 "a FIFO as a stream file" "/demonstrations/0/streams/glove: $WORK/fifo_stream/pipe.csv is not a regular file" -- \
+  timeout 60 "$A" -q dataset check "$WORK/fifo_stream"
 # A symbolic link inside the folder is followed (a recording may live elsewhere).
 edited linked 'd["demonstrations"][0]["streams"]["glove"] = "elsewhere.csv"'
 mv "$WORK/linked/s1_1.csv" "$WORK/s1_1-moved.csv"
