@@ -121,6 +121,9 @@ Examples:
   fit->add_option("--subjects", o->subjects, "Fit on these subjects only (comma-separated)")
       ->delimiter(',');
   fit->callback([&context, o] {
+    std::vector<std::string> inputs = InputFiles(o->dataset);
+    inputs.push_back(o->pipeline);
+    RefuseInputsAsOutputs({{"-o", o->output}}, inputs);
     features::Pipeline pipeline = features::ReadPipelineSpec(o->pipeline);
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const StreamDefinition& def = FindStream(d, o->stream);
@@ -183,6 +186,9 @@ Examples:
           "never writes into its input)",
           o->out, o->dataset));
     }
+    std::vector<std::string> inputs = InputFiles(o->dataset);
+    inputs.push_back(o->pipeline);
+    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     std::error_code ec;
     if (fs::exists(o->out, ec)) {
       if (!fs::is_directory(o->out, ec) || !fs::is_empty(o->out, ec)) {

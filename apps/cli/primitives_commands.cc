@@ -86,6 +86,9 @@ Examples:
           "(extract never writes into its input)",
           o->out, o->dataset));
     }
+    std::vector<std::string> inputs = InputFiles(o->dataset);
+    if (!o->thresholds.empty()) inputs.push_back(o->thresholds);
+    RefuseInputsAsOutputs({{"--out", o->out}}, inputs);
     std::error_code ec;
     if (fs::exists(o->out, ec) && !(fs::is_directory(o->out, ec) && fs::is_empty(o->out, ec))) {
       throw InvalidArgument(fmt::format(
@@ -190,6 +193,9 @@ Examples:
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Configuration file to write")->required();
   cmd->callback([&context, o] {
+    std::vector<std::string> inputs = InputFiles(o->dataset);
+    if (!o->thresholds.empty()) inputs.push_back(o->thresholds);
+    RefuseInputsAsOutputs({{"-o", o->output}}, inputs);
     PrimitiveConfig config = LoadConfig(o->thresholds);
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const auto files = StreamFiles(o->dataset);

@@ -18,6 +18,7 @@ apprentice_add_module(io
     sequence_input.cc
     hmm_results.cc
     svm_file.cc
+    paths.cc
   DEPENDS apprentice::core apprentice::signal apprentice::models apprentice::train apprentice::classify
           nlohmann_json::nlohmann_json
   PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB OpenMP::OpenMP_CXX)
