@@ -6,8 +6,8 @@
 #
 # runs COMMAND under run_bounded and checks, as one case each: the exit code;
 # that standard error contains MESSAGE (a fixed string; "" skips the check);
-# that every --absent PATH was not written (nor PATH.partial, nor a temporary
-# PATH.tmp.* beside it); and, when HOSTILE_MEMORY_MB is set (the release build:
+# that every --absent PATH was not written (nor PATH.partial, nor the atomic
+# writer's temporary .NAME.tmp.* beside it, io/file.h); and, when HOSTILE_MEMORY_MB is set (the release build:
 # sanitizer allocators need more), that the child's peak RSS stayed under it.
 # The output of the last case is in $WORK/out and $WORK/err.
 # shellcheck source=../cli/test_lib.sh
@@ -32,7 +32,8 @@ rejected() {
   if [[ -n "$message" ]]; then contains "$WORK/err" "$message" "$what"; fi
   local path leftover
   for path in "${absent[@]}"; do
-    leftover=$(compgen -G "$path" || compgen -G "$path.partial" || compgen -G "$path.tmp.*" || true)
+    leftover=$(compgen -G "$path" || compgen -G "$path.partial" ||
+      compgen -G "$(dirname "$path")/.$(basename "$path").tmp.*" || true)
     if [[ -z "$leftover" ]]; then ok; else fail "$what: wrote $leftover"; fi
   done
   if [[ -n "${HOSTILE_MEMORY_MB:-}" ]]; then

@@ -24,9 +24,12 @@ big=$(cat "$WORK/rss")
 small=$(cat "$WORK/rss")
 ((small < 64 * 1024)) && ok || fail "peak RSS of apprentice --version measured as $small KiB"
 
-# `rejected` counts a file that should not exist as a failure.
-touch "$WORK/written"
-before=$failed
-rejected 3 "self-test" "" --absent "$WORK/written" -- bash -c 'exit 3' >/dev/null
-if ((failed == before + 1)); then failed=$before; ok; else fail "rejected did not notice a written file"; fi
+# `rejected` counts a file that should not exist, or a writer's leftover
+# temporary of it, as a failure.
+touch "$WORK/written" "$WORK/.kept.tmp.Ab12Cd"
+for path in "$WORK/written" "$WORK/kept"; do
+  before=$failed
+  rejected 3 "self-test" "" --absent "$path" -- bash -c 'exit 3' >/dev/null
+  if ((failed == before + 1)); then failed=$before; ok; else fail "rejected did not notice $path"; fi
+done
 finish
