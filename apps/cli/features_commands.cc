@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <new>
 #include <optional>
 #include <string>
 #include <vector>
@@ -90,6 +91,27 @@ LabelTrack Retimed(const LabelTrack& track, const TimeSeries& from, const TimeSe
   return LabelTrack(std::move(labels));
 }
 
+// Runs `f`; running out of memory becomes a runtime error (exit 1) that names
+// the stage, since the top-level handler (main.cc) knows only the command.
+// The failed allocation never happened, so there is memory for the message.
+template <class F>
+auto OutOfMemoryIn(const std::string& stage, F&& f) {
+  try {
+    return f();
+  } catch (const std::bad_alloc&) {
+    throw Error(fmt::format("out of memory while {}", stage));
+  }
+}
+
+// The lengths of stream `stream` of the chosen demonstrations, for the
+// pipeline's parameter checks (Pipeline::CheckLengths).
+std::vector<features::SeriesLength> Lengths(const Dataset& d, const std::vector<size_t>& chosen,
+                                            const std::string& stream) {
+  std::vector<features::SeriesLength> out;
+  for (size_t i : chosen) out.push_back(features::LengthOf(d[i].stream(stream)));
+  return out;
+}
+
 void AddFit(CLI::App& features, Context& context) {
   struct Options {
     std::string dataset, pipeline, output, stream;
@@ -125,19 +147,22 @@ Examples:
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const StreamDefinition& def = FindStream(d, o->stream);
     const std::vector<size_t> chosen = Chosen(d, o->demos, o->subjects);
+    pipeline.CheckLengths(Lengths(d, chosen, def.name), "fitted on");
     AsInput(o->dataset, "fitting the pipeline", [&] {
-      pipeline.Fit(
-          def.channels, chosen.size(),
-          [&](size_t i) {
-            const Demonstration& demo = d[chosen[i]];
-            try {
-              return demo.stream(def.name);
-            } catch (const InvalidArgument& e) {
-              throw InvalidArgument(fmt::format("demonstration {}: {}", demo.id, e.what()));
-            }
-          },
-          {.reporter = context.reporter});
-      return 0;
+      return OutOfMemoryIn("fitting the pipeline", [&] {
+        pipeline.Fit(
+            def.channels, chosen.size(),
+            [&](size_t i) {
+              const Demonstration& demo = d[chosen[i]];
+              try {
+                return demo.stream(def.name);
+              } catch (const InvalidArgument& e) {
+                throw InvalidArgument(fmt::format("demonstration {}: {}", demo.id, e.what()));
+              }
+            },
+            {.reporter = context.reporter});
+        return 0;
+      });
     });
     features::WritePipelineFile(o->output, pipeline,
                                 CurrentProvenance(context.command_line, std::nullopt, 1));
@@ -205,24 +230,34 @@ Examples:
                       fmt::format("the pipeline takes the channels [{}], but stream {} has [{}]",
                                   expected, def.name, found));
     }
+    // The same check as at fit time, against the data it is applied to (the
+    // pipeline file may have been fitted elsewhere or edited); a demonstration
+    // shorter than a window is extended by the step's edge mode, as in `fit`.
+    std::vector<size_t> all(d.size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+    pipeline.CheckLengths(Lengths(d, all, def.name), "applied to");
     std::vector<Demonstration> demos;
     demos.reserve(d.size());
+    const auto total = static_cast<int64_t>(d.size());
     for (size_t i = 0; i < d.size(); ++i) {
+      ProgressTo(context.reporter, "applying the pipeline", static_cast<int64_t>(i), total);
       Demonstration demo = d[i];
       for (size_t k = 0; k < demo.streams.size(); ++k) {
         // Not a structured binding: clang 14 cannot capture one in a lambda.
         if (demo.streams[k].first != def.name) continue;
         TimeSeries& series = demo.streams[k].second;
-        TimeSeries derived = AsInput(o->dataset, fmt::format("demonstration {}", demo.id),
-                                     [&] { return pipeline.Apply(series); });
+        const std::string what = fmt::format("demonstration {}", demo.id);
+        TimeSeries derived = AsInput(o->dataset, what, [&] {
+          return OutOfMemoryIn(fmt::format("applying features to {}", what),
+                               [&] { return pipeline.Apply(series); });
+        });
         // Labels are on the primary stream's frames: follow a new time axis.
         if (k == 0 && !pipeline.keeps_time_axis()) {
           for (auto& [level, track] : demo.labels) track = Retimed(track, series, derived);
         }
         series = std::move(derived);
       }
-      ProgressTo(context.reporter, "applying", static_cast<int64_t>(i + 1),
-                 static_cast<int64_t>(d.size()));
+      ProgressTo(context.reporter, "applying the pipeline", static_cast<int64_t>(i + 1), total);
       demos.push_back(std::move(demo));
     }
     std::vector<StreamDefinition> streams = d.streams();

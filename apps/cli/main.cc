@@ -8,6 +8,9 @@
 
 #include <cstdio>
 #include <iostream>
+#include <new>
+#include <stdexcept>
+#include <string>
 
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
@@ -54,6 +57,21 @@ void RequireCommand(const CLI::App& app) {
       fmt::format("expected a command after '{}': {}",
                   at->get_parent() == nullptr ? "apprentice" : at->get_name(), names),
       CLI::ExitCodes::RequiredError);
+}
+
+// The command given, as typed ("hmm fit").
+std::string CommandName(const CLI::App& app) {
+  std::string name;
+  for (auto given = app.get_subcommands(); !given.empty(); given = given.front()->get_subcommands())
+    name += (name.empty() ? "" : " ") + given.front()->get_name();
+  return name.empty() ? "apprentice" : name;
+}
+
+std::string OutOfMemory(const CLI::App& app) {
+  return fmt::format(
+      "out of memory while running '{}' (a parameter or an input larger than this machine can "
+      "hold)",
+      CommandName(app));
 }
 
 int Run(int argc, char** argv) {
@@ -116,6 +134,15 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
     return kExitUsage;
   } catch (const Error& e) {
     PrintError(e.what());
+    return kExitRuntime;
+  } catch (const std::bad_alloc&) {
+    // Where a stage is known the command rethrows with it (an Error naming
+    // the stage, above); here only the command is known. The allocation that
+    // failed never happened, so there is memory for the message.
+    PrintError(OutOfMemory(app));
+    return kExitRuntime;
+  } catch (const std::length_error&) {  // A container asked for more than max_size().
+    PrintError(OutOfMemory(app));
     return kExitRuntime;
   } catch (const std::exception& e) {
     PrintError(fmt::format("unexpected failure: {}", e.what()));

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/features/pipeline.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <utility>
 
 #include <fmt/format.h>
@@ -11,6 +13,9 @@
 
 namespace apprentice::features {
 namespace {
+
+// Any count above 2^31 - 1 is refused (issue 15).
+constexpr Eigen::Index kMaxFrames = INT32_MAX;
 
 std::string Describe(const Step& step) {
   return fmt::format("step {} ({})", step.name(), step.origin().ToString());
@@ -151,9 +156,52 @@ void Pipeline::Fit(std::span<const TimeSeries> sequences, const FitOptions& opti
   if (sequences.empty()) {
     throw InvalidArgument("pipeline fit: expected at least one sequence, found none");
   }
+  std::vector<SeriesLength> lengths;
+  for (const auto& x : sequences) lengths.push_back(LengthOf(x));
+  CheckLengths(lengths, "fitted on");
   Fit(
       sequences.front().channels(), sequences.size(), [&](size_t i) { return sequences[i]; },
       options);
+}
+
+SeriesLength LengthOf(const TimeSeries& series) {
+  const Eigen::Index n = series.num_frames();
+  return {n, n > 0 ? series.Time(n - 1) - series.Time(0) : 0.0};
+}
+
+void Pipeline::CheckLengths(std::span<const SeriesLength> lengths, std::string_view against) const {
+  if (lengths.empty()) return;
+  std::vector<SeriesLength> at(lengths.begin(), lengths.end());
+  for (const auto& step : steps_) {
+    const Location& origin = step->origin();
+    const std::string parameter =
+        fmt::format("{}/{}/{}", origin.json_pointer == "/" ? "" : origin.json_pointer, step->name(),
+                    step->extent_parameter());
+    Eigen::Index longest = 0;
+    for (const auto& l : at) longest = std::max(longest, l.frames);
+    const Eigen::Index extent = step->extent();
+    // A window longer than every series reads nothing but its edge extension,
+    // and its buffers grow with it (a median window of 1e9 + 1 took 7.8 GB).
+    if (extent > 1 && extent > longest) {
+      ThrowInputError(
+          Location{.file = origin.file, .json_pointer = parameter},
+          fmt::format("step {}: expected a window of at most {} frames (the longest demonstration "
+                      "it is {}), found one of {} frames{}",
+                      step->name(), longest, against, extent,
+                      step->extent_parameter() == "sigma"    ? " (2 * truncate * sigma + 1)"
+                      : step->extent_parameter() == "radius" ? " (2 * radius + 1)"
+                                                             : ""));
+    }
+    for (auto& l : at) {
+      l = step->OutputLength(l);
+      if (l.frames > kMaxFrames) {
+        ThrowInputError(Location{.file = origin.file, .json_pointer = parameter},
+                        fmt::format("step {}: expected at most {} output frames, found {} (a "
+                                    "demonstration of {} s)",
+                                    step->name(), kMaxFrames, l.frames, l.duration_s));
+      }
+    }
+  }
 }
 
 bool Pipeline::fitted() const {

@@ -172,6 +172,10 @@ std::optional<std::vector<std::string>> ParsePatterns(const io::JsonValue& p) {
   return out;
 }
 
+// A median's passes converge to a root signal after a few (seed 001 uses 2);
+// past 100 the cost is the only effect, and a slip such as 2e9 never ends.
+constexpr int64_t kMaxRepeat = 100;
+
 int IntParam(const io::JsonValue& p, std::string_view key, int fallback, int64_t min = INT32_MIN,
              int64_t max = INT32_MAX) {
   auto v = p.Find(key);
@@ -432,6 +436,7 @@ class MedianStep : public FilterStep {
   Eigen::Index latency() const override {
     return static_cast<Eigen::Index>(o_.repeat) * (o_.window / 2);
   }
+  Eigen::Index extent() const override { return o_.window; }
 
  protected:
   FrameMatrix Filter(const FrameMatrix& sub, const TimeSeries&) const override {
@@ -463,6 +468,11 @@ class GaussianStep : public FilterStep {
     return {{"gaussian", std::move(p)}};
   }
   Eigen::Index latency() const override { return signal::GaussianRadius(o_); }
+  Eigen::Index extent() const override {
+    return 2 * static_cast<Eigen::Index>(signal::GaussianRadius(o_)) + 1;
+  }
+  // Without "radius" the truncation radius is truncate * sigma.
+  std::string_view extent_parameter() const override { return o_.radius ? "radius" : "sigma"; }
 
  protected:
   FrameMatrix Filter(const FrameMatrix& sub, const TimeSeries&) const override {
@@ -492,6 +502,7 @@ class MovingAverageStep : public FilterStep {
     return {{"moving_average", std::move(p)}};
   }
   Eigen::Index latency() const override { return o_.window / 2; }
+  Eigen::Index extent() const override { return o_.window; }
 
  protected:
   FrameMatrix Filter(const FrameMatrix& sub, const TimeSeries&) const override {
@@ -523,6 +534,7 @@ class SavgolStep : public FilterStep {
   Eigen::Index latency() const override {
     return o_.mode == signal::EdgeMode::kInterp ? o_.window - 1 : o_.window / 2;
   }
+  Eigen::Index extent() const override { return o_.window; }
 
  protected:
   FrameMatrix Filter(const FrameMatrix& sub, const TimeSeries&) const override {
@@ -1004,6 +1016,13 @@ class RetimeStream : public StepStream {
   S s_;
 };
 
+// The frames of a grid at `rate_hz` over `duration_s` seconds, one over at
+// most (signal::ResampleToRate corrects the rounding), saturated past 2^62.
+Eigen::Index GridFrames(double duration_s, double rate_hz) {
+  const double frames = std::floor(duration_s * rate_hz) + 2;
+  return frames < 0x1p62 ? static_cast<Eigen::Index>(frames) : Eigen::Index{1} << 62;
+}
+
 class RetimeStep : public Step {
  public:
   explicit RetimeStep(Location origin) : Step(std::move(origin), std::nullopt) {}
@@ -1025,6 +1044,10 @@ class ResampleStep : public RetimeStep {
   }
   Eigen::Index latency() const override { return signal::StreamingResampler::latency(); }
   std::optional<double> OutputRate(std::optional<double>) const override { return o_.rate_hz; }
+  std::string_view extent_parameter() const override { return "rate_hz"; }
+  SeriesLength OutputLength(SeriesLength in) const override {
+    return {GridFrames(in.duration_s, o_.rate_hz), in.duration_s};
+  }
   std::unique_ptr<StepStream> Stream(std::optional<double>) const override {
     return std::make_unique<RetimeStream<signal::StreamingResampler>>(
         signal::StreamingResampler(o_, static_cast<Eigen::Index>(input_channels().size())));
@@ -1059,6 +1082,13 @@ class DownsampleStep : public RetimeStep {
     if (o_.method == signal::DownsampleMethod::kPick) return 0;
     return o_.factor > 0 ? o_.factor - 1 : 0;
   }
+  std::string_view extent_parameter() const override {
+    return o_.factor > 0 ? "factor" : "rate_hz";
+  }
+  SeriesLength OutputLength(SeriesLength in) const override {
+    if (o_.factor == 0) return {GridFrames(in.duration_s, o_.rate_hz), in.duration_s};
+    return {(in.frames + o_.factor - 1) / o_.factor, in.duration_s};
+  }
   std::optional<double> OutputRate(std::optional<double> input_rate_hz) const override {
     if (o_.factor == 0) return o_.rate_hz;
     if (!input_rate_hz) return std::nullopt;
@@ -1087,6 +1117,8 @@ class NormalizeLengthStep : public RetimeStep {
   }
   bool streamable() const override { return false; }
   std::optional<double> OutputRate(std::optional<double>) const override { return std::nullopt; }
+  std::string_view extent_parameter() const override { return "frames"; }
+  SeriesLength OutputLength(SeriesLength in) const override { return {frames_, in.duration_s}; }
   std::unique_ptr<StepStream> Stream(std::optional<double>) const override {
     APPRENTICE_DEMAND(false);
     return nullptr;
@@ -1122,7 +1154,7 @@ O Validated(const io::JsonValue& p, O o) {
 std::unique_ptr<Step> ParseMedian(const io::JsonValue& p, Location origin) {
   p.CheckKeys({"window", "repeat", "mode", "cval", "nan", "channels"});
   signal::MedianOptions o{.window = RequiredInt(p, "window", 1),
-                          .repeat = IntParam(p, "repeat", 1, 1),
+                          .repeat = IntParam(p, "repeat", 1, 1, kMaxRepeat),
                           .mode = ModeParam(p, signal::EdgeMode::kReflect),
                           .cval = NumberParam(p, "cval", 0.0),
                           .nan = NanParam(p)};

@@ -76,8 +76,20 @@ class Pipeline {
   ///   names the step and the sequence index).
   void Fit(const std::vector<Channel>& input, size_t count, const SequenceSource& sequence,
            const FitOptions& options = {});
-  /// The same over sequences held in memory (their channels are the input).
+  /// The same over sequences held in memory (their channels are the input),
+  /// after CheckLengths on them.
   void Fit(std::span<const TimeSeries> sequences, const FitOptions& options = {});
+
+  /// Checks the steps' parameters against the data (issue 15): a filter
+  /// whose window (a Gaussian's truncation radius included) reads more frames
+  /// than the longest of `lengths` has at that step's input, or a step whose
+  /// output would exceed 2^31 - 1 frames, is refused before anything is
+  /// allocated. `against` names the data in the message ("fitted on",
+  /// "applied to"). Shorter series are still filtered: the edge mode extends
+  /// them. Nothing is checked for an empty `lengths`.
+  /// @throws InputError at the JSON pointer of the parameter
+  ///   (".../median/window").
+  void CheckLengths(std::span<const SeriesLength> lengths, std::string_view against) const;
 
   /// True once bound to an input and every learning step is fitted.
   bool fitted() const;

@@ -82,6 +82,16 @@ class StepStream {
   virtual void Reset() = 0;
 };
 
+/// The length of one series as the parameter checks see it
+/// (Pipeline::CheckLengths): its frames and its duration (last time minus
+/// first time, seconds).
+struct SeriesLength {
+  Eigen::Index frames = 0;
+  double duration_s = 0;
+};
+/// The length of `series`.
+SeriesLength LengthOf(const TimeSeries& series);
+
 /// Produces the input of a step for training sequence i (the training data
 /// after the steps before it), one sequence at a time.
 using SequenceSource = std::function<TimeSeries(size_t)>;
@@ -129,6 +139,17 @@ class Step {
   /// Applies the step to a whole series (channels = input_channels()).
   /// @pre bound() and fitted().
   virtual TimeSeries Apply(const TimeSeries& series) const = 0;
+
+  /// Frames of its input that one output frame of the step reads: a filter's
+  /// window (median, moving_average, savgol: `window`; gaussian: 2 * radius + 1),
+  /// 1 for the other steps. Its buffers grow with it, so it is checked against
+  /// the data (Pipeline::CheckLengths).
+  virtual Eigen::Index extent() const { return 1; }
+  /// The parameter that sets extent(), for messages ("window", "radius", "sigma").
+  virtual std::string_view extent_parameter() const { return "window"; }
+  /// The length of the output for an input of length `in` (an estimate, at
+  /// most one frame over, for the steps that change the time axis).
+  virtual SeriesLength OutputLength(SeriesLength in) const { return in; }
 
   /// False for batch-only steps (normalize_length).
   virtual bool streamable() const { return true; }
