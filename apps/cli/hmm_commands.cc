@@ -177,6 +177,15 @@ Sequences<E> ToSequences(const Input& in) {
     // Maps are copy-constructible but not assignable (assignment copies data).
     out.views.reserve(in.views.size());
     for (const auto& v : in.views) out.views.push_back(v);
+    // Values whose squares overflow are bad input at their file (issue 15).
+    if (const auto o = train::FindOverflow(in.views)) {
+      ThrowInputError(
+          Location{.file = in.files[o->sequence], .line = o->frame + 2},
+          fmt::format("sequence {}, frame {}, channel {} of {}: the sum of squares of the channel "
+                      "overflows at {} (expected values a Gaussian can be fitted to, |x| well "
+                      "below 1e153)",
+                      in.ids[o->sequence], o->frame, o->channel + 1, in.described, o->value));
+    }
   } else if constexpr (std::is_same_v<Seq, std::span<const int32_t>>) {
     out.symbols = io::SymbolSequences(in);
     for (const auto& s : out.symbols) out.views.emplace_back(s);

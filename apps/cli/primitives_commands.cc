@@ -32,6 +32,25 @@ PrimitiveConfig LoadConfig(const std::string& path) {
   return path.empty() ? PrimitiveConfig{} : primitives::ReadConfig(path);
 }
 
+// The step is checked against every recording before anything is sampled
+// (issue 15): exit 3 at the configuration's "/streams/step_s".
+void CheckStepOf(const PrimitiveConfig& config, const std::string& config_path,
+                 const std::string& dataset, const std::vector<const Demonstration*>& demos) {
+  for (const Demonstration* demo : demos) {
+    try {
+      primitives::CheckStep(config.streams, *demo);
+    } catch (const InvalidArgument& e) {
+      if (config_path.empty()) {
+        ThrowInputError(Location{.file = (fs::path(dataset) / io::kDatasetIndexFile).string()},
+                        fmt::format("{} (the default step; set \"streams\": {{\"step_s\": 0}} "
+                                    "in a --thresholds file)",
+                                    e.what()));
+      }
+      ThrowInputError(Location{.file = config_path, .json_pointer = "/streams/step_s"}, e.what());
+    }
+  }
+}
+
 // Stream name -> file of every demonstration, for located data errors.
 std::map<std::string, std::map<std::string, std::string>> StreamFiles(const std::string& dir) {
   std::map<std::string, std::map<std::string, std::string>> out;
@@ -94,6 +113,9 @@ Examples:
     PrimitiveConfig config = LoadConfig(o->thresholds);
     const Dataset in = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const auto files = StreamFiles(o->dataset);
+    std::vector<const Demonstration*> all;
+    for (const auto& demo : in.demonstrations()) all.push_back(&demo);
+    CheckStepOf(config, o->thresholds, o->dataset, all);
 
     std::map<std::string, LabelVocabulary> vocabularies = in.vocabularies();
     for (const std::string& v : primitives::VariableNames()) {
@@ -207,6 +229,7 @@ Examples:
       }
       recordings.push_back(&d[*i]);
     }
+    CheckStepOf(config, o->thresholds, o->dataset, recordings);
     // Sample each recording with its own files first, so that bad data is
     // reported at file:line:column.
     for (const auto* r : recordings) {

@@ -2,6 +2,7 @@
 #include "apprentice/io/dataset_io.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <regex>
 #include <set>
@@ -272,6 +273,17 @@ TimeSeries ToSeries(NumericTable table, std::vector<Channel> channels,
                     std::optional<double> rate_hz, const std::string& path,
                     std::string_view rate_hint) {
   if (table.time) {
+    // Finite times whose span overflows (-1e308 ... 1e308) would give an
+    // infinite duration and rate: refused where they are read (issue 15), so
+    // `dataset check` gives one verdict with and without --json.
+    const std::vector<double>& t = *table.time;
+    if (!t.empty() && !std::isfinite(t.back() - t.front())) {
+      ThrowInputError(
+          Location{.file = path, .line = static_cast<int64_t>(t.size()) + 1, .column = 1},
+          fmt::format("column \"time\": expected times spanning a finite number of "
+                      "seconds, found {} after a first time of {} (the span overflows)",
+                      t.back(), t.front()));
+    }
     return TimeSeries::WithTimestamps(std::move(table.values), std::move(channels),
                                       std::move(*table.time));
   }

@@ -279,12 +279,29 @@ int64_t FrameAtOrBefore(const TimeSeries& series, double tau) {
 
 }  // namespace
 
+void CheckStep(const StreamOptions& o, const Demonstration& d) {
+  const TimeSeries& primary = d.primary_stream();
+  const int64_t n = primary.num_frames();
+  if (o.step_s == 0 || n < 2) return;
+  const double period = primary.rate_hz()
+                            ? 1.0 / *primary.rate_hz()
+                            : (primary.Time(n - 1) - primary.Time(0)) / static_cast<double>(n - 1);
+  // A relative tolerance: a step written as the period (0.01 at 100 Hz) passes.
+  if (o.step_s < period * (1 - 1e-9)) {
+    throw InvalidArgument(fmt::format(
+        "step_s: expected a step of at least the sample period of demonstration {} ({:.6g} s), "
+        "found {:.6g} s (0 samples every frame)",
+        d.id, period, o.step_s));
+  }
+}
+
 SampledHand SampleHand(const Demonstration& d, const StreamOptions& o) {
   Validate(o);
   const TimeSeries& primary = d.primary_stream();
   SampledHand out;
   const int64_t n = primary.num_frames();
   if (n == 0) throw InvalidArgument(fmt::format("demonstration {}: no frames", d.id));
+  CheckStep(o, d);
   // Seed 003 section 3.3: one reading every 0.15 s.
   if (o.step_s == 0) {
     for (int64_t t = 0; t < n; ++t) {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/train/initialize.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -254,6 +255,35 @@ models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> seq
     }
   }
   return FromSums(count, sum, sum_squares, options.variance_floor);
+}
+
+std::optional<Overflow> FindOverflow(std::span<const ConstFramesView> sequences) {
+  std::vector<double> sum;
+  for (size_t k = 0; k < sequences.size(); ++k) {
+    const ConstFramesView& x = sequences[k];
+    sum.resize(static_cast<size_t>(std::max<Eigen::Index>(x.cols(), 0)), 0.0);
+    for (Eigen::Index t = 0; t < x.rows(); ++t) {
+      for (Eigen::Index c = 0; c < x.cols(); ++c) {
+        const double v = x(t, c);
+        if (std::isnan(v)) continue;
+        double& s = sum[static_cast<size_t>(c)];
+        s += v * v;
+        if (!(s <= kMaxSumOfSquares)) {
+          return Overflow{.sequence = k, .frame = t, .channel = c, .value = v};
+        }
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+void CheckNoOverflow(std::span<const ConstFramesView> sequences) {
+  if (const auto o = FindOverflow(sequences)) {
+    throw InvalidArgument(fmt::format(
+        "sequence {}, frame {}, channel {}: the sum of squares of the channel overflows at {} "
+        "(expected values a Gaussian can be fitted to, |x| well below 1e153)",
+        o->sequence, o->frame, o->channel, o->value));
+  }
 }
 
 }  // namespace apprentice::train

@@ -418,6 +418,7 @@ RestartResult<E> FitWithRestarts(std::span<const typename E::Sequence> sequences
   if (options.restarts < 1) {
     throw InvalidArgument(fmt::format("{} restarts, expected at least 1", options.restarts));
   }
+  if constexpr (std::is_same_v<typename E::Sequence, ConstFramesView>) CheckNoOverflow(sequences);
   std::optional<RestartResult<E>> result;
   std::vector<RestartTrace> traces;
   for (int r = 0; r < options.restarts; ++r) {

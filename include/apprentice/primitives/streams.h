@@ -88,6 +88,13 @@ struct StreamOptions {
 ///   below 1, or an unknown or repeated demo_long variable.
 void Validate(const StreamOptions& options);
 
+/// Refuses a step shorter than the sample period of `d`'s primary stream (its
+/// frame period, or for timestamps the mean spacing of its frames): a finer
+/// grid only repeats frames, and its size grows without bound (a step of
+/// 1e-12 s asked for 8.4 GB). step_s = 0 (one step per frame) always passes.
+/// @throws InvalidArgument "step_s: ..." naming the demonstration.
+void CheckStep(const StreamOptions& options, const Demonstration& d);
+
 /// The fixed vocabulary of a variable (a name of VariableNames() or
 /// "demo_long" with the default variables). Symbol names:
 /// - hand_xyz: the moving axes in x, y, z order, each `+x`, `+x_fast`, `-x`,

@@ -5,6 +5,7 @@
 /// Starting models for Baum-Welch: chain topologies and emission initialisers.
 
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "apprentice/models/emissions.h"
@@ -56,5 +57,25 @@ models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> seq
 models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFramesView> sequences,
                                                          Eigen::Index n,
                                                          const EmissionInitOptions& options = {});
+
+/// Where the statistics of Gaussian training would overflow (issue 15: values
+/// of 1e308 ended in "mean (0, 0) is inf" with no location).
+struct Overflow {
+  size_t sequence = 0;
+  Eigen::Index frame = 0;
+  Eigen::Index channel = 0;
+  double value = 0;
+};
+/// The running sum of squares of a channel, over all sequences in order, may
+/// not pass this (DBL_MAX / 64): the headroom keeps k-means distances,
+/// weighted sums and variances finite as well.
+inline constexpr double kMaxSumOfSquares = 0x1.fffffffffffffp1023 / 64;
+/// The first value (NaN skipped as missing) at which the sum of squares of its
+/// channel passes kMaxSumOfSquares (a single |value| above about 1.3e153
+/// does), or nothing when the data can be fitted by a Gaussian.
+std::optional<Overflow> FindOverflow(std::span<const ConstFramesView> sequences);
+/// @throws InvalidArgument naming the sequence, frame and channel of
+///   FindOverflow's value.
+void CheckNoOverflow(std::span<const ConstFramesView> sequences);
 
 }  // namespace apprentice::train
