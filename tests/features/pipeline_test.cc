@@ -175,6 +175,59 @@ TEST(FeaturesPipeline, FitErrors) {
               HasSubstr("expected a fitted pipeline"));
 }
 
+// Issue 15: a window longer than the longest sequence is refused at its
+// pointer before anything is allocated; shorter sequences are still padded.
+TEST(FeaturesPipeline, WindowsAreCheckedAgainstTheLongestSequence) {
+  const std::vector<TimeSeries> train = {Random(20, 2, 1, true), Random(30, 2, 2, true)};
+  auto refused = [&](const std::string& text) {
+    Pipeline p = Spec(text);
+    return testing::MessageOf<InputError>([&] { p.Fit(train); });
+  };
+  EXPECT_THAT(refused(R"([{"median": {"window": 31}}])"),
+              HasSubstr("p.json:/0/median/window: step median: expected a window of at most 30 "
+                        "frames (the longest demonstration it is fitted on), found one of 31 "
+                        "frames"));
+  EXPECT_THAT(refused(R"([{"gaussian": {"sigma": 1, "radius": 15}}])"),
+              HasSubstr("p.json:/0/gaussian/radius: step gaussian: expected a window of at most "
+                        "30 frames (the longest demonstration it is fitted on), found one of 31 "
+                        "frames (2 * radius + 1)"));
+  EXPECT_THAT(refused(R"([{"gaussian": {"sigma": 4}}])"),
+              HasSubstr("p.json:/0/gaussian/sigma: step gaussian: expected a window of at most 30 "
+                        "frames (the longest demonstration it is fitted on), found one of 33 "
+                        "frames (2 * truncate * sigma + 1)"));
+  EXPECT_THAT(refused(R"([{"savgol": {"window": 31, "polyorder": 2}}])"),
+              HasSubstr("p.json:/0/savgol/window"));
+  // The length at a step's input follows the steps before it.
+  EXPECT_THAT(
+      refused(R"([{"normalize_length": {"frames": 4}}, {"moving_average": {"window": 5}}])"),
+      HasSubstr("p.json:/1/moving_average/window: step moving_average: expected a window "
+                "of at most 4 frames"));
+  EXPECT_THAT(refused(R"([{"resample": {"rate_hz": 1e12}}])"),
+              HasSubstr("p.json:/0/resample/rate_hz: step resample: expected at most 2147483647 "
+                        "output frames"));
+  EXPECT_THAT(refused(R"([{"downsample": {"factor": 2}}, {"median": {"window": 17}}])"),
+              HasSubstr("p.json:/1/median/window: step median: expected a window of at most 15 "
+                        "frames"));
+
+  // A window of the longest sequence fits, and the shorter one is extended by the edge mode.
+  Pipeline p = Spec(R"([{"median": {"window": 29}}])");
+  p.Fit(train);
+  EXPECT_EQ(p.Apply(train[0]).num_frames(), 20);
+  const std::vector<SeriesLength> shorter = {LengthOf(train[0])};
+  EXPECT_THAT(testing::MessageOf<InputError>([&] { p.CheckLengths(shorter, "applied to"); }),
+              HasSubstr("expected a window of at most 20 frames (the longest demonstration it is "
+                        "applied to), found one of 29 frames"));
+  p.CheckLengths({}, "applied to");  // Nothing to check against.
+}
+
+TEST(FeaturesPipeline, MedianRepeatIsAtMostOneHundred) {
+  EXPECT_THAT(testing::MessageOf<InputError>(
+                  [] { Spec(R"([{"median": {"window": 3, "repeat": 2000000000}}])"); }),
+              HasSubstr("p.json:/0/median/repeat: expected an integer in [1, 100], found "
+                        "2000000000"));
+  EXPECT_EQ(Spec(R"([{"median": {"window": 3, "repeat": 100}}])").size(), 1u);
+}
+
 TEST(FeaturesPipeline, ApplyChecksTheChannels) {
   const TimeSeries x = Random(10, 2, 4, true);
   Pipeline p = Spec(R"([{"median": {"window": 3}}])");

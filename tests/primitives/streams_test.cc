@@ -173,6 +173,20 @@ Demonstration Rising(int frames, int from, int up, double per_step = 0.02) {
                   [=](int t, auto, auto p) { p(2) = per_step * std::clamp(t - from, 0, up); });
 }
 
+// Issue 15: a step finer than the frames only repeats them, and its grid grows
+// without bound (1e-12 s asked for 8.4 GB).
+TEST(Sampling, AStepShorterThanTheSamplePeriodIsRefused) {
+  const Demonstration d = Rising(12, 2, 4);  // 10 Hz
+  APPRENTICE_EXPECT_THROW_WITH(SampleHand(d, {.step_s = 1e-12}), InvalidArgument,
+                               "step_s: expected a step of at least the sample period of "
+                               "demonstration");
+  APPRENTICE_EXPECT_THROW_WITH(CheckStep({.step_s = 0.05}, d), InvalidArgument,
+                               "(0.1 s), found 0.05 s");
+  EXPECT_NO_THROW(CheckStep({.step_s = 0.1}, d));
+  EXPECT_NO_THROW(CheckStep({.step_s = 0}, d));
+  EXPECT_FALSE(SampleHand(d, {.step_s = 0.1}).times.empty());
+}
+
 TEST(Streams, HandZRunsAreLongOrShort) {
   // Default long_motion_steps = 4. Rising 2 cm/step (>= phi_m) at frames 3-6:
   // frames 3-6 by the 1-step rule, then 7 (d2 = 2 cm >= 1.5 phi_m) and 8

@@ -241,5 +241,31 @@ TEST(InitializeTest, KMeansErrors) {
             "no sequences, expected at least one");
 }
 
+// --- FindOverflow (issue 15: values of 1e308 gave "mean (0, 0) is inf") ---
+
+TEST(InitializeTest, FindOverflowNamesTheFirstValueThatOverflows) {
+  FrameMatrix a(3, 2), b(2, 2);
+  a << 1, 2, std::nan(""), 3, 4, 5;
+  b << 6, 1.5e153, 7, 1.5e153;
+  const std::vector<ConstFramesView> fine = {View(a)};
+  EXPECT_FALSE(FindOverflow(fine).has_value());
+  EXPECT_NO_THROW(CheckNoOverflow(fine));
+  // 1.5e153 squared is 2.25e306: below DBL_MAX / 64 once, above it twice.
+  const std::vector<ConstFramesView> x = {View(a), View(b)};
+  const auto o = FindOverflow(x);
+  ASSERT_TRUE(o.has_value());
+  EXPECT_EQ(o->sequence, 1u);
+  EXPECT_EQ(o->frame, 1);
+  EXPECT_EQ(o->channel, 1);
+  EXPECT_EQ(o->value, 1.5e153);
+  EXPECT_THAT(InvalidArgumentMessage([&] { CheckNoOverflow(x); }),
+              ::testing::HasSubstr("sequence 1, frame 1, channel 1: the sum of squares of the "
+                                   "channel overflows at 1.5e+153"));
+  FrameMatrix huge(1, 1);
+  huge << -1e308;
+  const std::vector<ConstFramesView> h = {View(huge)};
+  EXPECT_EQ(FindOverflow(h)->value, -1e308);
+}
+
 }  // namespace
 }  // namespace apprentice::train
