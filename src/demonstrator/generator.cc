@@ -250,6 +250,16 @@ GeneratedRecording Run(const DemonstratorConfig& config, const pbd::Catalogue& c
   // Sample the plan at the devices' rate, add the subject's involuntary
   // motion, then measure.
   const double end = plan.end_time();
+  // Every duration and speed of the configuration has its range, but their
+  // products do not: a reach.base_s of 1e7 s ran out of memory. A recording
+  // is refused before its frames are allocated (issue 15).
+  constexpr double kMaxRecordingS = 3600;
+  if (!(end <= kMaxRecordingS)) {
+    throw InvalidArgument(fmt::format(
+        "demonstrator: the {} {} of object {} would last {:.6g} s, expected at most {} s (check "
+        "the configuration's durations and speeds)",
+        job.kind, job.index, object.name, end, kMaxRecordingS));
+  }
   const auto frames = static_cast<int64_t>(std::floor(end * config.rate_hz + 1e-9)) + 1;
   std::vector<HandState> states(static_cast<size_t>(frames));
   Rng body_rng(DeriveSeed(seed, object.name, job.kind + " body", job.index));

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <optional>
 #include <set>
 #include <utility>
@@ -301,7 +302,18 @@ SampledHand SampleHand(const Demonstration& d, const StreamOptions& o) {
   SampledHand out;
   const int64_t n = primary.num_frames();
   if (n == 0) throw InvalidArgument(fmt::format("demonstration {}: no frames", d.id));
-  CheckStep(o, d);
+  // Several steps may share a slow frame (the live form meets them after a
+  // dropout), so the library bounds only the count; the commands also refuse
+  // a step shorter than the sample period (CheckStep).
+  if (o.step_s > 0) {
+    const double steps = (primary.end_time() - primary.start_time()) / o.step_s + 1;
+    if (!(steps <= static_cast<double>(INT32_MAX))) {
+      throw InvalidArgument(fmt::format(
+          "step_s: expected at most {} steps in demonstration {}, found {:.6g} ({:.6g} s in "
+          "steps of {:.6g} s)",
+          INT32_MAX, d.id, steps, primary.end_time() - primary.start_time(), o.step_s));
+    }
+  }
   // Seed 003 section 3.3: one reading every 0.15 s.
   if (o.step_s == 0) {
     for (int64_t t = 0; t < n; ++t) {

@@ -178,6 +178,8 @@ Demonstration Rising(int frames, int from, int up, double per_step = 0.02) {
 TEST(Sampling, AStepShorterThanTheSamplePeriodIsRefused) {
   const Demonstration d = Rising(12, 2, 4);  // 10 Hz
   APPRENTICE_EXPECT_THROW_WITH(SampleHand(d, {.step_s = 1e-12}), InvalidArgument,
+                               "step_s: expected at most 2147483647 steps in demonstration");
+  APPRENTICE_EXPECT_THROW_WITH(CheckStep({.step_s = 1e-12}, d), InvalidArgument,
                                "step_s: expected a step of at least the sample period of "
                                "demonstration");
   APPRENTICE_EXPECT_THROW_WITH(CheckStep({.step_s = 0.05}, d), InvalidArgument,

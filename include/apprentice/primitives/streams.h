@@ -92,6 +92,9 @@ void Validate(const StreamOptions& options);
 /// frame period, or for timestamps the mean spacing of its frames): a finer
 /// grid only repeats frames, and its size grows without bound (a step of
 /// 1e-12 s asked for 8.4 GB). step_s = 0 (one step per frame) always passes.
+/// `primitives extract` and `calibrate` call it on every recording; SampleHand
+/// itself accepts several steps on one frame and refuses only more than
+/// 2^31 - 1 steps.
 /// @throws InvalidArgument "step_s: ..." naming the demonstration.
 void CheckStep(const StreamOptions& options, const Demonstration& d);
 
