@@ -78,6 +78,14 @@ rejected 3 "primitives extract: step_s 1e-12" "step.json:/streams/step_s: step_s
 rejected 3 "primitives calibrate: step_s 1e-12" "step.json:/streams/step_s: step_s: expected a step of at least the sample period" \
   --absent "$WORK/c.json" -- "$A" primitives calibrate "$DATA" --thresholds "$WORK/step.json" -o "$WORK/c.json"
 
+# --- pbd generate: each duration has its range, their products a bound (3600 s per recording).
+printf '{"format": "apprentice-demonstrator", "version": 1, "reach": {"base_s": 1e7}}\n' >"$WORK/demo.json"
+rejected 2 "pbd generate: a reach of 1e7 s" "demonstrator: the operation G 0 of object bottle_big would last 9.45819e+06 s, expected at most 3600 s" \
+  --absent "$WORK/dest" -- "$A" pbd generate --out "$WORK/dest" --config "$WORK/demo.json" --subjects 1 --demos-per-operation 1 --processes-per-object 0 --objects bottle_big
+printf '{"format": "apprentice-demonstrator", "version": 1, "operations": {"hammer": {"strikes": [1, 2000000000]}}}\n' >"$WORK/strikes.json"
+rejected 3 "pbd generate: 2e9 hammer strikes" "strikes.json:/operations/hammer/strikes/1: expected an integer in [1, 100], found 2000000000" \
+  --absent "$WORK/dest" -- "$A" pbd generate --out "$WORK/dest" --config "$WORK/strikes.json" --subjects 1 --demos-per-operation 1 --processes-per-object 0 --objects bottle_big
+
 # --- hmm fit: values whose squares overflow name the file, frame and channel.
 printf 'time,x,y\n0,1,1e308\n1,2,1e308\n2,3,-1e308\n' >"$WORK/huge.csv"
 rejected 3 "hmm fit: values of 1e308" "huge.csv:2: sequence huge, frame 0, channel 2 of the columns of" \

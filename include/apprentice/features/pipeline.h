@@ -70,6 +70,8 @@ class Pipeline {
   /// produced on demand by `sequence` (a series with the `input` channels).
   /// Each learning step sees the sequences after the steps before it; the
   /// sequences are processed one at a time (never concatenated).
+  /// This form does not measure the sequences: call CheckLengths on their
+  /// lengths first (`features fit` does).
   /// @throws InputError at the step's pointer when a channel selection does not
   ///   match; InvalidArgument for no sequences while a step learns, a sequence
   ///   with other channels, or data a step cannot process or fit (the message
