@@ -162,6 +162,33 @@ TEST(DatasetIoTest, InitNamesEveryBadFileAndWritesNothing) {
                                InvalidArgument, "unclosed '{'");
 }
 
+// Issue 15: finite times whose span overflows gave "inf s" with exit 0 from
+// `dataset check` and exit 2 with --json; they are bad input where read.
+TEST(DatasetIoTest, ATimeSpanThatOverflowsIsBadInput) {
+  testing::TempDir dir;
+  dir.Write("a.csv", "time,x\n0,1\n1,2\n2,3\n");
+  WriteDatasetIndex(dir.path().string(), InitDataset(dir.path().string()));
+  dir.Write("a.csv", "time,x\n-1e308,1\n0,2\n1e308,3\n");
+  for (int init = 0; init < 2; ++init) {
+    try {
+      if (init) {
+        InitDataset(dir.path().string());
+      } else {
+        LoadDataset(dir.path().string());
+      }
+      FAIL() << "expected InputError";
+    } catch (const InputError& e) {
+      ASSERT_EQ(e.diagnostics().size(), 1u);
+      EXPECT_EQ(e.diagnostics()[0].where.file, dir / "a.csv");
+      EXPECT_EQ(e.diagnostics()[0].where.line, 4);
+      EXPECT_THAT(e.diagnostics()[0].message,
+                  ::testing::HasSubstr("column \"time\": expected times spanning a finite "
+                                       "number of seconds, found 1e+308 after a first time of "
+                                       "-1e+308"));
+    }
+  }
+}
+
 TEST(DatasetIoTest, IndexValidation) {
   auto error_of = [](const std::string& text) {
     try {
