@@ -169,24 +169,14 @@ TEST(DatasetIoTest, ATimeSpanThatOverflowsIsBadInput) {
   dir.Write("a.csv", "time,x\n0,1\n1,2\n2,3\n");
   WriteDatasetIndex(dir.path().string(), InitDataset(dir.path().string()));
   dir.Write("a.csv", "time,x\n-1e308,1\n0,2\n1e308,3\n");
-  for (int init = 0; init < 2; ++init) {
-    try {
-      if (init) {
-        InitDataset(dir.path().string());
-      } else {
-        LoadDataset(dir.path().string());
-      }
-      FAIL() << "expected InputError";
-    } catch (const InputError& e) {
-      ASSERT_EQ(e.diagnostics().size(), 1u);
-      EXPECT_EQ(e.diagnostics()[0].where.file, dir / "a.csv");
-      EXPECT_EQ(e.diagnostics()[0].where.line, 4);
-      EXPECT_THAT(e.diagnostics()[0].message,
-                  ::testing::HasSubstr("column \"time\": expected times spanning a finite "
-                                       "number of seconds, found 1e+308 after a first time of "
-                                       "-1e+308"));
-    }
-  }
+  const std::string expected =
+      dir / "a.csv" +
+      ":4:1: column \"time\": expected times spanning a finite number of seconds, found 1e+308 "
+      "after a first time of -1e+308";
+  EXPECT_THAT(testing::MessageOf<InputError>([&] { LoadDataset(dir.path().string()); }),
+              ::testing::HasSubstr(expected));
+  EXPECT_THAT(testing::MessageOf<InputError>([&] { InitDataset(dir.path().string()); }),
+              ::testing::HasSubstr(expected));
 }
 
 TEST(DatasetIoTest, IndexValidation) {
