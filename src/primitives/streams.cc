@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <optional>
 #include <set>
 #include <utility>
@@ -279,12 +280,40 @@ int64_t FrameAtOrBefore(const TimeSeries& series, double tau) {
 
 }  // namespace
 
+void CheckStep(const StreamOptions& o, const Demonstration& d) {
+  const TimeSeries& primary = d.primary_stream();
+  const int64_t n = primary.num_frames();
+  if (o.step_s == 0 || n < 2) return;
+  const double period = primary.rate_hz()
+                            ? 1.0 / *primary.rate_hz()
+                            : (primary.Time(n - 1) - primary.Time(0)) / static_cast<double>(n - 1);
+  // A relative tolerance: a step written as the period (0.01 at 100 Hz) passes.
+  if (o.step_s < period * (1 - 1e-9)) {
+    throw InvalidArgument(fmt::format(
+        "step_s: expected a step of at least the sample period of demonstration {} ({:.6g} s), "
+        "found {:.6g} s (0 samples every frame)",
+        d.id, period, o.step_s));
+  }
+}
+
 SampledHand SampleHand(const Demonstration& d, const StreamOptions& o) {
   Validate(o);
   const TimeSeries& primary = d.primary_stream();
   SampledHand out;
   const int64_t n = primary.num_frames();
   if (n == 0) throw InvalidArgument(fmt::format("demonstration {}: no frames", d.id));
+  // Several steps may share a slow frame (the live form meets them after a
+  // dropout), so the library bounds only the count; the commands also refuse
+  // a step shorter than the sample period (CheckStep).
+  if (o.step_s > 0) {
+    const double steps = (primary.end_time() - primary.start_time()) / o.step_s + 1;
+    if (!(steps <= static_cast<double>(INT32_MAX))) {
+      throw InvalidArgument(fmt::format(
+          "step_s: expected at most {} steps in demonstration {}, found {:.6g} ({:.6g} s in "
+          "steps of {:.6g} s)",
+          INT32_MAX, d.id, steps, primary.end_time() - primary.start_time(), o.step_s));
+    }
+  }
   // Seed 003 section 3.3: one reading every 0.15 s.
   if (o.step_s == 0) {
     for (int64_t t = 0; t < n; ++t) {

@@ -162,6 +162,23 @@ TEST(DatasetIoTest, InitNamesEveryBadFileAndWritesNothing) {
                                InvalidArgument, "unclosed '{'");
 }
 
+// Issue 15: finite times whose span overflows gave "inf s" with exit 0 from
+// `dataset check` and exit 2 with --json; they are bad input where read.
+TEST(DatasetIoTest, ATimeSpanThatOverflowsIsBadInput) {
+  testing::TempDir dir;
+  dir.Write("a.csv", "time,x\n0,1\n1,2\n2,3\n");
+  WriteDatasetIndex(dir.path().string(), InitDataset(dir.path().string()));
+  dir.Write("a.csv", "time,x\n-1e308,1\n0,2\n1e308,3\n");
+  const std::string expected =
+      dir / "a.csv" +
+      ":4:1: column \"time\": expected times spanning a finite number of seconds, found 1e+308 "
+      "after a first time of -1e+308";
+  EXPECT_THAT(testing::MessageOf<InputError>([&] { LoadDataset(dir.path().string()); }),
+              ::testing::HasSubstr(expected));
+  EXPECT_THAT(testing::MessageOf<InputError>([&] { InitDataset(dir.path().string()); }),
+              ::testing::HasSubstr(expected));
+}
+
 TEST(DatasetIoTest, IndexValidation) {
   auto error_of = [](const std::string& text) {
     try {
