@@ -71,9 +71,10 @@ TopologyOption ParseTopology(const std::string& text) {
     const auto jump = ParsePositive(std::string_view(text).substr(prefix.size() + 1));
     if (jump && *jump <= 1000000) return {.ergodic = false, .max_jump = static_cast<int>(*jump)};
   }
-  throw InvalidArgument(fmt::format(
-      "--topology {}: expected ergodic, left-right or left-right:MAXJUMP (MAXJUMP an integer >= 1)",
-      text));
+  throw InvalidArgument(
+      fmt::format("--topology {}: expected ergodic, left-right or left-right:MAXJUMP (MAXJUMP an "
+                  "integer in [1, 1000000])",
+                  text));
 }
 
 // --mask "1,1,0;0,1,1;1,0,1": rows separated by ';', entries by ','; each 0 or 1.
@@ -553,8 +554,8 @@ std::pair<std::string_view, Eigen::Index> ParseEmission(const std::string& text)
                                 : ParsePositive(std::string_view(text).substr(colon + 1));
     if (!components || *components > 10000) {
       throw InvalidArgument(fmt::format(
-          "--emission {}: expected {}:K with K the Gaussians per state (an integer >= 1)", text,
-          name));
+          "--emission {}: expected {}:K with K the Gaussians per state (an integer in [1, 10000])",
+          text, name));
     }
     return {kind, *components};
   }

@@ -218,6 +218,12 @@ FrameFeatures FitFrameFeatures(const Dataset& dataset, const std::vector<size_t>
     const Demonstration& d = dataset[train[i]];
     return options.stream.empty() ? d.primary_stream() : d.stream(options.stream);
   };
+  // The feature set's windows against the training trials, before anything
+  // is allocated (issue 15: a window longer than every trial is refused).
+  std::vector<features::SeriesLength> lengths;
+  lengths.reserve(train.size());
+  for (size_t i = 0; i < train.size(); ++i) lengths.push_back(features::LengthOf(series(i)));
+  pipeline.CheckLengths(lengths, "fitted on");
   pipeline.Fit(series(0).channels(), train.size(), [&](size_t i) { return series(i); });
   return FrameFeatures(std::move(pipeline), options);
 }
