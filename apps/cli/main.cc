@@ -63,6 +63,11 @@ int Run(int argc, char** argv) {
   CLI::App app{"apprentice: learn manipulation tasks from human demonstrations", "apprentice"};
   app.footer(R"(Exit codes: 0 success, 1 runtime failure, 2 usage error, 3 invalid input data.
 
+Environment (reader limits, whole MiB; docs/formats.md section 9.1):
+  APPRENTICE_MAX_INPUT_MIB  largest input file, after gzip decompression (default 1024)
+  APPRENTICE_MAX_JSON_MIB   largest JSON document (default 256)
+  APPRENTICE_MAX_LINE_MIB   longest line of any input file (default 4)
+
 Examples:
   apprentice dataset init recordings/ --pattern '{subject}_{trial}.csv'
   apprentice dataset check recordings/
@@ -84,6 +89,9 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   context.reporter = &reporter;
   app.parse_complete_callback([&context, &reporter] {
     if (context.threads > 0) omp_set_num_threads(context.threads);
+    // A malformed reader limit is a usage error of the whole command, found
+    // before any file is read (where a reader would report it per file).
+    (void)io::JsonReadLimits();
     reporter.set_quiet(context.quiet);
   });
   AddDatasetCommands(app, context);

@@ -176,7 +176,7 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
 
 DatasetIndex ReadDatasetIndex(const std::string& dir) {
   const std::string path = (fs::path(dir) / kDatasetIndexFile).string();
-  return ParseDatasetIndex(ReadInputFile(path), path);
+  return ParseDatasetIndex(ReadInputFile(path, JsonReadLimits()), path);
 }
 
 Json DatasetIndexToJson(const DatasetIndex& index) {

@@ -6,8 +6,11 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 
@@ -23,40 +26,134 @@ namespace {
   ThrowInputError(Location{.file = path}, fmt::format("cannot read the file: {}", why));
 }
 
-std::string ReadPlain(int fd, const std::string& path, size_t size_hint) {
-  // One byte more than the file, so that the read which sees the end of the
-  // file needs no regrowth (doubling a large buffer costs fresh pages and a copy).
-  std::string out;
-  out.resize(size_hint + 1);
-  size_t used = 0;
-  for (;;) {
-    if (used == out.size()) out.resize(out.size() < 4096 ? 4096 : out.size() * 2);
-    ssize_t n = ::read(fd, out.data() + used, out.size() - used);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      Unreadable(path, std::strerror(errno));
-    }
-    if (n == 0) break;
-    used += static_cast<size_t>(n);
+constexpr size_t kChunk = size_t{1} << 20;
+constexpr uint64_t kMiB = uint64_t{1} << 20;
+
+// A limit in MiB from the environment, or `fallback`.
+uint64_t LimitFromEnv(std::string_view name, uint64_t fallback_mib) {
+  const char* value = std::getenv(std::string(name).c_str());
+  if (value == nullptr || *value == '\0') return fallback_mib * kMiB;
+  const std::string_view text(value);
+  uint64_t mib = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), mib);
+  if (r.ec != std::errc() || r.ptr != text.data() + text.size() || mib < 1 || mib > (1u << 20)) {
+    throw InvalidArgument(fmt::format("{} is {}, expected a whole number of MiB in [1, 1048576]",
+                                      name, QuoteFound(text)));
   }
-  out.resize(used);
-  return out;
+  return mib * kMiB;
+}
+
+// Checks each chunk as it is appended to the content, so that a NUL byte, an
+// over-long line or an oversized content is refused where it is met, with no
+// more than one chunk read past it.
+class ContentChecker {
+ public:
+  ContentChecker(const std::string& path, const ReadLimits& limits, bool decompressed)
+      : path_(path), limits_(limits), decompressed_(decompressed) {}
+
+  // `out` grew from `from` bytes to its size.
+  void Appended(const std::string& out, size_t from) {
+    if (out.size() > limits_.max_bytes) {
+      ThrowInputError(
+          Location{.file = path_},
+          fmt::format("the {}content is larger than the limit of {} bytes (set {} to raise it)",
+                      decompressed_ ? "decompressed " : "", limits_.max_bytes,
+                      limits_.max_bytes_env));
+    }
+    const std::string_view added(out.data() + from, out.size() - from);
+    if (added.find('\0') != std::string_view::npos) {
+      // CheckUtf8Text words the NUL (UTF-16 or not) and finds its position;
+      // the two bytes after the NUL tell UTF-16 apart.
+      const size_t nul = from + added.find('\0');
+      CheckUtf8Text(std::string_view(out).substr(0, nul + 3), path_);
+      const TextPosition p = PositionOf(out, nul);
+      ThrowInputError(Location{.file = path_, .line = p.line, .column = p.column},
+                      "NUL byte, expected text");
+    }
+    size_t pos = 0;
+    for (;;) {
+      const size_t nl = added.find('\n', pos);
+      const size_t run = (nl == std::string_view::npos ? added.size() : nl) - pos;
+      if (line_bytes_ + run > limits_.max_line_bytes) TooLong(out, from + pos + run);
+      if (nl == std::string_view::npos) {
+        line_bytes_ += run;
+        return;
+      }
+      ++lines_;
+      line_start_ = from + nl + 1;
+      line_bytes_ = 0;
+      pos = nl + 1;
+    }
+  }
+
+ private:
+  [[noreturn]] void TooLong(const std::string& out, size_t end) const {
+    const size_t at = line_start_ + limits_.max_line_bytes;
+    const std::string_view line = std::string_view(out).substr(line_start_, end - line_start_);
+    ThrowInputError(
+        Location{.file = path_, .line = lines_ + 1, .column = ColumnIn(line, at - line_start_)},
+        fmt::format("line longer than {} bytes, the line limit (set {} to raise it)",
+                    limits_.max_line_bytes, kMaxLineEnv));
+  }
+
+  const std::string& path_;
+  ReadLimits limits_;
+  bool decompressed_;
+  int64_t lines_ = 0;        // line ends before the current line
+  size_t line_start_ = 0;    // offset of the current line
+  uint64_t line_bytes_ = 0;  // its bytes so far
+};
+
+// Appends up to one chunk of `fd` to `out`; returns the bytes read (0 at the
+// end of the file).
+size_t ReadChunk(int fd, const std::string& path, std::string& out) {
+  const size_t from = out.size();
+  // Within the capacity reserved for the file when it has room, so that the
+  // last chunk of a large file does not regrow (and copy) the whole buffer.
+  const size_t want = out.capacity() > from ? std::min(kChunk, out.capacity() - from) : kChunk;
+  out.resize(from + want);
+  for (;;) {
+    const ssize_t n = ::read(fd, out.data() + from, want);
+    if (n < 0 && errno == EINTR) continue;
+    out.resize(from + static_cast<size_t>(n < 0 ? 0 : n));
+    if (n < 0) Unreadable(path, std::strerror(errno));
+    return static_cast<size_t>(n);
+  }
+}
+
+// Reads the rest of `fd` after `out`, chunk by chunk, `checker` (when given)
+// seeing every chunk; the raw bytes are bounded by limits.max_bytes either way.
+void ReadRest(int fd, const std::string& path, std::string& out, const ReadLimits& limits,
+              ContentChecker* checker) {
+  for (;;) {
+    const size_t from = out.size();
+    if (ReadChunk(fd, path, out) == 0) return;
+    if (checker != nullptr) {
+      checker->Appended(out, from);
+    } else if (out.size() > limits.max_bytes) {
+      ThrowInputError(Location{.file = path},
+                      fmt::format("the file is larger than the limit of {} bytes (set {} to raise "
+                                  "it)",
+                                  limits.max_bytes, limits.max_bytes_env));
+    }
+  }
 }
 
 // A corrupt or truncated gzip stream is reported where its text stops, so
 // the user sees how far the data is intact.
-[[noreturn]] void BadGzip(const std::string& path, const std::string& out, size_t used,
-                          const std::string& why) {
-  TextPosition p = PositionOf(std::string_view(out.data(), used), used);
+[[noreturn]] void BadGzip(const std::string& path, const std::string& out, const std::string& why) {
+  TextPosition p = PositionOf(out, out.size());
   ThrowInputError(Location{.file = path, .line = p.line, .column = p.column}, why);
 }
 
-std::string Gunzip(const std::string& compressed, const std::string& path) {
+std::string Gunzip(const std::string& compressed, const std::string& path,
+                   const ReadLimits& limits) {
   // zlib's inflate with automatic gzip header detection (15 + 32); loops over
-  // concatenated gzip members as gzip(1) does.
-  // Initial size from the gzip trailer (ISIZE: the last member's length mod
-  // 2^32), bounded so a corrupt trailer cannot request absurd memory; the loop
-  // below still grows the buffer for multi-member or larger streams.
+  // concatenated gzip members as gzip(1) does. Output goes through a chunk
+  // buffer so that every chunk is checked (a gzip bomb stops at the limit).
+  // Initial capacity from the gzip trailer (ISIZE: the last member's length
+  // mod 2^32), bounded by the limit; reserved, not touched, so a lying trailer
+  // costs address space only.
   size_t guess = compressed.size() * 4 + 4096;
   if (compressed.size() >= 18) {
     const auto* b =
@@ -65,75 +162,100 @@ std::string Gunzip(const std::string& compressed, const std::string& path) {
     if (isize > 0 && isize / 1032 < compressed.size()) guess = isize + 1;
   }
   std::string out;
-  out.resize(guess);
+  out.reserve(static_cast<size_t>(std::min<uint64_t>(guess, limits.max_bytes + 1)));
+  std::string chunk(kChunk, '\0');
+  ContentChecker checker(path, limits, /*decompressed=*/true);
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK) Unreadable(path, "zlib initialisation failed");
+  struct End {
+    z_stream* zs;
+    ~End() { inflateEnd(zs); }
+  } end{&zs};
   zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(compressed.data()));
   size_t in_left = compressed.size();
-  size_t used = 0;
   for (;;) {
-    if (used == out.size()) out.resize(out.size() * 2);
     const uInt in_chunk = static_cast<uInt>(std::min<size_t>(in_left, 1u << 30));
     zs.avail_in = in_chunk;
-    const uInt out_chunk = static_cast<uInt>(std::min<size_t>(out.size() - used, 1u << 30));
-    zs.next_out = reinterpret_cast<Bytef*>(out.data() + used);
-    zs.avail_out = out_chunk;
+    zs.next_out = reinterpret_cast<Bytef*>(chunk.data());
+    zs.avail_out = static_cast<uInt>(chunk.size());
     int rc = inflate(&zs, Z_NO_FLUSH);
     in_left -= in_chunk - zs.avail_in;
-    used += out_chunk - zs.avail_out;
+    const size_t produced = chunk.size() - zs.avail_out;
+    if (produced > 0) {
+      const size_t from = out.size();
+      out.append(chunk.data(), produced);
+      checker.Appended(out, from);
+    }
     if (rc == Z_STREAM_END) {
       if (in_left == 0) break;
       // Another gzip member follows.
-      if (inflateReset(&zs) != Z_OK) {
-        inflateEnd(&zs);
-        BadGzip(path, out, used, "corrupt gzip stream");
-      }
+      if (inflateReset(&zs) != Z_OK) BadGzip(path, out, "corrupt gzip stream");
       continue;
     }
     if (rc == Z_BUF_ERROR && in_left == 0 && zs.avail_out != 0) {
-      inflateEnd(&zs);
-      BadGzip(path, out, used,
+      BadGzip(path, out,
               "truncated gzip stream: the data ends here, expected more compressed data");
     }
     if (rc != Z_OK && rc != Z_BUF_ERROR) {
       std::string why = zs.msg != nullptr ? zs.msg : "inflate failed";
-      inflateEnd(&zs);
-      BadGzip(path, out, used, "corrupt gzip stream: " + why);
+      BadGzip(path, out, "corrupt gzip stream: " + why);
     }
   }
-  inflateEnd(&zs);
-  out.resize(used);
   return out;
 }
 
 }  // namespace
 
+ReadLimits DefaultReadLimits() {
+  return ReadLimits{.max_bytes = LimitFromEnv(kMaxInputEnv, 1024),
+                    .max_line_bytes = LimitFromEnv(kMaxLineEnv, 4)};
+}
+
+ReadLimits JsonReadLimits() {
+  ReadLimits limits = DefaultReadLimits();
+  limits.max_bytes = LimitFromEnv(kMaxJsonEnv, 256);
+  limits.max_bytes_env = kMaxJsonEnv;
+  return limits;
+}
+
 std::string ReadInputFile(const std::string& path) {
+  return ReadInputFile(path, DefaultReadLimits());
+}
+
+std::string ReadInputFile(const std::string& path, const ReadLimits& limits) {
   int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) Unreadable(path, std::strerror(errno));
+  struct Close {
+    int fd;
+    ~Close() { ::close(fd); }
+  } close{fd};
   struct stat st {};
-  if (::fstat(fd, &st) != 0) {
-    int e = errno;
-    ::close(fd);
-    Unreadable(path, std::strerror(e));
+  if (::fstat(fd, &st) != 0) Unreadable(path, std::strerror(errno));
+  if (S_ISDIR(st.st_mode)) Unreadable(path, "it is a directory, expected a file");
+  const uint64_t size = st.st_size > 0 ? static_cast<uint64_t>(st.st_size) : 0;
+  if (size > limits.max_bytes) {
+    ThrowInputError(Location{.file = path},
+                    fmt::format("the file is {} bytes, larger than the limit of {} bytes (set {} "
+                                "to raise it)",
+                                size, limits.max_bytes, limits.max_bytes_env));
   }
-  if (S_ISDIR(st.st_mode)) {
-    ::close(fd);
-    Unreadable(path, "it is a directory, expected a file");
+  // Reserved for the whole file so the reads need no regrowth; only the
+  // pages read into are touched.
+  std::string out;
+  out.reserve(static_cast<size_t>(size) + 1);
+  // The first two bytes tell a gzip stream (whose bytes are binary) from text.
+  while (out.size() < 2 && ReadChunk(fd, path, out) > 0) {
   }
-  std::string bytes;
-  try {
-    bytes = ReadPlain(fd, path, static_cast<size_t>(st.st_size > 0 ? st.st_size : 0));
-  } catch (...) {
-    ::close(fd);
-    throw;
+  const bool gzip = out.size() >= 2 && static_cast<unsigned char>(out[0]) == 0x1f &&
+                    static_cast<unsigned char>(out[1]) == 0x8b;
+  if (gzip) {
+    ReadRest(fd, path, out, limits, nullptr);
+    return Gunzip(out, path, limits);
   }
-  ::close(fd);
-  if (bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == 0x1f &&
-      static_cast<unsigned char>(bytes[1]) == 0x8b) {
-    return Gunzip(bytes, path);
-  }
-  return bytes;
+  ContentChecker checker(path, limits, /*decompressed=*/false);
+  checker.Appended(out, 0);
+  ReadRest(fd, path, out, limits, &checker);
+  return out;
 }
 
 void WriteFileAtomically(const std::string& path, std::string_view content) {

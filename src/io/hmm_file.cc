@@ -270,7 +270,7 @@ HmmModelFile ParseHmmModel(std::string_view text, std::string file) {
 }
 
 HmmModelFile ReadHmmModel(const std::string& path) {
-  return ParseHmmModel(ReadInputFile(path), path);
+  return ParseHmmModel(ReadInputFile(path, JsonReadLimits()), path);
 }
 
 void WriteHmmModel(const std::string& path, const models::HmmParameters& hmm,

@@ -157,8 +157,12 @@ size_t CheckUtf8Text(std::string_view content, std::string_view file) {
 
   for (size_t i = start; i < n;) {
     if (content[i] == '\0') {
-      // NULs between ASCII bytes are the signature of UTF-16 without a BOM.
-      const bool utf16 = (i + 1 < n && content[i + 1] != '\0') || (i > 0 && content[i - 1] != '\0');
+      // NULs alternating with other bytes are the signature of UTF-16
+      // without a BOM; a lone NUL in text, or a run of them (a sparse or
+      // zero-filled file), is not.
+      const auto nul_at = [&](size_t k) { return k < n && content[k] == '\0'; };
+      const bool utf16 = (i == 0 || !nul_at(i - 1)) && (i + 1 == n || !nul_at(i + 1)) &&
+                         (nul_at(i + 2) || (i >= 2 && nul_at(i - 2)));
       fail(i, utf16 ? "NUL byte (the file looks like UTF-16 text), expected UTF-8"
                     : "NUL byte, expected UTF-8 text");
     }

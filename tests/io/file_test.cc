@@ -50,6 +50,64 @@ TEST(FileTest, UnreadableAndCorruptInputs) {
   APPRENTICE_EXPECT_THROW_WITH(ReadInputFile(dir / "bad.gz"), InputError, "gzip stream");
 }
 
+TEST(FileTest, NulBytesAreRefusedWhereMet) {
+  testing::TempDir dir;
+  dir.Write("nul.csv", std::string("a,b\n1,\0\n", 8));
+  APPRENTICE_EXPECT_THROW_WITH(ReadInputFile(dir / "nul.csv"), InputError,
+                               "nul.csv:2:3: NUL byte, expected UTF-8 text");
+  // As CheckUtf8Text words it for UTF-16 text without a byte-order mark.
+  dir.Write("utf16.csv", std::string("a\0,\0b\0", 6));
+  APPRENTICE_EXPECT_THROW_WITH(ReadInputFile(dir / "utf16.csv"), InputError,
+                               "utf16.csv:1:2: NUL byte (the file looks like UTF-16 text)");
+  // Inside a gzip stream too, past the first output chunk.
+  dir.Write("nul.gz", Gzip(std::string(3'000'000, 'x') + std::string(1, '\0')));
+  APPRENTICE_EXPECT_THROW_WITH(ReadInputFile(dir / "nul.gz"), InputError,
+                               "nul.gz:1:3000001: NUL byte");
+}
+
+TEST(FileTest, LinesAndSizesAreLimited) {
+  testing::TempDir dir;
+  const ReadLimits limits{.max_bytes = 1000, .max_line_bytes = 10};
+  dir.Write("ok.csv", "0123456789\r\n0123456789\n");
+  EXPECT_EQ(ReadInputFile(dir / "ok.csv", {.max_bytes = 1000, .max_line_bytes = 11}),
+            "0123456789\r\n0123456789\n");
+  dir.Write("long.csv", "ab\ncd\n0123456789x\n");
+  APPRENTICE_EXPECT_THROW_WITH(
+      ReadInputFile(dir / "long.csv", limits), InputError,
+      "long.csv:3:11: line longer than 10 bytes, the line limit (set APPRENTICE_MAX_LINE_MIB to "
+      "raise it)");
+  dir.Write("long.gz", Gzip("\n\n" + std::string(5'000'000, 'y')));
+  APPRENTICE_EXPECT_THROW_WITH(
+      ReadInputFile(dir / "long.gz", {.max_bytes = 1 << 30, .max_line_bytes = 1 << 20}), InputError,
+      "long.gz:3:1048577: line longer than 1048576 bytes");
+  dir.Write("big.csv", std::string(1001, '\n'));
+  APPRENTICE_EXPECT_THROW_WITH(
+      ReadInputFile(dir / "big.csv", limits), InputError,
+      "big.csv: the file is 1001 bytes, larger than the limit of 1000 bytes (set "
+      "APPRENTICE_MAX_INPUT_MIB to raise it)");
+  dir.Write("bomb.gz", Gzip(std::string(3'000'000, '\n')));
+  APPRENTICE_EXPECT_THROW_WITH(
+      ReadInputFile(dir / "bomb.gz", {.max_bytes = 1 << 20, .max_line_bytes = 10}), InputError,
+      "bomb.gz: the decompressed content is larger than the limit of 1048576 bytes");
+  EXPECT_EQ(ReadInputFile(dir / "big.csv", JsonReadLimits()).size(), 1001U);
+}
+
+TEST(FileTest, LimitsComeFromTheEnvironment) {
+  const ReadLimits defaults = DefaultReadLimits();
+  EXPECT_EQ(defaults.max_bytes, uint64_t{1} << 30);
+  EXPECT_EQ(defaults.max_line_bytes, uint64_t{4} << 20);
+  EXPECT_EQ(JsonReadLimits().max_bytes, uint64_t{256} << 20);
+  EXPECT_EQ(JsonReadLimits().max_bytes_env, kMaxJsonEnv);
+  ::setenv("APPRENTICE_MAX_LINE_MIB", "16", 1);
+  EXPECT_EQ(DefaultReadLimits().max_line_bytes, uint64_t{16} << 20);
+  for (const char* bad : {"0", "-1", "1.5", "x", "2000000"}) {
+    ::setenv("APPRENTICE_MAX_LINE_MIB", bad, 1);
+    APPRENTICE_EXPECT_THROW_WITH(DefaultReadLimits(), InvalidArgument,
+                                 "APPRENTICE_MAX_LINE_MIB is");
+  }
+  ::unsetenv("APPRENTICE_MAX_LINE_MIB");
+}
+
 TEST(FileTest, AtomicWriteReplacesWholeFileAndLeavesNoTemporary) {
   testing::TempDir dir;
   const std::string path = dir / "model.json";
