@@ -244,27 +244,70 @@ struct DuplicateKey {
   std::string key;
 };
 
+// Thrown by the parser callback when a container opens deeper than
+// kMaxJsonDepth; ParseJson turns it into an InputError at that bracket.
+struct TooDeep {};
+
+// Byte offset of the first '[' or '{' (outside strings) that opens a
+// container at depth `limit` + 1, or npos. Called only after the parser got
+// that far, so everything before it is valid JSON and a lexical scan agrees
+// with the parser.
+size_t FindTooDeep(std::string_view text, size_t limit) {
+  size_t depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > limit) return i;
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return std::string_view::npos;
+}
+
 }  // namespace
 
 JsonDocument ParseJson(std::string_view text, std::string file) {
+  const uint64_t max_bytes = JsonReadLimits().max_bytes;
+  if (text.size() > max_bytes) {
+    ThrowInputError(Location{.file = file},
+                    fmt::format("the JSON document is {} bytes, larger than the limit of {} bytes "
+                                "(set {} to raise it)",
+                                text.size(), max_bytes, kMaxJsonEnv));
+  }
   const size_t start = CheckUtf8Text(text, file);
   text.remove_prefix(start);
-  // Track the path and the keys seen per open object to reject duplicates,
-  // which nlohmann::json would otherwise silently overwrite.
+  // Track the keys seen per open object to reject duplicates, which
+  // nlohmann::json would otherwise silently overwrite. Each frame keeps only
+  // its own key or index (not the whole JSON pointer, which made memory grow
+  // with the square of the depth); the pointer is built for an error only.
   struct Frame {
     bool is_object;
     std::set<std::string> keys;
-    std::string pointer;
     size_t next_index = 0;
     std::string last_key;
   };
   std::vector<Frame> stack;
   std::optional<DuplicateKey> duplicate;
-  auto child_pointer = [&]() -> std::string {
-    if (stack.empty()) return "";
-    Frame& top = stack.back();
-    if (top.is_object) return JoinPointer(top.pointer, top.last_key);
-    return fmt::format("{}/{}", top.pointer, top.next_index);
+  // The pointer of the container stack[depth]: the path of keys and indices
+  // through the frames above it.
+  auto pointer_of = [&](size_t depth) {
+    std::string pointer;
+    for (size_t k = 0; k < depth; ++k) {
+      const Frame& f = stack[k];
+      pointer = f.is_object ? JoinPointer(pointer, f.last_key)
+                            : fmt::format("{}/{}", pointer, f.next_index);
+    }
+    return pointer;
   };
   auto value_done = [&] {
     if (!stack.empty() && !stack.back().is_object) ++stack.back().next_index;
@@ -273,14 +316,15 @@ JsonDocument ParseJson(std::string_view text, std::string file) {
     if (duplicate) return false;
     switch (event) {
       case Json::parse_event_t::object_start:
-      case Json::parse_event_t::array_start: {
-        std::string p = child_pointer();
-        stack.push_back(Frame{event == Json::parse_event_t::object_start, {}, std::move(p)});
+      case Json::parse_event_t::array_start:
+        if (stack.size() >= kMaxJsonDepth) throw TooDeep{};
+        stack.push_back(Frame{event == Json::parse_event_t::object_start, {}});
         break;
-      }
       case Json::parse_event_t::key: {
         std::string k = parsed.get<std::string>();
-        if (!stack.back().keys.insert(k).second) duplicate = DuplicateKey{stack.back().pointer, k};
+        if (!stack.back().keys.insert(k).second) {
+          duplicate = DuplicateKey{pointer_of(stack.size() - 1), k};
+        }
         stack.back().last_key = std::move(k);
         break;
       }
@@ -344,6 +388,13 @@ JsonDocument ParseJson(std::string_view text, std::string file) {
             "invalid JSON: number overflow parsing '{}', expected a number within the range of a "
             "double",
             literal));
+  } catch (const TooDeep&) {
+    const size_t at = FindTooDeep(text, kMaxJsonDepth);
+    const TextPosition p = at == std::string_view::npos ? TextPosition{} : PositionOf(text, at);
+    ThrowInputError(Location{.file = file, .line = p.line, .column = p.column},
+                    fmt::format("arrays and objects nested {} deep, expected at most {} (the JSON "
+                                "depth limit)",
+                                kMaxJsonDepth + 1, kMaxJsonDepth));
   } catch (const Json::exception& e) {
     ThrowInputError(Location{.file = file}, std::string("invalid JSON: ") + e.what());
   }
@@ -357,7 +408,9 @@ JsonDocument ParseJson(std::string_view text, std::string file) {
   return JsonDocument(std::move(root), std::move(file));
 }
 
-JsonDocument ReadJsonFile(const std::string& path) { return ParseJson(ReadInputFile(path), path); }
+JsonDocument ReadJsonFile(const std::string& path) {
+  return ParseJson(ReadInputFile(path, JsonReadLimits()), path);
+}
 
 std::string DumpJson(const Json& json) { return json.dump(2) + "\n"; }
 

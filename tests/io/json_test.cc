@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/io/json.h"
 
+#include <fmt/format.h>
+
 #include "test_util.h"
 
 namespace apprentice::io {
@@ -46,6 +48,31 @@ TEST(JsonTest, DuplicateKeysAreRejectedWithTheirObject) {
             "m.json:/1/b/1: member \"c\" appears twice, expected unique member names");
   EXPECT_EQ(ErrorOf([] { ParseJson(R"({"k": 1, "k": 1})", "m.json"); }),
             "m.json:/: member \"k\" appears twice, expected unique member names");
+}
+
+TEST(JsonTest, NestingIsLimitedAtTheBracketThatPassesTheLimit) {
+  // kMaxJsonDepth levels parse; one more is refused at its bracket, whether
+  // the document closes or not (a hostile `[[[...` never does).
+  const std::string ok = std::string(kMaxJsonDepth, '[') + std::string(kMaxJsonDepth, ']');
+  EXPECT_TRUE(ParseJson(ok, "m.json").root().is_array());
+  const std::string deep = "[\n " + std::string(kMaxJsonDepth, '[');
+  EXPECT_EQ(ErrorOf([&] { ParseJson(deep, "m.json"); }),
+            "m.json:2:513: arrays and objects nested 513 deep, expected at most 512 (the JSON "
+            "depth limit)");
+  std::string objects;
+  for (size_t i = 0; i <= kMaxJsonDepth; ++i) objects += "{\"a\\\"[{\": ";
+  EXPECT_THAT(ErrorOf([&] { ParseJson(objects, "m.json"); }),
+              ::testing::StartsWith(fmt::format("m.json:1:{}: arrays and objects nested 513 deep",
+                                                kMaxJsonDepth * 10 + 1)));
+  // A syntax error before the limit is reported as such.
+  EXPECT_THAT(ErrorOf([&] { ParseJson("[1 2" + std::string(600, '['), "m.json"); }),
+              ::testing::StartsWith("m.json:1:4: invalid JSON"));
+  // Duplicates deep down still name their whole pointer.
+  std::string nested = std::string(300, '[') + R"({"k": 1, "k": 2})" + std::string(300, ']');
+  std::string pointer;
+  for (int i = 0; i < 300; ++i) pointer += "/0";
+  EXPECT_EQ(ErrorOf([&] { ParseJson(nested, "m.json"); }),
+            "m.json:" + pointer + ": member \"k\" appears twice, expected unique member names");
 }
 
 TEST(JsonTest, AccessorsFailWithPointers) {

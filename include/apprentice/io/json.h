@@ -103,12 +103,20 @@ class JsonDocument {
   std::shared_ptr<const std::string> file_;
 };
 
-/// Parses JSON text (UTF-8, a BOM is skipped).
-/// @throws InputError at file:line:column for syntax errors and at the
-///   object's pointer for a duplicated key.
+/// The deepest nesting of arrays and objects a JSON reader accepts
+/// (docs/formats.md, "Reader limits"): far above any file apprentice writes,
+/// and low enough that a hostile `[[[...` is refused at once.
+inline constexpr size_t kMaxJsonDepth = 512;
+
+/// Parses JSON text (UTF-8, a BOM is skipped), in memory linear in its size.
+/// @throws InputError at file:line:column for syntax errors and for the
+///   bracket that nests deeper than kMaxJsonDepth, at the object's pointer
+///   for a duplicated key, and naming the file for a text longer than
+///   JsonReadLimits().max_bytes (io/file.h).
 JsonDocument ParseJson(std::string_view text, std::string file);
 
-/// Reads and parses `path`.
+/// Reads and parses `path`, refusing a file larger than
+/// JsonReadLimits().max_bytes before reading it.
 JsonDocument ReadJsonFile(const std::string& path);
 
 /// Appends `token` to a JSON Pointer with RFC 6901 escaping.
