@@ -62,7 +62,25 @@ class Parser {
   std::string_view file_;
 };
 
+// A carriage return outside quotes in the header is a file with CR-only line
+// ends (classic Mac OS): read as one line it would give channels named
+// "a\r0" and no frames, so it is refused where the first CR stands.
+void CheckNoBareCr(std::string_view file, const Line& line) {
+  const std::string_view text = line.view();
+  bool quoted = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '"') quoted = !quoted;
+    if (text[i] == '\r' && !quoted) {
+      ThrowInputError(
+          Location{.file = std::string(file), .line = line.number, .column = ColumnIn(text, i)},
+          "carriage return inside the header line (CR-only line ends?), expected lines ending in "
+          "\\n or \\r\\n");
+    }
+  }
+}
+
 std::vector<std::string> ParseHeader(std::string_view file, const Line& line) {
+  CheckNoBareCr(file, line);
   std::vector<std::string> names;
   std::unordered_set<std::string> seen;
   for (CsvTextField& field : SplitCsvLine(line.view(), file, line.number, "header field")) {

@@ -48,6 +48,18 @@ TEST(CsvTest, AcceptsBomCrlfAndMissingFinalNewline) {
   EXPECT_EQ(ts.frames()(1, 0), 2.0);
 }
 
+TEST(CsvTest, RejectsCrOnlyLineEnds) {
+  // Read as one line, a CR-only file would be a header of channels "a\r0"
+  // and no frames.
+  EXPECT_EQ(ErrorOf("time,a\r0,1\r0.1,2\r"),
+            "f.csv:1:7: carriage return inside the header line (CR-only line ends?), expected "
+            "lines ending in \\n or \\r\\n");
+  // A quoted CR is part of a channel name, as FormatTimeSeriesCsv writes it.
+  TimeSeries ts = ParseTimeSeriesCsv("\"a\rb\",c\r\n1,2\r\n", "f.csv", {.rate_hz = 10.0});
+  EXPECT_EQ(ts.channels()[0].name, "a\rb");
+  EXPECT_EQ(ts.num_frames(), 1);
+}
+
 TEST(CsvTest, RateWithoutTimeColumnAndQuotedHeader) {
   TimeSeries ts = ParseTimeSeriesCsv("\"x, left\",\"say \"\"hi\"\"\"\n1,2\n3,4\n\n\n", "f.csv",
                                      {.rate_hz = 50.0});
