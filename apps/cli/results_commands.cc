@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/eval/evaluation_result.h"
 #include "apprentice/eval/fold_selection.h"
 #include "apprentice/io/json.h"
 #include "context.h"
@@ -104,10 +105,7 @@ Examples:
     for (const std::string& path : *files) {
       const io::JsonDocument doc = io::ReadJsonFile(path);
       const io::JsonValue root = doc.root();
-      if (root.At("format").String() != "apprentice-evaluation") {
-        root.At("format").Fail(fmt::format("expected \"apprentice-evaluation\", found \"{}\"",
-                                           root.At("format").String()));
-      }
+      eval::CheckEvaluationHeader(root);
       const std::string kind = root.At("kind").String();
       const io::JsonValue overall = root.At("overall");
       const std::string head = fmt::format("| {} | {} | {} ", root.At("dataset").String(),

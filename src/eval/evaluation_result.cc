@@ -273,4 +273,8 @@ void WriteResultJson(const std::string& path, const ClassificationResult& result
   io::WriteFileAtomically(path, io::DumpJson(ToJson(result)));
 }
 
+int64_t CheckEvaluationHeader(const io::JsonValue& root) {
+  return io::CheckFormatHeader(root, kEvaluationFormat, kEvaluationVersion, "evaluation");
+}
+
 }  // namespace apprentice::eval

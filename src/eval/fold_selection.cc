@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/eval/evaluation_result.h"
 
 namespace apprentice::eval {
 
@@ -47,10 +48,7 @@ FoldSelection SelectPerFold(std::span<const io::JsonValue> evaluations) {
   }
   const io::JsonValue& first = evaluations.front();
   for (const io::JsonValue& e : evaluations) {
-    if (e.At("format").String() != "apprentice-evaluation") {
-      e.At("format").Fail(fmt::format("expected \"apprentice-evaluation\", found {}",
-                                      Quoted(e.At("format").String())));
-    }
+    CheckEvaluationHeader(e);
     if (e.At("kind").String() != "segmentation") {
       e.At("kind").Fail(fmt::format("expected a \"segmentation\" evaluation, found {}",
                                     Quoted(e.At("kind").String())));

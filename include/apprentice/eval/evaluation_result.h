@@ -109,6 +109,12 @@ io::Json ToJson(const ClassificationResult& result);
 inline constexpr char kEvaluationFormat[] = "apprentice-evaluation";
 inline constexpr int kEvaluationVersion = 1;
 
+/// The header check of every reader of result files (`results table`,
+/// `results select`): "format" must be kEvaluationFormat and "version" at
+/// most kEvaluationVersion (io::CheckFormatHeader); returns the version.
+/// @throws InputError at /format or /version.
+int64_t CheckEvaluationHeader(const io::JsonValue& root);
+
 /// Writes the JSON result file atomically.
 void WriteResultJson(const std::string& path, const SegmentationResult& result);
 void WriteResultJson(const std::string& path, const ClassificationResult& result);
