@@ -11,12 +11,8 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <charconv>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <iostream>
-#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -26,9 +22,11 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/io/file.h"
 #include "apprentice/pbd/action_plan.h"
 #include "apprentice/pbd/information_system.h"
 #include "apprentice/pbd/live.h"
+#include "apprentice/pbd/live_input.h"
 #include "apprentice/pbd/process.h"
 #include "apprentice/pbd/system.h"
 #include "context.h"
@@ -36,15 +34,10 @@
 namespace apprentice::cli {
 namespace {
 
-constexpr int kFields = 18;
-constexpr std::string_view kHeader =
-    "time,bend_thumb,bend_index,bend_middle,bend_ring,bend_little,press_thumb,press_index,"
-    "press_middle,press_ring,press_little,pos_x,pos_y,pos_z,quat_w,quat_x,quat_y,quat_z";
-
 // A source of lines: stdin, or one accepted TCP connection on 127.0.0.1.
 class LineSource {
  public:
-  static LineSource Stdin() { return LineSource(-1, "<stdin>"); }
+  static LineSource Stdin() { return LineSource(STDIN_FILENO, "<stdin>"); }
 
   static LineSource Tcp(int port) {
     const int server = ::socket(AF_INET, SOCK_STREAM, 0);
@@ -69,95 +62,37 @@ class LineSource {
   }
 
   LineSource(LineSource&& o) noexcept
-      : fd_(o.fd_), name_(std::move(o.name_)), buffer_(std::move(o.buffer_)) {
+      : fd_(o.fd_), name_(std::move(o.name_)), lines_(std::move(o.lines_)) {
     o.fd_ = -1;
   }
   ~LineSource() {
-    if (fd_ >= 0) ::close(fd_);
+    if (fd_ >= 0 && fd_ != STDIN_FILENO) ::close(fd_);
   }
 
   const std::string& name() const { return name_; }
 
   // The next line without its end, or nullopt at the end of input.
-  std::optional<std::string> Next() {
-    if (fd_ < 0) {
-      std::string line;
-      if (!std::getline(std::cin, line)) return std::nullopt;
-      return line;
-    }
-    for (;;) {
-      if (const auto nl = buffer_.find('\n'); nl != std::string::npos) {
-        std::string line = buffer_.substr(0, nl);
-        buffer_.erase(0, nl + 1);
-        return line;
-      }
-      char chunk[4096];
-      const ssize_t n = ::read(fd_, chunk, sizeof chunk);
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0) throw IoError(fmt::format("{}: {}", name_, std::strerror(errno)));
-      if (n == 0) {
-        if (buffer_.empty()) return std::nullopt;
-        std::string line = std::move(buffer_);
-        buffer_.clear();
-        return line;
-      }
-      buffer_.append(chunk, static_cast<size_t>(n));
-    }
-  }
+  std::optional<std::string> Next() { return lines_->Next(); }
 
  private:
-  LineSource(int fd, std::string name) : fd_(fd), name_(std::move(name)) {}
+  LineSource(int fd, std::string name)
+      : fd_(fd),
+        name_(std::move(name)),
+        lines_(std::make_unique<pbd::LiveLineReader>(
+            [fd, source = name_](char* data, size_t size) {
+              for (;;) {
+                const ssize_t n = ::read(fd, data, size);
+                if (n < 0 && errno == EINTR) continue;
+                if (n < 0) throw IoError(fmt::format("{}: {}", source, std::strerror(errno)));
+                return static_cast<size_t>(n);
+              }
+            },
+            name_, io::DefaultReadLimits().max_line_bytes)) {}
+
   int fd_;
   std::string name_;
-  std::string buffer_;
+  std::unique_ptr<pbd::LiveLineReader> lines_;
 };
-
-// One CSV line -> a frame; an empty field is a missing value (NaN).
-primitives::RawFrame ParseFrame(std::string_view line, const std::string& source, int64_t number) {
-  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-  std::vector<double> values;
-  size_t begin = 0;
-  int column = 1;
-  for (;;) {
-    const size_t end = std::min(line.find(',', begin), line.size());
-    std::string_view field = line.substr(begin, end - begin);
-    while (!field.empty() && field.front() == ' ') field.remove_prefix(1);
-    while (!field.empty() && field.back() == ' ') field.remove_suffix(1);
-    double v = std::numeric_limits<double>::quiet_NaN();
-    if (!field.empty()) {
-      auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), v);
-      // "nan" (as our CSV writer spells a missing value) is missing too.
-      if (ec != std::errc() || ptr != field.data() + field.size() || std::isinf(v)) {
-        ThrowInputError(
-            Location{.file = source, .line = number, .column = static_cast<int64_t>(begin + 1)},
-            fmt::format("field {} is {}, expected a finite number or an empty field "
-                        "(missing)",
-                        column, QuoteFound(field)));
-      }
-    }
-    if (column == 1 && std::isnan(v)) {
-      ThrowInputError(Location{.file = source, .line = number, .column = 1},
-                      "the time is empty, expected seconds");
-    }
-    values.push_back(v);
-    if (end == line.size()) break;
-    begin = end + 1;
-    ++column;
-  }
-  if (static_cast<int>(values.size()) != kFields) {
-    ThrowInputError(Location{.file = source, .line = number, .column = 1},
-                    fmt::format("{} fields, expected {}: {}", values.size(), kFields, kHeader));
-  }
-  primitives::RawFrame f;
-  f.time = values[0];
-  for (size_t i = 0; i < 5; ++i) {
-    f.bend[i] = values[1 + i];
-    f.pressure[i] = values[6 + i];
-  }
-  for (size_t i = 0; i < 3; ++i) f.position[i] = values[11 + i];
-  for (size_t i = 0; i < 4; ++i) f.quaternion[i] = values[14 + i];
-  return f;
-}
 
 }  // namespace
 
@@ -183,7 +118,7 @@ the running action plan is classified (Algorithm 2) and printed, or written to -
 Examples:
   apprentice pbd live pbd-data --object bottle_big < frames.csv
   apprentice pbd live pbd-data --object bottle_big --port 5005 --plan plan.json)",
-                          kHeader));
+                          pbd::kLiveHeader));
   cmd->add_option("ROOT", o->root, "Information-system folder (trained)")->required();
   cmd->add_option("--object", o->object, "Object being manipulated")->required();
   cmd->add_option("--port", o->port, "Listen on 127.0.0.1:PORT instead of reading stdin")
@@ -236,7 +171,7 @@ Examples:
     while (auto line = source.Next()) {
       ++number;
       if (line->empty() || (number == 1 && line->rfind("time", 0) == 0)) continue;
-      const primitives::RawFrame frame = ParseFrame(*line, source.name(), number);
+      const primitives::RawFrame frame = pbd::ParseLiveFrame(*line, source.name(), number);
       try {
         announce(live.Push(frame), frame.time);
       } catch (const InvalidArgument& e) {

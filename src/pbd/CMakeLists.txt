@@ -10,6 +10,7 @@ apprentice_add_module(pbd
     segmentation.cc
     process.cc
     live.cc
+    live_input.cc
     action_plan.cc
     recording_files.cc
     information_system.cc
