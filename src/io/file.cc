@@ -68,7 +68,7 @@ class ContentChecker {
       CheckUtf8Text(std::string_view(out).substr(0, nul + 3), path_);
       const TextPosition p = PositionOf(out, nul);
       ThrowInputError(Location{.file = path_, .line = p.line, .column = p.column},
-                      "NUL byte, expected text");
+                      "NUL byte, expected UTF-8 text");
     }
     size_t pos = 0;
     for (;;) {

@@ -77,7 +77,7 @@ std::optional<std::string> LiveLineReader::Next() {
     if (const size_t nul = buffer_.find('\0', scanned_); nul < end) {
       ThrowInputError(
           Location{.file = source_, .line = number_ + 1, .column = io::ColumnIn(buffer_, nul)},
-          "NUL byte, expected text");
+          "NUL byte, expected UTF-8 text");
     }
     if (end > max_line_bytes_) {
       ThrowInputError(Location{.file = source_,

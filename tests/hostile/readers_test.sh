@@ -111,6 +111,16 @@ printf 'time,a\r0,1\r0.1,2\r' > "$WORK/d/s1_1.csv"
 rejected 3 "dataset init, CR-only line ends" "s1_1.csv:1:7: carriage return inside the header line (CR-only line ends?), expected lines ending in \\n or \\r\\n" \
   --absent "$WORK/d/dataset.json" -- "$A" -q dataset init "$WORK/d"
 
+# --- pbd live: frames from stdin, read with the same line limit and NUL check ------
+IS="$WORK/is"
+expect_exit 0 "a small information system" -- "$A" -q pbd generate --out "$IS" --subjects 2 \
+  --demos-per-operation 2 --processes-per-object 2 --seed 3 --objects bottle_big
+expect_exit 0 "trained" -- "$A" -q pbd train "$IS" --sweeps 1
+rejected 3 "pbd live, a 2 GB line on stdin" "<stdin>:1:4194305: line longer than 4194304 bytes" \
+  --absent "$WORK/plan.json" -- bash -c "yes | tr -d '\n' | head -c 2147483648 | \"\$0\" pbd live \"\$1\" --object bottle_big --plan \"\$2\"" "$A" "$IS" "$WORK/plan.json"
+rejected 3 "pbd live, 2 GB of NULs on stdin" "<stdin>:1:1: NUL byte, expected UTF-8 text" \
+  --absent "$WORK/plan.json" -- bash -c "head -c 2147483648 /dev/zero | \"\$0\" pbd live \"\$1\" --object bottle_big --plan \"\$2\"" "$A" "$IS" "$WORK/plan.json"
+
 # --- result files of a newer format version ----------------------------------------
 cat > "$WORK/result99.json" <<'JSON'
 {"format": "apprentice-evaluation", "version": 99, "kind": "segmentation", "dataset": "d",

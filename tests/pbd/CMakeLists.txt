@@ -3,7 +3,8 @@ apprentice_add_test(pbd_model_test
   SOURCES markov_test.cc object_model_test.cc metrics_test.cc optimise_test.cc
   DEPENDS apprentice::pbd)
 apprentice_add_test(pbd_segment_test
-  SOURCES polynomial_test.cc segmentation_test.cc process_test.cc live_test.cc action_plan_test.cc
+  SOURCES polynomial_test.cc segmentation_test.cc process_test.cc live_test.cc live_input_test.cc
+    action_plan_test.cc
   DEPENDS apprentice::pbd)
 apprentice_add_test(pbd_io_test
   SOURCES catalogue_test.cc recording_test.cc recording_files_test.cc information_system_test.cc

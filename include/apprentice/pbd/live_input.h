@@ -3,7 +3,7 @@
 
 /// @file
 /// The input format of `apprentice pbd live`: one glove + tracker frame per
-/// CSV line (docs/formats.md, "Live frames"), read from a byte source in
+/// CSV line (the `pbd live` help; docs/pbd.md section 5), read from a byte source in
 /// chunks with a bounded line length. In the library, not the CLI, so that
 /// the CLI and the fuzz target (tests/fuzz/live_frame_fuzz.cc) share it.
 
