@@ -222,23 +222,56 @@ std::string ReadInputFile(const std::string& path) {
   return ReadInputFile(path, DefaultReadLimits());
 }
 
-std::string ReadInputFile(const std::string& path, const ReadLimits& limits) {
+namespace {
+
+struct FdCloser {
+  int fd;
+  ~FdCloser() { ::close(fd); }
+};
+
+// Opens `path` for reading and refuses a folder or a file larger than
+// `limits` before reading it.
+int OpenBounded(const std::string& path, const ReadLimits& limits, uint64_t* size) {
   int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) Unreadable(path, std::strerror(errno));
-  struct Close {
-    int fd;
-    ~Close() { ::close(fd); }
-  } close{fd};
   struct stat st {};
-  if (::fstat(fd, &st) != 0) Unreadable(path, std::strerror(errno));
-  if (S_ISDIR(st.st_mode)) Unreadable(path, "it is a directory, expected a file");
-  const uint64_t size = st.st_size > 0 ? static_cast<uint64_t>(st.st_size) : 0;
-  if (size > limits.max_bytes) {
-    ThrowInputError(Location{.file = path},
-                    fmt::format("the file is {} bytes, larger than the limit of {} bytes (set {} "
-                                "to raise it)",
-                                size, limits.max_bytes, limits.max_bytes_env));
+  const bool stat_ok = ::fstat(fd, &st) == 0;
+  const int stat_errno = errno;
+  const auto fail = [&](auto&& report) {
+    ::close(fd);
+    report();
+  };
+  if (!stat_ok) fail([&] { Unreadable(path, std::strerror(stat_errno)); });
+  if (S_ISDIR(st.st_mode)) fail([&] { Unreadable(path, "it is a directory, expected a file"); });
+  *size = st.st_size > 0 ? static_cast<uint64_t>(st.st_size) : 0;
+  if (*size > limits.max_bytes) {
+    fail([&] {
+      ThrowInputError(Location{.file = path},
+                      fmt::format("the file is {} bytes, larger than the limit of {} bytes (set {} "
+                                  "to raise it)",
+                                  *size, limits.max_bytes, limits.max_bytes_env));
+    });
   }
+  return fd;
+}
+
+}  // namespace
+
+std::string ReadBinaryFile(const std::string& path) {
+  const ReadLimits limits = DefaultReadLimits();
+  uint64_t size = 0;
+  const int fd = OpenBounded(path, limits, &size);
+  const FdCloser close{fd};
+  std::string out;
+  out.reserve(static_cast<size_t>(size) + 1);
+  ReadRest(fd, path, out, limits, nullptr);
+  return out;
+}
+
+std::string ReadInputFile(const std::string& path, const ReadLimits& limits) {
+  uint64_t size = 0;
+  const int fd = OpenBounded(path, limits, &size);
+  const FdCloser close{fd};
   // Reserved for the whole file so the reads need no regrowth; only the
   // pages read into are touched.
   std::string out;

@@ -9,7 +9,6 @@
 #include <cstdint>
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <iterator>
 #include <limits>
 #include <optional>
@@ -171,14 +170,14 @@ std::optional<std::pair<std::string, FrameClassifierOutput>> TrialOutputs(const 
 // Nullptr for a missing, corrupt or foreign file, or one of another format
 // version (then the fold is recomputed). Never throws for the file's content.
 std::shared_ptr<FoldClassifierOutputs> DeserializeOutputs(const std::string& path) {
-  // A cache larger than any input file may be is not read (then recomputed):
-  // a damaged or planted file must not make the run hold gigabytes.
-  std::error_code size_error;
-  const auto size = std::filesystem::file_size(path, size_error);
-  if (size_error || size > io::DefaultReadLimits().max_bytes) return nullptr;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return nullptr;
-  const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // Bounded like every input (a damaged or planted file must not make the run
+  // hold gigabytes); unreadable or too large, the fold is recomputed.
+  std::string data;
+  try {
+    data = io::ReadBinaryFile(path);
+  } catch (const InputError&) {
+    return nullptr;
+  }
   try {
     io::Json j;
     BoundedDomParser sax(j);

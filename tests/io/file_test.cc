@@ -92,6 +92,19 @@ TEST(FileTest, LinesAndSizesAreLimited) {
   EXPECT_EQ(ReadInputFile(dir / "big.csv", JsonReadLimits()).size(), 1001U);
 }
 
+TEST(FileTest, BinaryFilesAreReadRawWithinTheSizeLimit) {
+  testing::TempDir dir;
+  const std::string bytes("\x1f\x8b\0\xff\n", 5);  // gzip magic, NUL, invalid UTF-8
+  dir.Write("cache.bin", bytes);
+  EXPECT_EQ(ReadBinaryFile(dir / "cache.bin"), bytes);
+  ::setenv("APPRENTICE_MAX_INPUT_MIB", "1", 1);
+  dir.Write("big.bin", std::string((1 << 20) + 1, 'x'));
+  APPRENTICE_EXPECT_THROW_WITH(ReadBinaryFile(dir / "big.bin"), InputError,
+                               "the file is 1048577 bytes, larger than the limit of 1048576 bytes");
+  ::unsetenv("APPRENTICE_MAX_INPUT_MIB");
+  APPRENTICE_EXPECT_THROW_WITH(ReadBinaryFile(dir / "none.bin"), InputError, "cannot read");
+}
+
 TEST(FileTest, LimitsComeFromTheEnvironment) {
   const ReadLimits defaults = DefaultReadLimits();
   EXPECT_EQ(defaults.max_bytes, uint64_t{1} << 30);

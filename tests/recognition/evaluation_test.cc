@@ -378,7 +378,7 @@ TEST(EvaluateSegmentation, DiskCacheIsVersionedCborAndGivesTheSameBytes) {
   // A CBOR document whose header names the format and its version.
   const std::vector<std::filesystem::path> files = CacheFiles(dir / "cache");
   ASSERT_EQ(files.size(), first.folds.size());
-  const std::string bytes = io::ReadInputFile(files[0]);
+  const std::string bytes = io::ReadBinaryFile(files[0]);
   const io::Json j = io::Json::from_cbor(bytes);
   EXPECT_EQ(j.begin().key(), "format");
   EXPECT_EQ(j.at("format"), "apprentice-fold-outputs");
@@ -396,10 +396,10 @@ TEST(EvaluateSegmentation, CorruptOrForeignCacheFilesAreRecomputed) {
   const eval::SegmentationResult first = EvaluateSegmentation(d, o);
   const std::vector<std::filesystem::path> files = CacheFiles(dir / "cache");
   ASSERT_EQ(files.size(), 3u);  // one per fold
-  const std::string good = io::ReadInputFile(files[0]);
+  const std::string good = io::ReadBinaryFile(files[0]);
   // Truncated, garbage, another version, and nested deeper than any valid
   // file (the reader must stop before the stack does).
-  io::Json other = io::Json::from_cbor(io::ReadInputFile(files[2]));
+  io::Json other = io::Json::from_cbor(io::ReadBinaryFile(files[2]));
   other["version"] = 1;
   const std::vector<uint8_t> other_bytes = io::Json::to_cbor(other);
   io::WriteFileAtomically(files[0], good.substr(0, good.size() / 2));
@@ -409,7 +409,7 @@ TEST(EvaluateSegmentation, CorruptOrForeignCacheFilesAreRecomputed) {
   for (size_t f = 0; f < 3; ++f) EXPECT_EQ(again.folds[f].details.at("cache"), "miss") << f;
   EXPECT_EQ(io::DumpJson(WithoutRunDetails(again)), io::DumpJson(WithoutRunDetails(first)));
   // Rewritten (the same outputs, new timings): the next run reads them.
-  io::Json rewritten = io::Json::from_cbor(io::ReadInputFile(files[0]));
+  io::Json rewritten = io::Json::from_cbor(io::ReadBinaryFile(files[0]));
   io::Json before = io::Json::from_cbor(good);
   rewritten.erase("seconds");
   before.erase("seconds");
@@ -419,7 +419,7 @@ TEST(EvaluateSegmentation, CorruptOrForeignCacheFilesAreRecomputed) {
 
   // Well-formed, but a trial one frame short, and another with a decision
   // outside the labels: both would make the decoder read past its matrices.
-  io::Json short_trial = io::Json::from_cbor(io::ReadInputFile(files[2]));
+  io::Json short_trial = io::Json::from_cbor(io::ReadBinaryFile(files[2]));
   short_trial["trials"][0]["decisions"].erase(short_trial["trials"][0]["decisions"].size() - 1);
   const std::vector<uint8_t> short_bytes = io::Json::to_cbor(short_trial);
   io::WriteFileAtomically(files[2], std::string(short_bytes.begin(), short_bytes.end()));
@@ -427,7 +427,7 @@ TEST(EvaluateSegmentation, CorruptOrForeignCacheFilesAreRecomputed) {
   EXPECT_EQ(std::count_if(shortened.folds.begin(), shortened.folds.end(),
                           [](const auto& f) { return f.details.at("cache") == "miss"; }),
             1);
-  io::Json bad_label = io::Json::from_cbor(io::ReadInputFile(files[2]));
+  io::Json bad_label = io::Json::from_cbor(io::ReadBinaryFile(files[2]));
   bad_label["trials"][0]["decisions"][0] = 99;
   const std::vector<uint8_t> bad_bytes = io::Json::to_cbor(bad_label);
   io::WriteFileAtomically(files[2], std::string(bad_bytes.begin(), bad_bytes.end()));

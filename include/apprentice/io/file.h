@@ -51,6 +51,11 @@ std::string ReadInputFile(const std::string& path, const ReadLimits& limits);
 /// ReadInputFile with DefaultReadLimits().
 std::string ReadInputFile(const std::string& path);
 
+/// The raw bytes of a binary file (a cache, never decompressed nor checked as
+/// text), at most DefaultReadLimits().max_bytes of them.
+/// @throws InputError naming the file when it cannot be read or is larger.
+std::string ReadBinaryFile(const std::string& path);
+
 /// Writes `content` to `path` atomically: a temporary file in the same
 /// folder, fsync, rename over `path`, fsync of the folder. A crash leaves
 /// either the old file or the new one, never a truncated one.
