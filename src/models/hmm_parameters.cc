@@ -59,8 +59,8 @@ std::optional<MemberProblem> ExitRowProblem(const HmmParameters& h) {
     for (Eigen::Index j = 0; j < n; ++j) sum += h.transitions(i, j);
     if (std::abs(sum - 1.0) > kStochasticTolerance) {
       return MemberProblem{"transmat", i,
-                        fmt::format("row sums to {:.12g} with exit {}, expected 1 (within {:g})",
-                                    sum - (*h.exit)(i), (*h.exit)(i), kStochasticTolerance)};
+                           fmt::format("row sums to {:.12g} with exit {}, expected 1 (within {:g})",
+                                       sum - (*h.exit)(i), (*h.exit)(i), kStochasticTolerance)};
     }
   }
   return std::nullopt;
