@@ -41,6 +41,12 @@ target_precompile_headers(apprentice_test_pch PRIVATE
 # CMakeLists.txt). The tests compile after it is written.
 if(CCACHE_PROGRAM)
   set(pch_dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/apprentice_test_pch.dir)
+  # The precompiled header CMake builds: GCC's .gch, Clang's .pch.
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    set(pch_file ${pch_dir}/cmake_pch.hxx.pch)
+  else()
+    set(pch_file ${pch_dir}/cmake_pch.hxx.gch)
+  endif()
   set(pch_target apprentice_test_pch)
   string(TOUPPER "${CMAKE_BUILD_TYPE}" pch_config)
   set(pch_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${pch_config}}")
@@ -52,14 +58,14 @@ ${pch_flags}
 ${CMAKE_CXX20_STANDARD_COMPILE_OPTION}
 ")
   add_custom_command(
-    OUTPUT ${pch_dir}/cmake_pch.hxx.gch.sum
+    OUTPUT ${pch_file}.sum
     COMMAND ${CMAKE_COMMAND} -DCOMPILER=${CMAKE_CXX_COMPILER} -DRSP=${pch_dir}/pch_flags.rsp
-            -DHEADER=${pch_dir}/cmake_pch.hxx -DOUT=${pch_dir}/cmake_pch.hxx.gch.sum
+            -DHEADER=${pch_dir}/cmake_pch.hxx -DOUT=${pch_file}.sum
             -P ${PROJECT_SOURCE_DIR}/cmake/pch_checksum.cmake
-    DEPENDS ${pch_dir}/cmake_pch.hxx.gch ${pch_dir}/pch_flags.rsp ${PROJECT_SOURCE_DIR}/cmake/pch_checksum.cmake
+    DEPENDS ${pch_file} ${pch_dir}/pch_flags.rsp ${PROJECT_SOURCE_DIR}/cmake/pch_checksum.cmake
     COMMENT "Checksum of the tests' precompiled header for ccache"
     VERBATIM)
-  add_custom_target(apprentice_test_pch_sum DEPENDS ${pch_dir}/cmake_pch.hxx.gch.sum)
+  add_custom_target(apprentice_test_pch_sum DEPENDS ${pch_file}.sum)
 endif()
 
 # apprentice_add_test(NAME SOURCES ... DEPENDS ...)

@@ -559,7 +559,7 @@ DemonstratorConfig ParseConfig(std::string_view text, const std::string& file) {
 }
 
 DemonstratorConfig ReadConfig(const std::string& path) {
-  return ParseConfig(io::ReadInputFile(path), path);
+  return ParseConfig(io::ReadInputFile(path, io::JsonReadLimits()), path);
 }
 
 void WriteConfig(const std::string& path, const DemonstratorConfig& config) {

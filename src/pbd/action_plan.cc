@@ -215,7 +215,7 @@ void WriteActionPlan(const std::string& path, const ActionPlan& plan) {
 }
 
 ActionPlan ReadActionPlan(const std::string& path) {
-  return ActionPlanFromJson(io::ReadInputFile(path), path);
+  return ActionPlanFromJson(io::ReadInputFile(path, io::JsonReadLimits()), path);
 }
 
 }  // namespace apprentice::pbd

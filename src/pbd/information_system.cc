@@ -82,7 +82,7 @@ std::optional<RecordingEntry> ScanRecording(const std::string& dir, Problems& pr
 
 void CheckCalibrationFile(const std::string& path, const ObjectSpec& object,
                           const OperationSpec& op) {
-  const std::string text = io::ReadInputFile(path);
+  const std::string text = io::ReadInputFile(path, io::JsonReadLimits());
   const io::JsonDocument doc = io::ParseJson(text, path);
   const io::JsonValue root = doc.root();
   if (!root.is_object()) root.Fail("expected a JSON object (an operation's calibration)");
@@ -200,7 +200,7 @@ InformationSystem OpenInformationSystem(const std::string& root) {
     problems.Add(workbench_path, "does not exist, expected the workbench (its location areas)");
   } else {
     have_workbench = problems.Try([&] {
-      system.workbench = WorkbenchFromJson(io::ReadInputFile(workbench_path), workbench_path);
+      system.workbench = WorkbenchFromJson(io::ReadInputFile(workbench_path, io::JsonReadLimits()), workbench_path);
     });
   }
   const std::string primitives_path = PathIn(root, kPrimitivesFile);
@@ -251,7 +251,7 @@ InformationSystem OpenInformationSystem(const std::string& root) {
       continue;
     }
     if (!problems.Try(
-            [&] { entry.spec = ObjectFromJson(io::ReadInputFile(spec_path), spec_path); }))
+            [&] { entry.spec = ObjectFromJson(io::ReadInputFile(spec_path, io::JsonReadLimits()), spec_path); }))
       continue;
     if (entry.spec.name != name) {
       problems.Add(spec_path, fmt::format("names object {}, expected \"{}\" (its folder's name)",

@@ -400,7 +400,7 @@ std::vector<TruthSegment> ParseTruthFile(std::string_view text, const std::strin
 }
 
 std::vector<TruthSegment> ReadTruthFile(const std::string& path) {
-  return ParseTruthFile(io::ReadInputFile(path), path);
+  return ParseTruthFile(io::ReadInputFile(path, io::JsonReadLimits()), path);
 }
 
 std::string FormatRecordingInfo(const RecordingInfo& info) {
@@ -444,7 +444,7 @@ RecordingInfo ParseRecordingInfo(std::string_view text, const std::string& file)
 }
 
 RecordingInfo ReadRecordingInfo(const std::string& path) {
-  return ParseRecordingInfo(io::ReadInputFile(path), path);
+  return ParseRecordingInfo(io::ReadInputFile(path, io::JsonReadLimits()), path);
 }
 
 void WriteRecordingFolder(const std::string& dir, const Demonstration& raw,

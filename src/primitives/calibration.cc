@@ -174,7 +174,7 @@ PrimitiveConfig ParseConfig(std::string_view text, std::string file) {
 }
 
 PrimitiveConfig ReadConfig(const std::string& path) {
-  return ParseConfig(io::ReadInputFile(path), path);
+  return ParseConfig(io::ReadInputFile(path, io::JsonReadLimits()), path);
 }
 
 void WriteConfig(const std::string& path, const PrimitiveConfig& config) {
