@@ -54,10 +54,12 @@ std::vector<int> ParseOffsets(const std::string& text) {
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used != item.size() || item.empty() || k < 1) {
+    // Bounded so that the stacked frame (2 x offsets x channels wide) stays small.
+    if (used != item.size() || item.empty() || k < 1 || k > 100000 || out.size() >= 64) {
       throw InvalidArgument(fmt::format(
-          "--context {}: expected comma-separated frame offsets >= 1 (e.g. 5,10), found {}", text,
-          QuoteFound(item)));
+          "--context {}: expected at most 64 comma-separated frame offsets in [1, 100000] (e.g. "
+          "5,10), found {}",
+          text, QuoteFound(item)));
     }
     out.push_back(k);
     if (comma == std::string::npos) break;
@@ -161,7 +163,8 @@ Examples:
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
   cmd->add_option("--context", o->context,
-                  "Temporal context: frame offsets K,… (frames t±K appended)");
+                  "Temporal context: frame offsets K,… (frames t±K appended; at most 64 offsets "
+                  "in [1, 100000])");
   cmd->add_option("--trial-normalization", o->trial_normalization,
                   "Per-trial normalisation after the scaling: none, center (subtract the trial's "
                   "own mean) or z-score (and divide by its own std)")
@@ -172,11 +175,13 @@ Examples:
                   "e.g. '*_pos_?'");
   cmd->add_option("--emission", o->emission, "svm-hmm: confusion or scaled");
   cmd->add_option("--duration", o->duration, "svm-hmm: geometric, left-right[:N] or fitted");
-  cmd->add_option("--emission-weight", o->emission_weight, "svm-hmm: exponent on the emissions");
+  cmd->add_option("--emission-weight", o->emission_weight, "svm-hmm: exponent on the emissions")
+      ->check(CLI::Range(1e-9, 1e9));
   cmd->add_option("--decode", o->decode,
                   "svm-hmm: viterbi (best path) or posterior (per-frame posterior marginals)");
   cmd->add_option("--transition-pseudo-count", o->transition_pseudo_count,
-                  "svm-hmm: pseudo-count added to every action transition");
+                  "svm-hmm: pseudo-count added to every action transition")
+      ->check(CLI::Range(0.0, 1e9));
   cmd->add_option("--seed", o->seed, "Seed of kfold shuffles, Platt folds, HMM starts")
       ->capture_default_str();
   cmd->callback([&context, o] {

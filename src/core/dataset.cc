@@ -289,6 +289,18 @@ DatasetSummary Summarize(const Dataset& dataset) {
     // subtract the labelled ones once, here.
     ls.unlabelled_frames -= ls.labelled_frames;
   }
+  // Each demonstration's span is finite (the readers refuse one that is not),
+  // but their sum may still overflow: the same verdict for the text and the
+  // JSON summary (issue 15), naming the dataset.
+  bool finite = std::isfinite(s.duration_s);
+  for (const LevelSummary& ls : s.levels) {
+    for (const LabelSummary& lab : ls.labels) finite = finite && std::isfinite(lab.seconds);
+  }
+  if (!finite) {
+    ThrowInputError(Location{.file = dataset.name()},
+                    "the demonstrations' durations sum to more than the largest finite number of "
+                    "seconds, expected a total duration that is a finite number");
+  }
   return s;
 }
 

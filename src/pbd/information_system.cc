@@ -200,7 +200,8 @@ InformationSystem OpenInformationSystem(const std::string& root) {
     problems.Add(workbench_path, "does not exist, expected the workbench (its location areas)");
   } else {
     have_workbench = problems.Try([&] {
-      system.workbench = WorkbenchFromJson(io::ReadInputFile(workbench_path, io::JsonReadLimits()), workbench_path);
+      system.workbench = WorkbenchFromJson(io::ReadInputFile(workbench_path, io::JsonReadLimits()),
+                                           workbench_path);
     });
   }
   const std::string primitives_path = PathIn(root, kPrimitivesFile);
@@ -250,8 +251,10 @@ InformationSystem OpenInformationSystem(const std::string& root) {
                                name));
       continue;
     }
-    if (!problems.Try(
-            [&] { entry.spec = ObjectFromJson(io::ReadInputFile(spec_path, io::JsonReadLimits()), spec_path); }))
+    if (!problems.Try([&] {
+          entry.spec =
+              ObjectFromJson(io::ReadInputFile(spec_path, io::JsonReadLimits()), spec_path);
+        }))
       continue;
     if (entry.spec.name != name) {
       problems.Add(spec_path, fmt::format("names object {}, expected \"{}\" (its folder's name)",

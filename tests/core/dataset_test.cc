@@ -536,6 +536,26 @@ TEST(SummarizeTest, CountsTwoDemonstrationsByHand) {
   EXPECT_EQ(prim.labels[2].seconds, 0.0);
 }
 
+// Two durations of 1e308 s (a frame at 0 and one at 5e307, whose interval
+// also ends the recording) are each finite, their sum is not: refused, naming the
+// dataset, so that the text and the JSON summary agree (issue 15).
+TEST(SummarizeTest, ATotalDurationThatOverflowsIsRefused) {
+  std::vector<Demonstration> demos;
+  for (const char* id : {"a", "b"}) {
+    Demonstration d;
+    d.id = id;
+    d.subject = "S1";
+    d.streams.emplace_back("glove", TimeSeries::WithTimestamps(FrameMatrix::Ones(2, 2),
+                                                               GloveChannels(), {0.0, 0.5e308}));
+    demos.push_back(std::move(d));
+  }
+  const Dataset one("huge", {GloveDefinition()}, PrimitiveVocabulary(), {demos[0]});
+  EXPECT_TRUE(std::isfinite(Summarize(one).duration_s));
+  const Dataset d("huge", {GloveDefinition()}, PrimitiveVocabulary(), demos);
+  EXPECT_THAT(apprentice::testing::MessageOf<InputError>([&] { Summarize(d); }),
+              ::testing::HasSubstr("huge: the demonstrations' durations sum to more than"));
+}
+
 TEST(SummarizeTest, EmptyDataset) {
   DatasetSummary s = Summarize(Dataset("none", {GloveDefinition()}, PrimitiveVocabulary(), {}));
   EXPECT_EQ(s.name, "none");

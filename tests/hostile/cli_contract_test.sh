@@ -57,6 +57,9 @@ rejected 2 "a label key the dataset lacks" 'expected a class in metadata "nope"'
   -- "$A" eval "$WORK/tiny" --method svm-summary --label-key nope
 rejected 2 "unknown scaling" "--scaling: bogus not in {min-max,z-score,none}" -- "$A" "${E[@]}" --scaling bogus
 rejected 2 "unknown trial normalisation" "--trial-normalization: bogus not in {none,center,z-score}" -- "$A" "${E[@]}" --trial-normalization bogus
+rejected 2 "an emission weight of 0" "--emission-weight: Value 0 not in range" -- "$A" "${E[@]}" --emission-weight 0
+rejected 2 "a negative pseudo-count" "--transition-pseudo-count: Value -1 not in range" -- "$A" "${E[@]}" --transition-pseudo-count -1
+rejected 2 "a context offset too far" "expected at most 64 comma-separated frame offsets in [1, 100000]" -- "$A" "${E[@]}" --context 5,100001
 rejected 2 "unknown decode rule" 'decode: expected viterbi or posterior, found "bogus"' -- "$A" eval "$WORK/nosubjects" --level operation --decode bogus
 rejected 2 "unknown feature set" "feature set: expected seed001, slave, slave+master or all" -- "$A" "${E[@]}" --features bogus --protocol kfold:2
 # The same contract in the other commands' enumerated options.
