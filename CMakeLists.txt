@@ -37,7 +37,7 @@ if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
       # The tests' precompiled header (tests/CMakeLists.txt) is cached only with these.
       CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
       # ... and hashed by the path-free checksum beside it (cmake/pch_checksum.cmake).
-      CCACHE_PCH_EXTERNAL_CHECKSUM=true
+      CCACHE_PCH_EXTSUM=true
       ${CCACHE_PROGRAM})
 endif()
 

@@ -37,7 +37,7 @@ target_precompile_headers(apprentice_test_pch PRIVATE
 
 # With ccache, the checksum it hashes instead of the .gch (whose content names
 # the build folder), so that test sources hit the cache from another clone path
-# (cmake/pch_checksum.cmake; CCACHE_PCH_EXTERNAL_CHECKSUM in the top
+# (cmake/pch_checksum.cmake; CCACHE_PCH_EXTSUM in the top
 # CMakeLists.txt). The tests compile after it is written.
 if(CCACHE_PROGRAM)
   set(pch_dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/apprentice_test_pch.dir)
