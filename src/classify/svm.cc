@@ -55,8 +55,6 @@ void SilenceLibsvm() {
   std::call_once(once, [] { svm_set_print_string_function(&SilentPrint); });
 }
 
-int64_t NumPairs(int64_t k) { return k * (k - 1) / 2; }
-
 // libsvm's pair order: (0,1), (0,2), ..., (0,K-1), (1,2), ...
 int64_t PairIndex(int64_t i, int64_t j, int64_t k) { return i * k - i * (i + 1) / 2 + (j - i - 1); }
 
@@ -753,6 +751,8 @@ std::vector<Eigen::Index> SubsampleIndices(Eigen::Index frames, int rate, int of
   for (Eigen::Index i = offset; i < frames; i += rate) out.push_back(i);
   return out;
 }
+
+int64_t NumPairs(int64_t k) { return k * (k - 1) / 2; }
 
 const SvmModel& Svm::model() const {
   if (!state_) throw InvalidArgument("Svm::model: expected a trained model, found an empty one");

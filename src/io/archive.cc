@@ -220,7 +220,8 @@ void JsonReader::Integers(std::string_view name, std::vector<int>& x, size_t siz
   x = std::move(out);
 }
 
-void JsonReader::Names(std::string_view name, std::vector<std::string>& x, size_t size) {
+void JsonReader::Names(std::string_view name, std::vector<std::string>& x, size_t size,
+                       std::string_view what) {
   Known(name);
   auto v = value_.Find(name);
   if (!v) return;
@@ -230,7 +231,7 @@ void JsonReader::Names(std::string_view name, std::vector<std::string>& x, size_
   for (size_t i = 0; i < size; ++i) {
     std::string s = v->At(i).Name();
     if (!seen.insert(s).second) {
-      v->At(i).Fail(fmt::format("state name \"{}\" appears twice, expected unique names", s));
+      v->At(i).Fail(fmt::format("{} \"{}\" appears twice, expected unique names", what, s));
     }
     out.push_back(std::move(s));
   }

@@ -9,11 +9,8 @@
 #include "apprentice/core/error.h"
 
 namespace apprentice::io {
-namespace {
 
-int64_t NumPairs(int64_t k) { return k * (k - 1) / 2; }
-
-}  // namespace
+using classify::NumPairs;
 
 Json SvmToJson(const classify::Svm& svm) {
   if (svm.dimension() == 0)

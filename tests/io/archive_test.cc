@@ -151,7 +151,7 @@ void Describe(A& a, Drawing& d) {
            {.what = "mix", .size = n, .probability = faded, .sum_tolerance = faded ? 0.0 : 1e-9});
   a.OptionalVector("fade", d.fade, {.what = "fade", .size = n, .probability = true});
   a.Object("shape", d.shape, n);
-  a.Names("labels", d.labels, static_cast<size_t>(n));
+  a.Names("labels", d.labels, static_cast<size_t>(n), "state name");
 }
 
 }  // namespace archive_test

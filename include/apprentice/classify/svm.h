@@ -69,6 +69,9 @@ struct SvmOptions {
   Reporter* reporter = nullptr;
 };
 
+/// The number of one-vs-one class pairs of k classes, k(k-1)/2.
+int64_t NumPairs(int64_t k);
+
 /// What a model file holds of a trained Svm (io/svm_file.h writes and reads
 /// it): libsvm's model in our own arrays. K = trained_classes.size(), l =
 /// support_vectors.rows().

@@ -142,7 +142,7 @@ class JsonWriter {
       if (value == x) Set(name, Json(std::string(text)));
     }
   }
-  void Names(std::string_view name, std::vector<std::string>& x, size_t) {
+  void Names(std::string_view name, std::vector<std::string>& x, size_t, std::string_view) {
     if (!x.empty()) Set(name, Json(x));
   }
   void Flag(std::string_view name, bool& x) { Set(name, Json(x)); }
@@ -247,8 +247,10 @@ class JsonReader {
     for (const auto& option : options) names.push_back(option.first);
     if (auto k = ReadChoice(name, names)) x = options.begin()[*k].second;
   }
-  /// Absent (or null): none. Else `size` non-empty names, each unique.
-  void Names(std::string_view name, std::vector<std::string>& x, size_t size);
+  /// Absent (or null): none. Else `size` non-empty names, each unique
+  /// (`what` names one in the error: "state name \"a\" appears twice").
+  void Names(std::string_view name, std::vector<std::string>& x, size_t size,
+             std::string_view what);
   void Flag(std::string_view name, bool& x);
   void Vector(std::string_view name, Eigen::VectorXd& x, const VectorSpec& spec);
   /// Absent (or null): nullopt, whatever the presence.
@@ -346,7 +348,9 @@ class MemberNames {
   void Choice(std::string_view name, E&, std::initializer_list<std::pair<std::string_view, E>>) {
     Add(name);
   }
-  void Names(std::string_view name, std::vector<std::string>&, size_t) { Add(name); }
+  void Names(std::string_view name, std::vector<std::string>&, size_t, std::string_view) {
+    Add(name);
+  }
   void Flag(std::string_view name, bool&) { Add(name); }
   void Vector(std::string_view name, Eigen::VectorXd&, const VectorSpec&) { Add(name); }
   void OptionalVector(std::string_view name, std::optional<Eigen::VectorXd>&, const VectorSpec&) {

@@ -165,7 +165,7 @@ void Describe(A& a, HmmParameters& h) {
   a.OptionalVector("exit", h.exit, {.what = "exit", .size = n, .probability = true});
   a.Check([&] { return ExitRowProblem(h); });
   a.Object("emission", h.emission, static_cast<Eigen::Index>(n));
-  a.Names("state_names", h.state_names, static_cast<size_t>(n));
+  a.Names("state_names", h.state_names, static_cast<size_t>(n), "state name");
 }
 
 }  // namespace apprentice::models
