@@ -181,6 +181,76 @@ Json ScoresToJson(const ClassificationScores& s) {
   return j;
 }
 
+namespace {
+
+// The "trials" array: per-trial scores, so a reader can find the trials that
+// pull a fold down.
+Json TrialsToJson(const std::vector<TrialPrediction>& trials, const LabelVocabulary& vocabulary,
+                  const std::map<std::string, std::string>& fold_of) {
+  Json out = Json::array();
+  for (const TrialPrediction& t : trials) {
+    const SegmentationScores s = ScoreSegmentation(std::span(&t, 1), vocabulary);
+    Json tj;
+    tj["id"] = t.id;
+    auto it = fold_of.find(t.id);
+    tj["fold"] = it == fold_of.end() ? Json(nullptr) : Json(it->second);
+    tj["frames"] = s.frames;
+    tj["labelled_frames"] = s.labelled_frames;
+    for (const SegmentationMetric& m : kSegmentationMetrics) {
+      tj[m.key] = Fraction(s.*m.member, m.key);
+    }
+    tj["true_segments"] = s.true_segments;
+    tj["predicted_segments"] = s.predicted_segments;
+    out.push_back(std::move(tj));
+  }
+  return out;
+}
+
+// The "top_level" object: the same metrics for the second level.
+Json TopLevelToJson(const SegmentationResult& r,
+                    const std::map<std::string, std::string>& fold_of) {
+  const SegmentationLevelResult& top = *r.top_level;
+  const std::string what = fmt::format("top level {}", QuoteFound(top.level));
+  if (top.fold_scores.size() != r.folds.size()) {
+    throw InvalidArgument(fmt::format("{}: expected scores for the {} folds, found {}", what,
+                                      r.folds.size(), top.fold_scores.size()));
+  }
+  if (top.trials.size() != r.trials.size()) {
+    throw InvalidArgument(fmt::format("{}: expected the {} held-out trials, found {}", what,
+                                      r.trials.size(), top.trials.size()));
+  }
+  for (size_t i = 0; i < top.trials.size(); ++i) {
+    if (top.trials[i].id != r.trials[i].id) {
+      throw InvalidArgument(fmt::format("{}: trial {} is {}, expected {}", what, i,
+                                        QuoteFound(top.trials[i].id), QuoteFound(r.trials[i].id)));
+    }
+  }
+  CheckConfusion(top.overall.confusion, top.vocabulary, what + " overall scores");
+  // The folds of the top level: the result's names and held-out trials with
+  // the top level's scores, so FoldSummary is the same computation.
+  std::vector<SegmentationFold> folds;
+  Json folds_json = Json::array();
+  for (size_t i = 0; i < r.folds.size(); ++i) {
+    CheckConfusion(top.fold_scores[i].confusion, top.vocabulary,
+                   fmt::format("{} fold {}", what, QuoteFound(r.folds[i].name)));
+    folds.push_back(
+        {.name = r.folds[i].name, .test_ids = r.folds[i].test_ids, .scores = top.fold_scores[i]});
+    folds_json.push_back({{"name", r.folds[i].name}, {"scores", ScoresToJson(top.fold_scores[i])}});
+  }
+  Json j;
+  j["level"] = top.level;
+  j["labels"] = top.vocabulary.names();
+  j["overall"] = ScoresToJson(top.overall);
+  j["trial_accuracy"] =
+      Fraction(MajorityLabelAccuracy(top.trials, top.vocabulary), "trial_accuracy");
+  j["fold_summary"] = FoldSummary(folds);
+  j["folds"] = std::move(folds_json);
+  j["trials"] = TrialsToJson(top.trials, top.vocabulary, fold_of);
+  return j;
+}
+
+}  // namespace
+
 Json ToJson(const SegmentationResult& r) {
   CheckConfusion(r.overall.confusion, r.vocabulary, "overall scores");
   for (const SegmentationFold& f : r.folds) {
@@ -204,24 +274,8 @@ Json ToJson(const SegmentationResult& r) {
   }
   j["folds"] = std::move(folds);
   const std::map<std::string, std::string> fold_of = FoldOfTrial(r.folds);
-  Json trials = Json::array();
-  for (const TrialPrediction& t : r.trials) {
-    // Per-trial scores, so a reader can find the trials that pull a fold down.
-    const SegmentationScores s = ScoreSegmentation(std::span(&t, 1), r.vocabulary);
-    Json tj;
-    tj["id"] = t.id;
-    auto it = fold_of.find(t.id);
-    tj["fold"] = it == fold_of.end() ? Json(nullptr) : Json(it->second);
-    tj["frames"] = s.frames;
-    tj["labelled_frames"] = s.labelled_frames;
-    for (const SegmentationMetric& m : kSegmentationMetrics) {
-      tj[m.key] = Fraction(s.*m.member, m.key);
-    }
-    tj["true_segments"] = s.true_segments;
-    tj["predicted_segments"] = s.predicted_segments;
-    trials.push_back(std::move(tj));
-  }
-  j["trials"] = std::move(trials);
+  j["trials"] = TrialsToJson(r.trials, r.vocabulary, fold_of);
+  if (r.top_level) j["top_level"] = TopLevelToJson(r, fold_of);
   j["seconds"] = SecondsToJson(r.seconds);
   j["provenance"] = io::ProvenanceToJson(r.provenance);
   return j;

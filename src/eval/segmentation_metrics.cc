@@ -158,6 +158,53 @@ double F1(const OverlapCounts& counts) {
   return Ratio(2 * counts.true_positives, denominator);
 }
 
+namespace {
+
+// The labelled frames of one trial after checking its lengths and ids.
+LabelledFrames CheckedLabelledFrames(const TrialPrediction& trial, int32_t k) {
+  CheckLengths(trial.truth, trial.predicted, fmt::format("trial {}", QuoteFound(trial.id)));
+  try {
+    trial.truth.CheckIds(k);
+    trial.predicted.CheckIds(k);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(fmt::format("trial {}: {}", QuoteFound(trial.id), e.what()));
+  }
+  return KeepLabelled(trial.truth, trial.predicted);
+}
+
+// The most frequent id of `labels` (ids in [0, k) or kUnlabelled, which
+// never wins), ties to the lowest id; kUnlabelled if there is none.
+int32_t MostFrequent(const std::vector<int32_t>& labels, int32_t k) {
+  std::vector<int64_t> counts(static_cast<size_t>(k), 0);
+  for (int32_t l : labels) {
+    if (l != kUnlabelled) ++counts[static_cast<size_t>(l)];
+  }
+  int32_t best = kUnlabelled;
+  for (int32_t c = 0; c < k; ++c) {
+    if (counts[static_cast<size_t>(c)] > 0 &&
+        (best == kUnlabelled ||
+         counts[static_cast<size_t>(c)] > counts[static_cast<size_t>(best)])) {
+      best = c;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+double MajorityLabelAccuracy(std::span<const TrialPrediction> trials,
+                             const LabelVocabulary& vocabulary) {
+  const int32_t k = vocabulary.size();
+  int64_t scored = 0, correct = 0;
+  for (const TrialPrediction& trial : trials) {
+    const LabelledFrames f = CheckedLabelledFrames(trial, k);
+    if (f.truth.empty()) continue;
+    ++scored;
+    if (MostFrequent(f.predicted, k) == MostFrequent(f.truth, k)) ++correct;
+  }
+  return Ratio(correct, scored);
+}
+
 SegmentationScores ScoreSegmentation(std::span<const TrialPrediction> trials,
                                      const LabelVocabulary& vocabulary) {
   const int32_t k = vocabulary.size();
@@ -165,16 +212,9 @@ SegmentationScores ScoreSegmentation(std::span<const TrialPrediction> trials,
   s.confusion = Eigen::Matrix<int64_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(k, k + 1);
   double edit_sum = 0.0;
   for (const TrialPrediction& trial : trials) {
-    CheckLengths(trial.truth, trial.predicted, fmt::format("trial {}", QuoteFound(trial.id)));
-    try {
-      trial.truth.CheckIds(k);
-      trial.predicted.CheckIds(k);
-    } catch (const InvalidArgument& e) {
-      throw InvalidArgument(fmt::format("trial {}: {}", QuoteFound(trial.id), e.what()));
-    }
+    const LabelledFrames f = CheckedLabelledFrames(trial, k);
     ++s.trials;
     s.frames += trial.truth.num_frames();
-    const LabelledFrames f = KeepLabelled(trial.truth, trial.predicted);
     if (f.truth.empty()) {
       ++s.unlabelled_trials;
       continue;

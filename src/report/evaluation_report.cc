@@ -21,9 +21,11 @@ using eval::ClassificationFold;
 using eval::ClassificationResult;
 using eval::ClassScores;
 using eval::kOverlapThresholds;
+using eval::MajorityLabelAccuracy;
 using eval::OverlapCounts;
 using eval::ScoreSegmentation;
 using eval::SegmentationFold;
+using eval::SegmentationLevelResult;
 using eval::SegmentationMetric;
 using eval::SegmentationResult;
 using eval::SegmentationScores;
@@ -207,8 +209,9 @@ void AddTimings(Report& report, const std::map<std::string, double>& totals,
   report.AddTable(t);
 }
 
-void AddPerClass(Report& report, const std::vector<ClassScores>& classes, std::string_view unit) {
-  report.AddSection("Per class");
+void AddPerClass(Report& report, const std::vector<ClassScores>& classes, std::string_view unit,
+                 const std::string& title = "Per class") {
+  report.AddSection(title);
   Table t({"label", "support", "predicted", "precision", "recall", "F1"},
           fmt::format("Per-class precision, recall and F1 over the pooled {} of every held-out "
                       "fold; precision is 0 for a class never predicted, recall 0 for a class "
@@ -223,8 +226,8 @@ void AddPerClass(Report& report, const std::vector<ClassScores>& classes, std::s
 
 // Row-normalised heat map (counts in the row labels) and the count table.
 void AddConfusion(Report& report, const CountMatrix& confusion, const LabelVocabulary& vocabulary,
-                  std::string_view unit) {
-  report.AddSection("Confusion matrix");
+                  std::string_view unit, const std::string& title = "Confusion matrix") {
+  report.AddSection(title);
   const Eigen::Index k = vocabulary.size();
   // The kUnlabelled column only when some prediction was kUnlabelled.
   const bool none_column = confusion.cols() > k && confusion.col(k).sum() > 0;
@@ -291,11 +294,30 @@ void AddTimeline(Report& report, const SegmentationResult& result, const std::st
     return;
   }
   const SegmentationScores s = ScoreSegmentation(std::span(trial, 1), result.vocabulary);
-  const std::vector<TimelineRow> rows = {
+  const std::string level = result.level.empty() ? std::string("labels") : result.level;
+  std::vector<TimelineRow> rows = {
       {.name = "truth", .segments = TimelineOf(trial->truth, result.vocabulary)},
       {.name = "predicted", .segments = TimelineOf(trial->predicted, result.vocabulary)},
   };
-  SegmentTimelineOptions options{.x_title = "frame", .labels = result.vocabulary.names()};
+  std::vector<std::string> labels = result.vocabulary.names();
+  std::string top_text;
+  if (result.top_level) {
+    // The same trial's top level above its rows (ToJson checked the order).
+    const SegmentationLevelResult& top = *result.top_level;
+    const TrialPrediction& t = top.trials[static_cast<size_t>(trial - result.trials.data())];
+    rows.insert(
+        rows.begin(),
+        {{.name = top.level + " truth", .segments = TimelineOf(t.truth, top.vocabulary)},
+         {.name = top.level + " predicted", .segments = TimelineOf(t.predicted, top.vocabulary)}});
+    rows[2].name = level + " truth";
+    rows[3].name = level + " predicted";
+    for (const std::string& name : top.vocabulary.names()) {
+      if (std::find(labels.begin(), labels.end(), name) == labels.end()) labels.push_back(name);
+    }
+    const SegmentationScores ts = ScoreSegmentation(std::span(&t, 1), top.vocabulary);
+    top_text = fmt::format("; {} frame accuracy {:.1f} %", top.level, 100 * ts.frame_accuracy);
+  }
+  SegmentTimelineOptions options{.x_title = "frame", .labels = labels};
   if (trial->truth.num_frames() > 0) {
     options.x_min = 0.0;
     options.x_max = static_cast<double>(trial->truth.num_frames());
@@ -304,10 +326,33 @@ void AddTimeline(Report& report, const SegmentationResult& result, const std::st
       SegmentTimeline(rows, options),
       fmt::format("Trial {}: true and predicted {} over its {} frames (gaps = no label); frame "
                   "accuracy {:.1f} %, edit {:.1f} %, F1@25 {:.1f} %, {} true and {} predicted "
-                  "segments.",
-                  trial->id, result.level.empty() ? std::string("labels") : result.level,
-                  trial->truth.num_frames(), 100 * s.frame_accuracy, 100 * s.edit_score,
-                  100 * s.f1_25, s.true_segments, s.predicted_segments));
+                  "segments{}.",
+                  trial->id, level, trial->truth.num_frames(), 100 * s.frame_accuracy,
+                  100 * s.edit_score, 100 * s.f1_25, s.true_segments, s.predicted_segments,
+                  top_text));
+}
+
+// The top level of a two-level method: its scores, per class and confusion.
+void AddTopLevel(Report& report, const SegmentationResult& r) {
+  const SegmentationLevelResult& top = *r.top_level;
+  report.AddSection(fmt::format("Top level: {}", top.level));
+  report.AddParagraph(RichText(fmt::format(
+      "The method decoded two label levels at once; these are the scores of the top level "
+      "\"{}\" (the tables above are those of \"{}\"). Trial accuracy: the fraction of held-out "
+      "trials whose most frequent predicted {} label is their most frequent true one.",
+      top.level, r.level, top.level)));
+  Table t({"metric", "pooled"}, fmt::format("{} on {} ({}): scores of the level \"{}\" (percent).",
+                                            r.method, r.dataset, r.protocol, top.level));
+  t.AddRow(
+      {Cell::Text("trial accuracy"),
+       Cell::Percent(MajorityLabelAccuracy(top.trials, top.vocabulary), 1, Emphasis::kStrong)});
+  for (const SegmentationMetric& m : eval::kSegmentationMetrics) {
+    t.AddRow({Cell::Text(m.title), Cell::Percent(top.overall.*m.member, 1, Emphasis::kStrong)});
+  }
+  report.AddTable(t);
+  AddPerClass(report, top.overall.per_class, "frames", fmt::format("Per class ({})", top.level));
+  AddConfusion(report, top.overall.confusion, top.vocabulary, "frames",
+               fmt::format("Confusion matrix ({})", top.level));
 }
 
 }  // namespace
@@ -375,8 +420,10 @@ std::string ReportHtml(const SegmentationResult& r, const std::string& timeline_
     report.AddTable(t);
     AddFoldDetails(report, r.folds);
   }
-  AddPerClass(report, r.overall.per_class, "frames");
-  AddConfusion(report, r.overall.confusion, r.vocabulary, "frames");
+  const std::string suffix = r.top_level ? fmt::format(" ({})", r.level) : std::string();
+  AddPerClass(report, r.overall.per_class, "frames", "Per class" + suffix);
+  AddConfusion(report, r.overall.confusion, r.vocabulary, "frames", "Confusion matrix" + suffix);
+  if (r.top_level) AddTopLevel(report, r);
   AddTimeline(report, r, timeline_trial);
   AddTimings(report, r.seconds, r.folds);
   AddProvenanceSection(report, r.provenance, r.configuration);

@@ -109,6 +109,56 @@ TEST(EvaluationResult, SegmentationJsonHoldsTheScores) {
   EXPECT_GT(seen, 50);
 }
 
+TEST(EvaluationResult, TwoLevelResultHoldsTheTopLevel) {
+  const SegmentationResult r = samples::MakeTwoLevelResult();
+  const Json j = Json::parse(io::DumpJson(ToJson(r)));
+  ASSERT_TRUE(j.contains("top_level"));
+  const Json& top = j["top_level"];
+  EXPECT_EQ(top["level"], "task");
+  EXPECT_EQ(top["labels"], Json::array({"Knot_Tying", "Suturing"}));
+  // Hand count: labelled frames 10 + 6 + 6 = 22, correct 3 + 6 + 5 = 14.
+  EXPECT_EQ(top["overall"]["labelled_frames"], 22);
+  EXPECT_EQ(top["overall"]["correct_frames"], 14);
+  // B002 and C001 right, B001 wrong, C002 not scored: 2 of 3.
+  EXPECT_DOUBLE_EQ(top["trial_accuracy"].get<double>(), 2.0 / 3.0);
+  ASSERT_EQ(top["folds"].size(), 2u);
+  EXPECT_EQ(top["folds"][0]["name"], "subject B");
+  EXPECT_EQ(top["folds"][0]["scores"]["correct_frames"], 9);
+  EXPECT_EQ(top["fold_summary"]["folds"], 2);
+  // Fold accuracies 9/16 and 5/6.
+  EXPECT_DOUBLE_EQ(top["fold_summary"]["frame_accuracy"]["mean"].get<double>(),
+                   (9.0 / 16.0 + 5.0 / 6.0) / 2);
+  ASSERT_EQ(top["trials"].size(), 4u);
+  EXPECT_EQ(top["trials"][0]["fold"], "subject B");
+  EXPECT_DOUBLE_EQ(top["trials"][0]["frame_accuracy"].get<double>(), 0.3);
+  int seen = 0;
+  ExpectFractions(top, "/top_level", &seen);
+  EXPECT_GT(seen, 20);
+  // The one-level result has no top level.
+  EXPECT_FALSE(ToJson(MakeSegmentationResult()).contains("top_level"));
+}
+
+TEST(EvaluationResult, RefusesATopLevelThatDoesNotMatch) {
+  {
+    SegmentationResult r = samples::MakeTwoLevelResult();
+    r.top_level->fold_scores.pop_back();
+    APPRENTICE_EXPECT_THROW_WITH(ToJson(r), InvalidArgument,
+                                 "top level \"task\": expected scores for the 2 folds, found 1");
+  }
+  {
+    SegmentationResult r = samples::MakeTwoLevelResult();
+    std::swap(r.top_level->trials[0], r.top_level->trials[1]);
+    APPRENTICE_EXPECT_THROW_WITH(ToJson(r), InvalidArgument,
+                                 "top level \"task\": trial 0 is \"B002\", expected \"B001\"");
+  }
+  {
+    SegmentationResult r = samples::MakeTwoLevelResult();
+    r.top_level->trials.pop_back();
+    APPRENTICE_EXPECT_THROW_WITH(ToJson(r), InvalidArgument,
+                                 "expected the 4 held-out trials, found 3");
+  }
+}
+
 TEST(EvaluationResult, ClassificationJsonHoldsTheScores) {
   const ClassificationResult r = MakeClassificationResult();
   const Json j = Json::parse(io::DumpJson(ToJson(r)));

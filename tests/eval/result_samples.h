@@ -49,6 +49,31 @@ inline SegmentationResult MakeSegmentationResult() {
   return r;
 }
 
+// MakeSegmentationResult with a top level "task" (two tasks) decoded with
+// the gestures, as a two-level method (hhmm) gives it.
+inline SegmentationResult MakeTwoLevelResult() {
+  SegmentationResult r = MakeSegmentationResult();
+  r.method = "hhmm";
+  SegmentationLevelResult top;
+  top.level = "task";
+  top.vocabulary = LabelVocabulary({"Knot_Tying", "Suturing"});
+  // B001: all Knot_Tying, predicted mostly Suturing (trial wrong); B002 right;
+  // C001: Suturing, right but for one frame; C002 has no labelled frame.
+  top.trials = {
+      {"B001", Track({0, 0, 0, 0, 0, 0, 0, 0, 0, 0}), Track({0, 0, 0, 1, 1, 1, 1, 1, 1, 1})},
+      {"B002", Track({0, 0, 0, 0, 0, 0}), Track({0, 0, 0, 0, 0, 0})},
+      {"C001", Track({1, 1, 1, 1, 1, 1}), Track({0, 1, 1, 1, 1, 1})},
+      {"C002", Track({-1, -1, -1}), Track({1, 1, 1})},
+  };
+  for (int f = 0; f < 2; ++f) {
+    top.fold_scores.push_back(
+        ScoreSegmentation(std::span(top.trials).subspan(2 * f, 2), top.vocabulary));
+  }
+  top.overall = ScoreSegmentation(top.trials, top.vocabulary);
+  r.top_level = std::move(top);
+  return r;
+}
+
 inline ClassificationResult MakeClassificationResult() {
   ClassificationResult r;
   r.dataset = "basic_motions";

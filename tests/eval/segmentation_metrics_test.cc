@@ -170,6 +170,26 @@ TEST(SegmentationMetrics, PoolLikeMsTcnMain) {
   EXPECT_NEAR(s.f1_50, 0.5263157894736842, 1e-15);
 }
 
+TEST(SegmentationMetrics, MajorityLabelAccuracyCountsWholeTrials) {
+  const LabelVocabulary v({"a", "b", "c"});
+  const std::vector<TrialPrediction> trials = {
+      // Majority a vs a (right), though only 3 of 5 frames are right.
+      {"t1", LabelTrack({0, 0, 0, 0, 0}), LabelTrack({0, 1, 0, 2, 0})},
+      // Truth b; predicted a and b tie 2:2 -> the lowest id (a): wrong.
+      {"t2", LabelTrack({1, 1, 1, 1}), LabelTrack({0, 0, 1, 1})},
+      // Unlabelled truth frames are not counted: the labelled ones are c.
+      {"t3", LabelTrack({-1, -1, 2, 2}), LabelTrack({0, 0, 2, 2})},
+      // No labelled frame: not scored.
+      {"t4", LabelTrack({-1, -1}), LabelTrack({1, 1})},
+      // Predictions of kUnlabelled never win: b.
+      {"t5", LabelTrack({1, 1, 1}), LabelTrack({-1, -1, 1})},
+  };
+  EXPECT_DOUBLE_EQ(MajorityLabelAccuracy(trials, v), 3.0 / 4.0);
+  EXPECT_EQ(MajorityLabelAccuracy({}, v), 0.0);
+  const std::vector<TrialPrediction> bad = {{"x", LabelTrack({0, 5}), LabelTrack({0, 0})}};
+  EXPECT_THROW(MajorityLabelAccuracy(bad, v), InvalidArgument);
+}
+
 TEST(SegmentationMetrics, SegmentLabelsSkipBackground) {
   EXPECT_EQ(SegmentLabels(std::vector<int32_t>{0, 0, -1, 0, 1, 1, -1, -1}),
             (std::vector<int32_t>{0, 0, 1}));

@@ -79,6 +79,26 @@ TEST(EvaluationReport, SegmentationReportHasItsSections) {
                                "expected the id of a held-out trial, found \"Z009\"");
 }
 
+TEST(EvaluationReport, TwoLevelReportHasBothConfusionMatrices) {
+  const SegmentationResult r = eval::samples::MakeTwoLevelResult();
+  const std::string html = ReportHtml(r, "B001");
+  EXPECT_EQ(BalanceError(html), "");
+  for (const char* heading :
+       {">Per class (gesture)</h2>", ">Confusion matrix (gesture)</h2>", ">Top level: task</h2>",
+        ">Per class (task)</h2>", ">Confusion matrix (task)</h2>"}) {
+    EXPECT_NE(html.find(heading), std::string::npos) << heading;
+  }
+  EXPECT_EQ(html.find(">Confusion matrix</h2>"), std::string::npos);
+  EXPECT_NE(html.find("66.7%"), std::string::npos);  // trial accuracy 2 of 3
+  EXPECT_NE(html.find("63.6%"), std::string::npos);  // task frame accuracy 14 of 22
+  // The timeline of B001 has the task rows and the task accuracy (3 of 10).
+  EXPECT_NE(html.find("task truth"), std::string::npos);
+  EXPECT_NE(html.find("gesture predicted"), std::string::npos);
+  EXPECT_NE(html.find("task frame accuracy 30.0 %"), std::string::npos);
+  // Same result, same bytes.
+  EXPECT_EQ(html, ReportHtml(eval::samples::MakeTwoLevelResult(), "B001"));
+}
+
 TEST(EvaluationReport, FoldDetailsAreCollapsedAndTheChoiceIsOneCell) {
   SegmentationResult r = MakeSegmentationResult();
   // A network's choices: BIC sizes per label and the mixture size, among

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,19 @@ struct SegmentationFold {
       seconds;  ///< Where the time went ("grid_search", "svm", "hmm", "decode").
 };
 
+/// The scores of a second label level decoded together with the first: the
+/// top level of a hierarchical model (seed 000: the activities above the
+/// primitives; a JIGSAWS trial's task above its gestures).
+struct SegmentationLevelResult {
+  std::string level;  ///< E.g. "task".
+  LabelVocabulary vocabulary;
+  /// One per fold of the result, in the same order.
+  std::vector<SegmentationScores> fold_scores;
+  SegmentationScores overall;  ///< Pooled over all held-out trials of all folds.
+  /// Every held-out trial, in the order of SegmentationResult::trials.
+  std::vector<TrialPrediction> trials;
+};
+
 /// A whole segmentation evaluation.
 struct SegmentationResult {
   std::string dataset;                          ///< Dataset name.
@@ -40,8 +54,10 @@ struct SegmentationResult {
   std::string level;                            ///< Label level, e.g. "gesture".
   LabelVocabulary vocabulary;
   std::vector<SegmentationFold> folds;
-  SegmentationScores overall;             ///< Pooled over all held-out trials of all folds.
-  std::vector<TrialPrediction> trials;    ///< Every held-out trial, in dataset order.
+  SegmentationScores overall;           ///< Pooled over all held-out trials of all folds.
+  std::vector<TrialPrediction> trials;  ///< Every held-out trial, in dataset order.
+  /// The top level's scores, for methods that decode two levels (hhmm).
+  std::optional<SegmentationLevelResult> top_level;
   std::map<std::string, double> seconds;  ///< Totals (wall clock), "total" included.
   Provenance provenance;
 };
@@ -97,11 +113,13 @@ inline constexpr SegmentationMetric kSegmentationMetrics[] = {
 /// "labels", "fold_summary" (mean and sample std over the folds with scored
 /// frames or series) and, for segmentation, "trials" (per-trial scores, no
 /// frame labels). Numbers are written as io::DumpJson writes them (shortest
-/// text that reads back to the same double).
+/// text that reads back to the same double). With a top level, "top_level":
+/// {"level", "labels", "overall", "trial_accuracy", "fold_summary", "folds":
+/// [{"name", "scores"}], "trials": [...]} with the same metrics for it.
 /// @throws InvalidArgument for a non-finite score or time, a fold whose
 ///   test_ids and predictions differ in count, scores whose confusion matrix
 ///   is not K x (K + 1) for the vocabulary (never scored), or label ids outside the
-///   vocabulary.
+///   vocabulary; or a top level whose folds or trials do not match the result's.
 io::Json ToJson(const SegmentationResult& result);
 io::Json ToJson(const ClassificationResult& result);
 

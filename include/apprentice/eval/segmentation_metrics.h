@@ -133,6 +133,14 @@ struct SegmentationScores {
 SegmentationScores ScoreSegmentation(std::span<const TrialPrediction> trials,
                                      const LabelVocabulary& vocabulary);
 
+/// Whole-trial recognition: the fraction of the trials with a labelled frame
+/// whose most frequent predicted label over their labelled frames is their
+/// most frequent true label (ties to the lowest id) -- "which task is this
+/// trial" for a top level that holds one label per trial. 0 with no
+/// labelled trial. @throws InvalidArgument as ScoreSegmentation.
+double MajorityLabelAccuracy(std::span<const TrialPrediction> trials,
+                             const LabelVocabulary& vocabulary);
+
 /// Mean of a fold-level score and its sample standard deviation (n - 1; 0
 /// for one fold), as JIGSAWS papers report "mean +/- std over the LOUO folds".
 struct MeanAndSpread {
