@@ -25,6 +25,15 @@ add_library(apprentice_test_warnings INTERFACE)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(apprentice_test_warnings INTERFACE -Wno-stringop-overflow -Wno-array-bounds)
 endif()
+# Clang: CMake's default use-PCH flags pass the forced include as
+# "-Xclang -include -Xclang /abs/cmake_pch.hxx", a path ccache's base_dir
+# cannot rewrite, and the preprocessed text then names the build folder (a
+# cache miss from every other clone path). The driver's plain "-include"
+# finds cmake_pch.hxx.pch beside the header by itself, and ccache rewrites
+# its path relative to base_dir.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set(CMAKE_CXX_COMPILE_OPTIONS_USE_PCH -include <PCH_HEADER>)
+endif()
 # An executable, like the tests, so that it is compiled with the same -fPIE.
 add_executable(apprentice_test_pch test_pch.cc)
 target_link_libraries(apprentice_test_pch PRIVATE apprentice_core apprentice_options apprentice_test_warnings GTest::gmock
