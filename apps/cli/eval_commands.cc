@@ -108,6 +108,9 @@ void AddEvalCommands(CLI::App& app, Context& context) {
     int subsample = 6;
     uint64_t seed = 0;
     std::string label_key = "class", timeline;
+    std::string top_level, hhmm_emission = "gaussian-diag", shared = "auto";
+    bool semi_supervised = false;
+    int em_iterations = 0, primitive_states = 1;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
@@ -123,6 +126,10 @@ void AddEvalCommands(CLI::App& app, Context& context) {
                     fixes a variant (unset ones: scaled, fitted, viterbi, 0.3, 1)
   hmm-network       per-action left-to-right Gaussian HMMs (BIC sizes) in a grammar network
   gmm-hmm-network   the same with Gaussian-mixture states
+  hhmm              two-level hierarchical HMM (seed 000): --level L primitives (shared
+                    across activities: --shared), --top-level T activities; both levels
+                    decoded and scored (the result's top_level)
+  hhmm-svm          the HHMM over the SVM's per-frame decisions (seed 000 §8 hybrid)
 Methods (one class per series, --label-key): svm-summary, hmm-class.
 Protocols: louo (leave one user out: needs a subject per demonstration), loso (leave one
 supertrial out: needs trial indices), kfold:K (K <= the demonstrations), split (metadata
@@ -132,7 +139,8 @@ Prints overall and per-fold metrics (percent); --json writes them as fractions.
 
 Examples:
   apprentice eval jigsaws-kt --method svm-hmm --protocol louo --json kt.json --report kt.html
-  apprentice eval jigsaws-kt --method svm --cache /tmp/svm-cache --features slave+master)");
+  apprentice eval jigsaws-kt --method svm --cache /tmp/svm-cache --features slave+master
+  apprentice eval jigsaws-all --method hhmm --level gesture --top-level task --protocol louo)");
   cmd->add_option("DATASET", o->dataset, "Dataset folder")->required();
   cmd->add_option("--method", o->method, fmt::format("{}", fmt::join(Methods(), ", ")))
       ->capture_default_str();
@@ -182,6 +190,24 @@ Examples:
   cmd->add_option("--transition-pseudo-count", o->transition_pseudo_count,
                   "svm-hmm: pseudo-count added to every action transition")
       ->check(CLI::Range(0.0, 1e9));
+  cmd->add_option("--top-level", o->top_level,
+                  "hhmm, hhmm-svm: the label level of the activities above --level");
+  cmd->add_option("--hhmm-emission", o->hhmm_emission,
+                  "hhmm: gaussian-diag, gaussian-full, gmm-diag:K or gmm-full:K")
+      ->capture_default_str();
+  cmd->add_option("--shared", o->shared,
+                  "hhmm, hhmm-svm: primitives tied across activities: auto (every label of "
+                  "--level seen under 2+ activities) or a comma-separated list")
+      ->capture_default_str();
+  cmd->add_option("--em-iterations", o->em_iterations,
+                  "hhmm, hhmm-svm: EM updates after the estimate from labels (0-1000)")
+      ->capture_default_str();
+  cmd->add_flag("--semi-supervised", o->semi_supervised,
+                "hhmm, hhmm-svm: EM with the activity labels only (primitives latent)");
+  cmd->add_option("--primitive-states", o->primitive_states,
+                  "hhmm, hhmm-svm: production states per primitive (1 = seed 000; N > 1 a "
+                  "left-to-right sub-chain, 1-100)")
+      ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of kfold shuffles, Platt folds, HMM starts")
       ->capture_default_str();
   cmd->callback([&context, o] {
@@ -265,6 +291,31 @@ Examples:
       }
       s.hmm = h;
     }
+    const bool two_level = o->method == "hhmm" || o->method == "hhmm-svm";
+    if (!two_level &&
+        (!o->top_level.empty() || o->semi_supervised || o->em_iterations != 0 ||
+         o->primitive_states != 1 || o->shared != "auto" || o->hhmm_emission != "gaussian-diag")) {
+      throw InvalidArgument(fmt::format(
+          "--top-level, --hhmm-emission, --shared, --em-iterations, --semi-supervised and "
+          "--primitive-states: expected --method hhmm or hhmm-svm, found {}",
+          QuoteFound(o->method)));
+    }
+    if (two_level) {
+      if (o->em_iterations < 0 || o->em_iterations > 1000) {
+        throw InvalidArgument(fmt::format(
+            "--em-iterations: expected an integer in [0, 1000], found {}", o->em_iterations));
+      }
+      if (o->primitive_states < 1 || o->primitive_states > 100) {
+        throw InvalidArgument(fmt::format(
+            "--primitive-states: expected an integer in [1, 100], found {}", o->primitive_states));
+      }
+      s.top_level = o->top_level;
+      s.hhmm.emission = recognition::ParseHhmmEmission(o->hhmm_emission);
+      s.hhmm.layout = recognition::ParseSharedPrimitives(o->shared);
+      s.hhmm.layout.primitive_states = o->primitive_states;
+      s.hhmm.iterations = o->em_iterations;
+      s.hhmm.semi_supervised = o->semi_supervised;
+    }
     const eval::SegmentationResult r = recognition::EvaluateSegmentation(d, s);
     if (!o->json.empty()) WriteJsonOutput(o->json, eval::ToJson(r));
     if (!o->report.empty()) report::WriteReport(o->report, r, o->timeline);
@@ -279,6 +330,19 @@ Examples:
     std::string time;
     for (const auto& [k, v] : r.seconds)
       time += fmt::format("{}{} {:.1f} s", time.empty() ? "" : ", ", k, v);
+    if (r.top_level) {
+      const eval::SegmentationLevelResult& top = *r.top_level;
+      std::vector<std::vector<std::string>> top_rows;
+      for (size_t f = 0; f < r.folds.size(); ++f) {
+        top_rows.push_back(ScoreRow(r.folds[f].name, top.fold_scores[f]));
+      }
+      top_rows.push_back(ScoreRow("overall", top.overall));
+      fmt::print(
+          "top level {}: trial accuracy {} %, percent\n{}", top.level,
+          Percent(eval::MajorityLabelAccuracy(top.trials, top.vocabulary)),
+          FormatTable({"fold", "trials", "frames", "accuracy", "edit", "F1@10", "F1@25", "F1@50"},
+                      top_rows));
+    }
     fmt::print("time: {}\n", time);
   });
 }

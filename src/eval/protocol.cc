@@ -12,15 +12,33 @@
 
 namespace apprentice::eval {
 
+namespace {
+
+// The predictions of all folds in dataset order (by index).
+std::vector<TrialPrediction> InDatasetOrder(std::vector<std::pair<size_t, TrialPrediction>> all) {
+  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<TrialPrediction> out;
+  for (auto& p : all) out.push_back(std::move(p.second));
+  return out;
+}
+
+}  // namespace
+
 void CombineFolds(std::vector<SegmentationFoldOutcome> outcomes, SegmentationResult& result) {
-  std::vector<std::pair<size_t, TrialPrediction>> all;
+  std::vector<std::pair<size_t, TrialPrediction>> all, top;
   for (SegmentationFoldOutcome& o : outcomes) {
     for (auto& p : o.predictions) all.push_back(std::move(p));
+    for (auto& p : o.top_predictions) top.push_back(std::move(p));
     result.folds.push_back(std::move(o.fold));
+    if (result.top_level) result.top_level->fold_scores.push_back(std::move(o.top_scores));
   }
-  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (auto& p : all) result.trials.push_back(std::move(p.second));
+  result.trials = InDatasetOrder(std::move(all));
   result.overall = ScoreSegmentation(result.trials, result.vocabulary);
+  if (result.top_level) {
+    result.top_level->trials = InDatasetOrder(std::move(top));
+    result.top_level->overall =
+        ScoreSegmentation(result.top_level->trials, result.top_level->vocabulary);
+  }
 }
 
 void CombineFolds(std::vector<ClassificationFold> folds, ClassificationResult& result) {

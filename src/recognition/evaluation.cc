@@ -54,7 +54,10 @@ class Hasher {
   uint64_t h_ = 0xcbf29ce484222325ULL;
 };
 
-bool NeedsClassifier(const std::string& method) { return method == "svm" || method == "svm-hmm"; }
+bool NeedsClassifier(const std::string& method) {
+  return method == "svm" || method == "svm-hmm" || method == "hhmm-svm";
+}
+bool IsTwoLevel(const std::string& method) { return method == "hhmm" || method == "hhmm-svm"; }
 
 bool HasLabelledFrame(const Demonstration& d, const std::string& level) {
   const LabelTrack* track = d.FindLabels(level);
@@ -433,6 +436,66 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   return out;
 }
 
+// A classifier's decisions on one trial as a one-column frame matrix (NaN =
+// no decision): the observations of the hybrid's HHMM.
+FrameMatrix DecisionColumn(const FoldClassifierOutputs& outputs, const std::string& id) {
+  const std::vector<int32_t>& d = outputs.by_trial.at(id).decisions;
+  FrameMatrix out(static_cast<Eigen::Index>(d.size()), 1);
+  for (size_t t = 0; t < d.size(); ++t) {
+    out(static_cast<Eigen::Index>(t), 0) =
+        d[t] < 0 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(d[t]);
+  }
+  return out;
+}
+
+// A decoded track with the recogniser's label ids turned into the dataset's
+// (by name: the recogniser numbers its labels in its own order).
+LabelTrack ToDatasetIds(const LabelTrack& track, const LabelVocabulary& from,
+                        const LabelVocabulary& to) {
+  std::vector<int32_t> map(static_cast<size_t>(from.size()));
+  for (int32_t k = 0; k < from.size(); ++k) map[static_cast<size_t>(k)] = to.Id(from.Name(k));
+  std::vector<int32_t> labels = track.labels();
+  for (int32_t& l : labels) {
+    if (l != kUnlabelled) l = map[static_cast<size_t>(l)];
+  }
+  return LabelTrack(std::move(labels));
+}
+
+// seed 000: the two-level HHMM trained on the fold's training trials (both
+// levels' labels) and decoding its test trials at both levels.
+void RunHhmm(const FoldContext& c, const std::map<size_t, FrameMatrix>& frames,
+             eval::SegmentationFoldOutcome& result, std::map<size_t, LabelTrack>& predicted,
+             std::map<size_t, LabelTrack>& top_predicted) {
+  const auto& o = c.options;
+  const LabelVocabulary& primitives = c.data.vocabulary(c.level);
+  const LabelVocabulary& activities = c.data.vocabulary(o.top_level);
+  std::vector<FrameMatrix> train_x;
+  std::vector<LabelTrack> train_primitives, train_activities;
+  for (size_t i : c.fold.train) {
+    train_x.push_back(frames.at(i));
+    train_primitives.push_back(Truth(c.data[i], c.level));
+    train_activities.push_back(Truth(c.data[i], o.top_level));
+  }
+  HhmmRecognizerOptions options = o.hhmm;
+  options.primitive_level = c.level;
+  options.activity_level = o.top_level;
+  options.seed = o.seed;
+  options.reporter = nullptr;
+  if (o.method == "hhmm-svm") options.emission = ParseHhmmEmission("classifier-posterior");
+  auto start = Clock::now();
+  const HhmmRecognizer model = HhmmRecognizer::Fit(train_x, train_primitives, train_activities,
+                                                   primitives, activities, options);
+  result.fold.seconds["hhmm"] = SecondsSince(start);
+  result.fold.details["hhmm"] = model.fit_report();
+  start = Clock::now();
+  for (size_t i : c.fold.test) {
+    const HhmmDecoding d = model.Decode(View(frames.at(i)));
+    predicted[i] = ToDatasetIds(d.primitives, model.primitive_labels(), primitives);
+    top_predicted[i] = ToDatasetIds(d.activities, model.activity_labels(), activities);
+  }
+  result.fold.seconds["decode"] = SecondsSince(start);
+}
+
 eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
   const auto& o = c.options;
   eval::SegmentationFoldOutcome result;
@@ -452,7 +515,7 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
   result.fold.seconds["features"] = SecondsSince(start);
   details["features"] = features.ToJson();
 
-  std::map<size_t, LabelTrack> predicted;
+  std::map<size_t, LabelTrack> predicted, top_predicted;
   if (NeedsClassifier(o.method)) {
     const InnerGroups groups = MakeInnerGroups(c);
     const auto outputs = ClassifierOutputs(c, groups, x, details);
@@ -462,6 +525,14 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
       for (size_t i : c.fold.test) {
         predicted[i] = LabelTrack(outputs->by_trial.at(c.data[i].id).decisions);
       }
+    } else if (o.method == "hhmm-svm") {
+      // seed 000 section 8: the SVM's per-frame decisions are the HHMM's
+      // level-1 observations -- on the training trials the inner SVMs' that
+      // did not train on them (step 3 above), on the test trials the final SVM's.
+      std::map<size_t, FrameMatrix> decisions;
+      for (size_t i : c.fold.train) decisions.emplace(i, DecisionColumn(*outputs, c.data[i].id));
+      for (size_t i : c.fold.test) decisions.emplace(i, DecisionColumn(*outputs, c.data[i].id));
+      RunHhmm(c, decisions, result, predicted, top_predicted);
     } else {
       std::vector<LabelTrack> truth;
       std::vector<FrameClassifierOutput> train_outputs;
@@ -494,6 +565,8 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
       for (size_t i : c.fold.test) predicted[i] = hmm.Decode(outputs->by_trial.at(c.data[i].id));
       result.fold.seconds["decode"] = SecondsSince(start);
     }
+  } else if (o.method == "hhmm") {
+    RunHhmm(c, x, result, predicted, top_predicted);
   } else {
     GaussianNetworkOptions network = o.network;
     network.emission = o.method == "gmm-hmm-network" ? GaussianEmissionKind::kMixtureDiagonal
@@ -523,6 +596,17 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
     result.predictions.emplace_back(i, std::move(p));
   }
   result.fold.scores = eval::ScoreSegmentation(trials, c.data.vocabulary(c.level));
+  if (IsTwoLevel(o.method)) {
+    std::vector<eval::TrialPrediction> top;
+    for (size_t i : c.fold.test) {
+      eval::TrialPrediction p{.id = c.data[i].id,
+                              .truth = Truth(c.data[i], o.top_level),
+                              .predicted = top_predicted.at(i)};
+      top.push_back(p);
+      result.top_predictions.emplace_back(i, std::move(p));
+    }
+    result.top_scores = eval::ScoreSegmentation(top, c.data.vocabulary(o.top_level));
+  }
   return result;
 }
 
@@ -531,10 +615,12 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
 // --- public -----------------------------------------------------------------------
 
 std::vector<std::string> SegmentationMethodNames() {
-  return {"svm", "svm-hmm", "hmm-network", "gmm-hmm-network"};
+  return {"svm", "svm-hmm", "hmm-network", "gmm-hmm-network", "hhmm", "hhmm-svm"};
 }
 
-std::vector<std::string> SegmentationProtocolNames() { return {"louo", "loso", "kfold:K"}; }
+std::vector<std::string> SegmentationProtocolNames() {
+  return {"louo", "loso", "kfold:K", "split"};
+}
 
 std::shared_ptr<const FoldClassifierOutputs> OutputCache::Find(const std::string& key) {
   std::lock_guard lock(mutex_);
@@ -721,6 +807,19 @@ io::Json SegmentationOptionsToJson(const SegmentationEvalOptions& o) {
           {"transition_pseudo_counts", o.selection.transition_pseudo_counts}};
     }
   }
+  if (IsTwoLevel(o.method)) {
+    const HhmmRecognizerOptions& h = o.hhmm;
+    j["top_level"] = o.top_level;
+    j["hhmm"] = {{"emission", o.method == "hhmm-svm" ? std::string("classifier-posterior")
+                                                     : HhmmEmissionName(h.emission)},
+                 {"shared", h.layout.auto_shared ? io::Json("auto") : io::Json(h.layout.shared)},
+                 {"primitive_states", h.layout.primitive_states},
+                 {"iterations", h.iterations},
+                 {"semi_supervised", h.semi_supervised},
+                 {"variance_floor", h.variance_floor},
+                 {"transition_pseudo_count", h.transition_pseudo_count},
+                 {"symbol_pseudo_count", h.symbol_pseudo_count}};
+  }
   if (o.method == "hmm-network" || o.method == "gmm-hmm-network") {
     const auto& n = o.network;
     j["network"] = {{"min_states", n.min_states},
@@ -756,6 +855,25 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
     throw InvalidArgument(fmt::format(
         "dataset {}: expected at least 2 demonstrations with labels at level {}, found {}",
         QuoteFound(dataset.name()), QuoteFound(options.level), scorable.size()));
+  }
+  if (IsTwoLevel(options.method)) {
+    if (options.top_level.empty()) {
+      throw InvalidArgument(
+          fmt::format("method {}: expected a top level (the activities above level {}), found none",
+                      options.method, QuoteFound(options.level)));
+    }
+    if (options.top_level == options.level) {
+      throw InvalidArgument(fmt::format("top level: expected a level other than {}, found {}",
+                                        QuoteFound(options.level), QuoteFound(options.top_level)));
+    }
+    dataset.vocabulary(options.top_level);  // Throws for a level the dataset lacks.
+    for (size_t i : scorable) {
+      if (dataset[i].FindLabels(options.top_level) == nullptr) {
+        throw InvalidArgument(
+            fmt::format("demonstration {}: expected labels at the top level {}, found none",
+                        QuoteFound(dataset[i].id), QuoteFound(options.top_level)));
+      }
+    }
   }
   const Dataset data = dataset.Subset(scorable);
   const std::vector<Fold> folds = eval::ProtocolFolds(
@@ -794,6 +912,10 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
   result.protocol = options.protocol;
   result.level = options.level;
   result.vocabulary = vocabulary;
+  if (IsTwoLevel(options.method)) {
+    result.top_level = eval::SegmentationLevelResult{
+        .level = options.top_level, .vocabulary = dataset.vocabulary(options.top_level)};
+  }
   eval::CombineFolds(std::move(outcomes), result);
   result.seconds["folds"] = folds_seconds;
   result.seconds["total"] = SecondsSince(total_start);

@@ -67,6 +67,10 @@ auto RunFolds(std::span<const Fold> folds, const FoldRunOptions& options, RunFol
 struct SegmentationFoldOutcome {
   SegmentationFold fold;
   std::vector<std::pair<size_t, TrialPrediction>> predictions;
+  /// Two-level methods: the top level's fold scores and predictions (the
+  /// same trials as `predictions`, in the same order).
+  SegmentationScores top_scores;
+  std::vector<std::pair<size_t, TrialPrediction>> top_predictions;
 };
 
 /// Appends the outcomes, in fold order, to `result`: result.folds, the
@@ -75,6 +79,8 @@ struct SegmentationFoldOutcome {
 /// result.seconds alone: that holds wall-clock times measured on the calling
 /// thread (the folds' own stage times overlap in parallel, so their sum is
 /// thread time, not wall time; the report sums them as "CPU time").
+/// With result.top_level set (its level and vocabulary), the outcomes' top
+/// scores and predictions fill it the same way.
 void CombineFolds(std::vector<SegmentationFoldOutcome> outcomes, SegmentationResult& result);
 
 /// Scores every fold's truth and predictions (ScoreClassification with

@@ -13,7 +13,14 @@
 /// - `svm-hmm`: the SVM followed by one HMM whose states are the actions
 ///   (seed 001 section 3.2), ClassifierHmm with the emission and duration options;
 /// - `hmm-network` / `gmm-hmm-network`: the generative baselines, per-action
-///   left-to-right Gaussian (mixture) HMMs in a grammar network.
+///   left-to-right Gaussian (mixture) HMMs in a grammar network;
+/// - `hhmm`: the two-level hierarchical HMM of seed 000 (hhmm_recognizer.h) over
+///   the features, trained on both levels' labels (`level` = its primitives,
+///   `top_level` = its activities) and decoding both; the result holds the
+///   top level's scores too (eval::SegmentationResult::top_level);
+/// - `hhmm-svm`: the hybrid of seed 000 section 8: the same HHMM over the SVM's
+///   per-frame decisions (classifier-posterior emissions), trained on the
+///   out-of-subject inner outputs of step 3 below.
 ///
 /// Per fold (seed 001 section 4-5):
 /// 1. the feature pipeline (features.h) is fitted on the training trials;
@@ -51,6 +58,7 @@
 #include "apprentice/core/reporter.h"
 #include "apprentice/eval/evaluation_result.h"
 #include "apprentice/recognition/features.h"
+#include "apprentice/recognition/hhmm_recognizer.h"
 #include "apprentice/recognition/segmentation_methods.h"
 
 namespace apprentice::recognition {
@@ -138,19 +146,25 @@ struct SegmentationEvalOptions {
   std::optional<ClassifierHmmOptions> hmm;
   DecoderSelectionOptions selection;
   GaussianNetworkOptions network;  ///< hmm-network / gmm-hmm-network.
-  uint64_t seed = 0;               ///< kfold shuffles, SVM Platt folds, HMM initialisation.
-  int threads = 0;                 ///< Folds in parallel; 0 = OpenMP's default.
-  std::string cache_dir;           ///< Non-empty: classifier outputs cached on disk there.
-  OutputCache* cache = nullptr;    ///< Optional shared in-memory cache.
-  std::string command_line;        ///< For provenance.
-  Reporter* reporter = nullptr;    ///< "fold" progress (one unit per finished fold).
+  /// hhmm / hhmm-svm: the level of the activities above `level`.
+  std::string top_level;
+  /// hhmm / hhmm-svm (hhmm-svm always uses classifier-posterior emissions; the
+  /// levels, seed and reporter are set from the options above).
+  HhmmRecognizerOptions hhmm;
+  uint64_t seed = 0;             ///< kfold shuffles, SVM Platt folds, HMM initialisation.
+  int threads = 0;               ///< Folds in parallel; 0 = OpenMP's default.
+  std::string cache_dir;         ///< Non-empty: classifier outputs cached on disk there.
+  OutputCache* cache = nullptr;  ///< Optional shared in-memory cache.
+  std::string command_line;      ///< For provenance.
+  Reporter* reporter = nullptr;  ///< "fold" progress (one unit per finished fold).
 };
 
 /// Runs `options.method` on every fold of `options.protocol`.
 /// Demonstrations without any labelled frame at `options.level` take part in
 /// no fold (they cannot be scored; JIGSAWS Needle_Passing subject G).
 /// @throws InvalidArgument for an unknown method or protocol, a level the
-///   dataset lacks, fewer than two scorable demonstrations, or features the
+///   dataset lacks, a two-level method without a top level (or a scorable
+///   demonstration without its labels), fewer than two scorable demonstrations, or features the
 ///   stream cannot provide.
 /// @throws InputError for a protocol the dataset cannot be split by
 ///   (eval::ProtocolFolds: louo without subjects, loso without trials, ...).
