@@ -111,6 +111,7 @@ void AddEvalCommands(CLI::App& app, Context& context) {
     std::string top_level, hhmm_emission = "gaussian-diag", shared = "auto";
     bool semi_supervised = false;
     int em_iterations = 0, primitive_states = 1;
+    double train_rate = 0.0, test_rate = 0.0;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
@@ -208,6 +209,13 @@ Examples:
                   "hhmm, hhmm-svm: production states per primitive (1 = seed 000; N > 1 a "
                   "left-to-right sub-chain, 1-100)")
       ->capture_default_str();
+  cmd->add_option("--train-rate", o->train_rate,
+                  "Missing data (seed 000 §9.1): training trials keep random frames at about "
+                  "this rate in Hz, at least one per label run (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--test-rate", o->test_rate,
+                  "Test trials keep every k-th frame, k = stream rate / this rate in Hz (0 = all)")
+      ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of kfold shuffles, Platt folds, HMM starts")
       ->capture_default_str();
   cmd->callback([&context, o] {
@@ -256,6 +264,7 @@ Examples:
     s.features.trial_normalisation = o->trial_normalization;
     s.features.trial_normalisation_channels = SplitPatterns(o->trial_normalization_channels);
     s.subsample = o->subsample;
+    s.downsampling = {.train_rate_hz = o->train_rate, .test_rate_hz = o->test_rate};
     s.seed = o->seed;
     s.threads = threads;
     s.cache_dir = o->cache;

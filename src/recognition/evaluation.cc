@@ -12,6 +12,7 @@
 #include <iterator>
 #include <limits>
 #include <optional>
+#include <random>
 #include <set>
 #include <sstream>
 #include <utility>
@@ -215,6 +216,19 @@ std::shared_ptr<FoldClassifierOutputs> DeserializeOutputs(const std::string& pat
 
 // --- one fold ---------------------------------------------------------------------
 
+const LabelTrack& Truth(const Demonstration& d, const std::string& level) {
+  const LabelTrack* t = d.FindLabels(level);
+  APPRENTICE_DEMAND(t != nullptr);
+  return *t;
+}
+
+// The frames of one fold's trials that the methods see: all of them, or a
+// downsampled subset (seed 000 section 9.1), with the labels of those frames.
+struct FoldFrames {
+  std::map<size_t, FrameMatrix> x;
+  std::map<size_t, LabelTrack> truth, top_truth;
+};
+
 struct FoldContext {
   const Dataset& data;
   const Fold& fold;
@@ -222,12 +236,77 @@ struct FoldContext {
   const std::string& level;
   int32_t num_actions;
   OutputCache& cache;
+  /// Set by RunFold once the features are computed.
+  const FoldFrames* frames = nullptr;
+
+  const LabelTrack& truth(size_t i) const { return frames->truth.at(i); }
+  const LabelTrack& top_truth(size_t i) const { return frames->top_truth.at(i); }
 };
 
-const LabelTrack& Truth(const Demonstration& d, const std::string& level) {
-  const LabelTrack* t = d.FindLabels(level);
-  APPRENTICE_DEMAND(t != nullptr);
-  return *t;
+// Every k-th frame, k = round(rate / target): the regular downsampling of a
+// test trial. The first frame is kept.
+std::vector<int64_t> RegularFrames(int64_t frames, double rate, double target) {
+  const auto k = std::max<int64_t>(1, std::llround(rate / target));
+  std::vector<int64_t> keep;
+  for (int64_t t = 0; t < frames; t += k) keep.push_back(t);
+  return keep;
+}
+
+// seed 000 section 9.1: training data "randomly sampled" at about `target`
+// Hz, "such that there will be at least one sample which represents an AP in
+// any given activity sequence": each frame is kept with probability
+// target / rate, then every run of constant labels (the pair of both levels)
+// without a kept frame keeps one of its frames, drawn uniformly.
+std::vector<int64_t> RandomFrames(const LabelTrack& truth, const LabelTrack* top, double rate,
+                                  double target, uint64_t seed) {
+  const int64_t n = truth.num_frames();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<char> keep(static_cast<size_t>(n), 0);
+  const double p = std::min(1.0, target / rate);
+  for (int64_t t = 0; t < n; ++t) keep[static_cast<size_t>(t)] = u(rng) < p ? 1 : 0;
+  auto label_pair = [&](int64_t t) {
+    return std::pair(truth[t], top != nullptr ? (*top)[t] : kUnlabelled);
+  };
+  for (int64_t begin = 0; begin < n;) {
+    int64_t end = begin + 1;
+    while (end < n && label_pair(end) == label_pair(begin)) ++end;
+    bool any = false;
+    for (int64_t t = begin; t < end && !any; ++t) any = keep[static_cast<size_t>(t)] != 0;
+    if (!any && truth[begin] != kUnlabelled) {
+      std::uniform_int_distribution<int64_t> pick(begin, end - 1);
+      keep[static_cast<size_t>(pick(rng))] = 1;
+    }
+    begin = end;
+  }
+  std::vector<int64_t> out;
+  for (int64_t t = 0; t < n; ++t) {
+    if (keep[static_cast<size_t>(t)] != 0) out.push_back(t);
+  }
+  return out;
+}
+
+LabelTrack KeepFrames(const LabelTrack& track, std::span<const int64_t> keep) {
+  std::vector<int32_t> labels;
+  labels.reserve(keep.size());
+  for (int64_t t : keep) labels.push_back(track[t]);
+  return LabelTrack(std::move(labels));
+}
+
+FrameMatrix KeepRows(const FrameMatrix& x, std::span<const int64_t> keep) {
+  FrameMatrix out(static_cast<Eigen::Index>(keep.size()), x.cols());
+  for (size_t r = 0; r < keep.size(); ++r) out.row(static_cast<Eigen::Index>(r)) = x.row(keep[r]);
+  return out;
+}
+
+// A seed for trial `id`: the evaluation's seed and the trial's id, so a
+// trial's sample does not depend on the fold order or the thread count.
+uint64_t TrialSeed(uint64_t seed, const std::string& id) {
+  Hasher h;
+  h.Add("apprentice downsampling v1");
+  h.Add(&seed, sizeof seed);
+  h.Add(id);
+  return h.value();
 }
 
 ConstFramesView View(const FrameMatrix& x) { return ConstFramesView(x.data(), x.rows(), x.cols()); }
@@ -308,7 +387,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   {
     std::vector<std::pair<size_t, Eigen::Index>> rows;
     for (size_t i : c.fold.train) {
-      const LabelTrack& truth = Truth(c.data[i], c.level);
+      const LabelTrack& truth = c.truth(i);
       for (Eigen::Index t : classify::SubsampleIndices(truth.num_frames(), o.subsample)) {
         if (truth[t] != kUnlabelled) rows.emplace_back(i, t);
       }
@@ -317,7 +396,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
     for (size_t r = 0; r < rows.size(); ++r) {
       const auto [i, t] = rows[r];
       set.features.row(static_cast<Eigen::Index>(r)) = x.at(i).row(t);
-      set.labels.push_back(Truth(c.data[i], c.level)[t]);
+      set.labels.push_back(c.truth(i)[t]);
       set.groups.push_back(group_of(i));
       inner_fold_of_row.push_back(group_of(i) % inner);
     }
@@ -473,8 +552,8 @@ void RunHhmm(const FoldContext& c, const std::map<size_t, FrameMatrix>& frames,
   std::vector<LabelTrack> train_primitives, train_activities;
   for (size_t i : c.fold.train) {
     train_x.push_back(frames.at(i));
-    train_primitives.push_back(Truth(c.data[i], c.level));
-    train_activities.push_back(Truth(c.data[i], o.top_level));
+    train_primitives.push_back(c.truth(i));
+    train_activities.push_back(c.top_truth(i));
   }
   HhmmRecognizerOptions options = o.hhmm;
   options.primitive_level = c.level;
@@ -496,7 +575,46 @@ void RunHhmm(const FoldContext& c, const std::map<size_t, FrameMatrix>& frames,
   result.fold.seconds["decode"] = SecondsSince(start);
 }
 
-eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
+// The features of the fold's trials (fitted on the training trials only,
+// seed 001 section 4.3 scaling) and their labels, downsampled when asked
+// (after the features: the filters and differences see the whole recording,
+// then frames go missing as in seed 000 section 9.1).
+FoldFrames MakeFoldFrames(const FoldContext& c, const FrameFeatures& features) {
+  const auto& o = c.options;
+  FoldFrames f;
+  auto add = [&](size_t i, bool train) {
+    const Demonstration& d = c.data[i];
+    FrameMatrix x = features.Apply(d);
+    LabelTrack truth = Truth(d, c.level);
+    const LabelTrack* top = o.top_level.empty() ? nullptr : d.FindLabels(o.top_level);
+    std::optional<LabelTrack> top_truth;
+    if (top != nullptr) top_truth = *top;
+    const double target = train ? o.downsampling.train_rate_hz : o.downsampling.test_rate_hz;
+    if (target > 0) {
+      const std::optional<double> rate = d.primary_stream().rate_hz();
+      if (!rate) {
+        throw InvalidArgument(fmt::format(
+            "demonstration {}: downsampling needs a uniformly sampled stream, found timestamps",
+            QuoteFound(d.id)));
+      }
+      const std::vector<int64_t> keep =
+          train ? RandomFrames(truth, top, *rate, target, TrialSeed(o.seed, d.id))
+                : RegularFrames(truth.num_frames(), *rate, target);
+      x = KeepRows(x, keep);
+      truth = KeepFrames(truth, keep);
+      if (top_truth) top_truth = KeepFrames(*top_truth, keep);
+    }
+    f.x.emplace(i, std::move(x));
+    f.truth.emplace(i, std::move(truth));
+    if (top_truth) f.top_truth.emplace(i, std::move(*top_truth));
+  };
+  for (size_t i : c.fold.train) add(i, true);
+  for (size_t i : c.fold.test) add(i, false);
+  return f;
+}
+
+eval::SegmentationFoldOutcome RunFold(const FoldContext& context) {
+  FoldContext c = context;
   const auto& o = c.options;
   eval::SegmentationFoldOutcome result;
   result.fold.name = c.fold.name;
@@ -506,12 +624,11 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
   details["train_ids"] = std::move(train_ids);
   for (size_t i : c.fold.test) result.fold.test_ids.push_back(c.data[i].id);
 
-  // Features fitted on the training trials only (seed 001 section 4.3 scaling).
   auto start = Clock::now();
   const FrameFeatures features = FitFrameFeatures(c.data, c.fold.train, o.features);
-  std::map<size_t, FrameMatrix> x;
-  for (size_t i : c.fold.train) x.emplace(i, features.Apply(c.data[i]));
-  for (size_t i : c.fold.test) x.emplace(i, features.Apply(c.data[i]));
+  const FoldFrames frames = MakeFoldFrames(c, features);
+  c.frames = &frames;
+  const std::map<size_t, FrameMatrix>& x = frames.x;
   result.fold.seconds["features"] = SecondsSince(start);
   details["features"] = features.ToJson();
 
@@ -538,7 +655,7 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
       std::vector<FrameClassifierOutput> train_outputs;
       std::vector<int32_t> train_groups;
       for (size_t i : c.fold.train) {
-        truth.push_back(Truth(c.data[i], c.level));
+        truth.push_back(c.truth(i));
         train_outputs.push_back(outputs->by_trial.at(c.data[i].id));
         train_groups.push_back(groups.Fold(c.data[i]));
       }
@@ -577,7 +694,7 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
     std::vector<LabelTrack> truth;
     for (size_t i : c.fold.train) {
       train_x.push_back(x.at(i));
-      truth.push_back(Truth(c.data[i], c.level));
+      truth.push_back(c.truth(i));
     }
     start = Clock::now();
     const GaussianHmmNetwork net = GaussianHmmNetwork::Fit(train_x, truth, c.num_actions, network);
@@ -590,8 +707,7 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
 
   std::vector<eval::TrialPrediction> trials;
   for (size_t i : c.fold.test) {
-    eval::TrialPrediction p{
-        .id = c.data[i].id, .truth = Truth(c.data[i], c.level), .predicted = predicted.at(i)};
+    eval::TrialPrediction p{.id = c.data[i].id, .truth = c.truth(i), .predicted = predicted.at(i)};
     trials.push_back(p);
     result.predictions.emplace_back(i, std::move(p));
   }
@@ -599,9 +715,8 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& c) {
   if (IsTwoLevel(o.method)) {
     std::vector<eval::TrialPrediction> top;
     for (size_t i : c.fold.test) {
-      eval::TrialPrediction p{.id = c.data[i].id,
-                              .truth = Truth(c.data[i], o.top_level),
-                              .predicted = top_predicted.at(i)};
+      eval::TrialPrediction p{
+          .id = c.data[i].id, .truth = c.top_truth(i), .predicted = top_predicted.at(i)};
       top.push_back(p);
       result.top_predictions.emplace_back(i, std::move(p));
     }
@@ -807,6 +922,10 @@ io::Json SegmentationOptionsToJson(const SegmentationEvalOptions& o) {
           {"transition_pseudo_counts", o.selection.transition_pseudo_counts}};
     }
   }
+  if (o.downsampling.train_rate_hz > 0 || o.downsampling.test_rate_hz > 0) {
+    j["downsampling"] = {{"train_rate_hz", o.downsampling.train_rate_hz},
+                         {"test_rate_hz", o.downsampling.test_rate_hz}};
+  }
   if (IsTwoLevel(o.method)) {
     const HhmmRecognizerOptions& h = o.hhmm;
     j["top_level"] = o.top_level;
@@ -845,6 +964,13 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
         fmt::format("subsample: expected an integer >= 1, found {}", options.subsample));
   }
   FeaturePipelineSpec(options.features);  // Validates the feature options up front.
+  for (const auto& [name, rate] : {std::pair("train rate", options.downsampling.train_rate_hz),
+                                   std::pair("test rate", options.downsampling.test_rate_hz)}) {
+    if (!(rate >= 0 && rate <= 1e6)) {
+      throw InvalidArgument(
+          fmt::format("downsampling {}: expected a rate in [0, 1e6] Hz, found {}", name, rate));
+    }
+  }
   const LabelVocabulary& vocabulary = dataset.vocabulary(options.level);
 
   std::vector<size_t> scorable;

@@ -133,6 +133,18 @@ DecoderSelection SelectClassifierHmm(std::span<const LabelTrack> truth,
                                      const LabelVocabulary& vocabulary,
                                      const DecoderSelectionOptions& options = {});
 
+/// Missing data by downsampling (seed 000 section 9.1), applied per fold after
+/// the features: training trials keep random frames at about train_rate_hz
+/// (each frame with probability rate / stream rate, plus one frame of every
+/// run of constant labels at the level and the top level that kept none),
+/// test trials every round(stream rate / test_rate_hz)-th frame. The labels
+/// follow the frames kept; scores count the test frames kept. 0 = every frame.
+/// The random frames of a trial depend on the seed and its id only.
+struct DownsamplingOptions {
+  double train_rate_hz = 0.0;
+  double test_rate_hz = 0.0;
+};
+
 /// Options of EvaluateSegmentation.
 struct SegmentationEvalOptions {
   std::string method = "svm-hmm";
@@ -151,6 +163,7 @@ struct SegmentationEvalOptions {
   /// hhmm / hhmm-svm (hhmm-svm always uses classifier-posterior emissions; the
   /// levels, seed and reporter are set from the options above).
   HhmmRecognizerOptions hhmm;
+  DownsamplingOptions downsampling;
   uint64_t seed = 0;             ///< kfold shuffles, SVM Platt folds, HMM initialisation.
   int threads = 0;               ///< Folds in parallel; 0 = OpenMP's default.
   std::string cache_dir;         ///< Non-empty: classifier outputs cached on disk there.
