@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// `apprentice results table`: several evaluation result files (written by
+// `apprentice results table|select|spread`: several evaluation result files (written by
 // `apprentice eval --json`) as one comparison table, the way docs/results.md
 // shows them. Front-end formatting only: the scores are read, never computed.
 
@@ -142,6 +142,34 @@ Examples:
       fmt::print("| dataset | method | protocol | accuracy | balanced accuracy | seconds |\n");
       fmt::print("|---|---|---|---|---|---|\n");
       for (const auto& row : classification) fmt::print("{}\n", row);
+    }
+  });
+
+  auto spread_files = std::make_shared<std::vector<std::string>>();
+  CLI::App* spread = results->add_subcommand(
+      "spread", "Mean, std, min and max of the scores of repeated runs of one evaluation");
+  spread->footer(R"(Every FILE must be a segmentation result of the same dataset, method, protocol
+and level (typically the same command with other --seed values, e.g. the random
+training sets of seed 000 section 9.1). Prints one Markdown row per level and score
+(with a top level: its trial accuracy and scores too), in percent; std is the sample
+standard deviation (n - 1).
+
+Examples:
+  apprentice results spread build/eval/results/seed000-hhmm-rate3-seed*.json)");
+  spread->add_option("FILE", *spread_files, "Result files (apprentice eval --json)")->required();
+  spread->callback([spread_files] {
+    std::vector<io::JsonDocument> docs;
+    for (const std::string& path : *spread_files) docs.push_back(io::ReadJsonFile(path));
+    std::vector<io::JsonValue> roots;
+    for (const auto& d : docs) roots.push_back(d.root());
+    const eval::RunSpread s = eval::SpreadOverRuns(roots);
+    auto pct = [](double v) { return fmt::format("{:.1f}", 100.0 * v); };
+    fmt::print("{}, {} ({}): {} runs\n\n", roots[0].At("dataset").String(), MethodLabel(roots[0]),
+               roots[0].At("protocol").String(), s.runs);
+    fmt::print("| level | score | mean | std | min | max |\n|---|---|---|---|---|---|\n");
+    for (const eval::ScoreSpread& r : s.scores) {
+      fmt::print("| {} | {} | {} | {} | {} | {} |\n", r.level, r.metric, pct(r.spread.mean),
+                 pct(r.spread.std), pct(r.min), pct(r.max));
     }
   });
 

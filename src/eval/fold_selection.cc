@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/eval/fold_selection.h"
 
+#include <algorithm>
+#include <initializer_list>
+
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
@@ -22,6 +25,18 @@ void ExpectString(const io::JsonValue& value, const std::string& expected, const
     value.Fail(fmt::format("expected the {} {} of the first evaluation, found {}", what,
                            Quoted(expected), Quoted(found)));
   }
+}
+
+// The header checks of a result file compared with the first one: a
+// segmentation evaluation with the same value for each of `keys`.
+void CheckSameEvaluation(const io::JsonValue& e, const io::JsonValue& first,
+                         std::initializer_list<const char*> keys) {
+  CheckEvaluationHeader(e);
+  if (e.At("kind").String() != "segmentation") {
+    e.At("kind").Fail(fmt::format("expected a \"segmentation\" evaluation, found {}",
+                                  Quoted(e.At("kind").String())));
+  }
+  for (const char* key : keys) ExpectString(e.At(key), first.At(key).String(), key);
 }
 
 // The largest inner score of a fold's decoder selection.
@@ -48,14 +63,7 @@ FoldSelection SelectPerFold(std::span<const io::JsonValue> evaluations) {
   }
   const io::JsonValue& first = evaluations.front();
   for (const io::JsonValue& e : evaluations) {
-    CheckEvaluationHeader(e);
-    if (e.At("kind").String() != "segmentation") {
-      e.At("kind").Fail(fmt::format("expected a \"segmentation\" evaluation, found {}",
-                                    Quoted(e.At("kind").String())));
-    }
-    ExpectString(e.At("dataset"), first.At("dataset").String(), "dataset");
-    ExpectString(e.At("protocol"), first.At("protocol").String(), "protocol");
-    ExpectString(e.At("level"), first.At("level").String(), "level");
+    CheckSameEvaluation(e, first, {"dataset", "protocol", "level"});
     const io::JsonValue folds = e.At("folds");
     const size_t n = first.At("folds").ArraySize();
     folds.ArraySize(n);  // throws unless the same number of folds
@@ -120,6 +128,66 @@ FoldSelection SelectPerFold(std::span<const io::JsonValue> evaluations) {
   p.f1_10 = F1(p.overlaps[0]);
   p.f1_25 = F1(p.overlaps[1]);
   p.f1_50 = F1(p.overlaps[2]);
+  return out;
+}
+
+namespace {
+
+void AddSpread(RunSpread& out, const std::string& level, const std::string& metric,
+               const std::vector<double>& values) {
+  ScoreSpread s{.level = level, .metric = metric, .spread = MeanOverFolds(values)};
+  s.min = *std::min_element(values.begin(), values.end());
+  s.max = *std::max_element(values.begin(), values.end());
+  out.scores.push_back(std::move(s));
+}
+
+double Fraction(const io::JsonValue& v) {
+  const double x = v.Number();
+  if (!(x >= 0.0 && x <= 1.0)) v.Fail(fmt::format("expected a fraction in [0, 1], found {}", x));
+  return x;
+}
+
+}  // namespace
+
+RunSpread SpreadOverRuns(std::span<const io::JsonValue> evaluations) {
+  if (evaluations.empty()) {
+    throw InvalidArgument("spread over runs: expected at least one evaluation, found none");
+  }
+  const io::JsonValue& first = evaluations.front();
+  const auto first_top = first.Find("top_level");
+  for (const io::JsonValue& e : evaluations) {
+    CheckSameEvaluation(e, first, {"dataset", "method", "protocol", "level"});
+    const auto top = e.Find("top_level");
+    if (top.has_value() != first_top.has_value()) {
+      e.Fail(fmt::format("expected {} \"top_level\" as the first evaluation, found {}",
+                         first_top ? "a" : "no", top ? "one" : "none"));
+    }
+    if (top) ExpectString(top->At("level"), first_top->At("level").String(), "top level");
+  }
+  RunSpread out;
+  out.runs = evaluations.size();
+  const std::string level = first.At("level").String();
+  for (const SegmentationMetric& m : kSegmentationMetrics) {
+    std::vector<double> values;
+    for (const io::JsonValue& e : evaluations)
+      values.push_back(Fraction(e.At("overall").At(m.key)));
+    AddSpread(out, level, m.key, values);
+  }
+  if (first_top) {
+    const std::string top_level = first_top->At("level").String();
+    std::vector<double> trial;
+    for (const io::JsonValue& e : evaluations) {
+      trial.push_back(Fraction(e.At("top_level").At("trial_accuracy")));
+    }
+    AddSpread(out, top_level, "trial_accuracy", trial);
+    for (const SegmentationMetric& m : kSegmentationMetrics) {
+      std::vector<double> values;
+      for (const io::JsonValue& e : evaluations) {
+        values.push_back(Fraction(e.At("top_level").At("overall").At(m.key)));
+      }
+      AddSpread(out, top_level, m.key, values);
+    }
+  }
   return out;
 }
 

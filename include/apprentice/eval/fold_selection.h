@@ -8,7 +8,8 @@
 /// `svm-hmm` result) is taken, and the chosen folds' held-out scores are
 /// pooled as EvaluateSegmentation pools them. So a choice among feature
 /// configurations can be reported without looking at the test folds
-/// (`apprentice results select`, docs/results.md section 1).
+/// (`apprentice results select`, docs/results.md section 1). SpreadOverRuns
+/// summarises repeated runs of one evaluation (`apprentice results spread`).
 ///
 /// @code
 ///   const io::JsonDocument a = io::ReadJsonFile("np-default.json"), b = ...;
@@ -62,5 +63,24 @@ struct FoldSelection {
 ///   `hmm_selection` table (a bare `svm-hmm` run). InvalidArgument for fewer
 ///   than one input.
 FoldSelection SelectPerFold(std::span<const io::JsonValue> evaluations);
+
+/// One score over several runs of the same evaluation (e.g. seed 000 section
+/// 9.1: ten random training sets per rate): its mean, sample std, min, max.
+struct ScoreSpread {
+  std::string level;   ///< The result's level or its top level.
+  std::string metric;  ///< "frame_accuracy", ..., "trial_accuracy" (top level).
+  MeanAndSpread spread;
+  double min = 0.0, max = 0.0;
+};
+struct RunSpread {
+  size_t runs = 0;
+  std::vector<ScoreSpread> scores;  ///< The level's headline scores, then the top level's.
+};
+/// The spread of the overall scores of `evaluations` (`apprentice results
+/// spread`). @throws InputError (at the file and JSON pointer) unless every
+///   input is a segmentation result of the same dataset, method, protocol and
+///   level, and either all or none has a top level (of the same name).
+///   InvalidArgument for no input.
+RunSpread SpreadOverRuns(std::span<const io::JsonValue> evaluations);
 
 }  // namespace apprentice::eval
