@@ -78,6 +78,29 @@ std::string MethodLabel(const io::JsonValue& root) {
       if (!offsets.empty()) parts.push_back("context " + offsets);
     }
   }
+  if (const auto hhmm = configuration->Find("hhmm"); hhmm && hhmm->is_object()) {
+    if (const auto e = hhmm->Find("emission");
+        e && e->String() != "gaussian-diag" && label == "hhmm") {
+      parts.push_back(e->String());
+    }
+    if (const auto n = hhmm->Find("iterations"); n && n->Int() > 0) {
+      parts.push_back(fmt::format("EM {}", n->Int()));
+    }
+    if (const auto semi = hhmm->Find("semi_supervised"); semi && semi->Bool()) {
+      parts.push_back("semi-supervised");
+    }
+    if (const auto n = hhmm->Find("primitive_states"); n && n->Int() > 1) {
+      parts.push_back(fmt::format("{} states per primitive", n->Int()));
+    }
+  }
+  if (const auto d = configuration->Find("downsampling"); d && d->is_object()) {
+    if (const auto r = d->Find("train_rate_hz"); r && r->Number() > 0) {
+      parts.push_back(fmt::format("train {} Hz", r->Number()));
+    }
+    if (const auto r = d->Find("test_rate_hz"); r && r->Number() > 0) {
+      parts.push_back(fmt::format("test {} Hz", r->Number()));
+    }
+  }
   if (const auto sub = configuration->Find("subsample"); sub && sub->Int() != 6) {
     parts.push_back(fmt::format("subsample {}", sub->Int()));
   }
