@@ -124,13 +124,15 @@ Run 'apprentice results COMMAND --help' for a command's options and examples.)")
   CLI::App* table = results->add_subcommand(
       "table", "Print result files (apprentice eval --json) as one Markdown table");
   table->footer(R"(Segmentation results show frame accuracy, edit score and F1@{10,25,50};
-classification results show accuracy and balanced accuracy; all in percent.
+two-level results (hhmm, hhmm-svm) also a second table with their top level's trial
+accuracy and scores; classification results show accuracy and balanced accuracy; all
+in percent.
 
 Examples:
   apprentice results table build/eval/results/*.json)");
   table->add_option("FILE", *files, "Result files")->required();
   table->callback([files] {
-    std::vector<std::string> segmentation;
+    std::vector<std::string> segmentation, top_level;
     std::vector<std::string> classification;
     for (const std::string& path : *files) {
       const io::JsonDocument doc = io::ReadJsonFile(path);
@@ -145,6 +147,14 @@ Examples:
             "{}| {} | {} | {} | {} | {} | {} |", head, Percent(overall, "frame_accuracy"),
             Percent(overall, "edit_score"), Percent(overall, "f1_10"), Percent(overall, "f1_25"),
             Percent(overall, "f1_50"), Seconds(root)));
+        if (const auto top = root.Find("top_level")) {
+          const io::JsonValue t = top->At("overall");
+          top_level.push_back(fmt::format(
+              "{}| {} above {} | {} | {} | {} | {} | {} | {} | {} |", head,
+              top->At("level").String(), root.At("level").String(), Percent(*top, "trial_accuracy"),
+              Percent(t, "frame_accuracy"), Percent(t, "edit_score"), Percent(t, "f1_10"),
+              Percent(t, "f1_25"), Percent(t, "f1_50"), Percent(overall, "frame_accuracy")));
+        }
       } else if (kind == "classification") {
         classification.push_back(fmt::format("{}| {} | {} | {} |", head,
                                              Percent(overall, "accuracy"),
@@ -159,6 +169,13 @@ Examples:
           "| dataset | method | protocol | accuracy | edit | F1@10 | F1@25 | F1@50 | seconds |\n");
       fmt::print("|---|---|---|---|---|---|---|---|---|\n");
       for (const auto& row : segmentation) fmt::print("{}\n", row);
+    }
+    if (!top_level.empty()) {
+      fmt::print(
+          "\nTwo-level methods, the top level:\n\n| dataset | method | protocol | level | trial "
+          "accuracy | accuracy | edit | F1@10 | F1@25 | F1@50 | lower level accuracy |\n");
+      fmt::print("|---|---|---|---|---|---|---|---|---|---|---|\n");
+      for (const auto& row : top_level) fmt::print("{}\n", row);
     }
     if (!classification.empty()) {
       if (!segmentation.empty()) fmt::print("\n");
