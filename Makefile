@@ -23,9 +23,11 @@ test: build
 demo: build
 	@bash scripts/demo.sh $(CLI)
 
-# The evaluation tables of docs/results.md on ../shared/data (skips absent datasets).
+# The evaluation tables of docs/results.md on ../shared/data (skips absent datasets),
+# then seed 000's experiments on the built-in demonstrator (and JIGSAWS when present).
 eval: build
 	@bash scripts/eval.sh $(CLI)
+	@bash scripts/eval-seed000.sh $(CLI)
 
 bench: build
 	@bash scripts/install-deps.sh --bench
