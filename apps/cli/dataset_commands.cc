@@ -84,7 +84,8 @@ Examples:
     bool force = false;
   };
   auto j = std::make_shared<JigsawsArgs>();
-  CLI::App* jig = import->add_subcommand("jigsaws", "Import one task of JIGSAWS");
+  CLI::App* jig =
+      import->add_subcommand("jigsaws", "Import one task of JIGSAWS, or every task present");
   jig->footer(
       R"(SRC is laid out as the shared copy (kinematics/<task>/*.csv.gz,
 transcriptions/<task>/*.txt, meta/meta_file_<Task>.txt) or as the original release
@@ -96,12 +97,20 @@ unlabelled), metadata task, skill_level, grs and grs_* from the meta file. A tri
 without a transcription (unless --include-unlabelled) or without a kinematics file is
 skipped: a warning names it and the summary counts it.
 
+--task all imports every task present under SRC (each in either layout; an absent task
+is skipped, a task folder without kinematics is an error) into one dataset jigsaws-all:
+ids keep the task prefix, level gesture has one vocabulary over all tasks (G1 is one
+label in every task), and level task labels every frame of a trial with its task
+(Knot_Tying, Needle_Passing, Suturing). The other options apply to every task.
+
 Examples:
   apprentice dataset import jigsaws ../shared/data/jigsaws --task knot_tying --out kt
+  apprentice dataset import jigsaws ../shared/data/jigsaws --task all --out jall
   apprentice dataset import jigsaws JIGSAWS/ --task Suturing --out su --include-unlabelled)");
   jig->add_option("SRC", j->src, "JIGSAWS folder")->required();
   jig->add_option("--task", j->options.task,
-                  "knot_tying, needle_passing or suturing (any case, '_' optional)")
+                  "knot_tying, needle_passing or suturing (any case, '_' optional), or all "
+                  "(every task present, one dataset with levels gesture and task)")
       ->required();
   jig->add_option("--out", j->out, "Dataset folder to write (new or empty)")->required();
   jig->add_flag("--include-unlabelled", j->options.include_unlabelled,
@@ -128,6 +137,15 @@ Examples:
     }
     WriteImported(context, d, j->out, j->force,
                   notes.empty() ? std::string() : fmt::format(" ({})", fmt::join(notes, ", ")));
+    if (!context.quiet && d.vocabularies().contains(io::kJigsawsTaskLevel)) {
+      // Under --task all: how many trials each task gave, in vocabulary order.
+      std::vector<std::string> counts;
+      for (const std::string& task : d.vocabulary(io::kJigsawsTaskLevel).names()) {
+        counts.push_back(
+            fmt::format("{} {}", task, d.Filter({.metadata = {{"task", task}}}).size()));
+      }
+      fmt::print("tasks: {}\n", fmt::join(counts, ", "));
+    }
   });
 
   // dataset import ts

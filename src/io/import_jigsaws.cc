@@ -102,7 +102,11 @@ struct JigsawsLayout {
   std::vector<std::string> extensions;  // Accepted kinematics file endings.
 };
 
-JigsawsLayout FindJigsawsLayout(const fs::path& root, const std::string& task) {
+// `root_may_be_task_folder` is false under --task all: there ROOT holds the
+// tasks, and a task found nowhere else must not fall back to ROOT's own
+// kinematics/AllGestures/ (another task's files).
+JigsawsLayout FindJigsawsLayout(const fs::path& root, const std::string& task,
+                                bool root_may_be_task_folder = true) {
   const std::string lower = Lower(task);
   JigsawsLayout layout;
   if (IsDirectory(root / "kinematics" / lower)) {
@@ -117,6 +121,7 @@ JigsawsLayout FindJigsawsLayout(const fs::path& root, const std::string& task) {
   }
   // The original release: ROOT/<Task>/..., or ROOT is the <Task> folder.
   for (const fs::path& task_dir : {root / task, root}) {
+    if (task_dir == root && !root_may_be_task_folder) break;
     if (IsDirectory(task_dir / "kinematics" / "AllGestures")) {
       layout.kinematics = task_dir / "kinematics" / "AllGestures";
       layout.transcriptions = task_dir / "transcriptions";
@@ -145,6 +150,126 @@ struct TrialData {
   std::vector<JigsawsSegment> segments;
 };
 
+// One task's files, listed before any kinematics is read.
+struct TaskFiles {
+  std::string task;  // The release's spelling.
+  JigsawsLayout layout;
+  std::vector<TrialFiles> trials;
+  std::map<std::string, JigsawsMeta> meta;
+  std::vector<std::string> without_kinematics;  // Transcriptions without kinematics.
+};
+
+// The release's spelling of `task` (any case, '_' optional), or nullopt.
+std::optional<std::string> FindTaskName(std::string_view task) {
+  std::string key;
+  for (char c : task) {
+    if (c != '_') key += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  }
+  for (const char* name : kJigsawsTasks) {
+    std::string candidate;
+    for (const char* p = name; *p != '\0'; ++p) {
+      if (*p != '_') candidate += static_cast<char>(std::tolower(static_cast<unsigned char>(*p)));
+    }
+    if (key == candidate) return name;
+  }
+  return std::nullopt;
+}
+
+bool IsAllTasks(std::string_view task) { return Lower(task) == kJigsawsAllTasks; }
+
+// The folder that shows a task is present under `root` (see
+// JigsawsTasksPresent), or nullopt.
+std::optional<fs::path> TaskEvidence(const fs::path& root, const std::string& task) {
+  const std::string lower = Lower(task);
+  for (const fs::path& p :
+       {root / "kinematics" / lower, root / "transcriptions" / lower, root / task}) {
+    if (IsDirectory(p)) return p;
+  }
+  return std::nullopt;
+}
+
+// ROOT's own name when ROOT is the release's <Task> folder (it has
+// kinematics/AllGestures/ and is named after a task), else nullopt.
+std::optional<std::string> RootTaskFolder(const fs::path& root) {
+  if (!IsDirectory(root / "kinematics" / "AllGestures")) return std::nullopt;
+  std::error_code ec;
+  fs::path p = fs::absolute(root, ec).lexically_normal();
+  if (ec) return std::nullopt;
+  if (p.filename().empty()) p = p.parent_path();  // "Knot_Tying/" -> "Knot_Tying".
+  return FindTaskName(p.filename().string());
+}
+
+// Lists one task's kinematics and transcriptions (in `layout`) and reads its
+// meta file; every problem goes to `problems`.
+TaskFiles ListTaskFiles(const std::string& task, JigsawsLayout where,
+                        const JigsawsImportOptions& options, Problems& problems) {
+  TaskFiles out;
+  out.task = task;
+  out.layout = std::move(where);
+  const JigsawsLayout& layout = out.layout;
+  std::vector<TrialFiles>& trials = out.trials;
+  // Kinematics files: one per trial, named <Task>_<S><NNN><ext>.
+  std::map<std::string, size_t> by_id;
+  for (const fs::path& p : SortedFiles(layout.kinematics)) {
+    const std::string name = p.filename().string();
+    std::optional<TrialName> trial;
+    for (const std::string& ext : layout.extensions) {
+      if (!trial) trial = ParseTrialFileName(name, task, ext);
+    }
+    if (!trial) {
+      problems.Add(Location{.file = p.string()},
+                   fmt::format("expected a kinematics file named {}_<subject A-Z><trial NNN>{}, "
+                               "found {}",
+                               task, layout.extensions.front(), QuoteFound(name)));
+      continue;
+    }
+    if (auto it = by_id.find(trial->id); it != by_id.end()) {
+      problems.Add(Location{.file = p.string()},
+                   fmt::format("expected one kinematics file for trial {}, found also {}",
+                               trial->id, trials[it->second].kinematics.string()));
+      continue;
+    }
+    by_id.emplace(trial->id, trials.size());
+    trials.push_back({std::move(*trial), p, std::nullopt});
+  }
+  // Transcriptions: optional per trial. One without a kinematics file is
+  // skipped like a kinematics file without a transcription (a partial copy of
+  // the release is still usable), named in a warning.
+  std::vector<std::string>& without_kinematics = out.without_kinematics;
+  if (IsDirectory(layout.transcriptions)) {
+    for (const fs::path& p : SortedFiles(layout.transcriptions)) {
+      const std::string name = p.filename().string();
+      auto trial = ParseTrialFileName(name, task, ".txt");
+      if (!trial) {
+        problems.Add(Location{.file = p.string()},
+                     fmt::format("expected a transcription named {}_<subject A-Z><trial NNN>.txt, "
+                                 "found {}",
+                                 task, QuoteFound(name)));
+        continue;
+      }
+      auto it = by_id.find(trial->id);
+      if (it == by_id.end()) {
+        without_kinematics.push_back(trial->id);
+        continue;
+      }
+      trials[it->second].transcription = p;
+    }
+  } else if (!options.include_unlabelled) {
+    problems.Add(Location{.file = layout.transcriptions.string()},
+                 "expected the folder of gesture transcriptions, found none (import without "
+                 "labels with the include-unlabelled option)");
+  }
+  std::map<std::string, JigsawsMeta>& meta = out.meta;
+  if (options.require_meta || Exists(layout.meta)) {
+    try {
+      meta = ParseJigsawsMeta(ReadInputFile(layout.meta.string()), layout.meta.string());
+    } catch (const InputError& e) {
+      problems.Add(e);
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -162,19 +287,20 @@ std::vector<Channel> JigsawsChannels() {
 }
 
 std::string JigsawsTaskName(std::string_view task) {
-  std::string key;
-  for (char c : task) {
-    if (c != '_') key += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  }
-  for (const char* name : kJigsawsTasks) {
-    std::string candidate;
-    for (const char* p = name; *p != '\0'; ++p) {
-      if (*p != '_') candidate += static_cast<char>(std::tolower(static_cast<unsigned char>(*p)));
-    }
-    if (key == candidate) return name;
-  }
+  if (auto name = FindTaskName(task)) return *name;
   throw InvalidArgument(fmt::format(
       "JIGSAWS task {}, expected knot_tying, needle_passing or suturing", QuoteFound(task)));
+}
+
+std::vector<std::string> JigsawsTasksPresent(const std::string& root) {
+  std::vector<std::string> present;
+  for (const char* task : kJigsawsTasks) {
+    if (TaskEvidence(fs::path(root), task)) present.emplace_back(task);
+  }
+  if (present.empty()) {
+    if (auto task = RootTaskFolder(fs::path(root))) present.push_back(*task);
+  }
+  return present;
 }
 
 TimeSeries ParseJigsawsKinematics(std::string_view text, const std::string& file,
@@ -374,98 +500,97 @@ std::map<std::string, JigsawsMeta> ParseJigsawsMeta(std::string_view text,
 }
 
 Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& options) {
-  const std::string task = JigsawsTaskName(options.task);
-  const JigsawsLayout layout = FindJigsawsLayout(fs::path(root), task);
+  const fs::path top(root);
+  const bool all = IsAllTasks(options.task);
   Problems problems;
-
-  // Kinematics files: one per trial, named <Task>_<S><NNN><ext>.
-  std::vector<TrialFiles> trials;
-  std::map<std::string, size_t> by_id;
-  for (const fs::path& p : SortedFiles(layout.kinematics)) {
-    const std::string name = p.filename().string();
-    std::optional<TrialName> trial;
-    for (const std::string& ext : layout.extensions) {
-      if (!trial) trial = ParseTrialFileName(name, task, ext);
+  std::vector<TaskFiles> tasks;
+  if (!all) {
+    std::optional<std::string> task = FindTaskName(options.task);
+    if (!task) {
+      throw InvalidArgument(fmt::format(
+          "JIGSAWS task {}, expected knot_tying, needle_passing or suturing (or all: every task "
+          "present)",
+          QuoteFound(options.task)));
     }
-    if (!trial) {
-      problems.Add(Location{.file = p.string()},
-                   fmt::format("expected a kinematics file named {}_<subject A-Z><trial NNN>{}, "
-                               "found {}",
-                               task, layout.extensions.front(), QuoteFound(name)));
-      continue;
-    }
-    if (auto it = by_id.find(trial->id); it != by_id.end()) {
-      problems.Add(Location{.file = p.string()},
-                   fmt::format("expected one kinematics file for trial {}, found also {}",
-                               trial->id, trials[it->second].kinematics.string()));
-      continue;
-    }
-    by_id.emplace(trial->id, trials.size());
-    trials.push_back({std::move(*trial), p, std::nullopt});
-  }
-  // Transcriptions: optional per trial. One without a kinematics file is
-  // skipped like a kinematics file without a transcription (a partial copy of
-  // the release is still usable), named in a warning.
-  std::vector<std::string> without_kinematics;
-  if (IsDirectory(layout.transcriptions)) {
-    for (const fs::path& p : SortedFiles(layout.transcriptions)) {
-      const std::string name = p.filename().string();
-      auto trial = ParseTrialFileName(name, task, ".txt");
-      if (!trial) {
-        problems.Add(Location{.file = p.string()},
-                     fmt::format("expected a transcription named {}_<subject A-Z><trial NNN>.txt, "
-                                 "found {}",
-                                 task, QuoteFound(name)));
+    tasks.push_back(ListTaskFiles(*task, FindJigsawsLayout(top, *task), options, problems));
+  } else {
+    // Every task present, in the release's order. A task with none of its
+    // folders is absent (skipped); one with a folder but no kinematics is an
+    // error naming that folder.
+    for (const char* task : kJigsawsTasks) {
+      std::optional<fs::path> evidence = TaskEvidence(top, task);
+      if (!evidence) continue;
+      std::optional<JigsawsLayout> layout;
+      try {
+        layout = FindJigsawsLayout(top, task, false);
+      } catch (const InputError&) {
+        problems.Add(Location{.file = evidence->string()},
+                     fmt::format("expected the {} kinematics in kinematics/{}/ (the shared copy) "
+                                 "or {}/kinematics/AllGestures/ (the original release), found "
+                                 "neither",
+                                 task, Lower(task), task));
         continue;
       }
-      auto it = by_id.find(trial->id);
-      if (it == by_id.end()) {
-        without_kinematics.push_back(trial->id);
-        continue;
-      }
-      trials[it->second].transcription = p;
+      tasks.push_back(ListTaskFiles(task, std::move(*layout), options, problems));
     }
-  } else if (!options.include_unlabelled) {
-    problems.Add(Location{.file = layout.transcriptions.string()},
-                 "expected the folder of gesture transcriptions, found none (import without "
-                 "labels with the include-unlabelled option)");
-  }
-  std::map<std::string, JigsawsMeta> meta;
-  if (options.require_meta || Exists(layout.meta)) {
-    try {
-      meta = ParseJigsawsMeta(ReadInputFile(layout.meta.string()), layout.meta.string());
-    } catch (const InputError& e) {
-      problems.Add(e);
+    if (tasks.empty() && problems.diagnostics.empty()) {
+      if (std::optional<std::string> task = RootTaskFolder(top)) {
+        tasks.push_back(ListTaskFiles(*task, FindJigsawsLayout(top, *task), options, problems));
+      }
+    }
+    if (tasks.empty() && problems.diagnostics.empty()) {
+      std::vector<std::string> looked_for;
+      for (const char* task : kJigsawsTasks) {
+        looked_for.push_back(fmt::format("kinematics/{}/", Lower(task)));
+        looked_for.push_back(fmt::format("{}/kinematics/AllGestures/", task));
+      }
+      ThrowInputError(Location{.file = root},
+                      fmt::format("expected at least one JIGSAWS task for --task all, found none "
+                                  "(looked for {}, and for the folder itself being a task folder "
+                                  "with kinematics/AllGestures/)",
+                                  Join(looked_for, ", ")));
     }
   }
   problems.ThrowIfAny();
 
-  std::vector<const TrialFiles*> selected;
-  std::vector<std::string> skipped;
-  for (const TrialFiles& t : trials) {
-    if (t.transcription || options.include_unlabelled) {
-      selected.push_back(&t);
-    } else {
-      skipped.push_back(t.name.id);
+  // One trial to read: its files and its task.
+  struct Selected {
+    const TrialFiles* files;
+    const TaskFiles* task;
+  };
+  std::vector<Selected> selected;
+  std::vector<std::string> skipped, without_kinematics;
+  for (const TaskFiles& task : tasks) {
+    std::vector<std::string> task_skipped;
+    for (const TrialFiles& t : task.trials) {
+      if (t.transcription || options.include_unlabelled) {
+        selected.push_back({&t, &task});
+      } else {
+        task_skipped.push_back(t.name.id);
+      }
     }
-  }
-  if (!skipped.empty()) {
-    LogTo(options.reporter, LogLevel::kWarning,
-          fmt::format("skipped {} trials without a transcription: {}", skipped.size(),
-                      Join(skipped, ", ")));
-  }
-  if (!without_kinematics.empty()) {
-    LogTo(options.reporter, LogLevel::kWarning,
-          fmt::format("skipped {} transcriptions without kinematics (in {}): {}",
-                      without_kinematics.size(), layout.kinematics.string(),
-                      Join(without_kinematics, ", ")));
+    if (!task_skipped.empty()) {
+      LogTo(options.reporter, LogLevel::kWarning,
+            fmt::format("skipped {} trials without a transcription: {}", task_skipped.size(),
+                        Join(task_skipped, ", ")));
+    }
+    if (!task.without_kinematics.empty()) {
+      LogTo(options.reporter, LogLevel::kWarning,
+            fmt::format("skipped {} transcriptions without kinematics (in {}): {}",
+                        task.without_kinematics.size(), task.layout.kinematics.string(),
+                        Join(task.without_kinematics, ", ")));
+    }
+    skipped.insert(skipped.end(), task_skipped.begin(), task_skipped.end());
+    without_kinematics.insert(without_kinematics.end(), task.without_kinematics.begin(),
+                              task.without_kinematics.end());
   }
   if (options.skipped != nullptr) *options.skipped = skipped;
   if (options.skipped_without_kinematics != nullptr) {
     *options.skipped_without_kinematics = without_kinematics;
   }
 
-  // Trials load in parallel; each keeps its own problems, merged in trial order.
+  // Trials load in parallel (all tasks in one loop); each keeps its own
+  // problems, merged in trial order.
   const auto n = static_cast<int64_t>(selected.size());
   std::vector<TrialData> data(selected.size());
   std::vector<std::vector<Diagnostic>> trial_problems(selected.size());
@@ -473,10 +598,11 @@ Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& optio
       n, 0,
       [&](int64_t i) {
         const auto k = static_cast<size_t>(i);
-        const TrialFiles& t = *selected[k];
+        const TrialFiles& t = *selected[k].files;
         try {
           const std::string file = t.kinematics.string();
-          data[k].kinematics = ParseJigsawsKinematics(ReadInputFile(file), file, layout.format);
+          data[k].kinematics =
+              ParseJigsawsKinematics(ReadInputFile(file), file, selected[k].task->layout.format);
           if (t.transcription) {
             const std::string tfile = t.transcription->string();
             data[k].segments = ParseJigsawsTranscription(ReadInputFile(tfile), tfile,
@@ -489,15 +615,20 @@ Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& optio
       ProgressOf(options.reporter, "importing", n));
   for (size_t k = 0; k < selected.size(); ++k) {
     for (const Diagnostic& d : trial_problems[k]) problems.diagnostics.push_back(d);
-    if (options.require_meta && !meta.contains(selected[k]->name.id)) {
-      problems.Add(Location{.file = layout.meta.string()},
-                   fmt::format("expected a line for trial {}, found none", selected[k]->name.id));
+    const TaskFiles& task = *selected[k].task;
+    if (options.require_meta && !task.meta.contains(selected[k].files->name.id)) {
+      problems.Add(
+          Location{.file = task.layout.meta.string()},
+          fmt::format("expected a line for trial {}, found none", selected[k].files->name.id));
     }
   }
   problems.ThrowIfAny();
 
-  // The vocabulary: the gestures of this task's transcriptions, by number
-  // (G1, G11, G12, ... -- numeric, not lexical, order).
+  // The vocabulary: the gestures of the transcriptions read, by number (G1,
+  // G11, G12, ... -- numeric, not lexical, order). Under --task all it is the
+  // union over the tasks: a gesture number is one label in every task (the
+  // JIGSAWS readme defines G1-G15 once for all three), which is what lets one
+  // model share G1, G11, ... between tasks (issue 16).
   std::set<int32_t> gestures;
   for (const TrialData& d : data) {
     for (const JigsawsSegment& s : d.segments) gestures.insert(s.gesture);
@@ -505,17 +636,29 @@ Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& optio
   LabelVocabulary vocabulary;
   std::map<int32_t, int32_t> id_of;
   for (int32_t g : gestures) id_of[g] = vocabulary.Add(fmt::format("G{}", g));
+  // The task level (--task all only): the tasks of the imported trials, in
+  // the release's order.
+  LabelVocabulary task_vocabulary;
+  std::map<std::string, int32_t> task_id;
+  if (all) {
+    for (const Selected& s : selected) {
+      if (!task_id.contains(s.task->task))
+        task_id[s.task->task] = task_vocabulary.Add(s.task->task);
+    }
+  }
 
   std::vector<Demonstration> demonstrations;
   demonstrations.reserve(selected.size());
   for (size_t k = 0; k < selected.size(); ++k) {
-    const TrialFiles& t = *selected[k];
+    const TrialFiles& t = *selected[k].files;
+    const TaskFiles& task = *selected[k].task;
     Demonstration d;
+    // The id keeps the release's task prefix, so ids are unique across tasks.
     d.id = t.name.id;
     d.subject = t.name.subject;
     d.trial = t.name.trial;
-    d.metadata["task"] = task;
-    if (auto it = meta.find(d.id); it != meta.end()) {
+    d.metadata["task"] = task.task;
+    if (auto it = task.meta.find(d.id); it != task.meta.end()) {
       d.metadata["skill_level"] = it->second.skill_level;
       d.metadata["grs"] = std::to_string(it->second.grs);
       for (size_t j = 0; j < JigsawsGrsKeys().size(); ++j) {
@@ -530,12 +673,20 @@ Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& optio
       std::fill(track.begin() + (s.first - 1), track.begin() + s.last, id_of.at(s.gesture));
     }
     d.labels.emplace("gesture", LabelTrack(std::move(track)));
+    if (all) {
+      // Every frame of a trial belongs to its task, also the frames no
+      // gesture covers: the task is known for the whole recording.
+      d.labels.emplace(kJigsawsTaskLevel, LabelTrack(std::vector<int32_t>(
+                                              static_cast<size_t>(frames), task_id.at(task.task))));
+    }
     d.streams.emplace_back("kinematics", std::move(*data[k].kinematics));
     demonstrations.push_back(std::move(d));
   }
   StreamDefinition def{"kinematics", JigsawsChannels(), kJigsawsRateHz};
-  return Dataset("jigsaws-" + Lower(task), {std::move(def)}, {{"gesture", std::move(vocabulary)}},
-                 std::move(demonstrations));
+  std::map<std::string, LabelVocabulary> levels = {{"gesture", std::move(vocabulary)}};
+  if (all) levels.emplace(kJigsawsTaskLevel, std::move(task_vocabulary));
+  return Dataset(all ? std::string(kJigsawsAllDatasetName) : "jigsaws-" + Lower(tasks[0].task),
+                 {std::move(def)}, std::move(levels), std::move(demonstrations));
 }
 
 }  // namespace apprentice::io

@@ -330,6 +330,216 @@ TEST(ImportersTest, AFolderInNeitherLayoutIsAnInputError) {
               ::testing::HasSubstr("expected a JIGSAWS folder with kinematics/knot_tying/"));
 }
 
+// --- JIGSAWS, every task (--task all) ---------------------------------------
+
+// The labels of one level as names ("" = unlabelled), to compare tracks of
+// datasets whose vocabularies differ.
+std::vector<std::string> LabelNames(const Dataset& d, size_t i, const std::string& level) {
+  std::vector<std::string> out;
+  const LabelVocabulary& vocabulary = d.vocabulary(level);
+  for (int32_t id : d[i].FindLabels(level)->labels()) {
+    out.push_back(id == kUnlabelled ? "" : vocabulary.names()[static_cast<size_t>(id)]);
+  }
+  return out;
+}
+
+std::vector<std::string> Ids(const Dataset& d) {
+  std::vector<std::string> ids;
+  for (const Demonstration& demo : d.demonstrations()) ids.push_back(demo.id);
+  return ids;
+}
+
+// Checks that every frame of every trial of `d` is labelled with its task at
+// level "task".
+void ExpectTaskLevel(const Dataset& d) {
+  for (size_t i = 0; i < d.size(); ++i) {
+    const std::vector<std::string> names = LabelNames(d, i, kJigsawsTaskLevel);
+    EXPECT_EQ(names.size(), static_cast<size_t>(d[i].primary_stream().num_frames()));
+    for (const std::string& name : names) EXPECT_EQ(name, d[i].metadata.at("task")) << d[i].id;
+  }
+}
+
+TEST(ImportersTest, FindsTheTasksPresentInEitherLayout) {
+  const std::vector<std::string> three = {"Knot_Tying", "Needle_Passing", "Suturing"};
+  EXPECT_EQ(JigsawsTasksPresent(kImport + "/jigsaws_all"), three);
+  EXPECT_EQ(JigsawsTasksPresent(kImport + "/jigsaws_a"), (std::vector<std::string>{"Knot_Tying"}));
+  EXPECT_EQ(JigsawsTasksPresent(kImport + "/jigsaws_b"), (std::vector<std::string>{"Knot_Tying"}));
+  // The release's task folder itself, with or without a trailing '/'.
+  EXPECT_EQ(JigsawsTasksPresent(kImport + "/jigsaws_b/Knot_Tying/"),
+            (std::vector<std::string>{"Knot_Tying"}));
+  TempDir tmp;
+  EXPECT_TRUE(JigsawsTasksPresent(tmp.path().string()).empty());
+  // A transcription folder alone makes its task present (and its import an error below).
+  tmp.Write("transcriptions/suturing/Suturing_B001.txt", "1 2 G1\n");
+  EXPECT_EQ(JigsawsTasksPresent(tmp.path().string()), (std::vector<std::string>{"Suturing"}));
+}
+
+TEST(ImportersTest, AllTasksGoIntoOneDatasetWithATaskLevel) {
+  std::vector<std::string> skipped;
+  Dataset d = ImportJigsaws(kImport + "/jigsaws_all", {.task = "all", .skipped = &skipped});
+  EXPECT_EQ(d.name(), "jigsaws-all");
+  // Tasks in the release's order, trials in theirs; Knot_Tying_B002 has no transcription.
+  EXPECT_EQ(Ids(d),
+            (std::vector<std::string>{"Knot_Tying_B001", "Knot_Tying_C001", "Needle_Passing_B001",
+                                      "Needle_Passing_C001", "Needle_Passing_D001", "Suturing_B001",
+                                      "Suturing_E001"}));
+  EXPECT_EQ(skipped, (std::vector<std::string>{"Knot_Tying_B002"}));
+  // Trial B001 of every task: distinct ids, one subject.
+  EXPECT_EQ(d.subjects(), (std::vector<std::string>{"B", "C", "D", "E"}));
+  EXPECT_EQ(d[2].subject, "B");
+  EXPECT_EQ(d[2].trial, 1);
+  // Two levels: one gesture vocabulary over the three tasks, by gesture number.
+  ASSERT_EQ(d.vocabularies().size(), 2u);
+  EXPECT_EQ(d.vocabulary("gesture").names(),
+            (std::vector<std::string>{"G1", "G2", "G3", "G4", "G11"}));
+  EXPECT_EQ(d.vocabulary(kJigsawsTaskLevel).names(),
+            (std::vector<std::string>{"Knot_Tying", "Needle_Passing", "Suturing"}));
+  ExpectTaskLevel(d);
+  // G1 is one label id in every task: Knot_Tying_C001 "1 3 G1", Needle_Passing_B001
+  // "1 3 G1", Suturing_B001 "1 2 G1".
+  const int32_t g1 = *d.vocabulary("gesture").Find("G1");
+  EXPECT_EQ(d[1].FindLabels("gesture")->labels()[0], g1);
+  EXPECT_EQ(d[2].FindLabels("gesture")->labels()[0], g1);
+  EXPECT_EQ(d[5].FindLabels("gesture")->labels()[0], g1);
+  EXPECT_EQ(LabelNames(d, 5, "gesture"),
+            (std::vector<std::string>{"G1", "G1", "G4", "G4", "G4", "G4"}));
+  // Metadata as a one-task import writes it, from each task's own meta file.
+  EXPECT_EQ(d[2].metadata.at("task"), "Needle_Passing");
+  EXPECT_EQ(d[2].metadata.at("grs"), "10");
+  EXPECT_EQ(d[6].metadata.at("task"), "Suturing");
+  EXPECT_EQ(d[6].metadata.at("skill_level"), "E");
+  // Any case of "all".
+  EXPECT_EQ(ImportJigsaws(kImport + "/jigsaws_all", {.task = "ALL"}).size(), d.size());
+}
+
+TEST(ImportersTest, AllTasksMatchTheirOneTaskImports) {
+  TempDir tmp;
+  const fs::path root = tmp.path() / "j";
+  CopyTree(kImport + "/jigsaws_all", root);
+  for (bool third : {true, false}) {
+    // Without the third task's folder: two tasks, the vocabularies without G4 and Suturing.
+    if (!third) fs::remove_all(root / "Suturing");
+    Dataset all = ImportJigsaws(root.string(), {.task = "all", .include_unlabelled = true});
+    EXPECT_EQ(all.vocabulary(kJigsawsTaskLevel).size(), third ? 3 : 2);
+    EXPECT_EQ(all.vocabulary("gesture").Find("G4").has_value(), third);
+    ExpectTaskLevel(all);
+    size_t next = 0;
+    for (const std::string& task : JigsawsTasksPresent(root.string())) {
+      Dataset one = ImportJigsaws(root.string(), {.task = task, .include_unlabelled = true});
+      EXPECT_EQ(one.vocabularies().size(), 1u);
+      for (size_t i = 0; i < one.size(); ++i, ++next) {
+        ASSERT_LT(next, all.size());
+        EXPECT_EQ(all[next].id, one[i].id);
+        EXPECT_EQ(all[next].subject, one[i].subject);
+        EXPECT_EQ(all[next].trial, one[i].trial);
+        EXPECT_EQ(all[next].metadata, one[i].metadata);
+        EXPECT_EQ(all[next].primary_stream().frames(), one[i].primary_stream().frames());
+        EXPECT_EQ(LabelNames(all, next, "gesture"), LabelNames(one, i, "gesture"));
+      }
+    }
+    EXPECT_EQ(next, all.size()) << "third task present: " << third;
+  }
+}
+
+TEST(ImportersTest, AllTasksLoadBackAndDoNotDependOnThreads) {
+  omp_set_num_threads(1);
+  Dataset one = ImportJigsaws(kImport + "/jigsaws_all", {.task = "all"});
+  omp_set_num_threads(3);
+  Dataset three = ImportJigsaws(kImport + "/jigsaws_all", {.task = "all"});
+  omp_set_num_threads(omp_get_num_procs());
+  TempDir tmp;
+  SaveDatasetFolder(three, tmp / "out");
+  Dataset back = LoadDataset(tmp / "out");
+  EXPECT_EQ(back.vocabularies(), one.vocabularies());
+  ASSERT_EQ(back.size(), one.size());
+  for (size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(back[i].id, one[i].id);
+    EXPECT_EQ(back[i].metadata, one[i].metadata);
+    EXPECT_EQ(back[i].primary_stream().frames(), one[i].primary_stream().frames());
+    EXPECT_EQ(back[i].labels, one[i].labels);
+    EXPECT_EQ(three[i].labels, one[i].labels);
+  }
+}
+
+TEST(ImportersTest, AllTasksTakeTheOptionsOfOneTask) {
+  TempDir tmp;
+  const fs::path root = tmp.path() / "j";
+  CopyTree(kImport + "/jigsaws_all", root);
+  // A trial without a transcription in two tasks: skipped in both, or kept.
+  fs::remove(root / "Suturing/transcriptions/Suturing_E001.txt");
+  std::vector<std::string> skipped;
+  EXPECT_EQ(ImportJigsaws(root.string(), {.task = "all", .skipped = &skipped}).size(), 6u);
+  EXPECT_EQ(skipped, (std::vector<std::string>{"Knot_Tying_B002", "Suturing_E001"}));
+  Dataset with = ImportJigsaws(root.string(), {.task = "all", .include_unlabelled = true});
+  ASSERT_EQ(with.size(), 8u);
+  EXPECT_EQ(LabelNames(with, 7, "gesture"), std::vector<std::string>(5, ""));
+  EXPECT_EQ(LabelNames(with, 7, kJigsawsTaskLevel), std::vector<std::string>(5, "Suturing"));
+  // A missing meta file: an error naming it, unless require_meta is off.
+  const fs::path meta = root / "meta/meta_file_Needle_Passing.txt";
+  fs::remove(meta);
+  EXPECT_THAT(InputErrorOf([&] { ImportJigsaws(root.string(), {.task = "all"}); }),
+              ::testing::HasSubstr(meta.string() + ":"));
+  Dataset no_meta = ImportJigsaws(root.string(), {.task = "all", .require_meta = false});
+  EXPECT_FALSE(no_meta[2].metadata.contains("grs"));
+  EXPECT_EQ(no_meta[0].metadata.at("grs"), "13");
+}
+
+TEST(ImportersTest, AllTasksNameTheBrokenFileOfAnyTask) {
+  TempDir tmp;
+  const fs::path root = tmp.path() / "j";
+  CopyTree(kImport + "/jigsaws_all", root);
+  // A bad transcription in the third task, a bad kinematics row in the
+  // second: both reported, in trial order, and nothing imported.
+  const fs::path bad_t = root / "Suturing/transcriptions/Suturing_B001.txt";
+  tmp.Write("j/Suturing/transcriptions/Suturing_B001.txt", "1 2 G1\n2 6 G4\n");
+  const fs::path bad_k = root / "kinematics/needle_passing/Needle_Passing_C001.csv";
+  fs::resize_file(bad_k, fs::file_size(bad_k) - 20);
+  std::vector<Diagnostic> diagnostics;
+  try {
+    ImportJigsaws(root.string(), {.task = "all"});
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& caught) {
+    diagnostics = caught.diagnostics();
+  }
+  ASSERT_EQ(diagnostics.size(), 2u);
+  EXPECT_EQ(diagnostics[0].where.file, bad_k.string());
+  EXPECT_EQ(diagnostics[1].where.file, bad_t.string());
+  EXPECT_EQ(diagnostics[1].where.line, 2);
+  // The one-task import of an intact task still works.
+  EXPECT_EQ(ImportJigsaws(root.string(), {.task = "knot_tying"}).size(), 2u);
+  // A task folder without its kinematics: an error naming the folder.
+  CopyTree(kImport + "/jigsaws_all", tmp.path() / "k");
+  fs::remove_all(tmp.path() / "k/Suturing/kinematics");
+  EXPECT_THAT(InputErrorOf([&] { ImportJigsaws((tmp.path() / "k").string(), {.task = "all"}); }),
+              ::testing::HasSubstr((tmp.path() / "k/Suturing").string() +
+                                   ": expected the Suturing kinematics in kinematics/suturing/ "
+                                   "(the shared copy) or Suturing/kinematics/AllGestures/"));
+  fs::remove_all(tmp.path() / "k/kinematics/needle_passing");
+  EXPECT_THAT(InputErrorOf([&] { ImportJigsaws((tmp.path() / "k").string(), {.task = "all"}); }),
+              ::testing::HasSubstr((tmp.path() / "k/transcriptions/needle_passing").string() +
+                                   ": expected the Needle_Passing kinematics"));
+}
+
+TEST(ImportersTest, AllTasksWithNoTaskPresentIsAnInputError) {
+  TempDir tmp;
+  const std::string message =
+      InputErrorOf([&] { ImportJigsaws(tmp.path().string(), {.task = "all"}); });
+  EXPECT_THAT(message, ::testing::HasSubstr(tmp.path().string() +
+                                            ": expected at least one JIGSAWS task for --task all, "
+                                            "found none (looked for kinematics/knot_tying/, "
+                                            "Knot_Tying/kinematics/AllGestures/, "));
+  EXPECT_THAT(message, ::testing::HasSubstr("Suturing/kinematics/AllGestures/"));
+  // The release's task folder itself is the one task.
+  Dataset d = ImportJigsaws(kImport + "/jigsaws_b/Knot_Tying", {.task = "all"});
+  EXPECT_EQ(d.name(), "jigsaws-all");
+  EXPECT_EQ(d.size(), 2u);
+  ExpectTaskLevel(d);
+  // An unknown task names "all" among the choices.
+  EXPECT_THAT(testing::InvalidArgumentMessage(
+                  [] { ImportJigsaws(kImport + "/jigsaws_all", {.task = "every"}); }),
+              ::testing::HasSubstr("expected knot_tying, needle_passing or suturing (or all"));
+}
+
 // --- Properties: random files read back exactly -----------------------------
 
 TEST(ImportersTest, RandomTranscriptionsCoverExactlyTheirFrames) {
@@ -388,6 +598,39 @@ TEST(ImportersTest, RealJigsawsCountsMatchSourceMd) {
       EXPECT_FALSE(d.vocabulary("gesture").Find("G7").has_value());
     }
   }
+}
+
+TEST(ImportersTest, RealJigsawsAllTasksCountsMatchSourceMd) {
+  const std::string root = kShared + "/jigsaws";
+  if (!fs::exists(root + "/kinematics/knot_tying")) GTEST_SKIP() << root << " is absent";
+  // SOURCE.md: Knot_Tying 36 trials (62,084 frames) + Needle_Passing 28 (90,848).
+  // Suturing is counted too where a copy adds it (its count is not in SOURCE.md).
+  const std::vector<std::string> tasks = JigsawsTasksPresent(root);
+  ASSERT_GE(tasks.size(), 2u);
+  EXPECT_EQ(tasks[0], "Knot_Tying");
+  EXPECT_EQ(tasks[1], "Needle_Passing");
+  std::vector<std::string> skipped;
+  Dataset d = ImportJigsaws(root, {.task = "all", .skipped = &skipped});
+  EXPECT_EQ(d.name(), "jigsaws-all");
+  EXPECT_EQ(d.vocabulary(kJigsawsTaskLevel).names(), tasks);
+  EXPECT_EQ(d.Filter({.metadata = {{"task", "Knot_Tying"}}}).size(), 36u);
+  EXPECT_EQ(d.Filter({.metadata = {{"task", "Needle_Passing"}}}).size(), 28u);
+  DatasetSummary s = Summarize(d);
+  const LevelSummary& task_level = s.levels[1];
+  ASSERT_EQ(task_level.level, kJigsawsTaskLevel);
+  EXPECT_EQ(task_level.unlabelled_frames, 0);
+  EXPECT_EQ(task_level.labels[0].frames, 62084);
+  EXPECT_EQ(task_level.labels[1].frames, 90848);
+  if (tasks.size() == 2) {
+    EXPECT_EQ(d.size(), 64u);
+    EXPECT_EQ(s.frames, 62084 + 90848);
+    EXPECT_EQ(skipped.size(), 15u);
+    // Knot_Tying's G1, G11-G15 and Needle_Passing's G1-G11 without G7: one vocabulary.
+    EXPECT_EQ(d.vocabulary("gesture").names(),
+              (std::vector<std::string>{"G1", "G2", "G3", "G4", "G5", "G6", "G8", "G9", "G10",
+                                        "G11", "G12", "G13", "G14", "G15"}));
+  }
+  EXPECT_EQ(d.subjects().size(), 8u);
 }
 
 }  // namespace

@@ -43,6 +43,22 @@ std::vector<Channel> JigsawsChannels();
 /// `KNOTTYING`). @throws InvalidArgument naming the three tasks otherwise.
 std::string JigsawsTaskName(std::string_view task);
 
+/// The `--task` value that imports every task present (any case).
+inline constexpr std::string_view kJigsawsAllTasks = "all";
+/// The dataset name of an import of every task.
+inline constexpr std::string_view kJigsawsAllDatasetName = "jigsaws-all";
+/// The label level that holds each trial's task (every task import only).
+inline constexpr const char* kJigsawsTaskLevel = "task";
+
+/// The tasks present under `root`, in the release's order (`Knot_Tying`,
+/// `Needle_Passing`, `Suturing`): a task is present when one of
+/// `kinematics/<task>/`, `transcriptions/<task>/` (the shared copy) or
+/// `<Task>/` (the original release) is a folder; when none is, `root` itself
+/// is the one task if it is named after a task and has
+/// `kinematics/AllGestures/`. Present does not mean valid: ImportJigsaws
+/// checks the files.
+std::vector<std::string> JigsawsTasksPresent(const std::string& root);
+
 /// How a kinematics file is written.
 enum class JigsawsKinematicsFormat {
   kCsv,         ///< A header row of 76 names, then comma-separated rows (the shared copy).
@@ -91,7 +107,9 @@ std::map<std::string, JigsawsMeta> ParseJigsawsMeta(std::string_view text, const
 
 /// Options of ImportJigsaws.
 struct JigsawsImportOptions {
-  std::string task = "knot_tying";  ///< Any spelling JigsawsTaskName accepts.
+  /// Any spelling JigsawsTaskName accepts, or `all` (kJigsawsAllTasks):
+  /// every task present (JigsawsTasksPresent).
+  std::string task = "knot_tying";
   /// Keep trials without a transcription, all frames unlabelled.
   bool include_unlabelled = false;
   bool require_meta = true;  ///< False: a missing meta file or row is no error.
@@ -117,9 +135,20 @@ struct JigsawsImportOptions {
 /// task's transcriptions by gesture number), metadata `task`, `skill_level`,
 /// `grs` and the six `grs_*` items. Trials load in parallel; the result does
 /// not depend on the thread count.
+///
+/// With `task` = `all`, every task present is imported into one dataset
+/// `jigsaws-all`, tasks in the release's order, each task's trials in their
+/// order, each task in its own layout. Ids keep the task prefix, so they are
+/// unique across tasks. Level `gesture` has one vocabulary over all tasks (the
+/// union of the gestures read, by number: G1 is one label in every task);
+/// level `task` (kJigsawsTaskLevel) labels every frame of a trial with its
+/// task (vocabulary: the tasks of the imported trials). Absent tasks are
+/// skipped; the options apply to every task.
 /// @throws InputError naming every bad file (in trial order), for a folder
-///   in neither layout, a file name that is not `<Task>_<S><NNN>`, a
-///   transcription without kinematics, or a trial missing from the meta file.
+///   in neither layout, a file name that is not `<Task>_<S><NNN>`, or a trial
+///   missing from the meta file; under `all`, for a task with a folder but
+///   no kinematics folder (naming that folder) and for no task present
+///   (naming what was looked for).
 /// @throws InvalidArgument for an unknown task.
 Dataset ImportJigsaws(const std::string& root, const JigsawsImportOptions& options = {});
 

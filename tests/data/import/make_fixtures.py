@@ -52,6 +52,44 @@ for index, (trial, (frames, lines)) in enumerate(TRIALS.items()):
 write(f"{HERE}/jigsaws_a/meta/meta_file_Knot_Tying.txt", meta_text())
 write(f"{HERE}/jigsaws_b/Knot_Tying/meta_file_Knot_Tying.txt", meta_text())
 
+# jigsaws_all: three tasks for --task all, Knot_Tying and Needle_Passing in the
+# shared layout (as ../shared/data/jigsaws), Suturing in the original one. Trial
+# B001 is in every task (the ids differ by the task prefix only); G1 and G11
+# occur in every task, G2 in two, G3 and G4 in one each.
+ALL_TASKS = {
+    "Knot_Tying": (False, TRIALS, META),
+    "Needle_Passing": (False, {
+        "B001": (7, ["1 3 G1", "4 7 G3"]),
+        "C001": (5, ["2 5 G11"]),
+        "D001": (4, ["1 4 G2"]),
+    }, {"B001": ("N", 10, [2, 2, 1, 2, 1, 2]), "C001": ("I", 18, [3, 3, 3, 3, 3, 3]),
+        "D001": ("E", 25, [5, 4, 4, 4, 4, 4])}),
+    "Suturing": (True, {
+        "B001": (6, ["1 2 G1", "3 6 G4"]),
+        "E001": (5, ["1 5 G11"]),
+    }, {"B001": ("N", 12, [2, 2, 2, 2, 2, 2]), "E001": ("E", 24, [4, 4, 4, 4, 4, 4])}),
+}
+index = 10
+for task, (original, trials, meta) in ALL_TASKS.items():
+    lower = task.lower()
+    for trial, (frames, lines) in trials.items():
+        index += 1
+        data = rows(index, frames)
+        name = f"{task}_{trial}"
+        if original:
+            write(f"{HERE}/jigsaws_all/{task}/kinematics/AllGestures/{name}.txt",
+                  "".join("     " + "     ".join(r) + "\n" for r in data))
+        else:
+            write(f"{HERE}/jigsaws_all/kinematics/{lower}/{name}.csv",
+                  ",".join(HEADER) + "\n" + "".join(",".join(r) + "\n" for r in data))
+        if lines is not None:
+            folder = f"{task}/transcriptions" if original else f"transcriptions/{lower}"
+            write(f"{HERE}/jigsaws_all/{folder}/{name}.txt", "".join(l + "\n" for l in lines))
+    meta_path = f"{task}/meta_file_{task}.txt" if original else f"meta/meta_file_{task}.txt"
+    write(f"{HERE}/jigsaws_all/{meta_path}",
+          "".join(f"{task}_{t}\t\t{s}\t{g}\t\t" + "\t".join(map(str, items)) + "\r\n"
+                  for t, (s, g, items) in meta.items()))
+
 write(f"{HERE}/ts/Tiny_TRAIN.ts", """#A made-up two-channel problem.
 #Two classes, three frames per series.
 @problemName Tiny
