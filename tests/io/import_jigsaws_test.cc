@@ -395,14 +395,15 @@ TEST(ImportersTest, AllTasksGoIntoOneDatasetWithATaskLevel) {
   EXPECT_EQ(d.vocabulary(kJigsawsTaskLevel).names(),
             (std::vector<std::string>{"Knot_Tying", "Needle_Passing", "Suturing"}));
   ExpectTaskLevel(d);
-  // G1 is one label id in every task: Knot_Tying_C001 "1 3 G1", Needle_Passing_B001
-  // "1 3 G1", Suturing_B001 "1 2 G1".
+  // G1 is one label id in every task: Knot_Tying_C001 "1 12 G1", Needle_Passing_B001
+  // "1 9 G1", Suturing_B001 "1 8 G1".
   const int32_t g1 = *d.vocabulary("gesture").Find("G1");
   EXPECT_EQ(d[1].FindLabels("gesture")->labels()[0], g1);
   EXPECT_EQ(d[2].FindLabels("gesture")->labels()[0], g1);
   EXPECT_EQ(d[5].FindLabels("gesture")->labels()[0], g1);
-  EXPECT_EQ(LabelNames(d, 5, "gesture"),
-            (std::vector<std::string>{"G1", "G1", "G4", "G4", "G4", "G4"}));
+  std::vector<std::string> suturing_b001(8, "G1");  // "1 8 G1", "9 26 G4".
+  suturing_b001.resize(26, "G4");
+  EXPECT_EQ(LabelNames(d, 5, "gesture"), suturing_b001);
   // Metadata as a one-task import writes it, from each task's own meta file.
   EXPECT_EQ(d[2].metadata.at("task"), "Needle_Passing");
   EXPECT_EQ(d[2].metadata.at("grs"), "10");
@@ -472,8 +473,8 @@ TEST(ImportersTest, AllTasksTakeTheOptionsOfOneTask) {
   EXPECT_EQ(skipped, (std::vector<std::string>{"Knot_Tying_B002", "Suturing_E001"}));
   Dataset with = ImportJigsaws(root.string(), {.task = "all", .include_unlabelled = true});
   ASSERT_EQ(with.size(), 8u);
-  EXPECT_EQ(LabelNames(with, 7, "gesture"), std::vector<std::string>(5, ""));
-  EXPECT_EQ(LabelNames(with, 7, kJigsawsTaskLevel), std::vector<std::string>(5, "Suturing"));
+  EXPECT_EQ(LabelNames(with, 7, "gesture"), std::vector<std::string>(24, ""));
+  EXPECT_EQ(LabelNames(with, 7, kJigsawsTaskLevel), std::vector<std::string>(24, "Suturing"));
   // A missing meta file: an error naming it, unless require_meta is off.
   const fs::path meta = root / "meta/meta_file_Needle_Passing.txt";
   fs::remove(meta);

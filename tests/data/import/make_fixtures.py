@@ -56,17 +56,22 @@ write(f"{HERE}/jigsaws_b/Knot_Tying/meta_file_Knot_Tying.txt", meta_text())
 # shared layout (as ../shared/data/jigsaws), Suturing in the original one. Trial
 # B001 is in every task (the ids differ by the task prefix only); G1 and G11
 # occur in every task, G2 in two, G3 and G4 in one each.
+# Trials are 12-30 frames long, enough for `eval` (its median filters span 7 frames).
 ALL_TASKS = {
-    "Knot_Tying": (False, TRIALS, META),
+    "Knot_Tying": (False, {
+        "B001": (30, ["2 10 G11", "11 24 G2", "25 29 G1"]),
+        "B002": (12, None),
+        "C001": (26, ["1 12 G1", "13 26 G11"]),
+    }, META),
     "Needle_Passing": (False, {
-        "B001": (7, ["1 3 G1", "4 7 G3"]),
-        "C001": (5, ["2 5 G11"]),
-        "D001": (4, ["1 4 G2"]),
+        "B001": (28, ["1 9 G1", "10 28 G3"]),
+        "C001": (24, ["2 14 G11", "15 24 G2"]),
+        "D001": (22, ["1 11 G2", "12 22 G1"]),
     }, {"B001": ("N", 10, [2, 2, 1, 2, 1, 2]), "C001": ("I", 18, [3, 3, 3, 3, 3, 3]),
         "D001": ("E", 25, [5, 4, 4, 4, 4, 4])}),
     "Suturing": (True, {
-        "B001": (6, ["1 2 G1", "3 6 G4"]),
-        "E001": (5, ["1 5 G11"]),
+        "B001": (26, ["1 8 G1", "9 26 G4"]),
+        "E001": (24, ["1 12 G11", "13 24 G2"]),
     }, {"B001": ("N", 12, [2, 2, 2, 2, 2, 2]), "E001": ("E", 24, [4, 4, 4, 4, 4, 4])}),
 }
 index = 10
