@@ -196,6 +196,17 @@ TEST(ImportersTest, MetaErrorsAreLocated) {
 
 // --- JIGSAWS trees ----------------------------------------------------------
 
+// The same demonstrations: ids, metadata, frames and label ids.
+void ExpectSameDemonstrations(const Dataset& a, const Dataset& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].id, b[i].id);
+    EXPECT_EQ(a[i].metadata, b[i].metadata);
+    EXPECT_EQ(a[i].primary_stream().frames(), b[i].primary_stream().frames());
+    EXPECT_EQ(a[i].labels, b[i].labels);
+  }
+}
+
 void ExpectFixtureDataset(const Dataset& d) {
   ASSERT_EQ(d.size(), 2u);  // B002 has no transcription.
   EXPECT_EQ(d.name(), "jigsaws-knot_tying");
@@ -234,13 +245,7 @@ TEST(ImportersTest, BothLayoutsGiveTheSameDataset) {
   Dataset a = ImportJigsaws(kImport + "/jigsaws_a", {.task = "Knot_Tying"});
   Dataset b = ImportJigsaws(kImport + "/jigsaws_b", {.task = "KNOT_TYING"});
   ExpectFixtureDataset(b);
-  ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(a[i].id, b[i].id);
-    EXPECT_EQ(a[i].metadata, b[i].metadata);
-    EXPECT_EQ(a[i].primary_stream().frames(), b[i].primary_stream().frames());
-    EXPECT_EQ(a[i].labels, b[i].labels);
-  }
+  ExpectSameDemonstrations(a, b);
   // The original release's task folder itself is also accepted.
   EXPECT_EQ(ImportJigsaws(kImport + "/jigsaws_b/Knot_Tying").size(), 2u);
 }
@@ -452,14 +457,8 @@ TEST(ImportersTest, AllTasksLoadBackAndDoNotDependOnThreads) {
   SaveDatasetFolder(three, tmp / "out");
   Dataset back = LoadDataset(tmp / "out");
   EXPECT_EQ(back.vocabularies(), one.vocabularies());
-  ASSERT_EQ(back.size(), one.size());
-  for (size_t i = 0; i < one.size(); ++i) {
-    EXPECT_EQ(back[i].id, one[i].id);
-    EXPECT_EQ(back[i].metadata, one[i].metadata);
-    EXPECT_EQ(back[i].primary_stream().frames(), one[i].primary_stream().frames());
-    EXPECT_EQ(back[i].labels, one[i].labels);
-    EXPECT_EQ(three[i].labels, one[i].labels);
-  }
+  ExpectSameDemonstrations(back, one);
+  ExpectSameDemonstrations(three, one);
 }
 
 TEST(ImportersTest, AllTasksTakeTheOptionsOfOneTask) {
