@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// `apprentice dataset init|check|import`.
+// `apprentice dataset init|check|import|generate`.
 
 #include <filesystem>
 #include <memory>
@@ -8,6 +8,7 @@
 #include <fmt/ranges.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/demonstrator/seed000.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/importers.h"
 #include "context.h"
@@ -185,6 +186,61 @@ Example:
   });
 }
 
+void AddGenerateCommands(CLI::App* dataset, Context& context) {
+  CLI::App* generate = dataset->add_subcommand(
+      "generate", "Write a dataset folder from a scenario of the built-in demonstrator");
+  generate->require_subcommand(1);
+  struct Seed000Args {
+    std::string out;
+    demonstrator::Seed000Options options;
+    bool force = false;
+  };
+  auto g = std::make_shared<Seed000Args>();
+  CLI::App* seed000 = generate->add_subcommand(
+      "seed000", "Seed 000 (Patel et al.): six objects, activities over 19 action primitives");
+  seed000->footer(
+      R"(A person at a table performs POUR, DRINK, SHIFT, HANDOVER, STIR and SHAKE with a mug,
+a bottle, a glass, a spoon, a box and a salt shaker, recorded as seed 000's hand-object
+tracker reports it (Table 2 at 30 Hz: stream tracking, 24 channels). Label levels
+primitive (19 action primitives) and activity (the activities, plus APPRH and RETRT,
+which belong to no activity). Per subject, every (activity, object) pair --repetitions
+times (trial = repetition, metadata split = train for the first half), then --chains
+recordings of --chain-length activities in a row. docs/demonstrator.md describes it.
+DIR is written atomically; an existing non-empty DIR is refused unless --force.
+Deterministic from --seed.
+
+Examples:
+  apprentice dataset generate seed000 --out seed000
+  apprentice dataset generate seed000 --out seed000-4u --subjects 4 --chains 4
+  apprentice eval seed000 --method hmm-network --level primitive --protocol split --features all)");
+  seed000->add_option("--out", g->out, "Dataset folder to write (new or empty)")->required();
+  seed000->add_option("--subjects", g->options.subjects, "Subjects s1 ... sN (seed 000 used one)")
+      ->check(CLI::Range(1, 4))
+      ->capture_default_str();
+  seed000
+      ->add_option("--repetitions", g->options.repetitions,
+                   "Repetitions of every (activity, object) pair per subject (seed 000: 4)")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  seed000
+      ->add_option("--chains", g->options.chains,
+                   "Per subject, recordings chaining several activities")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  seed000
+      ->add_option("--chain-length", g->options.chain_length,
+                   "Activities per chain (distinct objects)")
+      ->check(CLI::Range(2, 6))
+      ->capture_default_str();
+  seed000->add_option("--seed", g->options.seed, "Random seed")->capture_default_str();
+  seed000->add_flag("--force", g->force, "Replace an existing non-empty DIR");
+  seed000->callback([&context, g] {
+    CheckOutputFolder(g->out, g->force);
+    const Dataset d = demonstrator::GenerateSeed000(g->options);
+    WriteImported(context, d, g->out, g->force, fmt::format(", {} subjects", d.subjects().size()));
+  });
+}
+
 }  // namespace
 
 void AddDatasetCommands(CLI::App& app, Context& context) {
@@ -282,6 +338,7 @@ Examples:
   });
 
   AddImportCommands(dataset, context);
+  AddGenerateCommands(dataset, context);
 }
 
 }  // namespace apprentice::cli

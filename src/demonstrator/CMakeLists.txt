@@ -7,5 +7,6 @@ apprentice_add_module(demonstrator
     scripts.cc
     generator.cc
     generate_system.cc
+    seed000.cc
   DEPENDS apprentice::core apprentice::io apprentice::signal apprentice::pbd
   PRIVATE_DEPENDS fmt::fmt OpenMP::OpenMP_CXX)

@@ -22,20 +22,10 @@ constexpr int kFingers = 5;
 constexpr Eigen::Index kPressColumn = 5;
 constexpr Eigen::Index kQuatColumn = 10;
 
-// A first-order Gauss-Markov (Ornstein-Uhlenbeck) process sampled at dt:
-// stationary standard deviation `sd`, correlation time `tau`. It starts in
-// its stationary distribution, so statistics do not depend on the position
-// in the recording.
-class GaussMarkov {
- public:
-  GaussMarkov(double sd, double tau, double dt, Rng& rng)
-      : a_(std::exp(-dt / tau)), b_(sd * std::sqrt(1.0 - a_ * a_)), x_(sd * rng.Normal()) {}
-  double value() const { return x_; }
-  void Step(Rng& rng) { x_ = a_ * x_ + b_ * rng.Normal(); }
+}  // namespace
 
- private:
-  double a_, b_, x_;
-};
+GaussMarkov::GaussMarkov(double sd, double tau, double dt, Rng& rng)
+    : a_(std::exp(-dt / tau)), b_(sd * std::sqrt(1.0 - a_ * a_)), x_(sd * rng.Normal()) {}
 
 Eigen::Quaterniond SmallRotation(const Eigen::Vector3d& rotation_vector) {
   const double angle = rotation_vector.norm();
@@ -43,7 +33,9 @@ Eigen::Quaterniond SmallRotation(const Eigen::Vector3d& rotation_vector) {
   return AxisAngle(rotation_vector / angle, angle);
 }
 
-}  // namespace
+void ContinueSign(Eigen::Quaterniond& q, const Eigen::Quaterniond* previous) {
+  if (previous != nullptr ? q.dot(*previous) < 0 : q.w() < 0) q.coeffs() *= -1.0;
+}
 
 const std::vector<Channel>& GloveChannels() {
   static const std::vector<Channel> kChannels = {
@@ -143,7 +135,7 @@ SensorFrames MeasureHand(std::span<const HandState> truth, double rate_hz, const
     Eigen::Quaterniond q = AxisAngle(Eigen::Vector3d::UnitZ(), yaw_rate * t) * h.orientation *
                            alignment * SmallRotation(noise);
     q.normalize();
-    if (have_previous ? q.dot(previous) < 0 : q.w() < 0) q.coeffs() *= -1.0;
+    ContinueSign(q, have_previous ? &previous : nullptr);
     previous = q;
     have_previous = true;
     out.glove(f, kQuatColumn + 0) = q.w();

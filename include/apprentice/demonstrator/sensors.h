@@ -35,6 +35,28 @@ struct HandState {
   Fingers pressure{};                                               ///< Fingertip normal force, N.
 };
 
+/// A first-order Gauss-Markov (Ornstein-Uhlenbeck) process sampled at dt:
+/// stationary standard deviation `sd`, correlation time `tau`. It starts in
+/// its stationary distribution, so statistics do not depend on the position
+/// in the recording. @pre sd >= 0, tau > 0, dt > 0.
+class GaussMarkov {
+ public:
+  GaussMarkov(double sd, double tau, double dt, Rng& rng);
+  double value() const { return x_; }
+  void Step(Rng& rng) { x_ = a_ * x_ + b_ * rng.Normal(); }
+
+ private:
+  double a_, b_, x_;
+};
+
+/// The rotation by the rotation vector's length about its direction.
+Eigen::Quaterniond SmallRotation(const Eigen::Vector3d& rotation_vector);
+
+/// Flips `q` to the sign nearer `previous` (q and -q are the same rotation),
+/// or to w >= 0 when there is no previous frame: quaternion channels then
+/// have no jumps of sign.
+void ContinueSign(Eigen::Quaterniond& q, const Eigen::Quaterniond* previous);
+
 /// The "glove" stream's channels: bend_thumb ... bend_little (deg),
 /// press_thumb ... press_little (N), quat_w, quat_x, quat_y, quat_z.
 const std::vector<Channel>& GloveChannels();
