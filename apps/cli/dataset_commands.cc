@@ -189,7 +189,6 @@ Example:
 void AddGenerateCommands(CLI::App* dataset, Context& context) {
   CLI::App* generate = dataset->add_subcommand(
       "generate", "Write a dataset folder from a scenario of the built-in demonstrator");
-  generate->require_subcommand(1);
   struct Seed000Args {
     std::string out;
     demonstrator::Seed000Options options;
