@@ -1,0 +1,150 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// Training of the two-level hierarchical HMM (models/hhmm.h; seed 000 section
+/// 4.6): EM from unlabelled sequences, supervised (both levels labelled) and
+/// semi-supervised (activity labels only) EM, maximum-likelihood estimation
+/// from fully labelled frames, and stepwise online EM (seed 000 section 9.3 names
+/// online EM, Cappe and Moulines 2009, as future work).
+///
+/// Tied parameters: a shared primitive has one emission and one internal
+/// chain whatever its number of parents; its statistics are summed over the
+/// parents before the M-step, so after any update its parameters are still
+/// one set (HhmmCounts is shaped by primitives, not by slots).
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "apprentice/core/reporter.h"
+#include "apprentice/models/emissions.h"
+#include "apprentice/models/hhmm.h"
+
+namespace apprentice::train {
+
+/// One training sequence with optional labels (empty = unknown at every
+/// frame; otherwise one id or kUnlabelled per frame).
+template <models::EmissionModel E>
+struct HhmmSequence {
+  typename E::Sequence x;
+  std::vector<int32_t> activities;
+  std::vector<int32_t> primitives;
+};
+
+/// Which parameter groups EM updates.
+struct HhmmUpdate {
+  bool top = true;         ///< pi^2, A^2, top end.
+  bool activities = true;  ///< pi^1_k, A^1_k, A^1_k(., end).
+  bool primitives = true;  ///< The primitives' internal chains.
+  bool emission = true;
+};
+
+/// Options of HhmmEm.
+struct HhmmEmOptions {
+  int max_iterations = 100;
+  /// Stop when an update raises the log-likelihood by less than
+  /// tolerance * |log-likelihood|, or lowers it; negative: never early.
+  double tolerance = 1e-6;
+  /// true: the sequences' labels constrain the E-step (supervised or
+  /// semi-supervised EM); false: labels are ignored (unsupervised EM).
+  bool use_labels = true;
+  HhmmUpdate update;
+  /// Added to every structurally non-zero transition count (0 = maximum
+  /// likelihood); structural zeros stay zero.
+  double transition_pseudo_count = 0.0;
+  models::EmissionTrainingOptions emission;
+  Reporter* reporter = nullptr;  ///< Progress "hhmm-em", one unit per iteration.
+};
+
+/// Sufficient statistics of one E-step over some sequences.
+template <models::EmissionModel E>
+struct HhmmStatistics {
+  explicit HhmmStatistics(const models::Hhmm<E>& model)
+      : counts(models::HhmmCounts::Zero(model.structure())),
+        emission(model.emission().MakeAccumulator()) {}
+  void Merge(const HhmmStatistics& other);
+
+  models::HhmmCounts counts;
+  typename E::Accumulator emission;
+};
+
+/// The E-step over `sequences`, in a fixed number of contiguous chunks run in
+/// parallel (core/parallel.h) and merged in chunk order: bit-identical for any
+/// thread count. @throws InvalidArgument if a sequence is empty, its labels
+/// have another length or it is impossible under the model (with its labels).
+template <models::EmissionModel E>
+HhmmStatistics<E> HhmmExpectationStep(const models::Hhmm<E>& model,
+                                      std::span<const HhmmSequence<E>> sequences,
+                                      bool use_labels);
+
+/// The M-step: new parameters from `stats`, frozen groups (HhmmUpdate) and
+/// rows without data kept as they were; zeros stay zero.
+template <models::EmissionModel E>
+models::Hhmm<E> HhmmMaximizationStep(const models::Hhmm<E>& model, const HhmmStatistics<E>& stats,
+                                     const HhmmUpdate& update, double transition_pseudo_count,
+                                     const models::EmissionTrainingOptions& emission);
+
+template <models::EmissionModel E>
+struct HhmmEmResult {
+  models::Hhmm<E> model;
+  /// log p (with labels: log p(x, labels)) after k updates, k = 0, 1, ...
+  std::vector<double> log_likelihoods;
+  int updates = 0;
+  bool converged = false;
+};
+
+/// EM (Baum-Welch on the H-DBN).
+template <models::EmissionModel E>
+HhmmEmResult<E> HhmmEm(const models::Hhmm<E>& start, std::span<const HhmmSequence<E>> sequences,
+                       const HhmmEmOptions& options = {});
+
+/// Stepwise online EM (Liang and Klein 2009; Cappe and Moulines 2009): after
+/// sequence n the running statistics become
+///   s_n = (1 - eta_n) s_{n-1} + eta_n * s(sequence n),  eta_n = (n + offset)^(-decay)
+/// with decay in (0.5, 1] (Robbins-Monro conditions), then one M-step. The
+/// first update starts from the statistics of the start model's own
+/// expectation weighted by `prior_weight` sequences.
+struct HhmmOnlineEmOptions {
+  double decay = 0.7;
+  double offset = 2.0;
+  /// Sequences' worth of weight given to the start model (its parameters
+  /// as pseudo-statistics).
+  double prior_weight = 1.0;
+  bool use_labels = true;
+  HhmmUpdate update;
+  double transition_pseudo_count = 0.0;
+  models::EmissionTrainingOptions emission;
+};
+
+/// Online EM state: the model stays immutable; each Update returns the new one.
+template <models::EmissionModel E>
+class HhmmOnlineEm {
+ public:
+  /// @throws InvalidArgument unless 0.5 < decay <= 1, offset >= 0, prior_weight > 0.
+  HhmmOnlineEm(models::Hhmm<E> start, HhmmOnlineEmOptions options);
+  /// Adds one sequence; returns the updated model.
+  /// @throws InvalidArgument as HhmmExpectationStep (the state is then unchanged).
+  const models::Hhmm<E>& Update(const HhmmSequence<E>& sequence);
+  const models::Hhmm<E>& model() const;
+  int64_t updates() const;
+  /// The step size the next Update will use.
+  double next_step() const;
+};
+
+/// Maximum-likelihood parameters from sequences labelled at both levels at
+/// every frame (counts of the label runs; emissions from the frames of each
+/// primitive, pooled over its parents), the start of supervised EM.
+/// Structure (which primitives fill which slots) is taken from `structure`;
+/// a primitive run is assigned to the first slot of its activity naming that
+/// primitive. @throws InvalidArgument if a frame is unlabelled, a label pair
+///   names a primitive that its activity has no slot for, or a primitive
+///   has no frames.
+template <models::EmissionModel E>
+models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
+                                        std::span<const HhmmSequence<E>> sequences,
+                                        const E& emission_start,
+                                        const models::EmissionTrainingOptions& emission,
+                                        double transition_pseudo_count = 0.0);
+
+}  // namespace apprentice::train
