@@ -14,6 +14,7 @@ apprentice_add_module(io
     import_libras.cc
     archive.cc
     hmm_file.cc
+    hhmm_file.cc
     signal_file.cc
     sequence_input.cc
     hmm_results.cc

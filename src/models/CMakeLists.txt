@@ -4,6 +4,7 @@ apprentice_add_module(models
     any_hmm.cc
     hmm.cc
     emissions.cc
+    any_hhmm.cc
     online.cc
     emissions_full.cc
     emissions_discrete.cc

@@ -60,13 +60,22 @@ ClassifierPosteriorEmissionParameters ParametersOf(const ClassifierPosteriorEmis
 
 }  // namespace
 
+AnyEmission MakeEmission(const EmissionParameters& parameters) {
+  return std::visit([](const auto& emission) -> AnyEmission { return EmissionOf(emission); },
+                    parameters);
+}
+
+EmissionParameters EmissionParametersOf(const AnyEmission& emission) {
+  return std::visit([](const auto& e) -> EmissionParameters { return ParametersOf(e); }, emission);
+}
+
 AnyHmm MakeHmm(const HmmParameters& p) {
   return std::visit(
-      [&](const auto& emission) -> AnyHmm {
-        auto e = EmissionOf(emission);
-        return Hmm<decltype(e)>(StateChain(p.initial, p.transitions, p.exit), std::move(e));
+      [&](auto&& e) -> AnyHmm {
+        using E = std::decay_t<decltype(e)>;
+        return Hmm<E>(StateChain(p.initial, p.transitions, p.exit), std::move(e));
       },
-      p.emission);
+      MakeEmission(p.emission));
 }
 
 HmmParameters ToParameters(const AnyHmm& hmm, std::vector<std::string> state_names) {
@@ -81,9 +90,12 @@ HmmParameters ToParameters(const AnyHmm& hmm, std::vector<std::string> state_nam
 }
 
 FrameWidth FrameWidthOf(const AnyHmm& hmm) {
+  return std::visit([](const auto& h) { return FrameWidthOf(AnyEmission(h.emission())); }, hmm);
+}
+
+FrameWidth FrameWidthOf(const AnyEmission& emission) {
   return std::visit(
-      [](const auto& h) -> FrameWidth {
-        const auto& e = h.emission();
+      [](const auto& e) -> FrameWidth {
         if constexpr (requires { e.num_channels(); }) {
           return {e.num_channels(), "channels"};
         } else if constexpr (requires { e.num_symbols(); }) {
@@ -94,7 +106,7 @@ FrameWidth FrameWidthOf(const AnyHmm& hmm) {
           return {e.num_dimensions(), "dimensions"};
         }
       },
-      hmm);
+      emission);
 }
 
 std::string EmissionTypeName(const AnyHmm& hmm) { return EmissionKindName(hmm.index()); }

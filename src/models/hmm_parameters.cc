@@ -50,20 +50,25 @@ void CheckEmissionStates(const char* type, Eigen::Index found, Eigen::Index n) {
 
 std::string EmissionKindName(size_t index) { return std::string(kEmissionKindNames[index]); }
 
-std::optional<MemberProblem> ExitRowProblem(const HmmParameters& h) {
-  if (!h.exit) return std::nullopt;
-  const Eigen::Index n = h.num_states();
-  for (Eigen::Index i = 0; i < n; ++i) {
+std::optional<MemberProblem> ExitRowProblem(const Eigen::MatrixXd& transitions,
+                                            const Eigen::VectorXd& exit, std::string member,
+                                            std::string_view exit_name) {
+  for (Eigen::Index i = 0; i < transitions.rows(); ++i) {
     // The exit, then the row in index order, so that the check is reproducible.
-    double sum = (*h.exit)(i);
-    for (Eigen::Index j = 0; j < n; ++j) sum += h.transitions(i, j);
+    double sum = exit(i);
+    for (Eigen::Index j = 0; j < transitions.cols(); ++j) sum += transitions(i, j);
     if (std::abs(sum - 1.0) > kStochasticTolerance) {
-      return MemberProblem{"transmat", i,
-                           fmt::format("row sums to {:.12g} with exit {}, expected 1 (within {:g})",
-                                       sum - (*h.exit)(i), (*h.exit)(i), kStochasticTolerance)};
+      return MemberProblem{std::move(member), i,
+                           fmt::format("row sums to {:.12g} with {} {}, expected 1 (within {:g})",
+                                       sum - exit(i), exit_name, exit(i), kStochasticTolerance)};
     }
   }
   return std::nullopt;
+}
+
+std::optional<MemberProblem> ExitRowProblem(const HmmParameters& h) {
+  if (!h.exit) return std::nullopt;
+  return ExitRowProblem(h.transitions, *h.exit, "transmat", "exit");
 }
 
 std::string EmissionTypeName(const EmissionParameters& emission) {

@@ -4,6 +4,7 @@ apprentice_add_module(recognition
     action_grammar.cc
     classifier_hmm.cc
     gaussian_hmm_network.cc
+    hhmm_recognizer.cc
     evaluation.cc
     isolated.cc
     new_action.cc

@@ -34,6 +34,20 @@ using AnyHmm =
                  Hmm<ProductCategoricalEmission>, Hmm<ClassifierPosteriorEmission>>;
 static_assert(std::variant_size_v<AnyHmm> == std::variant_size_v<EmissionParameters>);
 
+/// The engine emission of any kind, in the same order (the emissions of
+/// AnyHmm's alternatives), for models that hold an emission without a plain
+/// chain (models/any_hhmm.h).
+using AnyEmission = std::variant<CategoricalEmission, GaussianDiagEmission, GaussianFullEmission,
+                                 GaussianMixtureDiagEmission, GaussianMixtureFullEmission,
+                                 ProductCategoricalEmission, ClassifierPosteriorEmission>;
+static_assert(std::variant_size_v<AnyEmission> == std::variant_size_v<EmissionParameters>);
+
+/// The engine emission of emission parameters.
+/// @throws InvalidArgument when the emission's own checks refuse them.
+AnyEmission MakeEmission(const EmissionParameters& parameters);
+/// The parameters of an engine emission (not validated here).
+EmissionParameters EmissionParametersOf(const AnyEmission& emission);
+
 /// The engine model of (validated) parameters; state names are not part of it.
 /// @throws InvalidArgument when the emission's own checks refuse the parameters.
 AnyHmm MakeHmm(const HmmParameters& parameters);
@@ -52,6 +66,7 @@ struct FrameWidth {
   std::string unit;  ///< "symbols", "channels", "classes" or "dimensions".
 };
 FrameWidth FrameWidthOf(const AnyHmm& hmm);
+FrameWidth FrameWidthOf(const AnyEmission& emission);
 
 /// The index in AnyHmm of the kind a model file names `name` ("gmm-diag"), or
 /// nullopt for a name that is none of them.

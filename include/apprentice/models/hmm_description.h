@@ -50,6 +50,12 @@ int FirstCols(const List& list) {
 /// exit(i) do not sum to 1 within kStochasticTolerance ("row sums to 0.5 with
 /// exit 0.25, expected 1 (within 1e-09)"); nullopt without exits or when all do.
 std::optional<MemberProblem> ExitRowProblem(const HmmParameters& h);
+/// The same for any chain with exits: the first row i of `transitions` whose
+/// entries and `exit`(i) do not sum to 1, at `member` (row i), the message
+/// naming the exit as `exit_name` ("row sums to 0.5 with end 0.25, ...").
+std::optional<MemberProblem> ExitRowProblem(const Eigen::MatrixXd& transitions,
+                                            const Eigen::VectorXd& exit, std::string member,
+                                            std::string_view exit_name);
 
 template <class A>
 void Describe(A& a, CategoricalEmissionParameters& e, Eigen::Index n) {

@@ -1,0 +1,653 @@
+// SPDX-License-Identifier: Apache-2.0
+// Two-level recognition with the HHMM of seed 000: structure from labels,
+// estimation, EM, decoding to both levels. Design notes: docs/hhmm.md.
+#include "apprentice/recognition/hhmm_recognizer.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+#include <set>
+#include <type_traits>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "apprentice/core/error.h"
+#include "apprentice/models/emissions.h"
+#include "apprentice/models/emissions_discrete.h"
+#include "apprentice/models/emissions_full.h"
+#include "apprentice/train/hhmm_training.h"
+#include "apprentice/train/initialize.h"
+#include "apprentice/train/restarts.h"
+
+namespace apprentice::recognition {
+
+namespace {
+
+// Start chain of a primitive of N > 1 production states (as the HMM
+// network's submodels, segmentation_methods.h): self-loop kStay, one step
+// forward, a small exit from inner states so a run shorter than the chain
+// stays possible, and the last state leaves with 1 - kStay.
+constexpr double kStay = 0.9;
+constexpr double kInnerExit = 0.01;
+// Largest symbol the discrete kinds read from a frame (a symbol count beyond
+// it would be an emission table of more than 2^24 columns).
+constexpr double kMaxSymbol = (1 << 24) - 1;
+
+models::StateChain PrimitiveChain(int states) {
+  if (states == 1) return models::SingleStatePrimitiveChain();
+  const Eigen::Index n = states;
+  Eigen::VectorXd initial = Eigen::VectorXd::Zero(n);
+  initial(0) = 1.0;
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd exit = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index q = 0; q < n; ++q) {
+    a(q, q) = kStay;
+    if (q + 1 < n) {
+      a(q, q + 1) = 1.0 - kStay - kInnerExit;
+      exit(q) = kInnerExit;
+    } else {
+      exit(q) = 1.0 - kStay;
+    }
+  }
+  return models::StateChain(std::move(initial), std::move(a), std::move(exit));
+}
+
+// --- observations: one trial's frames in the form the emission kind reads ---
+
+// The symbols of `frames` (whole numbers >= 0, NaN = missing): trial `trial`
+// is named in errors.
+models::SymbolMatrix SymbolsOf(ConstFramesView frames, size_t trial) {
+  models::SymbolMatrix out(frames.rows(), frames.cols());
+  for (Eigen::Index t = 0; t < frames.rows(); ++t) {
+    for (Eigen::Index c = 0; c < frames.cols(); ++c) {
+      const double v = frames(t, c);
+      if (std::isnan(v)) {
+        out(t, c) = -1;
+      } else if (v >= 0 && v <= kMaxSymbol && v == std::floor(v)) {
+        out(t, c) = static_cast<int32_t>(v);
+      } else {
+        throw InvalidArgument(fmt::format(
+            "trial {} frame {} column {} is {}, expected a symbol (a whole number in [0, {}]) or "
+            "NaN (missing)",
+            trial, t, c, v, static_cast<int64_t>(kMaxSymbol)));
+      }
+    }
+  }
+  return out;
+}
+
+template <class E>
+class Observed {
+ public:
+  using Sequence = typename E::Sequence;
+  static constexpr bool kFrames = std::is_same_v<Sequence, ConstFramesView>;
+  static constexpr bool kChannels = std::is_same_v<Sequence, models::ConstSymbolsView>;
+
+  Observed(ConstFramesView frames, size_t trial) : frames_(frames) {
+    if constexpr (!kFrames) {
+      symbols_ = SymbolsOf(frames, trial);
+      if (!kChannels && frames.cols() != 1) {
+        throw InvalidArgument(
+            fmt::format("trial {} has {} columns, expected 1 (one symbol per frame for {})", trial,
+                        frames.cols(), models::EmissionKindName(models::EmissionKindIndexOf<E>())));
+      }
+    }
+  }
+  Sequence Slice(int64_t start, int64_t length) const {
+    if constexpr (kFrames) {
+      return ConstFramesView(frames_.data() + start * frames_.cols(), length, frames_.cols());
+    } else if constexpr (kChannels) {
+      return models::ConstSymbolsView(symbols_.data() + start * symbols_.cols(), length,
+                                      symbols_.cols());
+    } else {
+      return Sequence(symbols_.data() + start, static_cast<size_t>(length));
+    }
+  }
+  Sequence All() const { return Slice(0, frames_.rows()); }
+  const models::SymbolMatrix& symbols() const { return symbols_; }
+
+ private:
+  ConstFramesView frames_;
+  models::SymbolMatrix symbols_;
+};
+
+// --- the layout ------------------------------------------------------------
+
+void CheckTracks(std::span<const LabelTrack> primitives, std::span<const LabelTrack> activities,
+                 const LabelVocabulary& primitive_vocabulary,
+                 const LabelVocabulary& activity_vocabulary) {
+  if (primitives.size() != activities.size()) {
+    throw InvalidArgument(
+        fmt::format("{} primitive tracks and {} activity tracks, expected one "
+                    "of each per trial",
+                    primitives.size(), activities.size()));
+  }
+  for (size_t i = 0; i < primitives.size(); ++i) {
+    if (primitives[i].num_frames() != activities[i].num_frames()) {
+      throw InvalidArgument(
+          fmt::format("trial {}: {} primitive labels and {} activity labels, "
+                      "expected one of each per frame",
+                      i, primitives[i].num_frames(), activities[i].num_frames()));
+    }
+    primitives[i].CheckIds(primitive_vocabulary.size());
+    activities[i].CheckIds(activity_vocabulary.size());
+  }
+}
+
+}  // namespace
+
+HhmmEmissionSpec ParseHhmmEmission(const std::string& text) {
+  const size_t colon = text.find(':');
+  const std::string name = text.substr(0, colon);
+  const auto kind = models::EmissionKindIndex(name);
+  const bool mixture = name == "gmm-diag" || name == "gmm-full";
+  if (kind && !mixture && colon == std::string::npos) return {*kind, 0};
+  if (kind && mixture && colon != std::string::npos) {
+    int64_t k = 0;
+    const char* begin = text.data() + colon + 1;
+    const char* end = text.data() + text.size();
+    auto [at, ec] = std::from_chars(begin, end, k);
+    if (ec == std::errc() && at == end && k >= 1 && k <= 1000) {
+      return {*kind, static_cast<Eigen::Index>(k)};
+    }
+  }
+  throw InvalidArgument(fmt::format(
+      "emission \"{}\", expected gaussian-diag, gaussian-full, gmm-diag:K or gmm-full:K (K "
+      "Gaussians per state, 1 to 1000), categorical, product-categorical or classifier-posterior",
+      text));
+}
+
+HhmmLayout HhmmLayoutFromLabels(std::span<const LabelTrack> primitives,
+                                std::span<const LabelTrack> activities,
+                                const LabelVocabulary& primitive_vocabulary,
+                                const LabelVocabulary& activity_vocabulary,
+                                const HhmmLayoutOptions& options) {
+  CheckTracks(primitives, activities, primitive_vocabulary, activity_vocabulary);
+  if (options.primitive_states < 1 || options.primitive_states > 1000) {
+    throw InvalidArgument(
+        fmt::format("{} primitive states, expected 1 to 1000", options.primitive_states));
+  }
+  const auto num_l = static_cast<size_t>(primitive_vocabulary.size());
+  const auto num_t = static_cast<size_t>(activity_vocabulary.size());
+  // seen[a][l]: frames labelled (l, a).
+  std::vector<std::vector<int64_t>> seen(num_t, std::vector<int64_t>(num_l, 0));
+  for (size_t i = 0; i < primitives.size(); ++i) {
+    for (int64_t t = 0; t < primitives[i].num_frames(); ++t) {
+      const int32_t l = primitives[i][t];
+      const int32_t a = activities[i][t];
+      if (l != kUnlabelled && a != kUnlabelled)
+        ++seen[static_cast<size_t>(a)][static_cast<size_t>(l)];
+    }
+  }
+  HhmmLayout out;
+  std::vector<int32_t> activity_of(num_t, -1);  // T label -> activity
+  std::vector<std::optional<int32_t>> free_label(num_t);
+  for (size_t a = 0; a < num_t; ++a) {
+    bool any = false;
+    for (size_t l = 0; l < num_l; ++l) any = any || seen[a][l] > 0;
+    if (!any) continue;
+    activity_of[a] = static_cast<int32_t>(out.activity_names.size());
+    const std::string& name = activity_vocabulary.Name(static_cast<int32_t>(a));
+    out.activity_names.push_back(name);
+    free_label[a] = primitive_vocabulary.Find(name);
+    if (free_label[a]) {
+      for (size_t l = 0; l < num_l; ++l) {
+        if (seen[a][l] > 0 && static_cast<int32_t>(l) != *free_label[a]) {
+          throw InvalidArgument(fmt::format(
+              "activity \"{}\" is named like a primitive, so it is a free primitive (seed 000 "
+              "section 5), but {} of its frames carry primitive \"{}\", expected only \"{}\"",
+              name, seen[a][l], primitive_vocabulary.Name(static_cast<int32_t>(l)), name));
+        }
+      }
+    }
+    out.free.push_back(free_label[a].has_value());
+  }
+  if (out.activity_names.empty()) {
+    throw InvalidArgument("no frame is labelled at both levels, expected at least one");
+  }
+  // Parents of each L label, and which labels are shared.
+  std::vector<int64_t> parents(num_l, 0);
+  for (size_t a = 0; a < num_t; ++a) {
+    for (size_t l = 0; l < num_l; ++l) parents[l] += seen[a][l] > 0 ? 1 : 0;
+  }
+  std::vector<bool> shared(num_l, false);
+  if (options.auto_shared) {
+    for (size_t l = 0; l < num_l; ++l) shared[l] = parents[l] >= 2;
+  } else {
+    for (const std::string& name : options.shared) {
+      const auto l = primitive_vocabulary.Find(name);
+      if (!l) {
+        throw InvalidArgument(
+            fmt::format("shared primitive \"{}\" is no label of the primitive "
+                        "level, expected one of its labels",
+                        name));
+      }
+      shared[static_cast<size_t>(*l)] = true;
+    }
+  }
+  // Primitives in L order; a label not shared gets one primitive per parent
+  // ("G3@Suturing" when it has several; a free primitive keeps its own name).
+  out.slots.resize(out.activity_names.size());
+  for (size_t l = 0; l < num_l; ++l) {
+    if (parents[l] == 0) continue;
+    const std::string& label = primitive_vocabulary.Name(static_cast<int32_t>(l));
+    std::optional<int32_t> one;
+    for (size_t a = 0; a < num_t; ++a) {
+      if (seen[a][l] == 0) continue;
+      const bool is_free = free_label[a].has_value();
+      if (!one || !shared[l]) {
+        one = static_cast<int32_t>(out.primitive_names.size());
+        out.primitive_names.push_back(
+            shared[l] || parents[l] == 1 || is_free
+                ? label
+                : fmt::format("{}@{}", label,
+                              out.activity_names[static_cast<size_t>(activity_of[a])]));
+        out.primitive_labels.push_back(label);
+      }
+      out.slots[static_cast<size_t>(activity_of[a])].push_back(*one);
+    }
+  }
+  std::vector<int> parent_count(out.primitive_names.size(), 0);
+  for (const auto& s : out.slots) {
+    std::set<int32_t> distinct(s.begin(), s.end());
+    for (int32_t p : distinct) ++parent_count[static_cast<size_t>(p)];
+  }
+  for (int c : parent_count) out.shared.push_back(c >= 2);
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// HhmmRecognizer
+
+struct HhmmRecognizer::State {
+  models::HhmmParameters parameters;
+  models::AnyHhmm model;
+  LabelVocabulary primitive_labels;
+  LabelVocabulary activity_labels;
+  std::vector<int32_t> label_of_primitive;  // primitive -> id in primitive_labels
+  io::Json report = io::Json::object();
+};
+
+HhmmRecognizer::HhmmRecognizer(std::shared_ptr<const State> state) : state_(std::move(state)) {}
+
+namespace {
+
+std::shared_ptr<HhmmRecognizer::State> StateOf(models::HhmmParameters parameters) {
+  models::Validate(parameters);
+  models::AnyHhmm model = models::MakeHhmm(parameters);
+  LabelVocabulary primitive_labels, activity_labels;
+  std::vector<int32_t> label_of_primitive;
+  for (const auto& p : parameters.primitives) {
+    label_of_primitive.push_back(primitive_labels.Add(p.label));
+  }
+  for (const auto& a : parameters.activities) activity_labels.Add(a.name);
+  return std::make_shared<HhmmRecognizer::State>(HhmmRecognizer::State{
+      std::move(parameters), std::move(model), std::move(primitive_labels),
+      std::move(activity_labels), std::move(label_of_primitive), io::Json::object()});
+}
+
+// The model's ids of every frame of the training trials.
+struct ModelLabels {
+  std::vector<std::vector<int32_t>> activities, primitives;
+};
+
+ModelLabels ModelIdsOf(const HhmmLayout& layout, std::span<const LabelTrack> primitives,
+                       std::span<const LabelTrack> activities,
+                       const LabelVocabulary& primitive_vocabulary,
+                       const LabelVocabulary& activity_vocabulary) {
+  std::map<std::string, int32_t> activity_id;
+  for (size_t k = 0; k < layout.activity_names.size(); ++k) {
+    activity_id[layout.activity_names[k]] = static_cast<int32_t>(k);
+  }
+  // (activity, L label) -> primitive, and the primitive of an L label that has one only.
+  std::map<std::pair<int32_t, std::string>, int32_t> primitive_of;
+  std::map<std::string, std::set<int32_t>> primitives_of_label;
+  for (size_t k = 0; k < layout.slots.size(); ++k) {
+    for (int32_t p : layout.slots[k]) {
+      primitive_of[{static_cast<int32_t>(k), layout.primitive_labels[static_cast<size_t>(p)]}] = p;
+      primitives_of_label[layout.primitive_labels[static_cast<size_t>(p)]].insert(p);
+    }
+  }
+  ModelLabels out;
+  for (size_t i = 0; i < primitives.size(); ++i) {
+    const int64_t n = primitives[i].num_frames();
+    std::vector<int32_t> k(static_cast<size_t>(n), kUnlabelled),
+        p(static_cast<size_t>(n), kUnlabelled);
+    for (int64_t t = 0; t < n; ++t) {
+      const int32_t a = activities[i][t];
+      const int32_t l = primitives[i][t];
+      if (a != kUnlabelled) {
+        const auto it = activity_id.find(activity_vocabulary.Name(a));
+        if (it != activity_id.end()) k[static_cast<size_t>(t)] = it->second;
+      }
+      if (l == kUnlabelled) continue;
+      const std::string& label = primitive_vocabulary.Name(l);
+      if (k[static_cast<size_t>(t)] != kUnlabelled) {
+        const auto it = primitive_of.find({k[static_cast<size_t>(t)], label});
+        if (it != primitive_of.end()) p[static_cast<size_t>(t)] = it->second;
+      } else if (const auto it = primitives_of_label.find(label);
+                 it != primitives_of_label.end() && it->second.size() == 1) {
+        // Without the activity, a label of one primitive still names it.
+        p[static_cast<size_t>(t)] = *it->second.begin();
+      }
+    }
+    out.activities.push_back(std::move(k));
+    out.primitives.push_back(std::move(p));
+  }
+  return out;
+}
+
+// The structure of `layout` with uniform parameters (the estimate replaces them).
+models::HhmmStructure UniformStructure(const HhmmLayout& layout, int primitive_states) {
+  std::vector<models::HhmmPrimitive> primitives;
+  for (const std::string& name : layout.primitive_names) {
+    primitives.push_back({name, PrimitiveChain(primitive_states)});
+  }
+  std::vector<models::HhmmActivity> activities;
+  for (size_t k = 0; k < layout.activity_names.size(); ++k) {
+    const auto n = static_cast<Eigen::Index>(layout.slots[k].size());
+    const double share = 1.0 / static_cast<double>(n + 1);
+    activities.push_back({layout.activity_names[k], layout.slots[k],
+                          Eigen::VectorXd::Constant(n, 1.0 / static_cast<double>(n)),
+                          Eigen::MatrixXd::Constant(n, n, share),
+                          Eigen::VectorXd::Constant(n, share)});
+  }
+  const auto k = static_cast<Eigen::Index>(activities.size());
+  models::NetworkGrammar top{Eigen::VectorXd::Constant(k, 1.0 / static_cast<double>(k)),
+                             Eigen::MatrixXd::Constant(k, k, 1.0 / static_cast<double>(k)),
+                             std::nullopt};
+  return models::HhmmStructure(std::move(primitives), std::move(activities), std::move(top));
+}
+
+// Runs of frames labelled at both levels (the estimate needs every frame labelled).
+struct Run {
+  size_t trial;
+  int64_t start, length;
+};
+std::vector<Run> LabelledRuns(const ModelLabels& ids) {
+  std::vector<Run> runs;
+  for (size_t i = 0; i < ids.primitives.size(); ++i) {
+    const auto n = static_cast<int64_t>(ids.primitives[i].size());
+    int64_t t = 0;
+    while (t < n) {
+      auto labelled = [&](int64_t u) {
+        return ids.primitives[i][static_cast<size_t>(u)] != kUnlabelled &&
+               ids.activities[i][static_cast<size_t>(u)] != kUnlabelled;
+      };
+      if (!labelled(t)) {
+        ++t;
+        continue;
+      }
+      int64_t end = t;
+      while (end < n && labelled(end)) ++end;
+      runs.push_back({i, t, end - t});
+      t = end;
+    }
+  }
+  return runs;
+}
+
+template <class E>
+std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> features,
+                                                const HhmmLayout& layout, const ModelLabels& ids,
+                                                const HhmmRecognizerOptions& o) {
+  std::vector<Observed<E>> observed;
+  for (size_t i = 0; i < features.size(); ++i) {
+    observed.emplace_back(
+        ConstFramesView(features[i].data(), features[i].rows(), features[i].cols()), i);
+  }
+  // Symbol counts from all training frames, so every primitive's start has the same alphabet.
+  train::StartOptions start;
+  start.topology = train::Topology::kLeftToRight;
+  start.init.seed = o.seed;
+  start.init.variance_floor = o.variance_floor;
+  start.components = std::max<Eigen::Index>(o.emission.components, 1);
+  if constexpr (!Observed<E>::kFrames) {
+    Eigen::Index channels = features.empty() ? 0 : features[0].cols();
+    std::vector<Eigen::Index> symbols(static_cast<size_t>(channels), 1);
+    for (const auto& x : observed) {
+      for (Eigen::Index c = 0; c < x.symbols().cols() && c < channels; ++c) {
+        if (x.symbols().rows() > 0) {
+          symbols[static_cast<size_t>(c)] = std::max<Eigen::Index>(
+              symbols[static_cast<size_t>(c)], x.symbols().col(c).maxCoeff() + 1);
+        }
+      }
+    }
+    start.symbols = *std::max_element(symbols.begin(), symbols.end());
+    if constexpr (Observed<E>::kChannels) start.channel_symbols = symbols;
+  }
+  const std::vector<Run> runs = LabelledRuns(ids);
+  // Per primitive, its labelled runs (maximal runs of one primitive inside a labelled run).
+  const size_t num_primitives = layout.primitive_names.size();
+  std::vector<std::vector<typename E::Sequence>> per_primitive(num_primitives);
+  std::vector<train::HhmmSequence<E>> estimate;
+  for (const Run& r : runs) {
+    const auto& p = ids.primitives[r.trial];
+    const auto& k = ids.activities[r.trial];
+    estimate.push_back({observed[r.trial].Slice(r.start, r.length),
+                        std::vector<int32_t>(k.begin() + r.start, k.begin() + r.start + r.length),
+                        std::vector<int32_t>(p.begin() + r.start, p.begin() + r.start + r.length)});
+    int64_t t = r.start;
+    while (t < r.start + r.length) {
+      int64_t end = t;
+      while (end < r.start + r.length && p[static_cast<size_t>(end)] == p[static_cast<size_t>(t)])
+        ++end;
+      per_primitive[static_cast<size_t>(p[static_cast<size_t>(t)])].push_back(
+          observed[r.trial].Slice(t, end - t));
+      t = end;
+    }
+  }
+  std::vector<E> parts;
+  for (size_t q = 0; q < num_primitives; ++q) {
+    try {
+      parts.push_back(
+          train::StartModel<E>(per_primitive[q], o.layout.primitive_states, start, 0).emission());
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(
+          fmt::format("primitive \"{}\": {}", layout.primitive_names[q], e.what()));
+    }
+  }
+  const E emission_start = Concatenate(std::span<const E>(parts));
+  models::EmissionTrainingOptions emission;
+  emission.variance_floor = o.variance_floor;
+  emission.pseudo_count = o.symbol_pseudo_count;
+  const models::HhmmStructure structure = UniformStructure(layout, o.layout.primitive_states);
+  models::Hhmm<E> model = train::EstimateHhmmFromLabels<E>(structure, estimate, emission_start,
+                                                           emission, o.transition_pseudo_count);
+  io::Json report;
+  report["trials"] = features.size();
+  report["labelled_runs"] = runs.size();
+  if (o.iterations > 0) {
+    std::vector<train::HhmmSequence<E>> sequences;
+    for (size_t i = 0; i < observed.size(); ++i) {
+      if (features[i].rows() == 0) continue;
+      sequences.push_back({observed[i].All(), ids.activities[i],
+                           o.semi_supervised ? std::vector<int32_t>() : ids.primitives[i]});
+    }
+    train::HhmmEmOptions em;
+    em.max_iterations = o.iterations;
+    em.tolerance = o.tolerance;
+    em.use_labels = true;
+    em.transition_pseudo_count = o.transition_pseudo_count;
+    em.emission = emission;
+    em.reporter = o.reporter;
+    train::HhmmEmResult<E> r = train::HhmmEm<E>(model, sequences, em);
+    io::Json trace = io::Json::array();
+    for (double ll : r.log_likelihoods) trace.push_back(io::FiniteNumber(ll, "log-likelihood"));
+    report["em"] = {{"updates", r.updates},
+                    {"converged", r.converged},
+                    {"semi_supervised", o.semi_supervised},
+                    {"log_likelihoods", std::move(trace)}};
+    model = std::move(r.model);
+  }
+  models::HhmmNames names{o.primitive_level, o.activity_level, layout.primitive_labels};
+  auto state = StateOf(models::ToHhmmParameters(models::AnyHhmm(std::move(model)), names));
+  state->report = std::move(report);
+  return state;
+}
+
+}  // namespace
+
+HhmmRecognizer HhmmRecognizer::Fit(std::span<const FrameMatrix> features,
+                                   std::span<const LabelTrack> primitives,
+                                   std::span<const LabelTrack> activities,
+                                   const LabelVocabulary& primitive_vocabulary,
+                                   const LabelVocabulary& activity_vocabulary,
+                                   const HhmmRecognizerOptions& options) {
+  if (features.size() != primitives.size()) {
+    throw InvalidArgument(fmt::format("{} feature trials and {} label tracks, expected one each",
+                                      features.size(), primitives.size()));
+  }
+  if (options.iterations < 0) {
+    throw InvalidArgument(fmt::format("{} EM iterations, expected 0 or more", options.iterations));
+  }
+  if (!(options.variance_floor > 0) || !std::isfinite(options.variance_floor)) {
+    throw InvalidArgument(
+        fmt::format("variance floor {}, expected a finite number > 0", options.variance_floor));
+  }
+  for (size_t i = 0; i < features.size(); ++i) {
+    if (features[i].rows() != primitives[i].num_frames()) {
+      throw InvalidArgument(fmt::format("trial {}: {} frames and {} labels, expected one per frame",
+                                        i, features[i].rows(), primitives[i].num_frames()));
+    }
+    if (features[i].cols() != features[0].cols()) {
+      throw InvalidArgument(fmt::format("trial {}: {} columns, expected {} (as trial 0)", i,
+                                        features[i].cols(), features[0].cols()));
+    }
+  }
+  if (options.emission.kind >= std::variant_size_v<models::AnyHhmm>) {
+    throw InvalidArgument(
+        fmt::format("emission kind {}, expected one of models::AnyHhmm", options.emission.kind));
+  }
+  const HhmmLayout layout = HhmmLayoutFromLabels(primitives, activities, primitive_vocabulary,
+                                                 activity_vocabulary, options.layout);
+  const ModelLabels ids =
+      ModelIdsOf(layout, primitives, activities, primitive_vocabulary, activity_vocabulary);
+  return HhmmRecognizer(
+      models::WithEmissionType(options.emission.kind, [&]<class E>(std::type_identity<E>) {
+        return std::shared_ptr<const State>(FitTyped<E>(features, layout, ids, options));
+      }));
+}
+
+HhmmRecognizer::HhmmRecognizer(models::HhmmParameters parameters)
+    : state_(StateOf(std::move(parameters))) {}
+
+const models::HhmmParameters& HhmmRecognizer::parameters() const { return state_->parameters; }
+const models::AnyHhmm& HhmmRecognizer::model() const { return state_->model; }
+const LabelVocabulary& HhmmRecognizer::primitive_labels() const { return state_->primitive_labels; }
+const LabelVocabulary& HhmmRecognizer::activity_labels() const { return state_->activity_labels; }
+const io::Json& HhmmRecognizer::fit_report() const { return state_->report; }
+
+models::FrameWidth HhmmRecognizer::frame_width() const {
+  return models::FrameWidthOf(models::MakeEmission(state_->parameters.emission));
+}
+
+namespace {
+
+// The production log-likelihoods of a trial under `h`, after checking its width.
+template <class E>
+models::LogLikelihoodMatrix Production(const models::Hhmm<E>& h, ConstFramesView frames,
+                                       const models::FrameWidth& width) {
+  const bool symbols = !Observed<E>::kFrames;
+  const Eigen::Index expected = Observed<E>::kFrames || Observed<E>::kChannels ? width.count : 1;
+  if (frames.cols() != expected) {
+    throw InvalidArgument(fmt::format("the trial has {} columns, expected {} ({})", frames.cols(),
+                                      expected,
+                                      symbols ? "symbols of the model's alphabet" : width.unit));
+  }
+  const Observed<E> x(frames, 0);
+  return h.ProductionLogLikelihoods(x.All());
+}
+
+}  // namespace
+
+HhmmDecoding HhmmRecognizer::Decode(ConstFramesView frames) const {
+  const State& s = *state_;
+  const models::FrameWidth width = frame_width();
+  HhmmDecoding out;
+  if (frames.rows() == 0) return out;
+  std::visit(
+      [&](const auto& h) {
+        const models::LogLikelihoodMatrix production = Production(h, frames, width);
+        const models::HhmmStructure& structure = h.structure();
+        const models::HhmmPath path = models::HhmmViterbi(structure, production);
+        if (path.product_states.empty()) {
+          throw InvalidArgument("the trial has probability 0 under the model (no path)");
+        }
+        const models::HhmmPosteriors post = models::HhmmForwardBackward(structure, production);
+        out.log_likelihood = post.log_likelihood;
+        out.path_log_probability = path.log_probability;
+        std::vector<int32_t> primitive(path.product_states.size());
+        std::vector<int32_t> activity(path.product_states.size());
+        for (size_t t = 0; t < primitive.size(); ++t) {
+          const models::HhmmProductState& ps =
+              structure.product_states()[static_cast<size_t>(path.product_states[t])];
+          primitive[t] = s.label_of_primitive[static_cast<size_t>(ps.primitive)];
+          activity[t] = ps.activity;
+        }
+        out.primitives = LabelTrack(std::move(primitive));
+        out.activities = LabelTrack(std::move(activity));
+        out.activity_posteriors = post.activities;
+        out.primitive_posteriors = FrameMatrix::Zero(frames.rows(), s.primitive_labels.size());
+        for (size_t p = 0; p < s.label_of_primitive.size(); ++p) {
+          out.primitive_posteriors.col(s.label_of_primitive[p]) +=
+              post.primitives.col(static_cast<Eigen::Index>(p));
+        }
+      },
+      s.model);
+  return out;
+}
+
+double HhmmRecognizer::LogLikelihood(ConstFramesView frames) const {
+  const models::FrameWidth width = frame_width();
+  if (frames.rows() == 0) return 0.0;
+  return std::visit(
+      [&](const auto& h) {
+        return models::HhmmLogLikelihood(h.structure(), Production(h, frames, width));
+      },
+      state_->model);
+}
+
+// ---------------------------------------------------------------------------
+// Datasets
+
+std::vector<FrameMatrix> HhmmFramesOf(const Dataset& dataset, std::span<const size_t> indices,
+                                      const std::string& stream) {
+  std::vector<FrameMatrix> out;
+  for (size_t i : indices) {
+    const Demonstration& d = dataset[i];
+    const TimeSeries& series = stream.empty() ? d.primary_stream() : d.stream(stream);
+    out.emplace_back(series.frames());
+  }
+  return out;
+}
+
+HhmmDatasetTrials HhmmTrialsOf(const Dataset& dataset, std::span<const size_t> indices,
+                               const std::string& stream, const std::string& primitive_level,
+                               const std::string& activity_level) {
+  dataset.vocabulary(primitive_level);
+  dataset.vocabulary(activity_level);
+  HhmmDatasetTrials out;
+  out.frames = HhmmFramesOf(dataset, indices, stream);
+  for (size_t i : indices) {
+    const Demonstration& d = dataset[i];
+    const LabelTrack* l = d.FindLabels(primitive_level);
+    const LabelTrack* t = d.FindLabels(activity_level);
+    if (l == nullptr || t == nullptr) {
+      throw InvalidArgument(
+          fmt::format("demonstration {} has no labels of level \"{}\", expected "
+                      "labels at both levels",
+                      d.id, l == nullptr ? primitive_level : activity_level));
+    }
+    out.primitives.push_back(*l);
+    out.activities.push_back(*t);
+    out.ids.push_back(d.id);
+  }
+  return out;
+}
+
+}  // namespace apprentice::recognition
