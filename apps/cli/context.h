@@ -25,6 +25,7 @@ void WriteJsonOutput(const std::string& path, const io::Json& json);
 void AddDatasetCommands(CLI::App& app, Context& context);
 void AddModelCommands(CLI::App& app, Context& context);
 void AddHmmCommands(CLI::App& app, Context& context);
+void AddHhmmCommands(CLI::App& app, Context& context);
 void AddFeaturesCommands(CLI::App& app, Context& context);
 void AddPrimitivesCommands(CLI::App& app, Context& context);
 void AddPbdCommands(CLI::App& app, Context& context);

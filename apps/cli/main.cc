@@ -117,6 +117,7 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   AddDatasetCommands(app, context);
   AddModelCommands(app, context);
   AddHmmCommands(app, context);
+  AddHhmmCommands(app, context);
   AddFeaturesCommands(app, context);
   AddPrimitivesCommands(app, context);
   AddPbdCommands(app, context);

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/io/hhmm_file.h"
 #include "apprentice/io/hmm_file.h"
 #include "apprentice/io/json.h"
 #include "apprentice/io/model_file.h"
@@ -16,6 +17,43 @@
 #include "paths.h"
 
 namespace apprentice::cli {
+
+namespace {
+
+// `model check` of an "hhmm" file: both levels, the counts, the shared and
+// free primitives, each activity's primitives.
+void CheckHhmm(const std::string& path, const std::string& json_out) {
+  const io::HhmmModelFile m = io::ReadHhmmModel(path);
+  const io::Json d = io::HhmmModelDescription(path, m);
+  if (json_out != "-") {
+    const models::HhmmParameters& h = m.hhmm;
+    const models::FrameWidth frame = models::FrameWidthOf(models::MakeEmission(h.emission));
+    fmt::print(
+        "{}: valid hhmm model (version {}), {} activities ({}) over {} primitives ({}), "
+        "{} production and {} product states, {} emission over {} {}\n",
+        path, m.header.version, h.activities.size(), h.activity_level, h.primitives.size(),
+        h.primitive_level, d["production_states"].get<int64_t>(),
+        d["product_states"].get<int64_t>(), models::EmissionTypeName(h.emission), frame.count,
+        frame.unit);
+    const auto list = [](const io::Json& names) {
+      std::string s;
+      for (const auto& n : names) s += (s.empty() ? "" : ", ") + n.get<std::string>();
+      return s.empty() ? std::string("none") : s;
+    };
+    fmt::print("shared primitives: {}\nfree primitives: {}\n", list(d["shared_primitives"]),
+               list(d["free_primitives"]));
+    for (const auto& a : h.activities) {
+      fmt::print("  {}: {}\n", a.name, list(d["activity_primitives"][a.name]));
+    }
+    fmt::print("written by apprentice {} ({}), command: {}\n",
+               m.header.provenance.apprentice_version, m.header.provenance.git_commit,
+               m.header.provenance.command_line.empty() ? "(library call)"
+                                                        : m.header.provenance.command_line);
+  }
+  if (!json_out.empty()) WriteJsonOutput(json_out, d);
+}
+
+}  // namespace
 
 void AddModelCommands(CLI::App& app, Context& /*context*/) {
   CLI::App* model = app.add_subcommand("model", "Inspect and validate model files");
@@ -29,18 +67,21 @@ Run 'apprentice model COMMAND --help' for a command's options and examples.)");
   check->footer(R"(Checks the format, version, kind and every parameter (shapes, finite values,
 stochastic rows within 1e-9, positive variances). Errors name the file and the JSON
 Pointer of the value, e.g.  model.json:/transmat/3: row sums to 0.97, expected 1.
+Kinds: hmm (from 'hmm fit'), hhmm (from 'hhmm fit': prints both levels, the counts, the
+shared and free primitives and each activity's primitives) and the pbd system files.
 
 Examples:
   apprentice model check model.json
+  apprentice model check hhmm.json
   apprentice model check model.json --json -)");
   check->add_option("FILE", *path, "Model file")->required();
   check->add_option("--json", *json_out,
                     "Write the description as JSON to FILE ('-' = stdout only)");
   check->callback([path, json_out] {
     RefuseInputsAsOutputs({{"--json", *json_out}}, {*path});
-    // The pbd system files (seed 003 models, confusion, settings) have their
-    // own reader; every other kind goes to the "hmm" reader, which rejects
-    // unknown kinds by name.
+    // The pbd system files (seed 003 models, confusion, settings) and the
+    // hhmm files have their own readers; every other kind goes to the "hmm"
+    // reader, which rejects unknown kinds by name.
     {
       const io::JsonDocument doc = io::ReadJsonFile(*path);
       if (io::PeekModelKind(doc.root()).rfind("pbd-", 0) == 0) {
@@ -51,6 +92,10 @@ Examples:
                                               {"kind", io::PeekModelKind(doc.root())},
                                               {"description", description}});
         }
+        return;
+      }
+      if (io::PeekModelKind(doc.root()) == "hhmm") {
+        CheckHhmm(*path, *json_out);
         return;
       }
     }
