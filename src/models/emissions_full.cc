@@ -319,11 +319,23 @@ void GaussianFullEmission::Accumulator::Add(const Sequence& x, const LogLikeliho
 }
 
 void GaussianFullEmission::Accumulator::Merge(const Accumulator& other) {
-  // Both sums must be centred on the same means.
-  APPRENTICE_DEMAND(other.emission_ == emission_ || other.emission_->means_ == emission_->means_);
+  APPRENTICE_DEMAND(other.weight_.size() == weight_.size() && other.sum_.cols() == sum_.cols());
   weight_ += other.weight_;
   sum_ += other.sum_;
   for (size_t i = 0; i < scatter_.size(); ++i) scatter_[i] += other.scatter_[i];
+  if (other.emission_ == emission_ || other.emission_->means_ == emission_->means_) return;
+  // Statistics of another emission (stepwise online EM merges those of successive
+  // models): re-centre them from its means mu_o onto ours mu. With z = x - mu_o
+  // and d = mu_o - mu: Sigma gamma (z + d) = S + W d and
+  // Sigma gamma (z + d)(z + d)^T = Q + S d^T + d S^T + W d d^T.
+  for (Eigen::Index i = 0; i < weight_.size(); ++i) {
+    const Eigen::RowVectorXd d = other.emission_->means_.row(i) - emission_->means_.row(i);
+    const Eigen::RowVectorXd s = other.sum_.row(i);
+    const double w = other.weight_(i);
+    sum_.row(i) += w * d;
+    scatter_[static_cast<size_t>(i)] +=
+        s.transpose() * d + d.transpose() * s + w * d.transpose() * d;
+  }
 }
 
 GaussianFullEmission GaussianFullEmission::Maximize(const Accumulator& acc,

@@ -51,6 +51,8 @@ class CategoricalEmission {
     explicit Accumulator(const CategoricalEmission& e);
     void Add(Sequence x, const LogLikelihoodMatrix& gamma);
     void Merge(const Accumulator& other);
+    /// Every statistic times `factor` (stepwise online EM, train/hhmm_training.h).
+    void Scale(double factor) { counts_ *= factor; }
     Eigen::VectorXd state_weights() const { return counts_.rowwise().sum(); }
     const Eigen::MatrixXd& counts() const { return counts_; }
 
@@ -98,6 +100,12 @@ class GaussianDiagEmission {
     explicit Accumulator(const GaussianDiagEmission& e);
     void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
     void Merge(const Accumulator& other);
+    /// Every statistic times `factor` (stepwise online EM, train/hhmm_training.h).
+    void Scale(double factor) {
+      weight_ *= factor;
+      sum_ *= factor;
+      sum_squares_ *= factor;
+    }
     Eigen::VectorXd state_weights() const { return weight_.rowwise().maxCoeff(); }
 
    private:
@@ -157,6 +165,13 @@ class GaussianMixtureDiagEmission {
     explicit Accumulator(const GaussianMixtureDiagEmission& e);
     void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
     void Merge(const Accumulator& other);
+    /// Every statistic times `factor` (stepwise online EM, train/hhmm_training.h).
+    void Scale(double factor) {
+      component_weight_ *= factor;
+      weight_ *= factor;
+      sum_ *= factor;
+      sum_squares_ *= factor;
+    }
     Eigen::VectorXd state_weights() const { return component_weight_.rowwise().sum(); }
 
    private:

@@ -58,6 +58,11 @@ class ProductCategoricalEmission {
     explicit Accumulator(const ProductCategoricalEmission& e);
     void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
     void Merge(const Accumulator& other);
+    /// Every statistic times `factor` (stepwise online EM, train/hhmm_training.h).
+    void Scale(double factor) {
+      weight_ *= factor;
+      for (Eigen::MatrixXd& c : counts_) c *= factor;
+    }
     /// Sigma_t gamma_ti over frames with at least one observed channel.
     Eigen::VectorXd state_weights() const { return weight_; }
     const std::vector<Eigen::MatrixXd>& counts() const { return counts_; }
@@ -111,6 +116,8 @@ class ClassifierPosteriorEmission {
     explicit Accumulator(const ClassifierPosteriorEmission& e);
     void Add(Sequence x, const LogLikelihoodMatrix& gamma);
     void Merge(const Accumulator& other);
+    /// Every statistic times `factor` (stepwise online EM, train/hhmm_training.h).
+    void Scale(double factor) { counts_ *= factor; }
     Eigen::VectorXd state_weights() const { return counts_.rowwise().sum(); }
     const Eigen::MatrixXd& counts() const { return counts_; }
 
@@ -172,6 +179,8 @@ class ScaledPosteriorEmission {
     explicit Accumulator(const ScaledPosteriorEmission& e);
     void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
     void Merge(const Accumulator& other);
+    /// Every statistic times `factor` (stepwise online EM, train/hhmm_training.h).
+    void Scale(double factor) { weight_ *= factor; }
     Eigen::VectorXd state_weights() const { return weight_; }
 
    private:

@@ -73,6 +73,8 @@ class GaussianFullEmission {
   /// covariance C = Sigma_mm - Sigma_mo Sigma_oo^-^1 Sigma_om; the frame adds x^ (x_o with x^_m
   /// filled in) to Sigmagammax and x^ x^^T + C (C in the missing block) to Sigmagammaxx^T.
   /// Hence the accumulator keeps a pointer to its emission, which must outlive it.
+  /// Merge takes the statistics of another emission of the same shape too,
+  /// re-centred onto this one's means (online EM merges those of successive models).
   /// Frames with every value missing carry no information and are skipped
   /// (their likelihood is 1 under any parameters).
   class Accumulator {
@@ -80,6 +82,12 @@ class GaussianFullEmission {
     explicit Accumulator(const GaussianFullEmission& e);
     void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
     void Merge(const Accumulator& other);
+    /// Every statistic times `factor` (stepwise online EM, train/hhmm_training.h).
+    void Scale(double factor) {
+      weight_ *= factor;
+      sum_ *= factor;
+      for (Eigen::MatrixXd& s : scatter_) s *= factor;
+    }
     /// Sigma_t gamma_ti over frames with at least one observed value.
     Eigen::VectorXd state_weights() const { return weight_; }
 
@@ -151,6 +159,11 @@ class GaussianMixtureFullEmission {
     explicit Accumulator(const GaussianMixtureFullEmission& e);
     void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
     void Merge(const Accumulator& other);
+    /// Every statistic times `factor` (stepwise online EM, train/hhmm_training.h).
+    void Scale(double factor) {
+      component_weight_ *= factor;
+      components_.Scale(factor);
+    }
     Eigen::VectorXd state_weights() const { return component_weight_.rowwise().sum(); }
 
    private:
