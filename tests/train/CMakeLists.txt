@@ -6,4 +6,5 @@ apprentice_add_test(train_test
     selection_test.cc
     initialize_test.cc
     restarts_test.cc
+    hhmm_training_test.cc
   DEPENDS apprentice::train OpenMP::OpenMP_CXX)

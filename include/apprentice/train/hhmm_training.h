@@ -14,6 +14,8 @@
 /// one set (HhmmCounts is shaped by primitives, not by slots).
 
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -64,6 +66,8 @@ struct HhmmStatistics {
       : counts(models::HhmmCounts::Zero(model.structure())),
         emission(model.emission().MakeAccumulator()) {}
   void Merge(const HhmmStatistics& other);
+  /// Every statistic (counts, log-likelihood, emission) times `factor`.
+  void Scale(double factor);
 
   models::HhmmCounts counts;
   typename E::Accumulator emission;
@@ -75,8 +79,7 @@ struct HhmmStatistics {
 /// have another length or it is impossible under the model (with its labels).
 template <models::EmissionModel E>
 HhmmStatistics<E> HhmmExpectationStep(const models::Hhmm<E>& model,
-                                      std::span<const HhmmSequence<E>> sequences,
-                                      bool use_labels);
+                                      std::span<const HhmmSequence<E>> sequences, bool use_labels);
 
 /// The M-step: new parameters from `stats`, frozen groups (HhmmUpdate) and
 /// rows without data kept as they were; zeros stay zero.
@@ -130,6 +133,17 @@ class HhmmOnlineEm {
   int64_t updates() const;
   /// The step size the next Update will use.
   double next_step() const;
+  /// The running statistics s_n (empty before the first Update).
+  const std::optional<HhmmStatistics<E>>& statistics() const;
+
+ private:
+  // The start model on the heap: the running emission statistics are made
+  // from its emission (they keep a pointer to it), whatever moves this object.
+  std::shared_ptr<const models::Hhmm<E>> start_;
+  models::Hhmm<E> model_;
+  HhmmOnlineEmOptions options_;
+  std::optional<HhmmStatistics<E>> statistics_;
+  int64_t updates_ = 0;
 };
 
 /// Maximum-likelihood parameters from sequences labelled at both levels at
@@ -142,9 +156,9 @@ class HhmmOnlineEm {
 ///   has no frames.
 template <models::EmissionModel E>
 models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
-                                        std::span<const HhmmSequence<E>> sequences,
-                                        const E& emission_start,
-                                        const models::EmissionTrainingOptions& emission,
-                                        double transition_pseudo_count = 0.0);
+                                       std::span<const HhmmSequence<E>> sequences,
+                                       const E& emission_start,
+                                       const models::EmissionTrainingOptions& emission,
+                                       double transition_pseudo_count = 0.0);
 
 }  // namespace apprentice::train
