@@ -82,7 +82,13 @@ HhmmStatistics<E> HhmmExpectationStep(const models::Hhmm<E>& model,
                                       std::span<const HhmmSequence<E>> sequences, bool use_labels);
 
 /// The M-step: new parameters from `stats`, frozen groups (HhmmUpdate) and
-/// rows without data kept as they were; zeros stay zero.
+/// rows without data kept as they were; zeros stay zero. Each distribution is
+/// its counts normalised: pi^2, rows of [A^2 | end], pi^1_k, rows of
+/// [A^1_k | A^1_k(., end)], and each primitive's initial and rows of
+/// [transitions | exit] from its counts summed over its parents (the tie);
+/// the emission by its Maximize. transition_pseudo_count is added to the
+/// counts of every structural non-zero (initials, transitions, ends, exits).
+/// @throws InvalidArgument if transition_pseudo_count is negative or not finite.
 template <models::EmissionModel E>
 models::Hhmm<E> HhmmMaximizationStep(const models::Hhmm<E>& model, const HhmmStatistics<E>& stats,
                                      const HhmmUpdate& update, double transition_pseudo_count,
@@ -105,14 +111,26 @@ HhmmEmResult<E> HhmmEm(const models::Hhmm<E>& start, std::span<const HhmmSequenc
 /// Stepwise online EM (Liang and Klein 2009; Cappe and Moulines 2009): after
 /// sequence n the running statistics become
 ///   s_n = (1 - eta_n) s_{n-1} + eta_n * s(sequence n),  eta_n = (n + offset)^(-decay)
-/// with decay in (0.5, 1] (Robbins-Monro conditions), then one M-step. The
-/// first update starts from the statistics of the start model's own
-/// expectation weighted by `prior_weight` sequences.
+/// with decay in (0.5, 1] (Robbins-Monro conditions), n = 1, 2, ..., then one
+/// M-step (HhmmMaximizationStep) on s_n.
+///
+/// The prior s_0 is the start model's own E-step on the first sequence,
+/// weighted as `prior_weight` sequences: s_0 = prior_weight * s(sequence 1;
+/// start). Why not the start parameters turned into expected counts: that
+/// needs, for the emission, statistics whose M-step gives the start emission
+/// back, which the Accumulator interface cannot express for the mixtures
+/// (their responsibilities are recomputed from frames) and the classifier
+/// emissions, and for the transitions an expected sequence length, which a
+/// top level without end probabilities does not define. The E-step is
+/// defined for every emission, and it makes the first update one batch EM
+/// step on the first sequence (without pseudo-counts, whatever prior_weight):
+/// the statistics start from
+/// data, not from an arbitrary s_0. Parameters without data in sequence 1
+/// keep the start values until a sequence brings data for them.
 struct HhmmOnlineEmOptions {
   double decay = 0.7;
   double offset = 2.0;
-  /// Sequences' worth of weight given to the start model (its parameters
-  /// as pseudo-statistics).
+  /// Sequences' worth of weight of the prior s_0 (see above).
   double prior_weight = 1.0;
   bool use_labels = true;
   HhmmUpdate update;
@@ -124,7 +142,8 @@ struct HhmmOnlineEmOptions {
 template <models::EmissionModel E>
 class HhmmOnlineEm {
  public:
-  /// @throws InvalidArgument unless 0.5 < decay <= 1, offset >= 0, prior_weight > 0.
+  /// @throws InvalidArgument unless 0.5 < decay <= 1, offset >= 0 (finite),
+  ///   prior_weight > 0 (finite) and transition_pseudo_count >= 0.
   HhmmOnlineEm(models::Hhmm<E> start, HhmmOnlineEmOptions options);
   /// Adds one sequence; returns the updated model.
   /// @throws InvalidArgument as HhmmExpectationStep (the state is then unchanged).
@@ -151,9 +170,23 @@ class HhmmOnlineEm {
 /// primitive, pooled over its parents), the start of supervised EM.
 /// Structure (which primitives fill which slots) is taken from `structure`;
 /// a primitive run is assigned to the first slot of its activity naming that
-/// primitive. @throws InvalidArgument if a frame is unlabelled, a label pair
-///   names a primitive that its activity has no slot for, or a primitive
-///   has no frames.
+/// primitive. A frame labelled at one level only is completed when that
+/// label names a free primitive (APPRH, RETRT: its activity of one slot).
+/// The counts, per sequence: the first activity and its first slot; a change
+/// of activity label ends the activity (from its slot) and the primitive,
+/// and counts A^2; a change of slot within an activity counts A^1_k; a
+/// single-state primitive lasting L frames in a slot counts L - 1 slot
+/// self-transitions (seed 000 eq. 5); the last frame ends every level when
+/// the top level has end probabilities (else the sequence is a cut-off
+/// stream). A primitive of Q > 1 production states has latent internal
+/// states: each of its runs is one instance cut into Q equal parts in order
+/// (the flat start of a left-to-right sub-chain), internal counts where
+/// `structure` has zeros being dropped. Rows without data keep the values of
+/// `structure`; its zeros stay zero.
+/// @throws InvalidArgument if a frame is unlabelled, a label pair names a
+///   primitive that its activity has no slot for, the labels need a
+///   transition (or start, or end) that `structure` gives probability 0, or
+///   a primitive has no frames; errors name the sequence and the frame.
 template <models::EmissionModel E>
 models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
                                        std::span<const HhmmSequence<E>> sequences,
