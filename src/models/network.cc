@@ -21,8 +21,10 @@ void CheckDistribution(const Eigen::Ref<const Eigen::VectorXd>& p, const std::st
   }
 }
 
+}  // namespace
+
 // The grammar's shapes, entries and row sums (tolerance as StateChain's).
-void CheckGrammar(const NetworkGrammar& g, Eigen::Index k, const char* what) {
+void CheckGrammar(const NetworkGrammar& g, Eigen::Index k, const std::string& what) {
   if (g.initial.size() != k) {
     throw InvalidArgument(fmt::format("{} grammar has {} initial probabilities, expected {}", what,
                                       g.initial.size(), k));
@@ -53,6 +55,8 @@ void CheckGrammar(const NetworkGrammar& g, Eigen::Index k, const char* what) {
     }
   }
 }
+
+namespace {
 
 std::vector<StateChain> CheckChains(std::vector<StateChain> chains) {
   if (chains.empty()) throw InvalidArgument("a network needs at least one submodel");

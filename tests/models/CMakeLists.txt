@@ -11,3 +11,4 @@ apprentice_add_test(models_emissions_extra_test
   SOURCES emissions_full_test.cc emissions_discrete_test.cc
   DEPENDS apprentice::models apprentice::train)
 apprentice_add_test(models_network_test SOURCES network_test.cc DEPENDS apprentice::models apprentice::train)
+apprentice_add_test(models_hhmm_test SOURCES hhmm_test.cc DEPENDS apprentice::models)

@@ -26,7 +26,8 @@
 ///   X1_t(k, s) = Sigma_q alpha_t(k, s, q) exit_p(q)       (the primitive in slot s ends)
 ///   X2_t(k)    = Sigma_s X1_t(k, s) A^1_k(s, end)         (activity k ends)
 ///   alpha_{t+1}(k, s, q) = b_q(x_{t+1}) [ Sigma_q' alpha_t(k, s, q') A_p(q', q)
-///        + pi_p(q) ( Sigma_s' X1_t(k, s') A^1_k(s', s) + pi^1_k(s) Sigma_k' X2_t(k') A^2(k', k) ) ]
+///        + pi_p(q) ( Sigma_s' X1_t(k, s') A^1_k(s', s) + pi^1_k(s) Sigma_k' X2_t(k') A^2(k', k) )
+///        ]
 /// so a frame costs O(Sigma_p nnz(A_p) * parents + Sigma_k slots_k^2 + K^2):
 /// linear in the number of product states for a bounded number of slots per
 /// activity. The backward pass and Viterbi (max for Sigma, with the junction
@@ -83,14 +84,16 @@ struct HhmmProductState {
   int32_t activity = 0;
   int32_t slot = 0;
   int32_t primitive = 0;
-  int32_t local_state = 0;       ///< Production state within the primitive.
-  int32_t production_state = 0;  ///< Column of the emission: production_offset(primitive) + local_state.
+  int32_t local_state = 0;  ///< Production state within the primitive.
+  int32_t production_state =
+      0;  ///< Column of the emission: production_offset(primitive) + local_state.
   friend bool operator==(const HhmmProductState&, const HhmmProductState&) = default;
 };
 
 /// Options of the structure.
 struct HhmmOptions {
-  /// Kernel of the primitives' internal transitions (automatic as StateChain).
+  /// Kernel of the flat chain of Flatten() (automatic as StateChain). The
+  /// recursions here run over the primitives' non-zero transitions.
   TransitionKernel kernel = TransitionKernel::kAuto;
 };
 
@@ -140,9 +143,11 @@ class HhmmStructure {
   /// (a column gather), for the flat chain of Flatten().
   LogLikelihoodMatrix GatherProductColumns(const LogLikelihoodMatrix& production) const;
 
- private:
-  // Defined in hhmm.cc.
+  /// The recursions' layout of the structure (opaque here; defined in hhmm.cc).
   struct Data;
+  const Data& data() const { return *data_; }
+
+ private:
   std::shared_ptr<const Data> data_;
 };
 
@@ -160,10 +165,10 @@ struct HhmmLabels {
 /// Posteriors at both levels (scaled forward-backward over the junctions).
 struct HhmmPosteriors {
   double log_likelihood = 0;
-  LogLikelihoodMatrix product;       ///< T x S: P(product state j at t | x).
-  LogLikelihoodMatrix production;    ///< T x P: Sigma of product over parents (emission statistics).
-  LogLikelihoodMatrix activities;    ///< T x K: P(activity k at t | x).
-  LogLikelihoodMatrix primitives;    ///< T x num_primitives: P(primitive p at t | x), all parents.
+  LogLikelihoodMatrix product;     ///< T x S: P(product state j at t | x).
+  LogLikelihoodMatrix production;  ///< T x P: Sigma of product over parents (emission statistics).
+  LogLikelihoodMatrix activities;  ///< T x K: P(activity k at t | x).
+  LogLikelihoodMatrix primitives;  ///< T x num_primitives: P(primitive p at t | x), all parents.
   LogLikelihoodMatrix activity_ends;   ///< T x K: P(activity k ends after frame t | x).
   LogLikelihoodMatrix primitive_ends;  ///< T x num_primitives: P(primitive p ends after t | x).
 };
@@ -177,9 +182,9 @@ struct HhmmCounts {
   Eigen::VectorXd top_initial;      ///< K: expected first activities.
   Eigen::MatrixXd top_transitions;  ///< K x K: expected activity k -> k' (after k ended).
   Eigen::VectorXd top_end;          ///< K: expected "k ended the sequence".
-  std::vector<Eigen::VectorXd> activity_initial;      ///< Per activity, per slot: entries.
-  std::vector<Eigen::MatrixXd> activity_transitions;  ///< Per activity: slot s -> s'.
-  std::vector<Eigen::VectorXd> activity_end;          ///< Per activity, per slot: activity ended.
+  std::vector<Eigen::VectorXd> activity_initial;       ///< Per activity, per slot: entries.
+  std::vector<Eigen::MatrixXd> activity_transitions;   ///< Per activity: slot s -> s'.
+  std::vector<Eigen::VectorXd> activity_end;           ///< Per activity, per slot: activity ended.
   std::vector<Eigen::VectorXd> primitive_initial;      ///< Per primitive, per state: entries.
   std::vector<Eigen::MatrixXd> primitive_transitions;  ///< Per primitive: q -> q' inside it.
   std::vector<Eigen::VectorXd> primitive_exit;         ///< Per primitive, per state: it ended.
@@ -189,7 +194,8 @@ struct HhmmCounts {
   /// Adds another's counts (the caller fixes the order, for reproducibility).
   /// @throws InvalidArgument if the shapes differ.
   void Merge(const HhmmCounts& other);
-  /// this * (1 - step) + other * step, for stepwise (online) EM.
+  /// this * (1 - step) + other * step, for stepwise (online) EM (every
+  /// statistic and log_likelihood; `sequences` adds other's).
   /// @throws InvalidArgument if the shapes differ or step is not in [0, 1].
   void Interpolate(const HhmmCounts& other, double step);
 };
@@ -215,19 +221,19 @@ LogLikelihoodMatrix HhmmExpectation(const HhmmStructure& structure,
 
 /// How frame t was entered on a decoded path.
 enum class HhmmStep : uint8_t {
-  kStart,              ///< t = 0.
-  kWithinPrimitive,    ///< An internal transition of the primitive.
-  kNextPrimitive,      ///< The primitive ended; the activity went on (A^1_k).
-  kNextActivity,       ///< The activity ended; the next began (A^2), maybe the same one again.
+  kStart,            ///< t = 0.
+  kWithinPrimitive,  ///< An internal transition of the primitive.
+  kNextPrimitive,    ///< The primitive ended; the activity went on (A^1_k).
+  kNextActivity,     ///< The activity ended; the next began (A^2), maybe the same one again.
 };
 
 /// The most probable path (max-product over the junctions).
 struct HhmmPath {
-  double log_probability = 0;              ///< -inf when no path exists (then empty).
-  std::vector<int32_t> product_states;     ///< One per frame.
-  std::vector<HhmmStep> steps;             ///< One per frame.
-  Segments activities;                     ///< Level 2: a segment per activity instance.
-  Segments primitives;                     ///< Level 1: a segment per primitive instance.
+  double log_probability = 0;           ///< -inf when no path exists (then empty).
+  std::vector<int32_t> product_states;  ///< One per frame.
+  std::vector<HhmmStep> steps;          ///< One per frame.
+  Segments activities;                  ///< Level 2: a segment per activity instance.
+  Segments primitives;                  ///< Level 1: a segment per primitive instance.
 };
 /// @throws InvalidArgument as HhmmLogLikelihood.
 HhmmPath HhmmViterbi(const HhmmStructure& structure, const LogLikelihoodMatrix& production,
@@ -235,9 +241,9 @@ HhmmPath HhmmViterbi(const HhmmStructure& structure, const LogLikelihoodMatrix& 
 
 /// What the streaming filters give for one frame.
 struct HhmmFrameBelief {
-  int64_t frame = 0;             ///< The frame described.
-  Eigen::VectorXd activities;    ///< K: P(activity at frame | frames seen).
-  Eigen::VectorXd primitives;    ///< num_primitives.
+  int64_t frame = 0;               ///< The frame described.
+  Eigen::VectorXd activities;      ///< K: P(activity at frame | frames seen).
+  Eigen::VectorXd primitives;      ///< num_primitives.
   Eigen::VectorXd activity_ends;   ///< K: P(activity k ends after frame | frames seen).
   Eigen::VectorXd primitive_ends;  ///< num_primitives.
 };
@@ -313,7 +319,9 @@ class Hhmm {
   /// The same emission with new structure parameters (same shape), or the
   /// same structure with a new emission: what training builds.
   /// @throws InvalidArgument if the production state counts differ.
-  Hhmm WithStructure(HhmmStructure structure) const { return Hhmm(std::move(structure), emission_); }
+  Hhmm WithStructure(HhmmStructure structure) const {
+    return Hhmm(std::move(structure), emission_);
+  }
   Hhmm WithEmission(E emission) const { return Hhmm(structure_, std::move(emission)); }
 
  private:

@@ -55,6 +55,12 @@ struct NetworkGrammar {
   std::optional<Eigen::VectorXd> end;
 };
 
+/// The checks NetworkTopology makes on a grammar over k submodels (shapes,
+/// probabilities, rows summing to 1 within 1e-9, with `end` when given);
+/// messages begin with `what` (e.g. "network", "top-level").
+/// @throws InvalidArgument naming the first entry or row that fails.
+void CheckGrammar(const NetworkGrammar& grammar, Eigen::Index k, const std::string& what);
+
 /// Options of the composition.
 struct NetworkOptions {
   /// Kernel of the flat chain (automatic: sparse when StateChain::PrefersSparse).

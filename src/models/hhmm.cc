@@ -1,0 +1,942 @@
+// SPDX-License-Identifier: Apache-2.0
+// The two-level hierarchical HMM of seed 000 section 4 (Fig. 3, eqs. 1-5): the
+// structure and its checks, and exact inference through two non-emitting
+// junctions per frame (the header's recursion), never the dense flat chain.
+//
+// Notation (hhmm.h): product state j = (activity k, slot s, production state q
+// of the slot's primitive p); slots of all activities are numbered g = 0..G-1
+// in activity order, product states in slot order. Per frame t:
+//   X1_t(g) = Sigma_q alpha_t(g, q) exit_p(q)          the primitive of slot g ends
+//   X2_t(k) = Sigma_{g in k} X1_t(g) A^1_k(s, end)       activity k ends
+//   E2_{t+1}(k) = Sigma_k' X2_t(k') A^2(k', k)            activity k begins (pi^2 at t = 0)
+//   E1_{t+1}(g) = Sigma_{g' in k} X1_t(g') A^1_k(s', s) + pi^1_k(s) E2_{t+1}(k)
+//   pred_{t+1}(g, q) = Sigma_q' alpha_t(g, q') A_p(q', q) + pi_p(q) E1_{t+1}(g)
+// and the backward pass runs the transposes (W = entry values, V = exit values):
+//   W1(g) = Sigma_q pi_p(q) w(g, q),  W2(k) = Sigma_{g in k} pi^1_k(s) W1(g),
+//   V2(k') = Sigma_k A^2(k', k) W2(k),  V1(g') = Sigma_{g in k} A^1_k(s', s) W1(g) + A^1_k(s', end)
+//   V2(k), beta_t(g, q') = Sigma_q A_p(q', q) w_{t+1}(g, q) + exit_p(q') V1(g),
+// with w_{t+1} = e_{t+1} .* beta_{t+1} (e = exp(L) / c, Rabiner 1989 section V.A scaling as
+// hmm.cc). P(the primitive of slot g ends after t | x) = X1_t(g) V1_t(g) and P(activity k ends
+// after t | x) = X2_t(k) V2_t(k) on the scaled quantities.
+
+#include "apprentice/models/hhmm.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+#include "forward_step.h"
+
+namespace apprentice::models {
+
+struct HhmmStructure::Data {
+  std::vector<HhmmPrimitive> primitives;
+  std::vector<HhmmActivity> activities;
+  NetworkGrammar top;
+  HhmmOptions options;
+  LabelVocabulary primitive_vocabulary, activity_vocabulary;
+  std::vector<Eigen::Index> production_offsets;  // P + 1
+  std::vector<HhmmProductState> product_states;
+  std::vector<std::vector<int32_t>> parents;
+  std::vector<bool> free;
+  // Layout of the recursions.
+  std::vector<int32_t> activity_slots;  // K + 1: first global slot of activity k.
+  std::vector<int32_t> slot_states;     // G + 1: first product state of slot g.
+  std::vector<int32_t> slot_activity, slot_primitive;
+  Eigen::VectorXd slot_initial, slot_end;  // G: pi^1_k(s), A^1_k(s, end).
+  std::vector<int32_t> state_slot;         // S
+  // Logs for Viterbi (log 0 = -inf).
+  Eigen::VectorXd log_slot_initial, log_slot_end, log_top_initial, log_top_end;
+  Eigen::MatrixXd log_top_transitions;                    // K x K
+  std::vector<Eigen::MatrixXd> log_activity_transitions;  // per activity
+  std::vector<Eigen::VectorXd> log_primitive_initial, log_primitive_exit;
+};
+
+namespace {
+
+using internal::kNegInf;
+using Data = HhmmStructure::Data;
+
+std::string Quoted(const std::string& name) { return fmt::format("'{}'", name); }
+
+LabelVocabulary Names(const std::vector<std::string>& names, const char* level) {
+  std::unordered_map<std::string, size_t> seen;
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (names[i].empty()) throw InvalidArgument(fmt::format("{} {} has an empty name", level, i));
+    const auto [it, added] = seen.emplace(names[i], i);
+    if (!added) {
+      throw InvalidArgument(
+          fmt::format("{} name {} is used by {}s {} and {}, expected unique names", level,
+                      Quoted(names[i]), level, it->second, i));
+    }
+  }
+  return LabelVocabulary(names);
+}
+
+// An activity's level-1 chain (eqs. 1, 3, 4) as a grammar over its slots, so
+// that it takes the same checks as the top level.
+void CheckActivity(const HhmmActivity& a, size_t k, Eigen::Index num_primitives) {
+  const std::string what = fmt::format("activity {} ({})", Quoted(a.name), k);
+  if (a.slots.empty()) throw InvalidArgument(what + " has no slots, expected at least one");
+  for (size_t s = 0; s < a.slots.size(); ++s) {
+    if (a.slots[s] < 0 || a.slots[s] >= num_primitives) {
+      throw InvalidArgument(fmt::format("{} slot {} names primitive {}, expected one in [0, {})",
+                                        what, s, a.slots[s], num_primitives));
+    }
+  }
+  const auto n = static_cast<Eigen::Index>(a.slots.size());
+  if (a.end.size() != n) {
+    throw InvalidArgument(fmt::format("{} has {} end probabilities for {} slots, expected one each",
+                                      what, a.end.size(), n));
+  }
+  CheckGrammar(NetworkGrammar{a.initial, a.transitions, a.end}, n, what + " level-1");
+}
+
+std::shared_ptr<Data> Build(std::vector<HhmmPrimitive> primitives,
+                            std::vector<HhmmActivity> activities, NetworkGrammar top,
+                            HhmmOptions options) {
+  if (primitives.empty()) throw InvalidArgument("an HHMM needs at least one primitive");
+  if (activities.empty()) throw InvalidArgument("an HHMM needs at least one activity");
+  auto d = std::make_shared<Data>();
+  const auto num_p = static_cast<Eigen::Index>(primitives.size());
+  const auto num_k = static_cast<Eigen::Index>(activities.size());
+  std::vector<std::string> names;
+  for (const auto& p : primitives) names.push_back(p.name);
+  d->primitive_vocabulary = Names(names, "primitive");
+  names.clear();
+  for (const auto& a : activities) names.push_back(a.name);
+  d->activity_vocabulary = Names(names, "activity");
+  d->production_offsets.push_back(0);
+  for (size_t p = 0; p < primitives.size(); ++p) {
+    if (!primitives[p].chain.exit()) {
+      throw InvalidArgument(
+          fmt::format("primitive {} ({}) has no exit probabilities, expected a chain that ends",
+                      Quoted(primitives[p].name), p));
+    }
+    d->production_offsets.push_back(d->production_offsets.back() +
+                                    primitives[p].chain.num_states());
+  }
+  for (size_t k = 0; k < activities.size(); ++k) CheckActivity(activities[k], k, num_p);
+  CheckGrammar(top, num_k, "top-level");
+  d->parents.resize(primitives.size());
+  d->activity_slots.push_back(0);
+  d->slot_states.push_back(0);
+  std::vector<double> slot_initial, slot_end;
+  for (size_t k = 0; k < activities.size(); ++k) {
+    const HhmmActivity& a = activities[k];
+    for (size_t s = 0; s < a.slots.size(); ++s) {
+      const int32_t p = a.slots[s];
+      auto& parents = d->parents[static_cast<size_t>(p)];
+      if (parents.empty() || parents.back() != static_cast<int32_t>(k)) {
+        parents.push_back(static_cast<int32_t>(k));
+      }
+      const auto g = static_cast<int32_t>(d->slot_activity.size());
+      d->slot_activity.push_back(static_cast<int32_t>(k));
+      d->slot_primitive.push_back(p);
+      slot_initial.push_back(a.initial(static_cast<Eigen::Index>(s)));
+      slot_end.push_back(a.end(static_cast<Eigen::Index>(s)));
+      const Eigen::Index n = primitives[static_cast<size_t>(p)].chain.num_states();
+      for (Eigen::Index q = 0; q < n; ++q) {
+        d->product_states.push_back(
+            {static_cast<int32_t>(k), static_cast<int32_t>(s), p, static_cast<int32_t>(q),
+             static_cast<int32_t>(d->production_offsets[static_cast<size_t>(p)] + q)});
+        d->state_slot.push_back(g);
+      }
+      d->slot_states.push_back(static_cast<int32_t>(d->product_states.size()));
+    }
+    d->activity_slots.push_back(static_cast<int32_t>(d->slot_activity.size()));
+    d->free.push_back(a.slots.size() == 1 &&
+                      primitives[static_cast<size_t>(a.slots[0])].name == a.name);
+  }
+  for (size_t p = 0; p < primitives.size(); ++p) {
+    if (d->parents[p].empty()) {
+      throw InvalidArgument(
+          fmt::format("primitive {} ({}) fills no slot, expected at least one activity to use it "
+                      "(a primitive of no activity is an activity of one slot with its name)",
+                      Quoted(primitives[p].name), p));
+    }
+  }
+  d->slot_initial = Eigen::Map<const Eigen::VectorXd>(
+      slot_initial.data(), static_cast<Eigen::Index>(slot_initial.size()));
+  d->slot_end = Eigen::Map<const Eigen::VectorXd>(slot_end.data(),
+                                                  static_cast<Eigen::Index>(slot_end.size()));
+  // std::log per entry: Eigen's vectorised log trips GCC 12's false
+  // -Wuninitialized on the AVX-512 intrinsics (as lanes.h notes for exp).
+  auto log = [](const auto& m) {
+    return Eigen::MatrixXd(m.unaryExpr([](double v) { return std::log(v); }));
+  };
+  d->log_slot_initial = log(d->slot_initial);
+  d->log_slot_end = log(d->slot_end);
+  d->log_top_initial = log(top.initial);
+  if (top.end) d->log_top_end = log(*top.end);
+  d->log_top_transitions = log(top.transitions);
+  for (const auto& a : activities) d->log_activity_transitions.push_back(log(a.transitions));
+  for (const auto& p : primitives) {
+    d->log_primitive_initial.push_back(log(p.chain.initial()));
+    d->log_primitive_exit.push_back(log(*p.chain.exit()));
+  }
+  d->primitives = std::move(primitives);
+  d->activities = std::move(activities);
+  d->top = std::move(top);
+  d->options = options;
+  return d;
+}
+
+}  // namespace
+
+StateChain SingleStatePrimitiveChain() {
+  return StateChain(Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Zero(1, 1),
+                    Eigen::VectorXd::Ones(1));
+}
+
+HhmmStructure::HhmmStructure(std::vector<HhmmPrimitive> primitives,
+                             std::vector<HhmmActivity> activities, NetworkGrammar top,
+                             HhmmOptions options)
+    : data_(Build(std::move(primitives), std::move(activities), std::move(top), options)) {}
+
+Eigen::Index HhmmStructure::num_primitives() const {
+  return static_cast<Eigen::Index>(data_->primitives.size());
+}
+Eigen::Index HhmmStructure::num_activities() const {
+  return static_cast<Eigen::Index>(data_->activities.size());
+}
+Eigen::Index HhmmStructure::num_production_states() const {
+  return data_->production_offsets.back();
+}
+Eigen::Index HhmmStructure::num_product_states() const {
+  return static_cast<Eigen::Index>(data_->product_states.size());
+}
+Eigen::Index HhmmStructure::production_offset(Eigen::Index p) const {
+  if (p < 0 || p > num_primitives()) {
+    throw InvalidArgument(
+        fmt::format("primitive {}, expected one in [0, {}]", p, num_primitives()));
+  }
+  return data_->production_offsets[static_cast<size_t>(p)];
+}
+const std::vector<HhmmPrimitive>& HhmmStructure::primitives() const { return data_->primitives; }
+const std::vector<HhmmActivity>& HhmmStructure::activities() const { return data_->activities; }
+const NetworkGrammar& HhmmStructure::top() const { return data_->top; }
+HhmmOptions HhmmStructure::options() const { return data_->options; }
+const LabelVocabulary& HhmmStructure::primitive_vocabulary() const {
+  return data_->primitive_vocabulary;
+}
+const LabelVocabulary& HhmmStructure::activity_vocabulary() const {
+  return data_->activity_vocabulary;
+}
+const std::vector<HhmmProductState>& HhmmStructure::product_states() const {
+  return data_->product_states;
+}
+const std::vector<int32_t>& HhmmStructure::parents(Eigen::Index p) const {
+  if (p < 0 || p >= num_primitives()) {
+    throw InvalidArgument(
+        fmt::format("primitive {}, expected one in [0, {})", p, num_primitives()));
+  }
+  return data_->parents[static_cast<size_t>(p)];
+}
+bool HhmmStructure::is_free_primitive(Eigen::Index k) const {
+  if (k < 0 || k >= num_activities()) {
+    throw InvalidArgument(fmt::format("activity {}, expected one in [0, {})", k, num_activities()));
+  }
+  return data_->free[static_cast<size_t>(k)];
+}
+
+StateChain HhmmStructure::Flatten() const {
+  // The flat transition (k, s, q) -> (k', s', q') of the header's recursion
+  // with the junctions multiplied out:
+  //   [k = k', s = s'] A_p(q, q') + exit_p(q) ([k = k'] A^1_k(s, s') pi_p'(q')
+  //                                + A^1_k(s, end) A^2(k, k') pi^1_k'(s') pi_p'(q')).
+  // Only non-zero products are written, so structural zeros stay exact.
+  const Data& d = *data_;
+  const Eigen::Index n = num_product_states();
+  const auto& states = d.product_states;
+  auto chain_of = [&](Eigen::Index j) -> const StateChain& {
+    return d.primitives[static_cast<size_t>(states[static_cast<size_t>(j)].primitive)].chain;
+  };
+  Eigen::VectorXd initial(n);
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const HhmmProductState& to = states[static_cast<size_t>(j)];
+    const int32_t g = d.state_slot[static_cast<size_t>(j)];
+    initial(j) =
+        d.top.initial(to.activity) * d.slot_initial(g) * chain_of(j).initial()(to.local_state);
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const HhmmProductState& from = states[static_cast<size_t>(i)];
+    const StateChain& c = chain_of(i);
+    const int32_t gi = d.state_slot[static_cast<size_t>(i)];
+    const double leave = (*c.exit())(from.local_state);
+    const HhmmActivity& ai = d.activities[static_cast<size_t>(from.activity)];
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const HhmmProductState& to = states[static_cast<size_t>(j)];
+      const int32_t gj = d.state_slot[static_cast<size_t>(j)];
+      double v = gi == gj ? c.transitions()(from.local_state, to.local_state) : 0.0;
+      const double enter = chain_of(j).initial()(to.local_state);
+      if (leave > 0.0 && enter > 0.0) {
+        double next = 0.0;
+        if (to.activity == from.activity) next += ai.transitions(from.slot, to.slot);
+        const double up =
+            d.slot_end(gi) * d.top.transitions(from.activity, to.activity) * d.slot_initial(gj);
+        v += leave * (next + up) * enter;
+      }
+      a(i, j) = v;
+    }
+  }
+  std::optional<Eigen::VectorXd> exit;
+  if (d.top.end) {
+    exit = Eigen::VectorXd(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const HhmmProductState& from = states[static_cast<size_t>(i)];
+      (*exit)(i) = (*chain_of(i).exit())(from.local_state) *
+                   d.slot_end(d.state_slot[static_cast<size_t>(i)]) * (*d.top.end)(from.activity);
+    }
+  }
+  return StateChain(std::move(initial), std::move(a), std::move(exit), d.options.kernel);
+}
+
+LogLikelihoodMatrix HhmmStructure::GatherProductColumns(
+    const LogLikelihoodMatrix& production) const {
+  if (production.cols() != num_production_states()) {
+    throw InvalidArgument(
+        fmt::format("production log-likelihoods have {} columns, expected {} (production states)",
+                    production.cols(), num_production_states()));
+  }
+  LogLikelihoodMatrix out(production.rows(), num_product_states());
+  for (Eigen::Index j = 0; j < out.cols(); ++j) {
+    out.col(j) = production.col(data_->product_states[static_cast<size_t>(j)].production_state);
+  }
+  return out;
+}
+
+// ------------------------------------------------------------------ counts
+
+HhmmCounts HhmmCounts::Zero(const HhmmStructure& structure) {
+  HhmmCounts c;
+  const Eigen::Index k = structure.num_activities();
+  c.top_initial.setZero(k);
+  c.top_transitions.setZero(k, k);
+  c.top_end.setZero(k);
+  for (const HhmmActivity& a : structure.activities()) {
+    const auto n = static_cast<Eigen::Index>(a.slots.size());
+    c.activity_initial.push_back(Eigen::VectorXd::Zero(n));
+    c.activity_transitions.push_back(Eigen::MatrixXd::Zero(n, n));
+    c.activity_end.push_back(Eigen::VectorXd::Zero(n));
+  }
+  for (const HhmmPrimitive& p : structure.primitives()) {
+    const Eigen::Index n = p.chain.num_states();
+    c.primitive_initial.push_back(Eigen::VectorXd::Zero(n));
+    c.primitive_transitions.push_back(Eigen::MatrixXd::Zero(n, n));
+    c.primitive_exit.push_back(Eigen::VectorXd::Zero(n));
+  }
+  return c;
+}
+
+namespace {
+
+// Calls f(mine, theirs, name) on every pair of statistics, after checking shapes.
+template <class Counts, class F>
+void ForEachStatistic(Counts& a, const HhmmCounts& b, F f) {
+  auto same = [](const auto& x, const auto& y) {
+    return x.rows() == y.rows() && x.cols() == y.cols();
+  };
+  auto lists = [&](auto& x, const auto& y, const char* name) {
+    if (x.size() != y.size()) {
+      throw InvalidArgument(fmt::format("HHMM counts have {} {} entries and {}, expected the same",
+                                        x.size(), name, y.size()));
+    }
+    for (size_t i = 0; i < x.size(); ++i) {
+      if (!same(x[i], y[i])) {
+        throw InvalidArgument(
+            fmt::format("HHMM counts {} entry {} is {}×{} and {}×{}, expected the same shape", name,
+                        i, x[i].rows(), x[i].cols(), y[i].rows(), y[i].cols()));
+      }
+    }
+  };
+  auto one = [&](auto& x, const auto& y, const char* name) {
+    if (!same(x, y)) {
+      throw InvalidArgument(fmt::format("HHMM counts {} are {}×{} and {}×{}, expected the same",
+                                        name, x.rows(), x.cols(), y.rows(), y.cols()));
+    }
+  };
+  one(a.top_initial, b.top_initial, "top_initial");
+  one(a.top_transitions, b.top_transitions, "top_transitions");
+  one(a.top_end, b.top_end, "top_end");
+  lists(a.activity_initial, b.activity_initial, "activity_initial");
+  lists(a.activity_transitions, b.activity_transitions, "activity_transitions");
+  lists(a.activity_end, b.activity_end, "activity_end");
+  lists(a.primitive_initial, b.primitive_initial, "primitive_initial");
+  lists(a.primitive_transitions, b.primitive_transitions, "primitive_transitions");
+  lists(a.primitive_exit, b.primitive_exit, "primitive_exit");
+  f(a.top_initial, b.top_initial);
+  f(a.top_transitions, b.top_transitions);
+  f(a.top_end, b.top_end);
+  auto each = [&](auto& x, const auto& y) {
+    for (size_t i = 0; i < x.size(); ++i) f(x[i], y[i]);
+  };
+  each(a.activity_initial, b.activity_initial);
+  each(a.activity_transitions, b.activity_transitions);
+  each(a.activity_end, b.activity_end);
+  each(a.primitive_initial, b.primitive_initial);
+  each(a.primitive_transitions, b.primitive_transitions);
+  each(a.primitive_exit, b.primitive_exit);
+}
+
+}  // namespace
+
+void HhmmCounts::Merge(const HhmmCounts& other) {
+  ForEachStatistic(*this, other, [](auto& x, const auto& y) { x += y; });
+  log_likelihood += other.log_likelihood;
+  sequences += other.sequences;
+}
+
+void HhmmCounts::Interpolate(const HhmmCounts& other, double step) {
+  if (!(step >= 0.0 && step <= 1.0)) {
+    throw InvalidArgument(fmt::format("step {}, expected a value in [0, 1]", step));
+  }
+  ForEachStatistic(*this, other,
+                   [step](auto& x, const auto& y) { x = (1.0 - step) * x + step * y; });
+  log_likelihood = (1.0 - step) * log_likelihood + step * other.log_likelihood;
+  sequences += other.sequences;
+}
+
+// ------------------------------------------------------------ the recursion
+
+namespace {
+
+// Frame t's labels (kUnlabelled: any).
+struct FrameLabels {
+  int32_t activity = kUnlabelled;
+  int32_t primitive = kUnlabelled;
+};
+
+void CheckLabelSpan(std::span<const int32_t> labels, Eigen::Index frames, int32_t size,
+                    const char* level) {
+  if (labels.empty()) return;
+  if (static_cast<Eigen::Index>(labels.size()) != frames) {
+    throw InvalidArgument(fmt::format("{} {} labels for {} frames, expected one per frame",
+                                      labels.size(), level, frames));
+  }
+  for (size_t t = 0; t < labels.size(); ++t) {
+    if (labels[t] < kUnlabelled || labels[t] >= size) {
+      throw InvalidArgument(
+          fmt::format("{} label of frame {} is {}, expected an id in [0, {}) or {} (unlabelled)",
+                      level, t, labels[t], size, kUnlabelled));
+    }
+  }
+}
+
+void CheckInput(const HhmmStructure& s, const LogLikelihoodMatrix& production,
+                const HhmmLabels& labels) {
+  if (production.cols() != s.num_production_states()) {
+    throw InvalidArgument(
+        fmt::format("production log-likelihoods have {} columns, expected {} (production states)",
+                    production.cols(), s.num_production_states()));
+  }
+  if (production.rows() == 0) throw InvalidArgument("empty sequence, expected at least one frame");
+  CheckLabelSpan(labels.activities, production.rows(), s.activity_vocabulary().size(), "activity");
+  CheckLabelSpan(labels.primitives, production.rows(), s.primitive_vocabulary().size(),
+                 "primitive");
+}
+
+FrameLabels LabelsAt(const HhmmLabels& labels, Eigen::Index t) {
+  FrameLabels out;
+  if (!labels.activities.empty()) out.activity = labels.activities[static_cast<size_t>(t)];
+  if (!labels.primitives.empty()) out.primitive = labels.primitives[static_cast<size_t>(t)];
+  return out;
+}
+
+// The junction arithmetic on one structure, with its per-frame buffers. All
+// vectors are scaled as alpha^ (forward) or beta^ (backward).
+class Recursion {
+ public:
+  explicit Recursion(const Data& d)
+      : d_(d),
+        num_slots_(static_cast<Eigen::Index>(d.slot_activity.size())),
+        num_activities_(static_cast<Eigen::Index>(d.activities.size())),
+        num_states_(static_cast<Eigen::Index>(d.product_states.size())),
+        num_production_(d.production_offsets.back()),
+        x1_(num_slots_),
+        x2_(num_activities_),
+        e1_(num_slots_),
+        e2_(num_activities_),
+        w1_(num_slots_),
+        w2_(num_activities_),
+        v1_(num_slots_),
+        v2_(num_activities_) {}
+
+  Eigen::Index num_states() const { return num_states_; }
+  Eigen::Index num_slots() const { return num_slots_; }
+  Eigen::Index num_activities() const { return num_activities_; }
+  Eigen::Index num_production() const { return num_production_; }
+  const Data& data() const { return d_; }
+
+  // The exit junctions of alpha: X1 (per slot) and X2 (per activity).
+  void Exits(const double* alpha) {
+    for (Eigen::Index g = 0; g < num_slots_; ++g) {
+      const double* exit = Chain(g).exit()->data();
+      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
+      const int32_t n = d_.slot_states[static_cast<size_t>(g + 1)] - first;
+      double sum = 0.0;
+      for (int32_t q = 0; q < n; ++q) sum += alpha[first + q] * exit[q];
+      x1_(g) = sum;
+    }
+    for (Eigen::Index k = 0; k < num_activities_; ++k) {
+      double sum = 0.0;
+      for (int32_t g = d_.activity_slots[static_cast<size_t>(k)];
+           g < d_.activity_slots[static_cast<size_t>(k + 1)]; ++g) {
+        sum += x1_(g) * d_.slot_end(g);
+      }
+      x2_(k) = sum;
+    }
+  }
+
+  // The entry junctions of the next frame from X1, X2 (Exits first): E2, E1.
+  void Entries() {
+    e2_.noalias() = d_.top.transitions.transpose() * x2_;
+    for (Eigen::Index k = 0; k < num_activities_; ++k) {
+      const int32_t first = d_.activity_slots[static_cast<size_t>(k)];
+      const int32_t n = d_.activity_slots[static_cast<size_t>(k + 1)] - first;
+      const Eigen::MatrixXd& a1 = d_.activities[static_cast<size_t>(k)].transitions;
+      for (int32_t s = 0; s < n; ++s) {
+        double sum = d_.slot_initial(first + s) * e2_(k);
+        for (int32_t r = 0; r < n; ++r) sum += x1_(first + r) * a1(r, s);
+        e1_(first + s) = sum;
+      }
+    }
+  }
+
+  // The first frame's entries: E2 = pi^2, E1 = pi^1 pi^2.
+  void FirstEntries() {
+    e2_ = d_.top.initial;
+    for (Eigen::Index g = 0; g < num_slots_; ++g) {
+      e1_(g) = d_.slot_initial(g) * e2_(d_.slot_activity[static_cast<size_t>(g)]);
+    }
+  }
+
+  // pred_{t+1} from alpha^_t (null at t = 0): Exits, Entries, then within each slot.
+  void Predict(const double* alpha, double* pred) {
+    if (alpha == nullptr) {
+      FirstEntries();
+    } else {
+      Exits(alpha);
+      Entries();
+    }
+    for (Eigen::Index g = 0; g < num_slots_; ++g) {
+      const StateChain& c = Chain(g);
+      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
+      const double* pi = c.initial().data();
+      const double entry = e1_(g);
+      if (alpha == nullptr) {
+        for (Eigen::Index q = 0; q < c.num_states(); ++q) pred[first + q] = pi[q] * entry;
+        continue;
+      }
+      const SparseTransitions& sp = c.sparse_transitions();
+      const double* a = alpha + first;
+      for (Eigen::Index q = 0; q < c.num_states(); ++q) {
+        double sum = pi[q] * entry;
+        for (int32_t i = sp.col_offsets[static_cast<size_t>(q)];
+             i < sp.col_offsets[static_cast<size_t>(q + 1)]; ++i) {
+          sum += a[sp.col_sources[static_cast<size_t>(i)]] * sp.col_values[static_cast<size_t>(i)];
+        }
+        pred[first + q] = sum;
+      }
+    }
+  }
+
+  // alpha^_t = pred .* exp(L_t) (allowed states only) / c_t, and the scaled
+  // production emissions exp(L_t) / c_t (P values). Returns c_t as hmm.cc's
+  // FrameScale; offset -inf when the frame is impossible.
+  internal::FrameScale Emit(const double* pred, const double* l, FrameLabels labels, Eigen::Index t,
+                            double* alpha, double* scaled) {
+    Eigen::Map<const Eigen::ArrayXd> lv(l, num_production_);
+    Eigen::Map<Eigen::ArrayXd> e(scaled, num_production_);
+    const double m = lv.maxCoeff();
+    if (std::isnan(lv.sum()) || m == std::numeric_limits<double>::infinity()) {
+      throw InvalidArgument(
+          fmt::format("production log-likelihoods of frame {} hold NaN or +inf", t));
+    }
+    if (m == kNegInf) return {kNegInf, 1.0};
+    // Eigen's vectorised exp clamps below -709.78 (to 5.6e-309, not 0): those
+    // entries are redone with std::exp, as in forward_step.h.
+    e = lv - m;
+    const bool tiny = e.minCoeff() < -708.0;
+    e = e.exp();
+    if (tiny) {
+      for (Eigen::Index p = 0; p < num_production_; ++p) {
+        if (l[p] - m < -708.0) e(p) = std::exp(l[p] - m);
+      }
+    }
+    const bool constrained = labels.activity != kUnlabelled || labels.primitive != kUnlabelled;
+    double s = 0.0;
+    for (Eigen::Index j = 0; j < num_states_; ++j) {
+      const HhmmProductState& st = d_.product_states[static_cast<size_t>(j)];
+      const double v =
+          constrained && !Allowed(st, labels) ? 0.0 : pred[j] * scaled[st.production_state];
+      alpha[j] = v;
+      s += v;
+    }
+    if (s > internal::kFastPathFloor) {
+      const double inv = 1.0 / s;
+      for (Eigen::Index j = 0; j < num_states_; ++j) alpha[j] *= inv;
+      e *= inv;
+      return {m, s};
+    }
+    // Log domain (a reachable state far below an unreachable one).
+    double big = kNegInf;
+    for (Eigen::Index j = 0; j < num_states_; ++j) {
+      const HhmmProductState& st = d_.product_states[static_cast<size_t>(j)];
+      const bool on = pred[j] > 0.0 && (!constrained || Allowed(st, labels));
+      alpha[j] = on ? std::log(pred[j]) + l[st.production_state] : kNegInf;
+      big = std::max(big, alpha[j]);
+    }
+    if (big == kNegInf) return {kNegInf, 1.0};
+    s = 0.0;
+    for (Eigen::Index j = 0; j < num_states_; ++j) {
+      alpha[j] = std::exp(alpha[j] - big);
+      s += alpha[j];
+    }
+    for (Eigen::Index j = 0; j < num_states_; ++j) alpha[j] /= s;
+    const double log_scale = big + std::log(s);
+    for (Eigen::Index p = 0; p < num_production_; ++p) {
+      e(p) = std::exp(std::min(l[p] - log_scale, internal::kMaxLogScaled));
+    }
+    return {log_scale, 1.0};
+  }
+
+  // The end of a sequence after alpha^ (its last frame): with top().end, s =
+  // Sigma_k X2(k) end(k) and beta^ = exit_p(q) A^1_k(s, end) end(k) / s, V1, V2
+  // the same without exit_p; without, beta^ = V1 = V2 = 1 (cut off: the last
+  // frame's ends are the model's termination probabilities). Returns s (1
+  // without end); 0 when nothing can end.
+  double End(const double* alpha, double* beta) {
+    if (!d_.top.end) {
+      std::fill(beta, beta + num_states_, 1.0);
+      v1_.setOnes();
+      v2_.setOnes();
+      return 1.0;
+    }
+    Exits(alpha);
+    const double s = x2_.dot(*d_.top.end);
+    if (!(s > 0.0)) return 0.0;
+    v2_ = *d_.top.end / s;
+    for (Eigen::Index g = 0; g < num_slots_; ++g) {
+      v1_(g) = d_.slot_end(g) * v2_(d_.slot_activity[static_cast<size_t>(g)]);
+    }
+    for (Eigen::Index g = 0; g < num_slots_; ++g) {
+      const double* exit = Chain(g).exit()->data();
+      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
+      const int32_t n = d_.slot_states[static_cast<size_t>(g + 1)] - first;
+      for (int32_t q = 0; q < n; ++q) beta[first + q] = exit[q] * v1_(g);
+    }
+    return s;
+  }
+
+  // The entry values of w = e .* beta^ of a frame: W1 (per slot), W2 (per activity).
+  void EntryValues(const double* w) {
+    for (Eigen::Index g = 0; g < num_slots_; ++g) {
+      const StateChain& c = Chain(g);
+      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
+      double sum = 0.0;
+      for (Eigen::Index q = 0; q < c.num_states(); ++q) sum += c.initial()(q) * w[first + q];
+      w1_(g) = sum;
+    }
+    for (Eigen::Index k = 0; k < num_activities_; ++k) {
+      double sum = 0.0;
+      for (int32_t g = d_.activity_slots[static_cast<size_t>(k)];
+           g < d_.activity_slots[static_cast<size_t>(k + 1)]; ++g) {
+        sum += d_.slot_initial(g) * w1_(g);
+      }
+      w2_(k) = sum;
+    }
+  }
+
+  // beta^_t from w_{t+1}: EntryValues, the exit values V2, V1, then within each
+  // slot. Zero where alpha^_t is (unreachable: beta^ may have overflowed; unused).
+  void Back(const double* w, const double* alpha, double* beta) {
+    EntryValues(w);
+    v2_.noalias() = d_.top.transitions * w2_;
+    for (Eigen::Index k = 0; k < num_activities_; ++k) {
+      const int32_t first = d_.activity_slots[static_cast<size_t>(k)];
+      const int32_t n = d_.activity_slots[static_cast<size_t>(k + 1)] - first;
+      const Eigen::MatrixXd& a1 = d_.activities[static_cast<size_t>(k)].transitions;
+      for (int32_t r = 0; r < n; ++r) {
+        double sum = d_.slot_end(first + r) * v2_(k);
+        for (int32_t s = 0; s < n; ++s) sum += a1(r, s) * w1_(first + s);
+        v1_(first + r) = sum;
+      }
+    }
+    for (Eigen::Index g = 0; g < num_slots_; ++g) {
+      const StateChain& c = Chain(g);
+      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
+      const SparseTransitions& sp = c.sparse_transitions();
+      const double* exit = c.exit()->data();
+      const double* wg = w + first;
+      for (Eigen::Index q = 0; q < c.num_states(); ++q) {
+        double sum = exit[q] * v1_(g);
+        for (int32_t i = sp.row_offsets[static_cast<size_t>(q)];
+             i < sp.row_offsets[static_cast<size_t>(q + 1)]; ++i) {
+          sum += sp.row_values[static_cast<size_t>(i)] * wg[sp.row_targets[static_cast<size_t>(i)]];
+        }
+        beta[first + q] = alpha[first + q] == 0.0 ? 0.0 : sum;
+      }
+    }
+  }
+
+  // w = e .* beta^ per product state from the scaled production emissions.
+  void Weigh(const double* scaled, const double* beta, double* w) const {
+    for (Eigen::Index j = 0; j < num_states_; ++j) {
+      w[j] = scaled[d_.product_states[static_cast<size_t>(j)].production_state] * beta[j];
+    }
+  }
+
+  const StateChain& Chain(Eigen::Index g) const {
+    return d_.primitives[static_cast<size_t>(d_.slot_primitive[static_cast<size_t>(g)])].chain;
+  }
+  static bool Allowed(const HhmmProductState& s, FrameLabels labels) {
+    return (labels.activity == kUnlabelled || labels.activity == s.activity) &&
+           (labels.primitive == kUnlabelled || labels.primitive == s.primitive);
+  }
+
+  const Eigen::VectorXd& x1() const { return x1_; }
+  const Eigen::VectorXd& x2() const { return x2_; }
+  const Eigen::VectorXd& e1() const { return e1_; }
+  const Eigen::VectorXd& e2() const { return e2_; }
+  const Eigen::VectorXd& w1() const { return w1_; }
+  const Eigen::VectorXd& w2() const { return w2_; }
+  const Eigen::VectorXd& v1() const { return v1_; }
+  const Eigen::VectorXd& v2() const { return v2_; }
+
+ private:
+  const Data& d_;
+  Eigen::Index num_slots_, num_activities_, num_states_, num_production_;
+  Eigen::VectorXd x1_, x2_, e1_, e2_, w1_, w2_, v1_, v2_;
+};
+
+// The forward pass over a whole sequence: alpha^ (T x S) and the scaled
+// production emissions (T x P) kept when `alpha` is given, else only the last
+// frame (in `last`). Returns Sigma log c_t, or -inf with *failed = the frame.
+double ForwardPass(Recursion& r, const LogLikelihoodMatrix& production, const HhmmLabels& labels,
+                   LogLikelihoodMatrix* alpha, LogLikelihoodMatrix* scaled, Eigen::VectorXd* last,
+                   Eigen::Index* failed) {
+  const Eigen::Index frames = production.rows(), n = r.num_states();
+  Eigen::VectorXd pred(n), cur(n), prev(n), e(r.num_production());
+  if (alpha != nullptr) {
+    alpha->resize(frames, n);
+    scaled->resize(frames, r.num_production());
+  }
+  internal::LogScaleSum sum;
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    const double* before =
+        t == 0 ? nullptr : (alpha != nullptr ? alpha->row(t - 1).data() : prev.data());
+    r.Predict(before, pred.data());
+    double* out = alpha != nullptr ? alpha->row(t).data() : cur.data();
+    double* em = scaled != nullptr ? scaled->row(t).data() : e.data();
+    const internal::FrameScale c =
+        r.Emit(pred.data(), production.row(t).data(), LabelsAt(labels, t), t, out, em);
+    if (c.offset == kNegInf) {
+      *failed = t;
+      return kNegInf;
+    }
+    sum.Add(c);
+    if (alpha == nullptr) prev.swap(cur);
+  }
+  *failed = -1;
+  if (last != nullptr)
+    *last = alpha != nullptr ? Eigen::VectorXd(alpha->row(frames - 1).transpose()) : prev;
+  return sum.Total();
+}
+
+// What the forward-backward pass fills (each optional).
+struct Outputs {
+  HhmmPosteriors* posteriors = nullptr;
+  LogLikelihoodMatrix* production = nullptr;
+  HhmmCounts* counts = nullptr;
+};
+
+// The scaled forward-backward pass over the junctions, with the posteriors,
+// the production posteriors and the counts as requested; returns log p(x).
+double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihoodMatrix& production,
+              const HhmmLabels& labels, Outputs out) {
+  CheckInput(structure, production, labels);
+  Recursion r(d);
+  const Eigen::Index frames = production.rows(), n = r.num_states(), g_count = r.num_slots(),
+                     k_count = r.num_activities();
+  LogLikelihoodMatrix alpha, scaled;
+  Eigen::Index failed = -1;
+  double total = ForwardPass(r, production, labels, &alpha, &scaled, nullptr, &failed);
+  if (failed >= 0) {
+    throw InvalidArgument(fmt::format(
+        "the sequence has probability 0 under the HHMM (frame {} cannot be reached{})", failed,
+        labels.activities.empty() && labels.primitives.empty() ? "" : " with its labels"));
+  }
+  Eigen::VectorXd beta(n), w(n), prev_beta(n);
+  const double s_end = r.End(alpha.row(frames - 1).data(), beta.data());
+  if (!(s_end > 0.0)) {
+    throw InvalidArgument(
+        "the sequence has probability 0 under the HHMM (no activity can end it after its last "
+        "frame)");
+  }
+  total += std::log(s_end);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (alpha(frames - 1, j) == 0.0) beta(j) = 0.0;
+  }
+  HhmmPosteriors* post = out.posteriors;
+  if (post != nullptr) {
+    post->log_likelihood = total;
+    post->product.resize(frames, n);
+    post->activities.setZero(frames, k_count);
+    post->primitives.setZero(frames, structure.num_primitives());
+    post->activity_ends.setZero(frames, k_count);
+    post->primitive_ends.setZero(frames, structure.num_primitives());
+  }
+  LogLikelihoodMatrix* prod =
+      out.production != nullptr ? out.production : (post != nullptr ? &post->production : nullptr);
+  if (prod != nullptr) prod->setZero(frames, r.num_production());
+  HhmmCounts* counts = out.counts;
+  // Sigma_t X2_t W2_{t+1}^T (.* A^2 at the end).
+  Eigen::MatrixXd top_pairs = Eigen::MatrixXd::Zero(k_count, k_count);
+  // v1_t, v2_t of the frame being processed (End for the last frame, Back after).
+  Eigen::VectorXd v1 = r.v1(), v2 = r.v2();
+  for (Eigen::Index t = frames - 1; t >= 0; --t) {
+    const double* a = alpha.row(t).data();
+    r.Exits(a);  // X1_t, X2_t
+    if (post != nullptr || prod != nullptr) {
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const double gamma = a[j] * beta(j);
+        const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
+        if (post != nullptr) {
+          post->product(t, j) = gamma;
+          post->activities(t, st.activity) += gamma;
+          post->primitives(t, st.primitive) += gamma;
+        }
+        if (prod != nullptr) (*prod)(t, st.production_state) += gamma;
+      }
+    }
+    if (post != nullptr) {
+      for (Eigen::Index k = 0; k < k_count; ++k) post->activity_ends(t, k) = r.x2()(k) * v2(k);
+      for (Eigen::Index g = 0; g < g_count; ++g) {
+        post->primitive_ends(t, d.slot_primitive[static_cast<size_t>(g)]) += r.x1()(g) * v1(g);
+      }
+    }
+    const bool last = t == frames - 1;
+    if (counts != nullptr && (!last || d.top.end)) {
+      // Ends after frame t (the last frame's only with top().end).
+      for (Eigen::Index g = 0; g < g_count; ++g) {
+        const int32_t p = d.slot_primitive[static_cast<size_t>(g)];
+        const int32_t k = d.slot_activity[static_cast<size_t>(g)];
+        const double* exit = r.Chain(g).exit()->data();
+        const int32_t first = d.slot_states[static_cast<size_t>(g)];
+        Eigen::VectorXd& c = counts->primitive_exit[static_cast<size_t>(p)];
+        for (Eigen::Index q = 0; q < c.size(); ++q) c(q) += a[first + q] * exit[q] * v1(g);
+        const int32_t s = d.product_states[static_cast<size_t>(first)].slot;
+        counts->activity_end[static_cast<size_t>(k)](s) += r.x1()(g) * d.slot_end(g) * v2(k);
+      }
+      if (last) counts->top_end.array() += r.x2().array() * v2.array();
+    }
+    if (counts != nullptr && !last) {
+      // Transitions t -> t + 1: w, W1, W2 of frame t + 1 are in w and r's entry values.
+      top_pairs.noalias() += r.x2() * r.w2().transpose();
+      r.Entries();  // E1_{t+1}, E2_{t+1} from X1_t, X2_t
+      for (Eigen::Index k = 0; k < k_count; ++k) {
+        const int32_t first = d.activity_slots[static_cast<size_t>(k)];
+        const int32_t slots = d.activity_slots[static_cast<size_t>(k + 1)] - first;
+        const Eigen::MatrixXd& a1 = d.activities[static_cast<size_t>(k)].transitions;
+        Eigen::MatrixXd& ct = counts->activity_transitions[static_cast<size_t>(k)];
+        Eigen::VectorXd& ci = counts->activity_initial[static_cast<size_t>(k)];
+        for (int32_t s = 0; s < slots; ++s) {
+          ci(s) += r.e2()(k) * d.slot_initial(first + s) * r.w1()(first + s);
+          for (int32_t u = 0; u < slots; ++u) {
+            ct(s, u) += r.x1()(first + s) * a1(s, u) * r.w1()(first + u);
+          }
+        }
+      }
+      for (Eigen::Index g = 0; g < g_count; ++g) {
+        const int32_t p = d.slot_primitive[static_cast<size_t>(g)];
+        const StateChain& c = r.Chain(g);
+        const int32_t first = d.slot_states[static_cast<size_t>(g)];
+        const SparseTransitions& sp = c.sparse_transitions();
+        Eigen::MatrixXd& ct = counts->primitive_transitions[static_cast<size_t>(p)];
+        Eigen::VectorXd& ci = counts->primitive_initial[static_cast<size_t>(p)];
+        for (Eigen::Index q = 0; q < c.num_states(); ++q) {
+          ci(q) += r.e1()(g) * c.initial()(q) * w(first + q);
+          for (int32_t i = sp.row_offsets[static_cast<size_t>(q)];
+               i < sp.row_offsets[static_cast<size_t>(q + 1)]; ++i) {
+            const int32_t to = sp.row_targets[static_cast<size_t>(i)];
+            ct(q, to) += a[first + q] * sp.row_values[static_cast<size_t>(i)] * w(first + to);
+          }
+        }
+      }
+    }
+    // w_t = e_t .* beta^_t, then beta^_{t-1} (and W1_t, W2_t, V1_{t-1}, V2_{t-1}).
+    r.Weigh(scaled.row(t).data(), beta.data(), w.data());
+    if (t > 0) {
+      r.Back(w.data(), alpha.row(t - 1).data(), prev_beta.data());
+      beta.swap(prev_beta);
+      v1 = r.v1();
+      v2 = r.v2();
+    } else if (counts != nullptr) {
+      // The first frame's entries: E2_0 = pi^2, E1_0 = pi^1 pi^2.
+      r.EntryValues(w.data());
+      r.FirstEntries();
+      counts->top_initial.array() += d.top.initial.array() * r.w2().array();
+      for (Eigen::Index g = 0; g < g_count; ++g) {
+        const int32_t p = d.slot_primitive[static_cast<size_t>(g)];
+        const int32_t k = d.slot_activity[static_cast<size_t>(g)];
+        const int32_t first = d.slot_states[static_cast<size_t>(g)];
+        const int32_t s = d.product_states[static_cast<size_t>(first)].slot;
+        counts->activity_initial[static_cast<size_t>(k)](s) +=
+            d.top.initial(k) * d.slot_initial(g) * r.w1()(g);
+        const StateChain& c = r.Chain(g);
+        Eigen::VectorXd& ci = counts->primitive_initial[static_cast<size_t>(p)];
+        for (Eigen::Index q = 0; q < c.num_states(); ++q) {
+          ci(q) += r.e1()(g) * c.initial()(q) * w(first + q);
+        }
+      }
+    }
+  }
+  if (counts != nullptr) {
+    counts->top_transitions.array() += top_pairs.array() * d.top.transitions.array();
+    counts->log_likelihood += total;
+    counts->sequences += 1;
+  }
+  return total;
+}
+
+}  // namespace
+
+double HhmmLogLikelihood(const HhmmStructure& structure, const LogLikelihoodMatrix& production,
+                         HhmmLabels labels) {
+  CheckInput(structure, production, labels);
+  Recursion r(structure.data());
+  Eigen::VectorXd last;
+  Eigen::Index failed = -1;
+  const double total = ForwardPass(r, production, labels, nullptr, nullptr, &last, &failed);
+  if (failed >= 0) return kNegInf;
+  Eigen::VectorXd beta(r.num_states());
+  const double s = r.End(last.data(), beta.data());
+  return s > 0.0 ? total + std::log(s) : kNegInf;
+}
+
+HhmmPosteriors HhmmForwardBackward(const HhmmStructure& structure,
+                                   const LogLikelihoodMatrix& production, HhmmLabels labels) {
+  HhmmPosteriors out;
+  Smooth(structure, structure.data(), production, labels, {.posteriors = &out});
+  return out;
+}
+
+LogLikelihoodMatrix HhmmExpectation(const HhmmStructure& structure,
+                                    const LogLikelihoodMatrix& production, HhmmLabels labels,
+                                    HhmmCounts& counts) {
+  // Shapes first, so that a mismatch throws before any count changes.
+  HhmmCounts add = HhmmCounts::Zero(structure);
+  ForEachStatistic(counts, add, [](auto&, const auto&) {});
+  LogLikelihoodMatrix gamma;
+  Smooth(structure, structure.data(), production, labels, {.production = &gamma, .counts = &add});
+  counts.Merge(add);
+  return gamma;
+}
+
+}  // namespace apprentice::models
