@@ -202,7 +202,7 @@ Model PerturbedSmall() {
 // --------------------------------------------------------------- monotone EM
 
 void ExpectMonotoneEm(bool use_labels, bool activities, bool primitives) {
-  const auto data = SampleMany(SmallModel(), 30, 40, 5);
+  const auto data = SampleMany(SmallModel(), 30, 1000, 5);
   const auto seqs = Sequences(data, activities, primitives);
   HhmmEmOptions options;
   options.max_iterations = 12;
@@ -382,13 +382,13 @@ BruteForce Expected(const Model& m, const FrameMatrix& x) {
 
 TEST(HhmmTrainingTest, TiedEmMatchesTheUpdateDerivedByHandFromEnumeratedPaths) {
   const Model model = SmallModel();
-  // Short sequences, several of them (T = 4 and 5: a few thousand paths each).
+  // Short sequences (T = 4 and 5: a few thousand paths each) that make the
+  // shared primitive p1 last long in B (after p2, near 2.5) and briefly in A
+  // (after p0, near -2), so that each parent alone would give another update.
   std::vector<FrameMatrix> xs;
-  for (int t : {4, 5, 4}) {
-    FrameMatrix x(t, 1);
-    for (Eigen::Index i = 0; i < t; ++i)
-      x(i, 0) = -2.0 + 1.1 * static_cast<double>(i) + 0.3 * (i % 2);
-    xs.push_back(x);
+  for (const std::vector<double>& v : std::vector<std::vector<double>>{
+           {2.5, 0.0, 0.1, -0.1, 1.0}, {-2.0, 0.0, 1.0, 1.1}, {-2.1, -1.9, 0.2, 0.9}}) {
+    xs.push_back(Eigen::Map<const FrameMatrix>(v.data(), static_cast<Eigen::Index>(v.size()), 1));
   }
   std::vector<Sequence> seqs;
   for (const FrameMatrix& x : xs) seqs.push_back({ConstFramesView(x.data(), x.rows(), 1), {}, {}});
@@ -446,10 +446,11 @@ TEST(HhmmTrainingTest, TiedEmMatchesTheUpdateDerivedByHandFromEnumeratedPaths) {
   EXPECT_EQ((*shared.exit())(0), 0.0);
   EXPECT_EQ(shared.initial()(1), 0.0);
   // Each parent alone would give another update: the tie is what is tested.
-  const double alone =
-      parents[0].primitive_transitions[1](0, 0) /
-      (parents[0].primitive_transitions[1](0, 0) + parents[0].primitive_transitions[1](0, 1));
-  EXPECT_GT(std::abs(alone - shared.transitions()(0, 0)), 1e-3);
+  for (size_t k = 0; k < 2; ++k) {
+    const Eigen::MatrixXd& own = parents[k].primitive_transitions[1];
+    EXPECT_GT(std::abs(own(0, 0) / (own(0, 0) + own(0, 1)) - shared.transitions()(0, 0)), 0.02)
+        << k;
+  }
   // Activity A: rows of [A^1 | end] together; B's structural zeros stay.
   const auto& a = next.structure().activities()[0];
   const double a0 = expected.activity_transitions[0].row(0).sum() + expected.activity_end[0](0);
@@ -544,13 +545,17 @@ double MeanDistance(const Model& a, const Model& b) {
   return (a.emission().means() - b.emission().means()).cwiseAbs().maxCoeff();
 }
 
-// Frame accuracy of the primitives decoded without labels.
+// Frame accuracy of the primitives decoded without labels (the most probable
+// primitive of each frame).
 double PrimitiveAccuracy(const Model& m, const std::vector<Sampled>& data) {
   int64_t right = 0, total = 0;
   for (const Sampled& s : data) {
-    const models::HhmmPath path = m.Decode(ConstFramesView(s.x.data(), s.x.rows(), s.x.cols()));
+    const models::HhmmPosteriors post =
+        m.Posterior(ConstFramesView(s.x.data(), s.x.rows(), s.x.cols()));
     for (size_t t = 0; t < s.primitives.size(); ++t) {
-      right += m.structure().product_states()[path.product_states[t]].primitive == s.primitives[t];
+      Eigen::Index best = 0;
+      post.primitives.row(static_cast<Eigen::Index>(t)).maxCoeff(&best);
+      right += best == s.primitives[t];
       total += 1;
     }
   }
@@ -583,15 +588,20 @@ TEST(HhmmTrainingTest, SupervisedEstimateRecoversTheGeneratingModel) {
 
 TEST(HhmmTrainingTest, SemiSupervisedEmRecoversThePrimitivesFromActivityLabels) {
   const Model truth = RecoveryTruth();
-  const auto data = SampleMany(truth, 200, 400, 43);
+  const auto data = SampleMany(truth, 200, 400, 42);
   const auto seqs = Sequences(data, true, false);
-  const Model start = RecoveryStart(truth);
+  // A start whose means are turned by 40 degrees (of the 60 between
+  // neighbours): most frames are nearer another primitive's mean.
+  const Model flat = RecoveryStart(truth);
+  const double c = std::cos(40.0 * M_PI / 180.0), s = std::sin(40.0 * M_PI / 180.0);
+  Eigen::MatrixXd turned = truth.emission().means() * (Eigen::Matrix2d() << c, s, -s, c).finished();
+  const Model start(flat.structure(), GaussianDiagEmission(turned, flat.emission().variances()));
   const auto held_out = SampleMany(truth, 40, 400, 44);
   HhmmEmOptions options;
   options.max_iterations = 30;
   const auto fit = HhmmEm(start, std::span<const Sequence>(seqs), options);
   ExpectMonotone(fit.log_likelihoods);
-  EXPECT_LT(PrimitiveAccuracy(start, held_out), 0.9);  // the start is wrong enough to matter
+  EXPECT_LT(PrimitiveAccuracy(start, held_out), 0.7);  // the start is wrong enough to matter
   EXPECT_GE(PrimitiveAccuracy(fit.model, held_out), 0.95);
   EXPECT_LT(MeanDistance(fit.model, truth), 0.05);
   EXPECT_LT(StructureDistance(fit.model.structure(), truth.structure()), 0.05);
@@ -757,10 +767,15 @@ TEST(HhmmTrainingTest, EstimateFromLabelsCountsTheLabelRuns) {
   bad = primitives;
   bad[7] = kApprh;  // POUR -> APPRH: the grammar forbids it
   EXPECT_THAT(with(activities, bad), ::testing::HasSubstr("forbids"));
-  bad = primitives;
-  std::vector<int32_t> bad_acts = activities;
-  bad[16] = kTilt;  // no SIP frame left
-  EXPECT_THAT(with(bad_acts, bad), ::testing::HasSubstr("'SIP' has no labelled frames"));
+  // The first cycle only (APPRH, POUR, RETRT): PUSH and SIP have no frames.
+  const std::vector<Sequence> first = {{ConstFramesView(x.data(), 8, 2),
+                                        {activities.begin(), activities.begin() + 8},
+                                        {primitives.begin(), primitives.begin() + 8}}};
+  EXPECT_THAT(InvalidArgumentMessage([&] {
+                EstimateHhmmFromLabels(truth.structure(), std::span<const Sequence>(first),
+                                       truth.emission(), {});
+              }),
+              ::testing::HasSubstr("primitive 'PUSH' has no labelled frames"));
 }
 
 // ------------------------------------------------------------- online EM
