@@ -4,10 +4,12 @@ apprentice_add_module(models
     any_hmm.cc
     hmm.cc
     emissions.cc
+    any_hhmm.cc
     online.cc
     emissions_full.cc
     emissions_discrete.cc
     network.cc
+    hhmm.cc
   DEPENDS apprentice::core
   PRIVATE_DEPENDS fmt::fmt)
 # Our parallelism is across sequences; Eigen must not start threads of its own
