@@ -343,27 +343,48 @@ bool CoversFold(const FoldClassifierOutputs& o, const FoldContext& c,
 // step 3): the training subjects sorted, numbered in that order, and subject
 // rank mod K, K = min(grid folds, subjects). Shared by the SVM's inner fits
 // and the decoder selection, so both hold out the same trials.
+// The inner groups of a fold's training trials: their subjects (seed 001:
+// out-of-subject outputs), or, with a single training subject (seed 000's
+// one user), their trials -- the repetitions, so that the inner outputs are
+// out-of-repetition -- and failing that each demonstration alone.
 struct InnerGroups {
-  std::vector<std::string> subjects;
+  enum class By { kSubject, kTrial, kDemonstration } by = By::kSubject;
+  std::vector<std::string> subjects;  ///< The group names, sorted.
   int folds = 0;
+  std::string Name(const Demonstration& d) const {
+    switch (by) {
+      case By::kTrial:
+        return d.trial ? fmt::format("trial:{}", *d.trial) : "id:" + d.id;
+      case By::kDemonstration:
+        return "id:" + d.id;
+      case By::kSubject:
+        break;
+    }
+    return GroupName(d);
+  }
   int32_t Subject(const Demonstration& d) const {
-    return static_cast<int32_t>(std::lower_bound(subjects.begin(), subjects.end(), GroupName(d)) -
+    return static_cast<int32_t>(std::lower_bound(subjects.begin(), subjects.end(), Name(d)) -
                                 subjects.begin());
   }
   int32_t Fold(const Demonstration& d) const { return Subject(d) % folds; }
 };
 
 InnerGroups MakeInnerGroups(const FoldContext& c) {
-  std::set<std::string> names;
-  for (size_t i : c.fold.train) names.insert(GroupName(c.data[i]));
   InnerGroups g;
-  g.subjects.assign(names.begin(), names.end());
+  for (auto by :
+       {InnerGroups::By::kSubject, InnerGroups::By::kTrial, InnerGroups::By::kDemonstration}) {
+    g.by = by;
+    std::set<std::string> names;
+    for (size_t i : c.fold.train) names.insert(g.Name(c.data[i]));
+    g.subjects.assign(names.begin(), names.end());
+    if (g.subjects.size() >= 2) break;
+  }
   g.folds = std::min<int>(c.options.grid.folds, static_cast<int>(g.subjects.size()));
   if (g.folds < 2) {
-    throw InvalidArgument(fmt::format(
-        "fold {}: expected at least 2 training subjects for the grouped inner cross-validation, "
-        "found {}",
-        c.fold.name, g.subjects.size()));
+    throw InvalidArgument(
+        fmt::format("fold {}: expected at least 2 training demonstrations for the grouped inner "
+                    "cross-validation, found {}",
+                    c.fold.name, g.subjects.size()));
   }
   return g;
 }
@@ -403,6 +424,9 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   }
   details["svm_training_frames"] = set.labels.size();
   details["training_subjects"] = subjects;
+  if (groups.by != InnerGroups::By::kSubject) {
+    details["inner_groups"] = groups.by == InnerGroups::By::kTrial ? "trials" : "demonstrations";
+  }
 
   classify::GridOptions grid = o.grid;
   grid.folds = inner;

@@ -32,7 +32,9 @@
 ///    from SVMs that did not train on them: the training subjects are split
 ///    into the same number of inner groups as the grid (subjects sorted, group
 ///    = rank mod K), one SVM per group is trained with the chosen (C, gamma) on the
-///    other groups' frames, and it labels every frame of its group's trials;
+///    other groups' frames, and it labels every frame of its group's trials
+///    (with a single training subject -- seed 000's one user -- the groups are
+///    the trial indices, i.e. the repetitions, else each demonstration alone);
 ///    ClassifierHmm is fitted on those outputs and the true labels;
 /// 4. every held-out trial is decoded whole with the final SVM (+ HMM).
 ///
