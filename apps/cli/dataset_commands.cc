@@ -211,7 +211,7 @@ Deterministic from --seed.
 Examples:
   apprentice dataset generate seed000 --out seed000
   apprentice dataset generate seed000 --out seed000-4u --subjects 4 --chains 4
-  apprentice eval seed000 --method hmm-network --level primitive --protocol split --features all)");
+  apprentice eval seed000 --method hmm-network --level primitive --protocol loso --features all)");
   seed000->add_option("--out", g->out, "Dataset folder to write (new or empty)")->required();
   seed000->add_option("--subjects", g->options.subjects, "Subjects s1 ... sN (seed 000 used one)")
       ->check(CLI::Range(1, 4))

@@ -106,7 +106,7 @@ VariationConfig Variation() {
 }
 
 // ---------------------------------------------------------------------------
-// The vocabulary.
+// Helpers.
 
 std::string Join(const std::vector<std::string>& items, std::string_view separator) {
   std::string out;
@@ -124,10 +124,9 @@ Pose Inverse(const Pose& a) {
   return {-(qi * a.position), qi};
 }
 
-// Where every object is and whether the hand holds it.
+// Where an object is while nobody holds it (its centre).
 struct ObjectState {
-  Pose pose;                 // its centre when free
-  std::optional<Pose> held;  // hand -> object while held
+  Pose pose;
 };
 
 // One labelled stretch of the plan.
@@ -786,6 +785,7 @@ Demonstration Run(const DemonstratorConfig& config, const Seed000Options& option
     noise.emplace_back(tr.object_wander_mm * 1e-3, tr.object_wander_s, dt, sensor);
   for (int k = 0; k < 3; ++k)
     noise.emplace_back(tr.object_ori_deg * kDeg / std::sqrt(3.0), tr.object_ori_s, dt, sensor);
+  constexpr int kFingerNoise = 6, kObjectNoise = 10;  // indices into `noise`
   auto gm = [&](int k) { return noise[static_cast<size_t>(k)].value(); };
 
   const std::vector<Boundary>& bounds = plan.boundaries();
@@ -804,38 +804,34 @@ Demonstration Run(const DemonstratorConfig& config, const Seed000Options& option
     const Pose object = plan.ObjectAt(seg.object, t, hand);
     const double occluded = plan.Held(seg.object, t) ? tr.occluded_factor : 1.0;
     const auto row = static_cast<Eigen::Index>(f);
-    for (int k = 0; k < 3; ++k) {
-      x(row, k) =
-          hand.position(k) + hand_bias(k) + gm(k) + tr.hand_jitter_mm * 1e-3 * sensor.Normal();
-    }
-    Eigen::Vector3d rot;
-    for (int k = 0; k < 3; ++k)
-      rot(k) = gm(3 + k) + tr.hand_ori_jitter_deg * kDeg / std::sqrt(3.0) * sensor.Normal();
-    Eigen::Quaterniond qh = (hand.orientation * SmallRotation(rot)).normalized();
-    ContinueSign(qh, f > 0 ? &prev_hand : nullptr);
-    prev_hand = qh;
-    x(row, 3) = qh.w();
-    x(row, 4) = qh.x();
-    x(row, 5) = qh.y();
-    x(row, 6) = qh.z();
+    // A pose's 7 columns: position (offset, slow error, jitter), then the
+    // orientation turned by its slow error and jitter, sign-continuous.
+    auto measure = [&](const Pose& truth, const Eigen::Vector3d& bias, int slow, double jitter_m,
+                       double jitter_rad, Eigen::Index column, Eigen::Quaterniond& previous) {
+      for (int k = 0; k < 3; ++k) {
+        x(row, column + k) =
+            truth.position(k) + bias(k) + gm(slow + k) + jitter_m * sensor.Normal();
+      }
+      Eigen::Vector3d rot;
+      for (int k = 0; k < 3; ++k) rot(k) = gm(slow + 3 + k) + jitter_rad * sensor.Normal();
+      Eigen::Quaterniond q = (truth.orientation * SmallRotation(rot)).normalized();
+      ContinueSign(q, f > 0 ? &previous : nullptr);
+      previous = q;
+      x(row, column + 3) = q.w();
+      x(row, column + 4) = q.x();
+      x(row, column + 5) = q.y();
+      x(row, column + 6) = q.z();
+    };
+    const double to_rad = kDeg / std::sqrt(3.0);  // per axis, for an RMS angle
+    measure(hand, hand_bias, 0, tr.hand_jitter_mm * 1e-3, tr.hand_ori_jitter_deg * to_rad, 0,
+            prev_hand);
     const Joints joints = plan.FingersAt(t);
     for (int k = 0; k < kJoints; ++k) {
-      x(row, 7 + k) = joints[static_cast<size_t>(k)] + gm(6 + k) +
+      x(row, 7 + k) = joints[static_cast<size_t>(k)] + gm(kFingerNoise + k) +
                       occluded * tr.finger_jitter_deg * sensor.Normal();
     }
-    for (int k = 0; k < 3; ++k) {
-      x(row, 11 + k) = object.position(k) + object_bias(k) + gm(10 + k) +
-                       occluded * tr.object_jitter_mm * 1e-3 * sensor.Normal();
-    }
-    for (int k = 0; k < 3; ++k)
-      rot(k) = gm(13 + k) + tr.object_ori_jitter_deg * kDeg / std::sqrt(3.0) * sensor.Normal();
-    Eigen::Quaterniond qo = (object.orientation * SmallRotation(rot)).normalized();
-    ContinueSign(qo, f > 0 ? &prev_object : nullptr);
-    prev_object = qo;
-    x(row, 14) = qo.w();
-    x(row, 15) = qo.x();
-    x(row, 16) = qo.y();
-    x(row, 17) = qo.z();
+    measure(object, object_bias, kObjectNoise, occluded * tr.object_jitter_mm * 1e-3,
+            tr.object_ori_jitter_deg * to_rad, 11, prev_object);
     for (size_t k = 0; k < objects.size(); ++k) {
       x(row, 18 + static_cast<Eigen::Index>(k)) = k == seg.object ? 1.0 : 0.0;
     }
