@@ -51,9 +51,9 @@ struct Scene {
   double rest_s_min = 0.3, rest_s_max = 0.8;  // still hand before APPRH / after RETRT
   double tempo = 0.15;    // per-recording duration factor U(1 - t, 1 + t) (Fig. 5)
   double palm_m = 0.025;  // palm centre to the grasped surface
-  double approach_m = 0.07;
-  double approach_s = 0.45;
-  double close_s = 0.55, hold_s = 0.15, lift_s = 0.7, put_s = 0.8, open_s = 0.45;
+  // The final approach and the grasp's closing and holding times are the
+  // demonstrator's (config.h ReachConfig, GraspConfig).
+  double lift_s = 0.7, put_s = 0.8, open_s = 0.45;
   double release_back_m = 0.015;
   double pour_roll_min_deg = 80, pour_roll_max_deg = 110, pour_turn_s = 0.8;
   double pour_hold_min_s = 0.6, pour_hold_max_s = 1.4, pour_more_deg = 8, untilt_s = 0.8;
@@ -360,13 +360,13 @@ void Plan::Perform(const Seed000Object& object, size_t o, std::string_view activ
 
   // APPRH: reach to the pre-grasp pose with the fingers pre-shaping, then
   // the final straight approach.
-  const Pose pre{grip_pose.position - approach * Amplitude(scene_.approach_m),
+  const Pose pre{grip_pose.position - approach * Amplitude(config_.reach.approach_m),
                  grip_pose.orientation};
   const double t_reach = hand_.end_time();
   Reach(pre, true);
   MoveFingers(scene_.open_deg, 0.8 * (hand_.end_time() - t_reach));
   Sync();
-  hand_.MoveTo(grip_pose, Duration(scene_.approach_s));
+  hand_.MoveTo(grip_pose, Duration(config_.reach.approach_s));
   Mark("APPRH", apprh, o, primitives);
 
   Pose carry;      // the hand pose the object is carried in
@@ -375,9 +375,9 @@ void Plan::Perform(const Seed000Object& object, size_t o, std::string_view activ
   for (const std::string& p : sequence) {
     const Pose now = hand_.last_pose();
     if (IsGraspCode(p)) {
-      MoveFingers(closed, Duration(scene_.close_s));
+      MoveFingers(closed, Duration(config_.operations.grasp.close_s));
       Sync();
-      HoldAll(Duration(scene_.hold_s));
+      HoldAll(Duration(config_.operations.grasp.hold_s));
       hold.from = hand_.end_time();
       hold.grip = Compose(Inverse(hand_.last_pose()), state.pose);
       home_hand = hand_.last_pose();
@@ -507,8 +507,8 @@ void Plan::Perform(const Seed000Object& object, size_t o, std::string_view activ
   // RETRT: back off along the approach, then home to a rest pose, the
   // fingers relaxing half-way.
   const Pose now = hand_.last_pose();
-  hand_.MoveTo({now.position - approach * Amplitude(scene_.approach_m), now.orientation},
-               Duration(scene_.approach_s));
+  hand_.MoveTo({now.position - approach * Amplitude(config_.reach.approach_m), now.orientation},
+               Duration(config_.reach.approach_s));
   Reach({RestPosition(), rest_.orientation}, true);
   Joints relaxed{};
   for (size_t k = 0; k < relaxed.size(); ++k)
