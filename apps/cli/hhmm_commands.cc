@@ -46,24 +46,10 @@ struct ApplySettings {
   std::string data, model, stream, out, json;
 };
 
-// --shared auto | G1,G11: the labels tied across activities.
+// --shared auto | none | G1,G11: the labels tied across activities.
 recognition::HhmmLayoutOptions LayoutOf(const FitSettings& s) {
-  recognition::HhmmLayoutOptions layout;
+  recognition::HhmmLayoutOptions layout = recognition::ParseSharedPrimitives(s.shared);
   layout.primitive_states = s.primitive_states;
-  if (s.shared == "auto") return layout;
-  layout.auto_shared = false;
-  if (s.shared == "none") return layout;
-  size_t at = 0;
-  while (at <= s.shared.size()) {
-    const size_t stop = std::min(s.shared.find(',', at), s.shared.size());
-    std::string name = s.shared.substr(at, stop - at);
-    if (name.empty()) {
-      throw InvalidArgument(fmt::format(
-          "--shared {}: an empty name, expected auto, none or labels separated by ','", s.shared));
-    }
-    layout.shared.push_back(std::move(name));
-    at = stop + 1;
-  }
   return layout;
 }
 

@@ -19,6 +19,7 @@
 #include "apprentice/models/emissions.h"
 #include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/emissions_full.h"
+#include "apprentice/models/hmm_description.h"
 #include "apprentice/train/hhmm_training.h"
 #include "apprentice/train/initialize.h"
 #include "apprentice/train/restarts.h"
@@ -159,6 +160,31 @@ HhmmEmissionSpec ParseHhmmEmission(const std::string& text) {
       "emission \"{}\", expected gaussian-diag, gaussian-full, gmm-diag:K or gmm-full:K (K "
       "Gaussians per state, 1 to 1000), categorical, product-categorical or classifier-posterior",
       text));
+}
+
+std::string HhmmEmissionName(const HhmmEmissionSpec& spec) {
+  const std::string name(models::kEmissionKindNames.at(spec.kind));
+  return spec.components > 0 ? fmt::format("{}:{}", name, spec.components) : name;
+}
+
+HhmmLayoutOptions ParseSharedPrimitives(const std::string& text) {
+  HhmmLayoutOptions layout;
+  if (text == "auto") return layout;
+  layout.auto_shared = false;
+  if (text == "none") return layout;
+  size_t at = 0;
+  while (at <= text.size()) {
+    const size_t stop = std::min(text.find(',', at), text.size());
+    std::string name = text.substr(at, stop - at);
+    if (name.empty()) {
+      throw InvalidArgument(fmt::format(
+          "shared primitives {}: an empty name, expected auto, none or labels separated by ','",
+          QuoteFound(text)));
+    }
+    layout.shared.push_back(std::move(name));
+    at = stop + 1;
+  }
+  return layout;
 }
 
 HhmmLayout HhmmLayoutFromLabels(std::span<const LabelTrack> primitives,

@@ -58,6 +58,8 @@ struct HhmmEmissionSpec {
 /// 1000]), "categorical", "product-categorical" or "classifier-posterior".
 /// @throws InvalidArgument naming the accepted forms.
 HhmmEmissionSpec ParseHhmmEmission(const std::string& text);
+/// The text ParseHhmmEmission reads back ("gmm-diag:3").
+std::string HhmmEmissionName(const HhmmEmissionSpec& spec);
 
 /// How the structure follows the labels.
 struct HhmmLayoutOptions {
@@ -70,6 +72,11 @@ struct HhmmLayoutOptions {
   /// state: small from the inner ones, so a short run stays possible).
   int primitive_states = 1;
 };
+
+/// `--shared`: "auto" (auto_shared), "none" (no label shared) or labels
+/// separated by ',' (exactly those shared).
+/// @throws InvalidArgument for an empty name.
+HhmmLayoutOptions ParseSharedPrimitives(const std::string& text);
 
 /// The structure derived from labels (no parameters yet).
 struct HhmmLayout {
