@@ -9,6 +9,7 @@ apprentice_add_module(models
     emissions_discrete.cc
     network.cc
     hhmm.cc
+    sampling.cc
   DEPENDS apprentice::core
   PRIVATE_DEPENDS fmt::fmt)
 # Our parallelism is across sequences; Eigen must not start threads of its own

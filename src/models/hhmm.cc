@@ -30,6 +30,7 @@
 #include <fmt/format.h>
 
 #include "forward_step.h"
+#include "sampling.h"
 
 namespace apprentice::models {
 
@@ -613,9 +614,7 @@ class Recursion {
   // without end); 0 when nothing can end.
   double End(const double* alpha, double* beta) {
     if (!d_.top.end) {
-      std::fill(beta, beta + num_states_, 1.0);
-      v1_.setOnes();
-      v2_.setOnes();
+      CutOff(beta);
       return 1.0;
     }
     Exits(alpha);
@@ -632,6 +631,14 @@ class Recursion {
       for (int32_t q = 0; q < n; ++q) beta[first + q] = exit[q] * v1_(g);
     }
     return s;
+  }
+
+  // The end of a sequence that is cut off (or of a stream that goes on):
+  // beta^ = V1 = V2 = 1.
+  void CutOff(double* beta) {
+    std::fill(beta, beta + num_states_, 1.0);
+    v1_.setOnes();
+    v2_.setOnes();
   }
 
   // The entry values of w = e .* beta^ of a frame: W1 (per slot), W2 (per activity).
@@ -937,6 +944,475 @@ LogLikelihoodMatrix HhmmExpectation(const HhmmStructure& structure,
   Smooth(structure, structure.data(), production, labels, {.production = &gamma, .counts = &add});
   counts.Merge(add);
   return gamma;
+}
+
+// ------------------------------------------------------------------ Viterbi
+
+namespace {
+
+using Pointers = Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+void CheckFrameValues(const double* l, Eigen::Index n, Eigen::Index t) {
+  for (Eigen::Index p = 0; p < n; ++p) {
+    if (std::isnan(l[p]) || l[p] == std::numeric_limits<double>::infinity()) {
+      throw InvalidArgument(
+          fmt::format("production log-likelihoods of frame {} hold NaN or +inf", t));
+    }
+  }
+}
+
+// Segments of a decoded or sampled path: a new activity segment at t = 0 and
+// at every kNextActivity (also when the same activity follows itself), a new
+// primitive segment at every step but kWithinPrimitive.
+void SegmentsOf(const Data& d, const std::vector<int32_t>& states,
+                const std::vector<HhmmStep>& steps, Segments& activities, Segments& primitives) {
+  std::vector<Segment> a, p;
+  for (size_t t = 0; t < states.size(); ++t) {
+    const HhmmProductState& st = d.product_states[static_cast<size_t>(states[t])];
+    const auto frame = static_cast<int64_t>(t);
+    if (steps[t] == HhmmStep::kStart || steps[t] == HhmmStep::kNextActivity) {
+      a.push_back({frame, frame + 1, st.activity, {}});
+    } else {
+      a.back().end += 1;
+    }
+    if (steps[t] != HhmmStep::kWithinPrimitive) {
+      p.push_back({frame, frame + 1, st.primitive, {}});
+    } else {
+      p.back().end += 1;
+    }
+  }
+  activities = Segments(std::move(a));
+  primitives = Segments(std::move(p));
+}
+
+}  // namespace
+
+HhmmPath HhmmViterbi(const HhmmStructure& structure, const LogLikelihoodMatrix& production,
+                     HhmmLabels labels) {
+  CheckInput(structure, production, labels);
+  const Data& d = structure.data();
+  const Eigen::Index frames = production.rows();
+  const auto n = static_cast<Eigen::Index>(d.product_states.size());
+  const auto slots = static_cast<Eigen::Index>(d.slot_activity.size());
+  const auto acts = static_cast<Eigen::Index>(d.activities.size());
+  // Back-pointers: how each product state, slot entry and activity entry of
+  // frame t was reached (-1: through the next junction up), and which state
+  // or slot each exit junction of frame t came from.
+  Pointers within(frames, n), slot_from(frames, slots), activity_from(frames, acts);
+  Pointers exit_state(frames, slots), exit_slot(frames, acts);
+  Eigen::VectorXd delta(n), next(n), x1(slots), x2(acts), e1(slots), e2(acts);
+  auto emit = [&](Eigen::Index t, Eigen::Index j, double v) {
+    const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
+    const FrameLabels fl = LabelsAt(labels, t);
+    return Recursion::Allowed(st, fl) ? v + production(t, st.production_state) : kNegInf;
+  };
+  CheckFrameValues(production.row(0).data(), production.cols(), 0);
+  for (Eigen::Index g = 0; g < slots; ++g) {
+    e1(g) = d.log_top_initial(d.slot_activity[static_cast<size_t>(g)]) + d.log_slot_initial(g);
+  }
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
+    const int32_t g = d.state_slot[static_cast<size_t>(j)];
+    delta(j) = emit(
+        0, j, d.log_primitive_initial[static_cast<size_t>(st.primitive)](st.local_state) + e1(g));
+    within(0, j) = -1;
+  }
+  for (Eigen::Index t = 0;; ++t) {
+    // Exit junctions of frame t (ties: the lowest state, the lowest slot).
+    for (Eigen::Index g = 0; g < slots; ++g) {
+      const int32_t first = d.slot_states[static_cast<size_t>(g)];
+      const int32_t count = d.slot_states[static_cast<size_t>(g + 1)] - first;
+      const Eigen::VectorXd& log_exit =
+          d.log_primitive_exit[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])];
+      double best = kNegInf;
+      int32_t arg = 0;
+      for (int32_t q = 0; q < count; ++q) {
+        const double c = delta(first + q) + log_exit(q);
+        if (c > best) {
+          best = c;
+          arg = q;
+        }
+      }
+      x1(g) = best;
+      exit_state(t, g) = arg;
+    }
+    for (Eigen::Index k = 0; k < acts; ++k) {
+      double best = kNegInf;
+      int32_t arg = d.activity_slots[static_cast<size_t>(k)];
+      for (int32_t g = d.activity_slots[static_cast<size_t>(k)];
+           g < d.activity_slots[static_cast<size_t>(k + 1)]; ++g) {
+        const double c = x1(g) + d.log_slot_end(g);
+        if (c > best) {
+          best = c;
+          arg = g;
+        }
+      }
+      x2(k) = best;
+      exit_slot(t, k) = arg;
+    }
+    if (t + 1 == frames) break;
+    CheckFrameValues(production.row(t + 1).data(), production.cols(), t + 1);
+    // Entry junctions of frame t + 1 (ties: the lowest predecessor; the same
+    // activity before a new one, the same primitive before a new one).
+    for (Eigen::Index k = 0; k < acts; ++k) {
+      double best = kNegInf;
+      int32_t arg = 0;
+      for (Eigen::Index from = 0; from < acts; ++from) {
+        const double c = x2(from) + d.log_top_transitions(from, k);
+        if (c > best) {
+          best = c;
+          arg = static_cast<int32_t>(from);
+        }
+      }
+      e2(k) = best;
+      activity_from(t + 1, k) = arg;
+    }
+    for (Eigen::Index k = 0; k < acts; ++k) {
+      const int32_t first = d.activity_slots[static_cast<size_t>(k)];
+      const int32_t count = d.activity_slots[static_cast<size_t>(k + 1)] - first;
+      const Eigen::MatrixXd& log_a1 = d.log_activity_transitions[static_cast<size_t>(k)];
+      for (int32_t s = 0; s < count; ++s) {
+        double best = kNegInf;
+        int32_t arg = -1;
+        for (int32_t r = 0; r < count; ++r) {
+          const double c = x1(first + r) + log_a1(r, s);
+          if (c > best) {
+            best = c;
+            arg = first + r;
+          }
+        }
+        const double up = d.log_slot_initial(first + s) + e2(k);
+        if (up > best) {
+          best = up;
+          arg = -1;
+        }
+        e1(first + s) = best;
+        slot_from(t + 1, first + s) = arg;
+      }
+    }
+    for (Eigen::Index g = 0; g < slots; ++g) {
+      const StateChain& c =
+          d.primitives[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])].chain;
+      const SparseTransitions& sp = c.sparse_transitions();
+      const Eigen::VectorXd& log_pi =
+          d.log_primitive_initial[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])];
+      const int32_t first = d.slot_states[static_cast<size_t>(g)];
+      for (Eigen::Index q = 0; q < c.num_states(); ++q) {
+        double best = kNegInf;
+        int32_t arg = -1;
+        for (int32_t i = sp.col_offsets[static_cast<size_t>(q)];
+             i < sp.col_offsets[static_cast<size_t>(q + 1)]; ++i) {
+          const double v = delta(first + sp.col_sources[static_cast<size_t>(i)]) +
+                           sp.col_log_values[static_cast<size_t>(i)];
+          if (v > best) {
+            best = v;
+            arg = sp.col_sources[static_cast<size_t>(i)];
+          }
+        }
+        const double entered = log_pi(q) + e1(g);
+        if (entered > best) {
+          best = entered;
+          arg = -1;
+        }
+        next(first + q) = emit(t + 1, first + q, best);
+        within(t + 1, first + q) = arg;
+      }
+    }
+    delta.swap(next);
+  }
+  HhmmPath out;
+  Eigen::Index last = 0;
+  if (d.top.end) {
+    Eigen::Index k = 0;
+    out.log_probability = (x2 + d.log_top_end).maxCoeff(&k);
+    const int32_t g = exit_slot(frames - 1, k);
+    last = d.slot_states[static_cast<size_t>(g)] + exit_state(frames - 1, g);
+  } else {
+    out.log_probability = delta.maxCoeff(&last);
+  }
+  if (out.log_probability == kNegInf) return out;
+  out.product_states.assign(static_cast<size_t>(frames), 0);
+  out.steps.assign(static_cast<size_t>(frames), HhmmStep::kStart);
+  out.product_states.back() = static_cast<int32_t>(last);
+  for (Eigen::Index t = frames - 1; t > 0; --t) {
+    const int32_t j = out.product_states[static_cast<size_t>(t)];
+    const int32_t g = d.state_slot[static_cast<size_t>(j)];
+    int32_t prev = 0;
+    HhmmStep step = HhmmStep::kWithinPrimitive;
+    if (within(t, j) >= 0) {
+      prev = d.slot_states[static_cast<size_t>(g)] + within(t, j);
+    } else if (slot_from(t, g) >= 0) {
+      step = HhmmStep::kNextPrimitive;
+      const int32_t from = slot_from(t, g);
+      prev = d.slot_states[static_cast<size_t>(from)] + exit_state(t - 1, from);
+    } else {
+      step = HhmmStep::kNextActivity;
+      const int32_t k = activity_from(t, d.slot_activity[static_cast<size_t>(g)]);
+      const int32_t from = exit_slot(t - 1, k);
+      prev = d.slot_states[static_cast<size_t>(from)] + exit_state(t - 1, from);
+    }
+    out.steps[static_cast<size_t>(t)] = step;
+    out.product_states[static_cast<size_t>(t - 1)] = prev;
+  }
+  SegmentsOf(d, out.product_states, out.steps, out.activities, out.primitives);
+  return out;
+}
+
+// ------------------------------------------------------ fixed-lag smoothing
+
+struct HhmmFixedLagSmoother::State {
+  explicit State(const Data& d) : recursion(d) {}
+  Recursion recursion;
+  // The last frames not yet described: alpha^_t and the scaled production
+  // emissions e_t (as the batch pass keeps them), and their frame indices.
+  std::deque<Eigen::VectorXd> alpha, scaled;
+  Eigen::VectorXd newest;  // alpha^ of the newest frame (kept after it leaves the window)
+  internal::LogScaleSum sum;
+  double end_log = 0.0;  // log s of the top level's end, added by Flush
+  int64_t frames = 0;
+  bool flushed = false;
+};
+
+namespace {
+
+// Beliefs about window entries [from, size) from one backward sweep over the
+// window (the batch pass's End and Back: cut off at the newest frame, or with
+// `end` the top level's end), oldest first.
+std::vector<HhmmFrameBelief> WindowBeliefs(Recursion& r, const std::deque<Eigen::VectorXd>& alpha,
+                                           const std::deque<Eigen::VectorXd>& scaled, size_t from,
+                                           int64_t first_frame, bool end) {
+  const Data& d = r.data();
+  const Eigen::Index n = r.num_states();
+  const auto primitives = static_cast<Eigen::Index>(d.primitives.size());
+  Eigen::VectorXd beta(n), w(n), prev(n);
+  if (end) {
+    r.End(alpha.back().data(), beta.data());
+  } else {
+    r.CutOff(beta.data());
+  }
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (alpha.back()(j) == 0.0) beta(j) = 0.0;
+  }
+  Eigen::VectorXd v1 = r.v1(), v2 = r.v2();
+  std::vector<HhmmFrameBelief> out(alpha.size() - from);
+  for (size_t k = alpha.size(); k-- > from;) {
+    const Eigen::VectorXd& a = alpha[k];
+    r.Exits(a.data());
+    HhmmFrameBelief& b = out[k - from];
+    b.frame = first_frame + static_cast<int64_t>(k);
+    b.activities.setZero(r.num_activities());
+    b.primitives.setZero(primitives);
+    b.activity_ends = r.x2().array() * v2.array();
+    b.primitive_ends.setZero(primitives);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double gamma = a(j) * beta(j);
+      const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
+      b.activities(st.activity) += gamma;
+      b.primitives(st.primitive) += gamma;
+    }
+    for (Eigen::Index g = 0; g < r.num_slots(); ++g) {
+      b.primitive_ends(d.slot_primitive[static_cast<size_t>(g)]) += r.x1()(g) * v1(g);
+    }
+    if (k == from) break;
+    r.Weigh(scaled[k].data(), beta.data(), w.data());
+    r.Back(w.data(), alpha[k - 1].data(), prev.data());
+    beta.swap(prev);
+    v1 = r.v1();
+    v2 = r.v2();
+  }
+  return out;
+}
+
+}  // namespace
+
+HhmmFixedLagSmoother::HhmmFixedLagSmoother(const HhmmStructure& structure, int64_t lag)
+    : structure_(&structure), lag_(lag) {
+  if (lag < 0) throw InvalidArgument(fmt::format("lag {}, expected ≥ 0", lag));
+  Reset();
+}
+
+void HhmmFixedLagSmoother::Reset() { state_ = std::make_shared<State>(structure_->data()); }
+
+std::optional<HhmmFrameBelief> HhmmFixedLagSmoother::Push(
+    const Eigen::Ref<const Eigen::VectorXd>& production_loglik) {
+  State& st = *state_;
+  Recursion& r = st.recursion;
+  if (st.flushed) {
+    throw InvalidArgument("the stream was flushed, expected Reset() before another frame");
+  }
+  if (production_loglik.size() != r.num_production()) {
+    throw InvalidArgument(
+        fmt::format("frame has {} production log-likelihoods, expected {} (production states)",
+                    production_loglik.size(), r.num_production()));
+  }
+  const Eigen::VectorXd l = production_loglik;  // Contiguous (a Ref may be strided).
+  Eigen::VectorXd pred(r.num_states()), alpha(r.num_states()), scaled(r.num_production());
+  r.Predict(st.frames == 0 ? nullptr : st.newest.data(), pred.data());
+  const internal::FrameScale c =
+      r.Emit(pred.data(), l.data(), FrameLabels{}, st.frames, alpha.data(), scaled.data());
+  if (c.offset == kNegInf) {
+    throw InvalidArgument(fmt::format("frame {} has probability 0 under the HHMM", st.frames));
+  }
+  st.sum.Add(c);
+  st.newest = alpha;
+  st.alpha.push_back(std::move(alpha));
+  st.scaled.push_back(std::move(scaled));
+  st.frames += 1;
+  if (static_cast<int64_t>(st.alpha.size()) <= lag_) return std::nullopt;
+  std::vector<HhmmFrameBelief> b = WindowBeliefs(
+      r, st.alpha, st.scaled, 0, st.frames - static_cast<int64_t>(st.alpha.size()), false);
+  st.alpha.pop_front();
+  st.scaled.pop_front();
+  return std::move(b.front());
+}
+
+std::vector<HhmmFrameBelief> HhmmFixedLagSmoother::Flush() {
+  State& st = *state_;
+  if (st.flushed || st.frames == 0) return {};
+  Recursion& r = st.recursion;
+  const bool end = structure_->top().end.has_value();
+  double end_log = 0.0;
+  if (end) {
+    // The stream ended: the top level's end after its last frame, as the batch pass.
+    Eigen::VectorXd beta(r.num_states());
+    const double s = r.End(st.newest.data(), beta.data());
+    if (!(s > 0.0)) {
+      throw InvalidArgument(fmt::format(
+          "the stream cannot end after frame {} (no activity can end there)", st.frames - 1));
+    }
+    end_log = std::log(s);
+  }
+  std::vector<HhmmFrameBelief> out;
+  if (!st.alpha.empty()) {
+    out = WindowBeliefs(r, st.alpha, st.scaled, 0,
+                        st.frames - static_cast<int64_t>(st.alpha.size()), end);
+  }
+  st.end_log = end_log;
+  st.alpha.clear();
+  st.scaled.clear();
+  st.flushed = true;
+  return out;
+}
+
+double HhmmFixedLagSmoother::log_likelihood() const {
+  return state_->sum.Total() + state_->end_log;
+}
+int64_t HhmmFixedLagSmoother::frames() const { return state_->frames; }
+int64_t HhmmFixedLagSmoother::lag() const { return lag_; }
+
+// ------------------------------------------------------------------ sampling
+
+namespace {
+
+// The path of SampleHhmmPath; `emit(state, t)` is called once per frame.
+template <class Emit>
+HhmmSampledPath SamplePathImpl(const HhmmStructure& structure, int64_t max_frames, uint64_t seed,
+                               Emit&& emit) {
+  if (max_frames < 1) {
+    throw InvalidArgument(fmt::format("{} frames, expected at least 1", max_frames));
+  }
+  const Data& d = structure.data();
+  std::mt19937_64 rng(seed);
+  using internal::Draw;
+  using internal::DrawIndex;
+  const NetworkGrammar& top = d.top;
+  auto chain = [&](int32_t g) -> const StateChain& {
+    return d.primitives[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])].chain;
+  };
+  auto slot_of = [&](Eigen::Index k) {
+    const HhmmActivity& a = d.activities[static_cast<size_t>(k)];
+    return d.activity_slots[static_cast<size_t>(k)] +
+           static_cast<int32_t>(DrawIndex(rng, a.initial));
+  };
+  auto k = static_cast<int32_t>(DrawIndex(rng, top.initial));
+  int32_t g = slot_of(k);
+  auto q = static_cast<int32_t>(DrawIndex(rng, chain(g).initial()));
+  HhmmStep step = HhmmStep::kStart;
+  HhmmSampledPath out;
+  for (int64_t t = 0; t < max_frames; ++t) {
+    const int32_t j = d.slot_states[static_cast<size_t>(g)] + q;
+    out.product_states.push_back(j);
+    out.steps.push_back(step);
+    out.activity_labels.push_back(k);
+    out.primitive_labels.push_back(d.slot_primitive[static_cast<size_t>(g)]);
+    emit(j, t);
+    if (t + 1 == max_frames) break;
+    const StateChain& c = chain(g);
+    const Eigen::Index within = Draw(rng, c.transitions().row(q).transpose());
+    if (within < c.num_states()) {
+      q = static_cast<int32_t>(within);
+      step = HhmmStep::kWithinPrimitive;
+      continue;
+    }
+    const HhmmActivity& a = d.activities[static_cast<size_t>(k)];
+    const int32_t s = g - d.activity_slots[static_cast<size_t>(k)];
+    const Eigen::Index next_slot = Draw(rng, a.transitions.row(s).transpose());
+    if (next_slot < static_cast<Eigen::Index>(a.slots.size())) {
+      g = d.activity_slots[static_cast<size_t>(k)] + static_cast<int32_t>(next_slot);
+      q = static_cast<int32_t>(DrawIndex(rng, chain(g).initial()));
+      step = HhmmStep::kNextPrimitive;
+      continue;
+    }
+    Eigen::Index next = 0;
+    if (top.end) {
+      next = Draw(rng, top.transitions.row(k).transpose());
+      if (next == top.transitions.cols()) break;  // The top level ends: so does the sequence.
+    } else {
+      next = DrawIndex(rng, top.transitions.row(k).transpose());
+    }
+    k = static_cast<int32_t>(next);
+    g = slot_of(k);
+    q = static_cast<int32_t>(DrawIndex(rng, chain(g).initial()));
+    step = HhmmStep::kNextActivity;
+  }
+  return out;
+}
+
+template <class E>
+HhmmSample SampleWithFrames(const Hhmm<E>& model, int64_t max_frames, uint64_t seed) {
+  const E& e = model.emission();
+  const Data& d = model.structure().data();
+  std::mt19937_64 rng(seed ^ 0x9E3779B97F4A7C15ULL);
+  HhmmSample out;
+  const Eigen::Index columns = internal::FrameColumns(e);
+  out.frames.resize(max_frames < 1 ? 0 : std::min<int64_t>(max_frames, 1024), columns);
+  out.path = SamplePathImpl(model.structure(), max_frames, seed, [&](int32_t j, int64_t t) {
+    if (t >= out.frames.rows()) {
+      out.frames.conservativeResize(std::min<int64_t>(2 * out.frames.rows(), max_frames), columns);
+    }
+    internal::DrawFrame(e, d.product_states[static_cast<size_t>(j)].production_state, rng,
+                        out.frames.row(t));
+  });
+  out.frames.conservativeResize(static_cast<Eigen::Index>(out.path.product_states.size()), columns);
+  return out;
+}
+
+}  // namespace
+
+HhmmSampledPath SampleHhmmPath(const HhmmStructure& structure, int64_t max_frames, uint64_t seed) {
+  return SamplePathImpl(structure, max_frames, seed, [](int32_t, int64_t) {});
+}
+
+HhmmSample SampleHhmm(const Hhmm<GaussianDiagEmission>& model, int64_t max_frames, uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
+}
+HhmmSample SampleHhmm(const Hhmm<GaussianMixtureDiagEmission>& model, int64_t max_frames,
+                      uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
+}
+HhmmSample SampleHhmm(const Hhmm<GaussianFullEmission>& model, int64_t max_frames, uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
+}
+HhmmSample SampleHhmm(const Hhmm<GaussianMixtureFullEmission>& model, int64_t max_frames,
+                      uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
+}
+HhmmSample SampleHhmm(const Hhmm<CategoricalEmission>& model, int64_t max_frames, uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
+}
+HhmmSample SampleHhmm(const Hhmm<ProductCategoricalEmission>& model, int64_t max_frames,
+                      uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
 }
 
 }  // namespace apprentice::models

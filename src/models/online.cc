@@ -2,12 +2,12 @@
 #include "apprentice/models/online.h"
 
 #include <cmath>
-#include <numbers>
 
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
 #include "forward_step.h"
+#include "sampling.h"
 
 namespace apprentice::models {
 
@@ -110,46 +110,8 @@ std::vector<int32_t> PosteriorDecode(const Posteriors& posteriors) {
 
 namespace {
 
-double Uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
-// Index drawn from probabilities p (inverse CDF); `p.size()` means "the rest" (exit).
-Eigen::Index Draw(std::mt19937_64& rng, const Eigen::Ref<const Eigen::VectorXd>& p) {
-  const double r = Uniform01(rng);
-  double c = 0.0;
-  for (Eigen::Index i = 0; i < p.size(); ++i) {
-    c += p(i);
-    if (r < c) return i;
-  }
-  return p.size();
-}
-
-// An index drawn from a probability vector that has no "rest" (initial state,
-// mixture component, symbol): a draw beyond the rounded total Sigmap < 1 goes to
-// the last entry of positive probability, so an impossible index never comes out.
-Eigen::Index DrawIndex(std::mt19937_64& rng, const Eigen::Ref<const Eigen::VectorXd>& p) {
-  Eigen::Index i = Draw(rng, p);
-  if (i == p.size()) {
-    do {
-      i -= 1;
-    } while (i > 0 && p(i) <= 0.0);
-  }
-  return i;
-}
-
-// Box-Muller: one standard normal from two uniforms (the sine half is not
-// used, so every normal costs exactly two draws).
-double StandardNormal(std::mt19937_64& rng) {
-  const double u1 = 1.0 - Uniform01(rng), u2 = Uniform01(rng);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-}
-
-// x = mu + L z with z standard normal (D draws): a draw from N(mu, L L^T).
-void DrawGaussian(std::mt19937_64& rng, const Eigen::Ref<const Eigen::RowVectorXd>& mean,
-                  const Eigen::MatrixXd& cholesky, Eigen::Ref<Eigen::RowVectorXd> out) {
-  Eigen::VectorXd z(mean.size());
-  for (Eigen::Index d = 0; d < z.size(); ++d) z(d) = StandardNormal(rng);
-  out = mean + (cholesky.triangularView<Eigen::Lower>() * z).transpose();
-}
+using internal::Draw;
+using internal::DrawIndex;
 
 // The state path shared by every emission: the initial state, then per frame
 // the frame's draws (`emit(rng, state, frame)`, frame a row of `columns`
@@ -180,72 +142,36 @@ SampledSequence SamplePath(const StateChain& chain, int64_t frames, Eigen::Index
   return out;
 }
 
-using FrameRow = FrameMatrix::RowXpr;
+// Every emission samples the same way: the shared path, each frame's values
+// drawn by internal::DrawFrame.
+template <class E>
+SampledSequence SampleHmm(const Hmm<E>& hmm, int64_t frames, uint64_t seed) {
+  const E& e = hmm.emission();
+  return SamplePath(hmm.chain(), frames, internal::FrameColumns(e), seed,
+                    [&e](std::mt19937_64& rng, Eigen::Index state, internal::FrameRow x) {
+                      internal::DrawFrame(e, state, rng, x);
+                    });
+}
 
 }  // namespace
 
 SampledSequence Sample(const Hmm<GaussianDiagEmission>& hmm, int64_t frames, uint64_t seed) {
-  const auto& e = hmm.emission();
-  return SamplePath(hmm.chain(), frames, e.num_dimensions(), seed,
-                    [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
-                      for (Eigen::Index d = 0; d < x.size(); ++d) {
-                        const double z = StandardNormal(rng);
-                        x(d) = e.means()(state, d) + std::sqrt(e.variances()(state, d)) * z;
-                      }
-                    });
+  return SampleHmm(hmm, frames, seed);
 }
-
 SampledSequence Sample(const Hmm<GaussianMixtureDiagEmission>& hmm, int64_t frames, uint64_t seed) {
-  const auto& e = hmm.emission();
-  return SamplePath(hmm.chain(), frames, e.num_dimensions(), seed,
-                    [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
-                      const Eigen::Index k = DrawIndex(rng, e.weights().row(state).transpose());
-                      const auto& means = e.means()[static_cast<size_t>(state)];
-                      const auto& variances = e.variances()[static_cast<size_t>(state)];
-                      for (Eigen::Index d = 0; d < x.size(); ++d) {
-                        const double z = StandardNormal(rng);
-                        x(d) = means(k, d) + std::sqrt(variances(k, d)) * z;
-                      }
-                    });
+  return SampleHmm(hmm, frames, seed);
 }
-
 SampledSequence Sample(const Hmm<GaussianFullEmission>& hmm, int64_t frames, uint64_t seed) {
-  const auto& e = hmm.emission();
-  return SamplePath(hmm.chain(), frames, e.num_dimensions(), seed,
-                    [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
-                      DrawGaussian(rng, e.means().row(state), e.cholesky(state), x);
-                    });
+  return SampleHmm(hmm, frames, seed);
 }
-
 SampledSequence Sample(const Hmm<GaussianMixtureFullEmission>& hmm, int64_t frames, uint64_t seed) {
-  const auto& e = hmm.emission();
-  return SamplePath(hmm.chain(), frames, e.num_dimensions(), seed,
-                    [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
-                      const Eigen::Index k = DrawIndex(rng, e.weights().row(state).transpose());
-                      // Component k of state i is component i*K + k of components().
-                      const Eigen::Index c = state * e.num_components() + k;
-                      DrawGaussian(rng, e.components().means().row(c), e.components().cholesky(c),
-                                   x);
-                    });
+  return SampleHmm(hmm, frames, seed);
 }
-
 SampledSequence Sample(const Hmm<CategoricalEmission>& hmm, int64_t frames, uint64_t seed) {
-  const auto& e = hmm.emission();
-  return SamplePath(
-      hmm.chain(), frames, 1, seed, [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
-        x(0) = static_cast<double>(DrawIndex(rng, e.probabilities().row(state).transpose()));
-      });
+  return SampleHmm(hmm, frames, seed);
 }
-
 SampledSequence Sample(const Hmm<ProductCategoricalEmission>& hmm, int64_t frames, uint64_t seed) {
-  const auto& e = hmm.emission();
-  return SamplePath(hmm.chain(), frames, e.num_channels(), seed,
-                    [&e](std::mt19937_64& rng, Eigen::Index state, FrameRow x) {
-                      for (Eigen::Index c = 0; c < x.size(); ++c) {
-                        x(c) = static_cast<double>(DrawIndex(
-                            rng, e.probabilities()[static_cast<size_t>(c)].row(state).transpose()));
-                      }
-                    });
+  return SampleHmm(hmm, frames, seed);
 }
 
 }  // namespace apprentice::models

@@ -51,6 +51,10 @@
 
 #include "apprentice/core/error.h"
 #include "apprentice/core/labels.h"
+#include "apprentice/core/time_series.h"
+#include "apprentice/models/emissions.h"
+#include "apprentice/models/emissions_discrete.h"
+#include "apprentice/models/emissions_full.h"
 #include "apprentice/models/hmm.h"
 #include "apprentice/models/network.h"
 
@@ -249,9 +253,13 @@ struct HhmmFrameBelief {
 };
 
 /// Fixed-lag smoothing at both levels: after frame t, the belief about frame
-/// t - lag given frames 0..t (lag 0 = filtering). Same arithmetic as the batch
-/// pass over the window, so after Flush the beliefs equal HhmmForwardBackward's
-/// (tested, to 1e-12). Keeps a reference: `structure` must outlive it.
+/// t - lag given frames 0..t (lag 0 = filtering), O(lag * cost of a frame) per
+/// frame. Push treats the stream as going on (cut off after frame t: the
+/// beliefs equal HhmmForwardBackward's on frames 0..t of a model without
+/// top().end); Flush ends the stream (through top().end when the model has
+/// it), and its beliefs equal HhmmForwardBackward's on the whole stream (same
+/// arithmetic; tested to 1e-12). After Flush, Push throws until Reset().
+/// Keeps a reference: `structure` must outlive it.
 class HhmmFixedLagSmoother {
  public:
   /// @throws InvalidArgument if lag < 0.
@@ -262,7 +270,10 @@ class HhmmFixedLagSmoother {
   ///   smoother is then unchanged).
   std::optional<HhmmFrameBelief> Push(const Eigen::Ref<const Eigen::VectorXd>& production_loglik);
   /// At the end of a stream: the beliefs not yet returned, oldest first.
+  /// @throws InvalidArgument if the model has top().end and no activity can
+  ///   end after the last frame (the smoother is then unchanged).
   std::vector<HhmmFrameBelief> Flush();
+  /// log p(frames so far); after Flush with top().end, including the end.
   double log_likelihood() const;
   int64_t frames() const;
   int64_t lag() const;
@@ -276,14 +287,18 @@ class HhmmFixedLagSmoother {
 };
 
 /// A path drawn from the model (ancestral sampling of the H-DBN), for tests
-/// and for recovery experiments; frames come from the emission (HhmmSample).
+/// and for recovery experiments; frames come from the emission (SampleHhmm).
 struct HhmmSampledPath {
   std::vector<int32_t> product_states;
   std::vector<HhmmStep> steps;
   std::vector<int32_t> activity_labels;   ///< Per frame.
   std::vector<int32_t> primitive_labels;  ///< Per frame.
 };
-/// Draws until the top level ends (with top().end) or `max_frames` frames.
+/// Draws until the top level ends (with top().end) or `max_frames` frames,
+/// deterministic for a seed (std::mt19937_64, online.h's inverse-CDF draws):
+/// the first activity, slot and production state, then after each frame the
+/// primitive's next state or its exit; on exit the activity's next slot or its
+/// end; on end the next activity or the top level's end.
 /// @throws InvalidArgument if max_frames < 1.
 HhmmSampledPath SampleHhmmPath(const HhmmStructure& structure, int64_t max_frames, uint64_t seed);
 
@@ -328,5 +343,25 @@ class Hhmm {
   HhmmStructure structure_;
   E emission_;
 };
+
+/// A path and its frames (one row per frame).
+struct HhmmSample {
+  HhmmSampledPath path;
+  FrameMatrix frames;
+};
+/// SampleHhmmPath(model.structure(), max_frames, seed)'s path (the same path
+/// for the same seed) and a frame per step from the emission of its production
+/// state, drawn as online.h's Sample draws frames, from a second generator
+/// seeded with seed ^ 0x9E3779B97F4A7C15 (symbols as numbers).
+/// @throws InvalidArgument if max_frames < 1.
+HhmmSample SampleHhmm(const Hhmm<GaussianDiagEmission>& model, int64_t max_frames, uint64_t seed);
+HhmmSample SampleHhmm(const Hhmm<GaussianMixtureDiagEmission>& model, int64_t max_frames,
+                      uint64_t seed);
+HhmmSample SampleHhmm(const Hhmm<GaussianFullEmission>& model, int64_t max_frames, uint64_t seed);
+HhmmSample SampleHhmm(const Hhmm<GaussianMixtureFullEmission>& model, int64_t max_frames,
+                      uint64_t seed);
+HhmmSample SampleHhmm(const Hhmm<CategoricalEmission>& model, int64_t max_frames, uint64_t seed);
+HhmmSample SampleHhmm(const Hhmm<ProductCategoricalEmission>& model, int64_t max_frames,
+                      uint64_t seed);
 
 }  // namespace apprentice::models
