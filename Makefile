@@ -34,6 +34,7 @@ bench: build
 	@bash bench/signal.sh $(BUILD)
 	@bash bench/pbd.sh $(BUILD)
 	@bash bench/classify.sh $(BUILD)
+	@bash bench/hhmm.sh $(BUILD)
 
 asan: deps
 	@cmake --preset asan >/dev/null

@@ -38,3 +38,9 @@ add_executable(new_action_demo new_action_demo.cc)
 target_link_libraries(new_action_demo PRIVATE apprentice::recognition apprentice::classify
                                               apprentice::demonstrator apprentice::pbd
                                               apprentice_options fmt::fmt)
+
+# The two-level HHMM's junction recursions against the flat chain of the same
+# product states (bench/hhmm.sh).
+add_executable(hhmm_bench hhmm_bench.cc)
+target_link_libraries(hhmm_bench PRIVATE apprentice::models benchmark::benchmark apprentice_options)
+target_compile_definitions(hhmm_bench PRIVATE EIGEN_DONT_PARALLELIZE)

@@ -60,6 +60,22 @@ class LogScaleSum {
   double product_ = 1.0;
 };
 
+// out_j = exp(l_j - m), vectorised. Eigen's exp clamps below -709.78 (giving
+// 5.6e-309, not 0), so those few entries are redone with std::exp, which is
+// exact there (0 for -inf).
+inline void ShiftedExp(const double* l, Eigen::Index n, double m, double* out) {
+  Eigen::Map<const Eigen::ArrayXd> lv(l, n);
+  Eigen::Map<Eigen::ArrayXd> ov(out, n);
+  ov = lv - m;
+  const bool tiny = ov.minCoeff() < -708.0;
+  ov = ov.exp();
+  if (tiny) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (l[j] - m < -708.0) ov(j) = std::exp(l[j] - m);
+    }
+  }
+}
+
 // alpha^_t from pred (alpha^_{t-1} A, or pi) and L_t. `scaled` (n doubles, required)
 // receives exp(L_tj) / c_t.
 inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Index n, double* alpha,
@@ -69,16 +85,7 @@ inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Inde
   const double m = lv.maxCoeff();
   if (std::isnan(lv.sum())) throw InvalidArgument("log-likelihood matrix holds NaN");
   if (m == kNegInf) return {kNegInf};
-  // Vectorised exp; Eigen's clamps below -709.78 (giving 5.6e-309, not 0), so
-  // those few entries are redone with std::exp, which is exact there (0 for -inf).
-  bv = lv - m;
-  const bool tiny = bv.minCoeff() < -708.0;
-  bv = bv.exp();
-  if (tiny) {
-    for (Eigen::Index j = 0; j < n; ++j) {
-      if (l[j] - m < -708.0) bv(j) = std::exp(l[j] - m);
-    }
-  }
+  ShiftedExp(l, n, m, scaled);
   av = pv * bv;
   double s = av.sum();
   if (s > kFastPathFloor) {

@@ -50,6 +50,18 @@ struct HhmmStructure::Data {
   std::vector<int32_t> slot_activity, slot_primitive;
   Eigen::VectorXd slot_initial, slot_end;  // G: pi^1_k(s), A^1_k(s, end).
   std::vector<int32_t> state_slot;         // S
+  std::vector<int32_t> state_production;   // S: the emission column of each product state
+  // Slot g as the recursions read it (pointers into primitives' chains).
+  struct Slot {
+    int32_t first = 0;  // first product state
+    int32_t count = 0;  // production states of the primitive
+    int32_t activity = 0, slot = 0, primitive = 0;
+    int32_t production = 0;                     // first emission column of the primitive
+    const double* initial = nullptr;            // pi_p
+    const double* exit = nullptr;               // exit_p
+    const SparseTransitions* sparse = nullptr;  // A_p's non-zeros; null when A_p = 0
+  };
+  std::vector<Slot> slots;
   // Logs for Viterbi (log 0 = -inf).
   Eigen::VectorXd log_slot_initial, log_slot_end, log_top_initial, log_top_end;
   Eigen::MatrixXd log_top_transitions;                    // K x K
@@ -184,6 +196,24 @@ std::shared_ptr<Data> Build(std::vector<HhmmPrimitive> primitives,
   d->activities = std::move(activities);
   d->top = std::move(top);
   d->options = options;
+  for (const HhmmProductState& st : d->product_states) {
+    d->state_production.push_back(st.production_state);
+  }
+  for (size_t g = 0; g < d->slot_activity.size(); ++g) {
+    const int32_t p = d->slot_primitive[g];
+    const StateChain& c = d->primitives[static_cast<size_t>(p)].chain;
+    Data::Slot v;
+    v.first = d->slot_states[g];
+    v.count = static_cast<int32_t>(c.num_states());
+    v.activity = d->slot_activity[g];
+    v.slot = d->product_states[static_cast<size_t>(v.first)].slot;
+    v.primitive = p;
+    v.production = static_cast<int32_t>(d->production_offsets[static_cast<size_t>(p)]);
+    v.initial = c.initial().data();
+    v.exit = c.exit()->data();
+    v.sparse = c.num_nonzero_transitions() > 0 ? &c.sparse_transitions() : nullptr;
+    d->slots.push_back(v);
+  }
   return d;
 }
 
@@ -453,9 +483,11 @@ FrameLabels LabelsAt(const HhmmLabels& labels, Eigen::Index t) {
 // vectors are scaled as alpha^ (forward) or beta^ (backward).
 class Recursion {
  public:
+  using Slot = Data::Slot;
+
   explicit Recursion(const Data& d)
       : d_(d),
-        num_slots_(static_cast<Eigen::Index>(d.slot_activity.size())),
+        num_slots_(static_cast<Eigen::Index>(d.slots.size())),
         num_activities_(static_cast<Eigen::Index>(d.activities.size())),
         num_states_(static_cast<Eigen::Index>(d.product_states.size())),
         num_production_(d.production_offsets.back()),
@@ -473,15 +505,15 @@ class Recursion {
   Eigen::Index num_activities() const { return num_activities_; }
   Eigen::Index num_production() const { return num_production_; }
   const Data& data() const { return d_; }
+  const Slot& slot(Eigen::Index g) const { return d_.slots[static_cast<size_t>(g)]; }
 
   // The exit junctions of alpha: X1 (per slot) and X2 (per activity).
   void Exits(const double* alpha) {
     for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const double* exit = Chain(g).exit()->data();
-      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
-      const int32_t n = d_.slot_states[static_cast<size_t>(g + 1)] - first;
+      const Slot& v = slot(g);
+      const double* a = alpha + v.first;
       double sum = 0.0;
-      for (int32_t q = 0; q < n; ++q) sum += alpha[first + q] * exit[q];
+      for (int32_t q = 0; q < v.count; ++q) sum += a[q] * v.exit[q];
       x1_(g) = sum;
     }
     for (Eigen::Index k = 0; k < num_activities_; ++k) {
@@ -497,14 +529,28 @@ class Recursion {
   // The entry junctions of the next frame from X1, X2 (Exits first): E2, E1.
   void Entries() {
     e2_.noalias() = d_.top.transitions.transpose() * x2_;
+    LevelOne(true, x1_, d_.slot_initial, e2_, e1_);
+  }
+
+  // The level-1 junction of every activity k over its slots g' in k:
+  //   out(g) = Sigma_g' A^1_k(g', g) in(g') + weight(g) up(k)   (transposed: entries),
+  //   out(g) = Sigma_g' A^1_k(g, g') in(g') + weight(g) up(k)   (else: exit values).
+  void LevelOne(bool transposed, const Eigen::VectorXd& in, const Eigen::VectorXd& weight,
+                const Eigen::VectorXd& up, Eigen::VectorXd& out) const {
     for (Eigen::Index k = 0; k < num_activities_; ++k) {
       const int32_t first = d_.activity_slots[static_cast<size_t>(k)];
       const int32_t n = d_.activity_slots[static_cast<size_t>(k + 1)] - first;
       const Eigen::MatrixXd& a1 = d_.activities[static_cast<size_t>(k)].transitions;
+      const double* x = in.data() + first;
       for (int32_t s = 0; s < n; ++s) {
-        double sum = d_.slot_initial(first + s) * e2_(k);
-        for (int32_t r = 0; r < n; ++r) sum += x1_(first + r) * a1(r, s);
-        e1_(first + s) = sum;
+        double sum = weight(first + s) * up(k);
+        if (transposed) {
+          const double* col = a1.data() + static_cast<Eigen::Index>(s) * n;  // A^1_k(., s)
+          for (int32_t r = 0; r < n; ++r) sum += col[r] * x[r];
+        } else {
+          for (int32_t r = 0; r < n; ++r) sum += a1(s, r) * x[r];
+        }
+        out(first + s) = sum;
       }
     }
   }
@@ -512,9 +558,8 @@ class Recursion {
   // The first frame's entries: E2 = pi^2, E1 = pi^1 pi^2.
   void FirstEntries() {
     e2_ = d_.top.initial;
-    for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      e1_(g) = d_.slot_initial(g) * e2_(d_.slot_activity[static_cast<size_t>(g)]);
-    }
+    for (Eigen::Index g = 0; g < num_slots_; ++g)
+      e1_(g) = d_.slot_initial(g) * e2_(slot(g).activity);
   }
 
   // pred_{t+1} from alpha^_t (null at t = 0): Exits, Entries, then within each slot.
@@ -526,23 +571,20 @@ class Recursion {
       Entries();
     }
     for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const StateChain& c = Chain(g);
-      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
-      const double* pi = c.initial().data();
+      const Slot& v = slot(g);
       const double entry = e1_(g);
-      if (alpha == nullptr) {
-        for (Eigen::Index q = 0; q < c.num_states(); ++q) pred[first + q] = pi[q] * entry;
-        continue;
-      }
-      const SparseTransitions& sp = c.sparse_transitions();
-      const double* a = alpha + first;
-      for (Eigen::Index q = 0; q < c.num_states(); ++q) {
-        double sum = pi[q] * entry;
-        for (int32_t i = sp.col_offsets[static_cast<size_t>(q)];
-             i < sp.col_offsets[static_cast<size_t>(q + 1)]; ++i) {
-          sum += a[sp.col_sources[static_cast<size_t>(i)]] * sp.col_values[static_cast<size_t>(i)];
-        }
-        pred[first + q] = sum;
+      double* out = pred + v.first;
+      for (int32_t q = 0; q < v.count; ++q) out[q] = v.initial[q] * entry;
+      if (alpha == nullptr || v.sparse == nullptr) continue;
+      const SparseTransitions& sp = *v.sparse;
+      const double* a = alpha + v.first;
+      const int32_t* off = sp.col_offsets.data();
+      const int32_t* src = sp.col_sources.data();
+      const double* val = sp.col_values.data();
+      for (int32_t q = 0; q < v.count; ++q) {
+        double sum = 0.0;
+        for (int32_t i = off[q]; i < off[q + 1]; ++i) sum += a[src[i]] * val[i];
+        out[q] += sum;
       }
     }
   }
@@ -560,24 +602,21 @@ class Recursion {
           fmt::format("production log-likelihoods of frame {} hold NaN or +inf", t));
     }
     if (m == kNegInf) return {kNegInf, 1.0};
-    // Eigen's vectorised exp clamps below -709.78 (to 5.6e-309, not 0): those
-    // entries are redone with std::exp, as in forward_step.h.
-    e = lv - m;
-    const bool tiny = e.minCoeff() < -708.0;
-    e = e.exp();
-    if (tiny) {
-      for (Eigen::Index p = 0; p < num_production_; ++p) {
-        if (l[p] - m < -708.0) e(p) = std::exp(l[p] - m);
-      }
-    }
+    internal::ShiftedExp(l, num_production_, m, scaled);
     const bool constrained = labels.activity != kUnlabelled || labels.primitive != kUnlabelled;
+    const int32_t* column = d_.state_production.data();
     double s = 0.0;
     for (Eigen::Index j = 0; j < num_states_; ++j) {
-      const HhmmProductState& st = d_.product_states[static_cast<size_t>(j)];
-      const double v =
-          constrained && !Allowed(st, labels) ? 0.0 : pred[j] * scaled[st.production_state];
+      const double v = pred[j] * scaled[column[j]];
       alpha[j] = v;
       s += v;
+    }
+    if (constrained) {
+      s = 0.0;
+      for (Eigen::Index j = 0; j < num_states_; ++j) {
+        if (!Allowed(d_.product_states[static_cast<size_t>(j)], labels)) alpha[j] = 0.0;
+        s += alpha[j];
+      }
     }
     if (s > internal::kFastPathFloor) {
       const double inv = 1.0 / s;
@@ -588,9 +627,9 @@ class Recursion {
     // Log domain (a reachable state far below an unreachable one).
     double big = kNegInf;
     for (Eigen::Index j = 0; j < num_states_; ++j) {
-      const HhmmProductState& st = d_.product_states[static_cast<size_t>(j)];
-      const bool on = pred[j] > 0.0 && (!constrained || Allowed(st, labels));
-      alpha[j] = on ? std::log(pred[j]) + l[st.production_state] : kNegInf;
+      const bool on = pred[j] > 0.0 &&
+                      (!constrained || Allowed(d_.product_states[static_cast<size_t>(j)], labels));
+      alpha[j] = on ? std::log(pred[j]) + l[column[j]] : kNegInf;
       big = std::max(big, alpha[j]);
     }
     if (big == kNegInf) return {kNegInf, 1.0};
@@ -622,13 +661,9 @@ class Recursion {
     if (!(s > 0.0)) return 0.0;
     v2_ = *d_.top.end / s;
     for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      v1_(g) = d_.slot_end(g) * v2_(d_.slot_activity[static_cast<size_t>(g)]);
-    }
-    for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const double* exit = Chain(g).exit()->data();
-      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
-      const int32_t n = d_.slot_states[static_cast<size_t>(g + 1)] - first;
-      for (int32_t q = 0; q < n; ++q) beta[first + q] = exit[q] * v1_(g);
+      const Slot& v = slot(g);
+      v1_(g) = d_.slot_end(g) * v2_(v.activity);
+      for (int32_t q = 0; q < v.count; ++q) beta[v.first + q] = v.exit[q] * v1_(g);
     }
     return s;
   }
@@ -644,10 +679,9 @@ class Recursion {
   // The entry values of w = e .* beta^ of a frame: W1 (per slot), W2 (per activity).
   void EntryValues(const double* w) {
     for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const StateChain& c = Chain(g);
-      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
+      const Slot& v = slot(g);
       double sum = 0.0;
-      for (Eigen::Index q = 0; q < c.num_states(); ++q) sum += c.initial()(q) * w[first + q];
+      for (int32_t q = 0; q < v.count; ++q) sum += v.initial[q] * w[v.first + q];
       w1_(g) = sum;
     }
     for (Eigen::Index k = 0; k < num_activities_; ++k) {
@@ -665,43 +699,37 @@ class Recursion {
   void Back(const double* w, const double* alpha, double* beta) {
     EntryValues(w);
     v2_.noalias() = d_.top.transitions * w2_;
-    for (Eigen::Index k = 0; k < num_activities_; ++k) {
-      const int32_t first = d_.activity_slots[static_cast<size_t>(k)];
-      const int32_t n = d_.activity_slots[static_cast<size_t>(k + 1)] - first;
-      const Eigen::MatrixXd& a1 = d_.activities[static_cast<size_t>(k)].transitions;
-      for (int32_t r = 0; r < n; ++r) {
-        double sum = d_.slot_end(first + r) * v2_(k);
-        for (int32_t s = 0; s < n; ++s) sum += a1(r, s) * w1_(first + s);
-        v1_(first + r) = sum;
-      }
-    }
+    LevelOne(false, w1_, d_.slot_end, v2_, v1_);
     for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const StateChain& c = Chain(g);
-      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
-      const SparseTransitions& sp = c.sparse_transitions();
-      const double* exit = c.exit()->data();
-      const double* wg = w + first;
-      for (Eigen::Index q = 0; q < c.num_states(); ++q) {
-        double sum = exit[q] * v1_(g);
-        for (int32_t i = sp.row_offsets[static_cast<size_t>(q)];
-             i < sp.row_offsets[static_cast<size_t>(q + 1)]; ++i) {
-          sum += sp.row_values[static_cast<size_t>(i)] * wg[sp.row_targets[static_cast<size_t>(i)]];
+      const Slot& v = slot(g);
+      double* out = beta + v.first;
+      const double up = v1_(g);
+      for (int32_t q = 0; q < v.count; ++q) out[q] = v.exit[q] * up;
+      if (v.sparse != nullptr) {
+        const SparseTransitions& sp = *v.sparse;
+        const double* wg = w + v.first;
+        const int32_t* off = sp.row_offsets.data();
+        const int32_t* dst = sp.row_targets.data();
+        const double* val = sp.row_values.data();
+        for (int32_t q = 0; q < v.count; ++q) {
+          double sum = 0.0;
+          for (int32_t i = off[q]; i < off[q + 1]; ++i) sum += val[i] * wg[dst[i]];
+          out[q] += sum;
         }
-        beta[first + q] = alpha[first + q] == 0.0 ? 0.0 : sum;
+      }
+      const double* a = alpha + v.first;
+      for (int32_t q = 0; q < v.count; ++q) {
+        if (a[q] == 0.0) out[q] = 0.0;
       }
     }
   }
 
   // w = e .* beta^ per product state from the scaled production emissions.
   void Weigh(const double* scaled, const double* beta, double* w) const {
-    for (Eigen::Index j = 0; j < num_states_; ++j) {
-      w[j] = scaled[d_.product_states[static_cast<size_t>(j)].production_state] * beta[j];
-    }
+    const int32_t* column = d_.state_production.data();
+    for (Eigen::Index j = 0; j < num_states_; ++j) w[j] = scaled[column[j]] * beta[j];
   }
 
-  const StateChain& Chain(Eigen::Index g) const {
-    return d_.primitives[static_cast<size_t>(d_.slot_primitive[static_cast<size_t>(g)])].chain;
-  }
   static bool Allowed(const HhmmProductState& s, FrameLabels labels) {
     return (labels.activity == kUnlabelled || labels.activity == s.activity) &&
            (labels.primitive == kUnlabelled || labels.primitive == s.primitive);
@@ -766,12 +794,13 @@ struct Outputs {
 // The scaled forward-backward pass over the junctions, with the posteriors,
 // the production posteriors and the counts as requested; returns log p(x).
 double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihoodMatrix& production,
-              const HhmmLabels& labels, Outputs out) {
+              const HhmmLabels& labels, Outputs out, HhmmWorkspace& workspace) {
   CheckInput(structure, production, labels);
   Recursion r(d);
   const Eigen::Index frames = production.rows(), n = r.num_states(), g_count = r.num_slots(),
                      k_count = r.num_activities();
-  LogLikelihoodMatrix alpha, scaled;
+  LogLikelihoodMatrix& alpha = workspace.alpha;
+  LogLikelihoodMatrix& scaled = workspace.scaled;
   Eigen::Index failed = -1;
   double total = ForwardPass(r, production, labels, &alpha, &scaled, nullptr, &failed);
   if (failed >= 0) {
@@ -811,35 +840,37 @@ double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihood
     const double* a = alpha.row(t).data();
     r.Exits(a);  // X1_t, X2_t
     if (post != nullptr || prod != nullptr) {
-      for (Eigen::Index j = 0; j < n; ++j) {
-        const double gamma = a[j] * beta(j);
-        const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
-        if (post != nullptr) {
-          post->product(t, j) = gamma;
-          post->activities(t, st.activity) += gamma;
-          post->primitives(t, st.primitive) += gamma;
-        }
-        if (prod != nullptr) (*prod)(t, st.production_state) += gamma;
-      }
-    }
-    if (post != nullptr) {
-      for (Eigen::Index k = 0; k < k_count; ++k) post->activity_ends(t, k) = r.x2()(k) * v2(k);
+      // gamma_t = alpha^_t .* beta^_t, summed per slot into both levels.
       for (Eigen::Index g = 0; g < g_count; ++g) {
-        post->primitive_ends(t, d.slot_primitive[static_cast<size_t>(g)]) += r.x1()(g) * v1(g);
+        const Recursion::Slot& v = r.slot(g);
+        double sum = 0.0;
+        double* column = prod != nullptr ? prod->row(t).data() + v.production : nullptr;
+        double* row = post != nullptr ? post->product.row(t).data() + v.first : nullptr;
+        for (int32_t q = 0; q < v.count; ++q) {
+          const double gamma = a[v.first + q] * beta(v.first + q);
+          sum += gamma;
+          if (row != nullptr) row[q] = gamma;
+          if (column != nullptr) column[q] += gamma;
+        }
+        if (post != nullptr) {
+          post->activities(t, v.activity) += sum;
+          post->primitives(t, v.primitive) += sum;
+          post->primitive_ends(t, v.primitive) += r.x1()(g) * v1(g);
+        }
+      }
+      if (post != nullptr) {
+        post->activity_ends.row(t) = (r.x2().array() * v2.array()).transpose();
       }
     }
     const bool last = t == frames - 1;
     if (counts != nullptr && (!last || d.top.end)) {
       // Ends after frame t (the last frame's only with top().end).
       for (Eigen::Index g = 0; g < g_count; ++g) {
-        const int32_t p = d.slot_primitive[static_cast<size_t>(g)];
-        const int32_t k = d.slot_activity[static_cast<size_t>(g)];
-        const double* exit = r.Chain(g).exit()->data();
-        const int32_t first = d.slot_states[static_cast<size_t>(g)];
-        Eigen::VectorXd& c = counts->primitive_exit[static_cast<size_t>(p)];
-        for (Eigen::Index q = 0; q < c.size(); ++q) c(q) += a[first + q] * exit[q] * v1(g);
-        const int32_t s = d.product_states[static_cast<size_t>(first)].slot;
-        counts->activity_end[static_cast<size_t>(k)](s) += r.x1()(g) * d.slot_end(g) * v2(k);
+        const Recursion::Slot& v = r.slot(g);
+        double* c = counts->primitive_exit[static_cast<size_t>(v.primitive)].data();
+        for (int32_t q = 0; q < v.count; ++q) c[q] += a[v.first + q] * v.exit[q] * v1(g);
+        counts->activity_end[static_cast<size_t>(v.activity)](v.slot) +=
+            r.x1()(g) * d.slot_end(g) * v2(v.activity);
       }
       if (last) counts->top_end.array() += r.x2().array() * v2.array();
     }
@@ -853,26 +884,27 @@ double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihood
         const Eigen::MatrixXd& a1 = d.activities[static_cast<size_t>(k)].transitions;
         Eigen::MatrixXd& ct = counts->activity_transitions[static_cast<size_t>(k)];
         Eigen::VectorXd& ci = counts->activity_initial[static_cast<size_t>(k)];
-        for (int32_t s = 0; s < slots; ++s) {
-          ci(s) += r.e2()(k) * d.slot_initial(first + s) * r.w1()(first + s);
-          for (int32_t u = 0; u < slots; ++u) {
-            ct(s, u) += r.x1()(first + s) * a1(s, u) * r.w1()(first + u);
-          }
+        for (int32_t u = 0; u < slots; ++u) {
+          const double into = r.w1()(first + u);
+          ci(u) += r.e2()(k) * d.slot_initial(first + u) * into;
+          for (int32_t s = 0; s < slots; ++s) ct(s, u) += r.x1()(first + s) * a1(s, u) * into;
         }
       }
       for (Eigen::Index g = 0; g < g_count; ++g) {
-        const int32_t p = d.slot_primitive[static_cast<size_t>(g)];
-        const StateChain& c = r.Chain(g);
-        const int32_t first = d.slot_states[static_cast<size_t>(g)];
-        const SparseTransitions& sp = c.sparse_transitions();
-        Eigen::MatrixXd& ct = counts->primitive_transitions[static_cast<size_t>(p)];
-        Eigen::VectorXd& ci = counts->primitive_initial[static_cast<size_t>(p)];
-        for (Eigen::Index q = 0; q < c.num_states(); ++q) {
-          ci(q) += r.e1()(g) * c.initial()(q) * w(first + q);
+        const Recursion::Slot& v = r.slot(g);
+        const double* wg = w.data() + v.first;
+        double* ci = counts->primitive_initial[static_cast<size_t>(v.primitive)].data();
+        const double entry = r.e1()(g);
+        for (int32_t q = 0; q < v.count; ++q) ci[q] += entry * v.initial[q] * wg[q];
+        if (v.sparse == nullptr) continue;
+        const SparseTransitions& sp = *v.sparse;
+        Eigen::MatrixXd& ct = counts->primitive_transitions[static_cast<size_t>(v.primitive)];
+        const double* ag = a + v.first;
+        for (int32_t q = 0; q < v.count; ++q) {
           for (int32_t i = sp.row_offsets[static_cast<size_t>(q)];
                i < sp.row_offsets[static_cast<size_t>(q + 1)]; ++i) {
             const int32_t to = sp.row_targets[static_cast<size_t>(i)];
-            ct(q, to) += a[first + q] * sp.row_values[static_cast<size_t>(i)] * w(first + to);
+            ct(q, to) += ag[q] * sp.row_values[static_cast<size_t>(i)] * wg[to];
           }
         }
       }
@@ -890,17 +922,11 @@ double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihood
       r.FirstEntries();
       counts->top_initial.array() += d.top.initial.array() * r.w2().array();
       for (Eigen::Index g = 0; g < g_count; ++g) {
-        const int32_t p = d.slot_primitive[static_cast<size_t>(g)];
-        const int32_t k = d.slot_activity[static_cast<size_t>(g)];
-        const int32_t first = d.slot_states[static_cast<size_t>(g)];
-        const int32_t s = d.product_states[static_cast<size_t>(first)].slot;
-        counts->activity_initial[static_cast<size_t>(k)](s) +=
-            d.top.initial(k) * d.slot_initial(g) * r.w1()(g);
-        const StateChain& c = r.Chain(g);
-        Eigen::VectorXd& ci = counts->primitive_initial[static_cast<size_t>(p)];
-        for (Eigen::Index q = 0; q < c.num_states(); ++q) {
-          ci(q) += r.e1()(g) * c.initial()(q) * w(first + q);
-        }
+        const Recursion::Slot& v = r.slot(g);
+        counts->activity_initial[static_cast<size_t>(v.activity)](v.slot) +=
+            d.top.initial(v.activity) * d.slot_initial(g) * r.w1()(g);
+        double* ci = counts->primitive_initial[static_cast<size_t>(v.primitive)].data();
+        for (int32_t q = 0; q < v.count; ++q) ci[q] += r.e1()(g) * v.initial[q] * w(v.first + q);
       }
     }
   }
@@ -930,20 +956,35 @@ double HhmmLogLikelihood(const HhmmStructure& structure, const LogLikelihoodMatr
 HhmmPosteriors HhmmForwardBackward(const HhmmStructure& structure,
                                    const LogLikelihoodMatrix& production, HhmmLabels labels) {
   HhmmPosteriors out;
-  Smooth(structure, structure.data(), production, labels, {.posteriors = &out});
+  HhmmWorkspace workspace;
+  HhmmForwardBackward(structure, production, labels, out, workspace);
   return out;
+}
+
+void HhmmForwardBackward(const HhmmStructure& structure, const LogLikelihoodMatrix& production,
+                         HhmmLabels labels, HhmmPosteriors& out, HhmmWorkspace& workspace) {
+  Smooth(structure, structure.data(), production, labels, {.posteriors = &out}, workspace);
 }
 
 LogLikelihoodMatrix HhmmExpectation(const HhmmStructure& structure,
                                     const LogLikelihoodMatrix& production, HhmmLabels labels,
                                     HhmmCounts& counts) {
-  // Shapes first, so that a mismatch throws before any count changes.
+  LogLikelihoodMatrix gamma;
+  HhmmWorkspace workspace;
+  HhmmExpectation(structure, production, labels, counts, gamma, workspace);
+  return gamma;
+}
+
+void HhmmExpectation(const HhmmStructure& structure, const LogLikelihoodMatrix& production,
+                     HhmmLabels labels, HhmmCounts& counts,
+                     LogLikelihoodMatrix& production_posteriors, HhmmWorkspace& workspace) {
+  // Shapes first, so that a mismatch throws before any count changes; the
+  // sequence's counts are summed on their own, then added.
   HhmmCounts add = HhmmCounts::Zero(structure);
   ForEachStatistic(counts, add, [](auto&, const auto&) {});
-  LogLikelihoodMatrix gamma;
-  Smooth(structure, structure.data(), production, labels, {.production = &gamma, .counts = &add});
+  Smooth(structure, structure.data(), production, labels,
+         {.production = &production_posteriors, .counts = &add}, workspace);
   counts.Merge(add);
-  return gamma;
 }
 
 // ------------------------------------------------------------------ Viterbi

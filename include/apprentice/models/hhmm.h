@@ -204,6 +204,12 @@ struct HhmmCounts {
   void Interpolate(const HhmmCounts& other, double step);
 };
 
+/// Buffers the forward-backward pass reuses between calls (training runs it
+/// once per sequence per iteration; fresh T x S buffers cost page faults).
+struct HhmmWorkspace {
+  LogLikelihoodMatrix alpha, scaled;
+};
+
 /// log p(x) (p(x, labels) with labels) from T x P production log-likelihoods.
 /// -inf if the sequence is impossible.
 /// @throws InvalidArgument on a column count other than num_production_states(),
@@ -215,6 +221,9 @@ double HhmmLogLikelihood(const HhmmStructure& structure, const LogLikelihoodMatr
 /// and if the sequence (with its labels) has probability 0.
 HhmmPosteriors HhmmForwardBackward(const HhmmStructure& structure,
                                    const LogLikelihoodMatrix& production, HhmmLabels labels = {});
+/// The same into `out`, reusing `out`'s and `workspace`'s memory.
+void HhmmForwardBackward(const HhmmStructure& structure, const LogLikelihoodMatrix& production,
+                         HhmmLabels labels, HhmmPosteriors& out, HhmmWorkspace& workspace);
 
 /// The E-step of one sequence: its transition counts added to `counts` and
 /// its T x P production-state posteriors (for the emission's Accumulator).
@@ -222,6 +231,11 @@ HhmmPosteriors HhmmForwardBackward(const HhmmStructure& structure,
 LogLikelihoodMatrix HhmmExpectation(const HhmmStructure& structure,
                                     const LogLikelihoodMatrix& production, HhmmLabels labels,
                                     HhmmCounts& counts);
+/// The same with the posteriors into `production_posteriors`, reusing its and
+/// `workspace`'s memory.
+void HhmmExpectation(const HhmmStructure& structure, const LogLikelihoodMatrix& production,
+                     HhmmLabels labels, HhmmCounts& counts,
+                     LogLikelihoodMatrix& production_posteriors, HhmmWorkspace& workspace);
 
 /// How frame t was entered on a decoded path.
 enum class HhmmStep : uint8_t {
