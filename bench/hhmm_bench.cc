@@ -30,19 +30,11 @@ using namespace apprentice::models;
 
 constexpr Eigen::Index kFrames = 3000;
 
-StateChain LeftToRight(Eigen::Index n, double stay) {
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
-  Eigen::VectorXd exit = Eigen::VectorXd::Zero(n), pi = Eigen::VectorXd::Zero(n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    a(i, i) = stay;
-    if (i + 1 < n) {
-      a(i, i + 1) = 1.0 - stay;
-    } else {
-      exit(i) = 1.0 - stay;
-    }
-  }
-  pi(0) = 1.0;
-  return StateChain(pi, a, exit);
+// Three states left to right: stay 0.7, else advance; the last exits with 0.3.
+StateChain ThreeStateLeftToRight() {
+  Eigen::Matrix3d a;
+  a << 0.7, 0.3, 0.0, 0.0, 0.7, 0.3, 0.0, 0.0, 0.7;
+  return StateChain(Eigen::Vector3d(1.0, 0.0, 0.0), a, Eigen::Vector3d(0.0, 0.0, 0.3));
 }
 
 // An activity over `slots`: mostly its next slot, a self-repeat (a primitive
@@ -96,7 +88,8 @@ HhmmStructure Seed000() {
 
 HhmmStructure Large() {
   std::vector<HhmmPrimitive> primitives;
-  for (int p = 0; p < 60; ++p) primitives.push_back({"P" + std::to_string(p), LeftToRight(3, 0.7)});
+  for (int p = 0; p < 60; ++p)
+    primitives.push_back({"P" + std::to_string(p), ThreeStateLeftToRight()});
   std::vector<HhmmActivity> activities;
   for (int k = 0; k < 4; ++k) activities.push_back(Activity("P" + std::to_string(k), {k}, 0.3));
   // 56 primitives (4..59), each in two of the 26 other activities.

@@ -576,16 +576,9 @@ class Recursion {
       double* out = pred + v.first;
       for (int32_t q = 0; q < v.count; ++q) out[q] = v.initial[q] * entry;
       if (alpha == nullptr || v.sparse == nullptr) continue;
-      const SparseTransitions& sp = *v.sparse;
-      const double* a = alpha + v.first;
-      const int32_t* off = sp.col_offsets.data();
-      const int32_t* src = sp.col_sources.data();
-      const double* val = sp.col_values.data();
-      for (int32_t q = 0; q < v.count; ++q) {
-        double sum = 0.0;
-        for (int32_t i = off[q]; i < off[q + 1]; ++i) sum += a[src[i]] * val[i];
-        out[q] += sum;
-      }
+      const SparseTransitions& sp = *v.sparse;  // By target: the predecessors of q.
+      AddSparse(sp.col_offsets.data(), sp.col_sources.data(), sp.col_values.data(), v.count,
+                alpha + v.first, out);
     }
   }
 
@@ -706,16 +699,9 @@ class Recursion {
       const double up = v1_(g);
       for (int32_t q = 0; q < v.count; ++q) out[q] = v.exit[q] * up;
       if (v.sparse != nullptr) {
-        const SparseTransitions& sp = *v.sparse;
-        const double* wg = w + v.first;
-        const int32_t* off = sp.row_offsets.data();
-        const int32_t* dst = sp.row_targets.data();
-        const double* val = sp.row_values.data();
-        for (int32_t q = 0; q < v.count; ++q) {
-          double sum = 0.0;
-          for (int32_t i = off[q]; i < off[q + 1]; ++i) sum += val[i] * wg[dst[i]];
-          out[q] += sum;
-        }
+        const SparseTransitions& sp = *v.sparse;  // By source: the successors of q.
+        AddSparse(sp.row_offsets.data(), sp.row_targets.data(), sp.row_values.data(), v.count,
+                  w + v.first, out);
       }
       const double* a = alpha + v.first;
       for (int32_t q = 0; q < v.count; ++q) {
@@ -728,6 +714,17 @@ class Recursion {
   void Weigh(const double* scaled, const double* beta, double* w) const {
     const int32_t* column = d_.state_production.data();
     for (Eigen::Index j = 0; j < num_states_; ++j) w[j] = scaled[column[j]] * beta[j];
+  }
+
+  // out[q] += Sigma_i value[i] x[index[i]] over i in [offsets[q], offsets[q + 1]): a
+  // primitive's transitions in one of SparseTransitions' two layouts.
+  static void AddSparse(const int32_t* offsets, const int32_t* index, const double* value,
+                        int32_t n, const double* x, double* out) {
+    for (int32_t q = 0; q < n; ++q) {
+      double sum = 0.0;
+      for (int32_t i = offsets[q]; i < offsets[q + 1]; ++i) sum += value[i] * x[index[i]];
+      out[q] += sum;
+    }
   }
 
   static bool Allowed(const HhmmProductState& s, FrameLabels labels) {
