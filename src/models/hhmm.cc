@@ -747,6 +747,42 @@ class Recursion {
   Eigen::VectorXd x1_, x2_, e1_, e2_, w1_, w2_, v1_, v2_;
 };
 
+// What a frame's posteriors are, from alpha^_t, beta^_t and the frame's exit
+// values V1, V2 (after r.Exits(alpha)): gamma = alpha^ .* beta^ per product
+// state (`product`), summed per slot into `production`, `activities` and
+// `primitives`, and the ends X1 V1 (summed per primitive) and X2 V2. The
+// summed outputs must start at zero; null outputs are skipped (product,
+// production). One function for the batch pass and the smoother, so that
+// both sum in the same order.
+struct FrameOutputs {
+  double* product = nullptr;
+  double* production = nullptr;
+  double* activities = nullptr;
+  double* primitives = nullptr;
+  double* activity_ends = nullptr;
+  double* primitive_ends = nullptr;
+};
+void Describe(const Recursion& r, const double* alpha, const double* beta,
+              const Eigen::VectorXd& v1, const Eigen::VectorXd& v2, FrameOutputs out) {
+  for (Eigen::Index g = 0; g < r.num_slots(); ++g) {
+    const Recursion::Slot& v = r.slot(g);
+    double sum = 0.0;
+    for (int32_t q = 0; q < v.count; ++q) {
+      const double gamma = alpha[v.first + q] * beta[v.first + q];
+      sum += gamma;
+      if (out.product != nullptr) out.product[v.first + q] = gamma;
+      if (out.production != nullptr) out.production[v.production + q] += gamma;
+    }
+    if (out.activities == nullptr) continue;
+    out.activities[v.activity] += sum;
+    out.primitives[v.primitive] += sum;
+    out.primitive_ends[v.primitive] += r.x1()(g) * v1(g);
+  }
+  if (out.activity_ends != nullptr) {
+    for (Eigen::Index k = 0; k < r.num_activities(); ++k) out.activity_ends[k] = r.x2()(k) * v2(k);
+  }
+}
+
 // The forward pass over a whole sequence: alpha^ (T x S) and the scaled
 // production emissions (T x P) kept when `alpha` is given, else only the last
 // frame (in `last`). Returns Sigma log c_t, or -inf with *failed = the frame.
@@ -836,28 +872,13 @@ double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihood
   for (Eigen::Index t = frames - 1; t >= 0; --t) {
     const double* a = alpha.row(t).data();
     r.Exits(a);  // X1_t, X2_t
-    if (post != nullptr || prod != nullptr) {
-      // gamma_t = alpha^_t .* beta^_t, summed per slot into both levels.
-      for (Eigen::Index g = 0; g < g_count; ++g) {
-        const Recursion::Slot& v = r.slot(g);
-        double sum = 0.0;
-        double* column = prod != nullptr ? prod->row(t).data() + v.production : nullptr;
-        double* row = post != nullptr ? post->product.row(t).data() + v.first : nullptr;
-        for (int32_t q = 0; q < v.count; ++q) {
-          const double gamma = a[v.first + q] * beta(v.first + q);
-          sum += gamma;
-          if (row != nullptr) row[q] = gamma;
-          if (column != nullptr) column[q] += gamma;
-        }
-        if (post != nullptr) {
-          post->activities(t, v.activity) += sum;
-          post->primitives(t, v.primitive) += sum;
-          post->primitive_ends(t, v.primitive) += r.x1()(g) * v1(g);
-        }
-      }
-      if (post != nullptr) {
-        post->activity_ends.row(t) = (r.x2().array() * v2.array()).transpose();
-      }
+    if (post != nullptr) {
+      Describe(r, a, beta.data(), v1, v2,
+               {post->product.row(t).data(), prod->row(t).data(), post->activities.row(t).data(),
+                post->primitives.row(t).data(), post->activity_ends.row(t).data(),
+                post->primitive_ends.row(t).data()});
+    } else if (prod != nullptr) {
+      Describe(r, a, beta.data(), v1, v2, {.production = prod->row(t).data()});
     }
     const bool last = t == frames - 1;
     if (counts != nullptr && (!last || d.top.end)) {
@@ -1213,11 +1234,11 @@ struct HhmmFixedLagSmoother::State {
 
 namespace {
 
-// Beliefs about window entries [from, size) from one backward sweep over the
-// window (the batch pass's End and Back: cut off at the newest frame, or with
-// `end` the top level's end), oldest first.
+// Beliefs about the window's entries (all, oldest first, or only the oldest)
+// from one backward sweep over the window: the batch pass's End and Back, cut
+// off at the newest frame or, with `end`, through the top level's end.
 std::vector<HhmmFrameBelief> WindowBeliefs(Recursion& r, const std::deque<Eigen::VectorXd>& alpha,
-                                           const std::deque<Eigen::VectorXd>& scaled, size_t from,
+                                           const std::deque<Eigen::VectorXd>& scaled, bool all,
                                            int64_t first_frame, bool end) {
   const Data& d = r.data();
   const Eigen::Index n = r.num_states();
@@ -1232,26 +1253,23 @@ std::vector<HhmmFrameBelief> WindowBeliefs(Recursion& r, const std::deque<Eigen:
     if (alpha.back()(j) == 0.0) beta(j) = 0.0;
   }
   Eigen::VectorXd v1 = r.v1(), v2 = r.v2();
-  std::vector<HhmmFrameBelief> out(alpha.size() - from);
-  for (size_t k = alpha.size(); k-- > from;) {
-    const Eigen::VectorXd& a = alpha[k];
-    r.Exits(a.data());
-    HhmmFrameBelief& b = out[k - from];
-    b.frame = first_frame + static_cast<int64_t>(k);
-    b.activities.setZero(r.num_activities());
-    b.primitives.setZero(primitives);
-    b.activity_ends = r.x2().array() * v2.array();
-    b.primitive_ends.setZero(primitives);
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double gamma = a(j) * beta(j);
-      const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
-      b.activities(st.activity) += gamma;
-      b.primitives(st.primitive) += gamma;
+  std::vector<HhmmFrameBelief> out(all ? alpha.size() : 1);
+  for (size_t k = alpha.size(); k-- > 0;) {
+    if (all || k == 0) {
+      r.Exits(alpha[k].data());
+      HhmmFrameBelief& b = out[all ? k : 0];
+      b.frame = first_frame + static_cast<int64_t>(k);
+      b.activities.setZero(r.num_activities());
+      b.primitives.setZero(primitives);
+      b.activity_ends.setZero(r.num_activities());
+      b.primitive_ends.setZero(primitives);
+      Describe(r, alpha[k].data(), beta.data(), v1, v2,
+               {.activities = b.activities.data(),
+                .primitives = b.primitives.data(),
+                .activity_ends = b.activity_ends.data(),
+                .primitive_ends = b.primitive_ends.data()});
     }
-    for (Eigen::Index g = 0; g < r.num_slots(); ++g) {
-      b.primitive_ends(d.slot_primitive[static_cast<size_t>(g)]) += r.x1()(g) * v1(g);
-    }
-    if (k == from) break;
+    if (k == 0) break;
     r.Weigh(scaled[k].data(), beta.data(), w.data());
     r.Back(w.data(), alpha[k - 1].data(), prev.data());
     beta.swap(prev);
@@ -1322,7 +1340,7 @@ std::vector<HhmmFrameBelief> HhmmFixedLagSmoother::Flush() {
   }
   std::vector<HhmmFrameBelief> out;
   if (!st.alpha.empty()) {
-    out = WindowBeliefs(r, st.alpha, st.scaled, 0,
+    out = WindowBeliefs(r, st.alpha, st.scaled, true,
                         st.frames - static_cast<int64_t>(st.alpha.size()), end);
   }
   st.end_log = end_log;

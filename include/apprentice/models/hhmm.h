@@ -26,8 +26,8 @@
 ///   X1_t(k, s) = Sigma_q alpha_t(k, s, q) exit_p(q)       (the primitive in slot s ends)
 ///   X2_t(k)    = Sigma_s X1_t(k, s) A^1_k(s, end)         (activity k ends)
 ///   alpha_{t+1}(k, s, q) = b_q(x_{t+1}) [ Sigma_q' alpha_t(k, s, q') A_p(q', q)
-///        + pi_p(q) ( Sigma_s' X1_t(k, s') A^1_k(s', s) + pi^1_k(s) Sigma_k' X2_t(k') A^2(k', k) )
-///        ]
+///        + pi_p(q) ( Sigma_s' X1_t(k, s') A^1_k(s', s)
+///                    + pi^1_k(s) Sigma_k' X2_t(k') A^2(k', k) ) ]
 /// so a frame costs O(Sigma_p nnz(A_p) * parents + Sigma_k slots_k^2 + K^2):
 /// linear in the number of product states for a bounded number of slots per
 /// activity. The backward pass and Viterbi (max for Sigma, with the junction
@@ -89,8 +89,8 @@ struct HhmmProductState {
   int32_t slot = 0;
   int32_t primitive = 0;
   int32_t local_state = 0;  ///< Production state within the primitive.
-  int32_t production_state =
-      0;  ///< Column of the emission: production_offset(primitive) + local_state.
+  /// Column of the emission: production_offset(primitive) + local_state.
+  int32_t production_state = 0;
   friend bool operator==(const HhmmProductState&, const HhmmProductState&) = default;
 };
 
