@@ -12,12 +12,15 @@
 //   E1_{t+1}(g) = Sigma_{g' in k} X1_t(g') A^1_k(s', s) + pi^1_k(s) E2_{t+1}(k)
 //   pred_{t+1}(g, q) = Sigma_q' alpha_t(g, q') A_p(q', q) + pi_p(q) E1_{t+1}(g)
 // and the backward pass runs the transposes (W = entry values, V = exit values):
-//   W1(g) = Sigma_q pi_p(q) w(g, q),  W2(k) = Sigma_{g in k} pi^1_k(s) W1(g),
-//   V2(k') = Sigma_k A^2(k', k) W2(k),  V1(g') = Sigma_{g in k} A^1_k(s', s) W1(g) + A^1_k(s', end)
-//   V2(k), beta_t(g, q') = Sigma_q A_p(q', q) w_{t+1}(g, q) + exit_p(q') V1(g),
-// with w_{t+1} = e_{t+1} .* beta_{t+1} (e = exp(L) / c, Rabiner 1989 section V.A scaling as
-// hmm.cc). P(the primitive of slot g ends after t | x) = X1_t(g) V1_t(g) and P(activity k ends
-// after t | x) = X2_t(k) V2_t(k) on the scaled quantities.
+//   W1(g) = Sigma_q pi_p(q) w(g, q)
+//   W2(k) = Sigma_{g in k} pi^1_k(s) W1(g)
+//   V2(k') = Sigma_k A^2(k', k) W2(k)
+//   V1(g') = Sigma_{g in k} A^1_k(s', s) W1(g) + A^1_k(s', end) V2(k)
+//   beta_t(g, q') = Sigma_q A_p(q', q) w_{t+1}(g, q) + exit_p(q') V1(g)
+// with w_{t+1} = e_{t+1} .* beta_{t+1} (e = exp(L) / c: the scaling of hmm.cc,
+// Rabiner 1989 section V.A). On the scaled quantities,
+//   P(the primitive of slot g ends after t | x) = X1_t(g) V1_t(g),
+//   P(activity k ends after t | x) = X2_t(k) V2_t(k).
 
 #include "apprentice/models/hhmm.h"
 
@@ -703,11 +706,10 @@ class Recursion {
         AddSparse(sp.row_offsets.data(), sp.row_targets.data(), sp.row_values.data(), v.count,
                   w + v.first, out);
       }
-      const double* a = alpha + v.first;
-      for (int32_t q = 0; q < v.count; ++q) {
-        if (a[q] == 0.0) out[q] = 0.0;
-      }
     }
+    // One select per state, not a branch: which states are unreachable changes
+    // from frame to frame, so a branch mispredicts.
+    for (Eigen::Index j = 0; j < num_states_; ++j) beta[j] = alpha[j] == 0.0 ? 0.0 : beta[j];
   }
 
   // w = e .* beta^ per product state from the scaled production emissions.
