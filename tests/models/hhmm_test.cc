@@ -518,6 +518,28 @@ TEST(HhmmTest, PosteriorsAreConsistentAcrossLevels) {
   EXPECT_NEAR(exits, p.primitive_ends.sum(), 1e-9);
 }
 
+TEST(HhmmTest, ReusedBuffersGiveTheSameResults) {
+  // Sequences of different lengths through one workspace and one output.
+  std::mt19937_64 rng(23);
+  const HhmmStructure s = RandomStructure(rng, 4, 6, 1, 3, true);
+  HhmmWorkspace workspace;
+  HhmmPosteriors out;
+  LogLikelihoodMatrix gamma;
+  HhmmCounts reused = HhmmCounts::Zero(s), fresh = HhmmCounts::Zero(s);
+  for (const Eigen::Index frames : {30, 7, 50, 1}) {
+    const LogLikelihoodMatrix l = RandomProduction(rng, frames, s.num_production_states());
+    HhmmForwardBackward(s, l, {}, out, workspace);
+    const HhmmPosteriors once = HhmmForwardBackward(s, l);
+    EXPECT_EQ(out.log_likelihood, once.log_likelihood);
+    EXPECT_TRUE(out.product == once.product);
+    EXPECT_TRUE(out.activities == once.activities);
+    EXPECT_TRUE(out.primitive_ends == once.primitive_ends);
+    HhmmExpectation(s, l, {}, reused, gamma, workspace);
+    EXPECT_TRUE(gamma == HhmmExpectation(s, l, {}, fresh));
+  }
+  ExpectCountsNear(reused, fresh, 0.0);
+}
+
 TEST(HhmmTest, ViterbiSegmentsBothLevels) {
   // Frames that are clearly APPRH, APPRH, GRASP, TILT, TILT, TILT, LIFT
   // (production columns APPRH 0, GRASP 1, TILT 2-3, LIFT 4). APPRH twice is one
