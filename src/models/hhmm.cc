@@ -12,12 +12,15 @@
 //   E1_{t+1}(g) = Sigma_{g' in k} X1_t(g') A^1_k(s', s) + pi^1_k(s) E2_{t+1}(k)
 //   pred_{t+1}(g, q) = Sigma_q' alpha_t(g, q') A_p(q', q) + pi_p(q) E1_{t+1}(g)
 // and the backward pass runs the transposes (W = entry values, V = exit values):
-//   W1(g) = Sigma_q pi_p(q) w(g, q),  W2(k) = Sigma_{g in k} pi^1_k(s) W1(g),
-//   V2(k') = Sigma_k A^2(k', k) W2(k),  V1(g') = Sigma_{g in k} A^1_k(s', s) W1(g) + A^1_k(s', end)
-//   V2(k), beta_t(g, q') = Sigma_q A_p(q', q) w_{t+1}(g, q) + exit_p(q') V1(g),
-// with w_{t+1} = e_{t+1} .* beta_{t+1} (e = exp(L) / c, Rabiner 1989 section V.A scaling as
-// hmm.cc). P(the primitive of slot g ends after t | x) = X1_t(g) V1_t(g) and P(activity k ends
-// after t | x) = X2_t(k) V2_t(k) on the scaled quantities.
+//   W1(g) = Sigma_q pi_p(q) w(g, q)
+//   W2(k) = Sigma_{g in k} pi^1_k(s) W1(g)
+//   V2(k') = Sigma_k A^2(k', k) W2(k)
+//   V1(g') = Sigma_{g in k} A^1_k(s', s) W1(g) + A^1_k(s', end) V2(k)
+//   beta_t(g, q') = Sigma_q A_p(q', q) w_{t+1}(g, q) + exit_p(q') V1(g)
+// with w_{t+1} = e_{t+1} .* beta_{t+1} (e = exp(L) / c: the scaling of hmm.cc,
+// Rabiner 1989 section V.A). On the scaled quantities,
+//   P(the primitive of slot g ends after t | x) = X1_t(g) V1_t(g),
+//   P(activity k ends after t | x) = X2_t(k) V2_t(k).
 
 #include "apprentice/models/hhmm.h"
 
@@ -30,6 +33,7 @@
 #include <fmt/format.h>
 
 #include "forward_step.h"
+#include "sampling.h"
 
 namespace apprentice::models {
 
@@ -49,6 +53,18 @@ struct HhmmStructure::Data {
   std::vector<int32_t> slot_activity, slot_primitive;
   Eigen::VectorXd slot_initial, slot_end;  // G: pi^1_k(s), A^1_k(s, end).
   std::vector<int32_t> state_slot;         // S
+  std::vector<int32_t> state_production;   // S: the emission column of each product state
+  // Slot g as the recursions read it (pointers into primitives' chains).
+  struct Slot {
+    int32_t first = 0;  // first product state
+    int32_t count = 0;  // production states of the primitive
+    int32_t activity = 0, slot = 0, primitive = 0;
+    int32_t production = 0;                     // first emission column of the primitive
+    const double* initial = nullptr;            // pi_p
+    const double* exit = nullptr;               // exit_p
+    const SparseTransitions* sparse = nullptr;  // A_p's non-zeros; null when A_p = 0
+  };
+  std::vector<Slot> slots;
   // Logs for Viterbi (log 0 = -inf).
   Eigen::VectorXd log_slot_initial, log_slot_end, log_top_initial, log_top_end;
   Eigen::MatrixXd log_top_transitions;                    // K x K
@@ -183,6 +199,24 @@ std::shared_ptr<Data> Build(std::vector<HhmmPrimitive> primitives,
   d->activities = std::move(activities);
   d->top = std::move(top);
   d->options = options;
+  for (const HhmmProductState& st : d->product_states) {
+    d->state_production.push_back(st.production_state);
+  }
+  for (size_t g = 0; g < d->slot_activity.size(); ++g) {
+    const int32_t p = d->slot_primitive[g];
+    const StateChain& c = d->primitives[static_cast<size_t>(p)].chain;
+    Data::Slot v;
+    v.first = d->slot_states[g];
+    v.count = static_cast<int32_t>(c.num_states());
+    v.activity = d->slot_activity[g];
+    v.slot = d->product_states[static_cast<size_t>(v.first)].slot;
+    v.primitive = p;
+    v.production = static_cast<int32_t>(d->production_offsets[static_cast<size_t>(p)]);
+    v.initial = c.initial().data();
+    v.exit = c.exit()->data();
+    v.sparse = c.num_nonzero_transitions() > 0 ? &c.sparse_transitions() : nullptr;
+    d->slots.push_back(v);
+  }
   return d;
 }
 
@@ -452,9 +486,11 @@ FrameLabels LabelsAt(const HhmmLabels& labels, Eigen::Index t) {
 // vectors are scaled as alpha^ (forward) or beta^ (backward).
 class Recursion {
  public:
+  using Slot = Data::Slot;
+
   explicit Recursion(const Data& d)
       : d_(d),
-        num_slots_(static_cast<Eigen::Index>(d.slot_activity.size())),
+        num_slots_(static_cast<Eigen::Index>(d.slots.size())),
         num_activities_(static_cast<Eigen::Index>(d.activities.size())),
         num_states_(static_cast<Eigen::Index>(d.product_states.size())),
         num_production_(d.production_offsets.back()),
@@ -472,15 +508,15 @@ class Recursion {
   Eigen::Index num_activities() const { return num_activities_; }
   Eigen::Index num_production() const { return num_production_; }
   const Data& data() const { return d_; }
+  const Slot& slot(Eigen::Index g) const { return d_.slots[static_cast<size_t>(g)]; }
 
   // The exit junctions of alpha: X1 (per slot) and X2 (per activity).
   void Exits(const double* alpha) {
     for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const double* exit = Chain(g).exit()->data();
-      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
-      const int32_t n = d_.slot_states[static_cast<size_t>(g + 1)] - first;
+      const Slot& v = slot(g);
+      const double* a = alpha + v.first;
       double sum = 0.0;
-      for (int32_t q = 0; q < n; ++q) sum += alpha[first + q] * exit[q];
+      for (int32_t q = 0; q < v.count; ++q) sum += a[q] * v.exit[q];
       x1_(g) = sum;
     }
     for (Eigen::Index k = 0; k < num_activities_; ++k) {
@@ -496,14 +532,28 @@ class Recursion {
   // The entry junctions of the next frame from X1, X2 (Exits first): E2, E1.
   void Entries() {
     e2_.noalias() = d_.top.transitions.transpose() * x2_;
+    LevelOne(true, x1_, d_.slot_initial, e2_, e1_);
+  }
+
+  // The level-1 junction of every activity k over its slots g' in k:
+  //   out(g) = Sigma_g' A^1_k(g', g) in(g') + weight(g) up(k)   (transposed: entries),
+  //   out(g) = Sigma_g' A^1_k(g, g') in(g') + weight(g) up(k)   (else: exit values).
+  void LevelOne(bool transposed, const Eigen::VectorXd& in, const Eigen::VectorXd& weight,
+                const Eigen::VectorXd& up, Eigen::VectorXd& out) const {
     for (Eigen::Index k = 0; k < num_activities_; ++k) {
       const int32_t first = d_.activity_slots[static_cast<size_t>(k)];
       const int32_t n = d_.activity_slots[static_cast<size_t>(k + 1)] - first;
       const Eigen::MatrixXd& a1 = d_.activities[static_cast<size_t>(k)].transitions;
+      const double* x = in.data() + first;
       for (int32_t s = 0; s < n; ++s) {
-        double sum = d_.slot_initial(first + s) * e2_(k);
-        for (int32_t r = 0; r < n; ++r) sum += x1_(first + r) * a1(r, s);
-        e1_(first + s) = sum;
+        double sum = weight(first + s) * up(k);
+        if (transposed) {
+          const double* col = a1.data() + static_cast<Eigen::Index>(s) * n;  // A^1_k(., s)
+          for (int32_t r = 0; r < n; ++r) sum += col[r] * x[r];
+        } else {
+          for (int32_t r = 0; r < n; ++r) sum += a1(s, r) * x[r];
+        }
+        out(first + s) = sum;
       }
     }
   }
@@ -511,9 +561,8 @@ class Recursion {
   // The first frame's entries: E2 = pi^2, E1 = pi^1 pi^2.
   void FirstEntries() {
     e2_ = d_.top.initial;
-    for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      e1_(g) = d_.slot_initial(g) * e2_(d_.slot_activity[static_cast<size_t>(g)]);
-    }
+    for (Eigen::Index g = 0; g < num_slots_; ++g)
+      e1_(g) = d_.slot_initial(g) * e2_(slot(g).activity);
   }
 
   // pred_{t+1} from alpha^_t (null at t = 0): Exits, Entries, then within each slot.
@@ -525,24 +574,14 @@ class Recursion {
       Entries();
     }
     for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const StateChain& c = Chain(g);
-      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
-      const double* pi = c.initial().data();
+      const Slot& v = slot(g);
       const double entry = e1_(g);
-      if (alpha == nullptr) {
-        for (Eigen::Index q = 0; q < c.num_states(); ++q) pred[first + q] = pi[q] * entry;
-        continue;
-      }
-      const SparseTransitions& sp = c.sparse_transitions();
-      const double* a = alpha + first;
-      for (Eigen::Index q = 0; q < c.num_states(); ++q) {
-        double sum = pi[q] * entry;
-        for (int32_t i = sp.col_offsets[static_cast<size_t>(q)];
-             i < sp.col_offsets[static_cast<size_t>(q + 1)]; ++i) {
-          sum += a[sp.col_sources[static_cast<size_t>(i)]] * sp.col_values[static_cast<size_t>(i)];
-        }
-        pred[first + q] = sum;
-      }
+      double* out = pred + v.first;
+      for (int32_t q = 0; q < v.count; ++q) out[q] = v.initial[q] * entry;
+      if (alpha == nullptr || v.sparse == nullptr) continue;
+      const SparseTransitions& sp = *v.sparse;  // By target: the predecessors of q.
+      AddSparse(sp.col_offsets.data(), sp.col_sources.data(), sp.col_values.data(), v.count,
+                alpha + v.first, out);
     }
   }
 
@@ -559,24 +598,21 @@ class Recursion {
           fmt::format("production log-likelihoods of frame {} hold NaN or +inf", t));
     }
     if (m == kNegInf) return {kNegInf, 1.0};
-    // Eigen's vectorised exp clamps below -709.78 (to 5.6e-309, not 0): those
-    // entries are redone with std::exp, as in forward_step.h.
-    e = lv - m;
-    const bool tiny = e.minCoeff() < -708.0;
-    e = e.exp();
-    if (tiny) {
-      for (Eigen::Index p = 0; p < num_production_; ++p) {
-        if (l[p] - m < -708.0) e(p) = std::exp(l[p] - m);
-      }
-    }
+    internal::ShiftedExp(l, num_production_, m, scaled);
     const bool constrained = labels.activity != kUnlabelled || labels.primitive != kUnlabelled;
+    const int32_t* column = d_.state_production.data();
     double s = 0.0;
     for (Eigen::Index j = 0; j < num_states_; ++j) {
-      const HhmmProductState& st = d_.product_states[static_cast<size_t>(j)];
-      const double v =
-          constrained && !Allowed(st, labels) ? 0.0 : pred[j] * scaled[st.production_state];
+      const double v = pred[j] * scaled[column[j]];
       alpha[j] = v;
       s += v;
+    }
+    if (constrained) {
+      s = 0.0;
+      for (Eigen::Index j = 0; j < num_states_; ++j) {
+        if (!Allowed(d_.product_states[static_cast<size_t>(j)], labels)) alpha[j] = 0.0;
+        s += alpha[j];
+      }
     }
     if (s > internal::kFastPathFloor) {
       const double inv = 1.0 / s;
@@ -587,9 +623,9 @@ class Recursion {
     // Log domain (a reachable state far below an unreachable one).
     double big = kNegInf;
     for (Eigen::Index j = 0; j < num_states_; ++j) {
-      const HhmmProductState& st = d_.product_states[static_cast<size_t>(j)];
-      const bool on = pred[j] > 0.0 && (!constrained || Allowed(st, labels));
-      alpha[j] = on ? std::log(pred[j]) + l[st.production_state] : kNegInf;
+      const bool on = pred[j] > 0.0 &&
+                      (!constrained || Allowed(d_.product_states[static_cast<size_t>(j)], labels));
+      alpha[j] = on ? std::log(pred[j]) + l[column[j]] : kNegInf;
       big = std::max(big, alpha[j]);
     }
     if (big == kNegInf) return {kNegInf, 1.0};
@@ -613,9 +649,7 @@ class Recursion {
   // without end); 0 when nothing can end.
   double End(const double* alpha, double* beta) {
     if (!d_.top.end) {
-      std::fill(beta, beta + num_states_, 1.0);
-      v1_.setOnes();
-      v2_.setOnes();
+      CutOff(beta);
       return 1.0;
     }
     Exits(alpha);
@@ -623,24 +657,27 @@ class Recursion {
     if (!(s > 0.0)) return 0.0;
     v2_ = *d_.top.end / s;
     for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      v1_(g) = d_.slot_end(g) * v2_(d_.slot_activity[static_cast<size_t>(g)]);
-    }
-    for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const double* exit = Chain(g).exit()->data();
-      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
-      const int32_t n = d_.slot_states[static_cast<size_t>(g + 1)] - first;
-      for (int32_t q = 0; q < n; ++q) beta[first + q] = exit[q] * v1_(g);
+      const Slot& v = slot(g);
+      v1_(g) = d_.slot_end(g) * v2_(v.activity);
+      for (int32_t q = 0; q < v.count; ++q) beta[v.first + q] = v.exit[q] * v1_(g);
     }
     return s;
+  }
+
+  // The end of a sequence that is cut off (or of a stream that goes on):
+  // beta^ = V1 = V2 = 1.
+  void CutOff(double* beta) {
+    std::fill(beta, beta + num_states_, 1.0);
+    v1_.setOnes();
+    v2_.setOnes();
   }
 
   // The entry values of w = e .* beta^ of a frame: W1 (per slot), W2 (per activity).
   void EntryValues(const double* w) {
     for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const StateChain& c = Chain(g);
-      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
+      const Slot& v = slot(g);
       double sum = 0.0;
-      for (Eigen::Index q = 0; q < c.num_states(); ++q) sum += c.initial()(q) * w[first + q];
+      for (int32_t q = 0; q < v.count; ++q) sum += v.initial[q] * w[v.first + q];
       w1_(g) = sum;
     }
     for (Eigen::Index k = 0; k < num_activities_; ++k) {
@@ -658,43 +695,40 @@ class Recursion {
   void Back(const double* w, const double* alpha, double* beta) {
     EntryValues(w);
     v2_.noalias() = d_.top.transitions * w2_;
-    for (Eigen::Index k = 0; k < num_activities_; ++k) {
-      const int32_t first = d_.activity_slots[static_cast<size_t>(k)];
-      const int32_t n = d_.activity_slots[static_cast<size_t>(k + 1)] - first;
-      const Eigen::MatrixXd& a1 = d_.activities[static_cast<size_t>(k)].transitions;
-      for (int32_t r = 0; r < n; ++r) {
-        double sum = d_.slot_end(first + r) * v2_(k);
-        for (int32_t s = 0; s < n; ++s) sum += a1(r, s) * w1_(first + s);
-        v1_(first + r) = sum;
-      }
-    }
+    LevelOne(false, w1_, d_.slot_end, v2_, v1_);
     for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const StateChain& c = Chain(g);
-      const int32_t first = d_.slot_states[static_cast<size_t>(g)];
-      const SparseTransitions& sp = c.sparse_transitions();
-      const double* exit = c.exit()->data();
-      const double* wg = w + first;
-      for (Eigen::Index q = 0; q < c.num_states(); ++q) {
-        double sum = exit[q] * v1_(g);
-        for (int32_t i = sp.row_offsets[static_cast<size_t>(q)];
-             i < sp.row_offsets[static_cast<size_t>(q + 1)]; ++i) {
-          sum += sp.row_values[static_cast<size_t>(i)] * wg[sp.row_targets[static_cast<size_t>(i)]];
-        }
-        beta[first + q] = alpha[first + q] == 0.0 ? 0.0 : sum;
+      const Slot& v = slot(g);
+      double* out = beta + v.first;
+      const double up = v1_(g);
+      for (int32_t q = 0; q < v.count; ++q) out[q] = v.exit[q] * up;
+      if (v.sparse != nullptr) {
+        const SparseTransitions& sp = *v.sparse;  // By source: the successors of q.
+        AddSparse(sp.row_offsets.data(), sp.row_targets.data(), sp.row_values.data(), v.count,
+                  w + v.first, out);
       }
     }
+    // One select per state, not a branch: which states are unreachable changes
+    // from frame to frame, so a branch mispredicts.
+    for (Eigen::Index j = 0; j < num_states_; ++j) beta[j] = alpha[j] == 0.0 ? 0.0 : beta[j];
   }
 
   // w = e .* beta^ per product state from the scaled production emissions.
   void Weigh(const double* scaled, const double* beta, double* w) const {
-    for (Eigen::Index j = 0; j < num_states_; ++j) {
-      w[j] = scaled[d_.product_states[static_cast<size_t>(j)].production_state] * beta[j];
+    const int32_t* column = d_.state_production.data();
+    for (Eigen::Index j = 0; j < num_states_; ++j) w[j] = scaled[column[j]] * beta[j];
+  }
+
+  // out[q] += Sigma_i value[i] x[index[i]] over i in [offsets[q], offsets[q + 1]): a
+  // primitive's transitions in one of SparseTransitions' two layouts.
+  static void AddSparse(const int32_t* offsets, const int32_t* index, const double* value,
+                        int32_t n, const double* x, double* out) {
+    for (int32_t q = 0; q < n; ++q) {
+      double sum = 0.0;
+      for (int32_t i = offsets[q]; i < offsets[q + 1]; ++i) sum += value[i] * x[index[i]];
+      out[q] += sum;
     }
   }
 
-  const StateChain& Chain(Eigen::Index g) const {
-    return d_.primitives[static_cast<size_t>(d_.slot_primitive[static_cast<size_t>(g)])].chain;
-  }
   static bool Allowed(const HhmmProductState& s, FrameLabels labels) {
     return (labels.activity == kUnlabelled || labels.activity == s.activity) &&
            (labels.primitive == kUnlabelled || labels.primitive == s.primitive);
@@ -714,6 +748,42 @@ class Recursion {
   Eigen::Index num_slots_, num_activities_, num_states_, num_production_;
   Eigen::VectorXd x1_, x2_, e1_, e2_, w1_, w2_, v1_, v2_;
 };
+
+// What a frame's posteriors are, from alpha^_t, beta^_t and the frame's exit
+// values V1, V2 (after r.Exits(alpha)): gamma = alpha^ .* beta^ per product
+// state (`product`), summed per slot into `production`, `activities` and
+// `primitives`, and the ends X1 V1 (summed per primitive) and X2 V2. The
+// summed outputs must start at zero; null outputs are skipped (product,
+// production). One function for the batch pass and the smoother, so that
+// both sum in the same order.
+struct FrameOutputs {
+  double* product = nullptr;
+  double* production = nullptr;
+  double* activities = nullptr;
+  double* primitives = nullptr;
+  double* activity_ends = nullptr;
+  double* primitive_ends = nullptr;
+};
+void Describe(const Recursion& r, const double* alpha, const double* beta,
+              const Eigen::VectorXd& v1, const Eigen::VectorXd& v2, FrameOutputs out) {
+  for (Eigen::Index g = 0; g < r.num_slots(); ++g) {
+    const Recursion::Slot& v = r.slot(g);
+    double sum = 0.0;
+    for (int32_t q = 0; q < v.count; ++q) {
+      const double gamma = alpha[v.first + q] * beta[v.first + q];
+      sum += gamma;
+      if (out.product != nullptr) out.product[v.first + q] = gamma;
+      if (out.production != nullptr) out.production[v.production + q] += gamma;
+    }
+    if (out.activities == nullptr) continue;
+    out.activities[v.activity] += sum;
+    out.primitives[v.primitive] += sum;
+    out.primitive_ends[v.primitive] += r.x1()(g) * v1(g);
+  }
+  if (out.activity_ends != nullptr) {
+    for (Eigen::Index k = 0; k < r.num_activities(); ++k) out.activity_ends[k] = r.x2()(k) * v2(k);
+  }
+}
 
 // The forward pass over a whole sequence: alpha^ (T x S) and the scaled
 // production emissions (T x P) kept when `alpha` is given, else only the last
@@ -759,12 +829,13 @@ struct Outputs {
 // The scaled forward-backward pass over the junctions, with the posteriors,
 // the production posteriors and the counts as requested; returns log p(x).
 double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihoodMatrix& production,
-              const HhmmLabels& labels, Outputs out) {
+              const HhmmLabels& labels, Outputs out, HhmmWorkspace& workspace) {
   CheckInput(structure, production, labels);
   Recursion r(d);
   const Eigen::Index frames = production.rows(), n = r.num_states(), g_count = r.num_slots(),
                      k_count = r.num_activities();
-  LogLikelihoodMatrix alpha, scaled;
+  LogLikelihoodMatrix& alpha = workspace.alpha;
+  LogLikelihoodMatrix& scaled = workspace.scaled;
   Eigen::Index failed = -1;
   double total = ForwardPass(r, production, labels, &alpha, &scaled, nullptr, &failed);
   if (failed >= 0) {
@@ -803,36 +874,23 @@ double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihood
   for (Eigen::Index t = frames - 1; t >= 0; --t) {
     const double* a = alpha.row(t).data();
     r.Exits(a);  // X1_t, X2_t
-    if (post != nullptr || prod != nullptr) {
-      for (Eigen::Index j = 0; j < n; ++j) {
-        const double gamma = a[j] * beta(j);
-        const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
-        if (post != nullptr) {
-          post->product(t, j) = gamma;
-          post->activities(t, st.activity) += gamma;
-          post->primitives(t, st.primitive) += gamma;
-        }
-        if (prod != nullptr) (*prod)(t, st.production_state) += gamma;
-      }
-    }
     if (post != nullptr) {
-      for (Eigen::Index k = 0; k < k_count; ++k) post->activity_ends(t, k) = r.x2()(k) * v2(k);
-      for (Eigen::Index g = 0; g < g_count; ++g) {
-        post->primitive_ends(t, d.slot_primitive[static_cast<size_t>(g)]) += r.x1()(g) * v1(g);
-      }
+      Describe(r, a, beta.data(), v1, v2,
+               {post->product.row(t).data(), prod->row(t).data(), post->activities.row(t).data(),
+                post->primitives.row(t).data(), post->activity_ends.row(t).data(),
+                post->primitive_ends.row(t).data()});
+    } else if (prod != nullptr) {
+      Describe(r, a, beta.data(), v1, v2, {.production = prod->row(t).data()});
     }
     const bool last = t == frames - 1;
     if (counts != nullptr && (!last || d.top.end)) {
       // Ends after frame t (the last frame's only with top().end).
       for (Eigen::Index g = 0; g < g_count; ++g) {
-        const int32_t p = d.slot_primitive[static_cast<size_t>(g)];
-        const int32_t k = d.slot_activity[static_cast<size_t>(g)];
-        const double* exit = r.Chain(g).exit()->data();
-        const int32_t first = d.slot_states[static_cast<size_t>(g)];
-        Eigen::VectorXd& c = counts->primitive_exit[static_cast<size_t>(p)];
-        for (Eigen::Index q = 0; q < c.size(); ++q) c(q) += a[first + q] * exit[q] * v1(g);
-        const int32_t s = d.product_states[static_cast<size_t>(first)].slot;
-        counts->activity_end[static_cast<size_t>(k)](s) += r.x1()(g) * d.slot_end(g) * v2(k);
+        const Recursion::Slot& v = r.slot(g);
+        double* c = counts->primitive_exit[static_cast<size_t>(v.primitive)].data();
+        for (int32_t q = 0; q < v.count; ++q) c[q] += a[v.first + q] * v.exit[q] * v1(g);
+        counts->activity_end[static_cast<size_t>(v.activity)](v.slot) +=
+            r.x1()(g) * d.slot_end(g) * v2(v.activity);
       }
       if (last) counts->top_end.array() += r.x2().array() * v2.array();
     }
@@ -846,26 +904,27 @@ double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihood
         const Eigen::MatrixXd& a1 = d.activities[static_cast<size_t>(k)].transitions;
         Eigen::MatrixXd& ct = counts->activity_transitions[static_cast<size_t>(k)];
         Eigen::VectorXd& ci = counts->activity_initial[static_cast<size_t>(k)];
-        for (int32_t s = 0; s < slots; ++s) {
-          ci(s) += r.e2()(k) * d.slot_initial(first + s) * r.w1()(first + s);
-          for (int32_t u = 0; u < slots; ++u) {
-            ct(s, u) += r.x1()(first + s) * a1(s, u) * r.w1()(first + u);
-          }
+        for (int32_t u = 0; u < slots; ++u) {
+          const double into = r.w1()(first + u);
+          ci(u) += r.e2()(k) * d.slot_initial(first + u) * into;
+          for (int32_t s = 0; s < slots; ++s) ct(s, u) += r.x1()(first + s) * a1(s, u) * into;
         }
       }
       for (Eigen::Index g = 0; g < g_count; ++g) {
-        const int32_t p = d.slot_primitive[static_cast<size_t>(g)];
-        const StateChain& c = r.Chain(g);
-        const int32_t first = d.slot_states[static_cast<size_t>(g)];
-        const SparseTransitions& sp = c.sparse_transitions();
-        Eigen::MatrixXd& ct = counts->primitive_transitions[static_cast<size_t>(p)];
-        Eigen::VectorXd& ci = counts->primitive_initial[static_cast<size_t>(p)];
-        for (Eigen::Index q = 0; q < c.num_states(); ++q) {
-          ci(q) += r.e1()(g) * c.initial()(q) * w(first + q);
+        const Recursion::Slot& v = r.slot(g);
+        const double* wg = w.data() + v.first;
+        double* ci = counts->primitive_initial[static_cast<size_t>(v.primitive)].data();
+        const double entry = r.e1()(g);
+        for (int32_t q = 0; q < v.count; ++q) ci[q] += entry * v.initial[q] * wg[q];
+        if (v.sparse == nullptr) continue;
+        const SparseTransitions& sp = *v.sparse;
+        Eigen::MatrixXd& ct = counts->primitive_transitions[static_cast<size_t>(v.primitive)];
+        const double* ag = a + v.first;
+        for (int32_t q = 0; q < v.count; ++q) {
           for (int32_t i = sp.row_offsets[static_cast<size_t>(q)];
                i < sp.row_offsets[static_cast<size_t>(q + 1)]; ++i) {
             const int32_t to = sp.row_targets[static_cast<size_t>(i)];
-            ct(q, to) += a[first + q] * sp.row_values[static_cast<size_t>(i)] * w(first + to);
+            ct(q, to) += ag[q] * sp.row_values[static_cast<size_t>(i)] * wg[to];
           }
         }
       }
@@ -883,17 +942,11 @@ double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihood
       r.FirstEntries();
       counts->top_initial.array() += d.top.initial.array() * r.w2().array();
       for (Eigen::Index g = 0; g < g_count; ++g) {
-        const int32_t p = d.slot_primitive[static_cast<size_t>(g)];
-        const int32_t k = d.slot_activity[static_cast<size_t>(g)];
-        const int32_t first = d.slot_states[static_cast<size_t>(g)];
-        const int32_t s = d.product_states[static_cast<size_t>(first)].slot;
-        counts->activity_initial[static_cast<size_t>(k)](s) +=
-            d.top.initial(k) * d.slot_initial(g) * r.w1()(g);
-        const StateChain& c = r.Chain(g);
-        Eigen::VectorXd& ci = counts->primitive_initial[static_cast<size_t>(p)];
-        for (Eigen::Index q = 0; q < c.num_states(); ++q) {
-          ci(q) += r.e1()(g) * c.initial()(q) * w(first + q);
-        }
+        const Recursion::Slot& v = r.slot(g);
+        counts->activity_initial[static_cast<size_t>(v.activity)](v.slot) +=
+            d.top.initial(v.activity) * d.slot_initial(g) * r.w1()(g);
+        double* ci = counts->primitive_initial[static_cast<size_t>(v.primitive)].data();
+        for (int32_t q = 0; q < v.count; ++q) ci[q] += r.e1()(g) * v.initial[q] * w(v.first + q);
       }
     }
   }
@@ -923,20 +976,501 @@ double HhmmLogLikelihood(const HhmmStructure& structure, const LogLikelihoodMatr
 HhmmPosteriors HhmmForwardBackward(const HhmmStructure& structure,
                                    const LogLikelihoodMatrix& production, HhmmLabels labels) {
   HhmmPosteriors out;
-  Smooth(structure, structure.data(), production, labels, {.posteriors = &out});
+  HhmmWorkspace workspace;
+  HhmmForwardBackward(structure, production, labels, out, workspace);
   return out;
+}
+
+void HhmmForwardBackward(const HhmmStructure& structure, const LogLikelihoodMatrix& production,
+                         HhmmLabels labels, HhmmPosteriors& out, HhmmWorkspace& workspace) {
+  Smooth(structure, structure.data(), production, labels, {.posteriors = &out}, workspace);
 }
 
 LogLikelihoodMatrix HhmmExpectation(const HhmmStructure& structure,
                                     const LogLikelihoodMatrix& production, HhmmLabels labels,
                                     HhmmCounts& counts) {
-  // Shapes first, so that a mismatch throws before any count changes.
+  LogLikelihoodMatrix gamma;
+  HhmmWorkspace workspace;
+  HhmmExpectation(structure, production, labels, counts, gamma, workspace);
+  return gamma;
+}
+
+void HhmmExpectation(const HhmmStructure& structure, const LogLikelihoodMatrix& production,
+                     HhmmLabels labels, HhmmCounts& counts,
+                     LogLikelihoodMatrix& production_posteriors, HhmmWorkspace& workspace) {
+  // Shapes first, so that a mismatch throws before any count changes; the
+  // sequence's counts are summed on their own, then added.
   HhmmCounts add = HhmmCounts::Zero(structure);
   ForEachStatistic(counts, add, [](auto&, const auto&) {});
-  LogLikelihoodMatrix gamma;
-  Smooth(structure, structure.data(), production, labels, {.production = &gamma, .counts = &add});
+  Smooth(structure, structure.data(), production, labels,
+         {.production = &production_posteriors, .counts = &add}, workspace);
   counts.Merge(add);
-  return gamma;
+}
+
+// ------------------------------------------------------------------ Viterbi
+
+namespace {
+
+using Pointers = Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+void CheckFrameValues(const double* l, Eigen::Index n, Eigen::Index t) {
+  for (Eigen::Index p = 0; p < n; ++p) {
+    if (std::isnan(l[p]) || l[p] == std::numeric_limits<double>::infinity()) {
+      throw InvalidArgument(
+          fmt::format("production log-likelihoods of frame {} hold NaN or +inf", t));
+    }
+  }
+}
+
+// Segments of a decoded or sampled path: a new activity segment at t = 0 and
+// at every kNextActivity (also when the same activity follows itself), a new
+// primitive segment at every step but kWithinPrimitive.
+void SegmentsOf(const Data& d, const std::vector<int32_t>& states,
+                const std::vector<HhmmStep>& steps, Segments& activities, Segments& primitives) {
+  std::vector<Segment> a, p;
+  for (size_t t = 0; t < states.size(); ++t) {
+    const HhmmProductState& st = d.product_states[static_cast<size_t>(states[t])];
+    const auto frame = static_cast<int64_t>(t);
+    if (steps[t] == HhmmStep::kStart || steps[t] == HhmmStep::kNextActivity) {
+      a.push_back({frame, frame + 1, st.activity, {}});
+    } else {
+      a.back().end += 1;
+    }
+    if (steps[t] != HhmmStep::kWithinPrimitive) {
+      p.push_back({frame, frame + 1, st.primitive, {}});
+    } else {
+      p.back().end += 1;
+    }
+  }
+  activities = Segments(std::move(a));
+  primitives = Segments(std::move(p));
+}
+
+}  // namespace
+
+HhmmPath HhmmViterbi(const HhmmStructure& structure, const LogLikelihoodMatrix& production,
+                     HhmmLabels labels) {
+  CheckInput(structure, production, labels);
+  const Data& d = structure.data();
+  const Eigen::Index frames = production.rows();
+  const auto n = static_cast<Eigen::Index>(d.product_states.size());
+  const auto slots = static_cast<Eigen::Index>(d.slot_activity.size());
+  const auto acts = static_cast<Eigen::Index>(d.activities.size());
+  // Back-pointers: how each product state, slot entry and activity entry of
+  // frame t was reached (-1: through the next junction up), and which state
+  // or slot each exit junction of frame t came from.
+  Pointers within(frames, n), slot_from(frames, slots), activity_from(frames, acts);
+  Pointers exit_state(frames, slots), exit_slot(frames, acts);
+  Eigen::VectorXd delta(n), next(n), x1(slots), x2(acts), e1(slots), e2(acts);
+  auto emit = [&](Eigen::Index t, Eigen::Index j, double v) {
+    const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
+    const FrameLabels fl = LabelsAt(labels, t);
+    return Recursion::Allowed(st, fl) ? v + production(t, st.production_state) : kNegInf;
+  };
+  CheckFrameValues(production.row(0).data(), production.cols(), 0);
+  for (Eigen::Index g = 0; g < slots; ++g) {
+    e1(g) = d.log_top_initial(d.slot_activity[static_cast<size_t>(g)]) + d.log_slot_initial(g);
+  }
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
+    const int32_t g = d.state_slot[static_cast<size_t>(j)];
+    delta(j) = emit(
+        0, j, d.log_primitive_initial[static_cast<size_t>(st.primitive)](st.local_state) + e1(g));
+    within(0, j) = -1;
+  }
+  for (Eigen::Index t = 0;; ++t) {
+    // Exit junctions of frame t (ties: the lowest state, the lowest slot).
+    for (Eigen::Index g = 0; g < slots; ++g) {
+      const int32_t first = d.slot_states[static_cast<size_t>(g)];
+      const int32_t count = d.slot_states[static_cast<size_t>(g + 1)] - first;
+      const Eigen::VectorXd& log_exit =
+          d.log_primitive_exit[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])];
+      double best = kNegInf;
+      int32_t arg = 0;
+      for (int32_t q = 0; q < count; ++q) {
+        const double c = delta(first + q) + log_exit(q);
+        if (c > best) {
+          best = c;
+          arg = q;
+        }
+      }
+      x1(g) = best;
+      exit_state(t, g) = arg;
+    }
+    for (Eigen::Index k = 0; k < acts; ++k) {
+      double best = kNegInf;
+      int32_t arg = d.activity_slots[static_cast<size_t>(k)];
+      for (int32_t g = d.activity_slots[static_cast<size_t>(k)];
+           g < d.activity_slots[static_cast<size_t>(k + 1)]; ++g) {
+        const double c = x1(g) + d.log_slot_end(g);
+        if (c > best) {
+          best = c;
+          arg = g;
+        }
+      }
+      x2(k) = best;
+      exit_slot(t, k) = arg;
+    }
+    if (t + 1 == frames) break;
+    CheckFrameValues(production.row(t + 1).data(), production.cols(), t + 1);
+    // Entry junctions of frame t + 1 (ties: the lowest predecessor; the same
+    // activity before a new one, the same primitive before a new one).
+    for (Eigen::Index k = 0; k < acts; ++k) {
+      double best = kNegInf;
+      int32_t arg = 0;
+      for (Eigen::Index from = 0; from < acts; ++from) {
+        const double c = x2(from) + d.log_top_transitions(from, k);
+        if (c > best) {
+          best = c;
+          arg = static_cast<int32_t>(from);
+        }
+      }
+      e2(k) = best;
+      activity_from(t + 1, k) = arg;
+    }
+    for (Eigen::Index k = 0; k < acts; ++k) {
+      const int32_t first = d.activity_slots[static_cast<size_t>(k)];
+      const int32_t count = d.activity_slots[static_cast<size_t>(k + 1)] - first;
+      const Eigen::MatrixXd& log_a1 = d.log_activity_transitions[static_cast<size_t>(k)];
+      for (int32_t s = 0; s < count; ++s) {
+        double best = kNegInf;
+        int32_t arg = -1;
+        for (int32_t r = 0; r < count; ++r) {
+          const double c = x1(first + r) + log_a1(r, s);
+          if (c > best) {
+            best = c;
+            arg = first + r;
+          }
+        }
+        const double up = d.log_slot_initial(first + s) + e2(k);
+        if (up > best) {
+          best = up;
+          arg = -1;
+        }
+        e1(first + s) = best;
+        slot_from(t + 1, first + s) = arg;
+      }
+    }
+    for (Eigen::Index g = 0; g < slots; ++g) {
+      const StateChain& c =
+          d.primitives[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])].chain;
+      const SparseTransitions& sp = c.sparse_transitions();
+      const Eigen::VectorXd& log_pi =
+          d.log_primitive_initial[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])];
+      const int32_t first = d.slot_states[static_cast<size_t>(g)];
+      for (Eigen::Index q = 0; q < c.num_states(); ++q) {
+        double best = kNegInf;
+        int32_t arg = -1;
+        for (int32_t i = sp.col_offsets[static_cast<size_t>(q)];
+             i < sp.col_offsets[static_cast<size_t>(q + 1)]; ++i) {
+          const double v = delta(first + sp.col_sources[static_cast<size_t>(i)]) +
+                           sp.col_log_values[static_cast<size_t>(i)];
+          if (v > best) {
+            best = v;
+            arg = sp.col_sources[static_cast<size_t>(i)];
+          }
+        }
+        const double entered = log_pi(q) + e1(g);
+        if (entered > best) {
+          best = entered;
+          arg = -1;
+        }
+        next(first + q) = emit(t + 1, first + q, best);
+        within(t + 1, first + q) = arg;
+      }
+    }
+    delta.swap(next);
+  }
+  HhmmPath out;
+  Eigen::Index last = 0;
+  if (d.top.end) {
+    Eigen::Index k = 0;
+    out.log_probability = (x2 + d.log_top_end).maxCoeff(&k);
+    const int32_t g = exit_slot(frames - 1, k);
+    last = d.slot_states[static_cast<size_t>(g)] + exit_state(frames - 1, g);
+  } else {
+    out.log_probability = delta.maxCoeff(&last);
+  }
+  if (out.log_probability == kNegInf) return out;
+  out.product_states.assign(static_cast<size_t>(frames), 0);
+  out.steps.assign(static_cast<size_t>(frames), HhmmStep::kStart);
+  out.product_states.back() = static_cast<int32_t>(last);
+  for (Eigen::Index t = frames - 1; t > 0; --t) {
+    const int32_t j = out.product_states[static_cast<size_t>(t)];
+    const int32_t g = d.state_slot[static_cast<size_t>(j)];
+    int32_t prev = 0;
+    HhmmStep step = HhmmStep::kWithinPrimitive;
+    if (within(t, j) >= 0) {
+      prev = d.slot_states[static_cast<size_t>(g)] + within(t, j);
+    } else if (slot_from(t, g) >= 0) {
+      step = HhmmStep::kNextPrimitive;
+      const int32_t from = slot_from(t, g);
+      prev = d.slot_states[static_cast<size_t>(from)] + exit_state(t - 1, from);
+    } else {
+      step = HhmmStep::kNextActivity;
+      const int32_t k = activity_from(t, d.slot_activity[static_cast<size_t>(g)]);
+      const int32_t from = exit_slot(t - 1, k);
+      prev = d.slot_states[static_cast<size_t>(from)] + exit_state(t - 1, from);
+    }
+    out.steps[static_cast<size_t>(t)] = step;
+    out.product_states[static_cast<size_t>(t - 1)] = prev;
+  }
+  SegmentsOf(d, out.product_states, out.steps, out.activities, out.primitives);
+  return out;
+}
+
+// ------------------------------------------------------ fixed-lag smoothing
+
+struct HhmmFixedLagSmoother::State {
+  explicit State(const Data& d) : recursion(d) {}
+  Recursion recursion;
+  // The last frames not yet described: alpha^_t and the scaled production
+  // emissions e_t (as the batch pass keeps them), and their frame indices.
+  std::deque<Eigen::VectorXd> alpha, scaled;
+  Eigen::VectorXd newest;  // alpha^ of the newest frame (kept after it leaves the window)
+  internal::LogScaleSum sum;
+  double end_log = 0.0;  // log s of the top level's end, added by Flush
+  int64_t frames = 0;
+  bool flushed = false;
+};
+
+namespace {
+
+// Beliefs about the window's entries (all, oldest first, or only the oldest)
+// from one backward sweep over the window: the batch pass's End and Back, cut
+// off at the newest frame or, with `end`, through the top level's end.
+std::vector<HhmmFrameBelief> WindowBeliefs(Recursion& r, const std::deque<Eigen::VectorXd>& alpha,
+                                           const std::deque<Eigen::VectorXd>& scaled, bool all,
+                                           int64_t first_frame, bool end) {
+  const Data& d = r.data();
+  const Eigen::Index n = r.num_states();
+  const auto primitives = static_cast<Eigen::Index>(d.primitives.size());
+  Eigen::VectorXd beta(n), w(n), prev(n);
+  if (end) {
+    r.End(alpha.back().data(), beta.data());
+  } else {
+    r.CutOff(beta.data());
+  }
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (alpha.back()(j) == 0.0) beta(j) = 0.0;
+  }
+  Eigen::VectorXd v1 = r.v1(), v2 = r.v2();
+  std::vector<HhmmFrameBelief> out(all ? alpha.size() : 1);
+  for (size_t k = alpha.size(); k-- > 0;) {
+    if (all || k == 0) {
+      r.Exits(alpha[k].data());
+      HhmmFrameBelief& b = out[all ? k : 0];
+      b.frame = first_frame + static_cast<int64_t>(k);
+      b.activities.setZero(r.num_activities());
+      b.primitives.setZero(primitives);
+      b.activity_ends.setZero(r.num_activities());
+      b.primitive_ends.setZero(primitives);
+      Describe(r, alpha[k].data(), beta.data(), v1, v2,
+               {.activities = b.activities.data(),
+                .primitives = b.primitives.data(),
+                .activity_ends = b.activity_ends.data(),
+                .primitive_ends = b.primitive_ends.data()});
+    }
+    if (k == 0) break;
+    r.Weigh(scaled[k].data(), beta.data(), w.data());
+    r.Back(w.data(), alpha[k - 1].data(), prev.data());
+    beta.swap(prev);
+    v1 = r.v1();
+    v2 = r.v2();
+  }
+  return out;
+}
+
+}  // namespace
+
+HhmmFixedLagSmoother::HhmmFixedLagSmoother(const HhmmStructure& structure, int64_t lag)
+    : structure_(&structure), lag_(lag) {
+  if (lag < 0) throw InvalidArgument(fmt::format("lag {}, expected ≥ 0", lag));
+  Reset();
+}
+
+void HhmmFixedLagSmoother::Reset() { state_ = std::make_shared<State>(structure_->data()); }
+
+std::optional<HhmmFrameBelief> HhmmFixedLagSmoother::Push(
+    const Eigen::Ref<const Eigen::VectorXd>& production_loglik) {
+  State& st = *state_;
+  Recursion& r = st.recursion;
+  if (st.flushed) {
+    throw InvalidArgument("the stream was flushed, expected Reset() before another frame");
+  }
+  if (production_loglik.size() != r.num_production()) {
+    throw InvalidArgument(
+        fmt::format("frame has {} production log-likelihoods, expected {} (production states)",
+                    production_loglik.size(), r.num_production()));
+  }
+  const Eigen::VectorXd l = production_loglik;  // Contiguous (a Ref may be strided).
+  Eigen::VectorXd pred(r.num_states()), alpha(r.num_states()), scaled(r.num_production());
+  r.Predict(st.frames == 0 ? nullptr : st.newest.data(), pred.data());
+  const internal::FrameScale c =
+      r.Emit(pred.data(), l.data(), FrameLabels{}, st.frames, alpha.data(), scaled.data());
+  if (c.offset == kNegInf) {
+    throw InvalidArgument(fmt::format("frame {} has probability 0 under the HHMM", st.frames));
+  }
+  st.sum.Add(c);
+  st.newest = alpha;
+  st.alpha.push_back(std::move(alpha));
+  st.scaled.push_back(std::move(scaled));
+  st.frames += 1;
+  if (static_cast<int64_t>(st.alpha.size()) <= lag_) return std::nullopt;
+  std::vector<HhmmFrameBelief> b = WindowBeliefs(
+      r, st.alpha, st.scaled, 0, st.frames - static_cast<int64_t>(st.alpha.size()), false);
+  st.alpha.pop_front();
+  st.scaled.pop_front();
+  return std::move(b.front());
+}
+
+std::vector<HhmmFrameBelief> HhmmFixedLagSmoother::Flush() {
+  State& st = *state_;
+  if (st.flushed || st.frames == 0) return {};
+  Recursion& r = st.recursion;
+  const bool end = structure_->top().end.has_value();
+  double end_log = 0.0;
+  if (end) {
+    // The stream ended: the top level's end after its last frame, as the batch pass.
+    Eigen::VectorXd beta(r.num_states());
+    const double s = r.End(st.newest.data(), beta.data());
+    if (!(s > 0.0)) {
+      throw InvalidArgument(fmt::format(
+          "the stream cannot end after frame {} (no activity can end there)", st.frames - 1));
+    }
+    end_log = std::log(s);
+  }
+  std::vector<HhmmFrameBelief> out;
+  if (!st.alpha.empty()) {
+    out = WindowBeliefs(r, st.alpha, st.scaled, true,
+                        st.frames - static_cast<int64_t>(st.alpha.size()), end);
+  }
+  st.end_log = end_log;
+  st.alpha.clear();
+  st.scaled.clear();
+  st.flushed = true;
+  return out;
+}
+
+double HhmmFixedLagSmoother::log_likelihood() const {
+  return state_->sum.Total() + state_->end_log;
+}
+int64_t HhmmFixedLagSmoother::frames() const { return state_->frames; }
+int64_t HhmmFixedLagSmoother::lag() const { return lag_; }
+
+// ------------------------------------------------------------------ sampling
+
+namespace {
+
+// The path of SampleHhmmPath; `emit(state, t)` is called once per frame.
+template <class Emit>
+HhmmSampledPath SamplePathImpl(const HhmmStructure& structure, int64_t max_frames, uint64_t seed,
+                               Emit&& emit) {
+  if (max_frames < 1) {
+    throw InvalidArgument(fmt::format("{} frames, expected at least 1", max_frames));
+  }
+  const Data& d = structure.data();
+  std::mt19937_64 rng(seed);
+  using internal::Draw;
+  using internal::DrawIndex;
+  const NetworkGrammar& top = d.top;
+  auto chain = [&](int32_t g) -> const StateChain& {
+    return d.primitives[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])].chain;
+  };
+  auto slot_of = [&](Eigen::Index k) {
+    const HhmmActivity& a = d.activities[static_cast<size_t>(k)];
+    return d.activity_slots[static_cast<size_t>(k)] +
+           static_cast<int32_t>(DrawIndex(rng, a.initial));
+  };
+  auto k = static_cast<int32_t>(DrawIndex(rng, top.initial));
+  int32_t g = slot_of(k);
+  auto q = static_cast<int32_t>(DrawIndex(rng, chain(g).initial()));
+  HhmmStep step = HhmmStep::kStart;
+  HhmmSampledPath out;
+  for (int64_t t = 0; t < max_frames; ++t) {
+    const int32_t j = d.slot_states[static_cast<size_t>(g)] + q;
+    out.product_states.push_back(j);
+    out.steps.push_back(step);
+    out.activity_labels.push_back(k);
+    out.primitive_labels.push_back(d.slot_primitive[static_cast<size_t>(g)]);
+    emit(j, t);
+    if (t + 1 == max_frames) break;
+    const StateChain& c = chain(g);
+    const Eigen::Index within = Draw(rng, c.transitions().row(q).transpose());
+    if (within < c.num_states()) {
+      q = static_cast<int32_t>(within);
+      step = HhmmStep::kWithinPrimitive;
+      continue;
+    }
+    const HhmmActivity& a = d.activities[static_cast<size_t>(k)];
+    const int32_t s = g - d.activity_slots[static_cast<size_t>(k)];
+    const Eigen::Index next_slot = Draw(rng, a.transitions.row(s).transpose());
+    if (next_slot < static_cast<Eigen::Index>(a.slots.size())) {
+      g = d.activity_slots[static_cast<size_t>(k)] + static_cast<int32_t>(next_slot);
+      q = static_cast<int32_t>(DrawIndex(rng, chain(g).initial()));
+      step = HhmmStep::kNextPrimitive;
+      continue;
+    }
+    Eigen::Index next = 0;
+    if (top.end) {
+      next = Draw(rng, top.transitions.row(k).transpose());
+      if (next == top.transitions.cols()) break;  // The top level ends: so does the sequence.
+    } else {
+      next = DrawIndex(rng, top.transitions.row(k).transpose());
+    }
+    k = static_cast<int32_t>(next);
+    g = slot_of(k);
+    q = static_cast<int32_t>(DrawIndex(rng, chain(g).initial()));
+    step = HhmmStep::kNextActivity;
+  }
+  return out;
+}
+
+template <class E>
+HhmmSample SampleWithFrames(const Hhmm<E>& model, int64_t max_frames, uint64_t seed) {
+  const E& e = model.emission();
+  const Data& d = model.structure().data();
+  std::mt19937_64 rng(seed ^ 0x9E3779B97F4A7C15ULL);
+  HhmmSample out;
+  const Eigen::Index columns = internal::FrameColumns(e);
+  out.frames.resize(max_frames < 1 ? 0 : std::min<int64_t>(max_frames, 1024), columns);
+  out.path = SamplePathImpl(model.structure(), max_frames, seed, [&](int32_t j, int64_t t) {
+    if (t >= out.frames.rows()) {
+      out.frames.conservativeResize(std::min<int64_t>(2 * out.frames.rows(), max_frames), columns);
+    }
+    internal::DrawFrame(e, d.product_states[static_cast<size_t>(j)].production_state, rng,
+                        out.frames.row(t));
+  });
+  out.frames.conservativeResize(static_cast<Eigen::Index>(out.path.product_states.size()), columns);
+  return out;
+}
+
+}  // namespace
+
+HhmmSampledPath SampleHhmmPath(const HhmmStructure& structure, int64_t max_frames, uint64_t seed) {
+  return SamplePathImpl(structure, max_frames, seed, [](int32_t, int64_t) {});
+}
+
+HhmmSample SampleHhmm(const Hhmm<GaussianDiagEmission>& model, int64_t max_frames, uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
+}
+HhmmSample SampleHhmm(const Hhmm<GaussianMixtureDiagEmission>& model, int64_t max_frames,
+                      uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
+}
+HhmmSample SampleHhmm(const Hhmm<GaussianFullEmission>& model, int64_t max_frames, uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
+}
+HhmmSample SampleHhmm(const Hhmm<GaussianMixtureFullEmission>& model, int64_t max_frames,
+                      uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
+}
+HhmmSample SampleHhmm(const Hhmm<CategoricalEmission>& model, int64_t max_frames, uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
+}
+HhmmSample SampleHhmm(const Hhmm<ProductCategoricalEmission>& model, int64_t max_frames,
+                      uint64_t seed) {
+  return SampleWithFrames(model, max_frames, seed);
 }
 
 }  // namespace apprentice::models
