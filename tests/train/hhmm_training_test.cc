@@ -246,73 +246,75 @@ void Enumerate(const HhmmStructure& st, int frames, std::vector<PathCounts>& out
   const auto& acts = st.activities();
   const auto& prims = st.primitives();
   const NetworkGrammar& top = st.top();
-  std::function<void(PathCounts, Eigen::Index, Eigen::Index, Eigen::Index)> step =
-      [&](PathCounts path, Eigen::Index k, Eigen::Index s, Eigen::Index q) {
-        const Eigen::Index p = acts[k].slots[s];
-        path.production.push_back(st.production_offset(p) + q);
-        const StateChain& chain = prims[p].chain;
-        if (static_cast<int>(path.production.size()) == frames) {
-          // Every level ends after the last frame (the top has end probabilities).
-          path.probability *= (*chain.exit())(q)*acts[k].end(s) * (*top.end)(k);
-          path.counts.primitive_exit[p](q) += 1;
-          path.per_parent[k].primitive_exit[p](q) += 1;
-          path.counts.activity_end[k](s) += 1;
-          path.counts.top_end(k) += 1;
-          if (path.probability > 0) out.push_back(std::move(path));
-          return;
-        }
-        for (Eigen::Index q2 = 0; q2 < chain.num_states(); ++q2) {
-          const double a = chain.transitions()(q, q2);
-          if (a == 0) continue;
-          PathCounts next = path;
-          next.probability *= a;
-          next.counts.primitive_transitions[p](q, q2) += 1;
-          next.per_parent[k].primitive_transitions[p](q, q2) += 1;
-          step(std::move(next), k, s, q2);
-        }
-        auto enter = [&](PathCounts next, Eigen::Index k2, Eigen::Index s2) {
-          const Eigen::Index p2 = acts[k2].slots[s2];
-          for (Eigen::Index q2 = 0; q2 < prims[p2].chain.num_states(); ++q2) {
-            const double pi = prims[p2].chain.initial()(q2);
-            if (pi == 0) continue;
-            PathCounts entered = next;
-            entered.probability *= pi;
-            entered.counts.primitive_initial[p2](q2) += 1;
-            entered.per_parent[k2].primitive_initial[p2](q2) += 1;
-            step(std::move(entered), k2, s2, q2);
-          }
-        };
-        PathCounts exited = path;
-        exited.probability *= (*chain.exit())(q);
-        exited.counts.primitive_exit[p](q) += 1;
-        exited.per_parent[k].primitive_exit[p](q) += 1;
-        if (exited.probability == 0) return;
-        for (Eigen::Index s2 = 0; s2 < static_cast<Eigen::Index>(acts[k].slots.size()); ++s2) {
-          const double a = acts[k].transitions(s, s2);
-          if (a == 0) continue;
-          PathCounts next = exited;
-          next.probability *= a;
-          next.counts.activity_transitions[k](s, s2) += 1;
-          enter(std::move(next), k, s2);
-        }
-        PathCounts ended = exited;
-        ended.probability *= acts[k].end(s);
-        ended.counts.activity_end[k](s) += 1;
-        if (ended.probability == 0) return;
-        for (Eigen::Index k2 = 0; k2 < st.num_activities(); ++k2) {
-          const double a = top.transitions(k, k2);
-          if (a == 0) continue;
-          for (Eigen::Index s2 = 0; s2 < static_cast<Eigen::Index>(acts[k2].slots.size()); ++s2) {
-            const double pi = acts[k2].initial(s2);
-            if (pi == 0) continue;
-            PathCounts next = ended;
-            next.probability *= a * pi;
-            next.counts.top_transitions(k, k2) += 1;
-            next.counts.activity_initial[k2](s2) += 1;
-            enter(std::move(next), k2, s2);
-          }
-        }
-      };
+  std::function<void(PathCounts, Eigen::Index, Eigen::Index, Eigen::Index)> step;
+  // Enters slot s2 of activity k2 (its primitive's entry states).
+  auto enter = [&](const PathCounts& next, Eigen::Index k2, Eigen::Index s2) {
+    const Eigen::Index p2 = acts[k2].slots[s2];
+    for (Eigen::Index q2 = 0; q2 < prims[p2].chain.num_states(); ++q2) {
+      const double pi = prims[p2].chain.initial()(q2);
+      if (pi == 0) continue;
+      PathCounts entered = next;
+      entered.probability *= pi;
+      entered.counts.primitive_initial[p2](q2) += 1;
+      entered.per_parent[k2].primitive_initial[p2](q2) += 1;
+      step(std::move(entered), k2, s2, q2);
+    }
+  };
+  step = [&](PathCounts path, Eigen::Index k, Eigen::Index s, Eigen::Index q) {
+    const Eigen::Index p = acts[k].slots[s];
+    path.production.push_back(st.production_offset(p) + q);
+    const StateChain& chain = prims[p].chain;
+    if (static_cast<int>(path.production.size()) == frames) {
+      // Every level ends after the last frame (the top has end probabilities).
+      const double ends = acts[k].end(s) * (*top.end)(k);
+      path.probability *= ends * chain.exit()->coeff(q);
+      path.counts.primitive_exit[p](q) += 1;
+      path.per_parent[k].primitive_exit[p](q) += 1;
+      path.counts.activity_end[k](s) += 1;
+      path.counts.top_end(k) += 1;
+      if (path.probability > 0) out.push_back(std::move(path));
+      return;
+    }
+    for (Eigen::Index q2 = 0; q2 < chain.num_states(); ++q2) {
+      const double a = chain.transitions()(q, q2);
+      if (a == 0) continue;
+      PathCounts next = path;
+      next.probability *= a;
+      next.counts.primitive_transitions[p](q, q2) += 1;
+      next.per_parent[k].primitive_transitions[p](q, q2) += 1;
+      step(std::move(next), k, s, q2);
+    }
+    PathCounts exited = path;
+    exited.probability *= (*chain.exit())(q);
+    exited.counts.primitive_exit[p](q) += 1;
+    exited.per_parent[k].primitive_exit[p](q) += 1;
+    if (exited.probability == 0) return;
+    for (Eigen::Index s2 = 0; s2 < static_cast<Eigen::Index>(acts[k].slots.size()); ++s2) {
+      const double a = acts[k].transitions(s, s2);
+      if (a == 0) continue;
+      PathCounts next = exited;
+      next.probability *= a;
+      next.counts.activity_transitions[k](s, s2) += 1;
+      enter(std::move(next), k, s2);
+    }
+    PathCounts ended = exited;
+    ended.probability *= acts[k].end(s);
+    ended.counts.activity_end[k](s) += 1;
+    if (ended.probability == 0) return;
+    for (Eigen::Index k2 = 0; k2 < st.num_activities(); ++k2) {
+      const double a = top.transitions(k, k2);
+      if (a == 0) continue;
+      for (Eigen::Index s2 = 0; s2 < static_cast<Eigen::Index>(acts[k2].slots.size()); ++s2) {
+        const double pi = acts[k2].initial(s2);
+        if (pi == 0) continue;
+        PathCounts next = ended;
+        next.probability *= a * pi;
+        next.counts.top_transitions(k, k2) += 1;
+        next.counts.activity_initial[k2](s2) += 1;
+        enter(std::move(next), k2, s2);
+      }
+    }
+  };
   for (Eigen::Index k = 0; k < st.num_activities(); ++k) {
     for (Eigen::Index s = 0; s < static_cast<Eigen::Index>(acts[k].slots.size()); ++s) {
       const double pi = top.initial(k) * acts[k].initial(s);
@@ -323,16 +325,7 @@ void Enumerate(const HhmmStructure& st, int frames, std::vector<PathCounts>& out
       start.per_parent.assign(static_cast<size_t>(st.num_activities()), HhmmCounts::Zero(st));
       start.counts.top_initial(k) += 1;
       start.counts.activity_initial[k](s) += 1;
-      const Eigen::Index p = acts[k].slots[s];
-      for (Eigen::Index q = 0; q < prims[p].chain.num_states(); ++q) {
-        const double pq = prims[p].chain.initial()(q);
-        if (pq == 0) continue;
-        PathCounts entered = start;
-        entered.probability *= pq;
-        entered.counts.primitive_initial[p](q) += 1;
-        entered.per_parent[k].primitive_initial[p](q) += 1;
-        step(std::move(entered), k, s, q);
-      }
+      enter(start, k, s);
     }
   }
 }
