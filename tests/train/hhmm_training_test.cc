@@ -880,5 +880,33 @@ TEST(HhmmTrainingTest, OnlineEmWithFullCovariancesEqualsTheDiagonalOneIn1D) {
   }
 }
 
+// What online EM needs of the emissions: Scale, and the full-covariance
+// accumulator merging statistics centred on another emission's means (2-D,
+// so the cross terms of the re-centring count).
+TEST(HhmmTrainingTest, FullCovarianceStatisticsOfAnotherEmissionMergeRecentred) {
+  using Full = models::GaussianFullEmission;
+  const Eigen::Matrix2d sigma = (Eigen::Matrix2d() << 1.0, 0.3, 0.3, 0.5).finished();
+  const Full a((Eigen::MatrixXd(2, 2) << 0.0, 0.0, 3.0, 1.0).finished(), {sigma, sigma});
+  const Full b((Eigen::MatrixXd(2, 2) << 1.5, -2.0, 2.0, 4.0).finished(), {sigma, sigma});
+  FrameMatrix x(6, 2);
+  x << 0.1, 0.2, -0.4, 1.0, 2.9, 1.3, 3.3, 0.7, 0.5, -0.2, 2.5, 1.1;
+  LogLikelihoodMatrix gamma(6, 2);
+  gamma << 0.9, 0.1, 0.8, 0.2, 0.1, 0.9, 0.3, 0.7, 0.6, 0.4, 0.0, 1.0;
+  const ConstFramesView first(x.data(), 3, 2), second(x.data() + 6, 3, 2);
+  Full::Accumulator together = a.MakeAccumulator();
+  together.Add(ConstFramesView(x.data(), 6, 2), gamma);
+  Full::Accumulator merged = a.MakeAccumulator(), other = b.MakeAccumulator();
+  merged.Add(first, gamma.topRows(3));
+  other.Add(second, gamma.bottomRows(3));
+  merged.Merge(other);
+  merged.Scale(0.25);  // a common factor changes no estimate
+  const Full expected = a.Maximize(together, {});
+  const Full got = a.Maximize(merged, {});
+  EXPECT_TRUE(got.means().isApprox(expected.means(), 1e-12));
+  for (size_t i = 0; i < 2; ++i)
+    EXPECT_TRUE(got.covariances()[i].isApprox(expected.covariances()[i], 1e-12)) << i;
+  EXPECT_TRUE((merged.state_weights() * 4.0).isApprox(together.state_weights(), 1e-15));
+}
+
 }  // namespace
 }  // namespace apprentice::train
