@@ -162,15 +162,20 @@ HhmmStatistics<E> HhmmExpectationStep(const models::Hhmm<E>& model,
   std::vector<std::optional<HhmmStatistics<E>>> parts(chunks);
   // Contiguous chunks, each its own statistics, merged in chunk order below;
   // an error names its sequence (ParallelFor rethrows the lowest chunk's).
+  // Each chunk reuses its buffers (emission log-likelihoods, posteriors, the
+  // recursion's workspace) across its sequences.
   ParallelFor(static_cast<int64_t>(chunks), 0, [&](int64_t c) {
     HhmmStatistics<E> part(model);
+    LogLikelihoodMatrix production, gamma;
+    models::HhmmWorkspace workspace;
     const size_t end = static_cast<size_t>(c + 1) * n / chunks;
     for (size_t k = static_cast<size_t>(c) * n / chunks; k < end; ++k) {
       try {
         const HhmmSequence<E>& s = sequences[k];
         const models::HhmmLabels labels = LabelsOf(s, use_labels);
-        const LogLikelihoodMatrix gamma = models::HhmmExpectation(
-            model.structure(), model.ProductionLogLikelihoods(s.x), labels, part.counts);
+        model.emission().LogLikelihood(s.x, production);
+        models::HhmmExpectation(model.structure(), production, labels, part.counts, gamma,
+                                workspace);
         part.emission.Add(s.x, gamma);
       } catch (const Error& e) {
         throw InvalidArgument(fmt::format("sequence {}: {}", k, e.what()));

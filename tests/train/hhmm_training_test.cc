@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <functional>
-#include <random>
 
 #include "apprentice/models/emissions_full.h"
 #include "test_util.h"
@@ -66,78 +65,20 @@ Model SmallModel() {
                                     (Eigen::MatrixXd(4, 1) << 0.5, 0.4, 0.6, 0.5).finished()));
 }
 
-// Ancestral sampling of the H-DBN (own sampler, so the tests do not depend
-// on the library's).
+// Sequences drawn from the model (models::SampleHhmm), with both levels' labels.
 struct Sampled {
   FrameMatrix x;
   std::vector<int32_t> activities, primitives;
 };
 
-class Sampler {
- public:
-  explicit Sampler(uint64_t seed) : rng_(seed) {}
-
-  // Index drawn from p; p.size() means "the extra entry `rest`".
-  Eigen::Index Draw(const Eigen::VectorXd& p, double rest = 0.0) {
-    double r = uniform_(rng_) * (p.sum() + rest), c = 0.0;
-    for (Eigen::Index i = 0; i < p.size(); ++i) {
-      c += p(i);
-      if (r < c) return i;
-    }
-    return p.size();
-  }
-
-  Sampled Path(const Model& m, int64_t max_frames) {
-    const HhmmStructure& st = m.structure();
-    const auto& acts = st.activities();
-    const auto& prims = st.primitives();
-    const NetworkGrammar& top = st.top();
-    Sampled out;
-    std::vector<double> values;
-    Eigen::Index k = Draw(top.initial);
-    Eigen::Index s = Draw(acts[k].initial);
-    auto primitive = [&] { return acts[k].slots[s]; };
-    Eigen::Index q = Draw(prims[primitive()].chain.initial());
-    const auto& e = m.emission();
-    for (int64_t t = 0; t < max_frames; ++t) {
-      const Eigen::Index j = st.production_offset(primitive()) + q;
-      for (Eigen::Index d = 0; d < e.num_dimensions(); ++d)
-        values.push_back(e.means()(j, d) + std::sqrt(e.variances()(j, d)) * normal_(rng_));
-      out.activities.push_back(static_cast<int32_t>(k));
-      out.primitives.push_back(primitive());
-      const StateChain& chain = prims[primitive()].chain;
-      const Eigen::Index next_q = Draw(chain.transitions().row(q).transpose(), (*chain.exit())(q));
-      if (next_q < chain.num_states()) {
-        q = next_q;
-        continue;
-      }
-      const Eigen::Index next_s = Draw(acts[k].transitions.row(s).transpose(), acts[k].end(s));
-      if (next_s < static_cast<Eigen::Index>(acts[k].slots.size())) {
-        s = next_s;
-      } else {
-        const Eigen::Index next_k =
-            Draw(top.transitions.row(k).transpose(), top.end ? (*top.end)(k) : 0.0);
-        if (next_k == top.transitions.rows()) break;
-        k = next_k;
-        s = Draw(acts[k].initial);
-      }
-      q = Draw(prims[primitive()].chain.initial());
-    }
-    const auto frames = static_cast<Eigen::Index>(out.activities.size());
-    out.x = Eigen::Map<FrameMatrix>(values.data(), frames, e.num_dimensions());
-    return out;
-  }
-
- private:
-  std::mt19937_64 rng_;
-  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
-  std::normal_distribution<double> normal_{0.0, 1.0};
-};
-
 std::vector<Sampled> SampleMany(const Model& m, int count, int64_t max_frames, uint64_t seed) {
-  Sampler sampler(seed);
   std::vector<Sampled> out;
-  for (int i = 0; i < count; ++i) out.push_back(sampler.Path(m, max_frames));
+  for (int i = 0; i < count; ++i) {
+    models::HhmmSample s =
+        models::SampleHhmm(m, max_frames, seed * 100003 + static_cast<uint64_t>(i));
+    out.push_back({std::move(s.frames), std::move(s.path.activity_labels),
+                   std::move(s.path.primitive_labels)});
+  }
   return out;
 }
 
