@@ -447,7 +447,7 @@ void Plan::Perform(const Seed000Object& object, size_t o, std::string_view activ
       const Eigen::Vector3d in(cup.x(), cup.y() - 0.04,
                                scene_.cup_rim_m + 0.06 - Amplitude(scene_.dip_depth_m) * 0.5);
       Reach({in, down}, true);
-    } else if (p == "STIR") {
+    } else if (p == "SWIRL") {
       const double radius =
           In(scene_.stir_radius_min_m, scene_.stir_radius_max_m) * subject_.roll_factor;
       const int cycles = rng_.UniformInt(scene_.stir_cycles_min, scene_.stir_cycles_max);
@@ -463,7 +463,7 @@ void Plan::Perform(const Seed000Object& object, size_t o, std::string_view activ
       hand_.AddRotationTerm(t0, t0 + d, Eigen::Vector3d::UnitX(),
                             [=](double t) { return wrist * RampedSine(t, d, period, ramp, 0.0); });
       hand_.Hold(d);
-    } else if (p == "SHAKE") {
+    } else if (p == "JIGGL") {
       const double amplitude = In(scene_.shake_min_m, scene_.shake_max_m) * subject_.roll_factor;
       const int cycles = rng_.UniformInt(scene_.shake_cycles_min, scene_.shake_cycles_max);
       const double period = 1.0 / (In(scene_.shake_hz_min, scene_.shake_hz_max) * pace_.speed);
@@ -537,8 +537,8 @@ const std::vector<Seed000Primitive>& Seed000Primitives() {
       {"EXTND", "extend the arm towards the other person's hand"},
       {"HOLD", "hold still while the other person takes hold"},
       {"DIP", "move the spoon over the cup, bowl down, into the liquid"},
-      {"STIR", "stir: small circles in the cup"},
-      {"SHAKE", "shake: fast up-and-down strokes"},
+      {"SWIRL", "swirl: small circles in the cup (the stirring motion)"},
+      {"JIGGL", "jiggle: fast up-and-down strokes (the shaking motion)"},
       {"PUTBK", "put back: down onto the table (LIFT reversed)"},
       {"RELSE", "release: open the fingers, the object stays"},
       {"RETRT", "retreat: the open hand returns to rest"}};
@@ -568,10 +568,10 @@ const std::vector<Seed000Activity>& Seed000Activities() {
        {{"GRTOP", "GRMID", "GRPIN"}, {"LIFT"}, {"EXTND"}, {"HOLD"}, {"RELSE"}}},
       {"STIR",
        "stir a cup with the spoon and put it back",
-       {{"GRPIN"}, {"LIFT"}, {"DIP"}, {"STIR"}, {"LIFT"}, {"PUTBK"}, {"RELSE"}}},
+       {{"GRPIN"}, {"LIFT"}, {"DIP"}, {"SWIRL"}, {"LIFT"}, {"PUTBK"}, {"RELSE"}}},
       {"SHAKE",
        "shake the object and put it back",
-       {{"GRTOP", "GRMID"}, {"LIFT"}, {"SHAKE"}, {"PUTBK"}, {"RELSE"}}}};
+       {{"GRTOP", "GRMID"}, {"LIFT"}, {"JIGGL"}, {"PUTBK"}, {"RELSE"}}}};
   return kActivities;
 }
 
