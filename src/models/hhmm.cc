@@ -65,6 +65,18 @@ struct HhmmStructure::Data {
     const SparseTransitions* sparse = nullptr;  // A_p's non-zeros; null when A_p = 0
   };
   std::vector<Slot> slots;
+  // Per product state: exit_p(q), pi_p(q) and slot g, so that the junctions
+  // are one pass over the product states; and the slots whose primitive has
+  // internal transitions (the only ones with work inside the slot).
+  Eigen::VectorXd state_exit, state_initial, log_state_exit, log_state_initial;
+  std::vector<int32_t> internal_slots;
+  // All activities' A^1_k as one block-diagonal G x G matrix's non-zeros, in
+  // SparseTransitions' two layouts (row: s -> s' by s, col: by s').
+  SparseTransitions level_one;
+  // Viterbi's back-pointer columns: slot g's exit state (-1: one state, always
+  // 0) and product state j's predecessor within its primitive (-1: none).
+  std::vector<int32_t> multi_state_slot, internal_state;
+  int32_t num_multi_state_slots = 0, num_internal_states = 0;
   // Logs for Viterbi (log 0 = -inf).
   Eigen::VectorXd log_slot_initial, log_slot_end, log_top_initial, log_top_end;
   Eigen::MatrixXd log_top_transitions;                    // K x K
@@ -216,7 +228,48 @@ std::shared_ptr<Data> Build(std::vector<HhmmPrimitive> primitives,
     v.exit = c.exit()->data();
     v.sparse = c.num_nonzero_transitions() > 0 ? &c.sparse_transitions() : nullptr;
     d->slots.push_back(v);
+    if (v.sparse != nullptr) d->internal_slots.push_back(static_cast<int32_t>(g));
   }
+  SparseTransitions& l1 = d->level_one;
+  const auto num_slots = static_cast<int32_t>(d->slots.size());
+  l1.row_offsets.assign(1, 0);
+  l1.col_offsets.assign(1, 0);
+  for (int32_t g = 0; g < num_slots; ++g) {
+    // Slot g = (k, s): its row A^1_k(s, .) and its column A^1_k(., s), in slot order.
+    const int32_t k = d->slot_activity[static_cast<size_t>(g)];
+    const int32_t first = d->activity_slots[static_cast<size_t>(k)];
+    const int32_t n = d->activity_slots[static_cast<size_t>(k + 1)] - first;
+    const Eigen::MatrixXd& a1 = d->activities[static_cast<size_t>(k)].transitions;
+    for (int32_t u = 0; u < n; ++u) {
+      if (a1(g - first, u) != 0.0) {
+        l1.row_targets.push_back(first + u);
+        l1.row_values.push_back(a1(g - first, u));
+      }
+      if (a1(u, g - first) != 0.0) {
+        l1.col_sources.push_back(first + u);
+        l1.col_values.push_back(a1(u, g - first));
+        l1.col_log_values.push_back(std::log(a1(u, g - first)));
+      }
+    }
+    l1.row_offsets.push_back(static_cast<int32_t>(l1.row_targets.size()));
+    l1.col_offsets.push_back(static_cast<int32_t>(l1.col_sources.size()));
+  }
+  d->state_exit.resize(static_cast<Eigen::Index>(d->product_states.size()));
+  d->state_initial.resize(d->state_exit.size());
+  for (size_t j = 0; j < d->product_states.size(); ++j) {
+    const HhmmProductState& st = d->product_states[j];
+    const StateChain& c = d->primitives[static_cast<size_t>(st.primitive)].chain;
+    d->state_exit(static_cast<Eigen::Index>(j)) = (*c.exit())(st.local_state);
+    d->state_initial(static_cast<Eigen::Index>(j)) = c.initial()(st.local_state);
+  }
+  for (const Data::Slot& v : d->slots) {
+    d->multi_state_slot.push_back(v.count > 1 ? d->num_multi_state_slots++ : -1);
+    for (int32_t q = 0; q < v.count; ++q) {
+      d->internal_state.push_back(v.sparse != nullptr ? d->num_internal_states++ : -1);
+    }
+  }
+  d->log_state_exit = log(d->state_exit);
+  d->log_state_initial = log(d->state_initial);
   return d;
 }
 
@@ -512,13 +565,10 @@ class Recursion {
 
   // The exit junctions of alpha: X1 (per slot) and X2 (per activity).
   void Exits(const double* alpha) {
-    for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const Slot& v = slot(g);
-      const double* a = alpha + v.first;
-      double sum = 0.0;
-      for (int32_t q = 0; q < v.count; ++q) sum += a[q] * v.exit[q];
-      x1_(g) = sum;
-    }
+    x1_.setZero();
+    const int32_t* slot_of = d_.state_slot.data();
+    const double* exit = d_.state_exit.data();
+    for (Eigen::Index j = 0; j < num_states_; ++j) x1_(slot_of[j]) += alpha[j] * exit[j];
     for (Eigen::Index k = 0; k < num_activities_; ++k) {
       double sum = 0.0;
       for (int32_t g = d_.activity_slots[static_cast<size_t>(k)];
@@ -537,24 +587,18 @@ class Recursion {
 
   // The level-1 junction of every activity k over its slots g' in k:
   //   out(g) = Sigma_g' A^1_k(g', g) in(g') + weight(g) up(k)   (transposed: entries),
-  //   out(g) = Sigma_g' A^1_k(g, g') in(g') + weight(g) up(k)   (else: exit values).
+  //   out(g) = Sigma_g' A^1_k(g, g') in(g') + weight(g) up(k)   (else: exit values),
+  // over the non-zeros of the block-diagonal A^1 of all activities.
   void LevelOne(bool transposed, const Eigen::VectorXd& in, const Eigen::VectorXd& weight,
                 const Eigen::VectorXd& up, Eigen::VectorXd& out) const {
-    for (Eigen::Index k = 0; k < num_activities_; ++k) {
-      const int32_t first = d_.activity_slots[static_cast<size_t>(k)];
-      const int32_t n = d_.activity_slots[static_cast<size_t>(k + 1)] - first;
-      const Eigen::MatrixXd& a1 = d_.activities[static_cast<size_t>(k)].transitions;
-      const double* x = in.data() + first;
-      for (int32_t s = 0; s < n; ++s) {
-        double sum = weight(first + s) * up(k);
-        if (transposed) {
-          const double* col = a1.data() + static_cast<Eigen::Index>(s) * n;  // A^1_k(., s)
-          for (int32_t r = 0; r < n; ++r) sum += col[r] * x[r];
-        } else {
-          for (int32_t r = 0; r < n; ++r) sum += a1(s, r) * x[r];
-        }
-        out(first + s) = sum;
-      }
+    for (Eigen::Index g = 0; g < num_slots_; ++g) out(g) = weight(g) * up(slot(g).activity);
+    const SparseTransitions& l1 = d_.level_one;
+    if (transposed) {
+      AddSparse(l1.col_offsets.data(), l1.col_sources.data(), l1.col_values.data(),
+                static_cast<int32_t>(num_slots_), in.data(), out.data());
+    } else {
+      AddSparse(l1.row_offsets.data(), l1.row_targets.data(), l1.row_values.data(),
+                static_cast<int32_t>(num_slots_), in.data(), out.data());
     }
   }
 
@@ -573,15 +617,15 @@ class Recursion {
       Exits(alpha);
       Entries();
     }
-    for (Eigen::Index g = 0; g < num_slots_; ++g) {
+    const int32_t* slot_of = d_.state_slot.data();
+    const double* pi = d_.state_initial.data();
+    for (Eigen::Index j = 0; j < num_states_; ++j) pred[j] = pi[j] * e1_(slot_of[j]);
+    if (alpha == nullptr) return;
+    for (const int32_t g : d_.internal_slots) {
       const Slot& v = slot(g);
-      const double entry = e1_(g);
-      double* out = pred + v.first;
-      for (int32_t q = 0; q < v.count; ++q) out[q] = v.initial[q] * entry;
-      if (alpha == nullptr || v.sparse == nullptr) continue;
       const SparseTransitions& sp = *v.sparse;  // By target: the predecessors of q.
       AddSparse(sp.col_offsets.data(), sp.col_sources.data(), sp.col_values.data(), v.count,
-                alpha + v.first, out);
+                alpha + v.first, pred + v.first);
     }
   }
 
@@ -674,12 +718,10 @@ class Recursion {
 
   // The entry values of w = e .* beta^ of a frame: W1 (per slot), W2 (per activity).
   void EntryValues(const double* w) {
-    for (Eigen::Index g = 0; g < num_slots_; ++g) {
-      const Slot& v = slot(g);
-      double sum = 0.0;
-      for (int32_t q = 0; q < v.count; ++q) sum += v.initial[q] * w[v.first + q];
-      w1_(g) = sum;
-    }
+    w1_.setZero();
+    const int32_t* slot_of = d_.state_slot.data();
+    const double* pi = d_.state_initial.data();
+    for (Eigen::Index j = 0; j < num_states_; ++j) w1_(slot_of[j]) += pi[j] * w[j];
     for (Eigen::Index k = 0; k < num_activities_; ++k) {
       double sum = 0.0;
       for (int32_t g = d_.activity_slots[static_cast<size_t>(k)];
@@ -696,16 +738,14 @@ class Recursion {
     EntryValues(w);
     v2_.noalias() = d_.top.transitions * w2_;
     LevelOne(false, w1_, d_.slot_end, v2_, v1_);
-    for (Eigen::Index g = 0; g < num_slots_; ++g) {
+    const int32_t* slot_of = d_.state_slot.data();
+    const double* exit = d_.state_exit.data();
+    for (Eigen::Index j = 0; j < num_states_; ++j) beta[j] = exit[j] * v1_(slot_of[j]);
+    for (const int32_t g : d_.internal_slots) {
       const Slot& v = slot(g);
-      double* out = beta + v.first;
-      const double up = v1_(g);
-      for (int32_t q = 0; q < v.count; ++q) out[q] = v.exit[q] * up;
-      if (v.sparse != nullptr) {
-        const SparseTransitions& sp = *v.sparse;  // By source: the successors of q.
-        AddSparse(sp.row_offsets.data(), sp.row_targets.data(), sp.row_values.data(), v.count,
-                  w + v.first, out);
-      }
+      const SparseTransitions& sp = *v.sparse;  // By source: the successors of q.
+      AddSparse(sp.row_offsets.data(), sp.row_targets.data(), sp.row_values.data(), v.count,
+                w + v.first, beta + v.first);
     }
     // One select per state, not a branch: which states are unreachable changes
     // from frame to frame, so a branch mispredicts.
@@ -1059,43 +1099,59 @@ HhmmPath HhmmViterbi(const HhmmStructure& structure, const LogLikelihoodMatrix& 
   // Back-pointers: how each product state, slot entry and activity entry of
   // frame t was reached (-1: through the next junction up), and which state
   // or slot each exit junction of frame t came from.
-  Pointers within(frames, n), slot_from(frames, slots), activity_from(frames, acts);
-  Pointers exit_state(frames, slots), exit_slot(frames, acts);
-  Eigen::VectorXd delta(n), next(n), x1(slots), x2(acts), e1(slots), e2(acts);
-  auto emit = [&](Eigen::Index t, Eigen::Index j, double v) {
-    const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
-    const FrameLabels fl = LabelsAt(labels, t);
-    return Recursion::Allowed(st, fl) ? v + production(t, st.production_state) : kNegInf;
+  // (Only the slots of several states keep their exit state, only the states
+  // of primitives with internal transitions their predecessor: seed 000's
+  // single-state primitives need neither.)
+  Pointers within(frames, d.num_internal_states), slot_from(frames, slots),
+      activity_from(frames, acts);
+  Pointers exit_state(frames, d.num_multi_state_slots), exit_slot(frames, acts);
+  std::vector<int32_t> exit_arg(static_cast<size_t>(slots));
+  auto exit_of = [&](Eigen::Index t, int32_t g) {
+    const int32_t c = d.multi_state_slot[static_cast<size_t>(g)];
+    return c < 0 ? 0 : exit_state(t, c);
   };
-  CheckFrameValues(production.row(0).data(), production.cols(), 0);
-  for (Eigen::Index g = 0; g < slots; ++g) {
-    e1(g) = d.log_top_initial(d.slot_activity[static_cast<size_t>(g)]) + d.log_slot_initial(g);
-  }
+  auto within_of = [&](Eigen::Index t, int32_t j) {
+    const int32_t c = d.internal_state[static_cast<size_t>(j)];
+    return c < 0 ? -1 : within(t, c);
+  };
+  Eigen::VectorXd delta(n), next(n), x1(slots), x2(acts), e1(slots), e2(acts);
+  const int32_t* slot_of = d.state_slot.data();
+  const int32_t* column = d.state_production.data();
+  // delta += L_t where the frame's labels allow, -inf elsewhere.
+  auto emit = [&](Eigen::Index t, Eigen::VectorXd& v) {
+    CheckFrameValues(production.row(t).data(), production.cols(), t);
+    const double* l = production.row(t).data();
+    const FrameLabels fl = LabelsAt(labels, t);
+    const bool constrained = fl.activity != kUnlabelled || fl.primitive != kUnlabelled;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const bool on =
+          !constrained || Recursion::Allowed(d.product_states[static_cast<size_t>(j)], fl);
+      v(j) = on ? v(j) + l[column[j]] : kNegInf;
+    }
+  };
   for (Eigen::Index j = 0; j < n; ++j) {
-    const HhmmProductState& st = d.product_states[static_cast<size_t>(j)];
-    const int32_t g = d.state_slot[static_cast<size_t>(j)];
-    delta(j) = emit(
-        0, j, d.log_primitive_initial[static_cast<size_t>(st.primitive)](st.local_state) + e1(g));
-    within(0, j) = -1;
+    const int32_t g = slot_of[j];
+    delta(j) = d.log_state_initial(j) + d.log_top_initial(d.slot_activity[static_cast<size_t>(g)]) +
+               d.log_slot_initial(g);
   }
+  emit(0, delta);
+  const SparseTransitions& l1 = d.level_one;
   for (Eigen::Index t = 0;; ++t) {
     // Exit junctions of frame t (ties: the lowest state, the lowest slot).
-    for (Eigen::Index g = 0; g < slots; ++g) {
-      const int32_t first = d.slot_states[static_cast<size_t>(g)];
-      const int32_t count = d.slot_states[static_cast<size_t>(g + 1)] - first;
-      const Eigen::VectorXd& log_exit =
-          d.log_primitive_exit[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])];
-      double best = kNegInf;
-      int32_t arg = 0;
-      for (int32_t q = 0; q < count; ++q) {
-        const double c = delta(first + q) + log_exit(q);
-        if (c > best) {
-          best = c;
-          arg = q;
-        }
+    x1.setConstant(kNegInf);
+    std::fill(exit_arg.begin(), exit_arg.end(), 0);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double c = delta(j) + d.log_state_exit(j);
+      const int32_t g = slot_of[j];
+      if (c > x1(g)) {
+        x1(g) = c;
+        exit_arg[static_cast<size_t>(g)] =
+            static_cast<int32_t>(j) - d.slot_states[static_cast<size_t>(g)];
       }
-      x1(g) = best;
-      exit_state(t, g) = arg;
+    }
+    for (Eigen::Index g = 0; g < slots; ++g) {
+      const int32_t c = d.multi_state_slot[static_cast<size_t>(g)];
+      if (c >= 0) exit_state(t, c) = exit_arg[static_cast<size_t>(g)];
     }
     for (Eigen::Index k = 0; k < acts; ++k) {
       double best = kNegInf;
@@ -1112,7 +1168,6 @@ HhmmPath HhmmViterbi(const HhmmStructure& structure, const LogLikelihoodMatrix& 
       exit_slot(t, k) = arg;
     }
     if (t + 1 == frames) break;
-    CheckFrameValues(production.row(t + 1).data(), production.cols(), t + 1);
     // Entry junctions of frame t + 1 (ties: the lowest predecessor; the same
     // activity before a new one, the same primitive before a new one).
     for (Eigen::Index k = 0; k < acts; ++k) {
@@ -1128,57 +1183,55 @@ HhmmPath HhmmViterbi(const HhmmStructure& structure, const LogLikelihoodMatrix& 
       e2(k) = best;
       activity_from(t + 1, k) = arg;
     }
-    for (Eigen::Index k = 0; k < acts; ++k) {
-      const int32_t first = d.activity_slots[static_cast<size_t>(k)];
-      const int32_t count = d.activity_slots[static_cast<size_t>(k + 1)] - first;
-      const Eigen::MatrixXd& log_a1 = d.log_activity_transitions[static_cast<size_t>(k)];
-      for (int32_t s = 0; s < count; ++s) {
-        double best = kNegInf;
-        int32_t arg = -1;
-        for (int32_t r = 0; r < count; ++r) {
-          const double c = x1(first + r) + log_a1(r, s);
-          if (c > best) {
-            best = c;
-            arg = first + r;
-          }
-        }
-        const double up = d.log_slot_initial(first + s) + e2(k);
-        if (up > best) {
-          best = up;
-          arg = -1;
-        }
-        e1(first + s) = best;
-        slot_from(t + 1, first + s) = arg;
-      }
-    }
     for (Eigen::Index g = 0; g < slots; ++g) {
-      const StateChain& c =
-          d.primitives[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])].chain;
-      const SparseTransitions& sp = c.sparse_transitions();
-      const Eigen::VectorXd& log_pi =
-          d.log_primitive_initial[static_cast<size_t>(d.slot_primitive[static_cast<size_t>(g)])];
-      const int32_t first = d.slot_states[static_cast<size_t>(g)];
-      for (Eigen::Index q = 0; q < c.num_states(); ++q) {
+      // The activity's previous slots (ascending), then the activity's start.
+      double best = kNegInf;
+      int32_t arg = -1;
+      for (int32_t i = l1.col_offsets[static_cast<size_t>(g)];
+           i < l1.col_offsets[static_cast<size_t>(g + 1)]; ++i) {
+        const double c =
+            x1(l1.col_sources[static_cast<size_t>(i)]) + l1.col_log_values[static_cast<size_t>(i)];
+        if (c > best) {
+          best = c;
+          arg = l1.col_sources[static_cast<size_t>(i)];
+        }
+      }
+      const double up = d.log_slot_initial(g) + e2(d.slot_activity[static_cast<size_t>(g)]);
+      if (up > best) {
+        best = up;
+        arg = -1;
+      }
+      e1(g) = best;
+      slot_from(t + 1, g) = arg;
+    }
+    // Entered through the slot's entry; then, inside primitives with internal
+    // transitions, the best predecessor wins unless strictly worse (ties stay
+    // within the primitive).
+    for (Eigen::Index j = 0; j < n; ++j) next(j) = d.log_state_initial(j) + e1(slot_of[j]);
+    for (const int32_t g : d.internal_slots) {
+      const Data::Slot& v = d.slots[static_cast<size_t>(g)];
+      const SparseTransitions& sp = *v.sparse;
+      for (int32_t q = 0; q < v.count; ++q) {
         double best = kNegInf;
         int32_t arg = -1;
         for (int32_t i = sp.col_offsets[static_cast<size_t>(q)];
              i < sp.col_offsets[static_cast<size_t>(q + 1)]; ++i) {
-          const double v = delta(first + sp.col_sources[static_cast<size_t>(i)]) +
+          const double c = delta(v.first + sp.col_sources[static_cast<size_t>(i)]) +
                            sp.col_log_values[static_cast<size_t>(i)];
-          if (v > best) {
-            best = v;
+          if (c > best) {
+            best = c;
             arg = sp.col_sources[static_cast<size_t>(i)];
           }
         }
-        const double entered = log_pi(q) + e1(g);
-        if (entered > best) {
-          best = entered;
-          arg = -1;
+        const int32_t c = d.internal_state[static_cast<size_t>(v.first + q)];
+        within(t + 1, c) = -1;
+        if (best > kNegInf && best >= next(v.first + q)) {
+          next(v.first + q) = best;
+          within(t + 1, c) = arg;
         }
-        next(first + q) = emit(t + 1, first + q, best);
-        within(t + 1, first + q) = arg;
       }
     }
+    emit(t + 1, next);
     delta.swap(next);
   }
   HhmmPath out;
@@ -1187,7 +1240,7 @@ HhmmPath HhmmViterbi(const HhmmStructure& structure, const LogLikelihoodMatrix& 
     Eigen::Index k = 0;
     out.log_probability = (x2 + d.log_top_end).maxCoeff(&k);
     const int32_t g = exit_slot(frames - 1, k);
-    last = d.slot_states[static_cast<size_t>(g)] + exit_state(frames - 1, g);
+    last = d.slot_states[static_cast<size_t>(g)] + exit_of(frames - 1, g);
   } else {
     out.log_probability = delta.maxCoeff(&last);
   }
@@ -1200,17 +1253,17 @@ HhmmPath HhmmViterbi(const HhmmStructure& structure, const LogLikelihoodMatrix& 
     const int32_t g = d.state_slot[static_cast<size_t>(j)];
     int32_t prev = 0;
     HhmmStep step = HhmmStep::kWithinPrimitive;
-    if (within(t, j) >= 0) {
-      prev = d.slot_states[static_cast<size_t>(g)] + within(t, j);
+    if (within_of(t, j) >= 0) {
+      prev = d.slot_states[static_cast<size_t>(g)] + within_of(t, j);
     } else if (slot_from(t, g) >= 0) {
       step = HhmmStep::kNextPrimitive;
       const int32_t from = slot_from(t, g);
-      prev = d.slot_states[static_cast<size_t>(from)] + exit_state(t - 1, from);
+      prev = d.slot_states[static_cast<size_t>(from)] + exit_of(t - 1, from);
     } else {
       step = HhmmStep::kNextActivity;
       const int32_t k = activity_from(t, d.slot_activity[static_cast<size_t>(g)]);
       const int32_t from = exit_slot(t - 1, k);
-      prev = d.slot_states[static_cast<size_t>(from)] + exit_state(t - 1, from);
+      prev = d.slot_states[static_cast<size_t>(from)] + exit_of(t - 1, from);
     }
     out.steps[static_cast<size_t>(t)] = step;
     out.product_states[static_cast<size_t>(t - 1)] = prev;
