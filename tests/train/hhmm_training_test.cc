@@ -731,11 +731,7 @@ TEST(HhmmTrainingTest, OnlineEmStepsFollowTheScheduleAndInterpolateTheStatistics
     const HhmmCounts fresh =
         HhmmExpectationStep(m, std::span<const Sequence>(&seqs[n], 1), false).counts;
     if (n == 0) {
-      hand = HhmmCounts::Zero(m.structure());
-      hand.Interpolate(fresh, 1.0);
-      HhmmCounts prior = HhmmCounts::Zero(m.structure());
-      prior.Interpolate(fresh, 1.0);
-      // s_0 = 2.5 s(x_1): as 2.5 s(x_1) * (1 - eta) + s(x_1) eta.
+      // s_0 = 2.5 s(x_1), so s_1 = 2.5 s(x_1) (1 - eta) + s(x_1) eta.
       hand.top_transitions = fresh.top_transitions * (2.5 * (1.0 - eta) + eta);
       hand.activity_transitions[0] = fresh.activity_transitions[0] * (2.5 * (1.0 - eta) + eta);
       hand.primitive_transitions[1] = fresh.primitive_transitions[1] * (2.5 * (1.0 - eta) + eta);
