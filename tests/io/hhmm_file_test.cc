@@ -203,7 +203,8 @@ TEST(ParseHhmmModelTest, RejectsEmptyLevelsAndLists) {
   EXPECT_THAT(ParseError(j), HasSubstr("m.json:/primitive_level"));
   j = GoldenJson();
   j["primitives"] = Json::array();
-  EXPECT_THAT(ParseError(j), HasSubstr("no primitive, expected at least one"));
+  EXPECT_EQ(ParseError(j),
+            "m.json:/primitives: expected at least one element, found an empty array");
 }
 
 TEST(HhmmModelDescriptionTest, SaysWhatTheFileHolds) {
