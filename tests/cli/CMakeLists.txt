@@ -5,6 +5,9 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME hmm_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hmm_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(hmm_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
+  add_test(NAME hhmm_cli_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hhmm_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(hhmm_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
   add_test(NAME features_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/features_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(features_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)

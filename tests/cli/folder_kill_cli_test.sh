@@ -62,6 +62,9 @@ kill_mid_write primitives-extract -- "$A" -q primitives extract "$W" \
 expect_exit 0 "hmm fit" -- "$A" -q hmm fit "$W" --states 3 --seed 7 -o "$WORK/model.json"
 kill_mid_write hmm-sample -- "$A" -q hmm sample "$WORK/model.json" --sequences 3 --length 50 --seed 5 --out @OUT@
 kill_mid_write hmm-decode -- "$A" -q hmm decode "$W" --model "$WORK/model.json" --out @OUT@
+H="$SRC/tests/data/hhmm/two_level"
+expect_exit 0 "hhmm fit" -- "$A" -q hhmm fit "$H" --level primitive --top-level activity -o "$WORK/hhmm.json"
+kill_mid_write hhmm-decode -- "$A" -q hhmm decode "$H" --model "$WORK/hhmm.json" --out @OUT@
 
 # hmm decode adds its files to an existing folder: a kill leaves that folder as it was.
 mkdir -p "$WORK/decoded"

@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# End-to-end tests of `apprentice hhmm fit|decode|score` and `model check` of
+# kind hhmm on tests/data/hhmm/two_level (levels primitive and activity; free
+# primitives APPRH and RETRT; POUR and DRINK sharing GRASP and TILT): fit ->
+# model check -> decode -> score, the decoded label files against the truth,
+# determinism, usage errors (exit 2) and bad input (exit 3).
+#   hhmm_cli_test.sh APPRENTICE_BINARY SOURCE_DIR
+set -uo pipefail
+A="$1"
+SRC="$2"
+# shellcheck source=test_lib.sh
+source "$(dirname "$0")/test_lib.sh"
+
+D="$WORK/two_level"
+cp -r "$SRC/tests/data/hhmm/two_level" "$D"
+M="$WORK/m.json"
+
+# --- help --------------------------------------------------------------------
+expect_exit 0 "hhmm fit --help" -- "$A" hhmm fit --help
+contains "$WORK/out" "apprentice hhmm fit kt-np --level gesture --top-level task -o hhmm.json" "hhmm fit --help"
+contains "$WORK/out" "--semi-supervised" "hhmm fit --help"
+contains "$WORK/out" "G3@Suturing" "hhmm fit --help"
+expect_exit 0 "hhmm decode --help" -- "$A" hhmm decode --help
+contains "$WORK/out" "OUT/<id>.<level>.labels.csv" "hhmm decode --help"
+expect_exit 2 "hhmm without command" -- "$A" hhmm
+contains "$WORK/err" "fit, decode, score" "hhmm without command"
+
+# --- fit, check, decode, score ---------------------------------------------------
+expect_exit 0 "fit" -- "$A" hhmm fit "$D" --level primitive --top-level activity -o "$M"
+contains "$WORK/out" "4 activities (activity), 5 primitives (2 shared) over 6 trials" "fit summary"
+expect_exit 0 "model check" -- "$A" model check "$M"
+contains "$WORK/out" "valid hhmm model (version 1), 4 activities (activity) over 5 primitives (primitive)" "model check"
+contains "$WORK/out" "shared primitives: GRASP, TILT" "model check"
+contains "$WORK/out" "free primitives: APPRH, RETRT" "model check"
+contains "$WORK/out" "DRINK: GRASP, TILT, LIFT" "model check"
+expect_exit 0 "model check --json" -- "$A" model check "$M" --json -
+/usr/bin/python3 - "$WORK/out" <<'EOF' && ok || fail "model check --json: unexpected description"
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["kind"] == "hhmm" and d["primitives"] == 5 and d["activities"] == 4, d
+assert d["shared_primitives"] == ["GRASP", "TILT"] and d["free_primitives"] == ["APPRH", "RETRT"], d
+EOF
+
+expect_exit 0 "decode" -- "$A" hhmm decode "$D" --model "$M" --out "$WORK/decoded"
+contains "$WORK/out" "wrote 12 label files (primitive and activity) for 6 demonstrations" "decode summary"
+# The training data decodes back to its labels at both levels.
+for f in "$D"/*.labels.csv; do
+  if cmp -s "$f" "$WORK/decoded/$(basename "$f")"; then ok; else
+    fail "decoded $(basename "$f") differs from the truth"; diff "$f" "$WORK/decoded/$(basename "$f")" | head -5
+  fi
+done
+expect_exit 0 "decode into the same folder again" -- "$A" -q hhmm decode "$D" --model "$M" --out "$WORK/decoded"
+
+expect_exit 0 "score" -- "$A" hhmm score "$D" --model "$M"
+contains "$WORK/out" "demonstration  frames  log-likelihood  per frame" "score table"
+contains "$WORK/out" "total             295" "score table"
+expect_exit 0 "score --json -" -- "$A" hhmm score "$D" --model "$M" --json -
+/usr/bin/python3 - "$WORK/out" <<'EOF' && ok || fail "score --json: totals disagree"
+import json, sys
+j = json.load(open(sys.argv[1]))
+s = sum(d["log_likelihood"] for d in j["demonstrations"])
+assert abs(s - j["total_log_likelihood"]) <= 1e-9 * abs(s), (s, j["total_log_likelihood"])
+assert len(j["demonstrations"]) == 6
+EOF
+
+# EM (supervised, semi-supervised), listed sharing, sub-chains, mixtures: each
+# model checks and decodes; the same command gives the same bytes.
+i=0
+for opts in "--iterations 3" "--semi-supervised --iterations 3" "--shared GRASP" "--shared none" \
+  "--primitive-states 2 --iterations 2" "--emission gmm-diag:2" "--emission gaussian-full"; do
+  i=$((i + 1))
+  # shellcheck disable=SC2086
+  expect_exit 0 "fit $opts" -- "$A" -q hhmm fit "$D" --level primitive --top-level activity $opts -o "$WORK/v$i.json"
+  expect_exit 0 "model check ($opts)" -- "$A" model check "$WORK/v$i.json"
+  expect_exit 0 "decode ($opts)" -- "$A" -q hhmm decode "$D" --model "$WORK/v$i.json" --out "$WORK/dv$i"
+  cmp -s "$D/s1_2.activity.labels.csv" "$WORK/dv$i/s1_2.activity.labels.csv" && ok || fail "decode ($opts): activities of s1_2 differ"
+done
+expect_exit 0 "model check --shared GRASP" -- "$A" model check "$WORK/v3.json"
+contains "$WORK/out" "POUR: GRASP, TILT@POUR" "listed sharing makes per-activity copies"
+expect_exit 0 "fit again --iterations 3" -- "$A" -q --threads 1 hhmm fit "$D" --level primitive --top-level activity --iterations 3 -o "$WORK/again.json"
+/usr/bin/python3 - "$WORK/v1.json" "$WORK/again.json" <<'EOF' && ok || fail "fit is not deterministic across thread counts"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:])
+for j in (a, b):
+    del j["provenance"]
+assert a == b
+EOF
+
+# --- usage errors (exit 2) -------------------------------------------------------
+expect_exit 2 "fit without --top-level" -- "$A" hhmm fit "$D" --level primitive -o "$WORK/x.json"
+contains "$WORK/err" "--top-level is required" "fit without --top-level"
+expect_exit 2 "fit with one level twice" -- "$A" hhmm fit "$D" --level primitive --top-level primitive -o "$WORK/x.json"
+contains "$WORK/err" "--level and --top-level are both primitive" "same level"
+expect_exit 2 "fit unknown level" -- "$A" hhmm fit "$D" --level gesture --top-level activity -o "$WORK/x.json"
+contains "$WORK/err" "label level \"gesture\" is not in" "unknown level"
+expect_exit 2 "fit bad emission" -- "$A" hhmm fit "$D" --level primitive --top-level activity --emission gmm-diag -o "$WORK/x.json"
+contains "$WORK/err" "expected gaussian-diag, gaussian-full, gmm-diag:K or gmm-full:K" "bad emission"
+expect_exit 2 "fit bad --primitive-states" -- "$A" hhmm fit "$D" --level primitive --top-level activity --primitive-states 0 -o "$WORK/x.json"
+expect_exit 2 "fit bad --shared" -- "$A" hhmm fit "$D" --level primitive --top-level activity --shared GRASP,,TILT -o "$WORK/x.json"
+contains "$WORK/err" "--shared GRASP,,TILT: an empty name" "bad --shared"
+expect_exit 2 "decode into the input" -- "$A" hhmm decode "$D" --model "$M" --out "$D/decoded"
+contains "$WORK/err" "inside the input folder" "decode into the input"
+[[ -f "$WORK/x.json" ]] && fail "a refused fit wrote its model" || ok
+
+# --- bad input (exit 3) ----------------------------------------------------------
+expect_exit 3 "fit: a --shared name that is no label" -- "$A" hhmm fit "$D" --level primitive --top-level activity --shared G1 -o "$WORK/x.json"
+contains "$WORK/err" "shared primitive \"G1\" is no label of the primitive level" "unknown shared label"
+expect_exit 2 "fit: a CSV file is no dataset" -- "$A" hhmm fit "$D/s1_1.csv" --level primitive --top-level activity -o "$WORK/x.json"
+/usr/bin/python3 - "$M" "$WORK/bad.json" <<'EOF'
+import json, sys
+j = json.load(open(sys.argv[1]))
+j["activities"][1]["primitives"][0] = 42
+json.dump(j, open(sys.argv[2], "w"))
+EOF
+expect_exit 3 "model check of a bad slot" -- "$A" model check "$WORK/bad.json"
+contains "$WORK/err" "bad.json:/activities/1: slot 0 names primitive 42, expected 0 to 4" "bad slot"
+expect_exit 3 "decode with a bad model" -- "$A" hhmm decode "$D" --model "$WORK/bad.json" --out "$WORK/never"
+[[ -e "$WORK/never" ]] && fail "a refused decode created its folder" || ok
+# Frames of another width than the model's.
+/usr/bin/python3 - "$D/s1_1.csv" "$WORK/wide.csv" <<'EOF'
+import sys
+with open(sys.argv[1]) as f, open(sys.argv[2], "w") as g:
+    for k, line in enumerate(f):
+        g.write(line.rstrip("\n") + (",z\n" if k == 0 else ",0\n"))
+EOF
+expect_exit 3 "score frames of another width" -- "$A" hhmm score "$WORK/wide.csv" --model "$M"
+contains "$WORK/err" "the trial has 3 columns, expected 2 (dimensions)" "wide frames"
+expect_exit 3 "score with an hmm file" -- "$A" hhmm score "$D" --model "$SRC/tests/data/golden/hmm_v1_gaussian_diag.json"
+contains "$WORK/err" "hhmm" "hmm file given to hhmm score"
+finish
