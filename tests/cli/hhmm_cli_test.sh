@@ -41,6 +41,26 @@ assert d["kind"] == "hhmm" and d["primitives"] == 5 and d["activities"] == 4, d
 assert d["shared_primitives"] == ["GRASP", "TILT"] and d["free_primitives"] == ["APPRH", "RETRT"], d
 EOF
 
+# The fitted model and the golden file against docs/schemas/model-hhmm.schema.json
+# (where python3 has jsonschema; the reader's own checks are the tests above).
+if /usr/bin/python3 -c 'import jsonschema, referencing' 2>/dev/null; then
+  /usr/bin/python3 - "$SRC/docs/schemas" "$M" "$SRC/tests/data/golden/hhmm_v1_gaussian_diag.json" <<'EOF' && ok || fail "schema: a file does not validate"
+import json, sys, jsonschema
+from referencing import Registry, Resource
+h, m = (json.load(open(f"{sys.argv[1]}/model-{k}.schema.json")) for k in ("hhmm", "hmm"))
+registry = Registry().with_resources([(s["$id"], Resource.from_contents(s)) for s in (h, m)])
+validator = jsonschema.Draft202012Validator(h, registry=registry)
+for path in sys.argv[2:]:
+    errors = [e.message for e in validator.iter_errors(json.load(open(path)))]
+    assert not errors, (path, errors[:3])
+bad = json.load(open(sys.argv[2]))
+bad["primitives"][0]["shared"] = "yes"
+assert list(validator.iter_errors(bad)), "the schema accepts a string for shared"
+EOF
+else
+  echo "skipped: the schema check (python3 without jsonschema)"
+fi
+
 expect_exit 0 "decode" -- "$A" hhmm decode "$D" --model "$M" --out "$WORK/decoded"
 contains "$WORK/out" "wrote 12 label files (primitive and activity) for 6 demonstrations" "decode summary"
 # The training data decodes back to its labels at both levels.
