@@ -43,8 +43,8 @@ EOF
 
 # The fitted model and the golden file against docs/schemas/model-hhmm.schema.json
 # (where python3 has jsonschema; the reader's own checks are the tests above).
-if /usr/bin/python3 -c 'import jsonschema, referencing' 2>/dev/null; then
-  /usr/bin/python3 - "$SRC/docs/schemas" "$M" "$SRC/tests/data/golden/hhmm_v1_gaussian_diag.json" <<'EOF' && ok || fail "schema: a file does not validate"
+if python3 -c 'import jsonschema, referencing' 2>/dev/null; then
+  python3 - "$SRC/docs/schemas" "$M" "$SRC/tests/data/golden/hhmm_v1_gaussian_diag.json" <<'EOF' && ok || fail "schema: a file does not validate"
 import json, sys, jsonschema
 from referencing import Registry, Resource
 h, m = (json.load(open(f"{sys.argv[1]}/model-{k}.schema.json")) for k in ("hhmm", "hmm"))
