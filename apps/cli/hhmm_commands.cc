@@ -35,6 +35,7 @@ struct FitSettings {
   std::string data, level, top_level, shared = "auto", emission = "gaussian-diag", stream, output,
                                       json;
   bool semi_supervised = false;
+  bool cut_off = false;
   int iterations = 0;
   int primitive_states = 1;
   double variance_floor = 1e-3;
@@ -99,6 +100,7 @@ void RunFit(const FitSettings& s, Context& context) {
   options.emission = recognition::ParseHhmmEmission(s.emission);
   options.iterations = s.iterations;
   options.semi_supervised = s.semi_supervised;
+  options.complete_trials = !s.cut_off;
   options.variance_floor = s.variance_floor;
   options.transition_pseudo_count = s.transition_pseudo_count;
   options.seed = s.seed;
@@ -268,6 +270,9 @@ Examples:
       ->capture_default_str();
   fit->add_flag("--semi-supervised", o->semi_supervised,
                 "EM with the activity labels only (the primitives are latent)");
+  fit->add_flag("--cut-off-trials", o->cut_off,
+                "Trials may stop in any state (streams): no end probabilities at the top level "
+                "(default: every trial is a whole demonstration and ends where an activity ends)");
   fit->add_option("--primitive-states", o->primitive_states,
                   "Production states per primitive (1 = the seed's form; N > 1 a left-to-right "
                   "sub-chain)")

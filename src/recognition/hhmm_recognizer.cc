@@ -342,7 +342,8 @@ ModelLabels ModelIdsOf(const HhmmLayout& layout, std::span<const LabelTrack> pri
 }
 
 // The structure of `layout` with uniform parameters (the estimate replaces them).
-models::HhmmStructure UniformStructure(const HhmmLayout& layout, int primitive_states) {
+models::HhmmStructure UniformStructure(const HhmmLayout& layout, int primitive_states,
+                                       bool complete_trials) {
   std::vector<models::HhmmPrimitive> primitives;
   for (const std::string& name : layout.primitive_names) {
     primitives.push_back({name, PrimitiveChain(primitive_states)});
@@ -357,9 +358,10 @@ models::HhmmStructure UniformStructure(const HhmmLayout& layout, int primitive_s
                           Eigen::VectorXd::Constant(n, share)});
   }
   const auto k = static_cast<Eigen::Index>(activities.size());
+  const double next = 1.0 / static_cast<double>(complete_trials ? k + 1 : k);
   models::NetworkGrammar top{Eigen::VectorXd::Constant(k, 1.0 / static_cast<double>(k)),
-                             Eigen::MatrixXd::Constant(k, k, 1.0 / static_cast<double>(k)),
-                             std::nullopt};
+                             Eigen::MatrixXd::Constant(k, k, next), std::nullopt};
+  if (complete_trials) top.end = Eigen::VectorXd::Constant(k, next);
   return models::HhmmStructure(std::move(primitives), std::move(activities), std::move(top));
 }
 
@@ -455,7 +457,8 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
   models::EmissionTrainingOptions emission;
   emission.variance_floor = o.variance_floor;
   emission.pseudo_count = o.symbol_pseudo_count;
-  const models::HhmmStructure structure = UniformStructure(layout, o.layout.primitive_states);
+  const models::HhmmStructure structure =
+      UniformStructure(layout, o.layout.primitive_states, o.complete_trials);
   models::Hhmm<E> model = train::EstimateHhmmFromLabels<E>(structure, estimate, emission_start,
                                                            emission, o.transition_pseudo_count);
   io::Json report;

@@ -87,7 +87,7 @@ EOF
 # model checks and decodes; the same command gives the same bytes.
 i=0
 for opts in "--iterations 3" "--semi-supervised --iterations 3" "--shared GRASP" "--shared none" \
-  "--primitive-states 2 --iterations 2" "--emission gmm-diag:2" "--emission gaussian-full"; do
+  "--primitive-states 2 --iterations 2" "--emission gmm-diag:2" "--emission gaussian-full" "--cut-off-trials"; do
   i=$((i + 1))
   # shellcheck disable=SC2086
   expect_exit 0 "fit $opts" -- "$A" -q hhmm fit "$D" --level primitive --top-level activity $opts -o "$WORK/v$i.json"

@@ -2,7 +2,7 @@
 #pragma once
 
 /// @file
-/// The model file of kind "hhmm" (docs/formats.md, docs/hhmm.md, schema
+/// The model file of kind "hhmm" (docs/hhmm.md section 4, schema
 /// docs/schemas/model-hhmm.schema.json): the envelope of io/model_file.h plus
 /// the members of models/hhmm_description.h, read into models::HhmmParameters
 /// with every content error located at its JSON Pointer, as the "hmm" file.

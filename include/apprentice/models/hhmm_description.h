@@ -3,7 +3,7 @@
 
 /// @file
 /// The parameters of a two-level hierarchical HMM (models/hhmm.h) as a model
-/// file of kind "hhmm" holds them (docs/formats.md, docs/hhmm.md), and their
+/// file of kind "hhmm" holds them (docs/hhmm.md section 4), and their
 /// member list declared once for io's archive (io/archive.h), as
 /// models/hmm_description.h does for kind "hmm". The emission is described by
 /// hmm_description.h's Describe over the production states.

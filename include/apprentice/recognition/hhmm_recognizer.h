@@ -102,6 +102,11 @@ struct HhmmRecognizerOptions {
   int iterations = 0;
   /// EM with the activity labels only (primitives latent); else both levels.
   bool semi_supervised = false;
+  /// true: every trial is a whole demonstration, so the top level has end
+  /// probabilities (estimated from where the labelled runs end) and a decoded
+  /// trial ends where an activity ends; false: a trial may be cut off in any
+  /// state (a stream), the top level has none.
+  bool complete_trials = true;
   double tolerance = 1e-6;  ///< EM stops when it gains less than this relative amount.
   double variance_floor = 1e-3;
   double transition_pseudo_count = 1.0;  ///< Added to every allowed transition count.
