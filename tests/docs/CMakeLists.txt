@@ -10,4 +10,8 @@ if(APPRENTICE_BUILD_CLI)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_tour_test.sh $<TARGET_FILE:apprentice_cli>
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs_readme_tour PROPERTIES LABELS quick TIMEOUT 600)
+  add_test(NAME docs_hhmm_page
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_tour_test.sh $<TARGET_FILE:apprentice_cli>
+                   ${PROJECT_SOURCE_DIR} docs/hhmm.md)
+  set_tests_properties(docs_hhmm_page PROPERTIES LABELS quick TIMEOUT 120)
 endif()
