@@ -961,7 +961,9 @@ io::Json SegmentationOptionsToJson(const SegmentationEvalOptions& o) {
                  {"semi_supervised", h.semi_supervised},
                  {"variance_floor", h.variance_floor},
                  {"transition_pseudo_count", h.transition_pseudo_count},
-                 {"symbol_pseudo_count", h.symbol_pseudo_count}};
+                 {"top_pseudo_count", h.top_pseudo_count},
+                 {"symbol_pseudo_count", h.symbol_pseudo_count},
+                 {"complete_trials", h.complete_trials}};
   }
   if (o.method == "hmm-network" || o.method == "gmm-hmm-network") {
     const auto& n = o.network;

@@ -485,8 +485,8 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
   emission.pseudo_count = o.symbol_pseudo_count;
   const models::HhmmStructure structure =
       UniformStructure(layout, o.layout.primitive_states, o.complete_trials);
-  models::Hhmm<E> model = train::EstimateHhmmFromLabels<E>(structure, estimate, emission_start,
-                                                           emission, o.transition_pseudo_count);
+  models::Hhmm<E> model = train::EstimateHhmmFromLabels<E>(
+      structure, estimate, emission_start, emission, o.transition_pseudo_count, o.top_pseudo_count);
   io::Json report;
   report["trials"] = features.size();
   report["labelled_runs"] = runs.size();
@@ -502,6 +502,7 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
     em.tolerance = o.tolerance;
     em.use_labels = true;
     em.transition_pseudo_count = o.transition_pseudo_count;
+    em.top_pseudo_count = o.top_pseudo_count;
     em.emission = emission;
     em.reporter = o.reporter;
     train::HhmmEmResult<E> r = train::HhmmEm<E>(model, sequences, em);

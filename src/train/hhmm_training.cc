@@ -96,14 +96,16 @@ void RenormaliseVector(Eigen::VectorXd& v, const Eigen::VectorXd& counts, double
 // primitive's internal chain from its counts summed over all its parents
 // (HhmmCounts holds one set per primitive: that sum is the tie).
 HhmmStructure MaximizeStructure(const HhmmStructure& old, const HhmmCounts& c,
-                                const HhmmUpdate& update, double pseudo) {
+                                const HhmmUpdate& update, double pseudo,
+                                std::optional<double> top_pseudo) {
   std::vector<models::HhmmPrimitive> primitives = old.primitives();
   std::vector<models::HhmmActivity> activities = old.activities();
   models::NetworkGrammar top = old.top();
   if (update.top) {
-    RenormaliseVector(top.initial, c.top_initial, pseudo);
+    const double p = top_pseudo.value_or(pseudo);
+    RenormaliseVector(top.initial, c.top_initial, p);
     RenormaliseRows(top.transitions, top.end ? &*top.end : nullptr, c.top_transitions, c.top_end,
-                    pseudo);
+                    p);
   }
   if (update.activities) {
     for (size_t k = 0; k < activities.size(); ++k) {
@@ -191,10 +193,12 @@ HhmmStatistics<E> HhmmExpectationStep(const models::Hhmm<E>& model,
 template <models::EmissionModel E>
 models::Hhmm<E> HhmmMaximizationStep(const models::Hhmm<E>& model, const HhmmStatistics<E>& stats,
                                      const HhmmUpdate& update, double transition_pseudo_count,
-                                     const models::EmissionTrainingOptions& emission) {
+                                     const models::EmissionTrainingOptions& emission,
+                                     std::optional<double> top_pseudo_count) {
   CheckPseudoCount(transition_pseudo_count);
-  HhmmStructure structure =
-      MaximizeStructure(model.structure(), stats.counts, update, transition_pseudo_count);
+  if (top_pseudo_count) CheckPseudoCount(*top_pseudo_count);
+  HhmmStructure structure = MaximizeStructure(model.structure(), stats.counts, update,
+                                              transition_pseudo_count, top_pseudo_count);
   E e = update.emission ? model.emission().Maximize(stats.emission, emission) : model.emission();
   return models::Hhmm<E>(std::move(structure), std::move(e));
 }
@@ -221,8 +225,9 @@ HhmmEmResult<E> HhmmEm(const models::Hhmm<E>& start, std::span<const HhmmSequenc
       result.converged = true;
       break;
     }
-    result.model = HhmmMaximizationStep(result.model, stats, options.update,
-                                        options.transition_pseudo_count, options.emission);
+    result.model =
+        HhmmMaximizationStep(result.model, stats, options.update, options.transition_pseudo_count,
+                             options.emission, options.top_pseudo_count);
     result.updates += 1;
     ProgressTo(options.reporter, "hhmm-em", it + 1, options.max_iterations);
   }
@@ -271,8 +276,9 @@ const models::Hhmm<E>& HhmmOnlineEm<E>::Update(const HhmmSequence<E>& sequence) 
   next.Scale(1.0 - eta);
   fresh.Scale(eta);
   next.Merge(fresh);
-  models::Hhmm<E> model = HhmmMaximizationStep(model_, next, options_.update,
-                                               options_.transition_pseudo_count, options_.emission);
+  models::Hhmm<E> model =
+      HhmmMaximizationStep(model_, next, options_.update, options_.transition_pseudo_count,
+                           options_.emission, options_.top_pseudo_count);
   // Nothing below throws: the state changes only on success.
   model_ = std::move(model);
   statistics_ = std::move(next);
@@ -470,8 +476,10 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
                                        std::span<const HhmmSequence<E>> sequences,
                                        const E& emission_start,
                                        const models::EmissionTrainingOptions& emission,
-                                       double transition_pseudo_count) {
+                                       double transition_pseudo_count,
+                                       std::optional<double> top_pseudo_count) {
   CheckPseudoCount(transition_pseudo_count);
+  if (top_pseudo_count) CheckPseudoCount(*top_pseudo_count);
   if (sequences.empty()) throw InvalidArgument("no training sequences, expected at least one");
   // Shapes first: the emission must cover the production states.
   const models::Hhmm<E> start(structure, emission_start);
@@ -511,7 +519,7 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
     }
   }
   HhmmStructure estimated =
-      MaximizeStructure(structure, counts, HhmmUpdate{}, transition_pseudo_count);
+      MaximizeStructure(structure, counts, HhmmUpdate{}, transition_pseudo_count, top_pseudo_count);
   return models::Hhmm<E>(std::move(estimated), start.emission().Maximize(acc, emission));
 }
 
@@ -522,13 +530,13 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
                                                     std::span<const HhmmSequence<E>>, bool);   \
   template models::Hhmm<E> HhmmMaximizationStep<E>(                                            \
       const models::Hhmm<E>&, const HhmmStatistics<E>&, const HhmmUpdate&, double,             \
-      const models::EmissionTrainingOptions&);                                                 \
+      const models::EmissionTrainingOptions&, std::optional<double>);                          \
   template HhmmEmResult<E> HhmmEm<E>(const models::Hhmm<E>&, std::span<const HhmmSequence<E>>, \
                                      const HhmmEmOptions&);                                    \
   template class HhmmOnlineEm<E>;                                                              \
   template models::Hhmm<E> EstimateHhmmFromLabels<E>(                                          \
       const models::HhmmStructure&, std::span<const HhmmSequence<E>>, const E&,                \
-      const models::EmissionTrainingOptions&, double);
+      const models::EmissionTrainingOptions&, double, std::optional<double>);
 
 APPRENTICE_INSTANTIATE_HHMM_TRAINING(models::CategoricalEmission)
 APPRENTICE_INSTANTIATE_HHMM_TRAINING(models::GaussianDiagEmission)

@@ -117,8 +117,16 @@ struct HhmmRecognizerOptions {
   double tolerance = 1e-6;  ///< EM stops when it gains less than this relative amount.
   double variance_floor = 1e-3;
   double transition_pseudo_count = 1.0;  ///< Added to every allowed transition count.
-  double symbol_pseudo_count = 1.0;      ///< Added to every categorical count.
-  uint64_t seed = 0;                     ///< Of the mixtures' k-means++ starts.
+  /// The top level's pseudo-count: 0 = pi^2, A^2 and the end from the
+  /// labelled activity sequences alone, as seed 001's grammar ("calculated
+  /// directly from the training data"). A transition no training trial shows
+  /// then never happens -- e.g. a JIGSAWS trial never changes task, where a
+  /// pseudo-count of 1 let a trial switch task whenever a stretch of its
+  /// gestures fitted the other task's better (task frame accuracy 86 % at
+  /// LOUO against 98 % of whole trials recognised).
+  double top_pseudo_count = 0.0;
+  double symbol_pseudo_count = 1.0;  ///< Added to every categorical count.
+  uint64_t seed = 0;                 ///< Of the mixtures' k-means++ starts.
   Reporter* reporter = nullptr;
 };
 

@@ -55,6 +55,10 @@ struct HhmmEmOptions {
   /// Added to every structurally non-zero transition count (0 = maximum
   /// likelihood); structural zeros stay zero.
   double transition_pseudo_count = 0.0;
+  /// The pseudo-count of the top level's initial, transition and end counts
+  /// alone (unset = transition_pseudo_count): activity sequences are few and
+  /// grammar-like, so a recogniser may estimate them from counts alone.
+  std::optional<double> top_pseudo_count;
   models::EmissionTrainingOptions emission;
   Reporter* reporter = nullptr;  ///< Progress "hhmm-em", one unit per iteration.
 };
@@ -87,12 +91,14 @@ HhmmStatistics<E> HhmmExpectationStep(const models::Hhmm<E>& model,
 /// [A^1_k | A^1_k(., end)], and each primitive's initial and rows of
 /// [transitions | exit] from its counts summed over its parents (the tie);
 /// the emission by its Maximize. transition_pseudo_count is added to the
-/// counts of every structural non-zero (initials, transitions, ends, exits).
-/// @throws InvalidArgument if transition_pseudo_count is negative or not finite.
+/// counts of every structural non-zero (initials, transitions, ends, exits);
+/// top_pseudo_count, when given, instead of it at the top level.
+/// @throws InvalidArgument if a pseudo-count is negative or not finite.
 template <models::EmissionModel E>
 models::Hhmm<E> HhmmMaximizationStep(const models::Hhmm<E>& model, const HhmmStatistics<E>& stats,
                                      const HhmmUpdate& update, double transition_pseudo_count,
-                                     const models::EmissionTrainingOptions& emission);
+                                     const models::EmissionTrainingOptions& emission,
+                                     std::optional<double> top_pseudo_count = std::nullopt);
 
 template <models::EmissionModel E>
 struct HhmmEmResult {
@@ -135,6 +141,7 @@ struct HhmmOnlineEmOptions {
   bool use_labels = true;
   HhmmUpdate update;
   double transition_pseudo_count = 0.0;
+  std::optional<double> top_pseudo_count;  ///< As HhmmEmOptions'.
   models::EmissionTrainingOptions emission;
 };
 
@@ -192,6 +199,7 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
                                        std::span<const HhmmSequence<E>> sequences,
                                        const E& emission_start,
                                        const models::EmissionTrainingOptions& emission,
-                                       double transition_pseudo_count = 0.0);
+                                       double transition_pseudo_count = 0.0,
+                                       std::optional<double> top_pseudo_count = std::nullopt);
 
 }  // namespace apprentice::train
