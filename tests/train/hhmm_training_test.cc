@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <functional>
-#include <random>
 
 #include "apprentice/models/emissions_full.h"
 #include "test_util.h"
@@ -66,78 +65,20 @@ Model SmallModel() {
                                     (Eigen::MatrixXd(4, 1) << 0.5, 0.4, 0.6, 0.5).finished()));
 }
 
-// Ancestral sampling of the H-DBN (own sampler, so the tests do not depend
-// on the library's).
+// Sequences drawn from the model (models::SampleHhmm), with both levels' labels.
 struct Sampled {
   FrameMatrix x;
   std::vector<int32_t> activities, primitives;
 };
 
-class Sampler {
- public:
-  explicit Sampler(uint64_t seed) : rng_(seed) {}
-
-  // Index drawn from p; p.size() means "the extra entry `rest`".
-  Eigen::Index Draw(const Eigen::VectorXd& p, double rest = 0.0) {
-    double r = uniform_(rng_) * (p.sum() + rest), c = 0.0;
-    for (Eigen::Index i = 0; i < p.size(); ++i) {
-      c += p(i);
-      if (r < c) return i;
-    }
-    return p.size();
-  }
-
-  Sampled Path(const Model& m, int64_t max_frames) {
-    const HhmmStructure& st = m.structure();
-    const auto& acts = st.activities();
-    const auto& prims = st.primitives();
-    const NetworkGrammar& top = st.top();
-    Sampled out;
-    std::vector<double> values;
-    Eigen::Index k = Draw(top.initial);
-    Eigen::Index s = Draw(acts[k].initial);
-    auto primitive = [&] { return acts[k].slots[s]; };
-    Eigen::Index q = Draw(prims[primitive()].chain.initial());
-    const auto& e = m.emission();
-    for (int64_t t = 0; t < max_frames; ++t) {
-      const Eigen::Index j = st.production_offset(primitive()) + q;
-      for (Eigen::Index d = 0; d < e.num_dimensions(); ++d)
-        values.push_back(e.means()(j, d) + std::sqrt(e.variances()(j, d)) * normal_(rng_));
-      out.activities.push_back(static_cast<int32_t>(k));
-      out.primitives.push_back(primitive());
-      const StateChain& chain = prims[primitive()].chain;
-      const Eigen::Index next_q = Draw(chain.transitions().row(q).transpose(), (*chain.exit())(q));
-      if (next_q < chain.num_states()) {
-        q = next_q;
-        continue;
-      }
-      const Eigen::Index next_s = Draw(acts[k].transitions.row(s).transpose(), acts[k].end(s));
-      if (next_s < static_cast<Eigen::Index>(acts[k].slots.size())) {
-        s = next_s;
-      } else {
-        const Eigen::Index next_k =
-            Draw(top.transitions.row(k).transpose(), top.end ? (*top.end)(k) : 0.0);
-        if (next_k == top.transitions.rows()) break;
-        k = next_k;
-        s = Draw(acts[k].initial);
-      }
-      q = Draw(prims[primitive()].chain.initial());
-    }
-    const auto frames = static_cast<Eigen::Index>(out.activities.size());
-    out.x = Eigen::Map<FrameMatrix>(values.data(), frames, e.num_dimensions());
-    return out;
-  }
-
- private:
-  std::mt19937_64 rng_;
-  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
-  std::normal_distribution<double> normal_{0.0, 1.0};
-};
-
 std::vector<Sampled> SampleMany(const Model& m, int count, int64_t max_frames, uint64_t seed) {
-  Sampler sampler(seed);
   std::vector<Sampled> out;
-  for (int i = 0; i < count; ++i) out.push_back(sampler.Path(m, max_frames));
+  for (int i = 0; i < count; ++i) {
+    models::HhmmSample s =
+        models::SampleHhmm(m, max_frames, seed * 100003 + static_cast<uint64_t>(i));
+    out.push_back({std::move(s.frames), std::move(s.path.activity_labels),
+                   std::move(s.path.primitive_labels)});
+  }
   return out;
 }
 
@@ -246,73 +187,75 @@ void Enumerate(const HhmmStructure& st, int frames, std::vector<PathCounts>& out
   const auto& acts = st.activities();
   const auto& prims = st.primitives();
   const NetworkGrammar& top = st.top();
-  std::function<void(PathCounts, Eigen::Index, Eigen::Index, Eigen::Index)> step =
-      [&](PathCounts path, Eigen::Index k, Eigen::Index s, Eigen::Index q) {
-        const Eigen::Index p = acts[k].slots[s];
-        path.production.push_back(st.production_offset(p) + q);
-        const StateChain& chain = prims[p].chain;
-        if (static_cast<int>(path.production.size()) == frames) {
-          // Every level ends after the last frame (the top has end probabilities).
-          path.probability *= (*chain.exit())(q)*acts[k].end(s) * (*top.end)(k);
-          path.counts.primitive_exit[p](q) += 1;
-          path.per_parent[k].primitive_exit[p](q) += 1;
-          path.counts.activity_end[k](s) += 1;
-          path.counts.top_end(k) += 1;
-          if (path.probability > 0) out.push_back(std::move(path));
-          return;
-        }
-        for (Eigen::Index q2 = 0; q2 < chain.num_states(); ++q2) {
-          const double a = chain.transitions()(q, q2);
-          if (a == 0) continue;
-          PathCounts next = path;
-          next.probability *= a;
-          next.counts.primitive_transitions[p](q, q2) += 1;
-          next.per_parent[k].primitive_transitions[p](q, q2) += 1;
-          step(std::move(next), k, s, q2);
-        }
-        auto enter = [&](PathCounts next, Eigen::Index k2, Eigen::Index s2) {
-          const Eigen::Index p2 = acts[k2].slots[s2];
-          for (Eigen::Index q2 = 0; q2 < prims[p2].chain.num_states(); ++q2) {
-            const double pi = prims[p2].chain.initial()(q2);
-            if (pi == 0) continue;
-            PathCounts entered = next;
-            entered.probability *= pi;
-            entered.counts.primitive_initial[p2](q2) += 1;
-            entered.per_parent[k2].primitive_initial[p2](q2) += 1;
-            step(std::move(entered), k2, s2, q2);
-          }
-        };
-        PathCounts exited = path;
-        exited.probability *= (*chain.exit())(q);
-        exited.counts.primitive_exit[p](q) += 1;
-        exited.per_parent[k].primitive_exit[p](q) += 1;
-        if (exited.probability == 0) return;
-        for (Eigen::Index s2 = 0; s2 < static_cast<Eigen::Index>(acts[k].slots.size()); ++s2) {
-          const double a = acts[k].transitions(s, s2);
-          if (a == 0) continue;
-          PathCounts next = exited;
-          next.probability *= a;
-          next.counts.activity_transitions[k](s, s2) += 1;
-          enter(std::move(next), k, s2);
-        }
-        PathCounts ended = exited;
-        ended.probability *= acts[k].end(s);
-        ended.counts.activity_end[k](s) += 1;
-        if (ended.probability == 0) return;
-        for (Eigen::Index k2 = 0; k2 < st.num_activities(); ++k2) {
-          const double a = top.transitions(k, k2);
-          if (a == 0) continue;
-          for (Eigen::Index s2 = 0; s2 < static_cast<Eigen::Index>(acts[k2].slots.size()); ++s2) {
-            const double pi = acts[k2].initial(s2);
-            if (pi == 0) continue;
-            PathCounts next = ended;
-            next.probability *= a * pi;
-            next.counts.top_transitions(k, k2) += 1;
-            next.counts.activity_initial[k2](s2) += 1;
-            enter(std::move(next), k2, s2);
-          }
-        }
-      };
+  std::function<void(PathCounts, Eigen::Index, Eigen::Index, Eigen::Index)> step;
+  // Enters slot s2 of activity k2 (its primitive's entry states).
+  auto enter = [&](const PathCounts& next, Eigen::Index k2, Eigen::Index s2) {
+    const Eigen::Index p2 = acts[k2].slots[s2];
+    for (Eigen::Index q2 = 0; q2 < prims[p2].chain.num_states(); ++q2) {
+      const double pi = prims[p2].chain.initial()(q2);
+      if (pi == 0) continue;
+      PathCounts entered = next;
+      entered.probability *= pi;
+      entered.counts.primitive_initial[p2](q2) += 1;
+      entered.per_parent[k2].primitive_initial[p2](q2) += 1;
+      step(std::move(entered), k2, s2, q2);
+    }
+  };
+  step = [&](PathCounts path, Eigen::Index k, Eigen::Index s, Eigen::Index q) {
+    const Eigen::Index p = acts[k].slots[s];
+    path.production.push_back(st.production_offset(p) + q);
+    const StateChain& chain = prims[p].chain;
+    if (static_cast<int>(path.production.size()) == frames) {
+      // Every level ends after the last frame (the top has end probabilities).
+      const double ends = acts[k].end(s) * (*top.end)(k);
+      path.probability *= ends * chain.exit()->coeff(q);
+      path.counts.primitive_exit[p](q) += 1;
+      path.per_parent[k].primitive_exit[p](q) += 1;
+      path.counts.activity_end[k](s) += 1;
+      path.counts.top_end(k) += 1;
+      if (path.probability > 0) out.push_back(std::move(path));
+      return;
+    }
+    for (Eigen::Index q2 = 0; q2 < chain.num_states(); ++q2) {
+      const double a = chain.transitions()(q, q2);
+      if (a == 0) continue;
+      PathCounts next = path;
+      next.probability *= a;
+      next.counts.primitive_transitions[p](q, q2) += 1;
+      next.per_parent[k].primitive_transitions[p](q, q2) += 1;
+      step(std::move(next), k, s, q2);
+    }
+    PathCounts exited = path;
+    exited.probability *= (*chain.exit())(q);
+    exited.counts.primitive_exit[p](q) += 1;
+    exited.per_parent[k].primitive_exit[p](q) += 1;
+    if (exited.probability == 0) return;
+    for (Eigen::Index s2 = 0; s2 < static_cast<Eigen::Index>(acts[k].slots.size()); ++s2) {
+      const double a = acts[k].transitions(s, s2);
+      if (a == 0) continue;
+      PathCounts next = exited;
+      next.probability *= a;
+      next.counts.activity_transitions[k](s, s2) += 1;
+      enter(std::move(next), k, s2);
+    }
+    PathCounts ended = exited;
+    ended.probability *= acts[k].end(s);
+    ended.counts.activity_end[k](s) += 1;
+    if (ended.probability == 0) return;
+    for (Eigen::Index k2 = 0; k2 < st.num_activities(); ++k2) {
+      const double a = top.transitions(k, k2);
+      if (a == 0) continue;
+      for (Eigen::Index s2 = 0; s2 < static_cast<Eigen::Index>(acts[k2].slots.size()); ++s2) {
+        const double pi = acts[k2].initial(s2);
+        if (pi == 0) continue;
+        PathCounts next = ended;
+        next.probability *= a * pi;
+        next.counts.top_transitions(k, k2) += 1;
+        next.counts.activity_initial[k2](s2) += 1;
+        enter(std::move(next), k2, s2);
+      }
+    }
+  };
   for (Eigen::Index k = 0; k < st.num_activities(); ++k) {
     for (Eigen::Index s = 0; s < static_cast<Eigen::Index>(acts[k].slots.size()); ++s) {
       const double pi = top.initial(k) * acts[k].initial(s);
@@ -323,16 +266,7 @@ void Enumerate(const HhmmStructure& st, int frames, std::vector<PathCounts>& out
       start.per_parent.assign(static_cast<size_t>(st.num_activities()), HhmmCounts::Zero(st));
       start.counts.top_initial(k) += 1;
       start.counts.activity_initial[k](s) += 1;
-      const Eigen::Index p = acts[k].slots[s];
-      for (Eigen::Index q = 0; q < prims[p].chain.num_states(); ++q) {
-        const double pq = prims[p].chain.initial()(q);
-        if (pq == 0) continue;
-        PathCounts entered = start;
-        entered.probability *= pq;
-        entered.counts.primitive_initial[p](q) += 1;
-        entered.per_parent[k].primitive_initial[p](q) += 1;
-        step(std::move(entered), k, s, q);
-      }
+      enter(start, k, s);
     }
   }
 }
@@ -797,11 +731,7 @@ TEST(HhmmTrainingTest, OnlineEmStepsFollowTheScheduleAndInterpolateTheStatistics
     const HhmmCounts fresh =
         HhmmExpectationStep(m, std::span<const Sequence>(&seqs[n], 1), false).counts;
     if (n == 0) {
-      hand = HhmmCounts::Zero(m.structure());
-      hand.Interpolate(fresh, 1.0);
-      HhmmCounts prior = HhmmCounts::Zero(m.structure());
-      prior.Interpolate(fresh, 1.0);
-      // s_0 = 2.5 s(x_1): as 2.5 s(x_1) * (1 - eta) + s(x_1) eta.
+      // s_0 = 2.5 s(x_1), so s_1 = 2.5 s(x_1) (1 - eta) + s(x_1) eta.
       hand.top_transitions = fresh.top_transitions * (2.5 * (1.0 - eta) + eta);
       hand.activity_transitions[0] = fresh.activity_transitions[0] * (2.5 * (1.0 - eta) + eta);
       hand.primitive_transitions[1] = fresh.primitive_transitions[1] * (2.5 * (1.0 - eta) + eta);
@@ -885,6 +815,34 @@ TEST(HhmmTrainingTest, OnlineEmWithFullCovariancesEqualsTheDiagonalOneIn1D) {
     EXPECT_NEAR(a.model().emission().variances()(j, 0),
                 b.model().emission().covariances()[static_cast<size_t>(j)](0, 0), 1e-9);
   }
+}
+
+// What online EM needs of the emissions: Scale, and the full-covariance
+// accumulator merging statistics centred on another emission's means (2-D,
+// so the cross terms of the re-centring count).
+TEST(HhmmTrainingTest, FullCovarianceStatisticsOfAnotherEmissionMergeRecentred) {
+  using Full = models::GaussianFullEmission;
+  const Eigen::Matrix2d sigma = (Eigen::Matrix2d() << 1.0, 0.3, 0.3, 0.5).finished();
+  const Full a((Eigen::MatrixXd(2, 2) << 0.0, 0.0, 3.0, 1.0).finished(), {sigma, sigma});
+  const Full b((Eigen::MatrixXd(2, 2) << 1.5, -2.0, 2.0, 4.0).finished(), {sigma, sigma});
+  FrameMatrix x(6, 2);
+  x << 0.1, 0.2, -0.4, 1.0, 2.9, 1.3, 3.3, 0.7, 0.5, -0.2, 2.5, 1.1;
+  LogLikelihoodMatrix gamma(6, 2);
+  gamma << 0.9, 0.1, 0.8, 0.2, 0.1, 0.9, 0.3, 0.7, 0.6, 0.4, 0.0, 1.0;
+  const ConstFramesView first(x.data(), 3, 2), second(x.data() + 6, 3, 2);
+  Full::Accumulator together = a.MakeAccumulator();
+  together.Add(ConstFramesView(x.data(), 6, 2), gamma);
+  Full::Accumulator merged = a.MakeAccumulator(), other = b.MakeAccumulator();
+  merged.Add(first, gamma.topRows(3));
+  other.Add(second, gamma.bottomRows(3));
+  merged.Merge(other);
+  merged.Scale(0.25);  // a common factor changes no estimate
+  const Full expected = a.Maximize(together, {});
+  const Full got = a.Maximize(merged, {});
+  EXPECT_TRUE(got.means().isApprox(expected.means(), 1e-12));
+  for (size_t i = 0; i < 2; ++i)
+    EXPECT_TRUE(got.covariances()[i].isApprox(expected.covariances()[i], 1e-12)) << i;
+  EXPECT_TRUE((merged.state_weights() * 4.0).isApprox(together.state_weights(), 1e-15));
 }
 
 }  // namespace
