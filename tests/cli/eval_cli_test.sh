@@ -60,7 +60,7 @@ expect_exit 0 "eval --help" -- "$A" eval --help
 contains "$WORK/out" "apprentice eval jigsaws-kt --method svm-hmm --protocol louo" "eval --help"
 contains "$WORK/out" "hmm-network" "eval --help"
 expect_exit 2 "unknown method" -- "$A" eval "$D" --method crf
-contains "$WORK/err" '--method "crf": expected one of svm, svm-hmm, hmm-network, gmm-hmm-network, svm-summary, hmm-class' "unknown method"
+contains "$WORK/err" '--method "crf": expected one of svm, svm-hmm, hmm-network, gmm-hmm-network, hhmm, hhmm-svm, svm-summary, hmm-class' "unknown method"
 expect_exit 2 "unknown feature set" -- "$A" eval "$D" --method svm --features elbow
 contains "$WORK/err" '"elbow"' "unknown feature set"
 expect_exit 2 "bad context" -- "$A" eval "$D" --method svm --context 3,x

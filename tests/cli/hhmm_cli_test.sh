@@ -117,7 +117,7 @@ expect_exit 2 "fit bad emission" -- "$A" hhmm fit "$D" --level primitive --top-l
 contains "$WORK/err" "expected gaussian-diag, gaussian-full, gmm-diag:K or gmm-full:K" "bad emission"
 expect_exit 2 "fit bad --primitive-states" -- "$A" hhmm fit "$D" --level primitive --top-level activity --primitive-states 0 -o "$WORK/x.json"
 expect_exit 2 "fit bad --shared" -- "$A" hhmm fit "$D" --level primitive --top-level activity --shared GRASP,,TILT -o "$WORK/x.json"
-contains "$WORK/err" "--shared GRASP,,TILT: an empty name" "bad --shared"
+contains "$WORK/err" "shared primitives \"GRASP,,TILT\": an empty name" "bad --shared"
 expect_exit 2 "decode into the input" -- "$A" hhmm decode "$D" --model "$M" --out "$D/decoded"
 contains "$WORK/err" "inside the input folder" "decode into the input"
 [[ -f "$WORK/x.json" ]] && fail "a refused fit wrote its model" || ok

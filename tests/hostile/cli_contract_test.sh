@@ -45,11 +45,11 @@ rejected 3 "split without a split" "protocol split cannot split this dataset (pr
 contains "$WORK/err" "protocols that can: kfold:K (K <= 6), loso" "split refused, kfold and loso named"
 
 # --- eval: option values (usage errors, exit 2, listing the choices) ------------
-rejected 2 "unknown method" "--method \"bogus\": expected one of svm, svm-hmm, hmm-network, gmm-hmm-network, svm-summary, hmm-class" \
+rejected 2 "unknown method" "--method \"bogus\": expected one of svm, svm-hmm, hmm-network, gmm-hmm-network, hhmm, hhmm-svm, svm-summary, hmm-class" \
   --absent "$WORK/r.json" -- "$A" eval "$WORK/nosubjects" --method bogus --json "$WORK/r.json"
 rejected 2 "unknown protocol" 'protocol "halves": expected one of louo, loso, kfold:K' \
   --absent "$WORK/r.json" -- "$A" "${E[@]}" --protocol halves
-rejected 2 "split for a per-frame method" 'protocol "split": expected one of louo, loso, kfold:K' -- "$A" "${E[@]}" --protocol split
+rejected 3 "split for a per-frame method without a split" 'protocol split cannot split this dataset (protocol split: demonstration "s1_1": expected metadata "split"' -- "$A" "${E[@]}" --protocol split
 rejected 2 "malformed kfold" 'protocol "kfold:x": expected kfold:K with an integer K >= 2' -- "$A" "${E[@]}" --protocol kfold:x
 rejected 2 "a level the dataset lacks" 'no label level "nope", expected one of: operation' \
   --absent "$WORK/r.json" -- "$A" eval "$WORK/nosubjects" --method svm --level nope --json "$WORK/r.json"

@@ -633,7 +633,7 @@ TEST(EvaluateSegmentation, RejectsBadOptions) {
   const Dataset d = MakeDataset();
   APPRENTICE_EXPECT_THROW_WITH(
       EvaluateSegmentation(d, TinyOptions("crf")), InvalidArgument,
-      "expected one of svm, svm-hmm, hmm-network, gmm-hmm-network, found \"crf\"");
+      "expected one of svm, svm-hmm, hmm-network, gmm-hmm-network, hhmm, hhmm-svm, found \"crf\"");
   SegmentationEvalOptions o = TinyOptions("svm");
   o.level = "operation";
   EXPECT_THROW(EvaluateSegmentation(d, o), InvalidArgument);
