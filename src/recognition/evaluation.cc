@@ -652,6 +652,11 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& context) {
   const FrameFeatures features = FitFrameFeatures(c.data, c.fold.train, o.features);
   const FoldFrames frames = MakeFoldFrames(c, features);
   c.frames = &frames;
+  {
+    int64_t kept = 0;
+    for (size_t i : c.fold.train) kept += frames.truth.at(i).num_frames();
+    details["training_frames"] = kept;
+  }
   const std::map<size_t, FrameMatrix>& x = frames.x;
   result.fold.seconds["features"] = SecondsSince(start);
   details["features"] = features.ToJson();

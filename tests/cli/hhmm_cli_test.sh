@@ -147,4 +147,33 @@ expect_exit 3 "score frames of another width" -- "$A" hhmm score "$WORK/wide.csv
 contains "$WORK/err" "the trial has 3 columns, expected 2 (dimensions)" "wide frames"
 expect_exit 3 "score with an hmm file" -- "$A" hhmm score "$D" --model "$SRC/tests/data/golden/hmm_v1_gaussian_diag.json"
 contains "$WORK/err" "hhmm" "hmm file given to hhmm score"
+
+# --- eval --method hhmm: both levels scored; results table and spread -------------
+E=("$A" eval "$D" --method hhmm --level primitive --top-level activity --protocol louo
+   --features all --scaling z-score --sigma 0)
+expect_exit 0 "eval hhmm" -- "${E[@]}" --json "$WORK/e1.json" --report "$WORK/e1.html"
+contains "$WORK/out" "top level activity: trial accuracy" "eval hhmm prints the top level"
+contains "$WORK/e1.json" '"top_level"' "eval hhmm result has top_level"
+contains "$WORK/e1.json" '"trial_accuracy"' "eval hhmm result has trial_accuracy"
+contains "$WORK/e1.html" "Confusion matrix (activity)" "eval hhmm report has the top level's confusion"
+expect_exit 2 "downsampling a timestamped stream" -- "${E[@]}" --train-rate 15
+contains "$WORK/err" "downsampling needs a uniformly sampled stream, found timestamps" "timestamps refused"
+# Seed 000 section 9.1 on the demonstrator's scenario (30 Hz): training frames
+# at about 3 Hz, test frames at 7.5 Hz, two random training sets.
+S0="$WORK/seed000"
+expect_exit 0 "generate seed000" -- "$A" -q dataset generate seed000 --out "$S0" --repetitions 2
+S=("$A" eval "$S0" --method hhmm --level primitive --top-level activity --protocol split --features all)
+expect_exit 0 "eval hhmm downsampled, seed 1" -- "${S[@]}" --train-rate 3 --test-rate 7.5 --seed 1 --json "$WORK/e2.json"
+expect_exit 0 "eval hhmm downsampled, seed 2" -- "${S[@]}" --train-rate 3 --test-rate 7.5 --seed 2 --json "$WORK/e3.json"
+contains "$WORK/e2.json" '"train_rate_hz": 3' "downsampling recorded"
+expect_exit 0 "results spread" -- "$A" results spread "$WORK/e2.json" "$WORK/e3.json"
+contains "$WORK/out" "2 runs" "results spread counts the runs"
+contains "$WORK/out" "| activity | trial_accuracy |" "results spread has the top level"
+expect_exit 3 "results spread of different methods" -- "$A" results spread "$WORK/e1.json" "$SRC/tests/data/golden/hmm_v1_gaussian_diag.json"
+expect_exit 0 "results table" -- "$A" results table "$WORK/e1.json"
+contains "$WORK/out" "Two-level methods, the top level" "results table shows the top level"
+expect_exit 2 "eval hhmm options with another method" -- "$A" eval "$D" --method hmm-network --level primitive --top-level activity
+contains "$WORK/err" "expected --method hhmm or hhmm-svm" "hhmm options refused for hmm-network"
+expect_exit 2 "eval hhmm without a top level" -- "$A" eval "$D" --method hhmm --level primitive
+contains "$WORK/err" "expected a top level" "hhmm needs a top level"
 finish
