@@ -22,12 +22,14 @@ out=build/eval/seed000
 threads="${APPRENTICE_THREADS:-$(nproc)}"
 sets="${APPRENTICE_SEED000_SETS:-10}"
 rates="${APPRENTICE_SEED000_RATES:-0.5 1 3 5 7}"
-mkdir -p "$out/data" "$out/results" "$out/reports" "$out/cache"
+mkdir -p "$out/data" "$out/results" "$out/spread" "$out/reports" "$out/cache"
 start=$(date +%s)
 
+# A run that fails (e.g. hmm-network's Baum-Welch on some folds, docs/results.md)
+# is reported and the others go on.
 run() {
   echo "\$ apprentice ${*}"
-  "$cli" "$@"
+  "$cli" "$@" || echo "(failed with exit $?)"
   echo
 }
 
@@ -40,11 +42,16 @@ run dataset generate seed000 --out "$out/data/seed000" --force
 run dataset generate seed000 --out "$out/data/seed000-4u" --subjects 4 --force
 
 features=(--features all)
+# The HHMM with full covariances and a 5-state left-to-right chain per primitive
+# (docs/results.md compares it with the seed's one-state form); the hybrid with
+# one state per primitive over the SVM's decisions.
 two=(--level primitive --top-level activity "${features[@]}" --threads "$threads")
+hhmm_form=(--hhmm-emission gaussian-full --primitive-states 5)
 evaluate() {  # evaluate DATASET NAME METHOD PROTOCOL [ARGS…]
   local dataset=$1 name=$2 method=$3 protocol=$4
   shift 4
   local level_args=("${two[@]}")
+  [[ $method == hhmm ]] && level_args+=("${hhmm_form[@]}")
   [[ $method == hmm-network ]] && level_args=(--level primitive "${features[@]}" --threads "$threads")
   run eval "$out/data/$dataset" --method "$method" --protocol "$protocol" "${level_args[@]}" \
     --json "$out/results/$name.json" --report "$out/reports/$name.html" "$@"
@@ -54,6 +61,9 @@ echo "## seed 000 section 7 and 8: half/half split"
 for method in hhmm hhmm-svm hmm-network; do
   evaluate seed000 "seed000-$method-split" "$method" split --cache "$out/cache"
 done
+# The seed's own form: one production state per primitive (eq. 5).
+run eval "$out/data/seed000" --method hhmm --protocol split "${two[@]}" \
+  --hhmm-emission gaussian-full --json "$out/results/seed000-hhmm-1state-split.json"
 # The flat baseline at the activity level: one HMM per activity in a network.
 run eval "$out/data/seed000" --method hmm-network --protocol split --level activity \
   "${features[@]}" --threads "$threads" --json "$out/results/seed000-hmm-network-activity-split.json"
@@ -63,16 +73,24 @@ for rate in $rates; do
   for method in hhmm hhmm-svm hmm-network; do
     files=()
     for ((seed = 0; seed < sets; ++seed)); do
-      f="$out/results/seed000-$method-train${rate}hz-seed$seed.json"
+      f="$out/spread/seed000-$method-train${rate}hz-seed$seed.json"
+      # One production state per primitive here: at 0.5 Hz a primitive's run
+      # keeps a single frame.
       level_args=("${two[@]}")
+      [[ $method == hhmm ]] && level_args+=(--hhmm-emission gaussian-full)
       [[ $method == hmm-network ]] && level_args=(--level primitive "${features[@]}" --threads "$threads")
-      quiet eval "$out/data/seed000" --method "$method" --protocol split "${level_args[@]}" \
-        --train-rate "$rate" --test-rate 7 --seed "$seed" --cache "$out/cache" --json "$f"
-      files+=("$f")
+      if quiet eval "$out/data/seed000" --method "$method" --protocol split "${level_args[@]}" \
+        --train-rate "$rate" --test-rate 7 --seed "$seed" --cache "$out/cache" --json "$f"; then
+        files+=("$f")
+      else
+        echo "$method at $rate Hz, training set $seed: failed with exit $?"
+      fi
     done
-    echo "\$ apprentice results spread $out/results/seed000-$method-train${rate}hz-seed*.json"
-    "$cli" results spread "${files[@]}" | tee "$out/spread-$method-train${rate}hz.md"
-    echo
+    if ((${#files[@]})); then
+      echo "\$ apprentice results spread $out/spread/seed000-$method-train${rate}hz-seed*.json"
+      "$cli" results spread "${files[@]}" | tee "$out/spread-$method-train${rate}hz.md"
+      echo
+    fi
   done
 done
 
@@ -92,12 +110,14 @@ done
 if [[ -d "$data/jigsaws/kinematics" ]]; then
   rm -rf "$out/data/jigsaws-all"
   run dataset import jigsaws "$data/jigsaws" --task all --out "$out/data/jigsaws-all"
-  for method in hhmm hhmm-svm; do
-    run eval "$out/data/jigsaws-all" --method "$method" --protocol louo --level gesture \
-      --top-level task --threads "$threads" --cache "$out/cache" \
-      --json "$out/results/jigsaws-all-$method-louo.json" \
-      --report "$out/reports/jigsaws-all-$method-louo.html"
-  done
+  run eval "$out/data/jigsaws-all" --method hhmm --protocol louo --level gesture \
+    --top-level task "${hhmm_form[@]}" --threads "$threads" \
+    --json "$out/results/jigsaws-all-hhmm-louo.json" \
+    --report "$out/reports/jigsaws-all-hhmm-louo.html"
+  run eval "$out/data/jigsaws-all" --method hhmm-svm --protocol louo --level gesture \
+    --top-level task --threads "$threads" --cache "$out/cache" \
+    --json "$out/results/jigsaws-all-hhmm-svm-louo.json" \
+    --report "$out/reports/jigsaws-all-hhmm-svm-louo.html"
   run eval "$out/data/jigsaws-all" --method hmm-network --protocol louo --level gesture \
     --threads "$threads" --json "$out/results/jigsaws-all-hmm-network-louo.json"
 else
