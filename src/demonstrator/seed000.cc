@@ -27,7 +27,6 @@ namespace apprentice::demonstrator {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
 constexpr double kRateHz = 30.0;  // section 7: video and depth at 30 frames per second
 constexpr int kJoints = 4;        // Table 2: fgrJnt0_P, fgrJnt0_Y, fgrJnt1_P, fgrJnt2_P
 constexpr int kMaxRepetitions = 100;
