@@ -172,6 +172,15 @@ contains "$WORK/out" "| activity | trial_accuracy |" "results spread has the top
 expect_exit 3 "results spread of different methods" -- "$A" results spread "$WORK/e1.json" "$SRC/tests/data/golden/hmm_v1_gaussian_diag.json"
 expect_exit 0 "results table" -- "$A" results table "$WORK/e1.json"
 contains "$WORK/out" "Two-level methods, the top level" "results table shows the top level"
+# JIGSAWS as a two-level problem with a third task present (the fixture has all
+# three): one HHMM over every task, the task decoded above the gestures.
+expect_exit 0 "import three tasks" -- "$A" -q dataset import jigsaws "$SRC/tests/data/import/jigsaws_all" --task all --out "$WORK/j3"
+expect_exit 0 "eval hhmm task above gesture, three tasks" -- "$A" eval "$WORK/j3" --method hhmm --level gesture --top-level task --protocol louo --json "$WORK/j3.json"
+contains "$WORK/j3.json" '"labels": [
+      "Knot_Tying",
+      "Needle_Passing",
+      "Suturing"
+    ]' "the top level names the three tasks"
 expect_exit 2 "eval hhmm options with another method" -- "$A" eval "$D" --method hmm-network --level primitive --top-level activity
 contains "$WORK/err" "expected --method hhmm or hhmm-svm" "hhmm options refused for hmm-network"
 expect_exit 2 "eval hhmm without a top level" -- "$A" eval "$D" --method hhmm --level primitive
