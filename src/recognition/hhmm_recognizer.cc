@@ -472,8 +472,24 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
   std::vector<E> parts;
   for (size_t q = 0; q < num_primitives; ++q) {
     try {
-      parts.push_back(
-          train::StartModel<E>(per_primitive[q], o.layout.primitive_states, start, 0).emission());
+      const Eigen::Index n = o.layout.primitive_states;
+      // Every run of a primitive may be shorter than its chain (seed 000
+      // section 9.1: training downsampled to 0.5 Hz keeps one frame of a run):
+      // then the uniform segmentation leaves a state without frames, and each
+      // state starts from the primitive's pooled frames instead. The estimate
+      // from labels below gives each state its own part of the runs long
+      // enough to reach it; a state no run reaches keeps the pooled start.
+      bool long_enough = n == 1;
+      for (const auto& run : per_primitive[q]) {
+        long_enough = long_enough || E::SequenceLength(run) >= n;
+      }
+      if (long_enough) {
+        parts.push_back(train::StartModel<E>(per_primitive[q], n, start, 0).emission());
+      } else {
+        const E pooled = train::StartModel<E>(per_primitive[q], 1, start, 0).emission();
+        const std::vector<E> copies(static_cast<size_t>(n), pooled);
+        parts.push_back(Concatenate(std::span<const E>(copies)));
+      }
     } catch (const InvalidArgument& e) {
       throw InvalidArgument(
           fmt::format("primitive \"{}\": {}", layout.primitive_names[q], e.what()));
