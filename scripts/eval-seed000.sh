@@ -74,8 +74,8 @@ for rate in $rates; do
     files=()
     for ((seed = 0; seed < sets; ++seed)); do
       f="$out/spread/seed000-$method-train${rate}hz-seed$seed.json"
-      # One production state per primitive here: at 0.5 Hz a primitive's run
-      # keeps a single frame.
+      # One production state per primitive here (the seed's form): at 0.5 Hz a
+      # primitive's run keeps about one frame, too few for a chain's states.
       level_args=("${two[@]}")
       [[ $method == hhmm ]] && level_args+=(--hhmm-emission gaussian-full)
       [[ $method == hmm-network ]] && level_args=(--level primitive "${features[@]}" --threads "$threads")

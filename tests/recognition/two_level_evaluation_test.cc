@@ -115,6 +115,14 @@ TEST(TwoLevelEvaluation, DownsamplingKeepsEveryKthTestFrameAndRandomTrainingFram
   o.seed = 1;
   const eval::SegmentationResult c = EvaluateSegmentation(Scenario(), o);
   EXPECT_NE(c.folds[0].details["training_frames"], a.folds[0].details["training_frames"]);
+  // At 0.5 Hz a run keeps about one frame: a 5-state primitive chain still
+  // starts (every state from the primitive's pooled frames) and decodes
+  // above chance, from one repetition of training data.
+  o.hhmm.layout.primitive_states = 5;
+  o.downsampling.train_rate_hz = 0.5;
+  const eval::SegmentationResult sparse = EvaluateSegmentation(Scenario(), o);
+  EXPECT_GT(sparse.overall.frame_accuracy, 0.15);  // 19 primitives: chance about 0.05
+  EXPECT_GT(sparse.top_level->overall.frame_accuracy, 0.15);
 }
 
 TEST(TwoLevelEvaluation, RefusesMissingOrEqualLevelsAndBadRates) {
