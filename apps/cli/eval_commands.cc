@@ -201,13 +201,15 @@ Examples:
                   "--level seen under 2+ activities) or a comma-separated list")
       ->capture_default_str();
   cmd->add_option("--em-iterations", o->em_iterations,
-                  "hhmm, hhmm-svm: EM updates after the estimate from labels (0-1000)")
+                  "hhmm, hhmm-svm: EM updates after the estimate from labels")
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   cmd->add_flag("--semi-supervised", o->semi_supervised,
                 "hhmm, hhmm-svm: EM with the activity labels only (primitives latent)");
   cmd->add_option("--primitive-states", o->primitive_states,
                   "hhmm, hhmm-svm: production states per primitive (1 = seed 000; N > 1 a "
-                  "left-to-right sub-chain, 1-100)")
+                  "left-to-right sub-chain)")
+      ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   cmd->add_option("--train-rate", o->train_rate,
                   "Missing data (seed 000 §9.1): training trials keep random frames at about "
@@ -310,14 +312,6 @@ Examples:
           QuoteFound(o->method)));
     }
     if (two_level) {
-      if (o->em_iterations < 0 || o->em_iterations > 1000) {
-        throw InvalidArgument(fmt::format(
-            "--em-iterations: expected an integer in [0, 1000], found {}", o->em_iterations));
-      }
-      if (o->primitive_states < 1 || o->primitive_states > 100) {
-        throw InvalidArgument(fmt::format(
-            "--primitive-states: expected an integer in [1, 100], found {}", o->primitive_states));
-      }
       s.top_level = o->top_level;
       s.hhmm.emission = recognition::ParseHhmmEmission(o->hhmm_emission);
       s.hhmm.layout = recognition::ParseSharedPrimitives(o->shared);

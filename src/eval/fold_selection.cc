@@ -39,6 +39,13 @@ void CheckSameEvaluation(const io::JsonValue& e, const io::JsonValue& first,
   for (const char* key : keys) ExpectString(e.At(key), first.At(key).String(), key);
 }
 
+// A score read from a result file: a fraction in [0, 1].
+double Fraction(const io::JsonValue& v) {
+  const double x = v.Number();
+  if (!(x >= 0.0 && x <= 1.0)) v.Fail(fmt::format("expected a fraction in [0, 1], found {}", x));
+  return x;
+}
+
 // The largest inner score of a fold's decoder selection.
 double InnerScore(const io::JsonValue& fold) {
   const auto selection = fold.At("details").Find("hmm_selection");
@@ -111,11 +118,7 @@ FoldSelection SelectPerFold(std::span<const io::JsonValue> evaluations) {
       const io::JsonValue trial = trials.At(t);
       const auto fold = trial.Find("fold");
       if (!fold || fold->String() != c.fold || trial.At("labelled_frames").Int(0) == 0) continue;
-      const double edit = trial.At("edit_score").Number();
-      if (!(edit >= 0.0 && edit <= 1.0)) {
-        trial.At("edit_score").Fail(fmt::format("expected a fraction in [0, 1], found {}", edit));
-      }
-      edit_sum += edit;
+      edit_sum += Fraction(trial.At("edit_score"));
       ++p.trials;
     }
     out.folds.push_back(std::move(c));
@@ -139,12 +142,6 @@ void AddSpread(RunSpread& out, const std::string& level, const std::string& metr
   s.min = *std::min_element(values.begin(), values.end());
   s.max = *std::max_element(values.begin(), values.end());
   out.scores.push_back(std::move(s));
-}
-
-double Fraction(const io::JsonValue& v) {
-  const double x = v.Number();
-  if (!(x >= 0.0 && x <= 1.0)) v.Fail(fmt::format("expected a fraction in [0, 1], found {}", x));
-  return x;
 }
 
 }  // namespace

@@ -183,6 +183,18 @@ contains "$WORK/j3.json" '"labels": [
     ]' "the top level names the three tasks"
 expect_exit 2 "eval hhmm options with another method" -- "$A" eval "$D" --method hmm-network --level primitive --top-level activity
 contains "$WORK/err" "expected --method hhmm or hhmm-svm" "hhmm options refused for hmm-network"
+# Absurd parameters are refused before any work, naming the option; no result file.
+for bad in "--primitive-states 0" "--primitive-states 5000" "--em-iterations -1" "--em-iterations 2000000000"; do
+  # shellcheck disable=SC2086
+  expect_exit 2 "eval hhmm $bad" -- "${E[@]}" $bad --json "$WORK/refused.json"
+  contains "$WORK/err" "${bad%% *}" "eval hhmm $bad names the option"
+  [[ ! -e "$WORK/refused.json" ]] || fail "eval hhmm $bad wrote a result"
+done
+for bad in "-1" "1e300" "nan"; do
+  expect_exit 2 "eval --train-rate $bad" -- "${S[@]}" --train-rate "$bad" --json "$WORK/refused.json"
+  contains "$WORK/err" "downsampling train rate: expected a rate in [0, 1e6] Hz" "--train-rate $bad"
+  [[ ! -e "$WORK/refused.json" ]] || fail "eval --train-rate $bad wrote a result"
+done
 expect_exit 2 "eval hhmm without a top level" -- "$A" eval "$D" --method hhmm --level primitive
 contains "$WORK/err" "expected a top level" "hhmm needs a top level"
 finish
