@@ -27,14 +27,7 @@ HhmmModelFile ParseHhmmModel(std::string_view text, std::string file) {
   HhmmModelFile out;
   out.header = ReadModelHeader(root, "hhmm", kHhmmModelVersion);
   // Unknown members are refused before any is read (typos first).
-  std::vector<std::string> allowed{"format", "version", "kind", "provenance"};
-  MemberNames names;
-  models::HhmmParameters unread;
-  Describe(names, unread);
-  allowed.insert(allowed.end(), names.names().begin(), names.names().end());
-  CheckMembers(root, allowed);
-  JsonReader reader(root, Presence::kRequired);
-  Describe(reader, out.hhmm);
+  out.hhmm = ReadDescribed<models::HhmmParameters>(root, ModelEnvelopeMembers());
   // The located checks above cover the shapes, probabilities and
   // cross-references; the engine's own checks are the backstop (what parses
   // can be written back).

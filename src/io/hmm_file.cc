@@ -26,14 +26,7 @@ HmmModelFile ParseHmmModel(std::string_view text, std::string file) {
   HmmModelFile out;
   out.header = ReadModelHeader(root, "hmm", kHmmModelVersion);
   // Unknown members are refused before any is read (typos first).
-  std::vector<std::string> allowed{"format", "version", "kind", "provenance"};
-  MemberNames names;
-  models::HmmParameters unread;
-  Describe(names, unread);
-  allowed.insert(allowed.end(), names.names().begin(), names.names().end());
-  CheckMembers(root, allowed);
-  JsonReader reader(root, Presence::kRequired);
-  Describe(reader, out.hmm);
+  out.hmm = ReadDescribed<models::HmmParameters>(root, ModelEnvelopeMembers());
   // Everything the reader accepts must also pass Validate (what parses can
   // be written back); the checks above are located, this is the backstop.
   try {

@@ -468,14 +468,17 @@ Json WriteDescribed(const T& value) {
 }
 
 /// Reads a described value whose every member is required; unknown members
+/// (other than `also_allowed`, e.g. a model file's envelope, read elsewhere)
 /// are refused before any is read (as JsonValue::CheckKeys).
 /// @throws InputError at the offending pointer.
 template <class T>
-T ReadDescribed(const JsonValue& json) {
+T ReadDescribed(const JsonValue& json, const std::vector<std::string>& also_allowed = {}) {
   T value{};
   MemberNames names;
   Describe(names, value);
-  CheckMembers(json, names.names());
+  std::vector<std::string> allowed = also_allowed;
+  allowed.insert(allowed.end(), names.names().begin(), names.names().end());
+  CheckMembers(json, allowed);
   JsonReader r(json, Presence::kRequired);
   Describe(r, value);
   return value;

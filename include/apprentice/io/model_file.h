@@ -9,6 +9,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "apprentice/core/provenance.h"
 #include "apprentice/io/json.h"
@@ -34,6 +35,13 @@ Json ModelEnvelope(std::string_view kind, int version, const Provenance& provena
 /// @throws InputError with the file and JSON Pointer.
 ModelHeader ReadModelHeader(const JsonValue& root, std::string_view expected_kind,
                             int newest_version);
+
+/// The envelope's members, which a kind's reader allows beside its own
+/// (ReadDescribed's `also_allowed`).
+inline const std::vector<std::string>& ModelEnvelopeMembers() {
+  static const std::vector<std::string> members = {"format", "version", "kind", "provenance"};
+  return members;
+}
 
 /// The kind named by a model file without validating the rest (for front-ends
 /// that dispatch on it). @throws InputError unless it is a model file.
