@@ -110,7 +110,8 @@ void AddEvalCommands(CLI::App& app, Context& context) {
     std::string label_key = "class", timeline;
     std::string top_level, hhmm_emission = "gaussian-diag", shared = "auto";
     bool semi_supervised = false;
-    int em_iterations = 0, primitive_states = 1;
+    int em_iterations = 0;
+    std::string primitive_states;
     double train_rate = 0.0, test_rate = 0.0;
   };
   auto o = std::make_shared<Options>();
@@ -184,7 +185,8 @@ Examples:
                   "e.g. '*_pos_?'");
   cmd->add_option("--emission", o->emission, "svm-hmm: confusion or scaled");
   cmd->add_option("--duration", o->duration, "svm-hmm: geometric, left-right[:N] or fitted");
-  cmd->add_option("--emission-weight", o->emission_weight, "svm-hmm: exponent on the emissions")
+  cmd->add_option("--emission-weight", o->emission_weight,
+                  "svm-hmm, hhmm-svm: exponent on the emissions (default: chosen per fold)")
       ->check(CLI::Range(1e-9, 1e9));
   cmd->add_option("--decode", o->decode,
                   "svm-hmm: viterbi (best path) or posterior (per-frame posterior marginals)");
@@ -207,10 +209,9 @@ Examples:
   cmd->add_flag("--semi-supervised", o->semi_supervised,
                 "hhmm, hhmm-svm: EM with the activity labels only (primitives latent)");
   cmd->add_option("--primitive-states", o->primitive_states,
-                  "hhmm, hhmm-svm: production states per primitive (1 = seed 000; N > 1 a "
-                  "left-to-right sub-chain)")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
+                  "hhmm, hhmm-svm: production states per primitive: N (1 = seed 000; N > 1 a "
+                  "left-to-right sub-chain), or fitted[:N] (per primitive from its training "
+                  "runs' durations, at most N = 30); default 1 for hhmm, fitted for hhmm-svm");
   cmd->add_option("--train-rate", o->train_rate,
                   "Missing data (seed 000 §9.1): training trials keep random frames at about "
                   "this rate in Hz, at least one per label run (0 = all)")
@@ -273,7 +274,8 @@ Examples:
     s.command_line = context.command_line;
     s.reporter = context.reporter;
     const bool variant = !o->emission.empty() || !o->duration.empty() || !o->decode.empty() ||
-                         o->emission_weight || o->transition_pseudo_count;
+                         (o->emission_weight && o->method != "hhmm-svm") ||
+                         o->transition_pseudo_count;
     if (variant) {
       if (o->method != "svm-hmm") {
         throw InvalidArgument(fmt::format(
@@ -303,9 +305,9 @@ Examples:
       s.hmm = h;
     }
     const bool two_level = o->method == "hhmm" || o->method == "hhmm-svm";
-    if (!two_level &&
-        (!o->top_level.empty() || o->semi_supervised || o->em_iterations != 0 ||
-         o->primitive_states != 1 || o->shared != "auto" || o->hhmm_emission != "gaussian-diag")) {
+    if (!two_level && (!o->top_level.empty() || o->semi_supervised || o->em_iterations != 0 ||
+                       !o->primitive_states.empty() || o->shared != "auto" ||
+                       o->hhmm_emission != "gaussian-diag")) {
       throw InvalidArgument(fmt::format(
           "--top-level, --hhmm-emission, --shared, --em-iterations, --semi-supervised and "
           "--primitive-states: expected --method hhmm or hhmm-svm, found {}",
@@ -315,7 +317,14 @@ Examples:
       s.top_level = o->top_level;
       s.hhmm.emission = recognition::ParseHhmmEmission(o->hhmm_emission);
       s.hhmm.layout = recognition::ParseSharedPrimitives(o->shared);
-      s.hhmm.layout.primitive_states = o->primitive_states;
+      recognition::ParsePrimitiveStates(!o->primitive_states.empty()
+                                            ? o->primitive_states
+                                            : (o->method == "hhmm-svm" ? "fitted" : "1"),
+                                        s.hhmm.layout);
+      if (o->emission_weight) {
+        s.hhmm.emission_weight = *o->emission_weight;
+        s.hhmm_decoder_fixed = true;
+      }
       s.hhmm.iterations = o->em_iterations;
       s.hhmm.semi_supervised = o->semi_supervised;
     }

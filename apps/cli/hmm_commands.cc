@@ -514,6 +514,22 @@ decltype(auto) WithKind(std::string_view name, F&& f) {
   return models::WithEmissionType(*models::EmissionKindIndex(name), std::forward<F>(f));
 }
 
+// The same for the kinds 'hmm fit' and 'hmm select' train from unlabelled
+// frames: a scaled-posterior emission is built from labelled frames only
+// (hhmm fit, eval --method hhmm-svm), so kEmissionKinds does not name it and
+// its training templates are not instantiated.
+template <class F>
+void WithTrainableKind(std::string_view name, F&& f) {
+  WithKind(name, [&]<class E>(std::type_identity<E> kind) {
+    if constexpr (std::is_same_v<E, models::ScaledPosteriorEmission>) {
+      throw InvalidArgument(
+          fmt::format("--emission {}: not trainable from unlabelled frames", name));
+    } else {
+      f(kind);
+    }
+  });
+}
+
 bool TakesComponents(std::string_view name) {
   return WithKind(name, []<class E>(std::type_identity<E>) { return kTakesComponents<E>; });
 }
@@ -664,7 +680,7 @@ Examples:
   fit->callback([&context, o] {
     RefuseInputsAsOutputs({{"-o", o->output}, {"--json", o->json}}, InputFiles(o->data));
     const auto [kind, components] = ParseEmission(o->emission);
-    WithKind(kind, [&, components = components]<class E>(std::type_identity<E>) {
+    WithTrainableKind(kind, [&, components = components]<class E>(std::type_identity<E>) {
       RunFit<E>(*o, components, context);
     });
   });
@@ -697,7 +713,7 @@ Examples:
   select->callback([&context, o] {
     RefuseInputsAsOutputs({{"-o", o->output}, {"--json", o->json}}, InputFiles(o->data));
     const auto [kind, components] = ParseEmission(o->emission);
-    WithKind(kind, [&, components = components]<class E>(std::type_identity<E>) {
+    WithTrainableKind(kind, [&, components = components]<class E>(std::type_identity<E>) {
       RunSelect<E>(*o, components, context);
     });
   });

@@ -34,6 +34,9 @@ ProductCategoricalEmission EmissionOf(const ProductCategoricalEmissionParameters
 ClassifierPosteriorEmission EmissionOf(const ClassifierPosteriorEmissionParameters& p) {
   return ClassifierPosteriorEmission(p.confusion, p.trainable);
 }
+ScaledPosteriorEmission EmissionOf(const ScaledPosteriorEmissionParameters& p) {
+  return ScaledPosteriorEmission(Converted<int32_t>(p.state_classes), p.priors, p.weight, p.floor);
+}
 
 CategoricalEmissionParameters ParametersOf(const CategoricalEmission& e) {
   return {e.probabilities()};
@@ -56,6 +59,9 @@ ProductCategoricalEmissionParameters ParametersOf(const ProductCategoricalEmissi
 }
 ClassifierPosteriorEmissionParameters ParametersOf(const ClassifierPosteriorEmission& e) {
   return {e.confusion(), e.trainable()};
+}
+ScaledPosteriorEmissionParameters ParametersOf(const ScaledPosteriorEmission& e) {
+  return {Converted<int>(e.state_classes()), e.priors(), e.weight(), e.floor()};
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/models/emissions_discrete.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -236,8 +237,20 @@ ClassifierPosteriorEmission Concatenate(std::span<const ClassifierPosteriorEmiss
 // ----------------------------------------------------------- scaled posterior
 
 ScaledPosteriorEmission::ScaledPosteriorEmission(std::vector<int32_t> state_classes,
-                                                 Eigen::VectorXd priors)
-    : state_classes_(std::move(state_classes)), priors_(std::move(priors)) {
+                                                 Eigen::VectorXd priors, double weight,
+                                                 double floor)
+    : state_classes_(std::move(state_classes)),
+      priors_(std::move(priors)),
+      weight_(weight),
+      floor_(floor) {
+  if (!(weight_ > 0.0) || !std::isfinite(weight_)) {
+    throw InvalidArgument(
+        fmt::format("scaled-posterior weight {}, expected a finite number > 0", weight_));
+  }
+  if (!(floor_ >= 0.0 && floor_ < 1.0)) {
+    throw InvalidArgument(
+        fmt::format("scaled-posterior floor {}, expected a number in [0, 1)", floor_));
+  }
   if (state_classes_.empty() || priors_.size() < 1) {
     throw InvalidArgument(fmt::format(
         "scaled-posterior emission has {} states and {} class priors, expected at least one each",
@@ -287,9 +300,10 @@ void ScaledPosteriorEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatr
       out.row(t).setZero();
       continue;
     }
-    // Posterior / prior (the hybrid HMM/ANN scaled likelihood).
+    // Posterior / prior (the hybrid HMM/ANN scaled likelihood), weighted.
     for (Eigen::Index i = 0; i < n; ++i) {
-      out(t, i) = std::log(q[state_classes_[static_cast<size_t>(i)]]) - log_priors_(i);
+      const double qi = std::max(q[state_classes_[static_cast<size_t>(i)]], floor_);
+      out(t, i) = weight_ * (std::log(qi) - log_priors_(i));
     }
   }
 }
@@ -316,15 +330,17 @@ ScaledPosteriorEmission Concatenate(std::span<const ScaledPosteriorEmission> par
   if (parts.empty()) throw InvalidArgument("no emissions to concatenate, expected at least one");
   std::vector<int32_t> classes;
   for (size_t p = 0; p < parts.size(); ++p) {
-    if (parts[p].priors() != parts.front().priors()) {
+    if (parts[p].priors() != parts.front().priors() ||
+        parts[p].weight() != parts.front().weight() || parts[p].floor() != parts.front().floor()) {
       throw InvalidArgument(fmt::format(
-          "scaled-posterior emission {} has other class priors than emission 0, expected the "
-          "same classifier",
+          "scaled-posterior emission {} has other class priors, weight or floor than emission 0, "
+          "expected the same classifier",
           p));
     }
     classes.insert(classes.end(), parts[p].state_classes().begin(), parts[p].state_classes().end());
   }
-  return ScaledPosteriorEmission(std::move(classes), parts.front().priors());
+  return ScaledPosteriorEmission(std::move(classes), parts.front().priors(), parts.front().weight(),
+                                 parts.front().floor());
 }
 
 }  // namespace apprentice::models

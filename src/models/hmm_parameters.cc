@@ -113,6 +113,10 @@ void Validate(const HmmParameters& hmm) {
   } else if (const auto* cp = std::get_if<ClassifierPosteriorEmissionParameters>(&hmm.emission)) {
     CheckEmissionStates("classifier-posterior", cp->confusion.rows(), n);
     ClassifierPosteriorEmission(cp->confusion, cp->trainable);
+  } else if (const auto* sp = std::get_if<ScaledPosteriorEmissionParameters>(&hmm.emission)) {
+    CheckEmissionStates("scaled-posterior", static_cast<Eigen::Index>(sp->state_classes.size()), n);
+    ScaledPosteriorEmission({sp->state_classes.begin(), sp->state_classes.end()}, sp->priors,
+                            sp->weight, sp->floor);
   } else {
     const auto& g = std::get<GaussianDiagEmissionParameters>(hmm.emission);
     if (g.means.rows() != n || g.means.cols() < 1 || g.variances.rows() != n ||

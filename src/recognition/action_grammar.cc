@@ -81,6 +81,32 @@ DurationMoments Moments(std::span<const int64_t> durations) {
   return m;
 }
 
+// Moment matching of mean m and variance v (Rabiner 1989 section IV.D uses
+// state durations; the sum of n geometric durations is the classical way to
+// get a peaked duration out of a plain HMM, e.g. Ostendorf et al. 1996):
+//   v / m = p / (1 - p)  =>  p = v / (m + v),  n = m (1 - p) = m^2 / (m + v).
+// n is rounded and clamped, then p = 1 - n / m re-matches the mean exactly.
+ActionDuration MatchDuration(const DurationMoments& m, const DurationOptions& options) {
+  ActionDuration d;
+  const double mean = std::max(m.mean, 1.0);
+  if (options.model == DurationModel::kGeometric) {
+    d.states = 1;  // seed 001 as published: one state, mean 1 / (1 - p).
+  } else {
+    const double wanted = options.model == DurationModel::kLeftToRight
+                              ? static_cast<double>(options.states_per_action)
+                              : std::round(mean * mean / (mean + m.variance));
+    // At most floor(m (1 - min_self_loop)) states, so p >= min_self_loop (header).
+    const double cap = std::floor(mean * (1.0 - options.min_self_loop));
+    double n = std::min(wanted, cap);
+    if (options.model == DurationModel::kFitted) {
+      n = std::min(n, static_cast<double>(options.max_states));
+    }
+    d.states = static_cast<int>(std::max(n, 1.0));
+  }
+  d.self_loop = std::max(0.0, 1.0 - static_cast<double>(d.states) / mean);
+  return d;
+}
+
 void CheckNumActions(int32_t num_actions) {
   if (num_actions < 1) {
     throw InvalidArgument(fmt::format("expected at least 1 action, found {}", num_actions));

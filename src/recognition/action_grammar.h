@@ -15,6 +15,7 @@
 #include "apprentice/core/labels.h"
 #include "apprentice/io/json.h"
 #include "apprentice/models/network.h"
+#include "apprentice/recognition/segmentation_methods.h"
 
 namespace apprentice::recognition::internal {
 
@@ -57,6 +58,19 @@ struct DurationMoments {
 };
 
 DurationMoments Moments(std::span<const int64_t> durations);
+
+// One action's chain: n states in a row, each with self-loop p, entered at
+// state 0 and left from state n - 1. Its duration is the sum of n geometric
+// durations on {1, 2, ...}: a negative binomial shifted by n, with
+// mean n / (1 - p) and variance n p / (1 - p)^2.
+struct ActionDuration {
+  int states = 1;
+  double self_loop = 0.0;
+};
+
+// The chain of `options.model` matched to the moments (classifier_hmm.cc's
+// duration models; the HHMM's fitted primitive chains, hhmm_recognizer.cc).
+ActionDuration MatchDuration(const DurationMoments& m, const DurationOptions& options);
 
 void CheckNumActions(int32_t num_actions);
 

@@ -32,41 +32,6 @@ using namespace internal;
 
 namespace {
 
-// One action's chain: n states in a row, each with self-loop p, entered at
-// state 0 and left from state n - 1. Its duration is the sum of n geometric
-// durations on {1, 2, ...}: a negative binomial shifted by n, with
-// mean n / (1 - p) and variance n p / (1 - p)^2.
-struct ActionDuration {
-  int states = 1;
-  double self_loop = 0.0;
-};
-
-// Moment matching of mean m and variance v (Rabiner 1989 section IV.D uses
-// state durations; the sum of n geometric durations is the classical way to
-// get a peaked duration out of a plain HMM, e.g. Ostendorf et al. 1996):
-//   v / m = p / (1 - p)  =>  p = v / (m + v),  n = m (1 - p) = m^2 / (m + v).
-// n is rounded and clamped, then p = 1 - n / m re-matches the mean exactly.
-ActionDuration MatchDuration(const DurationMoments& m, const DurationOptions& options) {
-  ActionDuration d;
-  const double mean = std::max(m.mean, 1.0);
-  if (options.model == DurationModel::kGeometric) {
-    d.states = 1;  // seed 001 as published: one state, mean 1 / (1 - p).
-  } else {
-    const double wanted = options.model == DurationModel::kLeftToRight
-                              ? static_cast<double>(options.states_per_action)
-                              : std::round(mean * mean / (mean + m.variance));
-    // At most floor(m (1 - min_self_loop)) states, so p >= min_self_loop (header).
-    const double cap = std::floor(mean * (1.0 - options.min_self_loop));
-    double n = std::min(wanted, cap);
-    if (options.model == DurationModel::kFitted) {
-      n = std::min(n, static_cast<double>(options.max_states));
-    }
-    d.states = static_cast<int>(std::max(n, 1.0));
-  }
-  d.self_loop = std::max(0.0, 1.0 - static_cast<double>(d.states) / mean);
-  return d;
-}
-
 models::StateChain DurationChain(const ActionDuration& d) {
   const Eigen::Index n = d.states;
   Eigen::VectorXd initial = Eigen::VectorXd::Zero(n);

@@ -539,16 +539,15 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   return out;
 }
 
-// A classifier's decisions on one trial as a one-column frame matrix (NaN =
-// no decision): the observations of the hybrid's HHMM.
-FrameMatrix DecisionColumn(const FoldClassifierOutputs& outputs, const std::string& id) {
-  const std::vector<int32_t>& d = outputs.by_trial.at(id).decisions;
-  FrameMatrix out(static_cast<Eigen::Index>(d.size()), 1);
-  for (size_t t = 0; t < d.size(); ++t) {
-    out(static_cast<Eigen::Index>(t), 0) =
-        d[t] < 0 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(d[t]);
+// A classifier's class probabilities on one trial (T x C, a row of NaN = no
+// decision): the observations of the hybrid's HHMM.
+FrameMatrix PosteriorFrames(const FoldClassifierOutputs& outputs, const std::string& id) {
+  const FrameClassifierOutput& out = outputs.by_trial.at(id);
+  FrameMatrix q = out.probabilities;
+  for (size_t t = 0; t < out.decisions.size() && t < static_cast<size_t>(q.rows()); ++t) {
+    if (out.decisions[t] < 0) q.row(static_cast<Eigen::Index>(t)).setConstant(NAN);
   }
-  return out;
+  return q;
 }
 
 // A decoded track with the recogniser's label ids turned into the dataset's
@@ -564,39 +563,168 @@ LabelTrack ToDatasetIds(const LabelTrack& track, const LabelVocabulary& from,
   return LabelTrack(std::move(labels));
 }
 
-// seed 000: the two-level HHMM trained on the fold's training trials (both
-// levels' labels) and decoding its test trials at both levels.
-void RunHhmm(const FoldContext& c, const std::map<size_t, FrameMatrix>& frames,
-             eval::SegmentationFoldOutcome& result, std::map<size_t, LabelTrack>& predicted,
-             std::map<size_t, LabelTrack>& top_predicted) {
+// Test frames per training frame under the fold's downsampling (1 without):
+// a training frame is kept with probability min(1, train rate / stream rate)
+// (RandomFrames), a test frame every round(stream rate / test rate)-th
+// (RegularFrames); the rate of the fold's first training trial stands for all.
+double DurationScale(const FoldContext& c) {
+  const DownsamplingOptions& d = c.options.downsampling;
+  if (!(d.train_rate_hz > 0) && !(d.test_rate_hz > 0)) return 1.0;
+  if (c.fold.train.empty()) return 1.0;
+  const std::optional<double> stream = c.data[c.fold.train.front()].primary_stream().rate_hz();
+  if (!stream) return 1.0;  // MakeFoldFrames has refused such a trial.
+  const double train = d.train_rate_hz > 0 ? std::min(d.train_rate_hz, *stream) : *stream;
+  const double test = d.test_rate_hz > 0 ? *stream / static_cast<double>(std::max<int64_t>(
+                                                         1, std::llround(*stream / d.test_rate_hz)))
+                                         : *stream;
+  return test / train;
+}
+
+// The recogniser's options of the fold (levels and seed from the evaluation's;
+// the dwells stretched from the training frames' rate to the test frames').
+HhmmRecognizerOptions HhmmOptionsOf(const FoldContext& c) {
   const auto& o = c.options;
-  const LabelVocabulary& primitives = c.data.vocabulary(c.level);
-  const LabelVocabulary& activities = c.data.vocabulary(o.top_level);
-  std::vector<FrameMatrix> train_x;
-  std::vector<LabelTrack> train_primitives, train_activities;
-  for (size_t i : c.fold.train) {
-    train_x.push_back(frames.at(i));
-    train_primitives.push_back(c.truth(i));
-    train_activities.push_back(c.top_truth(i));
-  }
   HhmmRecognizerOptions options = o.hhmm;
   options.primitive_level = c.level;
   options.activity_level = o.top_level;
   options.seed = o.seed;
   options.reporter = nullptr;
-  if (o.method == "hhmm-svm") options.emission = ParseHhmmEmission("classifier-posterior");
-  auto start = Clock::now();
-  const HhmmRecognizer model = HhmmRecognizer::Fit(train_x, train_primitives, train_activities,
-                                                   primitives, activities, options);
+  options.duration_scale = DurationScale(c);
+  if (o.method == "hhmm-svm") options.emission = ParseHhmmEmission("scaled-posterior");
+  return options;
+}
+
+// Per frame the label of largest posterior marginal (ties: the lowest id):
+// the minimum-expected-frame-error labelling, as ClassifierHmm's kPosterior.
+LabelTrack PosteriorLabels(const FrameMatrix& posteriors) {
+  std::vector<int32_t> labels(static_cast<size_t>(posteriors.rows()));
+  for (Eigen::Index t = 0; t < posteriors.rows(); ++t) {
+    Eigen::Index best = 0;
+    posteriors.row(t).maxCoeff(&best);
+    labels[static_cast<size_t>(t)] = static_cast<int32_t>(best);
+  }
+  return LabelTrack(std::move(labels));
+}
+
+// The HHMM fitted on trials `train` (both levels' labels), decoding trials
+// `test` at both levels by each rule of `decodes` into `predicted[r]` /
+// `top_predicted[r]` (the posterior rule labels each level by its own
+// marginals).
+HhmmRecognizer FitDecodeHhmm(const FoldContext& c, const std::map<size_t, FrameMatrix>& frames,
+                             std::span<const size_t> train, std::span<const size_t> test,
+                             const HhmmRecognizerOptions& options,
+                             std::span<const DecodeRule> decodes,
+                             std::vector<std::map<size_t, LabelTrack>>& predicted,
+                             std::vector<std::map<size_t, LabelTrack>>& top_predicted) {
+  const LabelVocabulary& primitives = c.data.vocabulary(c.level);
+  const LabelVocabulary& activities = c.data.vocabulary(c.options.top_level);
+  std::vector<FrameMatrix> train_x;
+  std::vector<LabelTrack> train_primitives, train_activities;
+  for (size_t i : train) {
+    train_x.push_back(frames.at(i));
+    train_primitives.push_back(c.truth(i));
+    train_activities.push_back(c.top_truth(i));
+  }
+  HhmmRecognizer model = HhmmRecognizer::Fit(train_x, train_primitives, train_activities,
+                                             primitives, activities, options);
+  predicted.resize(decodes.size());
+  top_predicted.resize(decodes.size());
+  for (size_t i : test) {
+    const HhmmDecoding d = model.Decode(View(frames.at(i)));
+    for (size_t r = 0; r < decodes.size(); ++r) {
+      const bool viterbi = decodes[r] == DecodeRule::kViterbi;
+      predicted[r][i] =
+          ToDatasetIds(viterbi ? d.primitives : PosteriorLabels(d.primitive_posteriors),
+                       model.primitive_labels(), primitives);
+      top_predicted[r][i] =
+          ToDatasetIds(viterbi ? d.activities : PosteriorLabels(d.activity_posteriors),
+                       model.activity_labels(), activities);
+    }
+  }
+  return model;
+}
+
+// What hhmm-svm decodes a fold with.
+struct HhmmDecoder {
+  double emission_weight = 1.0;
+  double transition_pseudo_count = 1.0;
+  DecodeRule decode = DecodeRule::kViterbi;
+};
+
+// hhmm-svm: the emission weight, transition pseudo-count and decode rule
+// chosen on the training trials alone, as svm-hmm's decoder
+// (SelectClassifierHmm, whose candidate lists it takes): for every candidate
+// and inner group g, the HHMM fitted on the other groups' trials (their
+// out-of-group classifier posteriors) decodes g's; the candidate of largest
+// pooled frame accuracy + edit score at level L wins (ties keep the earlier).
+HhmmDecoder SelectHhmmDecoder(const FoldContext& c, const std::map<size_t, FrameMatrix>& frames,
+                              const InnerGroups& groups, const HhmmRecognizerOptions& base,
+                              io::Json& table) {
+  const DecoderSelectionOptions& sel = c.options.selection;
+  std::map<int32_t, std::vector<size_t>> by_group;
+  for (size_t i : c.fold.train) by_group[groups.Fold(c.data[i])].push_back(i);
+  io::Json candidates = io::Json::array();
+  double best = -1.0;
+  HhmmDecoder chosen;
+  for (double w : sel.emission_weights) {
+    for (double pc : sel.transition_pseudo_counts) {
+      HhmmRecognizerOptions options = base;
+      options.emission_weight = w;
+      options.transition_pseudo_count = pc;
+      options.duration_scale = 1.0;  // The held-out trials are training frames too.
+      std::vector<std::map<size_t, LabelTrack>> predicted, top;
+      for (const auto& [g, held_out] : by_group) {
+        std::vector<size_t> rest;
+        for (size_t i : c.fold.train) {
+          if (groups.Fold(c.data[i]) != g) rest.push_back(i);
+        }
+        FitDecodeHhmm(c, frames, rest, held_out, options, sel.decodes, predicted, top);
+      }
+      for (size_t r = 0; r < sel.decodes.size(); ++r) {
+        std::vector<eval::TrialPrediction> trials;
+        for (const auto& [i, p] : predicted[r]) {
+          trials.push_back({.id = c.data[i].id, .truth = c.truth(i), .predicted = p});
+        }
+        const eval::SegmentationScores scores =
+            eval::ScoreSegmentation(trials, c.data.vocabulary(c.level));
+        const double score = scores.frame_accuracy + scores.edit_score;
+        candidates.push_back({{"emission_weight", w},
+                              {"decode", DecodeRuleName(sel.decodes[r])},
+                              {"transition_pseudo_count", pc},
+                              {"frame_accuracy", scores.frame_accuracy},
+                              {"edit_score", scores.edit_score},
+                              {"score", score}});
+        if (score > best) {  // strict: ties keep the earlier candidate
+          best = score;
+          chosen = {w, pc, sel.decodes[r]};
+        }
+      }
+    }
+  }
+  table = {{"criterion", "frame_accuracy + edit_score over the inner groups"},
+           {"groups", by_group.size()},
+           {"candidates", std::move(candidates)},
+           {"chosen",
+            {{"emission_weight", chosen.emission_weight},
+             {"decode", DecodeRuleName(chosen.decode)},
+             {"transition_pseudo_count", chosen.transition_pseudo_count}}}};
+  return chosen;
+}
+
+// seed 000: the two-level HHMM trained on the fold's training trials (both
+// levels' labels) and decoding its test trials at both levels.
+void RunHhmm(const FoldContext& c, const std::map<size_t, FrameMatrix>& frames,
+             const HhmmRecognizerOptions& options, DecodeRule decode,
+             eval::SegmentationFoldOutcome& result, std::map<size_t, LabelTrack>& predicted,
+             std::map<size_t, LabelTrack>& top_predicted) {
+  const auto start = Clock::now();
+  std::vector<std::map<size_t, LabelTrack>> p, top;
+  const HhmmRecognizer model = FitDecodeHhmm(c, frames, c.fold.train, c.fold.test, options,
+                                             std::span<const DecodeRule>(&decode, 1), p, top);
+  predicted = std::move(p.front());
+  top_predicted = std::move(top.front());
   result.fold.seconds["hhmm"] = SecondsSince(start);
   result.fold.details["hhmm"] = model.fit_report();
-  start = Clock::now();
-  for (size_t i : c.fold.test) {
-    const HhmmDecoding d = model.Decode(View(frames.at(i)));
-    predicted[i] = ToDatasetIds(d.primitives, model.primitive_labels(), primitives);
-    top_predicted[i] = ToDatasetIds(d.activities, model.activity_labels(), activities);
-  }
-  result.fold.seconds["decode"] = SecondsSince(start);
 }
 
 // The features of the fold's trials (fitted on the training trials only,
@@ -675,10 +803,19 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& context) {
       // seed 000 section 8: the SVM's per-frame decisions are the HHMM's
       // level-1 observations -- on the training trials the inner SVMs' that
       // did not train on them (step 3 above), on the test trials the final SVM's.
-      std::map<size_t, FrameMatrix> decisions;
-      for (size_t i : c.fold.train) decisions.emplace(i, DecisionColumn(*outputs, c.data[i].id));
-      for (size_t i : c.fold.test) decisions.emplace(i, DecisionColumn(*outputs, c.data[i].id));
-      RunHhmm(c, decisions, result, predicted, top_predicted);
+      std::map<size_t, FrameMatrix> posteriors;
+      for (size_t i : c.fold.train) posteriors.emplace(i, PosteriorFrames(*outputs, c.data[i].id));
+      for (size_t i : c.fold.test) posteriors.emplace(i, PosteriorFrames(*outputs, c.data[i].id));
+      HhmmRecognizerOptions options = HhmmOptionsOf(c);
+      HhmmDecoder decoder{options.emission_weight, options.transition_pseudo_count, o.hhmm_decode};
+      if (!o.hhmm_decoder_fixed) {
+        start = Clock::now();
+        decoder = SelectHhmmDecoder(c, posteriors, groups, options, details["hhmm_selection"]);
+        result.fold.seconds["hhmm_selection"] = SecondsSince(start);
+      }
+      options.emission_weight = decoder.emission_weight;
+      options.transition_pseudo_count = decoder.transition_pseudo_count;
+      RunHhmm(c, posteriors, options, decoder.decode, result, predicted, top_predicted);
     } else {
       std::vector<LabelTrack> truth;
       std::vector<FrameClassifierOutput> train_outputs;
@@ -712,7 +849,7 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& context) {
       result.fold.seconds["decode"] = SecondsSince(start);
     }
   } else if (o.method == "hhmm") {
-    RunHhmm(c, x, result, predicted, top_predicted);
+    RunHhmm(c, x, HhmmOptionsOf(c), o.hhmm_decode, result, predicted, top_predicted);
   } else {
     GaussianNetworkOptions network = o.network;
     network.emission = o.method == "gmm-hmm-network" ? GaussianEmissionKind::kMixtureDiagonal
@@ -958,10 +1095,11 @@ io::Json SegmentationOptionsToJson(const SegmentationEvalOptions& o) {
   if (IsTwoLevel(o.method)) {
     const HhmmRecognizerOptions& h = o.hhmm;
     j["top_level"] = o.top_level;
-    j["hhmm"] = {{"emission", o.method == "hhmm-svm" ? std::string("classifier-posterior")
+    j["hhmm"] = {{"emission", o.method == "hhmm-svm" ? std::string("scaled-posterior")
                                                      : HhmmEmissionName(h.emission)},
                  {"shared", h.layout.auto_shared ? io::Json("auto") : io::Json(h.layout.shared)},
                  {"primitive_states", h.layout.primitive_states},
+                 {"fitted_states", h.layout.fitted_states},
                  {"iterations", h.iterations},
                  {"semi_supervised", h.semi_supervised},
                  {"variance_floor", h.variance_floor},
@@ -969,6 +1107,12 @@ io::Json SegmentationOptionsToJson(const SegmentationEvalOptions& o) {
                  {"top_pseudo_count", h.top_pseudo_count},
                  {"symbol_pseudo_count", h.symbol_pseudo_count},
                  {"complete_trials", h.complete_trials}};
+    j["hhmm"]["decode"] = DecodeRuleName(o.hhmm_decode);
+    if (o.method == "hhmm-svm") {
+      j["hhmm"]["decoder"] = o.hhmm_decoder_fixed ? "fixed" : "selected per fold";
+      j["hhmm"]["emission_weight"] = h.emission_weight;
+      j["hhmm"]["probability_floor"] = h.probability_floor;
+    }
   }
   if (o.method == "hmm-network" || o.method == "gmm-hmm-network") {
     const auto& n = o.network;

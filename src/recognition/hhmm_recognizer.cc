@@ -24,6 +24,8 @@
 #include "apprentice/train/initialize.h"
 #include "apprentice/train/restarts.h"
 
+#include "action_grammar.h"
+
 namespace apprentice::recognition {
 
 namespace {
@@ -158,8 +160,49 @@ HhmmEmissionSpec ParseHhmmEmission(const std::string& text) {
   }
   throw InvalidArgument(fmt::format(
       "emission \"{}\", expected gaussian-diag, gaussian-full, gmm-diag:K or gmm-full:K (K "
-      "Gaussians per state, 1 to 1000), categorical, product-categorical or classifier-posterior",
+      "Gaussians per state, 1 to 1000), categorical, product-categorical, classifier-posterior "
+      "or scaled-posterior",
       text));
+}
+
+namespace {
+// A whole number in [1, 1000] spelled exactly (no sign, no spaces).
+std::optional<int> StateCount(std::string_view text) {
+  int n = 0;
+  const auto [at, ec] = std::from_chars(text.data(), text.data() + text.size(), n);
+  if (ec != std::errc() || at != text.data() + text.size() || n < 1 || n > 1000) {
+    return std::nullopt;
+  }
+  return n;
+}
+}  // namespace
+
+void ParsePrimitiveStates(const std::string& text, HhmmLayoutOptions& layout) {
+  const std::string_view t(text);
+  std::optional<int> n;
+  bool fitted = false;
+  if (t == "fitted") {
+    fitted = true;
+    n = 30;
+  } else if (t.starts_with("fitted:")) {
+    fitted = true;
+    n = StateCount(t.substr(7));
+  } else {
+    n = StateCount(t);
+  }
+  if (!n) {
+    throw InvalidArgument(fmt::format(
+        "primitive states {}, expected N (1 to 1000 production states per primitive), fitted "
+        "(chain lengths from the training runs, at most 30) or fitted:N (at most N)",
+        QuoteFound(text)));
+  }
+  layout.primitive_states = *n;
+  layout.fitted_states = fitted;
+}
+
+std::string PrimitiveStatesName(const HhmmLayoutOptions& layout) {
+  return layout.fitted_states ? fmt::format("fitted:{}", layout.primitive_states)
+                              : std::to_string(layout.primitive_states);
 }
 
 std::string HhmmEmissionName(const HhmmEmissionSpec& spec) {
@@ -368,11 +411,12 @@ ModelLabels ModelIdsOf(const HhmmLayout& layout, std::span<const LabelTrack> pri
 }
 
 // The structure of `layout` with uniform parameters (the estimate replaces them).
-models::HhmmStructure UniformStructure(const HhmmLayout& layout, int primitive_states,
+models::HhmmStructure UniformStructure(const HhmmLayout& layout,
+                                       std::span<const int> primitive_states,
                                        bool complete_trials) {
   std::vector<models::HhmmPrimitive> primitives;
-  for (const std::string& name : layout.primitive_names) {
-    primitives.push_back({name, PrimitiveChain(primitive_states)});
+  for (size_t q = 0; q < layout.primitive_names.size(); ++q) {
+    primitives.push_back({layout.primitive_names[q], PrimitiveChain(primitive_states[q])});
   }
   std::vector<models::HhmmActivity> activities;
   for (size_t k = 0; k < layout.activity_names.size(); ++k) {
@@ -419,9 +463,133 @@ std::vector<Run> LabelledRuns(const ModelLabels& ids) {
   return runs;
 }
 
+// The production states of every primitive: primitive_states each, or with
+// fitted_states the chain matched to the primitive's labelled runs (pooled
+// over its parents; a primitive without runs gets the pooled moments, as
+// svm-hmm's actions, docs/recognition.md section 4).
+std::vector<int> PrimitiveStates(const HhmmLayoutOptions& layout,
+                                 const std::vector<std::vector<int64_t>>& run_lengths,
+                                 double scale) {
+  if (!layout.fitted_states) {
+    return std::vector<int>(run_lengths.size(), layout.primitive_states);
+  }
+  std::vector<int64_t> pooled;
+  for (const auto& r : run_lengths) pooled.insert(pooled.end(), r.begin(), r.end());
+  // In decoded frames: a run of L training frames lasts about scale * L.
+  auto scaled = [scale](internal::DurationMoments m) {
+    m.mean *= scale;
+    m.variance *= scale * scale;
+    return m;
+  };
+  const internal::DurationMoments pooled_moments = scaled(internal::Moments(pooled));
+  const DurationOptions fitted{.model = DurationModel::kFitted,
+                               .max_states = layout.primitive_states};
+  std::vector<int> states;
+  for (const auto& r : run_lengths) {
+    const internal::DurationMoments m = r.empty() ? pooled_moments : scaled(internal::Moments(r));
+    states.push_back(internal::MatchDuration(m, fitted).states);
+  }
+  return states;
+}
+
+// Row i's self-transition a stretched to dwell `scale` times as long in
+// expectation, a' = max(0, 1 - (1 - a) / scale) (a geometric dwell of mean
+// 1 / (1 - a) becomes scale / (1 - a)), the row's other entries and its
+// exit scaled by (1 - a') / (1 - a) so the row stays stochastic. A row that
+// never leaves (a = 1) stays.
+void StretchRow(Eigen::MatrixXd& transitions, Eigen::VectorXd& exit, Eigen::Index i, double scale) {
+  const double a = transitions(i, i);
+  if (!(a < 1.0)) return;
+  const double stretched = std::max(0.0, 1.0 - (1.0 - a) / scale);
+  const double factor = (1.0 - stretched) / (1.0 - a);
+  transitions.row(i) *= factor;
+  exit(i) *= factor;
+  transitions(i, i) = stretched;
+}
+
+// The model with every dwell stretched by `scale` (HhmmRecognizerOptions::
+// duration_scale): the self-loops of primitive chains of 2+ states, and the
+// slot self-transitions A^1_k(s, s) of one-state primitives (their duration,
+// seed 000 eq. 5). A slot self-transition of a chain primitive is a new
+// instance, not a dwell, and stays.
+models::HhmmStructure StretchDurations(const models::HhmmStructure& structure, double scale) {
+  std::vector<models::HhmmPrimitive> primitives = structure.primitives();
+  for (auto& p : primitives) {
+    const Eigen::Index n = p.chain.num_states();
+    if (n < 2) continue;
+    Eigen::MatrixXd a = p.chain.transitions();
+    Eigen::VectorXd exit = *p.chain.exit();
+    for (Eigen::Index i = 0; i < n; ++i) StretchRow(a, exit, i, scale);
+    p.chain = models::StateChain(p.chain.initial(), std::move(a), std::move(exit));
+  }
+  std::vector<models::HhmmActivity> activities = structure.activities();
+  for (auto& k : activities) {
+    for (size_t slot = 0; slot < k.slots.size(); ++slot) {
+      const auto& chain = primitives[static_cast<size_t>(k.slots[slot])].chain;
+      if (chain.num_states() == 1) {
+        StretchRow(k.transitions, k.end, static_cast<Eigen::Index>(slot), scale);
+      }
+    }
+  }
+  return models::HhmmStructure(std::move(primitives), std::move(activities), structure.top());
+}
+
+// What the scaled-posterior kind needs beyond the frames: per primitive the
+// classifier's column of its L label, and the class priors.
+struct ClassColumns {
+  std::vector<int32_t> of_primitive;
+  Eigen::VectorXd priors;
+};
+
+template <class E>
+E EmissionStart(std::span<const std::vector<typename E::Sequence>> per_primitive,
+                std::span<const int> states, const train::StartOptions& start,
+                const HhmmLayout& layout, const ClassColumns& classes,
+                const HhmmRecognizerOptions& o) {
+  if constexpr (std::is_same_v<E, models::ScaledPosteriorEmission>) {
+    // The classifier is fixed (seed 000 section 8): every production state of a
+    // primitive stands for its label's class.
+    std::vector<int32_t> state_classes;
+    for (size_t q = 0; q < per_primitive.size(); ++q) {
+      state_classes.insert(state_classes.end(), static_cast<size_t>(states[q]),
+                           classes.of_primitive[q]);
+    }
+    return E(std::move(state_classes), classes.priors, o.emission_weight, o.probability_floor);
+  } else {
+    std::vector<E> parts;
+    for (size_t q = 0; q < per_primitive.size(); ++q) {
+      try {
+        const Eigen::Index n = states[q];
+        // Every run of a primitive may be shorter than its chain (seed 000
+        // section 9.1: training downsampled to 0.5 Hz keeps one frame of a run):
+        // then the uniform segmentation leaves a state without frames, and each
+        // state starts from the primitive's pooled frames instead. The estimate
+        // from labels below gives each state its own part of the runs long
+        // enough to reach it; a state no run reaches keeps the pooled start.
+        bool long_enough = n == 1;
+        for (const auto& run : per_primitive[q]) {
+          long_enough = long_enough || E::SequenceLength(run) >= n;
+        }
+        if (long_enough) {
+          parts.push_back(train::StartModel<E>(per_primitive[q], n, start, 0).emission());
+        } else {
+          const E pooled = train::StartModel<E>(per_primitive[q], 1, start, 0).emission();
+          const std::vector<E> copies(static_cast<size_t>(n), pooled);
+          parts.push_back(Concatenate(std::span<const E>(copies)));
+        }
+      } catch (const InvalidArgument& e) {
+        throw InvalidArgument(
+            fmt::format("primitive \"{}\": {}", layout.primitive_names[q], e.what()));
+      }
+    }
+    return Concatenate(std::span<const E>(parts));
+  }
+}
+
 template <class E>
 std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> features,
                                                 const HhmmLayout& layout, const ModelLabels& ids,
+                                                const ClassColumns& classes,
                                                 const HhmmRecognizerOptions& o) {
   std::vector<Observed<E>> observed;
   for (size_t i = 0; i < features.size(); ++i) {
@@ -469,43 +637,28 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
       t = end;
     }
   }
-  std::vector<E> parts;
+  std::vector<std::vector<int64_t>> run_lengths(num_primitives);
   for (size_t q = 0; q < num_primitives; ++q) {
-    try {
-      const Eigen::Index n = o.layout.primitive_states;
-      // Every run of a primitive may be shorter than its chain (seed 000
-      // section 9.1: training downsampled to 0.5 Hz keeps one frame of a run):
-      // then the uniform segmentation leaves a state without frames, and each
-      // state starts from the primitive's pooled frames instead. The estimate
-      // from labels below gives each state its own part of the runs long
-      // enough to reach it; a state no run reaches keeps the pooled start.
-      bool long_enough = n == 1;
-      for (const auto& run : per_primitive[q]) {
-        long_enough = long_enough || E::SequenceLength(run) >= n;
-      }
-      if (long_enough) {
-        parts.push_back(train::StartModel<E>(per_primitive[q], n, start, 0).emission());
-      } else {
-        const E pooled = train::StartModel<E>(per_primitive[q], 1, start, 0).emission();
-        const std::vector<E> copies(static_cast<size_t>(n), pooled);
-        parts.push_back(Concatenate(std::span<const E>(copies)));
-      }
-    } catch (const InvalidArgument& e) {
-      throw InvalidArgument(
-          fmt::format("primitive \"{}\": {}", layout.primitive_names[q], e.what()));
-    }
+    for (const auto& run : per_primitive[q]) run_lengths[q].push_back(E::SequenceLength(run));
   }
-  const E emission_start = Concatenate(std::span<const E>(parts));
+  const std::vector<int> states = PrimitiveStates(o.layout, run_lengths, o.duration_scale);
+  const E emission_start =
+      EmissionStart<E>(std::span<const std::vector<typename E::Sequence>>(per_primitive), states,
+                       start, layout, classes, o);
   models::EmissionTrainingOptions emission;
   emission.variance_floor = o.variance_floor;
   emission.pseudo_count = o.symbol_pseudo_count;
-  const models::HhmmStructure structure =
-      UniformStructure(layout, o.layout.primitive_states, o.complete_trials);
+  const models::HhmmStructure structure = UniformStructure(layout, states, o.complete_trials);
   models::Hhmm<E> model = train::EstimateHhmmFromLabels<E>(
       structure, estimate, emission_start, emission, o.transition_pseudo_count, o.top_pseudo_count);
   io::Json report;
   report["trials"] = features.size();
   report["labelled_runs"] = runs.size();
+  if (o.layout.fitted_states) {
+    io::Json fitted = io::Json::object();
+    for (size_t q = 0; q < num_primitives; ++q) fitted[layout.primitive_names[q]] = states[q];
+    report["primitive_states"] = std::move(fitted);
+  }
   if (o.iterations > 0) {
     std::vector<train::HhmmSequence<E>> sequences;
     for (size_t i = 0; i < observed.size(); ++i) {
@@ -530,10 +683,61 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
                     {"log_likelihoods", std::move(trace)}};
     model = std::move(r.model);
   }
+  if (o.duration_scale != 1.0) {
+    model =
+        models::Hhmm<E>(StretchDurations(model.structure(), o.duration_scale), model.emission());
+    report["duration_scale"] = o.duration_scale;
+  }
   models::HhmmNames names{o.primitive_level, o.activity_level, layout.primitive_labels};
   auto state = StateOf(models::ToHhmmParameters(models::AnyHhmm(std::move(model)), names));
   state->report = std::move(report);
   return state;
+}
+
+// The classifier's columns are the labels of L in vocabulary order; the
+// priors are the labelled training frames' class frequencies (Bourlard &
+// Morgan 1994), plus the symbol pseudo-count.
+ClassColumns ScaledPosteriorColumns(std::span<const FrameMatrix> features,
+                                    std::span<const LabelTrack> primitives,
+                                    const LabelVocabulary& vocabulary, const HhmmLayout& layout,
+                                    const HhmmRecognizerOptions& o) {
+  const Eigen::Index c = vocabulary.size();
+  for (size_t i = 0; i < features.size(); ++i) {
+    if (features[i].cols() != c) {
+      throw InvalidArgument(fmt::format(
+          "trial {} has {} columns, expected {} (one class posterior per label of level {} for "
+          "scaled-posterior)",
+          i, features[i].cols(), c, QuoteFound(o.primitive_level)));
+    }
+  }
+  if (!(o.emission_weight > 0.0) || !std::isfinite(o.emission_weight)) {
+    throw InvalidArgument(
+        fmt::format("emission weight {}, expected a finite number > 0", o.emission_weight));
+  }
+  if (!(o.probability_floor >= 0.0 && o.probability_floor < 1.0)) {
+    throw InvalidArgument(
+        fmt::format("probability floor {}, expected a number in [0, 1)", o.probability_floor));
+  }
+  ClassColumns out;
+  for (const std::string& label : layout.primitive_labels) {
+    out.of_primitive.push_back(vocabulary.Id(label));
+  }
+  out.priors = Eigen::VectorXd::Constant(c, o.symbol_pseudo_count);
+  for (const LabelTrack& track : primitives) {
+    for (int64_t t = 0; t < track.num_frames(); ++t) {
+      if (track[t] != kUnlabelled) out.priors(track[t]) += 1.0;
+    }
+  }
+  for (Eigen::Index k = 0; k < c; ++k) {
+    if (!(out.priors(k) > 0.0)) {
+      throw InvalidArgument(fmt::format(
+          "label {} of level {} labels no training frame, expected some for its class prior (or "
+          "a symbol pseudo-count > 0)",
+          QuoteFound(vocabulary.Name(static_cast<int32_t>(k))), QuoteFound(o.primitive_level)));
+    }
+  }
+  out.priors /= out.priors.sum();
+  return out;
 }
 
 }  // namespace
@@ -550,6 +754,10 @@ HhmmRecognizer HhmmRecognizer::Fit(std::span<const FrameMatrix> features,
   }
   if (options.iterations < 0) {
     throw InvalidArgument(fmt::format("{} EM iterations, expected 0 or more", options.iterations));
+  }
+  if (!(options.duration_scale > 0) || !std::isfinite(options.duration_scale)) {
+    throw InvalidArgument(
+        fmt::format("duration scale {}, expected a finite number > 0", options.duration_scale));
   }
   if (!(options.variance_floor > 0) || !std::isfinite(options.variance_floor)) {
     throw InvalidArgument(
@@ -573,9 +781,13 @@ HhmmRecognizer HhmmRecognizer::Fit(std::span<const FrameMatrix> features,
                                                  activity_vocabulary, options.layout);
   const ModelLabels ids =
       ModelIdsOf(layout, primitives, activities, primitive_vocabulary, activity_vocabulary);
+  ClassColumns classes;
+  if (options.emission.kind == models::EmissionKindIndexOf<models::ScaledPosteriorEmission>()) {
+    classes = ScaledPosteriorColumns(features, primitives, primitive_vocabulary, layout, options);
+  }
   return HhmmRecognizer(
       models::WithEmissionType(options.emission.kind, [&]<class E>(std::type_identity<E>) {
-        return std::shared_ptr<const State>(FitTyped<E>(features, layout, ids, options));
+        return std::shared_ptr<const State>(FitTyped<E>(features, layout, ids, classes, options));
       }));
 }
 

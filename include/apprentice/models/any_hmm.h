@@ -28,18 +28,19 @@
 namespace apprentice::models {
 
 /// One engine model of any emission kind.
-using AnyHmm =
-    std::variant<Hmm<CategoricalEmission>, Hmm<GaussianDiagEmission>, Hmm<GaussianFullEmission>,
-                 Hmm<GaussianMixtureDiagEmission>, Hmm<GaussianMixtureFullEmission>,
-                 Hmm<ProductCategoricalEmission>, Hmm<ClassifierPosteriorEmission>>;
+using AnyHmm = std::variant<Hmm<CategoricalEmission>, Hmm<GaussianDiagEmission>,
+                            Hmm<GaussianFullEmission>, Hmm<GaussianMixtureDiagEmission>,
+                            Hmm<GaussianMixtureFullEmission>, Hmm<ProductCategoricalEmission>,
+                            Hmm<ClassifierPosteriorEmission>, Hmm<ScaledPosteriorEmission>>;
 static_assert(std::variant_size_v<AnyHmm> == std::variant_size_v<EmissionParameters>);
 
 /// The engine emission of any kind, in the same order (the emissions of
 /// AnyHmm's alternatives), for models that hold an emission without a plain
 /// chain (models/any_hhmm.h).
-using AnyEmission = std::variant<CategoricalEmission, GaussianDiagEmission, GaussianFullEmission,
-                                 GaussianMixtureDiagEmission, GaussianMixtureFullEmission,
-                                 ProductCategoricalEmission, ClassifierPosteriorEmission>;
+using AnyEmission =
+    std::variant<CategoricalEmission, GaussianDiagEmission, GaussianFullEmission,
+                 GaussianMixtureDiagEmission, GaussianMixtureFullEmission,
+                 ProductCategoricalEmission, ClassifierPosteriorEmission, ScaledPosteriorEmission>;
 static_assert(std::variant_size_v<AnyEmission> == std::variant_size_v<EmissionParameters>);
 
 /// The engine emission of emission parameters.

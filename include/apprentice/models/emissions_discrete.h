@@ -144,7 +144,7 @@ class ClassifierPosteriorEmission {
 /// primitives of a left-to-right path). A sequence is T x C posteriors
 /// q_t(c) = P(class c | x_t) from the classifier, and
 ///
-///   log p(x_t | i) := log q_t(class(i)) - log prior(class(i)),
+///   log p(x_t | i) := w (log max(q_t(class(i)), floor) - log prior(class(i))),
 ///
 /// because p(x_t | c) = q_t(c) p(x_t) / P(c): the result is the likelihood up
 /// to the factor p(x_t), which is the same for every state of frame t. A
@@ -153,20 +153,27 @@ class ClassifierPosteriorEmission {
 /// likelihoods of different sequences are comparable only for the same
 /// frames. `priors` are the class frequencies of the classifier's training
 /// data. A frame containing NaN is missing (likelihood 1); q_t(c) = 0 gives
-/// -inf for the states of class c. The classifier is fixed: Maximize returns
-/// the emission unchanged.
+/// -inf for the states of class c unless `floor` > 0 raises it (so one
+/// overconfident 0 cannot make a sequence impossible). The weight w > 0 is the
+/// emission weight of hybrid decoders (w < 1 flattens the classifier against
+/// the durations and the grammar; docs/results.md section 1 measures it). The
+/// classifier is fixed: Maximize returns the emission unchanged.
 class ScaledPosteriorEmission {
  public:
   using Sequence = ConstFramesView;
 
-  /// @throws InvalidArgument unless state_classes has N >= 1 entries in [0, C)
-  ///   and priors has C >= 1 entries in (0, 1] summing to 1 (within 1e-9).
-  ScaledPosteriorEmission(std::vector<int32_t> state_classes, Eigen::VectorXd priors);
+  /// @throws InvalidArgument unless state_classes has N >= 1 entries in [0, C),
+  ///   priors has C >= 1 entries in (0, 1] summing to 1 (within 1e-9), the
+  ///   weight is finite and > 0 and the floor in [0, 1).
+  ScaledPosteriorEmission(std::vector<int32_t> state_classes, Eigen::VectorXd priors,
+                          double weight = 1.0, double floor = 0.0);
 
   Eigen::Index num_states() const { return static_cast<Eigen::Index>(state_classes_.size()); }
   Eigen::Index num_classes() const { return priors_.size(); }
   const std::vector<int32_t>& state_classes() const { return state_classes_; }
   const Eigen::VectorXd& priors() const { return priors_; }
+  double weight() const { return weight_; }
+  double floor() const { return floor_; }
   static Eigen::Index SequenceLength(const Sequence& x) { return x.rows(); }
 
   /// @throws InvalidArgument if x has another number of columns than C or a
@@ -194,6 +201,8 @@ class ScaledPosteriorEmission {
  private:
   std::vector<int32_t> state_classes_;
   Eigen::VectorXd priors_;
+  double weight_ = 1.0;
+  double floor_ = 0.0;
   Eigen::VectorXd log_priors_;  // per state: log prior(class(i))
 };
 

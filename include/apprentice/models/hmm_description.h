@@ -28,9 +28,9 @@
 namespace apprentice::models {
 
 /// The file's names of the emission kinds, by EmissionParameters index.
-inline constexpr std::array<std::string_view, 7> kEmissionKindNames = {
-    "categorical", "gaussian-diag",       "gaussian-full",       "gmm-diag",
-    "gmm-full",    "product-categorical", "classifier-posterior"};
+inline constexpr std::array<std::string_view, 8> kEmissionKindNames = {
+    "categorical", "gaussian-diag",       "gaussian-full",        "gmm-diag",
+    "gmm-full",    "product-categorical", "classifier-posterior", "scaled-posterior"};
 static_assert(kEmissionKindNames.size() == std::variant_size_v<EmissionParameters>);
 
 namespace detail {
@@ -143,6 +143,18 @@ void Describe(A& a, ClassifierPosteriorEmissionParameters& e, Eigen::Index n) {
   a.Flag("trainable", e.trainable);
   a.Matrix("confusion", e.confusion,
            {.what = "confusion", .rows = n, .cols = c, .sum_tolerance = kStochasticTolerance});
+}
+
+template <class A>
+void Describe(A& a, ScaledPosteriorEmissionParameters& e, Eigen::Index n) {
+  int c = static_cast<int>(e.priors.size());
+  a.Count("classes", c, 1, 1 << 24);
+  a.Integers("state_classes", e.state_classes, static_cast<size_t>(n), 0, c - 1);
+  a.Vector("priors", e.priors,
+           {.what = "priors", .size = c, .positive = true, .sum_tolerance = kStochasticTolerance});
+  a.Number("weight", e.weight, {.lo = 0.0, .text = "a finite number > 0"});
+  a.Number("floor", e.floor,
+           {.lo = 0.0, .hi = 1.0, .lo_open = false, .text = "a number in [0, 1)"});
 }
 
 /// The "emission" object: "type", then the members of that kind.

@@ -65,6 +65,16 @@ struct ClassifierPosteriorEmissionParameters {
   bool trainable = false;     ///< false = fixed under Baum-Welch.
 };
 
+/// The hybrid HMM/ANN scaled likelihood over a frame classifier's class
+/// posteriors ("scaled-posterior", models::ScaledPosteriorEmission):
+/// log p(x_t | i) = weight (log max(q_t(class(i)), floor) - log prior(class(i))).
+struct ScaledPosteriorEmissionParameters {
+  std::vector<int> state_classes;  ///< N: the class each state stands for, in [0, C).
+  Eigen::VectorXd priors;          ///< C: the classes' training frequencies, summing to 1.
+  double weight = 1.0;             ///< > 0.
+  double floor = 0.0;              ///< In [0, 1).
+};
+
 /// Emission parameters of the kinds a model file can hold. A variant because
 /// this is a file-format edge; the engine is generic over emission types.
 /// New kinds are appended (the indices of the existing ones never change).
@@ -72,11 +82,11 @@ using EmissionParameters =
     std::variant<CategoricalEmissionParameters, GaussianDiagEmissionParameters,
                  GaussianFullEmissionParameters, GaussianMixtureDiagEmissionParameters,
                  GaussianMixtureFullEmissionParameters, ProductCategoricalEmissionParameters,
-                 ClassifierPosteriorEmissionParameters>;
+                 ClassifierPosteriorEmissionParameters, ScaledPosteriorEmissionParameters>;
 
 /// The file's name of the emission kind: "categorical", "gaussian-diag",
-/// "gaussian-full", "gmm-diag", "gmm-full", "product-categorical" or
-/// "classifier-posterior".
+/// "gaussian-full", "gmm-diag", "gmm-full", "product-categorical",
+/// "classifier-posterior" or "scaled-posterior".
 std::string EmissionTypeName(const EmissionParameters& emission);
 /// The name of alternative `index` of EmissionParameters. @pre index < its size.
 std::string EmissionKindName(size_t index);

@@ -165,6 +165,14 @@ struct SegmentationEvalOptions {
   /// hhmm / hhmm-svm (hhmm-svm always uses classifier-posterior emissions; the
   /// levels, seed and reporter are set from the options above).
   HhmmRecognizerOptions hhmm;
+  /// hhmm, and hhmm-svm with hhmm_decoder_fixed: how a trial's frames are
+  /// labelled (the posterior rule labels each level by its own marginals).
+  DecodeRule hhmm_decode = DecodeRule::kViterbi;
+  /// hhmm-svm: false = the scaled-posterior emission weight, the transition
+  /// pseudo-count and the decode rule chosen per fold among `selection`'s
+  /// candidates on the training trials alone (as the bare svm-hmm's decoder);
+  /// true = hhmm.emission_weight, hhmm.transition_pseudo_count and hhmm_decode.
+  bool hhmm_decoder_fixed = false;
   DownsamplingOptions downsampling;
   uint64_t seed = 0;             ///< kfold shuffles, SVM Platt folds, HMM initialisation.
   int threads = 0;               ///< Folds in parallel; 0 = OpenMP's default.

@@ -29,7 +29,9 @@
 /// are; the discrete kinds read whole numbers >= 0 (NaN = missing): one column
 /// of symbols ("categorical"), of classes ("classifier-posterior", e.g. a frame
 /// classifier's decisions, for the hybrid of seed 000 section 8) or one
-/// channel per column ("product-categorical").
+/// channel per column ("product-categorical"); "scaled-posterior" reads a
+/// frame classifier's class posteriors, one column per label of L (the
+/// primitive vocabulary's order), NaN = missing.
 
 #include <cstddef>
 #include <cstdint>
@@ -55,7 +57,8 @@ struct HhmmEmissionSpec {
 };
 
 /// "gaussian-diag", "gaussian-full", "gmm-diag:K", "gmm-full:K" (K in [1,
-/// 1000]), "categorical", "product-categorical" or "classifier-posterior".
+/// 1000]), "categorical", "product-categorical", "classifier-posterior" or
+/// "scaled-posterior".
 /// @throws InvalidArgument naming the accepted forms.
 HhmmEmissionSpec ParseHhmmEmission(const std::string& text);
 /// The text ParseHhmmEmission reads back ("gmm-diag:3").
@@ -70,8 +73,23 @@ struct HhmmLayoutOptions {
   /// Production states of every primitive: 1 = the seed's form (eq. 5); N > 1
   /// a left-to-right sub-chain (self-loops, one step forward, exit from every
   /// state: small from the inner ones, so a short run stays possible).
+  /// With `fitted_states` the most states a primitive gets.
   int primitive_states = 1;
+  /// true: per primitive the chain length matched to the mean m and variance v
+  /// of its labelled training runs, round(m^2 / (m + v)) states (the sum of n
+  /// geometric durations, a negative binomial: svm-hmm's fitted durations,
+  /// docs/recognition.md section 4), at most `primitive_states` and at most
+  /// floor(0.9 m), at least 1; the estimate from labels then gives each state
+  /// the self-loop 1 - n / m that matches the mean.
+  bool fitted_states = false;
 };
+
+/// `--primitive-states`: "N" (1 to 1000 states per primitive), "fitted"
+/// (fitted_states, at most 30) or "fitted:N" (at most N).
+/// @throws InvalidArgument naming the accepted forms.
+void ParsePrimitiveStates(const std::string& text, HhmmLayoutOptions& layout);
+/// The text ParsePrimitiveStates reads back ("5", "fitted:30").
+std::string PrimitiveStatesName(const HhmmLayoutOptions& layout);
 
 /// `--shared`: "auto" (auto_shared), "none" (no label shared) or labels
 /// separated by ',' (exactly those shared).
@@ -115,6 +133,15 @@ struct HhmmRecognizerOptions {
   /// state (a stream), the top level has none.
   bool complete_trials = true;
   double tolerance = 1e-6;  ///< EM stops when it gains less than this relative amount.
+  /// Decoded frames per training frame (> 0; 1 = the same rate). Training
+  /// frames that are a random subset of a recording (seed 000 section 9.1,
+  /// frames removed) shorten every run, so a model decoding at another rate
+  /// has every dwell stretched by this factor after training: each self-loop
+  /// a of a primitive chain (2+ states), and each slot self-transition of a
+  /// one-state primitive, becomes max(0, 1 - (1 - a) / scale), the rest of
+  /// its row scaled to stay stochastic; fitted chain lengths match the runs'
+  /// durations times the scale.
+  double duration_scale = 1.0;
   double variance_floor = 1e-3;
   double transition_pseudo_count = 1.0;  ///< Added to every allowed transition count.
   /// The top level's pseudo-count: 0 = pi^2, A^2 and the end from the
@@ -125,8 +152,15 @@ struct HhmmRecognizerOptions {
   /// gestures fitted the other task's better (task frame accuracy 86 % at
   /// LOUO against 98 % of whole trials recognised).
   double top_pseudo_count = 0.0;
-  double symbol_pseudo_count = 1.0;  ///< Added to every categorical count.
-  uint64_t seed = 0;                 ///< Of the mixtures' k-means++ starts.
+  double symbol_pseudo_count = 1.0;  ///< Added to every categorical count (and class prior).
+  /// scaled-posterior only (the hybrid of seed 000 section 8 over a frame
+  /// classifier's class posteriors, one column per label of L in vocabulary
+  /// order): the emission weight w > 0 and the floor of a posterior
+  /// (models::ScaledPosteriorEmission); the class priors are the labelled
+  /// training frames' frequencies plus symbol_pseudo_count.
+  double emission_weight = 1.0;
+  double probability_floor = 1e-6;
+  uint64_t seed = 0;  ///< Of the mixtures' k-means++ starts.
   Reporter* reporter = nullptr;
 };
 
