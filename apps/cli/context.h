@@ -22,6 +22,10 @@ struct Context {
 /// Writes `json` to `path` atomically, or to stdout when `path` is "-".
 void WriteJsonOutput(const std::string& path, const io::Json& json);
 
+/// Checks a --primitive-states value with recognition::ParsePrimitiveStates
+/// at parse time (a usage error naming the option, before any work).
+CLI::Validator PrimitiveStatesValidator();
+
 void AddDatasetCommands(CLI::App& app, Context& context);
 void AddModelCommands(CLI::App& app, Context& context);
 void AddHmmCommands(CLI::App& app, Context& context);

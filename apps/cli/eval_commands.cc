@@ -211,7 +211,8 @@ Examples:
   cmd->add_option("--primitive-states", o->primitive_states,
                   "hhmm, hhmm-svm: production states per primitive: N (1 = seed 000; N > 1 a "
                   "left-to-right sub-chain), or fitted[:N] (per primitive from its training "
-                  "runs' durations, at most N = 30); default 1 for hhmm, fitted for hhmm-svm");
+                  "runs' durations, at most N = 30); default 1 for hhmm, fitted for hhmm-svm")
+      ->check(PrimitiveStatesValidator());
   cmd->add_option("--train-rate", o->train_rate,
                   "Missing data (seed 000 §9.1): training trials keep random frames at about "
                   "this rate in Hz, at least one per label run (0 = all)")

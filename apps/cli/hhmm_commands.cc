@@ -37,8 +37,10 @@ struct FitSettings {
   bool semi_supervised = false;
   bool cut_off = false;
   int iterations = 0;
-  int primitive_states = 1;
+  std::string primitive_states = "1";
   double variance_floor = 1e-3;
+  double emission_weight = 1.0;
+  double probability_floor = 1e-6;
   double transition_pseudo_count = 1.0;
   uint64_t seed = 0;
 };
@@ -47,10 +49,28 @@ struct ApplySettings {
   std::string data, model, stream, out, json;
 };
 
+}  // namespace
+
+CLI::Validator PrimitiveStatesValidator() {
+  return CLI::Validator(
+      [](const std::string& value) {
+        try {
+          recognition::HhmmLayoutOptions layout;
+          recognition::ParsePrimitiveStates(value, layout);
+          return std::string();
+        } catch (const InvalidArgument& e) {
+          return std::string(e.what());
+        }
+      },
+      "N|fitted[:N]");
+}
+
+namespace {
+
 // --shared auto | none | G1,G11: the labels tied across activities.
 recognition::HhmmLayoutOptions LayoutOf(const FitSettings& s) {
   recognition::HhmmLayoutOptions layout = recognition::ParseSharedPrimitives(s.shared);
-  layout.primitive_states = s.primitive_states;
+  recognition::ParsePrimitiveStates(s.primitive_states, layout);
   return layout;
 }
 
@@ -89,6 +109,8 @@ void RunFit(const FitSettings& s, Context& context) {
   options.complete_trials = !s.cut_off;
   options.variance_floor = s.variance_floor;
   options.transition_pseudo_count = s.transition_pseudo_count;
+  options.emission_weight = s.emission_weight;
+  options.probability_floor = s.probability_floor;
   options.seed = s.seed;
   options.reporter = context.reporter;
   if (s.level == s.top_level) {
@@ -248,7 +270,8 @@ Examples:
       ->capture_default_str();
   fit->add_option("--emission", o->emission,
                   "gaussian-diag, gaussian-full, gmm-diag:K, gmm-full:K, categorical, "
-                  "product-categorical or classifier-posterior")
+                  "product-categorical, classifier-posterior (one column of classes) or "
+                  "scaled-posterior (one column of class posteriors per label of --level)")
       ->capture_default_str();
   fit->add_option("--iterations", o->iterations,
                   "EM updates after the estimate from labels (0 = the estimate only)")
@@ -260,9 +283,19 @@ Examples:
                 "Trials may stop in any state (streams): no end probabilities at the top level "
                 "(default: every trial is a whole demonstration and ends where an activity ends)");
   fit->add_option("--primitive-states", o->primitive_states,
-                  "Production states per primitive (1 = the seed's form; N > 1 a left-to-right "
-                  "sub-chain)")
-      ->check(CLI::Range(1, 1000))
+                  "Production states per primitive: N (1 = the seed's form; N > 1 a "
+                  "left-to-right sub-chain), or fitted[:N] (per primitive from its labelled "
+                  "runs' mean and variance, at most N = 30)")
+      ->check(PrimitiveStatesValidator())
+      ->capture_default_str();
+  fit->add_option("--emission-weight", o->emission_weight,
+                  "scaled-posterior: exponent on the scaled likelihoods (< 1 trusts the "
+                  "durations and the grammar more)")
+      ->check(CLI::Range(1e-9, 1e9))
+      ->capture_default_str();
+  fit->add_option("--probability-floor", o->probability_floor,
+                  "scaled-posterior: posteriors below it are raised to it")
+      ->check(CLI::Range(0.0, 0.999999))
       ->capture_default_str();
   fit->add_option("--variance-floor", o->variance_floor, "Smallest Gaussian variance")
       ->check(CLI::PositiveNumber)

@@ -663,6 +663,17 @@ HhmmDecoder SelectHhmmDecoder(const FoldContext& c, const std::map<size_t, Frame
   const DecoderSelectionOptions& sel = c.options.selection;
   std::map<int32_t, std::vector<size_t>> by_group;
   for (size_t i : c.fold.train) by_group[groups.Fold(c.data[i])].push_back(i);
+  if (by_group.size() < 2) {
+    throw InvalidArgument(fmt::format(
+        "hhmm-svm decoder selection: expected training trials of at least 2 inner groups, found "
+        "{} (--emission-weight fixes the decoder instead)",
+        by_group.size()));
+  }
+  if (sel.emission_weights.empty() || sel.decodes.empty() || sel.transition_pseudo_counts.empty()) {
+    throw InvalidArgument(
+        "hhmm-svm decoder selection: expected at least one emission weight, decode rule and "
+        "transition pseudo-count");
+  }
   io::Json candidates = io::Json::array();
   double best = -1.0;
   HhmmDecoder chosen;

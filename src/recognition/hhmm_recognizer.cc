@@ -728,8 +728,14 @@ ClassColumns ScaledPosteriorColumns(std::span<const FrameMatrix> features,
       if (track[t] != kUnlabelled) out.priors(track[t]) += 1.0;
     }
   }
+  const std::set<int32_t> used(out.of_primitive.begin(), out.of_primitive.end());
   for (Eigen::Index k = 0; k < c; ++k) {
-    if (!(out.priors(k) > 0.0)) {
+    if (!(out.priors(k) > 0.0) && !used.contains(static_cast<int32_t>(k))) {
+      // No production state reads this class's prior; a positive placeholder
+      // keeps the priors a distribution (a common factor of the others, which
+      // cancels per frame).
+      out.priors(k) = 1.0;
+    } else if (!(out.priors(k) > 0.0)) {
       throw InvalidArgument(fmt::format(
           "label {} of level {} labels no training frame, expected some for its class prior (or "
           "a symbol pseudo-count > 0)",

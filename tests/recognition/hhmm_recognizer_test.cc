@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/models/hmm_parameters.h"
 
 namespace apprentice::recognition {
 namespace {
@@ -257,6 +258,196 @@ TEST(HhmmRecognizerTest, RefusesMismatchedInput) {
   EXPECT_THAT(InvalidArgumentMessage(
                   [&] { HhmmRecognizer::Fit(d.frames, d.primitives, d.activities, kL, kT, o); }),
               HasSubstr("-1 EM iterations"));
+}
+
+// ---------------------------------------------------------------------------
+// Fitted chains, the scaled-posterior hybrid, stretched dwells.
+
+TEST(HhmmPrimitiveStatesTest, ParsesCountsAndFittedForms) {
+  HhmmLayoutOptions l;
+  ParsePrimitiveStates("5", l);
+  EXPECT_EQ(l.primitive_states, 5);
+  EXPECT_FALSE(l.fitted_states);
+  EXPECT_EQ(PrimitiveStatesName(l), "5");
+  ParsePrimitiveStates("fitted", l);
+  EXPECT_EQ(l.primitive_states, 30);
+  EXPECT_TRUE(l.fitted_states);
+  EXPECT_EQ(PrimitiveStatesName(l), "fitted:30");
+  ParsePrimitiveStates("fitted:7", l);
+  EXPECT_EQ(l.primitive_states, 7);
+  EXPECT_TRUE(l.fitted_states);
+  for (const char* bad : {"0", "1001", "-1", "fitted:", "fitted:0", "fitted:x", "3 ", "", "fit"}) {
+    EXPECT_THAT(InvalidArgumentMessage([&] { ParsePrimitiveStates(bad, l); }),
+                HasSubstr("expected N (1 to 1000 production states per primitive), fitted"))
+        << bad;
+  }
+}
+
+// Trials of one activity "pour" = grasp (runs of exactly 20 frames) then tilt
+// (runs of 5 or 15 frames: mean 10, variance 25), 2-D frames as Synthetic's.
+Trials DurationTrials(int count) {
+  Trials out;
+  std::mt19937_64 g(11);
+  for (int i = 0; i < count; ++i) {
+    Runs r;
+    r.runs.emplace_back("grasp", "pour", 20);
+    r.runs.emplace_back("tilt", "pour", i % 2 == 0 ? 5 : 15);
+    auto [l, t] = Tracks(r);
+    FrameMatrix x(l.num_frames(), 2);
+    for (int64_t f = 0; f < l.num_frames(); ++f) {
+      x(f, 0) = (l[f] == kL.Id("grasp") ? 4.0 : 0.0) + Uniform(g) - 0.5;
+      x(f, 1) = Uniform(g) - 0.5;
+    }
+    out.frames.push_back(std::move(x));
+    out.primitives.push_back(std::move(l));
+    out.activities.push_back(std::move(t));
+  }
+  return out;
+}
+
+TEST(HhmmRecognizerTest, FittedChainsMatchTheRunsMoments) {
+  const Trials d = DurationTrials(6);
+  HhmmRecognizerOptions o;
+  ParsePrimitiveStates("fitted", o.layout);
+  const HhmmRecognizer r = HhmmRecognizer::Fit(d.frames, d.primitives, d.activities, kL, kT, o);
+  // grasp: mean 20, variance 0 -> round(400 / 20) = 20, capped at floor(0.9 * 20) = 18;
+  // tilt: mean 10, variance 25 -> round(100 / 35) = 3.
+  EXPECT_EQ(r.fit_report()["primitive_states"]["grasp"], 18);
+  EXPECT_EQ(r.fit_report()["primitive_states"]["tilt"], 3);
+  ASSERT_EQ(r.parameters().primitives.size(), 2u);
+  EXPECT_EQ(r.parameters().primitives[0].num_states(), 18);
+  EXPECT_EQ(r.parameters().primitives[1].num_states(), 3);
+  // The cap applies too.
+  ParsePrimitiveStates("fitted:2", o.layout);
+  const HhmmRecognizer capped =
+      HhmmRecognizer::Fit(d.frames, d.primitives, d.activities, kL, kT, o);
+  EXPECT_EQ(capped.parameters().primitives[0].num_states(), 2);
+  EXPECT_EQ(capped.parameters().primitives[1].num_states(), 2);
+}
+
+// The frames of `d` as the class posteriors of a classifier that is right
+// with probability `p` (the rest spread evenly), one column per label of kL.
+std::vector<FrameMatrix> Posteriors(const Trials& d, double p) {
+  std::vector<FrameMatrix> out;
+  const auto c = static_cast<Eigen::Index>(kL.size());
+  for (const LabelTrack& l : d.primitives) {
+    FrameMatrix q =
+        FrameMatrix::Constant(l.num_frames(), c, (1.0 - p) / static_cast<double>(c - 1));
+    for (int64_t t = 0; t < l.num_frames(); ++t) q(t, l[t]) = p;
+    out.push_back(std::move(q));
+  }
+  return out;
+}
+
+TEST(HhmmRecognizerTest, ScaledPosteriorIsTheFixedClassifierWithPriorsFromTheLabels) {
+  const Trials d = Synthetic(6, 8);
+  const std::vector<FrameMatrix> q = Posteriors(d, 0.7);
+  HhmmRecognizerOptions o;
+  o.emission = ParseHhmmEmission("scaled-posterior");
+  o.emission_weight = 0.5;
+  o.probability_floor = 1e-4;
+  o.symbol_pseudo_count = 0.0;
+  ParsePrimitiveStates("fitted:3", o.layout);
+  const HhmmRecognizer r = HhmmRecognizer::Fit(q, d.primitives, d.activities, kL, kT, o);
+  const auto& e = std::get<models::ScaledPosteriorEmissionParameters>(r.parameters().emission);
+  EXPECT_EQ(e.weight, 0.5);
+  EXPECT_EQ(e.floor, 1e-4);
+  // Priors: the labelled frames' class frequencies; "reach" labels no frame
+  // and no primitive stands for it: a placeholder count of 1.
+  Eigen::VectorXd counts = Eigen::VectorXd::Zero(kL.size());
+  counts(kL.Id("reach")) = 1.0;
+  for (const LabelTrack& l : d.primitives) {
+    for (int64_t t = 0; t < l.num_frames(); ++t) counts(l[t]) += 1.0;
+  }
+  EXPECT_TRUE(e.priors.isApprox(counts / counts.sum(), 1e-12));
+  // Every production state of a primitive stands for its label's column.
+  size_t state = 0;
+  for (const auto& p : r.parameters().primitives) {
+    for (Eigen::Index k = 0; k < p.num_states(); ++k, ++state) {
+      EXPECT_EQ(e.state_classes[state], kL.Id(p.label)) << p.name;
+    }
+  }
+  EXPECT_EQ(state, e.state_classes.size());
+  // A 70 %-right classifier through the grammar and durations decodes held-out trials.
+  const Trials test = Synthetic(3, 9);
+  const std::vector<FrameMatrix> tq = Posteriors(test, 0.7);
+  for (size_t i = 0; i < tq.size(); ++i) {
+    const HhmmDecoding out = r.Decode(ConstFramesView(tq[i].data(), tq[i].rows(), tq[i].cols()));
+    EXPECT_GE(Agreement(out.primitives, r.primitive_labels(), test.primitives[i], kL), 0.95);
+    EXPECT_GE(Agreement(out.activities, r.activity_labels(), test.activities[i], kT), 0.95);
+  }
+  // One column per label of L, or a clear refusal.
+  const std::vector<FrameMatrix> narrow{FrameMatrix::Constant(4, 3, 1.0 / 3)};
+  auto first4 = [](const LabelTrack& l) {
+    return LabelTrack(std::vector<int32_t>(l.labels().begin(), l.labels().begin() + 4));
+  };
+  const std::vector<LabelTrack> p4{first4(d.primitives[0])}, a4{first4(d.activities[0])};
+  EXPECT_THAT(InvalidArgumentMessage([&] { HhmmRecognizer::Fit(narrow, p4, a4, kL, kT, o); }),
+              HasSubstr("trial 0 has 3 columns, expected 5 (one class posterior per label"));
+  o.emission_weight = 0.0;
+  EXPECT_THAT(InvalidArgumentMessage(
+                  [&] { HhmmRecognizer::Fit(q, d.primitives, d.activities, kL, kT, o); }),
+              HasSubstr("emission weight 0, expected a finite number > 0"));
+}
+
+TEST(HhmmRecognizerTest, DurationScaleStretchesEveryDwell) {
+  const Trials d = Synthetic(6, 10);
+  for (const char* states : {"1", "3"}) {
+    HhmmRecognizerOptions o;
+    ParsePrimitiveStates(states, o.layout);
+    const HhmmRecognizer base =
+        HhmmRecognizer::Fit(d.frames, d.primitives, d.activities, kL, kT, o);
+    o.duration_scale = 4.0;
+    const HhmmRecognizer stretched =
+        HhmmRecognizer::Fit(d.frames, d.primitives, d.activities, kL, kT, o);
+    EXPECT_EQ(stretched.fit_report()["duration_scale"], 4.0);
+    const auto& b = base.parameters();
+    const auto& s = stretched.parameters();
+    auto check_row = [](const Eigen::MatrixXd& a0, const Eigen::VectorXd& e0,
+                        const Eigen::MatrixXd& a1, const Eigen::VectorXd& e1, Eigen::Index i) {
+      const double a = a0(i, i);
+      const double want = std::max(0.0, 1.0 - (1.0 - a) / 4.0);
+      EXPECT_NEAR(a1(i, i), want, 1e-12);
+      const double factor = (1.0 - want) / (1.0 - a);
+      for (Eigen::Index j = 0; j < a0.cols(); ++j) {
+        if (j != i) {
+          EXPECT_NEAR(a1(i, j), a0(i, j) * factor, 1e-12);
+        }
+      }
+      EXPECT_NEAR(e1(i), e0(i) * factor, 1e-12);
+    };
+    for (size_t p = 0; p < b.primitives.size(); ++p) {
+      const auto& p0 = b.primitives[p];
+      const auto& p1 = s.primitives[p];
+      if (p0.num_states() == 1) {
+        EXPECT_EQ(p1.transitions, p0.transitions);
+        continue;
+      }
+      for (Eigen::Index i = 0; i < p0.num_states(); ++i) {
+        check_row(p0.transitions, p0.exit, p1.transitions, p1.exit, i);
+      }
+    }
+    for (size_t k = 0; k < b.activities.size(); ++k) {
+      const auto& k0 = b.activities[k];
+      const auto& k1 = s.activities[k];
+      for (size_t slot = 0; slot < k0.slots.size(); ++slot) {
+        const auto i = static_cast<Eigen::Index>(slot);
+        if (b.primitives[static_cast<size_t>(k0.slots[slot])].num_states() == 1) {
+          check_row(k0.transitions, k0.end, k1.transitions, k1.end, i);
+        } else {
+          // A chain primitive's slot self-transition is a new instance: unchanged.
+          EXPECT_EQ(k1.transitions.row(i), k0.transitions.row(i));
+        }
+      }
+    }
+    // The top level and the emission stay.
+    EXPECT_EQ(s.top.transitions, b.top.transitions);
+  }
+  HhmmRecognizerOptions o;
+  o.duration_scale = 0.0;
+  EXPECT_THAT(InvalidArgumentMessage(
+                  [&] { HhmmRecognizer::Fit(d.frames, d.primitives, d.activities, kL, kT, o); }),
+              HasSubstr("duration scale 0, expected a finite number > 0"));
 }
 
 }  // namespace

@@ -157,7 +157,8 @@ struct HhmmRecognizerOptions {
   /// classifier's class posteriors, one column per label of L in vocabulary
   /// order): the emission weight w > 0 and the floor of a posterior
   /// (models::ScaledPosteriorEmission); the class priors are the labelled
-  /// training frames' frequencies plus symbol_pseudo_count.
+  /// training frames' frequencies plus symbol_pseudo_count (a class that no
+  /// primitive stands for and no frame carries counts 1: no state reads it).
   double emission_weight = 1.0;
   double probability_floor = 1e-6;
   uint64_t seed = 0;  ///< Of the mixtures' k-means++ starts.
