@@ -524,10 +524,15 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
     train::HhmmEmResult<E> r = train::HhmmEm<E>(model, sequences, em);
     io::Json trace = io::Json::array();
     for (double ll : r.log_likelihoods) trace.push_back(io::FiniteNumber(ll, "log-likelihood"));
+    // What EM never lowers (log-likelihood + log-prior of the pseudo-counts,
+    // train::HhmmLogPrior); null for -inf (a start's zero symbol probability).
+    io::Json objectives = io::Json::array();
+    for (double v : r.objectives) objectives.push_back(std::isfinite(v) ? io::Json(v) : io::Json());
     report["em"] = {{"updates", r.updates},
                     {"converged", r.converged},
                     {"semi_supervised", o.semi_supervised},
-                    {"log_likelihoods", std::move(trace)}};
+                    {"log_likelihoods", std::move(trace)},
+                    {"objectives", std::move(objectives)}};
     model = std::move(r.model);
   }
   models::HhmmNames names{o.primitive_level, o.activity_level, layout.primitive_labels};

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include <fmt/format.h>
@@ -26,10 +27,10 @@ using models::HhmmStructure;
 // only, never on the number of threads (as in baum_welch.cc).
 constexpr size_t kMaxEStepChunks = 64;
 
-void CheckPseudoCount(double pseudo) {
+void CheckPseudoCount(double pseudo, const char* what = "transition") {
   if (!(pseudo >= 0.0) || !std::isfinite(pseudo)) {
     throw InvalidArgument(
-        fmt::format("transition pseudo-count {}, expected a finite number >= 0", pseudo));
+        fmt::format("{} pseudo-count {}, expected a finite number >= 0", what, pseudo));
   }
 }
 
@@ -129,6 +130,90 @@ HhmmStructure MaximizeStructure(const HhmmStructure& old, const HhmmCounts& c,
   return HhmmStructure(std::move(primitives), std::move(activities), std::move(top), old.options());
 }
 
+// The log-prior of one row (or initial vector) whose M-step is Renormalise
+// with `pseudo`: pseudo * log(p) over exactly the entries Renormalise adds
+// `pseudo` to, the structural non-zeros of the row and its end (a Dirichlet
+// with parameters pseudo + 1 on those entries, without its constant; its
+// mode is Renormalise's update). A row without data keeps its values, so its
+// term stays as it was (a generalised M-step: the objective cannot fall).
+template <class Row>
+double RowLogPrior(const Row& row, const double* end, double pseudo) {
+  if (pseudo == 0.0) return 0.0;  // Not 0 * log(0) for a zero row.
+  double sum = 0.0;
+  for (Eigen::Index j = 0; j < row.size(); ++j) {
+    if (row(j) != 0.0) sum += std::log(row(j));
+  }
+  if (end != nullptr && *end != 0.0) sum += std::log(*end);
+  return pseudo * sum;
+}
+
+double RowsLogPrior(const Eigen::MatrixXd& a, const Eigen::VectorXd* end, double pseudo) {
+  double sum = 0.0;
+  for (Eigen::Index i = 0; i < a.rows(); ++i) {
+    sum += RowLogPrior(a.row(i), end != nullptr ? &(*end)(i) : nullptr, pseudo);
+  }
+  return sum;
+}
+
+// The log-prior of the distributions MaximizeStructure re-estimates (the
+// same groups, rows and pseudo-counts).
+double StructureLogPrior(const HhmmStructure& s, const HhmmUpdate& update, double pseudo,
+                         std::optional<double> top_pseudo) {
+  double sum = 0.0;
+  if (update.top) {
+    const double p = top_pseudo.value_or(pseudo);
+    const models::NetworkGrammar& top = s.top();
+    sum += RowLogPrior(top.initial, nullptr, p);
+    sum += RowsLogPrior(top.transitions, top.end ? &*top.end : nullptr, p);
+  }
+  if (update.activities) {
+    for (const models::HhmmActivity& a : s.activities()) {
+      sum += RowLogPrior(a.initial, nullptr, pseudo);
+      sum += RowsLogPrior(a.transitions, &a.end, pseudo);
+    }
+  }
+  if (update.primitives) {
+    for (const models::HhmmPrimitive& p : s.primitives()) {
+      sum += RowLogPrior(p.chain.initial(), nullptr, pseudo);
+      sum += RowsLogPrior(p.chain.transitions(), &*p.chain.exit(), pseudo);
+    }
+  }
+  return sum;
+}
+
+// pseudo * Sigma log(p) over every entry of a categorical table: the
+// categorical kinds' Maximize adds the symbol pseudo-count to every entry
+// (not only the non-zeros), so a zero entry gives -inf.
+double TableLogPrior(const Eigen::MatrixXd& p, double pseudo) {
+  if (pseudo == 0.0) return 0.0;
+  double sum = 0.0;
+  for (Eigen::Index i = 0; i < p.rows(); ++i)
+    for (Eigen::Index m = 0; m < p.cols(); ++m) sum += std::log(p(i, m));
+  return pseudo * sum;
+}
+
+// The log-prior of the emission's Maximize: the categorical kinds add
+// EmissionTrainingOptions::pseudo_count to their symbol counts; the Gaussian
+// kinds (and the fixed classifier emissions) have none.
+template <models::EmissionModel E>
+double EmissionLogPrior(const E& e, double pseudo) {
+  if constexpr (std::is_same_v<E, models::CategoricalEmission>) {
+    CheckPseudoCount(pseudo, "symbol");
+    return TableLogPrior(e.probabilities(), pseudo);
+  } else if constexpr (std::is_same_v<E, models::ProductCategoricalEmission>) {
+    CheckPseudoCount(pseudo, "symbol");
+    double sum = 0.0;
+    for (const Eigen::MatrixXd& p : e.probabilities()) sum += TableLogPrior(p, pseudo);
+    return sum;
+  } else if constexpr (std::is_same_v<E, models::ClassifierPosteriorEmission>) {
+    if (!e.trainable()) return 0.0;  // Maximize returns it unchanged.
+    CheckPseudoCount(pseudo, "symbol");
+    return TableLogPrior(e.confusion(), pseudo);
+  } else {
+    return 0.0;
+  }
+}
+
 void ScaleCounts(HhmmCounts& c, double factor) {
   c.log_likelihood *= factor;
   c.top_initial *= factor;
@@ -204,6 +289,18 @@ models::Hhmm<E> HhmmMaximizationStep(const models::Hhmm<E>& model, const HhmmSta
 }
 
 template <models::EmissionModel E>
+double HhmmLogPrior(const models::Hhmm<E>& model, const HhmmUpdate& update,
+                    double transition_pseudo_count, const models::EmissionTrainingOptions& emission,
+                    std::optional<double> top_pseudo_count) {
+  CheckPseudoCount(transition_pseudo_count);
+  if (top_pseudo_count) CheckPseudoCount(*top_pseudo_count);
+  double sum =
+      StructureLogPrior(model.structure(), update, transition_pseudo_count, top_pseudo_count);
+  if (update.emission) sum += EmissionLogPrior(model.emission(), emission.pseudo_count);
+  return sum;
+}
+
+template <models::EmissionModel E>
 HhmmEmResult<E> HhmmEm(const models::Hhmm<E>& start, std::span<const HhmmSequence<E>> sequences,
                        const HhmmEmOptions& options) {
   if (options.max_iterations < 0) {
@@ -213,14 +310,21 @@ HhmmEmResult<E> HhmmEm(const models::Hhmm<E>& start, std::span<const HhmmSequenc
     throw InvalidArgument("tolerance is NaN, expected a number (negative = never stop early)");
   }
   CheckPseudoCount(options.transition_pseudo_count);
-  HhmmEmResult<E> result{start, {}, 0, false};
+  HhmmEmResult<E> result{start, {}, {}, 0, false};
   for (int it = 0; it < options.max_iterations; ++it) {
     const HhmmStatistics<E> stats =
         HhmmExpectationStep(result.model, sequences, options.use_labels);
     const double ll = stats.counts.log_likelihood;
-    const bool stalled = !result.log_likelihoods.empty() &&
-                         ll - result.log_likelihoods.back() < options.tolerance * std::abs(ll);
+    // The pseudo-counts make the M-step a MAP step: it never lowers
+    // log p(x) + log p(theta), but may lower log p(x) alone, so the stop rule
+    // watches the objective (with zero pseudo-counts the same number).
+    const double objective =
+        ll + HhmmLogPrior(result.model, options.update, options.transition_pseudo_count,
+                          options.emission, options.top_pseudo_count);
+    const bool stalled = !result.objectives.empty() && objective - result.objectives.back() <
+                                                           options.tolerance * std::abs(objective);
     result.log_likelihoods.push_back(ll);
+    result.objectives.push_back(objective);
     if (stalled) {
       result.converged = true;
       break;
@@ -524,18 +628,20 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
 }
 
 // Explicit instantiations for the emissions the library ships.
-#define APPRENTICE_INSTANTIATE_HHMM_TRAINING(E)                                                \
-  template struct HhmmStatistics<E>;                                                           \
-  template HhmmStatistics<E> HhmmExpectationStep<E>(const models::Hhmm<E>&,                    \
-                                                    std::span<const HhmmSequence<E>>, bool);   \
-  template models::Hhmm<E> HhmmMaximizationStep<E>(                                            \
-      const models::Hhmm<E>&, const HhmmStatistics<E>&, const HhmmUpdate&, double,             \
-      const models::EmissionTrainingOptions&, std::optional<double>);                          \
-  template HhmmEmResult<E> HhmmEm<E>(const models::Hhmm<E>&, std::span<const HhmmSequence<E>>, \
-                                     const HhmmEmOptions&);                                    \
-  template class HhmmOnlineEm<E>;                                                              \
-  template models::Hhmm<E> EstimateHhmmFromLabels<E>(                                          \
-      const models::HhmmStructure&, std::span<const HhmmSequence<E>>, const E&,                \
+#define APPRENTICE_INSTANTIATE_HHMM_TRAINING(E)                                                   \
+  template struct HhmmStatistics<E>;                                                              \
+  template HhmmStatistics<E> HhmmExpectationStep<E>(const models::Hhmm<E>&,                       \
+                                                    std::span<const HhmmSequence<E>>, bool);      \
+  template models::Hhmm<E> HhmmMaximizationStep<E>(                                               \
+      const models::Hhmm<E>&, const HhmmStatistics<E>&, const HhmmUpdate&, double,                \
+      const models::EmissionTrainingOptions&, std::optional<double>);                             \
+  template double HhmmLogPrior<E>(const models::Hhmm<E>&, const HhmmUpdate&, double,              \
+                                  const models::EmissionTrainingOptions&, std::optional<double>); \
+  template HhmmEmResult<E> HhmmEm<E>(const models::Hhmm<E>&, std::span<const HhmmSequence<E>>,    \
+                                     const HhmmEmOptions&);                                       \
+  template class HhmmOnlineEm<E>;                                                                 \
+  template models::Hhmm<E> EstimateHhmmFromLabels<E>(                                             \
+      const models::HhmmStructure&, std::span<const HhmmSequence<E>>, const E&,                   \
       const models::EmissionTrainingOptions&, double, std::optional<double>);
 
 APPRENTICE_INSTANTIATE_HHMM_TRAINING(models::CategoricalEmission)

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 
 #include "apprentice/models/emissions_full.h"
 #include "test_util.h"
@@ -154,6 +155,8 @@ void ExpectMonotoneEm(bool use_labels, bool activities, bool primitives) {
   EXPECT_FALSE(fit.converged);
   ASSERT_EQ(fit.log_likelihoods.size(), 12u);
   ExpectMonotone(fit.log_likelihoods);
+  // Without pseudo-counts the objective is the log-likelihood itself.
+  EXPECT_EQ(fit.objectives, fit.log_likelihoods);
   EXPECT_GT(fit.log_likelihoods.back(), fit.log_likelihoods.front() + 1.0);
   // The trace is log p(x, labels) of the model before each update.
   std::span<const Sequence> one(seqs.data(), seqs.size());
@@ -169,6 +172,132 @@ TEST(HhmmTrainingTest, SupervisedEmNeverLowersTheLikelihood) { ExpectMonotoneEm(
 
 TEST(HhmmTrainingTest, SemiSupervisedEmNeverLowersTheLikelihood) {
   ExpectMonotoneEm(true, true, false);
+}
+
+// ------------------------------------------------------- MAP-EM's objective
+
+// A categorical emission over 6 symbols for SmallStructure's 4 production
+// states, and a start that is wrong about it.
+Eigen::MatrixXd SymbolTable(double shift) {
+  Eigen::MatrixXd p(4, 6);
+  for (Eigen::Index i = 0; i < 4; ++i) {
+    for (Eigen::Index m = 0; m < 6; ++m) {
+      p(i, m) =
+          std::exp(-std::pow(static_cast<double>(m) - 1.5 * static_cast<double>(i) - shift, 2.0));
+    }
+    p.row(i) /= p.row(i).sum();
+  }
+  return p;
+}
+
+// Maximum-likelihood EM (no pseudo-counts) run to its fixed point, then EM
+// with pseudo-counts from there: the first MAP update moves off the
+// likelihood's maximum, so log p(x) falls, while the objective rises at
+// every update. `sequences` are unlabelled.
+template <models::EmissionModel E>
+void ExpectMapEmRaisesTheObjective(const Hhmm<E>& start,
+                                   const std::vector<HhmmSequence<E>>& sequences,
+                                   double transition_pseudo, double symbol_pseudo) {
+  const std::span<const HhmmSequence<E>> seqs(sequences);
+  HhmmEmOptions ml;
+  ml.max_iterations = 60;
+  ml.use_labels = false;
+  const HhmmEmResult<E> fixed = HhmmEm(start, seqs, ml);
+  HhmmEmOptions map = ml;
+  map.max_iterations = 15;
+  map.tolerance = -1.0;
+  map.transition_pseudo_count = transition_pseudo;
+  map.top_pseudo_count = transition_pseudo / 2.0;
+  map.emission.pseudo_count = symbol_pseudo;
+  const HhmmEmResult<E> fit = HhmmEm(fixed.model, seqs, map);
+  const std::vector<double>& ll = fit.log_likelihoods;
+  ASSERT_EQ(ll.size(), 15u);
+  ASSERT_EQ(fit.objectives.size(), 15u);
+  // The point: the log-likelihood falls (by far more than rounding) ...
+  EXPECT_LT(ll[1], ll[0] - 1e-4 * std::abs(ll[0]));
+  // ... the objective never does.
+  ExpectMonotone(fit.objectives);
+  EXPECT_GT(fit.objectives.back(), fit.objectives.front() + 1e-3);
+  // Entry 0 is the start's log-likelihood plus its log-prior.
+  EXPECT_NEAR(fit.objectives[0] - ll[0],
+              HhmmLogPrior(fixed.model, map.update, map.transition_pseudo_count, map.emission,
+                           map.top_pseudo_count),
+              1e-9 * std::abs(fit.objectives[0]));
+  // With the default tolerance EM does not stop at the fall: the stop rule
+  // watches the objective.
+  map.max_iterations = 15;
+  map.tolerance = 1e-6;
+  EXPECT_GT(HhmmEm(fixed.model, seqs, map).updates, 1);
+}
+
+TEST(HhmmTrainingTest, MapEmNeverLowersTheObjectiveThoughTheLikelihoodFalls) {
+  const auto data = SampleMany(SmallModel(), 6, 60, 21);
+  ExpectMapEmRaisesTheObjective(PerturbedSmall(), Sequences(data, false, false), 3.0, 0.0);
+}
+
+TEST(HhmmTrainingTest, MapEmWithSymbolPseudoCountsNeverLowersTheObjective) {
+  using Categorical = models::CategoricalEmission;
+  const Hhmm<Categorical> truth(SmallStructure(), Categorical(SymbolTable(0.0)));
+  std::vector<std::vector<int32_t>> symbols;
+  for (int i = 0; i < 6; ++i) {
+    const models::HhmmSample s = models::SampleHhmm(truth, 60, 31 + static_cast<uint64_t>(i));
+    std::vector<int32_t> x;
+    for (Eigen::Index t = 0; t < s.frames.rows(); ++t)
+      x.push_back(static_cast<int32_t>(s.frames(t, 0)));
+    symbols.push_back(std::move(x));
+  }
+  std::vector<HhmmSequence<Categorical>> seqs;
+  for (const auto& x : symbols) seqs.push_back({x, {}, {}});
+  const Hhmm<Categorical> start(Flattened(SmallStructure()), Categorical(SymbolTable(0.7)));
+  // The symbol pseudo-count alone: the fall comes from the emission's prior.
+  ExpectMapEmRaisesTheObjective(start, seqs, 0.0, 2.0);
+}
+
+TEST(HhmmTrainingTest, LogPriorIsThePseudoCountsTimesTheLogsOfTheNonZeros) {
+  // SmallStructure's values (see it above); p0 and p2 have one state (their
+  // initial and exit are 1: log 1 = 0), B's second row is [0 0 | 1].
+  const double a = 0.5, b = 2.0, c = 1.5;
+  const double top = std::log(0.6) + std::log(0.4) +                    // pi^2
+                     std::log(0.2) + std::log(0.5) + std::log(0.3) +    // [A^2 | end] row 0
+                     std::log(0.6) + std::log(0.1) + std::log(0.3);     // row 1
+  const double act_a = std::log(0.7) + std::log(0.3) +                  // pi^1_A
+                       std::log(0.5) + std::log(0.4) + std::log(0.1) +  // row 0
+                       std::log(0.2) + std::log(0.3) + std::log(0.5);   // row 1
+  const double act_b = std::log(0.3) + std::log(0.6) + std::log(0.1);   // row 0 only
+  const double shared = std::log(0.4) + std::log(0.6) + std::log(0.3) + std::log(0.7);  // p1
+  const Model m = SmallModel();
+  models::EmissionTrainingOptions emission;
+  emission.pseudo_count = c;  // no prior on a Gaussian emission
+  EXPECT_NEAR(HhmmLogPrior(m, HhmmUpdate{}, a, emission, b), b * top + a * (act_a + act_b + shared),
+              1e-12);
+  // Without top_pseudo_count the top level takes the transition pseudo-count.
+  EXPECT_NEAR(HhmmLogPrior(m, HhmmUpdate{}, a, emission), a * (top + act_a + act_b + shared),
+              1e-12);
+  // Frozen groups carry no prior: the M-step adds nothing to them.
+  HhmmUpdate frozen;
+  frozen.top = false;
+  frozen.primitives = false;
+  EXPECT_NEAR(HhmmLogPrior(m, frozen, a, emission, b), a * (act_a + act_b), 1e-12);
+  EXPECT_EQ(HhmmLogPrior(m, HhmmUpdate{}, 0.0, emission, 0.0), 0.0);
+  // A categorical emission: every entry of the table gets the symbol pseudo-count.
+  using Categorical = models::CategoricalEmission;
+  Eigen::MatrixXd table(4, 2);
+  table << 0.5, 0.5, 0.25, 0.75, 0.9, 0.1, 1.0 / 3.0, 2.0 / 3.0;
+  const Hhmm<Categorical> cat(SmallStructure(), Categorical(table));
+  const double symbols = 2.0 * std::log(0.5) + std::log(0.25) + std::log(0.75) + std::log(0.9) +
+                         std::log(0.1) + std::log(1.0 / 3.0) + std::log(2.0 / 3.0);
+  EXPECT_NEAR(HhmmLogPrior(cat, HhmmUpdate{}, 0.0, emission, 0.0), c * symbols, 1e-12);
+  HhmmUpdate no_emission;
+  no_emission.emission = false;
+  EXPECT_EQ(HhmmLogPrior(cat, no_emission, 0.0, emission, 0.0), 0.0);
+  // A zero symbol probability that the pseudo-count is added to: -inf.
+  table.row(0) << 1.0, 0.0;
+  const Hhmm<Categorical> zero(SmallStructure(), Categorical(table));
+  EXPECT_EQ(HhmmLogPrior(zero, HhmmUpdate{}, 0.0, emission, 0.0),
+            -std::numeric_limits<double>::infinity());
+  emission.pseudo_count = -1.0;
+  EXPECT_THAT(InvalidArgumentMessage([&] { HhmmLogPrior(cat, HhmmUpdate{}, 0.0, emission, 0.0); }),
+              ::testing::HasSubstr("symbol pseudo-count -1"));
 }
 
 // ------------------------------------------- brute force: the tied update by hand

@@ -45,8 +45,9 @@ struct HhmmUpdate {
 /// Options of HhmmEm.
 struct HhmmEmOptions {
   int max_iterations = 100;
-  /// Stop when an update raises the log-likelihood by less than
-  /// tolerance * |log-likelihood|, or lowers it; negative: never early.
+  /// Stop when an update raises the objective (HhmmEmResult::objectives:
+  /// the log-likelihood plus HhmmLogPrior) by less than
+  /// tolerance * |objective|, or lowers it; negative: never early.
   double tolerance = 1e-6;
   /// true: the sequences' labels constrain the E-step (supervised or
   /// semi-supervised EM); false: labels are ignored (unsupervised EM).
@@ -100,16 +101,47 @@ models::Hhmm<E> HhmmMaximizationStep(const models::Hhmm<E>& model, const HhmmSta
                                      const models::EmissionTrainingOptions& emission,
                                      std::optional<double> top_pseudo_count = std::nullopt);
 
+/// The log-prior log p(theta) whose mode the pseudo-counts of
+/// HhmmMaximizationStep make its update, without the prior's normalising
+/// constant: each distribution the M-step re-estimates (the groups of
+/// `update`) has a Dirichlet prior of parameters pseudo + 1 on the entries its
+/// pseudo-count is added to, so
+///   log p(theta) = Sigma_distributions Sigma_entries pseudo * log(prob).
+/// The entries: pi^2 and the rows of [A^2 | end] with top_pseudo_count (unset
+/// = transition_pseudo_count); pi^1_k, the rows of [A^1_k | A^1_k(., end)],
+/// each primitive's initial and rows of [transitions | exit] with
+/// transition_pseudo_count; in each only the structural non-zeros (zeros stay
+/// zero, so they carry no prior). The emission (with update.emission): the
+/// categorical kinds (CategoricalEmission, ProductCategoricalEmission, a
+/// trainable ClassifierPosteriorEmission) add emission.pseudo_count to every
+/// symbol of every state, so every entry counts (a zero entry gives -inf);
+/// the Gaussian kinds and the fixed classifier emissions have no prior (0).
+/// 0 when every pseudo-count is 0.
+/// @throws InvalidArgument if a pseudo-count is negative or not finite.
+template <models::EmissionModel E>
+double HhmmLogPrior(const models::Hhmm<E>& model, const HhmmUpdate& update,
+                    double transition_pseudo_count, const models::EmissionTrainingOptions& emission,
+                    std::optional<double> top_pseudo_count = std::nullopt);
+
+/// The trace of HhmmEm. With pseudo-counts EM is MAP-EM (Dempster, Laird and
+/// Rubin 1977, section 3.1): each update never lowers the objective
+/// log p(x) + log p(theta) (HhmmLogPrior), but may lower log p(x) alone, so
+/// the stop rule watches the objective. With zero pseudo-counts both traces
+/// are the same numbers and EM never lowers the log-likelihood.
 template <models::EmissionModel E>
 struct HhmmEmResult {
   models::Hhmm<E> model;
   /// log p (with labels: log p(x, labels)) after k updates, k = 0, 1, ...
   std::vector<double> log_likelihoods;
+  /// log_likelihoods[k] + HhmmLogPrior of the model after k updates (-inf
+  /// while the model gives 0 to a symbol the emission's pseudo-count is added
+  /// to: a start model's zero, kept by a state without data).
+  std::vector<double> objectives;
   int updates = 0;
   bool converged = false;
 };
 
-/// EM (Baum-Welch on the H-DBN).
+/// EM (Baum-Welch on the H-DBN), MAP-EM with pseudo-counts (see HhmmEmResult).
 template <models::EmissionModel E>
 HhmmEmResult<E> HhmmEm(const models::Hhmm<E>& start, std::span<const HhmmSequence<E>> sequences,
                        const HhmmEmOptions& options = {});
