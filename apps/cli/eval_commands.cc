@@ -340,9 +340,10 @@ Examples:
         top_rows.push_back(ScoreRow(r.folds[f].name, top.fold_scores[f]));
       }
       top_rows.push_back(ScoreRow("overall", top.overall));
+      const auto trial_accuracy = eval::MajorityLabelAccuracy(top.trials, top.vocabulary);
       fmt::print(
-          "top level {}: trial accuracy {} %, percent\n{}", top.level,
-          Percent(eval::MajorityLabelAccuracy(top.trials, top.vocabulary)),
+          "top level {}: trial accuracy {}, percent\n{}", top.level,
+          trial_accuracy ? Percent(*trial_accuracy) + " %" : eval::NoTrialAccuracyReason(top.level),
           FormatTable({"fold", "trials", "frames", "accuracy", "edit", "F1@10", "F1@25", "F1@50"},
                       top_rows));
     }

@@ -12,6 +12,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/eval/evaluation_result.h"
 #include "apprentice/eval/fold_selection.h"
+#include "apprentice/eval/segmentation_metrics.h"
 #include "apprentice/io/json.h"
 #include "context.h"
 #include "paths.h"
@@ -125,8 +126,9 @@ Run 'apprentice results COMMAND --help' for a command's options and examples.)")
       "table", "Print result files (apprentice eval --json) as one Markdown table");
   table->footer(R"(Segmentation results show frame accuracy, edit score and F1@{10,25,50};
 two-level results (hhmm, hhmm-svm) also a second table with their top level's trial
-accuracy and scores; classification results show accuracy and balanced accuracy; all
-in percent.
+accuracy (only when every trial holds one top label, e.g. a JIGSAWS task; "-" with a
+note when trials hold several, e.g. seed 000's activities) and scores; classification
+results show accuracy and balanced accuracy; all in percent.
 
 Examples:
   apprentice results table build/eval/results/*.json)");
@@ -134,6 +136,7 @@ Examples:
   table->callback([files] {
     std::vector<std::string> segmentation, top_level;
     std::vector<std::string> classification;
+    bool trial_accuracy_absent = false;
     for (const std::string& path : *files) {
       const io::JsonDocument doc = io::ReadJsonFile(path);
       const io::JsonValue root = doc.root();
@@ -149,6 +152,7 @@ Examples:
             Percent(overall, "f1_50"), Seconds(root)));
         if (const auto top = root.Find("top_level")) {
           const io::JsonValue t = top->At("overall");
+          trial_accuracy_absent = trial_accuracy_absent || !top->Find("trial_accuracy");
           top_level.push_back(fmt::format(
               "{}| {} above {} | {} | {} | {} | {} | {} | {} | {} |", head,
               top->At("level").String(), root.At("level").String(), Percent(*top, "trial_accuracy"),
@@ -176,6 +180,12 @@ Examples:
           "accuracy | accuracy | edit | F1@10 | F1@25 | F1@50 | lower level accuracy |\n");
       fmt::print("|---|---|---|---|---|---|---|---|---|---|---|\n");
       for (const auto& row : top_level) fmt::print("{}\n", row);
+      // The result files leave trial_accuracy out when it means nothing.
+      if (trial_accuracy_absent) {
+        fmt::print(
+            "\nTrial accuracy -: the held-out trials hold several labels of the top level each "
+            "(a sequence of activities), so a trial has no single label to recognise.\n");
+      }
     }
     if (!classification.empty()) {
       if (!segmentation.empty()) fmt::print("\n");
@@ -191,8 +201,8 @@ Examples:
   spread->footer(R"(Every FILE must be a segmentation result of the same dataset, method, protocol
 and level (typically the same command with other --seed values, e.g. the random
 training sets of seed 000 section 9.1). Prints one Markdown row per level and score
-(with a top level: its trial accuracy and scores too), in percent; std is the sample
-standard deviation (n - 1).
+(with a top level: its trial accuracy, when every run has one, and scores too), in
+percent; std is the sample standard deviation (n - 1).
 
 Examples:
   apprentice results spread build/eval/results/seed000-hhmm-rate3-seed*.json)");
@@ -207,9 +217,15 @@ Examples:
     fmt::print("{}, {} ({}): {} runs\n\n", roots[0].At("dataset").String(), MethodLabel(roots[0]),
                roots[0].At("protocol").String(), s.runs);
     fmt::print("| level | score | mean | std | min | max |\n|---|---|---|---|---|---|\n");
+    bool trial_accuracy = false;
     for (const eval::ScoreSpread& r : s.scores) {
       fmt::print("| {} | {} | {} | {} | {} | {} |\n", r.level, r.metric, pct(r.spread.mean),
                  pct(r.spread.std), pct(r.min), pct(r.max));
+      trial_accuracy = trial_accuracy || r.metric == "trial_accuracy";
+    }
+    if (const auto top = roots[0].Find("top_level"); top && !trial_accuracy) {
+      const std::string level = top->At("level").String();
+      fmt::print("\ntrial_accuracy of {}: {}.\n", level, eval::NoTrialAccuracyReason(level));
     }
   });
 

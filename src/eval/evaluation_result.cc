@@ -241,8 +241,12 @@ Json TopLevelToJson(const SegmentationResult& r,
   j["level"] = top.level;
   j["labels"] = top.vocabulary.names();
   j["overall"] = ScoresToJson(top.overall);
-  j["trial_accuracy"] =
-      Fraction(MajorityLabelAccuracy(top.trials, top.vocabulary), "trial_accuracy");
+  // Only when every scored trial holds one top label (JIGSAWS' task): for
+  // sequences of activities (seed 000) a trial's label is not defined, and
+  // the member is left out (docs/metrics.md).
+  if (const auto trial_accuracy = MajorityLabelAccuracy(top.trials, top.vocabulary)) {
+    j["trial_accuracy"] = Fraction(*trial_accuracy, "trial_accuracy");
+  }
   j["fold_summary"] = FoldSummary(folds);
   j["folds"] = std::move(folds_json);
   j["trials"] = TrialsToJson(top.trials, top.vocabulary, fold_of);

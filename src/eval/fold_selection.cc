@@ -172,11 +172,13 @@ RunSpread SpreadOverRuns(std::span<const io::JsonValue> evaluations) {
   }
   if (first_top) {
     const std::string top_level = first_top->At("level").String();
+    // trial_accuracy is absent when trials hold several top labels
+    // (MajorityLabelAccuracy): spread only when every run has it.
     std::vector<double> trial;
     for (const io::JsonValue& e : evaluations) {
-      trial.push_back(Fraction(e.At("top_level").At("trial_accuracy")));
+      if (const auto v = e.At("top_level").Find("trial_accuracy")) trial.push_back(Fraction(*v));
     }
-    AddSpread(out, top_level, "trial_accuracy", trial);
+    if (trial.size() == evaluations.size()) AddSpread(out, top_level, "trial_accuracy", trial);
     for (const SegmentationMetric& m : kSegmentationMetrics) {
       std::vector<double> values;
       for (const io::JsonValue& e : evaluations) {

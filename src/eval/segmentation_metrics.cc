@@ -192,17 +192,27 @@ int32_t MostFrequent(const std::vector<int32_t>& labels, int32_t k) {
 
 }  // namespace
 
-double MajorityLabelAccuracy(std::span<const TrialPrediction> trials,
-                             const LabelVocabulary& vocabulary) {
+std::optional<double> MajorityLabelAccuracy(std::span<const TrialPrediction> trials,
+                                            const LabelVocabulary& vocabulary) {
   const int32_t k = vocabulary.size();
   int64_t scored = 0, correct = 0;
+  bool one_label_each = true;
+  // Every trial is checked (ids, lengths) even once the answer is known.
   for (const TrialPrediction& trial : trials) {
     const LabelledFrames f = CheckedLabelledFrames(trial, k);
     if (f.truth.empty()) continue;
     ++scored;
-    if (MostFrequent(f.predicted, k) == MostFrequent(f.truth, k)) ++correct;
+    const int32_t truth = f.truth.front();
+    one_label_each = one_label_each && std::all_of(f.truth.begin(), f.truth.end(),
+                                                   [truth](int32_t l) { return l == truth; });
+    if (MostFrequent(f.predicted, k) == truth) ++correct;
   }
+  if (!one_label_each) return std::nullopt;
   return Ratio(correct, scored);
+}
+
+std::string NoTrialAccuracyReason(std::string_view level) {
+  return fmt::format("not reported (trials hold several {} labels)", level);
 }
 
 SegmentationScores ScoreSegmentation(std::span<const TrialPrediction> trials,

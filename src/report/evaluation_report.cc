@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <span>
 
 #include <fmt/format.h>
@@ -336,16 +337,24 @@ void AddTimeline(Report& report, const SegmentationResult& result, const std::st
 void AddTopLevel(Report& report, const SegmentationResult& r) {
   const SegmentationLevelResult& top = *r.top_level;
   report.AddSection(fmt::format("Top level: {}", top.level));
+  const std::optional<double> trial_accuracy = MajorityLabelAccuracy(top.trials, top.vocabulary);
   report.AddParagraph(RichText(fmt::format(
       "The method decoded two label levels at once; these are the scores of the top level "
-      "\"{}\" (the tables above are those of \"{}\"). Trial accuracy: the fraction of held-out "
-      "trials whose most frequent predicted {} label is their most frequent true one.",
-      top.level, r.level, top.level)));
+      "\"{}\" (the tables above are those of \"{}\"). {}",
+      top.level, r.level,
+      trial_accuracy
+          ? fmt::format("Trial accuracy: the fraction of held-out trials whose most frequent "
+                        "predicted {} label is their true one.",
+                        top.level)
+          : fmt::format("No trial accuracy: held-out trials hold several {} labels each (a "
+                        "sequence of them), so a trial has no single {} to recognise; the frame "
+                        "scores below are the measure.",
+                        top.level, top.level))));
   Table t({"metric", "pooled"}, fmt::format("{} on {} ({}): scores of the level \"{}\" (percent).",
                                             r.method, r.dataset, r.protocol, top.level));
-  t.AddRow(
-      {Cell::Text("trial accuracy"),
-       Cell::Percent(MajorityLabelAccuracy(top.trials, top.vocabulary), 1, Emphasis::kStrong)});
+  t.AddRow({Cell::Text("trial accuracy"),
+            trial_accuracy ? Cell::Percent(*trial_accuracy, 1, Emphasis::kStrong)
+                           : Cell::Text(eval::NoTrialAccuracyReason(top.level))});
   for (const SegmentationMetric& m : eval::kSegmentationMetrics) {
     t.AddRow({Cell::Text(m.title), Cell::Percent(top.overall.*m.member, 1, Emphasis::kStrong)});
   }

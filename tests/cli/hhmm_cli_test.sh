@@ -154,7 +154,11 @@ E=("$A" eval "$D" --method hhmm --level primitive --top-level activity --protoco
 expect_exit 0 "eval hhmm" -- "${E[@]}" --json "$WORK/e1.json" --report "$WORK/e1.html"
 contains "$WORK/out" "top level activity: trial accuracy" "eval hhmm prints the top level"
 contains "$WORK/e1.json" '"top_level"' "eval hhmm result has top_level"
-contains "$WORK/e1.json" '"trial_accuracy"' "eval hhmm result has trial_accuracy"
+# Each trial is a sequence of activities (APPRH, an activity, RETRT): no
+# trial accuracy, and every output says why.
+grep -q '"trial_accuracy"' "$WORK/e1.json" && fail "trials of several activities have a trial_accuracy" || ok
+contains "$WORK/out" "trial accuracy not reported (trials hold several activity labels)" "eval hhmm says why"
+contains "$WORK/e1.html" "No trial accuracy: held-out trials hold several activity labels" "report says why"
 contains "$WORK/e1.html" "Confusion matrix (activity)" "eval hhmm report has the top level's confusion"
 expect_exit 2 "downsampling a timestamped stream" -- "${E[@]}" --train-rate 15
 contains "$WORK/err" "downsampling needs a uniformly sampled stream, found timestamps" "timestamps refused"
@@ -168,10 +172,13 @@ expect_exit 0 "eval hhmm downsampled, seed 2" -- "${S[@]}" --train-rate 3 --test
 contains "$WORK/e2.json" '"train_rate_hz": 3' "downsampling recorded"
 expect_exit 0 "results spread" -- "$A" results spread "$WORK/e2.json" "$WORK/e3.json"
 contains "$WORK/out" "2 runs" "results spread counts the runs"
-contains "$WORK/out" "| activity | trial_accuracy |" "results spread has the top level"
+contains "$WORK/out" "| activity | frame_accuracy |" "results spread has the top level"
+grep -q "| activity | trial_accuracy |" "$WORK/out" && fail "results spread of multi-activity trials has trial_accuracy" || ok
+contains "$WORK/out" "trial_accuracy of activity: not reported (trials hold several activity labels)" "results spread says why"
 expect_exit 3 "results spread of different methods" -- "$A" results spread "$WORK/e1.json" "$SRC/tests/data/golden/hmm_v1_gaussian_diag.json"
 expect_exit 0 "results table" -- "$A" results table "$WORK/e1.json"
 contains "$WORK/out" "Two-level methods, the top level" "results table shows the top level"
+contains "$WORK/out" "Trial accuracy -: the held-out trials hold several labels of the top level" "results table says why"
 # JIGSAWS as a two-level problem with a third task present (the fixture has all
 # three): one HHMM over every task, the task decoded above the gestures.
 expect_exit 0 "import three tasks" -- "$A" -q dataset import jigsaws "$SRC/tests/data/import/jigsaws_all" --task all --out "$WORK/j3"
@@ -181,6 +188,10 @@ contains "$WORK/j3.json" '"labels": [
       "Needle_Passing",
       "Suturing"
     ]' "the top level names the three tasks"
+# One task per trial: trial accuracy is reported, in the table too.
+contains "$WORK/j3.json" '"trial_accuracy"' "JIGSAWS tasks have a trial_accuracy"
+expect_exit 0 "results table, tasks" -- "$A" results table "$WORK/j3.json"
+grep -q "Trial accuracy -:" "$WORK/out" && fail "results table explains a trial accuracy it has" || ok
 expect_exit 2 "eval hhmm options with another method" -- "$A" eval "$D" --method hmm-network --level primitive --top-level activity
 contains "$WORK/err" "expected --method hhmm or hhmm-svm" "hhmm options refused for hmm-network"
 # Absurd parameters are refused before any work, naming the option; no result file.

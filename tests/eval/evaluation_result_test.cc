@@ -138,6 +138,20 @@ TEST(EvaluationResult, TwoLevelResultHoldsTheTopLevel) {
   EXPECT_FALSE(ToJson(MakeSegmentationResult()).contains("top_level"));
 }
 
+TEST(EvaluationResult, TopLevelOfSeveralLabelsPerTrialHasNoTrialAccuracy) {
+  const SegmentationResult r = samples::MakeMultiActivityResult();
+  const Json j = Json::parse(io::DumpJson(ToJson(r)));
+  const Json& top = j["top_level"];
+  EXPECT_EQ(top["level"], "activity");
+  EXPECT_FALSE(top.contains("trial_accuracy"));
+  // The frame scores are there as ever: 9 + 6 + 5 = 20 of 22 labelled frames.
+  EXPECT_EQ(top["overall"]["labelled_frames"], 22);
+  EXPECT_EQ(top["overall"]["correct_frames"], 20);
+  EXPECT_EQ(top["trials"].size(), 4u);
+  // The single-label sample keeps its trial accuracy (the test above).
+  EXPECT_TRUE(ToJson(samples::MakeTwoLevelResult())["top_level"].contains("trial_accuracy"));
+}
+
 TEST(EvaluationResult, RefusesATopLevelThatDoesNotMatch) {
   {
     SegmentationResult r = samples::MakeTwoLevelResult();

@@ -8,12 +8,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
 #include "../test_util.h"
 #include "apprentice/core/error.h"
 #include "apprentice/eval/evaluation_result.h"
+#include "result_samples.h"
 
 namespace apprentice::eval {
 namespace {
@@ -159,6 +161,25 @@ TEST(SelectPerFold, RefusesEvaluationsThatDoNotMatchOrHaveNoInnerScore) {
                                  "e0.json:/trials/0/edit_score: expected a fraction in [0, 1]");
   }
   APPRENTICE_EXPECT_THROW_WITH(SelectPerFold({}), InvalidArgument, "at least one evaluation");
+}
+
+TEST(SpreadOverRuns, SpreadsTrialAccuracyOnlyWhenEveryRunHasIt) {
+  auto metrics = [](const RunSpread& s) {
+    std::vector<std::string> out;
+    for (const ScoreSpread& r : s.scores) out.push_back(r.level + " " + r.metric);
+    return out;
+  };
+  const Json one = ToJson(samples::MakeTwoLevelResult());
+  const Parsed single = Parse({one, one});
+  const std::vector<std::string> with = metrics(SpreadOverRuns(single.roots));
+  EXPECT_NE(std::find(with.begin(), with.end(), "task trial_accuracy"), with.end());
+  // Trials of several activities: no trial_accuracy in the files, none spread;
+  // the frame scores of the top level are.
+  const Json several = ToJson(samples::MakeMultiActivityResult());
+  const Parsed multi = Parse({several, several});
+  const std::vector<std::string> without = metrics(SpreadOverRuns(multi.roots));
+  EXPECT_EQ(std::find(without.begin(), without.end(), "activity trial_accuracy"), without.end());
+  EXPECT_NE(std::find(without.begin(), without.end(), "activity frame_accuracy"), without.end());
 }
 
 }  // namespace

@@ -74,6 +74,29 @@ inline SegmentationResult MakeTwoLevelResult() {
   return r;
 }
 
+// The two-level result with a top level like seed 000's: each trial a
+// sequence of activities (APPRH, then POUR or DRINK, then RETRT), so no
+// trial has one top label and trial accuracy is not reported.
+inline SegmentationResult MakeMultiActivityResult() {
+  SegmentationResult r = MakeTwoLevelResult();
+  SegmentationLevelResult& top = *r.top_level;
+  top.level = "activity";
+  top.vocabulary = LabelVocabulary({"APPRH", "POUR", "DRINK", "RETRT"});
+  top.trials = {
+      {"B001", Track({0, 0, 1, 1, 1, 1, 1, 1, 3, 3}), Track({0, 0, 0, 1, 1, 1, 1, 1, 3, 3})},
+      {"B002", Track({1, 1, 1, 1, 1, 1}), Track({1, 1, 1, 1, 1, 1})},
+      {"C001", Track({0, 2, 2, 2, 2, 3}), Track({0, 2, 2, 2, 3, 3})},
+      {"C002", Track({-1, -1, -1}), Track({1, 1, 1})},
+  };
+  top.fold_scores.clear();
+  for (int f = 0; f < 2; ++f) {
+    top.fold_scores.push_back(
+        ScoreSegmentation(std::span(top.trials).subspan(2 * f, 2), top.vocabulary));
+  }
+  top.overall = ScoreSegmentation(top.trials, top.vocabulary);
+  return r;
+}
+
 inline ClassificationResult MakeClassificationResult() {
   ClassificationResult r;
   r.dataset = "basic_motions";

@@ -184,10 +184,30 @@ TEST(SegmentationMetrics, MajorityLabelAccuracyCountsWholeTrials) {
       // Predictions of kUnlabelled never win: b.
       {"t5", LabelTrack({1, 1, 1}), LabelTrack({-1, -1, 1})},
   };
-  EXPECT_DOUBLE_EQ(MajorityLabelAccuracy(trials, v), 3.0 / 4.0);
+  ASSERT_TRUE(MajorityLabelAccuracy(trials, v).has_value());
+  EXPECT_DOUBLE_EQ(*MajorityLabelAccuracy(trials, v), 3.0 / 4.0);
   EXPECT_EQ(MajorityLabelAccuracy({}, v), 0.0);
   const std::vector<TrialPrediction> bad = {{"x", LabelTrack({0, 5}), LabelTrack({0, 0})}};
   EXPECT_THROW(MajorityLabelAccuracy(bad, v), InvalidArgument);
+}
+
+TEST(SegmentationMetrics, MajorityLabelAccuracyIsNotReportedWhenATrialHoldsSeveralLabels) {
+  const LabelVocabulary v({"APPRH", "POUR", "RETRT"});
+  // One true label per trial once the unlabelled frames are left out: reported.
+  std::vector<TrialPrediction> trials = {
+      {"r1", LabelTrack({-1, 1, 1, 1, -1}), LabelTrack({0, 1, 1, 2, 2})},
+      {"r2", LabelTrack({1, 1, 1}), LabelTrack({1, 1, 1})},
+  };
+  EXPECT_EQ(MajorityLabelAccuracy(trials, v), 1.0);
+  // A repetition of seed 000: APPRH, POUR, RETRT in one trial. Its majority
+  // (POUR, predicted right) would count as right, which says nothing.
+  trials.push_back({"r3", LabelTrack({0, 1, 1, 1, 2}), LabelTrack({0, 1, 1, 1, 2})});
+  EXPECT_EQ(MajorityLabelAccuracy(trials, v), std::nullopt);
+  // Every trial is still checked after the first of several labels.
+  trials.push_back({"bad", LabelTrack({0, 7}), LabelTrack({0, 0})});
+  EXPECT_THROW(MajorityLabelAccuracy(trials, v), InvalidArgument);
+  EXPECT_EQ(NoTrialAccuracyReason("activity"),
+            "not reported (trials hold several activity labels)");
 }
 
 TEST(SegmentationMetrics, SegmentLabelsSkipBackground) {

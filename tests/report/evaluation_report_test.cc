@@ -99,6 +99,20 @@ TEST(EvaluationReport, TwoLevelReportHasBothConfusionMatrices) {
   EXPECT_EQ(html, ReportHtml(eval::samples::MakeTwoLevelResult(), "B001"));
 }
 
+TEST(EvaluationReport, TwoLevelReportSaysWhyTrialAccuracyIsMissing) {
+  const std::string html = ReportHtml(eval::samples::MakeMultiActivityResult(), "B001");
+  EXPECT_EQ(BalanceError(html), "");
+  EXPECT_NE(html.find(">Top level: activity</h2>"), std::string::npos);
+  EXPECT_NE(html.find("not reported (trials hold several activity labels)"), std::string::npos);
+  EXPECT_NE(html.find("No trial accuracy: held-out trials hold several activity labels"),
+            std::string::npos);
+  EXPECT_NE(html.find("90.9%"), std::string::npos);  // activity frame accuracy 20 of 22
+  EXPECT_EQ(html.find("Trial accuracy: the fraction"), std::string::npos);
+  EXPECT_NE(
+      ReportHtml(eval::samples::MakeTwoLevelResult(), "B001").find("Trial accuracy: the fraction"),
+      std::string::npos);
+}
+
 TEST(EvaluationReport, FoldDetailsAreCollapsedAndTheChoiceIsOneCell) {
   SegmentationResult r = MakeSegmentationResult();
   // A network's choices: BIC sizes per label and the mixture size, among

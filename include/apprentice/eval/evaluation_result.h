@@ -115,7 +115,9 @@ inline constexpr SegmentationMetric kSegmentationMetrics[] = {
 /// frame labels). Numbers are written as io::DumpJson writes them (shortest
 /// text that reads back to the same double). With a top level, "top_level":
 /// {"level", "labels", "overall", "trial_accuracy", "fold_summary", "folds":
-/// [{"name", "scores"}], "trials": [...]} with the same metrics for it.
+/// [{"name", "scores"}], "trials": [...]} with the same metrics for it;
+/// "trial_accuracy" only when every scored trial holds one top label
+/// (MajorityLabelAccuracy).
 /// @throws InvalidArgument for a non-finite score or time, a fold whose
 ///   test_ids and predictions differ in count, scores whose confusion matrix
 ///   is not K x (K + 1) for the vocabulary (never scored), or label ids outside the

@@ -23,8 +23,10 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -135,11 +137,19 @@ SegmentationScores ScoreSegmentation(std::span<const TrialPrediction> trials,
 
 /// Whole-trial recognition: the fraction of the trials with a labelled frame
 /// whose most frequent predicted label over their labelled frames is their
-/// most frequent true label (ties to the lowest id) -- "which task is this
-/// trial" for a top level that holds one label per trial. 0 with no
-/// labelled trial. @throws InvalidArgument as ScoreSegmentation.
-double MajorityLabelAccuracy(std::span<const TrialPrediction> trials,
-                             const LabelVocabulary& vocabulary);
+/// true label (ties to the lowest id) -- "which task is this trial" for a
+/// top level that holds one label per trial (JIGSAWS: one task per trial).
+/// std::nullopt when a trial's labelled frames hold more than one true label
+/// (seed 000's recordings are sequences of activities, APPRH and RETRT among
+/// them): "which label is this trial" has no answer there, and a majority
+/// would only say which activity lasts longest. 0 with no labelled trial.
+/// @throws InvalidArgument as ScoreSegmentation.
+std::optional<double> MajorityLabelAccuracy(std::span<const TrialPrediction> trials,
+                                            const LabelVocabulary& vocabulary);
+
+/// Why MajorityLabelAccuracy gave no value, for reports and tables: "not
+/// reported (trials hold several <level> labels)".
+std::string NoTrialAccuracyReason(std::string_view level);
 
 /// Mean of a fold-level score and its sample standard deviation (n - 1; 0
 /// for one fold), as JIGSAWS papers report "mean +/- std over the LOUO folds".
