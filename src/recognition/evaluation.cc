@@ -684,12 +684,20 @@ HhmmDecoder SelectHhmmDecoder(const FoldContext& c, const std::map<size_t, Frame
       options.transition_pseudo_count = pc;
       options.duration_scale = 1.0;  // The held-out trials are training frames too.
       std::vector<std::map<size_t, LabelTrack>> predicted, top;
-      for (const auto& [g, held_out] : by_group) {
-        std::vector<size_t> rest;
-        for (size_t i : c.fold.train) {
-          if (groups.Fold(c.data[i]) != g) rest.push_back(i);
+      try {
+        for (const auto& [g, held_out] : by_group) {
+          std::vector<size_t> rest;
+          for (size_t i : c.fold.train) {
+            if (groups.Fold(c.data[i]) != g) rest.push_back(i);
+          }
+          FitDecodeHhmm(c, frames, rest, held_out, options, sel.decodes, predicted, top);
         }
-        FitDecodeHhmm(c, frames, rest, held_out, options, sel.decodes, predicted, top);
+      } catch (const InvalidArgument& e) {
+        // E.g. pseudo-count 0 leaves a held-out trial without a path: the
+        // candidate is out, the others compete.
+        candidates.push_back(
+            {{"emission_weight", w}, {"transition_pseudo_count", pc}, {"error", e.what()}});
+        continue;
       }
       for (size_t r = 0; r < sel.decodes.size(); ++r) {
         std::vector<eval::TrialPrediction> trials;
@@ -711,6 +719,11 @@ HhmmDecoder SelectHhmmDecoder(const FoldContext& c, const std::map<size_t, Frame
         }
       }
     }
+  }
+  if (best < 0) {
+    throw InvalidArgument(fmt::format(
+        "hhmm-svm decoder selection: every candidate failed on the inner groups, e.g. {}",
+        candidates.front()["error"].get<std::string>()));
   }
   table = {{"criterion", "frame_accuracy + edit_score over the inner groups"},
            {"groups", by_group.size()},

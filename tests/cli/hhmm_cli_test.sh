@@ -87,7 +87,7 @@ EOF
 # model checks and decodes; the same command gives the same bytes.
 i=0
 for opts in "--iterations 3" "--semi-supervised --iterations 3" "--shared GRASP" "--shared none" \
-  "--primitive-states 2 --iterations 2" "--emission gmm-diag:2" "--emission gaussian-full" "--cut-off-trials"; do
+  "--primitive-states 2 --iterations 2" "--primitive-states fitted:4" "--emission gmm-diag:2" "--emission gaussian-full" "--cut-off-trials"; do
   i=$((i + 1))
   # shellcheck disable=SC2086
   expect_exit 0 "fit $opts" -- "$A" -q hhmm fit "$D" --level primitive --top-level activity $opts -o "$WORK/v$i.json"
@@ -116,6 +116,11 @@ contains "$WORK/err" "label level \"gesture\" is not in" "unknown level"
 expect_exit 2 "fit bad emission" -- "$A" hhmm fit "$D" --level primitive --top-level activity --emission gmm-diag -o "$WORK/x.json"
 contains "$WORK/err" "expected gaussian-diag, gaussian-full, gmm-diag:K or gmm-full:K" "bad emission"
 expect_exit 2 "fit bad --primitive-states" -- "$A" hhmm fit "$D" --level primitive --top-level activity --primitive-states 0 -o "$WORK/x.json"
+for bad in fitted:0 fitted:x 5x; do
+  expect_exit 2 "fit --primitive-states $bad" -- "$A" hhmm fit "$D" --level primitive --top-level activity --primitive-states "$bad" -o "$WORK/x.json"
+  contains "$WORK/err" "--primitive-states: primitive states \"$bad\", expected N" "--primitive-states $bad"
+done
+expect_exit 2 "hmm fit offers no scaled-posterior" -- "$A" hmm fit "$D" --states 2 --emission scaled-posterior -o "$WORK/x.json"
 expect_exit 2 "fit bad --shared" -- "$A" hhmm fit "$D" --level primitive --top-level activity --shared GRASP,,TILT -o "$WORK/x.json"
 contains "$WORK/err" "shared primitives \"GRASP,,TILT\": an empty name" "bad --shared"
 expect_exit 2 "decode into the input" -- "$A" hhmm decode "$D" --model "$M" --out "$D/decoded"
@@ -123,6 +128,8 @@ contains "$WORK/err" "inside the input folder" "decode into the input"
 [[ -f "$WORK/x.json" ]] && fail "a refused fit wrote its model" || ok
 
 # --- bad input (exit 3) ----------------------------------------------------------
+expect_exit 3 "fit scaled-posterior on features" -- "$A" hhmm fit "$D" --level primitive --top-level activity --emission scaled-posterior -o "$WORK/x.json"
+contains "$WORK/err" "trial 0 has 2 columns, expected 5 (one class posterior per label of level \"primitive\"" "scaled-posterior needs posterior columns"
 expect_exit 3 "fit: a --shared name that is no label" -- "$A" hhmm fit "$D" --level primitive --top-level activity --shared G1 -o "$WORK/x.json"
 contains "$WORK/err" "shared primitive \"G1\" is no label of the primitive level" "unknown shared label"
 expect_exit 2 "fit: a CSV file is no dataset" -- "$A" hhmm fit "$D/s1_1.csv" --level primitive --top-level activity -o "$WORK/x.json"
@@ -176,6 +183,24 @@ contains "$WORK/out" "| activity | frame_accuracy |" "results spread has the top
 grep -q "| activity | trial_accuracy |" "$WORK/out" && fail "results spread of multi-activity trials has trial_accuracy" || ok
 contains "$WORK/out" "trial_accuracy of activity: not reported (trials hold several activity labels)" "results spread says why"
 expect_exit 3 "results spread of different methods" -- "$A" results spread "$WORK/e1.json" "$SRC/tests/data/golden/hmm_v1_gaussian_diag.json"
+# The hybrid of seed 000 section 8: the HHMM over the SVM's class posteriors,
+# fitted chains, the decoder chosen per fold on the training trials.
+H=("$A" eval "$S0" --method hhmm-svm --level primitive --top-level activity --protocol split --features all)
+expect_exit 0 "eval hhmm-svm" -- "${H[@]}" --json "$WORK/h1.json"
+/usr/bin/python3 - "$WORK/h1.json" <<'EOF' && ok || fail "eval hhmm-svm: not the scaled-posterior hybrid with a decoder chosen per fold"
+import json, sys
+j = json.load(open(sys.argv[1]))
+h = j["configuration"]["hhmm"]
+assert h["emission"] == "scaled-posterior" and h["fitted_states"] is True, h
+assert h["decoder"] == "selected per fold", h
+sel = j["folds"][0]["details"]["hhmm_selection"]
+assert len(sel["candidates"]) == 28 and sel["chosen"]["decode"] in ("viterbi", "posterior"), sel
+assert j["overall"]["frame_accuracy"] > 0.5 and j["top_level"]["overall"]["frame_accuracy"] > 0.5
+EOF
+expect_exit 0 "eval hhmm-svm --emission-weight" -- "${H[@]}" --emission-weight 0.5 --primitive-states 1 --json "$WORK/h2.json"
+/usr/bin/python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); h=j["configuration"]["hhmm"]; assert h["decoder"]=="fixed" and h["emission_weight"]==0.5 and h["primitive_states"]==1 and not h["fitted_states"], h; assert "hhmm_selection" not in j["folds"][0]["details"]' \
+  "$WORK/h2.json" && ok || fail "eval hhmm-svm --emission-weight: the decoder is not fixed"
+expect_exit 2 "eval --emission-weight with hmm-network" -- "$A" eval "$S0" --method hmm-network --level primitive --emission-weight 0.5
 expect_exit 0 "results table" -- "$A" results table "$WORK/e1.json"
 contains "$WORK/out" "Two-level methods, the top level" "results table shows the top level"
 contains "$WORK/out" "Trial accuracy -: the held-out trials hold several labels of the top level" "results table says why"

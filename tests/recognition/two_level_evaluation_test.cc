@@ -78,7 +78,8 @@ TEST(TwoLevelEvaluation, HybridTrainsItsSvmWithRepetitionsAsInnerGroups) {
   // With the other repetition alone for training, a single inner group:
   // the demonstrations are the groups then.
   EXPECT_EQ(r.folds[0].details["inner_groups"], "demonstrations");
-  EXPECT_EQ(eval::ToJson(r)["configuration"]["hhmm"]["emission"], "classifier-posterior");
+  EXPECT_EQ(eval::ToJson(r)["configuration"]["hhmm"]["emission"], "scaled-posterior");
+  EXPECT_TRUE(r.folds[0].details.contains("hhmm_selection"));
   EXPECT_GT(r.overall.frame_accuracy, 0.4);
   EXPECT_GT(r.top_level->overall.frame_accuracy, 0.5);
 }
@@ -107,6 +108,10 @@ TEST(TwoLevelEvaluation, DownsamplingKeepsEveryKthTestFrameAndRandomTrainingFram
   EXPECT_EQ(io::DumpJson(eval::ToJson(a)["overall"]), io::DumpJson(eval::ToJson(b)["overall"]));
   EXPECT_EQ(eval::ToJson(a)["configuration"]["downsampling"]["train_rate_hz"], 3.0);
   EXPECT_GT(a.overall.frame_accuracy, 0.3);
+  // The dwells are stretched from the training frames' 3 Hz to the test
+  // frames' 30 / round(30 / 7) = 7.5 Hz; without downsampling nothing is.
+  EXPECT_DOUBLE_EQ(a.folds[0].details["hhmm"]["duration_scale"].get<double>(), 7.5 / 3.0);
+  EXPECT_FALSE(full.folds[0].details["hhmm"].contains("duration_scale"));
   // About 3 of every 30 training frames, and at least one per labelled run.
   const auto kept = a.folds[0].details["training_frames"].get<int64_t>();
   const auto all = full.folds[0].details["training_frames"].get<int64_t>();
