@@ -57,6 +57,12 @@ TEST(AnyHmmTest, TypedModelsConvertImplicitly) {
   const auto classifier =
       std::get<Hmm<ClassifierPosteriorEmission>>(MakeHmm(GoodClassifierPosterior()));
   EXPECT_TRUE(classifier.emission().trainable());
+  const auto scaled = std::get<Hmm<ScaledPosteriorEmission>>(MakeHmm(GoodScaledPosterior()));
+  EXPECT_EQ(scaled.emission().state_classes(), (std::vector<int32_t>{2, 0}));
+  EXPECT_EQ(scaled.emission().num_classes(), 3);
+  EXPECT_EQ(scaled.emission().weight(), 0.75);
+  EXPECT_EQ(scaled.emission().floor(), 0.0625);
+  ExpectBitIdentical(ToParameters(scaled, {"grasp", "lift"}), GoodScaledPosterior());
 }
 
 TEST(AnyHmmTest, ToParametersValidates) {
@@ -87,12 +93,14 @@ TEST(AnyHmmTest, FrameWidthNamesWhatAFrameHolds) {
   EXPECT_EQ(width(GoodGmmFull()), "2 dimensions");
   EXPECT_EQ(width(GoodProductCategorical()), "2 channels");
   EXPECT_EQ(width(GoodClassifierPosterior()), "2 classes");
+  // Scaled posteriors: one column per class of the classifier (3), not per state (2).
+  EXPECT_EQ(width(GoodScaledPosterior()), "3 classes");
 }
 
 TEST(AnyHmmTest, KindNamesAndIndices) {
   const std::vector<std::string> names = {
-      "categorical", "gaussian-diag",       "gaussian-full",       "gmm-diag",
-      "gmm-full",    "product-categorical", "classifier-posterior"};
+      "categorical", "gaussian-diag",       "gaussian-full",        "gmm-diag",
+      "gmm-full",    "product-categorical", "classifier-posterior", "scaled-posterior"};
   ASSERT_EQ(names.size(), std::variant_size_v<AnyHmm>);
   for (size_t k = 0; k < names.size(); ++k) {
     EXPECT_EQ(EmissionKindName(k), names[k]);
@@ -102,6 +110,7 @@ TEST(AnyHmmTest, KindNamesAndIndices) {
   EXPECT_EQ(EmissionKindIndex(""), std::nullopt);
   EXPECT_EQ(EmissionKindIndexOf<GaussianMixtureFullEmission>(), 4u);
   EXPECT_EQ(EmissionKindIndexOf<CategoricalEmission>(), 0u);
+  EXPECT_EQ(EmissionKindIndexOf<ScaledPosteriorEmission>(), 7u);
 }
 
 TEST(AnyHmmTest, WithEmissionTypeReachesTheTypeOfEveryIndex) {

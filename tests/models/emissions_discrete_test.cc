@@ -9,6 +9,7 @@
 #include "apprentice/models/emissions_discrete.h"
 #include "apprentice/train/baum_welch.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -329,6 +330,89 @@ TEST(ScaledPosteriorEmissionTest, PosteriorOverPriorWithPerFrameConstantInvarian
   EXPECT_EQ(m.priors(), e.priors());
 }
 
+TEST(ScaledPosteriorEmissionTest, WeightAndFloorFollowTheFormula) {
+  // log p(x_t | i) = w (log max(q_t(class(i)), floor) - log prior(class(i))),
+  // term by term in closed form: w = 0.5 and floor 0.125 against w = 1, no floor.
+  const Eigen::Vector3d priors(0.5, 0.25, 0.25);
+  const std::vector<int32_t> classes = {0, 1, 1, 2};
+  const ScaledPosteriorEmission plain(classes, priors);
+  const ScaledPosteriorEmission weighted(classes, priors, 0.5, 0.125);
+  EXPECT_EQ(plain.weight(), 1.0);
+  EXPECT_EQ(plain.floor(), 0.0);
+  EXPECT_EQ(weighted.weight(), 0.5);
+  EXPECT_EQ(weighted.floor(), 0.125);
+  FrameMatrix q(3, 3);
+  q << 0.7, 0.2, 0.1,  //
+      0.0, 1.0, 0.0,   //
+      0.125, 0.5, 0.375;
+  const ConstFramesView x(q.data(), q.rows(), q.cols());
+  LogLikelihoodMatrix a, b;
+  plain.LogLikelihood(x, a);
+  weighted.LogLikelihood(x, b);
+  ASSERT_EQ(b.rows(), 3);
+  ASSERT_EQ(b.cols(), 4);
+  for (Eigen::Index t = 0; t < 3; ++t) {
+    for (Eigen::Index i = 0; i < 4; ++i) {
+      const int32_t c = classes[static_cast<size_t>(i)];
+      const double qi = q(t, c);
+      EXPECT_EQ(a(t, i), std::log(qi) - std::log(priors(c))) << t << "," << i;
+      EXPECT_EQ(b(t, i), 0.5 * (std::log(std::max(qi, 0.125)) - std::log(priors(c))))
+          << t << "," << i;
+    }
+  }
+  // A posterior of 0 with a floor is finite: w (log floor - log prior).
+  EXPECT_EQ(a(1, 0), -std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(std::isfinite(b(1, 0)));
+  EXPECT_DOUBLE_EQ(b(1, 0), 0.5 * std::log(0.125 / 0.5));
+  EXPECT_DOUBLE_EQ(b(1, 3), 0.5 * std::log(0.125 / 0.25));
+  // At or above the floor the weight only scales: b = w a.
+  EXPECT_DOUBLE_EQ(b(0, 0), 0.5 * a(0, 0));
+  EXPECT_DOUBLE_EQ(b(2, 1), 0.5 * std::log(0.5 / 0.25));
+  // A weight above 1 sharpens the same way.
+  const ScaledPosteriorEmission sharp(classes, priors, 2.0);
+  LogLikelihoodMatrix c;
+  sharp.LogLikelihood(x, c);
+  EXPECT_DOUBLE_EQ(c(0, 0), 2.0 * std::log(0.7 / 0.5));
+  // A missing frame stays likelihood 1 whatever the weight and floor.
+  q(2, 1) = kNaN;
+  weighted.LogLikelihood(x, b);
+  EXPECT_EQ(b.row(2), Eigen::RowVector4d::Zero());
+  // Maximize keeps them (the classifier is fixed).
+  const ScaledPosteriorEmission m = weighted.Maximize(weighted.MakeAccumulator(), {});
+  EXPECT_EQ(m.weight(), 0.5);
+  EXPECT_EQ(m.floor(), 0.125);
+}
+
+TEST(ScaledPosteriorEmissionTest, RejectsInvalidWeightAndFloor) {
+  const Eigen::Vector2d priors(0.5, 0.5);
+  for (const double w : {0.0, -1.0, kNaN, std::numeric_limits<double>::infinity()}) {
+    EXPECT_THAT(InvalidArgumentMessage([&] {
+                  ScaledPosteriorEmission({0, 1}, priors, w);
+                }),
+                HasSubstr("expected a finite number > 0"))
+        << w;
+  }
+  EXPECT_THAT(InvalidArgumentMessage([&] {
+                ScaledPosteriorEmission({0, 1}, priors, 0.0);
+              }),
+              HasSubstr("scaled-posterior weight 0, expected a finite number > 0"));
+  for (const double f : {1.0, -0.25, 1.5, kNaN}) {
+    EXPECT_THAT(InvalidArgumentMessage([&] {
+                  ScaledPosteriorEmission({0, 1}, priors, 1.0, f);
+                }),
+                HasSubstr("expected a number in [0, 1)"))
+        << f;
+  }
+  EXPECT_THAT(InvalidArgumentMessage([&] {
+                ScaledPosteriorEmission({0, 1}, priors, 1.0, 1.0);
+              }),
+              HasSubstr("scaled-posterior floor 1, expected a number in [0, 1)"));
+  // The edges that are allowed.
+  EXPECT_EQ(ScaledPosteriorEmission({0, 1}, priors, 1e-300, 0.0).weight(), 1e-300);
+  EXPECT_EQ(ScaledPosteriorEmission({0, 1}, priors, 1.0, std::nextafter(1.0, 0.0)).floor(),
+            std::nextafter(1.0, 0.0));
+}
+
 TEST(ScaledPosteriorEmissionTest, RejectsInvalidParametersAndPosteriors) {
   EXPECT_THAT(InvalidArgumentMessage([] {
                 ScaledPosteriorEmission({0, 3}, Eigen::Vector3d(0.5, 0.25, 0.25));
@@ -406,6 +490,24 @@ TEST(ConcatenateDiscreteTest, StacksStatesInOrder) {
   EXPECT_THAT(
       InvalidArgumentMessage([&] { Concatenate(std::span<const ScaledPosteriorEmission>(other)); }),
       HasSubstr("scaled-posterior emission 1 has other class priors"));
+  // Parts of one classifier must also share the weight and the floor.
+  const ScaledPosteriorEmission heavy({1}, Eigen::Vector2d(0.25, 0.75), 0.5);
+  const ScaledPosteriorEmission floored({1}, Eigen::Vector2d(0.25, 0.75), 1.0, 0.01);
+  for (const auto& part : {heavy, floored}) {
+    const std::vector<ScaledPosteriorEmission> pair = {s, part};
+    EXPECT_THAT(InvalidArgumentMessage(
+                    [&] { Concatenate(std::span<const ScaledPosteriorEmission>(pair)); }),
+                HasSubstr("scaled-posterior emission 1 has other class priors, weight or floor "
+                          "than emission 0, expected the same classifier"));
+  }
+  const ScaledPosteriorEmission u({0, 1}, Eigen::Vector2d(0.25, 0.75), 0.5, 0.01);
+  const ScaledPosteriorEmission v({1}, Eigen::Vector2d(0.25, 0.75), 0.5, 0.01);
+  const std::vector<ScaledPosteriorEmission> uv = {u, v};
+  const ScaledPosteriorEmission joined_uv =
+      Concatenate(std::span<const ScaledPosteriorEmission>(uv));
+  EXPECT_EQ(joined_uv.state_classes(), (std::vector<int32_t>{0, 1, 1}));
+  EXPECT_EQ(joined_uv.weight(), 0.5);
+  EXPECT_EQ(joined_uv.floor(), 0.01);
 }
 
 }  // namespace

@@ -135,9 +135,18 @@ inline HmmParameters GoodClassifierPosterior() {
   return h;
 }
 
+// Three classes, the two states standing for classes 2 and 0 (class 1 has no
+// state: a classifier may know more classes than the model uses).
+inline HmmParameters GoodScaledPosterior() {
+  HmmParameters h = TwoStates();
+  h.emission = ScaledPosteriorEmissionParameters{{2, 0}, Vec({0.5, 0.25, 0.25}), 0.75, 0.0625};
+  h.state_names = {"grasp", "lift"};
+  return h;
+}
+
 inline std::vector<HmmParameters> NewKinds() {
-  return {GoodGaussianFull(), GoodGmmDiag(), GoodGmmFull(), GoodProductCategorical(),
-          GoodClassifierPosterior()};
+  return {GoodGaussianFull(),        GoodGmmDiag(),        GoodGmmFull(), GoodProductCategorical(),
+          GoodClassifierPosterior(), GoodScaledPosterior()};
 }
 
 inline Provenance TestProvenance() {
@@ -194,10 +203,16 @@ inline std::vector<uint64_t> EmissionBits(const EmissionParameters& emission) {
     for (const auto& list : mf->covariances) Append(out, list);
   } else if (const auto* pc = std::get_if<ProductCategoricalEmissionParameters>(&emission)) {
     Append(out, pc->probabilities);
+  } else if (const auto* cp = std::get_if<ClassifierPosteriorEmissionParameters>(&emission)) {
+    Append(out, cp->confusion);
+    out.push_back(cp->trainable ? 1 : 0);
   } else {
-    const auto& cp = std::get<ClassifierPosteriorEmissionParameters>(emission);
-    Append(out, cp.confusion);
-    out.push_back(cp.trainable ? 1 : 0);
+    const auto& sp = std::get<ScaledPosteriorEmissionParameters>(emission);
+    out.push_back(sp.state_classes.size());
+    for (const int k : sp.state_classes) out.push_back(static_cast<uint64_t>(k));
+    Append(out, sp.priors);
+    out.push_back(std::bit_cast<uint64_t>(sp.weight));
+    out.push_back(std::bit_cast<uint64_t>(sp.floor));
   }
   return out;
 }

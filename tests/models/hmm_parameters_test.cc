@@ -182,8 +182,10 @@ TEST(HmmValidateTest, RejectsBadStateNames) {
 // compatible: the existing kinds and files read exactly as before).
 
 TEST(HmmNewKindsTest, ValidateAcceptsAndNamesTheKinds) {
-  const std::vector<std::string> names = {"gaussian-full", "gmm-diag", "gmm-full",
-                                          "product-categorical", "classifier-posterior"};
+  const std::vector<std::string> names = {
+      "gaussian-full",        "gmm-diag",        "gmm-full", "product-categorical",
+      "classifier-posterior", "scaled-posterior"};
+  ASSERT_EQ(NewKinds().size(), names.size());
   const std::vector<HmmParameters> kinds = NewKinds();
   for (size_t k = 0; k < kinds.size(); ++k) {
     Validate(kinds[k]);
@@ -236,6 +238,31 @@ TEST(HmmNewKindsTest, ValidateRejectsBadEmissions) {
   std::get<ClassifierPosteriorEmissionParameters>(h.emission).confusion(0, 0) = 1.25;
   EXPECT_THAT(InvalidArgumentMessage([&] { Validate(h); }),
               HasSubstr("confusion (0, 0) is 1.25, expected a value in [0, 1]"));
+
+  const auto scaled = [](auto edit) {
+    HmmParameters p = GoodScaledPosterior();
+    edit(std::get<ScaledPosteriorEmissionParameters>(p.emission));
+    return InvalidArgumentMessage([&] { Validate(p); });
+  };
+  using S = ScaledPosteriorEmissionParameters;
+  EXPECT_THAT(scaled([](S& e) { e.state_classes[1] = 3; }),
+              HasSubstr("state 1 has class 3, expected a class in [0, 3)"));
+  EXPECT_THAT(scaled([](S& e) { e.state_classes[0] = -1; }),
+              HasSubstr("state 0 has class -1, expected a class in [0, 3)"));
+  EXPECT_THAT(scaled([](S& e) { e.priors(2) = 0.125; }),
+              HasSubstr("class priors sum to 0.875, expected 1"));
+  EXPECT_THAT(scaled([](S& e) {
+                e.priors = Vec({0.75, 0.5, -0.25});
+              }),
+              HasSubstr("prior of class 2 is -0.25, expected a value in (0, 1]"));
+  EXPECT_THAT(scaled([](S& e) { e.weight = 0.0; }),
+              HasSubstr("scaled-posterior weight 0, expected a finite number > 0"));
+  EXPECT_THAT(scaled([](S& e) { e.weight = -0.5; }),
+              HasSubstr("scaled-posterior weight -0.5, expected a finite number > 0"));
+  EXPECT_THAT(scaled([](S& e) { e.floor = 1.0; }),
+              HasSubstr("scaled-posterior floor 1, expected a number in [0, 1)"));
+  EXPECT_THAT(scaled([](S& e) { e.state_classes = {0}; }),
+              HasSubstr("scaled-posterior emission has 1 states, expected 2"));
 }
 
 }  // namespace
