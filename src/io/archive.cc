@@ -247,8 +247,18 @@ void JsonReader::Flag(std::string_view name, bool& x) {
 namespace {
 
 Eigen::VectorXd ReadVectorAs(const JsonValue& v, const VectorSpec& spec) {
-  if (spec.sum_tolerance > 0 && spec.size)
-    return v.ProbabilityVector(*spec.size, spec.sum_tolerance);
+  if (spec.sum_tolerance > 0 && spec.size) {
+    Eigen::VectorXd x = v.ProbabilityVector(*spec.size, spec.sum_tolerance);
+    // A positive probability vector (class priors, which are divided by)
+    // refuses 0 at its entry, not only in the later Validate.
+    for (Eigen::Index i = 0; spec.positive && i < x.size(); ++i) {
+      if (!(x(i) > 0)) {
+        v.At(static_cast<size_t>(i))
+            .Fail(fmt::format("probability {}, expected a value in (0, 1]", x(i)));
+      }
+    }
+    return x;
+  }
   if (!spec.positive) {
     Eigen::VectorXd x = v.Vector(spec.size);
     if (spec.probability) CheckProbabilityEntries(v, x);

@@ -8,6 +8,7 @@
 #include <variant>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -270,7 +271,7 @@ TEST(ParseHmmModelTest, RejectsUnknownEmissionType) {
   EXPECT_EQ(ParseError(j),
             "m.json:/emission/type: emission type \"poisson\", expected \"categorical\", "
             "\"gaussian-diag\", \"gaussian-full\", \"gmm-diag\", \"gmm-full\", "
-            "\"product-categorical\" or \"classifier-posterior\"");
+            "\"product-categorical\", \"classifier-posterior\" or \"scaled-posterior\"");
 }
 
 TEST(ParseHmmModelTest, RejectsAnotherKind) {
@@ -463,6 +464,14 @@ TEST(HmmNewKindsTest, WritesTheDocumentedEmissionMembers) {
             (V{"type", "components", "dimensions", "weights", "means", "covariances"}));
   EXPECT_EQ(keys(GoodProductCategorical()), (V{"type", "channels", "symbols", "probabilities"}));
   EXPECT_EQ(keys(GoodClassifierPosterior()), (V{"type", "classes", "trainable", "confusion"}));
+  EXPECT_EQ(keys(GoodScaledPosterior()),
+            (V{"type", "classes", "state_classes", "priors", "weight", "floor"}));
+  io::Json sp = HmmModelToJson(GoodScaledPosterior(), TestProvenance());
+  EXPECT_EQ(sp["emission"]["classes"], 3);
+  EXPECT_EQ(sp["emission"]["state_classes"], io::Json::parse("[2, 0]"));
+  EXPECT_EQ(sp["emission"]["priors"], io::Json::parse("[0.5, 0.25, 0.25]"));
+  EXPECT_EQ(sp["emission"]["weight"], 0.75);
+  EXPECT_EQ(sp["emission"]["floor"], 0.0625);
   io::Json j = HmmModelToJson(GoodProductCategorical(), TestProvenance());
   EXPECT_EQ(j["emission"]["symbols"], io::Json::parse("[2, 3]"));
   EXPECT_EQ(j["emission"]["probabilities"][1][1][2], 0.5);
@@ -579,6 +588,65 @@ TEST(ParseHmmModelTest, RejectsMalformedDiscreteKinds) {
             "m.json:/emission/confusion/0: expected an array of 3 elements, found 2");
 }
 
+TEST(ParseHmmModelTest, RejectsMalformedScaledPosterior) {
+  const auto error = [](auto edit) {
+    io::Json j = Json(GoodScaledPosterior());
+    edit(j["emission"]);
+    return ParseError(j);
+  };
+  using J = io::Json;
+  EXPECT_EQ(error([](J& e) { e["state_classes"][1] = 3; }),
+            "m.json:/emission/state_classes/1: expected an integer in [0, 2], found 3");
+  EXPECT_EQ(error([](J& e) { e["state_classes"][0] = -1; }),
+            "m.json:/emission/state_classes/0: expected an integer in [0, 2], found -1");
+  EXPECT_EQ(error([](J& e) { e["state_classes"][0] = 0.5; }),
+            "m.json:/emission/state_classes/0: expected an integer, found the number 0.5");
+  EXPECT_EQ(error([](J& e) { e["state_classes"] = {0}; }),
+            "m.json:/emission/state_classes: expected an array of 2 elements, found 1");
+  EXPECT_EQ(error([](J& e) {
+              e["priors"] = {0.75, 0.5, -0.25};
+            }),
+            "m.json:/emission/priors/2: probability -0.25, expected a value in [0, 1]");
+  EXPECT_EQ(error([](J& e) {
+              e["priors"] = {0.75, 0.0, 0.25};
+            }),
+            "m.json:/emission/priors/1: probability 0, expected a value in (0, 1]");
+  EXPECT_EQ(error([](J& e) { e["priors"][2] = 0.125; }),
+            "m.json:/emission/priors: probabilities sum to 0.875, expected 1 (within 1e-09)");
+  EXPECT_EQ(error([](J& e) {
+              e["priors"] = {0.5, 0.5};
+            }),
+            "m.json:/emission/priors: expected an array of 3 elements, found 2");
+  EXPECT_EQ(error([](J& e) { e["weight"] = 0; }),
+            "m.json:/emission/weight: expected a finite number > 0, found 0");
+  EXPECT_EQ(error([](J& e) { e["weight"] = -1.5; }),
+            "m.json:/emission/weight: expected a finite number > 0, found -1.5");
+  EXPECT_EQ(error([](J& e) { e["weight"] = "1"; }),
+            "m.json:/emission/weight: expected a number, found the string \"1\"");
+  EXPECT_EQ(error([](J& e) { e["floor"] = 1; }),
+            "m.json:/emission/floor: expected a number in [0, 1), found 1");
+  EXPECT_EQ(error([](J& e) { e["floor"] = -0.25; }),
+            "m.json:/emission/floor: expected a number in [0, 1), found -0.25");
+  EXPECT_EQ(error([](J& e) { e["classes"] = 0; }),
+            "m.json:/emission/classes: expected an integer in [1, 16777216], found 0");
+  EXPECT_EQ(error([](J& e) { e["classes"] = 2; }),
+            "m.json:/emission/state_classes/0: expected an integer in [0, 1], found 2");
+  for (const char* member : {"classes", "state_classes", "priors", "weight", "floor"}) {
+    EXPECT_EQ(error([&](J& e) { e.erase(member); }),
+              fmt::format("m.json:/emission: missing member \"{}\"", member));
+  }
+  EXPECT_THAT(error([](J& e) { e["confusion"] = J::array(); }),
+              StartsWith("m.json:/emission/confusion: unknown member \"confusion\""));
+  // A floor of 0 (no floor) and a large weight are valid.
+  io::Json j = Json(GoodScaledPosterior());
+  j["emission"]["floor"] = 0;
+  j["emission"]["weight"] = 1e6;
+  const HmmModelFile f = ParseHmmModel(io::DumpJson(j), "m.json");
+  const auto& e = std::get<ScaledPosteriorEmissionParameters>(f.hmm.emission);
+  EXPECT_EQ(e.floor, 0.0);
+  EXPECT_EQ(e.weight, 1e6);
+}
+
 TEST(HmmGoldenV1Test, GaussianFull) {
   HmmModelFile f = ReadHmmModel(GoldenPath("hmm_v1_gaussian_full.json"));
   EXPECT_EQ(f.header.version, 1);
@@ -653,6 +721,30 @@ TEST(HmmGoldenV1Test, ClassifierPosterior) {
                                {0.0, 0.0, 0.9506, 0.0494}}));
   EXPECT_EQ(h.transitions(0, 2), 0.0);
   EXPECT_FALSE(std::get<Hmm<ClassifierPosteriorEmission>>(MakeHmm(h)).emission().trainable());
+}
+
+TEST(HmmGoldenV1Test, ScaledPosterior) {
+  HmmModelFile f = ReadHmmModel(GoldenPath("hmm_v1_scaled_posterior.json"));
+  EXPECT_EQ(f.header.version, 1);
+  EXPECT_EQ(f.header.provenance.seed, std::nullopt);
+  const HmmParameters& h = f.hmm;
+  ASSERT_EQ(h.num_states(), 4);
+  EXPECT_FALSE(h.exit.has_value());
+  EXPECT_EQ(h.initial, Vec({1.0, 0.0, 0.0, 0.0}));
+  EXPECT_EQ(h.transitions(3, 3), 1.0);
+  const auto* s = std::get_if<ScaledPosteriorEmissionParameters>(&h.emission);
+  ASSERT_NE(s, nullptr);
+  EXPECT_EQ(s->state_classes, (std::vector<int>{0, 1, 1, 2}));
+  EXPECT_EQ(s->priors, Vec({0.3, 0.45, 0.25}));
+  EXPECT_EQ(s->weight, 0.5);
+  EXPECT_EQ(s->floor, 0.0001);
+  EXPECT_EQ(h.state_names, (std::vector<std::string>{"reach", "grasp-1", "grasp-2", "lift"}));
+  const auto engine = std::get<Hmm<ScaledPosteriorEmission>>(MakeHmm(h));
+  EXPECT_EQ(engine.emission().num_classes(), 3);
+  EXPECT_EQ(engine.emission().weight(), 0.5);
+  const FrameWidth width = FrameWidthOf(EngineHmm(f, "g.json"));
+  EXPECT_EQ(width.count, 3);
+  EXPECT_EQ(width.unit, "classes");
 }
 
 TEST(HmmModelFileTest, DescriptionNamesTheFrameWidth) {
