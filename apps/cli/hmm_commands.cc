@@ -292,6 +292,9 @@ void CheckModelFits(const E& e, const Input& in, const std::string& model_path) 
     expected = e.num_dimensions(), what = "dimensions";
   } else if constexpr (requires { e.num_channels(); }) {
     expected = e.num_channels(), what = "channels";
+  } else if constexpr (std::is_same_v<typename E::Sequence, ConstFramesView>) {
+    // Frames of class posteriors (scaled-posterior): one column per class.
+    expected = e.num_classes(), what = "class columns";
   } else {
     expected = 1, what = "symbol columns";
   }
@@ -725,8 +728,9 @@ void AddScore(CLI::App& hmm, Context& context) {
   score->footer(std::string(kInputFooter) + R"(
 
 Prints, per sequence, the forward log-likelihood log p(x | model) and the value per
-frame, then the total. The model's dimensions (or symbol columns) must equal the input's
-columns (exit code 3 otherwise). Any emission kind a model file holds can be scored.
+frame, then the total. The model's dimensions (or symbol columns, or the classes of a
+scaled-posterior model, one posterior column each) must equal the input's columns (exit
+code 3 otherwise). Any emission kind a model file holds can be scored.
 
 Examples:
   apprentice hmm score examples/workbench --model model.json
@@ -798,8 +802,8 @@ the model a sequence ends when the chain exits: --length is then a maximum.
 Emissions: gaussian-diag, gaussian-full, gmm-diag and gmm-full write one channel per
 dimension; categorical writes one channel x0 holding the drawn symbol (0, 1, ...),
 product-categorical one symbol channel per emission channel, as 'hmm fit' (--emission
-categorical or product-categorical) and 'hmm score' read them. classifier-posterior models cannot be sampled
-(exit code 3).
+categorical or product-categorical) and 'hmm score' read them. classifier-posterior and
+scaled-posterior models cannot be sampled (exit code 3).
 
 Examples:
   apprentice hmm sample model.json --sequences 20 --length 200 --seed 1 --out sampled/

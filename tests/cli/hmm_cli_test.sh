@@ -4,8 +4,10 @@
 # tests/data/hmm/: exit codes, model files, determinism across thread counts and
 # seeds, score totals, model recovery, BIC selection, decoded label files, plain
 # CSV inputs, emission kinds and error messages.
-# Every emission kind trains: product-categorical and classifier-posterior on
-# data sampled from the golden model files in tests/data/golden/.
+# Every emission kind hmm fit offers trains: product-categorical and
+# classifier-posterior on data sampled from the golden model files in
+# tests/data/golden/; scaled-posterior (built from labelled frames by the HHMM
+# recogniser) scores and decodes its golden model.
 #   hmm_cli_test.sh APPRENTICE_BINARY SOURCE_DIR
 set -uo pipefail
 A="$1"
@@ -465,6 +467,117 @@ expect_exit 0 "select classifier-posterior" -- "$A" hmm select "$K" --states 2..
   "$WORK/cpsel.json" && ok || fail "select classifier-posterior: a trainable confusion is not N(C - 1) parameters"
 expect_exit 3 "classifier-posterior with two columns" -- "$A" hmm fit "$P" --states 2 --emission classifier-posterior -o "$WORK/x.json"
 contains "$WORK/err" "2 value columns, expected 1" "classifier-posterior with two columns"
+
+# Scaled-posterior (the hybrid HMM/ANN emission the HHMM recogniser builds from
+# labelled frames): the golden model scores and decodes frames of class
+# posteriors (one column per class), checked against a forward and a Viterbi
+# pass in Python; it cannot be fitted by hmm fit nor sampled.
+GS="$SRC/tests/data/golden/hmm_v1_scaled_posterior.json"
+expect_exit 0 "model check scaled-posterior" -- "$A" model check "$GS"
+contains "$WORK/out" "valid hmm model (version 1), 4 states, scaled-posterior emission over 3 classes" "model check scaled-posterior"
+expect_exit 0 "model check scaled-posterior --json" -- "$A" model check "$GS" --json -
+/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["emission"]=="scaled-posterior" and d["classes"]==3 and d["states"]==4, d' \
+  "$WORK/out" && ok || fail "model check scaled-posterior --json: unexpected description"
+Q="$WORK/posteriors"
+mkdir -p "$Q"
+# Trial a: reach, grasp, lift; trial b: a missing frame (nan) and posteriors of
+# exactly 0, which the golden floor 0.0001 keeps finite.
+/usr/bin/python3 - "$Q" <<'PY'
+import sys
+rows = {"a": [(0.9, 0.05, 0.05)] * 6 + [(0.2, 0.7, 0.1)] * 8 + [(0.05, 0.15, 0.8)] * 6,
+        "b": [(1.0, 0.0, 0.0)] * 4 + [("nan", "nan", "nan")] + [(0.0, 1.0, 0.0)] * 5 + [(0.0, 0.25, 0.75)] * 5}
+for name, frames in rows.items():
+    with open(f"{sys.argv[1]}/{name}.csv", "w") as f:
+        f.write("reach,grasp,lift\n")
+        for r in frames:
+            f.write(",".join(str(v) for v in r) + "\n")
+PY
+expect_exit 0 "score scaled-posterior" -- "$A" hmm score "$Q" --model "$GS" --json "$WORK/spscore.json"
+contains "$WORK/out" "total              35" "score scaled-posterior"
+expect_exit 0 "decode scaled-posterior" -- "$A" hmm decode "$Q" --model "$GS" --out "$WORK/spdec"
+contains "$WORK/out" "wrote 2 state label files" "decode scaled-posterior"
+/usr/bin/python3 - "$GS" "$Q" "$WORK/spscore.json" "$WORK/spdec" <<'PY' && ok || fail "scaled-posterior score or decode differs from the formula"
+import json, math, sys
+m = json.load(open(sys.argv[1]))
+e, A, pi = m["emission"], m["transmat"], m["initial"]
+names, n = m["state_names"], m["states"]
+score = json.load(open(sys.argv[3]))
+def log(v):
+    return math.log(v) if v > 0 else -math.inf
+def emissions(frame):
+    if any(math.isnan(q) for q in frame):
+        return [0.0] * n  # missing frame: likelihood 1
+    return [e["weight"] * (math.log(max(frame[c], e["floor"])) - math.log(e["priors"][c]))
+            for c in e["state_classes"]]
+def lse(v):
+    top = max(v)
+    return top if top == -math.inf else top + math.log(sum(math.exp(x - top) for x in v))
+for d in score["demonstrations"]:
+    frames = [[float(v) for v in line.split(",")]
+              for line in open(f"{sys.argv[2]}/{d['id']}.csv").read().split("\n")[1:] if line]
+    b = [emissions(f) for f in frames]
+    alpha = [log(pi[i]) + b[0][i] for i in range(n)]
+    delta, back = list(alpha), []
+    for t in range(1, len(frames)):
+        alpha = [lse([alpha[j] + log(A[j][i]) for j in range(n)]) + b[t][i] for i in range(n)]
+        best = [max(range(n), key=lambda j: delta[j] + log(A[j][i])) for i in range(n)]
+        delta = [delta[best[i]] + log(A[best[i]][i]) + b[t][i] for i in range(n)]
+        back.append(best)
+    ll = lse(alpha)
+    assert math.isfinite(ll) and abs(ll - d["log_likelihood"]) <= 1e-9 * max(1.0, abs(ll)), (d, ll)
+    path = [max(range(n), key=lambda i: delta[i])]
+    for best in reversed(back):
+        path.append(best[path[-1]])
+    path.reverse()
+    segments, start = [], 0
+    for t in range(1, len(path) + 1):
+        if t == len(path) or path[t] != path[start]:
+            segments.append(f"{start},{t},{names[path[start]]}")
+            start = t
+    written = open(f"{sys.argv[4]}/{d['id']}.states.labels.csv").read().split("\n")
+    assert written[0] == "start,end,label" and [w for w in written[1:] if w] == segments, (written, segments)
+    assert names[path[0]] == "reach" and names[path[-1]] == "lift", path
+PY
+printf 'reach,grasp\n0.5,0.5\n' >"$WORK/two_classes.csv"
+expect_exit 3 "score scaled-posterior on 2 columns" -- "$A" hmm score "$WORK/two_classes.csv" --model "$GS"
+contains "$WORK/err" "hmm_v1_scaled_posterior.json: model has 3 class columns, expected 2" "score scaled-posterior on 2 columns"
+printf 'reach,grasp,lift\n0.5,0.25,0.25\n1.5,0,0\n' >"$WORK/not_posteriors.csv"
+expect_exit 3 "decode scaled-posterior with a posterior above 1" -- "$A" hmm decode "$WORK/not_posteriors.csv" --model "$GS" --out "$WORK/spbad"
+contains "$WORK/err" "frame 1 has posterior 1.5 for class 0, expected a value in [0, 1]" "decode scaled-posterior with a posterior above 1"
+expect_exit 3 "sample a scaled-posterior model" -- "$A" hmm sample "$GS" --length 10 --out "$WORK/sp"
+contains "$WORK/err" "hmm_v1_scaled_posterior.json: emission scaled-posterior, expected one of: gaussian-diag, gmm-diag, categorical, gaussian-full, gmm-full, product-categorical" "sample a scaled-posterior model"
+[[ -e "$WORK/sp" ]] && fail "a refused sample wrote $WORK/sp" || ok
+expect_exit 2 "fit --emission scaled-posterior" -- "$A" hmm fit "$Q" --states 2 --emission scaled-posterior -o "$WORK/x.json"
+contains "$WORK/err" "--emission scaled-posterior: unknown emission" "fit --emission scaled-posterior"
+
+# Every golden hmm file against docs/schemas/model-hmm.schema.json, and edits
+# the schema refuses (where python3 has jsonschema; the reader's own checks
+# are the tests above and tests/io/hmm_file_test.cc).
+if python3 -c 'import jsonschema' 2>/dev/null; then
+  python3 - "$SRC/docs/schemas/model-hmm.schema.json" "$SRC"/tests/data/golden/hmm_v1_*.json <<'PY' && ok || fail "schema: a golden hmm file does not validate, or a bad edit does"
+import copy, json, sys, jsonschema
+validator = jsonschema.Draft202012Validator(json.load(open(sys.argv[1])))
+kinds = set()
+for path in sys.argv[2:]:
+    j = json.load(open(path))
+    errors = [e.message for e in validator.iter_errors(j)]
+    assert not errors, (path, errors[:3])
+    kinds.add(j["emission"]["type"])
+enum = validator.schema["properties"]["emission"]["properties"]["type"]["enum"]
+assert kinds == set(enum), ("a kind without a golden file, or a golden kind the schema lacks", kinds, enum)
+gold = json.load(open([p for p in sys.argv[2:] if p.endswith("scaled_posterior.json")][0]))
+for edit in ({"weight": 0}, {"floor": 1}, {"priors": [0.5, 0.0, 0.5]}, {"state_classes": [0, -1, 1, 2]},
+             {"trainable": False}, {"classes": 0}):
+    bad = copy.deepcopy(gold)
+    bad["emission"].update(edit)
+    assert list(validator.iter_errors(bad)), ("the schema accepts", edit)
+bad = copy.deepcopy(gold)
+del bad["emission"]["floor"]
+assert list(validator.iter_errors(bad)), "the schema accepts a scaled-posterior emission without floor"
+PY
+else
+  echo "skipped: the schema check (python3 without jsonschema)"
+fi
 
 # --- errors of the new options ---------------------------------------------------
 expect_exit 2 "select --states 5..2" -- "$A" hmm select "$S" --states 5..2
