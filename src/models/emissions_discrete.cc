@@ -243,9 +243,9 @@ ScaledPosteriorEmission::ScaledPosteriorEmission(std::vector<int32_t> state_clas
       priors_(std::move(priors)),
       weight_(weight),
       floor_(floor) {
-  if (!(weight_ > 0.0) || !std::isfinite(weight_)) {
+  if (!(weight_ > 0.0 && weight_ <= kMaxWeight)) {
     throw InvalidArgument(
-        fmt::format("scaled-posterior weight {}, expected a finite number > 0", weight_));
+        fmt::format("scaled-posterior weight {}, expected a number in (0, 1e9]", weight_));
   }
   if (!(floor_ >= 0.0 && floor_ < 1.0)) {
     throw InvalidArgument(

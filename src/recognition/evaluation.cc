@@ -644,6 +644,31 @@ HhmmRecognizer FitDecodeHhmm(const FoldContext& c, const std::map<size_t, FrameM
   return model;
 }
 
+// A candidate of a decoder selection (svm-hmm's, hhmm-svm's): its row of the
+// table appended to `candidates`, and its score, frame accuracy + edit score.
+double ScoreCandidate(double weight, DecodeRule decode, double pseudo_count,
+                      const eval::SegmentationScores& scores, io::Json& candidates) {
+  const double score = scores.frame_accuracy + scores.edit_score;
+  candidates.push_back({{"emission_weight", weight},
+                        {"decode", DecodeRuleName(decode)},
+                        {"transition_pseudo_count", pseudo_count},
+                        {"frame_accuracy", scores.frame_accuracy},
+                        {"edit_score", scores.edit_score},
+                        {"score", score}});
+  return score;
+}
+
+io::Json SelectionTable(size_t groups, io::Json candidates, double weight, DecodeRule decode,
+                        double pseudo_count) {
+  return {{"criterion", "frame_accuracy + edit_score over the inner groups"},
+          {"groups", groups},
+          {"candidates", std::move(candidates)},
+          {"chosen",
+           {{"emission_weight", weight},
+            {"decode", DecodeRuleName(decode)},
+            {"transition_pseudo_count", pseudo_count}}}};
+}
+
 // What hhmm-svm decodes a fold with.
 struct HhmmDecoder {
   double emission_weight = 1.0;
@@ -704,15 +729,9 @@ HhmmDecoder SelectHhmmDecoder(const FoldContext& c, const std::map<size_t, Frame
         for (const auto& [i, p] : predicted[r]) {
           trials.push_back({.id = c.data[i].id, .truth = c.truth(i), .predicted = p});
         }
-        const eval::SegmentationScores scores =
-            eval::ScoreSegmentation(trials, c.data.vocabulary(c.level));
-        const double score = scores.frame_accuracy + scores.edit_score;
-        candidates.push_back({{"emission_weight", w},
-                              {"decode", DecodeRuleName(sel.decodes[r])},
-                              {"transition_pseudo_count", pc},
-                              {"frame_accuracy", scores.frame_accuracy},
-                              {"edit_score", scores.edit_score},
-                              {"score", score}});
+        const double score =
+            ScoreCandidate(w, sel.decodes[r], pc,
+                           eval::ScoreSegmentation(trials, c.data.vocabulary(c.level)), candidates);
         if (score > best) {  // strict: ties keep the earlier candidate
           best = score;
           chosen = {w, pc, sel.decodes[r]};
@@ -725,13 +744,8 @@ HhmmDecoder SelectHhmmDecoder(const FoldContext& c, const std::map<size_t, Frame
         "hhmm-svm decoder selection: every candidate failed on the inner groups, e.g. {}",
         candidates.front()["error"].get<std::string>()));
   }
-  table = {{"criterion", "frame_accuracy + edit_score over the inner groups"},
-           {"groups", by_group.size()},
-           {"candidates", std::move(candidates)},
-           {"chosen",
-            {{"emission_weight", chosen.emission_weight},
-             {"decode", DecodeRuleName(chosen.decode)},
-             {"transition_pseudo_count", chosen.transition_pseudo_count}}}};
+  table = SelectionTable(by_group.size(), std::move(candidates), chosen.emission_weight,
+                         chosen.decode, chosen.transition_pseudo_count);
   return chosen;
 }
 
@@ -1008,14 +1022,9 @@ DecoderSelection SelectClassifierHmm(std::span<const LabelTrack> truth,
                 {.id = std::to_string(i), .truth = truth[i], .predicted = hmm.Decode(outputs[i])});
           }
         }
-        const eval::SegmentationScores scores = eval::ScoreSegmentation(predictions, vocabulary);
-        const double score = scores.frame_accuracy + scores.edit_score;
-        candidates.push_back({{"emission_weight", weight},
-                              {"decode", DecodeRuleName(decode)},
-                              {"transition_pseudo_count", pseudo_count},
-                              {"frame_accuracy", scores.frame_accuracy},
-                              {"edit_score", scores.edit_score},
-                              {"score", score}});
+        const double score =
+            ScoreCandidate(weight, decode, pseudo_count,
+                           eval::ScoreSegmentation(predictions, vocabulary), candidates);
         if (score > best) {  // strict: ties keep the earlier candidate
           best = score;
           result.chosen = h;
@@ -1023,13 +1032,9 @@ DecoderSelection SelectClassifierHmm(std::span<const LabelTrack> truth,
       }
     }
   }
-  result.table = {{"criterion", "frame_accuracy + edit_score over the inner groups"},
-                  {"groups", distinct.size()},
-                  {"candidates", std::move(candidates)},
-                  {"chosen",
-                   {{"emission_weight", result.chosen.emission_weight},
-                    {"decode", DecodeRuleName(result.chosen.decode)},
-                    {"transition_pseudo_count", result.chosen.transition_pseudo_count}}}};
+  result.table =
+      SelectionTable(distinct.size(), std::move(candidates), result.chosen.emission_weight,
+                     result.chosen.decode, result.chosen.transition_pseudo_count);
   return result;
 }
 

@@ -618,9 +618,11 @@ TEST(ParseHmmModelTest, RejectsMalformedScaledPosterior) {
             }),
             "m.json:/emission/priors: expected an array of 3 elements, found 2");
   EXPECT_EQ(error([](J& e) { e["weight"] = 0; }),
-            "m.json:/emission/weight: expected a finite number > 0, found 0");
+            "m.json:/emission/weight: expected a number in (0, 1e9], found 0");
   EXPECT_EQ(error([](J& e) { e["weight"] = -1.5; }),
-            "m.json:/emission/weight: expected a finite number > 0, found -1.5");
+            "m.json:/emission/weight: expected a number in (0, 1e9], found -1.5");
+  EXPECT_EQ(error([](J& e) { e["weight"] = 1e308; }),
+            "m.json:/emission/weight: expected a number in (0, 1e9], found 1e+308");
   EXPECT_EQ(error([](J& e) { e["weight"] = "1"; }),
             "m.json:/emission/weight: expected a number, found the string \"1\"");
   EXPECT_EQ(error([](J& e) { e["floor"] = 1; }),

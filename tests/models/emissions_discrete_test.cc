@@ -385,17 +385,17 @@ TEST(ScaledPosteriorEmissionTest, WeightAndFloorFollowTheFormula) {
 
 TEST(ScaledPosteriorEmissionTest, RejectsInvalidWeightAndFloor) {
   const Eigen::Vector2d priors(0.5, 0.5);
-  for (const double w : {0.0, -1.0, kNaN, std::numeric_limits<double>::infinity()}) {
+  for (const double w : {0.0, -1.0, kNaN, std::numeric_limits<double>::infinity(), 1.5e9}) {
     EXPECT_THAT(InvalidArgumentMessage([&] {
                   ScaledPosteriorEmission({0, 1}, priors, w);
                 }),
-                HasSubstr("expected a finite number > 0"))
+                HasSubstr("expected a number in (0, 1e9]"))
         << w;
   }
   EXPECT_THAT(InvalidArgumentMessage([&] {
                 ScaledPosteriorEmission({0, 1}, priors, 0.0);
               }),
-              HasSubstr("scaled-posterior weight 0, expected a finite number > 0"));
+              HasSubstr("scaled-posterior weight 0, expected a number in (0, 1e9]"));
   for (const double f : {1.0, -0.25, 1.5, kNaN}) {
     EXPECT_THAT(InvalidArgumentMessage([&] {
                   ScaledPosteriorEmission({0, 1}, priors, 1.0, f);

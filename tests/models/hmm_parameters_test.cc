@@ -256,9 +256,9 @@ TEST(HmmNewKindsTest, ValidateRejectsBadEmissions) {
               }),
               HasSubstr("prior of class 2 is -0.25, expected a value in (0, 1]"));
   EXPECT_THAT(scaled([](S& e) { e.weight = 0.0; }),
-              HasSubstr("scaled-posterior weight 0, expected a finite number > 0"));
+              HasSubstr("scaled-posterior weight 0, expected a number in (0, 1e9]"));
   EXPECT_THAT(scaled([](S& e) { e.weight = -0.5; }),
-              HasSubstr("scaled-posterior weight -0.5, expected a finite number > 0"));
+              HasSubstr("scaled-posterior weight -0.5, expected a number in (0, 1e9]"));
   EXPECT_THAT(scaled([](S& e) { e.floor = 1.0; }),
               HasSubstr("scaled-posterior floor 1, expected a number in [0, 1)"));
   EXPECT_THAT(scaled([](S& e) { e.state_classes = {0}; }),

@@ -161,6 +161,9 @@ class ClassifierPosteriorEmission {
 class ScaledPosteriorEmission {
  public:
   using Sequence = ConstFramesView;
+  /// The largest weight: w times a log ratio of at most ~746 (double's range)
+  /// stays far from overflow.
+  static constexpr double kMaxWeight = 1e9;
 
   /// @throws InvalidArgument unless state_classes has N >= 1 entries in [0, C),
   ///   priors has C >= 1 entries in (0, 1] summing to 1 (within 1e-9), the

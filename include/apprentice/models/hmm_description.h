@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 
 #include "apprentice/core/member_problem.h"
+#include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/emissions_full.h"
 #include "apprentice/models/hmm_parameters.h"
 
@@ -152,7 +153,11 @@ void Describe(A& a, ScaledPosteriorEmissionParameters& e, Eigen::Index n) {
   a.Integers("state_classes", e.state_classes, static_cast<size_t>(n), 0, c - 1);
   a.Vector("priors", e.priors,
            {.what = "priors", .size = c, .positive = true, .sum_tolerance = kStochasticTolerance});
-  a.Number("weight", e.weight, {.lo = 0.0, .text = "a finite number > 0"});
+  a.Number("weight", e.weight,
+           {.lo = 0.0,
+            .hi = ScaledPosteriorEmission::kMaxWeight,
+            .hi_open = false,
+            .text = "a number in (0, 1e9]"});
   a.Number("floor", e.floor,
            {.lo = 0.0, .hi = 1.0, .lo_open = false, .text = "a number in [0, 1)"});
 }
