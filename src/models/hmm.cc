@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -444,9 +445,12 @@ struct FixedBackwardPass {
   }
 };
 
-void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
-                         Posteriors& out, ForwardBackwardWorkspace& workspace) {
-  CheckInput(chain, loglik);
+// The scaled forward-backward (Rabiner section V.A) into `out`; false when the
+// scaled forward pass finds a frame it cannot reach (which the log domain
+// then decides: the frame may be reachable only through states the scaling
+// flushed to zero).
+bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
+                           Posteriors& out, ForwardBackwardWorkspace& workspace) {
   const Eigen::Index n = chain.num_states();
   const Eigen::Index frames = loglik.rows();
   LogLikelihoodMatrix& alpha = workspace.alpha;  // alpha^_t
@@ -461,20 +465,14 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
     Eigen::Index failed = -1;
     internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, true, alpha.data(),
                                               w.data(), &failed, &total);
-    if (failed >= 0) {
-      throw InvalidArgument(fmt::format(
-          "the sequence has probability 0 under the model (frame {} cannot be reached)", failed));
-    }
+    if (failed >= 0) return false;
   } else {
     internal::LogScaleSum sum;
     for (Eigen::Index t = 0; t < frames; ++t) {
       if (t > 0) Predict(chain, alpha.row(t - 1).data(), pred.data());
       const FrameResult f =
           ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.row(t).data(), w.row(t).data());
-      if (f.log_scale == kNegInf) {
-        throw InvalidArgument(fmt::format(
-            "the sequence has probability 0 under the model (frame {} cannot be reached)", t));
-      }
+      if (f.log_scale == kNegInf) return false;
       sum.Add({f.log_scale, 1.0});
     }
     total = sum.Total();
@@ -483,9 +481,7 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
   beta.resize(n);
   if (chain.exit()) {
     const double s = alpha.row(frames - 1).dot(chain.exit()->transpose());
-    if (!(s > 0.0)) {
-      throw InvalidArgument("the sequence has probability 0 under the model (no state can exit)");
-    }
+    if (!(s > 0.0)) return false;
     total += std::log(s);
     beta = *chain.exit() / s;
   } else {
@@ -499,7 +495,7 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
     internal::DispatchFixed<FixedBackwardPass>(n, &chain, alpha.data(), w.data(), frames,
                                                beta.data(), out.gamma.data(),
                                                out.expected_transitions.data());
-    return;
+    return true;
   }
   // Backward (Rabiner eq. 25 scaled): beta^_t = A w_{t+1}.
   for (Eigen::Index t = frames - 1; t >= 0; --t) {
@@ -532,7 +528,7 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
       }
     }
     xi.array() *= Eigen::Map<const Eigen::ArrayXd>(s.row_values.data(), s.nonzeros());
-    return;
+    return true;
   }
   out.expected_transition_values.resize(0);
   out.expected_transitions.setZero(n, n);
@@ -541,6 +537,156 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
         alpha.topRows(frames - 1).transpose() * w.bottomRows(frames - 1);
     out.expected_transitions.array() *= chain.transitions().array();
   }
+  return true;
+}
+
+// log(Sigma_k exp(v_k)) of the values `term(k)` for k in [begin, end): two
+// passes, the largest term first, so no sum overflows or underflows.
+template <class Term>
+double LogSumExp(int32_t begin, int32_t end, const Term& term) {
+  double big = kNegInf;
+  for (int32_t k = begin; k < end; ++k) big = std::max(big, term(k));
+  if (big == kNegInf) return kNegInf;
+  double sum = 0.0;
+  for (int32_t k = begin; k < end; ++k) sum += std::exp(term(k) - big);
+  return big + std::log(sum);
+}
+
+// Forward-backward wholly in the log domain (log alpha, log beta per state
+// and frame, over the chain's non-zero transitions): exact at any dynamic
+// range, at the price of an exp per transition and frame. Run on the
+// sequences the scaled pass cannot represent: alpha^_t spans more than a
+// double's range (a state e^-745 below the frame's best flushed to 0 or
+// denormal) while the future lifts it back by as many nats, so beta^
+// overflows or the flushed mass was the likely one (seed 000's demonstrator:
+// a left-to-right chain whose later states fit the frames hundreds of nats
+// better than the current ones; before, NaN posteriors and a log-likelihood
+// 0.1 nats too low).
+void LogDomainForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& values,
+                              bool linear, Posteriors& out, ForwardBackwardWorkspace& workspace) {
+  const Eigen::Index n = chain.num_states();
+  const Eigen::Index frames = values.rows();
+  const SparseTransitions& s = chain.sparse_transitions();
+  LogLikelihoodMatrix& loglik = workspace.logs;
+  if (linear) {
+    loglik = values.array().log();
+  } else if (&loglik != &values) {
+    loglik = values;
+  }
+  LogLikelihoodMatrix& la = workspace.alpha;   // log alpha_t
+  LogLikelihoodMatrix& lb = workspace.scaled;  // log beta_t
+  la.resize(frames, n);
+  lb.resize(frames, n);
+  auto unreachable = [](Eigen::Index t) {
+    return InvalidArgument(fmt::format(
+        "the sequence has probability 0 under the model (frame {} cannot be reached)", t));
+  };
+  for (Eigen::Index j = 0; j < n; ++j) la(0, j) = std::log(chain.initial()(j)) + loglik(0, j);
+  if (la.row(0).maxCoeff() == kNegInf) throw unreachable(0);
+  const int32_t* col_off = s.col_offsets.data();
+  const int32_t* src = s.col_sources.data();
+  const double* col_log = s.col_log_values.data();
+  for (Eigen::Index t = 1; t < frames; ++t) {
+    const double* prev = la.row(t - 1).data();
+    double best = kNegInf;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double in = LogSumExp(col_off[j], col_off[j + 1],
+                                  [&](int32_t k) { return prev[src[k]] + col_log[k]; });
+      la(t, j) = in == kNegInf ? kNegInf : in + loglik(t, j);
+      best = std::max(best, la(t, j));
+    }
+    if (best == kNegInf) throw unreachable(t);
+  }
+  // log A on the rows' non-zeros, for the backward sums and xi.
+  std::vector<double> row_log(s.row_values.size());
+  for (size_t k = 0; k < row_log.size(); ++k) row_log[k] = std::log(s.row_values[k]);
+  const int32_t* row_off = s.row_offsets.data();
+  const int32_t* dst = s.row_targets.data();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    lb(frames - 1, i) = chain.exit() ? std::log((*chain.exit())(i)) : 0.0;
+  }
+  // w_{t+1}(k) = log p(x_{t+1} | k) + log beta_{t+1}(k), kept in `next`.
+  Eigen::VectorXd next(n);
+  for (Eigen::Index t = frames - 2; t >= 0; --t) {
+    for (Eigen::Index k = 0; k < n; ++k) next(k) = loglik(t + 1, k) + lb(t + 1, k);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      lb(t, i) = LogSumExp(row_off[i], row_off[i + 1],
+                           [&](int32_t k) { return row_log[k] + next(dst[k]); });
+    }
+  }
+  double total = kNegInf;
+  {
+    const double* a = la.row(frames - 1).data();
+    const double* b = lb.row(frames - 1).data();
+    total = LogSumExp(0, static_cast<int32_t>(n), [&](int32_t i) { return a[i] + b[i]; });
+  }
+  if (!(total > kNegInf)) {
+    throw InvalidArgument("the sequence has probability 0 under the model (no state can exit)");
+  }
+  out.log_likelihood = total;
+  out.gamma.resize(frames, n);
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    for (Eigen::Index i = 0; i < n; ++i) out.gamma(t, i) = std::exp(la(t, i) + lb(t, i) - total);
+  }
+  // Sigma_t xi_t(i, k) = Sigma_t exp(log alpha_t(i) + log A_ik + w_{t+1}(k) - log p(x)), in
+  // the layout of the scaled pass's kernels.
+  const bool sparse = chain.uses_sparse_kernels();
+  Eigen::VectorXd xi = Eigen::VectorXd::Zero(s.nonzeros());
+  for (Eigen::Index t = 0; t + 1 < frames; ++t) {
+    for (Eigen::Index k = 0; k < n; ++k) next(k) = loglik(t + 1, k) + lb(t + 1, k);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double ai = la(t, i) - total;
+      if (ai == kNegInf) continue;
+      for (int32_t k = row_off[i]; k < row_off[i + 1]; ++k) {
+        xi(k) += std::exp(ai + row_log[static_cast<size_t>(k)] + next(dst[k]));
+      }
+    }
+  }
+  if (sparse) {
+    out.expected_transitions.resize(0, 0);
+    out.expected_transition_values = std::move(xi);
+  } else {
+    out.expected_transition_values.resize(0);
+    out.expected_transitions.setZero(n, n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (int32_t k = row_off[i]; k < row_off[i + 1]; ++k) {
+        out.expected_transitions(i, dst[k]) = xi(k);
+      }
+    }
+  }
+}
+
+// How far a scaled pass's Sigma_i gamma_t(i) may stray from 1 (rounding over
+// long sequences stays orders of magnitude below) before the sequence is
+// redone in the log domain. Where the scaling is exact the identity holds
+// at every frame; where it flushed mass that the future needed, or beta^
+// overflowed, the row sums show it (at frame 0 the sum is p(x) / the scaled
+// pass's p(x)), so the check catches both, at O(T N) on the O(T N^2) pass.
+constexpr double kMaxPosteriorDrift = 1e-9;
+
+bool ScaledPosteriorsHold(const Posteriors& out) {
+  const Eigen::Index frames = out.gamma.rows();
+  const Eigen::Index n = out.gamma.cols();
+  bool ok = true;
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    const double* g = out.gamma.row(t).data();
+    double sum = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) sum += g[i];
+    ok &= std::abs(sum - 1.0) <= kMaxPosteriorDrift;  // false for NaN
+  }
+  // xi can hold 0 * inf = NaN where gamma does not (an unreachable state
+  // beside an overflowed successor).
+  return ok && out.expected_transitions.allFinite() && out.expected_transition_values.allFinite() &&
+         std::isfinite(out.log_likelihood);
+}
+
+void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
+                         Posteriors& out, ForwardBackwardWorkspace& workspace) {
+  CheckInput(chain, loglik);
+  if (ScaledForwardBackward(chain, loglik, linear, out, workspace) && ScaledPosteriorsHold(out)) {
+    return;
+  }
+  LogDomainForwardBackward(chain, loglik, linear, out, workspace);
 }
 
 }  // namespace
