@@ -336,7 +336,9 @@ struct FixedForward {
     }
     MatrixVector(rows, v, y);
   }
-  static void MatrixVector(const double* rows, const Lanes* x, double* y) {
+  // Always inlined: it is the body of every frame, and left to GCC's unit-growth
+  // heuristics it was called out of line once hmm.cc grew (N = 8: 14 -> 18 us per 500 frames).
+  [[gnu::always_inline]] static void MatrixVector(const double* rows, const Lanes* x, double* y) {
     constexpr int kSums = 4;
     Lanes acc[kSums][kBlocks];
     for (int k = 0; k < kSums; ++k) {

@@ -385,17 +385,36 @@ void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Post
 
 namespace {
 
+// How far a scaled pass's Sigma_i gamma_t(i) may stray from 1 (rounding over
+// long sequences stays orders of magnitude below) before the sequence is
+// redone in the log domain. Where the scaling is exact the identity holds
+// at every frame; where it flushed mass that the future needed, or beta^
+// overflowed, the row sums show it (at frame 0 the sum is p(x) / the scaled
+// pass's p(x)), so the check catches both, at O(T N) on the O(T N^2) pass.
+constexpr double kMaxPosteriorDrift = 1e-9;
+
+// xi can hold 0 * inf = NaN where gamma does not (an unreachable state beside
+// an overflowed successor), so its sums are checked too.
+bool TransitionCountsHold(const Posteriors& out) {
+  return out.expected_transitions.allFinite() && out.expected_transition_values.allFinite() &&
+         std::isfinite(out.log_likelihood);
+}
+
 // The backward pass of ForwardBackwardImpl at a fixed N, in one sweep:
 // beta^_t = A w_{t+1} (zero where alpha^_t is), w_t = e_t .* beta^_t, gamma_t = alpha^_t .*
 // beta^_t, and Sigma_t alpha^_t(i) w_{t+1}(j) accumulated as N rows of Lanes (instead of one GEMM
-// over T, whose packing costs more than the products at N <= 16), then .* A.
+// over T, whose packing costs more than the products at N <= 16), then .* A. *rows_hold tells
+// whether every Sigma_i gamma_t(i) is within kMaxPosteriorDrift of 1 (summed here, off the
+// recursion's dependency chain: a separate pass over gamma cost 30 % at N = 8).
 template <int N>
 struct FixedBackwardPass {
   static constexpr int kBlocks = (N + internal::kLanes - 1) / internal::kLanes;
   static constexpr int kPadded = kBlocks * internal::kLanes;
-  static void Run(const StateChain* chain, const double* alpha, double* w, Eigen::Index frames,
-                  double* beta, double* gamma, double* xi_out) {
+  [[gnu::noinline]] static void Run(const StateChain* chain, const double* alpha, double* w,
+                                    Eigen::Index frames, double* beta, double* gamma,
+                                    double* xi_out, bool* rows_hold) {
     const double* at = chain->lane_transitions_transposed();
+    bool hold = true;
     Lanes xi[N][kBlocks];
     for (int i = 0; i < N; ++i) {
       for (int b = 0; b < kBlocks; ++b) xi[i][b] = Broadcast(0.0);
@@ -425,12 +444,16 @@ struct FixedBackwardPass {
       double* g = gamma + t * N;
       alignas(64) double e[kPadded], out[kPadded];
       for (int i = 0; i < kPadded; ++i) e[i] = i < N ? wt[i] : 0.0;
+      Lanes sum = Broadcast(0.0);
       for (int b = 0; b < kBlocks; ++b) {
         const Lanes beta_b = LoadLanes(buffer + b * kLanes);
         StoreLanes(next + b * kLanes, LoadLanes(e + b * kLanes) * beta_b);
-        StoreLanes(out + b * kLanes,
-                   LoadLanes(row + b * kLanes) * beta_b);  // gamma_t = alpha^_t .* beta^_t
+        const Lanes gamma_b =
+            LoadLanes(row + b * kLanes) * beta_b;  // gamma_t = alpha^_t .* beta^_t
+        StoreLanes(out + b * kLanes, gamma_b);
+        sum += gamma_b;
       }
+      hold &= std::abs(internal::HorizontalSum(sum) - 1.0) <= kMaxPosteriorDrift;  // false for NaN
       for (int i = 0; i < N; ++i) {
         wt[i] = next[i];
         g[i] = out[i];
@@ -442,13 +465,15 @@ struct FixedBackwardPass {
         xi_out[i + j * N] = xi[i][j / kLanes][j % kLanes] * transitions(i, j);
       }
     }
+    *rows_hold = hold;
   }
 };
 
-// The scaled forward-backward (Rabiner section V.A) into `out`; false when the
-// scaled forward pass finds a frame it cannot reach (which the log domain
-// then decides: the frame may be reachable only through states the scaling
-// flushed to zero).
+// The scaled forward-backward (Rabiner section V.A) into `out`; false when its
+// posteriors do not hold (a gamma row off 1 by more than kMaxPosteriorDrift, or
+// TransitionCountsHold fails) or the forward pass
+// finds a frame it cannot reach (which the log domain then decides: the frame
+// may be reachable only through states the scaling flushed to zero).
 bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
                            Posteriors& out, ForwardBackwardWorkspace& workspace) {
   const Eigen::Index n = chain.num_states();
@@ -492,12 +517,14 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
   if (fixed) {
     out.expected_transition_values.resize(0);
     out.expected_transitions.resize(n, n);
+    bool rows_hold = false;
     internal::DispatchFixed<FixedBackwardPass>(n, &chain, alpha.data(), w.data(), frames,
                                                beta.data(), out.gamma.data(),
-                                               out.expected_transitions.data());
-    return true;
+                                               out.expected_transitions.data(), &rows_hold);
+    return rows_hold && TransitionCountsHold(out);
   }
   // Backward (Rabiner eq. 25 scaled): beta^_t = A w_{t+1}.
+  bool rows_hold = true;
   for (Eigen::Index t = frames - 1; t >= 0; --t) {
     if (t < frames - 1) {
       internal::Backward(chain, w.row(t + 1).data(), beta.data());
@@ -508,6 +535,7 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
     w.row(t).array() *= beta.transpose().array();
     out.gamma.row(t) =
         alpha.row(t).array() * beta.transpose().array();  // gamma_t = alpha^_t .* beta^_t
+    rows_hold &= std::abs(out.gamma.row(t).sum() - 1.0) <= kMaxPosteriorDrift;  // false for NaN
   }
   // Sigma_t xi_t(i, j) = A_ij Sigma_t alpha^_t(i) w_{t+1}(j) (Rabiner eq. 37 scaled): one
   // product with the dense kernels, a pass over the non-zeros with the sparse ones.
@@ -528,7 +556,7 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
       }
     }
     xi.array() *= Eigen::Map<const Eigen::ArrayXd>(s.row_values.data(), s.nonzeros());
-    return true;
+    return rows_hold && TransitionCountsHold(out);
   }
   out.expected_transition_values.resize(0);
   out.expected_transitions.setZero(n, n);
@@ -537,7 +565,7 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
         alpha.topRows(frames - 1).transpose() * w.bottomRows(frames - 1);
     out.expected_transitions.array() *= chain.transitions().array();
   }
-  return true;
+  return rows_hold && TransitionCountsHold(out);
 }
 
 // log(Sigma_k exp(v_k)) of the values `term(k)` for k in [begin, end): two
@@ -656,36 +684,10 @@ void LogDomainForwardBackward(const StateChain& chain, const LogLikelihoodMatrix
   }
 }
 
-// How far a scaled pass's Sigma_i gamma_t(i) may stray from 1 (rounding over
-// long sequences stays orders of magnitude below) before the sequence is
-// redone in the log domain. Where the scaling is exact the identity holds
-// at every frame; where it flushed mass that the future needed, or beta^
-// overflowed, the row sums show it (at frame 0 the sum is p(x) / the scaled
-// pass's p(x)), so the check catches both, at O(T N) on the O(T N^2) pass.
-constexpr double kMaxPosteriorDrift = 1e-9;
-
-bool ScaledPosteriorsHold(const Posteriors& out) {
-  const Eigen::Index frames = out.gamma.rows();
-  const Eigen::Index n = out.gamma.cols();
-  bool ok = true;
-  for (Eigen::Index t = 0; t < frames; ++t) {
-    const double* g = out.gamma.row(t).data();
-    double sum = 0.0;
-    for (Eigen::Index i = 0; i < n; ++i) sum += g[i];
-    ok &= std::abs(sum - 1.0) <= kMaxPosteriorDrift;  // false for NaN
-  }
-  // xi can hold 0 * inf = NaN where gamma does not (an unreachable state
-  // beside an overflowed successor).
-  return ok && out.expected_transitions.allFinite() && out.expected_transition_values.allFinite() &&
-         std::isfinite(out.log_likelihood);
-}
-
 void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
                          Posteriors& out, ForwardBackwardWorkspace& workspace) {
   CheckInput(chain, loglik);
-  if (ScaledForwardBackward(chain, loglik, linear, out, workspace) && ScaledPosteriorsHold(out)) {
-    return;
-  }
+  if (ScaledForwardBackward(chain, loglik, linear, out, workspace)) return;
   LogDomainForwardBackward(chain, loglik, linear, out, workspace);
 }
 
