@@ -21,12 +21,15 @@ inline constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 // Below this the fast per-frame sum may have lost states to underflow.
 inline constexpr double kFastPathFloor = 1e-280;
 // Scaled emissions of unreachable states may overflow; the numpy reference
-// clips at e^700 as well.
+// clips at e^700 as well. A clipped state that is reachable after all (its
+// prediction flushed to 0 by the scaling) makes the backward pass inexact:
+// hmm.cc's ForwardBackward redoes such sequences in the log domain.
 inline constexpr double kMaxLogScaled = 700.0;
 
 // State of the forward pass at one frame.
 struct FrameResult {
-  double log_scale;  // log c_t; -inf when the frame is impossible.
+  double log_scale;      // log c_t; -inf when the frame is impossible.
+  bool clipped = false;  // a scaled emission was clipped at e^kMaxLogScaled
 };
 
 // The fixed-size kernels' form of c_t: c_t = e^offset * factor, factor in
@@ -36,6 +39,9 @@ struct FrameResult {
 struct FrameScale {
   double offset;  // -inf when the frame is impossible.
   double factor;
+  // A scaled emission was clipped (FrameResult): the backward pass over this
+  // frame is then not exact unless the clipped state is truly unreachable.
+  bool clipped = false;
 };
 
 // Sigma_t log c_t with the factors multiplied together and folded into the sum
@@ -110,9 +116,12 @@ inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Inde
   const double inv = 1.0 / s;
   for (Eigen::Index j = 0; j < n; ++j) alpha[j] *= inv;
   const double log_scale = big + std::log(s);
-  for (Eigen::Index j = 0; j < n; ++j)
+  bool clipped = false;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    clipped |= l[j] - log_scale > kMaxLogScaled;
     scaled[j] = std::exp(std::min(l[j] - log_scale, kMaxLogScaled));
-  return {log_scale};
+  }
+  return {log_scale, clipped};
 }
 
 #if defined(__clang__)
@@ -321,7 +330,7 @@ struct FixedForward {
     *inv_out = 1.0;
     if (alpha != nullptr) std::copy_n(alpha_buffer, N, alpha);
     if (scaled != nullptr) std::copy_n(scaled_buffer, N, scaled);
-    return {f.log_scale, 1.0};
+    return {f.log_scale, 1.0, f.clipped};
   }
 
   // y = Sigma_i x_i * row_i of a padded N x kPadded matrix, over four interleaved

@@ -172,7 +172,8 @@ namespace {
 template <int N>
 struct FixedForwardPass {
   static void Run(const StateChain* chain, const LogLikelihoodMatrix* loglik, bool linear,
-                  bool keep, double* alpha, double* scaled, Eigen::Index* failed, double* total) {
+                  bool keep, double* alpha, double* scaled, Eigen::Index* failed, double* total,
+                  bool* clipped) {
     const double* a = chain->lane_transitions().data();
     const double* initial = chain->initial().data();
     constexpr int kPadded = internal::FixedForward<N>::kPadded;
@@ -192,6 +193,7 @@ struct FixedForwardPass {
           *total = kNegInf;
           return false;
         }
+        *clipped |= c.clipped;
         sum.Add(c);
       }
       return true;
@@ -287,8 +289,10 @@ double Forward(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool 
   double total = 0.0;
   if (internal::UsesFixedKernels(chain)) {
     Eigen::Index failed = -1;
+    bool clipped = false;
     internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, false, alpha.data(),
-                                              static_cast<double*>(nullptr), &failed, &total);
+                                              static_cast<double*>(nullptr), &failed, &total,
+                                              &clipped);
     if (failed >= 0) return kNegInf;
   } else {
     internal::LogScaleSum sum;
@@ -471,7 +475,9 @@ struct FixedBackwardPass {
 
 // The scaled forward-backward (Rabiner section V.A) into `out`; false when its
 // posteriors do not hold (a gamma row off 1 by more than kMaxPosteriorDrift, or
-// TransitionCountsHold fails) or the forward pass
+// TransitionCountsHold fails), when a frame's scaled emission was clipped
+// (forward_step.h: the row sums cannot show a flushed state whose emission
+// was clipped, since the clip hides the mass it would have restored) or the forward pass
 // finds a frame it cannot reach (which the log domain then decides: the frame
 // may be reachable only through states the scaling flushed to zero).
 bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
@@ -485,11 +491,12 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
   Eigen::VectorXd& pred = workspace.pred;
   pred = chain.initial();
   double total = 0.0;
+  bool clipped = false;
   const bool fixed = internal::UsesFixedKernels(chain);
   if (fixed) {
     Eigen::Index failed = -1;
     internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, true, alpha.data(),
-                                              w.data(), &failed, &total);
+                                              w.data(), &failed, &total, &clipped);
     if (failed >= 0) return false;
   } else {
     internal::LogScaleSum sum;
@@ -498,10 +505,12 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
       const FrameResult f =
           ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.row(t).data(), w.row(t).data());
       if (f.log_scale == kNegInf) return false;
+      clipped |= f.clipped;
       sum.Add({f.log_scale, 1.0});
     }
     total = sum.Total();
   }
+  if (clipped) return false;
   Eigen::VectorXd& beta = workspace.beta;
   beta.resize(n);
   if (chain.exit()) {
@@ -600,6 +609,19 @@ void LogDomainForwardBackward(const StateChain& chain, const LogLikelihoodMatrix
     loglik = values.array().log();
   } else if (&loglik != &values) {
     loglik = values;
+  }
+  // NaN is refused by the scaled pass; +inf (a degenerate density) is not a
+  // likelihood either, and no posterior follows from it.
+  if (!(loglik.array() < std::numeric_limits<double>::infinity()).all()) {
+    for (Eigen::Index t = 0; t < frames; ++t) {
+      for (Eigen::Index j = 0; j < n; ++j) {
+        if (!(loglik(t, j) < std::numeric_limits<double>::infinity())) {
+          throw InvalidArgument(
+              fmt::format("log-likelihood ({}, {}) is {}, expected a finite number or -inf", t, j,
+                          loglik(t, j)));
+        }
+      }
+    }
   }
   LogLikelihoodMatrix& la = workspace.alpha;   // log alpha_t
   LogLikelihoodMatrix& lb = workspace.scaled;  // log beta_t

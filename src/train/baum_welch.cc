@@ -22,8 +22,38 @@ constexpr size_t kMaxChunks = 64;
 
 }  // namespace
 
+namespace {
+
+// Posteriors that are not finite would turn into NaN parameters in the
+// M-step (and be refused only there, far from their cause): refused here,
+// naming the frame. ForwardBackward never gives them (it falls back to the
+// log domain); posteriors from elsewhere might.
+void CheckPosteriors(const models::Posteriors& p) {
+  if (!std::isfinite(p.log_likelihood)) {
+    throw InvalidArgument(fmt::format(
+        "the posteriors' log-likelihood is {}, expected a finite number", p.log_likelihood));
+  }
+  if (!p.gamma.allFinite()) {
+    for (Eigen::Index t = 0; t < p.gamma.rows(); ++t) {
+      for (Eigen::Index i = 0; i < p.gamma.cols(); ++i) {
+        if (!std::isfinite(p.gamma(t, i))) {
+          throw InvalidArgument(fmt::format(
+              "frame {}: the posterior of state {} is {}, expected a finite probability", t, i,
+              p.gamma(t, i)));
+        }
+      }
+    }
+  }
+  if (!p.expected_transitions.allFinite() || !p.expected_transition_values.allFinite()) {
+    throw InvalidArgument("the expected transition counts are not finite");
+  }
+}
+
+}  // namespace
+
 template <models::EmissionModel E>
 void Statistics<E>::Add(typename E::Sequence x, const models::Posteriors& p) {
+  CheckPosteriors(p);
   log_likelihood += p.log_likelihood;
   sequences += 1;
   initial += p.gamma.row(0).transpose();

@@ -240,6 +240,196 @@ TEST(HmmTest, ImpossibleSequences) {
   EXPECT_EQ(Viterbi(chain, l).log_probability, -INFINITY);
 }
 
+// ---------------------------------------------------------------- dynamic range
+//
+// Emission log-likelihoods that differ by hundreds of nats between states (a
+// Gaussian with a tiny variance, seed 000's demonstrator): the scaled pass's
+// alpha^_t then spans more than a double's range, and a state it flushes to 0
+// (or to a denormal) can be the one the future needs. Before the log-domain
+// fallback this gave NaN posteriors (beta^ overflowed), a log-likelihood too
+// low, or "probability 0" for a possible sequence.
+
+// log(Sigma_k exp(v_k)), -inf for none.
+double LogSum(const std::vector<double>& v) {
+  double big = -INFINITY;
+  for (double x : v) big = std::max(big, x);
+  if (big == -INFINITY) return big;
+  double sum = 0.0;
+  for (double x : v) sum += std::exp(x - big);
+  return big + std::log(sum);
+}
+
+// The posteriors by enumeration of every state path in the log domain (the
+// brute force of Enumerate, which multiplies probabilities and so underflows here).
+BruteForce EnumerateInLogs(const StateChain& chain, const LogLikelihoodMatrix& l) {
+  const Eigen::Index n = chain.num_states(), frames = l.rows();
+  std::vector<std::vector<int32_t>> paths;
+  std::vector<double> logs;
+  std::vector<int32_t> s(static_cast<size_t>(frames), 0);
+  for (;;) {
+    double lp = std::log(chain.initial()(s[0])) + l(0, s[0]);
+    for (Eigen::Index t = 1; t < frames; ++t) {
+      lp += std::log(chain.transitions()(s[t - 1], s[t])) + l(t, s[t]);
+    }
+    if (chain.exit()) lp += std::log((*chain.exit())(s.back()));
+    paths.push_back(s);
+    logs.push_back(lp);
+    Eigen::Index k = 0;
+    while (k < frames && ++s[k] == n) s[k++] = 0;
+    if (k == frames) break;
+  }
+  BruteForce b{LogSum(logs),
+               LogLikelihoodMatrix::Zero(frames, n),
+               Eigen::MatrixXd::Zero(n, n),
+               -INFINITY,
+               {}};
+  for (size_t k = 0; k < paths.size(); ++k) {
+    const double p = std::exp(logs[k] - b.log_likelihood);
+    for (Eigen::Index t = 0; t < frames; ++t) b.gamma(t, paths[k][t]) += p;
+    for (Eigen::Index t = 1; t < frames; ++t) b.xi(paths[k][t - 1], paths[k][t]) += p;
+  }
+  return b;
+}
+
+// The same posteriors by the textbook recursions in the log domain, dense
+// over all (i, j) with log 0 = -inf: a reference for long sequences.
+BruteForce LogDomainReference(const StateChain& chain, const LogLikelihoodMatrix& l) {
+  const Eigen::Index n = chain.num_states(), frames = l.rows();
+  const Eigen::MatrixXd log_a = chain.transitions().array().log();
+  Eigen::MatrixXd la(frames, n), lb(frames, n);
+  std::vector<double> terms(static_cast<size_t>(n));
+  for (Eigen::Index j = 0; j < n; ++j) la(0, j) = std::log(chain.initial()(j)) + l(0, j);
+  for (Eigen::Index t = 1; t < frames; ++t) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      for (Eigen::Index i = 0; i < n; ++i) terms[i] = la(t - 1, i) + log_a(i, j);
+      la(t, j) = LogSum(terms) + l(t, j);
+    }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    lb(frames - 1, i) = chain.exit() ? std::log((*chain.exit())(i)) : 0.0;
+  }
+  for (Eigen::Index t = frames - 2; t >= 0; --t) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index j = 0; j < n; ++j) terms[j] = log_a(i, j) + l(t + 1, j) + lb(t + 1, j);
+      lb(t, i) = LogSum(terms);
+    }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) terms[i] = la(frames - 1, i) + lb(frames - 1, i);
+  BruteForce b{LogSum(terms),
+               LogLikelihoodMatrix::Zero(frames, n),
+               Eigen::MatrixXd::Zero(n, n),
+               -INFINITY,
+               {}};
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      b.gamma(t, i) = std::exp(la(t, i) + lb(t, i) - b.log_likelihood);
+      if (t + 1 == frames) continue;
+      for (Eigen::Index j = 0; j < n; ++j) {
+        b.xi(i, j) +=
+            std::exp(la(t, i) + log_a(i, j) + l(t + 1, j) + lb(t + 1, j) - b.log_likelihood);
+      }
+    }
+  }
+  return b;
+}
+
+// Posteriors against a reference: log-likelihood to 1e-9 relative, gamma
+// and xi to 1e-9 (xi relative to its largest count), every gamma finite and
+// every row summing to 1.
+void ExpectPosteriors(const StateChain& chain, const Posteriors& p, const BruteForce& want) {
+  ExpectRelative(p.log_likelihood, want.log_likelihood, 1e-9, "log-likelihood");
+  ASSERT_TRUE(p.gamma.allFinite());
+  EXPECT_LE((p.gamma - want.gamma).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LE((p.gamma.rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-9);
+  const Eigen::MatrixXd xi = ExpectedTransitionMatrix(chain, p);
+  ASSERT_TRUE(xi.allFinite());
+  EXPECT_LE((xi - want.xi).cwiseAbs().maxCoeff(), 1e-9 * std::max(1.0, want.xi.maxCoeff()));
+}
+
+// A left-to-right chain 0 -> 1 -> 2 whose frames favour state 0 (first half)
+// then state 2, state 1 being `gap` nats worse than the favoured state at
+// every frame: every path crosses state 1 for one frame at least.
+LogLikelihoodMatrix Crossing(Eigen::Index frames, double gap, double other) {
+  LogLikelihoodMatrix l(frames, 3);
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    const bool first = t < frames / 2;
+    l.row(t) << (first ? 0.0 : other), -gap, (first ? other : 0.0);
+  }
+  return l;
+}
+
+TEST(HmmDynamicRangeTest, HundredsOfNatsBetweenStatesEqualEnumeration) {
+  const Eigen::Matrix3d a = (Eigen::Matrix3d() << 0.9, 0.1, 0, 0, 0.9, 0.1, 0, 0, 0.5).finished();
+  for (const double gap : {30.0, 700.0, 740.0, 800.0, 2000.0}) {
+    for (const bool with_exit : {false, true}) {
+      for (const TransitionKernel kernel : {TransitionKernel::kDense, TransitionKernel::kSparse}) {
+        SCOPED_TRACE(::testing::Message() << "gap " << gap << " exit " << with_exit << " sparse "
+                                          << (kernel == TransitionKernel::kSparse));
+        Eigen::Matrix3d rows = a;
+        if (!with_exit) rows(2, 2) = 1.0;
+        const StateChain chain(
+            Eigen::Vector3d(1, 0, 0), rows,
+            with_exit ? std::optional<Eigen::VectorXd>(Eigen::Vector3d(0, 0, 0.5)) : std::nullopt,
+            kernel);
+        const LogLikelihoodMatrix l = Crossing(8, gap, -3 * gap);
+        ExpectPosteriors(chain, ForwardBackward(chain, l), EnumerateInLogs(chain, l));
+        // The likelihoods themselves (exp(-2400) underflows to 0: a state the
+        // frame rules out), through the same fallback.
+        const LogLikelihoodMatrix p = l.array().exp();
+        Posteriors q;
+        ForwardBackwardWorkspace w;
+        ForwardBackward(chain, FrameLikelihoods{p}, q, w);
+        ExpectPosteriors(chain, q, EnumerateInLogs(chain, p.array().log()));
+      }
+    }
+  }
+}
+
+TEST(HmmDynamicRangeTest, PossibleSequenceThroughAFlushedStateIsNotImpossible) {
+  // State 0 is impossible in the second half, state 2 in the first: the only
+  // paths cross state 1, 800 nats down, which the scaled pass flushes to 0.
+  const StateChain chain(Eigen::Vector3d(1, 0, 0),
+                         (Eigen::Matrix3d() << 0.9, 0.1, 0, 0, 0.9, 0.1, 0, 0, 1).finished());
+  const LogLikelihoodMatrix l = Crossing(8, 800.0, -INFINITY);
+  ExpectPosteriors(chain, ForwardBackward(chain, l), EnumerateInLogs(chain, l));
+}
+
+TEST(HmmDynamicRangeTest, LongSequencesOnEveryKernelEqualTheLogDomain) {
+  // A cycle i -> i (0.9), i -> i + 1 (0.1); blocks of 250 frames favour states
+  // 0, 2, 4, ... in turn, every other state `gap` nats down (plus noise), so
+  // the path crosses one disfavoured state between blocks: 5000 frames, on the
+  // fixed-size (N = 3, 16), dynamic dense (N = 20) and sparse (N = 40) kernels.
+  std::mt19937_64 rng(2026);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (const Eigen::Index n : {3, 16, 20, 40}) {
+    for (const double gap : {300.0, 800.0}) {
+      SCOPED_TRACE(::testing::Message() << "N " << n << " gap " << gap);
+      Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        a(i, i) = 0.9;
+        a(i, (i + 1) % n) = 0.1;
+      }
+      const StateChain chain(Eigen::VectorXd::Constant(n, 1.0 / n), a);
+      EXPECT_EQ(chain.uses_sparse_kernels(), n == 40);
+      const Eigen::Index frames = 5000;
+      LogLikelihoodMatrix l(frames, n);
+      for (Eigen::Index t = 0; t < frames; ++t) {
+        const Eigen::Index favoured = (2 * (t / 250)) % n;
+        for (Eigen::Index i = 0; i < n; ++i) l(t, i) = (i == favoured ? 0.0 : -gap) + noise(rng);
+      }
+      ExpectPosteriors(chain, ForwardBackward(chain, l), LogDomainReference(chain, l));
+    }
+  }
+}
+
+TEST(HmmDynamicRangeTest, InfiniteLogLikelihoodIsRefusedNamingTheFrame) {
+  const StateChain chain(Eigen::Vector2d(0.5, 0.5), Eigen::Matrix2d::Constant(0.5));
+  LogLikelihoodMatrix l = LogLikelihoodMatrix::Zero(4, 2);
+  l(2, 1) = INFINITY;
+  EXPECT_THAT(InvalidArgumentMessage([&] { ForwardBackward(chain, l); }),
+              ::testing::HasSubstr("log-likelihood (2, 1) is inf"));
+}
+
 TEST(HmmTest, ChainAndInputValidation) {
   EXPECT_THAT(InvalidArgumentMessage(
                   [] { StateChain(Eigen::Vector2d(0.5, 0.4), Eigen::Matrix2d::Identity()); }),

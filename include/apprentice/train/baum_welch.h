@@ -50,6 +50,8 @@ struct Statistics {
         emission(hmm.emission().MakeAccumulator()) {}
 
   /// Adds one sequence's posteriors (and its log-likelihood).
+  /// @throws InvalidArgument, naming the frame, if the log-likelihood, a
+  ///   posterior or an expected transition count is not finite (nothing is added).
   void Add(typename E::Sequence x, const models::Posteriors& p);
   /// this += other.
   void Merge(const Statistics& other);
@@ -68,7 +70,9 @@ struct Statistics {
 /// The E-step: statistics of `sequences` under `hmm`. Sequences are split
 /// into a fixed number of contiguous chunks, run in parallel (OpenMP) and
 /// merged in chunk order, so the result is bit-identical for any thread count.
-/// @throws InvalidArgument if a sequence is empty or impossible under the model.
+/// @throws InvalidArgument, naming the sequence ("sequence k: ..."), if a
+///   sequence is empty or impossible under the model or its posteriors are not
+///   finite (Statistics::Add).
 template <models::EmissionModel E>
 Statistics<E> Expectation(const models::Hmm<E>& hmm,
                           std::span<const typename E::Sequence> sequences);
