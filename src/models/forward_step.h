@@ -21,15 +21,21 @@ inline constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 // Below this the fast per-frame sum may have lost states to underflow.
 inline constexpr double kFastPathFloor = 1e-280;
 // Scaled emissions of unreachable states may overflow; the numpy reference
-// clips at e^700 as well. A clipped state that is reachable after all (its
-// prediction flushed to 0 by the scaling) makes the backward pass inexact:
-// hmm.cc's ForwardBackward redoes such sequences in the log domain.
+// clips at e^700 as well.
 inline constexpr double kMaxLogScaled = 700.0;
+// A frame is "lifted" when some state's scaled emission exp(L_tj) / c_t exceeds
+// e^kMaxLift: the frame fits that state far better than the prediction says
+// it should, so mass the scaling flushed to 0 (a state more than e^-745 below
+// the frame's best, or a denormal) may have been the likely path. Ordinary
+// frames stay within a few nats (a state's prediction is rarely below e^-20);
+// hmm.cc redoes lifted sequences in the log domain, exactly.
+inline constexpr double kMaxLift = 300.0;
+inline constexpr double kLiftedFactor = 5.148200222412013e-131;  // e^-kMaxLift
 
 // State of the forward pass at one frame.
 struct FrameResult {
-  double log_scale;      // log c_t; -inf when the frame is impossible.
-  bool clipped = false;  // a scaled emission was clipped at e^kMaxLogScaled
+  double log_scale;     // log c_t; -inf when the frame is impossible.
+  bool lifted = false;  // a scaled emission exceeds e^kMaxLift
 };
 
 // The fixed-size kernels' form of c_t: c_t = e^offset * factor, factor in
@@ -39,9 +45,9 @@ struct FrameResult {
 struct FrameScale {
   double offset;  // -inf when the frame is impossible.
   double factor;
-  // A scaled emission was clipped (FrameResult): the backward pass over this
-  // frame is then not exact unless the clipped state is truly unreachable.
-  bool clipped = false;
+  // A scaled emission exceeds e^kMaxLift (kMaxLift): the frame may need
+  // mass the scaling flushed.
+  bool lifted = false;
 };
 
 // Sigma_t log c_t with the factors multiplied together and folded into the sum
@@ -98,7 +104,7 @@ inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Inde
     const double inv = 1.0 / s;
     av *= inv;
     bv *= inv;
-    return {m + std::log(s)};
+    return {m + std::log(s), s < kLiftedFactor};  // the best state's scaled emission is 1 / s
   }
   // Log-domain frame: la_j = log pred_j + L_tj.
   double big = kNegInf;
@@ -116,12 +122,12 @@ inline FrameResult ForwardFrame(const double* pred, const double* l, Eigen::Inde
   const double inv = 1.0 / s;
   for (Eigen::Index j = 0; j < n; ++j) alpha[j] *= inv;
   const double log_scale = big + std::log(s);
-  bool clipped = false;
+  bool lifted = false;
   for (Eigen::Index j = 0; j < n; ++j) {
-    clipped |= l[j] - log_scale > kMaxLogScaled;
+    lifted |= l[j] - log_scale > kMaxLift;
     scaled[j] = std::exp(std::min(l[j] - log_scale, kMaxLogScaled));
   }
-  return {log_scale, clipped};
+  return {log_scale, lifted};
 }
 
 #if defined(__clang__)
@@ -302,7 +308,9 @@ struct FixedForward {
       for (int b = 0; b < kBlocks; ++b) StoreLanes(out + b * kLanes, e[b] * inv);
       for (int j = 0; j < N; ++j) scaled[j] = out[j];
     }
-    return {offset, s};
+    // The best state's scaled emission is 1 / s (its exp(L - m) is 1; with `linear`
+    // input this overstates the lift, which only sends a frame to the exact path).
+    return {offset, s, s < kLiftedFactor};
   }
 
   // beta_i = Sigma_j A_ij w_j from the padded transpose (row j = column j of A).
@@ -330,7 +338,7 @@ struct FixedForward {
     *inv_out = 1.0;
     if (alpha != nullptr) std::copy_n(alpha_buffer, N, alpha);
     if (scaled != nullptr) std::copy_n(scaled_buffer, N, scaled);
-    return {f.log_scale, 1.0, f.clipped};
+    return {f.log_scale, 1.0, f.lifted};
   }
 
   // y = Sigma_i x_i * row_i of a padded N x kPadded matrix, over four interleaved

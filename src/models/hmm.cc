@@ -173,7 +173,7 @@ template <int N>
 struct FixedForwardPass {
   static void Run(const StateChain* chain, const LogLikelihoodMatrix* loglik, bool linear,
                   bool keep, double* alpha, double* scaled, Eigen::Index* failed, double* total,
-                  bool* clipped) {
+                  bool* lifted) {
     const double* a = chain->lane_transitions().data();
     const double* initial = chain->initial().data();
     constexpr int kPadded = internal::FixedForward<N>::kPadded;
@@ -193,7 +193,7 @@ struct FixedForwardPass {
           *total = kNegInf;
           return false;
         }
-        *clipped |= c.clipped;
+        *lifted |= c.lifted;
         sum.Add(c);
       }
       return true;
@@ -218,7 +218,7 @@ template <int N>
 struct FixedForwardPair {
   static void Run(const StateChain* chain, const LogLikelihoodMatrix* first,
                   const LogLikelihoodMatrix* second, bool linear, double* alpha_first,
-                  double* alpha_second, double* totals) {
+                  double* alpha_second, double* totals, bool* lifted) {
     const double* a = chain->lane_transitions().data();
     const double* initial = chain->initial().data();
     constexpr int kPadded = internal::FixedForward<N>::kPadded;
@@ -242,6 +242,7 @@ struct FixedForwardPair {
             alive[q] = false;
             continue;
           }
+          lifted[q] |= c.lifted;
           sum[q].Add(c);
         }
       }
@@ -282,32 +283,106 @@ void LogOfLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p,
   out = p.array().log();
 }
 
+// log(Sigma_k exp(v_k)) of the values `term(k)` for k in [begin, end): two
+// passes, the largest term first, so no sum overflows or underflows.
+template <class Term>
+double LogSumExp(int32_t begin, int32_t end, const Term& term) {
+  double big = kNegInf;
+  for (int32_t k = begin; k < end; ++k) big = std::max(big, term(k));
+  if (big == kNegInf) return kNegInf;
+  double sum = 0.0;
+  for (int32_t k = begin; k < end; ++k) sum += std::exp(term(k) - big);
+  return big + std::log(sum);
+}
+
+// NaN is refused by the scaled passes; +inf (a degenerate density) is not a
+// likelihood either, and no probability follows from it.
+void CheckBelowInfinity(const LogLikelihoodMatrix& loglik) {
+  if ((loglik.array() < std::numeric_limits<double>::infinity()).all()) return;
+  for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
+    for (Eigen::Index j = 0; j < loglik.cols(); ++j) {
+      if (!(loglik(t, j) < std::numeric_limits<double>::infinity())) {
+        throw InvalidArgument(fmt::format(
+            "log-likelihood ({}, {}) is {}, expected a finite number or -inf", t, j, loglik(t, j)));
+      }
+    }
+  }
+}
+
+// log alpha_t of every frame into `la` (T x N), by the forward recursion in
+// the log domain over the chain's non-zero transitions: exact at any dynamic
+// range (an exp per transition and frame). Returns the first frame no state
+// reaches, or -1.
+Eigen::Index LogDomainForward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
+                              LogLikelihoodMatrix& la) {
+  CheckBelowInfinity(loglik);
+  const Eigen::Index n = chain.num_states();
+  const Eigen::Index frames = loglik.rows();
+  const SparseTransitions& s = chain.sparse_transitions();
+  la.resize(frames, n);
+  for (Eigen::Index j = 0; j < n; ++j) la(0, j) = std::log(chain.initial()(j)) + loglik(0, j);
+  if (la.row(0).maxCoeff() == kNegInf) return 0;
+  const int32_t* col_off = s.col_offsets.data();
+  const int32_t* src = s.col_sources.data();
+  const double* col_log = s.col_log_values.data();
+  for (Eigen::Index t = 1; t < frames; ++t) {
+    const double* prev = la.row(t - 1).data();
+    double best = kNegInf;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double in = LogSumExp(col_off[j], col_off[j + 1],
+                                  [&](int32_t k) { return prev[src[k]] + col_log[k]; });
+      la(t, j) = in == kNegInf ? kNegInf : in + loglik(t, j);
+      best = std::max(best, la(t, j));
+    }
+    if (best == kNegInf) return t;
+  }
+  return -1;
+}
+
+// log p(x) from LogDomainForward, with the exits; -inf when impossible.
+double LogDomainLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& values,
+                              bool linear) {
+  LogLikelihoodMatrix logs, la;
+  if (linear) logs = values.array().log();
+  if (LogDomainForward(chain, linear ? logs : values, la) >= 0) return kNegInf;
+  const double* a = la.row(la.rows() - 1).data();
+  const std::optional<Eigen::VectorXd>& exit = chain.exit();
+  return LogSumExp(0, static_cast<int32_t>(chain.num_states()),
+                   [&](int32_t i) { return exit ? a[i] + std::log((*exit)(i)) : a[i]; });
+}
+
+// The scaled forward pass; a sequence it cannot represent -- a lifted frame
+// (forward_step.h kMaxLift: mass the scaling flushed may have been the
+// likely path), or one it finds impossible, which flushed mass may still
+// explain -- is redone in the log domain.
 double Forward(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear) {
   CheckInput(chain, loglik);
   const Eigen::Index n = chain.num_states();
   Eigen::VectorXd alpha(n), scratch(n), pred = chain.initial();
   double total = 0.0;
+  bool lifted = false;
   if (internal::UsesFixedKernels(chain)) {
     Eigen::Index failed = -1;
-    bool clipped = false;
     internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, false, alpha.data(),
                                               static_cast<double*>(nullptr), &failed, &total,
-                                              &clipped);
-    if (failed >= 0) return kNegInf;
+                                              &lifted);
+    if (failed >= 0) return LogDomainLogLikelihood(chain, loglik, linear);
   } else {
     internal::LogScaleSum sum;
     for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
       if (t > 0) Predict(chain, alpha.data(), pred.data());
       const FrameResult f =
           ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), scratch.data());
-      if (f.log_scale == kNegInf) return kNegInf;
+      if (f.log_scale == kNegInf) return LogDomainLogLikelihood(chain, loglik, linear);
+      lifted |= f.lifted;
       sum.Add({f.log_scale, 1.0});
     }
     total = sum.Total();
   }
+  if (lifted) return LogDomainLogLikelihood(chain, loglik, linear);
   if (chain.exit()) {
     const double s = alpha.dot(*chain.exit());
-    if (!(s > 0.0)) return kNegInf;
+    if (!(s > 0.0)) return LogDomainLogLikelihood(chain, loglik, linear);
     total += std::log(s);
   }
   return total;
@@ -351,15 +426,22 @@ std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
   const Eigen::Index n = chain.num_states();
   Eigen::VectorXd alpha[2] = {Eigen::VectorXd(n), Eigen::VectorXd(n)};
   double totals[2];
+  bool lifted[2] = {false, false};
   internal::DispatchFixed<FixedForwardPair>(n, &chain, &first, &second, linear, alpha[0].data(),
-                                            alpha[1].data(), totals);
+                                            alpha[1].data(), totals, lifted);
   std::array<double, 2> out{};
+  const LogLikelihoodMatrix* in[2] = {&first, &second};
   for (int q = 0; q < 2; ++q) {
-    out[static_cast<size_t>(q)] = totals[q];
-    if (totals[q] == kNegInf || !chain.exit()) continue;
-    // As Forward(): the exit probabilities of the last frame.
-    const double s = alpha[q].dot(*chain.exit());
-    out[static_cast<size_t>(q)] = s > 0.0 ? totals[q] + std::log(s) : kNegInf;
+    // As Forward(): the exit probabilities of the last frame, and the log
+    // domain for what the scaled pass cannot represent.
+    double& o = out[static_cast<size_t>(q)];
+    o = totals[q];
+    const double s = chain.exit() ? alpha[q].dot(*chain.exit()) : 1.0;
+    if (totals[q] == kNegInf || lifted[q] || !(s > 0.0)) {
+      o = LogDomainLogLikelihood(chain, *in[q], linear);
+    } else if (chain.exit()) {
+      o += std::log(s);
+    }
   }
   return out;
 }
@@ -475,9 +557,9 @@ struct FixedBackwardPass {
 
 // The scaled forward-backward (Rabiner section V.A) into `out`; false when its
 // posteriors do not hold (a gamma row off 1 by more than kMaxPosteriorDrift, or
-// TransitionCountsHold fails), when a frame's scaled emission was clipped
-// (forward_step.h: the row sums cannot show a flushed state whose emission
-// was clipped, since the clip hides the mass it would have restored) or the forward pass
+// TransitionCountsHold fails), when a frame is lifted (forward_step.h
+// kMaxLift; the row sums cannot show a flushed state whose scaled emission
+// was clipped at e^700, since the clip hides the mass it would have restored) or the forward pass
 // finds a frame it cannot reach (which the log domain then decides: the frame
 // may be reachable only through states the scaling flushed to zero).
 bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
@@ -491,12 +573,12 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
   Eigen::VectorXd& pred = workspace.pred;
   pred = chain.initial();
   double total = 0.0;
-  bool clipped = false;
+  bool lifted = false;
   const bool fixed = internal::UsesFixedKernels(chain);
   if (fixed) {
     Eigen::Index failed = -1;
     internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, true, alpha.data(),
-                                              w.data(), &failed, &total, &clipped);
+                                              w.data(), &failed, &total, &lifted);
     if (failed >= 0) return false;
   } else {
     internal::LogScaleSum sum;
@@ -505,12 +587,12 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
       const FrameResult f =
           ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.row(t).data(), w.row(t).data());
       if (f.log_scale == kNegInf) return false;
-      clipped |= f.clipped;
+      lifted |= f.lifted;
       sum.Add({f.log_scale, 1.0});
     }
     total = sum.Total();
   }
-  if (clipped) return false;
+  if (lifted) return false;
   Eigen::VectorXd& beta = workspace.beta;
   beta.resize(n);
   if (chain.exit()) {
@@ -577,18 +659,6 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
   return rows_hold && TransitionCountsHold(out);
 }
 
-// log(Sigma_k exp(v_k)) of the values `term(k)` for k in [begin, end): two
-// passes, the largest term first, so no sum overflows or underflows.
-template <class Term>
-double LogSumExp(int32_t begin, int32_t end, const Term& term) {
-  double big = kNegInf;
-  for (int32_t k = begin; k < end; ++k) big = std::max(big, term(k));
-  if (big == kNegInf) return kNegInf;
-  double sum = 0.0;
-  for (int32_t k = begin; k < end; ++k) sum += std::exp(term(k) - big);
-  return big + std::log(sum);
-}
-
 // Forward-backward wholly in the log domain (log alpha, log beta per state
 // and frame, over the chain's non-zero transitions): exact at any dynamic
 // range, at the price of an exp per transition and frame. Run on the
@@ -610,42 +680,14 @@ void LogDomainForwardBackward(const StateChain& chain, const LogLikelihoodMatrix
   } else if (&loglik != &values) {
     loglik = values;
   }
-  // NaN is refused by the scaled pass; +inf (a degenerate density) is not a
-  // likelihood either, and no posterior follows from it.
-  if (!(loglik.array() < std::numeric_limits<double>::infinity()).all()) {
-    for (Eigen::Index t = 0; t < frames; ++t) {
-      for (Eigen::Index j = 0; j < n; ++j) {
-        if (!(loglik(t, j) < std::numeric_limits<double>::infinity())) {
-          throw InvalidArgument(
-              fmt::format("log-likelihood ({}, {}) is {}, expected a finite number or -inf", t, j,
-                          loglik(t, j)));
-        }
-      }
-    }
-  }
   LogLikelihoodMatrix& la = workspace.alpha;   // log alpha_t
   LogLikelihoodMatrix& lb = workspace.scaled;  // log beta_t
-  la.resize(frames, n);
   lb.resize(frames, n);
-  auto unreachable = [](Eigen::Index t) {
-    return InvalidArgument(fmt::format(
-        "the sequence has probability 0 under the model (frame {} cannot be reached)", t));
-  };
-  for (Eigen::Index j = 0; j < n; ++j) la(0, j) = std::log(chain.initial()(j)) + loglik(0, j);
-  if (la.row(0).maxCoeff() == kNegInf) throw unreachable(0);
-  const int32_t* col_off = s.col_offsets.data();
-  const int32_t* src = s.col_sources.data();
-  const double* col_log = s.col_log_values.data();
-  for (Eigen::Index t = 1; t < frames; ++t) {
-    const double* prev = la.row(t - 1).data();
-    double best = kNegInf;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double in = LogSumExp(col_off[j], col_off[j + 1],
-                                  [&](int32_t k) { return prev[src[k]] + col_log[k]; });
-      la(t, j) = in == kNegInf ? kNegInf : in + loglik(t, j);
-      best = std::max(best, la(t, j));
-    }
-    if (best == kNegInf) throw unreachable(t);
+  const Eigen::Index unreachable = LogDomainForward(chain, loglik, la);
+  if (unreachable >= 0) {
+    throw InvalidArgument(
+        fmt::format("the sequence has probability 0 under the model (frame {} cannot be reached)",
+                    unreachable));
   }
   // log A on the rows' non-zeros, for the backward sums and xi.
   std::vector<double> row_log(s.row_values.size());

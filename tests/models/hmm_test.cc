@@ -5,6 +5,7 @@
 // [* exit_{s_{T-1}}]), then compared with the recursions to 1e-12 relative.
 #include "apprentice/models/hmm.h"
 
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -333,11 +334,16 @@ BruteForce LogDomainReference(const StateChain& chain, const LogLikelihoodMatrix
   return b;
 }
 
-// Posteriors against a reference: log-likelihood to 1e-9 relative, gamma
-// and xi to 1e-9 (xi relative to its largest count), every gamma finite and
-// every row summing to 1.
-void ExpectPosteriors(const StateChain& chain, const Posteriors& p, const BruteForce& want) {
+// Posteriors against a reference: log-likelihood to 1e-9 relative (also
+// the forward pass's, alone and paired), gamma and xi to 1e-9 (xi relative to
+// its largest count), every gamma finite and every row summing to 1.
+void ExpectPosteriors(const StateChain& chain, const LogLikelihoodMatrix& l, const Posteriors& p,
+                      const BruteForce& want) {
   ExpectRelative(p.log_likelihood, want.log_likelihood, 1e-9, "log-likelihood");
+  ExpectRelative(ForwardLogLikelihood(chain, l), want.log_likelihood, 1e-9, "forward");
+  const std::array<double, 2> pair = ForwardLogLikelihoodPair(chain, l, l.topRows(1));
+  EXPECT_EQ(pair[0], ForwardLogLikelihood(chain, l));
+  EXPECT_EQ(pair[1], ForwardLogLikelihood(chain, l.topRows(1)));
   ASSERT_TRUE(p.gamma.allFinite());
   EXPECT_LE((p.gamma - want.gamma).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_LE((p.gamma.rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-9);
@@ -372,16 +378,48 @@ TEST(HmmDynamicRangeTest, HundredsOfNatsBetweenStatesEqualEnumeration) {
             with_exit ? std::optional<Eigen::VectorXd>(Eigen::Vector3d(0, 0, 0.5)) : std::nullopt,
             kernel);
         const LogLikelihoodMatrix l = Crossing(8, gap, -3 * gap);
-        ExpectPosteriors(chain, ForwardBackward(chain, l), EnumerateInLogs(chain, l));
+        ExpectPosteriors(chain, l, ForwardBackward(chain, l), EnumerateInLogs(chain, l));
         // The likelihoods themselves (exp(-2400) underflows to 0: a state the
         // frame rules out), through the same fallback.
         const LogLikelihoodMatrix p = l.array().exp();
         Posteriors q;
         ForwardBackwardWorkspace w;
         ForwardBackward(chain, FrameLikelihoods{p}, q, w);
-        ExpectPosteriors(chain, q, EnumerateInLogs(chain, p.array().log()));
+        ExpectPosteriors(chain, p.array().log(), q, EnumerateInLogs(chain, p.array().log()));
+        ExpectRelative(ForwardLogLikelihood(chain, FrameLikelihoods{p}), q.log_likelihood, 1e-9,
+                       "forward of the likelihoods");
       }
     }
+  }
+}
+
+// Two states that never switch (identity transitions, as two branches of a
+// network): state 0 fits the first 3 frames 247 nats better per frame, state 1
+// the next 10 frames 600 nats better, so the path is state 1 throughout while
+// the forward pass carries it at e^-741 (a denormal) behind state 0.
+LogLikelihoodMatrix TwoBranches() {
+  LogLikelihoodMatrix l(13, 2);
+  for (Eigen::Index t = 0; t < l.rows(); ++t) {
+    if (t < 3) {
+      l.row(t) << 0.0, -247.0;
+    } else {
+      l.row(t) << -600.0, 0.0;
+    }
+  }
+  return l;
+}
+
+TEST(HmmDynamicRangeTest, DenormalForwardMassOfThePathGivesFinitePosteriors) {
+  // The scaled backward variable of state 1 had to reach e^741: it overflowed
+  // and gamma was inf * denormal, then NaN (seed 000's "mean (5, 0) is -nan").
+  const LogLikelihoodMatrix l = TwoBranches();
+  for (const TransitionKernel kernel : {TransitionKernel::kDense, TransitionKernel::kSparse}) {
+    const StateChain chain(Eigen::Vector2d(0.5, 0.5), Eigen::Matrix2d::Identity(), std::nullopt,
+                           kernel);
+    const Posteriors p = ForwardBackward(chain, l);
+    ExpectPosteriors(chain, l, p, EnumerateInLogs(chain, l));
+    EXPECT_NEAR(p.log_likelihood, std::log(0.5) - 741.0, 1e-12 * 741.0);
+    EXPECT_DOUBLE_EQ(p.gamma(0, 1), 1.0);
   }
 }
 
@@ -391,7 +429,7 @@ TEST(HmmDynamicRangeTest, PossibleSequenceThroughAFlushedStateIsNotImpossible) {
   const StateChain chain(Eigen::Vector3d(1, 0, 0),
                          (Eigen::Matrix3d() << 0.9, 0.1, 0, 0, 0.9, 0.1, 0, 0, 1).finished());
   const LogLikelihoodMatrix l = Crossing(8, 800.0, -INFINITY);
-  ExpectPosteriors(chain, ForwardBackward(chain, l), EnumerateInLogs(chain, l));
+  ExpectPosteriors(chain, l, ForwardBackward(chain, l), EnumerateInLogs(chain, l));
 }
 
 TEST(HmmDynamicRangeTest, LongSequencesOnEveryKernelEqualTheLogDomain) {
@@ -417,7 +455,7 @@ TEST(HmmDynamicRangeTest, LongSequencesOnEveryKernelEqualTheLogDomain) {
         const Eigen::Index favoured = (2 * (t / 250)) % n;
         for (Eigen::Index i = 0; i < n; ++i) l(t, i) = (i == favoured ? 0.0 : -gap) + noise(rng);
       }
-      ExpectPosteriors(chain, ForwardBackward(chain, l), LogDomainReference(chain, l));
+      ExpectPosteriors(chain, l, ForwardBackward(chain, l), LogDomainReference(chain, l));
     }
   }
 }

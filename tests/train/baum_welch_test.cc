@@ -3,6 +3,7 @@
 
 #include <omp.h>
 
+#include <limits>
 #include <random>
 
 #include "test_util.h"
@@ -275,6 +276,77 @@ TEST(BaumWelchTest, StateWithoutDataKeepsItsParametersWithoutNaN) {
   EXPECT_EQ(r.states_without_data, std::vector<Eigen::Index>{2});
   EXPECT_TRUE(r.model.emission().means().row(2) == start.emission().means().row(2));
   EXPECT_FALSE(r.model.emission().means().hasNaN());
+}
+
+TEST(BaumWelchTest, HundredsOfNatsBetweenStatesGiveFiniteParameters) {
+  // Seed 000's failure in miniature (models/hmm_test.cc TwoBranches): two
+  // states that never switch, variance 1/1000, means 0 and 1; 3 frames at
+  // 0.253 favour state 0 by 247 nats each, then 10 frames at 1.1 state 1 by
+  // 600 each. The path is state 1 throughout, carried by the scaled forward
+  // pass as a denormal: before, beta^ overflowed, gamma was NaN and the M-step
+  // refused "mean (1, 0) is -nan".
+  std::vector<FrameMatrix> data;
+  for (int s = 0; s < 3; ++s) {
+    FrameMatrix x(13 + s, 1);
+    for (Eigen::Index t = 0; t < x.rows(); ++t) x(t, 0) = t < 3 ? 0.253 : 1.1 + 0.01 * s;
+    data.push_back(std::move(x));
+  }
+  const auto views = Views(data);
+  const Hmm<GaussianDiagEmission> start(
+      StateChain(Eigen::Vector2d(0.5, 0.5), Eigen::Matrix2d::Identity()),
+      GaussianDiagEmission((Eigen::MatrixXd(2, 1) << 0, 1).finished(),
+                           Eigen::MatrixXd::Constant(2, 1, 1e-3)));
+  const auto r = BaumWelch(start, std::span<const ConstFramesView>(views),
+                           {.max_iterations = 4, .tolerance = -1.0});
+  EXPECT_EQ(r.updates, 4);
+  EXPECT_TRUE(r.model.emission().means().allFinite());
+  EXPECT_TRUE(r.model.emission().variances().allFinite());
+  EXPECT_TRUE(r.model.chain().initial().allFinite());
+  for (size_t k = 0; k < r.log_likelihoods.size(); ++k) {
+    EXPECT_TRUE(std::isfinite(r.log_likelihoods[k])) << k;
+    if (k > 0) {
+      EXPECT_GE(r.log_likelihoods[k],
+                r.log_likelihoods[k - 1] - 1e-9 * std::abs(r.log_likelihoods[k - 1]))
+          << k;
+    }
+  }
+  // Every frame belongs to state 1: its mean is the frames' mean, and state 0,
+  // left without data, keeps its parameters.
+  double sum = 0.0, frames = 0.0;
+  for (const auto& x : data) {
+    sum += x.sum();
+    frames += static_cast<double>(x.rows());
+  }
+  EXPECT_NEAR(r.model.emission().means()(1, 0), sum / frames, 1e-12);
+  EXPECT_EQ(r.states_without_data, std::vector<Eigen::Index>{0});
+  EXPECT_EQ(r.model.emission().means()(0, 0), 0.0);
+}
+
+TEST(BaumWelchTest, NonFinitePosteriorsAreRefusedNamingSequenceAndFrame) {
+  const Hmm<GaussianDiagEmission> hmm = Perturbed();
+  FrameMatrix x = FrameMatrix::Zero(4, 2);
+  const ConstFramesView view(x.data(), 4, 2);
+  models::Posteriors p = hmm.Posterior(view);
+  Statistics<GaussianDiagEmission> stats(hmm);
+  p.gamma(2, 1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] { stats.Add(view, p); }),
+              ::testing::HasSubstr("frame 2: the posterior of state 1 is nan"));
+  EXPECT_EQ(stats.sequences, 0);  // Nothing was added.
+  p.log_likelihood = INFINITY;
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] { stats.Add(view, p); }),
+              ::testing::HasSubstr("log-likelihood is inf"));
+  // Through the E-step, the error names the sequence: the second one has a
+  // frame no state explains (a categorical symbol of probability 0).
+  const Hmm<CategoricalEmission> categorical(
+      StateChain(Eigen::Vector2d(0.5, 0.5), Eigen::Matrix2d::Constant(0.5)),
+      CategoricalEmission((Eigen::MatrixXd(2, 3) << 0.5, 0.5, 0, 0.5, 0.5, 0).finished()));
+  const std::vector<int32_t> fine = {0, 1, 0}, impossible = {0, 2, 1};
+  const std::vector<CategoricalEmission::Sequence> sequences = {fine, impossible};
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] {
+                Expectation(categorical, std::span<const CategoricalEmission::Sequence>(sequences));
+              }),
+              ::testing::HasSubstr("sequence 1: the sequence has probability 0 under the model "
+                                   "(frame 1 cannot be reached)"));
 }
 
 TEST(BaumWelchTest, InvalidInput) {

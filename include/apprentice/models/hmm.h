@@ -137,11 +137,21 @@ struct ViterbiPath {
 };
 
 /// log p(x) by the scaled forward recursion. O(T*N^2) time (O(T*nnz) with the
-/// sparse kernels), O(N) memory.
+/// sparse kernels), O(N) memory. A sequence the scaling cannot represent -- a
+/// frame that fits some state e^300 better than predicted, so that mass the
+/// scaling flushed (a state e^-745 below the frame's best) may be the likely
+/// path, or a frame it finds impossible -- is redone in the log domain
+/// (O(T*N) memory, an exp per transition and frame): exact at any dynamic range.
 /// @throws InvalidArgument if L's column count differs from the chain's states.
 double ForwardLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& loglik);
 
 /// State posteriors and expected transition counts (scaled forward-backward).
+/// The scaled pass is checked (every gamma row sums to 1 within 1e-9, all
+/// values finite, no lifted frame as in ForwardLogLikelihood); a sequence
+/// that fails is redone in the log domain, so the posteriors are finite and
+/// exact at any length and dynamic range (emissions hundreds of nats apart).
+/// @throws InvalidArgument if the sequence is impossible under the model
+///   (naming the frame) or a log-likelihood is NaN or +inf.
 Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik);
 
 /// Buffers ForwardBackward reuses between calls (training calls it once per
