@@ -180,6 +180,7 @@ struct FixedForwardPass {
     alignas(64) double state[2][kPadded];  // a_t, alternating
     double inv[2] = {1.0, 1.0};
     internal::LogScaleSum sum;
+    bool any_lifted = false;
     const Eigen::Index frames = loglik->rows();
     // One loop per form of the input, so that each inlines its own step.
     auto pass = [&]<bool kLinear>() -> bool {
@@ -193,12 +194,15 @@ struct FixedForwardPass {
           *total = kNegInf;
           return false;
         }
-        *lifted |= c.lifted;
+        any_lifted |= c.lifted;
         sum.Add(c);
       }
       return true;
     };
-    if (!(linear ? pass.template operator()<true>() : pass.template operator()<false>())) return;
+    const bool passed =
+        linear ? pass.template operator()<true>() : pass.template operator()<false>();
+    *lifted = any_lifted;
+    if (!passed) return;
     *failed = -1;
     *total = sum.Total();
     if (!keep) {
@@ -473,11 +477,20 @@ namespace {
 
 // How far a scaled pass's Sigma_i gamma_t(i) may stray from 1 (rounding over
 // long sequences stays orders of magnitude below) before the sequence is
-// redone in the log domain. Where the scaling is exact the identity holds
-// at every frame; where it flushed mass that the future needed, or beta^
-// overflowed, the row sums show it (at frame 0 the sum is p(x) / the scaled
-// pass's p(x)), so the check catches both, at O(T N) on the O(T N^2) pass.
+// redone in the log domain. Where the scaling is exact the identity holds at
+// every frame. Mass it flushed at frame u that the future needed adds a
+// non-negative term to every row sum before u, so row 0's sum is p(x) over
+// the scaled pass's p(x) and shows every such loss; an overflowed beta^ makes
+// gamma inf or NaN, which the sum over all rows shows. So the check is row 0
+// within kMaxPosteriorDrift of 1 and Sigma_t Sigma_i gamma_t(i) within
+// T * kMaxPosteriorDrift of T (a horizontal sum per frame cost 2.5 % at N = 8).
 constexpr double kMaxPosteriorDrift = 1e-9;
+
+bool RowSumsHold(double first_row, double all_rows, Eigen::Index frames) {
+  const auto t = static_cast<double>(frames);
+  return std::abs(first_row - 1.0) <= kMaxPosteriorDrift &&  // false for NaN
+         std::abs(all_rows - t) <= t * kMaxPosteriorDrift;
+}
 
 // xi can hold 0 * inf = NaN where gamma does not (an unreachable state beside
 // an overflowed successor), so its sums are checked too.
@@ -489,9 +502,9 @@ bool TransitionCountsHold(const Posteriors& out) {
 // The backward pass of ForwardBackwardImpl at a fixed N, in one sweep:
 // beta^_t = A w_{t+1} (zero where alpha^_t is), w_t = e_t .* beta^_t, gamma_t = alpha^_t .*
 // beta^_t, and Sigma_t alpha^_t(i) w_{t+1}(j) accumulated as N rows of Lanes (instead of one GEMM
-// over T, whose packing costs more than the products at N <= 16), then .* A. *rows_hold tells
-// whether every Sigma_i gamma_t(i) is within kMaxPosteriorDrift of 1 (summed here, off the
-// recursion's dependency chain: a separate pass over gamma cost 30 % at N = 8).
+// over T, whose packing costs more than the products at N <= 16), then .* A. *rows_hold is
+// RowSumsHold (summed here, off the recursion's dependency chain: a separate pass over gamma
+// cost 30 % at N = 8).
 template <int N>
 struct FixedBackwardPass {
   static constexpr int kBlocks = (N + internal::kLanes - 1) / internal::kLanes;
@@ -500,7 +513,7 @@ struct FixedBackwardPass {
                                     Eigen::Index frames, double* beta, double* gamma,
                                     double* xi_out, bool* rows_hold) {
     const double* at = chain->lane_transitions_transposed();
-    bool hold = true;
+    Lanes total = Broadcast(0.0), sum = Broadcast(0.0);  // Sigma of all rows, of row t
     Lanes xi[N][kBlocks];
     for (int i = 0; i < N; ++i) {
       for (int b = 0; b < kBlocks; ++b) xi[i][b] = Broadcast(0.0);
@@ -530,7 +543,7 @@ struct FixedBackwardPass {
       double* g = gamma + t * N;
       alignas(64) double e[kPadded], out[kPadded];
       for (int i = 0; i < kPadded; ++i) e[i] = i < N ? wt[i] : 0.0;
-      Lanes sum = Broadcast(0.0);
+      sum = Broadcast(0.0);
       for (int b = 0; b < kBlocks; ++b) {
         const Lanes beta_b = LoadLanes(buffer + b * kLanes);
         StoreLanes(next + b * kLanes, LoadLanes(e + b * kLanes) * beta_b);
@@ -539,7 +552,7 @@ struct FixedBackwardPass {
         StoreLanes(out + b * kLanes, gamma_b);
         sum += gamma_b;
       }
-      hold &= std::abs(internal::HorizontalSum(sum) - 1.0) <= kMaxPosteriorDrift;  // false for NaN
+      total += sum;
       for (int i = 0; i < N; ++i) {
         wt[i] = next[i];
         g[i] = out[i];
@@ -551,7 +564,8 @@ struct FixedBackwardPass {
         xi_out[i + j * N] = xi[i][j / kLanes][j % kLanes] * transitions(i, j);
       }
     }
-    *rows_hold = hold;
+    // The loop ended at t = 0: `sum` is row 0's.
+    *rows_hold = RowSumsHold(internal::HorizontalSum(sum), internal::HorizontalSum(total), frames);
   }
 };
 
@@ -615,7 +629,7 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
     return rows_hold && TransitionCountsHold(out);
   }
   // Backward (Rabiner eq. 25 scaled): beta^_t = A w_{t+1}.
-  bool rows_hold = true;
+  double row_sum = 0.0, all_rows = 0.0;
   for (Eigen::Index t = frames - 1; t >= 0; --t) {
     if (t < frames - 1) {
       internal::Backward(chain, w.row(t + 1).data(), beta.data());
@@ -626,7 +640,8 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
     w.row(t).array() *= beta.transpose().array();
     out.gamma.row(t) =
         alpha.row(t).array() * beta.transpose().array();  // gamma_t = alpha^_t .* beta^_t
-    rows_hold &= std::abs(out.gamma.row(t).sum() - 1.0) <= kMaxPosteriorDrift;  // false for NaN
+    row_sum = out.gamma.row(t).sum();
+    all_rows += row_sum;
   }
   // Sigma_t xi_t(i, j) = A_ij Sigma_t alpha^_t(i) w_{t+1}(j) (Rabiner eq. 37 scaled): one
   // product with the dense kernels, a pass over the non-zeros with the sparse ones.
@@ -647,7 +662,7 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
       }
     }
     xi.array() *= Eigen::Map<const Eigen::ArrayXd>(s.row_values.data(), s.nonzeros());
-    return rows_hold && TransitionCountsHold(out);
+    return RowSumsHold(row_sum, all_rows, frames) && TransitionCountsHold(out);
   }
   out.expected_transition_values.resize(0);
   out.expected_transitions.setZero(n, n);
@@ -656,7 +671,7 @@ bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& l
         alpha.topRows(frames - 1).transpose() * w.bottomRows(frames - 1);
     out.expected_transitions.array() *= chain.transitions().array();
   }
-  return rows_hold && TransitionCountsHold(out);
+  return RowSumsHold(row_sum, all_rows, frames) && TransitionCountsHold(out);
 }
 
 // Forward-backward wholly in the log domain (log alpha, log beta per state
