@@ -866,6 +866,46 @@ struct Outputs {
   HhmmCounts* counts = nullptr;
 };
 
+// The recursion is scaled as hmm.cc's ForwardBackward, and has the same
+// limit: emissions hundreds of nats apart (seed 000's tiny variances) can
+// flush the likely path's forward mass to 0 or a denormal, and then beta^
+// overflows (NaN posteriors) or the posteriors are wrong. hmm.cc redoes such
+// a sequence in the log domain; here it is refused, naming the frame, so
+// that no NaN or wrong posterior reaches training. The check is hmm.cc's:
+// every production-posterior row sums to 1 (within kMaxPosteriorDrift: a
+// needed mass lost at frame u shows in every row before u) and all are finite,
+// the counts too.
+constexpr double kMaxPosteriorDrift = 1e-6;
+
+void CheckScaledPosteriors(const LogLikelihoodMatrix& production, HhmmCounts* counts) {
+  const Eigen::Index frames = production.rows();
+  Eigen::Index lost = -1;
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    const double sum = production.row(t).sum();
+    if (!std::isfinite(sum)) {
+      throw InvalidArgument(fmt::format(
+          "frame {}: the HHMM's scaled forward-backward overflowed (posteriors sum to {}): the "
+          "production log-likelihoods differ by too many nats between states for its scaling",
+          t, sum));
+    }
+    if (std::abs(sum - 1.0) > kMaxPosteriorDrift) lost = t;
+  }
+  if (lost >= 0) {
+    throw InvalidArgument(fmt::format(
+        "frame {}: the HHMM's scaled forward-backward lost the likely path there (the posteriors "
+        "of frame {} sum to {}): the production log-likelihoods differ by too many nats between "
+        "states for its scaling",
+        lost + 1, lost, production.row(lost).sum()));
+  }
+  if (counts == nullptr) return;
+  bool finite = std::isfinite(counts->log_likelihood);
+  ForEachStatistic(*counts, *counts,
+                   [&](auto& x, const auto&) { finite = finite && x.allFinite(); });
+  if (!finite) {
+    throw InvalidArgument("the HHMM's expected counts are not finite (scaled forward-backward)");
+  }
+}
+
 // The scaled forward-backward pass over the junctions, with the posteriors,
 // the production posteriors and the counts as requested; returns log p(x).
 double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihoodMatrix& production,
@@ -995,6 +1035,7 @@ double Smooth(const HhmmStructure& structure, const Data& d, const LogLikelihood
     counts->log_likelihood += total;
     counts->sequences += 1;
   }
+  if (prod != nullptr) CheckScaledPosteriors(*prod, counts);
   return total;
 }
 

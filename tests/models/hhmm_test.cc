@@ -540,6 +540,46 @@ TEST(HhmmTest, ReusedBuffersGiveTheSameResults) {
   ExpectCountsNear(reused, fresh, 0.0);
 }
 
+TEST(HhmmTest, PosteriorsTheScalingCannotRepresentAreRefusedNamingTheFrame) {
+  // models/hmm_test.cc TwoBranches as two activities that never switch: the
+  // path (activity B throughout) is carried by the scaled forward pass as a
+  // denormal, 741 nats behind A after frame 2; beta^ overflows. Before, the
+  // posteriors were NaN and reached training; now the frame is named.
+  std::vector<HhmmPrimitive> primitives = {{"a", SingleStatePrimitiveChain()},
+                                           {"b", SingleStatePrimitiveChain()}};
+  std::vector<HhmmActivity> activities;
+  for (int32_t k = 0; k < 2; ++k) {
+    activities.push_back({k == 0 ? "A" : "B",
+                          {k},
+                          Eigen::VectorXd::Ones(1),
+                          Eigen::MatrixXd::Ones(1, 1),
+                          Eigen::VectorXd::Zero(1)});
+  }
+  NetworkGrammar top;
+  top.initial = Eigen::Vector2d(0.5, 0.5);
+  top.transitions = Eigen::Matrix2d::Identity();
+  const HhmmStructure s(std::move(primitives), std::move(activities), std::move(top));
+  LogLikelihoodMatrix l(13, 2);
+  for (Eigen::Index t = 0; t < l.rows(); ++t) {
+    if (t < 3) {
+      l.row(t) << 0.0, -247.0;
+    } else {
+      l.row(t) << -600.0, 0.0;
+    }
+  }
+  EXPECT_THAT(InvalidArgumentMessage([&] { HhmmForwardBackward(s, l); }),
+              ::testing::HasSubstr("the HHMM's scaled forward-backward"));
+  HhmmCounts counts = HhmmCounts::Zero(s);
+  EXPECT_THAT(InvalidArgumentMessage([&] { HhmmExpectation(s, l, {}, counts); }),
+              ::testing::HasSubstr("frame "));
+  EXPECT_EQ(counts.sequences, 0);  // Nothing was added.
+  // 200 nats apart the scaling holds: the same model gives finite posteriors.
+  for (Eigen::Index t = 0; t < 3; ++t) l(t, 1) = -60.0;
+  const HhmmPosteriors p = HhmmForwardBackward(s, l);
+  EXPECT_TRUE(p.activities.allFinite());
+  EXPECT_NEAR(p.activities(0, 1), 1.0, 1e-9);
+}
+
 TEST(HhmmTest, ViterbiSegmentsBothLevels) {
   // Frames that are clearly APPRH, APPRH, GRASP, TILT, TILT, TILT, LIFT
   // (production columns APPRH 0, GRASP 1, TILT 2-3, LIFT 4). APPRH twice is one
