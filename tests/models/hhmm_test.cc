@@ -10,6 +10,7 @@
 #include <random>
 
 #include "test_util.h"
+#include "two_branches.h"
 
 namespace apprentice::models {
 namespace {
@@ -541,7 +542,7 @@ TEST(HhmmTest, ReusedBuffersGiveTheSameResults) {
 }
 
 TEST(HhmmTest, PosteriorsTheScalingCannotRepresentAreRefusedNamingTheFrame) {
-  // models/hmm_test.cc TwoBranches as two activities that never switch: the
+  // TwoBranches (two_branches.h) as two activities that never switch: the
   // path (activity B throughout) is carried by the scaled forward pass as a
   // denormal, 741 nats behind A after frame 2; beta^ overflows. Before, the
   // posteriors were NaN and reached training; now the frame is named.
@@ -559,14 +560,7 @@ TEST(HhmmTest, PosteriorsTheScalingCannotRepresentAreRefusedNamingTheFrame) {
   top.initial = Eigen::Vector2d(0.5, 0.5);
   top.transitions = Eigen::Matrix2d::Identity();
   const HhmmStructure s(std::move(primitives), std::move(activities), std::move(top));
-  LogLikelihoodMatrix l(13, 2);
-  for (Eigen::Index t = 0; t < l.rows(); ++t) {
-    if (t < 3) {
-      l.row(t) << 0.0, -247.0;
-    } else {
-      l.row(t) << -600.0, 0.0;
-    }
-  }
+  LogLikelihoodMatrix l = TwoBranches();
   EXPECT_THAT(InvalidArgumentMessage([&] { HhmmForwardBackward(s, l); }),
               ::testing::HasSubstr("the HHMM's scaled forward-backward"));
   HhmmCounts counts = HhmmCounts::Zero(s);

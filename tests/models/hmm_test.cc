@@ -12,6 +12,7 @@
 #include "apprentice/models/emissions.h"
 #include "random_chain.h"
 #include "test_util.h"
+#include "two_branches.h"
 
 namespace apprentice::models {
 namespace {
@@ -391,22 +392,6 @@ TEST(HmmDynamicRangeTest, HundredsOfNatsBetweenStatesEqualEnumeration) {
       }
     }
   }
-}
-
-// Two states that never switch (identity transitions, as two branches of a
-// network): state 0 fits the first 3 frames 247 nats better per frame, state 1
-// the next 10 frames 600 nats better, so the path is state 1 throughout while
-// the forward pass carries it at e^-741 (a denormal) behind state 0.
-LogLikelihoodMatrix TwoBranches() {
-  LogLikelihoodMatrix l(13, 2);
-  for (Eigen::Index t = 0; t < l.rows(); ++t) {
-    if (t < 3) {
-      l.row(t) << 0.0, -247.0;
-    } else {
-      l.row(t) << -600.0, 0.0;
-    }
-  }
-  return l;
 }
 
 TEST(HmmDynamicRangeTest, DenormalForwardMassOfThePathGivesFinitePosteriors) {

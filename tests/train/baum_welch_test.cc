@@ -279,7 +279,7 @@ TEST(BaumWelchTest, StateWithoutDataKeepsItsParametersWithoutNaN) {
 }
 
 TEST(BaumWelchTest, HundredsOfNatsBetweenStatesGiveFiniteParameters) {
-  // Seed 000's failure in miniature (models/hmm_test.cc TwoBranches): two
+  // Seed 000's failure in miniature (tests/models/two_branches.h): two
   // states that never switch, variance 1/1000, means 0 and 1; 3 frames at
   // 0.253 favour state 0 by 247 nats each, then 10 frames at 1.1 state 1 by
   // 600 each. The path is state 1 throughout, carried by the scaled forward
