@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -171,13 +172,15 @@ namespace {
 template <int N>
 struct FixedForwardPass {
   static void Run(const StateChain* chain, const LogLikelihoodMatrix* loglik, bool linear,
-                  bool keep, double* alpha, double* scaled, Eigen::Index* failed, double* total) {
+                  bool keep, double* alpha, double* scaled, Eigen::Index* failed, double* total,
+                  bool* lifted) {
     const double* a = chain->lane_transitions().data();
     const double* initial = chain->initial().data();
     constexpr int kPadded = internal::FixedForward<N>::kPadded;
     alignas(64) double state[2][kPadded];  // a_t, alternating
     double inv[2] = {1.0, 1.0};
     internal::LogScaleSum sum;
+    bool any_lifted = false;
     const Eigen::Index frames = loglik->rows();
     // One loop per form of the input, so that each inlines its own step.
     auto pass = [&]<bool kLinear>() -> bool {
@@ -191,11 +194,15 @@ struct FixedForwardPass {
           *total = kNegInf;
           return false;
         }
+        any_lifted |= c.lifted;
         sum.Add(c);
       }
       return true;
     };
-    if (!(linear ? pass.template operator()<true>() : pass.template operator()<false>())) return;
+    const bool passed =
+        linear ? pass.template operator()<true>() : pass.template operator()<false>();
+    *lifted = any_lifted;
+    if (!passed) return;
     *failed = -1;
     *total = sum.Total();
     if (!keep) {
@@ -215,7 +222,7 @@ template <int N>
 struct FixedForwardPair {
   static void Run(const StateChain* chain, const LogLikelihoodMatrix* first,
                   const LogLikelihoodMatrix* second, bool linear, double* alpha_first,
-                  double* alpha_second, double* totals) {
+                  double* alpha_second, double* totals, bool* lifted) {
     const double* a = chain->lane_transitions().data();
     const double* initial = chain->initial().data();
     constexpr int kPadded = internal::FixedForward<N>::kPadded;
@@ -239,6 +246,7 @@ struct FixedForwardPair {
             alive[q] = false;
             continue;
           }
+          lifted[q] |= c.lifted;
           sum[q].Add(c);
         }
       }
@@ -279,30 +287,106 @@ void LogOfLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p,
   out = p.array().log();
 }
 
+// log(Sigma_k exp(v_k)) of the values `term(k)` for k in [begin, end): two
+// passes, the largest term first, so no sum overflows or underflows.
+template <class Term>
+double LogSumExp(int32_t begin, int32_t end, const Term& term) {
+  double big = kNegInf;
+  for (int32_t k = begin; k < end; ++k) big = std::max(big, term(k));
+  if (big == kNegInf) return kNegInf;
+  double sum = 0.0;
+  for (int32_t k = begin; k < end; ++k) sum += std::exp(term(k) - big);
+  return big + std::log(sum);
+}
+
+// NaN is refused by the scaled passes; +inf (a degenerate density) is not a
+// likelihood either, and no probability follows from it.
+void CheckBelowInfinity(const LogLikelihoodMatrix& loglik) {
+  if ((loglik.array() < std::numeric_limits<double>::infinity()).all()) return;
+  for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
+    for (Eigen::Index j = 0; j < loglik.cols(); ++j) {
+      if (!(loglik(t, j) < std::numeric_limits<double>::infinity())) {
+        throw InvalidArgument(fmt::format(
+            "log-likelihood ({}, {}) is {}, expected a finite number or -inf", t, j, loglik(t, j)));
+      }
+    }
+  }
+}
+
+// log alpha_t of every frame into `la` (T x N), by the forward recursion in
+// the log domain over the chain's non-zero transitions: exact at any dynamic
+// range (an exp per transition and frame). Returns the first frame no state
+// reaches, or -1.
+Eigen::Index LogDomainForward(const StateChain& chain, const LogLikelihoodMatrix& loglik,
+                              LogLikelihoodMatrix& la) {
+  CheckBelowInfinity(loglik);
+  const Eigen::Index n = chain.num_states();
+  const Eigen::Index frames = loglik.rows();
+  const SparseTransitions& s = chain.sparse_transitions();
+  la.resize(frames, n);
+  for (Eigen::Index j = 0; j < n; ++j) la(0, j) = std::log(chain.initial()(j)) + loglik(0, j);
+  if (la.row(0).maxCoeff() == kNegInf) return 0;
+  const int32_t* col_off = s.col_offsets.data();
+  const int32_t* src = s.col_sources.data();
+  const double* col_log = s.col_log_values.data();
+  for (Eigen::Index t = 1; t < frames; ++t) {
+    const double* prev = la.row(t - 1).data();
+    double best = kNegInf;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double in = LogSumExp(col_off[j], col_off[j + 1],
+                                  [&](int32_t k) { return prev[src[k]] + col_log[k]; });
+      la(t, j) = in == kNegInf ? kNegInf : in + loglik(t, j);
+      best = std::max(best, la(t, j));
+    }
+    if (best == kNegInf) return t;
+  }
+  return -1;
+}
+
+// log p(x) from LogDomainForward, with the exits; -inf when impossible.
+double LogDomainLogLikelihood(const StateChain& chain, const LogLikelihoodMatrix& values,
+                              bool linear) {
+  LogLikelihoodMatrix logs, la;
+  if (linear) logs = values.array().log();
+  if (LogDomainForward(chain, linear ? logs : values, la) >= 0) return kNegInf;
+  const double* a = la.row(la.rows() - 1).data();
+  const std::optional<Eigen::VectorXd>& exit = chain.exit();
+  return LogSumExp(0, static_cast<int32_t>(chain.num_states()),
+                   [&](int32_t i) { return exit ? a[i] + std::log((*exit)(i)) : a[i]; });
+}
+
+// The scaled forward pass; a sequence it cannot represent -- a lifted frame
+// (forward_step.h kMaxLift: mass the scaling flushed may have been the
+// likely path), or one it finds impossible, which flushed mass may still
+// explain -- is redone in the log domain.
 double Forward(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear) {
   CheckInput(chain, loglik);
   const Eigen::Index n = chain.num_states();
   Eigen::VectorXd alpha(n), scratch(n), pred = chain.initial();
   double total = 0.0;
+  bool lifted = false;
   if (internal::UsesFixedKernels(chain)) {
     Eigen::Index failed = -1;
     internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, false, alpha.data(),
-                                              static_cast<double*>(nullptr), &failed, &total);
-    if (failed >= 0) return kNegInf;
+                                              static_cast<double*>(nullptr), &failed, &total,
+                                              &lifted);
+    if (failed >= 0) return LogDomainLogLikelihood(chain, loglik, linear);
   } else {
     internal::LogScaleSum sum;
     for (Eigen::Index t = 0; t < loglik.rows(); ++t) {
       if (t > 0) Predict(chain, alpha.data(), pred.data());
       const FrameResult f =
           ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.data(), scratch.data());
-      if (f.log_scale == kNegInf) return kNegInf;
+      if (f.log_scale == kNegInf) return LogDomainLogLikelihood(chain, loglik, linear);
+      lifted |= f.lifted;
       sum.Add({f.log_scale, 1.0});
     }
     total = sum.Total();
   }
+  if (lifted) return LogDomainLogLikelihood(chain, loglik, linear);
   if (chain.exit()) {
     const double s = alpha.dot(*chain.exit());
-    if (!(s > 0.0)) return kNegInf;
+    if (!(s > 0.0)) return LogDomainLogLikelihood(chain, loglik, linear);
     total += std::log(s);
   }
   return total;
@@ -346,15 +430,22 @@ std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
   const Eigen::Index n = chain.num_states();
   Eigen::VectorXd alpha[2] = {Eigen::VectorXd(n), Eigen::VectorXd(n)};
   double totals[2];
+  bool lifted[2] = {false, false};
   internal::DispatchFixed<FixedForwardPair>(n, &chain, &first, &second, linear, alpha[0].data(),
-                                            alpha[1].data(), totals);
+                                            alpha[1].data(), totals, lifted);
   std::array<double, 2> out{};
+  const LogLikelihoodMatrix* in[2] = {&first, &second};
   for (int q = 0; q < 2; ++q) {
-    out[static_cast<size_t>(q)] = totals[q];
-    if (totals[q] == kNegInf || !chain.exit()) continue;
-    // As Forward(): the exit probabilities of the last frame.
-    const double s = alpha[q].dot(*chain.exit());
-    out[static_cast<size_t>(q)] = s > 0.0 ? totals[q] + std::log(s) : kNegInf;
+    // As Forward(): the exit probabilities of the last frame, and the log
+    // domain for what the scaled pass cannot represent.
+    double& o = out[static_cast<size_t>(q)];
+    o = totals[q];
+    const double s = chain.exit() ? alpha[q].dot(*chain.exit()) : 1.0;
+    if (totals[q] == kNegInf || lifted[q] || !(s > 0.0)) {
+      o = LogDomainLogLikelihood(chain, *in[q], linear);
+    } else if (chain.exit()) {
+      o += std::log(s);
+    }
   }
   return out;
 }
@@ -384,17 +475,45 @@ void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Post
 
 namespace {
 
+// How far a scaled pass's Sigma_i gamma_t(i) may stray from 1 (rounding over
+// long sequences stays orders of magnitude below) before the sequence is
+// redone in the log domain. Where the scaling is exact the identity holds at
+// every frame. Mass it flushed at frame u that the future needed adds a
+// non-negative term to every row sum before u, so row 0's sum is p(x) over
+// the scaled pass's p(x) and shows every such loss; an overflowed beta^ makes
+// gamma inf or NaN, which the sum over all rows shows. So the check is row 0
+// within kMaxPosteriorDrift of 1 and Sigma_t Sigma_i gamma_t(i) within
+// T * kMaxPosteriorDrift of T (a horizontal sum per frame cost 2.5 % at N = 8).
+constexpr double kMaxPosteriorDrift = 1e-9;
+
+bool RowSumsHold(double first_row, double all_rows, Eigen::Index frames) {
+  const auto t = static_cast<double>(frames);
+  return std::abs(first_row - 1.0) <= kMaxPosteriorDrift &&  // false for NaN
+         std::abs(all_rows - t) <= t * kMaxPosteriorDrift;
+}
+
+// xi can hold 0 * inf = NaN where gamma does not (an unreachable state beside
+// an overflowed successor), so its sums are checked too.
+bool TransitionCountsHold(const Posteriors& out) {
+  return out.expected_transitions.allFinite() && out.expected_transition_values.allFinite() &&
+         std::isfinite(out.log_likelihood);
+}
+
 // The backward pass of ForwardBackwardImpl at a fixed N, in one sweep:
 // beta^_t = A w_{t+1} (zero where alpha^_t is), w_t = e_t .* beta^_t, gamma_t = alpha^_t .*
 // beta^_t, and Sigma_t alpha^_t(i) w_{t+1}(j) accumulated as N rows of Lanes (instead of one GEMM
-// over T, whose packing costs more than the products at N <= 16), then .* A.
+// over T, whose packing costs more than the products at N <= 16), then .* A. *rows_hold is
+// RowSumsHold (summed here, off the recursion's dependency chain: a separate pass over gamma
+// cost 30 % at N = 8).
 template <int N>
 struct FixedBackwardPass {
   static constexpr int kBlocks = (N + internal::kLanes - 1) / internal::kLanes;
   static constexpr int kPadded = kBlocks * internal::kLanes;
-  static void Run(const StateChain* chain, const double* alpha, double* w, Eigen::Index frames,
-                  double* beta, double* gamma, double* xi_out) {
+  [[gnu::noinline]] static void Run(const StateChain* chain, const double* alpha, double* w,
+                                    Eigen::Index frames, double* beta, double* gamma,
+                                    double* xi_out, bool* rows_hold) {
     const double* at = chain->lane_transitions_transposed();
+    Lanes total = Broadcast(0.0), sum = Broadcast(0.0);  // Sigma of all rows, of row t
     Lanes xi[N][kBlocks];
     for (int i = 0; i < N; ++i) {
       for (int b = 0; b < kBlocks; ++b) xi[i][b] = Broadcast(0.0);
@@ -424,12 +543,16 @@ struct FixedBackwardPass {
       double* g = gamma + t * N;
       alignas(64) double e[kPadded], out[kPadded];
       for (int i = 0; i < kPadded; ++i) e[i] = i < N ? wt[i] : 0.0;
+      sum = Broadcast(0.0);
       for (int b = 0; b < kBlocks; ++b) {
         const Lanes beta_b = LoadLanes(buffer + b * kLanes);
         StoreLanes(next + b * kLanes, LoadLanes(e + b * kLanes) * beta_b);
-        StoreLanes(out + b * kLanes,
-                   LoadLanes(row + b * kLanes) * beta_b);  // gamma_t = alpha^_t .* beta^_t
+        const Lanes gamma_b =
+            LoadLanes(row + b * kLanes) * beta_b;  // gamma_t = alpha^_t .* beta^_t
+        StoreLanes(out + b * kLanes, gamma_b);
+        sum += gamma_b;
       }
+      total += sum;
       for (int i = 0; i < N; ++i) {
         wt[i] = next[i];
         g[i] = out[i];
@@ -441,12 +564,20 @@ struct FixedBackwardPass {
         xi_out[i + j * N] = xi[i][j / kLanes][j % kLanes] * transitions(i, j);
       }
     }
+    // The loop ended at t = 0: `sum` is row 0's.
+    *rows_hold = RowSumsHold(internal::HorizontalSum(sum), internal::HorizontalSum(total), frames);
   }
 };
 
-void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
-                         Posteriors& out, ForwardBackwardWorkspace& workspace) {
-  CheckInput(chain, loglik);
+// The scaled forward-backward (Rabiner section V.A) into `out`; false when its
+// posteriors do not hold (a gamma row off 1 by more than kMaxPosteriorDrift, or
+// TransitionCountsHold fails), when a frame is lifted (forward_step.h
+// kMaxLift; the row sums cannot show a flushed state whose scaled emission
+// was clipped at e^700, since the clip hides the mass it would have restored) or the forward pass
+// finds a frame it cannot reach (which the log domain then decides: the frame
+// may be reachable only through states the scaling flushed to zero).
+bool ScaledForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
+                           Posteriors& out, ForwardBackwardWorkspace& workspace) {
   const Eigen::Index n = chain.num_states();
   const Eigen::Index frames = loglik.rows();
   LogLikelihoodMatrix& alpha = workspace.alpha;  // alpha^_t
@@ -456,36 +587,31 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
   Eigen::VectorXd& pred = workspace.pred;
   pred = chain.initial();
   double total = 0.0;
+  bool lifted = false;
   const bool fixed = internal::UsesFixedKernels(chain);
   if (fixed) {
     Eigen::Index failed = -1;
     internal::DispatchFixed<FixedForwardPass>(n, &chain, &loglik, linear, true, alpha.data(),
-                                              w.data(), &failed, &total);
-    if (failed >= 0) {
-      throw InvalidArgument(fmt::format(
-          "the sequence has probability 0 under the model (frame {} cannot be reached)", failed));
-    }
+                                              w.data(), &failed, &total, &lifted);
+    if (failed >= 0) return false;
   } else {
     internal::LogScaleSum sum;
     for (Eigen::Index t = 0; t < frames; ++t) {
       if (t > 0) Predict(chain, alpha.row(t - 1).data(), pred.data());
       const FrameResult f =
           ForwardFrame(pred.data(), loglik.row(t).data(), n, alpha.row(t).data(), w.row(t).data());
-      if (f.log_scale == kNegInf) {
-        throw InvalidArgument(fmt::format(
-            "the sequence has probability 0 under the model (frame {} cannot be reached)", t));
-      }
+      if (f.log_scale == kNegInf) return false;
+      lifted |= f.lifted;
       sum.Add({f.log_scale, 1.0});
     }
     total = sum.Total();
   }
+  if (lifted) return false;
   Eigen::VectorXd& beta = workspace.beta;
   beta.resize(n);
   if (chain.exit()) {
     const double s = alpha.row(frames - 1).dot(chain.exit()->transpose());
-    if (!(s > 0.0)) {
-      throw InvalidArgument("the sequence has probability 0 under the model (no state can exit)");
-    }
+    if (!(s > 0.0)) return false;
     total += std::log(s);
     beta = *chain.exit() / s;
   } else {
@@ -496,12 +622,14 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
   if (fixed) {
     out.expected_transition_values.resize(0);
     out.expected_transitions.resize(n, n);
+    bool rows_hold = false;
     internal::DispatchFixed<FixedBackwardPass>(n, &chain, alpha.data(), w.data(), frames,
                                                beta.data(), out.gamma.data(),
-                                               out.expected_transitions.data());
-    return;
+                                               out.expected_transitions.data(), &rows_hold);
+    return rows_hold && TransitionCountsHold(out);
   }
   // Backward (Rabiner eq. 25 scaled): beta^_t = A w_{t+1}.
+  double row_sum = 0.0, all_rows = 0.0;
   for (Eigen::Index t = frames - 1; t >= 0; --t) {
     if (t < frames - 1) {
       internal::Backward(chain, w.row(t + 1).data(), beta.data());
@@ -512,6 +640,8 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
     w.row(t).array() *= beta.transpose().array();
     out.gamma.row(t) =
         alpha.row(t).array() * beta.transpose().array();  // gamma_t = alpha^_t .* beta^_t
+    row_sum = out.gamma.row(t).sum();
+    all_rows += row_sum;
   }
   // Sigma_t xi_t(i, j) = A_ij Sigma_t alpha^_t(i) w_{t+1}(j) (Rabiner eq. 37 scaled): one
   // product with the dense kernels, a pass over the non-zeros with the sparse ones.
@@ -532,7 +662,7 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
       }
     }
     xi.array() *= Eigen::Map<const Eigen::ArrayXd>(s.row_values.data(), s.nonzeros());
-    return;
+    return RowSumsHold(row_sum, all_rows, frames) && TransitionCountsHold(out);
   }
   out.expected_transition_values.resize(0);
   out.expected_transitions.setZero(n, n);
@@ -541,6 +671,103 @@ void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& log
         alpha.topRows(frames - 1).transpose() * w.bottomRows(frames - 1);
     out.expected_transitions.array() *= chain.transitions().array();
   }
+  return RowSumsHold(row_sum, all_rows, frames) && TransitionCountsHold(out);
+}
+
+// Forward-backward wholly in the log domain (log alpha, log beta per state
+// and frame, over the chain's non-zero transitions): exact at any dynamic
+// range, at the price of an exp per transition and frame. Run on the
+// sequences the scaled pass cannot represent: alpha^_t spans more than a
+// double's range (a state e^-745 below the frame's best flushed to 0 or
+// denormal) while the future lifts it back by as many nats, so beta^
+// overflows or the flushed mass was the likely one (seed 000's demonstrator:
+// a left-to-right chain whose later states fit the frames hundreds of nats
+// better than the current ones; before, NaN posteriors and a log-likelihood
+// 0.1 nats too low).
+void LogDomainForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& values,
+                              bool linear, Posteriors& out, ForwardBackwardWorkspace& workspace) {
+  const Eigen::Index n = chain.num_states();
+  const Eigen::Index frames = values.rows();
+  const SparseTransitions& s = chain.sparse_transitions();
+  LogLikelihoodMatrix& loglik = workspace.logs;
+  if (linear) {
+    loglik = values.array().log();
+  } else if (&loglik != &values) {
+    loglik = values;
+  }
+  LogLikelihoodMatrix& la = workspace.alpha;   // log alpha_t
+  LogLikelihoodMatrix& lb = workspace.scaled;  // log beta_t
+  lb.resize(frames, n);
+  const Eigen::Index unreachable = LogDomainForward(chain, loglik, la);
+  if (unreachable >= 0) {
+    throw InvalidArgument(
+        fmt::format("the sequence has probability 0 under the model (frame {} cannot be reached)",
+                    unreachable));
+  }
+  // log A on the rows' non-zeros, for the backward sums and xi.
+  std::vector<double> row_log(s.row_values.size());
+  for (size_t k = 0; k < row_log.size(); ++k) row_log[k] = std::log(s.row_values[k]);
+  const int32_t* row_off = s.row_offsets.data();
+  const int32_t* dst = s.row_targets.data();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    lb(frames - 1, i) = chain.exit() ? std::log((*chain.exit())(i)) : 0.0;
+  }
+  // w_{t+1}(k) = log p(x_{t+1} | k) + log beta_{t+1}(k), kept in `next`.
+  Eigen::VectorXd next(n);
+  for (Eigen::Index t = frames - 2; t >= 0; --t) {
+    for (Eigen::Index k = 0; k < n; ++k) next(k) = loglik(t + 1, k) + lb(t + 1, k);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      lb(t, i) = LogSumExp(row_off[i], row_off[i + 1],
+                           [&](int32_t k) { return row_log[k] + next(dst[k]); });
+    }
+  }
+  double total = kNegInf;
+  {
+    const double* a = la.row(frames - 1).data();
+    const double* b = lb.row(frames - 1).data();
+    total = LogSumExp(0, static_cast<int32_t>(n), [&](int32_t i) { return a[i] + b[i]; });
+  }
+  if (!(total > kNegInf)) {
+    throw InvalidArgument("the sequence has probability 0 under the model (no state can exit)");
+  }
+  out.log_likelihood = total;
+  out.gamma.resize(frames, n);
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    for (Eigen::Index i = 0; i < n; ++i) out.gamma(t, i) = std::exp(la(t, i) + lb(t, i) - total);
+  }
+  // Sigma_t xi_t(i, k) = Sigma_t exp(log alpha_t(i) + log A_ik + w_{t+1}(k) - log p(x)), in
+  // the layout of the scaled pass's kernels.
+  const bool sparse = chain.uses_sparse_kernels();
+  Eigen::VectorXd xi = Eigen::VectorXd::Zero(s.nonzeros());
+  for (Eigen::Index t = 0; t + 1 < frames; ++t) {
+    for (Eigen::Index k = 0; k < n; ++k) next(k) = loglik(t + 1, k) + lb(t + 1, k);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double ai = la(t, i) - total;
+      if (ai == kNegInf) continue;
+      for (int32_t k = row_off[i]; k < row_off[i + 1]; ++k) {
+        xi(k) += std::exp(ai + row_log[static_cast<size_t>(k)] + next(dst[k]));
+      }
+    }
+  }
+  if (sparse) {
+    out.expected_transitions.resize(0, 0);
+    out.expected_transition_values = std::move(xi);
+  } else {
+    out.expected_transition_values.resize(0);
+    out.expected_transitions.setZero(n, n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (int32_t k = row_off[i]; k < row_off[i + 1]; ++k) {
+        out.expected_transitions(i, dst[k]) = xi(k);
+      }
+    }
+  }
+}
+
+void ForwardBackwardImpl(const StateChain& chain, const LogLikelihoodMatrix& loglik, bool linear,
+                         Posteriors& out, ForwardBackwardWorkspace& workspace) {
+  CheckInput(chain, loglik);
+  if (ScaledForwardBackward(chain, loglik, linear, out, workspace)) return;
+  LogDomainForwardBackward(chain, loglik, linear, out, workspace);
 }
 
 }  // namespace
