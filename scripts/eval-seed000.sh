@@ -25,8 +25,7 @@ rates="${APPRENTICE_SEED000_RATES:-0.5 1 3 5 7}"
 mkdir -p "$out/data" "$out/results" "$out/spread" "$out/reports" "$out/cache"
 start=$(date +%s)
 
-# A run that fails (e.g. hmm-network's Baum-Welch on some folds, docs/results.md)
-# is reported and the others go on.
+# A run that fails is reported and the others go on.
 run() {
   echo "\$ apprentice ${*}"
   "$cli" "$@" || echo "(failed with exit $?)"
@@ -43,8 +42,9 @@ run dataset generate seed000 --out "$out/data/seed000-4u" --subjects 4 --force
 
 features=(--features all)
 # The HHMM with full covariances and a 5-state left-to-right chain per primitive
-# (docs/results.md compares it with the seed's one-state form); the hybrid with
-# one state per primitive over the SVM's decisions.
+# (docs/results.md compares it with the seed's one-state form); the hybrid as
+# eval's hhmm-svm has it: the SVM's class posteriors as scaled likelihoods, fitted
+# chains, the decoder chosen per fold on the training trials.
 two=(--level primitive --top-level activity "${features[@]}" --threads "$threads")
 hhmm_form=(--hhmm-emission gaussian-full --primitive-states 5)
 evaluate() {  # evaluate DATASET NAME METHOD PROTOCOL [ARGS…]

@@ -90,7 +90,10 @@ std::string MethodLabel(const io::JsonValue& root) {
     if (const auto semi = hhmm->Find("semi_supervised"); semi && semi->Bool()) {
       parts.push_back("semi-supervised");
     }
-    if (const auto n = hhmm->Find("primitive_states"); n && n->Int() > 1) {
+    const auto fitted = hhmm->Find("fitted_states");
+    if (const auto n = hhmm->Find("primitive_states"); fitted && fitted->Bool() && n) {
+      parts.push_back(fmt::format("fitted chains of at most {} states", n->Int()));
+    } else if (n && n->Int() > 1) {
       parts.push_back(fmt::format("{} states per primitive", n->Int()));
     }
   }
