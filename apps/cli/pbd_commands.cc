@@ -455,21 +455,25 @@ Examples:
   });
 }
 
+// "–" for a metric without cases (no process, nothing segmented, no group of five).
 std::vector<std::string> MetricsRow(const std::string& name, const pbd::ProcessMetrics& m,
                                     double accuracy) {
+  const auto percent = [](const std::optional<double>& v) {
+    return v ? Percent(*v) : std::string("–");
+  };
   return {name,
           Percent(accuracy),
-          Percent(m.op_perfect),
-          Percent(m.op_100),
-          Percent(m.op_50),
-          Percent(m.wrong_op),
-          Percent(m.loc_perfect),
-          Percent(m.loc_100),
-          Percent(m.proc_classification),
-          Percent(m.proc_perfect),
-          m.groups > 0 ? Percent(m.proc_classification5) : "-",
-          m.groups > 0 ? Percent(m.proc_perfect5) : "-",
-          fmt::format("{:.3f}", m.performance)};
+          percent(m.op_perfect),
+          percent(m.op_100),
+          percent(m.op_50),
+          percent(m.wrong_op),
+          percent(m.loc_perfect),
+          percent(m.loc_100),
+          percent(m.proc_classification),
+          percent(m.proc_perfect),
+          percent(m.proc_classification5),
+          percent(m.proc_perfect5),
+          m.performance ? fmt::format("{:.3f}", *m.performance) : std::string("–")};
 }
 
 void AddEvaluate(CLI::App& parent, Context& context) {

@@ -36,8 +36,11 @@ size_t Intersection(std::vector<std::string> a, std::vector<std::string> b) {
   return common.size();
 }
 
-double Fraction(int64_t count, int64_t total) {
-  return total > 0 ? static_cast<double>(count) / static_cast<double>(total) : 0.0;
+// count / total; no cases (total 0) is undefined, not 0 (issue 21 item 6:
+// a 0.0 there read like a measured failure).
+std::optional<double> Fraction(int64_t count, int64_t total) {
+  if (total <= 0) return std::nullopt;
+  return static_cast<double>(count) / static_cast<double>(total);
 }
 
 void CheckTruth(const ProcessOutcome& o, size_t index, const char* input) {
@@ -91,6 +94,7 @@ ProcessMetrics ComputeMetrics(std::span<const ProcessOutcome> single,
   ProcessMetrics m;
   m.processes = static_cast<int64_t>(single.size());
   m.groups = static_cast<int64_t>(groups_of_five.size());
+  m.segmented = segmented;
   m.op_perfect = Fraction(op_perfect, m.processes);
   m.op_100 = Fraction(op_100, m.processes);
   m.op_50 = Fraction(op_50, m.processes);
@@ -101,7 +105,11 @@ ProcessMetrics ComputeMetrics(std::span<const ProcessOutcome> single,
   m.proc_perfect = Fraction(perfect, m.processes);
   m.proc_classification5 = Fraction(classified5, m.groups);
   m.proc_perfect5 = Fraction(perfect5, m.groups);
-  m.performance = Performance(m.op_perfect, m.op_100, m.op_50, m.wrong_op);
+  if (m.processes > 0) {
+    // Nothing segmented: no detection is wrong, so the penalty term is 0 (P
+    // stays defined, and the optimiser's objective is what it always was).
+    m.performance = Performance(*m.op_perfect, *m.op_100, *m.op_50, m.wrong_op.value_or(0.0));
+  }
   return m;
 }
 
@@ -119,7 +127,10 @@ nlohmann::ordered_json ToJson(const ProcessMetrics& m) {
   nlohmann::ordered_json j;
   j["processes"] = m.processes;
   j["groups"] = m.groups;
-  const auto put = [&j](const char* key, double v) { j[key] = io::FiniteNumber(v, key); };
+  j["segmented"] = m.segmented;
+  const auto put = [&j](const char* key, const std::optional<double>& v) {
+    j[key] = v ? io::FiniteNumber(*v, key) : io::Json();  // null: no cases
+  };
   put("op_perfect", m.op_perfect);
   put("op_100", m.op_100);
   put("op_50", m.op_50);

@@ -174,7 +174,8 @@ double SegmentationPerformance(const ObjectModel& model, const ObjectSpec& objec
     const Segmentation s = SegmentProcess(model, p.recording, object, workbench, options.segment);
     outcomes[static_cast<size_t>(i)] = OutcomeOf(p, s, nullptr, object);
   });
-  return ComputeMetrics(outcomes).performance;
+  // Called with at least one process (TrainObject skips the search without).
+  return ComputeMetrics(outcomes).performance.value_or(0.0);
 }
 
 ObjectSystem TrainObject(const ObjectSpec& object,
@@ -627,14 +628,17 @@ ProcessMetrics PooledMetrics(const Evaluation& evaluation, std::string_view excl
   for (const auto& o : evaluation.objects) {
     if (o.object == excluded) continue;
     single.insert(single.end(), o.outcomes.begin(), o.outcomes.end());
-    c5 += o.metrics.proc_classification5 * static_cast<double>(o.metrics.groups);
-    p5 += o.metrics.proc_perfect5 * static_cast<double>(o.metrics.groups);
+    if (o.metrics.groups == 0) continue;  // its "5" metrics are undefined
+    c5 += *o.metrics.proc_classification5 * static_cast<double>(o.metrics.groups);
+    p5 += *o.metrics.proc_perfect5 * static_cast<double>(o.metrics.groups);
     groups += o.metrics.groups;
   }
   ProcessMetrics m = ComputeMetrics(single);
   m.groups = groups;
-  m.proc_classification5 = groups > 0 ? c5 / static_cast<double>(groups) : 0.0;
-  m.proc_perfect5 = groups > 0 ? p5 / static_cast<double>(groups) : 0.0;
+  if (groups > 0) {
+    m.proc_classification5 = c5 / static_cast<double>(groups);
+    m.proc_perfect5 = p5 / static_cast<double>(groups);
+  }
   return m;
 }
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 
 #include <fmt/format.h>
@@ -64,8 +65,16 @@ const std::vector<MetricDef>& Metrics() {
   return kDefs;
 }
 
-double MetricValue(const ProcessMetrics& m, double accuracy, std::string_view key) {
-  if (key == "operation_accuracy") return accuracy;
+// What the page writes for a metric without cases (no process, nothing
+// segmented, no group of five): never 0, which would read as a measured failure.
+constexpr const char* kUndefined = "–";
+
+// The metric `key`; std::nullopt where it has no cases.
+std::optional<double> MetricValue(const ProcessMetrics& m, double accuracy, std::string_view key) {
+  if (key == "operation_accuracy") {
+    if (std::isnan(accuracy)) return std::nullopt;  // no object to average
+    return accuracy;
+  }
   if (key == "op_perfect") return m.op_perfect;
   if (key == "op_100") return m.op_100;
   if (key == "op_50") return m.op_50;
@@ -74,9 +83,13 @@ double MetricValue(const ProcessMetrics& m, double accuracy, std::string_view ke
   if (key == "loc_100") return m.loc_100;
   if (key == "proc_classification") return m.proc_classification;
   if (key == "proc_perfect") return m.proc_perfect;
-  if (key == "proc_classification5") return m.groups > 0 ? m.proc_classification5 : kNaN;
-  if (key == "proc_perfect5") return m.groups > 0 ? m.proc_perfect5 : kNaN;
+  if (key == "proc_classification5") return m.proc_classification5;
+  if (key == "proc_perfect5") return m.proc_perfect5;
   return m.performance;
+}
+
+std::string Fixed3(const std::optional<double>& v) {
+  return v ? fmt::format("{:.3f}", *v) : std::string(kUndefined);
 }
 
 // Mean single-operation accuracy over the objects other than `excluded`.
@@ -113,7 +126,7 @@ void AddSummary(Report& report, const std::vector<Evaluation>& evaluations) {
     for (const auto& d : Metrics()) {
       ComparisonRow r;
       r.metric = d.label;
-      r.value = MetricValue(m, ev.operation_accuracy, d.key);
+      r.value = MetricValue(m, ev.operation_accuracy, d.key).value_or(kNaN);
       if (auto it = published.find(d.key); it != published.end()) {
         r.published = it->second;
         r.published_text = d.published_text;
@@ -126,9 +139,10 @@ void AddSummary(Report& report, const std::vector<Evaluation>& evaluations) {
     options.caption = fmt::format(
         "{}: apprentice on the built-in demonstrator against the figures seed 003 publishes "
         "for its own recordings (percent; process metrics without the screwdriver, {} "
-        "processes, {} groups of five). P = {:.3f}.",
-        ProtocolTitle(ev.protocol), m.processes, m.groups, m.performance);
+        "processes, {} groups of five; {} where a metric has no cases). P = {}.",
+        ProtocolTitle(ev.protocol), m.processes, m.groups, kUndefined, Fixed3(m.performance));
     options.tolerance = 0.02;
+    options.missing_text = kUndefined;
     report.AddTable(ComparisonTable(rows, options));
   }
   // One bar chart with every protocol beside the published figures.
@@ -142,7 +156,7 @@ void AddSummary(Report& report, const std::vector<Evaluation>& evaluations) {
     const ProcessMetrics m = PooledMetrics(ev, "screwdriver");
     for (const auto& d : Metrics()) {
       if (published.count(d.key) != 0)
-        s.values.push_back(MetricValue(m, ev.operation_accuracy, d.key));
+        s.values.push_back(MetricValue(m, ev.operation_accuracy, d.key).value_or(kNaN));
     }
     series.push_back(std::move(s));
   }
@@ -176,27 +190,39 @@ void AddPerObject(Report& report, const std::vector<Evaluation>& evaluations) {
     std::vector<std::string> header = {"metric"};
     for (const Column& c : columns) header.push_back(c.name);
     Table table(header, fmt::format("{}: every metric of every object (percent; P as a "
-                                    "number; n/a where no group of five exists).",
-                                    ProtocolTitle(ev.protocol)));
+                                    "number; {} where a metric has no cases: no process, "
+                                    "nothing segmented or no group of five).",
+                                    ProtocolTitle(ev.protocol), kUndefined));
     const size_t pooled = ev.objects.size();  // the first pooled column
     for (const auto& d : Metrics()) {
       std::vector<Cell> cells = {Cell::Text(d.label)};
       for (size_t k = 0; k < columns.size(); ++k) {
-        const double v = MetricValue(columns[k].metrics, columns[k].accuracy, d.key);
+        const std::optional<double> v = MetricValue(columns[k].metrics, columns[k].accuracy, d.key);
         const Emphasis emphasis = k >= pooled ? Emphasis::kStrong : Emphasis::kNone;
-        cells.push_back(
-            std::string_view(d.key) == "performance"
-                ? Cell::Number(v, {.style = NumberStyle::kFixed, .decimals = 3}, emphasis)
-                : Cell::Percent(v, 1, emphasis));
+        if (!v) {
+          cells.push_back(
+              {.text = kUndefined, .numeric = true, .missing = true, .emphasis = emphasis});
+        } else if (std::string_view(d.key) == "performance") {
+          cells.push_back(
+              Cell::Number(*v, {.style = NumberStyle::kFixed, .decimals = 3}, emphasis));
+        } else {
+          cells.push_back(Cell::Percent(*v, 1, emphasis));
+        }
       }
       table.AddRow(std::move(cells));
     }
-    std::vector<Cell> processes = {Cell::Text("processes")};
-    for (size_t k = 0; k < columns.size(); ++k) {
-      processes.push_back(Cell::Integer(columns[k].metrics.processes,
-                                        k >= pooled ? Emphasis::kStrong : Emphasis::kNone));
-    }
-    table.AddRow(std::move(processes));
+    // The counts say why a metric has no cases.
+    const auto count_row = [&](const char* label, int64_t ProcessMetrics::*count) {
+      std::vector<Cell> row = {Cell::Text(label)};
+      for (size_t k = 0; k < columns.size(); ++k) {
+        row.push_back(Cell::Integer(columns[k].metrics.*count,
+                                    k >= pooled ? Emphasis::kStrong : Emphasis::kNone));
+      }
+      table.AddRow(std::move(row));
+    };
+    count_row("processes", &ProcessMetrics::processes);
+    count_row("segmented operations", &ProcessMetrics::segmented);
+    count_row("groups of five", &ProcessMetrics::groups);
     report.AddTable(table);
   }
 }
@@ -366,13 +392,19 @@ void AddSettings(Report& report, const std::vector<Evaluation>& evaluations) {
              .numeric = true});
       }
     }
-    cells.push_back(Cell::Number(o.optimisation.performance, {.decimals = 3}));
+    // Without processes there was nothing to search over: P has no cases.
+    if (o.metrics.processes == 0) {
+      cells.push_back({.text = kUndefined, .numeric = true, .missing = true});
+    } else {
+      cells.push_back(Cell::Number(o.optimisation.performance, {.decimals = 3}));
+    }
     table.AddRow(std::move(cells));
   }
   report.AddTable(table);
   std::vector<Series> series;
   for (size_t k = 0; k < ev.objects.size(); ++k) {
     const auto& o = ev.objects[k];
+    if (o.metrics.processes == 0) continue;  // no search: no trace to draw
     Series s{.name = o.object, .colour = k};
     double best = -std::numeric_limits<double>::infinity();
     for (const auto& t : o.optimisation.trace) {
@@ -382,6 +414,7 @@ void AddSettings(Report& report, const std::vector<Evaluation>& evaluations) {
     }
     series.push_back(std::move(s));
   }
+  if (series.empty()) return;
   report.AddFigure(LineChart(series, {.title = "weight and order search",
                                       .x_title = "evaluation",
                                       .y_title = "performance P (best so far)",

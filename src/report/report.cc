@@ -337,7 +337,11 @@ Table ComparisonTable(std::span<const ComparisonRow> rows, const ComparisonOptio
     if (comparable && std::abs(d) > o.tolerance) {
       emphasis = (d > 0) == r.higher_is_better ? Emphasis::kBetter : Emphasis::kWorse;
     }
-    cells.push_back(Cell::Number(r.value, o.format, emphasis));
+    if (std::isnan(r.value)) {
+      cells.push_back({.text = o.missing_text, .numeric = true, .missing = true});
+    } else {
+      cells.push_back(Cell::Number(r.value, o.format, emphasis));
+    }
     if (!r.published) {
       cells.push_back({.text = "—", .numeric = true, .missing = true});
     } else if (!r.published_text.empty()) {

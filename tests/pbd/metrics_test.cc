@@ -69,18 +69,18 @@ TEST(MetricsTest, EveryMetricByHand) {
   const ProcessMetrics m = ComputeMetrics(singles, groups);
   EXPECT_EQ(m.processes, 5);
   EXPECT_EQ(m.groups, 3);
-  EXPECT_DOUBLE_EQ(m.op_perfect, 1.0 / 5);            // o1
-  EXPECT_DOUBLE_EQ(m.op_100, 2.0 / 5);                // o1, o3
-  EXPECT_DOUBLE_EQ(m.op_50, 4.0 / 5);                 // o1, o2, o3, o5
-  EXPECT_DOUBLE_EQ(m.wrong_op, 3.0 / 12);             // (0 + 2 + 0 + 0 + 1) / (3 + 4 + 2 + 0 + 3)
-  EXPECT_DOUBLE_EQ(m.loc_perfect, 1.0 / 5);           // o1
-  EXPECT_DOUBLE_EQ(m.loc_100, 3.0 / 5);               // o1, o2, o3
-  EXPECT_DOUBLE_EQ(m.proc_classification, 3.0 / 5);   // o1, o2, o4
-  EXPECT_DOUBLE_EQ(m.proc_perfect, 2.0 / 5);          // o1, o2
-  EXPECT_DOUBLE_EQ(m.proc_classification5, 2.0 / 3);  // g1, g2
-  EXPECT_DOUBLE_EQ(m.proc_perfect5, 1.0 / 3);         // g1
+  EXPECT_DOUBLE_EQ(m.op_perfect.value(), 1.0 / 5);   // o1
+  EXPECT_DOUBLE_EQ(m.op_100.value(), 2.0 / 5);       // o1, o3
+  EXPECT_DOUBLE_EQ(m.op_50.value(), 4.0 / 5);        // o1, o2, o3, o5
+  EXPECT_DOUBLE_EQ(m.wrong_op.value(), 3.0 / 12);    // (0 + 2 + 0 + 0 + 1) / (3 + 4 + 2 + 0 + 3)
+  EXPECT_DOUBLE_EQ(m.loc_perfect.value(), 1.0 / 5);  // o1
+  EXPECT_DOUBLE_EQ(m.loc_100.value(), 3.0 / 5);      // o1, o2, o3
+  EXPECT_DOUBLE_EQ(m.proc_classification.value(), 3.0 / 5);   // o1, o2, o4
+  EXPECT_DOUBLE_EQ(m.proc_perfect.value(), 2.0 / 5);          // o1, o2
+  EXPECT_DOUBLE_EQ(m.proc_classification5.value(), 2.0 / 3);  // g1, g2
+  EXPECT_DOUBLE_EQ(m.proc_perfect5.value(), 1.0 / 3);         // g1
   // (3*0.2 + 2*0.4 + 0.8 - 2*0.25) / 6 = 1.7 / 6.
-  EXPECT_NEAR(m.performance, 1.7 / 6, 1e-15);
+  EXPECT_NEAR(m.performance.value(), 1.7 / 6, 1e-15);
 }
 
 TEST(MetricsTest, PerformanceFormula) {
@@ -105,23 +105,51 @@ TEST(MetricsTest, OrderingImpliesTheInclusions) {
       if (mask & (1u << i)) subset.push_back(all[i]);
     }
     const ProcessMetrics m = ComputeMetrics(subset);
-    EXPECT_LE(m.op_perfect, m.op_100) << mask;
-    EXPECT_LE(m.op_100, m.op_50) << mask;
-    EXPECT_LE(m.loc_perfect, m.loc_100) << mask;
-    EXPECT_LE(m.proc_perfect, m.proc_classification) << mask;
-    EXPECT_GE(m.wrong_op, 0);
-    EXPECT_LE(m.wrong_op, 1);
+    EXPECT_LE(m.op_perfect.value(), m.op_100.value()) << mask;
+    EXPECT_LE(m.op_100.value(), m.op_50.value()) << mask;
+    EXPECT_LE(m.loc_perfect.value(), m.loc_100.value()) << mask;
+    EXPECT_LE(m.proc_perfect.value(), m.proc_classification.value()) << mask;
+    // o4 alone segments nothing: wrong_op has no cases there.
+    EXPECT_EQ(m.wrong_op.has_value(), m.segmented > 0) << mask;
+    EXPECT_GE(m.wrong_op.value_or(0), 0);
+    EXPECT_LE(m.wrong_op.value_or(0), 1);
+    EXPECT_TRUE(m.performance.has_value()) << mask;
     EXPECT_EQ(m.groups, 0);
-    EXPECT_EQ(m.proc_classification5, 0);
+    EXPECT_EQ(m.proc_classification5, std::nullopt);
+    EXPECT_EQ(m.proc_perfect5, std::nullopt);
   }
 }
 
-TEST(MetricsTest, EmptyInputsGiveZeros) {
+TEST(MetricsTest, MetricsWithoutCasesAreUndefined) {
+  // No process and no group: every fraction is undefined, the counts 0.
   const ProcessMetrics m = ComputeMetrics({}, {});
   EXPECT_EQ(m, ProcessMetrics{});
-  // Nothing segmented at all: wrong_op is 0, not 0/0.
+  EXPECT_EQ(m.processes, 0);
+  EXPECT_EQ(m.op_perfect, std::nullopt);
+  EXPECT_EQ(m.proc_classification, std::nullopt);
+  EXPECT_EQ(m.performance, std::nullopt);
+  // Processes without groups of five: the "5" metrics alone are undefined,
+  // the others exactly as with the groups.
+  const ProcessMetrics singles = ComputeMetrics(Singles());
+  const ProcessMetrics both = ComputeMetrics(Singles(), Groups());
+  EXPECT_EQ(singles.groups, 0);
+  EXPECT_EQ(singles.proc_classification5, std::nullopt);
+  EXPECT_EQ(singles.proc_perfect5, std::nullopt);
+  EXPECT_EQ(singles.op_perfect, both.op_perfect);
+  EXPECT_EQ(singles.wrong_op, both.wrong_op);
+  EXPECT_EQ(singles.performance, both.performance);
+  // Groups without processes: only the "5" metrics are defined.
+  const ProcessMetrics groups = ComputeMetrics({}, Groups());
+  EXPECT_EQ(groups.processes, 0);
+  EXPECT_EQ(groups.op_50, std::nullopt);
+  EXPECT_EQ(groups.performance, std::nullopt);
+  EXPECT_DOUBLE_EQ(groups.proc_classification5.value(), 2.0 / 3);
+  // Nothing segmented at all: wrong_op has no cases (not 0/0, not 0); P is
+  // defined with no wrong detection.
   const std::vector<ProcessOutcome> none = {{"G", Steps({"G"}, {"L1"}), {}, "", {}}};
-  EXPECT_EQ(ComputeMetrics(none).wrong_op, 0.0);
+  EXPECT_EQ(ComputeMetrics(none).segmented, 0);
+  EXPECT_EQ(ComputeMetrics(none).wrong_op, std::nullopt);
+  EXPECT_EQ(ComputeMetrics(none).performance, 0.0);
   // One operation: op_50 needs it found (2*0 < 1).
   EXPECT_EQ(ComputeMetrics(none).op_50, 0.0);
 }
@@ -141,24 +169,25 @@ TEST(MetricsTest, ByProcessName) {
   // o1, o2 and g1: op_perfect 1/2, op_100 1/2, op_50 1, wrong 2/7.
   EXPECT_EQ(pw.processes, 2);
   EXPECT_EQ(pw.groups, 1);
-  EXPECT_DOUBLE_EQ(pw.op_perfect, 0.5);
-  EXPECT_DOUBLE_EQ(pw.op_100, 0.5);
-  EXPECT_DOUBLE_EQ(pw.op_50, 1.0);
-  EXPECT_DOUBLE_EQ(pw.wrong_op, 2.0 / 7);
-  EXPECT_DOUBLE_EQ(pw.loc_100, 1.0);
-  EXPECT_DOUBLE_EQ(pw.proc_perfect, 1.0);
-  EXPECT_DOUBLE_EQ(pw.proc_perfect5, 1.0);
-  EXPECT_NEAR(pw.performance, (1.5 + 1 + 1 - 4.0 / 7) / 6, 1e-15);
+  EXPECT_DOUBLE_EQ(pw.op_perfect.value(), 0.5);
+  EXPECT_DOUBLE_EQ(pw.op_100.value(), 0.5);
+  EXPECT_DOUBLE_EQ(pw.op_50.value(), 1.0);
+  EXPECT_DOUBLE_EQ(pw.wrong_op.value(), 2.0 / 7);
+  EXPECT_DOUBLE_EQ(pw.loc_100.value(), 1.0);
+  EXPECT_DOUBLE_EQ(pw.proc_perfect.value(), 1.0);
+  EXPECT_DOUBLE_EQ(pw.proc_perfect5.value(), 1.0);
+  EXPECT_NEAR(pw.performance.value(), (1.5 + 1 + 1 - 4.0 / 7) / 6, 1e-15);
   // o3, o4 and g2: op_100 1/2, op_50 1/2, nothing wrong: P = (1 + 0.5) / 6.
   const ProcessMetrics& gp = by.at("G-P");
-  EXPECT_NEAR(gp.performance, 0.25, 1e-15);
-  EXPECT_DOUBLE_EQ(gp.proc_classification, 0.5);
-  EXPECT_DOUBLE_EQ(gp.proc_classification5, 1.0);
-  EXPECT_DOUBLE_EQ(gp.proc_perfect5, 0.0);
+  EXPECT_NEAR(gp.performance.value(), 0.25, 1e-15);
+  EXPECT_DOUBLE_EQ(gp.proc_classification.value(), 0.5);
+  EXPECT_DOUBLE_EQ(gp.proc_classification5.value(), 1.0);
+  EXPECT_DOUBLE_EQ(gp.proc_perfect5.value(), 0.0);
   // GT-PT only as a group.
   EXPECT_EQ(by.at("GT-PT").processes, 0);
   EXPECT_EQ(by.at("GT-PT").groups, 1);
   EXPECT_EQ(by.at("GT-PT").proc_classification5, 0.0);
+  EXPECT_EQ(by.at("GT-PT").op_perfect, std::nullopt);  // no single demonstration
 }
 
 TEST(MetricsTest, Json) {
@@ -167,12 +196,30 @@ TEST(MetricsTest, Json) {
   std::vector<std::string> keys;
   for (auto it = j.begin(); it != j.end(); ++it) keys.push_back(it.key());
   EXPECT_EQ(keys, (std::vector<std::string>{
-                      "processes", "groups", "op_perfect", "op_100", "op_50", "wrong_op",
-                      "loc_perfect", "loc_100", "proc_classification", "proc_perfect",
+                      "processes", "groups", "segmented", "op_perfect", "op_100", "op_50",
+                      "wrong_op", "loc_perfect", "loc_100", "proc_classification", "proc_perfect",
                       "proc_classification5", "proc_perfect5", "performance"}));
   EXPECT_EQ(j["processes"], 5);
+  EXPECT_EQ(j["segmented"], 12);
   EXPECT_EQ(j["wrong_op"], 0.25);
-  EXPECT_EQ(j["performance"].get<double>(), m.performance);
+  EXPECT_EQ(j["performance"].get<double>(), m.performance.value());
+}
+
+TEST(MetricsTest, JsonWritesNullWithoutCases) {
+  const nlohmann::ordered_json none = ToJson(ComputeMetrics({}, {}));
+  EXPECT_EQ(none["processes"], 0);
+  EXPECT_EQ(none["groups"], 0);
+  EXPECT_EQ(none["segmented"], 0);
+  for (const char* key : {"op_perfect", "op_100", "op_50", "wrong_op", "loc_perfect", "loc_100",
+                          "proc_classification", "proc_perfect", "proc_classification5",
+                          "proc_perfect5", "performance"}) {
+    EXPECT_TRUE(none[key].is_null()) << key;
+  }
+  const nlohmann::ordered_json singles = ToJson(ComputeMetrics(Singles()));
+  EXPECT_TRUE(singles["proc_classification5"].is_null());
+  EXPECT_TRUE(singles["proc_perfect5"].is_null());
+  EXPECT_EQ(singles["groups"], 0);
+  EXPECT_EQ(singles["op_perfect"], 0.2);
 }
 
 }  // namespace

@@ -133,11 +133,11 @@ TEST_F(PbdSystemTest, TrainsEvaluatesAndReports) {
   for (const auto& o : seed.objects) {
     SCOPED_TRACE(o.object);
     EXPECT_GT(o.operations.Accuracy(), kMinOperationAccuracy);
-    EXPECT_GE(o.metrics.op_50, kMinOp50);
-    EXPECT_GE(o.metrics.proc_classification, kMinProcClassification);
-    EXPECT_LE(o.metrics.wrong_op, kMaxWrongOp);
+    EXPECT_GE(o.metrics.op_50.value(), kMinOp50);
+    EXPECT_GE(o.metrics.proc_classification.value(), kMinProcClassification);
+    EXPECT_LE(o.metrics.wrong_op.value(), kMaxWrongOp);
   }
-  EXPECT_GE(seed.overall.op_perfect, kMinOpPerfect);
+  EXPECT_GE(seed.overall.op_perfect.value(), kMinOpPerfect);
   // Five repetitions per configuration: four groups of five per object.
   EXPECT_EQ(seed.overall.groups, 8);
 

@@ -4,7 +4,10 @@
 /// @file
 /// The process metrics of seed 003 section 4.2 (Fig. 17) and the performance P that
 /// the weight search maximises. Every metric is a fraction in [0, 1] of
-/// processes (wrong_op: of segmented operations); P lies in [-1/3, 1].
+/// processes (wrong_op: of segmented operations; the "5" metrics: of groups of
+/// five); P lies in [-1/3, 1]. A metric without cases (no process, nothing
+/// segmented, no group of five) is undefined: std::nullopt, `null` in JSON,
+/// never a 0 that reads like a measured failure.
 ///
 /// Definitions (section 4.2, with our reading where the seed is informal; the
 /// operation and location comparisons are over multisets, so a process with
@@ -14,17 +17,20 @@
 ///   inclusion; order and extra detections ignored);
 /// - op_50: |truth  and  segmented| >= 1/2*|truth| (multiset intersection);
 /// - wrong_op: Sigma (|segmented| - |truth  and  segmented|) / Sigma |segmented| over
-///   every process (0 when nothing was segmented);
+///   every process (undefined when nothing was segmented);
 /// - loc_perfect: the segmented location sequence equals the truth's;
 /// - loc_100: the truth locations are a sub-multiset of the segmented ones;
 /// - proc_classification: seed 003 Algorithm 2's process equals the intended one;
 /// - proc_perfect: it does, and its locations equal the truth's in order;
 /// - proc_classification5 / proc_perfect5: the same over the outcomes of
 ///   classifying groups of five demonstrations of one process;
-/// - performance P = (3*op_perfect + 2*op_100 + op_50 - 2*wrong_op) / 6.
+/// - performance P = (3*op_perfect + 2*op_100 + op_50 - 2*wrong_op) / 6, defined
+///   whenever there is a process; with nothing segmented no detection is wrong,
+///   so the wrong_op term is 0 there (the optimiser's objective is unchanged).
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -51,21 +57,25 @@ struct ProcessOutcome {
   std::vector<std::string> intended_locations;
 };
 
-/// section 4.2's metrics, fractions in [0, 1] (performance in [-1/3, 1]).
+/// section 4.2's metrics, fractions in [0, 1] (performance in [-1/3, 1]);
+/// std::nullopt where the metric has no cases: the op_, loc_ and proc_
+/// metrics and P without processes, wrong_op without segmented operations,
+/// the "5" metrics without groups. The counts say why.
 struct ProcessMetrics {
-  double op_perfect = 0;
-  double op_100 = 0;
-  double op_50 = 0;
-  double wrong_op = 0;
-  double loc_perfect = 0;
-  double loc_100 = 0;
-  double proc_classification = 0;
-  double proc_perfect = 0;
-  double proc_classification5 = 0;
-  double proc_perfect5 = 0;
-  double performance = 0;
+  std::optional<double> op_perfect;
+  std::optional<double> op_100;
+  std::optional<double> op_50;
+  std::optional<double> wrong_op;
+  std::optional<double> loc_perfect;
+  std::optional<double> loc_100;
+  std::optional<double> proc_classification;
+  std::optional<double> proc_perfect;
+  std::optional<double> proc_classification5;
+  std::optional<double> proc_perfect5;
+  std::optional<double> performance;
   int64_t processes = 0;  ///< Single demonstrations counted.
   int64_t groups = 0;     ///< Groups of five counted (for the "5" metrics).
+  int64_t segmented = 0;  ///< Operations segmented over every process (wrong_op's cases).
 
   friend bool operator==(const ProcessMetrics&, const ProcessMetrics&) = default;
 };
@@ -74,18 +84,19 @@ struct ProcessMetrics {
 double Performance(double op_perfect, double op_100, double op_50, double wrong_op);
 
 /// Every metric: the op_, loc_ and proc_ metrics from `single`, the "5"
-/// metrics from `groups_of_five` (0 when it is empty). Fractions of an empty
-/// input are 0.
+/// metrics from `groups_of_five`; each is std::nullopt when it has no cases
+/// (see ProcessMetrics).
 /// @throws InvalidArgument for an outcome without truth steps.
 ProcessMetrics ComputeMetrics(std::span<const ProcessOutcome> single,
                               std::span<const ProcessOutcome> groups_of_five = {});
 
 /// ComputeMetrics of every process name (ProcessOutcome::process) separately,
-/// by name; a name present in only one input has the other's metrics at 0.
+/// by name; a name present in only one input has the other's metrics undefined.
 std::map<std::string, ProcessMetrics> ComputeMetricsByProcess(
     std::span<const ProcessOutcome> single, std::span<const ProcessOutcome> groups_of_five = {});
 
-/// {"processes", "groups", "op_perfect", ..., "performance"}.
+/// {"processes", "groups", "segmented", "op_perfect", ..., "performance"}; an
+/// undefined metric is `null`.
 nlohmann::ordered_json ToJson(const ProcessMetrics& metrics);
 
 }  // namespace apprentice::pbd

@@ -125,6 +125,7 @@ struct ComparisonOptions {
   /// A difference column (percentage points, "+3.2 pp", for percentages).
   bool difference = true;
   std::string caption;
+  std::string missing_text = "n/a";  ///< Our value when it is NaN (not measured).
 };
 
 /// A table metric | ours | published | difference, the published column
