@@ -165,7 +165,8 @@ void AddSummary(Report& report, const std::vector<Evaluation>& evaluations) {
     if (auto it = published.find(d.key); it != published.end()) pub.values.push_back(it->second);
   }
   series.push_back(std::move(pub));
-  report.AddFigure(BarChart(categories, series, {.y_title = "percent", .percent = true}),
+  report.AddFigure(BarChart(categories, series,
+                            {.y_title = "percent", .percent = true, .missing_text = kUndefined}),
                    "The metrics of seed 003 §4 (process metrics without the screwdriver) beside "
                    "the seed's published figures.");
 }

@@ -1045,7 +1045,7 @@ std::string BarChart(std::span<const std::string> categories, std::span<const Ba
       const double bx = gx + static_cast<double>(k) * bar_w;
       const double cx = bx + bar_w / 2;
       if (!Finite(v)) {
-        AddText(body, cx, base - 4, "n/a",
+        AddText(body, cx, base - 4, o.missing_text,
                 {.size = 10,
                  .anchor = "middle",
                  .fill = kMutedText,

@@ -112,6 +112,57 @@ expect_exit 0 "evaluate seed protocol, 1 thread" -- "$A" -q --threads 1 pbd eval
 if diff <(grep -v '"command_line"\|"threads"' "$WORK/m1.json") <(grep -v '"command_line"\|"threads"' "$WORK/m2.json") >/dev/null; then ok; else
   fail "evaluate differs between thread counts"; fi
 
+# --- metrics without cases (issue 21): null in JSON, "–" in the table and report --
+# Four demonstrations per configuration: no group of five; no processes at all:
+# no process metric. Defined metrics stay numbers, the counts stay.
+SMALL=(--subjects 2 --demos-per-operation 6 --objects bottle_big --seed 3)
+expect_exit 0 "generate without groups of five" -- "$A" -q pbd generate --out "$WORK/four" "${SMALL[@]}" --processes-per-object 8 --repetitions 4
+expect_exit 0 "generate without processes" -- "$A" -q pbd generate --out "$WORK/noproc" "${SMALL[@]}" --processes-per-object 0
+for is in four noproc; do
+  expect_exit 0 "train $is" -- "$A" -q pbd train "$WORK/$is" --sweeps 1
+  expect_exit 0 "evaluate $is" -- "$A" pbd evaluate "$WORK/$is" --sweeps 1 --json "$WORK/$is.json" --report "$WORK/$is.html"
+  cp "$WORK/out" "$WORK/$is.out"
+done
+python3 - "$WORK/four.json" "$WORK/noproc.json" <<'EOF' && ok || fail "metrics without cases are not null, or defined ones are"
+import json, sys
+four, noproc = (json.load(open(f)) for f in sys.argv[1:])
+every = ["op_perfect", "op_100", "op_50", "wrong_op", "loc_perfect", "loc_100",
+         "proc_classification", "proc_perfect", "proc_classification5", "proc_perfect5", "performance"]
+for p in four["protocols"]:
+    for m in [p["overall"], p["overall_without_screwdriver"]] + [o["metrics"] for o in p["objects"]]:
+        assert m["processes"] == 8 and m["groups"] == 0 and m["segmented"] > 0, m
+        assert m["proc_classification5"] is None and m["proc_perfect5"] is None, m
+        assert all(isinstance(m[k], float) for k in every if not k.endswith("5")), m
+for p in noproc["protocols"]:
+    assert p["operation_accuracy"] > 0, p
+    for m in [p["overall"], p["overall_without_screwdriver"]] + [o["metrics"] for o in p["objects"]]:
+        assert m["processes"] == 0 and m["groups"] == 0 and m["segmented"] == 0, m
+        assert all(m[k] is None for k in every), m
+EOF
+# The table: "–" in the two "5" columns (four), in every process column (noproc).
+if grep -E '^bottle_big +[0-9.]+ +([0-9.]+ +){8}– +– +[0-9.]+$' "$WORK/four.out" >/dev/null; then ok; else
+  fail "four: the table lacks – in the 5 columns"; cat "$WORK/four.out"; fi
+if grep -E '^all +[0-9.]+( +–){11}$' "$WORK/noproc.out" >/dev/null; then ok; else
+  fail "noproc: the table lacks – in the process columns"; cat "$WORK/noproc.out"; fi
+contains "$WORK/noproc.html" '<td class="num strong missing">–</td>' "report writes – for a metric without cases"
+contains "$WORK/noproc.html" '<td class="num missing">–</td>' "report summary writes – for a metric without cases"
+if grep -q 'n/a' "$WORK/noproc.html"; then fail "report writes n/a for a metric without cases"; else ok; fi
+# Every evaluation JSON against docs/schemas/pbd-evaluation.schema.json.
+if python3 -c 'import jsonschema' 2>/dev/null; then
+  python3 - "$SRC/docs/schemas/pbd-evaluation.schema.json" "$WORK/metrics.json" "$WORK/four.json" "$WORK/noproc.json" <<'EOF' && ok || fail "schema: an evaluation JSON does not validate"
+import json, sys, jsonschema
+validator = jsonschema.Draft202012Validator(json.load(open(sys.argv[1])))
+for path in sys.argv[2:]:
+    errors = [e.message for e in validator.iter_errors(json.load(open(path)))]
+    assert not errors, (path, errors[:3])
+bad = json.load(open(sys.argv[2]))
+bad["protocols"][0]["overall"]["op_perfect"] = "0.0"
+assert list(validator.iter_errors(bad)), "the schema accepts a string for a metric"
+EOF
+else
+  echo "skipped: the schema check (python3 without jsonschema)"
+fi
+
 # --- live ------------------------------------------------------------------------
 # One frame per line: the glove's and the tracker's columns side by side, in
 # the live order (picked by their header names); the demonstrator's streams

@@ -234,11 +234,12 @@ struct BarChartOptions {
   /// Axis limits; by default from 0 (or the lowest negative value) to the
   /// highest value, widened to nice ticks.
   std::optional<double> y_min, y_max;
-  double plot_height = 280;  ///< 100-2000.
+  double plot_height = 280;          ///< 100-2000.
+  std::string missing_text = "n/a";  ///< Written in place of a missing bar.
 };
 
 /// Grouped bars: one group per category, one bar per series, the value above
-/// each bar when it fits, "n/a" for a missing value; legend under the plot.
+/// each bar when it fits, missing_text for a missing value; legend under the plot.
 /// No category or no series gives NoData().
 /// @throws InvalidArgument if a series has not one value per category, or for
 ///   invalid limits, decimals or plot_height.
