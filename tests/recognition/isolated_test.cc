@@ -248,6 +248,48 @@ TEST(EvaluateClassificationTest, HmmSeparatesSyntheticClasses) {
   }
 }
 
+// Issue 21 item 9: a glove's dead sensor is constant in every series, a
+// channel idle in one class is constant there; neither may give NaN. The
+// synthetic series with "dead" (999 everywhere, as an unloaded pressure
+// sensor reads) and "idle" (0 in class sine, noisy elsewhere) appended, and
+// one series whose idle channel spikes once (a quantised sensor's rare step).
+Dataset WithConstantChannels(int per_class, int train, uint64_t seed) {
+  Noise noise(seed);
+  const std::vector<Channel> channels = {{"dim_0", ""}, {"dim_1", ""}, {"dead", ""}, {"idle", ""}};
+  std::vector<Demonstration> demos;
+  for (int i = 0; i < per_class; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      const FrameMatrix shape = Shape(c, noise);
+      FrameMatrix m(shape.rows(), 4);
+      m.leftCols(2) = shape;
+      m.col(2).setConstant(999.0);
+      for (Eigen::Index t = 0; t < m.rows(); ++t) m(t, 3) = c == 0 ? 0.0 : noise.Uniform();
+      if (c == 0 && i == 1) m(7, 3) = 50.0;
+      Demonstration d;
+      d.id = fmt::format("{}_{}", kClassNames[c], i);
+      d.metadata["class"] = kClassNames[c];
+      d.metadata["split"] = i < train ? "train" : "test";
+      d.streams.emplace_back("series", TimeSeries::WithRate(m, channels, 10.0));
+      demos.push_back(std::move(d));
+    }
+  }
+  return Dataset("constant", {StreamDefinition{"series", channels, 10.0}}, {}, std::move(demos));
+}
+
+TEST(EvaluateClassificationTest, HmmIsFiniteOnConstantChannels) {
+  for (const std::string protocol : {"split", "kfold:3"}) {
+    SCOPED_TRACE(protocol);
+    const eval::ClassificationResult r =
+        EvaluateClassification(WithConstantChannels(12, 6, 15), Hmm(protocol));
+    EXPECT_GE(Accuracy(r), 0.9);
+    for (const auto& f : r.folds) {
+      for (const auto& [name, ll] : f.details["log_likelihood"].items()) {
+        EXPECT_TRUE(ll.is_number() && std::isfinite(ll.get<double>())) << name << ": " << ll;
+      }
+    }
+  }
+}
+
 TEST(EvaluateClassificationTest, ErgodicHmmSeparatesSyntheticClasses) {
   ClassificationEvalOptions o = Hmm();
   o.hmm.topology = train::Topology::kErgodic;

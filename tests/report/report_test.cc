@@ -174,6 +174,14 @@ TEST(ComparisonTable, EmphasisAndDifferences) {
             std::string::npos);
 }
 
+TEST(ComparisonTable, MissingTextIsTheCallers) {
+  const std::vector<ComparisonRow> rows = {{.metric = "proc_perfect5", .published = 0.75}};
+  const std::string html = ComparisonTable(rows, {.missing_text = "–"}).ToHtml();
+  EXPECT_NE(html.find("<td class=\"num missing\">–</td><td class=\"num published\">75.0%</td>"),
+            std::string::npos);
+  EXPECT_EQ(html.find("n/a"), std::string::npos);
+}
+
 TEST(ComparisonTable, OtherFormatsAndOptions) {
   const std::vector<ComparisonRow> rows = {{.metric = "P", .value = 0.25, .published = 0.3}};
   const std::string fixed =

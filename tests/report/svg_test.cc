@@ -736,6 +736,15 @@ TEST(BarChart, GroupedBarsWithMissingValues) {
   EXPECT_NE(svg.find("fill=\"#e69f00\""), std::string::npos);
 }
 
+TEST(BarChart, MissingTextIsTheCallers) {
+  const std::vector<std::string> metrics = {"proc_perfect5"};
+  const std::vector<BarSeries> series = {{.name = "apprentice", .values = {kNaN}}};
+  const std::string svg = BarChart(metrics, series, {.missing_text = "–"});
+  ExpectValidChart(svg);
+  EXPECT_TRUE(HasText(svg, "–"));
+  EXPECT_FALSE(HasText(svg, "n/a"));
+}
+
 TEST(BarChart, NegativeValuesAndNumbers) {
   const std::vector<std::string> c = {"a", "b"};
   const std::vector<BarSeries> s = {{.name = "P", .values = {-0.2, 0.4}}};
