@@ -284,6 +284,65 @@ FoldOutput RunHmmFold(const Dataset& dataset, const std::vector<int32_t>& classe
   return out;
 }
 
+// Issue 21 item 9: a dead glove sensor is constant in every series, an idle
+// one in every series of a class. Neither gives NaN (the z-score keeps a
+// constant channel at x - offset, initialisation and Baum-Welch floor every
+// variance, posteriors that are not finite are refused), but both shape the
+// models, so the user is told once per channel, naming it: constant
+// everywhere it cannot separate the classes (and costs BIC parameters);
+// constant in a class, that class's states have the floor variance there and
+// a series off that value scores far lower under them. From the calling
+// thread, before the folds run.
+void WarnConstantChannels(const Dataset& dataset, const std::vector<int32_t>& classes,
+                          const LabelVocabulary& vocabulary,
+                          const ClassificationEvalOptions& options) {
+  if (options.reporter == nullptr || dataset.size() == 0) return;
+  const TimeSeries& first = SeriesOf(dataset[0], options.stream);
+  const auto num_classes = static_cast<size_t>(vocabulary.size());
+  for (Eigen::Index d = 0; d < first.num_channels(); ++d) {
+    // Per class: the channel's lowest and highest observed value.
+    std::vector<double> lo(num_classes, std::numeric_limits<double>::infinity());
+    std::vector<double> hi(num_classes, -std::numeric_limits<double>::infinity());
+    for (size_t i = 0; i < dataset.size(); ++i) {
+      const TimeSeries& series = SeriesOf(dataset[i], options.stream);
+      if (series.num_channels() != first.num_channels()) return;  // refused by training
+      const auto c = static_cast<size_t>(classes[i]);
+      for (Eigen::Index t = 0; t < series.num_frames(); ++t) {
+        const double x = series.frames()(t, d);
+        if (std::isnan(x)) continue;
+        lo[c] = std::min(lo[c], x);
+        hi[c] = std::max(hi[c], x);
+      }
+    }
+    std::vector<std::string> constant;
+    double everywhere_lo = std::numeric_limits<double>::infinity();
+    double everywhere_hi = -everywhere_lo;
+    for (size_t c = 0; c < num_classes; ++c) {
+      everywhere_lo = std::min(everywhere_lo, lo[c]);
+      everywhere_hi = std::max(everywhere_hi, hi[c]);
+      if (lo[c] == hi[c]) {
+        constant.push_back(
+            fmt::format("\"{}\" ({:g})", vocabulary.Name(static_cast<int32_t>(c)), lo[c]));
+      }
+    }
+    const std::string& name = first.channels()[static_cast<size_t>(d)].name;
+    if (everywhere_lo == everywhere_hi) {
+      options.reporter->Log(
+          LogLevel::kWarning,
+          fmt::format("hmm-class: channel \"{}\" is {:g} in every series: it cannot separate the "
+                      "classes; its variances are the floor ({:g}, z-scored units)",
+                      name, everywhere_lo, options.hmm.variance_floor));
+    } else if (!constant.empty()) {
+      options.reporter->Log(
+          LogLevel::kWarning,
+          fmt::format("hmm-class: channel \"{}\" is constant in every series of class {}: "
+                      "there its states have the floor variance ({:g}, z-scored units), so a "
+                      "series off that value scores far lower under that class",
+                      name, fmt::join(constant, ", "), options.hmm.variance_floor));
+    }
+  }
+}
+
 io::Json Configuration(const ClassificationEvalOptions& options, Method method) {
   io::Json c = io::Json::object();
   c["label_key"] = options.label_key;
@@ -513,6 +572,10 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
       }
     }
     seconds["features"] = Seconds(start);
+  }
+
+  if (method == Method::kHmmClass) {
+    WarnConstantChannels(dataset, classes, result.vocabulary, options);
   }
 
   const auto folds_start = Clock::now();

@@ -253,7 +253,7 @@ TEST(EvaluateClassificationTest, HmmSeparatesSyntheticClasses) {
 // synthetic series with "dead" (999 everywhere, as an unloaded pressure
 // sensor reads) and "idle" (0 in class sine, noisy elsewhere) appended, and
 // one series whose idle channel spikes once (a quantised sensor's rare step).
-Dataset WithConstantChannels(int per_class, int train, uint64_t seed) {
+Dataset WithConstantChannels(int per_class, int train, uint64_t seed, bool spike = true) {
   Noise noise(seed);
   const std::vector<Channel> channels = {{"dim_0", ""}, {"dim_1", ""}, {"dead", ""}, {"idle", ""}};
   std::vector<Demonstration> demos;
@@ -264,7 +264,7 @@ Dataset WithConstantChannels(int per_class, int train, uint64_t seed) {
       m.leftCols(2) = shape;
       m.col(2).setConstant(999.0);
       for (Eigen::Index t = 0; t < m.rows(); ++t) m(t, 3) = c == 0 ? 0.0 : noise.Uniform();
-      if (c == 0 && i == 1) m(7, 3) = 50.0;
+      if (spike && c == 0 && i == 1) m(7, 3) = 50.0;
       Demonstration d;
       d.id = fmt::format("{}_{}", kClassNames[c], i);
       d.metadata["class"] = kClassNames[c];
@@ -288,6 +288,41 @@ TEST(EvaluateClassificationTest, HmmIsFiniteOnConstantChannels) {
       }
     }
   }
+}
+
+// The warnings a call logs, in order.
+class Warnings : public Reporter {
+ public:
+  void Log(LogLevel level, std::string_view message) override {
+    if (level == LogLevel::kWarning) messages.emplace_back(message);
+  }
+  void Progress(std::string_view, int64_t, int64_t) override {}
+  std::vector<std::string> messages;
+};
+
+TEST(EvaluateClassificationTest, HmmWarnsOncePerConstantChannel) {
+  Warnings warnings;
+  ClassificationEvalOptions o = Hmm("kfold:3");
+  o.reporter = &warnings;
+  // Three folds, one warning per channel: "dead" everywhere; "idle" spikes
+  // once in class sine, so no class holds it constant.
+  (void)EvaluateClassification(WithConstantChannels(12, 6, 15), o);
+  EXPECT_THAT(warnings.messages,
+              ElementsAre(HasSubstr("channel \"dead\" is 999 in every series: it cannot "
+                                    "separate the classes; its variances are the floor (0.001")));
+  // Without the spike "idle" is 0 throughout class sine.
+  warnings.messages.clear();
+  (void)EvaluateClassification(WithConstantChannels(12, 6, 15, /*spike=*/false), o);
+  ASSERT_EQ(warnings.messages.size(), 2u);
+  EXPECT_THAT(warnings.messages[1],
+              HasSubstr("channel \"idle\" is constant in every series of class \"sine\" (0): "
+                        "there its states have the floor variance"));
+  // svm-summary has no variance floor: no warning.
+  warnings.messages.clear();
+  ClassificationEvalOptions svm = Svm();
+  svm.reporter = &warnings;
+  (void)EvaluateClassification(WithConstantChannels(12, 6, 15), svm);
+  EXPECT_TRUE(warnings.messages.empty());
 }
 
 TEST(EvaluateClassificationTest, ErgodicHmmSeparatesSyntheticClasses) {
