@@ -140,6 +140,31 @@ expect_exit 0 "hmm-network loso" -- "$A" eval "$D" --method hmm-network --protoc
 contains "$WORK/out" "trial 1" "loso folds"
 contains "$WORK/net.json" '"protocol": "loso"' "network JSON"
 
+# --- hmm-class on constant channels (issue 21 item 9) -----------------------------
+# examples/workbench as classes: qy and qz are 0 in every series (a tracker that
+# never turns); thumb_pressure is made 999 throughout class s1 (a dead sensor
+# reads its unloaded value). Exit 0, finite scores, one warning per channel.
+C="$WORK/constant"
+mkdir -p "$C"
+cp "$SRC"/examples/workbench/*.csv "$C/"
+for f in "$C"/s1_1.csv "$C"/s1_2.csv; do
+  awk -F, -v OFS=, 'NR > 1 { $7 = 999 } 1' "$f" >"$f.tmp" && mv "$f.tmp" "$f"
+done
+"$A" -q dataset init "$C" --pattern '{class}_{trial}.csv' --stream glove --level operation || fail "dataset init constant"
+expect_exit 0 "hmm-class on constant channels" -- "$A" eval "$C" --method hmm-class --protocol kfold:2 --json "$WORK/constant.json"
+contains "$WORK/err" 'channel "qz" is 0 in every series: it cannot separate the classes' "constant channel warned"
+contains "$WORK/err" 'channel "thumb_pressure" is constant in every series of class "s1" (999)' "channel constant in a class warned"
+n=$(grep -c 'channel "qz"' "$WORK/err")
+[[ $n -eq 1 ]] && ok || fail "qz warned $n times, expected once"
+python3 - "$WORK/constant.json" <<'EOF' && ok || fail "hmm-class on constant channels: a score is not finite"
+import json, math, sys
+r = json.load(open(sys.argv[1]))
+assert len(r["folds"]) == 2, r["folds"]
+for f in r["folds"]:
+    assert all(math.isfinite(v) for v in f["details"]["log_likelihood"].values()), f["details"]
+assert 0 <= r["overall"]["accuracy"] <= 1, r["overall"]
+EOF
+
 # --- results table: the result files side by side ---------------------------------
 expect_exit 0 "results table" -- "$A" results table "$WORK/svm.json" "$WORK/hmm.json" "$WORK/post.json" "$WORK/centred.json" "$WORK/net.json"
 contains "$WORK/out" "| dataset | method | protocol | accuracy | edit |" "results table header"
