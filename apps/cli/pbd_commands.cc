@@ -220,7 +220,9 @@ Examples:
       }
       rows.push_back({entry.spec.name, std::to_string(entry.spec.operations.size()),
                       Percent(t.confusion.Accuracy()),
-                      fmt::format("{:.3f}", t.optimisation.performance),
+                      // No processes: nothing to search over, P has no cases.
+                      entry.processes.empty() ? std::string("–")
+                                              : fmt::format("{:.3f}", t.optimisation.performance),
                       std::to_string(t.optimisation.trace.size())});
     }
     fmt::print("{}",

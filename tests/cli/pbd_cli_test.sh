@@ -119,7 +119,8 @@ SMALL=(--subjects 2 --demos-per-operation 6 --objects bottle_big --seed 3)
 expect_exit 0 "generate without groups of five" -- "$A" -q pbd generate --out "$WORK/four" "${SMALL[@]}" --processes-per-object 8 --repetitions 4
 expect_exit 0 "generate without processes" -- "$A" -q pbd generate --out "$WORK/noproc" "${SMALL[@]}" --processes-per-object 0
 for is in four noproc; do
-  expect_exit 0 "train $is" -- "$A" -q pbd train "$WORK/$is" --sweeps 1
+  expect_exit 0 "train $is" -- "$A" pbd train "$WORK/$is" --sweeps 1
+  cp "$WORK/out" "$WORK/$is.train.out"
   expect_exit 0 "evaluate $is" -- "$A" pbd evaluate "$WORK/$is" --sweeps 1 --json "$WORK/$is.json" --report "$WORK/$is.html"
   cp "$WORK/out" "$WORK/$is.out"
 done
@@ -144,6 +145,11 @@ if grep -E '^bottle_big +[0-9.]+ +([0-9.]+ +){8}– +– +[0-9.]+$' "$WORK/four.
   fail "four: the table lacks – in the 5 columns"; cat "$WORK/four.out"; fi
 if grep -E '^all +[0-9.]+( +–){11}$' "$WORK/noproc.out" >/dev/null; then ok; else
   fail "noproc: the table lacks – in the process columns"; cat "$WORK/noproc.out"; fi
+# pbd train: P has no cases without processes (no search ran).
+if grep -E '^bottle_big +5 +[0-9.]+ +– +1$' "$WORK/noproc.train.out" >/dev/null; then ok; else
+  fail "noproc: the train table lacks – for P"; cat "$WORK/noproc.train.out"; fi
+if grep -E '^bottle_big +5 +[0-9.]+ +[0-9.]+ +[0-9]+$' "$WORK/four.train.out" >/dev/null; then ok; else
+  fail "four: the train table lacks P"; cat "$WORK/four.train.out"; fi
 contains "$WORK/noproc.html" '<td class="num strong missing">–</td>' "report writes – for a metric without cases"
 contains "$WORK/noproc.html" '<td class="num missing">–</td>' "report summary writes – for a metric without cases"
 if grep -q 'n/a' "$WORK/noproc.html"; then fail "report writes n/a for a metric without cases"; else ok; fi
