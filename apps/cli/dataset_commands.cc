@@ -277,16 +277,20 @@ Run 'apprentice dataset COMMAND --help' for a command's options and examples.)")
   auto force = std::make_shared<bool>(false);
   auto label_units = std::make_shared<std::string>("s");
   auto rate = std::make_shared<double>(0.0);
+  auto time_column = std::make_shared<std::string>();
   CLI::App* init_cmd = dataset->add_subcommand(
       "init", "Write DIR/dataset.json for the CSV recordings under DIR (recursively)");
   init_cmd->footer(
       R"(One demonstration per CSV (.csv or .csv.gz); labels from <name>.labels.csv where present.
 Every file is validated first: if any is invalid, every bad file is named, nothing is
-written and the exit code is 3.
+written and the exit code is 3. The timestamps (seconds, strictly increasing) come from a
+first column named "time", or from the column --time-column names (any position; a CSV
+without it is exit 3), or else from --rate.
 
 Examples:
   apprentice dataset init recordings/ --pattern '{subject}_{trial}.csv'
   apprentice dataset init glove/ --rate 30 --stream glove --level operation
+  apprentice dataset init trials/ --time-column timestamp --stream glove
   apprentice dataset init demos/ --pattern '{object}/{subject}-*.csv' --label-units frames)");
   init_cmd->add_option("DIR", *init_dir, "Folder of CSV recordings")->required();
   init_cmd->add_option(
@@ -294,6 +298,9 @@ Examples:
       "Fields from file names: {subject}, {trial} (integer), {any_other} (metadata), * (anything)");
   init_cmd->add_option("--rate", *rate, "Sample rate in Hz for CSVs without a time column")
       ->check(CLI::PositiveNumber);
+  CLI::Option* time_column_opt = init_cmd->add_option(
+      "--time-column", *time_column,
+      "Name of the CSVs' column of timestamps in seconds (default: a first column \"time\")");
   init_cmd->add_option("--stream", init->stream, "Stream name of the recordings")
       ->capture_default_str();
   init_cmd->add_option("--level", init->level, "Label level of the .labels.csv files")
@@ -302,7 +309,8 @@ Examples:
       ->check(CLI::IsMember({"s", "frames"}))
       ->capture_default_str();
   init_cmd->add_flag("--force", *force, "Overwrite an existing dataset.json");
-  init_cmd->callback([&context, init, init_dir, force, label_units, rate] {
+  init_cmd->callback([&context, init, init_dir, force, label_units, rate, time_column,
+                      time_column_opt] {
     const std::string target = (std::filesystem::path(*init_dir) / io::kDatasetIndexFile).string();
     std::error_code ec;
     if (!*force && std::filesystem::exists(target, ec)) {
@@ -310,6 +318,7 @@ Examples:
     }
     init->label_units = io::ParseLabelUnits(*label_units);
     if (*rate > 0) init->rate_hz = *rate;
+    if (time_column_opt->count() > 0) init->time_column = *time_column;
     init->reporter = context.reporter;
     io::DatasetIndex index = io::InitDataset(*init_dir, *init);
     // A dataset.json that is a link to one of the recordings must not replace it.

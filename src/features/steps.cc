@@ -762,6 +762,119 @@ class SelectStep : public MapStep {
 };
 
 // ---------------------------------------------------------------------------
+// Unit conversions (issue 21): seed 003 Table 1's thresholds are in newtons and
+// degrees, and a glove may give raw counts that fall under load (about 999
+// unloaded). Each selected channel is mapped on its own, frame by frame; a
+// missing value (NaN) stays missing.
+
+class ConvertStep : public MapStep {
+ public:
+  ConvertStep(Location origin, std::optional<std::vector<std::string>> patterns,
+              std::optional<std::string> unit)
+      : MapStep(std::move(origin), std::move(patterns)), unit_(std::move(unit)) {}
+
+  void Map(const double* in, double* out) const override {
+    const auto d = static_cast<Eigen::Index>(input_channels().size());
+    if (out != in) std::copy(in, in + d, out);
+    for (Eigen::Index c : selected()) {
+      const double x = in[c];
+      out[c] = std::isnan(x) ? x : Convert(x);
+    }
+  }
+
+ protected:
+  virtual double Convert(double x) const = 0;
+  // "channels" and "unit" as given.
+  void CommonToJson(io::Json& parameters) const {
+    PatternsToJson(parameters);
+    if (unit_) parameters["unit"] = *unit_;
+  }
+  // A conversion changes the unit of what it converts ("unit"), nothing else.
+  std::vector<Channel> OutputChannels() const override {
+    std::vector<Channel> out = input_channels();
+    if (unit_) {
+      for (Eigen::Index c : selected()) out[static_cast<size_t>(c)].unit = *unit_;
+    }
+    return out;
+  }
+
+ private:
+  std::optional<std::string> unit_;
+};
+
+class NegateStep : public ConvertStep {
+ public:
+  NegateStep(Location origin, std::optional<std::vector<std::string>> patterns)
+      : ConvertStep(std::move(origin), std::move(patterns), std::nullopt) {}
+  std::string_view name() const override { return "negate"; }
+  io::Json ToJson() const override {
+    io::Json p = io::Json::object();
+    CommonToJson(p);
+    return {{"negate", std::move(p)}};
+  }
+
+ protected:
+  double Convert(double x) const override { return -x; }
+};
+
+class AffineStep : public ConvertStep {
+ public:
+  AffineStep(Location origin, std::optional<std::vector<std::string>> patterns,
+             std::optional<std::string> unit, double scale, double offset)
+      : ConvertStep(std::move(origin), std::move(patterns), std::move(unit)),
+        scale_(scale),
+        offset_(offset) {}
+  std::string_view name() const override { return "affine"; }
+  io::Json ToJson() const override {
+    io::Json p = {{"scale", scale_}, {"offset", offset_}};
+    CommonToJson(p);
+    return {{"affine", std::move(p)}};
+  }
+
+ protected:
+  double Convert(double x) const override { return scale_ * x + offset_; }
+
+ private:
+  double scale_, offset_;
+};
+
+// Piecewise-linear through the table's points, clamped to the end values
+// outside them (docs/algorithms.md: a calibration holds over the range it was
+// measured on; extrapolation is one more point away, clamping cannot be had
+// from an extrapolating curve).
+class CurveStep : public ConvertStep {
+ public:
+  CurveStep(Location origin, std::optional<std::vector<std::string>> patterns,
+            std::optional<std::string> unit, std::vector<double> xs, std::vector<double> ys)
+      : ConvertStep(std::move(origin), std::move(patterns), std::move(unit)),
+        xs_(std::move(xs)),
+        ys_(std::move(ys)) {}
+  std::string_view name() const override { return "curve"; }
+  io::Json ToJson() const override {
+    io::Json table = io::Json::array();
+    for (size_t i = 0; i < xs_.size(); ++i) table.push_back({xs_[i], ys_[i]});
+    io::Json p = {{"table", std::move(table)}};
+    CommonToJson(p);
+    return {{"curve", std::move(p)}};
+  }
+
+ protected:
+  double Convert(double x) const override {
+    const auto it = std::upper_bound(xs_.begin(), xs_.end(), x);
+    if (it == xs_.begin()) return ys_.front();
+    if (it == xs_.end()) return ys_.back();
+    const auto k = static_cast<size_t>(it - xs_.begin());
+    // x0 <= x < x1 and x1 - x0 is finite (checked when parsed), so w is in
+    // [0, 1) and the convex combination cannot overflow.
+    const double w = (x - xs_[k - 1]) / (xs_[k] - xs_[k - 1]);
+    return ys_[k - 1] * (1 - w) + ys_[k] * w;
+  }
+
+ private:
+  std::vector<double> xs_, ys_;
+};
+
+// ---------------------------------------------------------------------------
 // Quaternion channels (signal/rotation.h): normalisation and sign continuity.
 
 class QuaternionFilter : public FrameFilter {
@@ -1133,8 +1246,9 @@ class NormalizeLengthStep : public RetimeStep {
 
 constexpr std::array<std::string_view, 7> kNames = {
     "median", "gaussian", "moving_average", "savgol", "velocity", "acceleration", "scale"};
-constexpr std::array<std::string_view, 6> kMoreNames = {
-    "select", "pca", "quaternion", "resample", "downsample", "normalize_length"};
+constexpr std::array<std::string_view, 9> kMoreNames = {
+    "select",           "pca",    "quaternion", "resample", "downsample",
+    "normalize_length", "negate", "affine",     "curve"};
 
 std::vector<std::string_view> AllNames() {
   std::vector<std::string_view> out(kNames.begin(), kNames.end());
@@ -1285,6 +1399,59 @@ std::unique_ptr<Step> ParseDownsample(const io::JsonValue& p, Location origin) {
   return std::make_unique<DownsampleStep>(std::move(origin), Validated(p, o));
 }
 
+std::optional<std::string> UnitParam(const io::JsonValue& p) {
+  auto v = p.Find("unit");
+  return v ? std::optional<std::string>(v->String()) : std::nullopt;
+}
+
+std::unique_ptr<Step> ParseNegate(const io::JsonValue& p, Location origin) {
+  p.CheckKeys({"channels"});
+  return std::make_unique<NegateStep>(std::move(origin), ParsePatterns(p));
+}
+
+std::unique_ptr<Step> ParseAffine(const io::JsonValue& p, Location origin) {
+  p.CheckKeys({"scale", "offset", "channels", "unit"});
+  const double scale = NumberParam(p, "scale", 1.0);
+  // A scale of 0 makes every selected channel the constant offset: no
+  // conversion of units, and a constant channel breaks the models fitted on it.
+  if (scale == 0) {
+    p.At("scale").Fail(
+        "expected a non-zero number (0 would make the channels the constant offset), found 0");
+  }
+  return std::make_unique<AffineStep>(std::move(origin), ParsePatterns(p), UnitParam(p), scale,
+                                      NumberParam(p, "offset", 0.0));
+}
+
+std::unique_ptr<Step> ParseCurve(const io::JsonValue& p, Location origin) {
+  p.CheckKeys({"table", "channels", "unit"});
+  const io::JsonValue table = p.At("table");
+  const size_t n = table.ArraySize();
+  if (n < 2) table.Fail(fmt::format("expected at least 2 points [x, y], found {}", n));
+  std::vector<double> xs, ys;
+  for (size_t i = 0; i < n; ++i) {
+    const io::JsonValue point = table.At(i);
+    point.ArraySize(2);
+    const double x = point.At(0).Number();
+    if (i > 0 && !(x > xs.back())) {
+      point.At(0).Fail(
+          fmt::format("expected an x above the previous point's {} (x strictly "
+                      "increasing), found {}",
+                      xs.back(), x));
+    }
+    // Keeps the interpolation weight finite (CurveStep::Convert).
+    if (i > 0 && !std::isfinite(x - xs.back())) {
+      point.At(0).Fail(
+          fmt::format("expected an x within the range of a double of the previous "
+                      "point's {}, found {} (the gap overflows)",
+                      xs.back(), x));
+    }
+    xs.push_back(x);
+    ys.push_back(point.At(1).Number());
+  }
+  return std::make_unique<CurveStep>(std::move(origin), ParsePatterns(p), UnitParam(p),
+                                     std::move(xs), std::move(ys));
+}
+
 std::unique_ptr<Step> ParseNormalizeLength(const io::JsonValue& p, Location origin) {
   p.CheckKeys({"frames"});
   return std::make_unique<NormalizeLengthStep>(std::move(origin), p.At("frames").Int(2, INT32_MAX));
@@ -1342,6 +1509,9 @@ std::unique_ptr<Step> ParseStep(const io::JsonValue& json) {
   if (name == "resample") return ParseResample(p, std::move(origin));
   if (name == "downsample") return ParseDownsample(p, std::move(origin));
   if (name == "normalize_length") return ParseNormalizeLength(p, std::move(origin));
+  if (name == "negate") return ParseNegate(p, std::move(origin));
+  if (name == "affine") return ParseAffine(p, std::move(origin));
+  if (name == "curve") return ParseCurve(p, std::move(origin));
   APPRENTICE_DEMAND(false);
   return nullptr;
 }

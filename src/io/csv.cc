@@ -79,7 +79,8 @@ void CheckNoBareCr(std::string_view file, const Line& line) {
   }
 }
 
-std::vector<std::string> ParseHeader(std::string_view file, const Line& line) {
+std::vector<std::string> ParseHeader(std::string_view file, const Line& line,
+                                     std::optional<std::string_view> time_column) {
   CheckNoBareCr(file, line);
   std::vector<std::string> names;
   std::unordered_set<std::string> seen;
@@ -96,11 +97,19 @@ std::vector<std::string> ParseHeader(std::string_view file, const Line& line) {
     if (!seen.insert(field.text).second) {
       fail(fmt::format("duplicate column \"{}\", expected unique channel names", field.text));
     }
-    if (field.text == "time" && !names.empty()) {
+    if (field.text == "time" && !time_column && !names.empty()) {
       fail(
           fmt::format("a column named \"time\" at position {}, expected the time column first "
                       "(or a channel of another name)",
                       names.size() + 1));
+    }
+    // "time" stays reserved (the dataset index refuses a channel of that
+    // name), so a file with another time column cannot also have one.
+    if (field.text == "time" && time_column && *time_column != "time") {
+      fail(
+          fmt::format("a column named \"time\" besides the time column \"{}\", expected a "
+                      "channel of another name (\"time\" is reserved)",
+                      *time_column));
     }
     names.push_back(std::move(field.text));
   }
@@ -157,7 +166,8 @@ const char* ParseField(Parser& parser, const Line& line, const char* p, double* 
 
 }  // namespace
 
-NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
+NumericTable ParseNumericCsv(std::string_view content, std::string_view file,
+                             std::optional<std::string_view> time_column) {
   const size_t start = CheckUtf8Text(content, file);
   Parser parser(content, file, start);
   Line line{};
@@ -166,9 +176,25 @@ NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
                     "empty file, expected a header row of channel names");
   }
   NumericTable table;
-  table.header = ParseHeader(file, line);
-  const bool has_time = table.header.front() == "time";
-  if (has_time) table.header.erase(table.header.begin());
+  table.header = ParseHeader(file, line, time_column);
+  // The field index of the timestamps, -1 for none.
+  int64_t time_index = -1;
+  if (time_column) {
+    const auto it = std::find(table.header.begin(), table.header.end(), *time_column);
+    if (it == table.header.end()) {
+      std::string found;
+      for (const auto& h : table.header) found += (found.empty() ? "" : ",") + h;
+      ThrowInputError(Location{.file = std::string(file), .line = 1, .column = 1},
+                      fmt::format("expected a time column named \"{}\" (the time column given), "
+                                  "found the columns {}",
+                                  *time_column, found));
+    }
+    time_index = it - table.header.begin();
+  } else if (table.header.front() == "time") {
+    time_index = 0;
+  }
+  const bool has_time = time_index >= 0;
+  if (has_time) table.header.erase(table.header.begin() + time_index);
   const auto num_fields = static_cast<int64_t>(table.header.size()) + (has_time ? 1 : 0);
   const auto d = static_cast<int64_t>(table.header.size());
 
@@ -192,32 +218,29 @@ NumericTable ParseNumericCsv(std::string_view content, std::string_view file) {
           fmt::format("expected {} fields (as in the header), found an empty line", num_fields));
     }
     const char* p = line.begin;
-    if (has_time) {
+    int64_t c = 0;  // The next channel.
+    for (int64_t f = 0; f < num_fields; ++f) {
+      if (f > 0) {
+        if (p == line.end) {
+          parser.Fail(
+              line, line.end,
+              fmt::format("expected {} fields (as in the header), found {}", num_fields, f));
+        }
+        ++p;
+      }
+      if (f != time_index) {
+        p = ParseField(parser, line, p, out + c++, false);
+        continue;
+      }
+      const char* field = p;
       double t;
       p = ParseField(parser, line, p, &t, true);
       if (!time.empty() && !(t > time.back())) {
-        parser.Fail(line, line.begin,
+        parser.Fail(line, field,
                     fmt::format("expected a time after {} (strictly increasing), found {}",
                                 time.back(), t));
       }
       time.push_back(t);
-      if (d > 0) {
-        if (p == line.end)
-          parser.Fail(line, line.end,
-                      fmt::format("expected {} fields (as in the header), found 1", num_fields));
-        ++p;
-      }
-    }
-    for (int64_t c = 0; c < d; ++c) {
-      p = ParseField(parser, line, p, out + c, false);
-      if (c + 1 < d) {
-        if (p == line.end) {
-          parser.Fail(line, line.end,
-                      fmt::format("expected {} fields (as in the header), found {}", num_fields,
-                                  c + 1 + (has_time ? 1 : 0)));
-        }
-        ++p;
-      }
     }
     if (p != line.end) {
       int64_t found = num_fields + static_cast<int64_t>(std::count(p + 1, line.end, ',')) + 1;

@@ -80,7 +80,7 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
   std::set<std::string> stream_names;
   for (size_t i = 0; i < num_streams; ++i) {
     JsonValue s = streams.At(i);
-    s.CheckKeys({"name", "rate_hz", "channels"});
+    s.CheckKeys({"name", "rate_hz", "time_column", "channels"});
     StreamDefinition def;
     // A stream name is part of file names (SaveDataset: <id>.<stream>.csv).
     def.name = IdAt(s.At("name"));
@@ -90,6 +90,16 @@ DatasetIndex ParseDatasetIndex(std::string_view text, std::string file) {
     }
     if (auto r = s.Find("rate_hz")) def.rate_hz = r->Positive();
     def.channels = ParseChannels(s.At("channels"));
+    if (auto t = s.Find("time_column")) {
+      std::string column = t->Name();
+      for (const auto& c : def.channels) {
+        if (c.name == column) {
+          t->Fail(
+              fmt::format("time column \"{}\" is also a channel, expected another name", column));
+        }
+      }
+      index.time_columns.emplace(def.name, std::move(column));
+    }
     index.streams.push_back(std::move(def));
   }
 
@@ -194,6 +204,8 @@ Json DatasetIndexToJson(const DatasetIndex& index) {
     Json def;
     def["name"] = s.name;
     if (s.rate_hz) def["rate_hz"] = FiniteNumber(*s.rate_hz, "rate_hz");
+    if (auto t = index.time_columns.find(s.name); t != index.time_columns.end())
+      def["time_column"] = t->second;
     Json channels = Json::array();
     for (const auto& c : s.channels) {
       if (c.unit.empty()) {
@@ -275,7 +287,7 @@ bool ReferencedFileExists(const std::string& index_path, const std::string& poin
 // one, else `rate_hz`. `rate_hint` completes the message when there is neither.
 TimeSeries ToSeries(NumericTable table, std::vector<Channel> channels,
                     std::optional<double> rate_hz, const std::string& path,
-                    std::string_view rate_hint) {
+                    std::string_view rate_hint, std::string_view time_column = "time") {
   if (table.time) {
     // Finite times whose span overflows (-1e308 ... 1e308) would give an
     // infinite duration and rate: refused where they are read (issue 15), so
@@ -284,9 +296,9 @@ TimeSeries ToSeries(NumericTable table, std::vector<Channel> channels,
     if (!t.empty() && !std::isfinite(t.back() - t.front())) {
       ThrowInputError(
           Location{.file = path, .line = static_cast<int64_t>(t.size()) + 1, .column = 1},
-          fmt::format("column \"time\": expected times spanning a finite number of "
+          fmt::format("column \"{}\": expected times spanning a finite number of "
                       "seconds, found {} after a first time of {} (the span overflows)",
-                      t.back(), t.front()));
+                      time_column, t.back(), t.front()));
     }
     return TimeSeries::WithTimestamps(std::move(table.values), std::move(channels),
                                       std::move(*table.time));
@@ -300,13 +312,17 @@ TimeSeries ToSeries(NumericTable table, std::vector<Channel> channels,
 }
 
 // Loads one stream file and checks it against its definition.
-TimeSeries LoadStream(const std::string& path, const StreamDefinition& def, const StreamFile& sf) {
-  NumericTable table = ParseNumericCsv(ReadInputFile(path), path);
+// `time_column`: the stream's "time_column" in the index, when set.
+TimeSeries LoadStream(const std::string& path, const StreamDefinition& def, const StreamFile& sf,
+                      std::optional<std::string_view> time_column) {
+  NumericTable table = ParseNumericCsv(ReadInputFile(path), path, time_column);
   if (table.header != ChannelNames(def.channels)) {
+    const std::string time =
+        table.time ? fmt::format("{},", time_column.value_or("time")) : std::string();
     ThrowInputError(Location{.file = path, .line = 1, .column = 1},
-                    fmt::format("expected the channels {}{} of stream \"{}\", found {}{}",
-                                table.time ? "time," : "", JoinNames(ChannelNames(def.channels)),
-                                def.name, table.time ? "time," : "", JoinNames(table.header)));
+                    fmt::format("expected the channels {}{} of stream \"{}\", found {}{}", time,
+                                JoinNames(ChannelNames(def.channels)), def.name, time,
+                                JoinNames(table.header)));
   }
   // A stream-level rate is a default for files without a time column; a rate
   // given for this very file contradicts one.
@@ -316,7 +332,8 @@ TimeSeries LoadStream(const std::string& path, const StreamDefinition& def, cons
                     "one of the two");
   }
   return ToSeries(std::move(table), def.channels, sf.rate_hz ? sf.rate_hz : def.rate_hz, path,
-                  fmt::format(" or a rate_hz for stream \"{}\" in the index", def.name));
+                  fmt::format(" or a rate_hz for stream \"{}\" in the index", def.name),
+                  time_column.value_or("time"));
 }
 
 }  // namespace
@@ -348,7 +365,10 @@ Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
             continue;
           }
           try {
-            d.streams.emplace_back(name, LoadStream(path, index.streams[k], sf));
+            const auto t = index.time_columns.find(index.streams[k].name);
+            std::optional<std::string_view> time_column;
+            if (t != index.time_columns.end()) time_column = t->second;
+            d.streams.emplace_back(name, LoadStream(path, index.streams[k], sf, time_column));
           } catch (const Error& err) {
             Collect(err, path, diag);
             streams_ok = false;
@@ -501,6 +521,10 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
   if (std::string p = IdProblem(options.stream); !p.empty())
     throw InvalidArgument("--stream: " + p);
   if (std::string p = IdProblem(options.level); !p.empty()) throw InvalidArgument("--level: " + p);
+  if (options.time_column && options.time_column->empty())
+    throw InvalidArgument("--time-column: expected a column name, found \"\"");
+  std::optional<std::string_view> time_column;
+  if (options.time_column) time_column = *options.time_column;
   std::optional<CompiledPattern> pattern;
   if (!options.pattern.empty()) pattern = CompilePattern(options.pattern);
 
@@ -539,11 +563,11 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
         const auto k = static_cast<size_t>(i);
         const std::string path = (root / files[k]).string();
         try {
-          NumericTable table = ParseNumericCsv(ReadInputFile(path), path);
+          NumericTable table = ParseNumericCsv(ReadInputFile(path), path, time_column);
           std::vector<Channel> channels;
           for (auto& h : table.header) channels.push_back(Channel{h, ""});
           series[k] = ToSeries(std::move(table), std::move(channels), options.rate_hz, path,
-                               " (or pass --rate HZ)");
+                               " (or pass --rate HZ)", time_column.value_or("time"));
         } catch (const Error& err) {
           Collect(err, path, problems[k]);
           return;
@@ -653,6 +677,7 @@ DatasetIndex InitDataset(const std::string& dir, const InitOptions& options) {
     index.demonstrations.push_back(std::move(e));
   }
   if (!all.empty()) throw InputError(std::move(all));
+  if (options.time_column) index.time_columns.emplace(def.name, *options.time_column);
   index.streams.push_back(std::move(def));
   // The level exists as soon as one label file does, even if every file is empty.
   const bool any_labels = std::any_of(label_files.begin(), label_files.end(),

@@ -36,6 +36,28 @@ expect_exit 2 "--threads 0" -- "$A" --threads 0 dataset check "$SRC/examples/wor
 expect_exit 2 "missing DIR" -- "$A" dataset check
 expect_exit 2 "bad --label-units" -- "$A" dataset init "$WORK" --label-units hours
 
+# --- dataset init --time-column (issue 21) -----------------------------------
+T="$WORK/timecol"
+mkdir -p "$T"
+printf 'bend,stamp,press\n1,0.5,2\n3,0.75,4\n5,1.5,6\n' >"$T/r1.csv"
+printf 'stamp,bend,press\n0,1,2\n0.1,3,4\n' >"$T/r2.csv"
+expect_exit 0 "dataset init --help names --time-column" -- "$A" dataset init --help
+contains "$WORK/out" "--time-column" "dataset init --help names --time-column"
+expect_exit 0 "dataset init --time-column" -- "$A" dataset init "$T" --time-column stamp
+contains "$WORK/out" "2 demonstrations (0 labelled), 2 channels" "dataset init --time-column"
+contains "$T/dataset.json" '"time_column": "stamp"' "the index records the time column"
+expect_exit 0 "dataset check of a named time column" -- "$A" dataset check "$T"
+contains "$WORK/out" "5 frames" "dataset check of a named time column"
+contains "$WORK/out" "timestamped" "dataset check of a named time column"
+printf 'bend,press\n1,2\n' >"$T/r3.csv"
+expect_exit 3 "a CSV without the time column" -- "$A" dataset init "$T" --time-column stamp --force
+contains "$WORK/err" "r3.csv:1:1: expected a time column named \"stamp\" (the time column given), found the columns bend,press" "a CSV without the time column"
+[[ -e "$T/dataset.json" ]] && grep -q r3 "$T/dataset.json" && fail "init rewrote the index despite the error" || ok
+rm "$T/r3.csv"
+printf 'bend,press\n1,2\n' >"$T/r1.csv"
+expect_exit 3 "dataset check of a CSV without the time column" -- "$A" dataset check "$T"
+contains "$WORK/err" "r1.csv:1:1: expected a time column named \"stamp\"" "dataset check of a CSV without the time column"
+
 # --- every malformed file: exit 3 and the exact first error line -------------
 while IFS=$'\t' read -r path how expected; do
   [[ -z "$path" || "$path" == \#* ]] && continue

@@ -130,6 +130,31 @@ expect_exit 2 "unknown subject" -- "$A" features fit "$D" --pipeline "$F/seed001
 contains "$WORK/err" "--subjects: expected subjects of the dataset (a, b), found \"zz\"" "unknown subject"
 expect_exit 2 "unknown demo" -- "$A" features fit "$D" --pipeline "$F/seed001.json" --demos d9 -o "$WORK/x.json"
 expect_exit 3 "bad dataset folder" -- "$A" features fit "$BAD/datasets/json_syntax" --pipeline "$F/seed001.json" -o "$WORK/x.json"
+# --- unit conversions (issue 21): negate, affine and curve through fit and apply
+U="$WORK/units.json"
+cat >"$U" <<'JSON'
+[{"negate": {"channels": "press_index"}},
+ {"affine": {"channels": "press_*", "scale": 2, "offset": 1, "unit": "N"}},
+ {"curve": {"channels": "bend_thumb", "table": [[0, 0], [20, 10], [40, 15]]}}]
+JSON
+expect_exit 0 "fit unit conversions" -- "$A" features fit "$D" --pipeline "$U" -o "$WORK/units_fitted.json"
+contains "$WORK/units_fitted.json" '"curve"' "fitted file keeps the curve"
+expect_exit 0 "apply unit conversions" -- "$A" features apply "$D" --pipeline "$WORK/units_fitted.json" --out "$WORK/units_out"
+contains "$WORK/units_out/dataset.json" '"unit": "N"' "affine sets the unit"
+# d1's first frame: press_index 0.00669469 -> 1 - 2 * 0.00669469; bend_thumb 19.4259 -> 19.4259 / 2.
+out_csv=$(find "$WORK/units_out" -name 'd1*.csv' ! -name '*labels*' | head -1)
+if awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i }
+    NR == 2 { p = $col["press_index"] - 0.98661062; b = $col["bend_thumb"] - 9.71295;
+              exit !(p * p < 1e-18 && b * b < 1e-18) }' "$out_csv"; then ok; else
+  fail "unit conversions: unexpected first frame in $out_csv"; head -2 "$out_csv"
+fi
+printf '[{"negate": null}, {"curve": {"table": [[0, 1], [0, 2]]}}]\n' >"$WORK/units_bad.json"
+expect_exit 3 "bad curve table" -- "$A" features fit "$D" --pipeline "$WORK/units_bad.json" -o "$WORK/x.json"
+contains "$WORK/err" "units_bad.json:/1/curve/table/1/0: expected an x above the previous point's 0 (x strictly increasing), found 0" "bad curve table"
+printf '[{"affine": {"scale": 0, "offset": 3}}]\n' >"$WORK/units_bad.json"
+expect_exit 3 "affine scale 0" -- "$A" features fit "$D" --pipeline "$WORK/units_bad.json" -o "$WORK/x.json"
+contains "$WORK/err" "units_bad.json:/0/affine/scale: expected a non-zero number" "affine scale 0"
+
 after=$(cd "$D" && find . -type f -exec sha256sum {} + | sort)
 [[ "$before" == "$after" ]] && ok || fail "the input dataset changed during the tests"
 

@@ -9,6 +9,7 @@
 #include "test_util.h"
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -325,6 +326,9 @@ TEST(FeaturesSteps, StreamingEqualsBatchForEveryStep) {
       R"({"resample": {"rate_hz": 120, "method": "previous"}})",
       R"({"downsample": {"factor": 3, "method": "mean"}})",
       R"({"downsample": {"rate_hz": 20}})",
+      R"({"negate": {"channels": ["c1", "c3"]}})",
+      R"({"affine": {"scale": -2.5, "offset": 0.75, "unit": "N"}})",
+      R"({"curve": {"table": [[-0.5, 1], [0, -1], [0.25, 3], [0.9, 2]], "channels": "c2"}})",
   };
   std::mt19937_64 rng(2024);
   for (const auto& step : steps) {
@@ -452,6 +456,84 @@ TEST(FeaturesSteps, WrapDoesNotStream) {
   EXPECT_EQ(p.Apply(x).num_frames(), 20);
   EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] { StreamingPipeline s(p, 50.0); }),
               HasSubstr("step gaussian (p.json:/0)"));
+}
+
+// Unit conversions (issue 21): closed-form values, NaN kept, the unselected
+// channels and the units, the JSON round trip and the refused parameters.
+TEST(FeaturesSteps, UnitConversionsMapEachSelectedValue) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  FrameMatrix x(5, 2);
+  x << 999, 999, 799, 1.5, kNaN, 2, 199, kNaN, 1199, -3;
+  const TimeSeries raw =
+      TimeSeries::WithRate(x, {{"thumb_pressure", "count"}, {"other", "deg"}}, 100.0);
+  Pipeline p = Spec(R"([{"negate": {"channels": "*_pressure"}},
+      {"affine": {"channels": "*_pressure", "scale": 0.005, "offset": 4.995, "unit": "N"}}])");
+  p.Fit(std::span<const TimeSeries>(&raw, 1));
+  const TimeSeries y = p.Apply(raw);
+  EXPECT_EQ(y.channels(), (std::vector<Channel>{{"thumb_pressure", "N"}, {"other", "deg"}}));
+  EXPECT_NEAR(y.frames()(0, 0), 0.0, 1e-12);
+  EXPECT_NEAR(y.frames()(1, 0), 1.0, 1e-12);
+  EXPECT_TRUE(std::isnan(y.frames()(2, 0)));
+  EXPECT_NEAR(y.frames()(3, 0), 4.0, 1e-12);
+  EXPECT_NEAR(y.frames()(4, 0), -1.0, 1e-12);
+  ExpectIdentical(y.frames().col(1), x.col(1), "unselected");
+
+  Pipeline c = Spec(R"([{"curve": {"channels": "thumb_*", "unit": "N",
+      "table": [[199, 4.0], [599, 2.0], [899, 0.5], [999, 0.0]]}}])");
+  c.Fit(std::span<const TimeSeries>(&raw, 1));
+  FrameMatrix z(7, 2);
+  z << 749, 0, 199, 0, 599, 0, 100, 0, 2000, 0, kNaN, 0, 299, 0;
+  const TimeSeries cy = c.Apply(TimeSeries::WithRate(z, raw.channels(), 100.0));
+  EXPECT_DOUBLE_EQ(cy.frames()(0, 0), 1.25);  // Halfway between 599 and 899.
+  EXPECT_DOUBLE_EQ(cy.frames()(1, 0), 4.0);   // The first point itself.
+  EXPECT_DOUBLE_EQ(cy.frames()(2, 0), 2.0);   // An inner point.
+  EXPECT_DOUBLE_EQ(cy.frames()(3, 0), 4.0);   // Clamped below the table.
+  EXPECT_DOUBLE_EQ(cy.frames()(4, 0), 0.0);   // Clamped above it.
+  EXPECT_TRUE(std::isnan(cy.frames()(5, 0)));
+  EXPECT_DOUBLE_EQ(cy.frames()(6, 0), 3.5);
+  EXPECT_EQ(cy.channels()[0].unit, "N");
+
+  // Every parameter written back, and read again to the same steps.
+  EXPECT_EQ(p.step(0).ToJson().dump(), R"({"negate":{"channels":["*_pressure"]}})");
+  EXPECT_EQ(p.step(1).ToJson().dump(),
+            R"({"affine":{"scale":0.005,"offset":4.995,"channels":["*_pressure"],"unit":"N"}})");
+  EXPECT_EQ(
+      c.step(0).ToJson().dump(),
+      R"({"curve":{"table":[[199.0,4.0],[599.0,2.0],[899.0,0.5],[999.0,0.0]],"channels":["thumb_*"],"unit":"N"}})");
+  EXPECT_EQ(Spec(R"(["negate", "affine"])").step(1).ToJson().dump(),
+            R"({"affine":{"scale":1.0,"offset":0.0}})");
+  const std::string once = io::DumpJson(PipelineToJson(c));
+  const io::JsonDocument doc = io::ParseJson(once, "again.json");
+  EXPECT_EQ(io::DumpJson(PipelineToJson(PipelineFromJson(doc.root()))), once);
+}
+
+TEST(FeaturesParse, UnitConversionErrorsNameThePointer) {
+  EXPECT_THAT(SpecError(R"([{"negate": {"scale": 2}}])"),
+              HasSubstr("p.json:/0/negate/scale: unknown member \"scale\""));
+  EXPECT_THAT(SpecError(R"([{"median": {"window": 3}}, {"affine": {"scale": 0}}])"),
+              HasSubstr("p.json:/1/affine/scale: expected a non-zero number (0 would make the "
+                        "channels the constant offset), found 0"));
+  EXPECT_THAT(SpecError(R"([{"affine": {"offset": "1"}}])"),
+              HasSubstr("p.json:/0/affine/offset: expected a number, found the string \"1\""));
+  EXPECT_THAT(SpecError(R"([{"affine": {"unit": 3}}])"), HasSubstr("p.json:/0/affine/unit:"));
+  EXPECT_THAT(SpecError(R"(["curve"])"), HasSubstr("p.json:/0: missing member \"table\""));
+  EXPECT_THAT(SpecError(R"([{"curve": {"table": [[0, 1]]}}])"),
+              HasSubstr("p.json:/0/curve/table: expected at least 2 points [x, y], found 1"));
+  EXPECT_THAT(SpecError(R"([{"curve": {"table": {"0": 1}}}])"),
+              HasSubstr("p.json:/0/curve/table: expected an array, found an object"));
+  EXPECT_THAT(SpecError(R"([{"curve": {"table": [[0, 1], [1, 2, 3]]}}])"),
+              HasSubstr("p.json:/0/curve/table/1: expected an array of 2 elements, found 3"));
+  EXPECT_THAT(SpecError(R"([{"curve": {"table": [[0, 1], [2, 2], [2, 5]]}}])"),
+              HasSubstr("p.json:/0/curve/table/2/0: expected an x above the previous point's 2 "
+                        "(x strictly increasing), found 2"));
+  EXPECT_THAT(SpecError(R"([{"curve": {"table": [[0, 1], [-1, 2]]}}])"),
+              HasSubstr("p.json:/0/curve/table/1/0: expected an x above"));
+  EXPECT_THAT(SpecError(R"([{"curve": {"table": [[0, 1], [1, null]]}}])"),
+              HasSubstr("p.json:/0/curve/table/1/1: expected a number"));
+  EXPECT_THAT(SpecError(R"([{"curve": {"table": [[-1e308, 1], [1e308, 2]]}}])"),
+              HasSubstr("p.json:/0/curve/table/1/0: expected an x within the range of a double"));
+  EXPECT_THAT(SpecError(R"([{"curve": {"table": [[0, 1], [1, 2]], "channels": []}}])"),
+              HasSubstr("p.json:/0/curve/channels: expected a non-empty list"));
 }
 
 }  // namespace

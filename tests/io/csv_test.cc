@@ -41,6 +41,40 @@ TEST(CsvTest, ParsesTimeColumnValuesAndMissingValues) {
   EXPECT_TRUE(std::isnan(ts.frames()(2, 1)));
 }
 
+// dataset init --time-column (issue 21): the named column, at any position,
+// is the timestamps; it must be there; "time" stays reserved beside it.
+TEST(CsvTest, NamedTimeColumnAtAnyPosition) {
+  const NumericTable t = ParseNumericCsv("a,stamp,b\n1,0,2\n3,0.5,4\n", "f.csv", "stamp");
+  EXPECT_EQ(t.header, (std::vector<std::string>{"a", "b"}));
+  ASSERT_TRUE(t.time.has_value());
+  EXPECT_EQ(*t.time, (std::vector<double>{0, 0.5}));
+  EXPECT_EQ(t.values(1, 0), 3.0);
+  EXPECT_EQ(t.values(1, 1), 4.0);
+  EXPECT_EQ(ParseNumericCsv("a,b,stamp\n1,2,7\n", "f.csv", "stamp").values(0, 1), 2.0);
+  // Without the option a first column "stamp" is a channel.
+  EXPECT_FALSE(ParseNumericCsv("stamp,a\n0,1\n", "f.csv").time.has_value());
+
+  auto error = [](const std::string& text) {
+    return apprentice::testing::MessageOf<InputError>(
+        [&] { ParseNumericCsv(text, "f.csv", "stamp"); });
+  };
+  EXPECT_THAT(error("a,b\n1,2\n"),
+              HasSubstr("f.csv:1:1: expected a time column named \"stamp\" (the time column "
+                        "given), found the columns a,b"));
+  EXPECT_THAT(error("a,stamp,time\n1,0,2\n"),
+              HasSubstr("f.csv:1:9: a column named \"time\" besides the time column \"stamp\""));
+  EXPECT_THAT(error("a,stamp\n1,0\n2,0\n"),
+              HasSubstr("f.csv:3:3: expected a time after 0 (strictly increasing), found 0"));
+  EXPECT_THAT(error("a,stamp\n1,\n"), HasSubstr("f.csv:2:3: expected a time in seconds, found a "
+                                                "missing value"));
+  EXPECT_THAT(error("a,stamp,b\n1,0\n"),
+              HasSubstr("f.csv:2:4: expected 3 fields (as in the header), found 2"));
+  EXPECT_THAT(error("a,stamp\n1,0,5\n"),
+              HasSubstr("f.csv:2:5: expected 2 fields (as in the header), found 3"));
+  // "--time-column time" requires the column, anywhere.
+  EXPECT_EQ(*ParseNumericCsv("a,time\n1,4\n", "f.csv", "time").time, std::vector<double>{4});
+}
+
 TEST(CsvTest, AcceptsBomCrlfAndMissingFinalNewline) {
   TimeSeries ts = ParseTimeSeriesCsv("\xEF\xBB\xBFtime,a\r\n0,1\r\n1,2", "f.csv");
   EXPECT_EQ(ts.channels()[0].name, "a");

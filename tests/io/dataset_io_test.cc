@@ -12,6 +12,8 @@
 namespace apprentice::io {
 namespace {
 
+using ::testing::HasSubstr;
+
 const std::string kExample = apprentice::testing::SourceDir() + "/examples/workbench";
 
 TEST(DatasetIoTest, LoadsTheShippedExample) {
@@ -95,6 +97,44 @@ TEST(DatasetIoTest, InitBuildsIndexWithPatternAndRate) {
   WriteDatasetIndex(dir.path().string(), index);
   Dataset d = LoadDataset(dir.path().string());
   EXPECT_EQ(d[0].FindLabels("operation")->labels(), (std::vector<int32_t>{1, 1, 0}));
+}
+
+// dataset init --time-column (issue 21): recorded in the index as the stream's
+// "time_column", so that every later load reads the files the same way.
+TEST(DatasetIoTest, InitAndLoadWithANamedTimeColumn) {
+  testing::TempDir dir;
+  dir.Write("a.csv", "x,stamp,y\n1,0.5,2\n3,0.75,4\n");
+  dir.Write("b.csv", "stamp,x,y\n0,5,6\n");
+  DatasetIndex index = InitDataset(dir.path().string(), {.time_column = "stamp"});
+  EXPECT_EQ(index.time_columns.at("signal"), "stamp");
+  ASSERT_EQ(index.streams[0].channels.size(), 2u);
+  const Json json = DatasetIndexToJson(index);
+  EXPECT_EQ(json["streams"][0]["time_column"], "stamp");
+  EXPECT_EQ(ParseDatasetIndex(json.dump(), "d.json").time_columns, index.time_columns);
+  WriteDatasetIndex(dir.path().string(), index);
+  const Dataset d = LoadDataset(dir.path().string());
+  EXPECT_EQ(d[0].primary_stream().timestamps(), (std::vector<double>{0.5, 0.75}));
+  EXPECT_EQ(d[0].primary_stream().frames()(1, 1), 4.0);
+
+  // A file without the column, at init and at load: the file and the column named.
+  dir.Write("c.csv", "x,y\n1,2\n");
+  const std::string init_error = apprentice::testing::MessageOf<InputError>(
+      [&] { InitDataset(dir.path().string(), {.time_column = "stamp"}); });
+  EXPECT_THAT(init_error, HasSubstr("c.csv:1:1: expected a time column named \"stamp\""));
+  dir.Write("a.csv", "x,y\n1,2\n");
+  const std::string load_error =
+      apprentice::testing::MessageOf<InputError>([&] { LoadDataset(dir.path().string()); });
+  EXPECT_THAT(load_error, HasSubstr("a.csv:1:1: expected a time column named \"stamp\""));
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage(
+                  [&] { InitDataset(dir.path().string(), {.time_column = ""}); }),
+              HasSubstr("--time-column: expected a column name"));
+
+  // The time column cannot also be a channel.
+  Json bad = json;
+  bad["streams"][0]["time_column"] = "x";
+  EXPECT_THAT(
+      apprentice::testing::MessageOf<InputError>([&] { ParseDatasetIndex(bad.dump(), "d.json"); }),
+      HasSubstr("d.json:/streams/0/time_column: time column \"x\" is also a channel"));
 }
 
 class RecordingReporter : public Reporter {

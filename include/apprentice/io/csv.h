@@ -25,8 +25,8 @@ namespace apprentice::io {
 struct NumericTable {
   std::vector<std::string> header;
   FrameMatrix values;
-  /// Timestamps when the first header field is `time` (then not in `values`
-  /// nor in `header`).
+  /// Timestamps when the first header field is `time`, or from the named time
+  /// column (then not in `values` nor in `header`).
   std::optional<std::vector<double>> time;
 };
 
@@ -45,7 +45,12 @@ struct CsvReadOptions {
 ///   (column = end of line for short rows, start of the first extra field
 ///   for long rows), a non-numeric or infinite field, a missing or
 ///   non-increasing time.
-NumericTable ParseNumericCsv(std::string_view content, std::string_view file);
+/// `time_column` names the column of timestamps (`dataset init --time-column`):
+/// it may stand anywhere in the header and must be there (else InputError at
+/// line 1 naming it); a column named `time` besides it is refused. Unset: an
+/// optional first column named `time`.
+NumericTable ParseNumericCsv(std::string_view content, std::string_view file,
+                             std::optional<std::string_view> time_column = std::nullopt);
 
 /// ParseNumericCsv + conversion to a TimeSeries.
 /// @throws InputError also when there is neither a `time` column nor a rate.

@@ -52,6 +52,9 @@ struct DatasetIndex {
   std::vector<StreamDefinition> streams;
   std::map<std::string, LabelVocabulary> levels;
   std::vector<DemonstrationEntry> demonstrations;
+  /// Stream name -> the name of its CSVs' time column, for the streams whose
+  /// definition sets "time_column" (absent: an optional first column `time`).
+  std::map<std::string, std::string> time_columns;
 };
 
 /// Parses and validates index text (format, version, definitions, unique
@@ -82,6 +85,9 @@ struct InitOptions {
   /// matches anything; the rest is literal. Empty = no fields.
   std::string pattern;
   std::optional<double> rate_hz;  ///< For CSVs without a `time` column.
+  /// The column of timestamps (any position, required in every CSV); unset:
+  /// an optional first column `time`. Recorded as the stream's "time_column".
+  std::optional<std::string> time_column;
   std::string stream = "signal";  ///< The stream name of every CSV.
   std::string level = "label";    ///< The label level of `<name>.labels.csv` files.
   LabelUnits label_units = LabelUnits::kSeconds;
