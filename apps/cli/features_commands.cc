@@ -125,7 +125,8 @@ void AddFit(CLI::App& features, Context& context) {
   [{"median": {"window": 7, "repeat": 2}}, {"gaussian": {"sigma": 2}},
    {"velocity": {"append": true}}, {"scale": {"type": "min-max"}}]
 Steps: median, gaussian, moving_average, savgol, velocity, acceleration, scale, select,
-pca, quaternion, resample, downsample, normalize_length (see docs). Steps that learn
+pca, quaternion, resample, downsample, normalize_length, and the unit conversions
+negate, affine, curve (see docs). Steps that learn
 (scale, pca) are fitted on the chosen demonstrations' stream,
 one demonstration at a time. The fitted pipeline is written as a model file of kind
 "pipeline", for 'features apply' and for recognition.

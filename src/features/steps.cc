@@ -826,7 +826,9 @@ class AffineStep : public ConvertStep {
         offset_(offset) {}
   std::string_view name() const override { return "affine"; }
   io::Json ToJson() const override {
-    io::Json p = {{"scale", scale_}, {"offset", offset_}};
+    io::Json p = io::Json::object();
+    p["scale"] = scale_;
+    p["offset"] = offset_;
     CommonToJson(p);
     return {{"affine", std::move(p)}};
   }
