@@ -7,7 +7,9 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -458,13 +460,14 @@ Examples:
 }
 
 // "–" for a metric without cases (no process, nothing segmented, no group of five).
+// `accuracy` NaN: no demonstration recognised.
 std::vector<std::string> MetricsRow(const std::string& name, const pbd::ProcessMetrics& m,
                                     double accuracy) {
   const auto percent = [](const std::optional<double>& v) {
     return v ? Percent(*v) : std::string("–");
   };
   return {name,
-          Percent(accuracy),
+          std::isnan(accuracy) ? std::string("–") : Percent(accuracy),
           percent(m.op_perfect),
           percent(m.op_100),
           percent(m.op_50),
@@ -492,7 +495,8 @@ void AddEvaluate(CLI::App& parent, Context& context) {
   cmd->footer(R"(Protocols: 'seed' — the trained models of ROOT, single operations by leave-one-out,
 processes segmented and classified with the settings optimised on them (as seed 003 reports);
 'subjects' — for every subject, train and calibrate on the others and evaluate on that
-subject's demonstrations and processes (retrains, so it takes longer); 'both' (default).
+subject's demonstrations and processes (retrains, so it takes longer; an operation no other
+subject demonstrated is left out of that fold and counted); 'both' (default).
 Prints the metrics (percent) and writes --report (one self-contained HTML page) and --json.
 
 Example:
@@ -539,10 +543,27 @@ Example:
                                                  : "held-out subjects (train on the others)");
       std::vector<std::vector<std::string>> rows;
       for (const auto& obj : ev.objects) {
-        rows.push_back(MetricsRow(obj.object, obj.metrics, obj.operations.Accuracy()));
+        rows.push_back(MetricsRow(obj.object, obj.metrics,
+                                  obj.operations.counts.sum() > 0
+                                      ? obj.operations.Accuracy()
+                                      : std::numeric_limits<double>::quiet_NaN()));
       }
       rows.push_back(MetricsRow("all", ev.overall, ev.operation_accuracy));
       fmt::print("{}\n", FormatTable(header, rows));
+      // Held-out subjects: what a fold could not train, per object.
+      for (const auto& obj : ev.objects) {
+        std::string parts;
+        for (const auto& f : obj.folds) {
+          for (const auto& l : f.left_out) {
+            parts += fmt::format("{}{} when holding out {} ({} demonstrations, {} processes)",
+                                 parts.empty() ? "" : "; ", l.operation, f.subject,
+                                 l.demonstrations, l.processes);
+          }
+        }
+        if (!parts.empty()) {
+          fmt::print("{}: left out, no other subject demonstrated it: {}\n", obj.object, parts);
+        }
+      }
     }
     const auto& pub = pbd::PublishedFigures();
     fmt::print(

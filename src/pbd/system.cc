@@ -45,6 +45,20 @@ void CheckObjectsExist(const InformationSystem& system, const SystemOptions& opt
   for (const auto& name : options.objects) (void)system.object(name);
 }
 
+// "L1-L3-L2" -> {"L1", "L3", "L2"}: ObjectSpec::ProcessName and the
+// "locations" metadata join their parts with '-'.
+std::vector<std::string> SplitDashes(const std::string& joined) {
+  std::vector<std::string> out;
+  size_t begin = 0;
+  for (;;) {
+    const size_t end = std::min(joined.find('-', begin), joined.size());
+    out.push_back(joined.substr(begin, end - begin));
+    if (end == joined.size()) break;
+    begin = end + 1;
+  }
+  return out;
+}
+
 // What the demonstrator was asked to perform, from recording.json's
 // metadata: "process" (the intended process; the folder name lists what was
 // performed, regrasps included), "locations" (the intended steps' areas,
@@ -62,15 +76,8 @@ void ReadIntended(LoadedProcess& p) {
     return it != r.metadata.end() && !it->second.empty() ? &it->second : nullptr;
   };
   if (const std::string* process = find("process")) p.intended = *process;
-  if (const std::string* locations = find("locations")) {
-    size_t begin = 0;
-    for (;;) {
-      const size_t end = std::min(locations->find('-', begin), locations->size());
-      p.intended_locations.push_back(locations->substr(begin, end - begin));
-      if (end == locations->size()) break;
-      begin = end + 1;
-    }
-  }
+  if (const std::string* locations = find("locations"))
+    p.intended_locations = SplitDashes(*locations);
   if (const std::string* configuration = find("configuration")) p.configuration = *configuration;
 }
 
@@ -491,11 +498,46 @@ ProcessMetrics Pool(const std::vector<ObjectEvaluation>& objects,
   return ComputeMetrics(single, five);
 }
 
+bool HasCases(const ConfusionMatrix& c) { return c.counts.sum() > 0; }
+
+// Over the objects with recognised demonstrations (held-out subjects can
+// leave an object none); NaN when objects exist but none has any.
 double MeanAccuracy(const std::vector<ObjectEvaluation>& objects) {
   if (objects.empty()) return 0;
   double sum = 0;
-  for (const auto& o : objects) sum += o.operations.Accuracy();
-  return sum / static_cast<double>(objects.size());
+  int64_t n = 0;
+  for (const auto& o : objects) {
+    if (!HasCases(o.operations)) continue;
+    sum += o.operations.Accuracy();
+    ++n;
+  }
+  return n > 0 ? sum / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Whether a process needs one of `codes`: among its performed steps or its
+// intended process (ObjectSpec::ProcessName of its codes).
+bool NeedsAny(const LoadedProcess& p, const std::set<std::string>& codes) {
+  for (const auto& step : p.entry->steps) {
+    if (codes.contains(step.operation)) return true;
+  }
+  for (const auto& code : SplitDashes(p.intended)) {
+    if (codes.contains(code)) return true;
+  }
+  return false;
+}
+
+// The object as a fold without `left_out` sees it: its other operations in
+// order, and only the processes that need none of them (the others cannot
+// be candidates of section 3.2.4's classification).
+ObjectSpec WithoutOperations(const ObjectSpec& object, const std::set<std::string>& left_out) {
+  ObjectSpec out = object;
+  std::erase_if(out.operations,
+                [&](const OperationSpec& op) { return left_out.contains(op.code); });
+  std::erase_if(out.processes, [&](const std::vector<std::string>& process) {
+    return std::any_of(process.begin(), process.end(),
+                       [&](const std::string& code) { return left_out.contains(code); });
+  });
+  return out;
 }
 
 std::vector<std::string> Subjects(const ObjectEntry& object) {
@@ -558,41 +600,77 @@ Evaluation EvaluateHeldOutSubjects(const InformationSystem& system, const System
     const auto n = static_cast<Eigen::Index>(o.spec.operations.size());
     out.operations.counts = Eigen::MatrixXd::Zero(n, n);
     std::vector<ProcessOutcome> object_groups;
-    const std::vector<std::string> subjects = Subjects(o);
-    for (size_t fold = 0; fold < subjects.size(); ++fold) {
-      const std::string& held_out = subjects[fold];
+    bool first_evaluated = true;
+    for (const std::string& held_out : Subjects(o)) {
       const SubjectFilter train_filter{.exclude = {held_out}};
       const SubjectFilter test_filter{.include = {held_out}};
-      const auto train_demos = LoadDemonstrations(system, o, train_filter, options);
-      bool trainable = true;
-      for (const auto& d : train_demos) trainable = trainable && !d.empty();
-      if (!trainable) {
-        throw InvalidArgument(fmt::format(
-            "{}: holding out subject {} leaves an operation without demonstrations, expected "
-            "every operation demonstrated by at least two subjects",
-            o.spec.name, held_out));
+      auto all_train_demos = LoadDemonstrations(system, o, train_filter, options);
+      const auto test_demos = LoadDemonstrations(system, o, test_filter, options);
+      const auto all_test_processes = LoadProcesses(system, o, test_filter, options);
+      // An operation only the held-out subject demonstrated has no model in
+      // this fold: the fold is the object without it (see system.h).
+      FoldEvaluation fold{.subject = held_out};
+      std::set<std::string> missing;
+      std::vector<size_t> kept;  // the fold's operation k is the object's kept[k]
+      std::vector<std::vector<PrimitiveRecording>> train_demos;
+      for (size_t op = 0; op < all_train_demos.size(); ++op) {
+        if (all_train_demos[op].empty()) {
+          missing.insert(o.spec.operations[op].code);
+        } else {
+          kept.push_back(op);
+          train_demos.push_back(std::move(all_train_demos[op]));
+        }
       }
-      const auto train_processes = LoadProcesses(system, o, train_filter, options);
+      std::vector<LoadedProcess> test_processes;
+      for (const auto& p : all_test_processes) {
+        if (kept.empty() || NeedsAny(p, missing)) {
+          ++fold.left_out_processes;
+        } else {
+          test_processes.push_back(p);
+        }
+      }
+      for (size_t op = 0; op < o.spec.operations.size(); ++op) {
+        const std::string& code = o.spec.operations[op].code;
+        if (!missing.contains(code)) continue;
+        fold.left_out.push_back({.operation = code,
+                                 .demonstrations = static_cast<int64_t>(test_demos[op].size()),
+                                 .processes = std::count_if(
+                                     all_test_processes.begin(), all_test_processes.end(),
+                                     [&](const LoadedProcess& p) { return NeedsAny(p, {code}); })});
+      }
+      if (kept.empty()) {
+        fold.evaluated = false;
+        out.folds.push_back(std::move(fold));
+        continue;
+      }
+      const ObjectSpec spec = missing.empty() ? o.spec : WithoutOperations(o.spec, missing);
+      std::vector<LoadedProcess> train_processes = LoadProcesses(system, o, train_filter, options);
+      std::erase_if(train_processes, [&](const LoadedProcess& p) { return NeedsAny(p, missing); });
       SystemOptions quiet = options;
       quiet.reporter = nullptr;
       const ObjectSystem trained =
-          TrainObject(o.spec, train_demos, train_processes, system.workbench, quiet);
-      if (fold == 0) out.optimisation = trained.optimisation;
+          TrainObject(spec, train_demos, train_processes, system.workbench, quiet);
+      if (first_evaluated) out.optimisation = trained.optimisation;
       // Single operations of the held-out subject, recognised by models that
       // never saw them.
-      const auto test_demos = LoadDemonstrations(system, o, test_filter, options);
-      for (size_t op = 0; op < test_demos.size(); ++op) {
-        for (const auto& d : test_demos[op]) {
+      for (size_t k = 0; k < kept.size(); ++k) {
+        for (const auto& d : test_demos[kept[k]]) {
           const OperationScores s = RecogniseOperation(trained.model, d);
-          out.operations.counts(static_cast<Eigen::Index>(op), s.best) += 1;
+          out.operations.counts(static_cast<Eigen::Index>(kept[k]),
+                                static_cast<Eigen::Index>(kept[static_cast<size_t>(s.best)])) += 1;
+          ++fold.demonstrations;
         }
       }
-      const auto test_processes = LoadProcesses(system, o, test_filter, options);
       std::vector<ProcessResult> results;
-      EvaluateProcesses(out, trained, o.spec, system.workbench, test_processes, options, results);
-      const auto g = GroupsOfFive(test_processes, results, o.spec, options.classify);
+      EvaluateProcesses(out, trained, spec, system.workbench, test_processes, options, results);
+      fold.processes = static_cast<int64_t>(test_processes.size());
+      const auto g = GroupsOfFive(test_processes, results, spec, options.classify);
       object_groups.insert(object_groups.end(), g.begin(), g.end());
-      if (fold == 0) SetExample(out, test_processes, results);
+      // The example's operation indices must be the object's: only from a
+      // fold that kept every operation.
+      if (first_evaluated && missing.empty()) SetExample(out, test_processes, results);
+      first_evaluated = false;
+      out.folds.push_back(std::move(fold));
     }
     out.metrics = ComputeMetrics(out.outcomes, object_groups);
     groups.push_back(std::move(object_groups));
@@ -642,6 +720,30 @@ ProcessMetrics PooledMetrics(const Evaluation& evaluation, std::string_view excl
   return m;
 }
 
+namespace {
+
+// Held-out subjects: what every fold evaluated and left out.
+io::Json FoldsToJson(const std::vector<FoldEvaluation>& folds) {
+  io::Json out = io::Json::array();
+  for (const auto& f : folds) {
+    io::Json left_out = io::Json::array();
+    for (const auto& l : f.left_out) {
+      left_out.push_back({{"operation", l.operation},
+                          {"demonstrations", l.demonstrations},
+                          {"processes", l.processes}});
+    }
+    out.push_back({{"subject", f.subject},
+                   {"evaluated", f.evaluated},
+                   {"demonstrations", f.demonstrations},
+                   {"processes", f.processes},
+                   {"left_out_processes", f.left_out_processes},
+                   {"left_out", std::move(left_out)}});
+  }
+  return out;
+}
+
+}  // namespace
+
 nlohmann::ordered_json EvaluationToJson(const std::vector<Evaluation>& evaluations,
                                         const Provenance& provenance) {
   io::Json out;
@@ -655,7 +757,9 @@ nlohmann::ordered_json EvaluationToJson(const std::vector<Evaluation>& evaluatio
   for (const auto& ev : evaluations) {
     io::Json p;
     p["protocol"] = ev.protocol;
-    p["operation_accuracy"] = io::FiniteNumber(ev.operation_accuracy, "operation accuracy");
+    p["operation_accuracy"] = std::isnan(ev.operation_accuracy)
+                                  ? io::Json(nullptr)
+                                  : io::FiniteNumber(ev.operation_accuracy, "operation accuracy");
     p["overall"] = ToJson(ev.overall);
     // section 4.2 reports its averages without the screwdriver.
     p["overall_without_screwdriver"] = ToJson(PooledMetrics(ev, "screwdriver"));
@@ -663,10 +767,13 @@ nlohmann::ordered_json EvaluationToJson(const std::vector<Evaluation>& evaluatio
     for (const auto& o : ev.objects) {
       io::Json j;
       j["object"] = o.object;
-      j["operation_accuracy"] = io::FiniteNumber(o.operations.Accuracy(), "accuracy");
+      j["operation_accuracy"] = HasCases(o.operations)
+                                    ? io::FiniteNumber(o.operations.Accuracy(), "accuracy")
+                                    : io::Json(nullptr);
       j["metrics"] = ToJson(o.metrics);
       j["confusion"] = o.operations.ToJson();
       j["settings"] = ToJson(o.optimisation).at("settings");
+      if (ev.protocol == "subjects") j["folds"] = FoldsToJson(o.folds);
       p["objects"].push_back(j);
     }
     out["protocols"].push_back(p);

@@ -97,7 +97,7 @@ double Accuracy(const Evaluation& ev, std::string_view excluded = "") {
   double sum = 0;
   int n = 0;
   for (const auto& o : ev.objects) {
-    if (o.object == excluded) continue;
+    if (o.object == excluded || o.operations.counts.sum() == 0) continue;
     sum += o.operations.Accuracy();
     ++n;
   }
@@ -171,6 +171,27 @@ void AddSummary(Report& report, const std::vector<Evaluation>& evaluations) {
                    "the seed's published figures.");
 }
 
+// Held-out subjects: the operations a fold trained without (no other subject
+// demonstrated them) and the held-out recordings that were not evaluated.
+void AddLeftOut(Report& report, const Evaluation& ev) {
+  Table table({"object", "held-out subject", "operation", "demonstrations", "processes"},
+              fmt::format("{}: operations left out of a fold because no other subject "
+                          "demonstrated them; the held-out subject's demonstrations of them and "
+                          "processes needing them were not evaluated (docs/pbd.md section 6.1).",
+                          ProtocolTitle(ev.protocol)));
+  bool any = false;
+  for (const auto& o : ev.objects) {
+    for (const auto& f : o.folds) {
+      for (const auto& l : f.left_out) {
+        table.AddRow({Cell::Text(o.object), Cell::Text(f.subject), Cell::Text(l.operation),
+                      Cell::Integer(l.demonstrations), Cell::Integer(l.processes)});
+        any = true;
+      }
+    }
+  }
+  if (any) report.AddTable(table);
+}
+
 // One column per object (and the pooled ones), one row per metric: thirteen
 // metrics side by side would be twice the page width, nine objects fit.
 void AddPerObject(Report& report, const std::vector<Evaluation>& evaluations) {
@@ -183,7 +204,9 @@ void AddPerObject(Report& report, const std::vector<Evaluation>& evaluations) {
     };
     std::vector<Column> columns;
     for (const auto& o : ev.objects) {
-      columns.push_back({o.object, o.metrics, o.operations.Accuracy()});
+      // NaN: held-out subjects recognised none of its demonstrations.
+      columns.push_back(
+          {o.object, o.metrics, o.operations.counts.sum() > 0 ? o.operations.Accuracy() : kNaN});
     }
     columns.push_back({"all objects", ev.overall, ev.operation_accuracy});
     columns.push_back(
@@ -225,6 +248,7 @@ void AddPerObject(Report& report, const std::vector<Evaluation>& evaluations) {
     count_row("segmented operations", &ProcessMetrics::segmented);
     count_row("groups of five", &ProcessMetrics::groups);
     report.AddTable(table);
+    AddLeftOut(report, ev);
   }
 }
 

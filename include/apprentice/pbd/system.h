@@ -133,6 +133,28 @@ std::map<std::string, ObjectSystem> TrainInformationSystem(const InformationSyst
                                                            const SystemOptions& options,
                                                            const Provenance& provenance);
 
+/// An operation a held-out-subjects fold could not evaluate: no other subject
+/// demonstrated it, so the fold's models were trained without it.
+struct LeftOutOperation {
+  std::string operation;  ///< Its code.
+  /// The held-out subject's demonstrations of it (not recognised).
+  int64_t demonstrations = 0;
+  /// The held-out subject's processes that need it (not segmented or classified).
+  int64_t processes = 0;
+};
+
+/// One fold of the held-out-subjects protocol of one object.
+struct FoldEvaluation {
+  std::string subject;  ///< The held-out subject.
+  /// false: no operation had training demonstrations without the subject,
+  /// nothing of the fold was evaluated (every operation is in left_out).
+  bool evaluated = true;
+  std::vector<LeftOutOperation> left_out;  ///< In ObjectSpec::operations order.
+  int64_t demonstrations = 0;              ///< Held-out demonstrations recognised.
+  int64_t processes = 0;                   ///< Held-out processes evaluated.
+  int64_t left_out_processes = 0;          ///< Held-out processes needing a left-out operation.
+};
+
 /// Evaluation results of one object under one protocol.
 struct ObjectEvaluation {
   std::string object;
@@ -145,6 +167,8 @@ struct ObjectEvaluation {
   std::string example_id;
   std::vector<std::string> example_truth;  ///< "G@L1" ... of the example.
   double seconds = 0;                      ///< Wall time spent on this object.
+  /// Held-out subjects: one per subject, in subject order (empty for "seed").
+  std::vector<FoldEvaluation> folds;
 };
 
 struct Evaluation {
@@ -160,7 +184,14 @@ struct Evaluation {
 /// seed reports them).
 Evaluation EvaluateSeedProtocol(const InformationSystem& system, const SystemOptions& options);
 /// Held-out subjects: for every subject, train and calibrate on the others'
-/// demonstrations and processes, evaluate on that subject's; pooled.
+/// demonstrations and processes, evaluate on that subject's; pooled. An
+/// operation no other subject demonstrated is left out of that fold: the
+/// fold's models, candidates and processes are those of the object without it
+/// (training processes needing it are left out of the settings search), and
+/// the subject's demonstrations of it and processes needing it are counted in
+/// ObjectEvaluation::folds instead of evaluated. A fold with no trainable
+/// operation evaluates nothing; an object with no evaluated fold has metrics
+/// without cases (null).
 Evaluation EvaluateHeldOutSubjects(const InformationSystem& system, const SystemOptions& options);
 
 /// The metrics pooled over the objects of `evaluation` except `excluded`
