@@ -10,6 +10,7 @@
 #include <set>
 
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 #include "apprentice/demonstrator/generate_system.h"
 #include "apprentice/pbd/system.h"
@@ -46,7 +47,7 @@ class HeldOutFoldsTest : public ::testing::Test {
     demonstrator::GenerateOptions g;
     g.subjects = 3;
     g.demos_per_operation = 6;
-    g.processes_per_object = 12;
+    g.processes_per_object = 18;
     g.process_repetitions = 1;
     g.seed = 5;
     g.objects = {kObject};
@@ -75,22 +76,32 @@ TempDir* HeldOutFoldsTest::dir_ = nullptr;
 TEST_F(HeldOutFoldsTest, LeavesOutAnOperationOnlyTheHeldOutSubjectDemonstrated) {
   const InformationSystem full = OpenInformationSystem(*dir_ / "full");
   const ObjectEntry& entry = full.object(kObject);
-  const std::string code = entry.spec.operations[1].code;
+  // The first fold holds out the first subject; the operation: one that
+  // subject's processes partly need, so that the fold evaluates some.
   std::set<std::string> subject_set;
-  for (const auto& d : entry.operation(code).demonstrations) subject_set.insert(d.subject);
+  for (const auto& d : entry.operations[0].demonstrations) subject_set.insert(d.subject);
   ASSERT_EQ(subject_set.size(), 3u);
-  const std::string only = *subject_set.begin();  // the first fold holds it out
-  int64_t only_demos = 0, only_processes = 0, only_needing = 0, all_demos = 0;
+  const std::string only = *subject_set.begin();
+  int64_t only_processes = 0;
+  for (const auto& p : entry.processes) only_processes += p.recording.subject == only;
+  std::string code;
+  Eigen::Index index = 0;
+  int64_t only_needing = 0;
+  for (; index < static_cast<Eigen::Index>(entry.operations.size()); ++index) {
+    code = entry.operations[static_cast<size_t>(index)].code;
+    only_needing = 0;
+    for (const auto& p : entry.processes) {
+      only_needing += p.recording.subject == only && Needs(p, code);
+    }
+    if (only_needing > 0 && only_needing < only_processes) break;
+  }
+  ASSERT_LT(index, static_cast<Eigen::Index>(entry.operations.size()))
+      << "the set should have processes of " << only << " with and without an operation";
+  int64_t only_demos = 0, all_demos = 0;
   for (const auto& d : entry.operation(code).demonstrations) only_demos += d.subject == only;
   for (const auto& op : entry.operations)
     all_demos += static_cast<int64_t>(op.demonstrations.size());
-  for (const auto& p : entry.processes) {
-    if (p.recording.subject != only) continue;
-    ++only_processes;
-    only_needing += Needs(p, code);
-  }
   ASSERT_GT(only_demos, 0);
-  ASSERT_GT(only_needing, 0) << "the set should have a process of " << only << " needing " << code;
 
   // `code` demonstrated by `only` alone; and by nobody.
   const std::string single = Copy("single");
@@ -128,7 +139,7 @@ TEST_F(HeldOutFoldsTest, LeavesOutAnOperationOnlyTheHeldOutSubjectDemonstrated) 
   }
   EXPECT_EQ(static_cast<int64_t>(o.operations.counts.sum()), single_demos - only_demos);
   EXPECT_EQ(recognised, single_demos - only_demos);
-  EXPECT_EQ(o.operations.counts.row(1).sum(), 0);  // only `only` demonstrated it
+  EXPECT_EQ(o.operations.counts.row(index).sum(), 0);  // only `only` demonstrated it
   EXPECT_EQ(o.metrics.processes, evaluated_processes);
   EXPECT_EQ(evaluated_processes, static_cast<int64_t>(entry.processes.size()) - only_needing);
 
@@ -149,7 +160,7 @@ TEST_F(HeldOutFoldsTest, LeavesOutAnOperationOnlyTheHeldOutSubjectDemonstrated) 
   EXPECT_EQ(n.folds[0].processes, f.processes);
   EXPECT_EQ(n.folds[0].demonstrations, f.demonstrations);
   // Never a candidate: nothing recognised as it anywhere.
-  EXPECT_EQ(n.operations.counts.col(1).sum(), 0);
+  EXPECT_EQ(n.operations.counts.col(index).sum(), 0);
   ASSERT_GE(n.outcomes.size(), static_cast<size_t>(f.processes));
   ASSERT_GE(o.outcomes.size(), static_cast<size_t>(f.processes));
   const auto prefix = [&](const ObjectEvaluation& e) {
