@@ -560,6 +560,12 @@ Example:
                                  l.demonstrations, l.processes);
           }
         }
+        const bool none = std::none_of(obj.folds.begin(), obj.folds.end(),
+                                       [](const pbd::FoldEvaluation& f) { return f.evaluated; });
+        if (!obj.folds.empty() && none) {
+          fmt::print("{}: no fold could be evaluated (no operation demonstrated by two subjects)\n",
+                     obj.object);
+        }
         if (!parts.empty()) {
           fmt::print("{}: left out, no other subject demonstrated it: {}\n", obj.object, parts);
         }

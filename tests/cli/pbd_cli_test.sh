@@ -153,9 +153,41 @@ if grep -E '^bottle_big +5 +[0-9.]+ +[0-9.]+ +[0-9]+$' "$WORK/four.train.out" >/
 contains "$WORK/noproc.html" '<td class="num strong missing">–</td>' "report writes – for a metric without cases"
 contains "$WORK/noproc.html" '<td class="num missing">–</td>' "report summary writes – for a metric without cases"
 if grep -q 'n/a' "$WORK/noproc.html"; then fail "report writes n/a for a metric without cases"; else ok; fi
+# --- held-out subjects with an operation of one subject (issue 21 item 7) ---------
+# Only s1 demonstrates H: the fold holding s1 out trains without H and counts s1's
+# H demonstrations and the processes needing H; one subject only: nothing evaluable.
+RARE=(--demos-per-operation 6 --repetitions 1 --objects hammer_big --seed 3)
+expect_exit 0 "generate rare" -- "$A" -q pbd generate --out "$WORK/rare" --subjects 3 --processes-per-object 9 "${RARE[@]}"
+rm -rf "$WORK"/rare/hammer_big/H/demonstrations/hammer_big-H-s[23]-*
+n_need=$(ls "$WORK/rare/hammer_big/processes" | grep -c 'H@.*~s1-')
+expect_exit 0 "evaluate rare (held-out subjects)" -- "$A" pbd evaluate "$WORK/rare" --protocol subjects --no-optimise --json "$WORK/rare.json" --report "$WORK/rare.html"
+contains "$WORK/out" "hammer_big: left out, no other subject demonstrated it: H when holding out s1 (2 demonstrations, $n_need processes)" "evaluate rare prints the left-out operation"
+contains "$WORK/rare.html" "left out of a fold" "report rare has the left-out table"
+python3 - "$WORK/rare.json" "$n_need" <<'EOF' && ok || fail "rare: the folds do not count the left-out operation"
+import json, sys
+folds = json.load(open(sys.argv[1]))["protocols"][0]["objects"][0]["folds"]
+assert [f["subject"] for f in folds] == ["s1", "s2", "s3"], folds
+assert folds[0]["left_out"] == [{"operation": "H", "demonstrations": 2, "processes": int(sys.argv[2])}], folds
+assert folds[0]["left_out_processes"] == int(sys.argv[2]) and folds[0]["processes"] > 0, folds
+assert all(f["left_out"] == [] and f["evaluated"] for f in folds[1:]), folds
+EOF
+expect_exit 0 "generate lonely" -- "$A" -q pbd generate --out "$WORK/lonely" --subjects 1 --processes-per-object 2 "${RARE[@]}"
+expect_exit 0 "evaluate lonely (one subject)" -- "$A" pbd evaluate "$WORK/lonely" --protocol subjects --no-optimise --json "$WORK/lonely.json"
+contains "$WORK/out" "hammer_big: no fold could be evaluated" "evaluate lonely says nothing was evaluated"
+if grep -E '^hammer_big( +–){12}$' "$WORK/out" >/dev/null; then ok; else
+  fail "lonely: the table lacks – in every column"; cat "$WORK/out"; fi
+python3 - "$WORK/lonely.json" <<'EOF' && ok || fail "lonely: metrics are not null"
+import json, sys
+p = json.load(open(sys.argv[1]))["protocols"][0]
+o = p["objects"][0]
+assert p["operation_accuracy"] is None and o["operation_accuracy"] is None, p
+assert o["metrics"]["processes"] == 0 and o["metrics"]["op_perfect"] is None, o
+assert o["folds"][0]["evaluated"] is False and len(o["folds"][0]["left_out"]) == 3, o
+EOF
+
 # Every evaluation JSON against docs/schemas/pbd-evaluation.schema.json.
 if python3 -c 'import jsonschema' 2>/dev/null; then
-  python3 - "$SRC/docs/schemas/pbd-evaluation.schema.json" "$WORK/metrics.json" "$WORK/four.json" "$WORK/noproc.json" <<'EOF' && ok || fail "schema: an evaluation JSON does not validate"
+  python3 - "$SRC/docs/schemas/pbd-evaluation.schema.json" "$WORK/metrics.json" "$WORK/four.json" "$WORK/noproc.json" "$WORK/rare.json" "$WORK/lonely.json" <<'EOF' && ok || fail "schema: an evaluation JSON does not validate"
 import json, sys, jsonschema
 validator = jsonschema.Draft202012Validator(json.load(open(sys.argv[1])))
 for path in sys.argv[2:]:
