@@ -264,6 +264,7 @@ void AddConfusions(Report& report, const std::vector<Evaluation>& evaluations) {
     report.AddSubsection(ProtocolTitle(ev.protocol));
     for (const auto& o : ev.objects) {
       const auto& ops = o.operations.operations;
+      const bool cases = o.operations.counts.sum() > 0;  // held-out subjects may leave none
       report.AddFigure(
           HeatMap(o.operations.counts, ops, ops,
                   {.title = o.object,
@@ -271,9 +272,10 @@ void AddConfusions(Report& report, const std::vector<Evaluation>& evaluations) {
                    .y_title = "performed",
                    .format = CellFormat::kPercent,
                    .normalise_rows = true}),
-          fmt::format("{}, {}: single-operation confusion matrix; accuracy {:.1f} % over {} "
+          fmt::format("{}, {}: single-operation confusion matrix; accuracy {} over {} "
                       "demonstrations.",
-                      o.object, ProtocolTitle(ev.protocol), 100 * o.operations.Accuracy(),
+                      o.object, ProtocolTitle(ev.protocol),
+                      cases ? fmt::format("{:.1f} %", 100 * o.operations.Accuracy()) : kUndefined,
                       static_cast<int64_t>(o.operations.counts.sum())));
     }
   }

@@ -38,21 +38,26 @@ void DropDemonstrations(const std::string& root, const std::string& code, const 
   }
 }
 
+// A generated information system of kObject alone.
+void Generate(const std::string& root, int subjects, int demos_per_operation, int processes) {
+  demonstrator::GenerateOptions g;
+  g.subjects = subjects;
+  g.demos_per_operation = demos_per_operation;
+  g.processes_per_object = processes;
+  g.process_repetitions = 1;
+  g.seed = 5;
+  g.objects = {kObject};
+  demonstrator::GenerateInformationSystem(root, demonstrator::DefaultConfig(), DefaultCatalogue(),
+                                          g);
+}
+
 // One generated set (three subjects, two demonstrations of every operation
 // each), copied into the variants the tests compare.
 class HeldOutFoldsTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir();
-    demonstrator::GenerateOptions g;
-    g.subjects = 3;
-    g.demos_per_operation = 6;
-    g.processes_per_object = 18;
-    g.process_repetitions = 1;
-    g.seed = 5;
-    g.objects = {kObject};
-    demonstrator::GenerateInformationSystem(*dir_ / "full", demonstrator::DefaultConfig(),
-                                            DefaultCatalogue(), g);
+    Generate(*dir_ / "full", 3, 6, 18);
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -189,13 +194,7 @@ TEST_F(HeldOutFoldsTest, LeavesOutAnOperationOnlyTheHeldOutSubjectDemonstrated) 
 TEST_F(HeldOutFoldsTest, AnObjectWithoutATrainableFoldHasMetricsWithoutCases) {
   TempDir other;
   const std::string root = other / "one";
-  demonstrator::GenerateOptions g;
-  g.subjects = 1;
-  g.demos_per_operation = 2;
-  g.processes_per_object = 2;
-  g.objects = {kObject};
-  demonstrator::GenerateInformationSystem(root, demonstrator::DefaultConfig(), DefaultCatalogue(),
-                                          g);
+  Generate(root, 1, 2, 2);
   const InformationSystem system = OpenInformationSystem(root);
   const Evaluation ev = EvaluateHeldOutSubjects(system, Options());
   ASSERT_EQ(ev.objects.size(), 1u);
