@@ -97,7 +97,7 @@ double Accuracy(const Evaluation& ev, std::string_view excluded = "") {
   double sum = 0;
   int n = 0;
   for (const auto& o : ev.objects) {
-    if (o.object == excluded) continue;
+    if (o.object == excluded || o.operations.counts.sum() == 0) continue;
     sum += o.operations.Accuracy();
     ++n;
   }
@@ -171,6 +171,27 @@ void AddSummary(Report& report, const std::vector<Evaluation>& evaluations) {
                    "the seed's published figures.");
 }
 
+// Held-out subjects: the operations a fold trained without (no other subject
+// demonstrated them) and the held-out recordings that were not evaluated.
+void AddLeftOut(Report& report, const Evaluation& ev) {
+  Table table({"object", "held-out subject", "operation", "demonstrations", "processes"},
+              fmt::format("{}: operations left out of a fold because no other subject "
+                          "demonstrated them; the held-out subject's demonstrations of them and "
+                          "processes needing them were not evaluated (docs/pbd.md section 6.1).",
+                          ProtocolTitle(ev.protocol)));
+  bool any = false;
+  for (const auto& o : ev.objects) {
+    for (const auto& f : o.folds) {
+      for (const auto& l : f.left_out) {
+        table.AddRow({Cell::Text(o.object), Cell::Text(f.subject), Cell::Text(l.operation),
+                      Cell::Integer(l.demonstrations), Cell::Integer(l.processes)});
+        any = true;
+      }
+    }
+  }
+  if (any) report.AddTable(table);
+}
+
 // One column per object (and the pooled ones), one row per metric: thirteen
 // metrics side by side would be twice the page width, nine objects fit.
 void AddPerObject(Report& report, const std::vector<Evaluation>& evaluations) {
@@ -183,7 +204,9 @@ void AddPerObject(Report& report, const std::vector<Evaluation>& evaluations) {
     };
     std::vector<Column> columns;
     for (const auto& o : ev.objects) {
-      columns.push_back({o.object, o.metrics, o.operations.Accuracy()});
+      // NaN: held-out subjects recognised none of its demonstrations.
+      columns.push_back(
+          {o.object, o.metrics, o.operations.counts.sum() > 0 ? o.operations.Accuracy() : kNaN});
     }
     columns.push_back({"all objects", ev.overall, ev.operation_accuracy});
     columns.push_back(
@@ -225,6 +248,7 @@ void AddPerObject(Report& report, const std::vector<Evaluation>& evaluations) {
     count_row("segmented operations", &ProcessMetrics::segmented);
     count_row("groups of five", &ProcessMetrics::groups);
     report.AddTable(table);
+    AddLeftOut(report, ev);
   }
 }
 
@@ -240,6 +264,7 @@ void AddConfusions(Report& report, const std::vector<Evaluation>& evaluations) {
     report.AddSubsection(ProtocolTitle(ev.protocol));
     for (const auto& o : ev.objects) {
       const auto& ops = o.operations.operations;
+      const bool cases = o.operations.counts.sum() > 0;  // held-out subjects may leave none
       report.AddFigure(
           HeatMap(o.operations.counts, ops, ops,
                   {.title = o.object,
@@ -247,9 +272,10 @@ void AddConfusions(Report& report, const std::vector<Evaluation>& evaluations) {
                    .y_title = "performed",
                    .format = CellFormat::kPercent,
                    .normalise_rows = true}),
-          fmt::format("{}, {}: single-operation confusion matrix; accuracy {:.1f} % over {} "
+          fmt::format("{}, {}: single-operation confusion matrix; accuracy {} over {} "
                       "demonstrations.",
-                      o.object, ProtocolTitle(ev.protocol), 100 * o.operations.Accuracy(),
+                      o.object, ProtocolTitle(ev.protocol),
+                      cases ? fmt::format("{:.1f} %", 100 * o.operations.Accuracy()) : kUndefined,
                       static_cast<int64_t>(o.operations.counts.sum())));
     }
   }
