@@ -198,8 +198,12 @@ nothing, then closes and opens the hand fully a few times. From the rest phase: 
 pressure contact level (noise x margin), the motion threshold phi_m (so that still-hand
 noise stays below the 1-, 2- and 3-step levels phi_m, 1.5 phi_m, 1.75 phi_m), the rotation
 and gesture thresholds; from the whole recording: each finger's bending range (5th-95th
-percentile, open below 1/3 of it, closed above 2/3). The channel map, step and other
-members come from --thresholds (or the defaults) and are written unchanged.
+percentile, open below 1/3 of it, closed above 2/3) and the strong-contact level (the
+median pressure above the contact level, at least twice it, when the recordings hold 20
+such samples). A dead channel (constant) or a quantised one (at most 4 distinct values;
+for pressure only if they span more than 0.1 N) is not calibrated: it keeps its
+thresholds and a warning names it. The channel map, step and
+other members come from --thresholds (or the defaults) and are written unchanged.
 
 Examples:
   apprentice primitives calibrate recordings/ --demos cal1 cal2 -o cal.json
@@ -244,8 +248,13 @@ Examples:
       primitives::SampleHand(*r, located);
     }
     o->calibration.reporter = context.reporter;
-    const PrimitiveConfig calibrated = primitives::Calibrate(recordings, config, o->calibration);
+    const primitives::CalibrationResult result =
+        primitives::CalibrateChannels(recordings, config, o->calibration);
+    const PrimitiveConfig& calibrated = result.config;
     primitives::WriteConfig(o->output, calibrated);
+    for (const auto& finding : result.findings) {
+      LogTo(context.reporter, LogLevel::kWarning, primitives::Describe(finding, calibrated));
+    }
     if (!context.quiet) {
       const primitives::Thresholds& t = calibrated.thresholds;
       std::vector<std::vector<std::string>> rows;
@@ -256,8 +265,13 @@ Examples:
                         fmt::format("{:.4g}", t.pressure.contact_min[i]),
                         fmt::format("{:.4g}", t.pressure.strong_min[i])});
       }
-      fmt::print("wrote {}: calibrated from {} recording{}\n", o->output, recordings.size(),
+      fmt::print("wrote {}: calibrated from {} recording{}", o->output, recordings.size(),
                  recordings.size() == 1 ? "" : "s");
+      if (!result.findings.empty()) {
+        fmt::print(", {} dead or quantised channel{} kept (see the warnings)",
+                   result.findings.size(), result.findings.size() == 1 ? "" : "s");
+      }
+      fmt::print("\n");
       fmt::print("{}", FormatTable({"finger", "open_max (deg)", "closed_min (deg)",
                                     "contact_min (N)", "strong_min (N)"},
                                    rows));

@@ -3,10 +3,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <memory>
+#include <optional>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "apprentice/core/error.h"
 #include "apprentice/io/file.h"
@@ -226,16 +230,69 @@ void Validate(const CalibrationOptions& o) {
           "a number > 0", o.min_rotation_rad);
   require(std::isfinite(o.min_gesture_deg) && o.min_gesture_deg > 0, "min_gesture_deg",
           "a number > 0", o.min_gesture_deg);
+  require(o.strong_percentile >= 0 && o.strong_percentile <= 100, "strong_percentile",
+          "a percentile in [0, 100]", o.strong_percentile);
+  require(o.min_strong_samples >= 1, "min_strong_samples", "a count >= 1",
+          static_cast<double>(o.min_strong_samples));
+}
+
+namespace {
+
+// The fault of one channel from all its samples (see ChannelFault), with the
+// distinct values seen when it has one.
+std::optional<ChannelFinding> Inspect(std::span<const double> samples, CalibratedChannel channel,
+                                      size_t finger, double quantised_span) {
+  std::vector<double> v(samples.begin(), samples.end());
+  std::sort(v.begin(), v.end());
+  const double span = v.back() - v.front();
+  const double scale = std::max({1.0, std::abs(v.front()), std::abs(v.back())});
+  ChannelFinding f{.channel = channel, .finger = finger};
+  if (span <= kDeadTolerance * scale) {
+    f.fault = ChannelFault::kDead;
+    f.values = {v.front()};
+    return f;
+  }
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+  if (v.size() > kQuantisedMaxLevels || !(span > quantised_span)) return std::nullopt;
+  f.fault = ChannelFault::kQuantised;
+  f.values = std::move(v);
+  return f;
+}
+
+}  // namespace
+
+std::string Describe(const ChannelFinding& f, const PrimitiveConfig& config) {
+  const bool bending = f.channel == CalibratedChannel::kBending;
+  const size_t i = f.finger;
+  const Thresholds& t = config.thresholds;
+  const std::string column =
+      bending ? config.streams.channels.bend[i] : config.streams.channels.pressure[i];
+  const std::string seen =
+      f.fault == ChannelFault::kDead
+          ? fmt::format("is dead (always {})", f.values.front())
+          : fmt::format("is quantised (only the values {})", fmt::join(f.values, ", "));
+  const std::string kept = bending
+                               ? fmt::format("open_max {}, closed_min {}", t.bending.open_max[i],
+                                             t.bending.closed_min[i])
+                               : fmt::format("contact_min {}, strong_min {}",
+                                             t.pressure.contact_min[i], t.pressure.strong_min[i]);
+  return fmt::format("the {} channel of finger {} (column {}) {}: its thresholds are kept ({})",
+                     bending ? "bending" : "pressure", FingerNames()[i], column, seen, kept);
 }
 
 PrimitiveConfig Calibrate(std::span<const Demonstration* const> recordings,
-                          const PrimitiveConfig& config, const CalibrationOptions& o) {
+                          const PrimitiveConfig& config, const CalibrationOptions& options) {
+  return CalibrateChannels(recordings, config, options).config;
+}
+
+CalibrationResult CalibrateChannels(std::span<const Demonstration* const> recordings,
+                                    const PrimitiveConfig& config, const CalibrationOptions& o) {
   Validate(o);
   Validate(config.thresholds);
   if (recordings.empty()) {
     throw InvalidArgument("calibration: expected at least one recording, found none");
   }
-  std::array<std::vector<double>, kNumFingers> flexion, rest_pressure;
+  std::array<std::vector<double>, kNumFingers> flexion, pressure, rest_pressure;
   std::vector<double> rest_rotation, rest_gesture;
   std::array<std::vector<double>, 4> rest_motion;  // index n = 1, 2, 3
   const Thresholds& base = config.thresholds;
@@ -257,6 +314,7 @@ PrimitiveConfig Calibrate(std::span<const Demonstration* const> recordings,
     for (Eigen::Index t = 0; t < steps; ++t) {
       for (size_t i = 0; i < kNumFingers; ++i) {
         flexion[i].push_back(h.flexion(t, static_cast<Eigen::Index>(i)));
+        pressure[i].push_back(h.pressure(t, static_cast<Eigen::Index>(i)));
       }
     }
     for (Eigen::Index t = 0; t < rest; ++t) {
@@ -286,23 +344,51 @@ PrimitiveConfig Calibrate(std::span<const Demonstration* const> recordings,
     }
     ProgressTo(o.reporter, "calibrating", ++done, static_cast<int64_t>(recordings.size()));
   }
-  PrimitiveConfig out = config;
-  Thresholds& t = out.thresholds;
+  CalibrationResult result{.config = config, .findings = {}};
+  Thresholds& t = result.config.thresholds;
+  std::array<bool, kNumFingers> bends{}, presses{};
   for (size_t i = 0; i < kNumFingers; ++i) {
-    const double lo = Percentile(flexion[i], o.range_low_percentile);
-    const double hi = Percentile(flexion[i], o.range_high_percentile);
-    if (!(hi > lo)) {
-      throw InvalidArgument(fmt::format(
-          "calibration: finger {} does not bend (flexion percentiles {} and {} are both {}), "
-          "expected recordings that open and close the hand",
-          FingerNames()[i], o.range_low_percentile, o.range_high_percentile, lo));
+    // A bending channel is quantised at any span (it must sweep the hand's
+    // range); a pressure channel only beyond the contact floor.
+    auto bend = Inspect(flexion[i], CalibratedChannel::kBending, i, 0.0);
+    auto press = Inspect(pressure[i], CalibratedChannel::kPressure, i, o.min_contact_n);
+    bends[i] = !bend.has_value();
+    presses[i] = !press.has_value();
+    if (bend) result.findings.push_back(std::move(*bend));
+    if (press) result.findings.push_back(std::move(*press));
+  }
+  const auto is_dead = [](const ChannelFinding& f) { return f.fault == ChannelFault::kDead; };
+  if (std::ranges::all_of(result.findings, is_dead) &&
+      result.findings.size() == 2 * static_cast<size_t>(kNumFingers)) {
+    throw InvalidArgument(fmt::format(
+        "calibration: every channel is dead (no finger bends and no pressure changes over {} "
+        "recording{}), expected recordings that open and close the hand",
+        recordings.size(), recordings.size() == 1 ? "" : "s"));
+  }
+  for (size_t i = 0; i < kNumFingers; ++i) {
+    if (bends[i]) {
+      const double lo = Percentile(flexion[i], o.range_low_percentile);
+      const double hi = Percentile(flexion[i], o.range_high_percentile);
+      if (!(hi > lo)) {
+        throw InvalidArgument(fmt::format(
+            "calibration: finger {} does not bend (flexion percentiles {} and {} are both {}), "
+            "expected recordings that open and close the hand",
+            FingerNames()[i], o.range_low_percentile, o.range_high_percentile, lo));
+      }
+      t.bending.open_max[i] = lo + o.open_fraction * (hi - lo);
+      t.bending.closed_min[i] = lo + o.closed_fraction * (hi - lo);
     }
-    t.bending.open_max[i] = lo + o.open_fraction * (hi - lo);
-    t.bending.closed_min[i] = lo + o.closed_fraction * (hi - lo);
-    t.pressure.contact_min[i] =
+    if (!presses[i]) continue;
+    const double contact =
         std::max(o.min_contact_n, o.margin * Percentile(rest_pressure[i], o.noise_percentile));
-    if (!(base.pressure.strong_min[i] > t.pressure.contact_min[i])) {
-      t.pressure.strong_min[i] = 2 * t.pressure.contact_min[i];
+    t.pressure.contact_min[i] = contact;
+    std::vector<double> above;
+    std::ranges::copy_if(pressure[i], std::back_inserter(above),
+                         [contact](double p) { return p > contact; });
+    if (std::cmp_greater_equal(above.size(), o.min_strong_samples)) {
+      t.pressure.strong_min[i] = std::max(2 * contact, Percentile(above, o.strong_percentile));
+    } else if (!(base.pressure.strong_min[i] > contact)) {
+      t.pressure.strong_min[i] = 2 * contact;
     }
   }
   double motion = 0;
@@ -318,7 +404,7 @@ PrimitiveConfig Calibrate(std::span<const Demonstration* const> recordings,
   t.gesture.threshold =
       std::max(o.min_gesture_deg, o.margin * Percentile(rest_gesture, o.noise_percentile));
   Validate(t);
-  return out;
+  return result;
 }
 
 }  // namespace apprentice::primitives

@@ -199,25 +199,29 @@ Demonstration Recording(std::string id, Fill&& fill) {
   return d;
 }
 
+// Rest (frames 0-19): fingers at 10 deg; pressure noise cycling through five
+// levels 0 .. 0.2 N (thumb) and 0 .. 3 N (little), none on the other fingers;
+// x jitters +/-1 mm; orientation fixed. Range (frames 20-39): finger i ramps
+// from 10 deg to 10 + 20*(i + 1) deg.
+void CalibrationFrame(int t, FrameMatrix::RowXpr row) {
+  for (int i = 0; i < 5; ++i) {
+    row(i) = t < 20 ? 10 : 10 + 20.0 * (i + 1) * (t - 20) / 19.0;
+  }
+  if (t < 20) {
+    row(5) = 0.05 * (t % 5);
+    row(9) = 0.75 * (t % 5);
+  }
+  row(10) = t < 20 ? (t % 2 == 0 ? 0.001 : -0.001) : 0.0;
+}
+
 TEST(Calibrate, KnownThresholdsFromSyntheticRecordings) {
-  // Rest (frames 0-19): fingers at 10 deg; pressure noise alternating 0 / 0.2 N
-  // (thumb) and 0 / 3 N (little); x jitters +/-1 mm; orientation fixed.
-  // Range (frames 20-39): finger i ramps from 10 deg to 10 + 20*(i + 1) deg.
-  const Demonstration d = Recording("cal", [](int t, auto row) {
-    for (int i = 0; i < 5; ++i) {
-      row(i) = t < 20 ? 10 : 10 + 20.0 * (i + 1) * (t - 20) / 19.0;
-    }
-    if (t < 20 && t % 2 == 1) {
-      row(5) = 0.2;
-      row(9) = 3;
-    }
-    row(10) = t < 20 ? (t % 2 == 0 ? 0.001 : -0.001) : 0.0;
-  });
+  const Demonstration d = Recording("cal", CalibrationFrame);
   PrimitiveConfig config;
   config.streams.step_s = 0.1;
   const CalibrationOptions o{.range_low_percentile = 0, .range_high_percentile = 100};
   const Demonstration* recs[] = {&d};
-  const PrimitiveConfig c = Calibrate(recs, config, o);
+  const CalibrationResult r = CalibrateChannels(recs, config, o);
+  const PrimitiveConfig& c = r.config;
   const Thresholds& t = c.thresholds;
   for (size_t i = 0; i < 5; ++i) {
     // lo = 10, hi = 10 + 20(i + 1): open_max = lo + range/3, closed_min = lo + 2*range/3.
@@ -225,13 +229,22 @@ TEST(Calibrate, KnownThresholdsFromSyntheticRecordings) {
     EXPECT_NEAR(t.bending.open_max[i], 10 + range / 3, 1e-12) << i;
     EXPECT_NEAR(t.bending.closed_min[i], 10 + 2 * range / 3, 1e-12) << i;
   }
-  // Rest pressure P99: 0.2 N (thumb) -> contact 0.4 N; no noise -> floor 0.1 N;
-  // 3 N (little) -> contact 6 N, above the default strong 5 N -> strong 12 N.
+  // Rest pressure P99: 0.2 N (thumb) -> contact 0.4 N; 3 N (little) ->
+  // contact 6 N, above the default strong 5 N -> strong 12 N (no sample above
+  // contact: strong is not from data). Index to ring never change: dead,
+  // their configured thresholds kept and reported.
   EXPECT_NEAR(t.pressure.contact_min[0], 0.4, 1e-12);
   EXPECT_EQ(t.pressure.strong_min[0], 5);
-  EXPECT_EQ(t.pressure.contact_min[1], 0.1);
+  EXPECT_EQ(t.pressure.contact_min[1], config.thresholds.pressure.contact_min[1]);
   EXPECT_NEAR(t.pressure.contact_min[4], 6, 1e-12);
   EXPECT_NEAR(t.pressure.strong_min[4], 12, 1e-12);
+  ASSERT_EQ(r.findings.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(r.findings[k].channel, CalibratedChannel::kPressure);
+    EXPECT_EQ(r.findings[k].finger, k + 1);
+    EXPECT_EQ(r.findings[k].fault, ChannelFault::kDead);
+    EXPECT_EQ(r.findings[k].values, std::vector<double>{0});
+  }
   // x jitter +/-1 mm: |d1| = 2 mm, |d2| = 0, |d3| = 2 mm; P99 over axes and
   // frames (world and hand) is 2 mm for n = 1 and 3: phi_m = 2 * max(2/1,
   // 2/1.75) mm = 4 mm.
@@ -273,8 +286,19 @@ TEST(Calibrate, Errors) {
                                "expected at least one recording");
   const Demonstration still = Recording("still", [](int, auto) {});
   const Demonstration* recs[] = {&still};
-  APPRENTICE_EXPECT_THROW_WITH(Calibrate(recs, config), InvalidArgument,
-                               "finger thumb does not bend");
+  APPRENTICE_EXPECT_THROW_WITH(
+      Calibrate(recs, config), InvalidArgument,
+      "calibration: every channel is dead (no finger bends and no pressure changes over 1 "
+      "recording), expected recordings that open and close the hand");
+  // A live thumb (many values) whose central percentiles coincide.
+  const Demonstration flat = Recording("flat", [](int t, auto row) {
+    CalibrationFrame(t, row);
+    row(0) = t < 5 ? t + 1 : (t >= 35 ? 15 + t : 10);
+  });
+  const Demonstration* flats[] = {&flat};
+  APPRENTICE_EXPECT_THROW_WITH(
+      Calibrate(flats, config, {.range_low_percentile = 25, .range_high_percentile = 75}),
+      InvalidArgument, "finger thumb does not bend (flexion percentiles 25 and 75 are both 10)");
   APPRENTICE_EXPECT_THROW_WITH(Calibrate(recs, config, {.rest_s = 0.25}), InvalidArgument,
                                "the first 0.25 s hold 3 steps, expected at least 4");
   APPRENTICE_EXPECT_THROW_WITH(Calibrate(recs, config, {.margin = 0.5}), InvalidArgument,
@@ -282,6 +306,137 @@ TEST(Calibrate, Errors) {
   APPRENTICE_EXPECT_THROW_WITH(
       Calibrate(recs, config, {.open_fraction = 0.7, .closed_fraction = 0.6}), InvalidArgument,
       "open_fraction");
+}
+
+// Every default channel of CalibrationFrame live (five rest-noise levels on
+// every pressure channel), then `change` applied to each frame.
+template <class Change>
+Demonstration LiveRecording(Change&& change) {
+  return Recording("live", [&change](int t, auto row) {
+    CalibrationFrame(t, row);
+    for (int i = 6; i < 9; ++i) row(i) = t < 20 ? 0.01 * (t % 5) : 0.0;
+    change(t, row);
+  });
+}
+
+TEST(Calibrate, DeadChannelsKeepTheirThresholdsAndTheOthersCalibrateAsBefore) {
+  PrimitiveConfig config;
+  config.streams.step_s = 0.1;
+  config.thresholds.bending.open_max[2] = 21;
+  config.thresholds.bending.closed_min[2] = 71;
+  config.thresholds.pressure.contact_min[0] = 0.7;
+  config.thresholds.pressure.strong_min[0] = 7;
+  const Demonstration live = LiveRecording([](int, auto) {});
+  // The middle finger's bend sensor stuck at 10 deg, the thumb's pressure
+  // sensor at 999 (a raw unloaded reading).
+  const Demonstration dead = LiveRecording([](int, auto row) {
+    row(2) = 10;
+    row(5) = 999;
+  });
+  const Demonstration* lives[] = {&live};
+  const Demonstration* deads[] = {&dead};
+  const CalibrationResult before = CalibrateChannels(lives, config);
+  const CalibrationResult after = CalibrateChannels(deads, config);
+  EXPECT_TRUE(before.findings.empty());
+  ASSERT_EQ(after.findings.size(), 2u);
+  EXPECT_EQ(after.findings[0].channel, CalibratedChannel::kPressure);
+  EXPECT_EQ(after.findings[0].finger, 0u);
+  EXPECT_EQ(after.findings[0].fault, ChannelFault::kDead);
+  EXPECT_EQ(after.findings[0].values, std::vector<double>{999});
+  EXPECT_EQ(after.findings[1].channel, CalibratedChannel::kBending);
+  EXPECT_EQ(after.findings[1].finger, 2u);
+  EXPECT_EQ(after.findings[1].values, std::vector<double>{10});
+  EXPECT_EQ(Describe(after.findings[0], after.config),
+            "the pressure channel of finger thumb (column press_thumb) is dead (always 999): its "
+            "thresholds are kept (contact_min 0.7, strong_min 7)");
+  EXPECT_EQ(Describe(after.findings[1], after.config),
+            "the bending channel of finger middle (column bend_middle) is dead (always 10): its "
+            "thresholds are kept (open_max 21, closed_min 71)");
+  // The dead channels keep their configured thresholds; everything else is
+  // what the all-live recording gives.
+  PrimitiveConfig expected = before.config;
+  expected.thresholds.bending.open_max[2] = 21;
+  expected.thresholds.bending.closed_min[2] = 71;
+  expected.thresholds.pressure.contact_min[0] = 0.7;
+  expected.thresholds.pressure.strong_min[0] = 7;
+  EXPECT_NE(before.config.thresholds.bending.open_max[2], 21);
+  EXPECT_NE(before.config.thresholds.pressure.contact_min[0], 0.7);
+  EXPECT_EQ(io::DumpJson(ConfigToJson(after.config)), io::DumpJson(ConfigToJson(expected)));
+  // The thin wrapper returns the same configuration.
+  EXPECT_EQ(io::DumpJson(ConfigToJson(Calibrate(deads, config))),
+            io::DumpJson(ConfigToJson(after.config)));
+}
+
+TEST(Calibrate, QuantisedChannelsAreReported) {
+  PrimitiveConfig config;
+  config.streams.step_s = 0.1;
+  // Index pressure only ever reads 0, 512 or 1023; the ring finger's bend
+  // sensor jumps between three levels; the middle pressure takes two levels
+  // within the contact floor (0.1 N): rest noise at the sensor's resolution,
+  // calibrated.
+  const Demonstration d = LiveRecording([](int t, auto row) {
+    const double levels[] = {0, 512, 1023};
+    row(6) = levels[t % 3];
+    row(3) = t < 20 ? 10 : (t < 30 ? 45 : 80);
+    row(7) = t % 2 == 0 ? 0.05 : 0;
+  });
+  const Demonstration* recs[] = {&d};
+  const CalibrationResult r = CalibrateChannels(recs, config);
+  ASSERT_EQ(r.findings.size(), 2u);
+  EXPECT_EQ(r.findings[0].channel, CalibratedChannel::kPressure);
+  EXPECT_EQ(r.findings[0].finger, 1u);
+  EXPECT_EQ(r.findings[0].fault, ChannelFault::kQuantised);
+  EXPECT_EQ(r.findings[0].values, (std::vector<double>{0, 512, 1023}));
+  EXPECT_EQ(Describe(r.findings[0], r.config),
+            "the pressure channel of finger index (column press_index) is quantised (only the "
+            "values 0, 512, 1023): its thresholds are kept (contact_min 0.5, strong_min 5)");
+  EXPECT_EQ(r.findings[1].channel, CalibratedChannel::kBending);
+  EXPECT_EQ(r.findings[1].finger, 3u);
+  EXPECT_EQ(r.findings[1].fault, ChannelFault::kQuantised);
+  EXPECT_EQ(r.findings[1].values, (std::vector<double>{10, 45, 80}));
+  const Thresholds& t = r.config.thresholds;
+  EXPECT_EQ(t.pressure.contact_min[1], 0.5);
+  EXPECT_EQ(t.pressure.strong_min[1], 5);
+  EXPECT_EQ(t.bending.open_max[3], 30);
+  EXPECT_EQ(t.bending.closed_min[3], 60);
+  // Middle: rest P99 0.05 N -> contact max(0.1, 0.1) = 0.1 N.
+  EXPECT_NEAR(t.pressure.contact_min[2], 0.1, 1e-12);
+}
+
+TEST(Calibrate, StrongContactFromGrasps) {
+  PrimitiveConfig config;
+  config.streams.step_s = 0.1;
+  // Thumb: no rest noise (contact = floor 0.1 N), a grasp over frames 20-39
+  // pressing 1, 2, ..., 20 N: 20 samples above contact, median 10.5 N.
+  // Index: the same grasp over frames 30-39 only (10 samples, fewer than
+  // min_strong_samples): today's rule, the configured 5 N kept.
+  // Little: rest noise up to 3 N (contact 6 N), then 6.05 .. 7.0 N: median
+  // 6.525 N is below 2 x contact, so strong = 12 N.
+  const Demonstration d = LiveRecording([](int t, auto row) {
+    if (t < 20) {
+      row(5) = 0;
+      return;
+    }
+    row(5) = t - 19;
+    if (t >= 30) row(6) = t - 29;
+    row(9) = 6 + 0.05 * (t - 19);
+  });
+  const Demonstration* recs[] = {&d};
+  const CalibrationResult r = CalibrateChannels(recs, config);
+  EXPECT_TRUE(r.findings.empty());
+  const Thresholds& t = r.config.thresholds;
+  EXPECT_EQ(t.pressure.contact_min[0], 0.1);
+  EXPECT_DOUBLE_EQ(t.pressure.strong_min[0], 10.5);
+  EXPECT_EQ(t.pressure.strong_min[1], 5);
+  EXPECT_NEAR(t.pressure.contact_min[4], 6, 1e-12);
+  EXPECT_NEAR(t.pressure.strong_min[4], 12, 1e-12);
+  // The statistic and the minimum count are options.
+  const CalibrationResult q =
+      CalibrateChannels(recs, config, {.strong_percentile = 100, .min_strong_samples = 10});
+  EXPECT_DOUBLE_EQ(q.config.thresholds.pressure.strong_min[0], 20);
+  EXPECT_DOUBLE_EQ(q.config.thresholds.pressure.strong_min[1], 10);
+  APPRENTICE_EXPECT_THROW_WITH(CalibrateChannels(recs, config, {.min_strong_samples = 0}),
+                               InvalidArgument, "min_strong_samples: expected a count >= 1");
 }
 
 }  // namespace

@@ -33,6 +33,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "apprentice/core/demonstration.h"
 #include "apprentice/core/reporter.h"
@@ -86,11 +87,59 @@ struct CalibrationOptions {
   double min_motion_m = 0.002;       ///< Floor of motion.threshold, m per step.
   double min_rotation_rad = 0.0175;  ///< Floor of rotation.threshold (1 deg).
   double min_gesture_deg = 2.0;      ///< Floor of gesture.threshold.
-  Reporter* reporter = nullptr;      ///< Progress "calibrating", one unit per recording.
+  /// Strong contact from data: strong_min = this percentile (the median by
+  /// default) of the pressure samples above the calibrated contact_min over
+  /// the whole recordings, never below 2 x contact_min ...
+  double strong_percentile = 50.0;
+  /// ... when at least this many such samples exist (fewer say too little
+  /// about grips: the rest rule of Calibrate applies).
+  int64_t min_strong_samples = 20;
+  Reporter* reporter = nullptr;  ///< Progress "calibrating", one unit per recording.
 };
 
 /// @throws InvalidArgument for out-of-range options.
 void Validate(const CalibrationOptions& options);
+
+/// Which channel of a finger a finding is about.
+enum class CalibratedChannel { kBending, kPressure };
+/// Why a channel was not calibrated.
+enum class ChannelFault {
+  /// Never changes over all recordings: max - min <= kDeadTolerance x
+  /// max(1, max |value|) (a relative tolerance, so that a sensor stuck at
+  /// 999 raw counts is as dead as one stuck at 0).
+  kDead,
+  /// Not dead but takes at most kQuantisedMaxLevels distinct values over all
+  /// recordings. A bending channel that sweeps the hand's range through so
+  /// few levels reports steps, not flexion, and its percentiles would fall
+  /// on those levels; so does a pressure channel whose few levels span more
+  /// than min_contact_n (e.g. {0, 512, 1023}). A pressure channel whose few
+  /// levels stay within min_contact_n is a live sensor's rest noise at its
+  /// resolution (the protocol touches nothing) and is calibrated.
+  kQuantised,
+};
+inline constexpr double kDeadTolerance = 1e-9;
+inline constexpr size_t kQuantisedMaxLevels = 4;
+
+/// A bending or pressure channel that Calibrate detected and did not
+/// calibrate: its thresholds keep their configured values.
+struct ChannelFinding {
+  CalibratedChannel channel = CalibratedChannel::kBending;
+  size_t finger = 0;  ///< Index into FingerNames().
+  ChannelFault fault = ChannelFault::kDead;
+  /// The distinct values seen, ascending (one for a dead channel).
+  std::vector<double> values;
+};
+
+/// One line describing a finding, e.g. "the pressure channel of finger
+/// index (column press_index) is dead (always 999): its thresholds are kept
+/// (contact_min 0.5, strong_min 5)".
+std::string Describe(const ChannelFinding& finding, const PrimitiveConfig& config);
+
+/// What CalibrateChannels returns.
+struct CalibrationResult {
+  PrimitiveConfig config;                ///< The calibrated configuration.
+  std::vector<ChannelFinding> findings;  ///< By finger, bending before pressure.
+};
 
 /// Calibrates `config.thresholds` from recordings (sampled with
 /// config.streams), deterministically (percentiles by linear interpolation
@@ -98,9 +147,15 @@ void Validate(const CalibrationOptions& options);
 /// - bending: lo, hi = range percentiles of the flexion; open_max = lo +
 ///   open_fraction*(hi - lo), closed_min = lo + closed_fraction*(hi - lo);
 /// - pressure: contact_min = max(min_contact_n, margin * noise percentile of
-///   the rest pressure); strong_min keeps its value unless that is not above
-///   contact_min, then 2*contact_min (a rest recording says nothing about
-///   strong grips).
+///   the rest pressure); strong_min = max(2*contact_min, strong_percentile
+///   of the pressure samples above contact_min over the whole recordings)
+///   when there are at least min_strong_samples of them (the recordings
+///   include grips); otherwise strong_min keeps its value unless that is not
+///   above contact_min, then 2*contact_min (a rest recording says nothing
+///   about strong grips).
+/// A dead or quantised bending or pressure channel (ChannelFault) is not
+/// calibrated: it keeps its configured thresholds and is reported in
+/// `findings`.
 /// From the rest phase's steps (the hand held still):
 /// - motion: phi_m = max(min_motion_m, margin * max_n q_n / c_n) over the n-step
 ///   differences n = 1, 2, 3 (c = 1, level2_factor, level3_factor), q_n the
@@ -112,8 +167,13 @@ void Validate(const CalibrationOptions& options);
 ///   |mean 3-step flexion change|).
 /// Orientation and the motion factors are geometric and stay as given.
 /// @throws InvalidArgument for no recordings, a recording whose rest phase
-///   has fewer than 4 steps, or a finger with no bending range (hi <= lo);
-///   and as SampleHand.
+///   has fewer than 4 steps, every bending and pressure channel dead, or a
+///   live finger with no bending range (hi <= lo); and as SampleHand.
+CalibrationResult CalibrateChannels(std::span<const Demonstration* const> recordings,
+                                    const PrimitiveConfig& config,
+                                    const CalibrationOptions& options = {});
+
+/// CalibrateChannels(...).config (the findings dropped).
 PrimitiveConfig Calibrate(std::span<const Demonstration* const> recordings,
                           const PrimitiveConfig& config, const CalibrationOptions& options = {});
 
