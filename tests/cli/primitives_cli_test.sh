@@ -155,12 +155,35 @@ expect_exit 0 "extract with calibrated thresholds" -- "$A" primitives extract "$
 expect_exit 2 "calibrate unknown demo" -- "$A" primitives calibrate "$D" --demos nope -o "$WORK/c2.json"
 contains "$WORK/err" "--demos nope: no such demonstration, expected one of: d1, d2, cal" "unknown demo"
 expect_exit 2 "calibrate on a hand that does not bend" -- "$A" primitives calibrate "$D" --demos d2 -o "$WORK/c3.json"
-contains "$WORK/err" "does not bend" "no bending range"
+contains "$WORK/err" "every channel is dead (no finger bends and no pressure changes over 1 recording)" "no bending range"
 expect_exit 2 "calibrate without -o" -- "$A" primitives calibrate "$D"
 expect_exit 2 "calibrate bad margin" -- "$A" primitives calibrate "$D" --demos cal --margin 0.5 -o "$WORK/c4.json"
 contains "$WORK/err" "calibration margin: expected a finite number >= 1, found 0.5" "bad margin"
 expect_exit 3 "calibrate on bad data" -- "$A" primitives calibrate "$P/bad_quat" -o "$WORK/c5.json"
 contains "$WORK/err" "d2.glove.csv:9:12" "calibrate bad data location"
 [[ "$(snapshot "$D")" == "$before" ]] && ok || fail "calibrate modified its input"
+
+# A dead sensor (the index fingertip stuck at 999) is reported, not calibrated.
+DD="$WORK/dead"
+cp -r "$P/good" "$DD"
+/usr/bin/python3 - "$DD/cal.glove.csv" <<'EOF' && ok || fail "make a dead sensor"
+import csv, sys
+rows = list(csv.reader(open(sys.argv[1])))
+k = rows[0].index("press_index")
+for r in rows[1:]:
+    r[k] = "999"
+csv.writer(open(sys.argv[1], "w", newline=""), lineterminator="\n").writerows(rows)
+EOF
+expect_exit 0 "calibrate with a dead sensor" -- "$A" primitives calibrate "$DD" --demos cal -o "$WORK/dead.json" --thresholds "$P/step0.json"
+contains "$WORK/err" "warning: the pressure channel of finger index (column press_index) is dead (always 999): its thresholds are kept (contact_min 0.5, strong_min 5)" "dead sensor warning"
+contains "$WORK/out" "calibrated from 1 recording, 1 dead or quantised channel kept (see the warnings)" "dead sensor summary"
+/usr/bin/python3 - "$WORK/dead.json" "$T" <<'EOF' && ok || fail "dead sensor thresholds"
+import json, sys
+dead, live = (json.load(open(f))["thresholds"] for f in sys.argv[1:])
+assert dead["pressure"]["contact_min"][1] == 0.5 and dead["pressure"]["strong_min"][1] == 5, dead
+for k in (0, 2, 3, 4):
+    assert dead["pressure"]["contact_min"][k] == live["pressure"]["contact_min"][k], (k, dead)
+assert dead["bending"] == live["bending"], dead
+EOF
 
 finish
