@@ -220,7 +220,9 @@ ClassifierHmm ClassifierHmm::Fit(std::span<const LabelTrack> truth,
     std::vector<int32_t> classes(static_cast<size_t>(num_actions));
     for (int32_t k = 0; k < num_actions; ++k) classes[static_cast<size_t>(k)] = k;
     state->priors = priors;
-    state->scaled_emission.emplace(std::move(classes), priors);
+    // The floor lives in the emission (its log max(q, floor)); the weight is
+    // applied in Decode to both kinds alike.
+    state->scaled_emission.emplace(std::move(classes), priors, 1.0, options.probability_floor);
   }
   return ClassifierHmm(std::move(state));
 }
@@ -236,12 +238,7 @@ LabelTrack ClassifierHmm::Decode(const FrameClassifierOutput& output) const {
   // T x K log-likelihoods per action, then one column per flat state.
   models::LogLikelihoodMatrix per_action;
   if (scaled) {
-    FrameMatrix q = output.probabilities;
-    const double floor = s.options.probability_floor;
-    // std::max keeps NaN (a missing frame) as NaN: (NaN < floor) is false.
-    for (Eigen::Index t = 0; t < q.rows(); ++t) {
-      for (Eigen::Index c = 0; c < q.cols(); ++c) q(t, c) = q(t, c) < floor ? floor : q(t, c);
-    }
+    const FrameMatrix& q = output.probabilities;
     s.scaled_emission->LogLikelihood(ConstFramesView(q.data(), q.rows(), q.cols()), per_action);
   } else {
     s.confusion_emission->LogLikelihood(output.decisions, per_action);
