@@ -66,6 +66,13 @@ void CheckWorkbench(const pbd::Workbench& bench) {
     throw InvalidArgument("demonstrator: expected a workbench with location areas, found none");
   }
   for (const auto& a : bench.areas) {
+    // The scripts place objects at random points of a disc (PointInDisc).
+    if (a.shape != pbd::AreaShape::kDisc) {
+      throw InvalidArgument(fmt::format(
+          "demonstrator: area {}: expected a disc (the demonstrator places objects in discs), "
+          "found a rectangle or polygon",
+          QuoteFound(a.name)));
+    }
     if (!a.centre.allFinite() || !(a.radius_m > 0) || !std::isfinite(a.radius_m)) {
       throw InvalidArgument(fmt::format(
           "demonstrator: area {}: expected a finite centre and a radius > 0, found radius {}",

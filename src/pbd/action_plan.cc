@@ -45,7 +45,8 @@ ActionStep FromSegmented(const ObjectSpec& object, const OperationSpec& planned,
   step.end_s = s.end_s;
   step.score = s.score;
   step.detected = OperationAt(object, s.operation, "segmented operation").code;
-  step.actuation_point = ActuationPointAt(recording, s.start_s, planned, object.length_m);
+  step.actuation_point =
+      ActuationPointAt(recording, s.start_s, planned, ActuationLength(object, recording));
   return step;
 }
 

@@ -170,6 +170,8 @@ PrimitiveRecording ReadRecordingWith(const std::string& dir, std::span<const std
   recording.subject = std::move(info.subject);
   recording.start_s = info.start_s;
   recording.end_s = info.end_s;
+  if (auto v = info.metadata.find("variant"); v != info.metadata.end())
+    recording.variant = v->second;
   recording.hand_times = std::move(hand.times);
   recording.hand_positions = std::move(hand.positions);
   return recording;

@@ -378,6 +378,14 @@ std::string DwellArea(const PrimitiveRecording& r, size_t first, size_t last,
 
 }  // namespace
 
+double ActuationLength(const ObjectSpec& object, const PrimitiveRecording& recording) {
+  try {
+    return object.LengthFor(recording.variant);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(fmt::format("recording {}: {}", QuoteFound(recording.id), e.what()));
+  }
+}
+
 std::optional<Eigen::Vector3d> ActuationPointAt(const PrimitiveRecording& recording, double time_s,
                                                 const OperationSpec& operation, double length_m) {
   CheckHand(recording);
@@ -389,6 +397,7 @@ void AssignLocations(Segmentation& segmentation, const PrimitiveRecording& recor
                      const ObjectModel& model, const ObjectSpec& object, const Workbench& workbench,
                      SegmentOptions::LocationRule rule) {
   CheckHand(recording);
+  const double length_m = ActuationLength(object, recording);
   for (SegmentedOperation& s : segmentation.operations) {
     if (s.operation < 0 || s.operation >= model.num_operations()) {
       throw InvalidArgument(fmt::format(
@@ -405,12 +414,12 @@ void AssignLocations(Segmentation& segmentation, const PrimitiveRecording& recor
     const auto last =
         static_cast<size_t>(std::lower_bound(times.begin(), times.end(), s.end_s) - times.begin());
     if (rule == SegmentOptions::LocationRule::kDwell && first < last) {
-      s.location = DwellArea(recording, first, last, op, object.length_m, workbench);
+      s.location = DwellArea(recording, first, last, op, length_m, workbench);
       continue;
     }
     // Lines 35-36: the coordinates at t[i].
     const Eigen::Vector3d point =
-        Actuation(recording.hand_positions[StepAt(recording, s.start_s)], op, object.length_m);
+        Actuation(recording.hand_positions[StepAt(recording, s.start_s)], op, length_m);
     s.location = workbench.Locate(point).value_or("");
   }
 }

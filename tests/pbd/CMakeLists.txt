@@ -11,5 +11,5 @@ apprentice_add_test(pbd_io_test
     information_system_writer_test.cc
   DEPENDS apprentice::pbd)
 apprentice_add_test(pbd_system_test
-  SOURCES system_test.cc system_folds_test.cc
+  SOURCES system_test.cc system_folds_test.cc system_locations_test.cc
   DEPENDS apprentice::pbd apprentice::demonstrator apprentice::report)

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <string>
 #include <vector>
@@ -234,7 +236,7 @@ TEST(CatalogueJson, MalformedObjectsAreLocated) {
             "reads (up to 1); upgrade apprentice");
   EXPECT_EQ(ObjectError([](J& j) { j["colour"] = "green"; }),
             "o.json:/colour: unknown member \"colour\", expected one of \"format\", \"version\", "
-            "\"name\", \"length_m\", \"operations\", \"processes\"");
+            "\"name\", \"length_m\", \"variants\", \"operations\", \"processes\"");
   EXPECT_EQ(ObjectError([](J& j) { j.erase("processes"); }),
             "o.json:/: missing member \"processes\"");
   EXPECT_EQ(ObjectError([](J& j) { j["name"] = "a/b"; }),
@@ -290,9 +292,350 @@ TEST(CatalogueJson, MalformedWorkbenchesAreLocated) {
             "w.json:/areas/0/centre: expected an array of 2 elements, found 3");
   EXPECT_EQ(error([](J& j) { j["areas"][0]["height"] = 1; }),
             "w.json:/areas/0/height: unknown member \"height\", expected one of \"name\", "
-            "\"centre\", \"radius_m\"");
+            "\"shape\", \"centre\", \"radius_m\"");
   EXPECT_EQ(error([](J& j) { j["areas"][2] = "L3"; }),
             "w.json:/areas/2: expected an area object {\"name\", \"centre\", \"radius_m\"}");
+}
+
+// ---------------------------------------------------------------------------
+// Area shapes and object variants (issue 21 item 8)
+
+LocationArea Rectangle(std::string name, Eigen::Vector2d centre, Eigen::Vector2d size,
+                       double angle_deg = 0) {
+  LocationArea a{.name = std::move(name), .centre = centre, .shape = AreaShape::kRectangle};
+  a.size_m = size;
+  a.angle_deg = angle_deg;
+  return a;
+}
+
+LocationArea Polygon(std::string name, std::vector<Eigen::Vector2d> vertices) {
+  LocationArea a{.name = std::move(name), .shape = AreaShape::kPolygon};
+  a.vertices = std::move(vertices);
+  return a;
+}
+
+// An L: 0.4 x 0.1 along x, with a 0.1 x 0.2 arm up the left; the notch is
+// [0.1, 0.4] x [0.1, 0.3].
+std::vector<Eigen::Vector2d> LShape() {
+  return {{0, 0}, {0.4, 0}, {0.4, 0.1}, {0.1, 0.1}, {0.1, 0.3}, {0, 0.3}};
+}
+
+TEST(AreaShapes, RectangleInsideEdgeOutside) {
+  const LocationArea r = Rectangle("R", {0.5, 0.3}, {0.2, 0.1});
+  EXPECT_TRUE(r.Contains({0.55, 0.32}));
+  EXPECT_TRUE(r.Contains({0.6, 0.3}));    // on the edge: closed
+  EXPECT_TRUE(r.Contains({0.6, 0.35}));   // the corner
+  EXPECT_FALSE(r.Contains({0.61, 0.3}));  // 1 cm beyond the edge
+  EXPECT_FALSE(r.Contains({0.5, 0.36}));
+  EXPECT_NEAR(r.Distance({0.7, 0.3}), 0.1, 1e-12);
+  EXPECT_NEAR(r.Distance({0.9, 0.75}), 0.5, 1e-12);  // 0.3 and 0.4 beyond the corner
+  EXPECT_EQ(r.Distance({0.5, 0.3}), 0);
+  EXPECT_DOUBLE_EQ(r.Surface(), 0.02);
+  EXPECT_EQ(r.Centroid(), Eigen::Vector2d(0.5, 0.3));
+  // Rotated by 90 degrees the long side runs along y.
+  const LocationArea turned = Rectangle("T", {0.5, 0.3}, {0.2, 0.1}, 90);
+  EXPECT_TRUE(turned.Contains({0.5, 0.39}));
+  EXPECT_FALSE(turned.Contains({0.56, 0.3}));
+  // A square turned 45 degrees: its corner lies sqrt(2) x 0.1 along x.
+  const LocationArea diamond = Rectangle("D", {0, 0}, {0.2, 0.2}, 45);
+  EXPECT_TRUE(diamond.Contains({0.14, 0}));
+  EXPECT_FALSE(diamond.Contains({0.15, 0}));
+  EXPECT_FALSE(diamond.Contains({0.09, 0.09}));  // outside the diamond's edge x + y = 0.1414
+  EXPECT_NEAR(diamond.Distance({0.2, 0}), 0.2 - 0.1 * std::sqrt(2.0), 1e-12);
+}
+
+TEST(AreaShapes, PolygonInsideEdgeOutsideEitherOrientation) {
+  std::vector<Eigen::Vector2d> v = LShape();
+  for (int orientation = 0; orientation < 2; ++orientation) {
+    SCOPED_TRACE(orientation == 0 ? "counterclockwise" : "clockwise");
+    const LocationArea p = Polygon("P", v);
+    EXPECT_TRUE(p.Contains({0.05, 0.2}));  // in the arm
+    EXPECT_TRUE(p.Contains({0.3, 0.05}));  // in the base
+    EXPECT_FALSE(p.Contains({0.3, 0.2}));  // in the notch (concave)
+    EXPECT_TRUE(p.Contains({0.2, 0.1}));   // on the notch's edge
+    EXPECT_TRUE(p.Contains({0.4, 0}));     // on a corner
+    EXPECT_TRUE(p.Contains({0.05, 0.3}));  // on the top edge
+    EXPECT_FALSE(p.Contains({0.05, 0.31}));
+    EXPECT_FALSE(p.Contains({-0.01, 0.1}));
+    EXPECT_NEAR(p.Distance({0.3, 0.2}), 0.1, 1e-12);   // to the notch's floor
+    EXPECT_NEAR(p.Distance({0.7, -0.4}), 0.5, 1e-12);  // to the corner (0.4, 0)
+    EXPECT_EQ(p.Distance({0.05, 0.05}), 0);
+    EXPECT_NEAR(p.Surface(), 0.06, 1e-15);
+    EXPECT_NEAR((p.Centroid() - Eigen::Vector2d(0.15, 0.1)).norm(), 0, 1e-12);
+    std::reverse(v.begin(), v.end());
+  }
+}
+
+TEST(Workbench, LocateShapesOverlapsAndTies) {
+  Workbench w;
+  // A table area covering the bench and a tray on it: the smaller wins.
+  w.areas = {Rectangle("table", {0.6, 0.3}, {1.2, 0.6}),
+             {.name = "tray", .centre = {0.3, 0.3}, .radius_m = 0.1},
+             Polygon("corner", LShape())};
+  EXPECT_EQ(w.Locate({0.3, 0.3, 0}), "tray");
+  EXPECT_EQ(w.Locate({0.3, 0.39, 0}), "tray");  // the tray's surface 0.0314 < table's 0.72
+  EXPECT_EQ(w.Locate({0.8, 0.3, 0}), "table");
+  EXPECT_EQ(w.Locate({0.05, 0.2, 0}), "corner");  // 0.06 m^2 < 0.72 m^2
+  EXPECT_EQ(w.Locate({0.3, 0.22, 0}), "tray");     // in the L's notch, in the tray
+  EXPECT_EQ(w.Locate({1.3, 0.3, 0}), std::nullopt);
+  // One square written as a rectangle and as a polygon: equal surfaces (up
+  // to rounding) and centroids, so the first listed wins either way round.
+  const LocationArea square = Rectangle("R", {0.5, 0.5}, {0.2, 0.2});
+  const LocationArea same = Polygon("Q", {{0.4, 0.4}, {0.6, 0.4}, {0.6, 0.6}, {0.4, 0.6}});
+  Workbench twins;
+  twins.areas = {square, same};
+  EXPECT_EQ(twins.Locate({0.45, 0.55, 0}), "R");
+  twins.areas = {same, square};
+  EXPECT_EQ(twins.Locate({0.45, 0.55, 0}), "Q");
+  // Equal surfaces, different centroids: the nearest centroid (the disc-only rule).
+  Workbench pair;
+  pair.areas = {Rectangle("A", {0, 0}, {0.2, 0.2}), Rectangle("B", {0.15, 0}, {0.2, 0.2})};
+  EXPECT_EQ(pair.Locate({0.07, 0, 0}), "A");
+  EXPECT_EQ(pair.Locate({0.08, 0, 0}), "B");
+}
+
+TEST(Workbench, SnapTakesTheNearestAreaWithinTheDistance) {
+  Workbench w;
+  w.areas = {{.name = "L1", .centre = {0, 0}, .radius_m = 0.1},
+             Rectangle("L2", {0.5, 0}, {0.2, 0.2})};
+  EXPECT_EQ(w.Locate({0.13, 0, 0}), std::nullopt);  // no snapping by default
+  w.snap_m = 0.05;
+  EXPECT_EQ(w.Locate({0.13, 0, 0}), "L1");          // 0.03 from L1
+  EXPECT_EQ(w.Locate({0.36, 0, 0}), "L2");          // 0.04 from L2's edge at x = 0.4
+  EXPECT_EQ(w.Locate({0.25, 0, 0}), std::nullopt);  // 0.15 from both
+  EXPECT_EQ(w.Locate({0.5, 0.14, 0}), "L2");
+  EXPECT_EQ(w.Locate({0.5, 0.16, 0}), std::nullopt);
+  EXPECT_EQ(w.Locate({0.05, 0, 0}), "L1");  // inside wins without snapping
+  // Equally near (0.375 from both, exact in binary): the smaller surface,
+  // though listed second.
+  Workbench two;
+  two.snap_m = 0.5;
+  two.areas = {{.name = "Big", .centre = {1.5, 0}, .radius_m = 0.5},
+               {.name = "Small", .centre = {0, 0}, .radius_m = 0.25}};
+  EXPECT_EQ(two.Locate({0.625, 0, 0}), "Small");
+}
+
+TEST(Catalogue, LengthForTheRecordingsVariant) {
+  ObjectSpec o = Bottle();
+  EXPECT_EQ(o.LengthFor(""), 0.25);
+  EXPECT_EQ(InvalidArgumentMessage([&] { (void)o.LengthFor("big"); }),
+            "object \"bottle\" has no variants, found variant \"big\" (recording.json metadata "
+            "\"variant\"); expected none, or list the variants in object.json");
+  o.variants = {{"big", 0.3}, {"small", 0.2}};
+  EXPECT_EQ(o.LengthFor("big"), 0.3);
+  EXPECT_EQ(o.LengthFor("small"), 0.2);
+  EXPECT_EQ(o.LengthFor(""), 0.25);  // no variant named: the default length
+  EXPECT_EQ(InvalidArgumentMessage([&] { (void)o.LengthFor("huge"); }),
+            "object \"bottle\" has no variant \"huge\" (recording.json metadata \"variant\"), "
+            "expected one of \"big\", \"small\"");
+}
+
+TEST(Catalogue, ValidateRefusesBadShapesAndVariants) {
+  auto bench_error = [](auto edit) {
+    Workbench w = Bench();
+    edit(w);
+    return InvalidArgumentMessage([&] { Validate(Catalogue{.workbench = w, .objects = {}}); });
+  };
+  EXPECT_EQ(
+      bench_error([](Workbench& w) {
+        w.areas[0] = Rectangle("R", {0, 0}, {0.1, 0});
+      }),
+      "workbench: area \"R\": expected a finite size_m > 0 in both directions, found [0.1, 0]");
+  EXPECT_EQ(bench_error([](Workbench& w) {
+              w.areas[0] = Rectangle("R", {0, 0}, {0.1, 0.1}, NAN);
+            }),
+            "workbench: area \"R\": expected a finite angle_deg");
+  EXPECT_EQ(bench_error([](Workbench& w) {
+              w.areas[0] = Polygon("P", {{0, 0}, {1, 1}, {1, 0}, {0, 1}});
+            }),
+            "workbench: area \"P\": edges 1-2 and 3-4 cross or touch, expected a simple polygon "
+            "(edges meet only at shared corners)");
+  EXPECT_EQ(bench_error([](Workbench& w) { w.snap_m = -1; }),
+            "workbench: expected a finite snap_m >= 0, found -1");
+  ObjectSpec o = Bottle();
+  o.variants = {{"big", 0.3}, {"big", 0.2}};
+  EXPECT_EQ(InvalidArgumentMessage([&] { (void)ToJson(o); }),
+            "object \"bottle\": variant \"big\" appears twice, expected unique variant names");
+  o.variants = {{"big", 0}};
+  EXPECT_EQ(InvalidArgumentMessage([&] { (void)ToJson(o); }),
+            "object \"bottle\": variant \"big\": expected a finite length_m > 0, found 0");
+  o.variants = {{"b ig", 0.3}};
+  EXPECT_EQ(InvalidArgumentMessage([&] { (void)ToJson(o); }),
+            "object \"bottle\": expected a variant name of letters, digits and '_', found "
+            "\"b ig\"");
+}
+
+TEST(CatalogueJson, DiscsAndObjectsWithoutVariantsAreWrittenAsBefore) {
+  // The disc-only form, byte for byte: no "shape", no "snap_m", no "variants".
+  Workbench w;
+  w.areas = {{"L1", Eigen::Vector2d(0.2, 0.3), 0.12}};
+  EXPECT_EQ(
+      Dump(ToJson(w)),
+      "{\n  \"format\": \"apprentice-pbd-workbench\",\n  \"version\": 1,\n  \"length_m\": "
+      "1.2,\n  \"depth_m\": 0.6,\n  \"areas\": [\n    {\n      \"name\": \"L1\",\n      "
+      "\"centre\": [\n        0.2,\n        0.3\n      ],\n      \"radius_m\": 0.12\n    }\n  "
+      "]\n}\n");
+  const std::string object = Dump(ToJson(Bottle()));
+  EXPECT_EQ(object.find("variants"), std::string::npos);
+  // An explicit "shape": "disc" reads as the plain disc.
+  const Workbench explicit_disc = WorkbenchFromJson(
+      R"({"format": "apprentice-pbd-workbench", "version": 1, "length_m": 1.2, "depth_m": 0.6,
+          "areas": [{"name": "L1", "shape": "disc", "centre": [0.2, 0.3], "radius_m": 0.12}]})",
+      "w.json");
+  EXPECT_EQ(Dump(ToJson(explicit_disc)), Dump(ToJson(w)));
+}
+
+TEST(CatalogueJson, ShapesSnapAndVariantsRoundTrip) {
+  Workbench w = Bench();
+  w.snap_m = 0.03;
+  w.areas.push_back(Rectangle("R", {0.6, 0.45}, {0.3, 0.1}, 12.5));
+  w.areas.push_back(Polygon("P", LShape()));
+  const std::string text = Dump(ToJson(w));
+  const Workbench back = WorkbenchFromJson(text, "workbench.json");
+  EXPECT_EQ(back.snap_m, 0.03);
+  ASSERT_EQ(back.areas.size(), 5u);
+  EXPECT_EQ(back.areas[3].shape, AreaShape::kRectangle);
+  EXPECT_EQ(back.areas[3].centre, w.areas[3].centre);
+  EXPECT_EQ(back.areas[3].size_m, w.areas[3].size_m);
+  EXPECT_EQ(back.areas[3].angle_deg, 12.5);
+  EXPECT_EQ(back.areas[4].shape, AreaShape::kPolygon);
+  EXPECT_EQ(back.areas[4].vertices, w.areas[4].vertices);
+  EXPECT_EQ(Dump(ToJson(back)), text);
+  // angle_deg may be left out (0).
+  nlohmann::ordered_json j = ToJson(w);
+  j["areas"][3].erase("angle_deg");
+  EXPECT_EQ(WorkbenchFromJson(j.dump(), "w.json").areas[3].angle_deg, 0);
+
+  ObjectSpec o = Bottle();
+  o.variants = {{"big", 0.3}, {"small", 0.2}};
+  const std::string object = Dump(ToJson(o));
+  const ObjectSpec read = ObjectFromJson(object, "object.json");
+  ExpectSameObject(o, read);
+  EXPECT_EQ(read.variants, o.variants);
+  EXPECT_EQ(Dump(ToJson(read)), object);
+  EXPECT_LT(object.find("\"length_m\": 0.25"), object.find("\"variants\""));
+}
+
+TEST(CatalogueJson, MalformedShapesAreLocated) {
+  using J = nlohmann::ordered_json;
+  auto error = [](auto edit) {
+    J j = ToJson(Bench());
+    edit(j);
+    return MessageOf<InputError>([&] { (void)WorkbenchFromJson(j.dump(), "w.json"); });
+  };
+  const J rect = {
+      {"name", "R"}, {"shape", "rectangle"}, {"centre", {0.5, 0.3}}, {"size_m", {0.2, 0.1}}};
+  auto polygon = [](J vertices) {
+    return J{{"name", "P"}, {"shape", "polygon"}, {"vertices", std::move(vertices)}};
+  };
+  EXPECT_EQ(error([](J& j) { j["areas"][0]["shape"] = "hexagon"; }),
+            "w.json:/areas/0/shape: expected a shape \"disc\", \"rectangle\" or \"polygon\", "
+            "found \"hexagon\"");
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = rect;
+              j["areas"][0]["radius_m"] = 0.1;
+            }),
+            "w.json:/areas/0/radius_m: unknown member \"radius_m\", expected one of \"name\", "
+            "\"shape\", \"centre\", \"size_m\", \"angle_deg\"");
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = rect;
+              j["areas"][0]["size_m"] = {0.2, 0};
+            }),
+            "w.json:/areas/0/size_m: expected side lengths > 0, found [0.2,0]");
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = rect;
+              j["areas"][0].erase("size_m");
+            }),
+            "w.json:/areas/0: missing member \"size_m\"");
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = polygon({{0, 0}, {1, 0}});
+            }),
+            "w.json:/areas/0/vertices: expected a polygon of 3 to 1024 vertices [x, y], found 2");
+  EXPECT_EQ(error([&](J& j) {
+              J many = J::array();
+              for (int k = 0; k < 1025; ++k)
+                many.push_back({std::cos(k * 0.006), std::sin(k * 0.006)});
+              j["areas"][0] = polygon(many);
+            }),
+            "w.json:/areas/0/vertices: expected a polygon of 3 to 1024 vertices [x, y], found "
+            "1025");
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = polygon({{0, 0}, {1, 1}, {1, 0}, {0, 1}});
+            }),
+            "w.json:/areas/0/vertices: edges 1-2 and 3-4 cross or touch, expected a simple "
+            "polygon (edges meet only at shared corners)");
+  // Two corners meeting at one point (a figure of eight through (1, 1)).
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = polygon({{0, 0}, {2, 0}, {1, 1}, {2, 2}, {0, 2}, {1, 1}});
+            }),
+            "w.json:/areas/0/vertices: edges 2-3 and 5-6 cross or touch, expected a simple "
+            "polygon (edges meet only at shared corners)");
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = polygon({{0, 0}, {0, 0}, {1, 0}, {0, 1}});
+            }),
+            "w.json:/areas/0/vertices: vertex 2 repeats vertex 1, expected distinct neighbouring "
+            "corners");
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = polygon({{0, 0}, {1, 0}, {2, 0}});
+            }),
+            "w.json:/areas/0/vertices: edges 2-3 and 3-1 overlap, expected a simple polygon "
+            "(edges meet only at shared corners)");
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = polygon({{0, 0}, {1, 0}, {0.5, 2e-7}});
+            }),
+            "w.json:/areas/0/vertices: expected a polygon of surface >= 1e-06 m^2, found 1e-07 "
+            "m^2");
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = polygon({{0, 0}, {1, 0}, {1}});
+            }),
+            "w.json:/areas/0/vertices/2: expected an array of 2 elements, found 1");
+  EXPECT_EQ(error([&](J& j) {
+              j["areas"][0] = polygon({{0, 0}, {1, 0}, {0, 1}});
+              j["areas"][0]["centre"] = {0, 0};
+            }),
+            "w.json:/areas/0/centre: unknown member \"centre\", expected one of \"name\", "
+            "\"shape\", \"vertices\"");
+  EXPECT_EQ(error([](J& j) { j["snap_m"] = -0.01; }),
+            "w.json:/snap_m: expected a distance snap_m >= 0, found -0.01");
+}
+
+TEST(CatalogueJson, MalformedVariantsAreLocated) {
+  using J = nlohmann::ordered_json;
+  const J two =
+      J::array({{{"name", "big"}, {"length_m", 0.3}}, {{"name", "small"}, {"length_m", 0.2}}});
+  EXPECT_EQ(ObjectError([](J& j) { j["variants"] = J::array(); }),
+            "o.json:/variants: expected at least one variant {\"name\", \"length_m\"} (or no "
+            "\"variants\")");
+  EXPECT_EQ(ObjectError([](J& j) { j["variants"] = {"big"}; }),
+            "o.json:/variants/0: expected a variant object {\"name\", \"length_m\"}");
+  EXPECT_EQ(ObjectError([&](J& j) {
+              j["variants"] = two;
+              j["variants"][1]["colour"] = "red";
+            }),
+            "o.json:/variants/1/colour: unknown member \"colour\", expected one of \"name\", "
+            "\"length_m\"");
+  EXPECT_EQ(ObjectError([&](J& j) {
+              j["variants"] = two;
+              j["variants"][1]["name"] = "big";
+            }),
+            "o.json:/variants/1/name: variant \"big\" appears twice, expected unique variant "
+            "names");
+  EXPECT_EQ(ObjectError([&](J& j) {
+              j["variants"] = two;
+              j["variants"][0]["name"] = "b-ig";
+            }),
+            "o.json:/variants/0/name: expected a variant name of letters, digits and '_', found "
+            "\"b-ig\"");
+  EXPECT_EQ(ObjectError([&](J& j) {
+              j["variants"] = two;
+              j["variants"][0]["length_m"] = 0;
+            }),
+            "o.json:/variants/0/length_m: expected a positive number, found 0");
+  EXPECT_EQ(ObjectError([&](J& j) {
+              j["variants"] = two;
+              j["variants"][0].erase("length_m");
+            }),
+            "o.json:/variants/0: missing member \"length_m\"");
 }
 
 // ---------------------------------------------------------------------------

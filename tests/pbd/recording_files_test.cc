@@ -282,6 +282,19 @@ TEST(RecordingFolder, ReadBackEqualsToRecording) {
   EXPECT_EQ(some.variable("hand_z").symbols, expected.variable("hand_z").symbols);
 }
 
+TEST(RecordingFolder, CarriesTheVariantOfItsMetadata) {
+  // recording.json's metadata "variant" names the object's size the
+  // actuation point uses (ObjectSpec::LengthFor); without it, "".
+  TempDir tmp;
+  const primitives::PrimitiveConfig config;
+  Demonstration d = Synthetic("demo-1", "s4");
+  WriteRecordingFolder(tmp / "plain", d, ProcessTruth(), config);
+  d.metadata["variant"] = "small";
+  WriteRecordingFolder(tmp / "small", d, ProcessTruth(), config);
+  EXPECT_EQ(ReadRecordingFolder(tmp / "plain", RecordingVariables(), config).variant, "");
+  EXPECT_EQ(ReadRecordingFolder(tmp / "small", RecordingVariables(), config).variant, "small");
+}
+
 TEST(RecordingFolder, ReadingReportsEveryBadFile) {
   TempDir tmp;
   const primitives::PrimitiveConfig config;

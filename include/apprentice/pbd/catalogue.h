@@ -30,6 +30,15 @@ struct OperationSpec {
   Eigen::Vector3d calibration = Eigen::Vector3d::Zero();
 };
 
+/// One size of an object (e.g. a big and a small bottle): the same
+/// operations, models and calibration vectors, another length.
+struct ObjectVariant {
+  std::string name;       ///< "big", "small": letters, digits and '_'.
+  double length_m = 0.2;  ///< Replaces ObjectSpec::length_m for this variant.
+
+  friend bool operator==(const ObjectVariant&, const ObjectVariant&) = default;
+};
+
 /// One object with its operations and processes (Table 2 plus every single
 /// operation as a process, as section 4 tests them).
 struct ObjectSpec {
@@ -38,6 +47,17 @@ struct ObjectSpec {
   std::vector<OperationSpec> operations;
   /// Each process is a sequence of operation codes ("G", "PW", "P").
   std::vector<std::vector<std::string>> processes;
+  /// Sizes of the object (empty: one size, length_m). A recording names its
+  /// variant in recording.json's metadata "variant"
+  /// (PrimitiveRecording::variant); one set of operation models is trained on
+  /// the demonstrations of every variant.
+  std::vector<ObjectVariant> variants;
+
+  /// The length the actuation point uses for a recording of `variant`
+  /// (section 3.3: wrist + calibration x length): the variant's length_m, or
+  /// the object's length_m when `variant` is "" (no variant named).
+  /// @throws InvalidArgument naming the object's variants if `variant` is unknown.
+  double LengthFor(std::string_view variant) const;
 
   /// @throws InvalidArgument naming the object's codes if `code` is unknown.
   const OperationSpec& operation(std::string_view code) const;
@@ -47,11 +67,36 @@ struct ObjectSpec {
   static std::string ProcessName(std::span<const std::string> codes);
 };
 
-/// A location area on the workbench: a disc in the bench plane.
+/// The outline of a location area in the bench plane.
+enum class AreaShape { kDisc, kRectangle, kPolygon };
+
+/// A location area on the workbench: a disc (Fig. 11a), a rectangle
+/// (optionally rotated) or a simple polygon in the bench plane. Points on the
+/// boundary belong to the area. docs/pbd.md "Locations" gives the rules.
 struct LocationArea {
-  std::string name;                                  ///< "L1" ... "L4".
-  Eigen::Vector2d centre = Eigen::Vector2d::Zero();  ///< (x, y), metres, bench frame.
-  double radius_m = 0.12;
+  std::string name;  ///< "L1" ... "L4".
+  Eigen::Vector2d centre =
+      Eigen::Vector2d::Zero();  ///< (x, y), metres, bench frame; disc, rectangle.
+  double radius_m = 0.12;       ///< Disc only.
+  AreaShape shape = AreaShape::kDisc;
+  /// Rectangle only: side lengths along its own x and y axes, metres.
+  Eigen::Vector2d size_m = Eigen::Vector2d::Zero();
+  /// Rectangle only: rotation of its x axis from the bench's x axis,
+  /// counterclockwise seen from above, degrees.
+  double angle_deg = 0;
+  /// Polygon only: the corners in order (either orientation), 3 to 1024, no
+  /// two edges crossing or touching except neighbours at their shared corner,
+  /// a surface of at least 1 mm^2.
+  std::vector<Eigen::Vector2d> vertices;
+
+  /// Whether (x, y) lies in the area or on its boundary.
+  bool Contains(const Eigen::Vector2d& point) const;
+  /// Distance from (x, y) to the area: 0 inside, else to the nearest boundary point.
+  double Distance(const Eigen::Vector2d& point) const;
+  /// Surface, square metres.
+  double Surface() const;
+  /// Centre of mass of the surface (the centre for a disc or a rectangle).
+  Eigen::Vector2d Centroid() const;
 };
 
 /// The workbench: its frame is the working platform's origin of section 3.3 online
@@ -61,9 +106,14 @@ struct Workbench {
   double length_m = 1.2;
   double depth_m = 0.6;
   std::vector<LocationArea> areas;
+  /// A point outside every area within this distance of one (LocationArea::Distance)
+  /// is located in the nearest; 0 (default) locates only points inside an area.
+  double snap_m = 0;
 
-  /// The area containing (x, y) of `point`, nearest centre first; nullopt
-  /// outside every area.
+  /// The area containing (x, y) of `point`. Several: the smallest surface
+  /// first (equal within a relative 1e-9), then the nearest centroid, then
+  /// the first listed. None: the nearest area within snap_m (by distance,
+  /// ties as above), else nullopt. docs/pbd.md "Locations" says why.
   std::optional<std::string> Locate(const Eigen::Vector3d& point) const;
   /// @throws InvalidArgument naming the areas if `name` is unknown.
   const LocationArea& area(std::string_view name) const;

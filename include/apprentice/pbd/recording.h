@@ -50,6 +50,9 @@ struct PrimitiveRecording {
   std::vector<Eigen::Vector3d> hand_positions;
   double start_s = 0;  ///< First step's time.
   double end_s = 0;    ///< Time of the end of the recording.
+  /// The object's variant (ObjectVariant::name) recorded, from recording.json's
+  /// metadata "variant"; "" when none is named (the object's default length).
+  std::string variant;
 
   /// @throws InvalidArgument naming the variables present if `name` is absent.
   const SymbolSequence& variable(const std::string& name) const;

@@ -119,6 +119,13 @@ PolynomialFit MakeSegmentFit(std::span<const double> times, const SegmentOptions
 Segmentation Segment(const Timelines& timelines, const PolynomialFit& fit, double end_s,
                      const SegmentOptions& options = {});
 
+/// The object length the actuation point of `recording` uses:
+/// object.LengthFor(recording.variant). Segmentation and action plans both
+/// take it from here, so one recording's variant means one length.
+/// @throws InvalidArgument naming the recording and the object's variants
+///   when the recording names a variant the object does not have.
+double ActuationLength(const ObjectSpec& object, const PrimitiveRecording& recording);
+
 /// The actuation point of `operation` with the hand at its position at
 /// `time_s` (section 3.3: wrist + calibration x object length): the hand position
 /// of the latest step at or before `time_s` (the first step when earlier).
