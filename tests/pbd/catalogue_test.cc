@@ -227,6 +227,14 @@ std::string ObjectError(Edit edit) {
   return MessageOf<InputError>([&] { (void)ObjectFromJson(j.dump(), "o.json"); });
 }
 
+// The error of WorkbenchFromJson on `Bench()`'s JSON after `edit`.
+template <class Edit>
+std::string WorkbenchError(Edit edit) {
+  nlohmann::ordered_json j = ToJson(Bench());
+  edit(j);
+  return MessageOf<InputError>([&] { (void)WorkbenchFromJson(j.dump(), "w.json"); });
+}
+
 TEST(CatalogueJson, MalformedObjectsAreLocated) {
   using J = nlohmann::ordered_json;
   EXPECT_EQ(ObjectError([](J& j) { j["format"] = "apprentice-dataset"; }),
@@ -275,11 +283,7 @@ TEST(CatalogueJson, MalformedObjectsAreLocated) {
 
 TEST(CatalogueJson, MalformedWorkbenchesAreLocated) {
   using J = nlohmann::ordered_json;
-  auto error = [](auto edit) {
-    J j = ToJson(Bench());
-    edit(j);
-    return MessageOf<InputError>([&] { (void)WorkbenchFromJson(j.dump(), "w.json"); });
-  };
+  auto error = [](auto edit) { return WorkbenchError(edit); };
   EXPECT_EQ(error([](J& j) { j["format"] = 3; }),
             "w.json:/format: expected \"apprentice-pbd-workbench\", found 3");
   EXPECT_EQ(error([](J& j) { j["areas"][1]["name"] = "L1"; }),
@@ -376,7 +380,7 @@ TEST(Workbench, LocateShapesOverlapsAndTies) {
   EXPECT_EQ(w.Locate({0.3, 0.39, 0}), "tray");  // the tray's surface 0.0314 < table's 0.72
   EXPECT_EQ(w.Locate({0.8, 0.3, 0}), "table");
   EXPECT_EQ(w.Locate({0.05, 0.2, 0}), "corner");  // 0.06 m^2 < 0.72 m^2
-  EXPECT_EQ(w.Locate({0.3, 0.22, 0}), "tray");     // in the L's notch, in the tray
+  EXPECT_EQ(w.Locate({0.3, 0.22, 0}), "tray");    // in the L's notch, in the tray
   EXPECT_EQ(w.Locate({1.3, 0.3, 0}), std::nullopt);
   // One square written as a rectangle and as a polygon: equal surfaces (up
   // to rounding) and centroids, so the first listed wins either way round.
@@ -518,15 +522,15 @@ TEST(CatalogueJson, ShapesSnapAndVariantsRoundTrip) {
 
 TEST(CatalogueJson, MalformedShapesAreLocated) {
   using J = nlohmann::ordered_json;
-  auto error = [](auto edit) {
-    J j = ToJson(Bench());
-    edit(j);
-    return MessageOf<InputError>([&] { (void)WorkbenchFromJson(j.dump(), "w.json"); });
-  };
+  auto error = [](auto edit) { return WorkbenchError(edit); };
   const J rect = {
       {"name", "R"}, {"shape", "rectangle"}, {"centre", {0.5, 0.3}}, {"size_m", {0.2, 0.1}}};
   auto polygon = [](J vertices) {
     return J{{"name", "P"}, {"shape", "polygon"}, {"vertices", std::move(vertices)}};
+  };
+  // The error for the first area replaced by a polygon of `vertices`.
+  auto polygon_error = [&](J vertices) {
+    return error([&](J& j) { j["areas"][0] = polygon(vertices); });
   };
   EXPECT_EQ(error([](J& j) { j["areas"][0]["shape"] = "hexagon"; }),
             "w.json:/areas/0/shape: expected a shape \"disc\", \"rectangle\" or \"polygon\", "
@@ -547,9 +551,7 @@ TEST(CatalogueJson, MalformedShapesAreLocated) {
               j["areas"][0].erase("size_m");
             }),
             "w.json:/areas/0: missing member \"size_m\"");
-  EXPECT_EQ(error([&](J& j) {
-              j["areas"][0] = polygon({{0, 0}, {1, 0}});
-            }),
+  EXPECT_EQ(polygon_error({{0, 0}, {1, 0}}),
             "w.json:/areas/0/vertices: expected a polygon of 3 to 1024 vertices [x, y], found 2");
   EXPECT_EQ(error([&](J& j) {
               J many = J::array();
@@ -559,35 +561,23 @@ TEST(CatalogueJson, MalformedShapesAreLocated) {
             }),
             "w.json:/areas/0/vertices: expected a polygon of 3 to 1024 vertices [x, y], found "
             "1025");
-  EXPECT_EQ(error([&](J& j) {
-              j["areas"][0] = polygon({{0, 0}, {1, 1}, {1, 0}, {0, 1}});
-            }),
+  EXPECT_EQ(polygon_error({{0, 0}, {1, 1}, {1, 0}, {0, 1}}),
             "w.json:/areas/0/vertices: edges 1-2 and 3-4 cross or touch, expected a simple "
             "polygon (edges meet only at shared corners)");
   // Two corners meeting at one point (a figure of eight through (1, 1)).
-  EXPECT_EQ(error([&](J& j) {
-              j["areas"][0] = polygon({{0, 0}, {2, 0}, {1, 1}, {2, 2}, {0, 2}, {1, 1}});
-            }),
+  EXPECT_EQ(polygon_error({{0, 0}, {2, 0}, {1, 1}, {2, 2}, {0, 2}, {1, 1}}),
             "w.json:/areas/0/vertices: edges 2-3 and 5-6 cross or touch, expected a simple "
             "polygon (edges meet only at shared corners)");
-  EXPECT_EQ(error([&](J& j) {
-              j["areas"][0] = polygon({{0, 0}, {0, 0}, {1, 0}, {0, 1}});
-            }),
+  EXPECT_EQ(polygon_error({{0, 0}, {0, 0}, {1, 0}, {0, 1}}),
             "w.json:/areas/0/vertices: vertex 2 repeats vertex 1, expected distinct neighbouring "
             "corners");
-  EXPECT_EQ(error([&](J& j) {
-              j["areas"][0] = polygon({{0, 0}, {1, 0}, {2, 0}});
-            }),
+  EXPECT_EQ(polygon_error({{0, 0}, {1, 0}, {2, 0}}),
             "w.json:/areas/0/vertices: edges 2-3 and 3-1 overlap, expected a simple polygon "
             "(edges meet only at shared corners)");
-  EXPECT_EQ(error([&](J& j) {
-              j["areas"][0] = polygon({{0, 0}, {1, 0}, {0.5, 2e-7}});
-            }),
+  EXPECT_EQ(polygon_error({{0, 0}, {1, 0}, {0.5, 2e-7}}),
             "w.json:/areas/0/vertices: expected a polygon of surface >= 1e-06 m^2, found 1e-07 "
             "m^2");
-  EXPECT_EQ(error([&](J& j) {
-              j["areas"][0] = polygon({{0, 0}, {1, 0}, {1}});
-            }),
+  EXPECT_EQ(polygon_error({{0, 0}, {1, 0}, {1}}),
             "w.json:/areas/0/vertices/2: expected an array of 2 elements, found 1");
   EXPECT_EQ(error([&](J& j) {
               j["areas"][0] = polygon({{0, 0}, {1, 0}, {0, 1}});
@@ -608,33 +598,29 @@ TEST(CatalogueJson, MalformedVariantsAreLocated) {
             "\"variants\")");
   EXPECT_EQ(ObjectError([](J& j) { j["variants"] = {"big"}; }),
             "o.json:/variants/0: expected a variant object {\"name\", \"length_m\"}");
-  EXPECT_EQ(ObjectError([&](J& j) {
-              j["variants"] = two;
-              j["variants"][1]["colour"] = "red";
-            }),
+  // The error with variant `i`'s member `key` set to `value` (null: erased).
+  auto variant_error = [&](size_t i, const char* key, J value) {
+    return ObjectError([&](J& j) {
+      j["variants"] = two;
+      if (value.is_null()) {
+        j["variants"][i].erase(key);
+      } else {
+        j["variants"][i][key] = value;
+      }
+    });
+  };
+  EXPECT_EQ(variant_error(1, "colour", "red"),
             "o.json:/variants/1/colour: unknown member \"colour\", expected one of \"name\", "
             "\"length_m\"");
-  EXPECT_EQ(ObjectError([&](J& j) {
-              j["variants"] = two;
-              j["variants"][1]["name"] = "big";
-            }),
+  EXPECT_EQ(variant_error(1, "name", "big"),
             "o.json:/variants/1/name: variant \"big\" appears twice, expected unique variant "
             "names");
-  EXPECT_EQ(ObjectError([&](J& j) {
-              j["variants"] = two;
-              j["variants"][0]["name"] = "b-ig";
-            }),
+  EXPECT_EQ(variant_error(0, "name", "b-ig"),
             "o.json:/variants/0/name: expected a variant name of letters, digits and '_', found "
             "\"b-ig\"");
-  EXPECT_EQ(ObjectError([&](J& j) {
-              j["variants"] = two;
-              j["variants"][0]["length_m"] = 0;
-            }),
+  EXPECT_EQ(variant_error(0, "length_m", 0),
             "o.json:/variants/0/length_m: expected a positive number, found 0");
-  EXPECT_EQ(ObjectError([&](J& j) {
-              j["variants"] = two;
-              j["variants"][0].erase("length_m");
-            }),
+  EXPECT_EQ(variant_error(0, "length_m", nullptr),
             "o.json:/variants/0: missing member \"length_m\"");
 }
 

@@ -21,36 +21,30 @@ namespace {
 using apprentice::testing::InvalidArgumentMessage;
 using apprentice::testing::TempDir;
 
-class SystemLocationsTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new TempDir();
-    root_ = *dir_ / "is";
-    demonstrator::GenerateOptions g;
-    g.subjects = 2;
-    g.demos_per_operation = 6;
-    g.processes_per_object = 16;
-    g.seed = 5;
-    g.objects = {"bottle_big", "bottle_small"};
-    demonstrator::GenerateInformationSystem(root_, demonstrator::DefaultConfig(),
-                                            DefaultCatalogue(), g);
-  }
-  static void TearDownTestSuite() {
-    delete dir_;
-    dir_ = nullptr;
-  }
-  static SystemOptions Options() {
-    SystemOptions o;
-    o.optimise_settings = false;  // equal weights: the locations, not the search, are tested
-    return o;
-  }
+// The generated set (bottle_big and bottle_small, seed 5), made once for
+// the whole program and removed at its exit.
+const std::string& Root() {
+  static const TempDir dir;
+  static const std::string root = [] {
+    const std::string r = dir / "is";
+    const demonstrator::GenerateOptions g{.subjects = 2,
+                                          .demos_per_operation = 6,
+                                          .processes_per_object = 16,
+                                          .seed = 5,
+                                          .objects = {"bottle_big", "bottle_small"}};
+    demonstrator::GenerateInformationSystem(r, demonstrator::DefaultConfig(), DefaultCatalogue(),
+                                            g);
+    return r;
+  }();
+  return root;
+}
 
-  static TempDir* dir_;
-  static std::string root_;
-};
-
-TempDir* SystemLocationsTest::dir_ = nullptr;
-std::string SystemLocationsTest::root_;
+// Equal weights: the locations, not the settings search, are tested.
+SystemOptions Options() {
+  SystemOptions o;
+  o.optimise_settings = false;
+  return o;
+}
 
 // bottle_big's operations (and calibration vectors) with both bottles'
 // lengths as variants; no variant named: the big bottle's length.
@@ -68,8 +62,8 @@ std::vector<std::string> Locations(const Segmentation& s) {
   return out;
 }
 
-TEST_F(SystemLocationsTest, VariantsLocateAndPlanWithTheirOwnLength) {
-  const InformationSystem system = OpenInformationSystem(root_);
+TEST(SystemLocations, VariantsLocateAndPlanWithTheirOwnLength) {
+  const InformationSystem system = OpenInformationSystem(Root());
   const SystemOptions options = Options();
   const ObjectSpec bottle = VariantBottle(system);
   ASSERT_NE(bottle.LengthFor("big"), bottle.LengthFor("small"));
@@ -173,8 +167,8 @@ Workbench Squares(const Workbench& discs, int form) {
   return w;
 }
 
-TEST_F(SystemLocationsTest, SquaresLocateTheDemonstratorsOperations) {
-  const InformationSystem system = OpenInformationSystem(root_);
+TEST(SystemLocations, SquaresLocateTheDemonstratorsOperations) {
+  const InformationSystem system = OpenInformationSystem(Root());
   const SystemOptions options = Options();
   const ObjectEntry& entry = system.object("bottle_big");
   const auto demonstrations = LoadDemonstrations(system, entry, {}, options);
@@ -240,15 +234,14 @@ TEST_F(SystemLocationsTest, SquaresLocateTheDemonstratorsOperations) {
   }
 }
 
-TEST_F(SystemLocationsTest, TheDemonstratorRefusesAreasOtherThanDiscs) {
+TEST(SystemLocations, TheDemonstratorRefusesAreasOtherThanDiscs) {
   TempDir other;
   Catalogue catalogue = DefaultCatalogue();
   catalogue.workbench = Squares(catalogue.workbench, 0);
-  demonstrator::GenerateOptions g;
-  g.subjects = 1;
-  g.demos_per_operation = 1;
-  g.processes_per_object = 1;
-  g.objects = {"bottle_big"};
+  const demonstrator::GenerateOptions g{.subjects = 1,
+                                        .demos_per_operation = 1,
+                                        .processes_per_object = 1,
+                                        .objects = {"bottle_big"}};
   EXPECT_EQ(InvalidArgumentMessage([&] {
               demonstrator::GenerateInformationSystem(other / "is", demonstrator::DefaultConfig(),
                                                       catalogue, g);
