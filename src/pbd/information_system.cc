@@ -45,8 +45,10 @@ bool IsFolder(const std::string& path) {
 }
 
 // The checks OpenInformationSystem makes on a recording folder: the files
-// the recogniser reads exist, and recording.json parses.
-std::optional<RecordingEntry> ScanRecording(const std::string& dir, Problems& problems) {
+// the recogniser reads exist, recording.json parses, and the variant it
+// names (metadata "variant") is one of `object`'s.
+std::optional<RecordingEntry> ScanRecording(const std::string& dir, const ObjectSpec& object,
+                                            Problems& problems) {
   bool ok = true;
   for (const auto& v : RecordingVariables()) {
     const std::string path = PathIn(dir, v + ".csv");
@@ -72,6 +74,14 @@ std::optional<RecordingEntry> ScanRecording(const std::string& dir, Problems& pr
                // the tools that export it): the shared id rule, io/paths.h.
                if (std::string p = io::IdProblem(info.id); !p.empty())
                  ThrowInputError(Location{.file = info_path, .json_pointer = "/id"}, p);
+               if (auto v = info.metadata.find("variant"); v != info.metadata.end()) {
+                 try {
+                   (void)object.LengthFor(v->second);
+                 } catch (const InvalidArgument& e) {
+                   ThrowInputError(Location{.file = info_path, .json_pointer = "/metadata/variant"},
+                                   e.what());
+                 }
+               }
              })) {
     ok = false;
   }
@@ -302,7 +312,7 @@ InformationSystem OpenInformationSystem(const std::string& root) {
                      "demonstrations (it may be empty)");
       } else {
         for (const auto& d : ListFolder(demos, true, problems)) {
-          if (auto r = ScanRecording(PathIn(demos, d), problems)) {
+          if (auto r = ScanRecording(PathIn(demos, d), entry.spec, problems)) {
             note_id(*r);
             oe.demonstrations.push_back(std::move(*r));
           }
@@ -356,7 +366,7 @@ InformationSystem OpenInformationSystem(const std::string& root) {
         if (auto it = std::find(listed.begin(), listed.end(), step_codes); it != listed.end()) {
           pe.process = static_cast<int32_t>(it - listed.begin());
         }
-        auto r = ScanRecording(dir, problems);
+        auto r = ScanRecording(dir, entry.spec, problems);
         if (!ok || !r) continue;
         note_id(*r);
         pe.recording = std::move(*r);

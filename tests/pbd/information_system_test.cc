@@ -3,6 +3,7 @@
 // layout is reported, all problems at once.
 #include "apprentice/pbd/information_system.h"
 
+#include "apprentice/io/json.h"
 #include "information_system_fixtures.h"
 
 namespace apprentice::pbd {
@@ -26,6 +27,27 @@ class MalformedLayout : public ::testing::Test {
   TempDir tmp_;
   std::string root_;
 };
+
+TEST_F(MalformedLayout, RecordingOfAVariantTheObjectLacks) {
+  // recording.json's metadata "variant" must name one of object.json's
+  // variants (ObjectSpec::LengthFor), checked when the tree is opened.
+  const std::string info = Path("bottle/processes/G@L1-P@L2~s1-000/recording.json");
+  nlohmann::json j = nlohmann::json::parse(ReadText(info));
+  j["metadata"]["variant"] = "small";
+  std::ofstream(info, std::ios::binary) << j.dump(2);
+  EXPECT_EQ(Problems(), std::vector<std::string>{
+                            info + ":/metadata/variant: object \"bottle\" has no variants, found "
+                                   "variant \"small\" (recording.json metadata \"variant\"); "
+                                   "expected none, or list the variants in object.json"});
+  ObjectSpec spec = ObjectFromJson(ReadText(Path("bottle/object.json")), "object.json");
+  spec.variants = {{"big", 0.3}, {"small", 0.2}};
+  std::ofstream(Path("bottle/object.json"), std::ios::binary) << io::DumpJson(ToJson(spec));
+  const InformationSystem system = OpenInformationSystem(root_);
+  const ObjectEntry& bottle = system.object("bottle");
+  EXPECT_EQ(bottle.spec.variants, spec.variants);
+  EXPECT_EQ(system.ReadRecording(bottle.processes.at(0).recording, RecordingVariables()).variant,
+            "small");
+}
 
 TEST_F(MalformedLayout, MissingObjectJson) {
   fs::remove(Path("bottle/object.json"));
