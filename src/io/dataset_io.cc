@@ -339,7 +339,10 @@ TimeSeries LoadStream(const std::string& path, const StreamDefinition& def, cons
 }  // namespace
 
 Dataset LoadDataset(const std::string& dir, const LoadOptions& options) {
-  DatasetIndex index = ReadDatasetIndex(dir);
+  return LoadIndexedDataset(dir, ReadDatasetIndex(dir), options);
+}
+
+Dataset LoadIndexedDataset(const std::string& dir, DatasetIndex index, const LoadOptions& options) {
   const auto n = static_cast<int64_t>(index.demonstrations.size());
   std::vector<Demonstration> demos(static_cast<size_t>(n));
   std::vector<std::vector<Diagnostic>> problems(static_cast<size_t>(n));

@@ -496,4 +496,77 @@ std::vector<ProcessStep> ParseProcessFolderName(std::string_view name) {
   return steps;
 }
 
+// ---------------------------------------------------------------------------
+// catalogue.json: the workbench and object forms above, embedded verbatim.
+
+namespace {
+
+constexpr std::string_view kCatalogueFormat = "apprentice-pbd-catalogue";
+constexpr int kCatalogueVersion = 1;
+
+// Parses one embedded form with its own reader and moves its diagnostics to
+// the catalogue's file under `at` (the form's pointers are relative to it).
+template <class Read>
+auto ReadEmbedded(const io::JsonValue& value, std::string_view format, int version,
+                  const std::string& file, Read read) {
+  if (!value.is_object()) value.Fail("expected a JSON object");
+  io::Json form = value.raw();
+  // Left out inside a catalogue: the newest form (the catalogue's version
+  // implies it).
+  if (!form.contains("format")) form["format"] = format;
+  if (!form.contains("version")) form["version"] = version;
+  try {
+    return read(form.dump(), file);
+  } catch (const InputError& e) {
+    std::vector<Diagnostic> moved;
+    for (const auto& d : e.diagnostics()) {
+      Location where{.file = file};
+      // "/" is the form's root ("missing member" is reported there).
+      const std::string& inner = d.where.json_pointer;
+      where.json_pointer = value.pointer() + (inner == "/" ? "" : inner);
+      moved.push_back(Diagnostic{std::move(where), d.message});
+    }
+    throw InputError(std::move(moved));
+  }
+}
+
+}  // namespace
+
+nlohmann::ordered_json ToJson(const Catalogue& catalogue) {
+  Validate(catalogue);
+  io::Json j;
+  j["format"] = kCatalogueFormat;
+  j["version"] = kCatalogueVersion;
+  j["workbench"] = ToJson(catalogue.workbench);
+  io::Json objects = io::Json::array();
+  for (const auto& o : catalogue.objects) objects.push_back(ToJson(o));
+  j["objects"] = std::move(objects);
+  return j;
+}
+
+Catalogue CatalogueFromJson(std::string_view text, const std::string& file) {
+  const io::JsonDocument doc = io::ParseJson(text, file);
+  const io::JsonValue root = doc.root();
+  if (!root.is_object()) root.Fail("expected a JSON object (a catalogue)");
+  root.CheckKeys({"format", "version", "workbench", "objects"});
+  io::CheckFormatHeader(root, kCatalogueFormat, kCatalogueVersion, "catalogue");
+  Catalogue catalogue;
+  catalogue.workbench = ReadEmbedded(root.At("workbench"), kWorkbenchFormat, kWorkbenchVersion,
+                                     file, WorkbenchFromJson);
+  const io::JsonValue objects = root.At("objects");
+  const size_t n = objects.ArraySize();
+  if (n == 0) objects.Fail("expected at least one object, found an empty array");
+  std::set<std::string, std::less<>> names;
+  for (size_t i = 0; i < n; ++i) {
+    ObjectSpec object =
+        ReadEmbedded(objects.At(i), kObjectFormat, kObjectVersion, file, ObjectFromJson);
+    if (!names.insert(object.name).second) {
+      objects.At(i).At("name").Fail(
+          fmt::format("object \"{}\" appears twice, expected unique object names", object.name));
+    }
+    catalogue.objects.push_back(std::move(object));
+  }
+  return catalogue;
+}
+
 }  // namespace apprentice::pbd

@@ -76,6 +76,10 @@ struct LoadOptions {
 /// Demonstrations load in parallel; problems from every file are collected.
 /// @throws InputError with one diagnostic per bad file, in index order.
 Dataset LoadDataset(const std::string& dir, const LoadOptions& options = {});
+/// LoadDataset of an index already in memory, its paths relative to `dir`
+/// (`pbd import` of a folder without dataset.json indexes it with InitDataset).
+Dataset LoadIndexedDataset(const std::string& dir, DatasetIndex index,
+                           const LoadOptions& options = {});
 
 /// Options of InitDataset.
 struct InitOptions {

@@ -95,6 +95,19 @@ nlohmann::ordered_json ToJson(const Workbench& workbench);
 ObjectSpec ObjectFromJson(std::string_view text, const std::string& file);
 Workbench WorkbenchFromJson(std::string_view text, const std::string& file);
 
+/// catalogue.json (docs/formats.md section 11.17, docs/schemas/catalogue.schema.json):
+/// `{"format": "apprentice-pbd-catalogue", "version": 1, "workbench": W,
+/// "objects": [O...]}` where W is ToJson(Workbench) and every O is
+/// ToJson(ObjectSpec), so that whatever those forms hold a catalogue holds.
+/// @throws InvalidArgument for an invalid catalogue (Validate).
+nlohmann::ordered_json ToJson(const Catalogue& catalogue);
+/// Reads catalogue.json. Inside it, the workbench's and each object's "format"
+/// and "version" may be left out (they default to the newest form this build
+/// reads). @throws InputError at `file` and the JSON pointer, the embedded
+/// forms' problems at their pointer inside the catalogue (/objects/2/length_m),
+/// a repeated object name at its /objects/K/name.
+Catalogue CatalogueFromJson(std::string_view text, const std::string& file);
+
 /// One step of a process's ground truth: operation code and location area.
 struct ProcessStep {
   std::string operation;
