@@ -589,6 +589,9 @@ Example:
 
 // pbd_live.cc
 void AddLive(CLI::App& parent, Context& context);
+// pbd_import_commands.cc
+void AddImport(CLI::App& parent, Context& context);
+void AddExport(CLI::App& parent, Context& context);
 
 void AddPbdCommands(CLI::App& app, Context& context) {
   CLI::App* pbd = app.add_subcommand(
@@ -603,6 +606,8 @@ Examples:
   apprentice pbd live pbd-data --object bottle_big < frames.csv
 Run 'apprentice pbd COMMAND --help' for a command's options and examples.)");
   AddGenerate(*pbd, context);
+  AddImport(*pbd, context);
+  AddExport(*pbd, context);
   AddTrain(*pbd, context);
   AddRecognize(*pbd, context);
   AddSegment(*pbd, context);

@@ -1,6 +1,7 @@
 apprentice_add_module(pbd
   SOURCES
     catalogue.cc
+    import.cc
     recording.cc
     markov.cc
     object_model.cc

@@ -23,6 +23,26 @@ namespace fs = std::filesystem;
 
 using namespace internal;
 
+// The truth on the primary stream's frames for dataset.json: a segment covers
+// the frames whose time is in [start, end) (docs/formats.md section 3); overlaps are
+// cut at the previous end and segments covering no frame are dropped. Frames,
+// not seconds, so that no tolerance rule of the label reader can reject what
+// the generator's times give.
+std::vector<Segment> internal::TruthFrames(const TimeSeries& primary,
+                                           std::span<const TruthSegment> truth) {
+  std::vector<Segment> segments;
+  int64_t previous_end = 0;
+  for (size_t k = 0; k < truth.size(); ++k) {
+    const TruthSegment& t = truth[k];
+    const int64_t begin = std::max(primary.FrameAtOrAfter(t.start_s), previous_end);
+    const int64_t end = primary.FrameAtOrAfter(t.end_s);
+    if (end <= begin) continue;
+    segments.push_back(Segment{.start = begin, .end = end, .label = static_cast<int32_t>(k)});
+    previous_end = end;
+  }
+  return segments;
+}
+
 namespace {
 
 // Recordings extracted in parallel before their files are written in order:
@@ -30,23 +50,12 @@ namespace {
 // stay small (a 40 s recording is about 1 MB of text).
 constexpr size_t kBatchSize = 32;
 
-// The truth on the primary stream's frames for dataset.json: a segment covers
-// the frames whose time is in [start, end) (docs/formats.md section 3); overlaps are
-// cut at the previous end and segments covering no frame are dropped. Frames,
-// not seconds, so that no tolerance rule of the label reader can reject what
-// the generator's times give. "" when no segment covers a frame.
+// The truth in frames (TruthFrames), labelled with operation ids.
 std::string TruthLabels(const TimeSeries& primary, std::span<const TruthSegment> truth,
                         const LabelVocabulary& vocabulary) {
-  std::vector<Segment> segments;
-  int64_t previous_end = 0;
-  for (const auto& t : truth) {
-    const int64_t begin = std::max(primary.FrameAtOrAfter(t.start_s), previous_end);
-    const int64_t end = primary.FrameAtOrAfter(t.end_s);
-    if (end <= begin) continue;
-    segments.push_back(Segment{.start = begin, .end = end, .label = vocabulary.Id(t.operation)});
-    previous_end = end;
-  }
+  std::vector<Segment> segments = TruthFrames(primary, truth);
   if (segments.empty()) return "";
+  for (auto& s : segments) s.label = vocabulary.Id(truth[static_cast<size_t>(s.label)].operation);
   return io::FormatLabelCsv(Segments(std::move(segments)), vocabulary);
 }
 
