@@ -345,21 +345,13 @@ class Planner {
                                                .start_s = primary.Time(s.start),
                                                .end_s = primary.Time(s.end)});
     }
-    if (!process->empty()) {
+    // A process: named, or several segments (then named by its steps).
+    if (!process->empty() || segments->size() > 1) {
       for (const auto& t : p.recording.truth) {
         p.recording.steps.push_back(ProcessStep{.operation = t.operation, .location = t.location});
       }
       p.recording.suffix = SuffixOf(d.id, object->name);
       return p;
-    }
-    if (segments->size() != 1) {
-      const auto& lf = index_.demonstrations[i].labels.at(options_.operation_level);
-      Add(Location{.file = PathIn(dir_, lf.file)},
-          fmt::format("{} operation segments and no process, expected one segment (an operation "
-                      "demonstration) or a process named by the \"{}\" level or metadata "
-                      "\"process\"",
-                      segments->size(), options_.process_level));
-      return std::nullopt;
     }
     p.recording.operation = p.recording.truth.front().operation;
     if (const std::string* op = d.FindMetadata("operation");

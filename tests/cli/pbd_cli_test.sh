@@ -202,20 +202,7 @@ else
 fi
 
 # --- live ------------------------------------------------------------------------
-# One frame per line: the glove's and the tracker's columns side by side, in
-# the live order (picked by their header names); the demonstrator's streams
-# are sampled uniformly at 30 Hz (no time column), so the time is the row's.
-frames() {  # frames RECORDING_FOLDER
-  paste -d, "$1/glove.csv" "$1/tracker.csv" | awk -F, '
-    BEGIN { OFS = ","; n = split("time bend_thumb bend_index bend_middle bend_ring bend_little press_thumb press_index press_middle press_ring press_little pos_x pos_y pos_z quat_w quat_x quat_y quat_z", want, " ") }
-    NR == 1 { for (i = 1; i <= NF; i++) if (!($i in col)) col[$i] = i
-              if (!("time" in col)) { col["time"] = NF + 1; synth = 1 }
-              line = ""; for (k = 1; k <= n; k++) { if (!(want[k] in col)) { print "missing column " want[k] > "/dev/stderr"; exit 1 }
-                                                    line = line (k > 1 ? "," : "") want[k] }
-              print line; next }
-    { if (synth) $(NF + 1) = sprintf("%.6f", (NR - 2) / 30)
-      line = ""; for (k = 1; k <= n; k++) line = line (k > 1 ? "," : "") $(col[want[k]]); print line }'
-}
+# One frame per line: frames() of test_lib.sh.
 frames "$proc" > "$WORK/frames.csv" && ok || fail "frames: cannot build live lines from $proc"
 expect_exit 0 "live from stdin" -- bash -c "\"$A\" pbd live \"$R\" --object bottle_big --plan \"$WORK/live-plan.json\" < \"$WORK/frames.csv\""
 contains "$WORK/out" "process:" "live prints the process"

@@ -26,6 +26,21 @@ contains() {  # contains FILE TEXT DESCRIPTION
   if grep -qF -- "$2" "$1"; then ok; else fail "$3: $(basename "$1") lacks '$2'"; sed 's/^/  | /' "$1" | head -5; fi
 }
 
+# One frame per line: the glove's and the tracker's columns side by side, in
+# the live order (picked by their header names); the demonstrator's streams
+# are sampled uniformly at 30 Hz (no time column), so the time is the row's.
+frames() {  # frames RECORDING_FOLDER [PRINTF_FORMAT_OF_THE_TIME]
+  paste -d, "$1/glove.csv" "$1/tracker.csv" | awk -F, -v tfmt="${2:-%.6f}" '
+    BEGIN { OFS = ","; n = split("time bend_thumb bend_index bend_middle bend_ring bend_little press_thumb press_index press_middle press_ring press_little pos_x pos_y pos_z quat_w quat_x quat_y quat_z", want, " ") }
+    NR == 1 { for (i = 1; i <= NF; i++) if (!($i in col)) col[$i] = i
+              if (!("time" in col)) { col["time"] = NF + 1; synth = 1 }
+              line = ""; for (k = 1; k <= n; k++) { if (!(want[k] in col)) { print "missing column " want[k] > "/dev/stderr"; exit 1 }
+                                                    line = line (k > 1 ? "," : "") want[k] }
+              print line; next }
+    { if (synth) $(NF + 1) = sprintf(tfmt, (NR - 2) / 30)
+      line = ""; for (k = 1; k <= n; k++) line = line (k > 1 ? "," : "") $(col[want[k]]); print line }'
+}
+
 finish() {
   echo "$passed passed, $failed failed"
   [[ $failed -eq 0 ]]

@@ -59,9 +59,9 @@ struct ImportSummary {
 /// catalogue order, and primitives extracted with `config`:
 /// - a recording's object is its metadata "object", else `options.object`;
 /// - it is a process when its process label or its metadata "process" names
-///   one (which must be one of the object's processes; both must agree), else
-///   an operation demonstration, which must have exactly one operation segment
-///   (metadata "operation", when present, must agree);
+///   one (which must be one of the object's processes; both must agree) or
+///   when it has several operation segments; else an operation demonstration
+///   of its one segment (metadata "operation", when present, must agree);
 /// - its truth is its operation segments (start and end at their frames'
 ///   times) with their locations; a process folder is named by these steps
 ///   and the suffix: the id less a leading "<object>-proc-", characters other
@@ -73,8 +73,7 @@ struct ImportSummary {
 /// @throws InputError naming every problem (file:line:column for a label row,
 ///   file:/pointer for the index): a recording with no operation segment, a
 ///   label not among its object's operations, an unknown or missing object,
-///   a process not among the object's, several segments with no process, an
-///   unknown area, an id that is not a plain folder name or is repeated, an
+///   a process not among the object's, an unknown area, an id that is not a plain folder name or is repeated, an
 ///   absent level given explicitly; the errors of LoadDataset; InvalidArgument
 ///   as InformationSystemWriter::Create (an existing ROOT).
 ImportSummary ImportInformationSystem(const std::string& root, const std::string& dir,

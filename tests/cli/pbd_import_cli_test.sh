@@ -1,0 +1,215 @@
+#!/usr/bin/env bash
+# End-to-end tests of `apprentice pbd import|export` (issue 21): the round trip
+# generate -> export -> import gives the same tree byte for byte (but truth.json
+# and the generator, docs/formats.md section 11.18) and the same metrics;
+# catalogue.json against its schema; every refusal (exit 3, located, nothing
+# written); a plain folder with --time-column; `pbd live` on an imported process.
+#   pbd_import_cli_test.sh APPRENTICE_BINARY SOURCE_DIR
+set -uo pipefail
+A="$1"
+SRC="$2"
+# shellcheck source=test_lib.sh
+source "$(dirname "$0")/test_lib.sh"
+
+IS="$WORK/a/is"
+EX="$WORK/ex"
+IS2="$WORK/b/is"  # the same base name: dataset.json records it
+mkdir -p "$WORK/a" "$WORK/b"
+
+for c in import export; do
+  expect_exit 0 "pbd $c --help" -- "$A" pbd "$c" --help
+  contains "$WORK/out" "Example" "pbd $c --help"
+done
+
+# --- round trip ---------------------------------------------------------------
+expect_exit 0 "generate" -- "$A" -q pbd generate --out "$IS" --subjects 2 --demos-per-operation 3 \
+  --processes-per-object 6 --seed 5 --objects bottle_big,screwdriver
+expect_exit 0 "export" -- "$A" pbd export "$IS" --out "$EX"
+contains "$WORK/out" "2 objects, 27 operation demonstrations, 12 processes" "export summary"
+for f in dataset.json catalogue.json bottle_big-G-s1-000.glove.csv bottle_big-G-s1-000.tracker.csv \
+         bottle_big-G-s1-000.operation.labels.csv bottle_big-G-s1-000.location.labels.csv; do
+  [[ -f "$EX/$f" ]] && ok || fail "export: $f missing"
+done
+[[ ! -e "$EX.partial" ]] && ok || fail "export: $EX.partial left behind"
+expect_exit 0 "export is a dataset" -- "$A" dataset check "$EX"
+expect_exit 2 "export onto an existing folder" -- "$A" pbd export "$IS" --out "$EX"
+expect_exit 0 "import the export" -- "$A" pbd import "$EX" --catalogue "$EX/catalogue.json" \
+  --thresholds "$IS/primitives.json" --out "$IS2"
+contains "$WORK/out" "2 objects, 27 operation demonstrations, 12 processes" "import summary"
+[[ ! -e "$IS2.partial" ]] && ok || fail "import: $IS2.partial left behind"
+# Byte for byte but truth.json (times at the frames) and information-system.json (the generator).
+diffs=$(diff -rq -x truth.json -x information-system.json "$IS" "$IS2")
+[[ -z "$diffs" ]] && ok || fail "round trip: $diffs"
+python3 - "$IS" "$IS2" <<'EOF' && ok || fail "round trip: truth.json or information-system.json differ beyond times and generator"
+import json, pathlib, sys
+a, b = map(pathlib.Path, sys.argv[1:])
+ja, jb = (json.load(open(p / "information-system.json")) for p in (a, b))
+assert ja.pop("generator")["name"] == "apprentice built-in demonstrator"
+assert jb.pop("generator")["name"] == "apprentice pbd import"
+assert ja == jb, (ja, jb)
+n = 0
+for t in a.rglob("truth.json"):
+    sa, sb = (json.load(open(p))["segments"] for p in (t, b / t.relative_to(a)))
+    assert [(s["operation"], s["location"]) for s in sa] == [(s["operation"], s["location"]) for s in sb], t
+    # Snapped to the frames: a 30 Hz frame at most.
+    assert all(abs(x[k] - y[k]) <= 1 / 30 + 1e-9 for x, y in zip(sa, sb) for k in ("start_s", "end_s")), t
+    n += 1
+assert n == 39, n
+EOF
+# A regrasp (two adjacent rows of G) survives: the folder names are equal (diff above).
+ls "$IS2"/bottle_big/processes | grep -q 'G@L[0-9]-G@L' && ok || fail "round trip: no regrasp process in the test data"
+
+# Train + evaluate on both: the same models, settings and metrics (but provenance).
+expect_exit 0 "train IS" -- "$A" -q pbd train "$IS"
+expect_exit 0 "train IS2" -- "$A" -q pbd train "$IS2"
+expect_exit 0 "evaluate IS" -- "$A" -q pbd evaluate "$IS" --json "$WORK/m1.json"
+expect_exit 0 "evaluate IS2" -- "$A" -q pbd evaluate "$IS2" --json "$WORK/m2.json"
+python3 - "$IS" "$IS2" "$WORK/m1.json" "$WORK/m2.json" <<'EOF' && ok || fail "round trip: a training output or the metrics differ (but provenance)"
+import json, pathlib, sys
+a, b = map(pathlib.Path, sys.argv[1:3])
+def same(x, y, what):
+    x, y = json.load(open(x)), json.load(open(y))
+    x.pop("provenance", None)
+    y.pop("provenance", None)
+    assert x == y, what
+    return x
+n = 0
+for f in list(a.rglob("models/*.json")) + list(a.rglob("configuration/*.json")):
+    same(f, b / f.relative_to(a), f)
+    n += 1
+assert n > 10, n
+m = same(sys.argv[3], sys.argv[4], "metrics")
+assert m["protocols"][0]["overall"]["processes"] == 12, m["protocols"][0]["overall"]
+EOF
+
+# catalogue.json against docs/schemas/catalogue.schema.json.
+if python3 -c 'import jsonschema' 2>/dev/null; then
+  python3 - "$SRC/docs/schemas/catalogue.schema.json" "$EX/catalogue.json" <<'EOF' && ok || fail "schema: catalogue.json does not validate, or a bad edit does"
+import json, sys, jsonschema
+validator = jsonschema.Draft202012Validator(json.load(open(sys.argv[1])))
+c = json.load(open(sys.argv[2]))
+errors = [e.message for e in validator.iter_errors(c)]
+assert not errors, errors[:3]
+for edit in (lambda c: c.pop("workbench"), lambda c: c.update(objects=[]),
+             lambda c: c["objects"][0].update(length_m=-1), lambda c: c.update(format="x")):
+    bad = json.loads(json.dumps(c))
+    edit(bad)
+    assert list(validator.iter_errors(bad)), "the schema accepts a bad catalogue"
+EOF
+else
+  echo "skipped: the schema check (python3 without jsonschema)"
+fi
+
+# --- refusals: exit 3, located, nothing written --------------------------------
+# refuse WHAT EXPECTED_TEXT EDIT_SCRIPT [IMPORT OPTIONS...]: a fresh copy of the
+# export edited by the python EDIT_SCRIPT (cwd = the copy) must be refused.
+n_refusal=0
+refuse() {
+  local what="$1" text="$2" edit="$3"
+  shift 3
+  n_refusal=$((n_refusal + 1))
+  local d="$WORK/bad$n_refusal" out="$WORK/refused$n_refusal"
+  cp -r "$EX" "$d"
+  (cd "$d" && python3 -c "$edit") || { fail "$what: the edit failed"; return; }
+  expect_exit 3 "refuse $what" -- "$A" pbd import "$d" --catalogue "$EX/catalogue.json" --out "$out" "$@"
+  contains "$WORK/err" "$text" "refuse $what"
+  [[ ! -e "$out" && ! -e "$out.partial" ]] && ok || fail "refuse $what: $out written"
+}
+PY_INDEX='import json
+def edit(f):
+    j = json.load(open("dataset.json"))
+    f(j)
+    json.dump(j, open("dataset.json", "w"), indent=1)
+'
+refuse "an unknown object" 'dataset.json:/demonstrations/0/metadata/object: object "teapot" is not in the catalogue' \
+  "$PY_INDEX
+edit(lambda j: j['demonstrations'][0]['metadata'].update(object='teapot'))"
+refuse "a missing object" 'dataset.json:/demonstrations/1/metadata: no metadata "object"' \
+  "$PY_INDEX
+edit(lambda j: j['demonstrations'][1]['metadata'].pop('object'))"
+refuse "another object than --object" 'expected "screwdriver" (--object)' "$PY_INDEX
+edit(lambda j: None)" --object screwdriver
+refuse "a process not in the catalogue" 'process "G-G" is not one of object "bottle_big"' \
+  "$PY_INDEX
+edit(lambda j: [d['metadata'].update(process='G-G') for d in j['demonstrations'] if 'process' in d['metadata']][:1])"
+refuse "an id clash" 'expected unique ids' "$PY_INDEX
+edit(lambda j: j['demonstrations'][1].update(id=j['demonstrations'][0]['id']))"
+refuse "an id that is no folder name" 'expected an id that is a plain folder name' "$PY_INDEX
+edit(lambda j: j['demonstrations'][2].update(id='sub/x'))"
+refuse "a label not among the object's operations" \
+  'bottle_big-G-s1-000.operation.labels.csv:2:' \
+  "p='bottle_big-G-s1-000.operation.labels.csv'; t=open(p).read().replace(',G\n', ',SL\n'); open(p,'w').write(t)"
+contains "$WORK/err" 'expected one of the operations of object "bottle_big" ("G", "P", "GT", "PT", "PW"), found "SL"' "label message"
+refuse "unlabelled frames only" 'no operation segment (every frame is unlabelled)' \
+  "open('bottle_big-G-s1-000.operation.labels.csv','w').write('start,end,label\n')"
+refuse "an unknown area" 'expected an area of the workbench ("L1", "L2", "L3", "L4"), found "L9"' \
+  "$PY_INDEX
+edit(lambda j: j['levels']['location'].append('L9'))
+p='bottle_big-G-s1-000.location.labels.csv'; t=open(p).read(); open(p,'w').write(t.rstrip().rsplit(',', 1)[0] + ',L9\n')"
+refuse "an absent --process-level" 'no label level "phase", expected the process labels' \
+  "$PY_INDEX
+edit(lambda j: None)" --process-level phase
+refuse "an operation label disagreeing with metadata" 'metadata "operation" is "P", expected "G"' \
+  "$PY_INDEX
+edit(lambda j: j['demonstrations'][0]['metadata'].update(operation='P'))"
+# Every problem at once.
+refuse "two problems" '/demonstrations/4/metadata/object' "$PY_INDEX
+edit(lambda j: [j['demonstrations'][k]['metadata'].update(object='teapot') for k in (3, 4)])"
+contains "$WORK/err" '/demonstrations/3/metadata/object' "two problems: the first"
+# A malformed catalogue.
+python3 -c "import json; c=json.load(open('$EX/catalogue.json')); c['objects'][1]['length_m']=0; json.dump(c, open('$WORK/badcat.json','w'))"
+expect_exit 3 "a malformed catalogue" -- "$A" pbd import "$EX" --catalogue "$WORK/badcat.json" --out "$WORK/nocat"
+contains "$WORK/err" "badcat.json:/objects/1/length_m: expected a positive number, found 0" "catalogue error located"
+expect_exit 2 "import onto an existing tree" -- "$A" pbd import "$EX" --catalogue "$EX/catalogue.json" --out "$IS2"
+expect_exit 2 "--time-column with a dataset.json" -- "$A" pbd import "$EX" --catalogue "$EX/catalogue.json" \
+  --time-column t --out "$WORK/notc"
+
+# --- a plain folder of CSVs with --time-column ----------------------------------
+# One CSV per recording (glove and tracker side by side, the time in a column
+# "stamp" at the end), <name>.labels.csv in seconds; the object from --object,
+# the subject from the file name; no metadata "process": a recording of several
+# segments is a process named by them, with unknown locations.
+P="$WORK/plain"
+mkdir -p "$P"
+python3 - "$EX" "$P" <<'EOF'
+import csv, json, pathlib, sys
+ex, out = map(pathlib.Path, sys.argv[1:])
+index = json.load(open(ex / "dataset.json"))
+for d in index["demonstrations"]:
+    if d["metadata"]["object"] != "bottle_big":
+        continue
+    cols = [list(csv.reader(open(ex / d["streams"][s]["file"]))) for s in ("glove", "tracker")]
+    name = f'{d["subject"]}_{d["id"]}'
+    with open(out / f"{name}.csv", "w") as f:
+        for k, (g, t) in enumerate(zip(*cols)):
+            f.write(",".join(g + t + (["stamp"] if k == 0 else [repr((k - 1) / 30)])) + "\n")
+    rows = list(csv.reader(open(ex / d["labels"]["operation"]["file"])))[1:]
+    with open(out / f"{name}.labels.csv", "w") as f:
+        f.write("start,end,label\n")
+        for s, e, label in rows:
+            f.write(f"{int(s) / 30!r},{int(e) / 30!r},{label}\n")
+EOF
+expect_exit 3 "a plain folder without --time-column" -- "$A" pbd import "$P" --catalogue "$EX/catalogue.json" \
+  --object bottle_big --pattern '{subject}_*.csv' --out "$WORK/plain-is"
+expect_exit 0 "a plain folder with --time-column" -- "$A" pbd import "$P" --catalogue "$EX/catalogue.json" \
+  --object bottle_big --pattern '{subject}_*.csv' --time-column stamp --out "$WORK/plain-is"
+contains "$WORK/out" "1 objects, 15 operation demonstrations, 6 processes" "plain folder summary"
+ls "$WORK/plain-is/bottle_big/processes" | grep -qx 'G-PW-P~s1_bottle_big-proc-s1-000' && ok || fail "plain folder: no G-PW-P process folder"
+expect_exit 0 "train the plain import" -- "$A" -q pbd train "$WORK/plain-is"
+
+# --- pbd live on an imported process --------------------------------------------
+# The imported streams as live frames (the recording's own times): the plan
+# equals the live plan on the generated tree, and, with a window and a lag
+# longer than the recording (docs/pbd.md section 5.2), pbd classify --plan of
+# the same folder, for a process without a repeated operation (rules 4-5 of
+# the commit rule drop a regrasp when the lag covers the whole recording).
+proc=$(ls -d "$IS2"/bottle_big/processes/* | grep -v -- '-G@' | head -1)
+frames "$proc" "%.17g" > "$WORK/frames.csv" && ok || fail "frames of $proc"
+expect_exit 0 "live on the import" -- bash -c "\"$A\" -q pbd live \"$IS2\" --object bottle_big --window 600 --lag 500 --plan \"$WORK/live2.json\" < \"$WORK/frames.csv\""
+expect_exit 0 "live on the generated tree" -- bash -c "\"$A\" -q pbd live \"$IS\" --object bottle_big --window 600 --lag 500 --plan \"$WORK/live1.json\" < \"$WORK/frames.csv\""
+cmp -s "$WORK/live1.json" "$WORK/live2.json" && ok || fail "live: the plans of IS and IS2 differ"
+expect_exit 0 "classify --plan" -- "$A" -q pbd classify "$IS2" --object bottle_big "$proc" --plan "$WORK/classify.json"
+cmp -s "$WORK/live2.json" "$WORK/classify.json" && ok || fail "live: the plan differs from classify --plan"
+contains "$WORK/live2.json" '"apprentice-action-plan"' "live plan"
+
+finish
