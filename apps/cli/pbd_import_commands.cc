@@ -47,9 +47,9 @@ CSVs with <name>.labels.csv files, indexed as 'dataset init' would (--pattern, -
 --time-column, --stream, --label-units; the label files are the operation level). Objects,
 operations, processes and areas come from the catalogue (docs/formats.md section 11.17).
 A recording's object is its metadata "object" (or --object); it is a process when its
-process label or metadata "process" names one, else an operation demonstration of one
-segment; locations come from the location level or metadata "locations"
-(docs/pbd.md "Your own recordings"). Every recording is checked first: problems are
+process label or metadata "process" names one or it has several operation segments, else
+an operation demonstration; each row of its operation label file is one step; locations
+come from the location level or metadata "locations" (docs/pbd.md section 8). Every recording is checked first: problems are
 listed as file:line:column or file:/pointer, nothing is written and the exit code is 3.
 OUT must not exist or be empty; it appears only once complete.
 

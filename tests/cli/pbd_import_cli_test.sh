@@ -156,6 +156,24 @@ edit(lambda j: j['demonstrations'][0]['metadata'].update(operation='P'))"
 refuse "two problems" '/demonstrations/4/metadata/object' "$PY_INDEX
 edit(lambda j: [j['demonstrations'][k]['metadata'].update(object='teapot') for k in (3, 4)])"
 contains "$WORK/err" '/demonstrations/3/metadata/object' "two problems: the first"
+refuse "a process label disagreeing with metadata" 'metadata "process" is "G-PW-P", expected "G-P" (its process label)' \
+  "$PY_INDEX
+def f(j):
+    j['levels']['process'] = ['G-P']
+    for d in j['demonstrations']:
+        if d['metadata'].get('process') == 'G-PW-P':
+            open(d['id'] + '.process.labels.csv', 'w').write('start,end,label\\n0,5,G-P\\n')
+            d['labels']['process'] = {'file': d['id'] + '.process.labels.csv', 'units': 'frames'}
+            break
+edit(f)"
+refuse "two process labels in one recording" 'labels "G-P", "G-PW-P", expected one process over the recording' \
+  "$PY_INDEX
+def f(j):
+    j['levels']['process'] = ['G-P', 'G-PW-P']
+    d = [d for d in j['demonstrations'] if 'process' in d['metadata']][0]
+    open('p.labels.csv', 'w').write('start,end,label\\n0,5,G-P\\n5,9,G-PW-P\\n')
+    d['labels']['process'] = {'file': 'p.labels.csv', 'units': 'frames'}
+edit(f)"
 # A malformed catalogue.
 python3 -c "import json; c=json.load(open('$EX/catalogue.json')); c['objects'][1]['length_m']=0; json.dump(c, open('$WORK/badcat.json','w'))"
 expect_exit 3 "a malformed catalogue" -- "$A" pbd import "$EX" --catalogue "$WORK/badcat.json" --out "$WORK/nocat"
@@ -163,6 +181,47 @@ contains "$WORK/err" "badcat.json:/objects/1/length_m: expected a positive numbe
 expect_exit 2 "import onto an existing tree" -- "$A" pbd import "$EX" --catalogue "$EX/catalogue.json" --out "$IS2"
 expect_exit 2 "--time-column with a dataset.json" -- "$A" pbd import "$EX" --catalogue "$EX/catalogue.json" \
   --time-column t --out "$WORK/notc"
+
+# --- the other sources of processes, locations and suffixes ------------------------
+# variant NAME EDIT_SCRIPT: a copy of the export edited by EDIT_SCRIPT, imported to $WORK/NAME-is.
+variant() {
+  local d="$WORK/$1"
+  cp -r "$EX" "$d"
+  (cd "$d" && python3 -c "$2") || { fail "$1: the edit failed"; return; }
+  expect_exit 0 "import $1" -- "$A" pbd import "$d" --catalogue "$EX/catalogue.json" \
+    --thresholds "$IS/primitives.json" --out "$WORK/$1-is"
+}
+# The processes named by a process level instead of metadata: the same tree.
+variant process-level "$PY_INDEX
+def f(j):
+    j['levels']['process'] = sorted({d['metadata']['process'] for d in j['demonstrations'] if 'process' in d['metadata']})
+    for d in j['demonstrations']:
+        p = d['metadata'].pop('process', None)
+        if p:
+            end = open(d['labels']['operation']['file']).read().split()[-1].split(',')[1]
+            open(d['id'] + '.process.labels.csv', 'w').write(f'start,end,label\\n0,{end},{p}\\n')
+            d['labels']['process'] = {'file': d['id'] + '.process.labels.csv', 'units': 'frames'}
+edit(f)"
+diffs=$(diff -rq -x information-system.json -x dataset.json -x models -x configuration "$IS2" "$WORK/process-level-is")
+[[ -z "$diffs" ]] && ok || fail "process level: the tree differs: $diffs"
+# Locations from metadata "locations" when it lists one area per step (the
+# processes without disturbances), else unknown.
+variant locations "$PY_INDEX
+def f(j):
+    del j['levels']['location']
+    for d in j['demonstrations']:
+        d['labels'].pop('location', None)
+edit(f)"
+ls "$WORK/locations-is/bottle_big/processes" | grep -qx 'G@L3-PW@L1-P@L2~s1-000' && ok || fail "locations: no G@L3-PW@L1-P@L2 folder"
+ls "$WORK/locations-is/bottle_big/processes" | grep -qx 'G-G-PW-P~s1-002' && ok || fail "locations: the regrasp process has locations"
+# Suffixes made unique: ids "s1.x" and "s1_x" both give "s1_x".
+variant suffixes "$PY_INDEX
+def f(j):
+    p = [d for d in j['demonstrations'] if d['metadata'].get('process') == 'G-PW-P']
+    p[0]['id'] = 's1.x'
+    p[1]['id'] = 's1_x'
+edit(f)"
+ls "$WORK/suffixes-is/bottle_big/processes" | grep -qx 'G@L3-PW@L1-P@L2~s1_x-2' && ok || fail "suffixes: no ~s1_x-2 folder"
 
 # --- a plain folder of CSVs with --time-column ----------------------------------
 # One CSV per recording (glove and tracker side by side, the time in a column
