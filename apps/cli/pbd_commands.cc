@@ -596,11 +596,12 @@ void AddExport(CLI::App& parent, Context& context);
 void AddPbdCommands(CLI::App& app, Context& context) {
   CLI::App* pbd = app.add_subcommand(
       "pbd", "Programming by demonstration (seed 003): generate, train, recognise, evaluate");
-  pbd->footer(R"(Every command but generate reads an information-system folder (ROOT); recognize,
-segment, classify and live need the files pbd train writes.
+  pbd->footer(R"(Every command but generate and import reads an information-system folder (ROOT);
+recognize, segment, classify and live need the files pbd train writes.
 
 Examples:
   apprentice pbd generate --out pbd-data
+  apprentice pbd import recordings/ --catalogue catalogue.json --out pbd-data
   apprentice pbd train pbd-data
   apprentice pbd evaluate pbd-data --report report.html --json metrics.json
   apprentice pbd live pbd-data --object bottle_big < frames.csv

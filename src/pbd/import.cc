@@ -45,28 +45,28 @@ std::vector<std::string> SplitAt(const std::string& text, char separator) {
   return parts;
 }
 
-std::vector<std::string> ObjectNames(const Catalogue& catalogue) {
+// The names `name` gives to `items`, for messages.
+template <class T, class Name>
+std::vector<std::string> NamesOf(const std::vector<T>& items, Name name) {
   std::vector<std::string> names;
-  for (const auto& o : catalogue.objects) names.push_back(o.name);
+  for (const auto& item : items) names.push_back(name(item));
   return names;
+}
+
+std::vector<std::string> ObjectNames(const Catalogue& catalogue) {
+  return NamesOf(catalogue.objects, [](const ObjectSpec& o) { return o.name; });
 }
 
 std::vector<std::string> OperationCodes(const ObjectSpec& object) {
-  std::vector<std::string> codes;
-  for (const auto& op : object.operations) codes.push_back(op.code);
-  return codes;
+  return NamesOf(object.operations, [](const OperationSpec& op) { return op.code; });
 }
 
 std::vector<std::string> AreaNames(const Workbench& workbench) {
-  std::vector<std::string> names;
-  for (const auto& a : workbench.areas) names.push_back(a.name);
-  return names;
+  return NamesOf(workbench.areas, [](const LocationArea& a) { return a.name; });
 }
 
 std::vector<std::string> ProcessNames(const ObjectSpec& object) {
-  std::vector<std::string> names;
-  for (const auto& p : object.processes) names.push_back(ObjectSpec::ProcessName(p));
-  return names;
+  return NamesOf(object.processes, ObjectSpec::ProcessName);
 }
 
 bool HasArea(const Workbench& workbench, std::string_view name) {

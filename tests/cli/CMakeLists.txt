@@ -23,9 +23,6 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME pbd_import_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pbd_import_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(pbd_import_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
-  add_test(NAME walkthrough_cli_end_to_end
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/walkthrough_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(walkthrough_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
   add_test(NAME eval_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/eval_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(eval_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 600)

@@ -14,4 +14,9 @@ if(APPRENTICE_BUILD_CLI)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_tour_test.sh $<TARGET_FILE:apprentice_cli>
                    ${PROJECT_SOURCE_DIR} docs/hhmm.md)
   set_tests_properties(docs_hhmm_page PROPERTIES LABELS quick TIMEOUT 120)
+  # docs/pbd.md section 8.1: from a folder of CSVs to an action plan (issue 21).
+  add_test(NAME docs_pbd_walkthrough
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_tour_test.sh $<TARGET_FILE:apprentice_cli>
+                   ${PROJECT_SOURCE_DIR} docs/pbd.md)
+  set_tests_properties(docs_pbd_walkthrough PROPERTIES LABELS quick TIMEOUT 120)
 endif()
