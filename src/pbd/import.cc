@@ -152,6 +152,13 @@ class Planner {
                       "{})",
                       options_.operation_level, JoinQuoted(levels)));
     }
+    if (!options_.object.empty()) {
+      const std::vector<std::string> objects = ObjectNames(catalogue_);
+      if (std::find(objects.begin(), objects.end(), options_.object) == objects.end()) {
+        Add(IndexRoot(), fmt::format("--object {} is not in the catalogue, expected one of {}",
+                                     QuoteFound(options_.object), JoinQuoted(objects)));
+      }
+    }
     if (options_.require_process_level && !index_.levels.contains(options_.process_level)) {
       Add(IndexRoot(),
           fmt::format("no label level \"{}\", expected the process labels (the dataset's levels: "

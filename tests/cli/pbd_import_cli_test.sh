@@ -152,6 +152,8 @@ edit(lambda j: None)" --process-level phase
 refuse "an operation label disagreeing with metadata" 'metadata "operation" is "P", expected "G"' \
   "$PY_INDEX
 edit(lambda j: j['demonstrations'][0]['metadata'].update(operation='P'))"
+refuse "an --object not in the catalogue" '--object "teapot" is not in the catalogue' "$PY_INDEX
+edit(lambda j: None)" --object teapot
 # Every problem at once.
 refuse "two problems" '/demonstrations/4/metadata/object' "$PY_INDEX
 edit(lambda j: [j['demonstrations'][k]['metadata'].update(object='teapot') for k in (3, 4)])"

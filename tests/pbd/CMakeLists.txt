@@ -7,7 +7,7 @@ apprentice_add_test(pbd_segment_test
     action_plan_test.cc
   DEPENDS apprentice::pbd)
 apprentice_add_test(pbd_io_test
-  SOURCES catalogue_test.cc catalogue_json_test.cc recording_test.cc recording_files_test.cc information_system_test.cc
+  SOURCES catalogue_test.cc catalogue_json_test.cc import_test.cc recording_test.cc recording_files_test.cc information_system_test.cc
     information_system_writer_test.cc
   DEPENDS apprentice::pbd)
 apprentice_add_test(pbd_system_test
