@@ -73,9 +73,10 @@ struct ImportSummary {
 /// @throws InputError naming every problem (file:line:column for a label row,
 ///   file:/pointer for the index): a recording with no operation segment, a
 ///   label not among its object's operations, an unknown or missing object,
-///   a process not among the object's, an unknown area, an id that is not a plain folder name or is repeated, an
-///   absent level given explicitly; the errors of LoadDataset; InvalidArgument
-///   as InformationSystemWriter::Create (an existing ROOT).
+///   a process not among the object's, an unknown area, an id that is not
+///   a plain folder name or is repeated, an absent level given explicitly;
+///   the errors of LoadDataset; InvalidArgument as
+///   InformationSystemWriter::Create (an existing ROOT).
 ImportSummary ImportInformationSystem(const std::string& root, const std::string& dir,
                                       const io::DatasetIndex& index, const Catalogue& catalogue,
                                       const primitives::PrimitiveConfig& config,
