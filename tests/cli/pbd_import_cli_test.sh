@@ -252,6 +252,10 @@ for d in index["demonstrations"]:
 EOF
 expect_exit 3 "a plain folder without --time-column" -- "$A" pbd import "$P" --catalogue "$EX/catalogue.json" \
   --object bottle_big --pattern '{subject}_*.csv' --out "$WORK/plain-is"
+# Without dataset.json a recording's problem is reported at its CSV.
+expect_exit 3 "a plain folder without --object" -- "$A" pbd import "$P" --catalogue "$EX/catalogue.json" \
+  --pattern '{subject}_*.csv' --time-column stamp --out "$WORK/plain-is"
+contains "$WORK/err" "$P/s1_bottle_big-G-s1-000.csv: no metadata \"object\"" "plain folder: the problem at the CSV"
 expect_exit 0 "a plain folder with --time-column" -- "$A" pbd import "$P" --catalogue "$EX/catalogue.json" \
   --object bottle_big --pattern '{subject}_*.csv' --time-column stamp --out "$WORK/plain-is"
 contains "$WORK/out" "1 objects, 15 operation demonstrations, 6 processes" "plain folder summary"
