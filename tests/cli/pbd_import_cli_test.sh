@@ -95,6 +95,27 @@ for edit in (lambda c: c.pop("workbench"), lambda c: c.update(objects=[]),
     bad = json.loads(json.dumps(c))
     edit(bad)
     assert list(validator.iter_errors(bad)), "the schema accepts a bad catalogue"
+# The shapes and variants of formats.md section 11.3 validate; their malformed forms do not.
+shaped = json.loads(json.dumps(c))
+areas = shaped["workbench"]["areas"]
+areas[0] = {"name": areas[0]["name"], "shape": "rectangle", "centre": [0.2, 0.3],
+            "size_m": [0.2, 0.1], "angle_deg": 30}
+areas[1] = {"name": areas[1]["name"], "shape": "polygon",
+            "vertices": [[0.5, 0.1], [0.7, 0.1], [0.6, 0.3]]}
+shaped["workbench"]["snap_m"] = 0.05
+shaped["objects"][0]["variants"] = [{"name": "big", "length_m": 0.3},
+                                    {"name": "small", "length_m": 0.2}]
+errors = [e.message for e in validator.iter_errors(shaped)]
+assert not errors, errors[:3]
+for edit in (lambda s: s["workbench"]["areas"][0].update(shape="ellipse"),
+             lambda s: s["workbench"]["areas"][0].update(radius_m=0.1),
+             lambda s: s["workbench"]["areas"][1].update(vertices=[[0, 0], [1, 1]]),
+             lambda s: s["workbench"].update(snap_m=-1),
+             lambda s: s["objects"][0]["variants"][0].update(length_m=0),
+             lambda s: s["objects"][0].update(colour="red")):
+    bad = json.loads(json.dumps(shaped))
+    edit(bad)
+    assert list(validator.iter_errors(bad)), "the schema accepts a bad shaped catalogue"
 EOF
 else
   echo "skipped: the schema check (python3 without jsonschema)"
