@@ -25,6 +25,7 @@
 #include "apprentice/pbd/information_system.h"
 #include "apprentice/pbd/live.h"
 #include "apprentice/pbd/system.h"
+#include "apprentice/pbd/tuning.h"
 #include "apprentice/primitives/calibration.h"
 #include "apprentice/report/pbd_report.h"
 #include "context.h"
@@ -167,6 +168,8 @@ void AddTrain(CLI::App& parent, Context& context) {
     double smoothing = pbd::MarkovOptions{}.smoothing;
     int order = 2;
     RecogniseFlags recognise;
+    bool tune = false;
+    std::string tune_grid;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = parent.add_subcommand(
@@ -180,7 +183,8 @@ over the object's processes, and the leave-one-out confusion matrix (both in
 
 Examples:
   apprentice pbd train pbd-data
-  apprentice pbd train pbd-data --objects bottle_big,hammer_big --no-optimise)");
+  apprentice pbd train pbd-data --objects bottle_big,hammer_big --no-optimise
+  apprentice pbd train pbd-data --tune-thresholds)");
   cmd->add_option("ROOT", o->root, "Information-system folder")->required();
   cmd->add_option("--objects", o->objects, "Only these objects (default: all)")->delimiter(',');
   cmd->add_flag("--no-optimise", o->no_optimise,
@@ -198,8 +202,20 @@ Examples:
       ->check(CLI::Range(1, 3))
       ->capture_default_str();
   o->recognise.Add(cmd);
+  cmd->add_flag("--tune-thresholds", o->tune,
+                "First choose the bending and pressure thresholds by leave-one-subject-out "
+                "cross-validation (docs/pbd.md), rewrite primitives.json and every recording's "
+                "primitive files with them, then train");
+  cmd->add_option("--tune-grid", o->tune_grid,
+                  "--tune-thresholds: candidate thresholds JSON (default: 3 x 3 per group around "
+                  "primitives.json, coordinate search)")
+      ->check(CLI::ExistingFile);
   cmd->callback([&context, o] {
-    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
+    if (!o->tune_grid.empty() && !o->tune) {
+      throw CLI::ValidationError("--tune-grid", "requires --tune-thresholds");
+    }
+    if (!o->tune) pbd::CheckNoPendingRewrite(o->root);
+    pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
     pbd::SystemOptions options = BaseOptions(context);
     options.objects = o->objects;
     options.optimise_settings = !o->no_optimise;
@@ -207,8 +223,24 @@ Examples:
     options.train.markov.smoothing = o->smoothing;
     options.train.initial_order = o->order;
     o->recognise.Apply(options);
-    const auto trained = pbd::TrainInformationSystem(
-        system, options, CurrentProvenance(context.command_line, std::nullopt, Threads(context)));
+    const Provenance provenance =
+        CurrentProvenance(context.command_line, std::nullopt, Threads(context));
+    if (o->tune) {
+      const pbd::RewriteSummary s = pbd::TuneAndRewrite(system, o->tune_grid, options, provenance);
+      if (!context.quiet) {
+        fmt::print("threshold tuning ({} over {}; P, then accuracy %; * = chosen)\n",
+                   s.tuning.protocol == "subjects" ? "leave-one-subject-out"
+                                                   : "leave-one-demonstration-out",
+                   fmt::join(s.tuning.subjects, ", "));
+        fmt::print("{}", FormatTable({"stage", "bending open/closed", "pressure contact/strong",
+                                      "P", "accuracy %", ""},
+                                     pbd::TuningTable(s.tuning)));
+        fmt::print("{} of the files of {} recordings rewritten; trace in {}/{}\n",
+                   s.files_rewritten, s.recordings, o->root, pbd::kTuningFile);
+      }
+      system = pbd::OpenInformationSystem(o->root);
+    }
+    const auto trained = pbd::TrainInformationSystem(system, options, provenance);
     if (context.quiet) return;
     std::vector<std::vector<std::string>> rows;
     for (const auto& entry : system.objects) {
@@ -488,6 +520,8 @@ void AddEvaluate(CLI::App& parent, Context& context) {
     RecogniseFlags recognise;
     bool no_optimise = false;
     int sweeps = pbd::OptimiseOptions{}.sweeps;
+    bool tune = false;
+    std::string tune_grid;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd =
@@ -514,8 +548,20 @@ Example:
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   o->recognise.Add(cmd);
+  cmd->add_flag("--tune-thresholds", o->tune,
+                "'subjects': choose the bending and pressure thresholds inside every fold on "
+                "its training subjects (as `pbd train --tune-thresholds`, in memory)");
+  cmd->add_option("--tune-grid", o->tune_grid, "--tune-thresholds: candidate thresholds JSON")
+      ->check(CLI::ExistingFile);
   cmd->callback([&context, o] {
     RefuseInputsAsOutputs({{"--report", o->report}, {"--json", o->json}}, TreeFiles(o->root));
+    if (o->tune && o->protocol == "seed") {
+      throw CLI::ValidationError("--tune-thresholds", "needs --protocol subjects or both");
+    }
+    if (!o->tune_grid.empty() && !o->tune) {
+      throw CLI::ValidationError("--tune-grid", "requires --tune-thresholds");
+    }
+    pbd::CheckNoPendingRewrite(o->root);
     const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
     pbd::SystemOptions options = BaseOptions(context);
     options.objects = o->objects;
@@ -525,7 +571,12 @@ Example:
     std::vector<pbd::Evaluation> evaluations;
     if (o->protocol != "subjects")
       evaluations.push_back(pbd::EvaluateSeedProtocol(system, options));
-    if (o->protocol != "seed") evaluations.push_back(pbd::EvaluateHeldOutSubjects(system, options));
+    std::map<std::string, pbd::TuningResult> tunings;
+    if (o->protocol != "seed") {
+      evaluations.push_back(
+          o->tune ? pbd::EvaluateHeldOutSubjectsTuned(system, o->tune_grid, options, &tunings)
+                  : pbd::EvaluateHeldOutSubjects(system, options));
+    }
     const Provenance provenance =
         CurrentProvenance(context.command_line, std::nullopt, Threads(context));
     if (!o->json.empty()) WriteJsonOutput(o->json, pbd::EvaluationToJson(evaluations, provenance));
@@ -570,6 +621,19 @@ Example:
           fmt::print("{}: left out, no other subject demonstrated it: {}\n", obj.object, parts);
         }
       }
+    }
+    if (!tunings.empty()) {
+      // The thresholds each held-out-subjects fold chose on its training subjects.
+      std::vector<std::vector<std::string>> rows;
+      for (const auto& [subject, t] : tunings) {
+        const auto table = pbd::TuningTable(t);
+        const auto& chosen = table[t.chosen_point];
+        rows.push_back({subject, chosen[1], chosen[2], chosen[3], chosen[4]});
+      }
+      fmt::print("thresholds tuned per fold (on the other subjects)\n{}\n",
+                 FormatTable({"held out", "bending open/closed", "pressure contact/strong",
+                              "inner P", "inner accuracy %"},
+                             rows));
     }
     const auto& pub = pbd::PublishedFigures();
     fmt::print(

@@ -17,6 +17,7 @@ apprentice_add_module(pbd
     information_system_writer.cc
     default_catalogue.cc
     system.cc
+    tuning.cc
   DEPENDS apprentice::core apprentice::io apprentice::signal apprentice::primitives
   PRIVATE_DEPENDS fmt::fmt OpenMP::OpenMP_CXX)
 # Threads only from our own loops (fixed-order results).

@@ -64,6 +64,23 @@ struct FileContent {
   std::string text;
 };
 
+/// primitives::ExtractPrimitives + SampleHand + ToRecording of one raw
+/// demonstration: the recogniser's view (what the folder's files hold) and
+/// the streams it came from (their vocabularies).
+struct ExtractedRecording {
+  primitives::PrimitiveStreams streams;
+  PrimitiveRecording recording;
+};
+ExtractedRecording ExtractRecording(const Demonstration& raw,
+                                    const primitives::PrimitiveConfig& config);
+
+/// The files of a recording folder that the primitive configuration
+/// decides: every primitive file, hand.csv, recording.json and truth.json.
+std::vector<FileContent> DerivedRecordingFiles(const Demonstration& raw,
+                                               std::span<const TruthSegment> truth,
+                                               std::map<std::string, std::string> metadata,
+                                               const primitives::PrimitiveConfig& config);
+
 /// Every file of a recording folder but operation.labels.csv (seed 003
 /// section 3.2.1: one file per primitive variable with the time of every primitive,
 /// and the hand coordinates at every step).

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iterator>
 #include <utility>
 
 #include <fmt/format.h>
@@ -109,6 +110,17 @@ void CheckStreamNames(const Demonstration& raw) {
   }
 }
 
+ExtractedRecording ExtractRecording(const Demonstration& raw,
+                                    const primitives::PrimitiveConfig& config) {
+  ExtractedRecording out;
+  out.streams = primitives::ExtractPrimitives(raw, config.thresholds, config.streams);
+  const primitives::SampledHand hand = primitives::SampleHand(raw, config.streams);
+  // ToRecording is the one definition of the recogniser's view; the files
+  // are written from it so that ReadRecordingFolder gives it back exactly.
+  out.recording = ToRecording(raw.id, raw.subject, out.streams, hand);
+  return out;
+}
+
 std::vector<FileContent> RecordingFolderFiles(const Demonstration& raw,
                                               std::span<const TruthSegment> truth,
                                               std::map<std::string, std::string> metadata,
@@ -117,13 +129,20 @@ std::vector<FileContent> RecordingFolderFiles(const Demonstration& raw,
   for (const auto& [name, series] : raw.streams) {
     files.push_back({name + ".csv", io::FormatTimeSeriesCsv(series)});
   }
-  const primitives::PrimitiveStreams streams =
-      primitives::ExtractPrimitives(raw, config.thresholds, config.streams);
-  const primitives::SampledHand hand = primitives::SampleHand(raw, config.streams);
-  // ToRecording is the one definition of the recogniser's view; the files
-  // are written from it so that ReadRecordingFolder gives it back exactly.
-  const PrimitiveRecording recording = ToRecording(raw.id, raw.subject, streams, hand);
-  for (const auto& s : streams.streams) {
+  std::vector<FileContent> derived = DerivedRecordingFiles(raw, truth, std::move(metadata), config);
+  files.insert(files.end(), std::make_move_iterator(derived.begin()),
+               std::make_move_iterator(derived.end()));
+  return files;
+}
+
+std::vector<FileContent> DerivedRecordingFiles(const Demonstration& raw,
+                                               std::span<const TruthSegment> truth,
+                                               std::map<std::string, std::string> metadata,
+                                               const primitives::PrimitiveConfig& config) {
+  std::vector<FileContent> files;
+  const ExtractedRecording extracted = ExtractRecording(raw, config);
+  const PrimitiveRecording& recording = extracted.recording;
+  for (const auto& s : extracted.streams.streams) {
     files.push_back(
         {s.name + ".csv", FormatPrimitiveFile(recording.variable(s.name), s.vocabulary)});
   }

@@ -125,6 +125,19 @@ io::JsonDocument ReadSystemFile(const std::string& path, std::string_view kind) 
   return doc;
 }
 
+// One recording as the options say: from memory or from its folder.
+PrimitiveRecording ReadOne(const InformationSystem& system, const RecordingEntry& entry,
+                           const SystemOptions& options) {
+  if (options.recordings == nullptr) return system.ReadRecording(entry, options.train.variables);
+  auto it = options.recordings->find(entry.folder);
+  if (it == options.recordings->end()) {
+    throw InvalidArgument(
+        fmt::format("recording folder {}: expected it among the recordings in memory, found none",
+                    entry.folder));
+  }
+  return it->second;
+}
+
 }  // namespace
 
 bool SubjectFilter::Accepts(const std::string& subject) const {
@@ -146,8 +159,7 @@ std::vector<std::vector<PrimitiveRecording>> LoadDemonstrations(const Informatio
   }
   std::vector<PrimitiveRecording> read(jobs.size());
   ParallelFor(static_cast<int64_t>(jobs.size()), options.threads, [&](int64_t i) {
-    read[static_cast<size_t>(i)] =
-        system.ReadRecording(*jobs[static_cast<size_t>(i)].second, options.train.variables);
+    read[static_cast<size_t>(i)] = ReadOne(system, *jobs[static_cast<size_t>(i)].second, options);
   });
   std::vector<std::vector<PrimitiveRecording>> out(object.operations.size());
   for (size_t i = 0; i < jobs.size(); ++i) out[jobs[i].first].push_back(std::move(read[i]));
@@ -165,7 +177,7 @@ std::vector<LoadedProcess> LoadProcesses(const InformationSystem& system, const 
   ParallelFor(static_cast<int64_t>(entries.size()), options.threads, [&](int64_t i) {
     auto& p = out[static_cast<size_t>(i)];
     p.entry = entries[static_cast<size_t>(i)];
-    p.recording = system.ReadRecording(p.entry->recording, options.train.variables);
+    p.recording = ReadOne(system, p.entry->recording, options);
     ReadIntended(p);
   });
   return out;
@@ -602,11 +614,20 @@ Evaluation EvaluateHeldOutSubjects(const InformationSystem& system, const System
     std::vector<ProcessOutcome> object_groups;
     bool first_evaluated = true;
     for (const std::string& held_out : Subjects(o)) {
-      const SubjectFilter train_filter{.exclude = {held_out}};
+      if (!options.subjects.Accepts(held_out)) continue;
+      SubjectFilter train_filter = options.subjects;
+      train_filter.exclude.push_back(held_out);
+      // Threshold tuning (pbd/tuning.h) sees only the fold's training subjects.
+      SystemOptions fold_options = options;
+      std::shared_ptr<const RecordingsByFolder> fold_recordings;
+      if (options.fold_recordings) {
+        fold_recordings = options.fold_recordings(held_out);
+        fold_options.recordings = fold_recordings.get();
+      }
       const SubjectFilter test_filter{.include = {held_out}};
-      auto all_train_demos = LoadDemonstrations(system, o, train_filter, options);
-      const auto test_demos = LoadDemonstrations(system, o, test_filter, options);
-      const auto all_test_processes = LoadProcesses(system, o, test_filter, options);
+      auto all_train_demos = LoadDemonstrations(system, o, train_filter, fold_options);
+      const auto test_demos = LoadDemonstrations(system, o, test_filter, fold_options);
+      const auto all_test_processes = LoadProcesses(system, o, test_filter, fold_options);
       // An operation only the held-out subject demonstrated has no model in
       // this fold: the fold is the object without it (see system.h).
       FoldEvaluation fold{.subject = held_out};
@@ -644,9 +665,10 @@ Evaluation EvaluateHeldOutSubjects(const InformationSystem& system, const System
         continue;
       }
       const ObjectSpec spec = missing.empty() ? o.spec : WithoutOperations(o.spec, missing);
-      std::vector<LoadedProcess> train_processes = LoadProcesses(system, o, train_filter, options);
+      std::vector<LoadedProcess> train_processes =
+          LoadProcesses(system, o, train_filter, fold_options);
       std::erase_if(train_processes, [&](const LoadedProcess& p) { return NeedsAny(p, missing); });
-      SystemOptions quiet = options;
+      SystemOptions quiet = fold_options;
       quiet.reporter = nullptr;
       const ObjectSystem trained =
           TrainObject(spec, train_demos, train_processes, system.workbench, quiet);
@@ -659,12 +681,14 @@ Evaluation EvaluateHeldOutSubjects(const InformationSystem& system, const System
           out.operations.counts(static_cast<Eigen::Index>(kept[k]),
                                 static_cast<Eigen::Index>(kept[static_cast<size_t>(s.best)])) += 1;
           ++fold.demonstrations;
+          if (static_cast<size_t>(s.best) == k) ++fold.correct;
         }
       }
       std::vector<ProcessResult> results;
-      EvaluateProcesses(out, trained, spec, system.workbench, test_processes, options, results);
+      EvaluateProcesses(out, trained, spec, system.workbench, test_processes, fold_options,
+                        results);
       fold.processes = static_cast<int64_t>(test_processes.size());
-      const auto g = GroupsOfFive(test_processes, results, spec, options.classify);
+      const auto g = GroupsOfFive(test_processes, results, spec, fold_options.classify);
       object_groups.insert(object_groups.end(), g.begin(), g.end());
       // The example's operation indices must be the object's: only from a
       // fold that kept every operation.

@@ -10,7 +10,9 @@
 /// The CLI's `pbd` commands are thin front-ends over these functions.
 
 #include <cstdint>
+#include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +31,21 @@
 
 namespace apprentice::pbd {
 
+/// Recordings in memory by recording folder (RecordingEntry::folder): the
+/// recogniser's view of every recording re-extracted from its raw streams
+/// (threshold tuning, pbd/tuning.h).
+using RecordingsByFolder = std::map<std::string, PrimitiveRecording>;
+
+/// Which recordings one training or evaluation uses.
+struct SubjectFilter {
+  /// Only recordings of these subjects (empty = all) ...
+  std::vector<std::string> include;
+  /// ... except these.
+  std::vector<std::string> exclude;
+
+  bool Accepts(const std::string& subject) const;
+};
+
 struct SystemOptions {
   TrainOptions train;
   OptimiseOptions optimise;
@@ -43,6 +60,18 @@ struct SystemOptions {
   /// depend on it.
   int threads = 0;
   Reporter* reporter = nullptr;
+  /// Read recordings from here instead of their folders' primitive files
+  /// (null = the files); must hold every recording loaded.
+  const RecordingsByFolder* recordings = nullptr;
+  /// Held-out subjects: only these subjects' recordings take part (the
+  /// folds, their training and their tests; default: every subject).
+  SubjectFilter subjects;
+  /// Held-out subjects: when set, called with each fold's held-out subject
+  /// before the fold; the fold reads its recordings from the result (threshold
+  /// tuning on the fold's training subjects, pbd/tuning.h). Called on the
+  /// calling thread.
+  std::function<std::shared_ptr<const RecordingsByFolder>(const std::string& held_out)>
+      fold_recordings;
 };
 
 /// A trained and calibrated object: its models with the optimised settings,
@@ -51,16 +80,6 @@ struct ObjectSystem {
   ObjectModel model;
   ConfusionMatrix confusion;
   OptimiseResult optimisation;
-};
-
-/// Which recordings one training or evaluation uses.
-struct SubjectFilter {
-  /// Only recordings of these subjects (empty = all) ...
-  std::vector<std::string> include;
-  /// ... except these.
-  std::vector<std::string> exclude;
-
-  bool Accepts(const std::string& subject) const;
 };
 
 /// Loads every demonstration of the object's operations that passes the
@@ -151,6 +170,7 @@ struct FoldEvaluation {
   bool evaluated = true;
   std::vector<LeftOutOperation> left_out;  ///< In ObjectSpec::operations order.
   int64_t demonstrations = 0;              ///< Held-out demonstrations recognised.
+  int64_t correct = 0;                     ///< Of them, recognised as their operation.
   int64_t processes = 0;                   ///< Held-out processes evaluated.
   int64_t left_out_processes = 0;          ///< Held-out processes needing a left-out operation.
 };
