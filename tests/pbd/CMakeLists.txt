@@ -13,3 +13,6 @@ apprentice_add_test(pbd_io_test
 apprentice_add_test(pbd_system_test
   SOURCES system_test.cc system_folds_test.cc
   DEPENDS apprentice::pbd apprentice::demonstrator apprentice::report)
+apprentice_add_test(pbd_tuning_test
+  SOURCES tuning_test.cc
+  DEPENDS apprentice::pbd apprentice::demonstrator)
