@@ -29,4 +29,7 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME folder_kill_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/folder_kill_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(folder_kill_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
+  add_test(NAME tune_cli_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tune_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(tune_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
 endif()
