@@ -92,6 +92,11 @@ std::string Describe(const FingerValues& v) {
   return fmt::format("[{}]", fmt::join(v, ","));
 }
 
+bool Selected(const SystemOptions& options, const std::string& object) {
+  return options.objects.empty() ||
+         std::find(options.objects.begin(), options.objects.end(), object) != options.objects.end();
+}
+
 // The subjects of the selected objects' recordings that `filter` accepts, sorted.
 std::vector<std::string> TrainingSubjects(const InformationSystem& system,
                                           const SubjectFilter& filter,
@@ -101,10 +106,7 @@ std::vector<std::string> TrainingSubjects(const InformationSystem& system,
     if (filter.Accepts(r.subject)) out.insert(r.subject);
   };
   for (const auto& o : system.objects) {
-    if (!options.objects.empty() && std::find(options.objects.begin(), options.objects.end(),
-                                              o.spec.name) == options.objects.end()) {
-      continue;
-    }
+    if (!Selected(options, o.spec.name)) continue;
     for (const auto& op : o.operations) {
       for (const auto& d : op.demonstrations) add(d);
     }
@@ -130,16 +132,23 @@ int Compare(const TuningPoint& a, const TuningPoint& b) {
   return cmp(a.accuracy, b.accuracy);
 }
 
-// Leave-one-subject-out over `subjects` (>= 2) of the recordings `rec`.
-void ScoreBySubjects(TuningPoint& point, const InformationSystem& system,
-                     const RecordingsByFolder& rec, const SubjectFilter& subjects,
-                     const SystemOptions& options) {
+// The options one grid point is scored with: its recordings in memory,
+// silent (it runs on a worker thread), no nested tuning.
+SystemOptions ScoringOptions(const SystemOptions& options, const RecordingsByFolder& rec,
+                             const SubjectFilter& subjects) {
   SystemOptions o = options;
   o.reporter = nullptr;
   o.recordings = &rec;
   o.subjects = subjects;
   o.fold_recordings = nullptr;
-  const Evaluation ev = EvaluateHeldOutSubjects(system, o);
+  return o;
+}
+
+// Leave-one-subject-out over `subjects` (>= 2) of the recordings `rec`.
+void ScoreBySubjects(TuningPoint& point, const InformationSystem& system,
+                     const RecordingsByFolder& rec, const SubjectFilter& subjects,
+                     const SystemOptions& options) {
+  const Evaluation ev = EvaluateHeldOutSubjects(system, ScoringOptions(options, rec, subjects));
   // Per held-out subject over every object; the objects' outcomes are in fold order.
   std::map<std::string, std::vector<ProcessOutcome>> outcomes;
   std::map<std::string, std::pair<int64_t, int64_t>> recognised;  // correct, total
@@ -176,17 +185,11 @@ void ScoreBySubjects(TuningPoint& point, const InformationSystem& system,
 void ScoreByDemonstrations(TuningPoint& point, const InformationSystem& system,
                            const RecordingsByFolder& rec, const SubjectFilter& subjects,
                            const SystemOptions& options) {
-  SystemOptions o = options;
-  o.reporter = nullptr;
-  o.recordings = &rec;
-  o.fold_recordings = nullptr;
+  const SystemOptions o = ScoringOptions(options, rec, subjects);
   std::vector<ProcessOutcome> all;
   int64_t correct = 0, total = 0;
   for (const auto& obj : system.objects) {
-    if (!options.objects.empty() && std::find(options.objects.begin(), options.objects.end(),
-                                              obj.spec.name) == options.objects.end()) {
-      continue;
-    }
+    if (!Selected(options, obj.spec.name)) continue;
     const auto demos = LoadDemonstrations(system, obj, subjects, o);
     if (std::any_of(demos.begin(), demos.end(), [](const auto& d) { return d.empty(); })) continue;
     const auto processes = LoadProcesses(system, obj, subjects, o);
