@@ -6,8 +6,10 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <set>
+#include <sstream>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -198,6 +200,67 @@ TEST_F(TuningTest, HeldOutSubjectIsNeverSeen) {
   EXPECT_EQ(strip(before), strip(after));
   // The control, which trains on s3, does see the change.
   EXPECT_NE(strip(control), strip(control_after));
+}
+
+// Halves the pressure columns (press_*) of `folder`/glove.csv on disk.
+void HalvePressure(const std::string& folder) {
+  const std::string path = (fs::path(folder) / "glove.csv").string();
+  std::istringstream in(io::ReadInputFile(path));
+  std::string line, out;
+  std::vector<bool> pressure;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::stringstream row(line);
+    for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
+    if (pressure.empty()) {
+      for (const auto& f : fields) pressure.push_back(f.rfind("press_", 0) == 0);
+    } else {
+      for (size_t i = 0; i < fields.size(); ++i) {
+        if (pressure[i] && !fields[i].empty()) {
+          fields[i] = fmt::format("{}", 0.5 * std::stod(fields[i]));
+        }
+      }
+    }
+    out += fmt::format("{}\n", fmt::join(fields, ","));
+  }
+  io::WriteFileAtomically(path, out);
+}
+
+TEST_F(TuningTest, EvaluationFoldChoiceIgnoresTheHeldOutSubject) {
+  const std::string root = Copy("altered");
+  const std::string grid = *dir_ / "joint-grid.json";
+  io::WriteFileAtomically(grid, kJointGrid);
+  std::map<std::string, TuningResult> before, after;
+  (void)EvaluateHeldOutSubjectsTuned(OpenInformationSystem(root), grid, Options(), &before);
+  ASSERT_EQ(before.size(), 3u);
+  const InformationSystem system = OpenInformationSystem(root);
+  int altered = 0;
+  for (const auto& o : system.objects) {
+    for (const auto& op : o.operations) {
+      for (const auto& d : op.demonstrations) {
+        if (d.subject != "s3") continue;
+        HalvePressure(d.folder);
+        ++altered;
+      }
+    }
+    for (const auto& p : o.processes) {
+      if (p.recording.subject != "s3") continue;
+      HalvePressure(p.recording.folder);
+      ++altered;
+    }
+  }
+  ASSERT_GT(altered, 0);
+  (void)EvaluateHeldOutSubjectsTuned(OpenInformationSystem(root), grid, Options(), &after);
+  const Provenance none;
+  auto strip = [&](const TuningResult& r) {
+    io::Json j = TuningToJson(r, "done", none);
+    j.erase("seconds");
+    return j;
+  };
+  EXPECT_EQ(before.at("s3").subjects, (std::vector<std::string>{"s1", "s2"}));
+  EXPECT_EQ(strip(before.at("s3")), strip(after.at("s3")));
+  // The folds that train on s3 see the change.
+  EXPECT_NE(strip(before.at("s1")), strip(after.at("s1")));
 }
 
 TEST_F(TuningTest, ResultDoesNotDependOnThreads) {
