@@ -180,6 +180,11 @@ primitive variable of every operation (written to <object>/<OP>/models/markov.js
 variables' orders and weights by the seed's coordinate search maximising the performance P
 over the object's processes, and the leave-one-out confusion matrix (both in
 <object>/configuration/). Objects are trained one after another, each in parallel.
+--tune-thresholds first chooses the bending and pressure thresholds over a grid by
+cross-validation over the subjects (the primitives re-extracted from the raw streams in
+memory; P, then accuracy), makes them the configuration (primitives.json and every
+recording's primitive files rewritten; an interrupted rewrite is completed by a rerun) and
+writes the trace to ROOT/threshold-tuning.json (docs/pbd.md §3.6).
 
 Examples:
   apprentice pbd train pbd-data
@@ -204,8 +209,8 @@ Examples:
   o->recognise.Add(cmd);
   cmd->add_flag("--tune-thresholds", o->tune,
                 "First choose the bending and pressure thresholds by leave-one-subject-out "
-                "cross-validation (docs/pbd.md), rewrite primitives.json and every recording's "
-                "primitive files with them, then train");
+                "cross-validation (one subject: leave-one-demonstration-out), rewrite "
+                "primitives.json and every recording's primitive files with them, then train");
   cmd->add_option("--tune-grid", o->tune_grid,
                   "--tune-thresholds: candidate thresholds JSON (default: 3 x 3 per group around "
                   "primitives.json, coordinate search)")
