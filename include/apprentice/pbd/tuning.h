@@ -102,7 +102,8 @@ struct TuningFold {
 struct TuningPoint {
   primitives::BendingThresholds bending;
   primitives::PressureThresholds pressure;
-  /// Its index into each member's candidates (ThresholdGrid::members).
+  /// Its index into each member's candidates (ThresholdGrid::members); SIZE_MAX
+  /// where the point keeps the base's value and that value is not a candidate.
   std::array<size_t, 4> candidate{};
   int32_t stage = 0;  ///< Coordinate search: 0 bending, 1 pressure; joint: 0.
   bool valid = true;  ///< false: open_max >= closed_min or contact_min >= strong_min.
