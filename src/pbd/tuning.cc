@@ -85,11 +85,12 @@ io::Json FingersToJson(const FingerValues& v) {
   return out;
 }
 
+// For tables and messages: four significant digits (the JSON keeps every digit).
 std::string Describe(const FingerValues& v) {
   if (std::all_of(v.begin(), v.end(), [&](double x) { return x == v[0]; })) {
-    return fmt::format("{}", v[0]);
+    return fmt::format("{:.4g}", v[0]);
   }
-  return fmt::format("[{}]", fmt::join(v, ","));
+  return fmt::format("[{:.4g}]", fmt::join(v, ","));
 }
 
 bool Selected(const SystemOptions& options, const std::string& object) {
