@@ -62,7 +62,8 @@ void CheckStreamNames(const Demonstration& raw);
 /// The truth on `primary`'s frames (docs/formats.md section 11.10), each
 /// segment labelled with the index of its truth segment; overlaps cut at the
 /// previous end, segments covering no frame dropped (information_system_writer.cc).
-std::vector<Segment> TruthFrames(const TimeSeries& primary, std::span<const TruthSegment> truth);
+std::vector<apprentice::Segment> TruthFrames(const TimeSeries& primary,
+                                             std::span<const TruthSegment> truth);
 
 struct FileContent {
   std::string name;  // within the recording folder
