@@ -106,6 +106,9 @@ io::Json ConfigToJson(const PrimitiveConfig& c) {
   j["streams"] = {{"step_s", c.streams.step_s},
                   {"long_motion_steps", c.streams.long_motion_steps},
                   {"demo_long_variables", c.streams.demo_long_variables}};
+  // Written only for a set-up without every sensor, so that the files of a
+  // full set-up stay byte for byte what they were before sensor groups.
+  if (!c.streams.sensors.all()) j["streams"]["sensors"] = SensorList(c.streams.sensors);
   return j;
 }
 
@@ -164,10 +167,17 @@ PrimitiveConfig ParseConfig(std::string_view text, std::string file) {
     if (auto v = ch->Find("quaternion")) ReadNames(*v, m.quaternion);
   }
   if (auto s = root.Find("streams")) {
-    s->CheckKeys({"step_s", "long_motion_steps", "demo_long_variables"});
+    s->CheckKeys({"step_s", "long_motion_steps", "demo_long_variables", "sensors"});
     ReadNumber(*s, "step_s", c.streams.step_s);
     if (auto v = s->Find("long_motion_steps")) c.streams.long_motion_steps = v->Int(1);
     if (auto v = s->Find("demo_long_variables")) c.streams.demo_long_variables = v->Strings();
+    if (auto v = s->Find("sensors")) {
+      try {
+        c.streams.sensors = ParseSensors(v->Strings());
+      } catch (const InvalidArgument& e) {
+        FailAtMember(root, "/streams", e.what());
+      }
+    }
     try {
       Validate(c.streams);
     } catch (const InvalidArgument& e) {
@@ -346,8 +356,11 @@ CalibrationResult CalibrateChannels(std::span<const Demonstration* const> record
   }
   CalibrationResult result{.config = config, .findings = {}};
   Thresholds& t = result.config.thresholds;
+  // A group absent from the set-up (StreamOptions::sensors) has no readings:
+  // its thresholds keep their configured values.
+  const Sensors& sensors = config.streams.sensors;
   std::array<bool, kNumFingers> bends{}, presses{};
-  for (size_t i = 0; i < kNumFingers; ++i) {
+  for (size_t i = 0; sensors.glove && i < kNumFingers; ++i) {
     // A bending channel is quantised at any span (it must sweep the hand's
     // range); a pressure channel only beyond the contact floor.
     auto bend = Inspect(flexion[i], CalibratedChannel::kBending, i, 0.0);
@@ -365,7 +378,7 @@ CalibrationResult CalibrateChannels(std::span<const Demonstration* const> record
         "recording{}), expected recordings that open and close the hand",
         recordings.size(), recordings.size() == 1 ? "" : "s"));
   }
-  for (size_t i = 0; i < kNumFingers; ++i) {
+  for (size_t i = 0; sensors.glove && i < kNumFingers; ++i) {
     if (bends[i]) {
       const double lo = Percentile(flexion[i], o.range_low_percentile);
       const double hi = Percentile(flexion[i], o.range_high_percentile);
@@ -396,13 +409,17 @@ CalibrationResult CalibrateChannels(std::span<const Demonstration* const> record
   for (size_t n = 1; n <= 3; ++n) {
     motion = std::max(motion, Percentile(rest_motion[n], o.noise_percentile) / factor[n]);
   }
-  t.motion.threshold = std::max(o.min_motion_m, o.margin * motion);
-  const double ratio = base.rotation.fast_threshold / base.rotation.threshold;
-  t.rotation.threshold =
-      std::max(o.min_rotation_rad, o.margin * Percentile(rest_rotation, o.noise_percentile));
-  t.rotation.fast_threshold = ratio * t.rotation.threshold;
-  t.gesture.threshold =
-      std::max(o.min_gesture_deg, o.margin * Percentile(rest_gesture, o.noise_percentile));
+  if (sensors.position) t.motion.threshold = std::max(o.min_motion_m, o.margin * motion);
+  if (sensors.orientation) {
+    const double ratio = base.rotation.fast_threshold / base.rotation.threshold;
+    t.rotation.threshold =
+        std::max(o.min_rotation_rad, o.margin * Percentile(rest_rotation, o.noise_percentile));
+    t.rotation.fast_threshold = ratio * t.rotation.threshold;
+  }
+  if (sensors.glove) {
+    t.gesture.threshold =
+        std::max(o.min_gesture_deg, o.margin * Percentile(rest_gesture, o.noise_percentile));
+  }
   Validate(t);
   return result;
 }

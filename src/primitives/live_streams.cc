@@ -62,7 +62,8 @@ std::pair<size_t, Eigen::Index> FindChannel(const Demonstration& d, const std::s
 
 }  // namespace
 
-RawFrame RawFrameOf(const Demonstration& d, int64_t frame, const ChannelMap& channels) {
+RawFrame RawFrameOf(const Demonstration& d, int64_t frame, const ChannelMap& channels,
+                    const Sensors& sensors) {
   const TimeSeries& primary = d.primary_stream();
   if (frame < 0 || frame >= primary.num_frames()) {
     throw InvalidArgument(fmt::format("demonstration {}: expected a frame in [0, {}), found {}",
@@ -83,39 +84,57 @@ RawFrame RawFrameOf(const Demonstration& d, int64_t frame, const ChannelMap& cha
     return series.frames()(frame, column);
   };
   RawFrame out{.time = time};
-  for (size_t i = 0; i < kNumFingers; ++i) {
+  for (size_t i = 0; sensors.glove && i < kNumFingers; ++i) {
     out.bend[i] = value(channels.bend[i]);
     out.pressure[i] = value(channels.pressure[i]);
   }
-  for (size_t k = 0; k < 3; ++k) out.position[k] = value(channels.position[k]);
-  for (size_t k = 0; k < 4; ++k) out.quaternion[k] = value(channels.quaternion[k]);
+  for (size_t k = 0; sensors.position && k < 3; ++k) out.position[k] = value(channels.position[k]);
+  for (size_t k = 0; sensors.orientation && k < 4; ++k) {
+    out.quaternion[k] = value(channels.quaternion[k]);
+  }
   return out;
 }
 
 StreamingPrimitives::StreamingPrimitives(const Thresholds& thresholds, const StreamOptions& options)
     : thresholds_(thresholds), options_(options), discretiser_(thresholds) {
   Validate(options_);
+  // Every variable of VariableNames() is computed (groupers_ and the
+  // discretiser are indexed by it); the streams are those of
+  // ExtractedVariables, and an absent sensor group's channels read the
+  // neutral value (SampledHand::samples), which only left-out variables see.
   const std::vector<std::string>& variables = VariableNames();
-  names_ = variables;
+  const std::vector<std::string> extracted = ExtractedVariables(options_);
+  const std::vector<std::string> merged = MergedVariables(options_);
+  names_ = extracted;
   names_.emplace_back(kDemoLong);
-  for (const auto& v : variables) vocabularies_.push_back(VariableVocabulary(v));
-  vocabularies_.push_back(DemoLongVocabulary(options_.demo_long_variables));
+  for (const auto& v : extracted) vocabularies_.push_back(VariableVocabulary(v));
+  vocabularies_.push_back(DemoLongVocabulary(merged));
+  for (const auto& v : variables) {
+    const auto it = std::find(extracted.begin(), extracted.end(), v);
+    stream_of_.push_back(it == extracted.end() ? -1 : static_cast<int32_t>(it - extracted.begin()));
+  }
+  for (size_t c = 0; c < kChannels; ++c) {
+    const bool present = c < kPosition     ? options_.sensors.glove
+                         : c < kQuaternion ? options_.sensors.position
+                                           : options_.sensors.orientation;
+    neutral_[c] = present ? kNaN : (c == kQuaternion ? 1.0 : 0.0);
+  }
   merged_position_.assign(variables.size(), -1);
   int32_t offset = 0;
-  for (const auto& v : options_.demo_long_variables) {
+  for (const auto& v : merged) {
     const auto j =
         static_cast<size_t>(std::find(variables.begin(), variables.end(), v) - variables.begin());
     merged_position_[j] = static_cast<int32_t>(merged_.size());
     merged_.push_back(j);
     merged_offset_.push_back(offset);
-    offset += vocabularies_[j].size();
+    offset += VariableVocabulary(v).size();
   }
   hand_z_ = static_cast<size_t>(std::find(variables.begin(), variables.end(), "hand_z") -
                                 variables.begin());
   APPRENTICE_DEMAND(hand_z_ < variables.size());
   // hand_z's ids by name in its fixed vocabulary (seed 003 section 4: sign, speed,
   // length), so that they cannot drift from StepSymbols'.
-  const LabelVocabulary& z = vocabularies_[hand_z_];
+  const LabelVocabulary z = VariableVocabulary("hand_z");
   for (int m = 1; m < kNumAxisMotions; ++m) {
     const auto motion = static_cast<AxisMotion>(m);
     const std::string base = Name(motion, "z");
@@ -219,7 +238,10 @@ void StreamingPrimitives::PushOne(const RawFrame& frame) {
         "frame {}: expected a finite time after the previous frame's ({}), found {}", frames_,
         frames_ > 0 ? fmt::format("{}", last_time_) : std::string("none"), frame.time));
   }
-  const Values v = ToValues(frame);
+  Values v = ToValues(frame);
+  for (size_t c = 0; c < kChannels; ++c) {
+    if (!std::isnan(neutral_[c])) v[c] = neutral_[c];  // an absent group (constructor)
+  }
   Values next = last_;
   int known = known_count_;
   for (size_t c = 0; c < kChannels; ++c) {
@@ -449,7 +471,8 @@ void StreamingPrimitives::Emit(size_t variable) {
   g.has_emitted = true;
   g.last_emitted = g.symbol;
   const SymbolEvent event{.frame = g.frame, .time = g.time, .symbol = g.symbol};
-  update_.events.push_back({.stream = static_cast<int32_t>(variable), .event = event});
+  if (stream_of_[variable] >= 0)
+    update_.events.push_back({.stream = stream_of_[variable], .event = event});
   if (const int32_t p = merged_position_[variable]; p >= 0) {
     merge_queues_[static_cast<size_t>(p)].push_back(event);
   }

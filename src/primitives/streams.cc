@@ -113,6 +113,105 @@ const std::vector<std::string>& VariableNames() {
   return kNames;
 }
 
+const std::vector<std::string>& SensorNames() {
+  static const std::vector<std::string> kNames = {"glove", "orientation", "position"};
+  return kNames;
+}
+
+std::vector<std::string> SensorList(const Sensors& sensors) {
+  std::vector<std::string> out;
+  if (sensors.glove) out.push_back("glove");
+  if (sensors.orientation) out.push_back("orientation");
+  if (sensors.position) out.push_back("position");
+  return out;
+}
+
+Sensors ParseSensors(std::span<const std::string> names) {
+  Sensors out{.glove = false, .orientation = false, .position = false};
+  for (const std::string& n : names) {
+    bool* group = n == "glove"         ? &out.glove
+                  : n == "orientation" ? &out.orientation
+                  : n == "position"    ? &out.position
+                                       : nullptr;
+    if (group == nullptr) {
+      throw InvalidArgument(fmt::format("sensors: expected names among: {}, found {}",
+                                        JoinNames(SensorNames()), QuoteFound(n)));
+    }
+    if (*group) {
+      throw InvalidArgument(
+          fmt::format("sensors: expected each sensor group at most once, found {} twice", n));
+    }
+    *group = true;
+  }
+  return out;
+}
+
+const std::vector<std::string>& VariablesNeeding(std::string_view sensor) {
+  // Table 1: bending and pressure come from the glove's flex and force
+  // sensors; rotation and orientation from the quaternion; the motions from
+  // the tracker's position (hand_rpy, the motion in the hand frame, needs
+  // both position and orientation).
+  static const std::vector<std::string> kGlove = {"finger_bending", "finger_pressure",
+                                                  "hand_gesture", "hand_contact"};
+  static const std::vector<std::string> kOrientation = {"hand_rotation", "hand_orientation",
+                                                        "hand_rpy"};
+  static const std::vector<std::string> kPosition = {"hand_xyz", "hand_z", "hand_rpy",
+                                                     "demo_short"};
+  if (sensor == "glove") return kGlove;
+  if (sensor == "orientation") return kOrientation;
+  if (sensor == "position") return kPosition;
+  throw InvalidArgument(fmt::format("sensor group {}: expected one of: {}", QuoteFound(sensor),
+                                    JoinNames(SensorNames())));
+}
+
+bool HasSensorsFor(std::string_view variable, const Sensors& sensors) {
+  NamesOf(variable);  // throws for an unknown variable
+  const auto needs = [&](std::string_view sensor) {
+    const auto& v = VariablesNeeding(sensor);
+    return std::find(v.begin(), v.end(), variable) != v.end();
+  };
+  return !(needs("glove") && !sensors.glove) && !(needs("orientation") && !sensors.orientation) &&
+         !(needs("position") && !sensors.position);
+}
+
+std::vector<std::string> ExtractedVariables(const StreamOptions& options) {
+  std::vector<std::string> out;
+  for (const auto& v : VariableNames()) {
+    if (HasSensorsFor(v, options.sensors)) out.push_back(v);
+  }
+  return out;
+}
+
+std::vector<std::string> MergedVariables(const StreamOptions& options) {
+  std::vector<std::string> out;
+  for (const auto& v : options.demo_long_variables) {
+    if (HasSensorsFor(v, options.sensors)) out.push_back(v);
+  }
+  return out;
+}
+
+std::vector<std::string> AbsentSensorMessages(const StreamOptions& options) {
+  const std::array<std::pair<bool, const char*>, 3> groups = {
+      {{options.sensors.glove, "glove (bending, pressure)"},
+       {options.sensors.orientation, "orientation (quaternion)"},
+       {options.sensors.position, "position (tracker)"}}};
+  std::vector<std::string> out;
+  for (size_t g = 0; g < groups.size(); ++g) {
+    if (groups[g].first) continue;
+    const std::string& name = SensorNames()[g];
+    out.push_back(fmt::format(
+        "no {} sensor in this set-up (primitives.json streams.sensors: {}): variables {}{} are "
+        "left out of extraction, demo_long and the models",
+        groups[g].second, JoinNames(SensorList(options.sensors)), JoinNames(VariablesNeeding(name)),
+        name == "position" ? " and the operations' locations (loc_ metrics undefined)" : ""));
+  }
+  return out;
+}
+
+void ReportAbsentSensors(const StreamOptions& options, Reporter* reporter) {
+  for (const std::string& m : AbsentSensorMessages(options)) LogTo(reporter, LogLevel::kWarning, m);
+}
+
 const std::vector<std::string>& DefaultDemoLongVariables() {
   static const std::vector<std::string> kNames = {
       "hand_xyz",       "hand_z",          "hand_rotation", "hand_orientation",
@@ -139,6 +238,18 @@ void Validate(const StreamOptions& o) {
       throw InvalidArgument(fmt::format(
           "demo_long_variables: expected each variable at most once, found {} twice", v));
     }
+  }
+  if (o.sensors.none()) {
+    throw InvalidArgument(fmt::format(
+        "sensors: expected at least one sensor group among: {}, found none (a recording needs "
+        "the glove, its orientation or the position tracker)",
+        JoinNames(SensorNames())));
+  }
+  if (MergedVariables(o).empty()) {
+    throw InvalidArgument(fmt::format(
+        "demo_long_variables: expected at least one variable whose sensors are present (sensors: "
+        "{}), found only {}",
+        JoinNames(SensorList(o.sensors)), JoinNames(o.demo_long_variables)));
   }
 }
 
@@ -346,23 +457,30 @@ SampledHand SampleHand(const Demonstration& d, const StreamOptions& o) {
       into(k, col) = v[static_cast<size_t>(stream_frames[c.stream][static_cast<size_t>(k)])];
     }
   };
-  out.samples.flexion.resize(steps, kNumFingers);
-  out.samples.pressure.resize(steps, kNumFingers);
-  out.samples.position.resize(steps, 3);
-  for (Eigen::Index i = 0; i < kNumFingers; ++i) {
+  // An absent group's part is the neutral reading (SampledHand::samples):
+  // its channels are never looked up, and no kept variable reads it.
+  out.sensors = o.sensors;
+  out.samples.flexion.setZero(steps, kNumFingers);
+  out.samples.pressure.setZero(steps, kNumFingers);
+  out.samples.position.setZero(steps, 3);
+  for (Eigen::Index i = 0; o.sensors.glove && i < kNumFingers; ++i) {
     const auto I = static_cast<size_t>(i);
     sample(o.channels.bend[I], "finger bending", out.samples.flexion, i);
     sample(o.channels.pressure[I], "fingertip pressure", out.samples.pressure, i);
   }
-  for (Eigen::Index k = 0; k < 3; ++k) {
+  for (Eigen::Index k = 0; o.sensors.position && k < 3; ++k) {
     sample(o.channels.position[static_cast<size_t>(k)], "hand position", out.samples.position, k);
+  }
+  out.samples.orientation.reserve(out.times.size());
+  if (!o.sensors.orientation) {
+    out.samples.orientation.assign(out.times.size(), Eigen::Quaterniond::Identity());
+    return out;
   }
   FrameMatrix q(steps, 4);
   for (Eigen::Index k = 0; k < 4; ++k) {
     sample(o.channels.quaternion[static_cast<size_t>(k)], "hand orientation quaternion", q, k);
   }
   const ChannelRef qw = FindMapped(d, o.channels.quaternion[0], "hand orientation quaternion");
-  out.samples.orientation.reserve(out.times.size());
   for (Eigen::Index k = 0; k < steps; ++k) {
     Eigen::Quaterniond quat(q(k, 0), q(k, 1), q(k, 2), q(k, 3));
     const double norm = quat.norm();
@@ -496,7 +614,7 @@ PrimitiveStreams ExtractPrimitives(const Demonstration& d, const Thresholds& thr
   const TimeSeries& primary = d.primary_stream();
   PrimitiveStreams out;
   out.steps = static_cast<int64_t>(symbols.size());
-  for (const std::string& variable : VariableNames()) {
+  for (const std::string& variable : ExtractedVariables(options)) {
     const std::vector<int32_t> per_step = StepSymbols(variable, symbols, options);
     // Every frame takes the symbol of the latest step at or before it.
     std::vector<int32_t> per_frame(static_cast<size_t>(primary.num_frames()));
@@ -511,7 +629,7 @@ PrimitiveStreams ExtractPrimitives(const Demonstration& d, const Thresholds& thr
                                           VariableVocabulary(variable), primary));
   }
   std::vector<const PrimitiveStream*> merged;
-  for (const std::string& v : options.demo_long_variables) {
+  for (const std::string& v : MergedVariables(options)) {
     merged.push_back(&out.stream(v));
   }
   out.streams.push_back(MergeStreams(merged));

@@ -25,9 +25,13 @@
 ///     "channels": {"bend": [5 names], "pressure": [5 names], "position": [3 names],
 ///                  "quaternion": [4 names, w x y z]},
 ///     "streams": {"step_s": 0.15, "long_motion_steps": 4,
-///                 "demo_long_variables": ["hand_xyz", ...]}
+///                 "demo_long_variables": ["hand_xyz", ...],
+///                 "sensors": ["glove", "orientation"]}
 ///   }
 /// @endcode
+/// `streams.sensors` (StreamOptions::sensors, streams.h) lists the sensor
+/// groups of the set-up; absent = all three, and ConfigToJson writes it only
+/// when a group is missing (a full set-up's file is unchanged).
 
 #include <cstdint>
 #include <span>
@@ -165,7 +169,10 @@ struct CalibrationResult {
 ///   per-step |roll|, |pitch|, |yaw|); fast_threshold keeps its ratio to phi_r;
 /// - gesture: th = max(min_gesture_deg, margin * noise percentile of the
 ///   |mean 3-step flexion change|).
-/// Orientation and the motion factors are geometric and stay as given.
+/// Orientation and the motion factors are geometric and stay as given. The
+/// thresholds of a sensor group absent from config.streams.sensors stay as
+/// given too (glove: bending, pressure, gesture; orientation: rotation;
+/// position: motion), and its channels are neither read nor reported.
 /// @throws InvalidArgument for no recordings, a recording whose rest phase
 ///   has fewer than 4 steps, every bending and pressure channel dead, or a
 ///   live finger with no bending range (hi <= lo); and as SampleHand.

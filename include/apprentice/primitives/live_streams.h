@@ -59,10 +59,11 @@ struct RawFrame {
 };
 
 /// The frame `frame` of a demonstration whose mapped channels are all in its
-/// primary stream (the live layout). @throws InvalidArgument for a mapped
+/// primary stream (the live layout); only the groups in `sensors` are read,
+/// the others keep RawFrame's defaults. @throws InvalidArgument for a mapped
 /// channel outside the primary stream, or a frame outside it.
 RawFrame RawFrameOf(const Demonstration& demonstration, int64_t frame,
-                    const ChannelMap& channels = {});
+                    const ChannelMap& channels = {}, const Sensors& sensors = {});
 
 /// One change event of one stream.
 struct LiveEvent {
@@ -115,7 +116,9 @@ struct LiveUpdate {
 class StreamingPrimitives {
  public:
   /// StreamOptions::channels and stream_files do not apply (frames come as
-  /// RawFrame). @throws InvalidArgument for invalid thresholds or options.
+  /// RawFrame). The values of a sensor group absent from options.sensors are
+  /// ignored (NaN or not), and only ExtractedVariables(options) are streamed.
+  /// @throws InvalidArgument for invalid thresholds or options.
   explicit StreamingPrimitives(const Thresholds& thresholds, const StreamOptions& options = {});
 
   /// Adds one frame. The update is valid until the next Push, Finish or Reset.
@@ -150,7 +153,7 @@ class StreamingPrimitives {
   /// Forgets everything (the next Push is frame 0).
   void Reset();
 
-  /// VariableNames() in order, then "demo_long".
+  /// ExtractedVariables(options) in order, then "demo_long".
   const std::vector<std::string>& stream_names() const { return names_; }
   /// The index of `name` in stream_names(). @throws InvalidArgument if absent.
   int32_t StreamIndex(std::string_view name) const;
@@ -216,6 +219,8 @@ class StreamingPrimitives {
   std::vector<size_t> merged_;            // variable indices merged into demo_long, in order
   std::vector<int32_t> merged_offset_;    // their offsets in demo_long's vocabulary
   std::vector<int32_t> merged_position_;  // per variable, its index in merged_ or -1
+  std::vector<int32_t> stream_of_;        // per variable, its index in names_ or -1 (left out)
+  Values neutral_{};                      // per channel: NaN = read, else an absent group's value
   size_t hand_z_ = 0;                     // index of hand_z in VariableNames()
   std::array<int32_t, kNumAxisMotions> z_short_{}, z_long_{};
 

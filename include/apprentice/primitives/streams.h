@@ -29,6 +29,7 @@
 
 #include "apprentice/core/demonstration.h"
 #include "apprentice/core/labels.h"
+#include "apprentice/core/reporter.h"
 #include "apprentice/primitives/discretisers.h"
 
 namespace apprentice::primitives {
@@ -53,6 +54,44 @@ struct ChannelMap {
 
   friend bool operator==(const ChannelMap&, const ChannelMap&) = default;
 };
+
+/// The sensor groups of a set-up (issue 21 item 2: glove-only and
+/// tracker-only recordings):
+/// - `glove`: bending and pressure (ChannelMap::bend, ::pressure);
+/// - `orientation`: the IMU's quaternion (ChannelMap::quaternion);
+/// - `position`: the wrist tracker (ChannelMap::position).
+/// A set-up names which are present (StreamOptions::sensors, primitives.json
+/// `streams.sensors`); their channels are then required and the others are
+/// never read. The variables needing an absent group (VariablesNeeding) are
+/// not extracted, written, merged into demo_long or modelled, and without
+/// position no location is read: nothing stands in for a missing sensor.
+struct Sensors {
+  bool glove = true;
+  bool orientation = true;
+  bool position = true;
+
+  bool all() const { return glove && orientation && position; }
+  bool none() const { return !glove && !orientation && !position; }
+  friend bool operator==(const Sensors&, const Sensors&) = default;
+};
+
+/// "glove", "orientation", "position" (the names of the groups in files and options).
+const std::vector<std::string>& SensorNames();
+/// The names of the groups present, in SensorNames() order.
+std::vector<std::string> SensorList(const Sensors& sensors);
+/// The set-up of the named groups (each of SensorNames(), at most once; no
+/// name gives Sensors::none(), which Validate refuses).
+/// @throws InvalidArgument "sensors: ..." for an unknown or repeated name.
+Sensors ParseSensors(std::span<const std::string> names);
+/// The primitive variables (of VariableNames()) that need the group `sensor`:
+/// glove: finger_bending, finger_pressure, hand_gesture, hand_contact;
+/// orientation: hand_rotation, hand_orientation, hand_rpy; position: hand_xyz,
+/// hand_z, hand_rpy, demo_short (and the operations' locations, pbd).
+/// @throws InvalidArgument for an unknown group.
+const std::vector<std::string>& VariablesNeeding(std::string_view sensor);
+/// Whether every group `variable` (a name of VariableNames()) needs is present.
+/// @throws InvalidArgument for an unknown variable.
+bool HasSensorsFor(std::string_view variable, const Sensors& sensors);
 
 /// The per-frame variables, in output order: hand_xyz, hand_z, hand_rotation,
 /// hand_orientation, finger_bending, finger_pressure, hand_gesture,
@@ -82,10 +121,27 @@ struct StreamOptions {
   /// values are then reported at FILE:LINE:COLUMN (line = frame + 2, below
   /// the CSV header); otherwise at "demonstration ID, stream NAME".
   std::map<std::string, std::string> stream_files;
+  /// The sensor groups present (default all three). Variables needing an
+  /// absent one are left out (ExtractedVariables, MergedVariables).
+  Sensors sensors;
 };
 
+/// The variables ExtractPrimitives produces besides demo_long: VariableNames()
+/// whose sensors options.sensors has, in that order.
+std::vector<std::string> ExtractedVariables(const StreamOptions& options);
+/// The variables demo_long merges: options.demo_long_variables whose sensors
+/// are present, in that order.
+std::vector<std::string> MergedVariables(const StreamOptions& options);
+/// One message per absent sensor group naming it and the variables left out
+/// (and, without position, the locations); none when all are present.
+std::vector<std::string> AbsentSensorMessages(const StreamOptions& options);
+/// AbsentSensorMessages as warnings to `reporter` (null-safe). Every command
+/// that reads or writes primitives of a set-up calls it once.
+void ReportAbsentSensors(const StreamOptions& options, Reporter* reporter);
+
 /// @throws InvalidArgument for a negative or non-finite step, a long_motion_steps
-///   below 1, or an unknown or repeated demo_long variable.
+///   below 1, an unknown or repeated demo_long variable, no sensor group at
+///   all, or no demo_long variable whose sensors are present.
 void Validate(const StreamOptions& options);
 
 /// Refuses a step shorter than the sample period of `d`'s primary stream (its
@@ -154,20 +210,25 @@ struct PrimitiveStream {
 struct SampledHand {
   std::vector<int64_t> frames;  ///< The primary frame of each step (non-decreasing).
   std::vector<double> times;    ///< Each step's time, seconds.
+  /// The readings of the groups in `sensors`; an absent group's part holds
+  /// the neutral reading (0, identity quaternion) so that the discretisers
+  /// run, and no output variable uses it (ExtractedVariables).
   HandSamples samples;
+  Sensors sensors;  ///< StreamOptions::sensors.
 };
 
 /// Samples the mapped channels at steps tau_k = t_0 + k*step_s (t_0 the primary
 /// stream's start, tau_k < its end time): each stream contributes its last
 /// frame at or before tau_k (its first frame before it starts). A missing value
 /// (NaN) takes the channel's last value before it (its first value, for
-/// leading gaps). Quaternions are normalised.
+/// leading gaps). Quaternions are normalised. Only the channels of the
+/// groups in options.sensors are looked up.
 /// @throws InvalidArgument for a channel that is absent or ambiguous, or for
 ///   invalid options. @throws InputError for a channel without any value or a
 ///   quaternion of norm below 1e-6 (located as StreamOptions::stream_files says).
 SampledHand SampleHand(const Demonstration& demonstration, const StreamOptions& options);
 
-/// Every stream of one demonstration: VariableNames() in order, then demo_long.
+/// Every stream of one demonstration: ExtractedVariables() in order, then demo_long.
 struct PrimitiveStreams {
   std::vector<PrimitiveStream> streams;
   int64_t steps = 0;  ///< Steps the demonstration was sampled onto.
@@ -183,7 +244,10 @@ struct PrimitiveStreams {
 std::vector<int32_t> StepSymbols(std::string_view variable, const std::vector<HandSymbols>& steps,
                                  const StreamOptions& options);
 
-/// Samples, discretises and builds every stream.
+/// Samples, discretises and builds every stream of ExtractedVariables(options)
+/// and demo_long (of MergedVariables(options)); with every sensor present,
+/// all of VariableNames(). A kept variable's stream does not depend on the
+/// sensors present.
 /// @throws as SampleHand, and InvalidArgument for invalid thresholds.
 PrimitiveStreams ExtractPrimitives(const Demonstration& demonstration, const Thresholds& thresholds,
                                    const StreamOptions& options = {});
