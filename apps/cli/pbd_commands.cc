@@ -102,6 +102,7 @@ pbd::SystemOptions BaseOptions(const Context& context) {
 void AddGenerate(CLI::App& parent, Context& context) {
   struct Options {
     std::string out, config, thresholds;
+    std::vector<std::string> sensors;
     demonstrator::GenerateOptions generate;
   };
   auto o = std::make_shared<Options>();
@@ -117,7 +118,8 @@ OUT must not exist or be empty; it appears only once complete. Deterministic fro
 
 Examples:
   apprentice pbd generate --out pbd-data
-  apprentice pbd generate --out small --subjects 2 --demos-per-operation 6 --processes-per-object 10 --objects bottle_big)");
+  apprentice pbd generate --out small --subjects 2 --demos-per-operation 6 --processes-per-object 10 --objects bottle_big
+  apprentice pbd generate --out glove-only --sensors glove,orientation)");
   cmd->add_option("--out", o->out, "Information-system folder to create")->required();
   cmd->add_option("--subjects", o->generate.subjects, "Subjects (1-4)")
       ->check(CLI::Range(1, 4))
@@ -142,13 +144,23 @@ Examples:
                   "Demonstrator configuration JSON (default: version 1, docs/demonstrator.md)");
   cmd->add_option("--thresholds", o->thresholds,
                   "Primitive configuration JSON (thresholds, channel map, step)");
+  cmd->add_option("--sensors", o->sensors,
+                  "Sensor groups the set-up has: glove, orientation, position (default: those "
+                  "of --thresholds, else all three); the others' channels are not written and "
+                  "their variables are left out (docs/pbd.md, \"Sensor set-ups\")")
+      ->delimiter(',');
   cmd->callback([&context, o] {
     RefuseInputsAsOutputs({{"--out", o->out}}, {o->config, o->thresholds});
     const demonstrator::DemonstratorConfig config =
         o->config.empty() ? demonstrator::DefaultConfig() : demonstrator::ReadConfig(o->config);
-    const primitives::PrimitiveConfig primitives = o->thresholds.empty()
-                                                       ? primitives::PrimitiveConfig{}
-                                                       : primitives::ReadConfig(o->thresholds);
+    primitives::PrimitiveConfig primitives = o->thresholds.empty()
+                                                 ? primitives::PrimitiveConfig{}
+                                                 : primitives::ReadConfig(o->thresholds);
+    if (!o->sensors.empty()) {
+      primitives.streams.sensors = primitives::ParseSensors(o->sensors);
+      primitives::Validate(primitives.streams);
+    }
+    primitives::ReportAbsentSensors(primitives.streams, context.reporter);
     const demonstrator::GeneratedSummary s = demonstrator::GenerateInformationSystem(
         o->out, config, pbd::DefaultCatalogue(), o->generate, primitives, context.reporter);
     if (!context.quiet) {
@@ -199,7 +211,7 @@ Examples:
       ->capture_default_str();
   o->recognise.Add(cmd);
   cmd->callback([&context, o] {
-    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
+    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root, context.reporter);
     pbd::SystemOptions options = BaseOptions(context);
     options.objects = o->objects;
     options.optimise_settings = !o->no_optimise;
@@ -265,7 +277,7 @@ Example:
   cmd->add_option("--json", o->json, "Also write the results as JSON ('-' = stdout)");
   cmd->callback([&context, o] {
     RefuseInputsAsOutputs({{"--json", o->json}}, TreesOf(o->root, o->folders));
-    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
+    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root, context.reporter);
     const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, system.object(o->object));
     const auto recordings = ReadFolders(system, o->folders, trained.model);
     std::vector<std::vector<std::string>> rows;
@@ -319,7 +331,7 @@ Example:
   o->recognise.Add(cmd);
   cmd->callback([&context, o] {
     RefuseInputsAsOutputs({{"--json", o->json}}, TreesOf(o->root, {o->folder}));
-    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
+    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root, context.reporter);
     const pbd::ObjectEntry& entry = system.object(o->object);
     const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, entry);
     pbd::SystemOptions options = BaseOptions(context);
@@ -401,7 +413,7 @@ Examples:
   o->recognise.Add(cmd);
   cmd->callback([&context, o] {
     RefuseInputsAsOutputs({{"--plan", o->plan}}, TreesOf(o->root, o->folders));
-    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
+    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root, context.reporter);
     const pbd::ObjectEntry& entry = system.object(o->object);
     const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, entry);
     pbd::SystemOptions options = BaseOptions(context);
@@ -516,7 +528,7 @@ Example:
   o->recognise.Add(cmd);
   cmd->callback([&context, o] {
     RefuseInputsAsOutputs({{"--report", o->report}, {"--json", o->json}}, TreeFiles(o->root));
-    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
+    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root, context.reporter);
     pbd::SystemOptions options = BaseOptions(context);
     options.objects = o->objects;
     options.optimise_settings = !o->no_optimise;

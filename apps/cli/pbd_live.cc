@@ -135,7 +135,7 @@ Examples:
   cmd->add_flag("--json", o->json, "Print each committed operation as one JSON line");
   cmd->callback([&context, o] {
     RefuseInputsAsOutputs({{"--plan", o->plan}}, TreeFiles(o->root));
-    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root);
+    const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root, context.reporter);
     const pbd::ObjectEntry& entry = system.object(o->object);
     const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, entry);
     pbd::LiveOptions live_options = o->live;

@@ -76,6 +76,7 @@ std::string FormatEvents(const primitives::PrimitiveStream& s) {
 void AddExtract(CLI::App& parent, Context& context) {
   struct Options {
     std::string dataset, thresholds, out;
+    std::vector<std::string> sensors;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = parent.add_subcommand(
@@ -89,15 +90,23 @@ merged variables in time order) and OUT/primitives.json (the configuration used)
 not exist or must be an empty folder, and must not be the input or lie inside it; the
 input is never modified. Channels, thresholds and the 0.15 s step come from --thresholds
 (a file from 'primitives calibrate', or written by hand; missing members keep their
-defaults).
+defaults). --sensors (or streams.sensors of --thresholds) names the sensor groups the
+recordings have: glove (bend + pressure), orientation (quaternion), position (tracker);
+the variables of an absent group are not written, with one warning per group
+(docs/algorithms.md, "Sensor groups").
 
 Examples:
   apprentice primitives extract recordings/ --out recordings-primitives/
+  apprentice primitives extract glove-only/ --sensors glove,orientation --out prim/
   apprentice primitives extract recordings/ --thresholds cal.json --out prim/)");
   cmd->add_option("DATASET", o->dataset, "Dataset folder (with dataset.json)")->required();
   cmd->add_option("--thresholds", o->thresholds,
                   "Primitive configuration JSON (thresholds, channel map, step)");
   cmd->add_option("--out", o->out, "New dataset folder to write")->required();
+  cmd->add_option("--sensors", o->sensors,
+                  "Sensor groups present: glove, orientation, position (default: those of "
+                  "--thresholds, else all three)")
+      ->delimiter(',');
   cmd->callback([&context, o] {
     if (IsInside(o->out, o->dataset)) {
       throw InvalidArgument(fmt::format(
@@ -114,6 +123,12 @@ Examples:
           "--out {}: exists and is not an empty folder, expected a new or empty folder", o->out));
     }
     PrimitiveConfig config = LoadConfig(o->thresholds);
+    if (!o->sensors.empty()) {
+      config.streams.sensors = primitives::ParseSensors(o->sensors);
+      primitives::Validate(config.streams);
+    }
+    primitives::ReportAbsentSensors(config.streams, context.reporter);
+    const std::vector<std::string> extracted_names = primitives::ExtractedVariables(config.streams);
     const Dataset in = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const auto files = StreamFiles(o->dataset);
     std::vector<const Demonstration*> all;
@@ -128,7 +143,9 @@ Examples:
                      .json_pointer = io::JoinPointer("/levels", v)},
             fmt::format("level {} is a primitive variable, expected the input not to have it", v));
       }
-      vocabularies.emplace(v, primitives::VariableVocabulary(v));
+      if (primitives::HasSensorsFor(v, config.streams.sensors)) {
+        vocabularies.emplace(v, primitives::VariableVocabulary(v));
+      }
     }
     std::vector<Demonstration> demos;
     std::vector<primitives::PrimitiveStreams> extracted;
@@ -159,9 +176,13 @@ Examples:
     folder.Commit();
 
     if (!context.quiet) {
-      const std::vector<std::string> shown = {
-          "hand_xyz",       "hand_z",          "hand_rotation", "hand_orientation",
-          "finger_bending", "finger_pressure", "demo_short",    "demo_long"};
+      std::vector<std::string> shown;
+      for (std::string_view v : {"hand_xyz", "hand_z", "hand_rotation", "hand_orientation",
+                                 "finger_bending", "finger_pressure", "demo_short", "demo_long"}) {
+        if (v == primitives::kDemoLong || primitives::HasSensorsFor(v, config.streams.sensors)) {
+          shown.emplace_back(v);
+        }
+      }
       std::vector<std::string> header = {"demonstration", "frames", "steps"};
       header.insert(header.end(), shown.begin(), shown.end());
       std::vector<std::vector<std::string>> rows;
@@ -177,7 +198,7 @@ Examples:
       fmt::print(
           "wrote {}: {} demonstrations, {} primitive levels + demo_long events (changes "
           "per stream below), step {} s\n",
-          o->out, out.size(), primitives::VariableNames().size(), config.streams.step_s);
+          o->out, out.size(), extracted_names.size(), config.streams.step_s);
       fmt::print("{}", FormatTable(header, rows));
     }
   });

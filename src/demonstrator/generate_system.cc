@@ -61,7 +61,14 @@ GeneratedSummary GenerateInformationSystem(const std::string& root,
                static_cast<int64_t>(objects.size()));
     GenerateOptions one = options;
     one.objects = {object.name};
-    const std::vector<GeneratedRecording> recordings = Generate(config, catalogue, one);
+    std::vector<GeneratedRecording> recordings = Generate(config, catalogue, one);
+    // A set-up without some sensor (primitives.json streams.sensors): the
+    // recordings lose its channels, as if it had never been worn.
+    if (!primitives.streams.sensors.all()) {
+      for (auto& r : recordings) {
+        r.demonstration = primitives::WithoutAbsentSensors(r.demonstration, primitives.streams);
+      }
+    }
     std::vector<pbd::WriterRecording> batch;
     batch.reserve(recordings.size());
     for (const auto& r : recordings) {

@@ -46,9 +46,11 @@ bool IsFolder(const std::string& path) {
 
 // The checks OpenInformationSystem makes on a recording folder: the files
 // the recogniser reads exist, and recording.json parses.
-std::optional<RecordingEntry> ScanRecording(const std::string& dir, Problems& problems) {
+std::optional<RecordingEntry> ScanRecording(const std::string& dir,
+                                            const primitives::StreamOptions& streams,
+                                            Problems& problems) {
   bool ok = true;
-  for (const auto& v : RecordingVariables()) {
+  for (const auto& v : RecordingVariables(streams)) {
     const std::string path = PathIn(dir, v + ".csv");
     if (!IsRegularFile(path)) {
       problems.Add(
@@ -57,7 +59,7 @@ std::optional<RecordingEntry> ScanRecording(const std::string& dir, Problems& pr
     }
   }
   const std::string hand = PathIn(dir, kHandFile);
-  if (!IsRegularFile(hand)) {
+  if (streams.sensors.position && !IsRegularFile(hand)) {
     problems.Add(hand, "does not exist, expected the hand coordinates (time,x,y,z per step)");
     ok = false;
   }
@@ -150,7 +152,7 @@ PrimitiveRecording InformationSystem::ReadRecording(const RecordingEntry& entry,
   return ReadRecordingWith(entry.folder, variables, vocabularies, config.streams);
 }
 
-InformationSystem OpenInformationSystem(const std::string& root) {
+InformationSystem OpenInformationSystem(const std::string& root, Reporter* reporter) {
   if (!IsFolder(root)) {
     ThrowInputError(Location{.file = root},
                     "no such folder, expected an information system (a folder with "
@@ -212,7 +214,7 @@ InformationSystem OpenInformationSystem(const std::string& root) {
   } else {
     problems.Try([&] { system.config = primitives::ReadConfig(primitives_path); });
   }
-  for (const auto& v : RecordingVariables()) {
+  for (const auto& v : RecordingVariables(system.config.streams)) {
     system.vocabularies.emplace(v, PrimitiveFileVocabulary(v, system.config.streams));
   }
 
@@ -302,7 +304,7 @@ InformationSystem OpenInformationSystem(const std::string& root) {
                      "demonstrations (it may be empty)");
       } else {
         for (const auto& d : ListFolder(demos, true, problems)) {
-          if (auto r = ScanRecording(PathIn(demos, d), problems)) {
+          if (auto r = ScanRecording(PathIn(demos, d), system.config.streams, problems)) {
             note_id(*r);
             oe.demonstrations.push_back(std::move(*r));
           }
@@ -356,7 +358,7 @@ InformationSystem OpenInformationSystem(const std::string& root) {
         if (auto it = std::find(listed.begin(), listed.end(), step_codes); it != listed.end()) {
           pe.process = static_cast<int32_t>(it - listed.begin());
         }
-        auto r = ScanRecording(dir, problems);
+        auto r = ScanRecording(dir, system.config.streams, problems);
         if (!ok || !r) continue;
         note_id(*r);
         pe.recording = std::move(*r);
@@ -366,6 +368,9 @@ InformationSystem OpenInformationSystem(const std::string& root) {
     system.objects.push_back(std::move(entry));
   }
   problems.ThrowIfAny();
+  // One warning per absent sensor group, for every command that opens the
+  // tree (issue 21 item 2: nothing is left out silently).
+  primitives::ReportAbsentSensors(system.config.streams, reporter);
   return system;
 }
 }  // namespace apprentice::pbd

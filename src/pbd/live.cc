@@ -69,6 +69,7 @@ LiveSegmenter::LiveSegmenter(ObjectModel model, ObjectSpec object, Workbench wor
 void LiveSegmenter::Reset() {
   streams_.Reset();
   recording_ = PrimitiveRecording{.id = "live"};
+  step_times_.clear();
   for (const std::string& name : streams_.stream_names()) recording_.variables[name];
   window_.id = "live-window";
   segmentation_ = Segmentation{};
@@ -98,8 +99,13 @@ void LiveSegmenter::Absorb(const primitives::LiveUpdate& update) {
       recording_.start_s = recording_.end_s = step.time;
       started_ = true;
     }
-    recording_.hand_times.push_back(step.time);
-    recording_.hand_positions.push_back(step.sample.position);
+    step_times_.push_back(step.time);
+    // Without a position sensor the sample's position is the neutral 0 of
+    // StreamingPrimitives: no hand coordinates, as ToRecording.
+    if (streams_.options().sensors.position) {
+      recording_.hand_times.push_back(step.time);
+      recording_.hand_positions.push_back(step.sample.position);
+    }
     recording_.end_s = std::max(recording_.end_s, step.time);
   }
   const std::vector<std::string>& names = streams_.stream_names();
@@ -120,8 +126,7 @@ const std::vector<SegmentedOperation>& LiveSegmenter::Push(const primitives::Raw
   // Steps final before now; segment once every_steps of them are new, and not
   // before an operation could be older than the lag.
   const auto final_steps = static_cast<size_t>(
-      std::lower_bound(recording_.hand_times.begin(), recording_.hand_times.end(), now) -
-      recording_.hand_times.begin());
+      std::lower_bound(step_times_.begin(), step_times_.end(), now) - step_times_.begin());
   if (final_steps < steps_at_last_segmentation_ + static_cast<size_t>(options_.every_steps)) {
     return newly_committed_;
   }
@@ -149,13 +154,16 @@ void LiveSegmenter::BuildWindow(double from, double now) {
   // starts there.
   window_.hand_times.clear();
   window_.hand_positions.clear();
-  const auto& times = recording_.hand_times;
+  const auto& times = step_times_;
+  const bool located = streams_.options().sensors.position;
   const auto first = std::lower_bound(times.begin(), times.end(), from) - times.begin();
   const auto last = std::lower_bound(times.begin(), times.end(), now) - times.begin();
   double end = from;
   for (auto k = first; k < last; ++k) {
-    window_.hand_times.push_back(times[static_cast<size_t>(k)]);
-    window_.hand_positions.push_back(recording_.hand_positions[static_cast<size_t>(k)]);
+    if (located) {
+      window_.hand_times.push_back(times[static_cast<size_t>(k)]);
+      window_.hand_positions.push_back(recording_.hand_positions[static_cast<size_t>(k)]);
+    }
     end = std::max(end, times[static_cast<size_t>(k)]);
   }
   const std::vector<std::string>& names = streams_.stream_names();

@@ -60,7 +60,7 @@ double Performance(double op_perfect, double op_100, double op_50, double wrong_
 ProcessMetrics ComputeMetrics(std::span<const ProcessOutcome> single,
                               std::span<const ProcessOutcome> groups_of_five) {
   int64_t op_perfect = 0, op_100 = 0, op_50 = 0, loc_perfect = 0, loc_100 = 0;
-  int64_t classified = 0, perfect = 0, wrong = 0, segmented = 0;
+  int64_t classified = 0, perfect = 0, wrong = 0, segmented = 0, located = 0;
   for (size_t k = 0; k < single.size(); ++k) {
     const ProcessOutcome& o = single[k];
     CheckTruth(o, k, "single");
@@ -72,21 +72,27 @@ ProcessMetrics ComputeMetrics(std::span<const ProcessOutcome> single,
     op_50 += 2 * common >= truth.size();
     wrong += static_cast<int64_t>(found.size() - common);
     segmented += static_cast<int64_t>(found.size());
+    const bool right = o.classified == o.process;
+    classified += right;
+    // Unknown locations (no position sensor) are no location case: a 0
+    // there would read like a measured failure.
+    if (!o.located) continue;
+    ++located;
     const std::vector<std::string> truth_loc = Locations(o.truth),
                                    found_loc = Locations(o.segmented);
     loc_perfect += found_loc == truth_loc;
     loc_100 += Intersection(truth_loc, found_loc) == truth_loc.size();
-    const bool right = o.classified == o.process;
-    classified += right;
     perfect += right && o.classified_locations ==
                             (o.intended_locations.empty() ? truth_loc : o.intended_locations);
   }
-  int64_t classified5 = 0, perfect5 = 0;
+  int64_t classified5 = 0, perfect5 = 0, located5 = 0;
   for (size_t k = 0; k < groups_of_five.size(); ++k) {
     const ProcessOutcome& o = groups_of_five[k];
     CheckTruth(o, k, "group");
     const bool right = o.classified == o.process;
     classified5 += right;
+    if (!o.located) continue;
+    ++located5;
     perfect5 +=
         right && o.classified_locations ==
                      (o.intended_locations.empty() ? Locations(o.truth) : o.intended_locations);
@@ -99,12 +105,12 @@ ProcessMetrics ComputeMetrics(std::span<const ProcessOutcome> single,
   m.op_100 = Fraction(op_100, m.processes);
   m.op_50 = Fraction(op_50, m.processes);
   m.wrong_op = Fraction(wrong, segmented);
-  m.loc_perfect = Fraction(loc_perfect, m.processes);
-  m.loc_100 = Fraction(loc_100, m.processes);
+  m.loc_perfect = Fraction(loc_perfect, located);
+  m.loc_100 = Fraction(loc_100, located);
   m.proc_classification = Fraction(classified, m.processes);
-  m.proc_perfect = Fraction(perfect, m.processes);
+  m.proc_perfect = Fraction(perfect, located);
   m.proc_classification5 = Fraction(classified5, m.groups);
-  m.proc_perfect5 = Fraction(perfect5, m.groups);
+  m.proc_perfect5 = Fraction(perfect5, located5);
   if (m.processes > 0) {
     // Nothing segmented: no detection is wrong, so the penalty term is 0 (P
     // stays defined, and the optimiser's objective is what it always was).

@@ -28,6 +28,17 @@ const std::vector<std::string>& DefaultModelVariables() {
   return kNames;
 }
 
+std::vector<std::string> SetUpVariables(const primitives::StreamOptions& streams,
+                                        std::span<const std::string> variables) {
+  std::vector<std::string> out;
+  for (const std::string& v : variables) {
+    if (v == primitives::kDemoLong || primitives::HasSensorsFor(v, streams.sensors)) {
+      out.push_back(v);
+    }
+  }
+  return out;
+}
+
 PrimitiveRecording ToRecording(std::string id, std::string subject,
                                const primitives::PrimitiveStreams& streams,
                                const primitives::SampledHand& hand) {
@@ -63,9 +74,11 @@ PrimitiveRecording ToRecording(std::string id, std::string subject,
                                         r.id, QuoteFound(stream.name)));
     }
   }
-  r.hand_times = hand.times;
-  r.hand_positions.reserve(hand.times.size());
-  for (Eigen::Index t = 0; t < steps; ++t) {
+  // Without a position sensor the recording has no hand coordinates, so no
+  // location is read from them (segmentation.h: locations "").
+  if (hand.sensors.position) r.hand_times = hand.times;
+  r.hand_positions.reserve(r.hand_times.size());
+  for (Eigen::Index t = 0; hand.sensors.position && t < steps; ++t) {
     r.hand_positions.emplace_back(hand.samples.position(t, 0), hand.samples.position(t, 1),
                                   hand.samples.position(t, 2));
   }

@@ -127,8 +127,12 @@ std::vector<FileContent> RecordingFolderFiles(const Demonstration& raw,
     files.push_back(
         {s.name + ".csv", FormatPrimitiveFile(recording.variable(s.name), s.vocabulary)});
   }
-  files.push_back(
-      {std::string(kHandFile), FormatHandFile(recording.hand_times, recording.hand_positions)});
+  // Without a position sensor there are no hand coordinates (and no
+  // locations): no hand.csv rather than made-up positions.
+  if (config.streams.sensors.position) {
+    files.push_back(
+        {std::string(kHandFile), FormatHandFile(recording.hand_times, recording.hand_positions)});
+  }
   files.push_back(
       {std::string(kRecordingFile), FormatRecordingInfo({.id = raw.id,
                                                          .subject = raw.subject,
@@ -164,7 +168,7 @@ PrimitiveRecording ReadRecordingWith(const std::string& dir, std::span<const std
     });
   }
   HandTrack hand;
-  problems.Try([&] { hand = ReadHandFile(PathIn(dir, kHandFile)); });
+  if (streams.sensors.position) problems.Try([&] { hand = ReadHandFile(PathIn(dir, kHandFile)); });
   problems.ThrowIfAny();
   recording.id = std::move(info.id);
   recording.subject = std::move(info.subject);
@@ -222,10 +226,16 @@ const std::vector<std::string>& RecordingVariables() {
   return names;
 }
 
+std::vector<std::string> RecordingVariables(const primitives::StreamOptions& streams) {
+  std::vector<std::string> v = primitives::ExtractedVariables(streams);
+  v.emplace_back(primitives::kDemoLong);
+  return v;
+}
+
 LabelVocabulary PrimitiveFileVocabulary(std::string_view variable,
                                         const primitives::StreamOptions& streams) {
   if (variable == primitives::kDemoLong) {
-    return primitives::DemoLongVocabulary(streams.demo_long_variables);
+    return primitives::DemoLongVocabulary(primitives::MergedVariables(streams));
   }
   return primitives::VariableVocabulary(variable);
 }

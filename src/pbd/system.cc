@@ -90,6 +90,13 @@ std::vector<ProcessStep> SegmentedSteps(const Segmentation& s, const ObjectSpec&
   return out;
 }
 
+// The options with the variables the information system's set-up has
+// (SetUpVariables: no model of a variable without its sensor).
+SystemOptions ForSetUp(const InformationSystem& system, SystemOptions options) {
+  options.train.variables = SetUpVariables(system.config.streams, options.train.variables);
+  return options;
+}
+
 ProcessOutcome OutcomeOf(const LoadedProcess& p, const Segmentation& s,
                          const ProcessClassification* c, const ObjectSpec& object) {
   ProcessOutcome o;
@@ -97,6 +104,7 @@ ProcessOutcome OutcomeOf(const LoadedProcess& p, const Segmentation& s,
   o.truth = p.entry->steps;
   o.intended_locations = p.intended_locations;
   o.segmented = SegmentedSteps(s, object);
+  o.located = !p.recording.hand_times.empty();  // no position sensor: no locations
   if (c != nullptr && c->best >= 0) {
     o.classified = ObjectSpec::ProcessName(object.processes[static_cast<size_t>(c->best)]);
     o.classified_locations = c->matches[static_cast<size_t>(c->best)].locations;
@@ -366,8 +374,9 @@ std::string DescribeSystemFile(const std::string& path) {
 }
 
 std::map<std::string, ObjectSystem> TrainInformationSystem(const InformationSystem& system,
-                                                           const SystemOptions& options,
+                                                           const SystemOptions& requested,
                                                            const Provenance& provenance) {
+  const SystemOptions options = ForSetUp(system, requested);
   CheckObjectsExist(system, options);
   std::vector<const ObjectEntry*> objects;
   for (const auto& o : system.objects) {
@@ -551,7 +560,8 @@ std::vector<std::string> Subjects(const ObjectEntry& object) {
 
 }  // namespace
 
-Evaluation EvaluateSeedProtocol(const InformationSystem& system, const SystemOptions& options) {
+Evaluation EvaluateSeedProtocol(const InformationSystem& system, const SystemOptions& requested) {
+  const SystemOptions options = ForSetUp(system, requested);
   CheckObjectsExist(system, options);
   Evaluation ev;
   ev.protocol = "seed";
@@ -582,7 +592,9 @@ Evaluation EvaluateSeedProtocol(const InformationSystem& system, const SystemOpt
   return ev;
 }
 
-Evaluation EvaluateHeldOutSubjects(const InformationSystem& system, const SystemOptions& options) {
+Evaluation EvaluateHeldOutSubjects(const InformationSystem& system,
+                                   const SystemOptions& requested) {
+  const SystemOptions options = ForSetUp(system, requested);
   CheckObjectsExist(system, options);
   Evaluation ev;
   ev.protocol = "subjects";
@@ -702,21 +714,23 @@ const std::map<std::string, double>& PublishedFigures() {
 ProcessMetrics PooledMetrics(const Evaluation& evaluation, std::string_view excluded) {
   std::vector<ProcessOutcome> single;
   double c5 = 0, p5 = 0;
-  int64_t groups = 0;
+  int64_t groups = 0, located5 = 0;
   for (const auto& o : evaluation.objects) {
     if (o.object == excluded) continue;
     single.insert(single.end(), o.outcomes.begin(), o.outcomes.end());
     if (o.metrics.groups == 0) continue;  // its "5" metrics are undefined
     c5 += *o.metrics.proc_classification5 * static_cast<double>(o.metrics.groups);
-    p5 += *o.metrics.proc_perfect5 * static_cast<double>(o.metrics.groups);
     groups += o.metrics.groups;
+    if (!o.metrics.proc_perfect5) continue;  // no located group (no position sensor)
+    p5 += *o.metrics.proc_perfect5 * static_cast<double>(o.metrics.groups);
+    located5 += o.metrics.groups;
   }
   ProcessMetrics m = ComputeMetrics(single);
   m.groups = groups;
   if (groups > 0) {
     m.proc_classification5 = c5 / static_cast<double>(groups);
-    m.proc_perfect5 = p5 / static_cast<double>(groups);
   }
+  if (located5 > 0) m.proc_perfect5 = p5 / static_cast<double>(located5);
   return m;
 }
 

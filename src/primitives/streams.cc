@@ -391,6 +391,67 @@ int64_t FrameAtOrBefore(const TimeSeries& series, double tau) {
 
 }  // namespace
 
+Demonstration WithoutAbsentSensors(const Demonstration& d, const StreamOptions& o) {
+  std::vector<std::string> absent;
+  const ChannelMap& m = o.channels;
+  if (!o.sensors.glove) {
+    absent.insert(absent.end(), m.bend.begin(), m.bend.end());
+    absent.insert(absent.end(), m.pressure.begin(), m.pressure.end());
+  }
+  if (!o.sensors.position) absent.insert(absent.end(), m.position.begin(), m.position.end());
+  if (!o.sensors.orientation) {
+    absent.insert(absent.end(), m.quaternion.begin(), m.quaternion.end());
+  }
+  std::vector<std::set<Eigen::Index>> drop(d.streams.size());
+  for (const std::string& name : absent) {
+    const auto colon = name.find(':');
+    for (size_t s = 0; s < d.streams.size(); ++s) {
+      const bool named = colon != std::string::npos && d.streams[s].first == name.substr(0, colon);
+      if (auto c = d.streams[s].second.FindChannel(named ? name.substr(colon + 1) : name)) {
+        drop[s].insert(static_cast<Eigen::Index>(*c));
+      }
+    }
+  }
+  Demonstration out = d;
+  out.streams.clear();
+  for (size_t s = 0; s < d.streams.size(); ++s) {
+    const TimeSeries& series = d.streams[s].second;
+    if (drop[s].empty()) {
+      out.streams.push_back(d.streams[s]);
+      continue;
+    }
+    std::vector<Eigen::Index> keep;
+    std::vector<Channel> channels;
+    for (Eigen::Index c = 0; c < series.num_channels(); ++c) {
+      if (drop[s].contains(c)) continue;
+      keep.push_back(c);
+      channels.push_back(series.channels()[static_cast<size_t>(c)]);
+    }
+    if (keep.empty()) continue;
+    FrameMatrix frames = series.ChannelSubset(keep);
+    out.streams.emplace_back(
+        d.streams[s].first, series.rate_hz()
+                                ? TimeSeries::WithRate(std::move(frames), std::move(channels),
+                                                       *series.rate_hz(), series.start_time())
+                                : TimeSeries::WithTimestamps(std::move(frames), std::move(channels),
+                                                             series.timestamps()));
+  }
+  if (out.streams.empty()) {
+    throw InvalidArgument(fmt::format(
+        "demonstration {}: expected a channel of the sensors {} in some stream, found none", d.id,
+        JoinNames(SensorList(o.sensors))));
+  }
+  if (!d.labels.empty() && out.streams.front().first != d.streams.front().first &&
+      out.primary_stream().num_frames() != d.primary_stream().num_frames()) {
+    throw InvalidArgument(fmt::format(
+        "demonstration {}: without the absent sensors the primary stream is {} ({} frames), "
+        "expected the {} frames of {} that its label tracks are on",
+        d.id, out.streams.front().first, out.primary_stream().num_frames(),
+        d.primary_stream().num_frames(), d.streams.front().first));
+  }
+  return out;
+}
+
 void CheckStep(const StreamOptions& o, const Demonstration& d) {
   const TimeSeries& primary = d.primary_stream();
   const int64_t n = primary.num_frames();

@@ -28,8 +28,9 @@
 ///       processes/<ProcessFolderName>/  a recording folder
 /// @endcode
 /// A recording folder holds `<stream>.csv` for every raw stream (glove.csv,
-/// tracker.csv), `<variable>.csv` for every name of RecordingVariables()
-/// (primitive files), hand.csv, recording.json (id, subject, time span,
+/// tracker.csv), `<variable>.csv` for every name of RecordingVariables(
+/// primitives.json's streams) (primitive files), hand.csv (only with the
+/// position sensor: primitives::Sensors), recording.json (id, subject, time span,
 /// metadata), truth.json (timed TruthSegments) and, when written by
 /// InformationSystemWriter with a known truth, operation.labels.csv (the
 /// truth in frames, for dataset.json).
@@ -47,6 +48,7 @@
 
 #include "apprentice/core/demonstration.h"
 #include "apprentice/core/labels.h"
+#include "apprentice/core/reporter.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/folder_transaction.h"
 #include "apprentice/io/json.h"
@@ -66,9 +68,13 @@ inline constexpr std::string_view kInformationSystemFile = "information-system.j
 /// The primitive files of every recording folder: primitives::VariableNames()
 /// in order, then "demo_long".
 const std::vector<std::string>& RecordingVariables();
+/// The primitive files of a set-up: primitives::ExtractedVariables(streams),
+/// then "demo_long" (RecordingVariables() when every sensor is present).
+std::vector<std::string> RecordingVariables(const primitives::StreamOptions& streams);
 
 /// The vocabulary of a primitive file: primitives::VariableVocabulary, or for
-/// demo_long primitives::DemoLongVocabulary of `streams.demo_long_variables`.
+/// demo_long primitives::DemoLongVocabulary of primitives::MergedVariables(streams)
+/// (`streams.demo_long_variables` whose sensors are present).
 /// @throws InvalidArgument for an unknown variable.
 LabelVocabulary PrimitiveFileVocabulary(std::string_view variable,
                                         const primitives::StreamOptions& streams);
@@ -227,8 +233,12 @@ struct InformationSystem {
 /// does not parse or names unknown operations or areas, a recording folder
 /// missing a primitive file, hand.csv or recording.json. Hidden entries
 /// ("....") and unknown plain files are ignored.
+/// A recording folder needs the primitive files of RecordingVariables(
+/// primitives.json's streams) and hand.csv only with the position sensor.
+/// Then warns through `reporter` (null-safe) once per sensor group absent
+/// from primitives.json (primitives::ReportAbsentSensors).
 /// @throws InputError with one diagnostic per problem, each naming the path.
-InformationSystem OpenInformationSystem(const std::string& root);
+InformationSystem OpenInformationSystem(const std::string& root, Reporter* reporter = nullptr);
 
 /// One recording for InformationSystemWriter::Add.
 struct WriterRecording {

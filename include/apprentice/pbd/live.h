@@ -132,6 +132,7 @@ class LiveSegmenter {
   std::vector<double> weights_;  // the model's normalised weights
 
   PrimitiveRecording recording_;
+  std::vector<double> step_times_;  // every step's time (recording_ has none without position)
   PrimitiveRecording window_;
   Segmentation segmentation_;
   std::vector<SegmentedOperation> committed_;

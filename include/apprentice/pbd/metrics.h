@@ -55,12 +55,18 @@ struct ProcessOutcome {
   /// steps that no process of the object has, while seed 003 Algorithm 2 answers with
   /// the process's own steps.
   std::vector<std::string> intended_locations;
+  /// false when the recording has no hand positions (a set-up without the
+  /// position sensor, primitives::Sensors): its locations are unknown, so it
+  /// is no case of loc_perfect, loc_100, proc_perfect or proc_perfect5.
+  bool located = true;
 };
 
 /// section 4.2's metrics, fractions in [0, 1] (performance in [-1/3, 1]);
 /// std::nullopt where the metric has no cases: the op_, loc_ and proc_
 /// metrics and P without processes, wrong_op without segmented operations,
-/// the "5" metrics without groups. The counts say why.
+/// the "5" metrics without groups; the location metrics (loc_perfect,
+/// loc_100, proc_perfect, proc_perfect5) without located outcomes
+/// (ProcessOutcome::located). The counts say why.
 struct ProcessMetrics {
   std::optional<double> op_perfect;
   std::optional<double> op_100;

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <map>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -45,7 +46,8 @@ struct PrimitiveRecording {
   std::string subject;
   /// Variable name -> its sequence. Every variable a model uses must be here.
   std::map<std::string, SymbolSequence> variables;
-  /// Hand (wrist tracker) position at every 0.15 s step, world frame, metres.
+  /// Hand (wrist tracker) position at every 0.15 s step, world frame, metres;
+  /// both empty for a set-up without the position sensor (no locations).
   std::vector<double> hand_times;
   std::vector<Eigen::Vector3d> hand_positions;
   double start_s = 0;  ///< First step's time.
@@ -59,10 +61,17 @@ struct PrimitiveRecording {
 /// hand_rotation, hand_orientation, finger_bending, finger_pressure,
 /// demo_long, demo_short.
 const std::vector<std::string>& DefaultModelVariables();
+/// `variables` (default DefaultModelVariables()) without those whose sensors
+/// `streams.sensors` lacks (primitives::HasSensorsFor; demo_long is kept, it
+/// merges primitives::MergedVariables). train, segment, classify, evaluate
+/// and live of one information system all model this list.
+std::vector<std::string> SetUpVariables(const primitives::StreamOptions& streams,
+                                        std::span<const std::string> variables);
 
 /// The recording of extracted streams (events -> sequences, one variable per
 /// stream, named as the stream) and of the sampled hand (positions at every
-/// step). start_s / end_s are the first / last observation, step or event.
+/// step; none when hand.sensors has no position). start_s / end_s are the
+/// first / last observation, step or event.
 /// @throws InvalidArgument for a hand whose positions are not one 3-vector
 ///   per step, or a stream name given twice.
 PrimitiveRecording ToRecording(std::string id, std::string subject,

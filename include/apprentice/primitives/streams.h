@@ -154,6 +154,18 @@ void Validate(const StreamOptions& options);
 /// @throws InvalidArgument "step_s: ..." naming the demonstration.
 void CheckStep(const StreamOptions& options, const Demonstration& d);
 
+/// `demonstration` as a set-up with only options.sensors would have
+/// recorded it: the mapped channels of every absent group are removed from
+/// the streams (found as SampleHand finds them, when present), and a stream
+/// left without channels is removed (`pbd generate --sensors`: the
+/// demonstrator's tracker or glove taken away, so that no file holds a
+/// reading the set-up lacks).
+/// @throws InvalidArgument when every stream would be removed, or when the
+///   primary stream is removed and the new one has another number of frames
+///   while the demonstration has label tracks (they are on the primary frames).
+Demonstration WithoutAbsentSensors(const Demonstration& demonstration,
+                                   const StreamOptions& options);
+
 /// The fixed vocabulary of a variable (a name of VariableNames() or
 /// "demo_long" with the default variables). Symbol names:
 /// - hand_xyz: the moving axes in x, y, z order, each `+x`, `+x_fast`, `-x`,
