@@ -17,6 +17,9 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME pbd_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pbd_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(pbd_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 600)
+  add_test(NAME sensors_cli_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sensors_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(sensors_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
   add_test(NAME import_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/import_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(import_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)

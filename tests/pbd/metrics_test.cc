@@ -222,5 +222,30 @@ TEST(MetricsTest, JsonWritesNullWithoutCases) {
   EXPECT_EQ(singles["op_perfect"], 0.2);
 }
 
+TEST(MetricsTest, UnlocatedOutcomesAreNoLocationCases) {
+  // Without a position sensor no location is read: the location metrics are
+  // undefined (null), not 0; the operation and classification ones stay.
+  std::vector<ProcessOutcome> singles = Singles(), groups = Groups();
+  for (auto& o : singles) o.located = false;
+  for (auto& o : groups) o.located = false;
+  const ProcessMetrics all = ComputeMetrics(Singles(), Groups());
+  const ProcessMetrics m = ComputeMetrics(singles, groups);
+  EXPECT_FALSE(m.loc_perfect.has_value());
+  EXPECT_FALSE(m.loc_100.has_value());
+  EXPECT_FALSE(m.proc_perfect.has_value());
+  EXPECT_FALSE(m.proc_perfect5.has_value());
+  EXPECT_EQ(m.op_perfect, all.op_perfect);
+  EXPECT_EQ(m.wrong_op, all.wrong_op);
+  EXPECT_EQ(m.proc_classification, all.proc_classification);
+  EXPECT_EQ(m.proc_classification5, all.proc_classification5);
+  EXPECT_EQ(m.performance, all.performance);
+  EXPECT_TRUE(ToJson(m)["loc_perfect"].is_null());
+  // Only the located outcomes count: o1 alone is located, and perfect.
+  singles[0].located = true;
+  const ProcessMetrics one = ComputeMetrics(singles);
+  EXPECT_EQ(one.loc_perfect, 1.0);
+  EXPECT_EQ(one.proc_perfect, 1.0);
+}
+
 }  // namespace
 }  // namespace apprentice::pbd

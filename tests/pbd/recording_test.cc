@@ -81,5 +81,28 @@ TEST(DefaultModelVariables, AreTheSeedsEightInItsOrder) {
                                 "finger_bending", "finger_pressure", "demo_long", "demo_short"}));
 }
 
+TEST(ToRecording, NoHandCoordinatesWithoutAPositionSensor) {
+  primitives::SampledHand h = Hand();
+  h.sensors.position = false;
+  const PrimitiveRecording r = ToRecording("d1", "", Streams(), h);
+  EXPECT_TRUE(r.hand_times.empty());
+  EXPECT_TRUE(r.hand_positions.empty());
+  // The span still comes from the steps and events.
+  EXPECT_EQ(r.start_s, 0.5);
+  EXPECT_EQ(r.end_s, 1.4);
+}
+
+TEST(SetUpVariables, LeaveOutTheVariablesOfAbsentSensors) {
+  primitives::StreamOptions o;
+  EXPECT_EQ(SetUpVariables(o, DefaultModelVariables()), DefaultModelVariables());
+  o.sensors = {.glove = true, .orientation = true, .position = false};
+  EXPECT_EQ(SetUpVariables(o, DefaultModelVariables()),
+            (std::vector<std::string>{"hand_rotation", "hand_orientation", "finger_bending",
+                                      "finger_pressure", "demo_long"}));
+  o.sensors = {.glove = false, .orientation = false, .position = true};
+  EXPECT_EQ(SetUpVariables(o, DefaultModelVariables()),
+            (std::vector<std::string>{"hand_xyz", "hand_z", "demo_long", "demo_short"}));
+}
+
 }  // namespace
 }  // namespace apprentice::pbd

@@ -3,7 +3,9 @@
 // events pushed frame by frame equal ExtractPrimitives' (frame, time and
 // symbol, every stream) on realistic and random demonstrations, for any
 // chunking of the frames into pushes; the steps equal SampleHand's; hand_z's
-// latency; missing values; rejected frames leave the stream unchanged.
+// latency; missing values; rejected frames leave the stream unchanged. And
+// set-ups without a sensor group (issue 21 item 2), batch and live: the
+// variables left out, the others unchanged, the absent channels never read.
 
 #include "apprentice/primitives/live_streams.h"
 
@@ -14,9 +16,12 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 
 #include "../test_util.h"
+#include "apprentice/primitives/calibration.h"
 
 namespace apprentice::primitives {
 
@@ -543,6 +548,209 @@ TEST(StreamingPrimitives, RawFrameOfReadsBothDevices) {
                                "whose frames are not the primary stream's");
   APPRENTICE_EXPECT_THROW_WITH(RawFrameOf(one, 360), InvalidArgument,
                                "expected a frame in [0, 360), found 360");
+}
+
+// ---------------------------------------------------------------------------
+// Sensor groups
+
+// Every set-up with at least one sensor group, the full one first.
+std::vector<Sensors> SetUps() {
+  std::vector<Sensors> out;
+  for (int mask = 7; mask >= 1; --mask) {
+    out.push_back(
+        {.glove = (mask & 1) != 0, .orientation = (mask & 2) != 0, .position = (mask & 4) != 0});
+  }
+  return out;
+}
+
+std::vector<std::string> Names(const PrimitiveStreams& p) {
+  std::vector<std::string> out;
+  for (const auto& s : p.streams) out.push_back(s.name);
+  return out;
+}
+
+TEST(Sensors, VariablesNeedingEachGroup) {
+  EXPECT_EQ(VariablesNeeding("glove"),
+            (std::vector<std::string>{"finger_bending", "finger_pressure", "hand_gesture",
+                                      "hand_contact"}));
+  EXPECT_EQ(VariablesNeeding("orientation"),
+            (std::vector<std::string>{"hand_rotation", "hand_orientation", "hand_rpy"}));
+  EXPECT_EQ(VariablesNeeding("position"),
+            (std::vector<std::string>{"hand_xyz", "hand_z", "hand_rpy", "demo_short"}));
+  // Every variable needs some group, so no set-up keeps a variable of no sensor.
+  for (const auto& v : VariableNames()) {
+    EXPECT_FALSE(HasSensorsFor(v, {.glove = false, .orientation = false, .position = false})) << v;
+  }
+  StreamOptions glove;
+  glove.sensors = {.glove = true, .orientation = false, .position = false};
+  EXPECT_EQ(ExtractedVariables(glove), VariablesNeeding("glove"));
+  EXPECT_EQ(MergedVariables(glove),
+            (std::vector<std::string>{"finger_bending", "finger_pressure", "hand_gesture"}));
+  APPRENTICE_EXPECT_THROW_WITH(VariablesNeeding("sonar"), InvalidArgument, "\"sonar\"");
+}
+
+TEST(Sensors, ExtractionWithoutEachGroupKeepsTheOtherVariablesUnchanged) {
+  const Thresholds th;
+  const Demonstration d = MakeDemo(RealisticFrames(30, 7), 30);
+  const PrimitiveStreams full = ExtractPrimitives(d, th, {});
+  for (const Sensors& sensors : SetUps()) {
+    StreamOptions o;
+    o.sensors = sensors;
+    SCOPED_TRACE(fmt::format("sensors {}", fmt::join(SensorList(sensors), ",")));
+    // Without the absent groups' channels: they are never looked up.
+    const Demonstration without = WithoutAbsentSensors(d, o);
+    EXPECT_EQ(
+        without.primary_stream().num_channels(),
+        (sensors.glove ? 10 : 0) + (sensors.orientation ? 4 : 0) + (sensors.position ? 3 : 0));
+    const PrimitiveStreams p = ExtractPrimitives(without, th, o);
+    std::vector<std::string> expected = ExtractedVariables(o);
+    expected.emplace_back(kDemoLong);
+    EXPECT_EQ(Names(p), expected);
+    EXPECT_EQ(p.steps, full.steps);
+    for (const auto& s : p.streams) {
+      if (s.name == kDemoLong) continue;
+      const PrimitiveStream& f = full.stream(s.name);
+      EXPECT_EQ(s.events, f.events) << s.name;
+      EXPECT_TRUE(s.track == f.track) << s.name;
+      EXPECT_TRUE(s.vocabulary == f.vocabulary) << s.name;
+    }
+    // demo_long is the merge of the full extraction's kept variables.
+    std::vector<const PrimitiveStream*> kept;
+    for (const auto& v : MergedVariables(o)) kept.push_back(&full.stream(v));
+    const PrimitiveStream merged = MergeStreams(kept);
+    EXPECT_EQ(p.stream(kDemoLong).events, merged.events);
+    EXPECT_TRUE(p.stream(kDemoLong).vocabulary == merged.vocabulary);
+    if (sensors.all()) {
+      EXPECT_EQ(p.stream(kDemoLong).events, full.stream(kDemoLong).events);
+    }
+    // The sampled hand says which parts hold readings; the others are neutral.
+    const SampledHand hand = SampleHand(without, o);
+    EXPECT_EQ(hand.sensors, sensors);
+    if (!sensors.position) {
+      EXPECT_TRUE(hand.samples.position.isZero());
+    }
+  }
+  // The full set-up needs every channel, as before.
+  StreamOptions glove_only;
+  glove_only.sensors = {.glove = true, .orientation = false, .position = false};
+  APPRENTICE_EXPECT_THROW_WITH(ExtractPrimitives(WithoutAbsentSensors(d, glove_only), th, {}),
+                               InvalidArgument, "no channel \"pos_x\"");
+}
+
+TEST(Sensors, MessagesNameTheGroupAndTheVariablesLeftOut) {
+  StreamOptions o;
+  EXPECT_TRUE(AbsentSensorMessages(o).empty());
+  o.sensors = {.glove = true, .orientation = true, .position = false};
+  const std::vector<std::string> one = AbsentSensorMessages(o);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_THAT(one[0], ::testing::HasSubstr("no position (tracker) sensor"));
+  EXPECT_THAT(one[0], ::testing::HasSubstr("hand_xyz, hand_z, hand_rpy, demo_short"));
+  EXPECT_THAT(one[0], ::testing::HasSubstr("locations"));
+  o.sensors = {.glove = false, .orientation = false, .position = true};
+  const std::vector<std::string> two = AbsentSensorMessages(o);
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_THAT(two[0], ::testing::HasSubstr(
+                          "no glove (bending, pressure) sensor in this set-up (primitives.json "
+                          "streams.sensors: position): variables finger_bending, finger_pressure, "
+                          "hand_gesture, hand_contact are left out"));
+  EXPECT_THAT(two[1], ::testing::HasSubstr("hand_rotation, hand_orientation, hand_rpy"));
+  // One warning per message through the reporter.
+  struct Recorder : Reporter {
+    std::vector<std::pair<LogLevel, std::string>> lines;
+    void Log(LogLevel level, std::string_view m) override { lines.emplace_back(level, m); }
+    void Progress(std::string_view, int64_t, int64_t) override {}
+  } recorder;
+  ReportAbsentSensors(o, &recorder);
+  ASSERT_EQ(recorder.lines.size(), 2u);
+  EXPECT_EQ(recorder.lines[0].first, LogLevel::kWarning);
+  EXPECT_EQ(recorder.lines[1].second, two[1]);
+  ReportAbsentSensors(o, nullptr);  // null-safe
+}
+
+TEST(Sensors, ASetUpNeedsASensorAndADemoLongVariable) {
+  StreamOptions o;
+  o.sensors = ParseSensors(std::vector<std::string>{});
+  EXPECT_TRUE(o.sensors.none());
+  APPRENTICE_EXPECT_THROW_WITH(Validate(o), InvalidArgument,
+                               "sensors: expected at least one sensor group among: glove, "
+                               "orientation, position, found none");
+  APPRENTICE_EXPECT_THROW_WITH(ParseSensors(std::vector<std::string>{"glove", "sonar"}),
+                               InvalidArgument, "found \"sonar\"");
+  APPRENTICE_EXPECT_THROW_WITH(ParseSensors(std::vector<std::string>{"glove", "glove"}),
+                               InvalidArgument, "found glove twice");
+  o.sensors = ParseSensors(std::vector<std::string>{"position"});
+  o.demo_long_variables = {"finger_bending", "hand_rotation"};
+  APPRENTICE_EXPECT_THROW_WITH(Validate(o), InvalidArgument,
+                               "demo_long_variables: expected at least one variable whose sensors "
+                               "are present (sensors: position)");
+  // Every channel of a removed group gone and no stream left: refused.
+  const Demonstration d = MakeDemo(RealisticFrames(30, 7), 30);
+  StreamOptions nothing;
+  nothing.sensors = {.glove = false, .orientation = false, .position = false};
+  APPRENTICE_EXPECT_THROW_WITH(WithoutAbsentSensors(d, nothing), InvalidArgument,
+                               "expected a channel of the sensors");
+}
+
+TEST(Sensors, ConfigRecordsTheSetUpOnlyWhenAGroupIsAbsent) {
+  PrimitiveConfig c;
+  const std::string full = io::DumpJson(ConfigToJson(c));
+  EXPECT_EQ(full.find("sensors"), std::string::npos);  // a full set-up's file is unchanged
+  EXPECT_TRUE(ParseConfig(full, "c.json").streams.sensors.all());
+  c.streams.sensors = {.glove = true, .orientation = true, .position = false};
+  const std::string glove = io::DumpJson(ConfigToJson(c));
+  EXPECT_NE(glove.find("\"sensors\""), std::string::npos);
+  EXPECT_EQ(ParseConfig(glove, "c.json").streams.sensors, c.streams.sensors);
+  const std::string head = R"({"format": "apprentice-primitive-config", "version": 1, )";
+  APPRENTICE_EXPECT_THROW_WITH(ParseConfig(head + R"("streams": {"sensors": []}})", "c.json"),
+                               InputError, "c.json:/streams/sensors: expected at least one");
+  APPRENTICE_EXPECT_THROW_WITH(
+      ParseConfig(head + R"("streams": {"sensors": ["glove", "tracker"]}})", "c.json"), InputError,
+      "/streams/sensors: expected names among: glove, orientation, position, found \"tracker\"");
+}
+
+TEST(Sensors, LiveWithoutAGroupEqualsBatchAndIgnoresItsChannels) {
+  const Thresholds th;
+  for (const Sensors& sensors : SetUps()) {
+    StreamOptions o;
+    o.sensors = sensors;
+    SCOPED_TRACE(fmt::format("sensors {}", fmt::join(SensorList(sensors), ",")));
+    std::vector<RawFrame> frames = RealisticFrames(30, 11);
+    // An absent group's columns hold anything (here garbage and gaps): unread.
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const double junk = i % 7 == 0 ? kNaN : 1e3 * static_cast<double>(i);
+      if (!sensors.glove) frames[i].bend.fill(junk), frames[i].pressure.fill(junk);
+      if (!sensors.position) frames[i].position.fill(junk);
+      if (!sensors.orientation) frames[i].quaternion.fill(i % 7 == 0 ? kNaN : 0.0);
+    }
+    StreamingPrimitives live(th, o);
+    std::vector<std::string> expected = ExtractedVariables(o);
+    expected.emplace_back(kDemoLong);
+    EXPECT_EQ(live.stream_names(), expected);
+    const LiveRun run =
+        RunLive(live, frames, 3, 5, MakeDemo(frames, 30).primary_stream().end_time());
+    ExpectSameAsBatch(WithoutAbsentSensors(MakeDemo(frames, 30), o), run, th, o);
+    // RawFrameOf reads only the set-up's groups.
+    const RawFrame f = RawFrameOf(WithoutAbsentSensors(MakeDemo(frames, 30), o), 4, {}, sensors);
+    if (!sensors.position) {
+      EXPECT_EQ(f.position, (std::array<double, 3>{0, 0, 0}));
+    }
+  }
+}
+
+TEST(Sensors, CalibrationKeepsTheThresholdsOfAnAbsentGroup) {
+  PrimitiveConfig config;
+  config.streams.sensors = {.glove = false, .orientation = true, .position = true};
+  config.thresholds.bending.open_max[2] = 12;
+  config.thresholds.gesture.threshold = 7;
+  const Demonstration d =
+      WithoutAbsentSensors(MakeDemo(RealisticFrames(30, 5), 30), config.streams);
+  const std::vector<const Demonstration*> recordings = {&d};
+  const CalibrationResult r = CalibrateChannels(recordings, config, {.rest_s = 0.6});
+  EXPECT_TRUE(r.findings.empty());  // no glove channel is inspected
+  EXPECT_EQ(r.config.thresholds.bending.open_max, config.thresholds.bending.open_max);
+  EXPECT_EQ(r.config.thresholds.pressure.contact_min, config.thresholds.pressure.contact_min);
+  EXPECT_EQ(r.config.thresholds.gesture.threshold, 7);
+  EXPECT_NE(r.config.thresholds.motion.threshold, config.thresholds.motion.threshold);
 }
 
 }  // namespace

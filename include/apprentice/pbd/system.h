@@ -30,6 +30,9 @@
 namespace apprentice::pbd {
 
 struct SystemOptions {
+  /// train.variables: TrainInformationSystem and the evaluations model
+  /// SetUpVariables(system.config.streams, train.variables), the variables
+  /// the information system's sensors give (recording.h).
   TrainOptions train;
   OptimiseOptions optimise;
   /// Run the section 3.2.2 weight/order optimisation (false: equal weights, order
