@@ -110,12 +110,14 @@ void AddLive(CLI::App& parent, Context& context) {
   cmd->footer(fmt::format(R"(Reads one glove + tracker frame per line, as CSV:
   {}
 (bending in degrees, pressure in newtons, wrist position in metres, orientation quaternion;
-an empty field is a missing value; a first line starting with "time" is a header; a line
-longer than APPRENTICE_MAX_LINE_MIB, default 4 MiB, or a NUL byte ends the run). With
---port, listens on 127.0.0.1:PORT and reads one connection. Algorithm 1 runs on a sliding
---window of the last seconds at every 0.15 s step; an operation is printed once its start
-is older than --lag seconds (docs/algorithms.md, "Live recognition"). At the end of input
-the running action plan is classified (Algorithm 2) and printed, or written to --plan.
+an empty field is a missing value; the columns of a sensor group that ROOT's primitives.json
+leaves out of streams.sensors are ignored, empty or not; a first line starting with "time"
+is a header; a line longer than APPRENTICE_MAX_LINE_MIB, default 4 MiB, or a NUL byte ends
+the run). With --port, listens on 127.0.0.1:PORT and reads one connection. Algorithm 1 runs
+on a sliding --window of the last seconds at every 0.15 s step; an operation is printed once
+its start is older than --lag seconds (docs/algorithms.md, "Live recognition"). At the end
+of input the running action plan is classified (Algorithm 2) and printed, or written to
+--plan.
 
 Examples:
   apprentice pbd live pbd-data --object bottle_big < frames.csv

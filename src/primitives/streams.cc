@@ -321,8 +321,11 @@ ChannelRef FindMapped(const Demonstration& d, const std::string& name, std::stri
   if (!found) {
     std::string list = JoinNames(all);
     if (list.size() > 400) list = list.substr(0, 400) + " …";
+    // A set-up without that sensor says so (StreamOptions::sensors) rather
+    // than filling the channel with a constant.
     throw InvalidArgument(fmt::format(
-        "demonstration {}: no channel {} ({}), expected one of the channel map's names among: {}",
+        "demonstration {}: no channel {} ({}), expected one of the channel map's names among: "
+        "{} (a set-up without this sensor lists the others in streams.sensors or --sensors)",
         d.id, QuoteFound(name), role, list));
   }
   return *found;

@@ -32,6 +32,30 @@ done
 if grep -q "pos_x" "$demo/glove.csv"; then fail "glove set-up: a position channel was written"; else ok; fi
 if grep -q "hand_xyz:" "$demo/demo_long.csv"; then fail "glove set-up: demo_long merges hand_xyz"; else ok; fi
 expect_exit 0 "dataset check on the glove set-up" -- "$A" dataset check "$G"
+# The files the set-up keeps are byte for byte the full set-up's (same seed).
+expect_exit 0 "generate the full set-up" -- "$A" -q pbd generate --out "$WORK/full" "${GEN[@]}"
+if grep -q '"sensors"' "$WORK/full/primitives.json"; then fail "full set-up: primitives.json names sensors"; else ok; fi
+full_demo="$WORK/full/bottle_big/G/demonstrations/$(basename "$demo")"
+full_proc="$WORK/full/bottle_big/processes/$(basename "$proc")"
+for pair in "$demo:$full_demo" "$proc:$full_proc"; do
+  for f in "${pair%%:*}"/*; do
+    name=$(basename "$f")
+    [[ $name == glove.csv || $name == demo_long.csv ]] && continue
+    if cmp -s "$f" "${pair#*:}/$name"; then ok; else fail "glove set-up: $name differs from the full set-up's"; fi
+  done
+done
+
+# primitives extract on the tree's raw recordings: the set-up's levels only; without
+# --sensors the missing tracker is an error that says how to declare the set-up.
+expect_exit 0 "extract glove-only recordings" -- "$A" primitives extract "$G" --out "$WORK/prim" --sensors glove,orientation
+contains "$WORK/err" "no position (tracker) sensor" "extract warns"
+contains "$WORK/prim/primitives.json" '"orientation"' "extract records the set-up"
+first=$(basename "$demo")
+[[ -f "$WORK/prim/$first.hand_rotation.labels.csv" && ! -e "$WORK/prim/$first.hand_xyz.labels.csv" ]] && ok ||
+  fail "extract: levels of the set-up only"
+expect_exit 2 "extract glove-only recordings as a full set-up" -- "$A" primitives extract "$G" --out "$WORK/prim2"
+contains "$WORK/err" 'no channel "pos_x" (hand position)' "the missing channel is named"
+contains "$WORK/err" "streams.sensors or --sensors" "the error says how to declare the set-up"
 
 # --- train, evaluate, segment, classify, live --------------------------------------
 expect_exit 0 "train the glove set-up" -- "$A" pbd train "$G"
@@ -39,7 +63,8 @@ contains "$WORK/err" "no position (tracker) sensor" "train warns"
 vars=$(python3 -c 'import json,sys; print(",".join(json.load(open(sys.argv[1]))["variables"]))' "$G/bottle_big/G/models/markov.json")
 [[ "$vars" == "hand_rotation,hand_orientation,finger_bending,finger_pressure,demo_long" ]] && ok ||
   fail "glove set-up models: variables $vars"
-expect_exit 0 "evaluate the glove set-up" -- "$A" pbd evaluate "$G" --protocol both --json "$WORK/g.json"
+expect_exit 0 "evaluate the glove set-up" -- "$A" pbd evaluate "$G" --protocol both --json "$WORK/g.json" --report "$WORK/g.html"
+[[ -s "$WORK/g.html" ]] && ok || fail "evaluate: no report without locations"
 contains "$WORK/out" "–" "undefined metrics print as a dash"
 python3 - "$WORK/g.json" <<'EOF' && ok || fail "glove set-up metrics: loc_ metrics not null or op_ metrics missing"
 import json, sys
