@@ -73,6 +73,24 @@ std::string FormatEvents(const primitives::PrimitiveStream& s) {
   return out;
 }
 
+// --sensors of extract and calibrate: the set-up's sensor groups, over
+// those of --thresholds.
+void AddSensorsOption(CLI::App* cmd, std::vector<std::string>& sensors) {
+  cmd->add_option("--sensors", sensors,
+                  "Sensor groups present: glove, orientation, position (default: those of "
+                  "--thresholds, else all three)")
+      ->delimiter(',');
+}
+
+void ApplySensors(const std::vector<std::string>& sensors, PrimitiveConfig& config,
+                  Reporter* reporter) {
+  if (!sensors.empty()) {
+    config.streams.sensors = primitives::ParseSensors(sensors);
+    primitives::Validate(config.streams);
+  }
+  primitives::ReportAbsentSensors(config.streams, reporter);
+}
+
 void AddExtract(CLI::App& parent, Context& context) {
   struct Options {
     std::string dataset, thresholds, out;
@@ -103,10 +121,7 @@ Examples:
   cmd->add_option("--thresholds", o->thresholds,
                   "Primitive configuration JSON (thresholds, channel map, step)");
   cmd->add_option("--out", o->out, "New dataset folder to write")->required();
-  cmd->add_option("--sensors", o->sensors,
-                  "Sensor groups present: glove, orientation, position (default: those of "
-                  "--thresholds, else all three)")
-      ->delimiter(',');
+  AddSensorsOption(cmd, o->sensors);
   cmd->callback([&context, o] {
     if (IsInside(o->out, o->dataset)) {
       throw InvalidArgument(fmt::format(
@@ -123,11 +138,7 @@ Examples:
           "--out {}: exists and is not an empty folder, expected a new or empty folder", o->out));
     }
     PrimitiveConfig config = LoadConfig(o->thresholds);
-    if (!o->sensors.empty()) {
-      config.streams.sensors = primitives::ParseSensors(o->sensors);
-      primitives::Validate(config.streams);
-    }
-    primitives::ReportAbsentSensors(config.streams, context.reporter);
+    ApplySensors(o->sensors, config, context.reporter);
     const std::vector<std::string> extracted_names = primitives::ExtractedVariables(config.streams);
     const Dataset in = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const auto files = StreamFiles(o->dataset);
@@ -207,7 +218,7 @@ Examples:
 void AddCalibrate(CLI::App& parent, Context& context) {
   struct Options {
     std::string dataset, thresholds, output;
-    std::vector<std::string> demos;
+    std::vector<std::string> demos, sensors;
     primitives::CalibrationOptions calibration;
   };
   auto o = std::make_shared<Options>();
@@ -224,7 +235,8 @@ median pressure above the contact level, at least twice it, when the recordings 
 such samples). A dead channel (constant) or a quantised one (at most 4 distinct values;
 for pressure only if they span more than 0.1 N) is not calibrated: it keeps its
 thresholds and a warning names it. The channel map, step and
-other members come from --thresholds (or the defaults) and are written unchanged.
+other members come from --thresholds (or the defaults) and are written unchanged; the
+thresholds of a sensor group absent from the set-up (--sensors) are not calibrated.
 
 Examples:
   apprentice primitives calibrate recordings/ --demos cal1 cal2 -o cal.json
@@ -239,11 +251,13 @@ Examples:
   cmd->add_option("--margin", o->calibration.margin, "Noise-to-threshold factor (>= 1)")
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Configuration file to write")->required();
+  AddSensorsOption(cmd, o->sensors);
   cmd->callback([&context, o] {
     std::vector<std::string> inputs = InputFiles(o->dataset);
     if (!o->thresholds.empty()) inputs.push_back(o->thresholds);
     RefuseInputsAsOutputs({{"-o", o->output}}, inputs);
     PrimitiveConfig config = LoadConfig(o->thresholds);
+    ApplySensors(o->sensors, config, context.reporter);
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const auto files = StreamFiles(o->dataset);
     std::vector<const Demonstration*> recordings;

@@ -165,7 +165,15 @@ const std::vector<std::string>& VariablesNeeding(std::string_view sensor) {
 }
 
 bool HasSensorsFor(std::string_view variable, const Sensors& sensors) {
-  NamesOf(variable);  // throws for an unknown variable
+  if (variable == kDemoLong) {
+    throw InvalidArgument(
+        "primitive variable demo_long: expected a per-frame variable, found demo_long (it "
+        "merges the others: MergedVariables)");
+  }
+  const auto& all = VariableNames();
+  if (std::find(all.begin(), all.end(), variable) == all.end()) {
+    NamesOf(variable);  // throws naming the variables
+  }
   const auto needs = [&](std::string_view sensor) {
     const auto& v = VariablesNeeding(sensor);
     return std::find(v.begin(), v.end(), variable) != v.end();

@@ -101,6 +101,17 @@ done
 for f in glove.csv finger_bending.csv hand_rotation.csv hand_rpy.csv hand_contact.csv; do
   [[ ! -e "$tdemo/$f" ]] && ok || fail "tracker set-up: $f written although the glove is absent"
 done
+# Calibration of the tracker only: the motion threshold from the data, the glove's and
+# the rotation's kept as given.
+expect_exit 0 "calibrate the tracker only" -- "$A" primitives calibrate "$T" --sensors position --rest-seconds 0.6 -o "$WORK/tcal.json"
+python3 - "$WORK/tcal.json" <<'EOF2' && ok || fail "tracker calibration: glove thresholds changed or motion not calibrated"
+import json, sys
+c = json.load(open(sys.argv[1]))
+t = c["thresholds"]
+assert t["bending"]["open_max"] == [30] * 5 and t["pressure"]["contact_min"] == [0.5] * 5, t
+assert t["gesture"]["threshold"] == 10 and t["motion"]["threshold"] != 0.01, t
+assert c["streams"]["sensors"] == ["position"], c["streams"]
+EOF2
 expect_exit 0 "train the tracker only" -- "$A" -q pbd train "$T"
 expect_exit 0 "evaluate the tracker only" -- "$A" -q pbd evaluate "$T" --protocol seed --json "$WORK/t.json"
 python3 - "$WORK/t.json" <<'EOF' && ok || fail "tracker set-up: loc_perfect undefined"

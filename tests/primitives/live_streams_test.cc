@@ -587,6 +587,8 @@ TEST(Sensors, VariablesNeedingEachGroup) {
   EXPECT_EQ(MergedVariables(glove),
             (std::vector<std::string>{"finger_bending", "finger_pressure", "hand_gesture"}));
   APPRENTICE_EXPECT_THROW_WITH(VariablesNeeding("sonar"), InvalidArgument, "\"sonar\"");
+  APPRENTICE_EXPECT_THROW_WITH(HasSensorsFor("hand_speed", {}), InvalidArgument, "\"hand_speed\"");
+  APPRENTICE_EXPECT_THROW_WITH(HasSensorsFor(kDemoLong, {}), InvalidArgument, "found demo_long");
 }
 
 TEST(Sensors, ExtractionWithoutEachGroupKeepsTheOtherVariablesUnchanged) {

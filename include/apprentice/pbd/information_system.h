@@ -213,7 +213,7 @@ struct InformationSystem {
   primitives::PrimitiveConfig config;  ///< primitives.json.
   std::optional<io::Json> generator;   ///< information-system.json's "generator", if any.
   std::vector<ObjectEntry> objects;    ///< In information-system.json order.
-  /// PrimitiveFileVocabulary of every RecordingVariables() name under `config`.
+  /// PrimitiveFileVocabulary of every RecordingVariables(config.streams) name.
   std::map<std::string, LabelVocabulary> vocabularies;
 
   /// @throws InvalidArgument naming the objects if `name` is unknown.

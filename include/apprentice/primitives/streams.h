@@ -90,7 +90,7 @@ Sensors ParseSensors(std::span<const std::string> names);
 /// @throws InvalidArgument for an unknown group.
 const std::vector<std::string>& VariablesNeeding(std::string_view sensor);
 /// Whether every group `variable` (a name of VariableNames()) needs is present.
-/// @throws InvalidArgument for an unknown variable.
+/// @throws InvalidArgument for an unknown variable and for demo_long.
 bool HasSensorsFor(std::string_view variable, const Sensors& sensors);
 
 /// The per-frame variables, in output order: hand_xyz, hand_z, hand_rotation,
