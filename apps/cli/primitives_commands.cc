@@ -73,9 +73,28 @@ std::string FormatEvents(const primitives::PrimitiveStream& s) {
   return out;
 }
 
+// --sensors of extract and calibrate: the set-up's sensor groups, over
+// those of --thresholds.
+void AddSensorsOption(CLI::App* cmd, std::vector<std::string>& sensors) {
+  cmd->add_option("--sensors", sensors,
+                  "Sensor groups present: glove, orientation, position (default: those of "
+                  "--thresholds, else all three)")
+      ->delimiter(',');
+}
+
+void ApplySensors(const std::vector<std::string>& sensors, PrimitiveConfig& config,
+                  Reporter* reporter) {
+  if (!sensors.empty()) {
+    config.streams.sensors = primitives::ParseSensors(sensors);
+    primitives::Validate(config.streams);
+  }
+  primitives::ReportAbsentSensors(config.streams, reporter);
+}
+
 void AddExtract(CLI::App& parent, Context& context) {
   struct Options {
     std::string dataset, thresholds, out;
+    std::vector<std::string> sensors;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = parent.add_subcommand(
@@ -89,15 +108,20 @@ merged variables in time order) and OUT/primitives.json (the configuration used)
 not exist or must be an empty folder, and must not be the input or lie inside it; the
 input is never modified. Channels, thresholds and the 0.15 s step come from --thresholds
 (a file from 'primitives calibrate', or written by hand; missing members keep their
-defaults).
+defaults). --sensors (or streams.sensors of --thresholds) names the sensor groups the
+recordings have: glove (bend + pressure), orientation (quaternion), position (tracker);
+the variables of an absent group are not written, with one warning per group
+(docs/algorithms.md, "Sensor groups").
 
 Examples:
   apprentice primitives extract recordings/ --out recordings-primitives/
+  apprentice primitives extract glove-only/ --sensors glove,orientation --out prim/
   apprentice primitives extract recordings/ --thresholds cal.json --out prim/)");
   cmd->add_option("DATASET", o->dataset, "Dataset folder (with dataset.json)")->required();
   cmd->add_option("--thresholds", o->thresholds,
                   "Primitive configuration JSON (thresholds, channel map, step)");
   cmd->add_option("--out", o->out, "New dataset folder to write")->required();
+  AddSensorsOption(cmd, o->sensors);
   cmd->callback([&context, o] {
     if (IsInside(o->out, o->dataset)) {
       throw InvalidArgument(fmt::format(
@@ -114,6 +138,8 @@ Examples:
           "--out {}: exists and is not an empty folder, expected a new or empty folder", o->out));
     }
     PrimitiveConfig config = LoadConfig(o->thresholds);
+    ApplySensors(o->sensors, config, context.reporter);
+    const std::vector<std::string> extracted_names = primitives::ExtractedVariables(config.streams);
     const Dataset in = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const auto files = StreamFiles(o->dataset);
     std::vector<const Demonstration*> all;
@@ -128,7 +154,9 @@ Examples:
                      .json_pointer = io::JoinPointer("/levels", v)},
             fmt::format("level {} is a primitive variable, expected the input not to have it", v));
       }
-      vocabularies.emplace(v, primitives::VariableVocabulary(v));
+      if (primitives::HasSensorsFor(v, config.streams.sensors)) {
+        vocabularies.emplace(v, primitives::VariableVocabulary(v));
+      }
     }
     std::vector<Demonstration> demos;
     std::vector<primitives::PrimitiveStreams> extracted;
@@ -159,9 +187,13 @@ Examples:
     folder.Commit();
 
     if (!context.quiet) {
-      const std::vector<std::string> shown = {
-          "hand_xyz",       "hand_z",          "hand_rotation", "hand_orientation",
-          "finger_bending", "finger_pressure", "demo_short",    "demo_long"};
+      std::vector<std::string> shown;
+      for (std::string_view v : {"hand_xyz", "hand_z", "hand_rotation", "hand_orientation",
+                                 "finger_bending", "finger_pressure", "demo_short", "demo_long"}) {
+        if (v == primitives::kDemoLong || primitives::HasSensorsFor(v, config.streams.sensors)) {
+          shown.emplace_back(v);
+        }
+      }
       std::vector<std::string> header = {"demonstration", "frames", "steps"};
       header.insert(header.end(), shown.begin(), shown.end());
       std::vector<std::vector<std::string>> rows;
@@ -177,7 +209,7 @@ Examples:
       fmt::print(
           "wrote {}: {} demonstrations, {} primitive levels + demo_long events (changes "
           "per stream below), step {} s\n",
-          o->out, out.size(), primitives::VariableNames().size(), config.streams.step_s);
+          o->out, out.size(), extracted_names.size(), config.streams.step_s);
       fmt::print("{}", FormatTable(header, rows));
     }
   });
@@ -186,7 +218,7 @@ Examples:
 void AddCalibrate(CLI::App& parent, Context& context) {
   struct Options {
     std::string dataset, thresholds, output;
-    std::vector<std::string> demos;
+    std::vector<std::string> demos, sensors;
     primitives::CalibrationOptions calibration;
   };
   auto o = std::make_shared<Options>();
@@ -203,7 +235,8 @@ median pressure above the contact level, at least twice it, when the recordings 
 such samples). A dead channel (constant) or a quantised one (at most 4 distinct values;
 for pressure only if they span more than 0.1 N) is not calibrated: it keeps its
 thresholds and a warning names it. The channel map, step and
-other members come from --thresholds (or the defaults) and are written unchanged.
+other members come from --thresholds (or the defaults) and are written unchanged; the
+thresholds of a sensor group absent from the set-up (--sensors) are not calibrated.
 
 Examples:
   apprentice primitives calibrate recordings/ --demos cal1 cal2 -o cal.json
@@ -218,11 +251,13 @@ Examples:
   cmd->add_option("--margin", o->calibration.margin, "Noise-to-threshold factor (>= 1)")
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Configuration file to write")->required();
+  AddSensorsOption(cmd, o->sensors);
   cmd->callback([&context, o] {
     std::vector<std::string> inputs = InputFiles(o->dataset);
     if (!o->thresholds.empty()) inputs.push_back(o->thresholds);
     RefuseInputsAsOutputs({{"-o", o->output}}, inputs);
     PrimitiveConfig config = LoadConfig(o->thresholds);
+    ApplySensors(o->sensors, config, context.reporter);
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const auto files = StreamFiles(o->dataset);
     std::vector<const Demonstration*> recordings;
