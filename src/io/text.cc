@@ -178,13 +178,23 @@ std::vector<CsvTextField> SplitCsvLine(std::string_view line, std::string_view f
         Location{.file = std::string(file), .line = line_number, .column = ColumnIn(line, offset)},
         std::move(message));
   };
+  // Columns are counted on from the previous field's, not from the line's
+  // start: recounting made a header of many short fields quadratic in its
+  // length (a 48 KB fuzz input of commas took over 10 s under ASan).
+  size_t counted_to = 0;
+  int64_t column = 1;
+  auto column_at = [&](size_t offset) {
+    column += ColumnIn(line.substr(counted_to), offset - counted_to) - 1;
+    counted_to = offset;
+    return column;
+  };
   std::vector<CsvTextField> fields;
   size_t i = 0;
   for (;;) {
     while (i < line.size() && IsBlank(line[i])) ++i;
     const size_t field_start = i;
     CsvTextField field;
-    field.column = ColumnIn(line, field_start);
+    field.column = column_at(field_start);
     if (i < line.size() && line[i] == '"') {
       ++i;
       bool closed = false;

@@ -109,3 +109,27 @@ TEST(TextTest, ParseDoubleReadsAsFromCharsAndUnderflowsToTheNearest) {
 
 }  // namespace
 }  // namespace apprentice::io
+
+// Field columns are counted in characters (UTF-8 sequences) on from the
+// previous field; the brute force recounts each from the line's start.
+TEST(TextTest, SplitCsvLineColumnsEqualACountFromTheLineStart) {
+  std::string line;
+  for (int i = 0; i < 2000; ++i) {
+    if (i > 0) line += i % 7 == 0 ? " , " : ",";
+    line += i % 5 == 0 ? "\"q,\xC3\xA9\"" : (i % 3 == 0 ? "\xE2\x82\xAC" + std::to_string(i) : "");
+  }
+  const auto fields = apprentice::io::SplitCsvLine(line, "f.csv", 1);
+  ASSERT_EQ(fields.size(), 2000U);
+  size_t offset = 0;
+  for (size_t k = 0; k < fields.size(); ++k) {
+    while (offset < line.size() && line[offset] == ' ') ++offset;
+    EXPECT_EQ(fields[k].column, apprentice::io::ColumnIn(line, offset)) << "field " << k;
+    // On to the next field's separator (a quoted field may hold a comma).
+    bool quoted = false;
+    while (offset < line.size() && (quoted || line[offset] != ',')) {
+      if (line[offset] == '"') quoted = !quoted;
+      ++offset;
+    }
+    ++offset;
+  }
+}
