@@ -161,6 +161,12 @@ nlohmann::ordered_json Count(double value) {
 // ---------------------------------------------------------------------------
 // ObjectModel
 
+int32_t ModelVocabularySize(const std::map<std::string, int32_t>& sizes,
+                            const std::string& variable) {
+  if (auto it = sizes.find(variable); it != sizes.end()) return it->second;
+  return primitives::VariableVocabulary(variable).size();
+}
+
 ObjectModel ObjectModel::Train(std::string object, std::vector<std::string> operations,
                                const std::vector<std::vector<PrimitiveRecording>>& demonstrations,
                                const TrainOptions& options) {
@@ -177,7 +183,7 @@ ObjectModel ObjectModel::Train(std::string object, std::vector<std::string> oper
   }
   std::vector<int32_t> sizes;
   for (const auto& v : options.variables) {
-    sizes.push_back(primitives::VariableVocabulary(v).size());
+    sizes.push_back(ModelVocabularySize(options.vocabulary_sizes, v));
   }
 
   ObjectModel m;
@@ -281,12 +287,15 @@ nlohmann::ordered_json ObjectModel::ToJson() const {
   return j;
 }
 
-ObjectModel ObjectModel::FromJson(const nlohmann::json& json, const std::string& file) {
+ObjectModel ObjectModel::FromJson(const nlohmann::json& json, const std::string& file,
+                                  const std::map<std::string, int32_t>& vocabulary_sizes) {
   const io::Json ordered(json);
-  return FromJson(io::JsonValue(&ordered, std::make_shared<const std::string>(file), ""));
+  return FromJson(io::JsonValue(&ordered, std::make_shared<const std::string>(file), ""),
+                  vocabulary_sizes);
 }
 
-ObjectModel ObjectModel::FromJson(const io::JsonValue& json) {
+ObjectModel ObjectModel::FromJson(const io::JsonValue& json,
+                                  const std::map<std::string, int32_t>& vocabulary_sizes) {
   json.CheckKeys({"object", "operations", "variables", "settings", "models"});
   ObjectModel m;
   m.object_ = json.At("object").Name();
@@ -304,7 +313,7 @@ ObjectModel ObjectModel::FromJson(const io::JsonValue& json) {
   std::vector<int32_t> sizes;
   for (size_t j = 0; j < m.variables_.size(); ++j) {
     try {
-      sizes.push_back(primitives::VariableVocabulary(m.variables_[j]).size());
+      sizes.push_back(ModelVocabularySize(vocabulary_sizes, m.variables_[j]));
     } catch (const InvalidArgument& e) {
       json.At("variables").At(j).Fail(e.what());
     }
@@ -360,11 +369,17 @@ ObjectModel ObjectModel::FromJson(const io::JsonValue& json) {
           orders.At(k).At("order").Fail(
               fmt::format("expected order {} at index {}, found {}", k + 1, k, model.order()));
         }
+        // The alpha*V of the Lidstone estimate: a model over another
+        // vocabulary (another set-up or other demo_long variables) would give
+        // other likelihoods, and its ids other symbols.
         if (model.vocabulary_size() != sizes[j]) {
           orders.At(k)
               .At("vocabulary_size")
-              .Fail(fmt::format("expected {} (the size of {}'s vocabulary), found {}", sizes[j],
-                                m.variables_[j], model.vocabulary_size()));
+              .Fail(fmt::format(
+                  "expected {} (the size of {}'s vocabulary in the information system's "
+                  "set-up), found {}: the models were trained with another set-up or other "
+                  "demo_long variables; retrain (`apprentice pbd train`)",
+                  sizes[j], m.variables_[j], model.vocabulary_size()));
         }
         list.push_back(std::move(model));
       }

@@ -90,11 +90,14 @@ std::vector<ProcessStep> SegmentedSteps(const Segmentation& s, const ObjectSpec&
   return out;
 }
 
-// The options with the variables the information system's set-up has
-// (SetUpVariables: no model of a variable without its sensor).
-SystemOptions ForSetUp(const InformationSystem& system, SystemOptions options) {
-  options.train.variables = SetUpVariables(system.config.streams, options.train.variables);
-  return options;
+// The vocabulary size of every variable of the set-up (demo_long's follows
+// the configured streams, primitives::MergedVariables).
+std::map<std::string, int32_t> VocabularySizes(const InformationSystem& system) {
+  std::map<std::string, int32_t> sizes;
+  for (const auto& [variable, vocabulary] : system.vocabularies) {
+    sizes.emplace(variable, vocabulary.size());
+  }
+  return sizes;
 }
 
 ProcessOutcome OutcomeOf(const LoadedProcess& p, const Segmentation& s,
@@ -147,6 +150,12 @@ PrimitiveRecording ReadOne(const InformationSystem& system, const RecordingEntry
 }
 
 }  // namespace
+
+SystemOptions ForSetUp(const InformationSystem& system, SystemOptions options) {
+  options.train.variables = SetUpVariables(system.config.streams, options.train.variables);
+  options.train.vocabulary_sizes = VocabularySizes(system);
+  return options;
+}
 
 bool SubjectFilter::Accepts(const std::string& subject) const {
   if (!include.empty() && std::find(include.begin(), include.end(), subject) == include.end()) {
@@ -288,7 +297,6 @@ void SaveObjectSystem(const InformationSystem& system, const ObjectEntry& object
 }
 
 ObjectSystem LoadObjectSystem(const InformationSystem& system, const ObjectEntry& object) {
-  (void)system;
   const std::string settings_path =
       (fs::path(object.configuration_folder) / "settings.json").string();
   const io::JsonDocument settings_doc = ReadSystemFile(settings_path, kSettingsKind);
@@ -321,8 +329,8 @@ ObjectSystem LoadObjectSystem(const InformationSystem& system, const ObjectEntry
     settings_json.push_back({{"variable", s.variable}, {"order", s.order}, {"weight", s.weight}});
   }
   all["settings"] = settings_json;
-  ObjectModel model =
-      ObjectModel::FromJson(all, (fs::path(object.folder) / "<OP>/models/markov.json").string());
+  ObjectModel model = ObjectModel::FromJson(
+      all, (fs::path(object.folder) / "<OP>/models/markov.json").string(), VocabularySizes(system));
   const std::string confusion_path =
       (fs::path(object.configuration_folder) / "confusion.json").string();
   const io::JsonDocument confusion_doc = ReadSystemFile(confusion_path, kConfusionKind);
@@ -355,7 +363,24 @@ std::string DescribeSystemFile(const std::string& path) {
     }
     one["models"] = io::Json::object();
     one["models"][op] = doc.root().At("models").raw();
-    const ObjectModel m = ObjectModel::FromJson(one, path);
+    // demo_long's vocabulary follows the information system's primitives.json
+    // (MergedVariables), which a lone file does not name: its size is checked
+    // when the system loads the models (LoadObjectSystem), the fixed
+    // vocabularies of the other variables here.
+    std::map<std::string, int32_t> sizes;
+    const io::Json& models = one["models"][op];
+    const std::string demo_long(primitives::kDemoLong);
+    if (models.is_object() && models.contains(demo_long) && models[demo_long].is_array() &&
+        !models[demo_long].empty() && models[demo_long][0].is_object()) {
+      const io::Json& first = models[demo_long][0];
+      const auto it = first.find("vocabulary_size");
+      if (it != first.end() && it->is_number_integer()) {
+        const int64_t v = it->get<int64_t>();
+        if (v >= 1 && v <= MarkovModel::kMaxVocabularySize)
+          sizes[demo_long] = static_cast<int32_t>(v);
+      }
+    }
+    const ObjectModel m = ObjectModel::FromJson(one, path, sizes);
     return fmt::format(
         "valid {} file (version {}): object {}, operation {}, {} variables × "
         "orders 1-3, {} demonstrations",

@@ -186,7 +186,8 @@ void ScoreBySubjects(TuningPoint& point, const InformationSystem& system,
 void ScoreByDemonstrations(TuningPoint& point, const InformationSystem& system,
                            const RecordingsByFolder& rec, const SubjectFilter& subjects,
                            const SystemOptions& options) {
-  const SystemOptions o = ScoringOptions(options, rec, subjects);
+  // TrainObject takes the set-up's variables and vocabularies from its options.
+  const SystemOptions o = ScoringOptions(ForSetUp(system, options), rec, subjects);
   std::vector<ProcessOutcome> all;
   int64_t correct = 0, total = 0;
   for (const auto& obj : system.objects) {

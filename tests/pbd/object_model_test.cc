@@ -256,6 +256,84 @@ TEST(ObjectModelTest, TrainCountsEveryOrderOfEveryVariable) {
             primitives::VariableVocabulary("demo_long").size());
 }
 
+// A set-up's demo_long merges fewer variables than the default list
+// (primitives::MergedVariables): its models' V is the set-up's vocabulary
+// size, and the Lidstone estimate spreads alpha over those V symbols only.
+TEST(ObjectModelTest, TrainUsesTheSetUpsVocabularySizes) {
+  primitives::StreamOptions glove;
+  glove.sensors = {.glove = true, .orientation = true, .position = false};
+  const int32_t v = primitives::DemoLongVocabulary(primitives::MergedVariables(glove)).size();
+  ASSERT_EQ(v,
+            177);  // hand_rotation 125 + hand_orientation 7 + bending 21 + pressure 21 + gesture 3
+  const TrainOptions o{.variables = {"demo_long", "hand_gesture"},
+                       .vocabulary_sizes = {{"demo_long", v}}};
+  const PrimitiveRecording a = Rec("a", {{"demo_long", {0, 176, 3}}, {"hand_gesture", {0, 2}}});
+  const ObjectModel m = ObjectModel::Train("o", {"A"}, {{a}}, o);
+  for (int k = 1; k <= 3; ++k) {
+    EXPECT_EQ(m.markov(0, 0, k).vocabulary_size(), v) << k;
+    EXPECT_EQ(m.markov(0, 1, k).vocabulary_size(), 3) << k;  // not named: its fixed vocabulary
+  }
+  EXPECT_EQ(ModelVocabularySize(o.vocabulary_sizes, "demo_long"), v);
+  EXPECT_EQ(ModelVocabularySize({}, "demo_long"), 311);
+  // A symbol outside the set-up's vocabulary (an id of the default list) is refused.
+  APPRENTICE_EXPECT_THROW_WITH(
+      ObjectModel::Train("o", {"A"}, {{Rec("b", {{"demo_long", {177}}, {"hand_gesture", {0}}})}},
+                         o),
+      InvalidArgument,
+      "recording b, variable demo_long: symbol at position 0: expected an id in [0, 177), found "
+      "177");
+}
+
+// log P by brute force: the order-1 Lidstone estimate counted from the
+// training sequences by hand, (c(ctx, s) + alpha) / (c(ctx) + alpha*V), BEGIN
+// padded, over the reduced vocabulary V = 4 of a tiny demo_long.
+TEST(ObjectModelTest, LikelihoodIsTheSmoothedCountOverTheReducedVocabulary) {
+  const std::vector<Sym> train = {{0, 1, 0, 2}, {1, 1, 0}};
+  const Sym probe = {0, 2, 1, 3};
+  constexpr double kAlpha = 0.1;
+  const auto brute = [&](int32_t v) {
+    const int32_t begin = v;  // a context id no symbol has
+    std::map<std::pair<int32_t, int32_t>, double> pair;
+    std::map<int32_t, double> context;
+    for (const Sym& x : train) {
+      int32_t prev = begin;
+      for (int32_t s : x) {
+        ++pair[{prev, s}];
+        ++context[prev];
+        prev = s;
+      }
+    }
+    double log_p = 0;
+    int32_t prev = begin;
+    for (int32_t s : probe) {
+      log_p += std::log((pair[{prev, s}] + kAlpha) / (context[prev] + kAlpha * v));
+      prev = s;
+    }
+    return log_p;
+  };
+  std::vector<PrimitiveRecording> demos;
+  for (size_t i = 0; i < train.size(); ++i) {
+    demos.push_back(Rec("d" + std::to_string(i), {{"demo_long", train[i]}}));
+  }
+  const auto score = [&](std::map<std::string, int32_t> sizes) {
+    const ObjectModel m = ObjectModel::Train("o", {"A"}, {demos},
+                                             {.markov = {.smoothing = kAlpha},
+                                              .variables = {"demo_long"},
+                                              .initial_order = 1,
+                                              .vocabulary_sizes = std::move(sizes)});
+    EXPECT_NEAR(m.markov(0, 0, 1).LogLikelihood(probe), brute(m.markov(0, 0, 1).vocabulary_size()),
+                1e-12);
+    return RecogniseOperation(m, Rec("t", {{"demo_long", probe}})).scores[0];
+  };
+  const double reduced = score({{"demo_long", 4}});
+  EXPECT_NEAR(reduced, std::exp(brute(4) / 4.0), 1e-12);
+  // The default list's 311 symbols give another (lower) likelihood: alpha
+  // spread over symbols the set-up never produces.
+  const double full = score({});
+  EXPECT_NEAR(full, std::exp(brute(311) / 4.0), 1e-12);
+  EXPECT_LT(full, reduced);
+}
+
 TEST(ObjectModelTest, TrainRejectsBadInput) {
   const TrainOptions o{.variables = {"demo_short"}};
   const auto a = Rec("a", {{"demo_short", {0}}});
@@ -471,6 +549,30 @@ TEST(ObjectModelJsonTest, RoundTripIsByteIdenticalAndDeterministic) {
   EXPECT_EQ(RecogniseOperation(c, probe).scores, RecogniseOperation(a, probe).scores);
 }
 
+// markov.json records each model's vocabulary_size; reading checks it against
+// the vocabulary sizes of the information system the models are read for.
+TEST(ObjectModelJsonTest, AModelOverAnotherVocabularyIsRefused) {
+  const std::map<std::string, int32_t> glove = {{"demo_long", 177}};
+  const ObjectModel m = ObjectModel::Train("o", {"A"}, {{Rec("a", {{"demo_long", {0, 176}}})}},
+                                           {.variables = {"demo_long"}, .vocabulary_sizes = glove});
+  const nlohmann::json j = nlohmann::json::parse(m.ToJson().dump());
+  EXPECT_EQ(j["models"]["A"]["demo_long"][0]["vocabulary_size"], 177);
+  EXPECT_EQ(ObjectModel::FromJson(j, "markov.json", glove).ToJson(), m.ToJson());
+  // Read for the default set-up (311 symbols), and the other way round.
+  EXPECT_EQ(testing::MessageOf<InputError>([&] { ObjectModel::FromJson(j, "markov.json"); }),
+            "markov.json:/models/A/demo_long/0/vocabulary_size: expected 311 (the size of "
+            "demo_long's vocabulary in the information system's set-up), found 177: the models "
+            "were trained with another set-up or other demo_long variables; retrain (`apprentice "
+            "pbd train`)");
+  const nlohmann::json d =
+      nlohmann::json::parse(ObjectModel::Train("o", {"A"}, {{Rec("a", {{"demo_long", {0, 310}}})}},
+                                               {.variables = {"demo_long"}})
+                                .ToJson()
+                                .dump());
+  APPRENTICE_EXPECT_THROW_WITH(ObjectModel::FromJson(d, "markov.json", glove), InputError,
+                               "expected 177 (the size of demo_long's vocabulary");
+}
+
 TEST(ObjectModelJsonTest, MalformedModelsAreRejectedAtTheirPointer) {
   const nlohmann::json good = nlohmann::json::parse(HandExample().ToJson().dump());
   const auto error = [](const nlohmann::json& j) {
@@ -481,7 +583,9 @@ TEST(ObjectModelJsonTest, MalformedModelsAreRejectedAtTheirPointer) {
   j["models"]["P"]["hand_contact"][1]["vocabulary_size"] = 3;
   EXPECT_EQ(error(j),
             "model.json:/models/P/hand_contact/1/vocabulary_size: expected 2 (the size of "
-            "hand_contact's vocabulary), found 3");
+            "hand_contact's vocabulary in the information system's set-up), found 3: the models "
+            "were trained with another set-up or other demo_long variables; retrain (`apprentice "
+            "pbd train`)");
   j = good;
   std::swap(j["models"]["G"]["demo_short"][0], j["models"]["G"]["demo_short"][1]);
   EXPECT_EQ(error(j),

@@ -46,7 +46,21 @@ struct TrainOptions {
   /// "demo_long"); default DefaultModelVariables().
   std::vector<std::string> variables = DefaultModelVariables();
   int initial_order = 2;  ///< Starting order of every variable (section 4: 2nd order mostly best).
+  /// The vocabulary size V of each variable's models, by variable name: the
+  /// information system's (InformationSystem::vocabularies, from its
+  /// primitives.json streams; pbd::ForSetUp fills it). A variable not named
+  /// has its fixed vocabulary, primitives::VariableVocabulary (demo_long: of
+  /// the default merged variables, 311 symbols). V is the alpha*V of the
+  /// Lidstone estimate (markov.h), so it must count only the symbols the
+  /// set-up can produce.
+  std::map<std::string, int32_t> vocabulary_sizes;
 };
+
+/// The vocabulary size of `variable`: `sizes`' entry, else the size of
+/// primitives::VariableVocabulary(variable).
+/// @throws InvalidArgument for an unknown variable not in `sizes`.
+int32_t ModelVocabularySize(const std::map<std::string, int32_t>& sizes,
+                            const std::string& variable);
 
 /// Every operation model of one object: seed 003 section 3.2.1's "Multiorder
 /// Multivariate Markov Model" lambda_i of every operation i, made of one model
@@ -69,7 +83,8 @@ class ObjectModel {
   ///   names, a demonstration count other than the operations', an operation
   ///   without demonstrations, unknown or repeated variables, an
   ///   initial_order outside 1-3, a recording lacking a variable, or a symbol
-  ///   outside its variable's vocabulary.
+  ///   outside its variable's vocabulary (ModelVocabularySize of
+  ///   TrainOptions::vocabulary_sizes).
   static ObjectModel Train(std::string object, std::vector<std::string> operations,
                            const std::vector<std::vector<PrimitiveRecording>>& demonstrations,
                            const TrainOptions& options = {});
@@ -102,12 +117,18 @@ class ObjectModel {
   ///   `op`'s training demonstrations.
   ObjectModel WithoutDemonstration(int32_t op, const PrimitiveRecording& demo) const;
 
-  /// {"object", "operations", "variables", "settings", "models": {op: {var: [m1, m2, m3]}}}.
+  /// {"object", "operations", "variables", "settings", "models": {op: {var: [m1, m2, m3]}}};
+  /// each Markov model records its vocabulary_size.
   nlohmann::ordered_json ToJson() const;
-  /// @throws InputError at `file` + JSON pointer.
-  static ObjectModel FromJson(const nlohmann::json& json, const std::string& file);
+  /// Every model's vocabulary_size must be ModelVocabularySize(vocabulary_sizes,
+  /// its variable): the information system's, as for Train.
+  /// @throws InputError at `file` + JSON pointer, for a vocabulary size
+  ///   other than expected naming both and asking to retrain.
+  static ObjectModel FromJson(const nlohmann::json& json, const std::string& file,
+                              const std::map<std::string, int32_t>& vocabulary_sizes = {});
   /// The same from a located cursor.
-  static ObjectModel FromJson(const io::JsonValue& json);
+  static ObjectModel FromJson(const io::JsonValue& json,
+                              const std::map<std::string, int32_t>& vocabulary_sizes = {});
 
  private:
   std::string object_;

@@ -85,6 +85,13 @@ struct ObjectSystem {
   OptimiseResult optimisation;
 };
 
+/// `options` for the information system's set-up: train.variables become
+/// SetUpVariables(system.config.streams, train.variables) (no model of a
+/// variable without its sensor) and train.vocabulary_sizes the sizes of
+/// system.vocabularies (demo_long over primitives::MergedVariables of the
+/// configured streams). Every training and evaluation entry point applies it.
+SystemOptions ForSetUp(const InformationSystem& system, SystemOptions options);
+
 /// Loads every demonstration of the object's operations that passes the
 /// filter, as recordings (index = operation).
 std::vector<std::vector<PrimitiveRecording>> LoadDemonstrations(const InformationSystem& system,
@@ -139,13 +146,17 @@ double SegmentationPerformance(const ObjectModel& model, const ObjectSpec& objec
 /// the optimisation trace), each atomically with provenance.
 void SaveObjectSystem(const InformationSystem& system, const ObjectEntry& object,
                       const ObjectSystem& trained, const Provenance& provenance);
+/// The models' vocabulary sizes must be the set-up's (ForSetUp).
 /// @throws IoError / InputError naming the missing or malformed file (e.g.
-///   "run `apprentice pbd train` first").
+///   "run `apprentice pbd train` first"), or a model over another vocabulary
+///   (asking to retrain).
 ObjectSystem LoadObjectSystem(const InformationSystem& system, const ObjectEntry& object);
 
 /// Validates one of the files SaveObjectSystem writes (any of its three
 /// kinds) completely and returns a one-line description of what it holds,
-/// for `apprentice model check`.
+/// for `apprentice model check`. A lone file names no set-up: demo_long's
+/// vocabulary size (which follows primitives.json) is checked by
+/// LoadObjectSystem, the other variables' fixed vocabularies here.
 /// @throws InputError at the file and JSON pointer of the first problem.
 std::string DescribeSystemFile(const std::string& path);
 
