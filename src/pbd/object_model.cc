@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 #include <utility>
 
@@ -148,6 +149,17 @@ void CheckSettings(const std::vector<std::string>& variables,
   }
 }
 
+// The alpha*V of the Lidstone estimate: a model over another vocabulary
+// (another set-up or other demo_long variables) would give other
+// likelihoods, and its ids would name other symbols.
+std::string VocabularyMismatch(const std::string& variable, int64_t expected, int64_t found) {
+  return fmt::format(
+      "expected {} (the size of {}'s vocabulary in the information system's set-up), found {}: "
+      "the models were trained with another set-up or other demo_long variables; retrain "
+      "(`apprentice pbd train`)",
+      expected, variable, found);
+}
+
 nlohmann::ordered_json Count(double value) {
   // Integral counts (leave-one-out's) read best as integers.
   if (value == std::floor(value) && std::abs(value) < 9e15) {
@@ -215,6 +227,29 @@ ObjectModel ObjectModel::Train(std::string object, std::vector<std::string> oper
   }
   m.models_ = std::move(models);
   return m;
+}
+
+void CheckVocabularySizes(const io::JsonValue& models,
+                          const std::map<std::string, int32_t>& vocabulary_sizes) {
+  if (!models.is_object()) return;
+  for (const std::string& variable : models.Keys()) {
+    int32_t expected = 0;
+    try {
+      expected = ModelVocabularySize(vocabulary_sizes, variable);
+    } catch (const InvalidArgument&) {
+      continue;  // an unknown variable: FromJson names it
+    }
+    const io::JsonValue orders = models.At(variable);
+    if (!orders.is_array()) continue;
+    for (size_t k = 0; k < orders.raw().size(); ++k) {
+      const io::JsonValue model = orders.At(k);
+      if (!model.is_object()) continue;
+      const std::optional<io::JsonValue> size = model.Find("vocabulary_size");
+      if (!size || !size->raw().is_number_integer()) continue;
+      const auto found = size->raw().get<int64_t>();
+      if (found != expected) size->Fail(VocabularyMismatch(variable, expected, found));
+    }
+  }
 }
 
 ObjectModel ObjectModel::WithSettings(std::vector<VariableSetting> settings) const {
@@ -369,17 +404,10 @@ ObjectModel ObjectModel::FromJson(const io::JsonValue& json,
           orders.At(k).At("order").Fail(
               fmt::format("expected order {} at index {}, found {}", k + 1, k, model.order()));
         }
-        // The alpha*V of the Lidstone estimate: a model over another
-        // vocabulary (another set-up or other demo_long variables) would give
-        // other likelihoods, and its ids other symbols.
         if (model.vocabulary_size() != sizes[j]) {
           orders.At(k)
               .At("vocabulary_size")
-              .Fail(fmt::format(
-                  "expected {} (the size of {}'s vocabulary in the information system's "
-                  "set-up), found {}: the models were trained with another set-up or other "
-                  "demo_long variables; retrain (`apprentice pbd train`)",
-                  sizes[j], m.variables_[j], model.vocabulary_size()));
+              .Fail(VocabularyMismatch(m.variables_[j], sizes[j], model.vocabulary_size()));
         }
         list.push_back(std::move(model));
       }

@@ -308,6 +308,7 @@ ObjectSystem LoadObjectSystem(const InformationSystem& system, const ObjectEntry
   for (const auto& op : object.operations) all["operations"].push_back(op.code);
   all["models"] = io::Json::object();
   std::optional<io::Json> variables;
+  const std::map<std::string, int32_t> sizes = VocabularySizes(system);
   for (const auto& op : object.operations) {
     const std::string path = (fs::path(op.models_folder) / "markov.json").string();
     const io::JsonDocument doc = ReadSystemFile(path, kOperationModelKind);
@@ -316,6 +317,9 @@ ObjectSystem LoadObjectSystem(const InformationSystem& system, const ObjectEntry
       ThrowInputError(Location{.file = path, .json_pointer = ""},
                       "expected members \"variables\" and \"models\"");
     }
+    // Here rather than in FromJson below, which reads the models reassembled
+    // under "<OP>/models/markov.json": the error names this file.
+    CheckVocabularySizes(doc.root().At("models"), sizes);
     if (variables && *variables != raw.at("variables")) {
       ThrowInputError(Location{.file = path, .json_pointer = "/variables"},
                       "expected the same variables as the object's other operation models");
@@ -330,7 +334,7 @@ ObjectSystem LoadObjectSystem(const InformationSystem& system, const ObjectEntry
   }
   all["settings"] = settings_json;
   ObjectModel model = ObjectModel::FromJson(
-      all, (fs::path(object.folder) / "<OP>/models/markov.json").string(), VocabularySizes(system));
+      all, (fs::path(object.folder) / "<OP>/models/markov.json").string(), sizes);
   const std::string confusion_path =
       (fs::path(object.configuration_folder) / "confusion.json").string();
   const io::JsonDocument confusion_doc = ReadSystemFile(confusion_path, kConfusionKind);

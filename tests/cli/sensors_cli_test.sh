@@ -63,6 +63,11 @@ contains "$WORK/err" "no position (tracker) sensor" "train warns"
 vars=$(python3 -c 'import json,sys; print(",".join(json.load(open(sys.argv[1]))["variables"]))' "$G/bottle_big/G/models/markov.json")
 [[ "$vars" == "hand_rotation,hand_orientation,finger_bending,finger_pressure,demo_long" ]] && ok ||
   fail "glove set-up models: variables $vars"
+# demo_long's models are over the set-up's vocabulary (MergedVariables without the
+# tracker: 177 symbols, not the default list's 311), and a lone file checks.
+vsize=$(python3 -c 'import json,sys; print(" ".join(str(m["vocabulary_size"]) for m in json.load(open(sys.argv[1]))["models"]["demo_long"]))' "$G/bottle_big/G/models/markov.json")
+[[ "$vsize" == "177 177 177" ]] && ok || fail "glove set-up demo_long models: vocabulary sizes $vsize"
+expect_exit 0 "model check a glove set-up model" -- "$A" model check "$G/bottle_big/G/models/markov.json"
 expect_exit 0 "evaluate the glove set-up" -- "$A" pbd evaluate "$G" --protocol both --json "$WORK/g.json" --report "$WORK/g.html"
 [[ -s "$WORK/g.html" ]] && ok || fail "evaluate: no report without locations"
 contains "$WORK/out" "–" "undefined metrics print as a dash"
@@ -121,6 +126,20 @@ assert isinstance(m["loc_perfect"], float), m
 EOF
 
 # --- refusals ------------------------------------------------------------------------
+# Models trained for other demo_long variables than primitives.json's: refused where
+# they are read, naming the file, the sizes and what to do.
+cp "$G/primitives.json" "$WORK/glove-primitives.json"
+python3 - "$G/primitives.json" <<'EOF'
+import json, sys
+c = json.load(open(sys.argv[1]))
+c["streams"]["demo_long_variables"] = ["hand_rotation", "hand_orientation", "finger_bending", "finger_pressure"]
+json.dump(c, open(sys.argv[1], "w"))
+EOF
+expect_exit 3 "models over another demo_long vocabulary" -- "$A" pbd evaluate "$G" --protocol seed
+contains "$WORK/err" "bottle_big/G/models/markov.json:/models/demo_long/0/vocabulary_size: expected 174" "the mismatch is located"
+contains "$WORK/err" "found 177" "the mismatch names the models' size"
+contains "$WORK/err" "retrain" "the mismatch says to retrain"
+cp "$WORK/glove-primitives.json" "$G/primitives.json"
 expect_exit 2 "an unknown sensor group" -- "$A" pbd generate --out "$WORK/x" "${GEN[@]}" --sensors glove,sonar
 contains "$WORK/err" '"sonar"' "the unknown group is named"
 printf '{"format": "apprentice-primitive-config", "version": 1, "streams": {"sensors": []}}\n' > "$WORK/none.json"

@@ -571,6 +571,16 @@ TEST(ObjectModelJsonTest, AModelOverAnotherVocabularyIsRefused) {
                                 .dump());
   APPRENTICE_EXPECT_THROW_WITH(ObjectModel::FromJson(d, "markov.json", glove), InputError,
                                "expected 177 (the size of demo_long's vocabulary");
+  // One operation's models, checked before reassembly (LoadObjectSystem):
+  // located in that file; the right sizes and malformed members pass.
+  const io::JsonDocument doc = io::ParseJson(m.ToJson().dump(), "G/models/markov.json");
+  const io::JsonValue models = doc.root().At("models").At("A");
+  EXPECT_NO_THROW(CheckVocabularySizes(models, glove));
+  EXPECT_EQ(testing::MessageOf<InputError>([&] { CheckVocabularySizes(models, {}); }).substr(0, 77),
+            "G/models/markov.json:/models/A/demo_long/0/vocabulary_size: expected 311 (the");
+  const io::JsonDocument odd =
+      io::ParseJson(R"({"demo_long": [{"vocabulary_size": "x"}, 3], "nope": [{}]})", "m.json");
+  EXPECT_NO_THROW(CheckVocabularySizes(odd.root(), {}));
 }
 
 TEST(ObjectModelJsonTest, MalformedModelsAreRejectedAtTheirPointer) {

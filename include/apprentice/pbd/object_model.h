@@ -141,6 +141,16 @@ class ObjectModel {
   std::shared_ptr<const Models> models_;
 };
 
+/// Refuses models over another vocabulary before they are assembled, so that
+/// the error names the file they came from: `models` maps each variable to
+/// its Markov models (markov.json's "models" of one operation), each
+/// vocabulary_size must be ModelVocabularySize(vocabulary_sizes, variable).
+/// Malformed members and unknown variables are left to ObjectModel::FromJson.
+/// @throws InputError at the first other vocabulary_size, expected versus
+///   found, asking to retrain.
+void CheckVocabularySizes(const io::JsonValue& models,
+                          const std::map<std::string, int32_t>& vocabulary_sizes);
+
 /// Scores of one demonstration against every operation.
 struct OperationScores {
   std::vector<double> scores;  ///< Sigma_j W~_j * P_bar(obs_j | lambda_{i,j}), per operation.
