@@ -49,7 +49,8 @@ struct SubjectFilter {
 struct SystemOptions {
   /// train.variables: TrainInformationSystem and the evaluations model
   /// SetUpVariables(system.config.streams, train.variables), the variables
-  /// the information system's sensors give (recording.h).
+  /// the information system's sensors give (recording.h), over the
+  /// information system's vocabularies (ForSetUp sets train.vocabulary_sizes).
   TrainOptions train;
   OptimiseOptions optimise;
   /// Run the section 3.2.2 weight/order optimisation (false: equal weights, order
