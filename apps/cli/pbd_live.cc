@@ -10,6 +10,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -20,6 +21,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "apprentice/core/error.h"
 #include "apprentice/io/file.h"
@@ -99,7 +101,7 @@ class LineSource {
 
 void AddLive(CLI::App& parent, Context& context) {
   struct Options {
-    std::string root, object, plan;
+    std::string root, object, plan, variant;
     int port = 0;
     pbd::LiveOptions live;
     bool json = false;
@@ -115,13 +117,17 @@ leaves out of streams.sensors are ignored, empty or not; a first line starting w
 is a header; a line longer than APPRENTICE_MAX_LINE_MIB, default 4 MiB, or a NUL byte ends
 the run). With --port, listens on 127.0.0.1:PORT and reads one connection. Algorithm 1 runs
 on a sliding --window of the last seconds at every 0.15 s step; an operation is printed once
-its start is older than --lag seconds (docs/algorithms.md, "Live recognition"). At the end
-of input the running action plan is classified (Algorithm 2) and printed, or written to
---plan.
+its start is older than --lag seconds (docs/pbd.md section 5.2). With a --window and a --lag
+longer than the recording, every operation is decided at the end on the whole recording:
+the plan is that of pbd classify --plan of the same recording (repeated operations such as
+a regrasp included). At the end of input the running action plan is classified
+(Algorithm 2) and printed, or written to --plan. The actuation points use the length of
+--variant (an object of several sizes), else the object's length_m.
 
 Examples:
   apprentice pbd live pbd-data --object bottle_big < frames.csv
-  apprentice pbd live pbd-data --object bottle_big --port 5005 --plan plan.json)",
+  apprentice pbd live pbd-data --object bottle_big --port 5005 --plan plan.json
+  apprentice pbd live pbd-data --object bottle --variant small --plan plan.json < frames.csv)",
                           pbd::kLiveHeader));
   cmd->add_option("ROOT", o->root, "Information-system folder (trained)")->required();
   cmd->add_option("--object", o->object, "Object being manipulated")->required();
@@ -133,6 +139,9 @@ Examples:
   cmd->add_option("--lag", o->live.lag_s, "Decision lag, seconds")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_option("--variant", o->variant,
+                  "The object's variant being manipulated (object.json \"variants\"): its "
+                  "length places the actuation points (default: the object's length_m)");
   cmd->add_option("--plan", o->plan, "Write the final action plan JSON here");
   cmd->add_flag("--json", o->json, "Print each committed operation as one JSON line");
   cmd->callback([&context, o] {
@@ -140,7 +149,22 @@ Examples:
     const pbd::InformationSystem system = pbd::OpenInformationSystem(o->root, context.reporter);
     const pbd::ObjectEntry& entry = system.object(o->object);
     const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, entry);
+    // A usage error (exit 2) naming the object's variants, before any input is read.
+    if (!o->variant.empty()) {
+      std::vector<std::string> names;
+      for (const auto& v : entry.spec.variants) names.push_back(fmt::format("\"{}\"", v.name));
+      if (std::find(names.begin(), names.end(), fmt::format("\"{}\"", o->variant)) == names.end()) {
+        throw CLI::ValidationError(
+            "--variant",
+            names.empty()
+                ? fmt::format("object \"{}\" has no variants, found \"{}\"", o->object, o->variant)
+                : fmt::format("object \"{}\" has no variant \"{}\", "
+                              "expected one of {}",
+                              o->object, o->variant, fmt::join(names, ", ")));
+      }
+    }
     pbd::LiveOptions live_options = o->live;
+    live_options.variant = o->variant;
     live_options.streams = system.config.streams;
     live_options.streams.stream_files.clear();
     pbd::Validate(live_options);

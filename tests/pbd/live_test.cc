@@ -259,6 +259,23 @@ TEST(LiveSegmenter, RejectsAnObjectWithoutTheModelsOperations) {
                                "has no operation \"P\"");
 }
 
+TEST(LiveSegmenter, VariantNamesTheRecordingsLength) {
+  ObjectSpec sized = Bottle();
+  sized.variants = {{.name = "big", .length_m = 0.3}, {.name = "small", .length_m = 0.1}};
+  const Generated g = Generate({"G", "P"}, {"L1", "L2"}, 8);
+  LiveSegmenter live(Model(), sized, Bench(), {}, {.variant = "small"});
+  const LiveResult r = RunLive(live, g.frames);
+  EXPECT_EQ(r.recording.variant, "small");
+  EXPECT_EQ(live.last_segmentation().operations.empty(), false);
+  live.Reset();
+  EXPECT_EQ(live.recording().variant, "small");  // kept by Reset
+  EXPECT_EQ(LiveSegmenter(Model(), sized, Bench(), {}).recording().variant, "");
+  APPRENTICE_EXPECT_THROW_WITH(LiveSegmenter(Model(), sized, Bench(), {}, {.variant = "tiny"}),
+                               InvalidArgument, "expected one of \"big\", \"small\"");
+  APPRENTICE_EXPECT_THROW_WITH(LiveSegmenter(Model(), Bottle(), Bench(), {}, {.variant = "big"}),
+                               InvalidArgument, "has no variants");
+}
+
 TEST(LiveSegmenter, RecordingEqualsTheBatchRecording) {
   const Generated g = Generate({"G", "W", "P"}, {"L1", "L2", "L3"}, 7);
   LiveSegmenter live(Model(), Bottle(), Bench(), {});
@@ -282,20 +299,18 @@ std::vector<std::string> Codes(const std::vector<SegmentedOperation>& ops) {
   return out;
 }
 
-// seed 003 Algorithm 1's operations as LiveSegmenter's commit rule keeps them: in
-// start order, each later than the one before, and none the same operation
-// as a kept one within lag_s / 2.
-std::vector<SegmentedOperation> CommitRule(const std::vector<SegmentedOperation>& ops,
-                                           double lag_s) {
-  std::vector<SegmentedOperation> kept;
-  for (const SegmentedOperation& op : ops) {
-    if (!kept.empty() && !(op.start_s > kept.back().start_s)) continue;
-    const bool duplicate = std::any_of(kept.begin(), kept.end(), [&](const auto& k) {
-      return k.operation == op.operation && std::abs(k.start_s - op.start_s) <= lag_s / 2;
-    });
-    if (!duplicate) kept.push_back(op);
+// Live operations equal to batch ones, operation for operation.
+void ExpectSameOperations(const LiveResult& r, const std::vector<SegmentedOperation>& batch) {
+  ASSERT_EQ(r.committed.size(), batch.size());
+  ASSERT_FALSE(batch.empty());
+  for (size_t k = 0; k < batch.size(); ++k) {
+    EXPECT_TRUE(std::isinf(r.committed_at[k]));  // all at Finish
+    EXPECT_EQ(r.committed[k].operation, batch[k].operation);
+    EXPECT_EQ(r.committed[k].start_s, batch[k].start_s);
+    EXPECT_EQ(r.committed[k].end_s, batch[k].end_s);
+    EXPECT_EQ(r.committed[k].score, batch[k].score);
+    EXPECT_EQ(r.committed[k].location, batch[k].location);
   }
-  return kept;
 }
 
 TEST(LiveSegmenter, EqualsBatchWhenWindowAndLagCoverTheRecording) {
@@ -307,18 +322,27 @@ TEST(LiveSegmenter, EqualsBatchWhenWindowAndLagCoverTheRecording) {
     const Segmentation batch =
         SegmentProcess(Model(), BatchRecording(g.frames, "b"), Bottle(), Bench(), options.segment);
     LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
-    const LiveResult r = RunLive(live, g.frames);
-    const std::vector<SegmentedOperation> expected = CommitRule(batch.operations, options.lag_s);
-    ASSERT_EQ(r.committed.size(), expected.size());
-    ASSERT_FALSE(expected.empty());
-    for (size_t k = 0; k < expected.size(); ++k) {
-      EXPECT_TRUE(std::isinf(r.committed_at[k]));  // all at Finish
-      EXPECT_EQ(r.committed[k].operation, expected[k].operation);
-      EXPECT_EQ(r.committed[k].start_s, expected[k].start_s);
-      EXPECT_EQ(r.committed[k].score, expected[k].score);
-      EXPECT_EQ(r.committed[k].location, expected[k].location);
-    }
+    ExpectSameOperations(RunLive(live, g.frames), batch.operations);
   }
+}
+
+TEST(LiveSegmenter, KeepsARegraspWhenWindowAndLagCoverTheRecording) {
+  // A regrasp (G G) is an operation of its own: the commit rule removes a
+  // committed operation seen again by a later window, never a second
+  // operation of one window, so live keeps both grasps as batch does.
+  const LiveOptions options{.window_s = 1000, .lag_s = 100};
+  int repeated = 0;
+  for (uint64_t seed : {11, 12, 13, 14}) {
+    const Generated g = Generate({"G", "G", "W", "P"}, {"L1", "L1", "L2", "L3"}, seed);
+    const Segmentation batch =
+        SegmentProcess(Model(), BatchRecording(g.frames, "b"), Bottle(), Bench(), options.segment);
+    for (size_t k = 1; k < batch.operations.size(); ++k) {
+      repeated += batch.operations[k].operation == batch.operations[k - 1].operation;
+    }
+    LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
+    ExpectSameOperations(RunLive(live, g.frames), batch.operations);
+  }
+  EXPECT_GT(repeated, 0) << "no batch segmentation holds a repeated operation";
 }
 
 TEST(LiveSegmenter, VariablesWithoutWeightAreIgnored) {
@@ -337,7 +361,7 @@ TEST(LiveSegmenter, VariablesWithoutWeightAreIgnored) {
   const LiveResult r = RunLive(live, g.frames);
   const Segmentation batch =
       SegmentProcess(model, BatchRecording(g.frames, "b"), Bottle(), Bench(), covering.segment);
-  EXPECT_EQ(Codes(r.committed), Codes(CommitRule(batch.operations, covering.lag_s)));
+  EXPECT_EQ(Codes(r.committed), Codes(batch.operations));
   EXPECT_FALSE(r.committed.empty());
 }
 
@@ -345,7 +369,7 @@ TEST(LiveSegmenter, AgreesWithBatchWithinTheLag) {
   // With the default window and lag, operations are committed from partial
   // recordings, whose fits differ from the whole recording's: the agreement
   // is statistical. Live operations are matched in order to batch operations
-  // (after the commit rule) of the same code starting within lag_s.
+  // of the same code starting within lag_s.
   const LiveOptions options;
   const std::vector<std::string> areas = {"L1", "L2", "L3", "L4"};
   int processes = 0, same = 0;
@@ -356,10 +380,9 @@ TEST(LiveSegmenter, AgreesWithBatchWithinTheLag) {
     std::vector<std::string> at;
     for (size_t k = 0; k < ops.size(); ++k) at.push_back(areas[(i + 3 * k) % 4]);
     const Generated g = Generate(ops, at, 1000 + i);
-    const std::vector<SegmentedOperation> batch = CommitRule(
+    const std::vector<SegmentedOperation> batch =
         SegmentProcess(Model(), BatchRecording(g.frames, "b"), Bottle(), Bench(), options.segment)
-            .operations,
-        options.lag_s);
+            .operations;
     LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
     const LiveResult r = RunLive(live, g.frames);
     size_t next = 0, m = 0;
@@ -379,19 +402,21 @@ TEST(LiveSegmenter, AgreesWithBatchWithinTheLag) {
     live_ops += r.committed.size();
     batch_ops += batch.size();
   }
-  // Measured (this generator, 10 demonstrations per operation): 3 of the
-  // 12 processes identical within the lag, precision 0.82, recall 0.90. The
+  // Measured (this generator, 10 demonstrations per operation): 4 of the
+  // 12 processes identical within the lag, precision 0.82, recall 0.91. The
   // batch segmentations themselves repeat operations (seed 003 Algorithm 1 accepts
   // every maximum of an operation's initial curve inside it), which leaves
   // room for disagreement; on the demonstrator's processes the same
   // comparison gives 85 % identical (docs/algorithms.md, "Live
   // recognition").
-  EXPECT_GE(same, 2);
-  EXPECT_GE(static_cast<double>(matched) / static_cast<double>(live_ops), 0.75);
-  EXPECT_GE(static_cast<double>(matched) / static_cast<double>(batch_ops), 0.85);
+              static_cast<double>(matched) / static_cast<double>(live_ops),
+              static_cast<double>(matched) / static_cast<double>(batch_ops));
+              EXPECT_GE(same, 2);
+              EXPECT_GE(static_cast<double>(matched) / static_cast<double>(live_ops), 0.75);
+              EXPECT_GE(static_cast<double>(matched) / static_cast<double>(batch_ops), 0.85);
 }
 
-TEST(LiveSegmenter, CommittedOperationsAreFinalOrderedOldEnoughAndDistinct) {
+TEST(LiveSegmenter, CommittedOperationsAreFinalOrderedAndOldEnough) {
   const LiveOptions options;
   const Generated g = Generate({"G", "W", "P"}, {"L1", "L2", "L3"}, 21);
   LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
@@ -412,9 +437,6 @@ TEST(LiveSegmenter, CommittedOperationsAreFinalOrderedOldEnoughAndDistinct) {
     if (k > 0) {
       EXPECT_GT(op.start_s, r.committed[k - 1].start_s);
       EXPECT_EQ(live.committed()[k - 1].end_s, op.start_s);  // ends where the next starts
-      if (op.operation == r.committed[k - 1].operation) {
-        EXPECT_GT(op.start_s - r.committed[k - 1].start_s, options.lag_s / 2);
-      }
     }
   }
   EXPECT_EQ(live.committed().back().end_s, live.recording().end_s);

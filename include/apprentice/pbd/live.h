@@ -13,7 +13,7 @@
 /// (ComputeTimelines + Segment + AssignLocations), and a segmented operation
 /// is *committed* -- final, reported once -- when its start is older than
 /// `now - lag_s` (the decision lag: enough of the timeline after it for the
-/// fit to have settled) and it is not a duplicate of a committed operation.
+/// fit to have settled) and it is not a committed operation seen again.
 ///
 /// Terminology: *now* is primitives::StreamingPrimitives::complete_until(),
 /// the time up to which every primitive stream is final (hand_z lags the
@@ -55,6 +55,11 @@ struct LiveOptions {
   int confirmations = 3;
   /// Segment once every this many new steps (1 = at every 0.15 s step).
   int every_steps = 1;
+  /// The object's variant being manipulated (ObjectVariant::name): its
+  /// length_m places the actuation points of the locations and of the
+  /// action plan (PrimitiveRecording::variant of recording()); "" = the
+  /// object's own length_m.
+  std::string variant;
   /// seed 003 Algorithm 1's settings for every window.
   SegmentOptions segment;
   /// Sampling and hand_z settings (as the model's recordings were made).
@@ -84,8 +89,9 @@ void Validate(const LiveOptions& options);
 class LiveSegmenter {
  public:
   /// Keeps copies of the model, object and workbench.
-  /// @throws InvalidArgument for invalid thresholds or options, or an object
-  ///   whose operations are not the model's (same codes, same order).
+  /// @throws InvalidArgument for invalid thresholds or options, an object
+  ///   whose operations are not the model's (same codes, same order), or a
+  ///   variant the object does not have (naming its variants).
   LiveSegmenter(ObjectModel model, ObjectSpec object, Workbench workbench,
                 const primitives::Thresholds& thresholds, const LiveOptions& options = {});
 
@@ -145,6 +151,8 @@ class LiveSegmenter {
     int windows = 0;
   };
   std::vector<Candidate> candidates_, next_candidates_;
+  // Per operation of the last window: a committed operation seen again.
+  std::vector<bool> seen_;
   int64_t segmentations_ = 0;
   size_t steps_at_last_segmentation_ = 0;
   bool started_ = false;
