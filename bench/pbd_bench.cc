@@ -11,12 +11,17 @@
 //     frames at 30 Hz, mean per frame (target < 50 us).
 // One JSON line per measurement; best of `repeats` runs. Timing thresholds
 // live here, never in tests.
+//   - with --live-agreement instead: live against batch segmentation over
+//     280 generated processes for the settings of docs/pbd.md section 5.2
+//     (bench/pbd_live.sh).
 //   pbd_bench [OBJECT...]   (default: every object of the catalogue)
+//   pbd_bench --live-agreement
 
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -206,11 +211,119 @@ void Run(const pbd::ObjectSpec& object, const pbd::Catalogue& catalogue) {
   std::fflush(stdout);
 }
 
+// Live against batch (docs/pbd.md section 5.2, the LiveOptions table): 40
+// processes of every object, each object trained on 20 demonstrations per
+// operation (equal weights, order 2, default SegmentOptions). Per setting:
+// identical = the same operations as SegmentProcess in the same order, every
+// start within lag_s; precision / recall = live / batch operations matched in
+// order to one of the same code within lag_s; perfect = the codes of the
+// truth, in order (live, batch).
+void LiveAgreement(const pbd::Catalogue& catalogue) {
+  struct Setting {
+    double window_s, lag_s;
+    int confirmations;
+  };
+  const std::vector<Setting> settings = {{6, 2, 3},  {8, 3, 3},  {10, 3, 3},  {12, 2, 3},
+                                         {12, 3, 1}, {12, 3, 3}, {12, 3, 10}, {12, 4, 3},
+                                         {15, 3, 3}, {20, 3, 3}};
+  struct Process {
+    const pbd::ObjectSpec* object;
+    size_t model;
+    std::vector<primitives::RawFrame> frames;
+    double end_s;
+    std::vector<int32_t> truth;
+    std::vector<pbd::SegmentedOperation> batch;
+  };
+  std::vector<pbd::ObjectModel> models;
+  std::vector<Process> processes;
+  for (const auto& object : catalogue.objects) {
+    demonstrator::GenerateOptions g;
+    g.demos_per_operation = 20;
+    g.objects = {object.name};
+    const auto recordings = demonstrator::Generate(demonstrator::DefaultConfig(), catalogue, g);
+    std::vector<std::vector<pbd::PrimitiveRecording>> demos(object.operations.size());
+    std::vector<std::string> codes;
+    for (const auto& op : object.operations) codes.push_back(op.code);
+    for (const auto& r : recordings) {
+      if (r.is_process) continue;
+      const int32_t op = object.OperationIndex(*r.demonstration.FindMetadata("operation"));
+      demos[static_cast<size_t>(op)].push_back(Primitives(r.demonstration));
+    }
+    models.push_back(pbd::ObjectModel::Train(object.name, codes, demos));
+    for (const auto& r : recordings) {
+      if (!r.is_process) continue;
+      Process p{.object = &object,
+                .model = models.size() - 1,
+                .frames = RawFrames(r.demonstration),
+                .end_s = r.demonstration.stream("glove").end_time()};
+      for (const auto& s : r.truth) p.truth.push_back(object.OperationIndex(s.operation));
+      p.batch = pbd::SegmentProcess(models.back(), Primitives(r.demonstration), object,
+                                    catalogue.workbench, {})
+                    .operations;
+      processes.push_back(std::move(p));
+    }
+  }
+  const auto codes = [](const std::vector<pbd::SegmentedOperation>& ops) {
+    std::vector<int32_t> out;
+    for (const auto& op : ops) out.push_back(op.operation);
+    return out;
+  };
+  int batch_perfect = 0;
+  for (const Process& p : processes) batch_perfect += codes(p.batch) == p.truth;
+  for (const Setting& s : settings) {
+    const pbd::LiveOptions options{
+        .window_s = s.window_s, .lag_s = s.lag_s, .confirmations = s.confirmations};
+    int identical = 0, live_perfect = 0;
+    size_t matched = 0, live_ops = 0, batch_ops = 0;
+    for (const Process& p : processes) {
+      pbd::LiveSegmenter live(models[p.model], *p.object, catalogue.workbench,
+                              primitives::Thresholds{}, options);
+      for (const auto& f : p.frames) (void)live.Push(f);
+      (void)live.Finish(p.end_s);
+      const auto& committed = live.committed();
+      size_t next = 0, m = 0;
+      bool in_order = committed.size() == p.batch.size();
+      for (size_t k = 0; k < committed.size(); ++k) {
+        const auto& op = committed[k];
+        in_order = in_order && op.operation == p.batch[k].operation &&
+                   std::abs(op.start_s - p.batch[k].start_s) <= s.lag_s;
+        for (size_t b = next; b < p.batch.size(); ++b) {
+          if (p.batch[b].operation == op.operation &&
+              std::abs(p.batch[b].start_s - op.start_s) <= s.lag_s) {
+            ++m;
+            next = b + 1;
+            break;
+          }
+        }
+      }
+      identical += in_order;
+      live_perfect += codes(committed) == p.truth;
+      matched += m;
+      live_ops += committed.size();
+      batch_ops += p.batch.size();
+    }
+    fmt::print(R"({{"task": "pbd_live_agreement", "window_s": {}, "lag_s": {}, )"
+               R"("confirmations": {}, "processes": {}, "identical": {:.4f}, "precision": {:.4f}, )"
+               R"("recall": {:.4f}, "live_perfect": {}, "batch_perfect": {}}})"
+               "\n",
+               s.window_s, s.lag_s, s.confirmations, processes.size(),
+               static_cast<double>(identical) / static_cast<double>(processes.size()),
+               static_cast<double>(matched) / static_cast<double>(live_ops),
+               static_cast<double>(matched) / static_cast<double>(batch_ops), live_perfect,
+               batch_perfect);
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const pbd::Catalogue& catalogue = pbd::DefaultCatalogue();
   std::vector<std::string> names(argv + 1, argv + argc);
+  if (names.size() == 1 && names.front() == "--live-agreement") {
+    LiveAgreement(catalogue);
+    return 0;
+  }
   for (const auto& o : catalogue.objects) {
     if (names.empty() || std::find(names.begin(), names.end(), o.name) != names.end()) {
       Run(o, catalogue);

@@ -3,7 +3,8 @@
 # generate -> export -> import gives the same tree byte for byte (but truth.json
 # and the generator, docs/formats.md section 11.18) and the same metrics;
 # catalogue.json against its schema; every refusal (exit 3, located, nothing
-# written); a plain folder with --time-column; `pbd live` on an imported process.
+# written); a plain folder with --time-column; `pbd live` on an imported process
+# (equal to classify with a covering window, a regrasp included) and --variant.
 #   pbd_import_cli_test.sh APPRENTICE_BINARY SOURCE_DIR
 set -uo pipefail
 A="$1"
@@ -287,15 +288,60 @@ expect_exit 0 "train the plain import" -- "$A" -q pbd train "$WORK/plain-is"
 # The imported streams as live frames (the recording's own times): the plan
 # equals the live plan on the generated tree, and, with a window and a lag
 # longer than the recording (docs/pbd.md section 5.2), pbd classify --plan of
-# the same folder, for a process without a repeated operation (rules 4-5 of
-# the commit rule drop a regrasp when the lag covers the whole recording).
-proc=$(ls -d "$IS2"/bottle_big/processes/* | grep -v -- '-G@' | head -1)
-frames "$proc" "%.17g" > "$WORK/frames.csv" && ok || fail "frames of $proc"
-expect_exit 0 "live on the import" -- bash -c "\"$A\" -q pbd live \"$IS2\" --object bottle_big --window 600 --lag 500 --plan \"$WORK/live2.json\" < \"$WORK/frames.csv\""
-expect_exit 0 "live on the generated tree" -- bash -c "\"$A\" -q pbd live \"$IS\" --object bottle_big --window 600 --lag 500 --plan \"$WORK/live1.json\" < \"$WORK/frames.csv\""
-cmp -s "$WORK/live1.json" "$WORK/live2.json" && ok || fail "live: the plans of IS and IS2 differ"
-expect_exit 0 "classify --plan" -- "$A" -q pbd classify "$IS2" --object bottle_big "$proc" --plan "$WORK/classify.json"
-cmp -s "$WORK/live2.json" "$WORK/classify.json" && ok || fail "live: the plan differs from classify --plan"
-contains "$WORK/live2.json" '"apprentice-action-plan"' "live plan"
+# the same folder byte for byte, for a process with a regrasp (G G) whose batch
+# segmentation repeats G and for one without.
+regrasp=$(ls -d "$IS2"/bottle_big/processes/*-G@* | head -1)
+plain=$(ls -d "$IS2"/bottle_big/processes/* | grep -v -- '-G@' | head -1)
+n_live=0
+for proc in "$regrasp" "$plain"; do
+  n_live=$((n_live + 1))
+  frames "$proc" "%.17g" > "$WORK/frames$n_live.csv" && ok || fail "frames of $proc"
+  expect_exit 0 "live on the import ($proc)" -- bash -c "\"$A\" -q pbd live \"$IS2\" --object bottle_big --window 600 --lag 500 --plan \"$WORK/live2-$n_live.json\" < \"$WORK/frames$n_live.csv\""
+  expect_exit 0 "live on the generated tree ($proc)" -- bash -c "\"$A\" -q pbd live \"$IS\" --object bottle_big --window 600 --lag 500 --plan \"$WORK/live1-$n_live.json\" < \"$WORK/frames$n_live.csv\""
+  cmp -s "$WORK/live1-$n_live.json" "$WORK/live2-$n_live.json" && ok || fail "live: the plans of IS and IS2 differ ($proc)"
+  expect_exit 0 "classify --plan ($proc)" -- "$A" -q pbd classify "$IS2" --object bottle_big "$proc" --plan "$WORK/classify$n_live.json"
+  cmp -s "$WORK/live2-$n_live.json" "$WORK/classify$n_live.json" && ok || fail "live: the plan differs from classify --plan ($proc)"
+  contains "$WORK/live2-$n_live.json" '"apprentice-action-plan"' "live plan"
+done
+# The regrasp is in the batch segmentation (two G in a row), hence in the live plan.
+expect_exit 0 "segment the regrasp process" -- "$A" pbd segment "$IS2" --object bottle_big "$regrasp"
+awk '$1 ~ /^[A-Z]+$/ { if ($1 == prev) r = 1; prev = $1 } END { exit !r }' "$WORK/out" && ok || fail "segment: no repeated operation in $regrasp"
+
+# --- pbd live --variant ---------------------------------------------------------
+# A copy of the trained import whose bottle_big has two variants: "same" (the
+# object's length_m: the plan of no --variant) and "small" (other actuation
+# points); an unknown variant, or any on an object without variants, is a usage
+# error naming the variants, before any frame is read.
+IS3="$WORK/c/is"
+mkdir -p "$WORK/c" && cp -r "$IS2" "$IS3"
+python3 - "$IS3/bottle_big/object.json" <<'EOF' && ok || fail "variants: object.json edit"
+import json, sys
+j = json.load(open(sys.argv[1]))
+j["variants"] = [{"name": "same", "length_m": j["length_m"]}, {"name": "small", "length_m": 0.1}]
+json.dump(j, open(sys.argv[1], "w"), indent=2)
+EOF
+live_variant() {  # live_variant WHAT OUT [--variant V]
+  local what="$1" out="$2"
+  shift 2
+  expect_exit 0 "live $what" -- bash -c "\"$A\" -q pbd live \"$IS3\" --object bottle_big $* --plan \"$out\" < \"$WORK/frames1.csv\""
+}
+live_variant "without --variant" "$WORK/v0.json"
+live_variant "--variant same" "$WORK/v1.json" --variant same
+live_variant "--variant small" "$WORK/v2.json" --variant small
+cmp -s "$WORK/v0.json" "$WORK/v1.json" && ok || fail "live --variant same: another plan than without --variant"
+python3 - "$WORK/v0.json" "$WORK/v2.json" <<'EOF' && ok || fail "live --variant small: no actuation point moved"
+import json, sys
+a, b = (json.load(open(p))["operations"] for p in sys.argv[1:])
+assert [o["start_s"] for o in a] == [o["start_s"] for o in b]
+moved = [o for o, p in zip(a, b) if o["actuation_point"] and o["actuation_point"] != p["actuation_point"]]
+assert moved, "no actuation point moved"
+EOF
+expect_exit 2 "live --variant unknown" -- bash -c "\"$A\" -q pbd live \"$IS3\" --object bottle_big --variant tiny --plan \"$WORK/v3.json\" < \"$WORK/frames1.csv\""
+contains "$WORK/err" 'object "bottle_big" has no variant "tiny", expected one of "same", "small"' "live --variant unknown"
+[[ ! -e "$WORK/v3.json" ]] && ok || fail "live --variant unknown: a plan written"
+expect_exit 2 "live --variant without variants" -- bash -c "\"$A\" -q pbd live \"$IS2\" --object bottle_big --variant small < /dev/null"
+contains "$WORK/err" 'object "bottle_big" has no variants, found "small"' "live --variant without variants"
+expect_exit 0 "pbd live --help" -- "$A" pbd live --help
+contains "$WORK/out" "--variant" "pbd live --help"
 
 finish

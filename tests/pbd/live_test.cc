@@ -407,13 +407,11 @@ TEST(LiveSegmenter, AgreesWithBatchWithinTheLag) {
   // batch segmentations themselves repeat operations (seed 003 Algorithm 1 accepts
   // every maximum of an operation's initial curve inside it), which leaves
   // room for disagreement; on the demonstrator's processes the same
-  // comparison gives 85 % identical (docs/algorithms.md, "Live
-  // recognition").
-              static_cast<double>(matched) / static_cast<double>(live_ops),
-              static_cast<double>(matched) / static_cast<double>(batch_ops));
-              EXPECT_GE(same, 2);
-              EXPECT_GE(static_cast<double>(matched) / static_cast<double>(live_ops), 0.75);
-              EXPECT_GE(static_cast<double>(matched) / static_cast<double>(batch_ops), 0.85);
+  // comparison gives 78 % identical (docs/pbd.md section 5.2,
+  // bench/pbd_live.sh).
+  EXPECT_GE(same, 2);
+  EXPECT_GE(static_cast<double>(matched) / static_cast<double>(live_ops), 0.75);
+  EXPECT_GE(static_cast<double>(matched) / static_cast<double>(batch_ops), 0.85);
 }
 
 TEST(LiveSegmenter, CommittedOperationsAreFinalOrderedAndOldEnough) {

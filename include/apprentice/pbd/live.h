@@ -34,15 +34,15 @@
 namespace apprentice::pbd {
 
 /// Live segmentation settings. The defaults were chosen on 280 generated
-/// processes (docs/algorithms.md, "Live recognition"): 85 % of them are
+/// processes (docs/pbd.md section 5.2, bench/pbd_live.sh): 78 % of them are
 /// segmented live as in batch, operation for operation within the lag.
 struct LiveOptions {
   /// Length of the recording seed 003 Algorithm 1 sees at once, seconds: two to three
   /// operations (longer windows agreed no better with batch).
   double window_s = 12.0;
   /// Decision lag, seconds: an operation is committed once its start is
-  /// older than now - lag_s (2 s agreed with batch in 77 % of the
-  /// processes, 3 s in 85 %, 4 s in 88 %).
+  /// older than now - lag_s (2 s agreed with batch in 70 % of the
+  /// processes, 3 s in 78 %, 4 s in 81 %).
   double lag_s = 3.0;
   /// Operations starting in the first `edge_s` seconds of a window that does
   /// not start at the recording's start are ignored: their start may be the
@@ -51,7 +51,10 @@ struct LiveOptions {
   /// An operation is committed only after this many consecutive windows have
   /// found it (the same operation, its start within lag_s / 2 of the
   /// previous window's): a maximum the sliding fit makes and loses again is
-  /// not committed.
+  /// not committed. Each committed operation then claims at most one
+  /// operation of a later window (the nearest of its code within lag_s / 2),
+  /// which is not committed again; two operations of one window are never
+  /// merged, so a regrasp (G G) is kept as batch keeps it.
   int confirmations = 3;
   /// Segment once every this many new steps (1 = at every 0.15 s step).
   int every_steps = 1;
@@ -151,7 +154,8 @@ class LiveSegmenter {
     int windows = 0;
   };
   std::vector<Candidate> candidates_, next_candidates_;
-  // Per operation of the last window: a committed operation seen again.
+  // Per operation of the last window: claimed by an operation committed by an
+  // earlier window, i.e. that detection seen again (rule 5).
   std::vector<bool> seen_;
   int64_t segmentations_ = 0;
   size_t steps_at_last_segmentation_ = 0;
