@@ -127,7 +127,7 @@ a regrasp included). At the end of input the running action plan is classified
 Examples:
   apprentice pbd live pbd-data --object bottle_big < frames.csv
   apprentice pbd live pbd-data --object bottle_big --port 5005 --plan plan.json
-  apprentice pbd live pbd-data --object bottle --variant small --plan plan.json < frames.csv)",
+  apprentice pbd live my-data --object bottle --variant small --plan plan.json < frames.csv)",
                           pbd::kLiveHeader));
   cmd->add_option("ROOT", o->root, "Information-system folder (trained)")->required();
   cmd->add_option("--object", o->object, "Object being manipulated")->required();

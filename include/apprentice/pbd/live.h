@@ -38,7 +38,8 @@ namespace apprentice::pbd {
 /// segmented live as in batch, operation for operation within the lag.
 struct LiveOptions {
   /// Length of the recording seed 003 Algorithm 1 sees at once, seconds: two to three
-  /// operations (longer windows agreed no better with batch).
+  /// operations (15 and 20 s agreed with batch in 80 % of the processes
+  /// against 78 %, at a higher cost per window).
   double window_s = 12.0;
   /// Decision lag, seconds: an operation is committed once its start is
   /// older than now - lag_s (2 s agreed with batch in 70 % of the
