@@ -214,10 +214,11 @@ void Run(const pbd::ObjectSpec& object, const pbd::Catalogue& catalogue) {
 // Live against batch (docs/pbd.md section 5.2, the LiveOptions table): 40
 // processes of every object, each object trained on 20 demonstrations per
 // operation (equal weights, order 2, default SegmentOptions). Per setting:
-// identical = the same operations as SegmentProcess in the same order, every
-// start within lag_s; precision / recall = live / batch operations matched in
+// identical = the same operations as SegmentProcess after the commit rule's
+// rules 4-5 (LiveSegmenter keeps no others) in the same order, every start
+// within lag_s; precision / recall = live / those batch operations matched in
 // order to one of the same code within lag_s; perfect = the codes of the
-// truth, in order (live, batch).
+// truth, in order (live, raw batch).
 void LiveAgreement(const pbd::Catalogue& catalogue) {
   struct Setting {
     double window_s, lag_s;
@@ -263,6 +264,20 @@ void LiveAgreement(const pbd::Catalogue& catalogue) {
       processes.push_back(std::move(p));
     }
   }
+  // Rules 4-5 of the commit rule on batch's operations: in start order, each
+  // later than the one before and none the same operation as a kept one
+  // starting within lag_s / 2.
+  const auto commit_rule = [](const std::vector<pbd::SegmentedOperation>& ops, double lag_s) {
+    std::vector<pbd::SegmentedOperation> kept;
+    for (const auto& op : ops) {
+      if (!kept.empty() && !(op.start_s > kept.back().start_s)) continue;
+      const bool duplicate = std::any_of(kept.begin(), kept.end(), [&](const auto& k) {
+        return k.operation == op.operation && std::abs(k.start_s - op.start_s) <= lag_s / 2;
+      });
+      if (!duplicate) kept.push_back(op);
+    }
+    return kept;
+  };
   const auto codes = [](const std::vector<pbd::SegmentedOperation>& ops) {
     std::vector<int32_t> out;
     for (const auto& op : ops) out.push_back(op.operation);
@@ -281,15 +296,16 @@ void LiveAgreement(const pbd::Catalogue& catalogue) {
       for (const auto& f : p.frames) (void)live.Push(f);
       (void)live.Finish(p.end_s);
       const auto& committed = live.committed();
+      const std::vector<pbd::SegmentedOperation> batch = commit_rule(p.batch, s.lag_s);
       size_t next = 0, m = 0;
-      bool in_order = committed.size() == p.batch.size();
+      bool in_order = committed.size() == batch.size();
       for (size_t k = 0; k < committed.size(); ++k) {
         const auto& op = committed[k];
-        in_order = in_order && op.operation == p.batch[k].operation &&
-                   std::abs(op.start_s - p.batch[k].start_s) <= s.lag_s;
-        for (size_t b = next; b < p.batch.size(); ++b) {
-          if (p.batch[b].operation == op.operation &&
-              std::abs(p.batch[b].start_s - op.start_s) <= s.lag_s) {
+        in_order = in_order && op.operation == batch[k].operation &&
+                   std::abs(op.start_s - batch[k].start_s) <= s.lag_s;
+        for (size_t b = next; b < batch.size(); ++b) {
+          if (batch[b].operation == op.operation &&
+              std::abs(batch[b].start_s - op.start_s) <= s.lag_s) {
             ++m;
             next = b + 1;
             break;
@@ -300,7 +316,7 @@ void LiveAgreement(const pbd::Catalogue& catalogue) {
       live_perfect += codes(committed) == p.truth;
       matched += m;
       live_ops += committed.size();
-      batch_ops += p.batch.size();
+      batch_ops += batch.size();
     }
     fmt::print(R"({{"task": "pbd_live_agreement", "window_s": {}, "lag_s": {}, )"
                R"("confirmations": {}, "processes": {}, "identical": {:.4f}, "precision": {:.4f}, )"

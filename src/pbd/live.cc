@@ -205,29 +205,8 @@ void LiveSegmenter::SegmentWindow(double now, bool final) {
                   options_.segment.location_rule);
   ++segmentations_;
   const bool truncated = from > recording_.start_s;
-  // Rule 5: each committed operation (all from earlier windows) accounts for
-  // at most one operation of this window -- the nearest of its code within
-  // lag_s / 2, its start moved by the sliding fit. The window's other
-  // operations of that code are detections of their own (a regrasp, G G, or
-  // a repetition seed 003 Algorithm 1 itself reports), so that a window
-  // covering the whole recording commits exactly SegmentProcess' operations.
-  seen_.assign(segmentation_.operations.size(), false);
-  for (const SegmentedOperation& c : committed_) {
-    size_t best = seen_.size();
-    for (size_t k = 0; k < segmentation_.operations.size(); ++k) {
-      const SegmentedOperation& op = segmentation_.operations[k];
-      const double distance = std::abs(c.start_s - op.start_s);
-      if (seen_[k] || op.operation != c.operation || distance > options_.lag_s / 2) continue;
-      if (best == seen_.size() ||
-          distance < std::abs(c.start_s - segmentation_.operations[best].start_s)) {
-        best = k;
-      }
-    }
-    if (best < seen_.size()) seen_[best] = true;
-  }
   next_candidates_.clear();
-  for (size_t k = 0; k < segmentation_.operations.size(); ++k) {
-    const SegmentedOperation& op = segmentation_.operations[k];
+  for (const SegmentedOperation& op : segmentation_.operations) {
     // How many consecutive windows have found this operation.
     int windows = 1;
     for (const Candidate& c : candidates_) {
@@ -244,8 +223,13 @@ void LiveSegmenter::SegmentWindow(double now, bool final) {
     if (truncated && op.start_s < from + options_.edge_s) continue;
     // The plan only grows at its end.
     if (!committed_.empty() && !(op.start_s > committed_.back().start_s)) continue;
-    // A committed operation seen again, its start moved by the sliding fit.
-    if (seen_[k]) continue;
+    // The same operation seen again, its start moved by the sliding fit.
+    const bool duplicate =
+        std::any_of(committed_.begin(), committed_.end(), [&](const SegmentedOperation& c) {
+          return c.operation == op.operation &&
+                 std::abs(c.start_s - op.start_s) <= options_.lag_s / 2;
+        });
+    if (duplicate) continue;
     if (!committed_.empty()) committed_.back().end_s = op.start_s;
     committed_.push_back(op);
     newly_committed_.push_back(op);

@@ -4,7 +4,8 @@
 # and the generator, docs/formats.md section 11.18) and the same metrics;
 # catalogue.json against its schema; every refusal (exit 3, located, nothing
 # written); a plain folder with --time-column; `pbd live` on an imported process
-# (equal to classify with a covering window, a regrasp included) and --variant.
+# (equal to classify with a covering window but for a dropped regrasp) and
+# --variant.
 #   pbd_import_cli_test.sh APPRENTICE_BINARY SOURCE_DIR
 set -uo pipefail
 A="$1"
@@ -288,8 +289,13 @@ expect_exit 0 "train the plain import" -- "$A" -q pbd train "$WORK/plain-is"
 # The imported streams as live frames (the recording's own times): the plan
 # equals the live plan on the generated tree, and, with a window and a lag
 # longer than the recording (docs/pbd.md section 5.2), pbd classify --plan of
-# the same folder byte for byte, for a process with a regrasp (G G) whose batch
-# segmentation repeats G and for one without.
+# the same folder byte for byte for a process without a repeated operation. On
+# a process with a regrasp (G G) whose batch segmentation repeats G, rule 5 of
+# the commit rule drops the repeat (within lag_s / 2 of the first G): the plans
+# are the same process with the same steps, but the step matched to the first
+# G ends where the next kept operation starts instead of at the dropped
+# repeat's start, and the confidence is that of a segmentation without the
+# repeat (never lower).
 regrasp=$(ls -d "$IS2"/bottle_big/processes/*-G@* | head -1)
 plain=$(ls -d "$IS2"/bottle_big/processes/* | grep -v -- '-G@' | head -1)
 n_live=0
@@ -300,12 +306,32 @@ for proc in "$regrasp" "$plain"; do
   expect_exit 0 "live on the generated tree ($proc)" -- bash -c "\"$A\" -q pbd live \"$IS\" --object bottle_big --window 600 --lag 500 --plan \"$WORK/live1-$n_live.json\" < \"$WORK/frames$n_live.csv\""
   cmp -s "$WORK/live1-$n_live.json" "$WORK/live2-$n_live.json" && ok || fail "live: the plans of IS and IS2 differ ($proc)"
   expect_exit 0 "classify --plan ($proc)" -- "$A" -q pbd classify "$IS2" --object bottle_big "$proc" --plan "$WORK/classify$n_live.json"
-  cmp -s "$WORK/live2-$n_live.json" "$WORK/classify$n_live.json" && ok || fail "live: the plan differs from classify --plan ($proc)"
   contains "$WORK/live2-$n_live.json" '"apprentice-action-plan"' "live plan"
 done
-# The regrasp is in the batch segmentation (two G in a row), hence in the live plan.
+cmp -s "$WORK/live2-2.json" "$WORK/classify2.json" && ok || fail "live: the plan differs from classify --plan ($plain)"
+# The regrasp is in the batch segmentation (two G in a row): the repeat's start
+# is where classify's first G ends.
 expect_exit 0 "segment the regrasp process" -- "$A" pbd segment "$IS2" --object bottle_big "$regrasp"
-awk '$1 ~ /^[A-Z]+$/ { if ($1 == prev) r = 1; prev = $1 } END { exit !r }' "$WORK/out" && ok || fail "segment: no repeated operation in $regrasp"
+repeat_start=$(awk '$1 ~ /^[A-Z]+$/ { if ($1 == prev) { print $3; exit } prev = $1 }' "$WORK/out")
+[[ -n "$repeat_start" ]] && ok || fail "segment: no repeated operation in $regrasp"
+python3 - "$WORK/live2-1.json" "$WORK/classify1.json" "$repeat_start" <<'EOF' && ok || fail "live on the regrasp process: another difference to classify --plan than the dropped repeat"
+import json, sys
+live, batch = (json.load(open(p)) for p in sys.argv[1:3])
+repeat_start = float(sys.argv[3])
+rest = lambda plan: {k: v for k, v in plan.items() if k not in ("operations", "confidence")}
+assert rest(live) == rest(batch)
+assert live["confidence"] >= batch["confidence"], (live["confidence"], batch["confidence"])
+lo, bo = live["operations"], batch["operations"]
+assert len(lo) == len(bo)
+moved = 0
+for k, (a, b) in enumerate(zip(lo, bo)):
+    assert {x: y for x, y in a.items() if x != "end_s"} == {x: y for x, y in b.items() if x != "end_s"}
+    if a["end_s"] != b["end_s"]:
+        moved += 1
+        assert abs(b["end_s"] - repeat_start) < 0.01, (b["end_s"], repeat_start)
+        assert k + 1 < len(lo) and a["end_s"] == lo[k + 1]["start_s"], a
+assert moved == 1, moved
+EOF
 
 # --- pbd live --variant ---------------------------------------------------------
 # A copy of the trained import whose bottle_big has two variants: "same" (the

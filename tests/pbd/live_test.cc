@@ -14,6 +14,7 @@
 #include <numbers>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -299,50 +300,77 @@ std::vector<std::string> Codes(const std::vector<SegmentedOperation>& ops) {
   return out;
 }
 
-// Live operations equal to batch ones, operation for operation.
-void ExpectSameOperations(const LiveResult& r, const std::vector<SegmentedOperation>& batch) {
-  ASSERT_EQ(r.committed.size(), batch.size());
-  ASSERT_FALSE(batch.empty());
-  for (size_t k = 0; k < batch.size(); ++k) {
-    EXPECT_TRUE(std::isinf(r.committed_at[k]));  // all at Finish
-    EXPECT_EQ(r.committed[k].operation, batch[k].operation);
-    EXPECT_EQ(r.committed[k].start_s, batch[k].start_s);
-    EXPECT_EQ(r.committed[k].end_s, batch[k].end_s);
-    EXPECT_EQ(r.committed[k].score, batch[k].score);
-    EXPECT_EQ(r.committed[k].location, batch[k].location);
+// seed 003 Algorithm 1's operations as LiveSegmenter's commit rule keeps them: in
+// start order, each later than the one before, and none the same operation
+// as a kept one within lag_s / 2 (rules 4-5); each kept operation ends where
+// the next kept one starts, the last with the recording.
+std::vector<SegmentedOperation> CommitRule(const std::vector<SegmentedOperation>& ops,
+                                           double lag_s) {
+  std::vector<SegmentedOperation> kept;
+  for (const SegmentedOperation& op : ops) {
+    if (!kept.empty() && !(op.start_s > kept.back().start_s)) continue;
+    const bool duplicate = std::any_of(kept.begin(), kept.end(), [&](const auto& k) {
+      return k.operation == op.operation && std::abs(k.start_s - op.start_s) <= lag_s / 2;
+    });
+    if (duplicate) continue;
+    if (!kept.empty()) kept.back().end_s = op.start_s;
+    kept.push_back(op);
   }
+  if (!kept.empty()) kept.back().end_s = ops.back().end_s;
+  return kept;
+}
+
+// With a window and a lag covering the recording, nothing is old enough before
+// Finish, whose window is then the whole recording: the live operations are
+// SegmentProcess' after rules 4-5, operation for operation. Returns batch's
+// operations and the live ones.
+std::pair<std::vector<SegmentedOperation>, std::vector<SegmentedOperation>>
+ExpectBatchAfterRules4To5(const Generated& g) {
+  const LiveOptions options{.window_s = 1000, .lag_s = 100};
+  const Segmentation batch =
+      SegmentProcess(Model(), BatchRecording(g.frames, "b"), Bottle(), Bench(), options.segment);
+  LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
+  const LiveResult r = RunLive(live, g.frames);
+  const std::vector<SegmentedOperation> expected = CommitRule(batch.operations, options.lag_s);
+  EXPECT_EQ(r.committed.size(), expected.size());
+  EXPECT_EQ(live.committed().size(), expected.size());
+  EXPECT_FALSE(expected.empty());
+  for (size_t k = 0; k < std::min(expected.size(), live.committed().size()); ++k) {
+    EXPECT_TRUE(std::isinf(r.committed_at[k]));  // all at Finish
+    EXPECT_EQ(r.committed[k].operation, expected[k].operation);
+    EXPECT_EQ(r.committed[k].start_s, expected[k].start_s);
+    EXPECT_EQ(live.committed()[k].end_s, expected[k].end_s);  // as final
+    EXPECT_EQ(r.committed[k].score, expected[k].score);
+    EXPECT_EQ(r.committed[k].location, expected[k].location);
+  }
+  return {batch.operations, r.committed};
 }
 
 TEST(LiveSegmenter, EqualsBatchWhenWindowAndLagCoverTheRecording) {
-  // Nothing is old enough before Finish, whose window is then the whole
-  // recording: seed 003 Algorithm 1 on the batch recording, operation for operation.
-  const LiveOptions options{.window_s = 1000, .lag_s = 100};
   for (uint64_t seed : {1, 2, 3}) {
-    const Generated g = Generate({"G", "W", "P"}, {"L1", "L2", "L3"}, seed);
-    const Segmentation batch =
-        SegmentProcess(Model(), BatchRecording(g.frames, "b"), Bottle(), Bench(), options.segment);
-    LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
-    ExpectSameOperations(RunLive(live, g.frames), batch.operations);
+    (void)ExpectBatchAfterRules4To5(Generate({"G", "W", "P"}, {"L1", "L2", "L3"}, seed));
   }
 }
 
-TEST(LiveSegmenter, KeepsARegraspWhenWindowAndLagCoverTheRecording) {
-  // A regrasp (G G) is an operation of its own: the commit rule removes a
-  // committed operation seen again by a later window, never a second
-  // operation of one window, so live keeps both grasps as batch does.
-  const LiveOptions options{.window_s = 1000, .lag_s = 100};
-  int repeated = 0;
+TEST(LiveSegmenter, DropsARegraspWithinHalfTheLagOfItsGrasp) {
+  // A regrasp (G G) that batch segments as two grasps: live with a covering
+  // window still equals batch after rules 4-5, so the second G, within
+  // lag_s / 2 of the first, is dropped by rule 5 -- the price of removing
+  // seed 003 Algorithm 1's own repeats (docs/pbd.md section 5.2).
+  int repeated = 0, dropped = 0;
   for (uint64_t seed : {11, 12, 13, 14}) {
     const Generated g = Generate({"G", "G", "W", "P"}, {"L1", "L1", "L2", "L3"}, seed);
-    const Segmentation batch =
-        SegmentProcess(Model(), BatchRecording(g.frames, "b"), Bottle(), Bench(), options.segment);
-    for (size_t k = 1; k < batch.operations.size(); ++k) {
-      repeated += batch.operations[k].operation == batch.operations[k - 1].operation;
+    const auto [batch, live] = ExpectBatchAfterRules4To5(g);
+    for (size_t k = 1; k < batch.size(); ++k) {
+      repeated += batch[k].operation == batch[k - 1].operation;
     }
-    LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
-    ExpectSameOperations(RunLive(live, g.frames), batch.operations);
+    dropped += static_cast<int>(batch.size()) - static_cast<int>(live.size());
+    for (size_t k = 1; k < live.size(); ++k) {
+      EXPECT_NE(live[k].operation, live[k - 1].operation) << "seed " << seed;
+    }
   }
   EXPECT_GT(repeated, 0) << "no batch segmentation holds a repeated operation";
+  EXPECT_GE(dropped, repeated);
 }
 
 TEST(LiveSegmenter, VariablesWithoutWeightAreIgnored) {
@@ -361,7 +389,7 @@ TEST(LiveSegmenter, VariablesWithoutWeightAreIgnored) {
   const LiveResult r = RunLive(live, g.frames);
   const Segmentation batch =
       SegmentProcess(model, BatchRecording(g.frames, "b"), Bottle(), Bench(), covering.segment);
-  EXPECT_EQ(Codes(r.committed), Codes(batch.operations));
+  EXPECT_EQ(Codes(r.committed), Codes(CommitRule(batch.operations, covering.lag_s)));
   EXPECT_FALSE(r.committed.empty());
 }
 
@@ -369,7 +397,7 @@ TEST(LiveSegmenter, AgreesWithBatchWithinTheLag) {
   // With the default window and lag, operations are committed from partial
   // recordings, whose fits differ from the whole recording's: the agreement
   // is statistical. Live operations are matched in order to batch operations
-  // of the same code starting within lag_s.
+  // (after the commit rule) of the same code starting within lag_s.
   const LiveOptions options;
   const std::vector<std::string> areas = {"L1", "L2", "L3", "L4"};
   int processes = 0, same = 0;
@@ -380,9 +408,10 @@ TEST(LiveSegmenter, AgreesWithBatchWithinTheLag) {
     std::vector<std::string> at;
     for (size_t k = 0; k < ops.size(); ++k) at.push_back(areas[(i + 3 * k) % 4]);
     const Generated g = Generate(ops, at, 1000 + i);
-    const std::vector<SegmentedOperation> batch =
+    const std::vector<SegmentedOperation> batch = CommitRule(
         SegmentProcess(Model(), BatchRecording(g.frames, "b"), Bottle(), Bench(), options.segment)
-            .operations;
+            .operations,
+        options.lag_s);
     LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
     const LiveResult r = RunLive(live, g.frames);
     size_t next = 0, m = 0;
@@ -402,19 +431,19 @@ TEST(LiveSegmenter, AgreesWithBatchWithinTheLag) {
     live_ops += r.committed.size();
     batch_ops += batch.size();
   }
-  // Measured (this generator, 10 demonstrations per operation): 4 of the
-  // 12 processes identical within the lag, precision 0.82, recall 0.91. The
+  // Measured (this generator, 10 demonstrations per operation): 3 of the
+  // 12 processes identical within the lag, precision 0.82, recall 0.90. The
   // batch segmentations themselves repeat operations (seed 003 Algorithm 1 accepts
   // every maximum of an operation's initial curve inside it), which leaves
   // room for disagreement; on the demonstrator's processes the same
-  // comparison gives 78 % identical (docs/pbd.md section 5.2,
+  // comparison gives 82 % identical (docs/pbd.md section 5.2,
   // bench/pbd_live.sh).
   EXPECT_GE(same, 2);
   EXPECT_GE(static_cast<double>(matched) / static_cast<double>(live_ops), 0.75);
   EXPECT_GE(static_cast<double>(matched) / static_cast<double>(batch_ops), 0.85);
 }
 
-TEST(LiveSegmenter, CommittedOperationsAreFinalOrderedAndOldEnough) {
+TEST(LiveSegmenter, CommittedOperationsAreFinalOrderedOldEnoughAndDistinct) {
   const LiveOptions options;
   const Generated g = Generate({"G", "W", "P"}, {"L1", "L2", "L3"}, 21);
   LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
@@ -435,6 +464,9 @@ TEST(LiveSegmenter, CommittedOperationsAreFinalOrderedAndOldEnough) {
     if (k > 0) {
       EXPECT_GT(op.start_s, r.committed[k - 1].start_s);
       EXPECT_EQ(live.committed()[k - 1].end_s, op.start_s);  // ends where the next starts
+      if (op.operation == r.committed[k - 1].operation) {
+        EXPECT_GT(op.start_s - r.committed[k - 1].start_s, options.lag_s / 2);
+      }
     }
   }
   EXPECT_EQ(live.committed().back().end_s, live.recording().end_s);

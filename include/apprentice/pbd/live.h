@@ -13,7 +13,7 @@
 /// (ComputeTimelines + Segment + AssignLocations), and a segmented operation
 /// is *committed* -- final, reported once -- when its start is older than
 /// `now - lag_s` (the decision lag: enough of the timeline after it for the
-/// fit to have settled) and it is not a committed operation seen again.
+/// fit to have settled) and it is not a duplicate of a committed operation.
 ///
 /// Terminology: *now* is primitives::StreamingPrimitives::complete_until(),
 /// the time up to which every primitive stream is final (hand_z lags the
@@ -52,10 +52,10 @@ struct LiveOptions {
   /// An operation is committed only after this many consecutive windows have
   /// found it (the same operation, its start within lag_s / 2 of the
   /// previous window's): a maximum the sliding fit makes and loses again is
-  /// not committed. Each committed operation then claims at most one
-  /// operation of a later window (the nearest of its code within lag_s / 2),
-  /// which is not committed again; two operations of one window are never
-  /// merged, so a regrasp (G G) is kept as batch keeps it.
+  /// not committed. An operation the same as a committed one starting within
+  /// lag_s / 2 is a duplicate and never committed (rule 5): this also drops
+  /// Algorithm 1's own near-repeats, and a regrasp within lag_s / 2 of its
+  /// grasp (docs/pbd.md section 5.2).
   int confirmations = 3;
   /// Segment once every this many new steps (1 = at every 0.15 s step).
   int every_steps = 1;
@@ -155,9 +155,6 @@ class LiveSegmenter {
     int windows = 0;
   };
   std::vector<Candidate> candidates_, next_candidates_;
-  // Per operation of the last window: claimed by an operation committed by an
-  // earlier window, i.e. that detection seen again (rule 5).
-  std::vector<bool> seen_;
   int64_t segmentations_ = 0;
   size_t steps_at_last_segmentation_ = 0;
   bool started_ = false;
