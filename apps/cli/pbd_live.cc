@@ -117,12 +117,13 @@ leaves out of streams.sensors are ignored, empty or not; a first line starting w
 is a header; a line longer than APPRENTICE_MAX_LINE_MIB, default 4 MiB, or a NUL byte ends
 the run). With --port, listens on 127.0.0.1:PORT and reads one connection. Algorithm 1 runs
 on a sliding --window of the last seconds at every 0.15 s step; an operation is printed once
-its start is older than --lag seconds (docs/pbd.md section 5.2). With a --window and a --lag
-longer than the recording, every operation is decided at the end on the whole recording:
-the plan is that of pbd classify --plan of the same recording (repeated operations such as
-a regrasp included). At the end of input the running action plan is classified
-(Algorithm 2) and printed, or written to --plan. The actuation points use the length of
---variant (an object of several sizes), else the object's length_m.
+its start is older than --lag seconds, unless the same operation starting within --lag / 2
+was printed before (docs/pbd.md section 5.2). With a --window and a --lag longer than the
+recording, every operation is decided at the end on the whole recording: the plan is that
+of pbd classify --plan of the same recording, except that an operation repeated within
+--lag / 2 (such as a regrasp) is dropped. At the end of input the running action plan is
+classified (Algorithm 2) and printed, or written to --plan. The actuation points use the
+length of --variant (an object of several sizes), else the object's length_m.
 
 Examples:
   apprentice pbd live pbd-data --object bottle_big < frames.csv

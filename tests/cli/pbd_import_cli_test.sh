@@ -295,7 +295,7 @@ expect_exit 0 "train the plain import" -- "$A" -q pbd train "$WORK/plain-is"
 # are the same process with the same steps, but the step matched to the first
 # G ends where the next kept operation starts instead of at the dropped
 # repeat's start, and the confidence is that of a segmentation without the
-# repeat (never lower).
+# repeat (here 1 against classify's 0.75).
 regrasp=$(ls -d "$IS2"/bottle_big/processes/*-G@* | head -1)
 plain=$(ls -d "$IS2"/bottle_big/processes/* | grep -v -- '-G@' | head -1)
 n_live=0

@@ -34,16 +34,17 @@
 namespace apprentice::pbd {
 
 /// Live segmentation settings. The defaults were chosen on 280 generated
-/// processes (docs/pbd.md section 5.2, bench/pbd_live.sh): 78 % of them are
-/// segmented live as in batch, operation for operation within the lag.
+/// processes (docs/pbd.md section 5.2, bench/pbd_live.sh): 82 % of them are
+/// segmented live as in batch (after the commit rule's rules 4-5),
+/// operation for operation within the lag.
 struct LiveOptions {
   /// Length of the recording seed 003 Algorithm 1 sees at once, seconds: two to three
-  /// operations (15 and 20 s agreed with batch in 80 % of the processes
-  /// against 78 %, at a higher cost per window).
+  /// operations (15 and 20 s agreed with batch in 85 % of the processes
+  /// against 82 %, at a higher cost per window).
   double window_s = 12.0;
   /// Decision lag, seconds: an operation is committed once its start is
-  /// older than now - lag_s (2 s agreed with batch in 70 % of the
-  /// processes, 3 s in 78 %, 4 s in 81 %).
+  /// older than now - lag_s (2 s agreed with batch in 73 % of the
+  /// processes, 3 s in 82 %, 4 s in 85 %).
   double lag_s = 3.0;
   /// Operations starting in the first `edge_s` seconds of a window that does
   /// not start at the recording's start are ignored: their start may be the
