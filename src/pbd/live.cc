@@ -60,6 +60,7 @@ LiveSegmenter::LiveSegmenter(ObjectModel model, ObjectSpec object, Workbench wor
   for (const std::string& code : model_.operations()) {
     object_.operation(code);  // throws naming the object's codes
   }
+  (void)object_.LengthFor(options_.variant);  // throws naming the object's variants
   for (const std::string& v : model_.variables()) stream_of_.push_back(streams_.StreamIndex(v));
   weights_ = model_.NormalisedWeights();
   for (const std::string& v : model_.variables()) window_.variables[v];
@@ -68,10 +69,11 @@ LiveSegmenter::LiveSegmenter(ObjectModel model, ObjectSpec object, Workbench wor
 
 void LiveSegmenter::Reset() {
   streams_.Reset();
-  recording_ = PrimitiveRecording{.id = "live"};
+  recording_ = PrimitiveRecording{.id = "live", .variant = options_.variant};
   step_times_.clear();
   for (const std::string& name : streams_.stream_names()) recording_.variables[name];
   window_.id = "live-window";
+  window_.variant = options_.variant;
   segmentation_ = Segmentation{};
   committed_.clear();
   newly_committed_.clear();

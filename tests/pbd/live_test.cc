@@ -14,6 +14,7 @@
 #include <numbers>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -259,6 +260,23 @@ TEST(LiveSegmenter, RejectsAnObjectWithoutTheModelsOperations) {
                                "has no operation \"P\"");
 }
 
+TEST(LiveSegmenter, VariantNamesTheRecordingsLength) {
+  ObjectSpec sized = Bottle();
+  sized.variants = {{.name = "big", .length_m = 0.3}, {.name = "small", .length_m = 0.1}};
+  const Generated g = Generate({"G", "P"}, {"L1", "L2"}, 8);
+  LiveSegmenter live(Model(), sized, Bench(), {}, {.variant = "small"});
+  const LiveResult r = RunLive(live, g.frames);
+  EXPECT_EQ(r.recording.variant, "small");
+  EXPECT_EQ(live.last_segmentation().operations.empty(), false);
+  live.Reset();
+  EXPECT_EQ(live.recording().variant, "small");  // kept by Reset
+  EXPECT_EQ(LiveSegmenter(Model(), sized, Bench(), {}).recording().variant, "");
+  APPRENTICE_EXPECT_THROW_WITH(LiveSegmenter(Model(), sized, Bench(), {}, {.variant = "tiny"}),
+                               InvalidArgument, "expected one of \"big\", \"small\"");
+  APPRENTICE_EXPECT_THROW_WITH(LiveSegmenter(Model(), Bottle(), Bench(), {}, {.variant = "big"}),
+                               InvalidArgument, "has no variants");
+}
+
 TEST(LiveSegmenter, RecordingEqualsTheBatchRecording) {
   const Generated g = Generate({"G", "W", "P"}, {"L1", "L2", "L3"}, 7);
   LiveSegmenter live(Model(), Bottle(), Bench(), {});
@@ -284,7 +302,8 @@ std::vector<std::string> Codes(const std::vector<SegmentedOperation>& ops) {
 
 // seed 003 Algorithm 1's operations as LiveSegmenter's commit rule keeps them: in
 // start order, each later than the one before, and none the same operation
-// as a kept one within lag_s / 2.
+// as a kept one within lag_s / 2 (rules 4-5); each kept operation ends where
+// the next kept one starts, the last with the recording.
 std::vector<SegmentedOperation> CommitRule(const std::vector<SegmentedOperation>& ops,
                                            double lag_s) {
   std::vector<SegmentedOperation> kept;
@@ -293,32 +312,65 @@ std::vector<SegmentedOperation> CommitRule(const std::vector<SegmentedOperation>
     const bool duplicate = std::any_of(kept.begin(), kept.end(), [&](const auto& k) {
       return k.operation == op.operation && std::abs(k.start_s - op.start_s) <= lag_s / 2;
     });
-    if (!duplicate) kept.push_back(op);
+    if (duplicate) continue;
+    if (!kept.empty()) kept.back().end_s = op.start_s;
+    kept.push_back(op);
   }
+  if (!kept.empty()) kept.back().end_s = ops.back().end_s;
   return kept;
 }
 
-TEST(LiveSegmenter, EqualsBatchWhenWindowAndLagCoverTheRecording) {
-  // Nothing is old enough before Finish, whose window is then the whole
-  // recording: seed 003 Algorithm 1 on the batch recording, operation for operation.
+// With a window and a lag covering the recording, nothing is old enough before
+// Finish, whose window is then the whole recording: the live operations are
+// SegmentProcess' after rules 4-5, operation for operation. Returns batch's
+// operations and the live ones.
+std::pair<std::vector<SegmentedOperation>, std::vector<SegmentedOperation>>
+ExpectBatchAfterRules4To5(const Generated& g) {
   const LiveOptions options{.window_s = 1000, .lag_s = 100};
+  const Segmentation batch =
+      SegmentProcess(Model(), BatchRecording(g.frames, "b"), Bottle(), Bench(), options.segment);
+  LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
+  const LiveResult r = RunLive(live, g.frames);
+  const std::vector<SegmentedOperation> expected = CommitRule(batch.operations, options.lag_s);
+  EXPECT_EQ(r.committed.size(), expected.size());
+  EXPECT_EQ(live.committed().size(), expected.size());
+  EXPECT_FALSE(expected.empty());
+  for (size_t k = 0; k < std::min(expected.size(), live.committed().size()); ++k) {
+    EXPECT_TRUE(std::isinf(r.committed_at[k]));  // all at Finish
+    EXPECT_EQ(r.committed[k].operation, expected[k].operation);
+    EXPECT_EQ(r.committed[k].start_s, expected[k].start_s);
+    EXPECT_EQ(live.committed()[k].end_s, expected[k].end_s);  // as final
+    EXPECT_EQ(r.committed[k].score, expected[k].score);
+    EXPECT_EQ(r.committed[k].location, expected[k].location);
+  }
+  return {batch.operations, r.committed};
+}
+
+TEST(LiveSegmenter, EqualsBatchWhenWindowAndLagCoverTheRecording) {
   for (uint64_t seed : {1, 2, 3}) {
-    const Generated g = Generate({"G", "W", "P"}, {"L1", "L2", "L3"}, seed);
-    const Segmentation batch =
-        SegmentProcess(Model(), BatchRecording(g.frames, "b"), Bottle(), Bench(), options.segment);
-    LiveSegmenter live(Model(), Bottle(), Bench(), {}, options);
-    const LiveResult r = RunLive(live, g.frames);
-    const std::vector<SegmentedOperation> expected = CommitRule(batch.operations, options.lag_s);
-    ASSERT_EQ(r.committed.size(), expected.size());
-    ASSERT_FALSE(expected.empty());
-    for (size_t k = 0; k < expected.size(); ++k) {
-      EXPECT_TRUE(std::isinf(r.committed_at[k]));  // all at Finish
-      EXPECT_EQ(r.committed[k].operation, expected[k].operation);
-      EXPECT_EQ(r.committed[k].start_s, expected[k].start_s);
-      EXPECT_EQ(r.committed[k].score, expected[k].score);
-      EXPECT_EQ(r.committed[k].location, expected[k].location);
+    (void)ExpectBatchAfterRules4To5(Generate({"G", "W", "P"}, {"L1", "L2", "L3"}, seed));
+  }
+}
+
+TEST(LiveSegmenter, DropsARegraspWithinHalfTheLagOfItsGrasp) {
+  // A regrasp (G G) that batch segments as two grasps: live with a covering
+  // window still equals batch after rules 4-5, so the second G, within
+  // lag_s / 2 of the first, is dropped by rule 5 -- the price of removing
+  // seed 003 Algorithm 1's own repeats (docs/pbd.md section 5.2).
+  int repeated = 0, dropped = 0;
+  for (uint64_t seed : {11, 12, 13, 14}) {
+    const Generated g = Generate({"G", "G", "W", "P"}, {"L1", "L1", "L2", "L3"}, seed);
+    const auto [batch, live] = ExpectBatchAfterRules4To5(g);
+    for (size_t k = 1; k < batch.size(); ++k) {
+      repeated += batch[k].operation == batch[k - 1].operation;
+    }
+    dropped += static_cast<int>(batch.size()) - static_cast<int>(live.size());
+    for (size_t k = 1; k < live.size(); ++k) {
+      EXPECT_NE(live[k].operation, live[k - 1].operation) << "seed " << seed;
     }
   }
+  EXPECT_GT(repeated, 0) << "no batch segmentation holds a repeated operation";
+  EXPECT_GE(dropped, repeated);
 }
 
 TEST(LiveSegmenter, VariablesWithoutWeightAreIgnored) {
@@ -384,8 +436,8 @@ TEST(LiveSegmenter, AgreesWithBatchWithinTheLag) {
   // batch segmentations themselves repeat operations (seed 003 Algorithm 1 accepts
   // every maximum of an operation's initial curve inside it), which leaves
   // room for disagreement; on the demonstrator's processes the same
-  // comparison gives 85 % identical (docs/algorithms.md, "Live
-  // recognition").
+  // comparison gives 82 % identical (docs/pbd.md section 5.2,
+  // bench/pbd_live.sh).
   EXPECT_GE(same, 2);
   EXPECT_GE(static_cast<double>(matched) / static_cast<double>(live_ops), 0.75);
   EXPECT_GE(static_cast<double>(matched) / static_cast<double>(batch_ops), 0.85);

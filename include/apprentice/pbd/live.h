@@ -34,15 +34,17 @@
 namespace apprentice::pbd {
 
 /// Live segmentation settings. The defaults were chosen on 280 generated
-/// processes (docs/algorithms.md, "Live recognition"): 85 % of them are
-/// segmented live as in batch, operation for operation within the lag.
+/// processes (docs/pbd.md section 5.2, bench/pbd_live.sh): 82 % of them are
+/// segmented live as in batch (after the commit rule's rules 4-5),
+/// operation for operation within the lag.
 struct LiveOptions {
   /// Length of the recording seed 003 Algorithm 1 sees at once, seconds: two to three
-  /// operations (longer windows agreed no better with batch).
+  /// operations (15 and 20 s agreed with batch in 85 % of the processes
+  /// against 82 %, at a higher cost per window).
   double window_s = 12.0;
   /// Decision lag, seconds: an operation is committed once its start is
-  /// older than now - lag_s (2 s agreed with batch in 77 % of the
-  /// processes, 3 s in 85 %, 4 s in 88 %).
+  /// older than now - lag_s (2 s agreed with batch in 73 % of the
+  /// processes, 3 s in 82 %, 4 s in 85 %).
   double lag_s = 3.0;
   /// Operations starting in the first `edge_s` seconds of a window that does
   /// not start at the recording's start are ignored: their start may be the
@@ -51,10 +53,18 @@ struct LiveOptions {
   /// An operation is committed only after this many consecutive windows have
   /// found it (the same operation, its start within lag_s / 2 of the
   /// previous window's): a maximum the sliding fit makes and loses again is
-  /// not committed.
+  /// not committed. An operation the same as a committed one starting within
+  /// lag_s / 2 is a duplicate and never committed (rule 5): this also drops
+  /// Algorithm 1's own near-repeats, and a regrasp within lag_s / 2 of its
+  /// grasp (docs/pbd.md section 5.2).
   int confirmations = 3;
   /// Segment once every this many new steps (1 = at every 0.15 s step).
   int every_steps = 1;
+  /// The object's variant being manipulated (ObjectVariant::name): its
+  /// length_m places the actuation points of the locations and of the
+  /// action plan (PrimitiveRecording::variant of recording()); "" = the
+  /// object's own length_m.
+  std::string variant;
   /// seed 003 Algorithm 1's settings for every window.
   SegmentOptions segment;
   /// Sampling and hand_z settings (as the model's recordings were made).
@@ -84,8 +94,9 @@ void Validate(const LiveOptions& options);
 class LiveSegmenter {
  public:
   /// Keeps copies of the model, object and workbench.
-  /// @throws InvalidArgument for invalid thresholds or options, or an object
-  ///   whose operations are not the model's (same codes, same order).
+  /// @throws InvalidArgument for invalid thresholds or options, an object
+  ///   whose operations are not the model's (same codes, same order), or a
+  ///   variant the object does not have (naming its variants).
   LiveSegmenter(ObjectModel model, ObjectSpec object, Workbench workbench,
                 const primitives::Thresholds& thresholds, const LiveOptions& options = {});
 
