@@ -58,6 +58,11 @@ class Hasher {
 bool NeedsClassifier(const std::string& method) {
   return method == "svm" || method == "svm-hmm" || method == "hhmm-svm";
 }
+// The methods that decode the inner SVMs' outputs on the training trials
+// (evaluation.h step 3); plain `svm` reads the final SVM's on the test trials only.
+bool ReadsInnerOutputs(const std::string& method) {
+  return method == "svm-hmm" || method == "hhmm-svm";
+}
 bool IsTwoLevel(const std::string& method) { return method == "hhmm" || method == "hhmm-svm"; }
 
 bool HasLabelledFrame(const Demonstration& d, const std::string& level) {
@@ -316,27 +321,34 @@ FrameClassifierOutput Classify(const classify::Svm& svm, const FrameMatrix& x) {
           .probabilities = svm.PredictProbabilities(View(x))};
 }
 
-// Whether cached outputs hold every trial of the fold with one decision per
-// frame and T x C probabilities (or none): a file that passed the format check
-// but not this one is treated as corrupt, so the decoder never reads past a
-// matrix.
+// Whether cached outputs hold every test trial of the fold (and with `inner`
+// every training trial) with one decision per frame and T x C probabilities
+// (or none): a file that passed the format check but not this one is treated
+// as corrupt, so the decoder never reads past a matrix.
 bool CoversFold(const FoldClassifierOutputs& o, const FoldContext& c,
-                const std::map<size_t, FrameMatrix>& x) {
-  for (const auto& [i, m] : x) {
+                const std::map<size_t, FrameMatrix>& x, bool inner) {
+  auto covers = [&](size_t i) {
     auto it = o.by_trial.find(c.data[i].id);
     if (it == o.by_trial.end()) return false;
     const FrameClassifierOutput& out = it->second;
-    const auto frames = static_cast<size_t>(m.rows());
+    const auto frames = static_cast<size_t>(x.at(i).rows());
     if (out.decisions.size() != frames) return false;
     if (out.probabilities.size() != 0 && (static_cast<size_t>(out.probabilities.rows()) != frames ||
                                           out.probabilities.cols() != c.num_actions)) {
       return false;
     }
-    for (int32_t d : out.decisions) {
-      if (d < 0 || d >= c.num_actions) return false;
-    }
-  }
-  return true;
+    return std::ranges::all_of(out.decisions,
+                               [&](int32_t d) { return d >= 0 && d < c.num_actions; });
+  };
+  return std::ranges::all_of(c.fold.test, covers) &&
+         (!inner || std::ranges::all_of(c.fold.train, covers));
+}
+
+// Whether outputs hold the inner SVMs' outputs on the training trials: a run
+// of a method that does not read them (plain `svm`) stores the test trials'
+// only (docs/recognition.md, Cache).
+bool HasInnerOutputs(const FoldClassifierOutputs& o) {
+  return o.details.contains("inner_support_vectors");
 }
 
 // The inner cross-validation groups of a fold's training trials (evaluation.h
@@ -389,11 +401,59 @@ InnerGroups MakeInnerGroups(const FoldContext& c) {
   return g;
 }
 
-// The SVM part of a fold: the grid, the final SVM, the inner SVMs and the
-// outputs on every trial of the fold (seed 001 section 3.1; see evaluation.h step 2-3).
+// Inner SVMs: the outputs on the training trials come from an SVM that did
+// not train on their subject, so the HMM's confusion matrix (seed 001 section 3.2)
+// is not estimated on the SVM's own training frames. `set` is the fold's SVM
+// training set (rows in trial order), `best` the grid's (C, gamma).
+void FitInnerSvms(const FoldContext& c, const InnerGroups& groups,
+                  const classify::SvmTrainingSet& set, const classify::SvmParameters& best,
+                  const classify::SvmOptions& svm_options, const std::map<size_t, FrameMatrix>& x,
+                  FoldClassifierOutputs& out) {
+  auto group_of = [&](size_t i) { return groups.Subject(c.data[i]); };
+  const int inner = groups.folds;
+  const auto start = Clock::now();
+  io::Json inner_sv = io::Json::array();
+  for (int k = 0; k < inner; ++k) {
+    std::vector<Eigen::Index> keep;
+    for (size_t r = 0; r < set.groups.size(); ++r) {
+      if (set.groups[r] % inner != k) keep.push_back(static_cast<Eigen::Index>(r));
+    }
+    classify::SvmTrainingSet sub;
+    sub.num_classes = set.num_classes;
+    sub.features = set.features(keep, Eigen::all);
+    std::set<int32_t> sub_groups;
+    for (Eigen::Index r : keep) {
+      sub.labels.push_back(set.labels[static_cast<size_t>(r)]);
+      sub.groups.push_back(set.groups[static_cast<size_t>(r)]);
+      sub_groups.insert(set.groups[static_cast<size_t>(r)]);
+    }
+    classify::SvmOptions inner_options = svm_options;
+    if (sub_groups.size() < 2) {
+      // One subject left: its trials become the Platt fit's groups.
+      sub.groups.clear();
+      for (Eigen::Index r : keep) sub.groups.push_back(static_cast<int32_t>(r % 2));
+      inner_options.probability_folds = 2;
+    } else {
+      inner_options.probability_folds = std::min<int>(3, static_cast<int>(sub_groups.size()));
+    }
+    const classify::Svm inner_svm = classify::TrainSvm(sub, best, inner_options);
+    inner_sv.push_back(inner_svm.num_support_vectors());
+    for (size_t i : c.fold.train) {
+      if (group_of(i) % inner == k) out.by_trial[c.data[i].id] = Classify(inner_svm, x.at(i));
+    }
+  }
+  out.seconds["inner_svms"] = SecondsSince(start);
+  out.details["inner_support_vectors"] = std::move(inner_sv);
+}
+
+// The SVM part of a fold: the grid, the final SVM, the outputs on the test
+// trials and, `with_inner`, the inner SVMs and their outputs on the training
+// trials (seed 001 section 3.1; see evaluation.h step 2-3). Only the methods
+// that decode the training trials' outputs ask for the inner SVMs: for plain
+// `svm` they were most of a fold's time (issue 22).
 std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
     const FoldContext& c, const InnerGroups& groups, const std::map<size_t, FrameMatrix>& x,
-    io::Json& details) {
+    bool with_inner, io::Json& details) {
   const auto& o = c.options;
   const std::vector<std::string>& subjects = groups.subjects;
   auto group_of = [&](size_t i) { return groups.Subject(c.data[i]); };
@@ -404,7 +464,6 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   // baseline takes every 6th frame).
   classify::SvmTrainingSet set;
   set.num_classes = c.num_actions;
-  std::vector<int32_t> inner_fold_of_row;
   {
     std::vector<std::pair<size_t, Eigen::Index>> rows;
     for (size_t i : c.fold.train) {
@@ -419,7 +478,6 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
       set.features.row(static_cast<Eigen::Index>(r)) = x.at(i).row(t);
       set.labels.push_back(c.truth(i)[t]);
       set.groups.push_back(group_of(i));
-      inner_fold_of_row.push_back(group_of(i) % inner);
     }
   }
   details["svm_training_frames"] = set.labels.size();
@@ -453,18 +511,36 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   const std::string key = fmt::format("{:016x}", h.value());
   details["cache_key"] = key;
 
-  if (auto hit = c.cache.Find(key)) {
-    details["cache"] = "memory";
-    return hit;
-  }
+  classify::SvmOptions svm_options = grid.svm;
+  svm_options.probability = true;
   const std::string path =
       c.cache.directory().empty() ? "" : c.cache.directory() + "/" + key + ".outputs";
-  if (!path.empty()) {
-    if (auto hit = DeserializeOutputs(path); hit && CoversFold(*hit, c, x)) {
-      details["cache"] = "disk";
-      c.cache.Store(key, hit);
-      return hit;
-    }
+  std::shared_ptr<const FoldClassifierOutputs> hit = c.cache.Find(key);
+  std::string where = "memory";
+  if (!hit && !path.empty()) {
+    hit = DeserializeOutputs(path);
+    where = "disk";
+    if (hit && !CoversFold(*hit, c, x, HasInnerOutputs(*hit))) hit = nullptr;
+    if (hit) c.cache.Store(key, hit);
+  }
+  if (hit && (!with_inner || HasInnerOutputs(*hit))) {
+    details["cache"] = where;
+    return hit;
+  }
+  if (hit && hit->details.contains("c") && hit->details["c"].is_number() &&
+      hit->details.contains("gamma") && hit->details["gamma"].is_number()) {
+    // Stored by a method that does not read the inner SVMs: the grid and the
+    // final SVM are reused, the inner SVMs (which need only the chosen C and
+    // gamma) are fitted now and the entry completed.
+    details["cache"] = where;
+    details["cache_inner"] = "miss";
+    auto out = std::make_shared<FoldClassifierOutputs>(*hit);
+    const classify::SvmParameters best{.c = hit->details["c"].get<double>(),
+                                       .gamma = hit->details["gamma"].get<double>()};
+    FitInnerSvms(c, groups, set, best, svm_options, x, *out);
+    if (!path.empty()) io::WriteFileAtomically(path, SerializeOutputs(*out));
+    c.cache.Store(key, out);
+    return out;
   }
   details["cache"] = "miss";
 
@@ -483,8 +559,6 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
 
   // The final SVM, with Platt sigmoids on the grid's out-of-fold decision values.
   start = Clock::now();
-  classify::SvmOptions svm_options = grid.svm;
-  svm_options.probability = true;
   const classify::Svm svm = classify::TrainSvm(set, g.best, svm_options, &g);
   out->seconds["svm"] = SecondsSince(start);
   out->details["support_vectors"] = svm.num_support_vectors();
@@ -497,42 +571,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   for (size_t i : c.fold.test) out->by_trial[c.data[i].id] = Classify(svm, x.at(i));
   out->seconds["predict"] = SecondsSince(start);
 
-  // Inner SVMs: the outputs on the training trials come from an SVM that did
-  // not train on their subject, so the HMM's confusion matrix (seed 001 section 3.2)
-  // is not estimated on the SVM's own training frames.
-  start = Clock::now();
-  io::Json inner_sv = io::Json::array();
-  for (int k = 0; k < inner; ++k) {
-    std::vector<Eigen::Index> keep;
-    for (size_t r = 0; r < inner_fold_of_row.size(); ++r) {
-      if (inner_fold_of_row[r] != k) keep.push_back(static_cast<Eigen::Index>(r));
-    }
-    classify::SvmTrainingSet sub;
-    sub.num_classes = set.num_classes;
-    sub.features = set.features(keep, Eigen::all);
-    std::set<int32_t> sub_groups;
-    for (Eigen::Index r : keep) {
-      sub.labels.push_back(set.labels[static_cast<size_t>(r)]);
-      sub.groups.push_back(set.groups[static_cast<size_t>(r)]);
-      sub_groups.insert(set.groups[static_cast<size_t>(r)]);
-    }
-    classify::SvmOptions inner_options = svm_options;
-    if (sub_groups.size() < 2) {
-      // One subject left: its trials become the Platt fit's groups.
-      sub.groups.clear();
-      for (Eigen::Index r : keep) sub.groups.push_back(static_cast<int32_t>(r % 2));
-      inner_options.probability_folds = 2;
-    } else {
-      inner_options.probability_folds = std::min<int>(3, static_cast<int>(sub_groups.size()));
-    }
-    const classify::Svm inner_svm = classify::TrainSvm(sub, g.best, inner_options);
-    inner_sv.push_back(inner_svm.num_support_vectors());
-    for (size_t i : c.fold.train) {
-      if (group_of(i) % inner == k) out->by_trial[c.data[i].id] = Classify(inner_svm, x.at(i));
-    }
-  }
-  out->seconds["inner_svms"] = SecondsSince(start);
-  out->details["inner_support_vectors"] = std::move(inner_sv);
+  if (with_inner) FitInnerSvms(c, groups, set, g.best, svm_options, x, *out);
 
   if (!path.empty()) io::WriteFileAtomically(path, SerializeOutputs(*out));
   c.cache.Store(key, out);
@@ -830,9 +869,16 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& context) {
   std::map<size_t, LabelTrack> predicted, top_predicted;
   if (NeedsClassifier(o.method)) {
     const InnerGroups groups = MakeInnerGroups(c);
-    const auto outputs = ClassifierOutputs(c, groups, x, details);
-    for (const auto& [k, v] : outputs->seconds) result.fold.seconds[k] = v;
-    for (const auto& [k, v] : outputs->details.items()) details[k] = v;
+    const bool with_inner = ReadsInnerOutputs(o.method);
+    const auto outputs = ClassifierOutputs(c, groups, x, with_inner, details);
+    // A cache entry may hold inner SVMs this method did not ask for: its
+    // record stays the same whatever ran before.
+    for (const auto& [k, v] : outputs->seconds) {
+      if (with_inner || k != "inner_svms") result.fold.seconds[k] = v;
+    }
+    for (const auto& [k, v] : outputs->details.items()) {
+      if (with_inner || k != "inner_support_vectors") details[k] = v;
+    }
     if (o.method == "svm") {
       for (size_t i : c.fold.test) {
         predicted[i] = LabelTrack(outputs->by_trial.at(c.data[i].id).decisions);
