@@ -87,10 +87,13 @@ contains "$WORK/out" "subject S2" "svm table per fold"
 contains "$WORK/svm.json" '"frame_accuracy"' "svm JSON"
 contains "$WORK/svm.json" '"method": "svm"' "svm JSON"
 contains "$WORK/svm.json" '"cache": "miss"' "svm JSON cache"
+if grep -q '"inner_svms"' "$WORK/svm.json"; then fail "svm fitted the inner SVMs it does not read"; else ok; fi
 n=$(find "$C" -name '*.outputs' | wc -l)
 if [[ $n -eq 3 ]]; then ok; else fail "cache: $n output files, expected 3 (one per fold)"; fi
 expect_exit 0 "svm-hmm louo" -- "$A" --threads 2 eval "$D" --method svm-hmm "${FAST[@]}" --cache "$C" --json "$WORK/hmm.json" --report "$WORK/hmm.html"
 contains "$WORK/hmm.json" '"cache": "disk"' "svm-hmm reuses the cache"
+contains "$WORK/hmm.json" '"cache_inner": "miss"' "svm-hmm fits the inner SVMs svm left out"
+contains "$WORK/hmm.json" '"inner_svms"' "svm-hmm inner SVM stage time"
 contains "$WORK/hmm.json" '"best_configuration": true' "bare svm-hmm"
 contains "$WORK/hmm.html" "<svg" "HTML report"
 contains "$WORK/hmm.json" '"hmm_selection"' "bare svm-hmm records its per-fold selection"

@@ -273,7 +273,7 @@ TEST(EvaluateSegmentation, LouoFoldsHoldOutOneSubjectAndNeverTrainOnIt) {
   EXPECT_LE(r.overall.frame_accuracy, 1.0);
 }
 
-TEST(EvaluateSegmentation, SvmHmmBeatsSvmOnEditScoreAndSharesTheCache) {
+TEST(EvaluateSegmentation, SvmHmmBeatsSvmSharesTheCacheAndOnlyItFitsInnerSvms) {
   const Dataset d = MakeDataset();
   OutputCache cache;
   SegmentationEvalOptions o = TinyOptions("svm");
@@ -288,45 +288,34 @@ TEST(EvaluateSegmentation, SvmHmmBeatsSvmOnEditScoreAndSharesTheCache) {
   EXPECT_GT(hmm.overall.edit_score, svm.overall.edit_score + 0.2);
   EXPECT_GE(hmm.overall.frame_accuracy, svm.overall.frame_accuracy);
   EXPECT_GT(hmm.overall.f1_50, svm.overall.f1_50);
-}
-
-// Issue 22: only svm-hmm and hhmm-svm decode the inner SVMs' outputs on the
-// training trials, so plain svm must not fit them (the "inner_svms" stage);
-// svm-hmm after svm completes the cached entry and gets what a fresh run gets.
-TEST(EvaluateSegmentation, InnerSvmsAreFittedOnlyForTheMethodsThatReadThem) {
-  const Dataset d = MakeDataset();
-  OutputCache cache;
-  SegmentationEvalOptions o = TinyOptions("svm");
-  o.cache = &cache;
-  const eval::SegmentationResult svm = EvaluateSegmentation(d, o);
+  // Issue 22: only svm-hmm and hhmm-svm decode the inner SVMs' outputs on the
+  // training trials, so plain svm must not fit them (the "inner_svms" stage);
+  // svm-hmm after svm completes the cached entry and gets what a fresh run gets.
   for (const auto& f : svm.folds) {
     SCOPED_TRACE(f.name);
-    EXPECT_EQ(f.details.at("cache"), "miss");
     EXPECT_TRUE(f.seconds.contains("svm"));
     EXPECT_FALSE(f.seconds.contains("inner_svms"));
     EXPECT_FALSE(f.details.contains("inner_support_vectors"));
   }
-  o.method = "svm-hmm";
-  const eval::SegmentationResult completed = EvaluateSegmentation(d, o);
   o.cache = nullptr;
   const eval::SegmentationResult fresh = EvaluateSegmentation(d, o);
-  ASSERT_EQ(completed.folds.size(), fresh.folds.size());
+  ASSERT_EQ(hmm.folds.size(), fresh.folds.size());
   for (size_t f = 0; f < fresh.folds.size(); ++f) {
     SCOPED_TRACE(fresh.folds[f].name);
-    const io::Json& a = completed.folds[f].details;
+    const io::Json& a = hmm.folds[f].details;
     const io::Json& b = fresh.folds[f].details;
     EXPECT_EQ(a.at("cache"), "memory");
     EXPECT_EQ(a.at("cache_inner"), "miss");
     EXPECT_FALSE(b.contains("cache_inner"));
     EXPECT_TRUE(fresh.folds[f].seconds.contains("inner_svms"));
-    EXPECT_TRUE(completed.folds[f].seconds.contains("inner_svms"));
+    EXPECT_TRUE(hmm.folds[f].seconds.contains("inner_svms"));
     EXPECT_EQ(b.at("inner_support_vectors").size(), 2u);  // 2 training subjects, 2 inner SVMs
     EXPECT_EQ(a.at("inner_support_vectors"), b.at("inner_support_vectors"));
     EXPECT_EQ(a.at("hmm"), b.at("hmm"));
   }
-  ASSERT_EQ(completed.trials.size(), fresh.trials.size());
+  ASSERT_EQ(hmm.trials.size(), fresh.trials.size());
   for (size_t i = 0; i < fresh.trials.size(); ++i) {
-    EXPECT_EQ(completed.trials[i].predicted, fresh.trials[i].predicted) << fresh.trials[i].id;
+    EXPECT_EQ(hmm.trials[i].predicted, fresh.trials[i].predicted) << fresh.trials[i].id;
   }
   // svm again, now on entries holding the inner SVMs: the same record as before.
   o.method = "svm";
