@@ -99,6 +99,16 @@ void RefuseInputsAsOutputs(const std::vector<Output>& outputs,
                         "does not contain its inputs",
                         out.option, out.path, input));
       }
+      // An output folder written inside a folder the command reads as a
+      // whole (an information system, an importer's source) would become
+      // part of that input: `pbd export IS --out IS/x` left IS unopenable.
+      std::error_code ec;
+      if (out.replaces_folder && fs::is_directory(input, ec) && IsInside(out.path, input)) {
+        throw InvalidArgument(
+            fmt::format("{} {}: lies inside an input folder of the command ({}), expected an "
+                        "output folder outside its inputs",
+                        out.option, out.path, input));
+      }
     }
     for (size_t j = 0; j < k; ++j) {
       if (!IsNone(outputs[j].path) && SamePath(out.path, outputs[j].path)) {

@@ -34,8 +34,9 @@ std::vector<std::string> TreeFiles(const std::string& root);
 struct Output {
   std::string_view option;
   std::string path;
-  /// The output may replace a whole folder (dataset import --force): an
-  /// input inside it is refused too.
+  /// The output is a folder written whole (dataset import, pbd import and
+  /// export): an input inside it is refused too, and so is the output
+  /// inside an input folder.
   bool replaces_folder = false;
 };
 

@@ -92,7 +92,7 @@ Examples:
       ->check(CLI::IsMember({"s", "frames"}))
       ->capture_default_str();
   cmd->callback([&context, o, process_level, time_column] {
-    RefuseInputsAsOutputs({{"--out", o->out}}, {o->dataset, o->catalogue, o->thresholds});
+    RefuseInputsAsOutputs({{"--out", o->out, true}}, {o->dataset, o->catalogue, o->thresholds});
     const pbd::Catalogue catalogue =
         pbd::CatalogueFromJson(io::ReadInputFile(o->catalogue), o->catalogue);
     const primitives::PrimitiveConfig config = o->thresholds.empty()

@@ -28,6 +28,14 @@ expect_exit 0 "generate" -- "$A" -q pbd generate --out "$IS" --subjects 2 --demo
   --processes-per-object 6 --seed 5 --objects bottle_big,screwdriver
 expect_exit 0 "export" -- "$A" pbd export "$IS" --out "$EX"
 contains "$WORK/out" "2 objects, 27 operation demonstrations, 12 processes" "export summary"
+# An output folder inside the input tree would become part of it (the tree
+# would no longer open): refused before anything is written.
+expect_exit 2 "export into its own tree" -- "$A" pbd export "$IS" --out "$IS/exported"
+contains "$WORK/err" "lies inside an input folder of the command" "export into its own tree: message"
+[[ ! -e "$IS/exported" ]] && ok || fail "export into its own tree: folder written"
+expect_exit 2 "import into its source" -- "$A" pbd import "$EX" --catalogue "$EX/catalogue.json" \
+  --out "$EX/is"
+[[ ! -e "$EX/is" ]] && ok || fail "import into its source: folder written"
 for f in dataset.json catalogue.json bottle_big-G-s1-000.glove.csv bottle_big-G-s1-000.tracker.csv \
          bottle_big-G-s1-000.operation.labels.csv bottle_big-G-s1-000.location.labels.csv; do
   [[ -f "$EX/$f" ]] && ok || fail "export: $f missing"
