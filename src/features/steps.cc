@@ -1158,6 +1158,8 @@ class ResampleStep : public RetimeStep {
     return signal::ResampleToRate(series, o_);
   }
   Eigen::Index latency() const override { return signal::StreamingResampler::latency(); }
+  // "cubic" needs the whole series (signal::StreamingResampler refuses it).
+  bool streamable() const override { return o_.method != signal::Interpolation::kCubic; }
   std::optional<double> OutputRate(std::optional<double>) const override { return o_.rate_hz; }
   std::string_view extent_parameter() const override { return "rate_hz"; }
   SeriesLength OutputLength(SeriesLength in) const override {
@@ -1223,12 +1225,17 @@ class DownsampleStep : public RetimeStep {
 // no streaming form.
 class NormalizeLengthStep : public RetimeStep {
  public:
-  NormalizeLengthStep(Location origin, Eigen::Index frames)
-      : RetimeStep(std::move(origin)), frames_(frames) {}
+  NormalizeLengthStep(Location origin, Eigen::Index frames, signal::Interpolation method)
+      : RetimeStep(std::move(origin)), frames_(frames), method_(method) {}
   std::string_view name() const override { return "normalize_length"; }
-  io::Json ToJson() const override { return {{"normalize_length", {{"frames", frames_}}}}; }
+  // The default method is not written, so pipelines from before "method" read back the same.
+  io::Json ToJson() const override {
+    io::Json p = {{"frames", frames_}};
+    if (method_ != signal::Interpolation::kLinear) p["method"] = signal::ToString(method_);
+    return {{"normalize_length", std::move(p)}};
+  }
   TimeSeries Apply(const TimeSeries& series) const override {
-    return signal::NormalizeLength(series, frames_);
+    return signal::NormalizeLength(series, frames_, method_);
   }
   bool streamable() const override { return false; }
   std::optional<double> OutputRate(std::optional<double>) const override { return std::nullopt; }
@@ -1241,6 +1248,7 @@ class NormalizeLengthStep : public RetimeStep {
 
  private:
   Eigen::Index frames_;
+  signal::Interpolation method_;
 };
 
 // ---------------------------------------------------------------------------
@@ -1455,8 +1463,19 @@ std::unique_ptr<Step> ParseCurve(const io::JsonValue& p, Location origin) {
 }
 
 std::unique_ptr<Step> ParseNormalizeLength(const io::JsonValue& p, Location origin) {
-  p.CheckKeys({"frames"});
-  return std::make_unique<NormalizeLengthStep>(std::move(origin), p.At("frames").Int(2, INT32_MAX));
+  p.CheckKeys({"frames", "method"});
+  signal::Interpolation method = signal::Interpolation::kLinear;
+  if (auto m = p.Find("method")) {
+    method = AtPointer(*m, [&] {
+      const std::string name = m->String();
+      if (name != "linear" && name != "cubic") {
+        m->Fail(fmt::format("expected \"linear\" or \"cubic\", found \"{}\"", name));
+      }
+      return signal::ParseInterpolation(name);
+    });
+  }
+  return std::make_unique<NormalizeLengthStep>(std::move(origin), p.At("frames").Int(2, INT32_MAX),
+                                               method);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@ apprentice_add_module(signal
     derivative.cc
     scaling.cc
     resample.cc
+    spline.cc
     rotation.cc
     pca.cc
     kmeans.cc

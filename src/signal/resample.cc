@@ -5,11 +5,13 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/signal/spline.h"
 
 namespace apprentice::signal {
 namespace {
@@ -63,6 +65,9 @@ void Interpolate(Interpolation method, double ta, const double* a, double tb, co
     }
     case Interpolation::kPrevious:
       std::copy(a, a + channels, out);
+      return;
+    case Interpolation::kCubic:  // Never streamed: ResampleCubic.
+      APPRENTICE_DEMAND(false);
       return;
   }
 }
@@ -147,16 +152,21 @@ std::string_view ToString(Interpolation method) {
       return "nearest";
     case Interpolation::kPrevious:
       return "previous";
+    case Interpolation::kCubic:
+      return "cubic";
   }
   return "?";
 }
 
 Interpolation ParseInterpolation(std::string_view name) {
-  for (auto m : {Interpolation::kLinear, Interpolation::kNearest, Interpolation::kPrevious}) {
+  for (auto m : {Interpolation::kLinear, Interpolation::kNearest, Interpolation::kPrevious,
+                 Interpolation::kCubic}) {
     if (name == ToString(m)) return m;
   }
   throw InvalidArgument(fmt::format(
-      "interpolation: expected \"linear\", \"nearest\" or \"previous\", found \"{}\"", name));
+      "interpolation: expected \"linear\", \"nearest\", \"previous\" or \"cubic\", found "
+      "\"{}\"",
+      name));
 }
 
 void Validate(const ResampleOptions& options) {
@@ -213,6 +223,32 @@ class ResampleCore {
 
 }  // namespace
 
+namespace {
+
+// The frames' times (the knots of a spline over a series).
+std::vector<double> Times(const TimeSeries& series) {
+  std::vector<double> t(static_cast<size_t>(series.num_frames()));
+  for (int64_t i = 0; i < series.num_frames(); ++i) t[static_cast<size_t>(i)] = series.Time(i);
+  return t;
+}
+
+// Fills row k of `out` with the not-a-knot spline through the series' frames
+// at time(k), a time in [t_0, t_{T-1}]. A single frame is copied (the only
+// grid time is its own).
+template <class TimeOf>
+void CubicThrough(const TimeSeries& series, TimeOf&& time, FrameMatrix& out) {
+  if (series.num_frames() == 1) {
+    out = series.frames().topRows(1);
+    return;
+  }
+  const CubicSpline spline(Times(series), series.frames(), SplineBoundary::kNotAKnot);
+  std::vector<double> u(static_cast<size_t>(out.rows()));
+  for (Eigen::Index k = 0; k < out.rows(); ++k) u[static_cast<size_t>(k)] = time(k);
+  out = spline.Evaluate(u);
+}
+
+}  // namespace
+
 struct StreamingResampler::Impl {
   Impl(const ResampleOptions& o, Eigen::Index channels) : core(o, channels), out(channels) {}
   ResampleCore core;
@@ -243,6 +279,11 @@ TimeSeries ResampleToRate(const TimeSeries& series, const ResampleOptions& optio
     APPRENTICE_DEMAND(row < out.rows());
     return out.row(row++).data();
   };
+  if (options.method == Interpolation::kCubic) {
+    CubicThrough(
+        series, [&](int64_t k) { return grid(k); }, out);
+    return TimeSeries::WithRate(std::move(out), series.channels(), options.rate_hz, t0);
+  }
   ResampleCore core(options, channels);
   for (int64_t t = 0; t < series.num_frames(); ++t) {
     core.Push(series.Time(t), series.frames().row(t).data(), append);
@@ -253,6 +294,11 @@ TimeSeries ResampleToRate(const TimeSeries& series, const ResampleOptions& optio
 
 StreamingResampler::StreamingResampler(const ResampleOptions& options, Eigen::Index num_channels) {
   Validate(options);
+  if (options.method == Interpolation::kCubic) {
+    throw InvalidArgument(
+        "StreamingResampler: method \"cubic\" has no streaming form (each piece of the spline "
+        "depends on the whole series); use ResampleToRate, or \"linear\" in a stream");
+  }
   CheckChannelCount("StreamingResampler", num_channels);
   impl_ = std::make_unique<Impl>(options, num_channels);
 }
@@ -286,8 +332,9 @@ Eigen::Index StreamingResampler::num_channels() const { return impl_->core.chann
 // ---------------------------------------------------------------------------
 // Time normalisation
 
-FrameMatrix NormalizeLength(const Eigen::Ref<const FrameMatrix>& frames, Eigen::Index num_frames) {
-  const Eigen::Index n = frames.rows();
+namespace {
+
+void CheckNormalizeLength(Eigen::Index n, Eigen::Index num_frames, Interpolation method) {
   if (n < 2) {
     throw InvalidArgument(
         fmt::format("NormalizeLength: expected a sequence of at least 2 frames, found {}", n));
@@ -295,6 +342,25 @@ FrameMatrix NormalizeLength(const Eigen::Ref<const FrameMatrix>& frames, Eigen::
   if (num_frames < 2) {
     throw InvalidArgument(
         fmt::format("NormalizeLength: expected at least 2 output frames, found {}", num_frames));
+  }
+  if (method != Interpolation::kLinear && method != Interpolation::kCubic) {
+    throw InvalidArgument(
+        fmt::format("NormalizeLength: expected the method \"linear\" or \"cubic\", found \"{}\"",
+                    ToString(method)));
+  }
+}
+
+}  // namespace
+
+FrameMatrix NormalizeLength(const Eigen::Ref<const FrameMatrix>& frames, Eigen::Index num_frames,
+                            Interpolation method) {
+  const Eigen::Index n = frames.rows();
+  CheckNormalizeLength(n, num_frames, method);
+  std::optional<CubicSpline> spline;
+  if (method == Interpolation::kCubic) {
+    std::vector<double> knots(static_cast<size_t>(n));
+    for (Eigen::Index i = 0; i < n; ++i) knots[static_cast<size_t>(i)] = static_cast<double>(i);
+    spline.emplace(std::move(knots), frames, SplineBoundary::kNotAKnot);
   }
   // seed 002 section 3: s_j = j*(T - 1)/(N - 1) as an integer part and an exact
   // remainder, so s_j on an input frame copies it.
@@ -309,32 +375,44 @@ FrameMatrix NormalizeLength(const Eigen::Ref<const FrameMatrix>& frames, Eigen::
       continue;
     }
     const double f = static_cast<double>(rem) / static_cast<double>(div);
+    if (spline) {
+      spline->EvaluatePiece(i, f, 0, out.row(j).data());
+      continue;
+    }
     for (Eigen::Index c = 0; c < frames.cols(); ++c) {
       out(j, c) = LerpFraction(frames(i, c), frames(i + 1, c), f);
+    }
+  }
+  if (spline) {
+    // The copied frames too: a channel with a non-finite value is NaN throughout.
+    for (Eigen::Index c = 0; c < frames.cols(); ++c) {
+      if (!frames.col(c).allFinite()) out.col(c).setConstant(kNaN);
     }
   }
   return out;
 }
 
-TimeSeries NormalizeLength(const TimeSeries& series, Eigen::Index num_frames) {
+TimeSeries NormalizeLength(const TimeSeries& series, Eigen::Index num_frames,
+                           Interpolation method) {
   const int64_t n = series.num_frames();
-  if (n < 2) {
-    throw InvalidArgument(
-        fmt::format("NormalizeLength: expected a sequence of at least 2 frames, found {}", n));
-  }
-  if (num_frames < 2) {
-    throw InvalidArgument(
-        fmt::format("NormalizeLength: expected at least 2 output frames, found {}", num_frames));
-  }
+  CheckNormalizeLength(n, num_frames, method);
   const double t0 = series.Time(0), last = series.Time(n - 1), duration = last - t0;
   // numpy.linspace(t0, last, N): t0 + j*step, the last point exactly `last`.
   const double step = duration / static_cast<double>(num_frames - 1);
+  auto time = [&](Eigen::Index j) {
+    return j == num_frames - 1 ? last : t0 + static_cast<double>(j) * step;
+  };
   const FrameMatrix& x = series.frames();
   const Eigen::Index channels = x.cols();
   FrameMatrix out(num_frames, channels);
+  if (method == Interpolation::kCubic) {
+    CubicThrough(series, time, out);
+    return TimeSeries::WithRate(std::move(out), series.channels(),
+                                static_cast<double>(num_frames - 1) / duration, t0);
+  }
   int64_t i = 0;  // The interval [t_i, t_{i+1}) holding u, or i = T - 1 at the end.
   for (Eigen::Index j = 0; j < num_frames; ++j) {
-    const double u = j == num_frames - 1 ? last : t0 + static_cast<double>(j) * step;
+    const double u = time(j);
     while (i < n - 1 && series.Time(i + 1) <= u) ++i;
     if (u == series.Time(i) || i == n - 1) {
       out.row(j) = x.row(i);

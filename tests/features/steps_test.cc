@@ -443,8 +443,27 @@ TEST(FeaturesSteps, TimeAxisStepsEqualTheSignalFunctions) {
   EXPECT_THAT(
       SpecError(R"([{"downsample": {"factor": 2, "rate_hz": 5}}])"),
       HasSubstr("p.json:/0/downsample: expected exactly one of \"factor\" and \"rate_hz\""));
-  EXPECT_THAT(SpecError(R"([{"resample": {"rate_hz": 5, "method": "cubic"}}])"),
+  EXPECT_THAT(SpecError(R"([{"resample": {"rate_hz": 5, "method": "spline"}}])"),
               HasSubstr("p.json:/0/resample/method:"));
+  // "cubic" resampling and length normalisation: the signal functions, batch only.
+  Pipeline c = Spec(R"([{"resample": {"rate_hz": 40, "method": "cubic"}}])");
+  c.Fit({&x, 1});
+  ExpectIdentical(
+      c.Apply(x).frames(),
+      signal::ResampleToRate(x, {.rate_hz = 40, .method = signal::Interpolation::kCubic}).frames(),
+      "resample cubic");
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] { StreamingPipeline s(c); }),
+              HasSubstr("step resample (p.json:/0) has no streaming form"));
+  Pipeline nc = Spec(R"([{"normalize_length": {"frames": 10, "method": "cubic"}}])");
+  nc.Fit({&x, 1});
+  ExpectIdentical(nc.Apply(x).frames(),
+                  signal::NormalizeLength(x, 10, signal::Interpolation::kCubic).frames(),
+                  "normalize cubic");
+  EXPECT_NE(PipelineToJson(nc).dump().find("\"method\":\"cubic\""), std::string::npos);
+  EXPECT_EQ(PipelineToJson(n).dump().find("method"), std::string::npos);
+  EXPECT_THAT(SpecError(R"([{"normalize_length": {"frames": 10, "method": "nearest"}}])"),
+              HasSubstr("p.json:/0/normalize_length/method: expected \"linear\" or \"cubic\", "
+                        "found \"nearest\""));
   EXPECT_THAT(SpecError(R"([{"resample": {"rate_hz": 5, "channels": "a"}}])"),
               HasSubstr("p.json:/0/resample/channels: unknown member"));
 }

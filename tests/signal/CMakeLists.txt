@@ -13,6 +13,6 @@ apprentice_add_test(signal_test
     output_buffer_test.cc
   DEPENDS apprentice::signal)
 # Each of these has its own binary so they build and fail independently.
-apprentice_add_test(signal_resample_test SOURCES resample_test.cc DEPENDS apprentice::signal)
+apprentice_add_test(signal_resample_test SOURCES resample_test.cc spline_test.cc DEPENDS apprentice::signal)
 apprentice_add_test(signal_rotation_test SOURCES rotation_test.cc DEPENDS apprentice::signal)
 apprentice_add_test(signal_pca_test SOURCES pca_test.cc kmeans_test.cc DEPENDS apprentice::signal)

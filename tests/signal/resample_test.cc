@@ -181,15 +181,55 @@ TEST(ResampleToRate, RejectsInvalidInput) {
       InvalidArgument, "expected at least 1 frame, found 0");
   APPRENTICE_EXPECT_THROW_WITH(ResampleToRate(in, {.rate_hz = 1e12}), InvalidArgument,
                                "expected at most 2^31 output frames");
-  APPRENTICE_EXPECT_THROW_WITH(ParseInterpolation("cubic"), InvalidArgument,
-                               "expected \"linear\", \"nearest\" or \"previous\", found \"cubic\"");
-  for (auto m : {Interpolation::kLinear, Interpolation::kNearest, Interpolation::kPrevious}) {
+  APPRENTICE_EXPECT_THROW_WITH(
+      ParseInterpolation("spline"), InvalidArgument,
+      "expected \"linear\", \"nearest\", \"previous\" or \"cubic\", found \"spline\"");
+  for (auto m : {Interpolation::kLinear, Interpolation::kNearest, Interpolation::kPrevious,
+                 Interpolation::kCubic}) {
     EXPECT_EQ(ParseInterpolation(ToString(m)), m);
   }
 }
 
+/// A CSV of tests/data/reference/spline/ (make_spline_fixtures.py).
+FrameMatrix SplineFixture(const std::string& name) {
+  return apprentice::testing::ReadReferenceFixture("spline", name);
+}
+
+TEST(ResampleToRate, CubicMatchesScipyCubicSplineAndANaNChannelIsNaN) {
+  const TimeSeries in = Timestamped(Fixture("irregular_input.csv"));
+  for (const char* rate : {"17", "40", "3"}) {
+    SCOPED_TRACE(std::string(rate) + " Hz");
+    const FrameMatrix expected = SplineFixture(fmt::format("irregular_cubic_{}.csv", rate));
+    const TimeSeries out =
+        ResampleToRate(in, {.rate_hz = std::stod(rate), .method = Interpolation::kCubic});
+    ExpectTimes(out, expected);
+    EXPECT_TRUE(Matches(out.frames(), Values(expected), 1e-12));
+  }
+  // A single frame is copied, as for the other methods.
+  FrameMatrix one(1, 2);
+  one << 3, 4;
+  const TimeSeries single = ResampleToRate(TimeSeries::WithRate(one, Names(2), 30.0),
+                                           {.rate_hz = 7.0, .method = Interpolation::kCubic});
+  ASSERT_EQ(single.num_frames(), 1);
+  EXPECT_EQ(single.frames().row(0), one.row(0));
+}
+
+TEST(ResampleToRate, CubicCopiesFramesOnTheGridExactly) {
+  const FrameMatrix x = RandomFrames(31, 2, 5);
+  const auto in = TimeSeries::WithRate(x, Names(2), 30.0, 0.0);
+  const TimeSeries out = ResampleToRate(in, {.rate_hz = 10.0, .method = Interpolation::kCubic});
+  ASSERT_EQ(out.num_frames(), 11);
+  for (int64_t k = 0; k < 11; ++k) EXPECT_EQ(out.frames().row(k), x.row(3 * k)) << k;
+}
+
 // ---------------------------------------------------------------------------
 // StreamingResampler
+
+TEST(StreamingResampler, RefusesCubic) {
+  APPRENTICE_EXPECT_THROW_WITH(
+      StreamingResampler({.rate_hz = 5, .method = Interpolation::kCubic}, 2), InvalidArgument,
+      "method \"cubic\" has no streaming form");
+}
 
 TEST(StreamingResampler, EqualsBatchOnRandomIrregularSeries) {
   for (unsigned seed = 0; seed < 12; ++seed) {
@@ -276,6 +316,27 @@ TEST(NormalizeLength, MatchesNumpyInterpOnLinspaceByTime) {
                 static_cast<double>(n - 1) / (in.Time(in.num_frames() - 1) - in.start_time()),
                 1e-12);
   }
+}
+
+TEST(NormalizeLength, CubicMatchesScipyByIndexAndByTime) {
+  const FrameMatrix x = Fixture("normalize_input.csv");
+  for (Eigen::Index n : {50, 7, 2}) {
+    EXPECT_TRUE(Matches(NormalizeLength(x, n, Interpolation::kCubic),
+                        SplineFixture(fmt::format("normalize_cubic_index_{}.csv", n)), 1e-12))
+        << n;
+  }
+  const TimeSeries in = Timestamped(Fixture("irregular_input.csv"));
+  for (Eigen::Index n : {50, 7}) {
+    const FrameMatrix expected = SplineFixture(fmt::format("normalize_cubic_time_{}.csv", n));
+    const TimeSeries out = NormalizeLength(in, n, Interpolation::kCubic);
+    EXPECT_TRUE(Matches(out.frames(), Values(expected), 1e-12)) << n;
+    ExpectTimes(out, expected, 1e-12);
+  }
+  // Same length: the identity, bit for bit, on finite data.
+  const FrameMatrix y = RandomFrames(17, 3, 9);
+  ExpectIdentical(NormalizeLength(y, 17, Interpolation::kCubic), y, "T frames to T, cubic");
+  APPRENTICE_EXPECT_THROW_WITH(NormalizeLength(y, 5, Interpolation::kNearest), InvalidArgument,
+                               "expected the method \"linear\" or \"cubic\", found \"nearest\"");
 }
 
 TEST(NormalizeLength, SameLengthIsTheIdentityAndRateSeriesMatchTheIndexForm) {

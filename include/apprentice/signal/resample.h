@@ -18,6 +18,9 @@
 ///   numpy.interp; no gap filling).
 /// - kNearest, kPrevious, DownsampleMethod::kPick: the chosen frame's values,
 ///   NaN included.
+/// - kCubic: a channel with any non-finite value (NaN or +-inf) anywhere in
+///   the series is NaN in every output frame (spline.h: each polynomial piece
+///   depends on every frame); the other channels are unaffected.
 /// - DownsampleMethod::kMean: the mean of the non-NaN values of the block per
 ///   channel; NaN when the block has none.
 
@@ -42,14 +45,19 @@ enum class Interpolation {
   /// (interp1d kind="previous"). For label-like channels, which must not be
   /// blended.
   kPrevious,
+  /// The not-a-knot cubic spline through all the frames
+  /// (scipy.interpolate.CubicSpline's default; signal/spline.h), every
+  /// channel at once. Batch only: each piece depends on the whole series, so
+  /// StreamingResampler refuses it.
+  kCubic,
 };
 
-/// "linear", "nearest", "previous".
+/// "linear", "nearest", "previous", "cubic".
 std::string_view ToString(Interpolation method);
 /// The method called `name`. @throws InvalidArgument naming the expected names.
 Interpolation ParseInterpolation(std::string_view name);
 
-/// Options of ResampleToRate and StreamingResampler.
+/// Options of ResampleToRate and StreamingResampler (which refuses kCubic).
 struct ResampleOptions {
   double rate_hz = 0;  ///< Output rate, positive and finite (0 = unset, rejected).
   Interpolation method = Interpolation::kLinear;
@@ -79,7 +87,8 @@ TimeSeries ResampleToRate(const TimeSeries& series, const ResampleOptions& optio
 /// allocation once the buffer has reached the largest burst.
 class StreamingResampler {
  public:
-  /// @throws InvalidArgument for invalid options or num_channels < 1.
+  /// @throws InvalidArgument for invalid options, Interpolation::kCubic
+  ///   (it needs the whole series: use ResampleToRate), or num_channels < 1.
   StreamingResampler(const ResampleOptions& options, Eigen::Index num_channels);
   ~StreamingResampler();
   StreamingResampler(StreamingResampler&&) noexcept;
@@ -119,18 +128,25 @@ class StreamingResampler {
 /// (NaN as kLinear). s_j is computed in exact integer arithmetic, so
 /// positions that fall on input frames copy them exactly. As
 /// numpy.interp(numpy.linspace(0, T - 1, frames), numpy.arange(T), x).
+/// With method kCubic, the not-a-knot spline through the frames at 0 ... T-1
+/// instead (CubicSpline(numpy.arange(T), x)(s_j); NaN as kCubic); the
+/// positions on input frames still copy them exactly.
 /// Batch only: the positions depend on T, which a stream does not know.
-/// @throws InvalidArgument when T < 2 or frames < 2.
-FrameMatrix NormalizeLength(const Eigen::Ref<const FrameMatrix>& frames, Eigen::Index num_frames);
+/// @throws InvalidArgument when T < 2, frames < 2, or the method is neither
+///   kLinear nor kCubic.
+FrameMatrix NormalizeLength(const Eigen::Ref<const FrameMatrix>& frames, Eigen::Index num_frames,
+                            Interpolation method = Interpolation::kLinear);
 
 /// The same on a series, by time: the output times are
 /// t_0 + j*(t_{T-1} - t_0)/(frames - 1) (the last exactly t_{T-1}), and the
 /// values are interpolated in time, so irregular timestamps are honoured. The
 /// result is a rate series at (frames - 1)/(t_{T-1} - t_0) Hz starting at t_0
 /// with the same channels. For a rate series this equals the FrameMatrix form
-/// up to rounding.
-/// @throws InvalidArgument when T < 2 or frames < 2.
-TimeSeries NormalizeLength(const TimeSeries& series, Eigen::Index num_frames);
+/// up to rounding. kCubic: the spline through the frames at their times.
+/// @throws InvalidArgument when T < 2, frames < 2, or the method is neither
+///   kLinear nor kCubic.
+TimeSeries NormalizeLength(const TimeSeries& series, Eigen::Index num_frames,
+                           Interpolation method = Interpolation::kLinear);
 
 /// How Downsample forms an output frame.
 enum class DownsampleMethod {
