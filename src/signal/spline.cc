@@ -44,10 +44,10 @@ void SolveTridiagonal(std::vector<double>& dl, std::vector<double>& d, std::vect
         du[i + 1] = -fact * dl[i];
       }
       du[i] = temp;
+      // (b_i, b_{i+1}) <- (b_{i+1}, b_i - fact b_{i+1}).
       const auto r = static_cast<Eigen::Index>(i);
-      const Eigen::RowVectorXd upper = b.row(r);
-      b.row(r) = b.row(r + 1);
-      b.row(r + 1) = upper - fact * b.row(r + 1);
+      b.row(r).swap(b.row(r + 1));
+      b.row(r + 1) = b.row(r) * -fact + b.row(r + 1);
     }
   }
   for (size_t i = 0; i < n; ++i) {
@@ -124,37 +124,47 @@ CubicSpline::CubicSpline(std::vector<double> knots, const Eigen::Ref<const Frame
     }
   }
   const Eigen::Index channels = values_.cols();
-  finite_.resize(static_cast<size_t>(channels));
-  // The solve runs on a copy whose non-finite channels are zero, so that
-  // they cannot disturb the others; their slopes are NaN afterwards.
-  FrameMatrix y = values_;
-  for (Eigen::Index c = 0; c < channels; ++c) {
-    finite_[static_cast<size_t>(c)] = values_.col(c).allFinite();
-    if (!finite_[static_cast<size_t>(c)]) y.col(c).setZero();
+  // One row-major pass for the non-finite channels.
+  finite_.assign(static_cast<size_t>(channels), true);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index c = 0; c < channels; ++c) {
+      if (!std::isfinite(values_(i, c))) finite_[static_cast<size_t>(c)] = false;
+    }
   }
+  // The solve reads a copy whose non-finite channels are zero (so that they
+  // cannot disturb the others; their slopes are NaN afterwards), and the
+  // values themselves when all are finite: no copy of a long series.
+  FrameMatrix cleaned;
+  if (std::find(finite_.begin(), finite_.end(), false) != finite_.end()) {
+    cleaned = values_;
+    for (Eigen::Index c = 0; c < channels; ++c) {
+      if (!finite_[static_cast<size_t>(c)]) cleaned.col(c).setZero();
+    }
+  }
+  const FrameMatrix& y = cleaned.size() > 0 ? cleaned : values_;
   const auto& x = knots_;
   std::vector<double> dx(static_cast<size_t>(n - 1));
-  FrameMatrix slope(n - 1, channels);
-  for (Eigen::Index i = 0; i + 1 < n; ++i) {
-    const auto k = static_cast<size_t>(i);
-    dx[k] = x[k + 1] - x[k];
-    slope.row(i) = (y.row(i + 1) - y.row(i)) / dx[k];
-  }
+  for (size_t k = 0; k + 1 < static_cast<size_t>(n); ++k) dx[k] = x[k + 1] - x[k];
+  // m_i = (y_{i+1} - y_i) / dx_i, the chord slopes.
+  auto chord = [&](Eigen::Index i) -> Eigen::RowVectorXd {
+    return (y.row(i + 1) - y.row(i)) / dx[static_cast<size_t>(i)];
+  };
 
   if (n == 2 && boundary == SplineBoundary::kNotAKnot) {
     // scipy: with two knots not-a-knot is the straight line (bc (1, slope)).
     slopes_.resize(2, channels);
-    slopes_.row(0) = slope.row(0);
-    slopes_.row(1) = slope.row(0);
+    slopes_.row(0) = chord(0);
+    slopes_.row(1) = slopes_.row(0);
   } else if (n == 3 && boundary == SplineBoundary::kNotAKnot) {
     // scipy: both not-a-knot rows coincide for three knots, so the spline is
     // the parabola through the three points (its 3 x 3 system, verbatim).
     Eigen::Matrix3d a;
     a << 1, 1, 0, dx[1], 2 * (dx[0] + dx[1]), dx[0], 0, 1, 1;
+    const Eigen::RowVectorXd m0 = chord(0), m1 = chord(1);
     Eigen::MatrixXd rhs(3, channels);
-    rhs.row(0) = 2 * slope.row(0);
-    rhs.row(1) = 3 * (dx[1] * slope.row(0) + dx[0] * slope.row(1));
-    rhs.row(2) = 2 * slope.row(1);
+    rhs.row(0) = 2 * m0;
+    rhs.row(1) = 3 * (dx[1] * m0 + dx[0] * m1);
+    rhs.row(2) = 2 * m1;
     slopes_ = a.partialPivLu().solve(rhs);
   } else {
     // Row i, 0 < i < n - 1: continuity of the second derivative at x_i,
@@ -164,12 +174,15 @@ CubicSpline::CubicSpline(std::vector<double> knots, const Eigen::Ref<const Frame
     std::vector<double> dl(static_cast<size_t>(n - 1)), d(static_cast<size_t>(n)),
         du(static_cast<size_t>(n - 1));
     slopes_.resize(n, channels);
+    Eigen::RowVectorXd previous = chord(0), next(channels);
     for (Eigen::Index i = 1; i + 1 < n; ++i) {
       const auto k = static_cast<size_t>(i);
       dl[k - 1] = dx[k];
       d[k] = 2 * (dx[k - 1] + dx[k]);
       du[k] = dx[k - 1];
-      slopes_.row(i) = 3 * (dx[k] * slope.row(i - 1) + dx[k - 1] * slope.row(i));
+      next = (y.row(i + 1) - y.row(i)) / dx[k];
+      slopes_.row(i) = 3 * (dx[k] * previous + dx[k - 1] * next);
+      previous.swap(next);
     }
     const auto e = static_cast<size_t>(n - 1);  // The last row.
     switch (boundary) {
@@ -177,13 +190,12 @@ CubicSpline::CubicSpline(std::vector<double> knots, const Eigen::Ref<const Frame
         const double d0 = x[2] - x[0];
         d[0] = dx[1];
         du[0] = d0;
-        slopes_.row(0) =
-            ((dx[0] + 2 * d0) * dx[1] * slope.row(0) + dx[0] * dx[0] * slope.row(1)) / d0;
+        slopes_.row(0) = ((dx[0] + 2 * d0) * dx[1] * chord(0) + dx[0] * dx[0] * chord(1)) / d0;
         const double d1 = x[e] - x[e - 2];
         d[e] = dx[e - 2];
         dl[e - 1] = d1;
-        slopes_.row(n - 1) = (dx[e - 1] * dx[e - 1] * slope.row(n - 3) +
-                              (2 * d1 + dx[e - 1]) * dx[e - 2] * slope.row(n - 2)) /
+        slopes_.row(n - 1) = (dx[e - 1] * dx[e - 1] * chord(n - 3) +
+                              (2 * d1 + dx[e - 1]) * dx[e - 2] * chord(n - 2)) /
                              d1;
         break;
       }
