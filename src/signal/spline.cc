@@ -232,7 +232,16 @@ Eigen::Index CubicSpline::Piece(double u) const {
 
 void CubicSpline::EvaluatePiece(Eigen::Index piece, double offset, int derivative,
                                 double* out) const {
-  APPRENTICE_DEMAND(piece >= 0 && piece + 1 < num_knots());
+  if (piece < 0 || piece + 1 >= num_knots()) {
+    throw InvalidArgument(
+        fmt::format("CubicSpline::EvaluatePiece: expected a piece in [0, {}), found {}",
+                    num_knots() - 1, piece));
+  }
+  if (derivative != 0 && derivative != 1) {
+    throw InvalidArgument(fmt::format(
+        "CubicSpline::EvaluatePiece: expected derivative 0 (values) or 1 (slopes), found {}",
+        derivative));
+  }
   const auto k = static_cast<size_t>(piece);
   const double h = knots_[k + 1] - knots_[k];
   const double t = offset;

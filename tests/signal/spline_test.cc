@@ -147,6 +147,11 @@ TEST(CubicSpline, RejectsInvalidInput) {
                                "expected derivative 0 (values) or 1 (slopes), found 2");
   APPRENTICE_EXPECT_THROW_WITH(s.Evaluate(std::vector<double>{kNaN}), InvalidArgument,
                                "point 0: expected a finite value, found nan");
+  double out = 0;
+  APPRENTICE_EXPECT_THROW_WITH(s.EvaluatePiece(1, 0.0, 0, &out), InvalidArgument,
+                               "expected a piece in [0, 1), found 1");
+  APPRENTICE_EXPECT_THROW_WITH(s.EvaluatePiece(0, 0.0, 3, &out), InvalidArgument,
+                               "expected derivative 0 (values) or 1 (slopes), found 3");
   APPRENTICE_EXPECT_THROW_WITH(ParseSplineBoundary("periodic"), InvalidArgument,
                                "expected \"not-a-knot\", \"natural\" or \"clamped\", found "
                                "\"periodic\"");

@@ -85,6 +85,8 @@ class CubicSpline {
   /// piece `piece` (0 ... n - 2) at u = x_piece + offset, into out[0 ... D-1]:
   /// the fast path for callers that already know the piece (no search, and
   /// no rounding of x_piece + offset). offset 0 gives y_piece exactly.
+  /// @throws InvalidArgument for a piece outside [0, n - 1) or a derivative
+  ///   other than 0 or 1.
   void EvaluatePiece(Eigen::Index piece, double offset, int derivative, double* out) const;
 
   /// The piece that holds u: the last i <= n - 2 with x_i <= u (0 before x_0).
