@@ -84,8 +84,9 @@ struct RetrievalOptions {
   Eigen::Index num_frames = 0;
   /// signal::Interpolation::kCubic (default: seed 002 section 3.4 through the
   /// keypoints with signal::CubicSpline) or kLinear (straight lines between
-  /// keypoints). With 1 keypoint the signal is constant; cubic through 2 is
-  /// the straight line and through 3 the parabola (scipy's CubicSpline).
+  /// keypoints). With 1 keypoint the signal is constant; the not-a-knot
+  /// cubic through 2 is the straight line and through 3 the parabola
+  /// (scipy's CubicSpline).
   signal::Interpolation method = signal::Interpolation::kCubic;
   /// The spline's end conditions (kCubic only).
   signal::SplineBoundary boundary = signal::SplineBoundary::kNotAKnot;
