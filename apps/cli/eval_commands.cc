@@ -95,6 +95,46 @@ std::vector<std::string> Methods() {
   return all;
 }
 
+std::string OptionalPercent(const std::optional<double>& fraction) {
+  return fraction ? Percent(*fraction) : "-";
+}
+
+std::string Auroc(const std::optional<double>& auroc) {
+  return auroc ? fmt::format("{:.3f}", *auroc) : "-";
+}
+
+std::vector<std::string> OpenSetRow(const std::string& name, const std::string& unknown_classes,
+                                    const eval::OpenSetScores& s) {
+  return {name,
+          unknown_classes,
+          std::to_string(s.known),
+          std::to_string(s.unknown),
+          Auroc(s.roc.auroc),
+          Percent(s.accuracy),
+          OptionalPercent(s.known_accuracy),
+          OptionalPercent(s.known_rejection_rate),
+          OptionalPercent(s.unknown_rejection_rate)};
+}
+
+// The open-set table: per fold and pooled.
+void PrintOpenSet(const eval::ClassificationResult& r) {
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& f : r.folds) {
+    std::vector<std::string> names;
+    for (int32_t c : f.open_set->unknown_classes) names.push_back(r.vocabulary.Name(c));
+    rows.push_back(
+        OpenSetRow(f.name, fmt::format("{}", fmt::join(names, " ")), f.open_set->scores));
+  }
+  rows.push_back(OpenSetRow("overall", "", r.open_set->overall));
+  fmt::print(
+      "open set ({} held out per fold, rule {}): accuracy at the operating point, "
+      "percent\n{}",
+      r.open_set->held_out, r.open_set->rule,
+      FormatTable({"fold", "unknown classes", "known", "unknown", "AUROC", "accuracy", "known acc.",
+                   "known rej.", "unknown rej."},
+                  rows));
+}
+
 }  // namespace
 
 void AddEvalCommands(CLI::App& app, Context& context) {
@@ -113,6 +153,8 @@ void AddEvalCommands(CLI::App& app, Context& context) {
     int em_iterations = 0;
     std::string primitive_states;
     double train_rate = 0.0, test_rate = 0.0;
+    int open_set = 0;
+    double rejection_quantile = 0.05;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
@@ -133,6 +175,9 @@ void AddEvalCommands(CLI::App& app, Context& context) {
                     decoded and scored (the result's top_level)
   hhmm-svm          the HHMM over the SVM's per-frame decisions (seed 000 §8 hybrid)
 Methods (one class per series, --label-key): svm-summary, hmm-class.
+  --open-set K (hmm-class): recognition with rejection; K classes held out of each
+                    fold's training are the unknowns; AUROC, ROC and the accuracy at the
+                    operating point of the per-model threshold (--rejection-quantile)
 Protocols: louo (leave one user out: needs a subject per demonstration), loso (leave one
 supertrial out: needs trial indices), kfold:K (K <= the demonstrations), split (metadata
 split = train / test). A protocol the dataset cannot split is refused (exit 3) with the
@@ -220,7 +265,17 @@ Examples:
   cmd->add_option("--test-rate", o->test_rate,
                   "Test trials keep every k-th frame, k = stream rate / this rate in Hz (0 = all)")
       ->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Seed of kfold shuffles, Platt folds, HMM starts")
+  cmd->add_option("--open-set", o->open_set,
+                  "hmm-class: hold K classes out of each fold's training (rotated over the "
+                  "folds from --seed) and score recognition with rejection; 1 <= K <= "
+                  "classes - 2 (0 = closed set)")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--rejection-quantile", o->rejection_quantile,
+                  "--open-set: a class's threshold is this quantile of its training series' "
+                  "per-frame log-likelihoods, in [0, 1)")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of kfold shuffles, Platt folds, HMM starts, --open-set")
       ->capture_default_str();
   cmd->callback([&context, o] {
     RefuseInputsAsOutputs({{"--json", o->json}, {"--report", o->report}, {"--cache", o->cache}},
@@ -239,6 +294,8 @@ Examples:
       if (!o->protocol.empty()) c.protocol = o->protocol;
       c.label_key = o->label_key;
       c.seed = o->seed;
+      c.open_set = o->open_set;
+      c.rejection_quantile = o->rejection_quantile;
       c.threads = threads;
       c.command_line = context.command_line;
       c.reporter = context.reporter;
@@ -255,7 +312,13 @@ Examples:
                       Percent(r.overall.balanced_accuracy)});
       fmt::print("{} on {} ({}), percent\n{}", r.method, r.dataset, r.protocol,
                  FormatTable({"fold", "series", "accuracy", "balanced"}, rows));
+      if (r.open_set) PrintOpenSet(r);
       return;
+    }
+    if (o->open_set != 0 || o->rejection_quantile != 0.05) {
+      throw InvalidArgument(
+          fmt::format("--open-set and --rejection-quantile: expected --method hmm-class, found {}",
+                      QuoteFound(o->method)));
     }
     recognition::SegmentationEvalOptions s;
     s.method = o->method;

@@ -2,6 +2,7 @@
 #include "apprentice/eval/evaluation_result.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <span>
 
@@ -107,13 +108,48 @@ std::map<std::string, std::string> FoldOfTrial(const std::vector<SegmentationFol
   return m;
 }
 
+Json OptionalFraction(const std::optional<double>& value, std::string_view what) {
+  return value ? Fraction(*value, what) : Json(nullptr);
+}
+
+// The first point's threshold is +infinity, which JSON cannot hold: null.
+Json RocPointToJson(const RocPoint& p) {
+  Json j;
+  j["threshold"] = std::isinf(p.threshold) ? Json(nullptr) : FiniteNumber(p.threshold, "threshold");
+  j["tpr"] = Fraction(p.tpr, "tpr");
+  j["fpr"] = Fraction(p.fpr, "fpr");
+  j["true_positives"] = p.true_positives;
+  j["false_positives"] = p.false_positives;
+  return j;
+}
+
+Json OpenSetScoresToJson(const OpenSetScores& s) {
+  Json j;
+  j["known"] = s.known;
+  j["unknown"] = s.unknown;
+  j["auroc"] = OptionalFraction(s.roc.auroc, "AUROC");
+  j["accuracy"] = Fraction(s.accuracy, "open-set accuracy");
+  j["known_accuracy"] = OptionalFraction(s.known_accuracy, "known accuracy");
+  j["known_rejection_rate"] = OptionalFraction(s.known_rejection_rate, "known rejection rate");
+  j["unknown_rejection_rate"] =
+      OptionalFraction(s.unknown_rejection_rate, "unknown rejection rate");
+  j["operating_point"] = RocPointToJson(s.operating_point);
+  j["youden"] = s.youden ? RocPointToJson(*s.youden) : Json(nullptr);
+  Json roc = Json::array();
+  for (const RocPoint& p : s.roc.points) roc.push_back(RocPointToJson(p));
+  j["roc"] = std::move(roc);
+  return j;
+}
+
 void CheckClassificationFold(const ClassificationFold& f) {
   if (f.truth.size() != f.predicted.size() ||
-      (!f.test_ids.empty() && f.test_ids.size() != f.truth.size())) {
+      (!f.test_ids.empty() && f.test_ids.size() != f.truth.size()) ||
+      (f.open_set && f.open_set->answers.size() != f.truth.size())) {
     throw InvalidArgument(fmt::format(
-        "fold {}: expected as many predictions and test ids as true labels ({}), found {} "
-        "predictions and {} test ids",
-        QuoteFound(f.name), f.truth.size(), f.predicted.size(), f.test_ids.size()));
+        "fold {}: expected as many predictions, test ids and open-set answers as true labels "
+        "({}), found {}, {} and {}",
+        QuoteFound(f.name), f.truth.size(), f.predicted.size(), f.test_ids.size(),
+        f.open_set ? f.open_set->answers.size() : f.truth.size()));
   }
 }
 
@@ -141,6 +177,19 @@ Json FoldSummary(const std::vector<ClassificationFold>& folds) {
   if (!acc.empty()) {
     j["accuracy"] = MeanAndSpreadToJson(MeanOverFolds(acc), "accuracy");
     j["balanced_accuracy"] = MeanAndSpreadToJson(MeanOverFolds(bal), "balanced accuracy");
+  }
+  // Open-set runs: the AUROC over the folds where it is defined (both known
+  // and unknown test series), beside their count.
+  std::vector<double> auroc;
+  bool open_set = false;
+  for (const ClassificationFold& f : folds) {
+    if (!f.open_set) continue;
+    open_set = true;
+    if (f.open_set->scores.roc.auroc) auroc.push_back(*f.open_set->scores.roc.auroc);
+  }
+  if (open_set) {
+    j["auroc_folds"] = auroc.size();
+    if (!auroc.empty()) j["auroc"] = MeanAndSpreadToJson(MeanOverFolds(auroc), "AUROC");
   }
   return j;
 }
@@ -295,6 +344,16 @@ Json ToJson(const ClassificationResult& r) {
   j["configuration"] = r.configuration;
   j["labels"] = r.vocabulary.names();
   j["overall"] = ScoresToJson(r.overall);
+  if (r.open_set) {
+    // The headline of recognition with rejection beside the closed-set
+    // scores (whose "accuracy" counts every unknown series as wrong).
+    const OpenSetScores& o = r.open_set->overall;
+    j["overall"]["auroc"] = OptionalFraction(o.roc.auroc, "AUROC");
+    j["overall"]["rejection_threshold_rule"] = r.open_set->rule;
+    j["overall"]["operating_point_accuracy"] = Fraction(o.accuracy, "open-set accuracy");
+    j["overall"]["open_set"] = OpenSetScoresToJson(o);
+    j["overall"]["open_set"]["held_out"] = r.open_set->held_out;
+  }
   j["fold_summary"] = FoldSummary(r.folds);
   Json folds = Json::array();
   for (const ClassificationFold& f : r.folds) {
@@ -310,9 +369,21 @@ Json ToJson(const ClassificationResult& r) {
       p["truth"] = r.vocabulary.Name(f.truth[i]);
       p["predicted"] =
           f.predicted[i] == kUnlabelled ? Json(nullptr) : Json(r.vocabulary.Name(f.predicted[i]));
+      if (f.open_set) {
+        const OpenSetAnswer& a = f.open_set->answers[i];
+        p["best_class"] = r.vocabulary.Name(a.best_class);
+        p["score"] = FiniteNumber(a.score, "knownness score");
+        p["accepted"] = a.accepted;
+      }
       predictions.push_back(std::move(p));
     }
     fj["predictions"] = std::move(predictions);
+    if (f.open_set) {
+      Json names = Json::array();
+      for (int32_t c : f.open_set->unknown_classes) names.push_back(r.vocabulary.Name(c));
+      fj["open_set"] = OpenSetScoresToJson(f.open_set->scores);
+      fj["open_set"]["unknown_classes"] = std::move(names);
+    }
     fj["details"] = f.details;
     fj["seconds"] = SecondsToJson(f.seconds);
     folds.push_back(std::move(fj));

@@ -41,15 +41,46 @@ void CombineFolds(std::vector<SegmentationFoldOutcome> outcomes, SegmentationRes
   }
 }
 
+namespace {
+
+// Whether each true class was trained on (not held out) in its fold.
+std::vector<bool> KnownMask(const ClassificationFold& f) {
+  std::vector<bool> known;
+  for (int32_t c : f.truth) {
+    const auto& held = f.open_set->unknown_classes;
+    known.push_back(std::find(held.begin(), held.end(), c) == held.end());
+  }
+  return known;
+}
+
+}  // namespace
+
 void CombineFolds(std::vector<ClassificationFold> folds, ClassificationResult& result) {
   std::vector<int32_t> all_truth, all_predicted;
+  std::vector<bool> all_known;
+  std::vector<OpenSetAnswer> all_answers;
   for (ClassificationFold& f : folds) {
     f.scores = ScoreClassification(f.truth, f.predicted, result.vocabulary);
     all_truth.insert(all_truth.end(), f.truth.begin(), f.truth.end());
     all_predicted.insert(all_predicted.end(), f.predicted.begin(), f.predicted.end());
+    if (result.open_set) {
+      if (!f.open_set) {
+        throw InvalidArgument(fmt::format("fold {}: expected open-set answers in an open-set run",
+                                          QuoteFound(f.name)));
+      }
+      // Each method's score is relative to its fold's own threshold, which
+      // is therefore 0 for every fold and for the pooled answers.
+      const std::vector<bool> known = KnownMask(f);
+      f.open_set->scores = ScoreOpenSet(f.truth, known, f.open_set->answers, 0.0);
+      all_known.insert(all_known.end(), known.begin(), known.end());
+      all_answers.insert(all_answers.end(), f.open_set->answers.begin(), f.open_set->answers.end());
+    }
     result.folds.push_back(std::move(f));
   }
   result.overall = ScoreClassification(all_truth, all_predicted, result.vocabulary);
+  if (result.open_set) {
+    result.open_set->overall = ScoreOpenSet(all_truth, all_known, all_answers, 0.0);
+  }
 }
 
 Fold SplitFold(const Dataset& dataset) {

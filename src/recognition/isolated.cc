@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <random>
 #include <set>
 #include <string>
 #include <utility>
@@ -20,6 +21,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/parallel.h"
 #include "apprentice/core/provenance.h"
+#include "apprentice/core/shuffle.h"
 #include "apprentice/eval/protocol.h"
 #include "apprentice/eval/segmentation_metrics.h"
 #include "apprentice/models/emissions.h"
@@ -77,6 +79,7 @@ std::vector<Fold> ProtocolFolds(const Dataset& dataset, const ClassificationEval
 // What one fold produced.
 struct FoldOutput {
   std::vector<int32_t> predicted;
+  std::vector<eval::OpenSetAnswer> answers;  // Open-set runs only.
   io::Json details = io::Json::object();
   std::map<std::string, double> seconds;
 };
@@ -212,9 +215,17 @@ FrameMatrix HmmFrames(const FrameMatrix& frames, const signal::Scaling& scaling,
   return out;
 }
 
+// The open-set score of a series whose every model gives it -infinity: the
+// lowest finite value, so it ranks below every other series (ROC needs finite scores).
+double FiniteScore(double score) {
+  return std::isfinite(score) ? score : std::numeric_limits<double>::lowest();
+}
+
+// `trained[c]`: whether class c has a model in this fold (false for the
+// classes an open-set run holds out; fold.train holds none of their series).
 FoldOutput RunHmmFold(const Dataset& dataset, const std::vector<int32_t>& classes,
                       const LabelVocabulary& vocabulary, const Fold& fold,
-                      const ClassificationEvalOptions& options) {
+                      const std::vector<bool>& trained, const ClassificationEvalOptions& options) {
   FoldOutput out;
   const ClassHmmOptions& h = options.hmm;
   auto start = Clock::now();
@@ -237,6 +248,7 @@ FoldOutput RunHmmFold(const Dataset& dataset, const std::vector<int32_t>& classe
   std::vector<std::optional<GaussianHmm>> models(static_cast<size_t>(num_classes));
   std::vector<train::SelectionRow> rows(static_cast<size_t>(num_classes));
   ParallelFor(num_classes, options.threads, [&](int64_t c) {
+    if (!trained[static_cast<size_t>(c)]) return;
     std::vector<ConstFramesView> views;
     for (const FrameMatrix& m : per_class[static_cast<size_t>(c)]) views.push_back(View(m));
     const train::SelectionOptions selection{
@@ -255,32 +267,68 @@ FoldOutput RunHmmFold(const Dataset& dataset, const std::vector<int32_t>& classe
   });
   out.seconds["train"] = Seconds(start);
 
+  // Open set: each model's rejection threshold, the rejection_quantile of
+  // its own training series' per-frame log-likelihoods (dividing by the
+  // frame count makes series of different lengths comparable; seed 002
+  // section 3.3 also sets a model-dependent threshold from the training data).
+  // These are in-sample likelihoods, higher than a new series of the class
+  // gets, so known test series are rejected more often than the quantile.
+  const bool open_set = options.open_set > 0;
+  std::vector<double> threshold(static_cast<size_t>(num_classes), 0.0);
+  if (open_set) {
+    start = Clock::now();
+    for (int32_t c = 0; c < num_classes; ++c) {
+      if (!trained[static_cast<size_t>(c)]) continue;
+      std::vector<double> per_frame;
+      for (const FrameMatrix& m : per_class[static_cast<size_t>(c)]) {
+        per_frame.push_back(models[static_cast<size_t>(c)]->LogLikelihood(View(m)) /
+                            static_cast<double>(m.rows()));
+      }
+      std::sort(per_frame.begin(), per_frame.end());
+      threshold[static_cast<size_t>(c)] = Quantile(per_frame, options.rejection_quantile);
+    }
+    out.seconds["thresholds"] = Seconds(start);
+  }
+
   start = Clock::now();
   // Maximum likelihood over the class models; ties (and -inf everywhere) go to
   // the lower class id.
   for (size_t i : fold.test) {
     const FrameMatrix x = frames_of(i);
-    int32_t best = 0;
+    int32_t best = -1;
     double best_ll = -std::numeric_limits<double>::infinity();
     for (int32_t c = 0; c < num_classes; ++c) {
+      if (!trained[static_cast<size_t>(c)]) continue;
       const double ll = models[static_cast<size_t>(c)]->LogLikelihood(View(x));
-      if (ll > best_ll) {
+      if (best < 0 || ll > best_ll) {
         best_ll = ll;
         best = c;
       }
     }
-    out.predicted.push_back(best);
+    if (open_set) {
+      // The same frame count for every model, so the best total is the best per frame.
+      const double score = FiniteScore(best_ll / static_cast<double>(x.rows()) -
+                                       threshold[static_cast<size_t>(best)]);
+      out.answers.push_back({.best_class = best, .score = score, .accepted = score >= 0.0});
+      out.predicted.push_back(score >= 0.0 ? best : kUnlabelled);
+    } else {
+      out.predicted.push_back(best);
+    }
   }
   out.seconds["predict"] = Seconds(start);
 
   io::Json states = io::Json::object();
   io::Json log_likelihood = io::Json::object();
+  io::Json thresholds = io::Json::object();
   for (int32_t c = 0; c < num_classes; ++c) {
+    if (!trained[static_cast<size_t>(c)]) continue;
     states[vocabulary.Name(c)] = rows[static_cast<size_t>(c)].states;
     log_likelihood[vocabulary.Name(c)] = rows[static_cast<size_t>(c)].log_likelihood;
+    if (open_set) thresholds[vocabulary.Name(c)] = threshold[static_cast<size_t>(c)];
   }
   out.details["states"] = std::move(states);
   out.details["log_likelihood"] = std::move(log_likelihood);
+  if (open_set) out.details["rejection_thresholds"] = std::move(thresholds);
   return out;
 }
 
@@ -373,6 +421,11 @@ io::Json Configuration(const ClassificationEvalOptions& options, Method method) 
     c["variance_floor"] = h.variance_floor;
     c["append_difference"] = h.append_difference;
     c["scaling"] = "z_score";
+    // Only in open-set runs, so closed-set result files keep their bytes.
+    if (options.open_set > 0) {
+      c["open_set"] = options.open_set;
+      c["rejection_quantile"] = options.rejection_quantile;
+    }
   }
   return c;
 }
@@ -508,6 +561,34 @@ LabelVocabulary ClassVocabulary(const Dataset& dataset, const std::string& key) 
   return LabelVocabulary(std::move(names));
 }
 
+std::vector<std::vector<int32_t>> OpenSetHeldOutClasses(int32_t num_classes, size_t num_folds,
+                                                        int k, uint64_t seed) {
+  if (k < 1 || k > num_classes - 2) {
+    throw InvalidArgument(fmt::format(
+        "--open-set {}: expected 1 to {} (at most the {} classes minus 2, so that two known "
+        "classes remain), found {}",
+        k, std::max(num_classes - 2, 0), num_classes, k));
+  }
+  std::vector<int32_t> order(static_cast<size_t>(num_classes));
+  for (int32_t c = 0; c < num_classes; ++c) order[static_cast<size_t>(c)] = c;
+  std::mt19937_64 rng(seed);
+  Shuffle(order, rng);
+  std::vector<std::vector<int32_t>> out(num_folds);
+  for (size_t f = 0; f < num_folds; ++f) {
+    for (int j = 0; j < k; ++j) {
+      const size_t position =
+          (f * static_cast<size_t>(k) + static_cast<size_t>(j)) % static_cast<size_t>(num_classes);
+      out[f].push_back(order[position]);
+    }
+    std::sort(out[f].begin(), out[f].end());
+  }
+  return out;
+}
+
+std::string HmmRejectionRuleName(double quantile) {
+  return fmt::format("per-model-quantile:{}", quantile);
+}
+
 std::vector<std::string> ClassificationMethodNames() { return {"svm-summary", "hmm-class"}; }
 
 std::vector<std::string> ClassificationProtocolNames() {
@@ -533,12 +614,41 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
     classes.push_back(result.vocabulary.Id(*demo.FindMetadata(options.label_key)));
     (void)SeriesOf(demo, options.stream);  // Throws for a missing stream.
   }
-  const std::vector<Fold> folds = ProtocolFolds(dataset, options);
-  for (const Fold& fold : folds) {
+  const int32_t num_classes = result.vocabulary.size();
+  if (options.open_set != 0) {
+    if (method != Method::kHmmClass) {
+      throw InvalidArgument(fmt::format(
+          "--open-set: expected --method hmm-class, found {} (svm-summary has no rejection "
+          "threshold learned on the training series alone; docs/recognition.md section 5)",
+          QuoteFound(options.method)));
+    }
+    if (!(options.rejection_quantile >= 0.0 && options.rejection_quantile < 1.0)) {
+      throw InvalidArgument(fmt::format("--rejection-quantile: expected [0, 1), found {}",
+                                        options.rejection_quantile));
+    }
+  }
+  std::vector<Fold> folds = ProtocolFolds(dataset, options);
+  // Open set: the held-out classes leave each fold's training set; their
+  // test series stay, as the unknowns.
+  std::vector<std::vector<bool>> trained(folds.size(),
+                                         std::vector<bool>(static_cast<size_t>(num_classes), true));
+  std::vector<std::vector<int32_t>> held_out(folds.size());
+  if (options.open_set != 0) {
+    held_out = OpenSetHeldOutClasses(num_classes, folds.size(), options.open_set, options.seed);
+    for (size_t f = 0; f < folds.size(); ++f) {
+      for (int32_t c : held_out[f]) trained[f][static_cast<size_t>(c)] = false;
+      std::erase_if(folds[f].train,
+                    [&](size_t i) { return !trained[f][static_cast<size_t>(classes[i])]; });
+    }
+    result.open_set = eval::OpenSetResult{.held_out = options.open_set,
+                                          .rule = HmmRejectionRuleName(options.rejection_quantile)};
+  }
+  for (size_t f = 0; f < folds.size(); ++f) {
+    const Fold& fold = folds[f];
     std::vector<bool> seen(static_cast<size_t>(result.vocabulary.size()), false);
     for (size_t i : fold.train) seen[static_cast<size_t>(classes[i])] = true;
     for (int32_t c = 0; c < result.vocabulary.size(); ++c) {
-      if (!seen[static_cast<size_t>(c)]) {
+      if (trained[f][static_cast<size_t>(c)] && !seen[static_cast<size_t>(c)]) {
         throw InvalidArgument(fmt::format(
             "{}: class {} has no training series, expected every class in every training set",
             fold.name, QuoteFound(result.vocabulary.Name(c))));
@@ -582,9 +692,10 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
   std::vector<FoldOutput> outputs = eval::RunFolds(
       folds, {.threads = options.threads, .reporter = options.reporter, .task = "classify"},
       [&](const Fold& fold) {
+        const auto f = static_cast<size_t>(&fold - folds.data());
         return method == Method::kSvmSummary
                    ? RunSvmFold(features, classes, result.vocabulary.size(), fold, options)
-                   : RunHmmFold(dataset, classes, result.vocabulary, fold, options);
+                   : RunHmmFold(dataset, classes, result.vocabulary, fold, trained[f], options);
       });
   seconds["folds"] = Seconds(folds_start);
 
@@ -597,6 +708,10 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
       out.truth.push_back(classes[i]);
     }
     out.predicted = std::move(outputs[f].predicted);
+    if (result.open_set) {
+      out.open_set = eval::OpenSetFold{.unknown_classes = held_out[f],
+                                       .answers = std::move(outputs[f].answers)};
+    }
     out.details = std::move(outputs[f].details);
     out.seconds = std::move(outputs[f].seconds);
     combined.push_back(std::move(out));

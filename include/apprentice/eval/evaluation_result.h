@@ -16,6 +16,7 @@
 
 #include "apprentice/core/labels.h"
 #include "apprentice/core/provenance.h"
+#include "apprentice/eval/roc.h"
 #include "apprentice/eval/segmentation_metrics.h"
 #include "apprentice/io/json.h"
 
@@ -62,15 +63,38 @@ struct SegmentationResult {
   Provenance provenance;
 };
 
+/// The open-set part of one classification fold (`eval --open-set K`):
+/// classes held out of its training set, and per test series (in the order
+/// of ClassificationFold::truth) the method's answer.
+struct OpenSetFold {
+  std::vector<int32_t> unknown_classes;  ///< Held out of training, ascending ids.
+  std::vector<OpenSetAnswer> answers;
+  OpenSetScores scores;  ///< Of this fold's answers (CombineFolds fills it).
+};
+
 /// One fold of an isolated (one label per series) classification evaluation.
 struct ClassificationFold {
   std::string name;
   std::vector<std::string> test_ids;
   std::vector<int32_t> truth;
+  /// The answers; in an open-set run a rejected series is kUnlabelled (the
+  /// confusion's last column), an accepted one its best class.
   std::vector<int32_t> predicted;
   ClassificationScores scores;
   io::Json details = io::Json::object();
   std::map<std::string, double> seconds;
+  std::optional<OpenSetFold> open_set;  ///< Set in open-set runs only.
+};
+
+/// The open-set summary of a classification evaluation.
+struct OpenSetResult {
+  int32_t held_out = 0;  ///< K: classes held out of each fold's training.
+  /// The rejection rule's name (result file "rejection_threshold_rule"),
+  /// e.g. "per-model-quantile:0.05".
+  std::string rule;
+  /// Pooled over the folds' answers (knownness scores are relative to each
+  /// fold's own threshold, so they are comparable across folds).
+  OpenSetScores overall;
 };
 
 /// A whole isolated-classification evaluation ("split" protocol = the
@@ -86,6 +110,7 @@ struct ClassificationResult {
   ClassificationScores overall;  ///< Pooled over folds.
   std::map<std::string, double> seconds;
   Provenance provenance;
+  std::optional<OpenSetResult> open_set;  ///< Set in open-set runs only.
 };
 
 /// A headline score of segmentation scores: its key in the result file, its

@@ -135,11 +135,37 @@ struct ClassificationEvalOptions {
   /// class's training series dealt round-robin into `grid.folds` groups).
   classify::GridOptions grid = {.c_values = {1.0, 10.0, 100.0, 1000.0},
                                 .gamma_factors = {0.0625, 0.25, 1.0, 4.0}};
-  ClassHmmOptions hmm;           ///< hmm-class.
+  ClassHmmOptions hmm;  ///< hmm-class.
+  /// Open-set evaluation (recognition with rejection, issue 17): K classes
+  /// held out of each fold's training set (OpenSetHeldOutClasses), their
+  /// test series being "unknown"; 0 = the closed-set evaluation. hmm-class
+  /// only (svm-summary has no threshold rule learned on training data alone).
+  int open_set = 0;
+  /// hmm-class open set: a class's rejection threshold is this quantile
+  /// (numpy's linear rule) of the per-frame log-likelihoods of its own
+  /// training series under its model (in [0, 1); 0.05 = about 5 % of the
+  /// training series would be rejected).
+  double rejection_quantile = 0.05;
   int threads = 0;               ///< Threads for the folds; 0 = OpenMP's default.
   std::string command_line;      ///< For the provenance.
   Reporter* reporter = nullptr;  ///< Progress "classify": one unit per fold.
 };
+
+/// The classes held out of each of `num_folds` folds' training in an
+/// open-set evaluation: the class ids 0 .. num_classes-1 shuffled once by
+/// `seed` (core/shuffle.h), then fold f holds out the K entries at positions
+/// f*K, f*K + 1, ..., f*K + K - 1 of that order, modulo num_classes (each
+/// fold's ids returned ascending). Over the folds every class is thus held
+/// out floor(F*K/C) or ceil(F*K/C) times, as evenly as F*K allows.
+/// @throws InvalidArgument unless 1 <= K <= num_classes - 2 (two known
+///   classes at least, so that recognition among them remains), naming the
+///   class count.
+std::vector<std::vector<int32_t>> OpenSetHeldOutClasses(int32_t num_classes, size_t num_folds,
+                                                        int k, uint64_t seed);
+
+/// The name of the hmm-class rejection rule in result files
+/// ("rejection_threshold_rule"): "per-model-quantile:Q".
+std::string HmmRejectionRuleName(double quantile);
 
 /// Runs `options.method` under `options.protocol` on `dataset`: per fold, fit
 /// on the training series only (scaling included), predict the test series.
@@ -147,7 +173,19 @@ struct ClassificationEvalOptions {
 /// what the training chose (svm: "resample_points", "c", "gamma",
 /// "cv_accuracy", "support_vectors", "features"; hmm: per class "states" and "log_likelihood"),
 /// their seconds where the time went.
-/// @throws InvalidArgument for an unknown method or protocol, a series without
+///
+/// With options.open_set = K > 0 (hmm-class): per fold the classes of
+/// OpenSetHeldOutClasses are removed from the training set (z-score
+/// included), one model per remaining class is fitted, and every test series
+/// is answered (eval::OpenSetAnswer) with the best model's class, the
+/// knownness score = its per-frame log-likelihood minus that model's
+/// threshold (options.rejection_quantile of its own training series'
+/// per-frame log-likelihoods), accepted when the score >= 0. A rejected
+/// series is predicted kUnlabelled; result.open_set and every fold's
+/// open_set hold the ROC, AUROC and the operating point (eval/roc.h).
+/// @throws InvalidArgument for an unknown method or protocol, --open-set
+///   with svm-summary or outside [1, classes - 2], a rejection quantile
+///   outside [0, 1), a series without
 ///   the class key, a class without training series in some fold, a missing
 ///   stream, and whatever feature extraction and training throw.
 /// @throws InputError for a protocol the dataset cannot be split by (a
