@@ -565,9 +565,9 @@ std::vector<std::vector<int32_t>> OpenSetHeldOutClasses(int32_t num_classes, siz
                                                         int k, uint64_t seed) {
   if (k < 1 || k > num_classes - 2) {
     throw InvalidArgument(fmt::format(
-        "--open-set {}: expected 1 to {} (at most the {} classes minus 2, so that two known "
-        "classes remain), found {}",
-        k, std::max(num_classes - 2, 0), num_classes, k));
+        "--open-set {}: expected 1 <= K <= classes - 2 = {} (the dataset has {} classes; two "
+        "must stay known for recognition with rejection), found {}",
+        k, num_classes - 2, num_classes, k));
   }
   std::vector<int32_t> order(static_cast<size_t>(num_classes));
   for (int32_t c = 0; c < num_classes; ++c) order[static_cast<size_t>(c)] = c;
