@@ -19,6 +19,7 @@
 
 #include "apprentice/core/dataset.h"
 #include "apprentice/core/error.h"
+#include "apprentice/io/json.h"
 #include "test_util.h"
 
 namespace apprentice::recognition {
@@ -451,6 +452,155 @@ TEST(EvaluateClassificationTest, RejectsMalformedInput) {
                 EvaluateClassification(good, o);
               }),
               HasSubstr("missing"));
+}
+
+// Open set: `per_class` series of each class in `shapes` (Shape's ids) with
+// `offsets[c]` added, every other one "train", named class_<c>.
+Dataset OpenSetData(const std::vector<int>& shapes, const std::vector<double>& offsets,
+                    int per_class, uint64_t seed) {
+  Noise noise(seed);
+  std::vector<Demonstration> demos;
+  for (int i = 0; i < per_class; ++i) {
+    for (size_t c = 0; c < shapes.size(); ++c) {
+      const FrameMatrix m = Shape(shapes[c], noise).array() + offsets[c];
+      demos.push_back(Series(fmt::format("c{}_{}", c, i), m, fmt::format("class_{}", c),
+                             i % 2 ? "test" : "train"));
+    }
+  }
+  return Dataset("open", {StreamDefinition{"series", {{"dim_0", ""}, {"dim_1", ""}}, 10.0}}, {},
+                 std::move(demos));
+}
+
+ClassificationEvalOptions OpenSet(std::string protocol, int k) {
+  ClassificationEvalOptions o = Hmm(std::move(protocol));
+  o.open_set = k;
+  return o;
+}
+
+TEST(OpenSetHeldOutClassesTest, RotatesEvenlyOverTheFolds) {
+  // 5 folds x K = 2 over 4 classes: 10 hold-outs, each class 2 or 3 times;
+  // within a fold the classes differ; the same seed gives the same rotation.
+  const auto held = OpenSetHeldOutClasses(4, 5, 2, 7);
+  ASSERT_EQ(held.size(), 5u);
+  std::vector<int> times(4, 0);
+  for (const auto& fold : held) {
+    ASSERT_EQ(fold.size(), 2u);
+    EXPECT_LT(fold[0], fold[1]);
+    for (int32_t c : fold) ++times[static_cast<size_t>(c)];
+  }
+  for (int t : times) {
+    EXPECT_GE(t, 2);
+    EXPECT_LE(t, 3);
+  }
+  EXPECT_EQ(OpenSetHeldOutClasses(4, 5, 2, 7), held);
+  // 4 folds x K = 1 over 4 classes: each class exactly once.
+  std::set<int32_t> once;
+  for (const auto& fold : OpenSetHeldOutClasses(4, 4, 1, 3)) once.insert(fold.at(0));
+  EXPECT_EQ(once.size(), 4u);
+  EXPECT_THAT(InvalidArgumentMessage([] { OpenSetHeldOutClasses(4, 1, 3, 0); }),
+              HasSubstr("--open-set 3: expected 1 <= K <= classes - 2 = 2 (the dataset has 4 "
+                        "classes"));
+  EXPECT_THAT(InvalidArgumentMessage([] { OpenSetHeldOutClasses(2, 1, 1, 0); }),
+              HasSubstr("classes - 2 = 0"));
+  EXPECT_THAT(InvalidArgumentMessage([] { OpenSetHeldOutClasses(5, 1, 0, 0); }),
+              HasSubstr("found 0"));
+}
+
+TEST(EvaluateOpenSetTest, FarUnknownsAreRejected) {
+  // Four copies of the sine shape 20 units apart (noise 0.15): whichever
+  // class is held out, its series lie far from every known model, so the
+  // knownness separates them (AUROC near 1) and the rule rejects them.
+  const Dataset d = OpenSetData({0, 0, 0, 0}, {0, 20, 40, 60}, 16, 31);
+  const eval::ClassificationResult r = EvaluateClassification(d, OpenSet("kfold:4", 1));
+  ASSERT_TRUE(r.open_set.has_value());
+  EXPECT_EQ(r.open_set->rule, "per-model-quantile:0.05");
+  const eval::OpenSetScores& o = r.open_set->overall;
+  EXPECT_EQ(o.known + o.unknown, 64);
+  EXPECT_EQ(o.unknown, 16);  // Each class held out once, all its 16 series unknown then.
+  ASSERT_TRUE(o.roc.auroc.has_value());
+  EXPECT_GT(*o.roc.auroc, 0.99);
+  EXPECT_GT(*o.unknown_rejection_rate, 0.95);
+  EXPECT_EQ(*o.known_accuracy, 1.0);
+  for (const auto& f : r.folds) {
+    ASSERT_TRUE(f.open_set.has_value());
+    ASSERT_EQ(f.open_set->unknown_classes.size(), 1u);
+    // A rejected series is predicted kUnlabelled, an accepted one its best class.
+    for (size_t i = 0; i < f.truth.size(); ++i) {
+      const eval::OpenSetAnswer& a = f.open_set->answers[i];
+      EXPECT_EQ(a.accepted, a.score >= 0.0);
+      EXPECT_EQ(f.predicted[i], a.accepted ? a.best_class : kUnlabelled);
+      EXPECT_NE(a.best_class, f.open_set->unknown_classes[0]);  // No model for it.
+    }
+    EXPECT_TRUE(f.details.contains("rejection_thresholds"));
+    EXPECT_EQ(f.details["rejection_thresholds"].size(), 3u);
+  }
+  const io::Json j = eval::ToJson(r);
+  EXPECT_EQ(j["overall"]["rejection_threshold_rule"], "per-model-quantile:0.05");
+  EXPECT_GT(j["overall"]["auroc"].get<double>(), 0.99);
+  EXPECT_TRUE(j["overall"].contains("operating_point_accuracy"));
+  EXPECT_TRUE(j["overall"]["open_set"]["roc"][0]["threshold"].is_null());  // +inf
+  EXPECT_EQ(j["folds"][0]["open_set"]["unknown_classes"].size(), 1u);
+  EXPECT_TRUE(j["folds"][0]["predictions"][0].contains("score"));
+  EXPECT_EQ(j["configuration"]["open_set"], 1);
+}
+
+TEST(EvaluateOpenSetTest, UnknownsIdenticalToAKnownClassAreNotSeparable) {
+  // Two pairs of twin classes (sine, sine, square, square from one
+  // generator): the held-out class's series look exactly like its twin's,
+  // so the knownness cannot tell them from known ones: AUROC near 1/2.
+  const Dataset d = OpenSetData({0, 0, 1, 1}, {0, 0, 0, 0}, 40, 32);
+  const eval::ClassificationResult r = EvaluateClassification(d, OpenSet("kfold:4", 1));
+  const eval::OpenSetScores& o = r.open_set->overall;
+  ASSERT_TRUE(o.roc.auroc.has_value());
+  EXPECT_GT(*o.roc.auroc, 0.35);
+  EXPECT_LT(*o.roc.auroc, 0.65);
+  EXPECT_LT(*o.unknown_rejection_rate, 0.5);
+}
+
+TEST(EvaluateOpenSetTest, SplitHoldsOutKClassesOfTheOneFold) {
+  const Dataset d = OpenSetData({0, 1, 2, 0, 1}, {0, 0, 0, 5, 5}, 6, 33);
+  const eval::ClassificationResult r = EvaluateClassification(d, OpenSet("split", 3));
+  ASSERT_EQ(r.folds.size(), 1u);
+  const auto& held = r.folds[0].open_set->unknown_classes;
+  EXPECT_EQ(held, OpenSetHeldOutClasses(5, 1, 3, 0)[0]);
+  // The unknowns: every test series of the three held-out classes.
+  EXPECT_EQ(r.open_set->overall.unknown, 9);
+  EXPECT_EQ(r.open_set->overall.known, 6);
+  EXPECT_EQ(r.folds[0].details["states"].size(), 2u);  // Models of the known classes only.
+}
+
+TEST(EvaluateOpenSetTest, IsIdenticalForOneAndTwoThreads) {
+  const Dataset d = OpenSetData({0, 1, 2, 0}, {0, 0, 0, 3}, 10, 34);
+  ClassificationEvalOptions o = OpenSet("kfold:3", 2);
+  o.threads = 1;
+  eval::ClassificationResult one = EvaluateClassification(d, o);
+  o.threads = 2;
+  eval::ClassificationResult two = EvaluateClassification(d, o);
+  // Bit-identical files but for the wall-clock times and the provenance.
+  for (auto* r : {&one, &two}) {
+    r->seconds.clear();
+    for (auto& f : r->folds) f.seconds.clear();
+    r->provenance = {};
+  }
+  EXPECT_EQ(io::DumpJson(eval::ToJson(one)), io::DumpJson(eval::ToJson(two)));
+}
+
+TEST(EvaluateOpenSetTest, RejectsUnsupportedRequests) {
+  const Dataset d = OpenSetData({0, 1, 2}, {0, 0, 0}, 4, 35);
+  EXPECT_THAT(InvalidArgumentMessage([&] {
+                ClassificationEvalOptions o = Svm();
+                o.open_set = 1;
+                EvaluateClassification(d, o);
+              }),
+              HasSubstr("--open-set: expected --method hmm-class, found \"svm-summary\""));
+  EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateClassification(d, OpenSet("split", 2)); }),
+              HasSubstr("the dataset has 3 classes"));
+  EXPECT_THAT(InvalidArgumentMessage([&] {
+                ClassificationEvalOptions o = OpenSet("split", 1);
+                o.rejection_quantile = 1.0;
+                EvaluateClassification(d, o);
+              }),
+              HasSubstr("--rejection-quantile: expected [0, 1), found 1"));
 }
 
 }  // namespace
