@@ -310,7 +310,8 @@ Examples:
       }
       rows.push_back({"overall", std::to_string(r.overall.series), Percent(r.overall.accuracy),
                       Percent(r.overall.balanced_accuracy)});
-      fmt::print("{} on {} ({}), percent\n{}", r.method, r.dataset, r.protocol,
+      fmt::print("{} on {} ({}), percent{}\n{}", r.method, r.dataset, r.protocol,
+                 r.open_set ? " (closed-set scores: a rejected or unknown series is wrong)" : "",
                  FormatTable({"fold", "series", "accuracy", "balanced"}, rows));
       if (r.open_set) PrintOpenSet(r);
       return;
