@@ -85,6 +85,10 @@ if [[ -f "$data/uea_basicmotions/BasicMotions_TRAIN.ts" ]]; then
   import basicmotions ts "$data/uea_basicmotions/BasicMotions_TRAIN.ts" \
     "$data/uea_basicmotions/BasicMotions_TEST.ts" --rate 10
   for method in $classification_methods; do evaluate basicmotions "$method" "$method" split; done
+  if [[ " $classification_methods " == *" hmm-class "* ]]; then  # recognition with rejection
+    evaluate basicmotions hmm-class-open1 hmm-class split --open-set 1 --seed 0
+    evaluate basicmotions hmm-class-open1 hmm-class kfold:4 --open-set 1 --seed 0
+  fi
   ran=1
 else
   echo "skip: BasicMotions not found at $data/uea_basicmotions"
@@ -99,6 +103,9 @@ fi
 if [[ -f "$data/uci_libras/movement_libras_clean.data" ]]; then
   import libras libras "$data/uci_libras/movement_libras_clean.data"
   for method in $classification_methods; do evaluate libras "$method" "$method" kfold:5 --seed 0; done
+  if [[ " $classification_methods " == *" hmm-class "* ]]; then  # recognition with rejection
+    for k in 1 3; do evaluate libras "hmm-class-open$k" hmm-class kfold:5 --seed 0 --open-set "$k"; done
+  fi
   ran=1
 else
   echo "skip: Libras not found at $data/uci_libras"
