@@ -27,6 +27,12 @@ std::string Percent(const io::JsonValue& overall, std::string_view key) {
   return fmt::format("{:.1f}", 100.0 * v->Number());
 }
 
+// As Percent, "-" also for a null member (a rate whose series are absent).
+std::string OptionalPercent(const io::JsonValue& object, std::string_view key) {
+  const auto v = object.Find(key);
+  return v && !v->is_null() ? Percent(object, key) : "–";
+}
+
 std::string Seconds(const io::JsonValue& root) {
   const auto seconds = root.Find("seconds");
   if (!seconds || !seconds->is_object()) return "–";
@@ -131,14 +137,15 @@ Run 'apprentice results COMMAND --help' for a command's options and examples.)")
 two-level results (hhmm, hhmm-svm) also a second table with their top level's trial
 accuracy (only when every trial holds one top label, e.g. a JIGSAWS task; "-" with a
 note when trials hold several, e.g. seed 000's activities) and scores; classification
-results show accuracy and balanced accuracy; all in percent.
+results show accuracy and balanced accuracy, and open-set ones (eval --open-set K) a
+further table with the AUROC and the scores at the operating point; all in percent.
 
 Examples:
   apprentice results table build/eval/results/*.json)");
   table->add_option("FILE", *files, "Result files")->required();
   table->callback([files] {
     std::vector<std::string> segmentation, top_level;
-    std::vector<std::string> classification;
+    std::vector<std::string> classification, open_set;
     bool trial_accuracy_absent = false;
     for (const std::string& path : *files) {
       const io::JsonDocument doc = io::ReadJsonFile(path);
@@ -163,9 +170,27 @@ Examples:
               Percent(t, "f1_25"), Percent(t, "f1_50"), Percent(overall, "frame_accuracy")));
         }
       } else if (kind == "classification") {
-        classification.push_back(fmt::format("{}| {} | {} | {} |", head,
+        const auto open = overall.Find("open_set");
+        // An open-set run's closed-set scores count rejections as wrong: say
+        // so in its label, and give its open-set scores a table of their own.
+        const std::string row_head =
+            open ? fmt::format("| {} | {} (open set {}) | {} ", root.At("dataset").String(),
+                               MethodLabel(root), open->At("held_out").Number(),
+                               root.At("protocol").String())
+                 : head;
+        classification.push_back(fmt::format("{}| {} | {} | {} |", row_head,
                                              Percent(overall, "accuracy"),
                                              Percent(overall, "balanced_accuracy"), Seconds(root)));
+        if (open) {
+          const auto auroc = open->Find("auroc");
+          open_set.push_back(fmt::format(
+              "{}| {} | {} | {} | {} | {} | {} | {} |", head, open->At("held_out").Number(),
+              overall.At("rejection_threshold_rule").String(),
+              auroc && !auroc->is_null() ? fmt::format("{:.3f}", auroc->Number()) : "–",
+              Percent(*open, "accuracy"), OptionalPercent(*open, "known_accuracy"),
+              OptionalPercent(*open, "known_rejection_rate"),
+              OptionalPercent(*open, "unknown_rejection_rate")));
+        }
       } else {
         root.At("kind").Fail(
             fmt::format("expected \"segmentation\" or \"classification\", found \"{}\"", kind));
@@ -195,6 +220,14 @@ Examples:
       fmt::print("| dataset | method | protocol | accuracy | balanced accuracy | seconds |\n");
       fmt::print("|---|---|---|---|---|---|\n");
       for (const auto& row : classification) fmt::print("{}\n", row);
+    }
+    if (!open_set.empty()) {
+      fmt::print(
+          "\nRecognition with rejection (--open-set K), at the operating point:\n\n| dataset | "
+          "method | protocol | K | rule | AUROC | accuracy | known accuracy | known rejected | "
+          "unknown rejected |\n");
+      fmt::print("|---|---|---|---|---|---|---|---|---|---|\n");
+      for (const auto& row : open_set) fmt::print("{}\n", row);
     }
   });
 

@@ -66,6 +66,8 @@ PY
 fi
 expect_exit 0 "results table of an open-set result" -- "$A" results table "$WORK/one.json" "$WORK/closed.json"
 contains "$WORK/out" "| hmm-class | kfold:2 |" "results table row"
+contains "$WORK/out" "| hmm-class (open set 1) | kfold:2 |" "results table marks the open-set row"
+contains "$WORK/out" "Recognition with rejection (--open-set K), at the operating point:" "results table open-set table"
 
 # --- usage errors (exit 2) ---------------------------------------------------------
 expect_exit 2 "K = classes - 1" -- "$A" eval "$C" "${HMM[@]}" --open-set 2
