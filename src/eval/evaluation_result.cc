@@ -143,13 +143,16 @@ Json OpenSetScoresToJson(const OpenSetScores& s) {
 
 void CheckClassificationFold(const ClassificationFold& f) {
   if (f.truth.size() != f.predicted.size() ||
-      (!f.test_ids.empty() && f.test_ids.size() != f.truth.size()) ||
-      (f.open_set && f.open_set->answers.size() != f.truth.size())) {
+      (!f.test_ids.empty() && f.test_ids.size() != f.truth.size())) {
     throw InvalidArgument(fmt::format(
-        "fold {}: expected as many predictions, test ids and open-set answers as true labels "
-        "({}), found {}, {} and {}",
-        QuoteFound(f.name), f.truth.size(), f.predicted.size(), f.test_ids.size(),
-        f.open_set ? f.open_set->answers.size() : f.truth.size()));
+        "fold {}: expected as many predictions and test ids as true labels ({}), found {} "
+        "predictions and {} test ids",
+        QuoteFound(f.name), f.truth.size(), f.predicted.size(), f.test_ids.size()));
+  }
+  if (f.open_set && f.open_set->answers.size() != f.truth.size()) {
+    throw InvalidArgument(
+        fmt::format("fold {}: expected as many open-set answers as true labels ({}), found {}",
+                    QuoteFound(f.name), f.truth.size(), f.open_set->answers.size()));
   }
 }
 

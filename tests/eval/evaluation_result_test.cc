@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "../test_util.h"
+#include "apprentice/eval/protocol.h"
 #include "apprentice/io/file.h"
 #include "result_samples.h"
 
@@ -243,6 +244,55 @@ TEST(EvaluationResult, RefusesBadResults) {
   testing::TempDir dir;
   EXPECT_THROW(WriteResultJson(dir / "r.json", c), InvalidArgument);
   EXPECT_TRUE(FilesIn(dir.path()).empty());
+}
+
+// The open-set members: CombineFolds scores each fold's answers and the
+// pooled ones, the JSON writes them where metrics.md section 6 says, and a fold
+// without answers (or with too few) is refused.
+TEST(EvaluationResult, WritesOpenSetScores) {
+  const ClassificationResult sample = MakeClassificationResult();
+  ClassificationResult r = sample;
+  r.folds.clear();
+  r.open_set = OpenSetResult{.held_out = 1, .rule = "per-model-quantile:0.05"};
+  ClassificationFold f = sample.folds[0];
+  // "standing" (2) held out: s4 and s5 unknown. Answers: s1 right and
+  // accepted, s2 wrong class, s3 right but rejected, s4 rejected, s5 accepted.
+  f.open_set = OpenSetFold{
+      .unknown_classes = {2},
+      .answers = {
+          {0, 1.5, true}, {1, 0.5, true}, {1, -0.5, false}, {0, -1.0, false}, {1, 0.25, true}}};
+  f.predicted = {0, 1, kUnlabelled, kUnlabelled, 1};
+  const ClassificationFold kept = f;
+  CombineFolds({f}, r);
+  const Json j = ToJson(r);
+  const Json& o = j["overall"];
+  // Known scores 1.5, 0.5, -0.5 against unknown -1.0, 0.25: 5 of 6 pairs ordered.
+  EXPECT_DOUBLE_EQ(o["auroc"].get<double>(), 5.0 / 6.0);
+  EXPECT_EQ(o["rejection_threshold_rule"], "per-model-quantile:0.05");
+  EXPECT_DOUBLE_EQ(o["operating_point_accuracy"].get<double>(), 2.0 / 5.0);  // s1, s4
+  EXPECT_EQ(o["open_set"]["held_out"], 1);
+  EXPECT_EQ(o["open_set"]["known"], 3);
+  EXPECT_TRUE(o["open_set"]["roc"][0]["threshold"].is_null());
+  EXPECT_EQ(j["folds"][0]["open_set"]["unknown_classes"], Json::array({"standing"}));
+  EXPECT_EQ(j["folds"][0]["predictions"][2]["best_class"], "running");
+  EXPECT_EQ(j["folds"][0]["predictions"][2]["accepted"], false);
+  EXPECT_TRUE(j["folds"][0]["predictions"][2]["predicted"].is_null());
+  EXPECT_EQ(j["fold_summary"]["auroc_folds"], 1);
+  // The closed-set file has none of it.
+  EXPECT_FALSE(ToJson(sample)["overall"].contains("auroc"));
+
+  ClassificationResult bad = r;
+  bad.folds[0].open_set->answers.pop_back();
+  APPRENTICE_EXPECT_THROW_WITH(
+      ToJson(bad), InvalidArgument,
+      "fold \"test split\": expected as many open-set answers as true labels (5), found 4");
+  ClassificationResult missing = sample;
+  missing.folds.clear();
+  missing.open_set = OpenSetResult{.held_out = 1, .rule = "r"};
+  ClassificationFold without = kept;
+  without.open_set.reset();
+  APPRENTICE_EXPECT_THROW_WITH(CombineFolds({without}, missing), InvalidArgument,
+                               "expected open-set answers in an open-set run");
 }
 
 }  // namespace
