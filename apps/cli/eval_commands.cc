@@ -271,13 +271,14 @@ Examples:
                   "classes - 2 (0 = closed set)")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  cmd->add_option("--rejection-quantile", o->rejection_quantile,
-                  "--open-set: a class's threshold is this quantile of its training series' "
-                  "per-frame log-likelihoods, in [0, 1)")
-      ->capture_default_str();
+  CLI::Option* rejection_quantile =
+      cmd->add_option("--rejection-quantile", o->rejection_quantile,
+                      "--open-set: a class's threshold is this quantile of its training series' "
+                      "per-frame log-likelihoods, in [0, 1)")
+          ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of kfold shuffles, Platt folds, HMM starts, --open-set")
       ->capture_default_str();
-  cmd->callback([&context, o] {
+  cmd->callback([&context, o, rejection_quantile] {
     RefuseInputsAsOutputs({{"--json", o->json}, {"--report", o->report}, {"--cache", o->cache}},
                           InputFiles(o->dataset));
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
@@ -294,6 +295,10 @@ Examples:
       if (!o->protocol.empty()) c.protocol = o->protocol;
       c.label_key = o->label_key;
       c.seed = o->seed;
+      if (rejection_quantile->count() > 0 && o->open_set == 0) {
+        throw InvalidArgument(
+            "--rejection-quantile: expected --open-set K, found a closed-set run");
+      }
       c.open_set = o->open_set;
       c.rejection_quantile = o->rejection_quantile;
       c.threads = threads;
@@ -316,7 +321,7 @@ Examples:
       if (r.open_set) PrintOpenSet(r);
       return;
     }
-    if (o->open_set != 0 || o->rejection_quantile != 0.05) {
+    if (o->open_set != 0 || rejection_quantile->count() > 0) {
       throw InvalidArgument(
           fmt::format("--open-set and --rejection-quantile: expected --method hmm-class, found {}",
                       QuoteFound(o->method)));

@@ -78,6 +78,8 @@ expect_exit 2 "open set with a per-frame method" -- "$A" eval "$C" --method svm 
 contains "$WORK/err" '--open-set and --rejection-quantile: expected --method hmm-class, found "svm"' "segmentation method refused"
 expect_exit 2 "rejection quantile 1" -- "$A" eval "$C" "${HMM[@]}" --open-set 1 --rejection-quantile 1
 contains "$WORK/err" "--rejection-quantile: expected [0, 1), found 1" "quantile out of range"
+expect_exit 2 "rejection quantile without --open-set" -- "$A" eval "$C" "${HMM[@]}" --rejection-quantile 0.1
+contains "$WORK/err" "--rejection-quantile: expected --open-set K, found a closed-set run" "quantile without open set"
 expect_exit 2 "negative K" -- "$A" eval "$C" "${HMM[@]}" --open-set -1
 
 finish
