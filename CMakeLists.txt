@@ -133,6 +133,7 @@ endfunction()
 add_subdirectory(src/core)
 add_subdirectory(src/signal)
 add_subdirectory(src/models)
+add_subdirectory(src/kinematics)
 add_subdirectory(src/io)
 add_subdirectory(src/train)
 add_subdirectory(src/primitives)
@@ -149,7 +150,8 @@ add_library(apprentice::apprentice ALIAS apprentice)
 target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprentice_models apprentice_train apprentice_signal
                                               apprentice_primitives apprentice_features
                                               apprentice_eval apprentice_pbd apprentice_demonstrator
-                                              apprentice_classify apprentice_recognition apprentice_report)
+                                              apprentice_classify apprentice_recognition apprentice_report
+                                              apprentice_kinematics)
 install(TARGETS apprentice EXPORT apprenticeTargets)
 
 if(APPRENTICE_BUILD_CLI)
