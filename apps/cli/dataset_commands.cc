@@ -9,6 +9,7 @@
 
 #include "apprentice/core/error.h"
 #include "apprentice/demonstrator/seed000.h"
+#include "apprentice/demonstrator/seed002.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/importers.h"
 #include "context.h"
@@ -255,6 +256,49 @@ Examples:
     CheckOutputFolder(g->out, g->force);
     const Dataset d = demonstrator::GenerateSeed000(g->options);
     WriteImported(context, d, g->out, g->force, fmt::format(", {} subjects", d.subjects().size()));
+  });
+
+  struct Seed002Args {
+    std::string out;
+    demonstrator::Seed002Options options;
+    bool force = false;
+  };
+  auto s2 = std::make_shared<Seed002Args>();
+  CLI::App* seed002 = generate->add_subcommand(
+      "seed002", "Seed 002 (Calinon and Billard): six arm gestures, joint angles and hand path");
+  seed002->footer(
+      R"(Subjects with their own arm (a 4-DOF arm: 3 shoulder joints and the elbow; link
+lengths drawn per subject), speed, amplitude and style draw the six gestures of seed 002
+section 2: the letters A, B and C, waving goodbye (wave), knocking on a door (knock) and
+drinking (drink). Two streams per recording: joints (joint_flexion, joint_abduction,
+joint_rotation, joint_elbow in deg at 100 Hz, 1.5 deg noise: the x-sens sensors) and hand
+(hand_x, hand_y, hand_z in m at 15 Hz, the forward kinematics of the joints plus 10 mm
+noise: the stereo vision). Metadata class = the gesture, trial = repetition, split = train
+for the first half of the subjects (section 4: train on 4, test on the other 4),
+upper_arm_m and forearm_m. --repetitions 1 is section 4's experiment: 24 gestures per
+split. docs/demonstrator.md describes it. DIR is written atomically; an existing
+non-empty DIR is refused unless --force. Deterministic from --seed.
+
+Examples:
+  apprentice dataset generate seed002 --out seed002
+  apprentice dataset generate seed002 --out seed002-r5 --repetitions 5 --seed 2
+  apprentice dataset check seed002)");
+  seed002->add_option("--out", s2->out, "Dataset folder to write (new or empty)")->required();
+  seed002->add_option("--subjects", s2->options.subjects, "Subjects s1 ... sN (seed 002: eight)")
+      ->check(CLI::Range(1, 8))
+      ->capture_default_str();
+  seed002
+      ->add_option("--repetitions", s2->options.repetitions,
+                   "Repetitions of every gesture per subject")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  seed002->add_option("--seed", s2->options.seed, "Random seed")->capture_default_str();
+  seed002->add_flag("--force", s2->force, "Replace an existing non-empty DIR");
+  seed002->callback([&context, s2] {
+    CheckOutputFolder(s2->out, s2->force);
+    const Dataset d = demonstrator::GenerateSeed002(s2->options);
+    WriteImported(context, d, s2->out, s2->force,
+                  fmt::format(", {} subjects", d.subjects().size()));
   });
 }
 

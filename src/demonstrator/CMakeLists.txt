@@ -8,5 +8,6 @@ apprentice_add_module(demonstrator
     generator.cc
     generate_system.cc
     seed000.cc
-  DEPENDS apprentice::core apprentice::io apprentice::signal apprentice::pbd
+    seed002.cc
+  DEPENDS apprentice::core apprentice::io apprentice::signal apprentice::pbd apprentice::kinematics
   PRIVATE_DEPENDS fmt::fmt OpenMP::OpenMP_CXX)
