@@ -32,6 +32,9 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME generate_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/generate_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(generate_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
+  add_test(NAME seed002_cli_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/seed002_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(seed002_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
   add_test(NAME folder_kill_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/folder_kill_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(folder_kill_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
