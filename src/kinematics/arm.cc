@@ -95,21 +95,31 @@ Eigen::Vector3d HandPosition(const ArmParameters& arm, const JointVector& theta)
   return ForwardKinematics(arm, theta).hand;
 }
 
+namespace {
+
+// World axes of the joints (arm.h): -y; the flexed -x; the upper arm's z
+// (its long axis); the rotated -y at the elbow.
+ArmJacobian Axes(const Frames& f) {
+  ArmJacobian a;
+  a.col(0) = -Eigen::Vector3d::UnitY();
+  a.col(1) = f.flexed * -Eigen::Vector3d::UnitX();
+  a.col(2) = f.abducted * Eigen::Vector3d::UnitZ();
+  a.col(3) = f.shoulder * -Eigen::Vector3d::UnitY();
+  return a;
+}
+
+}  // namespace
+
 ArmJacobian HandJacobian(const ArmParameters& arm, const JointVector& theta) {
   const Frames f = ShoulderFrames(theta);
   const ArmPoint p = Points(arm, theta, f);
-  // World axes of the joints (arm.h): -y; the flexed -x; the upper arm's z
-  // (its long axis); the rotated -y at the elbow.
-  const Eigen::Vector3d a1 = -Eigen::Vector3d::UnitY();
-  const Eigen::Vector3d a2 = f.flexed * -Eigen::Vector3d::UnitX();
-  const Eigen::Vector3d a3 = f.abducted * Eigen::Vector3d::UnitZ();
-  const Eigen::Vector3d a4 = f.shoulder * -Eigen::Vector3d::UnitY();
+  const ArmJacobian a = Axes(f);
   ArmJacobian j;
-  j.col(0) = a1.cross(p.hand);
-  j.col(1) = a2.cross(p.hand);
-  j.col(2) = a3.cross(p.hand);
-  j.col(3) = a4.cross(p.hand - p.elbow);
+  for (int i = 0; i < 3; ++i) j.col(i) = a.col(i).cross(p.hand);  // axes through the shoulder
+  j.col(3) = a.col(3).cross(p.hand - p.elbow);
   return j;
 }
+
+ArmJacobian JointAxes(const JointVector& theta) { return Axes(ShoulderFrames(theta)); }
 
 }  // namespace apprentice::kinematics

@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 
 #include "apprentice/core/error.h"
@@ -30,6 +31,8 @@ constexpr double kMaxDampingFactor = 1e16;
 // A singular value below this fraction of the largest is treated as zero in
 // the null-space projector (the rank of J at a singular pose).
 constexpr double kRankTolerance = 1e-9;
+// Steps below this (rad, every joint) compare costs through their gradients.
+constexpr double kSmallStep = 1e-4;
 
 std::string Where(int frame) { return frame < 0 ? "" : fmt::format(" (frame {})", frame); }
 
@@ -163,18 +166,34 @@ struct Weighted {
   double Cost(const JointVector& theta) const {
     return wx * (HandPosition(arm, theta) - x).squaredNorm() + wq * (theta - q).squaredNorm();
   }
-  // Cost(b) - Cost(a) as sums of (u - v)(u + v): exact to the difference's
-  // own precision, where subtracting the two costs would lose it under the
-  // part the limits keep constant.
-  double Change(const JointVector& a, const JointVector& b) const {
-    const Eigen::Vector3d pa = HandPosition(arm, a), pb = HandPosition(arm, b);
-    return wx * (pb - pa).dot(pb + pa - 2 * x) + wq * (b - a).dot(b + a - 2 * q);
-  }
-  // Half the gradient, A^T r, and the Gauss-Newton matrix A^T A.
+  // Half the gradient g = w_x J^T r + w_theta (theta - q), r = FK - x, and
+  // half the Hessian: w_x (J^T J + sum_k r_k d^2 FK_k) + w_theta I, the
+  // second derivatives a_i x J_j (i <= j) of arm.h. The residual term makes
+  // these Newton steps: Gauss-Newton alone converges only linearly, and
+  // slowly, where a redundant arm's null space is held by a small w_theta
+  // against a large residual.
   void Linearise(const JointVector& theta, JointVector& g, Eigen::Matrix4d& h) const {
     const ArmJacobian j = HandJacobian(arm, theta);
-    g = wx * j.transpose() * (HandPosition(arm, theta) - x) + wq * (theta - q);
-    h = wx * j.transpose() * j + wq * Eigen::Matrix4d::Identity();
+    const ArmJacobian a = JointAxes(theta);
+    const Eigen::Vector3d r = HandPosition(arm, theta) - x;
+    g = wx * j.transpose() * r + wq * (theta - q);
+    Eigen::Matrix4d second;
+    for (int i = 0; i < kArmJoints; ++i) {
+      for (int k = i; k < kArmJoints; ++k) {
+        second(i, k) = second(k, i) = r.dot(a.col(i).cross(j.col(k)));
+      }
+    }
+    h = wx * (j.transpose() * j + second) + wq * Eigen::Matrix4d::Identity();
+  }
+  // Cost(b) - Cost(a). For a small step, from the gradients at both ends
+  // (the trapezoid rule, exact to the cube of the step): subtracting the
+  // two costs, or even their residuals, loses the change to rounding once
+  // it is below about 1e-17 of the cost, long before the gradient is small.
+  double Change(const JointVector& a, const JointVector& ga, const JointVector& b,
+                const JointVector& gb) const {
+    if ((b - a).cwiseAbs().maxCoeff() < kSmallStep) return (ga + gb).dot(b - a);
+    const Eigen::Vector3d pa = HandPosition(arm, a), pb = HandPosition(arm, b);
+    return wx * (pb - pa).dot(pb + pa - 2 * x) + wq * (b - a).dot(b + a - 2 * q);
   }
   // max |P(theta - g) - theta| / max(wx, wq): the first-order condition.
   double ProjectedGradient(const JointVector& theta, const JointVector& g) const {
@@ -190,7 +209,7 @@ IkResult WeightedAttempt(const ArmParameters& arm, const Eigen::Vector3d& x, con
   JointVector g;
   Eigen::Matrix4d h;
   f.Linearise(theta, g, h);
-  double scale = h.diagonal().maxCoeff();
+  double scale = h.diagonal().cwiseAbs().maxCoeff();
   if (!(scale > 0)) scale = 1.0;
   double mu = StartDamping(o.initial_damping, scale);
   const double mu_max = kMaxDampingFactor * scale;
@@ -209,11 +228,22 @@ IkResult WeightedAttempt(const ArmParameters& arm, const Eigen::Vector3d& x, con
       a(i, i) = 1.0;
       b(i) = 0.0;
     }
-    const JointVector step = a.ldlt().solve(b);
-    const JointVector candidate = arm.Clamp(theta + step);
-    if (AllFinite(candidate) && f.Change(theta, candidate) < 0) {
+    // The Hessian may be indefinite away from a minimum: more damping until
+    // the system is positive definite (a trust region in effect).
+    const Eigen::LDLT<Eigen::Matrix4d> ldlt(a);
+    const bool definite = ldlt.info() == Eigen::Success && (ldlt.vectorD().array() > 0).all();
+    const JointVector candidate = definite ? JointVector(arm.Clamp(theta + ldlt.solve(b))) : theta;
+    JointVector gc;
+    Eigen::Matrix4d hc;
+    bool accepted = false;
+    if (definite && AllFinite(candidate)) {
+      f.Linearise(candidate, gc, hc);
+      accepted = f.Change(theta, g, candidate, gc) < 0;
+    }
+    if (accepted) {
       theta = candidate;
-      f.Linearise(theta, g, h);
+      g = gc;
+      h = hc;
       mu = std::max(mu / 3.0, kMinDamping);
     } else {
       mu *= 4.0;
@@ -239,10 +269,10 @@ IkResult WeightedAttempt(const ArmParameters& arm, const Eigen::Vector3d& x, con
 // as given, the preferred posture (SolveWeighted: the joint target) and six
 // fixed postures (flexion 0, 90, 150 deg x abduction 0, 60 deg) with the same
 // elbow: the shoulder's limits leave local minima that a warm start can fall
-// into. SolvePosition stops at the first start that reaches the target;
-// SolveWeighted, whose stationary points all count as converged, runs them
-// all and keeps the lowest cost (the earliest on a tie, so a warm start wins
-// when it is as good).
+// into. SolvePosition stops at the first start that reaches the target
+// (else keeps the smallest residual); SolveWeighted, whose stationary points
+// all count as converged, runs them all and keeps the lowest cost (the
+// earliest on a tie, so a warm start wins when it is as good).
 JointVector WithElbowFor(const ArmParameters& arm, const Eigen::Vector3d& target, JointVector q) {
   const double l1 = arm.upper_arm_m, l2 = arm.forearm_m;
   const double c = (target.squaredNorm() - l1 * l1 - l2 * l2) / (2 * l1 * l2);
@@ -273,7 +303,9 @@ IkResult BestOf(const ArmParameters& arm, const Eigen::Vector3d& target, const J
   for (const JointVector& s : Restarts(arm, target, start, preferred)) {
     const IkResult r = attempt(s);
     iterations += r.iterations;
-    if ((r.converged && !best.converged) || (r.converged == best.converged && better(r, best))) {
+    if (stop_when_converged
+            ? (r.converged && !best.converged) || (r.converged == best.converged && better(r, best))
+            : better(r, best)) {
       best = r;
     }
     if (best.converged && stop_when_converged) break;

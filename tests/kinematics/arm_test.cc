@@ -103,6 +103,31 @@ TEST(ArmJacobian, SingularPoses) {
   EXPECT_LE(j.col(0).cross(j.col(2)).norm(), 1e-15);
 }
 
+TEST(ArmJacobian, SecondDerivativesFromTheAxes) {
+  // d^2 hand / d theta_i d theta_j = a_i x J_j (i <= j), against central
+  // differences of the analytic Jacobian; the axes are unit vectors.
+  const ArmParameters arm = Arm();
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-kPi, kPi);
+  for (int k = 0; k < 50; ++k) {
+    const JointVector q(u(rng), u(rng), u(rng), u(rng));
+    const ArmJacobian a = JointAxes(q);
+    const ArmJacobian j = HandJacobian(arm, q);
+    for (int i = 0; i < kArmJoints; ++i) {
+      EXPECT_NEAR(a.col(i).norm(), 1.0, 1e-15);
+      JointVector p = q, m = q;
+      p(i) += 1e-5;
+      m(i) -= 1e-5;
+      const ArmJacobian d = (HandJacobian(arm, p) - HandJacobian(arm, m)) / 2e-5;
+      for (int c = 0; c < kArmJoints; ++c) {
+        const Eigen::Vector3d analytic =
+            i <= c ? a.col(i).cross(j.col(c)) : Eigen::Vector3d(a.col(c).cross(j.col(i)));
+        EXPECT_LE((d.col(c) - analytic).cwiseAbs().maxCoeff(), 1e-7) << i << " " << c;
+      }
+    }
+  }
+}
+
 TEST(ArmParameters, ValidateRefusesBadValues) {
   EXPECT_NO_THROW(ArmParameters{}.Validate());
   using testing::InvalidArgumentMessage;

@@ -120,6 +120,8 @@ TEST(SolvePosition, NeverViolatesLimitsOnRandomTargets) {
     EXPECT_LE(r.residual, (HandPosition(arm, start) - x).norm() + 1e-12);
     const IkResult w = SolveWeighted(arm, x, start, {.hand = 1, .joints = 0.01}, start);
     EXPECT_TRUE(arm.Within(w.joints)) << w.joints.transpose();
+    EXPECT_TRUE(w.converged) << "a stationary point within the limits";
+    EXPECT_LE(w.cost, (HandPosition(arm, start) - x).squaredNorm() + 1e-15);
   }
 }
 

@@ -97,5 +97,10 @@ Eigen::Vector3d HandPosition(const ArmParameters& arm, const JointVector& theta)
 /// the world axis of joint i and o_i a point on it (the shoulder for the
 /// first three, the elbow for the fourth).
 ArmJacobian HandJacobian(const ArmParameters& arm, const JointVector& theta);
+/// The joints' unit axes in the shoulder frame, one column per joint (the
+/// a_i above). With them the second derivatives of the hand follow from the
+/// Jacobian's columns J_j: d^2 hand / d theta_i d theta_j = a_i x J_j for
+/// i <= j (a joint turns everything beyond it).
+ArmJacobian JointAxes(const JointVector& theta);
 
 }  // namespace apprentice::kinematics

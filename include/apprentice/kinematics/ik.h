@@ -21,8 +21,12 @@
 ///   the combination of a hand-path target and a joint-angle target weighted
 ///   by the w_i of seed 002 eqs. 5-6 (Calinon's group's reproduction with both
 ///   controllers at once). Levenberg-Marquardt on the stacked residual
-///   [sqrt(w_x)(FK - x*); sqrt(w_theta)(theta - theta*)], the 4x4 normal
-///   equations solved by Eigen's LDLT.
+///   [sqrt(w_x)(FK - x*); sqrt(w_theta)(theta - theta*)] with the residual's
+///   second-order term in the 4x4 matrix (a damped Newton step: the analytic
+///   second derivatives of arm.h JointAxes), solved by Eigen's LDLT; the
+///   damping grows until the matrix is positive definite. Plain Gauss-Newton
+///   converged linearly, and in thousands of iterations, where a small
+///   w_theta holds the arm's redundant swivel against a large hand residual.
 /// - SolvePositionPath / SolveWeightedPath: a trajectory, each frame warm-
 ///   started from the previous frame's solution (the first from `start`).
 ///
@@ -65,7 +69,7 @@ struct IkOptions {
   double position_tolerance_m = 1e-10;
   /// SolveWeighted: converged when the projected gradient of the cost,
   /// divided by max(w_x, w_theta), is at most this in every joint (> 0).
-  double gradient_tolerance = 1e-13;
+  double gradient_tolerance = 1e-12;
   /// Initial damping relative to the largest diagonal entry of J^T J
   /// (Levenberg-Marquardt's tau, Nielsen 1999): in (0, 1e6].
   double initial_damping = 1e-3;
