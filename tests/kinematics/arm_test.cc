@@ -10,6 +10,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <vector>
 
 #include <Eigen/SVD>
 
@@ -60,23 +61,39 @@ TEST(ArmForward, HandComputedPoses) {
   EXPECT_NEAR((any.hand - any.elbow).norm(), 0.25, 1e-15);
 }
 
+// d f / d theta_i at q by central differences of step h.
+template <typename F>
+auto Partial(F&& f, const JointVector& q, int i, double h) {
+  JointVector a = q, b = q;
+  a(i) += h;
+  b(i) -= h;
+  return ((f(a) - f(b)) / (2 * h)).eval();
+}
+
 ArmJacobian CentralDifferences(const ArmParameters& arm, const JointVector& q, double h) {
   ArmJacobian j;
   for (int i = 0; i < kArmJoints; ++i) {
-    JointVector a = q, b = q;
-    a(i) += h;
-    b(i) -= h;
-    j.col(i) = (HandPosition(arm, a) - HandPosition(arm, b)) / (2 * h);
+    j.col(i) = Partial([&](const JointVector& t) { return HandPosition(arm, t); }, q, i, h);
   }
   return j;
 }
 
+// n poses with every joint uniform in [-pi, pi), from `seed`.
+std::vector<JointVector> RandomPoses(uint64_t seed, int n) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-kPi, kPi);
+  std::vector<JointVector> out;
+  for (int k = 0; k < n; ++k) {
+    JointVector q;
+    for (int i = 0; i < kArmJoints; ++i) q(i) = u(rng);
+    out.push_back(q);
+  }
+  return out;
+}
+
 TEST(ArmJacobian, MatchesCentralDifferences) {
   const ArmParameters arm = Arm();
-  std::mt19937_64 rng(17);
-  std::uniform_real_distribution<double> u(-kPi, kPi);
-  for (int k = 0; k < 200; ++k) {
-    const JointVector q(u(rng), u(rng), u(rng), u(rng));
+  for (const JointVector& q : RandomPoses(17, 200)) {
     const ArmJacobian diff = HandJacobian(arm, q) - CentralDifferences(arm, q, 1e-5);
     EXPECT_LE(diff.cwiseAbs().maxCoeff(), 1e-7) << q.transpose();
   }
@@ -107,18 +124,13 @@ TEST(ArmJacobian, SecondDerivativesFromTheAxes) {
   // d^2 hand / d theta_i d theta_j = a_i x J_j (i <= j), against central
   // differences of the analytic Jacobian; the axes are unit vectors.
   const ArmParameters arm = Arm();
-  std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> u(-kPi, kPi);
-  for (int k = 0; k < 50; ++k) {
-    const JointVector q(u(rng), u(rng), u(rng), u(rng));
+  for (const JointVector& q : RandomPoses(3, 50)) {
     const ArmJacobian a = JointAxes(q);
     const ArmJacobian j = HandJacobian(arm, q);
     for (int i = 0; i < kArmJoints; ++i) {
       EXPECT_NEAR(a.col(i).norm(), 1.0, 1e-15);
-      JointVector p = q, m = q;
-      p(i) += 1e-5;
-      m(i) -= 1e-5;
-      const ArmJacobian d = (HandJacobian(arm, p) - HandJacobian(arm, m)) / 2e-5;
+      const ArmJacobian d =
+          Partial([&](const JointVector& t) { return HandJacobian(arm, t); }, q, i, 1e-5);
       for (int c = 0; c < kArmJoints; ++c) {
         const Eigen::Vector3d analytic =
             i <= c ? a.col(i).cross(j.col(c)) : Eigen::Vector3d(a.col(c).cross(j.col(i)));
