@@ -266,10 +266,12 @@ IkResult WeightedAttempt(const ArmParameters& arm, const Eigen::Vector3d& x, con
 // limits): the elbow is the only joint that changes that distance, and a
 // straight elbow on its limit is a saddle that first-order steps cannot leave
 // (the hand cannot move towards the shoulder to first order). Then the start
-// as given, the preferred posture (SolveWeighted: the joint target) and six
-// fixed postures (flexion 0, 90, 150 deg x abduction 0, 60 deg) with the same
-// elbow: the shoulder's limits leave local minima that a warm start can fall
-// into. SolvePosition stops at the first start that reaches the target
+// as given, the preferred posture (SolveWeighted: the joint target) and nine
+// fixed postures (flexion 0, 90, 150 deg x abduction 0, 60, 150 deg) with the
+// same elbow: the shoulder's limits leave local minima that a warm start can
+// fall into (without the abducted ones, 10 in 20000 random reachable targets
+// behind the body, reached with the arm raised sideways overhead, were
+// missed). SolvePosition stops at the first start that reaches the target
 // (else keeps the smallest residual); SolveWeighted, whose stationary points
 // all count as converged, runs them all and keeps the lowest cost (the
 // earliest on a tie, so a warm start wins when it is as good).
@@ -284,7 +286,7 @@ std::vector<JointVector> Restarts(const ArmParameters& arm, const Eigen::Vector3
                                   const JointVector& start, const JointVector& preferred) {
   std::vector<JointVector> out{arm.Clamp(start), WithElbowFor(arm, target, preferred)};
   for (const double flexion : {0.0, 90.0, 150.0}) {
-    for (const double abduction : {0.0, 60.0}) {
+    for (const double abduction : {0.0, 60.0, 150.0}) {
       out.push_back(
           WithElbowFor(arm, target, JointVector(Radians(flexion), Radians(abduction), 0, 0)));
     }

@@ -48,7 +48,10 @@
 /// Every function refuses non-finite inputs (InvalidArgument naming the frame
 /// and the value), never returns NaN, and reports the iterations, the final
 /// residual and whether it converged; a target out of reach (too far, or
-/// behind a joint limit) ends at the reachable point closest to it, with
+/// behind a joint limit) ends at the reachable point closest to it that the
+/// solver's starts lead to (src/kinematics/ik.cc: the given start with the
+/// elbow set from the target's distance, then, when that fails, the start,
+/// the preferred posture or joint target and nine fixed postures), with
 /// converged = false.
 
 #include <optional>
