@@ -59,9 +59,10 @@ const std::vector<Channel>& Seed002HandChannels();
 struct Seed002Subject {
   std::string name;  ///< s1 ... s8
   kinematics::ArmParameters arm;
-  kinematics::JointVector preferred;  ///< The posture the null space leans to (rad).
-  double speed = 1;                   ///< Gesture durations are divided by this.
-  double amplitude = 1;               ///< Gesture sizes are multiplied by this.
+  kinematics::JointVector preferred =
+      kinematics::JointVector::Zero();  ///< Null-space posture (rad).
+  double speed = 1;                     ///< Gesture durations are divided by this.
+  double amplitude = 1;                 ///< Gesture sizes are multiplied by this.
   double slant = 0;   ///< Shear of the strokes: rightwards shift per unit of height.
   double aspect = 1;  ///< Height / width factor of the strokes.
   double plane_yaw_rad = 0, plane_tilt_rad = 0;  ///< Turn of the gesture plane.
