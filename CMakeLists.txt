@@ -140,6 +140,7 @@ add_subdirectory(src/features)
 add_subdirectory(src/classify)
 add_subdirectory(src/eval)
 add_subdirectory(src/recognition)
+add_subdirectory(src/imitation)
 add_subdirectory(src/pbd)
 add_subdirectory(src/report)
 add_subdirectory(src/demonstrator)
@@ -149,7 +150,8 @@ add_library(apprentice::apprentice ALIAS apprentice)
 target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprentice_models apprentice_train apprentice_signal
                                               apprentice_primitives apprentice_features
                                               apprentice_eval apprentice_pbd apprentice_demonstrator
-                                              apprentice_classify apprentice_recognition apprentice_report)
+                                              apprentice_classify apprentice_recognition apprentice_imitation
+                                              apprentice_report)
 install(TARGETS apprentice EXPORT apprenticeTargets)
 
 if(APPRENTICE_BUILD_CLI)

@@ -7,6 +7,8 @@ apprentice_add_module(core
     dataset.cc
     provenance.cc
     edit_distance.cc
+    glob.cc
+    quantile.cc
   DEPENDS Eigen3::Eigen
   PRIVATE_DEPENDS fmt::fmt)
 # The library is built with -march=native by default while a user's program may not be:

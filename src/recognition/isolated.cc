@@ -20,6 +20,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/parallel.h"
 #include "apprentice/core/provenance.h"
+#include "apprentice/core/quantile.h"
 #include "apprentice/eval/protocol.h"
 #include "apprentice/eval/segmentation_metrics.h"
 #include "apprentice/models/emissions.h"
@@ -36,15 +37,6 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
-}
-
-// Quantile with numpy's default ("linear") rule: position h = (n - 1)*p in
-// the sorted values, linear between its two neighbours.
-double Quantile(const std::vector<double>& sorted, double p) {
-  const double h = static_cast<double>(sorted.size() - 1) * p;
-  const auto lo = static_cast<size_t>(std::floor(h));
-  const size_t hi = std::min(lo + 1, sorted.size() - 1);
-  return sorted[lo] + (h - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
 }
 
 ConstFramesView View(const FrameMatrix& m) { return ConstFramesView(m.data(), m.rows(), m.cols()); }

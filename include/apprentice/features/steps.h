@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/glob.h"
 #include "apprentice/core/time_series.h"
 #include "apprentice/io/json.h"
 
@@ -203,9 +204,8 @@ std::span<const std::string_view> StepNames();
 ///   invalid parameter, or a missing required parameter.
 std::unique_ptr<Step> ParseStep(const io::JsonValue& json);
 
-/// Shell-style matching of a whole channel name: `*` matches any run of
-/// characters, `?` one character, everything else itself.
-bool MatchGlob(std::string_view pattern, std::string_view name);
+/// Shell-style matching of a whole channel name (core/glob.h).
+using ::apprentice::MatchGlob;
 
 /// Indices of the channels matched by `patterns` (names or glob patterns), in
 /// pattern order, each channel once (`in_input_order`: sorted by index instead).
