@@ -9,6 +9,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/io/hhmm_file.h"
 #include "apprentice/io/hmm_file.h"
+#include "apprentice/io/imitation_file.h"
 #include "apprentice/io/json.h"
 #include "apprentice/io/model_file.h"
 #include "apprentice/models/any_hmm.h"
@@ -53,6 +54,40 @@ void CheckHhmm(const std::string& path, const std::string& json_out) {
   if (!json_out.empty()) WriteJsonOutput(json_out, d);
 }
 
+// `model check` of an "imitation" file: the modalities, and per gesture its
+// states and PCA components per modality.
+void CheckImitation(const std::string& path, const std::string& json_out) {
+  const io::ImitationModelFile m = io::ReadImitationModel(path);
+  const io::Json d = io::ImitationModelDescription(path, m);
+  if (json_out != "-") {
+    const imitation::ImitationModel& x = m.model;
+    std::string modalities;
+    for (const auto& mod : x.modalities) {
+      modalities += fmt::format("{}{} ({} channels of {})", modalities.empty() ? "" : ", ",
+                                mod.name, mod.channels.size(), mod.stream);
+    }
+    fmt::print(
+        "{}: valid imitation model (version {}), {} gestures by '{}', {} frames, "
+        "modalities {}, rejection rule {}\n",
+        path, m.header.version, x.gestures.size(), x.label_key, x.frames, modalities,
+        imitation::ToString(x.rule));
+    for (const auto& g : x.gestures) {
+      std::string components;
+      for (size_t k = 0; k < g.pca.size(); ++k) {
+        components += fmt::format("{}{} {}", components.empty() ? "" : ", ", x.modalities[k].name,
+                                  g.pca[k].num_components());
+      }
+      fmt::print("  {}: {} states, components {}, {} demonstrations\n", g.name, g.hmm.num_states(),
+                 components, g.demonstrations);
+    }
+    fmt::print("written by apprentice {} ({}), command: {}\n",
+               m.header.provenance.apprentice_version, m.header.provenance.git_commit,
+               m.header.provenance.command_line.empty() ? "(library call)"
+                                                        : m.header.provenance.command_line);
+  }
+  if (!json_out.empty()) WriteJsonOutput(json_out, d);
+}
+
 }  // namespace
 
 void AddModelCommands(CLI::App& app, Context& /*context*/) {
@@ -68,7 +103,8 @@ Run 'apprentice model COMMAND --help' for a command's options and examples.)");
 stochastic rows within 1e-9, positive variances). Errors name the file and the JSON
 Pointer of the value, e.g.  model.json:/transmat/3: row sums to 0.97, expected 1.
 Kinds: hmm (from 'hmm fit'), hhmm (from 'hhmm fit': prints both levels, the counts, the
-shared and free primitives and each activity's primitives) and the pbd system files.
+shared and free primitives and each activity's primitives), imitation (from 'imitate fit':
+the modalities, and per gesture its states and PCA components) and the pbd system files.
 
 Examples:
   apprentice model check model.json
@@ -96,6 +132,10 @@ Examples:
       }
       if (io::PeekModelKind(doc.root()) == "hhmm") {
         CheckHhmm(*path, *json_out);
+        return;
+      }
+      if (io::PeekModelKind(doc.root()) == "imitation") {
+        CheckImitation(*path, *json_out);
         return;
       }
     }

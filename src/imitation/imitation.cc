@@ -121,7 +121,10 @@ std::vector<Modality> ResolveModalities(std::span<const StreamDefinition> stream
   std::vector<Modality> out;
   if (specs.empty()) {
     Modality m{.name = streams.front().name, .stream = streams.front().name};
-    for (const auto& c : streams.front().channels) m.channels.push_back(c.name);
+    for (const auto& c : streams.front().channels) {
+      m.channels.push_back(c.name);
+      m.pattern += (m.pattern.empty() ? "" : "|") + c.name;  // the exact channels, re-resolvable
+    }
     out.push_back(std::move(m));
     return out;
   }
@@ -265,21 +268,30 @@ std::string SubsetName(const ImitationModel& model, Subset subset) {
   return out;
 }
 
-void Validate(const ImitationModel& model) {
+namespace {
+
+// The checks of Validate; `where` names the member being checked when one throws.
+void CheckModel(const ImitationModel& model, MemberProblem& where) {
   const size_t nm = model.modalities.size();
+  where.member = "modalities";
   if (nm == 0 || nm > kMaxModalities) {
     throw InvalidArgument(
         fmt::format("modalities: expected 1 to {} modalities, found {}", kMaxModalities, nm));
   }
+  where.member = "label_key";
   if (model.label_key.empty()) throw InvalidArgument("label_key: expected a metadata key");
+  where.member = "frames";
   if (model.frames < 2) {
     throw InvalidArgument(fmt::format("frames: expected >= 2, found {}", model.frames));
   }
+  where.member = "reject_quantile";
   if (!(model.reject_quantile >= 0 && model.reject_quantile < 1)) {
     throw InvalidArgument(fmt::format("reject_quantile: expected a value in [0, 1), found {}",
                                       model.reject_quantile));
   }
+  where.member = "modalities";
   for (size_t m = 0; m < nm; ++m) {
+    where.index = static_cast<std::ptrdiff_t>(m);
     const Modality& mod = model.modalities[m];
     for (size_t k = 0; k < m; ++k) {
       if (model.modalities[k].name == mod.name) {
@@ -295,8 +307,11 @@ void Validate(const ImitationModel& model) {
                       mod.name, mod.sigma_min, mod.sigma_max));
     }
   }
+  where.member = "gestures";
+  where.index = std::nullopt;
   if (model.gestures.empty()) throw InvalidArgument("gestures: expected at least one gesture");
   for (size_t g = 0; g < model.gestures.size(); ++g) {
+    where.index = static_cast<std::ptrdiff_t>(g);
     const GestureModel& gm = model.gestures[g];
     for (size_t k = 0; k < g; ++k) {
       if (model.gestures[k].name == gm.name) {
@@ -354,6 +369,23 @@ void Validate(const ImitationModel& model) {
       throw InvalidArgument(fmt::format("gesture {}: expected at least 1 demonstration", gm.name));
     }
   }
+}
+
+}  // namespace
+
+std::optional<MemberProblem> FindProblem(const ImitationModel& model) {
+  MemberProblem where{"", std::nullopt, ""};
+  try {
+    CheckModel(model, where);
+  } catch (const InvalidArgument& error) {  // signal's and models' own Validate included
+    where.message = error.what();
+    return where;
+  }
+  return std::nullopt;
+}
+
+void Validate(const ImitationModel& model) {
+  if (auto problem = FindProblem(model)) throw InvalidArgument(problem->message);
 }
 
 GaussianHmm MarginalHmm(const GestureModel& g, Subset subset) {
@@ -493,7 +525,7 @@ GestureCore FitCore(const ImitationModel& shape, const std::string& name,
   GestureCore out;
   GestureModel& g = out.model;
   g.name = name;
-  g.demonstrations = static_cast<int64_t>(obs.size());
+  g.demonstrations = static_cast<int>(obs.size());
   const size_t nm = shape.modalities.size();
   // Seed 002 section 3.1: PCA applied separately to each modality.
   double floor = std::numeric_limits<double>::infinity();

@@ -15,11 +15,13 @@ apprentice_add_module(io
     archive.cc
     hmm_file.cc
     hhmm_file.cc
+    imitation_file.cc
     signal_file.cc
     sequence_input.cc
     hmm_results.cc
     svm_file.cc
     paths.cc
   DEPENDS apprentice::core apprentice::signal apprentice::models apprentice::train apprentice::classify
+          apprentice::imitation
           nlohmann_json::nlohmann_json
   PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB OpenMP::OpenMP_CXX)

@@ -23,6 +23,7 @@
 /// @endcode
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -31,6 +32,7 @@
 #include <Eigen/Core>
 
 #include "apprentice/core/dataset.h"
+#include "apprentice/core/member_problem.h"
 #include "apprentice/core/reporter.h"
 #include "apprentice/core/time_series.h"
 #include "apprentice/models/emissions.h"
@@ -65,8 +67,8 @@ std::vector<ModalitySpec> ParseModalities(std::string_view text);
 /// and the bounds of the weight function f of seed 002 Fig. 7.
 struct Modality {
   std::string name;
-  std::string pattern;                ///< As given ("" for the default modality).
-  std::string stream;                 ///< The stream all its channels come from.
+  std::string pattern;  ///< As given (the default modality: its channels joined by '|').
+  std::string stream;   ///< The stream all its channels come from.
   std::vector<std::string> channels;  ///< In the stream's order.
   /// f(sigma) = 1 below sigma_min (the sensors' accuracy) and 0 above
   /// sigma_max (docs/imitation.md section 6), in the channels' unit.
@@ -154,7 +156,7 @@ struct Threshold {
 /// One gesture's model.
 struct GestureModel {
   std::string name;              ///< The label value.
-  int64_t demonstrations = 0;    ///< Training demonstrations.
+  int demonstrations = 0;        ///< Training demonstrations.
   std::vector<signal::Pca> pca;  ///< One per modality: v and the mean (x-bar, theta-bar).
   /// pi, A and gaussian-diag states over the PCA scores of every modality,
   /// modality by modality (the first pca[0].num_components() dimensions are
@@ -184,6 +186,9 @@ struct ImitationModel {
 /// sigma_min < sigma_max, unique names.
 /// @throws InvalidArgument naming the gesture, modality or member.
 void Validate(const ImitationModel& model);
+/// The first problem Validate would report, or nullopt: the member
+/// ("modalities", "gestures", "frames", ...), its element, and the message.
+std::optional<MemberProblem> FindProblem(const ImitationModel& model);
 
 /// The first dimension of modality m in gesture g's HMM, and its count.
 Eigen::Index DimensionOffset(const GestureModel& g, size_t m);
