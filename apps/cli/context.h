@@ -35,5 +35,6 @@ void AddPrimitivesCommands(CLI::App& app, Context& context);
 void AddPbdCommands(CLI::App& app, Context& context);
 void AddEvalCommands(CLI::App& app, Context& context);
 void AddResultsCommands(CLI::App& app, Context& context);
+void AddImitateCommands(CLI::App& app, Context& context);
 
 }  // namespace apprentice::cli

@@ -40,6 +40,7 @@
 #include "apprentice/train/restarts.h"
 #include "apprentice/train/selection.h"
 #include "context.h"
+#include "hmm_options.h"
 #include "paths.h"
 
 namespace apprentice::cli {
@@ -49,12 +50,6 @@ namespace fs = std::filesystem;
 
 // --- options shared by several commands ----------------------------------------
 
-// --topology: "ergodic", "left-right" or "left-right:MAXJUMP".
-struct TopologyOption {
-  bool ergodic = true;
-  int max_jump = 1;
-};
-
 // A positive integer, or nullopt.
 std::optional<int64_t> ParsePositive(std::string_view text) {
   int64_t value = 0;
@@ -62,6 +57,8 @@ std::optional<int64_t> ParsePositive(std::string_view text) {
   if (ec != std::errc() || end != text.data() + text.size() || value < 1) return std::nullopt;
   return value;
 }
+
+}  // namespace
 
 TopologyOption ParseTopology(const std::string& text) {
   if (text == "ergodic") return {};
@@ -76,6 +73,8 @@ TopologyOption ParseTopology(const std::string& text) {
                   "integer in [1, 1000000])",
                   text));
 }
+
+namespace {
 
 // --mask "1,1,0;0,1,1;1,0,1": rows separated by ';', entries by ','; each 0 or 1.
 Eigen::MatrixXd ParseMask(const std::string& text) {
@@ -135,6 +134,8 @@ std::vector<Eigen::Index> ParseInitialStates(const std::string& text) {
   return out;
 }
 
+}  // namespace
+
 // --states for select: "MIN..MAX" or "N".
 std::pair<int64_t, int64_t> ParseStateRange(const std::string& text) {
   const size_t dots = text.find("..");
@@ -152,6 +153,8 @@ std::pair<int64_t, int64_t> ParseStateRange(const std::string& text) {
   }
   return {*lo, *hi};
 }
+
+namespace {
 
 // --- input data -------------------------------------------------------------------
 

@@ -122,6 +122,7 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   AddPrimitivesCommands(app, context);
   AddPbdCommands(app, context);
   AddEvalCommands(app, context);
+  AddImitateCommands(app, context);
   AddResultsCommands(app, context);
 
   try {

@@ -159,6 +159,19 @@ std::vector<Modality> ResolveModalities(std::span<const StreamDefinition> stream
         owner.emplace(key, m.name);
       }
     }
+    // Every alternative must match something: a misspelt channel name in
+    // "hand_x|hand_w" is an error, not a silently smaller modality.
+    for (std::string_view alt : Alternatives(spec.pattern)) {
+      bool any = false;
+      for (const auto& stream : streams) {
+        for (const auto& c : stream.channels) any = any || MatchGlob(alt, c.name);
+      }
+      if (!any) {
+        m.channels.clear();
+        m.pattern = std::string(alt);
+        break;
+      }
+    }
     if (m.channels.empty()) {
       std::vector<std::string> all;
       for (const auto& stream : streams) {
@@ -170,7 +183,7 @@ std::vector<Modality> ResolveModalities(std::span<const StreamDefinition> stream
       }
       throw InvalidArgument(
           fmt::format("modality {}: '{}' matches no channel, expected a glob over the channels: {}",
-                      m.name, spec.pattern, Join(all)));
+                      m.name, m.pattern, Join(all)));
     }
     out.push_back(std::move(m));
   }
@@ -228,6 +241,22 @@ void Validate(const FitOptions& o) {
       if (!(std::isfinite(v.value) && v.value >= 0)) {
         throw InvalidArgument(fmt::format(
             "sigma of modality {}: expected a finite value >= 0, found {}", v.modality, v.value));
+      }
+    }
+  }
+}
+
+void Validate(const FitOptions& o, std::span<const Modality> modalities) {
+  Validate(o);
+  for (const auto* list : {&o.sigma_min, &o.sigma_max}) {
+    for (const auto& v : *list) {
+      if (std::none_of(modalities.begin(), modalities.end(),
+                       [&](const Modality& m) { return m.name == v.modality; })) {
+        std::vector<std::string> known;
+        for (const auto& m : modalities) known.push_back(m.name);
+        throw InvalidArgument(
+            fmt::format("sigma of modality '{}': no such modality, expected one of: {}", v.modality,
+                        Join(known)));
       }
     }
   }
@@ -577,18 +606,7 @@ FitResult Fit(const Dataset& dataset, std::span<const ModalitySpec> specs, const
   model.reject_quantile = o.reject_quantile;
   model.modalities = ResolveModalities(dataset.streams(), specs);
   const size_t nm = model.modalities.size();
-  for (const auto* list : {&o.sigma_min, &o.sigma_max}) {
-    for (const auto& v : *list) {
-      if (std::none_of(model.modalities.begin(), model.modalities.end(),
-                       [&](const Modality& m) { return m.name == v.modality; })) {
-        std::vector<std::string> known;
-        for (const auto& m : model.modalities) known.push_back(m.name);
-        throw InvalidArgument(
-            fmt::format("sigma of modality '{}': no such modality, expected one of: {}", v.modality,
-                        Join(known)));
-      }
-    }
-  }
+  Validate(o, model.modalities);
   // Gestures by label, sorted by name.
   std::map<std::string, std::vector<size_t>> by_label;
   for (size_t i = 0; i < dataset.size(); ++i) {
@@ -713,9 +731,17 @@ FitResult Fit(const Dataset& dataset, std::span<const ModalitySpec> specs, const
       }
       std::sort(ll.begin(), ll.end());
       std::sort(margins.begin(), margins.end());
-      Threshold t{.subset = s, .log_likelihood = Quantile(ll, o.reject_quantile)};
-      // With one gesture there is no other model: no margin to demand.
-      t.margin = ng == 1 ? 0.0 : std::max(0.0, Quantile(margins, o.reject_quantile));
+      const double q = o.reject_quantile;
+      Threshold t{.subset = s, .log_likelihood = Quantile(ll, q)};
+      // "Far enough from the others": the margin must exceed how much the
+      // model's own log-likelihood varies over its demonstrations (the
+      // spread between the q and 1 - q quantiles), but never more than the
+      // margin the training demonstrations themselves reach (quantile q),
+      // or confusable gestures would reject their own. With one gesture
+      // there is no other model: no margin to demand.
+      t.margin = ng == 1 ? 0.0
+                         : std::max(0.0, std::min(Quantile(ll, 1 - q) - Quantile(ll, q),
+                                                  Quantile(margins, q)));
       if (!std::isfinite(t.log_likelihood) || !std::isfinite(t.margin)) {
         throw InvalidArgument(
             fmt::format("gesture {}: the leave-one-out log-likelihoods of subset {} are not finite",

@@ -85,6 +85,10 @@ TEST(ResolveModalities, Errors) {
   EXPECT_THAT(InvalidArgumentMessage(
                   [&] { ResolveModalities(streams, ParseModalities("a=hand_*,b=hand_x")); }),
               HasSubstr("channel hand_x of stream hand is matched by modalities a and b"));
+  // Each '|' alternative must match: a misspelt channel is not dropped silently.
+  EXPECT_THAT(InvalidArgumentMessage(
+                  [&] { ResolveModalities(streams, ParseModalities("h=hand_x|hand_w")); }),
+              HasSubstr("modality h: 'hand_w' matches no channel"));
 }
 
 TEST(Prepare, NormalisesAndShifts) {

@@ -78,7 +78,8 @@ struct Modality {
 
 /// The modalities of `specs` over `streams` (every stream's channels are
 /// searched); no specs = one modality named after the primary (first) stream
-/// holding all its channels. Each glob must match at least one channel, all
+/// holding all its channels. Each glob (each '|' alternative) must match at
+/// least one channel, all
 /// of a modality's channels must come from one stream, and no channel may be
 /// in two modalities. sigma_min and sigma_max are left 0 (Fit sets them).
 /// @throws InvalidArgument naming the modality, the pattern and the channels.
@@ -139,6 +140,8 @@ struct FitOptions {
 
 /// @throws InvalidArgument for a value out of its range.
 void Validate(const FitOptions& options);
+/// The same, and every sigma override names one of `modalities`.
+void Validate(const FitOptions& options, std::span<const Modality> modalities);
 
 // --- the model -------------------------------------------------------------------
 
