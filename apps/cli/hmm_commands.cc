@@ -215,17 +215,6 @@ std::string Describe(const E& e) {
   return s;
 }
 
-// Runs `f`, turning the library's InvalidArgument (a sequence the model
-// cannot explain) into invalid input of the model file.
-template <class F>
-auto AsModelInput(const std::string& model_path, F&& f) {
-  try {
-    return f();
-  } catch (const InvalidArgument& e) {
-    ThrowInputError(Location{.file = model_path}, e.what());
-  }
-}
-
 // --- per-command settings -------------------------------------------------------------
 
 struct TrainSettings {

@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// Option values the HMM-training commands share ('hmm fit|select', 'imitate
-// fit'): --topology and --states MIN..MAX (defined in hmm_commands.cc).
+// What the HMM commands share ('hmm fit|select|score|decode', 'imitate
+// fit|recognize|cost'): the --topology and --states MIN..MAX values (defined in
+// hmm_commands.cc) and AsModelInput.
 
 #include <cstdint>
 #include <string>
 #include <utility>
+
+#include "apprentice/core/error.h"
 
 namespace apprentice::cli {
 
@@ -21,5 +24,17 @@ TopologyOption ParseTopology(const std::string& text);
 /// --states for a selection: "MIN..MAX" or "N".
 /// @throws InvalidArgument unless 1 <= MIN <= MAX <= 100000.
 std::pair<int64_t, int64_t> ParseStateRange(const std::string& text);
+
+/// Runs `f`, turning the library's InvalidArgument (data the model cannot
+/// explain, a stream the model needs missing from a dataset) into invalid
+/// input of the file at `path` (exit 3).
+template <class F>
+auto AsModelInput(const std::string& path, F&& f) {
+  try {
+    return f();
+  } catch (const InvalidArgument& e) {
+    ThrowInputError(Location{.file = path}, e.what());
+  }
+}
 
 }  // namespace apprentice::cli

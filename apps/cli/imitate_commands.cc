@@ -29,17 +29,6 @@ namespace {
 
 constexpr const char* kDataHelp = "Dataset folder (with dataset.json)";
 
-// What the library says of the data (a missing stream or channel, a value
-// that is not finite) is a problem of the dataset: exit 3, naming it.
-template <class F>
-auto OnDataset(const std::string& dataset, F&& f) {
-  try {
-    return f();
-  } catch (const InvalidArgument& e) {
-    ThrowInputError(Location{.file = dataset}, e.what());
-  }
-}
-
 std::vector<std::string> SplitList(const std::string& text) {
   std::vector<std::string> out;
   size_t start = 0;
@@ -170,7 +159,7 @@ void RunFit(const FitSettings& s, Context& context) {
                       d.id, s.label_key));
     }
   }
-  const imitation::FitResult r = OnDataset(s.data, [&] { return Fit(dataset, specs, o); });
+  const imitation::FitResult r = AsModelInput(s.data, [&] { return Fit(dataset, specs, o); });
   if (!s.output.empty()) {
     io::WriteImitationModel(s.output, r.model,
                             CurrentProvenance(context.command_line, s.seed, omp_get_max_threads()));
@@ -247,7 +236,7 @@ void RunRecognize(const ApplySettings& s, Context& context) {
   int64_t with_truth = 0, correct = 0, unknown = 0;
   for (const Demonstration& d : a.dataset.demonstrations()) {
     const imitation::Recognition r =
-        OnDataset(s.data, [&] { return imitation::Recognize(model, d, a.subset); });
+        AsModelInput(s.data, [&] { return imitation::Recognize(model, d, a.subset); });
     const std::string truth = Truth(model, d);
     const std::string best = model.gestures[r.best].name;
     const std::string answer = s.reject && !r.accepted ? "unknown" : best;
@@ -319,7 +308,7 @@ void RunCost(const ApplySettings& s, Context& context) {
     std::string truth = Truth(model, d);
     if (truth.empty()) truth = "-";
     const imitation::Observation x =
-        OnDataset(s.data, [&] { return imitation::Prepare(model, d); });
+        AsModelInput(s.data, [&] { return imitation::Prepare(model, d); });
     std::vector<double> j_tot;
     io::Json per_model = io::Json::object();
     for (size_t g = 0; g < ng; ++g) {

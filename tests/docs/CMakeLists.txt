@@ -19,4 +19,9 @@ if(APPRENTICE_BUILD_CLI)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_tour_test.sh $<TARGET_FILE:apprentice_cli>
                    ${PROJECT_SOURCE_DIR} docs/pbd.md)
   set_tests_properties(docs_pbd_walkthrough PROPERTIES LABELS quick TIMEOUT 120)
+  # docs/imitation.md section 1: seed 002 on a generated two-modality dataset (issue 17).
+  add_test(NAME docs_imitation_page
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_tour_test.sh $<TARGET_FILE:apprentice_cli>
+                   ${PROJECT_SOURCE_DIR} docs/imitation.md)
+  set_tests_properties(docs_imitation_page PROPERTIES LABELS quick TIMEOUT 120)
 endif()

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -18,20 +19,15 @@
 
 namespace apprentice::testing {
 
-// SplitMix64 (Steele, Lea & Flood 2014): the same noise on every library.
-class SplitMix {
+// Uniform noise in [-1, 1) from std::mt19937_64, whose output the standard
+// fixes (the distributions it does not), so the data are the same everywhere.
+class Noise {
  public:
-  explicit SplitMix(uint64_t seed) : state_(seed) {}
-  double Uniform() {  // [-1, 1)
-    uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    z ^= z >> 31;
-    return static_cast<double>(z >> 11) * 0x1.0p-52 - 1.0;
-  }
+  explicit Noise(uint64_t seed) : engine_(seed) {}
+  double Uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-52 - 1.0; }
 
  private:
-  uint64_t state_;
+  std::mt19937_64 engine_;
 };
 
 // The hand position of `gesture` at phase s in [0, 1], in m.
@@ -51,7 +47,7 @@ inline Eigen::Matrix3d HandToJoints() {
 
 inline Demonstration SyntheticDemo(const std::string& gesture, int subject, int trial,
                                    uint64_t seed) {
-  SplitMix noise(seed);
+  Noise noise(seed);
   // Speed differs per subject and trial: the duration in seconds.
   const double duration = 2.0 + 0.3 * subject + 0.1 * trial;
   const auto frames = [&](double rate) { return static_cast<Eigen::Index>(duration * rate) + 1; };
