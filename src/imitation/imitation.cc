@@ -517,6 +517,33 @@ FrameMatrix Scores(const ImitationModel& model, size_t g, const Observation& obs
 
 // --- fitting ---------------------------------------------------------------------
 
+double ResidualLogLikelihood(const signal::Pca& pca, const FrameMatrix& frames) {
+  const Eigen::Index d = pca.num_channels(), k = pca.num_components();
+  if (k >= d || !(pca.explained_variance_ratio(0) > 0)) return 0.0;
+  const double total = pca.explained_variance(0) / pca.explained_variance_ratio(0);
+  const double variance =
+      std::max((total - pca.explained_variance.sum()) / static_cast<double>(d - k),
+               kResidualVarianceFloor * total / static_cast<double>(d));
+  const FrameMatrix centred = frames.rowwise() - pca.mean.transpose();
+  const FrameMatrix residual = centred - (centred * pca.components.transpose()) * pca.components;
+  const double frames_count = static_cast<double>(frames.rows());
+  return -0.5 * frames_count * static_cast<double>(d - k) *
+             std::log(2 * std::numbers::pi * variance) -
+         0.5 * residual.squaredNorm() / variance;
+}
+
+double LogLikelihood(const ImitationModel& model, size_t g, const Observation& observation,
+                     Subset subset) {
+  const FrameMatrix x = Scores(model, g, observation, subset);
+  double ll = MarginalHmm(model.gestures[g], subset).LogLikelihood(View(x));
+  for (size_t m = 0; m < model.modalities.size(); ++m) {
+    if (subset & (1u << m)) {
+      ll += ResidualLogLikelihood(model.gestures[g].pca[m], observation.modalities[m]);
+    }
+  }
+  return ll;
+}
+
 namespace {
 
 // A gesture's PCA, HMM and mean trajectory from some of its observations.
@@ -706,9 +733,8 @@ FitResult Fit(const Dataset& dataset, std::span<const ModalitySpec> specs, const
             loo.gestures = {model.gestures[g]};  // one demonstration: nothing to leave out
           }
           for (Subset s = 1; s <= subsets; ++s) {
-            const FrameMatrix x = Scores(loo, 0, *list[i], s);
-            own[g][i][s - 1] = MarginalHmm(loo.gestures[0], s).LogLikelihood(View(x)) /
-                               static_cast<double>(model.frames);
+            own[g][i][s - 1] =
+                LogLikelihood(loo, 0, *list[i], s) / static_cast<double>(model.frames);
           }
         }
       },
@@ -722,8 +748,7 @@ FitResult Fit(const Dataset& dataset, std::span<const ModalitySpec> specs, const
         double other = -std::numeric_limits<double>::infinity();
         for (size_t h = 0; h < ng; ++h) {
           if (h == g) continue;
-          const FrameMatrix x = Scores(model, h, *members[g][i], s);
-          other = std::max(other, MarginalHmm(model.gestures[h], s).LogLikelihood(View(x)) /
+          other = std::max(other, LogLikelihood(model, h, *members[g][i], s) /
                                       static_cast<double>(model.frames));
         }
         ll.push_back(mine);
@@ -765,8 +790,7 @@ Recognition Recognize(const ImitationModel& model, const Observation& observatio
   r.subset = subset;
   const size_t ng = model.gestures.size();
   for (size_t g = 0; g < ng; ++g) {
-    const FrameMatrix x = Scores(model, g, observation, subset);
-    const double ll = MarginalHmm(model.gestures[g], subset).LogLikelihood(View(x));
+    const double ll = LogLikelihood(model, g, observation, subset);
     r.log_likelihoods.push_back(ll);
     r.per_frame.push_back(ll / static_cast<double>(model.frames));
   }

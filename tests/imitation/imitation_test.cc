@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -227,6 +228,34 @@ TEST(MarginalHmm, EqualsAnHmmOnTheSubsetsDimensions) {
   all.leftCols(k0).setConstant(std::numeric_limits<double>::quiet_NaN());
   const ConstFramesView va(all.data(), all.rows(), all.cols());
   EXPECT_NEAR(MarginalHmm(g, 3).LogLikelihood(va), direct.LogLikelihood(v), 1e-9);
+}
+
+TEST(ResidualLogLikelihood, ProbabilisticPcaOfTheDiscardedDirections) {
+  signal::Pca p;
+  p.mean = Eigen::Vector2d(1, 0);
+  p.components = Eigen::RowVector2d(1, 0);
+  p.explained_variance = Eigen::VectorXd::Constant(1, 4.0);
+  p.explained_variance_ratio = Eigen::VectorXd::Constant(1, 0.8);  // total 5: sigma^2 = 1
+  FrameMatrix x(2, 2);
+  x << 2, 2, 4, -1;  // residuals 2 and -1
+  EXPECT_NEAR(ResidualLogLikelihood(p, x), -std::log(2 * std::numbers::pi) - 2.5, 1e-12);
+  // Every component kept: nothing discarded.
+  p.components = Eigen::Matrix2d::Identity();
+  p.explained_variance = Eigen::Vector2d(4, 1);
+  p.explained_variance_ratio = Eigen::Vector2d(0.8, 0.2);
+  EXPECT_EQ(ResidualLogLikelihood(p, x), 0.0);
+}
+
+TEST(LogLikelihood, TheMarginalHmmPlusTheResiduals) {
+  const ImitationModel& model = SharedFit().model;
+  const Observation x = Prepare(model, apprentice::testing::SyntheticDemo("line", 1, 0, 21));
+  const FrameMatrix s = Scores(model, 1, x, 1);
+  const ConstFramesView v(s.data(), s.rows(), s.cols());
+  EXPECT_NEAR(LogLikelihood(model, 1, x, 1),
+              MarginalHmm(model.gestures[1], 1).LogLikelihood(v) +
+                  ResidualLogLikelihood(model.gestures[1].pca[0], x.modalities[0]),
+              1e-9);
+  EXPECT_NEAR(Recognize(model, x, 1).log_likelihoods[1], LogLikelihood(model, 1, x, 1), 1e-12);
 }
 
 TEST(Weight, Fig7Shape) {

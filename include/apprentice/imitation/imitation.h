@@ -226,6 +226,24 @@ Observation Prepare(const ImitationModel& model, const Demonstration& demo);
 FrameMatrix Scores(const ImitationModel& model, size_t g, const Observation& observation,
                    Subset subset);
 
+/// The residual variance of the discarded PCA directions is never below this
+/// fraction of the modality's mean variance per channel (data that lie
+/// exactly in the kept components would give a zero variance).
+inline constexpr double kResidualVarianceFloor = 1e-4;
+
+/// The log-density of T x D frames in the D - K directions the PCA
+/// discarded: probabilistic PCA (Tipping and Bishop 1999), an isotropic
+/// Gaussian N(0, sigma^2 I) of the residual with sigma^2 the mean discarded
+/// eigenvalue (floored as above); 0 when K = D. Added to the HMM's density of
+/// the K scores, it makes models that keep different numbers of components
+/// comparable on the same D-dimensional data (docs/imitation.md section 5).
+double ResidualLogLikelihood(const signal::Pca& pca, const FrameMatrix& frames);
+
+/// log p(X_S | gesture g): the marginal HMM's forward log-likelihood of the
+/// subset's PCA scores plus each observed modality's ResidualLogLikelihood.
+double LogLikelihood(const ImitationModel& model, size_t g, const Observation& observation,
+                     Subset subset);
+
 // --- fitting ---------------------------------------------------------------------
 
 /// One gesture's fit, for the CLI's table.
@@ -255,7 +273,7 @@ FitResult Fit(const Dataset& dataset, std::span<const ModalitySpec> modalities,
 /// What Recognize says of one demonstration.
 struct Recognition {
   Subset subset = 0;
-  std::vector<double> log_likelihoods;  ///< Per gesture, log p(X_S | lambda_g).
+  std::vector<double> log_likelihoods;  ///< Per gesture, LogLikelihood(model, g, X, S).
   std::vector<double> per_frame;        ///< The same divided by the frame count.
   size_t best = 0;                      ///< Highest log-likelihood (ties to the first).
   double margin = 0;                    ///< per_frame[best] - the second best (inf with 1 model).
