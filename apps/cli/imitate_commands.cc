@@ -166,9 +166,14 @@ void RunFit(const FitSettings& s, Context& context) {
   }
   if (s.json != "-") {
     for (const auto& m : r.model.modalities) {
+      // Long modalities (JIGSAWS: 38 channels) by their first and last channels.
+      const size_t n = m.channels.size();
+      const std::string channels =
+          n <= 6 ? fmt::format("{}", fmt::join(m.channels, ", "))
+                 : fmt::format("{}, {}, {}, ..., {}", m.channels[0], m.channels[1], m.channels[2],
+                               m.channels[n - 1]);
       fmt::print("modality {}: {} channels of stream {} ({}), sigma_min {:.4g}, sigma_max {:.4g}\n",
-                 m.name, m.channels.size(), m.stream, fmt::join(m.channels, ", "), m.sigma_min,
-                 m.sigma_max);
+                 m.name, n, m.stream, channels, m.sigma_min, m.sigma_max);
     }
     for (size_t g = 0; g < r.gestures.size(); ++g) {
       const imitation::GestureModel& gm = r.model.gestures[g];

@@ -660,17 +660,18 @@ FitResult Fit(const Dataset& dataset, std::span<const ModalitySpec> specs, const
     } else {
       double largest = 0;
       for (Eigen::Index c = 0; c < obs.front().modalities[m].cols(); ++c) {
-        double sum = 0, sum2 = 0, n = 0;
+        // Two passes (mean, then squares about it): no cancellation when a
+        // channel sits far from 0 (--no-shift).
+        double sum = 0, n = 0, squares = 0;
         for (const auto& x : obs) {
-          for (Eigen::Index t = 0; t < x.modalities[m].rows(); ++t) {
-            const double value = x.modalities[m](t, c);
-            sum += value;
-            sum2 += value * value;
-            n += 1;
-          }
+          sum += x.modalities[m].col(c).sum();
+          n += static_cast<double>(x.modalities[m].rows());
         }
         const double mean = sum / n;
-        largest = std::max(largest, std::sqrt(std::max(0.0, sum2 / n - mean * mean)));
+        for (const auto& x : obs) {
+          squares += (x.modalities[m].col(c).array() - mean).square().sum();
+        }
+        largest = std::max(largest, std::sqrt(squares / n));
       }
       mod.sigma_max = largest;
     }
