@@ -132,9 +132,9 @@ std::vector<Modality> ResolveModalities(std::span<const StreamDefinition> stream
   for (const auto& spec : specs) {
     Modality m{.name = spec.name, .pattern = spec.pattern};
     std::vector<std::string> found;  // "stream/channel"
+    const std::vector<std::string_view> alts = Alternatives(spec.pattern);
     for (const auto& stream : streams) {
       for (const auto& c : stream.channels) {
-        const auto alts = Alternatives(spec.pattern);
         if (std::none_of(alts.begin(), alts.end(),
                          [&](std::string_view a) { return MatchGlob(a, c.name); })) {
           continue;
@@ -152,8 +152,7 @@ std::vector<Modality> ResolveModalities(std::span<const StreamDefinition> stream
         if (auto it = owner.find(key); it != owner.end()) {
           throw InvalidArgument(
               fmt::format("channel {} of stream {} is matched by modalities {} and {}, expected "
-                          "each channel in "
-                          "at most one modality",
+                          "each channel in at most one modality",
                           c.name, stream.name, it->second, m.name));
         }
         owner.emplace(key, m.name);
@@ -161,7 +160,7 @@ std::vector<Modality> ResolveModalities(std::span<const StreamDefinition> stream
     }
     // Every alternative must match something: a misspelt channel name in
     // "hand_x|hand_w" is an error, not a silently smaller modality.
-    for (std::string_view alt : Alternatives(spec.pattern)) {
+    for (std::string_view alt : alts) {
       bool any = false;
       for (const auto& stream : streams) {
         for (const auto& c : stream.channels) any = any || MatchGlob(alt, c.name);
@@ -353,6 +352,12 @@ void CheckModel(const ImitationModel& model, MemberProblem& where) {
     }
     for (size_t m = 0; m < nm; ++m) {
       signal::Validate(gm.pca[m]);
+      if (gm.pca[m].whiten) {
+        throw InvalidArgument(fmt::format(
+            "gesture {}: PCA of modality {} is whitened, expected whiten false (the scores keep "
+            "the modality's unit, which sigma_min, sigma_max and the residual density assume)",
+            gm.name, model.modalities[m].name));
+      }
       if (gm.pca[m].num_channels() !=
           static_cast<Eigen::Index>(model.modalities[m].channels.size())) {
         throw InvalidArgument(

@@ -106,7 +106,8 @@ for path in sys.argv[2:]:
 gold = json.load(open(sys.argv[2]))
 for edit in (lambda j: j.update(rejection_rule="vote"), lambda j: j["modalities"][0].update(sigma_min=-1),
              lambda j: j["gestures"][0]["hmm"]["emission"].update(type="categorical"),
-             lambda j: j["gestures"][0]["thresholds"][0].update(margin=-1), lambda j: j.update(frames=1)):
+             lambda j: j["gestures"][0]["thresholds"][0].update(margin=-1), lambda j: j.update(frames=1),
+             lambda j: j["gestures"][0]["pca"][0].update(whiten=True)):
     bad = copy.deepcopy(gold)
     edit(bad)
     assert list(validator.iter_errors(bad)), "the schema accepts a bad edit"

@@ -197,6 +197,9 @@ TEST(ParseImitationModelTest, RejectsCrossMemberProblems) {
   j["modalities"][1]["sigma_max"] = 1.0;  // below sigma_min 1.5
   EXPECT_THAT(ParseError(j), HasSubstr("m.json:/modalities/1"));
   j = GoldenJson();
+  j["gestures"][1]["pca"][1]["whiten"] = true;
+  EXPECT_THAT(ParseError(j), HasSubstr("gesture wave: PCA of modality joints is whitened"));
+  j = GoldenJson();
   j["frames"] = 4;  // the mean trajectories have 3 frames
   EXPECT_THAT(ParseError(j), HasSubstr("mean_scores"));
 }

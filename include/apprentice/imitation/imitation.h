@@ -123,8 +123,9 @@ struct FitOptions {
   int max_jump = 1;  ///< Of the left-to-right topology.
   int restarts = 1;
   uint64_t seed = 0;
-  /// Variance floor of every state, relative to each modality's mean PCA
-  /// score variance (a fraction, > 0): PCA scores carry the data's unit.
+  /// Variance floor of every state: this fraction (in (0, 1)) of the
+  /// smallest of the modalities' mean kept PCA variances, per gesture (one
+  /// floor for the whole HMM; PCA scores carry the data's unit).
   double relative_variance_floor = 1e-4;
   RejectionRule rule = RejectionRule::kMargin;
   /// Thresholds are this quantile of the leave-one-out values, in [0, 1).
