@@ -10,6 +10,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/quantile.h"
 #include "synthetic.h"
 #include "test_util.h"
 
@@ -156,6 +158,39 @@ TEST(Fit, SameModelForAnyThreadCount) {
     EXPECT_EQ(a.model.gestures[g].thresholds[2].log_likelihood,
               b.model.gestures[g].thresholds[2].log_likelihood);
   }
+}
+
+TEST(Fit, ThresholdsAreTheDocumentedLeaveOneOutQuantiles) {
+  // docs/imitation.md section 5, recomputed from separate fits: gesture g's
+  // model without demonstration i (the state count BIC chose), its per-frame
+  // log-likelihood of i, and i's margin over the other full models.
+  const Dataset d = apprentice::testing::SyntheticDataset({"circle", "wave"}, 2, 2);
+  const auto specs = ParseModalities("hand=hand_*,joints=joint_*");
+  const FitOptions o{.frames = 30, .max_states = 4, .reject_quantile = 0.25};
+  const FitResult fit = Fit(d, specs, o);
+  const size_t g = 1;  // wave: demonstrations 4 to 7
+  const Subset s = 1;  // the hand path
+  const Eigen::Index states = fit.model.gestures[g].hmm.num_states();
+  std::vector<double> ll, margins;
+  for (size_t i = 4; i < 8; ++i) {
+    std::vector<size_t> rest;
+    for (size_t k = 4; k < 8; ++k) {
+      if (k != i) rest.push_back(k);
+    }
+    FitOptions one = o;
+    one.min_states = one.max_states = states;
+    const FitResult loo = Fit(d.Subset(rest), specs, one);
+    const double mine = LogLikelihood(loo.model, 0, Prepare(loo.model, d[i]), s) / 30.0;
+    const double other = LogLikelihood(fit.model, 0, Prepare(fit.model, d[i]), s) / 30.0;
+    ll.push_back(mine);
+    margins.push_back(mine - other);
+  }
+  std::sort(ll.begin(), ll.end());
+  std::sort(margins.begin(), margins.end());
+  const Threshold& t = fit.model.gestures[g].thresholds[s - 1];
+  EXPECT_DOUBLE_EQ(t.log_likelihood, Quantile(ll, 0.25));
+  EXPECT_DOUBLE_EQ(t.margin, std::max(0.0, std::min(Quantile(ll, 0.75) - Quantile(ll, 0.25),
+                                                    Quantile(margins, 0.25))));
 }
 
 TEST(Recognize, FromEitherModalityOrBoth) {
