@@ -141,6 +141,7 @@ add_subdirectory(src/features)
 add_subdirectory(src/classify)
 add_subdirectory(src/eval)
 add_subdirectory(src/recognition)
+add_subdirectory(src/imitation)
 add_subdirectory(src/pbd)
 add_subdirectory(src/generate)
 add_subdirectory(src/report)
@@ -151,8 +152,8 @@ add_library(apprentice::apprentice ALIAS apprentice)
 target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprentice_models apprentice_train apprentice_signal
                                               apprentice_primitives apprentice_features
                                               apprentice_eval apprentice_pbd apprentice_generate apprentice_demonstrator
-                                              apprentice_classify apprentice_recognition apprentice_report
-                                              apprentice_kinematics)
+                                              apprentice_classify apprentice_recognition apprentice_imitation
+                                              apprentice_report apprentice_kinematics)
 install(TARGETS apprentice EXPORT apprenticeTargets)
 
 if(APPRENTICE_BUILD_CLI)
