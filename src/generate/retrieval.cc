@@ -88,47 +88,78 @@ void Validate(const RetrievalOptions& options) {
   }
 }
 
+FrameMatrix InterpolateKeypoints(std::span<const double> times,
+                                 const Eigen::Ref<const Eigen::MatrixXd>& values,
+                                 std::span<const double> queries, const RetrievalOptions& options) {
+  Validate(options);
+  const auto count = static_cast<Eigen::Index>(times.size());
+  if (count < 1 || values.rows() != count) {
+    throw InvalidArgument(fmt::format(
+        "keypoint interpolation: expected at least 1 keypoint and one value row per keypoint, "
+        "found {} keypoints and {} rows",
+        count, values.rows()));
+  }
+  for (Eigen::Index k = 0; k < count; ++k) {
+    const double t = times[static_cast<size_t>(k)];
+    if (!std::isfinite(t) || (k > 0 && !(t > times[static_cast<size_t>(k - 1)]))) {
+      throw InvalidArgument(fmt::format(
+          "keypoint interpolation: expected finite, strictly increasing keypoint times, found {} "
+          "at keypoint {}",
+          t, k));
+    }
+  }
+  for (size_t j = 0; j < queries.size(); ++j) {
+    if (!std::isfinite(queries[j])) {
+      throw InvalidArgument(fmt::format(
+          "keypoint interpolation: expected finite times, found {} at time {}", queries[j], j));
+    }
+  }
+  const auto frames = static_cast<Eigen::Index>(queries.size());
+  FrameMatrix series(frames, values.cols());
+  if (count == 1) {
+    series.rowwise() = values.row(0);
+    return series;
+  }
+  // Outside the keypoints, their end values (kHold; with kAnchor the
+  // keypoints span [0, 1] and this clamp acts only on times outside it).
+  std::vector<double> u(queries.begin(), queries.end());
+  for (double& v : u) v = std::clamp(v, times.front(), times.back());
+  if (options.method == signal::Interpolation::kCubic) {
+    const signal::CubicSpline spline(std::vector<double>(times.begin(), times.end()), values,
+                                     options.boundary);
+    return spline.Evaluate(u);
+  }
+  // Linear: the straight line between the two keypoints around each time
+  // (a time on a keypoint takes its value exactly), found by bisection since
+  // the times may come in any order.
+  for (Eigen::Index j = 0; j < frames; ++j) {
+    const double t = u[static_cast<size_t>(j)];
+    const auto upper = std::upper_bound(times.begin(), times.end(), t);
+    const Eigen::Index piece = std::clamp<Eigen::Index>(
+        static_cast<Eigen::Index>(upper - times.begin()) - 1, 0, count - 2);
+    const double ta = times[static_cast<size_t>(piece)];
+    const double tb = times[static_cast<size_t>(piece + 1)];
+    if (t == tb) {
+      series.row(j) = values.row(piece + 1);
+    } else {
+      const double f = (t - ta) / (tb - ta);
+      series.row(j) = values.row(piece) + f * (values.row(piece + 1) - values.row(piece));
+    }
+  }
+  return series;
+}
+
 Retrieval RetrieveTrajectory(std::span<const int32_t> path,
                              const Eigen::Ref<const Eigen::MatrixXd>& means,
                              const RetrievalOptions& options) {
   Validate(options);
   Retrieval r;
   r.keypoints = ExtractKeypoints(path, means, options.ends);
-  const Keypoints& k = r.keypoints;
   const Eigen::Index frames =
       options.num_frames > 0 ? options.num_frames : static_cast<Eigen::Index>(path.size());
-  const auto count = static_cast<Eigen::Index>(k.times.size());
   r.times.resize(static_cast<size_t>(frames));
   for (Eigen::Index j = 0; j < frames; ++j) r.times[static_cast<size_t>(j)] = Normalised(j, frames);
-  r.series.resize(frames, means.cols());
-  if (count == 1) {
-    r.series.rowwise() = k.values.row(0);
-    return r;
-  }
-  // kHold: before the first and after the last keypoint, their values; with
-  // kAnchor the keypoints span [0, 1] and this clamp never acts.
-  std::vector<double> u(r.times);
-  for (double& v : u) v = std::clamp(v, k.times.front(), k.times.back());
-  if (options.method == signal::Interpolation::kCubic) {
-    const signal::CubicSpline spline(k.times, k.values, options.boundary);
-    r.series = spline.Evaluate(u);
-    return r;
-  }
-  // Linear: the straight line between the two keypoints around each time
-  // (a time on a keypoint takes its value exactly).
-  Eigen::Index piece = 0;
-  for (Eigen::Index j = 0; j < frames; ++j) {
-    const double t = u[static_cast<size_t>(j)];
-    while (piece + 2 < count && k.times[static_cast<size_t>(piece + 1)] <= t) ++piece;
-    const double ta = k.times[static_cast<size_t>(piece)];
-    const double tb = k.times[static_cast<size_t>(piece + 1)];
-    if (t == tb) {
-      r.series.row(j) = k.values.row(piece + 1);
-    } else {
-      const double f = (t - ta) / (tb - ta);
-      r.series.row(j) = k.values.row(piece) + f * (k.values.row(piece + 1) - k.values.row(piece));
-    }
-  }
+  r.series = InterpolateKeypoints(r.keypoints.times, r.keypoints.values, r.times, options);
   return r;
 }
 

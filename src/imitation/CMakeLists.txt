@@ -1,5 +1,7 @@
 apprentice_add_module(imitation
   SOURCES
     imitation.cc
+    reproduce.cc
   DEPENDS apprentice::core apprentice::signal apprentice::models apprentice::train
+    apprentice::generate apprentice::kinematics
   PRIVATE_DEPENDS fmt::fmt OpenMP::OpenMP_CXX)

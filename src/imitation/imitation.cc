@@ -15,6 +15,7 @@
 #include "apprentice/core/glob.h"
 #include "apprentice/core/parallel.h"
 #include "apprentice/core/quantile.h"
+#include "apprentice/generate/gmr.h"
 #include "apprentice/signal/resample.h"
 
 namespace apprentice::imitation {
@@ -383,6 +384,25 @@ void CheckModel(const ImitationModel& model, MemberProblem& where) {
           fmt::format("gesture {}: expected finite mean_scores of {} x {}, found {} x {}", gm.name,
                       model.frames, dims, gm.mean_scores.rows(), gm.mean_scores.cols()));
     }
+    Eigen::Index channels = 0;
+    for (const Modality& mod : model.modalities) {
+      channels += static_cast<Eigen::Index>(mod.channels.size());
+    }
+    if (gm.start.size() != channels || !gm.start.allFinite()) {
+      throw InvalidArgument(
+          fmt::format("gesture {}: expected a finite start of {} values (every modality's "
+                      "channels), found {}",
+                      gm.name, channels, gm.start.size()));
+    }
+    const Eigen::Index states = gm.hmm.num_states();
+    if (gm.time_means.size() != states || gm.time_variances.size() != states ||
+        !gm.time_means.allFinite() || !gm.time_variances.allFinite() ||
+        !(gm.time_variances.array() > 0).all()) {
+      throw InvalidArgument(fmt::format(
+          "gesture {}: expected time_means and time_variances of {} values (one per state), "
+          "finite, the variances > 0, found {} and {}",
+          gm.name, states, gm.time_means.size(), gm.time_variances.size()));
+    }
     if (gm.thresholds.size() != AllOf(nm)) {
       throw InvalidArgument(
           fmt::format("gesture {}: expected {} thresholds (one per subset of "
@@ -440,8 +460,18 @@ GaussianHmm MarginalHmm(const GestureModel& g, Subset subset) {
 // --- pre-processing ----------------------------------------------------------------
 
 Observation Prepare(const ImitationModel& model, const Demonstration& demo) {
+  return Prepare(model, demo, FullSubset(model));
+}
+
+Observation Prepare(const ImitationModel& model, const Demonstration& demo, Subset subset) {
   Observation out;
-  for (const Modality& m : model.modalities) {
+  for (size_t at = 0; at < model.modalities.size(); ++at) {
+    const Modality& m = model.modalities[at];
+    if (!(subset & (1u << at))) {
+      out.modalities.emplace_back();
+      out.first.emplace_back();
+      continue;
+    }
     const TimeSeries* series = nullptr;
     for (const auto& [name, s] : demo.streams) {
       if (name == m.stream) series = &s;
@@ -493,10 +523,9 @@ Observation Prepare(const ImitationModel& model, const Demonstration& demo) {
       normalised = signal::NormalizeLength(raw, model.frames);
     }
     // "... and shifting such as the first data points coincide."
-    if (model.shift_start) {
-      const Eigen::RowVectorXd first = normalised.row(0);
-      normalised.rowwise() -= first;
-    }
+    const Eigen::RowVectorXd first = normalised.row(0);
+    if (model.shift_start) normalised.rowwise() -= first;
+    out.first.push_back(first);
     out.modalities.push_back(std::move(normalised));
   }
   return out;
@@ -622,6 +651,24 @@ GestureCore FitCore(const ImitationModel& shape, const std::string& name,
   g.mean_scores = Eigen::MatrixXd::Zero(shape.frames, scores.front().cols());
   for (const auto& s : scores) g.mean_scores += s;
   g.mean_scores /= static_cast<double>(scores.size());
+  // Where an unobserved modality starts (reproduce.h), and when each state
+  // is visited, for GMR over time (seed 004 section III-C).
+  Eigen::Index channels = 0;
+  for (const Modality& mod : shape.modalities)
+    channels += static_cast<Eigen::Index>(mod.channels.size());
+  g.start = Eigen::VectorXd::Zero(channels);
+  for (const Observation* x : obs) {
+    Eigen::Index at = 0;
+    for (size_t m = 0; m < nm; ++m) {
+      g.start.segment(at, x->first[m].size()) += x->first[m].transpose();
+      at += x->first[m].size();
+    }
+  }
+  g.start /= static_cast<double>(obs.size());
+  const generate::TimeStatistics ts =
+      generate::EstimateTimeStatistics(MarginalHmm(g, FullSubset(shape)), views);
+  g.time_means = ts.means;
+  g.time_variances = ts.variances;
   return out;
 }
 

@@ -88,6 +88,8 @@ TEST(ImitationModelFileTest, AFittedModelRoundTripsBitForBit) {
   EXPECT_EQ(DumpJson(ImitationModelToJson(back.model, TestProvenance())), text);
   for (size_t g = 0; g < 2; ++g) {
     EXPECT_EQ(back.model.gestures[g].mean_scores, fit.model.gestures[g].mean_scores);
+    EXPECT_EQ(back.model.gestures[g].start, fit.model.gestures[g].start);
+    EXPECT_EQ(back.model.gestures[g].time_variances, fit.model.gestures[g].time_variances);
     EXPECT_EQ(back.model.gestures[g].thresholds[2].log_likelihood,
               fit.model.gestures[g].thresholds[2].log_likelihood);
   }
@@ -111,8 +113,8 @@ TEST(ImitationModelFileTest, WritesTheDocumentedMembersInOrder) {
                "rejection_rule", "reject_quantile", "modalities", "gestures"}));
   EXPECT_EQ(keys(j["modalities"][0]),
             (V{"name", "pattern", "stream", "num_channels", "channels", "sigma_min", "sigma_max"}));
-  EXPECT_EQ(keys(j["gestures"][0]),
-            (V{"name", "demonstrations", "pca", "hmm", "mean_scores", "thresholds"}));
+  EXPECT_EQ(keys(j["gestures"][0]), (V{"name", "demonstrations", "pca", "hmm", "mean_scores",
+                                       "start", "time_means", "time_variances", "thresholds"}));
 }
 
 TEST(ImitationModelFileTest, WritingValidatesFirst) {
@@ -202,6 +204,15 @@ TEST(ParseImitationModelTest, RejectsCrossMemberProblems) {
   j = GoldenJson();
   j["frames"] = 4;  // the mean trajectories have 3 frames
   EXPECT_THAT(ParseError(j), HasSubstr("mean_scores"));
+  j = GoldenJson();
+  j["gestures"][0]["start"] = {1.0, 2.0, 3.0};  // 4 channels
+  EXPECT_THAT(ParseError(j), HasSubstr("gesture line: expected a finite start of 4 values"));
+  j = GoldenJson();
+  j["gestures"][0]["time_means"] = {0.5};  // 2 states
+  EXPECT_THAT(ParseError(j), HasSubstr("m.json:/gestures/0/time_means"));
+  j = GoldenJson();
+  j["gestures"][1]["time_variances"][0] = 0.0;
+  EXPECT_THAT(ParseError(j), HasSubstr("m.json:/gestures/1/time_variances"));
 }
 
 TEST(ImitationModelDescriptionTest, SaysWhatTheFileHolds) {

@@ -97,6 +97,21 @@ struct RetrievalOptions {
 ///   kCubic and kLinear.
 void Validate(const RetrievalOptions& options);
 
+/// The signal through keypoints at `times` (K >= 1, finite, strictly
+/// increasing) with K x D `values`, evaluated at `queries` (any order, any
+/// finite times: outside [times.front(), times.back()] the end values are
+/// held) by options.method and options.boundary (num_frames and ends are
+/// not used): what RetrieveTrajectory evaluates at its output frames, for
+/// callers that need other times (imitation/reproduce.h: a stream's own
+/// timestamps). One keypoint gives a constant signal.
+/// @throws InvalidArgument for a bad method, no keypoint, a row count that
+///   differs from the keypoints', or times that are not finite or not
+///   increasing (naming the index).
+FrameMatrix InterpolateKeypoints(std::span<const double> times,
+                                 const Eigen::Ref<const Eigen::MatrixXd>& values,
+                                 std::span<const double> queries,
+                                 const RetrievalOptions& options = {});
+
 /// The keypoints and the signal retrieved through them.
 struct Retrieval {
   Keypoints keypoints;

@@ -169,6 +169,17 @@ struct GestureModel {
   /// frames x dimensions: the mean training trajectory in PCA scores, the
   /// reference of e' (seed 002 eq. 4).
   Eigen::MatrixXd mean_scores;
+  /// The mean first frame of the training demonstrations, every modality's
+  /// channels in modality order (their sum long), in the channels' unit: with
+  /// shift_start, where a modality that was not observed starts when it is
+  /// reproduced (reproduce.h).
+  Eigen::VectorXd start;
+  /// Per state: the mean and variance of the normalised time (frame/(frames
+  /// - 1) in [0, 1]) at which the training demonstrations occupy it, weighted
+  /// by the state posteriors (generate::EstimateTimeStatistics): the time
+  /// statistics of GMR over time (seed 004 section III-C, reproduce.h
+  /// Generate). Variances >= generate's default floor 1e-6.
+  Eigen::VectorXd time_means, time_variances;
   /// One per non-empty subset, in increasing Subset order (1 ... 2^M - 1).
   std::vector<Threshold> thresholds;
 };
@@ -216,11 +227,17 @@ models::Hmm<models::GaussianDiagEmission> MarginalHmm(const GestureModel& g, Sub
 /// time-normalised and (with shift_start) shifted.
 struct Observation {
   std::vector<FrameMatrix> modalities;
+  /// Per modality, its first frame after time normalisation and before the
+  /// shift (the raw first frame): what the shift subtracted.
+  std::vector<Eigen::RowVectorXd> first;
 };
 
 /// @throws InvalidArgument naming the demonstration when a stream has fewer
 ///   than 2 frames, a value is not finite, or a channel is missing.
 Observation Prepare(const ImitationModel& model, const Demonstration& demo);
+/// The same for the modalities of `subset` only: the others need not be in
+/// the demonstration and are left empty (0 x 0, and an empty first frame).
+Observation Prepare(const ImitationModel& model, const Demonstration& demo, Subset subset);
 
 /// frames x dimensions of `subset`: each modality of it projected by gesture
 /// g's PCA, side by side in modality order.

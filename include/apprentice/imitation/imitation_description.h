@@ -13,8 +13,10 @@
 /// "sigma_max") and "gestures" (each: "name", "demonstrations", "pca" (one
 /// PCA per modality, signal/pca.h), "hmm" (the members of an "hmm" model
 /// file with a gaussian-diag emission), "mean_scores" (frames x
-/// dimensions) and "thresholds" (each: "subset", "log_likelihood",
-/// "margin")). Cross-member checks (imitation::FindProblem) run last.
+/// dimensions), "start" (every modality's channels), "time_means" and
+/// "time_variances" (one per state) and "thresholds" (each: "subset",
+/// "log_likelihood", "margin")). Cross-member checks
+/// (imitation::FindProblem) run last.
 
 #include <optional>
 #include <string>
@@ -74,6 +76,10 @@ void Describe(A& a, GestureModel& g) {
             .min_rows = 2,
             .max_rows = 100000,
             .row_text = "frames"});
+  a.Vector("start", g.start, {.what = "start"});
+  a.Vector("time_means", g.time_means, {.what = "time means", .size = g.hmm.num_states()});
+  a.Vector("time_variances", g.time_variances,
+           {.what = "time variances", .size = g.hmm.num_states(), .positive = true});
   a.List("thresholds", g.thresholds);
 }
 
