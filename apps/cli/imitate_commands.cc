@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// `apprentice imitate fit|recognize|cost`: seed 002 over a dataset's
-// modalities (imitation/imitation.h; docs/imitation.md).
+// `apprentice imitate fit|recognize|cost|reproduce|generate`: seed 002 over a
+// dataset's modalities (imitation/imitation.h, imitation/reproduce.h;
+// docs/imitation.md).
 
 #include <omp.h>
 
@@ -8,6 +9,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -18,8 +20,13 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/provenance.h"
 #include "apprentice/imitation/imitation.h"
+#include "apprentice/imitation/reproduce.h"
+#include "apprentice/io/csv.h"
 #include "apprentice/io/dataset_io.h"
+#include "apprentice/io/file.h"
+#include "apprentice/io/folder_transaction.h"
 #include "apprentice/io/imitation_file.h"
+#include "apprentice/io/model_file.h"
 #include "context.h"
 #include "hmm_options.h"
 #include "paths.h"
@@ -482,19 +489,380 @@ Examples:
   cost->callback([&context, c] { RunCost(*c, context); });
 }
 
+// --- reproduce and generate ----------------------------------------------------------
+
+struct ReproduceSettings {
+  std::string data, model, from, out, gesture, arm, json;
+  bool force = false;
+};
+
+// --arm upper=0.30,forearm=0.28,elbow=0:120 (m; limits LO:HI in degrees) or
+// "default" (kinematics::ArmParameters' defaults).
+kinematics::ArmParameters ParseArm(const std::string& text) {
+  kinematics::ArmParameters arm;
+  if (text == "default") return arm;
+  const auto names = kinematics::JointNames();
+  for (const std::string& entry : SplitList(text)) {
+    const size_t eq = entry.find('=');
+    const std::string key = eq == std::string::npos ? entry : entry.substr(0, eq);
+    const std::string value = eq == std::string::npos ? "" : entry.substr(eq + 1);
+    const auto number = [&](const std::string& v) {
+      size_t used = 0;
+      double x = 0;
+      try {
+        x = std::stod(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (v.empty() || used != v.size() || !std::isfinite(x)) {
+        throw InvalidArgument(fmt::format("--arm entry '{}': '{}' is not a number", entry, v));
+      }
+      return x;
+    };
+    if (key == "upper") {
+      arm.upper_arm_m = number(value);
+      continue;
+    }
+    if (key == "forearm") {
+      arm.forearm_m = number(value);
+      continue;
+    }
+    const auto joint = std::find(names.begin(), names.end(), key);
+    const size_t colon = value.find(':');
+    if (joint == names.end() || colon == std::string::npos) {
+      throw InvalidArgument(fmt::format(
+          "--arm entry '{}': expected upper=M, forearm=M or JOINT=LO:HI in degrees with JOINT "
+          "one of {} (or --arm default)",
+          entry, fmt::join(names, ", ")));
+    }
+    const auto j = static_cast<Eigen::Index>(joint - names.begin());
+    arm.lower_rad(j) = kinematics::Radians(number(value.substr(0, colon)));
+    arm.upper_rad(j) = kinematics::Radians(number(value.substr(colon + 1)));
+  }
+  try {
+    arm.Validate();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(fmt::format("--arm {}: {}", text, e.what()));
+  }
+  return arm;
+}
+
+// A file name from a demonstration id: ids are unique in a dataset but may
+// hold characters a file name should not.
+std::string FileStem(const std::string& id) {
+  std::string out = id;
+  for (char& c : out) {
+    const bool plain = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                       c == '-' || c == '_' || c == '.';
+    if (!plain) c = '_';
+  }
+  return out;
+}
+
+// The keypoints as a series: time (s), then frame, state and every
+// modality's channels (back-projected, the shift undone).
+TimeSeries KeypointSeries(const imitation::ImitationModel& model,
+                          const imitation::Reproduction& r) {
+  const auto k = static_cast<Eigen::Index>(r.keypoints.states.size());
+  Eigen::Index width = 2;
+  for (const auto& m : r.modalities) width += m.keypoints.cols();
+  FrameMatrix values(k, width);
+  std::vector<Channel> channels = {{"frame", ""}, {"state", ""}};
+  for (Eigen::Index i = 0; i < k; ++i) {
+    values(i, 0) = r.keypoints.frames[static_cast<size_t>(i)];
+    values(i, 1) = r.keypoints.states[static_cast<size_t>(i)];
+  }
+  Eigen::Index at = 2;
+  for (size_t m = 0; m < r.modalities.size(); ++m) {
+    values.middleCols(at, r.modalities[m].keypoints.cols()) = r.modalities[m].keypoints;
+    at += r.modalities[m].keypoints.cols();
+    for (const auto& c : model.modalities[m].channels) channels.push_back({c, ""});
+  }
+  return TimeSeries::WithTimestamps(std::move(values), std::move(channels), r.keypoint_seconds);
+}
+
+std::vector<Channel> ChannelsOf(const imitation::Modality& m) {
+  std::vector<Channel> out;
+  for (const auto& c : m.channels) out.push_back({c, ""});
+  return out;
+}
+
+void RunReproduce(const ReproduceSettings& s, Context& context) {
+  RefuseInputsAsOutputs({{"--out", s.out, true}, {"--json", s.json}}, [&] {
+    std::vector<std::string> inputs = InputFiles(s.data);
+    inputs.push_back(s.model);
+    return inputs;
+  }());
+  const std::optional<kinematics::ArmParameters> arm =
+      s.arm.empty() ? std::nullopt : std::optional(ParseArm(s.arm));
+  const io::ImitationModelFile file = io::ReadImitationModel(s.model);
+  const imitation::ImitationModel& model = file.model;
+  const imitation::Subset subset = imitation::SubsetOf(model, SplitList(s.from));
+  std::optional<size_t> given;
+  if (!s.gesture.empty()) {
+    for (size_t g = 0; g < model.gestures.size(); ++g) {
+      if (model.gestures[g].name == s.gesture) given = g;
+    }
+    if (!given) {
+      std::vector<std::string> names;
+      for (const auto& g : model.gestures) names.push_back(g.name);
+      throw InvalidArgument(fmt::format("--gesture {}: the model has no such gesture (it has {})",
+                                        s.gesture, fmt::join(names, ", ")));
+    }
+  }
+  const Dataset dataset = Load(s.data, context);
+  std::optional<imitation::ArmModalities> arm_modalities;
+  if (arm) {
+    arm_modalities = AsModelInput(
+        s.data, [&] { return imitation::FindArmModalities(model, dataset.streams()); });
+  }
+  io::FolderTransaction folder = io::FolderTransaction::Begin(
+      s.out, {.existing = s.force ? io::ExistingFolder::kReplace : io::ExistingFolder::kRefuse,
+              .writer = "imitate reproduce",
+              .content = "reproduction"});
+  io::Json items = io::Json::array();
+  std::vector<std::vector<std::string>> rows;
+  for (size_t i = 0; i < dataset.size(); ++i) {
+    const Demonstration& d = dataset[i];
+    const std::string stem = FileStem(d.id);
+    const imitation::Recognition rec = AsModelInput(s.data, [&] {
+      return imitation::Recognize(model, imitation::Prepare(model, d, subset), subset);
+    });
+    const size_t g = given ? *given : rec.best;
+    const imitation::Reproduction r =
+        AsModelInput(s.data, [&] { return imitation::Reproduce(model, d, g, subset); });
+    const Demonstration reproduced = imitation::AsDemonstration(model, r, d);
+    const imitation::Cost cost = AsModelInput(s.data, [&] {
+      return imitation::ComputeCost(model, reproduced, g, imitation::FullSubset(model));
+    });
+    io::Json files = io::Json::object();
+    files["keypoints"] = stem + ".keypoints.csv";
+    io::WriteTimeSeriesCsv(folder.PathOf(stem + ".keypoints.csv"), KeypointSeries(model, r));
+    for (size_t m = 0; m < model.modalities.size(); ++m) {
+      const std::string name = stem + "." + model.modalities[m].name + ".csv";
+      files[model.modalities[m].name] = name;
+      io::WriteTimeSeriesCsv(
+          folder.PathOf(name),
+          TimeSeries::WithTimestamps(r.modalities[m].values, ChannelsOf(model.modalities[m]),
+                                     r.modalities[m].times));
+    }
+    const std::string truth = Truth(model, d);
+    io::Json item = {{"id", d.id},
+                     {"truth", truth.empty() ? io::Json(nullptr) : io::Json(truth)},
+                     {"gesture", model.gestures[g].name},
+                     {"given", given.has_value()},
+                     {"recognised", model.gestures[rec.best].name},
+                     {"accepted", rec.accepted},
+                     {"keypoints", r.keypoints.states.size()},
+                     {"j_tot", cost.j_tot},
+                     {"files", std::move(files)}};
+    std::vector<std::string> row = {d.id, truth.empty() ? "-" : truth, model.gestures[g].name,
+                                    fmt::format("{}", r.keypoints.states.size()),
+                                    fmt::format("{:.4f}", cost.j_tot)};
+    if (arm) {
+      const imitation::ArmReproduction a = AsModelInput(s.data, [&] {
+        return imitation::ReproduceArm(model, r, d, *arm_modalities, {.arm = *arm});
+      });
+      const imitation::Modality& hand = model.modalities[arm_modalities->hand];
+      const imitation::Modality& joints = model.modalities[arm_modalities->joints];
+      FrameMatrix both(a.joints.rows(), a.joints.cols() + a.hand.cols());
+      both << a.joints, a.hand;
+      std::vector<Channel> channels = ChannelsOf(joints);
+      for (const Channel& c : ChannelsOf(hand)) channels.push_back(c);
+      const std::string name = stem + ".arm.csv";
+      io::WriteTimeSeriesCsv(
+          folder.PathOf(name),
+          TimeSeries::WithTimestamps(std::move(both), std::move(channels), a.times));
+      item["files"]["arm"] = name;
+      item["arm"] = {{"j_tot", a.cost.j_tot},
+                     {"w_hand", a.w_hand},
+                     {"w_joints", a.w_joints},
+                     {"weight_hand_per_m2", a.weights.hand},
+                     {"weight_joints_per_rad2", a.weights.joints},
+                     {"not_converged", a.not_converged},
+                     {"max_hand_residual_m", a.max_hand_residual_m}};
+      row.push_back(fmt::format("{:.4f}", a.cost.j_tot));
+      row.push_back(fmt::format("{:.2f}/{:.2f}", a.w_hand, a.w_joints));
+    }
+    items.push_back(std::move(item));
+    rows.push_back(std::move(row));
+    ProgressTo(context.reporter, "imitate reproduce", static_cast<int64_t>(i + 1),
+               static_cast<int64_t>(dataset.size()));
+  }
+  io::Json index = {{"format", "apprentice-imitation-reproduction"},
+                    {"version", 1},
+                    {"model", s.model},
+                    {"dataset", s.data},
+                    {"observed", imitation::SubsetName(model, subset)},
+                    {"gesture", given ? io::Json(s.gesture) : io::Json(nullptr)},
+                    {"demonstrations", std::move(items)}};
+  if (arm) {
+    index["arm"] = {{"upper_arm_m", arm->upper_arm_m},
+                    {"forearm_m", arm->forearm_m},
+                    {"hand", model.modalities[arm_modalities->hand].name},
+                    {"joints", model.modalities[arm_modalities->joints].name}};
+  }
+  io::WriteJsonFile(folder.PathOf("index.json"), index);
+  folder.Commit();
+  if (s.json != "-") {
+    std::vector<std::string> header = {"demonstration", "truth", "gesture", "keypoints", "J_tot"};
+    if (arm) {
+      header.push_back("arm J_tot");
+      header.push_back("w_x/w_theta");
+    }
+    fmt::print("observed modalities: {}; J_tot of the reproduced trajectories (every modality)\n",
+               imitation::SubsetName(model, subset));
+    fmt::print("{}", FormatTable(header, rows));
+    if (!context.quiet) {
+      fmt::print("wrote {}: {} demonstrations reproduced\n", s.out, dataset.size());
+    }
+  }
+  if (!s.json.empty()) WriteJsonOutput(s.json, index);
+}
+
+struct GenerateSettings {
+  std::string model, gesture, out;
+  int64_t frames = 0;
+  bool force = false;
+};
+
+void RunGenerate(const GenerateSettings& s, Context& context) {
+  RefuseInputsAsOutputs({{"--out", s.out, true}}, {s.model});
+  const io::ImitationModelFile file = io::ReadImitationModel(s.model);
+  const imitation::ImitationModel& model = file.model;
+  std::vector<size_t> chosen;
+  for (size_t g = 0; g < model.gestures.size(); ++g) {
+    if (s.gesture.empty() || model.gestures[g].name == s.gesture) chosen.push_back(g);
+  }
+  if (chosen.empty()) {
+    std::vector<std::string> names;
+    for (const auto& g : model.gestures) names.push_back(g.name);
+    throw InvalidArgument(fmt::format("--gesture {}: the model has no such gesture (it has {})",
+                                      s.gesture, fmt::join(names, ", ")));
+  }
+  const Eigen::Index frames = s.frames > 0 ? s.frames : model.frames;
+  io::FolderTransaction folder = io::FolderTransaction::Begin(
+      s.out, {.existing = s.force ? io::ExistingFolder::kReplace : io::ExistingFolder::kRefuse,
+              .writer = "imitate generate",
+              .content = "generation"});
+  io::Json gestures = io::Json::array();
+  for (size_t g : chosen) {
+    const imitation::Generation gen = imitation::Generate(model, g, frames);
+    io::Json files = io::Json::object();
+    for (size_t m = 0; m < model.modalities.size(); ++m) {
+      const imitation::GeneratedModality& x = gen.modalities[m];
+      const Eigen::Index c = x.mean.cols();
+      FrameMatrix values(frames, 2 * c);
+      std::vector<Channel> channels;
+      for (Eigen::Index k = 0; k < c; ++k) {
+        values.col(2 * k) = x.mean.col(k);
+        values.col(2 * k + 1) = x.stddev.col(k);
+        const std::string& name = model.modalities[m].channels[static_cast<size_t>(k)];
+        channels.push_back({name, ""});
+        channels.push_back({name + "_std", ""});
+      }
+      const std::string name =
+          FileStem(model.gestures[g].name) + "." + model.modalities[m].name + ".csv";
+      io::WriteTimeSeriesCsv(
+          folder.PathOf(name),
+          TimeSeries::WithTimestamps(std::move(values), std::move(channels), gen.times));
+      files[model.modalities[m].name] = name;
+    }
+    gestures.push_back({{"name", model.gestures[g].name}, {"files", std::move(files)}});
+  }
+  io::WriteJsonFile(folder.PathOf("index.json"), {{"format", "apprentice-imitation-generation"},
+                                                  {"version", 1},
+                                                  {"model", s.model},
+                                                  {"frames", frames},
+                                                  {"time", "normalised"},
+                                                  {"gestures", std::move(gestures)}});
+  folder.Commit();
+  if (!context.quiet) {
+    fmt::print("wrote {}: {} gesture(s), {} frames per modality (GMR mean and std)\n", s.out,
+               chosen.size(), frames);
+  }
+}
+
+void AddReproduce(CLI::App& imitate, Context& context) {
+  auto r = std::make_shared<ReproduceSettings>();
+  CLI::App* reproduce = imitate.add_subcommand(
+      "reproduce", "Reproduce every modality of each demonstration from the observed ones");
+  reproduce->footer(
+      R"(Per demonstration: recognised from the --from modalities (or --gesture), Viterbi on that
+gesture's HMM marginalised to them, keypoints at (t1 + t2)/2 of each stay carrying the states'
+means of every modality (the unobserved ones through the shared states), PCA back-projection,
+the shift undone (the observed first frame, or the gesture's training mean start for an
+unobserved modality) and a cubic spline at each modality's own stream times (seed 002
+section 3.4; docs/imitation.md section 7). Writes into --out (atomically): index.json, and
+per demonstration ID.keypoints.csv, ID.MODALITY.csv (the dataset's channel names, a time
+column in seconds) and with --arm ID.arm.csv: the joints and hand of the 4-DOF arm by
+inverse kinematics minimising w_x |FK - x'|^2 + w_theta |theta - theta'|^2 with the eq. 6
+weights (docs/imitation.md section 9). Prints J_tot of each reproduction.
+
+Examples:
+  apprentice imitate reproduce test/ --model m.json --from hand --out rep/
+  apprentice imitate reproduce test/ --model m.json --from hand --gesture wave --out rep/ --force
+  apprentice imitate reproduce test/ --model m.json --from hand --arm upper=0.30,forearm=0.28 --out rep/
+  apprentice imitate reproduce test/ --model m.json --from hand --arm default,elbow=0:120 --out rep/)");
+  reproduce->add_option("DATASET", r->data, kDataHelp)->required();
+  reproduce->add_option("--model", r->model, "Model file (from 'imitate fit')")->required();
+  reproduce->add_option("--from", r->from,
+                        "Observed modalities, separated by ',' (default: all of the model's)");
+  reproduce->add_option("--out", r->out, "Output folder (new or empty; see --force)")->required();
+  reproduce->add_option("--gesture", r->gesture,
+                        "Reproduce every demonstration by this gesture's model (default: the "
+                        "recognised one)");
+  reproduce->add_option(
+      "--arm", r->arm,
+      "Also reproduce by a 4-DOF arm: 'default' or upper=M,forearm=M,JOINT=LO:HI (deg; JOINT "
+      "flexion, abduction, rotation, elbow); defaults upper 0.30 m, forearm 0.27 m and "
+      "docs/kinematics.md's limits. Needs one 3-channel (hand, m/cm/mm) and one 4-channel "
+      "(joints, deg/rad) modality");
+  reproduce->add_flag("--force", r->force, "Replace an existing non-empty --out");
+  reproduce->add_option("--json", r->json,
+                        "Also write the index as JSON to FILE ('-' = stdout only)");
+  reproduce->callback([&context, r] { RunReproduce(*r, context); });
+
+  auto g = std::make_shared<GenerateSettings>();
+  CLI::App* generate = imitate.add_subcommand(
+      "generate", "A gesture's generalised trajectory by GMR over time, with its envelope");
+  generate->footer(
+      R"(GMR over time on the gesture's HMM (seed 004 section III-C): the time responsibilities of
+the states from their time statistics (stored in the model by 'imitate fit'), the mean of
+the states' means and its covariance, back-projected through each modality's PCA (V^T S V)
+with the gesture's training mean start added (docs/imitation.md section 8). Writes into --out
+index.json and GESTURE.MODALITY.csv: a time column (normalised, 0 to 1) and per channel its
+mean and CHANNEL_std.
+
+Examples:
+  apprentice imitate generate --model m.json --gesture wave --out gen/
+  apprentice imitate generate --model m.json --out gen/ --frames 200 --force)");
+  generate->add_option("--model", g->model, "Model file (from 'imitate fit')")->required();
+  generate->add_option("--gesture", g->gesture, "The gesture (default: every gesture)");
+  generate->add_option("--out", g->out, "Output folder (new or empty; see --force)")->required();
+  generate->add_option("--frames", g->frames, "Frames per trajectory (default: the model's)")
+      ->check(CLI::Range(int64_t{2}, int64_t{100000}));
+  generate->add_flag("--force", g->force, "Replace an existing non-empty --out");
+  generate->callback([&context, g] { RunGenerate(*g, context); });
+}
+
 }  // namespace
 
 void AddImitateCommands(CLI::App& app, Context& context) {
   CLI::App* imitate = app.add_subcommand(
-      "imitate", "Imitation from several modalities (seed 002): fit, recognize, cost");
+      "imitate",
+      "Imitation from several modalities (seed 002): fit, recognize, cost, reproduce, generate");
   imitate->footer(R"(Examples:
   apprentice imitate fit seed002 --modalities hand='hand_*',joints='joint_*' -o m.json
   apprentice model check m.json
   apprentice imitate recognize test/ --model m.json --from hand --reject
   apprentice imitate cost test/ --model m.json
+  apprentice imitate reproduce test/ --model m.json --from hand --out rep/
+  apprentice imitate generate --model m.json --gesture wave --out gen/
 Run 'apprentice imitate COMMAND --help' for a command's options and examples.)");
   AddFit(*imitate, context);
   AddApply(*imitate, context);
+  AddReproduce(*imitate, context);
 }
 
 }  // namespace apprentice::cli
