@@ -793,11 +793,11 @@ gesture's HMM marginalised to them, keypoints at (t1 + t2)/2 of each stay carryi
 means of every modality (the unobserved ones through the shared states), PCA back-projection,
 the shift undone (the observed first frame, or the gesture's training mean start for an
 unobserved modality) and a cubic spline at each modality's own stream times (seed 002
-section 3.4; docs/imitation.md section 7). Writes into --out (atomically): index.json, and
+section 3.4; docs/imitation.md section 8). Writes into --out (atomically): index.json, and
 per demonstration ID.keypoints.csv, ID.MODALITY.csv (the dataset's channel names, a time
 column in seconds) and with --arm ID.arm.csv: the joints and hand of the 4-DOF arm by
 inverse kinematics minimising w_x |FK - x'|^2 + w_theta |theta - theta'|^2 with the eq. 6
-weights (docs/imitation.md section 9). Prints J_tot of each reproduction.
+weights (docs/imitation.md section 10). Prints J_tot of each reproduction.
 
 Examples:
   apprentice imitate reproduce test/ --model m.json --from hand --out rep/
@@ -830,7 +830,7 @@ Examples:
       R"(GMR over time on the gesture's HMM (seed 004 section III-C): the time responsibilities of
 the states from their time statistics (stored in the model by 'imitate fit'), the mean of
 the states' means and its covariance, back-projected through each modality's PCA (V^T S V)
-with the gesture's training mean start added (docs/imitation.md section 8). Writes into --out
+with the gesture's training mean start added (docs/imitation.md section 9). Writes into --out
 index.json and GESTURE.MODALITY.csv: a time column (normalised, 0 to 1) and per channel its
 mean and CHANNEL_std.
 

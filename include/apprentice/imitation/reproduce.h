@@ -3,7 +3,7 @@
 
 /// @file
 /// Reproduction from an imitation model (seed 002 sections 3.4, 3.5 and 5;
-/// docs/imitation.md sections 7-9):
+/// docs/imitation.md sections 8-10):
 ///
 /// - Reproduce: a demonstration observed through a subset of the modalities
 ///   is decoded by Viterbi on the gesture's marginal HMM (imitation.h
