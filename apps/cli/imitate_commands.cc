@@ -27,6 +27,7 @@
 #include "apprentice/io/folder_transaction.h"
 #include "apprentice/io/imitation_file.h"
 #include "apprentice/io/model_file.h"
+#include "apprentice/io/text.h"
 #include "context.h"
 #include "hmm_options.h"
 #include "paths.h"
@@ -496,28 +497,23 @@ struct ReproduceSettings {
   bool force = false;
 };
 
-// --arm upper=0.30,forearm=0.28,elbow=0:120 (m; limits LO:HI in degrees) or
-// "default" (kinematics::ArmParameters' defaults).
+// --arm upper=0.30,forearm=0.28,elbow=0:120 (m; limits LO:HI in degrees);
+// an entry "default" stands for kinematics::ArmParameters' defaults, which the
+// other entries change.
 kinematics::ArmParameters ParseArm(const std::string& text) {
   kinematics::ArmParameters arm;
-  if (text == "default") return arm;
   const auto names = kinematics::JointNames();
   for (const std::string& entry : SplitList(text)) {
+    if (entry == "default") continue;  // the defaults, changed by the other entries
     const size_t eq = entry.find('=');
     const std::string key = eq == std::string::npos ? entry : entry.substr(0, eq);
     const std::string value = eq == std::string::npos ? "" : entry.substr(eq + 1);
     const auto number = [&](const std::string& v) {
-      size_t used = 0;
-      double x = 0;
-      try {
-        x = std::stod(v, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (v.empty() || used != v.size() || !std::isfinite(x)) {
+      const io::ParsedDouble x = io::ParseDouble(v);
+      if (x.ec != std::errc() || !x.whole || !std::isfinite(x.value)) {
         throw InvalidArgument(fmt::format("--arm entry '{}': '{}' is not a number", entry, v));
       }
-      return x;
+      return x.value;
     };
     if (key == "upper") {
       arm.upper_arm_m = number(value);

@@ -10,10 +10,11 @@ A="$1"
 SRC="$2"
 source "$SRC/tests/cli/test_lib.sh"
 
+# The generated two-modality dataset (3 + 3 channels); seed 002's arm below.
+M="--modalities hand=hand_*,joints=joint_*"
 GEN="$SRC/tests/cli/imitate_dataset.py"
 D="$WORK/d"
 python3 "$GEN" "$D"
-M="--modalities hand=hand_*,joints=joint_*"
 expect_exit 0 "fit" -- "$A" imitate fit "$D" $M --states 1..6 --frames 60 -o "$WORK/m.json" -q
 
 # --- reproduce ---------------------------------------------------------------------
@@ -96,6 +97,13 @@ for d in j["demonstrations"]:
                        "hand_x", "hand_y", "hand_z"], rows[0]
     for r in rows[1:]:
         assert -1e-9 <= float(r[4]) <= 140 + 1e-9, r
+PY
+expect_exit 0 "reproduce --arm default,elbow=0:120 --gesture A" -- "$A" imitate reproduce "$WORK/s2" --model "$WORK/s2.json" --from hand --gesture A --arm default,elbow=0:120 --out "$WORK/arm2" --json "$WORK/arm2.json" -q
+python3 - "$WORK/arm2.json" <<'PY' && ok || fail "--arm default,elbow=0:120: the default lengths"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["arm"]["upper_arm_m"] == 0.3 and j["arm"]["forearm_m"] == 0.27, j["arm"]
+assert all(d["gesture"] == "A" for d in j["demonstrations"])
 PY
 expect_exit 2 "--arm with a bad entry" -- "$A" imitate reproduce "$WORK/s2" --model "$WORK/s2.json" --from hand --arm wrist=0:10 --out "$WORK/x2"
 contains "$WORK/err" "--arm entry 'wrist=0:10': expected upper=M, forearm=M or JOINT=LO:HI" "--arm with a bad entry"
