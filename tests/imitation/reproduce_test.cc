@@ -112,6 +112,42 @@ TEST(Reproduce, TheReverseDirectionAndTheObservedModalityIsClose) {
   EXPECT_LT((r.modalities[0].values - truth).cwiseAbs().maxCoeff(), 0.05);
 }
 
+TEST(Reproduce, TwoModalitiesOfOneStream) {
+  // JIGSAWS-like: master and slave channels in one stream. The unobserved
+  // modality is reproduced at that stream's times, and AsDemonstration puts
+  // both back into one stream that ComputeCost reads.
+  const Dataset base = LinearMapDataset();
+  std::vector<Demonstration> demos;
+  for (size_t i = 0; i < base.size(); ++i) {
+    Demonstration d = base[i];
+    FrameMatrix all(d.streams[0].second.num_frames(), 6);
+    all << d.streams[0].second.frames(), d.streams[1].second.frames();
+    std::vector<Channel> channels = d.streams[0].second.channels();
+    for (const Channel& c : d.streams[1].second.channels()) channels.push_back(c);
+    d.streams = {{"kinematics", TimeSeries::WithRate(std::move(all), channels, 15.0)}};
+    demos.push_back(std::move(d));
+  }
+  std::vector<StreamDefinition> streams = {{"kinematics", {}, 15.0}};
+  for (const auto& s : apprentice::testing::SyntheticStreams()) {
+    for (const Channel& c : s.channels) streams[0].channels.push_back(c);
+  }
+  const Dataset d("one-stream", std::move(streams), {}, std::move(demos));
+  const ImitationModel model = Fit(d, ParseModalities("hand=hand_*,joints=joint_*"),
+                                   {.frames = 40, .pca_variance = 1.0, .max_states = 4})
+                                   .model;
+  const Subset hand = SubsetOf(model, std::vector<std::string>{"hand"});
+  const Reproduction r = Reproduce(model, d[2], 0, hand);
+  ASSERT_EQ(r.modalities[1].values.rows(), d[2].stream("kinematics").num_frames());
+  const Demonstration back = AsDemonstration(model, r, d[2]);
+  ASSERT_EQ(back.streams.size(), 1u);
+  EXPECT_EQ(back.streams[0].first, "kinematics");
+  EXPECT_EQ(back.streams[0].second.num_channels(), 6);
+  EXPECT_EQ(back.streams[0].second.frames().rightCols(3), r.modalities[1].values);
+  const Cost c = ComputeCost(model, back, 0, FullSubset(model));
+  EXPECT_GE(c.j_tot, 0.0);
+  EXPECT_LE(c.j_tot, 1.0);
+}
+
 // One modality of 2 channels, the second twice the first; three states with
 // means 0, 1 and 3 on the first channel, and an 11-frame staircase.
 ImitationModel StaircaseModel() {
