@@ -16,11 +16,13 @@
 
 #include "apprentice/core/error.h"
 #include "apprentice/eval/evaluation_result.h"
+#include "apprentice/imitation/imitation.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/recognition/evaluation.h"
 #include "apprentice/recognition/isolated.h"
 #include "apprentice/report/evaluation_report.h"
 #include "context.h"
+#include "hmm_options.h"
 #include "paths.h"
 
 namespace apprentice::cli {
@@ -68,7 +70,9 @@ std::vector<int> ParseOffsets(const std::string& text) {
   return out;
 }
 
-std::vector<std::string> SplitPatterns(const std::string& text) {
+// `option`'s comma-separated `what`s (empty text = none; an empty item is refused).
+std::vector<std::string> SplitList(const std::string& option, const std::string& what,
+                                   const std::string& text) {
   std::vector<std::string> out;
   size_t start = 0;
   while (!text.empty() && start <= text.size()) {
@@ -76,10 +80,8 @@ std::vector<std::string> SplitPatterns(const std::string& text) {
     const std::string item =
         text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     if (item.empty()) {
-      throw InvalidArgument(fmt::format(
-          "--trial-normalization-channels {}: expected comma-separated channel patterns, found "
-          "an empty pattern",
-          QuoteFound(text)));
+      throw InvalidArgument(fmt::format("{} {}: expected comma-separated {}, found an empty one",
+                                        option, QuoteFound(text), what));
     }
     out.push_back(item);
     if (comma == std::string::npos) break;
@@ -155,6 +157,12 @@ void AddEvalCommands(CLI::App& app, Context& context) {
     double train_rate = 0.0, test_rate = 0.0;
     int open_set = 0;
     double rejection_quantile = 0.05;
+    // imitation (the names and defaults of 'imitate fit').
+    std::string modalities, from, states = "1..20", topology = "left-right", rule = "margin";
+    int64_t frames = 100;
+    bool no_shift = false;
+    double pca_variance = 0.8, variance_floor = 1e-4;
+    int restarts = 1;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
@@ -174,10 +182,15 @@ void AddEvalCommands(CLI::App& app, Context& context) {
                     across activities: --shared), --top-level T activities; both levels
                     decoded and scored (the result's top_level)
   hhmm-svm          the HHMM over the SVM's per-frame decisions (seed 000 §8 hybrid)
-Methods (one class per series, --label-key): svm-summary, hmm-class.
-  --open-set K (hmm-class): recognition with rejection; K classes held out of each
-                    fold's training are the unknowns; AUROC, ROC and the accuracy at the
-                    operating point of the per-model threshold (--rejection-quantile)
+Methods (one class per series, --label-key): svm-summary, hmm-class, imitation.
+  imitation         seed 002: per gesture a PCA per modality (--modalities) and one HMM
+                    by BIC, fitted as 'imitate fit' on the training series; the test
+                    series recognised from the --from modalities only
+  --open-set K (hmm-class, imitation): recognition with rejection; K classes held out
+                    of each fold's training are the unknowns; AUROC, ROC and the accuracy
+                    at the operating point (hmm-class: per-model threshold at
+                    --rejection-quantile; imitation: the --rule of docs/imitation.md
+                    section 5)
 Protocols: louo (leave one user out: needs a subject per demonstration), loso (leave one
 supertrial out: needs trial indices), kfold:K (K <= the demonstrations), split (metadata
 split = train / test). A protocol the dataset cannot split is refused (exit 3) with the
@@ -187,7 +200,9 @@ Prints overall and per-fold metrics (percent); --json writes them as fractions.
 Examples:
   apprentice eval jigsaws-kt --method svm-hmm --protocol louo --json kt.json --report kt.html
   apprentice eval jigsaws-kt --method svm --cache /tmp/svm-cache --features slave+master
-  apprentice eval jigsaws-all --method hhmm --level gesture --top-level task --protocol louo)");
+  apprentice eval jigsaws-all --method hhmm --level gesture --top-level task --protocol louo
+  apprentice eval seed002 --method imitation --protocol split \
+      --modalities hand='hand_*',joints='joint_*' --from hand --open-set 1)");
   cmd->add_option("DATASET", o->dataset, "Dataset folder")->required();
   cmd->add_option("--method", o->method, fmt::format("{}", fmt::join(Methods(), ", ")))
       ->capture_default_str();
@@ -266,19 +281,56 @@ Examples:
                   "Test trials keep every k-th frame, k = stream rate / this rate in Hz (0 = all)")
       ->capture_default_str();
   cmd->add_option("--open-set", o->open_set,
-                  "hmm-class: hold K classes out of each fold's training (rotated over the "
-                  "folds from --seed) and score recognition with rejection; 1 <= K <= "
+                  "hmm-class, imitation: hold K classes out of each fold's training (rotated "
+                  "over the folds from --seed) and score recognition with rejection; 1 <= K <= "
                   "classes - 2 (0 = closed set)")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  CLI::Option* rejection_quantile =
-      cmd->add_option("--rejection-quantile", o->rejection_quantile,
-                      "--open-set: a class's threshold is this quantile of its training series' "
-                      "per-frame log-likelihoods, in [0, 1)")
-          ->capture_default_str();
+  CLI::Option* rejection_quantile = cmd->add_option(
+      "--rejection-quantile", o->rejection_quantile,
+      "--open-set: hmm-class: a class's threshold is this quantile of its training series' "
+      "per-frame log-likelihoods (default 0.05); imitation: the thresholds' quantile of the "
+      "leave-one-out values (default 0.1, as 'imitate fit --reject-quantile'); in [0, 1)");
+  const std::vector<CLI::Option*> imitation_only = {
+      cmd->add_option("--modalities", o->modalities,
+                      "imitation: NAME=GLOB,... as 'imitate fit' (default: one modality of all "
+                      "primary-stream channels)"),
+      cmd->add_option("--from", o->from,
+                      "imitation: the modalities observed at test time, separated by ',' "
+                      "(default: all)"),
+      cmd->add_option("--frames", o->frames, "imitation: frames after time normalisation")
+          ->check(CLI::Range(int64_t{2}, int64_t{100000}))
+          ->capture_default_str(),
+      cmd->add_flag("--no-shift", o->no_shift,
+                    "imitation: keep the demonstrations where they are (default: subtract "
+                    "each one's first frame per modality)"),
+      cmd->add_option("--pca-variance", o->pca_variance,
+                      "imitation: keep the fewest PCA components explaining more than this "
+                      "fraction")
+          ->check(CLI::Range(1e-9, 1.0))
+          ->capture_default_str(),
+      cmd->add_option("--states", o->states, "imitation: state counts for BIC: MIN..MAX or N")
+          ->capture_default_str(),
+      cmd->add_option("--topology", o->topology,
+                      "imitation: ergodic, left-right or left-right:MAXJUMP")
+          ->capture_default_str(),
+      cmd->add_option("--restarts", o->restarts,
+                      "imitation: Baum-Welch starts per state count (best kept)")
+          ->check(CLI::Range(1, 1000))
+          ->capture_default_str(),
+      cmd->add_option("--variance-floor", o->variance_floor,
+                      "imitation: smallest state variance, relative to the modalities' mean "
+                      "PCA variance")
+          ->check(CLI::Range(1e-12, 0.999999))
+          ->capture_default_str(),
+      cmd->add_option("--rule", o->rule,
+                      "imitation --open-set: rejection rule margin (likelihood and margin over "
+                      "the second model; seed 002) or likelihood")
+          ->capture_default_str(),
+  };
   cmd->add_option("--seed", o->seed, "Seed of kfold shuffles, Platt folds, HMM starts, --open-set")
       ->capture_default_str();
-  cmd->callback([&context, o, rejection_quantile] {
+  cmd->callback([&context, o, rejection_quantile, imitation_only] {
     RefuseInputsAsOutputs({{"--json", o->json}, {"--report", o->report}, {"--cache", o->cache}},
                           InputFiles(o->dataset));
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
@@ -287,6 +339,14 @@ Examples:
     if (std::find(methods.begin(), methods.end(), o->method) == methods.end()) {
       throw InvalidArgument(fmt::format("--method {}: expected one of {}", QuoteFound(o->method),
                                         fmt::join(methods, ", ")));
+    }
+    if (o->method != "imitation") {
+      for (const CLI::Option* option : imitation_only) {
+        if (option->count() > 0) {
+          throw InvalidArgument(fmt::format("{}: expected --method imitation, found {}",
+                                            option->get_name(), QuoteFound(o->method)));
+        }
+      }
     }
     const std::vector<std::string> isolated = recognition::ClassificationMethodNames();
     if (std::find(isolated.begin(), isolated.end(), o->method) != isolated.end()) {
@@ -301,6 +361,24 @@ Examples:
       }
       c.open_set = o->open_set;
       c.rejection_quantile = o->rejection_quantile;
+      if (o->method == "imitation") {
+        c.imitation.modalities = imitation::ParseModalities(o->modalities);
+        c.imitation.from = SplitList("--from", "modality names", o->from);
+        const auto [lo, hi] = ParseStateRange(o->states);
+        const TopologyOption topology = ParseTopology(o->topology);
+        imitation::FitOptions& f = c.imitation.fit;
+        f.frames = o->frames;
+        f.shift_start = !o->no_shift;
+        f.pca_variance = o->pca_variance;
+        f.min_states = lo;
+        f.max_states = hi;
+        f.topology = topology.ergodic ? train::Topology::kErgodic : train::Topology::kLeftToRight;
+        f.max_jump = topology.max_jump;
+        f.restarts = o->restarts;
+        f.relative_variance_floor = o->variance_floor;
+        f.rule = imitation::ParseRejectionRule(o->rule);
+        if (rejection_quantile->count() > 0) f.reject_quantile = o->rejection_quantile;
+      }
       c.threads = threads;
       c.command_line = context.command_line;
       c.reporter = context.reporter;
@@ -322,9 +400,9 @@ Examples:
       return;
     }
     if (o->open_set != 0 || rejection_quantile->count() > 0) {
-      throw InvalidArgument(
-          fmt::format("--open-set and --rejection-quantile: expected --method hmm-class, found {}",
-                      QuoteFound(o->method)));
+      throw InvalidArgument(fmt::format(
+          "--open-set and --rejection-quantile: expected --method hmm-class or imitation, found {}",
+          QuoteFound(o->method)));
     }
     recognition::SegmentationEvalOptions s;
     s.method = o->method;
@@ -335,7 +413,8 @@ Examples:
     s.features.gaussian_sigma = o->sigma;
     s.features.context_offsets = ParseOffsets(o->context);
     s.features.trial_normalisation = o->trial_normalization;
-    s.features.trial_normalisation_channels = SplitPatterns(o->trial_normalization_channels);
+    s.features.trial_normalisation_channels = SplitList(
+        "--trial-normalization-channels", "channel patterns", o->trial_normalization_channels);
     s.subsample = o->subsample;
     s.downsampling = {.train_rate_hz = o->train_rate, .test_rate_hz = o->test_rate};
     s.seed = o->seed;

@@ -10,5 +10,6 @@ apprentice_add_module(recognition
     new_action.cc
     new_action_experiment.cc
   DEPENDS apprentice::core apprentice::io apprentice::signal apprentice::features apprentice::models
+          apprentice::imitation
           apprentice::train apprentice::classify apprentice::eval
   PRIVATE_DEPENDS fmt::fmt OpenMP::OpenMP_CXX)

@@ -43,11 +43,12 @@ double Seconds(Clock::time_point since) {
 
 ConstFramesView View(const FrameMatrix& m) { return ConstFramesView(m.data(), m.rows(), m.cols()); }
 
-enum class Method { kSvmSummary, kHmmClass };
+enum class Method { kSvmSummary, kHmmClass, kImitation };
 
 Method ParseMethod(const std::string& name) {
   if (name == "svm-summary") return Method::kSvmSummary;
   if (name == "hmm-class") return Method::kHmmClass;
+  if (name == "imitation") return Method::kImitation;
   const std::vector<std::string> names = ClassificationMethodNames();
   throw InvalidArgument(fmt::format("isolated classification method: expected one of {}, found {}",
                                     fmt::join(names, ", "), QuoteFound(name)));
@@ -324,6 +325,81 @@ FoldOutput RunHmmFold(const Dataset& dataset, const std::vector<int32_t>& classe
   return out;
 }
 
+// ---- imitation ------------------------------------------------------------
+
+// The fit options of every fold: the evaluation's label key and seed; each
+// fold fits on its own thread (the folds are the parallel jobs) and silently
+// (a Reporter is called from the calling thread only).
+imitation::FitOptions ImitationFitOptions(const ClassificationEvalOptions& options) {
+  imitation::FitOptions fit = options.imitation.fit;
+  fit.label_key = options.label_key;
+  fit.seed = options.seed;
+  fit.threads = 1;
+  fit.reporter = nullptr;
+  return fit;
+}
+
+// The observed subset, resolved once against the dataset before the folds
+// (a fold's model has the same modalities: they depend on the streams only).
+imitation::Subset ObservedSubset(const Dataset& dataset, const ClassificationEvalOptions& options) {
+  imitation::ImitationModel shape;
+  shape.modalities = imitation::ResolveModalities(dataset.streams(), options.imitation.modalities);
+  imitation::Validate(ImitationFitOptions(options), shape.modalities);
+  return imitation::SubsetOf(shape, options.imitation.from);
+}
+
+// Seed 002 section 4 per fold: Fit on the training series (both
+// modalities), Recognize the test series from the observed subset. The
+// model's gestures are sorted by byte order, the vocabulary naturally, so
+// they are matched by name.
+FoldOutput RunImitationFold(const Dataset& dataset, const LabelVocabulary& vocabulary,
+                            const Fold& fold, imitation::Subset subset,
+                            const ClassificationEvalOptions& options) {
+  FoldOutput out;
+  auto start = Clock::now();
+  const imitation::FitResult fit = imitation::Fit(
+      dataset.Subset(fold.train), options.imitation.modalities, ImitationFitOptions(options));
+  out.seconds["train"] = Seconds(start);
+  const imitation::ImitationModel& model = fit.model;
+  std::vector<int32_t> class_of;
+  for (const imitation::GestureModel& g : model.gestures) class_of.push_back(vocabulary.Id(g.name));
+
+  start = Clock::now();
+  const bool open_set = options.open_set > 0;
+  for (size_t i : fold.test) {
+    const imitation::Recognition r = imitation::Recognize(model, dataset[i], subset);
+    const int32_t best = class_of[r.best];
+    if (open_set) {
+      const double score = FiniteScore(r.score);
+      out.answers.push_back({.best_class = best, .score = score, .accepted = r.accepted});
+      out.predicted.push_back(r.accepted ? best : kUnlabelled);
+    } else {
+      out.predicted.push_back(best);
+    }
+  }
+  out.seconds["predict"] = Seconds(start);
+
+  io::Json states = io::Json::object(), components = io::Json::object();
+  io::Json log_likelihood = io::Json::object(), thresholds = io::Json::object();
+  for (size_t g = 0; g < model.gestures.size(); ++g) {
+    const imitation::GestureModel& gm = model.gestures[g];
+    states[gm.name] = gm.hmm.num_states();
+    io::Json per_modality = io::Json::object();
+    for (size_t m = 0; m < gm.pca.size(); ++m) {
+      per_modality[model.modalities[m].name] = gm.pca[m].num_components();
+    }
+    components[gm.name] = std::move(per_modality);
+    log_likelihood[gm.name] = fit.gestures[g].rows[fit.gestures[g].best].log_likelihood;
+    const imitation::Threshold& t = gm.thresholds[subset - 1];
+    thresholds[gm.name] = {{"log_likelihood", t.log_likelihood}, {"margin", t.margin}};
+  }
+  out.details["states"] = std::move(states);
+  out.details["components"] = std::move(components);
+  out.details["log_likelihood"] = std::move(log_likelihood);
+  if (open_set) out.details["rejection_thresholds"] = std::move(thresholds);
+  return out;
+}
+
 // Issue 21 item 9: a dead glove sensor is constant in every series, an idle
 // one in every series of a class. Neither gives NaN (the z-score keeps a
 // constant channel at x - offset, initialisation and Baum-Welch floor every
@@ -400,6 +476,29 @@ io::Json Configuration(const ClassificationEvalOptions& options, Method method) 
     c["inner_folds"] = options.grid.folds;
     c["inner_grouping"] = "class-stratified";
     c["tolerance"] = options.grid.svm.tolerance;
+  } else if (method == Method::kImitation) {
+    const imitation::FitOptions& f = options.imitation.fit;
+    io::Json modalities = io::Json::array();
+    for (const imitation::ModalitySpec& m : options.imitation.modalities) {
+      modalities.push_back({{"name", m.name}, {"pattern", m.pattern}});
+    }
+    c["modalities"] = std::move(modalities);
+    c["from"] = options.imitation.from;
+    c["frames"] = f.frames;
+    c["shift_start"] = f.shift_start;
+    c["pca_variance"] = f.pca_variance;
+    c["min_states"] = f.min_states;
+    c["max_states"] = f.max_states;
+    c["criterion"] = "bic";
+    c["topology"] = ToString(f.topology);
+    c["max_jump"] = f.max_jump;
+    c["restarts"] = f.restarts;
+    c["relative_variance_floor"] = f.relative_variance_floor;
+    if (options.open_set > 0) {
+      c["open_set"] = options.open_set;
+      c["rule"] = std::string(imitation::ToString(f.rule));
+      c["reject_quantile"] = f.reject_quantile;
+    }
   } else {
     const ClassHmmOptions& h = options.hmm;
     c["emission"] = "gaussian_diag";
@@ -581,7 +680,9 @@ std::string HmmRejectionRuleName(double quantile) {
   return fmt::format("per-model-quantile:{}", quantile);
 }
 
-std::vector<std::string> ClassificationMethodNames() { return {"svm-summary", "hmm-class"}; }
+std::vector<std::string> ClassificationMethodNames() {
+  return {"svm-summary", "hmm-class", "imitation"};
+}
 
 std::vector<std::string> ClassificationProtocolNames() {
   return {"split", "kfold:K", "louo", "loso"};
@@ -608,13 +709,15 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
   }
   const int32_t num_classes = result.vocabulary.size();
   if (options.open_set != 0) {
-    if (method != Method::kHmmClass) {
+    if (method == Method::kSvmSummary) {
       throw InvalidArgument(fmt::format(
-          "--open-set: expected --method hmm-class, found {} (svm-summary has no rejection "
-          "threshold learned on the training series alone; docs/recognition.md section 5)",
+          "--open-set: expected --method hmm-class or imitation, found {} (svm-summary has no "
+          "rejection threshold learned on the training series alone; docs/recognition.md "
+          "section 5)",
           QuoteFound(options.method)));
     }
-    if (!(options.rejection_quantile >= 0.0 && options.rejection_quantile < 1.0)) {
+    if (method == Method::kHmmClass &&
+        !(options.rejection_quantile >= 0.0 && options.rejection_quantile < 1.0)) {
       throw InvalidArgument(fmt::format("--rejection-quantile: expected [0, 1), found {}",
                                         options.rejection_quantile));
     }
@@ -632,8 +735,11 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
       std::erase_if(folds[f].train,
                     [&](size_t i) { return !trained[f][static_cast<size_t>(classes[i])]; });
     }
-    result.open_set = eval::OpenSetResult{.held_out = options.open_set,
-                                          .rule = HmmRejectionRuleName(options.rejection_quantile)};
+    result.open_set = eval::OpenSetResult{
+        .held_out = options.open_set,
+        .rule = method == Method::kImitation
+                    ? std::string(imitation::ToString(options.imitation.fit.rule))
+                    : HmmRejectionRuleName(options.rejection_quantile)};
   }
   for (size_t f = 0; f < folds.size(); ++f) {
     const Fold& fold = folds[f];
@@ -679,15 +785,24 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
   if (method == Method::kHmmClass) {
     WarnConstantChannels(dataset, classes, result.vocabulary, options);
   }
+  // Usage errors of the imitation options before any fold runs.
+  const imitation::Subset observed =
+      method == Method::kImitation ? ObservedSubset(dataset, options) : 0;
 
   const auto folds_start = Clock::now();
   std::vector<FoldOutput> outputs = eval::RunFolds(
       folds, {.threads = options.threads, .reporter = options.reporter, .task = "classify"},
       [&](const Fold& fold) {
         const auto f = static_cast<size_t>(&fold - folds.data());
-        return method == Method::kSvmSummary
-                   ? RunSvmFold(features, classes, result.vocabulary.size(), fold, options)
-                   : RunHmmFold(dataset, classes, result.vocabulary, fold, trained[f], options);
+        switch (method) {
+          case Method::kSvmSummary:
+            return RunSvmFold(features, classes, result.vocabulary.size(), fold, options);
+          case Method::kHmmClass:
+            return RunHmmFold(dataset, classes, result.vocabulary, fold, trained[f], options);
+          case Method::kImitation:
+            break;
+        }
+        return RunImitationFold(dataset, result.vocabulary, fold, observed, options);
       });
   seconds["folds"] = Seconds(folds_start);
 

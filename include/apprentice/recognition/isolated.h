@@ -14,7 +14,11 @@
 /// - `hmm-class`: one diagonal-Gaussian HMM per class (seed 001 section 3.2's
 ///   per-action models; state count by BIC with train::SelectStates, or
 ///   fixed), on z-scored channels, a series classified by the class whose
-///   model gives it the highest log-likelihood.
+///   model gives it the highest log-likelihood;
+/// - `imitation`: seed 002's per-gesture PCA + HMM over named modalities
+///   (imitation::Fit on the training series), a series recognised by
+///   imitation::Recognize from the observed modalities only (`from`: seed 002
+///   section 4 trains on both modalities and tests from the hand path).
 ///
 /// Protocols: `split` (metadata `split` = "train" / "test", the archive's own
 /// split), `kfold:K` (core MakeFolds, stratified by the class key, seeded),
@@ -44,6 +48,7 @@
 #include "apprentice/core/reporter.h"
 #include "apprentice/core/time_series.h"
 #include "apprentice/eval/evaluation_result.h"
+#include "apprentice/imitation/imitation.h"
 #include "apprentice/train/restarts.h"
 
 namespace apprentice::recognition {
@@ -115,9 +120,24 @@ std::vector<std::string> ClassificationMethodNames();
 /// ("kfold:K" stands for every K >= 2; eval::ProtocolFolds).
 std::vector<std::string> ClassificationProtocolNames();
 
+/// Options of the `imitation` method.
+struct ImitationEvalOptions {
+  /// The modalities (imitation::ParseModalities); empty = one modality of
+  /// all the primary stream's channels.
+  std::vector<imitation::ModalitySpec> modalities;
+  /// The modalities observed at test time (names of `modalities`); empty = all.
+  std::vector<std::string> from;
+  /// The fit of every fold. Its label_key, seed, threads and reporter are
+  /// ignored: the evaluation's label_key and seed are used, the fit runs on
+  /// the fold's thread, silently. sigma_min/sigma_max only shape the cost J,
+  /// which recognition does not use. reject_quantile and rule set the
+  /// thresholds the open-set evaluation rejects by.
+  imitation::FitOptions fit;
+};
+
 /// Options of EvaluateClassification.
 struct ClassificationEvalOptions {
-  std::string method = "svm-summary";  ///< "svm-summary" or "hmm-class".
+  std::string method = "svm-summary";  ///< "svm-summary", "hmm-class" or "imitation".
   std::string protocol = "split";      ///< "split", "kfold:K", "louo" or "loso".
   std::string label_key = "class";     ///< Metadata key holding each series' class.
   std::string stream;                  ///< Stream to classify; empty = the primary stream.
@@ -135,11 +155,13 @@ struct ClassificationEvalOptions {
   /// class's training series dealt round-robin into `grid.folds` groups).
   classify::GridOptions grid = {.c_values = {1.0, 10.0, 100.0, 1000.0},
                                 .gamma_factors = {0.0625, 0.25, 1.0, 4.0}};
-  ClassHmmOptions hmm;  ///< hmm-class.
+  ClassHmmOptions hmm;             ///< hmm-class.
+  ImitationEvalOptions imitation;  ///< imitation.
   /// Open-set evaluation (recognition with rejection, issue 17): K classes
   /// held out of each fold's training set (OpenSetHeldOutClasses), their
   /// test series being "unknown"; 0 = the closed-set evaluation. hmm-class
-  /// only (svm-summary has no threshold rule learned on training data alone).
+  /// and imitation only (svm-summary has no threshold rule learned on
+  /// training data alone).
   int open_set = 0;
   /// hmm-class open set: a class's rejection threshold is this quantile
   /// (numpy's linear rule) of the per-frame log-likelihoods of its own
@@ -166,13 +188,14 @@ std::vector<std::vector<int32_t>> OpenSetHeldOutClasses(int32_t num_classes, siz
 /// The name of the hmm-class rejection rule in result files
 /// ("rejection_threshold_rule"): "per-model-quantile:Q".
 std::string HmmRejectionRuleName(double quantile);
-
 /// Runs `options.method` under `options.protocol` on `dataset`: per fold, fit
 /// on the training series only (scaling included), predict the test series.
 /// The vocabulary is ClassVocabulary(dataset, label_key); folds' details hold
 /// what the training chose (svm: "resample_points", "c", "gamma",
-/// "cv_accuracy", "support_vectors", "features"; hmm: per class "states" and "log_likelihood"),
-/// their seconds where the time went.
+/// "cv_accuracy", "support_vectors", "features"; hmm: per class "states" and "log_likelihood";
+/// imitation: per gesture "states", "components" per modality, "log_likelihood" of the BIC
+/// row chosen, and in open-set runs "rejection_thresholds" {log_likelihood, margin} of the
+/// observed subset), their seconds where the time went.
 ///
 /// With options.open_set = K > 0 (hmm-class): per fold the classes of
 /// OpenSetHeldOutClasses are removed from the training set (z-score
@@ -183,9 +206,15 @@ std::string HmmRejectionRuleName(double quantile);
 /// per-frame log-likelihoods), accepted when the score >= 0. A rejected
 /// series is predicted kUnlabelled; result.open_set and every fold's
 /// open_set hold the ROC, AUROC and the operating point (eval/roc.h).
+/// With the imitation method the answer is imitation::Recognize's: the
+/// knownness score is Recognition::score (the model's rule against the
+/// thresholds Fit learned by leave-one-out on the fold's training series),
+/// accepted when >= 0, and the rule's name ("margin", the seed's, or
+/// "likelihood") is result.open_set->rule.
 /// @throws InvalidArgument for an unknown method or protocol, --open-set
 ///   with svm-summary or outside [1, classes - 2], a rejection quantile
-///   outside [0, 1), a series without
+///   outside [0, 1), invalid imitation options (imitation::Validate,
+///   modalities that do not resolve, an unknown `from` name), a series without
 ///   the class key, a class without training series in some fold, a missing
 ///   stream, and whatever feature extraction and training throw.
 /// @throws InputError for a protocol the dataset cannot be split by (a
