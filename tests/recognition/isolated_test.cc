@@ -437,7 +437,7 @@ TEST(EvaluateClassificationTest, RejectsMalformedInput) {
               HasSubstr("kfold:K"));
   EXPECT_THAT(InvalidArgumentMessage(
                   [&] { EvaluateClassification(good, {.method = "knn", .protocol = "split"}); }),
-              HasSubstr("expected one of svm-summary, hmm-class, found \"knn\""));
+              HasSubstr("expected one of svm-summary, hmm-class, imitation, found \"knn\""));
   // Every "ramp" series in the test set: the class is absent from training.
   const Dataset absent = with([](auto& v) {
     for (auto& demo : v) {
@@ -592,7 +592,7 @@ TEST(EvaluateOpenSetTest, RejectsUnsupportedRequests) {
                 o.open_set = 1;
                 EvaluateClassification(d, o);
               }),
-              HasSubstr("--open-set: expected --method hmm-class, found \"svm-summary\""));
+              HasSubstr("--open-set: expected --method hmm-class or imitation, found \"svm-summary\""));
   EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateClassification(d, OpenSet("split", 2)); }),
               HasSubstr("the dataset has 3 classes"));
   EXPECT_THAT(InvalidArgumentMessage([&] {
