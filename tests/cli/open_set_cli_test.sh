@@ -73,9 +73,9 @@ contains "$WORK/out" "Recognition with rejection (--open-set K), at the operatin
 expect_exit 2 "K = classes - 1" -- "$A" eval "$C" "${HMM[@]}" --open-set 2
 contains "$WORK/err" "--open-set 2: expected 1 <= K <= classes - 2 = 1 (the dataset has 3 classes" "K too large names the class count"
 expect_exit 2 "open set with svm-summary" -- "$A" eval "$C" --method svm-summary --protocol kfold:2 --open-set 1
-contains "$WORK/err" '--open-set: expected --method hmm-class, found "svm-summary"' "svm-summary refused"
+contains "$WORK/err" '--open-set: expected --method hmm-class or imitation, found "svm-summary"' "svm-summary refused"
 expect_exit 2 "open set with a per-frame method" -- "$A" eval "$C" --method svm --level operation --open-set 1
-contains "$WORK/err" '--open-set and --rejection-quantile: expected --method hmm-class, found "svm"' "segmentation method refused"
+contains "$WORK/err" '--open-set and --rejection-quantile: expected --method hmm-class or imitation, found "svm"' "segmentation method refused"
 expect_exit 2 "rejection quantile 1" -- "$A" eval "$C" "${HMM[@]}" --open-set 1 --rejection-quantile 1
 contains "$WORK/err" "--rejection-quantile: expected [0, 1), found 1" "quantile out of range"
 expect_exit 2 "rejection quantile without --open-set" -- "$A" eval "$C" "${HMM[@]}" --rejection-quantile 0.1
