@@ -89,6 +89,15 @@ if [[ -f "$data/uea_basicmotions/BasicMotions_TRAIN.ts" ]]; then
     evaluate basicmotions hmm-class-open1 hmm-class split --open-set 1 --seed 0
     evaluate basicmotions hmm-class-open1 hmm-class kfold:4 --open-set 1 --seed 0
   fi
+  # Seed 002's method (docs/results.md §4c): all six channels as one modality, then the
+  # accelerometer and the gyroscope as two, recognised from each alone and from both.
+  evaluate basicmotions imitation imitation split
+  evaluate basicmotions imitation-open1 imitation split --open-set 1 --seed 0
+  evaluate basicmotions imitation-open1 imitation kfold:4 --open-set 1 --seed 0
+  for from in acc+gyro acc gyro; do
+    evaluate basicmotions "imitation-from-$from" imitation split \
+      --modalities 'acc=dim_0|dim_1|dim_2,gyro=dim_3|dim_4|dim_5' --from "${from/+/,}"
+  done
   ran=1
 else
   echo "skip: BasicMotions not found at $data/uea_basicmotions"
@@ -96,6 +105,7 @@ fi
 if [[ -f "$data/ucr_gunpoint/GunPoint_TRAIN.ts" ]]; then
   import gunpoint ts "$data/ucr_gunpoint/GunPoint_TRAIN.ts" "$data/ucr_gunpoint/GunPoint_TEST.ts"
   for method in $classification_methods; do evaluate gunpoint "$method" "$method" split; done
+  evaluate gunpoint imitation imitation split
   ran=1
 else
   echo "skip: GunPoint not found at $data/ucr_gunpoint"
@@ -110,6 +120,18 @@ if [[ -f "$data/uci_libras/movement_libras_clean.data" ]]; then
 else
   echo "skip: Libras not found at $data/uci_libras"
 fi
+
+# Seed 002 §4 on the built-in demonstrator (docs/results.md §4c): trained on subjects
+# 1-4 with both modalities, tested on 5-8 from the hand path; the open set holds one
+# gesture out. Libras' imitation runs (5 minutes each) are in the doc, not here.
+rm -rf "$out/data/seed002"
+run dataset generate seed002 --out "$out/data/seed002"
+for args in "" "--open-set 1 --seed 0"; do
+  # shellcheck disable=SC2086  # $args is two words or none
+  evaluate seed002 "imitation-from-hand${args:+-open1}" imitation split \
+    --modalities 'hand=hand_*,joints=joint_*' --from hand $args
+done
+ran=1
 
 # Seed 001 §5.3 (a new action from known primitives) on the built-in
 # demonstrator: needs no external data.
