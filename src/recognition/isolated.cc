@@ -482,22 +482,22 @@ io::Json Configuration(const ClassificationEvalOptions& options, Method method) 
     for (const imitation::ModalitySpec& m : options.imitation.modalities) {
       modalities.push_back({{"name", m.name}, {"pattern", m.pattern}});
     }
-    c["modalities"] = std::move(modalities);
-    c["from"] = options.imitation.from;
-    c["frames"] = f.frames;
-    c["shift_start"] = f.shift_start;
-    c["pca_variance"] = f.pca_variance;
-    c["min_states"] = f.min_states;
-    c["max_states"] = f.max_states;
-    c["criterion"] = "bic";
-    c["topology"] = ToString(f.topology);
-    c["max_jump"] = f.max_jump;
-    c["restarts"] = f.restarts;
-    c["relative_variance_floor"] = f.relative_variance_floor;
+    c.update(io::Json{{"modalities", std::move(modalities)},
+                      {"from", options.imitation.from},
+                      {"frames", f.frames},
+                      {"shift_start", f.shift_start},
+                      {"pca_variance", f.pca_variance},
+                      {"min_states", f.min_states},
+                      {"max_states", f.max_states},
+                      {"criterion", "bic"},
+                      {"topology", ToString(f.topology)},
+                      {"max_jump", f.max_jump},
+                      {"restarts", f.restarts},
+                      {"relative_variance_floor", f.relative_variance_floor}});
     if (options.open_set > 0) {
-      c["open_set"] = options.open_set;
-      c["rule"] = std::string(imitation::ToString(f.rule));
-      c["reject_quantile"] = f.reject_quantile;
+      c.update(io::Json{{"open_set", options.open_set},
+                        {"rule", std::string(imitation::ToString(f.rule))},
+                        {"reject_quantile", f.reject_quantile}});
     }
   } else {
     const ClassHmmOptions& h = options.hmm;

@@ -48,9 +48,15 @@ expect_exit 0 "open set, 1 thread" -- "$A" --threads 1 eval "$D" "${IM[@]}" --fr
 contains "$WORK/out" "open set (1 held out per fold, rule margin)" "open-set table names the rule"
 expect_exit 0 "open set, 2 threads" -- "$A" --threads 2 eval "$D" "${IM[@]}" --from hand --open-set 1 --seed 2 --json "$WORK/two.json"
 expect_exit 0 "open set, likelihood rule" -- "$A" eval "$D" "${IM[@]}" --open-set 1 --rule likelihood --rejection-quantile 0.2 --json "$WORK/lik.json"
-python3 - "$WORK/one.json" "$WORK/two.json" "$WORK/lik.json" <<'PY' && ok || fail "open-set result JSON"
+python3 - "$WORK/one.json" "$WORK/two.json" "$WORK/lik.json" "$WORK/closed.json" "$SRC/docs/schemas/evaluation-result.schema.json" <<'PY' && ok || fail "open-set result JSON"
 import json, sys
-one, two, lik = (json.load(open(p)) for p in sys.argv[1:])
+one, two, lik, closed, schema = (json.load(open(p)) for p in sys.argv[1:])
+try:  # The schema where python3 has jsonschema.
+    import jsonschema
+    for r in (one, closed):
+        jsonschema.validate(r, schema)
+except ImportError:
+    pass
 o = one["overall"]
 assert o["rejection_threshold_rule"] == "margin", o
 assert o["open_set"]["known"] + o["open_set"]["unknown"] == 12, o
@@ -70,14 +76,6 @@ for r in (one, two):
         f.pop("seconds")
 assert json.dumps(one, sort_keys=True) == json.dumps(two, sort_keys=True), "threads changed the result"
 PY
-if python3 -c 'import jsonschema' 2>/dev/null; then
-  python3 - "$SRC/docs/schemas/evaluation-result.schema.json" "$WORK/one.json" "$WORK/closed.json" <<'PY' && ok || fail "schema: an imitation result does not validate"
-import json, sys, jsonschema
-schema = json.load(open(sys.argv[1]))
-for path in sys.argv[2:]:
-    jsonschema.validate(json.load(open(path)), schema)
-PY
-fi
 expect_exit 0 "results table" -- "$A" results table "$WORK/one.json" "$WORK/closed.json"
 contains "$WORK/out" "| imitation (open set 1) | louo |" "results table marks the open-set row"
 

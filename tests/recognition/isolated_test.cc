@@ -587,12 +587,13 @@ TEST(EvaluateOpenSetTest, IsIdenticalForOneAndTwoThreads) {
 
 TEST(EvaluateOpenSetTest, RejectsUnsupportedRequests) {
   const Dataset d = OpenSetData({0, 1, 2}, {0, 0, 0}, 4, 35);
-  EXPECT_THAT(InvalidArgumentMessage([&] {
-                ClassificationEvalOptions o = Svm();
-                o.open_set = 1;
-                EvaluateClassification(d, o);
-              }),
-              HasSubstr("--open-set: expected --method hmm-class or imitation, found \"svm-summary\""));
+  EXPECT_THAT(
+      InvalidArgumentMessage([&] {
+        ClassificationEvalOptions o = Svm();
+        o.open_set = 1;
+        EvaluateClassification(d, o);
+      }),
+      HasSubstr("--open-set: expected --method hmm-class or imitation, found \"svm-summary\""));
   EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateClassification(d, OpenSet("split", 2)); }),
               HasSubstr("the dataset has 3 classes"));
   EXPECT_THAT(InvalidArgumentMessage([&] {
