@@ -213,7 +213,8 @@ Examples:
                               fmt::join(recognition::ClassificationProtocolNames(), ", "),
                               recognition::ClassificationProtocolNames().front()));
   cmd->add_option("--level", o->level, "Label level to recognise")->capture_default_str();
-  cmd->add_option("--label-key", o->label_key, "svm-summary / hmm-class: metadata key of the class")
+  cmd->add_option("--label-key", o->label_key,
+                  "svm-summary / hmm-class / imitation: metadata key of the class")
       ->capture_default_str();
   cmd->add_option("--json", o->json, "Write the result JSON here ('-' = stdout)");
   cmd->add_option("--report", o->report, "Write the HTML report here");
