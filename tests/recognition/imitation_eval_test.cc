@@ -148,7 +148,7 @@ TEST(EvaluateImitationTest, IsIdenticalForOneAndThreeThreads) {
   const Dataset d = testing::SyntheticDataset(kGestures, 3, 2, 43);
   ClassificationEvalOptions o = Imitation("kfold:3", {"hand"});
   o.open_set = 1;
-  o.imitation.fit.restarts = 2;
+  o.imitation.fit.max_states = 4;
   o.threads = 1;
   eval::ClassificationResult one = EvaluateClassification(d, o);
   o.threads = 3;
