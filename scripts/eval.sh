@@ -106,6 +106,10 @@ if [[ -f "$data/ucr_gunpoint/GunPoint_TRAIN.ts" ]]; then
   import gunpoint ts "$data/ucr_gunpoint/GunPoint_TRAIN.ts" "$data/ucr_gunpoint/GunPoint_TEST.ts"
   for method in $classification_methods; do evaluate gunpoint "$method" "$method" split; done
   evaluate gunpoint imitation imitation split
+  # Two classes: --open-set 1 leaves one known class (novelty detection, results.md 4b).
+  for method in hmm-class imitation; do
+    for protocol in split kfold:2; do evaluate gunpoint "$method-open1" "$method" "$protocol" --open-set 1 --seed 0; done
+  done
   ran=1
 else
   echo "skip: GunPoint not found at $data/ucr_gunpoint"

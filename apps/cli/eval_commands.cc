@@ -284,7 +284,7 @@ Examples:
   cmd->add_option("--open-set", o->open_set,
                   "hmm-class, imitation: hold K classes out of each fold's training (rotated "
                   "over the folds from --seed) and score recognition with rejection; 1 <= K <= "
-                  "classes - 2 (0 = closed set)")
+                  "classes - 1 (0 = closed set)")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
   CLI::Option* rejection_quantile = cmd->add_option(

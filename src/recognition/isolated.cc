@@ -654,11 +654,14 @@ LabelVocabulary ClassVocabulary(const Dataset& dataset, const std::string& key) 
 
 std::vector<std::vector<int32_t>> OpenSetHeldOutClasses(int32_t num_classes, size_t num_folds,
                                                         int k, uint64_t seed) {
-  if (k < 1 || k > num_classes - 2) {
+  // K = C - 1 leaves one known class: recognition reduces to novelty
+  // detection (accept or reject), which is what a two-class archive such as
+  // GunPoint can measure (docs/recognition.md section 5).
+  if (k < 1 || k > num_classes - 1) {
     throw InvalidArgument(fmt::format(
-        "--open-set {}: expected 1 <= K <= classes - 2 = {} (the dataset has {} classes; two "
-        "must stay known for recognition with rejection), found {}",
-        k, num_classes - 2, num_classes, k));
+        "--open-set {}: expected 1 <= K <= classes - 1 = {} (the dataset has {} classes; one "
+        "must stay known), found {}",
+        k, num_classes - 1, num_classes, k));
   }
   std::vector<int32_t> order(static_cast<size_t>(num_classes));
   for (int32_t c = 0; c < num_classes; ++c) order[static_cast<size_t>(c)] = c;

@@ -110,7 +110,7 @@ expect_exit 2 "--from with svm" -- "$A" eval "$D" --method svm --from hand
 contains "$WORK/err" '--from: expected --method imitation, found "svm"' "imitation options refused for per-frame methods"
 expect_exit 2 "quantile without open set" -- "$A" eval "$D" "${IM[@]}" --rejection-quantile 0.2
 contains "$WORK/err" "--rejection-quantile: expected --open-set K, found a closed-set run" "quantile without open set"
-expect_exit 2 "K = classes - 1" -- "$A" eval "$D" "${IM[@]}" --open-set 2
+expect_exit 2 "K = classes" -- "$A" eval "$D" "${IM[@]}" --open-set 3
 contains "$WORK/err" "the dataset has 3 classes" "K too large"
 
 finish

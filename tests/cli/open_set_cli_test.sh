@@ -70,8 +70,9 @@ contains "$WORK/out" "| hmm-class (open set 1) | kfold:2 |" "results table marks
 contains "$WORK/out" "Recognition with rejection (--open-set K), at the operating point:" "results table open-set table"
 
 # --- usage errors (exit 2) ---------------------------------------------------------
-expect_exit 2 "K = classes - 1" -- "$A" eval "$C" "${HMM[@]}" --open-set 2
-contains "$WORK/err" "--open-set 2: expected 1 <= K <= classes - 2 = 1 (the dataset has 3 classes" "K too large names the class count"
+expect_exit 2 "K = classes" -- "$A" eval "$C" "${HMM[@]}" --open-set 3
+contains "$WORK/err" "--open-set 3: expected 1 <= K <= classes - 1 = 2 (the dataset has 3 classes" "K too large names the class count"
+expect_exit 0 "K = classes - 1: one known class (novelty detection)" -- "$A" eval "$C" "${HMM[@]}" --open-set 2
 expect_exit 2 "open set with svm-summary" -- "$A" eval "$C" --method svm-summary --protocol kfold:2 --open-set 1
 contains "$WORK/err" '--open-set: expected --method hmm-class or imitation, found "svm-summary"' "svm-summary refused"
 expect_exit 2 "open set with a per-frame method" -- "$A" eval "$C" --method svm --level operation --open-set 1

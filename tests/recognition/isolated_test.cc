@@ -497,11 +497,13 @@ TEST(OpenSetHeldOutClassesTest, RotatesEvenlyOverTheFolds) {
   std::set<int32_t> once;
   for (const auto& fold : OpenSetHeldOutClasses(4, 4, 1, 3)) once.insert(fold.at(0));
   EXPECT_EQ(once.size(), 4u);
-  EXPECT_THAT(InvalidArgumentMessage([] { OpenSetHeldOutClasses(4, 1, 3, 0); }),
-              HasSubstr("--open-set 3: expected 1 <= K <= classes - 2 = 2 (the dataset has 4 "
+  EXPECT_THAT(InvalidArgumentMessage([] { OpenSetHeldOutClasses(4, 1, 4, 0); }),
+              HasSubstr("--open-set 4: expected 1 <= K <= classes - 1 = 3 (the dataset has 4 "
                         "classes"));
-  EXPECT_THAT(InvalidArgumentMessage([] { OpenSetHeldOutClasses(2, 1, 1, 0); }),
-              HasSubstr("classes - 2 = 0"));
+  EXPECT_THAT(InvalidArgumentMessage([] { OpenSetHeldOutClasses(2, 1, 2, 0); }),
+              HasSubstr("classes - 1 = 1"));
+  // One known class (K = C - 1) is allowed: novelty detection.
+  EXPECT_EQ(OpenSetHeldOutClasses(2, 2, 1, 0).size(), 2u);
   EXPECT_THAT(InvalidArgumentMessage([] { OpenSetHeldOutClasses(5, 1, 0, 0); }),
               HasSubstr("found 0"));
 }
@@ -594,7 +596,7 @@ TEST(EvaluateOpenSetTest, RejectsUnsupportedRequests) {
         EvaluateClassification(d, o);
       }),
       HasSubstr("--open-set: expected --method hmm-class or imitation, found \"svm-summary\""));
-  EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateClassification(d, OpenSet("split", 2)); }),
+  EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateClassification(d, OpenSet("split", 3)); }),
               HasSubstr("the dataset has 3 classes"));
   EXPECT_THAT(InvalidArgumentMessage([&] {
                 ClassificationEvalOptions o = OpenSet("split", 1);

@@ -179,9 +179,9 @@ struct ClassificationEvalOptions {
 /// f*K, f*K + 1, ..., f*K + K - 1 of that order, modulo num_classes (each
 /// fold's ids returned ascending). Over the folds every class is thus held
 /// out floor(F*K/C) or ceil(F*K/C) times, as evenly as F*K allows.
-/// @throws InvalidArgument unless 1 <= K <= num_classes - 2 (two known
-///   classes at least, so that recognition among them remains), naming the
-///   class count.
+/// @throws InvalidArgument unless 1 <= K <= num_classes - 1 (one known
+///   class at least; with exactly one, recognition with rejection is novelty
+///   detection), naming the class count.
 std::vector<std::vector<int32_t>> OpenSetHeldOutClasses(int32_t num_classes, size_t num_folds,
                                                         int k, uint64_t seed);
 
