@@ -298,6 +298,26 @@ std::string SubsetName(const ImitationModel& model, Subset subset) {
 
 namespace {
 
+// The BIC rows: states increasing, finite values, one row at the HMM's count.
+void CheckSelection(const GestureModel& gm) {
+  bool chosen = false;
+  for (size_t k = 0; k < gm.selection.size(); ++k) {
+    const SelectionEntry& e = gm.selection[k];
+    if (e.states < 1 || (k > 0 && e.states <= gm.selection[k - 1].states) ||
+        !std::isfinite(e.log_likelihood) || !std::isfinite(e.bic) || e.parameters < 1) {
+      throw InvalidArgument(
+          fmt::format("gesture {}: selection row {} expected states increasing from 1, a finite "
+                      "log-likelihood and BIC and parameters >= 1",
+                      gm.name, k));
+    }
+    chosen = chosen || e.states == gm.hmm.num_states();
+  }
+  if (!chosen) {
+    throw InvalidArgument(fmt::format("gesture {}: selection has no row with the HMM's {} states",
+                                      gm.name, gm.hmm.num_states()));
+  }
+}
+
 // The checks of Validate; `where` names the member being checked when one throws.
 void CheckModel(const ImitationModel& model, MemberProblem& where) {
   const size_t nm = model.modalities.size();
@@ -402,6 +422,7 @@ void CheckModel(const ImitationModel& model, MemberProblem& where) {
     if (gm.demonstrations < 1) {
       throw InvalidArgument(fmt::format("gesture {}: expected at least 1 demonstration", gm.name));
     }
+    CheckSelection(gm);
   }
 }
 
@@ -616,6 +637,12 @@ GestureCore FitCore(const ImitationModel& shape, const std::string& name,
     auto r = train::SelectStates<models::GaussianDiagEmission>(views, o.min_states, o.max_states,
                                                                select);
     g.hmm = ToParameters(r.models[r.best]);
+    for (const auto& row : r.rows) {
+      g.selection.push_back({.states = static_cast<int>(row.states),
+                             .log_likelihood = row.log_likelihood,
+                             .parameters = static_cast<int>(row.parameters),
+                             .bic = row.bic});
+    }
     out.rows = std::move(r.rows);
     out.best = r.best;
   }

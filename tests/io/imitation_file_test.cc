@@ -64,6 +64,11 @@ TEST(ImitationGoldenV1Test, ReadsEveryMember) {
   EXPECT_EQ(wave.thresholds[1].subset, 2u);
   EXPECT_EQ(wave.thresholds[1].log_likelihood, -3.5);
   EXPECT_EQ(wave.thresholds[1].margin, 0.125);
+  ASSERT_EQ(wave.selection.size(), 2u);
+  EXPECT_EQ(wave.selection[1].states, 2);
+  EXPECT_EQ(wave.selection[1].log_likelihood, -3.0);
+  EXPECT_EQ(wave.selection[1].parameters, 13);
+  EXPECT_EQ(wave.selection[1].bic, 34.5639);
   EXPECT_NO_THROW(imitation::Validate(m));
 }
 
@@ -112,7 +117,9 @@ TEST(ImitationModelFileTest, WritesTheDocumentedMembersInOrder) {
   EXPECT_EQ(keys(j["modalities"][0]),
             (V{"name", "pattern", "stream", "num_channels", "channels", "sigma_min", "sigma_max"}));
   EXPECT_EQ(keys(j["gestures"][0]),
-            (V{"name", "demonstrations", "pca", "hmm", "mean_scores", "thresholds"}));
+            (V{"name", "demonstrations", "pca", "hmm", "mean_scores", "thresholds", "selection"}));
+  EXPECT_EQ(keys(j["gestures"][0]["selection"][0]),
+            (V{"states", "log_likelihood", "parameters", "bic"}));
 }
 
 TEST(ImitationModelFileTest, WritingValidatesFirst) {
@@ -202,6 +209,16 @@ TEST(ParseImitationModelTest, RejectsCrossMemberProblems) {
   j = GoldenJson();
   j["frames"] = 4;  // the mean trajectories have 3 frames
   EXPECT_THAT(ParseError(j), HasSubstr("mean_scores"));
+  j = GoldenJson();
+  j["gestures"][0]["selection"].erase(1);  // the HMM has 2 states
+  EXPECT_THAT(ParseError(j),
+              HasSubstr("gesture line: selection has no row with the HMM's 2 states"));
+  j = GoldenJson();
+  j["gestures"][0]["selection"][1]["states"] = 1;
+  EXPECT_THAT(ParseError(j), HasSubstr("gesture line: selection row 1 expected states increasing"));
+  j = GoldenJson();
+  j["gestures"][1]["selection"] = Json::array();
+  EXPECT_THAT(ParseError(j), HasSubstr("m.json:/gestures/1/selection: expected at least one"));
 }
 
 TEST(ImitationModelDescriptionTest, SaysWhatTheFileHolds) {

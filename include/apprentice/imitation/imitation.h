@@ -157,6 +157,15 @@ struct Threshold {
   double margin = 0;          ///< delta >= 0: per-frame margin threshold.
 };
 
+/// One row of the BIC state selection (seed 002 section 3.2, eq. 1) that
+/// chose a gesture's state count, kept in the model for the report's BIC curve.
+struct SelectionEntry {
+  int states = 1;
+  double log_likelihood = 0;  ///< Of the training demonstrations under that fit.
+  int parameters = 0;         ///< n_p of eq. 1.
+  double bic = 0;             ///< Lower is better; the HMM has the lowest row's count.
+};
+
 /// One gesture's model.
 struct GestureModel {
   std::string name;              ///< The label value.
@@ -171,6 +180,9 @@ struct GestureModel {
   Eigen::MatrixXd mean_scores;
   /// One per non-empty subset, in increasing Subset order (1 ... 2^M - 1).
   std::vector<Threshold> thresholds;
+  /// BIC over the state range, states increasing; one row has the HMM's
+  /// state count (at least that row).
+  std::vector<SelectionEntry> selection;
 };
 
 /// The whole model file's content.

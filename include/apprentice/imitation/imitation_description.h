@@ -13,8 +13,9 @@
 /// "sigma_max") and "gestures" (each: "name", "demonstrations", "pca" (one
 /// PCA per modality, signal/pca.h), "hmm" (the members of an "hmm" model
 /// file with a gaussian-diag emission), "mean_scores" (frames x
-/// dimensions) and "thresholds" (each: "subset", "log_likelihood",
-/// "margin")). Cross-member checks (imitation::FindProblem) run last.
+/// dimensions), "thresholds" (each: "subset", "log_likelihood",
+/// "margin") and "selection" (the BIC rows, each: "states",
+/// "log_likelihood", "parameters", "bic")). Cross-member checks (imitation::FindProblem) run last.
 
 #include <optional>
 #include <string>
@@ -53,6 +54,14 @@ void Describe(A& a, Threshold& t) {
 }
 
 template <class A>
+void Describe(A& a, SelectionEntry& e) {
+  a.Count("states", e.states, 1, 100000);
+  a.Number("log_likelihood", e.log_likelihood, {});
+  a.Count("parameters", e.parameters, 1, 1 << 30);
+  a.Number("bic", e.bic, {});
+}
+
+template <class A>
 void Describe(A& a, GestureModel& g) {
   a.Text("name", g.name, {});
   a.Count("demonstrations", g.demonstrations, 1, 1 << 30);
@@ -75,6 +84,7 @@ void Describe(A& a, GestureModel& g) {
             .max_rows = 100000,
             .row_text = "frames"});
   a.List("thresholds", g.thresholds);
+  a.List("selection", g.selection);
 }
 
 /// The model's members after the envelope (see the file comment).
