@@ -714,18 +714,32 @@ std::string HeatMap(const Eigen::MatrixXd& values, std::span<const std::string> 
       const std::string fill =
           Finite(x) ? SequentialColour((x - lo) / (hi - lo), o.palette) : std::string(kMissingFill);
       const double cx = mx + static_cast<double>(j) * cw;
+      const bool sized = o.sized_cells && Finite(x);
       AddRect(body, cx, my + static_cast<double>(i) * ch, cw, ch,
-              {.fill = fill,
-               .stroke = "#ffffff",
+              {.fill = sized ? "#ffffff" : fill,
+               .stroke = sized ? "#d0d0d0" : "#ffffff",
                .css_class = "cell",
                .tooltip = fmt::format("{} {} → {} {}: {}", row_name, row_labels[i], col_name,
                                       column_labels[j], text)});
+      if (sized) {
+        const double side = (std::min(cw, ch) - 4) * std::clamp((x - lo) / (hi - lo), 0.0, 1.0);
+        // Darker than the cell colour scale starts (white at 0 in Blues), so
+        // that a small square stays visible: its size carries the value.
+        const double t = std::clamp((x - lo) / (hi - lo), 0.0, 1.0);
+        AddRect(body, cx + (cw - side) / 2, cy - side / 2, side, side,
+                {.fill = SequentialColour(0.4 + 0.6 * t, o.palette)});
+      }
       if (cell_font >= 7) {
+        // Over a sized square the text is dark with a white halo: the square
+        // may be smaller than the text.
         AddText(body, cx + cw / 2, cy, text,
                 {.size = cell_font,
                  .anchor = "middle",
-                 .fill = Finite(x) ? ContrastingTextColour(fill) : std::string(kMutedText),
-                 .centre = true});
+                 .fill = sized       ? std::string(kText)
+                         : Finite(x) ? ContrastingTextColour(fill)
+                                     : std::string(kMutedText),
+                 .centre = true,
+                 .halo = sized});
       }
     }
   }

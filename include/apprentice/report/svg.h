@@ -148,6 +148,10 @@ struct HeatMapOptions {
   std::optional<double> max;
   SequentialPalette palette = SequentialPalette::kBlues;
   bool highlight_diagonal = true;  ///< Outline cells (i, i): the correct answers.
+  /// Seed 002 Fig. 11's form: each cell white with a centred square whose
+  /// side is proportional to the value's place on the colour scale (coloured
+  /// by it, a minimum of 0 giving no square), the value written over it.
+  bool sized_cells = false;
 };
 
 /// A matrix as coloured cells with their values written in, row labels at
