@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// `apprentice imitate fit|recognize|cost`: seed 002 over a dataset's
-// modalities (imitation/imitation.h; docs/imitation.md).
+// `apprentice imitate fit|recognize|cost|report`: seed 002 over a dataset's
+// modalities (imitation/imitation.h; docs/imitation.md; the report:
+// report/imitation_report.h, docs/report.md).
 
 #include <omp.h>
 
@@ -20,6 +21,7 @@
 #include "apprentice/imitation/imitation.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/imitation_file.h"
+#include "apprentice/report/imitation_report.h"
 #include "context.h"
 #include "hmm_options.h"
 #include "paths.h"
@@ -482,19 +484,90 @@ Examples:
   cost->callback([&context, c] { RunCost(*c, context); });
 }
 
+// --- report ---------------------------------------------------------------------
+
+struct ReportSettings {
+  std::string data, model, from, out, json;
+  int64_t max_demonstrations = 10, max_channels = 8;
+};
+
+void RunReport(const ReportSettings& s, Context& context) {
+  RefuseInputsAsOutputs({{"--out", s.out}}, [&] {
+    std::vector<std::string> inputs = InputFiles(s.data);
+    inputs.push_back(s.model);
+    if (!s.json.empty()) inputs.push_back(s.json);
+    return inputs;
+  }());
+  const io::ImitationModelFile file = io::ReadImitationModel(s.model);
+  report::ImitationReportOptions options;
+  options.observed = imitation::SubsetOf(file.model, SplitList(s.from));
+  if (!s.json.empty()) options.open_set = report::ReadOpenSetRoc(s.json);
+  options.max_demonstrations = static_cast<size_t>(s.max_demonstrations);
+  options.max_channels = static_cast<size_t>(s.max_channels);
+  options.model_name = s.model;
+  options.dataset_name = s.data;
+  const Dataset dataset = Load(s.data, context);
+  const Provenance provenance =
+      CurrentProvenance(context.command_line, std::nullopt, omp_get_max_threads());
+  AsModelInput(s.data, [&] {
+    report::WriteImitationReport(s.out, file.model, dataset, options, provenance);
+    return 0;
+  });
+  fmt::print("wrote {}: {} gestures, {} demonstrations, observed {}\n", s.out,
+             file.model.gestures.size(), dataset.size(),
+             imitation::SubsetName(file.model, options.observed));
+}
+
+void AddReport(CLI::App& imitate, Context& context) {
+  auto o = std::make_shared<ReportSettings>();
+  CLI::App* cmd = imitate.add_subcommand(
+      "report", "Write the HTML report of an imitation model against a dataset");
+  cmd->footer(R"(One self-contained HTML page (no scripts, no network; docs/report.md). Per gesture
+of the model: its BIC curve (from the table 'imitate fit' stores in the model), and per
+modality the dataset's demonstrations of it (time-normalised), the Viterbi keypoints of
+its first demonstration observed through --from, and the trajectory reproduced from them
+with the GMR covariance envelope. Then the ROC of recognition with rejection (from the
+dataset's demonstrations of gestures the model lacks, and from an open-set evaluation
+result given with --json) and the J_tot matrix (gestures x models, seed 002 Fig. 11).
+
+Examples:
+  apprentice imitate report seed002 --model m.json --from hand --out report.html
+  apprentice eval seed002 --method hmm-class --protocol louo --open-set 1 --json eval.json
+  apprentice imitate report seed002 --model m.json --json eval.json --out report.html)");
+  cmd->add_option("DATASET", o->data, kDataHelp)->required();
+  cmd->add_option("--model", o->model, "Model file (from 'imitate fit')")->required();
+  cmd->add_option("--out", o->out, "The HTML file to write")->required();
+  cmd->add_option("--from", o->from,
+                  "Observed modalities for keypoints, recognition and costs, separated by ',' "
+                  "(default: all of the model's)");
+  cmd->add_option("--json", o->json,
+                  "An open-set evaluation result ('eval ... --open-set K --json FILE') whose "
+                  "ROC the page also shows");
+  cmd->add_option("--max-demos", o->max_demonstrations,
+                  "Demonstrations drawn per gesture and modality")
+      ->check(CLI::Range(int64_t{1}, int64_t{1000}))
+      ->capture_default_str();
+  cmd->add_option("--max-channels", o->max_channels, "Channels drawn per modality")
+      ->check(CLI::Range(int64_t{1}, int64_t{1000}))
+      ->capture_default_str();
+  cmd->callback([&context, o] { RunReport(*o, context); });
+}
+
 }  // namespace
 
 void AddImitateCommands(CLI::App& app, Context& context) {
   CLI::App* imitate = app.add_subcommand(
-      "imitate", "Imitation from several modalities (seed 002): fit, recognize, cost");
+      "imitate", "Imitation from several modalities (seed 002): fit, recognize, cost, report");
   imitate->footer(R"(Examples:
   apprentice imitate fit seed002 --modalities hand='hand_*',joints='joint_*' -o m.json
   apprentice model check m.json
   apprentice imitate recognize test/ --model m.json --from hand --reject
   apprentice imitate cost test/ --model m.json
+  apprentice imitate report test/ --model m.json --from hand --out report.html
 Run 'apprentice imitate COMMAND --help' for a command's options and examples.)");
   AddFit(*imitate, context);
   AddApply(*imitate, context);
+  AddReport(*imitate, context);
 }
 
 }  // namespace apprentice::cli

@@ -4,5 +4,7 @@ apprentice_add_module(report
     svg.cc
     evaluation_report.cc
     pbd_report.cc
+    imitation_report.cc
   DEPENDS apprentice::core apprentice::io apprentice::eval apprentice::pbd
+    apprentice::imitation apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)

@@ -1,5 +1,6 @@
 # Tests of src/report.
 apprentice_add_test(report_test SOURCES report_test.cc svg_test.cc evaluation_report_test.cc
+                    imitation_report_test.cc
                     DEPENDS apprentice::report)
 # A sample report rendered by headless Chromium (tests/report/report_screenshot_test.sh).
 add_executable(report_sample report_sample.cc)
