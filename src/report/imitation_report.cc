@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <variant>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -13,10 +13,9 @@
 #include "apprentice/core/error.h"
 #include "apprentice/eval/evaluation_result.h"
 #include "apprentice/generate/gmr.h"
-#include "apprentice/generate/retrieval.h"
+#include "apprentice/imitation/reproduce.h"
 #include "apprentice/io/json.h"
 #include "apprentice/report/svg.h"
-#include "apprentice/signal/pca.h"
 
 namespace apprentice::report {
 
@@ -29,12 +28,6 @@ using imitation::Subset;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-ConstFramesView View(const FrameMatrix& m) { return ConstFramesView(m.data(), m.rows(), m.cols()); }
-
-const Eigen::MatrixXd& StateMeans(const GestureModel& g) {
-  return std::get<models::GaussianDiagEmissionParameters>(g.hmm.emission).means;
-}
-
 // A demonstration of the dataset as the model sees it.
 struct Prepared {
   const Demonstration* demo;
@@ -42,95 +35,46 @@ struct Prepared {
   Observation observation;
 };
 
-// One modality's part of a reproduction, in the channels' unit (shifted
-// like the demonstrations when the model shifts them).
-struct ModalityCurves {
-  FrameMatrix retrieved;  // frames x channels: the spline through the keypoints
-  FrameMatrix mean, sd;   // frames x channels: GMR mean and standard deviation
+// What the page draws of one gesture's reproduction, in the channels' unit:
+// imitation::Reproduce of its first demonstration in the dataset (seed 002
+// section 3.4 through the shared states: Viterbi on the observed modalities,
+// keypoints with every modality's state means, PCA back-projection, the
+// shift undone, the cubic spline) sampled on the model's normalised frames,
+// and imitation::Generate's GMR envelope (seed 004 section III-C, V^T S V).
+struct Reproduced {
+  std::optional<imitation::Reproduction> reproduction;  // none without a demonstration
+  std::vector<double> times;                            // normalised, the model's frames
+  std::vector<FrameMatrix> values;                      // per modality (when reproduced)
+  imitation::Generation generation;
 };
 
-struct Reproduction {
-  std::string source;  // which observation gave the keypoints
-  generate::Keypoints keypoints;
-  std::vector<double> times;
-  std::vector<ModalityCurves> modalities;
-};
-
-// The columns of the full score matrix that belong to `subset`.
-FrameMatrix SubsetColumns(const GestureModel& g, const FrameMatrix& full, Subset subset) {
-  std::vector<Eigen::Index> cols;
-  for (size_t m = 0; m < g.pca.size(); ++m) {
-    if (!(subset & (1u << m))) continue;
-    const Eigen::Index offset = imitation::DimensionOffset(g, m);
-    for (Eigen::Index k = 0; k < g.pca[m].num_components(); ++k) cols.push_back(offset + k);
-  }
-  FrameMatrix out(full.rows(), static_cast<Eigen::Index>(cols.size()));
-  for (size_t k = 0; k < cols.size(); ++k)
-    out.col(static_cast<Eigen::Index>(k)) = full.col(cols[k]);
-  return out;
-}
-
-// Seed 002 section 3.4 through the shared states: the Viterbi path of the
-// observed modalities' scores under the marginal HMM, keypoints with every
-// modality's state means, the cubic spline through them, back-projected
-// through each modality's PCA (Fig. 6); the envelope is GMR over time on the
-// whole HMM (seed 004 section III-C) with the time statistics of the
-// gesture's demonstrations, its covariance back-projected as V^T Sigma V
-// (the kept components only).
-Reproduction Reproduce(const ImitationModel& model, size_t gi, std::span<const Prepared* const> own,
-                       Subset observed) {
-  const GestureModel& g = model.gestures[gi];
-  const Subset all = imitation::FullSubset(model);
-  std::vector<FrameMatrix> full;
-  for (const Prepared* p : own) full.push_back(imitation::Scores(model, gi, p->observation, all));
-  Reproduction r;
-  FrameMatrix observed_scores;
-  if (full.empty()) {
-    r.source = "the model's mean training trajectory";
-    observed_scores = SubsetColumns(g, g.mean_scores, observed);
-    full.push_back(g.mean_scores);
-  } else {
-    r.source = "demonstration " + own.front()->demo->id;
-    observed_scores = SubsetColumns(g, full.front(), observed);
-  }
-  const auto path = imitation::MarginalHmm(g, observed).Decode(View(observed_scores));
-  const generate::Retrieval retrieval =
-      generate::RetrieveTrajectory(path.states, StateMeans(g), {.num_frames = model.frames});
-  r.keypoints = retrieval.keypoints;
-  r.times = retrieval.times;
-  const auto hmm = imitation::MarginalHmm(g, all);
-  std::vector<ConstFramesView> views;
-  for (const auto& f : full) views.push_back(View(f));
-  const generate::TimeStatistics ts = generate::EstimateTimeStatistics(hmm, views);
-  const generate::GmrTrajectory gmr = generate::RegressOverTime(ts, hmm.emission(), r.times);
+Reproduced ReproduceGesture(const ImitationModel& model, size_t gi,
+                            std::span<const Prepared* const> own, Subset observed) {
+  Reproduced r;
+  r.times = generate::UniformTimes(model.frames);
+  r.generation = imitation::Generate(model, gi, model.frames);
+  if (own.empty()) return r;
+  r.reproduction = imitation::Reproduce(model, *own.front()->demo, gi, observed);
+  const imitation::Reproduction& p = *r.reproduction;
+  std::vector<double> seconds;
+  for (double u : r.times) seconds.push_back(p.start_seconds + u * p.duration_seconds);
   for (size_t m = 0; m < model.modalities.size(); ++m) {
-    const signal::Pca& pca = g.pca[m];
-    const Eigen::Index offset = imitation::DimensionOffset(g, m);
-    const Eigen::Index k = pca.num_components();
-    ModalityCurves c;
-    c.retrieved = signal::Reproject(pca, retrieval.series.middleCols(offset, k));
-    c.mean = signal::Reproject(pca, gmr.mean.middleCols(offset, k));
-    c.sd.resize(c.mean.rows(), c.mean.cols());
-    for (Eigen::Index t = 0; t < c.mean.rows(); ++t) {
-      const Eigen::MatrixXd cov =
-          gmr.covariances[static_cast<size_t>(t)].block(offset, offset, k, k);
-      const Eigen::VectorXd var =
-          (pca.components.transpose() * cov * pca.components).diagonal().cwiseMax(0.0);
-      c.sd.row(t) = var.cwiseSqrt().transpose();
-    }
-    r.modalities.push_back(std::move(c));
+    r.values.push_back(imitation::EvaluateModality(p, m, seconds));
   }
   return r;
+}
+
+// A prepared modality in the channels' unit (the shift undone).
+FrameMatrix Unshifted(const ImitationModel& model, const Observation& x, size_t m) {
+  FrameMatrix out = x.modalities[m];
+  if (model.shift_start) out.rowwise() += x.first[m];
+  return out;
 }
 
 std::string Join(const std::vector<std::string>& parts, std::string_view sep) {
   std::string out;
   for (const auto& p : parts) out += (out.empty() ? "" : std::string(sep)) + p;
   return out;
-}
-
-std::string UnitText(const ImitationModel& model) {
-  return model.shift_start ? "value − first frame" : "value";
 }
 
 void AddBic(Report& report, const GestureModel& g) {
@@ -164,28 +108,46 @@ std::vector<Marker> KeypointMarkers(const generate::Keypoints& k) {
   return out;
 }
 
+// A chart over the normalised time [0, 1] of the model's frames.
+std::string TimeChart(std::span<const Series> series, std::string title, std::string y_title,
+                      std::vector<Marker> markers) {
+  return LineChart(series, {.title = std::move(title),
+                            .x_title = "normalised time",
+                            .y_title = std::move(y_title),
+                            .x_min = 0,
+                            .x_max = 1,
+                            .markers = std::move(markers)});
+}
+
+// Where the keypoints come from, for the captions.
+std::string Source(std::span<const Prepared* const> own) {
+  return own.empty() ? std::string("no demonstration (the dataset has none of this gesture)")
+                     : "demonstration " + own.front()->demo->id;
+}
+
 void AddModality(Report& report, const ImitationModel& model, size_t gi, size_t m,
-                 std::span<const Prepared* const> own, const Reproduction& r,
+                 std::span<const Prepared* const> own, const Reproduced& r,
                  const ImitationReportOptions& o) {
   const GestureModel& g = model.gestures[gi];
   const imitation::Modality& mod = model.modalities[m];
   const size_t channels = std::min(mod.channels.size(), o.max_channels);
   const size_t demos = std::min(own.size(), o.max_demonstrations);
-  const std::vector<Marker> markers = KeypointMarkers(r.keypoints);
+  const std::vector<Marker> markers =
+      r.reproduction ? KeypointMarkers(r.reproduction->keypoints) : std::vector<Marker>{};
   const std::string shown =
       channels < mod.channels.size()
           ? fmt::format(" (the first {} of its {} channels)", channels, mod.channels.size())
           : "";
+  const std::string y_title = mod.name + ", the channels' unit";
   if (demos > 0) {
     std::vector<Series> series;
     for (size_t c = 0; c < channels; ++c) {
       // Every demonstration in one series, broken between them by a NaN.
       Series s{.name = mod.channels[c], .colour = c};
       for (size_t d = 0; d < demos; ++d) {
-        const FrameMatrix& x = own[d]->observation.modalities[m];
+        const FrameMatrix x = Unshifted(model, own[d]->observation, m);
         for (Eigen::Index t = 0; t < x.rows(); ++t) {
-          s.x.push_back(x.rows() > 1 ? static_cast<double>(t) / static_cast<double>(x.rows() - 1)
-                                     : 0.0);
+          s.x.push_back(static_cast<double>(t) / static_cast<double>(x.rows() - 1));
           s.y.push_back(x(t, static_cast<Eigen::Index>(c)));
         }
         s.x.push_back(kNaN);
@@ -194,59 +156,55 @@ void AddModality(Report& report, const ImitationModel& model, size_t gi, size_t 
       series.push_back(std::move(s));
     }
     report.AddFigure(
-        LineChart(series, {.title = fmt::format("{}: {} demonstrations", g.name, mod.name),
-                           .x_title = "normalised time",
-                           .y_title = UnitText(model),
-                           .x_min = 0,
-                           .x_max = 1,
-                           .markers = markers}),
-        fmt::format("Gesture {}, modality {}{}: {} of the dataset's {} demonstrations "
-                    "of the gesture, time-normalised to {} frames{}; vertical lines: "
-                    "the Viterbi keypoints of {} (state numbers, seed 002 §3.4).",
-                    g.name, mod.name, shown, demos, own.size(), model.frames,
-                    model.shift_start ? " and shifted to start at 0" : "", r.source));
+        TimeChart(series, fmt::format("{}: {} demonstrations", g.name, mod.name), y_title, markers),
+        fmt::format("Gesture {}, modality {}{}: {} of the dataset's {} demonstrations of the "
+                    "gesture, time-normalised to {} frames; vertical lines: the Viterbi "
+                    "keypoints of {} (state numbers, seed 002 §3.4).",
+                    g.name, mod.name, shown, demos, own.size(), model.frames, Source(own)));
   }
   std::vector<Series> series;
-  const ModalityCurves& c = r.modalities[m];
+  const imitation::GeneratedModality& gen = r.generation.modalities[m];
   for (size_t k = 0; k < channels; ++k) {
     const auto K = static_cast<Eigen::Index>(k);
     Series s{.name = mod.channels[k], .colour = k};
-    Series e{.name = mod.channels[k] + " ± 2σ", .dashed = true, .colour = k};
-    for (size_t t = 0; t < r.times.size(); ++t) {
-      const auto T = static_cast<Eigen::Index>(t);
-      s.x.push_back(r.times[t]);
-      s.y.push_back(c.retrieved(T, K));
-      e.x.push_back(r.times[t]);
-      e.y.push_back(c.mean(T, K) + 2 * c.sd(T, K));
+    Series e{.name = mod.channels[k] + " GMR ± 2σ", .dashed = true, .colour = k};
+    for (int side : {1, -1}) {  // the upper bound, a break, the lower bound
+      for (size_t t = 0; t < r.times.size(); ++t) {
+        const auto T = static_cast<Eigen::Index>(t);
+        e.x.push_back(r.times[t]);
+        e.y.push_back(gen.mean(T, K) + side * 2 * gen.stddev(T, K));
+      }
+      if (side == 1) {
+        e.x.push_back(kNaN);
+        e.y.push_back(kNaN);
+      }
     }
-    e.x.push_back(kNaN);
-    e.y.push_back(kNaN);
-    for (size_t t = 0; t < r.times.size(); ++t) {
-      const auto T = static_cast<Eigen::Index>(t);
-      e.x.push_back(r.times[t]);
-      e.y.push_back(c.mean(T, K) - 2 * c.sd(T, K));
+    if (r.reproduction) {
+      for (size_t t = 0; t < r.times.size(); ++t) {
+        s.x.push_back(r.times[t]);
+        s.y.push_back(r.values[m](static_cast<Eigen::Index>(t), K));
+      }
+      series.push_back(std::move(s));
     }
-    series.push_back(std::move(s));
     series.push_back(std::move(e));
   }
   const bool cross = (o.observed & (1u << m)) == 0;
+  const std::string how =
+      r.reproduction ? fmt::format(
+                           "the trajectory reproduced {} from the keypoints of {} (solid: the "
+                           "cubic spline through the states' means, back-projected through the "
+                           "modality's PCA, seed 002 §3.4) and ",
+                           cross ? fmt::format("across modalities (observed: {})",
+                                               imitation::SubsetName(model, o.observed))
+                                 : "from its own observation",
+                           Source(own))
+                     : "no reproduction (the dataset has no demonstration of the gesture), and ";
   report.AddFigure(
-      LineChart(series, {.title = fmt::format("{}: {} reproduced", g.name, mod.name),
-                         .x_title = "normalised time",
-                         .y_title = UnitText(model),
-                         .x_min = 0,
-                         .x_max = 1,
-                         .markers = markers}),
-      fmt::format("Gesture {}, modality {}{}: the trajectory reproduced {} from the keypoints of "
-                  "{} (solid: the cubic spline through the states' means, back-projected through "
-                  "the modality's PCA, seed 002 §3.4) and the envelope mean ± 2 standard "
-                  "deviations of Gaussian mixture regression over time on the gesture's HMM "
-                  "(dashed, seed 004 §III-C; the PCA's kept components).",
-                  g.name, mod.name, shown,
-                  cross ? fmt::format("across modalities (observed: {})",
-                                      imitation::SubsetName(model, o.observed))
-                        : "from its own observation",
-                  r.source));
+      TimeChart(series, fmt::format("{}: {} reproduced", g.name, mod.name), y_title, markers),
+      fmt::format("Gesture {}, modality {}{}: {}the envelope mean ± 2 standard deviations of "
+                  "Gaussian mixture regression over time on the gesture's HMM (dashed, seed 004 "
+                  "§III-C; the PCA's kept components, the training mean start added).",
+                  g.name, mod.name, shown, how));
 }
 
 // The ROC curve as a line chart with the chance diagonal and the operating point.
@@ -405,6 +363,15 @@ void AddCostMatrix(Report& report, const ImitationModel& model, std::span<const 
                               "(columns).");
 }
 
+// The commands that make such a page from the built-in demonstrator.
+void AddCommands(Report& report) {
+  report.AddSection("Reproduce");
+  report.AddCode(
+      "apprentice dataset generate seed002 --out seed002\n"
+      "apprentice imitate fit seed002 --modalities hand='hand_*',joints='joint_*' -o m.json\n"
+      "apprentice imitate report seed002 --model m.json --from hand --out report.html");
+}
+
 void AddSummary(Report& report, const ImitationModel& model, std::span<const Prepared> prepared,
                 const std::vector<imitation::Recognition>& recognitions) {
   report.AddSection("Models");
@@ -523,19 +490,22 @@ Report ImitationReport(const ImitationModel& model, const Dataset& dataset,
       "Gesture models (PCA per modality, one HMM per gesture chosen by BIC), keypoint "
       "reproduction across modalities, recognition with rejection and the cost J of "
       "Calinon and Billard.");
-  report.AddMetadata("command",
-                     provenance.command_line.empty() ? "(library call)" : provenance.command_line);
-  report.AddMetadata("apprentice",
-                     fmt::format("{} ({})", provenance.apprentice_version, provenance.git_commit));
-  if (!o.model_name.empty()) report.AddMetadata("model", o.model_name);
-  report.AddMetadata("dataset", o.dataset_name.empty() ? dataset.name() : o.dataset_name);
   std::vector<std::string> modalities;
   for (const auto& m : model.modalities) {
     modalities.push_back(
         fmt::format("{} ({} channels of stream {})", m.name, m.channels.size(), m.stream));
   }
-  report.AddMetadata("modalities", Join(modalities, ", "));
-  report.AddMetadata("observed", imitation::SubsetName(model, o.observed));
+  // No clock and no thread count: the page depends on its inputs only.
+  const std::vector<std::pair<std::string, std::string>> metadata = {
+      {"command", provenance.command_line.empty() ? "(library call)" : provenance.command_line},
+      {"apprentice", fmt::format("{} ({})", provenance.apprentice_version, provenance.git_commit)},
+      {"model", o.model_name},
+      {"dataset", o.dataset_name.empty() ? dataset.name() : o.dataset_name},
+      {"modalities", Join(modalities, ", ")},
+      {"observed", imitation::SubsetName(model, o.observed)}};
+  for (const auto& [name, value] : metadata) {
+    if (!value.empty()) report.AddMetadata(name, value);
+  }
 
   AddSummary(report, model, prepared, recognitions);
   for (size_t g = 0; g < model.gestures.size(); ++g) {
@@ -545,7 +515,7 @@ Report ImitationReport(const ImitationModel& model, const Dataset& dataset,
       if (p.truth == gm.name) own.push_back(&p);
     }
     report.AddSection("Gesture " + gm.name);
-    const Reproduction r = Reproduce(model, g, own, o.observed);
+    const Reproduced r = ReproduceGesture(model, g, own, o.observed);
     std::vector<std::string> comps;
     for (size_t m = 0; m < gm.pca.size(); ++m) {
       comps.push_back(fmt::format("{} {}", gm.pca[m].num_components(), model.modalities[m].name));
@@ -553,7 +523,7 @@ Report ImitationReport(const ImitationModel& model, const Dataset& dataset,
     report.AddParagraph(fmt::format(
         "{} training demonstrations; PCA keeps {} components; {} states. The dataset has {} "
         "demonstrations of it; the keypoints come from {}, observed through {}.",
-        gm.demonstrations, Join(comps, " + "), gm.hmm.num_states(), own.size(), r.source,
+        gm.demonstrations, Join(comps, " + "), gm.hmm.num_states(), own.size(), Source(own),
         imitation::SubsetName(model, o.observed)));
     AddBic(report, gm);
     for (size_t m = 0; m < model.modalities.size(); ++m)
@@ -561,11 +531,7 @@ Report ImitationReport(const ImitationModel& model, const Dataset& dataset,
   }
   AddRoc(report, model, prepared, recognitions, o);
   AddCostMatrix(report, model, prepared, o);
-  report.AddSection("Reproduce");
-  report.AddCode(
-      "apprentice dataset generate seed002 --out seed002\n"
-      "apprentice imitate fit seed002 --modalities hand='hand_*',joints='joint_*' -o m.json\n"
-      "apprentice imitate report seed002 --model m.json --from hand --out report.html");
+  AddCommands(report);
   return report;
 }
 

@@ -5,6 +5,8 @@
 # checks that no table and no element is wider than the page and that the
 # folds' raw details stay in closed <details>. Reports checked:
 # - a pbd report of the built-in demonstrator (seed 003; a small run);
+# - the imitation report (`imitate report`, seed 002) of a small seed002
+#   dataset, observed from the hand path;
 # - evaluation reports of examples/workbench: svm-hmm (its per-fold decoder
 #   selection is the largest "details") and gmm-hmm-network;
 # - the JIGSAWS Knot_Tying LOUO report (hmm-network), only when the recordings
@@ -55,6 +57,13 @@ run generate.log pbd generate --out "$work/is" --subjects 2 --demos-per-operatio
   --processes-per-object 4 --seed 1
 run train.log pbd train "$work/is"
 run evaluate.log pbd evaluate "$work/is" --report "$out/pbd.html"
+
+# Seed 002: 2 subjects x 6 gestures, BIC over 1-6 states (a few seconds).
+run seed002.log dataset generate seed002 --out "$work/s2" --subjects 2
+run imitate-fit.log imitate fit "$work/s2" --modalities 'hand=hand_*,joints=joint_*' \
+  --states 1..6 -o "$work/s2.json"
+run imitate-report.log imitate report "$work/s2" --model "$work/s2.json" --from hand \
+  --out "$out/imitation-seed002.html"
 
 fast=(--protocol louo --level operation --features all --scaling z-score --sigma 0 --subsample 2)
 run svm-hmm.log --threads 2 eval "$src/examples/workbench" --method svm-hmm "${fast[@]}" \

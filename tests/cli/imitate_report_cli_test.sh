@@ -7,15 +7,17 @@
 # one thread, the ROC of an open-set eval result given with --json, and bad
 # input with its exit code and message.
 # Usage: imitate_report_cli_test.sh APPRENTICE_BINARY SOURCE_DIR
-set -u
+set -uo pipefail
 A="$1"
 SRC="$2"
-source "$SRC/tests/cli/test_lib.sh"
+# shellcheck source=test_lib.sh
+source "$(dirname "$0")/test_lib.sh"
 
-GEN="$SRC/tests/cli/imitate_dataset.py"
-D="$WORK/d"
-python3 "$GEN" "$D"
+# 12 demonstrations of circle, line and wave; the model knows the first two.
+GEN="$(dirname "$0")/imitate_dataset.py"
+D="$WORK/all"
 python3 "$GEN" "$WORK/known" --without wave
+python3 "$GEN" "$D"
 M="--modalities hand=hand_*,joints=joint_*"
 expect_exit 0 "fit without the wave" -- "$A" imitate fit "$WORK/known" $M --states 1..4 --frames 40 -o "$WORK/k.json" -q
 

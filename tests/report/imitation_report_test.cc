@@ -124,9 +124,11 @@ TEST(ImitationReport, ReproducesAcrossModalities) {
   EXPECT_THAT(html, HasSubstr("across modalities (observed: hand)"));
   EXPECT_THAT(html, HasSubstr("from its own observation"));  // the hand itself
   EXPECT_THAT(html, HasSubstr("<dd>hand</dd>"));
-  // Without a demonstration of a gesture the keypoints come from its mean trajectory.
-  const std::string mean = Html(testing::SyntheticDataset({"line"}, 1, 1, 11));
-  EXPECT_THAT(mean, HasSubstr("the model&#39;s mean training trajectory"));
+  // Without a demonstration of a gesture only its GMR envelope is drawn.
+  const std::string none = Html(testing::SyntheticDataset({"line"}, 1, 1, 11));
+  EXPECT_THAT(none, HasSubstr("no reproduction (the dataset has no demonstration"));
+  EXPECT_EQ(Count(none, " reproduced\" font-family"), 4u);
+  EXPECT_EQ(Count(none, " demonstrations\" font-family"), 2u);
   EXPECT_THROW(Html(d, {.observed = 4}), InvalidArgument);
   EXPECT_THROW(Html(d, {.max_channels = 0}), InvalidArgument);
 }

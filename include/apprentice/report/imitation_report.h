@@ -6,12 +6,13 @@
 /// section "Imitation report"): a seed 002 imitation model (imitation/imitation.h)
 /// shown against a dataset. Per gesture: the BIC curve of the state selection
 /// (seed 002 section 3.2, from the rows the model file stores), then per
-/// modality the dataset's demonstrations of the gesture (time-normalised and
-/// shifted as the model prepares them, in the channels' unit), the Viterbi
-/// keypoints of one demonstration observed through the chosen modalities, and
-/// the trajectory reproduced from them (section 3.4: the cubic spline through
-/// the keypoints, back-projected through the modality's PCA) with the GMR
-/// covariance envelope of the gesture's HMM over time (seed 004 section III-C).
+/// modality the dataset's demonstrations of the gesture (time-normalised as
+/// the model prepares them, in the channels' unit), the Viterbi keypoints of
+/// its first demonstration observed through the chosen modalities, and the
+/// trajectory reproduced from them (imitation::Reproduce, section 3.4: PCA
+/// back-projection and the cubic spline, across modalities for an unobserved
+/// one) with the GMR covariance envelope of the gesture's HMM over time
+/// (imitation::Generate, seed 004 section III-C).
 /// Then the ROC of recognition with rejection and the J_tot matrix (seed 002
 /// Fig. 11: test gestures x models, squares sized by J_tot). Deterministic:
 /// the same model, dataset, options and provenance give the same bytes.
