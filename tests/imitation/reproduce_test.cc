@@ -187,6 +187,8 @@ ImitationModel StaircaseModel() {
   g.time_means = Eigen::Vector3d(0.15, 0.55, 0.9);
   g.time_variances = Eigen::Vector3d(0.01, 0.01, 0.01);
   g.thresholds = {{.subset = 1, .log_likelihood = -10, .margin = 0}};
+  // The BIC row of the 3 states (a valid model holds at least that one).
+  g.selection = {{.states = 3, .log_likelihood = -5, .parameters = 8, .bic = 29.2}};
   model.gestures = {g};
   return model;
 }

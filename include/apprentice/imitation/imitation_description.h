@@ -14,8 +14,9 @@
 /// PCA per modality, signal/pca.h), "hmm" (the members of an "hmm" model
 /// file with a gaussian-diag emission), "mean_scores" (frames x
 /// dimensions), "start" (every modality's channels), "time_means" and
-/// "time_variances" (one per state) and "thresholds" (each: "subset",
-/// "log_likelihood", "margin")). Cross-member checks
+/// "time_variances" (one per state), "thresholds" (each: "subset",
+/// "log_likelihood", "margin") and "selection" (the BIC rows, each:
+/// "states", "log_likelihood", "parameters", "bic")). Cross-member checks
 /// (imitation::FindProblem) run last.
 
 #include <optional>
@@ -55,6 +56,14 @@ void Describe(A& a, Threshold& t) {
 }
 
 template <class A>
+void Describe(A& a, SelectionEntry& e) {
+  a.Count("states", e.states, 1, 100000);
+  a.Number("log_likelihood", e.log_likelihood, {});
+  a.Count("parameters", e.parameters, 1, 1 << 30);
+  a.Number("bic", e.bic, {});
+}
+
+template <class A>
 void Describe(A& a, GestureModel& g) {
   a.Text("name", g.name, {});
   a.Count("demonstrations", g.demonstrations, 1, 1 << 30);
@@ -81,6 +90,7 @@ void Describe(A& a, GestureModel& g) {
   a.Vector("time_variances", g.time_variances,
            {.what = "time variances", .size = g.hmm.num_states(), .positive = true});
   a.List("thresholds", g.thresholds);
+  a.List("selection", g.selection);
 }
 
 /// The model's members after the envelope (see the file comment).
