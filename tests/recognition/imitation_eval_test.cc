@@ -180,7 +180,7 @@ TEST(EvaluateImitationTest, RefusesBadOptionsBeforeAnyFold) {
               HasSubstr("1"));
   EXPECT_THAT(InvalidArgumentMessage([&] {
                 ClassificationEvalOptions o = Imitation("kfold:2");
-                o.open_set = 2;  // Three gestures: at most one may be unknown.
+                o.open_set = 3;  // Three gestures: at most two may be unknown.
                 EvaluateClassification(d, o);
               }),
               HasSubstr("the dataset has 3 classes"));
