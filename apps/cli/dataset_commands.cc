@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// `apprentice dataset init|check|import|generate`.
+// `apprentice dataset init|check|cut|import|generate`.
 
 #include <filesystem>
 #include <memory>
@@ -7,12 +7,14 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "apprentice/core/cut.h"
 #include "apprentice/core/error.h"
 #include "apprentice/demonstrator/seed000.h"
 #include "apprentice/demonstrator/seed002.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/importers.h"
 #include "context.h"
+#include "hmm_options.h"
 #include "paths.h"
 
 namespace apprentice::cli {
@@ -62,6 +64,59 @@ void WriteImported(const Context& context, const Dataset& d, const std::string& 
   for (const auto& demo : d.demonstrations()) frames += demo.primary_stream().num_frames();
   fmt::print("wrote {}: dataset {}, {} demonstrations{}, {} frames, {} channels\n", out, d.name(),
              d.size(), extra, frames, d.streams().front().channels.size());
+}
+
+void AddCutCommand(CLI::App* dataset, Context& context) {
+  struct CutArgs {
+    std::string data, out;
+    CutOptions options;
+    bool force = false;
+  };
+  auto c = std::make_shared<CutArgs>();
+  c->options.level = "gesture";
+  CLI::App* cut = dataset->add_subcommand(
+      "cut", "Cut every demonstration into one demonstration per labelled segment");
+  cut->footer(
+      R"(One demonstration per maximal run of one label of --level (unlabelled frames are
+gaps), for methods that learn from isolated demonstrations with a class (imitate, eval
+--method hmm-class): id <source id>_<NNN> (NNN = the segment's position in its source),
+subject, trial and metadata of the source, metadata --label-key = the label, source = the
+source id, source_begin and source_end = the primary-stream frames [begin, end). The
+primary stream is cut at those frames, every other stream by time (its frames recorded
+during the segment), every label level with the primary stream. A segment in which some
+stream holds fewer than --min-frames frames is skipped (the summary counts them). OUT is
+written atomically; an existing non-empty OUT is refused unless --force.
+
+Examples:
+  apprentice dataset cut kt --level gesture --out kt-gestures
+  apprentice dataset cut kt --out kt-gestures --min-frames 10 --force)");
+  cut->add_option("DATASET", c->data, "Dataset folder (with dataset.json)")->required();
+  cut->add_option("--level", c->options.level, "Label level whose segments are cut out")
+      ->capture_default_str();
+  cut->add_option("--out", c->out, "Dataset folder to write (new or empty)")->required();
+  cut->add_option("--min-frames", c->options.min_frames,
+                  "Skip a segment in which a stream holds fewer frames")
+      ->check(CLI::Range(int64_t{1}, int64_t{1000000000}))
+      ->capture_default_str();
+  cut->add_option("--label-key", c->options.label_key,
+                  "Metadata key that receives each segment's label")
+      ->capture_default_str();
+  cut->add_flag("--force", c->force, "Replace an existing non-empty OUT");
+  cut->callback([&context, c] {
+    RefuseInputsAsOutputs({{"--out", c->out, true}}, InputFiles(c->data));
+    CheckOutputFolder(c->out, c->force);
+    const Dataset source = io::LoadDataset(c->data, {.reporter = context.reporter});
+    source.vocabulary(c->options.level);  // an unknown level is a usage error
+    const CutResult r =
+        AsModelInput((std::filesystem::path(c->data) / io::kDatasetIndexFile).string(),
+                     [&] { return CutDataset(source, c->options); });
+    WriteImported(context, r.dataset, c->out, c->force,
+                  fmt::format(" ({} segments of level {}, {} skipped with fewer than {} frames{})",
+                              r.segments, c->options.level, r.too_short, c->options.min_frames,
+                              r.without_level > 0
+                                  ? fmt::format(", {} sources without the level", r.without_level)
+                                  : ""));
+  });
 }
 
 void AddImportCommands(CLI::App* dataset, Context& context) {
@@ -407,6 +462,7 @@ Examples:
     if (!check_json->empty()) WriteJsonOutput(*check_json, io::DatasetSummaryToJson(summary));
   });
 
+  AddCutCommand(dataset, context);
   AddImportCommands(dataset, context);
   AddGenerateCommands(dataset, context);
 }

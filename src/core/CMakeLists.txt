@@ -9,6 +9,7 @@ apprentice_add_module(core
     edit_distance.cc
     glob.cc
     quantile.cc
+    cut.cc
   DEPENDS Eigen3::Eigen
   PRIVATE_DEPENDS fmt::fmt)
 # The library is built with -march=native by default while a user's program may not be:

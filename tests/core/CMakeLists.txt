@@ -7,4 +7,5 @@ apprentice_add_test(core_test
     error_test.cc
     parallel_test.cc
     edit_distance_test.cc
+    cut_test.cc
   DEPENDS apprentice::core OpenMP::OpenMP_CXX)
