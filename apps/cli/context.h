@@ -36,5 +36,7 @@ void AddPbdCommands(CLI::App& app, Context& context);
 void AddEvalCommands(CLI::App& app, Context& context);
 void AddResultsCommands(CLI::App& app, Context& context);
 void AddImitateCommands(CLI::App& app, Context& context);
+/// `imitate evaluate` (imitate_evaluate_commands.cc), under AddImitateCommands' group.
+void AddImitateEvaluate(CLI::App& imitate, Context& context);
 
 }  // namespace apprentice::cli

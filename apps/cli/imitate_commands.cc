@@ -495,6 +495,7 @@ void AddImitateCommands(CLI::App& app, Context& context) {
 Run 'apprentice imitate COMMAND --help' for a command's options and examples.)");
   AddFit(*imitate, context);
   AddApply(*imitate, context);
+  AddImitateEvaluate(*imitate, context);
 }
 
 }  // namespace apprentice::cli
