@@ -14,6 +14,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/imitation/retrieval_eval.h"
 #include "apprentice/io/dataset_io.h"
+#include "apprentice/signal/resample.h"
 #include "context.h"
 #include "hmm_options.h"
 #include "paths.h"
@@ -23,7 +24,7 @@ namespace {
 
 struct EvaluateSettings {
   std::string data, modalities, from, to, protocol = "louo", groups, json;
-  std::string label_key = "class", states = "1..20";
+  std::string label_key = "class", states = "1..20", interpolation = "cubic";
   double pca_variance = 0.8;
   int64_t frames = 100;
   int restarts = 1;
@@ -159,6 +160,7 @@ void RunEvaluate(const EvaluateSettings& s, Context& context) {
               .threads = context.threads,
               .reporter = context.reporter},
   };
+  o.reproduce.retrieval.method = signal::ParseInterpolation(s.interpolation);
   o.folds.seed = s.seed;
   o.folds.stratify_by = s.label_key;
   imitation::Validate(o);
@@ -213,6 +215,11 @@ Examples:
   evaluate->add_option("--protocol", s->protocol, "louo, loso or kfold:K")->capture_default_str();
   evaluate->add_option("--groups", s->groups,
                        "NAME=GLOB,... groups of --to's channels scored separately (besides all)");
+  evaluate
+      ->add_option("--interpolation", s->interpolation,
+                   "Through the keypoints: cubic (seed 002 section 3.4) or linear")
+      ->check(CLI::IsMember({"cubic", "linear"}))
+      ->capture_default_str();
   evaluate
       ->add_option("--label-key", s->label_key,
                    "Metadata key naming each demonstration's gesture (kfold stratifies by it)")

@@ -12,8 +12,7 @@
 #include "apprentice/core/glob.h"
 #include "apprentice/core/parallel.h"
 #include "apprentice/core/reporter.h"
-#include "apprentice/generate/retrieval.h"
-#include "apprentice/signal/pca.h"
+#include "apprentice/imitation/reproduce.h"
 
 namespace apprentice::imitation {
 namespace {
@@ -54,28 +53,26 @@ struct SegmentResult {
 };
 
 // The `to` course retrieved through gesture g's states from the observed
-// modality (seed 002 section 5): the Viterbi path of `from`'s marginal HMM,
-// the keypoints of the path with the states' `to` means, the cubic spline
-// through them, then `to`'s PCA back-projection (in the shifted frame).
-FrameMatrix Retrieve(const ImitationModel& model, size_t g, const Observation& x, size_t from,
-                     size_t to, const std::string& id) {
-  const GestureModel& gm = model.gestures[g];
-  const Subset observed = Subset{1} << from;
-  const FrameMatrix scores = Scores(model, g, x, observed);
-  const models::ViterbiPath path =
-      MarginalHmm(gm, observed)
-          .Decode(ConstFramesView(scores.data(), scores.rows(), scores.cols()));
-  if (path.states.empty() || !std::isfinite(path.log_probability)) {
-    throw InvalidArgument(fmt::format(
-        "demonstration {}: no state path of gesture {}'s model has a non-zero probability", id,
-        gm.name));
+// modality (seed 002 section 5, imitation/reproduce.h Reproduce): the Viterbi
+// path of `from`'s marginal HMM, the keypoints with the states' `to` means
+// back-projected through `to`'s PCA, the interpolation through them at the
+// model's time-normalised frames (the positions Prepare resamples to). The
+// course is returned in the shifted frame (the offset Reproduce added, the
+// gesture's training mean start, taken off again) with that offset.
+std::pair<FrameMatrix, Eigen::RowVectorXd> Retrieve(const ImitationModel& model, size_t g,
+                                                    const Demonstration& demo, size_t from,
+                                                    size_t to, const ReproduceOptions& options) {
+  const Reproduction r = Reproduce(model, demo, g, Subset{1} << from, options);
+  std::vector<double> seconds(static_cast<size_t>(model.frames));
+  for (Eigen::Index j = 0; j < model.frames; ++j) {
+    seconds[static_cast<size_t>(j)] = r.start_seconds + r.duration_seconds *
+                                                            static_cast<double>(j) /
+                                                            static_cast<double>(model.frames - 1);
   }
-  const auto& e = std::get<models::GaussianDiagEmissionParameters>(gm.hmm.emission);
-  const Eigen::MatrixXd means =
-      e.means.middleCols(DimensionOffset(gm, to), gm.pca[to].num_components());
-  const generate::Retrieval r =
-      generate::RetrieveTrajectory(path.states, means, {.num_frames = model.frames});
-  return signal::Reproject(gm.pca[to], r.series);
+  const Eigen::RowVectorXd offset = r.modalities[to].offset;
+  FrameMatrix course = EvaluateModality(r, to, seconds, options);
+  course.rowwise() -= offset;
+  return {std::move(course), offset};
 }
 
 void Accumulate(const FrameMatrix& course, const Eigen::RowVectorXd& start,
@@ -285,17 +282,17 @@ RetrievalEvaluation EvaluateRetrieval(const Dataset& dataset,
       if (!r.segment.modelled) return;
       const size_t g = known->second;
       const FrameMatrix target = Prepare(unshifted, demo).modalities[to];
-      const FrameMatrix retrieved = Retrieve(model, best, x, from, to, demo.id);
-      const FrameMatrix retrieved_true =
-          best == g ? retrieved : Retrieve(model, g, x, from, to, demo.id);
-      const std::array<std::pair<const FrameMatrix*, size_t>, kRetrievalMethods> predictions = {
-          {{&retrieved, best},
-           {&retrieved_true, g},
-           {&stats[g].mean_course, g},
-           {&stats[best].mean_course, best}}};
+      const auto retrieved = Retrieve(model, best, demo, from, to, options.reproduce);
+      const auto retrieved_true =
+          best == g ? retrieved : Retrieve(model, g, demo, from, to, options.reproduce);
+      // Each prediction as a course (shifted) and the start placed under it.
+      const std::array<std::pair<const FrameMatrix*, const Eigen::RowVectorXd*>, kRetrievalMethods>
+          predictions = {{{&retrieved.first, &retrieved.second},
+                          {&retrieved_true.first, &retrieved_true.second},
+                          {&stats[g].mean_course, &stats[g].mean_start},
+                          {&stats[best].mean_course, &stats[best].mean_start}}};
       for (size_t m = 0; m < kRetrievalMethods; ++m) {
-        const auto& [course, gesture] = predictions[m];
-        Accumulate(*course, stats[gesture].mean_start, target, groups, r.sums[m],
+        Accumulate(*predictions[m].first, *predictions[m].second, target, groups, r.sums[m],
                    r.segment.absolute[m], r.segment.start_given[m]);
       }
     });

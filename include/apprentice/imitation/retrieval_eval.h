@@ -6,11 +6,11 @@
 /// and 5 on real recordings; docs/imitation.md section 8): per fold, one
 /// imitation model per gesture is fitted on the training demonstrations; each
 /// test demonstration's gesture is recognised from one modality (`from`), the
-/// other modality (`to`) is retrieved through the shared states (Viterbi path
-/// of the observed modality's marginal HMM, keypoints, cubic interpolation,
-/// PCA back-projection) and compared with the held-out demonstration's own
-/// `to` trajectory, time-normalised to the same frames. JIGSAWS: recognise
-/// from the master arms, retrieve the slave arms.
+/// other modality (`to`) is retrieved through the shared states
+/// (imitation/reproduce.h Reproduce: Viterbi path of the observed modality's
+/// marginal HMM, keypoints, PCA back-projection, cubic interpolation) and compared with the
+/// held-out demonstration's own `to` trajectory, time-normalised to the same frames. JIGSAWS:
+/// recognise from the master arms, retrieve the slave arms.
 ///
 /// @code
 ///   auto specs = imitation::ParseModalities("master=master_*,slave=slave_*");
@@ -29,6 +29,7 @@
 
 #include "apprentice/core/dataset.h"
 #include "apprentice/imitation/imitation.h"
+#include "apprentice/imitation/reproduce.h"
 
 namespace apprentice::imitation {
 
@@ -59,6 +60,8 @@ struct RetrievalEvalOptions {
   /// globs over `to`'s channel names); a group "all" of every channel is
   /// always first. Each group must match at least one channel.
   std::vector<ModalitySpec> groups;
+  /// How the keypoints are interpolated (seed 002: cubic; imitation/reproduce.h).
+  ReproduceOptions reproduce;
   /// The fit of each fold; shift_start must be true (the start is undone
   /// with the training start, below). Its threads also run the test folds.
   FitOptions fit;
