@@ -169,7 +169,8 @@ void RunEvaluate(const EvaluateSettings& s, Context& context) {
   const Dataset dataset = io::LoadDataset(s.data, {.reporter = context.reporter});
   // Options that do not fit the dataset's channels are usage errors; the
   // data's own problems (a missing label, a constant modality) are exit 3.
-  imitation::ResolveModalities(dataset.streams(), specs);
+  imitation::Validate(o, dataset.streams(), specs);
+  MakeFolds(dataset, o.protocol, o.folds);
   const imitation::RetrievalEvaluation r =
       AsModelInput(s.data, [&] { return imitation::EvaluateRetrieval(dataset, specs, o); });
   const double seconds =

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/imitation/retrieval_eval.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -148,23 +149,33 @@ void Validate(const RetrievalEvalOptions& options) {
   }
 }
 
-RetrievalEvaluation EvaluateRetrieval(const Dataset& dataset,
-                                      std::span<const ModalitySpec> modalities,
-                                      const RetrievalEvalOptions& options) {
-  Validate(options);
-  const std::vector<Modality> resolved = ResolveModalities(dataset.streams(), modalities);
-  Validate(options.fit, resolved);
-  const size_t from = ModalityIndex(resolved, options.from, "--from");
-  const size_t to = ModalityIndex(resolved, options.to, "--to");
+namespace {
 
-  RetrievalEvaluation out;
+// The modalities, from/to and channel groups of `options` over `streams`;
+// fills out's from, to, protocol, to_channels, groups and group_channels.
+struct Setup {
+  std::vector<Modality> resolved;
+  size_t from = 0, to = 0;
+  std::vector<std::vector<Eigen::Index>> groups;  // columns of `to`, "all" first
+};
+
+Setup Resolve(std::span<const StreamDefinition> streams, std::span<const ModalitySpec> modalities,
+              const RetrievalEvalOptions& options, RetrievalEvaluation& out) {
+  Validate(options);
+  Setup setup;
+  setup.resolved = ResolveModalities(streams, modalities);
+  const std::vector<Modality>& resolved = setup.resolved;
+  Validate(options.fit, resolved);
+  setup.from = ModalityIndex(resolved, options.from, "--from");
+  const size_t to = setup.to = ModalityIndex(resolved, options.to, "--to");
   out.from = options.from;
   out.to = options.to;
   out.protocol = options.protocol;
   out.to_channels = resolved[to].channels;
   // Channel groups of `to`: "all", then the options' (each glob, each '|'
   // alternative, matching at least one channel; channels in `to`'s order).
-  std::vector<std::vector<Eigen::Index>> groups(1);
+  std::vector<std::vector<Eigen::Index>>& groups = setup.groups;
+  groups.resize(1);
   out.groups.push_back("all");
   out.group_channels.push_back(out.to_channels);
   for (Eigen::Index c = 0; c < static_cast<Eigen::Index>(out.to_channels.size()); ++c) {
@@ -202,6 +213,25 @@ RetrievalEvaluation EvaluateRetrieval(const Dataset& dataset,
     out.groups.push_back(spec.name);
     out.group_channels.push_back(std::move(names));
   }
+  return setup;
+}
+
+}  // namespace
+
+void Validate(const RetrievalEvalOptions& options, std::span<const StreamDefinition> streams,
+              std::span<const ModalitySpec> modalities) {
+  RetrievalEvaluation unused;
+  Resolve(streams, modalities, options, unused);
+}
+
+RetrievalEvaluation EvaluateRetrieval(const Dataset& dataset,
+                                      std::span<const ModalitySpec> modalities,
+                                      const RetrievalEvalOptions& options) {
+  RetrievalEvaluation out;
+  const Setup setup = Resolve(dataset.streams(), modalities, options, out);
+  const std::vector<Modality>& resolved = setup.resolved;
+  const size_t from = setup.from, to = setup.to;
+  const std::vector<std::vector<Eigen::Index>>& groups = setup.groups;
   const size_t ng = groups.size();
 
   const std::string& key = options.fit.label_key;

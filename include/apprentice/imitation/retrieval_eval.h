@@ -70,6 +70,11 @@ struct RetrievalEvalOptions {
 /// @throws InvalidArgument for an empty or equal from/to, shift_start false,
 ///   a reserved group name "all", and as Validate(FitOptions).
 void Validate(const RetrievalEvalOptions& options);
+/// The same, and the options against a dataset's streams: from and to among
+/// the resolved `modalities`, every group matching some of `to`'s channels.
+/// @throws InvalidArgument as EvaluateRetrieval does before any fit.
+void Validate(const RetrievalEvalOptions& options, std::span<const StreamDefinition> streams,
+              std::span<const ModalitySpec> modalities);
 
 /// Root-mean-square errors of one method over a set of test demonstrations,
 /// pooled over their frames and the group's channels, one per group.
