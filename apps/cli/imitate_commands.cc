@@ -847,7 +847,8 @@ Examples:
 void AddImitateCommands(CLI::App& app, Context& context) {
   CLI::App* imitate = app.add_subcommand(
       "imitate",
-      "Imitation from several modalities (seed 002): fit, recognize, cost, reproduce, generate");
+      "Imitation from several modalities (seed 002): fit, recognize, cost, reproduce, generate, "
+      "evaluate");
   imitate->footer(R"(Examples:
   apprentice imitate fit seed002 --modalities hand='hand_*',joints='joint_*' -o m.json
   apprentice model check m.json
@@ -855,6 +856,7 @@ void AddImitateCommands(CLI::App& app, Context& context) {
   apprentice imitate cost test/ --model m.json
   apprentice imitate reproduce test/ --model m.json --from hand --out rep/
   apprentice imitate generate --model m.json --gesture wave --out gen/
+  apprentice imitate evaluate d/ --modalities hand='hand_*',joints='joint_*' --from hand --to joints
 Run 'apprentice imitate COMMAND --help' for a command's options and examples.)");
   AddFit(*imitate, context);
   AddApply(*imitate, context);
