@@ -10,7 +10,6 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
-#include "apprentice/core/glob.h"
 #include "apprentice/core/parallel.h"
 #include "apprentice/core/reporter.h"
 #include "apprentice/imitation/reproduce.h"
@@ -172,46 +171,35 @@ Setup Resolve(std::span<const StreamDefinition> streams, std::span<const Modalit
   out.to = options.to;
   out.protocol = options.protocol;
   out.to_channels = resolved[to].channels;
-  // Channel groups of `to`: "all", then the options' (each glob, each '|'
-  // alternative, matching at least one channel; channels in `to`'s order).
+  // Channel groups of `to`: "all", then the options', resolved as modalities
+  // over a stream of `to`'s channels alone (each glob and '|' alternative
+  // matching some channel, no channel in two groups; `to`'s order).
   std::vector<std::vector<Eigen::Index>>& groups = setup.groups;
   groups.resize(1);
   out.groups.push_back("all");
   out.group_channels.push_back(out.to_channels);
-  for (Eigen::Index c = 0; c < static_cast<Eigen::Index>(out.to_channels.size()); ++c) {
-    groups[0].push_back(c);
+  StreamDefinition only_to{.name = options.to};
+  for (size_t c = 0; c < out.to_channels.size(); ++c) {
+    groups[0].push_back(static_cast<Eigen::Index>(c));
+    only_to.channels.push_back({out.to_channels[c], ""});
   }
-  for (const ModalitySpec& spec : options.groups) {
-    std::vector<std::string> alternatives;
-    for (size_t start = 0;;) {
-      const size_t bar = spec.pattern.find('|', start);
-      alternatives.push_back(
-          spec.pattern.substr(start, bar == std::string::npos ? bar : bar - start));
-      if (bar == std::string::npos) break;
-      start = bar + 1;
-    }
+  if (options.groups.empty()) return setup;
+  std::vector<Modality> resolved_groups;
+  try {
+    resolved_groups = ResolveModalities(std::span(&only_to, 1), options.groups);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(
+        fmt::format("--groups over the channels of modality {}: {}", options.to, e.what()));
+  }
+  for (const Modality& g : resolved_groups) {
     std::vector<Eigen::Index> cols;
-    std::vector<std::string> names;
-    for (const std::string& alt : alternatives) {
-      bool matched = false;
-      for (size_t c = 0; c < out.to_channels.size(); ++c) {
-        if (!MatchGlob(alt, out.to_channels[c])) continue;
-        matched = true;
-        if (std::find(cols.begin(), cols.end(), static_cast<Eigen::Index>(c)) == cols.end()) {
-          cols.push_back(static_cast<Eigen::Index>(c));
-        }
-      }
-      if (!matched) {
-        throw InvalidArgument(fmt::format(
-            "group {}: pattern {} matches none of the {} channels of modality {} ({}, ...)",
-            spec.name, alt, out.to_channels.size(), options.to, out.to_channels.front()));
-      }
+    for (const std::string& name : g.channels) {
+      const auto at = std::find(out.to_channels.begin(), out.to_channels.end(), name);
+      cols.push_back(static_cast<Eigen::Index>(at - out.to_channels.begin()));
     }
-    std::sort(cols.begin(), cols.end());
-    for (Eigen::Index c : cols) names.push_back(out.to_channels[static_cast<size_t>(c)]);
     groups.push_back(std::move(cols));
-    out.groups.push_back(spec.name);
-    out.group_channels.push_back(std::move(names));
+    out.groups.push_back(g.name);
+    out.group_channels.push_back(g.channels);
   }
   return setup;
 }

@@ -77,7 +77,7 @@ expect_exit 2 "evaluate --to unknown" -- "$A" imitate evaluate "$D" $M --from ha
 contains "$WORK/err" "--to arm: expected one of the modalities (hand, joints)" "evaluate names the modalities"
 expect_exit 2 "evaluate --from = --to" -- "$A" imitate evaluate "$D" $M --from hand --to hand
 expect_exit 2 "evaluate with a group matching nothing" -- "$A" imitate evaluate "$D" $M --from hand --to joints --groups v=vel_*
-contains "$WORK/err" "group v: pattern vel_* matches none of the 3 channels of modality joints" "evaluate names the group"
+contains "$WORK/err" "--groups over the channels of modality joints: modality v: 'vel_*' matches no channel" "evaluate names the group"
 expect_exit 2 "evaluate --protocol bad" -- "$A" imitate evaluate "$D" $M --from hand --to joints --protocol fold
 expect_exit 2 "evaluate --interpolation bad" -- "$A" imitate evaluate "$D" $M --from hand --to joints --interpolation quadratic
 expect_exit 3 "evaluate a missing dataset" -- "$A" imitate evaluate "$WORK/none" $M --from hand --to joints

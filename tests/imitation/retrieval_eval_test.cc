@@ -172,7 +172,11 @@ TEST(RetrievalEvalTest, RefusesBadOptions) {
   o = HandToJoints();
   o.groups = {{"speed", "joint_vel_*"}};
   EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateRetrieval(d, kModalities, o); }),
-              HasSubstr("group speed: pattern joint_vel_* matches none of the 3 channels"));
+              HasSubstr("--groups over the channels of modality joints: modality speed: "
+                        "'joint_vel_*' matches no channel"));
+  o.groups = {{"a", "joint_1|joint_2"}, {"b", "joint_2"}};
+  EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateRetrieval(d, kModalities, o); }),
+              HasSubstr("channel joint_2 of stream joints is matched by modalities a and b"));
   o = HandToJoints();
   o.groups = {{"all", "joint_1"}};
   EXPECT_THAT(InvalidArgumentMessage([&] { EvaluateRetrieval(d, kModalities, o); }),

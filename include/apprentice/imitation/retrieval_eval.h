@@ -58,7 +58,8 @@ struct RetrievalEvalOptions {
   FoldOptions folds;              ///< As MakeFolds (kfold's seed and stratification).
   /// Channel groups of `to` scored separately (NAME=GLOB as --modalities,
   /// globs over `to`'s channel names); a group "all" of every channel is
-  /// always first. Each group must match at least one channel.
+  /// always first. Resolved as ResolveModalities does over `to`'s channels:
+  /// every alternative matches some channel, no channel is in two groups.
   std::vector<ModalitySpec> groups;
   /// How the keypoints are interpolated (seed 002: cubic; imitation/reproduce.h).
   ReproduceOptions reproduce;
