@@ -918,7 +918,7 @@ void AddImitateCommands(CLI::App& app, Context& context) {
   CLI::App* imitate = app.add_subcommand(
       "imitate",
       "Imitation from several modalities (seed 002): fit, recognize, cost, reproduce, "
-      "generate, report");
+      "generate, report, evaluate");
   imitate->footer(R"(Examples:
   apprentice imitate fit seed002 --modalities hand='hand_*',joints='joint_*' -o m.json
   apprentice model check m.json
@@ -927,11 +927,13 @@ void AddImitateCommands(CLI::App& app, Context& context) {
   apprentice imitate reproduce test/ --model m.json --from hand --out rep/
   apprentice imitate generate --model m.json --gesture wave --out gen/
   apprentice imitate report test/ --model m.json --from hand --out report.html
+  apprentice imitate evaluate d/ --modalities hand='hand_*',joints='joint_*' --from hand --to joints
 Run 'apprentice imitate COMMAND --help' for a command's options and examples.)");
   AddFit(*imitate, context);
   AddApply(*imitate, context);
   AddReproduce(*imitate, context);
   AddReport(*imitate, context);
+  AddImitateEvaluate(*imitate, context);
 }
 
 }  // namespace apprentice::cli
