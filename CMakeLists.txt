@@ -134,6 +134,7 @@ add_subdirectory(src/core)
 add_subdirectory(src/signal)
 add_subdirectory(src/models)
 add_subdirectory(src/kinematics)
+add_subdirectory(src/assist)
 add_subdirectory(src/io)
 add_subdirectory(src/train)
 add_subdirectory(src/primitives)
@@ -153,7 +154,7 @@ target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprent
                                               apprentice_primitives apprentice_features
                                               apprentice_eval apprentice_pbd apprentice_generate apprentice_demonstrator
                                               apprentice_classify apprentice_recognition apprentice_imitation
-                                              apprentice_report apprentice_kinematics)
+                                              apprentice_report apprentice_kinematics apprentice_assist)
 install(TARGETS apprentice EXPORT apprenticeTargets)
 
 if(APPRENTICE_BUILD_CLI)

@@ -1,0 +1,5 @@
+apprentice_add_module(assist
+  SOURCES
+    admittance.cc
+  DEPENDS apprentice::core
+  PRIVATE_DEPENDS fmt::fmt)
