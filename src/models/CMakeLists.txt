@@ -6,6 +6,7 @@ apprentice_add_module(models
     emissions.cc
     any_hhmm.cc
     online.cc
+    online_viterbi.cc
     emissions_full.cc
     emissions_discrete.cc
     network.cc

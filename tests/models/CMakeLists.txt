@@ -6,6 +6,7 @@ apprentice_add_test(models_test
     any_hmm_test.cc
     hmm_test.cc
     online_test.cc
+    online_viterbi_test.cc
   DEPENDS apprentice::models)
 apprentice_add_test(models_emissions_extra_test
   SOURCES emissions_full_test.cc emissions_discrete_test.cc
