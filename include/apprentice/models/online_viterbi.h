@@ -94,7 +94,7 @@ class WindowedViterbi {
   /// @throws InvalidArgument on a wrong size, a NaN or +inf log-likelihood, or
   ///   a frame no path of the window reaches (the decoder is then unchanged).
   const ViterbiPath& Push(const Eigen::Ref<const Eigen::VectorXd>& frame_loglik);
-  /// The current state estimate: the window path's last state.
+  /// The current state estimate: the window path's last state (after a Push).
   int32_t state() const { return path_.states.back(); }
   /// The last result of Push (empty before the first frame).
   const ViterbiPath& path() const { return path_; }
