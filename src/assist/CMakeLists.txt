@@ -1,5 +1,6 @@
 apprentice_add_module(assist
   SOURCES
     admittance.cc
-  DEPENDS apprentice::core
+    primitive_model.cc
+  DEPENDS apprentice::core apprentice::models apprentice::train apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)

@@ -1,4 +1,5 @@
-# Tests of src/assist: seed 004's admittance and assistive impedance laws.
+# Tests of src/assist: seed 004's admittance and assistive impedance laws,
+# the primitive encoding, the symmetric KL rate, the primitive tree and graph.
 apprentice_add_test(assist_test
-  SOURCES admittance_test.cc
+  SOURCES admittance_test.cc primitive_tree_test.cc
   DEPENDS apprentice::assist)
