@@ -2,5 +2,6 @@ apprentice_add_module(assist
   SOURCES
     admittance.cc
     primitive_model.cc
+    primitive_tree.cc
   DEPENDS apprentice::core apprentice::models apprentice::train apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)

@@ -2,7 +2,10 @@
 // Tests of src/assist/primitive_model.cc and primitive_tree.cc: the encoding
 // of a segment (states ordered in time, a generalized output close to the
 // signal), the symmetric KL rate (0 for identical models, symmetric, growing
-// with separation), and the validation of inputs.
+// with separation), the tree and graph of three repeated primitives, the
+// incremental tree against batch runs, labels, merging, the query cases, and
+// the validation of inputs.
+#include "apprentice/assist/primitive_tree.h"
 #include "apprentice/assist/primitive_model.h"
 
 #include <gtest/gtest.h>
@@ -49,6 +52,17 @@ FrameMatrix Motion(int kind, uint64_t seed, int frames = 40) {
   return x;
 }
 
+// The message of the InvalidArgument `f` throws ("no exception" if none).
+template <typename F>
+std::string Message(F&& f) {
+  try {
+    f();
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return "no exception";
+}
+
 PrimitiveModel EncodeOne(const FrameMatrix& x, const EncodeOptions& o = {}) {
   const ConstFramesView v = View(x);
   return EncodePrimitive(std::span(&v, 1), o);
@@ -91,14 +105,7 @@ TEST(EncodePrimitive, IsDeterministic) {
 }
 
 TEST(EncodePrimitive, BadInputThrowsNamingTheMember) {
-  const auto message = [](auto&& f) {
-    try {
-      f();
-    } catch (const InvalidArgument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no exception");
-  };
+  const auto message = [](auto&& f) { return Message(f); };
   EXPECT_NE(message([] { EncodePrimitive({}); }).find("sequences"), std::string::npos);
   FrameMatrix a = Motion(0, 1), b(10, 3);
   b.setZero();
@@ -141,6 +148,163 @@ TEST(SymmetricKl, GrowsAsTheMeansSeparate) {
     EXPECT_GE(kl, 0.0);
     previous = kl;
   }
+}
+
+// A B C A B C A B C: segment k is motion k % 3 with its own noise.
+std::vector<FrameMatrix> Abc(int repeats) {
+  std::vector<FrameMatrix> out;
+  for (int k = 0; k < 3 * repeats; ++k)
+    out.push_back(Motion(k % 3, 100 + static_cast<uint64_t>(k)));
+  return out;
+}
+
+std::vector<ConstFramesView> Views(const std::vector<FrameMatrix>& xs) {
+  std::vector<ConstFramesView> out;
+  for (const auto& x : xs) out.push_back(View(x));
+  return out;
+}
+
+void ExpectSameTree(const PrimitiveTree& a, const PrimitiveTree& b) {
+  ASSERT_EQ(a.nodes().size(), b.nodes().size());
+  EXPECT_EQ(a.root_members(), b.root_members());
+  for (size_t i = 0; i < a.nodes().size(); ++i) {
+    const TreeNode &x = a.nodes()[i], &y = b.nodes()[i];
+    EXPECT_EQ(x.id, y.id);
+    EXPECT_EQ(x.parent, y.parent);
+    EXPECT_EQ(x.children, y.children);
+    EXPECT_EQ(x.members, y.members);
+    EXPECT_EQ(x.label, y.label);
+    EXPECT_EQ(x.model.hmm.chain().transitions(), y.model.hmm.chain().transitions());
+    EXPECT_EQ(x.model.hmm.emission().means(), y.model.hmm.emission().means());
+    EXPECT_EQ(x.model.hmm.emission().variances(), y.model.hmm.emission().variances());
+    EXPECT_EQ(x.model.generalized, y.model.generalized);
+  }
+  EXPECT_EQ(a.graph().counts(), b.graph().counts());
+}
+
+TEST(PrimitiveTree, ThreeRepeatedPrimitivesGiveThreeNodesAndACycle) {
+  const auto segments = Abc(3);
+  PrimitiveTree tree;
+  std::vector<int32_t> joined;
+  for (const auto& s : segments) joined.push_back(tree.Insert(View(s)));
+  // The first A, B, C wait at the root; each second one forms its node.
+  EXPECT_EQ(joined, (std::vector<int32_t>{-1, -1, -1, 0, 1, 2, 0, 1, 2}));
+  ASSERT_EQ(tree.nodes().size(), 3u);
+  EXPECT_TRUE(tree.root_members().empty());
+  for (int32_t n = 0; n < 3; ++n) {
+    const TreeNode& node = tree.nodes()[static_cast<size_t>(n)];
+    EXPECT_EQ(node.parent, -1);
+    EXPECT_TRUE(node.children.empty());
+    EXPECT_EQ(node.members, (std::vector<int32_t>{n, n + 3, n + 6}));
+    EXPECT_EQ(tree.Closest(tree.SegmentModel(n)), n);
+  }
+  const PrimitiveGraph& g = tree.graph();
+  for (int32_t n = 0; n < 3; ++n) {
+    EXPECT_EQ(g.Probability(n, (n + 1) % 3), 1.0) << n;
+    EXPECT_EQ(g.MostLikelyNext(n), (n + 1) % 3);
+  }
+  EXPECT_EQ(g.Count(0, 1), 3);
+  EXPECT_EQ(g.Count(2, 0), 2);
+  EXPECT_EQ(g.Probability(0, 2), 0.0);
+  EXPECT_EQ(ChooseQuery(g.Probability(0, 1)), QueryKind::kNone);
+}
+
+TEST(PrimitiveTree, IncrementalEqualsBatchAfterEveryPrimitive) {
+  const auto segments = Abc(3);
+  const auto views = Views(segments);
+  PrimitiveTree incremental;
+  for (size_t n = 1; n <= views.size(); ++n) {
+    incremental.Insert(views[n - 1]);
+    SCOPED_TRACE(n);
+    ExpectSameTree(incremental, BuildTree(std::span(views).first(n)));
+  }
+}
+
+TEST(PrimitiveTree, LabelAndMerge) {
+  const auto segments = Abc(2);
+  PrimitiveTree tree = BuildTree(Views(segments));
+  ASSERT_EQ(tree.nodes().size(), 3u);
+  tree.Label(2, "wipe");
+  EXPECT_EQ(tree.nodes()[2].label, "wipe");
+  const std::vector<int32_t> sources{1, 0};
+  const int32_t m = tree.Merge(sources, "approach");
+  ASSERT_EQ(m, 3);
+  const TreeNode& merged = tree.nodes()[3];
+  EXPECT_EQ(merged.label, "approach");
+  EXPECT_TRUE(merged.merged);
+  EXPECT_EQ(merged.parent, -1);
+  EXPECT_EQ(merged.children, (std::vector<int32_t>{0, 1}));
+  EXPECT_TRUE(merged.members.empty());
+  EXPECT_EQ(tree.nodes()[0].parent, 3);
+  EXPECT_EQ(tree.nodes()[1].parent, 3);
+  EXPECT_EQ(tree.TopLevel(0), 3);
+  EXPECT_EQ(tree.TopLevel(2), 2);
+  EXPECT_EQ(merged.model.generalized.rows(), 40);
+  // Node 2 (C) is not under the merged node; the graph keeps member nodes.
+  EXPECT_EQ(tree.TopLevel(tree.Closest(tree.SegmentModel(2))), 2);
+  EXPECT_EQ(tree.graph().Probability(1, 2), 1.0);
+  // Merging a node with its own child, and bad ids.
+  const std::vector<int32_t> mixed{3, 0};
+  EXPECT_NE(Message([&] { tree.Merge(mixed, "x"); }).find("nodes[1]"), std::string::npos);
+  const std::vector<int32_t> twice{2, 2};
+  EXPECT_NE(Message([&] { tree.Merge(twice, "x"); }).find("given twice"), std::string::npos);
+  const std::vector<int32_t> one{2};
+  EXPECT_NE(Message([&] { tree.Merge(one, "x"); }).find("at least 2"), std::string::npos);
+  const std::vector<int32_t> outside{2, 9};
+  EXPECT_NE(Message([&] { tree.Merge(outside, "x"); }).find("nodes[1]"), std::string::npos);
+  EXPECT_NE(Message([&] { tree.Label(4, "x"); }).find("node"), std::string::npos);
+}
+
+TEST(PrimitiveTree, BadInputThrowsAndLeavesTheTreeUnchanged) {
+  PrimitiveTree tree;
+  const FrameMatrix a = Motion(0, 1);
+  tree.Insert(View(a));
+  FrameMatrix narrow(40, 3);
+  narrow.setZero();
+  EXPECT_NE(Message([&] { tree.Insert(View(narrow)); }).find("segment: expected 12 values"),
+            std::string::npos);
+  FrameMatrix bad = Motion(0, 2);
+  bad(5, 5) = std::numeric_limits<double>::infinity();
+  EXPECT_NE(Message([&] { tree.Insert(View(bad)); }).find("segment"), std::string::npos);
+  const FrameMatrix empty(0, 12);
+  EXPECT_NE(Message([&] { tree.Insert(View(empty)); }).find("segment"), std::string::npos);
+  EXPECT_EQ(tree.num_segments(), 1);
+  EXPECT_NE(Message([&] { tree.NodeOf(1); }).find("segment"), std::string::npos);
+  EXPECT_NE(Message([] { PrimitiveTree t({.min_members = 1}); }).find("options.min_members"),
+            std::string::npos);
+  EXPECT_NE(Message([] { PrimitiveTree t({.cutoff = 0}); }).find("options.cutoff"),
+            std::string::npos);
+  EXPECT_NE(Message([] { PrimitiveTree t({.depth_factor = 1}); }).find("options.depth_factor"),
+            std::string::npos);
+  PrimitiveGraph g;
+  EXPECT_NE(Message([&] { g.Observe(-1, 0); }).find("from_node"), std::string::npos);
+  EXPECT_FALSE(g.MostLikelyNext(0).has_value());
+}
+
+TEST(PrimitiveGraph, ProbabilitiesAndTies) {
+  PrimitiveGraph g;
+  g.Observe(0, 2);
+  g.Observe(0, 1);
+  g.Observe(0, 2);
+  g.Observe(0, 1);
+  g.Observe(0, 3);
+  EXPECT_EQ(g.OutgoingCount(0), 5);
+  EXPECT_DOUBLE_EQ(g.Probability(0, 2), 0.4);
+  EXPECT_EQ(g.MostLikelyNext(0), 1);  // 1 and 2 tie: the lower id
+  EXPECT_EQ(g.Probability(5, 0), 0.0);
+}
+
+TEST(ChooseQuery, ThreeCasesAndBoundaries) {
+  EXPECT_EQ(ChooseQuery(1.0), QueryKind::kNone);
+  EXPECT_EQ(ChooseQuery(0.99), QueryKind::kReconfirm);
+  EXPECT_EQ(ChooseQuery(std::nextafter(kDefaultQueryEpsilon, 1.0)), QueryKind::kReconfirm);
+  EXPECT_EQ(ChooseQuery(kDefaultQueryEpsilon), QueryKind::kNeutral);  // p <= epsilon
+  EXPECT_EQ(ChooseQuery(0.0), QueryKind::kNeutral);
+  EXPECT_EQ(ChooseQuery(0.2, 0.1), QueryKind::kReconfirm);
+  EXPECT_EQ(ChooseQuery(1.0, 0.0), QueryKind::kNone);
+  EXPECT_NE(Message([] { ChooseQuery(1.5); }).find("p_next"), std::string::npos);
+  EXPECT_NE(Message([] { ChooseQuery(std::nan("")); }).find("p_next"), std::string::npos);
+  EXPECT_NE(Message([] { ChooseQuery(0.5, 1.0); }).find("epsilon"), std::string::npos);
 }
 
 }  // namespace

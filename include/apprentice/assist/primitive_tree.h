@@ -1,0 +1,168 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// Seed 004 sections III-A and V: the primitive tree (incremental clustering
+/// of segments by the symmetric KL rate between their HMMs, after Kulic,
+/// Takano & Nakamura, IJRR 27(7) 2008, the seed's ref. [11]), the primitive
+/// graph of transitions between its nodes, labels, node merging and the
+/// three query cases of Fig. 4. The rules are in docs/assist.md, "Primitive
+/// tree and graph".
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "apprentice/assist/primitive_model.h"
+#include "apprentice/core/time_series.h"
+
+namespace apprentice::assist {
+
+/// Options of PrimitiveTree.
+struct TreeOptions {
+  EncodeOptions encode;  ///< Segments and node models (seed: 15 states).
+  KlOptions kl;          ///< Every distance of the tree.
+  /// Segments needed to form a node (a child group), >= 2 (seed section VII.B: 2).
+  int min_members = 2;
+  /// The similarity threshold at the top (root) level, in nats per frame of
+  /// the symmetric KL rate: segments closer than this to each other form a
+  /// node, a segment closer than this to a top-level node descends into it.
+  double cutoff = 20.0;
+  /// Inside a node of depth k (top-level nodes: 0) the threshold is
+  /// cutoff * depth_factor^(k + 1): deeper groups are tighter. In (0, 1).
+  double depth_factor = 0.05;
+  /// Sequences drawn from each segment's HMM to train a node (the members'
+  /// generated outputs), >= 1.
+  int samples_per_member = 4;
+  /// A node is trained on the generated outputs of at most this many of the
+  /// segments under it (the most recent), >= 1, so an update costs the same
+  /// after thousands of segments.
+  int max_training_segments = 16;
+};
+
+/// One node of the tree: a behaviour primitive.
+struct TreeNode {
+  int32_t id = 0;       ///< Its index in PrimitiveTree::nodes().
+  int32_t parent = -1;  ///< -1 for a top-level node (a child of the implicit root).
+  std::vector<int32_t> children;
+  /// Segment ids (insertion order: 0, 1, ...) held by this node itself, not
+  /// by its children; ascending.
+  std::vector<int32_t> members;
+  PrimitiveModel model;
+  std::string label;  ///< Empty until Label or Merge gives one.
+  /// Made by Merge: trained on its children's generalized outputs (section V-A).
+  bool merged = false;
+};
+
+/// Directed transition counts between nodes (seed section III-A, the
+/// primitive graph): Probability(from, to) = count(from, to) / sum over to'
+/// of count(from, to').
+class PrimitiveGraph {
+ public:
+  /// @throws InvalidArgument for a negative id, naming it.
+  void Observe(int32_t from_node, int32_t to_node);
+  /// 0 when `from` has no outgoing transition.
+  double Probability(int32_t from, int32_t to) const;
+  /// The successor of the largest count (ties: the lowest id); nothing when
+  /// `from` has no outgoing transition.
+  std::optional<int32_t> MostLikelyNext(int32_t from) const;
+  int64_t Count(int32_t from, int32_t to) const;
+  int64_t OutgoingCount(int32_t from) const;
+  /// Every (from, to) -> count, ordered.
+  const std::map<std::pair<int32_t, int32_t>, int64_t>& counts() const { return counts_; }
+
+ private:
+  std::map<std::pair<int32_t, int32_t>, int64_t> counts_;
+  std::map<int32_t, int64_t> outgoing_;
+};
+
+/// The incremental primitive tree and its graph. Deterministic: every seed
+/// is derived from segment ids and the options, so the same segments in the
+/// same order give the same tree.
+class PrimitiveTree {
+ public:
+  /// @throws InvalidArgument naming the option out of range.
+  explicit PrimitiveTree(TreeOptions options = {});
+
+  /// Encodes `segment` (EncodePrimitive), descends to the closest node and
+  /// makes it a member there; forms a child group when the rule of
+  /// docs/assist.md finds one. Returns the node the segment belongs to
+  /// afterwards (-1: the root, no node yet). Updates the graph.
+  /// @throws InvalidArgument ("segment: ...") for an empty or non-finite
+  ///   segment or one whose dimension differs from the first segment's; the
+  ///   tree is then unchanged.
+  int32_t Insert(ConstFramesView segment);
+
+  const std::vector<TreeNode>& nodes() const { return nodes_; }
+  /// Segments held by no node (members of the implicit root), ascending.
+  const std::vector<int32_t>& root_members() const { return root_members_; }
+  int32_t num_segments() const { return static_cast<int32_t>(segments_.size()); }
+  /// The node holding segment `segment` (-1: the root).
+  /// @throws InvalidArgument for an id out of range.
+  int32_t NodeOf(int32_t segment) const;
+  /// The encoding of segment `segment`.
+  const PrimitiveModel& SegmentModel(int32_t segment) const;
+  /// The top-level ancestor of `node` (itself when top-level).
+  int32_t TopLevel(int32_t node) const;
+  /// The node a model descends to (-1: the root, no node close enough).
+  int32_t Closest(const PrimitiveModel& model) const;
+  /// Transitions between the nodes of consecutive segments (docs/assist.md).
+  const PrimitiveGraph& graph() const { return graph_; }
+  const TreeOptions& options() const { return options_; }
+
+  /// Section V: attaches `text` to `node`.
+  /// @throws InvalidArgument ("node: ...") for an id out of range.
+  void Label(int32_t node, std::string text);
+  /// Section V-A: a new node labelled `label`, trained on the generalized
+  /// outputs of `nodes`, which become its children. The new node takes the
+  /// place of the sources under their common parent. Returns its id.
+  /// @throws InvalidArgument ("nodes[k]: ...") for fewer than 2 nodes, an id
+  ///   out of range or repeated, or sources of different parents.
+  int32_t Merge(std::span<const int32_t> nodes, std::string label);
+
+ private:
+  struct Segment {
+    FrameMatrix frames;
+    PrimitiveModel model;
+    int32_t node = -1;
+  };
+  double Threshold(int32_t place) const;
+  double SegmentDistance(int32_t a, int32_t b);
+  const std::vector<int32_t>& ChildrenOf(int32_t place) const;
+  std::vector<int32_t>& MembersOf(int32_t place);
+  void Descendants(int32_t node, std::vector<int32_t>& segments) const;
+  PrimitiveModel TrainNode(int32_t node) const;
+  void Retrain(int32_t node);
+  void RebuildGraph();
+
+  TreeOptions options_;
+  std::vector<TreeNode> nodes_;
+  std::vector<int32_t> root_members_;
+  std::vector<int32_t> top_level_;
+  std::vector<Segment> segments_;
+  std::map<std::pair<int32_t, int32_t>, double> distances_;
+  PrimitiveGraph graph_;
+};
+
+/// The tree after inserting `segments` in order.
+PrimitiveTree BuildTree(std::span<const ConstFramesView> segments, const TreeOptions& options = {});
+
+/// Section V-B, Fig. 4: what to ask the partner about the next primitive.
+enum class QueryKind {
+  kNone,       ///< p = 1: the next primitive is certain.
+  kReconfirm,  ///< epsilon < p < 1: suggest it and ask to confirm.
+  kNeutral,    ///< p <= epsilon: ask for the next step.
+};
+
+/// The default epsilon: the next primitive is suggested only when it follows
+/// more often than all others together.
+inline constexpr double kDefaultQueryEpsilon = 0.5;
+
+/// @throws InvalidArgument unless 0 <= p_next <= 1 and 0 <= epsilon < 1.
+QueryKind ChooseQuery(double p_next, double epsilon = kDefaultQueryEpsilon);
+
+}  // namespace apprentice::assist

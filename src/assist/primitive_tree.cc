@@ -1,0 +1,343 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/assist/primitive_tree.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <tuple>
+
+#include "apprentice/core/error.h"
+#include "apprentice/models/online.h"
+#include "apprentice/train/restarts.h"
+
+namespace apprentice::assist {
+namespace {
+
+constexpr int32_t kRoot = -1;
+
+ConstFramesView View(const FrameMatrix& x) { return {x.data(), x.rows(), x.cols()}; }
+
+void CheckOptions(const TreeOptions& o) {
+  if (o.min_members < 2) {
+    throw InvalidArgument(
+        fmt::format("options.min_members: expected an integer >= 2, found {}", o.min_members));
+  }
+  if (!(o.cutoff > 0) || !std::isfinite(o.cutoff)) {
+    throw InvalidArgument(
+        fmt::format("options.cutoff: expected a finite value > 0, found {}", o.cutoff));
+  }
+  if (!(o.depth_factor > 0 && o.depth_factor < 1)) {
+    throw InvalidArgument(
+        fmt::format("options.depth_factor: expected a value in (0, 1), found {}", o.depth_factor));
+  }
+  if (o.samples_per_member < 1) {
+    throw InvalidArgument(fmt::format(
+        "options.samples_per_member: expected an integer >= 1, found {}", o.samples_per_member));
+  }
+  if (o.max_training_segments < 1) {
+    throw InvalidArgument(
+        fmt::format("options.max_training_segments: expected an integer >= 1, found {}",
+                    o.max_training_segments));
+  }
+  if (o.kl.samples < 1 || o.kl.length < 0) {
+    throw InvalidArgument(fmt::format(
+        "options.kl: expected samples >= 1 and length >= 0, found samples {} and length {}",
+        o.kl.samples, o.kl.length));
+  }
+}
+
+}  // namespace
+
+void PrimitiveGraph::Observe(int32_t from_node, int32_t to_node) {
+  if (from_node < 0 || to_node < 0) {
+    throw InvalidArgument(fmt::format("{}: expected a node id >= 0, found {}",
+                                      from_node < 0 ? "from_node" : "to_node",
+                                      from_node < 0 ? from_node : to_node));
+  }
+  ++counts_[{from_node, to_node}];
+  ++outgoing_[from_node];
+}
+
+int64_t PrimitiveGraph::Count(int32_t from, int32_t to) const {
+  const auto it = counts_.find({from, to});
+  return it == counts_.end() ? 0 : it->second;
+}
+
+int64_t PrimitiveGraph::OutgoingCount(int32_t from) const {
+  const auto it = outgoing_.find(from);
+  return it == outgoing_.end() ? 0 : it->second;
+}
+
+double PrimitiveGraph::Probability(int32_t from, int32_t to) const {
+  const int64_t total = OutgoingCount(from);
+  return total == 0 ? 0.0 : static_cast<double>(Count(from, to)) / static_cast<double>(total);
+}
+
+std::optional<int32_t> PrimitiveGraph::MostLikelyNext(int32_t from) const {
+  std::optional<int32_t> best;
+  int64_t best_count = 0;
+  // Ordered by (from, to): the first of the largest count is the lowest id.
+  for (auto it = counts_.lower_bound({from, INT32_MIN});
+       it != counts_.end() && it->first.first == from; ++it) {
+    if (it->second > best_count) {
+      best_count = it->second;
+      best = it->first.second;
+    }
+  }
+  return best;
+}
+
+PrimitiveTree::PrimitiveTree(TreeOptions options) : options_(std::move(options)) {
+  CheckOptions(options_);
+}
+
+double PrimitiveTree::Threshold(int32_t place) const {
+  int depth = 0;  // Of the level below `place`: 0 under the root.
+  for (int32_t n = place; n != kRoot; n = nodes_[static_cast<size_t>(n)].parent) ++depth;
+  return options_.cutoff * std::pow(options_.depth_factor, depth);
+}
+
+double PrimitiveTree::SegmentDistance(int32_t a, int32_t b) {
+  const auto key = std::minmax(a, b);
+  const auto it = distances_.find(key);
+  if (it != distances_.end()) return it->second;
+  const double d = SymmetricKl(segments_[static_cast<size_t>(key.first)].model,
+                               segments_[static_cast<size_t>(key.second)].model, options_.kl);
+  distances_.emplace(key, d);
+  return d;
+}
+
+const std::vector<int32_t>& PrimitiveTree::ChildrenOf(int32_t place) const {
+  return place == kRoot ? top_level_ : nodes_[static_cast<size_t>(place)].children;
+}
+
+std::vector<int32_t>& PrimitiveTree::MembersOf(int32_t place) {
+  return place == kRoot ? root_members_ : nodes_[static_cast<size_t>(place)].members;
+}
+
+void PrimitiveTree::Descendants(int32_t node, std::vector<int32_t>& segments) const {
+  const TreeNode& n = nodes_[static_cast<size_t>(node)];
+  segments.insert(segments.end(), n.members.begin(), n.members.end());
+  for (const int32_t c : n.children) Descendants(c, segments);
+}
+
+PrimitiveModel PrimitiveTree::TrainNode(int32_t node) const {
+  const TreeNode& n = nodes_[static_cast<size_t>(node)];
+  std::vector<FrameMatrix> data;
+  if (n.merged) {
+    // Seed 004 section V-A: the generalized outputs of the source nodes.
+    for (const int32_t c : n.children)
+      data.push_back(nodes_[static_cast<size_t>(c)].model.generalized);
+  } else {
+    // The members' generated outputs: sequences drawn from their HMMs, so the
+    // node keeps the members' spread (a GMR mean alone has none, and the
+    // node's variances would fall to the floor). Seeds from segment ids.
+    std::vector<int32_t> segments;
+    Descendants(node, segments);
+    std::sort(segments.begin(), segments.end());
+    const size_t keep = static_cast<size_t>(options_.max_training_segments);
+    if (segments.size() > keep) segments.erase(segments.begin(), segments.end() - keep);
+    for (const int32_t s : segments) {
+      const PrimitiveModel& m = segments_[static_cast<size_t>(s)].model;
+      const int64_t length = std::max<int64_t>(1, std::llround(m.duration));
+      for (int k = 0; k < options_.samples_per_member; ++k) {
+        const int restart = s * options_.samples_per_member + k;
+        data.push_back(
+            models::Sample(m.hmm, length, train::RestartSeed(options_.encode.seed, restart))
+                .frames);
+      }
+    }
+  }
+  std::vector<ConstFramesView> views;
+  for (const auto& x : data) views.push_back(View(x));
+  return EncodePrimitive(views, options_.encode);
+}
+
+void PrimitiveTree::Retrain(int32_t node) {
+  for (int32_t n = node; n != kRoot; n = nodes_[static_cast<size_t>(n)].parent) {
+    nodes_[static_cast<size_t>(n)].model = TrainNode(n);
+  }
+}
+
+void PrimitiveTree::RebuildGraph() {
+  graph_ = PrimitiveGraph();
+  for (size_t s = 1; s < segments_.size(); ++s) {
+    const int32_t a = segments_[s - 1].node, b = segments_[s].node;
+    if (a != kRoot && b != kRoot) graph_.Observe(a, b);
+  }
+}
+
+int32_t PrimitiveTree::Closest(const PrimitiveModel& model) const {
+  int32_t place = kRoot;
+  for (;;) {
+    const auto& children = ChildrenOf(place);
+    int32_t best = kRoot;
+    double best_distance = 0;
+    for (const int32_t c : children) {
+      const double d = SymmetricKl(model, nodes_[static_cast<size_t>(c)].model, options_.kl);
+      if (best == kRoot || d < best_distance) {
+        best = c;
+        best_distance = d;
+      }
+    }
+    if (best == kRoot || !(best_distance < Threshold(place))) return place;
+    place = best;
+  }
+}
+
+int32_t PrimitiveTree::Insert(ConstFramesView segment) {
+  if (segment.rows() < 1 || segment.cols() < 1) {
+    throw InvalidArgument(
+        fmt::format("segment: expected at least one frame of at least one value, found {} x {}",
+                    segment.rows(), segment.cols()));
+  }
+  if (!segments_.empty() && segment.cols() != segments_.front().frames.cols()) {
+    throw InvalidArgument(
+        fmt::format("segment: expected {} values per frame (as segment 0), found {}",
+                    segments_.front().frames.cols(), segment.cols()));
+  }
+  if (!segment.allFinite()) {
+    throw InvalidArgument("segment: expected finite values, found a NaN or infinity");
+  }
+  PrimitiveModel model = EncodePrimitive(std::span(&segment, 1), options_.encode);
+  const int32_t place = Closest(model);
+  const auto id = static_cast<int32_t>(segments_.size());
+  segments_.push_back({.frames = FrameMatrix(segment), .model = std::move(model), .node = place});
+  std::vector<int32_t>& members = MembersOf(place);
+  members.push_back(id);
+
+  // A child group: the new segment and the members within the threshold of
+  // it and of each other, nearest first (a greedy clique). Every earlier
+  // pair was already below the threshold or not, so a new group must hold
+  // the new segment: checking it alone keeps the tree equal to a batch run.
+  const double threshold = Threshold(place);
+  std::vector<std::pair<double, int32_t>> near;
+  for (const int32_t m : members) {
+    if (m == id) continue;
+    const double d = SegmentDistance(id, m);
+    if (d < threshold) near.emplace_back(d, m);
+  }
+  std::sort(near.begin(), near.end());
+  std::vector<int32_t> group{id};
+  for (const auto& [d, m] : near) {
+    const bool close_to_all = std::all_of(group.begin(), group.end(), [&](int32_t g) {
+      return g == id || SegmentDistance(g, m) < threshold;
+    });
+    if (close_to_all) group.push_back(m);
+  }
+  if (static_cast<int>(group.size()) < options_.min_members) {
+    if (place != kRoot) Retrain(place);
+    if (id > 0 && place != kRoot && segments_[static_cast<size_t>(id - 1)].node != kRoot) {
+      graph_.Observe(segments_[static_cast<size_t>(id - 1)].node, place);
+    }
+    return place;
+  }
+  std::sort(group.begin(), group.end());
+  const auto node = static_cast<int32_t>(nodes_.size());
+  std::erase_if(members,
+                [&](int32_t m) { return std::binary_search(group.begin(), group.end(), m); });
+  for (const int32_t m : group) segments_[static_cast<size_t>(m)].node = node;
+  TreeNode n{.id = node,
+             .parent = place,
+             .members = group,
+             .model = segments_[static_cast<size_t>(id)].model};
+  nodes_.push_back(std::move(n));
+  (place == kRoot ? top_level_ : nodes_[static_cast<size_t>(place)].children).push_back(node);
+  Retrain(node);
+  RebuildGraph();
+  return node;
+}
+
+int32_t PrimitiveTree::NodeOf(int32_t segment) const {
+  if (segment < 0 || segment >= num_segments()) {
+    throw InvalidArgument(
+        fmt::format("segment: expected an id in [0, {}), found {}", num_segments(), segment));
+  }
+  return segments_[static_cast<size_t>(segment)].node;
+}
+
+const PrimitiveModel& PrimitiveTree::SegmentModel(int32_t segment) const {
+  NodeOf(segment);  // the range check
+  return segments_[static_cast<size_t>(segment)].model;
+}
+
+int32_t PrimitiveTree::TopLevel(int32_t node) const {
+  if (node < 0 || node >= static_cast<int32_t>(nodes_.size())) {
+    throw InvalidArgument(
+        fmt::format("node: expected an id in [0, {}), found {}", nodes_.size(), node));
+  }
+  while (nodes_[static_cast<size_t>(node)].parent != kRoot) {
+    node = nodes_[static_cast<size_t>(node)].parent;
+  }
+  return node;
+}
+
+void PrimitiveTree::Label(int32_t node, std::string text) {
+  TopLevel(node);  // the range check
+  nodes_[static_cast<size_t>(node)].label = std::move(text);
+}
+
+int32_t PrimitiveTree::Merge(std::span<const int32_t> sources, std::string label) {
+  if (sources.size() < 2) {
+    throw InvalidArgument(
+        fmt::format("nodes: expected at least 2 nodes to merge, found {}", sources.size()));
+  }
+  const auto count = static_cast<int32_t>(nodes_.size());
+  for (size_t k = 0; k < sources.size(); ++k) {
+    const int32_t s = sources[k];
+    if (s < 0 || s >= count) {
+      throw InvalidArgument(
+          fmt::format("nodes[{}]: expected a node id in [0, {}), found {}", k, count, s));
+    }
+    if (std::find(sources.begin(), sources.begin() + static_cast<std::ptrdiff_t>(k), s) !=
+        sources.begin() + static_cast<std::ptrdiff_t>(k)) {
+      throw InvalidArgument(fmt::format("nodes[{}]: node {} is given twice", k, s));
+    }
+    const int32_t parent = nodes_[static_cast<size_t>(s)].parent;
+    const int32_t first = nodes_[static_cast<size_t>(sources[0])].parent;
+    if (parent != first) {
+      throw InvalidArgument(
+          fmt::format("nodes[{}]: expected a sibling of node {} (parent {}), found parent {}", k,
+                      sources[0], first, parent));
+    }
+  }
+  const int32_t parent = nodes_[static_cast<size_t>(sources[0])].parent;
+  std::vector<int32_t> children(sources.begin(), sources.end());
+  std::sort(children.begin(), children.end());
+  TreeNode merged{.id = count,
+                  .parent = parent,
+                  .children = children,
+                  .model = nodes_[static_cast<size_t>(children[0])].model,
+                  .label = std::move(label),
+                  .merged = true};
+  nodes_.push_back(std::move(merged));
+  std::vector<int32_t>& siblings =
+      parent == kRoot ? top_level_ : nodes_[static_cast<size_t>(parent)].children;
+  std::erase_if(siblings,
+                [&](int32_t c) { return std::binary_search(children.begin(), children.end(), c); });
+  siblings.push_back(count);
+  for (const int32_t c : children) nodes_[static_cast<size_t>(c)].parent = count;
+  Retrain(count);
+  return count;
+}
+
+PrimitiveTree BuildTree(std::span<const ConstFramesView> segments, const TreeOptions& options) {
+  PrimitiveTree tree(options);
+  for (const auto& s : segments) tree.Insert(s);
+  return tree;
+}
+
+QueryKind ChooseQuery(double p_next, double epsilon) {
+  if (!(p_next >= 0 && p_next <= 1)) {
+    throw InvalidArgument(
+        fmt::format("p_next: expected a probability in [0, 1], found {}", p_next));
+  }
+  if (!(epsilon >= 0 && epsilon < 1)) {
+    throw InvalidArgument(fmt::format("epsilon: expected a value in [0, 1), found {}", epsilon));
+  }
+  if (p_next == 1.0) return QueryKind::kNone;
+  return p_next > epsilon ? QueryKind::kReconfirm : QueryKind::kNeutral;
+}
+
+}  // namespace apprentice::assist
