@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <tuple>
 
 #include "apprentice/core/error.h"
@@ -93,8 +94,13 @@ PrimitiveTree::PrimitiveTree(TreeOptions options) : options_(std::move(options))
 }
 
 double PrimitiveTree::Threshold(int32_t place) const {
-  int depth = 0;  // Of the level below `place`: 0 under the root.
-  for (int32_t n = place; n != kRoot; n = nodes_[static_cast<size_t>(n)].parent) ++depth;
+  // The depth of the level below `place` (0 under the root). A merged node
+  // adds no depth: it names a set of primitives, its children keep the
+  // thresholds they had as siblings.
+  int depth = 0;
+  for (int32_t n = place; n != kRoot; n = nodes_[static_cast<size_t>(n)].parent) {
+    if (!nodes_[static_cast<size_t>(n)].merged) ++depth;
+  }
   return options_.cutoff * std::pow(options_.depth_factor, depth);
 }
 
@@ -168,6 +174,16 @@ void PrimitiveTree::RebuildGraph() {
   }
 }
 
+double PrimitiveTree::NodeDistance(const PrimitiveModel& model, int32_t node) const {
+  const TreeNode& n = nodes_[static_cast<size_t>(node)];
+  if (!n.merged) return SymmetricKl(model, n.model, options_.kl);
+  // A merged node is as close as its closest source: its own model spans
+  // primitives that may be far apart (section V-A merges by meaning).
+  double best = std::numeric_limits<double>::infinity();
+  for (const int32_t c : n.children) best = std::min(best, NodeDistance(model, c));
+  return best;
+}
+
 int32_t PrimitiveTree::Closest(const PrimitiveModel& model) const {
   int32_t place = kRoot;
   for (;;) {
@@ -175,7 +191,7 @@ int32_t PrimitiveTree::Closest(const PrimitiveModel& model) const {
     int32_t best = kRoot;
     double best_distance = 0;
     for (const int32_t c : children) {
-      const double d = SymmetricKl(model, nodes_[static_cast<size_t>(c)].model, options_.kl);
+      const double d = NodeDistance(model, c);
       if (best == kRoot || d < best_distance) {
         best = c;
         best_distance = d;

@@ -243,6 +243,12 @@ TEST(PrimitiveTree, LabelAndMerge) {
   // Node 2 (C) is not under the merged node; the graph keeps member nodes.
   EXPECT_EQ(tree.TopLevel(tree.Closest(tree.SegmentModel(2))), 2);
   EXPECT_EQ(tree.graph().Probability(1, 2), 1.0);
+  // A new A descends through the merged node to node 0 (a merged node adds
+  // no depth and is as close as its closest source).
+  const FrameMatrix a = Motion(0, 500);
+  EXPECT_EQ(tree.Insert(View(a)), 0);
+  EXPECT_EQ(tree.nodes()[0].members, (std::vector<int32_t>{0, 3, 6}));
+  EXPECT_EQ(tree.graph().Probability(2, 0), 1.0);
   // Merging a node with its own child, and bad ids.
   const std::vector<int32_t> mixed{3, 0};
   EXPECT_NE(Message([&] { tree.Merge(mixed, "x"); }).find("nodes[1]"), std::string::npos);

@@ -132,6 +132,7 @@ class PrimitiveTree {
   };
   double Threshold(int32_t place) const;
   double SegmentDistance(int32_t a, int32_t b);
+  double NodeDistance(const PrimitiveModel& model, int32_t node) const;
   const std::vector<int32_t>& ChildrenOf(int32_t place) const;
   std::vector<int32_t>& MembersOf(int32_t place);
   void Descendants(int32_t node, std::vector<int32_t>& segments) const;
