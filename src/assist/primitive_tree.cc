@@ -19,11 +19,19 @@ constexpr int32_t kRoot = -1;
 
 ConstFramesView View(const FrameMatrix& x) { return {x.data(), x.rows(), x.cols()}; }
 
-void CheckOptions(const TreeOptions& o) {
-  if (o.min_members < 2) {
+void RequireAtLeast(const char* name, int64_t value, int64_t least) {
+  if (value < least) {
     throw InvalidArgument(
-        fmt::format("options.min_members: expected an integer >= 2, found {}", o.min_members));
+        fmt::format("options.{}: expected an integer >= {}, found {}", name, least, value));
   }
+}
+
+void CheckOptions(const TreeOptions& o) {
+  RequireAtLeast("min_members", o.min_members, 2);
+  RequireAtLeast("samples_per_member", o.samples_per_member, 1);
+  RequireAtLeast("max_training_segments", o.max_training_segments, 1);
+  RequireAtLeast("kl.samples", o.kl.samples, 1);
+  RequireAtLeast("kl.length", o.kl.length, 0);
   if (!(o.cutoff > 0) || !std::isfinite(o.cutoff)) {
     throw InvalidArgument(
         fmt::format("options.cutoff: expected a finite value > 0, found {}", o.cutoff));
@@ -31,20 +39,6 @@ void CheckOptions(const TreeOptions& o) {
   if (!(o.depth_factor > 0 && o.depth_factor < 1)) {
     throw InvalidArgument(
         fmt::format("options.depth_factor: expected a value in (0, 1), found {}", o.depth_factor));
-  }
-  if (o.samples_per_member < 1) {
-    throw InvalidArgument(fmt::format(
-        "options.samples_per_member: expected an integer >= 1, found {}", o.samples_per_member));
-  }
-  if (o.max_training_segments < 1) {
-    throw InvalidArgument(
-        fmt::format("options.max_training_segments: expected an integer >= 1, found {}",
-                    o.max_training_segments));
-  }
-  if (o.kl.samples < 1 || o.kl.length < 0) {
-    throw InvalidArgument(fmt::format(
-        "options.kl: expected samples >= 1 and length >= 0, found samples {} and length {}",
-        o.kl.samples, o.kl.length));
   }
 }
 

@@ -119,7 +119,8 @@ class PrimitiveTree {
   void Label(int32_t node, std::string text);
   /// Section V-A: a new node labelled `label`, trained on the generalized
   /// outputs of `nodes`, which become its children. The new node takes the
-  /// place of the sources under their common parent. Returns its id.
+  /// place of the sources under their common parent; it adds no depth and,
+  /// in the descent, is as close as its closest source. Returns its id.
   /// @throws InvalidArgument ("nodes[k]: ...") for fewer than 2 nodes, an id
   ///   out of range or repeated, or sources of different parents.
   int32_t Merge(std::span<const int32_t> nodes, std::string label);
