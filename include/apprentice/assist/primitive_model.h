@@ -46,7 +46,7 @@ struct PrimitiveModel {
 /// Options of EncodePrimitive (seed 004 section VII.B: 15 states, one
 /// Gaussian per state).
 struct EncodeOptions {
-  /// States of the left-to-right chain, >= 1. A sequence shorter than this
+  /// States of the left-to-right chain, in [1, 1000]. A sequence shorter than this
   /// gives the model as many states as its shortest sequence has frames
   /// (every state of the uniform start needs a frame; docs/assist.md).
   int states = 15;
