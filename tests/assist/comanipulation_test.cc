@@ -50,6 +50,36 @@ class NullAssistant : public Assistant {
   }
 };
 
+// Predicts the first path until `recover_s`, then the intended motion: a
+// learner that notices the partner's change of mind late.
+class RecoveringAssistant : public Assistant {
+ public:
+  RecoveringAssistant(const TrialScript& script, double recover_s)
+      : script_(script), recover_s_(recover_s) {}
+  AssistOutput Update(const Eigen::VectorXd&, double time_s) override {
+    AssistOutput out;
+    out.active = true;
+    out.predicted = time_s < recover_s_ ? PathState(script_, script_.path, time_s + 0.3)
+                                        : IntendedState(script_, time_s + 0.3);
+    if (time_s >= recover_s_ && time_s < recover_s_ + 0.05) out.events.push_back("recovered");
+    return out;
+  }
+
+ private:
+  TrialScript script_;
+  double recover_s_;
+};
+
+// The integral of |F_y| over [from_s, from_s + span_s) (N s).
+double LateralEffortAfter(const TrialResult& r, double from_s, double span_s = 4.0) {
+  double sum = 0;
+  for (size_t n = 0; n < r.human_wrench.size(); ++n) {
+    const double t = static_cast<double>(n) * 1e-3;
+    if (t >= from_s && t < from_s + span_s) sum += std::abs(r.human_wrench[n](1)) * 1e-3;
+  }
+  return sum;
+}
+
 struct Efforts {
   double unassisted, oracle, wrong;
 };
@@ -194,15 +224,35 @@ TEST(Comanipulation, PathSwitchEndsOnTheSecondPath) {
   // A learner that kept predicting the first path is the seed's provoked
   // false prediction (Fig. 12): more effort than the oracle.
   ScriptedAssistant stale(script, script.path), oracle(script, -1);
+  RecoveringAssistant recovering(script, script.switch_time_s + 1.0);
   const TrialResult wrong = SimulateTrial(script, &stale, {});
   const TrialResult right = SimulateTrial(script, &oracle, {});
+  const TrialResult late = SimulateTrial(script, &recovering, {});
   std::printf(
-      "switch trial: effort unassisted %.1f, oracle %.1f, stale %.1f N s; prediction "
-      "error oracle %.3f, stale %.3f m\n",
-      r.metrics.effort_n_s, right.metrics.effort_n_s, wrong.metrics.effort_n_s,
-      right.metrics.prediction_error_m, wrong.metrics.prediction_error_m);
+      "switch trial: effort unassisted %.1f, oracle %.1f, recovering %.1f, stale %.1f N s; "
+      "lateral force after the switch unassisted %.1f, oracle %.1f, recovering %.1f, stale %.1f "
+      "N s; prediction error oracle %.3f, recovering %.3f, stale %.3f m\n",
+      r.metrics.effort_n_s, right.metrics.effort_n_s, late.metrics.effort_n_s,
+      wrong.metrics.effort_n_s, LateralEffortAfter(r, script.switch_time_s),
+      LateralEffortAfter(right, script.switch_time_s),
+      LateralEffortAfter(late, script.switch_time_s),
+      LateralEffortAfter(wrong, script.switch_time_s), right.metrics.prediction_error_m,
+      late.metrics.prediction_error_m, wrong.metrics.prediction_error_m);
   EXPECT_GT(wrong.metrics.effort_n_s, right.metrics.effort_n_s);
   EXPECT_GT(wrong.metrics.prediction_error_m, right.metrics.prediction_error_m);
+  // The spike of the false prediction: more lateral force than unassisted
+  // while the prediction is wrong, less once it is corrected (Fig. 12).
+  const double switch_s = script.switch_time_s;
+  EXPECT_GT(LateralEffortAfter(late, switch_s, 1.0), LateralEffortAfter(r, switch_s, 1.0));
+  EXPECT_GT(late.metrics.effort_n_s, right.metrics.effort_n_s);
+  EXPECT_LT(late.metrics.effort_n_s, wrong.metrics.effort_n_s);
+  EXPECT_GT(late.metrics.prediction_error_m, right.metrics.prediction_error_m);
+  EXPECT_LT(late.metrics.prediction_error_m, wrong.metrics.prediction_error_m);
+  std::printf(
+      "first second after the switch: lateral force unassisted %.2f, oracle %.2f, "
+      "recovering %.2f, stale %.2f N s\n",
+      LateralEffortAfter(r, switch_s, 1.0), LateralEffortAfter(right, switch_s, 1.0),
+      LateralEffortAfter(late, switch_s, 1.0), LateralEffortAfter(wrong, switch_s, 1.0));
 }
 
 TEST(Comanipulation, BadInputsThrow) {

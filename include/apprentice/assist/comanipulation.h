@@ -67,8 +67,9 @@ struct TrialVariation {
   /// (p + 1) mod paths; default: the fifth, in the second round.
   std::vector<int> switch_trials = {4};
   /// The switch time as a fraction of the motion's duration after the start
-  /// delay: 0.45 is just past the furcation, where the paths have split.
-  double switch_fraction = 0.45;
+  /// delay: at 0.38 the partner is at x = 1.13 m, entering the furcation
+  /// (x = 1 m), where the paths have barely split.
+  double switch_fraction = 0.38;
 
   /// @throws InvalidArgument naming the member.
   void Validate() const;
