@@ -248,6 +248,8 @@ TEST(Comanipulation, PathSwitchEndsOnTheSecondPath) {
   EXPECT_LT(late.metrics.effort_n_s, wrong.metrics.effort_n_s);
   EXPECT_GT(late.metrics.prediction_error_m, right.metrics.prediction_error_m);
   EXPECT_LT(late.metrics.prediction_error_m, wrong.metrics.prediction_error_m);
+  std::printf("switch trial peak force unassisted %.1f, oracle %.1f, stale %.1f N\n",
+              r.metrics.peak_force_n, right.metrics.peak_force_n, wrong.metrics.peak_force_n);
   std::printf(
       "first second after the switch: lateral force unassisted %.2f, oracle %.2f, "
       "recovering %.2f, stale %.2f N s\n",
