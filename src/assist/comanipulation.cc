@@ -31,6 +31,9 @@ constexpr double kSwitchBlendS = 1.0;
 // Step of the central differences of the lateral curve (m): its third
 // derivative is below 100 /m^2, so the error is below 1e-6.
 constexpr double kDiffStep = 1e-4;
+// Longest simulated trial (s): the result keeps every 1 kHz step (about 130
+// bytes each), so 600 s is some 80 MB; the seed's trials take 10-20 s.
+constexpr double kMaxTrialS = 600.0;
 
 // Minimum-jerk profile on [0, 1] and its derivative.
 double MinJerk(double s) { return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s); }
@@ -210,7 +213,9 @@ std::vector<TrialScript> MakeTrials(int trials, int paths, uint64_t seed,
 }
 
 AdmittanceState PathState(const TrialScript& script, int path, double time_s) {
+  script.Validate();
   RequirePath("path", path);
+  RequireFinite("time_s", time_s);
   const double s = std::clamp((time_s - script.start_delay_s) / script.duration_s, 0.0, 1.0);
   const double x = kLength * MinJerk(s);
   const double xd = kLength / script.duration_s * MinJerkRate(s);
@@ -329,6 +334,11 @@ TrialResult SimulateTrial(const TrialScript& script, Assistant* assistant,
   // Both paths of a switch end at the goal at the same time, so the
   // motion ends at start delay + duration either way.
   const double end_s = script.start_delay_s + script.duration_s + options.settle_s;
+  if (end_s > kMaxTrialS) {
+    throw InvalidArgument(fmt::format(
+        "trial {}: start delay + duration + settle time = {:g} s, expected at most {:g} s",
+        script.trial, end_s, kMaxTrialS));
+  }
   const auto steps = static_cast<long long>(std::ceil(end_s / dt - 1e-9));
   TrialResult result;
   result.trajectory.reserve(static_cast<size_t>(steps));

@@ -265,6 +265,7 @@ TEST(Comanipulation, BadInputsThrow) {
     EXPECT_THROW(SimulateTrial(good, nullptr, o), InvalidArgument);
   };
   bad_options([](SimulationOptions& o) { o.control_steps_per_update = 0; });
+  bad_options([](SimulationOptions& o) { o.settle_s = 1e9; });  // over the 600 s limit
   bad_options([](SimulationOptions& o) { o.grasp_distance_m = 2.0; });
   bad_options([](SimulationOptions& o) { o.object_mass_kg = -1; });
   bad_options([](SimulationOptions& o) { o.partner.max_force_n = 0; });

@@ -86,10 +86,12 @@ std::vector<TrialScript> MakeTrials(int trials, int paths, uint64_t seed,
 /// The state (pose, velocity) of path `path` under the script's timing and
 /// lateral deviation at time_s: before the start delay the start, after the
 /// motion the goal. Yaw is the heading of the path's tangent.
+/// @throws InvalidArgument if the script is invalid, path is not in
+/// [0, kPathCount) or time_s is not finite.
 AdmittanceState PathState(const TrialScript& script, int path, double time_s);
 
 /// The state the partner intends at time_s: its path, blended into
-/// switch_path over one second from switch_time_s.
+/// switch_path over one second from switch_time_s. @throws like PathState.
 AdmittanceState IntendedState(const TrialScript& script, double time_s);
 
 /// The common start and goal pose (x m, y m, yaw rad).
