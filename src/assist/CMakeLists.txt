@@ -3,5 +3,6 @@ apprentice_add_module(assist
     admittance.cc
     primitive_model.cc
     primitive_tree.cc
+    comanipulation.cc
   DEPENDS apprentice::core apprentice::models apprentice::train apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)
