@@ -1,5 +1,6 @@
 apprentice_add_module(assist
   SOURCES
     admittance.cc
-  DEPENDS apprentice::core
+    prediction.cc
+  DEPENDS apprentice::core apprentice::models apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)

@@ -1,0 +1,330 @@
+// SPDX-License-Identifier: Apache-2.0
+// Tests of src/assist/prediction.cc: the window HMM's sizes, joins and time
+// axis for each policy and missing neighbour; prediction of a deterministic
+// periodic path (a circle cut into three arcs, the three primitives), at the
+// model's pace, slowed down and sped up, with and without noise; streaming
+// equal to batch; and the validation of models, options and frames.
+#include "apprentice/assist/prediction.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <random>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::assist {
+namespace {
+
+constexpr int kStates = 15;
+constexpr int kArcFrames = 60;           // One primitive: a third of the circle.
+constexpr int kPeriod = 3 * kArcFrames;  // 9 s at 20 Hz.
+constexpr double kHorizon = 6.0;         // 0.3 s at 20 Hz.
+
+// The periodic path at (fractional) frame t: a unit circle, plus for D > 2
+// further dimensions as harmonics of the same phase.
+Eigen::VectorXd PathAt(double t, int dimensions) {
+  const double phase = 2.0 * std::numbers::pi * t / kPeriod;
+  Eigen::VectorXd x(dimensions);
+  for (int k = 0; k < dimensions; ++k) {
+    const int harmonic = k / 2 + 1;
+    x(k) = (k % 2 == 0 ? std::cos(harmonic * phase) : std::sin(harmonic * phase)) / harmonic;
+  }
+  return x;
+}
+
+// A hand-made 15-state left-to-right primitive of the path's frames
+// [start, start + kArcFrames): equal shares of the frames per state, the self
+// probability of that stay, the last state absorbing; the joint mixture and
+// the generalized output as section III-B/C build them.
+PrimitiveModel MakePrimitive(int start, int dimensions) {
+  FrameMatrix frames(kArcFrames, dimensions);
+  for (int t = 0; t < kArcFrames; ++t) frames.row(t) = PathAt(start + t, dimensions).transpose();
+  const double stay = static_cast<double>(kArcFrames) / kStates;
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(kStates, kStates);
+  Eigen::MatrixXd means(kStates, dimensions), variances(kStates, dimensions);
+  for (int i = 0; i < kStates; ++i) {
+    a(i, i) = i + 1 < kStates ? 1.0 - 1.0 / stay : 1.0;
+    if (i + 1 < kStates) a(i, i + 1) = 1.0 / stay;
+    const auto first = static_cast<Eigen::Index>(i * stay);
+    const auto count = static_cast<Eigen::Index>((i + 1) * stay) - first;
+    const auto rows = frames.middleRows(first, count);
+    means.row(i) = rows.colwise().mean();
+    variances.row(i) = (rows.rowwise() - means.row(i)).array().square().colwise().mean() + 1e-3;
+  }
+  Eigen::VectorXd initial = Eigen::VectorXd::Zero(kStates);
+  initial(0) = 1.0;
+  PrimitiveModel p{
+      models::Hmm<models::GaussianDiagEmission>(models::StateChain(initial, a),
+                                                models::GaussianDiagEmission(means, variances)),
+      {},
+      kArcFrames,
+      {}};
+  const ConstFramesView view(frames.data(), frames.rows(), frames.cols());
+  p.joint =
+      generate::JointTimeMixture(p.hmm, std::span(&view, 1), {generate::TimeAxis::kFrames, 0.25});
+  std::vector<Eigen::Index> outputs;
+  for (int k = 0; k < dimensions; ++k) outputs.push_back(k + 1);
+  p.generalized = generate::GaussianMixtureRegression(p.joint, {0}, outputs)
+                      .PredictEach(generate::UniformTimes(kArcFrames, 0, kArcFrames - 1))
+                      .mean;
+  return p;
+}
+
+struct Arcs {
+  explicit Arcs(int dimensions = 2)
+      : previous(MakePrimitive(0, dimensions)),
+        current(MakePrimitive(kArcFrames, dimensions)),
+        next(MakePrimitive(2 * kArcFrames, dimensions)) {}
+  PrimitiveModel previous, current, next;
+};
+
+// The path's frame at window frame 0 (the first kept frame of the window).
+double WindowStart(const WindowModel& w) {
+  return w.part_states[0] > 0 ? kArcFrames - w.part_frames[0] : kArcFrames;
+}
+
+// The stream over the window's span at `speed` times the model's pace (frame
+// t of the stream is path frame start + t * speed), with noise of `sigma`.
+FrameMatrix Stream(const WindowModel& w, double speed, double sigma, int dimensions = 2) {
+  const auto frames = static_cast<int>(std::floor((w.generalized.rows() - 1) / speed)) + 1;
+  FrameMatrix out(frames, dimensions);
+  std::mt19937 rng(4);
+  std::normal_distribution<double> noise(0.0, sigma);
+  for (int t = 0; t < frames; ++t) {
+    out.row(t) = PathAt(WindowStart(w) + t * speed, dimensions).transpose();
+    if (sigma > 0)
+      for (int k = 0; k < dimensions; ++k) out(t, k) += noise(rng);
+  }
+  return out;
+}
+
+// Mean distance between the prediction and the path L stream frames ahead,
+// over the frames from `warmup` whose target lies inside the window.
+double MeanError(const WindowModel& w, const std::vector<Prediction>& p, double speed, int warmup) {
+  double sum = 0;
+  int count = 0;
+  for (int t = warmup; t < static_cast<int>(p.size()); ++t) {
+    const double target = t * speed + kHorizon * speed;
+    if (target > w.generalized.rows() - 1) break;
+    sum += (p[t].mean - PathAt(WindowStart(w) + target, 2)).norm();
+    ++count;
+  }
+  EXPECT_GT(count, 10);
+  return sum / count;
+}
+
+TEST(WindowModel, SizesAndJoinsPerPolicy) {
+  const Arcs arcs;
+  struct Case {
+    WindowPolicy policy;
+    bool previous, next;
+    std::array<int32_t, 3> states;
+  };
+  for (const Case& c : {Case{WindowPolicy::kHalves, true, true, {7, 15, 8}},
+                        Case{WindowPolicy::kFull, true, true, {15, 15, 15}},
+                        Case{WindowPolicy::kCurrentAndNext, true, true, {0, 15, 15}},
+                        Case{WindowPolicy::kHalves, false, true, {0, 15, 8}},
+                        Case{WindowPolicy::kHalves, true, false, {7, 15, 0}},
+                        Case{WindowPolicy::kFull, false, false, {0, 15, 0}}}) {
+    SCOPED_TRACE(static_cast<int>(c.policy) * 4 + c.previous * 2 + c.next);
+    const WindowModel w = BuildWindowModel(c.previous ? &arcs.previous : nullptr, arcs.current,
+                                           c.next ? &arcs.next : nullptr, {c.policy});
+    EXPECT_EQ(w.part_states, c.states);
+    const int32_t total = c.states[0] + c.states[1] + c.states[2];
+    ASSERT_EQ(w.hmm.num_states(), total);
+    ASSERT_EQ(static_cast<int32_t>(w.joint.means.size()), total);
+    ASSERT_EQ(static_cast<int32_t>(w.state_part.size()), total);
+    EXPECT_EQ(w.part_first_state[1], c.states[0]);
+    EXPECT_EQ(w.part_frames[1], kArcFrames);
+    EXPECT_EQ(w.generalized.rows(), w.part_frames[0] + w.part_frames[1] + w.part_frames[2]);
+    EXPECT_EQ(static_cast<Eigen::Index>(w.generalized_states.size()), w.generalized.rows());
+    const Eigen::MatrixXd& a = w.hmm.chain().transitions();
+    for (int32_t i = 0; i < total; ++i) {
+      EXPECT_EQ(w.state_part[i], i < c.states[0] ? 0 : i < c.states[0] + c.states[1] ? 1 : 2);
+      // Left-to-right: only the self loop and the step to the next state.
+      for (int32_t j = 0; j < total; ++j) {
+        if (j != i && j != i + 1) {
+          EXPECT_EQ(a(i, j), 0.0) << i << " -> " << j;
+        }
+      }
+    }
+    // Each part's last state leads into the next part's first state.
+    for (int k = 0; k + 1 < 3; ++k) {
+      if (c.states[k] == 0 || c.states[k + 1] == 0) continue;
+      const int32_t last = w.part_first_state[k] + c.states[k] - 1;
+      EXPECT_GT(a(last, last + 1), 0.0);
+      EXPECT_LT(a(last, last + 1), 1.0);
+    }
+    // The window's final state absorbs.
+    EXPECT_DOUBLE_EQ(a(total - 1, total - 1), 1.0);
+    // The generalized state sequence is left-to-right and visits every part.
+    for (size_t t = 1; t < w.generalized_states.size(); ++t) {
+      EXPECT_GE(w.generalized_states[t], w.generalized_states[t - 1]);
+    }
+  }
+}
+
+TEST(WindowModel, TimeAxisIsContinuous) {
+  const Arcs arcs;
+  for (WindowPolicy policy : {WindowPolicy::kHalves, WindowPolicy::kFull}) {
+    const WindowModel w = BuildWindowModel(&arcs.previous, arcs.current, &arcs.next, {policy});
+    // The window's generalized output is the circle sampled once per frame:
+    // no jump at the joins (a step of the circle is 2 pi / 180 ~ 0.035).
+    for (Eigen::Index t = 1; t < w.generalized.rows(); ++t) {
+      EXPECT_LT((w.generalized.row(t) - w.generalized.row(t - 1)).norm(), 0.06) << t;
+    }
+    // Each joint component's time mean lies in its part's frames.
+    for (size_t i = 0; i < w.joint.means.size(); ++i) {
+      const int k = w.state_part[i];
+      EXPECT_GE(w.joint.means[i](0), w.part_first_frame[k] - 0.5) << i;
+      EXPECT_LE(w.joint.means[i](0), w.part_first_frame[k] + w.part_frames[k] - 0.5) << i;
+    }
+    // The time means increase along the chain.
+    for (size_t i = 1; i < w.joint.means.size(); ++i) {
+      EXPECT_GT(w.joint.means[i](0), w.joint.means[i - 1](0));
+    }
+  }
+}
+
+TEST(Prediction, PeriodicPathConverges) {
+  const Arcs arcs;
+  for (WindowPolicy policy :
+       {WindowPolicy::kHalves, WindowPolicy::kFull, WindowPolicy::kCurrentAndNext}) {
+    SCOPED_TRACE(static_cast<int>(policy));
+    const WindowModel w = BuildWindowModel(&arcs.previous, arcs.current, &arcs.next, {policy});
+    const FrameMatrix stream = Stream(w, 1.0, 0.0);
+    const std::vector<Prediction> p =
+        PredictSequence(w, ConstFramesView(stream.data(), stream.rows(), stream.cols()));
+    // On the unit circle the horizon of 6 frames covers 6 * 0.035 = 0.21:
+    // 0.05 is a quarter of it.
+    EXPECT_LT(MeanError(w, p, 1.0, 10), 0.05);
+    for (size_t t = 10; t < p.size(); ++t) {
+      EXPECT_NEAR(p[t].velocity_factor, 1.0, 0.2) << t;
+      EXPECT_EQ(p[t].mean.size(), 2);
+      EXPECT_EQ(p[t].covariance.rows(), 2);
+      EXPECT_TRUE(p[t].covariance.allFinite());
+    }
+    // The state estimate crosses from the current part into the next.
+    EXPECT_EQ(p.back().primitive, 2);
+  }
+}
+
+TEST(Prediction, NoisyPathStillPredicted) {
+  const Arcs arcs;
+  const WindowModel w = BuildWindowModel(&arcs.previous, arcs.current, &arcs.next);
+  const FrameMatrix stream = Stream(w, 1.0, 0.02);
+  const std::vector<Prediction> p =
+      PredictSequence(w, ConstFramesView(stream.data(), stream.rows(), stream.cols()));
+  EXPECT_LT(MeanError(w, p, 1.0, 10), 0.1);
+}
+
+TEST(Prediction, SlowAndFastExecutions) {
+  const Arcs arcs;
+  const WindowModel w = BuildWindowModel(&arcs.previous, arcs.current, &arcs.next);
+  // Seed 004: v_f = |xdot_l| / |xdot_c|, so a slower execution (the observed
+  // twist smaller) has v_f > 1 and eq. 2 advances t_o by 1 / v_f per frame.
+  for (double duration : {1.5, 1.0 / 1.5}) {
+    SCOPED_TRACE(duration);
+    const double speed = 1.0 / duration;
+    const FrameMatrix stream = Stream(w, speed, 0.0);
+    const std::vector<Prediction> p =
+        PredictSequence(w, ConstFramesView(stream.data(), stream.rows(), stream.cols()));
+    const size_t middle = p.size() / 2;
+    EXPECT_NEAR(p[middle].velocity_factor, duration, 0.1 * duration);
+    EXPECT_LT(MeanError(w, p, speed, 10), 0.08);
+    // The rate per observed frame follows the observed pace.
+    const Eigen::VectorXd truth =
+        (PathAt(WindowStart(w) + (middle + kHorizon) * speed + 0.5 * speed, 2) -
+         PathAt(WindowStart(w) + (middle + kHorizon) * speed - 0.5 * speed, 2));
+    EXPECT_LT((p[middle].rate - truth).norm(), 0.3 * truth.norm());
+  }
+}
+
+TEST(Prediction, StreamingEqualsBatch) {
+  const Arcs arcs;
+  const WindowModel w = BuildWindowModel(&arcs.previous, arcs.current, &arcs.next);
+  const FrameMatrix stream = Stream(w, 1.2, 0.02);
+  PredictOptions options;
+  options.window = 30;
+  options.twist_dimensions = {0, 1};
+  const std::vector<Prediction> batch =
+      PredictSequence(w, ConstFramesView(stream.data(), stream.rows(), stream.cols()), options);
+  MotionPredictor predictor(w, options);
+  ASSERT_EQ(static_cast<Eigen::Index>(batch.size()), stream.rows());
+  for (Eigen::Index t = 0; t < stream.rows(); ++t) {
+    const Prediction p = predictor.Push(stream.row(t).transpose());
+    const Prediction& b = batch[static_cast<size_t>(t)];
+    EXPECT_EQ(p.state, b.state);
+    EXPECT_EQ(p.primitive, b.primitive);
+    EXPECT_EQ(p.t_c, b.t_c);
+    EXPECT_EQ(p.t_o, b.t_o);
+    EXPECT_EQ(p.velocity_factor, b.velocity_factor);
+    EXPECT_EQ(p.mean, b.mean);
+    EXPECT_EQ(p.covariance, b.covariance);
+    EXPECT_EQ(p.rate, b.rate);
+  }
+  EXPECT_EQ(predictor.frames(), stream.rows());
+  predictor.Reset();
+  EXPECT_EQ(predictor.frames(), 0);
+  EXPECT_EQ(predictor.Push(stream.row(0).transpose()).t_o, batch[0].t_o);
+}
+
+TEST(Prediction, DirectTwistFromVelocityDimensions) {
+  // Dimensions 2, 3 of a 4-D path are a harmonic; the velocity factor from
+  // them averaged (kDirect) is 1 on any path, as their values do not depend
+  // on the pace, so only the kDifferenced case sees the pace.
+  const Arcs arcs(4);
+  const WindowModel w = BuildWindowModel(&arcs.previous, arcs.current, &arcs.next);
+  const FrameMatrix stream = Stream(w, 1.0, 0.0, 4);
+  PredictOptions options;
+  options.twist_source = TwistSource::kDirect;
+  options.twist_dimensions = {2, 3};
+  const std::vector<Prediction> p =
+      PredictSequence(w, ConstFramesView(stream.data(), stream.rows(), stream.cols()), options);
+  EXPECT_NEAR(p[p.size() / 2].velocity_factor, 1.0, 0.1);
+  EXPECT_EQ(p[0].mean.size(), 4);
+}
+
+TEST(Prediction, BadInputThrows) {
+  const Arcs arcs;
+  const Arcs wide(4);
+  EXPECT_THROW(BuildWindowModel(&wide.previous, arcs.current, nullptr), InvalidArgument);
+  PrimitiveModel broken = arcs.current;
+  broken.generalized.resize(0, 2);
+  EXPECT_THROW(BuildWindowModel(nullptr, broken, nullptr), InvalidArgument);
+  broken = arcs.current;
+  broken.joint.means.pop_back();
+  EXPECT_THROW(BuildWindowModel(nullptr, broken, nullptr), InvalidArgument);
+  broken = arcs.current;
+  broken.joint.means[3](1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(BuildWindowModel(nullptr, broken, nullptr), InvalidArgument);
+
+  const WindowModel w = BuildWindowModel(&arcs.previous, arcs.current, &arcs.next);
+  auto bad = [&](auto change) {
+    PredictOptions o;
+    change(o);
+    EXPECT_THROW(MotionPredictor(w, o), InvalidArgument);
+  };
+  bad([](PredictOptions& o) { o.window = 0; });
+  bad([](PredictOptions& o) { o.horizon = -1; });
+  bad([](PredictOptions& o) { o.horizon = std::numeric_limits<double>::infinity(); });
+  bad([](PredictOptions& o) { o.velocity_frames = 0; });
+  bad([](PredictOptions& o) { o.min_velocity_factor = 0; });
+  bad([](PredictOptions& o) { o.max_velocity_factor = 0.5; });
+  bad([](PredictOptions& o) { o.min_twist = -1; });
+  bad([](PredictOptions& o) { o.twist_dimensions = {2}; });
+
+  MotionPredictor predictor(w);
+  EXPECT_THROW(predictor.Push(Eigen::VectorXd::Zero(3)), InvalidArgument);
+  EXPECT_THROW(predictor.Push(Eigen::Vector2d(std::numeric_limits<double>::quiet_NaN(), 0)),
+               InvalidArgument);
+  EXPECT_EQ(predictor.frames(), 0);
+  EXPECT_NO_THROW(predictor.Push(Eigen::Vector2d(1, 0)));
+  EXPECT_EQ(predictor.frames(), 1);
+}
+
+}  // namespace
+}  // namespace apprentice::assist
