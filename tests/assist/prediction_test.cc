@@ -207,6 +207,10 @@ TEST(Prediction, PeriodicPathConverges) {
       EXPECT_EQ(p[t].covariance.rows(), 2);
       EXPECT_TRUE(p[t].covariance.allFinite());
     }
+    // After the first window of 90 frames every prediction is within 0.08.
+    for (int t = 90; t + kHorizon <= w.generalized.rows() - 1; ++t) {
+      EXPECT_LT((p[t].mean - PathAt(WindowStart(w) + t + kHorizon, 2)).norm(), 0.08) << t;
+    }
     // The state estimate crosses from the current part into the next.
     EXPECT_EQ(p.back().primitive, 2);
   }
