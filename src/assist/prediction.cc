@@ -124,26 +124,20 @@ WindowModel BuildWindowModel(const PrimitiveModel* previous, const PrimitiveMode
   }
   Eigen::MatrixXd transitions = Eigen::MatrixXd::Zero(total_states, total_states);
   Eigen::MatrixXd means(total_states, d), variances(total_states, d);
-  WindowModel w{
-      models::Hmm<models::GaussianDiagEmission>(
-          models::StateChain(Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Ones(1, 1)),
-          models::GaussianDiagEmission(Eigen::MatrixXd::Zero(1, 1), Eigen::MatrixXd::Ones(1, 1))),
-      {},
-      FrameMatrix(total_frames, d),
-      {},
-      {},
-      {},
-      {},
-      {},
-      {}};
-  w.joint.priors.resize(total_states);
+  // Everything of the WindowModel but its HMM, which is built last.
+  generate::GaussianMixture joint;
+  joint.priors.resize(total_states);
+  FrameMatrix generalized(total_frames, d);
+  std::vector<int32_t> state_part;
+  std::array<int32_t, 3> part_first_state{}, part_states{};
+  std::array<int64_t, 3> part_first_frame{}, part_frames{};
   Eigen::Index state = 0, frame = 0;
   for (size_t k = 0; k < parts.size(); ++k) {
     const Part& part = parts[k];
-    w.part_first_state[k] = static_cast<int32_t>(state);
-    w.part_states[k] = static_cast<int32_t>(part.states);
-    w.part_first_frame[k] = frame;
-    w.part_frames[k] = part.frames;
+    part_first_state[k] = static_cast<int32_t>(state);
+    part_states[k] = static_cast<int32_t>(part.states);
+    part_first_frame[k] = frame;
+    part_frames[k] = part.frames;
     if (part.model == nullptr) continue;
     const PrimitiveModel& p = *part.model;
     const Eigen::MatrixXd& a = p.hmm.chain().transitions();
@@ -158,10 +152,10 @@ WindowModel BuildWindowModel(const PrimitiveModel* previous, const PrimitiveMode
       variances.row(dst) = p.hmm.emission().variances().row(src);
       Eigen::VectorXd mean = p.joint.means[src];
       mean(0) += shift;
-      w.joint.means.push_back(std::move(mean));
-      w.joint.covariances.push_back(p.joint.covariances[src]);
-      w.joint.priors(dst) = p.joint.priors(src);
-      w.state_part.push_back(static_cast<int32_t>(k));
+      joint.means.push_back(std::move(mean));
+      joint.covariances.push_back(p.joint.covariances[src]);
+      joint.priors(dst) = p.joint.priors(src);
+      state_part.push_back(static_cast<int32_t>(k));
       if (i + 1 == part.states && followed) {
         // Seed 004 section IV joins the last state to the next part's first
         // state. A trained left-to-right chain has no outgoing mass there
@@ -181,7 +175,7 @@ WindowModel BuildWindowModel(const PrimitiveModel* previous, const PrimitiveMode
       // Mass to dropped states or to the primitive's exit stays in the state.
       transitions(dst, dst) += std::max(0.0, 1.0 - kept);
     }
-    w.generalized.middleRows(frame, part.frames) =
+    generalized.middleRows(frame, part.frames) =
         p.generalized.middleRows(part.first_frame, part.frames);
     state += part.states;
     frame += part.frames;
@@ -192,9 +186,19 @@ WindowModel BuildWindowModel(const PrimitiveModel* previous, const PrimitiveMode
   // mid-motion as the current primitive changes): a uniform start.
   const Eigen::VectorXd initial =
       Eigen::VectorXd::Constant(total_states, 1.0 / static_cast<double>(total_states));
-  w.hmm = models::Hmm<models::GaussianDiagEmission>(
-      models::StateChain(initial, std::move(transitions)),
-      models::GaussianDiagEmission(std::move(means), std::move(variances)));
+  WindowModel w{
+      .hmm = models::Hmm<models::GaussianDiagEmission>(
+          models::StateChain(initial, std::move(transitions)),
+          models::GaussianDiagEmission(std::move(means), std::move(variances))),
+      .joint = std::move(joint),
+      .generalized = std::move(generalized),
+      .generalized_states = {},
+      .state_part = std::move(state_part),
+      .part_first_state = part_first_state,
+      .part_states = part_states,
+      .part_first_frame = part_first_frame,
+      .part_frames = part_frames,
+  };
   const ConstFramesView g(w.generalized.data(), w.generalized.rows(), w.generalized.cols());
   models::ViterbiPath path = w.hmm.Decode(g);
   if (!std::isfinite(path.log_probability)) {
@@ -207,7 +211,7 @@ WindowModel BuildWindowModel(const PrimitiveModel* previous, const PrimitiveMode
 
 namespace {
 
-void CheckOptions(const PredictOptions& o, Eigen::Index dimensions) {
+const PredictOptions& CheckOptions(const PredictOptions& o, Eigen::Index dimensions) {
   if (o.window < 1) {
     throw InvalidArgument(fmt::format("predict: window must be >= 1 frame, found {}", o.window));
   }
@@ -235,6 +239,7 @@ void CheckOptions(const PredictOptions& o, Eigen::Index dimensions) {
           fmt::format("predict: twist dimension {} is outside the frame's [0, {})", k, dimensions));
     }
   }
+  return o;
 }
 
 std::vector<Eigen::Index> OutputDimensions(Eigen::Index d) {
@@ -247,11 +252,10 @@ std::vector<Eigen::Index> OutputDimensions(Eigen::Index d) {
 
 MotionPredictor::MotionPredictor(const WindowModel& model, const PredictOptions& options)
     : model_(&model),
-      options_(options),
+      options_(CheckOptions(options, model.generalized.cols())),
       gmr_(model.joint, {0}, OutputDimensions(model.generalized.cols())),
       viterbi_(model.hmm.chain(), options.window) {
   const Eigen::Index d = model.generalized.cols();
-  CheckOptions(options_, d);
   if (options_.twist_dimensions.empty()) {
     for (Eigen::Index k = 0; k < d; ++k) options_.twist_dimensions.push_back(k);
   }

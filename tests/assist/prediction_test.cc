@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -157,6 +158,16 @@ TEST(WindowModel, SizesAndJoinsPerPolicy) {
       const int32_t last = w.part_first_state[k] + c.states[k] - 1;
       EXPECT_GT(a(last, last + 1), 0.0);
       EXPECT_LT(a(last, last + 1), 1.0);
+    }
+    // The join from the current part: 1 / the frames its last state holds
+    // on the current primitive's generalized path.
+    if (c.states[2] > 0) {
+      const ConstFramesView g(arcs.current.generalized.data(), arcs.current.generalized.rows(), 2);
+      const std::vector<int32_t> own = arcs.current.hmm.Decode(g).states;
+      const auto n = std::count(own.begin(), own.end(), kStates - 1);
+      ASSERT_GT(n, 0);
+      const int32_t last = w.part_first_state[1] + kStates - 1;
+      EXPECT_NEAR(a(last, last + 1), 1.0 / static_cast<double>(n), 1e-12);
     }
     // The window's final state absorbs.
     EXPECT_DOUBLE_EQ(a(total - 1, total - 1), 1.0);
