@@ -1,6 +1,7 @@
 apprentice_add_module(assist
   SOURCES
     admittance.cc
+    primitive_model.cc
     prediction.cc
-  DEPENDS apprentice::core apprentice::models apprentice::generate
+  DEPENDS apprentice::core apprentice::models apprentice::train apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)
