@@ -2,14 +2,16 @@
 // Tests of src/assist/prediction.cc: the window HMM's sizes, joins and time
 // axis for each policy and missing neighbour; prediction of a deterministic
 // periodic path (a circle cut into three arcs, the three primitives), at the
-// model's pace, slowed down and sped up, with and without noise; streaming
-// equal to batch; and the validation of models, options and frames.
+// model's pace, slowed down and sped up, with and without noise, and with
+// primitives trained by EncodePrimitive; streaming equal to batch; and the
+// validation of models, options and frames.
 #include "apprentice/assist/prediction.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -256,6 +258,50 @@ TEST(Prediction, SlowAndFastExecutions) {
          PathAt(WindowStart(w) + (middle + kHorizon) * speed - 0.5 * speed, 2));
     EXPECT_LT((p[middle].rate - truth).norm(), 0.3 * truth.norm());
   }
+}
+
+TEST(Prediction, TrainedPrimitivesPredictTheCircle) {
+  // The primitives as the online learner encodes them (EncodePrimitive:
+  // Baum-Welch on 4 noisy demonstrations of each arc, 54 to 66 frames long).
+  std::mt19937 rng(18);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  std::vector<PrimitiveModel> trained;
+  for (int arc = 0; arc < 3; ++arc) {
+    std::vector<FrameMatrix> demos;
+    for (int j = 0; j < 4; ++j) {
+      const int frames = 54 + 4 * j;
+      FrameMatrix demo(frames, 2);
+      for (int t = 0; t < frames; ++t) {
+        demo.row(t) =
+            PathAt(arc * kArcFrames + t * static_cast<double>(kArcFrames) / frames, 2).transpose();
+        demo(t, 0) += noise(rng);
+        demo(t, 1) += noise(rng);
+      }
+      demos.push_back(std::move(demo));
+    }
+    std::vector<ConstFramesView> views;
+    for (const FrameMatrix& d : demos) views.emplace_back(d.data(), d.rows(), d.cols());
+    trained.push_back(EncodePrimitive(views));
+  }
+  const WindowModel w = BuildWindowModel(&trained[0], trained[1], &trained[2]);
+  EXPECT_EQ(w.hmm.num_states(), 30);
+  // One period of the circle from the previous primitive's start; the error
+  // over the current primitive's frames, L = 6 frames ahead.
+  FrameMatrix stream(kPeriod, 2);
+  for (int t = 0; t < kPeriod; ++t) stream.row(t) = PathAt(t, 2).transpose();
+  const std::vector<Prediction> p =
+      PredictSequence(w, ConstFramesView(stream.data(), stream.rows(), stream.cols()));
+  double sum = 0;
+  int in_current = 0;
+  for (int t = kArcFrames; t < 2 * kArcFrames; ++t) {
+    sum += (p[t].mean - PathAt(t + kHorizon, 2)).norm();
+    in_current += p[t].primitive == 1;
+  }
+  const double mean_error = sum / kArcFrames;
+  // Measured 0.049: trained states are coarser than the hand-made ones, and
+  // the error peaks where n_sc restarts at a state boundary.
+  EXPECT_LT(mean_error, 0.08);
+  EXPECT_GE(in_current, kArcFrames * 9 / 10);
 }
 
 TEST(Prediction, StreamingEqualsBatch) {
