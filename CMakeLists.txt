@@ -50,6 +50,9 @@ find_package(fmt REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
+# libmatio (Debian libmatio-dev) reads MAT v5 files for `dataset import icsc`.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 # Compile options shared by every target of ours (not exported to users).
 add_library(apprentice_options INTERFACE)

@@ -22,7 +22,7 @@ set -euo pipefail
 packages=(
   cmake ninja-build g++ make pkg-config ccache git
   clang libclang-rt-14-dev libomp-14-dev clang-format
-  libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev zlib1g-dev libsvm-dev
+  libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev zlib1g-dev libsvm-dev libmatio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   chromium fonts-liberation
 )

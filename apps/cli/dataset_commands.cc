@@ -120,9 +120,9 @@ Examples:
 }
 
 void AddImportCommands(CLI::App* dataset, Context& context) {
-  CLI::App* import = dataset->add_subcommand(
-      "import",
-      "Convert a public dataset (JIGSAWS, UEA/UCR .ts, UCI Libras) into a dataset folder");
+  CLI::App* import = dataset->add_subcommand("import",
+                                             "Convert a public dataset (JIGSAWS, UEA/UCR .ts, UCI "
+                                             "Libras, ICSC-HMM) into a dataset folder");
   import->footer(
       R"(Each importer validates every input file (errors as file:line:column, exit code 3)
 and writes DIR atomically: into DIR.partial, renamed to DIR when complete. An existing
@@ -131,7 +131,8 @@ non-empty DIR is refused unless --force.
 Examples:
   apprentice dataset import jigsaws ../shared/data/jigsaws --task knot_tying --out kt
   apprentice dataset import ts GunPoint_TRAIN.ts GunPoint_TEST.ts --out gunpoint
-  apprentice dataset import libras movement_libras.data --out libras)");
+  apprentice dataset import libras movement_libras.data --out libras
+  apprentice dataset import icsc circular_wiping_dataset.mat --out wiping)");
 
   // dataset import jigsaws
   struct JigsawsArgs {
@@ -257,6 +258,49 @@ Example:
     RefuseInputsAsOutputs({{"--out", l->out, true}}, {l->file});
     CheckOutputFolder(l->out, l->force);
     WriteImported(context, io::ImportLibras(l->file), l->out, l->force, "");
+  });
+
+  // dataset import icsc
+  struct IcscArgs {
+    std::string file, out, kind = "auto", channels = "all";
+    io::IcscImportOptions options;
+    bool force = false;
+  };
+  auto ic = std::make_shared<IcscArgs>();
+  CLI::App* icsc =
+      import->add_subcommand("icsc", "Import ICSC-HMM kinesthetic demonstrations (MAT v5)");
+  icsc->footer(
+      R"(FILE is a MAT v5 file of nbfigueroa/ICSC-HMM test-data: circular_wiping_dataset.mat
+and demos_*_processed_data.mat (wiping: proc_data{i} structs), CarrotGrating_*.mat
+(grating: Data{i}, T x 7 pose), proc-data-noObj.mat (peeling: Data_noObj{i}, 26 x T, two
+arms). One demonstration per cell (id <kind>_<NN>), metadata source, kind, demonstration;
+stream robot (wiping at 1/dt of each demonstration, the others at --rate); label level
+phase (phase1..phaseK) from True_states / True_states_noObj when present.
+
+Examples:
+  apprentice dataset import icsc circular_wiping_dataset.mat --out wiping
+  apprentice dataset import icsc circular_wiping_dataset.mat --channels seed004 --out w12)");
+  icsc->add_option("FILE", ic->file, "The .mat file (MAT v5; v7.3 is refused)")->required();
+  icsc->add_option("--out", ic->out, "Dataset folder to write (new or empty)")->required();
+  icsc->add_option("--kind", ic->kind, "wiping, grating, peeling, or auto (by the variable names)")
+      ->check(CLI::IsMember({"auto", "wiping", "grating", "peeling"}))
+      ->capture_default_str();
+  icsc->add_option("--channels", ic->channels,
+                   "Wiping: all (26: pose, force, torque, velocities, joints) or seed004 (12: "
+                   "position, angular velocity, force, torque)")
+      ->check(CLI::IsMember({"all", "seed004"}))
+      ->capture_default_str();
+  icsc->add_option("--rate", ic->options.rate_hz,
+                   "Frame rate in Hz of grating and peeling (their files store no time)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  icsc->add_flag("--force", ic->force, "Replace an existing non-empty DIR");
+  icsc->callback([&context, ic] {
+    RefuseInputsAsOutputs({{"--out", ic->out, true}}, {ic->file});
+    CheckOutputFolder(ic->out, ic->force);
+    ic->options.kind = io::ParseIcscKind(ic->kind);
+    ic->options.seed004_channels = ic->channels == "seed004";
+    WriteImported(context, io::ImportIcsc(ic->file, ic->options), ic->out, ic->force, "");
   });
 }
 

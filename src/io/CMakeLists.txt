@@ -12,6 +12,7 @@ apprentice_add_module(io
     import_jigsaws.cc
     import_ts.cc
     import_libras.cc
+    import_icsc.cc
     archive.cc
     hmm_file.cc
     hhmm_file.cc
@@ -24,4 +25,4 @@ apprentice_add_module(io
   DEPENDS apprentice::core apprentice::signal apprentice::models apprentice::train apprentice::classify
           apprentice::imitation
           nlohmann_json::nlohmann_json
-  PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB OpenMP::OpenMP_CXX)
+  PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB PkgConfig::MATIO OpenMP::OpenMP_CXX)

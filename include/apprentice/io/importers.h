@@ -4,8 +4,8 @@
 /// @file
 /// Importers of public datasets into the apprentice data model: JIGSAWS
 /// (kinematics + gesture transcriptions + meta file), UEA/UCR `.ts` files and
-/// UCI Libras Movement. Each builds a `Dataset` in memory; `SaveDatasetFolder` (io/dataset_io.h)
-/// writes it as a dataset folder (docs/formats.md section 1) atomically.
+/// UCI Libras Movement, ICSC-HMM MAT files. Each builds a `Dataset` in memory; `SaveDatasetFolder`
+/// (io/dataset_io.h) writes it as a dataset folder (docs/formats.md section 1) atomically.
 ///
 /// Every reader is strict: a malformed input throws InputError at
 /// file:line:column with what was expected and what was found. The `Parse*`
@@ -222,5 +222,57 @@ Dataset ParseLibras(std::string_view text, const std::string& file);
 
 /// Reads `path` (plain or gzip) with ParseLibras.
 Dataset ImportLibras(const std::string& path);
+
+// ---------------------------------------------------------------------------
+// ICSC-HMM kinesthetic demonstrations (MAT v5, read with libmatio)
+
+/// The recordings of nbfigueroa/ICSC-HMM `test-data/` (docs/formats.md section 12.4).
+enum class IcscKind {
+  kAuto,     ///< Recognised by the variable names.
+  kWiping,   ///< `proc_data{i}` structs {name, dt, X 13xT, X_dot 6xT, H, J 7xT}, `True_states`.
+  kGrating,  ///< `Data{i}` (T x 7 pose), `True_states{i}`.
+  kPeeling,  ///< `Data_noObj{i}` (26 x T, two arms), `True_states_noObj{i}`.
+};
+
+/// `auto`, `wiping`, `grating`, `peeling` (any case). @throws InvalidArgument otherwise.
+IcscKind ParseIcscKind(std::string_view kind);
+
+/// The most numbers one file may hold, summed over every numeric array of the
+/// variables read (2^24 = 16,777,216, 128 MiB as doubles): checked on the
+/// dimensions before any data is read or inflated, so a compressed "MAT bomb"
+/// is refused without the memory. The largest real file holds 0.6 million.
+inline constexpr int64_t kIcscMaxElements = int64_t{1} << 24;
+/// The most demonstrations (cells) one variable may hold.
+inline constexpr int64_t kIcscMaxDemonstrations = 10000;
+/// The rate of grating and peeling, whose files store no time: the LASA KUKA
+/// set-up of the wiping recordings, whose `dt` is 0.0097-0.0121 s.
+inline constexpr double kIcscDefaultRateHz = 100.0;
+
+/// The wiping channels seed 004 learns from (its 12-D input, section III):
+/// position, angular velocity, force, torque, in this order.
+const std::vector<std::string>& IcscSeed004Channels();
+
+/// Options of ImportIcsc.
+struct IcscImportOptions {
+  IcscKind kind = IcscKind::kAuto;
+  /// Wiping only: write only IcscSeed004Channels() (12 channels).
+  bool seed004_channels = false;
+  /// Grating and peeling (wiping takes 1/dt of each demonstration).
+  double rate_hz = kIcscDefaultRateHz;
+};
+
+/// Imports one ICSC-HMM MAT v5 file: dataset `icsc-<kind>`, one demonstration
+/// `<kind>_<NN>` per cell (metadata source, kind, demonstration; wiping also
+/// name), stream `robot`, label level `phase` (`phase1`..`phaseK`, K the largest
+/// label) when the file has labels.
+/// @throws InputError naming the file (and variable, row, column) for a file
+///   that is not MAT v5 (v4, v7.3 HDF5 and others are refused), a missing
+///   variable, a wrong class or shape (expected versus found), labels of
+///   another length than the frames or not in 1..255, a NaN or infinite value,
+///   dimensions past kIcscMaxElements or kIcscMaxDemonstrations, or a file
+///   libmatio cannot read (its message; libmatio itself prints nothing).
+/// @throws InvalidArgument for `seed004_channels` on another kind or a rate
+///   that is not positive.
+Dataset ImportIcsc(const std::string& path, const IcscImportOptions& options = {});
 
 }  // namespace apprentice::io
