@@ -115,7 +115,7 @@ std::optional<Tag> ReadTag(const Bytes& b, size_t at) {
 }
 
 // Checks a variable's header (tag, array flags, dims, name) at the start of
-// `b`: the element count fits the limits. `truncated` = `b` may end early.
+// `b`: the element count fits the limits.
 void CheckVariableHeader(const Bytes& b, const std::string& file, int index) {
   const auto where = [&] { return fmt::format("variable {} of the file", index); };
   auto tag = ReadTag(b, 0);
@@ -145,25 +145,42 @@ void CheckVariableHeader(const Bytes& b, const std::string& file, int index) {
     if (d < 0) count = -1;
     if (count >= 0) count = std::min<int64_t>(count * d, kIcscMaxElements + 1);
   }
-  if (count < 0 || count > kIcscMaxElements) {
+  if (count < 0) {
+    Fail(file, fmt::format("variable {}: expected non-negative dimensions, found {}",
+                           QuoteFound(name), shown));
+  }
+  if (count > kIcscMaxElements) {
     Fail(file, fmt::format("variable {}: expected at most {} elements, found dimensions {} "
                            "(the import's limit, docs/formats.md section 12.4)",
                            QuoteFound(name), kIcscMaxElements, shown));
   }
+  // A cell or struct array's elements are headers libmatio allocates one by one.
+  const uint32_t cls = b.U32(flags->payload) & 0xFF;
+  if ((cls == 1 || cls == 2) && count > kIcscMaxDemonstrations) {
+    Fail(file, fmt::format("variable {}: expected at most {} cells, found dimensions {} "
+                           "(the import's limit, docs/formats.md section 12.4)",
+                           QuoteFound(name), kIcscMaxDemonstrations, shown));
+  }
 }
 
 // The first kPeekBytes of a compressed element (zlib stream at `in`).
-std::string Inflate(const unsigned char* in, size_t size) {
+std::string Inflate(const unsigned char* in, size_t size, const std::string& file, int index) {
   std::string out(kPeekBytes, '\0');
   z_stream z{};
-  if (inflateInit(&z) != Z_OK) return {};
+  if (inflateInit(&z) != Z_OK) Fail(file, "zlib cannot start");
   z.next_in = const_cast<unsigned char*>(in);
   z.avail_in = static_cast<uInt>(size);
   z.next_out = reinterpret_cast<unsigned char*>(out.data());
   z.avail_out = static_cast<uInt>(out.size());
   const int rc = inflate(&z, Z_SYNC_FLUSH);
-  out.resize(rc == Z_OK || rc == Z_STREAM_END || rc == Z_BUF_ERROR ? z.total_out : 0);
+  const std::string why = z.msg != nullptr ? z.msg : zError(rc);
+  out.resize(z.total_out);
   inflateEnd(&z);
+  if (rc != Z_OK && rc != Z_STREAM_END && rc != Z_BUF_ERROR) {
+    Fail(file, fmt::format("variable {}: expected zlib-compressed data, found data that does not "
+                           "inflate ({})",
+                           index, why));
+  }
   return out;
 }
 
@@ -214,7 +231,8 @@ void CheckFile(const std::string& file) {
     if (type == kMiCompressed) {
       std::string packed(std::min<uint64_t>(nbytes, 64 * 1024), '\0');
       in.read(packed.data(), static_cast<std::streamsize>(packed.size()));
-      peek = Inflate(reinterpret_cast<const unsigned char*>(packed.data()), packed.size());
+      peek = Inflate(reinterpret_cast<const unsigned char*>(packed.data()), packed.size(), file,
+                     index);
     } else {
       peek.assign(8, '\0');
       std::memcpy(peek.data(), raw.data(), 8);
@@ -246,26 +264,33 @@ std::string Dims(const matvar_t* v) {
 }
 
 // Sums the elements of `v` and every array inside it (cells, struct fields).
-void AddElements(const matvar_t* v, int64_t& total, int depth, const std::string& file) {
+// `what` names it as the messages do (`proc_data{2}.X`).
+void AddElements(const matvar_t* v, const std::string& what, int64_t& total, int depth,
+                 const std::string& file) {
   if (v == nullptr) return;
   const int64_t n = Count(v);
-  if (depth > 8)
-    Fail(file,
-         fmt::format("variable {}: nested deeper than 8", QuoteFound(v->name ? v->name : "?")));
+  if (depth > 8) Fail(file, fmt::format("variable {}: expected at most 8 levels of nesting", what));
   total = std::min<int64_t>(total + n, kIcscMaxElements + 1);
   if (total > kIcscMaxElements) {
     Fail(file, fmt::format("expected at most {} numbers in the file, found more at variable {} "
                            "(dimensions {}; the import's limit, docs/formats.md section 12.4)",
-                           kIcscMaxElements, QuoteFound(v->name ? v->name : "?"), Dims(v)));
+                           kIcscMaxElements, what, Dims(v)));
   }
   if (v->data == nullptr) return;
   if (v->class_type == MAT_C_CELL) {
     auto* cells = static_cast<matvar_t* const*>(v->data);
-    for (int64_t i = 0; i < n; ++i) AddElements(cells[i], total, depth + 1, file);
+    for (int64_t i = 0; i < n; ++i) {
+      AddElements(cells[i], fmt::format("{}{{{}}}", what, i + 1), total, depth + 1, file);
+    }
   } else if (v->class_type == MAT_C_STRUCT) {
     auto* fields = static_cast<matvar_t* const*>(v->data);
     const int64_t nf = static_cast<int64_t>(Mat_VarGetNumberOfFields(const_cast<matvar_t*>(v)));
-    for (int64_t i = 0; i < n * nf; ++i) AddElements(fields[i], total, depth + 1, file);
+    char* const* names = Mat_VarGetStructFieldnames(v);
+    for (int64_t i = 0; i < n * nf; ++i) {
+      const char* field = names != nullptr && nf > 0 ? names[i % nf] : nullptr;
+      AddElements(fields[i], fmt::format("{}.{}", what, field != nullptr ? field : "?"), total,
+                  depth + 1, file);
+    }
   }
 }
 
@@ -480,7 +505,7 @@ Dataset ImportIcsc(const std::string& path, const IcscImportOptions& options) {
   std::vector<std::string> names;
   int64_t total = 0;
   while (VarPtr info{Mat_VarReadNextInfo(mat.get())}) {
-    AddElements(info.get(), total, 0, path);
+    AddElements(info.get(), info->name != nullptr ? info->name : "?", total, 0, path);
     if (info->name != nullptr) names.emplace_back(info->name);
   }
   if (!log.Why().empty()) Fail(path, "libmatio cannot read the variables" + log.Why());
