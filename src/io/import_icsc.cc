@@ -36,8 +36,6 @@ constexpr uint32_t kMiUint32 = 6;
 constexpr uint32_t kMiMatrix = 14;
 constexpr uint32_t kMiCompressed = 15;
 constexpr size_t kHeaderBytes = 128;
-// Enough inflated bytes for a variable's tag, flags, dims (rank <= 32) and name.
-constexpr size_t kPeekBytes = 512;
 
 [[noreturn]] void Fail(const std::string& file, std::string message) {
   ThrowInputError(Location{.file = file}, std::move(message));
@@ -114,29 +112,50 @@ std::optional<Tag> ReadTag(const Bytes& b, size_t at) {
   return Tag{first, n, at + 8, at + 8 + padded};
 }
 
-// Checks a variable's header (tag, array flags, dims, name) at the start of
-// `b`: the element count fits the limits.
-void CheckVariableHeader(const Bytes& b, const std::string& file, int index) {
-  const auto where = [&] { return fmt::format("variable {} of the file", index); };
-  auto tag = ReadTag(b, 0);
-  if (!tag || tag->type != kMiMatrix) {
-    Fail(file, fmt::format("expected {} as a MAT v5 matrix element (type 14), found {}", where(),
-                           tag ? fmt::format("type {}", tag->type) : "the end of the data"));
+// The most bytes one variable may take, inflated or not: kIcscMaxElements
+// doubles and their headers.
+constexpr uint64_t kMaxVariableBytes = 8 * static_cast<uint64_t>(kIcscMaxElements) + (1u << 20);
+
+// Walks the matrix element at `at` (inside [at, end)) and every array nested
+// in it (cells, struct fields), adding their element counts to `total`: the
+// dimensions libmatio would allocate for, checked before it sees them.
+// `what` names the array as the messages do (`proc_data{2}.X`). Returns the
+// offset past the element.
+size_t CheckMatrix(const Bytes& b, size_t at, size_t end, const std::string& what, int64_t& total,
+                   int depth, const std::string& file) {
+  const auto bad = [&](const char* part) {
+    Fail(file, fmt::format("variable {}: expected {}, found a malformed header", what, part));
+  };
+  if (depth > 8) Fail(file, fmt::format("variable {}: expected at most 8 levels of nesting", what));
+  auto tag = ReadTag(b, at);
+  if (!tag || tag->payload > end || tag->nbytes > end - tag->payload) {
+    Fail(file,
+         fmt::format("variable {}: expected a matrix element, found the end of the data", what));
   }
+  if (tag->type != kMiMatrix) {
+    Fail(file, fmt::format("variable {}: expected a MAT v5 matrix element (type 14), found type {}",
+                           what, tag->type));
+  }
+  const size_t vend = tag->payload + tag->nbytes;
+  const size_t next = std::min(tag->next, end);
+  if (tag->nbytes == 0) return next;  // an empty array
   auto flags = ReadTag(b, tag->payload);
-  if (!flags || flags->type != kMiUint32 || flags->nbytes != 8 || flags->payload + 8 > b.size) {
-    Fail(file, fmt::format("expected the array flags of {}, found a malformed header", where()));
+  if (!flags || flags->type != kMiUint32 || flags->nbytes != 8 || flags->payload + 8 > vend) {
+    bad("the array flags");
   }
+  const uint32_t cls = b.U32(flags->payload) & 0xFF;
   auto dims = ReadTag(b, flags->next);
   if (!dims || dims->type != kMiInt32 || dims->nbytes < 8 || dims->nbytes % 4 != 0 ||
-      dims->nbytes > 4 * 32 || dims->payload + dims->nbytes > b.size) {
-    Fail(file, fmt::format("expected the dimensions of {}, found a malformed header", where()));
+      dims->nbytes > 4 * 32 || dims->payload + dims->nbytes > vend) {
+    bad("the dimensions");
   }
-  std::string name = "?";
-  if (auto n = ReadTag(b, dims->next);
-      n && n->type == kMiInt8 && n->payload + n->nbytes <= b.size && n->nbytes <= 63) {
-    name.assign(reinterpret_cast<const char*>(b.data + n->payload), n->nbytes);
-  }
+  auto name = ReadTag(b, dims->next);
+  if (!name || name->type != kMiInt8 || name->payload + name->nbytes > vend) bad("the name");
+  const std::string label =
+      depth > 0 || name->nbytes == 0 || name->nbytes > 63
+          ? what
+          : QuoteFound(std::string_view(reinterpret_cast<const char*>(b.data + name->payload),
+                                        name->nbytes));
   int64_t count = 1;
   std::string shown;
   for (uint32_t k = 0; k < dims->nbytes / 4; ++k) {
@@ -146,37 +165,100 @@ void CheckVariableHeader(const Bytes& b, const std::string& file, int index) {
     if (count >= 0) count = std::min<int64_t>(count * d, kIcscMaxElements + 1);
   }
   if (count < 0) {
-    Fail(file, fmt::format("variable {}: expected non-negative dimensions, found {}",
-                           QuoteFound(name), shown));
+    Fail(file,
+         fmt::format("variable {}: expected non-negative dimensions, found {}", label, shown));
   }
   if (count > kIcscMaxElements) {
     Fail(file, fmt::format("variable {}: expected at most {} elements, found dimensions {} "
                            "(the import's limit, docs/formats.md section 12.4)",
-                           QuoteFound(name), kIcscMaxElements, shown));
+                           label, kIcscMaxElements, shown));
   }
   // A cell or struct array's elements are headers libmatio allocates one by one.
-  const uint32_t cls = b.U32(flags->payload) & 0xFF;
   if ((cls == 1 || cls == 2) && count > kIcscMaxDemonstrations) {
     Fail(file, fmt::format("variable {}: expected at most {} cells, found dimensions {} "
                            "(the import's limit, docs/formats.md section 12.4)",
-                           QuoteFound(name), kIcscMaxDemonstrations, shown));
+                           label, kIcscMaxDemonstrations, shown));
   }
+  total += count;
+  if (total > kIcscMaxElements) {
+    Fail(file, fmt::format("expected at most {} numbers in the file, found more at variable {} "
+                           "(dimensions {}; the import's limit, docs/formats.md section 12.4)",
+                           kIcscMaxElements, label, shown));
+  }
+  const std::string base = depth == 0 && label != what ? label.substr(1, label.size() - 2) : what;
+  size_t pos = name->next;
+  if (cls == 1) {  // cell: `count` matrix elements
+    for (int64_t i = 0; i < count; ++i) {
+      pos = CheckMatrix(b, pos, vend, fmt::format("{}{{{}}}", base, i + 1), total, depth + 1, file);
+    }
+  } else if (cls == 2) {  // struct: field-name length, the names, then count x fields matrices
+    auto length = ReadTag(b, pos);
+    if (!length || length->type != kMiInt32 || length->nbytes != 4 || length->payload + 4 > vend) {
+      bad("the struct's field-name length");
+    }
+    const uint32_t width = b.U32(length->payload);
+    auto names = ReadTag(b, length->next);
+    if (width == 0 || width > 64 || !names || names->type != kMiInt8 ||
+        names->payload + names->nbytes > vend || names->nbytes % width != 0) {
+      bad("the struct's field names");
+    }
+    const int64_t fields = names->nbytes / width;
+    total += count * fields;
+    if (total > kIcscMaxElements) {
+      Fail(file, fmt::format("expected at most {} numbers in the file, found more at variable {}",
+                             kIcscMaxElements, label));
+    }
+    pos = names->next;
+    for (int64_t i = 0; i < count * fields; ++i) {
+      const char* f = reinterpret_cast<const char*>(b.data + names->payload + (i % fields) * width);
+      const std::string field(f, strnlen(f, width));
+      pos = CheckMatrix(b, pos, vend, fmt::format("{}.{}", base, field), total, depth + 1, file);
+    }
+  } else if (cls >= 6 && cls <= 15) {  // numeric: the real part holds every element
+    auto data = ReadTag(b, pos);
+    const uint32_t type = data ? data->type : 0;
+    // Bytes per element of the data types 1-13 (section 1.3, table 1-1; 0 = none).
+    static constexpr std::array<uint32_t, 14> kSize = {0, 1, 1, 2, 2, 4, 4, 4, 0, 8, 0, 0, 8, 8};
+    const uint32_t size = type < kSize.size() ? kSize[type] : 0;
+    if (!data || size == 0 || data->payload + data->nbytes > vend ||
+        data->nbytes != static_cast<uint64_t>(count) * size) {
+      Fail(file, fmt::format("variable {}: expected {} values ({}), found {}", label, count, shown,
+                             data && size != 0
+                                 ? fmt::format("{} bytes of {}-byte values", data->nbytes, size)
+                                 : fmt::format("data of type {}", type)));
+    }
+  }
+  return next;
 }
 
-// The first kPeekBytes of a compressed element (zlib stream at `in`).
+// A compressed element (the zlib stream at `in`), inflated to at most
+// kMaxVariableBytes.
 std::string Inflate(const unsigned char* in, size_t size, const std::string& file, int index) {
-  std::string out(kPeekBytes, '\0');
+  std::string out;
   z_stream z{};
   if (inflateInit(&z) != Z_OK) Fail(file, "zlib cannot start");
   z.next_in = const_cast<unsigned char*>(in);
   z.avail_in = static_cast<uInt>(size);
-  z.next_out = reinterpret_cast<unsigned char*>(out.data());
-  z.avail_out = static_cast<uInt>(out.size());
-  const int rc = inflate(&z, Z_SYNC_FLUSH);
+  int rc = Z_OK;
+  while (rc == Z_OK) {
+    if (out.size() >= kMaxVariableBytes) {
+      inflateEnd(&z);
+      Fail(file, fmt::format("variable {}: expected at most {} bytes once inflated, found more "
+                             "(the import's limit, docs/formats.md section 12.4)",
+                             index, kMaxVariableBytes));
+    }
+    const size_t done = out.size();
+    out.resize(std::min<uint64_t>(kMaxVariableBytes, std::max<size_t>(4096, 2 * done)));
+    z.next_out = reinterpret_cast<unsigned char*>(out.data() + done);
+    z.avail_out = static_cast<uInt>(out.size() - done);
+    rc = inflate(&z, Z_NO_FLUSH);
+    out.resize(z.total_out);
+    if (rc == Z_BUF_ERROR && z.avail_in == 0) break;  // the stream ends early: libmatio says so
+    if (rc == Z_BUF_ERROR) rc = Z_OK;
+  }
   const std::string why = z.msg != nullptr ? z.msg : zError(rc);
-  out.resize(z.total_out);
   inflateEnd(&z);
-  if (rc != Z_OK && rc != Z_STREAM_END && rc != Z_BUF_ERROR) {
+  if (rc != Z_STREAM_END && rc != Z_BUF_ERROR) {
     Fail(file, fmt::format("variable {}: expected zlib-compressed data, found data that does not "
                            "inflate ({})",
                            index, why));
@@ -185,7 +267,7 @@ std::string Inflate(const unsigned char* in, size_t size, const std::string& fil
 }
 
 // Checks the 128-byte header (MAT v5, not v4 or v7.3) and the dimensions of
-// every top-level variable, reading at most kPeekBytes of each.
+// every variable and every array nested in one (CheckMatrix).
 void CheckFile(const std::string& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) Fail(file, "cannot open the file");
@@ -214,7 +296,8 @@ void CheckFile(const std::string& file) {
   if (ec) Fail(file, "cannot read the file size");
   size_t at = kHeaderBytes;
   int index = 0;
-  std::string peek;
+  int64_t total = 0;
+  std::string element;
   while (at < file_size) {
     ++index;
     std::array<unsigned char, 8> raw{};
@@ -228,20 +311,22 @@ void CheckFile(const std::string& file) {
       Fail(file, fmt::format("variable {}: expected {} bytes at offset {}, the file ends after {}",
                              index, nbytes, at + 8, file_size - at - 8));
     }
-    if (type == kMiCompressed) {
-      std::string packed(std::min<uint64_t>(nbytes, 64 * 1024), '\0');
-      in.read(packed.data(), static_cast<std::streamsize>(packed.size()));
-      peek = Inflate(reinterpret_cast<const unsigned char*>(packed.data()), packed.size(), file,
-                     index);
-    } else {
-      peek.assign(8, '\0');
-      std::memcpy(peek.data(), raw.data(), 8);
-      std::string rest(std::min<uint64_t>(nbytes, kPeekBytes), '\0');
-      in.read(rest.data(), static_cast<std::streamsize>(rest.size()));
-      peek += rest;
+    if (nbytes > kMaxVariableBytes) {
+      Fail(file, fmt::format("variable {}: expected at most {} bytes, found {} (the import's "
+                             "limit, docs/formats.md section 12.4)",
+                             index, kMaxVariableBytes, nbytes));
     }
-    CheckVariableHeader(Bytes{reinterpret_cast<const unsigned char*>(peek.data()), peek.size(), mi},
-                        file, index);
+    std::string stored(nbytes, '\0');
+    in.read(stored.data(), static_cast<std::streamsize>(nbytes));
+    if (type == kMiCompressed) {
+      element = Inflate(reinterpret_cast<const unsigned char*>(stored.data()), stored.size(), file,
+                        index);
+    } else {
+      element.assign(reinterpret_cast<const char*>(raw.data()), 8);
+      element += stored;
+    }
+    CheckMatrix(Bytes{reinterpret_cast<const unsigned char*>(element.data()), element.size(), mi},
+                0, element.size(), fmt::format("{} of the file", index), total, 0, file);
     at += 8 + (type == kMiCompressed ? nbytes : (nbytes + 7) / 8 * 8);
   }
 }

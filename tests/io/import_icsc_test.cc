@@ -120,12 +120,17 @@ TEST(ImportIcscTest, HostileFilesAreInputErrors) {
       {"bomb.mat",
        "variable \"Data\": expected at most 16777216 elements, found dimensions "
        "20000x20000"},
-      {"nested_bomb.mat", "found more at variable Data{1} (dimensions 20000x20000"},
+      {"nested_bomb.mat",
+       "variable Data{1}: expected at most 16777216 elements, found dimensions "
+       "20000x20000"},
+      {"short_data.mat", "variable Data{1}: expected 21 values (3x7), found 16 bytes"},
       {"many_cells.mat", "expected at most 10000 cells, found dimensions 100000x100"},
       {"absurd_dims.mat", "expected non-negative dimensions, found 3x-7"},
       {"truncated.mat", "variable 2: expected 78 bytes"},
       {"corrupt_start.mat", "variable 1: expected zlib-compressed data"},
-      {"corrupt.mat", "libmatio cannot read the variables: InflateData"},
+      {"corrupt.mat",
+       "variable 1: expected zlib-compressed data, found data that does not "
+       "inflate (incorrect data check)"},
   };
   for (const auto& [file, expected] : cases) {
     ::testing::internal::CaptureStderr();

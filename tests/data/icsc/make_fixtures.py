@@ -45,6 +45,9 @@ def labels(t, column=True):
 
 def save(name, variables, compress=True):
     scipy.io.savemat(path(name), variables, do_compression=compress, format="5")
+    # savemat writes the time into the header text: a fixed one keeps the bytes stable.
+    with open(path(name), "r+b") as f:
+        f.write(b"MATLAB 5.0 MAT-file, written by make_fixtures.py".ljust(116, b" "))
 
 
 # --- valid ----------------------------------------------------------------
@@ -105,7 +108,7 @@ with open(path("bomb.mat"), "wb") as f:
     f.write(header() + element(15, zlib.compress(bomb), pad=False))
 
 # The same inside a 1x1 cell: the top-level dimensions pass, the nested ones
-# (read by libmatio's header pass) do not.
+# do not (libmatio's own header pass would allocate them).
 nested = matrix(1, [1, 1], "Data", double_matrix([20000, 20000], "", [1.0]))
 with open(path("nested_bomb.mat"), "wb") as f:
     f.write(header() + element(15, zlib.compress(nested), pad=False))
@@ -113,6 +116,10 @@ with open(path("nested_bomb.mat"), "wb") as f:
 # A cell array of 100000 x 100 cells (empty ones cost libmatio a header each).
 with open(path("many_cells.mat"), "wb") as f:
     f.write(header() + element(15, zlib.compress(matrix(1, [100000, 100], "Data", b"")), pad=False))
+
+# Fewer values than the dimensions claim (libmatio would read past them).
+with open(path("short_data.mat"), "wb") as f:
+    f.write(header() + matrix(1, [1, 1], "Data", double_matrix([3, 7], "", [1.0, 2.0])))
 
 # Absurd dimensions, uncompressed: a negative one.
 with open(path("absurd_dims.mat"), "wb") as f:
@@ -130,9 +137,8 @@ with open(path("grating.mat"), "rb") as f:
 with open(path("truncated.mat"), "wb") as f:
     f.write(whole[: len(whole) - 40])
 
-# Corrupted compressed streams: at the variable's start (refused by the header
-# check) and in the zlib checksum at its end (refused by libmatio, whose message
-# the error carries).
+# Corrupted compressed streams: at the variable's start and in the zlib
+# checksum at its end.
 first = 136 + struct.unpack("<I", whole[132:136])[0]
 for name, lo, hi in [("corrupt_start.mat", 140, 150), ("corrupt.mat", first - 4, first)]:
     corrupt = bytearray(whole)
