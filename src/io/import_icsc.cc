@@ -185,6 +185,12 @@ size_t CheckMatrix(const Bytes& b, size_t at, size_t end, const std::string& wha
                            "(dimensions {}; the import's limit, docs/formats.md section 12.4)",
                            kIcscMaxElements, label, shown));
   }
+  // The classes libmatio reads that these files use: cell, struct, char, numeric.
+  if (cls == 0 || cls == 3 || cls == 5 || cls > 15) {
+    Fail(file, fmt::format("variable {}: expected a cell, struct, char or numeric array, found "
+                           "MAT class {}",
+                           label, cls));
+  }
   const std::string base = depth == 0 && label != what ? label.substr(1, label.size() - 2) : what;
   size_t pos = name->next;
   if (cls == 1) {  // cell: `count` matrix elements
@@ -214,14 +220,19 @@ size_t CheckMatrix(const Bytes& b, size_t at, size_t end, const std::string& wha
       const std::string field(f, strnlen(f, width));
       pos = CheckMatrix(b, pos, vend, fmt::format("{}.{}", base, field), total, depth + 1, file);
     }
-  } else if (cls >= 6 && cls <= 15) {  // numeric: the real part holds every element
+  } else if (cls == 4 || (cls >= 6 && cls <= 15)) {  // char, numeric: the data hold every element
     auto data = ReadTag(b, pos);
     const uint32_t type = data ? data->type : 0;
-    // Bytes per element of the data types 1-13 (section 1.3, table 1-1; 0 = none).
-    static constexpr std::array<uint32_t, 14> kSize = {0, 1, 1, 2, 2, 4, 4, 4, 0, 8, 0, 0, 8, 8};
+    // Bytes per element of the data types 1-18 (section 1.3, table 1-1; 0 = none);
+    // text (miUTF8, 16) may take up to 4 bytes per character.
+    static constexpr std::array<uint32_t, 19> kSize = {0, 1, 1, 2, 2, 4, 4, 4, 0, 8,
+                                                       0, 0, 8, 8, 0, 0, 1, 2, 4};
     const uint32_t size = type < kSize.size() ? kSize[type] : 0;
-    if (!data || size == 0 || data->payload + data->nbytes > vend ||
-        data->nbytes != static_cast<uint64_t>(count) * size) {
+    const bool utf8 = cls == 4 && type == 16;
+    const bool fits = data && data->payload + data->nbytes <= vend &&
+                      (utf8 ? data->nbytes <= 4 * static_cast<uint64_t>(count)
+                            : data->nbytes == static_cast<uint64_t>(count) * size);
+    if (size == 0 || !fits) {
       Fail(file, fmt::format("variable {}: expected {} values ({}), found {}", label, count, shown,
                              data && size != 0
                                  ? fmt::format("{} bytes of {}-byte values", data->nbytes, size)
