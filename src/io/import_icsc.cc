@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
 // The ICSC-HMM kinesthetic-demonstration importer (docs/formats.md section
-// 12.4): MAT v5 files read with libmatio. Before libmatio reads any data, the
-// file's own headers are checked (format, version, the dimensions of every
-// top-level variable) and then libmatio's variable headers (the dimensions of
-// every nested array), so that memory stays bounded by kIcscMaxElements
-// whatever the file claims; a compressed variable is inflated only after its
-// dimensions passed.
+// 12.4): MAT v5 files read with libmatio. libmatio trusts a file's
+// dimensions and byte counts (it allocates what they claim, and reads a cell's
+// data already while listing the variables), so before it opens the file the
+// file's own headers are walked here: format and version, then every
+// variable and every array nested in it (cells, struct fields), each variable
+// inflated into at most kMaxVariableBytes; dimensions, data sizes and class are
+// checked, so memory stays bounded by kIcscMaxElements whatever the file claims.
 #include <matio.h>
 
 #include <algorithm>
@@ -343,7 +344,7 @@ void CheckFile(const std::string& file) {
 }
 
 // ---------------------------------------------------------------------------
-// libmatio's variable headers.
+// libmatio's arrays.
 
 int64_t Count(const matvar_t* v) {
   int64_t n = 1;
@@ -357,37 +358,6 @@ std::string Dims(const matvar_t* v) {
   std::string s;
   for (int k = 0; k < v->rank; ++k) s += (k ? "x" : "") + std::to_string(v->dims[k]);
   return s.empty() ? "none" : s;
-}
-
-// Sums the elements of `v` and every array inside it (cells, struct fields).
-// `what` names it as the messages do (`proc_data{2}.X`).
-void AddElements(const matvar_t* v, const std::string& what, int64_t& total, int depth,
-                 const std::string& file) {
-  if (v == nullptr) return;
-  const int64_t n = Count(v);
-  if (depth > 8) Fail(file, fmt::format("variable {}: expected at most 8 levels of nesting", what));
-  total = std::min<int64_t>(total + n, kIcscMaxElements + 1);
-  if (total > kIcscMaxElements) {
-    Fail(file, fmt::format("expected at most {} numbers in the file, found more at variable {} "
-                           "(dimensions {}; the import's limit, docs/formats.md section 12.4)",
-                           kIcscMaxElements, what, Dims(v)));
-  }
-  if (v->data == nullptr) return;
-  if (v->class_type == MAT_C_CELL) {
-    auto* cells = static_cast<matvar_t* const*>(v->data);
-    for (int64_t i = 0; i < n; ++i) {
-      AddElements(cells[i], fmt::format("{}{{{}}}", what, i + 1), total, depth + 1, file);
-    }
-  } else if (v->class_type == MAT_C_STRUCT) {
-    auto* fields = static_cast<matvar_t* const*>(v->data);
-    const int64_t nf = static_cast<int64_t>(Mat_VarGetNumberOfFields(const_cast<matvar_t*>(v)));
-    char* const* names = Mat_VarGetStructFieldnames(v);
-    for (int64_t i = 0; i < n * nf; ++i) {
-      const char* field = names != nullptr && nf > 0 ? names[i % nf] : nullptr;
-      AddElements(fields[i], fmt::format("{}.{}", what, field != nullptr ? field : "?"), total,
-                  depth + 1, file);
-    }
-  }
 }
 
 // ---------------------------------------------------------------------------
@@ -558,9 +528,12 @@ struct Demo {
 
 std::string CharText(const matvar_t* v) {
   if (v == nullptr || v->class_type != MAT_C_CHAR || v->data == nullptr) return {};
+  // The ASCII of the name (file names of the recordings); libmatio keeps UTF-8
+  // text as bytes, fewer than the characters, so `nbytes` bounds the reading.
   std::string s;
-  const int64_t n = Count(v);
-  for (int64_t i = 0; i < n && i < 200; ++i) {
+  const size_t width = v->data_size == 2 ? 2 : 1;
+  const auto n = static_cast<int64_t>(std::min<size_t>(v->nbytes / width, 200));
+  for (int64_t i = 0; i < n; ++i) {
     const uint32_t c = v->data_size == 2 ? static_cast<const uint16_t*>(v->data)[i]
                                          : static_cast<const uint8_t*>(v->data)[i];
     if (c >= 0x20 && c < 0x7F) s += static_cast<char>(c);
@@ -597,11 +570,9 @@ Dataset ImportIcsc(const std::string& path, const IcscImportOptions& options) {
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) Fail(path, "libmatio cannot open the file" + log.Why());
   if (Mat_GetVersion(mat.get()) != MAT_FT_MAT5) Fail(path, "expected a MAT v5 file");
-  // Every variable's headers, nested arrays included, before any data.
+  // The variables' names (CheckFile has checked every header already).
   std::vector<std::string> names;
-  int64_t total = 0;
   while (VarPtr info{Mat_VarReadNextInfo(mat.get())}) {
-    AddElements(info.get(), info->name != nullptr ? info->name : "?", total, 0, path);
     if (info->name != nullptr) names.emplace_back(info->name);
   }
   if (!log.Why().empty()) Fail(path, "libmatio cannot read the variables" + log.Why());
