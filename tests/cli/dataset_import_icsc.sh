@@ -39,7 +39,7 @@ expect_exit 2 "unknown kind" -- "$A" dataset import icsc "$I/grating.mat" --kind
 expect_exit 3 "wrong kind" -- "$A" dataset import icsc "$I/grating.mat" --kind wiping --out "$WORK/x"
 contains "$WORK/err" "expected a variable proc_data (wiping data), found Data, True_states" "wrong kind message"
 
-for f in not_mat v73 missing wrong_class wrong_shape label_length nan inf bad_label bomb nested_bomb short_data many_cells absurd_dims truncated corrupt_start corrupt; do
+for f in not_mat v73 missing wrong_class wrong_shape label_length nan inf bad_label bomb nested_bomb short_data char_bytes sparse many_cells absurd_dims truncated corrupt_start corrupt; do
   expect_exit 3 "hostile $f" -- "$A" dataset import icsc "$I/$f.mat" --out "$WORK/x"
   contains "$WORK/err" "error: $I/$f.mat: " "hostile $f names the file"
   if [[ $(wc -l <"$WORK/err") -eq 1 ]]; then ok; else fail "hostile $f: more than the one error line on stderr"; sed 's/^/  | /' "$WORK/err"; fi

@@ -125,6 +125,8 @@ TEST(ImportIcscTest, HostileFilesAreInputErrors) {
        "20000x20000"},
       {"short_data.mat", "variable Data{1}: expected 21 values (3x7), found 16 bytes"},
       {"many_cells.mat", "expected at most 10000 cells, found dimensions 100000x100"},
+      {"char_bytes.mat", "variable \"name\": expected 6 values (1x6), found 637534214 bytes"},
+      {"sparse.mat", "expected a cell, struct, char or numeric array, found MAT class 5"},
       {"absurd_dims.mat", "expected non-negative dimensions, found 3x-7"},
       {"truncated.mat", "variable 2: expected 78 bytes"},
       {"corrupt_start.mat", "variable 1: expected zlib-compressed data"},

@@ -121,6 +121,16 @@ with open(path("many_cells.mat"), "wb") as f:
 with open(path("short_data.mat"), "wb") as f:
     f.write(header() + matrix(1, [1, 1], "Data", double_matrix([3, 7], "", [1.0, 2.0])))
 
+# A char array whose data element claims more bytes than the variable holds
+# (libmatio would allocate them; found by tests/fuzz/icsc_mat_fuzz.cc).
+text = struct.pack("<II", 4, 0x26000006) + b"demo_1\0\0"
+with open(path("char_bytes.mat"), "wb") as f:
+    f.write(header() + matrix(4, [1, 6], "name", text))
+
+# A class the files never use (sparse).
+with open(path("sparse.mat"), "wb") as f:
+    f.write(header() + matrix(5, [2, 2], "Data", b""))
+
 # Absurd dimensions, uncompressed: a negative one.
 with open(path("absurd_dims.mat"), "wb") as f:
     f.write(header() + double_matrix([3, -7], "Data", [1.0, 2.0, 3.0]))
