@@ -94,16 +94,12 @@ OnlineChangePointDetector::OnlineChangePointDetector(Eigen::Index dimensions,
 }
 
 void OnlineChangePointDetector::Reset() {
-  frames_ = 0;
-  mu0_.setZero(dims_);
+  // mu0_ is set by the next frame, the first.
+  frames_ = last_start_ = streak_ = 0;
   run_.clear();
   n_.clear();
   log_post_.clear();
-  mean_.clear();
-  beta_.clear();
-  log_beta_.clear();
-  last_start_ = 0;
-  streak_ = 0;
+  stats_.clear();
 }
 
 std::optional<int64_t> OnlineChangePointDetector::Push(
@@ -133,7 +129,10 @@ std::optional<int64_t> OnlineChangePointDetector::Push(
   //   log p(y) = lgamma(a + 1/2) - lgamma(a) - log(2 pi (k + 1) / k) / 2
   //              + a log beta_n - (a + 1/2) log beta_{n+1},
   // one logarithm per dimension; it returns log p(y) and updates in place.
-  auto update = [&](int64_t n, double* mean, double* beta, double* log_beta) {
+  const auto stride = 3 * dims;
+  auto update = [&](int64_t n, double* mean) {
+    double* beta = mean + dims;
+    double* log_beta = beta + dims;
     const double kappa = k0 + static_cast<double>(n);
     const double alpha = a0 + 0.5 * static_cast<double>(n);
     double sum = 0;
@@ -156,8 +155,7 @@ std::optional<int64_t> OnlineChangePointDetector::Push(
   // the normalised posterior never underflows however long the stream.
   const size_t count = run_.size();
   for (size_t h = 0; h < count; ++h) {
-    log_post_[h] +=
-        log_survival_ + update(n_[h], &mean_[h * dims], &beta_[h * dims], &log_beta_[h * dims]);
+    log_post_[h] += log_survival_ + update(n_[h], &stats_[h * stride]);
     ++run_[h];
     ++n_[h];
   }
@@ -165,11 +163,10 @@ std::optional<int64_t> OnlineChangePointDetector::Push(
   // prior), the old posterior summing to 1. The new run's first frame is
   // predicted by the prior itself, so the recursion is the exact posterior
   // of the product-partition model (tests/assist/segmentation_test.cc).
-  mean_.insert(mean_.end(), mu0_.data(), mu0_.data() + dims_);
-  beta_.insert(beta_.end(), dims, options_.beta0);
-  log_beta_.insert(log_beta_.end(), dims, std::log(options_.beta0));
-  const double log_prior_predictive =
-      update(0, &mean_[count * dims], &beta_[count * dims], &log_beta_[count * dims]);
+  stats_.insert(stats_.end(), mu0_.data(), mu0_.data() + dims_);
+  stats_.insert(stats_.end(), dims, options_.beta0);
+  stats_.insert(stats_.end(), dims, std::log(options_.beta0));
+  const double log_prior_predictive = update(0, &stats_[count * stride]);
   log_post_.push_back(count == 0 ? 0.0 : log_hazard_ + log_prior_predictive);
   run_.push_back(0);
   n_.push_back(1);
@@ -188,22 +185,18 @@ void OnlineChangePointDetector::Saturate() {
     run_.front() = options_.max_run_length;
     return;
   }
-  const auto dims = static_cast<std::ptrdiff_t>(dims_);
+  const auto stride = 3 * static_cast<std::ptrdiff_t>(dims_);
   const double top = std::max(log_post_[0], log_post_[1]);
   const double merged = top + std::log(std::exp(log_post_[0] - top) + std::exp(log_post_[1] - top));
   if (log_post_[0] > log_post_[1]) {
     n_[1] = n_[0];
-    std::copy_n(mean_.begin(), dims, mean_.begin() + dims);
-    std::copy_n(beta_.begin(), dims, beta_.begin() + dims);
-    std::copy_n(log_beta_.begin(), dims, log_beta_.begin() + dims);
+    std::copy_n(stats_.begin(), stride, stats_.begin() + stride);
   }
   log_post_[1] = merged;
   run_.erase(run_.begin());
   n_.erase(n_.begin());
   log_post_.erase(log_post_.begin());
-  mean_.erase(mean_.begin(), mean_.begin() + dims);
-  beta_.erase(beta_.begin(), beta_.begin() + dims);
-  log_beta_.erase(log_beta_.begin(), log_beta_.begin() + dims);
+  stats_.erase(stats_.begin(), stats_.begin() + stride);
 }
 
 void OnlineChangePointDetector::Prune() {
@@ -217,7 +210,7 @@ void OnlineChangePointDetector::Prune() {
                                                     : -std::numeric_limits<double>::infinity();
   const auto best =
       static_cast<size_t>(std::max_element(log_post_.begin(), log_post_.end()) - log_post_.begin());
-  const auto dims = static_cast<size_t>(dims_);
+  const auto stride = 3 * static_cast<size_t>(dims_);
   size_t kept = 0;
   for (size_t h = 0; h < run_.size(); ++h) {
     if (h != best && !(log_post_[h] >= log_floor)) continue;
@@ -225,9 +218,7 @@ void OnlineChangePointDetector::Prune() {
       run_[kept] = run_[h];
       n_[kept] = n_[h];
       log_post_[kept] = log_post_[h];
-      std::copy_n(mean_.begin() + h * dims, dims, mean_.begin() + kept * dims);
-      std::copy_n(beta_.begin() + h * dims, dims, beta_.begin() + kept * dims);
-      std::copy_n(log_beta_.begin() + h * dims, dims, log_beta_.begin() + kept * dims);
+      std::copy_n(stats_.begin() + h * stride, stride, stats_.begin() + kept * stride);
     }
     ++kept;
   }
@@ -235,9 +226,7 @@ void OnlineChangePointDetector::Prune() {
   run_.resize(kept);
   n_.resize(kept);
   log_post_.resize(kept);
-  mean_.resize(kept * dims);
-  beta_.resize(kept * dims);
-  log_beta_.resize(kept * dims);
+  stats_.resize(kept * stride);
   const double remaining = LogSumExp(log_post_);
   for (double& v : log_post_) v -= remaining;
 }

@@ -114,13 +114,11 @@ class OnlineChangePointDetector {
   Eigen::VectorXd mu0_;  // scaled first frame
   // Hypotheses, oldest (longest run) first. Hypothesis h has run length
   // run_[h], log posterior log_post_[h], and the Normal-Gamma posterior after
-  // n_[h] frames: D means, betas and log betas at [h * D, (h + 1) * D).
+  // n_[h] frames: D means, D betas and D log betas from stats_[h * 3D].
   std::vector<int64_t> run_;
   std::vector<int64_t> n_;
   std::vector<double> log_post_;
-  std::vector<double> mean_;
-  std::vector<double> beta_;
-  std::vector<double> log_beta_;
+  std::vector<double> stats_;
   int64_t last_start_ = 0;
   int64_t streak_ = 0;
 };
