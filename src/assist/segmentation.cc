@@ -14,6 +14,7 @@ namespace apprentice::assist {
 namespace {
 
 constexpr int64_t kMaxRunLengthLimit = 1000000;
+constexpr double kMaxScaledValue = 1e100;
 
 double LogSumExp(const std::vector<double>& values) {
   const double top = *std::max_element(values.begin(), values.end());
@@ -109,15 +110,16 @@ std::optional<int64_t> OnlineChangePointDetector::Push(
         fmt::format("OnlineChangePointDetector::Push: frame {}: expected {} values, found {}",
                     frames_, dims_, frame.size()));
   }
+  const Eigen::VectorXd y = frame.cwiseProduct(inv_scale_);
   for (Eigen::Index d = 0; d < dims_; ++d) {
-    if (!std::isfinite(frame(d))) {
+    // Squared differences of scaled values must stay finite in the updates.
+    if (!(std::abs(y(d)) <= kMaxScaledValue)) {
       throw InvalidArgument(fmt::format(
-          "OnlineChangePointDetector::Push: frame {}, dimension {}: expected a finite value, "
-          "found {}",
-          frames_, d, frame(d)));
+          "OnlineChangePointDetector::Push: frame {}, dimension {}: expected a finite value "
+          "with |value / scale| <= {:g}, found {}",
+          frames_, d, kMaxScaledValue, frame(d)));
     }
   }
-  const Eigen::VectorXd y = frame.cwiseProduct(inv_scale_);
   if (frames_ == 0) mu0_ = y;
   const auto dims = static_cast<size_t>(dims_);
   const double k0 = options_.kappa0, a0 = options_.alpha0;

@@ -270,6 +270,7 @@ TEST(Segmentation, RejectsBadFramesAndStaysUnchanged) {
     EXPECT_NE(std::string(e.what()).find("frame 5, dimension 2"), std::string::npos) << e.what();
   }
   EXPECT_THROW(a.Push(Eigen::Vector2d(0, 1)), InvalidArgument);
+  EXPECT_THROW(a.Push(Eigen::Vector3d(0, 1e200, 0)), InvalidArgument);
   EXPECT_THROW(a.Push(Eigen::Vector3d(std::numeric_limits<double>::infinity(), 0, 0)),
                InvalidArgument);
   EXPECT_EQ(a.frames(), 5);

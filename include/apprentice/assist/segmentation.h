@@ -81,7 +81,7 @@ class OnlineChangePointDetector {
   /// @throws InvalidArgument if dimensions < 1 or the options fail Validate.
   OnlineChangePointDetector(Eigen::Index dimensions, ChangePointOptions options);
 
-  /// Adds one frame (D finite values). Returns the first frame index of a
+  /// Adds one frame (D finite values, |value / scale| <= 1e100). Returns the first frame index of a
   /// newly confirmed segment (a change point), if one was confirmed now.
   /// @throws InvalidArgument naming the frame index and the dimension for a
   /// wrong size or a non-finite value; the detector is then unchanged.
