@@ -1,6 +1,7 @@
 apprentice_add_module(assist
   SOURCES
     admittance.cc
+    segmentation.cc
     primitive_model.cc
     primitive_tree.cc
     prediction.cc
