@@ -38,5 +38,7 @@ void AddResultsCommands(CLI::App& app, Context& context);
 void AddImitateCommands(CLI::App& app, Context& context);
 /// `imitate evaluate` (imitate_evaluate_commands.cc), under AddImitateCommands' group.
 void AddImitateEvaluate(CLI::App& imitate, Context& context);
+/// `apprentice assist` (assist_commands.cc): seed 004's online learning assistant.
+void AddAssistCommands(CLI::App& app, Context& context);
 
 }  // namespace apprentice::cli

@@ -123,6 +123,7 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   AddPbdCommands(app, context);
   AddEvalCommands(app, context);
   AddImitateCommands(app, context);
+  AddAssistCommands(app, context);
   AddResultsCommands(app, context);
 
   try {
