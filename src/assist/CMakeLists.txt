@@ -2,5 +2,7 @@ apprentice_add_module(assist
   SOURCES
     admittance.cc
     segmentation.cc
-  DEPENDS apprentice::core
+    primitive_model.cc
+    primitive_tree.cc
+  DEPENDS apprentice::core apprentice::models apprentice::train apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)
