@@ -4,5 +4,6 @@ apprentice_add_module(assist
     segmentation.cc
     primitive_model.cc
     primitive_tree.cc
+    prediction.cc
   DEPENDS apprentice::core apprentice::models apprentice::train apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)
