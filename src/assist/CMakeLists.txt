@@ -5,5 +5,6 @@ apprentice_add_module(assist
     primitive_model.cc
     primitive_tree.cc
     prediction.cc
+    comanipulation.cc
   DEPENDS apprentice::core apprentice::models apprentice::train apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)
