@@ -6,5 +6,6 @@ apprentice_add_module(assist
     primitive_tree.cc
     prediction.cc
     comanipulation.cc
+    online_learner.cc
   DEPENDS apprentice::core apprentice::models apprentice::train apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)

@@ -1,0 +1,206 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+/// @file
+/// Seed 004 sections II-V, VII.B: the online learner, one Push per 20 Hz
+/// frame. The change-point detector (segmentation.h) cuts the stream; every
+/// closed segment is inserted into the primitive tree (primitive_tree.h),
+/// whose graph learns the transitions; the current primitive lambda* is
+/// recognised among the top-level nodes, its predecessor and most likely
+/// successor complete the window HMM (prediction.h) whose MotionPredictor
+/// gives the eq. 2 prediction; queries (section V-B, Fig. 4) and label
+/// requests (section II) are reported as events. The rules are in
+/// docs/assist.md, "The online learner".
+///
+/// @code
+///   assist::LearnerOptions options;
+///   options.scale = per_dimension_std;  // D values
+///   assist::OnlineLearner learner(options);
+///   for (...) {
+///     const assist::LearnerUpdate u = learner.Push(frame);
+///     if (u.prediction) { /* u.prediction->mean: 6 frames ahead */ }
+///     for (const auto& e : u.events) { /* ask the partner */ }
+///   }
+///   learner.Flush();  // end of the demonstration: learn its last primitive
+/// @endcode
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "apprentice/assist/prediction.h"
+#include "apprentice/assist/primitive_tree.h"
+#include "apprentice/assist/segmentation.h"
+#include "apprentice/core/time_series.h"
+#include "apprentice/models/online.h"
+
+namespace apprentice::assist {
+
+/// Options of OnlineLearner (defaults in docs/assist.md).
+struct LearnerOptions {
+  /// The change-point detector; its `scale` must be left empty (the learner
+  /// sets it to `scale`).
+  ChangePointOptions segmentation;
+  TreeOptions tree;
+  WindowOptions window;
+  PredictOptions predict;
+  /// Frames since the last change point that recognition looks at (seed
+  /// section VII.B: 90 samples); the decision is frozen after them. >= 1.
+  int64_t recognition_window = 90;
+  /// Before this many frames of a segment (>= 1, <= recognition_window) the
+  /// current primitive is the graph's most likely successor of the previous.
+  int64_t min_recognition_frames = 5;
+  /// Laplace pseudo-count of the transition prior of recognition (>= 0,
+  /// finite): P(prev -> c) = (count + a) / (outgoing + a K) over the K
+  /// top-level nodes.
+  double transition_pseudocount = 1.0;
+  /// epsilon of ChooseQuery, in [0, 1).
+  double query_epsilon = kDefaultQueryEpsilon;
+  /// The per-dimension scale of the frames: D finite values > 0, required.
+  /// The detector divides the frames by it.
+  Eigen::VectorXd scale;
+
+  /// @throws InvalidArgument naming the member and what was found.
+  void Validate() const;
+};
+
+/// A segment the learner closed and inserted into the tree.
+struct SegmentEvent {
+  int32_t segment = 0;  ///< Its id in the tree (insertion order).
+  int64_t start = 0;    ///< First frame (stream index, since the last reset).
+  int64_t end = 0;      ///< One past its last frame.
+  int32_t node = -1;    ///< The node it joined (-1: the root, no node yet).
+};
+
+enum class LearnerEventKind {
+  /// Section V-B: the query case for the current primitive's successor.
+  kQuery,
+  /// Section II: a node observed repeatedly has no label yet.
+  kLabelRequest,
+};
+
+struct LearnerEvent {
+  LearnerEventKind kind = LearnerEventKind::kQuery;
+  /// kQuery: ChooseQuery(p_next, query_epsilon).
+  QueryKind query = QueryKind::kNone;
+  /// kQuery: {current, next} (next omitted when the graph knows none);
+  /// kLabelRequest: {node}.
+  std::vector<int32_t> nodes;
+  /// The labels of `nodes` (empty strings for unlabelled nodes).
+  std::vector<std::string> labels;
+  /// What to say to the partner, ASCII, e.g. "next: node 2 'pour'? (p = 0.67)".
+  std::string text;
+};
+
+/// The result of one frame.
+struct LearnerUpdate {
+  int64_t frame = 0;  ///< Stream index of the frame (since the last reset).
+  /// The segment this frame closed, if any.
+  std::optional<SegmentEvent> closed;
+  /// Top-level nodes: lambda*, lambda_prev, lambda_next (-1: none).
+  int32_t current = -1;
+  int32_t previous = -1;
+  int32_t next = -1;
+  /// P(current -> next) in the graph (over top-level nodes); 0 without next.
+  double p_next = 0.0;
+  /// Eq. 2, when a current primitive is known.
+  std::optional<Prediction> prediction;
+  std::vector<LearnerEvent> events;
+};
+
+using LearnerUpdates = std::vector<LearnerUpdate>;
+
+class OnlineLearner {
+ public:
+  /// @throws InvalidArgument naming the option out of range.
+  explicit OnlineLearner(LearnerOptions options);
+  OnlineLearner(const OnlineLearner&) = delete;
+  OnlineLearner& operator=(const OnlineLearner&) = delete;
+  ~OnlineLearner();
+
+  /// One 20 Hz frame (D finite values).
+  /// @throws InvalidArgument naming the frame index and dimension for a wrong
+  ///   size or a non-finite value; the learner is then unchanged.
+  LearnerUpdate Push(const Eigen::Ref<const Eigen::VectorXd>& frame);
+
+  /// End of a demonstration: closes the open segment (if it has at least
+  /// segmentation.min_segment_frames frames) and inserts it, then
+  /// ResetStream. Returns the closed segment.
+  std::optional<SegmentEvent> Flush();
+  /// Forgets the stream (detector, open segment, recognition, predictor,
+  /// frame index) but keeps the tree, graph and labels.
+  void ResetStream();
+
+  /// Section V: the partner's word for `node`.
+  /// @throws InvalidArgument for an unknown node.
+  void Label(int32_t node, std::string text);
+  /// The partner's answer to a query: `next_node` (a node id) is lambda_next
+  /// for the rest of the current segment.
+  /// @throws InvalidArgument for an unknown node.
+  void Answer(int32_t next_node);
+  /// Section V-A, PrimitiveTree::Merge. Returns the new node.
+  int32_t Merge(std::span<const int32_t> nodes, std::string label);
+
+  const PrimitiveTree& tree() const { return tree_; }
+  const PrimitiveGraph& graph() const { return tree_.graph(); }
+  const LearnerOptions& options() const { return options_; }
+  /// Frames pushed since construction or the last reset.
+  int64_t frames() const { return frame_; }
+
+ private:
+  struct Recognizer;
+  void CheckFrame(const Eigen::Ref<const Eigen::VectorXd>& frame) const;
+  void CloseSegment(int64_t end, LearnerUpdate* update);
+  void RestartRecognition();
+  void StepRecognition();
+  void Decide(LearnerUpdate* update);
+  void UpdatePredictor(LearnerUpdate* update, const Eigen::Ref<const Eigen::VectorXd>& frame);
+  void InvalidateModels();
+  std::vector<int32_t> TopLevelNodes() const;
+  int64_t TopCount(int32_t from, int32_t to) const;
+  int64_t TopOutgoing(int32_t from) const;
+  std::optional<int32_t> TopNext(int32_t from) const;
+  std::string LabelOf(int32_t node) const;
+
+  LearnerOptions options_;
+  Eigen::Index dims_;
+  OnlineChangePointDetector detector_;
+  PrimitiveTree tree_;
+  int64_t frame_ = 0;
+  // The open segment: frames from segment_start_ to frame_ (stream indices).
+  int64_t segment_start_ = 0;
+  int64_t previous_start_ = 0;  // The previous segment's first frame.
+  FrameMatrix open_;
+  int64_t open_rows_ = 0;
+  // The top-level node of the previous segment (-1: none this stream).
+  int32_t previous_ = -1;
+  int32_t current_ = -1;
+  int32_t next_ = -1;
+  std::optional<int32_t> answered_next_;
+  // Recognition: one forward filter per top-level node over the open segment.
+  std::vector<std::unique_ptr<Recognizer>> recognizers_;
+  // Query and label-request bookkeeping (docs/assist.md).
+  std::set<int32_t> queried_;
+  std::set<int32_t> label_requested_;
+  // Window models per (previous, current, next) and the predictor over one.
+  std::map<std::array<int32_t, 3>, WindowModel> windows_;
+  std::array<int32_t, 3> window_key_{-2, -2, -2};
+  std::unique_ptr<MotionPredictor> predictor_;
+  // The last predict.window frames, oldest first (replayed on a new triple).
+  FrameMatrix recent_;
+  int64_t recent_rows_ = 0;
+};
+
+/// Push of every row of `frames` through a fresh OnlineLearner (no Flush).
+LearnerUpdates Learn(ConstFramesView frames, const LearnerOptions& options);
+
+}  // namespace apprentice::assist

@@ -1,0 +1,407 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/assist/online_learner.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::assist {
+namespace {
+
+ConstFramesView Rows(const FrameMatrix& x, int64_t first, int64_t count) {
+  return {x.data() + first * x.cols(), count, x.cols()};
+}
+
+// Appends `frame` to the first `*rows` rows of `buffer`, doubling its
+// capacity when full (amortised O(D) per frame).
+void Append(FrameMatrix& buffer, int64_t* rows, const Eigen::Ref<const Eigen::VectorXd>& frame) {
+  if (*rows == buffer.rows()) {
+    FrameMatrix grown(std::max<int64_t>(16, 2 * buffer.rows()), frame.size());
+    grown.topRows(*rows) = buffer.topRows(*rows);
+    buffer.swap(grown);
+  }
+  buffer.row(*rows) = frame.transpose();
+  ++*rows;
+}
+
+// The detector's options with the learner's scale (the only units it needs).
+ChangePointOptions DetectorOptions(const LearnerOptions& options) {
+  options.Validate();
+  ChangePointOptions o = options.segmentation;
+  o.scale = options.scale;
+  return o;
+}
+
+std::string Quoted(const std::string& label) {
+  return label.empty() ? std::string() : fmt::format(" '{}'", label);
+}
+
+}  // namespace
+
+void LearnerOptions::Validate() const {
+  if (scale.size() < 1) {
+    throw InvalidArgument(
+        "LearnerOptions::scale: expected the D per-dimension scales of the frames, found none");
+  }
+  for (Eigen::Index d = 0; d < scale.size(); ++d) {
+    if (!std::isfinite(scale(d)) || scale(d) <= 0) {
+      throw InvalidArgument(fmt::format(
+          "LearnerOptions::scale({}): expected a finite value > 0, found {}", d, scale(d)));
+    }
+  }
+  if (segmentation.scale.size() != 0) {
+    throw InvalidArgument(
+        fmt::format("LearnerOptions::segmentation.scale: expected none (the learner uses "
+                    "LearnerOptions::scale), found {} values",
+                    segmentation.scale.size()));
+  }
+  if (recognition_window < 1) {
+    throw InvalidArgument(fmt::format(
+        "LearnerOptions::recognition_window: expected >= 1 frame, found {}", recognition_window));
+  }
+  if (min_recognition_frames < 1 || min_recognition_frames > recognition_window) {
+    throw InvalidArgument(fmt::format(
+        "LearnerOptions::min_recognition_frames: expected 1 .. recognition_window ({}), found {}",
+        recognition_window, min_recognition_frames));
+  }
+  if (!std::isfinite(transition_pseudocount) || transition_pseudocount < 0) {
+    throw InvalidArgument(fmt::format(
+        "LearnerOptions::transition_pseudocount: expected a finite value >= 0, found {}",
+        transition_pseudocount));
+  }
+  if (!(query_epsilon >= 0 && query_epsilon < 1)) {
+    throw InvalidArgument(fmt::format(
+        "LearnerOptions::query_epsilon: expected a value in [0, 1), found {}", query_epsilon));
+  }
+}
+
+// Prefix recognition under one top-level node: the forward filter of its
+// left-to-right HMM over the open segment's frames.
+struct OnlineLearner::Recognizer {
+  int32_t node;
+  const models::Hmm<models::GaussianDiagEmission>* hmm;
+  models::ForwardFilter filter;
+  models::LogLikelihoodMatrix loglik;
+  Recognizer(int32_t n, const models::Hmm<models::GaussianDiagEmission>& h)
+      : node(n), hmm(&h), filter(h.chain()) {}
+  void Push(ConstFramesView frame) {
+    hmm->emission().LogLikelihood(frame, loglik);
+    filter.Push(loglik.row(0).transpose());
+  }
+};
+
+OnlineLearner::OnlineLearner(LearnerOptions options)
+    : options_(std::move(options)),
+      dims_(options_.scale.size()),
+      detector_(dims_, DetectorOptions(options_)),
+      tree_(options_.tree) {
+  // The predictor's options are checked now, not at the first segment.
+  const PrimitiveModel probe = [&] {
+    FrameMatrix x = FrameMatrix::Zero(2, dims_);
+    x(1, 0) = 1.0;
+    const ConstFramesView v(x.data(), x.rows(), x.cols());
+    return EncodePrimitive(std::span(&v, 1), options_.tree.encode);
+  }();
+  const WindowModel window = BuildWindowModel(nullptr, probe, nullptr, options_.window);
+  MotionPredictor check(window, options_.predict);
+  recent_.resize(options_.predict.window, dims_);
+}
+
+OnlineLearner::~OnlineLearner() = default;
+
+void OnlineLearner::CheckFrame(const Eigen::Ref<const Eigen::VectorXd>& frame) const {
+  if (frame.size() != dims_) {
+    throw InvalidArgument(
+        fmt::format("frame {}: expected {} values, found {}", frame_, dims_, frame.size()));
+  }
+  for (Eigen::Index d = 0; d < dims_; ++d) {
+    if (!std::isfinite(frame(d))) {
+      throw InvalidArgument(fmt::format("frame {}, dimension {}: expected a finite value, found {}",
+                                        frame_, d, frame(d)));
+    }
+  }
+}
+
+LearnerUpdate OnlineLearner::Push(const Eigen::Ref<const Eigen::VectorXd>& frame) {
+  CheckFrame(frame);
+  LearnerUpdate update;
+  update.frame = frame_;
+  const std::optional<int64_t> change = detector_.Push(frame);
+  Append(open_, &open_rows_, frame);
+  ++frame_;
+  if (change) {
+    CloseSegment(*change, &update);
+  } else if (open_rows_ <= options_.recognition_window) {
+    StepRecognition();
+  }
+  Decide(&update);
+  UpdatePredictor(&update, frame);
+  // The frame enters the replay buffer after the predictor saw it.
+  if (recent_rows_ == recent_.rows()) {
+    recent_.topRows(recent_rows_ - 1) = recent_.bottomRows(recent_rows_ - 1).eval();
+    --recent_rows_;
+  }
+  recent_.row(recent_rows_++) = frame.transpose();
+  return update;
+}
+
+void OnlineLearner::CloseSegment(int64_t end, LearnerUpdate* update) {
+  const int64_t length = end - segment_start_;
+  SegmentEvent event;
+  event.segment = tree_.num_segments();
+  event.start = segment_start_;
+  event.end = end;
+  event.node = tree_.Insert(Rows(open_, 0, length));
+  update->closed = event;
+  // The frames after the change point are the new segment's.
+  const int64_t rest = open_rows_ - length;
+  open_.topRows(rest) = open_.middleRows(length, rest).eval();
+  open_rows_ = rest;
+  previous_start_ = segment_start_;
+  segment_start_ = end;
+  previous_ = event.node < 0 ? -1 : tree_.TopLevel(event.node);
+  answered_next_.reset();
+  queried_.clear();
+  current_ = next_ = -1;
+  InvalidateModels();
+}
+
+void OnlineLearner::InvalidateModels() {
+  // The predictor refers to a cached window whose node models just changed.
+  predictor_.reset();
+  windows_.clear();
+  window_key_ = {-2, -2, -2};
+  RestartRecognition();
+}
+
+std::vector<int32_t> OnlineLearner::TopLevelNodes() const {
+  std::vector<int32_t> top;
+  for (const TreeNode& n : tree_.nodes()) {
+    if (n.parent < 0) top.push_back(n.id);
+  }
+  return top;
+}
+
+void OnlineLearner::RestartRecognition() {
+  recognizers_.clear();
+  for (const int32_t node : TopLevelNodes()) {
+    recognizers_.push_back(std::make_unique<Recognizer>(node, tree_.nodes()[node].model.hmm));
+  }
+  const int64_t replay = std::min(open_rows_, options_.recognition_window);
+  for (auto& r : recognizers_) {
+    for (int64_t t = 0; t < replay; ++t) r->Push(Rows(open_, t, 1));
+  }
+}
+
+void OnlineLearner::StepRecognition() {
+  const ConstFramesView last = Rows(open_, open_rows_ - 1, 1);
+  for (auto& r : recognizers_) r->Push(last);
+}
+
+// The graph over top-level nodes: the tree's counts with both ends mapped to
+// their top-level ancestors (seed VII.B: only the upper nodes predict).
+int64_t OnlineLearner::TopCount(int32_t from, int32_t to) const {
+  int64_t sum = 0;
+  for (const auto& [edge, count] : tree_.graph().counts()) {
+    if (tree_.TopLevel(edge.first) == from && tree_.TopLevel(edge.second) == to) sum += count;
+  }
+  return sum;
+}
+
+int64_t OnlineLearner::TopOutgoing(int32_t from) const {
+  int64_t sum = 0;
+  for (const auto& [edge, count] : tree_.graph().counts()) {
+    if (tree_.TopLevel(edge.first) == from) sum += count;
+  }
+  return sum;
+}
+
+std::optional<int32_t> OnlineLearner::TopNext(int32_t from) const {
+  if (from < 0) return std::nullopt;
+  std::optional<int32_t> best;
+  int64_t best_count = 0;
+  for (const int32_t to : TopLevelNodes()) {
+    const int64_t c = TopCount(from, to);
+    if (c > best_count) {
+      best = to;
+      best_count = c;
+    }
+  }
+  return best;
+}
+
+std::string OnlineLearner::LabelOf(int32_t node) const {
+  return node < 0 ? std::string() : tree_.nodes()[node].label;
+}
+
+void OnlineLearner::Decide(LearnerUpdate* update) {
+  const bool recognised = open_rows_ >= options_.min_recognition_frames && !recognizers_.empty();
+  if (recognised) {
+    // Prefix log-likelihood plus the smoothed log transition prior.
+    const double k = static_cast<double>(recognizers_.size());
+    const double a = options_.transition_pseudocount;
+    const double out = previous_ < 0 ? 0.0 : static_cast<double>(TopOutgoing(previous_));
+    double best = -std::numeric_limits<double>::infinity();
+    int32_t choice = -1;
+    for (const auto& r : recognizers_) {
+      double score = r->filter.log_likelihood();
+      if (previous_ >= 0 && out + a * k > 0) {
+        score += std::log((static_cast<double>(TopCount(previous_, r->node)) + a) / (out + a * k));
+      }
+      if (score > best) {
+        best = score;
+        choice = r->node;
+      }
+    }
+    current_ = choice;
+  } else {
+    current_ = TopNext(previous_).value_or(-1);
+  }
+  if (current_ < 0) {
+    next_ = -1;
+  } else if (answered_next_) {
+    next_ = *answered_next_;
+  } else {
+    next_ = TopNext(current_).value_or(-1);
+  }
+  update->current = current_;
+  update->previous = previous_;
+  update->next = next_;
+  const int64_t out = current_ < 0 ? 0 : TopOutgoing(current_);
+  update->p_next =
+      next_ < 0 || out == 0 ? 0.0 : static_cast<double>(TopCount(current_, next_)) / out;
+  if (!recognised || current_ < 0) return;
+  if (queried_.insert(current_).second) {
+    LearnerEvent e;
+    e.kind = LearnerEventKind::kQuery;
+    e.query = ChooseQuery(update->p_next, options_.query_epsilon);
+    e.nodes.push_back(current_);
+    if (next_ >= 0) e.nodes.push_back(next_);
+    for (const int32_t n : e.nodes) e.labels.push_back(LabelOf(n));
+    const std::string next_text = next_ < 0
+                                      ? std::string("none known")
+                                      : fmt::format("node {}{}", next_, Quoted(LabelOf(next_)));
+    switch (e.query) {
+      case QueryKind::kNone:
+        e.text = fmt::format("next: {} (p = 1)", next_text);
+        break;
+      case QueryKind::kReconfirm:
+        e.text = fmt::format("next: {}? (p = {:.2f})", next_text, update->p_next);
+        break;
+      case QueryKind::kNeutral:
+        e.text = fmt::format("what comes after node {}{}? (most likely: {}, p = {:.2f})", current_,
+                             Quoted(LabelOf(current_)), next_text, update->p_next);
+        break;
+    }
+    update->events.push_back(std::move(e));
+  }
+  // Section II: a pattern observed repeatedly is worth a name.
+  const TreeNode& node = tree_.nodes()[current_];
+  if (node.label.empty() && !label_requested_.contains(current_)) {
+    int64_t members = 0;
+    std::vector<int32_t> stack{current_};
+    while (!stack.empty()) {
+      const TreeNode& n = tree_.nodes()[stack.back()];
+      stack.pop_back();
+      members += static_cast<int64_t>(n.members.size());
+      stack.insert(stack.end(), n.children.begin(), n.children.end());
+    }
+    if (members >= options_.tree.min_members) {
+      label_requested_.insert(current_);
+      LearnerEvent e;
+      e.kind = LearnerEventKind::kLabelRequest;
+      e.nodes = {current_};
+      e.labels = {std::string()};
+      e.text = fmt::format("what is node {} called? (seen {} times)", current_, members);
+      update->events.push_back(std::move(e));
+    }
+  }
+}
+
+void OnlineLearner::UpdatePredictor(LearnerUpdate* update,
+                                    const Eigen::Ref<const Eigen::VectorXd>& frame) {
+  if (current_ < 0) {
+    predictor_.reset();
+    window_key_ = {-2, -2, -2};
+    return;
+  }
+  const std::array<int32_t, 3> key{previous_, current_, next_};
+  if (key != window_key_ || !predictor_) {
+    auto it = windows_.find(key);
+    if (it == windows_.end()) {
+      const auto model = [&](int32_t n) { return n < 0 ? nullptr : &tree_.nodes()[n].model; };
+      it = windows_
+               .emplace(key, BuildWindowModel(model(previous_), tree_.nodes()[current_].model,
+                                              model(next_), options_.window))
+               .first;
+    }
+    // A new triple: replay the recent frames so that the state estimate
+    // (the windowed Viterbi over predict.window frames) is not lost, but
+    // none from before the window's first part: the chain is left-to-right,
+    // so frames of an earlier primitive would drive it to the wrong end.
+    predictor_ = std::make_unique<MotionPredictor>(it->second, options_.predict);
+    window_key_ = key;
+    const int64_t first = previous_ >= 0 ? previous_start_ : segment_start_;
+    const int64_t replay = std::clamp<int64_t>(frame_ - 1 - first, 0, recent_rows_);
+    for (int64_t t = recent_rows_ - replay; t < recent_rows_; ++t) {
+      predictor_->Push(recent_.row(t).transpose());
+    }
+  }
+  update->prediction = predictor_->Push(frame);
+}
+
+std::optional<SegmentEvent> OnlineLearner::Flush() {
+  std::optional<SegmentEvent> closed;
+  if (open_rows_ >= options_.segmentation.min_segment_frames) {
+    LearnerUpdate update;
+    CloseSegment(segment_start_ + open_rows_, &update);
+    closed = update.closed;
+  }
+  ResetStream();
+  return closed;
+}
+
+void OnlineLearner::ResetStream() {
+  detector_.Reset();
+  frame_ = segment_start_ = previous_start_ = open_rows_ = recent_rows_ = 0;
+  previous_ = current_ = next_ = -1;
+  answered_next_.reset();
+  queried_.clear();
+  label_requested_.clear();
+  predictor_.reset();
+  window_key_ = {-2, -2, -2};
+  RestartRecognition();
+}
+
+void OnlineLearner::Label(int32_t node, std::string text) { tree_.Label(node, std::move(text)); }
+
+void OnlineLearner::Answer(int32_t next_node) {
+  if (next_node < 0 || next_node >= static_cast<int32_t>(tree_.nodes().size())) {
+    throw InvalidArgument(fmt::format("next_node: expected a node id in [0, {}), found {}",
+                                      tree_.nodes().size(), next_node));
+  }
+  answered_next_ = tree_.TopLevel(next_node);
+}
+
+int32_t OnlineLearner::Merge(std::span<const int32_t> nodes, std::string label) {
+  const int32_t merged = tree_.Merge(nodes, std::move(label));
+  InvalidateModels();
+  if (previous_ >= 0) previous_ = tree_.TopLevel(previous_);
+  return merged;
+}
+
+LearnerUpdates Learn(ConstFramesView frames, const LearnerOptions& options) {
+  OnlineLearner learner(options);
+  LearnerUpdates updates;
+  updates.reserve(static_cast<size_t>(frames.rows()));
+  for (Eigen::Index t = 0; t < frames.rows(); ++t) {
+    updates.push_back(learner.Push(frames.row(t).transpose()));
+  }
+  return updates;
+}
+
+}  // namespace apprentice::assist
