@@ -8,12 +8,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "apprentice/core/error.h"
+#include "test_util.h"
+#include "tree_compare.h"
 
 namespace apprentice::assist {
 namespace {
@@ -122,6 +124,222 @@ TEST(OnlineLearner, ThreeRepeatedPrimitivesGiveTreeGraphAndConvergingPredictions
   std::nth_element(late_errors.begin(), late_errors.begin() + late_errors.size() / 2,
                    late_errors.end());
   EXPECT_LT(late_errors[late_errors.size() / 2], 0.2);
+}
+
+// Every field of two update lists equal (predictions to the bit).
+void ExpectSameUpdates(const LearnerUpdates& a, const LearnerUpdates& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t t = 0; t < a.size(); ++t) {
+    const LearnerUpdate &x = a[t], &y = b[t];
+    ASSERT_EQ(x.frame, y.frame);
+    ASSERT_EQ(x.closed.has_value(), y.closed.has_value()) << "frame " << t;
+    if (x.closed) {
+      EXPECT_EQ(x.closed->segment, y.closed->segment);
+      EXPECT_EQ(x.closed->start, y.closed->start);
+      EXPECT_EQ(x.closed->end, y.closed->end);
+      EXPECT_EQ(x.closed->node, y.closed->node);
+    }
+    EXPECT_EQ(x.current, y.current) << "frame " << t;
+    EXPECT_EQ(x.previous, y.previous) << "frame " << t;
+    EXPECT_EQ(x.next, y.next) << "frame " << t;
+    EXPECT_EQ(x.p_next, y.p_next) << "frame " << t;
+    ASSERT_EQ(x.prediction.has_value(), y.prediction.has_value()) << "frame " << t;
+    if (x.prediction) {
+      EXPECT_EQ(x.prediction->state, y.prediction->state);
+      EXPECT_EQ(x.prediction->t_o, y.prediction->t_o);
+      EXPECT_EQ(x.prediction->mean, y.prediction->mean) << "frame " << t;
+      EXPECT_EQ(x.prediction->covariance, y.prediction->covariance);
+    }
+    ASSERT_EQ(x.events.size(), y.events.size()) << "frame " << t;
+    for (size_t e = 0; e < x.events.size(); ++e) {
+      EXPECT_EQ(x.events[e].kind, y.events[e].kind);
+      EXPECT_EQ(x.events[e].query, y.events[e].query);
+      EXPECT_EQ(x.events[e].nodes, y.events[e].nodes);
+      EXPECT_EQ(x.events[e].labels, y.events[e].labels);
+      EXPECT_EQ(x.events[e].text, y.events[e].text);
+    }
+  }
+}
+
+LearnerUpdates PushAll(OnlineLearner& learner, const FrameMatrix& x) {
+  LearnerUpdates updates;
+  for (Eigen::Index t = 0; t < x.rows(); ++t) updates.push_back(learner.Push(x.row(t).transpose()));
+  return updates;
+}
+
+ConstFramesView View(const FrameMatrix& x) { return {x.data(), x.rows(), x.cols()}; }
+
+TEST(OnlineLearner, IncrementalEqualsBatch) {
+  const FrameMatrix x = Stream(Rounds({0, 1, 2}, 3), 2);
+  OnlineLearner learner(Options());
+  const LearnerUpdates pushed = PushAll(learner, x);
+  // Learn is the same as pushing frame by frame.
+  ExpectSameUpdates(Learn(View(x), Options()), pushed);
+  // The tree and graph equal a batch run over the segments the learner closed.
+  std::vector<FrameMatrix> segments;
+  for (const LearnerUpdate& u : pushed) {
+    if (u.closed)
+      segments.push_back(x.middleRows(u.closed->start, u.closed->end - u.closed->start));
+  }
+  const std::optional<SegmentEvent> last = learner.Flush();
+  ASSERT_TRUE(last.has_value());
+  EXPECT_EQ(last->end, x.rows());
+  segments.push_back(x.middleRows(last->start, last->end - last->start));
+  ASSERT_EQ(segments.size(), 9u);
+  std::vector<ConstFramesView> views;
+  for (const FrameMatrix& s : segments) views.push_back(View(s));
+  ExpectSameTree(learner.tree(), BuildTree(views, Options().tree));
+}
+
+TEST(OnlineLearner, DeterministicSuccessorGivesNoQueryAndLabelRequestsOncePerNode) {
+  const FrameMatrix x = Stream(Rounds({0, 1, 2}, 4), 3);
+  OnlineLearner learner(Options());
+  std::vector<int32_t> requested;
+  int64_t closed = 0, late_queries = 0;
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    const LearnerUpdate u = learner.Push(x.row(t).transpose());
+    if (u.closed) ++closed;
+    for (const LearnerEvent& e : u.events) {
+      if (e.kind == LearnerEventKind::kLabelRequest) {
+        ASSERT_EQ(e.nodes.size(), 1u);
+        const TreeNode& node = learner.tree().nodes()[e.nodes[0]];
+        EXPECT_GE(node.members.size(), 2u);
+        EXPECT_TRUE(node.label.empty());
+        requested.push_back(e.nodes[0]);
+        learner.Label(e.nodes[0], "step " + std::to_string(e.nodes[0]));
+      } else if (closed >= 6) {
+        // From the third round on every successor has been seen, always the same.
+        ++late_queries;
+        EXPECT_EQ(e.query, QueryKind::kNone) << e.text;
+        ASSERT_EQ(e.nodes.size(), 2u);
+        // Named at its label request (in this update or an earlier one).
+        EXPECT_EQ(e.labels[0], learner.tree().nodes()[e.nodes[0]].label);
+        if (closed >= 9) {
+          EXPECT_EQ(e.labels[0], "step " + std::to_string(e.nodes[0]));
+        }
+        EXPECT_EQ(u.p_next, 1.0);
+      }
+    }
+  }
+  std::sort(requested.begin(), requested.end());
+  EXPECT_EQ(requested, (std::vector<int32_t>{0, 1, 2}));
+  // One query per segment (and recognised primitive).
+  EXPECT_GE(late_queries, 5);
+}
+
+TEST(OnlineLearner, FurcationGivesTheDocumentedQueryAndAnswerOverridesTheSuccessor) {
+  // A B A C A B A C ...: after A, B and C each half of the time.
+  const FrameMatrix x = Stream(Rounds({0, 1, 0, 2}, 4), 4);
+  OnlineLearner learner(Options());
+  int neutral = 0, reconfirm = 0, answered = 0;
+  int64_t closed = 0;
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    const LearnerUpdate u = learner.Push(x.row(t).transpose());
+    if (u.closed) ++closed;
+    for (const LearnerEvent& e : u.events) {
+      if (e.kind != LearnerEventKind::kQuery || closed < 8 || e.nodes.size() < 2) continue;
+      const int64_t out = learner.graph().OutgoingCount(u.current);
+      if (out < 2 || learner.graph().Probability(u.current, u.next) == 1.0) continue;
+      // At the furcation: p = 1/2 asks neutrally (p <= epsilon), more suggests.
+      if (u.p_next == 0.5) {
+        EXPECT_EQ(e.query, QueryKind::kNeutral) << e.text;
+        ++neutral;
+      } else {
+        EXPECT_GT(u.p_next, 0.5);
+        EXPECT_EQ(e.query, QueryKind::kReconfirm) << e.text;
+        ++reconfirm;
+      }
+      // The partner names the other branch: it is lambda_next from now on.
+      int32_t other = -1;
+      for (const auto& [edge, count] : learner.graph().counts()) {
+        if (edge.first == u.current && edge.second != u.next) other = edge.second;
+      }
+      ASSERT_GE(other, 0);
+      learner.Answer(other);
+      if (t + 1 < x.rows()) {
+        const LearnerUpdate v = learner.Push(x.row(++t).transpose());
+        if (!v.closed) {
+          EXPECT_EQ(v.next, other);
+          EXPECT_EQ(v.p_next, learner.graph().Probability(v.current, other));
+          ++answered;
+        }
+      }
+    }
+  }
+  EXPECT_GE(neutral, 1);
+  EXPECT_GE(reconfirm, 1);
+  EXPECT_GE(answered, 2);
+}
+
+TEST(OnlineLearner, FlushLearnsTheLastPrimitiveAndStartsTheNextDemonstrationFresh) {
+  const FrameMatrix x = Stream(Rounds({0, 1, 2}, 2), 5);
+  OnlineLearner learner(Options());
+  PushAll(learner, x);
+  EXPECT_EQ(learner.tree().num_segments(), 5);
+  const std::optional<SegmentEvent> last = learner.Flush();
+  ASSERT_TRUE(last.has_value());
+  EXPECT_EQ(last->segment, 5);
+  EXPECT_EQ(last->end, x.rows());
+  EXPECT_GE(last->node, 0);  // The second C joined the first: a node.
+  EXPECT_EQ(learner.tree().num_segments(), 6);
+  EXPECT_EQ(learner.frames(), 0);
+  // The next demonstration: frame 0, no previous primitive; the knowledge stays.
+  const LearnerUpdate u = learner.Push(x.row(0).transpose());
+  EXPECT_EQ(u.frame, 0);
+  EXPECT_EQ(u.previous, -1);
+  EXPECT_EQ(learner.tree().nodes().size(), 3u);
+  // A flush right after a flush has nothing to close.
+  learner.ResetStream();
+  EXPECT_FALSE(learner.Flush().has_value());
+  EXPECT_EQ(learner.tree().num_segments(), 6);
+}
+
+TEST(OnlineLearner, BadFramesThrowAndLeaveTheLearnerUnchanged) {
+  const FrameMatrix x = Stream(Rounds({0, 1, 2}, 2), 6);
+  OnlineLearner clean(Options()), hit(Options());
+  LearnerUpdates a, b;
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    if (t == 37 || t == 150) {
+      Eigen::VectorXd nan = x.row(t).transpose();
+      nan(4) = std::numeric_limits<double>::quiet_NaN();
+      APPRENTICE_EXPECT_THROW_WITH(hit.Push(nan), InvalidArgument,
+                                   "frame " + std::to_string(t) + ", dimension 4");
+      APPRENTICE_EXPECT_THROW_WITH(hit.Push(Eigen::VectorXd::Zero(kDims - 1)), InvalidArgument,
+                                   "expected 12 values, found 11");
+      EXPECT_EQ(hit.frames(), t);
+    }
+    a.push_back(clean.Push(x.row(t).transpose()));
+    b.push_back(hit.Push(x.row(t).transpose()));
+  }
+  ExpectSameUpdates(a, b);
+  APPRENTICE_EXPECT_THROW_WITH(hit.Answer(99), InvalidArgument, "next_node");
+}
+
+TEST(OnlineLearner, OptionsAreValidated) {
+  LearnerOptions o = Options();
+  o.scale.resize(0);
+  APPRENTICE_EXPECT_THROW_WITH(OnlineLearner{o}, InvalidArgument, "LearnerOptions::scale");
+  o = Options();
+  o.scale(3) = 0.0;
+  APPRENTICE_EXPECT_THROW_WITH(OnlineLearner{o}, InvalidArgument, "scale(3)");
+  o = Options();
+  o.segmentation.scale = o.scale;
+  APPRENTICE_EXPECT_THROW_WITH(OnlineLearner{o}, InvalidArgument, "segmentation.scale");
+  o = Options();
+  o.min_recognition_frames = 91;
+  APPRENTICE_EXPECT_THROW_WITH(OnlineLearner{o}, InvalidArgument, "min_recognition_frames");
+  o = Options();
+  o.query_epsilon = 1.0;
+  APPRENTICE_EXPECT_THROW_WITH(OnlineLearner{o}, InvalidArgument, "query_epsilon");
+  o = Options();
+  o.transition_pseudocount = -1.0;
+  APPRENTICE_EXPECT_THROW_WITH(OnlineLearner{o}, InvalidArgument, "transition_pseudocount");
+  o = Options();
+  o.predict.horizon = -1.0;
+  EXPECT_THROW(OnlineLearner{o}, InvalidArgument);
+  o = Options();
+  o.tree.min_members = 1;
+  EXPECT_THROW(OnlineLearner{o}, InvalidArgument);
 }
 
 }  // namespace
