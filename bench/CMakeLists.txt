@@ -44,3 +44,9 @@ target_link_libraries(new_action_demo PRIVATE apprentice::recognition apprentice
 add_executable(hhmm_bench hhmm_bench.cc)
 target_link_libraries(hhmm_bench PRIVATE apprentice::models benchmark::benchmark apprentice_options)
 target_compile_definitions(hhmm_bench PRIVATE EIGEN_DONT_PARALLELIZE)
+
+# Seed 004's 20 Hz online learner update: a frame that closes no segment, one
+# that closes one, and the amortised cost (bench/assist.sh).
+add_executable(assist_bench assist_bench.cc)
+target_link_libraries(assist_bench PRIVATE apprentice::assist benchmark::benchmark apprentice_options)
+target_compile_definitions(assist_bench PRIVATE EIGEN_DONT_PARALLELIZE)

@@ -73,6 +73,11 @@ void LearnerOptions::Validate() const {
         "LearnerOptions::transition_pseudocount: expected a finite value >= 0, found {}",
         transition_pseudocount));
   }
+  if (max_segment_frames < 200) {
+    throw InvalidArgument(
+        fmt::format("LearnerOptions::max_segment_frames: expected >= 200 frames, found {}",
+                    max_segment_frames));
+  }
   if (!(query_epsilon >= 0 && query_epsilon < 1)) {
     throw InvalidArgument(fmt::format(
         "LearnerOptions::query_epsilon: expected a value in [0, 1), found {}", query_epsilon));
@@ -133,7 +138,15 @@ LearnerUpdate OnlineLearner::Push(const Eigen::Ref<const Eigen::VectorXd>& frame
   const std::optional<int64_t> change = detector_.Push(frame);
   Append(open_, &open_rows_, frame);
   ++frame_;
-  if (change) {
+  if (open_rows_ > options_.max_segment_frames) {
+    // The bound on the open segment: drop its older half. Recognition keeps
+    // its scores (it only reads a segment's first frames).
+    const int64_t drop = open_rows_ / 2;
+    open_.topRows(open_rows_ - drop) = open_.middleRows(drop, open_rows_ - drop).eval();
+    open_rows_ -= drop;
+    segment_start_ += drop;
+  }
+  if (change && *change > segment_start_) {
     CloseSegment(*change, &update);
   } else if (open_rows_ <= options_.recognition_window) {
     StepRecognition();

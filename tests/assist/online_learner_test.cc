@@ -294,6 +294,30 @@ TEST(OnlineLearner, FlushLearnsTheLastPrimitiveAndStartsTheNextDemonstrationFres
   EXPECT_EQ(learner.tree().num_segments(), 6);
 }
 
+TEST(OnlineLearner, TheOpenSegmentKeepsAtMostMaxSegmentFrames) {
+  std::mt19937_64 rng(8);
+  // A hold of 700 frames (kind 0's mean level and noise), then kind 1.
+  std::normal_distribution<double> z(0.0, 0.05);
+  const Eigen::RowVectorXd level = Primitive(0, 40, rng).colwise().mean();
+  FrameMatrix x(750, kDims);
+  for (int t = 0; t < 700; ++t) {
+    for (int d = 0; d < kDims; ++d) x(t, d) = level(d) + z(rng);
+  }
+  x.bottomRows(50) = Primitive(1, 50, rng);
+  LearnerOptions o = Options();
+  o.max_segment_frames = 200;
+  OnlineLearner learner(o);
+  std::vector<SegmentEvent> closed;
+  for (const LearnerUpdate& u : PushAll(learner, x)) {
+    if (u.closed) closed.push_back(*u.closed);
+  }
+  ASSERT_EQ(closed.size(), 1u);
+  EXPECT_NEAR(static_cast<double>(closed[0].end), 700.0, 2.0);
+  EXPECT_LE(closed[0].end - closed[0].start, 200);
+  EXPECT_GE(closed[0].end - closed[0].start, 100);
+  EXPECT_EQ(learner.tree().num_segments(), 1);
+}
+
 TEST(OnlineLearner, BadFramesThrowAndLeaveTheLearnerUnchanged) {
   const FrameMatrix x = Stream(Rounds({0, 1, 2}, 2), 6);
   OnlineLearner clean(Options()), hit(Options());
@@ -328,6 +352,9 @@ TEST(OnlineLearner, OptionsAreValidated) {
   o = Options();
   o.min_recognition_frames = 91;
   APPRENTICE_EXPECT_THROW_WITH(OnlineLearner{o}, InvalidArgument, "min_recognition_frames");
+  o = Options();
+  o.max_segment_frames = 199;
+  APPRENTICE_EXPECT_THROW_WITH(OnlineLearner{o}, InvalidArgument, "max_segment_frames");
   o = Options();
   o.query_epsilon = 1.0;
   APPRENTICE_EXPECT_THROW_WITH(OnlineLearner{o}, InvalidArgument, "query_epsilon");

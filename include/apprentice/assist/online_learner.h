@@ -65,6 +65,10 @@ struct LearnerOptions {
   double transition_pseudocount = 1.0;
   /// epsilon of ChooseQuery, in [0, 1).
   double query_epsilon = kDefaultQueryEpsilon;
+  /// The open segment keeps at most this many frames (>= 200; default 6000
+  /// = 5 min at 20 Hz): on reaching it, its older half is dropped and its
+  /// start moves forward, so a segment that never ends costs bounded memory.
+  int64_t max_segment_frames = 6000;
   /// The per-dimension scale of the frames: D finite values > 0, required.
   /// The detector divides the frames by it.
   Eigen::VectorXd scale;
