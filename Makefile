@@ -37,6 +37,7 @@ bench: build
 	@bash bench/pbd.sh $(BUILD)
 	@bash bench/classify.sh $(BUILD)
 	@bash bench/hhmm.sh $(BUILD)
+	@bash bench/assist.sh $(BUILD)
 
 asan: deps
 	@cmake --preset asan >/dev/null

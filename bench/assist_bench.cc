@@ -11,7 +11,9 @@
 //   BM_Update/1 -- a frame that closes one (plus the tree insert, the node
 //                  retraining, the recognisers and window rebuilt and replayed);
 //   BM_Update/2 -- every frame of the demonstrations: the amortised cost.
-// Counters: the tree's nodes, top-level nodes and segments at the end.
+// Counters: the tree's nodes, top-level nodes and segments at the end; for
+// BM_Update/1 insert_us, the time of PrimitiveTree::Insert alone (the closed
+// segment inserted again into a copy of the tree, untimed in the manual time).
 // bench/assist.sh runs it; informational only, never a test threshold.
 //
 //   assist_bench [benchmark flags]
@@ -83,6 +85,7 @@ void BM_Update(benchmark::State& state) {
   size_t round = 2;
   Eigen::Index t = 0;
   int64_t frames = 0;
+  double insert_seconds = 0.0;
   for (auto _ : state) {
     for (;;) {
       if (t == rounds[round].rows()) {
@@ -96,6 +99,17 @@ void BM_Update(benchmark::State& state) {
       benchmark::DoNotOptimize(u);
       if (which == 2 || (which == 1) == u.closed.has_value()) {
         state.SetIterationTime(std::chrono::duration<double>(stop - start).count());
+        if (which == 1) {
+          // The tree's share: the same segment inserted again into a copy.
+          assist::PrimitiveTree copy = learner.tree();
+          const FrameMatrix segment =
+              rounds[round].middleRows(u.closed->start, u.closed->end - u.closed->start);
+          const auto insert_start = std::chrono::steady_clock::now();
+          copy.Insert(ConstFramesView(segment.data(), segment.rows(), segment.cols()));
+          insert_seconds +=
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - insert_start)
+                  .count();
+        }
         ++frames;
         break;
       }
@@ -105,6 +119,7 @@ void BM_Update(benchmark::State& state) {
   for (const assist::TreeNode& n : learner.tree().nodes()) top_level += n.parent < 0 ? 1 : 0;
   state.counters["nodes"] = static_cast<double>(learner.tree().nodes().size());
   state.counters["top_level"] = top_level;
+  if (which == 1) state.counters["insert_us"] = 1e6 * insert_seconds / static_cast<double>(frames);
   state.counters["segments"] = static_cast<double>(learner.tree().num_segments());
   state.SetItemsProcessed(frames);
 }
