@@ -294,6 +294,33 @@ TEST(OnlineLearner, FlushLearnsTheLastPrimitiveAndStartsTheNextDemonstrationFres
   EXPECT_EQ(learner.tree().num_segments(), 6);
 }
 
+TEST(OnlineLearner, MergedNodesBecomeTheUpperNodesOfRecognition) {
+  OnlineLearner learner(Options());
+  PushAll(learner, Stream(Rounds({0, 1, 2}, 2), 9));
+  learner.Flush();
+  ASSERT_EQ(learner.tree().nodes().size(), 3u);
+  const int32_t a = NodeOfKind(learner, 0), b = NodeOfKind(learner, 1);
+  const std::vector<int32_t> sources{a, b};
+  const int32_t merged = learner.Merge(sources, "reach");
+  EXPECT_EQ(learner.tree().nodes()[merged].label, "reach");
+  EXPECT_EQ(learner.tree().TopLevel(a), merged);
+  // The stream goes on over the changed tree (window models rebuilt): only
+  // top-level nodes are recognised, the merged one among them.
+  bool saw_merged = false;
+  const FrameMatrix x = Stream(Rounds({0, 1, 2}, 2), 10);
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    const LearnerUpdate u = learner.Push(x.row(t).transpose());
+    if (u.current >= 0) {
+      EXPECT_LT(learner.tree().nodes()[u.current].parent, 0) << "frame " << t;
+    }
+    saw_merged = saw_merged || u.current == merged;
+    if (u.prediction) {
+      EXPECT_TRUE(u.prediction->mean.allFinite());
+    }
+  }
+  EXPECT_TRUE(saw_merged);
+}
+
 TEST(OnlineLearner, TheOpenSegmentKeepsAtMostMaxSegmentFrames) {
   std::mt19937_64 rng(8);
   // A hold of 700 frames (kind 0's mean level and noise), then kind 1.
