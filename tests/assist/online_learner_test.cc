@@ -288,8 +288,12 @@ TEST(OnlineLearner, FlushLearnsTheLastPrimitiveAndStartsTheNextDemonstrationFres
   EXPECT_EQ(u.frame, 0);
   EXPECT_EQ(u.previous, -1);
   EXPECT_EQ(learner.tree().nodes().size(), 3u);
-  // A flush right after a flush has nothing to close.
+  // ResetStream drops the open segment: nothing is inserted.
+  for (Eigen::Index t = 1; t < 30; ++t) learner.Push(x.row(t).transpose());
   learner.ResetStream();
+  EXPECT_EQ(learner.frames(), 0);
+  EXPECT_EQ(learner.tree().num_segments(), 6);
+  // A flush right after a reset has nothing to close.
   EXPECT_FALSE(learner.Flush().has_value());
   EXPECT_EQ(learner.tree().num_segments(), 6);
 }
