@@ -11,13 +11,17 @@
 //   BM_Update/1 -- a frame that closes one (plus the tree insert, the node
 //                  retraining, the recognisers and window rebuilt and replayed);
 //   BM_Update/2 -- every frame of the demonstrations: the amortised cost.
-// Counters: the tree's nodes, top-level nodes and segments at the end; for
+// Counters: the tree's nodes, top-level nodes and segments at the end; the
+// median, 99th percentile and slowest of the frames measured (on BM_Update/0
+// the slowest are those whose recognition changes the window triple: the
+// window is rebuilt and the predictor replayed); for
 // BM_Update/1 insert_us, the time of PrimitiveTree::Insert alone (the closed
 // segment inserted again into a copy of the tree, untimed in the manual time).
 // bench/assist.sh runs it; informational only, never a test threshold.
 //
 //   assist_bench [benchmark flags]
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -86,6 +90,7 @@ void BM_Update(benchmark::State& state) {
   Eigen::Index t = 0;
   int64_t frames = 0;
   double insert_seconds = 0.0;
+  std::vector<double> times;
   for (auto _ : state) {
     for (;;) {
       if (t == rounds[round].rows()) {
@@ -98,7 +103,9 @@ void BM_Update(benchmark::State& state) {
       const auto stop = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(u);
       if (which == 2 || (which == 1) == u.closed.has_value()) {
-        state.SetIterationTime(std::chrono::duration<double>(stop - start).count());
+        const double seconds = std::chrono::duration<double>(stop - start).count();
+        state.SetIterationTime(seconds);
+        times.push_back(seconds);
         if (which == 1) {
           // The tree's share: the same segment inserted again into a copy.
           assist::PrimitiveTree copy = learner.tree();
@@ -119,6 +126,11 @@ void BM_Update(benchmark::State& state) {
   for (const assist::TreeNode& n : learner.tree().nodes()) top_level += n.parent < 0 ? 1 : 0;
   state.counters["nodes"] = static_cast<double>(learner.tree().nodes().size());
   state.counters["top_level"] = top_level;
+  // Order statistics of the frames measured: robust to a loaded machine.
+  std::sort(times.begin(), times.end());
+  state.counters["median_us"] = 1e6 * times[times.size() / 2];
+  state.counters["p99_us"] = 1e6 * times[times.size() * 99 / 100];
+  state.counters["max_us"] = 1e6 * times.back();
   if (which == 1) state.counters["insert_us"] = 1e6 * insert_seconds / static_cast<double>(frames);
   state.counters["segments"] = static_cast<double>(learner.tree().num_segments());
   state.SetItemsProcessed(frames);

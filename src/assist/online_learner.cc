@@ -355,10 +355,15 @@ void OnlineLearner::UpdatePredictor(LearnerUpdate* update,
     // A new triple: replay the recent frames so that the state estimate
     // (the windowed Viterbi over predict.window frames) is not lost, but
     // none from before the window's first part: the chain is left-to-right,
-    // so frames of an earlier primitive would drive it to the wrong end.
-    predictor_ = std::make_unique<MotionPredictor>(it->second, options_.predict);
+    // so frames of an earlier primitive would drive it to the wrong end. The
+    // previous part covers the last part_frames[0] frames of its primitive's
+    // output; as many of the previous segment's last frames are replayed.
+    const WindowModel& window = it->second;
+    predictor_ = std::make_unique<MotionPredictor>(window, options_.predict);
     window_key_ = key;
-    const int64_t first = previous_ >= 0 ? previous_start_ : segment_start_;
+    const int64_t first = previous_ >= 0
+                              ? std::max(previous_start_, segment_start_ - window.part_frames[0])
+                              : segment_start_;
     const int64_t replay = std::clamp<int64_t>(frame_ - 1 - first, 0, recent_rows_);
     for (int64_t t = recent_rows_ - replay; t < recent_rows_; ++t) {
       predictor_->Push(recent_.row(t).transpose());
