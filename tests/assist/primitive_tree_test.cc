@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "apprentice/core/error.h"
+#include "tree_compare.h"
 
 namespace apprentice::assist {
 namespace {
@@ -162,24 +163,6 @@ std::vector<ConstFramesView> Views(const std::vector<FrameMatrix>& xs) {
   std::vector<ConstFramesView> out;
   for (const auto& x : xs) out.push_back(View(x));
   return out;
-}
-
-void ExpectSameTree(const PrimitiveTree& a, const PrimitiveTree& b) {
-  ASSERT_EQ(a.nodes().size(), b.nodes().size());
-  EXPECT_EQ(a.root_members(), b.root_members());
-  for (size_t i = 0; i < a.nodes().size(); ++i) {
-    const TreeNode &x = a.nodes()[i], &y = b.nodes()[i];
-    EXPECT_EQ(x.id, y.id);
-    EXPECT_EQ(x.parent, y.parent);
-    EXPECT_EQ(x.children, y.children);
-    EXPECT_EQ(x.members, y.members);
-    EXPECT_EQ(x.label, y.label);
-    EXPECT_EQ(x.model.hmm.chain().transitions(), y.model.hmm.chain().transitions());
-    EXPECT_EQ(x.model.hmm.emission().means(), y.model.hmm.emission().means());
-    EXPECT_EQ(x.model.hmm.emission().variances(), y.model.hmm.emission().variances());
-    EXPECT_EQ(x.model.generalized, y.model.generalized);
-  }
-  EXPECT_EQ(a.graph().counts(), b.graph().counts());
 }
 
 TEST(PrimitiveTree, ThreeRepeatedPrimitivesGiveThreeNodesAndACycle) {
