@@ -116,6 +116,16 @@ OnlineLearner::OnlineLearner(LearnerOptions options)
   recent_.resize(options_.predict.window, dims_);
 }
 
+OnlineLearner::OnlineLearner(LearnerOptions options, PrimitiveTree tree)
+    : OnlineLearner(std::move(options)) {
+  if (tree.num_segments() > 0 && tree.SegmentModel(0).generalized.cols() != dims_) {
+    throw InvalidArgument(
+        fmt::format("tree: expected frames of {} values (options.scale), found {}", dims_,
+                    tree.SegmentModel(0).generalized.cols()));
+  }
+  tree_ = std::move(tree);
+}
+
 OnlineLearner::~OnlineLearner() = default;
 
 void OnlineLearner::CheckFrame(const Eigen::Ref<const Eigen::VectorXd>& frame) const {
@@ -165,10 +175,16 @@ LearnerUpdate OnlineLearner::Push(const Eigen::Ref<const Eigen::VectorXd>& frame
 void OnlineLearner::CloseSegment(int64_t end, LearnerUpdate* update) {
   const int64_t length = end - segment_start_;
   SegmentEvent event;
-  event.segment = tree_.num_segments();
   event.start = segment_start_;
   event.end = end;
-  event.node = tree_.Insert(Rows(open_, 0, length));
+  if (options_.learn) {
+    event.segment = tree_.num_segments();
+    event.node = tree_.Insert(Rows(open_, 0, length));
+  } else {
+    const ConstFramesView segment = Rows(open_, 0, length);
+    event.segment = -1;
+    event.node = tree_.Closest(EncodePrimitive(std::span(&segment, 1), options_.tree.encode));
+  }
   update->closed = event;
   // The frames after the change point are the new segment's.
   const int64_t rest = open_rows_ - length;

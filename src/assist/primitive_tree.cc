@@ -54,6 +54,21 @@ void PrimitiveGraph::Observe(int32_t from_node, int32_t to_node) {
   ++outgoing_[from_node];
 }
 
+PrimitiveGraph PrimitiveGraph::FromCounts(
+    const std::map<std::pair<int32_t, int32_t>, int64_t>& counts) {
+  PrimitiveGraph g;
+  for (const auto& [edge, count] : counts) {
+    if (edge.first < 0 || edge.second < 0 || count < 1) {
+      throw InvalidArgument(fmt::format(
+          "graph edge ({}, {}): expected node ids >= 0 and a count >= 1, found count {}",
+          edge.first, edge.second, count));
+    }
+    g.counts_[edge] = count;
+    g.outgoing_[edge.first] += count;
+  }
+  return g;
+}
+
 int64_t PrimitiveGraph::Count(int32_t from, int32_t to) const {
   const auto it = counts_.find({from, to});
   return it == counts_.end() ? 0 : it->second;
@@ -85,6 +100,105 @@ std::optional<int32_t> PrimitiveGraph::MostLikelyNext(int32_t from) const {
 
 PrimitiveTree::PrimitiveTree(TreeOptions options) : options_(std::move(options)) {
   CheckOptions(options_);
+}
+
+std::vector<PrimitiveTree::SegmentRecord> PrimitiveTree::Segments() const {
+  std::vector<SegmentRecord> out;
+  out.reserve(segments_.size());
+  for (const Segment& s : segments_) out.push_back({.model = s.model, .node = s.node});
+  return out;
+}
+
+PrimitiveTree PrimitiveTree::Restore(TreeOptions options, std::vector<TreeNode> nodes,
+                                     std::vector<SegmentRecord> segments, PrimitiveGraph graph) {
+  PrimitiveTree tree(std::move(options));
+  const auto n = static_cast<int32_t>(nodes.size());
+  const auto in_nodes = [&](int32_t id) { return id >= 0 && id < n; };
+  const Eigen::Index dims = segments.empty() ? 0 : segments.front().model.generalized.cols();
+  const auto fail = [](const std::string& message) { throw InvalidArgument(message); };
+  for (size_t s = 0; s < segments.size(); ++s) {
+    const int32_t node = segments[s].node;
+    if (node != kRoot && !in_nodes(node)) {
+      fail(fmt::format("segments[{}].node: expected -1 or a node id in [0, {}), found {}", s, n,
+                       node));
+    }
+    if (segments[s].model.generalized.cols() != dims) {
+      fail(fmt::format("segments[{}]: expected {} values per frame (as segment 0), found {}", s,
+                       dims, segments[s].model.generalized.cols()));
+    }
+  }
+  for (int32_t i = 0; i < n; ++i) {
+    const TreeNode& node = nodes[static_cast<size_t>(i)];
+    if (node.id != i) fail(fmt::format("nodes[{}].id: expected {}, found {}", i, i, node.id));
+    if (node.parent != kRoot && (!in_nodes(node.parent) || node.parent == i)) {
+      fail(fmt::format("nodes[{}].parent: expected -1 or another node id in [0, {}), found {}", i,
+                       n, node.parent));
+    }
+    // Walking up from any node reaches the root within n steps: no cycle.
+    int32_t up = i;
+    for (int32_t steps = 0; up != kRoot; ++steps) {
+      if (steps > n) fail(fmt::format("nodes[{}].parent: the parents form a cycle", i));
+      up = nodes[static_cast<size_t>(up)].parent;
+    }
+    if (node.parent != kRoot) {
+      const auto& siblings = nodes[static_cast<size_t>(node.parent)].children;
+      if (std::find(siblings.begin(), siblings.end(), i) == siblings.end()) {
+        fail(fmt::format("nodes[{}].parent: node {} does not list it among its children", i,
+                         node.parent));
+      }
+    }
+    for (size_t k = 0; k < node.children.size(); ++k) {
+      const int32_t c = node.children[k];
+      if (!in_nodes(c) || nodes[static_cast<size_t>(c)].parent != i ||
+          (k > 0 && c <= node.children[k - 1])) {
+        fail(
+            fmt::format("nodes[{}].children[{}]: expected ascending ids of nodes whose parent is "
+                        "{}, found {}",
+                        i, k, i, c));
+      }
+    }
+    for (size_t k = 0; k < node.members.size(); ++k) {
+      const int32_t m = node.members[k];
+      if (m < 0 || m >= static_cast<int32_t>(segments.size()) ||
+          segments[static_cast<size_t>(m)].node != i || (k > 0 && m <= node.members[k - 1])) {
+        fail(
+            fmt::format("nodes[{}].members[{}]: expected ascending ids of segments whose node is "
+                        "{}, found {}",
+                        i, k, i, m));
+      }
+    }
+    if (node.model.generalized.cols() != dims) {
+      fail(fmt::format("nodes[{}].model: expected {} values per frame (as segment 0), found {}", i,
+                       dims, node.model.generalized.cols()));
+    }
+  }
+  for (size_t s = 0; s < segments.size(); ++s) {
+    const int32_t node = segments[s].node;
+    if (node == kRoot) {
+      tree.root_members_.push_back(static_cast<int32_t>(s));
+      continue;
+    }
+    const auto& members = nodes[static_cast<size_t>(node)].members;
+    if (!std::binary_search(members.begin(), members.end(), static_cast<int32_t>(s))) {
+      fail(fmt::format("segments[{}].node: node {} does not list it among its members", s, node));
+    }
+  }
+  for (const auto& [edge, count] : graph.counts()) {
+    if (!in_nodes(edge.first) || !in_nodes(edge.second)) {
+      fail(fmt::format("graph edge ({}, {}): expected node ids in [0, {})", edge.first, edge.second,
+                       n));
+    }
+  }
+  for (const TreeNode& node : nodes) {
+    if (node.parent == kRoot) tree.top_level_.push_back(node.id);
+  }
+  for (SegmentRecord& s : segments) {
+    tree.segments_.push_back(
+        {.frames = FrameMatrix(0, dims), .model = std::move(s.model), .node = s.node});
+  }
+  tree.nodes_ = std::move(nodes);
+  tree.graph_ = std::move(graph);
+  return tree;
 }
 
 double PrimitiveTree::Threshold(int32_t place) const {

@@ -69,6 +69,10 @@ struct LearnerOptions {
   /// = 5 min at 20 Hz): on reaching it, its older half is dropped and its
   /// start moves forward, so a segment that never ends costs bounded memory.
   int64_t max_segment_frames = 6000;
+  /// false: a closed segment is only recognised (PrimitiveTree::Closest of its
+  /// encoding), not inserted: the tree and graph stay as they were (a model
+  /// replayed by `assist predict` without --learn).
+  bool learn = true;
   /// The per-dimension scale of the frames: D finite values > 0, required.
   /// The detector divides the frames by it.
   Eigen::VectorXd scale;
@@ -108,7 +112,8 @@ struct LearnerEvent {
 /// The result of one frame.
 struct LearnerUpdate {
   int64_t frame = 0;  ///< Stream index of the frame (since the last reset).
-  /// The segment this frame closed, if any.
+  /// The segment this frame closed, if any (with LearnerOptions::learn false:
+  /// segment -1 and the node it was recognised as).
   std::optional<SegmentEvent> closed;
   /// Top-level nodes: lambda*, lambda_prev, lambda_next (-1: none).
   int32_t current = -1;
@@ -127,6 +132,11 @@ class OnlineLearner {
  public:
   /// @throws InvalidArgument naming the option out of range.
   explicit OnlineLearner(LearnerOptions options);
+  /// A learner that starts from `tree` (a model file's, PrimitiveTree::Restore)
+  /// instead of an empty tree; the tree keeps its own options (tree.options()).
+  /// @throws InvalidArgument as the other constructor, or for a tree of
+  ///   another frame dimension than options.scale.
+  OnlineLearner(LearnerOptions options, PrimitiveTree tree);
   OnlineLearner(const OnlineLearner&) = delete;
   OnlineLearner& operator=(const OnlineLearner&) = delete;
   ~OnlineLearner();

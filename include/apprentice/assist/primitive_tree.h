@@ -72,6 +72,9 @@ class PrimitiveGraph {
   std::optional<int32_t> MostLikelyNext(int32_t from) const;
   int64_t Count(int32_t from, int32_t to) const;
   int64_t OutgoingCount(int32_t from) const;
+  /// The graph of these counts (a model file's, io/primitive_tree_file.h).
+  /// @throws InvalidArgument for a negative id or a count < 1, naming the edge.
+  static PrimitiveGraph FromCounts(const std::map<std::pair<int32_t, int32_t>, int64_t>& counts);
   /// Every (from, to) -> count, ordered.
   const std::map<std::pair<int32_t, int32_t>, int64_t>& counts() const { return counts_; }
 
@@ -108,6 +111,22 @@ class PrimitiveTree {
   const PrimitiveModel& SegmentModel(int32_t segment) const;
   /// The top-level ancestor of `node` (itself when top-level).
   int32_t TopLevel(int32_t node) const;
+  /// A segment as a model file keeps it: its encoding and its node (-1: the
+  /// root), enough to keep learning after a reload (the frames are not kept).
+  struct SegmentRecord {
+    PrimitiveModel model;
+    int32_t node = -1;
+  };
+  /// Every segment, in insertion order.
+  std::vector<SegmentRecord> Segments() const;
+  /// The tree of a model file: `nodes` as nodes() returns them, `segments` as
+  /// Segments(), `graph` as graph(). Distances are recomputed when needed
+  /// (deterministic: the same as before the save).
+  /// @throws InvalidArgument naming the first inconsistency (node ids, parent
+  ///   and children references, members against the segments' nodes, a cycle,
+  ///   a model of another dimension).
+  static PrimitiveTree Restore(TreeOptions options, std::vector<TreeNode> nodes,
+                               std::vector<SegmentRecord> segments, PrimitiveGraph graph);
   /// The node a model descends to (-1: the root, no node close enough).
   int32_t Closest(const PrimitiveModel& model) const;
   /// Transitions between the nodes of consecutive segments (docs/assist.md).
