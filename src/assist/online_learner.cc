@@ -124,6 +124,7 @@ OnlineLearner::OnlineLearner(LearnerOptions options, PrimitiveTree tree)
                     tree.SegmentModel(0).generalized.cols()));
   }
   tree_ = std::move(tree);
+  InvalidateModels();  // the recognisers of the new tree's top-level nodes
 }
 
 OnlineLearner::~OnlineLearner() = default;

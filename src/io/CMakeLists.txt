@@ -17,12 +17,13 @@ apprentice_add_module(io
     hmm_file.cc
     hhmm_file.cc
     imitation_file.cc
+    primitive_tree_file.cc
     signal_file.cc
     sequence_input.cc
     hmm_results.cc
     svm_file.cc
     paths.cc
   DEPENDS apprentice::core apprentice::signal apprentice::models apprentice::train apprentice::classify
-          apprentice::imitation
+          apprentice::imitation apprentice::assist
           nlohmann_json::nlohmann_json
   PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB PkgConfig::MATIO OpenMP::OpenMP_CXX)
