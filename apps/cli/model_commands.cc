@@ -12,6 +12,7 @@
 #include "apprentice/io/imitation_file.h"
 #include "apprentice/io/json.h"
 #include "apprentice/io/model_file.h"
+#include "apprentice/io/primitive_tree_file.h"
 #include "apprentice/models/any_hmm.h"
 #include "apprentice/pbd/system.h"
 #include "context.h"
@@ -45,6 +46,30 @@ void CheckHhmm(const std::string& path, const std::string& json_out) {
                list(d["free_primitives"]));
     for (const auto& a : h.activities) {
       fmt::print("  {}: {}\n", a.name, list(d["activity_primitives"][a.name]));
+    }
+    fmt::print("written by apprentice {} ({}), command: {}\n",
+               m.header.provenance.apprentice_version, m.header.provenance.git_commit,
+               m.header.provenance.command_line.empty() ? "(library call)"
+                                                        : m.header.provenance.command_line);
+  }
+  if (!json_out.empty()) WriteJsonOutput(json_out, d);
+}
+
+// `model check` of a "primitive-tree" file: channels, nodes, segments, graph.
+void CheckPrimitiveTree(const std::string& path, const std::string& json_out) {
+  const io::PrimitiveTreeModelFile m = io::ReadPrimitiveTreeModel(path);
+  const io::Json d = io::PrimitiveTreeModelDescription(path, m);
+  if (json_out != "-") {
+    fmt::print(
+        "{}: valid primitive-tree model (version {}), {} channels, {} states per primitive, "
+        "{} nodes ({} top-level), {} segments, {} graph edges\n",
+        path, m.header.version, m.model.channels.size(), d["states"].get<int>(),
+        m.model.nodes.size(), d["top_level"].size(), m.model.segments.size(),
+        m.model.graph.counts().size());
+    for (const auto& n : m.model.nodes) {
+      fmt::print("  node {}: parent {}, {} members, {} children, {:.1f} frames{}{}\n", n.id,
+                 n.parent, n.members.size(), n.children.size(), n.model.duration,
+                 n.merged ? ", merged" : "", n.label.empty() ? "" : ", label '" + n.label + "'");
     }
     fmt::print("written by apprentice {} ({}), command: {}\n",
                m.header.provenance.apprentice_version, m.header.provenance.git_commit,
@@ -132,6 +157,10 @@ Examples:
       }
       if (io::PeekModelKind(doc.root()) == "hhmm") {
         CheckHhmm(*path, *json_out);
+        return;
+      }
+      if (io::PeekModelKind(doc.root()) == "primitive-tree") {
+        CheckPrimitiveTree(*path, *json_out);
         return;
       }
       if (io::PeekModelKind(doc.root()) == "imitation") {

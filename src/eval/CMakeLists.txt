@@ -5,5 +5,6 @@ apprentice_add_module(eval
     evaluation_result.cc
     fold_selection.cc
     protocol.cc
-  DEPENDS apprentice::core apprentice::io
+    assist_replay.cc
+  DEPENDS apprentice::core apprentice::io apprentice::assist apprentice::signal
   PRIVATE_DEPENDS fmt::fmt)
