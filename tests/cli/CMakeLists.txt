@@ -23,6 +23,9 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME import_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/import_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(import_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
+  add_test(NAME assist_learn_predict_cli_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/assist_learn_predict.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(assist_learn_predict_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
   add_test(NAME dataset_import_icsc_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dataset_import_icsc.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(dataset_import_icsc_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
