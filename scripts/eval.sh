@@ -125,6 +125,20 @@ else
   echo "skip: Libras not found at $data/uci_libras"
 fi
 
+# Seed 004 on the ICSC-HMM circular wiping recordings (docs/results.md §6b): learn
+# over demonstrations 1-3 at 20 Hz, replay the 4th against its phase labels.
+if [[ -f "$data/icsc_hmm/circular_wiping_dataset.mat" ]]; then
+  import icsc-wiping icsc "$data/icsc_hmm/circular_wiping_dataset.mat" --channels seed004
+  run assist learn "$out/data/icsc-wiping" -o "$out/icsc-wiping-tree.json" --rate 20 --cutoff 1000 \
+    --recordings wiping_01 wiping_02 wiping_03
+  rm -rf "$out/icsc-wiping-predict"
+  run assist predict "$out/data/icsc-wiping" --model "$out/icsc-wiping-tree.json" \
+    --out "$out/icsc-wiping-predict" --recordings wiping_04 --level phase --json "$out/icsc-wiping-predict.json"
+  ran=1
+else
+  echo "skip: the ICSC-HMM recordings not found at $data/icsc_hmm"
+fi
+
 # Seed 002 §4 on the built-in demonstrator (docs/results.md §4c): trained on subjects
 # 1-4 with both modalities, tested on 5-8 from the hand path; the open set holds one
 # gesture out. Libras' imitation runs (5 minutes each) are in the doc, not here.

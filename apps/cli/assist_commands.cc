@@ -161,9 +161,11 @@ void AddPredict(CLI::App* assist, Context& context) {
       const auto horizon = static_cast<int64_t>(std::llround(file.model.options.predict.horizon));
       const eval::AssistScores s =
           eval::ScoreReplays(replayed, recordings, d.vocabulary(o->level), horizon, groups);
-      io::Json rmse = io::Json::object();
+      io::Json rmse = io::Json::object(), hold = io::Json::object();
+      const auto number = [](double v) { return std::isfinite(v) ? io::Json(v) : io::Json(); };
       for (size_t g = 0; g < groups.size(); ++g) {
-        rmse[groups[g].name] = std::isfinite(s.rmse[g]) ? io::Json(s.rmse[g]) : io::Json();
+        rmse[groups[g].name] = number(s.rmse[g]);
+        hold[groups[g].name] = number(s.rmse_hold[g]);
       }
       io::Json mapping = io::Json::array();
       for (const auto& [node, label] : s.mapping) {
@@ -181,7 +183,8 @@ void AddPredict(CLI::App* assist, Context& context) {
                            {"mapping", std::move(mapping)},
                            {"horizon_frames", horizon},
                            {"predicted_frames", s.predicted_frames},
-                           {"rmse", std::move(rmse)}};
+                           {"rmse", std::move(rmse)},
+                           {"rmse_hold", std::move(hold)}};
     }
     io::FolderTransaction folder = io::FolderTransaction::Begin(
         o->out, {.writer = "assist predict", .content = "prediction folder"});

@@ -261,7 +261,7 @@ AssistScores ScoreReplays(std::span<const ReplayedRecording> replayed,
   s.true_segments = scores.true_segments;
   s.predicted_segments = scores.predicted_segments;
 
-  std::vector<double> sq(groups.size(), 0.0);
+  std::vector<double> sq(groups.size(), 0.0), hold(groups.size(), 0.0);
   std::vector<int64_t> count(groups.size(), 0);
   for (size_t i = 0; i < replayed.size(); ++i) {
     const FrameMatrix& x = recordings[i].frames;
@@ -271,15 +271,20 @@ AssistScores ScoreReplays(std::span<const ReplayedRecording> replayed,
       for (size_t g = 0; g < groups.size(); ++g) {
         for (const Eigen::Index c : groups[g].channels) {
           const double e = replayed[i].mean(t, c) - x(t + horizon_frames, c);
+          const double h = x(t, c) - x(t + horizon_frames, c);
           sq[g] += e * e;
+          hold[g] += h * h;
           ++count[g];
         }
       }
     }
   }
   for (size_t g = 0; g < groups.size(); ++g) {
+    const double n = static_cast<double>(count[g]);
     s.rmse.push_back(count[g] == 0 ? std::numeric_limits<double>::quiet_NaN()
-                                   : std::sqrt(sq[g] / static_cast<double>(count[g])));
+                                   : std::sqrt(sq[g] / n));
+    s.rmse_hold.push_back(count[g] == 0 ? std::numeric_limits<double>::quiet_NaN()
+                                        : std::sqrt(hold[g] / n));
   }
   return s;
 }

@@ -104,6 +104,9 @@ struct AssistScores {
   /// RMSE of the prediction against frame t + L, per group, in the
   /// channels' units (NaN without a predicted frame).
   std::vector<double> rmse;
+  /// The same frames' RMSE of holding the last frame (x_t for x_{t+L}): the
+  /// baseline the prediction has to beat.
+  std::vector<double> rmse_hold;
 };
 
 /// Scores `replayed` (with labels from `recordings`, same order) at the
