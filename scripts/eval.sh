@@ -138,6 +138,17 @@ if [[ -f "$data/icsc_hmm/circular_wiping_dataset.mat" ]]; then
 else
   echo "skip: the ICSC-HMM recordings not found at $data/icsc_hmm"
 fi
+if [[ -f "$data/icsc_hmm/proc-data-noObj.mat" ]]; then
+  import icsc-peeling icsc "$data/icsc_hmm/proc-data-noObj.mat"
+  run assist learn "$out/data/icsc-peeling" -o "$out/icsc-peeling-tree.json" --rate 20 --cutoff 1000 \
+    --recordings peeling_01
+  rm -rf "$out/icsc-peeling-predict"
+  run assist predict "$out/data/icsc-peeling" --model "$out/icsc-peeling-tree.json" \
+    --out "$out/icsc-peeling-predict" --recordings peeling_02 --level phase --json "$out/icsc-peeling-predict.json"
+  ran=1
+else
+  echo "skip: the ICSC-HMM peeling recordings not found at $data/icsc_hmm"
+fi
 
 # Seed 002 §4 on the built-in demonstrator (docs/results.md §4c): trained on subjects
 # 1-4 with both modalities, tested on 5-8 from the hand path; the open set holds one
