@@ -103,6 +103,20 @@ expect_exit 2 "an unknown recording" -- "$A" assist learn "$D" -o "$WORK/x.json"
 expect_exit 2 "an unknown level" -- "$A" assist predict "$D" --model "$WORK/t.json" --out "$WORK/x" --level task
 [[ -e "$WORK/x.json" || -e "$WORK/x" ]] && fail "a refused command wrote output" || ok
 
+# A SIGKILL just before the folder's commit (the test hook of
+# io/folder_transaction.h) leaves no output folder; a rerun writes it.
+APPRENTICE_TEST_PAUSE_BEFORE_COMMIT=1 "$A" assist predict "$D" --model "$WORK/t.json" --out "$WORK/k" -q &
+pid=$!
+for _ in $(seq 600); do
+  [[ -f "$WORK/k.partial/.apprentice-partial" && $(ls -A "$WORK/k.partial" | wc -l) -ge 9 ]] && break
+  sleep 0.05
+done
+kill -9 "$pid" 2>/dev/null
+wait "$pid" 2>/dev/null
+[[ -e "$WORK/k" ]] && fail "a killed predict left its output folder" || ok
+expect_exit 0 "predict after a killed run" -- "$A" assist predict "$D" --model "$WORK/t.json" --out "$WORK/k" -q
+[[ -f "$WORK/k/rec_1.predict.csv" && ! -e "$WORK/k.partial" ]] && ok || fail "the rerun after a kill"
+
 python3 - "$WORK/t.json" "$WORK/bad.json" <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))
