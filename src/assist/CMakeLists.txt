@@ -7,5 +7,6 @@ apprentice_add_module(assist
     prediction.cc
     comanipulation.cc
     online_learner.cc
+    experiment.cc
   DEPENDS apprentice::core apprentice::models apprentice::train apprentice::generate
   PRIVATE_DEPENDS fmt::fmt)

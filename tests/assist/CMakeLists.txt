@@ -9,3 +9,6 @@ apprentice_add_test(assist_test
 apprentice_add_test(prediction_test
   SOURCES prediction_test.cc
   DEPENDS apprentice::assist)
+apprentice_add_test(experiment_test
+  SOURCES experiment_test.cc
+  DEPENDS apprentice::assist)

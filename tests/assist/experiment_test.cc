@@ -1,0 +1,86 @@
+// SPDX-License-Identifier: Apache-2.0
+// Tests of src/assist/experiment.cc: the LearningAssistant before anything is
+// learned and its velocity mapping, the partner's phases, and the issue's
+// criterion of the assisted co-manipulation experiment.
+#include "apprentice/assist/experiment.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "apprentice/core/error.h"
+
+namespace apprentice::assist {
+namespace {
+
+LearningAssistantOptions Options() {
+  LearningAssistantOptions o;
+  o.learner.scale = Eigen::VectorXd::Constant(kFrameDim, 0.5);
+  return o;
+}
+
+TEST(LearningAssistantTest, InactiveBeforeAnythingIsLearned) {
+  LearningAssistant assistant(Options());
+  const TrialScript script = MakeTrials(1, 1, 7)[0];
+  assistant.BeginTrial(&script);
+  const TrialResult r = SimulateTrial(script, &assistant, {});
+  // One trial, nothing flushed yet: no node has two members, so no update
+  // passes the confidence rule and the trial equals the passive one.
+  for (const PredictionSample& s : assistant.samples()) EXPECT_FALSE(s.active);
+  const TrialResult passive = SimulateTrial(script, nullptr, {});
+  EXPECT_DOUBLE_EQ(r.metrics.effort_n_s, passive.metrics.effort_n_s);
+  EXPECT_EQ(assistant.samples().size(), r.frame_times_s.size());
+}
+
+TEST(LearningAssistantTest, RefusesAScaleOfTheWrongSize) {
+  LearningAssistantOptions o = Options();
+  o.learner.scale = Eigen::VectorXd::Constant(3, 1.0);
+  EXPECT_THROW(LearningAssistant{o}, InvalidArgument);
+  o = Options();
+  o.rule.max_position_std_m = 0.0;
+  EXPECT_THROW(LearningAssistant{o}, InvalidArgument);
+}
+
+TEST(PartnerPhaseTest, NamesStartPathAndGoal) {
+  TrialScript s = MakeTrials(3, 3, 7)[2];
+  EXPECT_EQ(PartnerPhase(s, 0.0), "start");
+  EXPECT_EQ(PartnerPhase(s, s.start_delay_s + 0.5 * s.duration_s), PathName(2));
+  EXPECT_EQ(PartnerPhase(s, s.start_delay_s + s.duration_s + 1.0), "goal");
+  s.switch_path = 0;
+  s.switch_time_s = s.start_delay_s + 0.4 * s.duration_s;
+  EXPECT_EQ(PartnerPhase(s, s.start_delay_s + 0.6 * s.duration_s), PathName(0));
+}
+
+TEST(ExperimentTest, OptionsAreValidated) {
+  ExperimentOptions o;
+  o.trials = 0;
+  EXPECT_THROW(RunExperiment(o), InvalidArgument);
+  o = {};
+  o.paths = 4;
+  EXPECT_THROW(RunExperiment(o), InvalidArgument);
+  o = {};
+  o.criterion_trials = 10;
+  EXPECT_THROW(RunExperiment(o), InvalidArgument);
+}
+
+TEST(ExperimentTest, CriterionWithTheDefaultSeed) {
+  const auto started = std::chrono::steady_clock::now();
+  const ExperimentResult r = RunExperiment({});
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  ASSERT_EQ(r.trials.size(), 9u);
+  for (const TrialRecord& t : r.trials) {
+    // The oracle is the upper bound: it never costs effort (docs/assist.md).
+    EXPECT_LT(t.oracle.metrics.effort_n_s, t.unassisted.metrics.effort_n_s) << t.script.trial;
+    RecordProperty("trial" + std::to_string(t.script.trial),
+                   std::to_string(t.unassisted.metrics.effort_n_s) + " " +
+                       std::to_string(t.assisted.metrics.effort_n_s));
+  }
+  EXPECT_GT(r.tree.segments, 0);
+  EXPECT_TRUE(r.criterion.holds) << r.criterion.assisted_effort_n_s << " vs "
+                                 << r.criterion.unassisted_effort_n_s;
+  EXPECT_LT(seconds, 60.0);
+}
+
+}  // namespace
+}  // namespace apprentice::assist
