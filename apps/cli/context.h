@@ -38,6 +38,8 @@ void AddResultsCommands(CLI::App& app, Context& context);
 void AddImitateCommands(CLI::App& app, Context& context);
 /// `imitate evaluate` (imitate_evaluate_commands.cc), under AddImitateCommands' group.
 void AddImitateEvaluate(CLI::App& imitate, Context& context);
+/// `apprentice assist simulate` (assist_simulate_commands.cc).
+void AddAssistSimulate(CLI::App& assist, Context& context);
 /// `apprentice assist` (assist_commands.cc): seed 004's online learning assistant.
 void AddAssistCommands(CLI::App& app, Context& context);
 
