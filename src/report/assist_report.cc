@@ -282,10 +282,10 @@ Report AssistSimulationReport(const ExperimentResult& r, const Provenance& prove
         LineChart(force, {.x_title = "time (s)",
                           .y_title = "|F| of the partner (N)",
                           .markers = {{s->script.switch_time_s, "switch"}}}),
-        fmt::format("Trial {}: the partner's force; it answers the furcation query with path {} "
-                    "and switches to path {} at {:.2f} s.",
-                    s->script.trial, s->script.path, s->script.switch_path,
-                    s->script.switch_time_s));
+        fmt::format("Trial {}: the partner's force; it intends path {}, answers {} of the "
+                    "learner's {} queries and switches to path {} at {:.2f} s.",
+                    s->script.trial, s->script.path, s->dialogue.answers, s->dialogue.queries,
+                    s->script.switch_path, s->script.switch_time_s));
   } else {
     report.AddParagraph("No trial switches path.");
   }
