@@ -190,11 +190,11 @@ Report AssistSimulationReport(const ExperimentResult& r, const Provenance& prove
   report.set_subtitle(
       "A scripted partner and the simulated robot carry a 1.9 kg object (docs/assist.md); this "
       "stands in for the seed's user study.");
+  report.AddMetadata("seed", fmt::format("{}", r.options.seed));
   report.AddMetadata("command",
                      provenance.command_line.empty() ? "(library call)" : provenance.command_line);
   report.AddMetadata("apprentice",
                      fmt::format("{} ({})", provenance.apprentice_version, provenance.git_commit));
-  report.AddMetadata("seed", fmt::format("{}", r.options.seed));
 
   report.AddSection("Criterion");
   const assist::Criterion& c = r.criterion;
