@@ -209,7 +209,7 @@ Report AssistSimulationReport(const ExperimentResult& r, const Provenance& prove
               "Per trial, as trials accumulate.");
   for (const TrialRecord& t : r.trials) {
     const std::string path = t.script.switch_path >= 0
-                                 ? fmt::format("{} then {}", t.script.path, t.script.switch_path)
+                                 ? fmt::format("{}->{}", t.script.path, t.script.switch_path)
                                  : fmt::format("{}", t.script.path);
     const NumberFormat f1{.decimals = 1};
     table.AddRow({Cell::Integer(t.script.trial), Cell::Text(path),
@@ -235,9 +235,17 @@ Report AssistSimulationReport(const ExperimentResult& r, const Provenance& prove
     bars[1].values.push_back(t.assisted.metrics.effort_n_s);
     bars[2].values.push_back(t.oracle.metrics.effort_n_s);
   }
-  report.AddFigure(
-      BarChart(names, bars, {.x_title = "trial", .y_title = "effort (N s)", .percent = false}),
-      "Effort per trial, with and without assistance.");
+  // The runs differ by a few percent: an axis from 0 would hide it.
+  double lowest = 0.0;
+  for (const BarSeries& b : bars) {
+    for (double v : b.values) lowest = lowest == 0.0 ? v : std::min(lowest, v);
+  }
+  report.AddFigure(BarChart(names, bars,
+                            {.x_title = "trial",
+                             .y_title = "effort (N s)",
+                             .percent = false,
+                             .y_min = std::floor(0.9 * lowest / 10.0) * 10.0}),
+                   "Effort per trial, with and without assistance (the axis does not start at 0).");
 
   report.AddSection("Paths and prediction");
   std::vector<Series> paths;
