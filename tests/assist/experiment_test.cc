@@ -6,7 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <vector>
 
 #include "apprentice/core/error.h"
 
@@ -30,6 +33,50 @@ TEST(LearningAssistantTest, InactiveBeforeAnythingIsLearned) {
   const TrialResult passive = SimulateTrial(script, nullptr, {});
   EXPECT_DOUBLE_EQ(r.metrics.effort_n_s, passive.metrics.effort_n_s);
   EXPECT_EQ(assistant.samples().size(), r.frame_times_s.size());
+}
+
+// After three trials over one path the learner assists on the fourth: eq. 4
+// gets the predicted position (yaw 0) and the prediction's rate per sample
+// times 20 Hz, which must match the velocity the robot then has 0.3 s later
+// (a missing factor 20 would make it 20 times too small).
+TEST(LearningAssistantTest, VelocityMappingMatchesTheMotion) {
+  const std::vector<TrialScript> trials = MakeTrials(4, 1, 11);
+  const TrialResult first = SimulateTrial(trials[0], nullptr, {});
+  LearningAssistantOptions o = Options();
+  for (Eigen::Index d = 0; d < kFrameDim; ++d) {
+    const Eigen::VectorXd c = first.frames.col(d);
+    o.learner.scale(d) = std::max(1e-6, std::sqrt((c.array() - c.mean()).square().mean()));
+  }
+  LearningAssistant assistant(o);
+  TrialResult r;
+  for (const TrialScript& script : trials) {
+    assistant.BeginTrial(&script);
+    r = SimulateTrial(script, &assistant, {});
+    if (&script != &trials.back()) assistant.EndTrial();
+  }
+  ASSERT_EQ(r.outputs.size(), assistant.samples().size());
+  int active = 0;
+  double error = 0, predicted_speed = 0, actual_speed = 0;
+  for (size_t k = 0; k < r.outputs.size(); ++k) {
+    const AssistOutput& out = r.outputs[k];
+    const PredictionSample& s = assistant.samples()[k];
+    EXPECT_EQ(out.active, s.active);
+    if (!out.active) continue;
+    EXPECT_EQ(out.predicted.pose(0), s.x_m);
+    EXPECT_EQ(out.predicted.pose(1), s.y_m);
+    EXPECT_EQ(out.predicted.pose(2), 0.0);
+    const size_t step = static_cast<size_t>(std::lround((s.time_s + 0.3) * 1000.0));
+    if (step >= r.trajectory.size()) continue;
+    const Eigen::Vector2d actual = r.trajectory[step].velocity.head<2>();
+    error += (out.predicted.velocity.head<2>() - actual).norm();
+    predicted_speed += out.predicted.velocity.head<2>().norm();
+    actual_speed += actual.norm();
+    ++active;
+  }
+  ASSERT_GT(active, 10);
+  EXPECT_LT(error / active, 0.1) << "m/s";
+  EXPECT_GT(predicted_speed, 0.5 * actual_speed);
+  EXPECT_LT(predicted_speed, 2.0 * actual_speed);
 }
 
 TEST(LearningAssistantTest, RefusesAScaleOfTheWrongSize) {
