@@ -220,6 +220,7 @@ void AddAssistCommands(CLI::App& app, Context& context) {
       "assist", "Online learning assistant (seed 004): learn, predict, simulate, live");
   AddLearn(assist, context);
   AddPredict(assist, context);
+  AddAssistSimulate(*assist, context);
 }
 
 }  // namespace apprentice::cli
