@@ -21,6 +21,7 @@ apprentice_add_module(io
     sequence_input.cc
     hmm_results.cc
     svm_file.cc
+    assist_frames.cc
     paths.cc
   DEPENDS apprentice::core apprentice::signal apprentice::models apprentice::train apprentice::classify
           apprentice::imitation
