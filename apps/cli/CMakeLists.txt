@@ -2,7 +2,7 @@ find_package(CLI11 REQUIRED)
 add_executable(apprentice_cli main.cc terminal.cc dataset_commands.cc model_commands.cc hmm_commands.cc
                               hhmm_commands.cc
                               features_commands.cc primitives_commands.cc paths.cc
-                              pbd_commands.cc pbd_import_commands.cc pbd_live.cc eval_commands.cc
+                              pbd_commands.cc pbd_import_commands.cc pbd_live.cc line_source.cc eval_commands.cc
                               results_commands.cc imitate_commands.cc
                               imitate_evaluate_commands.cc assist_commands.cc)
 set_target_properties(apprentice_cli PROPERTIES OUTPUT_NAME apprentice)
