@@ -11,6 +11,7 @@ namespace apprentice::cli {
 void AddAssistCommands(CLI::App& app, Context& context) {
   CLI::App* assist = app.add_subcommand(
       "assist", "Online learning assistant (seed 004): learn, predict, simulate, live");
+  AddAssistLive(*assist, context);
   (void)assist;
   (void)context;
 }

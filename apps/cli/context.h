@@ -40,5 +40,7 @@ void AddImitateCommands(CLI::App& app, Context& context);
 void AddImitateEvaluate(CLI::App& imitate, Context& context);
 /// `apprentice assist` (assist_commands.cc): seed 004's online learning assistant.
 void AddAssistCommands(CLI::App& app, Context& context);
+/// `assist live` (assist_live.cc), under AddAssistCommands' group.
+void AddAssistLive(CLI::App& assist, Context& context);
 
 }  // namespace apprentice::cli

@@ -62,4 +62,7 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME cut_evaluate_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cut_evaluate_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cut_evaluate_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
+  add_test(NAME assist_live_cli_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/assist_live.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(assist_live_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
 endif()
