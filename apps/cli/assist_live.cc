@@ -203,9 +203,10 @@ must be a finite number and the time must increase. A line may instead be a comm
 Writes one line per frame: the current node and its label, the state, the graph's next
 node, and the eq. 2 prediction (--json: one JSON object per line, with the prediction's
 variance), each followed by its events:
+  query none node=C next=N label="..."        the next step is certainly N
   query reconfirm node=C next=N label="..."   the next step is probably N: confirm it
-  query neutral node=C                         the next step is unknown: ask for it
-  label? node=N                                node N was seen repeatedly and has no label
+  query neutral node=C [next=N label="..."]   the next step is uncertain: ask for it
+  label? node=N                               node N was seen repeatedly and has no label
 Without --learn the model's tree and graph stay as they are (segments are only recognised);
 with --learn they grow, the last primitive is learned at the end of input, and --save
 writes the grown model. Bad input (a line longer than APPRENTICE_MAX_LINE_MIB, default
