@@ -45,19 +45,34 @@ TEST(AssistFramesTest, Commands) {
   EXPECT_EQ(p.Parse("flush", 4).command.kind, AssistCommandKind::kFlush);
 }
 
-TEST(AssistFramesTest, MalformedFramesNamePosition) {
+// Each line is refused at its position with the message, and leaves the parser
+// as it was.
+struct Refused {
+  std::string line;
+  std::string message;
+};
+
+void ExpectRefused(const std::vector<Refused>& cases) {
   AssistFrameParser p = Parser();
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("0,1,2", 1), InputError,
-                               "<stdin>:1:1: 3 fields, expected 4: time,x,y,fz");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("0,1,2,3,4,5", 1), InputError, "6 fields, expected 4");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("0,1,nan,3", 7), InputError,
-                               "<stdin>:7:5: field 3 (y) is \"nan\", expected a finite number");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("0,1,2,inf", 1), InputError, "<stdin>:1:7: field 4 (fz)");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("0,1,,3", 1), InputError, "<stdin>:1:5: field 3");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("0,1,2x,3", 1), InputError, "\"2x\"");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("nan,1,2,3", 1), InputError, "1:1: the time is \"nan\"");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("+1,1,2,3", 1), InputError, "the time is \"+1\"");
+  for (const Refused& c : cases) {
+    SCOPED_TRACE(c.line);
+    APPRENTICE_EXPECT_THROW_WITH(p.Parse(c.line, 7), InputError, c.message);
+  }
   EXPECT_EQ(p.frames(), 0);
+  EXPECT_EQ(p.Parse("0,1,2,3", 8).values, (std::vector<double>{1, 2, 3}));
+}
+
+TEST(AssistFramesTest, MalformedFramesNamePosition) {
+  ExpectRefused({
+      {"0,1,2", "<stdin>:7:1: 3 fields, expected 4: time,x,y,fz"},
+      {"0,1,2,3,4,5", "6 fields, expected 4"},
+      {"0,1,nan,3", "<stdin>:7:5: field 3 (y) is \"nan\", expected a finite number"},
+      {"0,1,2,inf", "<stdin>:7:7: field 4 (fz)"},
+      {"0,1,,3", "<stdin>:7:5: field 3"},
+      {"0,1,2x,3", "\"2x\""},
+      {"nan,1,2,3", "7:1: the time is \"nan\""},
+      {"+1,1,2,3", "the time is \"+1\""},
+  });
 }
 
 TEST(AssistFramesTest, TimeMustIncrease) {
@@ -87,20 +102,18 @@ TEST(AssistFramesTest, MalformedHeaders) {
 }
 
 TEST(AssistFramesTest, MalformedCommands) {
-  AssistFrameParser p = Parser();
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("stop", 1), InputError,
-                               "<stdin>:1:1: \"stop\" is not a command");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("answer", 1), InputError, "1:7: node id is \"\"");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("answer -1", 1), InputError, "1:8: node id is \"-1\"");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("answer 99999999999", 1), InputError, "node id");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("answer 2 3", 1), InputError,
-                               "1:10: \"3\" after the command");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("flush now", 1), InputError, "1:7:");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("label 2  ", 1), InputError, "no label text");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("label x pour", 1), InputError, "1:7: node id is \"x\"");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("label 2 a\x01z", 1), InputError,
-                               "1:10: byte 0x01 in the label");
-  APPRENTICE_EXPECT_THROW_WITH(p.Parse("label 2 a\xff", 1), InputError, "byte 0xff");
+  ExpectRefused({
+      {"stop", "<stdin>:7:1: \"stop\" is not a command"},
+      {"answer", "7:7: node id is \"\""},
+      {"answer -1", "7:8: node id is \"-1\""},
+      {"answer 99999999999", "node id"},
+      {"answer 2 3", "7:10: \"3\" after the command"},
+      {"flush now", "7:7:"},
+      {"label 2  ", "no label text"},
+      {"label x pour", "7:7: node id is \"x\""},
+      {"label 2 a\x01z", "7:10: byte 0x01 in the label"},
+      {"label 2 a\xff", "byte 0xff"},
+  });
 }
 
 TEST(AssistFramesTest, Limits) {
