@@ -44,7 +44,7 @@ if "$A" assist --help | grep -q "^  learn "; then
   python3 "$WORK/gen.py" "$WORK/data/demo1.csv" 4 1 "$CHANNELS"
   python3 "$WORK/gen.py" "$WORK/data/demo2.csv" 4 2 "$CHANNELS"
   expect_exit 0 "dataset init" -- "$A" -q dataset init "$WORK/data"
-  expect_exit 0 "assist learn" -- "$A" -q assist learn "$WORK/data" -o "$WORK/tree.json"
+  expect_exit 0 "assist learn" -- "$A" -q assist learn "$WORK/data" --rate 20 -o "$WORK/tree.json"
 else
   # Without `assist learn` in this build: the primitive-tree golden model (3 channels).
   cp "$SRC/tests/data/golden/primitive_tree_v1.json" "$WORK/tree.json"
