@@ -221,6 +221,7 @@ void AddAssistCommands(CLI::App& app, Context& context) {
   AddLearn(assist, context);
   AddPredict(assist, context);
   AddAssistSimulate(*assist, context);
+  AddAssistLive(*assist, context);
 }
 
 }  // namespace apprentice::cli

@@ -42,5 +42,7 @@ void AddImitateEvaluate(CLI::App& imitate, Context& context);
 void AddAssistSimulate(CLI::App& assist, Context& context);
 /// `apprentice assist` (assist_commands.cc): seed 004's online learning assistant.
 void AddAssistCommands(CLI::App& app, Context& context);
+/// `assist live` (assist_live.cc), under AddAssistCommands' group.
+void AddAssistLive(CLI::App& assist, Context& context);
 
 }  // namespace apprentice::cli
