@@ -344,7 +344,9 @@ int32_t PrimitiveTree::Insert(ConstFramesView segment) {
   }
   std::sort(near.begin(), near.end());
   std::vector<int32_t> group{id};
-  for (const auto& [d, m] : near) {
+  for (const auto& candidate : near) {
+    // Not a structured binding: clang 14 cannot capture one in the lambda.
+    const int32_t m = candidate.second;
     const bool close_to_all = std::all_of(group.begin(), group.end(), [&](int32_t g) {
       return g == id || SegmentDistance(g, m) < threshold;
     });
