@@ -136,7 +136,8 @@ TEST(ImportIcscTest, HostileFilesAreInputErrors) {
   };
   for (const auto& [file, expected] : cases) {
     ::testing::internal::CaptureStderr();
-    const std::string m = InputErrorOf([&] { ImportIcsc(kIcsc + "/" + file); });
+    const std::string path = kIcsc + "/" + file;  // clang 14 cannot capture a binding
+    const std::string m = InputErrorOf([&] { ImportIcsc(path); });
     EXPECT_EQ(::testing::internal::GetCapturedStderr(), "") << file;
     EXPECT_NE(m.find(kIcsc + "/" + file), std::string::npos) << m;
     EXPECT_NE(m.find(expected), std::string::npos) << file << ": " << m;
