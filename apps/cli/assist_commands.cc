@@ -33,6 +33,7 @@ struct LearnArgs {
   double rate = 0;
   double cutoff = assist::TreeOptions{}.cutoff;
   int states = assist::EncodeOptions{}.states;
+  std::string twist = "seed";
   std::string json;
 };
 
@@ -75,6 +76,12 @@ void AddLearn(CLI::App* assist, Context& context) {
       ->capture_default_str();
   cmd->add_option("--states", o->states, "States per primitive (seed 004: 15)")
       ->capture_default_str();
+  cmd->add_option("--twist", o->twist,
+                  "Twist of the velocity factor: seed = pos_* channels differenced and ang_vel_* "
+                  "as given (per frame at the first recording's rate); all = every channel "
+                  "differenced")
+      ->check(CLI::IsMember({"seed", "all"}))
+      ->capture_default_str();
   cmd->add_option("--json", o->json, "Write the summary as JSON to this file (- = stdout)");
   cmd->callback([&context, o] {
     RefuseInputsAsOutputs({{"--out", o->out}, {"--json", o->json}}, InputFiles(o->dataset));
@@ -86,6 +93,8 @@ void AddLearn(CLI::App* assist, Context& context) {
     options.scale = eval::ChannelScale(recordings);
     options.tree.cutoff = o->cutoff;
     options.tree.encode.states = o->states;
+    if (o->twist == "seed")
+      eval::SetSeedTwist(options.predict, channels, recordings.front().rate_hz);
     assist::OnlineLearner learner(options);
     eval::LearnRecordings(learner, recordings);
     const io::PrimitiveTreeModel model = io::PrimitiveTreeModelOf(learner, channels, o->rate);

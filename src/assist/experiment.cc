@@ -262,6 +262,15 @@ ExperimentResult RunExperiment(const ExperimentOptions& options) {
   if (assistant_options.learner.scale.size() == 0) {
     assistant_options.learner.scale = FrameScale(passive[0].frames);
   }
+  // Seed 004's twist (section IV): the linear velocity, the positions
+  // differenced, and the angular velocity the frame carries, per update; the
+  // wrench is no velocity (docs/assist.md, "Prediction": the diagnosis).
+  PredictOptions& predict = assistant_options.learner.predict;
+  if (predict.twist_dimensions.empty() && predict.direct_twist_dimensions.empty()) {
+    predict.twist_dimensions = {0, 1, 2};
+    predict.direct_twist_dimensions = {3, 4, 5};
+    predict.direct_twist_scale = 1.0 / kUpdateRateHz;
+  }
   result.scale = assistant_options.learner.scale;
   LearningAssistant assistant(assistant_options);
 

@@ -233,10 +233,16 @@ const PredictOptions& CheckOptions(const PredictOptions& o, Eigen::Index dimensi
     throw InvalidArgument(
         fmt::format("predict: min_twist must be finite and >= 0, found {}", o.min_twist));
   }
-  for (Eigen::Index k : o.twist_dimensions) {
-    if (k < 0 || k >= dimensions) {
-      throw InvalidArgument(
-          fmt::format("predict: twist dimension {} is outside the frame's [0, {})", k, dimensions));
+  if (!(o.direct_twist_scale > 0) || !std::isfinite(o.direct_twist_scale)) {
+    throw InvalidArgument(fmt::format(
+        "predict: direct_twist_scale must be finite and > 0, found {}", o.direct_twist_scale));
+  }
+  for (const auto* dims : {&o.twist_dimensions, &o.direct_twist_dimensions}) {
+    for (Eigen::Index k : *dims) {
+      if (k < 0 || k >= dimensions) {
+        throw InvalidArgument(fmt::format(
+            "predict: twist dimension {} is outside the frame's [0, {})", k, dimensions));
+      }
     }
   }
   return o;
@@ -256,7 +262,7 @@ MotionPredictor::MotionPredictor(const WindowModel& model, const PredictOptions&
       gmr_(model.joint, {0}, OutputDimensions(model.generalized.cols())),
       viterbi_(model.hmm.chain(), options.window) {
   const Eigen::Index d = model.generalized.cols();
-  if (options_.twist_dimensions.empty()) {
+  if (options_.twist_dimensions.empty() && options_.direct_twist_dimensions.empty()) {
     for (Eigen::Index k = 0; k < d; ++k) options_.twist_dimensions.push_back(k);
   }
   // t_sc: where each state begins on the generalized state sequence; a state
@@ -297,8 +303,9 @@ Eigen::VectorXd MotionPredictor::Twist(const FrameMatrix& rows, double end) cons
   const Eigen::Index count = end < 0 ? recent_count_ : options_.velocity_frames + 1;
   const Eigen::Index m = std::min<Eigen::Index>(options_.velocity_frames, count - 1);
   const auto& dims = options_.twist_dimensions;
-  Eigen::VectorXd out = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(dims.size()));
-  if (m < 1 && options_.twist_source == TwistSource::kDifferenced) return out;
+  const auto& direct = options_.direct_twist_dimensions;
+  const auto n_dims = static_cast<Eigen::Index>(dims.size());
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(n_dims + static_cast<Eigen::Index>(direct.size()));
   // On the generalized output the span end - m .. end is kept inside the
   // window, so that the output held at an end does not read as a pause.
   if (end >= 0) {
@@ -309,14 +316,21 @@ Eigen::VectorXd MotionPredictor::Twist(const FrameMatrix& rows, double end) cons
     if (end < 0) return rows.row(count - 1 - back).transpose();
     return GeneralizedAt(end - static_cast<double>(back));
   };
+  const Eigen::Index used = std::max<Eigen::Index>(m, 1);
   if (options_.twist_source == TwistSource::kDifferenced) {
-    const Eigen::VectorXd now = value(0), before = value(m);
-    for (size_t k = 0; k < dims.size(); ++k) out(k) = (now(dims[k]) - before(dims[k])) / m;
-  } else {
-    const Eigen::Index used = std::max<Eigen::Index>(m, 1);
-    for (Eigen::Index b = 0; b < used; ++b) {
-      const Eigen::VectorXd v = value(b);
+    // A single frame has no difference yet: the differenced part stays 0.
+    if (m >= 1) {
+      const Eigen::VectorXd now = value(0), before = value(m);
+      for (size_t k = 0; k < dims.size(); ++k) out(k) = (now(dims[k]) - before(dims[k])) / m;
+    }
+  }
+  for (Eigen::Index b = 0; b < used; ++b) {
+    const Eigen::VectorXd v = value(b);
+    if (options_.twist_source == TwistSource::kDirect) {
       for (size_t k = 0; k < dims.size(); ++k) out(k) += v(dims[k]) / used;
+    }
+    for (size_t k = 0; k < direct.size(); ++k) {
+      out(n_dims + k) += options_.direct_twist_scale * v(direct[k]) / used;
     }
   }
   return out;

@@ -140,6 +140,24 @@ Eigen::VectorXd ChannelScale(std::span<const AssistRecording> recordings) {
   return scale.cwiseMax(floor);
 }
 
+void SetSeedTwist(assist::PredictOptions& options, std::span<const std::string> channels,
+                  double rate_hz) {
+  std::vector<Eigen::Index> differenced, direct;
+  for (size_t k = 0; k < channels.size(); ++k) {
+    if (channels[k].starts_with("pos_")) differenced.push_back(static_cast<Eigen::Index>(k));
+    if (channels[k].starts_with("ang_vel_")) direct.push_back(static_cast<Eigen::Index>(k));
+  }
+  if (differenced.empty()) return;
+  if (!direct.empty() && !(std::isfinite(rate_hz) && rate_hz > 0)) {
+    throw InvalidArgument(fmt::format(
+        "twist: expected a finite rate > 0 Hz for the ang_vel_* channels, found {}", rate_hz));
+  }
+  options.twist_dimensions = std::move(differenced);
+  options.twist_source = assist::TwistSource::kDifferenced;
+  options.direct_twist_dimensions = std::move(direct);
+  options.direct_twist_scale = options.direct_twist_dimensions.empty() ? 1.0 : 1.0 / rate_hz;
+}
+
 void LearnRecordings(assist::OnlineLearner& learner, std::span<const AssistRecording> recordings) {
   for (const auto& r : recordings) {
     for (Eigen::Index t = 0; t < r.frames.rows(); ++t) learner.Push(r.frames.row(t).transpose());

@@ -254,8 +254,9 @@ assist::LearnerOptions ReadOptions(const JsonValue& v) {
   w.CheckKeys({"policy"});
   o.window.policy = ReadName(w.At("policy"), kPolicies);
   const JsonValue p = v.At("predict");
-  p.CheckKeys({"window", "horizon", "twist_dimensions", "twist_source", "velocity_frames",
-               "min_velocity_factor", "max_velocity_factor", "min_twist"});
+  p.CheckKeys({"window", "horizon", "twist_dimensions", "twist_source", "direct_twist_dimensions",
+               "direct_twist_scale", "velocity_frames", "min_velocity_factor",
+               "max_velocity_factor", "min_twist"});
   o.predict.window = p.At("window").Int();
   o.predict.horizon = p.At("horizon").Number();
   const JsonValue twist = p.At("twist_dimensions");
@@ -263,6 +264,14 @@ assist::LearnerOptions ReadOptions(const JsonValue& v) {
     o.predict.twist_dimensions.push_back(twist.At(k).Int(0, static_cast<int64_t>(d) - 1));
   }
   o.predict.twist_source = ReadName(p.At("twist_source"), kTwists);
+  // Optional: files written before the mixed twist have neither key.
+  if (const auto direct = p.Find("direct_twist_dimensions")) {
+    for (size_t k = 0; k < direct->ArraySize(); ++k) {
+      o.predict.direct_twist_dimensions.push_back(
+          direct->At(k).Int(0, static_cast<int64_t>(d) - 1));
+    }
+  }
+  if (const auto ds = p.Find("direct_twist_scale")) o.predict.direct_twist_scale = ds->Number();
   o.predict.velocity_frames = p.At("velocity_frames").Int();
   o.predict.min_velocity_factor = p.At("min_velocity_factor").Number();
   o.predict.max_velocity_factor = p.At("max_velocity_factor").Number();
@@ -310,6 +319,16 @@ Json PrimitiveTreeModelToJson(const PrimitiveTreeModel& model, const Provenance&
   j["channels"] = model.channels;
   j["rate"] = FiniteNumber(model.rate, "rate");
   j["options"] = OptionsToJson(model.options);
+  // The mixed twist is written only when set, so files of the all-differenced
+  // twist stay as before (the golden file of version 1).
+  const assist::PredictOptions& predict = model.options.predict;
+  if (!predict.direct_twist_dimensions.empty() || predict.direct_twist_scale != 1.0) {
+    Json direct = Json::array();
+    for (const Eigen::Index k : predict.direct_twist_dimensions) direct.push_back(k);
+    j["options"]["predict"]["direct_twist_dimensions"] = std::move(direct);
+    j["options"]["predict"]["direct_twist_scale"] =
+        FiniteNumber(predict.direct_twist_scale, "direct_twist_scale");
+  }
   Json nodes = Json::array();
   for (const auto& n : model.nodes) {
     nodes.push_back({{"id", n.id},

@@ -42,9 +42,8 @@ Eigen::VectorXd PathAt(double t, int dimensions) {
 // [start, start + kArcFrames): equal shares of the frames per state, the self
 // probability of that stay, the last state absorbing; the joint mixture and
 // the generalized output as section III-B/C build them.
-PrimitiveModel MakePrimitive(int start, int dimensions) {
-  FrameMatrix frames(kArcFrames, dimensions);
-  for (int t = 0; t < kArcFrames; ++t) frames.row(t) = PathAt(start + t, dimensions).transpose();
+PrimitiveModel MakePrimitiveOf(const FrameMatrix& frames) {
+  const auto dimensions = static_cast<int>(frames.cols());
   const double stay = static_cast<double>(kArcFrames) / kStates;
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(kStates, kStates);
   Eigen::MatrixXd means(kStates, dimensions), variances(kStates, dimensions);
@@ -74,6 +73,35 @@ PrimitiveModel MakePrimitive(int start, int dimensions) {
                       .PredictEach(generate::UniformTimes(kArcFrames, 0, kArcFrames - 1))
                       .mean;
   return p;
+}
+
+PrimitiveModel MakePrimitive(int start, int dimensions) {
+  FrameMatrix frames(kArcFrames, dimensions);
+  for (int t = 0; t < kArcFrames; ++t) frames.row(t) = PathAt(start + t, dimensions).transpose();
+  return MakePrimitiveOf(frames);
+}
+
+// Seed 004's frame in miniature: the circle's position (2), its angular
+// velocity as a sensor gives it (rad per second at 20 Hz; 1 value) and a
+// "wrench" of 3 values that is pure noise of `wrench_sigma`, at path frame t.
+constexpr int kSeedDims = 6;
+Eigen::VectorXd SeedFrame(double t, double wrench_sigma, std::mt19937& rng) {
+  Eigen::VectorXd x(kSeedDims);
+  x.head<2>() = PathAt(t, 2);
+  x(2) = 2.0 * std::numbers::pi / kPeriod * 20.0;
+  x.tail<3>().setZero();
+  if (wrench_sigma > 0) {
+    std::normal_distribution<double> noise(0.0, wrench_sigma);
+    for (int k = 3; k < kSeedDims; ++k) x(k) = noise(rng);
+  }
+  return x;
+}
+
+PrimitiveModel MakeSeedPrimitive(int start, double wrench_sigma, std::mt19937& rng) {
+  FrameMatrix frames(kArcFrames, kSeedDims);
+  for (int t = 0; t < kArcFrames; ++t)
+    frames.row(t) = SeedFrame(start + t, wrench_sigma, rng).transpose();
+  return MakePrimitiveOf(frames);
 }
 
 struct Arcs {
@@ -349,6 +377,79 @@ TEST(Prediction, DirectTwistFromVelocityDimensions) {
   EXPECT_EQ(p[0].mean.size(), 4);
 }
 
+// The regression test of the velocity factor on seed 004's frame: with the
+// twist of all dimensions differenced, the wrench noise (0.3 against a motion
+// of 0.035 per frame) dominated the observed twist, v_f sat at its lower
+// bound and the prediction ran ahead along the window; with the seed's twist
+// (positions differenced, the angular velocity as given, the wrench left out)
+// v_f follows the pace and the prediction stays near the path.
+TEST(Prediction, WrenchNoiseDoesNotDriveTheVelocityFactor) {
+  constexpr double kSigma = 0.3;
+  constexpr double kSpeed = 1.25;
+  std::mt19937 rng(11);
+  const PrimitiveModel previous = MakeSeedPrimitive(0, kSigma, rng);
+  const PrimitiveModel current = MakeSeedPrimitive(kArcFrames, kSigma, rng);
+  const PrimitiveModel next = MakeSeedPrimitive(2 * kArcFrames, kSigma, rng);
+  const WindowModel w = BuildWindowModel(&previous, current, &next);
+  const double start = WindowStart(w);
+  const auto frames = static_cast<int>(std::floor((w.generalized.rows() - 1) / kSpeed)) + 1;
+  FrameMatrix stream(frames, kSeedDims);
+  for (int t = 0; t < frames; ++t) {
+    Eigen::VectorXd x = SeedFrame(start + t * kSpeed, kSigma, rng);
+    x(2) *= kSpeed;  // the angular velocity scales with the pace
+    stream.row(t) = x.transpose();
+  }
+  const ConstFramesView view(stream.data(), stream.rows(), stream.cols());
+  // Mean position error against the path L frames ahead, and the share of
+  // frames with v_f at a bound, over the frames whose target is in the window.
+  auto score = [&](const PredictOptions& options, double* clamped) {
+    const std::vector<Prediction> p = PredictSequence(w, view, options);
+    double sum = 0;
+    int count = 0, at_bound = 0;
+    for (int t = 10; t < frames; ++t) {
+      const double target = (t + kHorizon) * kSpeed;
+      if (target > w.generalized.rows() - 1) break;
+      sum += (p[t].mean.head<2>() - PathAt(start + target, 2)).norm();
+      at_bound += p[t].velocity_factor <= options.min_velocity_factor ||
+                  p[t].velocity_factor >= options.max_velocity_factor;
+      ++count;
+    }
+    *clamped = static_cast<double>(at_bound) / count;
+    return sum / count;
+  };
+  double clamped_all = 0, clamped_seed = 0;
+  const double error_all = score(PredictOptions{}, &clamped_all);
+  PredictOptions seed;
+  seed.twist_dimensions = {0, 1};
+  seed.direct_twist_dimensions = {2};
+  seed.direct_twist_scale = 1.0 / 20.0;
+  const double error_seed = score(seed, &clamped_seed);
+  // The path moves 2 pi / 180 = 0.035 per frame, 0.26 over the horizon at
+  // this pace: an error of a quarter of that is a prediction, not a guess.
+  // Measured: 0.050 with the seed's twist (v_f never at a bound), 0.297 with
+  // all dimensions differenced (v_f at a bound in 14 % of the frames).
+  const double motion = 2.0 * std::numbers::pi / kPeriod * kHorizon * kSpeed;
+  EXPECT_LT(error_seed, 0.25 * motion);
+  EXPECT_LT(clamped_seed, 0.05);
+  EXPECT_GT(error_all, 3 * error_seed);
+}
+
+TEST(Prediction, MixedTwistJoinsDirectDimensions) {
+  // Only the direct dimension: the positions are not in the twist, so a
+  // stream at the model's pace has v_f = 1 from the angular velocity alone.
+  std::mt19937 rng(3);
+  const PrimitiveModel current = MakeSeedPrimitive(kArcFrames, 0.0, rng);
+  const WindowModel w = BuildWindowModel(nullptr, current, nullptr);
+  FrameMatrix stream(kArcFrames, kSeedDims);
+  for (int t = 0; t < kArcFrames; ++t)
+    stream.row(t) = SeedFrame(kArcFrames + t, 0.0, rng).transpose();
+  PredictOptions options;
+  options.direct_twist_dimensions = {2};
+  const std::vector<Prediction> p =
+      PredictSequence(w, ConstFramesView(stream.data(), stream.rows(), stream.cols()), options);
+  EXPECT_NEAR(p[kArcFrames / 2].velocity_factor, 1.0, 1e-9);
+}
+
 TEST(Prediction, BadInputThrows) {
   const Arcs arcs;
   const Arcs wide(4);
@@ -377,6 +478,8 @@ TEST(Prediction, BadInputThrows) {
   bad([](PredictOptions& o) { o.max_velocity_factor = 0.5; });
   bad([](PredictOptions& o) { o.min_twist = -1; });
   bad([](PredictOptions& o) { o.twist_dimensions = {2}; });
+  bad([](PredictOptions& o) { o.direct_twist_dimensions = {-1}; });
+  bad([](PredictOptions& o) { o.direct_twist_scale = 0; });
 
   MotionPredictor predictor(w);
   EXPECT_THROW(predictor.Push(Eigen::VectorXd::Zero(3)), InvalidArgument);

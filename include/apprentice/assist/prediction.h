@@ -91,9 +91,17 @@ struct PredictOptions {
   int64_t window = 90;
   /// The horizon L in frames (section VII.B: 0.3 s at 20 Hz = 6).
   double horizon = 6.0;
-  /// Frame dimensions forming the twist of the velocity factor; empty: all.
+  /// Frame dimensions forming the twist of the velocity factor, by
+  /// `twist_source`; empty: all, unless `direct_twist_dimensions` is set.
   std::vector<Eigen::Index> twist_dimensions;
   TwistSource twist_source = TwistSource::kDifferenced;
+  /// Frame dimensions that are velocities already, joined to the twist as
+  /// their mean (kDirect) times `direct_twist_scale`: seed 004's twist is the
+  /// linear velocity (positions differenced) and the angular velocity (given).
+  std::vector<Eigen::Index> direct_twist_dimensions;
+  /// Brings the direct dimensions to the differenced ones' units per frame
+  /// (1 / rate_hz for a velocity per second); finite, > 0.
+  double direct_twist_scale = 1.0;
   /// Frames the twist is differenced or averaged over (>= 1).
   int64_t velocity_frames = 3;
   /// v_f is clamped to [min, max] (0 < min <= 1 <= max).

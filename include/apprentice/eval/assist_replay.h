@@ -55,6 +55,15 @@ std::vector<AssistRecording> AssistRecordings(const Dataset& dataset,
 /// 1e-12, so that data in any units need no tuning.
 Eigen::VectorXd ChannelScale(std::span<const AssistRecording> recordings);
 
+/// Seed 004's twist (section IV) by channel name: the channels named pos_*
+/// differenced (the linear velocity), those named ang_vel_* direct, per frame
+/// at `rate_hz` (the angular velocity). With no pos_* channel the options are
+/// left as they are (the twist of all channels, differenced).
+/// @throws InvalidArgument for a rate not finite or <= 0 when an ang_vel_*
+///   channel is chosen.
+void SetSeedTwist(assist::PredictOptions& options, std::span<const std::string> channels,
+                  double rate_hz);
+
 /// Pushes every frame of every recording in order, Flush after each.
 void LearnRecordings(assist::OnlineLearner& learner, std::span<const AssistRecording> recordings);
 
