@@ -143,9 +143,13 @@ Eigen::VectorXd ChannelScale(std::span<const AssistRecording> recordings) {
 void SetSeedTwist(assist::PredictOptions& options, std::span<const std::string> channels,
                   double rate_hz) {
   std::vector<Eigen::Index> differenced, direct;
+  // "pos_x" or "<arm>_pos_x" (the ICSC importer's names for one or two arms).
+  const auto named = [](const std::string& c, const std::string& kind) {
+    return c.starts_with(kind) || c.find("_" + kind) != std::string::npos;
+  };
   for (size_t k = 0; k < channels.size(); ++k) {
-    if (channels[k].starts_with("pos_")) differenced.push_back(static_cast<Eigen::Index>(k));
-    if (channels[k].starts_with("ang_vel_")) direct.push_back(static_cast<Eigen::Index>(k));
+    if (named(channels[k], "pos_")) differenced.push_back(static_cast<Eigen::Index>(k));
+    if (named(channels[k], "ang_vel_")) direct.push_back(static_cast<Eigen::Index>(k));
   }
   if (differenced.empty()) return;
   if (!direct.empty() && !(std::isfinite(rate_hz) && rate_hz > 0)) {

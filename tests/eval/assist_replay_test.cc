@@ -72,5 +72,24 @@ TEST(ScoreReplaysTest, MapsNodesToTheirMajorityLabelAndMeasuresTheHorizon) {
                InvalidArgument);
 }
 
+TEST(SetSeedTwistTest, DifferencesPositionsAndTakesAngularVelocityAsGiven) {
+  const std::vector<std::string> seed004 = {"pos_x",    "pos_y",      "ang_vel_z",     "force_x",
+                                            "torque_z", "left_pos_x", "left_ang_vel_x"};
+  assist::PredictOptions o;
+  SetSeedTwist(o, seed004, 20.0);
+  EXPECT_EQ(o.twist_dimensions, (std::vector<Eigen::Index>{0, 1, 5}));
+  EXPECT_EQ(o.twist_source, assist::TwistSource::kDifferenced);
+  EXPECT_EQ(o.direct_twist_dimensions, (std::vector<Eigen::Index>{2, 6}));
+  EXPECT_DOUBLE_EQ(o.direct_twist_scale, 0.05);
+  EXPECT_THROW(SetSeedTwist(o, seed004, 0.0), InvalidArgument);
+
+  // No position channel: the options stay as they are (all channels).
+  assist::PredictOptions other;
+  const std::vector<std::string> plain = {"x", "y", "ang_vel_z"};
+  SetSeedTwist(other, plain, 20.0);
+  EXPECT_TRUE(other.twist_dimensions.empty());
+  EXPECT_TRUE(other.direct_twist_dimensions.empty());
+}
+
 }  // namespace
 }  // namespace apprentice::eval

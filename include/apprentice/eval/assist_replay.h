@@ -56,7 +56,7 @@ std::vector<AssistRecording> AssistRecordings(const Dataset& dataset,
 Eigen::VectorXd ChannelScale(std::span<const AssistRecording> recordings);
 
 /// Seed 004's twist (section IV) by channel name: the channels named pos_*
-/// differenced (the linear velocity), those named ang_vel_* direct, per frame
+/// or *_pos_* differenced (the linear velocity), ang_vel_* or *_ang_vel_* direct, per frame
 /// at `rate_hz` (the angular velocity). With no pos_* channel the options are
 /// left as they are (the twist of all channels, differenced).
 /// @throws InvalidArgument for a rate not finite or <= 0 when an ang_vel_*
