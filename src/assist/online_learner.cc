@@ -180,13 +180,14 @@ void OnlineLearner::CloseSegment(int64_t end, LearnerUpdate* update) {
   event.end = end;
   if (options_.learn) {
     event.segment = tree_.num_segments();
-    event.node = tree_.Insert(Rows(open_, 0, length));
+    event.node = tree_.Insert(Rows(open_, 0, length), stream_start_);
   } else {
     const ConstFramesView segment = Rows(open_, 0, length);
     event.segment = -1;
     event.node = tree_.Closest(EncodePrimitive(std::span(&segment, 1), options_.tree.encode));
   }
   update->closed = event;
+  stream_start_ = false;
   // The frames after the change point are the new segment's.
   const int64_t rest = open_rows_ - length;
   open_.topRows(rest) = open_.middleRows(length, rest).eval();
@@ -404,6 +405,7 @@ void OnlineLearner::ResetStream() {
   detector_.Reset();
   frame_ = segment_start_ = previous_start_ = open_rows_ = recent_rows_ = 0;
   previous_ = current_ = next_ = -1;
+  stream_start_ = true;
   answered_next_.reset();
   queried_.clear();
   label_requested_.clear();

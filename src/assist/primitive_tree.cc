@@ -105,7 +105,9 @@ PrimitiveTree::PrimitiveTree(TreeOptions options) : options_(std::move(options))
 std::vector<PrimitiveTree::SegmentRecord> PrimitiveTree::Segments() const {
   std::vector<SegmentRecord> out;
   out.reserve(segments_.size());
-  for (const Segment& s : segments_) out.push_back({.model = s.model, .node = s.node});
+  for (const Segment& s : segments_) {
+    out.push_back({.model = s.model, .node = s.node, .starts_stream = s.starts_stream});
+  }
   return out;
 }
 
@@ -193,8 +195,13 @@ PrimitiveTree PrimitiveTree::Restore(TreeOptions options, std::vector<TreeNode> 
     if (node.parent == kRoot) tree.top_level_.push_back(node.id);
   }
   for (SegmentRecord& s : segments) {
-    tree.segments_.push_back(
-        {.frames = FrameMatrix(0, dims), .model = std::move(s.model), .node = s.node});
+    // Segment 0 starts the first stream anyway: the flag is kept false there
+    // so that a file has one form per tree.
+    const bool starts = s.starts_stream && !tree.segments_.empty();
+    tree.segments_.push_back({.frames = FrameMatrix(0, dims),
+                              .model = std::move(s.model),
+                              .node = s.node,
+                              .starts_stream = starts});
   }
   tree.nodes_ = std::move(nodes);
   tree.graph_ = std::move(graph);
@@ -278,7 +285,8 @@ void PrimitiveTree::RebuildGraph() {
   graph_ = PrimitiveGraph();
   for (size_t s = 1; s < segments_.size(); ++s) {
     const int32_t a = segments_[s - 1].node, b = segments_[s].node;
-    if (a != kRoot && b != kRoot) graph_.Observe(a, b);
+    // A new demonstration cuts the chain: its first segment follows nothing.
+    if (a != kRoot && b != kRoot && !segments_[s].starts_stream) graph_.Observe(a, b);
   }
 }
 
@@ -310,7 +318,7 @@ int32_t PrimitiveTree::Closest(const PrimitiveModel& model) const {
   }
 }
 
-int32_t PrimitiveTree::Insert(ConstFramesView segment) {
+int32_t PrimitiveTree::Insert(ConstFramesView segment, bool starts_stream) {
   if (segment.rows() < 1 || segment.cols() < 1) {
     throw InvalidArgument(
         fmt::format("segment: expected at least one frame of at least one value, found {} x {}",
@@ -327,7 +335,10 @@ int32_t PrimitiveTree::Insert(ConstFramesView segment) {
   PrimitiveModel model = EncodePrimitive(std::span(&segment, 1), options_.encode);
   const int32_t place = Closest(model);
   const auto id = static_cast<int32_t>(segments_.size());
-  segments_.push_back({.frames = FrameMatrix(segment), .model = std::move(model), .node = place});
+  segments_.push_back({.frames = FrameMatrix(segment),
+                       .model = std::move(model),
+                       .node = place,
+                       .starts_stream = starts_stream && id > 0});
   std::vector<int32_t>& members = MembersOf(place);
   members.push_back(id);
 
@@ -352,7 +363,8 @@ int32_t PrimitiveTree::Insert(ConstFramesView segment) {
   }
   if (static_cast<int>(group.size()) < options_.min_members) {
     if (place != kRoot) Retrain(place);
-    if (id > 0 && place != kRoot && segments_[static_cast<size_t>(id - 1)].node != kRoot) {
+    if (id > 0 && place != kRoot && !segments_.back().starts_stream &&
+        segments_[static_cast<size_t>(id - 1)].node != kRoot) {
       graph_.Observe(segments_[static_cast<size_t>(id - 1)].node, place);
     }
     return place;
@@ -446,9 +458,19 @@ int32_t PrimitiveTree::Merge(std::span<const int32_t> sources, std::string label
   return count;
 }
 
-PrimitiveTree BuildTree(std::span<const ConstFramesView> segments, const TreeOptions& options) {
+PrimitiveTree BuildTree(std::span<const ConstFramesView> segments, const TreeOptions& options,
+                        std::span<const int32_t> stream_starts) {
+  std::vector<char> starts(segments.size(), 0);
+  for (size_t k = 0; k < stream_starts.size(); ++k) {
+    const int32_t s = stream_starts[k];
+    if (s < 0 || static_cast<size_t>(s) >= segments.size()) {
+      throw InvalidArgument(fmt::format(
+          "stream_starts[{}]: expected a segment id in [0, {}), found {}", k, segments.size(), s));
+    }
+    starts[static_cast<size_t>(s)] = 1;
+  }
   PrimitiveTree tree(options);
-  for (const auto& s : segments) tree.Insert(s);
+  for (size_t s = 0; s < segments.size(); ++s) tree.Insert(segments[s], starts[s] != 0);
   return tree;
 }
 

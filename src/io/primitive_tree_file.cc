@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <optional>
 #include <regex>
 #include <utility>
 
@@ -323,7 +324,11 @@ Json PrimitiveTreeModelToJson(const PrimitiveTreeModel& model, const Provenance&
   j["nodes"] = std::move(nodes);
   Json segments = Json::array();
   for (const auto& s : model.segments) {
-    segments.push_back({{"node", s.node}, {"model", ModelToJson(s.model)}});
+    Json segment = {{"node", s.node}, {"model", ModelToJson(s.model)}};
+    // Written only when true, so that a one-demonstration tree's file is as
+    // version 1 wrote it and version 1 files read unchanged.
+    if (s.starts_stream) segment["starts_stream"] = true;
+    segments.push_back(std::move(segment));
   }
   j["segments"] = std::move(segments);
   Json graph = Json::array();
@@ -358,9 +363,11 @@ PrimitiveTreeModelFile ParsePrimitiveTreeModel(std::string_view text, std::strin
   const size_t num_segments = segments.ArraySize();
   for (size_t s = 0; s < num_segments; ++s) {
     const JsonValue v = segments.At(s);
-    v.CheckKeys({"node", "model"});
+    v.CheckKeys({"node", "model", "starts_stream"});
+    const std::optional<JsonValue> starts = v.Find("starts_stream");
     m.segments.push_back({.model = ReadModel(v.At("model"), &d),
-                          .node = static_cast<int32_t>(v.At("node").Int(-1, INT32_MAX))});
+                          .node = static_cast<int32_t>(v.At("node").Int(-1, INT32_MAX)),
+                          .starts_stream = starts && starts->Bool()});
   }
   const JsonValue nodes = root.At("nodes");
   const size_t num_nodes = nodes.ArraySize();

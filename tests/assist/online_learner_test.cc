@@ -191,6 +191,35 @@ TEST(OnlineLearner, IncrementalEqualsBatch) {
   ExpectSameTree(learner.tree(), BuildTree(views, Options().tree));
 }
 
+TEST(OnlineLearner, DemonstrationsAreNotChainedInTheGraphAndEqualABatchRun) {
+  // Three demonstrations A B C: C -> A is never observed, A -> B and B -> C are.
+  OnlineLearner learner(Options());
+  std::vector<FrameMatrix> segments;
+  std::vector<int32_t> starts;
+  for (uint64_t demo = 0; demo < 3; ++demo) {
+    const FrameMatrix x = Stream({0, 1, 2}, 20 + demo);
+    starts.push_back(static_cast<int32_t>(segments.size()));
+    for (const LearnerUpdate& u : PushAll(learner, x)) {
+      if (u.closed)
+        segments.push_back(x.middleRows(u.closed->start, u.closed->end - u.closed->start));
+    }
+    const std::optional<SegmentEvent> last = learner.Flush();
+    ASSERT_TRUE(last.has_value());
+    segments.push_back(x.middleRows(last->start, last->end - last->start));
+  }
+  ASSERT_EQ(segments.size(), 9u);
+  const int32_t a = NodeOfKind(learner, 0), b = NodeOfKind(learner, 1), c = NodeOfKind(learner, 2);
+  EXPECT_EQ(learner.graph().Count(c, a), 0);
+  EXPECT_EQ(learner.graph().OutgoingCount(c), 0);
+  EXPECT_GE(learner.graph().Count(a, b), 1);
+  EXPECT_GE(learner.graph().Count(b, c), 1);
+  std::vector<ConstFramesView> views;
+  for (const FrameMatrix& s : segments) views.push_back(View(s));
+  ExpectSameTree(learner.tree(), BuildTree(views, Options().tree, starts));
+  // Without the stream starts the batch run chains the demonstrations.
+  EXPECT_GE(BuildTree(views, Options().tree).graph().Count(c, a), 1);
+}
+
 TEST(OnlineLearner, DeterministicSuccessorGivesNoQueryAndLabelRequestsOncePerNode) {
   const FrameMatrix x = Stream(Rounds({0, 1, 2}, 4), 3);
   OnlineLearner learner(Options());

@@ -94,6 +94,23 @@ TEST(PrimitiveTreeGoldenV1Test, ReadsAndRewritesByteIdentical) {
   EXPECT_EQ(DumpJson(PrimitiveTreeModelToJson(f.model, f.header.provenance)), text);
 }
 
+TEST(PrimitiveTreeModelFileTest, KeepsWhereEachDemonstrationStarts) {
+  assist::OnlineLearner learner(SmallOptions());
+  Feed(learner, Demonstration(2, 1));
+  const int32_t second = learner.tree().num_segments();
+  Feed(learner, Demonstration(2, 2));
+  const PrimitiveTreeModel m = PrimitiveTreeModelOf(learner, {"x", "y", "z"}, 20.0);
+  ASSERT_GT(m.segments.size(), static_cast<size_t>(second));
+  for (size_t s = 0; s < m.segments.size(); ++s) {
+    EXPECT_EQ(m.segments[s].starts_stream, s == static_cast<size_t>(second)) << "segment " << s;
+  }
+  const std::string text = Text(m);
+  EXPECT_NE(text.find("\"starts_stream\": true"), std::string::npos);
+  const PrimitiveTreeModelFile back = ParsePrimitiveTreeModel(text, "t.json");
+  EXPECT_EQ(back.model.segments[static_cast<size_t>(second)].starts_stream, true);
+  EXPECT_EQ(Text(back.model), text);
+}
+
 TEST(PrimitiveTreeModelFileTest, RoundTripIsByteIdentical) {
   const PrimitiveTreeModel m = Learned();
   ASSERT_GE(m.nodes.size(), 3U);

@@ -195,6 +195,8 @@ class OnlineLearner {
   int64_t previous_start_ = 0;  // The previous segment's first frame.
   FrameMatrix open_;
   int64_t open_rows_ = 0;
+  // The next closed segment is the first of this stream (Insert's starts_stream).
+  bool stream_start_ = true;
   // The top-level node of the previous segment (-1: none this stream).
   int32_t previous_ = -1;
   int32_t current_ = -1;

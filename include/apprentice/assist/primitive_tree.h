@@ -95,10 +95,13 @@ class PrimitiveTree {
   /// makes it a member there; forms a child group when the rule of
   /// docs/assist.md finds one. Returns the node the segment belongs to
   /// afterwards (-1: the root, no node yet). Updates the graph.
+  /// `starts_stream`: the segment is the first of a new demonstration, so
+  /// the graph counts no transition from the previous segment (two
+  /// demonstrations are independent); ignored for the first segment.
   /// @throws InvalidArgument ("segment: ...") for an empty or non-finite
   ///   segment or one whose dimension differs from the first segment's; the
   ///   tree is then unchanged.
-  int32_t Insert(ConstFramesView segment);
+  int32_t Insert(ConstFramesView segment, bool starts_stream = false);
 
   const std::vector<TreeNode>& nodes() const { return nodes_; }
   /// Segments held by no node (members of the implicit root), ascending.
@@ -116,6 +119,9 @@ class PrimitiveTree {
   struct SegmentRecord {
     PrimitiveModel model;
     int32_t node = -1;
+    /// The first segment of a demonstration (Insert's starts_stream; always
+    /// false for segment 0).
+    bool starts_stream = false;
   };
   /// Every segment, in insertion order.
   std::vector<SegmentRecord> Segments() const;
@@ -149,6 +155,7 @@ class PrimitiveTree {
     FrameMatrix frames;
     PrimitiveModel model;
     int32_t node = -1;
+    bool starts_stream = false;
   };
   double Threshold(int32_t place) const;
   double SegmentDistance(int32_t a, int32_t b);
@@ -169,8 +176,12 @@ class PrimitiveTree {
   PrimitiveGraph graph_;
 };
 
-/// The tree after inserting `segments` in order.
-PrimitiveTree BuildTree(std::span<const ConstFramesView> segments, const TreeOptions& options = {});
+/// The tree after inserting `segments` in order; the segments whose ids are
+/// in `stream_starts` are inserted with starts_stream (each the first of a
+/// demonstration).
+/// @throws InvalidArgument for an id of `stream_starts` out of range.
+PrimitiveTree BuildTree(std::span<const ConstFramesView> segments, const TreeOptions& options = {},
+                        std::span<const int32_t> stream_starts = {});
 
 /// Section V-B, Fig. 4: what to ask the partner about the next primitive.
 enum class QueryKind {
