@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <utility>
 
 #include "apprentice/core/error.h"
 
@@ -73,6 +75,10 @@ void LearnerOptions::Validate() const {
         "LearnerOptions::transition_pseudocount: expected a finite value >= 0, found {}",
         transition_pseudocount));
   }
+  if (insert_delay < 0 || insert_delay > 100) {
+    throw InvalidArgument(fmt::format(
+        "LearnerOptions::insert_delay: expected 0 .. 100 frames, found {}", insert_delay));
+  }
   if (max_segment_frames < 200) {
     throw InvalidArgument(
         fmt::format("LearnerOptions::max_segment_frames: expected >= 200 frames, found {}",
@@ -103,7 +109,7 @@ OnlineLearner::OnlineLearner(LearnerOptions options)
     : options_(std::move(options)),
       dims_(options_.scale.size()),
       detector_(dims_, DetectorOptions(options_)),
-      tree_(options_.tree) {
+      tree_(std::make_shared<PrimitiveTree>(options_.tree)) {
   // The predictor's options are checked now, not at the first segment.
   const PrimitiveModel probe = [&] {
     FrameMatrix x = FrameMatrix::Zero(2, dims_);
@@ -123,10 +129,12 @@ OnlineLearner::OnlineLearner(LearnerOptions options, PrimitiveTree tree)
         fmt::format("tree: expected frames of {} values (options.scale), found {}", dims_,
                     tree.SegmentModel(0).generalized.cols()));
   }
-  tree_ = std::move(tree);
+  tree_ = std::make_shared<PrimitiveTree>(std::move(tree));
   InvalidateModels();  // the recognisers of the new tree's top-level nodes
 }
 
+// pending_ is destroyed first; the future of std::async joins its worker
+// (a deferred job is dropped unrun).
 OnlineLearner::~OnlineLearner() = default;
 
 void OnlineLearner::CheckFrame(const Eigen::Ref<const Eigen::VectorXd>& frame) const {
@@ -146,6 +154,9 @@ LearnerUpdate OnlineLearner::Push(const Eigen::Ref<const Eigen::VectorXd>& frame
   CheckFrame(frame);
   LearnerUpdate update;
   update.frame = frame_;
+  // First, so that an exception from the worker leaves the frame unread.
+  if (pending_ && frame_ >= pending_->apply_at) ApplyPending(&update);
+  if (unreported_) update.closed = std::exchange(unreported_, std::nullopt);
   const std::optional<int64_t> change = detector_.Push(frame);
   Append(open_, &open_rows_, frame);
   ++frame_;
@@ -158,7 +169,7 @@ LearnerUpdate OnlineLearner::Push(const Eigen::Ref<const Eigen::VectorXd>& frame
     segment_start_ += drop;
   }
   if (change && *change > segment_start_) {
-    CloseSegment(*change, &update);
+    CloseSegment(*change, /*immediate=*/false, &update);
   } else if (open_rows_ <= options_.recognition_window) {
     StepRecognition();
   }
@@ -173,20 +184,43 @@ LearnerUpdate OnlineLearner::Push(const Eigen::Ref<const Eigen::VectorXd>& frame
   return update;
 }
 
-void OnlineLearner::CloseSegment(int64_t end, LearnerUpdate* update) {
+void OnlineLearner::CloseSegment(int64_t end, bool immediate, LearnerUpdate* update) {
+  // Inserts are applied in closing order: one still pending goes first.
+  if (pending_) ApplyPending(update);
   const int64_t length = end - segment_start_;
   SegmentEvent event;
   event.start = segment_start_;
   event.end = end;
-  if (options_.learn) {
-    event.segment = tree_.num_segments();
-    event.node = tree_.Insert(Rows(open_, 0, length), stream_start_);
+  const bool delayed = options_.learn && !immediate && options_.insert_delay > 0;
+  if (delayed) {
+    event.segment = tree_->num_segments();
+    // The job owns its frames and shares the current tree, which nothing
+    // writes until the job's result replaces it (ApplyPending).
+    std::shared_ptr<const PrimitiveTree> base = tree_;
+    FrameMatrix frames = open_.topRows(length);
+    auto job = [base = std::move(base), frames = std::move(frames),
+                starts = stream_start_]() -> InsertResult {
+      auto tree = std::make_shared<PrimitiveTree>(*base);
+      const int32_t node =
+          tree->Insert(ConstFramesView(frames.data(), frames.rows(), frames.cols()), starts);
+      return {std::move(tree), node};
+    };
+    // std::launch::deferred runs the same job inside ApplyPending's get().
+    pending_.emplace(PendingInsert{
+        .event = event,
+        .apply_at = frame_ - 1 + options_.insert_delay,
+        .result = std::async(options_.insert_async ? std::launch::async : std::launch::deferred,
+                             std::move(job))});
+  } else if (options_.learn) {
+    event.segment = tree_->num_segments();
+    event.node = tree_->Insert(Rows(open_, 0, length), stream_start_);
+    update->closed = event;
   } else {
     const ConstFramesView segment = Rows(open_, 0, length);
     event.segment = -1;
-    event.node = tree_.Closest(EncodePrimitive(std::span(&segment, 1), options_.tree.encode));
+    event.node = tree_->Closest(EncodePrimitive(std::span(&segment, 1), options_.tree.encode));
+    update->closed = event;
   }
-  update->closed = event;
   stream_start_ = false;
   // The frames after the change point are the new segment's.
   const int64_t rest = open_rows_ - length;
@@ -194,11 +228,28 @@ void OnlineLearner::CloseSegment(int64_t end, LearnerUpdate* update) {
   open_rows_ = rest;
   previous_start_ = segment_start_;
   segment_start_ = end;
-  previous_ = event.node < 0 ? -1 : tree_.TopLevel(event.node);
+  // A delayed insert gives the segment's node (and so lambda_prev) only when
+  // it is applied.
+  previous_ = delayed || event.node < 0 ? -1 : tree_->TopLevel(event.node);
   answered_next_.reset();
   queried_.clear();
   current_ = next_ = -1;
   InvalidateModels();
+}
+
+void OnlineLearner::ApplyPending(LearnerUpdate* update) {
+  PendingInsert pending = std::move(*pending_);
+  pending_.reset();
+  // Rethrows the worker's exception: the insert is dropped, the tree stays.
+  InsertResult result = pending.result.get();
+  const std::shared_ptr<PrimitiveTree> old = std::exchange(tree_, std::move(result.tree));
+  pending.event.node = result.node;
+  // Applied outside a Push (Label, Merge): the next Push reports it.
+  (update != nullptr ? update->closed : unreported_) = pending.event;
+  // The applied segment is still the previous one: a later close applies
+  // the pending insert before its own.
+  previous_ = result.node < 0 ? -1 : tree_->TopLevel(result.node);
+  InvalidateModels();  // before `old`, which the recognisers point into, goes
 }
 
 void OnlineLearner::InvalidateModels() {
@@ -211,7 +262,7 @@ void OnlineLearner::InvalidateModels() {
 
 std::vector<int32_t> OnlineLearner::TopLevelNodes() const {
   std::vector<int32_t> top;
-  for (const TreeNode& n : tree_.nodes()) {
+  for (const TreeNode& n : tree_->nodes()) {
     if (n.parent < 0) top.push_back(n.id);
   }
   return top;
@@ -220,7 +271,7 @@ std::vector<int32_t> OnlineLearner::TopLevelNodes() const {
 void OnlineLearner::RestartRecognition() {
   recognizers_.clear();
   for (const int32_t node : TopLevelNodes()) {
-    recognizers_.push_back(std::make_unique<Recognizer>(node, tree_.nodes()[node].model.hmm));
+    recognizers_.push_back(std::make_unique<Recognizer>(node, tree_->nodes()[node].model.hmm));
   }
   const int64_t replay = std::min(open_rows_, options_.recognition_window);
   for (auto& r : recognizers_) {
@@ -237,16 +288,16 @@ void OnlineLearner::StepRecognition() {
 // their top-level ancestors (seed VII.B: only the upper nodes predict).
 int64_t OnlineLearner::TopCount(int32_t from, int32_t to) const {
   int64_t sum = 0;
-  for (const auto& [edge, count] : tree_.graph().counts()) {
-    if (tree_.TopLevel(edge.first) == from && tree_.TopLevel(edge.second) == to) sum += count;
+  for (const auto& [edge, count] : tree_->graph().counts()) {
+    if (tree_->TopLevel(edge.first) == from && tree_->TopLevel(edge.second) == to) sum += count;
   }
   return sum;
 }
 
 int64_t OnlineLearner::TopOutgoing(int32_t from) const {
   int64_t sum = 0;
-  for (const auto& [edge, count] : tree_.graph().counts()) {
-    if (tree_.TopLevel(edge.first) == from) sum += count;
+  for (const auto& [edge, count] : tree_->graph().counts()) {
+    if (tree_->TopLevel(edge.first) == from) sum += count;
   }
   return sum;
 }
@@ -266,7 +317,7 @@ std::optional<int32_t> OnlineLearner::TopNext(int32_t from) const {
 }
 
 std::string OnlineLearner::LabelOf(int32_t node) const {
-  return node < 0 ? std::string() : tree_.nodes()[node].label;
+  return node < 0 ? std::string() : tree_->nodes()[node].label;
 }
 
 void OnlineLearner::Decide(LearnerUpdate* update) {
@@ -331,12 +382,12 @@ void OnlineLearner::Decide(LearnerUpdate* update) {
     update->events.push_back(std::move(e));
   }
   // Section II: a pattern observed repeatedly is worth a name.
-  const TreeNode& node = tree_.nodes()[current_];
+  const TreeNode& node = tree_->nodes()[current_];
   if (node.label.empty() && !label_requested_.contains(current_)) {
     int64_t members = 0;
     std::vector<int32_t> stack{current_};
     while (!stack.empty()) {
-      const TreeNode& n = tree_.nodes()[stack.back()];
+      const TreeNode& n = tree_->nodes()[stack.back()];
       stack.pop_back();
       members += static_cast<int64_t>(n.members.size());
       stack.insert(stack.end(), n.children.begin(), n.children.end());
@@ -364,9 +415,9 @@ void OnlineLearner::UpdatePredictor(LearnerUpdate* update,
   if (key != window_key_ || !predictor_) {
     auto it = windows_.find(key);
     if (it == windows_.end()) {
-      const auto model = [&](int32_t n) { return n < 0 ? nullptr : &tree_.nodes()[n].model; };
+      const auto model = [&](int32_t n) { return n < 0 ? nullptr : &tree_->nodes()[n].model; };
       it = windows_
-               .emplace(key, BuildWindowModel(model(previous_), tree_.nodes()[current_].model,
+               .emplace(key, BuildWindowModel(model(previous_), tree_->nodes()[current_].model,
                                               model(next_), options_.window))
                .first;
     }
@@ -392,9 +443,10 @@ void OnlineLearner::UpdatePredictor(LearnerUpdate* update,
 
 std::optional<SegmentEvent> OnlineLearner::Flush() {
   std::optional<SegmentEvent> closed;
+  if (pending_) ApplyPending(nullptr);
   if (open_rows_ >= options_.segmentation.min_segment_frames) {
     LearnerUpdate update;
-    CloseSegment(segment_start_ + open_rows_, &update);
+    CloseSegment(segment_start_ + open_rows_, /*immediate=*/true, &update);
     closed = update.closed;
   }
   ResetStream();
@@ -402,6 +454,9 @@ std::optional<SegmentEvent> OnlineLearner::Flush() {
 }
 
 void OnlineLearner::ResetStream() {
+  // The closed segment is learned, not lost (incremental = batch).
+  if (pending_) ApplyPending(nullptr);
+  unreported_.reset();  // the stream it belonged to is over
   detector_.Reset();
   frame_ = segment_start_ = previous_start_ = open_rows_ = recent_rows_ = 0;
   previous_ = current_ = next_ = -1;
@@ -414,20 +469,26 @@ void OnlineLearner::ResetStream() {
   RestartRecognition();
 }
 
-void OnlineLearner::Label(int32_t node, std::string text) { tree_.Label(node, std::move(text)); }
+void OnlineLearner::Label(int32_t node, std::string text) {
+  // The tree is written: a pending insert (which reads it) is applied first;
+  // the next Push reports its segment.
+  if (pending_) ApplyPending(nullptr);
+  tree_->Label(node, std::move(text));
+}
 
 void OnlineLearner::Answer(int32_t next_node) {
-  if (next_node < 0 || next_node >= static_cast<int32_t>(tree_.nodes().size())) {
+  if (next_node < 0 || next_node >= static_cast<int32_t>(tree_->nodes().size())) {
     throw InvalidArgument(fmt::format("next_node: expected a node id in [0, {}), found {}",
-                                      tree_.nodes().size(), next_node));
+                                      tree_->nodes().size(), next_node));
   }
-  answered_next_ = tree_.TopLevel(next_node);
+  answered_next_ = tree_->TopLevel(next_node);
 }
 
 int32_t OnlineLearner::Merge(std::span<const int32_t> nodes, std::string label) {
-  const int32_t merged = tree_.Merge(nodes, std::move(label));
+  if (pending_) ApplyPending(nullptr);  // as Label
+  const int32_t merged = tree_->Merge(nodes, std::move(label));
   InvalidateModels();
-  if (previous_ >= 0) previous_ = tree_.TopLevel(previous_);
+  if (previous_ >= 0) previous_ = tree_->TopLevel(previous_);
   return merged;
 }
 

@@ -191,6 +191,68 @@ TEST(OnlineLearner, IncrementalEqualsBatch) {
   ExpectSameTree(learner.tree(), BuildTree(views, Options().tree));
 }
 
+// Pushes `x`, labelling every requested node at once (a Label while an
+// insert is pending applies it early), then flushes.
+LearnerUpdates PushLabelAndFlush(OnlineLearner& learner, const FrameMatrix& x) {
+  LearnerUpdates updates;
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    updates.push_back(learner.Push(x.row(t).transpose()));
+    for (const LearnerEvent& e : updates.back().events) {
+      if (e.kind == LearnerEventKind::kLabelRequest) learner.Label(e.nodes[0], "n");
+    }
+  }
+  learner.Flush();
+  return updates;
+}
+
+TEST(OnlineLearner, DelayedInsertOnAWorkerEqualsTheSameDelayOnTheCallersThread) {
+  const FrameMatrix x = Stream(Rounds({0, 1, 2}, 4), 6);
+  LearnerOptions sync = Options(), async = Options();
+  sync.insert_async = false;
+  async.insert_async = true;
+  ASSERT_EQ(async.insert_delay, 4);
+  OnlineLearner a(async), b(sync);
+  ExpectSameUpdates(PushLabelAndFlush(a, x), PushLabelAndFlush(b, x));
+  ExpectSameTree(a.tree(), b.tree());
+}
+
+TEST(OnlineLearner, DelayedInsertIsAppliedExactlyKFramesAfterTheClose) {
+  const FrameMatrix x = Stream(Rounds({0, 1, 2}, 3), 7);
+  LearnerOptions now = Options(), later = Options();
+  now.insert_delay = 0;
+  later.insert_delay = 7;
+  OnlineLearner a(now), b(later);
+  const LearnerUpdates u = PushAll(a, x), v = PushAll(b, x);
+  std::vector<std::pair<int64_t, SegmentEvent>> closed_now, closed_later;
+  for (const LearnerUpdate& w : u) {
+    if (w.closed) closed_now.emplace_back(w.frame + 7, *w.closed);
+  }
+  for (const LearnerUpdate& w : v) {
+    if (w.closed) closed_later.emplace_back(w.frame, *w.closed);
+  }
+  ASSERT_EQ(closed_now.size(), 8u);
+  ASSERT_EQ(closed_later.size(), closed_now.size());
+  for (size_t k = 0; k < closed_now.size(); ++k) {
+    EXPECT_EQ(closed_later[k].first, closed_now[k].first) << "segment " << k;
+    EXPECT_EQ(closed_later[k].second.segment, closed_now[k].second.segment);
+    EXPECT_EQ(closed_later[k].second.start, closed_now[k].second.start);
+    EXPECT_EQ(closed_later[k].second.end, closed_now[k].second.end);
+    EXPECT_EQ(closed_later[k].second.node, closed_now[k].second.node);
+  }
+  // Between the close and the apply the old tree is used: lambda_prev is unknown.
+  const int64_t first_close = closed_now[3].first - 7;
+  for (int64_t t = first_close; t < first_close + 7; ++t) EXPECT_EQ(v[t].previous, -1);
+  EXPECT_GE(v[first_close + 7].previous, 0);
+  a.Flush();
+  b.Flush();
+  ExpectSameTree(a.tree(), b.tree());
+  // The bound of the option.
+  later.insert_delay = 101;
+  EXPECT_THROW(OnlineLearner{later}, InvalidArgument);
+  later.insert_delay = -1;
+  EXPECT_THROW(OnlineLearner{later}, InvalidArgument);
+}
+
 TEST(OnlineLearner, DemonstrationsAreNotChainedInTheGraphAndEqualABatchRun) {
   // Three demonstrations A B C: C -> A is never observed, A -> B and B -> C are.
   OnlineLearner learner(Options());

@@ -26,6 +26,7 @@
 
 #include <array>
 #include <cstdint>
+#include <future>
 #include <map>
 #include <memory>
 #include <optional>
@@ -69,6 +70,20 @@ struct LearnerOptions {
   /// = 5 min at 20 Hz): on reaching it, its older half is dropped and its
   /// start moves forward, so a segment that never ends costs bounded memory.
   int64_t max_segment_frames = 6000;
+  /// Frames between closing a segment and applying its tree insert (>= 0,
+  /// <= 100; default 4 = 200 ms at 20 Hz, more than a typical insert takes).
+  /// 0: the insert runs inside the Push that closes the segment (the closing
+  /// frame then costs the whole insert). K > 0: the segment closed at frame f
+  /// is inserted into a copy of the tree, on a worker thread when
+  /// insert_async, and the result is applied at the start of the Push of frame
+  /// f + K (waiting for the worker if it is not done); until then the learner
+  /// recognises and predicts with the old tree. Results depend on K, never on
+  /// timing or on insert_async.
+  int64_t insert_delay = 4;
+  /// true: the delayed insert runs on a std::async worker owned by the
+  /// learner; false: on the caller's thread, at the applying frame (the same
+  /// results bit for bit, for a caller that wants no thread).
+  bool insert_async = true;
   /// false: a closed segment is only recognised (PrimitiveTree::Closest of its
   /// encoding), not inserted: the tree and graph stay as they were (a model
   /// replayed by `assist predict` without --learn).
@@ -112,8 +127,10 @@ struct LearnerEvent {
 /// The result of one frame.
 struct LearnerUpdate {
   int64_t frame = 0;  ///< Stream index of the frame (since the last reset).
-  /// The segment this frame closed, if any (with LearnerOptions::learn false:
-  /// segment -1 and the node it was recognised as).
+  /// The segment whose tree insert this frame applied, if any: with
+  /// LearnerOptions::insert_delay K it closed K frames earlier (K = 0: this
+  /// frame). With LearnerOptions::learn false: the segment this frame closed,
+  /// segment -1 and the node it was recognised as.
   std::optional<SegmentEvent> closed;
   /// Top-level nodes: lambda*, lambda_prev, lambda_next (-1: none).
   int32_t current = -1;
@@ -164,16 +181,30 @@ class OnlineLearner {
   /// Section V-A, PrimitiveTree::Merge. Returns the new node.
   int32_t Merge(std::span<const int32_t> nodes, std::string label);
 
-  const PrimitiveTree& tree() const { return tree_; }
-  const PrimitiveGraph& graph() const { return tree_.graph(); }
+  /// The tree as applied so far (without a delayed insert still pending).
+  const PrimitiveTree& tree() const { return *tree_; }
+  const PrimitiveGraph& graph() const { return tree_->graph(); }
   const LearnerOptions& options() const { return options_; }
   /// Frames pushed since construction or the last reset.
   int64_t frames() const { return frame_; }
 
  private:
   struct Recognizer;
+  // A closed segment whose insert is delayed (insert_delay): the job owns a
+  // copy of the segment and shares the (then immutable) tree it inserts into
+  // a copy of, so the worker touches nothing the caller's thread writes.
+  struct InsertResult {
+    std::shared_ptr<PrimitiveTree> tree;
+    int32_t node = -1;
+  };
+  struct PendingInsert {
+    SegmentEvent event;
+    int64_t apply_at = 0;  // The frame index whose Push applies it.
+    std::future<InsertResult> result;
+  };
   void CheckFrame(const Eigen::Ref<const Eigen::VectorXd>& frame) const;
-  void CloseSegment(int64_t end, LearnerUpdate* update);
+  void CloseSegment(int64_t end, bool immediate, LearnerUpdate* update);
+  void ApplyPending(LearnerUpdate* update);
   void RestartRecognition();
   void StepRecognition();
   void Decide(LearnerUpdate* update);
@@ -188,7 +219,9 @@ class OnlineLearner {
   LearnerOptions options_;
   Eigen::Index dims_;
   OnlineChangePointDetector detector_;
-  PrimitiveTree tree_;
+  // Never written while an insert is pending (Label, Merge and a new close
+  // apply it first): the worker reads it concurrently with the caller.
+  std::shared_ptr<PrimitiveTree> tree_;
   int64_t frame_ = 0;
   // The open segment: frames from segment_start_ to frame_ (stream indices).
   int64_t segment_start_ = 0;
@@ -214,6 +247,10 @@ class OnlineLearner {
   // The last predict.window frames, oldest first (replayed on a new triple).
   FrameMatrix recent_;
   int64_t recent_rows_ = 0;
+  // A segment whose insert Label or Merge applied, for the next Push.
+  std::optional<SegmentEvent> unreported_;
+  // Declared last: destroyed first, joining the worker (std::async's future).
+  std::optional<PendingInsert> pending_;
 };
 
 /// Push of every row of `frames` through a fresh OnlineLearner (no Flush).
