@@ -17,6 +17,12 @@
 // window is rebuilt and the predictor replayed); for
 // BM_Update/1 insert_us, the time of PrimitiveTree::Insert alone (the closed
 // segment inserted again into a copy of the tree, untimed in the manual time).
+// These three run with LearnerOptions::insert_delay = 0 (the insert inside
+// the closing Push). BM_Delayed runs the default delayed insert (K = 4 frames,
+// on the learner's worker thread): whole demonstrations per iteration, every
+// frame timed, and the medians, 99th percentiles and slowest of the closing
+// frames (K frames before a `closed` report), the applying frames (those
+// reporting `closed`) and all others as counters.
 // bench/assist.sh runs it; informational only, never a test threshold.
 //
 //   assist_bench [benchmark flags]
@@ -24,7 +30,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <random>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -78,10 +87,22 @@ LearnerOptions Options() {
   return o;
 }
 
+// Median, 99th percentile and slowest of `times` (seconds) as counters
+// `<name>_median_us`, ... (order statistics: robust to a loaded machine).
+void Quantiles(benchmark::State& state, const std::string& name, std::vector<double> times) {
+  if (times.empty()) return;
+  std::sort(times.begin(), times.end());
+  state.counters[name + "_median_us"] = 1e6 * times[times.size() / 2];
+  state.counters[name + "_p99_us"] = 1e6 * times[times.size() * 99 / 100];
+  state.counters[name + "_max_us"] = 1e6 * times.back();
+}
+
 void BM_Update(benchmark::State& state) {
   const int64_t which = state.range(0);
   const std::vector<FrameMatrix> rounds = Rounds(12, 7);
-  OnlineLearner learner(Options());
+  LearnerOptions options = Options();
+  options.insert_delay = 0;
+  OnlineLearner learner(options);
   for (int r = 0; r < 2; ++r) {
     for (Eigen::Index t = 0; t < rounds[r].rows(); ++t) learner.Push(rounds[r].row(t).transpose());
     learner.Flush();
@@ -126,14 +147,64 @@ void BM_Update(benchmark::State& state) {
   for (const assist::TreeNode& n : learner.tree().nodes()) top_level += n.parent < 0 ? 1 : 0;
   state.counters["nodes"] = static_cast<double>(learner.tree().nodes().size());
   state.counters["top_level"] = top_level;
-  // Order statistics of the frames measured: robust to a loaded machine.
-  std::sort(times.begin(), times.end());
-  state.counters["median_us"] = 1e6 * times[times.size() / 2];
-  state.counters["p99_us"] = 1e6 * times[times.size() * 99 / 100];
-  state.counters["max_us"] = 1e6 * times.back();
+  Quantiles(state, "frame", std::move(times));
   if (which == 1) state.counters["insert_us"] = 1e6 * insert_seconds / static_cast<double>(frames);
   state.counters["segments"] = static_cast<double>(learner.tree().num_segments());
   state.SetItemsProcessed(frames);
+}
+
+void BM_Delayed(benchmark::State& state) {
+  const std::vector<FrameMatrix> rounds = Rounds(12, 7);
+  OnlineLearner learner(Options());
+  const int64_t k = learner.options().insert_delay;
+  for (int r = 0; r < 2; ++r) {
+    for (Eigen::Index t = 0; t < rounds[r].rows(); ++t) learner.Push(rounds[r].row(t).transpose());
+    learner.Flush();
+  }
+  size_t round = 2;
+  std::vector<double> closing, applying, other;
+  for (auto _ : state) {
+    const FrameMatrix& x = rounds[round];
+    round = round + 1 == rounds.size() ? 2 : round + 1;
+    std::vector<double> times(static_cast<size_t>(x.rows()));
+    std::vector<char> kind(static_cast<size_t>(x.rows()), 0);  // 1 closing, 2 applying
+    double total = 0.0;
+    // From a close (an insert pending) to its applying frame the frames are
+    // pushed at 20 Hz, as a live stream gives them: the worker has its K * 50 ms.
+    std::optional<std::chrono::steady_clock::time_point> paced;
+    for (Eigen::Index t = 0; t < x.rows(); ++t) {
+      if (paced) {
+        *paced += std::chrono::milliseconds(50);
+        std::this_thread::sleep_until(*paced);
+      }
+      const auto start = std::chrono::steady_clock::now();
+      const assist::LearnerUpdate u = learner.Push(x.row(t).transpose());
+      const auto stop = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(u);
+      times[static_cast<size_t>(t)] = std::chrono::duration<double>(stop - start).count();
+      total += times[static_cast<size_t>(t)];
+      if (u.closed) {
+        kind[static_cast<size_t>(t)] = 2;
+        if (t >= k) kind[static_cast<size_t>(t - k)] = 1;
+        paced.reset();
+      } else if (!paced && learner.insert_pending()) {
+        paced = start;
+      }
+    }
+    const auto start = std::chrono::steady_clock::now();
+    learner.Flush();
+    total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    state.SetIterationTime(total);
+    for (size_t t = 0; t < times.size(); ++t) {
+      (kind[t] == 1 ? closing : kind[t] == 2 ? applying : other).push_back(times[t]);
+    }
+  }
+  state.counters["insert_delay"] = static_cast<double>(k);
+  state.counters["closes"] = static_cast<double>(closing.size());
+  Quantiles(state, "close", std::move(closing));
+  Quantiles(state, "apply", std::move(applying));
+  Quantiles(state, "other", std::move(other));
+  state.counters["segments"] = static_cast<double>(learner.tree().num_segments());
 }
 
 // Fixed iteration counts keep the tree near its size after the training
@@ -141,6 +212,8 @@ void BM_Update(benchmark::State& state) {
 BENCHMARK(BM_Update)->Arg(0)->Iterations(2000)->UseManualTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Update)->Arg(1)->Iterations(10)->UseManualTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Update)->Arg(2)->Iterations(1000)->UseManualTime()->Unit(benchmark::kMicrosecond);
+// Ten demonstrations (about 100 closes and 5000 frames), whole Flush included.
+BENCHMARK(BM_Delayed)->Iterations(10)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

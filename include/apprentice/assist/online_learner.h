@@ -185,6 +185,8 @@ class OnlineLearner {
   const PrimitiveTree& tree() const { return *tree_; }
   const PrimitiveGraph& graph() const { return tree_->graph(); }
   const LearnerOptions& options() const { return options_; }
+  /// A closed segment's delayed insert is not applied yet (insert_delay).
+  bool insert_pending() const { return pending_.has_value(); }
   /// Frames pushed since construction or the last reset.
   int64_t frames() const { return frame_; }
 
