@@ -134,6 +134,7 @@ TEST(PrimitiveTreeModelFileTest, ReloadedLearnerPredictsAndLearnsIdentically) {
   const auto frozen = MakeLearner(file.model, false);
   const FrameMatrix next = Demonstration(2, 7);
   int predictions = 0, closed = 0;
+  std::vector<Eigen::Index> learned_at, recognised_at;
   for (Eigen::Index t = 0; t < next.rows(); ++t) {
     const assist::LearnerUpdate a = saved.Push(next.row(t).transpose());
     const assist::LearnerUpdate b = loaded->Push(next.row(t).transpose());
@@ -145,15 +146,22 @@ TEST(PrimitiveTreeModelFileTest, ReloadedLearnerPredictsAndLearnsIdentically) {
       EXPECT_EQ(a.prediction->mean, b.prediction->mean) << "frame " << t;
       EXPECT_EQ(a.prediction->covariance, b.prediction->covariance) << "frame " << t;
     }
-    ASSERT_EQ(a.closed.has_value(), c.closed.has_value()) << "frame " << t;
+    ASSERT_EQ(a.closed.has_value(), b.closed.has_value()) << "frame " << t;
     if (a.closed) {
       ++closed;
       EXPECT_EQ(a.closed->node, b.closed->node);
+      learned_at.push_back(t);
+    }
+    // Without learning the segment is reported when it closes; a learned one
+    // when its delayed insert is applied, insert_delay frames later.
+    if (c.closed) {
       EXPECT_EQ(c.closed->segment, -1);
+      recognised_at.push_back(t + saved.options().insert_delay);
     }
   }
   EXPECT_GT(predictions, next.rows() / 2);
   EXPECT_GT(closed, 2);
+  EXPECT_EQ(learned_at, recognised_at);
   EXPECT_EQ(Text(PrimitiveTreeModelOf(*loaded, {"x", "y", "z"}, 0)),
             Text(PrimitiveTreeModelOf(saved, {"x", "y", "z"}, 0)));
   // Without learning the tree and graph stay as in the file.
