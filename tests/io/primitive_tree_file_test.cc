@@ -94,6 +94,23 @@ TEST(PrimitiveTreeGoldenV1Test, ReadsAndRewritesByteIdentical) {
   EXPECT_EQ(DumpJson(PrimitiveTreeModelToJson(f.model, f.header.provenance)), text);
 }
 
+TEST(PrimitiveTreeModelFileTest, KeepsWhereEachDemonstrationStarts) {
+  assist::OnlineLearner learner(SmallOptions());
+  Feed(learner, Demonstration(2, 1));
+  const int32_t second = learner.tree().num_segments();
+  Feed(learner, Demonstration(2, 2));
+  const PrimitiveTreeModel m = PrimitiveTreeModelOf(learner, {"x", "y", "z"}, 20.0);
+  ASSERT_GT(m.segments.size(), static_cast<size_t>(second));
+  for (size_t s = 0; s < m.segments.size(); ++s) {
+    EXPECT_EQ(m.segments[s].starts_stream, s == static_cast<size_t>(second)) << "segment " << s;
+  }
+  const std::string text = Text(m);
+  EXPECT_NE(text.find("\"starts_stream\": true"), std::string::npos);
+  const PrimitiveTreeModelFile back = ParsePrimitiveTreeModel(text, "t.json");
+  EXPECT_EQ(back.model.segments[static_cast<size_t>(second)].starts_stream, true);
+  EXPECT_EQ(Text(back.model), text);
+}
+
 TEST(PrimitiveTreeModelFileTest, RoundTripIsByteIdentical) {
   const PrimitiveTreeModel m = Learned();
   ASSERT_GE(m.nodes.size(), 3U);
@@ -117,6 +134,7 @@ TEST(PrimitiveTreeModelFileTest, ReloadedLearnerPredictsAndLearnsIdentically) {
   const auto frozen = MakeLearner(file.model, false);
   const FrameMatrix next = Demonstration(2, 7);
   int predictions = 0, closed = 0;
+  std::vector<Eigen::Index> learned_at, recognised_at;
   for (Eigen::Index t = 0; t < next.rows(); ++t) {
     const assist::LearnerUpdate a = saved.Push(next.row(t).transpose());
     const assist::LearnerUpdate b = loaded->Push(next.row(t).transpose());
@@ -128,15 +146,22 @@ TEST(PrimitiveTreeModelFileTest, ReloadedLearnerPredictsAndLearnsIdentically) {
       EXPECT_EQ(a.prediction->mean, b.prediction->mean) << "frame " << t;
       EXPECT_EQ(a.prediction->covariance, b.prediction->covariance) << "frame " << t;
     }
-    ASSERT_EQ(a.closed.has_value(), c.closed.has_value()) << "frame " << t;
+    ASSERT_EQ(a.closed.has_value(), b.closed.has_value()) << "frame " << t;
     if (a.closed) {
       ++closed;
       EXPECT_EQ(a.closed->node, b.closed->node);
+      learned_at.push_back(t);
+    }
+    // Without learning the segment is reported when it closes; a learned one
+    // when its delayed insert is applied, insert_delay frames later.
+    if (c.closed) {
       EXPECT_EQ(c.closed->segment, -1);
+      recognised_at.push_back(t + saved.options().insert_delay);
     }
   }
   EXPECT_GT(predictions, next.rows() / 2);
   EXPECT_GT(closed, 2);
+  EXPECT_EQ(learned_at, recognised_at);
   EXPECT_EQ(Text(PrimitiveTreeModelOf(*loaded, {"x", "y", "z"}, 0)),
             Text(PrimitiveTreeModelOf(saved, {"x", "y", "z"}, 0)));
   // Without learning the tree and graph stay as in the file.
