@@ -23,7 +23,8 @@ ConstFramesView Rows(const FrameMatrix& x, int64_t first, int64_t count) {
 void Append(FrameMatrix& buffer, int64_t* rows, const Eigen::Ref<const Eigen::VectorXd>& frame) {
   if (*rows == buffer.rows()) {
     FrameMatrix grown(std::max<int64_t>(16, 2 * buffer.rows()), frame.size());
-    grown.topRows(*rows) = buffer.topRows(*rows);
+    // An empty buffer is 0 x 0, not 0 x D: copy only what there is.
+    if (*rows > 0) grown.topRows(*rows) = buffer.topRows(*rows);
     buffer.swap(grown);
   }
   buffer.row(*rows) = frame.transpose();
