@@ -67,8 +67,11 @@ void AddLearn(CLI::App* assist, Context& context) {
   cmd->add_option("--channels", o->channels,
                   "Channel name patterns of the primary stream (default: all; seed 004: the 12 "
                   "channels of `dataset import icsc --channels seed004`)");
-  cmd->add_option("--rate", o->rate, "Resample to this rate, Hz (default 0: keep each recording's)")
-      ->check(CLI::NonNegativeNumber);
+  // The bound keeps an absurd rate from resampling a recording into billions
+  // of frames (bounded memory; the resampler's own limit is 2^31 frames).
+  cmd->add_option("--rate", o->rate,
+                  "Resample to this rate, Hz, at most 10000 (default 0: keep each recording's)")
+      ->check(CLI::Range(0.0, 10000.0));
   cmd->add_option("--recordings", o->recordings,
                   "Recording ids to learn from, in this order (default: all, in dataset order)");
   cmd->add_option("--cutoff", o->cutoff,

@@ -45,6 +45,8 @@ json.dump({"format": "apprentice-dataset", "version": 1, "name": "abc",
           open(f"{root}/dataset.json", "w"), indent=2)
 PY
 
+expect_exit 2 "absurd --rate" -- "$A" assist learn "$D" -o "$WORK/absurd.json" --rate 1e9
+[[ ! -e "$WORK/absurd.json" ]] || fail "absurd --rate left a model file"
 expect_exit 0 "assist learn --help" -- "$A" assist learn --help
 contains "$WORK/out" "--channels" "learn --help"
 expect_exit 0 "assist learn" -- "$A" assist learn "$D" -o "$WORK/t.json" --recordings rec_1 rec_2 rec_3 --cutoff 50 --states 3
