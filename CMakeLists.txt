@@ -53,6 +53,10 @@ find_package(Threads REQUIRED)
 # libmatio (Debian libmatio-dev) reads MAT v5 files for `dataset import icsc`.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+# libbz2 and liblz4 (Debian libbz2-dev, liblz4-dev) inflate the compressed chunks of
+# ROS bags for `dataset import rosbag` (src/io/import_rosbag.cc says why not rosbag_storage).
+find_package(BZip2 REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 
 # Compile options shared by every target of ours (not exported to users).
 add_library(apprentice_options INTERFACE)

@@ -23,6 +23,7 @@ packages=(
   cmake ninja-build g++ make pkg-config ccache git
   clang libclang-rt-14-dev libomp-14-dev clang-format
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev zlib1g-dev libsvm-dev libmatio-dev
+  libbz2-dev liblz4-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   chromium fonts-liberation
 )

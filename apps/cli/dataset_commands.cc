@@ -13,6 +13,7 @@
 #include "apprentice/demonstrator/seed002.h"
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/importers.h"
+#include "apprentice/io/rosbag.h"
 #include "context.h"
 #include "hmm_options.h"
 #include "paths.h"
@@ -122,7 +123,8 @@ Examples:
 void AddImportCommands(CLI::App* dataset, Context& context) {
   CLI::App* import = dataset->add_subcommand("import",
                                              "Convert a public dataset (JIGSAWS, UEA/UCR .ts, UCI "
-                                             "Libras, ICSC-HMM) into a dataset folder");
+                                             "Libras, ICSC-HMM) or a ROS 1 bag into a dataset "
+                                             "folder");
   import->footer(
       R"(Each importer validates every input file (errors as file:line:column, exit code 3)
 and writes DIR atomically: into DIR.partial, renamed to DIR when complete. An existing
@@ -132,7 +134,8 @@ Examples:
   apprentice dataset import jigsaws ../shared/data/jigsaws --task knot_tying --out kt
   apprentice dataset import ts GunPoint_TRAIN.ts GunPoint_TEST.ts --out gunpoint
   apprentice dataset import libras movement_libras.data --out libras
-  apprentice dataset import icsc circular_wiping_dataset.mat --out wiping)");
+  apprentice dataset import icsc circular_wiping_dataset.mat --out wiping
+  apprentice dataset import rosbag demo.bag --topics /glove,/tracker --out demo)");
 
   // dataset import jigsaws
   struct JigsawsArgs {
@@ -301,6 +304,52 @@ Examples:
     ic->options.kind = io::ParseIcscKind(ic->kind);
     ic->options.seed004_channels = ic->channels == "seed004";
     WriteImported(context, io::ImportIcsc(ic->file, ic->options), ic->out, ic->force, "");
+  });
+
+  // dataset import rosbag
+  struct RosbagArgs {
+    std::string file, out, topics, time = "header";
+    bool force = false;
+  };
+  auto rb = std::make_shared<RosbagArgs>();
+  CLI::App* rosbag = import->add_subcommand(
+      "rosbag", "Import a ROS 1 bag (JointState, PoseStamped, WrenchStamped topics)");
+  rosbag->footer(
+      R"(BAG is a ROS 1 bag (format 2.0; chunks uncompressed, bz2 or lz4), read by the
+project's own bounded reader. One demonstration named after the file, one timestamped
+stream per topic, the first topic the primary stream: sensor_msgs/JointState gives one
+channel per joint name (the positions; velocity and effort are not imported),
+geometry_msgs/PoseStamped pos_x, pos_y, pos_z (m), quat_w, quat_x, quat_y, quat_z,
+geometry_msgs/WrenchStamped force_x..z (N), torque_x..z (N m). Each topic keeps its own
+times (no resampling), in seconds from the earliest selected message (metadata
+time_origin); a topic's times must increase. A topic that is not in the bag, or of
+another type, is an error naming what was found (exit 3).
+
+Examples:
+  apprentice dataset import rosbag demo.bag --out demo
+  apprentice dataset import rosbag demo.bag --topics /glove/joints=glove,/tracker/pose=tracker --out demo
+  apprentice dataset import rosbag demo.bag --topics /wrench --time receive --out demo)");
+  rosbag->add_option("BAG", rb->file, "The .bag file (ROS 1, bag format 2.0)")->required();
+  rosbag->add_option("--out", rb->out, "Dataset folder to write (new or empty)")->required();
+  rosbag->add_option("--topics", rb->topics,
+                     "Comma-separated TOPIC[=STREAM], in stream order (default: every topic of "
+                     "a supported type; STREAM default: the topic without its leading '/', "
+                     "'/' made '_')");
+  rosbag
+      ->add_option("--time", rb->time,
+                   "Message times: header (header.stamp, the sensor's time) or receive (when "
+                   "the recorder received it)")
+      ->check(CLI::IsMember({"header", "receive"}))
+      ->capture_default_str();
+  rosbag->add_flag("--force", rb->force, "Replace an existing non-empty DIR");
+  rosbag->callback([&context, rb] {
+    RefuseInputsAsOutputs({{"--out", rb->out, true}}, {rb->file});
+    CheckOutputFolder(rb->out, rb->force);
+    io::RosbagImportOptions options;
+    if (!rb->topics.empty()) options.topics = io::ParseRosbagTopics(rb->topics);
+    options.time = rb->time == "receive" ? io::RosbagTime::kReceive : io::RosbagTime::kHeader;
+    const Dataset d = io::ImportRosbag(rb->file, options);
+    WriteImported(context, d, rb->out, rb->force, fmt::format(", {} streams", d.streams().size()));
   });
 }
 

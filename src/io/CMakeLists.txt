@@ -13,6 +13,7 @@ apprentice_add_module(io
     import_ts.cc
     import_libras.cc
     import_icsc.cc
+    import_rosbag.cc
     archive.cc
     hmm_file.cc
     hhmm_file.cc
@@ -27,4 +28,4 @@ apprentice_add_module(io
   DEPENDS apprentice::core apprentice::signal apprentice::models apprentice::train apprentice::classify
           apprentice::imitation apprentice::assist
           nlohmann_json::nlohmann_json
-  PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB PkgConfig::MATIO OpenMP::OpenMP_CXX)
+  PRIVATE_DEPENDS fmt::fmt ZLIB::ZLIB PkgConfig::MATIO BZip2::BZip2 PkgConfig::LZ4 OpenMP::OpenMP_CXX)
