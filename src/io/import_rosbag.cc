@@ -647,7 +647,7 @@ class BagReader {
         t->joint_names = d.names;
       } else if (d.names != t->joint_names) {
         fail(
-            fmt::format("the joint names of the topic's first message ({} names), found "
+            fmt::format("expected the joint names of the topic's first message ({} names), found "
                         "other names ({} names)",
                         t->joint_names.size(), d.names.size()));
       }

@@ -29,6 +29,9 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME dataset_import_icsc_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dataset_import_icsc.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(dataset_import_icsc_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
+  add_test(NAME dataset_import_rosbag_cli_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dataset_import_rosbag.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(dataset_import_rosbag_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
   add_test(NAME pbd_import_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pbd_import_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(pbd_import_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
