@@ -3,22 +3,25 @@
 // reader of the bag 2.0 format (http://wiki.ros.org/Bags/Format/2.0).
 //
 // Why not Debian's rosbag_storage (librosbag-storage-dev 1.15): it does work
-// outside a ROS environment (no ROS_* variable, no roscore; an unencrypted bag
-// never asks pluginlib for an encryptor plugin), and the tests use it to write
-// reference bags. But it trusts the lengths a file declares: a record header
-// length of 0xFFFFFF00 makes it allocate 4 GiB, and when that allocation fails
-// it aborts (buffer.cpp:78 `Assertion buffer_ failed`), so a hostile file
-// crashes the process or takes unbounded memory. Its pkg-config file also
-// names a pluginlib.pc that Debian does not ship. Here every declared length
-// is checked against the bytes left and the limits of io/rosbag.h before
-// anything is allocated; chunks inflate (bz2, lz4) into a buffer of their
-// declared size, which is itself bounded, so a compression bomb stops there.
+// outside a ROS environment (no ROS_* variable, no roscore; its pluginlib
+// encryptor lookup walks /usr/share for package.xml files, finds no ament
+// index entry and fails on nothing, and an unencrypted bag loads no plugin),
+// and it wrote the reference bags of tests/data/rosbag. But it trusts the
+// lengths a file declares: a record header length of 0xFFFFFF00 makes it
+// allocate 4 GiB, and when that allocation fails it aborts (buffer.cpp:78
+// `Assertion buffer_ failed`), so a hostile file crashes the process or takes
+// unbounded memory. Its pkg-config file also names a pluginlib.pc that Debian
+// does not ship. Here every declared length is checked against the bytes left
+// and the limits of io/rosbag.h before anything is allocated; chunks inflate
+// (bz2, lz4) into a buffer of their declared size, which is itself bounded, so
+// a compression bomb stops there.
 //
-// The file is read sequentially, record by record, so an unindexed bag (a
-// recording that was cut off) reads as far as its last whole record would;
-// the index records are skipped. Messages are decoded from their ROS
-// serialization (little-endian, uint32 lengths), and a connection's md5sum
-// must be the one of the message definition decoded here.
+// The file is read sequentially, record by record, and the index records are
+// skipped, so an unindexed bag (index_pos 0: its recorder stopped before
+// writing the index) reads the same way if it ends on a whole record.
+// Messages are decoded from their ROS serialization (little-endian, uint32
+// lengths), and a connection's md5sum must be the one of the message
+// definition decoded here.
 #include <bzlib.h>
 #include <lz4frame.h>
 
@@ -31,6 +34,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <utility>
 
 #include <fmt/format.h>
@@ -634,13 +638,14 @@ class BagReader {
     if (*t->type == RosbagType::kJointState) {
       if (t->channels.empty()) {
         if (d.names.empty()) fail("expected joint names, found none");
+        std::set<std::string_view> seen;  // a set: a message may name a million joints
         for (const std::string& name : d.names) {
           const std::string why = IdProblem(name);
           if (!why.empty() || name == "time") {
             fail(fmt::format("joint name: {}", why.empty() ? "found \"time\", reserved" : why));
           }
-          for (const Channel& c : t->channels) {
-            if (c.name == name) fail(fmt::format("joint name {} repeated", QuoteFound(name)));
+          if (!seen.insert(name).second) {
+            fail(fmt::format("joint name {} repeated", QuoteFound(name)));
           }
           t->channels.push_back({name, ""});
         }
@@ -736,7 +741,18 @@ Dataset BagReader::Build() const {
     FrameMatrix frames = Eigen::Map<const FrameMatrix>(t->values.data(), rows, cols);
     std::vector<double> times;
     times.reserve(t->times_ns.size());
-    for (int64_t ns : t->times_ns) times.push_back(static_cast<double>(ns - origin) * 1e-9);
+    for (int64_t ns : t->times_ns) {
+      // Nanoseconds apart, far from the origin, two times may round to one double.
+      const double time = static_cast<double>(ns - origin) * 1e-9;
+      if (!times.empty() && time <= times.back()) {
+        Fail(
+            fmt::format("topic {}: messages {} and {} are {} ns apart at {} s from the time "
+                        "origin, closer than a time in seconds can tell apart there",
+                        t->topic, times.size(), times.size() + 1,
+                        ns - t->times_ns[times.size() - 1], times.back()));
+      }
+      times.push_back(time);
+    }
     demo.streams.emplace_back(t->stream,
                               TimeSeries::WithTimestamps(std::move(frames), t->channels, times));
     demo.metadata["topic_" + t->stream] = t->topic;

@@ -251,6 +251,10 @@ TEST(ImportRosbagTest, MessagesAndTimes) {
   EXPECT_EQ(
       ImportRosbag(dir / "r.bag", {.time = RosbagTime::kReceive})[0].metadata.at("time_origin"),
       "9.000000000");
+  // 1 ns apart 4e9 s after the first message: one double.
+  EXPECT_NE(ErrorOfBag(Bag({GloveChunk(js(1, 0) + js(4000000000u, 0) + js(4000000000u, 1))}))
+                .find("topic /glove: messages 2 and 3 are 1 ns apart at 3999999999"),
+            std::string::npos);
   EXPECT_NE(ErrorOfBag(Bag({GloveChunk(js(1, 1000000000))})).find("nanoseconds below 1e9"),
             std::string::npos);
   // Joint names that change, positions that do not match them, a short and a long message.
