@@ -47,12 +47,15 @@ namespace apprentice::io {
 namespace {
 
 constexpr std::string_view kMagic = "#ROSBAG V2.0\n";
-constexpr uint8_t kOpMessage = 0x02;
-constexpr uint8_t kOpBagHeader = 0x03;
-constexpr uint8_t kOpIndex = 0x04;
-constexpr uint8_t kOpChunk = 0x05;
-constexpr uint8_t kOpChunkInfo = 0x06;
-constexpr uint8_t kOpConnection = 0x07;
+// The record ops of the format (field `op`).
+enum Op : uint8_t {
+  kOpMessage = 0x02,
+  kOpBagHeader,
+  kOpIndex,
+  kOpChunk,
+  kOpChunkInfo,
+  kOpConnection
+};
 
 uint32_t LoadU32(const char* p) {
   uint32_t v = 0;

@@ -52,11 +52,7 @@ printf '#ROSBAG V2.0\n\x00\xff\xff\xff' >"$WORK/huge.bag"
 printf 'not a bag at all\n' >"$WORK/text.bag"
 : >"$WORK/empty.bag"
 for f in "$WORK/truncated.bag" "$WORK/huge.bag" "$WORK/text.bag" "$WORK/empty.bag" "$C/bomb_bz2.bag" "$C/bomb_lz4.bag" "$C/chatter.bag" "$C/wrong_md5.bag" "$C/out_of_order.bag"; do
-  n=$(basename "$f")
-  expect_exit 3 "hostile $n" -- "$A" dataset import rosbag "$f" --out "$WORK/x"
-  contains "$WORK/err" "error: $f: " "hostile $n names the file"
-  if [[ $(wc -l <"$WORK/err") -eq 1 ]]; then ok; else fail "hostile $n: more than the one error line on stderr"; sed 's/^/  | /' "$WORK/err"; fi
-  [[ -e "$WORK/x" || -e "$WORK/x.partial" ]] && fail "hostile $n left output" || ok
+  refused "$f" "$WORK/x" "hostile $(basename "$f")" -- "$A" dataset import rosbag "$f" --out "$WORK/x"
 done
 expect_exit 3 "bomb message" -- "$A" dataset import rosbag "$C/bomb_lz4.bag" --out "$WORK/x"
 contains "$WORK/err" "the chunk inflates to more than 100 bytes, but declares size 100" "bomb message"

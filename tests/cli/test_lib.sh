@@ -1,7 +1,8 @@
 # Shared helpers of the CLI end-to-end scripts; sourced after setting A (the
 # binary) and SRC (the source tree). Provides WORK (a scratch folder removed at
-# exit), ok / fail, expect_exit CODE WHAT -- CMD..., contains FILE TEXT WHAT, and
-# finish (prints "N passed, M failed" and returns non-zero on any failure).
+# exit), ok / fail, expect_exit CODE WHAT -- CMD..., contains FILE TEXT WHAT,
+# refused FILE OUT WHAT -- CMD..., and finish (prints "N passed, M failed" and
+# returns non-zero on any failure).
 BAD="$SRC/tests/data/bad"
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
@@ -39,6 +40,17 @@ frames() {  # frames RECORDING_FOLDER [PRINTF_FORMAT_OF_THE_TIME]
               print line; next }
     { if (synth) $(NF + 1) = sprintf(tfmt, (NR - 2) / 30)
       line = ""; for (k = 1; k <= n; k++) line = line (k > 1 ? "," : "") $(col[want[k]]); print line }'
+}
+
+# refused FILE OUT DESCRIPTION -- COMMAND...: exit 3 with one error line naming
+# FILE, and neither OUT nor OUT.partial left behind.
+refused() {
+  local file="$1" out="$2" what="$3"
+  shift 3
+  expect_exit 3 "$what" "$@"
+  contains "$WORK/err" "error: $file: " "$what names the file"
+  if [[ $(wc -l <"$WORK/err") -eq 1 ]]; then ok; else fail "$what: more than the one error line on stderr"; sed 's/^/  | /' "$WORK/err"; fi
+  [[ -e "$out" || -e "$out.partial" ]] && fail "$what left output" || ok
 }
 
 finish() {
