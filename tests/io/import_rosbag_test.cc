@@ -4,6 +4,7 @@
 // tests write themselves (rosbag_writer.h), valid and broken in one place.
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "apprentice/io/dataset_io.h"
@@ -277,7 +278,9 @@ TEST(ImportRosbagTest, MessagesAndTimes) {
   EXPECT_NE(ErrorOfBag(Bag({GloveChunk(Message(0, 9, 0, Header(1, 0) + U32(0xFFFFFFFFu)))}))
                 .find("4294967295 elements of name, more than the 0 bytes left can hold"),
             std::string::npos);
-  EXPECT_NE(ErrorOfBag(Bag({GloveChunk(Message(0, 9, 0, JointState(1, 0, {"a"}, {1.0 / 0.0})))}))
+  EXPECT_NE(ErrorOfBag(
+                Bag({GloveChunk(Message(
+                    0, 9, 0, JointState(1, 0, {"a"}, {std::numeric_limits<double>::infinity()})))}))
                 .find("an infinite value"),
             std::string::npos);
   EXPECT_NE(ErrorOfBag(Bag({GloveChunk(Message(0, 9, 0, JointState(1, 0, {"time"}, {1})))}))
