@@ -2,6 +2,7 @@
 // Tests of io/import_rosbag.cc: on reference bags written by Debian's
 // rosbag_storage (tests/data/rosbag/write_reference_bags.cc) and on bags the
 // tests write themselves (rosbag_writer.h), valid and broken in one place.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -225,6 +226,12 @@ TEST(ImportRosbagTest, TopicsTypesAndMd5) {
   EXPECT_NE(ErrorOfBag(Bag({Chunk(msg, "none")}))
                 .find("a message of connection 0, which no connection record before it declares"),
             std::string::npos);
+  // The index section repeats the connections: a repetition must agree.
+  EXPECT_NE(ErrorOfBag(Bag({GloveChunk(msg),
+                            Connection(0, "/other", "sensor_msgs/JointState", kJointStateMd5)}))
+                .find("connection 0: topic \"/other\" of type \"sensor_msgs/JointState\", but an "
+                      "earlier record gave it topic \"/glove\""),
+            std::string::npos);
   EXPECT_NE(ErrorOfBag(Bag({GloveChunk("")}), {.topics = ParseRosbagTopics("/glove")})
                 .find("topic /glove: no messages"),
             std::string::npos);
@@ -274,6 +281,13 @@ TEST(ImportRosbagTest, MessagesAndTimes) {
   EXPECT_NE(ErrorOfBag(Bag({GloveChunk(Message(0, 9, 0, full + "x"))}))
                 .find("1 bytes after the message's last field"),
             std::string::npos);
+  // NaN is a missing value, kept.
+  TempDir nan_dir;
+  nan_dir.Write(
+      "n.bag",
+      Bag({GloveChunk(
+          Message(0, 9, 0, JointState(1, 0, {"a"}, {std::numeric_limits<double>::quiet_NaN()})))}));
+  EXPECT_TRUE(std::isnan(ImportRosbag(nan_dir / "n.bag")[0].stream("glove").frames()(0, 0)));
   // A name count of 4 billion allocates nothing.
   EXPECT_NE(ErrorOfBag(Bag({GloveChunk(Message(0, 9, 0, Header(1, 0) + U32(0xFFFFFFFFu)))}))
                 .find("4294967295 elements of name, more than the 0 bytes left can hold"),
