@@ -14,6 +14,9 @@ option(APPRENTICE_BUILD_FUZZERS "Build libFuzzer targets (clang only)" OFF)
 option(APPRENTICE_PORTABLE "Build for a generic x86-64 baseline instead of -march=native" OFF)
 option(APPRENTICE_WERROR "Treat warnings as errors" ON)
 option(APPRENTICE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The Python module (bindings/python), built when pybind11 and Python are found.
+# Off in the asan preset: a sanitized module cannot load into the unsanitized interpreter.
+option(APPRENTICE_BUILD_PYTHON "Build the Python module (pybind11)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -167,6 +170,10 @@ endif()
 if(APPRENTICE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(APPRENTICE_BUILD_PYTHON)
+  add_subdirectory(bindings/python)
 endif()
 
 if(APPRENTICE_BUILD_BENCH)

@@ -1,0 +1,10 @@
+// SPDX-License-Identifier: Apache-2.0
+// The extension module apprentice._apprentice: every area in order (bindings.h).
+
+#include "bindings.h"
+
+PYBIND11_MODULE(_apprentice, m) {
+  m.doc() = "apprentice's C++ engine; use the apprentice package, which re-exports it.";
+  apprentice::python::BindCore(m);
+  apprentice::python::BindHmm(m);
+}
