@@ -236,6 +236,17 @@ py::object WithModel(const py::dict& model, const py::object& x, const Lengths& 
 template <class E>
 using SequenceOf = typename E::Sequence;
 
+// Runs f() for sequence k, naming the sequence in an InvalidArgument it throws
+// (as train::Expectation names it).
+template <class F>
+void ForSequence(int64_t k, F&& f) {
+  try {
+    f();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument("sequence " + std::to_string(k) + ": " + e.what());
+  }
+}
+
 // log p(x) of every sequence (in parallel; each value is the sequence's own).
 py::object ScoreSequences(const py::dict& model, const py::object& x, const Lengths& lengths) {
   return WithModel(model, x, lengths, [](const auto& hmm, const Sequences& s) -> py::object {
@@ -245,7 +256,9 @@ py::object ScoreSequences(const py::dict& model, const py::object& x, const Leng
     {
       py::gil_scoped_release release;
       ParallelFor(static_cast<int64_t>(seqs.size()), 0, [&](int64_t k) {
-        out[static_cast<size_t>(k)] = hmm.LogLikelihood(seqs[static_cast<size_t>(k)]);
+        ForSequence(k, [&] {
+          out[static_cast<size_t>(k)] = hmm.LogLikelihood(seqs[static_cast<size_t>(k)]);
+        });
       });
     }
     return py::cast(out);
@@ -263,15 +276,17 @@ py::object PosteriorProbabilities(const py::dict& model, const py::object& x,
     {
       py::gil_scoped_release release;
       ParallelFor(static_cast<int64_t>(seqs.size()), 0, [&](int64_t k) {
-        const auto kk = static_cast<size_t>(k);
-        const models::Posteriors p = hmm.Posterior(seqs[kk]);
-        ll[kk] = p.log_likelihood;
-        gamma.middleRows(s.offsets[kk], p.gamma.rows()) = p.gamma;
+        ForSequence(k, [&] {
+          const auto kk = static_cast<size_t>(k);
+          const models::Posteriors p = hmm.Posterior(seqs[kk]);
+          ll[kk] = p.log_likelihood;
+          gamma.middleRows(s.offsets[kk], p.gamma.rows()) = p.gamma;
+        });
       });
     }
     double total = 0;
     for (double v : ll) total += v;  // In sequence order: thread-count independent.
-    return py::make_tuple(total, gamma);
+    return py::make_tuple(total, std::move(gamma));
   });
 }
 
@@ -287,6 +302,11 @@ py::object ViterbiDecode(const py::dict& model, const py::object& x, const Lengt
       ParallelFor(static_cast<int64_t>(seqs.size()), 0, [&](int64_t k) {
         const auto kk = static_cast<size_t>(k);
         const models::ViterbiPath path = hmm.Decode(seqs[kk]);
+        if (static_cast<Eigen::Index>(path.states.size()) != E::SequenceLength(seqs[kk])) {
+          throw InvalidArgument("sequence " + std::to_string(k) +
+                                ": the sequence has probability 0 under the model (no state "
+                                "path can emit it)");
+        }
         lp[kk] = path.log_probability;
         for (size_t t = 0; t < path.states.size(); ++t) {
           states(s.offsets[kk] + static_cast<Eigen::Index>(t)) = path.states[t];
@@ -295,7 +315,7 @@ py::object ViterbiDecode(const py::dict& model, const py::object& x, const Lengt
     }
     double total = 0;
     for (double v : lp) total += v;
-    return py::make_tuple(total, states);
+    return py::make_tuple(total, std::move(states));
   });
 }
 

@@ -192,3 +192,15 @@ def test_long_calls_release_the_gil():
         counted += 1  # Runs only while the worker's C++ call has let go of the GIL.
     worker.join()
     assert counted > 10000
+
+
+def test_an_impossible_sequence_is_named():
+    m = hmm.CategoricalHMM(2, init_params="", n_iter=3)
+    m.startprob_ = np.array([0.5, 0.5])
+    m.transmat_ = np.full((2, 2), 0.5)
+    m.emissionprob_ = np.array([[0.5, 0.5, 0.0], [0.5, 0.5, 0.0]])
+    X = np.array([[0], [1], [2], [0]])
+    assert m.score(X, [2, 2]) == -np.inf  # As hmmlearn: log 0.
+    for call in (m.decode, m.score_samples, m.fit):
+        with pytest.raises(apprentice.UsageError, match=r"^sequence 1: .*probability 0"):
+            call(X, [2, 2])
