@@ -117,6 +117,11 @@ class _BaseHMM:
         self.implementation = implementation
         self.monitor_ = ConvergenceMonitor(tol, n_iter, verbose)
 
+    def _keep(self, arguments, *names):
+        """Stores the constructor arguments `names` (from its locals()) as attributes."""
+        for name in names:
+            setattr(self, name, arguments[name])
+
     # scikit-learn's estimator protocol (hmmlearn's estimators are BaseEstimators).
     @classmethod
     def _get_param_names(cls):
@@ -368,14 +373,7 @@ class GaussianHMM(_GaussianBase):
                  implementation="log"):
         super().__init__(n_components, algorithm, random_state, n_iter, tol, verbose, params,
                          init_params, implementation)
-        self.covariance_type = covariance_type
-        self.min_covar = min_covar
-        self.startprob_prior = startprob_prior
-        self.transmat_prior = transmat_prior
-        self.means_prior = means_prior
-        self.means_weight = means_weight
-        self.covars_prior = covars_prior
-        self.covars_weight = covars_weight
+        self._keep(locals(), "covariance_type", "min_covar", *self._no_prior)
 
     @staticmethod
     def _emission_attributes():
@@ -451,16 +449,7 @@ class GMMHMM(_GaussianBase):
                  params="stmcw", init_params="stmcw", implementation="log"):
         super().__init__(n_components, algorithm, random_state, n_iter, tol, verbose, params,
                          init_params, implementation)
-        self.covariance_type = covariance_type
-        self.min_covar = min_covar
-        self.n_mix = n_mix
-        self.startprob_prior = startprob_prior
-        self.transmat_prior = transmat_prior
-        self.weights_prior = weights_prior
-        self.means_prior = means_prior
-        self.means_weight = means_weight
-        self.covars_prior = covars_prior
-        self.covars_weight = covars_weight
+        self._keep(locals(), "covariance_type", "min_covar", "n_mix", *self._no_prior)
 
     @staticmethod
     def _emission_attributes():
@@ -539,10 +528,7 @@ class CategoricalHMM(_BaseHMM):
                  init_params="ste", implementation="log"):
         super().__init__(n_components, algorithm, random_state, n_iter, tol, verbose, params,
                          init_params, implementation)
-        self.startprob_prior = startprob_prior
-        self.transmat_prior = transmat_prior
-        self.emissionprob_prior = emissionprob_prior
-        self.n_features = n_features
+        self._keep(locals(), "n_features", *self._no_prior)
 
     @staticmethod
     def _emission_attributes():
