@@ -181,6 +181,7 @@ class _BaseHMM:
             raise UsageError(f"transmat_: expected shape ({n}, {n}), found {self.transmat_.shape}")
 
     def _model(self):
+        self._check_options()
         self._check()
         return dict(self._emission_model(), startprob=self.startprob_, transmat=self.transmat_)
 
