@@ -230,6 +230,21 @@ class _BaseHMM:
         """State posteriors (n_samples, n_components)."""
         return self.score_samples(X, lengths)[1]
 
+    def _n_fit_scalars_per_param(self):
+        """{params letter: free scalars} of the model (hmmlearn's count)."""
+        n = self.n_components
+        return dict({"s": n - 1, "t": n * (n - 1)}, **self._emission_scalars())
+
+    def aic(self, X, lengths=None):
+        """Akaike information criterion: -2 log p(X) + 2 (free parameters), as hmmlearn's."""
+        score = self.score(X, lengths)  # Checks the model (and sets n_features).
+        return -2 * score + 2 * sum(self._n_fit_scalars_per_param().values())
+
+    def bic(self, X, lengths=None):
+        """Bayesian information criterion: -2 log p(X) + (free parameters) log n_samples."""
+        score = self.score(X, lengths)
+        return -2 * score + sum(self._n_fit_scalars_per_param().values()) * np.log(len(X))
+
     def get_stationary_distribution(self):
         """The stationary distribution of transmat_ (left eigenvector of eigenvalue 1)."""
         self._check()
@@ -423,6 +438,10 @@ class GaussianHMM(_GaussianBase):
             else:
                 self._covars_ = np.tile(cv, (self.n_components, 1, 1))
 
+    def _emission_scalars(self):
+        n, d = self.n_components, self.n_features
+        return {"m": n * d, "c": n * d if self.covariance_type == "diag" else n * d * (d + 1) // 2}
+
     def _generate_sample_from_state(self, state, random_state):
         return random_state.multivariate_normal(self.means_[state], self.covars_[state])
 
@@ -499,6 +518,11 @@ class GMMHMM(_GaussianBase):
             else:
                 self.covars_ = np.tile(cv, (n, k, 1, 1))
 
+    def _emission_scalars(self):
+        n, k, d = self.n_components, self.n_mix, self.n_features
+        per = d if self.covariance_type == "diag" else d * (d + 1) // 2
+        return {"w": n * (k - 1), "m": n * k * d, "c": n * k * per}
+
     def _generate_sample_from_state(self, state, random_state):
         component = random_state.choice(self.n_mix, p=self.weights_[state])
         cov = self.covars_[state][component]
@@ -572,6 +596,9 @@ class CategoricalHMM(_BaseHMM):
         if self._needs_init("e", "emissionprob_"):
             rs = _check_random_state(self.random_state)
             self.emissionprob_ = _normalize_rows(rs.rand(self.n_components, self.n_features))
+
+    def _emission_scalars(self):
+        return {"e": self.n_components * (self.n_features - 1)}
 
     def _generate_sample_from_state(self, state, random_state):
         cdf = np.cumsum(self.emissionprob_[state, :])

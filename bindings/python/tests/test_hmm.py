@@ -204,3 +204,13 @@ def test_an_impossible_sequence_is_named():
     for call in (m.decode, m.score_samples, m.fit):
         with pytest.raises(apprentice.UsageError, match=r"^sequence 1: .*probability 0"):
             call(X, [2, 2])
+
+
+def test_aic_and_bic_count_the_free_parameters(data):
+    X, _, lengths = data
+    m = truth()  # 3 states, 2 features, diag: 2 + 6 + 6 + 6 free scalars.
+    score = m.score(X, lengths)
+    assert m.aic(X, lengths) == pytest.approx(-2 * score + 2 * 20)
+    assert m.bic(X, lengths) == pytest.approx(-2 * score + 20 * np.log(600))
+    full = truth("full")  # Covariances: 3 x 3 free scalars each.
+    assert full.aic(X, lengths) == pytest.approx(-2 * full.score(X, lengths) + 2 * 23)
