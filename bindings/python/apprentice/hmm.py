@@ -351,7 +351,14 @@ class _GaussianBase(_BaseHMM):
         return float(self.min_covar)
 
     def _data_covariance(self, X):
-        cv = np.cov(np.asarray(X, dtype=float).T) + self.min_covar * np.eye(X.shape[1])
+        # Complete samples only: NaN marks a missing value, which the engine
+        # marginalises (as its k-means leaves such samples out).
+        X = np.asarray(X, dtype=float)
+        X = X[~np.isnan(X).any(axis=1)]
+        if len(X) < 2:
+            raise UsageError(f"X: expected at least 2 samples without NaN to initialise the "
+                             f"covariances, found {len(X)}")
+        cv = np.cov(X.T) + self.min_covar * np.eye(X.shape[1])
         return np.atleast_2d(cv)
 
     def _kmeans_seed(self):

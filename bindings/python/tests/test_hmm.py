@@ -214,3 +214,15 @@ def test_aic_and_bic_count_the_free_parameters(data):
     assert m.bic(X, lengths) == pytest.approx(-2 * score + 20 * np.log(600))
     full = truth("full")  # Covariances: 3 x 3 free scalars each.
     assert full.aic(X, lengths) == pytest.approx(-2 * full.score(X, lengths) + 2 * 23)
+
+
+def test_missing_values_are_marginalised(data):
+    X, _, lengths = data
+    holes = X.copy()
+    holes[::7, 1] = np.nan
+    m = hmm.GaussianHMM(3, n_iter=20, random_state=0).fit(holes, lengths)
+    assert np.all(np.isfinite(m.means_)) and np.all(np.isfinite(m.covars_))
+    complete = truth()
+    # A sample missing one value scores its other value's marginal; every 1-D density of the
+    # model (variance 0.5) is below 1, so the score rises.
+    assert complete.score(holes, lengths) > complete.score(X, lengths)
