@@ -156,3 +156,12 @@ def check_class(cls, node, classes):
                 problems.append(f"{cls.__name__}.{name}: stub {stub_params(m)} != "
                                 f"{runtime_params(getattr(cls, name))}")
     return problems
+
+
+def test_extension_signatures_are_read_from_their_docstrings():
+    # The path that stubs of pybind11 callables take (inspect cannot read them).
+    from apprentice._apprentice import hmm as engine
+
+    assert [name for name, _ in runtime_params(engine.score_sequences)] == ["model", "X",
+                                                                            "lengths"]
+    assert len(runtime_params(engine.fit)) == 9
