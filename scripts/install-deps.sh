@@ -25,6 +25,7 @@ packages=(
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev zlib1g-dev libsvm-dev libmatio-dev
   libbz2-dev liblz4-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest
   chromium fonts-liberation
 )
 command -v node >/dev/null 2>&1 || packages+=(nodejs)
