@@ -30,6 +30,7 @@
 #include "apprentice/train/initialize.h"
 #include "apprentice/train/restarts.h"
 #include "arrays.h"
+#include "bindings.h"
 
 namespace apprentice::python {
 namespace {
