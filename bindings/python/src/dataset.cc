@@ -31,9 +31,8 @@ std::vector<Channel> MakeChannels(const std::optional<std::vector<std::string>>&
                                   Eigen::Index columns) {
   std::vector<Channel> out;
   if (names && static_cast<Eigen::Index>(names->size()) != columns) {
-    throw InvalidArgument(
-        fmt::format("channels has {} names, expected one per column of X ({})", names->size(),
-                    columns));
+    throw InvalidArgument(fmt::format("channels has {} names, expected one per column of X ({})",
+                                      names->size(), columns));
   }
   for (Eigen::Index c = 0; c < columns; ++c) {
     out.push_back({names ? (*names)[static_cast<size_t>(c)] : fmt::format("x{}", c), ""});
@@ -111,9 +110,9 @@ std::shared_ptr<Dataset> FromArrays(const DoubleArray& x, const Lengths& lengths
     row += views[k].rows();
     demos.push_back(std::move(d));
   }
-  return std::make_shared<Dataset>(
-      a.name, std::vector<StreamDefinition>{{a.stream, channels, a.rate_hz}},
-      std::move(vocabularies), std::move(demos));
+  return std::make_shared<Dataset>(a.name,
+                                   std::vector<StreamDefinition>{{a.stream, channels, a.rate_hz}},
+                                   std::move(vocabularies), std::move(demos));
 }
 
 const TimeSeries& StreamOf(const Dataset& d, size_t i, const std::optional<std::string>& stream) {
@@ -134,8 +133,9 @@ demonstrations (core/dataset.h): streams of frames with their channels, label
 tracks per level, subject, trial and metadata.)")
       .def_static(
           "from_arrays",
-          [](const DoubleArray& x, Lengths lengths, std::optional<std::vector<std::string>> channels,
-             double rate_hz, std::string stream, std::optional<std::vector<std::string>> ids,
+          [](const DoubleArray& x, Lengths lengths,
+             std::optional<std::vector<std::string>> channels, double rate_hz, std::string stream,
+             std::optional<std::vector<std::string>> ids,
              std::optional<std::vector<std::string>> subjects,
              std::optional<std::vector<std::optional<int32_t>>> trials,
              std::optional<std::vector<std::map<std::string, std::string>>> metadata,
@@ -149,8 +149,7 @@ tracks per level, subject, trial and metadata.)")
           py::arg("channels") = py::none(), py::arg("rate_hz") = 100.0,
           py::arg("stream") = "signal", py::arg("ids") = py::none(),
           py::arg("subjects") = py::none(), py::arg("trials") = py::none(),
-          py::arg("metadata") = py::none(),
-          py::arg("labels") = std::map<std::string, py::array>{},
+          py::arg("metadata") = py::none(), py::arg("labels") = std::map<std::string, py::array>{},
           py::arg("vocabularies") = std::map<std::string, std::vector<std::string>>{},
           py::arg("name") = "dataset",
           R"(One demonstration per sequence of X (sequences concatenated along axis 0,
@@ -182,13 +181,14 @@ label id per row of X (-1 = unlabelled) named by `vocabularies[level]`
                                for (const auto& x : d.demonstrations()) out.push_back(x.id);
                                return out;
                              })
-      .def_property_readonly("subjects",
-                             [](const Dataset& d) {
-                               std::vector<std::string> out;
-                               for (const auto& x : d.demonstrations()) out.push_back(x.subject);
-                               return out;
-                             },
-                             "Each demonstration's subject (\"\" = unknown).")
+      .def_property_readonly(
+          "subjects",
+          [](const Dataset& d) {
+            std::vector<std::string> out;
+            for (const auto& x : d.demonstrations()) out.push_back(x.subject);
+            return out;
+          },
+          "Each demonstration's subject (\"\" = unknown).")
       .def_property_readonly("trials",
                              [](const Dataset& d) {
                                std::vector<std::optional<int32_t>> out;
@@ -281,13 +281,13 @@ label id per row of X (-1 = unlabelled) named by `vocabularies[level]`
           [](const Dataset& d, const std::string& protocol, uint64_t seed,
              const std::string& stratify_by) {
             std::vector<py::tuple> out;
-            for (const Fold& f : MakeFolds(d, protocol, {.seed = seed, .stratify_by = stratify_by})) {
+            for (const Fold& f :
+                 MakeFolds(d, protocol, {.seed = seed, .stratify_by = stratify_by})) {
               out.push_back(py::make_tuple(f.name, f.train, f.test));
             }
             return out;
           },
-          py::arg("protocol"), py::kw_only(), py::arg("seed") = 0,
-          py::arg("stratify_by") = "class",
+          py::arg("protocol"), py::kw_only(), py::arg("seed") = 0, py::arg("stratify_by") = "class",
           "(name, train indices, test indices) per fold of louo, loso or kfold:K (MakeFolds).")
       .def(
           "filter",
