@@ -25,7 +25,11 @@ set(APPRENTICE_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/apprentice)
 pybind11_add_module(apprentice_python MODULE NO_EXTRAS
   src/module.cc
   src/core.cc
-  src/hmm.cc)
+  src/hmm.cc
+  src/arrays.cc
+  src/dataset.cc
+  src/features.cc
+  src/engine.cc)
 set_target_properties(apprentice_python PROPERTIES
   OUTPUT_NAME _apprentice
   LIBRARY_OUTPUT_DIRECTORY ${APPRENTICE_PYTHON_DIR})
@@ -37,6 +41,9 @@ set(APPRENTICE_PYTHON_FILES
   apprentice/__init__.pyi
   apprentice/hmm.py
   apprentice/hmm.pyi
+  apprentice/dataset.py
+  apprentice/features.py
+  apprentice/models.py
   apprentice/py.typed)
 set(_copied)
 foreach(f ${APPRENTICE_PYTHON_FILES})

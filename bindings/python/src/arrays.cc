@@ -9,45 +9,11 @@
 
 namespace apprentice::python {
 
-std::vector<Eigen::Index> SplitLengths(const std::optional<std::vector<int64_t>>& lengths,
-                                       Eigen::Index total) {
-  if (!lengths) return {total};
-  std::vector<Eigen::Index> out;
-  int64_t sum = 0;
-  for (size_t k = 0; k < lengths->size(); ++k) {
-    const int64_t n = (*lengths)[k];
-    if (n < 1) {
-      throw InvalidArgument(fmt::format("lengths[{}] is {}, expected a length >= 1", k, n));
-    }
-    sum += n;
-    out.push_back(static_cast<Eigen::Index>(n));
-  }
-  if (sum != total) {
-    throw InvalidArgument(fmt::format(
-        "lengths sum to {}, expected the {} rows of X (sequences concatenated along axis 0)", sum,
-        total));
-  }
-  return out;
-}
-
 Eigen::Index Columns(const py::array& x) {
   if (x.ndim() == 1) return 1;
   if (x.ndim() == 2) return static_cast<Eigen::Index>(x.shape(1));
   throw InvalidArgument(
       fmt::format("X has {} dimensions, expected a 2-D array (frames x channels)", x.ndim()));
-}
-
-std::vector<ConstFramesView> FrameViews(const DoubleArray& x,
-                                        const std::optional<std::vector<int64_t>>& lengths) {
-  const Eigen::Index columns = Columns(x);
-  const Eigen::Index rows = x.ndim() == 0 ? 0 : static_cast<Eigen::Index>(x.shape(0));
-  std::vector<ConstFramesView> out;
-  const double* at = x.data();
-  for (const Eigen::Index n : SplitLengths(lengths, rows)) {
-    out.emplace_back(at, n, columns);
-    at += n * columns;
-  }
-  return out;
 }
 
 py::array ToNumpy(FrameMatrix m) {
@@ -62,6 +28,12 @@ py::array ToNumpy(const Eigen::VectorXd& v) {
   py::array_t<double> out(v.size());
   std::copy(v.data(), v.data() + v.size(), out.mutable_data());
   return out;
+}
+
+py::array ToNumpy(std::vector<double> v) {
+  auto* owned = new std::vector<double>(std::move(v));
+  py::capsule free(owned, [](void* p) { delete static_cast<std::vector<double>*>(p); });
+  return py::array_t<double>(static_cast<py::ssize_t>(owned->size()), owned->data(), free);
 }
 
 py::array ToNumpy(std::vector<int32_t> v) {

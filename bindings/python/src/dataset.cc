@@ -19,12 +19,9 @@
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/json.h"
 #include "arrays.h"
-#include "bindings.h"
 
 namespace apprentice::python {
 namespace {
-
-using Lengths = std::optional<std::vector<int64_t>>;
 
 // Channel names: given, or x0, x1, ... (as `hmm sample` names them).
 std::vector<Channel> MakeChannels(const std::optional<std::vector<std::string>>& names,
@@ -59,9 +56,10 @@ struct ArraysArguments {
   std::map<std::string, std::vector<std::string>> vocabularies;
 };
 
-std::shared_ptr<Dataset> FromArrays(const DoubleArray& x, const Lengths& lengths,
+std::shared_ptr<Dataset> FromArrays(const py::object& data, const Lengths& lengths,
                                     const ArraysArguments& a) {
-  const std::vector<ConstFramesView> views = FrameViews(x, lengths);
+  const FramesArray x = AsFrames(data);
+  const std::vector<ConstFramesView> views = SplitFrames(x, lengths).views;
   const std::vector<Channel> channels = MakeChannels(a.channels, Columns(x));
   CheckPerSequence(a.ids, views.size(), "ids");
   CheckPerSequence(a.subjects, views.size(), "subjects");
@@ -72,7 +70,7 @@ std::shared_ptr<Dataset> FromArrays(const DoubleArray& x, const Lengths& lengths
   std::map<std::string, IntArray> label_arrays;
   for (const auto& [level, array] : a.labels) {
     IntArray ids = IntArray::ensure(array);
-    if (!ids || ids.ndim() != 1 || ids.shape(0) != (x.ndim() == 0 ? 0 : x.shape(0))) {
+    if (!ids || ids.ndim() != 1 || ids.shape(0) != x.shape(0)) {
       throw InvalidArgument(fmt::format(
           "labels[{}]: expected a 1-D integer array with one label id per row of X (-1 = none)",
           QuoteFound(level)));
@@ -133,9 +131,8 @@ demonstrations (core/dataset.h): streams of frames with their channels, label
 tracks per level, subject, trial and metadata.)")
       .def_static(
           "from_arrays",
-          [](const DoubleArray& x, Lengths lengths,
-             std::optional<std::vector<std::string>> channels, double rate_hz, std::string stream,
-             std::optional<std::vector<std::string>> ids,
+          [](const py::object& x, Lengths lengths, std::optional<std::vector<std::string>> channels,
+             double rate_hz, std::string stream, std::optional<std::vector<std::string>> ids,
              std::optional<std::vector<std::string>> subjects,
              std::optional<std::vector<std::optional<int32_t>>> trials,
              std::optional<std::vector<std::map<std::string, std::string>>> metadata,

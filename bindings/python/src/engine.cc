@@ -30,7 +30,6 @@
 #include "apprentice/train/initialize.h"
 #include "apprentice/train/restarts.h"
 #include "arrays.h"
-#include "bindings.h"
 
 namespace apprentice::python {
 namespace {
@@ -49,9 +48,8 @@ Sequences<E> ToSequences(const py::array& x, const std::optional<std::vector<int
   using Seq = typename E::Sequence;
   Sequences<E> out;
   if constexpr (std::is_same_v<Seq, ConstFramesView>) {
-    DoubleArray a = DoubleArray::ensure(x);
-    if (!a) throw InvalidArgument("X: expected an array of numbers (frames x channels)");
-    for (const auto& v : FrameViews(a, lengths)) out.views.push_back(v);
+    FramesArray a = AsFrames(x);
+    for (const auto& v : SplitFrames(a, lengths).views) out.views.push_back(v);
     out.keep = a;
     // As `hmm fit` (issue 15): values whose squares overflow are bad input.
     if (const auto o = train::FindOverflow(out.views)) {
@@ -71,13 +69,13 @@ Sequences<E> ToSequences(const py::array& x, const std::optional<std::vector<int
         throw InvalidArgument(
             fmt::format("X has {} columns, expected one column of symbols", columns));
       }
-      for (const Eigen::Index n : SplitLengths(lengths, rows)) {
+      for (const Eigen::Index n : CheckLengths(lengths, rows)) {
         out.views.emplace_back(at, static_cast<size_t>(n));
         at += n;
       }
     } else {
       static_assert(std::is_same_v<Seq, models::ConstSymbolsView>);
-      for (const Eigen::Index n : SplitLengths(lengths, rows)) {
+      for (const Eigen::Index n : CheckLengths(lengths, rows)) {
         out.views.emplace_back(at, n, columns);
         at += n * columns;
       }

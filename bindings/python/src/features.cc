@@ -20,14 +20,12 @@
 #include "apprentice/io/json.h"
 #include "apprentice/io/sequence_input.h"
 #include "arrays.h"
-#include "bindings.h"
 
 namespace apprentice::python {
 namespace {
 
 using features::Pipeline;
 using features::StreamingPipeline;
-using Lengths = std::optional<std::vector<int64_t>>;
 
 std::vector<Channel> ChannelsOf(const std::vector<std::string>& names) {
   std::vector<Channel> out;
@@ -42,10 +40,11 @@ std::vector<std::string> NamesOf(const std::vector<Channel>& channels) {
 }
 
 // The sequences of X as series with `channels` at `rate_hz`.
-std::vector<TimeSeries> SeriesOf(const DoubleArray& x, const Lengths& lengths,
+std::vector<TimeSeries> SeriesOf(const py::object& data, const Lengths& lengths,
                                  const std::vector<Channel>& channels, double rate_hz) {
+  const FramesArray x = AsFrames(data);
   std::vector<TimeSeries> out;
-  for (const auto& v : FrameViews(x, lengths)) {
+  for (const auto& v : SplitFrames(x, lengths).views) {
     out.push_back(TimeSeries::WithRate(FrameMatrix(v), channels, rate_hz));
   }
   return out;
@@ -98,7 +97,7 @@ unchanged in batch (transform) or streaming (StreamingPipeline).)")
               FitDataset(p, DatasetOf(data), stream);
               return p;
             }
-            const DoubleArray x = data.cast<DoubleArray>();
+            const FramesArray x = AsFrames(data);
             std::vector<std::string> names;
             if (channels) {
               names = *channels;
@@ -116,7 +115,7 @@ as `features fit`, or on X split by `lengths`, with `channels` (default x0,
 x1, ...) at `rate_hz`. Returns self.)")
       .def(
           "transform",
-          [](const Pipeline& p, const DoubleArray& x, Lengths lengths,
+          [](const Pipeline& p, const py::object& x, Lengths lengths,
              std::optional<double> rate_hz) -> py::object {
             const std::vector<TimeSeries> in =
                 SeriesOf(x, lengths, p.input_channels(), rate_hz.value_or(100.0));
@@ -168,7 +167,7 @@ bit.)")
            py::arg("rate_hz") = py::none(), py::keep_alive<1, 2>())
       .def(
           "push",
-          [](StreamingPipeline& s, double time, const DoubleArray& frame) {
+          [](StreamingPipeline& s, double time, const FramesArray& frame) {
             const features::StreamOutput o = s.Push(
                 time, std::span<const double>(frame.data(), static_cast<size_t>(frame.size())));
             return py::make_tuple(ToNumpy(Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(

@@ -7,4 +7,8 @@ PYBIND11_MODULE(_apprentice, m) {
   m.doc() = "apprentice's C++ engine; use the apprentice package, which re-exports it.";
   apprentice::python::BindCore(m);
   apprentice::python::BindHmm(m);
+  // pyext's areas; Dataset first (the others take datasets).
+  apprentice::python::BindDataset(m);
+  apprentice::python::BindFeatures(m);
+  apprentice::python::BindEngine(m);
 }

@@ -1,0 +1,5 @@
+"""The engine's own models of every emission kind, with the CLI's model files."""
+
+from apprentice._apprentice import Hmm
+
+__all__ = ["Hmm"]
