@@ -29,7 +29,8 @@ pybind11_add_module(apprentice_python MODULE NO_EXTRAS
   src/arrays.cc
   src/dataset.cc
   src/features.cc
-  src/engine.cc)
+  src/engine.cc
+  src/recognition.cc)
 set_target_properties(apprentice_python PROPERTIES
   OUTPUT_NAME _apprentice
   LIBRARY_OUTPUT_DIRECTORY ${APPRENTICE_PYTHON_DIR})
@@ -44,6 +45,7 @@ set(APPRENTICE_PYTHON_FILES
   apprentice/dataset.py
   apprentice/features.py
   apprentice/models.py
+  apprentice/recognition.py
   apprentice/py.typed)
 set(_copied)
 foreach(f ${APPRENTICE_PYTHON_FILES})

@@ -11,4 +11,5 @@ PYBIND11_MODULE(_apprentice, m) {
   apprentice::python::BindDataset(m);
   apprentice::python::BindFeatures(m);
   apprentice::python::BindEngine(m);
+  apprentice::python::BindRecognition(m);
 }
