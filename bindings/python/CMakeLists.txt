@@ -30,7 +30,8 @@ pybind11_add_module(apprentice_python MODULE NO_EXTRAS
   src/dataset.cc
   src/features.cc
   src/engine.cc
-  src/recognition.cc)
+  src/recognition.cc
+  src/pbd.cc)
 set_target_properties(apprentice_python PROPERTIES
   OUTPUT_NAME _apprentice
   LIBRARY_OUTPUT_DIRECTORY ${APPRENTICE_PYTHON_DIR})
@@ -46,6 +47,7 @@ set(APPRENTICE_PYTHON_FILES
   apprentice/features.py
   apprentice/models.py
   apprentice/recognition.py
+  apprentice/pbd.py
   apprentice/py.typed)
 set(_copied)
 foreach(f ${APPRENTICE_PYTHON_FILES})

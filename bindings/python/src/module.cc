@@ -12,4 +12,5 @@ PYBIND11_MODULE(_apprentice, m) {
   apprentice::python::BindFeatures(m);
   apprentice::python::BindEngine(m);
   apprentice::python::BindRecognition(m);
+  apprentice::python::BindPbd(m);
 }

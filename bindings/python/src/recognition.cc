@@ -176,8 +176,7 @@ SvmHmm FitSvmHmm(const std::vector<ConstFramesView>& x, const std::vector<LabelT
 
   std::vector<size_t> all(x.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = i;
-  const classify::SvmTrainingSet set =
-      TrainingSet(x, y, inner, all, a.subsample, a.num_classes);
+  const classify::SvmTrainingSet set = TrainingSet(x, y, inner, all, a.subsample, a.num_classes);
   classify::SvmOptions svm_options{.probability = true, .seed = a.seed};
   SvmHmm out;
   out.num_classes = a.num_classes;
@@ -281,15 +280,16 @@ default); results do not depend on it.)");
       "score_segmentation",
       [](const py::list& truth, const py::list& predicted, const std::vector<std::string>& labels) {
         if (truth.size() != predicted.size()) {
-          throw InvalidArgument(fmt::format("truth has {} trials, predicted {}", truth.size(),
-                                            predicted.size()));
+          throw InvalidArgument(
+              fmt::format("truth has {} trials, predicted {}", truth.size(), predicted.size()));
         }
         std::vector<eval::TrialPrediction> trials;
         for (size_t i = 0; i < truth.size(); ++i) {
           trials.push_back({fmt::format("trial{}", i), TrackOf(truth[i]), TrackOf(predicted[i])});
         }
         const LabelVocabulary vocabulary(labels);
-        return JsonToPython(io::DumpJson(eval::ScoresToJson(eval::ScoreSegmentation(trials, vocabulary))));
+        return JsonToPython(
+            io::DumpJson(eval::ScoresToJson(eval::ScoreSegmentation(trials, vocabulary))));
       },
       py::arg("truth"), py::arg("predicted"), py::arg("labels"),
       R"(The segmentation metrics (eval/segmentation_metrics.h) of trials: per trial an
@@ -310,10 +310,10 @@ confusion matrix, as fractions.)");
             std::vector<LabelTrack> y;
             for (const auto& labels : ys) y.push_back(TrackOf(labels));
             py::gil_scoped_release release;
-            return FitSvmHmm(x, y, std::move(groups),
-                             SvmHmmArguments{num_classes, c, gamma, subsample, folds, emission,
-                                             duration, decode, emission_weight,
-                                             transition_pseudo_count, seed});
+            return FitSvmHmm(
+                x, y, std::move(groups),
+                SvmHmmArguments{num_classes, c, gamma, subsample, folds, emission, duration, decode,
+                                emission_weight, transition_pseudo_count, seed});
           },
           py::arg("X"), py::arg("y"), py::arg("groups"), py::arg("num_classes"), py::arg("C"),
           py::arg("gamma"), py::arg("subsample"), py::arg("inner_folds"), py::arg("emission"),
