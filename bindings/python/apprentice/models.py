@@ -1,5 +1,5 @@
 """The engine's own models of every emission kind, with the CLI's model files."""
 
-from apprentice._apprentice import Hmm
+from apprentice._apprentice import Hhmm, Hmm
 
-__all__ = ["Hmm"]
+__all__ = ["Hhmm", "Hmm"]
