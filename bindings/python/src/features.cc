@@ -7,6 +7,7 @@
 
 #include <pybind11/stl.h>
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -68,6 +69,12 @@ void FitDataset(Pipeline& p, const Dataset& d, const std::string& stream) {
   p.Fit(def.channels, d.size(), [&](size_t i) { return d[i].stream(def.name); });
 }
 
+// The pipeline, once fitted (its channels are defined only then).
+const Pipeline& Fitted(const Pipeline& p) {
+  if (!p.fitted()) throw InvalidArgument("the pipeline is not fitted: call fit first");
+  return p;
+}
+
 }  // namespace
 
 void BindFeatures(py::module_& m) {
@@ -118,7 +125,7 @@ x1, ...) at `rate_hz`. Returns self.)")
           [](const Pipeline& p, const py::object& x, Lengths lengths,
              std::optional<double> rate_hz) -> py::object {
             const std::vector<TimeSeries> in =
-                SeriesOf(x, lengths, p.input_channels(), rate_hz.value_or(100.0));
+                SeriesOf(x, lengths, Fitted(p).input_channels(), rate_hz.value_or(100.0));
             std::vector<TimeSeries> out;
             {
               py::gil_scoped_release release;
@@ -153,18 +160,21 @@ resampling step changes them).)")
       .def_property_readonly("fitted", &Pipeline::fitted)
       .def_property_readonly("learns", &Pipeline::learns)
       .def_property_readonly("input_channels",
-                             [](const Pipeline& p) { return NamesOf(p.input_channels()); })
+                             [](const Pipeline& p) { return NamesOf(Fitted(p).input_channels()); })
       .def_property_readonly("output_channels",
-                             [](const Pipeline& p) { return NamesOf(p.output_channels()); })
-      .def_property_readonly("latency", &Pipeline::latency,
-                             "Frames between an input frame and its streamed output, at most.")
+                             [](const Pipeline& p) { return NamesOf(Fitted(p).output_channels()); })
+      .def_property_readonly(
+          "latency", [](const Pipeline& p) { return Fitted(p).latency(); },
+          "Frames between an input frame and its streamed output, at most.")
       .def("__len__", &Pipeline::size);
 
   py::class_<StreamingPipeline>(m, "StreamingPipeline", R"(A fitted pipeline run one frame
 at a time: the frames of a whole sequence equal Pipeline.transform's bit for
 bit.)")
-      .def(py::init<const Pipeline&, std::optional<double>>(), py::arg("pipeline"),
-           py::arg("rate_hz") = py::none(), py::keep_alive<1, 2>())
+      .def(py::init([](const Pipeline& p, std::optional<double> rate_hz) {
+             return std::make_unique<StreamingPipeline>(Fitted(p), rate_hz);
+           }),
+           py::arg("pipeline"), py::arg("rate_hz") = py::none(), py::keep_alive<1, 2>())
       .def(
           "push",
           [](StreamingPipeline& s, double time, const FramesArray& frame) {
