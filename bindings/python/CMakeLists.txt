@@ -48,6 +48,11 @@ set(APPRENTICE_PYTHON_FILES
   apprentice/models.py
   apprentice/recognition.py
   apprentice/pbd.py
+  apprentice/dataset.pyi
+  apprentice/features.pyi
+  apprentice/models.pyi
+  apprentice/recognition.pyi
+  apprentice/pbd.pyi
   apprentice/py.typed)
 set(_copied)
 foreach(f ${APPRENTICE_PYTHON_FILES})

@@ -49,8 +49,30 @@ def runtime_params(obj):
         first = (obj.__doc__ or "").splitlines()[0]
         m = re.match(r"\w+\((.*)\) ->", first)
         assert m, f"no signature line in the docstring of {obj!r}"
-        names = [p.split(":")[0].strip() for p in re.split(r",\s*(?![^\[]*\])", m.group(1)) if p]
-        return [("self" if n == "self" else n, "POSITIONAL_OR_KEYWORD") for n in names]
+        names = [p.split(":")[0].strip() for p in split_top_level(m.group(1)) if p]
+        # pybind11 writes keyword-only parameters (py::kw_only) after a bare "*".
+        kind, out = "POSITIONAL_OR_KEYWORD", []
+        for n in names:
+            if n == "*":
+                kind = "KEYWORD_ONLY"
+            else:
+                out.append((n, kind))
+        return out
+
+
+def split_top_level(text):
+    """The comma-separated items of a signature, commas inside brackets kept."""
+    items, depth, start = [], 0, 0
+    for i, c in enumerate(text):
+        if c in "[(":
+            depth += 1
+        elif c in "])":
+            depth -= 1
+        if c == "," and depth == 0:
+            items.append(text[start:i].strip())
+            start = i + 1
+    items.append(text[start:].strip())
+    return items
 
 
 def stub_classes(tree):
