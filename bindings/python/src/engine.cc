@@ -11,6 +11,8 @@
 #include <pybind11/stl.h>
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -28,6 +30,7 @@
 #include "apprentice/io/hmm_results.h"
 #include "apprentice/io/json.h"
 #include "apprentice/models/any_hmm.h"
+#include "apprentice/models/network.h"
 #include "apprentice/recognition/hhmm_recognizer.h"
 #include "apprentice/train/initialize.h"
 #include "apprentice/train/restarts.h"
@@ -192,150 +195,52 @@ PyHmm FromFile(const io::HmmModelFile& file, const std::string& where) {
   return PyHmm{io::EngineHmm(file, where), file.hmm.state_names, file.header.provenance.seed, ""};
 }
 
-// The HHMM of seed 000 with its labels (recognition::HhmmRecognizer), and
-// the seed its file records.
-struct PyHhmm {
-  recognition::HhmmRecognizer recognizer;
-  uint64_t seed = 0;
+// A network of HMMs (models/network.h) of one emission kind: its flat engine
+// model, decoding into labelled segments and per-submodel posteriors.
+struct PyNetwork {
+  PyHmm flat;
+  std::vector<std::string> names;
+  std::function<std::vector<Segment>(const py::array&)> segments;
+  std::function<FrameMatrix(const py::array&)> posteriors;
 };
 
-struct HhmmFitArguments {
-  std::string level, top_level, emission, shared, primitive_states, stream;
-  int iterations = 0;
-  bool semi_supervised = false, cut_off = false;
-  double variance_floor = 1e-3, emission_weight = 1.0, probability_floor = 1e-6,
-         transition_pseudo_count = 1.0;
-  uint64_t seed = 0;
-};
-
-// As `hhmm fit` (apps/cli/hhmm_commands.cc RunFit) on every demonstration.
-PyHhmm FitHhmm(const Dataset& d, const HhmmFitArguments& a) {
-  recognition::HhmmRecognizerOptions o;
-  o.primitive_level = a.level;
-  o.activity_level = a.top_level;
-  o.layout = recognition::ParseSharedPrimitives(a.shared);
-  recognition::ParsePrimitiveStates(a.primitive_states, o.layout);
-  o.emission = recognition::ParseHhmmEmission(a.emission);
-  o.iterations = a.iterations;
-  o.semi_supervised = a.semi_supervised;
-  o.complete_trials = !a.cut_off;
-  o.variance_floor = a.variance_floor;
-  o.transition_pseudo_count = a.transition_pseudo_count;
-  o.emission_weight = a.emission_weight;
-  o.probability_floor = a.probability_floor;
-  o.seed = a.seed;
-  if (a.level == a.top_level) {
-    throw InvalidArgument(
-        fmt::format("level and top_level are both {}, expected two levels", a.level));
-  }
-  std::vector<size_t> all(d.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
-  py::gil_scoped_release release;
-  const recognition::HhmmDatasetTrials trials =
-      recognition::HhmmTrialsOf(d, all, a.stream, a.level, a.top_level);
-  return PyHhmm{
-      recognition::HhmmRecognizer::Fit(trials.frames, trials.primitives, trials.activities,
-                                       d.vocabulary(a.level), d.vocabulary(a.top_level), o),
-      a.seed};
+PyNetwork MakeNetwork(const std::vector<std::pair<std::string, PyHmm>>& parts,
+                      models::NetworkGrammar grammar) {
+  if (parts.empty()) throw InvalidArgument("submodels: expected at least one (name, Hmm)");
+  return std::visit(
+      [&]<class E>(const models::Hmm<E>&) -> PyNetwork {
+        std::vector<models::Submodel<E>> submodels;
+        for (const auto& [name, part] : parts) {
+          const auto* hmm = std::get_if<models::Hmm<E>>(&part.hmm);
+          if (hmm == nullptr) {
+            throw InvalidArgument(fmt::format(
+                "submodel {}: emission {}, expected {} as the first submodel's (one kind per "
+                "network)",
+                QuoteFound(name), models::EmissionTypeName(part.hmm),
+                models::EmissionTypeName(parts.front().second.hmm)));
+          }
+          submodels.push_back({name, *hmm});
+        }
+        auto net =
+            std::make_shared<const models::Network<E>>(std::move(submodels), std::move(grammar));
+        PyNetwork out{
+            PyHmm{models::AnyHmm(net->hmm()), {}, std::nullopt, ""}, net->names(), {}, {}};
+        out.segments = [net](const py::array& x) {
+          const Sequences<E> seqs = ToSequences<E>(x, std::nullopt);
+          py::gil_scoped_release release;
+          return net->DecodeSegments(seqs.views.front()).segments();
+        };
+        out.posteriors = [net](const py::array& x) {
+          const Sequences<E> seqs = ToSequences<E>(x, std::nullopt);
+          py::gil_scoped_release release;
+          return FrameMatrix(net->SubmodelPosteriors(seqs.views.front()));
+        };
+        return out;
+      },
+      parts.front().second.hmm);
 }
 
-}  // namespace
-
-void BindEngine(py::module_& m) {
-  py::class_<PyHhmm>(m, "Hhmm", R"(Seed 000's two-level hierarchical HMM (models/hhmm.h)
-with its primitive (level 1) and activity (level 2) labels, as `apprentice
-hhmm fit|score|decode` train and apply it; Gaussian frames.)")
-      .def_static(
-          "fit",
-          [](const py::object& dataset, const std::string& level, const std::string& top_level,
-             const std::string& emission, const std::string& shared,
-             const std::string& primitive_states, int iterations, bool semi_supervised,
-             bool cut_off_trials, double variance_floor, double emission_weight,
-             double probability_floor, double transition_pseudo_count, uint64_t seed,
-             const std::string& stream) {
-            return FitHhmm(DatasetOf(dataset),
-                           HhmmFitArguments{level, top_level, emission, shared, primitive_states,
-                                            stream, iterations, semi_supervised, cut_off_trials,
-                                            variance_floor, emission_weight, probability_floor,
-                                            transition_pseudo_count, seed});
-          },
-          py::arg("dataset"), py::kw_only(), py::arg("level"), py::arg("top_level"),
-          py::arg("emission") = "gaussian-diag", py::arg("shared") = "auto",
-          py::arg("primitive_states") = "1", py::arg("iterations") = 0,
-          py::arg("semi_supervised") = false, py::arg("cut_off_trials") = false,
-          py::arg("variance_floor") = 1e-3, py::arg("emission_weight") = 1.0,
-          py::arg("probability_floor") = 1e-6, py::arg("transition_pseudo_count") = 1.0,
-          py::arg("seed") = 0, py::arg("stream") = "",
-          R"(`apprentice hhmm fit` on every demonstration of the dataset: primitives from
-labels at `level`, activities at `top_level` (the options of its --shared,
---emission, --primitive-states, --iterations, --semi-supervised,
---cut-off-trials, --variance-floor, --emission-weight, --probability-floor,
---transition-pseudo-count, --seed, --stream).)")
-      .def_static(
-          "load",
-          [](const std::string& path) {
-            io::HhmmModelFile file = io::ReadHhmmModel(path);
-            const uint64_t seed = file.header.provenance.seed.value_or(0);
-            return PyHhmm{recognition::HhmmRecognizer(std::move(file.hhmm)), seed};
-          },
-          py::arg("path"), "Reads an \"hhmm\" model file.")
-      .def(
-          "save",
-          [](const PyHhmm& self, const std::string& path, const std::string& command_line,
-             std::optional<int32_t> threads) {
-            io::WriteHhmmModel(path, self.recognizer.parameters(),
-                               CurrentProvenance(command_line, self.seed,
-                                                 threads.value_or(omp_get_max_threads())));
-          },
-          py::arg("path"), py::kw_only(), py::arg("command_line") = "",
-          py::arg("threads") = py::none(),
-          "Writes the model file as `hhmm fit` does (provenance: command_line, the seed, threads).")
-      .def(
-          "score",
-          [](const PyHhmm& self, const py::object& x, Lengths lengths) {
-            const FramesArray a = AsFrames(x);
-            const FrameSequences seqs = SplitFrames(a, lengths);
-            py::gil_scoped_release release;
-            double total = 0.0;
-            for (const auto& v : seqs.views) total += self.recognizer.LogLikelihood(v);
-            return total;
-          },
-          py::arg("X"), py::arg("lengths") = py::none(), "Sum of the forward log-likelihoods.")
-      .def(
-          "decode",
-          [](const PyHhmm& self, const py::object& x) {
-            const FramesArray a = AsFrames(x);
-            const FrameSequences seqs = SplitFrames(a, std::nullopt);
-            std::optional<recognition::HhmmDecoding> d;
-            {
-              py::gil_scoped_release release;
-              d = self.recognizer.Decode(seqs.views.front());
-            }
-            py::dict out;
-            out["log_likelihood"] = d->log_likelihood;
-            out["path_log_probability"] = d->path_log_probability;
-            out["primitives"] = ToNumpy(std::vector<int32_t>(d->primitives.labels()));
-            out["activities"] = ToNumpy(std::vector<int32_t>(d->activities.labels()));
-            out["primitive_posteriors"] = ToNumpy(std::move(d->primitive_posteriors));
-            out["activity_posteriors"] = ToNumpy(std::move(d->activity_posteriors));
-            return out;
-          },
-          py::arg("X"),
-          "One sequence decoded at both levels: Viterbi label ids (of primitive_labels / "
-          "activity_labels), the per-level posteriors and log p(x).")
-      .def_property_readonly(
-          "primitive_labels",
-          [](const PyHhmm& self) { return self.recognizer.primitive_labels().names(); })
-      .def_property_readonly(
-          "activity_labels",
-          [](const PyHhmm& self) { return self.recognizer.activity_labels().names(); })
-      .def_property_readonly(
-          "fit_info",
-          [](const PyHhmm& self) {
-            return JsonToPython(io::DumpJson(self.recognizer.fit_report()));
-          },
-          "The training report (`hhmm fit --json`).");
-
+void BindHmmClass(py::module_& m) {
   py::class_<PyHmm>(m, "Hmm", R"(The engine's HMM (models::AnyHmm) of any emission kind.
 
 Kinds: "categorical", "gaussian-diag", "gaussian-full", "gmm-diag", "gmm-full",
@@ -498,6 +403,184 @@ numbers, and `threads` (default: OpenMP's maximum, as the CLI records).)")
                            std::visit([](const auto& h) { return h.num_states(); }, self.hmm),
                            models::EmissionTypeName(self.hmm));
       });
+}
+
+// The HHMM of seed 000 with its labels (recognition::HhmmRecognizer), and
+// the seed its file records.
+struct PyHhmm {
+  recognition::HhmmRecognizer recognizer;
+  uint64_t seed = 0;
+};
+
+struct HhmmFitArguments {
+  std::string level, top_level, emission, shared, primitive_states, stream;
+  int iterations = 0;
+  bool semi_supervised = false, cut_off = false;
+  double variance_floor = 1e-3, emission_weight = 1.0, probability_floor = 1e-6,
+         transition_pseudo_count = 1.0;
+  uint64_t seed = 0;
+};
+
+// As `hhmm fit` (apps/cli/hhmm_commands.cc RunFit) on every demonstration.
+PyHhmm FitHhmm(const Dataset& d, const HhmmFitArguments& a) {
+  recognition::HhmmRecognizerOptions o;
+  o.primitive_level = a.level;
+  o.activity_level = a.top_level;
+  o.layout = recognition::ParseSharedPrimitives(a.shared);
+  recognition::ParsePrimitiveStates(a.primitive_states, o.layout);
+  o.emission = recognition::ParseHhmmEmission(a.emission);
+  o.iterations = a.iterations;
+  o.semi_supervised = a.semi_supervised;
+  o.complete_trials = !a.cut_off;
+  o.variance_floor = a.variance_floor;
+  o.transition_pseudo_count = a.transition_pseudo_count;
+  o.emission_weight = a.emission_weight;
+  o.probability_floor = a.probability_floor;
+  o.seed = a.seed;
+  if (a.level == a.top_level) {
+    throw InvalidArgument(
+        fmt::format("level and top_level are both {}, expected two levels", a.level));
+  }
+  std::vector<size_t> all(d.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  py::gil_scoped_release release;
+  const recognition::HhmmDatasetTrials trials =
+      recognition::HhmmTrialsOf(d, all, a.stream, a.level, a.top_level);
+  return PyHhmm{
+      recognition::HhmmRecognizer::Fit(trials.frames, trials.primitives, trials.activities,
+                                       d.vocabulary(a.level), d.vocabulary(a.top_level), o),
+      a.seed};
+}
+
+}  // namespace
+
+void BindEngine(py::module_& m) {
+  BindHmmClass(m);
+  py::class_<PyNetwork>(m, "Network", R"(A network of HMMs (models/network.h, seed 001
+section 3.2-3.3): submodels of one emission kind, each with exit probabilities, joined
+by a grammar over them into one flat HMM whose paths are labelled actions.)")
+      .def(py::init([](const std::vector<std::pair<std::string, PyHmm>>& submodels,
+                       Eigen::VectorXd initial, Eigen::MatrixXd transitions,
+                       std::optional<Eigen::VectorXd> end) {
+             return MakeNetwork(submodels,
+                                models::NetworkGrammar{std::move(initial), std::move(transitions),
+                                                       std::move(end)});
+           }),
+           py::arg("submodels"), py::arg("initial"), py::arg("transitions"),
+           py::arg("end") = py::none(),
+           "From (name, Hmm) pairs (each Hmm with exit probabilities) and the grammar: "
+           "P(first submodel), P(next | ended) (K x K) and optionally P(end | ended).")
+      .def_readonly("hmm", &PyNetwork::flat, "The flat engine model (an Hmm).")
+      .def_readonly("names", &PyNetwork::names)
+      .def(
+          "decode_segments",
+          [](const PyNetwork& self, const py::array& x) {
+            std::vector<py::tuple> out;
+            for (const Segment& s : self.segments(x)) {
+              out.push_back(
+                  py::make_tuple(self.names[static_cast<size_t>(s.label)], s.start, s.end));
+            }
+            return out;
+          },
+          py::arg("X"),
+          "Viterbi through the network: (submodel name, first frame, end frame) per segment.")
+      .def(
+          "submodel_posteriors",
+          [](const PyNetwork& self, const py::array& x) { return ToNumpy(self.posteriors(x)); },
+          py::arg("X"), "T x K posteriors of each submodel per frame.");
+  py::class_<PyHhmm>(m, "Hhmm", R"(Seed 000's two-level hierarchical HMM (models/hhmm.h)
+with its primitive (level 1) and activity (level 2) labels, as `apprentice
+hhmm fit|score|decode` train and apply it; Gaussian frames.)")
+      .def_static(
+          "fit",
+          [](const py::object& dataset, const std::string& level, const std::string& top_level,
+             const std::string& emission, const std::string& shared,
+             const std::string& primitive_states, int iterations, bool semi_supervised,
+             bool cut_off_trials, double variance_floor, double emission_weight,
+             double probability_floor, double transition_pseudo_count, uint64_t seed,
+             const std::string& stream) {
+            return FitHhmm(DatasetOf(dataset),
+                           HhmmFitArguments{level, top_level, emission, shared, primitive_states,
+                                            stream, iterations, semi_supervised, cut_off_trials,
+                                            variance_floor, emission_weight, probability_floor,
+                                            transition_pseudo_count, seed});
+          },
+          py::arg("dataset"), py::kw_only(), py::arg("level"), py::arg("top_level"),
+          py::arg("emission") = "gaussian-diag", py::arg("shared") = "auto",
+          py::arg("primitive_states") = "1", py::arg("iterations") = 0,
+          py::arg("semi_supervised") = false, py::arg("cut_off_trials") = false,
+          py::arg("variance_floor") = 1e-3, py::arg("emission_weight") = 1.0,
+          py::arg("probability_floor") = 1e-6, py::arg("transition_pseudo_count") = 1.0,
+          py::arg("seed") = 0, py::arg("stream") = "",
+          R"(`apprentice hhmm fit` on every demonstration of the dataset: primitives from
+labels at `level`, activities at `top_level` (the options of its --shared,
+--emission, --primitive-states, --iterations, --semi-supervised,
+--cut-off-trials, --variance-floor, --emission-weight, --probability-floor,
+--transition-pseudo-count, --seed, --stream).)")
+      .def_static(
+          "load",
+          [](const std::string& path) {
+            io::HhmmModelFile file = io::ReadHhmmModel(path);
+            const uint64_t seed = file.header.provenance.seed.value_or(0);
+            return PyHhmm{recognition::HhmmRecognizer(std::move(file.hhmm)), seed};
+          },
+          py::arg("path"), "Reads an \"hhmm\" model file.")
+      .def(
+          "save",
+          [](const PyHhmm& self, const std::string& path, const std::string& command_line,
+             std::optional<int32_t> threads) {
+            io::WriteHhmmModel(path, self.recognizer.parameters(),
+                               CurrentProvenance(command_line, self.seed,
+                                                 threads.value_or(omp_get_max_threads())));
+          },
+          py::arg("path"), py::kw_only(), py::arg("command_line") = "",
+          py::arg("threads") = py::none(),
+          "Writes the model file as `hhmm fit` does (provenance: command_line, the seed, threads).")
+      .def(
+          "score",
+          [](const PyHhmm& self, const py::object& x, Lengths lengths) {
+            const FramesArray a = AsFrames(x);
+            const FrameSequences seqs = SplitFrames(a, lengths);
+            py::gil_scoped_release release;
+            double total = 0.0;
+            for (const auto& v : seqs.views) total += self.recognizer.LogLikelihood(v);
+            return total;
+          },
+          py::arg("X"), py::arg("lengths") = py::none(), "Sum of the forward log-likelihoods.")
+      .def(
+          "decode",
+          [](const PyHhmm& self, const py::object& x) {
+            const FramesArray a = AsFrames(x);
+            const FrameSequences seqs = SplitFrames(a, std::nullopt);
+            std::optional<recognition::HhmmDecoding> d;
+            {
+              py::gil_scoped_release release;
+              d = self.recognizer.Decode(seqs.views.front());
+            }
+            py::dict out;
+            out["log_likelihood"] = d->log_likelihood;
+            out["path_log_probability"] = d->path_log_probability;
+            out["primitives"] = ToNumpy(std::vector<int32_t>(d->primitives.labels()));
+            out["activities"] = ToNumpy(std::vector<int32_t>(d->activities.labels()));
+            out["primitive_posteriors"] = ToNumpy(std::move(d->primitive_posteriors));
+            out["activity_posteriors"] = ToNumpy(std::move(d->activity_posteriors));
+            return out;
+          },
+          py::arg("X"),
+          "One sequence decoded at both levels: Viterbi label ids (of primitive_labels / "
+          "activity_labels), the per-level posteriors and log p(x).")
+      .def_property_readonly(
+          "primitive_labels",
+          [](const PyHhmm& self) { return self.recognizer.primitive_labels().names(); })
+      .def_property_readonly(
+          "activity_labels",
+          [](const PyHhmm& self) { return self.recognizer.activity_labels().names(); })
+      .def_property_readonly(
+          "fit_info",
+          [](const PyHhmm& self) {
+            return JsonToPython(io::DumpJson(self.recognizer.fit_report()));
+          },
+          "The training report (`hhmm fit --json`).");
 }
 
 }  // namespace apprentice::python

@@ -8,7 +8,7 @@ import pytest
 
 import apprentice
 from apprentice.dataset import Dataset
-from apprentice.models import Hhmm, Hmm
+from apprentice.models import Hhmm, Hmm, Network
 from conftest import REPO
 from pyext_common import cli_command_line, run_cli, two_blobs, write_csvs
 
@@ -98,3 +98,24 @@ def test_hhmm_fit_file_equals_the_clis_and_decodes(tmp_path):
     assert r["primitives"].shape == (len(d.frames(0)),)
     assert set(r["activities"]) <= set(range(len(h.activity_labels)))
     np.testing.assert_allclose(r["primitive_posteriors"].sum(axis=1), 1.0)
+
+
+def one_state(symbol_probabilities):
+    """A one-state categorical HMM with an exit probability (a network submodel)."""
+    base = json.loads(Hmm.fit(np.array([[0], [1]]), n_states=1, emission="categorical").to_json())
+    base.update(states=1, initial=[1.0], transmat=[[0.9]], exit=[0.1])
+    base["emission"] = {"type": "categorical", "symbols": 2, "probabilities": [symbol_probabilities]}
+    return Hmm.from_json(json.dumps(base))
+
+
+def test_network_decodes_labelled_segments():
+    net = Network([("a", one_state([0.9, 0.1])), ("b", one_state([0.1, 0.9]))],
+                  initial=[1.0, 0.0], transitions=[[0.0, 1.0], [1.0, 0.0]])
+    X = np.array([0] * 5 + [1] * 5 + [0] * 4).reshape(-1, 1)
+    assert net.names == ["a", "b"] and net.hmm.n_states == 2
+    assert net.decode_segments(X) == [("a", 0, 5), ("b", 5, 10), ("a", 10, 14)]
+    posteriors = net.submodel_posteriors(X)
+    assert posteriors.shape == (14, 2) and posteriors[7, 1] > 0.9
+    with pytest.raises(apprentice.UsageError, match="emission"):
+        Network([("a", one_state([0.5, 0.5])), ("g", Hmm.fit(np.zeros((4, 2)), n_states=1))],
+                initial=[1.0, 0.0], transitions=[[0.0, 1.0], [1.0, 0.0]])
