@@ -181,7 +181,7 @@ int main(int argc, char** argv) {
     const std::string kind = meta.At("kind").String();
     const std::vector<int64_t> lengths = ReadLengths(dir);
     if (kind == "discrete") {
-      const std::string bytes = apprentice::io::ReadInputFile(dir + "/X.i32");
+      const std::string bytes = apprentice::io::ReadBinaryFile(dir + "/X.i32");
       std::vector<int32_t> symbols(bytes.size() / 4);
       std::memcpy(symbols.data(), bytes.data(), symbols.size() * 4);
       std::vector<std::span<const int32_t>> seqs;
