@@ -24,13 +24,13 @@ packages=(
   clang libclang-rt-14-dev libomp-14-dev clang-format
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev zlib1g-dev libsvm-dev libmatio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  pybind11-dev python3-dev python3-numpy python3-pytest
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-sklearn
   chromium fonts-liberation
 )
 command -v node >/dev/null 2>&1 || packages+=(nodejs)
 command -v npm >/dev/null 2>&1 || packages+=(npm)
 if [[ "${1:-}" == "--bench" ]]; then
-  packages+=(python3-numpy python3-pandas python3-scipy time)
+  packages+=(python3-numpy python3-pandas python3-scipy python3-pomegranate time)
 fi
 
 missing=()
