@@ -25,13 +25,13 @@ packages=(
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev zlib1g-dev libsvm-dev libmatio-dev
   libbz2-dev liblz4-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  pybind11-dev python3-dev python3-numpy python3-pytest
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-sklearn
   chromium fonts-liberation
 )
 command -v node >/dev/null 2>&1 || packages+=(nodejs)
 command -v npm >/dev/null 2>&1 || packages+=(npm)
 if [[ "${1:-}" == "--bench" ]]; then
-  packages+=(python3-numpy python3-pandas python3-scipy time)
+  packages+=(python3-numpy python3-pandas python3-scipy python3-pomegranate time)
 fi
 
 missing=()

@@ -8,6 +8,7 @@
 // the engine live here too (defined in core.cc), so no area converts on its own.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include <pybind11/stl.h>
 #include <Eigen/Core>
 
+#include "apprentice/core/dataset.h"
 #include "apprentice/core/time_series.h"
 
 namespace apprentice::python {
@@ -29,6 +31,12 @@ namespace py = pybind11;
 void BindCore(py::module_& m);
 /// apprentice._apprentice.hmm: the engine calls under apprentice.hmm's estimators.
 void BindHmm(py::module_& m);
+/// The rest of the library (helper "pyext"), each in apprentice._apprentice.<area>:
+void BindDataset(py::module_& m);      // dataset.cc: Dataset (apprentice.dataset)
+void BindFeatures(py::module_& m);     // features.cc: Pipeline, StreamingPipeline
+void BindEngine(py::module_& m);       // engine.cc: the engine's Hmm, Hhmm (apprentice.models)
+void BindRecognition(py::module_& m);  // recognition.cc: evaluations, the seed-001 recogniser
+void BindPbd(py::module_& m);          // pbd.cc: seed 003's system (apprentice.pbd)
 
 /// Frames as numpy gives them, for functions that take them as arguments: a
 /// C-contiguous float64 (T, D) array maps without a copy; pybind11 converts any
@@ -59,5 +67,11 @@ struct FrameSequences {
 };
 /// @throws InvalidArgument as CheckLengths.
 FrameSequences SplitFrames(const FramesArray& x, const Lengths& lengths);
+
+/// Datasets are shared between Python objects (a view of a dataset's frames
+/// keeps its dataset alive); other areas take them as arguments.
+using DatasetPtr = std::shared_ptr<Dataset>;
+/// The Dataset of a Python apprentice.Dataset. @throws TypeError otherwise.
+const Dataset& DatasetOf(const py::handle& dataset);
 
 }  // namespace apprentice::python
