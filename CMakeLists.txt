@@ -14,6 +14,20 @@ option(APPRENTICE_BUILD_FUZZERS "Build libFuzzer targets (clang only)" OFF)
 option(APPRENTICE_PORTABLE "Build for a generic x86-64 baseline instead of -march=native" OFF)
 option(APPRENTICE_WERROR "Treat warnings as errors" ON)
 option(APPRENTICE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# Training and evaluation over MPI (docs/distributed.md): on where Open MPI's
+# development files are found (Debian libopenmpi-dev), off otherwise and in
+# sanitized builds (Open MPI's own allocations trip LeakSanitizer).
+find_package(MPI QUIET COMPONENTS CXX)
+if(MPI_CXX_FOUND AND NOT APPRENTICE_SANITIZE)
+  set(_apprentice_mpi_default ON)
+else()
+  set(_apprentice_mpi_default OFF)
+endif()
+option(APPRENTICE_WITH_MPI "Build the MPI communicator (mpirun -np N apprentice ...)"
+       ${_apprentice_mpi_default})
+if(APPRENTICE_WITH_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "APPRENTICE_WITH_MPI is ON but MPI (C++) was not found: install libopenmpi-dev")
+endif()
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -150,6 +164,9 @@ add_subdirectory(src/pbd)
 add_subdirectory(src/generate)
 add_subdirectory(src/report)
 add_subdirectory(src/demonstrator)
+if(APPRENTICE_WITH_MPI)
+  add_subdirectory(src/mpi)
+endif()
 
 add_library(apprentice INTERFACE)
 add_library(apprentice::apprentice ALIAS apprentice)
@@ -158,6 +175,9 @@ target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprent
                                               apprentice_eval apprentice_pbd apprentice_generate apprentice_demonstrator
                                               apprentice_classify apprentice_recognition apprentice_imitation
                                               apprentice_report apprentice_kinematics apprentice_assist)
+if(APPRENTICE_WITH_MPI)
+  target_link_libraries(apprentice INTERFACE apprentice_mpi)
+endif()
 install(TARGETS apprentice EXPORT apprenticeTargets)
 
 if(APPRENTICE_BUILD_CLI)

@@ -24,6 +24,7 @@ packages=(
   clang libclang-rt-14-dev libomp-14-dev clang-format
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev zlib1g-dev libsvm-dev libmatio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  openmpi-bin libopenmpi-dev
   chromium fonts-liberation
 )
 command -v node >/dev/null 2>&1 || packages+=(nodejs)

@@ -9,4 +9,8 @@ add_executable(apprentice_cli main.cc terminal.cc dataset_commands.cc model_comm
 set_target_properties(apprentice_cli PROPERTIES OUTPUT_NAME apprentice)
 target_link_libraries(apprentice_cli PRIVATE apprentice::apprentice apprentice::train apprentice_options CLI11::CLI11 fmt::fmt
                                              OpenMP::OpenMP_CXX)
+if(APPRENTICE_WITH_MPI)
+  # main.cc starts MPI when mpirun started the process (docs/distributed.md).
+  target_compile_definitions(apprentice_cli PRIVATE APPRENTICE_WITH_MPI=1)
+endif()
 install(TARGETS apprentice_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

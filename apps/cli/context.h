@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "apprentice/core/distributed.h"
 #include "apprentice/io/json.h"
 #include "terminal.h"
 
@@ -17,7 +18,24 @@ struct Context {
   int threads = 0;           ///< 0 = all cores.
   std::string command_line;  ///< For provenance.
   TerminalReporter* reporter = nullptr;
+  /// The processes of the run: a LocalCommunicator, or MPI's under mpirun
+  /// (main.cc). Only rank 0 prints and writes files.
+  Communicator* communicator = nullptr;
+  bool writes() const { return communicator == nullptr || communicator->rank() == 0; }
+  int processes() const { return communicator == nullptr ? 1 : communicator->size(); }
 };
+
+/// Runs `body` (a distributed command's whole work) so that every rank ends
+/// alike: in a distributed run every rank throws the lowest failing rank's
+/// error (core/distributed.h AgreeOnOutcome); alone it just runs `body`.
+template <class Body>
+void RunOnEveryRank(Context& context, Body&& body) {
+  if (context.processes() == 1) {
+    body();
+  } else {
+    AgreeOnOutcome(*context.communicator, body);
+  }
+}
 
 /// Writes `json` to `path` atomically, or to stdout when `path` is "-".
 void WriteJsonOutput(const std::string& path, const io::Json& json);

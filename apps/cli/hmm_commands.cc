@@ -299,15 +299,20 @@ void CheckModelFits(const E& e, const Input& in, const std::string& model_path) 
 
 // --- the commands, generic over the emission ------------------------------------------------
 
+// Distributed (mpirun -np N, docs/distributed.md): every rank reads every
+// file and computes the same start; the E-steps' chunks are spread over the
+// ranks (train::Expectation); rank 0 alone writes.
 template <class E>
 void RunFit(const FitSettings& s, Eigen::Index components, Context& context) {
-  const train::RestartOptions options = RestartOptionsFor(s, components, context);
+  train::RestartOptions options = RestartOptionsFor(s, components, context);
+  options.training.communicator = context.communicator;
   const Input in = LoadInput(s.data, s.stream, context);
   const Sequences<E> seqs = ToSequences<E>(in);
   const train::RestartResult<E> r = train::FitWithRestarts<E>(seqs.span(), s.states, options);
-  io::WriteHmmModel(
-      s.output, r.best.model, {},
-      CurrentProvenance(context.command_line, SeedUsed<E>(options), omp_get_max_threads()));
+  if (!context.writes()) return;
+  io::WriteHmmModel(s.output, r.best.model, {},
+                    CurrentProvenance(context.command_line, SeedUsed<E>(options),
+                                      omp_get_max_threads(), context.processes()));
   if (!context.quiet && s.json != "-") {
     fmt::print(
         "wrote {}: {} states, {}, {} updates, {}; log-likelihood {:.6g} ({:.6g} per frame)\n",
@@ -675,8 +680,9 @@ Examples:
   fit->callback([&context, o] {
     RefuseInputsAsOutputs({{"-o", o->output}, {"--json", o->json}}, InputFiles(o->data));
     const auto [kind, components] = ParseEmission(o->emission);
-    WithTrainableKind(kind, [&, components = components]<class E>(std::type_identity<E>) {
-      RunFit<E>(*o, components, context);
+    RunOnEveryRank(context, [&, kind = kind, components = components] {
+      WithTrainableKind(
+          kind, [&]<class E>(std::type_identity<E>) { RunFit<E>(*o, components, context); });
     });
   });
 }

@@ -6,17 +6,25 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
+#include <memory>
 #include <new>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include "apprentice/core/distributed.h"
 #include "apprentice/core/error.h"
 #include "apprentice/io/file.h"
+#ifdef APPRENTICE_WITH_MPI
+#include "apprentice/mpi/mpi_communicator.h"
+#endif
 #include "apprentice/version.h"
 #include "context.h"
 
@@ -38,7 +46,16 @@ constexpr int kExitRuntime = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitInvalidInput = 3;
 
-void PrintError(const std::string& message) { fmt::print(stderr, "error: {}\n", message); }
+// Only rank 0 of a distributed run prints errors (every rank has the same one).
+bool g_prints_errors = true;
+
+void PrintError(const std::string& message) {
+  if (g_prints_errors) fmt::print(stderr, "error: {}\n", message);
+}
+
+// The commands that run spread over the processes of `mpirun -np N`
+// (docs/distributed.md); any other refuses a distributed run.
+constexpr std::string_view kDistributedCommands[] = {"hmm fit", "eval"};
 
 // The deepest command given must be a runnable one: `apprentice` and
 // `apprentice dataset` alone are usage errors naming what may follow.
@@ -74,8 +91,10 @@ std::string OutOfMemory(const CLI::App& app) {
       CommandName(app));
 }
 
-int Run(int argc, char** argv) {
+int Run(int argc, char** argv, Communicator& communicator) {
   Context context;
+  context.communicator = &communicator;
+  g_prints_errors = communicator.rank() == 0;
   for (int i = 0; i < argc; ++i) context.command_line += (i ? " " : "") + std::string(argv[i]);
 
   CLI::App app{"apprentice: learn manipulation tasks from human demonstrations", "apprentice"};
@@ -107,7 +126,18 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
       ->check(CLI::Range(1, 1024));
   TerminalReporter reporter(context.quiet);
   context.reporter = &reporter;
-  app.parse_complete_callback([&context, &reporter] {
+  app.parse_complete_callback([&app, &context, &reporter] {
+    if (context.processes() > 1) {
+      const std::string command = CommandName(app);
+      if (std::find(std::begin(kDistributedCommands), std::end(kDistributedCommands), command) ==
+          std::end(kDistributedCommands)) {
+        throw InvalidArgument(fmt::format(
+            "'{}' does not run distributed ({} processes): run it without mpirun, or run one of "
+            "hmm fit, eval (docs/distributed.md)",
+            command, context.processes()));
+      }
+      context.quiet = context.quiet || !context.writes();
+    }
     if (context.threads > 0) omp_set_num_threads(context.threads);
     // A malformed reader limit is a usage error of the whole command, found
     // before any file is read (where a reader would report it per file).
@@ -164,7 +194,71 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   return 0;
 }
 
+// APPRENTICE_MPI_TIMES=1 (bench/mpi.sh): rank 0 of a distributed run prints
+// its communication totals on standard error.
+void PrintTimes(const Communicator& c) {
+  const char* times = std::getenv("APPRENTICE_MPI_TIMES");
+  if (c.size() == 1 || c.rank() != 0 || times == nullptr || std::string_view(times) != "1") return;
+  fmt::print(stderr, "mpi: exchanges {} exchange_s {:.6f} merge_s {:.6f} bytes {}\n", c.exchanges(),
+             c.exchange_seconds(), c.reduction_seconds(), c.exchanged_bytes());
+}
+
+// A rank's own error after it took part in an exchange, which the other
+// ranks did not agree on: they may be waiting in a collective for this one,
+// so the whole job ends (MPI_Abort) rather than this rank alone.
+int EndRun(int code, Communicator& communicator) {
+  if (code != 0 && communicator.size() > 1 && communicator.exchanges() > 0 &&
+      !communicator.failure_agreed()) {
+    fmt::print(stderr, "error: rank {} of {} failed alone (above); ending the job\n",
+               communicator.rank(), communicator.size());
+#ifdef APPRENTICE_WITH_MPI
+    static_cast<mpi::MpiCommunicator&>(communicator).Abort(code);
+#endif
+  }
+  return code;
+}
+
+// The communicator of this run: MPI's when a launcher started the process
+// (never an MPI singleton otherwise), else the one local process.
+std::unique_ptr<Communicator> StartCommunicator(int* argc, char*** argv) {
+  if (StartedByLauncher()) {
+#ifdef APPRENTICE_WITH_MPI
+    return std::make_unique<mpi::MpiCommunicator>(argc, argv);
+#else
+    if (LaunchedProcesses() > 1) {
+      throw InvalidArgument(
+          fmt::format("started as one of {} processes, but this build has no MPI (configure with "
+                      "APPRENTICE_WITH_MPI=ON and libopenmpi-dev; docs/distributed.md)",
+                      LaunchedProcesses()));
+    }
+#endif
+  }
+  (void)argc, (void)argv;
+  return std::make_unique<LocalCommunicator>();
+}
+
 }  // namespace
 }  // namespace apprentice::cli
 
-int main(int argc, char** argv) { return apprentice::cli::Run(argc, argv); }
+int main(int argc, char** argv) {
+  using namespace apprentice;
+  std::unique_ptr<Communicator> communicator;
+  try {
+    communicator = cli::StartCommunicator(&argc, &argv);
+  } catch (const InvalidArgument& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return cli::kExitUsage;
+  } catch (const Error& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return cli::kExitRuntime;
+  }
+  // Rank 0 alone prints: the other ranks' standard output (tables, JSON to
+  // "-") goes nowhere, whatever a command prints.
+  if (communicator->rank() != 0 && std::freopen("/dev/null", "w", stdout) == nullptr) {
+    fmt::print(stderr, "error: rank {}: cannot silence standard output\n", communicator->rank());
+    return cli::kExitRuntime;
+  }
+  const int code = cli::Run(argc, argv, *communicator);
+  cli::PrintTimes(*communicator);
+  return cli::EndRun(code, *communicator);
+}

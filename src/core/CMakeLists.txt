@@ -10,6 +10,7 @@ apprentice_add_module(core
     glob.cc
     quantile.cc
     cut.cc
+    distributed.cc
   DEPENDS Eigen3::Eigen
   PRIVATE_DEPENDS fmt::fmt)
 # The library is built with -march=native by default while a user's program may not be:

@@ -23,13 +23,14 @@ std::string CpuModelName() {
 }
 
 Provenance CurrentProvenance(std::string command_line, std::optional<uint64_t> seed,
-                             int32_t threads) {
+                             int32_t threads, int32_t processes) {
   Provenance p;
   p.apprentice_version = APPRENTICE_VERSION;
   p.git_commit = APPRENTICE_GIT_COMMIT;
   p.command_line = std::move(command_line);
   p.seed = seed;
   p.threads = threads;
+  p.processes = processes;
   p.cpu = CpuModelName();
   p.build_flags = APPRENTICE_BUILD_FLAGS;
   return p;

@@ -14,14 +14,16 @@ Json ProvenanceToJson(const Provenance& p) {
   j["command_line"] = p.command_line;
   j["seed"] = p.seed ? Json(*p.seed) : Json(nullptr);
   j["threads"] = p.threads;
+  // Only distributed runs write it: one-process files stay as they were.
+  if (p.processes != 1) j["processes"] = p.processes;
   j["cpu"] = p.cpu;
   j["build_flags"] = p.build_flags;
   return j;
 }
 
 Provenance ProvenanceFromJson(const JsonValue& v) {
-  v.CheckKeys({"apprentice_version", "git_commit", "command_line", "seed", "threads", "cpu",
-               "build_flags"});
+  v.CheckKeys({"apprentice_version", "git_commit", "command_line", "seed", "threads", "processes",
+               "cpu", "build_flags"});
   Provenance p;
   p.apprentice_version = v.At("apprentice_version").String();
   p.git_commit = v.At("git_commit").String();
@@ -34,6 +36,7 @@ Provenance ProvenanceFromJson(const JsonValue& v) {
     p.seed = s->raw().get<uint64_t>();
   }
   p.threads = static_cast<int32_t>(v.At("threads").Int(1, 1 << 20));
+  if (auto n = v.Find("processes")) p.processes = static_cast<int32_t>(n->Int(1, 1 << 20));
   p.cpu = v.At("cpu").String();
   p.build_flags = v.At("build_flags").String();
   return p;

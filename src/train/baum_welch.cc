@@ -2,7 +2,9 @@
 #include "apprentice/train/baum_welch.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstring>
 #include <optional>
 #include <string>
 
@@ -94,20 +96,134 @@ void Statistics<E>::Merge(const Statistics& other) {
   emission.Merge(other.emission);
 }
 
+namespace {
+
+// --- the bytes of Statistics: sizes and doubles, native byte order (every rank
+// runs the same build on the same kind of machine) --------------------------------
+
+void PutInt(std::string& out, int64_t v) {
+  out.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
+void PutArray(std::string& out, const double* data, Eigen::Index size) {
+  PutInt(out, static_cast<int64_t>(size));
+  out.append(reinterpret_cast<const char*>(data), static_cast<size_t>(size) * sizeof(double));
+}
+
+class StatisticsReader {
+ public:
+  explicit StatisticsReader(std::string_view bytes) : bytes_(bytes) {}
+  int64_t Int() {
+    int64_t v = 0;
+    Take(&v, sizeof v);
+    return v;
+  }
+  // An array of exactly `size` doubles.
+  void Array(double* data, Eigen::Index size) {
+    if (Int() != static_cast<int64_t>(size)) Mismatch();
+    Take(data, static_cast<size_t>(size) * sizeof(double));
+  }
+  // A lazily allocated vector or matrix: resized to what was sent.
+  template <class M>
+  void Resizable(M& m, int64_t rows, int64_t cols) {
+    if (rows < 0 || cols < 0 || rows > (int64_t{1} << 31) || cols > (int64_t{1} << 31)) Mismatch();
+    if (rows * cols == 0) {
+      m.resize(0, 0);
+    } else {
+      m.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+    }
+    Array(m.data(), m.size());
+  }
+  double Double() {
+    double v = 0.0;
+    Take(&v, sizeof v);
+    return v;
+  }
+  // A length-prefixed block of bytes.
+  std::string_view Block() {
+    const int64_t n = Int();
+    if (n < 0 || static_cast<uint64_t>(n) > bytes_.size() - at_) Mismatch();
+    const std::string_view block = bytes_.substr(at_, static_cast<size_t>(n));
+    at_ += static_cast<size_t>(n);
+    return block;
+  }
+  bool AtEnd() const { return at_ == bytes_.size(); }
+  void End() const {
+    if (!AtEnd()) Mismatch();
+  }
+
+ private:
+  void Take(void* to, size_t n) {
+    if (bytes_.size() - at_ < n) Mismatch();
+    if (n > 0) std::memcpy(to, bytes_.data() + at_, n);
+    at_ += n;
+  }
+  [[noreturn]] static void Mismatch() {
+    throw Error(
+        "the E-step statistics received from another process do not fit this model (every rank "
+        "must run the same command on the same data)");
+  }
+  std::string_view bytes_;
+  size_t at_ = 0;
+};
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
 template <models::EmissionModel E>
-Statistics<E> Expectation(const models::Hmm<E>& hmm,
-                          std::span<const typename E::Sequence> sequences) {
+std::string Statistics<E>::Pack() const {
+  std::string out;
+  out.append(reinterpret_cast<const char*>(&log_likelihood), sizeof log_likelihood);
+  PutInt(out, sequences);
+  PutArray(out, initial.data(), initial.size());
+  PutInt(out, transitions.rows());
+  PutInt(out, transitions.cols());
+  PutArray(out, transitions.data(), transitions.size());
+  PutInt(out, transition_values.size());
+  PutArray(out, transition_values.data(), transition_values.size());
+  PutArray(out, exits.data(), exits.size());
+  // ForEachArray hands out writable pointers; packing only reads them.
+  const_cast<typename E::Accumulator&>(emission).ForEachArray(
+      [&out](const double* data, Eigen::Index size) { PutArray(out, data, size); });
+  return out;
+}
+
+template <models::EmissionModel E>
+void Statistics<E>::Unpack(std::string_view bytes) {
+  StatisticsReader in(bytes);
+  log_likelihood = in.Double();
+  sequences = in.Int();
+  in.Array(initial.data(), initial.size());
+  const int64_t rows = in.Int(), cols = in.Int();
+  in.Resizable(transitions, rows, cols);
+  const int64_t values = in.Int();
+  in.Resizable(transition_values, values, 1);
+  in.Array(exits.data(), exits.size());
+  emission.ForEachArray([&in](double* data, Eigen::Index size) { in.Array(data, size); });
+  in.End();
+}
+
+namespace {
+
+// The statistics of chunks [first, last) of `chunks` fixed chunks of
+// `sequences`, one parallel job per chunk.
+template <models::EmissionModel E>
+std::vector<Statistics<E>> ChunkStatistics(const models::Hmm<E>& hmm,
+                                           std::span<const typename E::Sequence> sequences,
+                                           size_t chunks, size_t first, size_t last) {
   const size_t n = sequences.size();
-  if (n == 0) throw InvalidArgument("no training sequences, expected at least one");
-  const size_t chunks = std::min(n, kMaxChunks);
-  std::vector<std::optional<Statistics<E>>> parts(chunks);
+  std::vector<std::optional<Statistics<E>>> parts(last - first);
   // One job per chunk of consecutive sequences, each with its own workspace
   // (its T x N buffers are reused across the chunk's sequences); the parts
-  // are merged in chunk order below. An error names its sequence; the one of
-  // the lowest chunk is rethrown.
-  ParallelFor(static_cast<int64_t>(chunks), 0, [&](int64_t c) {
-    const size_t begin = static_cast<size_t>(c) * n / chunks;
-    const size_t end = static_cast<size_t>(c + 1) * n / chunks;
+  // are merged in chunk order by the caller. An error names its sequence; the
+  // one of the lowest chunk is rethrown.
+  ParallelFor(static_cast<int64_t>(last - first), 0, [&](int64_t j) {
+    const size_t c = first + static_cast<size_t>(j);
+    const size_t begin = c * n / chunks;
+    const size_t end = (c + 1) * n / chunks;
     typename models::Hmm<E>::Workspace workspace;
     models::Posteriors posteriors;
     Statistics<E> part(hmm);
@@ -121,10 +237,52 @@ Statistics<E> Expectation(const models::Hmm<E>& hmm,
     } catch (const Error& e) {
       throw InvalidArgument(fmt::format("sequence {}: {}", k, e.what()));
     }
-    parts[static_cast<size_t>(c)] = std::move(part);
+    parts[static_cast<size_t>(j)] = std::move(part);
   });
+  std::vector<Statistics<E>> out;
+  out.reserve(parts.size());
+  for (auto& part : parts) out.push_back(std::move(*part));
+  return out;
+}
+
+}  // namespace
+
+template <models::EmissionModel E>
+Statistics<E> Expectation(const models::Hmm<E>& hmm,
+                          std::span<const typename E::Sequence> sequences,
+                          Communicator* communicator) {
+  const size_t n = sequences.size();
+  if (n == 0) throw InvalidArgument("no training sequences, expected at least one");
+  const size_t chunks = std::min(n, kMaxChunks);
   Statistics<E> total(hmm);
-  for (const auto& part : parts) total.Merge(*part);
+  if (communicator == nullptr || communicator->size() == 1) {
+    for (const auto& part : ChunkStatistics(hmm, sequences, chunks, 0, chunks)) total.Merge(part);
+    return total;
+  }
+  // This rank's chunks, packed one after another (each with its length); the
+  // gather returns them in rank order, which is chunk order.
+  const auto p = static_cast<size_t>(communicator->size());
+  const auto r = static_cast<size_t>(communicator->rank());
+  const std::vector<std::string> gathered = GatherOrThrow(*communicator, [&] {
+    std::string bytes;
+    for (const auto& part :
+         ChunkStatistics(hmm, sequences, chunks, r * chunks / p, (r + 1) * chunks / p)) {
+      const std::string packed = part.Pack();
+      PutInt(bytes, static_cast<int64_t>(packed.size()));
+      bytes += packed;
+    }
+    return bytes;
+  });
+  const auto start = std::chrono::steady_clock::now();
+  Statistics<E> part(hmm);
+  for (const std::string& bytes : gathered) {
+    StatisticsReader in(bytes);
+    while (!in.AtEnd()) {
+      part.Unpack(in.Block());
+      total.Merge(part);
+    }
+  }
+  communicator->AddReductionSeconds(SecondsSince(start));
   return total;
 }
 
@@ -198,7 +356,7 @@ BaumWelchResult<E> BaumWelch(const models::Hmm<E>& start,
   }
   BaumWelchResult<E> result{start, {}, 0, false, {}};
   for (int it = 0; it < options.max_iterations; ++it) {
-    Statistics<E> stats = Expectation(result.model, sequences);
+    Statistics<E> stats = Expectation(result.model, sequences, options.communicator);
     const double ll = stats.log_likelihood;
     if (!result.log_likelihoods.empty()) {
       const double previous = result.log_likelihoods.back();
@@ -226,7 +384,8 @@ BaumWelchResult<E> BaumWelch(const models::Hmm<E>& start,
 // not in every user's translation unit).
 #define APPRENTICE_INSTANTIATE_TRAINING(E)                                                      \
   template struct Statistics<E>;                                                                \
-  template Statistics<E> Expectation<E>(const models::Hmm<E>&, std::span<const E::Sequence>);   \
+  template Statistics<E> Expectation<E>(const models::Hmm<E>&, std::span<const E::Sequence>,    \
+                                        Communicator*);                                         \
   template models::Hmm<E> Maximization<E>(const models::Hmm<E>&, const Statistics<E>&,          \
                                           const BaumWelchOptions&);                             \
   template BaumWelchResult<E> BaumWelch<E>(const models::Hmm<E>&, std::span<const E::Sequence>, \

@@ -426,9 +426,10 @@ RestartResult<E> FitWithRestarts(std::span<const typename E::Sequence> sequences
         BaumWelch(StartModel<E>(sequences, n, options.start, r), sequences, options.training);
     // A converged run's last E-step scored the returned model; otherwise the
     // model was updated after its last E-step and is scored once more.
-    const double ll = fit.converged && !fit.log_likelihoods.empty()
-                          ? fit.log_likelihoods.back()
-                          : Expectation(fit.model, sequences).log_likelihood;
+    const double ll =
+        fit.converged && !fit.log_likelihoods.empty()
+            ? fit.log_likelihoods.back()
+            : Expectation(fit.model, sequences, options.training.communicator).log_likelihood;
     traces.push_back({.restart = r,
                       .seed = RestartSeed(options.start.init.seed, r),
                       .log_likelihoods = fit.log_likelihoods,

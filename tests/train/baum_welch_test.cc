@@ -3,8 +3,11 @@
 
 #include <omp.h>
 
+#include <condition_variable>
 #include <limits>
+#include <mutex>
 #include <random>
+#include <thread>
 
 #include "test_util.h"
 
@@ -399,6 +402,140 @@ TEST(BaumWelchTest, GaussianMixtureEmIsMonotoneAndThreadInvariant) {
   EXPECT_EQ(one.log_likelihoods, two.log_likelihoods);
   EXPECT_TRUE(one.model.emission().weights() == two.model.emission().weights());
   EXPECT_GT(one.log_likelihoods.back(), one.log_likelihoods.front());
+}
+
+// --- distributed E-steps (core/distributed.h) ----------------------------------------
+
+// P ranks as threads of this process: AllGather waits until every rank has
+// posted its bytes for this round, then hands everyone the same list.
+class ThreadGroup {
+ public:
+  explicit ThreadGroup(int size) : size_(size), posted_(static_cast<size_t>(size)) {}
+  std::vector<std::string> Exchange(int rank, std::string_view local) {
+    std::unique_lock lock(mutex_);
+    const int64_t round = round_;
+    posted_[static_cast<size_t>(rank)] = std::string(local);
+    if (++arrived_ == size_) {
+      result_ = posted_;
+      arrived_ = 0;
+      ++round_;
+      done_.notify_all();
+    } else {
+      done_.wait(lock, [&] { return round_ != round; });
+    }
+    return result_;
+  }
+  int size() const { return size_; }
+
+ private:
+  int size_;
+  std::mutex mutex_;
+  std::condition_variable done_;
+  std::vector<std::string> posted_, result_;
+  int arrived_ = 0;
+  int64_t round_ = 0;
+};
+
+class ThreadCommunicator final : public Communicator {
+ public:
+  ThreadCommunicator(ThreadGroup& group, int rank) : group_(group), rank_(rank) {}
+  int rank() const override { return rank_; }
+  int size() const override { return group_.size(); }
+  std::vector<std::string> AllGather(std::string_view local) override {
+    CountExchange(0.0, static_cast<int64_t>(local.size()));
+    return group_.Exchange(rank_, local);
+  }
+  void Barrier() override { group_.Exchange(rank_, ""); }
+
+ private:
+  ThreadGroup& group_;
+  int rank_;
+};
+
+// Runs body(communicator) on `ranks` threads; returns what each returned.
+template <class T, class Body>
+std::vector<T> OnRanks(int ranks, Body body) {
+  ThreadGroup group(ranks);
+  std::vector<T> out(static_cast<size_t>(ranks));
+  std::vector<std::thread> threads;
+  for (int r = 0; r < ranks; ++r) {
+    threads.emplace_back([&, r] {
+      ThreadCommunicator c(group, r);
+      out[static_cast<size_t>(r)] = body(c);
+    });
+  }
+  for (auto& t : threads) t.join();
+  return out;
+}
+
+TEST(DistributedBaumWelchTest, ModelsAreBitIdenticalForAnyNumberOfProcesses) {
+  // 70 sequences: 64 chunks of one or two sequences, spread unevenly.
+  const auto data = Sample(Truth(), 70, 40, 13);
+  const auto views = Views(data);
+  const std::span<const ConstFramesView> span(views);
+  const auto alone = BaumWelch(Perturbed(), span, {.max_iterations = 4}).model;
+  for (int ranks : {2, 3, 5}) {
+    const auto models =
+        OnRanks<std::optional<Hmm<GaussianDiagEmission>>>(ranks, [&](Communicator& c) {
+          return std::optional(
+              BaumWelch(Perturbed(), span, {.max_iterations = 4, .communicator = &c}).model);
+        });
+    for (const auto& m : models) {
+      EXPECT_TRUE(m->emission().means() == alone.emission().means()) << ranks << " ranks";
+      EXPECT_TRUE(m->emission().variances() == alone.emission().variances()) << ranks;
+      EXPECT_TRUE(m->chain().transitions() == alone.chain().transitions()) << ranks;
+      EXPECT_TRUE(m->chain().initial() == alone.chain().initial()) << ranks;
+    }
+  }
+}
+
+TEST(DistributedBaumWelchTest, EveryRankThrowsTheErrorOfTheLowestFailingChunk) {
+  // Sequences 5 and 9 are empty: chunk 5 (rank 1 of 3 with 12 chunks) fails
+  // first, and every rank -- also rank 0, whose chunks are fine -- throws
+  // the message the one-process E-step gives.
+  auto data = Sample(Truth(), 12, 20, 3);
+  data[5].resize(0, 2);
+  data[9].resize(0, 2);
+  const auto views = Views(data);
+  const std::span<const ConstFramesView> span(views);
+  std::string alone;
+  try {
+    Expectation(Perturbed(), span);
+  } catch (const InvalidArgument& e) {
+    alone = e.what();
+  }
+  EXPECT_EQ(alone, "sequence 5: empty sequence");
+  const auto messages = OnRanks<std::string>(3, [&](Communicator& c) -> std::string {
+    try {
+      Expectation(Perturbed(), span, &c);
+    } catch (const InvalidArgument& e) {
+      return e.what();
+    }
+    return "no error";
+  });
+  for (const auto& m : messages) EXPECT_EQ(m, alone);
+}
+
+TEST(DistributedBaumWelchTest, ErrorsKeepTheirTypeAndDiagnosticsAcrossRanks) {
+  const Diagnostic d{.where = {.file = "a.csv", .line = 4, .column = 2}, .message = "bad"};
+  try {
+    std::rethrow_exception(DecodeError(EncodeError(std::make_exception_ptr(InputError(d)))));
+  } catch (const InputError& e) {
+    ASSERT_EQ(e.diagnostics().size(), 1u);
+    EXPECT_EQ(e.diagnostics()[0].ToString(), "a.csv:4:2: bad");
+  }
+  EXPECT_THROW(std::rethrow_exception(
+                   DecodeError(EncodeError(std::make_exception_ptr(IoError("disk full"))))),
+               IoError);
+  EXPECT_THROW(std::rethrow_exception(
+                   DecodeError(EncodeError(std::make_exception_ptr(std::runtime_error("other"))))),
+               std::runtime_error);
+  // Statistics of another model shape are refused, not misread.
+  Statistics<GaussianDiagEmission> s(Perturbed());
+  const std::string bytes = s.Pack();
+  Statistics<GaussianDiagEmission> t(s);
+  t.Unpack(bytes);
+  EXPECT_THROW(t.Unpack(std::string_view(bytes).substr(0, bytes.size() - 1)), Error);
 }
 
 }  // namespace

@@ -55,6 +55,12 @@ class CategoricalEmission {
     void Scale(double factor) { counts_ *= factor; }
     Eigen::VectorXd state_weights() const { return counts_.rowwise().sum(); }
     const Eigen::MatrixXd& counts() const { return counts_; }
+    /// Calls f(double* data, Eigen::Index size) on every statistic, in a
+    /// fixed order (the exchange of a distributed E-step, train/baum_welch.h).
+    template <class F>
+    void ForEachArray(F&& f) {
+      f(counts_.data(), counts_.size());
+    }
 
    private:
     Eigen::MatrixXd counts_;  // N x M
@@ -107,6 +113,14 @@ class GaussianDiagEmission {
       sum_squares_ *= factor;
     }
     Eigen::VectorXd state_weights() const { return weight_.rowwise().maxCoeff(); }
+    /// Calls f(double* data, Eigen::Index size) on every statistic, in a
+    /// fixed order (the exchange of a distributed E-step, train/baum_welch.h).
+    template <class F>
+    void ForEachArray(F&& f) {
+      f(weight_.data(), weight_.size());
+      f(sum_.data(), sum_.size());
+      f(sum_squares_.data(), sum_squares_.size());
+    }
 
    private:
     friend class GaussianDiagEmission;
@@ -173,6 +187,15 @@ class GaussianMixtureDiagEmission {
       sum_squares_ *= factor;
     }
     Eigen::VectorXd state_weights() const { return component_weight_.rowwise().sum(); }
+    /// Calls f(double* data, Eigen::Index size) on every statistic, in a
+    /// fixed order (the exchange of a distributed E-step, train/baum_welch.h).
+    template <class F>
+    void ForEachArray(F&& f) {
+      f(component_weight_.data(), component_weight_.size());
+      f(weight_.data(), weight_.size());
+      f(sum_.data(), sum_.size());
+      f(sum_squares_.data(), sum_squares_.size());
+    }
 
    private:
     friend class GaussianMixtureDiagEmission;

@@ -65,6 +65,13 @@ class ProductCategoricalEmission {
     }
     /// Sigma_t gamma_ti over frames with at least one observed channel.
     Eigen::VectorXd state_weights() const { return weight_; }
+    /// Calls f(double* data, Eigen::Index size) on every statistic, in a
+    /// fixed order (the exchange of a distributed E-step, train/baum_welch.h).
+    template <class F>
+    void ForEachArray(F&& f) {
+      f(weight_.data(), weight_.size());
+      for (Eigen::MatrixXd& c : counts_) f(c.data(), c.size());
+    }
     const std::vector<Eigen::MatrixXd>& counts() const { return counts_; }
 
    private:
@@ -120,6 +127,12 @@ class ClassifierPosteriorEmission {
     void Scale(double factor) { counts_ *= factor; }
     Eigen::VectorXd state_weights() const { return counts_.rowwise().sum(); }
     const Eigen::MatrixXd& counts() const { return counts_; }
+    /// Calls f(double* data, Eigen::Index size) on every statistic, in a
+    /// fixed order (the exchange of a distributed E-step, train/baum_welch.h).
+    template <class F>
+    void ForEachArray(F&& f) {
+      f(counts_.data(), counts_.size());
+    }
 
    private:
     Eigen::MatrixXd counts_;  // N x C
@@ -191,6 +204,12 @@ class ScaledPosteriorEmission {
     void Merge(const Accumulator& other);
     /// Every statistic times `factor` (stepwise online EM, train/hhmm_training.h).
     void Scale(double factor) { weight_ *= factor; }
+    /// Calls f(double* data, Eigen::Index size) on every statistic, in a
+    /// fixed order (the exchange of a distributed E-step, train/baum_welch.h).
+    template <class F>
+    void ForEachArray(F&& f) {
+      f(weight_.data(), weight_.size());
+    }
     Eigen::VectorXd state_weights() const { return weight_; }
 
    private:

@@ -90,6 +90,14 @@ class GaussianFullEmission {
     }
     /// Sigma_t gamma_ti over frames with at least one observed value.
     Eigen::VectorXd state_weights() const { return weight_; }
+    /// Calls f(double* data, Eigen::Index size) on every statistic, in a
+    /// fixed order (the exchange of a distributed E-step, train/baum_welch.h).
+    template <class F>
+    void ForEachArray(F&& f) {
+      f(weight_.data(), weight_.size());
+      f(sum_.data(), sum_.size());
+      for (Eigen::MatrixXd& s : scatter_) f(s.data(), s.size());
+    }
 
    private:
     friend class GaussianFullEmission;
@@ -165,6 +173,13 @@ class GaussianMixtureFullEmission {
       components_.Scale(factor);
     }
     Eigen::VectorXd state_weights() const { return component_weight_.rowwise().sum(); }
+    /// Calls f(double* data, Eigen::Index size) on every statistic, in a
+    /// fixed order (the exchange of a distributed E-step, train/baum_welch.h).
+    template <class F>
+    void ForEachArray(F&& f) {
+      f(component_weight_.data(), component_weight_.size());
+      components_.ForEachArray(f);
+    }
 
    private:
     friend class GaussianMixtureFullEmission;

@@ -6,8 +6,11 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
+#include <string_view>
 #include <vector>
 
+#include "apprentice/core/distributed.h"
 #include "apprentice/core/reporter.h"
 #include "apprentice/models/emissions.h"
 #include "apprentice/models/hmm.h"
@@ -26,6 +29,9 @@ struct BaumWelchOptions {
   bool update_emission = true;     ///< false = emissions frozen (seed 001 section 3.3).
   models::EmissionTrainingOptions emission;
   Reporter* reporter = nullptr;  ///< Progress "baum-welch", one unit per iteration.
+  /// The processes the E-steps are spread over (nullptr = this one alone;
+  /// see Expectation). Every rank passes the same sequences and options.
+  Communicator* communicator = nullptr;
 };
 
 /// Sufficient statistics of one E-step over some sequences: a mergeable sum,
@@ -55,6 +61,11 @@ struct Statistics {
   void Add(typename E::Sequence x, const models::Posteriors& p);
   /// this += other.
   void Merge(const Statistics& other);
+  /// Every member as bytes, exactly (the exchange of a distributed E-step).
+  std::string Pack() const;
+  /// Reads what Pack of statistics of the same model wrote.
+  /// @throws Error if the bytes do not fit this model's statistics.
+  void Unpack(std::string_view bytes);
 
   double log_likelihood = 0.0;
   int64_t sequences = 0;
@@ -68,14 +79,25 @@ struct Statistics {
 };
 
 /// The E-step: statistics of `sequences` under `hmm`. Sequences are split
-/// into a fixed number of contiguous chunks, run in parallel (OpenMP) and
-/// merged in chunk order, so the result is bit-identical for any thread count.
+/// into a fixed number of contiguous chunks (min(sequences, 64)), run in
+/// parallel (OpenMP) and merged in chunk order, so the result is
+/// bit-identical for any thread count.
+///
+/// With a `communicator` of P > 1 processes (every rank passing the same
+/// sequences), rank r computes only chunks [r C / P, (r + 1) C / P) of the C
+/// chunks; the chunks' statistics (not their sums) are all-gathered and every
+/// rank merges all C of them in chunk order, so the result is bit-identical
+/// for any number of processes too (docs/distributed.md: why not
+/// MPI_Allreduce). The seconds of the gather and of the merge are added to
+/// the communicator's exchange and reduction times.
 /// @throws InvalidArgument, naming the sequence ("sequence k: ..."), if a
 ///   sequence is empty or impossible under the model or its posteriors are not
-///   finite (Statistics::Add).
+///   finite (Statistics::Add); in a distributed run every rank throws the
+///   error of the lowest chunk that failed.
 template <models::EmissionModel E>
 Statistics<E> Expectation(const models::Hmm<E>& hmm,
-                          std::span<const typename E::Sequence> sequences);
+                          std::span<const typename E::Sequence> sequences,
+                          Communicator* communicator = nullptr);
 
 /// The M-step: the model that maximises the expected log-likelihood given
 /// `stats`, keeping frozen groups (and rows without data) as they were. Zero

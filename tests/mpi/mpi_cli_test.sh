@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# `mpirun --oversubscribe -np 4 apprentice ...` against the one-process run
+# (docs/distributed.md): hmm fit's model and eval's result are the same bytes
+# for 1, 2 and 4 processes (provenance aside: command line, "processes");
+# bad input is reported once and every rank exits 3; a rank killed in the
+# middle of training ends the job with an error instead of a hang; commands
+# that do not run distributed refuse. Skipped (exit 77) without mpirun.
+#   mpi_cli_test.sh APPRENTICE_BINARY SOURCE_DIR
+set -uo pipefail
+A="$1"
+SRC="$2"
+# shellcheck source=../cli/test_lib.sh
+source "$SRC/tests/cli/test_lib.sh"
+
+if ! command -v mpirun >/dev/null 2>&1; then
+  echo "mpirun not found: skipped"
+  exit 77
+fi
+# CI runs as root, and containers lack the shared-memory single copy: set
+# here only, for this test's processes.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+export OMPI_MCA_btl_vader_single_copy_mechanism=none
+# 4 ranks x 1 thread on a 2-core machine.
+export OMP_NUM_THREADS=1
+run() {  # run NP ARGS...: the binary under mpirun with NP processes
+  local np="$1"
+  shift
+  timeout 60 mpirun --oversubscribe -np "$np" "$A" "$@"
+}
+# The file without its provenance object (the command line and the process
+# count differ by design), byte for byte otherwise.
+strip_provenance() {
+  awk '/^  "provenance": \{/ { skip = 1 } !skip { print } skip && /^  \},?$/ { skip = 0 }' "$1"
+}
+same_bytes() {  # same_bytes A B WHAT
+  if cmp -s <(strip_provenance "$1") <(strip_provenance "$2"); then ok; else
+    fail "$3: $(basename "$1") and $(basename "$2") differ"
+    diff <(strip_provenance "$1") <(strip_provenance "$2") | head -5 | sed 's/^/  | /'
+  fi
+}
+
+# --- data: 24 sampled sequences (so 4 ranks hold 6 chunks each) -----------------
+G="$WORK/gen"
+expect_exit 0 "sample training data" -- "$A" hmm sample "$SRC/tests/data/golden/hmm_v1_gaussian_diag.json" \
+  --sequences 24 --length 60 --seed 5 --out "$G"
+
+# --- hmm fit: the same model for 1, 2 and 4 processes ----------------------------
+expect_exit 0 "hmm fit alone" -- "$A" hmm fit "$G" --states 3 --iterations 8 --tolerance -1 -o "$WORK/m1.json" -q
+for np in 2 4; do
+  expect_exit 0 "hmm fit -np $np" -- run "$np" hmm fit "$G" --states 3 --iterations 8 --tolerance -1 \
+    -o "$WORK/m$np.json"
+  same_bytes "$WORK/m1.json" "$WORK/m$np.json" "hmm fit -np $np"
+  contains "$WORK/m$np.json" "\"processes\": $np" "hmm fit -np $np provenance"
+done
+if grep -q '"processes"' "$WORK/m1.json"; then fail "one-process model records processes"; else ok; fi
+# Rank 0 alone prints the summary.
+run 4 hmm fit "$G" --states 3 --iterations 2 -o "$WORK/m4b.json" >"$WORK/out" 2>"$WORK/err"
+if [[ $(grep -c '^wrote ' "$WORK/out") -eq 1 ]]; then ok; else fail "hmm fit -np 4 summary printed $(grep -c '^wrote ' "$WORK/out") times"; fi
+# A mixture (k-means++ start, every emission array exchanged) and an ergodic categorical.
+expect_exit 0 "gmm fit alone" -- "$A" hmm fit "$G" --states 2 --emission gmm-diag:2 --iterations 4 -o "$WORK/g1.json" -q
+expect_exit 0 "gmm fit -np 4" -- run 4 hmm fit "$G" --states 2 --emission gmm-diag:2 --iterations 4 -o "$WORK/g4.json"
+same_bytes "$WORK/g1.json" "$WORK/g4.json" "gmm fit -np 4"
+
+# --- bad input: one report, exit 3 on every rank ------------------------------------
+B="$WORK/bad"
+cp -r "$G" "$B"
+first=$(ls "$B"/*.csv | grep -v labels | sed -n 7p)
+sed -i '5s/^[^,]*,/x,/' "$first"
+run 4 hmm fit "$B" --states 3 --iterations 2 -o "$WORK/bad.json" >"$WORK/out" 2>"$WORK/err"
+rc=$?
+if [[ $rc -eq 3 ]]; then ok; else fail "bad input -np 4: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
+n=$(grep -c "^error: .*$(basename "$first"):5:" "$WORK/err")
+if [[ $n -eq 1 ]]; then ok; else fail "bad input -np 4: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
+if [[ -e "$WORK/bad.json" ]]; then fail "bad input -np 4 wrote a model"; else ok; fi
+
+# --- a rank killed in the middle of training: the job fails, no hang -----------------
+start=$SECONDS
+APPRENTICE_MPI_TEST_KILL=2:3 run 4 hmm fit "$G" --states 3 --iterations 50 --tolerance -1 \
+  -o "$WORK/killed.json" >"$WORK/out" 2>"$WORK/err"
+rc=$?
+if [[ $rc -ne 0 && $rc -ne 124 ]]; then ok; else fail "killed rank: exit $rc, expected a failure (124 = hang)"; fi
+contains "$WORK/err" "signal 9" "killed rank: mpirun names the signal"
+if [[ -e "$WORK/killed.json" ]]; then fail "killed rank: a model was written"; else ok; fi
+echo "killed-rank run: $((SECONDS - start)) s"
+
+# --- commands that do not run distributed refuse -------------------------------------
+expect_exit 2 "hmm score -np 2" -- run 2 hmm score "$G" --model "$WORK/m1.json"
+contains "$WORK/err" "'hmm score' does not run distributed" "hmm score -np 2"
+
+finish
