@@ -108,6 +108,7 @@ add_subdirectory(generate)
 add_subdirectory(report)
 add_subdirectory(demonstrator)
 add_subdirectory(cli)
+add_subdirectory(mpi)
 add_subdirectory(hostile)
 add_subdirectory(docs)
 
