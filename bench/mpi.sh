@@ -56,7 +56,8 @@ for w in W2 W2x10; do
     same=yes
     cmp -s <(strip "$work/$w.np1.json") <(strip "$work/$w.np$np.json") || same=NO
     echo "$line" | awk -v w="$w" -v np="$np" -v wall="$wall" -v same="$same" '{
-      n = $3; printf "| %s | %d | %.2f | %.2f | %.2f | %d | %s |\n", w, np, wall,
+      n = $3 > 1 ? $3 - 1 : 0  # the E-steps: every exchange but the closing agreement
+      printf "| %s | %d | %.2f | %.2f | %.2f | %d | %s |\n", w, np, wall,
         n ? 1000 * $5 / n : 0, n ? 1000 * $7 / n : 0, n ? $9 / n : 0, same }'
   done
 done

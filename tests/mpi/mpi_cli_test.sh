@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # `mpirun --oversubscribe -np 4 apprentice ...` against the one-process run
-# (docs/distributed.md): hmm fit's model and eval's result are the same bytes
-# for 1, 2 and 4 processes (provenance aside: command line, "processes");
+# (docs/distributed.md): hmm fit's model is the same bytes for 1, 2 and 4
+# processes (provenance aside: command line, "processes"), Gaussian and
+# mixture; the model reads back and scores as the one-process one;
 # bad input is reported once and every rank exits 3; a rank killed in the
 # middle of training ends the job with an error instead of a hang; commands
 # that do not run distributed refuse. Skipped (exit 77) without mpirun.
@@ -53,6 +54,11 @@ for np in 2 4; do
   contains "$WORK/m$np.json" "\"processes\": $np" "hmm fit -np $np provenance"
 done
 if grep -q '"processes"' "$WORK/m1.json"; then fail "one-process model records processes"; else ok; fi
+# The reader takes the member (and the model scores as the one-process one).
+expect_exit 0 "model check of a 4-process model" -- "$A" model check "$WORK/m4.json"
+expect_exit 0 "hmm score with a 4-process model" -- "$A" hmm score "$G" --model "$WORK/m4.json" --json "$WORK/s4.json"
+expect_exit 0 "hmm score with the one-process model" -- "$A" hmm score "$G" --model "$WORK/m1.json" --json "$WORK/s1.json"
+if cmp -s "$WORK/s1.json" "$WORK/s4.json"; then ok; else fail "scores of the 1- and 4-process models differ"; fi
 # Rank 0 alone prints the summary.
 run 4 hmm fit "$G" --states 3 --iterations 2 -o "$WORK/m4b.json" >"$WORK/out" 2>"$WORK/err"
 if [[ $(grep -c '^wrote ' "$WORK/out") -eq 1 ]]; then ok; else fail "hmm fit -np 4 summary printed $(grep -c '^wrote ' "$WORK/out") times"; fi
@@ -86,5 +92,7 @@ echo "killed-rank run: $((SECONDS - start)) s"
 # --- commands that do not run distributed refuse -------------------------------------
 expect_exit 2 "hmm score -np 2" -- run 2 hmm score "$G" --model "$WORK/m1.json"
 contains "$WORK/err" "'hmm score' does not run distributed" "hmm score -np 2"
+expect_exit 2 "eval -np 2" -- run 2 eval "$G" --method svm --protocol kfold:2 --json "$WORK/e.json"
+contains "$WORK/err" "'eval' does not run distributed" "eval -np 2"
 
 finish
