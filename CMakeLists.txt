@@ -17,6 +17,20 @@ option(APPRENTICE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSan
 # The Python module (bindings/python), built when pybind11 and Python are found.
 # Off in the asan preset: a sanitized module cannot load into the unsanitized interpreter.
 option(APPRENTICE_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+# Training and evaluation over MPI (docs/distributed.md): on where Open MPI's
+# development files are found (Debian libopenmpi-dev), off otherwise and in
+# sanitized builds (Open MPI's own allocations trip LeakSanitizer).
+find_package(MPI QUIET COMPONENTS CXX)
+if(MPI_CXX_FOUND AND NOT APPRENTICE_SANITIZE)
+  set(_apprentice_mpi_default ON)
+else()
+  set(_apprentice_mpi_default OFF)
+endif()
+option(APPRENTICE_WITH_MPI "Build the MPI communicator (mpirun -np N apprentice ...)"
+       ${_apprentice_mpi_default})
+if(APPRENTICE_WITH_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "APPRENTICE_WITH_MPI is ON but MPI (C++) was not found: install libopenmpi-dev")
+endif()
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -157,6 +171,9 @@ add_subdirectory(src/pbd)
 add_subdirectory(src/generate)
 add_subdirectory(src/report)
 add_subdirectory(src/demonstrator)
+if(APPRENTICE_WITH_MPI)
+  add_subdirectory(src/mpi)
+endif()
 
 add_library(apprentice INTERFACE)
 add_library(apprentice::apprentice ALIAS apprentice)
@@ -165,6 +182,9 @@ target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprent
                                               apprentice_eval apprentice_pbd apprentice_generate apprentice_demonstrator
                                               apprentice_classify apprentice_recognition apprentice_imitation
                                               apprentice_report apprentice_kinematics apprentice_assist)
+if(APPRENTICE_WITH_MPI)
+  target_link_libraries(apprentice INTERFACE apprentice_mpi)
+endif()
 install(TARGETS apprentice EXPORT apprenticeTargets)
 
 if(APPRENTICE_BUILD_CLI)

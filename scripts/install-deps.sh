@@ -26,6 +26,7 @@ packages=(
   libbz2-dev liblz4-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-sklearn
+  openmpi-bin libopenmpi-dev
   chromium fonts-liberation
 )
 command -v node >/dev/null 2>&1 || packages+=(nodejs)
