@@ -150,6 +150,7 @@ add_subdirectory(src/pbd)
 add_subdirectory(src/generate)
 add_subdirectory(src/report)
 add_subdirectory(src/demonstrator)
+add_subdirectory(src/serve)
 
 add_library(apprentice INTERFACE)
 add_library(apprentice::apprentice ALIAS apprentice)
@@ -157,7 +158,8 @@ target_link_libraries(apprentice INTERFACE apprentice_core apprentice_io apprent
                                               apprentice_primitives apprentice_features
                                               apprentice_eval apprentice_pbd apprentice_generate apprentice_demonstrator
                                               apprentice_classify apprentice_recognition apprentice_imitation
-                                              apprentice_report apprentice_kinematics apprentice_assist)
+                                              apprentice_report apprentice_kinematics apprentice_assist
+                                              apprentice_serve)
 install(TARGETS apprentice EXPORT apprenticeTargets)
 
 if(APPRENTICE_BUILD_CLI)

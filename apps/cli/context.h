@@ -44,5 +44,7 @@ void AddAssistSimulate(CLI::App& assist, Context& context);
 void AddAssistCommands(CLI::App& app, Context& context);
 /// `assist live` (assist_live.cc), under AddAssistCommands' group.
 void AddAssistLive(CLI::App& assist, Context& context);
+/// `apprentice serve` (serve_commands.cc): the live recognition server.
+void AddServeCommand(CLI::App& app, Context& context);
 
 }  // namespace apprentice::cli

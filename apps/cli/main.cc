@@ -125,6 +125,7 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   AddImitateCommands(app, context);
   AddAssistCommands(app, context);
   AddResultsCommands(app, context);
+  AddServeCommand(app, context);
 
   try {
     app.parse(argc, argv);

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // `apprentice pbd live`: glove + tracker frames as CSV lines from stdin or a
 // TCP socket on localhost (seed 003 section 3.3 reads the devices over a socket
-// every 0.15 s); prints every operation as it is recognised and the running
-// action plan. The segmentation is the library's pbd::LiveSegmenter; this
+// every 0.15 s); prints every operation once, as it is committed, and the
+// action plan once, at the end. The segmentation is the library's pbd::LiveSegmenter; this
 // file only reads lines and prints.
 
 #include <algorithm>
@@ -44,14 +44,16 @@ void AddLive(CLI::App& parent, Context& context) {
 an empty field is a missing value; the columns of a sensor group that ROOT's primitives.json
 leaves out of streams.sensors are ignored, empty or not; a first line starting with "time"
 is a header; a line longer than APPRENTICE_MAX_LINE_MIB, default 4 MiB, or a NUL byte ends
-the run). With --port, listens on 127.0.0.1:PORT and reads one connection. Algorithm 1 runs
+the run). With --port, listens on 127.0.0.1:PORT and reads one connection (for many
+clients at once, with timeouts and limits, use apprentice serve --tcp-port). Algorithm 1 runs
 on a sliding --window of the last seconds at every 0.15 s step; an operation is printed once
 its start is older than --lag seconds, unless the same operation starting within --lag / 2
 was printed before (docs/pbd.md section 5.2). With a --window and a --lag longer than the
 recording, every operation is decided at the end on the whole recording: the plan is that
 of pbd classify --plan of the same recording, except that an operation repeated within
 --lag / 2 (such as a regrasp) is dropped. At the end of input the running action plan is
-classified (Algorithm 2) and printed, or written to --plan. The actuation points use the
+classified (Algorithm 2) and printed, or written to --plan. Each operation is printed once,
+when committed; the plan once, at the end. The actuation points use the
 length of --variant (an object of several sizes), else the object's length_m.
 
 Examples:
@@ -114,13 +116,9 @@ Examples:
               {"score", op.score}};
           fmt::print("{}\n", j.dump());
         } else {
-          fmt::print("{:8.2f} s  {:<3} at {:<3} started {:.2f} s  score {:.3f}   plan: ", now, code,
+          // Only what changed: the operation; the plan is printed once, at the end.
+          fmt::print("{:8.2f} s  {:<3} at {:<3} started {:.2f} s  score {:.3f}\n", now, code,
                      op.location.empty() ? "-" : op.location, op.start_s, op.score);
-          std::string plan;
-          for (const auto& s : live.RunningPlan()) {
-            plan += (plan.empty() ? "" : "-") + s.operation;
-          }
-          fmt::print("{}\n", plan);
         }
         std::fflush(stdout);
       }
@@ -144,19 +142,12 @@ Examples:
       throw InvalidArgument(fmt::format("{}: no frames, expected CSV lines", source.name()));
     announce(live.Finish(), last_time);
     // The running plan as a process (seed 003 Algorithm 2) and an action plan.
-    std::vector<int32_t> seg;
-    std::vector<std::string> locations;
-    for (const auto& op : live.committed()) {
-      seg.push_back(op.operation);
-      locations.push_back(op.location);
-    }
-    const pbd::ProcessClassification c =
-        pbd::ClassifyProcess(seg, locations, entry.spec, trained.confusion.counts);
-    pbd::Segmentation segmentation;
-    segmentation.operations = live.committed();
-    const pbd::ActionPlan plan = pbd::MakeActionPlan(entry.spec, segmentation, c, live.recording());
+    const pbd::ActionPlan plan = pbd::LivePlan(live, entry.spec, trained.confusion.counts);
     if (!o->plan.empty()) pbd::WriteActionPlan(o->plan, plan);
     if (!o->json && !context.quiet) {
+      std::string steps;
+      for (const auto& s : live.RunningPlan()) steps += (steps.empty() ? "" : "-") + s.operation;
+      fmt::print("plan: {}\n", steps.empty() ? std::string("(no operation)") : steps);
       fmt::print("process: {} (confidence {:.1f} %), {} frames, {} windows segmented\n",
                  plan.process ? *plan.process : std::string("none (rejected)"),
                  100 * plan.confidence, frames, live.segmentations());

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/pbd/process.h"
 
 namespace apprentice::pbd {
 
@@ -235,6 +236,20 @@ void LiveSegmenter::SegmentWindow(double now, bool final) {
     newly_committed_.push_back(op);
   }
   std::swap(candidates_, next_candidates_);
+}
+
+ActionPlan LivePlan(const LiveSegmenter& live, const ObjectSpec& object,
+                    const Eigen::MatrixXd& confusion) {
+  std::vector<int32_t> seg;
+  std::vector<std::string> locations;
+  for (const auto& op : live.committed()) {
+    seg.push_back(op.operation);
+    locations.push_back(op.location);
+  }
+  const ProcessClassification c = ClassifyProcess(seg, locations, object, confusion);
+  Segmentation segmentation;
+  segmentation.operations = live.committed();
+  return MakeActionPlan(object, segmentation, c, live.recording());
 }
 
 }  // namespace apprentice::pbd

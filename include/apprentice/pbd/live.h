@@ -25,6 +25,9 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
+#include "apprentice/pbd/action_plan.h"
 #include "apprentice/pbd/catalogue.h"
 #include "apprentice/pbd/object_model.h"
 #include "apprentice/pbd/recording.h"
@@ -160,5 +163,13 @@ class LiveSegmenter {
   size_t steps_at_last_segmentation_ = 0;
   bool started_ = false;
 };
+
+/// The action plan of the operations `live` committed so far: their process
+/// classified (seed 003 Algorithm 2 with `confusion`, the object's
+/// ConfusionMatrix::counts) and its steps located on live.recording(), as
+/// pbd classify --plan makes it from a whole recording. Shared by pbd live
+/// and apprentice serve. @throws as ClassifyProcess and MakeActionPlan.
+ActionPlan LivePlan(const LiveSegmenter& live, const ObjectSpec& object,
+                    const Eigen::MatrixXd& confusion);
 
 }  // namespace apprentice::pbd
