@@ -48,7 +48,8 @@ std::string Metrics::Prometheus() const {
   int64_t cumulative = 0;
   for (size_t b = 0; b <= kLatencyBuckets.size(); ++b) {
     cumulative += buckets_[b].load();
-    const std::string le = b < kLatencyBuckets.size() ? fmt::format("{}", kLatencyBuckets[b]) : "+Inf";
+    const std::string le =
+        b < kLatencyBuckets.size() ? fmt::format("{}", kLatencyBuckets[b]) : "+Inf";
     out += fmt::format("apprentice_frame_latency_seconds_bucket{{le=\"{}\"}} {}\n", le, cumulative);
   }
   out += fmt::format("apprentice_frame_latency_seconds_sum {}\n",

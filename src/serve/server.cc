@@ -18,11 +18,11 @@
 #include <thread>
 #include <vector>
 
+#include <fmt/format.h>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "apprentice/core/error.h"
@@ -192,11 +192,24 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
  protected:
   virtual void Write(const std::string& message) = 0;  // one async write, then Written()
-  virtual void CloseTransport() = 0;                    // immediate
-  virtual void CloseGracefully() = 0;                   // after the queue is flushed
+  virtual void CloseTransport() = 0;                   // immediate
+  virtual void CloseGracefully() = 0;                  // after the queue is flushed
   virtual void OnSlow() {}
   virtual void OnIdle() {}
   virtual void OnQueue(int64_t /*depth*/) {}
+  /// Reading was paused (Paused()) and the queue has drained: read again.
+  virtual void Resume() {}
+
+  /// Flow control: a client whose queue is half full is not read until it
+  /// drains to a quarter, so that a client that reads at all is slowed down
+  /// rather than dropped; one that stays paused for the idle timeout is
+  /// dropped as slow.
+  bool Paused() {
+    if (!paused_ && static_cast<int64_t>(queue_.size()) >= server_.options.queue / 2) {
+      paused_ = true;
+    }
+    return paused_;
+  }
 
   void Written(beast::error_code ec) {
     if (!queue_.empty()) {
@@ -209,12 +222,19 @@ class Connection : public std::enable_shared_from_this<Connection> {
       Close();
       return;
     }
-    if (warned_ && static_cast<int64_t>(queue_.size()) < server_.options.queue / 4) warned_ = false;
     if (!queue_.empty()) {
       WriteNext();
     } else if (close_after_flush_ && !closed_) {
       closed_ = true;
       CloseGracefully();
+    }
+    if (static_cast<int64_t>(queue_.size()) < server_.options.queue / 4) {
+      warned_ = false;
+      // Resume may queue messages: writing_ tells Send that a write is on.
+      if (paused_ && !closing()) {
+        paused_ = false;
+        Resume();
+      }
     }
   }
 
@@ -269,7 +289,16 @@ class Connection : public std::enable_shared_from_this<Connection> {
     idle_.async_wait([self = shared_from_this()](beast::error_code ec) {
       if (ec || self->transport_closed_) return;
       if (Clock::now() >= self->deadline_) {
-        if (!self->closing()) self->OnIdle();
+        if (self->closing()) return;
+        if (self->paused_) {
+          // Not reading for the whole idle timeout: a slow consumer.
+          self->closed_ = true;
+          self->server_.metrics.SlowClientDropped();
+          self->OnSlow();
+          self->Close();
+        } else {
+          self->OnIdle();
+        }
       } else {
         self->WaitIdle();
       }
@@ -284,6 +313,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   bool close_after_flush_ = false;
   bool closed_ = false;
   bool transport_closed_ = false;
+  bool paused_ = false;
 };
 
 // ---------------------------------------------------------------------------
@@ -377,8 +407,7 @@ class SessionDriver {
     if (plan && !server_.options.plans.empty()) {
       const std::string name = PlanFileName(session_->id(), session_->models().name);
       try {
-        pbd::WriteActionPlan((std::filesystem::path(server_.options.plans) / name).string(),
-                             *plan);
+        pbd::WriteActionPlan((std::filesystem::path(server_.options.plans) / name).string(), *plan);
         end.plan_file = name;
       } catch (const Error& e) {
         Publish(Format(MessageError{0, "", "a plan file written", e.what()}));
@@ -466,17 +495,18 @@ class WsConnection : public Connection {
       std::string text = beast::buffers_to_string(self->buffer_.data());
       self->buffer_.consume(self->buffer_.size());
       self->OnMessage(std::move(text), Clock::now());
-      self->Read();
+      if (!self->Paused()) self->Read();
     });
   }
+  void Resume() override { Read(); }
 
   websocket::stream<beast::tcp_stream> ws_;
   beast::flat_buffer buffer_;
 };
 
-class WsClient : public WsConnection {
+class WsStream : public WsConnection {
  public:
-  WsClient(Server::Impl& server, beast::tcp_stream stream, Target target)
+  WsStream(Server::Impl& server, beast::tcp_stream stream, Target target)
       : WsConnection(server, std::move(stream)),
         target_(std::move(target)),
         driver_(server, *this, "ws") {}
@@ -532,8 +562,8 @@ class WsClient : public WsConnection {
       server_.metrics.FrameIn();
       if (!driver_.started()) {
         server_.metrics.FrameDropped();
-        driver_.Refuse({line_, "/type", "a hello naming the object first (or /ws?object=NAME)",
-                        "a frame"});
+        driver_.Refuse(
+            {line_, "/type", "a hello naming the object first (or /ws?object=NAME)", "a frame"});
         return;
       }
       driver_.Frame(f->frame, line_, arrived);
@@ -647,20 +677,38 @@ class TcpClient : public Connection {
 
  private:
   void Read() {
-    socket_.async_read_some(
-        asio::buffer(chunk_), [self = shared_from_this(), this](beast::error_code ec, size_t n) {
-          (void)self;
-          if (ec) {
-            Ended(ec == asio::error::eof);
-            return;
-          }
-          if (!closing()) Consume(std::string_view(chunk_.data(), n), Clock::now());
-          Read();
-        });
+    socket_.async_read_some(asio::buffer(chunk_),
+                            [self = shared_from_this(), this](beast::error_code ec, size_t n) {
+                              (void)self;
+                              if (ec) {
+                                Ended(ec == asio::error::eof);
+                                return;
+                              }
+                              unread_.assign(chunk_.data(), n);
+                              Continue(Clock::now());
+                            });
   }
 
-  void Consume(std::string_view data, Clock::time_point arrived) {
-    while (!data.empty() && !closing()) {
+  // Consumes unread_ line by line, then reads on, unless paused. Once the
+  // session is over the rest is read and discarded until the client closes
+  // or the grace ends (a close with unread data would reset the connection
+  // and could lose the answer the client has not read yet).
+  void Continue(Clock::time_point arrived) {
+    std::string_view data = unread_;
+    if (!closing()) Consume(data, arrived);
+    unread_.erase(0, unread_.size() - data.size());
+    if (closing()) {
+      unread_.clear();
+      Read();
+    } else if (unread_.empty() && !Paused()) {
+      Read();
+    }
+  }
+  void Resume() override { Continue(Clock::now()); }
+
+  // Takes lines off the front of `data` until it is empty or the client is paused.
+  void Consume(std::string_view& data, Clock::time_point arrived) {
+    while (!data.empty() && !closing() && !Paused()) {
       const size_t nl = data.find('\n');
       const std::string_view part = data.substr(0, nl);
       if (const size_t nul = part.find('\0'); nul != std::string_view::npos) {
@@ -674,7 +722,10 @@ class TcpClient : public Connection {
         return;
       }
       pending_.append(part);
-      if (nl == std::string_view::npos) return;
+      if (nl == std::string_view::npos) {
+        data = {};
+        return;
+      }
       data.remove_prefix(nl + 1);
       ++line_;
       Touch();
@@ -727,7 +778,8 @@ class TcpClient : public Connection {
       if (word.empty()) continue;
       const size_t eq = word.find('=');
       const std::string_view key = word.substr(0, std::min(eq, word.size()));
-      const std::string value = eq == std::string_view::npos ? "" : std::string(word.substr(eq + 1));
+      const std::string value =
+          eq == std::string_view::npos ? "" : std::string(word.substr(eq + 1));
       if (key == "object") {
         object = value;
       } else if (key == "variant") {
@@ -774,6 +826,7 @@ class TcpClient : public Connection {
   tcp::socket socket_;
   SessionDriver driver_;
   std::array<char, 16384> chunk_{};
+  std::string unread_;  // read but not consumed yet (while paused)
   std::string pending_;
   int64_t line_ = 0;
   bool frames_seen_ = false;
@@ -816,7 +869,7 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
         stream_.expires_never();
         std::shared_ptr<WsConnection> c;
         if (target.path == "/ws") {
-          c = std::make_shared<WsClient>(server_, std::move(stream_), std::move(target));
+          c = std::make_shared<WsStream>(server_, std::move(stream_), std::move(target));
         } else {
           const auto s = target.query.find("session");
           c = std::make_shared<Watcher>(server_, std::move(stream_),
@@ -846,9 +899,8 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
       Respond(http::status::ok, a->mime, std::string(a->content));
     } else {
       Respond(http::status::not_found, "application/json",
-              nlohmann::json{{"error", "not found"},
-                             {"path", target.path}}
-                  .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+              nlohmann::json{{"error", "not found"}, {"path", target.path}}.dump(
+                  -1, ' ', false, nlohmann::json::error_handler_t::replace));
     }
   }
 
@@ -917,7 +969,7 @@ void Server::Impl::ToWatchers(const std::string& session, const Text& message) {
     if (it == session_watchers.end()) return;
     std::erase_if(it->second, [&targets](const std::weak_ptr<Watcher>& w) {
       auto s = w.lock();
-      if (s) targets.push_back(std::move(s));
+      if (s) targets.push_back(s);
       return !s;
     });
   }
@@ -930,7 +982,7 @@ void Server::Impl::ToLobby(const Text& message) {
     std::lock_guard lock(mutex);
     std::erase_if(lobby, [&targets](const std::weak_ptr<Watcher>& w) {
       auto s = w.lock();
-      if (s) targets.push_back(std::move(s));
+      if (s) targets.push_back(s);
       return !s;
     });
   }
@@ -1071,8 +1123,9 @@ void Server::Start() {
   if (!s.options.plans.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(s.options.plans, ec);
-    if (ec) throw IoError(fmt::format("{}: cannot create the plans folder: {}", s.options.plans,
-                                      ec.message()));
+    if (ec)
+      throw IoError(
+          fmt::format("{}: cannot create the plans folder: {}", s.options.plans, ec.message()));
   }
   s.accept_strand.emplace(asio::make_strand(s.ioc));
   s.http_acceptor.emplace(Listen(s.ioc, s.options.bind, s.options.port));

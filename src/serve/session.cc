@@ -34,8 +34,8 @@ ModelRegistry::ModelRegistry(const std::string& root, Reporter* reporter) {
   }
   if (models_.empty()) {
     if (errors_.empty()) {
-      throw InvalidArgument(fmt::format("{}: no objects, expected a trained information system",
-                                        root));
+      throw InvalidArgument(
+          fmt::format("{}: no objects, expected a trained information system", root));
     }
     throw InvalidArgument(errors_.begin()->second);
   }
@@ -46,8 +46,8 @@ std::shared_ptr<const ObjectModels> ModelRegistry::Find(std::string_view object)
   if (const auto it = errors_.find(object); it != errors_.end()) {
     throw InvalidArgument(fmt::format("object \"{}\" is not served: {}", object, it->second));
   }
-  throw InvalidArgument(fmt::format("no object {}, expected one of {}", QuoteFound(object),
-                                    fmt::join(order_, ", ")));
+  throw InvalidArgument(
+      fmt::format("no object {}, expected one of {}", QuoteFound(object), fmt::join(order_, ", ")));
 }
 
 std::vector<std::string> ModelRegistry::objects() const { return order_; }
@@ -56,12 +56,11 @@ Session::Session(std::string id, std::shared_ptr<const ObjectModels> models, std
     : id_(std::move(id)),
       models_(std::move(models)),
       variant_(std::move(variant)),
-      live_(models_->trained.model, models_->spec, models_->workbench, models_->thresholds,
-            [&] {
-              pbd::LiveOptions o = models_->live;
-              o.variant = variant_;
-              return o;
-            }()) {}
+      live_(models_->trained.model, models_->spec, models_->workbench, models_->thresholds, [&] {
+        pbd::LiveOptions o = models_->live;
+        o.variant = variant_;
+        return o;
+      }()) {}
 
 Welcome Session::welcome(int64_t queue_limit) const {
   return Welcome{id_,
@@ -85,8 +84,7 @@ void Session::Announce(const std::vector<pbd::SegmentedOperation>& committed, do
   out.push_back(Format(plan));
 }
 
-bool Session::Push(const primitives::RawFrame& frame, int64_t line,
-                   std::vector<std::string>& out) {
+bool Session::Push(const primitives::RawFrame& frame, int64_t line, std::vector<std::string>& out) {
   if (finished_) {
     out.push_back(Format(MessageError{line, "", "no frame after the end", "a frame"}));
     return false;
@@ -141,7 +139,8 @@ const std::optional<pbd::ActionPlan>& Session::Finish(std::optional<double> end_
   const double now = end_s.value_or(last_time_);
   Announce(live_.Finish(end_s), now, out);
   plan_ = pbd::LivePlan(live_, models_->spec, models_->trained.confusion.counts);
-  Plan plan{.time_s = now, .final = true, .process = plan_->process, .confidence = plan_->confidence};
+  Plan plan{
+      .time_s = now, .final = true, .process = plan_->process, .confidence = plan_->confidence};
   for (const auto& s : live_.RunningPlan()) plan.steps.push_back({s.operation, s.location});
   out.push_back(Format(plan));
   return plan_;

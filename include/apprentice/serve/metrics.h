@@ -21,7 +21,10 @@ inline constexpr std::array<double, 11> kLatencyBuckets = {
 class Metrics {
  public:
   /// A session started (+1) or ended (-1).
-  void SessionStarted() { ++sessions_; ++sessions_total_; }
+  void SessionStarted() {
+    ++sessions_;
+    ++sessions_total_;
+  }
   void SessionEnded() { --sessions_; }
   /// A frame arrived (counted whether or not it was decoded).
   void FrameIn() { ++frames_in_; }
