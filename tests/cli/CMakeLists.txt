@@ -14,6 +14,9 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME primitives_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/primitives_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(primitives_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
+  add_test(NAME serve_cli_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(serve_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 120)
   add_test(NAME pbd_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pbd_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(pbd_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 600)
