@@ -25,6 +25,7 @@ packages=(
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev zlib1g-dev libsvm-dev libmatio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   chromium fonts-liberation
+  libboost-dev curl  # apprentice serve (Boost.Beast / Asio); curl for its CLI test
 )
 command -v node >/dev/null 2>&1 || packages+=(nodejs)
 command -v npm >/dev/null 2>&1 || packages+=(npm)

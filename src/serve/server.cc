@@ -760,7 +760,8 @@ class TcpClient : public Connection {
       frame = pbd::ParseLiveFrame(line, "tcp", line_);
     } catch (const InputError& e) {
       server_.metrics.FrameDropped();
-      driver_.Refuse({line_, "", fmt::format("a frame line: {}", pbd::kLiveHeader), e.what()});
+      driver_.Refuse({line_, "", fmt::format("a frame line of {} fields", pbd::kLiveFields),
+                      e.what()});
       return;
     }
     driver_.Frame(frame, line_, arrived);
