@@ -9,11 +9,12 @@
 #include <nlohmann/json.hpp>
 
 #include "apprentice/core/error.h"
+#include "apprentice/io/json.h"
 
 namespace apprentice::serve {
 namespace {
 
-using Json = nlohmann::ordered_json;
+using Json = io::Json;
 
 // Hostile text must not make dump() throw (invalid UTF-8 in a string).
 std::string Dump(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
@@ -27,32 +28,6 @@ std::string Found(const Json& value) {
   if (value.is_object()) return "an object";
   if (value.is_array()) return fmt::format("an array of {}", value.size());
   return QuoteFound(Dump(value));
-}
-
-// The deepest nesting of `text` outside strings, stopping once past `limit`:
-// checked before parsing so that no message makes the parser recurse deeply.
-int Depth(std::string_view text, int limit) {
-  int depth = 0;
-  int deepest = 0;
-  bool in_string = false;
-  for (size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (in_string) {
-      if (c == '\\') {
-        ++i;
-      } else if (c == '"') {
-        in_string = false;
-      }
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      deepest = std::max(deepest, ++depth);
-      if (deepest > limit) return deepest;
-    } else if (c == ']' || c == '}') {
-      --depth;
-    }
-  }
-  return deepest;
 }
 
 // Reads the group `key` of `message` into `out` (absent = all missing).
@@ -166,15 +141,13 @@ std::string MessageError::Describe() const {
 }
 
 ClientMessage ParseClientMessage(std::string_view text, int64_t line) {
-  if (Depth(text, kMaxMessageDepth) > kMaxMessageDepth) {
-    return Refuse(line, "", fmt::format("a JSON object nested at most {} deep", kMaxMessageDepth),
-                  "a deeper nesting");
-  }
+  // The project's one JSON reader: UTF-8 checked, duplicate keys and a
+  // nesting deeper than io::kMaxJsonDepth refused (no deep recursion).
   Json m;
   try {
-    m = Json::parse(text.begin(), text.end());
-  } catch (const Json::parse_error& e) {
-    return Refuse(line, "", "a JSON object", fmt::format("invalid JSON at byte {}", e.byte));
+    m = io::ParseJson(text, "message").root().raw();
+  } catch (const InputError& e) {
+    return Refuse(line, "", "a JSON object", e.what());
   }
   if (!m.is_object()) return Refuse(line, "", "a JSON object", Found(m));
   const auto type = m.find("type");

@@ -111,6 +111,7 @@ Target ParseTarget(std::string_view target) {
 }  // namespace
 
 class Connection;
+class SessionDriver;
 class Watcher;
 
 struct Server::Impl {
@@ -169,8 +170,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   virtual ~Connection() { server_.metrics.QueueDelta(-static_cast<int64_t>(queue_.size())); }
 
   const Strand& strand() const { return strand_; }
-  /// The server is stopping.
-  virtual void Shutdown() = 0;
+  /// The server is stopping: the session ends (reason "shutdown") and the
+  /// connection closes once its last messages are written.
+  virtual void Shutdown();
 
   void Send(Text message) {
     if (closed_) return;
@@ -194,9 +196,11 @@ class Connection : public std::enable_shared_from_this<Connection> {
   virtual void Write(const std::string& message) = 0;  // one async write, then Written()
   virtual void CloseTransport() = 0;                   // immediate
   virtual void CloseGracefully() = 0;                  // after the queue is flushed
-  virtual void OnSlow() {}
-  virtual void OnIdle() {}
-  virtual void OnQueue(int64_t /*depth*/) {}
+  // Dropped as slow / idle for the idle timeout / the queue's depth changed:
+  // the session's end and its /sessions figure (nothing without a session).
+  virtual void OnSlow();
+  virtual void OnIdle();
+  virtual void OnQueue(int64_t depth);
   /// Reading was paused (Paused()) and the queue has drained: read again.
   virtual void Resume() {}
 
@@ -272,6 +276,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   Server::Impl& server_;
   Strand strand_;
+  SessionDriver* session_ = nullptr;  // the stream's session; null for a watcher
 
  private:
   void Push(Text m) {
@@ -436,6 +441,21 @@ class SessionDriver {
   bool tell_client_ = true;
 };
 
+void Connection::Shutdown() {
+  if (session_ && session_->started()) session_->End("shutdown", true);
+  CloseAfterFlush();
+}
+void Connection::OnSlow() {
+  if (session_) session_->End("slow", false);
+}
+void Connection::OnIdle() {
+  if (session_) session_->End("idle", true);
+  CloseAfterFlush();
+}
+void Connection::OnQueue(int64_t depth) {
+  if (session_ && session_->stats()) session_->stats()->queued = depth;
+}
+
 // ---------------------------------------------------------------------------
 // WebSocket connections: a stream client or a watcher.
 
@@ -509,11 +529,8 @@ class WsStream : public WsConnection {
   WsStream(Server::Impl& server, beast::tcp_stream stream, Target target)
       : WsConnection(server, std::move(stream)),
         target_(std::move(target)),
-        driver_(server, *this, "ws") {}
-
-  void Shutdown() override {
-    if (driver_.started()) driver_.End("shutdown", true);
-    CloseAfterFlush();
+        driver_(server, *this, "ws") {
+    session_ = &driver_;
   }
 
  protected:
@@ -574,14 +591,6 @@ class WsStream : public WsConnection {
   }
 
   void OnDisconnected(bool too_big) override { driver_.End(too_big ? "error" : "client", false); }
-  void OnIdle() override {
-    driver_.End("idle", true);
-    CloseAfterFlush();
-  }
-  void OnSlow() override { driver_.End("slow", false); }
-  void OnQueue(int64_t depth) override {
-    if (driver_.stats()) driver_.stats()->queued = depth;
-  }
 
  private:
   Target target_;
@@ -596,7 +605,6 @@ class Watcher : public WsConnection {
   ~Watcher() override {
     if (subscribed_) server_.RemoveWatcher();
   }
-  void Shutdown() override { CloseAfterFlush(); }
   /// The watched session ended: close once its end is written.
   void SessionOver() { CloseAfterFlush(); }
 
@@ -631,15 +639,13 @@ class TcpClient : public Connection {
   TcpClient(Server::Impl& server, tcp::socket socket)
       : Connection(server, socket.get_executor()),
         socket_(std::move(socket)),
-        driver_(server, *this, "tcp") {}
+        driver_(server, *this, "tcp") {
+    session_ = &driver_;
+  }
 
   void Begin() {
     StartIdleTimer();
     Read();
-  }
-  void Shutdown() override {
-    if (driver_.started()) driver_.End("shutdown", true);
-    CloseAfterFlush();
   }
 
  protected:
@@ -665,14 +671,6 @@ class TcpClient : public Connection {
   void CloseGracefully() override {
     beast::error_code ec;
     socket_.shutdown(tcp::socket::shutdown_send, ec);
-  }
-  void OnIdle() override {
-    driver_.End("idle", true);
-    CloseAfterFlush();
-  }
-  void OnSlow() override { driver_.End("slow", false); }
-  void OnQueue(int64_t depth) override {
-    if (driver_.stats()) driver_.stats()->queued = depth;
   }
 
  private:
@@ -760,8 +758,8 @@ class TcpClient : public Connection {
       frame = pbd::ParseLiveFrame(line, "tcp", line_);
     } catch (const InputError& e) {
       server_.metrics.FrameDropped();
-      driver_.Refuse({line_, "", fmt::format("a frame line of {} fields", pbd::kLiveFields),
-                      e.what()});
+      driver_.Refuse(
+          {line_, "", fmt::format("a frame line of {} fields", pbd::kLiveFields), e.what()});
       return;
     }
     driver_.Frame(frame, line_, arrived);

@@ -77,10 +77,11 @@ TEST(Protocol, RefusesWithLineFieldExpectedAndFound) {
 }
 
 TEST(Protocol, RefusesMalformedAndHostileText) {
-  EXPECT_THAT(ErrorOf("{\"type\":\"frame\",").found, ::testing::HasSubstr("invalid JSON at byte"));
+  EXPECT_THAT(ErrorOf("{\"type\":\"frame\",").found, ::testing::HasSubstr("message:1:"));
   EXPECT_EQ(ErrorOf("[1,2]").found, "an array of 2");
   EXPECT_EQ(ErrorOf(std::string(1000, '\0')).expected, "a JSON object");
-  EXPECT_EQ(ErrorOf(std::string(100000, '[')).found, "a deeper nesting");
+  EXPECT_THAT(ErrorOf(std::string(100000, '[')).found, ::testing::HasSubstr("512"));
+  EXPECT_THAT(ErrorOf(R"({"type":"end","type":"end"})").found, ::testing::HasSubstr("type"));
   EXPECT_EQ(ErrorOf("\"\xff\xfe\"").expected, "a JSON object");
   // Invalid UTF-8 inside a string that is echoed back is formatted, not thrown.
   const MessageError e = ErrorOf("{\"type\":\"\xff\"}");

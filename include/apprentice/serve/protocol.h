@@ -25,10 +25,6 @@ namespace apprentice::serve {
 
 /// The schema version every message of this header speaks.
 inline constexpr int kProtocolVersion = 1;
-/// Deepest JSON nesting a client message may have (a frame has depth 2): a
-/// deeper message is refused before it is parsed, so that no input can make
-/// the parser recurse deeply.
-inline constexpr int kMaxMessageDepth = 4;
 
 /// {"type":"hello","version":1,"object":"bottle_big","variant":"small","name":"glove-1"}
 /// Optional; only as a session's first message. `object` may be left out when
@@ -72,10 +68,11 @@ struct MessageError {
 
 using ClientMessage = std::variant<Hello, Frame, End, MessageError>;
 
-/// Parses one client message (`line` = its number, for the error). Never
-/// throws for any input bytes; refuses non-UTF-8-safe JSON, a nesting deeper
-/// than kMaxMessageDepth, an unknown type or field, a wrong array length, a
-/// non-finite or non-number value.
+/// Parses one client message (`line` = its number, for the error) with
+/// io::ParseJson. Never throws for any input bytes; refuses invalid JSON or
+/// UTF-8, a duplicated key, a nesting deeper than io::kMaxJsonDepth, an
+/// unknown type or field, a wrong array length, a non-finite or non-number
+/// value.
 ClientMessage ParseClientMessage(std::string_view text, int64_t line);
 
 /// The client side (the replay client and the tests): one message each.
