@@ -28,6 +28,7 @@ packages=(
   pybind11-dev python3-dev python3-numpy python3-pytest python3-sklearn
   openmpi-bin libopenmpi-dev
   chromium fonts-liberation
+  libboost-dev curl  # apprentice serve (Boost.Beast / Asio); curl for its CLI test
 )
 command -v node >/dev/null 2>&1 || packages+=(nodejs)
 command -v npm >/dev/null 2>&1 || packages+=(npm)

@@ -155,6 +155,7 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   AddImitateCommands(app, context);
   AddAssistCommands(app, context);
   AddResultsCommands(app, context);
+  AddServeCommand(app, context);
 
   try {
     app.parse(argc, argv);
