@@ -60,3 +60,13 @@ if [[ ! -f $browser/node_modules/.package-lock.json ||
     echo "install-deps: warning: npm ci in tests/browser failed; the browser test will be skipped" >&2
   fi
 fi
+
+# The dashboard `apprentice serve` embeds (uPlot, dashboard/package-lock.json):
+# the build needs it, so CMake stops with a message naming this script when
+# dashboard/node_modules is missing.
+dashboard="$(cd "$(dirname "$0")/.." && pwd)/dashboard"
+if [[ ! -f $dashboard/node_modules/.package-lock.json ||
+      $dashboard/package-lock.json -nt $dashboard/node_modules/.package-lock.json ]]; then
+  echo "install-deps: npm ci in dashboard" >&2
+  (cd "$dashboard" && npm ci --no-audit --no-fund --loglevel=error)
+fi
