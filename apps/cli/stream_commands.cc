@@ -1,0 +1,101 @@
+// SPDX-License-Identifier: Apache-2.0
+// `apprentice stream`: the replay client of `apprentice serve` (serve/replay.h;
+// docs/serve.md, "Replay client").
+
+#include <memory>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "apprentice/serve/replay.h"
+#include "context.h"
+#include "paths.h"
+
+namespace apprentice::cli {
+namespace {
+
+struct StreamSettings {
+  std::string source, object, json;
+  serve::ReplayOptions replay;
+};
+
+void RunStream(const StreamSettings& s, Context& context) {
+  RefuseInputsAsOutputs({{"--json", s.json}}, InputFiles(s.source));
+  serve::Validate(s.replay);
+  const std::vector<serve::ReplayRecording> recordings =
+      serve::ReadReplaySource(s.source, s.object, context.reporter);
+  const serve::ReplayResult r = serve::Replay(recordings, s.replay, context.reporter);
+  int failures = 0;
+  if (s.json != "-") {
+    for (const serve::ReplaySession& session : r.sessions) {
+      std::string plan;
+      for (const serve::PlanStep& step : session.plan) {
+        plan += fmt::format("{}{}{}", plan.empty() ? "" : "-", step.operation,
+                            step.location.empty() ? "" : "@" + step.location);
+      }
+      fmt::print("{} {} ({}): {} frames sent, {} operations, plan {}{}{}\n",
+                 session.session.empty() ? "-" : session.session, session.recording, session.object,
+                 session.frames_sent, session.operations.size(), plan.empty() ? "(empty)" : plan,
+                 session.plan_final
+                     ? fmt::format(", process {}", session.process.value_or("rejected"))
+                     : "",
+                 session.errors.empty() ? "" : fmt::format(", {} errors", session.errors.size()));
+      if (!session.failure.empty()) {
+        fmt::print("  failed: {}\n", session.failure);
+        ++failures;
+      }
+    }
+    fmt::print("{} sessions, {} frames sent in {:.1f} s\n", r.sessions.size(), r.frames_sent,
+               r.elapsed_s);
+  }
+  if (!s.json.empty()) WriteJsonOutput(s.json, serve::ToJson(r));
+  if (failures > 0) {
+    throw Error(fmt::format("{} of {} sessions failed (see above)", failures, r.sessions.size()));
+  }
+}
+
+}  // namespace
+
+void AddStreamCommands(CLI::App& app, Context& context) {
+  auto s = std::make_shared<StreamSettings>();
+  CLI::App* cmd = app.add_subcommand(
+      "stream", "Replay recordings to an `apprentice serve` as live streams (a replay client)");
+  cmd->footer(R"(SOURCE is an information system (its process recordings, each session
+naming its object) or a dataset folder (every demonstration; its object from
+its "object" metadata, else --object). Session i plays recording i mod the
+number of recordings, paced by a monotonic clock at --rate times the
+recording's own speed (0 = as fast as the server takes frames). It prints one
+line per session (frames sent, operations committed, the plan) and exits 1 if
+any session failed (refused, or ended by the server before its end).
+docs/serve.md, "Replay client".
+
+Examples:
+  apprentice stream pbd-data --to ws://127.0.0.1:8080
+  apprentice stream pbd-data --to ws://127.0.0.1:8080 --rate 0 --sessions 32 --json out.json)");
+  cmd->add_option("SOURCE", s->source, "Information system or dataset folder")->required();
+  cmd->add_option("--to", s->replay.url, "Server: ws://HOST:PORT[/PATH] (path default /ws)")
+      ->required();
+  cmd->add_option("--rate", s->replay.rate,
+                  "Speed: 1 = real time, 2 = twice as fast, 0 = as fast as possible")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--sessions", s->replay.sessions,
+                  "Sessions at once (0 = one per recording; more repeat the recordings)")
+      ->check(CLI::Range(0, 4096))
+      ->capture_default_str();
+  cmd->add_option("--repeat", s->replay.repeat,
+                  "Play each session's recording this many times back to back (long runs)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--timeout", s->replay.timeout_s,
+                  "Seconds to wait for a connection, and for the server's end after a stream's end")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--object", s->object,
+                  "Object of a dataset's demonstrations without an \"object\" metadata value");
+  cmd->add_option("--json", s->json,
+                  "Write what was sent and received as JSON to FILE ('-' = stdout only)");
+  cmd->callback([&context, s] { RunStream(*s, context); });
+}
+
+}  // namespace apprentice::cli
