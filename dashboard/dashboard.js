@@ -76,7 +76,7 @@ function select(id) {
   $('plan-empty').hidden = false;
   $('predictions').replaceChildren();
   $('predictions-panel').hidden = true;
-  $('errors').replaceChildren();
+  $('events').replaceChildren();
   if (state.view) state.view.destroy();
   state.view = new SessionView();
   const url = new URL(`/ws/watch?session=${encodeURIComponent(id)}`, window.location.href);
@@ -100,47 +100,50 @@ function select(id) {
 }
 
 function note(text) {
-  const ul = $('errors');
+  const ul = $('events');
   const li = document.createElement('li');
   li.textContent = text;
   ul.appendChild(li);
   while (ul.children.length > 20) ul.removeChild(ul.firstChild);
 }
 
-// A growing set of columns for uPlot: x (seconds) and one y column per
-// series; series appear when first named (an operation, a primitive variable).
-class Columns {
+// The events of each series, kept sorted by time: primitive changes of
+// different streams arrive out of time order (hand_z is known up to 0.45 s
+// after its time, docs/pbd.md section 5.1), so each series is its own list and
+// the columns uPlot wants (one shared, sorted x) are built at redraw time, a
+// series holding its last value until its next event (a step plot).
+class Series {
   constructor() {
     this.names = [];
-    this.index = new Map();
-    this.x = [];
-    this.ys = [];
+    this.events = new Map();  // name -> [[t, y], ...] sorted by t
   }
-  seriesOf(name) {
-    if (!this.index.has(name)) {
-      this.index.set(name, this.names.length);
+  add(name, t, y) {
+    if (!this.events.has(name)) {
+      this.events.set(name, []);
       this.names.push(name);
-      // Earlier points of a new series are gaps (null), as uPlot expects.
-      this.ys.push(new Array(this.x.length).fill(null));
     }
-    return this.index.get(name);
+    const list = this.events.get(name);
+    let i = list.length;
+    while (i > 0 && list[i - 1][0] > t) --i;
+    list.splice(i, 0, [t, y]);
+    if (list.length > MAX_POINTS) list.shift();
   }
-  // Appends one point at time t with values {name: y}; a series not named
-  // repeats its last value (a step plot holds its level until it changes).
-  push(t, values) {
-    for (const name of Object.keys(values)) this.seriesOf(name);
-    this.x.push(t);
-    this.ys.forEach((ys, i) => {
-      const name = this.names[i];
-      const last = ys.length > 0 ? ys[ys.length - 1] : null;
-      ys.push(name in values ? values[name] : last);
+  data() {
+    const times = new Set();
+    for (const list of this.events.values()) for (const [t] of list) times.add(t);
+    const x = [...times].sort((a, b) => a - b);
+    const ys = this.names.map((name) => {
+      const list = this.events.get(name);
+      const y = new Array(x.length);
+      let k = -1;
+      for (let i = 0; i < x.length; ++i) {
+        while (k + 1 < list.length && list[k + 1][0] <= x[i]) ++k;
+        y[i] = k >= 0 ? list[k][1] : null;
+      }
+      return y;
     });
-    if (this.x.length > MAX_POINTS) {
-      this.x.shift();
-      this.ys.forEach((ys) => ys.shift());
-    }
+    return [x, ...ys];
   }
-  data() { return [this.x, ...this.ys]; }
 }
 
 const PALETTE = ['#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b',
@@ -151,7 +154,7 @@ class Plot {
   constructor(element, kind) {
     this.element = element;
     this.kind = kind;
-    this.columns = new Columns();
+    this.series = new Series();
     this.plot = null;
     this.seriesCount = -1;
     this.dirty = false;
@@ -160,7 +163,7 @@ class Plot {
   options() {
     const steps = this.kind === 'steps';
     const series = [{ label: 't (s)' }];
-    this.columns.names.forEach((name, i) => {
+    this.series.names.forEach((name, i) => {
       series.push({
         label: name,
         stroke: PALETTE[i % PALETTE.length],
@@ -186,27 +189,30 @@ class Plot {
     const symbols = this.lanes.get(name);
     if (!symbols.includes(symbol)) symbols.push(symbol);
     const lane = [...this.lanes.keys()].indexOf(name);
+    // The rank among the symbols seen so far: a new symbol may move the
+    // lane's earlier levels, which is acceptable for a live strip chart.
     const rank = symbols.indexOf(symbol) / Math.max(1, symbols.length - 1);
-    this.columns.push(t, { [name]: lane + 0.8 * rank });
+    this.series.add(name, t, lane + 0.8 * rank);
     this.dirty = true;
   }
   push(t, values) {
-    this.columns.push(t, values);
+    for (const [name, y] of Object.entries(values)) this.series.add(name, t, y);
     this.dirty = true;
   }
-  points() { return this.columns.x.length; }
   redraw() {
     if (!this.dirty) return;
     this.dirty = false;
-    if (this.columns.names.length !== this.seriesCount) {
+    const data = this.series.data();
+    if (this.series.names.length !== this.seriesCount) {
       // A new series: uPlot's series are fixed at construction, so rebuild.
       if (this.plot) this.plot.destroy();
-      this.seriesCount = this.columns.names.length;
-      this.plot = new uPlot(this.options(), this.columns.data(), this.element);
+      this.seriesCount = this.series.names.length;
+      this.plot = new uPlot(this.options(), data, this.element);
     } else {
-      this.plot.setData(this.columns.data());
+      this.plot.setData(data);
     }
-    this.element.dataset.points = String(this.points());
+    // For people and the browser test: how many points the plot holds.
+    this.element.dataset.points = String(data[0].length);
   }
   destroy() { if (this.plot) this.plot.destroy(); this.element.replaceChildren(); }
 }
@@ -235,20 +241,23 @@ class SessionView {
             (m.variant ? `, variant ${m.variant}` : '') + ` (schema v${m.version ?? '?'})`;
         break;
       case 'primitives':
-        // {t, changes: {variable: symbol}}: the primitive streams that changed.
-        for (const [name, symbol] of Object.entries(m.changes || {})) {
-          this.primitives.pushSymbol(m.t, name, String(symbol));
-        }
+        // {time_s, changes: [{stream, symbol, time_s}]}: the changes this frame made known.
+        for (const c of m.changes || []) this.primitives.pushSymbol(c.time_s, c.stream, String(c.symbol));
         break;
       case 'probabilities':
-        // {t, operations: {code: p}}: the operation probabilities now.
-        this.probabilities.push(m.t, m.operations || {});
+        // {time_s, window_end_s, operations: {code: p}}: Algorithm 1's fitted
+        // transition probabilities at the end of the last window.
+        this.probabilities.push(m.window_end_s ?? m.time_s, m.operations || {});
         break;
       case 'operation':
         this.addOperation(m);
         break;
       case 'plan':
         this.setPlan(m.steps || []);
+        if (m.final) {
+          $('session-info').textContent += `; final plan: process ${m.process ?? 'rejected'}` +
+              (typeof m.confidence === 'number' ? ` (confidence ${(100 * m.confidence).toFixed(0)} %)` : '');
+        }
         break;
       case 'prediction':
         this.addPrediction(m);
@@ -265,12 +274,10 @@ class SessionView {
         break;
     }
   }
+  // A committed operation: the plan message that follows lists it too, so it
+  // is noted with its start and score rather than added to the plan.
   addOperation(m) {
-    const li = document.createElement('li');
-    li.className = 'operation';
-    li.textContent = describeStep(m);
-    $('plan').appendChild(li);
-    $('plan-empty').hidden = true;
+    note(`committed ${describeStep(m)}, score ${fmt(m.score)}`);
   }
   setPlan(steps) {
     const items = steps.map((s) => {
@@ -303,5 +310,16 @@ function describeStep(s) {
   return `${code}${name}${when}${where}`;
 }
 
+// Session starts and ends (the watch without a session) refresh the list at
+// once; the poll keeps the frame counts current and recovers after a restart.
+function watchSessions() {
+  const url = new URL('/ws/watch', window.location.href);
+  url.protocol = url.protocol === 'https:' ? 'wss:' : 'ws:';
+  const ws = new WebSocket(url);
+  ws.onmessage = () => pollSessions();
+  ws.onclose = () => setTimeout(watchSessions, POLL_MS);
+}
+
 pollSessions();
 setInterval(pollSessions, POLL_MS);
+watchSessions();

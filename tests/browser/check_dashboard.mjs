@@ -1,0 +1,80 @@
+// SPDX-License-Identifier: Apache-2.0
+// The live dashboard of `apprentice serve` in Debian's chromium (playwright-core,
+// no browser download): opens http://127.0.0.1:PORT/ while a stream plays,
+// waits until the operation-probability plot and the primitive plot each hold
+// at least MIN_POINTS points, then checks the DOM (the session list names the
+// stream's object, uPlot drew its canvases with one legend entry per
+// operation, the running plan lists committed operations), that the page
+// loaded nothing from another host (everything is embedded in the binary) and
+// logged no error, and writes a screenshot dashboard.png into OUT_DIR.
+//
+// Usage: node check_dashboard.mjs PORT OUT_DIR OBJECT OPERATIONS(comma-separated) [MIN_POINTS]
+// Exit 0 = pass, 1 = a check failed (each failure is printed), 77 = skipped (no chromium).
+import { existsSync, mkdirSync } from 'node:fs';
+import { join } from 'node:path';
+
+import { chromium } from 'playwright-core';
+
+const [port, outDir, object, operationList, minPointsArg] = process.argv.slice(2);
+if (!port || !outDir || !object || !operationList) {
+  console.error('usage: node check_dashboard.mjs PORT OUT_DIR OBJECT OPERATIONS [MIN_POINTS]');
+  process.exit(2);
+}
+const operations = operationList.split(',');
+const minPoints = Number(minPointsArg || 20);
+const executablePath = process.env.CHROMIUM || '/usr/bin/chromium';
+if (!existsSync(executablePath)) {
+  console.log(`SKIP: no chromium at ${executablePath} (Debian package 'chromium')`);
+  process.exit(77);
+}
+mkdirSync(outDir, { recursive: true });
+
+const origin = `http://127.0.0.1:${port}`;
+const failures = [];
+const browser = await chromium.launch({ executablePath, args: ['--no-sandbox'] });
+try {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 900 } });
+  page.on('console', (m) => { if (m.type() === 'error') failures.push(`console error: ${m.text()}`); });
+  page.on('pageerror', (e) => failures.push(`page error: ${e.message}`));
+  page.on('request', (r) => {
+    const url = r.url();
+    if (!url.startsWith(origin) && !url.startsWith(`ws://127.0.0.1:${port}`)) {
+      failures.push(`the page requested ${url}: everything must come from the server`);
+    }
+  });
+  await page.goto(`${origin}/`);
+  const points = (id) => page.$eval(`#${id}`, (e) => Number(e.dataset.points || 0));
+  await page.waitForSelector('#sessions li', { timeout: 15000 });
+  await page.waitForFunction(
+      (n) => ['probabilities-plot', 'primitives-plot'].every(
+          (id) => Number(document.getElementById(id).dataset.points || 0) >= n),
+      minPoints, { timeout: 30000 });
+  const probabilityPoints = await points('probabilities-plot');
+  const primitivePoints = await points('primitives-plot');
+
+  const sessions = await page.$$eval('#sessions li', (items) => items.map((e) => e.textContent));
+  if (!sessions.some((s) => s.includes(object))) {
+    failures.push(`the session list ${JSON.stringify(sessions)} does not name ${object}`);
+  }
+  const canvases = await page.$$eval('#session .uplot canvas', (c) => c.length);
+  if (canvases < 2) failures.push(`expected 2 uPlot canvases, found ${canvases}`);
+  const legend = await page.$$eval('#probabilities-plot .u-legend .u-series .u-label',
+                                   (l) => l.map((e) => e.textContent));
+  for (const op of operations) {
+    if (!legend.includes(op)) failures.push(`the probability legend ${JSON.stringify(legend)} lacks ${op}`);
+  }
+  // The plan grows as operations are committed (3 s after their start).
+  await page.waitForSelector('#plan li', { timeout: 30000 })
+      .catch(() => failures.push('the running plan shows no operation'));
+  const plan = await page.$$eval('#plan li', (l) => l.map((e) => e.textContent));
+  for (const step of plan) {
+    if (!operations.some((op) => step.startsWith(op))) failures.push(`plan step "${step}" names no operation`);
+  }
+  await page.screenshot({ path: join(outDir, 'dashboard.png'), fullPage: true });
+  console.log(`dashboard: ${sessions.length} session(s), probability plot ${probabilityPoints} points, ` +
+              `primitive plot ${primitivePoints} points, plan ${JSON.stringify(plan)}`);
+} finally {
+  await browser.close();
+}
+for (const f of failures) console.log(`FAIL: ${f}`);
+process.exit(failures.length > 0 ? 1 : 0);

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
+# The dashboard as a person sees it: `apprentice serve` on port 0 over a small
+# trained demonstrator information system (as tests/cli train one: 2 s), one
+# demonstrator process streamed in real time by `apprentice stream`, the page
+# opened in Debian's chromium by check_dashboard.mjs (playwright-core), which
+# waits for the plots to hold 20 points, checks the DOM and writes
+# OUT_DIR/dashboard.png. Cost: about 15 s.
+#
+# Usage: dashboard_browser_test.sh APPRENTICE_CLI SOURCE_DIR OUT_DIR
+# Exit 0 = pass, 1 = fail, 77 = skipped: node, the npm packages
+# (scripts/install-deps.sh runs `npm ci` in tests/browser) or chromium absent.
+set -euo pipefail
+
+cli=${1:?usage: dashboard_browser_test.sh APPRENTICE_CLI SOURCE_DIR OUT_DIR}
+src=${2:?usage: dashboard_browser_test.sh APPRENTICE_CLI SOURCE_DIR OUT_DIR}
+out=${3:?usage: dashboard_browser_test.sh APPRENTICE_CLI SOURCE_DIR OUT_DIR}
+here=$src/tests/browser
+chromium=${CHROMIUM:-/usr/bin/chromium}
+
+skip() {
+  echo "SKIP: $* (scripts/install-deps.sh sets this up); the browser test needs it"
+  exit 77
+}
+command -v node >/dev/null 2>&1 || skip "node is not installed (Debian package nodejs)"
+[[ -f $here/node_modules/playwright-core/package.json ]] ||
+  skip "tests/browser/node_modules is absent (npm ci in tests/browser)"
+[[ -x $chromium ]] || skip "no chromium at $chromium (Debian package chromium)"
+
+work=$(mktemp -d)
+server=""
+streamer=""
+cleanup() {
+  [[ -n $streamer ]] && kill "$streamer" 2>/dev/null
+  [[ -n $server ]] && kill "$server" 2>/dev/null
+  wait 2>/dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+mkdir -p "$out"
+out=$(cd "$out" && pwd)
+rm -f "$out/dashboard.png"
+fail() {
+  echo "FAIL: $*" >&2
+  exit 1
+}
+
+"$cli" -q pbd generate --out "$work/is" --subjects 2 --demos-per-operation 6 \
+  --processes-per-object 1 --seed 1 --objects bottle_big >/dev/null || fail "pbd generate"
+"$cli" -q pbd train "$work/is" >/dev/null || fail "pbd train"
+
+"$cli" serve --models "$work/is" --port 0 >"$work/serve.out" 2>"$work/serve.err" &
+server=$!
+port=""
+for _ in $(seq 100); do
+  port=$(grep -ho 'listening http=[0-9.]*:[0-9]*' "$work/serve.out" "$work/serve.err" 2>/dev/null |
+         sed 's/.*://' | head -1)
+  [[ -n $port ]] && break
+  sleep 0.1
+done
+[[ -n $port ]] || fail "serve printed no port: $(cat "$work/serve.err")"
+
+# The process lasts about 14 s in real time: long enough for the page to
+# subscribe and see 20 points of each plot and a committed operation.
+"$cli" stream "$work/is" --to "ws://127.0.0.1:$port" >"$work/stream.out" 2>&1 &
+streamer=$!
+ops=$(python3 -c 'import json,sys; print(",".join(o["code"] for o in json.load(open(sys.argv[1]))["operations"]))' \
+  "$work/is/bottle_big/object.json")
+cd "$here"
+status=0
+node check_dashboard.mjs "$port" "$out" bottle_big "$ops" 20 || status=$?
+wait "$streamer" || fail "apprentice stream failed: $(cat "$work/stream.out")"
+streamer=""
+exit $status
