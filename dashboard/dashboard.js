@@ -31,11 +31,16 @@ async function pollSessions() {
     const response = await fetch('/sessions', { cache: 'no-store' });
     if (!response.ok) throw new Error(`HTTP ${response.status}`);
     const body = await response.json();
-    const list = Array.isArray(body) ? body : (body.sessions || []);
-    state.sessions = new Map(list.map((s) => [String(s.id), s]));
+    // [{session, object, variant, transport, name, frames, operations, queued}]
+    const list = Array.isArray(body) ? body : [];
+    const sessions = new Map(list.map((s) => [String(s.session), s]));
+    // A session leaves /sessions when it ends; the watched one stays listed.
+    const watched = state.sessions.get(state.selected);
+    if (watched && !sessions.has(state.selected)) sessions.set(state.selected, { ...watched, ended: true });
+    state.sessions = sessions;
     renderSessionList();
-    setStatus(`connected: ${list.length} session${list.length === 1 ? '' : 's'}`);
-    if (state.selected === null && list.length > 0) select(String(list[0].id));
+    setStatus(`connected: ${list.length} live session${list.length === 1 ? '' : 's'}`);
+    if (state.selected === null && list.length > 0) select(String(list[0].session));
   } catch (error) {
     setStatus(`server unreachable (${error.message}); retrying`);
   }
@@ -48,12 +53,10 @@ function renderSessionList() {
     const li = document.createElement('li');
     li.dataset.session = id;
     li.className = (id === state.selected ? 'selected ' : '') + (s.ended ? 'ended' : '');
-    li.textContent = `#${id} ${s.object || ''}`;
+    li.textContent = `${id} ${s.object || ''}${s.variant ? ' (' + s.variant + ')' : ''}`;
     const small = document.createElement('small');
-    const frames = s.frames_in ?? s.frames ?? 0;
-    const ops = s.operations ?? s.committed ?? '';
-    small.textContent = `${frames} frames` + (ops !== '' ? `, ${ops} operations` : '') +
-                        (s.ended ? ', ended' : '');
+    small.textContent = `${s.name ? s.name + ', ' : ''}${s.transport || ''} ${s.frames ?? 0} frames, ` +
+                        `${s.operations ?? 0} operations` + (s.ended ? ', ended' : '');
     li.appendChild(small);
     li.addEventListener('click', () => select(id));
     ul.appendChild(li);
@@ -70,7 +73,7 @@ function select(id) {
   renderSessionList();
   const s = state.sessions.get(id) || {};
   $('session').hidden = false;
-  $('session-title').textContent = `Session #${id}` + (s.object ? `: ${s.object}` : '');
+  $('session-title').textContent = `Session ${id}` + (s.object ? `: ${s.object}` : '');
   $('session-info').textContent = '';
   $('plan').replaceChildren();
   $('plan-empty').hidden = false;
