@@ -263,7 +263,8 @@ class Client {
       in_.consume(in_.size());
       ++result_.messages_received;
       Handle(text);
-      if (!done_) Read();
+      // After the server's end the close handshake does its own reading.
+      if (!done_ && result_.end_reason.empty()) Read();
     });
   }
 
