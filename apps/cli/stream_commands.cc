@@ -56,7 +56,7 @@ void RunStream(const StreamSettings& s, Context& context) {
 
 }  // namespace
 
-void AddStreamCommands(CLI::App& app, Context& context) {
+void AddStreamCommand(CLI::App& app, Context& context) {
   auto s = std::make_shared<StreamSettings>();
   CLI::App* cmd = app.add_subcommand(
       "stream", "Replay recordings to an `apprentice serve` as live streams (a replay client)");
