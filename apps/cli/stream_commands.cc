@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "apprentice/core/error.h"
 #include "apprentice/serve/replay.h"
 #include "context.h"
 #include "paths.h"

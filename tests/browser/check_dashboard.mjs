@@ -48,9 +48,13 @@ try {
   await page.waitForFunction(
       (n) => ['probabilities-plot', 'primitives-plot'].every(
           (id) => Number(document.getElementById(id).dataset.points || 0) >= n),
-      minPoints, { timeout: 30000 });
+      minPoints, { timeout: 30000 }).catch(() => {});
   const probabilityPoints = await points('probabilities-plot');
   const primitivePoints = await points('primitives-plot');
+  if (probabilityPoints < minPoints || primitivePoints < minPoints) {
+    failures.push(`after 30 s the plots hold ${probabilityPoints} (probabilities) and ` +
+                  `${primitivePoints} (primitives) points, expected ${minPoints} each`);
+  }
 
   const sessions = await page.$$eval('#sessions li', (items) => items.map((e) => e.textContent));
   if (!sessions.some((s) => s.includes(object))) {

@@ -54,7 +54,7 @@ server=$!
 port=""
 for _ in $(seq 100); do
   port=$(grep -ho 'listening http=[0-9.]*:[0-9]*' "$work/serve.out" "$work/serve.err" 2>/dev/null |
-         sed 's/.*://' | head -1)
+         sed 's/.*://' | head -1 || true)
   [[ -n $port ]] && break
   sleep 0.1
 done

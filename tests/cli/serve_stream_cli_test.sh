@@ -15,6 +15,7 @@
 #   test (tests/pbd/live_test.cc AgreesWithBatchWithinTheLag); where a stream
 #   is identical to batch, its final process equals `pbd classify`'s;
 # - the usage errors of `apprentice stream` and a refused connection (exit 1).
+# (`pbd live --json` prints times to 6 decimals: starts are compared to 5.)
 # Cost: about 25 s (generation and training 2 s, streaming 18 s).
 set -uo pipefail
 A="$1"
@@ -87,9 +88,9 @@ for s in sessions:
         problems.append(f"{rid}: {frames} frames, sent {s['frames_sent']}, server {s['server_frames']}")
     if s["failure"] or s["errors"] or s["end_reason"] != "client":
         problems.append(f"{rid}: failure {s['failure']}, errors {s['errors'][:2]}, end {s['end_reason']}")
-    got = [(o["operation"], o["location"], round(o["start_s"], 9)) for o in s["operations"]]
+    got = [(o["operation"], o["location"], round(o["start_s"], 5)) for o in s["operations"]]
     live = [json.loads(l) for l in open(os.path.join(work, rid + ".live")) if l.startswith("{")]
-    live = [(o["operation"], o["location"], round(o["start_s"], 9)) for o in live if "operation" in o]
+    live = [(o["operation"], o["location"], round(o["start_s"], 5)) for o in live if "operation" in o]
     if got != live:
         problems.append(f"{rid}: served {got} but pbd live {live}")
     if [st["operation"] for st in s["plan"]] != [g[0] for g in got] or not s["plan_final"]:
