@@ -128,18 +128,25 @@ def quantile(q):
     for le in sorted(buckets):
         if buckets[le] >= q * total:
             return le
-max_latency = value(family + "_max") if family else float("nan")
+# No maximum is exported: the bound of the bucket holding the slowest frame.
+def max_bound():
+    total = max(buckets.values()) if buckets else 0
+    return min((le for le, c in buckets.items() if c >= total), default=float("nan"))
+max_latency = max_bound()
+mean_latency = value(family + "_sum") / max(1.0, value(family + "_count")) if family else float("nan")
+lag = max(s.get("max_lag_s", 0) for s in r["sessions"])
 samples = [l.split() for l in open(os.path.join(work, "samples.txt"))]
 rss = [int(s[1]) / 1024 for s in samples]
 ticks = int(samples[-1][2]) - int(samples[0][2]) if len(samples) > 1 else 0
 span = float(samples[-1][0]) - float(samples[0][0]) if len(samples) > 1 else wall
 hz = os.sysconf("SC_CLK_TCK")
 cpu = ticks / hz
-rate = sent / wall / n
-print(f"{n} streams, {wall:.0f} s: {sent} frames sent ({rate:.1f} per stream per second, 100 wanted), "
-      f"{counted} counted by the server, {dropped:.0f} dropped, {len(failed)} sessions failed or short")
-print(f"  latency ({family}): p50 <= {quantile(0.5) * 1e3:.2f} ms, p99 <= {quantile(0.99) * 1e3:.2f} ms, "
-      f"max {max_latency * 1e3:.2f} ms")
+print(f"{n} streams at 100 Hz, {wall:.0f} s: {sent} frames sent, {counted} counted by the server, "
+      f"{dropped:.0f} dropped, {len(failed)} sessions failed or short; the latest frame was sent "
+      f"{lag * 1e3:.0f} ms after its due time")
+print(f"  latency ({family}): mean {mean_latency * 1e3:.3f} ms, p50 <= {quantile(0.5) * 1e3:.2f} ms, "
+      f"p99 <= {quantile(0.99) * 1e3:.2f} ms, max <= {max_latency * 1e3:.2f} ms; "
+      f"largest output queue {value('apprentice_queue_depth_max'):.0f} messages")
 third = max(1, len(rss) // 3)
 print(f"  RSS MB: first {rss[0]:.0f}, after a third {rss[third - 1]:.0f}, max {max(rss):.0f}, last {rss[-1]:.0f} "
       f"({len(rss)} samples)")
@@ -147,7 +154,7 @@ print(f"  CPU: {cpu:.1f} s over {span:.0f} s = {100 * cpu / max(span, 1e-9):.0f}
       f"{1e3 * cpu / max(span, 1e-9) / n:.1f} ms per stream per second")
 json.dump({"streams": n, "seconds": wall, "frames_sent": sent, "frames_counted": counted,
            "frames_dropped": dropped, "failed_sessions": len(failed),
-           "latency_p50_s": quantile(0.5), "latency_p99_s": quantile(0.99), "latency_max_s": max_latency,
+           "max_send_lag_s": lag, "latency_mean_s": mean_latency, "latency_p50_s": quantile(0.5), "latency_p99_s": quantile(0.99), "latency_max_s": max_latency,
            "rss_mb": rss, "cpu_s": cpu}, open(os.path.join(work, f"result-{n}.json"), "w"))
 sys.exit(1 if failed or sent != counted or dropped > 0 else 0)
 EOF

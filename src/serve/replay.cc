@@ -206,7 +206,10 @@ class Client {
     if (options_.rate > 0) {
       const auto due =
           start_ + Seconds((frame.time - recording_.frames.front().time) / options_.rate);
-      if (due > Clock::now()) {
+      const auto now = Clock::now();
+      result_.max_lag_s =
+          std::max(result_.max_lag_s, std::chrono::duration<double>(now - due).count());
+      if (due > now) {
         timer_.expires_at(due);
         timer_.async_wait([this](beast::error_code ec) {
           if (!ec && !done_) SendFrame();
@@ -470,6 +473,7 @@ io::Json ToJson(const ReplayResult& result) {
                         {"confidence", s.confidence},
                         {"errors", s.errors},
                         {"backpressure", s.backpressure},
+                        {"max_lag_s", s.max_lag_s},
                         {"end_reason", s.end_reason},
                         {"failure", s.failure.empty() ? io::Json() : io::Json(s.failure)}});
   }

@@ -83,9 +83,13 @@ struct ReplaySession {
   double confidence = 0;
   std::vector<std::string> errors;  ///< Every `error` message's text.
   int64_t backpressure = 0;         ///< `backpressure` messages.
-  std::string end_reason;           ///< The server's `end` reason; "" = none came (see `failure`).
-  int64_t server_frames = -1;       ///< Frames the server counted (its `end`), -1 = unknown.
-  std::string failure;  ///< A connection or protocol failure on the client side, "" = none.
+  /// How late the most delayed frame was sent after its due time, seconds
+  /// (paced sessions; 0 with rate 0): near 0 while the client and the server
+  /// keep up, growing when either falls behind.
+  double max_lag_s = 0;
+  std::string end_reason;      ///< The server's `end` reason; "" = none came (see `failure`).
+  int64_t server_frames = -1;  ///< Frames the server counted (its `end`), -1 = unknown.
+  std::string failure;         ///< A connection or protocol failure on the client side, "" = none.
 };
 
 struct ReplayResult {
@@ -107,7 +111,7 @@ ReplayResult Replay(const std::vector<ReplayRecording>& recordings, const Replay
 /// "object", "session", "frames_sent", "server_frames", "messages_received",
 /// "operations": [{"operation", "location", "start_s", "score"}], "plan":
 /// [{"operation", "location"}], "plan_final", "process", "confidence",
-/// "errors", "backpressure", "end_reason", "failure"}]}.
+/// "errors", "backpressure", "max_lag_s", "end_reason", "failure"}]}.
 io::Json ToJson(const ReplayResult& result);
 
 }  // namespace apprentice::serve
