@@ -32,6 +32,17 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME pbd_import_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pbd_import_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(pbd_import_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
+  # issue 19: 8 streams through `apprentice serve` (about 25 s) and the dashboard in chromium
+  # (about 15 s; exit 77 = skipped without node, tests/browser/node_modules or chromium).
+  add_test(NAME serve_stream_cli_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve_stream_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(serve_stream_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
+  if(NOT APPRENTICE_SANITIZE)  # as report_browser: the page does not depend on them
+    add_test(NAME dashboard_browser
+             COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/dashboard_browser_test.sh $<TARGET_FILE:apprentice_cli>
+                     ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/tests/browser)
+    set_tests_properties(dashboard_browser PROPERTIES LABELS "quick;browser" TIMEOUT 300 SKIP_RETURN_CODE 77)
+  endif()
   add_test(NAME eval_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/eval_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(eval_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 600)
