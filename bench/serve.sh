@@ -39,6 +39,7 @@ done
 cli="$build/apps/cli/apprentice"
 [[ -x $cli ]] || { echo "serve.sh: $cli not found; build apprentice_cli first" >&2; exit 2; }
 command -v curl >/dev/null || { echo "serve.sh: curl is needed for /metrics" >&2; exit 2; }
+[[ -x /usr/bin/time ]] || { echo "serve.sh: GNU time is needed (scripts/install-deps.sh --bench)" >&2; exit 2; }
 
 work=$(mktemp -d)
 server=""
@@ -90,9 +91,12 @@ EOF
   local sampler=$!
   local t0
   t0=$(date +%s.%N)
-  "$cli" -q stream "$work/is" --to "ws://127.0.0.1:$port" --sessions "$n" --rate 1 \
+  # The client's own CPU time (user + system) from GNU time.
+  /usr/bin/time -f "%U %S" -o "$work/client-time.txt" "$cli" -q stream "$work/is" --to "ws://127.0.0.1:$port" --sessions "$n" --rate 1 \
     --repeat "$repeat" --timeout 120 --json "$work/stream.json" >"$work/stream.out" 2>&1 ||
     { echo "stream failed:"; tail -5 "$work/stream.out"; }
+  local client_cpu
+  client_cpu=$(awk 'END { print $1 + $2 }' "$work/client-time.txt")
   local t1
   t1=$(date +%s.%N)
   curl -s "http://127.0.0.1:$port/metrics" > "$work/metrics.txt"
@@ -100,9 +104,10 @@ EOF
   wait "$server" || true
   server=""
   wait "$sampler" 2>/dev/null || true
-  python3 - "$n" "$repeat" "$t0" "$t1" "$work" <<'EOF'
+  python3 - "$n" "$repeat" "$t0" "$t1" "$work" "$client_cpu" <<'EOF'
 import json, re, sys, os
 n, repeat, t0, t1, work = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), sys.argv[5]
+client_cpu = float(sys.argv[6])
 wall = t1 - t0
 r = json.load(open(os.path.join(work, "stream.json")))
 sent = r["frames_sent"]
@@ -151,11 +156,12 @@ third = max(1, len(rss) // 3)
 print(f"  RSS MB: first {rss[0]:.0f}, after a third {rss[third - 1]:.0f}, max {max(rss):.0f}, last {rss[-1]:.0f} "
       f"({len(rss)} samples)")
 print(f"  CPU: {cpu:.1f} s over {span:.0f} s = {100 * cpu / max(span, 1e-9):.0f} % of a core, "
-      f"{1e3 * cpu / max(span, 1e-9) / n:.1f} ms per stream per second")
+      f"{1e3 * cpu / max(span, 1e-9) / n:.1f} ms per stream per second; the client "
+      f"{client_cpu:.1f} s = {100 * client_cpu / wall:.0f} % of a core ({sent / wall:.0f} frames/s in all)")
 json.dump({"streams": n, "seconds": wall, "frames_sent": sent, "frames_counted": counted,
            "frames_dropped": dropped, "failed_sessions": len(failed),
            "max_send_lag_s": lag, "latency_mean_s": mean_latency, "latency_p50_s": quantile(0.5), "latency_p99_s": quantile(0.99), "latency_max_s": max_latency,
-           "rss_mb": rss, "cpu_s": cpu}, open(os.path.join(work, f"result-{n}.json"), "w"))
+           "rss_mb": rss, "cpu_s": cpu, "client_cpu_s": client_cpu}, open(os.path.join(work, f"result-{n}.json"), "w"))
 sys.exit(1 if failed or sent != counted or dropped > 0 else 0)
 EOF
 }

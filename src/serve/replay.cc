@@ -173,6 +173,10 @@ class Client {
     // The handshake has its own timeout from here on; the WebSocket keeps
     // none while streaming (the server's idle timeout decides).
     beast::get_lowest_layer(ws_).expires_never();
+    // One small message per frame: without TCP_NODELAY, Nagle's algorithm
+    // holds a frame back until the previous one is acknowledged.
+    beast::error_code ignored;
+    beast::get_lowest_layer(ws_).socket().set_option(tcp::no_delay(true), ignored);
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::client));
     ws_.text(true);
     ws_.async_handshake(fmt::format("{}:{}", url_.host, url_.port), url_.path,
