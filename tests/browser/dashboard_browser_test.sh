@@ -5,7 +5,7 @@
 # demonstrator process streamed in real time by `apprentice stream`, the page
 # opened in Debian's chromium by check_dashboard.mjs (playwright-core), which
 # waits for the plots to hold 20 points, checks the DOM and writes
-# OUT_DIR/dashboard.png. Cost: about 15 s.
+# OUT_DIR/dashboard.png. Cost: 18 s on a loaded 2-core machine.
 #
 # Usage: dashboard_browser_test.sh APPRENTICE_CLI SOURCE_DIR OUT_DIR
 # Exit 0 = pass, 1 = fail, 77 = skipped: node, the npm packages

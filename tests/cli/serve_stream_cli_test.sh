@@ -16,7 +16,7 @@
 #   is identical to batch, its final process equals `pbd classify`'s;
 # - the usage errors of `apprentice stream` and a refused connection (exit 1).
 # (`pbd live --json` prints times to 6 decimals: starts are compared to 5.)
-# Cost: about 25 s (generation and training 2 s, streaming 18 s).
+# Cost: 36 s on a loaded 2-core machine (streaming 18 s, the rest generation, training and the batch runs).
 set -uo pipefail
 A="$1"
 SRC="$2"
