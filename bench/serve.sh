@@ -37,6 +37,7 @@ while (($# > 0)); do
   esac
 done
 cli="$build/apps/cli/apprentice"
+source "$(dirname "$0")/../tests/cli/serve_port.sh"
 [[ -x $cli ]] || { echo "serve.sh: $cli not found; build apprentice_cli first" >&2; exit 2; }
 command -v curl >/dev/null || { echo "serve.sh: curl is needed for /metrics" >&2; exit 2; }
 [[ -x /usr/bin/time ]] || { echo "serve.sh: GNU time is needed (scripts/install-deps.sh --bench)" >&2; exit 2; }
@@ -64,13 +65,8 @@ run() {  # run STREAMS SECONDS
   "$cli" serve --models "$work/is" --port 0 --max-sessions $((n + 8)) --queue 4096 \
     >"$work/serve.out" 2>"$work/serve.err" &
   server=$!
-  local port=""
-  for _ in $(seq 100); do
-    port=$(grep -ho 'listening http=[0-9.]*:[0-9]*' "$work/serve.out" "$work/serve.err" 2>/dev/null |
-           sed 's/.*://' | head -1 || true)
-    [[ -n $port ]] && break
-    sleep 0.1
-  done
+  local port
+  port=$(serve_port "$work/serve.out" "$work/serve.err")
   [[ -n $port ]] || { cat "$work/serve.err" >&2; exit 1; }
   # RSS (kB) and CPU ticks of the server, once a second, while streaming.
   python3 - "$server" "$work/samples.txt" <<'EOF' &

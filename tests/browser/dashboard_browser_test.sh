@@ -18,14 +18,9 @@ out=${3:?usage: dashboard_browser_test.sh APPRENTICE_CLI SOURCE_DIR OUT_DIR}
 here=$src/tests/browser
 chromium=${CHROMIUM:-/usr/bin/chromium}
 
-skip() {
-  echo "SKIP: $* (scripts/install-deps.sh sets this up); the browser test needs it"
-  exit 77
-}
-command -v node >/dev/null 2>&1 || skip "node is not installed (Debian package nodejs)"
-[[ -f $here/node_modules/playwright-core/package.json ]] ||
-  skip "tests/browser/node_modules is absent (npm ci in tests/browser)"
-[[ -x $chromium ]] || skip "no chromium at $chromium (Debian package chromium)"
+source "$here/browser_lib.sh"
+source "$src/tests/cli/serve_port.sh"
+require_browser
 
 work=$(mktemp -d)
 server=""
@@ -51,13 +46,7 @@ fail() {
 
 "$cli" serve --models "$work/is" --port 0 >"$work/serve.out" 2>"$work/serve.err" &
 server=$!
-port=""
-for _ in $(seq 100); do
-  port=$(grep -ho 'listening http=[0-9.]*:[0-9]*' "$work/serve.out" "$work/serve.err" 2>/dev/null |
-         sed 's/.*://' | head -1 || true)
-  [[ -n $port ]] && break
-  sleep 0.1
-done
+port=$(serve_port "$work/serve.out" "$work/serve.err")
 [[ -n $port ]] || fail "serve printed no port: $(cat "$work/serve.err")"
 
 # The process lasts about 14 s in real time: long enough for the page to

@@ -26,14 +26,8 @@ out=${3:?usage: report_browser_test.sh APPRENTICE_CLI SOURCE_DIR OUT_DIR}
 here=$src/tests/browser
 chromium=${CHROMIUM:-/usr/bin/chromium}
 
-skip() {
-  echo "SKIP: $* (scripts/install-deps.sh sets this up); the browser test needs it"
-  exit 77
-}
-command -v node >/dev/null 2>&1 || skip "node is not installed (Debian package nodejs)"
-[[ -f $here/node_modules/playwright-core/package.json ]] ||
-  skip "tests/browser/node_modules is absent (npm ci in tests/browser)"
-[[ -x $chromium ]] || skip "no chromium at $chromium (Debian package chromium)"
+source "$here/browser_lib.sh"
+require_browser
 
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -21,6 +21,7 @@ set -uo pipefail
 A="$1"
 SRC="$2"
 source "$SRC/tests/cli/test_lib.sh"
+source "$SRC/tests/cli/serve_port.sh"
 
 R="$WORK/is"
 "$A" -q pbd generate --out "$R" --subjects 2 --demos-per-operation 6 --processes-per-object 4 \
@@ -42,13 +43,7 @@ contains "$WORK/out" "cannot connect" "a refused connection is reported"
 mkdir -p "$WORK/plans"
 "$A" serve --models "$R" --port 0 --plans "$WORK/plans" >"$WORK/serve.out" 2>"$WORK/serve.err" &
 server=$!
-port=""
-for _ in $(seq 100); do
-  port=$(grep -ho 'listening http=[0-9.]*:[0-9]*' "$WORK/serve.out" "$WORK/serve.err" 2>/dev/null |
-         sed 's/.*://' | head -1)
-  [[ -n $port ]] && break
-  sleep 0.1
-done
+port=$(serve_port "$WORK/serve.out" "$WORK/serve.err")
 [[ -n $port ]] && ok || { fail "serve did not print its port"; cat "$WORK/serve.err"; finish; exit 1; }
 
 # --- 8 streams in real time ------------------------------------------------------------
