@@ -8,9 +8,10 @@
 // loaded nothing from another host (everything is embedded in the binary) and
 // logged no error, and writes a screenshot dashboard.png into OUT_DIR.
 //
-// Usage: node check_dashboard.mjs PORT OUT_DIR OBJECT OPERATIONS(comma-separated) [MIN_POINTS]
+// Usage: [READY_FILE=F] node check_dashboard.mjs PORT OUT_DIR OBJECT OPERATIONS(comma-separated) [MIN_POINTS]
+// READY_FILE is written once the page is open (the caller starts its stream then).
 // Exit 0 = pass, 1 = a check failed (each failure is printed), 77 = skipped (no chromium).
-import { existsSync, mkdirSync } from 'node:fs';
+import { existsSync, mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 
 import { chromium } from 'playwright-core';
@@ -43,6 +44,10 @@ try {
     }
   });
   await page.goto(`${origin}/`);
+  // The page is open and polling: the caller may start the stream now (a
+  // loaded machine can take seconds to start chromium; the stream must not
+  // be over by then).
+  if (process.env.READY_FILE) writeFileSync(process.env.READY_FILE, 'ready\n');
   const points = (id) => page.$eval(`#${id}`, (e) => Number(e.dataset.points || 0));
   await page.waitForSelector('#sessions li', { timeout: 15000 });
   await page.waitForFunction(

@@ -49,15 +49,19 @@ server=$!
 port=$(serve_port "$work/serve.out" "$work/serve.err")
 [[ -n $port ]] || fail "serve printed no port: $(cat "$work/serve.err")"
 
-# The process lasts about 14 s in real time: long enough for the page to
-# subscribe and see 20 points of each plot and a committed operation.
-"$cli" stream "$work/is" --to "ws://127.0.0.1:$port" >"$work/stream.out" 2>&1 &
-streamer=$!
+# The page is opened first (check_dashboard.mjs writes READY_FILE), then the
+# process is streamed in real time (about 14 s): long enough for 20 points of
+# each plot and committed operations.
 ops=$(python3 -c 'import json,sys; print(",".join(o["code"] for o in json.load(open(sys.argv[1]))["operations"]))' \
   "$work/is/bottle_big/object.json")
 cd "$here"
+READY_FILE="$work/ready" node check_dashboard.mjs "$port" "$out" bottle_big "$ops" 20 &
+checker=$!
+for _ in $(seq 600); do [[ -f $work/ready ]] && break; sleep 0.1; done
+"$cli" stream "$work/is" --to "ws://127.0.0.1:$port" >"$work/stream.out" 2>&1 &
+streamer=$!
 status=0
-node check_dashboard.mjs "$port" "$out" bottle_big "$ops" 20 || status=$?
+wait "$checker" || status=$?
 wait "$streamer" || fail "apprentice stream failed: $(cat "$work/stream.out")"
 streamer=""
 exit $status

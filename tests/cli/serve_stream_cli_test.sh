@@ -50,6 +50,24 @@ port=$(serve_port "$WORK/serve.out" "$WORK/serve.err")
 expect_exit 0 "stream 8 sessions" -- "$A" stream "$R" --to "ws://127.0.0.1:$port" --sessions 8 \
   --json "$WORK/stream.json"
 contains "$WORK/out" "8 sessions" "stream prints its summary"
+# A dataset folder (the information system's raw recordings without
+# information-system.json: every demonstration is played, operation
+# demonstrations too) and --repeat: the first demonstration twice in one
+# session, as fast as possible; its times continue, so no frame is refused.
+mkdir -p "$WORK/ds"
+cp -r "$R"/. "$WORK/ds"/ && rm "$WORK/ds/information-system.json"
+expect_exit 0 "stream a dataset folder, --repeat 2" -- "$A" stream "$WORK/ds" --to "ws://127.0.0.1:$port" \
+  --sessions 1 --repeat 2 --rate 0 --json "$WORK/repeat.json"
+python3 - "$WORK/repeat.json" "$WORK/ds/dataset.json" <<'EOF2' && ok || fail "stream --repeat 2 of a dataset"
+import json, sys
+r = json.load(open(sys.argv[1]))
+first = json.load(open(sys.argv[2]))["demonstrations"][0]
+frames = sum(1 for _ in open(sys.argv[2].rsplit("/", 1)[0] + "/" + first["streams"]["glove"]["file"])) - 1
+s = r["sessions"][0]
+assert s["recording"] == first["id"], (s["recording"], first["id"])
+assert s["frames_sent"] == 2 * frames == s["server_frames"] == r["frames_sent"], (s, frames)
+assert not s["errors"] and s["end_reason"] == "client", s
+EOF2
 kill -TERM "$server"
 wait "$server" && ok || fail "serve did not exit 0 on SIGTERM: $(tail -3 "$WORK/serve.err")"
 
