@@ -64,5 +64,7 @@ void AddAssistCommands(CLI::App& app, Context& context);
 void AddAssistLive(CLI::App& assist, Context& context);
 /// `apprentice serve` (serve_commands.cc): the live recognition server.
 void AddServeCommand(CLI::App& app, Context& context);
+/// `apprentice stream` (stream_commands.cc): the replay client of `apprentice serve`.
+void AddStreamCommand(CLI::App& app, Context& context);
 
 }  // namespace apprentice::cli

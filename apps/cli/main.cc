@@ -156,6 +156,7 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   AddAssistCommands(app, context);
   AddResultsCommands(app, context);
   AddServeCommand(app, context);
+  AddStreamCommand(app, context);
 
   try {
     app.parse(argc, argv);

@@ -7,6 +7,12 @@ set(asset_files)
 foreach(line IN LISTS asset_lines)
   if(line MATCHES "^/[^ ]* +([^ ]+)$")
     list(APPEND asset_files ${PROJECT_SOURCE_DIR}/${CMAKE_MATCH_1})
+    # uPlot comes from dashboard/node_modules (npm ci, docs/serve.md "Dashboard").
+    if(NOT EXISTS ${PROJECT_SOURCE_DIR}/${CMAKE_MATCH_1})
+      message(FATAL_ERROR "The dashboard file ${CMAKE_MATCH_1} (dashboard/assets.txt) is missing: "
+                          "run scripts/install-deps.sh (it runs `npm ci` in dashboard/ for uPlot), "
+                          "then configure again.")
+    endif()
   endif()
 endforeach()
 set(asset_inc ${CMAKE_CURRENT_BINARY_DIR}/generated/serve_assets.inc)
@@ -23,6 +29,7 @@ apprentice_add_module(serve
     session.cc
     server.cc
     client.cc
+    replay.cc
     assets.cc
     beast.cc
     ${asset_inc}
