@@ -80,6 +80,30 @@ TEST(RunFolds, RethrowsTheLowestFoldsErrorAfterRunningAll) {
   EXPECT_TRUE(RunFolds(std::vector<Fold>{}, {}, [](const Fold&) { return 1; }).empty());
 }
 
+TEST(RunFolds, StartsTheLargestTrainingSetFirstAndKeepsFoldOrder) {
+  // Training sizes 1, 3, 2, 3, 0: run 1, 3 (tie: fold order), 2, 0, 4.
+  std::vector<Fold> folds = NumberedFolds(5);
+  for (size_t f = 0; f < folds.size(); ++f)
+    folds[f].train.resize(std::vector<size_t>{1, 3, 2, 3, 0}[f]);
+  std::vector<std::string> started;
+  const std::vector<std::string> got = RunFolds(folds, {.threads = 1}, [&](const Fold& f) {
+    started.push_back(f.name);
+    return f.name;
+  });
+  EXPECT_EQ(started, (std::vector<std::string>{"fold 1", "fold 3", "fold 2", "fold 0", "fold 4"}));
+  EXPECT_EQ(got, (std::vector<std::string>{"fold 0", "fold 1", "fold 2", "fold 3", "fold 4"}));
+  // The lowest fold's error, though fold 3 failed first.
+  try {
+    RunFolds(folds, {.threads = 1}, [&](const Fold& f) -> int {
+      if (f.name == "fold 3" || f.name == "fold 2") throw std::runtime_error(f.name);
+      return 0;
+    });
+    FAIL() << "expected an exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "fold 2");
+  }
+}
+
 TEST(CombineFolds, SegmentationTrialsInDatasetOrderAndWallSecondsLeftAlone) {
   SegmentationResult result;
   result.vocabulary = LabelVocabulary({"a", "b"});

@@ -18,8 +18,11 @@
 ///   eval::CombineFolds(std::move(outcomes), result);  // folds, trials, overall, seconds
 /// @endcode
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
+#include <numeric>
 #include <span>
 #include <string>
 #include <string_view>
@@ -43,21 +46,38 @@ struct FoldRunOptions {
 };
 
 /// Runs `run_fold(folds[f])` for every fold, one fold per parallel job (each
-/// fold sequential inside), and returns the outcomes in fold order. Progress
-/// goes to `options.reporter` from the calling thread only. An exception of
-/// `run_fold` is rethrown after the loop, the one of the lowest fold first.
+/// fold sequential inside), and returns the outcomes in fold order. The folds
+/// start largest training set first (ties: fold order), so that with more
+/// folds than threads the longest ones do not start last; the order of
+/// running changes nothing else. Progress goes to `options.reporter` from the
+/// calling thread only. An exception of `run_fold` is rethrown after the
+/// loop, the one of the lowest fold first.
 template <class RunFold>
 auto RunFolds(std::span<const Fold> folds, const FoldRunOptions& options, RunFold&& run_fold)
     -> std::vector<std::invoke_result_t<RunFold&, const Fold&>> {
   using Outcome = std::invoke_result_t<RunFold&, const Fold&>;
   const auto n = static_cast<int64_t>(folds.size());
   std::vector<Outcome> outcomes(folds.size());
+  std::vector<size_t> order(folds.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return folds[a].train.size() > folds[b].train.size();
+  });
+  std::vector<std::exception_ptr> errors(folds.size());
   ParallelFor(
       n, options.threads,
-      [&](int64_t f) {
-        outcomes[static_cast<size_t>(f)] = run_fold(folds[static_cast<size_t>(f)]);
+      [&](int64_t job) {
+        const size_t f = order[static_cast<size_t>(job)];
+        try {
+          outcomes[f] = run_fold(folds[f]);
+        } catch (...) {
+          errors[f] = std::current_exception();
+        }
       },
       ProgressOf(options.reporter, options.task, n));
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
   return outcomes;
 }
 
