@@ -383,7 +383,9 @@ Examples:
       c.threads = threads;
       c.command_line = context.command_line;
       c.reporter = context.reporter;
+      c.communicator = context.communicator;
       const eval::ClassificationResult r = recognition::EvaluateClassification(d, c);
+      if (!context.writes()) return;  // Rank 0 alone writes (docs/distributed.md).
       if (!o->json.empty()) WriteJsonOutput(o->json, eval::ToJson(r));
       if (!o->report.empty()) report::WriteReport(o->report, r);
       if (o->json == "-" || context.quiet) return;
@@ -423,6 +425,7 @@ Examples:
     s.cache_dir = o->cache;
     s.command_line = context.command_line;
     s.reporter = context.reporter;
+    s.communicator = context.communicator;
     const bool variant = !o->emission.empty() || !o->duration.empty() || !o->decode.empty() ||
                          (o->emission_weight && o->method != "hhmm-svm") ||
                          o->transition_pseudo_count;
@@ -479,6 +482,7 @@ Examples:
       s.hhmm.semi_supervised = o->semi_supervised;
     }
     const eval::SegmentationResult r = recognition::EvaluateSegmentation(d, s);
+    if (!context.writes()) return;  // Rank 0 alone writes (docs/distributed.md).
     if (!o->json.empty()) WriteJsonOutput(o->json, eval::ToJson(r));
     if (!o->report.empty()) report::WriteReport(o->report, r, o->timeline);
     if (o->json == "-" || context.quiet) return;

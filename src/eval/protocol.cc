@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstring>
 #include <string>
 
 #include <fmt/format.h>
@@ -182,6 +183,39 @@ std::vector<Fold> ProtocolFolds(const Dataset& dataset, std::string_view protoco
       fmt::format("protocol {} cannot split this dataset ({}); {}", protocol, lacks,
                   usable.empty() ? fmt::format("none of {} can either", fmt::join(supported, ", "))
                                  : fmt::format("protocols that can: {}", fmt::join(usable, ", "))));
+}
+
+size_t FoldBlockBegin(size_t folds, int rank, int ranks) {
+  return folds * static_cast<size_t>(rank) / static_cast<size_t>(ranks);
+}
+
+std::string PackFoldBytes(const std::vector<std::string>& parts) {
+  std::string out;
+  for (const std::string& p : parts) {
+    const auto n = static_cast<uint64_t>(p.size());
+    out.append(reinterpret_cast<const char*>(&n), sizeof n);
+    out += p;
+  }
+  return out;
+}
+
+std::vector<std::string> UnpackFoldBytes(std::string_view bytes) {
+  std::vector<std::string> parts;
+  while (!bytes.empty()) {
+    uint64_t n = 0;
+    if (bytes.size() < sizeof n) break;
+    std::memcpy(&n, bytes.data(), sizeof n);
+    bytes.remove_prefix(sizeof n);
+    if (n > bytes.size()) break;
+    parts.emplace_back(bytes.substr(0, n));
+    bytes.remove_prefix(n);
+  }
+  if (!bytes.empty()) {
+    throw Error(
+        "the fold outcomes received from another process are truncated (every rank must "
+        "run the same build and command)");
+  }
+  return parts;
 }
 
 }  // namespace apprentice::eval

@@ -975,6 +975,71 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& context) {
   return result;
 }
 
+// --- a fold's outcome between processes (eval under mpirun, docs/distributed.md) --
+// CBOR keeps every double's bits; the scores are not sent but recomputed from
+// the predictions by the same ScoreSegmentation, so they are the same bits.
+
+io::Json PredictionsToJson(const std::vector<std::pair<size_t, eval::TrialPrediction>>& ps) {
+  io::Json j = io::Json::array();
+  for (const auto& [index, p] : ps) {
+    j.push_back({index, p.id, p.truth.labels(), p.predicted.labels()});
+  }
+  return j;
+}
+
+std::vector<std::pair<size_t, eval::TrialPrediction>> PredictionsFromJson(const io::Json& j) {
+  std::vector<std::pair<size_t, eval::TrialPrediction>> ps;
+  for (const io::Json& p : j) {
+    ps.emplace_back(
+        p.at(0).get<size_t>(),
+        eval::TrialPrediction{.id = p.at(1).get<std::string>(),
+                              .truth = LabelTrack(p.at(2).get<std::vector<int32_t>>()),
+                              .predicted = LabelTrack(p.at(3).get<std::vector<int32_t>>())});
+  }
+  return ps;
+}
+
+std::vector<eval::TrialPrediction> TrialsOf(
+    const std::vector<std::pair<size_t, eval::TrialPrediction>>& ps) {
+  std::vector<eval::TrialPrediction> trials;
+  for (const auto& p : ps) trials.push_back(p.second);
+  return trials;
+}
+
+std::string EncodeOutcome(const eval::SegmentationFoldOutcome& o) {
+  const io::Json j = {{"name", o.fold.name},
+                      {"test_ids", o.fold.test_ids},
+                      {"details", o.fold.details},
+                      {"seconds", o.fold.seconds},
+                      {"predictions", PredictionsToJson(o.predictions)},
+                      {"top_predictions", PredictionsToJson(o.top_predictions)}};
+  const std::vector<uint8_t> bytes = io::Json::to_cbor(j);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+eval::SegmentationFoldOutcome DecodeOutcome(std::string_view bytes,
+                                            const LabelVocabulary& vocabulary,
+                                            const LabelVocabulary* top_vocabulary) {
+  eval::SegmentationFoldOutcome o;
+  try {
+    const io::Json j = io::Json::from_cbor(bytes.begin(), bytes.end());
+    o.fold.name = j.at("name").get<std::string>();
+    o.fold.test_ids = j.at("test_ids").get<std::vector<std::string>>();
+    o.fold.details = j.at("details");
+    o.fold.seconds = j.at("seconds").get<std::map<std::string, double>>();
+    o.predictions = PredictionsFromJson(j.at("predictions"));
+    o.top_predictions = PredictionsFromJson(j.at("top_predictions"));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(
+        fmt::format("a fold outcome received from another process is malformed ({})", e.what()));
+  }
+  o.fold.scores = eval::ScoreSegmentation(TrialsOf(o.predictions), vocabulary);
+  if (top_vocabulary != nullptr) {
+    o.top_scores = eval::ScoreSegmentation(TrialsOf(o.top_predictions), *top_vocabulary);
+  }
+  return o;
+}
+
 }  // namespace
 
 // --- public -----------------------------------------------------------------------
@@ -1270,7 +1335,11 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
   // own stage times stay in folds[].seconds.
   const auto folds_start = Clock::now();
   std::vector<eval::SegmentationFoldOutcome> outcomes = eval::RunFolds(
-      folds, {.threads = options.threads, .reporter = options.reporter, .task = "fold"},
+      folds,
+      {.threads = options.threads,
+       .reporter = options.reporter,
+       .task = "fold",
+       .communicator = options.communicator},
       [&](const Fold& fold) {
         return RunFold({.data = data,
                         .fold = fold,
@@ -1278,6 +1347,12 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
                         .level = options.level,
                         .num_actions = num_actions,
                         .cache = cache});
+      },
+      EncodeOutcome,
+      [&](std::string_view bytes, const Fold&) {
+        return DecodeOutcome(
+            bytes, data.vocabulary(options.level),
+            IsTwoLevel(options.method) ? &data.vocabulary(options.top_level) : nullptr);
       });
   const double folds_seconds = SecondsSince(folds_start);
 
@@ -1296,7 +1371,8 @@ eval::SegmentationResult EvaluateSegmentation(const Dataset& dataset,
   result.seconds["folds"] = folds_seconds;
   result.seconds["total"] = SecondsSince(total_start);
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
-  result.provenance = CurrentProvenance(options.command_line, options.seed, threads);
+  result.provenance = CurrentProvenance(options.command_line, options.seed, threads,
+                                        options.communicator ? options.communicator->size() : 1);
   return result;
 }
 

@@ -77,6 +77,39 @@ struct FoldOutput {
   std::map<std::string, double> seconds;
 };
 
+// A fold's output between processes (eval under mpirun, docs/distributed.md):
+// CBOR, which keeps every double's bits.
+std::string EncodeFoldOutput(const FoldOutput& o) {
+  io::Json answers = io::Json::array();
+  for (const eval::OpenSetAnswer& a : o.answers)
+    answers.push_back({a.best_class, a.score, a.accepted});
+  const io::Json j = {{"predicted", o.predicted},
+                      {"answers", std::move(answers)},
+                      {"details", o.details},
+                      {"seconds", o.seconds}};
+  const std::vector<uint8_t> bytes = io::Json::to_cbor(j);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+FoldOutput DecodeFoldOutput(std::string_view bytes) {
+  FoldOutput o;
+  try {
+    const io::Json j = io::Json::from_cbor(bytes.begin(), bytes.end());
+    o.predicted = j.at("predicted").get<std::vector<int32_t>>();
+    for (const io::Json& a : j.at("answers")) {
+      o.answers.push_back({.best_class = a.at(0).get<int32_t>(),
+                           .score = a.at(1).get<double>(),
+                           .accepted = a.at(2).get<bool>()});
+    }
+    o.details = j.at("details");
+    o.seconds = j.at("seconds").get<std::map<std::string, double>>();
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(
+        fmt::format("a fold output received from another process is malformed ({})", e.what()));
+  }
+  return o;
+}
+
 // ---- svm-summary ----------------------------------------------------------
 
 // One candidate feature set of a fold: the scaled training matrix, its
@@ -794,7 +827,11 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
 
   const auto folds_start = Clock::now();
   std::vector<FoldOutput> outputs = eval::RunFolds(
-      folds, {.threads = options.threads, .reporter = options.reporter, .task = "classify"},
+      folds,
+      {.threads = options.threads,
+       .reporter = options.reporter,
+       .task = "classify",
+       .communicator = options.communicator},
       [&](const Fold& fold) {
         const auto f = static_cast<size_t>(&fold - folds.data());
         switch (method) {
@@ -806,7 +843,9 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
             break;
         }
         return RunImitationFold(dataset, result.vocabulary, fold, observed, options);
-      });
+      },
+      EncodeFoldOutput,
+      [](std::string_view bytes, const Fold&) { return DecodeFoldOutput(bytes); });
   seconds["folds"] = Seconds(folds_start);
 
   std::vector<eval::ClassificationFold> combined;
@@ -830,7 +869,8 @@ eval::ClassificationResult EvaluateClassification(const Dataset& dataset,
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   seconds["total"] = Seconds(total_start);
   result.seconds = std::move(seconds);
-  result.provenance = CurrentProvenance(options.command_line, options.seed, threads);
+  result.provenance = CurrentProvenance(options.command_line, options.seed, threads,
+                                        options.communicator ? options.communicator->size() : 1);
   return result;
 }
 

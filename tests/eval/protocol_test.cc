@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "../test_util.h"
+#include "../thread_communicator.h"
 
 namespace apprentice::eval {
 namespace {
@@ -191,6 +192,63 @@ TEST(ProtocolFolds, RefusesWhatTheDatasetCannotSplitNamingWhatCan) {
   }
   APPRENTICE_EXPECT_THROW_WITH(ProtocolFolds(Dataset("d", {}, {}, one), "louo", supported),
                                InputError, "at least two subjects, found 1");
+}
+
+// --- folds over the ranks of a distributed run (docs/distributed.md) --------------
+
+TEST(RunFoldsDistributed, EveryRankGetsEveryOutcomeInFoldOrderEachFoldRunOnce) {
+  const std::vector<Fold> folds = NumberedFolds(7);
+  std::vector<std::string> expected;
+  for (const Fold& f : folds) expected.push_back(f.name + " done");
+  for (int ranks : {2, 3, 4, 9}) {
+    std::atomic<int> runs{0};
+    const auto got = OnRanks<std::vector<std::string>>(ranks, [&](Communicator& c) {
+      return RunFolds(
+          folds, {.threads = 1, .communicator = &c},
+          [&](const Fold& f) {
+            ++runs;
+            return f.name + " done";
+          },
+          [](const std::string& o) { return "<" + o + ">"; },
+          [](std::string_view bytes, const Fold&) {
+            return std::string(bytes.substr(1, bytes.size() - 2));
+          });
+    });
+    for (const auto& g : got) EXPECT_EQ(g, expected) << ranks;
+    EXPECT_EQ(runs.load(), 7) << ranks;
+  }
+}
+
+TEST(RunFoldsDistributed, EveryRankThrowsTheErrorOfTheLowestFailingFold) {
+  // 7 folds on 3 ranks: blocks [0, 2), [2, 4), [4, 7). Folds 3 (rank 1) and
+  // 5 (rank 2) fail: every rank, rank 0 too, reports fold 3, as one process.
+  const std::vector<Fold> folds = NumberedFolds(7);
+  const auto run = [](const Fold& f) {
+    if (f.name == "fold 3" || f.name == "fold 5") throw InvalidArgument(f.name + " failed");
+    return 1;
+  };
+  const auto messages = OnRanks<std::string>(3, [&](Communicator& c) -> std::string {
+    try {
+      RunFolds(
+          folds, {.threads = 2, .communicator = &c}, run, [](int o) { return std::to_string(o); },
+          [](std::string_view bytes, const Fold&) { return static_cast<int>(bytes.size()); });
+    } catch (const InvalidArgument& e) {
+      return e.what();
+    }
+    return "no error";
+  });
+  for (const auto& m : messages) EXPECT_EQ(m, "fold 3 failed");
+}
+
+TEST(RunFoldsDistributed, BlocksAndBytes) {
+  EXPECT_EQ(FoldBlockBegin(7, 0, 3), 0u);
+  EXPECT_EQ(FoldBlockBegin(7, 1, 3), 2u);
+  EXPECT_EQ(FoldBlockBegin(7, 3, 3), 7u);
+  EXPECT_EQ(FoldBlockBegin(2, 1, 4), 0u);  // More ranks than folds: some run none.
+  const std::vector<std::string> parts = {"a", "", std::string("x\0y", 3)};
+  EXPECT_EQ(UnpackFoldBytes(PackFoldBytes(parts)), parts);
+  const std::string packed = PackFoldBytes(parts);
+  EXPECT_THROW(UnpackFoldBytes(std::string_view(packed).substr(0, packed.size() - 1)), Error);
 }
 
 }  // namespace

@@ -3,7 +3,8 @@
 # (docs/distributed.md): hmm fit's model is the same bytes for 1, 2 and 4
 # processes (provenance aside: command line, "processes"), Gaussian and
 # mixture; the model reads back and scores as the one-process one;
-# bad input is reported once and every rank exits 3; a rank killed in the
+# bad input is reported once and every rank exits 3; eval's result file is
+# the same for 1, 2 and 4 processes (provenance and timings aside); a rank killed in the
 # middle of training ends the job with an error instead of a hang; commands
 # that do not run distributed refuse. Skipped (exit 77) without mpirun.
 #   mpi_cli_test.sh APPRENTICE_BINARY SOURCE_DIR
@@ -67,6 +68,35 @@ expect_exit 0 "gmm fit alone" -- "$A" hmm fit "$G" --states 2 --emission gmm-dia
 expect_exit 0 "gmm fit -np 4" -- run 4 hmm fit "$G" --states 2 --emission gmm-diag:2 --iterations 4 -o "$WORK/g4.json"
 same_bytes "$WORK/g1.json" "$WORK/g4.json" "gmm fit -np 4"
 
+# --- eval: folds spread over the ranks, the same result file -------------------------
+# The result without provenance and without timings ("seconds" objects, which
+# are wall clock) is the same bytes for 1, 2 and 4 processes.
+strip_timings() {
+  strip_provenance "$1" | awk '/"seconds": \{/ { s = 1 } !s { print } s && /\},?$/ { s = 0 }'
+}
+same_result() {  # same_result A B WHAT
+  if [[ -s "$1" ]] && cmp -s <(strip_timings "$1") <(strip_timings "$2"); then ok; else
+    fail "$3: $(basename "$1") and $(basename "$2") differ"
+    diff <(strip_timings "$1") <(strip_timings "$2") | head -5 | sed 's/^/  | /'
+  fi
+}
+SEG=(--method svm-hmm --protocol kfold:4 --level state --features all --subsample 2)
+expect_exit 0 "eval svm-hmm alone" -- "$A" -q eval "$G" "${SEG[@]}" --json "$WORK/e1.json"
+for np in 2 4; do
+  expect_exit 0 "eval svm-hmm -np $np" -- run "$np" eval "$G" "${SEG[@]}" --json "$WORK/e$np.json"
+  same_result "$WORK/e1.json" "$WORK/e$np.json" "eval svm-hmm -np $np"
+  contains "$WORK/e$np.json" "\"processes\": $np" "eval -np $np provenance"
+done
+# Rank 0 alone prints the table.
+if [[ $(grep -c '^overall' "$WORK/out") -eq 1 ]]; then ok; else fail "eval -np 4 printed the table $(grep -c '^overall' "$WORK/out") times"; fi
+# Isolated classification (its own fold outputs): a class per sequence.
+K="$WORK/classes"
+cp -r "$G" "$K"
+sed -i 's/^      "id": "seq[0-9]*[02468]",/&\n      "metadata": {"class": "even"},/; s/^      "id": "seq[0-9]*[13579]",/&\n      "metadata": {"class": "odd"},/' "$K/dataset.json"
+expect_exit 0 "eval hmm-class alone" -- "$A" -q eval "$K" --method hmm-class --protocol kfold:3 --json "$WORK/k1.json"
+expect_exit 0 "eval hmm-class -np 2" -- run 2 eval "$K" --method hmm-class --protocol kfold:3 --json "$WORK/k2.json"
+same_result "$WORK/k1.json" "$WORK/k2.json" "eval hmm-class -np 2"
+
 # --- bad input: one report, exit 3 on every rank ------------------------------------
 B="$WORK/bad"
 cp -r "$G" "$B"
@@ -78,6 +108,12 @@ if [[ $rc -eq 3 ]]; then ok; else fail "bad input -np 4: exit $rc, expected 3"; 
 n=$(grep -c "^error: .*$(basename "$first"):5:" "$WORK/err")
 if [[ $n -eq 1 ]]; then ok; else fail "bad input -np 4: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
 if [[ -e "$WORK/bad.json" ]]; then fail "bad input -np 4 wrote a model"; else ok; fi
+run 2 eval "$B" "${SEG[@]}" --json "$WORK/bad-eval.json" >"$WORK/out" 2>"$WORK/err"
+rc=$?
+if [[ $rc -eq 3 ]]; then ok; else fail "eval bad input -np 2: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
+n=$(grep -c "^error: .*$(basename "$first"):5:" "$WORK/err")
+if [[ $n -eq 1 ]]; then ok; else fail "eval bad input -np 2: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
+if [[ -e "$WORK/bad-eval.json" ]]; then fail "eval bad input -np 2 wrote a result"; else ok; fi
 
 # --- a rank killed in the middle of training: the job fails, no hang -----------------
 start=$SECONDS
@@ -92,7 +128,5 @@ echo "killed-rank run: $((SECONDS - start)) s"
 # --- commands that do not run distributed refuse -------------------------------------
 expect_exit 2 "hmm score -np 2" -- run 2 hmm score "$G" --model "$WORK/m1.json"
 contains "$WORK/err" "'hmm score' does not run distributed" "hmm score -np 2"
-expect_exit 2 "eval -np 2" -- run 2 eval "$G" --method svm --protocol kfold:2 --json "$WORK/e.json"
-contains "$WORK/err" "'eval' does not run distributed" "eval -np 2"
 
 finish

@@ -27,7 +27,11 @@
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "apprentice/core/dataset.h"
+#include "apprentice/core/distributed.h"
+#include "apprentice/core/error.h"
 #include "apprentice/core/parallel.h"
 #include "apprentice/core/reporter.h"
 #include "apprentice/eval/evaluation_result.h"
@@ -40,6 +44,10 @@ struct FoldRunOptions {
   Reporter* reporter = nullptr;  ///< Progress of `task`, one unit per finished fold.
   /// The progress task's name; the string must outlive the call.
   std::string_view task = "fold";
+  /// The processes of a distributed run (docs/distributed.md); null or one
+  /// process = this process runs every fold. Used only by the RunFolds that
+  /// takes an encoder and a decoder.
+  Communicator* communicator = nullptr;
 };
 
 /// Runs `run_fold(folds[f])` for every fold, one fold per parallel job (each
@@ -58,6 +66,53 @@ auto RunFolds(std::span<const Fold> folds, const FoldRunOptions& options, RunFol
         outcomes[static_cast<size_t>(f)] = run_fold(folds[static_cast<size_t>(f)]);
       },
       ProgressOf(options.reporter, options.task, n));
+  return outcomes;
+}
+
+/// The folds [FoldBlockBegin(r), FoldBlockBegin(r + 1)) are rank r's of
+/// `ranks`: consecutive blocks, as the chunks of hmm fit, so that the lowest
+/// failing rank holds the lowest failing fold.
+size_t FoldBlockBegin(size_t folds, int rank, int ranks);
+/// Length-prefixed concatenation of `parts`, and its inverse.
+/// @throws Error when `bytes` is not such a concatenation.
+std::string PackFoldBytes(const std::vector<std::string>& parts);
+std::vector<std::string> UnpackFoldBytes(std::string_view bytes);
+
+/// RunFolds spread over the processes of `options.communicator`: rank r runs
+/// its block of folds (FoldBlockBegin, threads inside as RunFolds), encodes
+/// each outcome with `encode(outcome) -> std::string`, and every rank
+/// all-gathers every block and decodes it with `decode(bytes, fold) ->
+/// Outcome`, so every rank returns every outcome in fold order. A fold's
+/// exception becomes, on every rank, the error of the lowest failing fold
+/// (core/distributed.h GatherOrThrow). Alone, it is RunFolds.
+template <class RunFold, class Encode, class Decode>
+auto RunFolds(std::span<const Fold> folds, const FoldRunOptions& options, RunFold&& run_fold,
+              Encode&& encode, Decode&& decode)
+    -> std::vector<std::invoke_result_t<RunFold&, const Fold&>> {
+  Communicator* comm = options.communicator;
+  if (comm == nullptr || comm->size() == 1) return RunFolds(folds, options, run_fold);
+  using Outcome = std::invoke_result_t<RunFold&, const Fold&>;
+  const size_t begin = FoldBlockBegin(folds.size(), comm->rank(), comm->size());
+  const size_t end = FoldBlockBegin(folds.size(), comm->rank() + 1, comm->size());
+  const std::vector<std::string> blocks = GatherOrThrow(*comm, [&] {
+    const std::vector<Outcome> mine =
+        RunFolds(folds.subspan(begin, end - begin), options, run_fold);
+    std::vector<std::string> bytes;
+    for (const Outcome& o : mine) bytes.push_back(encode(o));
+    return PackFoldBytes(bytes);
+  });
+  std::vector<Outcome> outcomes;
+  outcomes.reserve(folds.size());
+  for (int r = 0; r < comm->size(); ++r) {
+    const std::vector<std::string> parts = UnpackFoldBytes(blocks[static_cast<size_t>(r)]);
+    const size_t first = FoldBlockBegin(folds.size(), r, comm->size());
+    if (parts.size() != FoldBlockBegin(folds.size(), r + 1, comm->size()) - first) {
+      throw Error(fmt::format("rank {} sent {} fold outcomes, expected its block of folds", r,
+                              parts.size()));
+    }
+    for (size_t k = 0; k < parts.size(); ++k)
+      outcomes.push_back(decode(parts[k], folds[first + k]));
+  }
   return outcomes;
 }
 

@@ -57,6 +57,7 @@
 
 #include "apprentice/classify/svm.h"
 #include "apprentice/core/dataset.h"
+#include "apprentice/core/distributed.h"
 #include "apprentice/core/reporter.h"
 #include "apprentice/eval/evaluation_result.h"
 #include "apprentice/recognition/features.h"
@@ -180,6 +181,9 @@ struct SegmentationEvalOptions {
   OutputCache* cache = nullptr;  ///< Optional shared in-memory cache.
   std::string command_line;      ///< For provenance.
   Reporter* reporter = nullptr;  ///< "fold" progress (one unit per finished fold).
+  /// The processes of a distributed run: the folds are spread over them and
+  /// every rank returns the whole result (docs/distributed.md). Null = alone.
+  Communicator* communicator = nullptr;
 };
 
 /// Runs `options.method` on every fold of `options.protocol`.

@@ -44,6 +44,7 @@
 
 #include "apprentice/classify/svm.h"
 #include "apprentice/core/dataset.h"
+#include "apprentice/core/distributed.h"
 #include "apprentice/core/labels.h"
 #include "apprentice/core/reporter.h"
 #include "apprentice/core/time_series.h"
@@ -171,6 +172,9 @@ struct ClassificationEvalOptions {
   int threads = 0;               ///< Threads for the folds; 0 = OpenMP's default.
   std::string command_line;      ///< For the provenance.
   Reporter* reporter = nullptr;  ///< Progress "classify": one unit per fold.
+  /// The processes of a distributed run: the folds are spread over them and
+  /// every rank returns the whole result (docs/distributed.md). Null = alone.
+  Communicator* communicator = nullptr;
 };
 
 /// The classes held out of each of `num_folds` folds' training in an
