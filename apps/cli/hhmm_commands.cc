@@ -113,6 +113,10 @@ void RunFit(const FitSettings& s, Context& context) {
   options.probability_floor = s.probability_floor;
   options.seed = s.seed;
   options.reporter = context.reporter;
+  // Distributed (mpirun -np N, docs/distributed.md): every rank reads every
+  // file and estimates the same start; the EM E-steps are spread; rank 0
+  // alone writes.
+  options.communicator = context.communicator;
   if (s.level == s.top_level) {
     throw InvalidArgument(
         fmt::format("--level and --top-level are both {}, expected two levels", s.level));
@@ -138,8 +142,9 @@ void RunFit(const FitSettings& s, Context& context) {
                                             d.vocabulary(s.level), d.vocabulary(s.top_level),
                                             options);
   });
+  if (!context.writes()) return;
   const Provenance provenance =
-      CurrentProvenance(context.command_line, s.seed, omp_get_max_threads());
+      CurrentProvenance(context.command_line, s.seed, omp_get_max_threads(), context.processes());
   io::WriteHhmmModel(s.output, r.parameters(), provenance);
   if (!s.json.empty()) WriteJsonOutput(s.json, r.fit_report());
   if (!context.quiet && s.json != "-") {

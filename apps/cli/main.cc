@@ -55,7 +55,7 @@ void PrintError(const std::string& message) {
 
 // The commands that run spread over the processes of `mpirun -np N`
 // (docs/distributed.md); any other refuses a distributed run.
-constexpr std::string_view kDistributedCommands[] = {"hmm fit", "eval"};
+constexpr std::string_view kDistributedCommands[] = {"hmm fit", "hhmm fit", "eval"};
 
 // The deepest command given must be a runnable one: `apprentice` and
 // `apprentice dataset` alone are usage errors naming what may follow.
@@ -132,8 +132,8 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
       if (std::find(std::begin(kDistributedCommands), std::end(kDistributedCommands), command) ==
           std::end(kDistributedCommands)) {
         throw InvalidArgument(fmt::format(
-            "'{}' does not run distributed ({} processes): run it without mpirun (hmm fit and "
-            "eval are the commands that run distributed; docs/distributed.md)",
+            "'{}' does not run distributed ({} processes): run it without mpirun (hmm fit, "
+            "hhmm fit and eval run distributed; docs/distributed.md)",
             command, context.processes()));
       }
       context.quiet = context.quiet || !context.writes();

@@ -674,6 +674,7 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
     em.top_pseudo_count = o.top_pseudo_count;
     em.emission = emission;
     em.reporter = o.reporter;
+    em.communicator = o.communicator;
     train::HhmmEmResult<E> r = train::HhmmEm<E>(model, sequences, em);
     io::Json trace = io::Json::array();
     for (double ll : r.log_likelihoods) trace.push_back(io::FiniteNumber(ll, "log-likelihood"));

@@ -14,6 +14,7 @@
 #include "apprentice/core/parallel.h"
 #include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/emissions_full.h"
+#include "statistics_bytes.h"
 
 namespace apprentice::train {
 namespace {
@@ -95,83 +96,6 @@ void Statistics<E>::Merge(const Statistics& other) {
   exits += other.exits;
   emission.Merge(other.emission);
 }
-
-namespace {
-
-// --- the bytes of Statistics: sizes and doubles, native byte order (every rank
-// runs the same build on the same kind of machine) --------------------------------
-
-void PutInt(std::string& out, int64_t v) {
-  out.append(reinterpret_cast<const char*>(&v), sizeof v);
-}
-
-void PutArray(std::string& out, const double* data, Eigen::Index size) {
-  PutInt(out, static_cast<int64_t>(size));
-  out.append(reinterpret_cast<const char*>(data), static_cast<size_t>(size) * sizeof(double));
-}
-
-class StatisticsReader {
- public:
-  explicit StatisticsReader(std::string_view bytes) : bytes_(bytes) {}
-  int64_t Int() {
-    int64_t v = 0;
-    Take(&v, sizeof v);
-    return v;
-  }
-  // An array of exactly `size` doubles.
-  void Array(double* data, Eigen::Index size) {
-    if (Int() != static_cast<int64_t>(size)) Mismatch();
-    Take(data, static_cast<size_t>(size) * sizeof(double));
-  }
-  // A lazily allocated vector or matrix: resized to what was sent.
-  template <class M>
-  void Resizable(M& m, int64_t rows, int64_t cols) {
-    if (rows < 0 || cols < 0 || rows > (int64_t{1} << 31) || cols > (int64_t{1} << 31)) Mismatch();
-    if (rows * cols == 0) {
-      m.resize(0, 0);
-    } else {
-      m.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
-    }
-    Array(m.data(), m.size());
-  }
-  double Double() {
-    double v = 0.0;
-    Take(&v, sizeof v);
-    return v;
-  }
-  // A length-prefixed block of bytes.
-  std::string_view Block() {
-    const int64_t n = Int();
-    if (n < 0 || static_cast<uint64_t>(n) > bytes_.size() - at_) Mismatch();
-    const std::string_view block = bytes_.substr(at_, static_cast<size_t>(n));
-    at_ += static_cast<size_t>(n);
-    return block;
-  }
-  bool AtEnd() const { return at_ == bytes_.size(); }
-  void End() const {
-    if (!AtEnd()) Mismatch();
-  }
-
- private:
-  void Take(void* to, size_t n) {
-    if (bytes_.size() - at_ < n) Mismatch();
-    if (n > 0) std::memcpy(to, bytes_.data() + at_, n);
-    at_ += n;
-  }
-  [[noreturn]] static void Mismatch() {
-    throw Error(
-        "the E-step statistics received from another process do not fit this model (every rank "
-        "must run the same command on the same data)");
-  }
-  std::string_view bytes_;
-  size_t at_ = 0;
-};
-
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-}  // namespace
 
 template <models::EmissionModel E>
 std::string Statistics<E>::Pack() const {
@@ -259,30 +183,20 @@ Statistics<E> Expectation(const models::Hmm<E>& hmm,
     for (const auto& part : ChunkStatistics(hmm, sequences, chunks, 0, chunks)) total.Merge(part);
     return total;
   }
-  // This rank's chunks, packed one after another (each with its length); the
-  // gather returns them in rank order, which is chunk order.
-  const auto p = static_cast<size_t>(communicator->size());
-  const auto r = static_cast<size_t>(communicator->rank());
-  const std::vector<std::string> gathered = GatherOrThrow(*communicator, [&] {
-    std::string bytes;
-    for (const auto& part :
-         ChunkStatistics(hmm, sequences, chunks, r * chunks / p, (r + 1) * chunks / p)) {
-      const std::string packed = part.Pack();
-      PutInt(bytes, static_cast<int64_t>(packed.size()));
-      bytes += packed;
-    }
-    return bytes;
-  });
-  const auto start = std::chrono::steady_clock::now();
   Statistics<E> part(hmm);
-  for (const std::string& bytes : gathered) {
-    StatisticsReader in(bytes);
-    while (!in.AtEnd()) {
-      part.Unpack(in.Block());
-      total.Merge(part);
-    }
-  }
-  communicator->AddReductionSeconds(SecondsSince(start));
+  GatherChunks(
+      *communicator, chunks,
+      [&](size_t first, size_t last) {
+        std::vector<std::string> packed;
+        for (const auto& c : ChunkStatistics(hmm, sequences, chunks, first, last)) {
+          packed.push_back(c.Pack());
+        }
+        return packed;
+      },
+      [&](std::string_view bytes) {
+        part.Unpack(bytes);
+        total.Merge(part);
+      });
   return total;
 }
 

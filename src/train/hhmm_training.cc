@@ -15,6 +15,7 @@
 #include "apprentice/core/parallel.h"
 #include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/emissions_full.h"
+#include "statistics_bytes.h"
 
 namespace apprentice::train {
 using models::LogLikelihoodMatrix;
@@ -240,23 +241,28 @@ void HhmmStatistics<E>::Scale(double factor) {
   emission.Scale(factor);
 }
 
+namespace {
+
+// The statistics of chunks [first, last) of `chunks` contiguous chunks of
+// `sequences`, one parallel job per chunk, each its own statistics (merged in
+// chunk order by the caller); an error names its sequence (ParallelFor
+// rethrows the lowest chunk's). Each chunk reuses its buffers (emission
+// log-likelihoods, posteriors, the recursion's workspace) across its
+// sequences.
 template <models::EmissionModel E>
-HhmmStatistics<E> HhmmExpectationStep(const models::Hhmm<E>& model,
-                                      std::span<const HhmmSequence<E>> sequences, bool use_labels) {
+std::vector<HhmmStatistics<E>> HhmmChunkStatistics(const models::Hhmm<E>& model,
+                                                   std::span<const HhmmSequence<E>> sequences,
+                                                   bool use_labels, size_t chunks, size_t first,
+                                                   size_t last) {
   const size_t n = sequences.size();
-  if (n == 0) throw InvalidArgument("no training sequences, expected at least one");
-  const size_t chunks = std::min(n, kMaxEStepChunks);
-  std::vector<std::optional<HhmmStatistics<E>>> parts(chunks);
-  // Contiguous chunks, each its own statistics, merged in chunk order below;
-  // an error names its sequence (ParallelFor rethrows the lowest chunk's).
-  // Each chunk reuses its buffers (emission log-likelihoods, posteriors, the
-  // recursion's workspace) across its sequences.
-  ParallelFor(static_cast<int64_t>(chunks), 0, [&](int64_t c) {
+  std::vector<std::optional<HhmmStatistics<E>>> parts(last - first);
+  ParallelFor(static_cast<int64_t>(last - first), 0, [&](int64_t j) {
+    const size_t c = first + static_cast<size_t>(j);
     HhmmStatistics<E> part(model);
     LogLikelihoodMatrix production, gamma;
     models::HhmmWorkspace workspace;
-    const size_t end = static_cast<size_t>(c + 1) * n / chunks;
-    for (size_t k = static_cast<size_t>(c) * n / chunks; k < end; ++k) {
+    const size_t end = (c + 1) * n / chunks;
+    for (size_t k = c * n / chunks; k < end; ++k) {
       try {
         const HhmmSequence<E>& s = sequences[k];
         const models::HhmmLabels labels = LabelsOf(s, use_labels);
@@ -268,10 +274,83 @@ HhmmStatistics<E> HhmmExpectationStep(const models::Hhmm<E>& model,
         throw InvalidArgument(fmt::format("sequence {}: {}", k, e.what()));
       }
     }
-    parts[static_cast<size_t>(c)] = std::move(part);
+    parts[static_cast<size_t>(j)] = std::move(part);
   });
+  std::vector<HhmmStatistics<E>> out;
+  out.reserve(parts.size());
+  for (auto& part : parts) out.push_back(std::move(*part));
+  return out;
+}
+
+// Every array of the counts, in a fixed order (shapes from the structure,
+// the same on every rank).
+template <class Counts, class Visit>
+void ForEachCountArray(Counts& c, Visit&& visit) {
+  visit(c.top_initial);
+  visit(c.top_transitions);
+  visit(c.top_end);
+  for (auto* group :
+       {&c.activity_initial, &c.activity_end, &c.primitive_initial, &c.primitive_exit}) {
+    for (auto& v : *group) visit(v);
+  }
+  for (auto* group : {&c.activity_transitions, &c.primitive_transitions}) {
+    for (auto& m : *group) visit(m);
+  }
+}
+
+template <models::EmissionModel E>
+std::string PackStatistics(const HhmmStatistics<E>& s) {
+  std::string out;
+  PutArray(out, &s.counts.log_likelihood, 1);
+  PutInt(out, s.counts.sequences);
+  ForEachCountArray(s.counts, [&out](const auto& m) { PutArray(out, m.data(), m.size()); });
+  // ForEachArray hands out writable pointers; packing only reads them.
+  const_cast<typename E::Accumulator&>(s.emission)
+      .ForEachArray([&out](const double* data, Eigen::Index size) { PutArray(out, data, size); });
+  return out;
+}
+
+template <models::EmissionModel E>
+void UnpackStatistics(std::string_view bytes, HhmmStatistics<E>& s) {
+  StatisticsReader in(bytes);
+  in.Array(&s.counts.log_likelihood, 1);
+  s.counts.sequences = in.Int();
+  ForEachCountArray(s.counts, [&in](auto& m) { in.Array(m.data(), m.size()); });
+  s.emission.ForEachArray([&in](double* data, Eigen::Index size) { in.Array(data, size); });
+  in.End();
+}
+
+}  // namespace
+
+template <models::EmissionModel E>
+HhmmStatistics<E> HhmmExpectationStep(const models::Hhmm<E>& model,
+                                      std::span<const HhmmSequence<E>> sequences, bool use_labels,
+                                      Communicator* communicator) {
+  const size_t n = sequences.size();
+  if (n == 0) throw InvalidArgument("no training sequences, expected at least one");
+  const size_t chunks = std::min(n, kMaxEStepChunks);
   HhmmStatistics<E> total(model);
-  for (const auto& part : parts) total.Merge(*part);
+  if (communicator == nullptr || communicator->size() == 1) {
+    for (const auto& part : HhmmChunkStatistics(model, sequences, use_labels, chunks, 0, chunks)) {
+      total.Merge(part);
+    }
+    return total;
+  }
+  HhmmStatistics<E> part(model);
+  GatherChunks(
+      *communicator, chunks,
+      [&](size_t first, size_t last) {
+        std::vector<std::string> packed;
+        for (const auto& c :
+             HhmmChunkStatistics(model, sequences, use_labels, chunks, first, last)) {
+          packed.push_back(PackStatistics(c));
+        }
+        return packed;
+      },
+      [&](std::string_view bytes) {
+        UnpackStatistics(bytes, part);
+        total.Merge(part);
+      });
   return total;
 }
 
@@ -313,7 +392,7 @@ HhmmEmResult<E> HhmmEm(const models::Hhmm<E>& start, std::span<const HhmmSequenc
   HhmmEmResult<E> result{start, {}, {}, 0, false};
   for (int it = 0; it < options.max_iterations; ++it) {
     const HhmmStatistics<E> stats =
-        HhmmExpectationStep(result.model, sequences, options.use_labels);
+        HhmmExpectationStep(result.model, sequences, options.use_labels, options.communicator);
     const double ll = stats.counts.log_likelihood;
     // The pseudo-counts make the M-step a MAP step: it never lowers
     // log p(x) + log p(theta), but may lower log p(x) alone, so the stop rule
@@ -630,8 +709,8 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
 // Explicit instantiations for the emissions the library ships.
 #define APPRENTICE_INSTANTIATE_HHMM_TRAINING(E)                                                   \
   template struct HhmmStatistics<E>;                                                              \
-  template HhmmStatistics<E> HhmmExpectationStep<E>(const models::Hhmm<E>&,                       \
-                                                    std::span<const HhmmSequence<E>>, bool);      \
+  template HhmmStatistics<E> HhmmExpectationStep<E>(                                              \
+      const models::Hhmm<E>&, std::span<const HhmmSequence<E>>, bool, Communicator*);             \
   template models::Hhmm<E> HhmmMaximizationStep<E>(                                               \
       const models::Hhmm<E>&, const HhmmStatistics<E>&, const HhmmUpdate&, double,                \
       const models::EmissionTrainingOptions&, std::optional<double>);                             \

@@ -3,6 +3,7 @@
 # (docs/distributed.md): hmm fit's model is the same bytes for 1, 2 and 4
 # processes (provenance aside: command line, "processes"), Gaussian and
 # mixture; the model reads back and scores as the one-process one;
+# hhmm fit's model is the same bytes for 1, 2 and 4 processes;
 # bad input is reported once and every rank exits 3; eval's result file is
 # the same for 1, 2 and 4 processes (provenance and timings aside); a rank killed in the
 # middle of training ends the job with an error instead of a hang; commands
@@ -67,6 +68,17 @@ if [[ $(grep -c '^wrote ' "$WORK/out") -eq 1 ]]; then ok; else fail "hmm fit -np
 expect_exit 0 "gmm fit alone" -- "$A" hmm fit "$G" --states 2 --emission gmm-diag:2 --iterations 4 -o "$WORK/g1.json" -q
 expect_exit 0 "gmm fit -np 4" -- run 4 hmm fit "$G" --states 2 --emission gmm-diag:2 --iterations 4 -o "$WORK/g4.json"
 same_bytes "$WORK/g1.json" "$WORK/g4.json" "gmm fit -np 4"
+
+# --- hhmm fit: the EM's E-steps spread, the same model for 1, 2 and 4 processes -------
+S0="$WORK/seed000"
+expect_exit 0 "generate seed000" -- "$A" -q dataset generate seed000 --out "$S0" --repetitions 2
+HH=(--level primitive --top-level activity --iterations 3 --semi-supervised)
+expect_exit 0 "hhmm fit alone" -- "$A" -q hhmm fit "$S0" "${HH[@]}" -o "$WORK/h1.json"
+for np in 2 4; do
+  expect_exit 0 "hhmm fit -np $np" -- run "$np" hhmm fit "$S0" "${HH[@]}" -o "$WORK/h$np.json"
+  same_bytes "$WORK/h1.json" "$WORK/h$np.json" "hhmm fit -np $np"
+  contains "$WORK/h$np.json" "\"processes\": $np" "hhmm fit -np $np provenance"
+done
 
 # --- eval: folds spread over the ranks, the same result file -------------------------
 # The result without provenance and without timings ("seconds" objects, which

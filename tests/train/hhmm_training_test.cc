@@ -9,6 +9,7 @@
 
 #include "apprentice/models/emissions_full.h"
 #include "test_util.h"
+#include "thread_communicator.h"
 
 namespace apprentice::train {
 namespace {
@@ -700,6 +701,58 @@ TEST(HhmmTrainingTest, ThreadCountChangesNothing) {
             two.model.structure().activities()[0].transitions);
   EXPECT_EQ(one.model.structure().primitives()[1].chain.transitions(),
             two.model.structure().primitives()[1].chain.transitions());
+}
+
+TEST(HhmmTrainingTest, ProcessCountChangesNothing) {
+  // 70 sequences: 64 chunks of one or two, spread unevenly over the ranks
+  // (docs/distributed.md); the EM is the same bits as one process.
+  const auto data = SampleMany(SmallModel(), 70, 20, 8);
+  const auto seqs = Sequences(data, true, false);
+  const std::span<const Sequence> span(seqs);
+  HhmmEmOptions options;
+  options.max_iterations = 3;
+  options.tolerance = -1.0;
+  const auto alone = HhmmEm(PerturbedSmall(), span, options);
+  for (int ranks : {2, 3, 5}) {
+    const auto fits =
+        OnRanks<std::optional<HhmmEmResult<GaussianDiagEmission>>>(ranks, [&](Communicator& c) {
+          HhmmEmOptions o = options;
+          o.communicator = &c;
+          return std::optional(HhmmEm(PerturbedSmall(), span, o));
+        });
+    for (const auto& fit : fits) {
+      EXPECT_EQ(fit->log_likelihoods, alone.log_likelihoods) << ranks;
+      EXPECT_EQ(fit->model.emission().means(), alone.model.emission().means()) << ranks;
+      EXPECT_EQ(fit->model.emission().variances(), alone.model.emission().variances()) << ranks;
+      EXPECT_EQ(fit->model.structure().activities()[0].transitions,
+                alone.model.structure().activities()[0].transitions)
+          << ranks;
+      EXPECT_EQ(fit->model.structure().primitives()[1].chain.transitions(),
+                alone.model.structure().primitives()[1].chain.transitions())
+          << ranks;
+    }
+  }
+  // An empty sequence on rank 1 of 3: every rank throws the one-process error.
+  std::vector<Sequence> bad;
+  for (size_t i = 0; i < seqs.size(); ++i) {
+    bad.push_back(i == 40 ? Sequence{ConstFramesView(nullptr, 0, 1), {}, {}} : seqs[i]);
+  }
+  std::string message;
+  try {
+    HhmmExpectationStep(PerturbedSmall(), std::span<const Sequence>(bad), true);
+  } catch (const InvalidArgument& e) {
+    message = e.what();
+  }
+  ASSERT_THAT(message, ::testing::StartsWith("sequence 40: "));
+  const auto messages = OnRanks<std::string>(3, [&](Communicator& c) -> std::string {
+    try {
+      HhmmExpectationStep(PerturbedSmall(), std::span<const Sequence>(bad), true, &c);
+    } catch (const InvalidArgument& e) {
+      return e.what();
+    }
+    return "no error";
+  });
+  for (const auto& m : messages) EXPECT_EQ(m, message);
 }
 
 // ----------------------------------------------------- frozen groups, errors

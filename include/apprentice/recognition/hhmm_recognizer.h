@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "apprentice/core/dataset.h"
+#include "apprentice/core/distributed.h"
 #include "apprentice/core/labels.h"
 #include "apprentice/core/reporter.h"
 #include "apprentice/core/time_series.h"
@@ -163,6 +164,10 @@ struct HhmmRecognizerOptions {
   double probability_floor = 1e-6;
   uint64_t seed = 0;  ///< Of the mixtures' k-means++ starts.
   Reporter* reporter = nullptr;
+  /// The processes of a distributed run (`hhmm fit` under mpirun): the EM
+  /// updates' E-steps are spread over them, the model the same bits for any
+  /// number (train::HhmmEmOptions::communicator). Null = this process alone.
+  Communicator* communicator = nullptr;
 };
 
 /// A trial decoded at both levels.

@@ -19,6 +19,7 @@
 #include <span>
 #include <vector>
 
+#include "apprentice/core/distributed.h"
 #include "apprentice/core/reporter.h"
 #include "apprentice/models/emissions.h"
 #include "apprentice/models/hhmm.h"
@@ -62,6 +63,9 @@ struct HhmmEmOptions {
   std::optional<double> top_pseudo_count;
   models::EmissionTrainingOptions emission;
   Reporter* reporter = nullptr;  ///< Progress "hhmm-em", one unit per iteration.
+  /// The processes of a distributed run: each E-step's chunks are spread
+  /// over them (HhmmExpectationStep). Null = this process alone.
+  Communicator* communicator = nullptr;
 };
 
 /// Sufficient statistics of one E-step over some sequences.
@@ -80,11 +84,14 @@ struct HhmmStatistics {
 
 /// The E-step over `sequences`, in a fixed number of contiguous chunks run in
 /// parallel (core/parallel.h) and merged in chunk order: bit-identical for any
-/// thread count. @throws InvalidArgument if a sequence is empty, its labels
+/// thread count. With a `communicator` of P > 1 processes the chunks are
+/// spread over them and gathered in chunk order: the same bits for any P
+/// (docs/distributed.md). @throws InvalidArgument if a sequence is empty, its labels
 /// have another length or it is impossible under the model (with its labels).
 template <models::EmissionModel E>
 HhmmStatistics<E> HhmmExpectationStep(const models::Hhmm<E>& model,
-                                      std::span<const HhmmSequence<E>> sequences, bool use_labels);
+                                      std::span<const HhmmSequence<E>> sequences, bool use_labels,
+                                      Communicator* communicator = nullptr);
 
 /// The M-step: new parameters from `stats`, frozen groups (HhmmUpdate) and
 /// rows without data kept as they were; zeros stay zero. Each distribution is
