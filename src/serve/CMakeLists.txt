@@ -21,12 +21,13 @@ apprentice_add_module(serve
     protocol.cc
     metrics.cc
     session.cc
+    predictor.cc
     server.cc
     client.cc
     assets.cc
     beast.cc
     ${asset_inc}
-  DEPENDS apprentice::core apprentice::io apprentice::pbd
+  DEPENDS apprentice::core apprentice::io apprentice::pbd apprentice::assist
   PRIVATE_DEPENDS fmt::fmt Threads::Threads)
 target_include_directories(apprentice_serve PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Beast's headers are seen only in src/serve (the public headers keep them out).

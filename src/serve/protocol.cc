@@ -260,4 +260,67 @@ std::string Format(const SessionStart& m) {
                {"transport", m.transport}});
 }
 
+AssistMessage ParseAssistMessage(std::string_view text, int64_t line, size_t channels) {
+  Json m;
+  try {
+    m = io::ParseJson(text, "message").root().raw();
+  } catch (const InputError& e) {
+    return Refuse(line, "", "a JSON object", e.what());
+  }
+  if (!m.is_object()) return Refuse(line, "", "a JSON object", Found(m));
+  const auto type = m.find("type");
+  if (type == m.end()) return Refuse(line, "/type", "\"frame\" or \"end\"", "nothing");
+  if (type->is_string() && type->get_ref<const std::string&>() == "end") {
+    const ClientMessage end = ParseEnd(m, line);
+    if (const auto* e = std::get_if<MessageError>(&end)) return *e;
+    return std::get<End>(end);
+  }
+  if (!type->is_string() || type->get_ref<const std::string&>() != "frame") {
+    return Refuse(line, "/type", "\"frame\" or \"end\" (a predictor session)", Found(*type));
+  }
+  if (auto e = OnlyFields(m, {"type", "time", "values"}, "predictor frame", line)) return *e;
+  AssistFrame f;
+  const auto time = m.find("time");
+  if (time == m.end()) return Refuse(line, "/time", "the frame's time in seconds", "nothing");
+  if (!time->is_number() || !std::isfinite(time->get<double>())) {
+    return Refuse(line, "/time", "a finite number of seconds", Found(*time));
+  }
+  f.time = time->get<double>();
+  const auto values = m.find("values");
+  const std::string expected =
+      fmt::format("an array of {} numbers (the model's channels)", channels);
+  if (values == m.end()) return Refuse(line, "/values", expected, "nothing");
+  if (!values->is_array() || values->size() != channels) {
+    return Refuse(line, "/values", expected, Found(*values));
+  }
+  f.values.resize(channels);
+  for (size_t i = 0; i < channels; ++i) {
+    const Json& v = (*values)[i];
+    if (!v.is_number() || !std::isfinite(v.get<double>())) {
+      return Refuse(line, fmt::format("/values/{}", i), "a finite number", Found(v));
+    }
+    f.values[i] = v.get<double>();
+  }
+  return f;
+}
+
+std::string FormatAssistFrame(double time, const std::vector<double>& values) {
+  return Dump({{"type", "frame"}, {"time", time}, {"values", values}});
+}
+
+std::string Format(const PredictionMessage& m) {
+  Json j = {{"type", "prediction"}, {"time_s", m.time_s},         {"frame", m.frame},
+            {"node", m.node},       {"label", Nullable(m.label)}, {"next", m.next},
+            {"p_next", m.p_next}};
+  if (m.has_prediction) {
+    j["state"] = m.state;
+    j["primitive"] = m.primitive;
+    j["mean"] = m.mean;
+    j["covariance"] = m.covariance;
+  } else {
+    for (const char* k : {"state", "primitive", "mean", "covariance"}) j[k] = nullptr;
+  }
+  return Dump(j);
+}
+
 }  // namespace apprentice::serve

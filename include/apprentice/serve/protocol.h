@@ -183,4 +183,42 @@ struct SessionStart {
 std::string Format(const SessionStart& m);
 std::string FormatSessionEnd(const SessionEnd& m);
 
+// ---- Seed 004 predictor sessions (/ws?predictor=NAME; docs/serve.md section 8).
+// Optional additions to v1: a pbd session never sees them, so v1 clients are
+// unaffected and the version stays 1. ----
+
+/// {"type":"frame","time":0.05,"values":[D numbers]}: one frame of the
+/// assist layout (io/assist_frames.h: the model's channels in its order).
+struct AssistFrame {
+  double time = 0;
+  std::vector<double> values;
+};
+
+using AssistMessage = std::variant<AssistFrame, End, MessageError>;
+
+/// Parses one message of a predictor session: a frame of exactly `channels`
+/// finite values, or `end`. Never throws; refuses as ParseClientMessage does.
+AssistMessage ParseAssistMessage(std::string_view text, int64_t line, size_t channels);
+std::string FormatAssistFrame(double time, const std::vector<double>& values);
+
+/// {"type":"prediction","time_s":t,"frame":n,"node":id,"label":text|null,
+///  "next":id,"p_next":p,"state":s|null,"primitive":k|null,"mean":[D]|null,
+///  "covariance":[[D]]|null}: seed 004's answer to one frame: the recognised
+/// top-level node (-1: none yet), the graph's next node, and the eq. 2
+/// prediction at the model's horizon (absent until a primitive is known).
+struct PredictionMessage {
+  double time_s = 0;
+  int64_t frame = 0;
+  int32_t node = -1;
+  std::string label;  ///< "" -> null
+  int32_t next = -1;
+  double p_next = 0;
+  bool has_prediction = false;
+  int32_t state = 0;
+  int32_t primitive = 0;
+  std::vector<double> mean;
+  std::vector<std::vector<double>> covariance;
+};
+std::string Format(const PredictionMessage& m);
+
 }  // namespace apprentice::serve

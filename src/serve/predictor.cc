@@ -1,0 +1,121 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "apprentice/serve/predictor.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <Eigen/Core>
+
+#include "apprentice/core/error.h"
+#include "apprentice/io/json.h"
+#include "apprentice/io/model_file.h"
+
+namespace apprentice::serve {
+
+PredictorRegistry::PredictorRegistry(const std::string& root) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::directory_iterator it(root, ec);
+  if (ec) throw IoError(fmt::format("{}: cannot list: {}", root, ec.message()));
+  for (const fs::directory_entry& entry : it) {
+    const fs::path& path = entry.path();
+    if (!entry.is_regular_file(ec) || path.extension() != ".json") continue;
+    const std::string file = path.string();
+    const std::string name = path.stem().string();
+    try {
+      // Only a model file of kind "primitive-tree" is a predictor; any other
+      // JSON file of DIR (the information system's own) is not one.
+      std::string kind;
+      try {
+        kind = io::PeekModelKind(io::ReadJsonFile(file).root());
+      } catch (const InputError&) {
+        continue;
+      }
+      if (kind != "primitive-tree") continue;
+      auto m = std::make_shared<PredictorModel>();
+      m->name = name;
+      m->file = file;
+      m->model = io::ReadPrimitiveTreeModel(file).model;
+      models_[name] = std::move(m);
+    } catch (const Error& e) {
+      errors_[name] = e.what();
+    }
+  }
+}
+
+std::shared_ptr<const PredictorModel> PredictorRegistry::Find(std::string_view name) const {
+  if (const auto it = models_.find(name); it != models_.end()) return it->second;
+  if (const auto it = errors_.find(name); it != errors_.end()) {
+    throw InvalidArgument(fmt::format("predictor \"{}\" is not served: {}", name, it->second));
+  }
+  const std::vector<std::string> served = names();
+  throw InvalidArgument(fmt::format("no predictor {}, expected {}", QuoteFound(name),
+                                    served.empty()
+                                        ? std::string("none (no primitive-tree file)")
+                                        : fmt::format("one of {}", fmt::join(served, ", "))));
+}
+
+std::vector<std::string> PredictorRegistry::names() const {
+  std::vector<std::string> out;
+  for (const auto& [name, model] : models_) out.push_back(name);
+  return out;
+}
+
+PredictorSession::PredictorSession(std::string id, std::shared_ptr<const PredictorModel> model)
+    : id_(std::move(id)),
+      model_(std::move(model)),
+      // The learner owns a copy of the tree: the shared model stays immutable.
+      learner_(io::MakeLearner(model_->model, false)) {}
+
+bool PredictorSession::Push(const AssistFrame& frame, int64_t line, std::vector<std::string>& out) {
+  if (frame.values.size() != channels()) {
+    out.push_back(
+        Format(MessageError{line, "/values", fmt::format("an array of {} numbers", channels()),
+                            fmt::format("an array of {}", frame.values.size())}));
+    return false;
+  }
+  if (frames_ > 0 && !(frame.time > last_time_)) {
+    out.push_back(
+        Format(MessageError{line, "/time", fmt::format("a time after {:.17g}", last_time_),
+                            fmt::format("{:.17g}", frame.time)}));
+    return false;
+  }
+  assist::LearnerUpdate u;
+  try {
+    u = learner_->Push(Eigen::Map<const Eigen::VectorXd>(
+        frame.values.data(), static_cast<Eigen::Index>(frame.values.size())));
+  } catch (const InvalidArgument& e) {
+    out.push_back(Format(MessageError{line, "/values", "a frame the predictor accepts", e.what()}));
+    return false;
+  }
+  ++frames_;
+  last_time_ = frame.time;
+  PredictionMessage m;
+  m.time_s = frame.time;
+  m.frame = u.frame;
+  m.node = u.current;
+  const auto& nodes = learner_->tree().nodes();
+  if (u.current >= 0 && static_cast<size_t>(u.current) < nodes.size()) {
+    m.label = nodes[static_cast<size_t>(u.current)].label;
+  }
+  m.next = u.next;
+  m.p_next = u.p_next;
+  if (u.prediction) {
+    const assist::Prediction& p = *u.prediction;
+    m.has_prediction = true;
+    m.state = p.state;
+    m.primitive = p.primitive;
+    m.mean.assign(p.mean.data(), p.mean.data() + p.mean.size());
+    m.covariance.resize(static_cast<size_t>(p.covariance.rows()));
+    for (Eigen::Index r = 0; r < p.covariance.rows(); ++r) {
+      auto& row = m.covariance[static_cast<size_t>(r)];
+      for (Eigen::Index c = 0; c < p.covariance.cols(); ++c) row.push_back(p.covariance(r, c));
+    }
+  }
+  out.push_back(Format(m));
+  return true;
+}
+
+}  // namespace apprentice::serve
