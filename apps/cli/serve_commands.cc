@@ -77,6 +77,7 @@ Examples:
     if (o->tcp_port >= 0) o->server.tcp_port = o->tcp_port;
     if (context.threads > 0) o->server.threads = std::min(context.threads, 64);
     auto models = std::make_shared<const serve::ModelRegistry>(o->models, context.reporter);
+    o->server.predictors = std::make_shared<const serve::PredictorRegistry>(o->models);
     serve::Server server(models, o->server);
     server.Start();
     server.RunUntilSignal([&] {

@@ -68,7 +68,8 @@ std::optional<MessageError> OnlyFields(const Json& message, std::initializer_lis
 }
 
 ClientMessage ParseHello(const Json& m, int64_t line) {
-  if (auto e = OnlyFields(m, {"type", "version", "object", "variant", "name"}, "hello", line))
+  if (auto e = OnlyFields(m, {"type", "version", "object", "variant", "name", "predictor"}, "hello",
+                          line))
     return *e;
   Hello hello;
   const auto version = m.find("version");
@@ -78,7 +79,8 @@ ClientMessage ParseHello(const Json& m, int64_t line) {
   }
   for (const auto& [key, out] : {std::pair<const char*, std::string*>{"object", &hello.object},
                                  {"variant", &hello.variant},
-                                 {"name", &hello.name}}) {
+                                 {"name", &hello.name},
+                                 {"predictor", &hello.predictor}}) {
     const auto it = m.find(key);
     if (it == m.end()) continue;
     if (!it->is_string()) return Refuse(line, std::string("/") + key, "a string", Found(*it));
@@ -166,6 +168,7 @@ std::string FormatHello(const Hello& hello) {
   if (!hello.object.empty()) j["object"] = hello.object;
   if (!hello.variant.empty()) j["variant"] = hello.variant;
   if (!hello.name.empty()) j["name"] = hello.name;
+  if (!hello.predictor.empty()) j["predictor"] = hello.predictor;
   return Dump(j);
 }
 
@@ -321,6 +324,15 @@ std::string Format(const PredictionMessage& m) {
     for (const char* k : {"state", "primitive", "mean", "covariance"}) j[k] = nullptr;
   }
   return Dump(j);
+}
+
+std::string Format(const PredictorWelcome& m) {
+  return Dump({{"type", "welcome"},
+               {"version", kProtocolVersion},
+               {"session", m.session},
+               {"predictor", m.predictor},
+               {"channels", m.channels},
+               {"queue_limit", m.queue_limit}});
 }
 
 }  // namespace apprentice::serve

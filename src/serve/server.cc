@@ -26,6 +26,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apprentice/core/error.h"
+#include "apprentice/io/assist_frames.h"
 #include "apprentice/pbd/live_input.h"
 #include "apprentice/serve/assets.h"
 
@@ -330,7 +331,9 @@ class SessionDriver {
   SessionDriver(Server::Impl& server, Connection& out, std::string transport)
       : server_(server), out_(out), transport_(std::move(transport)) {}
 
-  bool started() const { return session_ != nullptr; }
+  bool started() const { return session_ != nullptr || predictor_ != nullptr; }
+  bool predicting() const { return predictor_ != nullptr; }
+  size_t channels() const { return predictor_ ? predictor_->channels() : 0; }
   bool ended() const { return ended_; }
   const std::shared_ptr<SessionStats>& stats() const { return stats_; }
 
@@ -371,9 +374,57 @@ class SessionDriver {
     return true;
   }
 
+  /// Starts a seed-004 predictor session; false (with an error message
+  /// sent) for an unknown predictor or past max_sessions.
+  bool StartPredictor(const std::string& predictor, const std::string& name, int64_t line) {
+    std::shared_ptr<const PredictorModel> model;
+    try {
+      if (!server_.options.predictors) {
+        throw InvalidArgument("no predictor is served (DIR holds no primitive-tree file)");
+      }
+      model = server_.options.predictors->Find(predictor);
+    } catch (const InvalidArgument& e) {
+      Refuse(MessageError{line, "/predictor", "a predictor the server serves", e.what()});
+      return false;
+    }
+    stats_ = server_.AddSession(predictor, "", transport_, name);
+    if (!stats_) {
+      Refuse(MessageError{line, "", "a free session",
+                          fmt::format("the limit of {} sessions reached (--max-sessions)",
+                                      server_.options.max_sessions)});
+      return false;
+    }
+    predictor_ = std::make_unique<PredictorSession>(stats_->id, model);
+    const std::string welcome = Format(
+        PredictorWelcome{stats_->id, predictor, model->model.channels, server_.options.queue});
+    {
+      std::lock_guard lock(server_.mutex);
+      stats_->welcome = welcome;
+    }
+    server_.metrics.SessionStarted();
+    out_.Send(Share(welcome));
+    server_.ToLobby(Share(Format(SessionStart{stats_->id, predictor, "", transport_})));
+    return true;
+  }
+
   void Refuse(const MessageError& e) {
     server_.metrics.ClientError();
     Publish(Format(e));
+  }
+
+  void Predict(const AssistFrame& frame, int64_t line, Clock::time_point arrived) {
+    if (ended_) {
+      server_.metrics.FrameDropped();
+      return;
+    }
+    out_buffer_.clear();
+    if (!predictor_->Push(frame, line, out_buffer_)) {
+      server_.metrics.FrameDropped();
+      server_.metrics.ClientError();
+    }
+    for (std::string& m : out_buffer_) Publish(std::move(m));
+    stats_->frames = predictor_->frames();
+    server_.metrics.ObserveLatency(std::chrono::duration<double>(Clock::now() - arrived).count());
   }
 
   void Frame(const primitives::RawFrame& frame, int64_t line, Clock::time_point arrived) {
@@ -396,9 +447,17 @@ class SessionDriver {
   /// sends the final messages (to the client only when `tell_client`) and
   /// the end to watchers.
   void End(const std::string& reason, bool tell_client, std::optional<double> end_s = {}) {
-    if (!session_ || ended_) return;
+    if (!started() || ended_) return;
     ended_ = true;
     tell_client_ = tell_client;
+    if (predictor_) {
+      // A predictor session has no plan: its end is the frame count.
+      const SessionEnd end{predictor_->id(), reason, predictor_->frames(), ""};
+      Publish(Format(end));
+      server_.RemoveSession(predictor_->id(), FormatSessionEnd(end));
+      server_.metrics.SessionEnded();
+      return;
+    }
     out_buffer_.clear();
     std::optional<pbd::ActionPlan> plan;
     try {
@@ -435,6 +494,7 @@ class SessionDriver {
   Connection& out_;
   std::string transport_;
   std::unique_ptr<Session> session_;
+  std::unique_ptr<PredictorSession> predictor_;
   std::shared_ptr<SessionStats> stats_;
   std::vector<std::string> out_buffer_;
   bool ended_ = false;
@@ -537,7 +597,12 @@ class WsStream : public WsConnection {
   void Opened() override {
     StartIdleTimer();
     const auto object = target_.query.find("object");
-    if (object != target_.query.end()) {
+    const auto predictor = target_.query.find("predictor");
+    if (predictor != target_.query.end() && object != target_.query.end()) {
+      driver_.Refuse({0, "", "an object or a predictor in the URL", "both"});
+    } else if (predictor != target_.query.end()) {
+      driver_.StartPredictor(predictor->second, "", 0);
+    } else if (object != target_.query.end()) {
       const auto variant = target_.query.find("variant");
       driver_.Start(object->second, variant == target_.query.end() ? "" : variant->second, "", 0);
     }
@@ -547,6 +612,10 @@ class WsStream : public WsConnection {
     if (closing()) return;
     Touch();
     ++line_;
+    if (driver_.predicting()) {
+      PredictorMessage(text, arrived);
+      return;
+    }
     ClientMessage m = ParseClientMessage(text, line_);
     if (auto* e = std::get_if<MessageError>(&m)) {
       // A message that looks like a frame counts as a frame not decoded.
@@ -558,6 +627,10 @@ class WsStream : public WsConnection {
     } else if (auto* h = std::get_if<Hello>(&m)) {
       if (driver_.started()) {
         driver_.Refuse({line_, "/type", "a frame or an end (the session has started)", "hello"});
+        return;
+      }
+      if (!h->predictor.empty() || target_.query.count("predictor") != 0) {
+        HelloPredictor(*h);
         return;
       }
       const auto url = target_.query.find("object");
@@ -593,6 +666,42 @@ class WsStream : public WsConnection {
   void OnDisconnected(bool too_big) override { driver_.End(too_big ? "error" : "client", false); }
 
  private:
+  // A started predictor session reads assist frames (protocol.h).
+  void PredictorMessage(const std::string& text, Clock::time_point arrived) {
+    const AssistMessage m = ParseAssistMessage(text, line_, driver_.channels());
+    if (const auto* e = std::get_if<MessageError>(&m)) {
+      if (text.find("\"frame\"") != std::string::npos) {
+        server_.metrics.FrameIn();
+        server_.metrics.FrameDropped();
+      }
+      driver_.Refuse(*e);
+    } else if (const auto* f = std::get_if<AssistFrame>(&m)) {
+      server_.metrics.FrameIn();
+      driver_.Predict(*f, line_, arrived);
+    } else {
+      driver_.End("client", true);
+      CloseAfterFlush();
+    }
+  }
+
+  void HelloPredictor(const Hello& h) {
+    if (!h.object.empty()) {
+      driver_.Refuse({line_, "/object", "no object in a predictor session", QuoteFound(h.object)});
+      return;
+    }
+    const auto url = target_.query.find("predictor");
+    std::string predictor = h.predictor;
+    if (url != target_.query.end()) {
+      if (!predictor.empty() && predictor != url->second) {
+        driver_.Refuse({line_, "/predictor", fmt::format("the URL's predictor \"{}\"", url->second),
+                        QuoteFound(predictor)});
+        return;
+      }
+      predictor = url->second;
+    }
+    driver_.StartPredictor(predictor, h.name, line_);
+  }
+
   Target target_;
   SessionDriver driver_;
   int64_t line_ = 0;
@@ -745,6 +854,10 @@ class TcpClient : public Connection {
       ObjectLine(line);
       return;
     }
+    if (driver_.predicting()) {
+      AssistLine(line, arrived);
+      return;
+    }
     if (line.empty() || (!frames_seen_ && line.rfind("time", 0) == 0)) return;
     frames_seen_ = true;
     server_.metrics.FrameIn();
@@ -765,9 +878,32 @@ class TcpClient : public Connection {
     driver_.Frame(frame, line_, arrived);
   }
 
-  // "# object=NAME variant=V name=LABEL".
+  // A predictor session's line: the assist live CSV (io/assist_frames.h),
+  // frames and a header only (the session does not learn: no commands).
+  void AssistLine(std::string_view line, Clock::time_point arrived) {
+    io::AssistLine parsed;
+    try {
+      parsed = assist_parser_->Parse(line, line_);
+    } catch (const InputError& e) {
+      server_.metrics.FrameIn();
+      server_.metrics.FrameDropped();
+      driver_.Refuse(
+          {line_, "", fmt::format("a frame line of {} fields", 1 + driver_.channels()), e.what()});
+      return;
+    }
+    if (parsed.kind == io::AssistLineKind::kCommand) {
+      driver_.Refuse(
+          {line_, "", "a frame line (a predictor session takes no command)", QuoteFound(line)});
+      return;
+    }
+    if (parsed.kind != io::AssistLineKind::kFrame) return;
+    server_.metrics.FrameIn();
+    driver_.Predict(AssistFrame{parsed.time, std::move(parsed.values)}, line_, arrived);
+  }
+
+  // "# object=NAME variant=V name=LABEL" or "# predictor=NAME name=LABEL".
   void ObjectLine(std::string_view line) {
-    std::string object, variant, name;
+    std::string object, variant, name, predictor;
     std::string_view rest = line.substr(1);
     while (!rest.empty()) {
       while (!rest.empty() && rest.front() == ' ') rest.remove_prefix(1);
@@ -785,11 +921,22 @@ class TcpClient : public Connection {
         variant = value;
       } else if (key == "name") {
         name = value;
+      } else if (key == "predictor") {
+        predictor = value;
       } else {
-        driver_.Refuse({line_, "", "object=NAME, variant=V or name=LABEL", QuoteFound(word)});
+        driver_.Refuse(
+            {line_, "", "object=NAME, variant=V, predictor=NAME or name=LABEL", QuoteFound(word)});
       }
     }
-    StartSession(object, variant, name);
+    if (predictor.empty()) {
+      StartSession(object, variant, name);
+    } else if (!object.empty()) {
+      Fatal("an object and a predictor", "object=NAME or predictor=NAME, not both");
+    } else if (!driver_.StartPredictor(predictor, name, line_)) {
+      CloseAfterFlush();
+    } else {
+      assist_parser_.emplace(server_.options.predictors->Find(predictor)->model.channels, "tcp");
+    }
   }
 
   bool StartSession(std::string object, const std::string& variant, const std::string& name) {
@@ -824,6 +971,7 @@ class TcpClient : public Connection {
 
   tcp::socket socket_;
   SessionDriver driver_;
+  std::optional<io::AssistFrameParser> assist_parser_;  // predictor sessions only
   std::array<char, 16384> chunk_{};
   std::string unread_;  // read but not consumed yet (while paused)
   std::string pending_;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Fuzzes the client-message parser of `apprentice serve` (serve/protocol.h):
-// any bytes must give a hello, a frame, an end or a MessageError -- never a
+// any bytes must give a hello, a frame, an end or a MessageError (and, for a
+// predictor session, an assist frame, an end or a MessageError) -- never a
 // crash, a throw or a deep recursion -- and whatever it gives must format
 // back to valid JSON (an error is echoed to the client) that parses the same.
 
@@ -35,6 +36,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
   } else if (const auto* h = std::get_if<Hello>(&m)) {
     if (!std::holds_alternative<Hello>(ParseClientMessage(FormatHello(*h), 2))) std::abort();
+  }
+  // A predictor session's parser (3 channels) on the same bytes.
+  const AssistMessage a = ParseAssistMessage(text, 1, 3);
+  if (const auto* e = std::get_if<MessageError>(&a)) {
+    if (!nlohmann::json::accept(Format(*e))) std::abort();
+  } else if (const auto* f = std::get_if<AssistFrame>(&a)) {
+    const AssistMessage again = ParseAssistMessage(FormatAssistFrame(f->time, f->values), 2, 3);
+    const auto* g = std::get_if<AssistFrame>(&again);
+    if (!g || g->time != f->time || g->values != f->values) std::abort();
   }
   return 0;
 }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -19,6 +20,9 @@
 #include "apprentice/core/error.h"
 #include "apprentice/io/file.h"
 #include "apprentice/io/json.h"
+#include "apprentice/serve/client.h"
+#include "apprentice/serve/server.h"
+#include "serve/serve_fixture.h"
 #include "test_paths.h"
 #include "test_util.h"
 
@@ -155,6 +159,79 @@ TEST(PredictorSession, RefusesHostileFramesAndGoesOn) {
   EXPECT_EQ(session.frames(), 1);
   ASSERT_TRUE(session.Push({1.05, {0, 3, 6}}, 4, out));
   EXPECT_EQ(nlohmann::json::parse(out.back())["frame"], 1);
+}
+
+// The messages of an offline PredictorSession over Frames() (time 0.05 k).
+std::vector<std::string> OfflinePredictions(std::shared_ptr<const PredictorModel> model) {
+  PredictorSession session("offline", std::move(model));
+  std::vector<std::string> out;
+  int64_t line = 0;
+  for (const auto& x : Frames()) {
+    ++line;
+    session.Push({0.05 * static_cast<double>(line), x}, line, out);
+  }
+  return out;
+}
+
+std::vector<std::string> OfType(const std::vector<std::string>& messages, const char* type) {
+  std::vector<std::string> out;
+  for (const auto& m : messages) {
+    if (testing::TypeOf(m) == type) out.push_back(m);
+  }
+  return out;
+}
+
+TEST(PredictorServer, WebSocketAndTcpSessionsPredictAsTheOfflineSession) {
+  const ModelsDir m;
+  auto predictors = std::make_shared<const PredictorRegistry>(m.dir.path().string());
+  ServerOptions options = testing::TestOptions();
+  options.predictors = predictors;
+  Server server(testing::Data().models, options);
+  server.Start();
+  const std::vector<std::string> expected = OfflinePredictions(predictors->Find("tree"));
+
+  // WebSocket: the predictor in a hello.
+  std::vector<std::string> ws;
+  {
+    WsClient client("127.0.0.1", server.port(), "/ws");
+    client.Send(R"({"type":"hello","version":1,"predictor":"tree"})");
+    int64_t line = 0;
+    for (const auto& x : Frames())
+      client.Send(FormatAssistFrame(0.05 * static_cast<double>(++line), x));
+    client.Send(FormatEnd());
+    while (auto msg = client.Receive()) ws.push_back(*msg);
+  }
+  ASSERT_FALSE(ws.empty());
+  EXPECT_EQ(testing::TypeOf(ws.front()), "welcome");
+  EXPECT_EQ(nlohmann::json::parse(ws.front())["channels"], nlohmann::json({"x", "y", "z"}));
+  EXPECT_EQ(OfType(ws, "prediction"), expected);
+  EXPECT_EQ(testing::TypeOf(ws.back()), "end");
+
+  // TCP: "# predictor=NAME", a header, assist CSV lines.
+  std::string text = "# predictor=tree\ntime,x,y,z\n";
+  int64_t line = 0;
+  for (const auto& x : Frames()) {
+    text += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g}\n", 0.05 * static_cast<double>(++line),
+                        x[0], x[1], x[2]);
+  }
+  testing::RawSocket tcp(server.tcp_port());
+  ASSERT_TRUE(tcp.Send(text));
+  tcp.ShutdownSend();
+  const std::vector<std::string> lines = testing::Lines(tcp.ReadAll());
+  EXPECT_EQ(OfType(lines, "prediction"), expected);
+
+  // An unknown predictor and a wrong channel count are answered on the session.
+  WsClient bad("127.0.0.1", server.port(), "/ws?predictor=nope");
+  const auto refused = bad.Receive();
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_THAT(*refused, HasSubstr("no predictor \\\"nope\\\", expected one of tree"));
+  WsClient wrong("127.0.0.1", server.port(), "/ws?predictor=tree");
+  ASSERT_EQ(testing::TypeOf(*wrong.Receive()), "welcome");
+  wrong.Send(R"({"type":"frame","time":1,"values":[1,2]})");
+  const auto error = wrong.Receive();
+  ASSERT_TRUE(error.has_value());
+  EXPECT_EQ(nlohmann::json::parse(*error)["field"], "/values");
+  server.Stop();
 }
 
 }  // namespace

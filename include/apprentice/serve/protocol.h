@@ -35,6 +35,9 @@ struct Hello {
   std::string object;
   std::string variant;
   std::string name;
+  /// A seed-004 predictor session instead of an object's (docs/serve.md
+  /// section 8); /ws?predictor=NAME names it too. Exclusive with `object`.
+  std::string predictor;
 };
 
 /// {"type":"frame","time":0.15,"bend":[5 x number|null],"pressure":[5],
@@ -220,5 +223,15 @@ struct PredictionMessage {
   std::vector<std::vector<double>> covariance;
 };
 std::string Format(const PredictionMessage& m);
+
+/// {"type":"welcome","version":1,"session":"s1","predictor":NAME,
+///  "channels":[names],"queue_limit":N}: a predictor session's welcome.
+struct PredictorWelcome {
+  std::string session;
+  std::string predictor;
+  std::vector<std::string> channels;
+  int64_t queue_limit = 0;
+};
+std::string Format(const PredictorWelcome& m);
 
 }  // namespace apprentice::serve

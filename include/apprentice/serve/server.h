@@ -14,6 +14,7 @@
 #include <string>
 
 #include "apprentice/serve/metrics.h"
+#include "apprentice/serve/predictor.h"
 #include "apprentice/serve/session.h"
 
 namespace apprentice::serve {
@@ -46,6 +47,8 @@ struct ServerOptions {
   std::string tcp_object;
   /// Threads running the I/O and the decoders.
   int threads = 2;
+  /// The seed-004 predictors (/ws?predictor=NAME); null = none served.
+  std::shared_ptr<const PredictorRegistry> predictors;
 };
 
 /// @throws InvalidArgument naming the first bad option: a port outside
