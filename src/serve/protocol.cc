@@ -67,6 +67,31 @@ std::optional<MessageError> OnlyFields(const Json& message, std::initializer_lis
   return std::nullopt;
 }
 
+// The message as a JSON object (the project's one JSON reader: UTF-8
+// checked, duplicate keys and a nesting deeper than io::kMaxJsonDepth
+// refused, no deep recursion), or why it is not one.
+std::variant<Json, MessageError> ReadObject(std::string_view text, int64_t line) {
+  Json m;
+  try {
+    m = io::ParseJson(text, "message").root().raw();
+  } catch (const InputError& e) {
+    return Refuse(line, "", "a JSON object", e.what());
+  }
+  if (!m.is_object()) return Refuse(line, "", "a JSON object", Found(m));
+  return m;
+}
+
+// The frame's required, finite "time".
+std::optional<MessageError> ReadTime(const Json& m, int64_t line, double& out) {
+  const auto time = m.find("time");
+  if (time == m.end()) return Refuse(line, "/time", "the frame's time in seconds", "nothing");
+  if (!time->is_number() || !std::isfinite(time->get<double>())) {
+    return Refuse(line, "/time", "a finite number of seconds", Found(*time));
+  }
+  out = time->get<double>();
+  return std::nullopt;
+}
+
 ClientMessage ParseHello(const Json& m, int64_t line) {
   if (auto e = OnlyFields(m, {"type", "version", "object", "variant", "name", "predictor"}, "hello",
                           line))
@@ -94,12 +119,7 @@ ClientMessage ParseFrameMessage(const Json& m, int64_t line) {
                           "frame", line))
     return *e;
   Frame f;
-  const auto time = m.find("time");
-  if (time == m.end()) return Refuse(line, "/time", "the frame's time in seconds", "nothing");
-  if (!time->is_number() || !std::isfinite(time->get<double>())) {
-    return Refuse(line, "/time", "a finite number of seconds", Found(*time));
-  }
-  f.frame.time = time->get<double>();
+  if (auto e = ReadTime(m, line, f.frame.time)) return *e;
   if (auto e = ReadGroup(m, "bend", f.frame.bend, line)) return *e;
   if (auto e = ReadGroup(m, "pressure", f.frame.pressure, line)) return *e;
   if (auto e = ReadGroup(m, "position", f.frame.position, line)) return *e;
@@ -143,15 +163,9 @@ std::string MessageError::Describe() const {
 }
 
 ClientMessage ParseClientMessage(std::string_view text, int64_t line) {
-  // The project's one JSON reader: UTF-8 checked, duplicate keys and a
-  // nesting deeper than io::kMaxJsonDepth refused (no deep recursion).
-  Json m;
-  try {
-    m = io::ParseJson(text, "message").root().raw();
-  } catch (const InputError& e) {
-    return Refuse(line, "", "a JSON object", e.what());
-  }
-  if (!m.is_object()) return Refuse(line, "", "a JSON object", Found(m));
+  auto object = ReadObject(text, line);
+  if (auto* e = std::get_if<MessageError>(&object)) return *e;
+  const Json& m = std::get<Json>(object);
   const auto type = m.find("type");
   if (type == m.end()) return Refuse(line, "/type", "\"hello\", \"frame\" or \"end\"", "nothing");
   if (type->is_string()) {
@@ -264,13 +278,9 @@ std::string Format(const SessionStart& m) {
 }
 
 AssistMessage ParseAssistMessage(std::string_view text, int64_t line, size_t channels) {
-  Json m;
-  try {
-    m = io::ParseJson(text, "message").root().raw();
-  } catch (const InputError& e) {
-    return Refuse(line, "", "a JSON object", e.what());
-  }
-  if (!m.is_object()) return Refuse(line, "", "a JSON object", Found(m));
+  auto object = ReadObject(text, line);
+  if (auto* e = std::get_if<MessageError>(&object)) return *e;
+  const Json& m = std::get<Json>(object);
   const auto type = m.find("type");
   if (type == m.end()) return Refuse(line, "/type", "\"frame\" or \"end\"", "nothing");
   if (type->is_string() && type->get_ref<const std::string&>() == "end") {
@@ -283,12 +293,7 @@ AssistMessage ParseAssistMessage(std::string_view text, int64_t line, size_t cha
   }
   if (auto e = OnlyFields(m, {"type", "time", "values"}, "predictor frame", line)) return *e;
   AssistFrame f;
-  const auto time = m.find("time");
-  if (time == m.end()) return Refuse(line, "/time", "the frame's time in seconds", "nothing");
-  if (!time->is_number() || !std::isfinite(time->get<double>())) {
-    return Refuse(line, "/time", "a finite number of seconds", Found(*time));
-  }
-  f.time = time->get<double>();
+  if (auto e = ReadTime(m, line, f.time)) return *e;
   const auto values = m.find("values");
   const std::string expected =
       fmt::format("an array of {} numbers (the model's channels)", channels);
