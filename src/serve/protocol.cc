@@ -67,8 +67,34 @@ std::optional<MessageError> OnlyFields(const Json& message, std::initializer_lis
   return std::nullopt;
 }
 
+// The message as a JSON object (the project's one JSON reader: UTF-8
+// checked, duplicate keys and a nesting deeper than io::kMaxJsonDepth
+// refused, no deep recursion), or why it is not one.
+std::variant<Json, MessageError> ReadObject(std::string_view text, int64_t line) {
+  Json m;
+  try {
+    m = io::ParseJson(text, "message").root().raw();
+  } catch (const InputError& e) {
+    return Refuse(line, "", "a JSON object", e.what());
+  }
+  if (!m.is_object()) return Refuse(line, "", "a JSON object", Found(m));
+  return m;
+}
+
+// The frame's required, finite "time".
+std::optional<MessageError> ReadTime(const Json& m, int64_t line, double& out) {
+  const auto time = m.find("time");
+  if (time == m.end()) return Refuse(line, "/time", "the frame's time in seconds", "nothing");
+  if (!time->is_number() || !std::isfinite(time->get<double>())) {
+    return Refuse(line, "/time", "a finite number of seconds", Found(*time));
+  }
+  out = time->get<double>();
+  return std::nullopt;
+}
+
 ClientMessage ParseHello(const Json& m, int64_t line) {
-  if (auto e = OnlyFields(m, {"type", "version", "object", "variant", "name"}, "hello", line))
+  if (auto e = OnlyFields(m, {"type", "version", "object", "variant", "name", "predictor"}, "hello",
+                          line))
     return *e;
   Hello hello;
   const auto version = m.find("version");
@@ -78,7 +104,8 @@ ClientMessage ParseHello(const Json& m, int64_t line) {
   }
   for (const auto& [key, out] : {std::pair<const char*, std::string*>{"object", &hello.object},
                                  {"variant", &hello.variant},
-                                 {"name", &hello.name}}) {
+                                 {"name", &hello.name},
+                                 {"predictor", &hello.predictor}}) {
     const auto it = m.find(key);
     if (it == m.end()) continue;
     if (!it->is_string()) return Refuse(line, std::string("/") + key, "a string", Found(*it));
@@ -92,12 +119,7 @@ ClientMessage ParseFrameMessage(const Json& m, int64_t line) {
                           "frame", line))
     return *e;
   Frame f;
-  const auto time = m.find("time");
-  if (time == m.end()) return Refuse(line, "/time", "the frame's time in seconds", "nothing");
-  if (!time->is_number() || !std::isfinite(time->get<double>())) {
-    return Refuse(line, "/time", "a finite number of seconds", Found(*time));
-  }
-  f.frame.time = time->get<double>();
+  if (auto e = ReadTime(m, line, f.frame.time)) return *e;
   if (auto e = ReadGroup(m, "bend", f.frame.bend, line)) return *e;
   if (auto e = ReadGroup(m, "pressure", f.frame.pressure, line)) return *e;
   if (auto e = ReadGroup(m, "position", f.frame.position, line)) return *e;
@@ -141,15 +163,9 @@ std::string MessageError::Describe() const {
 }
 
 ClientMessage ParseClientMessage(std::string_view text, int64_t line) {
-  // The project's one JSON reader: UTF-8 checked, duplicate keys and a
-  // nesting deeper than io::kMaxJsonDepth refused (no deep recursion).
-  Json m;
-  try {
-    m = io::ParseJson(text, "message").root().raw();
-  } catch (const InputError& e) {
-    return Refuse(line, "", "a JSON object", e.what());
-  }
-  if (!m.is_object()) return Refuse(line, "", "a JSON object", Found(m));
+  auto object = ReadObject(text, line);
+  if (auto* e = std::get_if<MessageError>(&object)) return *e;
+  const Json& m = std::get<Json>(object);
   const auto type = m.find("type");
   if (type == m.end()) return Refuse(line, "/type", "\"hello\", \"frame\" or \"end\"", "nothing");
   if (type->is_string()) {
@@ -166,6 +182,7 @@ std::string FormatHello(const Hello& hello) {
   if (!hello.object.empty()) j["object"] = hello.object;
   if (!hello.variant.empty()) j["variant"] = hello.variant;
   if (!hello.name.empty()) j["name"] = hello.name;
+  if (!hello.predictor.empty()) j["predictor"] = hello.predictor;
   return Dump(j);
 }
 
@@ -258,6 +275,69 @@ std::string Format(const SessionStart& m) {
                {"object", m.object},
                {"variant", m.variant},
                {"transport", m.transport}});
+}
+
+AssistMessage ParseAssistMessage(std::string_view text, int64_t line, size_t channels) {
+  auto object = ReadObject(text, line);
+  if (auto* e = std::get_if<MessageError>(&object)) return *e;
+  const Json& m = std::get<Json>(object);
+  const auto type = m.find("type");
+  if (type == m.end()) return Refuse(line, "/type", "\"frame\" or \"end\"", "nothing");
+  if (type->is_string() && type->get_ref<const std::string&>() == "end") {
+    const ClientMessage end = ParseEnd(m, line);
+    if (const auto* e = std::get_if<MessageError>(&end)) return *e;
+    return std::get<End>(end);
+  }
+  if (!type->is_string() || type->get_ref<const std::string&>() != "frame") {
+    return Refuse(line, "/type", "\"frame\" or \"end\" (a predictor session)", Found(*type));
+  }
+  if (auto e = OnlyFields(m, {"type", "time", "values"}, "predictor frame", line)) return *e;
+  AssistFrame f;
+  if (auto e = ReadTime(m, line, f.time)) return *e;
+  const auto values = m.find("values");
+  const std::string expected =
+      fmt::format("an array of {} numbers (the model's channels)", channels);
+  if (values == m.end()) return Refuse(line, "/values", expected, "nothing");
+  if (!values->is_array() || values->size() != channels) {
+    return Refuse(line, "/values", expected, Found(*values));
+  }
+  f.values.resize(channels);
+  for (size_t i = 0; i < channels; ++i) {
+    const Json& v = (*values)[i];
+    if (!v.is_number() || !std::isfinite(v.get<double>())) {
+      return Refuse(line, fmt::format("/values/{}", i), "a finite number", Found(v));
+    }
+    f.values[i] = v.get<double>();
+  }
+  return f;
+}
+
+std::string FormatAssistFrame(double time, const std::vector<double>& values) {
+  return Dump({{"type", "frame"}, {"time", time}, {"values", values}});
+}
+
+std::string Format(const PredictionMessage& m) {
+  Json j = {{"type", "prediction"}, {"time_s", m.time_s},         {"frame", m.frame},
+            {"node", m.node},       {"label", Nullable(m.label)}, {"next", m.next},
+            {"p_next", m.p_next}};
+  if (m.has_prediction) {
+    j["state"] = m.state;
+    j["primitive"] = m.primitive;
+    j["mean"] = m.mean;
+    j["covariance"] = m.covariance;
+  } else {
+    for (const char* k : {"state", "primitive", "mean", "covariance"}) j[k] = nullptr;
+  }
+  return Dump(j);
+}
+
+std::string Format(const PredictorWelcome& m) {
+  return Dump({{"type", "welcome"},
+               {"version", kProtocolVersion},
+               {"session", m.session},
+               {"predictor", m.predictor},
+               {"channels", m.channels},
+               {"queue_limit", m.queue_limit}});
 }
 
 }  // namespace apprentice::serve
