@@ -264,17 +264,6 @@ train::RestartOptions RestartOptionsFor(const TrainSettings& s, Eigen::Index com
   return o;
 }
 
-// The seed goes into the provenance only where randomness was involved:
-// k-means++ (ergodic continuous starts, mixture components) or restarts >= 1.
-template <class E>
-std::optional<uint64_t> SeedUsed(const train::RestartOptions& o) {
-  const bool continuous = std::is_same_v<typename E::Sequence, ConstFramesView>;
-  const bool mixture = requires(const E& e) { e.num_components(); };
-  const bool random =
-      o.restarts > 1 || mixture || (continuous && o.start.topology == train::Topology::kErgodic);
-  return random ? std::optional<uint64_t>(o.start.init.seed) : std::nullopt;
-}
-
 // Checks that a model of emission `e` reads the input's columns.
 template <class E>
 void CheckModelFits(const E& e, const Input& in, const std::string& model_path) {
@@ -311,7 +300,7 @@ void RunFit(const FitSettings& s, Eigen::Index components, Context& context) {
   const train::RestartResult<E> r = train::FitWithRestarts<E>(seqs.span(), s.states, options);
   if (!context.writes()) return;
   io::WriteHmmModel(s.output, r.best.model, {},
-                    CurrentProvenance(context.command_line, SeedUsed<E>(options),
+                    CurrentProvenance(context.command_line, train::RecordedSeed<E>(options),
                                       omp_get_max_threads(), context.processes()));
   if (!context.quiet && s.json != "-") {
     fmt::print(
@@ -352,9 +341,9 @@ void RunSelect(const SelectSettings& s, Eigen::Index components, Context& contex
   const Sequences<E> seqs = ToSequences<E>(in);
   const train::SelectionResult<E> r = train::SelectStates<E>(seqs.span(), lo, hi, options);
   if (!s.output.empty()) {
-    io::WriteHmmModel(
-        s.output, r.models[r.best], {},
-        CurrentProvenance(context.command_line, SeedUsed<E>(options.fit), omp_get_max_threads()));
+    io::WriteHmmModel(s.output, r.models[r.best], {},
+                      CurrentProvenance(context.command_line, train::RecordedSeed<E>(options.fit),
+                                        omp_get_max_threads()));
   }
   if (s.json != "-") {
     std::vector<std::vector<std::string>> rows;

@@ -90,18 +90,6 @@ Sequences<E> ToSequences(const py::array& x, const std::optional<std::vector<int
   return out;
 }
 
-// The seed the provenance records: as `hmm fit` (apps/cli/hmm_commands.cc
-// SeedUsed), only where randomness was involved: k-means++ (ergodic
-// continuous starts, mixture components) or restarts > 1.
-template <class E>
-std::optional<uint64_t> SeedUsed(const train::RestartOptions& o) {
-  const bool continuous = std::is_same_v<typename E::Sequence, ConstFramesView>;
-  const bool mixture = requires(const E& e) { e.num_components(); };
-  const bool random =
-      o.restarts > 1 || mixture || (continuous && o.start.topology == train::Topology::kErgodic);
-  return random ? std::optional<uint64_t>(o.start.init.seed) : std::nullopt;
-}
-
 // One engine model with what its file records besides the parameters.
 struct PyHmm {
   models::AnyHmm hmm;
@@ -167,7 +155,8 @@ PyHmm Fit(const py::array& x, const std::optional<std::vector<int64_t>>& lengths
           py::gil_scoped_release release;
           train::RestartResult<E> r = train::FitWithRestarts<E>(seqs.span(), a.states, o);
           const std::string record = io::DumpJson(io::HmmFitToJson(io::HmmFitRecordOf(r)));
-          return PyHmm{models::AnyHmm(std::move(r.best.model)), {}, SeedUsed<E>(o), record};
+          return PyHmm{
+              models::AnyHmm(std::move(r.best.model)), {}, train::RecordedSeed<E>(o), record};
         }
       });
 }

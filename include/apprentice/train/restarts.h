@@ -12,7 +12,9 @@
 /// reproducible on its own and the whole run is identical for any thread count.
 
 #include <cstdint>
+#include <optional>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "apprentice/models/emissions.h"
@@ -97,6 +99,19 @@ struct RestartOptions {
   StartOptions start;
   BaumWelchOptions training;
 };
+
+/// The seed a model file's provenance records for a fit with `options`: the
+/// seed only where randomness was involved -- k-means++ (ergodic continuous
+/// starts, mixture components) or restarts > 1 -- else none. Shared by `hmm
+/// fit` and the Python module so that their files are the same bytes.
+template <models::EmissionModel E>
+std::optional<uint64_t> RecordedSeed(const RestartOptions& options) {
+  const bool continuous = std::is_same_v<typename E::Sequence, ConstFramesView>;
+  const bool mixture = requires(const E& e) { e.num_components(); };
+  const bool random = options.restarts > 1 || mixture ||
+                      (continuous && options.start.topology == Topology::kErgodic);
+  return random ? std::optional<uint64_t>(options.start.init.seed) : std::nullopt;
+}
 
 /// What one restart did.
 struct RestartTrace {
