@@ -46,7 +46,7 @@ class StatisticsReader {
   void Resizable(M& m, int64_t rows, int64_t cols) {
     if (rows < 0 || cols < 0 || rows > (int64_t{1} << 31) || cols > (int64_t{1} << 31)) Mismatch();
     if (rows * cols == 0) {
-      m.resize(0, 0);
+      m = M();  // empty; resize(0, 0) would assert for a vector type (cols fixed at 1)
     } else {
       m.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
     }

@@ -38,6 +38,17 @@ int64_t RssKib() {
   return 0;
 }
 
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define APPRENTICE_TEST_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(APPRENTICE_TEST_ASAN)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
 double SecondsSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
@@ -56,7 +67,12 @@ void LongLine(int port) {
   EXPECT_THAT(answer, HasSubstr("a line longer than 4096 bytes"));
   EXPECT_THAT(answer, HasSubstr(R"("reason":"error")"));
   EXPECT_LT(SecondsSince(start), 10.0);
-  EXPECT_LT(RssKib() - rss, 64 * 1024) << "kiB grown while reading 100 MB";
+  // Under AddressSanitizer freed blocks stay resident in its quarantine (256 MB
+  // by default), so the process's RSS says nothing about the reader's bound
+  // there; the release build of this test asserts it.
+  if (!kAddressSanitizer) {
+    EXPECT_LT(RssKib() - rss, 64 * 1024) << "kiB grown while reading 100 MB";
+  }
 }
 
 void NulFlood(int port) {
