@@ -2,7 +2,9 @@
 // Runs the HMM tasks of the shared peer harness (../shared/bench/) on its
 // workload files with its initial model, timed as the harness times them: the
 // task alone, in process, loading excluded. One JSON line per measurement:
-//   {"peer": "apprentice", "workload", "task", "threads", "seconds", "loglik"}
+//   {"peer": "apprentice", "workload", "task", "threads", "seconds", "cpu_seconds", "loglik"}
+// (seconds = wall time; cpu_seconds = CPU time of all threads, the least of
+// the repeats: the steadier figure on a shared machine).
 // Tasks: forward (Sigma log p(x) under the initial model), viterbi (Sigma best-path
 // log-probabilities), train (exactly 10 Baum-Welch updates, variances floored
 // at 1e-3 as numpy-ref does; loglik = forward log-likelihood of the trained
@@ -17,6 +19,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <limits>
 #include <optional>
@@ -64,12 +67,21 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// CPU seconds of the whole process (every thread): on a shared machine the
+// wall time of a single-threaded task includes the time others held its core,
+// its CPU time does not.
+double ProcessCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 void Emit(const std::string& workload, const char* task, int threads, double seconds,
-          double loglik) {
+          double cpu_seconds, double loglik) {
   fmt::print(
       "{{\"peer\": \"apprentice\", \"workload\": \"{}\", \"task\": \"{}\", \"threads\": {}, "
-      "\"seconds\": {}, \"loglik\": {}}}\n",
-      workload, task, threads, seconds, loglik);
+      "\"seconds\": {}, \"cpu_seconds\": {}, \"loglik\": {}}}\n",
+      workload, task, threads, seconds, cpu_seconds, loglik);
   std::fflush(stdout);
 }
 
@@ -87,6 +99,26 @@ double SumOver(const Hmm& hmm, const std::vector<Seq>& seqs, F f) {
   return total;
 }
 
+// Fixed chunks of the forward task: each sequence's log-likelihood is the
+// same whatever its chunk (SequenceLogLikelihoods), so the chunking only sets
+// how often buffers are allocated and how finely the threads share the work.
+constexpr size_t kForwardChunks = 16;
+
+// Frames x states^2 below which a second thread costs more than it saves (waking
+// it and splitting the work: W3, 200 000 frames x 64, ran 2.8 ms at one thread
+// and 5.1 ms at two; W1, 100 000 x 225, gained 1.8x).
+constexpr double kWorkPerExtraThread = 2e7;
+
+template <class E>
+int ForwardThreads(int threads, Eigen::Index states,
+                   const std::vector<typename E::Sequence>& seqs) {
+  double frames = 0;
+  for (const auto& x : seqs) frames += static_cast<double>(E::SequenceLength(x));
+  const double work = frames * static_cast<double>(states * states);
+  const int useful = 1 + static_cast<int>(work / kWorkPerExtraThread);
+  return std::max(1, std::min(threads, useful));
+}
+
 std::string g_only_task;  // Empty = every task.
 
 bool Wanted(const char* task) { return g_only_task.empty() || g_only_task == task; }
@@ -102,27 +134,37 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
   // (for comparing builds on a shared machine; the harness runs once).
   const char* repeat_env = std::getenv("APPRENTICE_BENCH_REPEAT");
   const int repeat = repeat_env ? std::max(1, std::atoi(repeat_env)) : 1;
+  // The fastest wall time and, separately, the least CPU time of the repeats.
+  double best_cpu = 0;
   auto timed = [&](auto task) {
     double best = std::numeric_limits<double>::infinity(), value = 0;
+    best_cpu = std::numeric_limits<double>::infinity();
     for (int r = 0; r < repeat; ++r) {
+      const double c0 = ProcessCpuSeconds();
       const auto t0 = std::chrono::steady_clock::now();
       value = task();
       best = std::min(best, Seconds(t0));
+      best_cpu = std::min(best_cpu, ProcessCpuSeconds() - c0);
     }
     return std::pair{best, value};
   };
-  // Forward: sequences two at a time through the recursion
-  // (Hmm::SequenceLogLikelihoods), pairs in parallel, summed in order.
+  // Forward: Hmm::SequenceLogLikelihoods (sequences two at a time through the
+  // recursion, its buffers reused across the call) over fixed contiguous chunks
+  // of the sequences, the chunks in parallel, summed in order. Called per pair
+  // it allocated its T x N buffers per pair (fresh pages on every call: W2,
+  // 2000 x 30, spent more time in page faults than in the recursion).
+  // Threads only where the work pays for them (ForwardThreads).
   auto forward_all = [&] {
-    const auto pairs = static_cast<int64_t>((seqs.size() + 1) / 2);
+    const auto chunks = static_cast<int64_t>(std::min<size_t>(seqs.size(), kForwardChunks));
     std::vector<double> parts(seqs.size());
-#pragma omp parallel for schedule(dynamic, 2)
-    for (int64_t p = 0; p < pairs; ++p) {
-      const size_t begin = static_cast<size_t>(2 * p);
-      const size_t count = std::min<size_t>(2, seqs.size() - begin);
+    const int team = ForwardThreads<E>(threads, init.chain().num_states(), seqs);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(team)
+    for (int64_t c = 0; c < chunks; ++c) {
+      const size_t begin = static_cast<size_t>(c) * seqs.size() / static_cast<size_t>(chunks);
+      const size_t end = static_cast<size_t>(c + 1) * seqs.size() / static_cast<size_t>(chunks);
       const std::vector<double> ll = init.SequenceLogLikelihoods(
-          std::span<const typename E::Sequence>(seqs.data() + begin, count));
-      for (size_t k = 0; k < count; ++k) parts[begin + k] = ll[k];
+          std::span<const typename E::Sequence>(seqs.data() + begin, end - begin));
+      for (size_t k = 0; k < ll.size(); ++k) parts[begin + k] = ll[k];
     }
     double total = 0;
     for (double v : parts) total += v;
@@ -130,11 +172,11 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
   };
   if (Wanted("forward")) {
     const auto [s, ll] = timed(forward_all);
-    Emit(name, "forward", threads, s, ll);
+    Emit(name, "forward", threads, s, best_cpu, ll);
   }
   if (Wanted("viterbi")) {
     const auto [s, ll] = timed([&] { return SumOver(init, seqs, viterbi); });
-    Emit(name, "viterbi", threads, s, ll);
+    Emit(name, "viterbi", threads, s, best_cpu, ll);
   }
   if (!Wanted("train")) return;
   apprentice::train::BaumWelchOptions options;
@@ -147,7 +189,8 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
         apprentice::train::BaumWelch(init, std::span<const typename E::Sequence>(seqs), options);
     return 0.0;
   });
-  Emit(name, "train", threads, seconds, SumOver(result->model, seqs, forward));
+  const double train_cpu = best_cpu;
+  Emit(name, "train", threads, seconds, train_cpu, SumOver(result->model, seqs, forward));
 }
 
 // X.f64 read straight into the frames (no second copy of the file), so the

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 #include <vector>
@@ -211,38 +212,117 @@ GaussianDiagEmission::Accumulator::Accumulator(const GaussianDiagEmission& e)
       sum_(Eigen::MatrixXd::Zero(e.num_states(), e.num_dimensions())),
       sum_squares_(Eigen::MatrixXd::Zero(e.num_states(), e.num_dimensions())) {}
 
+namespace {
+
+// Sigma_t g_ti x_t and Sigma_t g_ti x_t .* x_t of a sequence of finite frames, for
+// states [i0, i0 + S) and dimensions [d0, d0 + lanes of V), into row-major
+// N x D sums: the 2 S sums stay in registers over all frames, each frame's
+// values are loaded once for S states (the frame-by-frame loop loaded and
+// stored all three N x D sums per frame and state: W2 of the peer harness,
+// N = 30, D = 24, bound by those stores). Per element the same operations in
+// the same frame order as that loop (gx = g x, s1 += gx, s2 += gx x), so the
+// same sums bit for bit; frames the loop skipped (g = 0) add exact zeros.
+template <class V, int S>
+void AccumulateTile(const double* x, Eigen::Index frames, Eigen::Index dims, Eigen::Index d0,
+                    const double* gamma, Eigen::Index n, Eigen::Index i0, double* s1, double* s2) {
+  V a1[S], a2[S];
+  for (int s = 0; s < S; ++s) {
+    std::memcpy(&a1[s], s1 + (i0 + s) * dims + d0, sizeof(V));
+    std::memcpy(&a2[s], s2 + (i0 + s) * dims + d0, sizeof(V));
+  }
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    V xv;
+    std::memcpy(&xv, x + t * dims + d0, sizeof(V));
+    const double* g = gamma + t * n + i0;
+    for (int s = 0; s < S; ++s) {
+      const V gx = g[s] * xv;
+      a1[s] += gx;
+      a2[s] += gx * xv;
+    }
+  }
+  for (int s = 0; s < S; ++s) {
+    std::memcpy(s1 + (i0 + s) * dims + d0, &a1[s], sizeof(V));
+    std::memcpy(s2 + (i0 + s) * dims + d0, &a2[s], sizeof(V));
+  }
+}
+
+// AccumulateTile over all states (tiles of 4, then single states) for one
+// block of dimensions.
+template <class V>
+void AccumulateDimensions(const double* x, Eigen::Index frames, Eigen::Index dims, Eigen::Index d0,
+                          const double* gamma, Eigen::Index n, double* s1, double* s2) {
+  Eigen::Index i = 0;
+  for (; i + 4 <= n; i += 4) AccumulateTile<V, 4>(x, frames, dims, d0, gamma, n, i, s1, s2);
+  for (; i < n; ++i) AccumulateTile<V, 1>(x, frames, dims, d0, gamma, n, i, s1, s2);
+}
+
+using Lanes4 = double __attribute__((vector_size(32)));
+
+// w += g, s1 += g x and s2 += g x^2 over the observed (not NaN) dimensions of a
+// frame: the frame-by-frame accumulation of the Gaussian emissions' sums.
+void AddObservedFrame(const double* frame, Eigen::Index dims, double g, double* w, double* s1,
+                      double* s2) {
+  for (Eigen::Index d = 0; d < dims; ++d) {
+    if (std::isnan(frame[d])) continue;
+    const double gx = g * frame[d];
+    w[d] += g;
+    s1[d] += gx;
+    s2[d] += gx * frame[d];
+  }
+}
+
+}  // namespace
+
 void GaussianDiagEmission::Accumulator::Add(const Sequence& x, const LogLikelihoodMatrix& gamma) {
-  // Sigma_t gamma_ti x_t and Sigma_t gamma_ti x_t^2 accumulated frame by frame into row-major
-  // N x D sums: no T x D temporaries (which, allocated per sequence, cost more
-  // in page faults than the arithmetic), and missing values skipped exactly.
+  // Sigma_t gamma_ti, Sigma_t gamma_ti x_t and Sigma_t gamma_ti x_t^2 into row-major N x D sums, in
+  // frame order: no T x D temporaries (which, allocated per sequence, cost more in page faults
+  // than the arithmetic), and missing values skipped exactly.
   const Eigen::Index n = gamma.cols();
   const Eigen::Index dims = x.cols();
-  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+  const Eigen::Index frames = x.rows();
+  if (x.allFinite()) {
+    // Dimensions in blocks of 8, 4, then 1 (AccumulateTile).
+    const double* frame_data = x.data();
+    const double* g = gamma.data();
+    Eigen::Index d = 0;
+    for (; d + internal::kLanes <= dims; d += internal::kLanes) {
+      AccumulateDimensions<internal::Lanes>(frame_data, frames, dims, d, g, n, sum_.data(),
+                                            sum_squares_.data());
+    }
+    for (; d + 4 <= dims; d += 4) {
+      AccumulateDimensions<Lanes4>(frame_data, frames, dims, d, g, n, sum_.data(),
+                                   sum_squares_.data());
+    }
+    for (; d < dims; ++d) {
+      AccumulateDimensions<double>(frame_data, frames, dims, d, g, n, sum_.data(),
+                                   sum_squares_.data());
+    }
+    // Every dimension of a state receives the same weights: while a row is
+    // uniform (no missing value seen yet) one running sum serves it, the
+    // same additions in the same order.
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double* w = weight_.row(i).data();
+      const bool uniform = (weight_.row(i).array() == w[0]).all();
+      if (uniform) {
+        double v = w[0];
+        for (Eigen::Index t = 0; t < frames; ++t) v += g[t * n + i];
+        std::fill_n(w, dims, v);
+      } else {
+        for (Eigen::Index t = 0; t < frames; ++t) {
+          const double gi = g[t * n + i];
+          for (Eigen::Index k = 0; k < dims; ++k) w[k] += gi;
+        }
+      }
+    }
+    return;
+  }
+  for (Eigen::Index t = 0; t < frames; ++t) {
     const double* frame = x.row(t).data();
-    bool complete = true;
-    for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
     for (Eigen::Index i = 0; i < n; ++i) {
       const double g = gamma(t, i);
       if (g == 0.0) continue;
-      double* w = weight_.row(i).data();
-      double* s1 = sum_.row(i).data();
-      double* s2 = sum_squares_.row(i).data();
-      if (complete) {
-        for (Eigen::Index d = 0; d < dims; ++d) {
-          const double gx = g * frame[d];
-          w[d] += g;
-          s1[d] += gx;
-          s2[d] += gx * frame[d];
-        }
-      } else {
-        for (Eigen::Index d = 0; d < dims; ++d) {
-          if (std::isnan(frame[d])) continue;
-          const double gx = g * frame[d];
-          w[d] += g;
-          s1[d] += gx;
-          s2[d] += gx * frame[d];
-        }
-      }
+      AddObservedFrame(frame, dims, g, weight_.row(i).data(), sum_.row(i).data(),
+                       sum_squares_.row(i).data());
     }
   }
 }
@@ -508,16 +588,8 @@ void GaussianMixtureDiagEmission::Accumulator::Add(const Sequence& x,
       for (Eigen::Index c = 0; c < cols; ++c) {
         const double wc = w[c];
         if (wc == 0.0) continue;
-        double* wd = weight_.row(c).data();
-        double* s1 = sum_.row(c).data();
-        double* s2 = sum_squares_.row(c).data();
-        for (Eigen::Index d = 0; d < dims; ++d) {
-          if (std::isnan(frame[d])) continue;
-          const double wx = wc * frame[d];
-          wd[d] += wc;
-          s1[d] += wx;
-          s2[d] += wx * frame[d];
-        }
+        AddObservedFrame(frame, dims, wc, weight_.row(c).data(), sum_.row(c).data(),
+                         sum_squares_.row(c).data());
       }
     }
   }

@@ -149,7 +149,7 @@ APPRENTICE_NO_IPA inline FrameResult ForwardFrameOutOfLine(const double* pred, c
 // Small chains: dense chains of up to this many states run the fixed-size
 // kernels below (FixedForward, the Viterbi kernel in hmm.cc), instantiated per
 // N; one fixed order of operations per N, independent of data and threads.
-inline constexpr Eigen::Index kMaxFixedStates = 16;
+inline constexpr Eigen::Index kMaxFixedStates = 32;
 
 // Calls kernel<N>(args...) for 2 <= n <= kMaxFixedStates; false otherwise.
 template <template <int> class Kernel, class... Args>
@@ -174,6 +174,22 @@ bool DispatchFixed(Eigen::Index n, Args... args) {
     APPRENTICE_FIXED_CASE(14)
     APPRENTICE_FIXED_CASE(15)
     APPRENTICE_FIXED_CASE(16)
+    APPRENTICE_FIXED_CASE(17)
+    APPRENTICE_FIXED_CASE(18)
+    APPRENTICE_FIXED_CASE(19)
+    APPRENTICE_FIXED_CASE(20)
+    APPRENTICE_FIXED_CASE(21)
+    APPRENTICE_FIXED_CASE(22)
+    APPRENTICE_FIXED_CASE(23)
+    APPRENTICE_FIXED_CASE(24)
+    APPRENTICE_FIXED_CASE(25)
+    APPRENTICE_FIXED_CASE(26)
+    APPRENTICE_FIXED_CASE(27)
+    APPRENTICE_FIXED_CASE(28)
+    APPRENTICE_FIXED_CASE(29)
+    APPRENTICE_FIXED_CASE(30)
+    APPRENTICE_FIXED_CASE(31)
+    APPRENTICE_FIXED_CASE(32)
 #undef APPRENTICE_FIXED_CASE
     default:
       return false;
@@ -182,7 +198,7 @@ bool DispatchFixed(Eigen::Index n, Args... args) {
 
 // pred_j = Sigma_i alpha^_i A_ij.
 inline void Predict(const Eigen::MatrixXd& transitions, const double* alpha, double* pred) {
-  // Chains of 2-16 dense states never get here: they run FixedForward.
+  // Chains of 2-32 dense states never get here: they run FixedForward.
   const Eigen::Index n = transitions.rows();
   Eigen::Map<Eigen::VectorXd>(pred, n).noalias() =
       transitions.transpose() * Eigen::Map<const Eigen::VectorXd>(alpha, n);
@@ -388,7 +404,7 @@ struct FixedStepKernel {
 };
 
 // The streaming filter's step on any chain. Fixed-size chains carry the
-// batch pass's own state (a_t, inv_t in `a_state`, room for 16, and
+// batch pass's own state (a_t, inv_t in `a_state`, room for kMaxFixedStates, and
 // `inv_state`) through the same FixedForward<N>::Step, so streaming equals
 // batch exactly; other chains step from alpha^_{t-1} (`prev`, null at t = 0).
 inline FrameScale ForwardStep(const StateChain& chain, const double* prev, const double* l,

@@ -21,7 +21,7 @@ void ForwardFilter::Reset() {
   next_.resize(n);
   log_scale_sum_ = 0.0;
   log_scale_product_ = 1.0;
-  lane_state_.setZero(16);
+  lane_state_.setZero(internal::kMaxFixedStates);
   lane_inverse_ = 1.0;
   frames_ = 0;
 }

@@ -7,8 +7,12 @@
 #include <cstring>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "apprentice/core/error.h"
 #include "apprentice/core/parallel.h"
@@ -132,31 +136,57 @@ void Statistics<E>::Unpack(std::string_view bytes) {
 
 namespace {
 
+// The buffers of one thread's E-step jobs (the T x N matrices of the
+// forward-backward, the posteriors), kept for the whole fit: allocated per job
+// and iteration, they were fresh pages every time (W2 of the peer harness,
+// N = 30, T = 2000: 67 000 page faults, a quarter of the fit's CPU time in
+// the kernel). Only buffers: no result depends on what they held before.
+template <models::EmissionModel E>
+struct JobBuffers {
+  typename models::Hmm<E>::Workspace workspace;
+  models::Posteriors posteriors;
+};
+
+template <models::EmissionModel E>
+using BufferPool = std::vector<JobBuffers<E>>;
+
 // The statistics of chunks [first, last) of `chunks` fixed chunks of
-// `sequences`, one parallel job per chunk.
+// `sequences`, one parallel job per chunk, each job on the buffers of the
+// thread that runs it (`pool`, one entry per thread of the team).
 template <models::EmissionModel E>
 std::vector<Statistics<E>> ChunkStatistics(const models::Hmm<E>& hmm,
                                            std::span<const typename E::Sequence> sequences,
-                                           size_t chunks, size_t first, size_t last) {
+                                           size_t chunks, size_t first, size_t last,
+                                           BufferPool<E>& pool) {
   const size_t n = sequences.size();
   std::vector<std::optional<Statistics<E>>> parts(last - first);
-  // One job per chunk of consecutive sequences, each with its own workspace
-  // (its T x N buffers are reused across the chunk's sequences); the parts
-  // are merged in chunk order by the caller. An error names its sequence; the
-  // one of the lowest chunk is rethrown.
+#ifdef _OPENMP
+  // ParallelFor's team (it forms none for a single job: then the caller runs it).
+  pool.resize(std::max(pool.size(), static_cast<size_t>(omp_get_max_threads())));
+  const int level = omp_get_level();
+#else
+  pool.resize(std::max<size_t>(pool.size(), 1));
+#endif
+  // One job per chunk of consecutive sequences; the parts are merged in chunk
+  // order by the caller. An error names its sequence; the one of the lowest
+  // chunk is rethrown.
   ParallelFor(static_cast<int64_t>(last - first), 0, [&](int64_t j) {
     const size_t c = first + static_cast<size_t>(j);
     const size_t begin = c * n / chunks;
     const size_t end = (c + 1) * n / chunks;
-    typename models::Hmm<E>::Workspace workspace;
-    models::Posteriors posteriors;
+#ifdef _OPENMP
+    const auto slot = static_cast<size_t>(omp_get_level() > level ? omp_get_thread_num() : 0);
+#else
+    const size_t slot = 0;
+#endif
+    JobBuffers<E>& buffers = pool.at(slot);
     Statistics<E> part(hmm);
     size_t k = begin;
     try {
       for (; k < end; ++k) {
         if (E::SequenceLength(sequences[k]) == 0) throw InvalidArgument("empty sequence");
-        hmm.Posterior(sequences[k], posteriors, workspace);
-        part.Add(sequences[k], posteriors);
+        hmm.Posterior(sequences[k], buffers.posteriors, buffers.workspace);
+        part.Add(sequences[k], buffers.posteriors);
       }
     } catch (const Error& e) {
       throw InvalidArgument(fmt::format("sequence {}: {}", k, e.what()));
@@ -169,18 +199,19 @@ std::vector<Statistics<E>> ChunkStatistics(const models::Hmm<E>& hmm,
   return out;
 }
 
-}  // namespace
-
+// Expectation on the buffers of `pool` (BaumWelch keeps them across iterations).
 template <models::EmissionModel E>
-Statistics<E> Expectation(const models::Hmm<E>& hmm,
-                          std::span<const typename E::Sequence> sequences,
-                          Communicator* communicator) {
+Statistics<E> PooledExpectation(const models::Hmm<E>& hmm,
+                                std::span<const typename E::Sequence> sequences,
+                                Communicator* communicator, BufferPool<E>& pool) {
   const size_t n = sequences.size();
   if (n == 0) throw InvalidArgument("no training sequences, expected at least one");
   const size_t chunks = std::min(n, kMaxChunks);
   Statistics<E> total(hmm);
   if (communicator == nullptr || communicator->size() == 1) {
-    for (const auto& part : ChunkStatistics(hmm, sequences, chunks, 0, chunks)) total.Merge(part);
+    for (const auto& part : ChunkStatistics(hmm, sequences, chunks, 0, chunks, pool)) {
+      total.Merge(part);
+    }
     return total;
   }
   Statistics<E> part(hmm);
@@ -188,7 +219,7 @@ Statistics<E> Expectation(const models::Hmm<E>& hmm,
       *communicator, chunks,
       [&](size_t first, size_t last) {
         std::vector<std::string> packed;
-        for (const auto& c : ChunkStatistics(hmm, sequences, chunks, first, last)) {
+        for (const auto& c : ChunkStatistics(hmm, sequences, chunks, first, last, pool)) {
           packed.push_back(c.Pack());
         }
         return packed;
@@ -198,6 +229,16 @@ Statistics<E> Expectation(const models::Hmm<E>& hmm,
         total.Merge(part);
       });
   return total;
+}
+
+}  // namespace
+
+template <models::EmissionModel E>
+Statistics<E> Expectation(const models::Hmm<E>& hmm,
+                          std::span<const typename E::Sequence> sequences,
+                          Communicator* communicator) {
+  BufferPool<E> pool;
+  return PooledExpectation(hmm, sequences, communicator, pool);
 }
 
 template <models::EmissionModel E>
@@ -269,8 +310,9 @@ BaumWelchResult<E> BaumWelch(const models::Hmm<E>& start,
     throw InvalidArgument("tolerance is NaN, expected a number (negative = never stop early)");
   }
   BaumWelchResult<E> result{start, {}, 0, false, {}};
+  BufferPool<E> pool;
   for (int it = 0; it < options.max_iterations; ++it) {
-    Statistics<E> stats = Expectation(result.model, sequences, options.communicator);
+    Statistics<E> stats = PooledExpectation(result.model, sequences, options.communicator, pool);
     const double ll = stats.log_likelihood;
     if (!result.log_likelihoods.empty()) {
       const double previous = result.log_likelihoods.back();

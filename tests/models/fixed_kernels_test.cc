@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// The fixed-size kernels (chains of 2-16 states, src/models/forward_step.h,
-// lanes.h) against the general ones: every N from 2 to 17 (17 runs the
+// The fixed-size kernels (chains of 2-32 states, src/models/forward_step.h,
+// lanes.h) against the general ones: every N from 2 to 33 (33 runs the
 // general dense code), forced-sparse kernels as the reference (their loops
 // share nothing with the Lanes code), random dense and sparse chains with and
 // without exits, emissions with a dynamic range wide enough to send frames to
@@ -39,7 +39,7 @@ double Relative(double a, double b) { return std::abs(a - b) / std::max(1.0, std
 TEST(FixedKernelTest, EveryStateCountEqualsTheGeneralKernels) {
   std::mt19937_64 rng(2026);
   int compared = 0, fallback_runs = 0;
-  for (Eigen::Index n = 2; n <= 17; ++n) {
+  for (Eigen::Index n = 2; n <= 33; ++n) {
     for (int variant = 0; variant < 4; ++variant) {
       const bool with_exit = variant % 2 == 1;
       const double density = variant < 2 ? 1.0 : 0.3;
@@ -50,7 +50,7 @@ TEST(FixedKernelTest, EveryStateCountEqualsTheGeneralKernels) {
       const StateChain general =
           RandomSparseChain(copy, n, density, with_exit, TransitionKernel::kSparse);
       ASSERT_TRUE(fixed.transitions() == general.transitions());
-      ASSERT_EQ(fixed.lane_transitions().empty(), n > 16);
+      ASSERT_EQ(fixed.lane_transitions().empty(), n > 32);
       const Eigen::Index frames = 1 + (n * 17 + variant * 29) % 90;
       const LogLikelihoodMatrix l = RandomLoglik(rng, frames, n, wide);
       const double ff = ForwardLogLikelihood(fixed, l), fg = ForwardLogLikelihood(general, l);
@@ -133,7 +133,7 @@ TEST(FixedKernelTest, CategoricalHmmRunsOnProbabilitiesAndAgreesWithItsLogs) {
 
 TEST(FixedKernelTest, StreamingEqualsBatchBitForBitAtEveryStateCount) {
   std::mt19937_64 rng(8);
-  for (Eigen::Index n = 2; n <= 17; ++n) {
+  for (Eigen::Index n = 2; n <= 33; ++n) {
     const StateChain chain = RandomSparseChain(rng, n, 1.0, false, TransitionKernel::kAuto);
     const LogLikelihoodMatrix l = RandomLoglik(rng, 400, n, n % 3 == 0 ? 9 : 0);
     ForwardFilter filter(chain);

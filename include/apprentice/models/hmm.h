@@ -94,7 +94,7 @@ class StateChain {
   TransitionKernel kernel() const { return kernel_; }
   /// True when the recursions run the sparse kernels on this chain.
   bool uses_sparse_kernels() const { return sparse_kernels_; }
-  /// For the fixed-size kernels of chains of up to 16 states (empty for
+  /// For the fixed-size kernels of chains of up to 32 states (empty for
   /// larger chains): transitions row-major with each row padded with zeros to
   /// a multiple of 8 entries, then the same layout of the transpose.
   const std::vector<double>& lane_transitions() const { return lane_transitions_; }
@@ -192,7 +192,7 @@ enum class FrameValues {
 
 /// log p(x) of two sequences at once, each equal bit for bit to
 /// ForwardLogLikelihood on it alone. On chains with the fixed-size kernels
-/// (dense, N <= 16) the two recursions run in one loop, so their independent
+/// (dense, N <= 32) the two recursions run in one loop, so their independent
 /// frame-to-frame dependency chains overlap in the CPU; small chains are
 /// bound by that chain, so scoring many sequences this way (Hmm::
 /// SequenceLogLikelihoods) is up to ~1.6x faster. Other chains run one after
