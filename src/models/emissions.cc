@@ -247,7 +247,9 @@ void AccumulateTile(const double* x, Eigen::Index frames, Eigen::Index dims, Eig
 }
 
 // AccumulateTile over all states (tiles of 4, then single states) for one
-// block of dimensions.
+// block of kLanes dimensions. (Only whole Lanes: narrower vectors, which GCC's
+// SLP may pack two to a register, lose the FMA that s2 gets here and in the
+// frame-by-frame loop, and differ in the last bit.)
 template <class V>
 void AccumulateDimensions(const double* x, Eigen::Index frames, Eigen::Index dims, Eigen::Index d0,
                           const double* gamma, Eigen::Index n, double* s1, double* s2) {
@@ -255,8 +257,6 @@ void AccumulateDimensions(const double* x, Eigen::Index frames, Eigen::Index dim
   for (; i + 4 <= n; i += 4) AccumulateTile<V, 4>(x, frames, dims, d0, gamma, n, i, s1, s2);
   for (; i < n; ++i) AccumulateTile<V, 1>(x, frames, dims, d0, gamma, n, i, s1, s2);
 }
-
-using Lanes4 = double __attribute__((vector_size(32)));
 
 // w += g, s1 += g x and s2 += g x^2 over the observed (not NaN) dimensions of a
 // frame: the frame-by-frame accumulation of the Gaussian emissions' sums.
@@ -280,22 +280,15 @@ void GaussianDiagEmission::Accumulator::Add(const Sequence& x, const LogLikeliho
   const Eigen::Index n = gamma.cols();
   const Eigen::Index dims = x.cols();
   const Eigen::Index frames = x.rows();
-  if (x.allFinite()) {
-    // Dimensions in blocks of 8, 4, then 1 (AccumulateTile).
+  if (dims % internal::kLanes == 0 && x.allFinite()) {
+    // Blocks of kLanes dimensions in register tiles (AccumulateTile). Other
+    // widths keep the frame-by-frame loop below: their remainder, frame by
+    // frame beside the tiles, made W1 (D = 12) slower, not faster.
     const double* frame_data = x.data();
     const double* g = gamma.data();
-    Eigen::Index d = 0;
-    for (; d + internal::kLanes <= dims; d += internal::kLanes) {
+    for (Eigen::Index d = 0; d < dims; d += internal::kLanes) {
       AccumulateDimensions<internal::Lanes>(frame_data, frames, dims, d, g, n, sum_.data(),
                                             sum_squares_.data());
-    }
-    for (; d + 4 <= dims; d += 4) {
-      AccumulateDimensions<Lanes4>(frame_data, frames, dims, d, g, n, sum_.data(),
-                                   sum_squares_.data());
-    }
-    for (; d < dims; ++d) {
-      AccumulateDimensions<double>(frame_data, frames, dims, d, g, n, sum_.data(),
-                                   sum_squares_.data());
     }
     // Every dimension of a state receives the same weights: while a row is
     // uniform (no missing value seen yet) one running sum serves it, the

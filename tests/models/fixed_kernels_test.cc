@@ -176,6 +176,57 @@ TEST(FixedKernelTest, GaussianEmissionsAtEveryLaneWidthMatchTheirDefinitions) {
   }
 }
 
+TEST(FixedKernelTest, GaussianStatisticsInTilesEqualTheFrameByFrameSumsBitForBit) {
+  // The register tiles of GaussianDiagEmission::Accumulator::Add (states by 4
+  // and 1, dimensions by 8; D = 3 runs the frame-by-frame loop) against the
+  // definition's loop, exactly; a second sequence with a missing value takes
+  // the per-dimension path, and the sums stay equal to the loop's after it.
+  std::mt19937_64 rng(41);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (Eigen::Index n : {1, 4, 5, 9}) {
+    for (Eigen::Index d : {3, 8, 16, 24}) {
+      const GaussianDiagEmission e(Eigen::MatrixXd::Zero(n, d), Eigen::MatrixXd::Ones(n, d));
+      auto acc = e.MakeAccumulator();
+      Eigen::MatrixXd w = Eigen::MatrixXd::Zero(n, d), s1 = w, s2 = w;
+      for (int sequence = 0; sequence < 3; ++sequence) {
+        FrameMatrix x(23, d);
+        LogLikelihoodMatrix gamma(23, n);
+        for (Eigen::Index t = 0; t < x.rows(); ++t) {
+          for (Eigen::Index k = 0; k < d; ++k) x(t, k) = 4.0 * normal(rng);
+          for (Eigen::Index i = 0; i < n; ++i) gamma(t, i) = t % 5 == i % 3 ? 0.0 : u(rng);
+        }
+        if (sequence == 1) x(3, d - 1) = std::nan("");
+        acc.Add(ConstFramesView(x.data(), x.rows(), d), gamma);
+        for (Eigen::Index t = 0; t < x.rows(); ++t) {
+          for (Eigen::Index i = 0; i < n; ++i) {
+            for (Eigen::Index k = 0; k < d; ++k) {
+              if (std::isnan(x(t, k))) continue;
+              const double g = gamma(t, i), gx = g * x(t, k);
+              w(i, k) += g;
+              s1(i, k) += gx;
+              s2(i, k) += gx * x(t, k);
+            }
+          }
+        }
+      }
+      const Eigen::MatrixXd* want[3] = {&w, &s1, &s2};
+      int array = 0;
+      acc.ForEachArray([&](const double* data, Eigen::Index size) {
+        ASSERT_EQ(size, n * d);
+        for (Eigen::Index i = 0; i < n; ++i) {
+          for (Eigen::Index k = 0; k < d; ++k) {
+            EXPECT_EQ(data[i * d + k], (*want[array])(i, k))
+                << "array " << array << " n " << n << " d " << d << " (" << i << ", " << k << ")";
+          }
+        }
+        array += 1;
+      });
+      EXPECT_EQ(array, 3);
+    }
+  }
+}
+
 TEST(FixedKernelTest, MixtureLogSumExpAndAZeroWeightComponentThatStaysZero) {
   // GaussianMixtureDiagEmission at N*K = 3 ... 34 against the definition
   // log Sigma_k w_ik N(x; mu_ik, sigma^2_ik); a component of weight 0 contributes
