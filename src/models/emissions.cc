@@ -467,7 +467,7 @@ void GroupSoftmaxTerms(const double* l, Eigen::Index groups, Eigen::Index k, dou
       for (Eigen::Index c = 0; c < k; ++c) {
         const double m = max_out[g];
         const double v = m == -std::numeric_limits<double>::infinity() ? -1e300 : l[g * k + c] - m;
-        if (v < -708.0) e[g * k + c] = std::exp(v);
+        if (v < -708.0) e[g * k + c] = internal::ExpBelowRange(v);
       }
     }
   }

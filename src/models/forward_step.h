@@ -83,7 +83,7 @@ inline void ShiftedExp(const double* l, Eigen::Index n, double m, double* out) {
   ov = ov.exp();
   if (tiny) {
     for (Eigen::Index j = 0; j < n; ++j) {
-      if (l[j] - m < -708.0) ov(j) = std::exp(l[j] - m);
+      if (l[j] - m < -708.0) ov(j) = ExpBelowRange(l[j] - m);
     }
   }
 }

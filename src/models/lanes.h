@@ -62,4 +62,11 @@ inline Lanes ExpLanes(Lanes x) {
 }
 #endif
 
+// e^x for the x below the vectorised exp's range (x < -708): 0 where e^x is
+// below half the smallest denormal (x < -746, so any faithful exp rounds it
+// to 0), std::exp otherwise. The same values as std::exp, without libm's slow
+// underflow path, which cost W5's training (30 mixture components, most of
+// them hundreds of nats below a frame's best) ~10 % in exp and __xflow.
+inline double ExpBelowRange(double x) { return x < -746.0 ? 0.0 : std::exp(x); }
+
 }  // namespace apprentice::models::internal
