@@ -86,12 +86,12 @@ void Emit(const std::string& workload, const char* task, int threads, double sec
 }
 
 // Sigma over sequences of f(sequence), computed in parallel into per-sequence slots
-// and summed in order (thread-count independent).
+// and summed in order (thread-count independent), on `team` threads.
 template <class Hmm, class Seq, class F>
-double SumOver(const Hmm& hmm, const std::vector<Seq>& seqs, F f) {
+double SumOver(const Hmm& hmm, const std::vector<Seq>& seqs, F f, int team) {
   std::vector<double> parts(seqs.size());
   const auto n = static_cast<int64_t>(seqs.size());
-#pragma omp parallel for schedule(dynamic, 4)
+#pragma omp parallel for schedule(dynamic, 4) num_threads(team)
   for (int64_t k = 0; k < n; ++k)
     parts[static_cast<size_t>(k)] = f(hmm, seqs[static_cast<size_t>(k)]);
   double total = 0;
@@ -104,17 +104,29 @@ double SumOver(const Hmm& hmm, const std::vector<Seq>& seqs, F f) {
 // how often buffers are allocated and how finely the threads share the work.
 constexpr size_t kForwardChunks = 16;
 
-// Frames x states^2 below which a second thread costs more than it saves (waking
-// it and splitting the work: W3, 200 000 frames x 64, ran 2.8 ms at one thread
-// and 5.1 ms at two; W1, 100 000 x 225, gained 1.8x).
+// Work (frames x states x (states + an emission's cost per state, below))
+// under which a second thread costs more than it saves, so forward and Viterbi
+// run on one thread. From the idle run of docs/benchmarks.md (2026-12-15): W3,
+// 1.4e7, ran 2.8 ms at one thread and 5.1 ms at two; W5, 3.5e7, and W1, 4.1e7,
+// gained 1.5x and 1.8x.
 constexpr double kWorkPerExtraThread = 2e7;
 
+// Operations per state and frame of an emission, roughly (an exp ~ 8).
+double EmissionCost(const CategoricalEmission&) { return 1.0; }
+double EmissionCost(const GaussianDiagEmission& e) {
+  return static_cast<double>(e.num_dimensions());
+}
+double EmissionCost(const GaussianMixtureDiagEmission& e) {
+  return static_cast<double>(e.num_components() * (e.num_dimensions() + 8));
+}
+
+// The threads worth using for one pass over `seqs` (at most `threads`).
 template <class E>
-int ForwardThreads(int threads, Eigen::Index states,
-                   const std::vector<typename E::Sequence>& seqs) {
+int UsefulThreads(int threads, const Hmm<E>& hmm, const std::vector<typename E::Sequence>& seqs) {
   double frames = 0;
   for (const auto& x : seqs) frames += static_cast<double>(E::SequenceLength(x));
-  const double work = frames * static_cast<double>(states * states);
+  const auto states = static_cast<double>(hmm.chain().num_states());
+  const double work = frames * states * (states + EmissionCost(hmm.emission()));
   const int useful = 1 + static_cast<int>(work / kWorkPerExtraThread);
   return std::max(1, std::min(threads, useful));
 }
@@ -153,11 +165,11 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
   // of the sequences, the chunks in parallel, summed in order. Called per pair
   // it allocated its T x N buffers per pair (fresh pages on every call: W2,
   // 2000 x 30, spent more time in page faults than in the recursion).
-  // Threads only where the work pays for them (ForwardThreads).
+  // Threads only where the work pays for them (UsefulThreads).
   auto forward_all = [&] {
     const auto chunks = static_cast<int64_t>(std::min<size_t>(seqs.size(), kForwardChunks));
     std::vector<double> parts(seqs.size());
-    const int team = ForwardThreads<E>(threads, init.chain().num_states(), seqs);
+    const int team = UsefulThreads(threads, init, seqs);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(team)
     for (int64_t c = 0; c < chunks; ++c) {
       const size_t begin = static_cast<size_t>(c) * seqs.size() / static_cast<size_t>(chunks);
@@ -175,7 +187,8 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
     Emit(name, "forward", threads, s, best_cpu, ll);
   }
   if (Wanted("viterbi")) {
-    const auto [s, ll] = timed([&] { return SumOver(init, seqs, viterbi); });
+    const auto [s, ll] =
+        timed([&] { return SumOver(init, seqs, viterbi, UsefulThreads(threads, init, seqs)); });
     Emit(name, "viterbi", threads, s, best_cpu, ll);
   }
   if (!Wanted("train")) return;
@@ -190,7 +203,7 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
     return 0.0;
   });
   const double train_cpu = best_cpu;
-  Emit(name, "train", threads, seconds, train_cpu, SumOver(result->model, seqs, forward));
+  Emit(name, "train", threads, seconds, train_cpu, SumOver(result->model, seqs, forward, threads));
 }
 
 // X.f64 read straight into the frames (no second copy of the file), so the
