@@ -167,13 +167,16 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
   // 2000 x 30, spent more time in page faults than in the recursion).
   // Threads only where the work pays for them (UsefulThreads).
   auto forward_all = [&] {
-    const auto chunks = static_cast<int64_t>(std::min<size_t>(seqs.size(), kForwardChunks));
+    // Chunks of whole pairs, so that no sequence but the last runs unpaired.
+    const size_t pairs = (seqs.size() + 1) / 2;
+    const auto chunks = static_cast<int64_t>(std::min(pairs, kForwardChunks));
     std::vector<double> parts(seqs.size());
     const int team = UsefulThreads(threads, init, seqs);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(team)
     for (int64_t c = 0; c < chunks; ++c) {
-      const size_t begin = static_cast<size_t>(c) * seqs.size() / static_cast<size_t>(chunks);
-      const size_t end = static_cast<size_t>(c + 1) * seqs.size() / static_cast<size_t>(chunks);
+      const auto u = static_cast<size_t>(c), m = static_cast<size_t>(chunks);
+      const size_t begin = 2 * (u * pairs / m);
+      const size_t end = std::min(seqs.size(), 2 * ((u + 1) * pairs / m));
       const std::vector<double> ll = init.SequenceLogLikelihoods(
           std::span<const typename E::Sequence>(seqs.data() + begin, end - begin));
       for (size_t k = 0; k < ll.size(); ++k) parts[begin + k] = ll[k];
