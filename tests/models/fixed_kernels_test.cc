@@ -292,7 +292,7 @@ TEST(FixedKernelTest, PairsOfSequencesEqualOneAtATimeBitForBit) {
   // probability inputs.
   std::mt19937_64 rng(99);
   std::uniform_real_distribution<double> u(0.01, 1.0);
-  for (Eigen::Index n : {2, 8, 15, 17}) {
+  for (Eigen::Index n : {2, 8, 15, 17, 30, 33}) {
     for (bool with_exit : {false, true}) {
       const StateChain chain = RandomSparseChain(rng, n, 0.6, with_exit, TransitionKernel::kAuto);
       Eigen::MatrixXd b(n, 6);
