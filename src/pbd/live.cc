@@ -52,19 +52,30 @@ void Validate(const LiveOptions& o) {
 
 LiveSegmenter::LiveSegmenter(ObjectModel model, ObjectSpec object, Workbench workbench,
                              const primitives::Thresholds& thresholds, const LiveOptions& options)
+    : LiveSegmenter(std::make_shared<const ObjectModel>(std::move(model)),
+                    std::make_shared<const ObjectSpec>(std::move(object)),
+                    std::make_shared<const Workbench>(std::move(workbench)), thresholds, options) {}
+
+LiveSegmenter::LiveSegmenter(std::shared_ptr<const ObjectModel> model,
+                             std::shared_ptr<const ObjectSpec> object,
+                             std::shared_ptr<const Workbench> workbench,
+                             const primitives::Thresholds& thresholds, const LiveOptions& options)
     : model_(std::move(model)),
       object_(std::move(object)),
       workbench_(std::move(workbench)),
       options_(options),
       streams_(thresholds, options.streams) {
-  Validate(options_);
-  for (const std::string& code : model_.operations()) {
-    object_.operation(code);  // throws naming the object's codes
+  if (!model_ || !object_ || !workbench_) {
+    throw InvalidArgument("LiveSegmenter: expected a model, an object and a workbench, found null");
   }
-  (void)object_.LengthFor(options_.variant);  // throws naming the object's variants
-  for (const std::string& v : model_.variables()) stream_of_.push_back(streams_.StreamIndex(v));
-  weights_ = model_.NormalisedWeights();
-  for (const std::string& v : model_.variables()) window_.variables[v];
+  Validate(options_);
+  for (const std::string& code : model_->operations()) {
+    object_->operation(code);  // throws naming the object's codes
+  }
+  (void)object_->LengthFor(options_.variant);  // throws naming the object's variants
+  for (const std::string& v : model_->variables()) stream_of_.push_back(streams_.StreamIndex(v));
+  weights_ = model_->NormalisedWeights();
+  for (const std::string& v : model_->variables()) window_.variables[v];
   Reset();
 }
 
@@ -89,7 +100,7 @@ std::vector<ProcessStep> LiveSegmenter::RunningPlan() const {
   std::vector<ProcessStep> plan;
   plan.reserve(committed_.size());
   for (const SegmentedOperation& op : committed_) {
-    plan.push_back({.operation = model_.operations()[static_cast<size_t>(op.operation)],
+    plan.push_back({.operation = model_->operations()[static_cast<size_t>(op.operation)],
                     .location = op.location});
   }
   return plan;
@@ -172,7 +183,7 @@ void LiveSegmenter::BuildWindow(double from, double now) {
   const std::vector<std::string>& names = streams_.stream_names();
   for (size_t j = 0; j < stream_of_.size(); ++j) {
     const SymbolSequence& all = recording_.variables.at(names[static_cast<size_t>(stream_of_[j])]);
-    SymbolSequence& seq = window_.variables.at(model_.variables()[j]);
+    SymbolSequence& seq = window_.variables.at(model_->variables()[j]);
     seq.symbols.clear();
     seq.times.clear();
     auto begin = std::lower_bound(all.times.begin(), all.times.end(), from) - all.times.begin();
@@ -198,11 +209,11 @@ void LiveSegmenter::SegmentWindow(double now, bool final) {
   // ComputeTimelines needs a symbol in a variable that has a weight.
   bool any = false;
   for (size_t j = 0; j < stream_of_.size(); ++j) {
-    any = any || (weights_[j] > 0 && window_.variables.at(model_.variables()[j]).size() > 0);
+    any = any || (weights_[j] > 0 && window_.variables.at(model_->variables()[j]).size() > 0);
   }
   if (!any) return;
-  segmentation_ = Segment(ComputeTimelines(model_, window_), window_.end_s, options_.segment);
-  AssignLocations(segmentation_, window_, model_, object_, workbench_,
+  segmentation_ = Segment(ComputeTimelines(*model_, window_), window_.end_s, options_.segment);
+  AssignLocations(segmentation_, window_, *model_, *object_, *workbench_,
                   options_.segment.location_rule);
   ++segmentations_;
   const bool truncated = from > recording_.start_s;

@@ -56,11 +56,17 @@ Session::Session(std::string id, std::shared_ptr<const ObjectModels> models, std
     : id_(std::move(id)),
       models_(std::move(models)),
       variant_(std::move(variant)),
-      live_(models_->trained.model, models_->spec, models_->workbench, models_->thresholds, [&] {
-        pbd::LiveOptions o = models_->live;
-        o.variant = variant_;
-        return o;
-      }()) {}
+      // The decoder shares the object's immutable models (aliasing pointers
+      // that keep the ObjectModels alive): a session costs its decoder
+      // state only, not a copy of the models.
+      live_(std::shared_ptr<const pbd::ObjectModel>(models_, &models_->trained.model),
+            std::shared_ptr<const pbd::ObjectSpec>(models_, &models_->spec),
+            std::shared_ptr<const pbd::Workbench>(models_, &models_->workbench),
+            models_->thresholds, [&] {
+              pbd::LiveOptions o = models_->live;
+              o.variant = variant_;
+              return o;
+            }()) {}
 
 Welcome Session::welcome(int64_t queue_limit) const {
   return Welcome{id_,

@@ -21,6 +21,7 @@
 /// [now - window_s, now).
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -102,6 +103,12 @@ class LiveSegmenter {
   ///   variant the object does not have (naming its variants).
   LiveSegmenter(ObjectModel model, ObjectSpec object, Workbench workbench,
                 const primitives::Thresholds& thresholds, const LiveOptions& options = {});
+  /// Shares the immutable model, object and workbench (never modified
+  /// here): many streams of one object (serve::Session) then hold only their
+  /// own decoder state. @throws as above, and for a null pointer.
+  LiveSegmenter(std::shared_ptr<const ObjectModel> model, std::shared_ptr<const ObjectSpec> object,
+                std::shared_ptr<const Workbench> workbench,
+                const primitives::Thresholds& thresholds, const LiveOptions& options = {});
 
   /// Adds one frame; returns the operations committed by it (a buffer valid
   /// until the next call). @throws as primitives::StreamingPrimitives::Push
@@ -136,9 +143,9 @@ class LiveSegmenter {
   void SegmentWindow(double now, bool final);
   void BuildWindow(double from, double now);
 
-  ObjectModel model_;
-  ObjectSpec object_;
-  Workbench workbench_;
+  std::shared_ptr<const ObjectModel> model_;
+  std::shared_ptr<const ObjectSpec> object_;
+  std::shared_ptr<const Workbench> workbench_;
   LiveOptions options_;
   primitives::StreamingPrimitives streams_;
   // Model variable j <-> stream index of streams_.
