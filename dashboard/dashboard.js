@@ -31,7 +31,8 @@ async function pollSessions() {
     const response = await fetch('/sessions', { cache: 'no-store' });
     if (!response.ok) throw new Error(`HTTP ${response.status}`);
     const body = await response.json();
-    // [{session, object, variant, transport, name, frames, operations, queued}]
+    // [{session, kind, object, variant, transport, name, frames, operations, queued}]:
+    // kind "object" (a pbd session) or "predictor" (object = the predictor's name).
     const list = Array.isArray(body) ? body : [];
     const sessions = new Map(list.map((s) => [String(s.session), s]));
     // A session leaves /sessions when it ends; the watched one stays listed.
@@ -53,10 +54,13 @@ function renderSessionList() {
     const li = document.createElement('li');
     li.dataset.session = id;
     li.className = (id === state.selected ? 'selected ' : '') + (s.ended ? 'ended' : '');
-    li.textContent = `${id} ${s.object || ''}${s.variant ? ' (' + s.variant + ')' : ''}`;
+    li.dataset.kind = s.kind || 'object';
+    const predictor = s.kind === 'predictor';
+    li.textContent = `${id} ${predictor ? 'predictor ' : ''}${s.object || ''}` +
+                     `${s.variant ? ' (' + s.variant + ')' : ''}`;
     const small = document.createElement('small');
-    small.textContent = `${s.name ? s.name + ', ' : ''}${s.transport || ''} ${s.frames ?? 0} frames, ` +
-                        `${s.operations ?? 0} operations` + (s.ended ? ', ended' : '');
+    small.textContent = `${s.name ? s.name + ', ' : ''}${s.transport || ''} ${s.frames ?? 0} frames` +
+                        (predictor ? '' : `, ${s.operations ?? 0} operations`) + (s.ended ? ', ended' : '');
     li.appendChild(small);
     li.addEventListener('click', () => select(id));
     ul.appendChild(li);
@@ -73,12 +77,12 @@ function select(id) {
   renderSessionList();
   const s = state.sessions.get(id) || {};
   $('session').hidden = false;
-  $('session-title').textContent = `Session ${id}` + (s.object ? `: ${s.object}` : '');
+  $('session-title').textContent = `Session ${id}` +
+      (s.object ? `: ${s.kind === 'predictor' ? 'predictor ' : ''}${s.object}` : '');
   $('session-info').textContent = '';
   $('plan').replaceChildren();
   $('plan-empty').hidden = false;
-  $('predictions').replaceChildren();
-  $('predictions-panel').hidden = true;
+  showKind(s.kind === 'predictor');
   $('events').replaceChildren();
   if (state.view) state.view.destroy();
   state.view = new SessionView();
@@ -100,6 +104,13 @@ function select(id) {
   ws.onclose = () => {
     if (state.watch === ws) $('session-info').textContent += ' (watch closed)';
   };
+}
+
+// A predictor session shows its predicted motion; a pbd session its
+// primitives, operation probabilities and plan.
+function showKind(predictor) {
+  $('prediction-panel').hidden = !predictor;
+  for (const e of document.querySelectorAll('.pbd-only')) e.hidden = predictor;
 }
 
 function note(text) {
@@ -220,10 +231,106 @@ class Plot {
   destroy() { if (this.plot) this.plot.destroy(); this.element.replaceChildren(); }
 }
 
+// The predicted motion of one channel of a predictor session: the frames
+// the session received (each prediction message carries its frame's values)
+// and seed 004's eq. 2 prediction at the horizon -- the prediction made at
+// frame n is of frame n + L (welcome's horizon_frames) -- as its mean with an
+// envelope of 2 standard deviations, the square root of the covariance's
+// diagonal. x is the frame number; the last MAX_POINTS frames are kept.
+class PredictionPlot {
+  constructor(element) {
+    this.element = element;
+    this.history = [];  // [{n, values, mean, sd}] in frame order
+    this.channels = [];
+    this.channel = 0;
+    this.horizon = 0;
+    this.plot = null;
+    this.dirty = false;
+  }
+  setChannels(channels, horizon) {
+    this.channels = channels;
+    this.horizon = Number(horizon) || 0;
+    const select = $('prediction-channel');
+    select.replaceChildren(...channels.map((name, i) => {
+      const o = document.createElement('option');
+      o.value = String(i);
+      o.textContent = name;
+      return o;
+    }));
+    select.onchange = () => this.setChannel(Number(select.value));
+  }
+  setChannel(k) {
+    this.channel = k;
+    if (this.plot) this.plot.destroy();
+    this.plot = null;
+    this.dirty = true;
+    this.redraw();
+  }
+  push(m) {
+    const sd = Array.isArray(m.covariance) ? m.covariance.map((row, i) => Math.sqrt(Math.max(0, row[i]))) : null;
+    this.history.push({ n: m.frame, values: m.values || [], mean: m.mean, sd });
+    if (this.history.length > MAX_POINTS) this.history.shift();
+    this.dirty = true;
+  }
+  data() {
+    const k = this.channel;
+    const rows = new Map();  // x -> [frame value, mean, mean + 2 sd, mean - 2 sd]
+    const row = (x) => {
+      if (!rows.has(x)) rows.set(x, [null, null, null, null]);
+      return rows.get(x);
+    };
+    for (const h of this.history) {
+      if (typeof h.values[k] === 'number') row(h.n)[0] = h.values[k];
+      if (Array.isArray(h.mean) && h.sd) {
+        const r = row(h.n + this.horizon);
+        r[1] = h.mean[k];
+        r[2] = h.mean[k] + 2 * h.sd[k];
+        r[3] = h.mean[k] - 2 * h.sd[k];
+      }
+    }
+    const x = [...rows.keys()].sort((a, b) => a - b);
+    return [x, ...[0, 1, 2, 3].map((i) => x.map((v) => rows.get(v)[i]))];
+  }
+  options() {
+    const name = this.channels[this.channel] || `channel ${this.channel}`;
+    const line = (label, stroke, extra) => ({ label, stroke, width: 1.5, spanGaps: true, points: { show: false }, ...extra });
+    return {
+      width: Math.max(300, this.element.clientWidth),
+      height: 260,
+      series: [
+        { label: 'frame' },
+        line(`${name} (frames)`, PALETTE[0]),
+        line(`${name} predicted`, PALETTE[1], { dash: [6, 3] }),
+        line('+2 sd', 'rgba(255,127,14,0.4)', { width: 1 }),
+        line('-2 sd', 'rgba(255,127,14,0.4)', { width: 1 }),
+      ],
+      bands: [{ series: [3, 4], fill: 'rgba(255,127,14,0.12)' }],
+      scales: { x: { time: false } },
+      axes: [{ label: 'frame' }, { label: name }],
+      legend: { live: false },
+    };
+  }
+  redraw() {
+    if (!this.dirty) return;
+    this.dirty = false;
+    const data = this.data();
+    if (!this.plot) {
+      this.plot = new uPlot(this.options(), data, this.element);
+    } else {
+      this.plot.setData(data);
+    }
+    // For people and the browser test: the frames and predictions it holds.
+    this.element.dataset.points = String(data[0].length);
+    this.element.dataset.predictions = String(data[2].filter((v) => v !== null).length);
+  }
+  destroy() { if (this.plot) this.plot.destroy(); this.element.replaceChildren(); }
+}
+
 class SessionView {
   constructor() {
     this.primitives = new Plot($('primitives-plot'), 'steps');
     this.probabilities = new Plot($('probabilities-plot'), 'lines');
+    this.prediction = new PredictionPlot($('prediction-plot'));
     this.timer = setInterval(() => this.redraw(), REDRAW_MS);
     this.frames = 0;
   }
@@ -231,15 +338,26 @@ class SessionView {
     clearInterval(this.timer);
     this.primitives.destroy();
     this.probabilities.destroy();
+    this.prediction.destroy();
   }
   redraw() {
     this.primitives.redraw();
     this.probabilities.redraw();
+    this.prediction.redraw();
   }
   // One server message of the session (docs/schemas/serve-message-v1.schema.json).
   apply(m) {
     switch (m.type) {
       case 'welcome':
+        if (m.predictor !== undefined) {
+          // A seed-004 predictor session (docs/serve.md section 8).
+          showKind(true);
+          this.prediction.setChannels(m.channels || [], m.horizon_frames);
+          $('session-info').textContent = `predictor ${m.predictor}, ${(m.channels || []).length} channels, ` +
+              `horizon ${m.horizon_frames ?? '?'} frames (schema v${m.version ?? '?'})`;
+          break;
+        }
+        showKind(false);
         $('session-info').textContent = `object ${m.object || '?'}` +
             (m.variant ? `, variant ${m.variant}` : '') + ` (schema v${m.version ?? '?'})`;
         break;
@@ -292,14 +410,12 @@ class SessionView {
     $('plan').replaceChildren(...items);
     $('plan-empty').hidden = items.length > 0;
   }
+  // {time_s, frame, node, label, next, p_next, state, primitive, mean, covariance, values}
   addPrediction(m) {
-    $('predictions-panel').hidden = false;
-    const ul = $('predictions');
-    const li = document.createElement('li');
-    li.textContent = `t = ${fmt(m.t)} s: ${m.next || m.node || ''}` +
-                     (m.horizon_s !== undefined ? ` in ${fmt(m.horizon_s)} s` : '');
-    ul.prepend(li);
-    while (ul.children.length > 10) ul.removeChild(ul.lastChild);
+    this.prediction.push(m);
+    const node = m.node >= 0 ? `node ${m.node}${m.label ? ' (' + m.label + ')' : ''}` : 'no primitive yet';
+    $('prediction-info').textContent = `frame ${m.frame} at ${fmt(m.time_s)} s: ${node}` +
+        (m.next >= 0 ? `, next node ${m.next} (p ${fmt(m.p_next)})` : '');
   }
 }
 

@@ -23,24 +23,27 @@ void AddServeCommand(CLI::App& app, Context& context) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "serve", "Serve live recognition to many streams over WebSocket and TCP, with a dashboard");
-  cmd->footer(R"(Loads every trained object of the information system DIR once and serves one
-session per stream: WebSocket clients at ws://BIND:PORT/ws?object=NAME (or naming the object
-in a first hello message), read-only watchers at /ws/watch?session=ID and /ws/watch, and
-GET /health, /metrics (Prometheus), /sessions (JSON) and the dashboard at /. With --tcp-port,
-a second listener reads pbd live's CSV lines (a first line "# object=NAME", else
+  cmd->footer(R"(Loads whatever DIR holds once -- the trained objects of an information system
+(pbd train) and every primitive-tree model file DIR/NAME.json (assist learn) -- and serves one
+session per stream: WebSocket clients at ws://BIND:PORT/ws?object=NAME or /ws?predictor=NAME
+(or naming it in a first hello message), read-only watchers at /ws/watch?session=ID and
+/ws/watch, and GET /health, /metrics (Prometheus), /sessions (JSON) and the dashboard at /.
+With --tcp-port, a second listener reads pbd live's CSV lines (a first line "# object=NAME", else
 --tcp-object) and answers with the same JSON messages, one per line. The messages are those
 of docs/schemas/serve-message-v1.schema.json. Prints "listening http=ADDR:PORT tcp=ADDR:PORT"
 once the ports are bound (port 0 = an ephemeral port; "tcp=-" without --tcp-port). A client
 reading too slowly is told (a backpressure message at half of --queue) and dropped alone at
 --queue; a client silent for --idle-timeout seconds is closed; each session's plan so far is
-written to --plans on any end of the session. SIGTERM or SIGINT: every session is finished,
+written to --plans on any end of the session. A DIR holding nothing to serve exits 3. SIGTERM or SIGINT: every session is finished,
 its plan written, and the server exits 0. The global --threads sets the I/O and decoder
 threads (default 2).
 
 Examples:
   apprentice serve --models pbd-data --port 8080 --tcp-port 5005 --plans plans
   apprentice serve --models pbd-data --port 0 --queue 64 --idle-timeout 10)");
-  cmd->add_option("--models", o->models, "Information-system folder (trained)")->required();
+  cmd->add_option("--models", o->models,
+                  "Models folder: a trained information system and/or primitive-tree files")
+      ->required();
   cmd->add_option("--port", o->server.port, "HTTP + WebSocket port (0 = ephemeral)")
       ->check(CLI::Range(0, 65535))
       ->capture_default_str();
@@ -77,7 +80,9 @@ Examples:
     if (o->tcp_port >= 0) o->server.tcp_port = o->tcp_port;
     if (context.threads > 0) o->server.threads = std::min(context.threads, 64);
     auto models = std::make_shared<const serve::ModelRegistry>(o->models, context.reporter);
-    o->server.predictors = std::make_shared<const serve::PredictorRegistry>(o->models);
+    auto predictors = std::make_shared<const serve::PredictorRegistry>(o->models);
+    serve::RequireServable(o->models, *models, *predictors);
+    o->server.predictors = std::move(predictors);
     serve::Server server(models, o->server);
     server.Start();
     server.RunUntilSignal([&] {

@@ -24,11 +24,25 @@ void RunStream(const StreamSettings& s, Context& context) {
   RefuseInputsAsOutputs({{"--json", s.json}}, InputFiles(s.source));
   serve::Validate(s.replay);
   const std::vector<serve::ReplayRecording> recordings =
-      serve::ReadReplaySource(s.source, s.object, context.reporter);
+      s.replay.predictor.empty() ? serve::ReadReplaySource(s.source, s.object, context.reporter)
+                                 : serve::ReadAssistReplaySource(s.source, context.reporter);
   const serve::ReplayResult r = serve::Replay(recordings, s.replay, context.reporter);
   int failures = 0;
   if (s.json != "-") {
     for (const serve::ReplaySession& session : r.sessions) {
+      if (!s.replay.predictor.empty()) {
+        fmt::print(
+            "{} {} (predictor {}): {} frames sent, {} predictions ({} with a predicted "
+            "motion){}\n",
+            session.session.empty() ? "-" : session.session, session.recording, s.replay.predictor,
+            session.frames_sent, session.predictions, session.predicted,
+            session.errors.empty() ? "" : fmt::format(", {} errors", session.errors.size()));
+        if (!session.failure.empty()) {
+          fmt::print("  failed: {}\n", session.failure);
+          ++failures;
+        }
+        continue;
+      }
       std::string plan;
       for (const serve::PlanStep& step : session.plan) {
         plan += fmt::format("{}{}{}", plan.empty() ? "" : "-", step.operation,
@@ -68,11 +82,16 @@ number of recordings, paced by a monotonic clock at --rate times the
 recording's own speed (0 = as fast as the server takes frames). It prints one
 line per session (frames sent, operations committed, the plan) and exits 1 if
 any session failed (refused, or ended by the server before its end).
+With --predictor NAME, SOURCE is a dataset folder (as assist learn reads it)
+and every session is a predictor session (/ws?predictor=NAME): each frame is
+the channels of the recording's primary stream that the server's welcome
+names, in that order; --json then counts the predictions received.
 docs/serve.md, "Replay client".
 
 Examples:
   apprentice stream pbd-data --to ws://127.0.0.1:8080
-  apprentice stream pbd-data --to ws://127.0.0.1:8080 --rate 0 --sessions 32 --json out.json)");
+  apprentice stream pbd-data --to ws://127.0.0.1:8080 --rate 0 --sessions 32 --json out.json
+  apprentice stream icsc-data --to ws://127.0.0.1:8080 --predictor tree --json out.json)");
   cmd->add_option("SOURCE", s->source, "Information system or dataset folder")->required();
   cmd->add_option("--to", s->replay.url, "Server: ws://HOST:PORT[/PATH] (path default /ws)")
       ->required();
@@ -92,8 +111,12 @@ Examples:
                   "Seconds to wait for a connection, and for the server's end after a stream's end")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--object", s->object,
-                  "Object of a dataset's demonstrations without an \"object\" metadata value");
+  CLI::Option* object =
+      cmd->add_option("--object", s->object,
+                      "Object of a dataset's demonstrations without an \"object\" metadata value");
+  cmd->add_option("--predictor", s->replay.predictor,
+                  "Play a dataset's recordings to this seed-004 predictor of the server")
+      ->excludes(object);
   cmd->add_option("--json", s->json,
                   "Write what was sent and received as JSON to FILE ('-' = stdout only)");
   cmd->callback([&context, s] { RunStream(*s, context); });

@@ -102,6 +102,7 @@ bool PredictorSession::Push(const AssistFrame& frame, int64_t line, std::vector<
   }
   m.next = u.next;
   m.p_next = u.p_next;
+  m.values = frame.values;
   if (u.prediction) {
     const assist::Prediction& p = *u.prediction;
     m.has_prediction = true;

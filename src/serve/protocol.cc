@@ -328,6 +328,7 @@ std::string Format(const PredictionMessage& m) {
   } else {
     for (const char* k : {"state", "primitive", "mean", "covariance"}) j[k] = nullptr;
   }
+  j["values"] = m.values;
   return Dump(j);
 }
 
@@ -337,6 +338,7 @@ std::string Format(const PredictorWelcome& m) {
                {"session", m.session},
                {"predictor", m.predictor},
                {"channels", m.channels},
+               {"horizon_frames", m.horizon_frames},
                {"queue_limit", m.queue_limit}});
 }
 

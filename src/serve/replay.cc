@@ -134,7 +134,7 @@ class Client {
         start_(start) {
     result_.recording = recording.id;
     result_.object = recording.object;
-    total_ = static_cast<int64_t>(recording.frames.size()) * options.repeat;
+    total_ = static_cast<int64_t>(Count()) * options.repeat;
   }
 
   void Start() {
@@ -186,9 +186,72 @@ class Client {
   void OnHandshake(beast::error_code ec) {
     if (ec) return Fail("WebSocket handshake refused", ec);
     Read();
+    if (!options_.predictor.empty()) {
+      // A predictor session's frames are the channels its welcome names, in
+      // that order: the frames start once both the hello is written and the
+      // welcome has come.
+      out_ = FormatHello({.name = recording_.id, .predictor = options_.predictor});
+      Write([this] {
+        hello_written_ = true;
+        if (!columns_.empty()) SendNext();
+      });
+      return;
+    }
     out_ = FormatHello(
         {.object = recording_.object, .variant = recording_.variant, .name = recording_.id});
     Write([this] { SendNext(); });
+  }
+
+  // The frames of the recording: glove + tracker frames, or the rows of a
+  // predictor recording's stream.
+  size_t Count() const {
+    return recording_.assist ? static_cast<size_t>(recording_.assist->num_frames())
+                             : recording_.frames.size();
+  }
+  double FirstTime() const {
+    return recording_.assist ? recording_.assist->Time(0) : recording_.frames.front().time;
+  }
+  // Frame k of the whole session (repeats included): its time and message.
+  double TimeOf(int64_t k) const {
+    const size_t n = Count();
+    const size_t i = static_cast<size_t>(k) % n;
+    const double base = recording_.assist ? recording_.assist->Time(static_cast<int64_t>(i))
+                                          : recording_.frames[i].time;
+    return base + static_cast<double>(k / static_cast<int64_t>(n)) * Length();
+  }
+  std::string MessageOf(int64_t k) const {
+    const size_t i = static_cast<size_t>(k) % Count();
+    if (recording_.assist) {
+      std::vector<double> values;
+      values.reserve(columns_.size());
+      for (const int64_t c : columns_) {
+        values.push_back(recording_.assist->frames()(static_cast<Eigen::Index>(i), c));
+      }
+      return FormatAssistFrame(TimeOf(k), values);
+    }
+    primitives::RawFrame frame = recording_.frames[i];
+    frame.time = TimeOf(k);
+    return FormatFrame(frame);
+  }
+
+  // A predictor's welcome: the recording's column of each channel it names.
+  void MapColumns(const io::Json& welcome) {
+    const auto channels = welcome.find("channels");
+    if (channels == welcome.end() || !channels->is_array() || channels->empty()) {
+      return Fail("the predictor's welcome names no channel");
+    }
+    std::vector<int64_t> columns;
+    for (const io::Json& c : *channels) {
+      const std::string name = c.is_string() ? c.get<std::string>() : std::string();
+      const std::optional<int64_t> k = recording_.assist->FindChannel(name);
+      if (!k) {
+        return Fail(fmt::format("recording {} has no channel \"{}\" of predictor {}", recording_.id,
+                                name, options_.predictor));
+      }
+      columns.push_back(*k);
+    }
+    columns_ = std::move(columns);
+    if (hello_written_) SendNext();
   }
 
   template <typename Then>
@@ -203,13 +266,8 @@ class Client {
   // Sends frame `next_` when it is due (rate 0: at once), then the next one.
   void SendNext() {
     if (next_ == total_) return SendEnd();
-    const size_t n = recording_.frames.size();
-    const int64_t round = next_ / static_cast<int64_t>(n);
-    primitives::RawFrame frame = recording_.frames[static_cast<size_t>(next_) % n];
-    frame.time += static_cast<double>(round) * Length();
     if (options_.rate > 0) {
-      const auto due =
-          start_ + Seconds((frame.time - recording_.frames.front().time) / options_.rate);
+      const auto due = start_ + Seconds((TimeOf(next_) - FirstTime()) / options_.rate);
       const auto now = Clock::now();
       result_.max_lag_s =
           std::max(result_.max_lag_s, std::chrono::duration<double>(now - due).count());
@@ -225,10 +283,7 @@ class Client {
   }
 
   void SendFrame() {
-    const size_t n = recording_.frames.size();
-    primitives::RawFrame frame = recording_.frames[static_cast<size_t>(next_) % n];
-    frame.time += static_cast<double>(next_ / static_cast<int64_t>(n)) * Length();
-    out_ = FormatFrame(frame);
+    out_ = MessageOf(next_);
     Write([this] {
       ++result_.frames_sent;
       ++next_;
@@ -238,11 +293,10 @@ class Client {
 
   // A repeated recording starts again one length later: frame times stay
   // strictly increasing, as the server requires.
-  double Length() const { return recording_.end_s - recording_.frames.front().time; }
+  double Length() const { return recording_.end_s - FirstTime(); }
 
   void SendEnd() {
-    out_ = FormatEnd({.end_s = recording_.frames.front().time +
-                               static_cast<double>(options_.repeat) * Length()});
+    out_ = FormatEnd({.end_s = FirstTime() + static_cast<double>(options_.repeat) * Length()});
     Write([this] {
       sent_end_ = true;
       end_timer_.expires_after(Seconds(options_.timeout_s));
@@ -291,6 +345,12 @@ class Client {
     const std::string type = StringOr(m, "type");
     if (type == "welcome") {
       result_.session = StringOr(m, "session");
+      if (recording_.assist && columns_.empty()) MapColumns(m);
+    } else if (type == "prediction") {
+      ++result_.predictions;
+      if (const auto mean = m.find("mean"); mean != m.end() && mean->is_array()) {
+        ++result_.predicted;
+      }
     } else if (type == "operation") {
       result_.operations.push_back({.time_s = NumberOr(m, "time_s"),
                                     .operation = StringOr(m, "operation"),
@@ -347,6 +407,8 @@ class Client {
   std::string out_;  // the message being written (alive until its write completes)
   int64_t next_ = 0, total_ = 0;
   bool sent_end_ = false, done_ = false;
+  bool hello_written_ = false;    // predictor sessions: the frames wait for it
+  std::vector<int64_t> columns_;  // predictor sessions: the welcome's channels
   ReplaySession result_;
 };
 
@@ -381,6 +443,26 @@ std::vector<ReplayRecording> ReadReplaySource(const std::string& source,
   return out;
 }
 
+std::vector<ReplayRecording> ReadAssistReplaySource(const std::string& source, Reporter* reporter) {
+  if (!std::filesystem::is_regular_file(std::filesystem::path(source) / "dataset.json")) {
+    ThrowInputError({.file = source}, "expected a dataset folder (dataset.json), found none");
+  }
+  const Dataset dataset = io::LoadDataset(source, {.reporter = reporter});
+  std::vector<ReplayRecording> out;
+  for (const Demonstration& d : dataset.demonstrations()) {
+    const TimeSeries& primary = d.primary_stream();
+    if (primary.num_frames() == 0) {
+      ThrowInputError({.file = source + "/dataset.json"},
+                      fmt::format("demonstration {}: expected frames, found none", d.id));
+    }
+    out.push_back({.id = d.id, .end_s = primary.end_time(), .assist = primary});
+  }
+  if (out.empty()) {
+    ThrowInputError({.file = source + "/dataset.json"}, "expected demonstrations, found none");
+  }
+  return out;
+}
+
 void Validate(const ReplayOptions& options) {
   if (!ParseUrl(options.url)) {
     throw InvalidArgument(
@@ -406,8 +488,11 @@ ReplayResult Replay(const std::vector<ReplayRecording>& recordings, const Replay
   Validate(options);
   if (recordings.empty()) throw InvalidArgument("expected recordings to replay, found none");
   for (const ReplayRecording& r : recordings) {
-    if (r.frames.empty()) {
-      throw InvalidArgument(fmt::format("recording {}: expected frames, found none", r.id));
+    // A predictor replays a stream's rows, an object's session raw frames.
+    const bool assist = !options.predictor.empty();
+    if (assist ? (!r.assist || r.assist->num_frames() == 0) : r.frames.empty()) {
+      throw InvalidArgument(fmt::format("recording {}: expected {}, found none", r.id,
+                                        assist ? "a stream with frames" : "frames"));
     }
   }
   const Url url = *ParseUrl(options.url);
@@ -441,6 +526,7 @@ ReplayResult Replay(const std::vector<ReplayRecording>& recordings, const Replay
     }
   }
   ReplayResult out;
+  out.predictor = options.predictor;
   out.elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
   for (const auto& c : clients) {
     out.sessions.push_back(c->result());
@@ -480,9 +566,20 @@ io::Json ToJson(const ReplayResult& result) {
                         {"max_lag_s", s.max_lag_s},
                         {"end_reason", s.end_reason},
                         {"failure", s.failure.empty() ? io::Json() : io::Json(s.failure)}});
+    if (!result.predictor.empty()) {
+      sessions.back()["predictor"] = result.predictor;
+      sessions.back()["predictions"] = s.predictions;
+      sessions.back()["predicted"] = s.predicted;
+    }
   }
-  return {
+  io::Json out = {
       {"frames_sent", result.frames_sent}, {"elapsed_s", result.elapsed_s}, {"sessions", sessions}};
+  if (!result.predictor.empty()) {
+    int64_t predictions = 0;
+    for (const ReplaySession& s : result.sessions) predictions += s.predictions;
+    out["predictions"] = predictions;
+  }
+  return out;
 }
 
 }  // namespace apprentice::serve

@@ -55,7 +55,9 @@ Text Share(std::string s) { return std::make_shared<const std::string>(std::move
 // What /sessions shows of one session; the counters are written on the
 // session's strand and read by /sessions.
 struct SessionStats {
-  std::string id, object, variant, transport, name;
+  // kind: "object" (a pbd session) or "predictor"; object: the object's or
+  // the predictor's name.
+  std::string id, kind, object, variant, transport, name;
   std::string welcome;  // sent first to a new watcher
   std::atomic<int64_t> frames{0}, operations{0}, queued{0};
 };
@@ -120,8 +122,9 @@ struct Server::Impl {
       : models(std::move(m)), options(std::move(o)) {}
 
   // Registers a session (false past max_sessions or while stopping).
-  std::shared_ptr<SessionStats> AddSession(const std::string& object, const std::string& variant,
-                                           const std::string& transport, const std::string& name);
+  std::shared_ptr<SessionStats> AddSession(const std::string& kind, const std::string& object,
+                                           const std::string& variant, const std::string& transport,
+                                           const std::string& name);
   void RemoveSession(const std::string& id, const std::string& end_message);
   void ToWatchers(const std::string& session, const Text& message);
   void ToLobby(const Text& message);
@@ -348,7 +351,7 @@ class SessionDriver {
       Refuse(MessageError{line, "/object", "an object the server serves", e.what()});
       return false;
     }
-    stats_ = server_.AddSession(object, variant, transport_, name);
+    stats_ = server_.AddSession("object", object, variant, transport_, name);
     if (!stats_) {
       Refuse(MessageError{line, "", "a free session",
                           fmt::format("the limit of {} sessions reached (--max-sessions)",
@@ -387,7 +390,7 @@ class SessionDriver {
       Refuse(MessageError{line, "/predictor", "a predictor the server serves", e.what()});
       return false;
     }
-    stats_ = server_.AddSession(predictor, "", transport_, name);
+    stats_ = server_.AddSession("predictor", predictor, "", transport_, name);
     if (!stats_) {
       Refuse(MessageError{line, "", "a free session",
                           fmt::format("the limit of {} sessions reached (--max-sessions)",
@@ -395,8 +398,9 @@ class SessionDriver {
       return false;
     }
     predictor_ = std::make_unique<PredictorSession>(stats_->id, model);
-    const std::string welcome = Format(
-        PredictorWelcome{stats_->id, predictor, model->model.channels, server_.options.queue});
+    const std::string welcome =
+        Format(PredictorWelcome{stats_->id, predictor, model->model.channels,
+                                model->model.options.predict.horizon, server_.options.queue});
     {
       std::lock_guard lock(server_.mutex);
       stats_->welcome = welcome;
@@ -1034,9 +1038,12 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
     }
     if (target.path == "/health") {
       Respond(http::status::ok, "application/json",
-              nlohmann::json{{"status", "ok"},
-                             {"sessions", server_.metrics.sessions()},
-                             {"objects", server_.models->objects()}}
+              nlohmann::json{
+                  {"status", "ok"},
+                  {"sessions", server_.metrics.sessions()},
+                  {"objects", server_.models->objects()},
+                  {"predictors", server_.options.predictors ? server_.options.predictors->names()
+                                                            : std::vector<std::string>{}}}
                   .dump());
     } else if (target.path == "/metrics") {
       Respond(http::status::ok, "text/plain; version=0.0.4", server_.metrics.Prometheus());
@@ -1076,7 +1083,8 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
 // ---------------------------------------------------------------------------
 // Impl
 
-std::shared_ptr<SessionStats> Server::Impl::AddSession(const std::string& object,
+std::shared_ptr<SessionStats> Server::Impl::AddSession(const std::string& kind,
+                                                       const std::string& object,
                                                        const std::string& variant,
                                                        const std::string& transport,
                                                        const std::string& name) {
@@ -1084,6 +1092,7 @@ std::shared_ptr<SessionStats> Server::Impl::AddSession(const std::string& object
   if (stopping || static_cast<int64_t>(sessions.size()) >= options.max_sessions) return nullptr;
   auto s = std::make_shared<SessionStats>();
   s->id = fmt::format("s{}", ++next_session);
+  s->kind = kind;
   s->object = object;
   s->variant = variant;
   s->transport = transport;
@@ -1173,6 +1182,7 @@ std::string Server::Impl::SessionsJson() {
   std::lock_guard lock(mutex);
   for (const auto& [id, s] : sessions) {
     list.push_back({{"session", s->id},
+                    {"kind", s->kind},
                     {"object", s->object},
                     {"variant", s->variant},
                     {"transport", s->transport},
@@ -1210,6 +1220,21 @@ void Server::Impl::AcceptTcp() {
 
 // ---------------------------------------------------------------------------
 // Server
+
+void RequireServable(const std::string& root, const ModelRegistry& models,
+                     const PredictorRegistry& predictors) {
+  if (!models.objects().empty() || !predictors.names().empty()) return;
+  std::string found = "none";
+  if (!models.errors().empty()) {
+    found = fmt::format("no trained object ({})", models.errors().begin()->second);
+  } else if (!predictors.errors().empty()) {
+    found = fmt::format("no readable model file ({})", predictors.errors().begin()->second);
+  }
+  ThrowInputError({.file = root},
+                  fmt::format("expected something to serve: a trained information system (pbd "
+                              "train) or primitive-tree model files (assist learn), found {}",
+                              found));
+}
 
 void Validate(const ServerOptions& o) {
   auto port_ok = [](int p) { return p >= 0 && p <= 65535; };

@@ -2,6 +2,7 @@
 #include "apprentice/serve/session.h"
 
 #include <algorithm>
+#include <filesystem>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -12,6 +13,13 @@
 namespace apprentice::serve {
 
 ModelRegistry::ModelRegistry(const std::string& root, Reporter* reporter) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(root)) {
+    ThrowInputError({.file = root}, "expected a models folder, found none");
+  }
+  // A DIR without an information system serves no object: it may hold model
+  // files only (primitive trees, recognisers); RequireServable decides.
+  if (!fs::is_regular_file(fs::path(root) / pbd::kInformationSystemFile)) return;
   const pbd::InformationSystem system = pbd::OpenInformationSystem(root, reporter);
   for (const pbd::ObjectEntry& entry : system.objects) {
     const std::string& name = entry.spec.name;
@@ -31,13 +39,6 @@ ModelRegistry::ModelRegistry(const std::string& root, Reporter* reporter) {
       // Kept for the session asking for this object; the others are served.
       errors_[name] = e.what();
     }
-  }
-  if (models_.empty()) {
-    if (errors_.empty()) {
-      throw InvalidArgument(
-          fmt::format("{}: no objects, expected a trained information system", root));
-    }
-    throw InvalidArgument(errors_.begin()->second);
   }
 }
 

@@ -7,6 +7,11 @@
 // operation, the running plan lists committed operations), that the page
 // loaded nothing from another host (everything is embedded in the binary) and
 // logged no error, and writes a screenshot dashboard.png into OUT_DIR.
+// With PREDICTOR_READY_FILE set, it then writes that file (the caller starts a
+// seed-004 predictor stream), clicks the predictor session in the list, waits
+// until its predicted-motion plot holds MIN_POINTS predictions, checks the
+// plot (frames, mean and the +-2 sd envelope), the channel selector and that
+// the pbd panels are hidden, and writes dashboard-predictor.png.
 //
 // Usage: [READY_FILE=F] node check_dashboard.mjs PORT OUT_DIR OBJECT OPERATIONS(comma-separated) [MIN_POINTS]
 // READY_FILE is written once the page is open (the caller starts its stream then).
@@ -82,8 +87,36 @@ try {
   await page.screenshot({ path: join(outDir, 'dashboard.png'), fullPage: true });
   console.log(`dashboard: ${sessions.length} session(s), probability plot ${probabilityPoints} points, ` +
               `primitive plot ${primitivePoints} points, plan ${JSON.stringify(plan)}`);
+  if (process.env.PREDICTOR_READY_FILE) await checkPredictor(page);
 } finally {
   await browser.close();
+}
+
+// A predictor session (docs/serve.md section 8), as the caller streams it.
+async function checkPredictor(page) {
+  writeFileSync(process.env.PREDICTOR_READY_FILE, 'ready\n');
+  const item = await page.waitForSelector('#sessions li[data-kind="predictor"]', { timeout: 30000 })
+      .catch(() => null);
+  if (!item) {
+    failures.push('the session list shows no predictor session');
+    return;
+  }
+  await item.click();
+  await page.waitForFunction(
+      (n) => Number(document.getElementById('prediction-plot').dataset.predictions || 0) >= n,
+      minPoints, { timeout: 20000 }).catch(() => {});
+  const predictions = await page.$eval('#prediction-plot', (e) => Number(e.dataset.predictions || 0));
+  if (predictions < minPoints) failures.push(`the predicted-motion plot holds ${predictions} predictions, expected ${minPoints}`);
+  const legend = await page.$$eval('#prediction-plot .u-legend .u-series .u-label', (l) => l.map((e) => e.textContent));
+  if (legend.length !== 5 || !legend.some((l) => l.includes('predicted')) || !legend.includes('+2 sd')) {
+    failures.push(`the predicted-motion legend ${JSON.stringify(legend)} lacks the frames, the mean or the envelope`);
+  }
+  const channels = await page.$$eval('#prediction-channel option', (o) => o.map((e) => e.textContent));
+  if (channels.length === 0) failures.push('the channel selector lists no channel');
+  const pbdShown = await page.$$eval('.pbd-only', (p) => p.filter((e) => !e.hidden).length);
+  if (pbdShown > 0) failures.push(`${pbdShown} pbd panels shown for a predictor session`);
+  await page.screenshot({ path: join(outDir, 'dashboard-predictor.png'), fullPage: true });
+  console.log(`predictor: ${predictions} predictions plotted, channels ${JSON.stringify(channels)}`);
 }
 for (const f of failures) console.log(`FAIL: ${f}`);
 process.exit(failures.length > 0 ? 1 : 0);

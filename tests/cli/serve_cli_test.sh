@@ -56,4 +56,38 @@ contains "$WORK/tcp.out" '"frames":149' "every frame decoded"
 plan=$(ls "$WORK/plans"/*.plan.json 2>/dev/null | head -1)
 [[ -n "$plan" ]] && ok || fail "SIGTERM: no plan file in $WORK/plans"
 [[ -n "$plan" ]] && contains "$plan" '"apprentice-action-plan"' "the plan file"
+
+# A DIR holding only a primitive-tree file is served (its predictor sessions);
+# one holding nothing servable is refused with exit 3.
+mkdir -p "$WORK/empty" "$WORK/trees"
+echo '{"format": "something-else"}' > "$WORK/empty/notes.json"
+expect_exit 3 "serve a DIR with nothing to serve" -- "$A" serve --models "$WORK/empty" --port 0
+contains "$WORK/err" "expected something to serve" "the refusal names what DIR lacks"
+expect_exit 3 "serve a missing DIR" -- "$A" serve --models "$WORK/none" --port 0
+cp "$SRC/tests/data/golden/primitive_tree_v1.json" "$WORK/trees/tree.json"
+python3 "$SRC/tests/cli/xyz_dataset.py" "$WORK/xyz" 2 || fail "xyz dataset"
+"$A" serve --models "$WORK/trees" --port 0 > "$WORK/serve2.out" 2> "$WORK/serve2.err" &
+server=$!
+source "$SRC/tests/cli/serve_port.sh"
+http=$(serve_port "$WORK/serve2.out" "$WORK/serve2.err")
+[[ -n $http ]] && ok || fail "serve a DIR of primitive-tree files: $(cat "$WORK/serve2.err")"
+if command -v curl > /dev/null; then
+  curl -s "http://127.0.0.1:$http/health" > "$WORK/health2" && ok || fail "curl /health"
+  contains "$WORK/health2" '"predictors":["tree"]' "/health lists the predictor"
+fi
+expect_exit 0 "stream --predictor" -- "$A" stream "$WORK/xyz" --to "ws://127.0.0.1:$http" \
+  --predictor tree --rate 0 --json "$WORK/predict.json"
+contains "$WORK/out" "predictions" "stream --predictor prints the predictions"
+python3 - "$WORK/predict.json" <<'PY' && ok || fail "stream --predictor: every frame answered by a prediction"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["frames_sent"] == 2 * 216 and r["predictions"] == r["frames_sent"], r
+for s in r["sessions"]:
+    assert s["predictor"] == "tree" and s["server_frames"] == s["frames_sent"] == s["predictions"], s
+    assert 0 < s["predicted"] <= s["predictions"] and not s["errors"] and s["failure"] is None, s
+PY
+expect_exit 2 "stream --predictor with --object" -- "$A" stream "$WORK/xyz" \
+  --to "ws://127.0.0.1:$http" --predictor tree --object x
+kill -TERM "$server"
+wait "$server"
 finish

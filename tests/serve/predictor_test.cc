@@ -80,6 +80,30 @@ TEST(PredictorRegistry, ServesThePrimitiveTreeFilesOnly) {
               HasSubstr("no predictor"));
 }
 
+TEST(PredictorRegistry, ADirOfModelFilesOnlyIsServedAndAnEmptyOneRefused) {
+  const ModelsDir m;
+  const std::string root = m.dir.path().string();
+  const ModelRegistry objects(root);
+  EXPECT_TRUE(objects.objects().empty());
+  EXPECT_NO_THROW(RequireServable(root, objects, PredictorRegistry(root)));
+
+  const apprentice::testing::TempDir empty;
+  empty.Write("notes.json", R"({"format": "something-else"})");
+  const std::string e = empty.path().string();
+  EXPECT_THAT(apprentice::testing::MessageOf<InputError>(
+                  [&] { RequireServable(e, ModelRegistry(e), PredictorRegistry(e)); }),
+              HasSubstr("expected something to serve"));
+  const apprentice::testing::TempDir broken;
+  broken.Write("broken.json",
+               R"({"format": "apprentice-model", "version": 1, "kind": "primitive-tree"})");
+  const std::string b = broken.path().string();
+  EXPECT_THAT(apprentice::testing::MessageOf<InputError>(
+                  [&] { RequireServable(b, ModelRegistry(b), PredictorRegistry(b)); }),
+              HasSubstr("found no readable model file (" + b + "/broken.json:"));
+  EXPECT_THAT(apprentice::testing::MessageOf<InputError>([&] { ModelRegistry(e + "/missing"); }),
+              HasSubstr("expected a models folder"));
+}
+
 TEST(PredictorSession, PredictsAsAssistLiveOnTheSameFrames) {
   const ModelsDir m;
   const PredictorRegistry registry(m.dir.path().string());
@@ -105,6 +129,8 @@ TEST(PredictorSession, PredictsAsAssistLiveOnTheSameFrames) {
     EXPECT_EQ(j["node"], u.current);
     EXPECT_EQ(j["next"], u.next);
     EXPECT_EQ(j["p_next"].get<double>(), u.p_next);
+    // The frame itself, for watchers (the dashboard plots it).
+    EXPECT_EQ(j["values"], nlohmann::json(x));
     ASSERT_EQ(j["mean"].is_null(), !u.prediction.has_value()) << "frame " << line;
     if (!u.prediction) continue;
     ++predicted;
@@ -204,6 +230,8 @@ TEST(PredictorServer, WebSocketAndTcpSessionsPredictAsTheOfflineSession) {
   ASSERT_FALSE(ws.empty());
   EXPECT_EQ(testing::TypeOf(ws.front()), "welcome");
   EXPECT_EQ(nlohmann::json::parse(ws.front())["channels"], nlohmann::json({"x", "y", "z"}));
+  EXPECT_EQ(nlohmann::json::parse(ws.front())["horizon_frames"].get<double>(),
+            predictors->Find("tree")->model.options.predict.horizon);
   EXPECT_EQ(OfType(ws, "prediction"), expected);
   EXPECT_EQ(testing::TypeOf(ws.back()), "end");
 

@@ -41,6 +41,8 @@ class PredictorRegistry {
   ///   read error.
   std::shared_ptr<const PredictorModel> Find(std::string_view name) const;
   std::vector<std::string> names() const;
+  /// The primitive-tree files that do not read, each with its error.
+  const std::map<std::string, std::string, std::less<>>& errors() const { return errors_; }
 
  private:
   std::map<std::string, std::shared_ptr<const PredictorModel>, std::less<>> models_;

@@ -206,9 +206,11 @@ std::string FormatAssistFrame(double time, const std::vector<double>& values);
 
 /// {"type":"prediction","time_s":t,"frame":n,"node":id,"label":text|null,
 ///  "next":id,"p_next":p,"state":s|null,"primitive":k|null,"mean":[D]|null,
-///  "covariance":[[D]]|null}: seed 004's answer to one frame: the recognised
-/// top-level node (-1: none yet), the graph's next node, and the eq. 2
-/// prediction at the model's horizon (absent until a primitive is known).
+///  "covariance":[[D]]|null,"values":[D]}: seed 004's answer to one frame:
+/// the recognised top-level node (-1: none yet), the graph's next node, the
+/// eq. 2 prediction at the model's horizon (absent until a primitive is
+/// known), and the frame's own values (so that a watcher, which sees no
+/// client message, can plot the frames against the predictions).
 struct PredictionMessage {
   double time_s = 0;
   int64_t frame = 0;
@@ -221,15 +223,19 @@ struct PredictionMessage {
   int32_t primitive = 0;
   std::vector<double> mean;
   std::vector<std::vector<double>> covariance;
+  std::vector<double> values;
 };
 std::string Format(const PredictionMessage& m);
 
 /// {"type":"welcome","version":1,"session":"s1","predictor":NAME,
-///  "channels":[names],"queue_limit":N}: a predictor session's welcome.
+///  "channels":[names],"horizon_frames":L,"queue_limit":N}: a predictor
+/// session's welcome; L is the prediction horizon in frames (a prediction at
+/// frame n is of frame n + L).
 struct PredictorWelcome {
   std::string session;
   std::string predictor;
   std::vector<std::string> channels;
+  double horizon_frames = 0;
   int64_t queue_limit = 0;
 };
 std::string Format(const PredictorWelcome& m);

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "apprentice/core/reporter.h"
+#include "apprentice/core/time_series.h"
 #include "apprentice/io/json.h"
 #include "apprentice/primitives/live_streams.h"
 #include "apprentice/serve/protocol.h"
@@ -30,6 +31,10 @@ struct ReplayRecording {
   /// The recording's end (its primary stream's end_time()), sent in `end`
   /// so that the server's final segmentation equals the batch one.
   double end_s = 0;
+  /// Predictor recordings only (ReadAssistReplaySource; `frames` is then
+  /// empty): the primary stream, whose channels a session sends in the order
+  /// the server's welcome names them (io/assist_frames.h: seed 004's frames).
+  std::optional<TimeSeries> assist;
 };
 
 /// Reads the recordings of `source`:
@@ -48,6 +53,15 @@ std::vector<ReplayRecording> ReadReplaySource(const std::string& source,
                                               const std::string& default_object = "",
                                               Reporter* reporter = nullptr);
 
+/// Reads the recordings of a dataset folder (dataset.json, as `apprentice
+/// assist learn` reads it) for a predictor session: every demonstration's
+/// primary stream, all its channels (a session sends those the predictor
+/// names, in its order; a recording without one of them fails that session).
+/// @throws InputError for an unreadable dataset, no demonstration, or a
+///   recording without frames (naming the demonstration).
+std::vector<ReplayRecording> ReadAssistReplaySource(const std::string& source,
+                                                    Reporter* reporter = nullptr);
+
 struct ReplayOptions {
   /// The server: `ws://HOST:PORT` or `ws://HOST:PORT/PATH` (path default /ws).
   std::string url;
@@ -63,6 +77,10 @@ struct ReplayOptions {
   /// After a session's `end`, how long to wait for the server's `end`, and
   /// the longest a connection attempt may take, seconds.
   double timeout_s = 30;
+  /// "" = pbd sessions (each recording names its object); else every session
+  /// is a predictor session of this name (/ws?predictor=NAME; the recordings
+  /// of ReadAssistReplaySource).
+  std::string predictor;
 };
 
 /// @throws InvalidArgument for a URL that is not ws://HOST:PORT[/PATH], a
@@ -83,6 +101,10 @@ struct ReplaySession {
   double confidence = 0;
   std::vector<std::string> errors;  ///< Every `error` message's text.
   int64_t backpressure = 0;         ///< `backpressure` messages.
+  /// Predictor sessions: `prediction` messages received, and those of them
+  /// with a predicted motion (a non-null mean).
+  int64_t predictions = 0;
+  int64_t predicted = 0;
   /// How late the most delayed frame was sent after its due time, seconds
   /// (paced sessions; 0 with rate 0): near 0 while the client and the server
   /// keep up, growing when either falls behind.
@@ -93,6 +115,7 @@ struct ReplaySession {
 };
 
 struct ReplayResult {
+  std::string predictor;    ///< ReplayOptions::predictor.
   int64_t frames_sent = 0;  ///< The total over every session.
   double elapsed_s = 0;     ///< Wall-clock time of the whole replay.
   std::vector<ReplaySession> sessions;
@@ -111,7 +134,9 @@ ReplayResult Replay(const std::vector<ReplayRecording>& recordings, const Replay
 /// "object", "session", "frames_sent", "server_frames", "messages_received",
 /// "operations": [{"operation", "location", "start_s", "score"}], "plan":
 /// [{"operation", "location"}], "plan_final", "process", "confidence",
-/// "errors", "backpressure", "max_lag_s", "end_reason", "failure"}]}.
+/// "errors", "backpressure", "max_lag_s", "end_reason", "failure"}]}; a
+/// predictor replay's sessions also hold "predictor", "predictions" and
+/// "predicted", and the top level "predictions" (the total).
 io::Json ToJson(const ReplayResult& result);
 
 }  // namespace apprentice::serve

@@ -51,6 +51,13 @@ struct ServerOptions {
   std::shared_ptr<const PredictorRegistry> predictors;
 };
 
+/// Refuses a models DIR that serves nothing: no trained object, no
+/// predictor (docs/serve.md section 3).
+/// @throws InputError naming `root`, what it expected, and what it found (the
+///   first untrained object's load error, or the broken predictor files).
+void RequireServable(const std::string& root, const ModelRegistry& models,
+                     const PredictorRegistry& predictors);
+
 /// @throws InvalidArgument naming the first bad option: a port outside
 ///   [0, 65535], a queue < 2, timeouts not finite and positive, byte limits
 ///   < 256, max_sessions or max_watchers < 1, threads outside [1, 64].

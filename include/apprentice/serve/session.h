@@ -39,15 +39,19 @@ class ModelRegistry {
  public:
   /// Opens the information system at `root` and loads every object's
   /// trained models. An object that is not trained stays unavailable (its
-  /// error is kept for the session asking for it).
-  /// @throws InputError / IoError as OpenInformationSystem, and the first
-  ///   object's error when no object is trained.
+  /// error is kept for the session asking for it). A folder without
+  /// information-system.json serves no object (it may hold model files only:
+  /// serve::RequireServable refuses a DIR that serves nothing).
+  /// @throws InputError when `root` is not a folder, InputError / IoError as
+  ///   OpenInformationSystem.
   explicit ModelRegistry(const std::string& root, Reporter* reporter = nullptr);
   /// The models of `object`. @throws InvalidArgument naming the objects
   ///   served, or the object's load error when it is not trained.
   std::shared_ptr<const ObjectModels> Find(std::string_view object) const;
   /// The names of the objects served (trained), in information-system order.
   std::vector<std::string> objects() const;
+  /// The objects not served, each with its load error.
+  const std::map<std::string, std::string, std::less<>>& errors() const { return errors_; }
 
  private:
   std::map<std::string, std::shared_ptr<const ObjectModels>, std::less<>> models_;
