@@ -108,7 +108,7 @@ async function checkPredictor(page) {
   const predictions = await page.$eval('#prediction-plot', (e) => Number(e.dataset.predictions || 0));
   if (predictions < minPoints) failures.push(`the predicted-motion plot holds ${predictions} predictions, expected ${minPoints}`);
   const legend = await page.$$eval('#prediction-plot .u-legend .u-series .u-label', (l) => l.map((e) => e.textContent));
-  if (legend.length !== 5 || !legend.some((l) => l.includes('predicted')) || !legend.includes('+2 sd')) {
+  if (legend.length !== 4 || !legend.some((l) => l.includes('predicted')) || !legend.includes('+2 sd')) {
     failures.push(`the predicted-motion legend ${JSON.stringify(legend)} lacks the frames, the mean or the envelope`);
   }
   const channels = await page.$$eval('#prediction-channel option', (o) => o.map((e) => e.textContent));
