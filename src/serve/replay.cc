@@ -374,6 +374,11 @@ class Client {
       }
     } else if (type == "error") {
       result_.errors.push_back(StringOr(m, "message"));
+      // A predictor session refused at its hello (an unknown predictor, no
+      // free session) gets no welcome: its frames would never start.
+      if (recording_.assist && columns_.empty()) {
+        return Fail(fmt::format("the server refused the session: {}", StringOr(m, "message")));
+      }
     } else if (type == "backpressure") {
       ++result_.backpressure;
     } else if (type == "end") {
