@@ -2,6 +2,7 @@
 #include "apprentice/serve/session.h"
 
 #include <algorithm>
+#include <filesystem>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -12,6 +13,13 @@
 namespace apprentice::serve {
 
 ModelRegistry::ModelRegistry(const std::string& root, Reporter* reporter) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(root)) {
+    ThrowInputError({.file = root}, "expected a models folder, found none");
+  }
+  // A DIR without an information system serves no object: it may hold model
+  // files only (primitive trees, recognisers); RequireServable decides.
+  if (!fs::is_regular_file(fs::path(root) / pbd::kInformationSystemFile)) return;
   const pbd::InformationSystem system = pbd::OpenInformationSystem(root, reporter);
   for (const pbd::ObjectEntry& entry : system.objects) {
     const std::string& name = entry.spec.name;
@@ -32,13 +40,6 @@ ModelRegistry::ModelRegistry(const std::string& root, Reporter* reporter) {
       errors_[name] = e.what();
     }
   }
-  if (models_.empty()) {
-    if (errors_.empty()) {
-      throw InvalidArgument(
-          fmt::format("{}: no objects, expected a trained information system", root));
-    }
-    throw InvalidArgument(errors_.begin()->second);
-  }
 }
 
 std::shared_ptr<const ObjectModels> ModelRegistry::Find(std::string_view object) const {
@@ -56,11 +57,17 @@ Session::Session(std::string id, std::shared_ptr<const ObjectModels> models, std
     : id_(std::move(id)),
       models_(std::move(models)),
       variant_(std::move(variant)),
-      live_(models_->trained.model, models_->spec, models_->workbench, models_->thresholds, [&] {
-        pbd::LiveOptions o = models_->live;
-        o.variant = variant_;
-        return o;
-      }()) {}
+      // The decoder shares the object's immutable models (aliasing pointers
+      // that keep the ObjectModels alive): a session costs its decoder
+      // state only, not a copy of the models.
+      live_(std::shared_ptr<const pbd::ObjectModel>(models_, &models_->trained.model),
+            std::shared_ptr<const pbd::ObjectSpec>(models_, &models_->spec),
+            std::shared_ptr<const pbd::Workbench>(models_, &models_->workbench),
+            models_->thresholds, [&] {
+              pbd::LiveOptions o = models_->live;
+              o.variant = variant_;
+              return o;
+            }()) {}
 
 Welcome Session::welcome(int64_t queue_limit) const {
   return Welcome{id_,
