@@ -6,6 +6,7 @@ apprentice_add_module(recognition
     gaussian_hmm_network.cc
     hhmm_recognizer.cc
     evaluation.cc
+    svm_hmm_recognizer.cc
     isolated.cc
     new_action.cc
     new_action_experiment.cc

@@ -25,6 +25,7 @@
 #include "apprentice/train/selection.h"
 
 #include "action_grammar.h"
+#include "classifier_hmm_state.h"
 
 namespace apprentice::recognition {
 
@@ -72,20 +73,6 @@ const char* DurationName(DurationModel m) {
 // ---------------------------------------------------------------------------
 // ClassifierHmm
 
-struct ClassifierHmm::State {
-  int32_t num_actions = 0;
-  ClassifierHmmOptions options;
-  models::NetworkGrammar grammar;
-  std::vector<DurationMoments> moments;
-  std::vector<ActionDuration> durations;
-  std::vector<int32_t> state_action;  // flat state -> action
-  std::optional<models::NetworkTopology> topology;
-  Eigen::MatrixXd confusion;  // K x K (kConfusion)
-  Eigen::VectorXd priors;     // K (kScaledLikelihood)
-  std::optional<models::ClassifierPosteriorEmission> confusion_emission;
-  std::optional<models::ScaledPosteriorEmission> scaled_emission;
-};
-
 const char* DecodeRuleName(DecodeRule rule) {
   return rule == DecodeRule::kViterbi ? "viterbi" : "posterior";
 }
@@ -120,15 +107,44 @@ void CheckOutput(const FrameClassifierOutput& out, int64_t frames, int32_t num_a
 
 }  // namespace
 
-ClassifierHmm ClassifierHmm::Fit(std::span<const LabelTrack> truth,
-                                 std::span<const FrameClassifierOutput> outputs,
-                                 int32_t num_actions, const ClassifierHmmOptions& options) {
-  CheckNumActions(num_actions);
-  if (truth.size() != outputs.size()) {
-    throw InvalidArgument(
-        fmt::format("expected as many classifier outputs as trials ({}), found {}", truth.size(),
-                    outputs.size()));
+namespace {
+
+// The decoder of fitted (or read) parameters: the duration chains composed by
+// the grammar into one network, and the emission. Fit and FromParameters both
+// build through here, so a decoder read back from a file is the fitted one.
+std::shared_ptr<const ClassifierHmm::State> AssembleState(
+    int32_t num_actions, const ClassifierHmmOptions& options, models::NetworkGrammar grammar,
+    std::vector<DurationMoments> moments, std::vector<ActionDuration> durations,
+    Eigen::MatrixXd confusion, Eigen::VectorXd priors) {
+  auto state = std::make_shared<ClassifierHmm::State>();
+  state->num_actions = num_actions;
+  state->options = options;
+  state->grammar = std::move(grammar);
+  state->moments = std::move(moments);
+  state->durations = std::move(durations);
+  std::vector<models::StateChain> chains;
+  for (int32_t k = 0; k < num_actions; ++k) {
+    const ActionDuration& d = state->durations[static_cast<size_t>(k)];
+    chains.push_back(DurationChain(d));
+    for (int s = 0; s < d.states; ++s) state->state_action.push_back(k);
   }
+  state->topology.emplace(ActionNames(num_actions), std::move(chains), state->grammar);
+  if (options.emission == ClassifierEmissionKind::kConfusion) {
+    state->confusion = std::move(confusion);
+    state->confusion_emission.emplace(state->confusion);
+  } else {
+    std::vector<int32_t> classes(static_cast<size_t>(num_actions));
+    for (int32_t k = 0; k < num_actions; ++k) classes[static_cast<size_t>(k)] = k;
+    state->priors = std::move(priors);
+    // The floor lives in the emission (its log max(q, floor)); the weight is
+    // applied in StateLogLikelihoods to both kinds alike.
+    state->scaled_emission.emplace(std::move(classes), state->priors, 1.0,
+                                   options.probability_floor);
+  }
+  return state;
+}
+
+void CheckOptions(const ClassifierHmmOptions& options) {
   CheckPseudoCount(options.transition_pseudo_count, "transition pseudo-count");
   CheckPseudoCount(options.emission_pseudo_count, "emission pseudo-count");
   if (!(options.emission_weight > 0.0) || !std::isfinite(options.emission_weight)) {
@@ -149,6 +165,21 @@ ClassifierHmm ClassifierHmm::Fit(std::span<const LabelTrack> truth,
     throw InvalidArgument(
         fmt::format("minimum self-loop is {}, expected a number in [0, 1)", dur.min_self_loop));
   }
+}
+
+}  // namespace
+
+ClassifierHmm ClassifierHmm::Fit(std::span<const LabelTrack> truth,
+                                 std::span<const FrameClassifierOutput> outputs,
+                                 int32_t num_actions, const ClassifierHmmOptions& options) {
+  CheckNumActions(num_actions);
+  if (truth.size() != outputs.size()) {
+    throw InvalidArgument(
+        fmt::format("expected as many classifier outputs as trials ({}), found {}", truth.size(),
+                    outputs.size()));
+  }
+  CheckOptions(options);
+  const DurationOptions& dur = options.duration;
   for (size_t i = 0; i < truth.size(); ++i) {
     CheckTrack(truth[i], i, num_actions);
     CheckOutput(outputs[i], truth[i].num_frames(), num_actions, options.emission,
@@ -159,28 +190,25 @@ ClassifierHmm ClassifierHmm::Fit(std::span<const LabelTrack> truth,
     throw InvalidArgument("no labelled frame in the training trials, expected at least one");
   }
 
-  auto state = std::make_shared<State>();
-  state->num_actions = num_actions;
-  state->options = options;
-  state->grammar = GrammarFromCounts(counts, options.transition_pseudo_count);
+  const models::NetworkGrammar grammar = GrammarFromCounts(counts, options.transition_pseudo_count);
 
   // Durations: an action without a run in the training trials gets the
   // moments of all runs pooled (there is nothing better to go on).
   std::vector<int64_t> pooled;
   for (const auto& d : counts.durations) pooled.insert(pooled.end(), d.begin(), d.end());
   const DurationMoments pooled_moments = Moments(pooled);
-  std::vector<models::StateChain> chains;
+  std::vector<DurationMoments> moments;
+  std::vector<ActionDuration> durations;
   for (int32_t k = 0; k < num_actions; ++k) {
     DurationMoments m = Moments(counts.durations[static_cast<size_t>(k)]);
     if (m.runs == 0) m = DurationMoments{pooled_moments.mean, pooled_moments.variance, 0};
-    state->moments.push_back(m);
-    state->durations.push_back(MatchDuration(m, dur));
-    chains.push_back(DurationChain(state->durations.back()));
-    for (int s = 0; s < state->durations.back().states; ++s) state->state_action.push_back(k);
+    moments.push_back(m);
+    durations.push_back(MatchDuration(m, dur));
   }
-  state->topology.emplace(ActionNames(num_actions), std::move(chains), state->grammar);
 
   const double pc = options.emission_pseudo_count;
+  Eigen::MatrixXd confusion;
+  Eigen::VectorXd priors;
   if (options.emission == ClassifierEmissionKind::kConfusion) {
     // seed 001 section 3.2: B = the classifier's confusion matrix, here counted on
     // out-of-fold decisions (labelled frames with a decision only).
@@ -202,12 +230,11 @@ ClassifierHmm ClassifierHmm::Fit(std::span<const LabelTrack> truth,
         c.row(k).setConstant(1.0 / num_actions);
       }
     }
-    state->confusion = c;
-    state->confusion_emission.emplace(c);
+    confusion = std::move(c);
   } else {
     // Bourlard & Morgan 1994: priors = class frequencies of the labelled
     // training frames (the classifier's training data up to subsampling).
-    Eigen::VectorXd priors = (counts.frames.array() + pc).matrix();
+    priors = (counts.frames.array() + pc).matrix();
     for (Eigen::Index k = 0; k < num_actions; ++k) {
       if (!(priors(k) > 0.0)) {
         throw InvalidArgument(fmt::format(
@@ -217,24 +244,24 @@ ClassifierHmm ClassifierHmm::Fit(std::span<const LabelTrack> truth,
       }
     }
     priors /= priors.sum();
-    std::vector<int32_t> classes(static_cast<size_t>(num_actions));
-    for (int32_t k = 0; k < num_actions; ++k) classes[static_cast<size_t>(k)] = k;
-    state->priors = priors;
-    // The floor lives in the emission (its log max(q, floor)); the weight is
-    // applied in Decode to both kinds alike.
-    state->scaled_emission.emplace(std::move(classes), priors, 1.0, options.probability_floor);
   }
-  return ClassifierHmm(std::move(state));
+  return ClassifierHmm(AssembleState(num_actions, options, grammar, std::move(moments),
+                                     std::move(durations), std::move(confusion),
+                                     std::move(priors)));
 }
 
-LabelTrack ClassifierHmm::Decode(const FrameClassifierOutput& output) const {
-  const State& s = *state_;
+namespace internal {
+
+models::LogLikelihoodMatrix StateLogLikelihoods(const ClassifierHmm::State& s,
+                                                const FrameClassifierOutput& output) {
   const int32_t k = s.num_actions;
   const bool scaled = s.options.emission == ClassifierEmissionKind::kScaledLikelihood;
   const int64_t frames =
       scaled ? output.probabilities.rows() : static_cast<int64_t>(output.decisions.size());
   CheckOutput(output, frames, k, s.options.emission, "decoded trial");
-  if (frames == 0) return LabelTrack();
+  const auto n = static_cast<Eigen::Index>(s.state_action.size());
+  models::LogLikelihoodMatrix flat(frames, n);
+  if (frames == 0) return flat;
   // T x K log-likelihoods per action, then one column per flat state.
   models::LogLikelihoodMatrix per_action;
   if (scaled) {
@@ -244,44 +271,139 @@ LabelTrack ClassifierHmm::Decode(const FrameClassifierOutput& output) const {
     s.confusion_emission->LogLikelihood(output.decisions, per_action);
   }
   if (s.options.emission_weight != 1.0) per_action *= s.options.emission_weight;
-  const auto n = static_cast<Eigen::Index>(s.state_action.size());
-  models::LogLikelihoodMatrix flat(frames, n);
   for (Eigen::Index j = 0; j < n; ++j) {
     flat.col(j) = per_action.col(s.state_action[static_cast<size_t>(j)]);
   }
-  std::vector<int32_t> labels(static_cast<size_t>(frames));
+  return flat;
+}
+
+}  // namespace internal
+
+FrameMatrix ClassifierHmm::ActionPosteriors(const FrameClassifierOutput& output) const {
+  const State& s = *state_;
+  const models::LogLikelihoodMatrix flat = StateLogLikelihoods(s, output);
+  const Eigen::Index frames = flat.rows(), n = flat.cols();
+  FrameMatrix marginal = FrameMatrix::Zero(frames, s.num_actions);
+  if (frames == 0) return marginal;
+  // ForwardBackward throws InvalidArgument itself when no path exists.
+  const models::Posteriors post = models::ForwardBackward(s.topology->chain(), flat);
+  for (Eigen::Index t = 0; t < frames; ++t) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      marginal(t, s.state_action[static_cast<size_t>(j)]) += post.gamma(t, j);
+    }
+  }
+  return marginal;
+}
+
+LabelTrack ClassifierHmm::Decode(const FrameClassifierOutput& output) const {
+  const State& s = *state_;
+  const int32_t k = s.num_actions;
   if (s.options.decode == DecodeRule::kPosterior) {
     // Posterior marginal decoding: argmax over actions of Sigma_{states of the
     // action} gamma(t, s) minimises the expected number of wrong frames (the
     // quantity frame accuracy counts), where Viterbi maximises the whole
     // path's probability. Ties go to the lowest action id.
-    // ForwardBackward throws InvalidArgument itself when no path exists.
-    const models::Posteriors post = models::ForwardBackward(s.topology->chain(), flat);
-    Eigen::VectorXd marginal(k);
-    for (Eigen::Index t = 0; t < frames; ++t) {
-      marginal.setZero();
-      for (Eigen::Index j = 0; j < n; ++j) {
-        marginal(s.state_action[static_cast<size_t>(j)]) += post.gamma(t, j);
-      }
+    const FrameMatrix marginal = ActionPosteriors(output);
+    std::vector<int32_t> labels(static_cast<size_t>(marginal.rows()));
+    for (Eigen::Index t = 0; t < marginal.rows(); ++t) {
       Eigen::Index best = 0;
       for (Eigen::Index a = 1; a < k; ++a) {
-        if (marginal(a) > marginal(best)) best = a;
+        if (marginal(t, a) > marginal(t, best)) best = a;
       }
       labels[static_cast<size_t>(t)] = static_cast<int32_t>(best);
     }
     return LabelTrack(std::move(labels));
   }
+  const models::LogLikelihoodMatrix flat = StateLogLikelihoods(s, output);
+  if (flat.rows() == 0) return LabelTrack();
   const models::ViterbiPath path = models::Viterbi(s.topology->chain(), flat);
   if (path.states.empty()) {
     throw InvalidArgument(
         "the classifier output has probability 0 under the decoder (no path); use an emission "
         "pseudo-count or probability floor > 0");
   }
+  std::vector<int32_t> labels(static_cast<size_t>(flat.rows()));
   for (size_t t = 0; t < labels.size(); ++t) {
     labels[t] = s.state_action[static_cast<size_t>(path.states[t])];
   }
   return LabelTrack(std::move(labels));
 }
+
+ClassifierHmmParameters ClassifierHmm::Parameters() const {
+  const State& s = *state_;
+  ClassifierHmmParameters p;
+  p.num_actions = s.num_actions;
+  p.options = s.options;
+  p.initial = s.grammar.initial;
+  p.transitions = s.grammar.transitions;
+  for (int32_t k = 0; k < s.num_actions; ++k) {
+    const auto& m = s.moments[static_cast<size_t>(k)];
+    const auto& d = s.durations[static_cast<size_t>(k)];
+    p.actions.push_back({.states = d.states,
+                         .self_loop = d.self_loop,
+                         .runs = m.runs,
+                         .mean_duration = m.mean,
+                         .duration_variance = m.variance});
+  }
+  p.confusion = s.confusion;
+  p.priors = s.priors;
+  return p;
+}
+
+ClassifierHmm ClassifierHmm::FromParameters(const ClassifierHmmParameters& p) {
+  CheckNumActions(p.num_actions);
+  CheckOptions(p.options);
+  const Eigen::Index k = p.num_actions;
+  if (p.actions.size() != static_cast<size_t>(k)) {
+    throw InvalidArgument(
+        fmt::format("actions: expected {} (one per action), found {}", k, p.actions.size()));
+  }
+  std::vector<DurationMoments> moments;
+  std::vector<ActionDuration> durations;
+  int64_t total_states = 0;
+  for (size_t a = 0; a < p.actions.size(); ++a) {
+    const auto& x = p.actions[a];
+    if (x.states < 1 || x.states > kMaxClassifierHmmStates - total_states) {
+      throw InvalidArgument(fmt::format(
+          "action {}: expected at least 1 duration state and at most {} states in all, found {}", a,
+          kMaxClassifierHmmStates, x.states));
+    }
+    total_states += x.states;
+    if (!(x.self_loop >= 0.0 && x.self_loop < 1.0)) {
+      throw InvalidArgument(
+          fmt::format("action {}: expected a self-loop in [0, 1), found {}", a, x.self_loop));
+    }
+    if (x.runs < 0 || !std::isfinite(x.mean_duration) || !std::isfinite(x.duration_variance)) {
+      throw InvalidArgument(fmt::format(
+          "action {}: expected runs >= 0 and a finite mean and variance of the duration", a));
+    }
+    moments.push_back({x.mean_duration, x.duration_variance, x.runs});
+    durations.push_back({x.states, x.self_loop});
+  }
+  models::NetworkGrammar grammar{.initial = p.initial, .transitions = p.transitions};
+  models::CheckGrammar(grammar, k, "classifier HMM grammar");
+  if (p.options.emission == ClassifierEmissionKind::kConfusion) {
+    if (p.confusion.rows() != k || p.confusion.cols() != k) {
+      throw InvalidArgument(fmt::format("confusion: expected {}x{}, found {}x{}", k, k,
+                                        p.confusion.rows(), p.confusion.cols()));
+    }
+  } else {
+    if (p.priors.size() != k || !(p.priors.array() > 0.0).all() ||
+        !(std::abs(p.priors.sum() - 1.0) <= 1e-9)) {
+      throw InvalidArgument(
+          fmt::format("priors: expected {} positive probabilities summing to 1, found {} values", k,
+                      p.priors.size()));
+    }
+  }
+  // The emissions check the confusion rows (probability vectors within 1e-9).
+  return ClassifierHmm(AssembleState(p.num_actions, p.options, std::move(grammar),
+                                     std::move(moments), std::move(durations), p.confusion,
+                                     p.priors));
+}
+
+const ClassifierHmm::State& ClassifierHmm::state() const { return *state_; }
+int32_t ClassifierHmm::num_actions() const { return state_->num_actions; }
+const ClassifierHmmOptions& ClassifierHmm::options() const { return state_->options; }
 
 io::Json ClassifierHmm::Describe() const {
   const State& s = *state_;

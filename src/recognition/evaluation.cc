@@ -26,6 +26,8 @@
 #include "apprentice/io/file.h"
 #include "apprentice/io/svm_file.h"
 
+#include "svm_hmm_steps.h"
+
 namespace apprentice::recognition {
 
 namespace {
@@ -75,10 +77,6 @@ bool HasLabelledFrame(const Demonstration& d, const std::string& level) {
 // The subject of a demonstration for grouping; a demonstration without one is its own group.
 std::string GroupName(const Demonstration& d) {
   return d.subject.empty() ? "id:" + d.id : d.subject;
-}
-
-std::vector<int32_t> ToVector(const Eigen::VectorXi& v) {
-  return std::vector<int32_t>(v.data(), v.data() + v.size());
 }
 
 // --- disk cache of fold outputs ---------------------------------------------------
@@ -316,11 +314,6 @@ uint64_t TrialSeed(uint64_t seed, const std::string& id) {
 
 ConstFramesView View(const FrameMatrix& x) { return ConstFramesView(x.data(), x.rows(), x.cols()); }
 
-FrameClassifierOutput Classify(const classify::Svm& svm, const FrameMatrix& x) {
-  return {.decisions = ToVector(svm.Predict(View(x))),
-          .probabilities = svm.PredictProbabilities(View(x))};
-}
-
 // Whether cached outputs hold every test trial of the fold (and with `inner`
 // every training trial) with one decision per frame and T x C probabilities
 // (or none): a file that passed the format check but not this one is treated
@@ -352,95 +345,50 @@ bool HasInnerOutputs(const FoldClassifierOutputs& o) {
 }
 
 // The inner cross-validation groups of a fold's training trials (evaluation.h
-// step 3): the training subjects sorted, numbered in that order, and subject
-// rank mod K, K = min(grid folds, subjects). Shared by the SVM's inner fits
-// and the decoder selection, so both hold out the same trials.
-// The inner groups of a fold's training trials: their subjects (seed 001:
-// out-of-subject outputs), or, with a single training subject (seed 000's
-// one user), their trials -- the repetitions, so that the inner outputs are
-// out-of-repetition -- and failing that each demonstration alone.
-struct InnerGroups {
-  enum class By { kSubject, kTrial, kDemonstration } by = By::kSubject;
-  std::vector<std::string> subjects;  ///< The group names, sorted.
-  int folds = 0;
-  std::string Name(const Demonstration& d) const {
-    switch (by) {
-      case By::kTrial:
-        return d.trial ? fmt::format("trial:{}", *d.trial) : "id:" + d.id;
-      case By::kDemonstration:
-        return "id:" + d.id;
-      case By::kSubject:
-        break;
-    }
-    return GroupName(d);
-  }
-  int32_t Subject(const Demonstration& d) const {
-    return static_cast<int32_t>(std::lower_bound(subjects.begin(), subjects.end(), Name(d)) -
-                                subjects.begin());
-  }
-  int32_t Fold(const Demonstration& d) const { return Subject(d) % folds; }
+// step 3, svm_hmm_steps.h: subjects, else trials, else demonstrations),
+// addressed by dataset index.
+struct FoldInnerGroups {
+  internal::InnerGroups inner;
+  std::map<size_t, size_t> position;  // Dataset index -> position in fold.train.
+  int32_t Fold(size_t i) const { return inner.Fold(position.at(i)); }
 };
 
-InnerGroups MakeInnerGroups(const FoldContext& c) {
-  InnerGroups g;
-  for (auto by :
-       {InnerGroups::By::kSubject, InnerGroups::By::kTrial, InnerGroups::By::kDemonstration}) {
-    g.by = by;
-    std::set<std::string> names;
-    for (size_t i : c.fold.train) names.insert(g.Name(c.data[i]));
-    g.subjects.assign(names.begin(), names.end());
-    if (g.subjects.size() >= 2) break;
+FoldInnerGroups MakeInnerGroups(const FoldContext& c) {
+  FoldInnerGroups g;
+  std::vector<std::vector<std::string>> names(3);
+  for (size_t i : c.fold.train) {
+    const Demonstration& d = c.data[i];
+    g.position.emplace(i, g.position.size());
+    names[0].push_back(GroupName(d));
+    names[1].push_back(d.trial ? fmt::format("trial:{}", *d.trial) : "id:" + d.id);
+    names[2].push_back("id:" + d.id);
   }
-  g.folds = std::min<int>(c.options.grid.folds, static_cast<int>(g.subjects.size()));
-  if (g.folds < 2) {
-    throw InvalidArgument(
-        fmt::format("fold {}: expected at least 2 training demonstrations for the grouped inner "
-                    "cross-validation, found {}",
-                    c.fold.name, g.subjects.size()));
-  }
+  g.inner = internal::MakeInnerGroups(names, c.options.grid.folds, "fold " + c.fold.name);
   return g;
+}
+
+// The training trials' features and truth, in fold.train order.
+std::vector<const FrameMatrix*> TrainFrames(const FoldContext& c,
+                                            const std::map<size_t, FrameMatrix>& x) {
+  std::vector<const FrameMatrix*> out;
+  for (size_t i : c.fold.train) out.push_back(&x.at(i));
+  return out;
 }
 
 // Inner SVMs: the outputs on the training trials come from an SVM that did
 // not train on their subject, so the HMM's confusion matrix (seed 001 section 3.2)
 // is not estimated on the SVM's own training frames. `set` is the fold's SVM
 // training set (rows in trial order), `best` the grid's (C, gamma).
-void FitInnerSvms(const FoldContext& c, const InnerGroups& groups,
+void FitInnerSvms(const FoldContext& c, const FoldInnerGroups& groups,
                   const classify::SvmTrainingSet& set, const classify::SvmParameters& best,
                   const classify::SvmOptions& svm_options, const std::map<size_t, FrameMatrix>& x,
                   FoldClassifierOutputs& out) {
-  auto group_of = [&](size_t i) { return groups.Subject(c.data[i]); };
-  const int inner = groups.folds;
   const auto start = Clock::now();
-  io::Json inner_sv = io::Json::array();
-  for (int k = 0; k < inner; ++k) {
-    std::vector<Eigen::Index> keep;
-    for (size_t r = 0; r < set.groups.size(); ++r) {
-      if (set.groups[r] % inner != k) keep.push_back(static_cast<Eigen::Index>(r));
-    }
-    classify::SvmTrainingSet sub;
-    sub.num_classes = set.num_classes;
-    sub.features = set.features(keep, Eigen::all);
-    std::set<int32_t> sub_groups;
-    for (Eigen::Index r : keep) {
-      sub.labels.push_back(set.labels[static_cast<size_t>(r)]);
-      sub.groups.push_back(set.groups[static_cast<size_t>(r)]);
-      sub_groups.insert(set.groups[static_cast<size_t>(r)]);
-    }
-    classify::SvmOptions inner_options = svm_options;
-    if (sub_groups.size() < 2) {
-      // One subject left: its trials become the Platt fit's groups.
-      sub.groups.clear();
-      for (Eigen::Index r : keep) sub.groups.push_back(static_cast<int32_t>(r % 2));
-      inner_options.probability_folds = 2;
-    } else {
-      inner_options.probability_folds = std::min<int>(3, static_cast<int>(sub_groups.size()));
-    }
-    const classify::Svm inner_svm = classify::TrainSvm(sub, best, inner_options);
-    inner_sv.push_back(inner_svm.num_support_vectors());
-    for (size_t i : c.fold.train) {
-      if (group_of(i) % inner == k) out.by_trial[c.data[i].id] = Classify(inner_svm, x.at(i));
-    }
+  io::Json inner_sv;
+  std::vector<FrameClassifierOutput> outputs =
+      internal::InnerSvmOutputs(groups.inner, set, best, svm_options, TrainFrames(c, x), inner_sv);
+  for (size_t p = 0; p < c.fold.train.size(); ++p) {
+    out.by_trial[c.data[c.fold.train[p]].id] = std::move(outputs[p]);
   }
   out.seconds["inner_svms"] = SecondsSince(start);
   out.details["inner_support_vectors"] = std::move(inner_sv);
@@ -452,45 +400,18 @@ void FitInnerSvms(const FoldContext& c, const InnerGroups& groups,
 // that decode the training trials' outputs ask for the inner SVMs: for plain
 // `svm` they were most of a fold's time (issue 22).
 std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
-    const FoldContext& c, const InnerGroups& groups, const std::map<size_t, FrameMatrix>& x,
+    const FoldContext& c, const FoldInnerGroups& groups, const std::map<size_t, FrameMatrix>& x,
     bool with_inner, io::Json& details) {
   const auto& o = c.options;
-  const std::vector<std::string>& subjects = groups.subjects;
-  auto group_of = [&](size_t i) { return groups.Subject(c.data[i]); };
-  const int inner = groups.folds;
-
-  // The SVM's training set: every subsample-th frame that is labelled, in
-  // trial order (seed 001 section 5: the SVM is trained on a subsample; the issue's
-  // baseline takes every 6th frame).
-  classify::SvmTrainingSet set;
-  set.num_classes = c.num_actions;
-  {
-    std::vector<std::pair<size_t, Eigen::Index>> rows;
-    for (size_t i : c.fold.train) {
-      const LabelTrack& truth = c.truth(i);
-      for (Eigen::Index t : classify::SubsampleIndices(truth.num_frames(), o.subsample)) {
-        if (truth[t] != kUnlabelled) rows.emplace_back(i, t);
-      }
-    }
-    set.features.resize(static_cast<Eigen::Index>(rows.size()), x.at(c.fold.train.front()).cols());
-    for (size_t r = 0; r < rows.size(); ++r) {
-      const auto [i, t] = rows[r];
-      set.features.row(static_cast<Eigen::Index>(r)) = x.at(i).row(t);
-      set.labels.push_back(c.truth(i)[t]);
-      set.groups.push_back(group_of(i));
-    }
-  }
+  std::vector<const LabelTrack*> truth;
+  for (size_t i : c.fold.train) truth.push_back(&c.truth(i));
+  const classify::SvmTrainingSet set = internal::SvmTrainingSetOf(
+      TrainFrames(c, x), truth, groups.inner, o.subsample, c.num_actions);
   details["svm_training_frames"] = set.labels.size();
-  details["training_subjects"] = subjects;
-  if (groups.by != InnerGroups::By::kSubject) {
-    details["inner_groups"] = groups.by == InnerGroups::By::kTrial ? "trials" : "demonstrations";
-  }
+  details["training_subjects"] = groups.inner.names;
+  if (groups.inner.by != "subjects") details["inner_groups"] = groups.inner.by;
 
-  classify::GridOptions grid = o.grid;
-  grid.folds = inner;
-  grid.svm.seed = o.seed;
-  grid.svm.reporter = nullptr;
-  grid.reporter = nullptr;
+  const classify::GridOptions grid = internal::FoldGridOptions(o.grid, groups.inner, o.seed);
 
   Hasher h;
   h.Add("apprentice fold outputs v1");
@@ -511,8 +432,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   const std::string key = fmt::format("{:016x}", h.value());
   details["cache_key"] = key;
 
-  classify::SvmOptions svm_options = grid.svm;
-  svm_options.probability = true;
+  const classify::SvmOptions svm_options = internal::FinalSvmOptions(grid);
   const std::string path =
       c.cache.directory().empty() ? "" : c.cache.directory() + "/" + key + ".outputs";
   std::shared_ptr<const FoldClassifierOutputs> hit = c.cache.Find(key);
@@ -548,12 +468,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   auto start = Clock::now();
   const classify::GridSearchResult g = classify::GridSearch(set, grid);
   out->seconds["grid_search"] = SecondsSince(start);
-  io::Json cells = io::Json::array();
-  for (const auto& cell : g.cells) {
-    cells.push_back(
-        {{"c", cell.parameters.c}, {"gamma", cell.parameters.gamma}, {"accuracy", cell.accuracy}});
-  }
-  out->details["grid"] = std::move(cells);
+  out->details["grid"] = internal::GridTable(g);
   out->details["c"] = g.best.c;
   out->details["gamma"] = g.best.gamma;
 
@@ -568,7 +483,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
   }
 
   start = Clock::now();
-  for (size_t i : c.fold.test) out->by_trial[c.data[i].id] = Classify(svm, x.at(i));
+  for (size_t i : c.fold.test) out->by_trial[c.data[i].id] = internal::Classify(svm, x.at(i));
   out->seconds["predict"] = SecondsSince(start);
 
   if (with_inner) FitInnerSvms(c, groups, set, g.best, svm_options, x, *out);
@@ -722,11 +637,11 @@ struct HhmmDecoder {
 // out-of-group classifier posteriors) decodes g's; the candidate of largest
 // pooled frame accuracy + edit score at level L wins (ties keep the earlier).
 HhmmDecoder SelectHhmmDecoder(const FoldContext& c, const std::map<size_t, FrameMatrix>& frames,
-                              const InnerGroups& groups, const HhmmRecognizerOptions& base,
+                              const FoldInnerGroups& groups, const HhmmRecognizerOptions& base,
                               io::Json& table) {
   const DecoderSelectionOptions& sel = c.options.selection;
   std::map<int32_t, std::vector<size_t>> by_group;
-  for (size_t i : c.fold.train) by_group[groups.Fold(c.data[i])].push_back(i);
+  for (size_t i : c.fold.train) by_group[groups.Fold(i)].push_back(i);
   if (by_group.size() < 2) {
     throw InvalidArgument(fmt::format(
         "hhmm-svm decoder selection: expected training trials of at least 2 inner groups, found "
@@ -752,7 +667,7 @@ HhmmDecoder SelectHhmmDecoder(const FoldContext& c, const std::map<size_t, Frame
         for (const auto& [g, held_out] : by_group) {
           std::vector<size_t> rest;
           for (size_t i : c.fold.train) {
-            if (groups.Fold(c.data[i]) != g) rest.push_back(i);
+            if (groups.Fold(i) != g) rest.push_back(i);
           }
           FitDecodeHhmm(c, frames, rest, held_out, options, sel.decodes, predicted, top);
         }
@@ -868,7 +783,7 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& context) {
 
   std::map<size_t, LabelTrack> predicted, top_predicted;
   if (NeedsClassifier(o.method)) {
-    const InnerGroups groups = MakeInnerGroups(c);
+    const FoldInnerGroups groups = MakeInnerGroups(c);
     const bool with_inner = ReadsInnerOutputs(o.method);
     const auto outputs = ClassifierOutputs(c, groups, x, with_inner, details);
     // A cache entry may hold inner SVMs this method did not ask for: its
@@ -903,30 +818,16 @@ eval::SegmentationFoldOutcome RunFold(const FoldContext& context) {
     } else {
       std::vector<LabelTrack> truth;
       std::vector<FrameClassifierOutput> train_outputs;
-      std::vector<int32_t> train_groups;
       for (size_t i : c.fold.train) {
         truth.push_back(c.truth(i));
         train_outputs.push_back(outputs->by_trial.at(c.data[i].id));
-        train_groups.push_back(groups.Fold(c.data[i]));
       }
-      start = Clock::now();
-      ClassifierHmmOptions hmm_options;
-      if (o.hmm) {
-        hmm_options = *o.hmm;
-      } else {
-        // The bare method: the decoder's weight, decode rule and pseudo-count
-        // chosen on the training trials' out-of-group outputs only.
-        DecoderSelection selection =
-            SelectClassifierHmm(truth, train_outputs, train_groups, c.num_actions,
-                                c.data.vocabulary(c.level), o.selection);
-        hmm_options = selection.chosen;
-        details["hmm_selection"] = std::move(selection.table);
-        result.fold.seconds["hmm_selection"] = SecondsSince(start);
-        start = Clock::now();
-      }
-      const ClassifierHmm hmm =
-          ClassifierHmm::Fit(truth, train_outputs, c.num_actions, hmm_options);
-      result.fold.seconds["hmm"] = SecondsSince(start);
+      internal::FittedDecoder decoder =
+          internal::FitDecoder(truth, train_outputs, groups.inner, c.num_actions,
+                               c.data.vocabulary(c.level), o.hmm, o.selection);
+      if (decoder.selection) details["hmm_selection"] = std::move(*decoder.selection);
+      for (const auto& [stage, seconds] : decoder.seconds) result.fold.seconds[stage] = seconds;
+      const ClassifierHmm& hmm = decoder.hmm;
       details["hmm"] = hmm.Describe();
       start = Clock::now();
       for (size_t i : c.fold.test) predicted[i] = hmm.Decode(outputs->by_trial.at(c.data[i].id));

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <utility>
 
@@ -112,6 +113,37 @@ io::Json FeatureOptionsToJson(const FeatureOptions& options) {
           {"trial_normalisation", options.trial_normalisation},
           {"trial_normalisation_channels", options.trial_normalisation_channels},
           {"stream", options.stream}};
+}
+
+FeatureOptions FeatureOptionsFromJson(const io::JsonValue& json) {
+  json.CheckKeys({"set", "scaling", "median_window", "median_repeat", "gaussian_sigma",
+                  "context_offsets", "trial_normalisation", "trial_normalisation_channels",
+                  "stream"});
+  FeatureOptions o;
+  o.set = json.At("set").Name();
+  o.scaling = json.At("scaling").Name();
+  o.median_window = static_cast<int>(json.At("median_window").Int(0, 1 << 20));
+  o.median_repeat = static_cast<int>(json.At("median_repeat").Int(0, 1 << 20));
+  o.gaussian_sigma = json.At("gaussian_sigma").Number();
+  const io::JsonValue offsets = json.At("context_offsets");
+  for (size_t k = 0; k < offsets.ArraySize(); ++k) {
+    o.context_offsets.push_back(static_cast<int>(offsets.At(k).Int(1, INT32_MAX)));
+  }
+  const io::JsonValue mode = json.At("trial_normalisation");
+  o.trial_normalisation = mode.String();
+  const auto modes = TrialNormalisationNames();
+  if (std::find(modes.begin(), modes.end(), o.trial_normalisation) == modes.end()) {
+    mode.Fail(fmt::format("expected one of {}, found {}", fmt::join(modes, ", "),
+                          QuoteFound(o.trial_normalisation)));
+  }
+  o.trial_normalisation_channels = json.At("trial_normalisation_channels").Strings();
+  o.stream = json.At("stream").String();
+  try {
+    FeaturePipelineSpec(o);
+  } catch (const InvalidArgument& e) {
+    json.Fail(e.what());
+  }
+  return o;
 }
 
 std::vector<std::string> TrialNormalisationNames() { return {"none", "center", "z-score"}; }

@@ -63,6 +63,7 @@
 #include "apprentice/recognition/features.h"
 #include "apprentice/recognition/hhmm_recognizer.h"
 #include "apprentice/recognition/segmentation_methods.h"
+#include "apprentice/recognition/svm_hmm_recognizer.h"
 
 namespace apprentice::recognition {
 
@@ -97,44 +98,6 @@ class OutputCache {
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<const FoldClassifierOutputs>> entries_;
 };
-
-/// The fixed decoder that the command line's svm-hmm variant flags start
-/// from: scaled likelihoods, fitted durations, emission weight 0.3, Viterbi,
-/// transition pseudo-count 1 (the best fixed configuration before per-fold
-/// selection, docs/results.md section 1).
-ClassifierHmmOptions DefaultClassifierHmmOptions();
-
-/// The candidate decoders a bare `--method svm-hmm` chooses among in every
-/// fold (SelectClassifierHmm): `base` with each emission weight x decode rule
-/// x transition pseudo-count, in that nesting order (ties keep the earlier).
-struct DecoderSelectionOptions {
-  ClassifierHmmOptions base = DefaultClassifierHmmOptions();
-  std::vector<double> emission_weights = {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0};
-  std::vector<DecodeRule> decodes = {DecodeRule::kViterbi, DecodeRule::kPosterior};
-  std::vector<double> transition_pseudo_counts = {0.0, 1.0};
-};
-
-/// What SelectClassifierHmm chose, and the inner score of every candidate.
-struct DecoderSelection {
-  ClassifierHmmOptions chosen;
-  /// {"criterion", "candidates": [{emission_weight, decode,
-  /// transition_pseudo_count, frame_accuracy, edit_score, score}], "chosen"}.
-  io::Json table;
-};
-
-/// Chooses a ClassifierHmm configuration on training trials alone, by
-/// cross-validation over `groups` (one inner group id per trial -- the same
-/// subject groups whose out-of-group SVM outputs `outputs` are): for every
-/// candidate and group g, the decoder is fitted on the other groups' trials
-/// and decodes g's; the pooled predictions are scored, and the candidate of
-/// largest frame accuracy + edit score (both fractions) wins.
-/// @throws InvalidArgument if sizes differ, fewer than two distinct groups,
-///   or no candidate (an empty list); as ClassifierHmm::Fit otherwise.
-DecoderSelection SelectClassifierHmm(std::span<const LabelTrack> truth,
-                                     std::span<const FrameClassifierOutput> outputs,
-                                     std::span<const int32_t> groups, int32_t num_actions,
-                                     const LabelVocabulary& vocabulary,
-                                     const DecoderSelectionOptions& options = {});
 
 /// Missing data by downsampling (seed 000 section 9.1), applied per fold after
 /// the features: training trials keep random frames at about train_rate_hz

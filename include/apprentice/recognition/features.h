@@ -123,5 +123,9 @@ FrameMatrix NormaliseTrial(const FrameMatrix& frames, const std::string& mode,
 
 /// FeatureOptions as JSON (for result files and cache keys).
 io::Json FeatureOptionsToJson(const FeatureOptions& options);
+/// FeatureOptionsToJson's object read back (a model file's, svm_hmm_recognizer.h).
+/// @throws InputError at the JSON Pointer of the first bad member (unknown
+///   member, set, scaling or trial normalisation, a context offset < 1).
+FeatureOptions FeatureOptionsFromJson(const io::JsonValue& json);
 
 }  // namespace apprentice::recognition

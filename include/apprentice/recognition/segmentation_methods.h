@@ -100,6 +100,30 @@ struct ClassifierHmmOptions {
   double probability_floor = 1e-6;
 };
 
+/// The most duration states (summed over the actions) ClassifierHmm::FromParameters
+/// accepts: the decoder's chain is dense (states^2 transitions, 128 MiB at the limit),
+/// and seed 001's fitted durations use at most 30 per action (DurationOptions::max_states).
+inline constexpr int64_t kMaxClassifierHmmStates = 4096;
+
+/// Everything a fitted ClassifierHmm is: what a model file stores
+/// (svm_hmm_recognizer.h); FromParameters rebuilds the same decoder, bit for bit.
+struct ClassifierHmmParameters {
+  int32_t num_actions = 0;
+  ClassifierHmmOptions options;
+  Eigen::VectorXd initial;      ///< K: P(first action), the grammar's.
+  Eigen::MatrixXd transitions;  ///< K x K: P(next action | action ended), rows sum to 1.
+  /// Per action its duration chain and the training runs' moments it was matched to.
+  struct Action {
+    int states = 1;        ///< Chain length.
+    double self_loop = 0;  ///< Per state, in [0, 1).
+    int64_t runs = 0;
+    double mean_duration = 0, duration_variance = 0;
+  };
+  std::vector<Action> actions;
+  Eigen::MatrixXd confusion;  ///< K x K, rows probability vectors (kConfusion; else empty).
+  Eigen::VectorXd priors;     ///< K positive, summing to 1 (kScaledLikelihood; else empty).
+};
+
 class ClassifierHmm {
  public:
   /// `truth[i]` and `outputs[i]` describe training trial i (same length);
@@ -113,8 +137,20 @@ class ClassifierHmm {
   LabelTrack Decode(const FrameClassifierOutput& output) const;
   /// What was fitted (grammar, durations, confusion) for the result file.
   io::Json Describe() const;
+  /// T x K: per frame P(action | whole trial), the forward-backward marginals
+  /// summed over each action's duration states (what kPosterior decodes by).
+  /// @throws InvalidArgument as Decode.
+  FrameMatrix ActionPosteriors(const FrameClassifierOutput& output) const;
+  ClassifierHmmParameters Parameters() const;
+  /// @throws InvalidArgument naming the first bad entry (sizes, probabilities,
+  ///   options as Fit checks them, more than kMaxClassifierHmmStates states).
+  static ClassifierHmm FromParameters(const ClassifierHmmParameters& parameters);
+  int32_t num_actions() const;
+  const ClassifierHmmOptions& options() const;
 
   struct State;
+  /// The inside (defined privately in src/recognition).
+  const State& state() const;
   explicit ClassifierHmm(std::shared_ptr<const State> state);
 
  private:
