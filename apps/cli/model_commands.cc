@@ -5,6 +5,7 @@
 #include <string>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "apprentice/core/error.h"
 #include "apprentice/io/hhmm_file.h"
@@ -15,6 +16,7 @@
 #include "apprentice/io/primitive_tree_file.h"
 #include "apprentice/models/any_hmm.h"
 #include "apprentice/pbd/system.h"
+#include "apprentice/recognition/svm_hmm_recognizer.h"
 #include "context.h"
 #include "paths.h"
 
@@ -113,6 +115,30 @@ void CheckImitation(const std::string& path, const std::string& json_out) {
   if (!json_out.empty()) WriteJsonOutput(json_out, d);
 }
 
+// `model check` of an "svm-hmm-recognizer" file (from 'recognize fit').
+void CheckSvmHmmRecognizer(const std::string& path, const std::string& json_out) {
+  const recognition::SvmHmmRecognizerFile m = recognition::ReadSvmHmmRecognizer(path);
+  const io::Json d = recognition::SvmHmmRecognizerDescription(path, m);
+  if (json_out != "-") {
+    const io::Json& decoder = d["decoder"];
+    fmt::print(
+        "{}: valid svm-hmm-recognizer (version {}), {} labels at level '{}' ({}), {} features "
+        "from {} input channels, SVM C {} gamma {:.6g} with {} support vectors, HMM of {} states "
+        "({} emission, {} durations, {} decoding, weight {})\n",
+        path, m.header.version, d["labels"].size(), m.recognizer.level(),
+        fmt::join(m.recognizer.labels().names(), ", "), m.recognizer.dimension(),
+        d["input_channels"].size(), m.recognizer.svm().parameters().c,
+        m.recognizer.svm().parameters().gamma, m.recognizer.svm().num_support_vectors(),
+        decoder["states"].get<int64_t>(), decoder["emission"].get<std::string>(),
+        decoder["duration"].get<std::string>(), decoder["decode"].get<std::string>(),
+        decoder["emission_weight"].get<double>());
+    const Provenance& p = m.header.provenance;
+    fmt::print("written by apprentice {} ({}), command: {}\n", p.apprentice_version, p.git_commit,
+               p.command_line.empty() ? "(library call)" : p.command_line);
+  }
+  if (!json_out.empty()) WriteJsonOutput(json_out, d);
+}
+
 }  // namespace
 
 void AddModelCommands(CLI::App& app, Context& /*context*/) {
@@ -129,7 +155,8 @@ stochastic rows within 1e-9, positive variances). Errors name the file and the J
 Pointer of the value, e.g.  model.json:/transmat/3: row sums to 0.97, expected 1.
 Kinds: hmm (from 'hmm fit'), hhmm (from 'hhmm fit': prints both levels, the counts, the
 shared and free primitives and each activity's primitives), imitation (from 'imitate fit':
-the modalities, and per gesture its states and PCA components) and the pbd system files.
+the modalities, and per gesture its states and PCA components), svm-hmm-recognizer (from
+'recognize fit': labels, features, the SVM and the HMM decoder) and the pbd system files.
 
 Examples:
   apprentice model check model.json
@@ -165,6 +192,10 @@ Examples:
       }
       if (io::PeekModelKind(doc.root()) == "imitation") {
         CheckImitation(*path, *json_out);
+        return;
+      }
+      if (io::PeekModelKind(doc.root()) == recognition::kSvmHmmRecognizerKind) {
+        CheckSvmHmmRecognizer(*path, *json_out);
         return;
       }
     }
