@@ -6,7 +6,8 @@ add_executable(apprentice_cli main.cc terminal.cc dataset_commands.cc model_comm
                               results_commands.cc imitate_commands.cc
                               imitate_evaluate_commands.cc assist_commands.cc
                               assist_simulate_commands.cc assist_live.cc
-                              serve_commands.cc stream_commands.cc)
+                              serve_commands.cc stream_commands.cc svm_hmm_flags.cc
+                              recognize_commands.cc)
 set_target_properties(apprentice_cli PROPERTIES OUTPUT_NAME apprentice)
 target_link_libraries(apprentice_cli PRIVATE apprentice::apprentice apprentice::train apprentice_options CLI11::CLI11 fmt::fmt
                                              OpenMP::OpenMP_CXX)

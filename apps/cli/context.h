@@ -52,6 +52,8 @@ void AddFeaturesCommands(CLI::App& app, Context& context);
 void AddPrimitivesCommands(CLI::App& app, Context& context);
 void AddPbdCommands(CLI::App& app, Context& context);
 void AddEvalCommands(CLI::App& app, Context& context);
+/// `apprentice recognize fit|run` (recognize_commands.cc): the saved seed-001 recogniser.
+void AddRecognizeCommands(CLI::App& app, Context& context);
 void AddResultsCommands(CLI::App& app, Context& context);
 void AddImitateCommands(CLI::App& app, Context& context);
 /// `imitate evaluate` (imitate_evaluate_commands.cc), under AddImitateCommands' group.

@@ -24,6 +24,7 @@
 #include "context.h"
 #include "hmm_options.h"
 #include "paths.h"
+#include "svm_hmm_flags.h"
 
 namespace apprentice::cli {
 namespace {
@@ -39,55 +40,6 @@ std::vector<std::string> ScoreRow(const std::string& name, const eval::Segmentat
           Percent(s.f1_10),
           Percent(s.f1_25),
           Percent(s.f1_50)};
-}
-
-std::vector<int> ParseOffsets(const std::string& text) {
-  std::vector<int> out;
-  if (text.empty()) return out;
-  size_t start = 0;
-  while (start <= text.size()) {
-    const size_t comma = text.find(',', start);
-    const std::string item =
-        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    size_t used = 0;
-    int k = 0;
-    try {
-      k = std::stoi(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    // Bounded so that the stacked frame (2 x offsets x channels wide) stays small.
-    if (used != item.size() || item.empty() || k < 1 || k > 100000 || out.size() >= 64) {
-      throw InvalidArgument(fmt::format(
-          "--context {}: expected at most 64 comma-separated frame offsets in [1, 100000] (e.g. "
-          "5,10), found {}",
-          text, QuoteFound(item)));
-    }
-    out.push_back(k);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
-// `option`'s comma-separated `what`s (empty text = none; an empty item is refused).
-std::vector<std::string> SplitList(const std::string& option, const std::string& what,
-                                   const std::string& text) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (!text.empty() && start <= text.size()) {
-    const size_t comma = text.find(',', start);
-    const std::string item =
-        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (item.empty()) {
-      throw InvalidArgument(fmt::format("{} {}: expected comma-separated {}, found an empty one",
-                                        option, QuoteFound(text), what));
-    }
-    out.push_back(item);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
 }
 
 // Every method eval runs: the library's two lists, per-frame ones first.
@@ -142,12 +94,8 @@ void PrintOpenSet(const eval::ClassificationResult& r) {
 void AddEvalCommands(CLI::App& app, Context& context) {
   struct Options {
     std::string dataset, method = "svm-hmm", protocol, level = "gesture", json, report;
-    std::string cache, features = "seed001", scaling = "min-max", context;
-    std::string trial_normalization = "none", trial_normalization_channels;
-    std::string emission, duration, decode;
-    std::optional<double> emission_weight, transition_pseudo_count;
-    double sigma = 2.0;
-    int subsample = 6;
+    std::string cache;
+    SvmHmmFlags svm;
     uint64_t seed = 0;
     std::string label_key = "class", timeline;
     std::string top_level, hhmm_emission = "gaussian-diag", shared = "auto";
@@ -221,39 +169,7 @@ Examples:
   cmd->add_option("--timeline", o->timeline,
                   "Trial shown in the report's timeline (default: first)");
   cmd->add_option("--cache", o->cache, "Cache the SVMs' outputs per fold in this folder");
-  cmd->add_option("--subsample", o->subsample, "Every N-th labelled frame trains the SVM")
-      ->check(CLI::Range(1, 1000000))
-      ->capture_default_str();
-  cmd->add_option("--features", o->features,
-                  "Feature set: seed001, slave, slave+master, all (+dpos: position differences)")
-      ->capture_default_str();
-  cmd->add_option("--scaling", o->scaling, "min-max, z-score or none")
-      ->check(CLI::IsMember({"min-max", "z-score", "none"}))
-      ->capture_default_str();
-  cmd->add_option("--sigma", o->sigma, "Gaussian filter sigma in frames (0 = off)")
-      ->check(CLI::Range(0.0, 1000.0))
-      ->capture_default_str();
-  cmd->add_option("--context", o->context,
-                  "Temporal context: frame offsets K,… (frames t±K appended; at most 64 offsets "
-                  "in [1, 100000])");
-  cmd->add_option("--trial-normalization", o->trial_normalization,
-                  "Per-trial normalisation after the scaling: none, center (subtract the trial's "
-                  "own mean) or z-score (and divide by its own std)")
-      ->check(CLI::IsMember({"none", "center", "z-score"}))
-      ->capture_default_str();
-  cmd->add_option("--trial-normalization-channels", o->trial_normalization_channels,
-                  "Channel patterns P,… the trial normalisation applies to (default: all), "
-                  "e.g. '*_pos_?'");
-  cmd->add_option("--emission", o->emission, "svm-hmm: confusion or scaled");
-  cmd->add_option("--duration", o->duration, "svm-hmm: geometric, left-right[:N] or fitted");
-  cmd->add_option("--emission-weight", o->emission_weight,
-                  "svm-hmm, hhmm-svm: exponent on the emissions (default: chosen per fold)")
-      ->check(CLI::Range(1e-9, 1e9));
-  cmd->add_option("--decode", o->decode,
-                  "svm-hmm: viterbi (best path) or posterior (per-frame posterior marginals)");
-  cmd->add_option("--transition-pseudo-count", o->transition_pseudo_count,
-                  "svm-hmm: pseudo-count added to every action transition")
-      ->check(CLI::Range(0.0, 1e9));
+  AddSvmHmmFlags(cmd, o->svm, true);
   cmd->add_option("--top-level", o->top_level,
                   "hhmm, hhmm-svm: the label level of the activities above --level");
   cmd->add_option("--hhmm-emission", o->hhmm_emission,
@@ -411,14 +327,8 @@ Examples:
     s.method = o->method;
     if (!o->protocol.empty()) s.protocol = o->protocol;
     s.level = o->level;
-    s.features.set = o->features;
-    s.features.scaling = o->scaling;
-    s.features.gaussian_sigma = o->sigma;
-    s.features.context_offsets = ParseOffsets(o->context);
-    s.features.trial_normalisation = o->trial_normalization;
-    s.features.trial_normalisation_channels = SplitList(
-        "--trial-normalization-channels", "channel patterns", o->trial_normalization_channels);
-    s.subsample = o->subsample;
+    s.features = FeatureOptionsOf(o->svm);
+    s.subsample = o->svm.subsample;
     s.downsampling = {.train_rate_hz = o->train_rate, .test_rate_hz = o->test_rate};
     s.seed = o->seed;
     s.threads = threads;
@@ -426,10 +336,7 @@ Examples:
     s.command_line = context.command_line;
     s.reporter = context.reporter;
     s.communicator = context.communicator;
-    const bool variant = !o->emission.empty() || !o->duration.empty() || !o->decode.empty() ||
-                         (o->emission_weight && o->method != "hhmm-svm") ||
-                         o->transition_pseudo_count;
-    if (variant) {
+    if (HasDecoderVariant(o->svm, o->method != "hhmm-svm")) {
       if (o->method != "svm-hmm") {
         throw InvalidArgument(fmt::format(
             "--emission, --duration, --decode, --emission-weight and --transition-pseudo-count: "
@@ -437,25 +344,7 @@ Examples:
             "--method svm-hmm, found {}",
             QuoteFound(o->method)));
       }
-      recognition::ClassifierHmmOptions h = recognition::DefaultClassifierHmmOptions();
-      if (!o->emission.empty()) h.emission = recognition::ParseEmissionKind(o->emission);
-      if (!o->duration.empty()) h.duration = recognition::ParseDuration(o->duration);
-      if (!o->decode.empty()) h.decode = recognition::ParseDecodeRule(o->decode);
-      if (o->emission_weight) {
-        if (!(*o->emission_weight > 0)) {
-          throw InvalidArgument(
-              fmt::format("--emission-weight: expected > 0, found {}", *o->emission_weight));
-        }
-        h.emission_weight = *o->emission_weight;
-      }
-      if (o->transition_pseudo_count) {
-        if (!(*o->transition_pseudo_count >= 0)) {
-          throw InvalidArgument(fmt::format("--transition-pseudo-count: expected >= 0, found {}",
-                                            *o->transition_pseudo_count));
-        }
-        h.transition_pseudo_count = *o->transition_pseudo_count;
-      }
-      s.hmm = h;
+      s.hmm = DecoderVariantOf(o->svm);
     }
     const bool two_level = o->method == "hhmm" || o->method == "hhmm-svm";
     if (!two_level && (!o->top_level.empty() || o->semi_supervised || o->em_iterations != 0 ||
@@ -474,8 +363,8 @@ Examples:
                                             ? o->primitive_states
                                             : (o->method == "hhmm-svm" ? "fitted" : "1"),
                                         s.hhmm.layout);
-      if (o->emission_weight) {
-        s.hhmm.emission_weight = *o->emission_weight;
+      if (o->svm.emission_weight) {
+        s.hhmm.emission_weight = *o->svm.emission_weight;
         s.hhmm_decoder_fixed = true;
       }
       s.hhmm.iterations = o->em_iterations;

@@ -152,6 +152,7 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
   AddPrimitivesCommands(app, context);
   AddPbdCommands(app, context);
   AddEvalCommands(app, context);
+  AddRecognizeCommands(app, context);
   AddImitateCommands(app, context);
   AddAssistCommands(app, context);
   AddResultsCommands(app, context);

@@ -52,6 +52,9 @@ if(APPRENTICE_BUILD_CLI)
   add_test(NAME eval_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/eval_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(eval_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 600)
+  add_test(NAME recognize_cli_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/recognize_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(recognize_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)
   add_test(NAME open_set_cli_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/open_set_cli_test.sh $<TARGET_FILE:apprentice_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(open_set_cli_end_to_end PROPERTIES LABELS quick TIMEOUT 300)

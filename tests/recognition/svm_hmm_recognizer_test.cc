@@ -211,6 +211,22 @@ TEST(SvmHmmRecognizer, MalformedFilesAreLocatedInputErrors) {
   EXPECT_THROW(ParseSvmHmmRecognizer("[]", "r.json"), InputError);
 }
 
+// The fuzz target's seed stays a valid file that round-trips to the same text.
+TEST(SvmHmmRecognizer, FuzzSeedParsesAndRoundTrips) {
+  const std::string path =
+      testing::SourceDir() + "/tests/fuzz/corpus/svm_hmm_recognizer/tiny_confusion.json";
+  const SvmHmmRecognizerFile file = ReadSvmHmmRecognizer(path);
+  EXPECT_EQ(file.recognizer.hmm().options().emission, ClassifierEmissionKind::kConfusion);
+  const std::string text =
+      io::DumpJson(SvmHmmRecognizerToJson(file.recognizer, file.header.provenance));
+  const SvmHmmRecognizerFile again = ParseSvmHmmRecognizer(text, "again.json");
+  EXPECT_EQ(io::DumpJson(SvmHmmRecognizerToJson(again.recognizer, again.header.provenance)), text);
+  const FrameMatrix x = FrameMatrix::Zero(3, file.recognizer.dimension());
+  EXPECT_EQ(
+      file.recognizer.RecognizeFeatures(ConstFramesView(x.data(), 3, x.cols())).labels.num_frames(),
+      3);
+}
+
 TEST(SvmHmmStream, LagAtLeastTheTrialIsTheBatchViterbiAndShorterLagsDecideOnTime) {
   const Dataset d = MakeDataset(1.5);
   SvmHmmOptions options = FitOptionsOf(TinyEval());
