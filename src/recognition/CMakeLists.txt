@@ -7,6 +7,7 @@ apprentice_add_module(recognition
     hhmm_recognizer.cc
     evaluation.cc
     svm_hmm_recognizer.cc
+    svm_hmm_input_stream.cc
     isolated.cc
     new_action.cc
     new_action_experiment.cc

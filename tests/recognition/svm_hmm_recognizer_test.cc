@@ -16,6 +16,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/io/file.h"
 #include "apprentice/recognition/evaluation.h"
+#include "apprentice/recognition/svm_hmm_input_stream.h"
 #include "synthetic_segmentation.h"
 
 namespace apprentice::recognition {
@@ -267,6 +268,49 @@ TEST(SvmHmmStream, LagAtLeastTheTrialIsTheBatchViterbiAndShorterLagsDecideOnTime
   EXPECT_THROW(stream.Push(nan), InvalidArgument);
   EXPECT_EQ(stream.frames(), 0);
   EXPECT_THROW(SvmHmmStream(r, -1), InvalidArgument);
+}
+
+// Raw frames through the streamed pipeline (a Gaussian filter: latency > 0) and
+// the context stacking: with lag >= the recording, Recognize's labels exactly.
+TEST(SvmHmmInputStream, RawFramesGiveTheBatchLabelsWithALongLag) {
+  const Dataset d = MakeDataset(1.5);
+  SvmHmmOptions options = FitOptionsOf(TinyEval());
+  options.features.gaussian_sigma = 1.0;
+  options.features.context_offsets = {2, 5};
+  options.hmm = DefaultClassifierHmmOptions();
+  const SvmHmmRecognizer r = FitSvmHmmRecognizer(d, {0, 1, 2, 3}, options);
+  const TimeSeries& series = d[4].primary_stream();
+  const LabelTrack batch = r.Recognize(d[4]).labels;
+  const int64_t t_count = series.num_frames();
+  for (const int64_t lag : {t_count, int64_t{0}}) {
+    SCOPED_TRACE(lag);
+    SvmHmmInputStream stream(r, lag, series.rate_hz());
+    EXPECT_GE(stream.latency(), 5 + lag);
+    std::vector<int32_t> labels;
+    for (int64_t t = 0; t < t_count; ++t) {
+      const Eigen::VectorXd row = series.frames().row(t).transpose();
+      const std::vector<int32_t> got =
+          stream.Push(series.Time(t), std::span(row.data(), static_cast<size_t>(row.size())));
+      labels.insert(labels.end(), got.begin(), got.end());
+      EXPECT_LE(static_cast<int64_t>(labels.size()), t + 1);
+    }
+    // A bad frame is refused and changes nothing.
+    const std::vector<double> nan = {NAN, 0.0};
+    EXPECT_THROW(stream.Push(1e9, nan), InvalidArgument);
+    const std::vector<double> late = {0.0, 0.0};
+    EXPECT_THROW(stream.Push(series.Time(0), late), InvalidArgument);
+    const std::vector<int32_t> rest = stream.Finish();
+    labels.insert(labels.end(), rest.begin(), rest.end());
+    ASSERT_EQ(static_cast<int64_t>(labels.size()), t_count);
+    if (lag >= t_count) {
+      EXPECT_EQ(LabelTrack(labels), batch);
+    }
+  }
+  SvmHmmOptions normalised = FitOptionsOf(TinyEval());
+  normalised.features.trial_normalisation = "center";
+  const SvmHmmRecognizer n = FitSvmHmmRecognizer(d, {0, 1, 2, 3}, normalised);
+  EXPECT_THAT(InvalidArgumentMessage([&] { SvmHmmInputStream(n, 5); }),
+              ::testing::HasSubstr("needs the whole trial"));
 }
 
 }  // namespace
