@@ -94,9 +94,11 @@ void AddSvmHmmFlags(CLI::App* cmd, SvmHmmFlags& flags, bool for_eval) {
                   Prefix("svm-hmm: ", for_eval) + "confusion or scaled");
   cmd->add_option("--duration", flags.duration,
                   Prefix("svm-hmm: ", for_eval) + "geometric, left-right[:N] or fitted");
-  cmd->add_option("--emission-weight", flags.emission_weight,
-                  Prefix("svm-hmm, hhmm-svm: ", for_eval) +
-                      "exponent on the emissions (default: chosen per fold)")
+  cmd->add_option(
+         "--emission-weight", flags.emission_weight,
+         Prefix("svm-hmm, hhmm-svm: ", for_eval) +
+             (for_eval ? "exponent on the emissions (default: chosen per fold)"
+                       : "exponent on the emissions (default: chosen by inner cross-validation)"))
       ->check(CLI::Range(1e-9, 1e9));
   cmd->add_option("--decode", flags.decode,
                   Prefix("svm-hmm: ", for_eval) +
