@@ -83,7 +83,9 @@ LearnerOptions Options() {
   o.scale = Eigen::VectorXd::Constant(kDims, 2.0);
   // Repetitions of these primitives lie 16 to 21 nats/frame apart
   // (tests/assist/online_learner_test.cc), different ones far more.
+  // The absolute cutoff, as the figures of docs/benchmarks.md were measured.
   o.tree.cutoff = 200.0;
+  o.tree.relative_cutoff = 0;
   return o;
 }
 

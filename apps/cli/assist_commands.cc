@@ -32,6 +32,7 @@ struct LearnArgs {
   std::vector<std::string> recordings;
   double rate = 0;
   double cutoff = assist::TreeOptions{}.cutoff;
+  double relative_cutoff = assist::TreeOptions{}.relative_cutoff;
   int states = assist::EncodeOptions{}.states;
   std::string twist = "seed";
   std::string json;
@@ -74,9 +75,16 @@ void AddLearn(CLI::App* assist, Context& context) {
       ->check(CLI::Range(0.0, 10000.0));
   cmd->add_option("--recordings", o->recordings,
                   "Recording ids to learn from, in this order (default: all, in dataset order)");
-  cmd->add_option("--cutoff", o->cutoff,
-                  "Top-level KL threshold of the tree, nats per frame (TreeOptions::cutoff)")
-      ->capture_default_str();
+  CLI::Option* cutoff =
+      cmd->add_option("--cutoff", o->cutoff,
+                      "An absolute top-level KL threshold of the tree, nats per frame, in place "
+                      "of the relative one (TreeOptions::cutoff)");
+  cmd->add_option("--relative-cutoff", o->relative_cutoff,
+                  "Top-level KL threshold of the tree relative to the median distance among the "
+                  "16 most recent segments, in (0, 1) (TreeOptions::relative_cutoff)")
+      ->check(CLI::Range(1e-9, 0.999999))
+      ->capture_default_str()
+      ->excludes(cutoff);
   cmd->add_option("--states", o->states, "States per primitive (seed 004: 15)")
       ->capture_default_str();
   cmd->add_option("--twist", o->twist,
@@ -86,7 +94,7 @@ void AddLearn(CLI::App* assist, Context& context) {
       ->check(CLI::IsMember({"seed", "all"}))
       ->capture_default_str();
   cmd->add_option("--json", o->json, "Write the summary as JSON to this file (- = stdout)");
-  cmd->callback([&context, o] {
+  cmd->callback([&context, o, cutoff] {
     RefuseInputsAsOutputs({{"--out", o->out}, {"--json", o->json}}, InputFiles(o->dataset));
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const std::vector<std::string> channels = eval::MatchChannels(d, o->channels);
@@ -95,6 +103,7 @@ void AddLearn(CLI::App* assist, Context& context) {
     assist::LearnerOptions options;
     options.scale = eval::ChannelScale(recordings);
     options.tree.cutoff = o->cutoff;
+    options.tree.relative_cutoff = cutoff->count() > 0 ? 0.0 : o->relative_cutoff;
     options.tree.encode.states = o->states;
     if (o->twist == "seed")
       eval::SetSeedTwist(options.predict, channels, recordings.front().rate_hz);

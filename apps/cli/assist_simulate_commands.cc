@@ -24,6 +24,7 @@ struct SimulateSettings {
   int trials = 9, paths = 3;
   uint64_t seed = 20261224;
   double kp = 0.0, kd = 30.0;
+  double relative_cutoff = assist::TreeOptions{}.relative_cutoff;
   std::string json, report;
 };
 
@@ -37,6 +38,7 @@ void RunSimulate(const SimulateSettings& s, Context& context) {
   // --kd replaces the seed's x, y damping gains, yaw keeps 0.1 N m s/rad.
   o.simulation.law.kp.diagonal() << s.kp, s.kp, 0.0;
   o.simulation.law.kd.diagonal().head<2>().setConstant(s.kd);
+  o.assistant.learner.tree.relative_cutoff = s.relative_cutoff;
   o.reporter = context.reporter;
   const auto started = std::chrono::steady_clock::now();
   const assist::ExperimentResult r = assist::RunExperiment(o);
@@ -100,6 +102,12 @@ Examples:
       ->capture_default_str();
   simulate->add_option("--kd", s->kd, "Eq. 4 velocity gain on x and y (N s/m), the seed's 30")
       ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  simulate
+      ->add_option("--relative-cutoff", s->relative_cutoff,
+                   "The learner's tree threshold relative to the median distance among the 16 "
+                   "most recent segments (TreeOptions::relative_cutoff)")
+      ->check(CLI::Range(1e-9, 0.999999))
       ->capture_default_str();
   simulate->add_option("--json", s->json, "Write the results as JSON to FILE ('-' = stdout only)");
   simulate->add_option("--report", s->report, "Write the HTML report to FILE");

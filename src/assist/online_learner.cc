@@ -39,6 +39,12 @@ ChangePointOptions DetectorOptions(const LearnerOptions& options) {
   return o;
 }
 
+// The options the learner runs with: the tree's channel units from `scale`.
+LearnerOptions Effective(LearnerOptions options) {
+  if (options.channel_units) options.tree.encode.channel_scale = options.scale;
+  return options;
+}
+
 std::string Quoted(const std::string& label) {
   return label.empty() ? std::string() : fmt::format(" '{}'", label);
 }
@@ -107,7 +113,7 @@ struct OnlineLearner::Recognizer {
 };
 
 OnlineLearner::OnlineLearner(LearnerOptions options)
-    : options_(std::move(options)),
+    : options_(Effective(std::move(options))),
       dims_(options_.scale.size()),
       detector_(dims_, DetectorOptions(options_)),
       tree_(std::make_shared<PrimitiveTree>(options_.tree)) {

@@ -40,6 +40,13 @@ void CheckOptions(const EncodeOptions& o) {
         fmt::format("options.relative_variance_floor: expected a finite value >= 0, found {}",
                     o.relative_variance_floor));
   }
+  for (Eigen::Index d = 0; d < o.channel_scale.size(); ++d) {
+    if (!(o.channel_scale(d) > 0) || !std::isfinite(o.channel_scale(d))) {
+      throw InvalidArgument(
+          fmt::format("options.channel_scale({}): expected a finite value > 0, found {}", d,
+                      o.channel_scale(d)));
+    }
+  }
 }
 
 // The mean over channels of each channel's variance over all frames.
@@ -102,8 +109,27 @@ PrimitiveModel EncodePrimitive(std::span<const ConstFramesView> sequences,
   // segmentation may cut a segment shorter than 15 frames, and every state of
   // the uniform start needs a frame.
   const Eigen::Index states = std::min<Eigen::Index>(options.states, shortest);
+  const Eigen::VectorXd& scale = options.channel_scale;
+  if (scale.size() != 0 && scale.size() != d) {
+    throw InvalidArgument(fmt::format(
+        "options.channel_scale: expected {} values (one per channel), found {}", d, scale.size()));
+  }
+  // With channel units the HMM is trained in them (one floor for all
+  // channels is then fair to each) and mapped back below; the joint mixture
+  // and the generalized output are formed on the frames as given.
+  std::vector<FrameMatrix> scaled;
+  std::vector<ConstFramesView> scaled_views;
+  if (scale.size() != 0) {
+    const Eigen::RowVectorXd inverse = scale.cwiseInverse().transpose();
+    for (const auto& x : sequences) {
+      scaled.push_back(x.array().rowwise() * inverse.array());
+    }
+    for (const auto& x : scaled) scaled_views.emplace_back(x.data(), x.rows(), x.cols());
+  }
+  const std::span<const ConstFramesView> fit_on =
+      scale.size() != 0 ? std::span<const ConstFramesView>(scaled_views) : sequences;
   const double floor = std::max(options.absolute_variance_floor,
-                                options.relative_variance_floor * MeanChannelVariance(sequences));
+                                options.relative_variance_floor * MeanChannelVariance(fit_on));
   train::RestartOptions fit;
   fit.start.topology = train::Topology::kLeftToRight;
   fit.start.init.seed = options.seed;
@@ -111,9 +137,16 @@ PrimitiveModel EncodePrimitive(std::span<const ConstFramesView> sequences,
   fit.training.max_iterations = options.iterations;
   fit.training.tolerance = options.tolerance;
   fit.training.emission.variance_floor = floor;
-  auto trained = train::FitWithRestarts<models::GaussianDiagEmission>(sequences, states, fit);
+  auto trained = train::FitWithRestarts<models::GaussianDiagEmission>(fit_on, states, fit);
 
   PrimitiveModel out{.hmm = std::move(trained.best.model)};
+  if (scale.size() != 0) {
+    const Eigen::RowVectorXd s = scale.transpose();
+    const auto& e = out.hmm.emission();
+    models::GaussianDiagEmission unscaled(e.means().array().rowwise() * s.array(),
+                                          e.variances().array().rowwise() * s.array().square());
+    out.hmm = models::Hmm<models::GaussianDiagEmission>(out.hmm.chain(), std::move(unscaled));
+  }
   out.joint = generate::JointTimeMixture(
       out.hmm, sequences,
       {.axis = generate::TimeAxis::kFrames, .variance_floor = options.time_variance_floor});

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <tuple>
 
 #include "apprentice/core/error.h"
@@ -36,6 +37,11 @@ void CheckOptions(const TreeOptions& o) {
     throw InvalidArgument(
         fmt::format("options.cutoff: expected a finite value > 0, found {}", o.cutoff));
   }
+  if (!(o.relative_cutoff >= 0 && o.relative_cutoff < 1)) {
+    throw InvalidArgument(fmt::format(
+        "options.relative_cutoff: expected a value in [0, 1), found {}", o.relative_cutoff));
+  }
+  RequireAtLeast("reference_segments", o.reference_segments, 2);
   if (!(o.depth_factor > 0 && o.depth_factor < 1)) {
     throw InvalidArgument(
         fmt::format("options.depth_factor: expected a value in (0, 1), found {}", o.depth_factor));
@@ -205,18 +211,73 @@ PrimitiveTree PrimitiveTree::Restore(TreeOptions options, std::vector<TreeNode> 
   }
   tree.nodes_ = std::move(nodes);
   tree.graph_ = std::move(graph);
+  tree.UpdateReference();
+  // Leaves first is not needed: each node's reference reads segments only.
+  for (int32_t i = 0; i < n; ++i) tree.UpdateNodeReferences(i);
   return tree;
 }
 
 double PrimitiveTree::Threshold(int32_t place) const {
-  // The depth of the level below `place` (0 under the root). A merged node
-  // adds no depth: it names a set of primitives, its children keep the
-  // thresholds they had as siblings.
+  // A merged node adds no depth: it names a set of primitives, its children
+  // keep the thresholds they had as siblings.
+  if (options_.relative_cutoff > 0) {
+    // Kulic 2008: relative to the distances among the place's segments.
+    while (place != kRoot && nodes_[static_cast<size_t>(place)].merged) {
+      place = nodes_[static_cast<size_t>(place)].parent;
+    }
+    const double reference =
+        place == kRoot ? reference_distance_ : node_references_[static_cast<size_t>(place)];
+    return options_.relative_cutoff * reference;
+  }
+  // The depth of the level below `place` (0 under the root).
   int depth = 0;
   for (int32_t n = place; n != kRoot; n = nodes_[static_cast<size_t>(n)].parent) {
     if (!nodes_[static_cast<size_t>(n)].merged) ++depth;
   }
   return options_.cutoff * std::pow(options_.depth_factor, depth);
+}
+
+double PrimitiveTree::MedianDistance(std::span<const int32_t> segments) {
+  // The pairs among the last reference_segments of them: each insert adds at
+  // most reference_segments - 1 new distances (the others are cached), and
+  // the median ignores the few very far pairs (a pause against a fast motion
+  // is thousands of nats per frame away).
+  const size_t keep = static_cast<size_t>(options_.reference_segments);
+  if (segments.size() > keep) segments = segments.last(keep);
+  std::vector<double> d;
+  for (size_t a = 0; a < segments.size(); ++a) {
+    for (size_t b = a + 1; b < segments.size(); ++b) {
+      d.push_back(SegmentDistance(segments[a], segments[b]));
+    }
+  }
+  if (d.empty()) return 0;  // one segment: nothing is similar yet
+  const size_t mid = d.size() / 2;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(mid), d.end());
+  double median = d[mid];
+  if (d.size() % 2 == 0) {
+    median =
+        (median + *std::max_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(mid))) / 2;
+  }
+  return median;
+}
+
+void PrimitiveTree::UpdateReference() {
+  if (options_.relative_cutoff == 0) return;
+  std::vector<int32_t> all(segments_.size());
+  std::iota(all.begin(), all.end(), 0);
+  reference_distance_ = MedianDistance(all);
+}
+
+void PrimitiveTree::UpdateNodeReferences(int32_t node) {
+  node_references_.resize(nodes_.size(), 0.0);
+  if (options_.relative_cutoff == 0) return;
+  for (int32_t n = node; n != kRoot; n = nodes_[static_cast<size_t>(n)].parent) {
+    if (nodes_[static_cast<size_t>(n)].merged) continue;
+    std::vector<int32_t> segments;
+    Descendants(n, segments);
+    std::sort(segments.begin(), segments.end());
+    node_references_[static_cast<size_t>(n)] = MedianDistance(segments);
+  }
 }
 
 double PrimitiveTree::SegmentDistance(int32_t a, int32_t b) {
@@ -332,13 +393,16 @@ int32_t PrimitiveTree::Insert(ConstFramesView segment, bool starts_stream) {
   if (!segment.allFinite()) {
     throw InvalidArgument("segment: expected finite values, found a NaN or infinity");
   }
-  PrimitiveModel model = EncodePrimitive(std::span(&segment, 1), options_.encode);
-  const int32_t place = Closest(model);
   const auto id = static_cast<int32_t>(segments_.size());
   segments_.push_back({.frames = FrameMatrix(segment),
-                       .model = std::move(model),
-                       .node = place,
+                       .model = EncodePrimitive(std::span(&segment, 1), options_.encode),
+                       .node = kRoot,
                        .starts_stream = starts_stream && id > 0});
+  // The relative threshold counts the new segment's distances too, so the
+  // same segments in the same order give the same thresholds (batch run).
+  UpdateReference();
+  const int32_t place = Closest(segments_.back().model);
+  segments_.back().node = place;
   std::vector<int32_t>& members = MembersOf(place);
   members.push_back(id);
 
@@ -365,6 +429,7 @@ int32_t PrimitiveTree::Insert(ConstFramesView segment, bool starts_stream) {
   }
   if (static_cast<int>(group.size()) < options_.min_members) {
     if (place != kRoot) Retrain(place);
+    if (place != kRoot) UpdateNodeReferences(place);
     if (id > 0 && place != kRoot && !segments_.back().starts_stream &&
         segments_[static_cast<size_t>(id - 1)].node != kRoot) {
       graph_.Observe(segments_[static_cast<size_t>(id - 1)].node, place);
@@ -383,6 +448,7 @@ int32_t PrimitiveTree::Insert(ConstFramesView segment, bool starts_stream) {
   nodes_.push_back(std::move(n));
   (place == kRoot ? top_level_ : nodes_[static_cast<size_t>(place)].children).push_back(node);
   Retrain(node);
+  UpdateNodeReferences(node);
   RebuildGraph();
   return node;
 }
@@ -456,6 +522,7 @@ int32_t PrimitiveTree::Merge(std::span<const int32_t> sources, std::string label
                 [&](int32_t c) { return std::binary_search(children.begin(), children.end(), c); });
   siblings.push_back(count);
   for (const int32_t c : children) nodes_[static_cast<size_t>(c)].parent = count;
+  node_references_.resize(nodes_.size(), 0.0);  // a merged node reads its parent's
   Retrain(count);
   return count;
 }

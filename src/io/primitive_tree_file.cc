@@ -208,7 +208,7 @@ int IntOf(const JsonValue& v, std::string_view key) {
 assist::LearnerOptions ReadOptions(const JsonValue& v) {
   v.CheckKeys({"scale", "segmentation", "tree", "window", "predict", "recognition_window",
                "min_recognition_frames", "transition_pseudocount", "query_epsilon",
-               "max_segment_frames"});
+               "max_segment_frames", "channel_units"});
   assist::LearnerOptions o;
   const JsonValue scale = v.At("scale");
   const size_t d = scale.ArraySize();
@@ -230,7 +230,7 @@ assist::LearnerOptions ReadOptions(const JsonValue& v) {
   o.segmentation.confirm_frames = s.At("confirm_frames").Int();
   const JsonValue t = v.At("tree");
   t.CheckKeys({"encode", "kl", "min_members", "cutoff", "depth_factor", "samples_per_member",
-               "max_training_segments"});
+               "max_training_segments", "relative_cutoff", "reference_segments"});
   const JsonValue e = t.At("encode");
   e.CheckKeys({"states", "iterations", "tolerance", "relative_variance_floor",
                "absolute_variance_floor", "time_variance_floor", "seed"});
@@ -251,6 +251,12 @@ assist::LearnerOptions ReadOptions(const JsonValue& v) {
   o.tree.depth_factor = t.At("depth_factor").Number();
   o.tree.samples_per_member = IntOf(t, "samples_per_member");
   o.tree.max_training_segments = IntOf(t, "max_training_segments");
+  // Optional: files written before the relative threshold used `cutoff`.
+  const auto relative = t.Find("relative_cutoff");
+  o.tree.relative_cutoff = relative ? relative->Number() : 0.0;
+  if (const auto r = t.Find("reference_segments")) {
+    o.tree.reference_segments = static_cast<int>(r->Int(INT32_MIN, INT32_MAX));
+  }
   const JsonValue w = v.At("window");
   w.CheckKeys({"policy"});
   o.window.policy = ReadName(w.At("policy"), kPolicies);
@@ -282,6 +288,11 @@ assist::LearnerOptions ReadOptions(const JsonValue& v) {
   o.transition_pseudocount = v.At("transition_pseudocount").Number();
   o.query_epsilon = v.At("query_epsilon").Number();
   o.max_segment_frames = v.At("max_segment_frames").Int();
+  // Optional: files written before the channel units encoded in the frames'
+  // own units; the tree of the file keeps encoding as it did.
+  const auto units = v.Find("channel_units");
+  o.channel_units = units.has_value() && units->Bool();
+  if (o.channel_units) o.tree.encode.channel_scale = o.scale;
   return o;
 }
 
@@ -329,6 +340,13 @@ Json PrimitiveTreeModelToJson(const PrimitiveTreeModel& model, const Provenance&
     j["options"]["predict"]["direct_twist_dimensions"] = std::move(direct);
     j["options"]["predict"]["direct_twist_scale"] =
         FiniteNumber(predict.direct_twist_scale, "direct_twist_scale");
+  }
+  // Written only when set, as the twist above: older files read as false.
+  if (model.options.channel_units) j["options"]["channel_units"] = true;
+  const assist::TreeOptions& tree = model.options.tree;
+  if (tree.relative_cutoff > 0) {
+    j["options"]["tree"]["relative_cutoff"] = FiniteNumber(tree.relative_cutoff, "relative_cutoff");
+    j["options"]["tree"]["reference_segments"] = tree.reference_segments;
   }
   Json nodes = Json::array();
   for (const auto& n : model.nodes) {

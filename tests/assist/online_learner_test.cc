@@ -65,10 +65,10 @@ std::vector<int> Rounds(const std::vector<int>& pattern, int rounds) {
 LearnerOptions Options() {
   LearnerOptions o;
   o.scale = Eigen::VectorXd::Constant(kDims, 1.6);
-  // Measured on these streams: 16 to 21 nats/frame between repetitions of a
-  // primitive (a small bump over little noise), 29 000 and more between
-  // different ones; the default cutoff (20) sits inside the first range.
-  o.tree.cutoff = 200.0;
+  // Measured on these streams (before the channel units): 16 to 21
+  // nats/frame between repetitions of a primitive (a small bump over little
+  // noise), 29 000 and more between different ones; an absolute cutoff of 20
+  // sat inside the first range, the relative default needs no setting.
   return o;
 }
 
@@ -188,7 +188,7 @@ TEST(OnlineLearner, IncrementalEqualsBatch) {
   ASSERT_EQ(segments.size(), 9u);
   std::vector<ConstFramesView> views;
   for (const FrameMatrix& s : segments) views.push_back(View(s));
-  ExpectSameTree(learner.tree(), BuildTree(views, Options().tree));
+  ExpectSameTree(learner.tree(), BuildTree(views, learner.tree().options()));
 }
 
 // Pushes `x`, labelling every requested node at once (a Label while an
@@ -277,9 +277,9 @@ TEST(OnlineLearner, DemonstrationsAreNotChainedInTheGraphAndEqualABatchRun) {
   EXPECT_GE(learner.graph().Count(b, c), 1);
   std::vector<ConstFramesView> views;
   for (const FrameMatrix& s : segments) views.push_back(View(s));
-  ExpectSameTree(learner.tree(), BuildTree(views, Options().tree, starts));
+  ExpectSameTree(learner.tree(), BuildTree(views, learner.tree().options(), starts));
   // Without the stream starts the batch run chains the demonstrations.
-  EXPECT_GE(BuildTree(views, Options().tree).graph().Count(c, a), 1);
+  EXPECT_GE(BuildTree(views, learner.tree().options()).graph().Count(c, a), 1);
 }
 
 TEST(OnlineLearner, DeterministicSuccessorGivesNoQueryAndLabelRequestsOncePerNode) {

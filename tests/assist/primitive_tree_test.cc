@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -96,6 +97,40 @@ TEST(EncodePrimitive, ShortSequenceGetsFewerStatesAndMeanDuration) {
   EXPECT_EQ(m.hmm.num_states(), 9);
   EXPECT_DOUBLE_EQ(m.duration, 10.5);
   EXPECT_EQ(m.generalized.rows(), 11);  // round(10.5) = 11
+}
+
+TEST(EncodePrimitive, ChannelScaleFloorsEveryChannelInItsOwnUnit) {
+  // Channel 0 in units a thousand times smaller than channels 1 and 2 (N
+  // against m, say): one floor for all is then far above channel 1's
+  // variances. With channel_scale the model is the one of the frames in
+  // those units, mapped back.
+  FrameMatrix x = Phases(5, 30, 3, 1.0, 0.05, 3);
+  x.col(0) *= 1000.0;
+  const Eigen::Vector3d scale(1000.0, 1.0, 1.0);
+  const PrimitiveModel one_floor = EncodeOne(x);
+  const PrimitiveModel own = EncodeOne(x, {.channel_scale = scale});
+  FrameMatrix in_units = x;
+  in_units.col(0) /= 1000.0;
+  const PrimitiveModel reference = EncodeOne(in_units);
+  const Eigen::MatrixXd& v = own.hmm.emission().variances();
+  const Eigen::MatrixXd& r = reference.hmm.emission().variances();
+  EXPECT_LT(v.col(1).maxCoeff(), one_floor.hmm.emission().variances().col(1).minCoeff() / 100);
+  for (Eigen::Index i = 0; i < v.rows(); ++i) {
+    EXPECT_NEAR(v(i, 0), 1e6 * r(i, 0), 1e-6 * v(i, 0)) << i;
+    EXPECT_NEAR(v(i, 1), r(i, 1), 1e-6 * r(i, 1)) << i;
+    EXPECT_NEAR(own.hmm.emission().means()(i, 0), 1000.0 * reference.hmm.emission().means()(i, 0),
+                1e-6)
+        << i;
+  }
+  EXPECT_NEAR(own.generalized(7, 0), 1000.0 * reference.generalized(7, 0), 1e-5);
+  EXPECT_NE(Message([&] {
+              EncodeOne(x, {.channel_scale = Eigen::Vector2d(1, 1)});
+            }).find("options.channel_scale: expected 3 values"),
+            std::string::npos);
+  EXPECT_NE(Message([&] {
+              EncodeOne(x, {.channel_scale = Eigen::Vector3d(1, 0, 1)});
+            }).find("options.channel_scale(1)"),
+            std::string::npos);
 }
 
 TEST(EncodePrimitive, IsDeterministic) {
@@ -192,6 +227,65 @@ TEST(PrimitiveTree, ThreeRepeatedPrimitivesGiveThreeNodesAndACycle) {
   EXPECT_EQ(ChooseQuery(g.Probability(0, 1)), QueryKind::kNone);
 }
 
+// The node structure of a tree: every node's members, in id order.
+std::vector<std::vector<int32_t>> Members(const PrimitiveTree& tree) {
+  std::vector<std::vector<int32_t>> out;
+  for (const TreeNode& n : tree.nodes()) out.push_back(n.members);
+  return out;
+}
+
+TEST(PrimitiveTree, RelativeCutoffFitsKlRatesOfAnyMagnitude) {
+  // The variance floor sets the magnitude of every KL rate (the states'
+  // variances sit at it): ten times the floor, about ten times smaller
+  // rates, between motions (64-266 nats per frame, then 17-41) and between
+  // repetitions (1.3-2.9, then 0.25-1.1) alike. The absolute cutoff of 20
+  // then mixes A and B; the relative default finds A, B and C at both.
+  const std::vector<std::vector<int32_t>> abc{{0, 3, 6}, {1, 4, 7}, {2, 5, 8}};
+  const auto segments = Abc(3);
+  for (const double floor : {1e-2, 1e-1}) {
+    SCOPED_TRACE(floor);
+    TreeOptions o;
+    o.encode.relative_variance_floor = floor;
+    const PrimitiveTree relative = BuildTree(Views(segments), o);
+    EXPECT_EQ(Members(relative), abc);
+    o.relative_cutoff = 0;
+    const PrimitiveTree absolute = BuildTree(Views(segments), o);
+    if (floor == 1e-2) {
+      EXPECT_EQ(Members(absolute), abc);
+    } else {
+      EXPECT_NE(Members(absolute), abc);
+    }
+    // The threshold in force: 0.1 times the median of the 36 pairwise
+    // distances of the 9 segments (all within reference_segments = 16).
+    std::vector<double> d;
+    for (int32_t a = 0; a < 9; ++a) {
+      for (int32_t b = a + 1; b < 9; ++b) {
+        d.push_back(SymmetricKl(relative.SegmentModel(a), relative.SegmentModel(b), o.kl));
+      }
+    }
+    std::sort(d.begin(), d.end());
+    EXPECT_DOUBLE_EQ(relative.ThresholdIn(-1), 0.1 * (d[17] + d[18]) / 2);
+    EXPECT_EQ(absolute.ThresholdIn(-1), 20.0);
+    // Inside node 0 (A: segments 0, 3, 6), the median of its 3 distances;
+    // the absolute rule's depth factor: 20 * 0.05.
+    const KlOptions& kl = o.kl;
+    std::vector<double> a{SymmetricKl(relative.SegmentModel(0), relative.SegmentModel(3), kl),
+                          SymmetricKl(relative.SegmentModel(0), relative.SegmentModel(6), kl),
+                          SymmetricKl(relative.SegmentModel(3), relative.SegmentModel(6), kl)};
+    std::sort(a.begin(), a.end());
+    EXPECT_DOUBLE_EQ(relative.ThresholdIn(0), 0.1 * a[1]);
+    EXPECT_DOUBLE_EQ(absolute.ThresholdIn(0), 20.0 * 0.05);
+  }
+  // Only the most recent reference_segments count: with 2, the threshold
+  // is a tenth of the distance between the last two segments.
+  const auto views = Views(segments);
+  const PrimitiveTree two = BuildTree(std::span(views).first(6), {.reference_segments = 2});
+  EXPECT_DOUBLE_EQ(two.ThresholdIn(-1),
+                   0.1 * SymmetricKl(two.SegmentModel(4), two.SegmentModel(5)));
+  // One segment: nothing is similar yet.
+  EXPECT_EQ(BuildTree(std::span(views).first(1)).ThresholdIn(-1), 0.0);
+}
+
 TEST(PrimitiveTree, IncrementalEqualsBatchAfterEveryPrimitive) {
   const auto segments = Abc(3);
   const auto views = Views(segments);
@@ -264,6 +358,13 @@ TEST(PrimitiveTree, BadInputThrowsAndLeavesTheTreeUnchanged) {
   EXPECT_NE(Message([] { PrimitiveTree t({.cutoff = 0}); }).find("options.cutoff"),
             std::string::npos);
   EXPECT_NE(Message([] { PrimitiveTree t({.depth_factor = 1}); }).find("options.depth_factor"),
+            std::string::npos);
+  EXPECT_NE(
+      Message([] { PrimitiveTree t({.relative_cutoff = 1}); }).find("options.relative_cutoff"),
+      std::string::npos);
+  EXPECT_NE(Message([] {
+              PrimitiveTree t({.reference_segments = 1});
+            }).find("options.reference_segments"),
             std::string::npos);
   PrimitiveGraph g;
   EXPECT_NE(Message([&] { g.Observe(-1, 0); }).find("from_node"), std::string::npos);

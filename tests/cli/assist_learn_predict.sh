@@ -51,6 +51,8 @@ expect_exit 0 "assist learn --help" -- "$A" assist learn --help
 contains "$WORK/out" "--channels" "learn --help"
 expect_exit 0 "assist learn" -- "$A" assist learn "$D" -o "$WORK/t.json" --recordings rec_1 rec_2 rec_3 --cutoff 50 --states 3
 contains "$WORK/out" "$WORK/t.json: 3 recordings" "learn summary"
+expect_exit 2 "--cutoff excludes --relative-cutoff" -- "$A" assist learn "$D" -o "$WORK/both.json" --cutoff 50 --relative-cutoff 0.2
+[[ ! -e "$WORK/both.json" ]] || fail "--cutoff with --relative-cutoff left a model file"
 expect_exit 0 "learn --json" -- "$A" assist learn "$D" -o "$WORK/t2.json" --channels 'a_*' --json "$WORK/learn.json" -q
 contains "$WORK/learn.json" '"channels": [' "learn JSON"
 if python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["channels"] == ["a_x", "a_y"]' "$WORK/learn.json"; then ok; else fail "--channels a_* picks a_x, a_y"; fi
@@ -60,7 +62,7 @@ contains "$WORK/out" "valid primitive-tree model (version 1), 3 channels, 3 stat
 expect_exit 0 "model check --json" -- "$A" model check "$WORK/t.json" --json "$WORK/check.json"
 contains "$WORK/check.json" '"kind": "primitive-tree"' "model check JSON"
 if python3 -c 'import jsonschema' 2>/dev/null; then
-  python3 - "$SRC/docs/schemas/model-primitive-tree.schema.json" "$SRC/tests/data/golden/primitive_tree_v1.json" "$WORK/t.json" <<'PY' && ok || fail "schema: the golden file or a learned model does not validate, or a bad edit does"
+  python3 - "$SRC/docs/schemas/model-primitive-tree.schema.json" "$SRC/tests/data/golden/primitive_tree_v1.json" "$WORK/t.json" "$WORK/t2.json" <<'PY' && ok || fail "schema: the golden file or a learned model does not validate, or a bad edit does"
 import copy, json, sys, jsonschema
 validator = jsonschema.Draft202012Validator(json.load(open(sys.argv[1])))
 for path in sys.argv[2:]:

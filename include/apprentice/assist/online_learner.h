@@ -91,6 +91,11 @@ struct LearnerOptions {
   /// The per-dimension scale of the frames: D finite values > 0, required.
   /// The detector divides the frames by it.
   Eigen::VectorXd scale;
+  /// true: the tree encodes segments in the units of `scale`
+  /// (tree.encode.channel_scale = scale, set by the learner), so the variance
+  /// floor is fair to every channel; false: tree.encode as given (model files
+  /// written before this member read as false, docs/assist.md).
+  bool channel_units = true;
 
   /// @throws InvalidArgument naming the member and what was found.
   void Validate() const;

@@ -61,6 +61,12 @@ struct EncodeOptions {
   /// squared (gmr.h: about 0.25 on the frame axis).
   double time_variance_floor = 0.25;
   uint64_t seed = 0;  ///< The start model's seed (train::StartOptions).
+  /// Per-channel units (D values > 0), or empty. When set, the HMM is trained
+  /// on the frames divided by them and mapped back, so the variance floor
+  /// above is relative to every channel's own unit rather than dominated by
+  /// the channel of the largest numbers (forces in N against positions in m).
+  /// The online learner sets its LearnerOptions::scale here.
+  Eigen::VectorXd channel_scale;
 };
 
 /// Seed 004 section III-B/C: a left-to-right diagonal-Gaussian HMM trained by

@@ -31,9 +31,21 @@ struct TreeOptions {
   /// The similarity threshold at the top (root) level, in nats per frame of
   /// the symmetric KL rate: segments closer than this to each other form a
   /// node, a segment closer than this to a top-level node descends into it.
+  /// Used only when relative_cutoff is 0.
   double cutoff = 20.0;
+  /// > 0: the threshold under the root is relative_cutoff times the median
+  /// of the distances between the reference_segments most recent segments
+  /// (the new one included), and inside a node relative_cutoff times that
+  /// median over the node's own segments (Kulic 2008's cut-off relative to
+  /// the distances among a node's observations), so one value fits data
+  /// whose KL rates differ by orders of magnitude; 0: the absolute `cutoff`
+  /// and `depth_factor`. In [0, 1).
+  double relative_cutoff = 0.1;
+  /// Segments whose pairwise distances set the relative threshold, >= 2.
+  int reference_segments = 16;
   /// Inside a node of depth k (top-level nodes: 0) the threshold is
   /// cutoff * depth_factor^(k + 1): deeper groups are tighter. In (0, 1).
+  /// Used only when relative_cutoff is 0.
   double depth_factor = 0.05;
   /// Sequences drawn from each segment's HMM to train a node (the members'
   /// generated outputs), >= 1.
@@ -174,6 +186,24 @@ class PrimitiveTree {
   std::vector<Segment> segments_;
   std::map<std::pair<int32_t, int32_t>, double> distances_;
   PrimitiveGraph graph_;
+  /// The median distance among the most recent segments (relative_cutoff),
+  /// of the whole tree and of each node's segments (0 for a merged node).
+  double reference_distance_ = 0;
+  std::vector<double> node_references_;
+  double MedianDistance(std::span<const int32_t> segments);
+  void UpdateReference();
+  /// The references of `node` and its ancestors.
+  void UpdateNodeReferences(int32_t node);
+
+ public:
+  /// The threshold in force now under the root (-1) or inside `place`, in
+  /// nats per frame: relative_cutoff times the median distance among the
+  /// recent segments there, or `cutoff` * depth_factor^depth (docs/assist.md).
+  /// @throws InvalidArgument for a node id out of range.
+  double ThresholdIn(int32_t place) const {
+    if (place != -1) TopLevel(place);  // the range check
+    return Threshold(place);
+  }
 };
 
 /// The tree after inserting `segments` in order; the segments whose ids are
