@@ -129,7 +129,7 @@ fi
 # over demonstrations 1-3 at 20 Hz, replay the 4th against its phase labels.
 if [[ -f "$data/icsc_hmm/circular_wiping_dataset.mat" ]]; then
   import icsc-wiping icsc "$data/icsc_hmm/circular_wiping_dataset.mat" --channels seed004
-  run assist learn "$out/data/icsc-wiping" -o "$out/icsc-wiping-tree.json" --rate 20 --cutoff 1000 \
+  run assist learn "$out/data/icsc-wiping" -o "$out/icsc-wiping-tree.json" --rate 20 \
     --recordings wiping_01 wiping_02 wiping_03
   rm -rf "$out/icsc-wiping-predict"
   run assist predict "$out/data/icsc-wiping" --model "$out/icsc-wiping-tree.json" \
@@ -140,7 +140,7 @@ else
 fi
 if [[ -f "$data/icsc_hmm/proc-data-noObj.mat" ]]; then
   import icsc-peeling icsc "$data/icsc_hmm/proc-data-noObj.mat"
-  run assist learn "$out/data/icsc-peeling" -o "$out/icsc-peeling-tree.json" --rate 20 --cutoff 1000 \
+  run assist learn "$out/data/icsc-peeling" -o "$out/icsc-peeling-tree.json" --rate 20 \
     --recordings peeling_01
   rm -rf "$out/icsc-peeling-predict"
   run assist predict "$out/data/icsc-peeling" --model "$out/icsc-peeling-tree.json" \
@@ -148,6 +148,19 @@ if [[ -f "$data/icsc_hmm/proc-data-noObj.mat" ]]; then
   ran=1
 else
   echo "skip: the ICSC-HMM peeling recordings not found at $data/icsc_hmm"
+fi
+# Grating (pose only, the robot arm): learn over demonstrations 1-11, replay the 12th.
+if [[ -f "$data/icsc_hmm/CarrotGrating_robot.mat" ]]; then
+  import icsc-grating icsc "$data/icsc_hmm/CarrotGrating_robot.mat"
+  run assist learn "$out/data/icsc-grating" -o "$out/icsc-grating-tree.json" --rate 20 \
+    --recordings grating_01 grating_02 grating_03 grating_04 grating_05 grating_06 grating_07 \
+    grating_08 grating_09 grating_10 grating_11
+  rm -rf "$out/icsc-grating-predict"
+  run assist predict "$out/data/icsc-grating" --model "$out/icsc-grating-tree.json" \
+    --out "$out/icsc-grating-predict" --recordings grating_12 --level phase --json "$out/icsc-grating-predict.json"
+  ran=1
+else
+  echo "skip: the ICSC-HMM grating recordings not found at $data/icsc_hmm"
 fi
 
 # Seed 002 §4 on the built-in demonstrator (docs/results.md §4c): trained on subjects
