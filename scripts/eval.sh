@@ -125,43 +125,33 @@ else
   echo "skip: Libras not found at $data/uci_libras"
 fi
 
-# Seed 004 on the ICSC-HMM circular wiping recordings (docs/results.md §6b): learn
-# over demonstrations 1-3 at 20 Hz, replay the 4th against its phase labels.
-if [[ -f "$data/icsc_hmm/circular_wiping_dataset.mat" ]]; then
-  import icsc-wiping icsc "$data/icsc_hmm/circular_wiping_dataset.mat" --channels seed004
-  run assist learn "$out/data/icsc-wiping" -o "$out/icsc-wiping-tree.json" --rate 20 \
-    --recordings wiping_01 wiping_02 wiping_03
-  rm -rf "$out/icsc-wiping-predict"
-  run assist predict "$out/data/icsc-wiping" --model "$out/icsc-wiping-tree.json" \
-    --out "$out/icsc-wiping-predict" --recordings wiping_04 --level phase --json "$out/icsc-wiping-predict.json"
+# Seed 004 on the ICSC-HMM recordings (docs/results.md §6b), all at the learner's
+# defaults: learn over the first demonstrations at 20 Hz, replay the next one
+# against its phase labels. icsc_assist NAME MAT-FILE REPLAYED LEARNED... [-- IMPORT-ARGS]
+icsc_assist() {
+  local name=$1 file=$2 replayed=$3
+  shift 3
+  local learned=() import_args=()
+  while (($#)) && [[ $1 != -- ]]; do learned+=("$1"); shift; done
+  (($#)) && shift && import_args=("$@")
+  if [[ ! -f "$data/icsc_hmm/$file" ]]; then
+    echo "skip: $file of the ICSC-HMM recordings not found at $data/icsc_hmm"
+    return
+  fi
+  import "$name" icsc "$data/icsc_hmm/$file" "${import_args[@]}"
+  run assist learn "$out/data/$name" -o "$out/$name-tree.json" --rate 20 --recordings "${learned[@]}"
+  rm -rf "$out/$name-predict"
+  run assist predict "$out/data/$name" --model "$out/$name-tree.json" --out "$out/$name-predict" \
+    --recordings "$replayed" --level phase --json "$out/$name-predict.json"
   ran=1
-else
-  echo "skip: the ICSC-HMM recordings not found at $data/icsc_hmm"
-fi
-if [[ -f "$data/icsc_hmm/proc-data-noObj.mat" ]]; then
-  import icsc-peeling icsc "$data/icsc_hmm/proc-data-noObj.mat"
-  run assist learn "$out/data/icsc-peeling" -o "$out/icsc-peeling-tree.json" --rate 20 \
-    --recordings peeling_01
-  rm -rf "$out/icsc-peeling-predict"
-  run assist predict "$out/data/icsc-peeling" --model "$out/icsc-peeling-tree.json" \
-    --out "$out/icsc-peeling-predict" --recordings peeling_02 --level phase --json "$out/icsc-peeling-predict.json"
-  ran=1
-else
-  echo "skip: the ICSC-HMM peeling recordings not found at $data/icsc_hmm"
-fi
-# Grating (pose only, the robot arm): learn over demonstrations 1-11, replay the 12th.
-if [[ -f "$data/icsc_hmm/CarrotGrating_robot.mat" ]]; then
-  import icsc-grating icsc "$data/icsc_hmm/CarrotGrating_robot.mat"
-  run assist learn "$out/data/icsc-grating" -o "$out/icsc-grating-tree.json" --rate 20 \
-    --recordings grating_01 grating_02 grating_03 grating_04 grating_05 grating_06 grating_07 \
-    grating_08 grating_09 grating_10 grating_11
-  rm -rf "$out/icsc-grating-predict"
-  run assist predict "$out/data/icsc-grating" --model "$out/icsc-grating-tree.json" \
-    --out "$out/icsc-grating-predict" --recordings grating_12 --level phase --json "$out/icsc-grating-predict.json"
-  ran=1
-else
-  echo "skip: the ICSC-HMM grating recordings not found at $data/icsc_hmm"
-fi
+}
+icsc_assist icsc-wiping circular_wiping_dataset.mat wiping_04 wiping_01 wiping_02 wiping_03 \
+  -- --channels seed004
+icsc_assist icsc-peeling proc-data-noObj.mat peeling_02 peeling_01
+# Grating: pose only, the robot arm; 11 demonstrations learned, the 12th replayed.
+icsc_assist icsc-grating CarrotGrating_robot.mat grating_12 \
+  grating_01 grating_02 grating_03 grating_04 grating_05 grating_06 grating_07 grating_08 \
+  grating_09 grating_10 grating_11
 
 # Seed 002 §4 on the built-in demonstrator (docs/results.md §4c): trained on subjects
 # 1-4 with both modalities, tested on 5-8 from the hand path; the open set holds one

@@ -75,13 +75,14 @@ void AddLearn(CLI::App* assist, Context& context) {
       ->check(CLI::Range(0.0, 10000.0));
   cmd->add_option("--recordings", o->recordings,
                   "Recording ids to learn from, in this order (default: all, in dataset order)");
-  CLI::Option* cutoff =
-      cmd->add_option("--cutoff", o->cutoff,
-                      "An absolute top-level KL threshold of the tree, nats per frame, in place "
-                      "of the relative one (TreeOptions::cutoff)");
+  CLI::Option* cutoff = cmd->add_option("--cutoff", o->cutoff,
+                                        "An absolute top-level KL threshold of the tree, nats "
+                                        "per frame, > 0, in place of the relative one "
+                                        "(TreeOptions::cutoff)")
+                            ->check(CLI::PositiveNumber);
   cmd->add_option("--relative-cutoff", o->relative_cutoff,
-                  "Top-level KL threshold of the tree relative to the median distance among the "
-                  "16 most recent segments, in (0, 1) (TreeOptions::relative_cutoff)")
+                  "KL threshold of the tree relative to the median distance among the 16 most "
+                  "recent segments there (root, node), in (0, 1) (TreeOptions::relative_cutoff)")
       ->check(CLI::Range(1e-9, 0.999999))
       ->capture_default_str()
       ->excludes(cutoff);
