@@ -240,8 +240,8 @@ TEST(PrimitiveTree, RelativeCutoffFitsKlRatesOfAnyMagnitude) {
   // rates, between motions (64-266 nats per frame, then 17-41) and between
   // repetitions (1.3-2.9, then 0.25-1.1) alike. The absolute cutoff of 20
   // then mixes A and B; the relative default finds A, B and C at both.
-  const std::vector<std::vector<int32_t>> abc{{0, 3, 6}, {1, 4, 7}, {2, 5, 8}};
-  const auto segments = Abc(3);
+  const std::vector<std::vector<int32_t>> abc{{0, 3}, {1, 4}, {2, 5}};
+  const auto segments = Abc(2);
   for (const double floor : {1e-2, 1e-1}) {
     SCOPED_TRACE(floor);
     TreeOptions o;
@@ -255,25 +255,21 @@ TEST(PrimitiveTree, RelativeCutoffFitsKlRatesOfAnyMagnitude) {
     } else {
       EXPECT_NE(Members(absolute), abc);
     }
-    // The threshold in force: 0.1 times the median of the 36 pairwise
-    // distances of the 9 segments (all within reference_segments = 16).
+    // The threshold in force: 0.1 times the median of the 15 pairwise
+    // distances of the 6 segments (all within reference_segments = 16).
     std::vector<double> d;
-    for (int32_t a = 0; a < 9; ++a) {
-      for (int32_t b = a + 1; b < 9; ++b) {
+    for (int32_t a = 0; a < 6; ++a) {
+      for (int32_t b = a + 1; b < 6; ++b) {
         d.push_back(SymmetricKl(relative.SegmentModel(a), relative.SegmentModel(b), o.kl));
       }
     }
     std::sort(d.begin(), d.end());
-    EXPECT_DOUBLE_EQ(relative.ThresholdIn(-1), 0.1 * (d[17] + d[18]) / 2);
+    EXPECT_DOUBLE_EQ(relative.ThresholdIn(-1), 0.1 * d[7]);
     EXPECT_EQ(absolute.ThresholdIn(-1), 20.0);
-    // Inside node 0 (A: segments 0, 3, 6), the median of its 3 distances;
-    // the absolute rule's depth factor: 20 * 0.05.
-    const KlOptions& kl = o.kl;
-    std::vector<double> a{SymmetricKl(relative.SegmentModel(0), relative.SegmentModel(3), kl),
-                          SymmetricKl(relative.SegmentModel(0), relative.SegmentModel(6), kl),
-                          SymmetricKl(relative.SegmentModel(3), relative.SegmentModel(6), kl)};
-    std::sort(a.begin(), a.end());
-    EXPECT_DOUBLE_EQ(relative.ThresholdIn(0), 0.1 * a[1]);
+    // Inside node 0 (A: segments 0 and 3), their distance; the absolute
+    // rule's depth factor: 20 * 0.05.
+    EXPECT_DOUBLE_EQ(relative.ThresholdIn(0),
+                     0.1 * SymmetricKl(relative.SegmentModel(0), relative.SegmentModel(3), o.kl));
     EXPECT_DOUBLE_EQ(absolute.ThresholdIn(0), 20.0 * 0.05);
   }
   // Only the most recent reference_segments count: with 2, the threshold

@@ -89,6 +89,11 @@ TEST(PrimitiveTreeGoldenV1Test, ReadsAndRewritesByteIdentical) {
   EXPECT_EQ(f.model.channels, (std::vector<std::string>{"x", "y", "z"}));
   EXPECT_EQ(f.model.rate, 20.0);
   EXPECT_EQ(f.model.options.tree.encode.states, 3);
+  // Written before the relative threshold and the channel units: read as
+  // the absolute cutoff and the frames' own units, as they were learned.
+  EXPECT_EQ(f.model.options.tree.relative_cutoff, 0.0);
+  EXPECT_FALSE(f.model.options.channel_units);
+  EXPECT_EQ(f.model.options.tree.encode.channel_scale.size(), 0);
   EXPECT_FALSE(f.model.nodes.empty());
   EXPECT_FALSE(f.model.graph.counts().empty());
   EXPECT_EQ(DumpJson(PrimitiveTreeModelToJson(f.model, f.header.provenance)), text);
@@ -117,6 +122,11 @@ TEST(PrimitiveTreeModelFileTest, RoundTripIsByteIdentical) {
   const std::string text = Text(m);
   const PrimitiveTreeModelFile back = ParsePrimitiveTreeModel(text, "t.json");
   EXPECT_EQ(Text(back.model), text);
+  // The learner's defaults are kept: the relative threshold and the units.
+  EXPECT_NE(text.find("\"relative_cutoff\": 0.1"), std::string::npos);
+  EXPECT_NE(text.find("\"channel_units\": true"), std::string::npos);
+  EXPECT_EQ(back.model.options.tree.relative_cutoff, 0.1);
+  EXPECT_EQ(back.model.options.tree.encode.channel_scale, m.options.scale);
 
   const apprentice::testing::TempDir dir;
   const std::string path = dir / "tree.json";
