@@ -3,6 +3,7 @@ find_path(LIBSVM_INCLUDE_DIR svm.h PATH_SUFFIXES libsvm REQUIRED)
 find_library(LIBSVM_LIBRARY svm REQUIRED)
 apprentice_add_module(classify
   SOURCES
+    smo.cc
     svm.cc
   DEPENDS apprentice::core
   PRIVATE_DEPENDS fmt::fmt OpenMP::OpenMP_CXX ${LIBSVM_LIBRARY})

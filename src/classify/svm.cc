@@ -21,6 +21,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/parallel.h"
 #include "apprentice/core/shuffle.h"
+#include "smo.h"
 
 // Why libsvm may be called from several OpenMP threads at once: in libsvm
 // 3.24's svm.cpp (cjlin1/libsvm) the only mutable file-scope state is the
@@ -153,33 +154,173 @@ std::shared_ptr<Svm::State> FinishState(std::shared_ptr<Svm::State> s) {
   return s;
 }
 
-// Fits libsvm on the rows `rows` (indices into `set`), without probabilities.
-// A single present class gives a constant classifier without calling libsvm
-// (libsvm would too, but needs >= 2 classes for a decision function).
-std::shared_ptr<Svm::State> FitRows(const SvmTrainingSet& set, LibsvmRows& nodes,
-                                    std::vector<Eigen::Index> rows, const SvmParameters& params,
-                                    const SvmOptions& options) {
-  // Stable sort by class: libsvm orders classes by first occurrence, so this
-  // makes its order the sorted class ids (scikit-learn's order too) while
-  // keeping the within-class order that its grouped sub-problems use.
+// The rows of one fit stably sorted by class, with the class ranges. libsvm
+// orders classes by first occurrence, so sorting makes its order the sorted
+// class ids (scikit-learn's order too) while keeping the within-class order
+// that its grouped sub-problems use; our solver takes the same layout.
+struct ClassLayout {
+  std::vector<Eigen::Index> rows;
+  std::vector<int32_t> classes;
+  std::vector<Eigen::Index> start;  // classes.size() + 1 offsets into rows
+};
+
+ClassLayout Layout(const SvmTrainingSet& set, std::vector<Eigen::Index> rows) {
   std::stable_sort(rows.begin(), rows.end(),
                    [&](Eigen::Index a, Eigen::Index b) { return set.labels[a] < set.labels[b]; });
+  ClassLayout c;
+  for (size_t t = 0; t < rows.size(); ++t) {
+    if (c.classes.empty() || c.classes.back() != set.labels[rows[t]]) {
+      c.classes.push_back(set.labels[rows[t]]);
+      c.start.push_back(static_cast<Eigen::Index>(t));
+    }
+  }
+  c.start.push_back(static_cast<Eigen::Index>(rows.size()));
+  c.rows = std::move(rows);
+  return c;
+}
+
+std::shared_ptr<Svm::State> EmptyState(const SvmTrainingSet& set, const ClassLayout& layout,
+                                       const SvmParameters& params) {
   auto s = std::make_shared<Svm::State>();
   s->num_classes = set.num_classes;
   s->dimension = set.features.cols();
   s->parameters = params;
-  for (Eigen::Index r : rows) {
-    if (s->trained_classes.empty() || s->trained_classes.back() != set.labels[r]) {
-      s->trained_classes.push_back(set.labels[r]);
+  s->trained_classes = layout.classes;
+  return s;
+}
+
+// A single present class: a constant classifier (libsvm would give one too,
+// but needs >= 2 classes for a decision function).
+std::shared_ptr<Svm::State> ConstantState(std::shared_ptr<Svm::State> s) {
+  s->support_vectors.resize(0, s->dimension);
+  s->class_sv_counts = {0};
+  s->coefficients.resize(0, 0);
+  s->rho.resize(0);
+  return FinishState(std::move(s));
+}
+
+// The binary sub-problem of classes a < b (indices into layout.classes), as
+// libsvm builds it: the frames of a (y = +1), then those of b (y = -1).
+struct PairProblem {
+  FrameMatrix x;
+  std::vector<int8_t> y;
+};
+
+PairProblem MakePair(const SvmTrainingSet& set, const ClassLayout& layout, int64_t a, int64_t b) {
+  const Eigen::Index na = layout.start[a + 1] - layout.start[a];
+  const Eigen::Index nb = layout.start[b + 1] - layout.start[b];
+  PairProblem p;
+  p.x.resize(na + nb, set.features.cols());
+  p.y.assign(static_cast<size_t>(na), 1);
+  p.y.resize(static_cast<size_t>(na + nb), -1);
+  for (Eigen::Index t = 0; t < na; ++t)
+    p.x.row(t) = set.features.row(layout.rows[layout.start[a] + t]);
+  for (Eigen::Index t = 0; t < nb; ++t) {
+    p.x.row(na + t) = set.features.row(layout.rows[layout.start[b] + t]);
+  }
+  return p;
+}
+
+// One pair's decision function: alpha_i y_i per frame of the pair, and rho.
+struct PairFit {
+  Eigen::VectorXd coef;
+  double rho = 0.0;
+};
+
+PairFit ToPairFit(const smo::Solution& s, const std::vector<int8_t>& y) {
+  PairFit f;
+  f.coef.resize(s.alpha.size());
+  for (Eigen::Index t = 0; t < f.coef.size(); ++t) {
+    f.coef[t] = y[static_cast<size_t>(t)] > 0 ? s.alpha[t] : -s.alpha[t];
+  }
+  f.rho = s.rho;
+  return f;
+}
+
+// The multiclass model of the pairs' fits (pair order (0,1), (0,2), ...), in
+// the layout of libsvm's svm_train: a frame is a support vector when it has a
+// nonzero alpha in any pair; support vectors grouped by class; sv_coef row
+// j-1 holds class i's coefficients in pair (i, j), row i class j's.
+std::shared_ptr<Svm::State> AssembleState(const SvmTrainingSet& set, const ClassLayout& layout,
+                                          const SvmParameters& params,
+                                          const std::vector<PairFit>& fits) {
+  auto s = EmptyState(set, layout, params);
+  const auto k = static_cast<int64_t>(layout.classes.size());
+  const auto l = static_cast<Eigen::Index>(layout.rows.size());
+  const auto& st = layout.start;
+  std::vector<int8_t> nonzero(static_cast<size_t>(l), 0);
+  int64_t p = 0;
+  for (int64_t i = 0; i < k; ++i) {
+    for (int64_t j = i + 1; j < k; ++j, ++p) {
+      const Eigen::Index ci = st[i + 1] - st[i], cj = st[j + 1] - st[j];
+      for (Eigen::Index t = 0; t < ci; ++t) {
+        if (fits[p].coef[t] != 0) nonzero[st[i] + t] = 1;
+      }
+      for (Eigen::Index t = 0; t < cj; ++t) {
+        if (fits[p].coef[ci + t] != 0) nonzero[st[j] + t] = 1;
+      }
     }
   }
-  if (s->trained_classes.size() == 1) {
-    s->support_vectors.resize(0, s->dimension);
-    s->class_sv_counts = {0};
-    s->coefficients.resize(0, 0);
-    s->rho.resize(0);
-    return FinishState(std::move(s));
+  std::vector<Eigen::Index> nz_start(static_cast<size_t>(k) + 1, 0);
+  s->class_sv_counts.assign(static_cast<size_t>(k), 0);
+  for (int64_t i = 0; i < k; ++i) {
+    for (Eigen::Index t = st[i]; t < st[i + 1]; ++t) s->class_sv_counts[i] += nonzero[t];
+    nz_start[i + 1] = nz_start[i] + s->class_sv_counts[i];
   }
+  const Eigen::Index total = nz_start[k];
+  s->support_vectors.resize(total, s->dimension);
+  for (Eigen::Index t = 0, q = 0; t < l; ++t) {
+    if (nonzero[t]) s->support_vectors.row(q++) = set.features.row(layout.rows[t]);
+  }
+  s->coefficients = Eigen::MatrixXd::Zero(k - 1, total);
+  s->rho.resize(NumPairs(k));
+  p = 0;
+  for (int64_t i = 0; i < k; ++i) {
+    for (int64_t j = i + 1; j < k; ++j, ++p) {
+      const Eigen::Index ci = st[i + 1] - st[i], cj = st[j + 1] - st[j];
+      Eigen::Index q = nz_start[i];
+      for (Eigen::Index t = 0; t < ci; ++t) {
+        if (nonzero[st[i] + t]) s->coefficients(j - 1, q++) = fits[p].coef[t];
+      }
+      q = nz_start[j];
+      for (Eigen::Index t = 0; t < cj; ++t) {
+        if (nonzero[st[j] + t]) s->coefficients(i, q++) = fits[p].coef[ci + t];
+      }
+      s->rho[p] = fits[p].rho;
+    }
+  }
+  return FinishState(std::move(s));
+}
+
+// Our solver on every pair of `layout` (in parallel over the pairs; each
+// writes its own slot, so the result does not depend on the thread count).
+std::shared_ptr<Svm::State> FitRowsSmo(const SvmTrainingSet& set, const ClassLayout& layout,
+                                       const SvmParameters& params, const SvmOptions& options) {
+  const auto k = static_cast<int64_t>(layout.classes.size());
+  std::vector<std::pair<int64_t, int64_t>> pairs;
+  for (int64_t i = 0; i < k; ++i) {
+    for (int64_t j = i + 1; j < k; ++j) pairs.emplace_back(i, j);
+  }
+  std::vector<PairFit> fits(pairs.size());
+  ParallelFor(static_cast<int64_t>(pairs.size()), 0, [&](int64_t p) {
+    PairProblem problem = MakePair(set, layout, pairs[p].first, pairs[p].second);
+    smo::KernelRows kernel(std::move(problem.x), params.gamma, options.cache_mb);
+    fits[p] = ToPairFit(
+        smo::Solve(kernel, problem.y, params.c, options.tolerance, options.shrinking), problem.y);
+  });
+  return AssembleState(set, layout, params, fits);
+}
+
+// Fits the rows `rows` (indices into `set`), without probabilities, with
+// options.solver.
+std::shared_ptr<Svm::State> FitRows(const SvmTrainingSet& set, LibsvmRows& nodes,
+                                    std::vector<Eigen::Index> rows_in, const SvmParameters& params,
+                                    const SvmOptions& options) {
+  const ClassLayout layout = Layout(set, std::move(rows_in));
+  auto s = EmptyState(set, layout, params);
+  if (s->trained_classes.size() == 1) return ConstantState(std::move(s));
+  if (options.solver == SvmSolver::kSmo) return FitRowsSmo(set, layout, params, options);
+  const std::vector<Eigen::Index>& rows = layout.rows;
   SilenceLibsvm();
   std::vector<double> y(rows.size());
   std::vector<svm_node*> x(rows.size());
@@ -484,6 +625,76 @@ void OutOfFold(const Svm::State& s, const SvmTrainingSet& set,
   }
 }
 
+// The grid with our solver: one job per (inner fold, gamma, class pair) fits
+// that binary sub-problem for every C, ascending, with one kernel cache and
+// each C warm-started from the previous one's alphas (smo.h); then one job
+// per (cell, fold) assembles the multiclass model and its out-of-fold outputs.
+// Cells are laid out C-major (cell = c * gammas + g) as GridSearch builds them.
+void GridSearchSmo(const SvmTrainingSet& set, const GridOptions& options,
+                   const std::vector<FoldRows>& split, const std::vector<GridCell>& cells,
+                   std::vector<std::vector<int32_t>>& predictions,
+                   std::vector<RowMajorMatrix>& decisions) {
+  const auto folds = static_cast<int64_t>(split.size());
+  const auto cs = static_cast<int64_t>(options.c_values.size());
+  const auto gammas = static_cast<int64_t>(options.gamma_factors.size());
+  std::vector<ClassLayout> layouts;
+  for (const FoldRows& f : split) layouts.push_back(Layout(set, f.train));
+  struct Job {
+    int64_t fold, gamma, pair, a, b;
+    Eigen::Index size;
+  };
+  std::vector<Job> jobs;
+  std::vector<int64_t> pairs_of_fold;
+  for (int64_t f = 0; f < folds; ++f) {
+    const auto k = static_cast<int64_t>(layouts[f].classes.size());
+    const auto& st = layouts[f].start;
+    pairs_of_fold.push_back(NumPairs(k));
+    for (int64_t g = 0; g < gammas; ++g) {
+      for (int64_t a = 0, p = 0; a < k; ++a) {
+        for (int64_t b = a + 1; b < k; ++b, ++p) {
+          jobs.push_back({f, g, p, a, b, st[a + 1] - st[a] + st[b + 1] - st[b]});
+        }
+      }
+    }
+  }
+  // Largest sub-problems first, so that no long one starts last; the order
+  // changes no result (each job writes its own slots).
+  std::stable_sort(jobs.begin(), jobs.end(),
+                   [](const Job& x, const Job& y) { return x.size > y.size; });
+  std::vector<int64_t> c_order(static_cast<size_t>(cs));
+  std::iota(c_order.begin(), c_order.end(), int64_t{0});
+  std::stable_sort(c_order.begin(), c_order.end(),
+                   [&](int64_t x, int64_t y) { return options.c_values[x] < options.c_values[y]; });
+  // fits[fold][cell][pair]
+  std::vector<std::vector<std::vector<PairFit>>> fits(static_cast<size_t>(folds));
+  for (int64_t f = 0; f < folds; ++f) {
+    fits[f].assign(cells.size(), std::vector<PairFit>(static_cast<size_t>(pairs_of_fold[f])));
+  }
+  ParallelFor(static_cast<int64_t>(jobs.size()), 0, [&](int64_t n) {
+    const Job& job = jobs[static_cast<size_t>(n)];
+    PairProblem problem = MakePair(set, layouts[job.fold], job.a, job.b);
+    const double gamma = cells[static_cast<size_t>(job.gamma)].parameters.gamma;
+    smo::KernelRows kernel(std::move(problem.x), gamma, options.svm.cache_mb);
+    smo::Solution previous;
+    for (size_t t = 0; t < c_order.size(); ++t) {
+      const int64_t cell = c_order[t] * gammas + job.gamma;
+      smo::Solution s =
+          smo::Solve(kernel, problem.y, cells[cell].parameters.c, options.svm.tolerance,
+                     options.svm.shrinking, t == 0 ? nullptr : &previous);
+      fits[job.fold][cell][job.pair] = ToPairFit(s, problem.y);
+      previous = std::move(s);
+    }
+  });
+  ParallelFor(static_cast<int64_t>(cells.size()) * folds, 0, [&](int64_t n) {
+    const int64_t cell = n / folds, f = n % folds;
+    const SvmParameters& params = cells[cell].parameters;
+    auto state = layouts[f].classes.size() == 1
+                     ? ConstantState(EmptyState(set, layouts[f], params))
+                     : AssembleState(set, layouts[f], params, fits[f][cell]);
+    OutOfFold(*state, set, split[f].test, predictions[cell], decisions[cell]);
+  });
+}
+
 }  // namespace
 
 Svm::Svm(std::shared_ptr<const State> state) : state_(std::move(state)) {}
@@ -595,13 +806,17 @@ GridSearchResult GridSearch(const SvmTrainingSet& set, const GridOptions& option
   std::vector<RowMajorMatrix> decisions(static_cast<size_t>(cells), RowMajorMatrix(n, pairs));
   LogTo(options.reporter, LogLevel::kInfo,
         fmt::format("grid search: {} cells × {} grouped folds on {} frames", cells, folds, n));
-  ParallelFor(cells * folds, 0, [&](int64_t job) {
-    const int64_t cell = job / folds;
-    const auto f = static_cast<size_t>(job % folds);
-    const auto state =
-        FitRows(set, nodes, split[f].train, result.cells[cell].parameters, options.svm);
-    OutOfFold(*state, set, split[f].test, predictions[cell], decisions[cell]);
-  });
+  if (options.svm.solver == SvmSolver::kSmo) {
+    GridSearchSmo(set, options, split, result.cells, predictions, decisions);
+  } else {
+    ParallelFor(cells * folds, 0, [&](int64_t job) {
+      const int64_t cell = job / folds;
+      const auto f = static_cast<size_t>(job % folds);
+      const auto state =
+          FitRows(set, nodes, split[f].train, result.cells[cell].parameters, options.svm);
+      OutOfFold(*state, set, split[f].test, predictions[cell], decisions[cell]);
+    });
+  }
   int64_t best = 0;
   for (int64_t cell = 0; cell < cells; ++cell) {
     int64_t correct = 0;

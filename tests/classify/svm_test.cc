@@ -23,6 +23,7 @@
 
 #include "apprentice/io/json.h"
 #include "apprentice/io/svm_file.h"
+#include "smo.h"
 #include "test_paths.h"
 
 namespace apprentice::classify {
@@ -131,7 +132,7 @@ TEST(ClassifySvm, DecisionsMatchLibsvmPredictValues) {
   svm_set_print_string_function(&SilentPrint);
   const SvmTrainingSet set = Blobs(4, 40, 3, 4, 7);
   const SvmParameters p{.c = 10.0, .gamma = 0.5};
-  const Svm svm = TrainSvm(set, p);
+  const Svm svm = TrainSvm(set, p, {.solver = SvmSolver::kLibsvm});
   const LibsvmReference ref(set, p);
   ASSERT_EQ(svm.num_support_vectors(), ref.model->l);
   // Frames spread well beyond the blobs, so that three-way vote ties occur.
@@ -173,7 +174,8 @@ void ExpectMatchesSklearn(const std::string& name, int32_t num_classes,
   set.features = train.rightCols(d);
   for (Eigen::Index i = 0; i < train.rows(); ++i)
     set.labels.push_back(static_cast<int32_t>(train(i, 0)));
-  const Svm svm = TrainSvm(set, {.c = model(0, 0), .gamma = model(0, 1)});
+  const Svm svm =
+      TrainSvm(set, {.c = model(0, 0), .gamma = model(0, 1)}, {.solver = SvmSolver::kLibsvm});
   EXPECT_EQ(svm.trained_classes(), classes);
   int64_t nsv = 0;
   for (size_t k = 0; k < classes.size(); ++k)
@@ -499,6 +501,164 @@ TEST(ClassifySvm, FromModelRefusesInconsistentMembers) {
   m.prob_b.resize(1);
   EXPECT_THAT(InvalidArgumentMessage([&] { Svm::FromModel(m); }), HasSubstr("Platt"));
   EXPECT_THAT(InvalidArgumentMessage([] { Svm{}.model(); }), HasSubstr("empty"));
+}
+
+// Our SMO (smo.h) against libsvm: with a tight tolerance both reach the same
+// optimum, so decision values agree to about the tolerance (not to the bit:
+// the iterates differ in float rounding and in the active-set order).
+TEST(ClassifySmo, DecisionsMatchLibsvmToTheSolverTolerance) {
+  const SvmTrainingSet probe = Blobs(4, 50, 3, 1, 9);
+  const FrameMatrix frames = probe.features * 1.3;
+  for (const int classes : {2, 4}) {
+    const SvmTrainingSet set = Blobs(classes, 40, 3, 4, 21);
+    for (const bool shrinking : {true, false}) {
+      for (const SvmParameters p :
+           {SvmParameters{.c = 1.0, .gamma = 0.3}, SvmParameters{.c = 100.0, .gamma = 2.0}}) {
+        SvmOptions options{.tolerance = 1e-7, .shrinking = shrinking};
+        const Svm ours = TrainSvm(set, p, options);
+        options.solver = SvmSolver::kLibsvm;
+        const Svm ref = TrainSvm(set, p, options);
+        const FrameMatrix a = ours.DecisionValues(View(frames));
+        const FrameMatrix b = ref.DecisionValues(View(frames));
+        ASSERT_EQ(a.cols(), b.cols());
+        EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-4)
+            << classes << " classes, C = " << p.c << ", shrinking " << shrinking;
+        EXPECT_LT((ours.model().rho - ref.model().rho).cwiseAbs().maxCoeff(), 1e-4);
+        EXPECT_EQ(ours.Predict(View(frames)), ref.Predict(View(frames)));
+      }
+    }
+  }
+}
+
+// The binary dual 1/2 a'Qa - e'a of a solution, its largest KKT violation
+// (libsvm's m(a) - M(a), from a gradient recomputed in double), and a brute
+// force over every pair (i, j): no feasible two-variable step decreases the
+// objective by more than the tolerance allows.
+struct DualCheck {
+  double objective = 0, violation = 0, best_pair_gain = 0;
+};
+
+DualCheck CheckDual(const FrameMatrix& x, const std::vector<int8_t>& y, double gamma, double c,
+                    const Eigen::VectorXd& alpha) {
+  const Eigen::Index l = x.rows();
+  Eigen::MatrixXd q(l, l);
+  for (Eigen::Index i = 0; i < l; ++i) {
+    for (Eigen::Index j = 0; j < l; ++j) {
+      q(i, j) = y[i] * y[j] * std::exp(-gamma * (x.row(i) - x.row(j)).squaredNorm());
+    }
+  }
+  DualCheck out;
+  const Eigen::VectorXd g = q * alpha - Eigen::VectorXd::Ones(l);
+  out.objective = 0.5 * alpha.dot(q * alpha) - alpha.sum();
+  double up = -1e300, low = 1e300;  // max over I_up of -y G, min over I_low of -y G
+  for (Eigen::Index i = 0; i < l; ++i) {
+    const bool in_up = (y[i] > 0 && alpha[i] < c) || (y[i] < 0 && alpha[i] > 0);
+    const bool in_low = (y[i] > 0 && alpha[i] > 0) || (y[i] < 0 && alpha[i] < c);
+    if (in_up) up = std::max(up, -y[i] * g[i]);
+    if (in_low) low = std::min(low, -y[i] * g[i]);
+  }
+  out.violation = up - low;
+  // Step a_i += y_i t, a_j -= y_j t keeps y'a = 0; the exact minimiser in t, clipped to the box.
+  for (Eigen::Index i = 0; i < l; ++i) {
+    for (Eigen::Index j = 0; j < l; ++j) {
+      if (i == j) continue;
+      const double slope = y[i] * g[i] - y[j] * g[j];
+      const double curv = q(i, i) + q(j, j) - 2 * y[i] * y[j] * q(i, j);
+      double t = curv > 1e-12 ? -slope / curv : (slope > 0 ? -1e300 : 1e300);
+      auto range = [&](Eigen::Index k, double sign, double& lo, double& hi) {
+        // a_k + sign * y_k t in [0, C]
+        const double s = sign * y[k];
+        const double t0 = (0 - alpha[k]) / s, t1 = (c - alpha[k]) / s;
+        lo = std::max(lo, std::min(t0, t1));
+        hi = std::min(hi, std::max(t0, t1));
+      };
+      double lo = -1e300, hi = 1e300;
+      range(i, 1, lo, hi);
+      range(j, -1, lo, hi);
+      t = std::clamp(t, lo, hi);
+      const double gain = -(slope * t + 0.5 * curv * t * t);
+      out.best_pair_gain = std::max(out.best_pair_gain, gain);
+    }
+  }
+  return out;
+}
+
+TEST(ClassifySmo, BinaryDualIsOptimalByBruteForceAndMatchesLibsvm) {
+  svm_set_print_string_function(&SilentPrint);
+  const SvmTrainingSet set = Blobs(2, 30, 2, 1, 5);
+  FrameMatrix x(60, 2);
+  std::vector<int8_t> y;
+  // libsvm's binary layout: the frames of class 0 (+1), then of class 1 (-1).
+  Eigen::Index r = 0;
+  for (int cls : {0, 1}) {
+    for (Eigen::Index i = 0; i < 60; ++i) {
+      if (set.labels[i] != cls) continue;
+      x.row(r++) = set.features.row(i);
+      y.push_back(cls == 0 ? 1 : -1);
+    }
+  }
+  const double gamma = 0.7, eps = 1e-3;
+  for (const double c : {0.5, 10.0}) {
+    smo::KernelRows kernel(x, gamma, 1.0);
+    const smo::Solution s = smo::Solve(kernel, y, c, eps, true);
+    const DualCheck ours = CheckDual(x, y, gamma, c, s.alpha);
+    EXPECT_LT(ours.violation, eps * 1.01) << "C = " << c;
+    EXPECT_LT(ours.best_pair_gain, eps * eps) << "C = " << c;
+    EXPECT_NEAR(smo::DualObjective(kernel, y, s.alpha), ours.objective,
+                1e-5 * std::fabs(ours.objective));
+    // libsvm's alphas (|sv_coef|) on the same problem.
+    const LibsvmReference ref(set, {.c = c, .gamma = gamma});
+    Eigen::VectorXd alpha = Eigen::VectorXd::Zero(60);
+    for (int k = 0; k < ref.model->l; ++k) {
+      alpha[ref.model->sv_indices[k] - 1] = std::fabs(ref.model->sv_coef[0][k]);
+    }
+    const DualCheck theirs = CheckDual(x, y, gamma, c, alpha);
+    EXPECT_NEAR(ours.objective, theirs.objective, 1e-3 * std::fabs(theirs.objective));
+    EXPECT_NEAR(s.rho, ref.model->rho[0], 1e-2);
+    // A tight tolerance, without shrinking: optimal up to the kernel's single
+    // precision (libsvm's Qfloat), against which CheckDual's double kernel is exact.
+    smo::KernelRows tight_kernel(x, gamma, 1.0);
+    const smo::Solution tight = smo::Solve(tight_kernel, y, c, 1e-9, false);
+    EXPECT_LT(CheckDual(x, y, gamma, c, tight.alpha).violation, 1e-5);
+    EXPECT_LE(CheckDual(x, y, gamma, c, tight.alpha).objective, ours.objective + 1e-12);
+  }
+}
+
+// The C path: C = 10 started from the scaled alphas of C = 1 reaches the
+// optimum of a cold start at C = 10, in a cache too small for all rows (LRU).
+TEST(ClassifySmo, WarmStartedPathReachesTheColdOptimum) {
+  const SvmTrainingSet set = Blobs(2, 150, 3, 1, 11);
+  std::vector<int8_t> y;
+  for (int32_t label : set.labels) y.push_back(label == 0 ? 1 : -1);
+  const double gamma = 0.5;
+  smo::KernelRows small(set.features, gamma, 300 * 4 * 20 / (1024.0 * 1024.0));  // 20 rows
+  smo::KernelRows full(set.features, gamma, 10.0);
+  const smo::Solution c1 = smo::Solve(small, y, 1.0, 1e-6, true);
+  const smo::Solution warm = smo::Solve(small, y, 10.0, 1e-6, true, &c1);
+  const smo::Solution cold = smo::Solve(full, y, 10.0, 1e-6, true);
+  EXPECT_NEAR(smo::DualObjective(full, y, warm.alpha), smo::DualObjective(full, y, cold.alpha),
+              1e-5 * std::fabs(smo::DualObjective(full, y, cold.alpha)));
+  EXPECT_NEAR(warm.rho, cold.rho, 1e-4);
+  EXPECT_LT((warm.alpha - cold.alpha).cwiseAbs().maxCoeff(), 1e-2);
+  EXPECT_GT(small.rows_computed(), 20) << "the small cache should have evicted rows";
+}
+
+// The grid with our solver chooses as libsvm's grid and its out-of-fold
+// outputs agree at a tight tolerance.
+TEST(ClassifySmo, GridSearchAgreesWithLibsvmGrid) {
+  const SvmTrainingSet set = Blobs(3, 40, 3, 6, 17);
+  GridOptions options{.c_values = {1.0, 10.0, 100.0}, .gamma_factors = {0.5, 2.0}, .folds = 3};
+  options.svm.tolerance = 1e-7;
+  const GridSearchResult ours = GridSearch(set, options);
+  options.svm.solver = SvmSolver::kLibsvm;
+  const GridSearchResult ref = GridSearch(set, options);
+  ASSERT_EQ(ours.cells.size(), ref.cells.size());
+  for (size_t c = 0; c < ours.cells.size(); ++c) {
+    EXPECT_EQ(ours.cells[c].accuracy, ref.cells[c].accuracy) << "cell " << c;
+  }
+  EXPECT_EQ(ours.best, ref.best);
+  EXPECT_EQ(ours.out_of_fold_predictions, ref.out_of_fold_predictions);
+  EXPECT_LT((ours.out_of_fold_decisions - ref.out_of_fold_decisions).cwiseAbs().maxCoeff(), 1e-4);
 }
 
 }  // namespace

@@ -56,10 +56,18 @@ struct SvmParameters {
   friend bool operator==(const SvmParameters&, const SvmParameters&) = default;
 };
 
+/// Which solver fits the binary sub-problems. kSmo: ours (src/classify/smo.h:
+/// libsvm's algorithm, with the kernel rows of a sub-problem cached across the
+/// grid's C values and each C warm-started from the previous one, which
+/// libsvm's API cannot do); kLibsvm: libsvm's svm_train, the reference. Both
+/// stop at the same tolerance, so their solutions agree to it, not to the bit.
+enum class SvmSolver { kSmo, kLibsvm };
+
 /// Options of TrainSvm and of every fit inside GridSearch.
 struct SvmOptions {
+  SvmSolver solver = SvmSolver::kSmo;
   double tolerance = 1e-3;  ///< libsvm's eps (stopping tolerance).
-  double cache_mb = 200.0;  ///< libsvm's kernel cache per fit.
+  double cache_mb = 200.0;  ///< Kernel cache per binary sub-problem (libsvm: per fit).
   bool shrinking = true;
   bool probability = false;  ///< Also fit Platt sigmoids (needs out-of-fold decision values).
   /// Grouped folds for the Platt fit when not taken from a grid search.
