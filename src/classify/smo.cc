@@ -10,20 +10,20 @@
 
 namespace apprentice::classify::smo {
 
-KernelRows::KernelRows(FrameMatrix x, double gamma, double cache_mb)
-    : x_(std::move(x)), gamma_(gamma) {
+KernelRows::KernelRows(FrameMatrix x, double gamma, double cache_mb) : x_(x), gamma_(gamma) {
   const Eigen::Index l = x_.rows();
   norms_ = x_.rowwise().squaredNorm();
   const double row_bytes = static_cast<double>(std::max<Eigen::Index>(l, 1)) * sizeof(float);
   const double fit = std::floor(std::max(cache_mb, 0.0) * 1024.0 * 1024.0 / row_bytes);
   capacity_ = std::min<Eigen::Index>(
       l, std::max<Eigen::Index>(2, static_cast<Eigen::Index>(std::min(fit, 1e12))));
-  data_.resize(static_cast<size_t>(capacity_ * l));
+  data_.resize(static_cast<size_t>(capacity_));
   slot_of_row_.assign(static_cast<size_t>(l), -1);
   row_of_slot_.assign(static_cast<size_t>(capacity_), -1);
   prev_.assign(static_cast<size_t>(capacity_), -1);
   next_.assign(static_cast<size_t>(capacity_), -1);
   scratch_.resize(l);
+  xi_.resize(x_.cols());
 }
 
 void KernelRows::Touch(Eigen::Index slot) {
@@ -46,6 +46,8 @@ const float* KernelRows::Row(Eigen::Index i) {
   if (slot == -1) {
     if (used_ < capacity_) {
       slot = used_++;
+      data_[static_cast<size_t>(slot)] =
+          std::make_unique_for_overwrite<float[]>(static_cast<size_t>(l));
     } else {
       slot = tail_;  // least recently used
       slot_of_row_[row_of_slot_[slot]] = -1;
@@ -53,14 +55,15 @@ const float* KernelRows::Row(Eigen::Index i) {
     row_of_slot_[slot] = i;
     slot_of_row_[i] = slot;
     // ||x_i - x_j||^2 = |x_i|^2 + |x_j|^2 - 2 x_i.x_j, clamped at 0 (cancellation).
-    scratch_.noalias() = x_ * x_.row(i).transpose();
+    xi_ = x_.row(i).transpose();
+    scratch_.noalias() = x_ * xi_;
     scratch_ = ((norms_.array() + norms_[i] - 2.0 * scratch_.array()).max(0.0) * -gamma_).exp();
-    float* row = data_.data() + slot * l;
+    float* row = data_[static_cast<size_t>(slot)].get();
     for (Eigen::Index j = 0; j < l; ++j) row[j] = static_cast<float>(scratch_[j]);
     ++computed_;
   }
   Touch(slot);
-  return data_.data() + slot * l;
+  return data_[static_cast<size_t>(slot)].get();
 }
 
 namespace {

@@ -19,6 +19,7 @@
 // and rho; kernel values in single precision as libsvm's Qfloat.
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -40,11 +41,16 @@ class KernelRows {
   int64_t rows_computed() const { return computed_; }
 
  private:
-  FrameMatrix x_;
+  // Column-major: a row's dot products are D axpys over all frames (vectorised),
+  // not one short dot product per frame.
+  Eigen::MatrixXd x_;
+  Eigen::VectorXd xi_;
   Eigen::VectorXd norms_;
   double gamma_;
   Eigen::Index capacity_;
-  std::vector<float> data_;                // capacity_ x size()
+  // One buffer per slot, allocated when first used (a job that touches few
+  // rows never pays for the whole cache; no zero fill).
+  std::vector<std::unique_ptr<float[]>> data_;
   std::vector<Eigen::Index> slot_of_row_;  // -1 = not cached
   std::vector<Eigen::Index> row_of_slot_;  // -1 = free
   std::vector<Eigen::Index> prev_, next_;  // LRU list over slots; head_ = most recent

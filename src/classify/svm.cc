@@ -411,8 +411,8 @@ void CheckFrames(const Svm::State& s, ConstFramesView frames) {
 // One-vs-one majority vote (seed 001 section 3.1) with libsvm's rule: dec > 0 votes
 // for the pair's first class, and the first class with the most votes wins
 // (ties to the lower class id).
-int32_t Vote(const Svm::State& s, const double* dec, std::vector<int>& votes) {
-  const auto k = static_cast<int64_t>(s.trained_classes.size());
+int32_t Vote(const std::vector<int32_t>& trained, const double* dec, std::vector<int>& votes) {
+  const auto k = static_cast<int64_t>(trained.size());
   std::fill(votes.begin(), votes.end(), 0);
   int64_t p = 0;
   for (int64_t i = 0; i < k; ++i) {
@@ -422,7 +422,7 @@ int32_t Vote(const Svm::State& s, const double* dec, std::vector<int>& votes) {
   for (int64_t i = 1; i < k; ++i) {
     if (votes[i] > votes[best]) best = i;
   }
-  return s.trained_classes[best];
+  return trained[best];
 }
 
 // Platt's sigmoid fit as Lin, Lin & Weng (2007), "A note on Platt's
@@ -602,6 +602,25 @@ std::vector<FoldRows> SplitFolds(const std::vector<int32_t>& fold, int folds) {
 // Out-of-fold results of one fit: predictions and decision values of the
 // held-out rows, the latter in the pair order of all num_classes classes (NaN
 // for a pair with a class absent from this fold's training frames).
+// Stores held-out frames test[0..len) from their decision values `dec`
+// (len x pairs over `trained`, libsvm's pair order).
+void StoreOutOfFold(const std::vector<int32_t>& trained, int64_t num_classes,
+                    const Eigen::Index* test, Eigen::Index len, const RowMajorMatrix& dec,
+                    std::vector<int32_t>& predictions, RowMajorMatrix& decisions) {
+  const auto k = static_cast<int64_t>(trained.size());
+  std::vector<int> votes(static_cast<size_t>(k));
+  for (Eigen::Index r = 0; r < len; ++r) {
+    const Eigen::Index row = test[r];
+    predictions[row] = k == 1 ? trained[0] : Vote(trained, dec.row(r).data(), votes);
+    decisions.row(row).setConstant(std::numeric_limits<double>::quiet_NaN());
+    for (int64_t a = 0; a < k; ++a) {
+      for (int64_t b = a + 1; b < k; ++b) {
+        decisions(row, PairIndex(trained[a], trained[b], num_classes)) = dec(r, PairIndex(a, b, k));
+      }
+    }
+  }
+}
+
 void OutOfFold(const Svm::State& s, const SvmTrainingSet& set,
                const std::vector<Eigen::Index>& test, std::vector<int32_t>& predictions,
                RowMajorMatrix& decisions) {
@@ -609,20 +628,8 @@ void OutOfFold(const Svm::State& s, const SvmTrainingSet& set,
   for (size_t i = 0; i < test.size(); ++i)
     x.row(static_cast<Eigen::Index>(i)) = set.features.row(test[i]);
   const RowMajorMatrix dec = AllDecisions(s, View(x));
-  const auto k = static_cast<int64_t>(s.trained_classes.size());
-  const int64_t c = set.num_classes;
-  std::vector<int> votes(static_cast<size_t>(k));
-  for (size_t i = 0; i < test.size(); ++i) {
-    const auto r = static_cast<Eigen::Index>(i);
-    predictions[test[i]] = k == 1 ? s.trained_classes[0] : Vote(s, dec.row(r).data(), votes);
-    decisions.row(test[i]).setConstant(std::numeric_limits<double>::quiet_NaN());
-    for (int64_t a = 0; a < k; ++a) {
-      for (int64_t b = a + 1; b < k; ++b) {
-        decisions(test[i], PairIndex(s.trained_classes[a], s.trained_classes[b], c)) =
-            dec(r, PairIndex(a, b, k));
-      }
-    }
-  }
+  StoreOutOfFold(s.trained_classes, set.num_classes, test.data(),
+                 static_cast<Eigen::Index>(test.size()), dec, predictions, decisions);
 }
 
 // The grid with our solver: one job per (inner fold, gamma, class pair) fits
@@ -685,13 +692,60 @@ void GridSearchSmo(const SvmTrainingSet& set, const GridOptions& options,
       previous = std::move(s);
     }
   });
-  ParallelFor(static_cast<int64_t>(cells.size()) * folds, 0, [&](int64_t n) {
-    const int64_t cell = n / folds, f = n % folds;
-    const SvmParameters& params = cells[cell].parameters;
-    auto state = layouts[f].classes.size() == 1
-                     ? ConstantState(EmptyState(set, layouts[f], params))
-                     : AssembleState(set, layouts[f], params, fits[f][cell]);
-    OutOfFold(*state, set, split[f].test, predictions[cell], decisions[cell]);
+  // Out-of-fold outputs: one job per (fold, gamma). The kernel between the
+  // held-out frames and the fold's training frames is the same for every C,
+  // so it is computed once per block of held-out frames and multiplied by
+  // each C's coefficients (zero for the frames that are no support vector).
+  ParallelFor(folds * gammas, 0, [&](int64_t n) {
+    const int64_t f = n / gammas, g = n % gammas;
+    const ClassLayout& layout = layouts[f];
+    const std::vector<Eigen::Index>& test = split[f].test;
+    const auto t_count = static_cast<Eigen::Index>(test.size());
+    const auto k = static_cast<int64_t>(layout.classes.size());
+    const auto l = static_cast<Eigen::Index>(layout.rows.size());
+    if (k == 1) {
+      const RowMajorMatrix none(t_count, 0);
+      for (int64_t c = 0; c < cs; ++c) {
+        const int64_t cell = c * gammas + g;
+        StoreOutOfFold(layout.classes, set.num_classes, test.data(), t_count, none,
+                       predictions[cell], decisions[cell]);
+      }
+      return;
+    }
+    const int64_t pairs = NumPairs(k);
+    std::vector<Eigen::MatrixXd> weights(static_cast<size_t>(cs), Eigen::MatrixXd::Zero(l, pairs));
+    std::vector<Eigen::RowVectorXd> rho(static_cast<size_t>(cs), Eigen::RowVectorXd(pairs));
+    for (int64_t c = 0; c < cs; ++c) {
+      const auto& pf = fits[f][c * gammas + g];
+      for (int64_t a = 0, p = 0; a < k; ++a) {
+        for (int64_t b = a + 1; b < k; ++b, ++p) {
+          const Eigen::Index ca = layout.start[a + 1] - layout.start[a];
+          const Eigen::Index cb = layout.start[b + 1] - layout.start[b];
+          weights[c].col(p).segment(layout.start[a], ca) = pf[p].coef.head(ca);
+          weights[c].col(p).segment(layout.start[b], cb) = pf[p].coef.segment(ca, cb);
+          rho[c][p] = pf[p].rho;
+        }
+      }
+    }
+    const RowMajorMatrix train = set.features(layout.rows, Eigen::all);
+    const Eigen::VectorXd train_norms = train.rowwise().squaredNorm();
+    const double gamma = cells[static_cast<size_t>(g)].parameters.gamma;
+    for (Eigen::Index r0 = 0; r0 < t_count; r0 += kBlock) {
+      const Eigen::Index len = std::min(kBlock, t_count - r0);
+      RowMajorMatrix x(len, set.features.cols());
+      for (Eigen::Index r = 0; r < len; ++r) x.row(r) = set.features.row(test[r0 + r]);
+      const Eigen::VectorXd xn = x.rowwise().squaredNorm();
+      Eigen::MatrixXd kx = x * train.transpose();  // len x l
+      kx = ((-2.0 * kx).colwise() + xn).rowwise() + train_norms.transpose();
+      kx = (kx.array().max(0.0) * -gamma).exp().matrix();
+      for (int64_t c = 0; c < cs; ++c) {
+        const int64_t cell = c * gammas + g;
+        RowMajorMatrix dec = kx * weights[c];
+        dec.rowwise() -= rho[c];
+        StoreOutOfFold(layout.classes, set.num_classes, test.data() + r0, len, dec,
+                       predictions[cell], decisions[cell]);
+      }
+    }
   });
 }
 
@@ -719,8 +773,9 @@ Eigen::VectorXi Svm::Predict(ConstFramesView frames) const {
   Eigen::VectorXi out(frames.rows());
   std::vector<int> votes(state_->trained_classes.size());
   for (Eigen::Index r = 0; r < frames.rows(); ++r) {
-    out[r] = state_->trained_classes.size() == 1 ? state_->trained_classes[0]
-                                                 : Vote(*state_, dec.row(r).data(), votes);
+    out[r] = state_->trained_classes.size() == 1
+                 ? state_->trained_classes[0]
+                 : Vote(state_->trained_classes, dec.row(r).data(), votes);
   }
   return out;
 }

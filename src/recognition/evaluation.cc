@@ -502,6 +502,7 @@ std::shared_ptr<const FoldClassifierOutputs> ClassifierOutputs(
                       {"folds", grid.folds},
                       {"tolerance", grid.svm.tolerance},
                       {"shrinking", grid.svm.shrinking},
+                      {"solver", grid.svm.solver == classify::SvmSolver::kSmo ? "smo" : "libsvm"},
                       {"seed", o.seed}}));
   // The trials whose outputs are stored, and their features (held-out ones too).
   for (const auto& [i, m] : x) {
