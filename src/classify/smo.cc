@@ -74,7 +74,12 @@ enum Status : int8_t { kLower = 0, kUpper = 1, kFree = 2 };
 
 // libsvm's Solver for C-SVC (Cp = Cn = C, p = -e), with the active set as an
 // index list instead of libsvm's physical swaps (our rows are full length and
-// shared across the C path, so they are never permuted).
+// shared across the C path, so they are never permuted). Internally the
+// gradient is kept as yg_t = y_t G_t (and G_bar likewise): every test of
+// libsvm's WSS and shrinking reads y_t G_t, and the update becomes
+// yg_t += y_i da_i K_it + y_j da_j K_jt. The search for i of the next step
+// (the maximal -yg over I_up) runs inside that update loop, in the same
+// index order, so it selects what libsvm's separate pass would.
 class Solver {
  public:
   Solver(KernelRows& k, const std::vector<int8_t>& y, double c, double eps, bool shrinking)
@@ -82,6 +87,8 @@ class Solver {
     y_.resize(l_);
     for (Eigen::Index i = 0; i < l_; ++i) y_[i] = y[static_cast<size_t>(i)] > 0 ? 1.0 : -1.0;
     status_.resize(static_cast<size_t>(l_));
+    up_.resize(static_cast<size_t>(l_));
+    low_.resize(static_cast<size_t>(l_));
     active_.resize(static_cast<size_t>(l_));
     for (Eigen::Index i = 0; i < l_; ++i) active_[static_cast<size_t>(i)] = i;
     in_active_.assign(static_cast<size_t>(l_), 1);
@@ -90,8 +97,8 @@ class Solver {
   void Start(const Solution* start) {
     if (start == nullptr) {
       alpha_ = Eigen::VectorXd::Zero(l_);
-      g_ = Eigen::VectorXd::Constant(l_, -1.0);
-      g_bar_ = Eigen::VectorXd::Zero(l_);
+      yg_ = -y_;
+      yg_bar_ = Eigen::VectorXd::Zero(l_);
     } else {
       APPRENTICE_DEMAND(start->alpha.size() == l_ && start->c > 0);
       const double r = c_ / start->c;
@@ -101,8 +108,8 @@ class Solver {
         alpha_[i] = a >= start->c ? c_ : (a <= 0 ? 0.0 : r * a);
       }
       // G = Q (r alpha) - e = r (G0 + e) - e; G_bar = sum_{upper} C Q_i scales by r.
-      g_ = r * start->gradient.array() + (r - 1.0);
-      g_bar_ = r * start->g_bar;
+      yg_ = (r * start->gradient.array() + (r - 1.0)).matrix().cwiseProduct(y_);
+      yg_bar_ = r * start->g_bar.cwiseProduct(y_);
     }
     for (Eigen::Index i = 0; i < l_; ++i) UpdateStatus(i);
   }
@@ -133,8 +140,8 @@ class Solver {
     Solution s;
     s.rho = Rho();
     s.alpha = std::move(alpha_);
-    s.gradient = std::move(g_);
-    s.g_bar = std::move(g_bar_);
+    s.gradient = yg_.cwiseProduct(y_);
+    s.g_bar = yg_bar_.cwiseProduct(y_);
     s.c = c_;
     s.iterations = iter;
     return s;
@@ -145,16 +152,26 @@ class Solver {
   Eigen::Index l_;
   double c_, eps_;
   bool shrinking_, unshrink_ = false;
-  Eigen::VectorXd y_, alpha_, g_, g_bar_;
+  Eigen::VectorXd y_, alpha_, yg_, yg_bar_;
   std::vector<int8_t> status_;
+  std::vector<int8_t> up_, low_;  // t in I_up (alpha_t may move up along y_t), I_low
   std::vector<Eigen::Index> active_;
   std::vector<int8_t> in_active_;
+  // The i of the next step, found during the last update (valid = over the
+  // current active set).
+  bool next_valid_ = false;
+  double next_gmax_ = -kInf;
+  Eigen::Index next_i_ = -1;
 
   bool Upper(Eigen::Index i) const { return status_[static_cast<size_t>(i)] == kUpper; }
   bool Lower(Eigen::Index i) const { return status_[static_cast<size_t>(i)] == kLower; }
   bool Free(Eigen::Index i) const { return status_[static_cast<size_t>(i)] == kFree; }
   void UpdateStatus(Eigen::Index i) {
-    status_[static_cast<size_t>(i)] = alpha_[i] >= c_ ? kUpper : (alpha_[i] <= 0 ? kLower : kFree);
+    const auto u = static_cast<size_t>(i);
+    status_[u] = alpha_[i] >= c_ ? kUpper : (alpha_[i] <= 0 ? kLower : kFree);
+    // I_up = {y = +1, not upper} u {y = -1, not lower}; I_low the converse.
+    up_[u] = y_[i] > 0 ? !Upper(i) : !Lower(i);
+    low_[u] = y_[i] > 0 ? !Lower(i) : !Upper(i);
   }
   bool AllActive() const { return static_cast<Eigen::Index>(active_.size()) == l_; }
 
@@ -163,6 +180,7 @@ class Solver {
     active_.resize(static_cast<size_t>(l_));
     for (Eigen::Index i = 0; i < l_; ++i) active_[static_cast<size_t>(i)] = i;
     std::fill(in_active_.begin(), in_active_.end(), 1);
+    next_valid_ = false;
   }
 
   // libsvm's select_working_set (WSS 3 of Fan, Chen & Lin 2005). Returns
@@ -171,29 +189,23 @@ class Solver {
     double gmax = -kInf, gmax2 = -kInf;
     Eigen::Index gmax_idx = -1, gmin_idx = -1;
     double obj_diff_min = kInf;
-    for (Eigen::Index t : active_) {
-      if (y_[t] > 0) {
-        if (!Upper(t) && -g_[t] >= gmax) {
-          gmax = -g_[t];
+    if (next_valid_) {
+      gmax = next_gmax_;
+      gmax_idx = next_i_;
+    } else {
+      for (Eigen::Index t : active_) {
+        if (up_[static_cast<size_t>(t)] && -yg_[t] >= gmax) {
+          gmax = -yg_[t];
           gmax_idx = t;
         }
-      } else if (!Lower(t) && g_[t] >= gmax) {
-        gmax = g_[t];
-        gmax_idx = t;
       }
     }
+    next_valid_ = false;
     const float* ki = gmax_idx != -1 ? k_.Row(gmax_idx) : nullptr;
     for (Eigen::Index j : active_) {
-      double grad_diff;
-      if (y_[j] > 0) {
-        if (Lower(j)) continue;
-        grad_diff = gmax + g_[j];
-        if (g_[j] >= gmax2) gmax2 = g_[j];
-      } else {
-        if (Upper(j)) continue;
-        grad_diff = gmax - g_[j];
-        if (-g_[j] >= gmax2) gmax2 = -g_[j];
-      }
+      if (!low_[static_cast<size_t>(j)]) continue;
+      const double grad_diff = gmax + yg_[j];
+      if (yg_[j] >= gmax2) gmax2 = yg_[j];
       if (grad_diff > 0) {
         // QD_i + QD_j - 2 y_i Q_ij = 2 - 2 K_ij for both signs (K_ii = 1).
         const double quad = 2.0 - 2.0 * static_cast<double>(ki[j]);
@@ -220,8 +232,9 @@ class Solver {
     if (quad <= 0) quad = kTau;
     double& ai = alpha_[i];
     double& aj = alpha_[j];
+    const double gi = yg_[i] * y_[i], gj = yg_[j] * y_[j];
     if (y_[i] != y_[j]) {
-      const double delta = (-g_[i] - g_[j]) / quad;
+      const double delta = (-gi - gj) / quad;
       const double diff = ai - aj;
       ai += delta;
       aj += delta;
@@ -244,7 +257,7 @@ class Solver {
         ai = c + diff;
       }
     } else {
-      const double delta = (g_[i] - g_[j]) / quad;
+      const double delta = (gi - gj) / quad;
       const double sum = ai + aj;
       ai -= delta;
       aj += delta;
@@ -267,27 +280,37 @@ class Solver {
         aj = sum;
       }
     }
-    // G_k += Q_ik da_i + Q_jk da_j with Q_ik = y_i y_k K_ik.
     const double di = y_[i] * (ai - old_i), dj = y_[j] * (aj - old_j);
+    // The new status of i and j first: the fused search below reads I_up.
+    const bool i_was_upper = Upper(i), j_was_upper = Upper(j);
+    UpdateStatus(i);
+    UpdateStatus(j);
+    double gmax = -kInf;
+    Eigen::Index gmax_idx = -1;
+    auto update = [&](Eigen::Index t) {
+      yg_[t] += di * static_cast<double>(ki[t]) + dj * static_cast<double>(kj[t]);
+      if (up_[static_cast<size_t>(t)] && -yg_[t] >= gmax) {
+        gmax = -yg_[t];
+        gmax_idx = t;
+      }
+    };
     if (AllActive()) {
-      for (Eigen::Index t = 0; t < l_; ++t) {
-        g_[t] += y_[t] * (di * static_cast<double>(ki[t]) + dj * static_cast<double>(kj[t]));
-      }
+      for (Eigen::Index t = 0; t < l_; ++t) update(t);
     } else {
-      for (Eigen::Index t : active_) {
-        g_[t] += y_[t] * (di * static_cast<double>(ki[t]) + dj * static_cast<double>(kj[t]));
-      }
+      for (Eigen::Index t : active_) update(t);
     }
-    UpdateGBar(i, ki);
-    UpdateGBar(j, kj);
+    next_valid_ = true;
+    next_gmax_ = gmax;
+    next_i_ = gmax_idx;
+    UpdateGBar(i, i_was_upper, ki);
+    UpdateGBar(j, j_was_upper, kj);
   }
 
-  void UpdateGBar(Eigen::Index i, const float* ki) {
-    const bool was_upper = Upper(i);
-    UpdateStatus(i);
+  void UpdateGBar(Eigen::Index i, bool was_upper, const float* ki) {
     if (was_upper == Upper(i)) return;
+    // G_bar_t += +-C Q_it, i.e. yG_bar_t += +-C y_i K_it.
     const double w = (was_upper ? -c_ : c_) * y_[i];
-    for (Eigen::Index t = 0; t < l_; ++t) g_bar_[t] += w * y_[t] * static_cast<double>(ki[t]);
+    for (Eigen::Index t = 0; t < l_; ++t) yg_bar_[t] += w * static_cast<double>(ki[t]);
   }
 
   // libsvm's reconstruct_gradient: G of the inactive indices from G_bar and
@@ -298,7 +321,7 @@ class Solver {
     for (Eigen::Index t = 0; t < l_; ++t) {
       if (!in_active_[static_cast<size_t>(t)]) inactive.push_back(t);
     }
-    for (Eigen::Index t : inactive) g_[t] = g_bar_[t] - 1.0;
+    for (Eigen::Index t : inactive) yg_[t] = yg_bar_[t] - y_[t];
     std::vector<Eigen::Index> free;
     for (Eigen::Index t : active_) {
       if (Free(t)) free.push_back(t);
@@ -309,34 +332,26 @@ class Solver {
         const float* ki = k_.Row(i);
         double sum = 0;
         for (Eigen::Index j : free) sum += alpha_[j] * y_[j] * static_cast<double>(ki[j]);
-        g_[i] += y_[i] * sum;
+        yg_[i] += sum;
       }
     } else {
       for (Eigen::Index i : free) {
         const float* ki = k_.Row(i);
         const double w = alpha_[i] * y_[i];
-        for (Eigen::Index j : inactive) g_[j] += w * y_[j] * static_cast<double>(ki[j]);
+        for (Eigen::Index j : inactive) yg_[j] += w * static_cast<double>(ki[j]);
       }
     }
   }
 
-  bool BeShrunk(Eigen::Index i, double gmax1, double gmax2) const {
-    if (Upper(i)) return y_[i] > 0 ? -g_[i] > gmax1 : -g_[i] > gmax2;
-    if (Lower(i)) return y_[i] > 0 ? g_[i] > gmax2 : g_[i] > gmax1;
-    return false;
-  }
-
-  // libsvm's do_shrinking.
+  // libsvm's do_shrinking, in terms of yg: gmax1 = max over I_up of -yg,
+  // gmax2 = max over I_low of yg; an index outside I_up (at its bound for
+  // moving up) goes when -yg > gmax1, one outside I_low when yg > gmax2.
   void Shrink() {
-    double gmax1 = -kInf, gmax2 = -kInf;  // max -y G over I_up, max y G over I_low
+    next_valid_ = false;
+    double gmax1 = -kInf, gmax2 = -kInf;
     for (Eigen::Index i : active_) {
-      if (y_[i] > 0) {
-        if (!Upper(i)) gmax1 = std::max(gmax1, -g_[i]);
-        if (!Lower(i)) gmax2 = std::max(gmax2, g_[i]);
-      } else {
-        if (!Upper(i)) gmax2 = std::max(gmax2, -g_[i]);
-        if (!Lower(i)) gmax1 = std::max(gmax1, g_[i]);
-      }
+      if (up_[static_cast<size_t>(i)]) gmax1 = std::max(gmax1, -yg_[i]);
+      if (low_[static_cast<size_t>(i)]) gmax2 = std::max(gmax2, yg_[i]);
     }
     if (!unshrink_ && gmax1 + gmax2 <= eps_ * 10) {
       unshrink_ = true;
@@ -346,8 +361,10 @@ class Solver {
     std::vector<Eigen::Index> kept;
     kept.reserve(active_.size());
     for (Eigen::Index i : active_) {
-      if (BeShrunk(i, gmax1, gmax2)) {
-        in_active_[static_cast<size_t>(i)] = 0;
+      const auto u = static_cast<size_t>(i);
+      const bool shrunk = (!up_[u] && -yg_[i] > gmax1) || (!low_[u] && yg_[i] > gmax2);
+      if (shrunk) {
+        in_active_[u] = 0;
       } else {
         kept.push_back(i);
       }
@@ -360,7 +377,7 @@ class Solver {
     int64_t nr_free = 0;
     double ub = kInf, lb = -kInf, sum_free = 0;
     for (Eigen::Index i = 0; i < l_; ++i) {
-      const double yg = y_[i] * g_[i];
+      const double yg = yg_[i];
       if (Upper(i)) {
         if (y_[i] < 0) {
           ub = std::min(ub, yg);
