@@ -188,7 +188,9 @@ class Solver {
   bool SelectWorkingSet(Eigen::Index& out_i, Eigen::Index& out_j) {
     double gmax = -kInf, gmax2 = -kInf;
     Eigen::Index gmax_idx = -1, gmin_idx = -1;
-    double obj_diff_min = kInf;
+    // The best -(grad_diff^2) / quad so far as the fraction -num / den
+    // (den > 0), compared by cross-multiplication: no division per candidate.
+    double best_num = -1.0, best_den = 1.0;  // best_num < 0: no candidate yet
     if (next_valid_) {
       gmax = next_gmax_;
       gmax_idx = next_i_;
@@ -208,11 +210,14 @@ class Solver {
       if (yg_[j] >= gmax2) gmax2 = yg_[j];
       if (grad_diff > 0) {
         // QD_i + QD_j - 2 y_i Q_ij = 2 - 2 K_ij for both signs (K_ii = 1).
-        const double quad = 2.0 - 2.0 * static_cast<double>(ki[j]);
-        const double obj_diff = -(grad_diff * grad_diff) / (quad > 0 ? quad : kTau);
-        if (obj_diff <= obj_diff_min) {
+        double quad = 2.0 - 2.0 * static_cast<double>(ki[j]);
+        if (!(quad > 0)) quad = kTau;
+        const double num = grad_diff * grad_diff;
+        // libsvm's obj_diff <= obj_diff_min, i.e. num / quad >= best_num / best_den.
+        if (best_num < 0 || num * best_den >= best_num * quad) {
           gmin_idx = j;
-          obj_diff_min = obj_diff;
+          best_num = num;
+          best_den = quad;
         }
       }
     }
@@ -261,24 +266,20 @@ class Solver {
       const double sum = ai + aj;
       ai -= delta;
       aj += delta;
-      if (sum > c) {
-        if (ai > c) {
-          ai = c;
-          aj = sum - c;
+      // libsvm clips a_i, then a_j, keeping a_i + a_j = sum.
+      auto clip = [&](double& first, double& second) {
+        if (sum > c) {
+          if (first > c) {
+            first = c;
+            second = sum - c;
+          }
+        } else if (second < 0) {
+          second = 0;
+          first = sum;
         }
-      } else if (aj < 0) {
-        aj = 0;
-        ai = sum;
-      }
-      if (sum > c) {
-        if (aj > c) {
-          aj = c;
-          ai = sum - c;
-        }
-      } else if (ai < 0) {
-        ai = 0;
-        aj = sum;
-      }
+      };
+      clip(ai, aj);
+      clip(aj, ai);
     }
     const double di = y_[i] * (ai - old_i), dj = y_[j] * (aj - old_j);
     // The new status of i and j first: the fused search below reads I_up.
