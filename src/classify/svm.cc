@@ -21,6 +21,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/parallel.h"
 #include "apprentice/core/shuffle.h"
+#include "smo.h"
 
 // Why libsvm may be called from several OpenMP threads at once: in libsvm
 // 3.24's svm.cpp (cjlin1/libsvm) the only mutable file-scope state is the
@@ -153,33 +154,173 @@ std::shared_ptr<Svm::State> FinishState(std::shared_ptr<Svm::State> s) {
   return s;
 }
 
-// Fits libsvm on the rows `rows` (indices into `set`), without probabilities.
-// A single present class gives a constant classifier without calling libsvm
-// (libsvm would too, but needs >= 2 classes for a decision function).
-std::shared_ptr<Svm::State> FitRows(const SvmTrainingSet& set, LibsvmRows& nodes,
-                                    std::vector<Eigen::Index> rows, const SvmParameters& params,
-                                    const SvmOptions& options) {
-  // Stable sort by class: libsvm orders classes by first occurrence, so this
-  // makes its order the sorted class ids (scikit-learn's order too) while
-  // keeping the within-class order that its grouped sub-problems use.
+// The rows of one fit stably sorted by class, with the class ranges. libsvm
+// orders classes by first occurrence, so sorting makes its order the sorted
+// class ids (scikit-learn's order too) while keeping the within-class order
+// that its grouped sub-problems use; our solver takes the same layout.
+struct ClassLayout {
+  std::vector<Eigen::Index> rows;
+  std::vector<int32_t> classes;
+  std::vector<Eigen::Index> start;  // classes.size() + 1 offsets into rows
+};
+
+ClassLayout Layout(const SvmTrainingSet& set, std::vector<Eigen::Index> rows) {
   std::stable_sort(rows.begin(), rows.end(),
                    [&](Eigen::Index a, Eigen::Index b) { return set.labels[a] < set.labels[b]; });
+  ClassLayout c;
+  for (size_t t = 0; t < rows.size(); ++t) {
+    if (c.classes.empty() || c.classes.back() != set.labels[rows[t]]) {
+      c.classes.push_back(set.labels[rows[t]]);
+      c.start.push_back(static_cast<Eigen::Index>(t));
+    }
+  }
+  c.start.push_back(static_cast<Eigen::Index>(rows.size()));
+  c.rows = std::move(rows);
+  return c;
+}
+
+std::shared_ptr<Svm::State> EmptyState(const SvmTrainingSet& set, const ClassLayout& layout,
+                                       const SvmParameters& params) {
   auto s = std::make_shared<Svm::State>();
   s->num_classes = set.num_classes;
   s->dimension = set.features.cols();
   s->parameters = params;
-  for (Eigen::Index r : rows) {
-    if (s->trained_classes.empty() || s->trained_classes.back() != set.labels[r]) {
-      s->trained_classes.push_back(set.labels[r]);
+  s->trained_classes = layout.classes;
+  return s;
+}
+
+// A single present class: a constant classifier (libsvm would give one too,
+// but needs >= 2 classes for a decision function).
+std::shared_ptr<Svm::State> ConstantState(std::shared_ptr<Svm::State> s) {
+  s->support_vectors.resize(0, s->dimension);
+  s->class_sv_counts = {0};
+  s->coefficients.resize(0, 0);
+  s->rho.resize(0);
+  return FinishState(std::move(s));
+}
+
+// The binary sub-problem of classes a < b (indices into layout.classes), as
+// libsvm builds it: the frames of a (y = +1), then those of b (y = -1).
+struct PairProblem {
+  FrameMatrix x;
+  std::vector<int8_t> y;
+};
+
+PairProblem MakePair(const SvmTrainingSet& set, const ClassLayout& layout, int64_t a, int64_t b) {
+  const Eigen::Index na = layout.start[a + 1] - layout.start[a];
+  const Eigen::Index nb = layout.start[b + 1] - layout.start[b];
+  PairProblem p;
+  p.x.resize(na + nb, set.features.cols());
+  p.y.assign(static_cast<size_t>(na), 1);
+  p.y.resize(static_cast<size_t>(na + nb), -1);
+  for (Eigen::Index t = 0; t < na; ++t)
+    p.x.row(t) = set.features.row(layout.rows[layout.start[a] + t]);
+  for (Eigen::Index t = 0; t < nb; ++t) {
+    p.x.row(na + t) = set.features.row(layout.rows[layout.start[b] + t]);
+  }
+  return p;
+}
+
+// One pair's decision function: alpha_i y_i per frame of the pair, and rho.
+struct PairFit {
+  Eigen::VectorXd coef;
+  double rho = 0.0;
+};
+
+PairFit ToPairFit(const smo::Solution& s, const std::vector<int8_t>& y) {
+  PairFit f;
+  f.coef.resize(s.alpha.size());
+  for (Eigen::Index t = 0; t < f.coef.size(); ++t) {
+    f.coef[t] = y[static_cast<size_t>(t)] > 0 ? s.alpha[t] : -s.alpha[t];
+  }
+  f.rho = s.rho;
+  return f;
+}
+
+// The multiclass model of the pairs' fits (pair order (0,1), (0,2), ...), in
+// the layout of libsvm's svm_train: a frame is a support vector when it has a
+// nonzero alpha in any pair; support vectors grouped by class; sv_coef row
+// j-1 holds class i's coefficients in pair (i, j), row i class j's.
+std::shared_ptr<Svm::State> AssembleState(const SvmTrainingSet& set, const ClassLayout& layout,
+                                          const SvmParameters& params,
+                                          const std::vector<PairFit>& fits) {
+  auto s = EmptyState(set, layout, params);
+  const auto k = static_cast<int64_t>(layout.classes.size());
+  const auto l = static_cast<Eigen::Index>(layout.rows.size());
+  const auto& st = layout.start;
+  std::vector<int8_t> nonzero(static_cast<size_t>(l), 0);
+  int64_t p = 0;
+  for (int64_t i = 0; i < k; ++i) {
+    for (int64_t j = i + 1; j < k; ++j, ++p) {
+      const Eigen::Index ci = st[i + 1] - st[i], cj = st[j + 1] - st[j];
+      for (Eigen::Index t = 0; t < ci; ++t) {
+        if (fits[p].coef[t] != 0) nonzero[st[i] + t] = 1;
+      }
+      for (Eigen::Index t = 0; t < cj; ++t) {
+        if (fits[p].coef[ci + t] != 0) nonzero[st[j] + t] = 1;
+      }
     }
   }
-  if (s->trained_classes.size() == 1) {
-    s->support_vectors.resize(0, s->dimension);
-    s->class_sv_counts = {0};
-    s->coefficients.resize(0, 0);
-    s->rho.resize(0);
-    return FinishState(std::move(s));
+  std::vector<Eigen::Index> nz_start(static_cast<size_t>(k) + 1, 0);
+  s->class_sv_counts.assign(static_cast<size_t>(k), 0);
+  for (int64_t i = 0; i < k; ++i) {
+    for (Eigen::Index t = st[i]; t < st[i + 1]; ++t) s->class_sv_counts[i] += nonzero[t];
+    nz_start[i + 1] = nz_start[i] + s->class_sv_counts[i];
   }
+  const Eigen::Index total = nz_start[k];
+  s->support_vectors.resize(total, s->dimension);
+  for (Eigen::Index t = 0, q = 0; t < l; ++t) {
+    if (nonzero[t]) s->support_vectors.row(q++) = set.features.row(layout.rows[t]);
+  }
+  s->coefficients = Eigen::MatrixXd::Zero(k - 1, total);
+  s->rho.resize(NumPairs(k));
+  p = 0;
+  for (int64_t i = 0; i < k; ++i) {
+    for (int64_t j = i + 1; j < k; ++j, ++p) {
+      const Eigen::Index ci = st[i + 1] - st[i], cj = st[j + 1] - st[j];
+      Eigen::Index q = nz_start[i];
+      for (Eigen::Index t = 0; t < ci; ++t) {
+        if (nonzero[st[i] + t]) s->coefficients(j - 1, q++) = fits[p].coef[t];
+      }
+      q = nz_start[j];
+      for (Eigen::Index t = 0; t < cj; ++t) {
+        if (nonzero[st[j] + t]) s->coefficients(i, q++) = fits[p].coef[ci + t];
+      }
+      s->rho[p] = fits[p].rho;
+    }
+  }
+  return FinishState(std::move(s));
+}
+
+// Our solver on every pair of `layout` (in parallel over the pairs; each
+// writes its own slot, so the result does not depend on the thread count).
+std::shared_ptr<Svm::State> FitRowsSmo(const SvmTrainingSet& set, const ClassLayout& layout,
+                                       const SvmParameters& params, const SvmOptions& options) {
+  const auto k = static_cast<int64_t>(layout.classes.size());
+  std::vector<std::pair<int64_t, int64_t>> pairs;
+  for (int64_t i = 0; i < k; ++i) {
+    for (int64_t j = i + 1; j < k; ++j) pairs.emplace_back(i, j);
+  }
+  std::vector<PairFit> fits(pairs.size());
+  ParallelFor(static_cast<int64_t>(pairs.size()), 0, [&](int64_t p) {
+    PairProblem problem = MakePair(set, layout, pairs[p].first, pairs[p].second);
+    smo::KernelRows kernel(std::move(problem.x), params.gamma, options.cache_mb);
+    fits[p] = ToPairFit(
+        smo::Solve(kernel, problem.y, params.c, options.tolerance, options.shrinking), problem.y);
+  });
+  return AssembleState(set, layout, params, fits);
+}
+
+// Fits the rows `rows` (indices into `set`), without probabilities, with
+// options.solver.
+std::shared_ptr<Svm::State> FitRows(const SvmTrainingSet& set, LibsvmRows& nodes,
+                                    std::vector<Eigen::Index> rows_in, const SvmParameters& params,
+                                    const SvmOptions& options) {
+  const ClassLayout layout = Layout(set, std::move(rows_in));
+  auto s = EmptyState(set, layout, params);
+  if (s->trained_classes.size() == 1) return ConstantState(std::move(s));
+  if (options.solver == SvmSolver::kSmo) return FitRowsSmo(set, layout, params, options);
+  const std::vector<Eigen::Index>& rows = layout.rows;
   SilenceLibsvm();
   std::vector<double> y(rows.size());
   std::vector<svm_node*> x(rows.size());
@@ -270,8 +411,8 @@ void CheckFrames(const Svm::State& s, ConstFramesView frames) {
 // One-vs-one majority vote (seed 001 section 3.1) with libsvm's rule: dec > 0 votes
 // for the pair's first class, and the first class with the most votes wins
 // (ties to the lower class id).
-int32_t Vote(const Svm::State& s, const double* dec, std::vector<int>& votes) {
-  const auto k = static_cast<int64_t>(s.trained_classes.size());
+int32_t Vote(const std::vector<int32_t>& trained, const double* dec, std::vector<int>& votes) {
+  const auto k = static_cast<int64_t>(trained.size());
   std::fill(votes.begin(), votes.end(), 0);
   int64_t p = 0;
   for (int64_t i = 0; i < k; ++i) {
@@ -281,7 +422,7 @@ int32_t Vote(const Svm::State& s, const double* dec, std::vector<int>& votes) {
   for (int64_t i = 1; i < k; ++i) {
     if (votes[i] > votes[best]) best = i;
   }
-  return s.trained_classes[best];
+  return trained[best];
 }
 
 // Platt's sigmoid fit as Lin, Lin & Weng (2007), "A note on Platt's
@@ -461,6 +602,25 @@ std::vector<FoldRows> SplitFolds(const std::vector<int32_t>& fold, int folds) {
 // Out-of-fold results of one fit: predictions and decision values of the
 // held-out rows, the latter in the pair order of all num_classes classes (NaN
 // for a pair with a class absent from this fold's training frames).
+// Stores held-out frames test[0..len) from their decision values `dec`
+// (len x pairs over `trained`, libsvm's pair order).
+void StoreOutOfFold(const std::vector<int32_t>& trained, int64_t num_classes,
+                    const Eigen::Index* test, Eigen::Index len, const RowMajorMatrix& dec,
+                    std::vector<int32_t>& predictions, RowMajorMatrix& decisions) {
+  const auto k = static_cast<int64_t>(trained.size());
+  std::vector<int> votes(static_cast<size_t>(k));
+  for (Eigen::Index r = 0; r < len; ++r) {
+    const Eigen::Index row = test[r];
+    predictions[row] = k == 1 ? trained[0] : Vote(trained, dec.row(r).data(), votes);
+    decisions.row(row).setConstant(std::numeric_limits<double>::quiet_NaN());
+    for (int64_t a = 0; a < k; ++a) {
+      for (int64_t b = a + 1; b < k; ++b) {
+        decisions(row, PairIndex(trained[a], trained[b], num_classes)) = dec(r, PairIndex(a, b, k));
+      }
+    }
+  }
+}
+
 void OutOfFold(const Svm::State& s, const SvmTrainingSet& set,
                const std::vector<Eigen::Index>& test, std::vector<int32_t>& predictions,
                RowMajorMatrix& decisions) {
@@ -468,20 +628,125 @@ void OutOfFold(const Svm::State& s, const SvmTrainingSet& set,
   for (size_t i = 0; i < test.size(); ++i)
     x.row(static_cast<Eigen::Index>(i)) = set.features.row(test[i]);
   const RowMajorMatrix dec = AllDecisions(s, View(x));
-  const auto k = static_cast<int64_t>(s.trained_classes.size());
-  const int64_t c = set.num_classes;
-  std::vector<int> votes(static_cast<size_t>(k));
-  for (size_t i = 0; i < test.size(); ++i) {
-    const auto r = static_cast<Eigen::Index>(i);
-    predictions[test[i]] = k == 1 ? s.trained_classes[0] : Vote(s, dec.row(r).data(), votes);
-    decisions.row(test[i]).setConstant(std::numeric_limits<double>::quiet_NaN());
-    for (int64_t a = 0; a < k; ++a) {
-      for (int64_t b = a + 1; b < k; ++b) {
-        decisions(test[i], PairIndex(s.trained_classes[a], s.trained_classes[b], c)) =
-            dec(r, PairIndex(a, b, k));
+  StoreOutOfFold(s.trained_classes, set.num_classes, test.data(),
+                 static_cast<Eigen::Index>(test.size()), dec, predictions, decisions);
+}
+
+// The grid with our solver: one job per (inner fold, gamma, class pair) fits
+// that binary sub-problem for every C, ascending, with one kernel cache and
+// each C warm-started from the previous one's alphas (smo.h); then one job
+// per (cell, fold) assembles the multiclass model and its out-of-fold outputs.
+// Cells are laid out C-major (cell = c * gammas + g) as GridSearch builds them.
+void GridSearchSmo(const SvmTrainingSet& set, const GridOptions& options,
+                   const std::vector<FoldRows>& split, const std::vector<GridCell>& cells,
+                   std::vector<std::vector<int32_t>>& predictions,
+                   std::vector<RowMajorMatrix>& decisions) {
+  const auto folds = static_cast<int64_t>(split.size());
+  const auto cs = static_cast<int64_t>(options.c_values.size());
+  const auto gammas = static_cast<int64_t>(options.gamma_factors.size());
+  std::vector<ClassLayout> layouts;
+  for (const FoldRows& f : split) layouts.push_back(Layout(set, f.train));
+  struct Job {
+    int64_t fold, gamma, pair, a, b;
+    Eigen::Index size;
+  };
+  std::vector<Job> jobs;
+  std::vector<int64_t> pairs_of_fold;
+  for (int64_t f = 0; f < folds; ++f) {
+    const auto k = static_cast<int64_t>(layouts[f].classes.size());
+    const auto& st = layouts[f].start;
+    pairs_of_fold.push_back(NumPairs(k));
+    for (int64_t g = 0; g < gammas; ++g) {
+      for (int64_t a = 0, p = 0; a < k; ++a) {
+        for (int64_t b = a + 1; b < k; ++b, ++p) {
+          jobs.push_back({f, g, p, a, b, st[a + 1] - st[a] + st[b + 1] - st[b]});
+        }
       }
     }
   }
+  // Largest sub-problems first, so that no long one starts last; the order
+  // changes no result (each job writes its own slots).
+  std::stable_sort(jobs.begin(), jobs.end(),
+                   [](const Job& x, const Job& y) { return x.size > y.size; });
+  std::vector<int64_t> c_order(static_cast<size_t>(cs));
+  std::iota(c_order.begin(), c_order.end(), int64_t{0});
+  std::stable_sort(c_order.begin(), c_order.end(),
+                   [&](int64_t x, int64_t y) { return options.c_values[x] < options.c_values[y]; });
+  // fits[fold][cell][pair]
+  std::vector<std::vector<std::vector<PairFit>>> fits(static_cast<size_t>(folds));
+  for (int64_t f = 0; f < folds; ++f) {
+    fits[f].assign(cells.size(), std::vector<PairFit>(static_cast<size_t>(pairs_of_fold[f])));
+  }
+  ParallelFor(static_cast<int64_t>(jobs.size()), 0, [&](int64_t n) {
+    const Job& job = jobs[static_cast<size_t>(n)];
+    PairProblem problem = MakePair(set, layouts[job.fold], job.a, job.b);
+    const double gamma = cells[static_cast<size_t>(job.gamma)].parameters.gamma;
+    smo::KernelRows kernel(std::move(problem.x), gamma, options.svm.cache_mb);
+    smo::Solution previous;
+    for (size_t t = 0; t < c_order.size(); ++t) {
+      const int64_t cell = c_order[t] * gammas + job.gamma;
+      smo::Solution s =
+          smo::Solve(kernel, problem.y, cells[cell].parameters.c, options.svm.tolerance,
+                     options.svm.shrinking, t == 0 ? nullptr : &previous);
+      fits[job.fold][cell][job.pair] = ToPairFit(s, problem.y);
+      previous = std::move(s);
+    }
+  });
+  // Out-of-fold outputs: one job per (fold, gamma). The kernel between the
+  // held-out frames and the fold's training frames is the same for every C,
+  // so it is computed once per block of held-out frames and multiplied by
+  // each C's coefficients (zero for the frames that are no support vector).
+  ParallelFor(folds * gammas, 0, [&](int64_t n) {
+    const int64_t f = n / gammas, g = n % gammas;
+    const ClassLayout& layout = layouts[f];
+    const std::vector<Eigen::Index>& test = split[f].test;
+    const auto t_count = static_cast<Eigen::Index>(test.size());
+    const auto k = static_cast<int64_t>(layout.classes.size());
+    const auto l = static_cast<Eigen::Index>(layout.rows.size());
+    if (k == 1) {
+      const RowMajorMatrix none(t_count, 0);
+      for (int64_t c = 0; c < cs; ++c) {
+        const int64_t cell = c * gammas + g;
+        StoreOutOfFold(layout.classes, set.num_classes, test.data(), t_count, none,
+                       predictions[cell], decisions[cell]);
+      }
+      return;
+    }
+    const int64_t pairs = NumPairs(k);
+    std::vector<Eigen::MatrixXd> weights(static_cast<size_t>(cs), Eigen::MatrixXd::Zero(l, pairs));
+    std::vector<Eigen::RowVectorXd> rho(static_cast<size_t>(cs), Eigen::RowVectorXd(pairs));
+    for (int64_t c = 0; c < cs; ++c) {
+      const auto& pf = fits[f][c * gammas + g];
+      for (int64_t a = 0, p = 0; a < k; ++a) {
+        for (int64_t b = a + 1; b < k; ++b, ++p) {
+          const Eigen::Index ca = layout.start[a + 1] - layout.start[a];
+          const Eigen::Index cb = layout.start[b + 1] - layout.start[b];
+          weights[c].col(p).segment(layout.start[a], ca) = pf[p].coef.head(ca);
+          weights[c].col(p).segment(layout.start[b], cb) = pf[p].coef.segment(ca, cb);
+          rho[c][p] = pf[p].rho;
+        }
+      }
+    }
+    const RowMajorMatrix train = set.features(layout.rows, Eigen::all);
+    const Eigen::VectorXd train_norms = train.rowwise().squaredNorm();
+    const double gamma = cells[static_cast<size_t>(g)].parameters.gamma;
+    for (Eigen::Index r0 = 0; r0 < t_count; r0 += kBlock) {
+      const Eigen::Index len = std::min(kBlock, t_count - r0);
+      RowMajorMatrix x(len, set.features.cols());
+      for (Eigen::Index r = 0; r < len; ++r) x.row(r) = set.features.row(test[r0 + r]);
+      const Eigen::VectorXd xn = x.rowwise().squaredNorm();
+      Eigen::MatrixXd kx = x * train.transpose();  // len x l
+      kx = ((-2.0 * kx).colwise() + xn).rowwise() + train_norms.transpose();
+      kx = (kx.array().max(0.0) * -gamma).exp().matrix();
+      for (int64_t c = 0; c < cs; ++c) {
+        const int64_t cell = c * gammas + g;
+        RowMajorMatrix dec = kx * weights[c];
+        dec.rowwise() -= rho[c];
+        StoreOutOfFold(layout.classes, set.num_classes, test.data() + r0, len, dec,
+                       predictions[cell], decisions[cell]);
+      }
+    }
+  });
 }
 
 }  // namespace
@@ -508,8 +773,9 @@ Eigen::VectorXi Svm::Predict(ConstFramesView frames) const {
   Eigen::VectorXi out(frames.rows());
   std::vector<int> votes(state_->trained_classes.size());
   for (Eigen::Index r = 0; r < frames.rows(); ++r) {
-    out[r] = state_->trained_classes.size() == 1 ? state_->trained_classes[0]
-                                                 : Vote(*state_, dec.row(r).data(), votes);
+    out[r] = state_->trained_classes.size() == 1
+                 ? state_->trained_classes[0]
+                 : Vote(state_->trained_classes, dec.row(r).data(), votes);
   }
   return out;
 }
@@ -595,13 +861,17 @@ GridSearchResult GridSearch(const SvmTrainingSet& set, const GridOptions& option
   std::vector<RowMajorMatrix> decisions(static_cast<size_t>(cells), RowMajorMatrix(n, pairs));
   LogTo(options.reporter, LogLevel::kInfo,
         fmt::format("grid search: {} cells × {} grouped folds on {} frames", cells, folds, n));
-  ParallelFor(cells * folds, 0, [&](int64_t job) {
-    const int64_t cell = job / folds;
-    const auto f = static_cast<size_t>(job % folds);
-    const auto state =
-        FitRows(set, nodes, split[f].train, result.cells[cell].parameters, options.svm);
-    OutOfFold(*state, set, split[f].test, predictions[cell], decisions[cell]);
-  });
+  if (options.svm.solver == SvmSolver::kSmo) {
+    GridSearchSmo(set, options, split, result.cells, predictions, decisions);
+  } else {
+    ParallelFor(cells * folds, 0, [&](int64_t job) {
+      const int64_t cell = job / folds;
+      const auto f = static_cast<size_t>(job % folds);
+      const auto state =
+          FitRows(set, nodes, split[f].train, result.cells[cell].parameters, options.svm);
+      OutOfFold(*state, set, split[f].test, predictions[cell], decisions[cell]);
+    });
+  }
   int64_t best = 0;
   for (int64_t cell = 0; cell < cells; ++cell) {
     int64_t correct = 0;
