@@ -3,11 +3,12 @@
 # W2 of the shared harness (../shared/bench, 50 x 2000 frames, N = 30, D = 24)
 # and a generated workload 10x larger (500 sequences of the same model), as
 # one CSV file per sequence (9 significant digits); 1, 2 and 4 processes of 1 thread each, 10
-# Baum-Welch updates from the k-means++ start (--tolerance -1). Prints per run
-# the wall time, the E-step exchange time per iteration and the merge time
-# per iteration (the `mpi:` line rank 0 prints with APPRENTICE_MPI_TIMES=1)
-# and checks that every model equals the one-process model byte for byte
-# (provenance aside).
+# Baum-Welch updates from the k-means++ start (--tolerance -1), and a run
+# with --iterations 0 (the sharded read and the distributed start). Prints
+# per N the wall times, the E-step exchange and merge times and bytes per
+# iteration, the start's exchanges (the `mpi:` lines rank 0 prints with
+# APPRENTICE_MPI_TIMES=1), the load average, and checks that every model
+# equals the one-process model byte for byte (provenance aside).
 #   bench/mpi.sh WORK_DIR [BUILD_DIR]
 set -euo pipefail
 work="${1:?usage: bench/mpi.sh WORK_DIR [BUILD_DIR]}"
@@ -44,20 +45,33 @@ for name, n_seq in (("W2", 50), ("W2x10", 500)):
     print(f"wrote {out}: {n_seq} x {T} frames", file=sys.stderr)
 PY
 strip() { awk '/^  "provenance": \{/ { skip = 1 } !skip { print } skip && /^  \},?$/ { skip = 0 }' "$1"; }
-printf '| workload | processes | wall s | exchange ms/iteration | merge ms/iteration | bytes/iteration | same model |\n|---|---|---|---|---|---|---|\n'
+# Per workload and N: the fit with 10 updates, and the same with --iterations 0
+# (read + start + one E-step to score the start): their difference over 10 is
+# the cost of an iteration, the latter minus one E-step the start's.
+mpi_line() { grep '^mpi:' "$1" || echo "mpi: exchanges 0 exchange_s 0 merge_s 0 bytes 0"; }
+printf '| workload | processes | wall s | read + start s | s/iteration | exchange ms/iteration | merge ms/iteration | bytes/iteration | start exchanges | start bytes | same model | load |\n'
+printf '|---|---|---|---|---|---|---|---|---|---|---|---|\n'
 for w in W2 W2x10; do
   for np in 1 2 4; do
-    cmd=(mpirun --oversubscribe -np "$np" "$build/apps/cli/apprentice" hmm fit "$work/$w" --states 30
-         --iterations 10 --tolerance -1 -o "$work/$w.np$np.json")
-    start=$(date +%s.%N)
-    APPRENTICE_MPI_TIMES=1 "${cmd[@]}" >"$work/$w.np$np.out" 2>"$work/$w.np$np.err"
-    wall=$(echo "$(date +%s.%N) - $start" | bc)
-    line=$(grep '^mpi:' "$work/$w.np$np.err" || echo "mpi: exchanges 0 exchange_s 0 merge_s 0 bytes 0")
+    for its in 0 10; do
+      cmd=(mpirun --oversubscribe -np "$np" "$build/apps/cli/apprentice" hmm fit "$work/$w" --states 30
+           --iterations "$its" --tolerance -1 -o "$work/$w.np$np.it$its.json")
+      start=$(date +%s.%N)
+      APPRENTICE_MPI_TIMES=1 "${cmd[@]}" >"$work/$w.np$np.it$its.out" 2>"$work/$w.np$np.it$its.err"
+      echo "$(date +%s.%N) - $start" | bc >"$work/$w.np$np.it$its.wall"
+    done
     same=yes
-    cmp -s <(strip "$work/$w.np1.json") <(strip "$work/$w.np$np.json") || same=NO
-    echo "$line" | awk -v w="$w" -v np="$np" -v wall="$wall" -v same="$same" '{
-      n = $3 > 1 ? $3 - 1 : 0  # the E-steps: every exchange but the closing agreement
-      printf "| %s | %d | %.2f | %.2f | %.2f | %d | %s |\n", w, np, wall,
-        n ? 1000 * $5 / n : 0, n ? 1000 * $7 / n : 0, n ? $9 / n : 0, same }'
+    cmp -s <(strip "$work/$w.np1.it10.json") <(strip "$work/$w.np$np.it10.json") || same=NO
+    load=$(cut -d' ' -f1 /proc/loadavg)
+    paste -d' ' <(mpi_line "$work/$w.np$np.it0.err") <(mpi_line "$work/$w.np$np.it10.err") |
+      awk -v w="$w" -v np="$np" -v same="$same" -v load="$load" \
+        -v w0="$(cat "$work/$w.np$np.it0.wall")" -v w10="$(cat "$work/$w.np$np.it10.wall")" '{
+      # $3 $5 $7 $9: the start run (its E-step is one of 10 equal ones); $12 ...: the full run.
+      it_x = ($14 - $5) / 10; it_m = ($16 - $7) / 10; it_b = ($18 - $9) / 10
+      start_n = $3 > 0 ? $3 - 2 : 0   # less the scoring E-step and the closing agreement
+      start_b = $9 - it_b
+      printf "| %s | %d | %.2f | %.2f | %.3f | %.2f | %.3f | %d | %d | %d | %s | %s |\n", w, np, w10,
+        w0, (w10 - w0) / 10, 1000 * it_x, 1000 * it_m, it_b, start_n, start_b > 0 ? start_b : 0,
+        same, load }'
   done
 done

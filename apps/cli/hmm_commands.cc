@@ -33,12 +33,15 @@
 #include "apprentice/io/hmm_results.h"
 #include "apprentice/io/labels_csv.h"
 #include "apprentice/io/sequence_input.h"
+#include "apprentice/io/sharded_input.h"
 #include "apprentice/models/any_hmm.h"
 #include "apprentice/models/online.h"
 #include "apprentice/train/baum_welch.h"
+#include "apprentice/train/distributed_start.h"
 #include "apprentice/train/initialize.h"
 #include "apprentice/train/restarts.h"
 #include "apprentice/train/selection.h"
+#include "apprentice/train/sharding.h"
 #include "context.h"
 #include "hmm_options.h"
 #include "paths.h"
@@ -173,8 +176,10 @@ struct Sequences {
   std::span<const typename E::Sequence> span() const { return views; }
 };
 
+// `communicator`: the processes of a sharded read (io::ReadRange), which
+// check the overflow together.
 template <class E>
-Sequences<E> ToSequences(const Input& in) {
+Sequences<E> ToSequences(const Input& in, Communicator* communicator = nullptr) {
   using Seq = typename E::Sequence;
   Sequences<E> out;
   if constexpr (std::is_same_v<Seq, ConstFramesView>) {
@@ -182,7 +187,7 @@ Sequences<E> ToSequences(const Input& in) {
     out.views.reserve(in.views.size());
     for (const auto& v : in.views) out.views.push_back(v);
     // Values whose squares overflow are bad input at their file (issue 15).
-    if (const auto o = train::FindOverflow(in.views)) {
+    if (const auto o = train::FindOverflow(in.views, communicator)) {
       ThrowInputError(
           Location{.file = in.files[o->sequence], .line = o->frame + 2},
           fmt::format("sequence {}, frame {}, channel {} of {}: the sum of squares of the channel "
@@ -288,15 +293,41 @@ void CheckModelFits(const E& e, const Input& in, const std::string& model_path) 
 
 // --- the commands, generic over the emission ------------------------------------------------
 
-// Distributed (mpirun -np N, docs/distributed.md): every rank reads every
-// file and computes the same start; the E-steps' chunks are spread over the
-// ranks (train::Expectation); rank 0 alone writes.
+// Distributed (mpirun -np N, docs/distributed.md): for the Gaussian kinds
+// (whose starts are spread, train/initialize.h) rank r reads only the files
+// of its chunks (train/sharding.h); the other kinds read every file and
+// compute the start's per-state parts on every rank. The E-steps' chunks are
+// spread over the ranks (train::Expectation); rank 0 alone writes.
 template <class E>
 void RunFit(const FitSettings& s, Eigen::Index components, Context& context) {
   train::RestartOptions options = RestartOptionsFor(s, components, context);
   options.training.communicator = context.communicator;
-  const Input in = LoadInput(s.data, s.stream, context);
-  const Sequences<E> seqs = ToSequences<E>(in);
+  constexpr bool kSharded = std::is_same_v<E, models::GaussianDiagEmission> ||
+                            std::is_same_v<E, models::GaussianFullEmission>;
+  io::ReadRange range;
+  if (kSharded && context.processes() > 1) {
+    range = [&context](size_t count) {
+      const train::Shard shard =
+          train::ShardOf(count, context.communicator->rank(), context.communicator->size());
+      return std::pair<size_t, size_t>(shard.begin, shard.end);
+    };
+  }
+  Input in;
+  int64_t frames = 0;  // Of every rank.
+  if (range) {
+    // A bad file is one rank's: every rank throws the lowest rank's error
+    // (the lowest file, as one process reports it) before any other exchange.
+    for (const std::string& part : GatherOrThrow(*context.communicator, [&] {
+           in = io::LoadSequenceInput(s.data, s.stream, context.reporter, range);
+           return fmt::format("{}", in.frames);
+         })) {
+      frames += std::stoll(part);
+    }
+  } else {
+    in = LoadInput(s.data, s.stream, context);
+    frames = in.frames;
+  }
+  const Sequences<E> seqs = ToSequences<E>(in, context.communicator);
   const train::RestartResult<E> r = train::FitWithRestarts<E>(seqs.span(), s.states, options);
   if (!context.writes()) return;
   io::WriteHmmModel(s.output, r.best.model, {},
@@ -307,7 +338,7 @@ void RunFit(const FitSettings& s, Eigen::Index components, Context& context) {
         "wrote {}: {} states, {}, {} updates, {}; log-likelihood {:.6g} ({:.6g} per frame)\n",
         s.output, s.states, Describe(r.best.model.emission()), r.best.updates,
         r.best.converged ? "converged" : "not converged", r.log_likelihood,
-        in.frames > 0 ? r.log_likelihood / static_cast<double>(in.frames) : 0.0);
+        frames > 0 ? r.log_likelihood / static_cast<double>(frames) : 0.0);
     if (s.restarts > 1) {
       std::string list;
       for (const auto& t : r.restarts)

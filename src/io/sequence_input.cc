@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/io/sequence_input.h"
+#include "apprentice/io/sharded_input.h"
 
 #include <algorithm>
 #include <cmath>
@@ -56,26 +57,57 @@ const StreamDefinition& FindStream(const Dataset& dataset, const std::string& re
 
 SequenceInput LoadSequenceInput(const std::string& path, const std::string& stream,
                                 Reporter* reporter) {
+  return LoadSequenceInput(path, stream, reporter, ReadRange());
+}
+
+SequenceInput LoadSequenceInput(const std::string& path, const std::string& stream,
+                                Reporter* reporter, const ReadRange& range) {
   SequenceInput in;
   in.path = path;
   std::error_code ec;
   in.folder = fs::is_directory(path, ec);
+  // Sequences outside [begin, end) are not read (a sharded distributed run).
+  size_t begin = 0, end = 0;
+  auto read_range = [&](size_t count) {
+    const auto r = range ? range(count) : std::pair<size_t, size_t>(0, count);
+    begin = std::min(r.first, count);
+    end = std::clamp(r.second, begin, count);
+  };
   if (in.folder && fs::exists(fs::path(path) / kDatasetIndexFile, ec)) {
-    in.dataset = LoadDataset(path, {.reporter = reporter});
-    const StreamDefinition& def = FindStream(*in.dataset, stream);
     const DatasetIndex index = ReadDatasetIndex(path);
-    for (size_t k = 0; k < in.dataset->size(); ++k) {
-      const Demonstration& demo = (*in.dataset)[k];
-      const FrameMatrix& f = demo.stream(def.name).frames();
-      in.ids.push_back(demo.id);
-      in.views.emplace_back(f.data(), f.rows(), f.cols());
+    read_range(index.demonstrations.size());
+    const bool all = begin == 0 && end == index.demonstrations.size();
+    if (all) {
+      in.dataset = LoadDataset(path, {.reporter = reporter});
+    } else {
+      // The index alone validates the definitions; these demonstrations'
+      // files are loaded and checked here, the others on their own ranks.
+      DatasetIndex part = index;
+      part.demonstrations.assign(index.demonstrations.begin() + static_cast<std::ptrdiff_t>(begin),
+                                 index.demonstrations.begin() + static_cast<std::ptrdiff_t>(end));
+      if (!part.demonstrations.empty()) {
+        in.dataset = LoadIndexedDataset(path, std::move(part), {.reporter = reporter});
+      }
+    }
+    // A rank without demonstrations of its own still names the stream.
+    const Dataset definitions(index.name, index.streams, index.levels, {});
+    const StreamDefinition& def = FindStream(in.dataset ? *in.dataset : definitions, stream);
+    in.columns = static_cast<Eigen::Index>(def.channels.size());
+    for (size_t k = 0; k < index.demonstrations.size(); ++k) {
+      const DemonstrationEntry& entry = index.demonstrations[k];
+      in.ids.push_back(entry.id);
+      if (k >= begin && k < end) {
+        const FrameMatrix& f = (*in.dataset)[k - begin].stream(def.name).frames();
+        in.views.emplace_back(f.data(), f.rows(), f.cols());
+      } else {
+        in.views.emplace_back(nullptr, 0, in.columns);
+      }
       std::string file = path;
-      for (const auto& [name, sf] : index.demonstrations[k].streams) {
+      for (const auto& [name, sf] : entry.streams) {
         if (name == def.name) file = (fs::path(path) / sf.file).string();
       }
       in.files.push_back(std::move(file));
     }
-    in.columns = static_cast<Eigen::Index>(def.channels.size());
     in.described = fmt::format("the channels of stream {}", def.name);
   } else {
     if (!stream.empty()) {
@@ -97,21 +129,32 @@ SequenceInput LoadSequenceInput(const std::string& path, const std::string& stre
     } else {
       files.push_back(path);
     }
-    for (const auto& file : files) {
+    read_range(files.size());
+    in.owned.resize(files.size());
+    for (size_t k = 0; k < files.size(); ++k) {
+      const std::string& file = files[k];
+      in.ids.push_back(CsvStem(fs::path(file).filename().string()));
+      in.files.push_back(file);
+      // The first file gives the columns every file must have.
+      if (k != 0 && (k < begin || k >= end)) continue;
       NumericTable table = ParseNumericCsv(ReadInputFile(file), file);
       const auto cols = static_cast<Eigen::Index>(table.header.size());
-      if (in.owned.empty()) {
+      if (k == 0) {
         in.columns = cols;
       } else if (cols != in.columns) {
         ThrowInputError(Location{.file = file, .line = 1, .column = 1},
                         fmt::format("{} value columns, expected {} (as in {})", cols, in.columns,
                                     files.front()));
       }
-      in.owned.push_back(std::move(table.values));
-      in.ids.push_back(CsvStem(fs::path(file).filename().string()));
-      in.files.push_back(file);
+      if (k >= begin && k < end) in.owned[k] = std::move(table.values);
     }
-    for (const auto& f : in.owned) in.views.emplace_back(f.data(), f.rows(), f.cols());
+    for (size_t k = 0; k < files.size(); ++k) {
+      if (k >= begin && k < end) {
+        in.views.emplace_back(in.owned[k].data(), in.owned[k].rows(), in.owned[k].cols());
+      } else {
+        in.views.emplace_back(nullptr, 0, in.columns);
+      }
+    }
     in.described = in.folder ? fmt::format("the columns of the CSV files in {}", path)
                              : fmt::format("the columns of {}", path);
   }

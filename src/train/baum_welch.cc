@@ -14,17 +14,10 @@
 #include "apprentice/core/parallel.h"
 #include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/emissions_full.h"
+#include "apprentice/train/sharding.h"
 #include "statistics_bytes.h"
 
 namespace apprentice::train {
-namespace {
-
-// Fixed chunking: the reduction order depends on the data only, never on the
-// number of threads (seed-independent determinism, DEVELOPERS ground rules).
-constexpr size_t kMaxChunks = 64;
-
-}  // namespace
-
 namespace {
 
 // Posteriors that are not finite would turn into NaN parameters in the
@@ -146,8 +139,8 @@ std::vector<Statistics<E>> ChunkStatistics(const models::Hmm<E>& hmm,
   // one of the lowest chunk is rethrown.
   ParallelFor(static_cast<int64_t>(last - first), 0, [&](int64_t j) {
     const size_t c = first + static_cast<size_t>(j);
-    const size_t begin = c * n / chunks;
-    const size_t end = (c + 1) * n / chunks;
+    const size_t begin = ChunkBegin(c, n, chunks);
+    const size_t end = ChunkBegin(c + 1, n, chunks);
     typename models::Hmm<E>::Workspace workspace;
     models::Posteriors posteriors;
     Statistics<E> part(hmm);
@@ -177,7 +170,7 @@ Statistics<E> Expectation(const models::Hmm<E>& hmm,
                           Communicator* communicator) {
   const size_t n = sequences.size();
   if (n == 0) throw InvalidArgument("no training sequences, expected at least one");
-  const size_t chunks = std::min(n, kMaxChunks);
+  const size_t chunks = ChunkCount(n);
   Statistics<E> total(hmm);
   if (communicator == nullptr || communicator->size() == 1) {
     for (const auto& part : ChunkStatistics(hmm, sequences, chunks, 0, chunks)) total.Merge(part);

@@ -3,14 +3,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/train/distributed_start.h"
+#include "apprentice/train/sharding.h"
+#include "chunk_moments.h"
 
 namespace apprentice::train {
 namespace {
@@ -138,44 +143,124 @@ models::StateChain ConstrainChain(const models::StateChain& chain, const Eigen::
 models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFramesView> sequences,
                                                          Eigen::Index n,
                                                          const EmissionInitOptions& options) {
+  return UniformSegmentationGaussian(sequences, n, options, nullptr);
+}
+
+models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFramesView> sequences,
+                                                         Eigen::Index n,
+                                                         const EmissionInitOptions& options,
+                                                         Communicator* communicator) {
   const Eigen::Index dims = Dimensions(sequences);
   if (n < 1) throw InvalidArgument(fmt::format("{} states, expected at least 1", n));
-  Eigen::MatrixXd count = Eigen::MatrixXd::Zero(n, dims), sum = count, sum_squares = count;
-  for (const auto& x : sequences) {
-    const Eigen::Index frames = x.rows();
-    for (Eigen::Index t = 0; t < frames; ++t) {
-      const Eigen::Index state = t * n / std::max<Eigen::Index>(frames, 1);  // Part t*n/T.
-      for (Eigen::Index d = 0; d < dims; ++d) {
-        const double v = x(t, d);
-        if (std::isnan(v)) continue;
-        count(state, d) += 1.0;
-        sum(state, d) += v;
-        sum_squares(state, d) += v * v;
-      }
-    }
-  }
+  LocalCommunicator local;
+  const size_t total = sequences.size();
+  const Moments m = MergedMoments(
+      OrLocal(communicator, local), total, n, dims, true, [&](size_t c, Moments& part) {
+        const size_t chunks = ChunkCount(total);
+        for (size_t k = ChunkBegin(c, total, chunks); k < ChunkBegin(c + 1, total, chunks); ++k) {
+          const ConstFramesView& x = sequences[k];
+          const Eigen::Index frames = x.rows();
+          for (Eigen::Index t = 0; t < frames; ++t) {
+            const Eigen::Index state = t * n / std::max<Eigen::Index>(frames, 1);  // Part t*n/T.
+            for (Eigen::Index d = 0; d < dims; ++d) {
+              if (!std::isnan(x(t, d))) part.Add(state, d, x(t, d));
+            }
+          }
+        }
+      });
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (count.row(i).minCoeff() == 0.0) {
+    if (m.count.row(i).minCoeff() == 0.0) {
       throw InvalidArgument(
           fmt::format("state {} receives no observed value from uniform segmentation, expected "
                       "sequences of at least {} frames",
                       i, n));
     }
   }
-  return FromSums(count, sum, sum_squares, options.variance_floor);
+  return FromSums(m.count, m.sum, m.sum_squares, options.variance_floor);
 }
+
+namespace {
+
+// The complete frames of this rank's chunks, numbered in chunk order across
+// all ranks (`offset[c]` = the complete frames of the chunks before c).
+struct ChunkFrames {
+  Shard shard;
+  std::vector<std::vector<const double*>> frames;  // per chunk of this rank
+  std::vector<int64_t> offset;                     // chunks + 1 entries, every chunk's
+  const std::vector<const double*>& of(size_t chunk) const {
+    return frames[chunk - shard.first_chunk];
+  }
+  bool owns(size_t chunk) const { return chunk >= shard.first_chunk && chunk < shard.last_chunk; }
+  // The chunk holding complete frame `f` (global number).
+  size_t ChunkOf(int64_t f) const {
+    return static_cast<size_t>(std::upper_bound(offset.begin(), offset.end(), f) - offset.begin() -
+                               1);
+  }
+};
+
+ChunkFrames CompleteFrames(Communicator& communicator, std::span<const ConstFramesView> sequences,
+                           Eigen::Index dims) {
+  ChunkFrames out;
+  const size_t total = sequences.size();
+  out.shard = ShardOf(total, communicator.rank(), communicator.size());
+  const size_t chunks = out.shard.chunks;
+  for (size_t c = out.shard.first_chunk; c < out.shard.last_chunk; ++c) {
+    std::vector<const double*>& frames = out.frames.emplace_back();
+    for (size_t k = ChunkBegin(c, total, chunks); k < ChunkBegin(c + 1, total, chunks); ++k) {
+      const auto& x = sequences[k];
+      for (Eigen::Index t = 0; t < x.rows(); ++t) {
+        if (Complete(x.row(t).data(), dims)) frames.push_back(x.row(t).data());
+      }
+    }
+  }
+  out.offset.assign(1, 0);
+  GatherChunks(
+      communicator, chunks,
+      [&](size_t first, size_t last) {
+        std::vector<std::string> packed(last - first);
+        for (size_t c = first; c < last; ++c)
+          PutInt(packed[c - first], static_cast<int64_t>(out.of(c).size()));
+        return packed;
+      },
+      [&](std::string_view bytes) {
+        StatisticsReader in(bytes);
+        out.offset.push_back(out.offset.back() + in.Int());
+      });
+  return out;
+}
+
+// Every rank's copy of one frame of `chunk`: its owner evaluates `choose()`
+// (a frame of its own) and sends it.
+template <class Choose>
+void ShareFrame(Communicator& communicator, const ChunkFrames& frames, size_t chunk,
+                Eigen::Index dims, double* to, Choose&& choose) {
+  const std::vector<std::string> parts = GatherOrThrow(communicator, [&] {
+    if (!frames.owns(chunk)) return std::string();
+    return std::string(reinterpret_cast<const char*>(choose()),
+                       static_cast<size_t>(dims) * sizeof(double));
+  });
+  for (const std::string& part : parts) {
+    if (!part.empty()) std::memcpy(to, part.data(), part.size());
+  }
+}
+
+}  // namespace
 
 models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> sequences,
                                             Eigen::Index n, const EmissionInitOptions& options) {
+  return KMeansGaussian(sequences, n, options, nullptr);
+}
+
+models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> sequences,
+                                            Eigen::Index n, const EmissionInitOptions& options,
+                                            Communicator* shared) {
   const Eigen::Index dims = Dimensions(sequences);
   if (n < 1) throw InvalidArgument(fmt::format("{} states, expected at least 1", n));
-  std::vector<const double*> frames;
-  for (const auto& x : sequences) {
-    for (Eigen::Index t = 0; t < x.rows(); ++t) {
-      if (Complete(x.row(t).data(), dims)) frames.push_back(x.row(t).data());
-    }
-  }
-  const auto m = static_cast<Eigen::Index>(frames.size());
+  LocalCommunicator local;
+  Communicator& communicator = OrLocal(shared, local);
+  const ChunkFrames frames = CompleteFrames(communicator, sequences, dims);
+  const Shard& shard = frames.shard;
+  const int64_t m = frames.offset.back();
   if (m < n)
     throw InvalidArgument(
         fmt::format("{} complete frames for {} states, expected at least as many", m, n));
@@ -184,101 +269,205 @@ models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> seq
     for (Eigen::Index d = 0; d < dims; ++d) s += (a[d] - b[d]) * (a[d] - b[d]);
     return s;
   };
-  // k-means++ seeding (Arthur & Vassilvitskii 2007): the next centre is a frame
-  // drawn with probability proportional to its squared distance to the nearest centre.
-  std::mt19937_64 rng(options.seed);
+  // Every rank's copy of complete frame f (global number) as centre c.
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> centres(n, dims);
-  std::vector<double> nearest(static_cast<size_t>(m), std::numeric_limits<double>::infinity());
-  Eigen::Index first = static_cast<Eigen::Index>(Uniform01(rng) * static_cast<double>(m));
-  centres.row(0) = Eigen::Map<const Eigen::RowVectorXd>(frames[static_cast<size_t>(first)], dims);
+  auto frame_as_centre = [&](int64_t f, Eigen::Index c) {
+    const size_t chunk = frames.ChunkOf(f);
+    ShareFrame(communicator, frames, chunk, dims, centres.row(c).data(),
+               [&] { return frames.of(chunk)[static_cast<size_t>(f - frames.offset[chunk])]; });
+  };
+  // k-means++ seeding (Arthur & Vassilvitskii 2007): the next centre is a frame
+  // drawn with probability proportional to its squared distance to the nearest
+  // centre: first its chunk from the chunks' totals, then the frame in it.
+  std::mt19937_64 rng(options.seed);
+  std::vector<std::vector<double>> nearest;
+  for (const auto& f : frames.frames)
+    nearest.emplace_back(f.size(), std::numeric_limits<double>::infinity());
+  frame_as_centre(static_cast<int64_t>(Uniform01(rng) * static_cast<double>(m)), 0);
   for (Eigen::Index c = 1; c < n; ++c) {
+    std::vector<double> totals;
+    GatherChunks(
+        communicator, shard.chunks,
+        [&](size_t first, size_t last) {
+          std::vector<std::string> packed(last - first);
+          for (size_t q = first; q < last; ++q) {
+            const std::vector<const double*>& of = frames.of(q);
+            std::vector<double>& near = nearest[q - shard.first_chunk];
+            double sum = 0.0;
+            for (size_t f = 0; f < of.size(); ++f) {
+              near[f] = std::min(near[f], dist2(of[f], centres.row(c - 1).data()));
+              sum += near[f];
+            }
+            packed[q - first].append(reinterpret_cast<const char*>(&sum), sizeof sum);
+          }
+          return packed;
+        },
+        [&](std::string_view bytes) {
+          StatisticsReader in(bytes);
+          totals.push_back(in.Double());
+        });
     double total = 0.0;
-    for (Eigen::Index f = 0; f < m; ++f) {
-      auto& near = nearest[static_cast<size_t>(f)];
-      near = std::min(near, dist2(frames[static_cast<size_t>(f)], centres.row(c - 1).data()));
-      total += near;
+    for (double t : totals) total += t;
+    if (!(total > 0.0)) {
+      frame_as_centre(static_cast<int64_t>(Uniform01(rng) * static_cast<double>(m)), c);
+      continue;
     }
-    Eigen::Index pick = m - 1;
-    if (total > 0.0) {
-      double r = Uniform01(rng) * total;
-      for (Eigen::Index f = 0; f < m; ++f) {
-        r -= nearest[static_cast<size_t>(f)];
-        if (r < 0.0) {
-          pick = f;
-          break;
-        }
+    double r = Uniform01(rng) * total;
+    size_t chunk = shard.chunks;
+    for (size_t q = 0; q < shard.chunks; ++q) {
+      if (r - totals[q] < 0.0) {
+        chunk = q;
+        break;
       }
-    } else {
-      pick = static_cast<Eigen::Index>(Uniform01(rng) * static_cast<double>(m));
+      r -= totals[q];
     }
-    centres.row(c) = Eigen::Map<const Eigen::RowVectorXd>(frames[static_cast<size_t>(pick)], dims);
+    if (chunk == shard.chunks) {  // Rounding left the draw past every chunk.
+      frame_as_centre(m - 1, c);
+      continue;
+    }
+    ShareFrame(communicator, frames, chunk, dims, centres.row(c).data(), [&] {
+      const std::vector<const double*>& of = frames.of(chunk);
+      const std::vector<double>& near = nearest[chunk - shard.first_chunk];
+      double left = r;
+      for (size_t f = 0; f < of.size(); ++f) {
+        left -= near[f];
+        if (left < 0.0) return of[f];
+      }
+      return of.back();  // Rounding: the chunk's last frame.
+    });
   }
   // Lloyd iterations; ties go to the lowest centre. An empty cluster keeps its centre.
-  std::vector<Eigen::Index> assign(static_cast<size_t>(m), 0);
+  std::vector<std::vector<Eigen::Index>> assign;
+  for (const auto& f : frames.frames) assign.emplace_back(f.size(), 0);
+  auto cluster_moments = [&](bool squares) {
+    return MergedMoments(communicator, sequences.size(), n, dims, squares,
+                         [&](size_t q, Moments& part) {
+                           const std::vector<const double*>& of = frames.of(q);
+                           const std::vector<Eigen::Index>& to = assign[q - shard.first_chunk];
+                           for (size_t f = 0; f < of.size(); ++f) {
+                             for (Eigen::Index d = 0; d < dims; ++d) part.Add(to[f], d, of[f][d]);
+                           }
+                         });
+  };
   for (int it = 0; it <= options.kmeans_iterations; ++it) {
-    for (Eigen::Index f = 0; f < m; ++f) {
-      double best = std::numeric_limits<double>::infinity();
-      for (Eigen::Index c = 0; c < n; ++c) {
-        const double d = dist2(frames[static_cast<size_t>(f)], centres.row(c).data());
-        if (d < best) {
-          best = d;
-          assign[static_cast<size_t>(f)] = c;
+    for (size_t q = 0; q < frames.frames.size(); ++q) {
+      for (size_t f = 0; f < frames.frames[q].size(); ++f) {
+        double best = std::numeric_limits<double>::infinity();
+        for (Eigen::Index c = 0; c < n; ++c) {
+          const double d = dist2(frames.frames[q][f], centres.row(c).data());
+          if (d < best) {
+            best = d;
+            assign[q][f] = c;
+          }
         }
       }
     }
     if (it == options.kmeans_iterations) break;
-    Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(n, dims);
-    Eigen::VectorXd count = Eigen::VectorXd::Zero(n);
-    for (Eigen::Index f = 0; f < m; ++f) {
-      const Eigen::Index c = assign[static_cast<size_t>(f)];
-      sum.row(c) += Eigen::Map<const Eigen::RowVectorXd>(frames[static_cast<size_t>(f)], dims);
-      count(c) += 1.0;
-    }
+    const Moments sums = cluster_moments(false);
     for (Eigen::Index c = 0; c < n; ++c) {
-      if (count(c) > 0.0) centres.row(c) = sum.row(c) / count(c);
+      if (sums.count(c, 0) > 0.0) centres.row(c) = sums.sum.row(c) / sums.count(c, 0);
     }
   }
-  Eigen::MatrixXd count = Eigen::MatrixXd::Zero(n, dims), sum = count, sum_squares = count;
-  for (Eigen::Index f = 0; f < m; ++f) {
-    const Eigen::Index c = assign[static_cast<size_t>(f)];
-    Eigen::Map<const Eigen::RowVectorXd> x(frames[static_cast<size_t>(f)], dims);
-    count.row(c).array() += 1.0;
-    sum.row(c) += x;
-    sum_squares.row(c) += x.array().square().matrix();
-  }
+  Moments final_sums = cluster_moments(true);
   // A cluster that ended empty (duplicate frames) takes its centre and the floor.
   for (Eigen::Index c = 0; c < n; ++c) {
-    if (count(c, 0) == 0.0) {
-      count.row(c).setOnes();
-      sum.row(c) = centres.row(c);
-      sum_squares.row(c) = centres.row(c).array().square().matrix();
+    if (final_sums.count(c, 0) == 0.0) {
+      final_sums.count.row(c).setOnes();
+      final_sums.sum.row(c) = centres.row(c);
+      final_sums.sum_squares.row(c) = centres.row(c).array().square().matrix();
     }
   }
-  return FromSums(count, sum, sum_squares, options.variance_floor);
+  return FromSums(final_sums.count, final_sums.sum, final_sums.sum_squares, options.variance_floor);
 }
 
-std::optional<Overflow> FindOverflow(std::span<const ConstFramesView> sequences) {
-  std::vector<double> sum;
-  for (size_t k = 0; k < sequences.size(); ++k) {
-    const ConstFramesView& x = sequences[k];
-    sum.resize(static_cast<size_t>(std::max<Eigen::Index>(x.cols(), 0)), 0.0);
-    for (Eigen::Index t = 0; t < x.rows(); ++t) {
-      for (Eigen::Index c = 0; c < x.cols(); ++c) {
-        const double v = x(t, c);
-        if (std::isnan(v)) continue;
-        double& s = sum[static_cast<size_t>(c)];
-        s += v * v;
-        if (!(s <= kMaxSumOfSquares)) {
-          return Overflow{.sequence = k, .frame = t, .channel = c, .value = v};
+std::optional<Overflow> FindOverflow(std::span<const ConstFramesView> sequences,
+                                     Communicator* communicator) {
+  LocalCommunicator local;
+  Communicator& comm = OrLocal(communicator, local);
+  const size_t total = sequences.size();
+  if (total == 0) return std::nullopt;
+  Eigen::Index columns = 0;
+  for (const auto& x : sequences) columns = std::max(columns, x.cols());
+  const Shard shard = ShardOf(total, comm.rank(), comm.size());
+  // Runs the sum of squares of chunk c's values from `sum` on; the first
+  // value past the limit, if any.
+  auto run = [&](size_t c, std::vector<double>& sum) -> std::optional<Overflow> {
+    for (size_t k = ChunkBegin(c, total, shard.chunks); k < ChunkBegin(c + 1, total, shard.chunks);
+         ++k) {
+      const ConstFramesView& x = sequences[k];
+      for (Eigen::Index t = 0; t < x.rows(); ++t) {
+        for (Eigen::Index ch = 0; ch < x.cols(); ++ch) {
+          const double v = x(t, ch);
+          if (std::isnan(v)) continue;
+          double& s = sum[static_cast<size_t>(ch)];
+          s += v * v;
+          if (!(s <= kMaxSumOfSquares)) {
+            return Overflow{.sequence = k, .frame = t, .channel = ch, .value = v};
+          }
         }
       }
     }
+    return std::nullopt;
+  };
+  // The chunks' own sums first, then each chunk's run from the sum of the
+  // chunks before it (added in chunk order).
+  const auto width = static_cast<size_t>(columns);
+  std::vector<double> before(width, 0.0);
+  std::vector<std::vector<double>> prefix;
+  GatherChunks(
+      comm, shard.chunks,
+      [&](size_t first, size_t last) {
+        std::vector<std::string> packed(last - first);
+        for (size_t c = first; c < last; ++c) {
+          std::vector<double> sum(width, 0.0);
+          run(c, sum);
+          PutArray(packed[c - first], sum.data(), columns);
+        }
+        return packed;
+      },
+      [&](std::string_view bytes) {
+        prefix.push_back(before);
+        std::vector<double> sum(width, 0.0);
+        StatisticsReader in(bytes);
+        in.Array(sum.data(), columns);
+        for (size_t ch = 0; ch < width; ++ch) before[ch] += sum[ch];
+      });
+  const std::vector<std::string> found = GatherOrThrow(comm, [&] {
+    std::string bytes;
+    for (size_t c = shard.first_chunk; c < shard.last_chunk; ++c) {
+      if (const auto o = run(c, prefix[c])) {
+        PutInt(bytes, static_cast<int64_t>(o->sequence));
+        PutInt(bytes, o->frame);
+        PutInt(bytes, o->channel);
+        bytes.append(reinterpret_cast<const char*>(&o->value), sizeof o->value);
+        break;
+      }
+    }
+    return bytes;
+  });
+  for (const std::string& bytes : found) {
+    if (bytes.empty()) continue;
+    StatisticsReader in(bytes);
+    Overflow o;
+    o.sequence = static_cast<size_t>(in.Int());
+    o.frame = in.Int();
+    o.channel = in.Int();
+    o.value = in.Double();
+    return o;
   }
   return std::nullopt;
 }
 
+std::optional<Overflow> FindOverflow(std::span<const ConstFramesView> sequences) {
+  return FindOverflow(sequences, nullptr);
+}
+
 void CheckNoOverflow(std::span<const ConstFramesView> sequences) {
-  if (const auto o = FindOverflow(sequences)) {
+  CheckNoOverflow(sequences, nullptr);
+}
+
+void CheckNoOverflow(std::span<const ConstFramesView> sequences, Communicator* communicator) {
+  if (const auto o = FindOverflow(sequences, communicator)) {
     throw InvalidArgument(fmt::format(
         "sequence {}, frame {}, channel {}: the sum of squares of the channel overflows at {} "
         "(expected values a Gaussian can be fitted to, |x| well below 1e153)",

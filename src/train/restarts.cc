@@ -15,6 +15,9 @@
 #include "apprentice/core/error.h"
 #include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/emissions_full.h"
+#include "apprentice/train/distributed_start.h"
+#include "apprentice/train/sharding.h"
+#include "chunk_moments.h"
 
 namespace apprentice::train {
 namespace {
@@ -122,36 +125,40 @@ void CheckDimensions(std::span<const ConstFramesView> sequences) {
 }
 
 // Mean and (floored) variance per state and dimension from a hard assignment,
-// over observed values.
+// over observed values; summed per chunk and merged in chunk order, spread
+// over `communicator` (train/sharding.h; sequences outside this rank's chunks
+// may be placeholders, their assignments empty).
 models::GaussianDiagEmission GaussianFromAssignment(std::span<const ConstFramesView> sequences,
                                                     const Assignment& states, Eigen::Index n,
-                                                    double floor) {
+                                                    double floor, Communicator* communicator) {
   const Eigen::Index dims = sequences.front().cols();
-  Eigen::MatrixXd count = Eigen::MatrixXd::Zero(n, dims), sum = count, sum_squares = count;
-  for (size_t k = 0; k < sequences.size(); ++k) {
-    const auto& x = sequences[k];
-    for (Eigen::Index t = 0; t < x.rows(); ++t) {
-      const int32_t s = states[k][static_cast<size_t>(t)];
-      if (s < 0) continue;
-      for (Eigen::Index d = 0; d < dims; ++d) {
-        const double v = x(t, d);
-        if (std::isnan(v)) continue;
-        count(s, d) += 1.0;
-        sum(s, d) += v;
-        sum_squares(s, d) += v * v;
-      }
-    }
-  }
+  LocalCommunicator local;
+  const size_t total = sequences.size();
+  const Moments m = MergedMoments(
+      OrLocal(communicator, local), total, n, dims, true, [&](size_t c, Moments& part) {
+        const size_t chunks = ChunkCount(total);
+        for (size_t k = ChunkBegin(c, total, chunks); k < ChunkBegin(c + 1, total, chunks); ++k) {
+          const auto& x = sequences[k];
+          for (Eigen::Index t = 0; t < x.rows(); ++t) {
+            const int32_t s = states[k][static_cast<size_t>(t)];
+            if (s < 0) continue;
+            for (Eigen::Index d = 0; d < dims; ++d) {
+              if (!std::isnan(x(t, d))) part.Add(s, d, x(t, d));
+            }
+          }
+        }
+      });
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (count.row(i).minCoeff() == 0.0) {
+    if (m.count.row(i).minCoeff() == 0.0) {
       throw InvalidArgument(fmt::format(
           "state {} receives no observed value from the segmentation, expected sequences of at "
           "least {} frames",
           i, n));
     }
   }
-  Eigen::MatrixXd mean = sum.array() / count.array();
-  Eigen::MatrixXd var = (sum_squares.array() / count.array() - mean.array().square()).max(floor);
+  Eigen::MatrixXd mean = m.sum.array() / m.count.array();
+  Eigen::MatrixXd var =
+      (m.sum_squares.array() / m.count.array() - mean.array().square()).max(floor);
   return models::GaussianDiagEmission(std::move(mean), std::move(var));
 }
 
@@ -215,29 +222,30 @@ models::StateChain Chain(Eigen::Index n, const StartOptions& options) {
 
 models::GaussianDiagEmission StartEmission(std::type_identity<models::GaussianDiagEmission>,
                                            std::span<const ConstFramesView> sequences,
-                                           Eigen::Index n, const StartOptions& options,
-                                           int restart) {
+                                           Eigen::Index n, const StartOptions& options, int restart,
+                                           Communicator* communicator) {
   EmissionInitOptions init = options.init;
   init.seed = RestartSeed(options.init.seed, restart);
-  if (options.topology == Topology::kErgodic) return KMeansGaussian(sequences, n, init);
-  if (restart == 0) return UniformSegmentationGaussian(sequences, n, init);
+  if (options.topology == Topology::kErgodic)
+    return KMeansGaussian(sequences, n, init, communicator);
+  if (restart == 0) return UniformSegmentationGaussian(sequences, n, init, communicator);
   CheckDimensions(sequences);
   std::mt19937_64 rng(init.seed);
   return GaussianFromAssignment(sequences, SegmentAll(sequences, n, restart, options, rng), n,
-                                options.init.variance_floor);
+                                options.init.variance_floor, communicator);
 }
 
 models::GaussianMixtureDiagEmission StartEmission(
     std::type_identity<models::GaussianMixtureDiagEmission>,
     std::span<const ConstFramesView> sequences, Eigen::Index n, const StartOptions& options,
-    int restart) {
+    int restart, Communicator* communicator) {
   CheckDimensions(sequences);
   const uint64_t seed = RestartSeed(options.init.seed, restart);
   Assignment states;
   if (options.topology == Topology::kErgodic) {
     EmissionInitOptions init = options.init;
     init.seed = seed;
-    states = NearestCentre(sequences, KMeansGaussian(sequences, n, init).means());
+    states = NearestCentre(sequences, KMeansGaussian(sequences, n, init, communicator).means());
   } else {
     std::mt19937_64 rng(seed);
     states = SegmentAll(sequences, n, restart, options, rng);
@@ -250,10 +258,11 @@ models::GaussianMixtureDiagEmission StartEmission(
 // the start stays positive definite whatever the data's rank.
 models::GaussianFullEmission StartEmission(std::type_identity<models::GaussianFullEmission>,
                                            std::span<const ConstFramesView> sequences,
-                                           Eigen::Index n, const StartOptions& options,
-                                           int restart) {
-  const models::GaussianDiagEmission diag = StartEmission(
-      std::type_identity<models::GaussianDiagEmission>{}, sequences, n, options, restart);
+                                           Eigen::Index n, const StartOptions& options, int restart,
+                                           Communicator* communicator) {
+  const models::GaussianDiagEmission diag =
+      StartEmission(std::type_identity<models::GaussianDiagEmission>{}, sequences, n, options,
+                    restart, communicator);
   std::vector<Eigen::MatrixXd> covariances;
   for (Eigen::Index i = 0; i < n; ++i) covariances.push_back(diag.variances().row(i).asDiagonal());
   return models::GaussianFullEmission(diag.means(), std::move(covariances));
@@ -262,9 +271,10 @@ models::GaussianFullEmission StartEmission(std::type_identity<models::GaussianFu
 models::GaussianMixtureFullEmission StartEmission(
     std::type_identity<models::GaussianMixtureFullEmission>,
     std::span<const ConstFramesView> sequences, Eigen::Index n, const StartOptions& options,
-    int restart) {
-  const models::GaussianMixtureDiagEmission diag = StartEmission(
-      std::type_identity<models::GaussianMixtureDiagEmission>{}, sequences, n, options, restart);
+    int restart, Communicator* communicator) {
+  const models::GaussianMixtureDiagEmission diag =
+      StartEmission(std::type_identity<models::GaussianMixtureDiagEmission>{}, sequences, n,
+                    options, restart, communicator);
   std::vector<models::GaussianMixtureFullEmission::ComponentMatrix> means;
   std::vector<std::vector<Eigen::MatrixXd>> covariances(static_cast<size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -329,8 +339,8 @@ Eigen::MatrixXd CategoricalStart(const Assignment& states, Eigen::Index n, Eigen
 
 models::CategoricalEmission StartEmission(std::type_identity<models::CategoricalEmission>,
                                           std::span<const std::span<const int32_t>> sequences,
-                                          Eigen::Index n, const StartOptions& options,
-                                          int restart) {
+                                          Eigen::Index n, const StartOptions& options, int restart,
+                                          Communicator* /*communicator*/) {
   std::mt19937_64 rng(RestartSeed(options.init.seed, restart));
   const Assignment states = SegmentAll(sequences, n, restart, options, rng);
   return models::CategoricalEmission(CategoricalStart(
@@ -348,7 +358,7 @@ models::CategoricalEmission StartEmission(std::type_identity<models::Categorical
 models::ProductCategoricalEmission StartEmission(
     std::type_identity<models::ProductCategoricalEmission>,
     std::span<const models::ConstSymbolsView> sequences, Eigen::Index n,
-    const StartOptions& options, int restart) {
+    const StartOptions& options, int restart, Communicator* /*communicator*/) {
   const Eigen::Index channels = sequences.front().cols();
   if (channels < 1) {
     throw InvalidArgument(fmt::format("{} channels, expected at least 1", channels));
@@ -387,9 +397,10 @@ models::ProductCategoricalEmission StartEmission(
 models::ClassifierPosteriorEmission StartEmission(
     std::type_identity<models::ClassifierPosteriorEmission>,
     std::span<const std::span<const int32_t>> sequences, Eigen::Index n,
-    const StartOptions& options, int restart) {
-  models::CategoricalEmission start = StartEmission(
-      std::type_identity<models::CategoricalEmission>{}, sequences, n, options, restart);
+    const StartOptions& options, int restart, Communicator* communicator) {
+  models::CategoricalEmission start =
+      StartEmission(std::type_identity<models::CategoricalEmission>{}, sequences, n, options,
+                    restart, communicator);
   return models::ClassifierPosteriorEmission(start.probabilities(), /*trainable=*/true);
 }
 
@@ -406,10 +417,16 @@ uint64_t RestartSeed(uint64_t seed, int restart) {
 template <models::EmissionModel E>
 models::Hmm<E> StartModel(std::span<const typename E::Sequence> sequences, Eigen::Index n,
                           const StartOptions& options, int restart) {
+  return StartModel<E>(sequences, n, options, restart, nullptr);
+}
+
+template <models::EmissionModel E>
+models::Hmm<E> StartModel(std::span<const typename E::Sequence> sequences, Eigen::Index n,
+                          const StartOptions& options, int restart, Communicator* communicator) {
   CheckCommon(sequences.size(), n);
   if (restart < 0) throw InvalidArgument(fmt::format("restart {}, expected ≥ 0", restart));
-  return models::Hmm<E>(Chain(n, options),
-                        StartEmission(std::type_identity<E>{}, sequences, n, options, restart));
+  return models::Hmm<E>(Chain(n, options), StartEmission(std::type_identity<E>{}, sequences, n,
+                                                         options, restart, communicator));
 }
 
 template <models::EmissionModel E>
@@ -418,12 +435,16 @@ RestartResult<E> FitWithRestarts(std::span<const typename E::Sequence> sequences
   if (options.restarts < 1) {
     throw InvalidArgument(fmt::format("{} restarts, expected at least 1", options.restarts));
   }
-  if constexpr (std::is_same_v<typename E::Sequence, ConstFramesView>) CheckNoOverflow(sequences);
+  if constexpr (std::is_same_v<typename E::Sequence, ConstFramesView>) {
+    CheckNoOverflow(sequences, options.training.communicator);
+  }
   std::optional<RestartResult<E>> result;
   std::vector<RestartTrace> traces;
   for (int r = 0; r < options.restarts; ++r) {
+    // The start is spread over the E-steps' processes (train/distributed_start.h).
     BaumWelchResult<E> fit =
-        BaumWelch(StartModel<E>(sequences, n, options.start, r), sequences, options.training);
+        BaumWelch(StartModel<E>(sequences, n, options.start, r, options.training.communicator),
+                  sequences, options.training);
     // A converged run's last E-step scored the returned model; otherwise the
     // model was updated after its last E-step and is scored once more.
     const double ll =
@@ -448,6 +469,8 @@ RestartResult<E> FitWithRestarts(std::span<const typename E::Sequence> sequences
 #define APPRENTICE_INSTANTIATE_RESTARTS(E)                                                 \
   template models::Hmm<E> StartModel<E>(std::span<const E::Sequence>, Eigen::Index,        \
                                         const StartOptions&, int);                         \
+  template models::Hmm<E> StartModel<E>(std::span<const E::Sequence>, Eigen::Index,        \
+                                        const StartOptions&, int, Communicator*);          \
   template RestartResult<E> FitWithRestarts<E>(std::span<const E::Sequence>, Eigen::Index, \
                                                const RestartOptions&);
 

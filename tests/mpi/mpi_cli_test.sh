@@ -2,7 +2,8 @@
 # `mpirun --oversubscribe -np 4 apprentice ...` against the one-process run
 # (docs/distributed.md): hmm fit's model is the same bytes for 1, 2 and 4
 # processes (provenance aside: command line, "processes"), Gaussian and
-# mixture; the model reads back and scores as the one-process one;
+# mixture, ergodic and left-right, with sharded reading (a rank reads the
+# files of its chunks; one rank without any); the model reads back and scores as the one-process one;
 # hhmm fit's model is the same bytes for 1, 2 and 4 processes;
 # bad input is reported once and every rank exits 3; eval's result file is
 # the same for 1, 2 and 4 processes (provenance and timings aside); a rank killed in the
@@ -68,6 +69,19 @@ if [[ $(grep -c '^wrote ' "$WORK/out") -eq 1 ]]; then ok; else fail "hmm fit -np
 expect_exit 0 "gmm fit alone" -- "$A" hmm fit "$G" --states 2 --emission gmm-diag:2 --iterations 4 -o "$WORK/g1.json" -q
 expect_exit 0 "gmm fit -np 4" -- run 4 hmm fit "$G" --states 2 --emission gmm-diag:2 --iterations 4 -o "$WORK/g4.json"
 same_bytes "$WORK/g1.json" "$WORK/g4.json" "gmm fit -np 4"
+# Sharded reading (each rank reads its chunks' files): the left-right start
+# (uniform and, restart 1, jittered segmentation) with full covariances, and
+# 4 ranks on 3 CSV files (one rank holds no chunk).
+LR=(--states 3 --topology left-right --restarts 2 --emission gaussian-full --iterations 3)
+expect_exit 0 "left-right fit alone" -- "$A" hmm fit "$G" "${LR[@]}" -o "$WORK/l1.json" -q
+expect_exit 0 "left-right fit -np 4" -- run 4 hmm fit "$G" "${LR[@]}" -o "$WORK/l4.json"
+same_bytes "$WORK/l1.json" "$WORK/l4.json" "left-right fit -np 4"
+C3="$WORK/three"
+mkdir -p "$C3"
+for f in $(ls "$G"/*.csv | grep -v labels | head -3); do cp "$f" "$C3/"; done
+expect_exit 0 "3 files alone" -- "$A" hmm fit "$C3" --states 2 --iterations 3 -o "$WORK/c1.json" -q
+expect_exit 0 "3 files -np 4" -- run 4 hmm fit "$C3" --states 2 --iterations 3 -o "$WORK/c4.json"
+same_bytes "$WORK/c1.json" "$WORK/c4.json" "3 files -np 4"
 
 # --- hhmm fit: the EM's E-steps spread, the same model for 1, 2 and 4 processes -------
 S0="$WORK/seed000"

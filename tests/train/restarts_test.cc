@@ -4,11 +4,15 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 #include <vector>
 
 #include "apprentice/models/online.h"
+#include "apprentice/train/distributed_start.h"
+#include "apprentice/train/sharding.h"
 #include "test_util.h"
+#include "thread_communicator.h"
 
 namespace apprentice::train {
 namespace {
@@ -536,6 +540,58 @@ TEST(FitWithRestartsTest, ClassifierPosteriorLearnsTheConfusion) {
   // It moved away from its start (the segmentation's counts).
   const auto start = StartModel<ClassifierPosteriorEmission>(x, 3, o.start, fit.best_restart);
   EXPECT_GT((e.confusion() - start.emission().confusion()).cwiseAbs().maxCoeff(), 0.05);
+}
+
+// A distributed start (train/distributed_start.h) on sharded input --
+// each rank holding only its chunks' sequences, the others empty placeholders
+// -- is the same bits as the one-process start, for 1 to 5 ranks: k-means++
+// (ergodic), the uniform and the jittered segmentation (left-right restarts
+// 0 and 1), with a missing value, and the overflow check.
+TEST(RestartsTest, DistributedStartsOnShardedInputAreTheOneProcessStart) {
+  Sampled s = ThreeStateData(7, 40);
+  s.data[3](5, 1) = std::numeric_limits<double>::quiet_NaN();
+  s.data[6](7, 0) = 1e200;  // Overflows (only) for the overflow check.
+  std::vector<ConstFramesView> clean = s.views;
+  clean.pop_back();
+  for (const bool ergodic : {true, false}) {
+    for (const int restart : {0, 1}) {
+      StartOptions o;
+      o.topology = ergodic ? Topology::kErgodic : Topology::kLeftToRight;
+      o.init.seed = 17;
+      const auto alone = StartModel<GaussianDiagEmission>(clean, 3, o, restart).emission();
+      for (int ranks = 1; ranks <= 5; ++ranks) {
+        const auto starts = OnRanks<std::vector<double>>(ranks, [&](Communicator& c) {
+          const Shard shard = ShardOf(clean.size(), c.rank(), c.size());
+          std::vector<ConstFramesView> mine;
+          for (size_t k = 0; k < clean.size(); ++k) {
+            const bool held = k >= shard.begin && k < shard.end;
+            mine.push_back(held ? clean[k] : ConstFramesView(nullptr, 0, clean[k].cols()));
+          }
+          const auto e = StartModel<GaussianDiagEmission>(mine, 3, o, restart, &c).emission();
+          std::vector<double> out(e.means().data(), e.means().data() + e.means().size());
+          out.insert(out.end(), e.variances().data(), e.variances().data() + e.variances().size());
+          return out;
+        });
+        for (const auto& start : starts) {
+          ASSERT_EQ(start.size(), 12u);
+          for (Eigen::Index i = 0; i < 6; ++i) {
+            EXPECT_EQ(start[static_cast<size_t>(i)], alone.means().data()[i])
+                << ergodic << restart << ranks;
+            EXPECT_EQ(start[static_cast<size_t>(6 + i)], alone.variances().data()[i])
+                << ergodic << restart << ranks;
+          }
+        }
+      }
+    }
+  }
+  for (int ranks = 1; ranks <= 4; ++ranks) {
+    const auto found = OnRanks<std::vector<int64_t>>(ranks, [&](Communicator& c) {
+      const auto o = FindOverflow(s.views, &c);
+      return o ? std::vector<int64_t>{static_cast<int64_t>(o->sequence), o->frame, o->channel}
+               : std::vector<int64_t>{};
+    });
+    for (const auto& f : found) EXPECT_EQ(f, (std::vector<int64_t>{6, 7, 0})) << ranks;
+  }
 }
 
 }  // namespace
