@@ -6,7 +6,9 @@
 // start is the same bits for any number of processes, one included. Private
 // to src/train.
 
+#include <cmath>
 #include <cstddef>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -14,6 +16,7 @@
 #include <Eigen/Core>
 
 #include "apprentice/core/distributed.h"
+#include "apprentice/core/time_series.h"
 #include "apprentice/train/sharding.h"
 #include "statistics_bytes.h"
 
@@ -74,6 +77,32 @@ Moments MergedMoments(Communicator& communicator, size_t sequences, Eigen::Index
         total.sum_squares += part.sum_squares;
       });
   return total;
+}
+
+// The moments of the observed (not NaN) values of `sequences` per group, the
+// group of frame t of sequence k being `group(k, t)` (< 0: none), summed per
+// chunk of the sequences and merged in chunk order over `communicator`
+// (nullptr: this process alone).
+template <class Group>
+Moments GroupMoments(Communicator* communicator, std::span<const ConstFramesView> sequences,
+                     Eigen::Index groups, Group&& group) {
+  LocalCommunicator local;
+  const size_t total = sequences.size();
+  const size_t chunks = ChunkCount(total);
+  const Eigen::Index dims = sequences.front().cols();
+  return MergedMoments(
+      OrLocal(communicator, local), total, groups, dims, true, [&](size_t c, Moments& part) {
+        for (size_t k = ChunkBegin(c, total, chunks); k < ChunkBegin(c + 1, total, chunks); ++k) {
+          const ConstFramesView& x = sequences[k];
+          for (Eigen::Index t = 0; t < x.rows(); ++t) {
+            const Eigen::Index g = group(k, t);
+            if (g < 0) continue;
+            for (Eigen::Index d = 0; d < dims; ++d) {
+              if (!std::isnan(x(t, d))) part.Add(g, d, x(t, d));
+            }
+          }
+        }
+      });
 }
 
 }  // namespace apprentice::train

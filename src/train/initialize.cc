@@ -150,24 +150,12 @@ models::GaussianDiagEmission UniformSegmentationGaussian(std::span<const ConstFr
                                                          Eigen::Index n,
                                                          const EmissionInitOptions& options,
                                                          Communicator* communicator) {
-  const Eigen::Index dims = Dimensions(sequences);
+  Dimensions(sequences);  // Every sequence with the same dimensions.
   if (n < 1) throw InvalidArgument(fmt::format("{} states, expected at least 1", n));
-  LocalCommunicator local;
-  const size_t total = sequences.size();
-  const Moments m = MergedMoments(
-      OrLocal(communicator, local), total, n, dims, true, [&](size_t c, Moments& part) {
-        const size_t chunks = ChunkCount(total);
-        for (size_t k = ChunkBegin(c, total, chunks); k < ChunkBegin(c + 1, total, chunks); ++k) {
-          const ConstFramesView& x = sequences[k];
-          const Eigen::Index frames = x.rows();
-          for (Eigen::Index t = 0; t < frames; ++t) {
-            const Eigen::Index state = t * n / std::max<Eigen::Index>(frames, 1);  // Part t*n/T.
-            for (Eigen::Index d = 0; d < dims; ++d) {
-              if (!std::isnan(x(t, d))) part.Add(state, d, x(t, d));
-            }
-          }
-        }
-      });
+  // Part floor(t n / T) of each sequence.
+  const Moments m = GroupMoments(communicator, sequences, n, [&](size_t k, Eigen::Index t) {
+    return t * n / std::max<Eigen::Index>(sequences[k].rows(), 1);
+  });
   for (Eigen::Index i = 0; i < n; ++i) {
     if (m.count.row(i).minCoeff() == 0.0) {
       throw InvalidArgument(

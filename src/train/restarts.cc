@@ -131,23 +131,9 @@ void CheckDimensions(std::span<const ConstFramesView> sequences) {
 models::GaussianDiagEmission GaussianFromAssignment(std::span<const ConstFramesView> sequences,
                                                     const Assignment& states, Eigen::Index n,
                                                     double floor, Communicator* communicator) {
-  const Eigen::Index dims = sequences.front().cols();
-  LocalCommunicator local;
-  const size_t total = sequences.size();
-  const Moments m = MergedMoments(
-      OrLocal(communicator, local), total, n, dims, true, [&](size_t c, Moments& part) {
-        const size_t chunks = ChunkCount(total);
-        for (size_t k = ChunkBegin(c, total, chunks); k < ChunkBegin(c + 1, total, chunks); ++k) {
-          const auto& x = sequences[k];
-          for (Eigen::Index t = 0; t < x.rows(); ++t) {
-            const int32_t s = states[k][static_cast<size_t>(t)];
-            if (s < 0) continue;
-            for (Eigen::Index d = 0; d < dims; ++d) {
-              if (!std::isnan(x(t, d))) part.Add(s, d, x(t, d));
-            }
-          }
-        }
-      });
+  const Moments m = GroupMoments(communicator, sequences, n, [&](size_t k, Eigen::Index t) {
+    return static_cast<Eigen::Index>(states[k][static_cast<size_t>(t)]);
+  });
   for (Eigen::Index i = 0; i < n; ++i) {
     if (m.count.row(i).minCoeff() == 0.0) {
       throw InvalidArgument(fmt::format(
