@@ -71,7 +71,7 @@ for w in W2 W2x10; do
       start_n = $3 > 0 ? $3 - 2 : 0   # less the scoring E-step and the closing agreement
       start_b = $9 - it_b
       printf "| %s | %d | %.2f | %.2f | %.3f | %.2f | %.3f | %d | %d | %d | %s | %s |\n", w, np, w10,
-        w0, (w10 - w0) / 10, 1000 * it_x, 1000 * it_m, it_b, start_n, start_b > 0 ? start_b : 0,
+        w0, (w10 - w0) / 10, 1000 * it_x, 1000 * it_m, it_b, start_n, (start_b > 0 ? start_b : 0),
         same, load }'
   done
 done
