@@ -47,5 +47,5 @@ for its in 0 5; do
 done
 for np in 1 2 4; do
   run "eval hhmm louo" "$np" "$work/eval.np$np" eval "$data" --method hhmm --level primitive \
-    --top-level activity --protocol louo --json "$work/eval.np$np.json"
+    --top-level activity --features all --protocol louo --json "$work/eval.np$np.json"
 done

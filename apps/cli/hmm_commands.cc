@@ -294,7 +294,7 @@ void CheckModelFits(const E& e, const Input& in, const std::string& model_path) 
 // --- the commands, generic over the emission ------------------------------------------------
 
 // Distributed (mpirun -np N, docs/distributed.md): for the Gaussian kinds
-// (whose starts are spread, train/initialize.h) rank r reads only the files
+// (whose starts are spread, train/distributed_start.h) rank r reads only the files
 // of its chunks (train/sharding.h); the other kinds read every file and
 // compute the start's per-state parts on every rank. The E-steps' chunks are
 // spread over the ranks (train::Expectation); rank 0 alone writes.

@@ -27,7 +27,7 @@ namespace apprentice::train {
 /// chunk and the chunks' sums merged in chunk order: a k-means++ draw first
 /// picks the chunk from the chunks' D^2 totals (added in chunk order), then
 /// the owning rank picks the frame within it and sends it; the Lloyd means
-/// are the chunks' sums merged in chunk order. About 2 N + K + 2 exchanges
+/// are the chunks' sums merged in chunk order. 2 N + K + 1 exchanges
 /// for N states and K Lloyd iterations.
 /// @throws InvalidArgument as KMeansGaussian, on every rank.
 models::GaussianDiagEmission KMeansGaussian(std::span<const ConstFramesView> sequences,
