@@ -116,6 +116,8 @@ void Pipeline::Fit(const std::vector<Channel>& input, size_t count, const Sequen
   // steps after it select among them.
   bound_ = false;
   input_ = input;
+  LocalCommunicator alone;
+  Communicator& communicator = options.communicator ? *options.communicator : alone;
   std::vector<Channel> channels = input;
   for (size_t k = 0; k < steps_.size(); ++k) {
     Step& step = *steps_[k];
@@ -143,7 +145,7 @@ void Pipeline::Fit(const std::vector<Channel>& input, size_t count, const Sequen
       return x;
     };
     Located(step, std::nullopt, [&] {
-      step.Fit(count, prefix);
+      step.Fit(count, prefix, communicator);
       return 0;
     });
     channels = step.output_channels();

@@ -4,10 +4,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <string>
+#include <string_view>
 #include <utility>
 
 #include <fmt/format.h>
 
+#include "apprentice/core/chunk_exchange.h"
 #include "apprentice/io/signal_file.h"
 #include "apprentice/signal/derivative.h"
 #include "apprentice/signal/edge_mode.h"
@@ -19,6 +22,7 @@
 #include "apprentice/signal/rotation.h"
 #include "apprentice/signal/savgol.h"
 #include "apprentice/signal/scaling.h"
+#include "apprentice/train/sharding.h"
 
 namespace apprentice::features {
 
@@ -99,7 +103,8 @@ std::vector<Channel> Step::Bind(const std::vector<Channel>& input) {
   return output_;
 }
 
-void Step::Fit(size_t /*count*/, const SequenceSource& /*sequence*/) {}
+void Step::Fit(size_t /*count*/, const SequenceSource& /*sequence*/,
+               Communicator& /*communicator*/) {}
 void Step::LoadFitted(const io::JsonValue& /*step_json*/) {}
 
 void Step::PatternsToJson(io::Json& parameters) const {
@@ -124,6 +129,31 @@ TimeSeries WithFrames(const TimeSeries& like, FrameMatrix frames, std::vector<Ch
                                 like.start_time());
   }
   return TimeSeries::WithTimestamps(std::move(frames), std::move(channels), like.timestamps());
+}
+
+// A learning step's fitter over `count` sequences: one fitter per fixed chunk
+// (train/sharding.h), `add(fitter, i)` for each sequence i of the chunk, the
+// chunks of this rank summed here and every chunk's fitter merged in chunk
+// order on every rank (core/chunk_exchange.h), so the parameters are the
+// same bits for any number of processes or threads, one process included.
+template <class Fitter, class Add>
+Fitter FitByChunks(const Fitter& empty, size_t count, Communicator& communicator, Add&& add) {
+  const size_t chunks = train::ChunkCount(count);
+  Fitter total = empty;
+  GatherChunks(
+      communicator, chunks,
+      [&](size_t first, size_t last) {
+        std::vector<std::string> packs;
+        for (size_t c = first; c < last; ++c) {
+          Fitter f = empty;
+          const size_t end = train::ChunkBegin(c + 1, count, chunks);
+          for (size_t i = train::ChunkBegin(c, count, chunks); i < end; ++i) add(f, i);
+          packs.push_back(f.ToBytes());
+        }
+        return packs;
+      },
+      [&](std::string_view bytes) { total.Merge(Fitter::FromBytes(bytes)); });
+  return total;
 }
 
 // ---------------------------------------------------------------------------
@@ -644,13 +674,14 @@ class ScaleStep : public MapStep {
   }
   bool learns() const override { return true; }
   bool fitted() const override { return scaling_.has_value(); }
-  void Fit(size_t count, const SequenceSource& sequence) override {
+  void Fit(size_t count, const SequenceSource& sequence, Communicator& communicator) override {
     APPRENTICE_DEMAND(bound());
-    signal::ScalingFitter fitter(type_, static_cast<Eigen::Index>(selected().size()));
-    for (size_t i = 0; i < count; ++i) {
-      const TimeSeries x = sequence(i);
-      fitter.Add(x.frames()(Eigen::all, selected()));
-    }
+    const signal::ScalingFitter fitter =
+        FitByChunks(signal::ScalingFitter(type_, static_cast<Eigen::Index>(selected().size())),
+                    count, communicator, [&](signal::ScalingFitter& f, size_t i) {
+                      const TimeSeries x = sequence(i);
+                      f.Add(x.frames()(Eigen::all, selected()));
+                    });
     try {
       scaling_ = fitter.Finish();
     } catch (const InvalidArgument& e) {
@@ -978,13 +1009,14 @@ class PcaStep : public Step {
   }
   bool learns() const override { return true; }
   bool fitted() const override { return pca_.has_value(); }
-  void Fit(size_t count, const SequenceSource& sequence) override {
+  void Fit(size_t count, const SequenceSource& sequence, Communicator& communicator) override {
     APPRENTICE_DEMAND(bound());
-    signal::PcaFitter fitter(static_cast<Eigen::Index>(selected().size()));
-    for (size_t i = 0; i < count; ++i) {
-      const TimeSeries x = sequence(i);
-      fitter.Add(x.frames()(Eigen::all, selected()), fmt::format("sequence {}", i));
-    }
+    const signal::PcaFitter fitter =
+        FitByChunks(signal::PcaFitter(static_cast<Eigen::Index>(selected().size())), count,
+                    communicator, [&](signal::PcaFitter& f, size_t i) {
+                      const TimeSeries x = sequence(i);
+                      f.Add(x.frames()(Eigen::all, selected()), fmt::format("sequence {}", i));
+                    });
     try {
       pca_ = fitter.Finish(o_);
     } catch (const InvalidArgument& e) {

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <Eigen/Eigenvalues>
 
+#include "apprentice/core/chunk_exchange.h"
 #include "apprentice/core/error.h"
 #include "window.h"
 
@@ -221,6 +222,29 @@ void PcaFitter::Merge(const PcaFitter& other) {
   mean_ += delta * (nb / total);
   scatter_ += other.scatter_ + (delta * delta.transpose()) * (na * nb / total);
   count_ += other.count_;
+}
+
+std::string PcaFitter::ToBytes() const {
+  std::string out;
+  PutInt(out, count_);
+  PutInt(out, sequences_);
+  PutInt(out, mean_.size());
+  PutArray(out, mean_.data(), mean_.size());
+  PutArray(out, scatter_.data(), scatter_.size());
+  return out;
+}
+
+PcaFitter PcaFitter::FromBytes(std::string_view bytes) {
+  ChunkReader in(bytes);
+  const int64_t count = in.Int(), sequences = in.Int(), d = in.Int();
+  if (count < 0 || sequences < 0 || d < 1 || d > (int64_t{1} << 16)) ChunkReader::Mismatch();
+  PcaFitter f(static_cast<Eigen::Index>(d));
+  f.count_ = count;
+  f.sequences_ = sequences;
+  in.Array(f.mean_.data(), f.mean_.size());
+  in.Array(f.scatter_.data(), f.scatter_.size());
+  in.End();
+  return f;
 }
 
 Eigen::MatrixXd PcaFitter::Covariance() const {

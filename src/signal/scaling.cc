@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "apprentice/core/chunk_exchange.h"
 #include "apprentice/core/error.h"
 #include "window.h"
 
@@ -101,15 +102,68 @@ void ScalingFitter::Add(const Eigen::Ref<const FrameMatrix>& sequence) {
       m2b(c) += dev * dev;
     }
   }
-  for (Eigen::Index c = 0; c < d; ++c) {
-    if (nb(c) == 0) continue;
-    const double na = static_cast<double>(count_(c)), nbc = static_cast<double>(nb(c));
-    const double total = na + nbc;
-    const double delta = mb(c) - mean_(c);
-    mean_(c) += delta * nbc / total;
-    m2_(c) += m2b(c) + delta * delta * na * nbc / total;
-    count_(c) += nb(c);
+  for (Eigen::Index c = 0; c < d; ++c) MergeMoments(c, nb(c), mb(c), m2b(c));
+}
+
+void ScalingFitter::MergeMoments(Eigen::Index c, int64_t nb, double mb, double m2b) {
+  if (nb == 0) return;
+  const double na = static_cast<double>(count_(c)), nbc = static_cast<double>(nb);
+  const double total = na + nbc;
+  const double delta = mb - mean_(c);
+  mean_(c) += delta * nbc / total;
+  m2_(c) += m2b + delta * delta * na * nbc / total;
+  count_(c) += nb;
+}
+
+void ScalingFitter::Merge(const ScalingFitter& other) {
+  if (other.type_ != type_ || other.num_channels_ != num_channels_) {
+    throw InvalidArgument(
+        fmt::format("scaling fit: cannot merge a {} fitter of {} channels into a "
+                    "{} fitter of {}",
+                    ToString(other.type_), other.num_channels_, ToString(type_), num_channels_));
   }
+  if (type_ == ScalingType::kMinMax) {
+    sum_min_ += other.sum_min_;
+    sum_max_ += other.sum_max_;
+    sequences_ += other.sequences_;
+    return;
+  }
+  for (Eigen::Index c = 0; c < num_channels_; ++c) {
+    MergeMoments(c, other.count_(c), other.mean_(c), other.m2_(c));
+  }
+}
+
+std::string ScalingFitter::ToBytes() const {
+  std::string out;
+  PutInt(out, type_ == ScalingType::kMinMax ? 0 : 1);
+  PutInt(out, num_channels_);
+  for (const Eigen::VectorXd* v : {&sum_min_, &sum_max_, &mean_, &m2_}) {
+    PutArray(out, v->data(), v->size());
+  }
+  for (Eigen::Index c = 0; c < num_channels_; ++c) {
+    PutInt(out, sequences_(c));
+    PutInt(out, count_(c));
+  }
+  return out;
+}
+
+ScalingFitter ScalingFitter::FromBytes(std::string_view bytes) {
+  ChunkReader in(bytes);
+  const int64_t type = in.Int(), channels = in.Int();
+  if ((type != 0 && type != 1) || channels < 0 || channels > (int64_t{1} << 31)) {
+    ChunkReader::Mismatch();
+  }
+  ScalingFitter f(type == 0 ? ScalingType::kMinMax : ScalingType::kZScore,
+                  static_cast<Eigen::Index>(channels));
+  for (Eigen::VectorXd* v : {&f.sum_min_, &f.sum_max_, &f.mean_, &f.m2_}) {
+    in.Array(v->data(), v->size());
+  }
+  for (Eigen::Index c = 0; c < f.num_channels_; ++c) {
+    f.sequences_(c) = static_cast<int>(in.Int());
+    f.count_(c) = in.Int();
+  }
+  in.End();
+  return f;
 }
 
 Scaling ScalingFitter::Finish() const {

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "apprentice/core/distributed.h"
 #include "apprentice/core/provenance.h"
 #include "apprentice/core/reporter.h"
 #include "apprentice/core/time_series.h"
@@ -45,6 +46,10 @@ inline constexpr int kPipelineVersion = 1;
 /// Options of Pipeline::Fit.
 struct FitOptions {
   Reporter* reporter = nullptr;  ///< Progress "fitting <step>", one unit per sequence.
+  /// The processes of a distributed fit (docs/distributed.md): rank r is asked
+  /// only for the sequences of its chunks (train/sharding.h ShardOf) and every
+  /// rank gets the same pipeline. nullptr: this process alone (the same bits).
+  Communicator* communicator = nullptr;
 };
 
 /// An ordered list of steps. Move-only (it owns its steps).
@@ -69,7 +74,10 @@ class Pipeline {
   /// and fits the learning steps in order on `count` training sequences, each
   /// produced on demand by `sequence` (a series with the `input` channels).
   /// Each learning step sees the sequences after the steps before it; the
-  /// sequences are processed one at a time (never concatenated).
+  /// sequences are processed one at a time (never concatenated), their sums
+  /// per fixed chunk merged in chunk order (Step::Fit). With a communicator
+  /// of several processes `sequence(i)` is called only for this rank's
+  /// sequences, and the call is collective.
   /// This form does not measure the sequences: call CheckLengths on their
   /// lengths first (`features fit` does).
   /// @throws InputError at the step's pointer when a channel selection does not

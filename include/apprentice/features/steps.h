@@ -27,6 +27,7 @@
 #include <utility>
 #include <vector>
 
+#include "apprentice/core/distributed.h"
 #include "apprentice/core/error.h"
 #include "apprentice/core/glob.h"
 #include "apprentice/core/time_series.h"
@@ -129,9 +130,14 @@ class Step {
   virtual bool fitted() const { return true; }
   /// Learns the parameters from `count` training sequences produced one at a
   /// time by `sequence` (streaming accumulators; the data are never
-  /// concatenated). @pre bound(). @throws InvalidArgument when the data cannot
-  ///   be fitted (e.g. a channel without any value).
-  virtual void Fit(size_t count, const SequenceSource& sequence);
+  /// concatenated). The sums are taken per fixed chunk of sequences
+  /// (train/sharding.h) and merged in chunk order over `communicator`: rank r
+  /// asks `sequence` only for the sequences of its chunks (ShardOf), and every
+  /// rank gets the same parameters, the same bits for any number of processes
+  /// (docs/distributed.md). Collective: every rank calls it.
+  /// @pre bound(). @throws InvalidArgument when the data cannot be fitted
+  ///   (e.g. a channel without any value), on every rank alike.
+  virtual void Fit(size_t count, const SequenceSource& sequence, Communicator& communicator);
   /// Reads the fitted parameters of a learning step from its JSON form (as
   /// written by ToJson) after Bind. Other steps ignore it.
   /// @throws InputError at the pointer of missing or inconsistent parameters.

@@ -102,6 +102,10 @@ class PcaFitter {
   /// Adds the statistics of another fitter (Chan et al.'s merge).
   /// @throws InvalidArgument for a different channel count.
   void Merge(const PcaFitter& other);
+  /// The count, mean and scatter as bytes (core/chunk_exchange.h), and back.
+  /// @throws Error (FromBytes) for bytes that are not a fitter's.
+  std::string ToBytes() const;
+  static PcaFitter FromBytes(std::string_view bytes);
 
   /// The fitted PCA.
   /// @throws InvalidArgument for invalid options, fewer than 2 frames, or

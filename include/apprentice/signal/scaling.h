@@ -28,6 +28,7 @@
 
 #include <initializer_list>
 #include <span>
+#include <string>
 #include <string_view>
 #include <utility>
 
@@ -73,6 +74,17 @@ class ScalingFitter {
   /// Adds one training sequence (any number of frames, NaN ignored).
   /// @throws InvalidArgument for a wrong channel count.
   void Add(const Eigen::Ref<const FrameMatrix>& sequence);
+  /// Adds the sums of another fitter, as if its sequences had been added
+  /// after these (min-max: the sums of minima and maxima; z-score: Chan et
+  /// al.'s merge, the update Add uses per sequence). Merging fitters of
+  /// fixed chunks in chunk order gives the same bits wherever the chunks
+  /// were summed (a distributed fit, docs/distributed.md).
+  /// @throws InvalidArgument for another type or channel count.
+  void Merge(const ScalingFitter& other);
+  /// The sums as bytes (core/chunk_exchange.h), and back.
+  /// @throws Error (FromBytes) for bytes that are not a fitter's.
+  std::string ToBytes() const;
+  static ScalingFitter FromBytes(std::string_view bytes);
   /// The fitted parameters.
   /// @throws InvalidArgument naming a channel that has no non-NaN value in any
   ///   sequence.
@@ -81,6 +93,9 @@ class ScalingFitter {
   Eigen::Index num_channels() const { return num_channels_; }
 
  private:
+  // Adds nb values of channel c with mean mb and squared deviations m2b.
+  void MergeMoments(Eigen::Index c, int64_t nb, double mb, double m2b);
+
   ScalingType type_;
   Eigen::Index num_channels_;
   // Min-max: sums of per-sequence minima and maxima, and how many sequences
