@@ -15,7 +15,9 @@
 
 #include <fmt/format.h>
 
+#include "apprentice/core/chunk_exchange.h"
 #include "apprentice/core/dataset.h"
+#include "apprentice/core/distributed.h"
 #include "apprentice/core/error.h"
 #include "apprentice/core/labels.h"
 #include "apprentice/core/provenance.h"
@@ -23,6 +25,8 @@
 #include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
 #include "apprentice/io/folder_transaction.h"
+#include "apprentice/io/sequence_input.h"
+#include "apprentice/train/sharding.h"
 #include "context.h"
 #include "paths.h"
 
@@ -31,16 +35,38 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// A demonstration as --demos and --subjects see it.
+struct Candidate {
+  std::string id, subject;
+};
+
+std::vector<Candidate> CandidatesOf(const Dataset& d) {
+  std::vector<Candidate> out;
+  for (size_t i = 0; i < d.size(); ++i) out.push_back({d[i].id, d[i].subject});
+  return out;
+}
+
+std::vector<Candidate> CandidatesOf(const io::DatasetIndex& index) {
+  std::vector<Candidate> out;
+  for (const auto& e : index.demonstrations) out.push_back({e.id, e.subject});
+  return out;
+}
+
 // The demonstrations chosen by --demos and --subjects (all when neither is given).
-std::vector<size_t> Chosen(const Dataset& d, const std::vector<std::string>& demos,
+std::vector<size_t> Chosen(const std::vector<Candidate>& d, const std::vector<std::string>& demos,
                            const std::vector<std::string>& subjects) {
   for (const auto& id : demos) {
-    if (!d.Find(id)) {
+    if (std::none_of(d.begin(), d.end(), [&](const Candidate& c) { return c.id == id; })) {
       throw InvalidArgument(fmt::format(
           "--demos: expected demonstration ids of the dataset, found {}", QuoteFound(id)));
     }
   }
-  const std::vector<std::string> known = d.subjects();
+  std::vector<std::string> known;  // Sorted distinct non-empty, as Dataset::subjects.
+  for (const auto& c : d) {
+    if (!c.subject.empty()) known.push_back(c.subject);
+  }
+  std::sort(known.begin(), known.end());
+  known.erase(std::unique(known.begin(), known.end()), known.end());
   for (const auto& s : subjects) {
     if (std::find(known.begin(), known.end(), s) == known.end()) {
       std::string list;
@@ -112,12 +138,74 @@ std::vector<features::SeriesLength> Lengths(const Dataset& d, const std::vector<
   return out;
 }
 
+struct FitOptions {
+  std::string dataset, pipeline, output, stream;
+  std::vector<std::string> demos, subjects;
+};
+
+// What `features fit` reads: the stream, the lengths of every chosen
+// demonstration (in the order chosen) and the demonstrations this process
+// holds: local[chosen[i - begin]] is chosen demonstration i, for i in [begin,
+// end).
+struct FitData {
+  StreamDefinition def;
+  std::vector<features::SeriesLength> lengths;
+  Dataset local;
+  std::vector<size_t> chosen;
+  size_t begin = 0;
+};
+
+// Alone, the whole dataset is loaded and checked. Distributed
+// (docs/distributed.md), rank r loads only the chosen demonstrations of its
+// chunks (train/sharding.h ShardOf); their lengths are gathered in rank
+// order (chunk order), and a bad file is reported by every rank as the lowest
+// failing rank's error (the first bad file, as one process reports it).
+FitData LoadFitData(const FitOptions& o, Context& context) {
+  if (context.processes() == 1) {
+    Dataset d = io::LoadDataset(o.dataset, {.reporter = context.reporter});
+    const StreamDefinition def = FindStream(d, o.stream);
+    std::vector<size_t> chosen = Chosen(CandidatesOf(d), o.demos, o.subjects);
+    std::vector<features::SeriesLength> lengths = Lengths(d, chosen, def.name);
+    return {def, std::move(lengths), std::move(d), std::move(chosen), 0};
+  }
+  const io::DatasetIndex index = io::ReadDatasetIndex(o.dataset);
+  const Dataset definitions(index.name, index.streams, index.levels, {});
+  const StreamDefinition def = FindStream(definitions, o.stream);
+  const std::vector<size_t> chosen = Chosen(CandidatesOf(index), o.demos, o.subjects);
+  const train::Shard shard =
+      train::ShardOf(chosen.size(), context.communicator->rank(), context.communicator->size());
+  io::DatasetIndex part = index;
+  part.demonstrations.clear();
+  for (size_t i = shard.begin; i < shard.end; ++i) {
+    part.demonstrations.push_back(index.demonstrations[chosen[i]]);
+  }
+  FitData data{def, {}, definitions, {}, shard.begin};
+  for (const std::string& bytes : GatherOrThrow(*context.communicator, [&] {
+         std::string out;
+         if (part.demonstrations.empty()) return out;
+         data.local = io::LoadIndexedDataset(o.dataset, part, {.reporter = context.reporter});
+         for (size_t k = 0; k < data.local.size(); ++k) {
+           const features::SeriesLength n = features::LengthOf(data.local[k].stream(def.name));
+           PutInt(out, n.frames);
+           PutArray(out, &n.duration_s, 1);
+         }
+         return out;
+       })) {
+    ChunkReader in(bytes);
+    while (!in.AtEnd()) {
+      features::SeriesLength n;
+      n.frames = static_cast<Eigen::Index>(in.Int());
+      in.Array(&n.duration_s, 1);
+      data.lengths.push_back(n);
+    }
+  }
+  // local[k] is chosen demonstration begin + k.
+  for (size_t k = 0; k < shard.end - shard.begin; ++k) data.chosen.push_back(k);
+  return data;
+}
+
 void AddFit(CLI::App& features, Context& context) {
-  struct Options {
-    std::string dataset, pipeline, output, stream;
-    std::vector<std::string> demos, subjects;
-  };
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<FitOptions>();
   CLI::App* fit = features.add_subcommand(
       "fit", "Fit a preprocessing pipeline (scaling, PCA, ...) on a dataset's demonstrations");
   fit->footer(
@@ -148,28 +236,34 @@ Examples:
     inputs.push_back(o->pipeline);
     RefuseInputsAsOutputs({{"-o", o->output}}, inputs);
     features::Pipeline pipeline = features::ReadPipelineSpec(o->pipeline);
-    const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
-    const StreamDefinition& def = FindStream(d, o->stream);
-    const std::vector<size_t> chosen = Chosen(d, o->demos, o->subjects);
-    pipeline.CheckLengths(Lengths(d, chosen, def.name), "fitted on");
-    AsInput(o->dataset, "fitting the pipeline", [&] {
-      return OutOfMemoryIn("fitting the pipeline", [&] {
-        pipeline.Fit(
-            def.channels, chosen.size(),
-            [&](size_t i) {
-              const Demonstration& demo = d[chosen[i]];
-              try {
-                return demo.stream(def.name);
-              } catch (const InvalidArgument& e) {
-                throw InvalidArgument(fmt::format("demonstration {}: {}", demo.id, e.what()));
-              }
-            },
-            {.reporter = context.reporter});
-        return 0;
+    size_t fitted_on = 0;
+    std::string stream;
+    RunOnEveryRank(context, [&] {
+      const FitData data = LoadFitData(*o, context);
+      pipeline.CheckLengths(data.lengths, "fitted on");
+      AsInput(o->dataset, "fitting the pipeline", [&] {
+        return OutOfMemoryIn("fitting the pipeline", [&] {
+          pipeline.Fit(
+              data.def.channels, data.lengths.size(),
+              [&](size_t i) {
+                const Demonstration& demo = data.local[data.chosen[i - data.begin]];
+                try {
+                  return demo.stream(data.def.name);
+                } catch (const InvalidArgument& e) {
+                  throw InvalidArgument(fmt::format("demonstration {}: {}", demo.id, e.what()));
+                }
+              },
+              {.reporter = context.reporter, .communicator = context.communicator});
+          return 0;
+        });
       });
+      fitted_on = data.lengths.size();
+      stream = data.def.name;
     });
-    features::WritePipelineFile(o->output, pipeline,
-                                CurrentProvenance(context.command_line, std::nullopt, 1));
+    if (!context.writes()) return;
+    features::WritePipelineFile(
+        o->output, pipeline,
+        CurrentProvenance(context.command_line, std::nullopt, 1, context.processes()));
     if (!context.quiet) {
       int learning = 0;
       for (size_t i = 0; i < pipeline.size(); ++i) learning += pipeline.step(i).learns() ? 1 : 0;
@@ -177,7 +271,7 @@ Examples:
           "wrote {}: {} steps ({} fitted), {} -> {} channels, fitted on {} demonstrations "
           "of stream {}\n",
           o->output, pipeline.size(), learning, pipeline.input_channels().size(),
-          pipeline.output_channels().size(), chosen.size(), def.name);
+          pipeline.output_channels().size(), fitted_on, stream);
     }
   });
 }

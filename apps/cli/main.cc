@@ -55,7 +55,7 @@ void PrintError(const std::string& message) {
 
 // The commands that run spread over the processes of `mpirun -np N`
 // (docs/distributed.md); any other refuses a distributed run.
-constexpr std::string_view kDistributedCommands[] = {"hmm fit", "hhmm fit", "eval"};
+constexpr std::string_view kDistributedCommands[] = {"hmm fit", "hhmm fit", "features fit", "eval"};
 
 // The deepest command given must be a runnable one: `apprentice` and
 // `apprentice dataset` alone are usage errors naming what may follow.
@@ -133,7 +133,7 @@ Run 'apprentice COMMAND --help' for a command's options and examples.)");
           std::end(kDistributedCommands)) {
         throw InvalidArgument(fmt::format(
             "'{}' does not run distributed ({} processes): run it without mpirun (hmm fit, "
-            "hhmm fit and eval run distributed; docs/distributed.md)",
+            "hhmm fit, features fit and eval run distributed; docs/distributed.md)",
             command, context.processes()));
       }
       context.quiet = context.quiet || !context.writes();

@@ -6,15 +6,20 @@
 #include "apprentice/features/pipeline.h"
 #include "signal/signal_test_util.h"
 #include "test_util.h"
+#include "thread_communicator.h"
 
+#include <cmath>
 #include <random>
+#include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "apprentice/io/file.h"
+#include "apprentice/train/sharding.h"
 
 namespace apprentice::features {
 namespace {
@@ -173,6 +178,55 @@ TEST(FeaturesPipeline, FitErrors) {
               HasSubstr("expected a fitted pipeline"));
   EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] { PipelineToJson(q); }),
               HasSubstr("expected a fitted pipeline"));
+}
+
+// A distributed fit (docs/distributed.md): the learning steps' per-chunk
+// sums are merged in chunk order, so 1 to 5 ranks (threads here), each asked
+// only for the sequences of its chunks, give the pipeline of one process bit
+// for bit; 70 sequences make chunks of one and two sequences.
+TEST(FeaturesPipeline, DistributedFitIsTheSameForAnyNumberOfRanks) {
+  std::vector<TimeSeries> demos;
+  for (unsigned s = 0; s < 70; ++s) demos.push_back(Random(9 + s % 7, 3, 40 + s, true));
+  const std::string spec =
+      R"([{"scale": {"type": "z-score"}}, {"pca": {"components": 2}}, {"velocity": {}},
+          {"scale": {}}])";
+  Pipeline alone = Spec(spec);
+  alone.Fit(demos);
+  const std::string expected = PipelineToJson(alone).dump();
+  for (int ranks = 1; ranks <= 5; ++ranks) {
+    const auto fitted = OnRanks<std::string>(ranks, [&](Communicator& c) {
+      const train::Shard shard = train::ShardOf(demos.size(), c.rank(), c.size());
+      Pipeline p = Spec(spec);
+      p.Fit(demos.front().channels(), demos.size(),
+            [&](size_t i) {
+              if (i < shard.begin || i >= shard.end) throw std::logic_error("not this rank's");
+              return demos[i];
+            },
+            {.communicator = &c});
+      return PipelineToJson(p).dump();
+    });
+    for (int r = 0; r < ranks; ++r) {
+      EXPECT_EQ(fitted[static_cast<size_t>(r)], expected) << ranks << " ranks, rank " << r;
+    }
+  }
+  // A sequence a step cannot fit is every rank's error: the first one's, as
+  // one process reports it.
+  for (const auto [i, t, c] : {std::tuple{50, 2, 1}, std::tuple{60, 1, 0}}) {
+    FrameMatrix f = demos[i].frames();
+    f(t, c) = std::nan("");
+    demos[i] = TimeSeries::WithRate(std::move(f), demos[i].channels(), 100.0);
+  }
+  Pipeline p = Spec(R"([{"pca": {"components": 2}}])");
+  const std::string one = apprentice::testing::InvalidArgumentMessage([&] { p.Fit(demos); });
+  EXPECT_THAT(one, HasSubstr("sequence 50 frame 2 channel 1"));
+  const auto messages = OnRanks<std::string>(3, [&](Communicator& c) {
+    Pipeline q = Spec(R"([{"pca": {"components": 2}}])");
+    return apprentice::testing::InvalidArgumentMessage([&] {
+      q.Fit(demos.front().channels(), demos.size(), [&](size_t i) { return demos[i]; },
+            {.communicator = &c});
+    });
+  });
+  EXPECT_EQ(messages, (std::vector<std::string>{one, one, one}));
 }
 
 // Issue 15: a window longer than the longest sequence is refused at its

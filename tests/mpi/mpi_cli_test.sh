@@ -4,8 +4,8 @@
 # processes (provenance aside: command line, "processes"), Gaussian and
 # mixture, ergodic and left-right, with sharded reading (a rank reads the
 # files of its chunks; one rank without any); the model reads back and scores as the one-process one;
-# hhmm fit's model is the same bytes for 1, 2 and 4 processes;
-# bad input is reported once and every rank exits 3; eval's result file is
+# hhmm fit's model and features fit's pipeline are the same bytes for 1, 2
+# and 4 processes; bad input is reported once and every rank exits 3; eval's result file is
 # the same for 1, 2 and 4 processes (provenance and timings aside); a rank killed in the
 # middle of training ends the job with an error instead of a hang; commands
 # that do not run distributed refuse. Skipped (exit 77) without mpirun.
@@ -123,6 +123,19 @@ expect_exit 0 "eval hmm-class alone" -- "$A" -q eval "$K" --method hmm-class --p
 expect_exit 0 "eval hmm-class -np 2" -- run 2 eval "$K" --method hmm-class --protocol kfold:3 --json "$WORK/k2.json"
 same_result "$WORK/k1.json" "$WORK/k2.json" "eval hmm-class -np 2"
 
+# --- features fit: the same pipeline for 1, 2 and 4 processes (per-chunk sums) --------
+P="$WORK/pipeline.json"
+echo '[{"median": {"window": 3}}, {"scale": {"type": "z-score"}}, {"pca": {"components": 1}},
+      {"velocity": {"append": true}}, {"scale": {}}]' >"$P"
+expect_exit 0 "features fit alone" -- "$A" features fit "$G" --pipeline "$P" -o "$WORK/p0.json" -q
+for np in 1 2 4; do
+  expect_exit 0 "features fit -np $np" -- run "$np" features fit "$G" --pipeline "$P" -o "$WORK/p$np.json"
+  same_bytes "$WORK/p0.json" "$WORK/p$np.json" "features fit -np $np"
+done
+contains "$WORK/p4.json" "\"processes\": 4" "features fit -np 4 provenance"
+run 4 features fit "$G" --pipeline "$P" -o "$WORK/p4.json" >"$WORK/out" 2>&1
+if [[ $(grep -c '^wrote ' "$WORK/out") -eq 1 ]]; then ok; else fail "features fit -np 4 summary printed $(grep -c '^wrote ' "$WORK/out") times"; fi
+
 # --- bad input: one report, exit 3 on every rank ------------------------------------
 B="$WORK/bad"
 cp -r "$G" "$B"
@@ -140,6 +153,13 @@ if [[ $rc -eq 3 ]]; then ok; else fail "eval bad input -np 2: exit $rc, expected
 n=$(grep -c "^error: .*$(basename "$first"):5:" "$WORK/err")
 if [[ $n -eq 1 ]]; then ok; else fail "eval bad input -np 2: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
 if [[ -e "$WORK/bad-eval.json" ]]; then fail "eval bad input -np 2 wrote a result"; else ok; fi
+
+run 2 features fit "$B" --pipeline "$P" -o "$WORK/bad-p.json" >"$WORK/out" 2>"$WORK/err"
+rc=$?
+if [[ $rc -eq 3 ]]; then ok; else fail "features fit bad input -np 2: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
+n=$(grep -c "^error: .*$(basename "$first"):5:" "$WORK/err")
+if [[ $n -eq 1 ]]; then ok; else fail "features fit bad input -np 2: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
+if [[ -e "$WORK/bad-p.json" ]]; then fail "features fit bad input -np 2 wrote a pipeline"; else ok; fi
 
 # --- a rank killed in the middle of training: the job fails, no hang -----------------
 start=$SECONDS
