@@ -211,7 +211,7 @@ TEST(FeaturesPipeline, DistributedFitIsTheSameForAnyNumberOfRanks) {
   }
   // A sequence a step cannot fit is every rank's error: the first one's, as
   // one process reports it.
-  for (const auto [i, t, c] : {std::tuple{50, 2, 1}, std::tuple{60, 1, 0}}) {
+  for (const auto& [i, t, c] : {std::tuple{50, 2, 1}, std::tuple{60, 1, 0}}) {
     FrameMatrix f = demos[i].frames();
     f(t, c) = std::nan("");
     demos[i] = TimeSeries::WithRate(std::move(f), demos[i].channels(), 100.0);
