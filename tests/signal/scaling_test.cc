@@ -11,6 +11,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "apprentice/core/error.h"
+#include "apprentice/signal/pca.h"
+
 namespace apprentice::signal {
 namespace {
 
@@ -71,6 +74,32 @@ TEST(SignalScaling, SequenceWithAnAllNanChannelDoesNotCountForIt) {
   EXPECT_EQ(s.scale(0), 3.0);   // (2 + 8) / 2 - 2
   EXPECT_EQ(s.offset(1), 1.0);  // only b
   EXPECT_EQ(s.scale(1), 2.0);
+}
+
+// The per-chunk form of a distributed fit (docs/distributed.md): a fitter
+// merged from a byte round trip of another is the fitter that added both
+// sequences itself (one sequence per side: the same update, bit for bit);
+// bytes of another kind are refused.
+TEST(SignalScaling, MergeOfBytesEqualsAddingTheSequences) {
+  const FrameMatrix a = RandomFrames(20, 3, 1, 0.1), b = RandomFrames(7, 3, 2, 0.1);
+  for (ScalingType type : {ScalingType::kMinMax, ScalingType::kZScore}) {
+    ScalingFitter both(type, 3), first(type, 3), second(type, 3);
+    both.Add(a);
+    both.Add(b);
+    first.Add(a);
+    second.Add(b);
+    first.Merge(ScalingFitter::FromBytes(second.ToBytes()));
+    const Scaling x = both.Finish(), y = first.Finish();
+    EXPECT_EQ(x.offset, y.offset);
+    EXPECT_EQ(x.scale, y.scale);
+  }
+  EXPECT_THAT(
+      InvalidArgumentMessage([] {
+        ScalingFitter(ScalingType::kMinMax, 2).Merge(ScalingFitter(ScalingType::kZScore, 2));
+      }),
+      ::testing::HasSubstr("cannot merge a z_score fitter of 2 channels"));
+  EXPECT_THROW(ScalingFitter::FromBytes("not a fitter"), Error);
+  EXPECT_THROW(ScalingFitter::FromBytes(PcaFitter(2).ToBytes()), Error);
 }
 
 TEST(SignalScaling, ConstantChannelsGetScaleOneNotNan) {
