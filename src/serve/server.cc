@@ -204,6 +204,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // the session's end and its /sessions figure (nothing without a session).
   virtual void OnSlow();
   virtual void OnIdle();
+  /// Whether the client's bytes wait in the socket, not read yet.
+  virtual bool InputWaiting() = 0;
   virtual void OnQueue(int64_t depth);
   /// Reading was paused (Paused()) and the queue has drained: read again.
   virtual void Resume() {}
@@ -305,6 +307,12 @@ class Connection : public std::enable_shared_from_this<Connection> {
           self->server_.metrics.SlowClientDropped();
           self->OnSlow();
           self->Close();
+        } else if (self->InputWaiting()) {
+          // Bytes sit unread in the socket: the client is not idle, this
+          // process was too busy to read them (a loaded machine) -- reading
+          // them decides, not the clock.
+          self->Touch();
+          self->WaitIdle();
         } else {
           self->OnIdle();
         }
@@ -563,6 +571,10 @@ class WsConnection : public Connection {
     beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ec);
     beast::get_lowest_layer(ws_).close();
   }
+  bool InputWaiting() override {
+    beast::error_code ec;
+    return beast::get_lowest_layer(ws_).socket().available(ec) > 0 && !ec;
+  }
   void CloseGracefully() override {
     ws_.async_close(websocket::close_code::normal,
                     [self = Self()](beast::error_code) { self->Close(); });
@@ -777,6 +789,10 @@ class TcpClient : public Connection {
     beast::error_code ec;
     socket_.shutdown(tcp::socket::shutdown_both, ec);
     socket_.close(ec);
+  }
+  bool InputWaiting() override {
+    beast::error_code ec;
+    return socket_.available(ec) > 0 && !ec;
   }
   // The send side is shut down; the reads go on (discarding) until the client
   // closes or the grace ends, so that a close does not reset what it has not
