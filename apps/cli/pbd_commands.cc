@@ -455,32 +455,10 @@ Examples:
     const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, entry);
     pbd::SystemOptions options = BaseOptions(context);
     o->recognise.Apply(options);
-    std::vector<pbd::Segmentation> segmentations;
-    std::vector<pbd::ProcessClassification> each;
-    std::vector<pbd::PrimitiveRecording> recordings;
-    for (const auto& f : o->folders) {
-      recordings.push_back(pbd::ReadRecordingFolder(f, trained.model.variables(), system.config));
-      const pbd::PrimitiveRecording& rec = recordings.back();
-      segmentations.push_back(
-          pbd::SegmentProcess(trained.model, rec, entry.spec, system.workbench, options.segment));
-      std::vector<int32_t> ops;
-      std::vector<std::string> locations;
-      for (const auto& s : segmentations.back().operations) {
-        ops.push_back(s.operation);
-        locations.push_back(s.location);
-      }
-      each.push_back(pbd::ClassifyProcess(ops, locations, entry.spec, trained.confusion.counts,
-                                          options.classify));
-    }
-    const pbd::ProcessClassification c =
-        each.size() == 1 ? each.front()
-                         : pbd::ClassifyProcessDemonstrations(each, options.classify);
-    // One demonstration: its segmentation's times and actuation points; several:
-    // the averaged classification's operations and locations.
     const pbd::ActionPlan plan =
-        each.size() == 1
-            ? pbd::MakeActionPlan(entry.spec, segmentations.front(), c, recordings.front())
-            : pbd::MakeActionPlan(entry.spec, c);
+        pbd::RecognizeProcess(trained, entry.spec, system.workbench,
+                              ReadFolders(system, o->folders, trained.model), options)
+            .plan;
     if (!o->plan.empty()) {
       if (o->plan == "-") {
         WriteJsonOutput("-", pbd::ToJson(plan));

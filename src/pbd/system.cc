@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <limits>
 #include <set>
+#include <tuple>
 #include <utility>
 
 #include <fmt/format.h>
@@ -249,21 +250,56 @@ ObjectSystem TrainObject(const ObjectSpec& object,
           .optimisation = std::move(optimisation)};
 }
 
+namespace {
+
+// Algorithms 1 and 2 on one recording: its segmentation and that
+// segmentation's classification.
+std::pair<Segmentation, ProcessClassification> SegmentAndClassify(
+    const ObjectSystem& system, const ObjectSpec& object, const Workbench& workbench,
+    const PrimitiveRecording& recording, const SystemOptions& options) {
+  Segmentation segmentation =
+      SegmentProcess(system.model, recording, object, workbench, options.segment);
+  std::vector<int32_t> ops;
+  std::vector<std::string> locations;
+  for (const auto& s : segmentation.operations) {
+    ops.push_back(s.operation);
+    locations.push_back(s.location);
+  }
+  ProcessClassification classification =
+      ClassifyProcess(ops, locations, object, system.confusion.counts, options.classify);
+  return {std::move(segmentation), std::move(classification)};
+}
+
+}  // namespace
+
 ProcessResult RunProcess(const ObjectSystem& system, const ObjectSpec& object,
                          const Workbench& workbench, const LoadedProcess& process,
                          const SystemOptions& options) {
   ProcessResult r;
-  r.segmentation =
-      SegmentProcess(system.model, process.recording, object, workbench, options.segment);
-  std::vector<int32_t> ops;
-  std::vector<std::string> locations;
-  for (const auto& s : r.segmentation.operations) {
-    ops.push_back(s.operation);
-    locations.push_back(s.location);
-  }
-  r.classification =
-      ClassifyProcess(ops, locations, object, system.confusion.counts, options.classify);
+  std::tie(r.segmentation, r.classification) =
+      SegmentAndClassify(system, object, workbench, process.recording, options);
   r.outcome = OutcomeOf(process, r.segmentation, &r.classification, object);
+  return r;
+}
+
+RecognisedProcess RecognizeProcess(const ObjectSystem& system, const ObjectSpec& object,
+                                   const Workbench& workbench,
+                                   const std::vector<PrimitiveRecording>& recordings,
+                                   const SystemOptions& options) {
+  if (recordings.empty()) throw InvalidArgument("expected at least one recording, found none");
+  RecognisedProcess r;
+  for (const auto& recording : recordings) {
+    auto [segmentation, classification] =
+        SegmentAndClassify(system, object, workbench, recording, options);
+    r.segmentations.push_back(std::move(segmentation));
+    r.classifications.push_back(std::move(classification));
+  }
+  const bool one = recordings.size() == 1;
+  r.classification = one ? r.classifications.front()
+                         : ClassifyProcessDemonstrations(r.classifications, options.classify);
+  r.plan =
+      one ? MakeActionPlan(object, r.segmentations.front(), r.classification, recordings.front())
+          : MakeActionPlan(object, r.classification);
   return r;
 }
 

@@ -1,3 +1,10 @@
+from apprentice import dataset as dataset
+from apprentice import features as features
+from apprentice import hmm as hmm
+from apprentice import models as models
+from apprentice import pbd as pbd
+from apprentice import recognition as recognition
+
 __version__: str
 git_commit: str
 

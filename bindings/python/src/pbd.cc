@@ -180,37 +180,25 @@ start_s, end_s and score.)");
       [](const std::string& root, const std::string& object,
          const std::vector<std::string>& folders, const Recognise& r, const std::string& plan) {
         if (folders.empty()) throw InvalidArgument("folders: expected at least one recording");
-        const pbd::InformationSystem system = pbd::OpenInformationSystem(root);
-        const pbd::ObjectEntry& entry = system.object(object);
-        const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, entry);
-        const pbd::SystemOptions o = r.Apply(Base(0));
-        std::vector<pbd::Segmentation> segmentations;
-        std::vector<pbd::ProcessClassification> each;
-        std::vector<pbd::PrimitiveRecording> recordings;
-        for (const auto& f : folders) {
-          recordings.push_back(
-              pbd::ReadRecordingFolder(f, trained.model.variables(), system.config));
-          segmentations.push_back(pbd::SegmentProcess(trained.model, recordings.back(), entry.spec,
-                                                      system.workbench, o.segment));
-          std::vector<int32_t> ops;
-          std::vector<std::string> locations;
-          for (const auto& s : segmentations.back().operations) {
-            ops.push_back(s.operation);
-            locations.push_back(s.location);
+        std::string json;
+        {
+          py::gil_scoped_release release;
+          const pbd::InformationSystem system = pbd::OpenInformationSystem(root);
+          const pbd::ObjectEntry& entry = system.object(object);
+          const pbd::ObjectSystem trained = pbd::LoadObjectSystem(system, entry);
+          std::vector<pbd::PrimitiveRecording> recordings;
+          for (const auto& f : folders) {
+            recordings.push_back(
+                pbd::ReadRecordingFolder(f, trained.model.variables(), system.config));
           }
-          each.push_back(pbd::ClassifyProcess(ops, locations, entry.spec, trained.confusion.counts,
-                                              o.classify));
+          const pbd::ActionPlan action_plan =
+              pbd::RecognizeProcess(trained, entry.spec, system.workbench, recordings,
+                                    r.Apply(Base(0)))
+                  .plan;
+          if (!plan.empty()) pbd::WriteActionPlan(plan, action_plan);
+          json = io::DumpJson(pbd::ToJson(action_plan));
         }
-        // As `pbd classify`: one recording's plan has its segmentation's
-        // times, several the averaged classification's operations.
-        const pbd::ProcessClassification c =
-            each.size() == 1 ? each.front() : pbd::ClassifyProcessDemonstrations(each, o.classify);
-        const pbd::ActionPlan action_plan =
-            each.size() == 1
-                ? pbd::MakeActionPlan(entry.spec, segmentations.front(), c, recordings.front())
-                : pbd::MakeActionPlan(entry.spec, c);
-        if (!plan.empty()) pbd::WriteActionPlan(plan, action_plan);
-        return JsonToPython(io::DumpJson(pbd::ToJson(action_plan)));
+        return JsonToPython(json);
       },
       py::arg("root"), py::arg("object"), py::arg("folders"), py::kw_only(),
       py::arg("recognise") = Recognise{}, py::arg("plan") = "",

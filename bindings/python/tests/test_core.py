@@ -1,5 +1,8 @@
 """The extension's core: exception mapping and numpy input without copies."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -53,3 +56,16 @@ def test_bad_shapes_raise_usage_error():
 
 def test_version():
     assert apprentice.__version__.count(".") == 2
+
+
+def test_bare_import_gives_every_submodule():
+    # A fresh interpreter: this one has imported the submodules already.
+    code = ("import apprentice; print(apprentice.hmm.GaussianHMM.__name__, "
+            "apprentice.dataset.Dataset.__name__, apprentice.features.Pipeline.__name__, "
+            "apprentice.models.Hmm.__name__, apprentice.recognition.SvmHmmRecognizer.__name__, "
+            "apprentice.pbd.classify.__name__)")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, check=False)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["GaussianHMM", "Dataset", "Pipeline", "Hmm",
+                                  "SvmHmmRecognizer", "classify"]

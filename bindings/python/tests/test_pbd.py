@@ -39,6 +39,19 @@ def test_segment_and_classify_equal_the_cli(system, tmp_path):
     assert plan == json.loads((tmp_path / "cli-plan.json").read_text())
 
 
+def test_classify_of_several_recordings_equals_the_cli(system, tmp_path):
+    # Several demonstrations: the averaged classification's plan (no times).
+    processes = [str(p) for p in sorted((system / "bottle_big" / "processes").iterdir())]
+    assert len(processes) == 2
+    plan = pbd.classify(str(system), "bottle_big", processes, plan=str(tmp_path / "py.json"))
+    run_cli("pbd", "classify", system, "--object", "bottle_big", *processes,
+            "--plan", tmp_path / "cli.json")
+    assert (tmp_path / "py.json").read_bytes() == (tmp_path / "cli.json").read_bytes()
+    assert all(step["start_s"] is None for step in plan["operations"])
+    with pytest.raises(apprentice.UsageError, match="at least one recording"):
+        pbd.classify(str(system), "bottle_big", [])
+
+
 def test_evaluate_and_options(system):
     e = pbd.evaluate(str(system), protocol="seed")
     assert e["format"] == "apprentice-pbd-evaluation" and e["protocols"]

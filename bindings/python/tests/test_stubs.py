@@ -114,6 +114,11 @@ def top_level(tree):
             for t in n.targets:
                 if isinstance(t, ast.Name):
                     names[t.id] = n
+        elif isinstance(n, ast.ImportFrom) and n.module == "apprentice":
+            # "from apprentice import hmm as hmm": a re-exported submodule.
+            for a in n.names:
+                if a.asname == a.name:
+                    names[a.name] = n
     return names
 
 

@@ -22,6 +22,7 @@
 
 #include "apprentice/core/provenance.h"
 #include "apprentice/core/reporter.h"
+#include "apprentice/pbd/action_plan.h"
 #include "apprentice/pbd/information_system.h"
 #include "apprentice/pbd/metrics.h"
 #include "apprentice/pbd/object_model.h"
@@ -132,6 +133,27 @@ struct ProcessResult {
 ProcessResult RunProcess(const ObjectSystem& system, const ObjectSpec& object,
                          const Workbench& workbench, const LoadedProcess& process,
                          const SystemOptions& options);
+
+/// One process recognised from one or more demonstrations of it: seed 003
+/// Algorithm 1 on each recording, Algorithm 2 on each segmentation, averaged
+/// over the demonstrations when there are several (section 3.2.4), and the
+/// action plan. What `pbd classify` and the Python module's pbd.classify run.
+struct RecognisedProcess {
+  std::vector<Segmentation> segmentations;             ///< One per recording.
+  std::vector<ProcessClassification> classifications;  ///< One per recording.
+  ProcessClassification classification;                ///< The one, or the average.
+  /// One recording: its segmentation's times and actuation points; several:
+  /// the averaged classification's operations and locations, no times.
+  ActionPlan plan;
+};
+/// `system` is `object`'s trained system (LoadObjectSystem); `recordings` read
+/// with its model's variables; options.segment and options.classify apply.
+/// @throws InvalidArgument for no recording; as SegmentProcess,
+///   ClassifyProcess and MakeActionPlan.
+RecognisedProcess RecognizeProcess(const ObjectSystem& system, const ObjectSpec& object,
+                                   const Workbench& workbench,
+                                   const std::vector<PrimitiveRecording>& recordings,
+                                   const SystemOptions& options);
 
 /// The performance P of section 4.2 of `model` over `processes` (segmentation only),
 /// as the weight search evaluates it.
