@@ -125,6 +125,37 @@ TEST_F(PbdSystemTest, TrainsEvaluatesAndReports) {
     EXPECT_GE(t.optimisation.performance, t.optimisation.trace.front().performance);
   }
 
+  // RecognizeProcess (pbd classify): per recording what RunProcess gives
+  // (compared through the plans they make), several averaged by
+  // ClassifyProcessDemonstrations.
+  {
+    const ObjectEntry& entry = system.object("bottle_big");
+    const ObjectSystem& t = trained.at("bottle_big");
+    const std::vector<LoadedProcess> processes = LoadProcesses(system, entry, {}, options);
+    ASSERT_GE(processes.size(), 2u);
+    const std::vector<PrimitiveRecording> two = {processes[0].recording, processes[1].recording};
+    const RecognisedProcess r = RecognizeProcess(t, entry.spec, system.workbench, two, options);
+    ASSERT_EQ(r.segmentations.size(), 2u);
+    ASSERT_EQ(r.classifications.size(), 2u);
+    std::vector<ProcessClassification> each;
+    for (size_t i = 0; i < 2; ++i) {
+      const ProcessResult p = RunProcess(t, entry.spec, system.workbench, processes[i], options);
+      each.push_back(p.classification);
+      EXPECT_EQ(MakeActionPlan(entry.spec, r.segmentations[i], r.classifications[i], two[i]),
+                MakeActionPlan(entry.spec, p.segmentation, p.classification, two[i]))
+          << i;
+      if (i == 0) {
+        const RecognisedProcess one =
+            RecognizeProcess(t, entry.spec, system.workbench, {two[0]}, options);
+        EXPECT_EQ(one.plan, MakeActionPlan(entry.spec, p.segmentation, p.classification, two[0]));
+      }
+    }
+    EXPECT_EQ(r.plan,
+              MakeActionPlan(entry.spec, ClassifyProcessDemonstrations(each, options.classify)));
+    APPRENTICE_EXPECT_THROW_WITH(RecognizeProcess(t, entry.spec, system.workbench, {}, options),
+                                 InvalidArgument, "at least one recording");
+  }
+
   const Evaluation seed = EvaluateSeedProtocol(system, options);
   ASSERT_EQ(seed.objects.size(), 2u);
   EXPECT_EQ(seed.overall.processes, 40);
