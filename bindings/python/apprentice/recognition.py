@@ -3,17 +3,24 @@
 ``SvmHmmRecognizer`` is seed 001's per-frame recogniser (an RBF SVM over
 frame features, then one HMM whose states are the actions, decoding whole
 trials) with scikit-learn's conventions: ``fit(X_list, y_list)`` on a list of
-(T_i, D) feature arrays and a list of per-frame label arrays, ``predict``
-returning one label array per sequence, ``score`` the frame accuracy, and
-``get_params`` / ``set_params`` (so ``sklearn.base.clone`` and grid searches
-work). ``evaluate`` is ``apprentice eval``; ``score_segmentation`` its metrics.
+(T_i, D) feature arrays and a list of per-frame label arrays, or ``fit(dataset)``
+on a Dataset's demonstrations through the feature pipeline ``apprentice eval``
+fits; ``predict`` returning one label array per sequence, ``score`` the frame
+accuracy, ``get_params`` / ``set_params`` (so ``sklearn.base.clone`` and grid
+searches work), and ``save`` / ``load`` of the ``svm-hmm-recognizer`` model file
+``apprentice recognize fit`` writes. Fitting and decoding are the library's
+(recognition/svm_hmm_recognizer.h), the same code as an ``eval --method
+svm-hmm`` fold. ``evaluate`` is ``apprentice eval``; ``score_segmentation`` its
+metrics.
 """
 
 import inspect
 
 import numpy as np
 
-from apprentice._apprentice import _SvmHmm, evaluate, evaluation_methods, score_segmentation
+from apprentice._apprentice import (_SvmHmm, _SvmHmmOptions, evaluate, evaluation_methods,
+                                    score_segmentation)
+from apprentice.dataset import Dataset
 
 __all__ = ["SvmHmmRecognizer", "evaluate", "evaluation_methods", "score_segmentation"]
 
@@ -31,11 +38,15 @@ class SvmHmmRecognizer:
     emission_weight and transition_pseudo_count: the HMM (docs/recognition.md;
     the defaults are ``eval --method svm-hmm``'s fixed decoder).
     random_state: the seed of the Platt folds.
+    level, features, scaling, sigma: a fit on a Dataset only: the label level
+    recognised and ``eval``'s feature pipeline (``--features``, ``--scaling``,
+    ``--sigma``).
     """
 
     def __init__(self, C=None, gamma=None, subsample=6, inner_folds=3, emission="scaled",
                  duration="fitted", decode="viterbi", emission_weight=0.3,
-                 transition_pseudo_count=1.0, random_state=0):
+                 transition_pseudo_count=1.0, random_state=0, level="gesture",
+                 features="seed001", scaling="min-max", sigma=2.0):
         self.C = C
         self.gamma = gamma
         self.subsample = subsample
@@ -46,6 +57,10 @@ class SvmHmmRecognizer:
         self.emission_weight = emission_weight
         self.transition_pseudo_count = transition_pseudo_count
         self.random_state = random_state
+        self.level = level
+        self.features = features
+        self.scaling = scaling
+        self.sigma = sigma
 
     @classmethod
     def _param_names(cls):
@@ -69,24 +84,43 @@ class SvmHmmRecognizer:
         args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
         return f"SvmHmmRecognizer({args})"
 
-    def fit(self, X, y, groups=None):
+    def _options(self):
+        return _SvmHmmOptions(C=self.C, gamma=self.gamma, subsample=self.subsample,
+                              inner_folds=self.inner_folds, emission=self.emission,
+                              duration=self.duration, decode=self.decode,
+                              emission_weight=self.emission_weight,
+                              transition_pseudo_count=self.transition_pseudo_count,
+                              seed=self.random_state)
+
+    def fit(self, X, y=None, groups=None):
         """Trains on sequences X[i] (T_i x D) with labels y[i] (T_i, any hashable labels;
         classes_ are their sorted union). groups: one group per sequence (the subject:
-        inner folds never split a group); None = each sequence its own group."""
-        if len(X) != len(y):
-            raise ValueError(f"X has {len(X)} sequences, y {len(y)} label arrays")
-        self.classes_ = np.unique(np.concatenate([np.asarray(v) for v in y]))
-        ids = [np.searchsorted(self.classes_, np.asarray(v)).astype(np.int32) for v in y]
-        if groups is None:
-            group_ids = []
+        inner folds never split a group); None or a single group = each sequence its
+        own group. X may instead be a Dataset: its demonstrations labelled at `level`,
+        through `features`, `scaling` and `sigma`, grouped by subject (y and groups
+        None), exactly as an ``apprentice eval --method svm-hmm`` fold trains."""
+        if isinstance(X, Dataset):
+            if y is not None or groups is not None:
+                raise ValueError("fit(dataset): the dataset holds the labels and subjects; "
+                                 "expected y and groups None")
+            self._core = _SvmHmm.fit_dataset(X, self.level, self.features, self.scaling,
+                                             self.sigma, self._options())
+            self.classes_ = np.array(self._core.labels)
         else:
-            _, group_ids = np.unique(np.asarray(groups), return_inverse=True)
-            group_ids = [int(g) for g in group_ids]
-        self.n_features_in_ = np.asarray(X[0]).shape[1]
-        self._core = _SvmHmm.fit(list(X), ids, group_ids, len(self.classes_), self.C,
-                                 self.gamma, self.subsample, self.inner_folds, self.emission,
-                                 self.duration, self.decode, self.emission_weight,
-                                 self.transition_pseudo_count, self.random_state)
+            if y is None or len(X) != len(y):
+                raise ValueError(f"X has {len(X)} sequences, y "
+                                 f"{'none' if y is None else len(y)} label arrays")
+            self.classes_ = np.unique(np.concatenate([np.asarray(v) for v in y]))
+            ids = [np.searchsorted(self.classes_, np.asarray(v)).astype(np.int32) for v in y]
+            if groups is None:
+                names = []
+            else:
+                # The groups' sorted order, as names that sort the same way.
+                _, inverse = np.unique(np.asarray(groups), return_inverse=True)
+                names = [f"{int(g):09d}" for g in inverse]
+            self._core = _SvmHmm.fit(list(X), ids, names, [str(c) for c in self.classes_],
+                                     self._options())
+        self.n_features_in_ = self._core.dimension
         return self
 
     def _fitted(self):
@@ -94,25 +128,57 @@ class SvmHmmRecognizer:
             raise AttributeError("SvmHmmRecognizer: not fitted, call fit first")
         return self._core
 
-    def predict(self, X):
-        """One label array per sequence of X (every frame labelled)."""
+    def _recognize(self, X):
+        """(label ids, SVM decisions, SVM probabilities) of every sequence (or
+        demonstration) of X."""
         core = self._fitted()
-        return [self.classes_[core.predict(x)] for x in X]
+        if isinstance(X, Dataset):
+            return [core.recognize_demonstration(X, i) for i in range(len(X))]
+        return [core.recognize(x) for x in X]
+
+    def predict(self, X):
+        """One label array per sequence of X (or demonstration of a Dataset X; every
+        frame labelled)."""
+        return [self.classes_[ids] for ids, _, _ in self._recognize(X)]
 
     def predict_frames(self, X):
         """The SVM alone, per sequence: (labels per frame, T x n_classes probabilities)."""
-        core = self._fitted()
-        out = []
-        for x in X:
-            decisions, probabilities = core.predict_frames(x)
-            out.append((self.classes_[decisions], probabilities))
-        return out
+        return [(self.classes_[d], p) for _, d, p in self._recognize(X)]
 
-    def score(self, X, y):
-        """Frame accuracy over all frames of all sequences (scikit-learn's ``score``)."""
+    def score(self, X, y=None):
+        """Frame accuracy over all frames of all sequences (scikit-learn's ``score``);
+        for a Dataset X (y None), over its frames labelled at the recogniser's level."""
+        if isinstance(X, Dataset):
+            level = self._fitted().level
+            truth = [X.labels(i, level) for i in range(len(X))]
+            ids = [r[0] for r in self._recognize(X)]
+            pairs = [(p, t) for p, t in zip(ids, truth) if t is not None]
+            predicted = np.concatenate([p for p, _ in pairs])
+            truth = np.concatenate([t for _, t in pairs])
+            labelled = truth >= 0
+            return float(np.mean(predicted[labelled] == truth[labelled]))
         predicted = np.concatenate(self.predict(X))
         truth = np.concatenate([np.asarray(v) for v in y])
         return float(np.mean(predicted == truth))
+
+    def save(self, path, *, command_line=""):
+        """Writes the ``svm-hmm-recognizer`` model file (docs/formats.md); its provenance
+        records `command_line` (the CLI's, to get ``apprentice recognize fit``'s bytes),
+        random_state as the seed and OpenMP's maximum threads."""
+        self._fitted().save(path, command_line=command_line, seed=self.random_state)
+
+    @classmethod
+    def load(cls, path):
+        """A recogniser read from a model file: fitted, classes_ the file's labels,
+        C, gamma, level and random_state (the provenance's seed) its own (the other
+        parameters stay at their defaults)."""
+        core, seed = _SvmHmm.load(path)
+        model = cls(C=core.details["c"], gamma=core.details["gamma"], level=core.level,
+                    random_state=0 if seed is None else seed)
+        model._core = core
+        model.classes_ = np.array(core.labels)
+        model.n_features_in_ = core.dimension
+        return model
 
     @property
     def details_(self):

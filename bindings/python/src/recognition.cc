@@ -1,18 +1,16 @@
 // SPDX-License-Identifier: Apache-2.0
 // Recognition and evaluation: `apprentice eval`'s two runners
 // (recognition::EvaluateSegmentation / EvaluateClassification) over a Dataset,
-// the segmentation metrics of eval/segmentation_metrics.h, and the core of the
-// seed-001 recogniser that apprentice.recognition.SvmHmmRecognizer (a
-// scikit-learn estimator) wraps: the per-frame RBF SVM (classify/svm.h) and
-// the ClassifierHmm over its outputs (recognition/segmentation_methods.h),
-// trained as evaluation.h's steps 2-4 describe for one fold.
+// the segmentation metrics of eval/segmentation_metrics.h, and the library's
+// seed-001 recogniser (recognition/svm_hmm_recognizer.h: the per-frame RBF SVM
+// and the ClassifierHmm over its outputs, fitted by the same steps as an eval
+// svm-hmm fold, and its model file) that
+// apprentice.recognition.SvmHmmRecognizer (a scikit-learn estimator) wraps.
 
 #include <omp.h>
 
 #include <algorithm>
-#include <map>
 #include <optional>
-#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -22,12 +20,14 @@
 #include "apprentice/classify/svm.h"
 #include "apprentice/core/error.h"
 #include "apprentice/core/labels.h"
+#include "apprentice/core/provenance.h"
 #include "apprentice/eval/evaluation_result.h"
 #include "apprentice/eval/segmentation_metrics.h"
 #include "apprentice/io/json.h"
 #include "apprentice/recognition/evaluation.h"
 #include "apprentice/recognition/isolated.h"
 #include "apprentice/recognition/segmentation_methods.h"
+#include "apprentice/recognition/svm_hmm_recognizer.h"
 #include "arrays.h"
 
 namespace apprentice::python {
@@ -87,150 +87,53 @@ LabelTrack TrackOf(const py::handle& labels) {
   return LabelTrack(std::vector<int32_t>(a.data(), a.data() + a.size()));
 }
 
-// The seed-001 recogniser of one training set: the final SVM and the HMM.
-struct SvmHmm {
-  classify::Svm svm;
-  std::optional<recognition::ClassifierHmm> hmm;
-  int32_t num_classes = 0;
-  io::Json details = io::Json::object();
-};
-
+// The estimator's constructor parameters as the library's options: eval's
+// svm-hmm options with a fixed decoder (the estimator has no per-fold decoder
+// selection), on a Dataset also its level and feature pipeline.
 struct SvmHmmArguments {
-  int32_t num_classes = 0;
   std::optional<double> c, gamma;
   int subsample = 6, folds = 3;
   std::string emission, duration, decode;
   double emission_weight = 0.3, transition_pseudo_count = 1.0;
   uint64_t seed = 0;
+
+  recognition::SvmHmmOptions Options() const {
+    if (c.has_value() != gamma.has_value()) {
+      throw InvalidArgument("C and gamma: give both, or neither (grid search)");
+    }
+    if (!(emission_weight > 0)) throw InvalidArgument("emission_weight: expected > 0");
+    if (!(transition_pseudo_count >= 0)) {
+      throw InvalidArgument("transition_pseudo_count: expected >= 0");
+    }
+    recognition::SvmHmmOptions o;
+    o.subsample = subsample;
+    o.grid.folds = folds;
+    if (c) o.svm = classify::SvmParameters{*c, *gamma};
+    recognition::ClassifierHmmOptions h = recognition::DefaultClassifierHmmOptions();
+    h.emission = recognition::ParseEmissionKind(emission);
+    h.duration = recognition::ParseDuration(duration);
+    h.decode = recognition::ParseDecodeRule(decode);
+    h.emission_weight = emission_weight;
+    h.transition_pseudo_count = transition_pseudo_count;
+    o.hmm = h;
+    o.seed = seed;
+    return o;
+  }
 };
 
-recognition::FrameClassifierOutput Classify(const classify::Svm& svm, ConstFramesView x) {
-  const Eigen::VectorXi d = svm.Predict(x);
-  return {std::vector<int32_t>(d.data(), d.data() + d.size()), svm.PredictProbabilities(x)};
+// (labels, SVM decisions, SVM probabilities) of one trial.
+py::tuple RecognitionToPython(recognition::SvmHmmRecognition r) {
+  return py::make_tuple(ToNumpy(std::vector<int32_t>(r.labels.labels())),
+                        ToNumpy(std::move(r.svm.decisions)),
+                        ToNumpy(std::move(r.svm.probabilities)));
 }
 
-// The SVM's training set of the frames of `trials` (every subsample-th
-// labelled frame, in trial order), the group of each frame its trial's group.
-classify::SvmTrainingSet TrainingSet(const std::vector<ConstFramesView>& x,
-                                     const std::vector<LabelTrack>& y,
-                                     const std::vector<int32_t>& groups,
-                                     const std::vector<size_t>& trials, int subsample,
-                                     int32_t num_classes) {
-  std::vector<std::pair<size_t, Eigen::Index>> rows;
-  for (const size_t i : trials) {
-    int64_t labelled = 0;
-    for (int64_t t = 0; t < y[i].num_frames(); ++t) {
-      if (y[i][t] == kUnlabelled) continue;
-      if (labelled++ % subsample == 0) rows.emplace_back(i, t);
-    }
+const Demonstration& DemonstrationOf(const py::handle& dataset, size_t i) {
+  const Dataset& d = DatasetOf(dataset);
+  if (i >= d.size()) {
+    throw InvalidArgument(fmt::format("demonstration {}: expected an index below {}", i, d.size()));
   }
-  classify::SvmTrainingSet set;
-  set.num_classes = num_classes;
-  set.features.resize(static_cast<Eigen::Index>(rows.size()), x.front().cols());
-  for (size_t r = 0; r < rows.size(); ++r) {
-    const auto [i, t] = rows[r];
-    set.features.row(static_cast<Eigen::Index>(r)) = x[i].row(t);
-    set.labels.push_back(y[i][t]);
-    set.groups.push_back(groups[i]);
-  }
-  return set;
-}
-
-SvmHmm FitSvmHmm(const std::vector<ConstFramesView>& x, const std::vector<LabelTrack>& y,
-                 std::vector<int32_t> groups, const SvmHmmArguments& a) {
-  if (x.empty() || x.size() != y.size()) {
-    throw InvalidArgument(fmt::format(
-        "expected as many label arrays as sequences (at least one), found {} sequences and {} "
-        "label arrays",
-        x.size(), y.size()));
-  }
-  if (a.subsample < 1) throw InvalidArgument("subsample: expected >= 1");
-  for (size_t i = 0; i < x.size(); ++i) {
-    if (y[i].num_frames() != x[i].rows()) {
-      throw InvalidArgument(fmt::format("y[{}] has {} labels, expected one per frame of X[{}] ({})",
-                                        i, y[i].num_frames(), i, x[i].rows()));
-    }
-    y[i].CheckIds(a.num_classes);
-  }
-  if (groups.empty()) {
-    for (size_t i = 0; i < x.size(); ++i) groups.push_back(static_cast<int32_t>(i));
-  }
-  if (groups.size() != x.size()) {
-    throw InvalidArgument(fmt::format("groups has {} entries, expected one per sequence ({})",
-                                      groups.size(), x.size()));
-  }
-  // Inner group of a trial = the rank of its group among the sorted distinct
-  // groups, modulo the inner folds (evaluation.h step 3).
-  const std::set<int32_t> distinct(groups.begin(), groups.end());
-  const int folds = std::min<int>(a.folds, static_cast<int>(distinct.size()));
-  if (folds < 2) {
-    throw InvalidArgument(fmt::format(
-        "expected at least 2 groups (sequences, or distinct `groups`) for the grouped inner "
-        "cross-validation, found {}",
-        distinct.size()));
-  }
-  std::map<int32_t, int32_t> rank;
-  for (const int32_t g : distinct) rank.emplace(g, static_cast<int32_t>(rank.size()));
-  std::vector<int32_t> inner(groups.size());
-  for (size_t i = 0; i < groups.size(); ++i) inner[i] = rank.at(groups[i]) % folds;
-
-  std::vector<size_t> all(x.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
-  const classify::SvmTrainingSet set = TrainingSet(x, y, inner, all, a.subsample, a.num_classes);
-  classify::SvmOptions svm_options{.probability = true, .seed = a.seed};
-  SvmHmm out;
-  out.num_classes = a.num_classes;
-  classify::SvmParameters best;
-  std::optional<classify::GridSearchResult> grid;
-  if (a.c && a.gamma) {
-    best = {*a.c, *a.gamma};
-    out.svm = classify::TrainSvm(set, best, svm_options);
-  } else {
-    if (a.c || a.gamma) throw InvalidArgument("C and gamma: give both, or neither (grid search)");
-    classify::GridOptions g;
-    g.folds = folds;
-    g.svm = svm_options;
-    grid = classify::GridSearch(set, g);
-    best = grid->best;
-    out.svm = classify::TrainSvm(set, best, svm_options, &*grid);
-  }
-  out.details["c"] = best.c;
-  out.details["gamma"] = best.gamma;
-  out.details["support_vectors"] = out.svm.num_support_vectors();
-  // The HMM learns from outputs of SVMs that did not see the trials.
-  std::vector<recognition::FrameClassifierOutput> outputs(x.size());
-  for (int k = 0; k < folds; ++k) {
-    std::vector<size_t> others;
-    for (size_t i = 0; i < x.size(); ++i) {
-      if (inner[i] != k) others.push_back(i);
-    }
-    classify::SvmTrainingSet sub = TrainingSet(x, y, inner, others, a.subsample, a.num_classes);
-    classify::SvmOptions o = svm_options;
-    const std::set<int32_t> sub_groups(sub.groups.begin(), sub.groups.end());
-    if (sub_groups.size() < 2) {
-      // One group left: alternate frames become the Platt fit's groups.
-      for (size_t r = 0; r < sub.groups.size(); ++r) sub.groups[r] = static_cast<int32_t>(r % 2);
-      o.probability_folds = 2;
-    } else {
-      o.probability_folds = std::min<int>(3, static_cast<int>(sub_groups.size()));
-    }
-    const classify::Svm svm = classify::TrainSvm(sub, best, o);
-    for (size_t i = 0; i < x.size(); ++i) {
-      if (inner[i] == k) outputs[i] = Classify(svm, x[i]);
-    }
-  }
-  recognition::ClassifierHmmOptions h = recognition::DefaultClassifierHmmOptions();
-  h.emission = recognition::ParseEmissionKind(a.emission);
-  h.duration = recognition::ParseDuration(a.duration);
-  h.decode = recognition::ParseDecodeRule(a.decode);
-  if (!(a.emission_weight > 0)) throw InvalidArgument("emission_weight: expected > 0");
-  if (!(a.transition_pseudo_count >= 0)) {
-    throw InvalidArgument("transition_pseudo_count: expected >= 0");
-  }
-  h.emission_weight = a.emission_weight;
-  h.transition_pseudo_count = a.transition_pseudo_count;
-  out.hmm = recognition::ClassifierHmm::Fit(y, outputs, a.num_classes, h);
-  return out;
+  return d[i];
 }
 
 std::vector<ConstFramesView> SequencesOf(const py::list& xs, std::vector<FramesArray>& keep) {
@@ -297,55 +200,124 @@ array of label ids per frame (-1 = unlabelled in `truth`, not scored), ids
 naming `labels`. Frame accuracy, edit score, F1@{10,25,50}, per class and the
 confusion matrix, as fractions.)");
 
-  py::class_<SvmHmm>(m, "_SvmHmm", "The core of apprentice.recognition.SvmHmmRecognizer.")
+  py::class_<SvmHmmArguments>(m, "_SvmHmmOptions",
+                              "SvmHmmRecognizer's constructor parameters for the library.")
+      .def(py::init([](std::optional<double> c, std::optional<double> gamma, int subsample,
+                       int inner_folds, std::string emission, std::string duration,
+                       std::string decode, double emission_weight, double transition_pseudo_count,
+                       uint64_t seed) {
+             return SvmHmmArguments{c,
+                                    gamma,
+                                    subsample,
+                                    inner_folds,
+                                    std::move(emission),
+                                    std::move(duration),
+                                    std::move(decode),
+                                    emission_weight,
+                                    transition_pseudo_count,
+                                    seed};
+           }),
+           py::kw_only(), py::arg("C"), py::arg("gamma"), py::arg("subsample"),
+           py::arg("inner_folds"), py::arg("emission"), py::arg("duration"), py::arg("decode"),
+           py::arg("emission_weight"), py::arg("transition_pseudo_count"), py::arg("seed"));
+  using recognition::SvmHmmRecognizer;
+  py::class_<SvmHmmRecognizer>(m, "_SvmHmm",
+                               "The core of apprentice.recognition.SvmHmmRecognizer: the "
+                               "library's recognition::SvmHmmRecognizer.")
       .def_static(
           "fit",
-          [](const py::list& xs, const py::list& ys, std::vector<int32_t> groups,
-             int32_t num_classes, std::optional<double> c, std::optional<double> gamma,
-             int subsample, int folds, const std::string& emission, const std::string& duration,
-             const std::string& decode, double emission_weight, double transition_pseudo_count,
-             uint64_t seed) {
+          [](const py::list& xs, const py::list& ys, std::vector<std::string> groups,
+             const std::vector<std::string>& labels, const SvmHmmArguments& a) {
+            recognition::SvmHmmTrainingTrials trials;
             std::vector<FramesArray> keep;
-            const std::vector<ConstFramesView> x = SequencesOf(xs, keep);
-            std::vector<LabelTrack> y;
-            for (const auto& labels : ys) y.push_back(TrackOf(labels));
+            for (const ConstFramesView& x : SequencesOf(xs, keep)) trials.features.emplace_back(x);
+            for (const auto& y : ys) trials.truth.push_back(TrackOf(y));
+            trials.groups = std::move(groups);
+            const LabelVocabulary vocabulary(labels);
+            const recognition::SvmHmmOptions o = a.Options();
             py::gil_scoped_release release;
-            return FitSvmHmm(
-                x, y, std::move(groups),
-                SvmHmmArguments{num_classes, c, gamma, subsample, folds, emission, duration, decode,
-                                emission_weight, transition_pseudo_count, seed});
+            return recognition::FitSvmHmmRecognizer(trials, vocabulary, o);
           },
-          py::arg("X"), py::arg("y"), py::arg("groups"), py::arg("num_classes"), py::arg("C"),
-          py::arg("gamma"), py::arg("subsample"), py::arg("inner_folds"), py::arg("emission"),
-          py::arg("duration"), py::arg("decode"), py::arg("emission_weight"),
-          py::arg("transition_pseudo_count"), py::arg("seed"))
+          py::arg("X"), py::arg("y"), py::arg("groups"), py::arg("labels"), py::arg("options"),
+          "recognition::FitSvmHmmRecognizer on feature frames: X[i] (T_i x D), y[i] label "
+          "ids into `labels`, groups one name per sequence (empty: each its own).")
+      .def_static(
+          "fit_dataset",
+          [](const py::object& dataset, const std::string& level, const std::string& features,
+             const std::string& scaling, double sigma, const SvmHmmArguments& a) {
+            recognition::SvmHmmOptions o = a.Options();
+            o.level = level;
+            o.features.set = features;
+            o.features.scaling = scaling;
+            o.features.gaussian_sigma = sigma;
+            const Dataset& d = DatasetOf(dataset);
+            py::gil_scoped_release release;
+            return recognition::FitSvmHmmRecognizer(d, o);
+          },
+          py::arg("dataset"), py::arg("level"), py::arg("features"), py::arg("scaling"),
+          py::arg("sigma"), py::arg("options"),
+          "recognition::FitSvmHmmRecognizer on every demonstration of a Dataset (eval's "
+          "feature pipeline fitted on them, groups = subjects), as one eval svm-hmm fold.")
+      .def_static(
+          "load",
+          [](const std::string& path) {
+            std::optional<recognition::SvmHmmRecognizerFile> file;
+            {
+              py::gil_scoped_release release;
+              file.emplace(recognition::ReadSvmHmmRecognizer(path));
+            }
+            return py::make_tuple(file->recognizer, file->header.provenance.seed);
+          },
+          py::arg("path"),
+          "Reads an svm-hmm-recognizer model file: (recogniser, the provenance's seed or None).")
       .def(
-          "predict",
-          [](const SvmHmm& self, const py::object& x) {
+          "save",
+          [](const SvmHmmRecognizer& self, const std::string& path, const std::string& command_line,
+             std::optional<uint64_t> seed, std::optional<int> threads) {
+            py::gil_scoped_release release;
+            recognition::WriteSvmHmmRecognizer(
+                path, self,
+                CurrentProvenance(command_line, seed, threads.value_or(omp_get_max_threads())));
+          },
+          py::arg("path"), py::kw_only(), py::arg("command_line") = "",
+          py::arg("seed") = py::none(), py::arg("threads") = py::none(),
+          "Writes the svm-hmm-recognizer model file (atomically); the provenance records "
+          "command_line, seed (the fit's Platt seed, as `recognize fit --seed` records it) "
+          "and threads (default: OpenMP's maximum, as the CLI's).")
+      .def(
+          "recognize",
+          [](const SvmHmmRecognizer& self, const py::object& x) {
             const FramesArray a = AsFrames(x);
             const ConstFramesView v = SplitFrames(a, std::nullopt).views.front();
-            py::gil_scoped_release release;
-            LabelTrack labels = self.hmm->Decode(Classify(self.svm, v));
-            py::gil_scoped_acquire gil;
-            return ToNumpy(std::vector<int32_t>(labels.labels()));
+            std::optional<recognition::SvmHmmRecognition> r;
+            {
+              py::gil_scoped_release release;
+              r.emplace(self.RecognizeFeatures(v));
+            }
+            return RecognitionToPython(std::move(*r));
           },
-          py::arg("X"), "Label ids per frame of one sequence (SVM, then the HMM's decoding).")
+          py::arg("X"),
+          "One sequence of features: (label ids per frame, the SVM's decisions, its T x C "
+          "probabilities).")
       .def(
-          "predict_frames",
-          [](const SvmHmm& self, const py::object& x) {
-            const FramesArray a = AsFrames(x);
-            const ConstFramesView v = SplitFrames(a, std::nullopt).views.front();
-            py::gil_scoped_release release;
-            recognition::FrameClassifierOutput o = Classify(self.svm, v);
-            py::gil_scoped_acquire gil;
-            return py::make_tuple(ToNumpy(std::move(o.decisions)),
-                                  ToNumpy(std::move(o.probabilities)));
+          "recognize_demonstration",
+          [](const SvmHmmRecognizer& self, const py::object& dataset, size_t i) {
+            const Demonstration& d = DemonstrationOf(dataset, i);
+            std::optional<recognition::SvmHmmRecognition> r;
+            {
+              py::gil_scoped_release release;
+              r.emplace(self.Recognize(d));
+            }
+            return RecognitionToPython(std::move(*r));
           },
-          py::arg("X"), "The SVM alone: (class per frame, T x C probabilities).")
-      .def_property_readonly("details", [](const SvmHmm& self) {
-        io::Json d = self.details;
-        d["hmm"] = self.hmm->Describe();
-        return JsonToPython(io::DumpJson(d));
+          py::arg("dataset"), py::arg("index"),
+          "A demonstration through the fitted feature pipeline, as `recognize`.")
+      .def_property_readonly("labels",
+                             [](const SvmHmmRecognizer& self) { return self.labels().names(); })
+      .def_property_readonly("level", &SvmHmmRecognizer::level)
+      .def_property_readonly("dimension", &SvmHmmRecognizer::dimension)
+      .def_property_readonly("details", [](const SvmHmmRecognizer& self) {
+        return JsonToPython(io::DumpJson(self.details()));
       });
 }
 

@@ -40,8 +40,12 @@ def test_grid_search_when_c_and_gamma_are_unset_and_groups_are_honoured():
     X, y = trials(6, seed=1)
     model = SvmHmmRecognizer().fit(X, y, groups=["a", "a", "b", "b", "c", "c"])
     assert model.details_["c"] in (1.0, 10.0, 100.0)
-    with pytest.raises(apprentice.UsageError, match="at least 2 groups"):
-        SvmHmmRecognizer(C=1.0, gamma=1.0).fit(X, y, groups=["a"] * 6)
+    assert model.details_["training_subjects"] == ["000000000", "000000001", "000000002"]
+    # One group: each sequence its own, as eval does for a single training subject.
+    one = SvmHmmRecognizer(C=1.0, gamma=1.0).fit(X, y, groups=["a"] * 6)
+    assert one.score(X, y) > 0.9
+    with pytest.raises(apprentice.UsageError, match="C and gamma"):
+        SvmHmmRecognizer(C=1.0).fit(X, y)
 
 
 def test_scikit_learn_protocol():
@@ -94,3 +98,52 @@ def test_evaluate_equals_the_cli_result(tmp_path):
     assert [f["name"] for f in louo["folds"]] == ["subject s0", "subject s1", "subject s2"]
     with pytest.raises(apprentice.UsageError, match="method"):
         evaluate(d, "magic", "louo")
+
+
+def gesture_dataset():
+    """Six trials of three subjects, the three actions of `trials` as a label level."""
+    X, y = trials(6, seed=3)
+    names = ["grasp", "lift", "reach"]
+    ids = [np.searchsorted(names, v).astype(np.int32) for v in y]
+    return Dataset.from_arrays(np.concatenate(X), [len(x) for x in X],
+                               subjects=[f"s{i // 2}" for i in range(6)],
+                               labels={"gesture": np.concatenate(ids)},
+                               vocabularies={"gesture": names})
+
+
+def test_dataset_folds_make_the_decisions_of_eval_svm_hmm(tmp_path):
+    # Fold for fold: the estimator fitted on a fold's training demonstrations
+    # decodes its test ones as `apprentice eval --method svm-hmm` (its fixed
+    # decoder, which --emission-weight selects) does; compared through every
+    # per-trial metric of the result file.
+    d = gesture_dataset()
+    d.save(str(tmp_path / "ds"))
+    run_cli("eval", tmp_path / "ds", "--method", "svm-hmm", "--protocol", "louo", "--features",
+            "all", "--emission-weight", 0.3, "--json", tmp_path / "cli.json")
+    cli = {t["id"]: t for t in json.loads((tmp_path / "cli.json").read_text())["trials"]}
+    model = SvmHmmRecognizer(features="all")
+    keys = ["frame_accuracy", "edit_score", "f1_10", "f1_25", "f1_50"]
+    for _, train, test in d.folds("louo"):
+        model.fit(d.subset(train))
+        assert list(model.classes_) == ["grasp", "lift", "reach"]
+        for i, labels in zip(test, model.predict(d.subset(test))):
+            ids = np.searchsorted(model.classes_, labels).astype(np.int32)
+            s = score_segmentation([d.labels(i, "gesture")], [ids], list(model.classes_))
+            assert {k: s[k] for k in keys} == {k: cli[d.ids[i]][k] for k in keys}, d.ids[i]
+
+
+def test_model_file_round_trip(tmp_path):
+    d = gesture_dataset()
+    model = SvmHmmRecognizer(C=10.0, gamma=0.5, features="all").fit(d)
+    model.save(str(tmp_path / "a.json"))
+    loaded = SvmHmmRecognizer.load(str(tmp_path / "a.json"))
+    assert (loaded.C, loaded.gamma, loaded.level) == (10.0, 0.5, "gesture")
+    assert list(loaded.classes_) == list(model.classes_) and loaded.score(d) > 0.9
+    for a, b in zip(loaded.predict(d), model.predict(d)):
+        np.testing.assert_array_equal(a, b)
+    loaded.save(str(tmp_path / "b.json"))
+    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+    run_cli("model", "check", tmp_path / "a.json")
+    with pytest.raises(apprentice.InputError):
+        (tmp_path / "bad.json").write_text('{"format": "apprentice-model"}')
+        SvmHmmRecognizer.load(str(tmp_path / "bad.json"))
