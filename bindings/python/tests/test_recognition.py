@@ -10,7 +10,7 @@ import apprentice
 from apprentice.dataset import Dataset
 from apprentice.recognition import (SvmHmmRecognizer, evaluate, evaluation_methods,
                                     score_segmentation)
-from pyext_common import run_cli
+from pyext_common import cli_command_line, run_cli
 
 
 def trials(n, seed=0):
@@ -147,3 +147,15 @@ def test_model_file_round_trip(tmp_path):
     with pytest.raises(apprentice.InputError):
         (tmp_path / "bad.json").write_text('{"format": "apprentice-model"}')
         SvmHmmRecognizer.load(str(tmp_path / "bad.json"))
+
+
+def test_model_file_equals_recognize_fits(tmp_path):
+    # The same fit as `apprentice recognize fit` (eval's fixed decoder, the grid
+    # search, seed 3) writes the same bytes, given the CLI's command line.
+    gesture_dataset().save(str(tmp_path / "ds"))
+    run_cli("recognize", "fit", tmp_path / "ds", "-o", tmp_path / "cli.json", "--features", "all",
+            "--emission-weight", 0.3, "--seed", 3)
+    model = SvmHmmRecognizer(features="all", random_state=3).fit(Dataset.load(str(tmp_path / "ds")))
+    model.save(str(tmp_path / "py.json"), command_line=cli_command_line(tmp_path / "cli.json"))
+    assert (tmp_path / "py.json").read_bytes() == (tmp_path / "cli.json").read_bytes()
+    assert SvmHmmRecognizer.load(str(tmp_path / "cli.json")).random_state == 3
