@@ -15,10 +15,10 @@ from apprentice import pbd
 
 with tempfile.TemporaryDirectory() as tmp:
     root = pathlib.Path(tmp) / "system"
-    # A small information system: one object, two subjects, six demonstrations
-    # of each of its operations and six process recordings.
-    counts = pbd.generate(str(root), subjects=2, demos_per_operation=6, processes_per_object=6,
-                          repetitions=3, objects=["bottle_big"])
+    # A small information system: one object, two subjects, four demonstrations
+    # of each of its operations and three process recordings.
+    counts = pbd.generate(str(root), subjects=2, demos_per_operation=4, processes_per_object=3,
+                          repetitions=1, objects=["bottle_big"])
     print(f"generated {counts['operation_demonstrations']} operation demonstrations and "
           f"{counts['processes']} process recordings")
 
@@ -29,7 +29,8 @@ with tempfile.TemporaryDirectory() as tmp:
           f"{100 * trained['loo_accuracy']:.1f} %, performance P {trained['performance']:.3f}")
 
     # One process recording (its folder is named by what was demonstrated):
-    # segmented (Algorithm 1), classified (Algorithm 2), and its action plan.
+    # segmented (Algorithm 1), classified (Algorithm 2, which corrects an
+    # operation segmented as another), and its action plan.
     recording = sorted((root / "bottle_big" / "processes").iterdir())[-1]
     print(f"recording {recording.name}")
     plan = pbd.classify(str(root), "bottle_big", [str(recording)])
