@@ -101,7 +101,9 @@ async function checkPredictor(page) {
     failures.push('the session list shows no predictor session');
     return;
   }
-  await item.click();
+  // The list is re-rendered on every poll: a locator finds the item again
+  // when a render detached the one found above.
+  await page.locator('#sessions li[data-kind="predictor"]').first().click({ timeout: 20000 });
   await page.waitForFunction(
       (n) => Number(document.getElementById('prediction-plot').dataset.predictions || 0) >= n,
       minPoints, { timeout: 20000 }).catch(() => {});
