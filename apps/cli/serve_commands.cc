@@ -24,9 +24,10 @@ void AddServeCommand(CLI::App& app, Context& context) {
   CLI::App* cmd = app.add_subcommand(
       "serve", "Serve live recognition to many streams over WebSocket and TCP, with a dashboard");
   cmd->footer(R"(Loads whatever DIR holds once -- the trained objects of an information system
-(pbd train) and every primitive-tree model file DIR/NAME.json (assist learn) -- and serves one
-session per stream: WebSocket clients at ws://BIND:PORT/ws?object=NAME or /ws?predictor=NAME
-(or naming it in a first hello message), read-only watchers at /ws/watch?session=ID and
+(pbd train), every primitive-tree model file DIR/NAME.json (assist learn) and every
+svm-hmm-recognizer model file (recognize fit) -- and serves one session per stream: WebSocket
+clients at ws://BIND:PORT/ws?object=NAME, /ws?predictor=NAME or /ws?recognizer=NAME (or naming
+it in a first hello message), read-only watchers at /ws/watch?session=ID and
 /ws/watch, and GET /health, /metrics (Prometheus), /sessions (JSON) and the dashboard at /.
 With --tcp-port, a second listener reads pbd live's CSV lines (a first line "# object=NAME", else
 --tcp-object) and answers with the same JSON messages, one per line. The messages are those
@@ -74,6 +75,11 @@ Examples:
   cmd->add_option("--max-sessions", o->server.max_sessions, "Sessions at once")
       ->check(CLI::Range(int64_t{1}, int64_t{1} << 20))
       ->capture_default_str();
+  cmd->add_option("--recognizer-lag", o->server.recognizer_lag,
+                  "Frames of look-ahead of a recognizer session's fixed-lag Viterbi (0 = decide "
+                  "at once)")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 20))
+      ->capture_default_str();
   cmd->add_option("--tcp-object", o->server.tcp_object,
                   "Object of the TCP sessions whose first line names none");
   cmd->callback([&context, o] {
@@ -81,8 +87,10 @@ Examples:
     if (context.threads > 0) o->server.threads = std::min(context.threads, 64);
     auto models = std::make_shared<const serve::ModelRegistry>(o->models, context.reporter);
     auto predictors = std::make_shared<const serve::PredictorRegistry>(o->models);
-    serve::RequireServable(o->models, *models, *predictors);
+    auto recognizers = std::make_shared<const serve::RecognizerRegistry>(o->models);
+    serve::RequireServable(o->models, *models, *predictors, recognizers.get());
     o->server.predictors = std::move(predictors);
+    o->server.recognizers = std::move(recognizers);
     serve::Server server(models, o->server);
     server.Start();
     server.RunUntilSignal([&] {

@@ -27,7 +27,9 @@ apprentice_add_module(serve
     protocol.cc
     metrics.cc
     session.cc
+    model_files.cc
     predictor.cc
+    recognizer.cc
     server.cc
     client.cc
     replay.cc
@@ -35,6 +37,7 @@ apprentice_add_module(serve
     beast.cc
     ${asset_inc}
   DEPENDS apprentice::core apprentice::io apprentice::pbd apprentice::assist
+    apprentice::recognition
   PRIVATE_DEPENDS fmt::fmt Threads::Threads)
 target_include_directories(apprentice_serve PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Beast's headers are seen only in src/serve (the public headers keep them out).

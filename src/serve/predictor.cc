@@ -1,67 +1,22 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "apprentice/serve/predictor.h"
 
-#include <algorithm>
-#include <filesystem>
-
 #include <fmt/format.h>
-#include <fmt/ranges.h>
 #include <Eigen/Core>
 
 #include "apprentice/core/error.h"
-#include "apprentice/io/json.h"
-#include "apprentice/io/model_file.h"
 
 namespace apprentice::serve {
 
-PredictorRegistry::PredictorRegistry(const std::string& root) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  fs::directory_iterator it(root, ec);
-  if (ec) throw IoError(fmt::format("{}: cannot list: {}", root, ec.message()));
-  for (const fs::directory_entry& entry : it) {
-    const fs::path& path = entry.path();
-    if (!entry.is_regular_file(ec) || path.extension() != ".json") continue;
-    const std::string file = path.string();
-    const std::string name = path.stem().string();
-    try {
-      // Only a model file of kind "primitive-tree" is a predictor; any other
-      // JSON file of DIR (the information system's own) is not one.
-      std::string kind;
-      try {
-        kind = io::PeekModelKind(io::ReadJsonFile(file).root());
-      } catch (const InputError&) {
-        continue;
-      }
-      if (kind != "primitive-tree") continue;
-      auto m = std::make_shared<PredictorModel>();
-      m->name = name;
-      m->file = file;
-      m->model = io::ReadPrimitiveTreeModel(file).model;
-      models_[name] = std::move(m);
-    } catch (const Error& e) {
-      errors_[name] = e.what();
-    }
-  }
-}
-
-std::shared_ptr<const PredictorModel> PredictorRegistry::Find(std::string_view name) const {
-  if (const auto it = models_.find(name); it != models_.end()) return it->second;
-  if (const auto it = errors_.find(name); it != errors_.end()) {
-    throw InvalidArgument(fmt::format("predictor \"{}\" is not served: {}", name, it->second));
-  }
-  const std::vector<std::string> served = names();
-  throw InvalidArgument(fmt::format("no predictor {}, expected {}", QuoteFound(name),
-                                    served.empty()
-                                        ? std::string("none (no primitive-tree file)")
-                                        : fmt::format("one of {}", fmt::join(served, ", "))));
-}
-
-std::vector<std::string> PredictorRegistry::names() const {
-  std::vector<std::string> out;
-  for (const auto& [name, model] : models_) out.push_back(name);
-  return out;
-}
+PredictorRegistry::PredictorRegistry(const std::string& root)
+    : ModelFiles(root, "primitive-tree", "predictor",
+                 [](const std::string& name, const std::string& file) {
+                   auto m = std::make_shared<PredictorModel>();
+                   m->name = name;
+                   m->file = file;
+                   m->model = io::ReadPrimitiveTreeModel(file).model;
+                   return std::shared_ptr<const PredictorModel>(std::move(m));
+                 }) {}
 
 PredictorSession::PredictorSession(std::string id, std::shared_ptr<const PredictorModel> model)
     : id_(std::move(id)),

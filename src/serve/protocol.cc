@@ -93,8 +93,9 @@ std::optional<MessageError> ReadTime(const Json& m, int64_t line, double& out) {
 }
 
 ClientMessage ParseHello(const Json& m, int64_t line) {
-  if (auto e = OnlyFields(m, {"type", "version", "object", "variant", "name", "predictor"}, "hello",
-                          line))
+  if (auto e =
+          OnlyFields(m, {"type", "version", "object", "variant", "name", "predictor", "recognizer"},
+                     "hello", line))
     return *e;
   Hello hello;
   const auto version = m.find("version");
@@ -105,7 +106,8 @@ ClientMessage ParseHello(const Json& m, int64_t line) {
   for (const auto& [key, out] : {std::pair<const char*, std::string*>{"object", &hello.object},
                                  {"variant", &hello.variant},
                                  {"name", &hello.name},
-                                 {"predictor", &hello.predictor}}) {
+                                 {"predictor", &hello.predictor},
+                                 {"recognizer", &hello.recognizer}}) {
     const auto it = m.find(key);
     if (it == m.end()) continue;
     if (!it->is_string()) return Refuse(line, std::string("/") + key, "a string", Found(*it));
@@ -183,6 +185,7 @@ std::string FormatHello(const Hello& hello) {
   if (!hello.variant.empty()) j["variant"] = hello.variant;
   if (!hello.name.empty()) j["name"] = hello.name;
   if (!hello.predictor.empty()) j["predictor"] = hello.predictor;
+  if (!hello.recognizer.empty()) j["recognizer"] = hello.recognizer;
   return Dump(j);
 }
 
@@ -339,6 +342,22 @@ std::string Format(const PredictorWelcome& m) {
                {"predictor", m.predictor},
                {"channels", m.channels},
                {"horizon_frames", m.horizon_frames},
+               {"queue_limit", m.queue_limit}});
+}
+
+std::string Format(const GestureMessage& m) {
+  return Dump({{"type", "gesture"}, {"frame", m.frame}, {"label", m.label}, {"id", m.id}});
+}
+
+std::string Format(const RecognizerWelcome& m) {
+  return Dump({{"type", "welcome"},
+               {"version", kProtocolVersion},
+               {"session", m.session},
+               {"recognizer", m.recognizer},
+               {"level", m.level},
+               {"channels", m.channels},
+               {"labels", m.labels},
+               {"latency_frames", m.latency_frames},
                {"queue_limit", m.queue_limit}});
 }
 

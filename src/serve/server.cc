@@ -55,8 +55,8 @@ Text Share(std::string s) { return std::make_shared<const std::string>(std::move
 // What /sessions shows of one session; the counters are written on the
 // session's strand and read by /sessions.
 struct SessionStats {
-  // kind: "object" (a pbd session) or "predictor"; object: the object's or
-  // the predictor's name.
+  // kind: "object" (a pbd session), "predictor" or "recognizer"; object: the
+  // object's, the predictor's or the recogniser's name.
   std::string id, kind, object, variant, transport, name;
   std::string welcome;  // sent first to a new watcher
   std::atomic<int64_t> frames{0}, operations{0}, queued{0};
@@ -334,9 +334,11 @@ class SessionDriver {
   SessionDriver(Server::Impl& server, Connection& out, std::string transport)
       : server_(server), out_(out), transport_(std::move(transport)) {}
 
-  bool started() const { return session_ != nullptr || predictor_ != nullptr; }
-  bool predicting() const { return predictor_ != nullptr; }
-  size_t channels() const { return predictor_ ? predictor_->channels() : 0; }
+  bool started() const { return session_ != nullptr || feed_ != nullptr; }
+  /// A predictor or recogniser session: it reads assist frames.
+  bool assisting() const { return feed_ != nullptr; }
+  size_t channels() const { return feed_ ? feed_->channels() : 0; }
+  const std::vector<std::string>& channel_names() const { return feed_->channel_names(); }
   bool ended() const { return ended_; }
   const std::shared_ptr<SessionStats>& stats() const { return stats_; }
 
@@ -377,37 +379,57 @@ class SessionDriver {
     return true;
   }
 
-  /// Starts a seed-004 predictor session; false (with an error message
-  /// sent) for an unknown predictor or past max_sessions.
-  bool StartPredictor(const std::string& predictor, const std::string& name, int64_t line) {
-    std::shared_ptr<const PredictorModel> model;
+  /// Starts a seed-004 predictor session (`kind` "predictor") or a seed-001
+  /// recogniser session ("recognizer") of the model `model`; false (with an
+  /// error message sent) for an unknown model or past max_sessions.
+  bool StartAssist(const std::string& kind, const std::string& model, const std::string& name,
+                   int64_t line) {
+    std::shared_ptr<const PredictorModel> predictor;
+    std::shared_ptr<const RecognizerModel> recognizer;
     try {
-      if (!server_.options.predictors) {
-        throw InvalidArgument("no predictor is served (DIR holds no primitive-tree file)");
+      if (kind == "predictor") {
+        if (!server_.options.predictors) {
+          throw InvalidArgument("no predictor is served (DIR holds no primitive-tree file)");
+        }
+        predictor = server_.options.predictors->Find(model);
+      } else {
+        if (!server_.options.recognizers) {
+          throw InvalidArgument("no recognizer is served (DIR holds no svm-hmm-recognizer file)");
+        }
+        recognizer = server_.options.recognizers->Find(model);
       }
-      model = server_.options.predictors->Find(predictor);
     } catch (const InvalidArgument& e) {
-      Refuse(MessageError{line, "/predictor", "a predictor the server serves", e.what()});
+      Refuse(MessageError{line, "/" + kind, fmt::format("a {} the server serves", kind), e.what()});
       return false;
     }
-    stats_ = server_.AddSession("predictor", predictor, "", transport_, name);
+    stats_ = server_.AddSession(kind, model, "", transport_, name);
     if (!stats_) {
       Refuse(MessageError{line, "", "a free session",
                           fmt::format("the limit of {} sessions reached (--max-sessions)",
                                       server_.options.max_sessions)});
       return false;
     }
-    predictor_ = std::make_unique<PredictorSession>(stats_->id, model);
-    const std::string welcome =
-        Format(PredictorWelcome{stats_->id, predictor, model->model.channels,
-                                model->model.options.predict.horizon, server_.options.queue});
+    std::string welcome;
+    if (predictor) {
+      feed_ = std::make_unique<PredictorSession>(stats_->id, predictor);
+      welcome =
+          Format(PredictorWelcome{stats_->id, model, predictor->model.channels,
+                                  predictor->model.options.predict.horizon, server_.options.queue});
+    } else {
+      auto r = std::make_unique<RecognizerSession>(stats_->id, recognizer,
+                                                   server_.options.recognizer_lag);
+      welcome = Format(RecognizerWelcome{
+          stats_->id, model, recognizer->recognizer.level(), recognizer->channels,
+          recognizer->recognizer.labels().names(), r->latency(), server_.options.queue});
+      feed_ = std::move(r);
+    }
     {
       std::lock_guard lock(server_.mutex);
       stats_->welcome = welcome;
     }
     server_.metrics.SessionStarted();
     out_.Send(Share(welcome));
-    server_.ToLobby(Share(Format(SessionStart{stats_->id, predictor, "", transport_})));
+    server_.ToLobby(Share(Format(SessionStart{stats_->id, model, "", transport_})));
     return true;
   }
 
@@ -422,12 +444,12 @@ class SessionDriver {
       return;
     }
     out_buffer_.clear();
-    if (!predictor_->Push(frame, line, out_buffer_)) {
+    if (!feed_->Push(frame, line, out_buffer_)) {
       server_.metrics.FrameDropped();
       server_.metrics.ClientError();
     }
     for (std::string& m : out_buffer_) Publish(std::move(m));
-    stats_->frames = predictor_->frames();
+    stats_->frames = feed_->frames();
     server_.metrics.ObserveLatency(std::chrono::duration<double>(Clock::now() - arrived).count());
   }
 
@@ -454,11 +476,15 @@ class SessionDriver {
     if (!started() || ended_) return;
     ended_ = true;
     tell_client_ = tell_client;
-    if (predictor_) {
-      // A predictor session has no plan: its end is the frame count.
-      const SessionEnd end{predictor_->id(), reason, predictor_->frames(), ""};
+    if (feed_) {
+      // A predictor or recogniser session has no plan: its end is its last
+      // messages (a recogniser's undecided gestures) and the frame count.
+      out_buffer_.clear();
+      feed_->Finish(out_buffer_);
+      for (std::string& m : out_buffer_) Publish(std::move(m));
+      const SessionEnd end{feed_->id(), reason, feed_->frames(), ""};
       Publish(Format(end));
-      server_.RemoveSession(predictor_->id(), FormatSessionEnd(end));
+      server_.RemoveSession(feed_->id(), FormatSessionEnd(end));
       server_.metrics.SessionEnded();
       return;
     }
@@ -498,7 +524,7 @@ class SessionDriver {
   Connection& out_;
   std::string transport_;
   std::unique_ptr<Session> session_;
-  std::unique_ptr<PredictorSession> predictor_;
+  std::unique_ptr<FrameSession> feed_;
   std::shared_ptr<SessionStats> stats_;
   std::vector<std::string> out_buffer_;
   bool ended_ = false;
@@ -602,10 +628,17 @@ class WsStream : public WsConnection {
     StartIdleTimer();
     const auto object = target_.query.find("object");
     const auto predictor = target_.query.find("predictor");
-    if (predictor != target_.query.end() && object != target_.query.end()) {
-      driver_.Refuse({0, "", "an object or a predictor in the URL", "both"});
+    const auto recognizer = target_.query.find("recognizer");
+    const int named = static_cast<int>(object != target_.query.end()) +
+                      static_cast<int>(predictor != target_.query.end()) +
+                      static_cast<int>(recognizer != target_.query.end());
+    if (named > 1) {
+      driver_.Refuse({0, "", "one of an object, a predictor or a recognizer in the URL",
+                      fmt::format("{} of them", named)});
     } else if (predictor != target_.query.end()) {
-      driver_.StartPredictor(predictor->second, "", 0);
+      driver_.StartAssist("predictor", predictor->second, "", 0);
+    } else if (recognizer != target_.query.end()) {
+      driver_.StartAssist("recognizer", recognizer->second, "", 0);
     } else if (object != target_.query.end()) {
       const auto variant = target_.query.find("variant");
       driver_.Start(object->second, variant == target_.query.end() ? "" : variant->second, "", 0);
@@ -616,8 +649,8 @@ class WsStream : public WsConnection {
     if (closing()) return;
     Touch();
     ++line_;
-    if (driver_.predicting()) {
-      PredictorMessage(text, arrived);
+    if (driver_.assisting()) {
+      AssistInput(text, arrived);
       return;
     }
     ClientMessage m = ParseClientMessage(text, line_);
@@ -633,8 +666,9 @@ class WsStream : public WsConnection {
         driver_.Refuse({line_, "/type", "a frame or an end (the session has started)", "hello"});
         return;
       }
-      if (!h->predictor.empty() || target_.query.count("predictor") != 0) {
-        HelloPredictor(*h);
+      if (!h->predictor.empty() || !h->recognizer.empty() ||
+          target_.query.count("predictor") != 0 || target_.query.count("recognizer") != 0) {
+        HelloAssist(*h);
         return;
       }
       const auto url = target_.query.find("object");
@@ -670,8 +704,8 @@ class WsStream : public WsConnection {
   void OnDisconnected(bool too_big) override { driver_.End(too_big ? "error" : "client", false); }
 
  private:
-  // A started predictor session reads assist frames (protocol.h).
-  void PredictorMessage(const std::string& text, Clock::time_point arrived) {
+  // A started predictor or recogniser session reads assist frames (protocol.h).
+  void AssistInput(const std::string& text, Clock::time_point arrived) {
     const AssistMessage m = ParseAssistMessage(text, line_, driver_.channels());
     if (const auto* e = std::get_if<MessageError>(&m)) {
       if (text.find("\"frame\"") != std::string::npos) {
@@ -688,22 +722,29 @@ class WsStream : public WsConnection {
     }
   }
 
-  void HelloPredictor(const Hello& h) {
+  void HelloAssist(const Hello& h) {
     if (!h.object.empty()) {
-      driver_.Refuse({line_, "/object", "no object in a predictor session", QuoteFound(h.object)});
+      driver_.Refuse({line_, "/object", "no object in a predictor or recognizer session",
+                      QuoteFound(h.object)});
       return;
     }
-    const auto url = target_.query.find("predictor");
-    std::string predictor = h.predictor;
+    if (!h.predictor.empty() && !h.recognizer.empty()) {
+      driver_.Refuse({line_, "/recognizer", "a predictor or a recognizer", "both"});
+      return;
+    }
+    const bool recognizing = !h.recognizer.empty() || target_.query.count("recognizer") != 0;
+    const std::string kind = recognizing ? "recognizer" : "predictor";
+    const auto url = target_.query.find(kind);
+    std::string model = recognizing ? h.recognizer : h.predictor;
     if (url != target_.query.end()) {
-      if (!predictor.empty() && predictor != url->second) {
-        driver_.Refuse({line_, "/predictor", fmt::format("the URL's predictor \"{}\"", url->second),
-                        QuoteFound(predictor)});
+      if (!model.empty() && model != url->second) {
+        driver_.Refuse({line_, "/" + kind, fmt::format("the URL's {} \"{}\"", kind, url->second),
+                        QuoteFound(model)});
         return;
       }
-      predictor = url->second;
+      model = url->second;
     }
-    driver_.StartPredictor(predictor, h.name, line_);
+    driver_.StartAssist(kind, model, h.name, line_);
   }
 
   Target target_;
@@ -858,7 +899,7 @@ class TcpClient : public Connection {
       ObjectLine(line);
       return;
     }
-    if (driver_.predicting()) {
+    if (driver_.assisting()) {
       AssistLine(line, arrived);
       return;
     }
@@ -882,7 +923,7 @@ class TcpClient : public Connection {
     driver_.Frame(frame, line_, arrived);
   }
 
-  // A predictor session's line: the assist live CSV (io/assist_frames.h),
+  // A predictor or recogniser session's line: the assist live CSV (io/assist_frames.h),
   // frames and a header only (the session does not learn: no commands).
   void AssistLine(std::string_view line, Clock::time_point arrived) {
     io::AssistLine parsed;
@@ -896,8 +937,7 @@ class TcpClient : public Connection {
       return;
     }
     if (parsed.kind == io::AssistLineKind::kCommand) {
-      driver_.Refuse(
-          {line_, "", "a frame line (a predictor session takes no command)", QuoteFound(line)});
+      driver_.Refuse({line_, "", "a frame line (the session takes no command)", QuoteFound(line)});
       return;
     }
     if (parsed.kind != io::AssistLineKind::kFrame) return;
@@ -905,9 +945,10 @@ class TcpClient : public Connection {
     driver_.Predict(AssistFrame{parsed.time, std::move(parsed.values)}, line_, arrived);
   }
 
-  // "# object=NAME variant=V name=LABEL" or "# predictor=NAME name=LABEL".
+  // "# object=NAME variant=V name=LABEL", "# predictor=NAME name=LABEL" or
+  // "# recognizer=NAME name=LABEL".
   void ObjectLine(std::string_view line) {
-    std::string object, variant, name, predictor;
+    std::string object, variant, name, predictor, recognizer;
     std::string_view rest = line.substr(1);
     while (!rest.empty()) {
       while (!rest.empty() && rest.front() == ' ') rest.remove_prefix(1);
@@ -927,19 +968,26 @@ class TcpClient : public Connection {
         name = value;
       } else if (key == "predictor") {
         predictor = value;
+      } else if (key == "recognizer") {
+        recognizer = value;
       } else {
-        driver_.Refuse(
-            {line_, "", "object=NAME, variant=V, predictor=NAME or name=LABEL", QuoteFound(word)});
+        driver_.Refuse({line_, "",
+                        "object=NAME, variant=V, predictor=NAME, recognizer=NAME or name=LABEL",
+                        QuoteFound(word)});
       }
     }
-    if (predictor.empty()) {
+    const int named = static_cast<int>(!object.empty()) + static_cast<int>(!predictor.empty()) +
+                      static_cast<int>(!recognizer.empty());
+    if (predictor.empty() && recognizer.empty()) {
       StartSession(object, variant, name);
-    } else if (!object.empty()) {
-      Fatal("an object and a predictor", "object=NAME or predictor=NAME, not both");
-    } else if (!driver_.StartPredictor(predictor, name, line_)) {
+    } else if (named > 1) {
+      Fatal("more than one of an object, a predictor and a recognizer",
+            "one of object=NAME, predictor=NAME or recognizer=NAME");
+    } else if (!driver_.StartAssist(predictor.empty() ? "recognizer" : "predictor",
+                                    predictor.empty() ? recognizer : predictor, name, line_)) {
       CloseAfterFlush();
     } else {
-      assist_parser_.emplace(server_.options.predictors->Find(predictor)->model.channels, "tcp");
+      assist_parser_.emplace(driver_.channel_names(), "tcp");
     }
   }
 
@@ -975,7 +1023,7 @@ class TcpClient : public Connection {
 
   tcp::socket socket_;
   SessionDriver driver_;
-  std::optional<io::AssistFrameParser> assist_parser_;  // predictor sessions only
+  std::optional<io::AssistFrameParser> assist_parser_;  // predictor and recognizer sessions
   std::array<char, 16384> chunk_{};
   std::string unread_;  // read but not consumed yet (while paused)
   std::string pending_;
@@ -1043,7 +1091,9 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
                   {"sessions", server_.metrics.sessions()},
                   {"objects", server_.models->objects()},
                   {"predictors", server_.options.predictors ? server_.options.predictors->names()
-                                                            : std::vector<std::string>{}}}
+                                                            : std::vector<std::string>{}},
+                  {"recognizers", server_.options.recognizers ? server_.options.recognizers->names()
+                                                              : std::vector<std::string>{}}}
                   .dump());
     } else if (target.path == "/metrics") {
       Respond(http::status::ok, "text/plain; version=0.0.4", server_.metrics.Prometheus());
@@ -1222,17 +1272,23 @@ void Server::Impl::AcceptTcp() {
 // Server
 
 void RequireServable(const std::string& root, const ModelRegistry& models,
-                     const PredictorRegistry& predictors) {
-  if (!models.objects().empty() || !predictors.names().empty()) return;
+                     const PredictorRegistry& predictors, const RecognizerRegistry* recognizers) {
+  if (!models.objects().empty() || !predictors.names().empty() ||
+      (recognizers != nullptr && !recognizers->names().empty())) {
+    return;
+  }
   std::string found = "none";
   if (!models.errors().empty()) {
     found = fmt::format("no trained object ({})", models.errors().begin()->second);
   } else if (!predictors.errors().empty()) {
     found = fmt::format("no readable model file ({})", predictors.errors().begin()->second);
+  } else if (recognizers != nullptr && !recognizers->errors().empty()) {
+    found = fmt::format("no servable model file ({})", recognizers->errors().begin()->second);
   }
   ThrowInputError({.file = root},
                   fmt::format("expected something to serve: a trained information system (pbd "
-                              "train) or primitive-tree model files (assist learn), found {}",
+                              "train), primitive-tree model files (assist learn) or "
+                              "svm-hmm-recognizer model files (recognize fit), found {}",
                               found));
 }
 
@@ -1243,6 +1299,9 @@ void Validate(const ServerOptions& o) {
     throw InvalidArgument(fmt::format("TCP port {}, expected 0 to 65535", *o.tcp_port));
   }
   if (o.queue < 2) throw InvalidArgument(fmt::format("queue {}, expected at least 2", o.queue));
+  if (o.recognizer_lag < 0) {
+    throw InvalidArgument(fmt::format("recognizer lag {}, expected at least 0", o.recognizer_lag));
+  }
   for (const auto& [name, v] : {std::pair<const char*, double>{"idle timeout", o.idle_timeout_s},
                                 {"read timeout", o.read_timeout_s}}) {
     if (!(std::isfinite(v) && v > 0)) {

@@ -10,14 +10,13 @@
 /// per frame.
 
 #include <cstdint>
-#include <map>
 #include <memory>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "apprentice/assist/online_learner.h"
 #include "apprentice/io/primitive_tree_file.h"
+#include "apprentice/serve/model_files.h"
 #include "apprentice/serve/protocol.h"
 
 namespace apprentice::serve {
@@ -29,41 +28,49 @@ struct PredictorModel {
   io::PrimitiveTreeModel model;
 };
 
-/// The predictors of a models DIR: every regular file DIR/NAME.json (not in
-/// subfolders) whose model kind is "primitive-tree". Other JSON files are
-/// not predictors and are skipped; a primitive-tree file that does not read
-/// is kept as an error for the session that asks for it.
-class PredictorRegistry {
+/// The predictors of a models DIR: its "primitive-tree" model files
+/// (model_files.h).
+class PredictorRegistry : public ModelFiles<PredictorModel> {
  public:
   /// @throws IoError when `root` cannot be listed.
   explicit PredictorRegistry(const std::string& root);
-  /// @throws InvalidArgument naming the predictors served, or the file's
-  ///   read error.
-  std::shared_ptr<const PredictorModel> Find(std::string_view name) const;
-  std::vector<std::string> names() const;
-  /// The primitive-tree files that do not read, each with its error.
-  const std::map<std::string, std::string, std::less<>>& errors() const { return errors_; }
+};
 
- private:
-  std::map<std::string, std::shared_ptr<const PredictorModel>, std::less<>> models_;
-  std::map<std::string, std::string, std::less<>> errors_;
+/// A session fed assist frames (protocol.h ParseAssistMessage): a predictor's
+/// or a recogniser's. Not thread-safe: one thread (or strand) at a time.
+class FrameSession {
+ public:
+  virtual ~FrameSession() = default;
+  virtual const std::string& id() const = 0;
+  /// The input channels' names, in frame order.
+  virtual const std::vector<std::string>& channel_names() const = 0;
+  size_t channels() const { return channel_names().size(); }
+  /// Runs one frame (message `line`) and appends its messages to `out`. A
+  /// frame refused appends one error message, changes nothing and returns
+  /// false.
+  virtual bool Push(const AssistFrame& frame, int64_t line, std::vector<std::string>& out) = 0;
+  /// Appends the messages of the stream's end to `out` (before the end).
+  virtual void Finish(std::vector<std::string>& out) = 0;
+  virtual int64_t frames() const = 0;
 };
 
 /// A predictor session. Not thread-safe: one thread (or strand) at a time.
-class PredictorSession {
+class PredictorSession : public FrameSession {
  public:
   PredictorSession(std::string id, std::shared_ptr<const PredictorModel> model);
 
-  const std::string& id() const { return id_; }
+  const std::string& id() const override { return id_; }
   const PredictorModel& model() const { return *model_; }
-  size_t channels() const { return model_->model.channels.size(); }
+  const std::vector<std::string>& channel_names() const override { return model_->model.channels; }
 
   /// Recognises and predicts on one frame (message `line`) and appends its
   /// `prediction` message to `out`. A frame whose time does not increase, or
   /// that the learner refuses, appends one error message, changes nothing
   /// and returns false.
-  bool Push(const AssistFrame& frame, int64_t line, std::vector<std::string>& out);
-  int64_t frames() const { return frames_; }
+  bool Push(const AssistFrame& frame, int64_t line, std::vector<std::string>& out) override;
+  /// A predictor session has nothing more to say at its end.
+  void Finish(std::vector<std::string>& /*out*/) override {}
+  int64_t frames() const override { return frames_; }
 
  private:
   std::string id_;

@@ -38,6 +38,9 @@ struct Hello {
   /// A seed-004 predictor session instead of an object's (docs/serve.md
   /// section 8); /ws?predictor=NAME names it too. Exclusive with `object`.
   std::string predictor;
+  /// A seed-001 recogniser session (docs/serve.md section 8);
+  /// /ws?recognizer=NAME names it too. Exclusive with `object` and `predictor`.
+  std::string recognizer;
 };
 
 /// {"type":"frame","time":0.15,"bend":[5 x number|null],"pressure":[5],
@@ -239,5 +242,31 @@ struct PredictorWelcome {
   int64_t queue_limit = 0;
 };
 std::string Format(const PredictorWelcome& m);
+
+// ---- Seed 001 recogniser sessions (/ws?recognizer=NAME; docs/serve.md
+// section 8): the same assist frames in, optional additions to v1 out.
+
+/// {"type":"gesture","frame":n,"label":NAME,"id":k}: the label decided for
+/// input frame n (0-based), `latency` frames after it arrived (or at the end).
+struct GestureMessage {
+  int64_t frame = 0;
+  int32_t id = 0;
+  std::string label;
+};
+std::string Format(const GestureMessage& m);
+
+/// {"type":"welcome","version":1,"session":"s1","recognizer":NAME,
+///  "level":L,"channels":[names],"labels":[names],"latency_frames":n,
+///  "queue_limit":N}: a recogniser session's first message.
+struct RecognizerWelcome {
+  std::string session;
+  std::string recognizer;
+  std::string level;
+  std::vector<std::string> channels;
+  std::vector<std::string> labels;
+  int64_t latency_frames = 0;
+  int64_t queue_limit = 0;
+};
+std::string Format(const RecognizerWelcome& m);
 
 }  // namespace apprentice::serve

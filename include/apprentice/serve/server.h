@@ -15,6 +15,7 @@
 
 #include "apprentice/serve/metrics.h"
 #include "apprentice/serve/predictor.h"
+#include "apprentice/serve/recognizer.h"
 #include "apprentice/serve/session.h"
 
 namespace apprentice::serve {
@@ -49,18 +50,27 @@ struct ServerOptions {
   int threads = 2;
   /// The seed-004 predictors (/ws?predictor=NAME); null = none served.
   std::shared_ptr<const PredictorRegistry> predictors;
+  /// The seed-001 recognisers (/ws?recognizer=NAME); null = none served.
+  std::shared_ptr<const RecognizerRegistry> recognizers;
+  /// Frames of look-ahead of a recogniser session's fixed-lag Viterbi (>= 0):
+  /// a gesture is decided `lag` frames (plus the pipeline's latency) after
+  /// its frame; 0 decides at once, and a lag longer than a stream gives the
+  /// batch labels exactly.
+  int64_t recognizer_lag = 30;
 };
 
 /// Refuses a models DIR that serves nothing: no trained object, no
-/// predictor (docs/serve.md section 3).
+/// predictor, no recogniser (docs/serve.md section 3).
 /// @throws InputError naming `root`, what it expected, and what it found (the
-///   first untrained object's load error, or the broken predictor files).
+///   first untrained object's load error, or the broken model files).
 void RequireServable(const std::string& root, const ModelRegistry& models,
-                     const PredictorRegistry& predictors);
+                     const PredictorRegistry& predictors,
+                     const RecognizerRegistry* recognizers = nullptr);
 
 /// @throws InvalidArgument naming the first bad option: a port outside
 ///   [0, 65535], a queue < 2, timeouts not finite and positive, byte limits
-///   < 256, max_sessions or max_watchers < 1, threads outside [1, 64].
+///   < 256, max_sessions or max_watchers < 1, threads outside [1, 64], a
+///   recognizer_lag < 0.
 void Validate(const ServerOptions& options);
 
 class Server {
