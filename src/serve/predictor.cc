@@ -18,6 +18,22 @@ PredictorRegistry::PredictorRegistry(const std::string& root)
                    return std::shared_ptr<const PredictorModel>(std::move(m));
                  }) {}
 
+bool FrameSession::Accepts(const AssistFrame& frame, double last_time, int64_t line,
+                           std::vector<std::string>& out) const {
+  if (frame.values.size() != channels()) {
+    out.push_back(
+        Format(MessageError{line, "/values", fmt::format("an array of {} numbers", channels()),
+                            fmt::format("an array of {}", frame.values.size())}));
+    return false;
+  }
+  if (frames() > 0 && !(frame.time > last_time)) {
+    out.push_back(Format(MessageError{line, "/time", fmt::format("a time after {:.17g}", last_time),
+                                      fmt::format("{:.17g}", frame.time)}));
+    return false;
+  }
+  return true;
+}
+
 PredictorSession::PredictorSession(std::string id, std::shared_ptr<const PredictorModel> model)
     : id_(std::move(id)),
       model_(std::move(model)),
@@ -25,18 +41,7 @@ PredictorSession::PredictorSession(std::string id, std::shared_ptr<const Predict
       learner_(io::MakeLearner(model_->model, false)) {}
 
 bool PredictorSession::Push(const AssistFrame& frame, int64_t line, std::vector<std::string>& out) {
-  if (frame.values.size() != channels()) {
-    out.push_back(
-        Format(MessageError{line, "/values", fmt::format("an array of {} numbers", channels()),
-                            fmt::format("an array of {}", frame.values.size())}));
-    return false;
-  }
-  if (frames_ > 0 && !(frame.time > last_time_)) {
-    out.push_back(
-        Format(MessageError{line, "/time", fmt::format("a time after {:.17g}", last_time_),
-                            fmt::format("{:.17g}", frame.time)}));
-    return false;
-  }
+  if (!Accepts(frame, last_time_, line, out)) return false;
   assist::LearnerUpdate u;
   try {
     u = learner_->Push(Eigen::Map<const Eigen::VectorXd>(

@@ -38,21 +38,17 @@ void RecognizerSession::Decided(const std::vector<int32_t>& labels, std::vector<
 
 bool RecognizerSession::Push(const AssistFrame& frame, int64_t line,
                              std::vector<std::string>& out) {
-  if (frame.values.size() != channels()) {
-    out.push_back(
-        Format(MessageError{line, "/values", fmt::format("an array of {} numbers", channels()),
-                            fmt::format("an array of {}", frame.values.size())}));
-    return false;
-  }
+  if (!Accepts(frame, last_time_, line, out)) return false;
   std::vector<int32_t> labels;
   try {
     labels = stream_.Push(frame.time, std::span<const double>(frame.values));
   } catch (const InvalidArgument& e) {
-    // A time not after the previous frame's, or a value the pipeline refuses.
+    // A value the pipeline refuses.
     out.push_back(Format(MessageError{line, "", "a frame the recognizer accepts", e.what()}));
     return false;
   }
   ++frames_;
+  last_time_ = frame.time;
   Decided(labels, out);
   return true;
 }

@@ -2,6 +2,7 @@
 # and the in-process server (port 0) with honest and hostile clients.
 apprentice_add_test(serve_test
   SOURCES protocol_test.cc metrics_test.cc session_test.cc server_test.cc hostile_test.cc
-    predictor_test.cc
+    predictor_test.cc recognizer_test.cc
     serve_fixture.cc
-  DEPENDS apprentice::serve apprentice::demonstrator apprentice::pbd apprentice::io)
+  DEPENDS apprentice::serve apprentice::demonstrator apprentice::pbd apprentice::io
+    apprentice::recognition)

@@ -52,6 +52,12 @@ class FrameSession {
   /// Appends the messages of the stream's end to `out` (before the end).
   virtual void Finish(std::vector<std::string>& out) = 0;
   virtual int64_t frames() const = 0;
+
+ protected:
+  /// False (with one error message appended) for a frame of the wrong
+  /// channel count or, after the first frame, a time not after `last_time`.
+  bool Accepts(const AssistFrame& frame, double last_time, int64_t line,
+               std::vector<std::string>& out) const;
 };
 
 /// A predictor session. Not thread-safe: one thread (or strand) at a time.

@@ -66,6 +66,7 @@ class RecognizerSession : public FrameSession {
   recognition::SvmHmmInputStream stream_;
   int64_t frames_ = 0;
   int64_t decided_ = 0;
+  double last_time_ = 0;
 };
 
 }  // namespace apprentice::serve
