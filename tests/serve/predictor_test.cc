@@ -249,16 +249,11 @@ TEST(PredictorServer, WebSocketAndTcpSessionsPredictAsTheOfflineSession) {
   EXPECT_EQ(OfType(lines, "prediction"), expected);
 
   // An unknown predictor and a wrong channel count are answered on the session.
-  WsClient bad("127.0.0.1", server.port(), "/ws?predictor=nope");
-  const auto refused = bad.Receive();
-  ASSERT_TRUE(refused.has_value());
-  EXPECT_THAT(*refused, HasSubstr("no predictor \\\"nope\\\", expected one of tree"));
-  WsClient wrong("127.0.0.1", server.port(), "/ws?predictor=tree");
-  ASSERT_EQ(testing::TypeOf(*wrong.Receive()), "welcome");
-  wrong.Send(R"({"type":"frame","time":1,"values":[1,2]})");
-  const auto error = wrong.Receive();
-  ASSERT_TRUE(error.has_value());
-  EXPECT_EQ(nlohmann::json::parse(*error)["field"], "/values");
+  EXPECT_THAT(testing::FirstMessage(server.port(), "/ws?predictor=nope"),
+              HasSubstr("no predictor \\\"nope\\\", expected one of tree"));
+  EXPECT_EQ(testing::RefusedField(server.port(), "/ws?predictor=tree",
+                                  R"({"type":"frame","time":1,"values":[1,2]})"),
+            "/values");
   server.Stop();
 }
 

@@ -101,9 +101,9 @@ TEST(RecognizerRegistry, ServesTheLiveRecognizersAndSaysWhyNotTheOthers) {
   EXPECT_EQ(model->channels, (std::vector<std::string>{"slave_left_pos_x", "slave_left_pos_y"}));
   ASSERT_EQ(registry.errors().size(), 2u);
   EXPECT_THAT(registry.errors().at("centred"), HasSubstr("needs the whole trial"));
-  EXPECT_THAT(apprentice::testing::MessageOf<InvalidArgument>([&] { registry.Find("centred"); }),
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] { registry.Find("centred"); }),
               HasSubstr("recognizer \"centred\" is not served"));
-  EXPECT_THAT(apprentice::testing::MessageOf<InvalidArgument>([&] { registry.Find("nope"); }),
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] { registry.Find("nope"); }),
               HasSubstr("no recognizer \"nope\", expected one of gestures"));
   // A DIR of recognisers only is servable.
   const std::string root = m.dir.path().string();
@@ -193,21 +193,14 @@ TEST(RecognizerServer, WebSocketAndTcpSessionsGiveTheInputStreamsLabels) {
 
   // An unknown recogniser, one not servable, and a wrong channel count are
   // answered on the session.
-  WsClient bad("127.0.0.1", server.port(), "/ws?recognizer=nope");
-  const auto refused = bad.Receive();
-  ASSERT_TRUE(refused.has_value());
-  EXPECT_EQ(nlohmann::json::parse(*refused)["field"], "/recognizer");
-  EXPECT_THAT(*refused, HasSubstr("no recognizer \\\"nope\\\", expected one of gestures"));
-  WsClient centred("127.0.0.1", server.port(), "/ws?recognizer=centred");
-  const auto not_served = centred.Receive();
-  ASSERT_TRUE(not_served.has_value());
-  EXPECT_THAT(*not_served, HasSubstr("needs the whole trial"));
-  WsClient wrong("127.0.0.1", server.port(), "/ws?recognizer=gestures");
-  ASSERT_EQ(testing::TypeOf(*wrong.Receive()), "welcome");
-  wrong.Send(R"({"type":"frame","time":1,"values":[1,2,3]})");
-  const auto error = wrong.Receive();
-  ASSERT_TRUE(error.has_value());
-  EXPECT_EQ(nlohmann::json::parse(*error)["field"], "/values");
+  const std::string refused = testing::FirstMessage(server.port(), "/ws?recognizer=nope");
+  EXPECT_EQ(nlohmann::json::parse(refused)["field"], "/recognizer");
+  EXPECT_THAT(refused, HasSubstr("no recognizer \\\"nope\\\", expected one of gestures"));
+  EXPECT_THAT(testing::FirstMessage(server.port(), "/ws?recognizer=centred"),
+              HasSubstr("needs the whole trial"));
+  EXPECT_EQ(testing::RefusedField(server.port(), "/ws?recognizer=gestures",
+                                  R"({"type":"frame","time":1,"values":[1,2,3]})"),
+            "/values");
   server.Stop();
 }
 

@@ -61,6 +61,21 @@ const Fixture& Data() {
   return fixture;
 }
 
+std::string FirstMessage(int port, const std::string& path) {
+  WsClient client("127.0.0.1", port, path);
+  return client.Receive().value_or("");
+}
+
+std::string RefusedField(int port, const std::string& path, const std::string& frame) {
+  WsClient client("127.0.0.1", port, path);
+  const auto welcome = client.Receive();
+  if (!welcome || TypeOf(*welcome) != "welcome") return "";
+  client.Send(frame);
+  const auto error = client.Receive();
+  if (!error || TypeOf(*error) != "error") return "";
+  return nlohmann::json::parse(*error)["field"].get<std::string>();
+}
+
 std::string TypeOf(const std::string& message) {
   const auto j = nlohmann::json::parse(message, nullptr, false);
   return j.is_object() && j.contains("type") && j["type"].is_string() ? j["type"].get<std::string>()

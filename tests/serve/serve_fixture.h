@@ -39,6 +39,14 @@ std::vector<std::string> Decisions(const std::vector<std::string>& messages);
 /// The "type" of a server message.
 std::string TypeOf(const std::string& message);
 
+/// The first message a new WebSocket client of `path` receives ("" if none):
+/// the welcome or the refusal of a session named in the URL.
+std::string FirstMessage(int port, const std::string& path);
+/// The "field" of the error with which a session opened at `path` (a
+/// predictor or recogniser URL) answers `frame` after its welcome ("" if
+/// none, or no welcome came first).
+std::string RefusedField(int port, const std::string& path, const std::string& frame);
+
 /// A server on 127.0.0.1, ports 0, with short limits for tests.
 ServerOptions TestOptions(const std::string& plans = {});
 
