@@ -57,14 +57,19 @@ plan=$(ls "$WORK/plans"/*.plan.json 2>/dev/null | head -1)
 [[ -n "$plan" ]] && ok || fail "SIGTERM: no plan file in $WORK/plans"
 [[ -n "$plan" ]] && contains "$plan" '"apprentice-action-plan"' "the plan file"
 
-# A DIR holding only a primitive-tree file is served (its predictor sessions);
-# one holding nothing servable is refused with exit 3.
+# A DIR holding only model files -- a primitive-tree file and a seed-001
+# recogniser -- is served (its predictor and recogniser sessions); one holding
+# nothing servable is refused with exit 3.
 mkdir -p "$WORK/empty" "$WORK/trees"
 echo '{"format": "something-else"}' > "$WORK/empty/notes.json"
 expect_exit 3 "serve a DIR with nothing to serve" -- "$A" serve --models "$WORK/empty" --port 0
 contains "$WORK/err" "expected something to serve" "the refusal names what DIR lacks"
 expect_exit 3 "serve a missing DIR" -- "$A" serve --models "$WORK/none" --port 0
 cp "$SRC/tests/data/golden/primitive_tree_v1.json" "$WORK/trees/tree.json"
+source "$SRC/tests/cli/tiny_gesture_dataset.sh"
+make_tiny_gesture_dataset "$WORK/gestures"
+expect_exit 0 "recognize fit" -- "$A" --quiet recognize fit "$WORK/gestures" -o "$WORK/trees/gest.json" \
+  --train S2_1,S2_2,S3_1,S3_2 --features all --scaling z-score --sigma 1 --subsample 2
 python3 "$SRC/tests/cli/xyz_dataset.py" "$WORK/xyz" 2 || fail "xyz dataset"
 "$A" serve --models "$WORK/trees" --port 0 > "$WORK/serve2.out" 2> "$WORK/serve2.err" &
 server=$!
@@ -74,6 +79,7 @@ http=$(serve_port "$WORK/serve2.out" "$WORK/serve2.err")
 if command -v curl > /dev/null; then
   curl -s "http://127.0.0.1:$http/health" > "$WORK/health2" && ok || fail "curl /health"
   contains "$WORK/health2" '"predictors":["tree"]' "/health lists the predictor"
+  contains "$WORK/health2" '"recognizers":["gest"]' "/health lists the recognizer"
 fi
 expect_exit 0 "stream --predictor" -- "$A" stream "$WORK/xyz" --to "ws://127.0.0.1:$http" \
   --predictor tree --rate 0 --json "$WORK/predict.json"
