@@ -119,19 +119,6 @@ TEST(FeatureSets, NormaliseTrialCentresAndScalesOnlyTheChosenColumns) {
 
 // --- the synthetic dataset: synthetic_segmentation.h ------------------------------
 
-// Small and fast: no smoothing (so the per-frame SVM errs and over-segments),
-// a 2 x 1 grid, every 2nd frame.
-SegmentationEvalOptions TinyOptions(const std::string& method) {
-  SegmentationEvalOptions o;
-  o.method = method;
-  o.features = {.set = "all", .scaling = "z-score", .median_window = 0, .gaussian_sigma = 0};
-  o.subsample = 2;
-  o.grid.c_values = {1.0, 10.0};
-  o.grid.gamma_factors = {1.0};
-  o.threads = 1;
-  return o;
-}
-
 TEST(FitFrameFeatures, ScalingLearnsFromTrainingTrialsOnly) {
   const Dataset d = MakeDataset();
   const FeatureOptions f{

@@ -26,18 +26,6 @@ using testing::InvalidArgumentMessage;
 using testing::MessageOf;
 using testing::TempDir;
 
-// As evaluation_test.cc's TinyOptions: no smoothing, a 2 x 1 grid, every 2nd frame.
-SegmentationEvalOptions TinyEval() {
-  SegmentationEvalOptions o;
-  o.method = "svm-hmm";
-  o.features = {.set = "all", .scaling = "z-score", .median_window = 0, .gaussian_sigma = 0};
-  o.subsample = 2;
-  o.grid.c_values = {1.0, 10.0};
-  o.grid.gamma_factors = {1.0};
-  o.threads = 1;
-  return o;
-}
-
 SvmHmmOptions FitOptionsOf(const SegmentationEvalOptions& e) {
   return {.level = e.level,
           .features = e.features,
@@ -69,7 +57,7 @@ TEST(SvmHmmRecognizer, FitOnAFoldsTrainingTrialsIsThatEvalFoldBitForBit) {
   const Dataset d = MakeDataset(1.5);
   for (const bool fixed : {false, true}) {
     SCOPED_TRACE(fixed ? "fixed decoder" : "selected decoder");
-    SegmentationEvalOptions e = TinyEval();
+    SegmentationEvalOptions e = TinyOptions("svm-hmm");
     if (fixed) e.hmm = DefaultClassifierHmmOptions();
     const eval::SegmentationResult result = EvaluateSegmentation(d, e);
     ASSERT_EQ(result.folds.size(), 3u);
@@ -95,7 +83,7 @@ TEST(SvmHmmRecognizer, FitOnAFoldsTrainingTrialsIsThatEvalFoldBitForBit) {
 
 TEST(SvmHmmRecognizer, FeatureLevelFitEqualsTheDatasetFit) {
   const Dataset d = MakeDataset(1.5);
-  const SvmHmmOptions options = FitOptionsOf(TinyEval());
+  const SvmHmmOptions options = FitOptionsOf(TinyOptions("svm-hmm"));
   const std::vector<size_t> train = {0, 1, 2, 3};
   const SvmHmmRecognizer r = FitSvmHmmRecognizer(d, train, options);
   SvmHmmTrainingTrials trials;
@@ -132,7 +120,8 @@ TEST(SvmHmmRecognizer, FeatureLevelFitEqualsTheDatasetFit) {
 
 TEST(SvmHmmRecognizer, ModelFileRoundTripsBitForBitWithTheSameBytes) {
   const Dataset d = MakeDataset(1.5);
-  const SvmHmmRecognizer r = FitSvmHmmRecognizer(d, {0, 1, 2, 3}, FitOptionsOf(TinyEval()));
+  const SvmHmmRecognizer r =
+      FitSvmHmmRecognizer(d, {0, 1, 2, 3}, FitOptionsOf(TinyOptions("svm-hmm")));
   const TempDir dir;
   const Provenance provenance = CurrentProvenance("test", 0, 1, 1);
   WriteSvmHmmRecognizer(dir / "a.json", r, provenance);
@@ -168,7 +157,7 @@ std::string Mutated(const io::Json& valid, const std::string& pointer,
 
 TEST(SvmHmmRecognizer, MalformedFilesAreLocatedInputErrors) {
   const Dataset d = MakeDataset(1.5);
-  SvmHmmOptions options = FitOptionsOf(TinyEval());
+  SvmHmmOptions options = FitOptionsOf(TinyOptions("svm-hmm"));
   options.hmm = DefaultClassifierHmmOptions();
   const SvmHmmRecognizer r = FitSvmHmmRecognizer(d, {0, 1, 2, 3}, options);
   const io::Json valid = SvmHmmRecognizerToJson(r, CurrentProvenance("", 0, 1, 1));
@@ -231,7 +220,7 @@ TEST(SvmHmmRecognizer, FuzzSeedParsesAndRoundTrips) {
 
 TEST(SvmHmmStream, LagAtLeastTheTrialIsTheBatchViterbiAndShorterLagsDecideOnTime) {
   const Dataset d = MakeDataset(1.5);
-  SvmHmmOptions options = FitOptionsOf(TinyEval());
+  SvmHmmOptions options = FitOptionsOf(TinyOptions("svm-hmm"));
   options.hmm = DefaultClassifierHmmOptions();
   const SvmHmmRecognizer r = FitSvmHmmRecognizer(d, {0, 1, 2, 3}, options);
   const FrameMatrix x = r.features()->Apply(d[5]);
@@ -275,7 +264,7 @@ TEST(SvmHmmStream, LagAtLeastTheTrialIsTheBatchViterbiAndShorterLagsDecideOnTime
 // the context stacking: with lag >= the recording, Recognize's labels exactly.
 TEST(SvmHmmInputStream, RawFramesGiveTheBatchLabelsWithALongLag) {
   const Dataset d = MakeDataset(1.5);
-  SvmHmmOptions options = FitOptionsOf(TinyEval());
+  SvmHmmOptions options = FitOptionsOf(TinyOptions("svm-hmm"));
   options.features.gaussian_sigma = 1.0;
   options.features.context_offsets = {2, 5};
   options.hmm = DefaultClassifierHmmOptions();
@@ -307,7 +296,7 @@ TEST(SvmHmmInputStream, RawFramesGiveTheBatchLabelsWithALongLag) {
       EXPECT_EQ(LabelTrack(labels), batch);
     }
   }
-  SvmHmmOptions normalised = FitOptionsOf(TinyEval());
+  SvmHmmOptions normalised = FitOptionsOf(TinyOptions("svm-hmm"));
   normalised.features.trial_normalisation = "center";
   const SvmHmmRecognizer n = FitSvmHmmRecognizer(d, {0, 1, 2, 3}, normalised);
   EXPECT_THAT(InvalidArgumentMessage([&] { SvmHmmInputStream(n, 5); }),

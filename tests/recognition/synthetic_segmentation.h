@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -15,6 +16,7 @@
 
 #include "apprentice/core/dataset.h"
 #include "apprentice/demonstrator/random.h"
+#include "apprentice/recognition/evaluation.h"
 
 namespace apprentice::recognition {
 namespace {
@@ -74,6 +76,19 @@ Dataset MakeDataset(double noise = 1.0, bool with_unlabelled_trial = false,
                           .rate_hz = 30.0};
   return Dataset("synthetic", {stream}, {{"gesture", LabelVocabulary({"G1", "G2", "G3"})}},
                  std::move(demos));
+}
+
+// Small and fast: no smoothing (so the per-frame SVM errs and over-segments),
+// a 2 x 1 grid, every 2nd frame.
+[[maybe_unused]] SegmentationEvalOptions TinyOptions(const std::string& method) {
+  SegmentationEvalOptions o;
+  o.method = method;
+  o.features = {.set = "all", .scaling = "z-score", .median_window = 0, .gaussian_sigma = 0};
+  o.subsample = 2;
+  o.grid.c_values = {1.0, 10.0};
+  o.grid.gamma_factors = {1.0};
+  o.threads = 1;
+  return o;
 }
 
 }  // namespace
