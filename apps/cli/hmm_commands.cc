@@ -177,7 +177,7 @@ struct Sequences {
 };
 
 // `communicator`: the processes of a sharded read (io::ReadRange), which
-// check the overflow together.
+// check the overflow and the symbols together.
 template <class E>
 Sequences<E> ToSequences(const Input& in, Communicator* communicator = nullptr) {
   using Seq = typename E::Sequence;
@@ -195,13 +195,25 @@ Sequences<E> ToSequences(const Input& in, Communicator* communicator = nullptr) 
                       "below 1e153)",
                       in.ids[o->sequence], o->frame, o->channel + 1, in.described, o->value));
     }
-  } else if constexpr (std::is_same_v<Seq, std::span<const int32_t>>) {
-    out.symbols = io::SymbolSequences(in);
-    for (const auto& s : out.symbols) out.views.emplace_back(s);
   } else {
-    static_assert(std::is_same_v<Seq, models::ConstSymbolsView>);
-    out.symbol_matrices = io::SymbolMatrices(in);
-    for (const auto& m : out.symbol_matrices) out.views.emplace_back(m.data(), m.rows(), m.cols());
+    // A value that is no symbol is bad input at its file, found by the rank
+    // that read it: every rank throws the lowest rank's error (its lowest file).
+    auto convert = [&] {
+      if constexpr (std::is_same_v<Seq, std::span<const int32_t>>) {
+        out.symbols = io::SymbolSequences(in);
+        for (const auto& s : out.symbols) out.views.emplace_back(s);
+      } else {
+        static_assert(std::is_same_v<Seq, models::ConstSymbolsView>);
+        out.symbol_matrices = io::SymbolMatrices(in);
+        for (const auto& m : out.symbol_matrices)
+          out.views.emplace_back(m.data(), m.rows(), m.cols());
+      }
+    };
+    if (communicator != nullptr) {
+      AgreeOnOutcome(*communicator, convert);
+    } else {
+      convert();
+    }
   }
   return out;
 }
@@ -293,19 +305,16 @@ void CheckModelFits(const E& e, const Input& in, const std::string& model_path) 
 
 // --- the commands, generic over the emission ------------------------------------------------
 
-// Distributed (mpirun -np N, docs/distributed.md): for the Gaussian kinds
-// (whose starts are spread, train/distributed_start.h) rank r reads only the files
-// of its chunks (train/sharding.h); the other kinds read every file and
-// compute the start's per-state parts on every rank. The E-steps' chunks are
-// spread over the ranks (train::Expectation); rank 0 alone writes.
+// Distributed (mpirun -np N, docs/distributed.md): rank r reads only the
+// files of its chunks (train/sharding.h), every kind's start is spread
+// (train/distributed_start.h), and so are the E-steps' chunks
+// (train::Expectation); rank 0 alone writes.
 template <class E>
 void RunFit(const FitSettings& s, Eigen::Index components, Context& context) {
   train::RestartOptions options = RestartOptionsFor(s, components, context);
   options.training.communicator = context.communicator;
-  constexpr bool kSharded = std::is_same_v<E, models::GaussianDiagEmission> ||
-                            std::is_same_v<E, models::GaussianFullEmission>;
   io::ReadRange range;
-  if (kSharded && context.processes() > 1) {
+  if (context.processes() > 1) {
     range = [&context](size_t count) {
       const train::Shard shard =
           train::ShardOf(count, context.communicator->rank(), context.communicator->size());

@@ -149,47 +149,79 @@ models::GaussianDiagEmission GaussianFromAssignment(std::span<const ConstFramesV
 }
 
 // Per state, k-means++ (KMeansGaussian) over its complete frames into K
-// components with equal weights.
+// components with equal weights. The state's frames are kept per fixed chunk
+// of the sequences (train/sharding.h) and KMeansGaussian runs over the chunks
+// as its sequences (sequence c = the state's frames in chunk c, in order), so
+// its sums are per-chunk sums merged in chunk order: spread over
+// `communicator` (sequences outside this rank's chunks may be placeholders,
+// their assignments empty), the same bits for any number of processes. The
+// frames and the draws are those of one running k-means over the state's
+// frames in sequence order; only the order of the floating sums differs
+// (docs/distributed.md).
 models::GaussianMixtureDiagEmission MixtureFromAssignment(
     std::span<const ConstFramesView> sequences, const Assignment& states, Eigen::Index n,
-    const StartOptions& options, uint64_t seed) {
+    const StartOptions& options, uint64_t seed, Communicator* communicator) {
   const Eigen::Index dims = sequences.front().cols();
   const Eigen::Index k = options.components;
   if (k < 1) throw InvalidArgument(fmt::format("{} components, expected at least 1", k));
-  std::vector<std::vector<Eigen::Index>> rows_of(static_cast<size_t>(n));
-  std::vector<FrameMatrix> frames(static_cast<size_t>(n));
-  std::vector<Eigen::Index> used(static_cast<size_t>(n), 0);
-  for (size_t q = 0; q < sequences.size(); ++q) {
-    for (Eigen::Index t = 0; t < sequences[q].rows(); ++t) {
-      const int32_t s = states[q][static_cast<size_t>(t)];
-      if (s >= 0 && Complete(sequences[q], t)) used[static_cast<size_t>(s)] += 1;
+  LocalCommunicator local;
+  Communicator& comm = OrLocal(communicator, local);
+  const size_t total = sequences.size();
+  const Shard shard = ShardOf(total, comm.rank(), comm.size());
+  // Each complete frame of this rank's chunks to its state: counted per
+  // chunk (whole numbers, exact in any order), the frames per state and chunk.
+  auto for_each_frame = [&](size_t c, auto&& f) {
+    for (size_t q = ChunkBegin(c, total, shard.chunks); q < ChunkBegin(c + 1, total, shard.chunks);
+         ++q) {
+      for (Eigen::Index t = 0; t < sequences[q].rows(); ++t) {
+        const int32_t s = states[q][static_cast<size_t>(t)];
+        if (s >= 0 && Complete(sequences[q], t)) f(static_cast<size_t>(s), sequences[q].row(t));
+      }
     }
-  }
+  };
+  const Moments used = MergedMoments(comm, total, n, 1, false, [&](size_t c, Moments& part) {
+    for_each_frame(
+        c, [&](size_t s, const auto&) { part.count(static_cast<Eigen::Index>(s), 0) += 1.0; });
+  });
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (used[static_cast<size_t>(i)] < k) {
+    if (used.count(i, 0) < static_cast<double>(k)) {
       throw InvalidArgument(
           fmt::format("state {} receives {} complete frames for {} mixture components, expected "
                       "at least as many",
-                      i, used[static_cast<size_t>(i)], k));
+                      i, static_cast<int64_t>(used.count(i, 0)), k));
     }
-    frames[static_cast<size_t>(i)].resize(used[static_cast<size_t>(i)], dims);
-    used[static_cast<size_t>(i)] = 0;
   }
-  for (size_t q = 0; q < sequences.size(); ++q) {
-    for (Eigen::Index t = 0; t < sequences[q].rows(); ++t) {
-      const int32_t s = states[q][static_cast<size_t>(t)];
-      if (s < 0 || !Complete(sequences[q], t)) continue;
-      frames[static_cast<size_t>(s)].row(used[static_cast<size_t>(s)]++) = sequences[q].row(t);
+  // frames[s][c - first_chunk]: state s's complete frames of chunk c.
+  const size_t held = shard.last_chunk - shard.first_chunk;
+  std::vector<std::vector<FrameMatrix>> frames(static_cast<size_t>(n),
+                                               std::vector<FrameMatrix>(held));
+  for (size_t c = shard.first_chunk; c < shard.last_chunk; ++c) {
+    std::vector<Eigen::Index> rows(static_cast<size_t>(n), 0);
+    for_each_frame(c, [&](size_t s, const auto&) { ++rows[s]; });
+    for (size_t s = 0; s < rows.size(); ++s) {
+      frames[s][c - shard.first_chunk].resize(rows[s], dims);
+      rows[s] = 0;
     }
+    for_each_frame(c, [&](size_t s, const auto& row) {
+      frames[s][c - shard.first_chunk].row(rows[s]++) = row;
+    });
   }
   std::vector<models::GaussianMixtureDiagEmission::ComponentMatrix> means, variances;
   for (Eigen::Index i = 0; i < n; ++i) {
-    const FrameMatrix& f = frames[static_cast<size_t>(i)];
-    const ConstFramesView view(f.data(), f.rows(), f.cols());
+    // Maps are copy-constructible but not assignable: built in chunk order.
+    std::vector<ConstFramesView> chunks;
+    chunks.reserve(shard.chunks);
+    for (size_t c = 0; c < shard.chunks; ++c) {
+      if (c < shard.first_chunk || c >= shard.last_chunk) {
+        chunks.emplace_back(nullptr, 0, dims);
+        continue;
+      }
+      const FrameMatrix& f = frames[static_cast<size_t>(i)][c - shard.first_chunk];
+      chunks.emplace_back(f.data(), f.rows(), f.cols());
+    }
     EmissionInitOptions init = options.init;
     init.seed = seed + static_cast<uint64_t>(i);
-    const models::GaussianDiagEmission c =
-        KMeansGaussian(std::span<const ConstFramesView>(&view, 1), k, init);
+    const models::GaussianDiagEmission c = KMeansGaussian(chunks, k, init, communicator);
     means.emplace_back(c.means());
     variances.emplace_back(c.variances());
   }
@@ -236,7 +268,7 @@ models::GaussianMixtureDiagEmission StartEmission(
     std::mt19937_64 rng(seed);
     states = SegmentAll(sequences, n, restart, options, rng);
   }
-  return MixtureFromAssignment(sequences, states, n, options, seed);
+  return MixtureFromAssignment(sequences, states, n, options, seed, communicator);
 }
 
 // Full covariances start from the diagonal start of the same restart (the same
@@ -281,18 +313,37 @@ models::GaussianMixtureFullEmission StartEmission(
 // `declared` > 0 fixes the symbol count, 0 takes the largest symbol + 1; `channel` (product
 // emissions only) names the channel in errors. Categorical, product and
 // classifier starts all count here, so a channel's start is the categorical
-// one by construction.
+// one by construction. Spread over `communicator` (train/sharding.h): the
+// largest symbol is the largest of the ranks', the counts are summed per
+// chunk and merged in chunk order (whole numbers, so the same bits as one
+// running count), and a bad symbol is the lowest chunk's, on every rank.
 template <class SymbolAt>
 Eigen::MatrixXd CategoricalStart(const Assignment& states, Eigen::Index n, Eigen::Index declared,
                                  SymbolAt symbol, std::optional<Eigen::Index> channel,
-                                 const StartOptions& options, int restart, std::mt19937_64 rng) {
+                                 const StartOptions& options, int restart, std::mt19937_64 rng,
+                                 Communicator* communicator) {
   const std::string in_channel = channel ? fmt::format(" in channel {}", *channel) : "";
   const std::string of_channel = channel ? fmt::format(" channel {}", *channel) : "";
+  LocalCommunicator local;
+  Communicator& comm = OrLocal(communicator, local);
+  const size_t total = states.size();
+  const Shard shard = ShardOf(total, comm.rank(), comm.size());
   Eigen::Index symbols = declared;
   if (symbols == 0) {
-    int32_t largest = -1;
-    for (size_t k = 0; k < states.size(); ++k) {
-      for (size_t t = 0; t < states[k].size(); ++t) largest = std::max(largest, symbol(k, t));
+    int64_t largest = -1;
+    for (const std::string& part : GatherOrThrow(comm, [&] {
+           int64_t mine = -1;
+           for (size_t k = shard.begin; k < shard.end; ++k) {
+             for (size_t t = 0; t < states[k].size(); ++t) {
+               mine = std::max<int64_t>(mine, symbol(k, t));
+             }
+           }
+           std::string bytes;
+           PutInt(bytes, mine);
+           return bytes;
+         })) {
+      StatisticsReader in(part);
+      largest = std::max(largest, in.Int());
     }
     if (largest < 0) {
       throw InvalidArgument(fmt::format("no observed symbol{}, expected at least one", in_channel));
@@ -302,21 +353,25 @@ Eigen::MatrixXd CategoricalStart(const Assignment& states, Eigen::Index n, Eigen
   if (symbols < 1) {
     throw InvalidArgument(fmt::format("{} symbols{}, expected at least 1", symbols, in_channel));
   }
-  Eigen::MatrixXd counts = Eigen::MatrixXd::Ones(n, symbols);
-  for (size_t k = 0; k < states.size(); ++k) {
-    for (size_t t = 0; t < states[k].size(); ++t) {
-      const int32_t v = symbol(k, t);
-      if (v == models::CategoricalEmission::kMissing) continue;
-      if (v < 0 || v >= symbols) {
-        throw InvalidArgument(fmt::format("sequence {} frame {}{} has symbol {}, expected [-1, {})",
-                                          k, t, of_channel, v, symbols));
+  const Moments m = MergedMoments(comm, total, n, symbols, false, [&](size_t c, Moments& part) {
+    for (size_t k = ChunkBegin(c, total, shard.chunks); k < ChunkBegin(c + 1, total, shard.chunks);
+         ++k) {
+      for (size_t t = 0; t < states[k].size(); ++t) {
+        const int32_t v = symbol(k, t);
+        if (v == models::CategoricalEmission::kMissing) continue;
+        if (v < 0 || v >= symbols) {
+          throw InvalidArgument(
+              fmt::format("sequence {} frame {}{} has symbol {}, expected [-1, {})", k, t,
+                          of_channel, v, symbols));
+        }
+        part.count(states[k][t], v) += 1.0;
       }
-      counts(states[k][t], v) += 1.0;
     }
-  }
+  });
+  Eigen::MatrixXd counts = (m.count.array() + 1.0).matrix();
   if (options.topology == Topology::kErgodic && restart > 0) {
     for (Eigen::Index i = 0; i < n; ++i) {
-      for (Eigen::Index m = 0; m < symbols; ++m) counts(i, m) *= 0.5 + Uniform01(rng);
+      for (Eigen::Index v = 0; v < symbols; ++v) counts(i, v) *= 0.5 + Uniform01(rng);
     }
   }
   for (Eigen::Index i = 0; i < n; ++i) counts.row(i) /= counts.row(i).sum();
@@ -326,12 +381,12 @@ Eigen::MatrixXd CategoricalStart(const Assignment& states, Eigen::Index n, Eigen
 models::CategoricalEmission StartEmission(std::type_identity<models::CategoricalEmission>,
                                           std::span<const std::span<const int32_t>> sequences,
                                           Eigen::Index n, const StartOptions& options, int restart,
-                                          Communicator* /*communicator*/) {
+                                          Communicator* communicator) {
   std::mt19937_64 rng(RestartSeed(options.init.seed, restart));
   const Assignment states = SegmentAll(sequences, n, restart, options, rng);
   return models::CategoricalEmission(CategoricalStart(
       states, n, options.symbols, [&](size_t k, size_t t) { return sequences[k][t]; }, std::nullopt,
-      options, restart, rng));
+      options, restart, rng, communicator));
 }
 
 // Every channel gets exactly the categorical start of that channel alone: one
@@ -344,7 +399,7 @@ models::CategoricalEmission StartEmission(std::type_identity<models::Categorical
 models::ProductCategoricalEmission StartEmission(
     std::type_identity<models::ProductCategoricalEmission>,
     std::span<const models::ConstSymbolsView> sequences, Eigen::Index n,
-    const StartOptions& options, int restart, Communicator* /*communicator*/) {
+    const StartOptions& options, int restart, Communicator* communicator) {
   const Eigen::Index channels = sequences.front().cols();
   if (channels < 1) {
     throw InvalidArgument(fmt::format("{} channels, expected at least 1", channels));
@@ -369,7 +424,7 @@ models::ProductCategoricalEmission StartEmission(
     probabilities.push_back(CategoricalStart(
         states, n, symbols,
         [&](size_t k, size_t t) { return sequences[k](static_cast<Eigen::Index>(t), c); }, c,
-        options, restart, rng));
+        options, restart, rng, communicator));
   }
   return models::ProductCategoricalEmission(std::move(probabilities));
 }

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # `mpirun --oversubscribe -np 4 apprentice ...` against the one-process run
 # (docs/distributed.md): hmm fit's model is the same bytes for 1, 2 and 4
-# processes (provenance aside: command line, "processes"), Gaussian and
-# mixture, ergodic and left-right, with sharded reading (a rank reads the
+# processes (provenance aside: command line, "processes"), Gaussian,
+# mixture and symbol kinds, ergodic and left-right, with sharded reading (a rank reads the
 # files of its chunks; one rank without any); the model reads back and scores as the one-process one;
 # hhmm fit's model and features fit's pipeline are the same bytes for 1, 2
 # and 4 processes; bad input is reported once and every rank exits 3; eval's result file is
@@ -82,6 +82,45 @@ for f in $(ls "$G"/*.csv | grep -v labels | head -3); do cp "$f" "$C3/"; done
 expect_exit 0 "3 files alone" -- "$A" hmm fit "$C3" --states 2 --iterations 3 -o "$WORK/c1.json" -q
 expect_exit 0 "3 files -np 4" -- run 4 hmm fit "$C3" --states 2 --iterations 3 -o "$WORK/c4.json"
 same_bytes "$WORK/c1.json" "$WORK/c4.json" "3 files -np 4"
+# Every other kind reads sharded too (docs/distributed.md): the mixtures'
+# per-state k-means over per-chunk frames (left-right with a jittered restart,
+# and full covariances), the symbol kinds' counts (restart 1: the ergodic
+# factors) -- each the one-process bytes.
+MX=(--states 2 --topology left-right --restarts 2 --emission gmm-diag:2 --iterations 2)
+expect_exit 0 "left-right gmm fit alone" -- "$A" hmm fit "$G" "${MX[@]}" -o "$WORK/x1.json" -q
+expect_exit 0 "left-right gmm fit -np 2" -- run 2 hmm fit "$G" "${MX[@]}" -o "$WORK/x2.json"
+same_bytes "$WORK/x1.json" "$WORK/x2.json" "left-right gmm fit -np 2"
+GF=(--states 2 --emission gmm-full:2 --iterations 2)
+expect_exit 0 "gmm-full fit alone" -- "$A" hmm fit "$G" "${GF[@]}" -o "$WORK/f1.json" -q
+expect_exit 0 "gmm-full fit -np 4" -- run 4 hmm fit "$G" "${GF[@]}" -o "$WORK/f4.json"
+same_bytes "$WORK/f1.json" "$WORK/f4.json" "gmm-full fit -np 4"
+Y="$WORK/symbols"
+expect_exit 0 "sample symbol data" -- "$A" hmm sample "$SRC/tests/data/golden/hmm_v1_categorical.json" \
+  --sequences 24 --length 40 --seed 3 --out "$Y"
+CA=(--states 2 --emission categorical --restarts 2 --iterations 3)
+expect_exit 0 "categorical fit alone" -- "$A" hmm fit "$Y" "${CA[@]}" -o "$WORK/y1.json" -q
+for np in 2 4; do
+  expect_exit 0 "categorical fit -np $np" -- run "$np" hmm fit "$Y" "${CA[@]}" -o "$WORK/y$np.json"
+  same_bytes "$WORK/y1.json" "$WORK/y$np.json" "categorical fit -np $np"
+done
+PC="$WORK/product"
+expect_exit 0 "sample product data" -- "$A" hmm sample "$SRC/tests/data/golden/hmm_v1_product_categorical.json" \
+  --sequences 24 --length 40 --seed 4 --out "$PC"
+PR=(--states 2 --emission product-categorical --topology left-right --iterations 3)
+expect_exit 0 "product fit alone" -- "$A" hmm fit "$PC" "${PR[@]}" -o "$WORK/q1.json" -q
+expect_exit 0 "product fit -np 4" -- run 4 hmm fit "$PC" "${PR[@]}" -o "$WORK/q4.json"
+same_bytes "$WORK/q1.json" "$WORK/q4.json" "product fit -np 4"
+# A value that is no symbol in one rank's file: reported once, exit 3 everywhere.
+YB="$WORK/bad-symbols"
+cp -r "$Y" "$YB"
+bad=$(ls "$YB"/*.csv | grep -v labels | sed -n 20p)
+sed -i '5s/.*/1.5/' "$bad"
+run 4 hmm fit "$YB" "${CA[@]}" -o "$WORK/bad-y.json" >"$WORK/out" 2>"$WORK/err"
+rc=$?
+if [[ $rc -eq 3 ]]; then ok; else fail "bad symbol -np 4: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
+n=$(grep -c "^error: .*$(basename "$bad"):5:" "$WORK/err")
+if [[ $n -eq 1 ]]; then ok; else fail "bad symbol -np 4: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
+if [[ -e "$WORK/bad-y.json" ]]; then fail "bad symbol -np 4 wrote a model"; else ok; fi
 
 # --- hhmm fit: the EM's E-steps spread, the same model for 1, 2 and 4 processes -------
 S0="$WORK/seed000"

@@ -4,8 +4,11 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <numeric>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 #include "apprentice/models/online.h"
@@ -542,6 +545,23 @@ TEST(FitWithRestartsTest, ClassifierPosteriorLearnsTheConfusion) {
   EXPECT_GT((e.confusion() - start.emission().confusion()).cwiseAbs().maxCoeff(), 0.05);
 }
 
+// Sequences of this rank's chunks, the others empty placeholders of the
+// same width (what a sharded read gives a rank).
+template <class View>
+std::vector<View> Sharded(const std::vector<View>& all, const Communicator& c) {
+  const Shard shard = ShardOf(all.size(), c.rank(), c.size());
+  std::vector<View> mine;
+  for (size_t k = 0; k < all.size(); ++k) {
+    const bool held = k >= shard.begin && k < shard.end;
+    if constexpr (std::is_same_v<View, std::span<const int32_t>>) {
+      mine.push_back(held ? all[k] : View());
+    } else {
+      mine.push_back(held ? all[k] : View(nullptr, 0, all[k].cols()));
+    }
+  }
+  return mine;
+}
+
 // A distributed start (train/distributed_start.h) on sharded input --
 // each rank holding only its chunks' sequences, the others empty placeholders
 // -- is the same bits as the one-process start, for 1 to 5 ranks: k-means++
@@ -561,13 +581,8 @@ TEST(RestartsTest, DistributedStartsOnShardedInputAreTheOneProcessStart) {
       const auto alone = StartModel<GaussianDiagEmission>(clean, 3, o, restart).emission();
       for (int ranks = 1; ranks <= 5; ++ranks) {
         const auto starts = OnRanks<std::vector<double>>(ranks, [&](Communicator& c) {
-          const Shard shard = ShardOf(clean.size(), c.rank(), c.size());
-          std::vector<ConstFramesView> mine;
-          for (size_t k = 0; k < clean.size(); ++k) {
-            const bool held = k >= shard.begin && k < shard.end;
-            mine.push_back(held ? clean[k] : ConstFramesView(nullptr, 0, clean[k].cols()));
-          }
-          const auto e = StartModel<GaussianDiagEmission>(mine, 3, o, restart, &c).emission();
+          const auto e =
+              StartModel<GaussianDiagEmission>(Sharded(clean, c), 3, o, restart, &c).emission();
           std::vector<double> out(e.means().data(), e.means().data() + e.means().size());
           out.insert(out.end(), e.variances().data(), e.variances().data() + e.variances().size());
           return out;
@@ -591,6 +606,133 @@ TEST(RestartsTest, DistributedStartsOnShardedInputAreTheOneProcessStart) {
                : std::vector<int64_t>{};
     });
     for (const auto& f : found) EXPECT_EQ(f, (std::vector<int64_t>{6, 7, 0})) << ranks;
+  }
+}
+
+std::vector<double> Flat(const GaussianMixtureDiagEmission& e) {
+  std::vector<double> out(e.weights().data(), e.weights().data() + e.weights().size());
+  for (size_t i = 0; i < e.means().size(); ++i) {
+    out.insert(out.end(), e.means()[i].data(), e.means()[i].data() + e.means()[i].size());
+    out.insert(out.end(), e.variances()[i].data(),
+               e.variances()[i].data() + e.variances()[i].size());
+  }
+  return out;
+}
+
+// The mixtures' per-state k-means on sharded input (70 sequences: 64 chunks,
+// some of two sequences) is the same bits as one process, for 1 to 5 ranks,
+// ergodic and left-right, restarts 0 and 1; and it is the former start --
+// one running k-means over each state's frames in sequence order -- up to
+// the order of the floating sums (well within 1e-11 relative).
+TEST(RestartsTest, MixtureStartsOnShardedInputAreTheOneProcessStart) {
+  Sampled s = ThreeStateData(70, 30);
+  s.data[3](5, 1) = std::numeric_limits<double>::quiet_NaN();
+  for (const bool ergodic : {true, false}) {
+    for (const int restart : {0, 1}) {
+      StartOptions o;
+      o.topology = ergodic ? Topology::kErgodic : Topology::kLeftToRight;
+      o.init.seed = 23;
+      o.components = 2;
+      const std::vector<double> alone =
+          Flat(StartModel<GaussianMixtureDiagEmission>(s.views, 3, o, restart).emission());
+      for (int ranks = 1; ranks <= 5; ++ranks) {
+        const auto starts = OnRanks<std::vector<double>>(ranks, [&](Communicator& c) {
+          return Flat(
+              StartModel<GaussianMixtureDiagEmission>(Sharded(s.views, c), 3, o, restart, &c)
+                  .emission());
+        });
+        for (const auto& start : starts) EXPECT_EQ(start, alone) << ergodic << restart << ranks;
+      }
+      if (ergodic || restart != 0) continue;
+      // Left-right restart 0: state i holds frames [i T / 3, (i + 1) T / 3)
+      // of every sequence (T = 30); one k-means over them in order.
+      for (Eigen::Index i = 0; i < 3; ++i) {
+        FrameMatrix frames(0, 2);
+        for (const auto& x : s.views) {
+          for (Eigen::Index t = i * 10; t < (i + 1) * 10; ++t) {
+            if (std::isnan(x(t, 0)) || std::isnan(x(t, 1))) continue;
+            frames.conservativeResize(frames.rows() + 1, 2);
+            frames.row(frames.rows() - 1) = x.row(t);
+          }
+        }
+        const ConstFramesView one(frames.data(), frames.rows(), 2);
+        EmissionInitOptions init = o.init;
+        init.seed = 23 + static_cast<uint64_t>(i);
+        const GaussianDiagEmission k =
+            KMeansGaussian(std::span<const ConstFramesView>(&one, 1), 2, init);
+        const auto e = StartModel<GaussianMixtureDiagEmission>(s.views, 3, o, 0).emission();
+        const Eigen::MatrixXd means = e.means()[static_cast<size_t>(i)];
+        const Eigen::MatrixXd variances = e.variances()[static_cast<size_t>(i)];
+        EXPECT_LT(((means - k.means()).array().abs() / k.means().array().abs()).maxCoeff(), 1e-11);
+        EXPECT_LT(((variances - k.variances()).array().abs() / k.variances().array()).maxCoeff(),
+                  1e-11);
+      }
+    }
+  }
+}
+
+// The symbol kinds' counting start on sharded input is the one-process
+// start bit for bit (counts are whole numbers), for 1 to 5 ranks, with the
+// symbol count found in the data; a bad symbol is the lowest one's error on
+// every rank.
+TEST(RestartsTest, SymbolStartsOnShardedInputAreTheOneProcessStart) {
+  std::vector<std::vector<int32_t>> symbols;
+  std::vector<SymbolMatrix> matrices;
+  for (int k = 0; k < 70; ++k) {
+    std::vector<int32_t> x;
+    SymbolMatrix m(12 + k % 5, 2);
+    for (Eigen::Index t = 0; t < m.rows(); ++t) {
+      // Symbols 0 to 4, a missing one (-1) in every third sequence.
+      x.push_back(t == 4 && k % 3 == 0 ? -1 : static_cast<int32_t>((k * 7 + t * 3 + t * t) % 5));
+      m(t, 0) = x.back();
+      m(t, 1) = static_cast<int32_t>((k + t) % 3);
+    }
+    symbols.push_back(std::move(x));
+    matrices.push_back(std::move(m));
+  }
+  std::vector<std::span<const int32_t>> views(symbols.begin(), symbols.end());
+  std::vector<ConstSymbolsView> matrix_views;
+  for (const auto& m : matrices) matrix_views.emplace_back(m.data(), m.rows(), m.cols());
+  for (const bool ergodic : {true, false}) {
+    for (const int restart : {0, 1}) {
+      StartOptions o;
+      o.topology = ergodic ? Topology::kErgodic : Topology::kLeftToRight;
+      o.init.seed = 5;
+      const Eigen::MatrixXd alone =
+          StartModel<CategoricalEmission>(views, 3, o, restart).emission().probabilities();
+      const auto product = StartModel<ProductCategoricalEmission>(matrix_views, 3, o, restart);
+      for (int ranks = 1; ranks <= 5; ++ranks) {
+        const auto starts = OnRanks<Eigen::MatrixXd>(ranks, [&](Communicator& c) {
+          return StartModel<CategoricalEmission>(Sharded(views, c), 3, o, restart, &c)
+              .emission()
+              .probabilities();
+        });
+        for (const auto& start : starts) EXPECT_EQ(start, alone) << ergodic << restart << ranks;
+        const auto channels = OnRanks<std::vector<Eigen::MatrixXd>>(ranks, [&](Communicator& c) {
+          return StartModel<ProductCategoricalEmission>(Sharded(matrix_views, c), 3, o, restart, &c)
+              .emission()
+              .probabilities();
+        });
+        for (const auto& start : channels) {
+          EXPECT_EQ(start, product.emission().probabilities()) << ergodic << restart << ranks;
+        }
+      }
+    }
+  }
+  symbols[40][2] = 9;  // Outside the 5 symbols, as is the later one.
+  symbols[61][3] = 7;
+  StartOptions o;
+  o.topology = Topology::kLeftToRight;
+  o.symbols = 5;
+  const std::string alone = apprentice::testing::InvalidArgumentMessage(
+      [&] { StartModel<CategoricalEmission>(views, 3, o, 0); });
+  EXPECT_THAT(alone, ::testing::HasSubstr("sequence 40 frame 2 has symbol 9, expected [-1, 5)"));
+  for (int ranks = 2; ranks <= 4; ++ranks) {
+    const auto messages = OnRanks<std::string>(ranks, [&](Communicator& c) {
+      return apprentice::testing::InvalidArgumentMessage(
+          [&] { StartModel<CategoricalEmission>(Sharded(views, c), 3, o, 0, &c); });
+    });
+    for (const auto& m : messages) EXPECT_EQ(m, alone) << ranks;
   }
 }
 

@@ -48,11 +48,12 @@ std::optional<Overflow> FindOverflow(std::span<const ConstFramesView> sequences,
 /// @throws InvalidArgument as CheckNoOverflow, on every rank.
 void CheckNoOverflow(std::span<const ConstFramesView> sequences, Communicator* communicator);
 
-/// StartModel with its sums over every rank's chunks. Spread: the Gaussian
-/// kinds' starts (k-means++, uniform and jittered segmentations; full
-/// covariances start from them). The mixtures' per-state k-means and the
-/// symbol kinds' counting need every sequence on every rank (their reading
-/// is not sharded).
+/// StartModel with its sums over every rank's chunks, for every kind: the
+/// Gaussian kinds' starts (k-means++, uniform and jittered segmentations;
+/// full covariances start from them), the mixtures' per-state k-means (over
+/// the state's frames kept per chunk, each chunk one sequence of
+/// KMeansGaussian above) and the symbol kinds' counts (the largest symbol
+/// gathered, the counts summed per chunk and merged in chunk order).
 template <models::EmissionModel E>
 models::Hmm<E> StartModel(std::span<const typename E::Sequence> sequences, Eigen::Index n,
                           const StartOptions& options, int restart, Communicator* communicator);
