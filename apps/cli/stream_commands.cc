@@ -2,8 +2,11 @@
 // `apprentice stream`: the replay client of `apprentice serve` (serve/replay.h;
 // docs/serve.md, "Replay client").
 
+#include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -20,45 +23,64 @@ struct StreamSettings {
   serve::ReplayOptions replay;
 };
 
+// The runs of one label in a recogniser session's gestures: "G1-G3-G2" (the
+// first 8, then "-..."), and their number.
+std::pair<std::string, int64_t> Runs(const std::vector<serve::GestureMessage>& gestures) {
+  std::string runs;
+  int64_t count = 0;
+  for (size_t k = 0; k < gestures.size(); ++k) {
+    if (k > 0 && gestures[k].label == gestures[k - 1].label) continue;
+    if (++count <= 8) runs += fmt::format("{}{}", runs.empty() ? "" : "-", gestures[k].label);
+  }
+  if (count > 8) runs += "-...";
+  return {runs.empty() ? "(none)" : runs, count};
+}
+
+// One session's line: what it sent and what the server answered.
+std::string SessionLine(const serve::ReplaySession& session, const serve::ReplayOptions& o) {
+  const std::string id = session.session.empty() ? "-" : session.session;
+  const std::string errors =
+      session.errors.empty() ? "" : fmt::format(", {} errors", session.errors.size());
+  if (!o.predictor.empty()) {
+    return fmt::format(
+        "{} {} (predictor {}): {} frames sent, {} predictions ({} with a predicted "
+        "motion){}",
+        id, session.recording, o.predictor, session.frames_sent, session.predictions,
+        session.predicted, errors);
+  }
+  if (!o.recognizer.empty()) {
+    const auto [runs, count] = Runs(session.gestures);
+    return fmt::format("{} {} (recognizer {}): {} frames sent, {} gestures, {} segments {}{}", id,
+                       session.recording, o.recognizer, session.frames_sent,
+                       session.gestures.size(), count, runs, errors);
+  }
+  std::string plan;
+  for (const serve::PlanStep& step : session.plan) {
+    plan += fmt::format("{}{}{}", plan.empty() ? "" : "-", step.operation,
+                        step.location.empty() ? "" : "@" + step.location);
+  }
+  return fmt::format(
+      "{} {} ({}): {} frames sent, {} operations, plan {}{}{}", id, session.recording,
+      session.object, session.frames_sent, session.operations.size(),
+      plan.empty() ? "(empty)" : plan,
+      session.plan_final ? fmt::format(", process {}", session.process.value_or("rejected")) : "",
+      errors);
+}
+
 void RunStream(const StreamSettings& s, Context& context) {
   RefuseInputsAsOutputs({{"--json", s.json}}, InputFiles(s.source));
   serve::Validate(s.replay);
+  const bool assist = !s.replay.predictor.empty() || !s.replay.recognizer.empty();
   const std::vector<serve::ReplayRecording> recordings =
-      s.replay.predictor.empty() ? serve::ReadReplaySource(s.source, s.object, context.reporter)
-                                 : serve::ReadAssistReplaySource(s.source, context.reporter);
+      assist ? serve::ReadAssistReplaySource(s.source, context.reporter)
+             : serve::ReadReplaySource(s.source, s.object, context.reporter);
   const serve::ReplayResult r = serve::Replay(recordings, s.replay, context.reporter);
   int failures = 0;
+  for (const serve::ReplaySession& session : r.sessions) failures += !session.failure.empty();
   if (s.json != "-") {
     for (const serve::ReplaySession& session : r.sessions) {
-      if (!s.replay.predictor.empty()) {
-        fmt::print(
-            "{} {} (predictor {}): {} frames sent, {} predictions ({} with a predicted "
-            "motion){}\n",
-            session.session.empty() ? "-" : session.session, session.recording, s.replay.predictor,
-            session.frames_sent, session.predictions, session.predicted,
-            session.errors.empty() ? "" : fmt::format(", {} errors", session.errors.size()));
-        if (!session.failure.empty()) {
-          fmt::print("  failed: {}\n", session.failure);
-          ++failures;
-        }
-        continue;
-      }
-      std::string plan;
-      for (const serve::PlanStep& step : session.plan) {
-        plan += fmt::format("{}{}{}", plan.empty() ? "" : "-", step.operation,
-                            step.location.empty() ? "" : "@" + step.location);
-      }
-      fmt::print("{} {} ({}): {} frames sent, {} operations, plan {}{}{}\n",
-                 session.session.empty() ? "-" : session.session, session.recording, session.object,
-                 session.frames_sent, session.operations.size(), plan.empty() ? "(empty)" : plan,
-                 session.plan_final
-                     ? fmt::format(", process {}", session.process.value_or("rejected"))
-                     : "",
-                 session.errors.empty() ? "" : fmt::format(", {} errors", session.errors.size()));
-      if (!session.failure.empty()) {
-        fmt::print("  failed: {}\n", session.failure);
-        ++failures;
-      }
+      fmt::print("{}\n", SessionLine(session, s.replay));
+      if (!session.failure.empty()) fmt::print("  failed: {}\n", session.failure);
     }
     fmt::print("{} sessions, {} frames sent in {:.1f} s\n", r.sessions.size(), r.frames_sent,
                r.elapsed_s);
@@ -86,12 +108,17 @@ With --predictor NAME, SOURCE is a dataset folder (as assist learn reads it)
 and every session is a predictor session (/ws?predictor=NAME): each frame is
 the channels of the recording's primary stream that the server's welcome
 names, in that order; --json then counts the predictions received.
+With --recognizer NAME, likewise every session is a seed-001 recogniser
+session (/ws?recognizer=NAME) sending the recogniser's input channels; each
+line counts the gestures received (one per frame) and their segments, and
+--json lists every gesture (frame, label, id).
 docs/serve.md, "Replay client".
 
 Examples:
   apprentice stream pbd-data --to ws://127.0.0.1:8080
   apprentice stream pbd-data --to ws://127.0.0.1:8080 --rate 0 --sessions 32 --json out.json
-  apprentice stream icsc-data --to ws://127.0.0.1:8080 --predictor tree --json out.json)");
+  apprentice stream icsc-data --to ws://127.0.0.1:8080 --predictor tree --json out.json
+  apprentice stream jigsaws-kt --to ws://127.0.0.1:8080 --recognizer kt --rate 0 --json out.json)");
   cmd->add_option("SOURCE", s->source, "Information system or dataset folder")->required();
   cmd->add_option("--to", s->replay.url, "Server: ws://HOST:PORT[/PATH] (path default /ws)")
       ->required();
@@ -114,9 +141,14 @@ Examples:
   CLI::Option* object =
       cmd->add_option("--object", s->object,
                       "Object of a dataset's demonstrations without an \"object\" metadata value");
-  cmd->add_option("--predictor", s->replay.predictor,
-                  "Play a dataset's recordings to this seed-004 predictor of the server")
-      ->excludes(object);
+  CLI::Option* predictor =
+      cmd->add_option("--predictor", s->replay.predictor,
+                      "Play a dataset's recordings to this seed-004 predictor of the server")
+          ->excludes(object);
+  cmd->add_option("--recognizer", s->replay.recognizer,
+                  "Play a dataset's recordings to this seed-001 recogniser of the server")
+      ->excludes(object)
+      ->excludes(predictor);
   cmd->add_option("--json", s->json,
                   "Write what was sent and received as JSON to FILE ('-' = stdout only)");
   cmd->callback([&context, s] { RunStream(*s, context); });

@@ -54,6 +54,14 @@ std::optional<Url> ParseUrl(const std::string& url) {
   return out;
 }
 
+// A session of assist frames (a seed-004 predictor's or a seed-001
+// recogniser's): "predictor NAME" / "recognizer NAME"; "" for pbd sessions.
+std::string AssistModel(const ReplayOptions& o) {
+  if (!o.predictor.empty()) return "predictor " + o.predictor;
+  if (!o.recognizer.empty()) return "recognizer " + o.recognizer;
+  return "";
+}
+
 // The sensor groups whose every channel the demonstration has.
 primitives::Sensors SensorsOf(const Demonstration& d) {
   auto has = [&](const std::string& name) {
@@ -144,6 +152,7 @@ class Client {
   }
 
   bool done() const { return done_; }
+  int64_t total() const { return total_; }  ///< Frames the session is to send.
   const ReplaySession& result() const { return result_; }
   int64_t frames_sent() const { return result_.frames_sent; }
 
@@ -186,11 +195,13 @@ class Client {
   void OnHandshake(beast::error_code ec) {
     if (ec) return Fail("WebSocket handshake refused", ec);
     Read();
-    if (!options_.predictor.empty()) {
-      // A predictor session's frames are the channels its welcome names, in
-      // that order: the frames start once both the hello is written and the
-      // welcome has come.
-      out_ = FormatHello({.name = recording_.id, .predictor = options_.predictor});
+    if (!AssistModel(options_).empty()) {
+      // A predictor or recogniser session's frames are the channels its
+      // welcome names, in that order: the frames start once both the hello is
+      // written and the welcome has come.
+      out_ = FormatHello({.name = recording_.id,
+                          .predictor = options_.predictor,
+                          .recognizer = options_.recognizer});
       Write([this] {
         hello_written_ = true;
         if (!columns_.empty()) SendNext();
@@ -234,19 +245,20 @@ class Client {
     return FormatFrame(frame);
   }
 
-  // A predictor's welcome: the recording's column of each channel it names.
+  // A predictor's or recogniser's welcome: the recording's column of each
+  // channel it names.
   void MapColumns(const io::Json& welcome) {
     const auto channels = welcome.find("channels");
     if (channels == welcome.end() || !channels->is_array() || channels->empty()) {
-      return Fail("the predictor's welcome names no channel");
+      return Fail(fmt::format("the welcome of {} names no channel", AssistModel(options_)));
     }
     std::vector<int64_t> columns;
     for (const io::Json& c : *channels) {
       const std::string name = c.is_string() ? c.get<std::string>() : std::string();
       const std::optional<int64_t> k = recording_.assist->FindChannel(name);
       if (!k) {
-        return Fail(fmt::format("recording {} has no channel \"{}\" of predictor {}", recording_.id,
-                                name, options_.predictor));
+        return Fail(fmt::format("recording {} has no channel \"{}\" of {}", recording_.id, name,
+                                AssistModel(options_)));
       }
       columns.push_back(*k);
     }
@@ -351,6 +363,13 @@ class Client {
       if (const auto mean = m.find("mean"); mean != m.end() && mean->is_array()) {
         ++result_.predicted;
       }
+    } else if (type == "gesture") {
+      const auto frame = m.find("frame");
+      const auto id = m.find("id");
+      result_.gestures.push_back(
+          {.frame = frame != m.end() && frame->is_number_integer() ? frame->get<int64_t>() : -1,
+           .id = id != m.end() && id->is_number_integer() ? id->get<int32_t>() : -1,
+           .label = StringOr(m, "label")});
     } else if (type == "operation") {
       result_.operations.push_back({.time_s = NumberOr(m, "time_s"),
                                     .operation = StringOr(m, "operation"),
@@ -374,8 +393,8 @@ class Client {
       }
     } else if (type == "error") {
       result_.errors.push_back(StringOr(m, "message"));
-      // A predictor session refused at its hello (an unknown predictor, no
-      // free session) gets no welcome: its frames would never start.
+      // A predictor or recogniser session refused at its hello (an unknown
+      // model, no free session) gets no welcome: its frames would never start.
       if (recording_.assist && columns_.empty()) {
         return Fail(fmt::format("the server refused the session: {}", StringOr(m, "message")));
       }
@@ -412,8 +431,8 @@ class Client {
   std::string out_;  // the message being written (alive until its write completes)
   int64_t next_ = 0, total_ = 0;
   bool sent_end_ = false, done_ = false;
-  bool hello_written_ = false;    // predictor sessions: the frames wait for it
-  std::vector<int64_t> columns_;  // predictor sessions: the welcome's channels
+  bool hello_written_ = false;    // assist-frame sessions: the frames wait for it
+  std::vector<int64_t> columns_;  // assist-frame sessions: the welcome's channels
   ReplaySession result_;
 };
 
@@ -486,6 +505,12 @@ void Validate(const ReplayOptions& options) {
   if (!std::isfinite(options.timeout_s) || options.timeout_s <= 0) {
     throw InvalidArgument(fmt::format("expected a timeout > 0 s, found {}", options.timeout_s));
   }
+  if (!options.predictor.empty() && !options.recognizer.empty()) {
+    throw InvalidArgument(fmt::format(
+        "expected a predictor or a recognizer session, found both (predictor \"{}\", recognizer "
+        "\"{}\")",
+        options.predictor, options.recognizer));
+  }
 }
 
 ReplayResult Replay(const std::vector<ReplayRecording>& recordings, const ReplayOptions& options,
@@ -493,8 +518,9 @@ ReplayResult Replay(const std::vector<ReplayRecording>& recordings, const Replay
   Validate(options);
   if (recordings.empty()) throw InvalidArgument("expected recordings to replay, found none");
   for (const ReplayRecording& r : recordings) {
-    // A predictor replays a stream's rows, an object's session raw frames.
-    const bool assist = !options.predictor.empty();
+    // A predictor or recogniser replays a stream's rows, an object's session
+    // raw frames.
+    const bool assist = !AssistModel(options).empty();
     if (assist ? (!r.assist || r.assist->num_frames() == 0) : r.frames.empty()) {
       throw InvalidArgument(fmt::format("recording {}: expected {}, found none", r.id,
                                         assist ? "a stream with frames" : "frames"));
@@ -517,7 +543,7 @@ ReplayResult Replay(const std::vector<ReplayRecording>& recordings, const Replay
   for (size_t i = 0; i < n; ++i) {
     const ReplayRecording& r = recordings[i % recordings.size()];
     clients.push_back(std::make_unique<Client>(io, endpoints, url, r, options, start));
-    total += static_cast<int64_t>(r.frames.size()) * options.repeat;
+    total += clients.back()->total();
   }
   for (auto& c : clients) c->Start();
   // Progress about once a second, from this thread between handlers.
@@ -532,6 +558,7 @@ ReplayResult Replay(const std::vector<ReplayRecording>& recordings, const Replay
   }
   ReplayResult out;
   out.predictor = options.predictor;
+  out.recognizer = options.recognizer;
   out.elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
   for (const auto& c : clients) {
     out.sessions.push_back(c->result());
@@ -576,6 +603,14 @@ io::Json ToJson(const ReplayResult& result) {
       sessions.back()["predictions"] = s.predictions;
       sessions.back()["predicted"] = s.predicted;
     }
+    if (!result.recognizer.empty()) {
+      io::Json gestures = io::Json::array();
+      for (const GestureMessage& g : s.gestures) {
+        gestures.push_back({{"frame", g.frame}, {"label", g.label}, {"id", g.id}});
+      }
+      sessions.back()["recognizer"] = result.recognizer;
+      sessions.back()["gestures"] = std::move(gestures);
+    }
   }
   io::Json out = {
       {"frames_sent", result.frames_sent}, {"elapsed_s", result.elapsed_s}, {"sessions", sessions}};
@@ -583,6 +618,11 @@ io::Json ToJson(const ReplayResult& result) {
     int64_t predictions = 0;
     for (const ReplaySession& s : result.sessions) predictions += s.predictions;
     out["predictions"] = predictions;
+  }
+  if (!result.recognizer.empty()) {
+    size_t gestures = 0;
+    for (const ReplaySession& s : result.sessions) gestures += s.gestures.size();
+    out["gestures"] = gestures;
   }
   return out;
 }

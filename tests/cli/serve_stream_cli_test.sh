@@ -14,7 +14,9 @@
 #   within lag_s = 3 s, with the precision and recall of the library's own
 #   test (tests/pbd/live_test.cc AgreesWithBatchWithinTheLag); where a stream
 #   is identical to batch, its final process equals `pbd classify`'s;
-# - the usage errors of `apprentice stream` and a refused connection (exit 1).
+# - the usage errors of `apprentice stream` and a refused connection (exit 1);
+# - seed-001 recogniser sessions (`stream --recognizer`): the gestures received
+#   equal `recognize run`'s labels at a lag longer than the recordings.
 # (`pbd live --json` prints times to 6 decimals: starts are compared to 5.)
 # Cost: 36 s on a loaded 2-core machine (streaming 18 s, the rest generation, training and the batch runs).
 set -uo pipefail
@@ -142,5 +144,55 @@ sys.exit(1 if problems else 0)
 EOF
 # Every session's plan file was written (the server's --plans).
 [[ $(ls "$WORK/plans" | wc -l) -ge 8 ]] && ok || fail "serve wrote $(ls "$WORK/plans" | wc -l) plan files, expected 8"
+
+# --- seed-001 recogniser sessions (stream --recognizer) ------------------------------
+# A recogniser fitted by `recognize fit` on the tiny gesture dataset (a Viterbi
+# decoder: a session decodes by Viterbi whatever the file's rule, and a bare
+# fit may choose posterior marginals), served with a lag longer than every
+# recording: each session's gestures (one per frame, in frame order) are
+# `recognize run`'s labels exactly (SvmHmmInputStream equals the batch Viterbi
+# then; docs/serve.md section 8). 12 sessions, each recording twice
+# at once. Then the refusals: an unknown recogniser (exit 1), --recognizer with
+# --predictor or --object (exit 2).
+source "$SRC/tests/cli/tiny_gesture_dataset.sh"
+make_tiny_gesture_dataset "$WORK/gestures"
+mkdir -p "$WORK/recognizers"
+"$A" -q recognize fit "$WORK/gestures" -o "$WORK/recognizers/gest.json" \
+  --train S2_1,S2_2,S3_1,S3_2 --features all --scaling z-score --sigma 1 --context 5 \
+  --subsample 2 --decode viterbi && ok || fail "recognize fit"
+"$A" -q recognize run "$WORK/gestures" --model "$WORK/recognizers/gest.json" --out "$WORK/labels" &&
+  ok || fail "recognize run"
+"$A" serve --models "$WORK/recognizers" --port 0 --recognizer-lag 100000 >"$WORK/serve3.out" \
+  2>"$WORK/serve3.err" &
+server=$!
+port=$(serve_port "$WORK/serve3.out" "$WORK/serve3.err")
+[[ -n $port ]] && ok || fail "serve of a recogniser did not print its port: $(cat "$WORK/serve3.err")"
+expect_exit 0 "stream --recognizer" -- "$A" stream "$WORK/gestures" --to "ws://127.0.0.1:$port" \
+  --recognizer gest --sessions 12 --rate 0 --json "$WORK/gestures.json"
+contains "$WORK/out" "(recognizer gest): " "stream --recognizer prints a line per session"
+contains "$WORK/out" "12 sessions" "stream --recognizer prints its summary"
+python3 - "$WORK/gestures.json" "$WORK/labels" <<'EOF3' && ok || fail "stream --recognizer: the gestures differ from recognize run"
+import csv, json, os, sys
+r = json.load(open(sys.argv[1]))
+assert len(r["sessions"]) == 12 and r["gestures"] == r["frames_sent"], (len(r["sessions"]), r["gestures"])
+for s in r["sessions"]:
+    rows = list(csv.DictReader(open(os.path.join(sys.argv[2], s["recording"] + ".labels.csv"))))
+    batch = [row["label"] for row in rows for _ in range(int(row["start"]), int(row["end"]))]
+    assert s["recognizer"] == "gest" and s["failure"] is None and not s["errors"], s["failure"]
+    assert s["server_frames"] == s["frames_sent"] == len(batch), (s["recording"], s["frames_sent"])
+    assert [g["frame"] for g in s["gestures"]] == list(range(len(batch))), s["recording"]
+    assert [g["label"] for g in s["gestures"]] == batch, s["recording"]
+    assert all(g["label"] == "G%d" % (g["id"] + 1) for g in s["gestures"]), s["recording"]
+EOF3
+expect_exit 1 "stream --recognizer of an unknown recognizer" -- "$A" stream "$WORK/gestures" \
+  --to "ws://127.0.0.1:$port" --recognizer nope --timeout 5
+contains "$WORK/out" 'the server refused the session' "the refusal is reported"
+contains "$WORK/out" '"nope"' "the refusal names the recognizer"
+expect_exit 2 "stream --recognizer with --predictor" -- "$A" stream "$WORK/gestures" \
+  --to "ws://127.0.0.1:$port" --recognizer gest --predictor tree
+expect_exit 2 "stream --recognizer with --object" -- "$A" stream "$WORK/gestures" \
+  --to "ws://127.0.0.1:$port" --recognizer gest --object x
+kill -TERM "$server"
+wait "$server" && ok || fail "serve of a recogniser did not exit 0 on SIGTERM"
 
 finish

@@ -6,7 +6,8 @@
 /// plays recorded glove + tracker demonstrations to an `apprentice serve`
 /// WebSocket as live streams -- N sessions at once, each paced by a monotonic
 /// clock at `rate` times the recording's own speed -- and collects what the
-/// server sends back (committed operations, the plan, errors). For tests,
+/// server sends back (committed operations, the plan, errors; a predictor
+/// session's predictions, a recogniser session's gestures). For tests,
 /// benchmarks and users without hardware.
 
 #include <cstdint>
@@ -31,9 +32,10 @@ struct ReplayRecording {
   /// The recording's end (its primary stream's end_time()), sent in `end`
   /// so that the server's final segmentation equals the batch one.
   double end_s = 0;
-  /// Predictor recordings only (ReadAssistReplaySource; `frames` is then
-  /// empty): the primary stream, whose channels a session sends in the order
-  /// the server's welcome names them (io/assist_frames.h: seed 004's frames).
+  /// Predictor and recogniser recordings only (ReadAssistReplaySource;
+  /// `frames` is then empty): the primary stream, whose channels a session
+  /// sends in the order the server's welcome names them (io/assist_frames.h:
+  /// seed 004's frames, which seed 001's recogniser sessions take too).
   std::optional<TimeSeries> assist;
 };
 
@@ -54,7 +56,8 @@ std::vector<ReplayRecording> ReadReplaySource(const std::string& source,
                                               Reporter* reporter = nullptr);
 
 /// Reads the recordings of a dataset folder (dataset.json, as `apprentice
-/// assist learn` reads it) for a predictor session: every demonstration's
+/// assist learn` or `recognize run` read it) for a predictor or recogniser
+/// session: every demonstration's
 /// primary stream, all its channels (a session sends those the predictor
 /// names, in its order; a recording without one of them fails that session).
 /// @throws InputError for an unreadable dataset, no demonstration, or a
@@ -81,10 +84,14 @@ struct ReplayOptions {
   /// is a predictor session of this name (/ws?predictor=NAME; the recordings
   /// of ReadAssistReplaySource).
   std::string predictor;
+  /// Likewise a seed-001 recogniser session of this name (/ws?recognizer=NAME;
+  /// the recordings of ReadAssistReplaySource). Exclusive with `predictor`.
+  std::string recognizer;
 };
 
 /// @throws InvalidArgument for a URL that is not ws://HOST:PORT[/PATH], a
-///   negative or non-finite rate, sessions < 0, repeat < 1, timeout_s <= 0.
+///   negative or non-finite rate, sessions < 0, repeat < 1, timeout_s <= 0,
+///   both a predictor and a recognizer.
 void Validate(const ReplayOptions& options);
 
 /// What one session sent and received.
@@ -105,6 +112,9 @@ struct ReplaySession {
   /// with a predicted motion (a non-null mean).
   int64_t predictions = 0;
   int64_t predicted = 0;
+  /// Recogniser sessions: every `gesture` message (the label decided for
+  /// input frame `frame`), in arrival order, which is frame order.
+  std::vector<GestureMessage> gestures;
   /// How late the most delayed frame was sent after its due time, seconds
   /// (paced sessions; 0 with rate 0): near 0 while the client and the server
   /// keep up, growing when either falls behind.
@@ -116,6 +126,7 @@ struct ReplaySession {
 
 struct ReplayResult {
   std::string predictor;    ///< ReplayOptions::predictor.
+  std::string recognizer;   ///< ReplayOptions::recognizer.
   int64_t frames_sent = 0;  ///< The total over every session.
   double elapsed_s = 0;     ///< Wall-clock time of the whole replay.
   std::vector<ReplaySession> sessions;
@@ -136,7 +147,9 @@ ReplayResult Replay(const std::vector<ReplayRecording>& recordings, const Replay
 /// [{"operation", "location"}], "plan_final", "process", "confidence",
 /// "errors", "backpressure", "max_lag_s", "end_reason", "failure"}]}; a
 /// predictor replay's sessions also hold "predictor", "predictions" and
-/// "predicted", and the top level "predictions" (the total).
+/// "predicted", and the top level "predictions" (the total); a recogniser
+/// replay's sessions "recognizer" and "gestures" ([{"frame", "label", "id"}],
+/// as received), and the top level "gestures" (their total).
 io::Json ToJson(const ReplayResult& result);
 
 }  // namespace apprentice::serve
