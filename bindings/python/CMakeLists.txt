@@ -31,6 +31,7 @@ pybind11_add_module(apprentice_python MODULE NO_EXTRAS
   src/features.cc
   src/engine.cc
   src/recognition.cc
+  src/recognition_streams.cc
   src/pbd.cc)
 set_target_properties(apprentice_python PROPERTIES
   OUTPUT_NAME _apprentice

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Seed 001's per-frame action recogniser from Python (docs/python.md): a small
 labelled dataset from numpy arrays, the SVM + HMM recogniser fitted and scored
-leave-one-user-out.
+leave-one-user-out, then one held-out trial decoded live, frame by frame.
 
 Run from a build:
     PYTHONPATH=build/release/python /usr/bin/python3 examples/python/recognition_quickstart.py
@@ -10,7 +10,7 @@ Run from a build:
 import numpy as np
 
 from apprentice.dataset import Dataset
-from apprentice.recognition import SvmHmmRecognizer
+from apprentice.recognition import SvmHmmRecognizer, SvmHmmStream
 
 # Four users, two trials each: the actions reach, grasp and lift in a random
 # order, each shifting the four channels its own way; every user works a
@@ -53,3 +53,24 @@ for name, train, test in dataset.folds("louo"):
           f"{order(model.predict([dataset.frames(i)])[0])} "
           f"(truth {order(dataset.labels(i, 'gesture'))})")
 print(f"mean frame accuracy {100 * np.mean(accuracies):.1f} %")
+
+# Live: the last fold's recogniser decodes its held-out trial one frame at a
+# time (as frames would arrive from a sensor), each label final `lag` frames
+# after its frame (a fixed-lag Viterbi); finish() decides the last ones. With a
+# lag as long as the trial, the labels are predict's exactly.
+x = dataset.frames(i)
+batch = model.predict([x])[0]
+for lag in (0, 10, len(x)):
+    stream = SvmHmmStream(model, lag=lag)
+    decided, runs = [], []
+    for t, frame in enumerate(x):
+        for f, label in zip(*stream.push(frame)):
+            if not decided or label != decided[-1]:
+                runs.append(f"{actions[label]} from frame {f} (known at frame {t})")
+            decided.append(label)
+    decided.extend(stream.finish()[1])
+    same = 100 * np.mean(np.array(decided) == batch)
+    print(f"{dataset.ids[i]} live at lag {lag}: {len(runs)} runs of one label decided while streaming, "
+          f"{same:.1f} % of the frames as decoded whole")
+    if lag == 10:
+        print("  " + " -> ".join(runs))

@@ -10,19 +10,23 @@ accuracy, ``get_params`` / ``set_params`` (so ``sklearn.base.clone`` and grid
 searches work), and ``save`` / ``load`` of the ``svm-hmm-recognizer`` model file
 ``apprentice recognize fit`` writes. Fitting and decoding are the library's
 (recognition/svm_hmm_recognizer.h), the same code as an ``eval --method
-svm-hmm`` fold. ``evaluate`` is ``apprentice eval``; ``score_segmentation`` its
-metrics.
+svm-hmm`` fold. ``SvmHmmStream`` and ``SvmHmmInputStream`` run a fitted
+recogniser live, one frame (or block of frames) at a time, with a fixed-lag
+Viterbi (recognition/svm_hmm_input_stream.h; the decoder of ``apprentice serve``'s
+recogniser sessions). ``evaluate`` is ``apprentice eval``; ``score_segmentation``
+its metrics.
 """
 
 import inspect
 
 import numpy as np
 
-from apprentice._apprentice import (_SvmHmm, _SvmHmmOptions, evaluate, evaluation_methods,
-                                    score_segmentation)
+from apprentice._apprentice import (_SvmHmm, _SvmHmmInputStream, _SvmHmmOptions, _SvmHmmStream,
+                                    evaluate, evaluation_methods, score_segmentation)
 from apprentice.dataset import Dataset
 
-__all__ = ["SvmHmmRecognizer", "evaluate", "evaluation_methods", "score_segmentation"]
+__all__ = ["SvmHmmInputStream", "SvmHmmRecognizer", "SvmHmmStream", "evaluate",
+           "evaluation_methods", "score_segmentation"]
 
 
 class SvmHmmRecognizer:
@@ -184,3 +188,109 @@ class SvmHmmRecognizer:
     def details_(self):
         """What training chose: C, gamma, support vectors, the HMM's grammar and durations."""
         return self._fitted().details
+
+
+class _LiveStream:
+    """What SvmHmmStream and SvmHmmInputStream share: the decided labels as
+    (frame indices, labels) and the stream's counts."""
+
+    def __init__(self, recognizer, core):
+        self._classes = recognizer.classes_
+        self._core = core
+
+    def _decided(self, result):
+        first, ids = result
+        return np.arange(first, first + len(ids), dtype=np.int64), self._classes[ids]
+
+    def finish(self):
+        """Ends the sequence: (frames, labels) of every frame not yet decided, oldest
+        first. The stream is then ready for a new sequence (frame indices from 0)."""
+        return self._decided(self._core.finish())
+
+    def reset(self):
+        """Drops the frames pushed since the last finish."""
+        self._core.reset()
+
+    @property
+    def frames(self):
+        """Frames pushed since the last finish or reset."""
+        return self._core.frames
+
+    @property
+    def decided(self):
+        """Labels returned since the last finish or reset (frames 0 .. decided - 1)."""
+        return self._core.decided
+
+
+class SvmHmmStream(_LiveStream):
+    """A fitted SvmHmmRecognizer decoding feature frames live (the library's
+    recognition::SvmHmmStream): each frame through the SVM, then a fixed-lag
+    Viterbi over the HMM. The label of frame t is final once frame t + lag has
+    arrived; ``finish`` decides the rest. With lag at least the sequence's length
+    the labels equal ``predict``'s on the whole sequence exactly (a recogniser with
+    decode="posterior" is decoded by Viterbi here: posterior marginals need the
+    whole sequence); with a smaller lag a label may differ from the batch one.
+
+    ``push(X)`` takes one frame (n_features_in_ values) or a (T, n_features_in_)
+    block and returns ``(frames, labels)``: the indices of the frames it decided
+    and their labels (``classes_``' values), oldest first. The GIL is released
+    while a block is decoded. A block with a wrong shape or a non-finite value
+    raises ``UsageError`` and leaves the stream as it was.
+    """
+
+    def __init__(self, recognizer, lag=30):
+        super().__init__(recognizer, _SvmHmmStream(recognizer._fitted(), lag))
+
+    def push(self, X):
+        """One frame (D,) or a block (T, D) of feature frames: (frames, labels) decided."""
+        return self._decided(self._core.push(X))
+
+    @property
+    def lag(self):
+        """Frames of look-ahead of the fixed-lag Viterbi."""
+        return self._core.lag
+
+
+class SvmHmmInputStream(_LiveStream):
+    """A recogniser fitted on a Dataset recognising raw frames live (the library's
+    recognition::SvmHmmInputStream, what ``apprentice serve`` runs per recogniser
+    session): each frame of the recogniser's input channels (``channels``, in that
+    order) through its fitted feature pipeline one frame at a time, the temporal
+    context stacked once its look-ahead has arrived, then the SVM and a fixed-lag
+    Viterbi. Labels come ``latency`` frames after their frame (the pipeline's
+    latency, the largest context offset and `lag`). With lag at least the
+    recording's length and `rate_hz` its rate, the labels equal ``predict`` on the
+    demonstration exactly.
+
+    rate_hz: the stream's sample rate (None for timestamped frames: then every push
+    gives the frames' times). ``push(X, times=None)`` takes one frame or a (T, D)
+    block with its times in seconds (increasing; None = frame k at k / rate_hz) and
+    returns ``(frames, labels)`` as SvmHmmStream's. The GIL is released while a
+    block is recognised. A wrong shape, a non-finite value or a time not after the
+    previous frame's raises ``UsageError`` and leaves the stream as it was. A
+    recogniser fitted on feature frames (no pipeline) or with a per-trial
+    normalisation cannot stream raw frames: ``UsageError`` at construction.
+    """
+
+    def __init__(self, recognizer, lag=30, rate_hz=None):
+        super().__init__(recognizer, _SvmHmmInputStream(recognizer._fitted(), lag, rate_hz))
+
+    def push(self, X, times=None):
+        """One input frame (D,) or a block (T, D) taken at `times`: (frames, labels)
+        decided."""
+        return self._decided(self._core.push(X, times))
+
+    @property
+    def channels(self):
+        """The recogniser's input channels: the columns of a frame, in order."""
+        return self._core.channels
+
+    @property
+    def latency(self):
+        """Frames between an input frame and its label."""
+        return self._core.latency
+
+    @property
+    def rate_hz(self):
+        """The stream's sample rate, or None."""
+        return self._core.rate_hz

@@ -36,7 +36,8 @@ void BindDataset(py::module_& m);      // dataset.cc: Dataset (apprentice.datase
 void BindFeatures(py::module_& m);     // features.cc: Pipeline, StreamingPipeline
 void BindEngine(py::module_& m);       // engine.cc: the engine's Hmm, Hhmm (apprentice.models)
 void BindRecognition(py::module_& m);  // recognition.cc: evaluations, the seed-001 recogniser
-void BindPbd(py::module_& m);          // pbd.cc: seed 003's system (apprentice.pbd)
+void BindRecognitionStreams(py::module_& m);  // recognition_streams.cc: its live streams
+void BindPbd(py::module_& m);                 // pbd.cc: seed 003's system (apprentice.pbd)
 
 /// Frames as numpy gives them, for functions that take them as arguments: a
 /// C-contiguous float64 (T, D) array maps without a copy; pybind11 converts any

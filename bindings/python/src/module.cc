@@ -12,5 +12,6 @@ PYBIND11_MODULE(_apprentice, m) {
   apprentice::python::BindFeatures(m);
   apprentice::python::BindEngine(m);
   apprentice::python::BindRecognition(m);
+  apprentice::python::BindRecognitionStreams(m);  // After BindRecognition: they take its _SvmHmm.
   apprentice::python::BindPbd(m);
 }

@@ -9,6 +9,7 @@ import subprocess
 import numpy as np
 import pytest
 
+from apprentice.dataset import Dataset
 from conftest import REPO
 
 BUILD = pathlib.Path(os.environ.get("APPRENTICE_BUILD_DIR", REPO / "build" / "release"))
@@ -44,3 +45,26 @@ def write_csvs(folder, X, lengths, names=("a", "b", "c")):
                    header=",".join(names), comments="", fmt="%.17g")
         start += n
     return folder
+
+
+def action_trials(n, seed=0):
+    """Sequences of three actions in random order, each action shifting the frames:
+    (list of (T_i, 4) arrays, list of label arrays of "reach", "grasp", "lift")."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        y = np.repeat(rng.permutation(3), rng.integers(30, 50, size=3))
+        X = rng.normal(size=(len(y), 4)) + np.eye(3, 4)[y] * 2.5
+        out.append((X, np.array(["reach", "grasp", "lift"])[y]))
+    return [t[0] for t in out], [t[1] for t in out]
+
+
+def gesture_dataset():
+    """Six trials of three subjects, the three actions of `action_trials` as a label level."""
+    X, y = action_trials(6, seed=3)
+    names = ["grasp", "lift", "reach"]
+    ids = [np.searchsorted(names, v).astype(np.int32) for v in y]
+    return Dataset.from_arrays(np.concatenate(X), [len(x) for x in X],
+                               subjects=[f"s{i // 2}" for i in range(6)],
+                               labels={"gesture": np.concatenate(ids)},
+                               vocabularies={"gesture": names})

@@ -10,18 +10,7 @@ import apprentice
 from apprentice.dataset import Dataset
 from apprentice.recognition import (SvmHmmRecognizer, evaluate, evaluation_methods,
                                     score_segmentation)
-from pyext_common import cli_command_line, run_cli
-
-
-def trials(n, seed=0):
-    """Sequences of three actions in random order, each action shifting the frames."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(n):
-        y = np.repeat(rng.permutation(3), rng.integers(30, 50, size=3))
-        X = rng.normal(size=(len(y), 4)) + np.eye(3, 4)[y] * 2.5
-        out.append((X, np.array(["reach", "grasp", "lift"])[y]))
-    return [t[0] for t in out], [t[1] for t in out]
+from pyext_common import action_trials as trials, cli_command_line, gesture_dataset, run_cli
 
 
 def test_estimator_fits_predicts_and_scores():
@@ -98,17 +87,6 @@ def test_evaluate_equals_the_cli_result(tmp_path):
     assert [f["name"] for f in louo["folds"]] == ["subject s0", "subject s1", "subject s2"]
     with pytest.raises(apprentice.UsageError, match="method"):
         evaluate(d, "magic", "louo")
-
-
-def gesture_dataset():
-    """Six trials of three subjects, the three actions of `trials` as a label level."""
-    X, y = trials(6, seed=3)
-    names = ["grasp", "lift", "reach"]
-    ids = [np.searchsorted(names, v).astype(np.int32) for v in y]
-    return Dataset.from_arrays(np.concatenate(X), [len(x) for x in X],
-                               subjects=[f"s{i // 2}" for i in range(6)],
-                               labels={"gesture": np.concatenate(ids)},
-                               vocabularies={"gesture": names})
 
 
 def test_dataset_folds_make_the_decisions_of_eval_svm_hmm(tmp_path):
