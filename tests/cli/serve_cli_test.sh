@@ -92,12 +92,7 @@ for s in r["sessions"]:
     assert s["predictor"] == "tree" and s["server_frames"] == s["frames_sent"] == s["predictions"], s
     assert 0 < s["predicted"] <= s["predictions"] and not s["errors"] and s["failure"] is None, s
 PY
-expect_exit 1 "stream --predictor of an unknown predictor" -- "$A" stream "$WORK/xyz" \
-  --to "ws://127.0.0.1:$http" --predictor nope --timeout 5
-contains "$WORK/out" 'the server refused the session' "the refusal is reported"
-contains "$WORK/out" 'no predictor "nope"' "the refusal names the predictor"
-expect_exit 2 "stream --predictor with --object" -- "$A" stream "$WORK/xyz" \
-  --to "ws://127.0.0.1:$http" --predictor tree --object x
+expect_refused_model "$A" "$WORK/xyz" "ws://127.0.0.1:$http" predictor
 kill -TERM "$server"
 wait "$server"
 finish

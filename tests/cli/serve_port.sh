@@ -12,3 +12,17 @@ serve_port() {
   done
   echo "$port"
 }
+
+# expect_refused_model APPRENTICE SOURCE URL KIND: `apprentice stream SOURCE
+# --KIND nope` (KIND predictor or recognizer) exits 1, reporting the server's
+# refusal of the unknown model by name; then --KIND with --object exits 2
+# (test_lib.sh's expect_exit and contains).
+expect_refused_model() {
+  local A="$1" source="$2" url="$3" kind="$4"
+  expect_exit 1 "stream --$kind of an unknown $kind" -- "$A" stream "$source" --to "$url" \
+    "--$kind" nope --timeout 5
+  contains "$WORK/out" 'the server refused the session' "the refusal is reported"
+  contains "$WORK/out" "no $kind \"nope\"" "the refusal names the $kind"
+  expect_exit 2 "stream --$kind with --object" -- "$A" stream "$source" --to "$url" \
+    "--$kind" nope --object x
+}

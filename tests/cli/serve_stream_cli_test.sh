@@ -184,14 +184,9 @@ for s in r["sessions"]:
     assert [g["label"] for g in s["gestures"]] == batch, s["recording"]
     assert all(g["label"] == "G%d" % (g["id"] + 1) for g in s["gestures"]), s["recording"]
 EOF3
-expect_exit 1 "stream --recognizer of an unknown recognizer" -- "$A" stream "$WORK/gestures" \
-  --to "ws://127.0.0.1:$port" --recognizer nope --timeout 5
-contains "$WORK/out" 'the server refused the session' "the refusal is reported"
-contains "$WORK/out" '"nope"' "the refusal names the recognizer"
+expect_refused_model "$A" "$WORK/gestures" "ws://127.0.0.1:$port" recognizer
 expect_exit 2 "stream --recognizer with --predictor" -- "$A" stream "$WORK/gestures" \
   --to "ws://127.0.0.1:$port" --recognizer gest --predictor tree
-expect_exit 2 "stream --recognizer with --object" -- "$A" stream "$WORK/gestures" \
-  --to "ws://127.0.0.1:$port" --recognizer gest --object x
 kill -TERM "$server"
 wait "$server" && ok || fail "serve of a recogniser did not exit 0 on SIGTERM"
 
