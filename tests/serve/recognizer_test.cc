@@ -18,6 +18,7 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/provenance.h"
 #include "apprentice/serve/client.h"
+#include "apprentice/serve/replay.h"
 #include "apprentice/serve/server.h"
 #include "recognition/synthetic_segmentation.h"
 #include "serve/serve_fixture.h"
@@ -202,6 +203,51 @@ TEST(RecognizerServer, WebSocketAndTcpSessionsGiveTheInputStreamsLabels) {
                                   R"({"type":"frame","time":1,"values":[1,2,3]})"),
             "/values");
   server.Stop();
+}
+
+// The replay client of `apprentice stream --recognizer` (serve/replay.h): two
+// sessions of the test trial at once, each receiving one gesture per frame,
+// the input stream's labels with the server's lag, listed in the --json form.
+TEST(RecognizerReplay, EverySessionReceivesTheInputStreamsLabels) {
+  const RecognizersDir m;
+  auto recognizers = std::make_shared<const RecognizerRegistry>(m.dir.path().string());
+  ServerOptions options = testing::TestOptions();
+  options.recognizers = recognizers;
+  options.recognizer_lag = 4;
+  Server server(testing::Data().models, options);
+  server.Start();
+  const auto model = recognizers->Find("gestures");
+  const TimeSeries& series = m.series();
+  const std::vector<int32_t> expected = Expected(*model, series, options.recognizer_lag);
+  const ReplayRecording recording{.id = "trial", .end_s = series.end_time(), .assist = series};
+  const ReplayOptions replay{.url = fmt::format("ws://127.0.0.1:{}", server.port()),
+                             .rate = 0,
+                             .sessions = 2,
+                             .recognizer = "gestures"};
+  const ReplayResult r = Replay({recording}, replay);
+  server.Stop();
+  ASSERT_EQ(r.sessions.size(), 2u);
+  const std::vector<std::string>& labels = model->recognizer.labels().names();
+  for (const ReplaySession& s : r.sessions) {
+    EXPECT_EQ(s.failure, "");
+    EXPECT_EQ(s.frames_sent, series.num_frames());
+    ASSERT_EQ(s.gestures.size(), expected.size());
+    for (size_t k = 0; k < expected.size(); ++k) {
+      EXPECT_EQ(s.gestures[k].frame, static_cast<int64_t>(k));
+      EXPECT_EQ(s.gestures[k].id, expected[k]);
+      EXPECT_EQ(s.gestures[k].label, labels.at(static_cast<size_t>(expected[k])));
+    }
+  }
+  const io::Json json = ToJson(r);
+  EXPECT_EQ(json["gestures"].get<size_t>(), 2 * expected.size());
+  EXPECT_EQ(json["sessions"][0]["recognizer"], "gestures");
+  EXPECT_EQ(json["sessions"][1]["gestures"][0]["label"],
+            labels.at(static_cast<size_t>(expected[0])));
+  // A replay names a predictor or a recogniser, not both.
+  ReplayOptions both = replay;
+  both.predictor = "tree";
+  EXPECT_THAT(apprentice::testing::InvalidArgumentMessage([&] { Validate(both); }),
+              HasSubstr("found both"));
 }
 
 }  // namespace
