@@ -5,7 +5,7 @@ add_executable(apprentice_cli main.cc terminal.cc dataset_commands.cc model_comm
                               pbd_commands.cc pbd_import_commands.cc pbd_live.cc line_source.cc eval_commands.cc
                               results_commands.cc imitate_commands.cc
                               imitate_evaluate_commands.cc assist_commands.cc
-                              assist_simulate_commands.cc assist_live.cc
+                              assist_simulate_commands.cc assist_live.cc assist_anchor.cc
                               serve_commands.cc stream_commands.cc svm_hmm_flags.cc
                               recognize_commands.cc)
 set_target_properties(apprentice_cli PROPERTIES OUTPUT_NAME apprentice)

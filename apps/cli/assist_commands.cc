@@ -19,6 +19,7 @@
 #include "apprentice/io/file.h"
 #include "apprentice/io/folder_transaction.h"
 #include "apprentice/io/primitive_tree_file.h"
+#include "assist_anchor.h"
 #include "context.h"
 #include "paths.h"
 
@@ -35,6 +36,7 @@ struct LearnArgs {
   double relative_cutoff = assist::TreeOptions{}.relative_cutoff;
   int states = assist::EncodeOptions{}.states;
   std::string twist = "seed";
+  std::string anchor;
   std::string json;
 };
 
@@ -45,6 +47,7 @@ struct PredictArgs {
   std::string level;
   std::vector<std::string> recordings;
   bool learn = false;
+  std::string anchor;
   std::string json;
 };
 
@@ -94,6 +97,10 @@ void AddLearn(CLI::App* assist, Context& context) {
                   "differenced")
       ->check(CLI::IsMember({"seed", "all"}))
       ->capture_default_str();
+  AddAnchorOption(cmd, o->anchor,
+                  "Where the predictions stand, kept in the model file: observed = the frame "
+                  "plus the model's displacement over the horizon (default), model = seed 004's "
+                  "eq. 2 as written, blend = the model's while the frame is within its spread");
   cmd->add_option("--json", o->json, "Write the summary as JSON to this file (- = stdout)");
   cmd->callback([&context, o, cutoff] {
     RefuseInputsAsOutputs({{"--out", o->out}, {"--json", o->json}}, InputFiles(o->dataset));
@@ -108,6 +115,7 @@ void AddLearn(CLI::App* assist, Context& context) {
     options.tree.encode.states = o->states;
     if (o->twist == "seed")
       eval::SetSeedTwist(options.predict, channels, recordings.front().rate_hz);
+    if (!o->anchor.empty()) options.predict.anchor = AnchorNamed(o->anchor);
     assist::OnlineLearner learner(options);
     eval::LearnRecordings(learner, recordings);
     const io::PrimitiveTreeModel model = io::PrimitiveTreeModelOf(learner, channels, o->rate);
@@ -156,13 +164,17 @@ void AddPredict(CLI::App* assist, Context& context) {
   cmd->add_flag("--learn", o->learn,
                 "Keep learning during the replay (default: the tree and graph stay as in the "
                 "model file)");
+  AddAnchorOption(cmd, o->anchor,
+                  "Where the predictions stand, in place of the model file's (observed, model "
+                  "or blend; see assist learn --help)");
   cmd->add_option("--json", o->json,
                   "Write the summary and scores as JSON to this file (- = stdout)");
   cmd->callback([&context, o] {
     std::vector<std::string> inputs = InputFiles(o->dataset);
     inputs.push_back(o->model);
     RefuseInputsAsOutputs({{"--out", o->out, true}, {"--json", o->json}}, inputs);
-    const io::PrimitiveTreeModelFile file = io::ReadPrimitiveTreeModel(o->model);
+    io::PrimitiveTreeModelFile file = io::ReadPrimitiveTreeModel(o->model);
+    if (!o->anchor.empty()) file.model.options.predict.anchor = AnchorNamed(o->anchor);
     const Dataset d = io::LoadDataset(o->dataset, {.reporter = context.reporter});
     const std::vector<eval::AssistRecording> recordings = eval::AssistRecordings(
         d, file.model.channels, file.model.rate, o->level, Indices(d, o->recordings));
@@ -170,7 +182,10 @@ void AddPredict(CLI::App* assist, Context& context) {
     std::vector<eval::ReplayedRecording> replayed;
     for (const auto& r : recordings) replayed.push_back(eval::Replay(*learner, r));
 
-    io::Json summary = {{"model", o->model}, {"learn", o->learn}};
+    io::Json summary = {
+        {"model", o->model},
+        {"learn", o->learn},
+        {"anchor", std::string(assist::PredictionAnchorName(file.model.options.predict.anchor))}};
     io::Json per = io::Json::array();
     for (size_t k = 0; k < replayed.size(); ++k) {
       per.push_back({{"id", replayed[k].id},

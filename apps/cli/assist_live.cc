@@ -24,6 +24,7 @@
 #include "apprentice/io/assist_frames.h"
 #include "apprentice/io/json.h"
 #include "apprentice/io/primitive_tree_file.h"
+#include "assist_anchor.h"
 #include "context.h"
 #include "line_source.h"
 
@@ -183,7 +184,7 @@ class LivePrinter {
 
 void AddAssistLive(CLI::App& assist, Context& context) {
   struct Options {
-    std::string model, save;
+    std::string model, save, anchor;
     int port = 0;
     bool learn = false;
     bool json = false;
@@ -226,9 +227,13 @@ Examples:
       ->needs("--learn");
   cmd->add_option("--port", o->port, "Listen on 127.0.0.1:PORT instead of reading stdin")
       ->check(CLI::Range(1, 65535));
+  AddAnchorOption(cmd, o->anchor,
+                  "Where the predictions stand, in place of the model file's (observed, model "
+                  "or blend; see assist learn --help)");
   cmd->add_flag("--json", o->json, "One JSON object per output line");
   cmd->callback([&context, o] {
-    const io::PrimitiveTreeModelFile file = io::ReadPrimitiveTreeModel(o->model);
+    io::PrimitiveTreeModelFile file = io::ReadPrimitiveTreeModel(o->model);
+    if (!o->anchor.empty()) file.model.options.predict.anchor = AnchorNamed(o->anchor);
     const std::unique_ptr<assist::OnlineLearner> learner = io::MakeLearner(file.model, o->learn);
     LineSource source = o->port > 0 ? LineSource::Tcp(o->port) : LineSource::Stdin();
     io::AssistFrameParser parser(file.model.channels, source.name());

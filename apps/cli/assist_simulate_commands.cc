@@ -14,6 +14,7 @@
 #include "apprentice/assist/experiment.h"
 #include "apprentice/core/provenance.h"
 #include "apprentice/report/assist_report.h"
+#include "assist_anchor.h"
 #include "context.h"
 #include "paths.h"
 
@@ -25,7 +26,7 @@ struct SimulateSettings {
   uint64_t seed = 20261224;
   double kp = 0.0, kd = 30.0;
   double relative_cutoff = assist::TreeOptions{}.relative_cutoff;
-  std::string json, report;
+  std::string anchor, json, report;
 };
 
 void RunSimulate(const SimulateSettings& s, Context& context) {
@@ -39,6 +40,7 @@ void RunSimulate(const SimulateSettings& s, Context& context) {
   o.simulation.law.kp.diagonal() << s.kp, s.kp, 0.0;
   o.simulation.law.kd.diagonal().head<2>().setConstant(s.kd);
   o.assistant.learner.tree.relative_cutoff = s.relative_cutoff;
+  if (!s.anchor.empty()) o.assistant.learner.predict.anchor = AnchorNamed(s.anchor);
   o.reporter = context.reporter;
   const auto started = std::chrono::steady_clock::now();
   const assist::ExperimentResult r = assist::RunExperiment(o);
@@ -109,6 +111,10 @@ Examples:
                    "most recent segments (TreeOptions::relative_cutoff)")
       ->check(CLI::Range(1e-9, 0.999999))
       ->capture_default_str();
+  AddAnchorOption(simulate, s->anchor,
+                  "Where the learner's predictions stand: observed = the frame plus the model's "
+                  "displacement over the horizon (default), model = seed 004's eq. 2 as written, "
+                  "blend = the model's while the frame is within its spread");
   simulate->add_option("--json", s->json, "Write the results as JSON to FILE ('-' = stdout only)");
   simulate->add_option("--report", s->report, "Write the HTML report to FILE");
   simulate->callback([&context, s] { RunSimulate(*s, context); });

@@ -237,6 +237,11 @@ const PredictOptions& CheckOptions(const PredictOptions& o, Eigen::Index dimensi
     throw InvalidArgument(fmt::format(
         "predict: direct_twist_scale must be finite and > 0, found {}", o.direct_twist_scale));
   }
+  if (PredictionAnchorName(o.anchor).empty()) {
+    throw InvalidArgument(
+        fmt::format("predict: expected an anchor model, observed or blend, found {}",
+                    static_cast<int>(o.anchor)));
+  }
   for (const auto* dims : {&o.twist_dimensions, &o.direct_twist_dimensions}) {
     for (Eigen::Index k : *dims) {
       if (k < 0 || k >= dimensions) {
@@ -380,7 +385,13 @@ Prediction MotionPredictor::Push(const Eigen::Ref<const Eigen::VectorXd>& frame)
   const double last = static_cast<double>(model_->generalized.rows() - 1);
   out.t_o = std::clamp((options_.horizon + n) / velocity_factor_ + t_sc, 0.0, last);
   generate::GmrPrediction at = gmr_.Predict(Eigen::VectorXd::Constant(1, out.t_o));
-  out.mean = std::move(at.mean);
+  // The current time index on the same axis, t_o(t_c) = t_c (eq. 2 with
+  // L = 0), clamped as t_o is: the anchored mean moves the frame by the
+  // generalized output's displacement between the two.
+  const generate::GmrPrediction now =
+      gmr_.Predict(Eigen::VectorXd::Constant(1, std::clamp(out.t_c, 0.0, last)));
+  out.offset = x - now.mean;
+  out.mean = AnchoredMean(options_.anchor, at.mean, now.mean, now.covariance, x);
   out.covariance = std::move(at.covariance);
   // The slope by a central difference of half a frame each side (one-sided
   // at the window's ends).
@@ -393,6 +404,38 @@ Prediction MotionPredictor::Push(const Eigen::Ref<const Eigen::VectorXd>& frame)
     out.rate = Eigen::VectorXd::Zero(d);
   }
   out.primitive = model_->state_part[out.state];
+  return out;
+}
+
+std::string_view PredictionAnchorName(PredictionAnchor anchor) {
+  for (const auto& [name, a] : kPredictionAnchorNames) {
+    if (a == anchor) return name;
+  }
+  return {};
+}
+
+Eigen::VectorXd AnchoredMean(PredictionAnchor anchor, const Eigen::VectorXd& model_mean,
+                             const Eigen::VectorXd& now_mean, const Eigen::MatrixXd& now_covariance,
+                             const Eigen::VectorXd& frame) {
+  // kObserved: x_t + (mu(t_o) - mu(t_c)) = mu(t_o) + (x_t - mu(t_c)).
+  const Eigen::VectorXd offset = frame - now_mean;
+  switch (anchor) {
+    case PredictionAnchor::kModel:
+      return model_mean;
+    case PredictionAnchor::kObserved:
+      return model_mean + offset;
+    case PredictionAnchor::kBlend:
+      break;
+  }
+  Eigen::VectorXd out = model_mean;
+  for (Eigen::Index k = 0; k < out.size(); ++k) {
+    // w = 1 at the model's output, 0 far outside its spread; a zero variance
+    // (never from the GMR, whose variances are floored) weighs only the
+    // exact output as the model's.
+    const double v = now_covariance(k, k), e = offset(k);
+    const double w = v > 0 ? std::exp(-0.5 * e * e / v) : (e == 0 ? 1.0 : 0.0);
+    out(k) += (1.0 - w) * e;
+  }
   return out;
 }
 

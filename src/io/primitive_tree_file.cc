@@ -263,7 +263,7 @@ assist::LearnerOptions ReadOptions(const JsonValue& v) {
   const JsonValue p = v.At("predict");
   p.CheckKeys({"window", "horizon", "twist_dimensions", "twist_source", "direct_twist_dimensions",
                "direct_twist_scale", "velocity_frames", "min_velocity_factor",
-               "max_velocity_factor", "min_twist"});
+               "max_velocity_factor", "min_twist", "anchor"});
   o.predict.window = p.At("window").Int();
   o.predict.horizon = p.At("horizon").Number();
   const JsonValue twist = p.At("twist_dimensions");
@@ -283,6 +283,10 @@ assist::LearnerOptions ReadOptions(const JsonValue& v) {
   o.predict.min_velocity_factor = p.At("min_velocity_factor").Number();
   o.predict.max_velocity_factor = p.At("max_velocity_factor").Number();
   o.predict.min_twist = p.At("min_twist").Number();
+  // Optional: files written before the anchor predicted by eq. 2 as written.
+  const auto anchor = p.Find("anchor");
+  o.predict.anchor =
+      anchor ? ReadName(*anchor, assist::kPredictionAnchorNames) : assist::PredictionAnchor::kModel;
   o.recognition_window = v.At("recognition_window").Int();
   o.min_recognition_frames = v.At("min_recognition_frames").Int();
   o.transition_pseudocount = v.At("transition_pseudocount").Number();
@@ -340,6 +344,11 @@ Json PrimitiveTreeModelToJson(const PrimitiveTreeModel& model, const Provenance&
     j["options"]["predict"]["direct_twist_dimensions"] = std::move(direct);
     j["options"]["predict"]["direct_twist_scale"] =
         FiniteNumber(predict.direct_twist_scale, "direct_twist_scale");
+  }
+  // Written only when not eq. 2's literal anchor: files written before the
+  // option read as "model", the prediction they were made with.
+  if (predict.anchor != assist::PredictionAnchor::kModel) {
+    j["options"]["predict"]["anchor"] = std::string(assist::PredictionAnchorName(predict.anchor));
   }
   // Written only when set, as the twist above: older files read as false.
   if (model.options.channel_units) j["options"]["channel_units"] = true;

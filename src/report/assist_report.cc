@@ -172,6 +172,7 @@ io::Json AssistSimulationToJson(const ExperimentResult& r) {
        {{"kp", {law.kp(0, 0), law.kp(1, 1), law.kp(2, 2)}},
         {"kd", {law.kd(0, 0), law.kd(1, 1), law.kd(2, 2)}}}},
       {"furcation_window", {o.furcation_from_m, o.furcation_to_m}},
+      {"anchor", std::string(assist::PredictionAnchorName(o.assistant.learner.predict.anchor))},
       {"trials", std::move(trials)},
       {"tree",
        {{"segments", r.tree.segments}, {"nodes", std::move(nodes)}, {"edges", std::move(edges)}}},

@@ -450,6 +450,99 @@ TEST(Prediction, MixedTwistJoinsDirectDimensions) {
   EXPECT_NEAR(p[kArcFrames / 2].velocity_factor, 1.0, 1e-9);
 }
 
+TEST(Prediction, AnchoredMeanClosedForms) {
+  const Eigen::Vector3d model(1.0, -2.0, 0.5), now(0.2, 0.4, -1.0);
+  const Eigen::Matrix3d covariance = Eigen::Vector3d(0.04, 1.0, 0.25).asDiagonal();
+  // At a frame equal to the model's own output at the current time index,
+  // every anchor is eq. 2's prediction, exactly.
+  for (const auto& [name, anchor] : kPredictionAnchorNames) {
+    EXPECT_EQ(AnchoredMean(anchor, model, now, covariance, now), model) << name;
+  }
+  // Elsewhere: the model's mean, the frame plus the model's displacement,
+  // and per dimension between them by w = exp(-e^2 / (2 var)).
+  const Eigen::Vector3d frame(0.4, 0.4, 0.0);  // offsets 0.2 (1 std), 0, 1 (2 std)
+  EXPECT_EQ(AnchoredMean(PredictionAnchor::kModel, model, now, covariance, frame), model);
+  const Eigen::Vector3d observed =
+      AnchoredMean(PredictionAnchor::kObserved, model, now, covariance, frame);
+  EXPECT_TRUE(observed.isApprox(frame + (model - now), 1e-15)) << observed.transpose();
+  const Eigen::Vector3d blend =
+      AnchoredMean(PredictionAnchor::kBlend, model, now, covariance, frame);
+  EXPECT_NEAR(blend(0), model(0) + (1.0 - std::exp(-0.5)) * 0.2, 1e-15);
+  EXPECT_EQ(blend(1), model(1));
+  EXPECT_NEAR(blend(2), model(2) + (1.0 - std::exp(-2.0)) * 1.0, 1e-15);
+  EXPECT_EQ(PredictionAnchorName(PredictionAnchor::kObserved), "observed");
+  EXPECT_EQ(PredictionAnchorName(static_cast<PredictionAnchor>(7)), "");
+}
+
+TEST(Prediction, AnchorsShareTheTimeAlignment) {
+  // The anchor moves the mean only: state, t_c, t_o, v_f, covariance and
+  // rate are eq. 2's, and the observed anchor is eq. 2's mean plus the
+  // reported offset x_t - mu(t_c).
+  const Arcs arcs;
+  const WindowModel w = BuildWindowModel(&arcs.previous, arcs.current, &arcs.next);
+  const FrameMatrix stream = Stream(w, 1.2, 0.02);
+  const ConstFramesView view(stream.data(), stream.rows(), stream.cols());
+  PredictOptions model_options, observed_options, blend_options;
+  model_options.anchor = PredictionAnchor::kModel;
+  observed_options.anchor = PredictionAnchor::kObserved;
+  blend_options.anchor = PredictionAnchor::kBlend;
+  const std::vector<Prediction> model = PredictSequence(w, view, model_options);
+  const std::vector<Prediction> observed = PredictSequence(w, view, observed_options);
+  const std::vector<Prediction> blend = PredictSequence(w, view, blend_options);
+  ASSERT_EQ(model.size(), observed.size());
+  for (size_t t = 0; t < model.size(); ++t) {
+    EXPECT_EQ(observed[t].t_c, model[t].t_c);
+    EXPECT_EQ(observed[t].t_o, model[t].t_o);
+    EXPECT_EQ(observed[t].velocity_factor, model[t].velocity_factor);
+    EXPECT_EQ(observed[t].covariance, model[t].covariance);
+    EXPECT_EQ(observed[t].rate, model[t].rate);
+    EXPECT_EQ(observed[t].offset, model[t].offset);
+    EXPECT_LT((observed[t].mean - (model[t].mean + model[t].offset)).norm(), 1e-12) << t;
+    // The blend lies between the two, dimension by dimension.
+    for (Eigen::Index k = 0; k < 2; ++k) {
+      EXPECT_LE(std::min(model[t].mean(k), observed[t].mean(k)) - 1e-12, blend[t].mean(k));
+      EXPECT_GE(std::max(model[t].mean(k), observed[t].mean(k)) + 1e-12, blend[t].mean(k));
+    }
+  }
+}
+
+TEST(Prediction, DisplacementOfALinearOutputIsExact) {
+  // A generalized output on a line, a + b t, with every joint component's
+  // regression line that line: the GMR mean is a + b t at any t, so the
+  // anchored prediction is the frame plus b (t_o - t_c), whatever the frame.
+  const Eigen::Vector2d a(1.0, -2.0), b(0.03, -0.01);
+  FrameMatrix line(kArcFrames, 2);
+  for (int t = 0; t < kArcFrames; ++t) line.row(t) = (a + b * t).transpose();
+  const PrimitiveModel primitive = MakePrimitiveOf(line);
+  WindowModel w = BuildWindowModel(nullptr, primitive, nullptr);
+  for (size_t i = 0; i < w.joint.means.size(); ++i) {
+    const double t = w.joint.means[i](0), s = w.joint.covariances[i](0, 0);
+    w.joint.means[i].tail<2>() = a + b * t;
+    w.joint.covariances[i].block<2, 1>(1, 0) = b * s;
+    w.joint.covariances[i].block<1, 2>(0, 1) = (b * s).transpose();
+    w.joint.covariances[i].block<2, 2>(1, 1) =
+        b * b.transpose() * s + 1e-4 * Eigen::Matrix2d::Identity();
+  }
+  // The stream: the line at 1.3 times the model's pace, 0.2 off it.
+  FrameMatrix stream(40, 2);
+  for (int t = 0; t < 40; ++t)
+    stream.row(t) = (a + b * (1.3 * t) + Eigen::Vector2d(0.2, 0.2)).transpose();
+  PredictOptions model_options;
+  model_options.anchor = PredictionAnchor::kModel;
+  const std::vector<Prediction> model =
+      PredictSequence(w, ConstFramesView(stream.data(), stream.rows(), 2), model_options);
+  const std::vector<Prediction> observed =
+      PredictSequence(w, ConstFramesView(stream.data(), stream.rows(), 2));
+  const double last = static_cast<double>(w.generalized.rows() - 1);
+  for (int t = 0; t < 40; ++t) {
+    const Eigen::Vector2d x = stream.row(t).transpose();
+    const double now = std::clamp(observed[t].t_c, 0.0, last);
+    EXPECT_LT((model[t].mean - (a + b * observed[t].t_o)).norm(), 1e-12) << t;
+    EXPECT_LT((observed[t].offset - (x - (a + b * now))).norm(), 1e-12) << t;
+    EXPECT_LT((observed[t].mean - (x + b * (observed[t].t_o - now))).norm(), 1e-12) << t;
+  }
+}
+
 TEST(Prediction, BadInputThrows) {
   const Arcs arcs;
   const Arcs wide(4);
@@ -480,6 +573,7 @@ TEST(Prediction, BadInputThrows) {
   bad([](PredictOptions& o) { o.twist_dimensions = {2}; });
   bad([](PredictOptions& o) { o.direct_twist_dimensions = {-1}; });
   bad([](PredictOptions& o) { o.direct_twist_scale = 0; });
+  bad([](PredictOptions& o) { o.anchor = static_cast<PredictionAnchor>(7); });
 
   MotionPredictor predictor(w);
   EXPECT_THROW(predictor.Push(Eigen::VectorXd::Zero(3)), InvalidArgument);

@@ -96,6 +96,25 @@ assert 0 <= s["edit_score"] <= 1 and s["predicted_frames"] > 100, s
 assert set(s["rmse"]) == {"a", "b"} and all(0 < v < 4 for v in s["rmse"].values()), s
 PY
 # Without --learn the model file's tree is used as it is: the same output twice.
+contains "$WORK/t.json" '"anchor": "observed"' "learn keeps the default anchor"
+python3 -c 'import json,sys; assert json.load(open(sys.argv[1]))["anchor"] == "observed"' "$WORK/p.json" && ok || fail "predict names the model's anchor"
+expect_exit 0 "predict --anchor model" -- "$A" assist predict "$D" --model "$WORK/t.json" --out "$WORK/pm" --level phase --recordings rec_4 --anchor model --json "$WORK/pm.json" -q
+python3 - "$WORK/p.json" "$WORK/pm.json" <<'PYTHON' && ok || fail "predict --anchor model"
+import json, sys
+p, m = (json.load(open(f)) for f in sys.argv[1:])
+assert m["anchor"] == "model", m["anchor"]
+# The replay's recognition does not depend on the anchor, its predictions do.
+assert m["scores"]["frame_accuracy"] == p["scores"]["frame_accuracy"]
+assert m["scores"]["rmse"] != p["scores"]["rmse"], (m["scores"]["rmse"], p["scores"]["rmse"])
+assert m["scores"]["rmse_hold"] == p["scores"]["rmse_hold"]
+PYTHON
+expect_exit 2 "learn --anchor frame" -- "$A" assist learn "$D" -o "$WORK/anchor.json" --anchor frame
+contains "$WORK/err" "--anchor" "the --anchor usage error names the option"
+[[ ! -e "$WORK/anchor.json" ]] || fail "a refused --anchor left a model file"
+expect_exit 2 "predict --anchor frame" -- "$A" assist predict "$D" --model "$WORK/t.json" --out "$WORK/pa" --anchor frame
+[[ ! -e "$WORK/pa" ]] || fail "a refused --anchor left an output folder"
+expect_exit 0 "learn --anchor model" -- "$A" assist learn "$D" -o "$WORK/tm.json" --recordings rec_1 --states 3 --anchor model -q
+if grep -q '"anchor"' "$WORK/tm.json"; then fail "learn --anchor model wrote an anchor"; else ok; fi
 expect_exit 0 "predict again" -- "$A" assist predict "$D" --model "$WORK/t.json" --out "$WORK/p2" --level phase --recordings rec_4 -q
 cmp -s "$WORK/p/rec_4.predict.csv" "$WORK/p2/rec_4.predict.csv" && ok || fail "two replays differ"
 expect_exit 0 "predict --learn" -- "$A" assist predict "$D" --model "$WORK/t.json" --out "$WORK/p3" --learn -q

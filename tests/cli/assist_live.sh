@@ -64,6 +64,7 @@ contains "$WORK/out" "answer N" "live --help names the commands"
 expect_exit 2 "live without --model" -- "$A" assist live
 expect_exit 2 "--save without --learn" -- bash -c "\"$A\" assist live --model \"$T\" --save \"$WORK/x.json\" < \"$WORK/frames.csv\""
 expect_exit 2 "--port out of range" -- "$A" assist live --model "$T" --port 70000
+expect_exit 2 "--anchor out of its names" -- "$A" assist live --model "$T" --anchor frame
 [[ ! -e "$WORK/x.json" ]] && ok || fail "--save without --learn wrote a file"
 
 # --- text and JSON lines ---------------------------------------------------------------

@@ -62,6 +62,9 @@ contains "$WORK/s1.json" '"kp": [
     20.0,' "--kp reaches the gains"
 expect_exit 0 "simulate --json -" -- "$A" assist simulate --trials 3 --paths 1 --json -
 python3 -c 'import json,sys; assert json.load(open(sys.argv[1]))["paths"] == 1' "$WORK/out" && ok || fail "--json - writes the JSON to stdout"
+python3 -c 'import json,sys; assert json.load(open(sys.argv[1]))["anchor"] == "observed"' "$WORK/out" && ok || fail "the JSON names the default anchor"
+expect_exit 0 "simulate --anchor model" -- "$A" assist simulate --trials 3 --paths 1 --anchor model --json -
+python3 -c 'import json,sys; assert json.load(open(sys.argv[1]))["anchor"] == "model"' "$WORK/out" && ok || fail "--anchor model reaches the learner"
 
 # --- usage errors and an unwritable output -----------------------------------------
 expect_exit 2 "--trials 2" -- "$A" assist simulate --trials 2 --json "$WORK/x.json"
@@ -70,6 +73,8 @@ expect_exit 2 "--trials abc" -- "$A" assist simulate --trials abc --json "$WORK/
 expect_exit 2 "--paths 4" -- "$A" assist simulate --paths 4 --json "$WORK/x.json"
 expect_exit 2 "--paths 0" -- "$A" assist simulate --paths 0 --json "$WORK/x.json"
 expect_exit 2 "--kp -1" -- "$A" assist simulate --kp -1 --json "$WORK/x.json"
+expect_exit 2 "--anchor frame" -- "$A" assist simulate --anchor frame --json "$WORK/x.json"
+contains "$WORK/err" "--anchor" "the --anchor usage error names the option"
 expect_exit 2 "--json and --report the same file" -- "$A" assist simulate --json "$WORK/x" --report "$WORK/x"
 [[ ! -e "$WORK/x.json" && ! -e "$WORK/x" ]] && ok || fail "a refused run wrote a file"
 expect_exit 1 "unwritable --json" -- "$A" assist simulate --trials 3 --paths 1 --json "$WORK/missing/r.json"

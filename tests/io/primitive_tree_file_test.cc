@@ -94,6 +94,8 @@ TEST(PrimitiveTreeGoldenV1Test, ReadsAndRewritesByteIdentical) {
   EXPECT_EQ(f.model.options.tree.relative_cutoff, 0.0);
   EXPECT_FALSE(f.model.options.channel_units);
   EXPECT_EQ(f.model.options.tree.encode.channel_scale.size(), 0);
+  // Written before the anchor: seed 004's eq. 2 as written, as it predicted.
+  EXPECT_EQ(f.model.options.predict.anchor, assist::PredictionAnchor::kModel);
   EXPECT_FALSE(f.model.nodes.empty());
   EXPECT_FALSE(f.model.graph.counts().empty());
   EXPECT_EQ(DumpJson(PrimitiveTreeModelToJson(f.model, f.header.provenance)), text);
@@ -238,6 +240,32 @@ TEST(ParsePrimitiveTreeModelTest, RefusesCyclesAndUnknownMembers) {
   j = GoldenJson();
   j.erase("graph");
   EXPECT_THAT(ParseError(j), HasSubstr("graph"));
+}
+
+TEST(PrimitiveTreeModelFileTest, KeepsThePredictionAnchor) {
+  // The learner's default (observed) is written; "model" is not, so a file
+  // of eq. 2 as written reads as the files before the option did.
+  PrimitiveTreeModel m = Learned();
+  ASSERT_EQ(m.options.predict.anchor, assist::PredictionAnchor::kObserved);
+  for (const auto& [name, anchor] : assist::kPredictionAnchorNames) {
+    SCOPED_TRACE(name);
+    m.options.predict.anchor = anchor;
+    const std::string text = Text(m);
+    const bool written =
+        text.find("\"anchor\": \"" + std::string(name) + "\"") != std::string::npos;
+    EXPECT_EQ(written, anchor != assist::PredictionAnchor::kModel);
+    EXPECT_EQ(text.find("\"anchor\"") != std::string::npos, written);
+    const PrimitiveTreeModelFile back = ParsePrimitiveTreeModel(text, "t.json");
+    EXPECT_EQ(back.model.options.predict.anchor, anchor);
+    EXPECT_EQ(Text(back.model), text);
+    EXPECT_EQ(MakeLearner(back.model, false)->options().predict.anchor, anchor);
+  }
+  Json j = GoldenJson();
+  j["options"]["predict"]["anchor"] = "frame";
+  const std::string message = ParseError(j);
+  EXPECT_THAT(message, HasSubstr("tree.json:/options/predict/anchor: expected one of "
+                                 "\"model\", \"observed\", \"blend\", found"));
+  EXPECT_THAT(message, HasSubstr("frame"));
 }
 
 }  // namespace

@@ -10,6 +10,8 @@
 
 #include <array>
 #include <cstdint>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -85,6 +87,33 @@ enum class TwistSource {
   kDirect,
 };
 
+/// Where the prediction stands (docs/assist.md, "Prediction": the anchor).
+enum class PredictionAnchor {
+  /// Seed 004's eq. 2 as written: the GMR mean of the window's generalized
+  /// output at t_o(t_c + L), wherever the observed frame is. The value of
+  /// model files written before the option.
+  kModel,
+  /// The observed frame x_t plus the displacement of the generalized output
+  /// over the horizon, mu(t_o(t_c + L)) - mu(t_o(t_c)) (both GMR means, eq. 2's
+  /// time alignment): the model says where the motion goes, the frame where it
+  /// is. Equals kModel when x_t = mu(t_o(t_c)). The default.
+  kObserved,
+  /// Per dimension k, kModel + (1 - w_k) (x_t - mu_k(t_c)) with w_k =
+  /// exp(-(x_tk - mu_k(t_c))^2 / (2 Sigma_kk(t_c))): the model's own output
+  /// while the frame lies within its spread at t_c, the anchored one as it
+  /// leaves it (no parameter).
+  kBlend,
+};
+
+/// The anchors' names in the model file and on the command line.
+inline constexpr std::pair<std::string_view, PredictionAnchor> kPredictionAnchorNames[] = {
+    {"model", PredictionAnchor::kModel},
+    {"observed", PredictionAnchor::kObserved},
+    {"blend", PredictionAnchor::kBlend}};
+
+/// The name of `anchor` in kPredictionAnchorNames ("" for a value outside it).
+std::string_view PredictionAnchorName(PredictionAnchor anchor);
+
 /// Options of the predictor (docs/assist.md lists the defaults).
 struct PredictOptions {
   /// Frames of the windowed Viterbi (section VII.B: 90 samples).
@@ -111,6 +140,9 @@ struct PredictOptions {
   /// v_f keeps its previous value (1 at the start): a pause says nothing about
   /// the pace.
   double min_twist = 1e-9;
+  /// Where the prediction is anchored: eq. 2's model output or the observed
+  /// frame plus the model's displacement (docs/results.md sections 4e, 6b).
+  PredictionAnchor anchor = PredictionAnchor::kObserved;
 };
 
 /// One prediction (eq. 2).
@@ -123,7 +155,9 @@ struct Prediction {
   double t_o = 0;
   /// v_f = |xdot_l| / |xdot_c|, clamped.
   double velocity_factor = 1;
-  /// o^(t_c + L): the GMR mean at t_o (D values) and its D x D covariance.
+  /// o^(t_c + L): the GMR mean at t_o (D values), anchored as
+  /// PredictOptions::anchor says, and the GMR's D x D covariance at t_o (the
+  /// spread of the learned outputs there, whatever the anchor).
   Eigen::VectorXd mean;
   Eigen::MatrixXd covariance;
   /// d mean / d sample at t_o: the GMR slope d mean / dt divided by v_f
@@ -131,7 +165,17 @@ struct Prediction {
   Eigen::VectorXd rate;
   /// The part s_c is in: 0 previous, 1 current, 2 next.
   int32_t primitive = 1;
+  /// x_t - mu(t_o(t_c)): how far the observed frame is from the generalized
+  /// output at the current time index (D values, whatever the anchor).
+  Eigen::VectorXd offset;
 };
+
+/// The anchored mean of PredictOptions::anchor from the model's mean at the
+/// horizon, its mean and covariance at the current time index and the
+/// observed frame (closed forms; docs/assist.md, "Prediction").
+Eigen::VectorXd AnchoredMean(PredictionAnchor anchor, const Eigen::VectorXd& model_mean,
+                             const Eigen::VectorXd& now_mean, const Eigen::MatrixXd& now_covariance,
+                             const Eigen::VectorXd& frame);
 
 /// Online state estimation and prediction over one window model.
 class MotionPredictor {
