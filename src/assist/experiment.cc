@@ -189,10 +189,18 @@ AssistOutput LearningAssistant::Update(const Eigen::VectorXd& frame, double time
                   : Eigen::Vector2d::Zero();
     const double horizon_s = options_.learner.predict.horizon / kUpdateRateHz;
     const Eigen::Vector2d predicted_velocity = p.rate.head<2>() * kUpdateRateHz;
-    const bool agrees = has_last_ &&
-                        (p.mean.head<2>() - (position + velocity * horizon_s)).norm() <=
-                            rule.max_extrapolation_gap_m &&
-                        (predicted_velocity - velocity).norm() <= rule.max_velocity_gap_m_s;
+    // The gate tests where the model places the motion: with the observed
+    // anchor the mean is the frame plus the model's displacement, which
+    // agrees with the extrapolation by construction, so the gate reads the
+    // model's own output mu(t_o) = mean - offset (docs/assist.md, "The
+    // confidence rule"; the blend is read as it stands).
+    const bool observed = options_.learner.predict.anchor == PredictionAnchor::kObserved;
+    const Eigen::Vector2d placed =
+        observed ? Eigen::Vector2d(p.mean.head<2>() - p.offset.head<2>()) : p.mean.head<2>();
+    const bool agrees =
+        has_last_ &&
+        (placed - (position + velocity * horizon_s)).norm() <= rule.max_extrapolation_gap_m &&
+        (predicted_velocity - velocity).norm() <= rule.max_velocity_gap_m_s;
     sample.active = options_.assist &&
                     Members(learner_.tree().nodes(), update.current) >= rule.min_members &&
                     (!rule.require_label_or_answer || confirmed) &&
