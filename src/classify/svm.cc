@@ -37,11 +37,14 @@
 namespace apprentice::classify {
 
 struct Svm::State : SvmModel {
-  // Derived (not saved): ||s||^2 per support vector and the l x K(K-1)/2 matrix
-  // W with W(s, p) = coefficient of s in pair p's decision function (0 when s
-  // belongs to neither class of p), so a block of decision values is K*W - rho.
+  // Derived (not saved): ||s||^2 per support vector, the offsets of each
+  // class's support vectors (sv_start[i] .. sv_start[i + 1]) and, per class i,
+  // its support vectors' coefficients as an n_i x (K-1) matrix (libsvm's
+  // sv_coef block transposed: column r is the pair with the r-th other class),
+  // so a block of decision values is one product per class (ClassProducts).
   Eigen::VectorXd sv_squared_norms;
-  Eigen::MatrixXd pair_weights;
+  std::vector<Eigen::Index> sv_start;
+  std::vector<Eigen::MatrixXd> class_weights;
 };
 
 namespace {
@@ -134,22 +137,17 @@ std::shared_ptr<Svm::State> FinishState(std::shared_ptr<Svm::State> s) {
   const auto l = s->support_vectors.rows();
   const auto k = static_cast<int64_t>(s->trained_classes.size());
   s->sv_squared_norms = s->support_vectors.rowwise().squaredNorm();
-  s->pair_weights = Eigen::MatrixXd::Zero(l, NumPairs(k));
-  std::vector<Eigen::Index> start(static_cast<size_t>(k) + 1, 0);
+  std::vector<Eigen::Index>& start = s->sv_start;
+  start.assign(static_cast<size_t>(k) + 1, 0);
   for (int64_t i = 0; i < k; ++i) start[i + 1] = start[i] + s->class_sv_counts[i];
   APPRENTICE_DEMAND(start[k] == l);
-  // seed 001 eq. 4 per pair, in libsvm's layout (svm_predict_values): SVs of
-  // class i weigh sv_coef[j-1], SVs of class j weigh sv_coef[i].
-  for (int64_t i = 0; i < k; ++i) {
-    for (int64_t j = i + 1; j < k; ++j) {
-      const auto p = PairIndex(i, j, k);
-      for (Eigen::Index sv = start[i]; sv < start[i + 1]; ++sv) {
-        s->pair_weights(sv, p) = s->coefficients(j - 1, sv);
-      }
-      for (Eigen::Index sv = start[j]; sv < start[j + 1]; ++sv) {
-        s->pair_weights(sv, p) = s->coefficients(i, sv);
-      }
-    }
+  // seed 001 eq. 4 per pair, in libsvm's layout (svm_predict_values): in pair
+  // (i, j), SVs of class i weigh sv_coef[j-1], SVs of class j weigh sv_coef[i];
+  // so row r of class i's block is its pair with class r (r < i) or r + 1.
+  s->class_weights.clear();
+  for (int64_t i = 0; k > 1 && i < k; ++i) {
+    s->class_weights.emplace_back(
+        s->coefficients.middleCols(start[i], start[i + 1] - start[i]).transpose());
   }
   return s;
 }
@@ -369,19 +367,62 @@ std::shared_ptr<Svm::State> FitRows(const SvmTrainingSet& set, LibsvmRows& nodes
   return FinishState(std::move(s));
 }
 
-// Decision values of a block of frames: K*W - rho with the RBF kernel expanded
-// as ||x||^2 + ||s||^2 - 2 x*s (one matrix product per block instead of libsvm's
-// row-by-row sparse loop).
+// The products of a kernel block (B x L, its columns grouped by class: class a
+// owns columns start[a] .. start[a + 1]) with each class's coefficients:
+// products[a] = K_a * weights[a], weights[a] being n_a x (models (k-1)) with
+// column m (k-1) + r for model m and class a's pair with its r-th other class
+// (r = o for a class o < a, o - 1 for o > a; libsvm's sv_coef order). A pair's
+// decision function reads only the frames of its two classes, so these k
+// products do the work of one K * W with a W that is zero outside them, with
+// k/2 times fewer multiply-adds (k = 8 gestures: 4 times; the dense product was
+// a third of a LOUO run's CPU, docs/results.md, issue 22's fourth lever).
+std::vector<Eigen::MatrixXd> ClassProducts(const Eigen::MatrixXd& kernel,
+                                           const std::vector<Eigen::Index>& start,
+                                           const std::vector<Eigen::MatrixXd>& weights) {
+  std::vector<Eigen::MatrixXd> products(weights.size());
+  for (size_t a = 0; a < weights.size(); ++a) {
+    const Eigen::Index n = start[a + 1] - start[a];
+    if (n == 0) {
+      products[a] = Eigen::MatrixXd::Zero(kernel.rows(), weights[a].cols());
+    } else {
+      products[a].noalias() = kernel.middleCols(start[a], n) * weights[a];
+    }
+  }
+  return products;
+}
+
+// Decision values of model m (pairs in libsvm's order) from ClassProducts:
+// pair (a, b) adds class a's part against b and class b's part against a.
+void PairDecisions(const std::vector<Eigen::MatrixXd>& products, int64_t m,
+                   const Eigen::Ref<const Eigen::RowVectorXd>& rho,
+                   Eigen::Ref<RowMajorMatrix> out) {
+  const auto k = static_cast<int64_t>(products.size());
+  for (int64_t a = 0, p = 0; a < k; ++a) {
+    for (int64_t b = a + 1; b < k; ++b, ++p) {
+      out.col(p) =
+          (products[a].col(m * (k - 1) + b - 1) + products[b].col(m * (k - 1) + a)).array() -
+          rho[p];
+    }
+  }
+}
+
+// The RBF kernel between a block of frames and `y` (rows), expanded as
+// ||x||^2 + ||y||^2 - 2 x*y (one matrix product per block instead of libsvm's
+// row-by-row sparse loop), clamped at 0 (cancellation), then Eigen's vectorised
+// exp: the exponentials, not the products, dominate a scalar loop.
+Eigen::MatrixXd RbfBlock(const Eigen::Ref<const RowMajorMatrix>& x, const RowMajorMatrix& y,
+                         const Eigen::VectorXd& y_norms, double gamma) {
+  const Eigen::VectorXd xn = x.rowwise().squaredNorm();
+  Eigen::MatrixXd k = x * y.transpose();  // B x rows of y
+  k = ((-2.0 * k).colwise() + xn).rowwise() + y_norms.transpose();
+  return (k.array().max(0.0) * -gamma).exp().matrix();
+}
+
+// Decision values of a block of frames.
 void BlockDecisions(const Svm::State& s, const Eigen::Ref<const RowMajorMatrix>& x,
                     Eigen::Ref<RowMajorMatrix> out) {
-  const Eigen::VectorXd xn = x.rowwise().squaredNorm();
-  Eigen::MatrixXd k = x * s.support_vectors.transpose();  // B x l
-  // ||x - s||^2 clamped at 0 (cancellation), then Eigen's vectorised exp: the
-  // exponentials, not the products, dominate a scalar loop.
-  k = ((-2.0 * k).colwise() + xn).rowwise() + s.sv_squared_norms.transpose();
-  k = (k.array().max(0.0) * -s.parameters.gamma).exp().matrix();
-  out.noalias() = k * s.pair_weights;
-  out.rowwise() -= s.rho.transpose();
+  const Eigen::MatrixXd k = RbfBlock(x, s.support_vectors, s.sv_squared_norms, s.parameters.gamma);
+  PairDecisions(ClassProducts(k, s.sv_start, s.class_weights), 0, s.rho.transpose(), out);
 }
 
 constexpr Eigen::Index kBlock = 256;
@@ -702,7 +743,6 @@ void GridSearchSmo(const SvmTrainingSet& set, const GridOptions& options,
     const std::vector<Eigen::Index>& test = split[f].test;
     const auto t_count = static_cast<Eigen::Index>(test.size());
     const auto k = static_cast<int64_t>(layout.classes.size());
-    const auto l = static_cast<Eigen::Index>(layout.rows.size());
     if (k == 1) {
       const RowMajorMatrix none(t_count, 0);
       for (int64_t c = 0; c < cs; ++c) {
@@ -713,16 +753,19 @@ void GridSearchSmo(const SvmTrainingSet& set, const GridOptions& options,
       return;
     }
     const int64_t pairs = NumPairs(k);
-    std::vector<Eigen::MatrixXd> weights(static_cast<size_t>(cs), Eigen::MatrixXd::Zero(l, pairs));
+    // Class a's coefficients in its pairs, for every C (ClassProducts' layout;
+    // zero for the frames that are no support vector of that C).
+    std::vector<Eigen::MatrixXd> weights;
+    const std::vector<Eigen::Index>& st = layout.start;
+    for (int64_t a = 0; a < k; ++a) weights.emplace_back(st[a + 1] - st[a], cs * (k - 1));
     std::vector<Eigen::RowVectorXd> rho(static_cast<size_t>(cs), Eigen::RowVectorXd(pairs));
     for (int64_t c = 0; c < cs; ++c) {
       const auto& pf = fits[f][c * gammas + g];
       for (int64_t a = 0, p = 0; a < k; ++a) {
         for (int64_t b = a + 1; b < k; ++b, ++p) {
-          const Eigen::Index ca = layout.start[a + 1] - layout.start[a];
-          const Eigen::Index cb = layout.start[b + 1] - layout.start[b];
-          weights[c].col(p).segment(layout.start[a], ca) = pf[p].coef.head(ca);
-          weights[c].col(p).segment(layout.start[b], cb) = pf[p].coef.segment(ca, cb);
+          const Eigen::Index ca = st[a + 1] - st[a], cb = st[b + 1] - st[b];
+          weights[a].col(c * (k - 1) + b - 1) = pf[p].coef.head(ca);
+          weights[b].col(c * (k - 1) + a) = pf[p].coef.segment(ca, cb);
           rho[c][p] = pf[p].rho;
         }
       }
@@ -734,14 +777,12 @@ void GridSearchSmo(const SvmTrainingSet& set, const GridOptions& options,
       const Eigen::Index len = std::min(kBlock, t_count - r0);
       RowMajorMatrix x(len, set.features.cols());
       for (Eigen::Index r = 0; r < len; ++r) x.row(r) = set.features.row(test[r0 + r]);
-      const Eigen::VectorXd xn = x.rowwise().squaredNorm();
-      Eigen::MatrixXd kx = x * train.transpose();  // len x l
-      kx = ((-2.0 * kx).colwise() + xn).rowwise() + train_norms.transpose();
-      kx = (kx.array().max(0.0) * -gamma).exp().matrix();
+      const std::vector<Eigen::MatrixXd> products =
+          ClassProducts(RbfBlock(x, train, train_norms, gamma), st, weights);
+      RowMajorMatrix dec(len, pairs);
       for (int64_t c = 0; c < cs; ++c) {
         const int64_t cell = c * gammas + g;
-        RowMajorMatrix dec = kx * weights[c];
-        dec.rowwise() -= rho[c];
+        PairDecisions(products, c, rho[c], dec);
         StoreOutOfFold(layout.classes, set.num_classes, test.data() + r0, len, dec,
                        predictions[cell], decisions[cell]);
       }
