@@ -661,5 +661,39 @@ TEST(ClassifySmo, GridSearchAgreesWithLibsvmGrid) {
   EXPECT_LT((ours.out_of_fold_decisions - ref.out_of_fold_decisions).cwiseAbs().maxCoeff(), 1e-4);
 }
 
+// The grid's out-of-fold decision values (one product per class of the
+// held-out frames' kernel block, each C's coefficients in its own columns)
+// equal a plain fit of the fold's training frames evaluated on its held-out
+// frames. The smallest C is solved cold (the C path starts there), and it is
+// listed last, so its coefficients are the last model of the grid's layout.
+TEST(ClassifySmo, GridOutOfFoldDecisionsEqualTheFoldsOwnFits) {
+  const SvmTrainingSet set = Blobs(4, 30, 3, 6, 23);
+  GridOptions options{.c_values = {1000.0, 0.3}, .gamma_factors = {1.0, 4.0}, .folds = 3};
+  const GridSearchResult grid = GridSearch(set, options);
+  ASSERT_EQ(grid.best.c, 0.3) << "the data should make the cold-started C the best";
+  for (int32_t f = 0; f < options.folds; ++f) {
+    SvmTrainingSet train;
+    train.num_classes = set.num_classes;
+    std::vector<Eigen::Index> train_rows, test_rows;
+    for (size_t i = 0; i < set.labels.size(); ++i) {
+      (grid.fold_of_frame[i] == f ? test_rows : train_rows).push_back(static_cast<Eigen::Index>(i));
+    }
+    train.features = set.features(train_rows, Eigen::all);
+    for (Eigen::Index r : train_rows) train.labels.push_back(set.labels[static_cast<size_t>(r)]);
+    const Svm svm = TrainSvm(train, grid.best, options.svm);
+    const FrameMatrix held_out = set.features(test_rows, Eigen::all);
+    const FrameMatrix dec = svm.DecisionValues(View(held_out));
+    ASSERT_EQ(dec.cols(), grid.out_of_fold_decisions.cols());
+    for (size_t t = 0; t < test_rows.size(); ++t) {
+      for (Eigen::Index q = 0; q < dec.cols(); ++q) {
+        const double expected = dec(static_cast<Eigen::Index>(t), q);
+        EXPECT_NEAR(grid.out_of_fold_decisions(test_rows[t], q), expected,
+                    1e-12 * std::max(1.0, std::fabs(expected)))
+            << "fold " << f << " frame " << test_rows[t] << " pair " << q;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace apprentice::classify
