@@ -807,45 +807,38 @@ const std::vector<int32_t>& Svm::trained_classes() const {
   return state_->trained_classes;
 }
 
-Eigen::VectorXi Svm::Predict(ConstFramesView frames) const {
-  if (!state_) throw InvalidArgument("SVM: expected a trained model, found an empty one");
-  CheckFrames(*state_, frames);
-  const RowMajorMatrix dec = AllDecisions(*state_, frames);
-  Eigen::VectorXi out(frames.rows());
-  std::vector<int> votes(state_->trained_classes.size());
-  for (Eigen::Index r = 0; r < frames.rows(); ++r) {
-    out[r] = state_->trained_classes.size() == 1
-                 ? state_->trained_classes[0]
-                 : Vote(state_->trained_classes, dec.row(r).data(), votes);
+namespace {
+
+// The majority vote of every row of decision values `dec`.
+Eigen::VectorXi VotesOf(const Svm::State& s, const RowMajorMatrix& dec) {
+  Eigen::VectorXi out(dec.rows());
+  std::vector<int> votes(s.trained_classes.size());
+  for (Eigen::Index r = 0; r < dec.rows(); ++r) {
+    out[r] = s.trained_classes.size() == 1 ? s.trained_classes[0]
+                                           : Vote(s.trained_classes, dec.row(r).data(), votes);
   }
   return out;
 }
 
-FrameMatrix Svm::DecisionValues(ConstFramesView frames) const {
-  if (!state_) throw InvalidArgument("SVM: expected a trained model, found an empty one");
-  CheckFrames(*state_, frames);
-  return AllDecisions(*state_, frames);
-}
-
-FrameMatrix Svm::PredictProbabilities(ConstFramesView frames) const {
-  if (!state_) throw InvalidArgument("SVM: expected a trained model, found an empty one");
-  if (!state_->probabilities) {
+void CheckProbabilities(const Svm::State& s) {
+  if (!s.probabilities) {
     throw InvalidArgument(
         "SVM: expected a model trained with probability = true, found one without Platt sigmoids");
   }
-  CheckFrames(*state_, frames);
-  const State& s = *state_;
-  const RowMajorMatrix dec = AllDecisions(s, frames);
+}
+
+// The class probabilities of every row of decision values `dec`.
+FrameMatrix ProbabilitiesOf(const Svm::State& s, const RowMajorMatrix& dec) {
   const int k = static_cast<int>(s.trained_classes.size());
-  FrameMatrix out = FrameMatrix::Zero(frames.rows(), s.num_classes);
+  FrameMatrix out = FrameMatrix::Zero(dec.rows(), s.num_classes);
   // libsvm's svm_predict_probability: pairwise sigmoids clipped to
   // [1e-7, 1 - 1e-7], then coupled (two classes: the sigmoid itself).
   const double min_prob = 1e-7;
   // One job per block of kBlock frames (each frame is independent and writes
   // its own row), so the result does not depend on the thread count.
-  const Eigen::Index blocks = (frames.rows() + kBlock - 1) / kBlock;
+  const Eigen::Index blocks = (dec.rows() + kBlock - 1) / kBlock;
   ParallelFor(blocks, 0, [&](int64_t b) {
-    const Eigen::Index r0 = b * kBlock, r1 = std::min(r0 + kBlock, frames.rows());
+    const Eigen::Index r0 = b * kBlock, r1 = std::min(r0 + kBlock, dec.rows());
     for (Eigen::Index t = r0; t < r1; ++t) {
       if (k == 1) {
         out(t, s.trained_classes[0]) = 1.0;
@@ -870,8 +863,38 @@ FrameMatrix Svm::PredictProbabilities(ConstFramesView frames) const {
       for (int i = 0; i < k; ++i) out(t, s.trained_classes[i]) = probs[i];
     }
   });
-
   return out;
+}
+
+}  // namespace
+
+const Svm::State& Svm::Checked(ConstFramesView frames) const {
+  if (!state_) throw InvalidArgument("SVM: expected a trained model, found an empty one");
+  CheckFrames(*state_, frames);
+  return *state_;
+}
+
+Eigen::VectorXi Svm::Predict(ConstFramesView frames) const {
+  const State& s = Checked(frames);
+  return VotesOf(s, AllDecisions(s, frames));
+}
+
+FrameMatrix Svm::DecisionValues(ConstFramesView frames) const {
+  const State& s = Checked(frames);
+  return AllDecisions(s, frames);
+}
+
+FrameMatrix Svm::PredictProbabilities(ConstFramesView frames) const {
+  if (state_) CheckProbabilities(*state_);
+  const State& s = Checked(frames);
+  return ProbabilitiesOf(s, AllDecisions(s, frames));
+}
+
+Svm::Classified Svm::Classify(ConstFramesView frames) const {
+  if (state_) CheckProbabilities(*state_);
+  const State& s = Checked(frames);
+  const RowMajorMatrix dec = AllDecisions(s, frames);
+  return {.decisions = VotesOf(s, dec), .probabilities = ProbabilitiesOf(s, dec)};
 }
 
 GridSearchResult GridSearch(const SvmTrainingSet& set, const GridOptions& options) {

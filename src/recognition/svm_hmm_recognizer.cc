@@ -149,9 +149,10 @@ io::Json GridTable(const classify::GridSearchResult& grid) {
 }
 
 FrameClassifierOutput Classify(const classify::Svm& svm, const FrameMatrix& x) {
-  const Eigen::VectorXi d = svm.Predict(View(x));
+  classify::Svm::Classified c = svm.Classify(View(x));
+  const Eigen::VectorXi& d = c.decisions;
   return {.decisions = std::vector<int32_t>(d.data(), d.data() + d.size()),
-          .probabilities = svm.PredictProbabilities(View(x))};
+          .probabilities = std::move(c.probabilities)};
 }
 
 std::vector<FrameClassifierOutput> InnerSvmOutputs(const InnerGroups& groups,
@@ -259,9 +260,10 @@ SvmHmmRecognition SvmHmmRecognizer::Recognize(const Demonstration& demonstration
 SvmHmmRecognition SvmHmmRecognizer::RecognizeFeatures(ConstFramesView features,
                                                       bool posteriors) const {
   SvmHmmRecognition r;
-  const Eigen::VectorXi d = state_->svm.Predict(features);
+  classify::Svm::Classified c = state_->svm.Classify(features);
+  const Eigen::VectorXi& d = c.decisions;
   r.svm = {.decisions = std::vector<int32_t>(d.data(), d.data() + d.size()),
-           .probabilities = state_->svm.PredictProbabilities(features)};
+           .probabilities = std::move(c.probabilities)};
   r.labels = state_->hmm.Decode(r.svm);
   if (posteriors) r.posteriors = state_->hmm.ActionPosteriors(r.svm);
   return r;
@@ -453,9 +455,9 @@ std::optional<int32_t> SvmHmmStream::Push(std::span<const double> features) {
                                       r.dimension(), features.size()));
   }
   const ConstFramesView frame(features.data(), 1, r.dimension());
-  const Eigen::VectorXi d = r.svm().Predict(frame);
-  const FrameClassifierOutput out{.decisions = {d(0)},
-                                  .probabilities = r.svm().PredictProbabilities(frame)};
+  classify::Svm::Classified c = r.svm().Classify(frame);
+  const FrameClassifierOutput out{.decisions = {c.decisions(0)},
+                                  .probabilities = std::move(c.probabilities)};
   const models::LogLikelihoodMatrix loglik = StateLogLikelihoods(r.hmm().state(), out);
   const std::optional<int32_t> state = impl_->viterbi.Push(loglik.row(0).transpose());
   if (!state) return std::nullopt;

@@ -284,6 +284,22 @@ TEST(ClassifySvm, ProbabilitiesSumToOneAndAbsentClassesGetZero) {
   EXPECT_GT(agree, p.rows() * 8 / 10);
 }
 
+// Classify is Predict and PredictProbabilities from one evaluation of the
+// decision values: the same numbers, to the bit; and the same errors.
+TEST(ClassifySvm, ClassifyIsPredictAndPredictProbabilities) {
+  const SvmTrainingSet set = Blobs(4, 30, 3, 3, 13);
+  const Svm svm = TrainSvm(set, {.c = 10.0, .gamma = 0.5}, {.probability = true});
+  const FrameMatrix frames = Blobs(4, 70, 3, 1, 14).features * 1.5;
+  const Svm::Classified c = svm.Classify(View(frames));
+  EXPECT_EQ(c.decisions, svm.Predict(View(frames)));
+  EXPECT_EQ(c.probabilities, svm.PredictProbabilities(View(frames)));
+  EXPECT_THAT(InvalidArgumentMessage([&] { Svm().Classify(View(frames)); }),
+              HasSubstr("found an empty one"));
+  const Svm plain = TrainSvm(set, {.c = 10.0, .gamma = 0.5}, {});
+  EXPECT_THAT(InvalidArgumentMessage([&] { plain.Classify(View(frames)); }),
+              HasSubstr("without Platt sigmoids"));
+}
+
 TEST(ClassifySvm, BinaryProbabilityIsMonotoneInTheDecisionValue) {
   const SvmTrainingSet set = Blobs(2, 60, 2, 3, 13);
   const Svm svm = TrainSvm(set, {.c = 1.0, .gamma = 0.5}, {.probability = true});

@@ -121,6 +121,14 @@ class Svm {
   /// n x num_classes class probabilities (rows sum to 1; classes absent from
   /// training get 0). @throws InvalidArgument unless has_probabilities().
   FrameMatrix PredictProbabilities(ConstFramesView frames) const;
+  /// Predict and PredictProbabilities of the same frames from one evaluation
+  /// of the decision values (the kernel blocks are most of either's cost).
+  /// @throws InvalidArgument unless has_probabilities().
+  struct Classified {
+    Eigen::VectorXi decisions;
+    FrameMatrix probabilities;
+  };
+  Classified Classify(ConstFramesView frames) const;
 
   /// The saved members. @throws InvalidArgument on an untrained (empty) Svm.
   const SvmModel& model() const;
@@ -135,6 +143,8 @@ class Svm {
   const State& state() const { return *state_; }
 
  private:
+  // The state, after checking that there is one and that `frames` fit it.
+  const State& Checked(ConstFramesView frames) const;
   std::shared_ptr<const State> state_;
 };
 
