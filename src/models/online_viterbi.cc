@@ -156,7 +156,7 @@ double FixedLagViterbi::log_probability() const {
   return frames_ == 0 ? kNegInf : delta_.maxCoeff();
 }
 
-std::vector<int32_t> FixedLagViterbi::Finish() {
+std::vector<int32_t> FixedLagViterbi::BestPath() const {
   if (frames_ == 0) throw InvalidArgument("no frame to decode, expected at least one");
   Eigen::VectorXd final_delta = delta_;
   if (chain_->exit()) final_delta.array() += chain_->exit()->array().log();
@@ -172,6 +172,11 @@ std::vector<int32_t> FixedLagViterbi::Finish() {
     out[static_cast<size_t>(t - first)] = state;
     if (t > first) state = BackRow(t)[state];
   }
+  return out;
+}
+
+std::vector<int32_t> FixedLagViterbi::Finish() {
+  std::vector<int32_t> out = BestPath();
   Reset();
   return out;
 }
@@ -179,6 +184,10 @@ std::vector<int32_t> FixedLagViterbi::Finish() {
 WindowedViterbi::WindowedViterbi(const StateChain& chain, int64_t window)
     : chain_(&chain), window_(window), before_(chain) {
   if (window < 1) throw InvalidArgument(fmt::format("window {}, expected ≥ 1", window));
+  // The chain Push rebuilds while the window has not slid: the prior is then
+  // the initial distribution.
+  prefix_chain_ = std::make_shared<const StateChain>(chain.initial(), chain.transitions(),
+                                                     std::nullopt, chain.kernel());
   Reset();
 }
 
@@ -186,6 +195,7 @@ void WindowedViterbi::Reset() {
   before_.Reset();
   frames_buffer_.resize(0, chain_->num_states());
   prior_ = chain_->initial();
+  prefix_.emplace(*prefix_chain_, window_);
   path_ = ViterbiPath{};
   frames_ = 0;
 }
@@ -194,18 +204,37 @@ const ViterbiPath& WindowedViterbi::Push(const Eigen::Ref<const Eigen::VectorXd>
   CheckFrame(*chain_, frame_loglik, frames_);
   const Eigen::Index n = chain_->num_states();
   const int64_t t = frames_;
-  // The window after this frame: s..t. When it slides, the frame leaving it
-  // (s - 1) joins the filter, whose one-step prediction is the new prior.
+  // The window after this frame: s..t.
   const int64_t start = std::max<int64_t>(0, t - window_ + 1);
-  ForwardFilter before = before_;
-  Eigen::VectorXd prior = prior_;
-  if (start > 0) {
-    before.Push(frames_buffer_.row((start - 1) % window_).transpose());
-    // P(state at s | x_0..s-1) = alpha^_{s-1} A, renormalised so that rounding
-    // keeps it a distribution.
-    prior = chain_->transitions().transpose() * before.state_probabilities();
-    prior /= prior.sum();
+  const auto impossible = [&] {
+    return InvalidArgument(
+        fmt::format("frame {} has probability 0 under the model (window from frame {})", t, start));
+  };
+  if (start == 0) {
+    // The window is the prefix 0..t and its run the same decoder for every
+    // t: push only the new frame (a failed Push leaves the decoder unchanged).
+    try {
+      prefix_->Push(frame_loglik);
+    } catch (const InvalidArgument&) {
+      throw impossible();
+    }
+    // No exits and a reachable frame: BestPath cannot throw.
+    path_.states = prefix_->BestPath();
+    path_.log_probability = prefix_->log_probability();
+    frames_buffer_.conservativeResize(t + 1, n);
+    frames_buffer_.row(t) = frame_loglik.transpose();
+    frames_ += 1;
+    return path_;
   }
+  prefix_.reset();  // The window slides from now on (until Reset).
+  ForwardFilter before = before_;
+  // When it slides, the frame leaving it (s - 1) joins the filter, whose
+  // one-step prediction is the new prior.
+  before.Push(frames_buffer_.row((start - 1) % window_).transpose());
+  // P(state at s | x_0..s-1) = alpha^_{s-1} A, renormalised so that rounding
+  // keeps it a distribution.
+  Eigen::VectorXd prior = chain_->transitions().transpose() * before.state_probabilities();
+  prior /= prior.sum();
   // Rebuild the window's run: a chain with the prior as its initial
   // distribution, then one full backtrack (lag = window).
   const StateChain window_chain(prior, chain_->transitions(), std::nullopt, chain_->kernel());
@@ -219,8 +248,7 @@ const ViterbiPath& WindowedViterbi::Push(const Eigen::Ref<const Eigen::VectorXd>
   try {
     decoder.Push(row(t));
   } catch (const InvalidArgument&) {
-    throw InvalidArgument(
-        fmt::format("frame {} has probability 0 under the model (window from frame {})", t, start));
+    throw impossible();
   }
   ViterbiPath path;
   path.log_probability = decoder.log_probability();

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -230,6 +231,70 @@ TEST(WindowedViterbiTest, IsBatchViterbiOnTheWindowWithTheFilteredPrior) {
       }
     }
   }
+}
+
+// The windowed decoder's definition, rebuilt for every frame: a chain with
+// the decoder's prior and a fresh fixed-lag decoder over the window's frames.
+ViterbiPath RebuiltWindow(const StateChain& chain, const Eigen::VectorXd& prior,
+                          const LogLikelihoodMatrix& l, Eigen::Index start, Eigen::Index t) {
+  const StateChain window_chain(prior, chain.transitions(), std::nullopt, chain.kernel());
+  FixedLagViterbi decoder(window_chain, t - start + 1);
+  for (Eigen::Index k = start; k <= t; ++k) decoder.Push(l.row(k).transpose());
+  ViterbiPath path;
+  path.log_probability = decoder.log_probability();
+  path.states = decoder.Finish();
+  return path;
+}
+
+TEST(WindowedViterbiTest, EveryFrameIsTheRebuiltWindowBitForBitAndCopiesGoOnAlike) {
+  // Before the window slides one decoder is pushed frame by frame (O(N^2) a
+  // frame); it must give what rebuilding the window's run gives, at every
+  // frame, and a copy taken mid-prefix must go on as the original.
+  std::mt19937_64 rng(21);
+  const std::vector<StateChain> chains = Chains(rng);
+  for (size_t c = 0; c < chains.size(); ++c) {
+    const StateChain& chain = chains[c];
+    const LogLikelihoodMatrix l = Frames(rng, 70, chain.num_states(), c == 4 ? 2 : 0);
+    WindowedViterbi decoder(chain, 25);
+    std::optional<WindowedViterbi> copy;
+    for (Eigen::Index t = 0; t < l.rows(); ++t) {
+      SCOPED_TRACE("chain " + std::to_string(c) + " frame " + std::to_string(t));
+      const Eigen::VectorXd prior_before = decoder.prior();
+      const ViterbiPath path = decoder.Push(l.row(t).transpose());
+      const Eigen::Index start = std::max<Eigen::Index>(0, t - 24);
+      const ViterbiPath rebuilt = RebuiltWindow(chain, decoder.prior(), l, start, t);
+      EXPECT_EQ(path.states, rebuilt.states);
+      EXPECT_EQ(path.log_probability, rebuilt.log_probability);
+      if (start == 0) {
+        EXPECT_EQ(decoder.prior(), prior_before);
+      }
+      if (copy) {
+        const ViterbiPath& other = copy->Push(l.row(t).transpose());
+        EXPECT_EQ(other.states, path.states);
+        EXPECT_EQ(other.log_probability, path.log_probability);
+      }
+      if (t == 10) copy.emplace(decoder);
+    }
+    decoder.Reset();
+    EXPECT_EQ(decoder.Push(l.row(0).transpose()).states,
+              RebuiltWindow(chain, chain.initial(), l, 0, 0).states);
+  }
+}
+
+TEST(FixedLagViterbiTest, BestPathIsFinishWithoutTheReset) {
+  std::mt19937_64 rng(22);
+  const StateChain chain = LeftToRight(5, 0.8);
+  const LogLikelihoodMatrix l = Frames(rng, 30, 5);
+  FixedLagViterbi decoder(chain, 40);
+  EXPECT_THAT(InvalidArgumentMessage([&] { (void)decoder.BestPath(); }),
+              ::testing::HasSubstr("no frame to decode"));
+  for (Eigen::Index t = 0; t < l.rows(); ++t) {
+    decoder.Push(l.row(t).transpose());
+    EXPECT_EQ(decoder.BestPath(), Viterbi(chain, l.topRows(t + 1)).states);
+    EXPECT_EQ(decoder.frames(), t + 1);
+  }
+  const std::vector<int32_t> path = decoder.BestPath();
+  EXPECT_EQ(decoder.Finish(), path);
 }
 
 TEST(WindowedViterbiTest, RefusesBadOptionsAndFrames) {

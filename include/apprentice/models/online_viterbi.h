@@ -8,6 +8,7 @@
 /// log-likelihoods (one per state).
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -50,6 +51,11 @@ class FixedLagViterbi {
   /// @throws InvalidArgument if no frame has arrived or no path can end here
   ///   (every reachable state has exit probability 0).
   std::vector<int32_t> Finish();
+  /// What Finish() would return now, without resetting the decoder: the
+  /// streaming caller can read the best path of the frames so far and go on
+  /// pushing. O(min(lag, frames)).
+  /// @throws InvalidArgument as Finish().
+  std::vector<int32_t> BestPath() const;
   /// max_j delta_t(j) so far: log p(x_0..t, best path), without exit terms.
   double log_probability() const;
   int64_t lag() const { return lag_; }
@@ -81,9 +87,12 @@ class FixedLagViterbi {
 /// terms (the window's end is not the stream's). The prior carries the whole
 /// history into the window, which a uniform or initial prior would forget;
 /// unlike fixed-lag decisions, the window path is re-decided as a whole at
-/// every frame. O(window * N^2) per frame (a fresh Viterbi over the window;
-/// O(window * nnz) with the sparse kernels) and O(window * N) memory; while
-/// t < window the path equals batch `Viterbi` on the prefix (without exits).
+/// every frame. O(window * N^2) per frame once the window slides (a fresh
+/// Viterbi over the window; O(window * nnz) with the sparse kernels) and
+/// O(window * N) memory; while t < window the path equals batch `Viterbi` on
+/// the prefix (without exits), and since the prior is then the initial
+/// distribution for every frame, one decoder pushed frame by frame gives it
+/// (the same deltas in the same order): O(N^2 + t) per frame.
 class WindowedViterbi {
  public:
   /// Keeps a reference: `chain` must outlive the decoder.
@@ -111,6 +120,12 @@ class WindowedViterbi {
   int64_t window_;
   ForwardFilter before_;               // Has seen the frames before the window.
   LogLikelihoodMatrix frames_buffer_;  // The window's frames, ring indexed by t % window.
+  // While the window has not slid: the chain with the initial prior and no
+  // exits (what Push rebuilds for every frame later) and its decoder, pushed
+  // once per frame. Shared so that a copied WindowedViterbi's decoder still
+  // points to a live chain (the chain is immutable).
+  std::shared_ptr<const StateChain> prefix_chain_;
+  std::optional<FixedLagViterbi> prefix_;
   Eigen::VectorXd prior_;
   ViterbiPath path_;
   int64_t frames_ = 0;
