@@ -336,7 +336,7 @@ Eigen::VectorXd MotionPredictor::Twist(const FrameMatrix& rows, double end) cons
   return out;
 }
 
-Prediction MotionPredictor::Push(const Eigen::Ref<const Eigen::VectorXd>& frame) {
+MotionPredictor::Step MotionPredictor::Advance(const Eigen::Ref<const Eigen::VectorXd>& frame) {
   const Eigen::Index d = model_->generalized.cols();
   if (frame.size() != d) {
     throw InvalidArgument(
@@ -359,22 +359,33 @@ Prediction MotionPredictor::Push(const Eigen::Ref<const Eigen::VectorXd>& frame)
   }
   recent_.row(recent_count_ - 1) = x.transpose();
 
-  Prediction out;
-  out.state = path.states.back();
+  Step step;
+  step.state = path.states.back();
   int64_t n_sc = 0;
-  for (auto it = path.states.rbegin(); it != path.states.rend() && *it == out.state; ++it) ++n_sc;
-  const auto t_sc = static_cast<double>(state_start_[out.state]);
-  const double n = static_cast<double>(n_sc);
+  for (auto it = path.states.rbegin(); it != path.states.rend() && *it == step.state; ++it) ++n_sc;
+  step.t_sc = static_cast<double>(state_start_[step.state]);
+  step.n_sc = static_cast<double>(n_sc);
   // x_l is taken from o^(t_c) (seed 004 section IV), and t_c depends on v_f:
   // the twist of the generalized output is read at t_c with the previous
   // frame's v_f, which changes slowly.
   const Eigen::VectorXd observed = Twist(recent_, -1.0);
-  const Eigen::VectorXd learned = Twist(recent_, t_sc + n / velocity_factor_);
+  const Eigen::VectorXd learned = Twist(recent_, step.t_sc + step.n_sc / velocity_factor_);
   const double observed_norm = observed.norm(), learned_norm = learned.norm();
   if (observed_norm > options_.min_twist && learned_norm > options_.min_twist) {
     velocity_factor_ = std::clamp(learned_norm / observed_norm, options_.min_velocity_factor,
                                   options_.max_velocity_factor);
   }
+  return step;
+}
+
+void MotionPredictor::Observe(const Eigen::Ref<const Eigen::VectorXd>& frame) { Advance(frame); }
+
+Prediction MotionPredictor::Push(const Eigen::Ref<const Eigen::VectorXd>& frame) {
+  const Step step = Advance(frame);
+  const Eigen::Index d = model_->generalized.cols();
+  const double t_sc = step.t_sc, n = step.n_sc;
+  Prediction out;
+  out.state = step.state;
   out.velocity_factor = velocity_factor_;
   out.t_c = t_sc + n / velocity_factor_;
   const double last = static_cast<double>(model_->generalized.rows() - 1);

@@ -361,6 +361,38 @@ TEST(Prediction, StreamingEqualsBatch) {
   EXPECT_EQ(predictor.Push(stream.row(0).transpose()).t_o, batch[0].t_o);
 }
 
+TEST(Prediction, ObservedFramesAdvanceTheStateAsPushedOnes) {
+  // A replay by Observe (no GMR) leaves the predictor where Push leaves it:
+  // every later prediction equal bit for bit, across the window's slide.
+  const Arcs arcs;
+  const WindowModel w = BuildWindowModel(&arcs.previous, arcs.current, &arcs.next);
+  const FrameMatrix stream = Stream(w, 0.8, 0.02);
+  PredictOptions options;
+  options.window = 30;
+  options.twist_dimensions = {0, 1};
+  for (const Eigen::Index observed : {1, 17, 45}) {
+    MotionPredictor pushed(w, options), replayed(w, options);
+    for (Eigen::Index t = 0; t < observed; ++t) {
+      pushed.Push(stream.row(t).transpose());
+      replayed.Observe(stream.row(t).transpose());
+    }
+    EXPECT_EQ(replayed.frames(), observed);
+    for (Eigen::Index t = observed; t < observed + 40 && t < stream.rows(); ++t) {
+      const Prediction p = pushed.Push(stream.row(t).transpose());
+      const Prediction q = replayed.Push(stream.row(t).transpose());
+      EXPECT_EQ(p.state, q.state) << "frame " << t;
+      EXPECT_EQ(p.velocity_factor, q.velocity_factor) << "frame " << t;
+      EXPECT_EQ(p.t_o, q.t_o) << "frame " << t;
+      EXPECT_EQ(p.mean, q.mean) << "frame " << t;
+      EXPECT_EQ(p.covariance, q.covariance) << "frame " << t;
+      EXPECT_EQ(p.rate, q.rate) << "frame " << t;
+    }
+  }
+  MotionPredictor predictor(w, options);
+  EXPECT_THROW(predictor.Observe(Eigen::VectorXd::Zero(3)), InvalidArgument);
+  EXPECT_EQ(predictor.frames(), 0);
+}
+
 TEST(Prediction, DirectTwistFromVelocityDimensions) {
   // Dimensions 2, 3 of a 4-D path are a harmonic; the velocity factor from
   // them averaged (kDirect) is 1 on any path, as their values do not depend

@@ -146,11 +146,23 @@ class MotionPredictor {
   /// @throws InvalidArgument for a frame of another size or not finite, or
   ///   one no path of the window reaches (the predictor is then unchanged).
   Prediction Push(const Eigen::Ref<const Eigen::VectorXd>& frame);
+  /// Push without the prediction: the state estimate and v_f advance exactly
+  /// as Push advances them (the GMR is not evaluated), for a caller that
+  /// replays frames whose predictions it does not need.
+  /// @throws InvalidArgument as Push.
+  void Observe(const Eigen::Ref<const Eigen::VectorXd>& frame);
 
   int64_t frames() const { return viterbi_.frames(); }
   void Reset();
 
  private:
+  // What one frame leaves for eq. 2: s_c, t_sc and n_sc.
+  struct Step {
+    int32_t state = 0;
+    double t_sc = 0, n_sc = 0;
+  };
+  // The frame's state estimate, the recent frames and v_f (Push and Observe).
+  Step Advance(const Eigen::Ref<const Eigen::VectorXd>& frame);
   Eigen::VectorXd Twist(const FrameMatrix& rows, double end) const;
   Eigen::VectorXd GeneralizedAt(double t) const;
 
