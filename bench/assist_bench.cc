@@ -22,7 +22,8 @@
 // on the learner's worker thread): whole demonstrations per iteration, every
 // frame timed, and the medians, 99th percentiles and slowest of the closing
 // frames (K frames before a `closed` report), the applying frames (those
-// reporting `closed`) and all others as counters.
+// reporting `closed`) and all others as counters; `late` counts the applying
+// frames whose worker was not done when their Push began (that Push waits).
 // bench/assist.sh runs it; informational only, never a test threshold.
 //
 //   assist_bench [benchmark flags]
@@ -165,6 +166,7 @@ void BM_Delayed(benchmark::State& state) {
   }
   size_t round = 2;
   std::vector<double> closing, applying, other;
+  int64_t late = 0;  // Applying frames whose worker was not done yet (the Push waits).
   for (auto _ : state) {
     const FrameMatrix& x = rounds[round];
     round = round + 1 == rounds.size() ? 2 : round + 1;
@@ -179,10 +181,12 @@ void BM_Delayed(benchmark::State& state) {
         *paced += std::chrono::milliseconds(50);
         std::this_thread::sleep_until(*paced);
       }
+      const bool waits = learner.insert_pending() && !learner.insert_ready();
       const auto start = std::chrono::steady_clock::now();
       const assist::LearnerUpdate u = learner.Push(x.row(t).transpose());
       const auto stop = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(u);
+      if (u.closed && waits) ++late;
       times[static_cast<size_t>(t)] = std::chrono::duration<double>(stop - start).count();
       total += times[static_cast<size_t>(t)];
       if (u.closed) {
@@ -203,6 +207,7 @@ void BM_Delayed(benchmark::State& state) {
   }
   state.counters["insert_delay"] = static_cast<double>(k);
   state.counters["closes"] = static_cast<double>(closing.size());
+  state.counters["late"] = static_cast<double>(late);
   Quantiles(state, "close", std::move(closing));
   Quantiles(state, "apply", std::move(applying));
   Quantiles(state, "other", std::move(other));

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -47,6 +48,66 @@ LearnerOptions Effective(LearnerOptions options) {
 
 std::string Quoted(const std::string& label) {
   return label.empty() ? std::string() : fmt::format(" '{}'", label);
+}
+
+std::vector<int32_t> TopLevelNodes(const PrimitiveTree& tree) {
+  std::vector<int32_t> top;
+  for (const TreeNode& n : tree.nodes()) {
+    if (n.parent < 0) top.push_back(n.id);
+  }
+  return top;
+}
+
+// The graph over top-level nodes: the tree's counts with both ends mapped to
+// their top-level ancestors (seed VII.B: only the upper nodes predict).
+int64_t TopCount(const PrimitiveTree& tree, int32_t from, int32_t to) {
+  int64_t sum = 0;
+  for (const auto& [edge, count] : tree.graph().counts()) {
+    if (tree.TopLevel(edge.first) == from && tree.TopLevel(edge.second) == to) sum += count;
+  }
+  return sum;
+}
+
+int64_t TopOutgoing(const PrimitiveTree& tree, int32_t from) {
+  int64_t sum = 0;
+  for (const auto& [edge, count] : tree.graph().counts()) {
+    if (tree.TopLevel(edge.first) == from) sum += count;
+  }
+  return sum;
+}
+
+std::optional<int32_t> TopNext(const PrimitiveTree& tree, int32_t from) {
+  if (from < 0) return std::nullopt;
+  std::optional<int32_t> best;
+  int64_t best_count = 0;
+  for (const int32_t to : TopLevelNodes(tree)) {
+    const int64_t c = TopCount(tree, from, to);
+    if (c > best_count) {
+      best = to;
+      best_count = c;
+    }
+  }
+  return best;
+}
+
+// The window model of a triple (previous, current, next) of `tree`.
+WindowModel BuildWindow(const PrimitiveTree& tree, const std::array<int32_t, 3>& key,
+                        const WindowOptions& options) {
+  const auto model = [&](int32_t n) { return n < 0 ? nullptr : &tree.nodes()[n].model; };
+  return BuildWindowModel(model(key[0]), tree.nodes()[key[1]].model, model(key[2]), options);
+}
+
+// The first stream frame a new predictor over `window` is replayed from at
+// frame `at` (docs/assist.md, "The online learner", 3): the open segment's
+// frames and, with a previous primitive, as many of the previous segment's
+// last frames as the window's previous part covers; at most the last
+// `recent` frames (those the replay buffer holds).
+int64_t ReplayStart(const WindowModel& window, bool has_previous, int64_t previous_start,
+                    int64_t segment_start, int64_t at, int64_t recent) {
+  const int64_t first = has_previous
+                            ? std::max(previous_start, segment_start - window.part_frames[0])
+                            : segment_start;
+  return at - std::clamp<int64_t>(at - first, 0, recent);
 }
 
 }  // namespace
@@ -204,13 +265,23 @@ void OnlineLearner::CloseSegment(int64_t end, bool immediate, LearnerUpdate* upd
     // The job owns its frames and shares the current tree, which nothing
     // writes until the job's result replaces it (ApplyPending).
     std::shared_ptr<const PrimitiveTree> base = tree_;
-    FrameMatrix frames = open_.topRows(length);
-    auto job = [base = std::move(base), frames = std::move(frames),
-                starts = stream_start_]() -> InsertResult {
+    // The segment and the open frames up to this one: what the job inserts
+    // and prepares the applying frame from.
+    PrepareInput in{.frames = open_.topRows(open_rows_),
+                    .first_frame = segment_start_,
+                    .segment_start = end,
+                    .apply_at = frame_ - 1 + options_.insert_delay,
+                    .recognition_window = options_.recognition_window,
+                    .window = options_.window,
+                    .predict = options_.predict};
+    auto job = [base = std::move(base), in = std::move(in), length, starts = stream_start_,
+                retired = std::exchange(retired_, {})]() mutable -> InsertResult {
+      retired.clear();  // on the worker
       auto tree = std::make_shared<PrimitiveTree>(*base);
-      const int32_t node =
-          tree->Insert(ConstFramesView(frames.data(), frames.rows(), frames.cols()), starts);
-      return {std::move(tree), node};
+      const int32_t node = tree->Insert(Rows(in.frames, 0, length), starts);
+      const int32_t previous = node < 0 ? -1 : tree->TopLevel(node);
+      Prepared prepared = Prepare(*tree, previous, in);
+      return {std::move(tree), node, std::move(prepared)};
     };
     // std::launch::deferred runs the same job inside ApplyPending's get().
     pending_.emplace(PendingInsert{
@@ -241,7 +312,14 @@ void OnlineLearner::CloseSegment(int64_t end, bool immediate, LearnerUpdate* upd
   answered_next_.reset();
   queried_.clear();
   current_ = next_ = -1;
-  InvalidateModels();
+  if (options_.learn && !delayed) {
+    InvalidateModels();  // the tree changed
+  } else {
+    // The tree is as it was: its window models and spare predictors stay
+    // valid (they depend on the tree and the frames only).
+    RetirePredictor();
+    RestartRecognition();
+  }
 }
 
 void OnlineLearner::ApplyPending(LearnerUpdate* update) {
@@ -249,35 +327,113 @@ void OnlineLearner::ApplyPending(LearnerUpdate* update) {
   pending_.reset();
   // Rethrows the worker's exception: the insert is dropped, the tree stays.
   InsertResult result = pending.result.get();
-  const std::shared_ptr<PrimitiveTree> old = std::exchange(tree_, std::move(result.tree));
+  Prepared& prepared = result.prepared;
+  // The old tree's models and what refers to them are kept for the next job
+  // to free (the old recognisers point into the tree: they are replaced
+  // below, before anything reads them); the prepared windows are the new
+  // tree's.
+  auto& retired = *retired_.emplace_back(std::make_unique<Retired>());
+  retired.predictor = std::move(predictor_);
+  retired.spares = std::exchange(spare_, {});
+  retired.windows = std::exchange(windows_, std::move(prepared.windows));
+  retired.tree = std::exchange(tree_, std::move(result.tree));
+  window_key_ = {-2, -2, -2};
   pending.event.node = result.node;
   // Applied outside a Push (Label, Merge): the next Push reports it.
   (update != nullptr ? update->closed : unreported_) = pending.event;
   // The applied segment is still the previous one: a later close applies
   // the pending insert before its own.
   previous_ = result.node < 0 ? -1 : tree_->TopLevel(result.node);
-  InvalidateModels();  // before `old`, which the recognisers point into, goes
+  // The prepared predictors are those UpdatePredictor would replay up to the
+  // close; it takes them and replays only the frames since.
+  spare_ = std::move(prepared.predictors);
+  const int64_t replay = std::min(open_rows_, options_.recognition_window);
+  // Valid unless the open segment's start moved (max_segment_frames).
+  if (prepared.recognition && pending.event.end == segment_start_ &&
+      prepared.recognized <= replay) {
+    // The recognisers RestartRecognition would build, caught up on the
+    // frames that arrived since the close.
+    recognizers_ = std::move(prepared.recognizers);
+    for (auto& r : recognizers_) {
+      for (int64_t t = prepared.recognized; t < replay; ++t) r->Push(Rows(open_, t, 1));
+    }
+  } else {
+    RestartRecognition();
+  }
+}
+
+OnlineLearner::Prepared OnlineLearner::Prepare(const PrimitiveTree& tree, int32_t previous,
+                                               const PrepareInput& in) {
+  // Everything here is what the caller's thread would compute at the applying
+  // frame from the same tree and frames, so the results are the same; a part
+  // that fails is left out and the caller computes it (and meets the same
+  // error there).
+  Prepared p;
+  const int64_t end = in.first_frame + in.frames.rows();  // One past the closing frame.
+  const auto frame = [&](int64_t t) { return Rows(in.frames, t - in.first_frame, 1); };
+  const std::vector<int32_t> top = TopLevelNodes(tree);
+  try {
+    for (const int32_t node : top) {
+      p.recognizers.push_back(std::make_unique<Recognizer>(node, tree.nodes()[node].model.hmm));
+    }
+    p.recognized = std::min(end - in.segment_start, in.recognition_window);
+    for (auto& r : p.recognizers) {
+      for (int64_t t = 0; t < p.recognized; ++t) r->Push(frame(in.segment_start + t));
+    }
+    p.recognition = true;
+  } catch (const std::exception&) {
+    p.recognizers.clear();
+  }
+  const int64_t recent = std::min(in.apply_at, in.predict.window);
+  for (const int32_t current : top) {
+    const int32_t next = TopNext(tree, current).value_or(-1);
+    // The triples of the applying frame (previous known) and of the next
+    // close (no previous until its own insert is applied).
+    for (const int32_t prev : {previous, -1}) {
+      const WindowKey key{prev, current, next};
+      if (p.windows.contains(key)) continue;
+      try {
+        p.windows.emplace(key, BuildWindow(tree, key, in.window));
+      } catch (const std::exception&) {
+        continue;
+      }
+      if (prev != previous) continue;
+      const WindowModel& window = p.windows.at(key);
+      const int64_t start =
+          ReplayStart(window, previous >= 0, in.first_frame, in.segment_start, in.apply_at, recent);
+      try {
+        auto predictor = std::make_unique<MotionPredictor>(window, in.predict);
+        for (int64_t t = start; t < end; ++t) {
+          predictor->Observe(in.frames.row(t - in.first_frame).transpose());
+        }
+        p.predictors.emplace(key, Replayed{std::move(predictor), start});
+      } catch (const std::exception&) {
+        // Left to the caller, as a window that fails to build.
+      }
+    }
+  }
+  return p;
+}
+
+void OnlineLearner::RetirePredictor() {
+  if (predictor_) {
+    spare_.insert_or_assign(window_key_, Replayed{std::move(predictor_), predictor_start_});
+  }
+  window_key_ = {-2, -2, -2};
 }
 
 void OnlineLearner::InvalidateModels() {
-  // The predictor refers to a cached window whose node models just changed.
+  // The predictors refer to cached windows whose node models just changed.
+  spare_.clear();
   predictor_.reset();
   windows_.clear();
   window_key_ = {-2, -2, -2};
   RestartRecognition();
 }
 
-std::vector<int32_t> OnlineLearner::TopLevelNodes() const {
-  std::vector<int32_t> top;
-  for (const TreeNode& n : tree_->nodes()) {
-    if (n.parent < 0) top.push_back(n.id);
-  }
-  return top;
-}
-
 void OnlineLearner::RestartRecognition() {
   recognizers_.clear();
-  for (const int32_t node : TopLevelNodes()) {
+  for (const int32_t node : TopLevelNodes(*tree_)) {
     recognizers_.push_back(std::make_unique<Recognizer>(node, tree_->nodes()[node].model.hmm));
   }
   const int64_t replay = std::min(open_rows_, options_.recognition_window);
@@ -291,38 +447,6 @@ void OnlineLearner::StepRecognition() {
   for (auto& r : recognizers_) r->Push(last);
 }
 
-// The graph over top-level nodes: the tree's counts with both ends mapped to
-// their top-level ancestors (seed VII.B: only the upper nodes predict).
-int64_t OnlineLearner::TopCount(int32_t from, int32_t to) const {
-  int64_t sum = 0;
-  for (const auto& [edge, count] : tree_->graph().counts()) {
-    if (tree_->TopLevel(edge.first) == from && tree_->TopLevel(edge.second) == to) sum += count;
-  }
-  return sum;
-}
-
-int64_t OnlineLearner::TopOutgoing(int32_t from) const {
-  int64_t sum = 0;
-  for (const auto& [edge, count] : tree_->graph().counts()) {
-    if (tree_->TopLevel(edge.first) == from) sum += count;
-  }
-  return sum;
-}
-
-std::optional<int32_t> OnlineLearner::TopNext(int32_t from) const {
-  if (from < 0) return std::nullopt;
-  std::optional<int32_t> best;
-  int64_t best_count = 0;
-  for (const int32_t to : TopLevelNodes()) {
-    const int64_t c = TopCount(from, to);
-    if (c > best_count) {
-      best = to;
-      best_count = c;
-    }
-  }
-  return best;
-}
-
 std::string OnlineLearner::LabelOf(int32_t node) const {
   return node < 0 ? std::string() : tree_->nodes()[node].label;
 }
@@ -333,13 +457,14 @@ void OnlineLearner::Decide(LearnerUpdate* update) {
     // Prefix log-likelihood plus the smoothed log transition prior.
     const double k = static_cast<double>(recognizers_.size());
     const double a = options_.transition_pseudocount;
-    const double out = previous_ < 0 ? 0.0 : static_cast<double>(TopOutgoing(previous_));
+    const double out = previous_ < 0 ? 0.0 : static_cast<double>(TopOutgoing(*tree_, previous_));
     double best = -std::numeric_limits<double>::infinity();
     int32_t choice = -1;
     for (const auto& r : recognizers_) {
       double score = r->filter.log_likelihood();
       if (previous_ >= 0 && out + a * k > 0) {
-        score += std::log((static_cast<double>(TopCount(previous_, r->node)) + a) / (out + a * k));
+        score += std::log((static_cast<double>(TopCount(*tree_, previous_, r->node)) + a) /
+                          (out + a * k));
       }
       if (score > best) {
         best = score;
@@ -348,21 +473,21 @@ void OnlineLearner::Decide(LearnerUpdate* update) {
     }
     current_ = choice;
   } else {
-    current_ = TopNext(previous_).value_or(-1);
+    current_ = TopNext(*tree_, previous_).value_or(-1);
   }
   if (current_ < 0) {
     next_ = -1;
   } else if (answered_next_) {
     next_ = *answered_next_;
   } else {
-    next_ = TopNext(current_).value_or(-1);
+    next_ = TopNext(*tree_, current_).value_or(-1);
   }
   update->current = current_;
   update->previous = previous_;
   update->next = next_;
-  const int64_t out = current_ < 0 ? 0 : TopOutgoing(current_);
+  const int64_t out = current_ < 0 ? 0 : TopOutgoing(*tree_, current_);
   update->p_next =
-      next_ < 0 || out == 0 ? 0.0 : static_cast<double>(TopCount(current_, next_)) / out;
+      next_ < 0 || out == 0 ? 0.0 : static_cast<double>(TopCount(*tree_, current_, next_)) / out;
   if (!recognised || current_ < 0) return;
   if (queried_.insert(current_).second) {
     LearnerEvent e;
@@ -413,20 +538,23 @@ void OnlineLearner::Decide(LearnerUpdate* update) {
 
 void OnlineLearner::UpdatePredictor(LearnerUpdate* update,
                                     const Eigen::Ref<const Eigen::VectorXd>& frame) {
+  // This frame's stream index; recent_ row r holds frame oldest + r.
+  const int64_t at = frame_ - 1;
+  const int64_t oldest = at - recent_rows_;
+  // A spare that misses frames recent_ no longer holds is of no more use.
+  std::erase_if(spare_, [&](const auto& entry) {
+    return entry.second.start + entry.second.predictor->frames() < oldest;
+  });
   if (current_ < 0) {
-    predictor_.reset();
-    window_key_ = {-2, -2, -2};
+    RetirePredictor();
     return;
   }
-  const std::array<int32_t, 3> key{previous_, current_, next_};
+  const WindowKey key{previous_, current_, next_};
   if (key != window_key_ || !predictor_) {
+    RetirePredictor();
     auto it = windows_.find(key);
     if (it == windows_.end()) {
-      const auto model = [&](int32_t n) { return n < 0 ? nullptr : &tree_->nodes()[n].model; };
-      it = windows_
-               .emplace(key, BuildWindowModel(model(previous_), tree_->nodes()[current_].model,
-                                              model(next_), options_.window))
-               .first;
+      it = windows_.emplace(key, BuildWindow(*tree_, key, options_.window)).first;
     }
     // A new triple: replay the recent frames so that the state estimate
     // (the windowed Viterbi over predict.window frames) is not lost, but
@@ -435,15 +563,23 @@ void OnlineLearner::UpdatePredictor(LearnerUpdate* update,
     // previous part covers the last part_frames[0] frames of its primitive's
     // output; as many of the previous segment's last frames are replayed.
     const WindowModel& window = it->second;
-    predictor_ = std::make_unique<MotionPredictor>(window, options_.predict);
-    window_key_ = key;
-    const int64_t first = previous_ >= 0
-                              ? std::max(previous_start_, segment_start_ - window.part_frames[0])
-                              : segment_start_;
-    const int64_t replay = std::clamp<int64_t>(frame_ - 1 - first, 0, recent_rows_);
-    for (int64_t t = recent_rows_ - replay; t < recent_rows_; ++t) {
-      predictor_->Push(recent_.row(t).transpose());
+    const int64_t start =
+        ReplayStart(window, previous_ >= 0, previous_start_, segment_start_, at, recent_rows_);
+    // A spare that saw the frames from the same start is that replay up to
+    // its last frame: it only catches up (Observe advances the state as Push).
+    int64_t from = start;
+    const auto spare = spare_.find(key);
+    if (spare != spare_.end() && spare->second.start == start &&
+        start + spare->second.predictor->frames() <= at) {
+      predictor_ = std::move(spare->second.predictor);
+      from = start + predictor_->frames();
+    } else {
+      predictor_ = std::make_unique<MotionPredictor>(window, options_.predict);
     }
+    if (spare != spare_.end()) spare_.erase(spare);
+    window_key_ = key;
+    predictor_start_ = start;
+    for (int64_t t = from; t < at; ++t) predictor_->Observe(recent_.row(t - oldest).transpose());
   }
   update->prediction = predictor_->Push(frame);
 }
@@ -471,6 +607,9 @@ void OnlineLearner::ResetStream() {
   answered_next_.reset();
   queried_.clear();
   label_requested_.clear();
+  // Frame indices restart: no spare predictor's frames are known any more.
+  spare_.clear();
+  retired_.clear();
   predictor_.reset();
   window_key_ = {-2, -2, -2};
   RestartRecognition();
@@ -481,6 +620,11 @@ void OnlineLearner::Label(int32_t node, std::string text) {
   // the next Push reports its segment.
   if (pending_) ApplyPending(nullptr);
   tree_->Label(node, std::move(text));
+}
+
+bool OnlineLearner::insert_ready() const {
+  return pending_ &&
+         pending_->result.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
 }
 
 void OnlineLearner::Answer(int32_t next_node) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "apprentice/core/error.h"
+#include "apprentice/models/online.h"
 #include "test_util.h"
 #include "tree_compare.h"
 
@@ -214,6 +215,104 @@ TEST(OnlineLearner, DelayedInsertOnAWorkerEqualsTheSameDelayOnTheCallersThread) 
   OnlineLearner a(async), b(sync);
   ExpectSameUpdates(PushLabelAndFlush(a, x), PushLabelAndFlush(b, x));
   ExpectSameTree(a.tree(), b.tree());
+}
+
+// The applying frame recomputed from scratch, as the learner without the
+// worker's preparation computed it (docs/assist.md, "The online learner"):
+// lambda* by the forward filters of the new tree's top-level nodes over the
+// open segment's frames plus the transition prior, and the prediction of a
+// fresh MotionPredictor over the triple's window pushed the frames from the
+// replay start to this one.
+struct FreshApply {
+  bool recognised = false;  // Enough frames to recognise (else lambda* is predicted).
+  int32_t current = -1;
+  Prediction prediction;
+};
+
+FreshApply RecomputeApplyingFrame(const PrimitiveTree& tree, const LearnerOptions& options,
+                                  const FrameMatrix& x, int64_t t, const LearnerUpdate& u) {
+  const int64_t previous_start = u.closed->start, segment_start = u.closed->end;
+  std::vector<int32_t> top;
+  for (const TreeNode& n : tree.nodes()) {
+    if (n.parent < 0) top.push_back(n.id);
+  }
+  const auto top_count = [&](int32_t from, int32_t to) {
+    int64_t sum = 0;
+    for (const auto& [edge, count] : tree.graph().counts()) {
+      if (tree.TopLevel(edge.first) == from && (to < 0 || tree.TopLevel(edge.second) == to)) {
+        sum += count;
+      }
+    }
+    return sum;
+  };
+  FreshApply out;
+  const int64_t seen = std::min(t + 1 - segment_start, options.recognition_window);
+  out.recognised = seen >= options.min_recognition_frames;
+  double best = -std::numeric_limits<double>::infinity();
+  const double a = options.transition_pseudocount, k = static_cast<double>(top.size());
+  const double outgoing = static_cast<double>(top_count(u.previous, -1));
+  for (const int32_t c : top) {
+    const auto& hmm = tree.nodes()[c].model.hmm;
+    models::ForwardFilter filter(hmm.chain());
+    models::LogLikelihoodMatrix l;
+    for (int64_t f = segment_start; f < segment_start + seen; ++f) {
+      hmm.emission().LogLikelihood(ConstFramesView(x.row(f).data(), 1, x.cols()), l);
+      filter.Push(l.row(0).transpose());
+    }
+    double score = filter.log_likelihood();
+    if (u.previous >= 0) {
+      score += std::log((static_cast<double>(top_count(u.previous, c)) + a) / (outgoing + a * k));
+    }
+    if (score > best) {
+      best = score;
+      out.current = c;
+    }
+  }
+  const auto model = [&](int32_t n) { return n < 0 ? nullptr : &tree.nodes()[n].model; };
+  const WindowModel window = BuildWindowModel(model(u.previous), tree.nodes()[u.current].model,
+                                              model(u.next), options.window);
+  const int64_t first = u.previous >= 0
+                            ? std::max(previous_start, segment_start - window.part_frames[0])
+                            : segment_start;
+  const int64_t start = std::max(first, t - options.predict.window);
+  const FrameMatrix replay = x.middleRows(start, t + 1 - start);
+  out.prediction =
+      PredictSequence(window, ConstFramesView(replay.data(), replay.rows(), replay.cols()),
+                      options.predict)
+          .back();
+  return out;
+}
+
+TEST(OnlineLearner, TheApplyingFrameEqualsAFreshRecognitionAndReplayOverTheNewTree) {
+  // The worker prepares the applying frame's recognisers, windows and
+  // predictors; the caller catches them up on the frames since the close.
+  // Each applying frame must still be what computing it there from scratch
+  // gives, bit for bit.
+  const FrameMatrix x = Stream(Rounds({0, 1, 2}, 5), 12);
+  for (const bool async : {true, false}) {
+    LearnerOptions o = Options();
+    o.insert_async = async;
+    OnlineLearner learner(o);
+    int checked = 0;
+    for (Eigen::Index t = 0; t < x.rows(); ++t) {
+      const LearnerUpdate u = learner.Push(x.row(t).transpose());
+      if (!u.closed || !u.prediction) continue;
+      SCOPED_TRACE("frame " + std::to_string(t));
+      const FreshApply fresh = RecomputeApplyingFrame(learner.tree(), learner.options(), x, t, u);
+      if (fresh.recognised) {
+        EXPECT_EQ(u.current, fresh.current);
+      }
+      EXPECT_EQ(u.prediction->state, fresh.prediction.state);
+      EXPECT_EQ(u.prediction->velocity_factor, fresh.prediction.velocity_factor);
+      EXPECT_EQ(u.prediction->t_o, fresh.prediction.t_o);
+      EXPECT_EQ(u.prediction->mean, fresh.prediction.mean);
+      EXPECT_EQ(u.prediction->covariance, fresh.prediction.covariance);
+      EXPECT_EQ(u.prediction->rate, fresh.prediction.rate);
+      ++checked;
+    }
+    // One per closed segment after the tree has its first node.
+    EXPECT_GE(checked, 10) << (async ? "async" : "deferred");
+  }
 }
 
 TEST(OnlineLearner, DelayedInsertIsAppliedExactlyKFramesAfterTheClose) {

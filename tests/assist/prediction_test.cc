@@ -363,13 +363,12 @@ TEST(Prediction, StreamingEqualsBatch) {
 
 TEST(Prediction, ObservedFramesAdvanceTheStateAsPushedOnes) {
   // A replay by Observe (no GMR) leaves the predictor where Push leaves it:
-  // every later prediction equal bit for bit, across the window's slide.
+  // every later prediction equal bit for bit, across the window's slide (the
+  // window and twist of StreamingEqualsBatch, a slower stream).
   const Arcs arcs;
   const WindowModel w = BuildWindowModel(&arcs.previous, arcs.current, &arcs.next);
   const FrameMatrix stream = Stream(w, 0.8, 0.02);
-  PredictOptions options;
-  options.window = 30;
-  options.twist_dimensions = {0, 1};
+  const PredictOptions options{.window = 30, .twist_dimensions = {0, 1}};
   for (const Eigen::Index observed : {1, 17, 45}) {
     MotionPredictor pushed(w, options), replayed(w, options);
     for (Eigen::Index t = 0; t < observed; ++t) {

@@ -251,14 +251,13 @@ TEST(WindowedViterbiTest, EveryFrameIsTheRebuiltWindowBitForBitAndCopiesGoOnAlik
   // frame); it must give what rebuilding the window's run gives, at every
   // frame, and a copy taken mid-prefix must go on as the original.
   std::mt19937_64 rng(21);
-  const std::vector<StateChain> chains = Chains(rng);
-  for (size_t c = 0; c < chains.size(); ++c) {
-    const StateChain& chain = chains[c];
-    const LogLikelihoodMatrix l = Frames(rng, 70, chain.num_states(), c == 4 ? 2 : 0);
+  size_t c = 0;
+  for (const StateChain& chain : Chains(rng)) {
+    const LogLikelihoodMatrix l = Frames(rng, 70, chain.num_states(), c++ == 4 ? 2 : 0);
     WindowedViterbi decoder(chain, 25);
     std::optional<WindowedViterbi> copy;
     for (Eigen::Index t = 0; t < l.rows(); ++t) {
-      SCOPED_TRACE("chain " + std::to_string(c) + " frame " + std::to_string(t));
+      SCOPED_TRACE("chain " + std::to_string(c - 1) + " frame " + std::to_string(t));
       const Eigen::VectorXd prior_before = decoder.prior();
       const ViterbiPath path = decoder.Push(l.row(t).transpose());
       const Eigen::Index start = std::max<Eigen::Index>(0, t - 24);

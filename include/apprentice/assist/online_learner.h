@@ -192,23 +192,68 @@ class OnlineLearner {
   const LearnerOptions& options() const { return options_; }
   /// A closed segment's delayed insert is not applied yet (insert_delay).
   bool insert_pending() const { return pending_.has_value(); }
+  /// The pending insert's worker is done: applying it will not wait (false
+  /// without a pending insert, and with insert_async false, whose job runs
+  /// when applied). For a caller that watches for a late worker.
+  bool insert_ready() const;
   /// Frames pushed since construction or the last reset.
   int64_t frames() const { return frame_; }
 
  private:
   struct Recognizer;
+  using WindowKey = std::array<int32_t, 3>;  // (previous, current, next)
+  // A predictor over windows_[key] that has seen the stream's frames
+  // [start, start + predictor->frames()): the state a fresh predictor replayed
+  // over them has, whatever frame it was made at (it depends on nothing else).
+  struct Replayed {
+    std::unique_ptr<MotionPredictor> predictor;
+    int64_t start = 0;
+  };
+  // What the insert job prepares after the insert, for the frame that applies
+  // it (docs/assist.md, "Delayed insert"): the new tree's recognisers over the
+  // open segment's frames up to the close, the window models of the triples
+  // that can follow, and their predictors replayed up to the close.
+  struct Prepared {
+    bool recognition = false;  // `recognizers` prepared (no exception)
+    std::vector<std::unique_ptr<Recognizer>> recognizers;
+    int64_t recognized = 0;  // Open-segment frames they have seen.
+    std::map<WindowKey, WindowModel> windows;
+    std::map<WindowKey, Replayed> predictors;
+  };
   // A closed segment whose insert is delayed (insert_delay): the job owns a
   // copy of the segment and shares the (then immutable) tree it inserts into
   // a copy of, so the worker touches nothing the caller's thread writes.
   struct InsertResult {
     std::shared_ptr<PrimitiveTree> tree;
     int32_t node = -1;
+    Prepared prepared;
   };
   struct PendingInsert {
     SegmentEvent event;
     int64_t apply_at = 0;  // The frame index whose Push applies it.
     std::future<InsertResult> result;
   };
+  // The frames the job prepares from: stream frames [first_frame, first_frame
+  // + rows) (the closed segment and the open frames up to the close).
+  struct PrepareInput {
+    FrameMatrix frames;
+    int64_t first_frame = 0;
+    int64_t segment_start = 0;  // The open segment's first frame.
+    int64_t apply_at = 0;
+    int64_t recognition_window = 0;
+    WindowOptions window;
+    PredictOptions predict;
+  };
+  // What an applying frame replaced: freed by the next insert job on its
+  // worker, not by the control thread (a tree copy holds thousands of
+  // matrices). Members in that order: the predictors point into the windows.
+  struct Retired {
+    std::shared_ptr<PrimitiveTree> tree;
+    std::map<WindowKey, WindowModel> windows;
+    std::map<WindowKey, Replayed> spares;
+    std::unique_ptr<MotionPredictor> predictor;
+  };
+  static Prepared Prepare(const PrimitiveTree& tree, int32_t previous, const PrepareInput& in);
   void CheckFrame(const Eigen::Ref<const Eigen::VectorXd>& frame) const;
   void CloseSegment(int64_t end, bool immediate, LearnerUpdate* update);
   void ApplyPending(LearnerUpdate* update);
@@ -216,11 +261,9 @@ class OnlineLearner {
   void StepRecognition();
   void Decide(LearnerUpdate* update);
   void UpdatePredictor(LearnerUpdate* update, const Eigen::Ref<const Eigen::VectorXd>& frame);
+  // The predictor in use becomes a spare (its window may come back).
+  void RetirePredictor();
   void InvalidateModels();
-  std::vector<int32_t> TopLevelNodes() const;
-  int64_t TopCount(int32_t from, int32_t to) const;
-  int64_t TopOutgoing(int32_t from) const;
-  std::optional<int32_t> TopNext(int32_t from) const;
   std::string LabelOf(int32_t node) const;
 
   LearnerOptions options_;
@@ -248,12 +291,19 @@ class OnlineLearner {
   std::set<int32_t> queried_;
   std::set<int32_t> label_requested_;
   // Window models per (previous, current, next) and the predictor over one.
-  std::map<std::array<int32_t, 3>, WindowModel> windows_;
-  std::array<int32_t, 3> window_key_{-2, -2, -2};
+  std::map<WindowKey, WindowModel> windows_;
+  WindowKey window_key_{-2, -2, -2};
   std::unique_ptr<MotionPredictor> predictor_;
+  int64_t predictor_start_ = 0;  // The first stream frame predictor_ has seen.
+  // Predictors not in use, over windows_ (declared after it: destroyed
+  // first); reused when their triple returns and the frames they miss are
+  // still in recent_.
+  std::map<WindowKey, Replayed> spare_;
   // The last predict.window frames, oldest first (replayed on a new triple).
   FrameMatrix recent_;
   int64_t recent_rows_ = 0;
+  // Released by the next insert job (Retired); cleared by ResetStream.
+  std::vector<std::unique_ptr<Retired>> retired_;
   // A segment whose insert Label or Merge applied, for the next Push.
   std::optional<SegmentEvent> unreported_;
   // Declared last: destroyed first, joining the worker (std::async's future).
