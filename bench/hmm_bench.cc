@@ -99,11 +99,6 @@ double SumOver(const Hmm& hmm, const std::vector<Seq>& seqs, F f, int team) {
   return total;
 }
 
-// Fixed chunks of the forward task: each sequence's log-likelihood is the
-// same whatever its chunk (SequenceLogLikelihoods), so the chunking only sets
-// how often buffers are allocated and how finely the threads share the work.
-constexpr size_t kForwardChunks = 16;
-
 // Work (frames x states x (states + an emission's cost per state, below))
 // under which a second thread costs more than it saves, so forward and Viterbi
 // run on one thread. From the idle run of docs/benchmarks.md (2026-12-15): W3,
@@ -139,9 +134,6 @@ template <class E>
 void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
               const std::vector<typename E::Sequence>& seqs) {
   auto forward = [](const Hmm<E>& h, const typename E::Sequence& x) { return h.LogLikelihood(x); };
-  auto viterbi = [](const Hmm<E>& h, const typename E::Sequence& x) {
-    return h.Decode(x).log_probability;
-  };
   // APPRENTICE_BENCH_REPEAT=K runs each task K times and reports the fastest
   // (for comparing builds on a shared machine; the harness runs once).
   const char* repeat_env = std::getenv("APPRENTICE_BENCH_REPEAT");
@@ -160,38 +152,48 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
     }
     return std::pair{best, value};
   };
-  // Forward: Hmm::SequenceLogLikelihoods (sequences two at a time through the
-  // recursion, its buffers reused across the call) over fixed contiguous chunks
-  // of the sequences, the chunks in parallel, summed in order. Called per pair
-  // it allocated its T x N buffers per pair (fresh pages on every call: W2,
-  // 2000 x 30, spent more time in page faults than in the recursion).
-  // Threads only where the work pays for them (UsefulThreads).
-  auto forward_all = [&] {
-    // Chunks of whole pairs, so that no sequence but the last runs unpaired.
-    const size_t pairs = (seqs.size() + 1) / 2;
-    const auto chunks = static_cast<int64_t>(std::min(pairs, kForwardChunks));
-    std::vector<double> parts(seqs.size());
+  // Forward and Viterbi: Hmm::SequenceLogLikelihoods (sequences four at a
+  // time through the recursion, its buffers reused across the call) / Decode
+  // over one contiguous chunk of the sequences per
+  // thread, the chunks in parallel, summed in order; each sequence's result is
+  // the same whatever its chunk. Called per pair, and then per chunk of 16,
+  // they allocated their T x N buffers again each time (fresh pages: on W2,
+  // 2000 x 30, page faults cost more than the recursion). Chunks of whole
+  // groups of four, so that only the last has a remainder. Threads only where
+  // the work pays for them (UsefulThreads).
+  auto chunked = [&](auto score) {
+    constexpr size_t kGroup = 4;
+    const size_t groups = (seqs.size() + kGroup - 1) / kGroup;
     const int team = UsefulThreads(threads, init, seqs);
+    const auto chunks = static_cast<int64_t>(std::min(groups, static_cast<size_t>(team)));
+    std::vector<double> parts(seqs.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(team)
     for (int64_t c = 0; c < chunks; ++c) {
       const auto u = static_cast<size_t>(c), m = static_cast<size_t>(chunks);
-      const size_t begin = 2 * (u * pairs / m);
-      const size_t end = std::min(seqs.size(), 2 * ((u + 1) * pairs / m));
-      const std::vector<double> ll = init.SequenceLogLikelihoods(
-          std::span<const typename E::Sequence>(seqs.data() + begin, end - begin));
-      for (size_t k = 0; k < ll.size(); ++k) parts[begin + k] = ll[k];
+      const size_t begin = kGroup * (u * groups / m);
+      const size_t end = std::min(seqs.size(), kGroup * ((u + 1) * groups / m));
+      score(std::span<const typename E::Sequence>(seqs.data() + begin, end - begin),
+            parts.data() + begin);
     }
     double total = 0;
     for (double v : parts) total += v;
     return total;
   };
   if (Wanted("forward")) {
-    const auto [s, ll] = timed(forward_all);
+    const auto [s, ll] = timed([&] {
+      return chunked([&](std::span<const typename E::Sequence> xs, double* out) {
+        const std::vector<double> values = init.SequenceLogLikelihoods(xs);
+        std::copy(values.begin(), values.end(), out);
+      });
+    });
     Emit(name, "forward", threads, s, best_cpu, ll);
   }
   if (Wanted("viterbi")) {
-    const auto [s, ll] =
-        timed([&] { return SumOver(init, seqs, viterbi, UsefulThreads(threads, init, seqs)); });
+    const auto [s, ll] = timed([&] {
+      return chunked([&](std::span<const typename E::Sequence> xs, double* out) {
+        for (size_t k = 0; k < xs.size(); ++k) out[k] = init.Decode(xs[k]).log_probability;
+      });
+    });
     Emit(name, "viterbi", threads, s, best_cpu, ll);
   }
   if (!Wanted("train")) return;

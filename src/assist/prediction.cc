@@ -401,8 +401,8 @@ Prediction MotionPredictor::Push(const Eigen::Ref<const Eigen::VectorXd>& frame)
   // generalized output's displacement between the two.
   const generate::GmrPrediction now =
       gmr_.Predict(Eigen::VectorXd::Constant(1, std::clamp(out.t_c, 0.0, last)));
-  out.offset = x - now.mean;
-  out.mean = AnchoredMean(options_.anchor, at.mean, now.mean, now.covariance, x);
+  out.offset = frame - now.mean;
+  out.mean = AnchoredMean(options_.anchor, at.mean, now.mean, now.covariance, frame);
   out.covariance = std::move(at.covariance);
   // The slope by a central difference of half a frame each side (one-sided
   // at the window's ends).
