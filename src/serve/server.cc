@@ -193,10 +193,20 @@ class Connection : public std::enable_shared_from_this<Connection> {
       warned_ = true;
       Push(Share(Format(Backpressure{static_cast<int64_t>(queue_.size()) + 1, limit})));
     }
-    if (!writing_) WriteNext();
+    if (!writing_ && !held_) WriteNext();
   }
 
  protected:
+  /// Until Release(), messages are queued but not written: a watcher
+  /// subscribes before its WebSocket handshake is answered (so that no event
+  /// after the client's connect is missed), and nothing may be written to the
+  /// stream before the handshake is done.
+  void Hold() { held_ = true; }
+  void Release() {
+    held_ = false;
+    if (!writing_ && !queue_.empty()) WriteNext();
+  }
+
   virtual void Write(const std::string& message) = 0;  // one async write, then Written()
   virtual void CloseTransport() = 0;                   // immediate
   virtual void CloseGracefully() = 0;                  // after the queue is flushed
@@ -326,6 +336,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Clock::time_point deadline_;
   std::deque<Text> queue_;
   bool writing_ = false;
+  bool held_ = false;
   bool warned_ = false;
   bool close_after_flush_ = false;
   bool closed_ = false;
@@ -569,6 +580,7 @@ class WsConnection : public Connection {
         websocket::stream_base::none(), false});
     ws_.read_message_max(static_cast<size_t>(server_.options.max_message_bytes));
     ws_.text(true);
+    BeforeAccept();
     ws_.async_accept(request, [self = Self()](beast::error_code ec) {
       if (ec) {
         self->Close();
@@ -583,6 +595,8 @@ class WsConnection : public Connection {
   std::shared_ptr<WsConnection> Self() {
     return std::static_pointer_cast<WsConnection>(shared_from_this());
   }
+  /// On the connection's strand, before the handshake is answered.
+  virtual void BeforeAccept() {}
   virtual void Opened() = 0;
   virtual void OnMessage(std::string text, Clock::time_point arrived) = 0;
   /// The client closed, reset, or broke a limit (`too_big`).
@@ -775,18 +789,26 @@ class Watcher : public WsConnection {
   void SessionOver() { CloseAfterFlush(); }
 
  protected:
-  void Opened() override {
+  // Subscribed before the handshake's answer: a client whose connect has
+  // completed receives every event from then on (a session started right
+  // after a lobby watcher's connect was missed while the subscription waited
+  // for the handshake's completion). The messages wait in the queue until
+  // Opened().
+  void BeforeAccept() override {
+    Hold();
     std::string welcome;
-    if (!server_.AddWatcher(std::static_pointer_cast<Watcher>(shared_from_this()), session_,
-                            welcome)) {
+    subscribed_ = server_.AddWatcher(std::static_pointer_cast<Watcher>(shared_from_this()),
+                                     session_, welcome);
+    if (subscribed_ && !welcome.empty()) Send(Share(welcome));
+  }
+  void Opened() override {
+    if (!subscribed_) {
       Send(Share(Format(MessageError{
           0, "?session", "a session of /sessions and a free watcher",
           session_.empty() ? std::string("the watcher limit reached") : QuoteFound(session_)})));
       CloseAfterFlush();
-      return;
     }
-    subscribed_ = true;
-    if (!welcome.empty()) Send(Share(welcome));
+    Release();
   }
   // Watchers only receive.
   void OnMessage(std::string, Clock::time_point) override {}
