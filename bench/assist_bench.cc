@@ -35,6 +35,8 @@
 #include <random>
 #include <string>
 #include <thread>
+
+#include <time.h>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -88,6 +90,14 @@ LearnerOptions Options() {
   o.tree.cutoff = 200.0;
   o.tree.relative_cutoff = 0;
   return o;
+}
+
+// CPU time of the calling thread (POSIX CLOCK_THREAD_CPUTIME_ID): a frame's
+// own work, without the time the thread was not running.
+double ThreadSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 // Median, 99th percentile and slowest of `times` (seconds) as counters
@@ -166,11 +176,13 @@ void BM_Delayed(benchmark::State& state) {
   }
   size_t round = 2;
   std::vector<double> closing, applying, other;
+  std::vector<double> closing_cpu, applying_cpu, other_cpu;
   int64_t late = 0;  // Applying frames whose worker was not done yet (the Push waits).
   for (auto _ : state) {
     const FrameMatrix& x = rounds[round];
     round = round + 1 == rounds.size() ? 2 : round + 1;
     std::vector<double> times(static_cast<size_t>(x.rows()));
+    std::vector<double> cpu(static_cast<size_t>(x.rows()));
     std::vector<char> kind(static_cast<size_t>(x.rows()), 0);  // 1 closing, 2 applying
     double total = 0.0;
     // From a close (an insert pending) to its applying frame the frames are
@@ -182,9 +194,11 @@ void BM_Delayed(benchmark::State& state) {
         std::this_thread::sleep_until(*paced);
       }
       const bool waits = learner.insert_pending() && !learner.insert_ready();
+      const double cpu_start = ThreadSeconds();
       const auto start = std::chrono::steady_clock::now();
       const assist::LearnerUpdate u = learner.Push(x.row(t).transpose());
       const auto stop = std::chrono::steady_clock::now();
+      cpu[static_cast<size_t>(t)] = ThreadSeconds() - cpu_start;
       benchmark::DoNotOptimize(u);
       if (u.closed && waits) ++late;
       times[static_cast<size_t>(t)] = std::chrono::duration<double>(stop - start).count();
@@ -203,6 +217,7 @@ void BM_Delayed(benchmark::State& state) {
     state.SetIterationTime(total);
     for (size_t t = 0; t < times.size(); ++t) {
       (kind[t] == 1 ? closing : kind[t] == 2 ? applying : other).push_back(times[t]);
+      (kind[t] == 1 ? closing_cpu : kind[t] == 2 ? applying_cpu : other_cpu).push_back(cpu[t]);
     }
   }
   state.counters["insert_delay"] = static_cast<double>(k);
@@ -211,7 +226,42 @@ void BM_Delayed(benchmark::State& state) {
   Quantiles(state, "close", std::move(closing));
   Quantiles(state, "apply", std::move(applying));
   Quantiles(state, "other", std::move(other));
+  Quantiles(state, "close_cpu", std::move(closing_cpu));
+  Quantiles(state, "apply_cpu", std::move(applying_cpu));
+  Quantiles(state, "other_cpu", std::move(other_cpu));
   state.counters["segments"] = static_cast<double>(learner.tree().num_segments());
+}
+
+// The machine's own floor for the slowest frame: no learner, the caller's
+// thread reads the clock in a loop (gaps between reads are time it did not
+// run) while a second thread computes, as the insert worker does during
+// BM_Delayed; as long as BM_Delayed's ten demonstrations. On a shared or
+// virtual machine its largest gap is what a frame's wall time can lose to
+// the scheduler, whatever the frame computes (docs/benchmarks.md).
+void BM_Stall(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  double worst = 0.0;
+  int64_t stalls = 0;  // Gaps over 1 ms.
+  for (auto _ : state) {
+    const auto end = Clock::now() + std::chrono::seconds(1);
+    std::thread busy([end] {
+      volatile double x = 0.0;
+      while (Clock::now() < end) x = x + 1.0;
+    });
+    auto last = Clock::now();
+    const auto begin = last;
+    while (last < end) {
+      const auto now = Clock::now();
+      const double gap = std::chrono::duration<double>(now - last).count();
+      worst = std::max(worst, gap);
+      stalls += gap > 1e-3 ? 1 : 0;
+      last = now;
+    }
+    busy.join();
+    state.SetIterationTime(std::chrono::duration<double>(last - begin).count());
+  }
+  state.counters["gap_max_us"] = 1e6 * worst;
+  state.counters["gaps_over_1ms"] = static_cast<double>(stalls);
 }
 
 // Fixed iteration counts keep the tree near its size after the training
@@ -221,6 +271,7 @@ BENCHMARK(BM_Update)->Arg(1)->Iterations(10)->UseManualTime()->Unit(benchmark::k
 BENCHMARK(BM_Update)->Arg(2)->Iterations(1000)->UseManualTime()->Unit(benchmark::kMicrosecond);
 // Ten demonstrations (about 100 closes and 5000 frames), whole Flush included.
 BENCHMARK(BM_Delayed)->Iterations(10)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Stall)->Iterations(20)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -201,8 +201,8 @@ OnlineLearner::OnlineLearner(LearnerOptions options, PrimitiveTree tree)
   InvalidateModels();  // the recognisers of the new tree's top-level nodes
 }
 
-// pending_ is destroyed first; the future of std::async joins its worker
-// (a deferred job is dropped unrun).
+// pending_ is destroyed first (an unposted job is dropped unrun), then
+// worker_ waits for a job still running.
 OnlineLearner::~OnlineLearner() = default;
 
 void OnlineLearner::CheckFrame(const Eigen::Ref<const Eigen::VectorXd>& frame) const {
@@ -249,7 +249,14 @@ LearnerUpdate OnlineLearner::Push(const Eigen::Ref<const Eigen::VectorXd>& frame
     --recent_rows_;
   }
   recent_.row(recent_rows_++) = frame.transpose();
+  PostPending();
   return update;
+}
+
+void OnlineLearner::PostPending() {
+  if (options_.insert_async && pending_ && pending_->task.valid()) {
+    worker_.Post(std::move(pending_->task));
+  }
 }
 
 void OnlineLearner::CloseSegment(int64_t end, bool immediate, LearnerUpdate* update) {
@@ -283,12 +290,16 @@ void OnlineLearner::CloseSegment(int64_t end, bool immediate, LearnerUpdate* upd
       Prepared prepared = Prepare(*tree, previous, in);
       return {std::move(tree), node, std::move(prepared)};
     };
-    // std::launch::deferred runs the same job inside ApplyPending's get().
-    pending_.emplace(PendingInsert{
-        .event = event,
-        .apply_at = frame_ - 1 + options_.insert_delay,
-        .result = std::async(options_.insert_async ? std::launch::async : std::launch::deferred,
-                             std::move(job))});
+    // Posted to the learner's worker as the Push's last step (PostPending):
+    // the worker's wake-up cannot delay this frame's own work. Unposted
+    // (insert_async false, or an exception before the end of the Push), it
+    // runs inside ApplyPending, with the same result.
+    std::packaged_task<InsertResult()> task(std::move(job));
+    std::future<InsertResult> result = task.get_future();
+    pending_.emplace(PendingInsert{.event = event,
+                                   .apply_at = frame_ - 1 + options_.insert_delay,
+                                   .task = std::move(task),
+                                   .result = std::move(result)});
   } else if (options_.learn) {
     event.segment = tree_->num_segments();
     event.node = tree_->Insert(Rows(open_, 0, length), stream_start_);
@@ -325,7 +336,8 @@ void OnlineLearner::CloseSegment(int64_t end, bool immediate, LearnerUpdate* upd
 void OnlineLearner::ApplyPending(LearnerUpdate* update) {
   PendingInsert pending = std::move(*pending_);
   pending_.reset();
-  // Rethrows the worker's exception: the insert is dropped, the tree stays.
+  if (pending.task.valid()) pending.task();  // Not posted: run here.
+  // Rethrows the job's exception: the insert is dropped, the tree stays.
   InsertResult result = pending.result.get();
   Prepared& prepared = result.prepared;
   // The old tree's models and what refers to them are kept for the next job

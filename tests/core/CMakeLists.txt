@@ -8,4 +8,5 @@ apprentice_add_test(core_test
     parallel_test.cc
     edit_distance_test.cc
     cut_test.cc
+    worker_test.cc
   DEPENDS apprentice::core OpenMP::OpenMP_CXX)

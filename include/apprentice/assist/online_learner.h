@@ -42,6 +42,7 @@
 #include "apprentice/assist/primitive_tree.h"
 #include "apprentice/assist/segmentation.h"
 #include "apprentice/core/time_series.h"
+#include "apprentice/core/worker.h"
 #include "apprentice/models/online.h"
 
 namespace apprentice::assist {
@@ -80,9 +81,9 @@ struct LearnerOptions {
   /// recognises and predicts with the old tree. Results depend on K, never on
   /// timing or on insert_async.
   int64_t insert_delay = 4;
-  /// true: the delayed insert runs on a std::async worker owned by the
-  /// learner; false: on the caller's thread, at the applying frame (the same
-  /// results bit for bit, for a caller that wants no thread).
+  /// true: the delayed insert runs on a worker thread owned by the learner
+  /// (started at the first delayed insert, core/worker.h); false: on the caller's thread, at the
+  /// applying frame (the same results bit for bit, for a caller that wants no thread).
   bool insert_async = true;
   /// false: a closed segment is only recognised (PrimitiveTree::Closest of its
   /// encoding), not inserted: the tree and graph stay as they were (a model
@@ -231,6 +232,8 @@ class OnlineLearner {
   struct PendingInsert {
     SegmentEvent event;
     int64_t apply_at = 0;  // The frame index whose Push applies it.
+    // The job until it is posted to worker_ (PostPending), then empty.
+    std::packaged_task<InsertResult()> task;
     std::future<InsertResult> result;
   };
   // The frames the job prepares from: stream frames [first_frame, first_frame
@@ -257,6 +260,8 @@ class OnlineLearner {
   void CheckFrame(const Eigen::Ref<const Eigen::VectorXd>& frame) const;
   void CloseSegment(int64_t end, bool immediate, LearnerUpdate* update);
   void ApplyPending(LearnerUpdate* update);
+  // Hands a pending insert's job to worker_ (insert_async), once.
+  void PostPending();
   void RestartRecognition();
   void StepRecognition();
   void Decide(LearnerUpdate* update);
@@ -306,7 +311,10 @@ class OnlineLearner {
   std::vector<std::unique_ptr<Retired>> retired_;
   // A segment whose insert Label or Merge applied, for the next Push.
   std::optional<SegmentEvent> unreported_;
-  // Declared last: destroyed first, joining the worker (std::async's future).
+  // The thread of the delayed inserts (insert_async); the jobs own or share
+  // all they read, so it may outlive any other member.
+  SerialWorker<InsertResult> worker_;
+  // Declared last: destroyed first (its future does not wait; worker_ does).
   std::optional<PendingInsert> pending_;
 };
 
