@@ -5,6 +5,9 @@
 
 #include <omp.h>
 #include <unistd.h>
+#if defined(__GLIBC__)  // <unistd.h> includes <features.h>, which defines it
+#include <malloc.h>
+#endif
 
 #include <algorithm>
 #include <cstdio>
@@ -243,8 +246,27 @@ std::unique_ptr<Communicator> StartCommunicator(int* argc, char*** argv) {
 }  // namespace
 }  // namespace apprentice::cli
 
+namespace {
+
+// glibc's allocator gives blocks above its mmap threshold (128 KB at first,
+// adapting up to 32 MB) their own mapping and returns a heap's free top to the
+// system above the trim threshold, so the SVM training's short-lived buffers
+// (kernel rows of each sub-problem, 256-frame RBF blocks of up to 16 MB) were
+// mapped, zero-filled by page faults and unmapped again for every job: 4-9 %
+// of a LOUO run's CPU, most of it system time (docs/results.md, issue 22's
+// fifth lever). Kept in the heap instead; the peak RSS grows by 5-10 %.
+void KeepFreedMemory() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 1024 * 1024 * 1024);
+#endif
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace apprentice;
+  KeepFreedMemory();
   std::unique_ptr<Communicator> communicator;
   try {
     communicator = cli::StartCommunicator(&argc, &argv);
