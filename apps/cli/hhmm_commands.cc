@@ -16,13 +16,16 @@
 #include "apprentice/core/error.h"
 #include "apprentice/core/labels.h"
 #include "apprentice/core/provenance.h"
+#include "apprentice/io/dataset_io.h"
 #include "apprentice/io/file.h"
 #include "apprentice/io/folder_transaction.h"
 #include "apprentice/io/hhmm_file.h"
 #include "apprentice/io/hmm_results.h"
 #include "apprentice/io/labels_csv.h"
 #include "apprentice/io/sequence_input.h"
+#include "apprentice/io/sharded_input.h"
 #include "apprentice/recognition/hhmm_recognizer.h"
+#include "apprentice/train/sharding.h"
 #include "context.h"
 #include "paths.h"
 
@@ -97,6 +100,81 @@ io::SequenceInput LoadDatasetInput(const std::string& path, const std::string& s
   return in;
 }
 
+// --level and --top-level name levels of the dataset `d`.
+void CheckLevels(const FitSettings& s, const Dataset& d) {
+  for (const std::string& level : {s.level, s.top_level}) {
+    if (!d.vocabularies().contains(level)) {
+      std::string known;
+      for (const auto& [name, vocabulary] : d.vocabularies()) {
+        known += fmt::format("{}{}", known.empty() ? "" : ", ", name);
+      }
+      throw InvalidArgument(fmt::format("label level \"{}\" is not in {}, expected one of: {}",
+                                        level, s.data, known.empty() ? "(none)" : known));
+    }
+  }
+}
+
+// The trials of `hhmm fit` and the dataset's definitions (its vocabularies).
+struct FitInput {
+  Dataset definitions;
+  recognition::HhmmDatasetTrials trials;
+};
+
+// Distributed (mpirun -np N, docs/distributed.md): rank r reads only the
+// demonstrations of its chunks (train/sharding.h ShardOf); the others are
+// placeholders of no frames and no labels, so a trial keeps its number. A
+// bad file or a demonstration without the levels is one rank's: every rank
+// throws the lowest rank's error (the lowest file, as one process reports it).
+FitInput ReadShardedTrials(const FitSettings& s, Context& context) {
+  Communicator& communicator = *context.communicator;
+  FitInput out;
+  AgreeOnOutcome(communicator, [&] {
+    const io::ReadRange range = [&communicator](size_t count) {
+      const train::Shard shard = train::ShardOf(count, communicator.rank(), communicator.size());
+      return std::pair<size_t, size_t>(shard.begin, shard.end);
+    };
+    io::SequenceInput in = io::LoadSequenceInput(s.data, s.stream, context.reporter, range);
+    if (!in.folder || !fs::exists(fs::path(s.data) / "dataset.json")) {
+      LoadDatasetInput(s.data, s.stream, context);  // Throws the one-process error.
+    }
+    const io::DatasetIndex index = io::ReadDatasetIndex(s.data);
+    out.definitions = Dataset(index.name, index.streams, index.levels, {});
+    CheckLevels(s, out.definitions);
+    const auto [begin, end] = range(index.demonstrations.size());
+    recognition::HhmmDatasetTrials local;
+    if (in.dataset) {
+      std::vector<size_t> all(in.dataset->size());
+      std::iota(all.begin(), all.end(), size_t{0});
+      local = AsInput(s.data, [&] {
+        return recognition::HhmmTrialsOf(*in.dataset, all, s.stream, s.level, s.top_level);
+      });
+    }
+    for (size_t k = 0; k < index.demonstrations.size(); ++k) {
+      const bool held = k >= begin && k < end;
+      out.trials.frames.push_back(held ? std::move(local.frames[k - begin])
+                                       : FrameMatrix(0, in.columns));
+      out.trials.primitives.push_back(held ? std::move(local.primitives[k - begin]) : LabelTrack());
+      out.trials.activities.push_back(held ? std::move(local.activities[k - begin]) : LabelTrack());
+      out.trials.ids.push_back(index.demonstrations[k].id);
+    }
+  });
+  return out;
+}
+
+FitInput ReadTrials(const FitSettings& s, Context& context) {
+  if (context.processes() > 1) return ReadShardedTrials(s, context);
+  io::SequenceInput in = LoadDatasetInput(s.data, s.stream, context);
+  CheckLevels(s, *in.dataset);
+  std::vector<size_t> all(in.dataset->size());
+  std::iota(all.begin(), all.end(), size_t{0});
+  FitInput out;
+  out.trials = AsInput(s.data, [&] {
+    return recognition::HhmmTrialsOf(*in.dataset, all, s.stream, s.level, s.top_level);
+  });
+  out.definitions = std::move(*in.dataset);
+  return out;
+}
+
 void RunFit(const FitSettings& s, Context& context) {
   RefuseInputsAsOutputs({{"-o", s.output}, {"--json", s.json}}, InputFiles(s.data));
   recognition::HhmmRecognizerOptions options;
@@ -113,34 +191,20 @@ void RunFit(const FitSettings& s, Context& context) {
   options.probability_floor = s.probability_floor;
   options.seed = s.seed;
   options.reporter = context.reporter;
-  // Distributed (mpirun -np N, docs/distributed.md): every rank reads every
-  // file and estimates the same start; the EM E-steps are spread; rank 0
-  // alone writes.
+  // Distributed (docs/distributed.md): each rank reads its chunks' trials,
+  // the estimate's and the E-steps' per-chunk statistics are gathered and
+  // merged in chunk order; rank 0 alone writes.
   options.communicator = context.communicator;
   if (s.level == s.top_level) {
     throw InvalidArgument(
         fmt::format("--level and --top-level are both {}, expected two levels", s.level));
   }
-  const io::SequenceInput in = LoadDatasetInput(s.data, s.stream, context);
-  const Dataset& d = *in.dataset;
-  for (const std::string& level : {s.level, s.top_level}) {
-    if (!d.vocabularies().contains(level)) {
-      std::string known;
-      for (const auto& [name, vocabulary] : d.vocabularies()) {
-        known += fmt::format("{}{}", known.empty() ? "" : ", ", name);
-      }
-      throw InvalidArgument(fmt::format("label level \"{}\" is not in {}, expected one of: {}",
-                                        level, s.data, known.empty() ? "(none)" : known));
-    }
-  }
-  std::vector<size_t> all(d.size());
-  std::iota(all.begin(), all.end(), size_t{0});
+  const FitInput in = ReadTrials(s, context);
+  const Dataset& d = in.definitions;
   const recognition::HhmmRecognizer r = AsInput(s.data, [&] {
-    const recognition::HhmmDatasetTrials trials =
-        recognition::HhmmTrialsOf(d, all, s.stream, s.level, s.top_level);
-    return recognition::HhmmRecognizer::Fit(trials.frames, trials.primitives, trials.activities,
-                                            d.vocabulary(s.level), d.vocabulary(s.top_level),
-                                            options);
+    return recognition::HhmmRecognizer::Fit(in.trials.frames, in.trials.primitives,
+                                            in.trials.activities, d.vocabulary(s.level),
+                                            d.vocabulary(s.top_level), options);
   });
   if (!context.writes()) return;
   const Provenance provenance =
@@ -152,7 +216,8 @@ void RunFit(const FitSettings& s, Context& context) {
     int shared = 0;
     for (const auto& p : h.primitives) shared += p.shared ? 1 : 0;
     fmt::print("{} activities ({}), {} primitives ({} shared) over {} trials; wrote {}\n",
-               h.activities.size(), s.top_level, h.primitives.size(), shared, d.size(), s.output);
+               h.activities.size(), s.top_level, h.primitives.size(), shared,
+               in.trials.frames.size(), s.output);
   }
 }
 

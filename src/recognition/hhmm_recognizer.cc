@@ -15,14 +15,17 @@
 
 #include <fmt/format.h>
 
+#include "apprentice/core/chunk_exchange.h"
 #include "apprentice/core/error.h"
 #include "apprentice/models/emissions.h"
 #include "apprentice/models/emissions_discrete.h"
 #include "apprentice/models/emissions_full.h"
 #include "apprentice/models/hmm_description.h"
+#include "apprentice/train/distributed_start.h"
 #include "apprentice/train/hhmm_training.h"
 #include "apprentice/train/initialize.h"
 #include "apprentice/train/restarts.h"
+#include "apprentice/train/sharding.h"
 
 #include "action_grammar.h"
 
@@ -112,6 +115,7 @@ class Observed {
   }
   Sequence All() const { return Slice(0, frames_.rows()); }
   const models::SymbolMatrix& symbols() const { return symbols_; }
+  ConstFramesView frames() const { return frames_; }
 
  private:
   ConstFramesView frames_;
@@ -230,20 +234,17 @@ HhmmLayoutOptions ParseSharedPrimitives(const std::string& text) {
   return layout;
 }
 
-HhmmLayout HhmmLayoutFromLabels(std::span<const LabelTrack> primitives,
-                                std::span<const LabelTrack> activities,
-                                const LabelVocabulary& primitive_vocabulary,
-                                const LabelVocabulary& activity_vocabulary,
-                                const HhmmLayoutOptions& options) {
+namespace {
+
+// seen[a][l]: the frames labelled (l, a) of the trials, after checking their tracks.
+using SeenCounts = std::vector<std::vector<int64_t>>;
+SeenCounts SeenOf(std::span<const LabelTrack> primitives, std::span<const LabelTrack> activities,
+                  const LabelVocabulary& primitive_vocabulary,
+                  const LabelVocabulary& activity_vocabulary) {
   CheckTracks(primitives, activities, primitive_vocabulary, activity_vocabulary);
-  if (options.primitive_states < 1 || options.primitive_states > 1000) {
-    throw InvalidArgument(
-        fmt::format("{} primitive states, expected 1 to 1000", options.primitive_states));
-  }
   const auto num_l = static_cast<size_t>(primitive_vocabulary.size());
   const auto num_t = static_cast<size_t>(activity_vocabulary.size());
-  // seen[a][l]: frames labelled (l, a).
-  std::vector<std::vector<int64_t>> seen(num_t, std::vector<int64_t>(num_l, 0));
+  SeenCounts seen(num_t, std::vector<int64_t>(num_l, 0));
   for (size_t i = 0; i < primitives.size(); ++i) {
     for (int64_t t = 0; t < primitives[i].num_frames(); ++t) {
       const int32_t l = primitives[i][t];
@@ -252,6 +253,19 @@ HhmmLayout HhmmLayoutFromLabels(std::span<const LabelTrack> primitives,
         ++seen[static_cast<size_t>(a)][static_cast<size_t>(l)];
     }
   }
+  return seen;
+}
+
+// The layout of the frame counts `seen` (SeenOf, of every trial).
+HhmmLayout LayoutOfSeen(const SeenCounts& seen, const LabelVocabulary& primitive_vocabulary,
+                        const LabelVocabulary& activity_vocabulary,
+                        const HhmmLayoutOptions& options) {
+  if (options.primitive_states < 1 || options.primitive_states > 1000) {
+    throw InvalidArgument(
+        fmt::format("{} primitive states, expected 1 to 1000", options.primitive_states));
+  }
+  const auto num_l = static_cast<size_t>(primitive_vocabulary.size());
+  const auto num_t = static_cast<size_t>(activity_vocabulary.size());
   HhmmLayout out;
   std::vector<int32_t> activity_of(num_t, -1);  // T label -> activity
   std::vector<std::optional<int32_t>> free_label(num_t);
@@ -327,6 +341,17 @@ HhmmLayout HhmmLayoutFromLabels(std::span<const LabelTrack> primitives,
   }
   for (int c : parent_count) out.shared.push_back(c >= 2);
   return out;
+}
+
+}  // namespace
+
+HhmmLayout HhmmLayoutFromLabels(std::span<const LabelTrack> primitives,
+                                std::span<const LabelTrack> activities,
+                                const LabelVocabulary& primitive_vocabulary,
+                                const LabelVocabulary& activity_vocabulary,
+                                const HhmmLayoutOptions& options) {
+  return LayoutOfSeen(SeenOf(primitives, activities, primitive_vocabulary, activity_vocabulary),
+                      primitive_vocabulary, activity_vocabulary, options);
 }
 
 // ---------------------------------------------------------------------------
@@ -541,46 +566,174 @@ struct ClassColumns {
   Eigen::VectorXd priors;
 };
 
+// The trials this process holds in a distributed fit (docs/distributed.md):
+// rank r of P holds the trials of its chunks [shard.begin, shard.end)
+// (train/sharding.h ShardOf; the others may be placeholders of 0 frames and
+// empty tracks); alone (a null communicator) every trial, in the same chunks.
+struct TrialShard {
+  Communicator* communicator = nullptr;
+  train::Shard shard;
+};
+
+TrialShard ShardOfTrials(size_t trials, Communicator* communicator) {
+  if (communicator == nullptr || communicator->size() == 1) {
+    return {nullptr, train::ShardOf(trials, 0, 1)};
+  }
+  return {communicator, train::ShardOf(trials, communicator->rank(), communicator->size())};
+}
+
+// Runs `body` (returning whole numbers) on every rank and returns every
+// rank's numbers in rank order; a rank's error becomes, on every rank, the
+// lowest failing rank's (its lowest trial's, as one process reports it).
+template <class Body>
+std::vector<std::vector<int64_t>> GatherInts(Communicator* communicator, Body&& body) {
+  if (communicator == nullptr) return {body()};
+  std::vector<std::vector<int64_t>> out;
+  for (const std::string& part : GatherOrThrow(*communicator, [&] {
+         std::string bytes;
+         for (int64_t v : body()) PutInt(bytes, v);
+         return bytes;
+       })) {
+    ChunkReader in(part);
+    std::vector<int64_t>& v = out.emplace_back();
+    while (!in.AtEnd()) v.push_back(in.Int());
+  }
+  return out;
+}
+
+// The element-wise sum of every rank's numbers (whole numbers: exact in any order).
+std::vector<int64_t> SumOfRanks(const std::vector<std::vector<int64_t>>& parts) {
+  std::vector<int64_t> sum(parts.front().size(), 0);
+  for (const auto& part : parts) {
+    if (part.size() != sum.size()) ChunkReader::Mismatch();
+    for (size_t k = 0; k < sum.size(); ++k) sum[k] += part[k];
+  }
+  return sum;
+}
+
+// A stretch of one trial's frames, [start, start + length).
+struct Piece {
+  size_t trial;
+  int64_t start, length;
+};
+
+// Frames of several pieces joined in order into one sequence of the kind E reads.
 template <class E>
-E EmissionStart(std::span<const std::vector<typename E::Sequence>> per_primitive,
-                std::span<const int> states, const train::StartOptions& start,
+class Joined {
+ public:
+  Joined(std::span<const Observed<E>> observed, std::span<const Piece> pieces, Eigen::Index width) {
+    int64_t rows = 0;
+    for (const Piece& p : pieces) rows += p.length;
+    if constexpr (Observed<E>::kFrames) {
+      frames_.resize(rows, width);
+    } else {
+      symbols_.resize(rows, Observed<E>::kChannels ? width : 1);
+    }
+    Eigen::Index at = 0;
+    for (const Piece& p : pieces) {
+      if constexpr (Observed<E>::kFrames) {
+        frames_.middleRows(at, p.length) = observed[p.trial].frames().middleRows(p.start, p.length);
+      } else {
+        symbols_.middleRows(at, p.length) =
+            observed[p.trial].symbols().middleRows(p.start, p.length);
+      }
+      at += p.length;
+    }
+  }
+  typename E::Sequence View() const {
+    if constexpr (Observed<E>::kFrames) {
+      return ConstFramesView(frames_.data(), frames_.rows(), frames_.cols());
+    } else if constexpr (Observed<E>::kChannels) {
+      return models::ConstSymbolsView(symbols_.data(), symbols_.rows(), symbols_.cols());
+    } else {
+      return typename E::Sequence(symbols_.data(), static_cast<size_t>(symbols_.rows()));
+    }
+  }
+  // A chunk another rank holds: no frames, the columns of the others.
+  static typename E::Sequence Placeholder(Eigen::Index width) {
+    if constexpr (Observed<E>::kFrames) {
+      return ConstFramesView(nullptr, 0, width);
+    } else if constexpr (Observed<E>::kChannels) {
+      return models::ConstSymbolsView(nullptr, 0, width);
+    } else {
+      return typename E::Sequence();
+    }
+  }
+
+ private:
+  FrameMatrix frames_;
+  models::SymbolMatrix symbols_;
+};
+
+// The emission start of every production state. Per primitive q of n
+// states, state s starts from the frames of q's labelled runs that the
+// uniform segmentation of each run gives it (frame t of a run of L frames:
+// state floor(t n / L), as train::StartModel's left-to-right restart 0),
+// taken per fixed chunk of trials: train::StartModel of one state over C
+// sequences, sequence c = those frames of chunk c's trials joined in order,
+// so its sums are per-chunk sums merged in chunk order and spread over the
+// ranks (train/distributed_start.h: rank r holds sequences [r C / P,
+// (r + 1) C / P), its chunks). A mixture's state s draws from seed + s, as
+// StartModel's state s. `pieces[q][j]`: q's runs in this rank's chunk j.
+template <class E>
+E EmissionStart(std::span<const Observed<E>> observed,
+                const std::vector<std::vector<std::vector<Piece>>>& pieces,
+                std::span<const int> states, std::span<const int64_t> longest, Eigen::Index width,
+                const train::StartOptions& start, const TrialShard& trials,
                 const HhmmLayout& layout, const ClassColumns& classes,
                 const HhmmRecognizerOptions& o) {
   if constexpr (std::is_same_v<E, models::ScaledPosteriorEmission>) {
     // The classifier is fixed (seed 000 section 8): every production state of a
     // primitive stands for its label's class.
     std::vector<int32_t> state_classes;
-    for (size_t q = 0; q < per_primitive.size(); ++q) {
+    for (size_t q = 0; q < pieces.size(); ++q) {
       state_classes.insert(state_classes.end(), static_cast<size_t>(states[q]),
                            classes.of_primitive[q]);
     }
     return E(std::move(state_classes), classes.priors, o.emission_weight, o.probability_floor);
   } else {
     std::vector<E> parts;
-    for (size_t q = 0; q < per_primitive.size(); ++q) {
-      try {
-        const Eigen::Index n = states[q];
-        // Every run of a primitive may be shorter than its chain (seed 000
-        // section 9.1: training downsampled to 0.5 Hz keeps one frame of a run):
-        // then the uniform segmentation leaves a state without frames, and each
-        // state starts from the primitive's pooled frames instead. The estimate
-        // from labels below gives each state its own part of the runs long
-        // enough to reach it; a state no run reaches keeps the pooled start.
-        bool long_enough = n == 1;
-        for (const auto& run : per_primitive[q]) {
-          long_enough = long_enough || E::SequenceLength(run) >= n;
+    for (size_t q = 0; q < pieces.size(); ++q) {
+      const Eigen::Index n = states[q];
+      // Every run of a primitive may be shorter than its chain (seed 000
+      // section 9.1: training downsampled to 0.5 Hz keeps one frame of a run):
+      // then the uniform segmentation leaves a state without frames, and each
+      // state starts from the primitive's pooled frames instead. The estimate
+      // from labels below gives each state its own part of the runs long
+      // enough to reach it; a state no run reaches keeps the pooled start.
+      const Eigen::Index cut = longest[q] >= n ? n : 1;
+      std::vector<E> state_parts;
+      for (Eigen::Index s = 0; s < cut; ++s) {
+        std::vector<Joined<E>> joined;
+        for (const auto& chunk : pieces[q]) {
+          std::vector<Piece> of_state;
+          for (const Piece& p : chunk) {
+            // The frames [ceil(s L / n), ceil((s + 1) L / n)) of a run of L.
+            const int64_t b = (s * p.length + cut - 1) / cut;
+            const int64_t e = ((s + 1) * p.length + cut - 1) / cut;
+            if (e > b) of_state.push_back({p.trial, p.start + b, e - b});
+          }
+          joined.emplace_back(observed, of_state, width);
         }
-        if (long_enough) {
-          parts.push_back(train::StartModel<E>(per_primitive[q], n, start, 0).emission());
-        } else {
-          const E pooled = train::StartModel<E>(per_primitive[q], 1, start, 0).emission();
-          const std::vector<E> copies(static_cast<size_t>(n), pooled);
-          parts.push_back(Concatenate(std::span<const E>(copies)));
+        std::vector<typename E::Sequence> chunks;
+        for (size_t c = 0; c < trials.shard.chunks; ++c) {
+          const bool held = c >= trials.shard.first_chunk && c < trials.shard.last_chunk;
+          chunks.push_back(held ? joined[c - trials.shard.first_chunk].View()
+                                : Joined<E>::Placeholder(width));
         }
-      } catch (const InvalidArgument& e) {
-        throw InvalidArgument(
-            fmt::format("primitive \"{}\": {}", layout.primitive_names[q], e.what()));
+        train::StartOptions one = start;
+        one.init.seed = start.init.seed + static_cast<uint64_t>(s);
+        try {
+          state_parts.push_back(train::StartModel<E>(std::span<const typename E::Sequence>(chunks),
+                                                     1, one, 0, trials.communicator)
+                                    .emission());
+        } catch (const InvalidArgument& e) {
+          throw InvalidArgument(fmt::format("primitive \"{}\", state {}: {}",
+                                            layout.primitive_names[q], s, e.what()));
+        }
       }
+      if (cut < n) state_parts.assign(static_cast<size_t>(n), state_parts.front());
+      parts.push_back(Concatenate(std::span<const E>(state_parts)));
     }
     return Concatenate(std::span<const E>(parts));
   }
@@ -591,11 +744,17 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
                                                 const HhmmLayout& layout, const ModelLabels& ids,
                                                 const ClassColumns& classes,
                                                 const HhmmRecognizerOptions& o) {
+  const TrialShard trials = ShardOfTrials(features.size(), o.communicator);
+  const Eigen::Index width = features.empty() ? 0 : features[0].cols();
   std::vector<Observed<E>> observed;
-  for (size_t i = 0; i < features.size(); ++i) {
-    observed.emplace_back(
-        ConstFramesView(features[i].data(), features[i].rows(), features[i].cols()), i);
-  }
+  // A frame that is no symbol is its trial's error, on every rank.
+  GatherInts(trials.communicator, [&] {
+    for (size_t i = 0; i < features.size(); ++i) {
+      observed.emplace_back(
+          ConstFramesView(features[i].data(), features[i].rows(), features[i].cols()), i);
+    }
+    return std::vector<int64_t>();
+  });
   // Symbol counts from all training frames, so every primitive's start has the same alphabet.
   train::StartOptions start;
   start.topology = train::Topology::kLeftToRight;
@@ -603,66 +762,125 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
   start.init.variance_floor = o.variance_floor;
   start.components = std::max<Eigen::Index>(o.emission.components, 1);
   if constexpr (!Observed<E>::kFrames) {
-    Eigen::Index channels = features.empty() ? 0 : features[0].cols();
-    std::vector<Eigen::Index> symbols(static_cast<size_t>(channels), 1);
-    for (const auto& x : observed) {
-      for (Eigen::Index c = 0; c < x.symbols().cols() && c < channels; ++c) {
-        if (x.symbols().rows() > 0) {
-          symbols[static_cast<size_t>(c)] = std::max<Eigen::Index>(
-              symbols[static_cast<size_t>(c)], x.symbols().col(c).maxCoeff() + 1);
-        }
-      }
+    const Eigen::Index channels = width;
+    std::vector<int64_t> symbols(static_cast<size_t>(channels), 1);
+    for (const auto& parts = GatherInts(
+             trials.communicator,
+             [&] {
+               for (const auto& x : observed) {
+                 for (Eigen::Index c = 0; c < x.symbols().cols() && c < channels; ++c) {
+                   if (x.symbols().rows() > 0) {
+                     symbols[static_cast<size_t>(c)] = std::max<int64_t>(
+                         symbols[static_cast<size_t>(c)], x.symbols().col(c).maxCoeff() + 1);
+                   }
+                 }
+               }
+               return symbols;
+             });
+         const auto& part : parts) {
+      for (size_t c = 0; c < symbols.size(); ++c) symbols[c] = std::max(symbols[c], part.at(c));
     }
     start.symbols = *std::max_element(symbols.begin(), symbols.end());
-    if constexpr (Observed<E>::kChannels) start.channel_symbols = symbols;
-  }
-  const std::vector<Run> runs = LabelledRuns(ids);
-  // Per primitive, its labelled runs (maximal runs of one primitive inside a labelled run).
-  const size_t num_primitives = layout.primitive_names.size();
-  std::vector<std::vector<typename E::Sequence>> per_primitive(num_primitives);
-  std::vector<train::HhmmSequence<E>> estimate;
-  for (const Run& r : runs) {
-    const auto& p = ids.primitives[r.trial];
-    const auto& k = ids.activities[r.trial];
-    estimate.push_back({observed[r.trial].Slice(r.start, r.length),
-                        std::vector<int32_t>(k.begin() + r.start, k.begin() + r.start + r.length),
-                        std::vector<int32_t>(p.begin() + r.start, p.begin() + r.start + r.length)});
-    int64_t t = r.start;
-    while (t < r.start + r.length) {
-      int64_t end = t;
-      while (end < r.start + r.length && p[static_cast<size_t>(end)] == p[static_cast<size_t>(t)])
-        ++end;
-      per_primitive[static_cast<size_t>(p[static_cast<size_t>(t)])].push_back(
-          observed[r.trial].Slice(t, end - t));
-      t = end;
+    if constexpr (Observed<E>::kChannels) {
+      start.channel_symbols.assign(symbols.begin(), symbols.end());
     }
   }
+  const std::vector<Run> runs = LabelledRuns(ids);
+  const size_t num_primitives = layout.primitive_names.size();
+  // This rank's chunks: the labelled runs of each (the estimate's sequences,
+  // in trial order) and per primitive its runs (maximal runs of one
+  // primitive inside a labelled run).
+  train::HhmmLabelChunks label_chunks{.chunks = std::max<size_t>(trials.shard.chunks, 1),
+                                      .first_chunk = trials.shard.first_chunk};
+  std::vector<std::vector<std::vector<Piece>>> pieces(
+      num_primitives,
+      std::vector<std::vector<Piece>>(trials.shard.last_chunk - trials.shard.first_chunk));
+  std::vector<train::HhmmSequence<E>> estimate;
+  std::vector<std::vector<int64_t>> local_lengths(num_primitives);
+  size_t next = 0;
+  for (size_t c = trials.shard.first_chunk; c < trials.shard.last_chunk; ++c) {
+    const size_t end = train::ChunkBegin(c + 1, features.size(), trials.shard.chunks);
+    for (; next < runs.size() && runs[next].trial < end; ++next) {
+      const Run& r = runs[next];
+      const auto& p = ids.primitives[r.trial];
+      const auto& k = ids.activities[r.trial];
+      estimate.push_back(
+          {observed[r.trial].Slice(r.start, r.length),
+           std::vector<int32_t>(k.begin() + r.start, k.begin() + r.start + r.length),
+           std::vector<int32_t>(p.begin() + r.start, p.begin() + r.start + r.length)});
+      int64_t t = r.start;
+      while (t < r.start + r.length) {
+        int64_t stop = t;
+        while (stop < r.start + r.length &&
+               p[static_cast<size_t>(stop)] == p[static_cast<size_t>(t)])
+          ++stop;
+        const auto q = static_cast<size_t>(p[static_cast<size_t>(t)]);
+        pieces[q][c - trials.shard.first_chunk].push_back({r.trial, t, stop - t});
+        local_lengths[q].push_back(stop - t);
+        t = stop;
+      }
+    }
+    label_chunks.ends.push_back(estimate.size());
+  }
+  if (trials.shard.chunks == 0) label_chunks.ends.push_back(0);  // No trial: one empty chunk.
+  // Every rank's run lengths per primitive, in trial order (rank order), and
+  // the runs before this rank's (the estimate's errors name a run of all).
   std::vector<std::vector<int64_t>> run_lengths(num_primitives);
+  size_t labelled_runs = 0;
+  {
+    const auto parts = GatherInts(trials.communicator, [&] {
+      std::vector<int64_t> v{static_cast<int64_t>(estimate.size())};
+      for (const auto& lengths : local_lengths) {
+        v.push_back(static_cast<int64_t>(lengths.size()));
+        v.insert(v.end(), lengths.begin(), lengths.end());
+      }
+      return v;
+    });
+    for (size_t rank = 0; rank < parts.size(); ++rank) {
+      size_t at = 0;
+      const std::vector<int64_t>& v = parts[rank];
+      if (trials.communicator != nullptr && static_cast<int>(rank) < trials.communicator->rank()) {
+        label_chunks.first_sequence += static_cast<size_t>(v.at(0));
+      }
+      labelled_runs += static_cast<size_t>(v.at(at++));
+      for (size_t q = 0; q < num_primitives; ++q) {
+        const auto count = static_cast<size_t>(v.at(at++));
+        if (at + count > v.size()) ChunkReader::Mismatch();
+        run_lengths[q].insert(run_lengths[q].end(), v.begin() + static_cast<std::ptrdiff_t>(at),
+                              v.begin() + static_cast<std::ptrdiff_t>(at + count));
+        at += count;
+      }
+    }
+  }
+  std::vector<int64_t> longest(num_primitives, 0);
   for (size_t q = 0; q < num_primitives; ++q) {
-    for (const auto& run : per_primitive[q]) run_lengths[q].push_back(E::SequenceLength(run));
+    for (int64_t length : run_lengths[q]) longest[q] = std::max(longest[q], length);
   }
   const std::vector<int> states = PrimitiveStates(o.layout, run_lengths, o.duration_scale);
   const E emission_start =
-      EmissionStart<E>(std::span<const std::vector<typename E::Sequence>>(per_primitive), states,
-                       start, layout, classes, o);
+      EmissionStart<E>(observed, pieces, states, longest, width, start, trials, layout, classes, o);
   models::EmissionTrainingOptions emission;
   emission.variance_floor = o.variance_floor;
   emission.pseudo_count = o.symbol_pseudo_count;
   const models::HhmmStructure structure = UniformStructure(layout, states, o.complete_trials);
   models::Hhmm<E> model = train::EstimateHhmmFromLabels<E>(
-      structure, estimate, emission_start, emission, o.transition_pseudo_count, o.top_pseudo_count);
+      structure, estimate, label_chunks, emission_start, emission, o.transition_pseudo_count,
+      o.top_pseudo_count, trials.communicator);
   io::Json report;
   report["trials"] = features.size();
-  report["labelled_runs"] = runs.size();
+  report["labelled_runs"] = labelled_runs;
   if (o.layout.fitted_states) {
     io::Json fitted = io::Json::object();
     for (size_t q = 0; q < num_primitives; ++q) fitted[layout.primitive_names[q]] = states[q];
     report["primitive_states"] = std::move(fitted);
   }
   if (o.iterations > 0) {
+    // Alone, a trial without frames is left out; spread, every trial keeps
+    // its number (the E-step's chunks are the trials' chunks, so a rank
+    // visits its own trials only).
     std::vector<train::HhmmSequence<E>> sequences;
     for (size_t i = 0; i < observed.size(); ++i) {
-      if (features[i].rows() == 0) continue;
+      if (trials.communicator == nullptr && features[i].rows() == 0) continue;
       sequences.push_back({observed[i].All(), ids.activities[i],
                            o.semi_supervised ? std::vector<int32_t>() : ids.primitives[i]});
     }
@@ -706,7 +924,7 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
 ClassColumns ScaledPosteriorColumns(std::span<const FrameMatrix> features,
                                     std::span<const LabelTrack> primitives,
                                     const LabelVocabulary& vocabulary, const HhmmLayout& layout,
-                                    const HhmmRecognizerOptions& o) {
+                                    const HhmmRecognizerOptions& o, Communicator* communicator) {
   const Eigen::Index c = vocabulary.size();
   for (size_t i = 0; i < features.size(); ++i) {
     if (features[i].cols() != c) {
@@ -728,12 +946,19 @@ ClassColumns ScaledPosteriorColumns(std::span<const FrameMatrix> features,
   for (const std::string& label : layout.primitive_labels) {
     out.of_primitive.push_back(vocabulary.Id(label));
   }
-  out.priors = Eigen::VectorXd::Constant(c, o.symbol_pseudo_count);
-  for (const LabelTrack& track : primitives) {
-    for (int64_t t = 0; t < track.num_frames(); ++t) {
-      if (track[t] != kUnlabelled) out.priors(track[t]) += 1.0;
+  // The class counts of every rank's trials (placeholders have no frames).
+  const std::vector<int64_t> counts = SumOfRanks(GatherInts(communicator, [&] {
+    std::vector<int64_t> local(static_cast<size_t>(c), 0);
+    for (const LabelTrack& track : primitives) {
+      for (int64_t t = 0; t < track.num_frames(); ++t) {
+        if (track[t] != kUnlabelled) ++local[static_cast<size_t>(track[t])];
+      }
     }
-  }
+    return local;
+  }));
+  out.priors = Eigen::VectorXd::Constant(c, o.symbol_pseudo_count);
+  for (Eigen::Index k = 0; k < c; ++k)
+    out.priors(k) += static_cast<double>(counts[static_cast<size_t>(k)]);
   const std::set<int32_t> used(out.of_primitive.begin(), out.of_primitive.end());
   for (Eigen::Index k = 0; k < c; ++k) {
     if (!(out.priors(k) > 0.0) && !used.contains(static_cast<int32_t>(k))) {
@@ -775,27 +1000,47 @@ HhmmRecognizer HhmmRecognizer::Fit(std::span<const FrameMatrix> features,
     throw InvalidArgument(
         fmt::format("variance floor {}, expected a finite number > 0", options.variance_floor));
   }
-  for (size_t i = 0; i < features.size(); ++i) {
-    if (features[i].rows() != primitives[i].num_frames()) {
-      throw InvalidArgument(fmt::format("trial {}: {} frames and {} labels, expected one per frame",
-                                        i, features[i].rows(), primitives[i].num_frames()));
-    }
-    if (features[i].cols() != features[0].cols()) {
-      throw InvalidArgument(fmt::format("trial {}: {} columns, expected {} (as trial 0)", i,
-                                        features[i].cols(), features[0].cols()));
-    }
-  }
   if (options.emission.kind >= std::variant_size_v<models::AnyHhmm>) {
     throw InvalidArgument(
         fmt::format("emission kind {}, expected one of models::AnyHhmm", options.emission.kind));
   }
-  const HhmmLayout layout = HhmmLayoutFromLabels(primitives, activities, primitive_vocabulary,
-                                                 activity_vocabulary, options.layout);
+  // Spread (docs/distributed.md): each rank checks its own trials (the
+  // others are placeholders of no frames and no labels, which pass) and
+  // counts their labelled frames; the counts are summed over the ranks.
+  Communicator* communicator = ShardOfTrials(features.size(), options.communicator).communicator;
+  const size_t num_l = static_cast<size_t>(primitive_vocabulary.size());
+  const std::vector<int64_t> seen_sum = SumOfRanks(GatherInts(communicator, [&] {
+    for (size_t i = 0; i < features.size(); ++i) {
+      if (features[i].rows() != primitives[i].num_frames()) {
+        throw InvalidArgument(
+            fmt::format("trial {}: {} frames and {} labels, expected one per frame", i,
+                        features[i].rows(), primitives[i].num_frames()));
+      }
+      if (features[i].cols() != features[0].cols()) {
+        throw InvalidArgument(fmt::format("trial {}: {} columns, expected {} (as trial 0)", i,
+                                          features[i].cols(), features[0].cols()));
+      }
+    }
+    std::vector<int64_t> flat;
+    for (const auto& row :
+         SeenOf(primitives, activities, primitive_vocabulary, activity_vocabulary)) {
+      flat.insert(flat.end(), row.begin(), row.end());
+    }
+    return flat;
+  }));
+  SeenCounts seen(static_cast<size_t>(activity_vocabulary.size()));
+  for (size_t a = 0; a < seen.size(); ++a) {
+    seen[a].assign(seen_sum.begin() + static_cast<std::ptrdiff_t>(a * num_l),
+                   seen_sum.begin() + static_cast<std::ptrdiff_t>((a + 1) * num_l));
+  }
+  const HhmmLayout layout =
+      LayoutOfSeen(seen, primitive_vocabulary, activity_vocabulary, options.layout);
   const ModelLabels ids =
       ModelIdsOf(layout, primitives, activities, primitive_vocabulary, activity_vocabulary);
   ClassColumns classes;
   if (options.emission.kind == models::EmissionKindIndexOf<models::ScaledPosteriorEmission>()) {
-    classes = ScaledPosteriorColumns(features, primitives, primitive_vocabulary, layout, options);
+    classes = ScaledPosteriorColumns(features, primitives, primitive_vocabulary, layout, options,
+                                     communicator);
   }
   return HhmmRecognizer(
       models::WithEmissionType(options.emission.kind, [&]<class E>(std::type_identity<E>) {

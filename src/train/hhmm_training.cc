@@ -652,6 +652,62 @@ void CountLabelRuns(const HhmmStructure& structure, const std::vector<LabelledFr
   }
 }
 
+// The label statistics of one chunk: the counts of its label runs, the
+// emission statistics of its labelled frames and its frames per primitive.
+template <models::EmissionModel E>
+struct LabelChunk {
+  explicit LabelChunk(const models::Hhmm<E>& start)
+      : stats(start), frames_of(static_cast<size_t>(start.structure().num_primitives()), 0) {}
+  HhmmStatistics<E> stats;
+  std::vector<int64_t> frames_of;
+};
+
+// The chunk of `sequences`, the first of them sequence `first` of all (for errors).
+template <models::EmissionModel E>
+LabelChunk<E> LabelChunkOf(const models::Hhmm<E>& start, std::span<const HhmmSequence<E>> sequences,
+                           size_t first) {
+  const HhmmStructure& structure = start.structure();
+  LabelChunk<E> out(start);
+  for (size_t n = 0; n < sequences.size(); ++n) {
+    const HhmmSequence<E>& s = sequences[n];
+    try {
+      const auto frames = static_cast<size_t>(E::SequenceLength(s.x));
+      if (frames == 0) throw InvalidArgument("empty sequence");
+      const std::vector<LabelledFrame> f =
+          ResolveFrames(structure, s.activities, s.primitives, frames);
+      CountLabelRuns(structure, f, out.stats.counts);
+      // The emission's statistics from one-hot posteriors of the labelled
+      // frames: a shared primitive's frames pool into its one set.
+      LogLikelihoodMatrix gamma = LogLikelihoodMatrix::Zero(static_cast<Eigen::Index>(frames),
+                                                            structure.num_production_states());
+      for (size_t t = 0; t < frames; ++t) {
+        gamma(static_cast<Eigen::Index>(t),
+              structure.production_offset(f[t].primitive) + f[t].state) = 1.0;
+        out.frames_of[static_cast<size_t>(f[t].primitive)] += 1;
+      }
+      out.stats.emission.Add(s.x, gamma);
+      out.stats.counts.sequences += 1;
+    } catch (const Error& e) {
+      throw InvalidArgument(fmt::format("sequence {}: {}", first + n, e.what()));
+    }
+  }
+  return out;
+}
+
+template <models::EmissionModel E>
+std::string PackLabelChunk(const LabelChunk<E>& c) {
+  std::string out;
+  for (int64_t f : c.frames_of) PutInt(out, f);
+  return out + PackStatistics(c.stats);
+}
+
+template <models::EmissionModel E>
+void UnpackLabelChunk(std::string_view bytes, LabelChunk<E>& c) {
+  StatisticsReader in(bytes);
+  for (int64_t& f : c.frames_of) f = in.Int();
+  UnpackStatistics(bytes.substr(c.frames_of.size() * sizeof(int64_t)), c.stats);
+}
+
 }  // namespace
 
 template <models::EmissionModel E>
@@ -661,49 +717,71 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
                                        const models::EmissionTrainingOptions& emission,
                                        double transition_pseudo_count,
                                        std::optional<double> top_pseudo_count) {
+  return EstimateHhmmFromLabels(structure, sequences, HhmmLabelChunks{.ends = {sequences.size()}},
+                                emission_start, emission, transition_pseudo_count, top_pseudo_count,
+                                nullptr);
+}
+
+template <models::EmissionModel E>
+models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
+                                       std::span<const HhmmSequence<E>> sequences,
+                                       const HhmmLabelChunks& chunks, const E& emission_start,
+                                       const models::EmissionTrainingOptions& emission,
+                                       double transition_pseudo_count,
+                                       std::optional<double> top_pseudo_count,
+                                       Communicator* communicator) {
   CheckPseudoCount(transition_pseudo_count);
   if (top_pseudo_count) CheckPseudoCount(*top_pseudo_count);
-  if (sequences.empty()) throw InvalidArgument("no training sequences, expected at least one");
   // Shapes first: the emission must cover the production states.
   const models::Hhmm<E> start(structure, emission_start);
-  HhmmCounts counts = HhmmCounts::Zero(structure);
-  typename E::Accumulator acc = start.emission().MakeAccumulator();
-  std::vector<int64_t> frames_of(static_cast<size_t>(structure.num_primitives()), 0);
-  for (size_t n = 0; n < sequences.size(); ++n) {
-    const HhmmSequence<E>& s = sequences[n];
-    try {
-      const auto frames = static_cast<size_t>(E::SequenceLength(s.x));
-      if (frames == 0) throw InvalidArgument("empty sequence");
-      const std::vector<LabelledFrame> f =
-          ResolveFrames(structure, s.activities, s.primitives, frames);
-      CountLabelRuns(structure, f, counts);
-      // The emission's statistics from one-hot posteriors of the labelled
-      // frames: a shared primitive's frames pool into its one set.
-      LogLikelihoodMatrix gamma = LogLikelihoodMatrix::Zero(static_cast<Eigen::Index>(frames),
-                                                            structure.num_production_states());
-      for (size_t t = 0; t < frames; ++t) {
-        gamma(static_cast<Eigen::Index>(t),
-              structure.production_offset(f[t].primitive) + f[t].state) = 1.0;
-        frames_of[static_cast<size_t>(f[t].primitive)] += 1;
-      }
-      acc.Add(s.x, gamma);
-      counts.sequences += 1;
-    } catch (const Error& e) {
-      throw InvalidArgument(fmt::format("sequence {}: {}", n, e.what()));
-    }
+  LocalCommunicator local;
+  Communicator& comm = communicator != nullptr ? *communicator : local;
+  const auto p = static_cast<size_t>(comm.size());
+  const auto r = static_cast<size_t>(comm.rank());
+  APPRENTICE_DEMAND(chunks.chunks >= 1 && chunks.first_chunk == r * chunks.chunks / p &&
+                    chunks.first_chunk + chunks.ends.size() == (r + 1) * chunks.chunks / p &&
+                    (chunks.ends.empty() || chunks.ends.back() == sequences.size()));
+  // The first chunk is the total, the others merged into it in chunk order
+  // (one chunk: the one running sum of the sequences, as ever).
+  LabelChunk<E> total(start), part(start);
+  bool first = true;
+  GatherChunks(
+      comm, chunks.chunks,
+      [&](size_t, size_t) {
+        std::vector<std::string> packed;
+        size_t begin = 0;
+        for (size_t end : chunks.ends) {
+          packed.push_back(PackLabelChunk(LabelChunkOf(start, sequences.subspan(begin, end - begin),
+                                                       chunks.first_sequence + begin)));
+          begin = end;
+        }
+        return packed;
+      },
+      [&](std::string_view bytes) {
+        UnpackLabelChunk(bytes, first ? total : part);
+        if (!first) {
+          total.stats.Merge(part.stats);
+          for (size_t q = 0; q < total.frames_of.size(); ++q)
+            total.frames_of[q] += part.frames_of[q];
+        }
+        first = false;
+      });
+  if (total.stats.counts.sequences == 0) {
+    throw InvalidArgument("no training sequences, expected at least one");
   }
   // Every primitive needs frames (else its emission would silently stay the
   // start's).
-  for (Eigen::Index p = 0; p < structure.num_primitives(); ++p) {
-    if (frames_of[static_cast<size_t>(p)] == 0) {
+  for (Eigen::Index q = 0; q < structure.num_primitives(); ++q) {
+    if (total.frames_of[static_cast<size_t>(q)] == 0) {
       throw InvalidArgument(
           fmt::format("primitive '{}' has no labelled frames, expected some",
-                      structure.primitive_vocabulary().Name(static_cast<int32_t>(p))));
+                      structure.primitive_vocabulary().Name(static_cast<int32_t>(q))));
     }
   }
-  HhmmStructure estimated =
-      MaximizeStructure(structure, counts, HhmmUpdate{}, transition_pseudo_count, top_pseudo_count);
-  return models::Hhmm<E>(std::move(estimated), start.emission().Maximize(acc, emission));
+  HhmmStructure estimated = MaximizeStructure(structure, total.stats.counts, HhmmUpdate{},
+                                              transition_pseudo_count, top_pseudo_count);
+  return models::Hhmm<E>(std::move(estimated),
+                         start.emission().Maximize(total.stats.emission, emission));
 }
 
 // Explicit instantiations for the emissions the library ships.
@@ -721,7 +799,11 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
   template class HhmmOnlineEm<E>;                                                                 \
   template models::Hhmm<E> EstimateHhmmFromLabels<E>(                                             \
       const models::HhmmStructure&, std::span<const HhmmSequence<E>>, const E&,                   \
-      const models::EmissionTrainingOptions&, double, std::optional<double>);
+      const models::EmissionTrainingOptions&, double, std::optional<double>);                     \
+  template models::Hhmm<E> EstimateHhmmFromLabels<E>(                                             \
+      const models::HhmmStructure&, std::span<const HhmmSequence<E>>, const HhmmLabelChunks&,     \
+      const E&, const models::EmissionTrainingOptions&, double, std::optional<double>,            \
+      Communicator*);
 
 APPRENTICE_INSTANTIATE_HHMM_TRAINING(models::CategoricalEmission)
 APPRENTICE_INSTANTIATE_HHMM_TRAINING(models::GaussianDiagEmission)

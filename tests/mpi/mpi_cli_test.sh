@@ -4,8 +4,8 @@
 # processes (provenance aside: command line, "processes"), Gaussian,
 # mixture and symbol kinds, ergodic and left-right, with sharded reading (a rank reads the
 # files of its chunks; one rank without any); the model reads back and scores as the one-process one;
-# hhmm fit's model and features fit's pipeline are the same bytes for 1, 2
-# and 4 processes; bad input is reported once and every rank exits 3; eval's result file is
+# hhmm fit's model (sharded reading too; EM and the estimate alone) and features fit's
+# pipeline are the same bytes for 1, 2 and 4 processes; bad input is reported once and every rank exits 3; eval's result file is
 # the same for 1, 2 and 4 processes (provenance and timings aside); a rank killed in the
 # middle of training ends the job with an error instead of a hang; commands
 # that do not run distributed refuse. Skipped (exit 77) without mpirun.
@@ -122,16 +122,45 @@ n=$(grep -c "^error: .*$(basename "$bad"):5:" "$WORK/err")
 if [[ $n -eq 1 ]]; then ok; else fail "bad symbol -np 4: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
 if [[ -e "$WORK/bad-y.json" ]]; then fail "bad symbol -np 4 wrote a model"; else ok; fi
 
-# --- hhmm fit: the EM's E-steps spread, the same model for 1, 2 and 4 processes -------
+# --- hhmm fit: sharded reading, the estimate from labels and the E-steps spread ------
+# The same model for 1, 2 and 4 processes: EM (--iterations 3) and the
+# estimate alone (--iterations 0, the mixtures' per-state k-means start over
+# per-chunk frames, chains of 2 states).
 S0="$WORK/seed000"
 expect_exit 0 "generate seed000" -- "$A" -q dataset generate seed000 --out "$S0" --repetitions 2
 HH=(--level primitive --top-level activity --iterations 3 --semi-supervised)
+H0=(--level primitive --top-level activity --iterations 0 --emission gmm-diag:2 --primitive-states 2)
 expect_exit 0 "hhmm fit alone" -- "$A" -q hhmm fit "$S0" "${HH[@]}" -o "$WORK/h1.json"
+expect_exit 0 "hhmm estimate alone" -- "$A" -q hhmm fit "$S0" "${H0[@]}" -o "$WORK/z1.json"
 for np in 2 4; do
   expect_exit 0 "hhmm fit -np $np" -- run "$np" hhmm fit "$S0" "${HH[@]}" -o "$WORK/h$np.json"
   same_bytes "$WORK/h1.json" "$WORK/h$np.json" "hhmm fit -np $np"
   contains "$WORK/h$np.json" "\"processes\": $np" "hhmm fit -np $np provenance"
+  expect_exit 0 "hhmm estimate -np $np" -- run "$np" hhmm fit "$S0" "${H0[@]}" -o "$WORK/z$np.json"
+  same_bytes "$WORK/z1.json" "$WORK/z$np.json" "hhmm estimate -np $np"
 done
+# A bad value in a file of rank 3 of 4 (demonstration 30 of 40), and an
+# unknown label in a labels file of rank 2: reported once with the file's
+# line, exit 3 on every rank, no model.
+HB="$WORK/seed000-bad"
+cp -r "$S0" "$HB"
+bad=$(ls "$HB"/box-HANDOVER-s1-r1.tracking.csv)
+sed -i '5s/^[^,]*,/x,/' "$bad"
+run 4 hhmm fit "$HB" "${HH[@]}" -o "$WORK/bad-h.json" >"$WORK/out" 2>"$WORK/err"
+rc=$?
+if [[ $rc -eq 3 ]]; then ok; else fail "hhmm bad input -np 4: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
+n=$(grep -c "^error: .*$(basename "$bad"):5:" "$WORK/err")
+if [[ $n -eq 1 ]]; then ok; else fail "hhmm bad input -np 4: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
+if [[ -e "$WORK/bad-h.json" ]]; then fail "hhmm bad input -np 4 wrote a model"; else ok; fi
+cp "$S0/$(basename "$bad")" "$bad"
+labels=$(python3 -c 'import json, sys; d = json.load(open(sys.argv[1]))["demonstrations"][22]; print(d["labels"]["primitive"]["file"])' "$HB/dataset.json")
+sed -i '3s/,[^,]*$/,NOPE/' "$HB/$labels"
+run 4 hhmm fit "$HB" "${HH[@]}" -o "$WORK/bad-h.json" >"$WORK/out" 2>"$WORK/err"
+rc=$?
+if [[ $rc -eq 3 ]]; then ok; else fail "hhmm unknown label -np 4: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
+n=$(grep -c "^error: .*$(basename "$labels"):3:" "$WORK/err")
+if [[ $n -eq 1 ]]; then ok; else fail "hhmm unknown label -np 4: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
+if [[ -e "$WORK/bad-h.json" ]]; then fail "hhmm unknown label -np 4 wrote a model"; else ok; fi
 
 # --- eval: folds spread over the ranks, the same result file -------------------------
 # The result without provenance and without timings ("seconds" objects, which

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "apprentice/models/emissions_full.h"
+#include "apprentice/train/sharding.h"
 #include "test_util.h"
 #include "thread_communicator.h"
 
@@ -892,6 +893,71 @@ TEST(HhmmTrainingTest, EstimateFromLabelsCountsTheLabelRuns) {
                                        truth.emission(), {});
               }),
               ::testing::HasSubstr("primitive 'PUSH' has no labelled frames"));
+}
+
+TEST(HhmmTrainingTest, PerChunkEstimateMergesToTheWholeDataEstimateForAnyProcessCount) {
+  // 70 labelled sequences in 8 fixed chunks: the chunks' counts and emission
+  // sums merged in chunk order are the one running estimate (the counts
+  // exactly, the sums up to the order of additions), and the same bits for
+  // 1 to 5 ranks, each holding only its chunks' sequences (docs/distributed.md).
+  const Model truth = RecoveryTruth();
+  const Model start = RecoveryStart(truth);
+  const auto data = SampleMany(truth, 70, 400, 11);
+  const auto seqs = Sequences(data, true, true);
+  const std::span<const Sequence> all(seqs);
+  constexpr size_t kChunks = 8;
+  auto estimate = [&](std::span<const Sequence> sequences, int rank, int ranks, Communicator* c) {
+    HhmmLabelChunks chunks{
+        .chunks = kChunks,
+        .first_chunk = static_cast<size_t>(rank) * kChunks / static_cast<size_t>(ranks)};
+    const size_t last = static_cast<size_t>(rank + 1) * kChunks / static_cast<size_t>(ranks);
+    chunks.first_sequence = ChunkBegin(chunks.first_chunk, seqs.size(), kChunks);
+    for (size_t k = chunks.first_chunk; k < last; ++k) {
+      chunks.ends.push_back(ChunkBegin(k + 1, seqs.size(), kChunks) - chunks.first_sequence);
+    }
+    return EstimateHhmmFromLabels(
+        start.structure(),
+        sequences.subspan(chunks.first_sequence, chunks.ends.empty() ? 0 : chunks.ends.back()),
+        chunks, start.emission(), {}, 0.5, std::nullopt, c);
+  };
+  const Model whole = EstimateHhmmFromLabels(start.structure(), all, start.emission(), {}, 0.5);
+  const Model merged = estimate(all, 0, 1, nullptr);
+  const HhmmStructure& a = whole.structure();
+  const HhmmStructure& b = merged.structure();
+  EXPECT_EQ(a.top().initial, b.top().initial);
+  EXPECT_EQ(a.top().transitions, b.top().transitions);
+  for (size_t k = 0; k < a.activities().size(); ++k) {
+    EXPECT_EQ(a.activities()[k].transitions, b.activities()[k].transitions);
+    EXPECT_EQ(a.activities()[k].end, b.activities()[k].end);
+  }
+  EXPECT_TRUE(merged.emission().means().isApprox(whole.emission().means(), 1e-13));
+  EXPECT_TRUE(merged.emission().variances().isApprox(whole.emission().variances(), 1e-13));
+  EXPECT_LT(MeanDistance(merged, truth), 0.2);
+  for (int ranks = 1; ranks <= 5; ++ranks) {
+    const auto fits = OnRanks<std::optional<Model>>(
+        ranks, [&](Communicator& c) { return std::optional(estimate(all, c.rank(), ranks, &c)); });
+    for (const auto& fit : fits) {
+      EXPECT_EQ(fit->emission().means(), merged.emission().means()) << ranks;
+      EXPECT_EQ(fit->emission().variances(), merged.emission().variances()) << ranks;
+      EXPECT_EQ(fit->structure().top().transitions, b.top().transitions) << ranks;
+      EXPECT_EQ(fit->structure().primitives()[1].chain.transitions(),
+                b.primitives()[1].chain.transitions())
+          << ranks;
+    }
+  }
+  // An unlabelled frame in sequence 40: every rank throws the one-process
+  // error, which names it among all sequences.
+  std::vector<Sequence> bad = seqs;
+  bad[40].primitives[0] = kUnlabelled;
+  bad[40].activities[0] = kUnlabelled;
+  const std::string message =
+      InvalidArgumentMessage([&] { estimate(std::span<const Sequence>(bad), 0, 1, nullptr); });
+  ASSERT_THAT(message, ::testing::StartsWith("sequence 40: frame 0 is unlabelled"));
+  const auto messages = OnRanks<std::string>(3, [&](Communicator& c) {
+    return InvalidArgumentMessage(
+        [&] { estimate(std::span<const Sequence>(bad), c.rank(), 3, &c); });
+  });
+  for (const auto& m : messages) EXPECT_EQ(m, message);
 }
 
 // ------------------------------------------------------------- online EM

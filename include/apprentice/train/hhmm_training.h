@@ -241,4 +241,34 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
                                        double transition_pseudo_count = 0.0,
                                        std::optional<double> top_pseudo_count = std::nullopt);
 
+/// Where the sequences of a per-chunk EstimateHhmmFromLabels lie: C fixed
+/// chunks (the same on every rank), of which this process holds chunks
+/// [first_chunk, first_chunk + ends.size()); its chunk first_chunk + j is
+/// its sequences [ends[j - 1], ends[j]) (ends[-1] = 0). first_sequence is
+/// the number of this process's first sequence among every rank's (errors
+/// name it). With a communicator of P processes, rank r must hold chunks
+/// [r C / P, (r + 1) C / P) (train/sharding.h ShardOf).
+struct HhmmLabelChunks {
+  size_t chunks = 1;
+  size_t first_chunk = 0;
+  std::vector<size_t> ends;
+  size_t first_sequence = 0;
+};
+
+/// EstimateHhmmFromLabels from per-chunk statistics: the label counts and
+/// the emission statistics of each chunk (and its frames per primitive) are
+/// taken apart, all-gathered over `communicator` and merged in chunk order
+/// (docs/distributed.md), so the estimate is the same bits for any number
+/// of processes, 1 (a null communicator) included. With one chunk it is the
+/// estimate above bit for bit. @throws InvalidArgument as above, on every
+/// rank (the lowest chunk's error).
+template <models::EmissionModel E>
+models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
+                                       std::span<const HhmmSequence<E>> sequences,
+                                       const HhmmLabelChunks& chunks, const E& emission_start,
+                                       const models::EmissionTrainingOptions& emission,
+                                       double transition_pseudo_count,
+                                       std::optional<double> top_pseudo_count,
+                                       Communicator* communicator);
+
 }  // namespace apprentice::train
