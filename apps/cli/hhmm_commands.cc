@@ -88,15 +88,17 @@ auto AsInput(const std::string& file, F&& f) {
   }
 }
 
+[[noreturn]] void ThrowNotADataset(const std::string& path) {
+  throw InvalidArgument(fmt::format(
+      "{}: expected a dataset folder (with dataset.json) whose demonstrations are labelled at "
+      "--level and --top-level",
+      path));
+}
+
 io::SequenceInput LoadDatasetInput(const std::string& path, const std::string& stream,
                                    Context& context) {
   io::SequenceInput in = io::LoadSequenceInput(path, stream, context.reporter);
-  if (!in.dataset) {
-    throw InvalidArgument(fmt::format(
-        "{}: expected a dataset folder (with dataset.json) whose demonstrations are labelled at "
-        "--level and --top-level",
-        path));
-  }
+  if (!in.dataset) ThrowNotADataset(path);
   return in;
 }
 
@@ -134,8 +136,8 @@ FitInput ReadShardedTrials(const FitSettings& s, Context& context) {
       return std::pair<size_t, size_t>(shard.begin, shard.end);
     };
     io::SequenceInput in = io::LoadSequenceInput(s.data, s.stream, context.reporter, range);
-    if (!in.folder || !fs::exists(fs::path(s.data) / "dataset.json")) {
-      LoadDatasetInput(s.data, s.stream, context);  // Throws the one-process error.
+    if (!in.folder || !fs::exists(fs::path(s.data) / io::kDatasetIndexFile)) {
+      ThrowNotADataset(s.data);
     }
     const io::DatasetIndex index = io::ReadDatasetIndex(s.data);
     out.definitions = Dataset(index.name, index.streams, index.levels, {});

@@ -43,6 +43,20 @@ same_bytes() {  # same_bytes A B WHAT
   fi
 }
 
+# bad_input WHAT FILE LINE OUTPUT NP ARGS...: the run of ARGS on NP processes
+# exits 3 on every rank, reports FILE:LINE: once and writes no OUTPUT.
+bad_input() {
+  local what="$1" file="$2" line="$3" output="$4" np="$5"
+  shift 5
+  run "$np" "$@" >"$WORK/out" 2>"$WORK/err"
+  local rc=$?
+  if [[ $rc -eq 3 ]]; then ok; else fail "$what: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
+  local n
+  n=$(grep -c "^error: .*$(basename "$file"):$line:" "$WORK/err")
+  if [[ $n -eq 1 ]]; then ok; else fail "$what: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
+  if [[ -e "$output" ]]; then fail "$what wrote $(basename "$output")"; else ok; fi
+}
+
 # --- data: 24 sampled sequences (so 4 ranks hold 6 chunks each) -----------------
 G="$WORK/gen"
 expect_exit 0 "sample training data" -- "$A" hmm sample "$SRC/tests/data/golden/hmm_v1_gaussian_diag.json" \
@@ -115,12 +129,7 @@ YB="$WORK/bad-symbols"
 cp -r "$Y" "$YB"
 bad=$(ls "$YB"/*.csv | grep -v labels | sed -n 20p)
 sed -i '5s/.*/1.5/' "$bad"
-run 4 hmm fit "$YB" "${CA[@]}" -o "$WORK/bad-y.json" >"$WORK/out" 2>"$WORK/err"
-rc=$?
-if [[ $rc -eq 3 ]]; then ok; else fail "bad symbol -np 4: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
-n=$(grep -c "^error: .*$(basename "$bad"):5:" "$WORK/err")
-if [[ $n -eq 1 ]]; then ok; else fail "bad symbol -np 4: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
-if [[ -e "$WORK/bad-y.json" ]]; then fail "bad symbol -np 4 wrote a model"; else ok; fi
+bad_input "bad symbol -np 4" "$bad" 5 "$WORK/bad-y.json" 4 hmm fit "$YB" "${CA[@]}" -o "$WORK/bad-y.json"
 
 # --- hhmm fit: sharded reading, the estimate from labels and the E-steps spread ------
 # The same model for 1, 2 and 4 processes: EM (--iterations 3) and the
@@ -144,23 +153,14 @@ done
 # line, exit 3 on every rank, no model.
 HB="$WORK/seed000-bad"
 cp -r "$S0" "$HB"
-bad=$(ls "$HB"/box-HANDOVER-s1-r1.tracking.csv)
+bad="$HB/box-HANDOVER-s1-r1.tracking.csv"
 sed -i '5s/^[^,]*,/x,/' "$bad"
-run 4 hhmm fit "$HB" "${HH[@]}" -o "$WORK/bad-h.json" >"$WORK/out" 2>"$WORK/err"
-rc=$?
-if [[ $rc -eq 3 ]]; then ok; else fail "hhmm bad input -np 4: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
-n=$(grep -c "^error: .*$(basename "$bad"):5:" "$WORK/err")
-if [[ $n -eq 1 ]]; then ok; else fail "hhmm bad input -np 4: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
-if [[ -e "$WORK/bad-h.json" ]]; then fail "hhmm bad input -np 4 wrote a model"; else ok; fi
+bad_input "hhmm bad input -np 4" "$bad" 5 "$WORK/bad-h.json" 4 hhmm fit "$HB" "${HH[@]}" -o "$WORK/bad-h.json"
 cp "$S0/$(basename "$bad")" "$bad"
 labels=$(python3 -c 'import json, sys; d = json.load(open(sys.argv[1]))["demonstrations"][22]; print(d["labels"]["primitive"]["file"])' "$HB/dataset.json")
 sed -i '3s/,[^,]*$/,NOPE/' "$HB/$labels"
-run 4 hhmm fit "$HB" "${HH[@]}" -o "$WORK/bad-h.json" >"$WORK/out" 2>"$WORK/err"
-rc=$?
-if [[ $rc -eq 3 ]]; then ok; else fail "hhmm unknown label -np 4: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
-n=$(grep -c "^error: .*$(basename "$labels"):3:" "$WORK/err")
-if [[ $n -eq 1 ]]; then ok; else fail "hhmm unknown label -np 4: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
-if [[ -e "$WORK/bad-h.json" ]]; then fail "hhmm unknown label -np 4 wrote a model"; else ok; fi
+bad_input "hhmm unknown label -np 4" "$labels" 3 "$WORK/bad-h.json" 4 hhmm fit "$HB" "${HH[@]}" \
+  -o "$WORK/bad-h.json"
 
 # --- eval: folds spread over the ranks, the same result file -------------------------
 # The result without provenance and without timings ("seconds" objects, which

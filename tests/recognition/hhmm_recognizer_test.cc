@@ -14,7 +14,11 @@
 #include <gtest/gtest.h>
 
 #include "apprentice/core/error.h"
+#include "apprentice/core/provenance.h"
+#include "apprentice/io/hhmm_file.h"
 #include "apprentice/models/hmm_parameters.h"
+#include "apprentice/train/sharding.h"
+#include "thread_communicator.h"
 
 namespace apprentice::recognition {
 namespace {
@@ -448,6 +452,99 @@ TEST(HhmmRecognizerTest, DurationScaleStretchesEveryDwell) {
   EXPECT_THAT(InvalidArgumentMessage(
                   [&] { HhmmRecognizer::Fit(d.frames, d.primitives, d.activities, kL, kT, o); }),
               HasSubstr("duration scale 0, expected a finite number > 0"));
+}
+
+// ---------------------------------------------------------------------------
+// Distributed fits (docs/distributed.md).
+
+// The model file's text (every double's digits) without provenance.
+std::string ModelText(const HhmmRecognizer& r) {
+  return io::HhmmModelToJson(r.parameters(), Provenance{}).dump();
+}
+
+// The trials rank `rank` of `ranks` holds (train::ShardOf); the others are
+// placeholders of no frames and no labels.
+Trials Held(const Trials& t, int rank, int ranks) {
+  const train::Shard shard = train::ShardOf(t.frames.size(), rank, ranks);
+  Trials held;
+  for (size_t i = 0; i < t.frames.size(); ++i) {
+    const bool own = i >= shard.begin && i < shard.end;
+    held.frames.push_back(own ? t.frames[i] : FrameMatrix(0, t.frames[i].cols()));
+    held.primitives.push_back(own ? t.primitives[i] : LabelTrack());
+    held.activities.push_back(own ? t.activities[i] : LabelTrack());
+  }
+  return held;
+}
+
+TEST(HhmmRecognizerTest, ShardedTrialsGiveTheOneProcessModelForAnyProcessCount) {
+  // 70 trials (64 chunks, some of two), each rank holding only its chunks'
+  // trials (the others placeholders of no frames and no labels): the estimate
+  // from labels, the starts and EM are the one-process bits for 1 to 5 ranks,
+  // for every kind of emission.
+  const Trials d = Synthetic(70, 21);
+  Trials symbols = d, channels = d;
+  for (size_t i = 0; i < d.frames.size(); ++i) {
+    const Eigen::Index n = d.frames[i].rows();
+    symbols.frames[i].resize(n, 1);
+    channels.frames[i].resize(n, 2);
+    for (Eigen::Index t = 0; t < n; ++t) {
+      symbols.frames[i](t, 0) = d.primitives[i][t];
+      channels.frames[i](t, 0) = d.primitives[i][t];
+      channels.frames[i](t, 1) = std::floor(d.frames[i](t, 0) + 5.0);
+    }
+  }
+  Trials posteriors = d;
+  posteriors.frames = Posteriors(d, 0.7);
+  struct Case {
+    const Trials* trials;
+    std::string emission, states;
+    int iterations;
+  };
+  const std::vector<Case> cases = {{&d, "gaussian-diag", "2", 2},
+                                   {&d, "gmm-diag:2", "1", 1},
+                                   {&d, "gaussian-full", "fitted:3", 0},
+                                   {&d, "gmm-full:2", "2", 0},
+                                   {&symbols, "categorical", "1", 1},
+                                   {&channels, "product-categorical", "2", 1},
+                                   {&symbols, "classifier-posterior", "1", 0},
+                                   {&posteriors, "scaled-posterior", "1", 1}};
+  for (const Case& c : cases) {
+    HhmmRecognizerOptions o;
+    o.emission = ParseHhmmEmission(c.emission);
+    ParsePrimitiveStates(c.states, o.layout);
+    o.iterations = c.iterations;
+    const Trials& t = *c.trials;
+    const std::string alone =
+        ModelText(HhmmRecognizer::Fit(t.frames, t.primitives, t.activities, kL, kT, o));
+    for (int ranks = 1; ranks <= 5; ++ranks) {
+      const auto texts = OnRanks<std::string>(ranks, [&](Communicator& comm) {
+        const Trials held = Held(t, comm.rank(), ranks);
+        HhmmRecognizerOptions spread = o;
+        spread.communicator = &comm;
+        return ModelText(
+            HhmmRecognizer::Fit(held.frames, held.primitives, held.activities, kL, kT, spread));
+      });
+      for (const std::string& text : texts) {
+        EXPECT_EQ(text, alone) << c.emission << " on " << ranks << " ranks";
+      }
+    }
+  }
+  // A frame that is no symbol in trial 50 (rank 2 of 3): every rank throws
+  // the one-process error.
+  Trials bad = symbols;
+  bad.frames[50](3, 0) = 1.5;
+  HhmmRecognizerOptions o;
+  o.emission = ParseHhmmEmission("categorical");
+  const std::string message = InvalidArgumentMessage(
+      [&] { HhmmRecognizer::Fit(bad.frames, bad.primitives, bad.activities, kL, kT, o); });
+  ASSERT_THAT(message, HasSubstr("trial 50 frame 3 column 0 is 1.5"));
+  const auto messages = OnRanks<std::string>(3, [&](Communicator& comm) {
+    HhmmRecognizerOptions spread = o;
+    spread.communicator = &comm;
+    return InvalidArgumentMessage(
+        [&] { HhmmRecognizer::Fit(bad.frames, bad.primitives, bad.activities, kL, kT, spread); });
+  });
+  for (const std::string& m : messages) EXPECT_EQ(m, message);
 }
 
 }  // namespace

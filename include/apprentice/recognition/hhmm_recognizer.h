@@ -164,9 +164,16 @@ struct HhmmRecognizerOptions {
   double probability_floor = 1e-6;
   uint64_t seed = 0;  ///< Of the mixtures' k-means++ starts.
   Reporter* reporter = nullptr;
-  /// The processes of a distributed run (`hhmm fit` under mpirun): the EM
-  /// updates' E-steps are spread over them, the model the same bits for any
-  /// number (train::HhmmEmOptions::communicator). Null = this process alone.
+  /// The processes of a distributed run (`hhmm fit` under mpirun,
+  /// docs/distributed.md). Rank r of P needs only the trials of its chunks
+  /// (train/sharding.h ShardOf over the trials); the others may be
+  /// placeholders of 0 frames (the same columns) and empty tracks. The
+  /// trials' checks, the layout's frame counts, the class priors, the
+  /// largest symbols and the runs' lengths are gathered; the primitives'
+  /// starts, the estimate from labels and the EM E-steps are per-chunk sums
+  /// merged in chunk order, so the model is the same bits for any number of
+  /// processes, 1 included, and an error is the lowest trial's on every rank.
+  /// Null = this process alone (every trial, the same chunks).
   Communicator* communicator = nullptr;
 };
 
