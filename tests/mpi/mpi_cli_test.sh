@@ -133,12 +133,13 @@ bad_input "bad symbol -np 4" "$bad" 5 "$WORK/bad-y.json" 4 hmm fit "$YB" "${CA[@
 
 # --- hhmm fit: sharded reading, the estimate from labels and the E-steps spread ------
 # The same model for 1, 2 and 4 processes: EM (--iterations 3) and the
-# estimate alone (--iterations 0, the mixtures' per-state k-means start over
-# per-chunk frames, chains of 2 states).
+# estimate alone (--iterations 0, chains of 2 states: each state's start over
+# per-chunk frames; the mixtures' and the symbol kinds' starts are checked on
+# 1 to 5 simulated ranks by tests/recognition/hhmm_recognizer_test.cc).
 S0="$WORK/seed000"
 expect_exit 0 "generate seed000" -- "$A" -q dataset generate seed000 --out "$S0" --repetitions 2
 HH=(--level primitive --top-level activity --iterations 3 --semi-supervised)
-H0=(--level primitive --top-level activity --iterations 0 --emission gmm-diag:2 --primitive-states 2)
+H0=(--level primitive --top-level activity --iterations 0 --primitive-states 2)
 expect_exit 0 "hhmm fit alone" -- "$A" -q hhmm fit "$S0" "${HH[@]}" -o "$WORK/h1.json"
 expect_exit 0 "hhmm estimate alone" -- "$A" -q hhmm fit "$S0" "${H0[@]}" -o "$WORK/z1.json"
 for np in 2 4; do
@@ -149,7 +150,7 @@ for np in 2 4; do
   same_bytes "$WORK/z1.json" "$WORK/z$np.json" "hhmm estimate -np $np"
 done
 # A bad value in a file of rank 3 of 4 (demonstration 30 of 40), and an
-# unknown label in a labels file of rank 2: reported once with the file's
+# unknown label in a labels file of rank 1 of 2: reported once with the file's
 # line, exit 3 on every rank, no model.
 HB="$WORK/seed000-bad"
 cp -r "$S0" "$HB"
@@ -159,7 +160,7 @@ bad_input "hhmm bad input -np 4" "$bad" 5 "$WORK/bad-h.json" 4 hhmm fit "$HB" "$
 cp "$S0/$(basename "$bad")" "$bad"
 labels=$(python3 -c 'import json, sys; d = json.load(open(sys.argv[1]))["demonstrations"][22]; print(d["labels"]["primitive"]["file"])' "$HB/dataset.json")
 sed -i '3s/,[^,]*$/,NOPE/' "$HB/$labels"
-bad_input "hhmm unknown label -np 4" "$labels" 3 "$WORK/bad-h.json" 4 hhmm fit "$HB" "${HH[@]}" \
+bad_input "hhmm unknown label -np 2" "$labels" 3 "$WORK/bad-h.json" 2 hhmm fit "$HB" "${HH[@]}" \
   -o "$WORK/bad-h.json"
 
 # --- eval: folds spread over the ranks, the same result file -------------------------
