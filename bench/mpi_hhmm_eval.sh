@@ -6,18 +6,18 @@
 #   (the sharded read, the spread starts and the estimate from the labels) to
 #   take the start apart;
 # - eval --method hhmm --protocol louo (4 folds spread over the ranks);
-# - with KT_DATASET, hhmm fit --level gesture --top-level task on it too
-#   (e.g. `apprentice dataset import jigsaws DIR --task knot_tying --out
-#   KT_DATASET`), --iterations 0 and 5.
+# - with JIGSAWS_DATASET, hhmm fit --level gesture --top-level task on it
+#   (`apprentice dataset import jigsaws DIR --task all --out
+#   JIGSAWS_DATASET`), --iterations 0 and 5.
 # Prints per run the wall time, the exchanges and their seconds and bytes
 # (rank 0's `mpi:` line, APPRENTICE_MPI_TIMES=1), the load average, and
 # whether the model / result equals the one-process one (provenance and
 # timings aside).
-#   bench/mpi_hhmm_eval.sh WORK_DIR [BUILD_DIR [KT_DATASET]]
+#   bench/mpi_hhmm_eval.sh WORK_DIR [BUILD_DIR [JIGSAWS_DATASET]]
 set -euo pipefail
-work="${1:?usage: bench/mpi_hhmm_eval.sh WORK_DIR [BUILD_DIR]}"
+work="${1:?usage: bench/mpi_hhmm_eval.sh WORK_DIR [BUILD_DIR [JIGSAWS_DATASET]]}"
 build="${2:-build/release}"
-kt="${3:-}"
+jigsaws="${3:-}"
 A="$build/apps/cli/apprentice"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 export OMPI_MCA_btl_vader_single_copy_mechanism=none OMP_NUM_THREADS=1
@@ -54,11 +54,11 @@ for np in 1 2 4; do
   run "eval hhmm louo" "$np" "$work/eval.np$np" eval "$data" --method hhmm --level primitive \
     --top-level activity --features all --protocol louo --json "$work/eval.np$np.json"
 done
-if [[ -n "$kt" ]]; then
+if [[ -n "$jigsaws" ]]; then
   for its in 0 5; do
     for np in 1 2 4; do
-      run "hhmm fit knot_tying --iterations $its" "$np" "$work/kt.it$its.np$np" hhmm fit "$kt" \
-        --level gesture --top-level task --iterations "$its" -o "$work/kt.it$its.np$np.json"
+      run "hhmm fit jigsaws --iterations $its" "$np" "$work/jigsaws.it$its.np$np" hhmm fit "$jigsaws" \
+        --level gesture --top-level task --iterations "$its" -o "$work/jigsaws.it$its.np$np.json"
     done
   done
 fi
