@@ -236,16 +236,18 @@ HhmmLayoutOptions ParseSharedPrimitives(const std::string& text) {
 
 namespace {
 
-// seen[a][l]: the frames labelled (l, a) of the trials, after checking their tracks.
+// seen[a][l]: the frames labelled (l, a) of trials [begin, end), after
+// checking every trial's tracks.
 using SeenCounts = std::vector<std::vector<int64_t>>;
 SeenCounts SeenOf(std::span<const LabelTrack> primitives, std::span<const LabelTrack> activities,
                   const LabelVocabulary& primitive_vocabulary,
-                  const LabelVocabulary& activity_vocabulary) {
+                  const LabelVocabulary& activity_vocabulary, size_t begin = 0,
+                  size_t end = std::numeric_limits<size_t>::max()) {
   CheckTracks(primitives, activities, primitive_vocabulary, activity_vocabulary);
   const auto num_l = static_cast<size_t>(primitive_vocabulary.size());
   const auto num_t = static_cast<size_t>(activity_vocabulary.size());
   SeenCounts seen(num_t, std::vector<int64_t>(num_l, 0));
-  for (size_t i = 0; i < primitives.size(); ++i) {
+  for (size_t i = begin; i < std::min(end, primitives.size()); ++i) {
     for (int64_t t = 0; t < primitives[i].num_frames(); ++t) {
       const int32_t l = primitives[i][t];
       const int32_t a = activities[i][t];
@@ -728,8 +730,8 @@ E EmissionStart(std::span<const Observed<E>> observed,
                                                      1, one, 0, trials.communicator)
                                     .emission());
         } catch (const InvalidArgument& e) {
-          throw InvalidArgument(fmt::format("primitive \"{}\", state {}: {}",
-                                            layout.primitive_names[q], s, e.what()));
+          throw InvalidArgument(fmt::format("primitive \"{}\"{}: {}", layout.primitive_names[q],
+                                            cut > 1 ? fmt::format(", state {}", s) : "", e.what()));
         }
       }
       if (cut < n) state_parts.assign(static_cast<size_t>(n), state_parts.front());
@@ -747,11 +749,13 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
   const TrialShard trials = ShardOfTrials(features.size(), o.communicator);
   const Eigen::Index width = features.empty() ? 0 : features[0].cols();
   std::vector<Observed<E>> observed;
-  // A frame that is no symbol is its trial's error, on every rank.
+  // This rank's trials (the others read as no frames); a frame that is no
+  // symbol is its trial's error, on every rank.
   GatherInts(trials.communicator, [&] {
     for (size_t i = 0; i < features.size(); ++i) {
+      const bool own = i >= trials.shard.begin && i < trials.shard.end;
       observed.emplace_back(
-          ConstFramesView(features[i].data(), features[i].rows(), features[i].cols()), i);
+          ConstFramesView(features[i].data(), own ? features[i].rows() : 0, features[i].cols()), i);
     }
     return std::vector<int64_t>();
   });
@@ -798,6 +802,7 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
   std::vector<train::HhmmSequence<E>> estimate;
   std::vector<std::vector<int64_t>> local_lengths(num_primitives);
   size_t next = 0;
+  while (next < runs.size() && runs[next].trial < trials.shard.begin) ++next;
   for (size_t c = trials.shard.first_chunk; c < trials.shard.last_chunk; ++c) {
     const size_t end = train::ChunkBegin(c + 1, features.size(), trials.shard.chunks);
     for (; next < runs.size() && runs[next].trial < end; ++next) {
@@ -924,7 +929,7 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
 ClassColumns ScaledPosteriorColumns(std::span<const FrameMatrix> features,
                                     std::span<const LabelTrack> primitives,
                                     const LabelVocabulary& vocabulary, const HhmmLayout& layout,
-                                    const HhmmRecognizerOptions& o, Communicator* communicator) {
+                                    const HhmmRecognizerOptions& o, const TrialShard& trials) {
   const Eigen::Index c = vocabulary.size();
   for (size_t i = 0; i < features.size(); ++i) {
     if (features[i].cols() != c) {
@@ -946,10 +951,11 @@ ClassColumns ScaledPosteriorColumns(std::span<const FrameMatrix> features,
   for (const std::string& label : layout.primitive_labels) {
     out.of_primitive.push_back(vocabulary.Id(label));
   }
-  // The class counts of every rank's trials (placeholders have no frames).
-  const std::vector<int64_t> counts = SumOfRanks(GatherInts(communicator, [&] {
+  // The class counts of every rank's own trials, summed over the ranks.
+  const std::vector<int64_t> counts = SumOfRanks(GatherInts(trials.communicator, [&] {
     std::vector<int64_t> local(static_cast<size_t>(c), 0);
-    for (const LabelTrack& track : primitives) {
+    for (size_t i = trials.shard.begin; i < trials.shard.end; ++i) {
+      const LabelTrack& track = primitives[i];
       for (int64_t t = 0; t < track.num_frames(); ++t) {
         if (track[t] != kUnlabelled) ++local[static_cast<size_t>(track[t])];
       }
@@ -1004,12 +1010,12 @@ HhmmRecognizer HhmmRecognizer::Fit(std::span<const FrameMatrix> features,
     throw InvalidArgument(
         fmt::format("emission kind {}, expected one of models::AnyHhmm", options.emission.kind));
   }
-  // Spread (docs/distributed.md): each rank checks its own trials (the
-  // others are placeholders of no frames and no labels, which pass) and
-  // counts their labelled frames; the counts are summed over the ranks.
-  Communicator* communicator = ShardOfTrials(features.size(), options.communicator).communicator;
+  // Spread (docs/distributed.md): each rank checks the trials (the others'
+  // may be placeholders of no frames and no labels, which pass) and counts
+  // the labelled frames of its own; the counts are summed over the ranks.
+  const TrialShard trials = ShardOfTrials(features.size(), options.communicator);
   const size_t num_l = static_cast<size_t>(primitive_vocabulary.size());
-  const std::vector<int64_t> seen_sum = SumOfRanks(GatherInts(communicator, [&] {
+  const std::vector<int64_t> seen_sum = SumOfRanks(GatherInts(trials.communicator, [&] {
     for (size_t i = 0; i < features.size(); ++i) {
       if (features[i].rows() != primitives[i].num_frames()) {
         throw InvalidArgument(
@@ -1022,8 +1028,8 @@ HhmmRecognizer HhmmRecognizer::Fit(std::span<const FrameMatrix> features,
       }
     }
     std::vector<int64_t> flat;
-    for (const auto& row :
-         SeenOf(primitives, activities, primitive_vocabulary, activity_vocabulary)) {
+    for (const auto& row : SeenOf(primitives, activities, primitive_vocabulary, activity_vocabulary,
+                                  trials.shard.begin, trials.shard.end)) {
       flat.insert(flat.end(), row.begin(), row.end());
     }
     return flat;
@@ -1039,8 +1045,8 @@ HhmmRecognizer HhmmRecognizer::Fit(std::span<const FrameMatrix> features,
       ModelIdsOf(layout, primitives, activities, primitive_vocabulary, activity_vocabulary);
   ClassColumns classes;
   if (options.emission.kind == models::EmissionKindIndexOf<models::ScaledPosteriorEmission>()) {
-    classes = ScaledPosteriorColumns(features, primitives, primitive_vocabulary, layout, options,
-                                     communicator);
+    classes =
+        ScaledPosteriorColumns(features, primitives, primitive_vocabulary, layout, options, trials);
   }
   return HhmmRecognizer(
       models::WithEmissionType(options.emission.kind, [&]<class E>(std::type_identity<E>) {

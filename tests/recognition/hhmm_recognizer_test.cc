@@ -528,6 +528,13 @@ TEST(HhmmRecognizerTest, ShardedTrialsGiveTheOneProcessModelForAnyProcessCount) 
         EXPECT_EQ(text, alone) << c.emission << " on " << ranks << " ranks";
       }
     }
+    // Every trial on every rank: each still takes its own chunks only.
+    const auto full = OnRanks<std::string>(3, [&](Communicator& comm) {
+      HhmmRecognizerOptions spread = o;
+      spread.communicator = &comm;
+      return ModelText(HhmmRecognizer::Fit(t.frames, t.primitives, t.activities, kL, kT, spread));
+    });
+    for (const std::string& text : full) EXPECT_EQ(text, alone) << c.emission << " unsharded";
   }
   // A frame that is no symbol in trial 50 (rank 2 of 3): every rank throws
   // the one-process error.
