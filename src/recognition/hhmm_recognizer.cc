@@ -868,9 +868,12 @@ std::shared_ptr<HhmmRecognizer::State> FitTyped(std::span<const FrameMatrix> fea
   emission.variance_floor = o.variance_floor;
   emission.pseudo_count = o.symbol_pseudo_count;
   const models::HhmmStructure structure = UniformStructure(layout, states, o.complete_trials);
-  models::Hhmm<E> model = train::EstimateHhmmFromLabels<E>(
-      structure, estimate, label_chunks, emission_start, emission, o.transition_pseudo_count,
-      o.top_pseudo_count, trials.communicator);
+  models::Hhmm<E> model =
+      train::EstimateHhmmFromLabels<E>(structure, estimate, label_chunks, emission_start,
+                                       {.emission = emission,
+                                        .transition_pseudo_count = o.transition_pseudo_count,
+                                        .top_pseudo_count = o.top_pseudo_count,
+                                        .communicator = trials.communicator});
   io::Json report;
   report["trials"] = features.size();
   report["labelled_runs"] = labelled_runs;

@@ -718,20 +718,20 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
                                        double transition_pseudo_count,
                                        std::optional<double> top_pseudo_count) {
   return EstimateHhmmFromLabels(structure, sequences, HhmmLabelChunks{.ends = {sequences.size()}},
-                                emission_start, emission, transition_pseudo_count, top_pseudo_count,
-                                nullptr);
+                                emission_start,
+                                {.emission = emission,
+                                 .transition_pseudo_count = transition_pseudo_count,
+                                 .top_pseudo_count = top_pseudo_count});
 }
 
 template <models::EmissionModel E>
 models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
                                        std::span<const HhmmSequence<E>> sequences,
                                        const HhmmLabelChunks& chunks, const E& emission_start,
-                                       const models::EmissionTrainingOptions& emission,
-                                       double transition_pseudo_count,
-                                       std::optional<double> top_pseudo_count,
-                                       Communicator* communicator) {
-  CheckPseudoCount(transition_pseudo_count);
-  if (top_pseudo_count) CheckPseudoCount(*top_pseudo_count);
+                                       const HhmmLabelEstimateOptions& options) {
+  CheckPseudoCount(options.transition_pseudo_count);
+  if (options.top_pseudo_count) CheckPseudoCount(*options.top_pseudo_count);
+  Communicator* communicator = options.communicator;
   // Shapes first: the emission must cover the production states.
   const models::Hhmm<E> start(structure, emission_start);
   LocalCommunicator local;
@@ -778,10 +778,11 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
                       structure.primitive_vocabulary().Name(static_cast<int32_t>(q))));
     }
   }
-  HhmmStructure estimated = MaximizeStructure(structure, total.stats.counts, HhmmUpdate{},
-                                              transition_pseudo_count, top_pseudo_count);
+  HhmmStructure estimated =
+      MaximizeStructure(structure, total.stats.counts, HhmmUpdate{},
+                        options.transition_pseudo_count, options.top_pseudo_count);
   return models::Hhmm<E>(std::move(estimated),
-                         start.emission().Maximize(total.stats.emission, emission));
+                         start.emission().Maximize(total.stats.emission, options.emission));
 }
 
 // Explicit instantiations for the emissions the library ships.
@@ -802,8 +803,7 @@ models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
       const models::EmissionTrainingOptions&, double, std::optional<double>);                     \
   template models::Hhmm<E> EstimateHhmmFromLabels<E>(                                             \
       const models::HhmmStructure&, std::span<const HhmmSequence<E>>, const HhmmLabelChunks&,     \
-      const E&, const models::EmissionTrainingOptions&, double, std::optional<double>,            \
-      Communicator*);
+      const E&, const HhmmLabelEstimateOptions&);
 
 APPRENTICE_INSTANTIATE_HHMM_TRAINING(models::CategoricalEmission)
 APPRENTICE_INSTANTIATE_HHMM_TRAINING(models::GaussianDiagEmission)

@@ -918,7 +918,7 @@ TEST(HhmmTrainingTest, PerChunkEstimateMergesToTheWholeDataEstimateForAnyProcess
     return EstimateHhmmFromLabels(
         start.structure(),
         sequences.subspan(chunks.first_sequence, chunks.ends.empty() ? 0 : chunks.ends.back()),
-        chunks, start.emission(), {}, 0.5, std::nullopt, c);
+        chunks, start.emission(), {.transition_pseudo_count = 0.5, .communicator = c});
   };
   const Model whole = EstimateHhmmFromLabels(start.structure(), all, start.emission(), {}, 0.5);
   const Model merged = estimate(all, 0, 1, nullptr);

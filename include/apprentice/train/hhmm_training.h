@@ -255,20 +255,27 @@ struct HhmmLabelChunks {
   size_t first_sequence = 0;
 };
 
+/// The options of the per-chunk EstimateHhmmFromLabels: those of the
+/// estimate above, and the processes that hold the chunks (null = this
+/// process alone).
+struct HhmmLabelEstimateOptions {
+  models::EmissionTrainingOptions emission;
+  double transition_pseudo_count = 0.0;
+  std::optional<double> top_pseudo_count;
+  Communicator* communicator = nullptr;
+};
+
 /// EstimateHhmmFromLabels from per-chunk statistics: the label counts and
 /// the emission statistics of each chunk (and its frames per primitive) are
-/// taken apart, all-gathered over `communicator` and merged in chunk order
-/// (docs/distributed.md), so the estimate is the same bits for any number
-/// of processes, 1 (a null communicator) included. With one chunk it is the
-/// estimate above bit for bit. @throws InvalidArgument as above, on every
-/// rank (the lowest chunk's error).
+/// taken apart, all-gathered over the communicator and merged in chunk
+/// order (docs/distributed.md), so the estimate is the same bits for any
+/// number of processes, 1 included. With one chunk it is the estimate above
+/// bit for bit. @throws InvalidArgument as above, on every rank (the lowest
+/// chunk's error).
 template <models::EmissionModel E>
 models::Hhmm<E> EstimateHhmmFromLabels(const models::HhmmStructure& structure,
                                        std::span<const HhmmSequence<E>> sequences,
                                        const HhmmLabelChunks& chunks, const E& emission_start,
-                                       const models::EmissionTrainingOptions& emission,
-                                       double transition_pseudo_count,
-                                       std::optional<double> top_pseudo_count,
-                                       Communicator* communicator);
+                                       const HhmmLabelEstimateOptions& options);
 
 }  // namespace apprentice::train
