@@ -4,8 +4,8 @@
 # processes (provenance aside: command line, "processes"), Gaussian,
 # mixture and symbol kinds, ergodic and left-right, with sharded reading (a rank reads the
 # files of its chunks; one rank without any); the model reads back and scores as the one-process one;
-# hhmm fit's model and features fit's pipeline are the same bytes for 1, 2
-# and 4 processes; bad input is reported once and every rank exits 3; eval's result file is
+# hhmm fit's model (sharded reading too; EM and the estimate alone) and features fit's
+# pipeline are the same bytes for 1, 2 and 4 processes; bad input is reported once and every rank exits 3; eval's result file is
 # the same for 1, 2 and 4 processes (provenance and timings aside); a rank killed in the
 # middle of training ends the job with an error instead of a hang; commands
 # that do not run distributed refuse. Skipped (exit 77) without mpirun.
@@ -41,6 +41,20 @@ same_bytes() {  # same_bytes A B WHAT
     fail "$3: $(basename "$1") and $(basename "$2") differ"
     diff <(strip_provenance "$1") <(strip_provenance "$2") | head -5 | sed 's/^/  | /'
   fi
+}
+
+# bad_input WHAT FILE LINE OUTPUT NP ARGS...: the run of ARGS on NP processes
+# exits 3 on every rank, reports FILE:LINE: once and writes no OUTPUT.
+bad_input() {
+  local what="$1" file="$2" line="$3" output="$4" np="$5"
+  shift 5
+  run "$np" "$@" >"$WORK/out" 2>"$WORK/err"
+  local rc=$?
+  if [[ $rc -eq 3 ]]; then ok; else fail "$what: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
+  local n
+  n=$(grep -c "^error: .*$(basename "$file"):$line:" "$WORK/err")
+  if [[ $n -eq 1 ]]; then ok; else fail "$what: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
+  if [[ -e "$output" ]]; then fail "$what wrote $(basename "$output")"; else ok; fi
 }
 
 # --- data: 24 sampled sequences (so 4 ranks hold 6 chunks each) -----------------
@@ -115,23 +129,39 @@ YB="$WORK/bad-symbols"
 cp -r "$Y" "$YB"
 bad=$(ls "$YB"/*.csv | grep -v labels | sed -n 20p)
 sed -i '5s/.*/1.5/' "$bad"
-run 4 hmm fit "$YB" "${CA[@]}" -o "$WORK/bad-y.json" >"$WORK/out" 2>"$WORK/err"
-rc=$?
-if [[ $rc -eq 3 ]]; then ok; else fail "bad symbol -np 4: exit $rc, expected 3"; sed 's/^/  | /' "$WORK/err" | head -5; fi
-n=$(grep -c "^error: .*$(basename "$bad"):5:" "$WORK/err")
-if [[ $n -eq 1 ]]; then ok; else fail "bad symbol -np 4: reported $n times, expected once"; sed 's/^/  | /' "$WORK/err" | head -8; fi
-if [[ -e "$WORK/bad-y.json" ]]; then fail "bad symbol -np 4 wrote a model"; else ok; fi
+bad_input "bad symbol -np 4" "$bad" 5 "$WORK/bad-y.json" 4 hmm fit "$YB" "${CA[@]}" -o "$WORK/bad-y.json"
 
-# --- hhmm fit: the EM's E-steps spread, the same model for 1, 2 and 4 processes -------
+# --- hhmm fit: sharded reading, the estimate from labels and the E-steps spread ------
+# The same model for 1, 2 and 4 processes: EM (--iterations 3) and the
+# estimate alone (--iterations 0, chains of 2 states: each state's start over
+# per-chunk frames; the mixtures' and the symbol kinds' starts are checked on
+# 1 to 5 simulated ranks by tests/recognition/hhmm_recognizer_test.cc).
 S0="$WORK/seed000"
 expect_exit 0 "generate seed000" -- "$A" -q dataset generate seed000 --out "$S0" --repetitions 2
 HH=(--level primitive --top-level activity --iterations 3 --semi-supervised)
+H0=(--level primitive --top-level activity --iterations 0 --primitive-states 2)
 expect_exit 0 "hhmm fit alone" -- "$A" -q hhmm fit "$S0" "${HH[@]}" -o "$WORK/h1.json"
+expect_exit 0 "hhmm estimate alone" -- "$A" -q hhmm fit "$S0" "${H0[@]}" -o "$WORK/z1.json"
 for np in 2 4; do
   expect_exit 0 "hhmm fit -np $np" -- run "$np" hhmm fit "$S0" "${HH[@]}" -o "$WORK/h$np.json"
   same_bytes "$WORK/h1.json" "$WORK/h$np.json" "hhmm fit -np $np"
   contains "$WORK/h$np.json" "\"processes\": $np" "hhmm fit -np $np provenance"
+  expect_exit 0 "hhmm estimate -np $np" -- run "$np" hhmm fit "$S0" "${H0[@]}" -o "$WORK/z$np.json"
+  same_bytes "$WORK/z1.json" "$WORK/z$np.json" "hhmm estimate -np $np"
 done
+# A bad value in a file of rank 3 of 4 (demonstration 30 of 40), and an
+# unknown label in a labels file of rank 1 of 2: reported once with the file's
+# line, exit 3 on every rank, no model.
+HB="$WORK/seed000-bad"
+cp -r "$S0" "$HB"
+bad="$HB/box-HANDOVER-s1-r1.tracking.csv"
+sed -i '5s/^[^,]*,/x,/' "$bad"
+bad_input "hhmm bad input -np 4" "$bad" 5 "$WORK/bad-h.json" 4 hhmm fit "$HB" "${HH[@]}" -o "$WORK/bad-h.json"
+cp "$S0/$(basename "$bad")" "$bad"
+labels=$(python3 -c 'import json, sys; d = json.load(open(sys.argv[1]))["demonstrations"][22]; print(d["labels"]["primitive"]["file"])' "$HB/dataset.json")
+sed -i '3s/,[^,]*$/,NOPE/' "$HB/$labels"
+bad_input "hhmm unknown label -np 2" "$labels" 3 "$WORK/bad-h.json" 2 hhmm fit "$HB" "${HH[@]}" \
+  -o "$WORK/bad-h.json"
 
 # --- eval: folds spread over the ranks, the same result file -------------------------
 # The result without provenance and without timings ("seconds" objects, which
