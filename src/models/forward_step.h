@@ -57,6 +57,10 @@ struct FrameScale {
 // order, so their log-likelihoods are identical.
 class LogScaleSum {
  public:
+  LogScaleSum() = default;
+  // Resumes a sum kept elsewhere (the eight-lane pass in hmm.cc keeps each
+  // lane's two values in vectors).
+  LogScaleSum(double sum, double product) : sum_(sum), product_(product) {}
   void Add(FrameScale c) {
     sum_ += c.offset;
     product_ *= c.factor;
@@ -66,6 +70,8 @@ class LogScaleSum {
     }
   }
   double Total() const { return sum_ + std::log(product_); }
+  double sum() const { return sum_; }
+  double product() const { return product_; }
 
  private:
   double sum_ = 0.0;

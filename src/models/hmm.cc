@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -30,6 +31,7 @@ using internal::ForwardFrame;
 using internal::FrameResult;
 using internal::kLanes;
 using internal::kNegInf;
+using internal::LaneBits;
 using internal::Lanes;
 using internal::LoadLanes;
 using internal::Predict;
@@ -264,6 +266,223 @@ struct FixedForwardPair {
   }
 };
 
+// Eight sequences' forward passes on probability-space input (FrameLikelihoods),
+// one sequence per lane of a vector: lane q of a[j] holds a_t(j) of sequence q.
+// Each lane does FixedForward<N>::Step<true>'s arithmetic in Step's order --
+// the four interleaved partial sums of MatrixVector and their tree, the
+// product with inv_{t-1} and with the frame's likelihoods, the lanes' sum
+// tree of HorizontalSum, 1 / s, LogScaleSum -- so every sequence's result is
+// the same bit for bit as its pass alone. What changes is the shape of the
+// work: a transition probability is broadcast from memory once for eight
+// sequences (Step broadcasts each state of a_{t-1} out of a register, a
+// shuffle per state and frame), the normalisation is one vector division
+// for eight sequences instead of a horizontal sum and a scalar division on
+// each chain, and eight independent frame-to-frame chains overlap (W3, N = 8:
+// the pair loop spent ~20 cycles per frame and sequence on that chain).
+// `rows(q, t)` points to frame t of lane q's kPadded likelihoods (padding
+// 0), gathered here by Transpose8. The lanes run together to the shortest
+// length, then each on its own through Step; a lane whose frame sum
+// underflows (or a dead one) takes that frame through Step, which hands it
+// to its log-domain fallback. Writes Sigma log c_t (-inf once a frame is
+// impossible), whether a frame was lifted, and alpha^ of each lane's last
+// frame (N per lane).
+template <int N>
+struct FixedForwardLanes {
+  using Step = internal::FixedForward<N>;
+  static constexpr int kPadded = Step::kPadded;
+  static constexpr int kBlocks = Step::kBlocks;
+
+  template <class Rows>
+  static void Run(const StateChain& chain, const Eigen::Index* frames, const Rows& rows,
+                  double* totals, bool* lifted, double* last_alpha) {
+    const double* trans = chain.lane_transitions().data();
+    const double* initial = chain.initial().data();
+    Eigen::Index common = frames[0];
+    for (int q = 1; q < kLanes; ++q) common = std::min(common, frames[q]);
+    Lanes a[kPadded];
+    for (Lanes& v : a) v = Broadcast(0.0);
+    Lanes inv = Broadcast(1.0);
+    alignas(64) double sum[kLanes] = {}, product[kLanes];
+    for (double& p : product) p = 1.0;
+    unsigned alive = (1u << kLanes) - 1, lifted_bits = 0;
+    for (Eigen::Index t = 0; t < common; ++t) {
+      Lanes e[kPadded], next[kPadded];
+      Emissions(rows, t, e);
+      if (t == 0) {
+        for (int j = 0; j < kPadded; ++j)
+          next[j] = j < N ? Broadcast(initial[j]) * e[j] : Broadcast(0.0);
+      } else {
+        Predict(trans, a, inv, next);
+        for (int j = 0; j < N; ++j) next[j] = next[j] * e[j];
+        for (int j = N; j < kPadded; ++j) next[j] = Broadcast(0.0);
+      }
+      // HorizontalSum of Step's block total, lane by lane.
+      Lanes v[kLanes];
+      for (int k = 0; k < kLanes; ++k) {
+        v[k] = Broadcast(0.0) + next[k];
+        for (int b = 1; b < kBlocks; ++b) v[k] += next[b * kLanes + k];
+      }
+      const Lanes s = ((v[0] + v[4]) + (v[2] + v[6])) + ((v[1] + v[5]) + (v[3] + v[7]));
+      const unsigned slow = ~LaneBits(s > Broadcast(internal::kFastPathFloor)) & alive;
+      if (slow != 0) {
+        SlowFrame(trans, initial, rows, t, slow, s, a, inv, next, sum, product, alive, lifted_bits);
+        continue;
+      }
+      inv = Broadcast(1.0) / s;
+      lifted_bits |= LaneBits(s < Broadcast(internal::kLiftedFactor));
+      // LogScaleSum::Add({0, s}) per lane (the offset is 0 on this path).
+      const Lanes p = LoadLanes(product) * s;
+      StoreLanes(product, p);
+      for (unsigned fold = LaneBits((p < Broadcast(1e-20)) | (p > Broadcast(1e20))) & alive;
+           fold != 0; fold &= fold - 1) {
+        const int q = std::countr_zero(fold);
+        internal::LogScaleSum lane(sum[q], product[q]);
+        lane.Add({0.0, 1.0});
+        sum[q] = lane.sum();
+        product[q] = lane.product();
+      }
+      for (int j = 0; j < kPadded; ++j) a[j] = next[j];
+    }
+    // Each lane on its own from here (sequences longer than the shortest).
+    alignas(64) double lanes_a[kPadded][kLanes], lanes_inv[kLanes];
+    for (int j = 0; j < kPadded; ++j) StoreLanes(lanes_a[j], a[j]);
+    StoreLanes(lanes_inv, inv);
+    for (int q = 0; q < kLanes; ++q) {
+      bool dead = (alive >> q & 1u) == 0, any_lifted = (lifted_bits >> q & 1u) != 0;
+      internal::LogScaleSum lane(sum[q], product[q]);
+      alignas(64) double state[2][kPadded];
+      double state_inv[2] = {lanes_inv[q], 1.0};
+      for (int j = 0; j < kPadded; ++j) state[0][j] = lanes_a[j][q];
+      int cur = 0;
+      for (Eigen::Index t = common; t < frames[q] && !dead; ++t) {
+        const internal::FrameScale c =
+            Step::template Step<true>(trans, initial, state[cur], state_inv[cur], rows(q, t),
+                                      state[1 - cur], &state_inv[1 - cur], nullptr, nullptr);
+        cur = 1 - cur;
+        dead = c.offset == kNegInf;
+        any_lifted |= c.lifted;
+        lane.Add(c);
+      }
+      totals[q] = dead ? kNegInf : lane.Total();
+      lifted[q] = any_lifted;
+      for (int j = 0; j < N; ++j) last_alpha[q * N + j] = state[cur][j] * state_inv[cur];
+    }
+  }
+
+ private:
+  // e[j] = lane q's value j at frame t, q = 0..7.
+  template <class Rows>
+  [[gnu::always_inline]] static void Emissions(const Rows& rows, Eigen::Index t, Lanes* e) {
+    const double* r[kLanes];
+    for (int q = 0; q < kLanes; ++q) r[q] = rows(q, t);
+    for (int b = 0; b < kBlocks; ++b) {
+      Lanes block[kLanes];
+      for (int q = 0; q < kLanes; ++q) block[q] = LoadLanes(r[q] + b * kLanes);
+      internal::Transpose8(block, e + b * kLanes);
+    }
+  }
+
+  // next[j] = (Sigma_i a[i] A_ij) * inv in MatrixVector's order (i mod 4 sums, then their tree).
+  [[gnu::always_inline]] static void Predict(const double* trans, const Lanes* a, Lanes inv,
+                                             Lanes* next) {
+    for (int j = 0; j < N; ++j) {
+      Lanes acc[4] = {Broadcast(0.0), Broadcast(0.0), Broadcast(0.0), Broadcast(0.0)};
+      for (int i = 0; i < N; ++i) acc[i % 4] += a[i] * Broadcast(trans[i * kPadded + j]);
+      next[j] = ((acc[0] + acc[2]) + (acc[1] + acc[3])) * inv;
+    }
+  }
+
+  // A frame where the lanes of `slow` cannot take the fast path: those run
+  // Step from their a_{t-1}, inv_{t-1} (its fallback); the others finish the
+  // fast path lane by lane, as the vector code would.
+  template <class Rows>
+  [[gnu::noinline]] static void SlowFrame(const double* trans, const double* initial,
+                                          const Rows& rows, Eigen::Index t, unsigned slow, Lanes s,
+                                          Lanes* a, Lanes& inv, const Lanes* next, double* sum,
+                                          double* product, unsigned& alive, unsigned& lifted_bits) {
+    alignas(64) double prev[kPadded][kLanes], out[kPadded][kLanes], prev_inv[kLanes],
+        out_inv[kLanes], lane_s[kLanes];
+    for (int j = 0; j < kPadded; ++j) {
+      StoreLanes(prev[j], a[j]);
+      StoreLanes(out[j], next[j]);
+    }
+    StoreLanes(prev_inv, inv);
+    StoreLanes(lane_s, s);
+    for (int q = 0; q < kLanes; ++q) {
+      out_inv[q] = 1.0;
+      if ((alive >> q & 1u) == 0) continue;
+      internal::LogScaleSum lane(sum[q], product[q]);
+      if ((slow >> q & 1u) != 0) {
+        alignas(64) double from[kPadded], to[kPadded];
+        for (int j = 0; j < kPadded; ++j) from[j] = prev[j][q];
+        const internal::FrameScale c =
+            Step::template Step<true>(trans, initial, t == 0 ? nullptr : from, prev_inv[q],
+                                      rows(q, t), to, &out_inv[q], nullptr, nullptr);
+        if (c.offset == kNegInf) {
+          alive &= ~(1u << q);
+          for (int j = 0; j < kPadded; ++j) out[j][q] = 0.0;
+          out_inv[q] = 1.0;
+          continue;
+        }
+        for (int j = 0; j < kPadded; ++j) out[j][q] = to[j];
+        lifted_bits |= c.lifted ? 1u << q : 0u;
+        lane.Add(c);
+      } else {
+        out_inv[q] = 1.0 / lane_s[q];
+        lifted_bits |= lane_s[q] < internal::kLiftedFactor ? 1u << q : 0u;
+        lane.Add({0.0, lane_s[q]});
+      }
+      sum[q] = lane.sum();
+      product[q] = lane.product();
+    }
+    for (int j = 0; j < kPadded; ++j) a[j] = LoadLanes(out[j]);
+    inv = LoadLanes(out_inv);
+  }
+};
+
+// Symbol sequences through FixedForwardLanes, eight at a time, the
+// likelihoods looked up in `table` ((M + 1) rows of kPadded values: symbol
+// m's p(m | j), zero padding, the last row 1 for a missing frame) inside the
+// pass. out[order[k]] = log p(x), or NaN where Forward() would take the log
+// domain (an impossible or lifted frame, no mass at the exits).
+template <int N>
+struct FixedSymbolForward {
+  static void Run(const StateChain* chain, const double* table, uint32_t missing_row,
+                  std::span<const std::span<const int32_t>> xs, const size_t* order, size_t count,
+                  double* out) {
+    constexpr int kPadded = internal::FixedForward<N>::kPadded;
+    for (size_t begin = 0; begin < count; begin += kLanes) {
+      // A short last group repeats its last sequence in the spare lanes.
+      const int32_t* x[kLanes];
+      Eigen::Index frames[kLanes];
+      for (int q = 0; q < kLanes; ++q) {
+        const size_t k = order[std::min(begin + static_cast<size_t>(q), count - 1)];
+        x[q] = xs[k].data();
+        frames[q] = static_cast<Eigen::Index>(xs[k].size());
+      }
+      auto rows = [&](int q, Eigen::Index t) {
+        // -1 (missing) wraps to the largest uint32_t, clamped to the row of ones.
+        return table + std::min(static_cast<uint32_t>(x[q][t]), missing_row) * kPadded;
+      };
+      double totals[kLanes], last_alpha[kLanes * N];
+      bool lifted[kLanes];
+      FixedForwardLanes<N>::Run(*chain, frames, rows, totals, lifted, last_alpha);
+      for (int q = 0; q < kLanes && begin + static_cast<size_t>(q) < count; ++q) {
+        double total = totals[q];
+        if (total == kNegInf || lifted[q]) {
+          total = std::numeric_limits<double>::quiet_NaN();
+        } else if (chain->exit()) {
+          // As Forward(): the same Eigen dot over a VectorXd.
+          Eigen::VectorXd alpha = Eigen::Map<const Eigen::VectorXd>(last_alpha + q * N, N);
+          const double s = alpha.dot(*chain->exit());
+          total = s > 0.0 ? total + std::log(s) : std::numeric_limits<double>::quiet_NaN();
+        }
+        out[order[begin + static_cast<size_t>(q)]] = total;
+      }
+    }
+  }
+};
+
 // FrameLikelihoods must hold probabilities (one vectorised pass; the loop
 // only runs to name the first bad entry).
 void CheckLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p) {
@@ -448,6 +667,33 @@ std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
     }
   }
   return out;
+}
+
+void SymbolForwardLogLikelihoods(const StateChain& chain, const Eigen::MatrixXd& probabilities,
+                                 std::span<const std::span<const int32_t>> xs, double* out) {
+  std::fill_n(out, xs.size(), std::numeric_limits<double>::quiet_NaN());
+  const Eigen::Index n = chain.num_states(), symbols = probabilities.cols();
+  if (!internal::UsesFixedKernels(chain) || probabilities.rows() != n) return;
+  // Sequences the caller scores alone: empty ones and bad symbols (its
+  // emission names them), so the pass needs no checks.
+  std::vector<size_t> order;
+  order.reserve(xs.size());
+  for (size_t k = 0; k < xs.size(); ++k) {
+    bool valid = !xs[k].empty();
+    for (const int32_t symbol : xs[k]) valid &= symbol >= -1 && symbol < symbols;
+    if (valid) order.push_back(k);
+  }
+  if (order.empty()) return;
+  const Eigen::Index padded = internal::PaddedToLanes(n);
+  std::vector<double> table(static_cast<size_t>((symbols + 1) * padded), 0.0);
+  for (Eigen::Index m = 0; m <= symbols; ++m) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      table[static_cast<size_t>(m * padded + j)] = m < symbols ? probabilities(j, m) : 1.0;
+    }
+  }
+  internal::DispatchFixed<FixedSymbolForward>(
+      n, &chain, static_cast<const double*>(table.data()), static_cast<uint32_t>(symbols), xs,
+      static_cast<const size_t*>(order.data()), order.size(), out);
 }
 
 Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik) {

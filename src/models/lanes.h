@@ -10,8 +10,13 @@
 // and the per-frame state loops of the Gaussian emissions (perf on the
 // harness's W1, N = 15, and W5, N * K = 30). Internal to src/models.
 
+#include <bit>
 #include <cmath>
 #include <cstring>
+
+#if defined(__AVX512DQ__)
+#include <immintrin.h>
+#endif
 
 #include <Eigen/Core>
 
@@ -33,6 +38,46 @@ inline Lanes LoadLanes(const double* p) {
 inline void StoreLanes(double* p, Lanes v) { std::memcpy(p, &v, sizeof v); }
 // (Not `Lanes{} + x`: 0 + x is not x for x = -0, so GCC would add first.)
 inline Lanes Broadcast(double x) { return Lanes{x, x, x, x, x, x, x, x}; }
+
+// Bit k set where lane k of a comparison of Lanes (a > b, ...) holds: one
+// mask instruction with AVX-512, a loop over the lanes elsewhere.
+template <class Test>
+unsigned LaneBits(Test m) {
+  static_assert(sizeof(Test) == sizeof(Lanes), "a comparison of two Lanes");
+#if defined(__AVX512DQ__)
+  return _mm512_movepi64_mask(std::bit_cast<__m512i>(m));
+#else
+  unsigned bits = 0;
+  for (int k = 0; k < kLanes; ++k) bits |= (m[k] != 0 ? 1u : 0u) << k;
+  return bits;
+#endif
+}
+
+// The 8 x 8 block whose row q is rows[q] (kLanes values each), transposed:
+// out[k] holds value k of every row, lane q from rows[q]. Three rounds of
+// eight two-register shuffles (24 in all).
+inline void Transpose8(const Lanes* rows, Lanes* out) {
+  Lanes t[kLanes], u[kLanes];
+  for (int p = 0; p < kLanes; p += 2) {
+    t[p] = __builtin_shufflevector(rows[p], rows[p + 1], 0, 8, 2, 10, 4, 12, 6, 14);
+    t[p + 1] = __builtin_shufflevector(rows[p], rows[p + 1], 1, 9, 3, 11, 5, 13, 7, 15);
+  }
+  // u[4h + 2c + s]: columns (2s + c, 2s + c + 4) of rows 4h..4h+3.
+  for (int h = 0; h < 2; ++h) {
+    for (int c = 0; c < 2; ++c) {
+      const Lanes x = t[4 * h + c], y = t[4 * h + c + 2];
+      u[4 * h + 2 * c] = __builtin_shufflevector(x, y, 0, 1, 8, 9, 4, 5, 12, 13);
+      u[4 * h + 2 * c + 1] = __builtin_shufflevector(x, y, 2, 3, 10, 11, 6, 7, 14, 15);
+    }
+  }
+  for (int c = 0; c < 2; ++c) {
+    for (int s = 0; s < 2; ++s) {
+      const Lanes x = u[2 * c + s], y = u[4 + 2 * c + s];
+      out[2 * s + c] = __builtin_shufflevector(x, y, 0, 1, 2, 3, 8, 9, 10, 11);
+      out[2 * s + c + 4] = __builtin_shufflevector(x, y, 4, 5, 6, 7, 12, 13, 14, 15);
+    }
+  }
+}
 
 // Sigma of the lanes as a fixed tree (depth 3 instead of a chain of 7 adds).
 inline double HorizontalSum(Lanes v) {

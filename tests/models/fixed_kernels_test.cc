@@ -334,3 +334,79 @@ TEST(FixedKernelTest, PairsOfSequencesEqualOneAtATimeBitForBit) {
 
 }  // namespace
 }  // namespace apprentice::models
+
+namespace apprentice::models {
+namespace {
+
+TEST(FixedKernelTest, EightSymbolSequencesPerVectorEqualOneAtATimeBitForBit) {
+  // SymbolForwardLogLikelihoods runs eight sequences in the lanes of one
+  // vector with the table looked up inside the pass; every sequence must get
+  // exactly what LogLikelihood gives it alone, at every N: lengths that
+  // differ (the lanes' tails), missing frames, a symbol of probability 1e-300
+  // (frames below the fast path's floor: that lane's frame through Step's
+  // fallback), one of 1e-140 (a lifted frame: the log domain), one of
+  // probability 0 (an impossible sequence), exits, sparse rows; NaN marks what
+  // the caller must score alone, including an empty sequence and a bad symbol.
+  std::mt19937_64 rng(4242);
+  std::uniform_real_distribution<double> u(0.01, 1.0);
+  int impossible = 0, handed_back = 0, scored = 0;
+  for (Eigen::Index n = 2; n <= 33; ++n) {
+    for (int variant = 0; variant < 2; ++variant) {
+      const StateChain chain = RandomSparseChain(rng, n, variant == 0 ? 1.0 : 0.4, variant == 1,
+                                                 TransitionKernel::kDense);
+      const Eigen::Index m = 9;  // symbols 6, 7, 8: 1e-300, 1e-140, 0 in every state
+      Eigen::MatrixXd b(n, m);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        for (Eigen::Index k = 0; k < 6; ++k) b(i, k) = u(rng);
+        b(i, 6) = 1e-300 * u(rng);
+        b(i, 7) = 1e-140 * u(rng);
+        b(i, 8) = 0.0;
+        b.row(i) /= b.row(i).sum();
+      }
+      const Hmm<CategoricalEmission> hmm(chain, CategoricalEmission(b));
+      std::uniform_int_distribution<int32_t> common(-1, 5);
+      std::vector<std::vector<int32_t>> data;
+      for (int k = 0; k < 19; ++k) {
+        data.emplace_back(static_cast<size_t>(1 + (k * 53 + n * 7) % 120));
+        for (auto& x : data.back()) x = common(rng);
+        const size_t at = data.back().size() / 2;
+        if (k % 5 == 1) data.back()[at] = 6;
+        if (k % 7 == 2) data.back()[at] = 7;
+        if (k == 10) data.back()[at] = 8;
+      }
+      data.push_back({0, 1, 12});  // a symbol outside [-1, 9)
+      data.emplace_back();         // empty
+      std::vector<std::span<const int32_t>> seqs(data.begin(), data.end());
+      std::vector<double> lanes(seqs.size());
+      SymbolForwardLogLikelihoods(chain, b, seqs, lanes.data());
+      for (size_t k = 0; k + 2 < seqs.size(); ++k) {
+        const double alone = hmm.LogLikelihood(seqs[k]);
+        if (std::isnan(lanes[k])) {
+          handed_back += 1;
+        } else {
+          EXPECT_EQ(lanes[k], alone) << "n " << n << " variant " << variant << " sequence " << k;
+          scored += 1;
+        }
+        impossible += alone == -INFINITY ? 1 : 0;
+      }
+      EXPECT_TRUE(std::isnan(lanes[seqs.size() - 2]));
+      EXPECT_TRUE(std::isnan(lanes[seqs.size() - 1]));
+      if (n > 32) {
+        EXPECT_TRUE(std::isnan(lanes[0]));  // the general kernels: all handed back
+      }
+      const std::vector<std::span<const int32_t>> good(seqs.begin(), seqs.end() - 2);
+      const std::vector<double> all = hmm.SequenceLogLikelihoods(good);
+      for (size_t k = 0; k < good.size(); ++k) {
+        EXPECT_EQ(all[k], hmm.LogLikelihood(good[k])) << "n " << n << " sequence " << k;
+      }
+      EXPECT_THAT(InvalidArgumentMessage([&] { hmm.SequenceLogLikelihoods(seqs); }),
+                  ::testing::HasSubstr("frame 2 has symbol 12, expected a symbol in [0, 9)"));
+    }
+  }
+  EXPECT_GE(impossible, 64);
+  EXPECT_GE(handed_back, 64 + 2 * 19 * 2);
+  EXPECT_GE(scored, 31 * 2 * 10);
+}
+
+}  // namespace
+}  // namespace apprentice::models

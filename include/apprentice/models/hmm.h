@@ -14,6 +14,7 @@
 /// no sequence length underflows.
 
 #include <array>
+#include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <optional>
@@ -204,6 +205,19 @@ std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
 void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Posteriors& out,
                      ForwardBackwardWorkspace& workspace);
 
+/// log p(x) of symbol sequences under `chain` and a categorical emission's
+/// table (`probabilities`: N x M, p(symbol m | state i) = probabilities(i, m);
+/// symbol -1 is a missing frame, likelihood 1), out[k] for xs[k]: each the
+/// same bit for bit as ForwardLogLikelihood on that sequence's
+/// FrameLikelihoods. On chains with the fixed-size kernels (dense, N <= 32)
+/// eight sequences share the recursion, one per lane of a vector, and the
+/// table is looked up inside the pass (no T x N matrix). out[k] is NaN where
+/// this pass does not give the answer -- other chains, an empty sequence, a
+/// symbol outside [-1, M), a sequence that needs the log domain -- and the
+/// caller scores that sequence alone (Hmm::SequenceLogLikelihoods does).
+void SymbolForwardLogLikelihoods(const StateChain& chain, const Eigen::MatrixXd& probabilities,
+                                 std::span<const std::span<const int32_t>> xs, double* out);
+
 /// What every emission model provides (mlpack's prose interface, as a concept):
 /// - `Sequence`: the view type of one observation sequence;
 /// - `LogLikelihood(x, L)`: fill L (resized to T x N);
@@ -228,6 +242,16 @@ template <class E>
 concept LinearLikelihoodEmission = requires(const E& e, typename E::Sequence x,
                                             LogLikelihoodMatrix& out) {
   e.Likelihood(x, out);
+};
+
+/// Emissions that are a table of p(symbol | state) over symbol sequences
+/// (CategoricalEmission): Hmm scores many sequences with
+/// SymbolForwardLogLikelihoods.
+template <class E>
+concept SymbolTableEmission = std::same_as<typename E::Sequence, std::span<const int32_t>> &&
+                                  E::kMissing == -1 &&
+                              requires(const E& e) {
+  { e.probabilities() } -> std::same_as<const Eigen::MatrixXd&>;
 };
 
 template <class E>
@@ -270,9 +294,18 @@ class Hmm {
     }
   }
   /// log p(x) of every sequence of `xs`, the same values as LogLikelihood on
-  /// each, computed two at a time (ForwardLogLikelihoodPair).
+  /// each: categorical ones eight at a time (SymbolForwardLogLikelihoods), others
+  /// two at a time (ForwardLogLikelihoodPair).
   std::vector<double> SequenceLogLikelihoods(std::span<const typename E::Sequence> xs) const {
     std::vector<double> out(xs.size());
+    if constexpr (SymbolTableEmission<E>) {
+      // Eight at a time with the table inside the pass; the rest alone.
+      SymbolForwardLogLikelihoods(chain_, emission_.probabilities(), xs, out.data());
+      for (size_t k = 0; k < xs.size(); ++k) {
+        if (std::isnan(out[k])) out[k] = LogLikelihood(xs[k]);
+      }
+      return out;
+    }
     LogLikelihoodMatrix first, second;
     size_t k = 0;
     for (; k + 1 < xs.size(); k += 2) {
