@@ -152,9 +152,9 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
     }
     return std::pair{best, value};
   };
-  // Forward and Viterbi: Hmm::SequenceLogLikelihoods (sequences four at a
-  // time through the recursion, its buffers reused across the call) / Decode
-  // over one contiguous chunk of the sequences per
+  // Forward and Viterbi: Hmm::SequenceLogLikelihoods / DecodeSequences
+  // (several sequences at a time through the recursion, its buffers reused
+  // across the call) over one contiguous chunk of the sequences per
   // thread, the chunks in parallel, summed in order; each sequence's result is
   // the same whatever its chunk. Called per pair, and then per chunk of 16,
   // they allocated their T x N buffers again each time (fresh pages: on W2,
@@ -191,7 +191,15 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
   if (Wanted("viterbi")) {
     const auto [s, ll] = timed([&] {
       return chunked([&](std::span<const typename E::Sequence> xs, double* out) {
-        for (size_t k = 0; k < xs.size(); ++k) out[k] = init.Decode(xs[k]).log_probability;
+        // Blocks of 16 sequences: all of a chunk's paths alive at once grew
+        // the heap past its trim threshold every repeat (page faults, W3).
+        constexpr size_t kBlock = 16;
+        for (size_t begin = 0; begin < xs.size(); begin += kBlock) {
+          const size_t end = std::min(xs.size(), begin + kBlock);
+          const std::vector<ViterbiPath> paths =
+              init.DecodeSequences(xs.subspan(begin, end - begin));
+          for (size_t k = begin; k < end; ++k) out[k] = paths[k - begin].log_probability;
+        }
       });
     });
     Emit(name, "viterbi", threads, s, best_cpu, ll);

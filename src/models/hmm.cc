@@ -14,6 +14,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -669,6 +670,27 @@ std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
   return out;
 }
 
+namespace {
+
+// The indices of the sequences that are not empty and hold symbols in
+// [-1, symbols) only, in order.
+std::vector<size_t> ValidSymbolSequences(std::span<const std::span<const int32_t>> xs,
+                                         Eigen::Index symbols) {
+  std::vector<size_t> order;
+  order.reserve(xs.size());
+  for (size_t k = 0; k < xs.size(); ++k) {
+    int32_t low = 0, high = -1;  // the extremes (a min/max reduction vectorises)
+    for (const int32_t symbol : xs[k]) {
+      low = std::min(low, symbol);
+      high = std::max(high, symbol);
+    }
+    if (!xs[k].empty() && low >= -1 && high < symbols) order.push_back(k);
+  }
+  return order;
+}
+
+}  // namespace
+
 void SymbolForwardLogLikelihoods(const StateChain& chain, const Eigen::MatrixXd& probabilities,
                                  std::span<const std::span<const int32_t>> xs, double* out) {
   std::fill_n(out, xs.size(), std::numeric_limits<double>::quiet_NaN());
@@ -676,13 +698,7 @@ void SymbolForwardLogLikelihoods(const StateChain& chain, const Eigen::MatrixXd&
   if (!internal::UsesFixedKernels(chain) || probabilities.rows() != n) return;
   // Sequences the caller scores alone: empty ones and bad symbols (its
   // emission names them), so the pass needs no checks.
-  std::vector<size_t> order;
-  order.reserve(xs.size());
-  for (size_t k = 0; k < xs.size(); ++k) {
-    bool valid = !xs[k].empty();
-    for (const int32_t symbol : xs[k]) valid &= symbol >= -1 && symbol < symbols;
-    if (valid) order.push_back(k);
-  }
+  const std::vector<size_t> order = ValidSymbolSequences(xs, symbols);
   if (order.empty()) return;
   const Eigen::Index padded = internal::PaddedToLanes(n);
   std::vector<double> table(static_cast<size_t>((symbols + 1) * padded), 0.0);
@@ -1033,68 +1049,114 @@ using BackPointers = Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eige
 template <int N>
 struct ViterbiKernel {
   static constexpr int kBlocks = (N + kLanes - 1) / kLanes;
+  static constexpr int kPadded = kBlocks * kLanes;
   // Four runs fit the registers at one block of lanes (N <= 8); at two blocks the
   // split spills (measured: W1, N = 15, 7.4 -> 20 ms), so one run.
   static constexpr int kParts = kBlocks > 1 ? 1 : (N >= 8 ? 4 : (N >= 4 ? 2 : 1));
+  using Indices = int32_t __attribute__((vector_size(kLanes * sizeof(int32_t))));
+
+  // log A_ij, successors padded with -inf.
+  struct LogTransitions {
+    Lanes v[N][kBlocks];
+    explicit LogTransitions(const Eigen::MatrixXd& transitions) {
+      for (int i = 0; i < N; ++i) {
+        for (int j = 0; j < kPadded; ++j) {
+          v[i][j / kLanes][j % kLanes] = j < N ? std::log(transitions(i, j)) : kNegInf;
+        }
+      }
+    }
+  };
+
   static void Run(const Eigen::MatrixXd* transitions, const LogLikelihoodMatrix* loglik,
                   double* delta_io, BackPointers* back) {
-    Lanes log_a[N][kBlocks];
-    for (int i = 0; i < N; ++i) {
-      for (int j = 0; j < kBlocks * kLanes; ++j) {
-        log_a[i][j / kLanes][j % kLanes] = j < N ? std::log((*transitions)(i, j)) : kNegInf;
-      }
-    }
-    alignas(64) double delta[kBlocks * kLanes];
-    for (int j = 0; j < kBlocks * kLanes; ++j) delta[j] = j < N ? delta_io[j] : kNegInf;
+    const LogTransitions log_a(*transitions);
+    alignas(64) double delta[kPadded], l[kPadded] = {};
+    for (int j = 0; j < kPadded; ++j) delta[j] = j < N ? delta_io[j] : kNegInf;
     const Eigen::Index frames = loglik->rows();
     for (Eigen::Index t = 1; t < frames; ++t) {
-      // The predecessors in kParts consecutive runs, each maximised on its own
-      // (strict '>', so the lowest index of a run wins its ties), then merged
-      // as a tree where a later run wins only when strictly greater: the same
-      // maximum and the same lowest-index argmax as one sequential loop, with
-      // a dependency chain of N / kParts + log2(kParts) compare-selects
-      // instead of N (the chain bounds small-N Viterbi).
-      Lanes best[kParts][kBlocks], arg[kParts][kBlocks];
-      for (int p = 0; p < kParts; ++p) {
-        const int first = p * N / kParts, last = (p + 1) * N / kParts;
-        for (int b = 0; b < kBlocks; ++b) {
-          best[p][b] = delta[first] + log_a[first][b];
-          arg[p][b] = Broadcast(first);
-        }
-        for (int i = first + 1; i < last; ++i) {
-          const double d = delta[i];
-          const double from = i;
-          for (int b = 0; b < kBlocks; ++b) {
-            const Lanes c = d + log_a[i][b];
-            const auto better = c > best[p][b];
-            best[p][b] = better ? c : best[p][b];
-            arg[p][b] = better ? Broadcast(from) : arg[p][b];
-          }
-        }
+      const double* row = loglik->row(t).data();
+      if constexpr (N % kLanes != 0) {
+        std::copy_n(row, N, l);  // padding 0: -inf + 0 keeps the padding of delta at -inf
+        row = l;
       }
-      // Spelled out per kParts so that everything stays in registers.
-      auto merge = [&](int into, int from) {
-        for (int b = 0; b < kBlocks; ++b) {
-          const auto later = best[from][b] > best[into][b];
-          best[into][b] = later ? best[from][b] : best[into][b];
-          arg[into][b] = later ? arg[from][b] : arg[into][b];
-        }
-      };
-      if constexpr (kParts == 4) {
-        merge(0, 1);
-        merge(2, 3);
-        merge(0, 2);
-      } else if constexpr (kParts == 2) {
-        merge(0, 1);
-      }
-      const double* l = loglik->row(t).data();
-      int32_t* out = back->row(t).data();
-      for (int j = 0; j < N; ++j) {
-        delta[j] = best[0][j / kLanes][j % kLanes] + l[j];
-        out[j] = static_cast<int32_t>(arg[0][j / kLanes][j % kLanes]);
-      }
+      Frame(log_a, delta, row, back->row(t).data());
     }
     for (int j = 0; j < N; ++j) delta_io[j] = delta[j];
+  }
+
+  // K sequences' loops interleaved, frame by frame (each takes exactly Run's
+  // steps: the same path and score), so that their dependency chains overlap
+  // (one chain of compare-selects per frame bounds small-N Viterbi).
+  // rows(q, t): sequence q's frame t (kPadded values, padding finite);
+  // delta[q]: kPadded values, delta_0 in, delta_T out (padding -inf);
+  // back[q]: frames[q] x N back pointers, row-major.
+  template <int K, class Rows>
+  static void RunMany(const LogTransitions& log_a, const Eigen::Index* frames, const Rows& rows,
+                      double* const* delta, int32_t* const* back) {
+    const Eigen::Index longest = *std::max_element(frames, frames + K);
+    for (Eigen::Index t = 1; t < longest; ++t) {
+      for (int q = 0; q < K; ++q) {
+        if (t < frames[q]) Frame(log_a, delta[q], rows(q, t), back[q] + t * N);
+      }
+    }
+  }
+
+ private:
+  // delta_t(j) = max_i delta_{t-1}(i) + log A_ij + L_tj in place (`delta` and `l`:
+  // kPadded values), the argmax into out[0..N).
+  [[gnu::always_inline]] static void Frame(const LogTransitions& log_a, double* delta,
+                                           const double* l, int32_t* out) {
+    // The predecessors in kParts consecutive runs, each maximised on its own
+    // (strict '>', so the lowest index of a run wins its ties), then merged
+    // as a tree where a later run wins only when strictly greater: the same
+    // maximum and the same lowest-index argmax as one sequential loop, with
+    // a dependency chain of N / kParts + log2(kParts) compare-selects
+    // instead of N (the chain bounds small-N Viterbi).
+    Lanes best[kParts][kBlocks], arg[kParts][kBlocks];
+    for (int p = 0; p < kParts; ++p) {
+      const int first = p * N / kParts, last = (p + 1) * N / kParts;
+      for (int b = 0; b < kBlocks; ++b) {
+        best[p][b] = delta[first] + log_a.v[first][b];
+        arg[p][b] = Broadcast(first);
+      }
+      for (int i = first + 1; i < last; ++i) {
+        const double d = delta[i];
+        const double from = i;
+        for (int b = 0; b < kBlocks; ++b) {
+          const Lanes c = d + log_a.v[i][b];
+          const auto better = c > best[p][b];
+          best[p][b] = better ? c : best[p][b];
+          arg[p][b] = better ? Broadcast(from) : arg[p][b];
+        }
+      }
+    }
+    // Spelled out per kParts so that everything stays in registers.
+    auto merge = [&](int into, int from) {
+      for (int b = 0; b < kBlocks; ++b) {
+        const auto later = best[from][b] > best[into][b];
+        best[into][b] = later ? best[from][b] : best[into][b];
+        arg[into][b] = later ? arg[from][b] : arg[into][b];
+      }
+    };
+    if constexpr (kParts == 4) {
+      merge(0, 1);
+      merge(2, 3);
+      merge(0, 2);
+    } else if constexpr (kParts == 2) {
+      merge(0, 1);
+    }
+    // Whole blocks: the padding's best is -inf (its transitions are), and
+    // stays -inf with its finite L; indices converted as a vector.
+    for (int b = 0; b < kBlocks; ++b) {
+      StoreLanes(delta + b * kLanes, best[0][b] + LoadLanes(l + b * kLanes));
+      const Indices from = __builtin_convertvector(arg[0][b], Indices);
+      const int count = std::min(kLanes, N - b * kLanes);
+      if (count == kLanes) {
+        std::memcpy(out + b * kLanes, &from, sizeof from);
+      } else {
+        for (int k = 0; k < count; ++k) out[b * kLanes + k] = from[k];
+      }
+    }
   }
 };
 
@@ -1162,31 +1224,152 @@ void ViterbiSparse(const StateChain& chain, const LogLikelihoodMatrix& loglik,
 
 }  // namespace
 
+namespace {
+
+// The path from delta_T (N values) and the back pointers (frames x N,
+// row-major): the exits, the best last state (Eigen's maxCoeff: the first of
+// equal maxima), the backtrack.
+// PathFrom's start: the score and the last state (no states when no path exists).
+void PathEnd(const StateChain& chain, Eigen::VectorXd& delta, Eigen::Index frames,
+             ViterbiPath& out) {
+  if (chain.exit()) delta.array() += chain.exit()->array().log();
+  Eigen::Index last = 0;
+  out.log_probability = delta.maxCoeff(&last);
+  out.states.assign(static_cast<size_t>(frames), 0);
+  if (out.log_probability == kNegInf) {
+    out.states.clear();
+    return;
+  }
+  out.states.back() = static_cast<int32_t>(last);
+}
+
+ViterbiPath PathFrom(const StateChain& chain, Eigen::VectorXd& delta, const int32_t* back,
+                     Eigen::Index frames) {
+  const Eigen::Index n = chain.num_states();
+  ViterbiPath out;
+  PathEnd(chain, delta, frames, out);
+  if (out.states.empty()) return out;
+  for (Eigen::Index t = frames - 1; t > 0; --t) {
+    out.states[static_cast<size_t>(t - 1)] = back[t * n + out.states[static_cast<size_t>(t)]];
+  }
+  return out;
+}
+
+// delta_0 = log pi + L_0, the expression Viterbi() evaluates (so Eigen's
+// vectorised log gives the same bits).
+Eigen::VectorXd FirstDelta(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
+  return chain.initial().array().log() + loglik.row(0).transpose().array();
+}
+
+// Symbol sequences through ViterbiKernel<N>::RunMany, four at a time (and
+// the last few one at a time), the log-likelihoods looked up in `table`
+// ((M + 1) rows of kPadded values: log p(m | j), the last row 0 for a missing
+// frame, padding 0). W3 (N = 8, 500 x 400), CPU ms one / two / four / eight
+// at a time: 3.6 (Decode) / 1.6 / 0.97 / 0.88; four keeps a short call's
+// waste small.
+template <int N>
+struct FixedSymbolViterbi {
+  using Kernel = ViterbiKernel<N>;
+  static constexpr int kPadded = Kernel::kPadded;
+  static constexpr int kTogether = 4;
+
+  static void Run(const StateChain* chain, const double* table, uint32_t missing_row,
+                  std::span<const std::span<const int32_t>> xs, const size_t* order, size_t count,
+                  ViterbiPath* out) {
+    Buffers buffers{.log_a = typename Kernel::LogTransitions(chain->transitions())};
+    size_t begin = 0;
+    for (; begin + kTogether <= count; begin += kTogether) {
+      Group<kTogether>(*chain, table, missing_row, xs, order + begin, out, buffers);
+    }
+    for (; begin < count; ++begin)
+      Group<1>(*chain, table, missing_row, xs, order + begin, out, buffers);
+  }
+
+ private:
+  struct Buffers {
+    typename Kernel::LogTransitions log_a;
+    std::vector<int32_t> back[kTogether];
+    LogLikelihoodMatrix first = LogLikelihoodMatrix(1, N);
+  };
+
+  // Sequences order[0..K) into out[order[q]].
+  template <int K>
+  static void Group(const StateChain& chain, const double* table, uint32_t missing_row,
+                    std::span<const std::span<const int32_t>> xs, const size_t* order,
+                    ViterbiPath* out, Buffers& buffers) {
+    const int32_t* x[K];
+    Eigen::Index frames[K];
+    alignas(64) double delta[K][kPadded];
+    double* deltas[K];
+    int32_t* backs[K];
+    auto rows = [&](int q, Eigen::Index t) {
+      // -1 (missing) wraps to the largest uint32_t, clamped to the row of zeros.
+      return table + std::min(static_cast<uint32_t>(x[q][t]), missing_row) * kPadded;
+    };
+    for (int q = 0; q < K; ++q) {
+      x[q] = xs[order[q]].data();
+      frames[q] = static_cast<Eigen::Index>(xs[order[q]].size());
+      buffers.back[q].resize(static_cast<size_t>(frames[q] * N));
+      backs[q] = buffers.back[q].data();
+      std::copy_n(rows(q, 0), N, buffers.first.data());
+      const Eigen::VectorXd d = FirstDelta(chain, buffers.first);
+      for (int j = 0; j < kPadded; ++j) delta[q][j] = j < N ? d(j) : kNegInf;
+      deltas[q] = delta[q];
+    }
+    Kernel::template RunMany<K>(buffers.log_a, frames, rows, deltas, backs);
+    for (int q = 0; q < K; ++q) {
+      Eigen::VectorXd d = Eigen::Map<const Eigen::VectorXd>(delta[q], N);
+      PathEnd(chain, d, frames[q], out[order[q]]);
+    }
+    // The backtracks together too: each is a chain of dependent loads.
+    const Eigen::Index longest = *std::max_element(frames, frames + K);
+    for (Eigen::Index t = longest - 1; t > 0; --t) {
+      for (int q = 0; q < K; ++q) {
+        std::vector<int32_t>& states = out[order[q]].states;
+        if (t < frames[q] && !states.empty()) {
+          states[static_cast<size_t>(t - 1)] = backs[q][t * N + states[static_cast<size_t>(t)]];
+        }
+      }
+    }
+  }
+};
+
+}  // namespace
+
 ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
   CheckInput(chain, loglik);
   const Eigen::Index n = chain.num_states();
   const Eigen::Index frames = loglik.rows();
-  Eigen::VectorXd delta = chain.initial().array().log() + loglik.row(0).transpose().array();
+  Eigen::VectorXd delta = FirstDelta(chain, loglik);
   BackPointers back(frames, n);
   if (chain.uses_sparse_kernels()) {
     ViterbiSparse(chain, loglik, delta, back);
   } else {
     ViterbiDense(chain, loglik, delta, back);
   }
-  if (chain.exit()) delta.array() += chain.exit()->array().log();
-  ViterbiPath out;
-  Eigen::Index last = 0;
-  out.log_probability = delta.maxCoeff(&last);
-  out.states.assign(static_cast<size_t>(frames), 0);
-  if (out.log_probability == kNegInf) {
-    out.states.clear();
-    return out;
+  return PathFrom(chain, delta, back.data(), frames);
+}
+
+void SymbolViterbi(const StateChain& chain, const LogLikelihoodMatrix& log_probabilities,
+                   std::span<const std::span<const int32_t>> xs, ViterbiPath* out) {
+  for (size_t k = 0; k < xs.size(); ++k) {
+    out[k].log_probability = std::numeric_limits<double>::quiet_NaN();
+    out[k].states.clear();
   }
-  out.states.back() = static_cast<int32_t>(last);
-  for (Eigen::Index t = frames - 1; t > 0; --t) {
-    out.states[static_cast<size_t>(t - 1)] = back(t, out.states[static_cast<size_t>(t)]);
+  const Eigen::Index n = chain.num_states(), symbols = log_probabilities.rows();
+  if (!internal::UsesFixedKernels(chain) || log_probabilities.cols() != n) return;
+  const std::vector<size_t> order = ValidSymbolSequences(xs, symbols);
+  if (order.empty()) return;
+  const Eigen::Index padded = internal::PaddedToLanes(n);
+  std::vector<double> table(static_cast<size_t>((symbols + 1) * padded), 0.0);
+  for (Eigen::Index m = 0; m < symbols; ++m) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      table[static_cast<size_t>(m * padded + j)] = log_probabilities(m, j);
+    }
   }
-  return out;
+  internal::DispatchFixed<FixedSymbolViterbi>(
+      n, &chain, static_cast<const double*>(table.data()), static_cast<uint32_t>(symbols), xs,
+      static_cast<const size_t*>(order.data()), order.size(), out);
 }
 
 }  // namespace apprentice::models

@@ -408,5 +408,66 @@ TEST(FixedKernelTest, EightSymbolSequencesPerVectorEqualOneAtATimeBitForBit) {
   EXPECT_GE(scored, 31 * 2 * 10);
 }
 
+TEST(FixedKernelTest, SymbolSequencesDecodedTogetherEqualOneAtATime) {
+  // SymbolViterbi runs four sequences through one loop (the last few alone)
+  // with the log table looked up inside it; every path and score must be
+  // Decode's: every N, lengths that differ, counts that are not a multiple
+  // of four, missing frames, a symbol of probability 0 (no path through it),
+  // exits, sparse rows; NaN for the general kernels, an empty sequence and a
+  // bad symbol, which DecodeSequences then decodes alone.
+  std::mt19937_64 rng(777);
+  std::uniform_real_distribution<double> u(0.01, 1.0);
+  int compared = 0, no_path = 0;
+  for (Eigen::Index n = 2; n <= 33; ++n) {
+    for (int variant = 0; variant < 2; ++variant) {
+      const StateChain chain = RandomSparseChain(rng, n, variant == 0 ? 1.0 : 0.4, variant == 1,
+                                                 TransitionKernel::kDense);
+      const Eigen::Index m = 7;  // symbol 6 has probability 0 in every state
+      Eigen::MatrixXd b(n, m);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        for (Eigen::Index k = 0; k < 6; ++k) b(i, k) = u(rng);
+        b(i, 6) = 0.0;
+        b.row(i) /= b.row(i).sum();
+      }
+      const Hmm<CategoricalEmission> hmm(chain, CategoricalEmission(b));
+      std::uniform_int_distribution<int32_t> common(-1, 5);
+      std::vector<std::vector<int32_t>> data;
+      const int count = 5 + static_cast<int>(n % 7);
+      for (int k = 0; k < count; ++k) {
+        data.emplace_back(static_cast<size_t>(1 + (k * 41 + n * 5) % 110));
+        for (auto& x : data.back()) x = common(rng);
+        if (k == 3) data.back()[data.back().size() / 2] = 6;
+      }
+      data.push_back({0, 9, 1});  // a symbol outside [-1, 7)
+      data.emplace_back();        // empty
+      std::vector<std::span<const int32_t>> seqs(data.begin(), data.end());
+      std::vector<ViterbiPath> together(seqs.size());
+      SymbolViterbi(chain, hmm.emission().log_probabilities_by_symbol(), seqs, together.data());
+      for (size_t k = 0; k < seqs.size(); ++k) {
+        if (k + 2 >= seqs.size() || n > 32) {
+          EXPECT_TRUE(std::isnan(together[k].log_probability)) << "n " << n << " sequence " << k;
+          continue;
+        }
+        const ViterbiPath alone = hmm.Decode(seqs[k]);
+        EXPECT_EQ(together[k].log_probability, alone.log_probability) << "n " << n << " " << k;
+        EXPECT_EQ(together[k].states, alone.states) << "n " << n << " sequence " << k;
+        compared += 1;
+        no_path += alone.log_probability == -INFINITY ? 1 : 0;
+      }
+      const std::span<const std::span<const int32_t>> good(seqs.data(), seqs.size() - 2);
+      const std::vector<ViterbiPath> decoded = hmm.DecodeSequences(good);
+      for (size_t k = 0; k < good.size(); ++k) {
+        const ViterbiPath alone = hmm.Decode(good[k]);
+        EXPECT_EQ(decoded[k].log_probability, alone.log_probability);
+        EXPECT_EQ(decoded[k].states, alone.states) << "n " << n << " sequence " << k;
+      }
+      EXPECT_THAT(InvalidArgumentMessage([&] { hmm.DecodeSequences(seqs); }),
+                  ::testing::HasSubstr("frame 1 has symbol 9, expected a symbol in [0, 7)"));
+    }
+  }
+  EXPECT_GE(compared, 31 * 2 * 5);
+  EXPECT_GE(no_path, 62);
+}
+
 }  // namespace
 }  // namespace apprentice::models

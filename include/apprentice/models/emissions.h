@@ -36,6 +36,8 @@ class CategoricalEmission {
   Eigen::Index num_states() const { return probabilities_.rows(); }
   Eigen::Index num_symbols() const { return probabilities_.cols(); }
   const Eigen::MatrixXd& probabilities() const { return probabilities_; }
+  /// log probabilities(i, m) as M x N rows by symbol (what LogLikelihood copies per frame).
+  const LogLikelihoodMatrix& log_probabilities_by_symbol() const { return log_symbol_state_; }
   static Eigen::Index SequenceLength(Sequence x) { return static_cast<Eigen::Index>(x.size()); }
 
   /// @throws InvalidArgument for a symbol outside [-1, M).
@@ -72,8 +74,7 @@ class CategoricalEmission {
 
  private:
   Eigen::MatrixXd probabilities_;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
-      log_symbol_state_;  // M x N
+  LogLikelihoodMatrix log_symbol_state_;  // M x N
 };
 
 /// Gaussian emission with a diagonal covariance per state.

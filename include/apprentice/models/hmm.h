@@ -244,14 +244,27 @@ concept LinearLikelihoodEmission = requires(const E& e, typename E::Sequence x,
   e.Likelihood(x, out);
 };
 
+/// Viterbi paths of symbol sequences under `chain` and a categorical
+/// emission's log table (`log_probabilities`: M x N, row m = log p(m | state
+/// j) over j; symbol -1 is a missing frame, log-likelihood 0), out[k] for
+/// xs[k]: each the same as Viterbi on that sequence's log-likelihoods. On
+/// chains with the fixed-size kernels two sequences share one loop (their
+/// dependency chains overlap) and the table is looked up inside it. out[k]
+/// has a NaN log_probability where this does not give the answer -- other
+/// chains, an empty sequence, a symbol outside [-1, M) -- and the caller
+/// decodes that sequence alone (Hmm::DecodeSequences does).
+void SymbolViterbi(const StateChain& chain, const LogLikelihoodMatrix& log_probabilities,
+                   std::span<const std::span<const int32_t>> xs, ViterbiPath* out);
+
 /// Emissions that are a table of p(symbol | state) over symbol sequences
-/// (CategoricalEmission): Hmm scores many sequences with
-/// SymbolForwardLogLikelihoods.
+/// (CategoricalEmission): Hmm scores and decodes many sequences with
+/// SymbolForwardLogLikelihoods and SymbolViterbi.
 template <class E>
 concept SymbolTableEmission = std::same_as<typename E::Sequence, std::span<const int32_t>> &&
                                   E::kMissing == -1 &&
                               requires(const E& e) {
   { e.probabilities() } -> std::same_as<const Eigen::MatrixXd&>;
+  { e.log_probabilities_by_symbol() } -> std::same_as<const LogLikelihoodMatrix&>;
 };
 
 template <class E>
@@ -349,6 +362,20 @@ class Hmm {
     }
   }
   ViterbiPath Decode(typename E::Sequence x) const { return Viterbi(chain_, LogLikelihoods(x)); }
+  /// The Viterbi path of every sequence of `xs`, the same as Decode on each
+  /// (categorical ones two at a time through one loop, SymbolViterbi).
+  std::vector<ViterbiPath> DecodeSequences(std::span<const typename E::Sequence> xs) const {
+    std::vector<ViterbiPath> out(xs.size());
+    if constexpr (SymbolTableEmission<E>) {
+      SymbolViterbi(chain_, emission_.log_probabilities_by_symbol(), xs, out.data());
+      for (size_t k = 0; k < xs.size(); ++k) {
+        if (std::isnan(out[k].log_probability)) out[k] = Decode(xs[k]);
+      }
+    } else {
+      for (size_t k = 0; k < xs.size(); ++k) out[k] = Decode(xs[k]);
+    }
+    return out;
+  }
 
  private:
   StateChain chain_;
