@@ -293,7 +293,7 @@ struct FixedForwardLanes {
   static constexpr int kPadded = Step::kPadded;
   static constexpr int kBlocks = Step::kBlocks;
 
-  template <class Rows>
+  template <bool kLinear, class Rows>
   static void Run(const StateChain& chain, const Eigen::Index* frames, const Rows& rows,
                   double* totals, bool* lifted, double* last_alpha) {
     const double* trans = chain.lane_transitions().data();
@@ -309,6 +309,21 @@ struct FixedForwardLanes {
     for (Eigen::Index t = 0; t < common; ++t) {
       Lanes e[kPadded], next[kPadded];
       Emissions(rows, t, e);
+      // Log-likelihood input: Step's checks and e = exp(L - max L), offset max L.
+      Lanes offset = Broadcast(0.0);
+      unsigned unusual = 0;
+      if constexpr (!kLinear) {
+        Lanes hi = e[0], lo = e[0], lsum = Broadcast(0.0) + e[0];
+        for (int j = 1; j < N; ++j) {
+          hi = e[j] > hi ? e[j] : hi;
+          lo = e[j] < lo ? e[j] : lo;
+          lsum += e[j];
+        }
+        unusual =
+            LaneBits((lsum != lsum) | (hi == Broadcast(kNegInf)) | (lo - hi < Broadcast(-708.0)));
+        for (int j = 0; j < N; ++j) e[j] = internal::ExpLanes(e[j] - hi);
+        offset = hi;
+      }
       if (t == 0) {
         for (int j = 0; j < kPadded; ++j)
           next[j] = j < N ? Broadcast(initial[j]) * e[j] : Broadcast(0.0);
@@ -324,14 +339,16 @@ struct FixedForwardLanes {
         for (int b = 1; b < kBlocks; ++b) v[k] += next[b * kLanes + k];
       }
       const Lanes s = ((v[0] + v[4]) + (v[2] + v[6])) + ((v[1] + v[5]) + (v[3] + v[7]));
-      const unsigned slow = ~LaneBits(s > Broadcast(internal::kFastPathFloor)) & alive;
+      const unsigned slow = (~LaneBits(s > Broadcast(internal::kFastPathFloor)) | unusual) & alive;
       if (slow != 0) {
-        SlowFrame(trans, initial, rows, t, slow, s, a, inv, next, sum, product, alive, lifted_bits);
+        SlowFrame<kLinear>(trans, initial, rows, t, slow, s, offset, a, inv, next, sum, product,
+                           alive, lifted_bits);
         continue;
       }
       inv = Broadcast(1.0) / s;
       lifted_bits |= LaneBits(s < Broadcast(internal::kLiftedFactor));
-      // LogScaleSum::Add({0, s}) per lane (the offset is 0 on this path).
+      // LogScaleSum::Add({offset, s}) per lane (the offset is 0 for linear input).
+      if constexpr (!kLinear) StoreLanes(sum, LoadLanes(sum) + offset);
       const Lanes p = LoadLanes(product) * s;
       StoreLanes(product, p);
       for (unsigned fold = LaneBits((p < Broadcast(1e-20)) | (p > Broadcast(1e20))) & alive;
@@ -357,8 +374,8 @@ struct FixedForwardLanes {
       int cur = 0;
       for (Eigen::Index t = common; t < frames[q] && !dead; ++t) {
         const internal::FrameScale c =
-            Step::template Step<true>(trans, initial, state[cur], state_inv[cur], rows(q, t),
-                                      state[1 - cur], &state_inv[1 - cur], nullptr, nullptr);
+            Step::template Step<kLinear>(trans, initial, state[cur], state_inv[cur], rows(q, t),
+                                         state[1 - cur], &state_inv[1 - cur], nullptr, nullptr);
         cur = 1 - cur;
         dead = c.offset == kNegInf;
         any_lifted |= c.lifted;
@@ -396,13 +413,15 @@ struct FixedForwardLanes {
   // A frame where the lanes of `slow` cannot take the fast path: those run
   // Step from their a_{t-1}, inv_{t-1} (its fallback); the others finish the
   // fast path lane by lane, as the vector code would.
-  template <class Rows>
+  template <bool kLinear, class Rows>
   [[gnu::noinline]] static void SlowFrame(const double* trans, const double* initial,
                                           const Rows& rows, Eigen::Index t, unsigned slow, Lanes s,
-                                          Lanes* a, Lanes& inv, const Lanes* next, double* sum,
-                                          double* product, unsigned& alive, unsigned& lifted_bits) {
+                                          Lanes offset, Lanes* a, Lanes& inv, const Lanes* next,
+                                          double* sum, double* product, unsigned& alive,
+                                          unsigned& lifted_bits) {
     alignas(64) double prev[kPadded][kLanes], out[kPadded][kLanes], prev_inv[kLanes],
-        out_inv[kLanes], lane_s[kLanes];
+        out_inv[kLanes], lane_s[kLanes], lane_offset[kLanes];
+    StoreLanes(lane_offset, offset);
     for (int j = 0; j < kPadded; ++j) {
       StoreLanes(prev[j], a[j]);
       StoreLanes(out[j], next[j]);
@@ -417,8 +436,8 @@ struct FixedForwardLanes {
         alignas(64) double from[kPadded], to[kPadded];
         for (int j = 0; j < kPadded; ++j) from[j] = prev[j][q];
         const internal::FrameScale c =
-            Step::template Step<true>(trans, initial, t == 0 ? nullptr : from, prev_inv[q],
-                                      rows(q, t), to, &out_inv[q], nullptr, nullptr);
+            Step::template Step<kLinear>(trans, initial, t == 0 ? nullptr : from, prev_inv[q],
+                                         rows(q, t), to, &out_inv[q], nullptr, nullptr);
         if (c.offset == kNegInf) {
           alive &= ~(1u << q);
           for (int j = 0; j < kPadded; ++j) out[j][q] = 0.0;
@@ -431,7 +450,7 @@ struct FixedForwardLanes {
       } else {
         out_inv[q] = 1.0 / lane_s[q];
         lifted_bits |= lane_s[q] < internal::kLiftedFactor ? 1u << q : 0u;
-        lane.Add({0.0, lane_s[q]});
+        lane.Add({lane_offset[q], lane_s[q]});
       }
       sum[q] = lane.sum();
       product[q] = lane.product();
@@ -467,7 +486,7 @@ struct FixedSymbolForward {
       };
       double totals[kLanes], last_alpha[kLanes * N];
       bool lifted[kLanes];
-      FixedForwardLanes<N>::Run(*chain, frames, rows, totals, lifted, last_alpha);
+      FixedForwardLanes<N>::template Run<true>(*chain, frames, rows, totals, lifted, last_alpha);
       for (int q = 0; q < kLanes && begin + static_cast<size_t>(q) < count; ++q) {
         double total = totals[q];
         if (total == kNegInf || lifted[q]) {
@@ -480,6 +499,31 @@ struct FixedSymbolForward {
         }
         out[order[begin + static_cast<size_t>(q)]] = total;
       }
+    }
+  }
+};
+
+// Eight matrices (log-likelihoods, or likelihoods when `linear`) through
+// FixedForwardLanes; rows are read in place but for each matrix's last one,
+// which is copied beside zero padding (N may not fill whole Lanes).
+template <int N>
+struct FixedMatrixForward {
+  static void Run(const StateChain* chain, const LogLikelihoodMatrix* const* group, bool linear,
+                  double* totals, bool* lifted, double* last_alpha) {
+    constexpr int kPadded = internal::FixedForward<N>::kPadded;
+    Eigen::Index frames[kLanes];
+    alignas(64) double last[kLanes][kPadded] = {};
+    for (int q = 0; q < kLanes; ++q) {
+      frames[q] = group[q]->rows();
+      std::copy_n(group[q]->row(frames[q] - 1).data(), N, last[q]);
+    }
+    auto rows = [&](int q, Eigen::Index t) -> const double* {
+      return t + 1 < frames[q] ? group[q]->data() + t * N : last[q];
+    };
+    if (linear) {
+      FixedForwardLanes<N>::template Run<true>(*chain, frames, rows, totals, lifted, last_alpha);
+    } else {
+      FixedForwardLanes<N>::template Run<false>(*chain, frames, rows, totals, lifted, last_alpha);
     }
   }
 };
@@ -629,6 +673,49 @@ double ForwardLogLikelihood(const StateChain& chain, FrameLikelihoods likelihood
   LogLikelihoodMatrix logs;
   LogOfLikelihoods(chain, likelihoods.values, logs);
   return Forward(chain, logs, false);
+}
+
+void ForwardLogLikelihoodGroup(const StateChain& chain,
+                               std::span<const LogLikelihoodMatrix* const> group,
+                               FrameValues values, double* out) {
+  const bool linear = values != FrameValues::kLogLikelihoods;
+  if (group.size() != static_cast<size_t>(kLanes) || !internal::UsesFixedKernels(chain)) {
+    size_t k = 0;
+    for (; k + 1 < group.size(); k += 2) {
+      const std::array<double, 2> pair =
+          ForwardLogLikelihoodPair(chain, *group[k], *group[k + 1], values);
+      out[k] = pair[0];
+      out[k + 1] = pair[1];
+    }
+    if (k < group.size()) {
+      out[k] = linear ? ForwardLogLikelihood(
+                            chain,
+                            FrameLikelihoods{*group[k], values == FrameValues::kTrustedLikelihoods})
+                      : ForwardLogLikelihood(chain, *group[k]);
+    }
+    return;
+  }
+  for (const LogLikelihoodMatrix* m : group) {
+    if (values == FrameValues::kLikelihoods) CheckLikelihoods(chain, *m);
+    CheckInput(chain, *m);
+  }
+  const Eigen::Index n = chain.num_states();
+  double totals[kLanes];
+  bool lifted[kLanes];
+  std::vector<double> alpha(static_cast<size_t>(kLanes * n));
+  internal::DispatchFixed<FixedMatrixForward>(n, &chain, group.data(), linear, totals, lifted,
+                                              alpha.data());
+  for (int q = 0; q < kLanes; ++q) {
+    // As Forward(): the exits of the last frame (the same Eigen dot over a
+    // VectorXd), and the log domain for what the scaled pass cannot represent.
+    const Eigen::VectorXd last = Eigen::Map<const Eigen::VectorXd>(alpha.data() + q * n, n);
+    const double s = chain.exit() ? last.dot(*chain.exit()) : 1.0;
+    if (totals[q] == kNegInf || lifted[q] || !(s > 0.0)) {
+      out[q] = LogDomainLogLikelihood(chain, *group[static_cast<size_t>(q)], linear);
+    } else {
+      out[q] = chain.exit() ? totals[q] + std::log(s) : totals[q];
+    }
+  }
 }
 
 std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,

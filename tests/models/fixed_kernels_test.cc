@@ -469,5 +469,66 @@ TEST(FixedKernelTest, SymbolSequencesDecodedTogetherEqualOneAtATime) {
   EXPECT_GE(no_path, 62);
 }
 
+TEST(FixedKernelTest, EightMatricesPerVectorEqualOneAtATimeBitForBit) {
+  // ForwardLogLikelihoodGroup runs eight matrices in the lanes of one
+  // vector: each must give exactly ForwardLogLikelihood's value, at every N,
+  // for log-likelihoods (frames 800 nats apart: Step's fallback in a lane)
+  // and likelihoods (some far below the floor, some zero), lengths that
+  // differ, exits, an impossible sequence; smaller groups go in pairs.
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (Eigen::Index n = 2; n <= 33; ++n) {
+    for (int variant = 0; variant < 2; ++variant) {
+      const StateChain chain = RandomSparseChain(rng, n, variant == 0 ? 1.0 : 0.5, variant == 1,
+                                                 TransitionKernel::kDense);
+      std::vector<LogLikelihoodMatrix> logs, probabilities;
+      for (int q = 0; q < 8; ++q) {
+        logs.push_back(RandomLoglik(rng, 1 + (q * 31 + n * 3) % 70, n, q % 3 == 0 ? 5 : 0));
+        LogLikelihoodMatrix p(1 + (q * 17 + n) % 60, n);
+        for (Eigen::Index t = 0; t < p.rows(); ++t) {
+          for (Eigen::Index i = 0; i < n; ++i) {
+            p(t, i) = t % 13 == 4 ? 1e-300 * u(rng) : (i == t % n && t % 4 == 0 ? 0.0 : u(rng));
+          }
+        }
+        probabilities.push_back(p);
+      }
+      logs[5] = LogLikelihoodMatrix::Constant(7, n, -INFINITY);
+      for (const auto* set : {&logs, &probabilities}) {
+        const bool linear = set == &probabilities;
+        std::vector<const LogLikelihoodMatrix*> group;
+        for (const LogLikelihoodMatrix& m : *set) group.push_back(&m);
+        for (size_t size : {size_t{8}, size_t{5}}) {
+          double out[8];
+          ForwardLogLikelihoodGroup(
+              chain, std::span(group.data(), size),
+              linear ? FrameValues::kLikelihoods : FrameValues::kLogLikelihoods, out);
+          for (size_t q = 0; q < size; ++q) {
+            const double alone = linear ? ForwardLogLikelihood(chain, FrameLikelihoods{*group[q]})
+                                        : ForwardLogLikelihood(chain, *group[q]);
+            EXPECT_EQ(out[q], alone) << "n " << n << " variant " << variant << " linear " << linear
+                                     << " sequence " << q << " of " << size;
+          }
+        }
+      }
+    }
+  }
+  // A Gaussian HMM scores through the groups: the same as one at a time.
+  const Eigen::Index n = 5, d = 3;
+  const GaussianDiagEmission emission(Eigen::MatrixXd::Random(n, d),
+                                      Eigen::MatrixXd::Constant(n, d, 0.7));
+  const Hmm<GaussianDiagEmission> hmm(
+      RandomSparseChain(rng, n, 1.0, false, TransitionKernel::kAuto), emission);
+  std::vector<FrameMatrix> frames;
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int k = 0; k < 19; ++k) {
+    frames.emplace_back(1 + k * 7 % 40, d);
+    for (Eigen::Index i = 0; i < frames.back().size(); ++i) frames.back().data()[i] = normal(rng);
+  }
+  std::vector<ConstFramesView> views;
+  for (const FrameMatrix& f : frames) views.emplace_back(f.data(), f.rows(), d);
+  const std::vector<double> all = hmm.SequenceLogLikelihoods(views);
+  for (size_t k = 0; k < views.size(); ++k) EXPECT_EQ(all[k], hmm.LogLikelihood(views[k])) << k;
+}
+
 }  // namespace
 }  // namespace apprentice::models

@@ -13,6 +13,7 @@
 /// scaled (forward-backward, Rabiner 1989 section V.A) or in log space (Viterbi), so
 /// no sequence length underflows.
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <concepts>
@@ -204,6 +205,14 @@ std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
                                                FrameValues values = FrameValues::kLogLikelihoods);
 void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Posteriors& out,
                      ForwardBackwardWorkspace& workspace);
+/// log p(x) of a group of sequences' matrices, out[k] for *group[k], each
+/// equal bit for bit to ForwardLogLikelihood on it alone. Eight of them on a
+/// chain with the fixed-size kernels run in the lanes of one vector, one
+/// sequence per lane (the recursion's per-frame overhead shared eight ways);
+/// other groups go in pairs (ForwardLogLikelihoodPair).
+void ForwardLogLikelihoodGroup(const StateChain& chain,
+                               std::span<const LogLikelihoodMatrix* const> group,
+                               FrameValues values, double* out);
 
 /// log p(x) of symbol sequences under `chain` and a categorical emission's
 /// table (`probabilities`: N x M, p(symbol m | state i) = probabilities(i, m);
@@ -307,8 +316,8 @@ class Hmm {
     }
   }
   /// log p(x) of every sequence of `xs`, the same values as LogLikelihood on
-  /// each: categorical ones eight at a time (SymbolForwardLogLikelihoods), others
-  /// two at a time (ForwardLogLikelihoodPair).
+  /// each: eight at a time, categorical ones with the table inside the pass
+  /// (SymbolForwardLogLikelihoods), others through ForwardLogLikelihoodGroup.
   std::vector<double> SequenceLogLikelihoods(std::span<const typename E::Sequence> xs) const {
     std::vector<double> out(xs.size());
     if constexpr (SymbolTableEmission<E>) {
@@ -319,24 +328,26 @@ class Hmm {
       }
       return out;
     }
-    LogLikelihoodMatrix first, second;
-    size_t k = 0;
-    for (; k + 1 < xs.size(); k += 2) {
-      constexpr bool kLinear = LinearLikelihoodEmission<E>;
-      if constexpr (kLinear) {
-        emission_.Likelihood(xs[k], first);
-        emission_.Likelihood(xs[k + 1], second);
-      } else {
-        emission_.LogLikelihood(xs[k], first);
-        emission_.LogLikelihood(xs[k + 1], second);
+    // Eight at a time (ForwardLogLikelihoodGroup), the last few in pairs.
+    constexpr size_t kGroup = 8;
+    constexpr bool kLinear = LinearLikelihoodEmission<E>;
+    LogLikelihoodMatrix matrices[kGroup];
+    const LogLikelihoodMatrix* group[kGroup];
+    for (size_t begin = 0; begin < xs.size(); begin += kGroup) {
+      const size_t size = std::min(kGroup, xs.size() - begin);
+      for (size_t q = 0; q < size; ++q) {
+        if constexpr (kLinear) {
+          emission_.Likelihood(xs[begin + q], matrices[q]);
+        } else {
+          emission_.LogLikelihood(xs[begin + q], matrices[q]);
+        }
+        group[q] = &matrices[q];
       }
-      const std::array<double, 2> pair = ForwardLogLikelihoodPair(
-          chain_, first, second,
-          kLinear ? FrameValues::kTrustedLikelihoods : FrameValues::kLogLikelihoods);
-      out[k] = pair[0];
-      out[k + 1] = pair[1];
+      ForwardLogLikelihoodGroup(
+          chain_, std::span<const LogLikelihoodMatrix* const>(group, size),
+          kLinear ? FrameValues::kTrustedLikelihoods : FrameValues::kLogLikelihoods,
+          out.data() + begin);
     }
-    if (k < xs.size()) out[k] = LogLikelihood(xs[k]);
     return out;
   }
   Posteriors Posterior(typename E::Sequence x) const {
