@@ -776,6 +776,36 @@ std::vector<size_t> ValidSymbolSequences(std::span<const std::span<const int32_t
   return order;
 }
 
+// The kernels' symbol table: (symbols + 1) rows of PaddedToLanes(n) values,
+// row m = value(m, j) over states j, the last row `missing` (a missing
+// frame), padding 0.
+template <class Value>
+std::vector<double> PaddedSymbolTable(Eigen::Index n, Eigen::Index symbols, double missing,
+                                      const Value& value) {
+  const Eigen::Index padded = internal::PaddedToLanes(n);
+  std::vector<double> table(static_cast<size_t>((symbols + 1) * padded), 0.0);
+  for (Eigen::Index m = 0; m <= symbols; ++m) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      table[static_cast<size_t>(m * padded + j)] = m < symbols ? value(m, j) : missing;
+    }
+  }
+  return table;
+}
+
+// Kernel<N> over the sequences of `xs` that ValidSymbolSequences keeps; the
+// others (empty ones, bad symbols) are left for the caller, whose emission
+// names the error, so the kernels need no checks.
+template <template <int> class Kernel, class Out>
+void DispatchSymbols(const StateChain& chain, Eigen::Index symbols,
+                     const std::vector<double>& table, std::span<const std::span<const int32_t>> xs,
+                     Out* out) {
+  const std::vector<size_t> order = ValidSymbolSequences(xs, symbols);
+  if (order.empty()) return;
+  internal::DispatchFixed<Kernel>(chain.num_states(), &chain, table.data(),
+                                  static_cast<uint32_t>(symbols), xs,
+                                  static_cast<const size_t*>(order.data()), order.size(), out);
+}
+
 }  // namespace
 
 void SymbolForwardLogLikelihoods(const StateChain& chain, const Eigen::MatrixXd& probabilities,
@@ -783,20 +813,9 @@ void SymbolForwardLogLikelihoods(const StateChain& chain, const Eigen::MatrixXd&
   std::fill_n(out, xs.size(), std::numeric_limits<double>::quiet_NaN());
   const Eigen::Index n = chain.num_states(), symbols = probabilities.cols();
   if (!internal::UsesFixedKernels(chain) || probabilities.rows() != n) return;
-  // Sequences the caller scores alone: empty ones and bad symbols (its
-  // emission names them), so the pass needs no checks.
-  const std::vector<size_t> order = ValidSymbolSequences(xs, symbols);
-  if (order.empty()) return;
-  const Eigen::Index padded = internal::PaddedToLanes(n);
-  std::vector<double> table(static_cast<size_t>((symbols + 1) * padded), 0.0);
-  for (Eigen::Index m = 0; m <= symbols; ++m) {
-    for (Eigen::Index j = 0; j < n; ++j) {
-      table[static_cast<size_t>(m * padded + j)] = m < symbols ? probabilities(j, m) : 1.0;
-    }
-  }
-  internal::DispatchFixed<FixedSymbolForward>(
-      n, &chain, static_cast<const double*>(table.data()), static_cast<uint32_t>(symbols), xs,
-      static_cast<const size_t*>(order.data()), order.size(), out);
+  const std::vector<double> table = PaddedSymbolTable(
+      n, symbols, 1.0, [&](Eigen::Index m, Eigen::Index j) { return probabilities(j, m); });
+  DispatchSymbols<FixedSymbolForward>(chain, symbols, table, xs, out);
 }
 
 Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
@@ -1445,18 +1464,9 @@ void SymbolViterbi(const StateChain& chain, const LogLikelihoodMatrix& log_proba
   }
   const Eigen::Index n = chain.num_states(), symbols = log_probabilities.rows();
   if (!internal::UsesFixedKernels(chain) || log_probabilities.cols() != n) return;
-  const std::vector<size_t> order = ValidSymbolSequences(xs, symbols);
-  if (order.empty()) return;
-  const Eigen::Index padded = internal::PaddedToLanes(n);
-  std::vector<double> table(static_cast<size_t>((symbols + 1) * padded), 0.0);
-  for (Eigen::Index m = 0; m < symbols; ++m) {
-    for (Eigen::Index j = 0; j < n; ++j) {
-      table[static_cast<size_t>(m * padded + j)] = log_probabilities(m, j);
-    }
-  }
-  internal::DispatchFixed<FixedSymbolViterbi>(
-      n, &chain, static_cast<const double*>(table.data()), static_cast<uint32_t>(symbols), xs,
-      static_cast<const size_t*>(order.data()), order.size(), out);
+  const std::vector<double> table = PaddedSymbolTable(
+      n, symbols, 0.0, [&](Eigen::Index m, Eigen::Index j) { return log_probabilities(m, j); });
+  DispatchSymbols<FixedSymbolViterbi>(chain, symbols, table, xs, out);
 }
 
 }  // namespace apprentice::models
