@@ -528,6 +528,13 @@ struct FixedMatrixForward {
   }
 };
 
+// Whether a chain runs FixedForwardLanes: the fixed-size kernels, at most 16
+// states (two Lanes; past that a[] and the partial sums spill the registers,
+// W2, N = 30: 23.8 -> 28.0 ms against the pairs).
+bool UsesLaneKernels(const StateChain& chain) {
+  return internal::UsesFixedKernels(chain) && chain.num_states() <= 2 * kLanes;
+}
+
 // FrameLikelihoods must hold probabilities (one vectorised pass; the loop
 // only runs to name the first bad entry).
 void CheckLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p) {
@@ -679,7 +686,7 @@ void ForwardLogLikelihoodGroup(const StateChain& chain,
                                std::span<const LogLikelihoodMatrix* const> group,
                                FrameValues values, double* out) {
   const bool linear = values != FrameValues::kLogLikelihoods;
-  if (group.size() != static_cast<size_t>(kLanes) || !internal::UsesFixedKernels(chain)) {
+  if (group.size() != static_cast<size_t>(kLanes) || !UsesLaneKernels(chain)) {
     size_t k = 0;
     for (; k + 1 < group.size(); k += 2) {
       const std::array<double, 2> pair =
@@ -812,7 +819,7 @@ void SymbolForwardLogLikelihoods(const StateChain& chain, const Eigen::MatrixXd&
                                  std::span<const std::span<const int32_t>> xs, double* out) {
   std::fill_n(out, xs.size(), std::numeric_limits<double>::quiet_NaN());
   const Eigen::Index n = chain.num_states(), symbols = probabilities.cols();
-  if (!internal::UsesFixedKernels(chain) || probabilities.rows() != n) return;
+  if (!UsesLaneKernels(chain) || probabilities.rows() != n) return;
   const std::vector<double> table = PaddedSymbolTable(
       n, symbols, 1.0, [&](Eigen::Index m, Eigen::Index j) { return probabilities(j, m); });
   DispatchSymbols<FixedSymbolForward>(chain, symbols, table, xs, out);

@@ -391,8 +391,8 @@ TEST(FixedKernelTest, EightSymbolSequencesPerVectorEqualOneAtATimeBitForBit) {
       }
       EXPECT_TRUE(std::isnan(lanes[seqs.size() - 2]));
       EXPECT_TRUE(std::isnan(lanes[seqs.size() - 1]));
-      if (n > 32) {
-        EXPECT_TRUE(std::isnan(lanes[0]));  // the general kernels: all handed back
+      if (n > 16) {
+        EXPECT_TRUE(std::isnan(lanes[0]));  // past two Lanes: all handed back (pairs)
       }
       const std::vector<std::span<const int32_t>> good(seqs.begin(), seqs.end() - 2);
       const std::vector<double> all = hmm.SequenceLogLikelihoods(good);
@@ -405,7 +405,7 @@ TEST(FixedKernelTest, EightSymbolSequencesPerVectorEqualOneAtATimeBitForBit) {
   }
   EXPECT_GE(impossible, 64);
   EXPECT_GE(handed_back, 64 + 2 * 19 * 2);
-  EXPECT_GE(scored, 31 * 2 * 10);
+  EXPECT_GE(scored, 15 * 2 * 10);
 }
 
 TEST(FixedKernelTest, SymbolSequencesDecodedTogetherEqualOneAtATime) {

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <vector>
@@ -207,8 +208,9 @@ void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Post
                      ForwardBackwardWorkspace& workspace);
 /// log p(x) of a group of sequences' matrices, out[k] for *group[k], each
 /// equal bit for bit to ForwardLogLikelihood on it alone. Eight of them on a
-/// chain with the fixed-size kernels run in the lanes of one vector, one
-/// sequence per lane (the recursion's per-frame overhead shared eight ways);
+/// dense chain of 2-16 states run in the lanes of one vector, one sequence
+/// per lane (the recursion's per-frame overhead shared eight ways; at more
+/// states the lanes' state spills the registers: W2, N = 30, 1.2x slower);
 /// other groups go in pairs (ForwardLogLikelihoodPair).
 void ForwardLogLikelihoodGroup(const StateChain& chain,
                                std::span<const LogLikelihoodMatrix* const> group,
@@ -218,7 +220,7 @@ void ForwardLogLikelihoodGroup(const StateChain& chain,
 /// table (`probabilities`: N x M, p(symbol m | state i) = probabilities(i, m);
 /// symbol -1 is a missing frame, likelihood 1), out[k] for xs[k]: each the
 /// same bit for bit as ForwardLogLikelihood on that sequence's
-/// FrameLikelihoods. On chains with the fixed-size kernels (dense, N <= 32)
+/// FrameLikelihoods. On dense chains of 2-16 states (ForwardLogLikelihoodGroup)
 /// eight sequences share the recursion, one per lane of a vector, and the
 /// table is looked up inside the pass (no T x N matrix). out[k] is NaN where
 /// this pass does not give the answer -- other chains, an empty sequence, a
@@ -257,7 +259,7 @@ concept LinearLikelihoodEmission = requires(const E& e, typename E::Sequence x,
 /// emission's log table (`log_probabilities`: M x N, row m = log p(m | state
 /// j) over j; symbol -1 is a missing frame, log-likelihood 0), out[k] for
 /// xs[k]: each the same as Viterbi on that sequence's log-likelihoods. On
-/// chains with the fixed-size kernels two sequences share one loop (their
+/// chains with the fixed-size kernels four sequences share one loop (their
 /// dependency chains overlap) and the table is looked up inside it. out[k]
 /// has a NaN log_probability where this does not give the answer -- other
 /// chains, an empty sequence, a symbol outside [-1, M) -- and the caller
@@ -319,34 +321,34 @@ class Hmm {
   /// each: eight at a time, categorical ones with the table inside the pass
   /// (SymbolForwardLogLikelihoods), others through ForwardLogLikelihoodGroup.
   std::vector<double> SequenceLogLikelihoods(std::span<const typename E::Sequence> xs) const {
-    std::vector<double> out(xs.size());
+    std::vector<double> out(xs.size(), std::numeric_limits<double>::quiet_NaN());
     if constexpr (SymbolTableEmission<E>) {
-      // Eight at a time with the table inside the pass; the rest alone.
       SymbolForwardLogLikelihoods(chain_, emission_.probabilities(), xs, out.data());
-      for (size_t k = 0; k < xs.size(); ++k) {
-        if (std::isnan(out[k])) out[k] = LogLikelihood(xs[k]);
-      }
-      return out;
     }
-    // Eight at a time (ForwardLogLikelihoodGroup), the last few in pairs.
+    // The rest eight at a time (ForwardLogLikelihoodGroup), the last few in pairs.
+    std::vector<size_t> rest;
+    for (size_t k = 0; k < xs.size(); ++k) {
+      if (std::isnan(out[k])) rest.push_back(k);
+    }
     constexpr size_t kGroup = 8;
     constexpr bool kLinear = LinearLikelihoodEmission<E>;
     LogLikelihoodMatrix matrices[kGroup];
     const LogLikelihoodMatrix* group[kGroup];
-    for (size_t begin = 0; begin < xs.size(); begin += kGroup) {
-      const size_t size = std::min(kGroup, xs.size() - begin);
+    double values[kGroup];
+    for (size_t begin = 0; begin < rest.size(); begin += kGroup) {
+      const size_t size = std::min(kGroup, rest.size() - begin);
       for (size_t q = 0; q < size; ++q) {
         if constexpr (kLinear) {
-          emission_.Likelihood(xs[begin + q], matrices[q]);
+          emission_.Likelihood(xs[rest[begin + q]], matrices[q]);
         } else {
-          emission_.LogLikelihood(xs[begin + q], matrices[q]);
+          emission_.LogLikelihood(xs[rest[begin + q]], matrices[q]);
         }
         group[q] = &matrices[q];
       }
       ForwardLogLikelihoodGroup(
           chain_, std::span<const LogLikelihoodMatrix* const>(group, size),
-          kLinear ? FrameValues::kTrustedLikelihoods : FrameValues::kLogLikelihoods,
-          out.data() + begin);
+          kLinear ? FrameValues::kTrustedLikelihoods : FrameValues::kLogLikelihoods, values);
+      for (size_t q = 0; q < size; ++q) out[rest[begin + q]] = values[q];
     }
     return out;
   }
