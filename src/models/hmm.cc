@@ -682,6 +682,8 @@ double ForwardLogLikelihood(const StateChain& chain, FrameLikelihoods likelihood
   return Forward(chain, logs, false);
 }
 
+size_t ForwardGroupSize(const StateChain& chain) { return UsesLaneKernels(chain) ? kLanes : 2; }
+
 void ForwardLogLikelihoodGroup(const StateChain& chain,
                                std::span<const LogLikelihoodMatrix* const> group,
                                FrameValues values, double* out) {

@@ -212,6 +212,9 @@ void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Post
 /// per lane (the recursion's per-frame overhead shared eight ways; at more
 /// states the lanes' state spills the registers: W2, N = 30, 1.2x slower);
 /// other groups go in pairs (ForwardLogLikelihoodPair).
+/// How many sequences ForwardLogLikelihoodGroup runs together on `chain`: 8
+/// or 2.
+size_t ForwardGroupSize(const StateChain& chain);
 void ForwardLogLikelihoodGroup(const StateChain& chain,
                                std::span<const LogLikelihoodMatrix* const> group,
                                FrameValues values, double* out);
@@ -332,11 +335,13 @@ class Hmm {
     }
     constexpr size_t kGroup = 8;
     constexpr bool kLinear = LinearLikelihoodEmission<E>;
+    // Only as many matrices as run together are kept (W2's are 480 kB each).
+    const size_t together = ForwardGroupSize(chain_);
     LogLikelihoodMatrix matrices[kGroup];
     const LogLikelihoodMatrix* group[kGroup];
     double values[kGroup];
-    for (size_t begin = 0; begin < rest.size(); begin += kGroup) {
-      const size_t size = std::min(kGroup, rest.size() - begin);
+    for (size_t begin = 0; begin < rest.size(); begin += together) {
+      const size_t size = std::min(together, rest.size() - begin);
       for (size_t q = 0; q < size; ++q) {
         if constexpr (kLinear) {
           emission_.Likelihood(xs[rest[begin + q]], matrices[q]);
