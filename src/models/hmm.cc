@@ -12,7 +12,9 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -30,6 +32,7 @@ using internal::ForwardFrame;
 using internal::FrameResult;
 using internal::kLanes;
 using internal::kNegInf;
+using internal::LaneBits;
 using internal::Lanes;
 using internal::LoadLanes;
 using internal::Predict;
@@ -264,6 +267,274 @@ struct FixedForwardPair {
   }
 };
 
+// Eight sequences' forward passes on probability-space input (FrameLikelihoods),
+// one sequence per lane of a vector: lane q of a[j] holds a_t(j) of sequence q.
+// Each lane does FixedForward<N>::Step<true>'s arithmetic in Step's order --
+// the four interleaved partial sums of MatrixVector and their tree, the
+// product with inv_{t-1} and with the frame's likelihoods, the lanes' sum
+// tree of HorizontalSum, 1 / s, LogScaleSum -- so every sequence's result is
+// the same bit for bit as its pass alone. What changes is the shape of the
+// work: a transition probability is broadcast from memory once for eight
+// sequences (Step broadcasts each state of a_{t-1} out of a register, a
+// shuffle per state and frame), the normalisation is one vector division
+// for eight sequences instead of a horizontal sum and a scalar division on
+// each chain, and eight independent frame-to-frame chains overlap (W3, N = 8:
+// the pair loop spent ~20 cycles per frame and sequence on that chain).
+// `rows(q, t)` points to frame t of lane q's kPadded likelihoods (padding
+// 0), gathered here by Transpose8. The lanes run together to the shortest
+// length, then each on its own through Step; a lane whose frame sum
+// underflows (or a dead one) takes that frame through Step, which hands it
+// to its log-domain fallback. Writes Sigma log c_t (-inf once a frame is
+// impossible), whether a frame was lifted, and alpha^ of each lane's last
+// frame (N per lane).
+template <int N>
+struct FixedForwardLanes {
+  using Step = internal::FixedForward<N>;
+  static constexpr int kPadded = Step::kPadded;
+  static constexpr int kBlocks = Step::kBlocks;
+
+  template <bool kLinear, class Rows>
+  static void Run(const StateChain& chain, const Eigen::Index* frames, const Rows& rows,
+                  double* totals, bool* lifted, double* last_alpha) {
+    const double* trans = chain.lane_transitions().data();
+    const double* initial = chain.initial().data();
+    Eigen::Index common = frames[0];
+    for (int q = 1; q < kLanes; ++q) common = std::min(common, frames[q]);
+    Lanes a[kPadded];
+    for (Lanes& v : a) v = Broadcast(0.0);
+    Lanes inv = Broadcast(1.0);
+    alignas(64) double sum[kLanes] = {}, product[kLanes];
+    for (double& p : product) p = 1.0;
+    unsigned alive = (1u << kLanes) - 1, lifted_bits = 0;
+    for (Eigen::Index t = 0; t < common; ++t) {
+      Lanes e[kPadded], next[kPadded];
+      Emissions(rows, t, e);
+      // Log-likelihood input: Step's checks and e = exp(L - max L), offset max L.
+      Lanes offset = Broadcast(0.0);
+      unsigned unusual = 0;
+      if constexpr (!kLinear) {
+        Lanes hi = e[0], lo = e[0], lsum = Broadcast(0.0) + e[0];
+        for (int j = 1; j < N; ++j) {
+          hi = e[j] > hi ? e[j] : hi;
+          lo = e[j] < lo ? e[j] : lo;
+          lsum += e[j];
+        }
+        unusual =
+            LaneBits((lsum != lsum) | (hi == Broadcast(kNegInf)) | (lo - hi < Broadcast(-708.0)));
+        for (int j = 0; j < N; ++j) e[j] = internal::ExpLanes(e[j] - hi);
+        offset = hi;
+      }
+      if (t == 0) {
+        for (int j = 0; j < kPadded; ++j)
+          next[j] = j < N ? Broadcast(initial[j]) * e[j] : Broadcast(0.0);
+      } else {
+        Predict(trans, a, inv, next);
+        for (int j = 0; j < N; ++j) next[j] = next[j] * e[j];
+        for (int j = N; j < kPadded; ++j) next[j] = Broadcast(0.0);
+      }
+      // HorizontalSum of Step's block total, lane by lane.
+      Lanes v[kLanes];
+      for (int k = 0; k < kLanes; ++k) {
+        v[k] = Broadcast(0.0) + next[k];
+        for (int b = 1; b < kBlocks; ++b) v[k] += next[b * kLanes + k];
+      }
+      const Lanes s = ((v[0] + v[4]) + (v[2] + v[6])) + ((v[1] + v[5]) + (v[3] + v[7]));
+      const unsigned slow = (~LaneBits(s > Broadcast(internal::kFastPathFloor)) | unusual) & alive;
+      if (slow != 0) {
+        SlowFrame<kLinear>(trans, initial, rows, t, slow, s, offset, a, inv, next, sum, product,
+                           alive, lifted_bits);
+        continue;
+      }
+      inv = Broadcast(1.0) / s;
+      lifted_bits |= LaneBits(s < Broadcast(internal::kLiftedFactor));
+      // LogScaleSum::Add({offset, s}) per lane (the offset is 0 for linear input).
+      if constexpr (!kLinear) StoreLanes(sum, LoadLanes(sum) + offset);
+      const Lanes p = LoadLanes(product) * s;
+      StoreLanes(product, p);
+      for (unsigned fold = LaneBits((p < Broadcast(1e-20)) | (p > Broadcast(1e20))) & alive;
+           fold != 0; fold &= fold - 1) {
+        const int q = std::countr_zero(fold);
+        internal::LogScaleSum lane(sum[q], product[q]);
+        lane.Add({0.0, 1.0});
+        sum[q] = lane.sum();
+        product[q] = lane.product();
+      }
+      for (int j = 0; j < kPadded; ++j) a[j] = next[j];
+    }
+    // Each lane on its own from here (sequences longer than the shortest).
+    alignas(64) double lanes_a[kPadded][kLanes], lanes_inv[kLanes];
+    for (int j = 0; j < kPadded; ++j) StoreLanes(lanes_a[j], a[j]);
+    StoreLanes(lanes_inv, inv);
+    for (int q = 0; q < kLanes; ++q) {
+      bool dead = (alive >> q & 1u) == 0, any_lifted = (lifted_bits >> q & 1u) != 0;
+      internal::LogScaleSum lane(sum[q], product[q]);
+      alignas(64) double state[2][kPadded];
+      double state_inv[2] = {lanes_inv[q], 1.0};
+      for (int j = 0; j < kPadded; ++j) state[0][j] = lanes_a[j][q];
+      int cur = 0;
+      for (Eigen::Index t = common; t < frames[q] && !dead; ++t) {
+        const internal::FrameScale c =
+            Step::template Step<kLinear>(trans, initial, state[cur], state_inv[cur], rows(q, t),
+                                         state[1 - cur], &state_inv[1 - cur], nullptr, nullptr);
+        cur = 1 - cur;
+        dead = c.offset == kNegInf;
+        any_lifted |= c.lifted;
+        lane.Add(c);
+      }
+      totals[q] = dead ? kNegInf : lane.Total();
+      lifted[q] = any_lifted;
+      for (int j = 0; j < N; ++j) last_alpha[q * N + j] = state[cur][j] * state_inv[cur];
+    }
+  }
+
+ private:
+  // e[j] = lane q's value j at frame t, q = 0..7.
+  template <class Rows>
+  [[gnu::always_inline]] static void Emissions(const Rows& rows, Eigen::Index t, Lanes* e) {
+    const double* r[kLanes];
+    for (int q = 0; q < kLanes; ++q) r[q] = rows(q, t);
+    for (int b = 0; b < kBlocks; ++b) {
+      Lanes block[kLanes];
+      for (int q = 0; q < kLanes; ++q) block[q] = LoadLanes(r[q] + b * kLanes);
+      internal::Transpose8(block, e + b * kLanes);
+    }
+  }
+
+  // next[j] = (Sigma_i a[i] A_ij) * inv in MatrixVector's order (i mod 4 sums, then their tree).
+  [[gnu::always_inline]] static void Predict(const double* trans, const Lanes* a, Lanes inv,
+                                             Lanes* next) {
+    for (int j = 0; j < N; ++j) {
+      Lanes acc[4] = {Broadcast(0.0), Broadcast(0.0), Broadcast(0.0), Broadcast(0.0)};
+      for (int i = 0; i < N; ++i) acc[i % 4] += a[i] * Broadcast(trans[i * kPadded + j]);
+      next[j] = ((acc[0] + acc[2]) + (acc[1] + acc[3])) * inv;
+    }
+  }
+
+  // A frame where the lanes of `slow` cannot take the fast path: those run
+  // Step from their a_{t-1}, inv_{t-1} (its fallback); the others finish the
+  // fast path lane by lane, as the vector code would.
+  template <bool kLinear, class Rows>
+  [[gnu::noinline]] static void SlowFrame(const double* trans, const double* initial,
+                                          const Rows& rows, Eigen::Index t, unsigned slow, Lanes s,
+                                          Lanes offset, Lanes* a, Lanes& inv, const Lanes* next,
+                                          double* sum, double* product, unsigned& alive,
+                                          unsigned& lifted_bits) {
+    alignas(64) double prev[kPadded][kLanes], out[kPadded][kLanes], prev_inv[kLanes],
+        out_inv[kLanes], lane_s[kLanes], lane_offset[kLanes];
+    StoreLanes(lane_offset, offset);
+    for (int j = 0; j < kPadded; ++j) {
+      StoreLanes(prev[j], a[j]);
+      StoreLanes(out[j], next[j]);
+    }
+    StoreLanes(prev_inv, inv);
+    StoreLanes(lane_s, s);
+    for (int q = 0; q < kLanes; ++q) {
+      out_inv[q] = 1.0;
+      if ((alive >> q & 1u) == 0) continue;
+      internal::LogScaleSum lane(sum[q], product[q]);
+      if ((slow >> q & 1u) != 0) {
+        alignas(64) double from[kPadded], to[kPadded];
+        for (int j = 0; j < kPadded; ++j) from[j] = prev[j][q];
+        const internal::FrameScale c =
+            Step::template Step<kLinear>(trans, initial, t == 0 ? nullptr : from, prev_inv[q],
+                                         rows(q, t), to, &out_inv[q], nullptr, nullptr);
+        if (c.offset == kNegInf) {
+          alive &= ~(1u << q);
+          for (int j = 0; j < kPadded; ++j) out[j][q] = 0.0;
+          out_inv[q] = 1.0;
+          continue;
+        }
+        for (int j = 0; j < kPadded; ++j) out[j][q] = to[j];
+        lifted_bits |= c.lifted ? 1u << q : 0u;
+        lane.Add(c);
+      } else {
+        out_inv[q] = 1.0 / lane_s[q];
+        lifted_bits |= lane_s[q] < internal::kLiftedFactor ? 1u << q : 0u;
+        lane.Add({lane_offset[q], lane_s[q]});
+      }
+      sum[q] = lane.sum();
+      product[q] = lane.product();
+    }
+    for (int j = 0; j < kPadded; ++j) a[j] = LoadLanes(out[j]);
+    inv = LoadLanes(out_inv);
+  }
+};
+
+// Symbol sequences through FixedForwardLanes, eight at a time, the
+// likelihoods looked up in `table` ((M + 1) rows of kPadded values: symbol
+// m's p(m | j), zero padding, the last row 1 for a missing frame) inside the
+// pass. out[order[k]] = log p(x), or NaN where Forward() would take the log
+// domain (an impossible or lifted frame, no mass at the exits).
+template <int N>
+struct FixedSymbolForward {
+  static void Run(const StateChain* chain, const double* table, uint32_t missing_row,
+                  std::span<const std::span<const int32_t>> xs, const size_t* order, size_t count,
+                  double* out) {
+    constexpr int kPadded = internal::FixedForward<N>::kPadded;
+    for (size_t begin = 0; begin < count; begin += kLanes) {
+      // A short last group repeats its last sequence in the spare lanes.
+      const int32_t* x[kLanes];
+      Eigen::Index frames[kLanes];
+      for (int q = 0; q < kLanes; ++q) {
+        const size_t k = order[std::min(begin + static_cast<size_t>(q), count - 1)];
+        x[q] = xs[k].data();
+        frames[q] = static_cast<Eigen::Index>(xs[k].size());
+      }
+      auto rows = [&](int q, Eigen::Index t) {
+        // -1 (missing) wraps to the largest uint32_t, clamped to the row of ones.
+        return table + std::min(static_cast<uint32_t>(x[q][t]), missing_row) * kPadded;
+      };
+      double totals[kLanes], last_alpha[kLanes * N];
+      bool lifted[kLanes];
+      FixedForwardLanes<N>::template Run<true>(*chain, frames, rows, totals, lifted, last_alpha);
+      for (int q = 0; q < kLanes && begin + static_cast<size_t>(q) < count; ++q) {
+        double total = totals[q];
+        if (total == kNegInf || lifted[q]) {
+          total = std::numeric_limits<double>::quiet_NaN();
+        } else if (chain->exit()) {
+          // As Forward(): the same Eigen dot over a VectorXd.
+          Eigen::VectorXd alpha = Eigen::Map<const Eigen::VectorXd>(last_alpha + q * N, N);
+          const double s = alpha.dot(*chain->exit());
+          total = s > 0.0 ? total + std::log(s) : std::numeric_limits<double>::quiet_NaN();
+        }
+        out[order[begin + static_cast<size_t>(q)]] = total;
+      }
+    }
+  }
+};
+
+// Eight matrices (log-likelihoods, or likelihoods when `linear`) through
+// FixedForwardLanes; rows are read in place but for each matrix's last one,
+// which is copied beside zero padding (N may not fill whole Lanes).
+template <int N>
+struct FixedMatrixForward {
+  static void Run(const StateChain* chain, const LogLikelihoodMatrix* const* group, bool linear,
+                  double* totals, bool* lifted, double* last_alpha) {
+    constexpr int kPadded = internal::FixedForward<N>::kPadded;
+    Eigen::Index frames[kLanes];
+    alignas(64) double last[kLanes][kPadded] = {};
+    for (int q = 0; q < kLanes; ++q) {
+      frames[q] = group[q]->rows();
+      std::copy_n(group[q]->row(frames[q] - 1).data(), N, last[q]);
+    }
+    auto rows = [&](int q, Eigen::Index t) -> const double* {
+      return t + 1 < frames[q] ? group[q]->data() + t * N : last[q];
+    };
+    if (linear) {
+      FixedForwardLanes<N>::template Run<true>(*chain, frames, rows, totals, lifted, last_alpha);
+    } else {
+      FixedForwardLanes<N>::template Run<false>(*chain, frames, rows, totals, lifted, last_alpha);
+    }
+  }
+};
+
+// Whether a chain runs FixedForwardLanes: the fixed-size kernels, at most 16
+// states (two Lanes; past that a[] and the partial sums spill the registers,
+// W2, N = 30: 23.8 -> 28.0 ms against the pairs).
+bool UsesLaneKernels(const StateChain& chain) {
+  return internal::UsesFixedKernels(chain) && chain.num_states() <= 2 * kLanes;
+}
+
 // FrameLikelihoods must hold probabilities (one vectorised pass; the loop
 // only runs to name the first bad entry).
 void CheckLikelihoods(const StateChain& chain, const LogLikelihoodMatrix& p) {
@@ -411,6 +682,51 @@ double ForwardLogLikelihood(const StateChain& chain, FrameLikelihoods likelihood
   return Forward(chain, logs, false);
 }
 
+size_t ForwardGroupSize(const StateChain& chain) { return UsesLaneKernels(chain) ? kLanes : 2; }
+
+void ForwardLogLikelihoodGroup(const StateChain& chain,
+                               std::span<const LogLikelihoodMatrix* const> group,
+                               FrameValues values, double* out) {
+  const bool linear = values != FrameValues::kLogLikelihoods;
+  if (group.size() != static_cast<size_t>(kLanes) || !UsesLaneKernels(chain)) {
+    size_t k = 0;
+    for (; k + 1 < group.size(); k += 2) {
+      const std::array<double, 2> pair =
+          ForwardLogLikelihoodPair(chain, *group[k], *group[k + 1], values);
+      out[k] = pair[0];
+      out[k + 1] = pair[1];
+    }
+    if (k < group.size()) {
+      out[k] = linear ? ForwardLogLikelihood(
+                            chain,
+                            FrameLikelihoods{*group[k], values == FrameValues::kTrustedLikelihoods})
+                      : ForwardLogLikelihood(chain, *group[k]);
+    }
+    return;
+  }
+  for (const LogLikelihoodMatrix* m : group) {
+    if (values == FrameValues::kLikelihoods) CheckLikelihoods(chain, *m);
+    CheckInput(chain, *m);
+  }
+  const Eigen::Index n = chain.num_states();
+  double totals[kLanes];
+  bool lifted[kLanes];
+  std::vector<double> alpha(static_cast<size_t>(kLanes * n));
+  internal::DispatchFixed<FixedMatrixForward>(n, &chain, group.data(), linear, totals, lifted,
+                                              alpha.data());
+  for (int q = 0; q < kLanes; ++q) {
+    // As Forward(): the exits of the last frame (the same Eigen dot over a
+    // VectorXd), and the log domain for what the scaled pass cannot represent.
+    const Eigen::VectorXd last = Eigen::Map<const Eigen::VectorXd>(alpha.data() + q * n, n);
+    const double s = chain.exit() ? last.dot(*chain.exit()) : 1.0;
+    if (totals[q] == kNegInf || lifted[q] || !(s > 0.0)) {
+      out[q] = LogDomainLogLikelihood(chain, *group[static_cast<size_t>(q)], linear);
+    } else {
+      out[q] = chain.exit() ? totals[q] + std::log(s) : totals[q];
+    }
+  }
+}
+
 std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
                                                const LogLikelihoodMatrix& first,
                                                const LogLikelihoodMatrix& second,
@@ -448,6 +764,67 @@ std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
     }
   }
   return out;
+}
+
+namespace {
+
+// The indices of the sequences that are not empty and hold symbols in
+// [-1, symbols) only, in order.
+std::vector<size_t> ValidSymbolSequences(std::span<const std::span<const int32_t>> xs,
+                                         Eigen::Index symbols) {
+  std::vector<size_t> order;
+  order.reserve(xs.size());
+  for (size_t k = 0; k < xs.size(); ++k) {
+    int32_t low = 0, high = -1;  // the extremes (a min/max reduction vectorises)
+    for (const int32_t symbol : xs[k]) {
+      low = std::min(low, symbol);
+      high = std::max(high, symbol);
+    }
+    if (!xs[k].empty() && low >= -1 && high < symbols) order.push_back(k);
+  }
+  return order;
+}
+
+// The kernels' symbol table: (symbols + 1) rows of PaddedToLanes(n) values,
+// row m = value(m, j) over states j, the last row `missing` (a missing
+// frame), padding 0.
+template <class Value>
+std::vector<double> PaddedSymbolTable(Eigen::Index n, Eigen::Index symbols, double missing,
+                                      const Value& value) {
+  const Eigen::Index padded = internal::PaddedToLanes(n);
+  std::vector<double> table(static_cast<size_t>((symbols + 1) * padded), 0.0);
+  for (Eigen::Index m = 0; m <= symbols; ++m) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      table[static_cast<size_t>(m * padded + j)] = m < symbols ? value(m, j) : missing;
+    }
+  }
+  return table;
+}
+
+// Kernel<N> over the sequences of `xs` that ValidSymbolSequences keeps; the
+// others (empty ones, bad symbols) are left for the caller, whose emission
+// names the error, so the kernels need no checks.
+template <template <int> class Kernel, class Out>
+void DispatchSymbols(const StateChain& chain, Eigen::Index symbols,
+                     const std::vector<double>& table, std::span<const std::span<const int32_t>> xs,
+                     Out* out) {
+  const std::vector<size_t> order = ValidSymbolSequences(xs, symbols);
+  if (order.empty()) return;
+  internal::DispatchFixed<Kernel>(chain.num_states(), &chain, table.data(),
+                                  static_cast<uint32_t>(symbols), xs,
+                                  static_cast<const size_t*>(order.data()), order.size(), out);
+}
+
+}  // namespace
+
+void SymbolForwardLogLikelihoods(const StateChain& chain, const Eigen::MatrixXd& probabilities,
+                                 std::span<const std::span<const int32_t>> xs, double* out) {
+  std::fill_n(out, xs.size(), std::numeric_limits<double>::quiet_NaN());
+  const Eigen::Index n = chain.num_states(), symbols = probabilities.cols();
+  if (!UsesLaneKernels(chain) || probabilities.rows() != n) return;
+  const std::vector<double> table = PaddedSymbolTable(
+      n, symbols, 1.0, [&](Eigen::Index m, Eigen::Index j) { return probabilities(j, m); });
+  DispatchSymbols<FixedSymbolForward>(chain, symbols, table, xs, out);
 }
 
 Posteriors ForwardBackward(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
@@ -787,68 +1164,114 @@ using BackPointers = Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eige
 template <int N>
 struct ViterbiKernel {
   static constexpr int kBlocks = (N + kLanes - 1) / kLanes;
+  static constexpr int kPadded = kBlocks * kLanes;
   // Four runs fit the registers at one block of lanes (N <= 8); at two blocks the
   // split spills (measured: W1, N = 15, 7.4 -> 20 ms), so one run.
   static constexpr int kParts = kBlocks > 1 ? 1 : (N >= 8 ? 4 : (N >= 4 ? 2 : 1));
+  using Indices = int32_t __attribute__((vector_size(kLanes * sizeof(int32_t))));
+
+  // log A_ij, successors padded with -inf.
+  struct LogTransitions {
+    Lanes v[N][kBlocks];
+    explicit LogTransitions(const Eigen::MatrixXd& transitions) {
+      for (int i = 0; i < N; ++i) {
+        for (int j = 0; j < kPadded; ++j) {
+          v[i][j / kLanes][j % kLanes] = j < N ? std::log(transitions(i, j)) : kNegInf;
+        }
+      }
+    }
+  };
+
   static void Run(const Eigen::MatrixXd* transitions, const LogLikelihoodMatrix* loglik,
                   double* delta_io, BackPointers* back) {
-    Lanes log_a[N][kBlocks];
-    for (int i = 0; i < N; ++i) {
-      for (int j = 0; j < kBlocks * kLanes; ++j) {
-        log_a[i][j / kLanes][j % kLanes] = j < N ? std::log((*transitions)(i, j)) : kNegInf;
-      }
-    }
-    alignas(64) double delta[kBlocks * kLanes];
-    for (int j = 0; j < kBlocks * kLanes; ++j) delta[j] = j < N ? delta_io[j] : kNegInf;
+    const LogTransitions log_a(*transitions);
+    alignas(64) double delta[kPadded], l[kPadded] = {};
+    for (int j = 0; j < kPadded; ++j) delta[j] = j < N ? delta_io[j] : kNegInf;
     const Eigen::Index frames = loglik->rows();
     for (Eigen::Index t = 1; t < frames; ++t) {
-      // The predecessors in kParts consecutive runs, each maximised on its own
-      // (strict '>', so the lowest index of a run wins its ties), then merged
-      // as a tree where a later run wins only when strictly greater: the same
-      // maximum and the same lowest-index argmax as one sequential loop, with
-      // a dependency chain of N / kParts + log2(kParts) compare-selects
-      // instead of N (the chain bounds small-N Viterbi).
-      Lanes best[kParts][kBlocks], arg[kParts][kBlocks];
-      for (int p = 0; p < kParts; ++p) {
-        const int first = p * N / kParts, last = (p + 1) * N / kParts;
-        for (int b = 0; b < kBlocks; ++b) {
-          best[p][b] = delta[first] + log_a[first][b];
-          arg[p][b] = Broadcast(first);
-        }
-        for (int i = first + 1; i < last; ++i) {
-          const double d = delta[i];
-          const double from = i;
-          for (int b = 0; b < kBlocks; ++b) {
-            const Lanes c = d + log_a[i][b];
-            const auto better = c > best[p][b];
-            best[p][b] = better ? c : best[p][b];
-            arg[p][b] = better ? Broadcast(from) : arg[p][b];
-          }
-        }
+      const double* row = loglik->row(t).data();
+      if constexpr (N % kLanes != 0) {
+        std::copy_n(row, N, l);  // padding 0: -inf + 0 keeps the padding of delta at -inf
+        row = l;
       }
-      // Spelled out per kParts so that everything stays in registers.
-      auto merge = [&](int into, int from) {
-        for (int b = 0; b < kBlocks; ++b) {
-          const auto later = best[from][b] > best[into][b];
-          best[into][b] = later ? best[from][b] : best[into][b];
-          arg[into][b] = later ? arg[from][b] : arg[into][b];
-        }
-      };
-      if constexpr (kParts == 4) {
-        merge(0, 1);
-        merge(2, 3);
-        merge(0, 2);
-      } else if constexpr (kParts == 2) {
-        merge(0, 1);
-      }
-      const double* l = loglik->row(t).data();
-      int32_t* out = back->row(t).data();
-      for (int j = 0; j < N; ++j) {
-        delta[j] = best[0][j / kLanes][j % kLanes] + l[j];
-        out[j] = static_cast<int32_t>(arg[0][j / kLanes][j % kLanes]);
-      }
+      Frame(log_a, delta, row, back->row(t).data());
     }
     for (int j = 0; j < N; ++j) delta_io[j] = delta[j];
+  }
+
+  // K sequences' loops interleaved, frame by frame (each takes exactly Run's
+  // steps: the same path and score), so that their dependency chains overlap
+  // (one chain of compare-selects per frame bounds small-N Viterbi).
+  // rows(q, t): sequence q's frame t (kPadded values, padding finite);
+  // delta[q]: kPadded values, delta_0 in, delta_T out (padding -inf);
+  // back[q]: frames[q] x N back pointers, row-major.
+  template <int K, class Rows>
+  static void RunMany(const LogTransitions& log_a, const Eigen::Index* frames, const Rows& rows,
+                      double* const* delta, int32_t* const* back) {
+    const Eigen::Index longest = *std::max_element(frames, frames + K);
+    for (Eigen::Index t = 1; t < longest; ++t) {
+      for (int q = 0; q < K; ++q) {
+        if (t < frames[q]) Frame(log_a, delta[q], rows(q, t), back[q] + t * N);
+      }
+    }
+  }
+
+ private:
+  // delta_t(j) = max_i delta_{t-1}(i) + log A_ij + L_tj in place (`delta` and `l`:
+  // kPadded values), the argmax into out[0..N).
+  [[gnu::always_inline]] static void Frame(const LogTransitions& log_a, double* delta,
+                                           const double* l, int32_t* out) {
+    // The predecessors in kParts consecutive runs, each maximised on its own
+    // (strict '>', so the lowest index of a run wins its ties), then merged
+    // as a tree where a later run wins only when strictly greater: the same
+    // maximum and the same lowest-index argmax as one sequential loop, with
+    // a dependency chain of N / kParts + log2(kParts) compare-selects
+    // instead of N (the chain bounds small-N Viterbi).
+    Lanes best[kParts][kBlocks], arg[kParts][kBlocks];
+    for (int p = 0; p < kParts; ++p) {
+      const int first = p * N / kParts, last = (p + 1) * N / kParts;
+      for (int b = 0; b < kBlocks; ++b) {
+        best[p][b] = delta[first] + log_a.v[first][b];
+        arg[p][b] = Broadcast(first);
+      }
+      for (int i = first + 1; i < last; ++i) {
+        const double d = delta[i];
+        const double from = i;
+        for (int b = 0; b < kBlocks; ++b) {
+          const Lanes c = d + log_a.v[i][b];
+          const auto better = c > best[p][b];
+          best[p][b] = better ? c : best[p][b];
+          arg[p][b] = better ? Broadcast(from) : arg[p][b];
+        }
+      }
+    }
+    // Spelled out per kParts so that everything stays in registers.
+    auto merge = [&](int into, int from) {
+      for (int b = 0; b < kBlocks; ++b) {
+        const auto later = best[from][b] > best[into][b];
+        best[into][b] = later ? best[from][b] : best[into][b];
+        arg[into][b] = later ? arg[from][b] : arg[into][b];
+      }
+    };
+    if constexpr (kParts == 4) {
+      merge(0, 1);
+      merge(2, 3);
+      merge(0, 2);
+    } else if constexpr (kParts == 2) {
+      merge(0, 1);
+    }
+    // Whole blocks: the padding's best is -inf (its transitions are), and
+    // stays -inf with its finite L; indices converted as a vector.
+    for (int b = 0; b < kBlocks; ++b) {
+      StoreLanes(delta + b * kLanes, best[0][b] + LoadLanes(l + b * kLanes));
+      const Indices from = __builtin_convertvector(arg[0][b], Indices);
+      const int count = std::min(kLanes, N - b * kLanes);
+      if (count == kLanes) {
+        std::memcpy(out + b * kLanes, &from, sizeof from);
+      } else {
+        for (int k = 0; k < count; ++k) out[b * kLanes + k] = from[k];
+      }
+    }
   }
 };
 
@@ -916,31 +1339,143 @@ void ViterbiSparse(const StateChain& chain, const LogLikelihoodMatrix& loglik,
 
 }  // namespace
 
+namespace {
+
+// The path from delta_T (N values) and the back pointers (frames x N,
+// row-major): the exits, the best last state (Eigen's maxCoeff: the first of
+// equal maxima), the backtrack.
+// PathFrom's start: the score and the last state (no states when no path exists).
+void PathEnd(const StateChain& chain, Eigen::VectorXd& delta, Eigen::Index frames,
+             ViterbiPath& out) {
+  if (chain.exit()) delta.array() += chain.exit()->array().log();
+  Eigen::Index last = 0;
+  out.log_probability = delta.maxCoeff(&last);
+  out.states.assign(static_cast<size_t>(frames), 0);
+  if (out.log_probability == kNegInf) {
+    out.states.clear();
+    return;
+  }
+  out.states.back() = static_cast<int32_t>(last);
+}
+
+ViterbiPath PathFrom(const StateChain& chain, Eigen::VectorXd& delta, const int32_t* back,
+                     Eigen::Index frames) {
+  const Eigen::Index n = chain.num_states();
+  ViterbiPath out;
+  PathEnd(chain, delta, frames, out);
+  if (out.states.empty()) return out;
+  for (Eigen::Index t = frames - 1; t > 0; --t) {
+    out.states[static_cast<size_t>(t - 1)] = back[t * n + out.states[static_cast<size_t>(t)]];
+  }
+  return out;
+}
+
+// delta_0 = log pi + L_0, the expression Viterbi() evaluates (so Eigen's
+// vectorised log gives the same bits).
+Eigen::VectorXd FirstDelta(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
+  return chain.initial().array().log() + loglik.row(0).transpose().array();
+}
+
+// Symbol sequences through ViterbiKernel<N>::RunMany, four at a time (and
+// the last few one at a time), the log-likelihoods looked up in `table`
+// ((M + 1) rows of kPadded values: log p(m | j), the last row 0 for a missing
+// frame, padding 0). W3 (N = 8, 500 x 400), CPU ms one / two / four / eight
+// at a time: 3.6 (Decode) / 1.6 / 0.97 / 0.88; four keeps a short call's
+// waste small.
+template <int N>
+struct FixedSymbolViterbi {
+  using Kernel = ViterbiKernel<N>;
+  static constexpr int kPadded = Kernel::kPadded;
+  static constexpr int kTogether = 4;
+
+  static void Run(const StateChain* chain, const double* table, uint32_t missing_row,
+                  std::span<const std::span<const int32_t>> xs, const size_t* order, size_t count,
+                  ViterbiPath* out) {
+    Buffers buffers{.log_a = typename Kernel::LogTransitions(chain->transitions())};
+    size_t begin = 0;
+    for (; begin + kTogether <= count; begin += kTogether) {
+      Group<kTogether>(*chain, table, missing_row, xs, order + begin, out, buffers);
+    }
+    for (; begin < count; ++begin)
+      Group<1>(*chain, table, missing_row, xs, order + begin, out, buffers);
+  }
+
+ private:
+  struct Buffers {
+    typename Kernel::LogTransitions log_a;
+    std::vector<int32_t> back[kTogether];
+    LogLikelihoodMatrix first = LogLikelihoodMatrix(1, N);
+  };
+
+  // Sequences order[0..K) into out[order[q]].
+  template <int K>
+  static void Group(const StateChain& chain, const double* table, uint32_t missing_row,
+                    std::span<const std::span<const int32_t>> xs, const size_t* order,
+                    ViterbiPath* out, Buffers& buffers) {
+    const int32_t* x[K];
+    Eigen::Index frames[K];
+    alignas(64) double delta[K][kPadded];
+    double* deltas[K];
+    int32_t* backs[K];
+    auto rows = [&](int q, Eigen::Index t) {
+      // -1 (missing) wraps to the largest uint32_t, clamped to the row of zeros.
+      return table + std::min(static_cast<uint32_t>(x[q][t]), missing_row) * kPadded;
+    };
+    for (int q = 0; q < K; ++q) {
+      x[q] = xs[order[q]].data();
+      frames[q] = static_cast<Eigen::Index>(xs[order[q]].size());
+      buffers.back[q].resize(static_cast<size_t>(frames[q] * N));
+      backs[q] = buffers.back[q].data();
+      std::copy_n(rows(q, 0), N, buffers.first.data());
+      const Eigen::VectorXd d = FirstDelta(chain, buffers.first);
+      for (int j = 0; j < kPadded; ++j) delta[q][j] = j < N ? d(j) : kNegInf;
+      deltas[q] = delta[q];
+    }
+    Kernel::template RunMany<K>(buffers.log_a, frames, rows, deltas, backs);
+    for (int q = 0; q < K; ++q) {
+      Eigen::VectorXd d = Eigen::Map<const Eigen::VectorXd>(delta[q], N);
+      PathEnd(chain, d, frames[q], out[order[q]]);
+    }
+    // The backtracks together too: each is a chain of dependent loads.
+    const Eigen::Index longest = *std::max_element(frames, frames + K);
+    for (Eigen::Index t = longest - 1; t > 0; --t) {
+      for (int q = 0; q < K; ++q) {
+        std::vector<int32_t>& states = out[order[q]].states;
+        if (t < frames[q] && !states.empty()) {
+          states[static_cast<size_t>(t - 1)] = backs[q][t * N + states[static_cast<size_t>(t)]];
+        }
+      }
+    }
+  }
+};
+
+}  // namespace
+
 ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
   CheckInput(chain, loglik);
   const Eigen::Index n = chain.num_states();
   const Eigen::Index frames = loglik.rows();
-  Eigen::VectorXd delta = chain.initial().array().log() + loglik.row(0).transpose().array();
+  Eigen::VectorXd delta = FirstDelta(chain, loglik);
   BackPointers back(frames, n);
   if (chain.uses_sparse_kernels()) {
     ViterbiSparse(chain, loglik, delta, back);
   } else {
     ViterbiDense(chain, loglik, delta, back);
   }
-  if (chain.exit()) delta.array() += chain.exit()->array().log();
-  ViterbiPath out;
-  Eigen::Index last = 0;
-  out.log_probability = delta.maxCoeff(&last);
-  out.states.assign(static_cast<size_t>(frames), 0);
-  if (out.log_probability == kNegInf) {
-    out.states.clear();
-    return out;
+  return PathFrom(chain, delta, back.data(), frames);
+}
+
+void SymbolViterbi(const StateChain& chain, const LogLikelihoodMatrix& log_probabilities,
+                   std::span<const std::span<const int32_t>> xs, ViterbiPath* out) {
+  for (size_t k = 0; k < xs.size(); ++k) {
+    out[k].log_probability = std::numeric_limits<double>::quiet_NaN();
+    out[k].states.clear();
   }
-  out.states.back() = static_cast<int32_t>(last);
-  for (Eigen::Index t = frames - 1; t > 0; --t) {
-    out.states[static_cast<size_t>(t - 1)] = back(t, out.states[static_cast<size_t>(t)]);
-  }
-  return out;
+  const Eigen::Index n = chain.num_states(), symbols = log_probabilities.rows();
+  if (!internal::UsesFixedKernels(chain) || log_probabilities.cols() != n) return;
+  const std::vector<double> table = PaddedSymbolTable(
+      n, symbols, 0.0, [&](Eigen::Index m, Eigen::Index j) { return log_probabilities(m, j); });
+  DispatchSymbols<FixedSymbolViterbi>(chain, symbols, table, xs, out);
 }
 
 }  // namespace apprentice::models

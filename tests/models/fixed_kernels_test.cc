@@ -334,3 +334,201 @@ TEST(FixedKernelTest, PairsOfSequencesEqualOneAtATimeBitForBit) {
 
 }  // namespace
 }  // namespace apprentice::models
+
+namespace apprentice::models {
+namespace {
+
+TEST(FixedKernelTest, EightSymbolSequencesPerVectorEqualOneAtATimeBitForBit) {
+  // SymbolForwardLogLikelihoods runs eight sequences in the lanes of one
+  // vector with the table looked up inside the pass; every sequence must get
+  // exactly what LogLikelihood gives it alone, at every N: lengths that
+  // differ (the lanes' tails), missing frames, a symbol of probability 1e-300
+  // (frames below the fast path's floor: that lane's frame through Step's
+  // fallback), one of 1e-140 (a lifted frame: the log domain), one of
+  // probability 0 (an impossible sequence), exits, sparse rows; NaN marks what
+  // the caller must score alone, including an empty sequence and a bad symbol.
+  std::mt19937_64 rng(4242);
+  std::uniform_real_distribution<double> u(0.01, 1.0);
+  int impossible = 0, handed_back = 0, scored = 0;
+  for (Eigen::Index n = 2; n <= 33; ++n) {
+    for (int variant = 0; variant < 2; ++variant) {
+      const StateChain chain = RandomSparseChain(rng, n, variant == 0 ? 1.0 : 0.4, variant == 1,
+                                                 TransitionKernel::kDense);
+      const Eigen::Index m = 9;  // symbols 6, 7, 8: 1e-300, 1e-140, 0 in every state
+      Eigen::MatrixXd b(n, m);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        for (Eigen::Index k = 0; k < 6; ++k) b(i, k) = u(rng);
+        b(i, 6) = 1e-300 * u(rng);
+        b(i, 7) = 1e-140 * u(rng);
+        b(i, 8) = 0.0;
+        b.row(i) /= b.row(i).sum();
+      }
+      const Hmm<CategoricalEmission> hmm(chain, CategoricalEmission(b));
+      std::uniform_int_distribution<int32_t> common(-1, 5);
+      std::vector<std::vector<int32_t>> data;
+      for (int k = 0; k < 19; ++k) {
+        data.emplace_back(static_cast<size_t>(1 + (k * 53 + n * 7) % 120));
+        for (auto& x : data.back()) x = common(rng);
+        const size_t at = data.back().size() / 2;
+        if (k % 5 == 1) data.back()[at] = 6;
+        if (k % 7 == 2) data.back()[at] = 7;
+        if (k == 10) data.back()[at] = 8;
+      }
+      data.push_back({0, 1, 12});  // a symbol outside [-1, 9)
+      data.emplace_back();         // empty
+      std::vector<std::span<const int32_t>> seqs(data.begin(), data.end());
+      std::vector<double> lanes(seqs.size());
+      SymbolForwardLogLikelihoods(chain, b, seqs, lanes.data());
+      for (size_t k = 0; k + 2 < seqs.size(); ++k) {
+        const double alone = hmm.LogLikelihood(seqs[k]);
+        if (std::isnan(lanes[k])) {
+          handed_back += 1;
+        } else {
+          EXPECT_EQ(lanes[k], alone) << "n " << n << " variant " << variant << " sequence " << k;
+          scored += 1;
+        }
+        impossible += alone == -INFINITY ? 1 : 0;
+      }
+      EXPECT_TRUE(std::isnan(lanes[seqs.size() - 2]));
+      EXPECT_TRUE(std::isnan(lanes[seqs.size() - 1]));
+      if (n > 16) {
+        EXPECT_TRUE(std::isnan(lanes[0]));  // past two Lanes: all handed back (pairs)
+      }
+      const std::vector<std::span<const int32_t>> good(seqs.begin(), seqs.end() - 2);
+      const std::vector<double> all = hmm.SequenceLogLikelihoods(good);
+      for (size_t k = 0; k < good.size(); ++k) {
+        EXPECT_EQ(all[k], hmm.LogLikelihood(good[k])) << "n " << n << " sequence " << k;
+      }
+      EXPECT_THAT(InvalidArgumentMessage([&] { hmm.SequenceLogLikelihoods(seqs); }),
+                  ::testing::HasSubstr("frame 2 has symbol 12, expected a symbol in [0, 9)"));
+    }
+  }
+  EXPECT_GE(impossible, 64);
+  EXPECT_GE(handed_back, 64 + 2 * 19 * 2);
+  EXPECT_GE(scored, 15 * 2 * 10);
+}
+
+TEST(FixedKernelTest, SymbolSequencesDecodedTogetherEqualOneAtATime) {
+  // SymbolViterbi runs four sequences through one loop (the last few alone)
+  // with the log table looked up inside it; every path and score must be
+  // Decode's: every N, lengths that differ, counts that are not a multiple
+  // of four, missing frames, a symbol of probability 0 (no path through it),
+  // exits, sparse rows; NaN for the general kernels, an empty sequence and a
+  // bad symbol, which DecodeSequences then decodes alone.
+  std::mt19937_64 rng(777);
+  std::uniform_real_distribution<double> u(0.01, 1.0);
+  int compared = 0, no_path = 0;
+  for (Eigen::Index n = 2; n <= 33; ++n) {
+    for (int variant = 0; variant < 2; ++variant) {
+      const StateChain chain = RandomSparseChain(rng, n, variant == 0 ? 1.0 : 0.4, variant == 1,
+                                                 TransitionKernel::kDense);
+      const Eigen::Index m = 7;  // symbol 6 has probability 0 in every state
+      Eigen::MatrixXd b(n, m);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        for (Eigen::Index k = 0; k < 6; ++k) b(i, k) = u(rng);
+        b(i, 6) = 0.0;
+        b.row(i) /= b.row(i).sum();
+      }
+      const Hmm<CategoricalEmission> hmm(chain, CategoricalEmission(b));
+      std::uniform_int_distribution<int32_t> common(-1, 5);
+      std::vector<std::vector<int32_t>> data;
+      const int count = 5 + static_cast<int>(n % 7);
+      for (int k = 0; k < count; ++k) {
+        data.emplace_back(static_cast<size_t>(1 + (k * 41 + n * 5) % 110));
+        for (auto& x : data.back()) x = common(rng);
+        if (k == 3) data.back()[data.back().size() / 2] = 6;
+      }
+      data.push_back({0, 9, 1});  // a symbol outside [-1, 7)
+      data.emplace_back();        // empty
+      std::vector<std::span<const int32_t>> seqs(data.begin(), data.end());
+      std::vector<ViterbiPath> together(seqs.size());
+      SymbolViterbi(chain, hmm.emission().log_probabilities_by_symbol(), seqs, together.data());
+      for (size_t k = 0; k < seqs.size(); ++k) {
+        if (k + 2 >= seqs.size() || n > 32) {
+          EXPECT_TRUE(std::isnan(together[k].log_probability)) << "n " << n << " sequence " << k;
+          continue;
+        }
+        const ViterbiPath alone = hmm.Decode(seqs[k]);
+        EXPECT_EQ(together[k].log_probability, alone.log_probability) << "n " << n << " " << k;
+        EXPECT_EQ(together[k].states, alone.states) << "n " << n << " sequence " << k;
+        compared += 1;
+        no_path += alone.log_probability == -INFINITY ? 1 : 0;
+      }
+      const std::span<const std::span<const int32_t>> good(seqs.data(), seqs.size() - 2);
+      const std::vector<ViterbiPath> decoded = hmm.DecodeSequences(good);
+      for (size_t k = 0; k < good.size(); ++k) {
+        const ViterbiPath alone = hmm.Decode(good[k]);
+        EXPECT_EQ(decoded[k].log_probability, alone.log_probability);
+        EXPECT_EQ(decoded[k].states, alone.states) << "n " << n << " sequence " << k;
+      }
+      EXPECT_THAT(InvalidArgumentMessage([&] { hmm.DecodeSequences(seqs); }),
+                  ::testing::HasSubstr("frame 1 has symbol 9, expected a symbol in [0, 7)"));
+    }
+  }
+  EXPECT_GE(compared, 31 * 2 * 5);
+  EXPECT_GE(no_path, 62);
+}
+
+TEST(FixedKernelTest, EightMatricesPerVectorEqualOneAtATimeBitForBit) {
+  // ForwardLogLikelihoodGroup runs eight matrices in the lanes of one
+  // vector: each must give exactly ForwardLogLikelihood's value, at every N,
+  // for log-likelihoods (frames 800 nats apart: Step's fallback in a lane)
+  // and likelihoods (some far below the floor, some zero), lengths that
+  // differ, exits, an impossible sequence; smaller groups go in pairs.
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (Eigen::Index n = 2; n <= 33; ++n) {
+    for (int variant = 0; variant < 2; ++variant) {
+      const StateChain chain = RandomSparseChain(rng, n, variant == 0 ? 1.0 : 0.5, variant == 1,
+                                                 TransitionKernel::kDense);
+      std::vector<LogLikelihoodMatrix> logs, probabilities;
+      for (int q = 0; q < 8; ++q) {
+        logs.push_back(RandomLoglik(rng, 1 + (q * 31 + n * 3) % 70, n, q % 3 == 0 ? 5 : 0));
+        LogLikelihoodMatrix p(1 + (q * 17 + n) % 60, n);
+        for (Eigen::Index t = 0; t < p.rows(); ++t) {
+          for (Eigen::Index i = 0; i < n; ++i) {
+            p(t, i) = t % 13 == 4 ? 1e-300 * u(rng) : (i == t % n && t % 4 == 0 ? 0.0 : u(rng));
+          }
+        }
+        probabilities.push_back(p);
+      }
+      logs[5] = LogLikelihoodMatrix::Constant(7, n, -INFINITY);
+      for (const auto* set : {&logs, &probabilities}) {
+        const bool linear = set == &probabilities;
+        std::vector<const LogLikelihoodMatrix*> group;
+        for (const LogLikelihoodMatrix& m : *set) group.push_back(&m);
+        for (size_t size : {size_t{8}, size_t{5}}) {
+          double out[8];
+          ForwardLogLikelihoodGroup(
+              chain, std::span(group.data(), size),
+              linear ? FrameValues::kLikelihoods : FrameValues::kLogLikelihoods, out);
+          for (size_t q = 0; q < size; ++q) {
+            const double alone = linear ? ForwardLogLikelihood(chain, FrameLikelihoods{*group[q]})
+                                        : ForwardLogLikelihood(chain, *group[q]);
+            EXPECT_EQ(out[q], alone) << "n " << n << " variant " << variant << " linear " << linear
+                                     << " sequence " << q << " of " << size;
+          }
+        }
+      }
+    }
+  }
+  // A Gaussian HMM scores through the groups: the same as one at a time.
+  const Eigen::Index n = 5, d = 3;
+  const GaussianDiagEmission emission(Eigen::MatrixXd::Random(n, d),
+                                      Eigen::MatrixXd::Constant(n, d, 0.7));
+  const Hmm<GaussianDiagEmission> hmm(
+      RandomSparseChain(rng, n, 1.0, false, TransitionKernel::kAuto), emission);
+  std::vector<FrameMatrix> frames;
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int k = 0; k < 19; ++k) {
+    frames.emplace_back(1 + k * 7 % 40, d);
+    for (Eigen::Index i = 0; i < frames.back().size(); ++i) frames.back().data()[i] = normal(rng);
+  }
+  std::vector<ConstFramesView> views;
+  for (const FrameMatrix& f : frames) views.emplace_back(f.data(), f.rows(), d);
+  const std::vector<double> all = hmm.SequenceLogLikelihoods(views);
+  for (size_t k = 0; k < views.size(); ++k) EXPECT_EQ(all[k], hmm.LogLikelihood(views[k])) << k;
+}
+
+}  // namespace
+}  // namespace apprentice::models

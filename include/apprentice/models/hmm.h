@@ -13,9 +13,12 @@
 /// scaled (forward-backward, Rabiner 1989 section V.A) or in log space (Viterbi), so
 /// no sequence length underflows.
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <vector>
@@ -203,6 +206,31 @@ std::array<double, 2> ForwardLogLikelihoodPair(const StateChain& chain,
                                                FrameValues values = FrameValues::kLogLikelihoods);
 void ForwardBackward(const StateChain& chain, FrameLikelihoods likelihoods, Posteriors& out,
                      ForwardBackwardWorkspace& workspace);
+/// log p(x) of a group of sequences' matrices, out[k] for *group[k], each
+/// equal bit for bit to ForwardLogLikelihood on it alone. Eight of them on a
+/// dense chain of 2-16 states run in the lanes of one vector, one sequence
+/// per lane (the recursion's per-frame overhead shared eight ways; at more
+/// states the lanes' state spills the registers: W2, N = 30, 1.2x slower);
+/// other groups go in pairs (ForwardLogLikelihoodPair).
+/// How many sequences ForwardLogLikelihoodGroup runs together on `chain`: 8
+/// or 2.
+size_t ForwardGroupSize(const StateChain& chain);
+void ForwardLogLikelihoodGroup(const StateChain& chain,
+                               std::span<const LogLikelihoodMatrix* const> group,
+                               FrameValues values, double* out);
+
+/// log p(x) of symbol sequences under `chain` and a categorical emission's
+/// table (`probabilities`: N x M, p(symbol m | state i) = probabilities(i, m);
+/// symbol -1 is a missing frame, likelihood 1), out[k] for xs[k]: each the
+/// same bit for bit as ForwardLogLikelihood on that sequence's
+/// FrameLikelihoods. On dense chains of 2-16 states (ForwardLogLikelihoodGroup)
+/// eight sequences share the recursion, one per lane of a vector, and the
+/// table is looked up inside the pass (no T x N matrix). out[k] is NaN where
+/// this pass does not give the answer -- other chains, an empty sequence, a
+/// symbol outside [-1, M), a sequence that needs the log domain -- and the
+/// caller scores that sequence alone (Hmm::SequenceLogLikelihoods does).
+void SymbolForwardLogLikelihoods(const StateChain& chain, const Eigen::MatrixXd& probabilities,
+                                 std::span<const std::span<const int32_t>> xs, double* out);
 
 /// What every emission model provides (mlpack's prose interface, as a concept):
 /// - `Sequence`: the view type of one observation sequence;
@@ -228,6 +256,29 @@ template <class E>
 concept LinearLikelihoodEmission = requires(const E& e, typename E::Sequence x,
                                             LogLikelihoodMatrix& out) {
   e.Likelihood(x, out);
+};
+
+/// Viterbi paths of symbol sequences under `chain` and a categorical
+/// emission's log table (`log_probabilities`: M x N, row m = log p(m | state
+/// j) over j; symbol -1 is a missing frame, log-likelihood 0), out[k] for
+/// xs[k]: each the same as Viterbi on that sequence's log-likelihoods. On
+/// chains with the fixed-size kernels four sequences share one loop (their
+/// dependency chains overlap) and the table is looked up inside it. out[k]
+/// has a NaN log_probability where this does not give the answer -- other
+/// chains, an empty sequence, a symbol outside [-1, M) -- and the caller
+/// decodes that sequence alone (Hmm::DecodeSequences does).
+void SymbolViterbi(const StateChain& chain, const LogLikelihoodMatrix& log_probabilities,
+                   std::span<const std::span<const int32_t>> xs, ViterbiPath* out);
+
+/// Emissions that are a table of p(symbol | state) over symbol sequences
+/// (CategoricalEmission): Hmm scores and decodes many sequences with
+/// SymbolForwardLogLikelihoods and SymbolViterbi.
+template <class E>
+concept SymbolTableEmission = std::same_as<typename E::Sequence, std::span<const int32_t>> &&
+                                  E::kMissing == -1 &&
+                              requires(const E& e) {
+  { e.probabilities() } -> std::same_as<const Eigen::MatrixXd&>;
+  { e.log_probabilities_by_symbol() } -> std::same_as<const LogLikelihoodMatrix&>;
 };
 
 template <class E>
@@ -270,27 +321,40 @@ class Hmm {
     }
   }
   /// log p(x) of every sequence of `xs`, the same values as LogLikelihood on
-  /// each, computed two at a time (ForwardLogLikelihoodPair).
+  /// each: eight at a time, categorical ones with the table inside the pass
+  /// (SymbolForwardLogLikelihoods), others through ForwardLogLikelihoodGroup.
   std::vector<double> SequenceLogLikelihoods(std::span<const typename E::Sequence> xs) const {
-    std::vector<double> out(xs.size());
-    LogLikelihoodMatrix first, second;
-    size_t k = 0;
-    for (; k + 1 < xs.size(); k += 2) {
-      constexpr bool kLinear = LinearLikelihoodEmission<E>;
-      if constexpr (kLinear) {
-        emission_.Likelihood(xs[k], first);
-        emission_.Likelihood(xs[k + 1], second);
-      } else {
-        emission_.LogLikelihood(xs[k], first);
-        emission_.LogLikelihood(xs[k + 1], second);
-      }
-      const std::array<double, 2> pair = ForwardLogLikelihoodPair(
-          chain_, first, second,
-          kLinear ? FrameValues::kTrustedLikelihoods : FrameValues::kLogLikelihoods);
-      out[k] = pair[0];
-      out[k + 1] = pair[1];
+    std::vector<double> out(xs.size(), std::numeric_limits<double>::quiet_NaN());
+    if constexpr (SymbolTableEmission<E>) {
+      SymbolForwardLogLikelihoods(chain_, emission_.probabilities(), xs, out.data());
     }
-    if (k < xs.size()) out[k] = LogLikelihood(xs[k]);
+    // The rest eight at a time (ForwardLogLikelihoodGroup), the last few in pairs.
+    std::vector<size_t> rest;
+    for (size_t k = 0; k < xs.size(); ++k) {
+      if (std::isnan(out[k])) rest.push_back(k);
+    }
+    constexpr size_t kGroup = 8;
+    constexpr bool kLinear = LinearLikelihoodEmission<E>;
+    // Only as many matrices as run together are kept (W2's are 480 kB each).
+    const size_t together = ForwardGroupSize(chain_);
+    LogLikelihoodMatrix matrices[kGroup];
+    const LogLikelihoodMatrix* group[kGroup];
+    double values[kGroup];
+    for (size_t begin = 0; begin < rest.size(); begin += together) {
+      const size_t size = std::min(together, rest.size() - begin);
+      for (size_t q = 0; q < size; ++q) {
+        if constexpr (kLinear) {
+          emission_.Likelihood(xs[rest[begin + q]], matrices[q]);
+        } else {
+          emission_.LogLikelihood(xs[rest[begin + q]], matrices[q]);
+        }
+        group[q] = &matrices[q];
+      }
+      ForwardLogLikelihoodGroup(
+          chain_, std::span<const LogLikelihoodMatrix* const>(group, size),
+          kLinear ? FrameValues::kTrustedLikelihoods : FrameValues::kLogLikelihoods, values);
+      for (size_t q = 0; q < size; ++q) out[rest[begin + q]] = values[q];
+    }
     return out;
   }
   Posteriors Posterior(typename E::Sequence x) const {
@@ -316,6 +380,20 @@ class Hmm {
     }
   }
   ViterbiPath Decode(typename E::Sequence x) const { return Viterbi(chain_, LogLikelihoods(x)); }
+  /// The Viterbi path of every sequence of `xs`, the same as Decode on each
+  /// (categorical ones two at a time through one loop, SymbolViterbi).
+  std::vector<ViterbiPath> DecodeSequences(std::span<const typename E::Sequence> xs) const {
+    std::vector<ViterbiPath> out(xs.size());
+    if constexpr (SymbolTableEmission<E>) {
+      SymbolViterbi(chain_, emission_.log_probabilities_by_symbol(), xs, out.data());
+      for (size_t k = 0; k < xs.size(); ++k) {
+        if (std::isnan(out[k].log_probability)) out[k] = Decode(xs[k]);
+      }
+    } else {
+      for (size_t k = 0; k < xs.size(); ++k) out[k] = Decode(xs[k]);
+    }
+    return out;
+  }
 
  private:
   StateChain chain_;
