@@ -504,21 +504,30 @@ struct FixedSymbolForward {
 };
 
 // Eight matrices (log-likelihoods, or likelihoods when `linear`) through
-// FixedForwardLanes; rows are read in place but for each matrix's last one,
-// which is copied beside zero padding (N may not fill whole Lanes).
+// FixedForwardLanes, which loads kPadded values from each row: rows are read
+// in place but for each matrix's last kTail, whose kPadded values would run
+// past the matrix (N may not fill whole Lanes); those are copied beside zero
+// padding.
 template <int N>
 struct FixedMatrixForward {
   static void Run(const StateChain* chain, const LogLikelihoodMatrix* const* group, bool linear,
                   double* totals, bool* lifted, double* last_alpha) {
     constexpr int kPadded = internal::FixedForward<N>::kPadded;
+    // Row t is read in place when t * N + kPadded <= T * N, i.e. for every
+    // t < T - kTail.
+    constexpr Eigen::Index kTail = (kPadded + N - 1) / N;
     Eigen::Index frames[kLanes];
-    alignas(64) double last[kLanes][kPadded] = {};
+    Eigen::Index first_copied[kLanes];
+    alignas(64) double tail[kLanes][kTail][kPadded] = {};
     for (int q = 0; q < kLanes; ++q) {
       frames[q] = group[q]->rows();
-      std::copy_n(group[q]->row(frames[q] - 1).data(), N, last[q]);
+      first_copied[q] = std::max<Eigen::Index>(0, frames[q] - kTail);
+      for (Eigen::Index t = first_copied[q]; t < frames[q]; ++t) {
+        std::copy_n(group[q]->row(t).data(), N, tail[q][t - first_copied[q]]);
+      }
     }
     auto rows = [&](int q, Eigen::Index t) -> const double* {
-      return t + 1 < frames[q] ? group[q]->data() + t * N : last[q];
+      return t < first_copied[q] ? group[q]->data() + t * N : tail[q][t - first_copied[q]];
     };
     if (linear) {
       FixedForwardLanes<N>::template Run<true>(*chain, frames, rows, totals, lifted, last_alpha);
