@@ -9,6 +9,8 @@
 
 #include "apprentice/core/distributed.h"
 #include "apprentice/io/json.h"
+#include "apprentice/io/sharded_input.h"
+#include "apprentice/train/sharding.h"
 #include "terminal.h"
 
 namespace apprentice::cli {
@@ -35,6 +37,16 @@ void RunOnEveryRank(Context& context, Body&& body) {
   } else {
     AgreeOnOutcome(*context.communicator, body);
   }
+}
+
+/// This rank's files of a sharded read (train/sharding.h ShardOf over the
+/// input's file count); empty, every file, when the run has one process.
+inline io::ReadRange RankReadRange(const Context& context) {
+  if (context.processes() == 1) return {};
+  return [communicator = context.communicator](size_t count) {
+    const train::Shard shard = train::ShardOf(count, communicator->rank(), communicator->size());
+    return std::pair<size_t, size_t>(shard.begin, shard.end);
+  };
 }
 
 /// Writes `json` to `path` atomically, or to stdout when `path` is "-".

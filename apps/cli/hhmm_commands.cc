@@ -25,7 +25,6 @@
 #include "apprentice/io/sequence_input.h"
 #include "apprentice/io/sharded_input.h"
 #include "apprentice/recognition/hhmm_recognizer.h"
-#include "apprentice/train/sharding.h"
 #include "context.h"
 #include "paths.h"
 
@@ -131,10 +130,7 @@ FitInput ReadShardedTrials(const FitSettings& s, Context& context) {
   Communicator& communicator = *context.communicator;
   FitInput out;
   AgreeOnOutcome(communicator, [&] {
-    const io::ReadRange range = [&communicator](size_t count) {
-      const train::Shard shard = train::ShardOf(count, communicator.rank(), communicator.size());
-      return std::pair<size_t, size_t>(shard.begin, shard.end);
-    };
+    const io::ReadRange range = RankReadRange(context);
     io::SequenceInput in = io::LoadSequenceInput(s.data, s.stream, context.reporter, range);
     if (!in.folder || !fs::exists(fs::path(s.data) / io::kDatasetIndexFile)) {
       ThrowNotADataset(s.data);

@@ -313,14 +313,7 @@ template <class E>
 void RunFit(const FitSettings& s, Eigen::Index components, Context& context) {
   train::RestartOptions options = RestartOptionsFor(s, components, context);
   options.training.communicator = context.communicator;
-  io::ReadRange range;
-  if (context.processes() > 1) {
-    range = [&context](size_t count) {
-      const train::Shard shard =
-          train::ShardOf(count, context.communicator->rank(), context.communicator->size());
-      return std::pair<size_t, size_t>(shard.begin, shard.end);
-    };
-  }
+  const io::ReadRange range = RankReadRange(context);
   Input in;
   int64_t frames = 0;  // Of every rank.
   if (range) {
