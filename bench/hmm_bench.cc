@@ -193,11 +193,14 @@ void RunTasks(const std::string& name, int threads, const Hmm<E>& init,
       return chunked([&](std::span<const typename E::Sequence> xs, double* out) {
         // Blocks of 16 sequences: all of a chunk's paths alive at once grew
         // the heap past its trim threshold every repeat (page faults, W3).
+        // One workspace for the chunk's blocks (its T x N buffers allocated
+        // per block were fresh pages each time: W1 Viterbi 6.1 -> 10.5 ms).
         constexpr size_t kBlock = 16;
+        typename Hmm<E>::DecodeWorkspace workspace;
         for (size_t begin = 0; begin < xs.size(); begin += kBlock) {
           const size_t end = std::min(xs.size(), begin + kBlock);
           const std::vector<ViterbiPath> paths =
-              init.DecodeSequences(xs.subspan(begin, end - begin));
+              init.DecodeSequences(xs.subspan(begin, end - begin), workspace);
           for (size_t k = begin; k < end; ++k) out[k] = paths[k - begin].log_probability;
         }
       });

@@ -383,8 +383,14 @@ struct FixedForward {
     for (int k = 0; k < kSums; ++k) {
       for (int b = 0; b < kBlocks; ++b) acc[k][b] = Broadcast(0.0);
     }
+    // Unrolled whole: left to GCC, the loop over i stayed a loop past 16
+    // states, and acc[i % kSums] and x[i / kLanes] with a run-time i lived on
+    // the stack (a load and a store per sum and state; W2, N = 30, the
+    // forward and backward passes: see docs/benchmarks.md).
+#pragma GCC unroll 32
     for (int i = 0; i < N; ++i) {
       const Lanes xi = Broadcast(x[i / kLanes][i % kLanes]);
+#pragma GCC unroll 4
       for (int b = 0; b < kBlocks; ++b)
         acc[i % kSums][b] += xi * LoadLanes(rows + i * kPadded + b * kLanes);
     }

@@ -1458,6 +1458,68 @@ struct FixedSymbolViterbi {
   }
 };
 
+// Matrices of log-likelihoods through ViterbiKernel<N>::RunMany, kTogether at
+// a time (the last few one at a time): their dependency chains overlap, as in
+// FixedSymbolViterbi. Rows are read in place but for each matrix's last
+// kTail, whose kPadded values would run past the matrix (N may not fill whole
+// Lanes); those are copied beside zero padding, as in FixedMatrixForward.
+// Padding lanes of delta stay -inf + whatever the next row holds there and
+// are never read back (predecessors run over i < N only).
+template <int N>
+struct FixedMatrixViterbi {
+  using Kernel = ViterbiKernel<N>;
+  static constexpr int kPadded = Kernel::kPadded;
+  // W1 (N = 15, two Lanes) CPU ms of the recursion one / two / four at a
+  // time: see ViterbiGroupSize. Four runs of kBlocks accumulators each fit
+  // the 32 vector registers up to two blocks.
+  static constexpr int kTogether = Kernel::kBlocks <= 2 ? 4 : 1;
+
+  static void Run(const StateChain* chain, const LogLikelihoodMatrix* const* group, size_t count,
+                  ViterbiPath* out, std::vector<int32_t>* back) {
+    static_assert(kTogether <= static_cast<int>(kMaxViterbiGroup));
+    const typename Kernel::LogTransitions log_a(chain->transitions());
+    size_t begin = 0;
+    for (; begin + kTogether <= count; begin += kTogether) {
+      Group<kTogether>(*chain, log_a, group + begin, out + begin, back);
+    }
+    for (; begin < count; ++begin) Group<1>(*chain, log_a, group + begin, out + begin, back);
+  }
+
+ private:
+  template <int K>
+  static void Group(const StateChain& chain, const typename Kernel::LogTransitions& log_a,
+                    const LogLikelihoodMatrix* const* group, ViterbiPath* out,
+                    std::vector<int32_t>* back) {
+    constexpr Eigen::Index kTail = (kPadded + N - 1) / N;
+    Eigen::Index frames[K], first_copied[K];
+    alignas(64) double tail[K][kTail][kPadded] = {};
+    alignas(64) double delta[K][kPadded];
+    double* deltas[K];
+    int32_t* backs[K];
+    for (int q = 0; q < K; ++q) {
+      const LogLikelihoodMatrix& m = *group[q];
+      frames[q] = m.rows();
+      first_copied[q] = std::max<Eigen::Index>(0, frames[q] - kTail);
+      for (Eigen::Index t = first_copied[q]; t < frames[q]; ++t) {
+        std::copy_n(m.row(t).data(), N, tail[q][t - first_copied[q]]);
+      }
+      back[q].resize(static_cast<size_t>(frames[q] * N));
+      backs[q] = back[q].data();
+      const Eigen::VectorXd d = FirstDelta(chain, m);
+      for (int j = 0; j < kPadded; ++j) delta[q][j] = j < N ? d(j) : kNegInf;
+      deltas[q] = delta[q];
+    }
+    auto rows = [&](int q, Eigen::Index t) -> const double* {
+      return t < first_copied[q] ? group[q]->data() + t * N : tail[q][t - first_copied[q]];
+    };
+    Kernel::template RunMany<K>(log_a, frames, rows, deltas, backs);
+    for (int q = 0; q < K; ++q) {
+      Eigen::VectorXd d = Eigen::Map<const Eigen::VectorXd>(delta[q], N);
+      out[q] = PathFrom(chain, d, backs[q], frames[q]);
+    }
+  }
+};
+
 }  // namespace
 
 ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik) {
@@ -1472,6 +1534,22 @@ ViterbiPath Viterbi(const StateChain& chain, const LogLikelihoodMatrix& loglik) 
     ViterbiDense(chain, loglik, delta, back);
   }
   return PathFrom(chain, delta, back.data(), frames);
+}
+
+size_t ViterbiGroupSize(const StateChain& chain) {
+  if (!internal::UsesFixedKernels(chain)) return 1;
+  return chain.num_states() <= 2 * kLanes ? 4 : 1;
+}
+
+void ViterbiGroup(const StateChain& chain, std::span<const LogLikelihoodMatrix* const> group,
+                  ViterbiPath* out, ViterbiWorkspace& workspace) {
+  for (const LogLikelihoodMatrix* m : group) CheckInput(chain, *m);
+  if (!internal::UsesFixedKernels(chain) || group.size() < 2) {
+    for (size_t k = 0; k < group.size(); ++k) out[k] = Viterbi(chain, *group[k]);
+    return;
+  }
+  internal::DispatchFixed<FixedMatrixViterbi>(chain.num_states(), &chain, group.data(),
+                                              group.size(), out, workspace.back);
 }
 
 void SymbolViterbi(const StateChain& chain, const LogLikelihoodMatrix& log_probabilities,

@@ -469,6 +469,85 @@ TEST(FixedKernelTest, SymbolSequencesDecodedTogetherEqualOneAtATime) {
   EXPECT_GE(no_path, 62);
 }
 
+TEST(FixedKernelTest, MatricesDecodedTogetherEqualOneAtATime) {
+  // ViterbiGroup runs four (up to 16 states) or two matrices through one
+  // loop, frame by frame, reading rows in place but for the last few (which
+  // would run past a matrix whose N does not fill whole lanes): every path
+  // and score must be Viterbi's alone, at every N, for lengths that differ
+  // (1 frame, fewer frames than the copied tail), group sizes that are not a
+  // multiple of the kernel's, -inf entries (a frame no state explains: no
+  // path), exits, sparse rows, the general kernels past 32 states; and a
+  // workspace reused across groups of other lengths changes nothing.
+  std::mt19937_64 rng(4242);
+  int compared = 0, no_path = 0;
+  ViterbiWorkspace workspace;
+  for (Eigen::Index n = 2; n <= 34; ++n) {
+    for (int variant = 0; variant < 2; ++variant) {
+      const StateChain chain = RandomSparseChain(rng, n, variant == 0 ? 1.0 : 0.4, variant == 1,
+                                                 TransitionKernel::kDense);
+      std::vector<LogLikelihoodMatrix> logs;
+      for (int q = 0; q < 11; ++q) {
+        logs.push_back(RandomLoglik(rng, 1 + (q * 37 + n * 5) % 90, n, q % 3 == 0 ? 5 : 0));
+      }
+      logs[2].row(logs[2].rows() / 2).setConstant(-INFINITY);
+      logs[7].col(0).setConstant(-INFINITY);
+      std::vector<const LogLikelihoodMatrix*> group;
+      for (const LogLikelihoodMatrix& m : logs) group.push_back(&m);
+      for (size_t size : {size_t{11}, size_t{4}, size_t{3}, size_t{1}}) {
+        std::vector<ViterbiPath> together(size);
+        ViterbiGroup(chain, std::span(group.data(), size), together.data(), workspace);
+        for (size_t q = 0; q < size; ++q) {
+          const ViterbiPath alone = Viterbi(chain, *group[q]);
+          EXPECT_EQ(together[q].log_probability, alone.log_probability)
+              << "n " << n << " variant " << variant << " sequence " << q << " of " << size;
+          EXPECT_EQ(together[q].states, alone.states)
+              << "n " << n << " variant " << variant << " sequence " << q << " of " << size;
+          compared += 1;
+          no_path += alone.log_probability == -INFINITY ? 1 : 0;
+        }
+      }
+    }
+  }
+  EXPECT_GE(compared, 33 * 2 * 19);
+  EXPECT_GE(no_path, 33 * 2 * 3);
+  // Bad input is refused before any path is decoded, as Viterbi refuses it.
+  const StateChain chain = RandomSparseChain(rng, 5, 1.0, false, TransitionKernel::kDense);
+  const LogLikelihoodMatrix good = RandomLoglik(rng, 9, 5, 0), empty(0, 5), narrow(4, 3);
+  for (const LogLikelihoodMatrix* bad : {&empty, &narrow}) {
+    const LogLikelihoodMatrix* pair[2] = {&good, bad};
+    ViterbiPath out[2];
+    EXPECT_THROW(ViterbiGroup(chain, std::span(pair, 2), out, workspace), InvalidArgument);
+    EXPECT_TRUE(out[0].states.empty());
+  }
+  // A Gaussian HMM decodes through the groups (DecodeSequences, with and
+  // without a kept workspace): the same as Decode on each.
+  const Eigen::Index d = 3;
+  for (Eigen::Index states : {Eigen::Index{5}, Eigen::Index{15}, Eigen::Index{30}}) {
+    const GaussianDiagEmission emission(Eigen::MatrixXd::Random(states, d),
+                                        Eigen::MatrixXd::Constant(states, d, 0.7));
+    const Hmm<GaussianDiagEmission> hmm(
+        RandomSparseChain(rng, states, 1.0, false, TransitionKernel::kAuto), emission);
+    std::vector<FrameMatrix> frames;
+    std::normal_distribution<double> normal(0.0, 1.0);
+    for (int k = 0; k < 19; ++k) {
+      frames.emplace_back(1 + k * 7 % 40, d);
+      for (Eigen::Index i = 0; i < frames.back().size(); ++i) frames.back().data()[i] = normal(rng);
+    }
+    std::vector<ConstFramesView> views;
+    for (const FrameMatrix& f : frames) views.emplace_back(f.data(), f.rows(), d);
+    Hmm<GaussianDiagEmission>::DecodeWorkspace kept;
+    for (int pass = 0; pass < 2; ++pass) {
+      const std::vector<ViterbiPath> all =
+          pass == 0 ? hmm.DecodeSequences(views) : hmm.DecodeSequences(views, kept);
+      for (size_t k = 0; k < views.size(); ++k) {
+        const ViterbiPath alone = hmm.Decode(views[k]);
+        EXPECT_EQ(all[k].log_probability, alone.log_probability) << states << " " << k;
+        EXPECT_EQ(all[k].states, alone.states) << states << " " << k;
+      }
+    }
+  }
+}
+
 TEST(FixedKernelTest, EightMatricesPerVectorEqualOneAtATimeBitForBit) {
   // ForwardLogLikelihoodGroup runs eight matrices in the lanes of one
   // vector: each must give exactly ForwardLogLikelihood's value, at every N,

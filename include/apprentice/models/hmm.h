@@ -258,6 +258,25 @@ concept LinearLikelihoodEmission = requires(const E& e, typename E::Sequence x,
   e.Likelihood(x, out);
 };
 
+/// Viterbi paths of a group of sequences' log-likelihood matrices, out[k] for
+/// *group[k], each the same path and score as Viterbi on it alone. On chains
+/// with the fixed-size kernels ViterbiGroupSize(chain) of them share one loop,
+/// frame by frame, so that their dependency chains (one compare-select per
+/// predecessor and frame) overlap; other chains decode one at a time.
+/// @throws InvalidArgument as Viterbi does, before any is decoded.
+/// `workspace` holds the back pointers between calls (kMaxViterbiGroup
+/// buffers of T x N): a caller that decodes group after group keeps it, and
+/// no call allocates once it has grown.
+inline constexpr size_t kMaxViterbiGroup = 4;
+struct ViterbiWorkspace {
+  std::vector<int32_t> back[kMaxViterbiGroup];
+};
+void ViterbiGroup(const StateChain& chain, std::span<const LogLikelihoodMatrix* const> group,
+                  ViterbiPath* out, ViterbiWorkspace& workspace);
+/// How many sequences ViterbiGroup runs together on `chain`: 4 (up to 16
+/// states), 2 (up to 32) or 1.
+size_t ViterbiGroupSize(const StateChain& chain);
+
 /// Viterbi paths of symbol sequences under `chain` and a categorical
 /// emission's log table (`log_probabilities`: M x N, row m = log p(m | state
 /// j) over j; symbol -1 is a missing frame, log-likelihood 0), out[k] for
@@ -381,8 +400,22 @@ class Hmm {
   }
   ViterbiPath Decode(typename E::Sequence x) const { return Viterbi(chain_, LogLikelihoods(x)); }
   /// The Viterbi path of every sequence of `xs`, the same as Decode on each
-  /// (categorical ones two at a time through one loop, SymbolViterbi).
+  /// (categorical ones four at a time with the table inside the loop,
+  /// SymbolViterbi; others through ViterbiGroup).
   std::vector<ViterbiPath> DecodeSequences(std::span<const typename E::Sequence> xs) const {
+    DecodeWorkspace workspace;
+    return DecodeSequences(xs, workspace);
+  }
+  /// Buffers for the DecodeSequences overload that reuses memory (a caller
+  /// decoding block after block keeps one: allocated per call, the T x N
+  /// matrices of a group were fresh pages whenever glibc had trimmed the heap
+  /// in between).
+  struct DecodeWorkspace {
+    LogLikelihoodMatrix loglik[kMaxViterbiGroup];
+    ViterbiWorkspace viterbi;
+  };
+  std::vector<ViterbiPath> DecodeSequences(std::span<const typename E::Sequence> xs,
+                                           DecodeWorkspace& workspace) const {
     std::vector<ViterbiPath> out(xs.size());
     if constexpr (SymbolTableEmission<E>) {
       SymbolViterbi(chain_, emission_.log_probabilities_by_symbol(), xs, out.data());
@@ -390,7 +423,18 @@ class Hmm {
         if (std::isnan(out[k].log_probability)) out[k] = Decode(xs[k]);
       }
     } else {
-      for (size_t k = 0; k < xs.size(); ++k) out[k] = Decode(xs[k]);
+      // ViterbiGroupSize at a time through ViterbiGroup.
+      const size_t together = ViterbiGroupSize(chain_);
+      const LogLikelihoodMatrix* group[kMaxViterbiGroup];
+      for (size_t begin = 0; begin < xs.size(); begin += together) {
+        const size_t size = std::min(together, xs.size() - begin);
+        for (size_t q = 0; q < size; ++q) {
+          emission_.LogLikelihood(xs[begin + q], workspace.loglik[q]);
+          group[q] = &workspace.loglik[q];
+        }
+        ViterbiGroup(chain_, std::span<const LogLikelihoodMatrix* const>(group, size),
+                     out.data() + begin, workspace.viterbi);
+      }
     }
     return out;
   }
