@@ -182,11 +182,16 @@ void GaussianDiagEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix&
   out.resize(x.rows(), n);
   FrameSums<> sums(mean_dm_.cols());
   double* acc = sums.data();
+  // One vectorised test of the whole sequence spares the per-frame scan for
+  // a missing value (a fifth of the pass at W1's N = 15, D = 12).
+  const bool none_missing = x.size() > 0 && internal::AllFinite(x.data(), x.size());
   for (Eigen::Index t = 0; t < x.rows(); ++t) {
     const double* frame = x.row(t).data();
     double* o = out.row(t).data();
     bool complete = true;
-    for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
+    if (!none_missing) {
+      for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
+    }
     if (complete) {
       // Dimension-major so the innermost loop runs over states, whole Lanes
       // at a time: o_i = Sigma_d (x_d - mu_id)^2 / sigma^2_id, then the constants.
@@ -247,9 +252,9 @@ void AccumulateTile(const double* x, Eigen::Index frames, Eigen::Index dims, Eig
 }
 
 // AccumulateTile over all states (tiles of 4, then single states) for one
-// block of kLanes dimensions. (Only whole Lanes: narrower vectors, which GCC's
-// SLP may pack two to a register, lose the FMA that s2 gets here and in the
-// frame-by-frame loop, and differ in the last bit.)
+// block of dimensions as wide as V. (Explicit vector types only: scalar code
+// that GCC's SLP packs two to a register loses the FMA that s2 gets here and
+// in the frame-by-frame loop, and differs in the last bit.)
 template <class V>
 void AccumulateDimensions(const double* x, Eigen::Index frames, Eigen::Index dims, Eigen::Index d0,
                           const double* gamma, Eigen::Index n, double* s1, double* s2) {
@@ -280,26 +285,61 @@ void GaussianDiagEmission::Accumulator::Add(const Sequence& x, const LogLikeliho
   const Eigen::Index n = gamma.cols();
   const Eigen::Index dims = x.cols();
   const Eigen::Index frames = x.rows();
-  if (dims % internal::kLanes == 0 && x.allFinite()) {
-    // Blocks of kLanes dimensions in register tiles (AccumulateTile). Other
-    // widths keep the frame-by-frame loop below: their remainder, frame by
-    // frame beside the tiles, made W1 (D = 12) slower, not faster.
+  if (x.rows() > 0 && internal::AllFinite(x.data(), x.size())) {
+    // Blocks of kLanes dimensions in register tiles (AccumulateTile), the
+    // rest of D in narrower ones (4, 2, 1 values). The remainder frame by
+    // frame beside the tiles made W1 (D = 12) slower, not faster; in 4-wide
+    // tiles its Add took 23 -> % of the fit (see docs/benchmarks.md).
     const double* frame_data = x.data();
     const double* g = gamma.data();
-    for (Eigen::Index d = 0; d < dims; d += internal::kLanes) {
+    using Half = double __attribute__((vector_size(32)));
+    using Quarter = double __attribute__((vector_size(16)));
+    Eigen::Index d = 0;
+    for (; d + internal::kLanes <= dims; d += internal::kLanes) {
       AccumulateDimensions<internal::Lanes>(frame_data, frames, dims, d, g, n, sum_.data(),
                                             sum_squares_.data());
     }
+    if (d + 4 <= dims) {
+      AccumulateDimensions<Half>(frame_data, frames, dims, d, g, n, sum_.data(),
+                                 sum_squares_.data());
+      d += 4;
+    }
+    if (d + 2 <= dims) {
+      AccumulateDimensions<Quarter>(frame_data, frames, dims, d, g, n, sum_.data(),
+                                    sum_squares_.data());
+      d += 2;
+    }
+    if (d < dims) {
+      AccumulateDimensions<double>(frame_data, frames, dims, d, g, n, sum_.data(),
+                                   sum_squares_.data());
+    }
     // Every dimension of a state receives the same weights: while a row is
     // uniform (no missing value seen yet) one running sum serves it, the
-    // same additions in the same order.
+    // same additions in the same order. The running sums of all states
+    // advance together, frame by frame over gamma's contiguous rows (state by
+    // state, each sum was one chain of dependent adds: a third of W1's Add).
+    FrameSums<> uniform_sums(n);
+    double* v = uniform_sums.data();
+    bool all_uniform = true;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      v[i] = weight_(i, 0);
+      all_uniform = all_uniform && (weight_.row(i).array() == v[i]).all();
+    }
+    if (all_uniform) {
+      for (Eigen::Index t = 0; t < frames; ++t) {
+        const double* row = g + t * n;
+        for (Eigen::Index i = 0; i < n; ++i) v[i] += row[i];
+      }
+      for (Eigen::Index i = 0; i < n; ++i) weight_.row(i).setConstant(v[i]);
+      return;
+    }
     for (Eigen::Index i = 0; i < n; ++i) {
       double* w = weight_.row(i).data();
       const bool uniform = (weight_.row(i).array() == w[0]).all();
       if (uniform) {
-        double v = w[0];
-        for (Eigen::Index t = 0; t < frames; ++t) v += g[t * n + i];
-        std::fill_n(w, dims, v);
+        double u = w[0];
+        for (Eigen::Index t = 0; t < frames; ++t) u += g[t * n + i];
+        std::fill_n(w, dims, u);
       } else {
         for (Eigen::Index t = 0; t < frames; ++t) {
           const double gi = g[t * n + i];

@@ -84,6 +84,19 @@ inline double HorizontalSum(Lanes v) {
   return ((v[0] + v[4]) + (v[2] + v[6])) + ((v[1] + v[5]) + (v[3] + v[7]));
 }
 
+// Whether all `count` values are finite: x * 0 is 0 for a finite x and NaN
+// for an infinite or NaN one, summed a vector at a time with no early exit
+// (Eigen's allFinite ran a scalar compare per value: an eighth of W1's
+// Gaussian accumulation).
+inline bool AllFinite(const double* p, Eigen::Index count) {
+  Lanes acc = Broadcast(0.0);
+  Eigen::Index k = 0;
+  for (; k + kLanes <= count; k += kLanes) acc += LoadLanes(p + k) * 0.0;
+  double rest = 0.0;
+  for (; k < count; ++k) rest += p[k] * 0.0;
+  return HorizontalSum(acc) + rest == 0.0;
+}
+
 // e^x lane by lane with Eigen's vectorised exp (the same polynomial Eigen's
 // array exp uses; it clamps below -709.78, callers keep inputs above -708).
 // GCC 12 warns, falsely, that the AVX-512 intrinsics under Eigen's pexp read
