@@ -33,7 +33,10 @@ void CheckPosteriors(const models::Posteriors& p) {
     throw InvalidArgument(fmt::format(
         "the posteriors' log-likelihood is {}, expected a finite number", p.log_likelihood));
   }
-  if (!p.gamma.allFinite()) {
+  // x * 0 is 0 for a finite x and NaN otherwise: one vectorised sum (Eigen's
+  // allFinite compared value by value, 4.5 % of W2's fit); the loop below only
+  // names the entry.
+  if (!((p.gamma.array() * 0.0).sum() == 0.0)) {
     for (Eigen::Index t = 0; t < p.gamma.rows(); ++t) {
       for (Eigen::Index i = 0; i < p.gamma.cols(); ++i) {
         if (!std::isfinite(p.gamma(t, i))) {
@@ -145,14 +148,14 @@ using BufferPool = std::vector<JobBuffers<E>>;
 
 // The statistics of chunks [first, last) of `chunks` fixed chunks of
 // `sequences`, one parallel job per chunk, each job on the buffers of the
-// thread that runs it (`pool`, one entry per thread of the team).
-template <models::EmissionModel E>
-std::vector<Statistics<E>> ChunkStatistics(const models::Hmm<E>& hmm,
-                                           std::span<const typename E::Sequence> sequences,
-                                           size_t chunks, size_t first, size_t last,
-                                           BufferPool<E>& pool) {
+// thread that runs it (`pool`, one entry per thread of the team), handed to
+// `consume` in chunk order (ParallelForOrdered: only the parts that finished
+// ahead of their turn are alive at once).
+template <models::EmissionModel E, class Consume>
+void ChunkStatistics(const models::Hmm<E>& hmm, std::span<const typename E::Sequence> sequences,
+                     size_t chunks, size_t first, size_t last, BufferPool<E>& pool,
+                     Consume&& consume) {
   const size_t n = sequences.size();
-  std::vector<std::optional<Statistics<E>>> parts(last - first);
 #ifdef _OPENMP
   // ParallelFor's team (it forms none for a single job: then the caller runs it).
   pool.resize(std::max(pool.size(), static_cast<size_t>(omp_get_max_threads())));
@@ -160,36 +163,34 @@ std::vector<Statistics<E>> ChunkStatistics(const models::Hmm<E>& hmm,
 #else
   pool.resize(std::max<size_t>(pool.size(), 1));
 #endif
-  // One job per chunk of consecutive sequences; the parts are merged in chunk
-  // order by the caller. An error names its sequence; the one of the lowest
-  // chunk is rethrown.
-  ParallelFor(static_cast<int64_t>(last - first), 0, [&](int64_t j) {
-    const size_t c = first + static_cast<size_t>(j);
-    const size_t begin = ChunkBegin(c, n, chunks);
-    const size_t end = ChunkBegin(c + 1, n, chunks);
+  // One job per chunk of consecutive sequences. An error names its
+  // sequence; the one of the lowest chunk is rethrown.
+  ParallelForOrdered(
+      static_cast<int64_t>(last - first), 0,
+      [&](int64_t j) {
+        const size_t c = first + static_cast<size_t>(j);
+        const size_t begin = ChunkBegin(c, n, chunks);
+        const size_t end = ChunkBegin(c + 1, n, chunks);
 #ifdef _OPENMP
-    const auto slot = static_cast<size_t>(omp_get_level() > level ? omp_get_thread_num() : 0);
+        const auto slot = static_cast<size_t>(omp_get_level() > level ? omp_get_thread_num() : 0);
 #else
-    const size_t slot = 0;
+        const size_t slot = 0;
 #endif
-    JobBuffers<E>& buffers = pool.at(slot);
-    Statistics<E> part(hmm);
-    size_t k = begin;
-    try {
-      for (; k < end; ++k) {
-        if (E::SequenceLength(sequences[k]) == 0) throw InvalidArgument("empty sequence");
-        hmm.Posterior(sequences[k], buffers.posteriors, buffers.workspace);
-        part.Add(sequences[k], buffers.posteriors);
-      }
-    } catch (const Error& e) {
-      throw InvalidArgument(fmt::format("sequence {}: {}", k, e.what()));
-    }
-    parts[static_cast<size_t>(j)] = std::move(part);
-  });
-  std::vector<Statistics<E>> out;
-  out.reserve(parts.size());
-  for (auto& part : parts) out.push_back(std::move(*part));
-  return out;
+        JobBuffers<E>& buffers = pool.at(slot);
+        Statistics<E> part(hmm);
+        size_t k = begin;
+        try {
+          for (; k < end; ++k) {
+            if (E::SequenceLength(sequences[k]) == 0) throw InvalidArgument("empty sequence");
+            hmm.Posterior(sequences[k], buffers.posteriors, buffers.workspace);
+            part.Add(sequences[k], buffers.posteriors);
+          }
+        } catch (const Error& e) {
+          throw InvalidArgument(fmt::format("sequence {}: {}", k, e.what()));
+        }
+        return part;
+      },
+      [&](int64_t, const Statistics<E>& part) { consume(part); });
 }
 
 // Expectation on the buffers of `pool` (BaumWelch keeps them across iterations).
@@ -202,9 +203,8 @@ Statistics<E> PooledExpectation(const models::Hmm<E>& hmm,
   const size_t chunks = ChunkCount(n);
   Statistics<E> total(hmm);
   if (communicator == nullptr || communicator->size() == 1) {
-    for (const auto& part : ChunkStatistics(hmm, sequences, chunks, 0, chunks, pool)) {
-      total.Merge(part);
-    }
+    ChunkStatistics(hmm, sequences, chunks, 0, chunks, pool,
+                    [&](const Statistics<E>& part) { total.Merge(part); });
     return total;
   }
   Statistics<E> part(hmm);
@@ -212,9 +212,8 @@ Statistics<E> PooledExpectation(const models::Hmm<E>& hmm,
       *communicator, chunks,
       [&](size_t first, size_t last) {
         std::vector<std::string> packed;
-        for (const auto& c : ChunkStatistics(hmm, sequences, chunks, first, last, pool)) {
-          packed.push_back(c.Pack());
-        }
+        ChunkStatistics(hmm, sequences, chunks, first, last, pool,
+                        [&](const Statistics<E>& c) { packed.push_back(c.Pack()); });
         return packed;
       },
       [&](std::string_view bytes) {

@@ -2,7 +2,8 @@
 // Tests of the one parallel loop (core/parallel.h): every job writes its own
 // slot and the slots are the same for any thread count, the exception of the
 // lowest index is rethrown after all jobs ran, and progress is reported on
-// the calling thread only, increasing, ending with the job count.
+// the calling thread only, increasing, ending with the job count;
+// ParallelForOrdered consumes every result once, in index order.
 
 #include "apprentice/core/parallel.h"
 
@@ -54,6 +55,62 @@ TEST(ParallelFor, RethrowsTheLowestIndexAfterRunningEveryJob) {
       EXPECT_EQ(std::string(e.what()), "job 17") << threads << " threads";
     }
     EXPECT_EQ(ran.load(), 50) << threads << " threads";
+  }
+}
+
+TEST(ParallelForOrdered, ConsumesEveryResultOnceInIndexOrderForAnyThreadCount) {
+  // A sum reduced in index order: the same bits for any thread count (the
+  // sum of these values depends on its order), every index once, one
+  // consume at a time, and few results alive beyond their turn.
+  const int64_t n = 301;
+  double expected = 0.0;
+  for (int64_t i = 0; i < n; ++i) expected += Job(i) * 1e-3;
+  for (int threads : {0, 1, 2, 3, 8}) {
+    std::vector<int64_t> order;
+    std::atomic<int> inside{0}, alive{0}, most_alive{0};
+    double sum = 0.0;
+    ParallelForOrdered(
+        n, threads,
+        [&](int64_t i) {
+          const int now = ++alive;
+          int seen = most_alive.load();
+          while (now > seen && !most_alive.compare_exchange_weak(seen, now)) {
+          }
+          return Job(i) * 1e-3;
+        },
+        [&](int64_t i, double value) {
+          EXPECT_EQ(++inside, 1);
+          order.push_back(i);
+          sum += value;
+          --alive;
+          --inside;
+        });
+    EXPECT_EQ(sum, expected) << threads << " threads";  // bit for bit
+    ASSERT_EQ(order.size(), static_cast<size_t>(n));
+    for (int64_t i = 0; i < n; ++i) EXPECT_EQ(order[static_cast<size_t>(i)], i);
+    if (threads == 1) {
+      EXPECT_EQ(most_alive.load(), 1);  // each consumed before the next runs
+    }
+  }
+}
+
+TEST(ParallelForOrdered, StopsConsumingAtTheFirstFailureAndRethrowsIt) {
+  for (int threads : {1, 4}) {
+    std::vector<int64_t> consumed;
+    try {
+      ParallelForOrdered(
+          40, threads,
+          [&](int64_t i) {
+            if (i == 23 || i == 11) throw std::runtime_error("job " + std::to_string(i));
+            return i;
+          },
+          [&](int64_t, int64_t value) { consumed.push_back(value); });
+      FAIL() << "expected an exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()), "job 11") << threads << " threads";
+    }
+    ASSERT_EQ(consumed.size(), 11u) << threads << " threads";
+    for (int64_t i = 0; i < 11; ++i) EXPECT_EQ(consumed[static_cast<size_t>(i)], i);
   }
 }
 

@@ -17,6 +17,9 @@
 #include <exception>
 #include <string_view>
 #include <utility>
+#include <mutex>
+#include <optional>
+#include <type_traits>
 #include <vector>
 
 #include "apprentice/core/reporter.h"
@@ -73,6 +76,33 @@ void ParallelFor(int64_t n, int threads, Body&& body, Progress&& progress) {
 template <class Body>
 void ParallelFor(int64_t n, int threads, Body&& body) {
   ParallelFor(n, threads, std::forward<Body>(body), [](int64_t) {});
+}
+
+/// ParallelFor over `produce(i)` whose results are handed to `consume(i,
+/// result)` in index order: each result as soon as all before it have been
+/// consumed, by the thread that completed that prefix, one consume at a time
+/// (under a lock). So an in-order reduction keeps only the results that
+/// finished ahead of their turn alive, not all n (the E-step's per-chunk
+/// statistics: 50 alive at once on W2 of the peer harness were 1.2 MB freed
+/// and trimmed each update, page-faulted back in by the next: 12 % of the
+/// fit). After an exception in produce(i), nothing from i on is consumed;
+/// the exception is rethrown as ParallelFor does.
+template <class Produce, class Consume>
+void ParallelForOrdered(int64_t n, int threads, Produce&& produce, Consume&& consume) {
+  using Result = std::invoke_result_t<Produce&, int64_t>;
+  std::vector<std::optional<Result>> pending(static_cast<size_t>(std::max<int64_t>(n, 0)));
+  std::mutex mutex;
+  int64_t next = 0;  // guarded by mutex
+  ParallelFor(n, threads, [&](int64_t i) {
+    Result result = produce(i);
+    const std::lock_guard lock(mutex);
+    pending[static_cast<size_t>(i)].emplace(std::move(result));
+    while (next < n && pending[static_cast<size_t>(next)]) {
+      consume(next, *pending[static_cast<size_t>(next)]);
+      pending[static_cast<size_t>(next)].reset();
+      ++next;
+    }
+  });
 }
 
 /// A progress hook for ParallelFor that forwards to `reporter` (nullptr =
