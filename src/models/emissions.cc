@@ -227,9 +227,14 @@ namespace {
 // N = 30, D = 24, bound by those stores). Per element the same operations in
 // the same frame order as that loop (gx = g x, s1 += gx, s2 += gx x), so the
 // same sums bit for bit; frames the loop skipped (g = 0) add exact zeros.
+// With `keep`, a lane whose keep value is 0 adds exact zeros (its x is
+// multiplied by 0, the others' by 1): a last block of 4 dimensions runs as
+// the upper half of a full block whose lower half is already summed (2- and
+// 4-wide vectors differ from the frame-by-frame loop in the last bit).
 template <class V, int S>
 void AccumulateTile(const double* x, Eigen::Index frames, Eigen::Index dims, Eigen::Index d0,
-                    const double* gamma, Eigen::Index n, Eigen::Index i0, double* s1, double* s2) {
+                    const double* gamma, Eigen::Index n, Eigen::Index i0, double* s1, double* s2,
+                    const V* keep = nullptr) {
   V a1[S], a2[S];
   for (int s = 0; s < S; ++s) {
     std::memcpy(&a1[s], s1 + (i0 + s) * dims + d0, sizeof(V));
@@ -238,6 +243,7 @@ void AccumulateTile(const double* x, Eigen::Index frames, Eigen::Index dims, Eig
   for (Eigen::Index t = 0; t < frames; ++t) {
     V xv;
     std::memcpy(&xv, x + t * dims + d0, sizeof(V));
+    if (keep != nullptr) xv *= *keep;
     const double* g = gamma + t * n + i0;
     for (int s = 0; s < S; ++s) {
       const V gx = g[s] * xv;
@@ -257,10 +263,11 @@ void AccumulateTile(const double* x, Eigen::Index frames, Eigen::Index dims, Eig
 // in the frame-by-frame loop, and differs in the last bit.)
 template <class V>
 void AccumulateDimensions(const double* x, Eigen::Index frames, Eigen::Index dims, Eigen::Index d0,
-                          const double* gamma, Eigen::Index n, double* s1, double* s2) {
+                          const double* gamma, Eigen::Index n, double* s1, double* s2,
+                          const V* keep = nullptr) {
   Eigen::Index i = 0;
-  for (; i + 4 <= n; i += 4) AccumulateTile<V, 4>(x, frames, dims, d0, gamma, n, i, s1, s2);
-  for (; i < n; ++i) AccumulateTile<V, 1>(x, frames, dims, d0, gamma, n, i, s1, s2);
+  for (; i + 4 <= n; i += 4) AccumulateTile<V, 4>(x, frames, dims, d0, gamma, n, i, s1, s2, keep);
+  for (; i < n; ++i) AccumulateTile<V, 1>(x, frames, dims, d0, gamma, n, i, s1, s2, keep);
 }
 
 // w += g, s1 += g x and s2 += g x^2 over the observed (not NaN) dimensions of a
@@ -285,33 +292,23 @@ void GaussianDiagEmission::Accumulator::Add(const Sequence& x, const LogLikeliho
   const Eigen::Index n = gamma.cols();
   const Eigen::Index dims = x.cols();
   const Eigen::Index frames = x.rows();
-  if (x.rows() > 0 && internal::AllFinite(x.data(), x.size())) {
-    // Blocks of kLanes dimensions in register tiles (AccumulateTile), the
-    // rest of D in narrower ones (4, 2, 1 values). The remainder frame by
-    // frame beside the tiles made W1 (D = 12) slower, not faster; in 4-wide
-    // tiles its Add took 23 -> % of the fit (see docs/benchmarks.md).
+  if (dims % 4 == 0 && dims >= internal::kLanes && internal::AllFinite(x.data(), x.size())) {
+    // Blocks of kLanes dimensions in register tiles (AccumulateTile); a last
+    // 4 (W1, D = 12) as the upper half of the block that ends at D, its lower
+    // half adding zeros (its Add 23 -> 17 % of the fit). Other widths keep
+    // the frame-by-frame loop below: their remainder frame by frame beside
+    // the tiles made W1 slower.
     const double* frame_data = x.data();
     const double* g = gamma.data();
-    using Half = double __attribute__((vector_size(32)));
-    using Quarter = double __attribute__((vector_size(16)));
     Eigen::Index d = 0;
     for (; d + internal::kLanes <= dims; d += internal::kLanes) {
       AccumulateDimensions<internal::Lanes>(frame_data, frames, dims, d, g, n, sum_.data(),
                                             sum_squares_.data());
     }
-    if (d + 4 <= dims) {
-      AccumulateDimensions<Half>(frame_data, frames, dims, d, g, n, sum_.data(),
-                                 sum_squares_.data());
-      d += 4;
-    }
-    if (d + 2 <= dims) {
-      AccumulateDimensions<Quarter>(frame_data, frames, dims, d, g, n, sum_.data(),
-                                    sum_squares_.data());
-      d += 2;
-    }
     if (d < dims) {
-      AccumulateDimensions<double>(frame_data, frames, dims, d, g, n, sum_.data(),
-                                   sum_squares_.data());
+      const internal::Lanes upper{0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0};
+      AccumulateDimensions<internal::Lanes>(frame_data, frames, dims, dims - internal::kLanes, g,
+                                            n, sum_.data(), sum_squares_.data(), &upper);
     }
     // Every dimension of a state receives the same weights: while a row is
     // uniform (no missing value seen yet) one running sum serves it, the

@@ -178,14 +178,15 @@ TEST(FixedKernelTest, GaussianEmissionsAtEveryLaneWidthMatchTheirDefinitions) {
 
 TEST(FixedKernelTest, GaussianStatisticsInTilesEqualTheFrameByFrameSumsBitForBit) {
   // The register tiles of GaussianDiagEmission::Accumulator::Add (states by 4
-  // and 1, dimensions by 8; D = 3 runs the frame-by-frame loop) against the
+  // and 1, dimensions by 8 and a last 4; D = 3 and 6 run the frame-by-frame
+  // loop) against the
   // definition's loop, exactly; a second sequence with a missing value takes
   // the per-dimension path, and the sums stay equal to the loop's after it.
   std::mt19937_64 rng(41);
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (Eigen::Index n : {1, 4, 5, 9}) {
-    for (Eigen::Index d : {3, 8, 16, 24}) {
+    for (Eigen::Index d : {3, 4, 6, 8, 12, 16, 20, 24}) {
       const GaussianDiagEmission e(Eigen::MatrixXd::Zero(n, d), Eigen::MatrixXd::Ones(n, d));
       auto acc = e.MakeAccumulator();
       Eigen::MatrixXd w = Eigen::MatrixXd::Zero(n, d), s1 = w, s2 = w;
