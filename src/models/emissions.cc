@@ -307,8 +307,8 @@ void GaussianDiagEmission::Accumulator::Add(const Sequence& x, const LogLikeliho
     }
     if (d < dims) {
       const internal::Lanes upper{0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0};
-      AccumulateDimensions<internal::Lanes>(frame_data, frames, dims, dims - internal::kLanes, g,
-                                            n, sum_.data(), sum_squares_.data(), &upper);
+      AccumulateDimensions<internal::Lanes>(frame_data, frames, dims, dims - internal::kLanes, g, n,
+                                            sum_.data(), sum_squares_.data(), &upper);
     }
     // Every dimension of a state receives the same weights: while a row is
     // uniform (no missing value seen yet) one running sum serves it, the

@@ -4,7 +4,8 @@
 /// @file
 /// The one parallel loop of the library: independent jobs over OpenMP whose
 /// results do not depend on the thread count. Each job writes only its own
-/// output slot (callers reduce the slots in index order afterwards), so the
+/// output slot (callers reduce the slots in index order afterwards, or
+/// ParallelForOrdered hands them over in index order as they complete), so the
 /// schedule never changes a result; an exception thrown by a job is kept and
 /// the one of the lowest index is rethrown after the loop (exceptions must not
 /// leave an OpenMP region). Progress, when asked for, is reported only on the
@@ -15,11 +16,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <exception>
-#include <string_view>
-#include <utility>
 #include <mutex>
 #include <optional>
+#include <string_view>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "apprentice/core/reporter.h"
