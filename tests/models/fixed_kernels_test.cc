@@ -36,6 +36,24 @@ LogLikelihoodMatrix RandomLoglik(std::mt19937_64& rng, Eigen::Index frames, Eige
 
 double Relative(double a, double b) { return std::abs(a - b) / std::max(1.0, std::abs(b)); }
 
+// 19 sequences of standard normal frames, 1 to 40 frames long (lengths that
+// are not a multiple of any group size), and views of them.
+std::vector<FrameMatrix> NineteenFrameSequences(std::mt19937_64& rng, Eigen::Index d) {
+  std::vector<FrameMatrix> frames;
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int k = 0; k < 19; ++k) {
+    frames.emplace_back(1 + k * 7 % 40, d);
+    for (Eigen::Index i = 0; i < frames.back().size(); ++i) frames.back().data()[i] = normal(rng);
+  }
+  return frames;
+}
+
+std::vector<ConstFramesView> Views(const std::vector<FrameMatrix>& frames) {
+  std::vector<ConstFramesView> views;
+  for (const FrameMatrix& f : frames) views.emplace_back(f.data(), f.rows(), f.cols());
+  return views;
+}
+
 TEST(FixedKernelTest, EveryStateCountEqualsTheGeneralKernels) {
   std::mt19937_64 rng(2026);
   int compared = 0, fallback_runs = 0;
@@ -528,14 +546,8 @@ TEST(FixedKernelTest, MatricesDecodedTogetherEqualOneAtATime) {
                                         Eigen::MatrixXd::Constant(states, d, 0.7));
     const Hmm<GaussianDiagEmission> hmm(
         RandomSparseChain(rng, states, 1.0, false, TransitionKernel::kAuto), emission);
-    std::vector<FrameMatrix> frames;
-    std::normal_distribution<double> normal(0.0, 1.0);
-    for (int k = 0; k < 19; ++k) {
-      frames.emplace_back(1 + k * 7 % 40, d);
-      for (Eigen::Index i = 0; i < frames.back().size(); ++i) frames.back().data()[i] = normal(rng);
-    }
-    std::vector<ConstFramesView> views;
-    for (const FrameMatrix& f : frames) views.emplace_back(f.data(), f.rows(), d);
+    const std::vector<FrameMatrix> frames = NineteenFrameSequences(rng, d);
+    const std::vector<ConstFramesView> views = Views(frames);
     Hmm<GaussianDiagEmission>::DecodeWorkspace kept;
     for (int pass = 0; pass < 2; ++pass) {
       const std::vector<ViterbiPath> all =
@@ -598,14 +610,8 @@ TEST(FixedKernelTest, EightMatricesPerVectorEqualOneAtATimeBitForBit) {
                                       Eigen::MatrixXd::Constant(n, d, 0.7));
   const Hmm<GaussianDiagEmission> hmm(
       RandomSparseChain(rng, n, 1.0, false, TransitionKernel::kAuto), emission);
-  std::vector<FrameMatrix> frames;
-  std::normal_distribution<double> normal(0.0, 1.0);
-  for (int k = 0; k < 19; ++k) {
-    frames.emplace_back(1 + k * 7 % 40, d);
-    for (Eigen::Index i = 0; i < frames.back().size(); ++i) frames.back().data()[i] = normal(rng);
-  }
-  std::vector<ConstFramesView> views;
-  for (const FrameMatrix& f : frames) views.emplace_back(f.data(), f.rows(), d);
+  const std::vector<FrameMatrix> frames = NineteenFrameSequences(rng, d);
+  const std::vector<ConstFramesView> views = Views(frames);
   const std::vector<double> all = hmm.SequenceLogLikelihoods(views);
   for (size_t k = 0; k < views.size(); ++k) EXPECT_EQ(all[k], hmm.LogLikelihood(views[k])) << k;
 }
