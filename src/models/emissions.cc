@@ -526,18 +526,30 @@ void GaussianMixtureDiagEmission::ComponentLogLikelihoods(const Sequence& x,
 }
 
 void GaussianMixtureDiagEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const {
+  LogLikelihoods(x, out, nullptr);
+}
+
+void GaussianMixtureDiagEmission::LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out,
+                                                LogLikelihoodMatrix& terms) const {
+  LogLikelihoods(x, out, &terms);
+}
+
+void GaussianMixtureDiagEmission::LogLikelihoods(const Sequence& x, LogLikelihoodMatrix& out,
+                                                 LogLikelihoodMatrix* kept_terms) const {
   const Eigen::Index dims = num_dimensions(), n = num_states(), k = num_components();
   if (x.cols() != dims)
     throw InvalidArgument(fmt::format("frames have {} dimensions, expected {}", x.cols(), dims));
   out.resize(x.rows(), n);
+  if (kept_terms != nullptr) kept_terms->resize(x.rows(), mean_dm_.cols());
   // Per frame, in buffers of one frame: the components, then log Sigma_k exp
   // shifted by each state's maximum (exp in Lanes, one log per state).
   FrameSums<> components(mean_dm_.cols()), terms(mean_dm_.cols()), maxima(n);
   for (Eigen::Index t = 0; t < x.rows(); ++t) {
     FrameComponents(x.row(t).data(), components.data());
-    GroupSoftmaxTerms(components.data(), n, k, maxima.data(), terms.data());
+    double* e_out = kept_terms != nullptr ? kept_terms->row(t).data() : terms.data();
+    GroupSoftmaxTerms(components.data(), n, k, maxima.data(), e_out);
     double* o = out.row(t).data();
-    const double* e = terms.data();
+    const double* e = e_out;
     for (Eigen::Index i = 0; i < n; ++i) {
       const double m = maxima.data()[i];
       if (m == -std::numeric_limits<double>::infinity()) {
@@ -560,6 +572,23 @@ GaussianMixtureDiagEmission::Accumulator::Accumulator(const GaussianMixtureDiagE
 
 void GaussianMixtureDiagEmission::Accumulator::Add(const Sequence& x,
                                                    const LogLikelihoodMatrix& gamma) {
+  AddWithTerms(x, gamma, nullptr);
+}
+
+void GaussianMixtureDiagEmission::Accumulator::Add(const Sequence& x,
+                                                   const LogLikelihoodMatrix& gamma,
+                                                   const LogLikelihoodMatrix& terms) {
+  if (terms.rows() != x.rows() || terms.cols() != emission_->mean_dm_.cols()) {
+    throw InvalidArgument(fmt::format("softmax terms are {}x{}, expected {}x{} (the sequence's)",
+                                      terms.rows(), terms.cols(), x.rows(),
+                                      emission_->mean_dm_.cols()));
+  }
+  AddWithTerms(x, gamma, &terms);
+}
+
+void GaussianMixtureDiagEmission::Accumulator::AddWithTerms(const Sequence& x,
+                                                            const LogLikelihoodMatrix& gamma,
+                                                            const LogLikelihoodMatrix* kept) {
   const Eigen::Index n = emission_->num_states(), k = emission_->num_components(), dims = x.cols();
   const Eigen::Index cols = n * k;
   if (dims != emission_->num_dimensions()) {
@@ -587,10 +616,14 @@ void GaussianMixtureDiagEmission::Accumulator::Add(const Sequence& x,
       const Eigen::Index t = begin + r;
       const double* frame = x.row(t).data();
       for (Eigen::Index d = 0; d < dims; ++d) complete = complete && !std::isnan(frame[d]);
-      emission_->FrameComponents(frame, components.data());
-      GroupSoftmaxTerms(components.data(), n, k, maxima.data(), terms.data());
-      double* w = w_block.row(r).data();
       const double* e = terms.data();
+      if (kept != nullptr) {
+        e = kept->row(t).data();
+      } else {
+        emission_->FrameComponents(frame, components.data());
+        GroupSoftmaxTerms(components.data(), n, k, maxima.data(), terms.data());
+      }
+      double* w = w_block.row(r).data();
       for (Eigen::Index i = 0; i < n; ++i) {
         const double g = gamma(t, i);
         double total = 0.0;

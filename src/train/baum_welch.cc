@@ -56,6 +56,24 @@ void CheckPosteriors(const models::Posteriors& p) {
 
 template <models::EmissionModel E>
 void Statistics<E>::Add(typename E::Sequence x, const models::Posteriors& p) {
+  AddChecked(p, [&] { emission.Add(x, p.gamma); });
+}
+
+template <models::EmissionModel E>
+void Statistics<E>::Add(typename E::Sequence x, const models::Posteriors& p,
+                        const typename models::Hmm<E>::Workspace& workspace) {
+  AddChecked(p, [&] {
+    if constexpr (models::FrameTermsEmission<E>) {
+      emission.Add(x, p.gamma, workspace.frame_terms);
+    } else {
+      emission.Add(x, p.gamma);
+    }
+  });
+}
+
+template <models::EmissionModel E>
+template <class AddEmission>
+void Statistics<E>::AddChecked(const models::Posteriors& p, AddEmission&& add_emission) {
   CheckPosteriors(p);
   log_likelihood += p.log_likelihood;
   sequences += 1;
@@ -71,7 +89,7 @@ void Statistics<E>::Add(typename E::Sequence x, const models::Posteriors& p) {
     transition_values += p.expected_transition_values;
   }
   exits += p.gamma.row(p.gamma.rows() - 1).transpose();
-  emission.Add(x, p.gamma);
+  add_emission();
 }
 
 template <models::EmissionModel E>
@@ -183,7 +201,7 @@ void ChunkStatistics(const models::Hmm<E>& hmm, std::span<const typename E::Sequ
           for (; k < end; ++k) {
             if (E::SequenceLength(sequences[k]) == 0) throw InvalidArgument("empty sequence");
             hmm.Posterior(sequences[k], buffers.posteriors, buffers.workspace);
-            part.Add(sequences[k], buffers.posteriors);
+            part.Add(sequences[k], buffers.posteriors, buffers.workspace);
           }
         } catch (const Error& e) {
           throw InvalidArgument(fmt::format("sequence {}: {}", k, e.what()));

@@ -405,6 +405,55 @@ TEST(BaumWelchTest, GaussianMixtureEmIsMonotoneAndThreadInvariant) {
   EXPECT_GT(one.log_likelihoods.back(), one.log_likelihoods.front());
 }
 
+TEST(BaumWelchTest, MixtureStatisticsFromTheKeptSoftmaxTermsEqualRecomputedOnes) {
+  // Statistics::Add with Hmm::Posterior's workspace reuses the softmax terms
+  // the mixture's LogLikelihood kept (GaussianMixtureDiagEmission, N*K = 6
+  // and 10: one and two blocks of lanes); the sums must be Add's without
+  // them bit for bit, for complete sequences, one with a missing value, a
+  // component of weight 0 (terms exp(-inf) = 0) and frames hundreds of nats
+  // from a state (terms below exp's range). Mismatched terms are refused.
+  using models::GaussianMixtureDiagEmission;
+  using CM = GaussianMixtureDiagEmission::ComponentMatrix;
+  std::mt19937_64 rng(99);
+  std::normal_distribution<double> normal(0.0, 3.0);
+  for (Eigen::Index k : {3, 5}) {
+    Eigen::MatrixXd weights = Eigen::MatrixXd::Constant(2, k, 1.0 / static_cast<double>(k));
+    weights(1, 0) = 0.0;
+    weights.row(1) /= weights.row(1).sum();
+    std::vector<CM> means, variances;
+    for (int i = 0; i < 2; ++i) {
+      CM m(k, 3);
+      for (Eigen::Index c = 0; c < m.size(); ++c) m.data()[c] = normal(rng);
+      means.push_back(m);
+      variances.push_back(CM::Constant(k, 3, i == 0 ? 0.01 : 2.0));
+    }
+    const Hmm<GaussianMixtureDiagEmission> hmm(
+        StateChain(Eigen::Vector2d(0.6, 0.4), (Eigen::Matrix2d() << 0.8, 0.2, 0.3, 0.7).finished()),
+        GaussianMixtureDiagEmission(weights, means, variances));
+    std::vector<FrameMatrix> data;
+    for (int q = 0; q < 3; ++q) {
+      data.emplace_back(37 + q * 11, 3);
+      for (Eigen::Index c = 0; c < data.back().size(); ++c) data.back().data()[c] = normal(rng);
+    }
+    data[1](5, 2) = std::nan("");
+    data[2](9, 0) = 40.0;  // far from every component of the narrow state
+    Statistics<GaussianMixtureDiagEmission> kept(hmm), recomputed(hmm);
+    Hmm<GaussianMixtureDiagEmission>::Workspace workspace;
+    models::Posteriors posteriors;
+    for (const FrameMatrix& x : data) {
+      const ConstFramesView view(x.data(), x.rows(), x.cols());
+      hmm.Posterior(view, posteriors, workspace);
+      EXPECT_EQ(workspace.frame_terms.rows(), x.rows());
+      kept.Add(view, posteriors, workspace);
+      recomputed.Add(view, posteriors);
+    }
+    EXPECT_EQ(kept.Pack(), recomputed.Pack()) << "K " << k;
+    auto acc = hmm.emission().MakeAccumulator();
+    const ConstFramesView first(data[0].data(), data[0].rows(), 3);
+    EXPECT_THROW(acc.Add(first, posteriors.gamma, workspace.frame_terms), InvalidArgument);
+  }
+}
+
 // --- distributed E-steps (core/distributed.h) ----------------------------------------
 
 TEST(DistributedBaumWelchTest, ModelsAreBitIdenticalForAnyNumberOfProcesses) {

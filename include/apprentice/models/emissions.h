@@ -168,6 +168,12 @@ class GaussianMixtureDiagEmission {
   static Eigen::Index SequenceLength(const Sequence& x) { return x.rows(); }
 
   void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out) const;
+  /// The same, and each frame's softmax terms exp(l_tik - max_k l_tik) (T x
+  /// N*K rounded up to a multiple of 8) into `terms`, for Accumulator::Add of
+  /// the same sequence to reuse instead of computing them again (the
+  /// components and their exps were half of W5's Baum-Welch time, computed
+  /// twice). Bit for bit the terms Add computes itself.
+  void LogLikelihood(const Sequence& x, LogLikelihoodMatrix& out, LogLikelihoodMatrix& terms) const;
   /// log(weight_ik) + log N(x_t; component k of state i) for all (i, k): T x (N*K).
   void ComponentLogLikelihoods(const Sequence& x, LogLikelihoodMatrix& out) const;
   /// The same for one frame of D values into `out` (room for N*K rounded up
@@ -179,6 +185,9 @@ class GaussianMixtureDiagEmission {
    public:
     explicit Accumulator(const GaussianMixtureDiagEmission& e);
     void Add(const Sequence& x, const LogLikelihoodMatrix& gamma);
+    /// Add with the softmax terms LogLikelihood(x, out, terms) wrote for this
+    /// sequence under this accumulator's emission.
+    void Add(const Sequence& x, const LogLikelihoodMatrix& gamma, const LogLikelihoodMatrix& terms);
     void Merge(const Accumulator& other);
     /// Every statistic times `factor` (stepwise online EM, train/hhmm_training.h).
     void Scale(double factor) {
@@ -200,6 +209,8 @@ class GaussianMixtureDiagEmission {
 
    private:
     friend class GaussianMixtureDiagEmission;
+    void AddWithTerms(const Sequence& x, const LogLikelihoodMatrix& gamma,
+                      const LogLikelihoodMatrix* terms);
     const GaussianMixtureDiagEmission* emission_;
     Eigen::MatrixXd component_weight_;  // N x K: Sigma_t gamma_ti r_tik
     // (N*K) x D each, row i*K + k; weights per dimension over observed values.
@@ -218,6 +229,8 @@ class GaussianMixtureDiagEmission {
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> mean_dm_, inv_var_dm_,
       log_norm_dm_;
   Eigen::VectorXd log_const_;  // log weight + Sigma_d -1/2 log(2pi sigma^2) per component.
+  void LogLikelihoods(const Sequence& x, LogLikelihoodMatrix& out,
+                      LogLikelihoodMatrix* terms) const;
 };
 
 /// The states of several emissions stacked in order (state i of parts[k]

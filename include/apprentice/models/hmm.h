@@ -300,6 +300,17 @@ concept SymbolTableEmission = std::same_as<typename E::Sequence, std::span<const
   { e.log_probabilities_by_symbol() } -> std::same_as<const LogLikelihoodMatrix&>;
 };
 
+/// Emissions whose L computation yields per-frame terms their accumulator
+/// can reuse (GaussianMixtureDiagEmission's softmax terms): LogLikelihood(x,
+/// L, terms) and Accumulator::Add(x, gamma, terms).
+template <class E>
+concept FrameTermsEmission = requires(const E& e, typename E::Sequence x, LogLikelihoodMatrix& out,
+                                      typename E::Accumulator& acc,
+                                      const LogLikelihoodMatrix& gamma) {
+  e.LogLikelihood(x, out, out);
+  acc.Add(x, gamma, gamma);
+};
+
 template <class E>
 concept EmissionModel = requires(const E& e, typename E::Sequence x, LogLikelihoodMatrix& out,
                                  typename E::Accumulator& acc, const LogLikelihoodMatrix& gamma) {
@@ -382,10 +393,14 @@ class Hmm {
     Posterior(x, out, workspace);
     return out;
   }
-  /// Buffers for the Posterior overload that reuses memory.
+  /// Buffers for the Posterior overload that reuses memory. `frame_terms`:
+  /// what an emission with FrameTermsEmission computed per frame on the way
+  /// to L (a mixture's softmax terms), for its Accumulator::Add of the same
+  /// sequence (train::Statistics::Add with the workspace).
   struct Workspace {
     LogLikelihoodMatrix loglik;
     ForwardBackwardWorkspace forward_backward;
+    LogLikelihoodMatrix frame_terms;
   };
   /// Posterior into `out`, reusing the buffers of `out` and `workspace`.
   void Posterior(typename E::Sequence x, Posteriors& out, Workspace& workspace) const {
@@ -393,6 +408,9 @@ class Hmm {
       emission_.Likelihood(x, workspace.loglik);
       ForwardBackward(chain_, FrameLikelihoods{workspace.loglik, true}, out,
                       workspace.forward_backward);
+    } else if constexpr (FrameTermsEmission<E>) {
+      emission_.LogLikelihood(x, workspace.loglik, workspace.frame_terms);
+      ForwardBackward(chain_, workspace.loglik, out, workspace.forward_backward);
     } else {
       emission_.LogLikelihood(x, workspace.loglik);
       ForwardBackward(chain_, workspace.loglik, out, workspace.forward_backward);

@@ -59,6 +59,11 @@ struct Statistics {
   /// @throws InvalidArgument, naming the frame, if the log-likelihood, a
   ///   posterior or an expected transition count is not finite (nothing is added).
   void Add(typename E::Sequence x, const models::Posteriors& p);
+  /// Add of posteriors that Hmm::Posterior computed with `workspace`: an
+  /// emission with models::FrameTermsEmission reuses the terms it kept there
+  /// (the same sums bit for bit; others ignore the workspace).
+  void Add(typename E::Sequence x, const models::Posteriors& p,
+           const typename models::Hmm<E>::Workspace& workspace);
   /// this += other.
   void Merge(const Statistics& other);
   /// Every member as bytes, exactly (the exchange of a distributed E-step).
@@ -76,6 +81,11 @@ struct Statistics {
   Eigen::VectorXd transition_values;
   Eigen::VectorXd exits;  ///< Sigma gamma_{T-1}
   typename E::Accumulator emission;
+
+ private:
+  // Add's checks and sums, then add_emission() for the emission's.
+  template <class AddEmission>
+  void AddChecked(const models::Posteriors& p, AddEmission&& add_emission);
 };
 
 /// The E-step: statistics of `sequences` under `hmm`. Sequences are split
