@@ -77,9 +77,11 @@ ${CMAKE_CXX20_STANDARD_COMPILE_OPTION}
   add_custom_target(apprentice_test_pch_sum DEPENDS ${pch_file}.sum)
 endif()
 
-# apprentice_add_test(NAME SOURCES ... DEPENDS ...)
+# apprentice_add_test(NAME [SERIAL] SOURCES ... DEPENDS ...)
+# SERIAL: ctest runs each of its tests alone (timing-sensitive tests that a
+# sanitizer build beside another heavy test slows past their margins).
 function(apprentice_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;DEPENDS" ${ARGN})
+  cmake_parse_arguments(T "SERIAL" "" "SOURCES;DEPENDS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_DEPENDS} apprentice_test_paths apprentice_options apprentice_test_warnings GTest::gmock GTest::gtest GTest::gtest_main fmt::fmt OpenMP::OpenMP_CXX)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -87,7 +89,11 @@ function(apprentice_add_test name)
   if(TARGET apprentice_test_pch_sum)
     add_dependencies(${name} apprentice_test_pch_sum)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS quick)
+  if(T_SERIAL)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS quick RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS quick)
+  endif()
 endfunction()
 
 add_subdirectory(core)
